@@ -1,5 +1,5 @@
 add_subdirectory(runtime)
-foreach(c simulator laser3d camera thermalcamera differentialrobot)
+foreach(c simulator laser3d camera thermalcamera differentialrobot fusion mapper novelty recorder)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${c}/CMakeLists.txt)
     add_subdirectory(${c})
   endif()

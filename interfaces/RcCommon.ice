@@ -6,6 +6,7 @@ module rc
     ["cpp:array"] sequence<float> FloatSeq;
     ["cpp:array"] sequence<double> DoubleSeq;
     ["cpp:array"] sequence<long> LongSeq;
+    ["cpp:array"] sequence<int> IntSeq;
     ["cpp:array"] sequence<byte> ByteSeq;
     sequence<string> StringSeq;
 

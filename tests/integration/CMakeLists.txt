@@ -7,7 +7,19 @@ add_executable(test_make_video make_video.cpp)
 target_link_libraries(test_make_video PRIVATE opencv_core opencv_imgproc opencv_videoio)
 
 set(PY /usr/bin/python3)
-foreach(t laser3d laser3d_scip camera deploy sensors icegrid)
+# Every test_*.py here is one ctest test; extra C++ clients come from *.cmake files beside them.
+file(GLOB RC_INTEGRATION_PY CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.py)
+set(RC_INTEGRATION_TESTS)
+foreach(f ${RC_INTEGRATION_PY})
+  get_filename_component(n ${f} NAME_WE)
+  string(REGEX REPLACE "^test_" "" n ${n})
+  list(APPEND RC_INTEGRATION_TESTS ${n})
+endforeach()
+file(GLOB RC_INTEGRATION_CMAKE CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+foreach(f ${RC_INTEGRATION_CMAKE})
+  include(${f})
+endforeach()
+foreach(t ${RC_INTEGRATION_TESTS})
   add_test(NAME integration_${t} COMMAND ${PY} -m unittest -v test_${t}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(integration_${t} PROPERTIES LABELS integration TIMEOUT 300

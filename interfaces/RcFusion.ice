@@ -1,0 +1,79 @@
+// Fused sweeps: every laser point of one sweep with its colour and temperature, served and
+// published by the `fusion` component (desktop side). SI units, microsecond stamps.
+#ifndef RC_FUSION_ICE
+#define RC_FUSION_ICE
+#include <RcCommon.ice>
+module rc
+{
+    // Bits of FusedSweep.flags, one byte per point.
+    const int FlagRgb = 1;            // rgb holds a colour seen by the RGB camera
+    const int FlagTemperature = 2;    // temperatureC holds a valid temperature
+    const int FlagOccluded = 4;       // in a camera's view but hidden behind nearer surfaces
+    const int FlagGlancing = 8;       // thermal glancing angle above the limit (45 deg by default)
+    const int FlagTooFar = 16;        // beyond the thermal distance limit
+    const int FlagMixedEdge = 32;     // mixed return at a depth edge (conical beam): excluded
+    const int FlagHot = 64;           // binarised map: above the hot threshold
+
+    struct FusedSweep
+    {
+        int sweepId;
+        long startUs;             // stamp of the first beam
+        long endUs;               // stamp of the last beam
+        Pose worldFromRobotStart; // odometry pose T_world_robot at startUs
+        Pose worldFromRobotEnd;   // ... and at endUs
+        int points;
+        FloatSeq xyzWorld;        // 3 * points, odometry world frame, m
+        FloatSeq xyzSensor;       // 3 * points, robot frame at the beam's own stamp, m
+        ByteSeq rgb;              // 3 * points (r, g, b); 0 where FlagRgb is not set
+        FloatSeq temperatureC;    // points; NaN where FlagTemperature is not set
+        FloatSeq intensity;       // points
+        FloatSeq glancingRad;     // points; angle between the thermal ray and the surface normal
+        LongSeq stampsUs;         // points; beam stamps
+        ByteSeq flags;            // points; Flag* bits
+        IntSeq thermalFrameIds;   // points; frame that gave the temperature, -1 if none
+        float hotThresholdC;      // threshold used for FlagHot
+    };
+
+    struct Victim
+    {
+        int id;
+        double x; double y; double z;          // centroid, world frame, m
+        double sizeX; double sizeY; double sizeZ; // axis-aligned extent, m
+        float peakC;
+        float meanC;
+        int points;
+        LongSeq seenStampsUs;                  // sweep start stamps that saw it
+    };
+    sequence<Victim> VictimSeq;
+
+    struct FusionStatus
+    {
+        long linesReceived;
+        long rgbFramesReceived;
+        long thermalFramesReceived;
+        long odometryReceived;
+        int sweepsFused;
+        int lastSweepId;
+        float lastSweepSeconds;    // CPU time of the last fusion
+        float hotThresholdC;
+        string lastError;
+    };
+
+    interface FusedSweepTopic
+    {
+        void pushSweep(FusedSweep sweep);
+    }
+
+    interface Fusion
+    {
+        FusionStatus getStatus();
+        ["marshaled-result"] idempotent FusedSweep getLastSweep() throws NotAvailable;
+        ["marshaled-result"] idempotent FusedSweep getSweep(int sweepId) throws NotAvailable;
+        idempotent VictimSeq getVictims();
+        // Writes the last sweep (or the accumulated map when sweepId < 0) as binary PLY or PCD
+        // by extension, inside the component's output folder only.
+        void save(int sweepId, string fileName) throws InvalidArgument, NotAvailable;
+        void setHotThreshold(float celsius) throws InvalidArgument;   // NaN: automatic
+    }
+}
+#endif

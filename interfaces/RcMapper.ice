@@ -1,0 +1,70 @@
+// The `mapper` component: registers fused sweeps into a global map (ICP, point-to-plane,
+// Thermo-ICP, odometry, loop closure) and serves the map, the poses and the last registration.
+#ifndef RC_MAPPER_ICE
+#define RC_MAPPER_ICE
+#include <RcCommon.ice>
+module rc
+{
+    struct RegistrationReport
+    {
+        int sourceSweepId;
+        int targetSweepId;        // -1: against the map
+        string method;            // "p2p", "p2plane", "thermo"
+        Pose targetFromSource;
+        bool converged;
+        int iterations;
+        double fitness;           // fraction of source points with an inlier pair
+        double inlierRmseM;
+        DoubleSeq hessian;        // 6x6 row-major over (rx ry rz tx ty tz)
+        bool degenerate;
+        DoubleSeq degenerateDirections; // 6 numbers per unconstrained direction
+        double seconds;
+    };
+
+    struct KeyframePose
+    {
+        int sweepId;
+        long stampUs;
+        Pose worldFromRobotOdometry;  // as the odometry said
+        Pose worldFromRobot;          // after registration and pose-graph optimisation
+    };
+    sequence<KeyframePose> KeyframePoseSeq;
+
+    struct MapCloud
+    {
+        int points;
+        float voxelM;
+        FloatSeq xyz;             // 3 * points, world frame
+        ByteSeq rgb;              // 3 * points
+        FloatSeq temperatureC;    // NaN where unobserved
+        int revision;
+    };
+
+    struct MapperStatus
+    {
+        int sweepsReceived;
+        int keyframes;
+        int loopClosures;
+        int mapPoints;
+        int revision;
+        string mode;              // "icp", "odometry", "icp_odometry", "icp_odometry_loop"
+        string lastError;
+    };
+
+    interface MapUpdateTopic
+    {
+        void mapUpdated(int revision, int keyframes, int mapPoints);
+    }
+
+    interface Mapper
+    {
+        MapperStatus getStatus();
+        ["marshaled-result"] idempotent MapCloud getMap() throws NotAvailable;
+        idempotent KeyframePoseSeq getPoses();
+        RegistrationReport getLastReport() throws NotAvailable;
+        // Writes the map as PLY or PCD by extension, inside the component's output folder only.
+        void save(string fileName) throws InvalidArgument, NotAvailable;
+        void reset();
+    }
+}
+#endif
