@@ -39,7 +39,11 @@ void writePly(const std::string& path, const Cloud& c, bool binary) {
   if (!out) throw CloudError("cannot write '" + path + "': " + std::strerror(errno));
   const bool rgb = !c.red.empty();
   out << "ply\nformat " << (binary ? "binary_little_endian" : "ascii") << " 1.0\n";
-  if (!c.comment.empty()) out << "comment " << c.comment << "\n";
+  // One "comment" header line per line of c.comment.
+  if (!c.comment.empty()) {
+    std::istringstream cs(c.comment);
+    for (std::string l; std::getline(cs, l);) out << "comment " << l << "\n";
+  }
   out << "element vertex " << c.size() << "\n";
   out << "property float x\nproperty float y\nproperty float z\n";
   if (rgb) out << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
@@ -162,6 +166,7 @@ Cloud readPly(const std::string& path) {
   if (!std::getline(in, line) || (line != "ply" && line != "ply\r")) fail("it does not start with 'ply'");
   std::string format;
   std::vector<Element> elements;
+  std::string comments;
   for (int guard = 0;; ++guard) {
     if (guard > 10000 || !std::getline(in, line)) fail("the header has no end_header");
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -169,7 +174,10 @@ Cloud readPly(const std::string& path) {
     std::string word;
     ls >> word;
     if (word == "end_header") break;
-    if (word == "format") {
+    if (word == "comment") {
+      const std::string text = line.size() > 8 ? line.substr(8) : std::string();
+      comments += (comments.empty() ? "" : "\n") + text;
+    } else if (word == "format") {
       ls >> format;
     } else if (word == "element") {
       Element e;
@@ -201,6 +209,7 @@ Cloud readPly(const std::string& path) {
   const uint64_t data_bytes = uint64_t(std::max<std::streamoff>(0, in.tellg() - data_start));
   in.seekg(data_start);
   Cloud c;
+  c.comment = comments;
   for (const Element& e : elements) {
     const bool vertex = e.name == "vertex";
     if (e.props.empty()) {

@@ -551,3 +551,12 @@ TEST(Cloud, PropertyAddsOrFindsAColumn) {
 }
 
 }  // namespace
+
+TEST(PlyComments, RoundTrip) {
+  rc::io::Cloud c;
+  c.x = {1}; c.y = {2}; c.z = {3};
+  c.comment = "rc-fused-sweep 1\nsweep_id 7";
+  const std::string path = ::testing::TempDir() + "/comments.ply";
+  rc::io::writePly(path, c);
+  EXPECT_EQ(rc::io::readPly(path).comment, c.comment);
+}

@@ -20,7 +20,7 @@ struct Cloud {
   std::vector<std::vector<float>> float_values;
   // Optional colour (uchar red green blue), empty or as long as x.
   std::vector<uint8_t> red, green, blue;
-  std::string comment;
+  std::string comment;  // header comments, one per line (PLY: one "comment" line each)
 
   size_t size() const { return x.size(); }
   // Adds (or finds) a float property and returns its column.
