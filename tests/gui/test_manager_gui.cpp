@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <QApplication>
+#include <QComboBox>
 #include <QDir>
 #include <QElapsedTimer>
 #include <QFile>
@@ -80,6 +81,7 @@ class TestManagerGui : public QObject {
   void deadEndpointKeepsEventLoopResponsive();
   void startFromGuiTurnsNodesGreenAndShowsViews();
   void stopFromGuiTurnsNodesRed();
+  void fusedMapColourModesAndMarkers();
   void cleanupTestCase();
 
  private:
@@ -157,6 +159,10 @@ void TestManagerGui::initTestCase() {
   cfg.thermal = "thermalcamera:" + ep(th);
   cfg.camera = "cameraext:" + ep(hang);  // times out: must show "not connected"
   cfg.odometry = "differentialrobot:" + ep(dr);
+  // The desktop side hangs too: the map dock must say so without freezing anything.
+  cfg.fusion = "fusion:" + ep(hang);
+  cfg.mapper = "mapper:" + ep(hang);
+  cfg.novelty = "novelty:" + ep(hang);
   drive_ = "differentialrobot:" + ep(dr);
   cfg.probe_timeout_ms = 300;
   w_ = std::make_unique<rc::gui::ManagerWindow>(cfg);
@@ -266,6 +272,64 @@ void TestManagerGui::stopFromGuiTurnsNodesRed() {
       std::none_of(started_.begin(), started_.end(), [&](const QString& a) { return w_->isAlive(a); }), 60000);
   QTRY_VERIFY_WITH_TIMEOUT(!w_->busy(), 30000);
   shot(w_->graph(), "graph-stopped");
+}
+
+void TestManagerGui::fusedMapColourModesAndMarkers() {
+  QTRY_VERIFY_WITH_TIMEOUT(!w_->mapView()->connected(), 10000);
+  // A 4 m x 3 m floor at z = 0 with a warm 1 m x 0.5 m body lying on it (36 °C against 20 °C),
+  // red floor, green body; the view gets it the way MapWorker hands it over.
+  QVector<QVector3D> xyz;
+  QVector<QRgb> rgb;
+  QVector<float> t;
+  for (int i = 0; i < 80; ++i)
+    for (int j = 0; j < 60; ++j) {
+      const float x = i * 0.05f, y = j * 0.05f;
+      const bool body = x >= 1.5f && x < 2.5f && y >= 1.25f && y < 1.75f;
+      xyz.push_back(QVector3D(x, y, body ? 0.25f : 0.0f));
+      rgb.push_back(body ? qRgb(0, 200, 0) : qRgb(200, 0, 0));
+      t.push_back(j == 0 ? NAN : body ? 36.0f : 20.0f);
+    }
+  auto* v = w_->mapView();
+  v->setConnection(true, {});
+  v->setMap(xyz, rgb, t, 30.0f);
+  QCOMPARE(v->points(), xyz.size());
+  const int floor = 10 * 60 + 10, body = 40 * 60 + 30, unseen = 10 * 60;
+  v->setMode(rc::gui::MapView::Mode::Rgb);
+  QCOMPARE(v->colourOf(floor), qRgb(200, 0, 0));
+  QCOMPARE(v->colourOf(body), qRgb(0, 200, 0));
+  v->setMode(rc::gui::MapView::Mode::Binarised);
+  QCOMPARE(v->colourOf(body), qRgb(255, 40, 30));
+  QCOMPARE(v->colourOf(floor), qRgb(40, 90, 255));
+  QCOMPARE(v->colourOf(unseen), qRgb(90, 90, 90));
+  v->setMode(rc::gui::MapView::Mode::Temperature);
+  // The range is 20..36 °C: the body is the hottest colour of the map, the floor the coldest.
+  QCOMPARE(v->colourOf(body), rc::gui::ThermalView::colour(1.0));
+  QCOMPARE(v->colourOf(floor), rc::gui::ThermalView::colour(0.0));
+  v->setMode(rc::gui::MapView::Mode::Height);
+  QVERIFY(v->colourOf(body) != v->colourOf(floor));
+  v->setMarkers({{QVector3D(2.0f, 1.5f, 0.25f), QVector3D(1.0f, 0.5f, 0.3f), "victim 1  36.0 C",
+                  rc::gui::MapMarker::Kind::Victim}});
+  v->setPath({QVector3D(0, 0, 0), QVector3D(1, 0.5f, 0), QVector3D(2, 1, 0)});
+  QCOMPARE(v->markers(), 1);
+  // The mode selector in the dock drives the view.
+  auto* mode = w_->findChild<QComboBox*>("mapMode");
+  QVERIFY(mode);
+  mode->setCurrentIndex(3);
+  QCOMPARE(v->mode(), rc::gui::MapView::Mode::Binarised);
+  v->parentWidget()->parentWidget()->raise();
+  v->resize(500, 400);
+  const QImage img = v->grab().toImage();
+  int magenta = 0, hot = 0;
+  for (int y = 0; y < img.height(); ++y)
+    for (int x = 0; x < img.width(); ++x) {
+      const QRgb c = img.pixel(x, y);
+      if (c == qRgb(255, 0, 255)) ++magenta;
+      if (c == qRgb(255, 40, 30)) ++hot;
+    }
+  std::printf("map view: %d victim-box pixels, %d hot pixels\n", magenta, hot);
+  QVERIFY(magenta > 50);
+  QVERIFY(hot > 50);
+  shot(v, "fused-map-binarised");
 }
 
 void TestManagerGui::cleanupTestCase() {

@@ -1,6 +1,7 @@
 #include "manager_window.hpp"
 
 #include <QAction>
+#include <QComboBox>
 #include <QDockWidget>
 #include <QFile>
 #include <QFileInfo>
@@ -31,6 +32,8 @@ ManagerWindow::ManagerWindow(ManagerConfig config, QWidget* parent)
   qRegisterMetaType<QVector<QPointF>>();
   qRegisterMetaType<QVector<QVector3D>>();
   qRegisterMetaType<QVector<float>>();
+  qRegisterMetaType<QVector<QRgb>>("QVector<QRgb>");
+  qRegisterMetaType<QVector<MapMarker>>("QVector<rc::gui::MapMarker>");
 
   d_ = rc::deploy::Deployment::load(cfg_.deployment_file.toStdString());
   d_.validate();
@@ -115,6 +118,15 @@ ManagerWindow::ManagerWindow(ManagerConfig config, QWidget* parent)
           &ThermalView::setFrame);
   connect(sensor(SensorWorker::Kind::Odometry, cfg_.odometry, path_, "odometry"), &SensorWorker::odometry, path_,
           &PathView::addPose);
+
+  // The desktop side: fused map, victims, novelties, corrected path.
+  auto* mw = new MapWorker(cfg_.mapper, cfg_.fusion, cfg_.novelty, std::max(cfg_.sensor_period_ms, 1000));
+  adopt(mw, "map");
+  connect(mw, &MapWorker::connection, map_, &SensorView::setConnection);
+  connect(mw, &MapWorker::map, map_, &MapView::setMap);
+  connect(mw, &MapWorker::markers, map_, &MapView::setMarkers);
+  connect(mw, &MapWorker::path, map_, &MapView::setPath);
+  QMetaObject::invokeMethod(mw, "begin", Qt::QueuedConnection);
 
   auto* logs = new QTimer(this);
   connect(logs, &QTimer::timeout, this, &ManagerWindow::refreshLogs);
@@ -266,6 +278,19 @@ void ManagerWindow::buildDocks() {
   thermal_ = new ThermalView("thermal camera");
   cloud_ = new CloudView("3D: last sweep (drag to orbit)");
   path_ = new PathView("odometry path");
+  map_ = new MapView("fused map (drag to orbit)");
+  // The map dock: a colour-mode selector above the view.
+  auto* map_panel = new QWidget;
+  auto* map_layout = new QVBoxLayout(map_panel);
+  map_layout->setContentsMargins(0, 0, 0, 0);
+  auto* mode = new QComboBox;
+  mode->setObjectName("mapMode");
+  for (auto m : {MapView::Mode::Height, MapView::Mode::Rgb, MapView::Mode::Temperature, MapView::Mode::Binarised})
+    mode->addItem("colour: " + MapView::modeName(m), int(m));
+  connect(mode, qOverload<int>(&QComboBox::currentIndexChanged), map_,
+          [this, mode](int) { map_->setMode(MapView::Mode(mode->currentData().toInt())); });
+  map_layout->addWidget(mode);
+  map_layout->addWidget(map_, 1);
   QDockWidget* prev = nullptr;
   auto dock = [&](QWidget* w, const QString& title, Qt::DockWidgetArea area) {
     auto* d = new QDockWidget(title, this);
@@ -285,7 +310,9 @@ void ManagerWindow::buildDocks() {
   splitDockWidget(first, rgb, Qt::Horizontal);
   tabifyDockWidget(rgb, prev);
   tabifyDockWidget(path, findChild<QDockWidget*>("3D view"));
-  (void)path;
+  dock(map_panel, "Fused map", Qt::RightDockWidgetArea);
+  tabifyDockWidget(path, prev);
+  prev->raise();
 }
 
 QString ManagerWindow::commonBehaviorStatus() const { return cb_status_->text(); }

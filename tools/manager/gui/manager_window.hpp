@@ -25,6 +25,9 @@ struct ManagerConfig {
   QString camera = "cameraext:tcp -h 127.0.0.1 -p 10006";
   QString thermal = "thermalcamera:tcp -h 127.0.0.1 -p 10007";
   QString odometry = "differentialrobot:tcp -h 127.0.0.1 -p 10008";
+  QString fusion = "fusion:tcp -h 127.0.0.1 -p 10010";
+  QString mapper = "mapper:tcp -h 127.0.0.1 -p 10011";
+  QString novelty = "novelty:tcp -h 127.0.0.1 -p 10012";
   int probe_timeout_ms = 300;  // one ice_ping
   int probe_period_ms = 500;
   int sensor_period_ms = 500;
@@ -51,6 +54,7 @@ class ManagerWindow : public QMainWindow {
   ThermalView* thermalView() const { return thermal_; }
   CloudView* cloudView() const { return cloud_; }
   PathView* pathView() const { return path_; }
+  MapView* mapView() const { return map_; }
   QPlainTextEdit* configEditor() const { return config_edit_; }
 
  public slots:
@@ -109,6 +113,7 @@ class ManagerWindow : public QMainWindow {
   ThermalView* thermal_ = nullptr;
   CloudView* cloud_ = nullptr;
   PathView* path_ = nullptr;
+  MapView* map_ = nullptr;
 };
 
 }  // namespace rc::gui

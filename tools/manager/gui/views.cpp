@@ -292,6 +292,156 @@ void CloudView::wheelEvent(QWheelEvent* e) {
   update();
 }
 
+// ---------------------------------------------------------------- MapView
+QString MapView::modeName(Mode m) {
+  switch (m) {
+    case Mode::Height: return "height";
+    case Mode::Rgb: return "RGB";
+    case Mode::Temperature: return "temperature";
+    case Mode::Binarised: return "binarised";
+  }
+  return {};
+}
+
+void MapView::setMap(const QVector<QVector3D>& xyz, const QVector<QRgb>& rgb, const QVector<float>& t, float hot_c) {
+  xyz_ = xyz;
+  rgb_ = rgb.size() == xyz.size() ? rgb : QVector<QRgb>();
+  temp_ = t.size() == xyz.size() ? t : QVector<float>(xyz.size(), NAN);
+  hot_c_ = hot_c;
+  has_data_ = !xyz_.isEmpty();
+  if (!has_data_) {
+    update();
+    return;
+  }
+  QVector3D lo = xyz_[0], hi = xyz_[0];
+  for (const auto& q : xyz_) {
+    lo = QVector3D(std::min(lo.x(), q.x()), std::min(lo.y(), q.y()), std::min(lo.z(), q.z()));
+    hi = QVector3D(std::max(hi.x(), q.x()), std::max(hi.y(), q.y()), std::max(hi.z(), q.z()));
+  }
+  zmin_ = lo.z();
+  zmax_ = std::max(hi.z(), lo.z() + 0.01f);
+  centre_ = (lo + hi) / 2;
+  scale_ = 0.9 / std::max(0.1f, (hi - lo).length() / 2);
+  tmin_ = INFINITY;
+  tmax_ = -INFINITY;
+  for (float v : temp_)
+    if (std::isfinite(v)) {
+      tmin_ = std::min(tmin_, v);
+      tmax_ = std::max(tmax_, v);
+    }
+  if (!(tmin_ <= tmax_)) tmin_ = 0, tmax_ = 1;
+  tmax_ = std::max(tmax_, tmin_ + 0.1f);
+  update();
+}
+
+void MapView::setMarkers(const QVector<MapMarker>& m) {
+  markers_ = m;
+  update();
+}
+
+void MapView::setPath(const QVector<QVector3D>& path) {
+  path_ = path;
+  update();
+}
+
+void MapView::setMode(Mode m) {
+  mode_ = m;
+  update();
+}
+
+QRgb MapView::colourOf(int i) const {
+  const float t = temp_.value(i, NAN);
+  switch (mode_) {
+    case Mode::Height: {
+      const double u = std::clamp((xyz_[i].z() - zmin_) / (zmax_ - zmin_), 0.0f, 1.0f);
+      return QColor::fromHsvF(0.66 * (1.0 - u), 0.9, 1.0).rgb();
+    }
+    case Mode::Rgb:
+      return rgb_.isEmpty() ? qRgb(160, 160, 160) : rgb_[i];
+    case Mode::Temperature:
+      return std::isfinite(t) ? ThermalView::colour((t - tmin_) / (tmax_ - tmin_)) : qRgb(90, 90, 90);
+    case Mode::Binarised:
+      if (!std::isfinite(t) || !std::isfinite(hot_c_)) return qRgb(90, 90, 90);
+      return t >= hot_c_ ? qRgb(255, 40, 30) : qRgb(40, 90, 255);
+  }
+  return qRgb(255, 255, 255);
+}
+
+QPointF MapView::project(const QVector3D& q, double* depth) const {
+  const double cy = std::cos(yaw_), sy = std::sin(yaw_), cp = std::cos(pitch_), sp = std::sin(pitch_);
+  const double f = 0.5 * std::min(width(), height()) * scale_;
+  const QVector3D d = q - centre_;
+  // Yaw about z, then pitch about the view's x axis; orthographic, z up on screen.
+  const double x1 = cy * d.x() - sy * d.y(), y1 = sy * d.x() + cy * d.y();
+  const double sz = cp * d.z() - sp * y1;
+  if (depth) *depth = sp * d.z() + cp * y1;  // larger = farther from the viewer
+  return QPointF(width() / 2.0 + x1 * f, height() / 2.0 - sz * f);
+}
+
+void MapView::paintData(QPainter& p) {
+  const int w = width(), h = height();
+  QImage img(w, h, QImage::Format_ARGB32_Premultiplied);
+  img.fill(Qt::transparent);
+  std::vector<float> zbuf(size_t(w) * h, INFINITY);
+  for (int i = 0; i < xyz_.size(); ++i) {
+    double depth = 0;
+    const QPointF s = project(xyz_[i], &depth);
+    const int x = int(s.x()), y = int(s.y());
+    if (x < 0 || y < 0 || x + 1 >= w || y + 1 >= h) continue;
+    const QRgb c = colourOf(i);
+    for (int dy = 0; dy < 2; ++dy)
+      for (int dx = 0; dx < 2; ++dx) {
+        const size_t k = size_t(y + dy) * w + x + dx;
+        if (depth < zbuf[k]) {
+          zbuf[k] = float(depth);
+          reinterpret_cast<QRgb*>(img.scanLine(y + dy))[x + dx] = c | 0xff000000u;
+        }
+      }
+  }
+  p.drawImage(0, 0, img);
+  p.setRenderHint(QPainter::Antialiasing, true);
+  if (path_.size() > 1) {
+    QPolygonF line;
+    for (const auto& q : path_) line << project(q);
+    p.setPen(QPen(QColor(120, 255, 120), 2));
+    p.drawPolyline(line);
+  }
+  for (const auto& m : markers_) {
+    QColor c = m.kind == MapMarker::Kind::Victim ? QColor(255, 0, 255)
+               : m.kind == MapMarker::Kind::Appeared ? QColor(0, 230, 230) : QColor(255, 150, 0);
+    p.setPen(QPen(c, 2));
+    const QVector3D hs = m.size / 2;
+    QPointF v[8];
+    for (int k = 0; k < 8; ++k)
+      v[k] = project(m.centre + QVector3D(k & 1 ? hs.x() : -hs.x(), k & 2 ? hs.y() : -hs.y(), k & 4 ? hs.z() : -hs.z()));
+    static const int edges[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3}, {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+    for (const auto& e : edges) p.drawLine(v[e[0]], v[e[1]]);
+    p.drawText(project(m.centre + QVector3D(0, 0, hs.z())) + QPointF(6, -6), m.label);
+  }
+  p.setPen(QColor(220, 220, 220));
+  QString legend = QString("%1 points, colour: %2").arg(xyz_.size()).arg(modeName(mode_));
+  if (mode_ == Mode::Temperature) legend += QString::fromUtf8(" %1..%2 °C").arg(tmin_, 0, 'f', 1).arg(tmax_, 0, 'f', 1);
+  if (mode_ == Mode::Binarised && std::isfinite(hot_c_))
+    legend += QString::fromUtf8(", hot ≥ %1 °C").arg(hot_c_, 0, 'f', 1);
+  if (mode_ == Mode::Height) legend += QString(" z %1..%2 m").arg(zmin_, 0, 'f', 2).arg(zmax_, 0, 'f', 2);
+  p.drawText(rect().adjusted(6, 4, -6, -4), Qt::AlignRight | Qt::AlignBottom, legend);
+}
+
+void MapView::mousePressEvent(QMouseEvent* e) { last_ = e->pos(); }
+
+void MapView::mouseMoveEvent(QMouseEvent* e) {
+  const QPoint d = e->pos() - last_;
+  last_ = e->pos();
+  yaw_ += d.x() * 0.01;
+  pitch_ = std::clamp(pitch_ + d.y() * 0.01, -1.5, 1.5);
+  update();
+}
+
+void MapView::wheelEvent(QWheelEvent* e) {
+  scale_ *= std::pow(1.0015, e->angleDelta().y());
+  update();
+}
+
 // ---------------------------------------------------------------- PathView
 void PathView::addPose(double x, double y, double yaw) {
   const QPointF q(x, y);

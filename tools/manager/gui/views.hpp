@@ -7,6 +7,7 @@
 #include <QVector3D>
 #include <QVector>
 #include <QWidget>
+#include <cmath>
 
 namespace rc::gui {
 
@@ -128,6 +129,53 @@ class CloudView : public SensorView {
   float zmin_ = 0, zmax_ = 1;
   QVector3D centre_;
   double yaw_ = -0.6, pitch_ = 0.5, scale_ = 1.0;
+  QPoint last_;
+};
+
+// The fused map in 3D: colour by height, RGB, temperature or hot/cold (binarised), with the
+// victims and novelties drawn as labelled boxes and the robot's path; drag to orbit, wheel to zoom.
+// Rendered into an image with a depth buffer, so 10^6 points stay interactive.
+struct MapMarker {
+  QVector3D centre, size;  // world frame, m (axis-aligned box)
+  QString label;
+  enum class Kind { Victim, Appeared, Disappeared } kind = Kind::Victim;
+};
+
+class MapView : public SensorView {
+  Q_OBJECT
+ public:
+  enum class Mode { Height, Rgb, Temperature, Binarised };
+  using SensorView::SensorView;
+  int points() const { return xyz_.size(); }
+  Mode mode() const { return mode_; }
+  int markers() const { return markers_.size(); }
+  // The colour a point gets in the current mode (for tests and the legend).
+  QRgb colourOf(int i) const;
+  static QString modeName(Mode m);
+ public slots:
+  // rgb may be empty; temperature NaN where unobserved; hot_c NaN = none.
+  void setMap(const QVector<QVector3D>& xyz_m, const QVector<QRgb>& rgb, const QVector<float>& temperature_c,
+              float hot_c);
+  void setMarkers(const QVector<rc::gui::MapMarker>& markers);
+  void setPath(const QVector<QVector3D>& path_m);
+  void setMode(rc::gui::MapView::Mode m);
+
+ protected:
+  void paintData(QPainter& p) override;
+  void mousePressEvent(QMouseEvent*) override;
+  void mouseMoveEvent(QMouseEvent*) override;
+  void wheelEvent(QWheelEvent*) override;
+
+ private:
+  QPointF project(const QVector3D& q, double* depth = nullptr) const;
+  QVector<QVector3D> xyz_, path_;
+  QVector<QRgb> rgb_;
+  QVector<float> temp_;
+  QVector<MapMarker> markers_;
+  float hot_c_ = NAN, tmin_ = 0, tmax_ = 1, zmin_ = 0, zmax_ = 1;
+  Mode mode_ = Mode::Height;
+  QVector3D centre_;
+  double yaw_ = -0.6, pitch_ = 0.7, scale_ = 1.0;
   QPoint last_;
 };
 

@@ -4,7 +4,10 @@
 #include <DifferentialRobot.h>
 #include <Ice/Ice.h>
 #include <RcCamera.h>
+#include <RcFusion.h>
 #include <RcLaser.h>
+#include <RcMapper.h>
+#include <RcNovelty.h>
 
 #include <Eigen/Geometry>
 #include <QTimer>
@@ -299,6 +302,149 @@ void SensorWorker::poll() {
   } catch (const std::exception& e) {
     report(false, why(e));
   }
+}
+
+// ---------------------------------------------------------------- MapWorker
+struct MapWorker::Impl {
+  Ice::CommunicatorHolder ic = makeCommunicator();
+  std::shared_ptr<rc::MapperPrx> mapper;
+  std::shared_ptr<rc::FusionPrx> fusion;
+  std::shared_ptr<rc::NoveltyDetectorPrx> novelty;
+  int map_revision = -1, sweep_id = -1;
+  double novelty_stamp = -1;
+  QVector<MapMarker> victims, novelties;
+  bool connected = false;
+  QString last_why;
+};
+
+MapWorker::MapWorker(QString mapper, QString fusion, QString novelty, int period_ms)
+    : mapper_(std::move(mapper)), fusion_(std::move(fusion)), novelty_(std::move(novelty)), period_ms_(period_ms) {}
+MapWorker::~MapWorker() = default;
+
+void MapWorker::begin() {
+  impl_ = std::make_unique<Impl>();
+  const auto ic = impl_->ic.communicator();
+  try {
+    // The map can be tens of MB: a longer invocation timeout than the sensors', still bounded.
+    if (!mapper_.isEmpty()) impl_->mapper = proxy<rc::MapperPrx>(ic, mapper_.toStdString(), 2000);
+    if (!fusion_.isEmpty()) impl_->fusion = proxy<rc::FusionPrx>(ic, fusion_.toStdString(), 2000);
+    if (!novelty_.isEmpty()) impl_->novelty = proxy<rc::NoveltyDetectorPrx>(ic, novelty_.toStdString(), 2000);
+  } catch (const std::exception& e) {
+    emit connection(false, "bad proxy: " + why(e));
+    return;
+  }
+  timer_ = new QTimer(this);
+  timer_->setInterval(period_ms_);
+  connect(timer_, &QTimer::timeout, this, &MapWorker::poll);
+  timer_->start();
+  poll();
+}
+
+namespace {
+QVector<QVector3D> toPoints(const std::vector<float>& xyz, size_t n, size_t stride) {
+  QVector<QVector3D> pts;
+  pts.reserve(int(n / stride) + 1);
+  for (size_t i = 0; i < n; i += stride) pts.push_back(QVector3D(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]));
+  return pts;
+}
+}  // namespace
+
+void MapWorker::poll() {
+  QStringList down;
+  bool any = false;
+  float hot_c = NAN;
+  constexpr size_t kMaxPoints = 400000;  // what the view draws; the map itself stays whole
+  if (impl_->fusion) {
+    try {
+      const rc::FusionStatus st = impl_->fusion->getStatus();
+      any = true;
+      hot_c = st.hotThresholdC;
+      QVector<MapMarker> v;
+      for (const auto& x : impl_->fusion->getVictims())
+        v.push_back({QVector3D(x.x, x.y, x.z), QVector3D(x.sizeX, x.sizeY, x.sizeZ),
+                     QString::fromUtf8("victim %1  %2 °C").arg(x.id).arg(x.peakC, 0, 'f', 1), MapMarker::Kind::Victim});
+      impl_->victims = v;
+      // Without a mapper the view shows fusion's last sweep.
+      if (!impl_->mapper && st.sweepsFused > 0 && st.lastSweepId != impl_->sweep_id) {
+        const rc::FusedSweep sw = impl_->fusion->getLastSweep();
+        impl_->sweep_id = sw.sweepId;
+        const size_t n = std::min<size_t>(sw.points, sw.xyzWorld.size() / 3);
+        const size_t stride = std::max<size_t>(1, n / kMaxPoints);
+        QVector<QRgb> rgb;
+        QVector<float> t;
+        for (size_t i = 0; i < n; i += stride) {
+          rgb.push_back(3 * i + 2 < sw.rgb.size() ? qRgb(sw.rgb[3 * i], sw.rgb[3 * i + 1], sw.rgb[3 * i + 2]) : qRgb(0, 0, 0));
+          t.push_back(i < sw.temperatureC.size() ? sw.temperatureC[i] : NAN);
+        }
+        emit map(toPoints(sw.xyzWorld, n, stride), rgb, t, sw.hotThresholdC);
+      }
+    } catch (const rc::NotAvailable&) {
+      any = true;
+    } catch (const std::exception& e) {
+      down << "fusion: " + why(e);
+    }
+  }
+  if (impl_->mapper) {
+    try {
+      const rc::MapperStatus st = impl_->mapper->getStatus();
+      any = true;
+      if (st.revision != impl_->map_revision && st.mapPoints > 0) {
+        const rc::MapCloud m = impl_->mapper->getMap();
+        impl_->map_revision = m.revision;
+        const size_t n = std::min<size_t>(m.points, m.xyz.size() / 3);
+        const size_t stride = std::max<size_t>(1, n / kMaxPoints);
+        QVector<QRgb> rgb;
+        QVector<float> t;
+        for (size_t i = 0; i < n; i += stride) {
+          rgb.push_back(3 * i + 2 < m.rgb.size() ? qRgb(m.rgb[3 * i], m.rgb[3 * i + 1], m.rgb[3 * i + 2]) : qRgb(0, 0, 0));
+          t.push_back(i < m.temperatureC.size() ? m.temperatureC[i] : NAN);
+        }
+        emit map(toPoints(m.xyz, n, stride), rgb, t, hot_c);
+        QVector<QVector3D> path;
+        for (const auto& k : impl_->mapper->getPoses())
+          path.push_back(QVector3D(k.worldFromRobot.tx, k.worldFromRobot.ty, k.worldFromRobot.tz));
+        emit this->path(path);
+      }
+    } catch (const rc::NotAvailable&) {
+      any = true;
+    } catch (const std::exception& e) {
+      down << "mapper: " + why(e);
+    }
+  }
+  if (impl_->novelty) {
+    try {
+      const rc::NoveltyReport r = impl_->novelty->getLastReport();
+      any = true;
+      if (double(r.stampUs) != impl_->novelty_stamp) {
+        impl_->novelty_stamp = double(r.stampUs);
+        QVector<MapMarker> v;
+        for (const auto& n : r.novelties) {
+          // The object's extent from its points (the superquadric's axes are in its own frame).
+          QVector3D lo(INFINITY, INFINITY, INFINITY), hi(-INFINITY, -INFINITY, -INFINITY);
+          for (size_t i = 0; i + 2 < n.xyz.size(); i += 3) {
+            const QVector3D q(n.xyz[i], n.xyz[i + 1], n.xyz[i + 2]);
+            lo = QVector3D(std::min(lo.x(), q.x()), std::min(lo.y(), q.y()), std::min(lo.z(), q.z()));
+            hi = QVector3D(std::max(hi.x(), q.x()), std::max(hi.y(), q.y()), std::max(hi.z(), q.z()));
+          }
+          const QVector3D c(n.cx, n.cy, n.cz);
+          const QVector3D size = n.xyz.empty() ? QVector3D(2 * n.shape.a1, 2 * n.shape.a2, 2 * n.shape.a3) : hi - lo;
+          v.push_back({n.xyz.empty() ? c : (lo + hi) / 2, size,
+                       QString("%1 %2 (%3 pts)").arg(n.appeared ? "new" : "gone").arg(n.id).arg(n.points),
+                       n.appeared ? MapMarker::Kind::Appeared : MapMarker::Kind::Disappeared});
+        }
+        impl_->novelties = v;
+      }
+    } catch (const rc::NotAvailable&) {
+      any = true;
+    } catch (const std::exception& e) {
+      down << "novelty: " + why(e);
+    }
+  }
+  emit markers(impl_->victims + impl_->novelties);
+  const QString w = down.join("; ");
+  if (any != impl_->connected || w != impl_->last_why) emit connection(any, any ? w : (w.isEmpty() ? "no proxies" : w));
+  impl_->connected = any;
+  impl_->last_why = w;
 }
 
 }  // namespace rc::gui

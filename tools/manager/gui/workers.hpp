@@ -11,6 +11,8 @@
 #include <rc/deploy/controller.hpp>
 #include <rc/deploy/deployment.hpp>
 
+#include "views.hpp"
+
 class QTimer;
 
 namespace rc::gui {
@@ -106,6 +108,31 @@ class SensorWorker : public QObject {
   std::unique_ptr<Impl> impl_;
 };
 
+// The desktop side for the 3D view: the mapper's map and poses (or, without a mapper, fusion's last
+// sweep), fusion's victims and the novelty detector's last report. Any of the three may be absent.
+class MapWorker : public QObject {
+  Q_OBJECT
+ public:
+  MapWorker(QString mapper, QString fusion, QString novelty, int period_ms);
+  ~MapWorker() override;
+ public slots:
+  void begin();
+ signals:
+  void connection(bool connected, const QString& why);
+  void map(const QVector<QVector3D>& xyz_m, const QVector<QRgb>& rgb, const QVector<float>& temperature_c, float hot_c);
+  void markers(const QVector<rc::gui::MapMarker>& markers);
+  void path(const QVector<QVector3D>& path_m);
+
+ private:
+  void poll();
+  QString mapper_, fusion_, novelty_;
+  int period_ms_;
+  QTimer* timer_ = nullptr;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 }  // namespace rc::gui
 
 Q_DECLARE_METATYPE(rc::gui::CbParam)
+Q_DECLARE_METATYPE(rc::gui::MapMarker)
