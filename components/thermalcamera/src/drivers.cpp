@@ -13,6 +13,7 @@
 
 #include <chrono>
 #include <mutex>
+#include <thread>
 
 namespace rc::thermal {
 
@@ -92,10 +93,13 @@ class SimDriver : public ThermalDriver {
 
 class Y16Driver : public ThermalDriver {
  public:
+  // device: a V4L2 path or index, or a printf pattern of 16-bit PNG frames ("raw_%04d.png", raw
+  // counts as the camera gives them), played at fps and looped, for replaying a camera's output.
   Y16Driver(std::string device, rc::geometry::CameraModel intr, double raw_offset, double raw_scale,
-            const rc::runtime::ThermalMount& m)
+            const rc::runtime::ThermalMount& m, double fps)
       : device_(std::move(device)), intr_(intr), raw_offset_(raw_offset), raw_scale_(raw_scale),
-        pan_(panConfig(m)) {}
+        pan_(panConfig(m)), sequence_(device_.find('%') != std::string::npos),
+        period_us_(fps > 0 ? int64_t(1e6 / fps) : 0) {}
   std::string name() const override { return "y16"; }
   std::string device() const override { return device_; }
   void open() override {
@@ -103,8 +107,9 @@ class Y16Driver : public ThermalDriver {
     const bool index = !device_.empty() && device_.find_first_not_of("0123456789") == std::string::npos;
     bool ok = false;
     try {
-      ok = index ? cap_->open(std::stoi(device_), cv::CAP_V4L2) : cap_->open(device_);
-      if (ok) {
+      ok = sequence_ ? cap_->open(device_, cv::CAP_IMAGES)
+                     : index ? cap_->open(std::stoi(device_), cv::CAP_V4L2) : cap_->open(device_);
+      if (ok && !sequence_) {
         cap_->set(cv::CAP_PROP_FOURCC, cv::VideoWriter::fourcc('Y', '1', '6', ' '));
         cap_->set(cv::CAP_PROP_CONVERT_RGB, 0);
       }
@@ -117,12 +122,28 @@ class Y16Driver : public ThermalDriver {
   std::optional<Frame> grab(int) override {
     cv::Mat raw;
     try {
-      if (!cap_->read(raw) || raw.empty()) throw HardwareError("thermal camera '" + device_ + "' gave no frame");
+      if (sequence_) {
+        // A file source runs at the configured rate, as the camera would, and loops at its end.
+        const int64_t due = next_us_ == 0 ? nowUs() : next_us_;
+        while (nowUs() < due) std::this_thread::sleep_for(std::chrono::microseconds(std::min<int64_t>(due - nowUs(), 20000)));
+        next_us_ = std::max(due + period_us_, nowUs());
+        if (!cap_->read(raw) || raw.empty()) {
+          cap_->open(device_, cv::CAP_IMAGES);
+          cap_->read(raw);
+        }
+      } else {
+        cap_->read(raw);
+      }
+      if (raw.empty()) throw HardwareError("thermal camera '" + device_ + "' gave no frame");
     } catch (const cv::Exception& e) {
       throw HardwareError("thermal camera '" + device_ + "': " + e.msg);
     }
     if (raw.depth() != CV_16U || raw.channels() != 1)
       throw HardwareError("thermal camera '" + device_ + "' does not deliver 16-bit Y16 frames");
+    if (raw.cols != intr_.width || raw.rows != intr_.height)
+      throw HardwareError("thermal camera '" + device_ + "' gives " + std::to_string(raw.cols) + "x" +
+                          std::to_string(raw.rows) + " frames, the rig says " + std::to_string(intr_.width) + "x" +
+                          std::to_string(intr_.height) + " (Rig.Thermal.Width/Height)");
     Frame f;
     f.stamp_us = nowUs();
     f.id = next_id_++;
@@ -165,6 +186,8 @@ class Y16Driver : public ThermalDriver {
   rc::geometry::CameraModel intr_;
   double raw_offset_, raw_scale_;
   std::unique_ptr<cv::VideoCapture> cap_;
+  bool sequence_ = false;
+  int64_t period_us_ = 0, next_us_ = 0;
   std::mutex mutex_;
   rc::sim::ActuatorModel pan_;
   int64_t last_cmd_ = 0;
@@ -184,7 +207,7 @@ std::unique_ptr<ThermalDriver> makeDriver(rc::runtime::Component& c, const rc::r
                                                      2 * std::atan(std::tan(m.camera.hfov_rad / 2) * m.camera.height / m.camera.width));
     // Optris-style law by default: degC = (raw - 1000) / 10.
     return std::make_unique<Y16Driver>(cfg.str("Thermal.Device", "/dev/video1"), intr, cfg.number("Thermal.RawOffset", 1000),
-                                       cfg.number("Thermal.RawScale", 10), m);
+                                       cfg.number("Thermal.RawScale", 10), m, cfg.number("Thermal.Fps", 8));
   }
   throw rc::runtime::ConfigError("config key 'Thermal.Driver' in " + cfg.source() + " must be 'sim' or 'y16', got '" + d + "'");
 }
