@@ -143,7 +143,8 @@ INSTANTIATE_TEST_SUITE_P(Scenes, ShippedPath,
                                            Expect{"lab-room-24.path", 24},
                                            Expect{"lab-room-31.path", 31},
                                            Expect{"novelty-empty.path", 3},
-                                           Expect{"novelty-box.path", 3}),
+                                           Expect{"novelty-box.path", 3},
+                                           Expect{"demo-wide-area.path", 1}),
                          [](const ::testing::TestParamInfo<Expect>& info) {
                            std::string n = info.param.file;
                            n = n.substr(0, n.find('.'));
