@@ -98,6 +98,8 @@ class Base : public RoboCompDifferentialRobot::DifferentialRobot {
   }
   void setOdometer(RoboCompGenericBase::TBaseState st, const Ice::Current& c) override {
     if (s_.remote) return forward([&] { s_.remote->setOdometer(st); });
+    if (!(std::abs(st.x) < 2e9f && std::abs(st.z) < 2e9f))
+      throw HardwareFailedException("x and z must be finite mm (|v| < 2e9)");
     setOdometerPose(int(std::lround(st.x)), int(std::lround(st.z)), st.alpha, c);
   }
   void setOdometerPose(int x, int z, float alpha, const Ice::Current&) override {

@@ -81,7 +81,8 @@ bool TopicPublisher::connected() {
 TopicSubscriber::TopicSubscriber(Component& c, std::string topic, Ice::ObjectAdapterPtr adapter, Ice::ObjectPtr servant)
     : c_(c), topic_(std::move(topic)) {
   topicManager(c_);
-  subscriber_ = adapter->addWithUUID(servant)->ice_oneway();
+  // Two-way: IceStorm refuses reliability "ordered" for a oneway subscriber (BadQoS).
+  subscriber_ = adapter->addWithUUID(servant);
   c_.addMaintenance([this] { maintain(); });
 }
 

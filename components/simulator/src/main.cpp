@@ -142,7 +142,11 @@ class SimControlI : public rc::simhw::SimControl {
     const int64_t keep = int64_t(w_.config().keep_s * 1e6);
     if (stampUs > w_.now() || stampUs < w_.now() - keep)
       throw rc::NotAvailable("stamp " + std::to_string(stampUs) + " is outside the kept window");
-    return toSlice(cam->T_world_optical(stampUs));
+    try {  // the robot's history may start later than the window (start-up): a typed error, not Unknown
+      return toSlice(cam->T_world_optical(stampUs));
+    } catch (const std::out_of_range& e) {
+      throw rc::NotAvailable(e.what());
+    }
   }
   rc::simhw::SimStatus getStatus(const Ice::Current&) override {
     return {w_.now(), clock_.scale(), w_.scene().name(), w_.scansProduced()};
@@ -152,13 +156,21 @@ class SimControlI : public rc::simhw::SimControl {
     if (stampUs > w_.now() || stampUs < w_.now() - keep)
       throw rc::NotAvailable("stamp " + std::to_string(stampUs) + " is outside the kept window [" +
                              std::to_string(w_.now() - keep) + ", " + std::to_string(w_.now()) + "] us");
-    return toSlice(w_.T_world_laser(stampUs));
+    try {
+      return toSlice(w_.T_world_laser(stampUs));
+    } catch (const std::out_of_range& e) {
+      throw rc::NotAvailable(e.what());
+    }
   }
   rc::Pose getRobotPose(long long stampUs, const Ice::Current&) override {
     const int64_t keep = int64_t(w_.config().keep_s * 1e6);
     if (stampUs > w_.now() || stampUs < w_.now() - keep)
       throw rc::NotAvailable("stamp " + std::to_string(stampUs) + " is outside the kept window");
-    return toSlice(w_.T_world_robot(stampUs));
+    try {
+      return toSlice(w_.T_world_robot(stampUs));
+    } catch (const std::out_of_range& e) {
+      throw rc::NotAvailable(e.what());
+    }
   }
   rc::FloatSeq distanceToSurfaces(rc::FloatSeq xyz, const Ice::Current&) override {
     rc::FloatSeq out(xyz.size() / 3);
