@@ -13,6 +13,7 @@ module rc
     const int FlagTooFar = 16;        // beyond the thermal distance limit
     const int FlagMixedEdge = 32;     // mixed return at a depth edge (conical beam): excluded
     const int FlagHot = 64;           // binarised map: above the hot threshold
+    const int FlagThermalEdge = 128;  // the only thermal views straddled a temperature step: no temperature
 
     struct FusedSweep
     {

@@ -1,0 +1,357 @@
+// fusion: every laser point of a sweep with its colour and temperature (desktop side). Subscribes
+// to LaserLines and LaserSweeps (laser3d), RgbFrames (camera), ThermalFrames (thermalcamera) and
+// Odometry (differentialrobot); fuses each complete sweep with rc::fusion (libs/fusion) once the
+// frames and odometry covering it have arrived (or a timeout passed); serves rc::Fusion, publishes
+// each FusedSweep on "FusedSweeps" and optionally writes each sweep's PLY into Fusion.SaveDir.
+#include "core.hpp"
+#include "io.hpp"
+
+#include <RcCamera.h>
+#include <RcFusion.h>
+#include <RcLaser.h>
+#include <RcOdometry.h>
+
+#include <rc/runtime/component.hpp>
+#include <rc/runtime/rig.hpp>
+#include <rc/runtime/topics.hpp>
+
+#include <atomic>
+#include <cstring>
+#include <cmath>
+#include <filesystem>
+#include <mutex>
+
+namespace rt = rc::runtime;
+namespace fu = rc::fusion;
+using rc::fusioncomp::FusionCore;
+
+namespace {
+
+// Slice -> library values. Malformed data throws fu::InvalidInput (logged by the caller).
+fu::Isometry3d fromSlice(const rc::Pose& p) {
+  fu::Isometry3d T = fu::Isometry3d::Identity();
+  T.matrix() << p.m00, p.m01, p.m02, p.tx, p.m10, p.m11, p.m12, p.ty, p.m20, p.m21, p.m22, p.tz, 0, 0, 0, 1;
+  return T;
+}
+
+rc::Pose toSlice(const fu::Isometry3d& T) {
+  const auto& m = T.matrix();
+  return {m(0, 0), m(0, 1), m(0, 2), m(0, 3), m(1, 0), m(1, 1), m(1, 2), m(1, 3), m(2, 0), m(2, 1), m(2, 2), m(2, 3)};
+}
+
+fu::CameraModel modelOf(const rc::CameraIntrinsics& k) {
+  fu::CameraModel m;
+  m.width = k.width;
+  m.height = k.height;
+  m.fx = k.fx;
+  m.fy = k.fy;
+  m.cx = k.cx;
+  m.cy = k.cy;
+  m.k1 = k.k1;
+  m.k2 = k.k2;
+  m.p1 = k.p1;
+  m.p2 = k.p2;
+  m.k3 = k.k3;
+  try {
+    m.validate();
+  } catch (const std::exception& e) {
+    throw fu::InvalidInput(std::string("intrinsics: ") + e.what());
+  }
+  return m;
+}
+
+rc::FusedSweep toSlice(const fu::FusedCloud& c) {
+  rc::FusedSweep s;
+  s.sweepId = c.sweep_id;
+  s.startUs = c.start_us;
+  s.endUs = c.end_us;
+  s.worldFromRobotStart = toSlice(c.T_world_robot_start);
+  s.worldFromRobotEnd = toSlice(c.T_world_robot_end);
+  s.points = int(c.size());
+  s.xyzWorld = c.xyz_world;
+  s.xyzSensor = c.xyz_sensor;
+  s.rgb.assign(c.rgb.begin(), c.rgb.end());
+  s.temperatureC = c.temperature_c;
+  s.intensity = c.intensity;
+  s.glancingRad = c.glancing_rad;
+  s.stampsUs.assign(c.stamps_us.begin(), c.stamps_us.end());
+  s.flags.assign(c.flags.begin(), c.flags.end());
+  s.thermalFrameIds.assign(c.thermal_frame_ids.begin(), c.thermal_frame_ids.end());
+  s.hotThresholdC = c.hot_threshold_c;
+  return s;
+}
+
+fu::LaserRig rigFrom(const rt::Rig& rig, const rc::LaserInfo* info) {
+  fu::LaserRig r;
+  r.chain = rig.chain;
+  r.T_robot_head = rig.T_robot_head;
+  if (info) {
+    const auto& k = info->kinematics;
+    r.chain.kind = k.kind;
+    r.chain.T_head_joint = fromSlice(k.headFromJoint);
+    r.chain.axis = Eigen::Vector3d(k.axisX, k.axisY, k.axisZ);
+    r.chain.T_joint_laser = fromSlice(k.jointFromLaser);
+    r.range_min_m = info->rangeMinM;
+    r.range_max_m = info->rangeMaxM;
+  }
+  return r;
+}
+
+struct Shared {
+  std::unique_ptr<FusionCore> core;
+  std::string output_dir;
+  std::atomic<long long> bad_inputs{0};
+  std::mutex log_mutex;
+  std::string last_bad;
+  void bad(const std::string& what) {
+    ++bad_inputs;
+    std::lock_guard<std::mutex> lock(log_mutex);
+    if (what != last_bad) {
+      rt::warn("ignored input: ", what);
+      last_bad = what;
+    }
+  }
+};
+
+class LinesI : public rc::LaserLineTopic {
+ public:
+  explicit LinesI(Shared& s) : s_(s) {}
+  void pushLine(rc::LaserLine l, const Ice::Current&) override {
+    try {
+      fu::LaserLineData d;
+      d.stamp_us = l.stampUs;
+      d.seq = l.seq;
+      d.sweep_id = l.sweepId;
+      d.beam_time_s = l.beamTimeS;
+      d.angle_min_rad = l.angleMinRad;
+      d.angle_step_rad = l.angleStepRad;
+      d.ranges_m = std::move(l.rangesM);
+      d.intensities = std::move(l.intensities);
+      d.joint_rad = std::move(l.jointRad);
+      s_.core->addLine(std::move(d));
+    } catch (const std::exception& e) {
+      s_.bad(e.what());
+    }
+  }
+
+ private:
+  Shared& s_;
+};
+
+class SweepsI : public rc::LaserSweepTopic {
+ public:
+  explicit SweepsI(Shared& s) : s_(s) {}
+  void sweepReady(int id, int lines, long long start, long long end, const Ice::Current&) override {
+    s_.core->sweepReady(id, lines, start, end);
+  }
+
+ private:
+  Shared& s_;
+};
+
+class RgbI : public rc::RgbFrameTopic {
+ public:
+  explicit RgbI(Shared& s) : s_(s) {}
+  void pushFrame(rc::RgbFrame f, const Ice::Current&) override {
+    try {
+      fu::RgbImage im;
+      im.stamp_us = f.stampUs;
+      im.frame_id = f.frameId;
+      im.model = modelOf(f.intrinsics);
+      im.bgr.resize(f.bgr.size());
+      std::memcpy(im.bgr.data(), f.bgr.data(), f.bgr.size());
+      s_.core->addRgb(std::move(im));
+    } catch (const std::exception& e) {
+      s_.bad(e.what());
+    }
+  }
+
+ private:
+  Shared& s_;
+};
+
+class ThermalI : public rc::ThermalFrameTopic {
+ public:
+  explicit ThermalI(Shared& s) : s_(s) {}
+  void pushFrame(rc::ThermalFrame f, const Ice::Current&) override {
+    try {
+      fu::ThermalImage im;
+      im.stamp_us = f.stampUs;
+      im.frame_id = f.frameId;
+      im.model = modelOf(f.intrinsics);
+      im.temperature_c = std::move(f.temperatureC);
+      s_.core->addThermal(std::move(im), f.panRad);
+    } catch (const std::exception& e) {
+      s_.bad(e.what());
+    }
+  }
+
+ private:
+  Shared& s_;
+};
+
+class OdometryI : public rc::OdometryTopic {
+ public:
+  explicit OdometryI(Shared& s) : s_(s) {}
+  void pushOdometry(rc::Odometry o, const Ice::Current&) override {
+    try {
+      Eigen::Quaterniond q(o.qw, o.qx, o.qy, o.qz);
+      if (!(q.norm() > 0.5 && q.norm() < 2)) throw fu::InvalidInput("odometry quaternion is not unit length");
+      fu::Isometry3d T = fu::Isometry3d::Identity();
+      T.linear() = q.normalized().toRotationMatrix();
+      T.translation() = Eigen::Vector3d(o.x, o.y, o.z);
+      s_.core->addOdometry(o.stampUs, T, o.source);
+    } catch (const std::exception& e) {
+      s_.bad(e.what());
+    }
+  }
+
+ private:
+  Shared& s_;
+};
+
+class FusionI : public rc::Fusion {
+ public:
+  explicit FusionI(Shared& s) : s_(s) {}
+  rc::FusionStatus getStatus(const Ice::Current&) override {
+    const auto st = s_.core->status();
+    return {st.lines, st.rgb, st.thermal, st.odometry, st.sweeps_fused, st.last_sweep_id, st.last_seconds,
+            st.hot_threshold_c, st.last_error};
+  }
+  GetLastSweepMarshaledResult getLastSweep(const Ice::Current& c) override {
+    auto l = s_.core->last();
+    if (!l) throw rc::NotAvailable("no sweep fused yet: waiting for a complete sweep with its frames and odometry");
+    return GetLastSweepMarshaledResult(toSlice(*l), c);
+  }
+  GetSweepMarshaledResult getSweep(int id, const Ice::Current& c) override {
+    auto l = s_.core->sweep(id);
+    if (!l) throw rc::NotAvailable("sweep " + std::to_string(id) + " is not among the recently fused sweeps");
+    return GetSweepMarshaledResult(toSlice(*l), c);
+  }
+  rc::VictimSeq getVictims(const Ice::Current&) override {
+    rc::VictimSeq out;
+    for (const auto& v : s_.core->victims()) {
+      rc::Victim o;
+      o.id = v.id;
+      o.x = v.centroid.x();
+      o.y = v.centroid.y();
+      o.z = v.centroid.z();
+      const Eigen::Vector3d e = v.max - v.min;
+      o.sizeX = e.x();
+      o.sizeY = e.y();
+      o.sizeZ = e.z();
+      o.peakC = v.peak_c;
+      o.meanC = v.mean_c;
+      o.points = v.points;
+      o.seenStampsUs.assign(v.seen_stamps_us.begin(), v.seen_stamps_us.end());
+      out.push_back(std::move(o));
+    }
+    return out;
+  }
+  void save(int sweep_id, std::string name, const Ice::Current&) override {
+    std::string reason;
+    const auto path = rc::fusioncomp::resolveOutputPath(s_.output_dir, name, &reason);
+    if (!path) throw rc::InvalidArgument("fileName", reason);
+    fu::FusedCloud cloud;
+    if (sweep_id >= 0) {
+      auto c = s_.core->sweep(sweep_id);
+      if (!c) throw rc::NotAvailable("sweep " + std::to_string(sweep_id) + " is not among the recently fused sweeps");
+      cloud = *c;
+    } else {
+      const auto h = s_.core->history();
+      if (h.empty()) throw rc::NotAvailable("no sweep fused yet");
+      cloud = rc::fusioncomp::concatenate(h);
+    }
+    try {
+      std::filesystem::create_directories(std::filesystem::path(*path).parent_path());
+      rc::fusioncomp::writeCloud(*path, cloud);
+    } catch (const std::exception& e) {
+      throw rc::InvalidArgument("fileName", std::string("cannot write '") + *path + "': " + e.what());
+    }
+  }
+  void setHotThreshold(float c, const Ice::Current&) override {
+    try {
+      s_.core->setHotThreshold(c);
+    } catch (const fu::InvalidInput& e) {
+      throw rc::InvalidArgument("celsius", e.what());
+    }
+  }
+
+ private:
+  Shared& s_;
+};
+
+}  // namespace
+
+int main(int argc, char* argv[]) {
+  return rt::runMain("fusion", argc, argv, [](rt::Component& c) {
+    auto& cfg = c.config();
+    Shared s;
+    const rt::Rig rig = rt::readRig(cfg);
+    rc::fusioncomp::CoreConfig cc;
+    try {
+      cc = rc::fusioncomp::readCoreConfig(cfg);
+    } catch (const fu::FusionError& e) {
+      throw rt::ConfigError(e.what());
+    }
+    s.core = std::make_unique<FusionCore>(rigFrom(rig, nullptr), cc);
+    s.output_dir = cfg.path("Fusion.OutputDir", "../out/fusion");
+    const std::string save_dir = cfg.str("Fusion.SaveDir", "").empty() ? "" : cfg.path("Fusion.SaveDir", "");
+    c.setPeriod(cfg.integer("Fusion.Period", 50));
+
+    auto adapter = c.adapter("Fusion");
+    adapter->add(std::make_shared<FusionI>(s), Ice::stringToIdentity("fusion"));
+    auto subs = c.adapter("Subscriptions");
+    rt::TopicSubscriber lines(c, cfg.str("Fusion.LineTopic", "LaserLines"), subs, std::make_shared<LinesI>(s));
+    rt::TopicSubscriber sweeps(c, cfg.str("Fusion.SweepTopic", "LaserSweeps"), subs, std::make_shared<SweepsI>(s));
+    rt::TopicSubscriber rgb(c, cfg.str("Fusion.RgbTopic", "RgbFrames"), subs, std::make_shared<RgbI>(s));
+    rt::TopicSubscriber thermal(c, cfg.str("Fusion.ThermalTopic", "ThermalFrames"), subs, std::make_shared<ThermalI>(s));
+    rt::TopicSubscriber odom(c, cfg.str("Fusion.OdometryTopic", "Odometry"), subs, std::make_shared<OdometryI>(s));
+    rt::TopicPublisher fused(c, cfg.str("Fusion.FusedTopic", "FusedSweeps"));
+    c.addParameter("Fusion.OdometrySource", {cc.odometry_source, "string", false, {}});
+    c.addParameter("Fusion.SaveDir", {save_dir, "string", false, {}});
+
+    // The laser's kinematics from laser3d (authoritative; the rig file's until it answers).
+    std::atomic<bool> have_info{false};
+    rc::Laser3DExtPrxPtr laser;
+    if (cfg.has("Laser3DExtProxy") && !cfg.str("Laser3DExtProxy", "").empty())
+      laser = c.proxy<rc::Laser3DExtPrx>("Laser3DExtProxy", "laser3d (tools/rc run laser3d)");
+    else
+      rt::warn("Laser3DExtProxy is not set: using the rig file's kinematics");
+    rt::Backoff info_backoff(5.0);
+    c.addMaintenance([&] {
+      if (have_info || !laser || !info_backoff.due()) return;
+      try {
+        const rc::LaserInfo info = laser->ice_timeout(2000)->getInfo();
+        s.core->setLaserRig(rigFrom(rig, &info));
+        have_info = true;
+        info_backoff.succeed();
+        rt::info("laser kinematics from laser3d: ", info.kinematics.kind, ", ", info.beams, " beams");
+      } catch (const std::exception& e) {
+        const double d = info_backoff.fail();
+        rt::warn("laser3d does not answer getInfo (", rt::describe(e), "); retry in ", d, " s");
+      }
+    });
+
+    c.setCompute(
+        [&] {
+          s.core->process(FusionCore::Clock::now(), [&](const fu::FusedCloud& cloud) {
+            const rc::FusedSweep msg = toSlice(cloud);
+            fused.publish<rc::FusedSweepTopicPrx>([&](rc::FusedSweepTopicPrx& pub) { pub.pushSweep(msg); });
+            if (!save_dir.empty()) {
+              char name[64];
+              std::snprintf(name, sizeof name, "sweep_%06d.ply", cloud.sweep_id);
+              try {
+                std::filesystem::create_directories(save_dir);
+                fu::writeFusedPly((std::filesystem::path(save_dir) / name).string(), cloud);
+              } catch (const std::exception& e) {
+                rt::warn("cannot save ", name, " in ", save_dir, ": ", e.what());
+              }
+            }
+            rt::info("sweep ", cloud.sweep_id, ": ", cloud.size(), " points fused");
+          });
+        },
+        c.period());
+    return c.run();
+  });
+}

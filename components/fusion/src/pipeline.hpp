@@ -1,0 +1,74 @@
+#pragma once
+// Two steps the component (and the experiments) wrap around rc::fusion::Fuser::fuse:
+//
+//  - smoothRanges: range noise (1 cm on the UTM-30LX) is larger than the beam spacing at a few
+//    metres (4-6 mm), so grid-neighbour normals and the projected positions of points near a
+//    pattern edge are noisy. Each range is replaced by the mean of itself and the symmetric pairs
+//    of its grid window (beam +-d, line +-e) whose both members are on the same surface (within
+//    max_jump_m of it). A symmetric pair's mean is exact on any surface whose range varies
+//    linearly over the window (a plane seen from a sensor over a small window, to first order),
+//    so planes keep their place and the noise falls as 1/sqrt(pairs); depth edges are kept (pairs
+//    across them are left out).
+//
+//  - fuseChunked: a sweep lasts seconds (10 s at 6 rpm) and odometry drifts within it (a tracked
+//    robot's slip on an edge: tens of cm), so the world cloud of one sweep is not consistent with
+//    itself: a surface scanned twice appears twice, a few cm apart, and a whole-sweep depth buffer
+//    then hides the copy scanned near an image's exposure behind the other. Fusing the sweep in
+//    chunks of chunk_s (plus context_s of lines on each side for normals, edges and the depth
+//    buffer, and only the images within image_margin_s of the chunk) keeps each point's
+//    projection within a short time span, over which the odometry is good; occluders scanned at
+//    another time of the sweep are then not seen (for a rotating table near the camera they are
+//    scanned at about the same table angle, so within the chunk). The chunks' points are joined
+//    and binarised once over the whole sweep.
+#include <rc/fusion/fusion.hpp>
+
+#include <vector>
+
+namespace rc::fusioncomp {
+
+struct SmoothConfig {
+  int half_beams = 2;        // window half width along a line (beams)
+  int half_lines = 1;        // ... and across lines
+  double max_jump_m = 0.03;  // a neighbour more than this (+ max_jump_rel * range) away is another surface
+  double max_jump_rel = 0.01;
+  bool enabled = true;
+};
+
+// In place; ranges <= 0 or non-finite stay as they are.
+void smoothRanges(rc::fusion::SweepData& sweep, const SmoothConfig& cfg);
+
+// Partial footprints at depth edges: a beam next to a depth jump (or a beam without return) whose
+// intensity is clearly below that of its neighbours on the same surface had part of its cone off
+// that surface (the laser reports the strongest echo's energy; the sub-rays that missed it add
+// none): its centre ray may have missed the surface too, so it is a mixed return at the edge.
+// Flags FlagMixedEdge and takes its colour and temperature away (the paper's excluded edge
+// points), without excluding the full-footprint beams beside the edge.
+struct FootprintConfig {
+  bool enabled = true;
+  int half_beams = 2, half_lines = 1;  // neighbourhood for the reference intensity
+  double ratio = 0.93;                 // below ratio * median neighbour intensity: partial
+  double max_jump_m = 0.06;            // neighbours farther than this (+ rel * range) are another surface
+  double max_jump_rel = 0.02;
+};
+// Returns the number of points flagged. The sweep must be the one the cloud was fused from
+// (grid_index into it).
+size_t flagPartialFootprints(rc::fusion::FusedCloud& cloud, const rc::fusion::SweepData& sweep,
+                             const FootprintConfig& cfg);
+
+struct ChunkConfig {
+  double chunk_s = 0.5;         // 0: the whole sweep at once
+  double context_s = 0.1;       // extra lines each side
+  double image_margin_s = 0.25;  // images within this of the chunk's time span
+};
+
+// Fuses the sweep chunk by chunk (see above); grid_index refers to the whole sweep's grid.
+// hot_threshold_c NaN = automatic over the whole sweep.
+rc::fusion::FusedCloud fuseChunked(rc::fusion::Fuser& fuser, const rc::fusion::SweepData& sweep,
+                                   const rc::fusion::PoseBuffer& poses,
+                                   const std::vector<const rc::fusion::RgbImage*>& rgb,
+                                   const std::vector<const rc::fusion::ThermalImage*>& thermal,
+                                   const ChunkConfig& cfg, float hot_threshold_c,
+                                   const rc::fusion::HotThresholdConfig& hot = {},
+                                   rc::fusion::FusionStats* stats = nullptr);
+
+}  // namespace rc::fusioncomp

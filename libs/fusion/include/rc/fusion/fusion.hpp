@@ -1,0 +1,460 @@
+#pragma once
+// rc::fusion: colour and temperature for every laser point of a sweep, measured while the robot
+// moves (the thermography paper's fusion, done per beam and per image exposure).
+//
+// Pipeline (Fuser::fuse does all of it; the stages are public for tests and experiments):
+//  1. PoseBuffer: odometry samples T_world_robot(t); the pose at any stamp they bracket
+//     (translation linear, rotation slerp).
+//  2. Geometry: every beam with a return becomes a point, in the robot frame at the beam's own
+//     stamp (KinematicChain + T_robot_head) and in the world frame through the pose at that stamp
+//     (motion compensation). Mixed returns at depth edges are flagged from range discontinuities
+//     along the line and between lines; surface normals come from the sweep grid's neighbours.
+//  3. Each image (RGB or thermal) gets its camera pose at its exposure stamp,
+//        T_world_camera = T_world_robot(t_exposure) * T_robot_camera(t_exposure)
+//     so a point measured from one place is projected into an image taken from another:
+//        T_camera_scanner = T_camera_robotC * T_robotC_world * T_world_robotS * T_robotS_scanner.
+//     Points are projected with the calibrated distortion (forward model only), checked against
+//     a depth buffer splatted from the sweep itself (occlusion), and checked for the thermal
+//     validity rules (glancing angle <= 45 deg, distance <= limit). Among several images the best
+//     one wins: the most frontal, then the nearest in time; thermal frames are recorded per point.
+//  4. Binarised map and victims (hot threshold, clusters of hot points of human size).
+//
+// Frames: world = odometry frame (z up); robot x forward, y left, z up; camera optical frame as
+// OpenCV (x right, y down, z forward). Units: m, rad, degC, microsecond stamps.
+// Library code throws (types below), never prints or aborts.
+#include <rc/geometry/camera_model.hpp>
+#include <rc/geometry/kinematics.hpp>
+#include <rc/geometry/pose.hpp>
+#include <rc/io/cloud.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <deque>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace rc::sensors {
+struct Sweep;
+struct LaserSpec;
+}  // namespace rc::sensors
+
+namespace rc::fusion {
+
+using rc::geometry::CameraModel;
+using rc::geometry::Isometry3d;
+using rc::geometry::KinematicChain;
+
+// ---------------------------------------------------------------------------------------------
+// Errors
+
+// Base of everything this library throws.
+struct FusionError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+// Bad input: mismatched lengths, non-finite values where they are not allowed, empty data,
+// invalid configuration. The message names the field.
+struct InvalidInput : FusionError {
+  using FusionError::FusionError;
+};
+// A stamp outside what the pose buffer covers (PoseBuffer::require).
+struct OutOfRange : FusionError {
+  using FusionError::FusionError;
+};
+// A file that is not a fused sweep as /work/notes/fused_format.md describes (readFusedPly,
+// fromIoCloud), or an I/O failure.
+struct FormatError : FusionError {
+  using FusionError::FusionError;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Per-point flags: the FusedSweep Flag* bits of interfaces/RcFusion.ice (same values).
+enum Flag : uint8_t {
+  FlagRgb = 1,          // rgb holds a colour seen by the RGB camera
+  FlagTemperature = 2,  // temperature_c holds a valid temperature
+  FlagOccluded = 4,     // in some camera's view, but hidden behind nearer surfaces in every view
+                        // of that camera kind, so it got no value of that kind
+  FlagGlancing = 8,     // seen by the thermal camera, but only at a glancing angle above the limit
+  FlagTooFar = 16,      // seen by the thermal camera, but only beyond the distance limit
+  FlagMixedEdge = 32,   // mixed return at a depth edge (conical beam): excluded from fusion
+  FlagHot = 64,         // binarised map: temperature >= the hot threshold
+  // Library addition (fits the byte; not yet a constant in RcFusion.ice): the only thermal views
+  // had a temperature step across the 2x2 sampling neighbourhood (a pattern edge) and were
+  // rejected (ThermalEdgeMode::Reject).
+  FlagThermalEdge = 128,
+};
+
+// ---------------------------------------------------------------------------------------------
+// 1. Pose buffer
+
+// Time-indexed T_world_robot samples (odometry). Bounded memory: samples older than keep_s
+// before the newest one are dropped, and at most max_samples are kept.
+class PoseBuffer {
+ public:
+  // keep_s > 0, max_samples >= 2; throws InvalidInput.
+  explicit PoseBuffer(double keep_s = 60.0, size_t max_samples = 200000);
+
+  // Samples must come in increasing stamp order: a sample not newer than the newest is ignored
+  // (returns false). Throws InvalidInput if the pose is not finite or its rotation is not
+  // orthonormal (within 1e-6).
+  bool add(int64_t stamp_us, const Isometry3d& T_world_robot);
+  void clear();
+
+  size_t size() const { return samples_.size(); }
+  bool empty() const { return samples_.empty(); }
+  int64_t earliestUs() const;  // INT64_MAX when empty
+  int64_t latestUs() const;    // INT64_MIN when empty
+  // True if every stamp in [t0_us, t1_us] can be interpolated.
+  bool covers(int64_t t0_us, int64_t t1_us) const;
+
+  // The pose at t (earliest <= t <= latest): translation linear, rotation slerp between the two
+  // samples around t; a sample's own pose at its stamp. nullopt outside the covered range.
+  std::optional<Isometry3d> at(int64_t t_us) const;
+  // The same, throwing OutOfRange (with the stamp and the covered range) outside it.
+  Isometry3d require(int64_t t_us) const;
+
+  struct Sample {
+    int64_t stamp_us;
+    Isometry3d T_world_robot;
+  };
+  const std::deque<Sample>& samples() const { return samples_; }
+
+ private:
+  double keep_s_;
+  size_t max_samples_;
+  std::deque<Sample> samples_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// 2. Laser input
+
+// How beams become points in the robot frame. Ranges outside [range_min_m, range_max_m] (and 0,
+// "no return") are skipped.
+struct LaserRig {
+  KinematicChain chain;                                   // laser -> joint -> head
+  Isometry3d T_robot_head = Isometry3d::Identity();       // where the head sits on the robot
+  double range_min_m = 0.023;
+  double range_max_m = 30.0;
+  void validate() const;  // throws InvalidInput
+};
+
+// One line as the laser3d LaserLine topic carries it.
+struct LaserLineData {
+  int64_t stamp_us = 0;  // acquisition time of beam 0
+  int64_t seq = 0;
+  int sweep_id = -1;
+  double beam_time_s = 0.025 / 1440.0;  // beam i is measured at stamp_us + i * beam_time_s
+  double angle_min_rad = 0;             // azimuth of beam 0 in the laser frame
+  double angle_step_rad = 0;
+  std::vector<float> ranges_m;  // 0 = no return; NaN is treated as no return
+  std::vector<float> intensities;  // empty or as long as ranges_m
+  std::vector<float> joint_rad;    // as long as ranges_m
+};
+
+// A sweep as a grid, line-major: element (l, b) at l * beams + b (RcLaser.ice's Sweep).
+struct SweepData {
+  int sweep_id = -1;
+  int lines = 0;
+  int beams = 0;
+  double beam_time_s = 0.025 / 1440.0;
+  double angle_min_rad = 0;
+  double angle_step_rad = 0;
+  std::vector<int64_t> line_stamps_us;  // lines values, increasing
+  std::vector<float> ranges_m;          // lines * beams
+  std::vector<float> intensities;       // lines * beams or empty
+  std::vector<float> joint_rad;         // lines * beams
+
+  // Appends a line; the first line sets beams and the beam geometry, later ones must match
+  // (InvalidInput otherwise, or if its stamp is not after the previous line's).
+  void append(const LaserLineData& line);
+  void clear();
+  int64_t startUs() const;  // stamp of the first beam (InvalidInput if empty)
+  int64_t endUs() const;    // stamp of the last beam of the last line
+  // Throws InvalidInput naming the field: sizes, beams > 0, finite beam geometry, increasing
+  // stamps, finite joint angles.
+  void validate() const;
+
+  // From libs/sensors' assembled sweep and the laser's spec.
+  static SweepData fromSensors(const rc::sensors::Sweep& sweep, const rc::sensors::LaserSpec& spec);
+};
+
+// ---------------------------------------------------------------------------------------------
+// 3. Images
+
+// The thermal camera on its pan table: T_robot_camera(pan) = T_robot_pan * Rz(pan) * T_pan_camera
+// (T_pan_camera: pan head at angle 0 -> the camera's optical frame).
+struct PanMount {
+  Isometry3d T_robot_pan = Isometry3d::Identity();
+  Isometry3d T_pan_camera = Isometry3d::Identity();
+  Isometry3d T_robot_camera(double pan_rad) const;
+};
+
+struct RgbImage {
+  int64_t stamp_us = 0;  // exposure
+  int64_t frame_id = 0;
+  CameraModel model;           // intrinsics + distortion
+  std::vector<uint8_t> bgr;    // width * height * 3, row-major (OpenCV CV_8UC3)
+  Isometry3d T_robot_camera = Isometry3d::Identity();  // optical frame on the robot at exposure
+  // If set, used instead of poses.at(stamp_us) * T_robot_camera (e.g. ground truth).
+  std::optional<Isometry3d> T_world_camera;
+  void validate() const;  // throws InvalidInput
+};
+
+struct ThermalImage {
+  int64_t stamp_us = 0;
+  int64_t frame_id = 0;  // recorded in FusedCloud::thermal_frame_ids
+  CameraModel model;
+  std::vector<float> temperature_c;  // width * height, row-major; NaN pixels are never used
+  Isometry3d T_robot_camera = Isometry3d::Identity();  // e.g. PanMount::T_robot_camera(pan)
+  std::optional<Isometry3d> T_world_camera;
+  void validate() const;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Configuration
+
+// What to do when the 2x2 neighbourhood of a thermal sample spans more than thermal_edge_step_c.
+enum class ThermalEdgeMode {
+  Blend,    // bilinear regardless
+  Nearest,  // take the nearest pixel (no invented in-between temperature)
+  Reject,   // no temperature from this view (FlagThermalEdge if no other view gives one)
+};
+
+// How mixed returns are found. A neighbour pair (beam j, neighbour n on the line or on the
+// adjacent line at the same beam index) is a "jump" if |r_j - r_n| > mixed_jump_m +
+// mixed_jump_rel * min(r_j, r_n), or if the neighbour has no return and mixed_no_return_is_jump.
+enum class MixedEdgeRule {
+  AnyJump,   // a point with a jump to any of its 4 grid neighbours (conservative: both sides
+             // of a depth edge are excluded)
+  Isolated,  // a point with jumps to both neighbours along the line, or to both neighbours
+             // across lines (the in-between mixed pixel only)
+  Off,
+};
+
+struct FusionConfig {
+  // Thermal validity (the paper's rules).
+  double max_glancing_rad = 45.0 * M_PI / 180.0;  // angle between the camera ray and the normal
+  double thermal_max_distance_m = 8.0;            // camera-to-point distance limit
+  // RGB validity.
+  double rgb_max_glancing_rad = 85.0 * M_PI / 180.0;
+  double rgb_max_distance_m = 30.0;
+  // Best view: glancing angles within this are equally frontal, then the nearest in time wins.
+  double frontal_tie_rad = 2.0 * M_PI / 180.0;
+  // Images exposed more than this before the sweep's start or after its end are not used.
+  double image_time_margin_s = 0.5;
+
+  // Occlusion: depth buffer of cells of zbuffer_cell_px x zbuffer_cell_px pixels (0 = automatic:
+  // about twice the sweep's angular point spacing as seen by the camera, at least 2 px). A point
+  // is visible if depth <= nearest + occlusion_abs_m + occlusion_rel * depth
+  //                                  + depth * cell_angle * min(tan(glancing), 4).
+  int zbuffer_cell_px = 0;
+  double occlusion_abs_m = 0.05;
+  double occlusion_rel = 0.01;
+
+  // Thermal sampling.
+  ThermalEdgeMode thermal_edge_mode = ThermalEdgeMode::Reject;
+  double thermal_edge_step_c = 4.0;
+
+  // Mixed returns.
+  MixedEdgeRule mixed_edge_rule = MixedEdgeRule::AnyJump;
+  double mixed_jump_m = 0.06;
+  double mixed_jump_rel = 0.02;
+  bool mixed_no_return_is_jump = false;
+
+  // Normals: neighbours farther than normal_max_neighbour_m (or across a jump) are not used.
+  double normal_max_neighbour_m = 0.3;
+
+  // Motion compensation: true = each beam and each image at its own stamp's pose; false = the
+  // whole sweep and every image at the pose of the sweep's start (odometry ignored).
+  bool motion_compensation = true;
+  // Per-beam poses are interpolated linearly within line segments whose worst-case error
+  // (rotation chord and odometry breakpoints accounted for) stays below this, at range_max_m.
+  double pose_tolerance_m = 1e-4;
+
+  // Hot threshold for FlagHot: a value in degC, or NaN for the automatic rule (autoHotThreshold).
+  float hot_threshold_c = std::numeric_limits<float>::quiet_NaN();
+
+  void validate() const;  // throws InvalidInput naming the field
+};
+
+// ---------------------------------------------------------------------------------------------
+// Output
+
+// One fused sweep: RcFusion.ice's FusedSweep as a library value. Only beams with a return are
+// points; grid_index says which beam each came from.
+struct FusedCloud {
+  int sweep_id = -1;
+  int64_t start_us = 0;  // stamp of the first beam
+  int64_t end_us = 0;    // stamp of the last beam
+  Isometry3d T_world_robot_start = Isometry3d::Identity();
+  Isometry3d T_world_robot_end = Isometry3d::Identity();
+  float hot_threshold_c = std::numeric_limits<float>::quiet_NaN();
+  int lines = 0, beams = 0;  // the sweep's grid (not stored in the PLY file)
+
+  std::vector<float> xyz_world;   // 3n, odometry world frame
+  std::vector<float> xyz_sensor;  // 3n, robot frame at the beam's own stamp
+  std::vector<uint8_t> rgb;       // 3n (r, g, b); 0 where FlagRgb is not set
+  std::vector<float> temperature_c;  // n; NaN where FlagTemperature is not set
+  std::vector<float> intensity;      // n
+  std::vector<float> glancing_rad;   // n; thermal ray vs normal of the chosen (or best rejected)
+                                     // view; NaN if no thermal view or no normal
+  std::vector<int64_t> stamps_us;    // n; beam stamps
+  std::vector<uint8_t> flags;        // n; Flag bits
+  std::vector<int32_t> thermal_frame_ids;  // n; ThermalImage::frame_id used, -1 none
+  std::vector<int32_t> grid_index;   // n; line * beams + beam, -1 unknown (not stored in PLY)
+
+  size_t size() const { return stamps_us.size(); }
+  // Resizes every column to n points (new points: NaN temperature/glancing, -1 ids, 0 elsewhere).
+  void resize(size_t n);
+  // Throws InvalidInput if the columns' lengths differ.
+  void validate() const;
+};
+
+// Figures of the last fuse().
+struct FusionStats {
+  size_t beams = 0;          // beams in the sweep
+  size_t points = 0;         // beams with a return
+  size_t mixed = 0;          // FlagMixedEdge
+  size_t rgb_images = 0;     // images given / used (in time and with some point in view)
+  size_t rgb_images_used = 0;
+  size_t thermal_images = 0;
+  size_t thermal_images_used = 0;
+  size_t with_rgb = 0;
+  size_t with_temperature = 0;
+  size_t occluded = 0;
+  size_t glancing = 0;
+  size_t too_far = 0;
+  size_t thermal_edge = 0;
+  size_t projections = 0;    // point-image pairs inside the image (candidates)
+  size_t projected = 0;      // point-image pairs transformed (what block culling left)
+  double seconds_geometry = 0;  // poses, points, edges, normals
+  double seconds_images = 0;    // projection, depth buffers, assignment
+  double seconds_total = 0;     // CPU time of fuse()
+};
+
+// ---------------------------------------------------------------------------------------------
+// The fuser: keeps its scratch buffers between sweeps (not thread-safe; one per thread).
+class Fuser {
+ public:
+  // Throws InvalidInput on an invalid rig or config.
+  Fuser(LaserRig rig, FusionConfig config = {});
+  ~Fuser();
+  Fuser(Fuser&&) noexcept;
+  Fuser& operator=(Fuser&&) noexcept;
+
+  const LaserRig& rig() const;
+  const FusionConfig& config() const;
+  void setConfig(const FusionConfig& config);  // validates
+
+  // Fuses one sweep with the images given (any of them may be outside the sweep's time window
+  // or see none of its points: they are skipped). The poses must cover the sweep (OutOfRange
+  // otherwise; images whose stamp the poses do not cover are skipped unless they carry
+  // T_world_camera). Throws InvalidInput on bad input (see SweepData/RgbImage/ThermalImage::
+  // validate). An empty sweep (no returns) gives an empty cloud. Sets FlagHot with
+  // config.hot_threshold_c or, if NaN, autoHotThreshold of the sweep's temperatures.
+  FusedCloud fuse(const SweepData& sweep, const PoseBuffer& poses,
+                  const std::vector<const RgbImage*>& rgb,
+                  const std::vector<const ThermalImage*>& thermal);
+  FusedCloud fuse(const SweepData& sweep, const PoseBuffer& poses,
+                  const std::vector<RgbImage>& rgb, const std::vector<ThermalImage>& thermal);
+  // The same into `out`, reusing its memory (a stream of sweeps then allocates nothing).
+  void fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+            const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
+
+  // Stage 2 alone: points, flags FlagMixedEdge, no colour or temperature.
+  FusedCloud geometry(const SweepData& sweep, const PoseBuffer& poses);
+  // Unit surface normals (world frame) of the last geometry()/fuse() cloud, 3n; NaN where the
+  // grid gives none.
+  const std::vector<float>& normals() const;
+
+  const FusionStats& lastStats() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// 4. Binarised map and victims
+
+enum class HotThresholdMethod {
+  // clamp(median + k * 1.4826 * MAD, lo, hi): hot = clearly above the background (rooms at
+  // ~20 degC give lo = 28; bodies at 30-37 stand out).
+  BackgroundRelative,
+  // Otsu's threshold on a 0.1 degC histogram of the valid temperatures.
+  Otsu,
+  // Otsu if Otsu's threshold lies below the median (the scene's minority is colder than its
+  // background, e.g. the board's aluminium reflecting the sky: warm tape vs cold metal), else
+  // BackgroundRelative (the minority is warmer: people, machines, in rooms).
+  Auto,
+};
+
+struct HotThresholdConfig {
+  HotThresholdMethod method = HotThresholdMethod::Auto;
+  double k_mad = 6.0;
+  double clamp_lo_c = 28.0;
+  double clamp_hi_c = 34.0;
+  void validate() const;
+};
+
+// The automatic hot threshold of a set of temperatures (NaN entries ignored). Throws
+// InvalidInput if fewer than 10 finite values remain.
+float autoHotThreshold(const std::vector<float>& temperatures_c, const HotThresholdConfig& cfg = {});
+// Sets FlagHot (and hot_threshold_c) for points with a valid temperature >= threshold_c; clears
+// it elsewhere. threshold_c NaN: autoHotThreshold of the cloud. Returns the threshold used.
+float binarise(FusedCloud& cloud, float threshold_c, const HotThresholdConfig& cfg = {});
+
+// Victims: hot points are grouped by Euclidean clustering (points closer than cluster_radius_m
+// are connected; voxel grid + union-find), and a cluster is a victim if it is of human size and
+// temperature.
+struct VictimConfig {
+  double cluster_radius_m = 0.12;
+  int min_points = 30;          // hot points in the cluster (all sweeps together)
+  double min_extent_m = 0.25;   // the box's largest side at least this (a hand or a cup is not a
+                                // victim; the visible part of a person is larger)
+  double max_extent_m = 2.2;    // every side at most this
+  double max_height_m = 2.0;    // vertical side at most this
+  // Temperature: mean in [min_mean_c, max_mean_c] (skin 33-35 and clothes 30-32 degC, read a
+  // little lower through emissivity), peak <= max_peak_c (rejects generators, exhausts, pumps).
+  double min_mean_c = 28.0;
+  double max_mean_c = 37.0;
+  double max_peak_c = 45.0;
+  void validate() const;
+};
+
+struct Victim {
+  int id = 0;
+  Eigen::Vector3d centroid_world = Eigen::Vector3d::Zero();  // mean of its hot points
+  Eigen::Vector3d extent = Eigen::Vector3d::Zero();          // axis-aligned box size, m
+  float peak_c = 0;
+  float mean_c = 0;
+  int points = 0;
+  std::vector<int64_t> seen_stamps_us;  // start_us of the sweeps with points in it, increasing
+};
+
+// Victims among the points with FlagHot set of one or more fused sweeps (in one world frame),
+// largest first; ids 0, 1, ... in that order.
+std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps,
+                                  const VictimConfig& cfg = {});
+std::vector<Victim> detectVictims(const FusedCloud& sweep, const VictimConfig& cfg = {});
+
+// ---------------------------------------------------------------------------------------------
+// Fused sweep files (/work/notes/fused_format.md; docs/fusion-algorithms.md)
+
+// FusedCloud <-> rc::io::Cloud with the header lines and vertex properties of the format.
+rc::io::Cloud toIoCloud(const FusedCloud& cloud);
+// Throws FormatError if the comment lacks `rc-fused-sweep 1` or a header line, or a property is
+// missing. lines/beams are 0 and grid_index -1 (not stored); stamps are start_us + round(dt s).
+FusedCloud fromIoCloud(const rc::io::Cloud& cloud);
+// Binary little-endian PLY; throws FormatError (with the path) on I/O errors.
+void writeFusedPly(const std::string& path, const FusedCloud& cloud);
+FusedCloud readFusedPly(const std::string& path);
+
+// The 12 numbers (row-major 3x4) of a pose as the header writes them, and back.
+std::string poseToHeader(const Isometry3d& T);
+Isometry3d poseFromHeader(const std::string& text);  // throws FormatError
+
+}  // namespace rc::fusion

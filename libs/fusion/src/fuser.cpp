@@ -1,0 +1,986 @@
+// The fuser: geometry (poses per beam, points, mixed edges, normals) and image assignment
+// (projection, depth buffers, validity, best view). docs/fusion-algorithms.md explains the
+// choices; the per-point loops work on float structure-of-arrays so that GCC vectorises them.
+#include <rc/fusion/fusion.hpp>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <ctime>
+#if defined(__x86_64__)
+// Hot loops are cloned for AVX-512, AVX2 and baseline x86-64, picked at load time.
+#define RC_FUSION_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define RC_FUSION_CLONES
+#endif
+
+namespace rc::fusion {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+constexpr int kBlock = 16;  // points per culling block (consecutive points of one line)
+constexpr int kRun = 256;   // most points projected per call (runs of visible blocks)
+
+double cpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
+// Per-point state bits while assigning (not output).
+enum : uint8_t {
+  kThInView = 1,
+  kThVisible = 2,
+  kThGlancing = 4,
+  kThFar = 8,
+  kThEdge = 16,
+  kRgbInView = 32,
+  kRgbVisible = 64,
+};
+
+// A camera prepared for projection: world -> camera as floats, intrinsics, the bounding box of
+// the image in normalised undistorted coordinates (the frustum), the image size.
+struct PreparedCamera {
+  float R[9], t[3];  // p_c = R p_w + t
+  float c[3];        // camera centre in world
+  float fx, fy, cx, cy, k1, k2, p1, p2, k3;
+  float xmin, xmax, ymin, ymax;  // normalised coordinates of the image (slightly enlarged)
+  int width, height;
+  float umax, vmax;  // width - 0.5, height - 0.5
+  float zmin;        // nearest depth considered, m
+};
+
+// Normalised-coordinate bounds of an image (from its border, undistorted): cached per model.
+struct ModelInfo {
+  CameraModel model;
+  float xmin, xmax, ymin, ymax;
+};
+
+ModelInfo modelInfo(const CameraModel& m) {
+  ModelInfo info{m, 1e30f, -1e30f, 1e30f, -1e30f};
+  const int n = 32;
+  for (int k = 0; k <= n; ++k) {
+    const double a = double(k) / n;
+    const Eigen::Vector2d border[4] = {{-0.5 + a * m.width, -0.5},
+                                       {-0.5 + a * m.width, m.height - 0.5},
+                                       {-0.5, -0.5 + a * m.height},
+                                       {m.width - 0.5, -0.5 + a * m.height}};
+    for (const auto& px : border) {
+      const Eigen::Vector2d xy = m.normalised(px);
+      info.xmin = std::min(info.xmin, float(xy.x()));
+      info.xmax = std::max(info.xmax, float(xy.x()));
+      info.ymin = std::min(info.ymin, float(xy.y()));
+      info.ymax = std::max(info.ymax, float(xy.y()));
+    }
+  }
+  // A little margin: the border between samples may bulge out. Points projecting outside the
+  // image are dropped by the pixel test anyway; the box only keeps the forward distortion
+  // polynomial away from where it folds back.
+  const float mx = 0.02f * (info.xmax - info.xmin), my = 0.02f * (info.ymax - info.ymin);
+  info.xmin -= mx;
+  info.xmax += mx;
+  info.ymin -= my;
+  info.ymax += my;
+  return info;
+}
+
+void prepare(PreparedCamera& pc, const ModelInfo& mi, const Isometry3d& T_world_camera) {
+  const CameraModel& m = mi.model;
+  const Isometry3d T_cw = T_world_camera.inverse();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) pc.R[3 * r + c] = float(T_cw.linear()(r, c));
+    pc.t[r] = float(T_cw.translation()(r));
+    pc.c[r] = float(T_world_camera.translation()(r));
+  }
+  pc.fx = float(m.fx);
+  pc.fy = float(m.fy);
+  pc.cx = float(m.cx);
+  pc.cy = float(m.cy);
+  pc.k1 = float(m.k1);
+  pc.k2 = float(m.k2);
+  pc.p1 = float(m.p1);
+  pc.p2 = float(m.p2);
+  pc.k3 = float(m.k3);
+  pc.xmin = mi.xmin;
+  pc.xmax = mi.xmax;
+  pc.ymin = mi.ymin;
+  pc.ymax = mi.ymax;
+  pc.width = m.width;
+  pc.height = m.height;
+  pc.umax = float(m.width - 0.5);
+  pc.vmax = float(m.height - 0.5);
+  pc.zmin = 0.05f;
+}
+
+struct PointsView {
+  const float *px, *py, *pz, *nx, *ny, *nz;
+  const int32_t* pid;  // p, or -(p + 1) for mixed returns
+};
+
+// A run of consecutive points whose culling blocks may be in view of the image.
+struct Run {
+  size_t a, e;
+};
+
+// acos on [0, 1] (Abramowitz & Stegun 4.4.46, |error| <= 2e-8 rad), branch-free so it vectorises.
+inline float acos01(float x) {
+  const float p = -0.0012624911f;
+  float r = p * x + 0.0066700901f;
+  r = r * x - 0.0170881256f;
+  r = r * x + 0.0308918810f;
+  r = r * x - 0.0501743046f;
+  r = r * x + 0.0889789874f;
+  r = r * x - 0.2145988016f;
+  r = r * x + 1.5707963050f;
+  return std::sqrt(std::max(0.0f, 1.0f - x)) * r;
+}
+
+// A world point's camera depth and pixel, OpenCV's forward distortion (the same operations in the
+// same order everywhere, so the scalar and vector results agree); `in` = inside the image.
+struct Projected {
+  float X, Y, Z, u, v;
+  int in;  // 0 / 1 (an int, not a bool: keeps the loops branch-free for the vectoriser)
+};
+
+__attribute__((always_inline)) inline Projected projectPoint(const PreparedCamera& pc, float x, float y, float z) {
+  Projected r;
+  r.X = pc.R[0] * x + pc.R[1] * y + pc.R[2] * z + pc.t[0];
+  r.Y = pc.R[3] * x + pc.R[4] * y + pc.R[5] * z + pc.t[1];
+  r.Z = pc.R[6] * x + pc.R[7] * y + pc.R[8] * z + pc.t[2];
+  const float iz = 1.0f / std::max(r.Z, 1e-6f);
+  const float xn = r.X * iz, yn = r.Y * iz;
+  const float r2n = xn * xn + yn * yn;
+  const float radial = 1.0f + r2n * (pc.k1 + r2n * (pc.k2 + r2n * pc.k3));
+  const float xd = xn * radial + 2.0f * pc.p1 * xn * yn + pc.p2 * (r2n + 2.0f * xn * xn);
+  const float yd = yn * radial + pc.p1 * (r2n + 2.0f * yn * yn) + 2.0f * pc.p2 * xn * yn;
+  r.u = pc.fx * xd + pc.cx;
+  r.v = pc.fy * yd + pc.cy;
+  r.in = int(r.Z > pc.zmin) & int(xn >= pc.xmin) & int(xn <= pc.xmax) & int(yn >= pc.ymin) & int(yn <= pc.ymax) &
+         int(r.u >= -0.5f) & int(r.u < pc.umax) & int(r.v >= -0.5f) & int(r.v < pc.vmax);
+  return r;
+}
+
+inline void projectOne(const PreparedCamera& pc, float x, float y, float z, float& u, float& v) {
+  const Projected r = projectPoint(pc, x, y, z);
+  u = r.u;
+  v = r.v;
+}
+
+// The depth-buffer geometry of one image.
+struct DepthGrid {
+  float inv;   // 1 / cell size in pixels
+  int gw;      // cells per row
+  int dummy;   // index of the scratch cell (points outside the image write there)
+};
+
+// Pass 1 over the runs: every point inside the image lowers its cell's nearest depth. The
+// projection vectorises; the min-scatter (cells may repeat) stays scalar and branch-free.
+// Returns how many points were inside.
+RC_FUSION_CLONES size_t splatRuns(const PreparedCamera& pc_in, const PointsView& pts, const Run* runs, size_t nr,
+                                  const DepthGrid& g_in, float* __restrict zb) {
+  const PreparedCamera pc = pc_in;  // local copies: no aliasing with the stores below
+  const DepthGrid g = g_in;
+  alignas(64) int32_t CELL[kRun];
+  alignas(64) float ZZ[kRun];
+  size_t inside = 0;
+  for (size_t r = 0; r < nr; ++r) {
+    const size_t a = runs[r].a;
+    const int m = int(runs[r].e - a);
+    const float* __restrict px = pts.px + a;
+    const float* __restrict py = pts.py + a;
+    const float* __restrict pz = pts.pz + a;
+    int cnt = 0;
+    for (int j = 0; j < m; ++j) {
+      const Projected q = projectPoint(pc, px[j], py[j], pz[j]);
+      const int32_t cell = int32_t((q.v + 0.5f) * g.inv) * g.gw + int32_t((q.u + 0.5f) * g.inv);
+      CELL[j] = q.in ? cell : g.dummy;
+      ZZ[j] = q.Z;
+      cnt += q.in;
+    }
+    for (int j = 0; j < m; ++j) zb[CELL[j]] = std::min(zb[CELL[j]], ZZ[j]);
+    inside += size_t(cnt);
+  }
+  return inside;
+}
+
+// Per-image constants of the scoring pass.
+struct ScoreArgs {
+  float abs_tol, rel_tol, cell_rad, tie, cos_max_g, max_d, stamp_f;
+  int32_t image, in_view, visible;
+  int width;
+  DepthGrid grid;
+  const float* zbuf;
+  const int32_t* edge;  // thermal, ThermalEdgeMode::Reject: 1 where a 2x2 neighbourhood spans a step
+};
+
+struct BestView {
+  float *g, *dt;
+  int32_t* image;
+};
+
+// Pass 2 over the runs: projection again (cheaper than storing it), the occlusion test against
+// the depth buffer, the validity rules and the best-view comparison, without branches. The
+// per-point state is contiguous over a run, so only the depth buffer (and edge map) are gathered
+// and the loop vectorises with AVX2 as well as AVX-512.
+template <bool Thermal, bool Edge>
+__attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in, const PointsView& pts, const Run* runs,
+                                                     size_t nr, const ScoreArgs& A_in, const float* __restrict tf,
+                                                     int32_t* __restrict st, float* __restrict ming, BestView b) {
+  const PreparedCamera pc = pc_in;  // local copies: no aliasing with the stores below
+  const ScoreArgs A = A_in;
+  const float* __restrict zb = A.zbuf;
+  const int32_t* __restrict edge = A.edge;
+  int used = 0;
+  const float cx0 = pc.c[0], cy0 = pc.c[1], cz0 = pc.c[2];
+  for (size_t r = 0; r < nr; ++r) {
+    const size_t a = runs[r].a;
+    const int m = int(runs[r].e - a);
+    const float* __restrict px = pts.px + a;
+    const float* __restrict py = pts.py + a;
+    const float* __restrict pz = pts.pz + a;
+    const float* __restrict nx = pts.nx + a;
+    const float* __restrict ny = pts.ny + a;
+    const float* __restrict nz = pts.nz + a;
+    const int32_t* __restrict pid = pts.pid + a;
+    const float* __restrict tfa = tf + a;
+    int32_t* __restrict sta = st + a;
+    float* __restrict minga = ming + a;
+    float* __restrict bg = b.g + a;
+    float* __restrict bd = b.dt + a;
+    int32_t* __restrict bi = b.image + a;
+#pragma GCC ivdep
+    for (int p = 0; p < m; ++p) {
+      const float x = px[p], y = py[p], z = pz[p];
+      const Projected q = projectPoint(pc, x, y, z);
+      const float d = std::sqrt(q.X * q.X + q.Y * q.Y + q.Z * q.Z);
+      const float dot = (x - cx0) * nx[p] + (y - cy0) * ny[p] + (z - cz0) * nz[p];
+      // NaN without a normal: then g is NaN and the slope term takes its cap (tan = 4).
+      const float cg = std::min(1.0f, std::fabs(dot) / d);
+      const float sg = std::sqrt(std::max(0.0f, 1.0f - cg * cg));
+      const float tang = std::min(4.0f, sg / std::max(cg, 1e-6f));
+      const float g = acos01(cg);
+      const int has = int(cg == cg);
+      const int in = q.in;
+      const int test = in & int(pid[p] >= 0);
+      const int32_t cell = in ? int32_t((q.v + 0.5f) * A.grid.inv) * A.grid.gw + int32_t((q.u + 0.5f) * A.grid.inv)
+                              : A.grid.dummy;
+      const int vis = test & int(q.Z <= zb[cell] + A.abs_tol + q.Z * (A.rel_tol + A.cell_rad * tang));
+      const int32_t s0 = sta[p];
+      int32_t s = s0 | (test ? A.in_view : 0) | (vis ? A.visible : 0);
+      int valid;
+      if (Thermal) {
+        const int glancing = has & int(cg < A.cos_max_g), far = has & int(d > A.max_d);
+        s |= (vis & glancing ? int32_t(kThGlancing) : 0) | (vis & far ? int32_t(kThFar) : 0);
+        const float mg = minga[p];
+        minga[p] = (vis & has & int(!(mg <= g))) ? g : mg;
+        valid = vis & has & (1 - glancing) & (1 - far);
+      } else {
+        valid = vis & int(!(cg < A.cos_max_g)) & int(!(d > A.max_d));  // no normal passes the glancing rule
+      }
+      const float gs = has ? g : float(M_PI / 2);
+      const float dt = std::fabs(A.stamp_f - tfa[p]);
+      const float og = bg[p], od = bd[p];
+      int better = valid & (int(gs < og - A.tie) | (int(gs <= og + A.tie) & int(dt < od)));
+      if (Edge) {
+        const int u0 = std::max(0, int(std::floor(q.u))), v0 = std::max(0, int(std::floor(q.v)));
+        const int pix = in ? v0 * A.width + u0 : 0;
+        const int ed = int(edge[pix] != 0);
+        s |= (better & ed) ? int32_t(kThEdge) : 0;
+        better = better & (1 - ed);
+      }
+      sta[p] = s;
+      bg[p] = better ? gs : og;
+      bd[p] = better ? dt : od;
+      bi[p] = better ? A.image : bi[p];
+      used |= better;
+    }
+  }
+  return used;
+}
+
+RC_FUSION_CLONES int scoreThermal(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr,
+                                  const ScoreArgs& A, const float* tf, int32_t* st, float* ming, BestView b) {
+  return A.edge ? scoreRunsT<true, true>(pc, pts, runs, nr, A, tf, st, ming, b)
+                : scoreRunsT<true, false>(pc, pts, runs, nr, A, tf, st, ming, b);
+}
+
+RC_FUSION_CLONES int scoreRgb(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr,
+                              const ScoreArgs& A, const float* tf, int32_t* st, float* ming, BestView b) {
+  return scoreRunsT<false, false>(pc, pts, runs, nr, A, tf, st, ming, b);
+}
+
+// 1 where the 2x2 neighbourhood whose top-left pixel is (u, v) (clamped at the border) spans more
+// than step_c or holds a NaN.
+RC_FUSION_CLONES void edgeMap(const float* __restrict T, int W, int H,
+                                                                         float step_c, int32_t* __restrict out) {
+  for (int v = 0; v < H; ++v) {
+    const float* r0 = T + size_t(v) * W;
+    const float* r1 = T + size_t(std::min(H - 1, v + 1)) * W;
+    int32_t* o = out + size_t(v) * W;
+    for (int u = 0; u + 1 < W; ++u) {
+      const float a = r0[u], b = r0[u + 1], c = r1[u], d = r1[u + 1];
+      const float lo = std::min(std::min(a, b), std::min(c, d)), hi = std::max(std::max(a, b), std::max(c, d));
+      o[u] = !(hi - lo <= step_c);
+    }
+    const float a = r0[W - 1], c = r1[W - 1];
+    o[W - 1] = !(std::fabs(a - c) <= step_c);
+  }
+}
+
+}  // namespace
+
+struct Fuser::Impl {
+  LaserRig rig;
+  FusionConfig cfg;
+  FusionStats stats;
+
+  // Beam tables (per beam geometry of the sweep).
+  int table_beams = -1;
+  double table_amin = 0, table_astep = 0;
+  // Per beam: v = R_jl [cos b, sin b, 0] and its Rodrigues parts.
+  std::vector<float> vx, vy, vz, avx, avy, avz, adv;
+
+  // Per point scratch (SoA).
+  std::vector<float> px, py, pz;  // world
+  std::vector<float> nx, ny, nz;  // world normals
+  std::vector<float> normals3;    // interleaved, for normals()
+  std::vector<float> range;       // per point
+  std::vector<int32_t> grid_to_point;  // lines * beams -> point or -1
+  std::vector<float> bsx, bsy, bsz, bsr;  // block bounding spheres
+  std::vector<int32_t> state;
+  std::vector<int32_t> pid;       // p, or -(p + 1) for mixed returns
+  std::vector<float> tf;          // beam stamp - sweep start, us (float: best-view time ties)
+  std::vector<int32_t> edge;      // edge map of the current thermal image
+  // Best view so far per point and camera kind: glancing (rad), |dt| (us), image, pixel.
+  struct Best {
+    std::vector<float> g, dt;
+    std::vector<int32_t> image;
+    std::vector<PreparedCamera> cams;  // per image (valid where some point chose it)
+    void reset(size_t n, size_t images) {
+      g.assign(n, std::numeric_limits<float>::infinity());
+      dt.assign(n, 0.0f);
+      image.assign(n, -1);
+      cams.resize(images);
+    }
+  } best_th, best_rgb;
+  std::vector<float> min_g_th;
+  std::vector<Run> runs;  // of the current image
+  std::vector<float> zbuf;
+  std::vector<ModelInfo> models;  // validated models
+  double spacing_rad = 0;        // angular point spacing of the sweep (for the depth buffer)
+
+  const ModelInfo& model(const CameraModel& m, const char* who) {
+    for (const auto& mi : models)
+      if (mi.model == m) return mi;
+    try {
+      m.validate();
+    } catch (const std::exception& e) {
+      throw InvalidInput(std::string(who) + ": camera model: " + e.what());
+    }
+    if (models.size() > 16) models.erase(models.begin());
+    models.push_back(modelInfo(m));
+    return models.back();
+  }
+
+  void beamTables(const SweepData& s);
+  void geometry(const SweepData& s, const PoseBuffer& poses, FusedCloud& out);
+  void mixedEdges(const SweepData& s, FusedCloud& out);
+  void normalsAndBlocks(const SweepData& s, FusedCloud& out);
+  bool cameraPose(int64_t stamp, const Isometry3d& T_robot_camera, const std::optional<Isometry3d>& T_world_camera,
+                  const PoseBuffer& poses, const FusedCloud& out, Isometry3d& T) const;
+  void cull(const PreparedCamera& pc, size_t n);
+  int cellPx(const PreparedCamera& pc) const;
+  template <bool Thermal>
+  bool score(const PreparedCamera& pc, int image, int64_t stamp, const float* temperature, FusedCloud& out);
+  void finish(FusedCloud& out, const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal);
+  void fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+            const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
+};
+
+// ------------------------------------------------------------------------------------------
+// Geometry
+
+void Fuser::Impl::beamTables(const SweepData& s) {
+  if (table_beams == s.beams && table_amin == s.angle_min_rad && table_astep == s.angle_step_rad) return;
+  const int n = s.beams;
+  for (auto* v : {&vx, &vy, &vz, &avx, &avy, &avz, &adv}) v->resize(n);
+  const Eigen::Matrix3d R = rig.chain.T_joint_laser.linear();
+  const Eigen::Vector3d a = rig.chain.axis;
+  for (int b = 0; b < n; ++b) {
+    const double ang = s.angle_min_rad + b * s.angle_step_rad;
+    const Eigen::Vector3d v = R * Eigen::Vector3d(std::cos(ang), std::sin(ang), 0.0);
+    const Eigen::Vector3d axv = a.cross(v);
+    vx[b] = float(v.x());
+    vy[b] = float(v.y());
+    vz[b] = float(v.z());
+    avx[b] = float(axv.x());
+    avy[b] = float(axv.y());
+    avz[b] = float(axv.z());
+    adv[b] = float(a.dot(v));
+  }
+  table_beams = n;
+  table_amin = s.angle_min_rad;
+  table_astep = s.angle_step_rad;
+}
+
+void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedCloud& out) {
+  s.validate();
+  out.sweep_id = s.sweep_id;
+  out.start_us = out.end_us = 0;
+  out.T_world_robot_start = out.T_world_robot_end = Isometry3d::Identity();
+  out.hot_threshold_c = kNaN;
+  out.lines = s.lines;
+  out.beams = s.beams;
+  stats = FusionStats{};
+  stats.beams = size_t(s.lines) * s.beams;
+  if (s.lines == 0) {
+    out.resize(0);
+    px.clear();
+    normals3.clear();
+    return;
+  }
+  out.start_us = s.startUs();
+  out.end_us = s.endUs();
+  const Isometry3d T_start = poses.require(out.start_us);
+  if (cfg.motion_compensation && !poses.covers(out.start_us, out.end_us))
+    poses.require(out.end_us);  // throws OutOfRange with the range
+  out.T_world_robot_start = T_start;
+  out.T_world_robot_end = cfg.motion_compensation ? poses.require(out.end_us) : T_start;
+  beamTables(s);
+
+  const size_t cells = size_t(s.lines) * s.beams;
+  size_t n = 0;
+  for (size_t k = 0; k < cells; ++k) {
+    const float r = s.ranges_m[k];
+    if (r >= rig.range_min_m && r <= rig.range_max_m && r > 0) ++n;
+  }
+  // Columns the loop below writes fully are only resized (their memory is reused across sweeps).
+  const size_t n3 = 3 * n;
+  out.xyz_world.resize(n3);
+  out.xyz_sensor.resize(n3);
+  out.stamps_us.resize(n);
+  out.intensity.resize(n);
+  out.grid_index.resize(n);
+  out.rgb.assign(n3, 0);
+  out.temperature_c.assign(n, kNaN);
+  out.glancing_rad.assign(n, kNaN);
+  out.flags.assign(n, 0);
+  out.thermal_frame_ids.assign(n, -1);
+  px.resize(n);
+  py.resize(n);
+  pz.resize(n);
+  tf.resize(n);
+  range.resize(n);
+  grid_to_point.assign(cells, -1);
+
+  // Robot-from-joint and the joint's fixed offset (T_joint_laser translation) in Rodrigues form.
+  const Isometry3d T_robot_joint = rig.T_robot_head * rig.chain.T_head_joint;
+  const Eigen::Matrix3d M = T_robot_joint.linear();
+  const Eigen::Vector3d a = rig.chain.axis, tl = rig.chain.T_joint_laser.translation();
+  const Eigen::Vector3d axt = a.cross(tl);
+  const double adt = a.dot(tl);
+  const float m[9] = {float(M(0, 0)), float(M(0, 1)), float(M(0, 2)), float(M(1, 0)), float(M(1, 1)),
+                      float(M(1, 2)), float(M(2, 0)), float(M(2, 1)), float(M(2, 2))};
+  const Eigen::Vector3d tr = T_robot_joint.translation();
+
+  const double bt_us = s.beam_time_s * 1e6;
+  const double rmax = rig.range_max_m + T_robot_joint.translation().norm() + tl.norm();
+  // Max rotation per linear segment: the chord of a rotation by th shortens a vector by
+  // 1 - cos(th / 2) ~ th^2 / 8 at its middle; keep that below the tolerance at rmax.
+  const double max_seg_rad = std::sqrt(8.0 * cfg.pose_tolerance_m / rmax);
+  const auto& samples = poses.samples();
+
+  std::vector<float> cq(s.beams), sq(s.beams);
+  size_t p = 0;
+  for (int l = 0; l < s.lines; ++l) {
+    const size_t base = size_t(l) * s.beams;
+    const float* q = &s.joint_rad[base];
+    // Joint angle sines and cosines: around the line's middle angle by series (the joint moves
+    // little within a line), exactly otherwise.
+    const double qm = q[s.beams / 2];
+    double dmax = 0;
+    for (int b = 0; b < s.beams; ++b) dmax = std::max(dmax, std::fabs(double(q[b]) - qm));
+    if (dmax <= 0.2) {
+      const double cm = std::cos(qm), sm = std::sin(qm);
+      for (int b = 0; b < s.beams; ++b) {
+        const double d = double(q[b]) - qm, d2 = d * d;
+        const double sd = d * (1 - d2 / 6 * (1 - d2 / 20 * (1 - d2 / 42)));
+        const double cd = 1 - d2 / 2 * (1 - d2 / 12 * (1 - d2 / 30 * (1 - d2 / 56)));
+        cq[b] = float(cm * cd - sm * sd);
+        sq[b] = float(sm * cd + cm * sd);
+      }
+    } else {
+      for (int b = 0; b < s.beams; ++b) {
+        cq[b] = float(std::cos(double(q[b])));
+        sq[b] = float(std::sin(double(q[b])));
+      }
+    }
+    // Segments of the line over which the pose is linear within tolerance: breaks at odometry
+    // samples (the buffer's translation is piecewise linear between them) and where the rotation
+    // over a segment would exceed max_seg_rad.
+    const int64_t t0 = s.line_stamps_us[l];
+    const int64_t t1 = t0 + int64_t(std::llround((s.beams - 1) * bt_us));
+    std::vector<int64_t> breaks{t0};
+    if (cfg.motion_compensation) {
+      auto it = std::upper_bound(samples.begin(), samples.end(), t0,
+                                 [](int64_t v, const PoseBuffer::Sample& smp) { return v < smp.stamp_us; });
+      for (; it != samples.end() && it->stamp_us < t1; ++it) breaks.push_back(it->stamp_us);
+    }
+    breaks.push_back(t1);
+    std::vector<std::pair<int64_t, Isometry3d>> knots;
+    knots.emplace_back(t0, cfg.motion_compensation ? poses.require(t0) : T_start);
+    for (size_t k = 1; k < breaks.size(); ++k) {
+      if (breaks[k] <= knots.back().first) continue;
+      const Isometry3d Tk = cfg.motion_compensation ? poses.require(breaks[k]) : T_start;
+      const double th = rc::geometry::rotationAngle(knots.back().second, Tk);
+      const int sub = th > max_seg_rad ? int(std::ceil(th / max_seg_rad)) : 1;
+      const int64_t ta = knots.back().first;
+      for (int j = 1; j < sub; ++j) {
+        const int64_t tj = ta + (breaks[k] - ta) * j / sub;
+        if (tj > knots.back().first) knots.emplace_back(tj, poses.require(tj));
+      }
+      knots.emplace_back(breaks[k], Tk);
+    }
+    if (knots.size() == 1) knots.push_back(knots.front());
+
+    size_t seg = 0;
+    float Ra[9], Rd[9], ta3[3], td3[3];
+    double seg_t0 = 0, seg_inv = 0;
+    auto loadSeg = [&](size_t sidx) {
+      const Isometry3d& A = knots[sidx].second;
+      const Isometry3d& B = knots[sidx + 1].second;
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) {
+          Ra[3 * r + c] = float(A.linear()(r, c));
+          Rd[3 * r + c] = float(B.linear()(r, c) - A.linear()(r, c));
+        }
+        ta3[r] = float(A.translation()(r));
+        td3[r] = float(B.translation()(r) - A.translation()(r));
+      }
+      seg_t0 = double(knots[sidx].first);
+      const double span = double(knots[sidx + 1].first - knots[sidx].first);
+      seg_inv = span > 0 ? 1.0 / span : 0.0;
+    };
+    loadSeg(0);
+    for (int b = 0; b < s.beams; ++b) {
+      const size_t k = base + b;
+      const float r = s.ranges_m[k];
+      if (!(r >= rig.range_min_m && r <= rig.range_max_m && r > 0)) continue;
+      const double tb = double(t0) + b * bt_us;
+      while (seg + 2 < knots.size() && tb > double(knots[seg + 1].first)) loadSeg(++seg);
+      // Joint frame point: Rodrigues on r v + t_jl.
+      const float c = cq[b], sn = sq[b], omc = 1.0f - c;
+      const float jx = r * (vx[b] * c + avx[b] * sn) + float(tl.x() * c + axt.x() * sn) +
+                       float(a.x()) * omc * float(r * adv[b] + adt);
+      const float jy = r * (vy[b] * c + avy[b] * sn) + float(tl.y() * c + axt.y() * sn) +
+                       float(a.y()) * omc * float(r * adv[b] + adt);
+      const float jz = r * (vz[b] * c + avz[b] * sn) + float(tl.z() * c + axt.z() * sn) +
+                       float(a.z()) * omc * float(r * adv[b] + adt);
+      const float rx = m[0] * jx + m[1] * jy + m[2] * jz + float(tr.x());
+      const float ry = m[3] * jx + m[4] * jy + m[5] * jz + float(tr.y());
+      const float rz = m[6] * jx + m[7] * jy + m[8] * jz + float(tr.z());
+      const float u = float((tb - seg_t0) * seg_inv);
+      float R[9];
+      for (int e = 0; e < 9; ++e) R[e] = Ra[e] + u * Rd[e];
+      const float wx = R[0] * rx + R[1] * ry + R[2] * rz + ta3[0] + u * td3[0];
+      const float wy = R[3] * rx + R[4] * ry + R[5] * rz + ta3[1] + u * td3[1];
+      const float wz = R[6] * rx + R[7] * ry + R[8] * rz + ta3[2] + u * td3[2];
+      out.xyz_sensor[3 * p] = rx;
+      out.xyz_sensor[3 * p + 1] = ry;
+      out.xyz_sensor[3 * p + 2] = rz;
+      out.xyz_world[3 * p] = px[p] = wx;
+      out.xyz_world[3 * p + 1] = py[p] = wy;
+      out.xyz_world[3 * p + 2] = pz[p] = wz;
+      out.stamps_us[p] = t0 + int64_t(std::llround(b * bt_us));
+      tf[p] = float(out.stamps_us[p] - out.start_us);
+      out.intensity[p] = s.intensities.empty() ? 0.0f : s.intensities[k];
+      out.grid_index[p] = int32_t(k);
+      range[p] = r;
+      grid_to_point[k] = int32_t(p);
+      ++p;
+    }
+  }
+  stats.points = n;
+  mixedEdges(s, out);
+  pid.resize(n);
+  for (size_t q = 0; q < n; ++q) pid[q] = (out.flags[q] & FlagMixedEdge) ? -int32_t(q) - 1 : int32_t(q);
+  normalsAndBlocks(s, out);
+}
+
+void Fuser::Impl::mixedEdges(const SweepData& s, FusedCloud& out) {
+  if (cfg.mixed_edge_rule == MixedEdgeRule::Off) return;
+  const int L = s.lines, B = s.beams;
+  const float ja = float(cfg.mixed_jump_m), jr = float(cfg.mixed_jump_rel);
+  const bool none_jump = cfg.mixed_no_return_is_jump;
+  // 0: no neighbour (grid border or no return, not counted), 1: continuous, 2: jump.
+  auto rel = [&](float r, int l, int b) -> int {
+    if (l < 0 || l >= L || b < 0 || b >= B) return 0;
+    const int32_t q = grid_to_point[size_t(l) * B + b];
+    if (q < 0) return none_jump ? 2 : 0;
+    const float rn = range[q];
+    return std::fabs(r - rn) > ja + jr * std::min(r, rn) ? 2 : 1;
+  };
+  for (size_t p = 0; p < out.size(); ++p) {
+    const int k = out.grid_index[p], l = k / B, b = k % B;
+    const float r = range[p];
+    const int left = rel(r, l, b - 1), right = rel(r, l, b + 1), prev = rel(r, l - 1, b), next = rel(r, l + 1, b);
+    bool mixed;
+    if (cfg.mixed_edge_rule == MixedEdgeRule::AnyJump)
+      mixed = left == 2 || right == 2 || prev == 2 || next == 2;
+    else
+      mixed = (left == 2 && right == 2) || (prev == 2 && next == 2);
+    if (mixed) {
+      out.flags[p] |= FlagMixedEdge;
+      ++stats.mixed;
+    }
+  }
+}
+
+void Fuser::Impl::normalsAndBlocks(const SweepData& s, FusedCloud& out) {
+  const size_t n = out.size();
+  const int L = s.lines, B = s.beams;
+  nx.assign(n, kNaN);
+  ny.assign(n, kNaN);
+  nz.assign(n, kNaN);
+  const float dmax2 = float(cfg.normal_max_neighbour_m * cfg.normal_max_neighbour_m);
+  const float ja = float(cfg.mixed_jump_m), jr = float(cfg.mixed_jump_rel);
+  // A usable neighbour: has a return, no range jump, within normal_max_neighbour_m.
+  auto nb = [&](size_t p, int l, int b) -> int32_t {
+    if (l < 0 || l >= L || b < 0 || b >= B) return -1;
+    const int32_t q = grid_to_point[size_t(l) * B + b];
+    if (q < 0) return -1;
+    if (std::fabs(range[p] - range[q]) > ja + jr * std::min(range[p], range[q])) return -1;
+    const float dx = px[q] - px[p], dy = py[q] - py[p], dz = pz[q] - pz[p];
+    return dx * dx + dy * dy + dz * dz <= dmax2 ? q : -1;
+  };
+  double spacing_sum = 0;
+  size_t spacing_n = 0;
+  for (size_t p = 0; p < n; ++p) {
+    const int k = out.grid_index[p], l = k / B, b = k % B;
+    const int32_t a0 = nb(p, l, b - 1), a1 = nb(p, l, b + 1), c0 = nb(p, l - 1, b), c1 = nb(p, l + 1, b);
+    if ((a0 < 0 && a1 < 0) || (c0 < 0 && c1 < 0)) continue;
+    const int32_t ia = a1 >= 0 ? a1 : int32_t(p), ib = a0 >= 0 ? a0 : int32_t(p);
+    const int32_t ic = c1 >= 0 ? c1 : int32_t(p), id = c0 >= 0 ? c0 : int32_t(p);
+    const float ux = px[ia] - px[ib], uy = py[ia] - py[ib], uz = pz[ia] - pz[ib];
+    const float vx_ = px[ic] - px[id], vy_ = py[ic] - py[id], vz_ = pz[ic] - pz[id];
+    const float cx = uy * vz_ - uz * vy_, cy = uz * vx_ - ux * vz_, cz = ux * vy_ - uy * vx_;
+    const float len = std::sqrt(cx * cx + cy * cy + cz * cz);
+    if (!(len > 0)) continue;
+    nx[p] = cx / len;
+    ny[p] = cy / len;
+    nz[p] = cz / len;
+    // Angular spacing across lines (a sample of points), for the depth buffer's cell size.
+    if ((p & 63) == 0 && c1 >= 0) {
+      const float dx = px[c1] - px[p], dy = py[c1] - py[p], dz = pz[c1] - pz[p];
+      spacing_sum += std::sqrt(dx * dx + dy * dy + dz * dz) / std::max(range[p], 0.05f);
+      ++spacing_n;
+    }
+  }
+  const double across = spacing_n ? spacing_sum / double(spacing_n) : std::fabs(s.angle_step_rad);
+  spacing_rad = std::max(std::fabs(s.angle_step_rad), across);
+  normals3.resize(3 * n);
+  for (size_t p = 0; p < n; ++p) {
+    normals3[3 * p] = nx[p];
+    normals3[3 * p + 1] = ny[p];
+    normals3[3 * p + 2] = nz[p];
+  }
+  // Culling blocks: bounding spheres of kBlock consecutive points.
+  const size_t nb_blocks = (n + kBlock - 1) / kBlock;
+  bsx.resize(nb_blocks);
+  bsy.resize(nb_blocks);
+  bsz.resize(nb_blocks);
+  bsr.resize(nb_blocks);
+  for (size_t k = 0; k < nb_blocks; ++k) {
+    const size_t a = k * kBlock, e = std::min(n, a + kBlock);
+    float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+    for (size_t p = a; p < e; ++p) {
+      lo[0] = std::min(lo[0], px[p]);
+      hi[0] = std::max(hi[0], px[p]);
+      lo[1] = std::min(lo[1], py[p]);
+      hi[1] = std::max(hi[1], py[p]);
+      lo[2] = std::min(lo[2], pz[p]);
+      hi[2] = std::max(hi[2], pz[p]);
+    }
+    bsx[k] = 0.5f * (lo[0] + hi[0]);
+    bsy[k] = 0.5f * (lo[1] + hi[1]);
+    bsz[k] = 0.5f * (lo[2] + hi[2]);
+    const float dx = hi[0] - lo[0], dy = hi[1] - lo[1], dz = hi[2] - lo[2];
+    bsr[k] = 0.5f * std::sqrt(dx * dx + dy * dy + dz * dz) * 1.0001f + 1e-4f;
+  }
+}
+
+// ------------------------------------------------------------------------------------------
+// Images
+
+bool Fuser::Impl::cameraPose(int64_t stamp, const Isometry3d& T_robot_camera,
+                             const std::optional<Isometry3d>& T_world_camera, const PoseBuffer& poses,
+                             const FusedCloud& out, Isometry3d& T) const {
+  const int64_t margin = int64_t(cfg.image_time_margin_s * 1e6);
+  if (stamp < out.start_us - margin || stamp > out.end_us + margin) return false;
+  if (T_world_camera) {
+    T = *T_world_camera;
+    return true;
+  }
+  if (!cfg.motion_compensation) {
+    T = out.T_world_robot_start * T_robot_camera;
+    return true;
+  }
+  const auto Tr = poses.at(stamp);
+  if (!Tr) return false;
+  T = *Tr * T_robot_camera;
+  return true;
+}
+
+// The runs of points whose culling blocks may be in view (sphere vs the frustum's side planes).
+void Fuser::Impl::cull(const PreparedCamera& pc, size_t n) {
+  runs.clear();
+  const size_t blocks = bsx.size();
+  const float pl[4][3] = {{1, 0, -pc.xmin}, {-1, 0, pc.xmax}, {0, 1, -pc.ymin}, {0, -1, pc.ymax}};
+  float pln[4];
+  for (int k = 0; k < 4; ++k) pln[k] = std::sqrt(pl[k][0] * pl[k][0] + pl[k][1] * pl[k][1] + pl[k][2] * pl[k][2]);
+  const float* R = pc.R;
+  for (size_t k = 0; k < blocks; ++k) {
+    const float X = R[0] * bsx[k] + R[1] * bsy[k] + R[2] * bsz[k] + pc.t[0];
+    const float Y = R[3] * bsx[k] + R[4] * bsy[k] + R[5] * bsz[k] + pc.t[1];
+    const float Z = R[6] * bsx[k] + R[7] * bsy[k] + R[8] * bsz[k] + pc.t[2];
+    const float rad = bsr[k];
+    bool outside = Z + rad < pc.zmin;
+    for (int q = 0; q < 4 && !outside; ++q) outside = (pl[q][0] * X + pl[q][1] * Y + pl[q][2] * Z) < -rad * pln[q];
+    if (outside) continue;
+    const size_t a = k * kBlock, e = std::min(n, a + kBlock);
+    if (!runs.empty() && runs.back().e == a && runs.back().e - runs.back().a + (e - a) <= size_t(kRun))
+      runs.back().e = e;
+    else
+      runs.push_back({a, e});
+    stats.projected += e - a;
+  }
+}
+
+int Fuser::Impl::cellPx(const PreparedCamera& pc) const {
+  if (cfg.zbuffer_cell_px > 0) return cfg.zbuffer_cell_px;
+  const double f = std::max(pc.fx, pc.fy);
+  const int cell = int(std::ceil(2.0 * spacing_rad * f));
+  return std::clamp(cell, 2, std::max(2, std::min(pc.width, pc.height) / 4));
+}
+
+// One image: the depth buffer from all its candidates, then per candidate the occlusion test,
+// the validity rules and the best-view comparison. Sampling waits for finish() (one sample per
+// point, from its best image), except the thermal edge test of ThermalEdgeMode::Reject, which
+// decides whether a view counts. Returns whether the image improved some point.
+template <bool Thermal>
+bool Fuser::Impl::score(const PreparedCamera& pc, int image, int64_t stamp, const float* temperature,
+                        FusedCloud& out) {
+  const int cell = cellPx(pc);
+  const int gw = (pc.width + cell - 1) / cell + 1, gh = (pc.height + cell - 1) / cell + 1;
+  zbuf.assign(size_t(gw) * gh + 1, std::numeric_limits<float>::infinity());
+  const DepthGrid grid{1.0f / float(cell), gw, gw * gh};
+  const PointsView pts{px.data(), py.data(), pz.data(), nx.data(), ny.data(), nz.data(), pid.data()};
+  const size_t inside = splatRuns(pc, pts, runs.data(), runs.size(), grid, zbuf.data());
+  stats.projections += inside;
+  if (inside == 0) return false;
+
+  ScoreArgs A;
+  A.abs_tol = float(cfg.occlusion_abs_m);
+  A.rel_tol = float(cfg.occlusion_rel);
+  A.cell_rad = float(cell) / std::max(pc.fx, pc.fy);
+  A.tie = float(cfg.frontal_tie_rad);
+  A.cos_max_g = float(std::cos(Thermal ? cfg.max_glancing_rad : cfg.rgb_max_glancing_rad));
+  A.max_d = float(Thermal ? cfg.thermal_max_distance_m : cfg.rgb_max_distance_m);
+  A.stamp_f = float(stamp - out.start_us);
+  A.image = image;
+  A.in_view = Thermal ? kThInView : kRgbInView;
+  A.visible = Thermal ? kThVisible : kRgbVisible;
+  A.width = pc.width;
+  A.grid = grid;
+  A.zbuf = zbuf.data();
+  A.edge = nullptr;
+  if (Thermal && cfg.thermal_edge_mode == ThermalEdgeMode::Reject) {
+    edge.resize(size_t(pc.width) * pc.height);
+    edgeMap(temperature, pc.width, pc.height, float(cfg.thermal_edge_step_c), edge.data());
+    A.edge = edge.data();
+  }
+  Best& best = Thermal ? best_th : best_rgb;
+  const BestView bv{best.g.data(), best.dt.data(), best.image.data()};
+  return Thermal ? scoreThermal(pc, pts, runs.data(), runs.size(), A, tf.data(), state.data(), min_g_th.data(), bv) != 0
+                 : scoreRgb(pc, pts, runs.data(), runs.size(), A, tf.data(), state.data(), min_g_th.data(), bv) != 0;
+}
+
+void Fuser::Impl::finish(FusedCloud& out, const std::vector<const RgbImage*>& rgb,
+                         const std::vector<const ThermalImage*>& thermal) {
+  const size_t n = out.size();
+  const bool nearest = cfg.thermal_edge_mode == ThermalEdgeMode::Nearest;
+  const float edge_step = float(cfg.thermal_edge_step_c);
+  for (size_t p = 0; p < n; ++p) {
+    uint8_t& f = out.flags[p];
+    const uint8_t s = state[p];
+    if (best_th.image[p] >= 0) {
+      const ThermalImage& im = *thermal[best_th.image[p]];
+      const int W = im.model.width, H = im.model.height;
+      float u, v;
+      projectOne(best_th.cams[best_th.image[p]], px[p], py[p], pz[p], u, v);
+      const float uf = std::floor(u), vf = std::floor(v), fu = u - uf, fv = v - vf;
+      const int u0 = std::max(0, int(uf)), v0 = std::max(0, int(vf));
+      const int u1 = std::min(W - 1, int(uf) + 1), v1 = std::min(H - 1, int(vf) + 1);
+      const float* T = im.temperature_c.data();
+      const float t00 = T[v0 * W + u0], t10 = T[v0 * W + u1], t01 = T[v1 * W + u0], t11 = T[v1 * W + u1];
+      float t = (1 - fu) * (1 - fv) * t00 + fu * (1 - fv) * t10 + (1 - fu) * fv * t01 + fu * fv * t11;
+      if (nearest) {
+        const float lo = std::min(std::min(t00, t10), std::min(t01, t11));
+        const float hi = std::max(std::max(t00, t10), std::max(t01, t11));
+        if (hi - lo > edge_step) t = fu < 0.5f ? (fv < 0.5f ? t00 : t01) : (fv < 0.5f ? t10 : t11);
+      }
+      if (t == t) {
+        out.temperature_c[p] = t;
+        out.thermal_frame_ids[p] = int32_t(im.frame_id);
+        out.glancing_rad[p] = best_th.g[p];
+        f |= FlagTemperature;
+      }
+    }
+    if (best_rgb.image[p] >= 0) {
+      const RgbImage& im = *rgb[best_rgb.image[p]];
+      const int W = im.model.width, H = im.model.height;
+      float u, v;
+      projectOne(best_rgb.cams[best_rgb.image[p]], px[p], py[p], pz[p], u, v);
+      const float uf = std::floor(u), vf = std::floor(v), fu = u - uf, fv = v - vf;
+      const int u0 = std::max(0, int(uf)), v0 = std::max(0, int(vf));
+      const int u1 = std::min(W - 1, int(uf) + 1), v1 = std::min(H - 1, int(vf) + 1);
+      const float w00 = (1 - fu) * (1 - fv), w10 = fu * (1 - fv), w01 = (1 - fu) * fv, w11 = fu * fv;
+      const uint8_t* I = im.bgr.data();
+      const uint8_t *a00 = I + 3 * (v0 * W + u0), *a10 = I + 3 * (v0 * W + u1), *a01 = I + 3 * (v1 * W + u0),
+                    *a11 = I + 3 * (v1 * W + u1);
+      for (int ch = 0; ch < 3; ++ch) {
+        const float val = w00 * a00[ch] + w10 * a10[ch] + w01 * a01[ch] + w11 * a11[ch];
+        out.rgb[3 * p + (2 - ch)] = uint8_t(std::min(255.0f, val + 0.5f));
+      }
+      f |= FlagRgb;
+    }
+    if (!(f & FlagTemperature)) {
+      if ((s & kThInView) && !(s & kThVisible)) f |= FlagOccluded;
+      if (s & kThVisible) {
+        if (s & kThGlancing) f |= FlagGlancing;
+        if (s & kThFar) f |= FlagTooFar;
+        if (s & kThEdge) f |= FlagThermalEdge;
+      }
+      out.glancing_rad[p] = min_g_th[p];
+    }
+    if (!(f & FlagRgb) && (s & kRgbInView) && !(s & kRgbVisible)) f |= FlagOccluded;
+    if (f & FlagRgb) ++stats.with_rgb;
+    if (f & FlagTemperature) ++stats.with_temperature;
+    if (f & FlagOccluded) ++stats.occluded;
+    if (f & FlagGlancing) ++stats.glancing;
+    if (f & FlagTooFar) ++stats.too_far;
+    if (f & FlagThermalEdge) ++stats.thermal_edge;
+  }
+}
+
+void Fuser::Impl::fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+                       const std::vector<const ThermalImage*>& thermal, FusedCloud& out) {
+  // Images: the model is validated once per distinct model (cached), the rest every time.
+  auto posesOk = [](const Isometry3d& T, const std::optional<Isometry3d>& W) {
+    return T.matrix().allFinite() && (!W || W->matrix().allFinite());
+  };
+  for (const RgbImage* im : rgb) {
+    if (!im) throw InvalidInput("Fuser::fuse: null RGB image");
+    model(im->model, "RgbImage");
+    if (im->bgr.size() != size_t(im->model.width) * im->model.height * 3 || !posesOk(im->T_robot_camera, im->T_world_camera))
+      im->validate();
+  }
+  for (const ThermalImage* im : thermal) {
+    if (!im) throw InvalidInput("Fuser::fuse: null thermal image");
+    model(im->model, "ThermalImage");
+    if (im->temperature_c.size() != size_t(im->model.width) * im->model.height ||
+        !posesOk(im->T_robot_camera, im->T_world_camera))
+      im->validate();
+  }
+  const double t0 = cpuSeconds();
+  geometry(sweep, poses, out);
+  const double t1 = cpuSeconds();
+  stats.seconds_geometry = t1 - t0;
+  stats.rgb_images = rgb.size();
+  stats.thermal_images = thermal.size();
+  const size_t n = out.size();
+  state.assign(n, 0);
+  best_th.reset(n, thermal.size());
+  best_rgb.reset(n, rgb.size());
+  min_g_th.assign(n, kNaN);
+  if (n > 0) {
+    PreparedCamera pc;
+    for (size_t i = 0; i < thermal.size(); ++i) {
+      const ThermalImage* im = thermal[i];
+      Isometry3d T;
+      if (!cameraPose(im->stamp_us, im->T_robot_camera, im->T_world_camera, poses, out, T)) continue;
+      prepare(pc, model(im->model, "ThermalImage"), T);
+      best_th.cams[i] = pc;
+      cull(pc, n);
+      if (!runs.empty() && score<true>(pc, int(i), im->stamp_us, im->temperature_c.data(), out)) ++stats.thermal_images_used;
+    }
+    for (size_t i = 0; i < rgb.size(); ++i) {
+      const RgbImage* im = rgb[i];
+      Isometry3d T;
+      if (!cameraPose(im->stamp_us, im->T_robot_camera, im->T_world_camera, poses, out, T)) continue;
+      prepare(pc, model(im->model, "RgbImage"), T);
+      best_rgb.cams[i] = pc;
+      cull(pc, n);
+      if (!runs.empty() && score<false>(pc, int(i), im->stamp_us, nullptr, out)) ++stats.rgb_images_used;
+    }
+    finish(out, rgb, thermal);
+    size_t valid = 0;
+    for (size_t p = 0; p < n; ++p) valid += (out.flags[p] & FlagTemperature) ? 1 : 0;
+    if (!std::isnan(cfg.hot_threshold_c) || valid >= 10) binarise(out, cfg.hot_threshold_c);
+  }
+  const double t2 = cpuSeconds();
+  stats.seconds_images = t2 - t1;
+  stats.seconds_total = t2 - t0;
+}
+
+// ------------------------------------------------------------------------------------------
+
+Fuser::Fuser(LaserRig rig, FusionConfig config) : impl_(std::make_unique<Impl>()) {
+  rig.validate();
+  config.validate();
+  impl_->rig = std::move(rig);
+  impl_->cfg = config;
+}
+Fuser::~Fuser() = default;
+Fuser::Fuser(Fuser&&) noexcept = default;
+Fuser& Fuser::operator=(Fuser&&) noexcept = default;
+
+const LaserRig& Fuser::rig() const { return impl_->rig; }
+const FusionConfig& Fuser::config() const { return impl_->cfg; }
+void Fuser::setConfig(const FusionConfig& c) {
+  c.validate();
+  impl_->cfg = c;
+}
+const std::vector<float>& Fuser::normals() const { return impl_->normals3; }
+const FusionStats& Fuser::lastStats() const { return impl_->stats; }
+
+FusedCloud Fuser::geometry(const SweepData& sweep, const PoseBuffer& poses) {
+  const double t0 = cpuSeconds();
+  FusedCloud out;
+  impl_->geometry(sweep, poses, out);
+  impl_->stats.seconds_geometry = impl_->stats.seconds_total = cpuSeconds() - t0;
+  return out;
+}
+
+FusedCloud Fuser::fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+                       const std::vector<const ThermalImage*>& thermal) {
+  FusedCloud out;
+  impl_->fuse(sweep, poses, rgb, thermal, out);
+  return out;
+}
+
+void Fuser::fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+                 const std::vector<const ThermalImage*>& thermal, FusedCloud& out) {
+  impl_->fuse(sweep, poses, rgb, thermal, out);
+}
+
+FusedCloud Fuser::fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<RgbImage>& rgb,
+                       const std::vector<ThermalImage>& thermal) {
+  std::vector<const RgbImage*> r;
+  std::vector<const ThermalImage*> t;
+  for (const auto& im : rgb) r.push_back(&im);
+  for (const auto& im : thermal) t.push_back(&im);
+  return fuse(sweep, poses, r, t);
+}
+
+}  // namespace rc::fusion

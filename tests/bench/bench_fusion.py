@@ -1,0 +1,72 @@
+"""tools/rc bench fusion -> out/bench/fusion.json
+
+The per-point fusion work of one real simulated sweep on one core: pose interpolation per beam,
+points, mixed edges, normals, projection into every thermal and RGB image, the depth-buffer
+occlusion test, the validity rules, best-view selection and sampling.
+
+points_per_s            points / CPU second of rc::fusion::Fuser::fuse (median of --reps runs)
+baseline_points_per_s   the same work on the same data the straightforward OpenCV way
+                        (tests/bench/bench_fusion_baseline.cpp: per-point slerp, cv::projectPoints
+                        per image over the sweep, the same occlusion and validity rules)
+ratio                   baseline CPU seconds / fast CPU seconds
+agreement               how often fast and baseline agree (flags, frame chosen, values)
+data                    scene, sweep size, images, projections per point, robot travel
+
+Data: the thermography rig (UTM-30LX tilted 60 deg, table at 6 rpm, one 360 deg sweep in 10 s)
+on the Kenaf driving along the wide-area corridor, RGB 640 x 480 at 10 fps and thermal
+320 x 240 on its panning table at 8 fps, rendered by libs/simulation (bench_fusion.cpp).
+Benchmarks measure; nothing here fails on a machine's speed.
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--build", default=os.path.join(ROOT, "build"))
+    ap.add_argument("--out", default=os.path.join(ROOT, "out", "bench", "fusion.json"))
+    ap.add_argument("--scene", default=os.path.join(ROOT, "etc", "scenes", "wide-area.scene"))
+    ap.add_argument("--reps", type=int, default=7)
+    args = ap.parse_args()
+    exe = os.path.join(args.build, "bin", "bench_fusion")
+    if not os.path.exists(exe):
+        sys.exit("bench fusion: %s is missing (build the target bench_fusion)" % exe)
+    t0 = time.time()
+    # One core: pin the process to the first CPU it may use.
+    cmd = [exe, args.scene, "--reps", str(args.reps)]
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+        cmd = ["taskset", "-c", str(cpus[0])] + cmd
+    except (AttributeError, OSError):
+        pass
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    if res.returncode != 0:
+        sys.stderr.write(res.stderr)
+        sys.exit("bench fusion: bench_fusion failed (%d)" % res.returncode)
+    raw = json.loads(res.stdout)
+    out = {
+        "points_per_s": raw["points_per_s"],
+        "baseline_points_per_s": raw["baseline_points_per_s"],
+        "ratio": raw["ratio"],
+        "goal_points_per_s": 1e7,
+        "goal_ratio": 3.0,
+        "agreement": raw["agreement"],
+        "data": {k: v for k, v in raw.items() if k not in ("points_per_s", "baseline_points_per_s", "ratio", "agreement")},
+        "load_average": os.getloadavg()[0],
+        "wall_seconds": round(time.time() - t0, 1),
+    }
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    with open(args.out, "w") as f:
+        json.dump(out, f, indent=2)
+        f.write("\n")
+    print(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()

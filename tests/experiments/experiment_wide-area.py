@@ -1,0 +1,48 @@
+#!/usr/bin/env python3
+"""The thermography paper's wide-area experiment (issue 4, section 3): three rooms and a corridor,
+three victims, the Kenaf driving etc/scenes/wide-area-moving.path without stopping while the
+rotating laser (6 rpm) and the panning thermal camera work; every 10 s sweep fused by the fusion
+component's core, victims accumulated across sweeps. Runs tools/experiments/wide-area
+(rc-experiment-wide-area, in process) and writes its JSON, plus out/experiments/wide-area_top.png
+(top view by temperature) and wide-area_binarised.png (hot points, victims found and true).
+
+Keys: victims_true, victims_found, false_positives, max_position_error_m (world frame, odometry
+drift included), max_position_error_xy_m, max_position_error_drift_removed_m, per-victim details.
+Deterministic for a seed."""
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--build", default=os.environ.get("RC_BUILD_DIR", os.path.join(ROOT, "build")))
+    ap.add_argument("--out", default=os.path.join(ROOT, "out", "experiments", "wide-area.json"))
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("extra", nargs="*", help="passed to rc-experiment-wide-area")
+    a = ap.parse_args()
+    exe = os.path.join(a.build, "bin", "rc-experiment-wide-area")
+    if not os.path.exists(exe):
+        sys.exit("%s is not built (tools/rc setup)" % exe)
+    d = os.path.dirname(os.path.abspath(a.out))
+    os.makedirs(d, exist_ok=True)
+    cmd = [exe, "--root", ROOT, "--out", a.out, "--top", os.path.join(d, "wide-area_top.png"),
+           "--binarised", os.path.join(d, "wide-area_binarised.png"), "--seed", str(a.seed)] + a.extra
+    r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if r.returncode != 0:
+        sys.stderr.write(r.stderr[-4000:])
+        sys.exit("rc-experiment-wide-area failed (exit %d)" % r.returncode)
+    with open(a.out) as f:
+        res = json.load(f)
+    print(json.dumps(res, indent=2))
+    ok = (res["victims_found"] == res["victims_true"] == 3 and res["false_positives"] == 0
+          and res["max_position_error_m"] <= 0.15)
+    print("goal (3 of 3, 0 false, error <= 0.15 m): %s" % ("met" if ok else "NOT met"))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,3 @@
+rc_add_unit_test(test_fusion
+  SOURCES test_pose_buffer.cpp test_geometry.cpp test_images.cpp test_thermo_map.cpp test_io.cpp
+  LIBS rc_fusion rc_sensors)

@@ -1,0 +1,323 @@
+// rc-experiment-board: the thermography paper's first experiment, in process (rc_simworld +
+// rc::sim::Renderer + rc_fusion, no Ice). Scene `board`, rotating table (beta = 60 deg) at 6 rpm,
+// the Kenaf climbing the block during one 10 s scan (the path's `climb1`), thermal camera
+// panned towards the board at 8 fps, real resolution (320 x 240) with footprint integration.
+//
+// Every fused point whose central beam truly hit the board (ray cast from the true laser pose at
+// the beam's stamp) is classified hot/cold by the sweep's hot threshold and compared with the
+// board's true pattern there (masking tape = hot, aluminium = cold). Points the fusion rejects
+// (mixed edge, glancing, too far, occluded, thermal-edge, no view) are `excluded`.
+//
+// Usage: rc-experiment-board --root REPO --out FILE.json [--png FILE.png] [--seed N]
+//                            [--edge-mode blend|nearest|reject]
+#include "pipeline.hpp"
+#include "sim_capture.hpp"
+
+#include <rc/fusion/fusion.hpp>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <algorithm>
+#include <map>
+#include <sstream>
+#include <string>
+
+namespace fu = rc::fusion;
+namespace ex = rc::experiments;
+
+namespace {
+
+struct Score {
+  int board_points = 0, excluded = 0, correct = 0;
+  std::map<std::string, int> excluded_by;
+  float threshold = NAN;
+  std::vector<int> state;  // per cloud point: -1 not board, 0 excluded, 1 correct, 2 wrong
+};
+
+Score score(const fu::FusedCloud& c, const ex::Capture& cap, int board_prim) {
+  Score s;
+  s.threshold = c.hot_threshold_c;
+  s.state.assign(c.size(), -1);
+  for (size_t i = 0; i < c.size(); ++i) {
+    const int g = c.grid_index[i];
+    if (g < 0 || size_t(g) >= cap.truth.size()) continue;
+    const auto& t = cap.truth[size_t(g)];
+    if (t.primitive != board_prim) continue;
+    ++s.board_points;
+    const uint8_t f = c.flags[i];
+    if (!(f & fu::FlagTemperature) || (f & fu::FlagMixedEdge)) {
+      ++s.excluded;
+      s.state[i] = 0;
+      const char* why = (f & fu::FlagMixedEdge)     ? "mixed_edge"
+                        : (f & fu::FlagThermalEdge) ? "thermal_edge"
+                        : (f & fu::FlagGlancing)    ? "glancing"
+                        : (f & fu::FlagTooFar)      ? "too_far"
+                        : (f & fu::FlagOccluded)    ? "occluded"
+                                                    : "not_seen";
+      ++s.excluded_by[why];
+      continue;
+    }
+    const bool hot = c.temperature_c[i] >= c.hot_threshold_c;
+    const bool truth_hot = t.emissivity >= 0.5f;  // masking tape (0.95) vs aluminium (0.10)
+    if (hot == truth_hot) {
+      ++s.correct;
+      s.state[i] = 1;
+    } else {
+      s.state[i] = 2;
+    }
+  }
+  return s;
+}
+
+std::string arg(int argc, char** argv, const std::string& key, const std::string& def) {
+  for (int i = 1; i + 1 < argc; ++i)
+    if (argv[i] == key) return argv[i + 1];
+  return def;
+}
+
+// The board seen face-on (its own u right, v up), true pattern faint, points coloured by state.
+void drawBoard(const std::string& path, const fu::FusedCloud& c, const Score& s, const ex::Capture& cap,
+               int board_prim) {
+  const auto& prim = cap.scene->primitives()[size_t(board_prim)];
+  const auto& box = std::get<rc::sim::Box>(prim.shape);
+  const double px_per_m = 2000;  // 0.5 mm per pixel
+  const int margin = 40;
+  const int W = int(box.size.x() * px_per_m) + 2 * margin, H = int(box.size.z() * px_per_m) + 2 * margin + 30;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(40, 40, 40));
+  const double cell = cap.scene->materials()[size_t(prim.material)].texture_size_m;
+  auto toPx = [&](const Eigen::Vector3d& p_world) {
+    const Eigen::Vector3d q = box.R_world_box.transpose() * (p_world - box.centre);  // box frame
+    // Front face (-y): seen from outside, u = -x... use x right as seen from the front (-y side).
+    const double u = q.x() + box.size.x() / 2, v = q.z() + box.size.z() / 2;
+    return cv::Point(margin + int(std::lround(u * px_per_m)), margin + int(std::lround((box.size.z() - v) * px_per_m)));
+  };
+  for (int iy = 0; iy < int(std::round(box.size.z() / cell)); ++iy)
+    for (int ix = 0; ix < int(std::round(box.size.x() / cell)); ++ix) {
+      const cv::Point a(margin + int(ix * cell * px_per_m), margin + int((box.size.z() - (iy + 1) * cell) * px_per_m));
+      const cv::Point b(margin + int((ix + 1) * cell * px_per_m), margin + int((box.size.z() - iy * cell) * px_per_m));
+      // Truth at the cell centre from the material's checker (via the scene, as the beams use).
+      const Eigen::Vector3d centre_box((ix + 0.5) * cell - box.size.x() / 2, -box.size.y() / 2 - 1e-3,
+                                       (iy + 0.5) * cell - box.size.z() / 2);
+      const Eigen::Vector3d pw = box.centre + box.R_world_box * centre_box;
+      const Eigen::Vector3d n = box.R_world_box * Eigen::Vector3d(0, -1, 0);
+      bool tape = false;
+      if (auto h = cap.scene->cast(pw + 0.05 * n, -n, 0.1))
+        tape = rc::sim::appearanceAt(*cap.scene, *h).emissivity >= 0.5;
+      cv::rectangle(img, a, b, tape ? cv::Scalar(95, 110, 125) : cv::Scalar(70, 70, 70), cv::FILLED);
+    }
+  for (size_t i = 0; i < c.size(); ++i) {
+    if (s.state[i] < 0) continue;
+    const int g = c.grid_index[i];
+    const auto& t = cap.truth[size_t(g)];
+    const cv::Scalar col = s.state[i] == 1 ? cv::Scalar(60, 200, 60) : s.state[i] == 2 ? cv::Scalar(40, 40, 240)
+                                                                                      : cv::Scalar(230, 160, 40);
+    cv::circle(img, toPx(Eigen::Vector3d(t.x, t.y, t.z)), 2, col, cv::FILLED, cv::LINE_AA);
+  }
+  std::ostringstream title;
+  title << "board: " << s.correct << " correct (green), " << (s.board_points - s.excluded - s.correct)
+        << " wrong (red), " << s.excluded << " excluded (blue) of " << s.board_points;
+  cv::putText(img, title.str(), cv::Point(8, H - 10), cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(230, 230, 230), 1,
+              cv::LINE_AA);
+  cv::imwrite(path, img);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    const std::string root = arg(argc, argv, "--root", ".");
+    const std::string out_path = arg(argc, argv, "--out", "");
+    const std::string png = arg(argc, argv, "--png", "");
+    const std::string edge = arg(argc, argv, "--edge-mode", "blend");
+    const uint64_t seed = std::stoull(arg(argc, argv, "--seed", "1"));
+    const double pan = std::stod(arg(argc, argv, "--pan-deg", "70")) * M_PI / 180;
+
+    ex::CaptureConfig cc;
+    cc.scene_file = root + "/etc/scenes/board.scene";
+    cc.path_file = root + "/etc/scenes/board.path";
+    cc.rig_file = root + "/etc/rigs/rotating.conf";
+    cc.seed = seed;
+    cc.pan_rad = pan;
+    cc.beam_truth = true;
+    // The thermal camera looks at the board: panned towards it, and pitched down on its pan head
+    // (the board's centre is 0.35 m below it, and the base pitches up 17 deg on the block).
+    const double tilt = std::stod(arg(argc, argv, "--tilt-deg", "20")) * M_PI / 180;
+    cc.rig_overrides.push_back({"Rig.Thermal.PanFromCamera", "0.03 0 0.05 0 " + std::to_string(tilt) + " 0"});
+    if (arg(argc, argv, "--encoder-res", "") != "")
+      cc.rig_overrides.push_back({"Rig.Actuator.EncoderResolution", arg(argc, argv, "--encoder-res", "")});
+    cc.laser_noise = arg(argc, argv, "--laser-noise", "1") == "1";
+    cc.thermal_samples_per_axis = std::stoi(arg(argc, argv, "--thermal-spp", "8"));
+    const auto marks = ex::pathScanMarks(cc.scene_file, cc.path_file, ex::kWorldStartUs);
+    std::int64_t t0 = -1;
+    for (const auto& m : marks)
+      if (m.first == "climb1") t0 = m.second;
+    if (t0 < 0) throw std::runtime_error("board.path has no scan 'climb1'");
+    const std::int64_t t1 = t0 + 10'000'000;
+    cc.t_begin_us = t0 - 100'000;
+    cc.t_end_us = t1 + 100'000;
+    const ex::Capture cap = ex::capture(cc);
+
+    // The sweep: the lines whose first beam lies in [t0, t1).
+    fu::SweepData sweep;
+    std::vector<ex::BeamTruth> truth;
+    const int nb = cap.spec.beams;
+    for (size_t l = 0; l < cap.lines.size(); ++l) {
+      const auto& L = cap.lines[l];
+      if (L.stamp_us < t0 || L.stamp_us >= t1) continue;
+      fu::LaserLineData d;
+      d.stamp_us = L.stamp_us;
+      d.seq = L.seq;
+      d.sweep_id = 0;
+      d.beam_time_s = cap.spec.beam_time_s;
+      d.angle_min_rad = cap.spec.angle_min_rad;
+      d.angle_step_rad = cap.spec.angle_step_rad;
+      d.ranges_m = L.ranges_m;
+      d.intensities = L.intensities;
+      d.joint_rad = L.joint_rad;
+      sweep.append(d);
+      truth.insert(truth.end(), cap.truth.begin() + long(l * nb), cap.truth.begin() + long((l + 1) * nb));
+    }
+    ex::Capture scored = cap;  // truth re-indexed to the sweep's grid
+    scored.truth = std::move(truth);
+
+    fu::PoseBuffer poses(120.0);
+    const std::string odo = arg(argc, argv, "--odometry", "gyro3d");
+    for (const auto& o : cap.odom)
+      poses.add(o.stamp_us, odo == "truth" ? o.T_world_robot_true : odo == "wheel" ? o.T_odom_robot_wheel : o.T_odom_robot);
+    std::vector<fu::ThermalImage> thermal;
+    for (const auto& f : cap.thermal) {
+      fu::ThermalImage im;
+      im.stamp_us = f.stamp_us;
+      im.frame_id = f.id;
+      im.model = cap.thermal_model;
+      im.temperature_c = f.celsius;
+      im.T_robot_camera = cap.T_robot_thermal(f.pan_rad);
+      thermal.push_back(std::move(im));
+    }
+    fu::LaserRig rig;
+    rig.chain = cap.chain;
+    rig.T_robot_head = cap.T_robot_head;
+    rig.range_min_m = cap.spec.range_min_m;
+    rig.range_max_m = cap.spec.range_max_m;
+    fu::FusionConfig fc;
+    fc.thermal_edge_mode = edge == "reject" ? fu::ThermalEdgeMode::Reject
+                           : edge == "nearest" ? fu::ThermalEdgeMode::Nearest
+                                               : fu::ThermalEdgeMode::Blend;
+    fc.frontal_tie_rad = std::stod(arg(argc, argv, "--frontal-tie-deg", "45")) * M_PI / 180;
+    fc.max_glancing_rad = std::stod(arg(argc, argv, "--glancing-deg", "45")) * M_PI / 180;
+    const std::string mixed = arg(argc, argv, "--mixed-rule", "isolated");
+    fc.mixed_edge_rule = mixed == "any" ? fu::MixedEdgeRule::AnyJump : mixed == "off" ? fu::MixedEdgeRule::Off : fu::MixedEdgeRule::Isolated;
+    fc.thermal_edge_step_c = std::stod(arg(argc, argv, "--edge-step", "4"));
+    fu::Fuser fuser(rig, fc);
+    rc::fusioncomp::SmoothConfig smooth;
+    smooth.enabled = arg(argc, argv, "--smooth", "1") == "1";
+    const fu::SweepData raw_sweep = sweep;
+    rc::fusioncomp::smoothRanges(sweep, smooth);
+    rc::fusioncomp::FootprintConfig foot;
+    foot.enabled = arg(argc, argv, "--footprint", "1") == "1";
+    foot.ratio = std::stod(arg(argc, argv, "--footprint-ratio", "0.93"));
+    rc::fusioncomp::ChunkConfig chunk;
+    chunk.chunk_s = std::stod(arg(argc, argv, "--chunk-s", "0.5"));
+    std::vector<const fu::ThermalImage*> tp;
+    for (const auto& im : thermal) tp.push_back(&im);
+    fu::FusionStats st;
+    fu::FusedCloud cloud = rc::fusioncomp::fuseChunked(fuser, sweep, poses, {}, tp, chunk, NAN, {}, &st);
+    rc::fusioncomp::flagPartialFootprints(cloud, raw_sweep, foot);
+    const int board = cap.scene->findPrimitive("board");
+    const Score s = score(cloud, scored, board);
+    if (arg(argc, argv, "--debug", "0") == "1") {
+      std::map<int64_t, int64_t> stamp_of;
+      for (const auto& f : cap.thermal) stamp_of[f.id] = f.stamp_us;
+      std::vector<double> dts;
+      for (size_t i = 0; i < cloud.size(); ++i)
+        if (s.state[i] > 0) {
+          const double dt = std::abs(double(cloud.stamps_us[i] - stamp_of[cloud.thermal_frame_ids[i]])) * 1e-6;
+          dts.push_back(dt);
+          if (dts.size() % 50 == 0)
+            std::cerr << "pt " << i << " state " << s.state[i] << " dt " << dt << " T " << cloud.temperature_c[i]
+                      << " glancing " << cloud.glancing_rad[i] * 180 / M_PI << "\n";
+        }
+      std::map<int64_t, const ex::ThermalShot*> shot;
+      for (const auto& f : cap.thermal) shot[f.id] = &f;
+      double sum_err = 0, max_err = 0, sum_wrong = 0;
+      int n_err = 0, n_wrong = 0;
+      Eigen::Vector2d mean_d(0, 0);
+      for (size_t i = 0; i < cloud.size(); ++i) {
+        if (s.state[i] <= 0) continue;
+        const auto* f = shot[cloud.thermal_frame_ids[i]];
+        const auto& t = scored.truth[size_t(cloud.grid_index[i])];
+        const Eigen::Vector3d pw(cloud.xyz_world[3 * i], cloud.xyz_world[3 * i + 1], cloud.xyz_world[3 * i + 2]);
+        const Eigen::Isometry3d Tc = poses.require(f->stamp_us) * cap.T_robot_thermal(f->pan_rad);
+        auto a = cap.thermal_model.project(Tc.inverse() * pw);
+        auto b = cap.thermal_model.project(f->T_world_optical_true.inverse() * Eigen::Vector3d(t.x, t.y, t.z));
+        if (!a || !b) continue;
+        const double e = (*a - *b).norm();
+        mean_d += *a - *b;
+        sum_err += e;
+        max_err = std::max(max_err, e);
+        ++n_err;
+        if (s.state[i] == 2) {
+          const auto& bx = std::get<rc::sim::Box>(cap.scene->primitives()[size_t(board)].shape);
+          const Eigen::Vector3d q = bx.R_world_box.transpose() * (Eigen::Vector3d(t.x, t.y, t.z) - bx.centre);
+          auto de = [](double x) { const double m = std::fmod(x + 10.0, 0.05); return std::min(m, 0.05 - m); };
+          std::cerr << "wrong: edge dist u " << de(q.x() + 0.15) * 1e3 << " v " << de(q.z() + 0.2) * 1e3 << " mm, T "
+                    << cloud.temperature_c[i] << " thr " << cloud.hot_threshold_c << " eps " << t.emissivity << " px " << a->transpose() << "\n";
+          sum_wrong += e;
+          ++n_wrong;
+        }
+      }
+      std::cerr << "pixel error mean " << sum_err / n_err << " max " << max_err << " mean vec " << (mean_d / n_err).transpose()
+                << " wrong mean " << (n_wrong ? sum_wrong / n_wrong : 0) << "\n";
+      std::map<int, int> ns;
+      for (size_t i = 0; i < cloud.size(); ++i)
+        if (s.state[i] == 0 && !(cloud.flags[i] & ~fu::FlagHot)) ns[int((cloud.stamps_us[i] - t0) / 250000)]++;
+      for (auto [k, v] : ns) std::cerr << "not seen at " << k * 0.25 << " s: " << v << "\n";
+      std::sort(dts.begin(), dts.end());
+      if (!dts.empty())
+        std::cerr << "dt median " << dts[dts.size() / 2] << " p90 " << dts[dts.size() * 9 / 10] << " max " << dts.back() << "\n";
+    }
+
+    fc.motion_compensation = false;
+    fuser.setConfig(fc);
+    fu::FusedCloud cloud_nm = rc::fusioncomp::fuseChunked(fuser, sweep, poses, {}, tp, chunk, NAN);
+    rc::fusioncomp::flagPartialFootprints(cloud_nm, raw_sweep, foot);
+    const Score snm = score(cloud_nm, scored, board);
+
+    auto frac = [](int a, int b) { return b > 0 ? double(a) / b : 0.0; };
+    std::ostringstream js;
+    js.precision(6);
+    js << "{\n  \"board_points\": " << s.board_points << ",\n  \"excluded\": " << s.excluded
+       << ",\n  \"correct\": " << s.correct
+       << ",\n  \"fraction_correct\": " << frac(s.correct, s.board_points - s.excluded)
+       << ",\n  \"fraction_excluded\": " << frac(s.excluded, s.board_points)
+       << ",\n  \"fraction_correct_without_motion_compensation\": "
+       << frac(snm.correct, snm.board_points - snm.excluded)
+       << ",\n  \"excluded_without_motion_compensation\": " << snm.excluded
+       << ",\n  \"hot_threshold_c\": " << s.threshold << ",\n  \"excluded_by\": {";
+    bool first = true;
+    for (const auto& [k, v] : s.excluded_by) {
+      js << (first ? "" : ", ") << "\"" << k << "\": " << v;
+      first = false;
+    }
+    js << "},\n  \"sweep_points\": " << cloud.size() << ",\n  \"thermal_frames\": " << thermal.size()
+       << ",\n  \"thermal_frames_used\": " << st.thermal_images_used << ",\n  \"seed\": " << seed
+       << ",\n  \"scan_start_s\": " << (t0 - ex::kWorldStartUs) * 1e-6 << ",\n  \"pan_deg\": " << pan * 180 / M_PI << ",\n  \"tilt_deg\": " << tilt * 180 / M_PI
+       << ",\n  \"thermal_edge_mode\": \"" << edge << "\",\n  \"fusion_seconds\": " << st.seconds_total << "\n}\n";
+    if (!out_path.empty()) {
+      std::ofstream f(out_path);
+      f << js.str();
+      if (!f) throw std::runtime_error("cannot write " + out_path);
+    }
+    std::cout << js.str();
+    if (!png.empty()) drawBoard(png, cloud, s, scored, board);
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "rc-experiment-board: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,374 @@
+// rc-experiment-wide-area: the thermography paper's building-floor experiment, in process
+// (rc_simworld + rc::sim::Renderer + the fusion component's core over rc_fusion, no Ice). The
+// Kenaf drives etc/scenes/wide-area-moving.path (three rooms and a corridor) without stopping while
+// the table turns at 6 rpm (one sweep every 10 s) and the thermal camera pans back and forth;
+// every sweep is fused as the component fuses it (FusionCore: smoothing, chunked fusion,
+// automatic hot threshold, victims merged across sweeps) with gyro-based 3D odometry.
+//
+// Found victims are matched to the scene's (victim primitives vN/...): a found victim within
+// match_m of a true one's body centre (the centre of its parts' bounds) finds it; an unmatched
+// found victim is a false positive. Positions are compared in the world frame (the odometer is
+// set to the true start pose, so the odometry frame starts on the world frame and its drift
+// counts), and also in the odometry frame of the sweep that first saw the victim (drift removed).
+//
+// Usage: rc-experiment-wide-area --root REPO --out FILE.json [--top PNG] [--binarised PNG] [--seed N]
+#include "core.hpp"
+#include "sim_capture.hpp"
+
+#include <rc/simulation/path.hpp>
+#include <rc/simulation/robot.hpp>
+#include <rc/simulation/terrain.hpp>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+
+namespace fu = rc::fusion;
+namespace ex = rc::experiments;
+using rc::fusioncomp::FusionCore;
+
+namespace {
+
+std::string arg(int argc, char** argv, const std::string& key, const std::string& def) {
+  for (int i = 1; i + 1 < argc; ++i)
+    if (argv[i] == key) return argv[i + 1];
+  return def;
+}
+
+struct TrueVictim {
+  std::string name;
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = Eigen::Vector3d::Constant(-1e9);
+  Eigen::Vector3d centre() const { return 0.5 * (lo + hi); }
+};
+
+std::vector<TrueVictim> trueVictims(const rc::sim::Scene& scene) {
+  std::map<std::string, TrueVictim> m;
+  for (const auto& p : scene.primitives()) {
+    const auto slash = p.name.find('/');
+    if (slash == std::string::npos) continue;
+    auto& v = m[p.name.substr(0, slash)];
+    v.name = p.name.substr(0, slash);
+    auto ext = [&](const Eigen::Vector3d& q) {
+      v.lo = v.lo.cwiseMin(q);
+      v.hi = v.hi.cwiseMax(q);
+    };
+    if (auto* b = std::get_if<rc::sim::Box>(&p.shape)) {
+      for (int k = 0; k < 8; ++k) {
+        const Eigen::Vector3d s((k & 1 ? 0.5 : -0.5) * b->size.x(), (k & 2 ? 0.5 : -0.5) * b->size.y(),
+                                (k & 4 ? 0.5 : -0.5) * b->size.z());
+        ext(b->centre + b->R_world_box * s);
+      }
+    } else if (auto* s = std::get_if<rc::sim::Sphere>(&p.shape)) {
+      ext(s->centre - Eigen::Vector3d::Constant(s->radius));
+      ext(s->centre + Eigen::Vector3d::Constant(s->radius));
+    } else if (auto* c = std::get_if<rc::sim::Cylinder>(&p.shape)) {
+      for (double t : {0.0, c->height}) {
+        const Eigen::Vector3d a = c->base + t * c->axis;
+        for (int k = 0; k < 3; ++k) {
+          const double r = c->radius * std::sqrt(std::max(0.0, 1 - c->axis[k] * c->axis[k]));
+          Eigen::Vector3d lo = a, hi = a;
+          lo[k] -= r;
+          hi[k] += r;
+          ext(lo);
+          ext(hi);
+        }
+      }
+    }
+  }
+  std::vector<TrueVictim> out;
+  for (auto& [k, v] : m) out.push_back(v);
+  return out;
+}
+
+// Top-view rasters: per pixel the highest point below z_max (its temperature, or hot flag).
+struct TopView {
+  double x0, y0, res;
+  int W, H;
+  std::vector<float> z, t;
+  std::vector<uint8_t> hot, any;
+  TopView(double x0_, double y0_, double x1, double y1, double r) : x0(x0_), y0(y0_), res(r) {
+    W = int((x1 - x0) / res) + 1;
+    H = int((y1 - y0) / res) + 1;
+    z.assign(size_t(W) * H, -1e9f);
+    t.assign(size_t(W) * H, NAN);
+    hot.assign(size_t(W) * H, 0);
+    any.assign(size_t(W) * H, 0);
+  }
+  void add(const fu::FusedCloud& c, double z_max) {
+    for (size_t i = 0; i < c.size(); ++i) {
+      const float x = c.xyz_world[3 * i], y = c.xyz_world[3 * i + 1], zz = c.xyz_world[3 * i + 2];
+      if (!(zz < z_max) || (c.flags[i] & fu::FlagMixedEdge)) continue;
+      const int u = int((x - x0) / res), v = int((y - y0) / res);
+      if (u < 0 || v < 0 || u >= W || v >= H) continue;
+      const size_t p = size_t(H - 1 - v) * W + u;
+      any[p] = 1;
+      if (c.flags[i] & fu::FlagHot) hot[p] = 1;
+      if (zz > z[p]) {
+        z[p] = zz;
+        if (c.flags[i] & fu::FlagTemperature) t[p] = c.temperature_c[i];
+      }
+    }
+  }
+  cv::Point px(double x, double y) const { return {int((x - x0) / res), H - 1 - int((y - y0) / res)}; }
+};
+
+cv::Vec3b turbo(double s) {
+  s = std::clamp(s, 0.0, 1.0);
+  const double c[3][6] = {{0.13572138, 4.61539260, -42.66032258, 132.13108234, -152.94239396, 59.28637943},
+                          {0.09140261, 2.19418839, 4.84296658, -14.18503333, 4.27729857, 2.82956604},
+                          {0.10667330, 12.64194608, -60.58204836, 110.36276771, -89.90310912, 27.34824973}};
+  double v[3];
+  for (int k = 0; k < 3; ++k) {
+    v[k] = 0;
+    for (int j = 5; j >= 0; --j) v[k] = v[k] * s + c[k][j];
+  }
+  auto b = [](double x) { return uchar(std::clamp(x, 0.0, 1.0) * 255); };
+  return {b(v[2]), b(v[1]), b(v[0])};  // BGR
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    const std::string root = arg(argc, argv, "--root", ".");
+    const std::string out_path = arg(argc, argv, "--out", "");
+    const std::string top_png = arg(argc, argv, "--top", "");
+    const std::string bin_png = arg(argc, argv, "--binarised", "");
+    const uint64_t seed = std::stoull(arg(argc, argv, "--seed", "1"));
+    const double match_m = std::stod(arg(argc, argv, "--match-m", "1.0"));
+
+    ex::CaptureConfig cc;
+    cc.scene_file = root + "/etc/scenes/wide-area.scene";
+    cc.path_file = root + "/etc/scenes/" + arg(argc, argv, "--path", "wide-area-moving.path");
+    cc.rig_file = root + "/etc/rigs/rotating.conf";
+    cc.seed = seed;
+    cc.pan_rad = 0;
+    cc.pan_sweep_rad = std::stod(arg(argc, argv, "--pan-sweep-deg", "60")) * M_PI / 180;
+    cc.pan_sweep_period_s = 8.0;
+    cc.rig_overrides.push_back({"Rig.Thermal.PanFromCamera", "0.03 0 0.05 0 " + arg(argc, argv, "--tilt", "0.25") + " 0"});
+    cc.thermal_samples_per_axis = 3;
+    // The run: until the path ends (from a dry run of the robot), plus one sweep.
+    {
+      auto scene = std::make_shared<const rc::sim::Scene>(rc::sim::Scene::load(cc.scene_file));
+      auto path = rc::sim::Path::load(cc.path_file);
+      rc::sim::RobotSim robot = rc::sim::RobotSim::fromPath(rc::sim::RobotConfig::kenaf(),
+                                                            rc::sim::Terrain::fromScene(scene), path, ex::kWorldStartUs);
+      const auto done = robot.runPath(ex::kWorldStartUs + 3'600'000'000LL);
+      if (!done) throw std::runtime_error("the path does not finish within an hour");
+      const double max_s = std::stod(arg(argc, argv, "--max-s", "1e9"));
+      cc.t_end_us = std::min<int64_t>(*done + 10'000'000, ex::kWorldStartUs + int64_t(max_s * 1e6));
+    }
+    cc.t_begin_us = ex::kWorldStartUs;
+    const int64_t sweep_us = 10'000'000;  // 6 rpm: one turn of the table
+
+    // The fusion component's core, configured as etc/fusion.conf does by default.
+    std::unique_ptr<FusionCore> core;
+    ex::Capture meta;
+    const auto victims_true = trueVictims(rc::sim::Scene::load(cc.scene_file));
+    TopView top(-0.5, -6.5, 24.5, 6.5, 0.03);
+    int current_sweep = -1;
+    int64_t sweep_t0 = 0;
+    int lines_in_sweep = 0;
+    int sweeps_fused = 0;
+    size_t points_total = 0, points_with_t = 0;
+    std::vector<float> thresholds;
+    std::vector<std::pair<int64_t, Eigen::Isometry3d>> odom_truth_offset;  // T_world_odom at stamps
+    auto on_fused = [&](const fu::FusedCloud& c) {
+      ++sweeps_fused;
+      points_total += c.size();
+      for (auto f : c.flags) points_with_t += (f & fu::FlagTemperature) != 0;
+      thresholds.push_back(c.hot_threshold_c);
+      top.add(c, 1.8);
+    };
+    auto step = [&](ex::Capture& cap, int64_t t) {
+      if (!core) {
+        fu::LaserRig rig;
+        rig.chain = cap.chain;
+        rig.T_robot_head = cap.T_robot_head;
+        rig.range_min_m = cap.spec.range_min_m;
+        rig.range_max_m = cap.spec.range_max_m;
+        rc::fusioncomp::CoreConfig cfg;
+        cfg.T_robot_rgb = cap.T_robot_rgb;
+        cfg.thermal_mount.T_robot_pan = cap.T_robot_pan;
+        cfg.thermal_mount.T_pan_camera = cap.T_pan_thermal;
+        cfg.max_frames = 200;
+        cfg.wait_timeout_s = 3600;
+        cfg.odometry_source = "gyro3d";
+        cfg.fusion.frontal_tie_rad = 45.0 * M_PI / 180;
+        cfg.fusion.mixed_edge_rule = fu::MixedEdgeRule::Isolated;
+        cfg.fusion.thermal_edge_mode = fu::ThermalEdgeMode::Blend;
+        // Indoors, the hot minority is warmer than the background (Fusion.HotMethod=background):
+        // the library's Auto rule picks Otsu on these near-uniform rooms (walls 20, floor 19,
+        // ceiling 21 degC) and its threshold (~19.9 degC) makes every wall hot.
+        const std::string hm = arg(argc, argv, "--hot-method", "background");
+        cfg.hot.method = hm == "auto" ? fu::HotThresholdMethod::Auto : hm == "otsu" ? fu::HotThresholdMethod::Otsu
+                                                                                     : fu::HotThresholdMethod::BackgroundRelative;
+        core = std::make_unique<FusionCore>(rig, cfg);
+        meta.thermal_model = cap.thermal_model;
+        sweep_t0 = ex::kWorldStartUs + 100'000;  // the odometry starts with the first base reading
+      }
+      for (const auto& o : cap.odom) {
+        core->addOdometry(o.stamp_us, o.T_odom_robot, "gyro3d");
+        odom_truth_offset.emplace_back(o.stamp_us, o.T_world_robot_true * o.T_odom_robot.inverse());
+      }
+      for (auto& f : cap.thermal) {
+        fu::ThermalImage im;
+        im.stamp_us = f.stamp_us;
+        im.frame_id = f.id;
+        im.model = cap.thermal_model;
+        im.temperature_c = std::move(f.celsius);
+        core->addThermal(std::move(im), f.pan_rad);
+      }
+      for (auto& l : cap.lines) {
+        if (l.stamp_us < sweep_t0) continue;
+        const int k = int((l.stamp_us - sweep_t0) / sweep_us);
+        if (k != current_sweep) {
+          if (current_sweep >= 0) core->sweepReady(current_sweep, lines_in_sweep, 0, 0);
+          current_sweep = k;
+          lines_in_sweep = 0;
+        }
+        fu::LaserLineData d;
+        d.stamp_us = l.stamp_us;
+        d.seq = l.seq;
+        d.sweep_id = k;
+        d.beam_time_s = cap.spec.beam_time_s;
+        d.angle_min_rad = cap.spec.angle_min_rad;
+        d.angle_step_rad = cap.spec.angle_step_rad;
+        d.ranges_m = std::move(l.ranges_m);
+        d.intensities = std::move(l.intensities);
+        d.joint_rad = std::move(l.joint_rad);
+        core->addLine(std::move(d));
+        ++lines_in_sweep;
+      }
+      cap.odom.clear();
+      cap.thermal.clear();
+      cap.lines.clear();
+      cap.rgb.clear();
+      core->process(FusionCore::Clock::now(), on_fused);
+      (void)t;
+    };
+    ex::capture(cc, [](int64_t t) { std::cerr << "wide-area: t = " << (t - ex::kWorldStartUs) * 1e-6 << " s\n"; }, step);
+    if (current_sweep >= 0) core->sweepReady(current_sweep, lines_in_sweep, 0, 0);
+    core->process(FusionCore::Clock::now() + std::chrono::hours(2), on_fused);
+
+    // Score.
+    const auto found = core->victims();
+    auto offsetAt = [&](int64_t t) {
+      auto it = std::lower_bound(odom_truth_offset.begin(), odom_truth_offset.end(), t,
+                                 [](const auto& a, int64_t s) { return a.first < s; });
+      if (it == odom_truth_offset.end()) --it;
+      return it->second;
+    };
+    std::vector<int> matched_true(victims_true.size(), -1);
+    std::vector<double> err_world(victims_true.size(), NAN), err_local(victims_true.size(), NAN);
+    int false_positives = 0;
+    std::ostringstream fl;
+    for (size_t j = 0; j < found.size(); ++j) {
+      const auto& v = found[j];
+      int best = -1;
+      double bd = match_m;
+      for (size_t i = 0; i < victims_true.size(); ++i) {
+        const double d = (v.centroid - victims_true[i].centre()).norm();
+        if (d < bd) {
+          bd = d;
+          best = int(i);
+        }
+      }
+      const Eigen::Isometry3d off = offsetAt(v.seen_stamps_us.empty() ? 0 : v.seen_stamps_us.front());
+      const Eigen::Vector3d local = off * v.centroid;  // odometry -> world with that sweep's offset
+      fl << (j ? ",\n    " : "") << "{\"x\": " << v.centroid.x() << ", \"y\": " << v.centroid.y() << ", \"z\": " << v.centroid.z()
+         << ", \"size\": [" << (v.max - v.min).x() << ", " << (v.max - v.min).y() << ", " << (v.max - v.min).z()
+         << "], \"peak_c\": " << v.peak_c << ", \"mean_c\": " << v.mean_c << ", \"points\": " << v.points
+         << ", \"sweeps\": " << v.seen_stamps_us.size() << ", \"matches\": \""
+         << (best >= 0 ? victims_true[size_t(best)].name : std::string("none")) << "\"}";
+      if (best < 0 || matched_true[size_t(best)] >= 0) {
+        ++false_positives;
+        continue;
+      }
+      matched_true[size_t(best)] = int(j);
+      err_world[size_t(best)] = bd;
+      err_local[size_t(best)] = (local - victims_true[size_t(best)].centre()).norm();
+    }
+    int n_found = 0;
+    double max_err = 0, max_err_local = 0, max_err_xy = 0;
+    std::ostringstream tv;
+    for (size_t i = 0; i < victims_true.size(); ++i) {
+      const auto c = victims_true[i].centre();
+      tv << (i ? ",\n    " : "") << "{\"name\": \"" << victims_true[i].name << "\", \"x\": " << c.x() << ", \"y\": " << c.y()
+         << ", \"z\": " << c.z() << ", \"found\": " << (matched_true[i] >= 0 ? "true" : "false");
+      if (matched_true[i] >= 0) {
+        ++n_found;
+        max_err = std::max(max_err, err_world[i]);
+        max_err_local = std::max(max_err_local, err_local[i]);
+        const auto& v = found[size_t(matched_true[i])];
+        const double exy = (v.centroid - c).head<2>().norm();
+        max_err_xy = std::max(max_err_xy, exy);
+        tv << ", \"error_m\": " << err_world[i] << ", \"error_xy_m\": " << exy << ", \"error_drift_removed_m\": " << err_local[i];
+      }
+      tv << "}";
+    }
+    std::ostringstream js;
+    js.precision(5);
+    js << "{\n  \"victims_true\": " << victims_true.size() << ",\n  \"victims_found\": " << n_found
+       << ",\n  \"false_positives\": " << false_positives << ",\n  \"max_position_error_m\": " << (n_found ? max_err : NAN)
+       << ",\n  \"max_position_error_xy_m\": " << (n_found ? max_err_xy : NAN)
+       << ",\n  \"max_position_error_drift_removed_m\": " << (n_found ? max_err_local : NAN)
+       << ",\n  \"sweeps_fused\": " << sweeps_fused << ",\n  \"points\": " << points_total
+       << ",\n  \"points_with_temperature\": " << points_with_t << ",\n  \"hot_threshold_c_median\": ";
+    if (!thresholds.empty()) {
+      auto t = thresholds;
+      std::sort(t.begin(), t.end());
+      js << t[t.size() / 2];
+    } else {
+      js << "null";
+    }
+    const auto st = core->status();
+    js << ",\n  \"last_error\": \"" << st.last_error << "\",\n  \"seed\": " << seed << ",\n  \"truth\": [\n    " << tv.str()
+       << "\n  ],\n  \"found\": [\n    " << fl.str() << "\n  ]\n}\n";
+    std::string text = js.str();
+    if (!out_path.empty()) {
+      std::ofstream f(out_path);
+      f << text;
+      if (!f) throw std::runtime_error("cannot write " + out_path);
+    }
+    std::cout << text;
+
+    // Pictures.
+    if (!top_png.empty() || !bin_png.empty()) {
+      cv::Mat a(top.H, top.W, CV_8UC3, cv::Scalar(30, 30, 30)), b(top.H, top.W, CV_8UC3, cv::Scalar(30, 30, 30));
+      const double lo = 15, hi = 40;
+      for (int v = 0; v < top.H; ++v)
+        for (int u = 0; u < top.W; ++u) {
+          const size_t p = size_t(v) * top.W + u;
+          if (!top.any[p]) continue;
+          a.at<cv::Vec3b>(v, u) = std::isfinite(top.t[p]) ? turbo((top.t[p] - lo) / (hi - lo)) : cv::Vec3b(90, 90, 90);
+          b.at<cv::Vec3b>(v, u) = top.hot[p] ? cv::Vec3b(40, 40, 235) : cv::Vec3b(110, 110, 110);
+        }
+      for (const auto& tvv : victims_true) {
+        const auto c = tvv.centre();
+        cv::drawMarker(b, top.px(c.x(), c.y()), cv::Scalar(60, 230, 60), cv::MARKER_CROSS, 24, 2);
+        cv::putText(b, tvv.name, top.px(c.x() + 0.3, c.y() + 0.3), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(60, 230, 60), 1);
+      }
+      for (const auto& v : found) {
+        cv::circle(b, top.px(v.centroid.x(), v.centroid.y()), int(0.6 / top.res), cv::Scalar(0, 220, 255), 2);
+        cv::rectangle(b, top.px(v.min.x(), v.min.y()), top.px(v.max.x(), v.max.y()), cv::Scalar(0, 220, 255), 1);
+      }
+      cv::putText(a, "top view (z < 1.8 m) by temperature, 15..40 degC; grey: no temperature", cv::Point(8, 18),
+                  cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(230, 230, 230), 1);
+      cv::putText(b, "binarised: hot (red); victims found (yellow), true (green cross)", cv::Point(8, 18),
+                  cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(230, 230, 230), 1);
+      if (!top_png.empty()) cv::imwrite(top_png, a);
+      if (!bin_png.empty()) cv::imwrite(bin_png, b);
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "rc-experiment-wide-area: " << e.what() << "\n";
+    return 1;
+  }
+}
