@@ -1,0 +1,18 @@
+#pragma once
+// Slice <-> rc::mapping types for the mapper component (the one place they meet).
+#include <RcFusion.h>
+#include <RcMapper.h>
+
+#include <rc/mapping/mapper.hpp>
+
+namespace rc::mapper {
+
+rc::Pose toSlice(const Eigen::Isometry3d& T);
+Eigen::Isometry3d fromSlice(const rc::Pose& p);
+// Throws rc::mapping::MappingError when the sequences do not match `points`.
+rc::mapping::Sweep fromSlice(const rc::FusedSweep& s);
+rc::MapCloud toSlice(const rc::mapping::MapPoints& m, int revision);
+rc::KeyframePose toSlice(const rc::mapping::SweepPose& p);
+rc::RegistrationReport toSlice(const rc::mapping::RegistrationReport& r);
+
+}  // namespace rc::mapper

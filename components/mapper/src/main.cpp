@@ -1,0 +1,253 @@
+// mapper: registers the fused sweeps published on "FusedSweeps" into a consistent trajectory and
+// global map (rc_mapping) and serves them over rc::Mapper (identity "mapper"); every change is
+// announced on "MapUpdates" (rc::MapUpdateTopic). Keys: docs/mapping.md, etc/mapper.conf.
+#include "conversions.hpp"
+
+#include <rc/mapping/map_io.hpp>
+#include <rc/mapping/mapper.hpp>
+#include <rc/runtime/component.hpp>
+#include <rc/runtime/topics.hpp>
+
+#include <deque>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+
+namespace rt = rc::runtime;
+namespace mp = rc::mapping;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Snapshot {
+  int revision = 0;
+  std::shared_ptr<const mp::MapPoints> map;
+  std::vector<mp::SweepPose> keyframes;
+  std::optional<mp::RegistrationReport> report;
+  int keyframe_count = 0, loops = 0;
+};
+
+struct State {
+  mp::MapperConfig config;
+  std::string output_dir;
+  size_t queue_max = 8;
+  std::mutex mapper_mutex;  // guards mapper (held while a sweep is processed)
+  std::unique_ptr<mp::Mapper> mapper;
+  std::mutex mutex;  // guards the rest
+  std::deque<mp::Sweep> queue;
+  Snapshot snap;
+  int sweeps_received = 0;
+  std::string last_error;
+  int revision_base = 0;  // keeps revisions increasing across reset()
+
+  void error(const std::string& e) {
+    rt::warn(e);
+    std::lock_guard<std::mutex> lock(mutex);
+    last_error = e;
+  }
+};
+
+class SweepsI : public rc::FusedSweepTopic {
+ public:
+  explicit SweepsI(State& s) : s_(s) {}
+  void pushSweep(rc::FusedSweep sweep, const Ice::Current&) override {
+    try {
+      mp::Sweep sw = rc::mapper::fromSlice(sweep);
+      std::lock_guard<std::mutex> lock(s_.mutex);
+      ++s_.sweeps_received;
+      if (s_.queue.size() >= s_.queue_max) {
+        s_.last_error = "mapping falls behind: dropped sweep " + std::to_string(s_.queue.front().sweep_id);
+        rt::warn(s_.last_error);
+        s_.queue.pop_front();
+      }
+      s_.queue.push_back(std::move(sw));
+    } catch (const std::exception& e) {
+      s_.error(std::string("rejected fused sweep ") + std::to_string(sweep.sweepId) + ": " + e.what());
+    }
+  }
+
+ private:
+  State& s_;
+};
+
+class MapperI : public rc::Mapper {
+ public:
+  explicit MapperI(State& s) : s_(s) {}
+
+  rc::MapperStatus getStatus(const Ice::Current&) override {
+    std::lock_guard<std::mutex> lock(s_.mutex);
+    rc::MapperStatus st;
+    st.sweepsReceived = s_.sweeps_received;
+    st.keyframes = s_.snap.keyframe_count;
+    st.loopClosures = s_.snap.loops;
+    st.mapPoints = s_.snap.map ? int(s_.snap.map->size()) : 0;
+    st.revision = s_.snap.revision;
+    st.mode = mp::modeName(s_.config.mode);
+    st.lastError = s_.last_error;
+    return st;
+  }
+
+  GetMapMarshaledResult getMap(const Ice::Current& current) override {
+    std::shared_ptr<const mp::MapPoints> map;
+    int rev;
+    {
+      std::lock_guard<std::mutex> lock(s_.mutex);
+      map = s_.snap.map;
+      rev = s_.snap.revision;
+    }
+    if (!map || map->size() == 0) throw rc::NotAvailable("the map is empty: no fused sweep has been mapped yet");
+    return GetMapMarshaledResult(rc::mapper::toSlice(*map, rev), current);
+  }
+
+  rc::KeyframePoseSeq getPoses(const Ice::Current&) override {
+    std::lock_guard<std::mutex> lock(s_.mutex);
+    rc::KeyframePoseSeq out;
+    for (const auto& p : s_.snap.keyframes) out.push_back(rc::mapper::toSlice(p));
+    return out;
+  }
+
+  rc::RegistrationReport getLastReport(const Ice::Current&) override {
+    std::lock_guard<std::mutex> lock(s_.mutex);
+    if (!s_.snap.report) throw rc::NotAvailable("no registration yet (it takes two sweeps, and mode odometry registers none)");
+    return rc::mapper::toSlice(*s_.snap.report);
+  }
+
+  void save(std::string fileName, const Ice::Current&) override {
+    if (fileName.empty()) throw rc::InvalidArgument("fileName", "is empty");
+    const fs::path p(fileName);
+    if (p.is_absolute()) throw rc::InvalidArgument("fileName", "must be relative to the mapper's output folder, got an absolute path");
+    for (const auto& part : p)
+      if (part == "..") throw rc::InvalidArgument("fileName", "must stay inside the output folder ('..' is not allowed)");
+    std::string ext = p.extension().string();
+    for (auto& ch : ext) ch = char(std::tolower(static_cast<unsigned char>(ch)));
+    if (ext != ".ply" && ext != ".pcd") throw rc::InvalidArgument("fileName", "must end in .ply or .pcd");
+    std::shared_ptr<const mp::MapPoints> map;
+    {
+      std::lock_guard<std::mutex> lock(s_.mutex);
+      map = s_.snap.map;
+    }
+    if (!map || map->size() == 0) throw rc::NotAvailable("the map is empty: nothing to save");
+    const fs::path full = fs::path(s_.output_dir) / p;
+    try {
+      fs::create_directories(full.parent_path());
+      mp::saveMap(full.string(), *map);
+    } catch (const std::exception& e) {
+      throw rc::InvalidArgument("fileName", std::string("cannot write: ") + e.what());
+    }
+    rt::info("saved the map (" + std::to_string(map->size()) + " points) to " + full.string());
+  }
+
+  void reset(const Ice::Current&) override {
+    std::lock_guard<std::mutex> mlock(s_.mapper_mutex);
+    s_.mapper->reset();
+    std::lock_guard<std::mutex> lock(s_.mutex);
+    s_.queue.clear();
+    s_.revision_base = s_.snap.revision + 1;
+    s_.snap = Snapshot{};
+    s_.snap.revision = s_.revision_base;
+    s_.sweeps_received = 0;
+    s_.last_error.clear();
+    rt::info("reset: map and poses cleared");
+  }
+
+ private:
+  State& s_;
+};
+
+mp::MapperConfig readConfig(rt::Config& cfg) {
+  mp::MapperConfig c;
+  try {
+    c.mode = mp::parseMode(cfg.str("Mapper.Mode", mp::modeName(c.mode)));
+  } catch (const std::invalid_argument& e) {
+    throw rt::ConfigError(std::string("Mapper.Mode in ") + cfg.source() + ": " + e.what());
+  }
+  auto& r = c.registration;
+  r.method = cfg.str("Mapper.Method", r.method);
+  r.voxel_m = cfg.number("Mapper.RegistrationVoxel", r.voxel_m);
+  r.max_correspondence_m = cfg.number("Mapper.MaxCorrespondence", r.max_correspondence_m);
+  r.coarse_correspondence_m = cfg.number("Mapper.CoarseCorrespondence", r.coarse_correspondence_m);
+  r.inlier_distance_m = cfg.number("Mapper.InlierDistance", r.inlier_distance_m);
+  r.max_iterations = cfg.integer("Mapper.MaxIterations", r.max_iterations);
+  r.threads = cfg.integer("Mapper.Threads", r.threads);
+  c.map_voxel_m = cfg.number("Mapper.MapVoxel", c.map_voxel_m);
+  c.max_range_m = cfg.number("Mapper.MaxRange", c.max_range_m);
+  c.submap_keyframes = cfg.integer("Mapper.SubmapKeyframes", c.submap_keyframes);
+  c.keyframes.distance_m = cfg.number("Mapper.KeyframeDistance", c.keyframes.distance_m);
+  c.keyframes.angle_rad = cfg.number("Mapper.KeyframeAngle", c.keyframes.angle_rad);
+  c.min_fitness = cfg.number("Mapper.MinFitness", c.min_fitness);
+  c.max_rmse_m = cfg.number("Mapper.MaxRmse", c.max_rmse_m);
+  c.loop_radius_m = cfg.number("Mapper.LoopRadius", c.loop_radius_m);
+  c.loop_min_gap = cfg.integer("Mapper.LoopMinGap", c.loop_min_gap);
+  c.loop_min_fitness = cfg.number("Mapper.LoopMinFitness", c.loop_min_fitness);
+  c.loop_max_rmse_m = cfg.number("Mapper.LoopMaxRmse", c.loop_max_rmse_m);
+  try {
+    c.validate();
+  } catch (const std::invalid_argument& e) {
+    throw rt::ConfigError(std::string("Mapper.* keys in ") + cfg.source() + ": " + e.what());
+  }
+  return c;
+}
+
+}  // namespace
+
+int main(int argc, char* argv[]) {
+  return rt::runMain("mapper", argc, argv, [](rt::Component& c) {
+    rt::keepLargeBuffers();
+    auto& cfg = c.config();
+    State s;
+    s.config = readConfig(cfg);
+    s.output_dir = cfg.path("Mapper.OutputDir", "../out/mapper");
+    s.queue_max = size_t(std::max(1, cfg.integer("Mapper.QueueMax", 8)));
+    auto registrar = s.config.mode == mp::MapperMode::Odometry ? nullptr : mp::makeRegistrar(s.config.registration);
+    s.mapper = std::make_unique<mp::Mapper>(s.config, registrar);
+
+    c.adapter("Mapper")->add(std::make_shared<MapperI>(s), Ice::stringToIdentity("mapper"));
+    auto subs = c.adapter("Subscriptions");
+    rt::TopicSubscriber sweeps(c, cfg.str("Mapper.SweepTopic", "FusedSweeps"), subs, std::make_shared<SweepsI>(s));
+    rt::TopicPublisher updates(c, cfg.str("Mapper.UpdateTopic", "MapUpdates"));
+    c.addParameter("Mapper.Mode", {mp::modeName(s.config.mode), "string", false, {}});
+    c.addParameter("Mapper.OutputDir", {s.output_dir, "string", false, {}});
+
+    c.setCompute(
+        [&] {
+          for (;;) {
+            std::lock_guard<std::mutex> mlock(s.mapper_mutex);
+            mp::Sweep sw;
+            {
+              std::lock_guard<std::mutex> lock(s.mutex);
+              if (s.queue.empty()) return;
+              sw = std::move(s.queue.front());
+              s.queue.pop_front();
+            }
+            try {
+              const mp::AddResult r = s.mapper->addSweep(sw);
+              if (!r.warning.empty()) s.error(r.warning);
+              auto map = std::make_shared<const mp::MapPoints>(s.mapper->map());
+              Snapshot snap;
+              snap.map = map;
+              snap.keyframes = s.mapper->keyframePoses();
+              snap.report = s.mapper->lastReport();
+              snap.keyframe_count = s.mapper->keyframes();
+              snap.loops = s.mapper->loopClosures();
+              int rev;
+              {
+                std::lock_guard<std::mutex> lock(s.mutex);
+                snap.revision = s.revision_base + s.mapper->revision();
+                rev = snap.revision;
+                s.snap = std::move(snap);
+              }
+              const int kfs = s.mapper->keyframes();
+              const int pts = int(map->size());
+              updates.publish<rc::MapUpdateTopicPrx>([&](rc::MapUpdateTopicPrx& p) { p.mapUpdated(rev, kfs, pts); });
+              rt::info("sweep " + std::to_string(sw.sweep_id) + ": " + (r.pose.keyframe ? "keyframe" : "tracked") + ", " +
+                       std::to_string(kfs) + " keyframes, " + std::to_string(pts) + " map points" +
+                       (r.loop_closures_added ? ", " + std::to_string(r.loop_closures_added) + " loop closures" : ""));
+            } catch (const std::exception& e) {
+              s.error("sweep " + std::to_string(sw.sweep_id) + " not mapped: " + e.what());
+            }
+          }
+        },
+        20);
+    return c.run();
+  });
+}

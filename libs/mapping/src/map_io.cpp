@@ -1,0 +1,69 @@
+#include <rc/io/cloud.hpp>
+#include <rc/io/pcd.hpp>
+#include <rc/mapping/map_io.hpp>
+
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <sstream>
+
+namespace rc::mapping {
+
+rc::io::Cloud mapToCloud(const MapPoints& m) {
+  rc::io::Cloud c;
+  const size_t n = m.size();
+  c.x.resize(n);
+  c.y.resize(n);
+  c.z.resize(n);
+  c.red.resize(n);
+  c.green.resize(n);
+  c.blue.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    c.x[i] = m.xyz[i].x();
+    c.y[i] = m.xyz[i].y();
+    c.z[i] = m.xyz[i].z();
+    c.red[i] = m.rgb[3 * i];
+    c.green[i] = m.rgb[3 * i + 1];
+    c.blue[i] = m.rgb[3 * i + 2];
+  }
+  c.property("temperature") = m.temperature_c;
+  std::vector<float>& count = c.property("count");
+  for (size_t i = 0; i < n; ++i) count[i] = float(m.count[i]);
+  std::ostringstream h;
+  h << "rc-map 1\nvoxel_m " << m.voxel_m;
+  c.comment = h.str();
+  return c;
+}
+
+void saveMap(const std::string& path, const MapPoints& m) {
+  std::string ext = path.size() >= 4 ? path.substr(path.size() - 4) : "";
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
+  if (ext != ".ply" && ext != ".pcd") throw MappingError("map file '" + path + "': the name must end in .ply or .pcd");
+  rc::io::writeCloud(path, mapToCloud(m));
+}
+
+std::string posesJson(const std::vector<SweepPose>& poses, const std::string& mode, int keyframes, int loops) {
+  std::ostringstream j;
+  j.precision(9);
+  auto pose = [&](const Eigen::Isometry3d& T) {
+    double m[12];
+    poseTo12(T, m);
+    j << "[";
+    for (int k = 0; k < 12; ++k) j << (k ? ", " : "") << m[k];
+    j << "]";
+  };
+  j << "{\n  \"mode\": \"" << mode << "\",\n  \"keyframes\": " << keyframes << ",\n  \"loop_closures\": " << loops << ",\n  \"sweeps\": [";
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const auto& p = poses[i];
+    j << (i ? "," : "") << "\n    {\"sweep_id\": " << p.sweep_id << ", \"stamp_us\": " << p.stamp_us
+      << ", \"keyframe\": " << (p.keyframe ? "true" : "false") << ", \"T_world_robot\": ";
+    pose(p.T_world_robot);
+    j << ", \"T_world_robot_odometry\": ";
+    pose(p.T_world_robot_odometry);
+    j << "}";
+  }
+  j << "\n  ]\n}\n";
+  return j.str();
+}
+
+}  // namespace rc::mapping

@@ -1,0 +1,370 @@
+#include <rc/mapping/mapper.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace rc::mapping {
+
+const char* modeName(MapperMode m) {
+  switch (m) {
+    case MapperMode::Icp: return "icp";
+    case MapperMode::Odometry: return "odometry";
+    case MapperMode::IcpOdometry: return "icp_odometry";
+    case MapperMode::IcpOdometryLoop: return "icp_odometry_loop";
+  }
+  return "?";
+}
+
+MapperMode parseMode(const std::string& s) {
+  if (s == "icp") return MapperMode::Icp;
+  if (s == "odometry") return MapperMode::Odometry;
+  if (s == "icp_odometry") return MapperMode::IcpOdometry;
+  if (s == "icp_odometry_loop") return MapperMode::IcpOdometryLoop;
+  throw std::invalid_argument("mode must be icp, odometry, icp_odometry or icp_odometry_loop, got '" + s + "'");
+}
+
+void RegistrationSettings::validate() const {
+  if (method != "p2p" && method != "p2plane" && method != "thermo")
+    throw std::invalid_argument("registration method must be p2p, p2plane or thermo, got '" + method + "'");
+  if (!(voxel_m > 0)) throw std::invalid_argument("registration voxel must be > 0 m");
+  if (!(max_correspondence_m > 0) || !(coarse_correspondence_m >= max_correspondence_m))
+    throw std::invalid_argument("correspondence distances must be > 0 with coarse >= fine");
+  if (!(inlier_distance_m > 0)) throw std::invalid_argument("inlier distance must be > 0 m");
+  if (max_iterations < 1 || threads < 1) throw std::invalid_argument("iterations and threads must be >= 1");
+}
+
+void OdometryMotionModel::validate() const {
+  for (double v : {xy_per_m, xy_min_m, yaw_per_rad, yaw_per_m, yaw_min_rad, z_m, roll_pitch_rad})
+    if (!(v >= 0) || !std::isfinite(v)) throw std::invalid_argument("odometry motion model: sigmas must be finite and >= 0");
+  if (!(xy_min_m > 0) || !(yaw_min_rad > 0) || !(z_m > 0) || !(roll_pitch_rad > 0))
+    throw std::invalid_argument("odometry motion model: the minimum sigmas must be > 0");
+}
+
+Matrix6d OdometryMotionModel::covariance(const Eigen::Isometry3d& D) const {
+  const double d = D.translation().head<2>().norm();
+  const double a = Eigen::AngleAxisd(D.linear()).angle();
+  const double s_xy = xy_min_m + xy_per_m * d;
+  const double s_yaw = yaw_min_rad + yaw_per_rad * a + yaw_per_m * d;
+  Vector6d var;
+  var << s_xy * s_xy, s_xy * s_xy, z_m * z_m, roll_pitch_rad * roll_pitch_rad, roll_pitch_rad * roll_pitch_rad, s_yaw * s_yaw;
+  return var.asDiagonal();
+}
+
+void MapperConfig::validate() const {
+  registration.validate();
+  odometry.validate();
+  keyframes.validate();
+  if (!(map_voxel_m > 0)) throw std::invalid_argument("map voxel must be > 0 m");
+  if (!(max_range_m >= 0)) throw std::invalid_argument("max range must be >= 0 (0 = no limit)");
+  if (submap_keyframes < 1) throw std::invalid_argument("submap keyframes must be >= 1");
+  if (!(min_fitness >= 0 && min_fitness <= 1) || !(max_rmse_m > 0)) throw std::invalid_argument("acceptance: fitness in [0, 1], RMSE > 0");
+  if (icp_yaw_seeds_rad.empty()) throw std::invalid_argument("icp yaw seeds: give at least one (0)");
+  if (!(icp_information_scale > 0) || !(icp_sigma_floor_m > 0)) throw std::invalid_argument("icp information scale and floor must be > 0");
+  if (!(loop_radius_m > 0) || loop_min_gap < 1 || loop_max_candidates < 0 || !(loop_max_rmse_m > 0) ||
+      !(loop_min_fitness >= 0 && loop_min_fitness <= 1) || !(loop_max_correction_m > 0) || !(loop_max_correction_rad > 0) ||
+      !(loop_robust_scale >= 0))
+    throw std::invalid_argument("loop closure settings out of range");
+  if (optimizer_iterations < 1) throw std::invalid_argument("optimizer iterations must be >= 1");
+}
+
+Mapper::Mapper(MapperConfig config, std::shared_ptr<Registrar> registrar) : cfg_(std::move(config)), reg_(std::move(registrar)) {
+  cfg_.validate();
+  if (!reg_ && cfg_.mode != MapperMode::Odometry) throw std::invalid_argument(std::string("mode ") + modeName(cfg_.mode) + " needs a registrar");
+}
+
+void Mapper::reset() {
+  keyframes_.clear();
+  sweeps_.clear();
+  graph_.clear();
+  since_kf_ = 0;
+  loops_ = 0;
+  ++revision_;
+  last_report_.reset();
+  submap_for_ = -1;
+  submap_cache_.reset();
+}
+
+namespace {
+
+double rotationAngle(const Eigen::Isometry3d& T) { return Eigen::AngleAxisd(T.linear()).angle(); }
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(3);
+  s << v;
+  return s.str();
+}
+
+}  // namespace
+
+std::shared_ptr<const PreparedCloud> Mapper::submap(int centre, int before, int after) const {
+  RegistrationCloud c;
+  const Eigen::Isometry3d T_c_world = kfPose(centre).inverse();
+  const int lo = std::max(0, centre - before), hi = std::min(int(keyframes_.size()) - 1, centre + after);
+  for (int k = lo; k <= hi; ++k) {
+    const Eigen::Isometry3f T = (T_c_world * kfPose(k)).cast<float>();
+    const auto& src = keyframes_[k].reg_cloud;
+    for (size_t i = 0; i < src.xyz.size(); ++i) {
+      c.xyz.push_back(T * src.xyz[i]);
+      c.temperature_c.push_back(src.temperature_c[i]);
+    }
+  }
+  return reg_->prepare(c);
+}
+
+Matrix6d Mapper::icpInformation(const RegistrationOutcome& r) const {
+  const double s = std::max(r.inlier_rmse_m, cfg_.icp_sigma_floor_m);
+  Matrix6d info = cfg_.icp_information_scale * r.hessian / (s * s);
+  return 0.5 * (info + info.transpose());
+}
+
+bool Mapper::acceptable(const RegistrationOutcome& r, double min_fitness, double max_rmse) const {
+  return r.converged && r.fitness >= min_fitness && r.inlier_rmse_m <= max_rmse && r.T_target_source.matrix().allFinite();
+}
+
+AddResult Mapper::addSweep(const Sweep& s) {
+  s.validate();
+  // The points in the sweep frame (robot at start_us), without excluded returns.
+  std::vector<Eigen::Vector3f> pts;
+  std::vector<size_t> src_index;
+  const Eigen::Isometry3f T_robot_world = s.T_world_robot_start.inverse().cast<float>();
+  pts.reserve(s.size());
+  src_index.reserve(s.size());
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (!s.xyz_world[i].allFinite()) continue;
+    if (!s.flags.empty() && (s.flags[i] & kFlagMixedEdge)) continue;
+    const Eigen::Vector3f p = T_robot_world * s.xyz_world[i];
+    if (cfg_.max_range_m > 0 && p.norm() > cfg_.max_range_m) continue;
+    pts.push_back(p);
+    src_index.push_back(i);
+  }
+  if (pts.size() < 10) throw MappingError("sweep " + std::to_string(s.sweep_id) + " has fewer than 10 usable points");
+  if (!sweeps_.empty() && s.start_us < sweeps_.back().stamp_us)
+    throw MappingError("sweep " + std::to_string(s.sweep_id) + " starts before the previous one");
+
+  // Down-sampled cloud for registration and the sweep's voxels for the map.
+  VoxelMap reg_vox(cfg_.registration.voxel_m);
+  auto local = std::make_shared<VoxelMap>(cfg_.map_voxel_m);
+  for (size_t k = 0; k < pts.size(); ++k) {
+    const size_t i = src_index[k];
+    const bool has_rgb = !s.rgb.empty() && (s.flags.empty() ? true : (s.flags[i] & kFlagRgb) != 0);
+    const float t = s.temperature_c.empty() ? NAN : s.temperature_c[i];
+    const Eigen::Vector3d p = pts[k].cast<double>();
+    reg_vox.add(p, nullptr, t);
+    local->add(p, has_rgb ? &s.rgb[3 * i] : nullptr, t);
+  }
+  Keyframe cand;
+  cand.sweep_id = s.sweep_id;
+  cand.stamp_us = s.start_us;
+  cand.T_odom = s.T_world_robot_start;
+  {
+    const MapPoints rp = reg_vox.points();
+    cand.reg_cloud.xyz = rp.xyz;
+    cand.reg_cloud.temperature_c = rp.temperature_c;
+  }
+  cand.local_map = local;
+
+  AddResult out;
+  out.pose.sweep_id = s.sweep_id;
+  out.pose.stamp_us = s.start_us;
+  out.pose.T_world_robot_odometry = s.T_world_robot_start;
+  const bool use_icp = cfg_.mode != MapperMode::Odometry;
+  const bool use_odom = cfg_.mode != MapperMode::Icp;
+
+  if (keyframes_.empty()) {
+    // The first sweep anchors the map at its odometry pose.
+    if (use_icp) cand.prepared = reg_->prepare(cand.reg_cloud);
+    keyframes_.push_back(std::move(cand));
+    graph_.setNode(0, s.T_world_robot_start);
+    graph_.setFixed(0, true);
+    sweeps_.push_back({s.sweep_id, s.start_us, s.T_world_robot_start, 0, Eigen::Isometry3d::Identity(), true});
+    T_prev_ = s.T_world_robot_start;
+    T_odom_prev_ = s.T_world_robot_start;
+    since_kf_ = 0;
+    ++revision_;
+    out.pose.keyframe = true;
+    out.pose.T_world_robot = s.T_world_robot_start;
+    return out;
+  }
+
+  const int kf = int(keyframes_.size()) - 1;
+  const Eigen::Isometry3d T_kf = kfPose(kf);
+  const Eigen::Isometry3d D_odom = T_odom_prev_.inverse() * s.T_world_robot_start;
+  const Eigen::Isometry3d guess = use_odom ? T_prev_ * D_odom : T_prev_;
+  Eigen::Isometry3d T_now = guess;
+  std::optional<RegistrationOutcome> icp;
+  if (use_icp) {
+    if (submap_for_ != kf || !submap_cache_) {
+      submap_cache_ = submap(kf, cfg_.submap_keyframes - 1, 0);
+      submap_for_ = kf;
+    }
+    cand.prepared = reg_->prepare(cand.reg_cloud);
+    const Eigen::Isometry3d init = T_kf.inverse() * guess;
+    std::vector<double> seeds = cfg_.mode == MapperMode::Icp ? cfg_.icp_yaw_seeds_rad : std::vector<double>{0.0};
+    std::optional<RegistrationOutcome> best;
+    double seconds = 0;
+    for (double yaw : seeds) {
+      const Eigen::Isometry3d init_k = init * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
+      RegistrationOutcome r = reg_->align(*cand.prepared, *submap_cache_, init_k);
+      seconds += r.seconds;
+      const bool ok = acceptable(r, cfg_.min_fitness, cfg_.max_rmse_m);
+      const bool best_ok = best && acceptable(*best, cfg_.min_fitness, cfg_.max_rmse_m);
+      // Prefer accepted results, then the higher fitness, then the lower RMSE.
+      if (!best || (ok && !best_ok) ||
+          (ok == best_ok && (r.fitness > best->fitness + 0.02 ||
+                             (std::abs(r.fitness - best->fitness) <= 0.02 && r.inlier_rmse_m < best->inlier_rmse_m))))
+        best = r;
+      // A clean fit from the no-motion guess needs no further seeds.
+      if (ok && yaw == seeds.front() && r.fitness >= 0.8) break;
+    }
+    best->seconds = seconds;
+    icp = best;
+    RegistrationReport rep;
+    rep.source_sweep_id = s.sweep_id;
+    rep.target_sweep_id = keyframes_[kf].sweep_id;
+    rep.outcome = *best;
+    rep.accepted = acceptable(*best, cfg_.min_fitness, cfg_.max_rmse_m);
+    if (rep.accepted) {
+      T_now = T_kf * best->T_target_source;
+    } else {
+      out.warning = "registration of sweep " + std::to_string(s.sweep_id) + " rejected (converged " +
+                    (best->converged ? "yes" : "no") + ", fitness " + fmt(best->fitness) + ", RMSE " + fmt(best->inlier_rmse_m) +
+                    " m); kept the " + (use_odom ? "odometry" : "previous-pose") + " guess";
+    }
+    last_report_ = rep;
+    out.report = rep;
+  }
+
+  const bool is_kf = cfg_.keyframes.isKeyframe(T_kf, T_now, since_kf_ + 1);
+  if (!is_kf) {
+    ++since_kf_;
+    sweeps_.push_back({s.sweep_id, s.start_us, s.T_world_robot_start, kf, T_kf.inverse() * T_now, false});
+    T_prev_ = T_now;
+    T_odom_prev_ = s.T_world_robot_start;
+    ++revision_;
+    out.pose.T_world_robot = T_now;
+    return out;
+  }
+
+  const int n = int(keyframes_.size());
+  keyframes_.push_back(std::move(cand));
+  graph_.setNode(n, T_now);
+  if (use_odom) {
+    PoseGraphEdge e;
+    e.from = kf;
+    e.to = n;
+    e.kind = EdgeKind::Odometry;
+    e.T_from_to = keyframes_[kf].T_odom.inverse() * s.T_world_robot_start;
+    const Matrix6d cov = s.odometry_covariance && since_kf_ == 0 ? *s.odometry_covariance : cfg_.odometry.covariance(e.T_from_to);
+    e.information = informationFromOdometryCovariance(cov);
+    graph_.addEdge(e);
+  }
+  if (icp && out.report->accepted) {
+    PoseGraphEdge e;
+    e.from = kf;
+    e.to = n;
+    e.kind = EdgeKind::Icp;
+    e.T_from_to = icp->T_target_source;
+    e.information = icpInformation(*icp);
+    graph_.addEdge(e);
+  } else if (!use_odom) {
+    // Mode icp with a rejected registration: keep the chain connected by the guess, weakly.
+    PoseGraphEdge e;
+    e.from = kf;
+    e.to = n;
+    e.kind = EdgeKind::Icp;
+    e.T_from_to = T_kf.inverse() * T_now;
+    e.information = Matrix6d::Identity();
+    graph_.addEdge(e);
+  }
+  if (cfg_.mode == MapperMode::IcpOdometryLoop) out.loop_closures_added = closeLoops(n, out);
+  // Fuse the parallel odometry and ICP edges (and any loops) into the estimate.
+  if (use_odom && use_icp) {
+    graph_.optimize(cfg_.optimizer_iterations);
+    out.optimized = true;
+  }
+  since_kf_ = 0;
+  sweeps_.push_back({s.sweep_id, s.start_us, s.T_world_robot_start, n, Eigen::Isometry3d::Identity(), true});
+  T_prev_ = graph_.node(n);
+  T_odom_prev_ = s.T_world_robot_start;
+  ++revision_;
+  out.pose.keyframe = true;
+  out.pose.T_world_robot = T_prev_;
+  return out;
+}
+
+int Mapper::closeLoops(int n, AddResult& out) {
+  const Eigen::Isometry3d T_n = kfPose(n);
+  std::vector<std::pair<double, int>> cands;
+  for (int m = 0; m + cfg_.loop_min_gap <= n - 1; ++m) {
+    const double d = (kfPose(m).translation() - T_n.translation()).norm();
+    if (d <= cfg_.loop_radius_m) cands.push_back({d, m});
+  }
+  std::sort(cands.begin(), cands.end());
+  int added = 0;
+  for (size_t c = 0; c < cands.size() && int(c) < cfg_.loop_max_candidates; ++c) {
+    const int m = cands[c].second;
+    const Eigen::Isometry3d init = kfPose(m).inverse() * T_n;
+    const auto target = submap(m, 1, 1);
+    RegistrationOutcome r = reg_->align(*keyframes_[n].prepared, *target, init);
+    const Eigen::Isometry3d corr = init.inverse() * r.T_target_source;
+    const bool ok = acceptable(r, cfg_.loop_min_fitness, cfg_.loop_max_rmse_m) &&
+                    corr.translation().norm() <= cfg_.loop_max_correction_m && rotationAngle(corr) <= cfg_.loop_max_correction_rad;
+    RegistrationReport rep;
+    rep.source_sweep_id = keyframes_[n].sweep_id;
+    rep.target_sweep_id = keyframes_[m].sweep_id;
+    rep.loop = true;
+    rep.accepted = ok;
+    rep.outcome = r;
+    last_report_ = rep;
+    if (!ok) continue;
+    PoseGraphEdge e;
+    e.from = m;
+    e.to = n;
+    e.kind = EdgeKind::Loop;
+    e.T_from_to = r.T_target_source;
+    e.information = icpInformation(r);
+    e.robust_scale = cfg_.loop_robust_scale;
+    graph_.addEdge(e);
+    ++added;
+    ++loops_;
+  }
+  (void)out;
+  return added;
+}
+
+std::vector<SweepPose> Mapper::poses() const {
+  std::vector<SweepPose> out;
+  out.reserve(sweeps_.size());
+  for (const auto& r : sweeps_) {
+    SweepPose p;
+    p.sweep_id = r.sweep_id;
+    p.stamp_us = r.stamp_us;
+    p.keyframe = r.is_keyframe;
+    p.T_world_robot_odometry = r.T_odom;
+    p.T_world_robot = kfPose(r.keyframe) * r.T_kf_sweep;
+    out.push_back(p);
+  }
+  return out;
+}
+
+std::vector<SweepPose> Mapper::keyframePoses() const {
+  std::vector<SweepPose> out;
+  for (const auto& p : poses())
+    if (p.keyframe) out.push_back(p);
+  return out;
+}
+
+const MapPoints& Mapper::map() const {
+  if (map_revision_ != revision_) {
+    VoxelMap m(cfg_.map_voxel_m);
+    for (size_t k = 0; k < keyframes_.size(); ++k) m.merge(*keyframes_[k].local_map, kfPose(int(k)));
+    map_cache_ = m.points();
+    map_revision_ = revision_;
+  }
+  return map_cache_;
+}
+
+}  // namespace rc::mapping

@@ -1,0 +1,225 @@
+// The mapping pipeline with rc_registration's ICP on a synthetic furnished room: each sweep is
+// the room's surfaces within range of the sensor, with range noise, placed in the world with a
+// drifting odometry; the estimated poses are compared with the truth.
+#include <rc/mapping/map_io.hpp>
+#include <rc/mapping/mapper.hpp>
+
+#include <rc/io/cloud.hpp>
+
+#include <Eigen/Eigenvalues>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <random>
+
+using namespace rc::mapping;
+
+namespace {
+
+Eigen::Isometry3d pose2d(double x, double y, double yaw) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T.translation() << x, y, 0;
+  return T;
+}
+
+// Points on axis-aligned box surfaces (world), 6 cm apart, with a temperature per box.
+struct Room {
+  std::vector<Eigen::Vector3f> pts;
+  std::vector<float> temp;
+  void box(Eigen::Vector3f lo, Eigen::Vector3f hi, float t, bool inside_only = false) {
+    const float step = 0.06f;
+    for (int axis = 0; axis < 3; ++axis)
+      for (int side = 0; side < 2; ++side) {
+        const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+        for (float u = lo[a1]; u <= hi[a1]; u += step)
+          for (float v = lo[a2]; v <= hi[a2]; v += step) {
+            Eigen::Vector3f p;
+            p[axis] = side ? hi[axis] : lo[axis];
+            p[a1] = u;
+            p[a2] = v;
+            pts.push_back(p);
+            temp.push_back(t);
+          }
+      }
+    (void)inside_only;
+  }
+};
+
+Room makeRoom() {
+  Room r;
+  r.box({-3, -2, 0}, {3, 2, 2.5f}, 20.0f);            // walls, floor, ceiling
+  r.box({1.0f, 1.2f, 0}, {2.0f, 2.0f, 0.8f}, 30.0f);   // a desk
+  r.box({-2.5f, -1.8f, 0}, {-1.9f, -1.2f, 1.6f}, 20.0f);  // a cupboard
+  r.box({0.3f, -1.9f, 0}, {0.5f, -1.5f, 0.5f}, 36.0f);  // a warm box
+  r.box({-1.0f, 1.6f, 0.9f}, {-0.2f, 2.0f, 1.4f}, 45.0f);  // a radiator on the wall
+  return r;
+}
+
+Sweep makeSweep(const Room& room, int id, const Eigen::Isometry3d& truth, const Eigen::Isometry3d& odo, std::mt19937& rng) {
+  std::normal_distribution<float> noise(0.0f, 0.003f);
+  Sweep s;
+  s.sweep_id = id;
+  s.start_us = 1'000'000 + int64_t(id) * 10'000'000;
+  s.end_us = s.start_us + 4'000'000;
+  s.T_world_robot_start = odo;
+  s.T_world_robot_end = odo;
+  const Eigen::Isometry3f T_rw = truth.inverse().cast<float>();
+  const Eigen::Isometry3f T_odo = odo.cast<float>();
+  const Eigen::Vector3f sensor(0.1f, 0, 0.45f);
+  for (size_t i = 0; i < room.pts.size(); ++i) {
+    Eigen::Vector3f p = T_rw * room.pts[i];
+    const Eigen::Vector3f ray = p - sensor;
+    if (ray.norm() > 4.5f) continue;
+    p += ray.normalized() * noise(rng);
+    s.xyz_world.push_back(T_odo * p);
+    s.rgb.insert(s.rgb.end(), {uint8_t(100), uint8_t(110), uint8_t(120)});
+    s.temperature_c.push_back(room.temp[i]);
+    s.flags.push_back(kFlagRgb | kFlagTemperature);
+  }
+  return s;
+}
+
+double angleDeg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() * 180 / M_PI;
+}
+
+struct SimRun {
+  std::vector<Eigen::Isometry3d> truth;
+  std::vector<Sweep> sweeps;
+};
+
+// A loop through the room with odometry that over-turns by 3 % plus 0.03 rad and over-runs by 2 %.
+SimRun makeRun(int n, double turn_per_step) {
+  const Room room = makeRoom();
+  std::mt19937 rng(11);
+  SimRun r;
+  Eigen::Isometry3d odo = pose2d(-1.5, 0, 0);
+  Eigen::Isometry3d truth = odo;
+  for (int i = 0; i < n; ++i) {
+    if (i > 0) {
+      const Eigen::Isometry3d step = pose2d(0.25, 0, turn_per_step);
+      const Eigen::Isometry3d step_odo = pose2d(0.25 * 1.02, 0, turn_per_step * 1.03 + 0.03);
+      truth = truth * step;
+      odo = odo * step_odo;
+    }
+    r.truth.push_back(truth);
+    r.sweeps.push_back(makeSweep(room, i + 1, truth, odo, rng));
+  }
+  return r;
+}
+
+std::vector<Eigen::Isometry3d> mapRun(const SimRun& r, MapperMode mode, Mapper** keep = nullptr) {
+  MapperConfig cfg;
+  cfg.mode = mode;
+  cfg.loop_min_gap = 3;
+  static std::unique_ptr<Mapper> last;
+  last = std::make_unique<Mapper>(cfg, mode == MapperMode::Odometry ? nullptr : makeRegistrar(cfg.registration));
+  for (const auto& s : r.sweeps) last->addSweep(s);
+  if (keep) *keep = last.get();
+  std::vector<Eigen::Isometry3d> out;
+  for (const auto& p : last->poses()) out.push_back(p.T_world_robot);
+  return out;
+}
+
+}  // namespace
+
+TEST(Mapper, OdometryModeReproducesOdometry) {
+  const SimRun r = makeRun(5, 0.2);
+  const auto est = mapRun(r, MapperMode::Odometry);
+  ASSERT_EQ(est.size(), 5u);
+  for (size_t i = 0; i < est.size(); ++i)
+    EXPECT_LT((est[i].matrix() - r.sweeps[i].T_world_robot_start.matrix()).norm(), 1e-9);
+  // ... which drifts: the test below must beat this.
+  EXPECT_GT((est.back().translation() - r.truth.back().translation()).norm(), 0.05);
+}
+
+TEST(Mapper, IcpOdometryRemovesTheOdometryError) {
+  const SimRun r = makeRun(6, 0.2);
+  Mapper* m = nullptr;
+  const auto est = mapRun(r, MapperMode::IcpOdometry, &m);
+  for (size_t i = 0; i < est.size(); ++i) {
+    EXPECT_LT((est[i].translation() - r.truth[i].translation()).norm(), 0.01) << "sweep " << i;
+    EXPECT_LT(angleDeg(est[i], r.truth[i]), 0.3) << "sweep " << i;
+  }
+  EXPECT_EQ(m->keyframes(), 6);
+  ASSERT_TRUE(m->lastReport().has_value());
+  EXPECT_TRUE(m->lastReport()->accepted);
+  EXPECT_GT(m->lastReport()->outcome.fitness, 0.8);
+  // The Hessian is an information: symmetric, positive definite in this well-constrained room.
+  const Matrix6d H = m->lastReport()->outcome.hessian;
+  EXPECT_LT((H - H.transpose()).norm(), 1e-6 * H.norm());
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Matrix6d>(H).eigenvalues().minCoeff(), 0.0);
+  // The map keeps the warm box's temperature.
+  const MapPoints& map = m->map();
+  ASSERT_GT(map.size(), 1000u);
+  bool warm = false;
+  for (size_t i = 0; i < map.size(); ++i)
+    if (map.xyz[i].x() > 0.3f && map.xyz[i].x() < 0.5f && map.xyz[i].y() > -1.9f && map.xyz[i].y() < -1.5f && map.xyz[i].z() > 0.45f &&
+        map.xyz[i].z() < 0.55f)
+      warm = warm || std::abs(map.temperature_c[i] - 36.0f) < 0.01f;
+  EXPECT_TRUE(warm);
+}
+
+TEST(Mapper, IcpAloneHoldsLargeTurnsWithoutOdometry) {
+  // 0.6 rad per step: mode icp uses no odometry at all (the odometry here is wrong by 3 %).
+  const SimRun r = makeRun(4, 0.6);
+  const auto est = mapRun(r, MapperMode::Icp);
+  for (size_t i = 0; i < est.size(); ++i) {
+    EXPECT_LT((est[i].translation() - r.truth[i].translation()).norm(), 0.01) << "sweep " << i;
+    EXPECT_LT(angleDeg(est[i], r.truth[i]), 0.3) << "sweep " << i;
+  }
+}
+
+TEST(Mapper, LoopModeClosesLoopsAndStaysOnTruth) {
+  // A full circle of 9 steps: the last sweeps see the first place again.
+  const SimRun r = makeRun(10, 2 * M_PI / 9);
+  Mapper* m = nullptr;
+  const auto est = mapRun(r, MapperMode::IcpOdometryLoop, &m);
+  EXPECT_GT(m->loopClosures(), 0);
+  for (size_t i = 0; i < est.size(); ++i) EXPECT_LT((est[i].translation() - r.truth[i].translation()).norm(), 0.01) << "sweep " << i;
+  int loops = 0;
+  for (const auto& e : m->graph().edges()) loops += e.kind == EdgeKind::Loop;
+  EXPECT_EQ(loops, m->loopClosures());
+}
+
+TEST(Mapper, BadSweepsAreRefusedAndLeaveTheMapperUnchanged) {
+  MapperConfig cfg;
+  cfg.mode = MapperMode::Odometry;
+  Mapper m(cfg, nullptr);
+  Sweep empty;
+  EXPECT_THROW(m.addSweep(empty), MappingError);
+  EXPECT_EQ(m.sweepsAdded(), 0);
+  Sweep s;
+  s.xyz_world.assign(20, Eigen::Vector3f(1, 0, 0));
+  s.start_us = 100;
+  s.end_us = 50;  // ends before it starts
+  EXPECT_THROW(m.addSweep(s), MappingError);
+  cfg.mode = MapperMode::Icp;
+  EXPECT_THROW(Mapper(cfg, nullptr), std::invalid_argument);
+  cfg.map_voxel_m = 0;
+  EXPECT_THROW(cfg.validate(), std::invalid_argument);
+  EXPECT_THROW(parseMode("slam"), std::invalid_argument);
+}
+
+TEST(MapIo, PlyAndPcdWithTemperature) {
+  MapPoints m;
+  m.voxel_m = 0.05f;
+  m.xyz = {{1, 2, 3}};
+  m.rgb = {9, 8, 7};
+  m.temperature_c = {33.5f};
+  m.count = {4};
+  const auto dir = std::filesystem::temp_directory_path() / ("rc_mapio_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  saveMap((dir / "m.ply").string(), m);
+  saveMap((dir / "m.PCD").string(), m);
+  const rc::io::Cloud c = rc::io::readPly((dir / "m.ply").string());
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_FLOAT_EQ((*c.find("temperature"))[0], 33.5f);
+  EXPECT_EQ(c.red[0], 9);
+  EXPECT_NE(c.comment.find("rc-map 1"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::file_size(dir / "m.PCD") > 0);
+  EXPECT_THROW(saveMap((dir / "m.txt").string(), m), MappingError);
+  std::filesystem::remove_all(dir);
+}

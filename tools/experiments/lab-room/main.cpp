@@ -1,0 +1,313 @@
+// rc-experiment-lab-room: the cost-efficient paper's lab-room runs (24 scans A -> B with small
+// turns, 31 scans round the room with large ones) mapped in the four modes, against the
+// simulator's truth. Writes the JSON given by --out and the top-view figure given by --png.
+//
+//   rc-experiment-lab-room --repo ROOT --out FILE.json --png FILE.png [--cache DIR] [--runs 24,31]
+//                          [--modes icp,odometry,icp_odometry,icp_odometry_loop] [--quick] [--no-turn-test]
+//   rc-experiment-lab-room generate --repo ROOT --run 24|31 --dir DIR [--max-scans N]
+//                          [--stride N] [--sub-rays N] [--speed RAD_S]   (fused sweeps for tests)
+#include "sim_sweeps.hpp"
+
+#include <rc/mapping/mapper.hpp>
+#include <rc/mapping/render.hpp>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using namespace rc::mapping;
+using rc::experiments::SimSweepConfig;
+using rc::experiments::SimSweeps;
+
+namespace {
+
+struct Args {
+  std::map<std::string, std::string> kv;
+  std::string get(const std::string& k, const std::string& d = "") const {
+    auto it = kv.find(k);
+    return it == kv.end() ? d : it->second;
+  }
+  bool has(const std::string& k) const { return kv.count(k) != 0; }
+};
+
+std::vector<std::string> split(const std::string& s, char c) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string x; std::getline(ss, x, c);)
+    if (!x.empty()) out.push_back(x);
+  return out;
+}
+
+void progressBar(const std::string& what, int i, int n) {
+  const int w = 30;
+  const int f = n > 0 ? i * w / n : 0;
+  std::fprintf(stderr, "\r%-28s [%.*s%*s] %d/%d", what.c_str(), f, "##############################", w - f, "", i, n);
+  if (i >= n) std::fprintf(stderr, "\n");
+}
+
+SimSweepConfig sweepConfig(const std::string& repo, const std::string& run, const Args& a) {
+  SimSweepConfig c;
+  c.scene_file = repo + "/etc/scenes/lab-room.scene";
+  c.path_file = repo + "/etc/scenes/lab-room-" + run + ".path";
+  if (a.has("quick")) {
+    c.beam_stride = 2;
+    c.sub_rays = 1;
+    c.tilt_speed_rad_s = 1.5;
+  }
+  if (a.has("stride")) c.beam_stride = std::stoi(a.get("stride"));
+  if (a.has("sub-rays")) c.sub_rays = std::stoi(a.get("sub-rays"));
+  if (a.has("speed")) c.tilt_speed_rad_s = std::stod(a.get("speed"));
+  if (a.has("max-scans")) c.max_scans = std::stoi(a.get("max-scans"));
+  if (a.has("seed")) c.seed = std::stoull(a.get("seed"));
+  return c;
+}
+
+SimSweeps sweepsFor(const SimSweepConfig& c, const std::string& cache_dir, const std::string& label) {
+  SimSweeps s;
+  if (!cache_dir.empty() && rc::experiments::loadCached(cache_dir, c, s)) {
+    std::fprintf(stderr, "%s: %zu cached sweeps from %s\n", label.c_str(), s.sweeps.size(), cache_dir.c_str());
+    return s;
+  }
+  s = rc::experiments::simulateSweeps(c, [&](int i, int n) { progressBar(label + ": simulating", i, n); });
+  if (!cache_dir.empty()) rc::experiments::saveSweeps(cache_dir, c, s);
+  return s;
+}
+
+struct ModeResult {
+  TrajectoryErrors err;
+  double seconds = 0;
+  int keyframes = 0, loops = 0, rejected = 0;
+  std::vector<Eigen::Isometry3d> poses;
+  MapPoints map;
+  // Per step: true turn, and whether the relative pose matched the truth (1 deg, 3 cm).
+  std::vector<std::pair<double, bool>> steps;
+};
+
+ModeResult runMode(const SimSweeps& s, MapperMode mode, const std::string& label, const std::vector<double>* yaw_seeds = nullptr) {
+  MapperConfig cfg;
+  cfg.mode = mode;
+  if (yaw_seeds) cfg.icp_yaw_seeds_rad = *yaw_seeds;
+  auto reg = mode == MapperMode::Odometry ? nullptr : makeRegistrar(cfg.registration);
+  Mapper m(cfg, reg);
+  ModeResult r;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (size_t i = 0; i < s.sweeps.size(); ++i) {
+    const AddResult a = m.addSweep(s.sweeps[i]);
+    if (!a.warning.empty()) ++r.rejected;
+    if (!label.empty()) progressBar(label, int(i + 1), int(s.sweeps.size()));
+  }
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (const auto& p : m.poses()) r.poses.push_back(p.T_world_robot);
+  r.err = trajectoryErrors(r.poses, s.truth);
+  r.keyframes = m.keyframes();
+  r.loops = m.loopClosures();
+  r.map = m.map();
+  for (size_t i = 1; i < r.poses.size(); ++i) {
+    const Eigen::Isometry3d de = r.poses[i - 1].inverse() * r.poses[i];
+    const Eigen::Isometry3d dt = s.truth[i - 1].inverse() * s.truth[i];
+    const Eigen::Isometry3d e = dt.inverse() * de;
+    const bool held = e.translation().norm() <= 0.03 && Eigen::AngleAxisd(e.linear()).angle() <= M_PI / 180.0;
+    r.steps.push_back({s.turn_rad[i], held});
+  }
+  return r;
+}
+
+cv::Mat toMat(const RgbImage& img) {
+  cv::Mat m(img.height, img.width, CV_8UC3);
+  for (int v = 0; v < img.height; ++v)
+    for (int u = 0; u < img.width; ++u) {
+      const uint8_t* p = &img.rgb[3 * (size_t(v) * img.width + u)];
+      m.at<cv::Vec3b>(v, u) = cv::Vec3b(p[2], p[1], p[0]);
+    }
+  return m;
+}
+
+std::string num(double v) {
+  if (!std::isfinite(v)) return "null";
+  char b[64];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+
+// Registration alone against turns in place: the Robex stands at s05 of lab-room-24 and turns by
+// 0.1 rad steps up to 1.5 rad, a (coarse) sweep at each heading; each is registered to the
+// first by mode icp without odometry, once from the no-motion guess only and once with the yaw
+// fan. Held: within 1 deg and 3 cm of the truth.
+std::string turnTest(const std::string& repo, const std::string& cache) {
+  SimSweepConfig c;
+  c.scene_file = repo + "/etc/scenes/lab-room.scene";
+  c.path_file = "turn-test";
+  c.beam_stride = 2;
+  c.sub_rays = 1;
+  c.tilt_speed_rad_s = 1.5;
+  std::ostringstream p;
+  p << "robot robex\nstart -1.070 0.637 0.35\nturnrate 0.3\nscan\nwait 6\n";
+  for (int k = 1; k <= 15; ++k) p << "turnby 0.1\nscan\nwait 6\n";
+  c.path_text = p.str();
+  const SimSweeps s = sweepsFor(c, cache, "turn test");
+  std::ostringstream js;
+  double held_plain = 0, held_fan = 0, fail_plain = INFINITY, fail_fan = INFINITY;
+  js << "  \"turn_test\": {\"turns_rad\": [";
+  std::string plain_list, fan_list;
+  for (size_t k = 1; k < s.sweeps.size(); ++k) {
+    SimSweeps pair;
+    pair.sweeps = {s.sweeps[0], s.sweeps[k]};
+    pair.truth = {s.truth[0], s.truth[k]};
+    pair.turn_rad = {0.0, Eigen::AngleAxisd(s.truth[0].linear().transpose() * s.truth[k].linear()).angle()};
+    const std::vector<double> zero{0.0};
+    const ModeResult plain = runMode(pair, MapperMode::Icp, "", &zero);
+    const ModeResult fan = runMode(pair, MapperMode::Icp, "");
+    const double turn = pair.turn_rad[1];
+    const bool hp = plain.steps[0].second, hf = fan.steps[0].second;
+    if (hp) held_plain = std::max(held_plain, turn); else fail_plain = std::min(fail_plain, turn);
+    if (hf) held_fan = std::max(held_fan, turn); else fail_fan = std::min(fail_fan, turn);
+    js << (k > 1 ? ", " : "") << num(turn);
+    plain_list += std::string(k > 1 ? ", " : "") + (hp ? "true" : "false");
+    fan_list += std::string(k > 1 ? ", " : "") + (hf ? "true" : "false");
+    progressBar("turn test: registering", int(k), int(s.sweeps.size() - 1));
+  }
+  js << "], \"held_no_yaw_search\": [" << plain_list << "], \"held_icp_mode\": [" << fan_list << "],\n"
+     << "    \"max_turn_held_no_yaw_search_rad\": " << num(held_plain) << ", \"min_turn_failed_no_yaw_search_rad\": " << num(fail_plain)
+     << ", \"max_turn_held_icp_mode_rad\": " << num(held_fan) << ", \"min_turn_failed_icp_mode_rad\": " << num(fail_fan) << "},\n";
+  return js.str();
+}
+
+int generate(const Args& a) {
+  const std::string repo = a.get("repo", ".");
+  const std::string run = a.get("run", "24");
+  const std::string dir = a.get("dir");
+  if (dir.empty()) throw std::invalid_argument("generate: --dir DIR is required");
+  const SimSweepConfig c = sweepConfig(repo, run, a);
+  SimSweeps s;
+  if (!rc::experiments::loadCached(dir, c, s)) {
+    s = rc::experiments::simulateSweeps(c, [&](int i, int n) { progressBar("simulating lab-room-" + run, i, n); });
+    rc::experiments::saveSweeps(dir, c, s);
+  }
+  std::printf("%zu sweeps in %s\n", s.sweeps.size(), dir.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    Args a;
+    int first = 1;
+    const bool gen = argc > 1 && std::string(argv[1]) == "generate";
+    if (gen) first = 2;
+    for (int i = first; i < argc; ++i) {
+      std::string k = argv[i];
+      if (k.rfind("--", 0) != 0) throw std::invalid_argument("unexpected argument '" + k + "'");
+      k = k.substr(2);
+      if (k == "quick" || k == "no-turn-test") {
+        a.kv[k] = "1";
+        continue;
+      }
+      if (i + 1 >= argc) throw std::invalid_argument("--" + k + " needs a value");
+      a.kv[k] = argv[++i];
+    }
+    if (gen) return generate(a);
+    const std::string repo = a.get("repo", ".");
+    const std::string out = a.get("out", "out/experiments/lab-room.json");
+    const std::string png = a.get("png", "out/experiments/lab-room_top.png");
+    const std::string cache = a.get("cache", "out/experiments/lab-room-cache");
+    const auto runs = split(a.get("runs", "24,31"), ',');
+    const auto modes = split(a.get("modes", "icp,odometry,icp_odometry,icp_odometry_loop"), ',');
+    std::ostringstream js;
+    js << "{\n";
+    std::vector<cv::Mat> panels, tpanels;
+    bool goal_drift = true;
+    double icp_max_held = 0, icp_min_failed = INFINITY;
+    for (size_t ri = 0; ri < runs.size(); ++ri) {
+      const std::string& run = runs[ri];
+      const SimSweepConfig c = sweepConfig(repo, run, a);
+      const SimSweeps s = sweepsFor(c, cache + "/" + run + (a.has("quick") ? "-quick" : ""), "lab-room-" + run);
+      double max_turn = 0;
+      for (double t : s.turn_rad) max_turn = std::max(max_turn, t);
+      js << "  \"run" << run << "\": {\n    \"scans\": " << s.sweeps.size() << ",\n    \"max_turn_rad\": " << num(max_turn) << ",\n";
+      std::map<std::string, ModeResult> results;
+      for (size_t mi = 0; mi < modes.size(); ++mi) {
+        const MapperMode mode = parseMode(modes[mi]);
+        ModeResult r = runMode(s, mode, "lab-room-" + run + " " + modes[mi]);
+        js << "    \"" << modes[mi] << "\": {\"ate_rmse_m\": " << num(r.err.ate_rmse_m) << ", \"final_drift_m\": " << num(r.err.final_drift_m)
+           << ", \"max_rotation_error_deg\": " << num(r.err.max_rotation_error_deg) << ", \"seconds\": " << num(r.seconds)
+           << ", \"keyframes\": " << r.keyframes << ", \"loop_closures\": " << r.loops << ", \"rejected_registrations\": " << r.rejected;
+        if (mode == MapperMode::Icp) {
+          double held = 0, failed = INFINITY;
+          for (const auto& st : r.steps) {
+            if (st.second) held = std::max(held, st.first);
+            else failed = std::min(failed, st.first);
+          }
+          js << ", \"max_turn_held_rad\": " << num(held) << ", \"min_turn_failed_rad\": " << num(failed);
+          icp_max_held = std::max(icp_max_held, held);
+          icp_min_failed = std::min(icp_min_failed, failed);
+        }
+        js << "}" << (mi + 1 < modes.size() ? "," : "") << "\n";
+        if (mode == MapperMode::IcpOdometryLoop && r.err.final_drift_m > 0.02) goal_drift = false;
+        results[modes[mi]] = std::move(r);
+      }
+      js << "  },\n";
+      // Figure: the best mode's map by height with truth (black), odometry (blue) and estimate (red).
+      const std::string shown = results.count("icp_odometry_loop") ? "icp_odometry_loop" : results.begin()->first;
+      const ModeResult& best = results[shown];
+      TopViewOptions o;
+      o.metres_per_pixel = 0.03;  // the map's voxel: a solid floor
+      RgbImage img = renderTopView(best.map, o);
+      if (results.count("odometry")) drawTrajectory(img, results["odometry"].poses, 30, 60, 230, 2);
+      drawTrajectory(img, s.truth, 0, 0, 0, 3);
+      drawTrajectory(img, best.poses, 220, 20, 20, 2);
+      cv::Mat body = toMat(img);
+      // A white band above the map for the caption.
+      cv::Mat m(body.rows + 34, body.cols, CV_8UC3, cv::Scalar(255, 255, 255));
+      body.copyTo(m(cv::Rect(0, 34, body.cols, body.rows)));
+      cv::putText(m, "lab-room-" + run + ": " + shown + " (red), odometry (blue), truth (black)", {8, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
+                  {0, 0, 0}, 1, cv::LINE_AA);
+      panels.push_back(m);
+      o.colour = TopViewColour::Temperature;
+      tpanels.push_back(toMat(renderTopView(best.map, o)));
+    }
+    if (!a.has("no-turn-test")) js << turnTest(repo, cache + "/turn-test");
+    js << "  \"goals\": {\"icp_max_turn_held_rad\": " << num(icp_max_held) << ", \"icp_min_turn_failed_rad\": " << num(icp_min_failed)
+       << ", \"icp_holds_0_6_rad\": " << (icp_max_held >= 0.6 && icp_min_failed > 0.6 ? "true" : "false")
+       << ", \"icp_odometry_loop_final_drift_le_0_02\": " << (goal_drift ? "true" : "false") << "}\n}\n";
+    fs::create_directories(fs::path(out).parent_path().empty() ? "." : fs::path(out).parent_path());
+    std::ofstream(out) << js.str();
+    auto hcat = [](const std::vector<cv::Mat>& ps) {
+      int h = 0;
+      for (auto& p : ps) h = std::max(h, p.rows);
+      std::vector<cv::Mat> padded;
+      for (auto& p : ps) {
+        cv::Mat q(h, p.cols, CV_8UC3, cv::Scalar(255, 255, 255));
+        p.copyTo(q(cv::Rect(0, 0, p.cols, p.rows)));
+        padded.push_back(q);
+      }
+      cv::Mat all;
+      cv::hconcat(padded, all);
+      return all;
+    };
+    if (!panels.empty()) {
+      cv::imwrite(png, hcat(panels));
+      std::string tpng = png;
+      const auto dot = tpng.rfind(".png");
+      tpng = (dot == std::string::npos ? tpng : tpng.substr(0, dot)) + "_temperature.png";
+      cv::imwrite(tpng, hcat(tpanels));
+    }
+    std::cout << js.str();
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rc-experiment-lab-room: %s\n", e.what());
+    return 1;
+  }
+}
