@@ -1,0 +1,202 @@
+// bench_registration --scene etc/scenes/lab-room.scene [--voxel M] [--max-distance M]
+//   [--iterations N] [--repeat N] [--skip-ours]
+// One simulated lab-room sweep pair (~100k points each), the same voxel down-sampling and normals
+// for everyone, then ours (rc::reg, 1 and 2 threads) against pcl::IterativeClosestPoint and
+// pcl::IterativeClosestPointWithNormals: same maximum correspondence distance, iteration cap and
+// step thresholds (PCL's transformation / rotation epsilons set so it can stop early), one thread.
+// Times are the median of --repeat runs of the alignment (k-d tree of the target included).
+// Prints one JSON object.
+#include "sweep_sim.hpp"
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/registration/icp.h>
+
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+using namespace rc::reg;
+using Clock = std::chrono::steady_clock;
+
+// Process CPU time (ms): on a shared, loaded machine wall time mostly measures the neighbours.
+double cpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+namespace {
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+pcl::PointCloud<pcl::PointNormal>::Ptr toPcl(const PointCloud& c) {
+  pcl::PointCloud<pcl::PointNormal>::Ptr out(new pcl::PointCloud<pcl::PointNormal>);
+  out->resize(c.size());
+  for (size_t i = 0; i < c.size(); ++i) {
+    auto& p = (*out)[i];
+    p.x = c.points[i].x(), p.y = c.points[i].y(), p.z = c.points[i].z();
+    p.normal_x = c.normals[i].x(), p.normal_y = c.normals[i].y(), p.normal_z = c.normals[i].z();
+    p.curvature = 0;
+  }
+  return out;
+}
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr toPclXyz(const PointCloud& c) {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr out(new pcl::PointCloud<pcl::PointXYZ>);
+  out->resize(c.size());
+  for (size_t i = 0; i < c.size(); ++i) (*out)[i] = pcl::PointXYZ(c.points[i].x(), c.points[i].y(), c.points[i].z());
+  return out;
+}
+
+struct Run {
+  double ms = 0;       // CPU time (one thread: the time on an idle machine)
+  double wall_ms = 0;
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  int iterations = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string scene_path = "etc/scenes/lab-room.scene";
+  double voxel = 0.05, maxd = 0.3;
+  int iters = 50, repeat = 3, lines = 100;
+  bool skip_ours = false, skip_pcl = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() { return std::string(i + 1 < argc ? argv[++i] : ""); };
+    if (a == "--scene") scene_path = next();
+    else if (a == "--voxel") voxel = std::stod(next());
+    else if (a == "--max-distance") maxd = std::stod(next());
+    else if (a == "--iterations") iters = std::stoi(next());
+    else if (a == "--repeat") repeat = std::stoi(next());
+    else if (a == "--lines") lines = std::stoi(next());
+    else if (a == "--skip-ours") skip_ours = true;
+    else if (a == "--skip-pcl") skip_pcl = true;
+    else {
+      std::fprintf(stderr, "bench_registration: unknown option %s\n", a.c_str());
+      return 2;
+    }
+  }
+  try {
+    auto scene = std::make_shared<const rc::sim::Scene>(rc::sim::Scene::load(scene_path));
+    // Two sweeps from the lab-room run: 0.5 m apart with a 0.2 rad turn.
+    const auto T_w_a = rc::regsim::planarPose(-1.8, 0.6, -0.20);
+    const auto T_w_b = rc::regsim::planarPose(-1.3, 0.45, 0.0);
+    rc::regsim::SweepOptions so;
+    so.lines = lines;
+    so.seed = 11;
+    const auto sa = rc::regsim::simulateSweep(scene, T_w_a, so);
+    so.seed = 12;
+    const auto sb = rc::regsim::simulateSweep(scene, T_w_b, so);
+    const Eigen::Matrix4d truth = (T_w_a.inverse() * T_w_b).matrix();  // T_target_source, target = a
+    PointCloud target = voxelDownsample(sa.cloud, voxel), source = voxelDownsample(sb.cloud, voxel);
+    estimateNormals(target, 12, 1);
+    estimateNormals(source, 12, 1);
+    Params p;
+    p.rejection.max_distance = maxd;
+    p.rejection.max_normal_angle_rad = 0;  // PCL does not reject on normals
+    p.convergence.max_iterations = iters;
+    p.convergence.translation_eps = 1e-5;
+    p.convergence.rotation_eps = 1e-5;
+    p.convergence.relative_rmse_eps = 1e-6;
+    p.report_degeneracy = false;  // alignment only, as PCL
+    auto ours = [&](Method m, int threads) {
+      Params q = p;
+      q.method = m;
+      q.threads = threads;
+      std::vector<double> t, tc;
+      Run r;
+      for (int k = 0; k < repeat; ++k) {
+        const auto t0 = Clock::now();
+        const double c0 = cpuMs();
+        Registration reg(q);
+        reg.setTarget(target);
+        const Result res = reg.align(source);
+        tc.push_back(cpuMs() - c0);
+        t.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+        r.T = res.T_target_source;
+        r.iterations = res.iterations;
+      }
+      r.ms = median(tc);
+      r.wall_ms = median(t);
+      return r;
+    };
+    auto pclRun = [&](bool normals) {
+      std::vector<double> t, tc;
+      Run r;
+      for (int k = 0; k < repeat; ++k) {
+        Eigen::Matrix4f T;
+        const auto t0 = Clock::now();
+        const double c0 = cpuMs();
+        if (normals) {
+          auto src = toPcl(source), tgt = toPcl(target);
+          pcl::IterativeClosestPointWithNormals<pcl::PointNormal, pcl::PointNormal> icp;
+          icp.setInputSource(src);
+          icp.setInputTarget(tgt);
+          icp.setMaxCorrespondenceDistance(maxd);
+          icp.setMaximumIterations(iters);
+          icp.setTransformationEpsilon(1e-10);  // squared translation step: 1e-5 m
+          icp.setTransformationRotationEpsilon(std::cos(1e-5));
+          icp.setEuclideanFitnessEpsilon(1e-6);
+          pcl::PointCloud<pcl::PointNormal> out;
+          icp.align(out);
+          T = icp.getFinalTransformation();
+          r.iterations = icp.nr_iterations_;
+        } else {
+          auto src = toPclXyz(source), tgt = toPclXyz(target);
+          pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+          icp.setInputSource(src);
+          icp.setInputTarget(tgt);
+          icp.setMaxCorrespondenceDistance(maxd);
+          icp.setMaximumIterations(iters);
+          icp.setTransformationEpsilon(1e-10);
+          icp.setTransformationRotationEpsilon(std::cos(1e-5));
+          icp.setEuclideanFitnessEpsilon(1e-6);
+          pcl::PointCloud<pcl::PointXYZ> out;
+          icp.align(out);
+          T = icp.getFinalTransformation();
+          r.iterations = icp.nr_iterations_;
+        }
+        tc.push_back(cpuMs() - c0);
+        t.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+        r.T = T.cast<double>();
+      }
+      r.ms = median(tc);
+      r.wall_ms = median(t);
+      return r;
+    };
+    auto err = [&](const Run& r, const char* name, bool last = false) {
+      std::printf("  \"%s_ms\": %.3f,\n  \"%s_wall_ms\": %.3f,\n  \"%s_iterations\": %d,\n  \"%s_rotation_error_deg\": %.5f,\n  \"%s_translation_error_m\": %.6f%s\n", name,
+                  r.ms, name, r.wall_ms, name, r.iterations, name, rotationErrorDeg(r.T, truth), name, translationError(r.T, truth), last ? "" : ",");
+    };
+    std::printf("{\n  \"source_points_raw\": %zu,\n  \"target_points_raw\": %zu,\n  \"source_points\": %zu,\n  \"target_points\": %zu,\n",
+                sb.cloud.size(), sa.cloud.size(), source.size(), target.size());
+    std::printf("  \"voxel_m\": %.3f,\n  \"max_distance_m\": %.3f,\n  \"iteration_cap\": %d,\n  \"repeat\": %d,\n", voxel, maxd, iters, repeat);
+    if (!skip_ours) {
+      err(ours(Method::PointToPoint, 1), "ours_p2p");
+      err(ours(Method::PointToPlane, 1), "ours_p2plane");
+      err(ours(Method::PointToPlane, 2), "ours_p2plane_2threads");
+    }
+    if (!skip_pcl) {
+      err(pclRun(false), "pcl_p2p");
+      err(pclRun(true), "pcl_p2plane", true);
+    } else {
+      std::printf("  \"pcl_skipped\": true\n");
+    }
+    std::printf("}\n");
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_registration: error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,186 @@
+// rc-register SOURCE TARGET [options]: registers two clouds (PLY or PCD) and prints T_target_source,
+// convergence, fitness, RMSE, time and the degeneracy report. See docs/registration.md.
+#include <rc/io/pcd.hpp>
+#include <rc/registration/registration.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+
+namespace {
+
+const char* kUsage =
+    "usage: rc-register SOURCE TARGET [--method p2p|p2plane|thermo] [--voxel M] [--max-distance M]\n"
+    "                   [--init 4x4-file] [--json FILE] [--threads N] [--max-iterations N]\n"
+    "                   [--kernel none|huber|tukey|cauchy[:SCALE]] [--trim F] [--temperature-from-intensity]\n"
+    "                   [--K K] [--k-scale S] [--gradient-weight W] [--point-weight W] [--eps E] [--quiet]\n"
+    "  SOURCE, TARGET   .ply or .pcd clouds; temperature from a 'temperature' property (or from\n"
+    "                   'intensity' with --temperature-from-intensity)\n"
+    "  --voxel M        voxel down-sampling before registration (0: none; default: none up to 300k\n"
+    "                   points, else the smallest of 0.02 m x 1.5^k that leaves <= 300k points)\n"
+    "  --max-distance M maximum correspondence distance (default 0.5 m)\n"
+    "  --init FILE      initial T_target_source: 16 numbers (row-major 4x4) or 12 (3x4)\n"
+    "  --json FILE      also write the result as JSON (T_target_source as 16 row-major numbers)\n";
+
+struct Usage : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+double number(const std::string& opt, const char* v) {
+  char* end = nullptr;
+  const double x = std::strtod(v, &end);
+  if (!*v || *end || !std::isfinite(x)) throw Usage(opt + " needs a number, got '" + v + "'");
+  return x;
+}
+
+Eigen::Matrix4d readInit(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open init file '" + path + "': " + std::strerror(errno));
+  std::vector<double> v;
+  for (std::string tok; in >> tok;) {
+    if (tok[0] == '#') {
+      std::getline(in, tok);
+      continue;
+    }
+    char* end = nullptr;
+    const double x = std::strtod(tok.c_str(), &end);
+    if (*end || !std::isfinite(x)) throw std::runtime_error("init file '" + path + "': '" + tok + "' is not a number");
+    v.push_back(x);
+  }
+  if (v.size() != 16 && v.size() != 12)
+    throw std::runtime_error("init file '" + path + "' must hold 16 (4x4) or 12 (3x4) numbers, has " + std::to_string(v.size()));
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  for (int i = 0; i < int(v.size()) / 4; ++i)
+    for (int j = 0; j < 4; ++j) T(i, j) = v[size_t(i * 4 + j)];
+  const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+  if ((R * R.transpose() - Eigen::Matrix3d::Identity()).norm() > 1e-3 || R.determinant() < 0)
+    throw std::runtime_error("init file '" + path + "': the rotation part is not a rotation");
+  return T;
+}
+
+rc::reg::PointCloud load(const std::string& path, const rc::reg::ImportOptions& o, const char* what) {
+  rc::reg::PointCloud pc = rc::reg::fromIoCloud(rc::io::readCloud(path), o);
+  if (pc.empty()) throw std::runtime_error(std::string(what) + " '" + path + "' has no (finite) points");
+  return pc;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace rc::reg;
+  std::vector<std::string> pos;
+  Params p;
+  p.convergence.max_iterations = 50;
+  double voxel = -1;
+  std::string init_file, json_file;
+  bool quiet = false;
+  ImportOptions io;
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      auto val = [&]() -> const char* {
+        if (i + 1 >= argc) throw Usage(a + " needs a value");
+        return argv[++i];
+      };
+      if (a == "-h" || a == "--help") {
+        std::cout << kUsage;
+        return 0;
+      } else if (a == "--method") p.method = methodFromName(val());
+      else if (a == "--voxel") voxel = number(a, val());
+      else if (a == "--max-distance") p.rejection.max_distance = number(a, val());
+      else if (a == "--init") init_file = val();
+      else if (a == "--json") json_file = val();
+      else if (a == "--threads") p.threads = int(number(a, val()));
+      else if (a == "--max-iterations") p.convergence.max_iterations = int(number(a, val()));
+      else if (a == "--trim") p.rejection.trim_fraction = number(a, val());
+      else if (a == "--K") p.thermo.K = number(a, val());
+      else if (a == "--k-scale") p.thermo.k_scale = number(a, val());
+      else if (a == "--gradient-weight") p.thermo.gradient_weight = number(a, val());
+      else if (a == "--point-weight") p.thermo.point_weight = number(a, val());
+      else if (a == "--eps") p.convergence.translation_eps = p.convergence.rotation_eps = number(a, val());
+      else if (a == "--temperature-from-intensity") io.temperature_from_intensity = true;
+      else if (a == "--quiet") quiet = true;
+      else if (a == "--kernel") {
+        std::string k = val();
+        const size_t colon = k.find(':');
+        if (colon != std::string::npos) p.kernel.scale = number("--kernel scale", k.substr(colon + 1).c_str()), k = k.substr(0, colon);
+        if (k == "none") p.kernel.type = Kernel::None;
+        else if (k == "huber") p.kernel.type = Kernel::Huber;
+        else if (k == "tukey") p.kernel.type = Kernel::Tukey;
+        else if (k == "cauchy") p.kernel.type = Kernel::Cauchy;
+        else throw Usage("unknown kernel '" + k + "'");
+      } else if (!a.empty() && a[0] == '-') throw Usage("unknown option " + a);
+      else pos.push_back(a);
+    }
+    if (pos.size() != 2) throw Usage("need SOURCE and TARGET");
+    if (p.threads < 1 || p.threads > 256) throw Usage("--threads must be in 1..256");
+    if (!(p.rejection.max_distance > 0)) throw Usage("--max-distance must be > 0");
+    if (p.convergence.max_iterations < 1) throw Usage("--max-iterations must be >= 1");
+  } catch (const Usage& e) {
+    std::fprintf(stderr, "rc-register: %s\n%s", e.what(), kUsage);
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rc-register: %s\n", e.what());
+    return 2;
+  }
+  try {
+    const auto t0 = std::chrono::steady_clock::now();
+    PointCloud src = load(pos[0], io, "source"), tgt = load(pos[1], io, "target");
+    const Eigen::Matrix4d init = init_file.empty() ? Eigen::Matrix4d::Identity() : readInit(init_file);
+    const double t_load = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const size_t n_src = src.size(), n_tgt = tgt.size();
+    if (voxel < 0) {
+      // Automatic: nothing for small clouds; else the smallest 0.02 * 1.5^k leaving <= 300k points.
+      voxel = 0;
+      const size_t cap = 300000;
+      if (std::max(n_src, n_tgt) > cap)
+        for (double v = 0.02; v < 100; v *= 1.5)
+          if (voxelDownsample(n_src > n_tgt ? src : tgt, v).size() <= cap) {
+            voxel = v;
+            break;
+          }
+    }
+    if (voxel > 0) {
+      src = voxelDownsample(src, voxel);
+      tgt = voxelDownsample(tgt, voxel);
+    }
+    if (src.size() < 6 || tgt.size() < 6) throw std::runtime_error("fewer than 6 points left after down-sampling; use a smaller --voxel");
+    if (p.method == Method::Thermo && (src.validTemperatureCount() == 0 || tgt.validTemperatureCount() == 0))
+      std::fprintf(stderr, "rc-register: warning: %s has no valid temperatures; thermo runs as geometry only%s\n",
+                   src.validTemperatureCount() == 0 ? "the source" : "the target",
+                   io.temperature_from_intensity ? "" : " (--temperature-from-intensity uses 'intensity')");
+    p.threads = std::max(1, p.threads);
+    const Result r = registerClouds(src, tgt, p, init);
+    if (!quiet) {
+      std::printf("source %s: %zu points (%zu after voxel %.3g m), %zu valid temperatures\n", pos[0].c_str(), n_src, src.size(), voxel,
+                  src.validTemperatureCount());
+      std::printf("target %s: %zu points (%zu after voxel %.3g m), %zu valid temperatures\n", pos[1].c_str(), n_tgt, tgt.size(), voxel,
+                  tgt.validTemperatureCount());
+      std::printf("method %s, max distance %.3g m, %d thread(s)%s\n", methodName(p.method).c_str(), p.rejection.max_distance, p.threads,
+                  p.method == Method::Thermo ? (", K " + std::to_string(r.K) + " m^2/degC^2").c_str() : "");
+    }
+    std::printf("T_target_source =\n");
+    for (int i = 0; i < 4; ++i)
+      std::printf("  %12.8f %12.8f %12.8f %12.8f\n", r.T_target_source(i, 0), r.T_target_source(i, 1), r.T_target_source(i, 2), r.T_target_source(i, 3));
+    std::printf("converged %s (%s), iterations %d\n", r.converged ? "yes" : "no", r.stop_reason.c_str(), r.iterations);
+    std::printf("fitness %.4f (%zu inliers), inlier RMSE %.5f m\n", r.fitness, r.inliers, r.inlier_rmse);
+    std::printf("time %.3f s (registration), %.3f s (reading)\n", r.seconds, t_load);
+    std::printf("degeneracy: %s\n", r.degeneracy.describe().c_str());
+    if (!json_file.empty()) {
+      std::ofstream o(json_file);
+      if (!o) throw std::runtime_error("cannot write '" + json_file + "': " + std::strerror(errno));
+      o << toJson(r, methodName(p.method));
+      if (!o) throw std::runtime_error("writing '" + json_file + "' failed");
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rc-register: error: %s\n", e.what());
+    return 1;
+  }
+}
