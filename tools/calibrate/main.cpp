@@ -1,9 +1,27 @@
 // rc-calibrate intrinsics --images 'DIR/left*.jpg' --board 9x6 --square 0.025 --out FILE.yml
-//                         [--fix-aspect] [--refine-window N] [--refine-epsilon PX] [--min-views N]
-// Detects the chessboard in each image (one progress line each), calibrates the camera (Zhang's
-// method, 5 distortion coefficients) and writes OpenCV YAML that the camera component
+//                         [--fix-aspect] [--refine-window N] [--refine-epsilon PX] [--min-views N] [--adaptive]
+// rc-calibrate extrinsics --camera CAM.yml --sweeps 'DIR/pair_*.ply' --images 'DIR/pair_*.png' --out FILE.yml
+// rc-calibrate thermal-pan --camera THERMAL.yml --views VIEWS.csv --nominal 'x y z r p y' [--portrait] --out FILE.yml
+// intrinsics: detects the chessboard in each image (one progress line each), calibrates the camera
+// (Zhang's method, 5 distortion coefficients) and writes OpenCV YAML that the camera component
 // (Camera.Intrinsics) and the simulator (Simulator.Camera.Intrinsics) read.
+// extrinsics: laser-camera T_camera_laser from board poses (docs/calibration.md).
+// thermal-pan: the thermal camera's pose on its pan table, T_pan_camera (docs/calibration.md).
+#include <rc/calibration/board_detect.hpp>
+#include <rc/calibration/extrinsics.hpp>
 #include <rc/calibration/intrinsics.hpp>
+#include <rc/calibration/pan.hpp>
+#include <rc/calibration/rig_yaml.hpp>
+#include <rc/io/cloud.hpp>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
 
 #include <opencv2/core/utils/logger.hpp>
 
@@ -18,12 +36,33 @@ namespace {
 const char* kUsage =
     "usage: rc-calibrate intrinsics --images 'DIR/left*.jpg' --board 9x6 --square 0.025 --out FILE.yml\n"
     "                               [--fix-aspect] [--refine-window N] [--refine-epsilon PX] [--min-views N]\n"
+    "                               [--adaptive]\n"
+    "       rc-calibrate extrinsics --camera CAM.yml --sweeps 'DIR/pair_*.ply' --images 'DIR/pair_*.png'\n"
+    "                               --out LASER_CAM.yml [--board 5x7] [--square 0.05] [--margin 0.05]\n"
+    "                               [--board-size 0.30x0.40] [--corner-sigma PX] [--plane-sigma M] [--no-planes]\n"
+    "       rc-calibrate thermal-pan --camera THERMAL.yml --views VIEWS.csv --nominal 'x y z roll pitch yaw'\n"
+    "                               [--portrait] --out PAN.yml [--board 5x7] [--square 0.05] [--margin 0.05]\n"
+    "intrinsics:\n"
     "  --board COLSxROWS   inner corners of the chessboard\n"
     "  --square M          side of a square in metres\n"
     "  --fix-aspect        fix fx/fy = 1 (CALIB_FIX_ASPECT_RATIO)\n"
     "  --refine-window N   cornerSubPix winSize (half window), default 11 as OpenCV's sample; 0 = off\n"
     "  --refine-epsilon PX cornerSubPix stops when a corner moves less than this (default 0.1, as the sample)\n"
-    "  --min-views N       fewest boards to accept (default 3)\n";
+    "  --min-views N       fewest boards to accept (default 3)\n"
+    "  --adaptive          sub-pixel window from the corner spacing, SB detector as fallback (small boards)\n"
+    "extrinsics (T_camera_laser, the laser's sweep frame into the camera's optical frame):\n"
+    "  --camera FILE       the camera's intrinsics (OpenCV YAML, from 'intrinsics')\n"
+    "  --sweeps PATTERN    one PLY per board pose: x y z (laser frame) and float line, beam (grid indices)\n"
+    "  --images PATTERN    one image per board pose (same sorted order as the sweeps), 8-bit, board dark/light\n"
+    "  --board-size WxH    the board's outer size in metres (default 0.30x0.40); the chessboard's inner\n"
+    "                      corners (--board, --square) sit --margin inside its edge\n"
+    "  --corner-sigma PX   weight of the corner reprojection residuals (default 3)\n"
+    "  --plane-sigma M     weight of the laser-point-to-board-plane residuals (default 0.01); --no-planes: off\n"
+    "thermal-pan (T_pan_camera: camera pose at pan q = Rz(q) * T_pan_camera):\n"
+    "  --views FILE        CSV lines 'image,pan_rad,placement' (relative paths from the CSV's folder)\n"
+    "  --nominal POSE      the drawing's camera body pose on the pan table (fixes the angle about the axis\n"
+    "                      and the offset along it, which pan rotations cannot measure)\n"
+    "  --portrait          the camera is mounted rolled a quarter turn (as Rig.Thermal.Portrait)\n";
 
 double toDouble(const std::string& key, const std::string& v) {
   size_t used = 0;
@@ -56,6 +95,7 @@ int intrinsics(int argc, char** argv) {
   bool have_square = false;
   cal::DetectOptions dopt;
   cal::CalibrateOptions copt;
+  bool adaptive = false;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -70,11 +110,13 @@ int intrinsics(int argc, char** argv) {
     else if (a == "--refine-window") dopt.refine_window = toInt(a, value());
     else if (a == "--refine-epsilon") dopt.refine_epsilon = toDouble(a, value());
     else if (a == "--min-views") copt.min_views = toInt(a, value());
+    else if (a == "--adaptive") adaptive = true;
     else if (a == "-h" || a == "--help") { std::fputs(kUsage, stdout); return 0; }
     else if (!a.empty() && a[0] != '-')
       throw std::runtime_error("unexpected argument '" + a + "' (quote the --images pattern so the shell does not expand it)");
     else throw std::runtime_error("unknown option '" + a + "'");
   }
+  dopt.adaptive = adaptive;
   if (images.empty()) throw std::runtime_error("--images PATTERN is required");
   if (board_text.empty()) throw std::runtime_error("--board COLSxROWS is required");
   if (!have_square) throw std::runtime_error("--square METRES is required");
@@ -106,6 +148,206 @@ int intrinsics(int argc, char** argv) {
   return 0;
 }
 
+namespace cal = rc::calibration;
+
+struct Args {
+  std::map<std::string, std::string> values;
+  std::map<std::string, bool> flags;
+};
+
+// Options of a subcommand: those in `with_value` take one value, those in `flags` none.
+Args parseArgs(int argc, char** argv, const std::vector<std::string>& with_value, const std::vector<std::string>& flags) {
+  Args a;
+  for (int i = 2; i < argc; ++i) {
+    const std::string k = argv[i];
+    if (std::find(with_value.begin(), with_value.end(), k) != with_value.end()) {
+      if (i + 1 >= argc) throw std::runtime_error(k + " needs a value");
+      a.values[k] = argv[++i];
+    } else if (std::find(flags.begin(), flags.end(), k) != flags.end()) {
+      a.flags[k] = true;
+    } else if (!k.empty() && k[0] != '-') {
+      throw std::runtime_error("unexpected argument '" + k + "' (quote patterns so the shell does not expand them)");
+    } else {
+      throw std::runtime_error("unknown option '" + k + "'");
+    }
+  }
+  return a;
+}
+
+std::string need(const Args& a, const std::string& k, const std::string& what) {
+  auto it = a.values.find(k);
+  if (it == a.values.end()) throw std::runtime_error(k + " " + what + " is required");
+  return it->second;
+}
+
+std::string get(const Args& a, const std::string& k, const std::string& def) {
+  auto it = a.values.find(k);
+  return it == a.values.end() ? def : it->second;
+}
+
+cal::Board chessboard(const Args& a) {
+  cal::Board b{cal::parseBoardSize(get(a, "--board", "5x7")), toDouble("--square", get(a, "--square", "0.05"))};
+  b.validate();
+  return b;
+}
+
+int extrinsics(int argc, char** argv) {
+  const auto a = parseArgs(argc, argv,
+                           {"--camera", "--sweeps", "--images", "--out", "--board", "--square", "--margin",
+                            "--board-size", "--corner-sigma", "--plane-sigma"},
+                           {"--no-planes"});
+  const auto cam = cal::cameraModel(cal::readYaml(need(a, "--camera", "CAM.yml")));
+  const auto sweeps = cal::expandPattern(need(a, "--sweeps", "PATTERN"));
+  const auto images = cal::expandPattern(need(a, "--images", "PATTERN"));
+  const std::string out = need(a, "--out", "FILE.yml");
+  const cal::Board board = chessboard(a);
+  const double margin = toDouble("--margin", get(a, "--margin", "0.05"));
+  cal::RectBoard rect;
+  {
+    const std::string s = get(a, "--board-size", "0.30x0.40");
+    const auto x = s.find_first_of("xX");
+    if (x == std::string::npos) throw std::runtime_error("--board-size: expected WxH in metres, got '" + s + "'");
+    rect.width = toDouble("--board-size", s.substr(0, x));
+    rect.height = toDouble("--board-size", s.substr(x + 1));
+    if (!(rect.width > 0 && rect.height > 0)) throw std::runtime_error("--board-size must be positive");
+  }
+  if (sweeps.size() != images.size())
+    throw std::runtime_error(std::to_string(sweeps.size()) + " sweeps but " + std::to_string(images.size()) +
+                             " images: give one image per sweep");
+  std::vector<cal::BoardPose> lb, cb;
+  std::vector<cal::LaserBoard> lboards;
+  for (size_t i = 0; i < sweeps.size(); ++i) {
+    const auto cloud = rc::io::readPly(sweeps[i]);
+    const auto* line = cloud.find("line");
+    const auto* beam = cloud.find("beam");
+    if (!line || !beam) throw std::runtime_error("'" + sweeps[i] + "' has no float 'line' and 'beam' properties");
+    cal::LaserGrid g;
+    for (size_t k = 0; k < cloud.size(); ++k) {
+      if (!((*line)[k] >= 0 && (*beam)[k] >= 0 && (*line)[k] < 1e6 && (*beam)[k] < 1e6))
+        throw std::runtime_error("'" + sweeps[i] + "': bad line/beam index at vertex " + std::to_string(k));
+      g.lines = std::max(g.lines, int((*line)[k]) + 1);
+      g.beams = std::max(g.beams, int((*beam)[k]) + 1);
+    }
+    g.points.assign(size_t(g.lines) * size_t(g.beams), Eigen::Vector3f::Constant(std::nanf("")));
+    for (size_t k = 0; k < cloud.size(); ++k)
+      g.points[size_t((*line)[k]) * size_t(g.beams) + size_t((*beam)[k])] = Eigen::Vector3f(cloud.x[k], cloud.y[k], cloud.z[k]);
+    const cv::Mat img = cv::imread(images[i], cv::IMREAD_GRAYSCALE);
+    if (img.empty()) throw std::runtime_error("cannot read image '" + images[i] + "'");
+    const auto ib = cal::detectBoardInImage(img, board, margin, cam);
+    if (!ib) {
+      std::printf("[%zu/%zu] %s: NO BOARD in the image, pair skipped\n", i + 1, sweeps.size(), images[i].c_str());
+      continue;
+    }
+    cal::LaserBoard b;
+    try {
+      b = cal::detectBoardInSweep(g, rect);
+    } catch (const cal::CalibrationError& e) {
+      std::printf("[%zu/%zu] %s: %s, pair skipped\n", i + 1, sweeps.size(), sweeps[i].c_str(), e.what());
+      continue;
+    }
+    std::printf("[%zu/%zu] board: %zu laser points (plane rms %.1f mm, edge rms %.1f mm), image PnP %.3f px\n", i + 1,
+                sweeps.size(), b.inliers.size(), b.plane_rms_m * 1e3, b.edge_rms_m * 1e3, ib->pnp_rms_px);
+    lb.push_back(b.pose);
+    cb.push_back(ib->pose);
+    lboards.push_back(std::move(b));
+  }
+  const auto m = cal::matchBoards(lb, cb);
+  std::vector<Eigen::Vector2d> px, und;
+  for (const auto& c : m.camera_points) {
+    px.push_back(*cam.project(c));
+    und.emplace_back(cam.fx * c.x() / c.z() + cam.cx, cam.fy * c.y() / c.z() + cam.cy);
+  }
+  const auto lin = cal::linearExtrinsics(m.laser_points, und, cam.cx, cam.cy);
+  std::vector<cal::PlaneConstraint> planes;
+  for (size_t i = 0; i < lboards.size(); ++i) {
+    cal::PlaneConstraint pc;
+    pc.normal_camera = cb[i].T_sensor_board.linear().col(2);
+    pc.d_camera = pc.normal_camera.dot(cb[i].T_sensor_board.translation());
+    pc.laser_points = cal::interiorPoints(lboards[i]);
+    planes.push_back(std::move(pc));
+  }
+  cal::RefineOptions ro;
+  ro.pixel_sigma = toDouble("--corner-sigma", get(a, "--corner-sigma", "3"));
+  ro.plane_sigma_m = toDouble("--plane-sigma", get(a, "--plane-sigma", "0.01"));
+  ro.use_planes = !a.flags.count("--no-planes");
+  const auto ref = cal::refineExtrinsics(cam, lin.T_camera_laser, m.laser_points, px, planes, ro);
+  auto show = [](const char* what, const rc::geometry::Isometry3d& T) {
+    const auto v = rc::geometry::toXyzRpy(T.inverse());
+    std::printf("%-8s camera in the laser frame: x %.4f y %.4f z %.4f m, roll %.3f pitch %.3f yaw %.3f deg\n", what,
+                v[0], v[1], v[2], v[3] * 180 / M_PI, v[4] * 180 / M_PI, v[5] * 180 / M_PI);
+  };
+  std::printf("%zu boards, %zu corner correspondences\n", lb.size(), m.laser_points.size());
+  show("linear", lin.T_camera_laser);
+  std::printf("         (linear fx %.2f fy %.2f, pinhole rms %.3f px)\n", lin.fx, lin.fy, lin.rms_px);
+  show("refined", ref.T_camera_laser);
+  std::printf("         (corner rms %.3f px, plane rms %.2f mm, %d iterations)\n", ref.rms_px, ref.rms_plane_m * 1e3,
+              ref.iterations);
+  cal::writeTransformYaml(out, "T_camera_laser", ref.T_camera_laser,
+                          "rc-calibrate extrinsics: camera optical frame <- laser sweep frame");
+  std::printf("wrote %s\n", out.c_str());
+  return 0;
+}
+
+int thermalPan(int argc, char** argv) {
+  const auto a = parseArgs(argc, argv, {"--camera", "--views", "--nominal", "--out", "--board", "--square", "--margin"},
+                           {"--portrait"});
+  const auto cam = cal::cameraModel(cal::readYaml(need(a, "--camera", "THERMAL.yml")));
+  const std::string list = need(a, "--views", "VIEWS.csv");
+  const std::string out = need(a, "--out", "FILE.yml");
+  const cal::Board board = chessboard(a);
+  const double margin = toDouble("--margin", get(a, "--margin", "0.05"));
+  rc::geometry::Isometry3d body;
+  try {
+    body = rc::geometry::parseXyzRpy(need(a, "--nominal", "'x y z roll pitch yaw'"));
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(std::string("--nominal: ") + e.what());
+  }
+  rc::geometry::Isometry3d opt = rc::geometry::Isometry3d::Identity();
+  opt.linear() << 0, 0, 1, -1, 0, 0, 0, -1, 0;  // optical z = body x, x = -body y, y = -body z
+  if (a.flags.count("--portrait")) opt.linear() = opt.linear() * rc::geometry::Rz(M_PI / 2);
+  std::ifstream f(list);
+  if (!f) throw std::runtime_error("cannot read '" + list + "'");
+  const std::string dir = std::filesystem::path(list).parent_path().string();
+  std::vector<cal::PanView> views;
+  std::string text;
+  int n = 0;
+  while (std::getline(f, text)) {
+    ++n;
+    if (text.empty() || text[0] == '#') continue;
+    std::stringstream ss(text);
+    std::string name, pan, placement;
+    if (!std::getline(ss, name, ',') || !std::getline(ss, pan, ',') || !std::getline(ss, placement))
+      throw std::runtime_error(list + ":" + std::to_string(n) + ": expected 'image,pan_rad,placement'");
+    const std::string path = std::filesystem::path(name).is_absolute() ? name : (std::filesystem::path(dir) / name).string();
+    const cv::Mat img = cv::imread(path, cv::IMREAD_GRAYSCALE);
+    if (img.empty()) throw std::runtime_error(list + ":" + std::to_string(n) + ": cannot read image '" + path + "'");
+    const auto ib = cal::detectBoardInImage(img, board, margin, cam);
+    if (!ib) {
+      std::printf("%s: NO BOARD, skipped\n", path.c_str());
+      continue;
+    }
+    cal::PanView v;
+    v.pan_rad = toDouble(list + ":" + std::to_string(n) + " pan", pan);
+    v.placement = toInt(list + ":" + std::to_string(n) + " placement", placement);
+    v.corners = ib->corners;
+    views.push_back(v);
+  }
+  cal::PanOptions po;
+  po.nominal_T_pan_camera = body * opt;
+  const auto r = cal::calibratePan(cam, board, margin, views, po);
+  const auto v = rc::geometry::toXyzRpy(r.T_pan_camera * opt.inverse());
+  std::printf("%d views; reprojection %.3f px\n", r.views, r.rms_px);
+  std::printf("pan axis in the camera frame: direction %.5f %.5f %.5f, through %.4f %.4f %.4f m\n", r.axis_camera.x(),
+              r.axis_camera.y(), r.axis_camera.z(), r.axis_point_camera.x(), r.axis_point_camera.y(),
+              r.axis_point_camera.z());
+  std::printf("camera body on the pan table (Rig.Thermal.PanFromCamera): %.4f %.4f %.4f %.5f %.5f %.5f\n", v[0], v[1],
+              v[2], v[3], v[4], v[5]);
+  cal::writeTransformYaml(out, "T_pan_camera", r.T_pan_camera,
+                          "rc-calibrate thermal-pan: optical frame in the pan table frame, T_base_camera(q) = Rz(q) T_pan_camera");
+  std::printf("wrote %s\n", out.c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -113,13 +355,16 @@ int main(int argc, char** argv) {
     std::fputs(kUsage, argc < 2 ? stderr : stdout);
     return argc < 2 ? 2 : 0;
   }
-  if (std::string(argv[1]) != "intrinsics") {
-    std::fprintf(stderr, "rc-calibrate: unknown command '%s' (have: intrinsics)\n", argv[1]);
+  const std::string cmd = argv[1];
+  if (cmd != "intrinsics" && cmd != "extrinsics" && cmd != "thermal-pan") {
+    std::fprintf(stderr, "rc-calibrate: unknown command '%s' (have: intrinsics, extrinsics, thermal-pan)\n", argv[1]);
     return 2;
   }
   // Our errors say what went wrong in one line; OpenCV's own log lines would only repeat them.
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   try {
+    if (cmd == "extrinsics") return extrinsics(argc, argv);
+    if (cmd == "thermal-pan") return thermalPan(argc, argv);
     return intrinsics(argc, argv);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rc-calibrate: %s\n", e.what());

@@ -80,6 +80,45 @@ View detectCorners(const cv::Mat& image, const Board& board, const DetectOptions
   return v;
 }
 
+View detectCornersAdaptive(const cv::Mat& image, const Board& board, const DetectOptions& opt,
+                           const std::string& source) {
+  DetectOptions raw = opt;
+  raw.refine_window = 0;
+  View v = detectCorners(image, board, raw, source);
+  cv::Mat gray;
+  if (image.channels() == 3)
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  else if (image.channels() == 4)
+    cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
+  else
+    gray = image;
+  if (gray.depth() != CV_8U) gray.convertTo(gray, CV_8U);
+  if (!v.found) {
+    std::vector<cv::Point2f> c;
+    if (cv::findChessboardCornersSB(gray, board.inner, c, cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_EXHAUSTIVE) &&
+        int(c.size()) == board.inner.area()) {
+      v.found = true;
+      v.corners = c;
+    } else {
+      return v;
+    }
+  }
+  if (opt.refine_window <= 0) return v;
+  double spacing = 1e30;
+  const int W = board.inner.width, H = board.inner.height;
+  for (int r = 0; r < H; ++r)
+    for (int c = 0; c < W; ++c) {
+      const cv::Point2f p = v.corners[size_t(r * W + c)];
+      if (c + 1 < W) spacing = std::min(spacing, double(cv::norm(v.corners[size_t(r * W + c + 1)] - p)));
+      if (r + 1 < H) spacing = std::min(spacing, double(cv::norm(v.corners[size_t((r + 1) * W + c)] - p)));
+    }
+  const int win = std::max(2, std::min(opt.refine_window, int(0.4 * spacing)));
+  cv::cornerSubPix(gray, v.corners, cv::Size(win, win), cv::Size(-1, -1),
+                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, opt.refine_iterations,
+                                    opt.refine_epsilon));
+  return v;
+}
+
 std::vector<std::vector<cv::Point2f>> Detections::cornerSets() const {
   std::vector<std::vector<cv::Point2f>> out;
   for (const auto& v : views)
@@ -112,7 +151,7 @@ Detections detectInFiles(const std::vector<std::string>& paths, const Board& boa
       det.image_size = img.size();
     else if (img.size() != det.image_size)
       fail("image '" + p + "' is " + sizeText(img.size()) + ", the first image is " + sizeText(det.image_size));
-    det.views.push_back(detectCorners(img, board, opt, p));
+    det.views.push_back(opt.adaptive ? detectCornersAdaptive(img, board, opt, p) : detectCorners(img, board, opt, p));
     if (!det.views.back().found) det.failed.push_back(p);
     if (progress) progress(i, paths.size(), det.views.back());
   }

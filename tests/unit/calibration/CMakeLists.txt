@@ -1,6 +1,9 @@
 rc_add_unit_test(test_calibration
   SOURCES test_calibration.cpp
   LIBS rc_calibration)
+rc_add_unit_test(test_extrinsics
+  SOURCES test_extrinsics.cpp
+  LIBS rc_calibration rc_simulation rc_geometry)
 # Real chessboard photographs (../shared/data/opencv-chessboard); RC_SHARED_DATA overrides at run time.
 target_compile_definitions(test_calibration PRIVATE RC_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
 
@@ -18,3 +21,23 @@ add_test(NAME rc_calibrate_cli_bad_board
   COMMAND rc-calibrate intrinsics --images "${rc_calib_data}/left*.jpg" --board 9x1 --square 0.025
           --out "${CMAKE_CURRENT_BINARY_DIR}/bad.yml")
 set_tests_properties(rc_calibrate_cli_bad_board PROPERTIES WILL_FAIL TRUE LABELS unit)
+
+# The new subcommands end to end on simulated data: the experiment driver renders and sweeps a
+# small set (3 board poses, 1 run) into a folder, then rc-calibrate extrinsics and thermal-pan
+# calibrate from those files alone. Slow (~1 min): labelled experiment, not unit.
+set(rc_calib_sim "${CMAKE_CURRENT_BINARY_DIR}/sim")
+add_test(NAME rc_calibrate_cli_simulated
+  COMMAND sh -c "rm -rf '${rc_calib_sim}' && \
+'$<TARGET_FILE:rc-experiment-calibration>' --root '${CMAKE_SOURCE_DIR}' --out '${rc_calib_sim}/exp.json' --runs 1 \
+--rgb-views 10 --thermal-views 10 --poses 4 --dump '${rc_calib_sim}' --yaml-dir '${rc_calib_sim}' --real-data /nonexistent > /dev/null 2>&1 || exit 1; \
+'$<TARGET_FILE:rc-calibrate>' extrinsics --camera '${rc_calib_sim}/rgb.yml' --sweeps '${rc_calib_sim}/pair_*.ply' \
+--images '${rc_calib_sim}/pair_*.png' --out '${rc_calib_sim}/laser_rgb_cli.yml' || exit 1; \
+'$<TARGET_FILE:rc-calibrate>' thermal-pan --camera '${rc_calib_sim}/thermal.yml' --views '${rc_calib_sim}/pan_views.csv' \
+--nominal '0.03 0 0.05 0 0 0' --portrait --out '${rc_calib_sim}/pan_cli.yml' || exit 1; \
+grep -q '^T_camera_laser:' '${rc_calib_sim}/laser_rgb_cli.yml' && grep -q '^T_pan_camera:' '${rc_calib_sim}/pan_cli.yml'")
+set_tests_properties(rc_calibrate_cli_simulated PROPERTIES LABELS experiment TIMEOUT 400)
+add_test(NAME rc_calibrate_cli_extrinsics_bad
+  COMMAND rc-calibrate extrinsics --camera /nonexistent/cam.yml --sweeps "/nonexistent/*.ply" --images "/nonexistent/*.png" --out x.yml)
+set_tests_properties(rc_calibrate_cli_extrinsics_bad PROPERTIES WILL_FAIL TRUE LABELS unit)
+add_test(NAME rc_calibrate_cli_unknown_command COMMAND rc-calibrate frobnicate)
+set_tests_properties(rc_calibrate_cli_unknown_command PROPERTIES WILL_FAIL TRUE LABELS unit)

@@ -34,6 +34,7 @@ struct DetectOptions {
   int refine_iterations = 30;
   double refine_epsilon = 0.1;
   bool fast_check = true;  // CALIB_CB_FAST_CHECK: quick rejection of views without a board
+  bool adaptive = false;   // detectInFiles: use detectCornersAdaptive (below)
 };
 
 struct View {
@@ -45,6 +46,13 @@ struct View {
 // Corners in one image (grey or BGR). Throws on an empty image.
 View detectCorners(const cv::Mat& image, const Board& board, const DetectOptions& opt = {},
                    const std::string& source = "image");
+
+// For rendered or low-resolution boards: the sub-pixel window is set from the board's size in the
+// image (0.4 x the smallest corner spacing, at least 2, at most options.refine_window), so that it
+// never reaches past the neighbouring corners; if findChessboardCorners misses the board, the
+// sector-based detector (findChessboardCornersSB) is tried.
+View detectCornersAdaptive(const cv::Mat& image, const Board& board, const DetectOptions& opt = {},
+                           const std::string& source = "image");
 
 struct Detections {
   cv::Size image_size;               // common size of every image

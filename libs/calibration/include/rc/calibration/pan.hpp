@@ -1,0 +1,64 @@
+#pragma once
+// The thermal camera's pose relative to its pan table: T_pan_camera, so that at pan angle q
+//     T_base_camera(q) = Rz(q) * T_pan_camera          (base: the pan table's fixed frame, z = axis)
+//
+// Data: the board (a chessboard) at one or more fixed placements, each seen at several pan
+// angles. Unknowns: T_pan_camera and each placement's pose in the base frame, fitted together by
+// Levenberg-Marquardt on the corners' reprojection error (the camera's intrinsics known).
+//
+// Pan rotations alone fix only four of the six degrees of freedom: the axis' direction and its
+// line in the camera frame. The angle about the axis (where pan 0 looks) and the offset along it
+// go with the boards' poses. They are taken from
+//  - the boards' poses in the base frame, when given (e.g. found by the laser, whose pose on the
+//    robot is known): then all six are estimated;
+//  - otherwise from the nominal mount (the drawing's T_pan_camera): only those two components are
+//    copied from it, the other four are measured.
+// Each view's 180 deg board symmetry is resolved against the placement's first view.
+#include <rc/calibration/extrinsics.hpp>
+#include <rc/calibration/intrinsics.hpp>
+#include <rc/geometry/camera_model.hpp>
+
+#include <opencv2/core.hpp>
+#include <optional>
+#include <vector>
+
+namespace rc::calibration {
+
+struct PanView {
+  double pan_rad = 0;
+  int placement = 0;                 // index of the board placement (0..)
+  std::vector<cv::Point2f> corners;  // the chessboard's inner corners (detected)
+};
+
+struct PanOptions {
+  rc::geometry::Isometry3d nominal_T_pan_camera = rc::geometry::Isometry3d::Identity();
+  // Per placement, the board's pose in the base frame (BoardPose convention: centre origin, x along
+  // the width, z away from the sensors), or empty.
+  std::vector<BoardPose> known_boards;
+  double pixel_sigma = 0.5;
+  int max_iterations = 200;
+};
+
+struct PanCalibration {
+  rc::geometry::Isometry3d T_pan_camera = rc::geometry::Isometry3d::Identity();
+  Eigen::Vector3d axis_camera = Eigen::Vector3d::UnitZ();   // pan axis direction, camera frame
+  Eigen::Vector3d axis_point_camera = Eigen::Vector3d::Zero();  // its point nearest the camera centre
+  std::vector<rc::geometry::Isometry3d> T_base_board;       // per placement (chessboard centre frame)
+  double rms_px = 0;
+  bool full_pose = false;  // true if known_boards fixed all six degrees of freedom
+  int views = 0;
+};
+
+// Throws CalibrationError: fewer than 3 views, fewer than 2 distinct pan angles, a placement
+// without views, known_boards of the wrong size.
+PanCalibration calibratePan(const rc::geometry::CameraModel& camera, const Board& board, double margin,
+                            const std::vector<PanView>& views, const PanOptions& options = {});
+
+// The camera pose in the base frame at a pan angle.
+rc::geometry::Isometry3d panCameraPose(const rc::geometry::Isometry3d& T_pan_camera, double pan_rad);
+
+// The pan axis in a camera frame (direction, and its point nearest the camera centre).
+void panAxisInCamera(const rc::geometry::Isometry3d& T_pan_camera, Eigen::Vector3d& axis,
+                     Eigen::Vector3d& point);
+
+}  // namespace rc::calibration

@@ -1,0 +1,192 @@
+#include <rc/calibration/pan.hpp>
+
+#include "lm.hpp"
+
+#include <opencv2/calib3d.hpp>
+
+#include <cmath>
+#include <map>
+#include <set>
+
+namespace rc::calibration {
+
+using Eigen::Matrix3d;
+using Eigen::Vector2d;
+using Eigen::Vector3d;
+using rc::geometry::Isometry3d;
+using K = CalibrationError::Kind;
+
+Isometry3d panCameraPose(const Isometry3d& T_pan_camera, double pan_rad) {
+  Isometry3d P = Isometry3d::Identity();
+  P.linear() = rc::geometry::Rz(pan_rad);
+  return P * T_pan_camera;
+}
+
+void panAxisInCamera(const Isometry3d& T_pan_camera, Vector3d& axis, Vector3d& point) {
+  const Isometry3d T_camera_pan = T_pan_camera.inverse();
+  axis = T_camera_pan.linear().col(2);
+  const Vector3d o = T_camera_pan.translation();  // a point of the axis (the pan frame's origin)
+  point = o - axis * axis.dot(o);                 // nearest to the camera centre (0)
+}
+
+namespace {
+
+Isometry3d fromCv(const cv::Vec3d& rvec, const cv::Vec3d& tvec) {
+  cv::Matx33d R;
+  cv::Rodrigues(rvec, R);
+  Isometry3d T = Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) T.linear()(r, c) = R(r, c);
+  T.translation() = Vector3d(tvec[0], tvec[1], tvec[2]);
+  return T;
+}
+
+// The four orderings of a W x H grid that map a board onto itself or its mirror images.
+std::vector<cv::Point2f> reorder(const std::vector<cv::Point2f>& c, int W, int H, int mode) {
+  std::vector<cv::Point2f> out(c.size());
+  for (int r = 0; r < H; ++r)
+    for (int k = 0; k < W; ++k) {
+      const int rr = (mode & 1) ? H - 1 - r : r, kk = (mode & 2) ? W - 1 - k : k;
+      out[size_t(r * W + k)] = c[size_t(rr * W + kk)];
+    }
+  return out;
+}
+
+}  // namespace
+
+PanCalibration calibratePan(const rc::geometry::CameraModel& camera, const Board& board, double margin,
+                            const std::vector<PanView>& views, const PanOptions& opt) {
+  board.validate();
+  try {
+    camera.validate();
+  } catch (const std::exception& e) {
+    throw CalibrationError(K::InvalidInput, std::string("pan calibration: camera model: ") + e.what());
+  }
+  if (views.size() < 3)
+    throw CalibrationError(K::TooFewPoints, "pan calibration needs at least 3 board views, got " +
+                                                std::to_string(views.size()));
+  std::set<long> angles;
+  int placements = 0;
+  for (const auto& v : views) {
+    if (int(v.corners.size()) != board.inner.area())
+      throw CalibrationError(K::InvalidInput, "pan calibration: a view has " + std::to_string(v.corners.size()) +
+                                                  " corners, the board has " + std::to_string(board.inner.area()));
+    if (v.placement < 0 || !std::isfinite(v.pan_rad))
+      throw CalibrationError(K::InvalidInput, "pan calibration: bad placement index or pan angle");
+    angles.insert(std::lround(v.pan_rad * 1e4));
+    placements = std::max(placements, v.placement + 1);
+  }
+  if (angles.size() < 2)
+    throw CalibrationError(K::Degenerate, "pan calibration: all views share one pan angle; turn the pan table");
+  if (!opt.known_boards.empty() && int(opt.known_boards.size()) != placements)
+    throw CalibrationError(K::InvalidInput, "pan calibration: " + std::to_string(opt.known_boards.size()) +
+                                                " known boards for " + std::to_string(placements) + " placements");
+  const auto obj = boardPoints(board);
+  const int W = board.inner.width, H = board.inner.height;
+  const cv::Matx33d Kc(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
+  const cv::Vec<double, 5> D(camera.k1, camera.k2, camera.p1, camera.p2, camera.k3);
+  const Isometry3d X0 = opt.nominal_T_pan_camera;
+  auto base_cam = [](const Isometry3d& X, double q) { return panCameraPose(X, q); };
+
+  // Per placement: the reference view (first one), its board pose, and every view's ordering.
+  std::vector<int> ref(size_t(placements), -1);
+  for (size_t i = 0; i < views.size(); ++i)
+    if (ref[size_t(views[i].placement)] < 0) ref[size_t(views[i].placement)] = int(i);
+  std::vector<Isometry3d> B0(static_cast<size_t>(placements), Isometry3d::Identity());
+  for (int j = 0; j < placements; ++j) {
+    if (ref[size_t(j)] < 0)
+      throw CalibrationError(K::InvalidInput, "pan calibration: placement " + std::to_string(j) + " has no view");
+    const auto& v = views[size_t(ref[size_t(j)])];
+    cv::Vec3d rvec, tvec;
+    cv::solvePnP(obj, v.corners, Kc, D, rvec, tvec);
+    B0[size_t(j)] = base_cam(X0, v.pan_rad) * fromCv(rvec, tvec);
+  }
+  std::vector<std::vector<cv::Point2f>> corners(views.size());
+  for (size_t i = 0; i < views.size(); ++i) {
+    const auto& v = views[i];
+    const Isometry3d T_cam_board = base_cam(X0, v.pan_rad).inverse() * B0[size_t(v.placement)];
+    std::vector<Vector2d> pred;
+    for (const auto& p : obj) {
+      const auto px = camera.project(T_cam_board * Vector3d(p.x, p.y, p.z));
+      pred.push_back(px ? *px : Vector2d(1e9, 1e9));
+    }
+    double best = 1e300;
+    for (int mode = 0; mode < 4; ++mode) {
+      const auto c = reorder(v.corners, W, H, mode);
+      double e = 0;
+      for (size_t k = 0; k < c.size(); ++k) e += (Vector2d(c[k].x, c[k].y) - pred[k]).squaredNorm();
+      if (e < best) best = e, corners[i] = c;
+    }
+  }
+  const int nv = int(views.size()), np = int(obj.size());
+  auto solve = [&](const Isometry3d& Xs, const std::vector<Isometry3d>& Bs, bool boards_free) {
+    auto fill = [&](const Eigen::VectorXd& x, Eigen::VectorXd& r) {
+      r.resize(2 * nv * np);
+      const Isometry3d X = expPose(x.head<6>()) * Xs;
+      int k = 0;
+      for (int i = 0; i < nv; ++i) {
+        const int j = views[size_t(i)].placement;
+        const Isometry3d Bj = boards_free ? expPose(x.segment<6>(6 + 6 * j)) * Bs[size_t(j)] : Bs[size_t(j)];
+        const Isometry3d T = base_cam(X, views[size_t(i)].pan_rad).inverse() * Bj;
+        for (int p = 0; p < np; ++p) {
+          const auto px = camera.project(T * Vector3d(obj[size_t(p)].x, obj[size_t(p)].y, obj[size_t(p)].z));
+          const cv::Point2f& c = corners[size_t(i)][size_t(p)];
+          r(k++) = px ? (px->x() - c.x) / opt.pixel_sigma : 1e6;
+          r(k++) = px ? (px->y() - c.y) / opt.pixel_sigma : 1e6;
+        }
+      }
+    };
+    const int n = boards_free ? 6 + 6 * placements : 6;
+    const Eigen::VectorXd step = Eigen::VectorXd::Constant(n, 1e-6);
+    const auto lm = detail::levenbergMarquardt(fill, Eigen::VectorXd::Zero(n), step, 3.0, opt.max_iterations);
+    std::pair<Isometry3d, std::vector<Isometry3d>> out{expPose(lm.x.head<6>()) * Xs, Bs};
+    if (boards_free)
+      for (int j = 0; j < placements; ++j) out.second[size_t(j)] = expPose(lm.x.segment<6>(6 + 6 * j)) * Bs[size_t(j)];
+    Eigen::VectorXd r;
+    fill(lm.x, r);
+    return std::make_pair(out, opt.pixel_sigma * std::sqrt(r.squaredNorm() / double(nv * np)));
+  };
+  auto [sol, rms] = solve(X0, B0, true);
+  Isometry3d X = sol.first;
+  std::vector<Isometry3d> B = sol.second;
+  // Gauge: the angle about the axis and the offset along it from the nominal mount.
+  {
+    const Matrix3d M = X0.linear() * X.linear().transpose();
+    const double phi = std::atan2(M(1, 0) - M(0, 1), M(0, 0) + M(1, 1));
+    Isometry3d G = Isometry3d::Identity();
+    G.linear() = rc::geometry::Rz(phi);
+    G.translation().z() = X0.translation().z() - (G.linear() * X.translation()).z();
+    X = G * X;
+    for (auto& b : B) b = G * b;
+  }
+  PanCalibration out;
+  if (!opt.known_boards.empty()) {
+    const double gw = (W - 1) * board.square, gh = (H - 1) * board.square;
+    std::vector<Isometry3d> Bk(static_cast<size_t>(placements), Isometry3d::Identity());
+    for (int j = 0; j < placements; ++j) {
+      double best = 1e300;
+      for (int mode = 0; mode < 4; ++mode) {
+        const double sx = (mode & 1) ? -1 : 1, sy = (mode & 2) ? -1 : 1;
+        Isometry3d V = Isometry3d::Identity();
+        V.linear() = Eigen::Vector3d(sx, sy, sx * sy).asDiagonal();
+        V.translation() = V.linear() * Vector3d(-gw / 2, -gh / 2, 0);
+        const Isometry3d C = opt.known_boards[size_t(j)].T_sensor_board * V;
+        const double e = rotationError(C, B[size_t(j)]);
+        if (e < best) best = e, Bk[size_t(j)] = C;
+      }
+    }
+    auto [sol2, rms2] = solve(X, Bk, false);
+    X = sol2.first;
+    B = Bk;
+    rms = rms2;
+    out.full_pose = true;
+  }
+  out.T_pan_camera = X;
+  out.T_base_board = B;
+  out.rms_px = rms;
+  out.views = nv;
+  panAxisInCamera(X, out.axis_camera, out.axis_point_camera);
+  return out;
+}
+
+}  // namespace rc::calibration

@@ -1,0 +1,692 @@
+// rc-experiment-calibration: the calibration experiment (issue 4 §1) against the simulator's truth.
+//
+//   rc-experiment-calibration --root DIR --out FILE.json [--runs N] [--rig etc/rigs/nodding.conf]
+//                             [--scene etc/scenes/calib-board.scene] [--real-data DIR]
+//                             [--yaml-dir DIR] [--dump DIR]
+//
+// Per seeded run:
+//  1. RGB intrinsics: the board (etc/scenes/calib-board.scene) rendered from random poses by the
+//     truth camera (640 x 480, radial-tangential distortion), 2 DN pixel noise, corners found on
+//     the grey image, Zhang's method (cv::calibrateCamera, fixed aspect, 5 coefficients).
+//  2. Thermal intrinsics: the same board rendered by the thermal camera (320 x 240, footprint
+//     integration, NETD 0.1 degC, offset), normalised to 8 bits, corners, Zhang's method.
+//  3. Laser-camera extrinsics: the robot (etc/rigs/nodding.conf) parked at several poses in front
+//     of the board; at each a nodding sweep (SimulatedLaser: 10 mm noise, conical beam, mixed
+//     pixels, the laser moving during each line) and an RGB frame. The board is found in both
+//     (board_detect.hpp), paired (matchBoards), then Tsai's linear method and the refinement with
+//     the plane constraint, with the calibrated RGB intrinsics.
+//  4. Thermal pan axis: at several robot poses, thermal frames at several pan angles plus a sweep
+//     (the board's pose in the pan base frame, from the laser and the rig's mounts).
+// And OpenCV's 13 real chessboard photographs (if present) through the same intrinsics code.
+// Writes the JSON keys of the issue and, with --yaml-dir, the calibration files (OpenCV YAML).
+#include <rc/calibration/board_detect.hpp>
+#include <rc/calibration/extrinsics.hpp>
+#include <rc/calibration/intrinsics.hpp>
+#include <rc/calibration/pan.hpp>
+#include <rc/calibration/rig_yaml.hpp>
+#include <rc/geometry/kinematics.hpp>
+#include <rc/io/cloud.hpp>
+#include <rc/runtime/rig.hpp>
+#include <rc/simulation/laser.hpp>
+#include <rc/simulation/render.hpp>
+#include <rc/simulation/scene.hpp>
+
+#include <Ice/Ice.h>
+#include <opencv2/core/utils/logger.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace cal = rc::calibration;
+namespace fs = std::filesystem;
+using Eigen::Vector2d;
+using Eigen::Vector3d;
+using rc::geometry::CameraModel;
+using rc::geometry::Isometry3d;
+constexpr double kDeg = M_PI / 180.0;
+
+std::string num(double x, int prec = 6);
+
+struct Truth {
+  CameraModel rgb, thermal;
+  Isometry3d T_robot_head, T_robot_rgb;  // rgb: optical frame
+  Isometry3d T_robot_pan, T_pan_thermal;  // thermal: optical frame
+  rc::geometry::KinematicChain chain;
+  Isometry3d T_camera_head() const { return (T_robot_head.inverse() * T_robot_rgb).inverse(); }
+};
+
+Truth readTruth(const std::string& rig_path) {
+  auto props = Ice::createProperties();
+  props->load(rig_path);
+  rc::runtime::Config cfg(props, rig_path);
+  const auto rig = rc::runtime::readRig(cfg);
+  const auto cm = rc::runtime::readCameraMount(cfg);
+  const auto tm = rc::runtime::readThermalMount(cfg);
+  Truth t;
+  t.chain = rig.chain;
+  t.T_robot_head = rig.T_robot_head;
+  t.T_robot_rgb = cm.T_robot_body * cm.T_body_optical();
+  t.T_robot_pan = tm.T_robot_pan;
+  t.T_pan_thermal = tm.camera.T_robot_body * tm.camera.T_body_optical();
+  // The truth lenses: the rig's fields of view with a plausible distortion (what calibration must find).
+  t.rgb = CameraModel::fromFov(cm.width, cm.height, cm.hfov_rad,
+                               2 * std::atan(std::tan(cm.hfov_rad / 2) * cm.height / cm.width));
+  t.rgb.cx += 4.3, t.rgb.cy -= 3.1;
+  t.rgb.k1 = -0.14, t.rgb.k2 = 0.06, t.rgb.p1 = 0.0008, t.rgb.p2 = -0.0006;
+  const auto& tc = tm.camera;
+  t.thermal = CameraModel::fromFov(tc.width, tc.height, tc.hfov_rad,
+                                   2 * std::atan(std::tan(tc.hfov_rad / 2) * tc.height / tc.width));
+  t.thermal.cx -= 2.2, t.thermal.cy += 1.7;
+  t.thermal.k1 = -0.22, t.thermal.k2 = 0.09, t.thermal.p1 = -0.0007, t.thermal.p2 = 0.0005;
+  t.rgb.validate();
+  t.thermal.validate();
+  return t;
+}
+
+// The board's geometry in the world (from the scene's `board` box): its front face's frame.
+struct BoardTruth {
+  Isometry3d T_world_face;  // centre of the -x face, x: along u (right), y: up (v), z: outward normal
+  Vector3d centre, normal;
+  std::vector<Vector3d> outline;  // the four outer corners
+};
+
+BoardTruth boardTruth(const rc::sim::Scene& scene) {
+  const int i = scene.findPrimitive("board");
+  if (i < 0) throw std::runtime_error("scene has no primitive named 'board'");
+  const auto* box = std::get_if<rc::sim::Box>(&scene.primitives()[size_t(i)].shape);
+  if (!box) throw std::runtime_error("the scene's 'board' is not a box");
+  BoardTruth b;
+  const Eigen::Matrix3d R = box->R_world_box;
+  b.normal = -R.col(0);
+  b.centre = box->centre + b.normal * box->size.x() / 2;
+  b.T_world_face = Isometry3d::Identity();
+  b.T_world_face.linear().col(0) = -R.col(1);
+  b.T_world_face.linear().col(1) = R.col(2);
+  b.T_world_face.linear().col(2) = b.normal;
+  b.T_world_face.translation() = b.centre;
+  const double hw = box->size.y() / 2, hh = box->size.z() / 2;
+  for (auto [u, v] : {std::pair{-hw, -hh}, {hw, -hh}, {hw, hh}, {-hw, hh}})
+    b.outline.push_back(b.T_world_face * Vector3d(u, v, 0));
+  return b;
+}
+
+// An optical frame at `pos` looking at `aim`, rolled about its axis.
+Isometry3d lookAt(const Vector3d& pos, const Vector3d& aim, double roll) {
+  const Vector3d z = (aim - pos).normalized();
+  Vector3d x = z.cross(Vector3d::UnitZ());
+  if (x.norm() < 1e-6) x = Vector3d::UnitX();
+  x.normalize();
+  const Vector3d y = z.cross(x);
+  Isometry3d T = Isometry3d::Identity();
+  T.linear().col(0) = x;
+  T.linear().col(1) = y;
+  T.linear().col(2) = z;
+  T.linear() = T.linear() * rc::geometry::Rz(roll);
+  T.translation() = pos;
+  return T;
+}
+
+bool boardInView(const CameraModel& m, const Isometry3d& T_world_cam, const BoardTruth& b, double margin) {
+  const Isometry3d T = T_world_cam.inverse();
+  for (const auto& p : b.outline) {
+    const auto px = m.project(T * p);
+    if (!px || px->x() < margin || px->y() < margin || px->x() > m.width - 1 - margin ||
+        px->y() > m.height - 1 - margin)
+      return false;
+  }
+  // Facing the camera.
+  return b.normal.dot(T_world_cam.translation() - b.centre) > 0;
+}
+
+cv::Mat renderGrey(rc::sim::Renderer& r, const CameraModel& m, const Isometry3d& T_world_cam, std::mt19937_64& rng) {
+  std::vector<std::uint8_t> bgr(size_t(m.width) * m.height * 3);
+  rc::sim::RgbOptions o;
+  o.samples_per_axis = 3;
+  r.renderRgb(T_world_cam, m, bgr.data(), o);
+  // The board's silver and beige have the same luminance; they differ in colour (the beige tape
+  // absorbs blue), so corners are found in blue minus red, as one would with the real board:
+  // there the silver cells look like the (grey) background and the board like a chessboard with
+  // a white border.
+  cv::Mat img(m.height, m.width, CV_8UC3, bgr.data()), grey;
+  std::vector<cv::Mat> ch;
+  cv::split(img, ch);
+  cv::Mat blue, red;
+  ch[0].convertTo(blue, CV_32F);
+  ch[2].convertTo(red, CV_32F);
+  grey = cal::normaliseTo8Bit(cv::Mat(blue - red));
+  cv::Mat noise(grey.size(), CV_32F);
+  std::normal_distribution<float> n(0.f, 2.f);
+  for (int y = 0; y < noise.rows; ++y)
+    for (int x = 0; x < noise.cols; ++x) noise.at<float>(y, x) = n(rng);
+  cv::Mat f;
+  grey.convertTo(f, CV_32F);
+  f += noise;
+  f.convertTo(grey, CV_8U);
+  return grey;
+}
+
+cv::Mat renderThermal8(rc::sim::Renderer& r, const CameraModel& m, const rc::sim::ThermalSensor& s,
+                       const Isometry3d& T_world_cam, std::int64_t stamp) {
+  std::vector<float> c(size_t(m.width) * m.height);
+  r.renderThermal(T_world_cam, m, s, stamp, c.data());
+  const cv::Mat img(m.height, m.width, CV_32F, c.data());
+  return cal::normaliseTo8Bit(img.clone());
+}
+
+const cal::Board kBoard{{5, 7}, 0.05};
+constexpr double kMargin = 0.05;
+
+struct IntrinsicsRun {
+  cal::Result result;
+  int rendered = 0, found = 0;
+};
+
+// Views from random poses in front of the board.
+IntrinsicsRun intrinsicsRun(bool thermal, const Truth& truth, const BoardTruth& bt, rc::sim::Renderer& renderer,
+                            int views, std::uint64_t seed, const std::string& dump_dir) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  const CameraModel& m = thermal ? truth.thermal : truth.rgb;
+  rc::sim::ThermalSensor sensor;
+  sensor.seed = seed;
+  IntrinsicsRun out;
+  std::vector<std::vector<cv::Point2f>> sets;
+  int attempts = 0;
+  while (int(sets.size()) < views && attempts < 50 * views && out.rendered < 3 * views) {
+    ++attempts;
+    const double dmin = thermal ? 0.55 : 0.6, dmax = thermal ? 1.0 : 1.5;
+    const double d = dmin + (dmax - dmin) * u(rng);
+    // Direction: the board normal tilted by up to 40 deg.
+    const double tilt = 50 * kDeg * std::sqrt(u(rng)), az = 2 * M_PI * u(rng);
+    const Vector3d e1 = bt.T_world_face.linear().col(0), e2 = bt.T_world_face.linear().col(1);
+    const Vector3d dir = (std::cos(tilt) * bt.normal + std::sin(tilt) * (std::cos(az) * e1 + std::sin(az) * e2)).normalized();
+    const Vector3d pos = bt.centre + d * dir;
+    if (pos.z() < 0.15) continue;
+    const Vector3d aim = bt.centre + (u(rng) - 0.5) * 0.5 * d * e1 + (u(rng) - 0.5) * 0.4 * d * e2;
+    const double roll = (u(rng) - 0.5) * 60 * kDeg + (u(rng) < 0.3 ? M_PI / 2 : 0);
+    const Isometry3d T = lookAt(pos, aim, roll);
+    if (!boardInView(m, T, bt, 6)) continue;
+    cv::Mat img = thermal ? renderThermal8(renderer, m, sensor, T, std::int64_t(sets.size() + 1) * 125000)
+                          : renderGrey(renderer, m, T, rng);
+    ++out.rendered;
+    cal::DetectOptions dopt;
+    dopt.refine_epsilon = 0.001;
+    dopt.refine_iterations = 100;
+    const auto v = cal::detectCornersAdaptive(img, kBoard, dopt);
+    if (!dump_dir.empty()) {
+      char name[64];
+      std::snprintf(name, sizeof name, "%s_%02d.png", thermal ? "thermal" : "rgb", out.rendered);
+      cv::imwrite((fs::path(dump_dir) / name).string(), img);
+    }
+    if (!v.found) continue;
+    ++out.found;
+    sets.push_back(v.corners);
+  }
+  cal::CalibrateOptions copt;
+  copt.fix_aspect = true;
+  out.result = cal::calibrate(sets, kBoard, cv::Size(m.width, m.height), copt);
+  if (std::getenv("RC_CALIB_DEBUG"))
+    std::fprintf(stderr, "  %s: fx %.3f (true %.3f) cx %.3f (%.3f) cy %.3f (%.3f) k1 %.4f (%.4f) k2 %.4f k3 %.4f\n",
+                 thermal ? "thermal" : "rgb", out.result.fx(), m.fx, out.result.cx(), m.cx, out.result.cy(), m.cy,
+                 out.result.distortion[0], m.k1, out.result.distortion[1], out.result.distortion[4]);
+  return out;
+}
+
+cal::LaserGrid sweep(const rc::sim::SimulatedLaser& laser, const Truth& truth, const Isometry3d& T_world_robot,
+                     int lines, double q0, double q1, std::int64_t t0_us) {
+  const auto& lm = laser.model();
+  const double period_us = lm.line_period_s * 1e6;
+  const double rate = (q1 - q0) / (lines * period_us);  // rad per microsecond
+  cal::LaserGrid g;
+  g.lines = lines;
+  g.beams = lm.beams;
+  g.points.assign(size_t(lines) * lm.beams, Eigen::Vector3f::Constant(std::nanf("")));
+  std::vector<float> r(size_t(lm.beams));
+  const Isometry3d T_world_head = T_world_robot * truth.T_robot_head;
+  for (int l = 0; l < lines; ++l) {
+    const std::int64_t stamp = t0_us + std::int64_t(l * period_us);
+    auto q_at = [&](std::int64_t t) { return q0 + rate * double(t - t0_us); };
+    laser.scan(stamp, [&](std::int64_t t) { return T_world_head * truth.chain.T_head_laser(q_at(t)); }, r.data(), nullptr);
+    for (int b = 0; b < lm.beams; ++b)
+      if (r[size_t(b)] > 0)
+        g.points[size_t(l) * lm.beams + b] =
+            truth.chain.point(r[size_t(b)], lm.beamAngle(b), q_at(stamp + lm.beamOffsetUs(b))).cast<float>();
+  }
+  return g;
+}
+
+void dumpSweep(const cal::LaserGrid& g, const std::string& path) {
+  rc::io::Cloud c;
+  c.property("line");
+  c.property("beam");
+  for (int l = 0; l < g.lines; ++l)
+    for (int b = 0; b < g.beams; ++b) {
+      const auto& p = g.at(l, b);
+      if (!p.allFinite()) continue;
+      c.x.push_back(p.x()), c.y.push_back(p.y()), c.z.push_back(p.z());
+      c.property("line").push_back(float(l));
+      c.property("beam").push_back(float(b));
+    }
+  c.comment = "laser sweep in the head frame; line/beam: grid indices (rc-calibrate extrinsics)";
+  rc::io::writePly(path, c);
+}
+
+// A robot pose on the ground looking towards `target` with a yaw offset.
+Isometry3d robotPose(const Vector3d& target_ground, double azimuth, double distance, double yaw_offset) {
+  const Vector3d p = target_ground - distance * Vector3d(std::cos(azimuth), std::sin(azimuth), 0);
+  return rc::geometry::fromXyzRpy(p.x(), p.y(), 0, 0, 0, azimuth + yaw_offset);
+}
+
+struct ExtrinsicsRun {
+  double t_lin = 0, r_lin = 0, t_ref = 0, r_ref = 0, t_corner_only = 0, r_corner_only = 0, t_planes_only = 0,
+         r_planes_only = 0;
+  double fx_linear = 0, rms_ref_px = 0, rms_plane_m = 0, laser_corner_err_m = 0;
+  int boards = 0;
+  Isometry3d T_ref;
+};
+
+ExtrinsicsRun extrinsicsRun(const Truth& truth, const BoardTruth& bt, std::shared_ptr<const rc::sim::Scene> scene,
+                            rc::sim::Renderer& renderer, const CameraModel& rgb_cal, int poses, std::uint64_t seed,
+                            const std::string& dump_dir, double pixel_sigma) {
+  std::mt19937_64 rng(seed * 7919 + 1);
+  std::uniform_real_distribution<double> u(0, 1);
+  rc::sim::LaserModel lm;
+  lm.seed = seed;
+  rc::sim::SimulatedLaser laser(scene, lm);
+  std::vector<cal::BoardPose> lb, cb;
+  std::vector<cal::LaserBoard> lboards;
+  double corner_err = 0;
+  const Isometry3d T_cam_head_true = truth.T_camera_head();
+  const Vector3d ground(bt.centre.x(), bt.centre.y(), 0);
+  for (int k = 0, tries = 0; k < poses && tries < 20 * poses; ++tries) {
+    const double az = (-40 + 80.0 * (k + 0.5) / poses + 8 * (u(rng) - 0.5)) * kDeg;
+    const double dist = 1.3 + 0.8 * u(rng);
+    const Isometry3d T_world_robot = robotPose(ground, az, dist, (u(rng) - 0.5) * 16 * kDeg);
+    const Isometry3d T_world_cam = T_world_robot * truth.T_robot_rgb;
+    if (!boardInView(truth.rgb, T_world_cam, bt, 10)) continue;
+    const cv::Mat img = renderGrey(renderer, truth.rgb, T_world_cam, rng);
+    const auto ib = cal::detectBoardInImage(img, kBoard, kMargin, rgb_cal);
+    if (!ib) continue;
+    const auto grid = sweep(laser, truth, T_world_robot, 360, -1.3, 1.3, std::int64_t(seed) * 100000000 + k * 10000000);
+    cal::LaserBoard b;
+    try {
+      b = cal::detectBoardInSweep(grid, cal::RectBoard{0.30, 0.40});
+    } catch (const cal::CalibrationError&) {
+      continue;
+    }
+    if (!dump_dir.empty()) {
+      char name[64];
+      std::snprintf(name, sizeof name, "pair_%02d", k);
+      cv::imwrite((fs::path(dump_dir) / (std::string(name) + ".png")).string(), img);
+      dumpSweep(grid, (fs::path(dump_dir) / (std::string(name) + ".ply")).string());
+    }
+    // Laser board centre against the truth (head frame).
+    const Vector3d true_centre_head = (T_world_robot * truth.T_robot_head).inverse() * bt.centre;
+    corner_err += (b.pose.T_sensor_board.translation() - true_centre_head).squaredNorm();
+    if (std::getenv("RC_CALIB_DEBUG")) {
+      const Isometry3d T_head_world = (T_world_robot * truth.T_robot_head).inverse();
+      const Vector3d n_true_head = -(T_head_world.linear() * bt.normal);  // away from the sensor
+      const Vector3d n_true_cam = (T_world_cam.inverse().linear() * -bt.normal);
+      const Vector3d c_true_cam = T_world_cam.inverse() * bt.centre;
+      const Vector3d dl = T_head_world.linear().transpose() * (b.pose.T_sensor_board.translation() - true_centre_head);
+      const Vector3d dc = ib->pose.T_sensor_board.translation() - c_true_cam;
+      std::fprintf(stderr,
+                   "  board %d az %.0f dist %.2f: laser normal %.3f deg centre err %.1f mm (world %.1f %.1f %.1f), "
+                   "camera normal %.3f deg centre err %.1f mm, %zu pts edge rms %.1f mm; plane offset err laser %.2f mm "
+                   "camera %.2f mm\n",
+                   k, az / kDeg, dist, std::acos(std::min(1.0, b.pose.T_sensor_board.linear().col(2).dot(n_true_head))) / kDeg,
+                   dl.norm() * 1e3, dl.x() * 1e3, dl.y() * 1e3, dl.z() * 1e3,
+                   std::acos(std::min(1.0, ib->pose.T_sensor_board.linear().col(2).dot(n_true_cam))) / kDeg, dc.norm() * 1e3,
+                   b.inliers.size(), b.edge_rms_m * 1e3, n_true_head.dot(b.pose.T_sensor_board.translation() - true_centre_head) * 1e3,
+                   n_true_cam.dot(dc) * 1e3);
+    }
+    lb.push_back(b.pose);
+    cb.push_back(ib->pose);
+    lboards.push_back(b);
+    ++k;
+  }
+  ExtrinsicsRun out;
+  out.boards = int(lb.size());
+  out.laser_corner_err_m = lb.empty() ? 0 : std::sqrt(corner_err / double(lb.size()));
+  const auto match = cal::matchBoards(lb, cb);
+  std::vector<Vector2d> px, px_und;
+  for (const auto& c : match.camera_points) {
+    px.push_back(*rgb_cal.project(c));
+    px_und.emplace_back(rgb_cal.fx * c.x() / c.z() + rgb_cal.cx, rgb_cal.fy * c.y() / c.z() + rgb_cal.cy);
+  }
+  const auto lin = cal::linearExtrinsics(match.laser_points, px_und, rgb_cal.cx, rgb_cal.cy);
+  out.t_lin = cal::translationError(lin.T_camera_laser, T_cam_head_true);
+  out.r_lin = cal::rotationError(lin.T_camera_laser, T_cam_head_true);
+  out.fx_linear = lin.fx;
+  std::vector<cal::PlaneConstraint> planes;
+  for (size_t i = 0; i < lboards.size(); ++i) {
+    cal::PlaneConstraint pc;
+    pc.normal_camera = cb[i].T_sensor_board.linear().col(2);
+    pc.d_camera = pc.normal_camera.dot(cb[i].T_sensor_board.translation());
+    pc.laser_points = cal::interiorPoints(lboards[i]);
+    planes.push_back(pc);
+  }
+  cal::RefineOptions ro;
+  ro.pixel_sigma = pixel_sigma;  // the laser's corners: ~8 mm at 1.7 m, ~3 px
+  ro.plane_sigma_m = 0.010;  // the laser's range noise
+  const auto corner_only = [&] {
+    cal::RefineOptions o = ro;
+    o.use_planes = false;
+    return cal::refineExtrinsics(rgb_cal, lin.T_camera_laser, match.laser_points, px, {}, o);
+  }();
+  out.t_corner_only = cal::translationError(corner_only.T_camera_laser, T_cam_head_true);
+  out.r_corner_only = cal::rotationError(corner_only.T_camera_laser, T_cam_head_true);
+  {
+    cal::RefineOptions o = ro;
+    o.use_correspondences = false;
+    const auto po = cal::refineExtrinsics(rgb_cal, lin.T_camera_laser, match.laser_points, px, planes, o);
+    out.t_planes_only = cal::translationError(po.T_camera_laser, T_cam_head_true);
+    out.r_planes_only = cal::rotationError(po.T_camera_laser, T_cam_head_true);
+  }
+  const auto ref = cal::refineExtrinsics(rgb_cal, lin.T_camera_laser, match.laser_points, px, planes, ro);
+  out.t_ref = cal::translationError(ref.T_camera_laser, T_cam_head_true);
+  out.r_ref = cal::rotationError(ref.T_camera_laser, T_cam_head_true);
+  out.rms_ref_px = ref.rms_px;
+  out.rms_plane_m = ref.rms_plane_m;
+  out.T_ref = ref.T_camera_laser;
+  return out;
+}
+
+struct PanRun {
+  double t_err = 0, r_err = 0, axis_deg = 0, axis_offset = 0, rms_px = 0;
+  double axis_deg_nominal = 0, axis_offset_nominal = 0;
+  int views = 0, placements = 0;
+  Isometry3d T;
+};
+
+PanRun panRun(const Truth& truth, const BoardTruth& bt, std::shared_ptr<const rc::sim::Scene> scene,
+              rc::sim::Renderer& renderer, const CameraModel& th_cal, std::uint64_t seed, const std::string& dump_dir) {
+  std::mt19937_64 rng(seed * 104729 + 3);
+  std::uniform_real_distribution<double> u(0, 1);
+  rc::sim::LaserModel lm;
+  lm.seed = seed + 1000;
+  rc::sim::SimulatedLaser laser(scene, lm);
+  rc::sim::ThermalSensor sensor;
+  sensor.seed = seed + 2000;
+  std::vector<cal::PanView> views;
+  std::vector<cal::BoardPose> known;
+  const Vector3d ground(bt.centre.x(), bt.centre.y(), 0);
+  const double azimuths[] = {-50, -20, 15, 45};  // the board's direction in the pan base frame
+  int placement = 0;
+  for (double a : azimuths) {
+    const double az_world = (u(rng) - 0.5) * 50 * kDeg;  // where the robot stands around the board
+    const double dist = 1.0 + 0.3 * u(rng);
+    // The robot's heading puts the board at azimuth a of the pan base.
+    const Isometry3d T_world_robot = robotPose(ground, az_world, dist, -a * kDeg);
+    std::vector<cal::PanView> here;
+    for (int k = -2; k <= 2; ++k) {
+      const double q = a * kDeg + k * 5 * kDeg + (u(rng) - 0.5) * 2 * kDeg;
+      // The pan table's encoder: 4096 counts per turn.
+      const double q_read = std::round(q / (2 * M_PI / 4096)) * (2 * M_PI / 4096);
+      const Isometry3d T_world_cam = T_world_robot * truth.T_robot_pan * cal::panCameraPose(truth.T_pan_thermal, q_read);
+      if (!boardInView(truth.thermal, T_world_cam, bt, 4)) continue;
+      const cv::Mat img = renderThermal8(renderer, truth.thermal, sensor, T_world_cam,
+                                         std::int64_t(placement * 10 + k + 3) * 125000);
+      if (!dump_dir.empty()) {
+        char name[64];
+        std::snprintf(name, sizeof name, "pan_%d_%+d.png", placement, k);
+        cv::imwrite((fs::path(dump_dir) / name).string(), img);
+      }
+      const auto ib = cal::detectBoardInImage(img, kBoard, kMargin, th_cal);
+      if (!ib) continue;
+      if (!dump_dir.empty()) {
+        std::ofstream csv((fs::path(dump_dir) / "pan_views.csv").string(), std::ios::app);
+        char name[64];
+        std::snprintf(name, sizeof name, "pan_%d_%+d.png", placement, k);
+        csv << name << "," << num(q_read, 12) << "," << placement << "\n";
+      }
+      cal::PanView v;
+      v.pan_rad = q_read;
+      v.placement = placement;
+      v.corners = ib->corners;
+      here.push_back(v);
+    }
+    if (here.size() < 2) continue;
+    const auto grid = sweep(laser, truth, T_world_robot, 360, -1.3, 1.3, std::int64_t(seed) * 100000000 + placement * 10000000);
+    cal::LaserBoard b;
+    try {
+      b = cal::detectBoardInSweep(grid, cal::RectBoard{0.30, 0.40});
+    } catch (const cal::CalibrationError&) {
+      continue;
+    }
+    cal::BoardPose bp = b.pose;
+    bp.T_sensor_board = truth.T_robot_pan.inverse() * truth.T_robot_head * b.pose.T_sensor_board;
+    known.push_back(bp);
+    views.insert(views.end(), here.begin(), here.end());
+    ++placement;
+  }
+  PanRun out;
+  out.views = int(views.size());
+  out.placements = placement;
+  // The drawing's mount: the truth off by 1 cm and 1 deg (what a mechanical drawing gives).
+  cal::PanOptions po;
+  po.nominal_T_pan_camera = rc::geometry::fromXyzRpy(0.01, -0.006, 0.008, 1 * kDeg, -0.8 * kDeg, 0.7 * kDeg) * truth.T_pan_thermal;
+  Vector3d axis_t, point_t;
+  cal::panAxisInCamera(truth.T_pan_thermal, axis_t, point_t);
+  {
+    const auto r = cal::calibratePan(th_cal, kBoard, kMargin, views, po);
+    out.axis_deg_nominal = std::acos(std::min(1.0, r.axis_camera.dot(axis_t))) / kDeg;
+    out.axis_offset_nominal = (r.axis_point_camera - point_t).norm();
+  }
+  po.known_boards = known;
+  const auto r = cal::calibratePan(th_cal, kBoard, kMargin, views, po);
+  out.t_err = cal::translationError(r.T_pan_camera, truth.T_pan_thermal);
+  out.r_err = cal::rotationError(r.T_pan_camera, truth.T_pan_thermal);
+  out.axis_deg = std::acos(std::min(1.0, r.axis_camera.dot(axis_t))) / kDeg;
+  out.axis_offset = (r.axis_point_camera - point_t).norm();
+  out.rms_px = r.rms_px;
+  out.T = r.T_pan_camera;
+  return out;
+}
+
+double mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0 : s / double(v.size());
+}
+double maxOf(const std::vector<double>& v) {
+  double m = 0;
+  for (double x : v) m = std::max(m, x);
+  return m;
+}
+
+std::string num(double x, int prec) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*g", prec, x);
+  return b;
+}
+
+std::string arr(const std::vector<double>& v) {
+  std::string s = "[";
+  for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + num(v[i]);
+  return s + "]";
+}
+
+const char* kUsage =
+    "usage: rc-experiment-calibration --root DIR --out FILE.json [--runs N] [--rig FILE] [--scene FILE]\n"
+    "                                 [--real-data DIR] [--yaml-dir DIR] [--dump DIR] [--rgb-views N]\n"
+    "                                 [--thermal-views N] [--poses N] [--corner-sigma PX]\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+  std::string root = ".", out_path, rig, scene_path, real_dir, yaml_dir, dump_dir;
+  int runs = 3, rgb_views = 30, thermal_views = 25, poses = 6;
+  double corner_sigma = 3.0;
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      auto value = [&]() -> std::string {
+        if (i + 1 >= argc) throw std::runtime_error(a + " needs a value");
+        return argv[++i];
+      };
+      if (a == "--root") root = value();
+      else if (a == "--out") out_path = value();
+      else if (a == "--runs") runs = std::stoi(value());
+      else if (a == "--rig") rig = value();
+      else if (a == "--scene") scene_path = value();
+      else if (a == "--real-data") real_dir = value();
+      else if (a == "--yaml-dir") yaml_dir = value();
+      else if (a == "--dump") dump_dir = value();
+      else if (a == "--rgb-views") rgb_views = std::stoi(value());
+      else if (a == "--thermal-views") thermal_views = std::stoi(value());
+      else if (a == "--poses") poses = std::stoi(value());
+      else if (a == "--corner-sigma") corner_sigma = std::stod(value());
+      else if (a == "-h" || a == "--help") { std::fputs(kUsage, stdout); return 0; }
+      else throw std::runtime_error("unknown option '" + a + "'");
+    }
+    if (out_path.empty()) throw std::runtime_error("--out FILE.json is required");
+    if (runs < 1 || rgb_views < 4 || thermal_views < 4 || poses < 3)
+      throw std::runtime_error("--runs >= 1, --rgb-views/--thermal-views >= 4, --poses >= 3");
+    if (rig.empty()) rig = (fs::path(root) / "etc/rigs/nodding.conf").string();
+    if (scene_path.empty()) scene_path = (fs::path(root) / "etc/scenes/calib-board.scene").string();
+    if (real_dir.empty()) real_dir = (fs::path(root) / "../shared/data/opencv-chessboard").string();
+    if (!dump_dir.empty()) {
+      fs::create_directories(dump_dir);
+      fs::remove(fs::path(dump_dir) / "pan_views.csv");
+    }
+    if (!yaml_dir.empty()) fs::create_directories(yaml_dir);
+
+    const Truth truth = readTruth(rig);
+    auto scene = std::make_shared<const rc::sim::Scene>(rc::sim::Scene::load(scene_path));
+    const BoardTruth bt = boardTruth(*scene);
+    rc::sim::Renderer renderer(scene);
+
+    std::vector<double> rgb_rep, th_rep, rgb_fx_err, th_fx_err, t_lin, r_lin, t_ref, r_ref, t_co, r_co, t_po, r_po, fx_lin;
+    std::vector<double> pan_t, pan_r, pan_axis, pan_off, pan_axis_nom, pan_off_nom, pan_rep, laser_centre, boards;
+    cal::Result rgb_first, th_first;
+    Isometry3d ext_first, pan_first;
+    for (int run = 0; run < runs; ++run) {
+      const std::uint64_t seed = 1 + run;
+      const std::string dump = run == 0 ? dump_dir : "";
+      std::fprintf(stderr, "run %d: RGB intrinsics\n", run + 1);
+      const auto rgb = intrinsicsRun(false, truth, bt, renderer, rgb_views, seed, dump);
+      std::fprintf(stderr, "run %d: thermal intrinsics\n", run + 1);
+      const auto th = intrinsicsRun(true, truth, bt, renderer, thermal_views, seed + 500, dump);
+      rgb_rep.push_back(rgb.result.mean_error);
+      th_rep.push_back(th.result.mean_error);
+      rgb_fx_err.push_back(std::abs(rgb.result.fx() - truth.rgb.fx) / truth.rgb.fx);
+      th_fx_err.push_back(std::abs(th.result.fx() - truth.thermal.fx) / truth.thermal.fx);
+      const CameraModel rgb_cal = cal::cameraModel(rgb.result), th_cal = cal::cameraModel(th.result);
+      std::fprintf(stderr, "run %d: laser-camera extrinsics\n", run + 1);
+      const auto ex = extrinsicsRun(truth, bt, scene, renderer, rgb_cal, poses, seed, dump, corner_sigma);
+      t_lin.push_back(ex.t_lin * 1000), r_lin.push_back(ex.r_lin / kDeg);
+      t_ref.push_back(ex.t_ref * 1000), r_ref.push_back(ex.r_ref / kDeg);
+      t_co.push_back(ex.t_corner_only * 1000), r_co.push_back(ex.r_corner_only / kDeg);
+      t_po.push_back(ex.t_planes_only * 1000), r_po.push_back(ex.r_planes_only / kDeg);
+      fx_lin.push_back(ex.fx_linear);
+      laser_centre.push_back(ex.laser_corner_err_m * 1000);
+      boards.push_back(ex.boards);
+      std::fprintf(stderr, "run %d: thermal pan axis\n", run + 1);
+      const auto pan = panRun(truth, bt, scene, renderer, th_cal, seed, dump);
+      pan_t.push_back(pan.t_err * 1000), pan_r.push_back(pan.r_err / kDeg);
+      pan_axis.push_back(pan.axis_deg), pan_off.push_back(pan.axis_offset * 1000);
+      pan_axis_nom.push_back(pan.axis_deg_nominal), pan_off_nom.push_back(pan.axis_offset_nominal * 1000);
+      pan_rep.push_back(pan.rms_px);
+      if (run == 0) rgb_first = rgb.result, th_first = th.result, ext_first = ex.T_ref, pan_first = pan.T;
+      std::fprintf(stderr,
+                   "run %d: rgb %.3f px (%d/%d views), thermal %.3f px (%d/%d), extrinsics linear %.1f mm %.3f deg, "
+                   "refined %.2f mm %.3f deg (%d boards), pan %.2f mm %.3f deg (%d views)\n",
+                   run + 1, rgb.result.mean_error, rgb.found, rgb.rendered, th.result.mean_error, th.found, th.rendered,
+                   ex.t_lin * 1000, ex.r_lin / kDeg, ex.t_ref * 1000, ex.r_ref / kDeg, ex.boards, pan.t_err * 1000,
+                   pan.r_err / kDeg, pan.views);
+    }
+
+    std::ostringstream js;
+    js << "{\n";
+    auto key = [&](const std::string& k, const std::string& v) { js << "  \"" << k << "\": " << v << ",\n"; };
+    key("runs", std::to_string(runs));
+    key("rgb_reprojection_px", num(mean(rgb_rep)));
+    key("thermal_reprojection_px", num(mean(th_rep)));
+    key("extrinsic_translation_error_mm_linear", num(mean(t_lin)));
+    key("extrinsic_rotation_error_deg_linear", num(mean(r_lin)));
+    key("extrinsic_translation_error_mm_refined", num(mean(t_ref)));
+    key("extrinsic_rotation_error_deg_refined", num(mean(r_ref)));
+    key("extrinsic_translation_error_mm_refined_max", num(maxOf(t_ref)));
+    key("extrinsic_rotation_error_deg_refined_max", num(maxOf(r_ref)));
+    key("extrinsic_translation_error_mm_corners_only", num(mean(t_co)));
+    key("extrinsic_rotation_error_deg_corners_only", num(mean(r_co)));
+    key("extrinsic_translation_error_mm_planes_only", num(mean(t_po)));
+    key("extrinsic_rotation_error_deg_planes_only", num(mean(r_po)));
+    key("thermal_pan_translation_error_mm", num(mean(pan_t)));
+    key("thermal_pan_rotation_error_deg", num(mean(pan_r)));
+    key("thermal_pan_axis_angle_error_deg", num(mean(pan_axis)));
+    key("thermal_pan_axis_offset_error_mm", num(mean(pan_off)));
+    key("thermal_pan_axis_angle_error_deg_without_laser", num(mean(pan_axis_nom)));
+    key("thermal_pan_axis_offset_error_mm_without_laser", num(mean(pan_off_nom)));
+    key("thermal_pan_reprojection_px", num(mean(pan_rep)));
+    key("rgb_fx_relative_error", num(mean(rgb_fx_err)));
+    key("thermal_fx_relative_error", num(mean(th_fx_err)));
+    js << "  \"per_run\": {\n";
+    js << "    \"rgb_reprojection_px\": " << arr(rgb_rep) << ",\n";
+    js << "    \"thermal_reprojection_px\": " << arr(th_rep) << ",\n";
+    js << "    \"extrinsic_translation_error_mm_linear\": " << arr(t_lin) << ",\n";
+    js << "    \"extrinsic_rotation_error_deg_linear\": " << arr(r_lin) << ",\n";
+    js << "    \"extrinsic_translation_error_mm_refined\": " << arr(t_ref) << ",\n";
+    js << "    \"extrinsic_rotation_error_deg_refined\": " << arr(r_ref) << ",\n";
+    js << "    \"linear_fx_px\": " << arr(fx_lin) << ",\n";
+    js << "    \"laser_board_centre_error_mm\": " << arr(laser_centre) << ",\n";
+    js << "    \"boards\": " << arr(boards) << ",\n";
+    js << "    \"thermal_pan_translation_error_mm\": " << arr(pan_t) << ",\n";
+    js << "    \"thermal_pan_rotation_error_deg\": " << arr(pan_r) << "\n";
+    js << "  },\n";
+    // The real photographs.
+    const fs::path real(real_dir);
+    if (fs::exists(real / "left01.jpg")) {
+      const auto paths = cal::expandPattern((real / "left*.jpg").string());
+      const cal::Board b{{9, 6}, 0.025};
+      const auto det = cal::detectInFiles(paths, b);
+      cal::CalibrateOptions o;
+      o.fix_aspect = true;
+      const auto r = cal::calibrate(det, b, o);
+      key("opencv_fx", num(r.fx(), 8));
+      key("opencv_fy", num(r.fy(), 8));
+      key("opencv_cx", num(r.cx(), 8));
+      key("opencv_cy", num(r.cy(), 8));
+      key("opencv_reprojection_px", num(r.mean_error));
+      key("opencv_views", std::to_string(r.images.size()));
+      key("opencv_corner_refinement", "\"cornerSubPix 11x11 window, 30 iterations / 0.1 px (OpenCV's sample)\"");
+    } else {
+      std::fprintf(stderr, "real chessboard set absent (%s): opencv_* keys skipped\n", real.string().c_str());
+      key("opencv_skipped", "\"" + real.string() + " absent\"");
+    }
+    key("goals", "{\"extrinsic_translation_mm\": 5, \"extrinsic_rotation_deg\": 0.2, \"reprojection_px\": 0.5}");
+    js << "  \"truth\": \"etc/rigs/nodding.conf mounts; RGB " << truth.rgb.width << "x" << truth.rgb.height
+       << ", thermal " << truth.thermal.width << "x" << truth.thermal.height << "\"\n}\n";
+    std::ofstream f(out_path);
+    if (!f) throw std::runtime_error("cannot write " + out_path);
+    f << js.str();
+    f.close();
+    if (!yaml_dir.empty()) {
+      cal::writeYaml((fs::path(yaml_dir) / "rgb.yml").string(), rgb_first);
+      cal::writeYaml((fs::path(yaml_dir) / "thermal.yml").string(), th_first);
+      cal::writeTransformYaml((fs::path(yaml_dir) / "laser_rgb.yml").string(), "T_camera_laser", ext_first,
+                              "RGB optical frame <- laser head frame (rc-calibrate extrinsics, simulated nodding rig)");
+      cal::writeTransformYaml((fs::path(yaml_dir) / "thermal_pan.yml").string(), "T_pan_camera", pan_first,
+                              "thermal optical frame in the pan table frame: T_base_camera(q) = Rz(q) T_pan_camera");
+    }
+    std::fputs(js.str().c_str(), stdout);
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rc-experiment-calibration: %s\n", e.what());
+    return 1;
+  }
+}
