@@ -1,0 +1,72 @@
+#pragma once
+// Novelty detection between a reference cloud and a current one (the RoboComp paper's method,
+// made robust and fast):
+//  1. voxel pyramids of both (voxel.hpp);
+//  2. residual alignment: a few robust point-to-plane iterations of the current voxels onto the
+//     reference voxels (the map's registration leaves ~1-2 cm, ~0.5 deg), reported;
+//  3. the reference mixture by EM with K from BIC (gmm.hpp); the current mixture warm-started
+//     from it, with new components where the reference explains the current worst;
+//  4. exact partial EMD between the two (2-Wasserstein ground distance, a dustbin at cost lambda):
+//     per component the mass the other mixture does not explain; components with unexplained
+//     mass are "novel" (current: appeared, reference: disappeared);
+//  5. their voxels' points, kept where the other mixture's Mahalanobis distance exceeds the knob
+//     (with the covariance widened by the noise and the voxel scale measured from the data), are
+//     the segmented change; Euclidean clustering into objects;
+//  6. a superquadric per object (superquadric.hpp).
+// Thresholds come from the data: the noise sigma is the median thickness of the planar level-0
+// voxels, the scale is the voxel edge; the only knob is `mahalanobis_k`.
+#include <Eigen/Geometry>
+#include <rc/novelty/emd.hpp>
+#include <rc/novelty/gmm.hpp>
+#include <rc/novelty/superquadric.hpp>
+#include <rc/novelty/voxel.hpp>
+#include <string>
+#include <vector>
+
+namespace rc::novelty {
+
+struct DetectorConfig {
+  double voxel_m = 0.05;          // level-0 voxel edge (sampling scale), m
+  int levels = 4;                 // pyramid levels (0.05, 0.1, 0.2, 0.4 m)
+  double mahalanobis_k = 4.0;     // THE knob: a point is changed beyond k sigma of the other map
+  bool refine_alignment = true;   // the residual point-to-plane alignment (step 2)
+  int align_iterations = 12;
+  double min_object_m2 = 0.01;    // objects smaller than this surface area are dropped, m^2
+  bool fit_superquadrics = true;
+  bool detect_disappeared = true;
+  uint64_t seed = 1;
+  PyramidFitSettings gmm;
+  // Throws NoveltyError naming the field.
+  void validate() const;
+};
+
+struct NoveltyObject {
+  bool appeared = true;               // false: in the reference only
+  std::vector<Eigen::Vector3f> points;  // world frame (reference frame)
+  std::vector<int> indices;           // into the current (appeared) or reference cloud
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  SuperquadricParams shape;
+  bool has_shape = false;
+};
+
+struct DetectionResult {
+  std::vector<NoveltyObject> objects;
+  // Per input point: 1 when segmented as changed (before the object size filter: 2 = kept).
+  std::vector<uint8_t> changed_current, changed_reference;
+  Mixture reference_mixture, current_mixture;
+  double emd = 0;                       // EMD between the mixtures, m (2-Wasserstein ground)
+  double noise_sigma_m = 0;             // measured
+  double lambda_m = 0;                  // dustbin cost used
+  Eigen::Isometry3d T_reference_current = Eigen::Isometry3d::Identity();  // alignment applied
+  std::vector<double> unexplained_current, unexplained_reference;  // per component, mass
+  double seconds = 0;
+  double seconds_mixtures = 0;
+};
+
+// Detects what appeared in `current` and (if enabled) what disappeared from `reference`. The
+// clouds are in one frame (already registered up to the residual error step 2 removes). Throws
+// NoveltyError on bad input (fewer than 50 finite points, bad config).
+DetectionResult detectNovelty(const Points& reference, const Points& current,
+                              const DetectorConfig& config = {});
+
+}  // namespace rc::novelty

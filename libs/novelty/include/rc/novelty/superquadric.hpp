@@ -1,0 +1,56 @@
+#pragma once
+// Superquadric fitting (Solina & Bajcsy's inside-outside function)
+//   F(q) = ( |qx/a1|^(2/e2) + |qy/a2|^(2/e2) )^(e2/e1) + |qz/a3|^(2/e1),  q = R^T (p - t)
+// minimised over (a1 a2 a3 e1 e2 t R) by Levenberg-Marquardt (Eigen) on the radial distance
+//   d(p) = |q| |1 - F(q)^(-e1/2)|
+// (a metric residual, so the noise level sets the robust scale), with a robust, outlier-aware
+// weighting learnt from EMS (Liu et al. 2022): each point is an inlier of the surface (Gaussian of
+// the noise sigma) or an outlier (uniform over the object's box); the posterior inlier probability
+// weights the LM step (IRLS), so stray points do not pull the surface. Starts: the PCA frame and
+// the frame rotated 45 deg about each axis, box-like (0.2) and round (1.0) exponents; the best
+// final cost wins. Partial (single-view) data: the centre starts at the middle of the extents
+// along the PCA axes (not at the centroid, which lies on the seen side).
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <rc/novelty/voxel.hpp>
+#include <vector>
+
+namespace rc::novelty {
+
+struct SuperquadricParams {
+  Eigen::Vector3d a = Eigen::Vector3d::Constant(0.1);  // semi-axes, m
+  double e1 = 1, e2 = 1;                               // shape exponents (0.1 .. 1.9)
+  Eigen::Isometry3d T_world_object = Eigen::Isometry3d::Identity();
+  double residual_m = 0;   // RMS radial distance of the inliers, m
+  double inlier_fraction = 0;
+  int iterations = 0;
+};
+
+struct SuperquadricSettings {
+  double noise_sigma_m = 0.01;  // expected surface noise (robust scale)
+  double outlier_ratio = 0.1;   // prior outlier probability
+  int max_iterations = 60;
+  int max_points = 1000;        // subsampled (deterministically) above this
+};
+
+// Inside-outside function and radial distance of a world point.
+double insideOutside(const SuperquadricParams& sq, const Eigen::Vector3d& p_world);
+double radialDistance(const SuperquadricParams& sq, const Eigen::Vector3d& p_world);
+// A point on the surface for angles eta (latitude, -pi/2..pi/2) and omega (-pi..pi).
+Eigen::Vector3d surfacePoint(const SuperquadricParams& sq, double eta, double omega);
+
+// Throws NoveltyError with fewer than 10 points.
+SuperquadricParams fitSuperquadric(const std::vector<Eigen::Vector3d>& points,
+                                   const SuperquadricSettings& s = {});
+
+// Error of a fit against a true superquadric after resolving its symmetries: axes paired by
+// size, signs chosen to minimise the angle. rotation_deg compares the axes that are defined (for
+// a1 = a2 only the third; for a sphere none: 0).
+struct ShapeError {
+  double size_pct = 0;     // mean |a_fit - a_true| / a_true * 100 over the sorted axes
+  double position_m = 0;   // |t_fit - t_true|
+  double rotation_deg = 0;
+};
+ShapeError shapeError(const SuperquadricParams& fit, const SuperquadricParams& truth);
+
+}  // namespace rc::novelty

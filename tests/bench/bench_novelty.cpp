@@ -1,0 +1,169 @@
+// bench_novelty: the whole detection (sampling, EM, EMD, segmentation, clustering; superquadrics
+// timed separately) on pairs of 1e4, 1e5 and 1e6 points, and PCL's octree change detector at the
+// same resolution on the same pairs: times (wall and CPU) and F1 against the simulator's labels.
+#include "sim.hpp"
+
+#include <rc/novelty/detector.hpp>
+
+#include <pcl/octree/octree_pointcloud_changedetector.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+using namespace rc::novelty;
+using namespace rc::novelty_exp;
+
+namespace {
+
+double cpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+struct Pair {
+  LabelledCloud ref, cur;
+  std::vector<int8_t> truth;  // current: 1 changed, 0 not, -1 don't care
+};
+
+double f1Of(const std::vector<int8_t>& truth, const std::vector<uint8_t>& pred, double* p_out = nullptr,
+            double* r_out = nullptr) {
+  double tp = 0, fp = 0, fn = 0;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    if (truth[i] < 0) continue;
+    tp += pred[i] && truth[i];
+    fp += pred[i] && !truth[i];
+    fn += !pred[i] && truth[i];
+  }
+  const double p = tp + fp > 0 ? tp / (tp + fp) : 1, r = tp + fn > 0 ? tp / (tp + fn) : 1;
+  if (p_out) *p_out = p;
+  if (r_out) *r_out = r;
+  return p + r > 0 ? 2 * p * r / (p + r) : 0;
+}
+
+Pair subsample(const Pair& full, size_t n) {
+  Pair p;
+  auto take = [&](const LabelledCloud& c, LabelledCloud& out, std::vector<int8_t>* t, const std::vector<int8_t>* tf) {
+    const double step = double(c.points.size()) / double(n);
+    for (size_t i = 0; i < n; ++i) {
+      const size_t j = std::min(c.points.size() - 1, size_t(i * step));
+      out.points.push_back(c.points[j]);
+      out.primitive.push_back(c.primitive[j]);
+      if (t) t->push_back((*tf)[j]);
+    }
+  };
+  take(full.ref, p.ref, nullptr, nullptr);
+  take(full.cur, p.cur, &p.truth, &full.truth);
+  return p;
+}
+
+struct PclRun {
+  double seconds = 0, cpu = 0, f1 = 0, precision = 0, recall = 0;
+};
+
+PclRun runPcl(const Pair& p, double resolution) {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr a(new pcl::PointCloud<pcl::PointXYZ>), b(new pcl::PointCloud<pcl::PointXYZ>);
+  for (const auto& q : p.ref.points) a->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
+  for (const auto& q : p.cur.points) b->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
+  PclRun r;
+  std::vector<int> idx;
+  const double t0 = now(), c0 = cpuSeconds();
+  pcl::octree::OctreePointCloudChangeDetector<pcl::PointXYZ> oct(resolution);
+  oct.setInputCloud(a);
+  oct.addPointsFromInputCloud();
+  oct.switchBuffers();
+  oct.setInputCloud(b);
+  oct.addPointsFromInputCloud();
+  oct.getPointIndicesFromNewVoxels(idx);
+  r.seconds = now() - t0;
+  r.cpu = cpuSeconds() - c0;
+  std::vector<uint8_t> pred(p.cur.points.size(), 0);
+  for (int i : idx) pred[i] = 1;
+  r.f1 = f1Of(p.truth, pred, &r.precision, &r.recall);
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string scenes = "etc/scenes", cache = "out/bench/novelty_cache", out = "out/bench/novelty.json";
+  int repeats = 3;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--scenes") scenes = argv[i + 1];
+    else if (a == "--cache") cache = argv[i + 1];
+    else if (a == "--out") out = argv[i + 1];
+    else if (a == "--repeats") repeats = std::stoi(argv[i + 1]);
+  }
+  // 308 lines per stop x 3 stops x 1081 beams ~ 1.0e6 points per map.
+  SweepSettings sa, sb;
+  sa.lines_per_stop = sb.lines_per_stop = 308;
+  sa.seed = 1, sb.seed = 2;
+  Pair full;
+  full.ref = cachedMap(scenes + "/novelty-empty.scene", cache, sa);
+  full.cur = cachedMap(scenes + "/novelty-box.scene", cache, sb);
+  const auto empty = rc::sim::Scene::load(scenes + "/novelty-empty.scene");
+  const auto boxs = rc::sim::Scene::load(scenes + "/novelty-box.scene");
+  const int novel = boxs.findPrimitive("novel_box");
+  for (size_t i = 0; i < full.cur.points.size(); ++i) {
+    int8_t t = 0;
+    if (full.cur.primitive[i] == novel) t = empty.distanceToSurface(full.cur.points[i].cast<double>()) > 0.02 ? 1 : -1;
+    full.truth.push_back(t);
+  }
+  Pair full_err = full;
+  const Eigen::Isometry3f E = registrationError(77, 0.2, 0.5, 0.01, 0.02).cast<float>();
+  for (auto& q : full_err.cur.points) q = E * q;
+  FILE* fo = std::fopen(out.c_str(), "w");
+  if (!fo) return 1;
+  std::fprintf(fo, "{\n");
+  const size_t sizes[3] = {10000, 100000, 1000000};
+  const char* names[3] = {"1e4", "1e5", "1e6"};
+  for (int s = 0; s < 3; ++s) {
+    const Pair p = subsample(full_err, std::min(sizes[s], full_err.cur.points.size()));
+    const Pair p0 = subsample(full, std::min(sizes[s], full.cur.points.size()));
+    std::vector<double> wall, cpu, wall_sq;
+    double f1 = 0, prec = 0, rec = 0;
+    for (int r = 0; r < repeats; ++r) {
+      DetectorConfig cfg;
+      cfg.fit_superquadrics = false;
+      const double t0 = now(), c0 = cpuSeconds();
+      const DetectionResult res = detectNovelty(p.ref.points, p.cur.points, cfg);
+      wall.push_back(now() - t0);
+      cpu.push_back(cpuSeconds() - c0);
+      f1 = f1Of(p.truth, res.changed_current, &prec, &rec);
+      cfg.fit_superquadrics = true;
+      const double t1 = now();
+      detectNovelty(p.ref.points, p.cur.points, cfg);
+      wall_sq.push_back(now() - t1);
+    }
+    std::sort(wall.begin(), wall.end());
+    std::sort(cpu.begin(), cpu.end());
+    std::sort(wall_sq.begin(), wall_sq.end());
+    const PclRun pcl = runPcl(p, 0.05);
+    const PclRun pcl0 = runPcl(p0, 0.05);
+    std::fprintf(fo,
+                 "  \"seconds_%s\": %.4f,\n  \"cpu_seconds_%s\": %.4f,\n  \"seconds_with_superquadrics_%s\": %.4f,\n"
+                 "  \"f1_%s\": %.4f,\n  \"precision_%s\": %.4f,\n  \"recall_%s\": %.4f,\n"
+                 "  \"pcl_seconds_%s\": %.4f,\n  \"pcl_cpu_seconds_%s\": %.4f,\n  \"pcl_f1_%s\": %.4f,\n"
+                 "  \"pcl_precision_%s\": %.4f,\n  \"pcl_recall_%s\": %.4f,\n  \"pcl_f1_no_registration_error_%s\": %.4f,\n",
+                 names[s], wall[wall.size() / 2], names[s], cpu[cpu.size() / 2], names[s], wall_sq[wall_sq.size() / 2],
+                 names[s], f1, names[s], prec, names[s], rec, names[s], pcl.seconds, names[s], pcl.cpu, names[s], pcl.f1,
+                 names[s], pcl.precision, names[s], pcl.recall, names[s], pcl0.f1);
+    std::fprintf(stderr, "%s: ours %.3f s (cpu %.3f) f1 %.3f | pcl %.3f s f1 %.3f (no reg. error %.3f)\n", names[s],
+                 wall[wall.size() / 2], cpu[cpu.size() / 2], f1, pcl.seconds, pcl.f1, pcl0.f1);
+    if (s == 2) std::fprintf(fo, "  \"pcl_seconds\": %.4f,\n  \"pcl_f1\": %.4f,\n", pcl.seconds, pcl.f1);
+  }
+  std::fprintf(fo, "  \"points_reference_1e6\": %zu,\n  \"points_current_1e6\": %zu,\n  \"resolution_m\": 0.05,\n",
+               full.ref.points.size(), full.cur.points.size());
+  std::fprintf(fo, "  \"registration_error\": \"0.2-0.5 deg, 1-2 cm (seed 77)\",\n  \"repeats\": %d\n}\n", repeats);
+  std::fclose(fo);
+  return 0;
+}

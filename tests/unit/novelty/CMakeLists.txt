@@ -1,0 +1,3 @@
+rc_add_unit_test(test_novelty
+  SOURCES test_emd.cpp test_gmm.cpp test_superquadric.cpp test_detector.cpp
+  LIBS rc_novelty)

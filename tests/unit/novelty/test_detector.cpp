@@ -1,0 +1,152 @@
+// The detector on synthetic rooms (surface samples with noise): no change -> nothing; a box ->
+// one appeared object at the box; swapped inputs -> the same box as disappeared; bad input.
+#include <rc/novelty/detector.hpp>
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+using namespace rc::novelty;
+
+namespace {
+
+struct Room {
+  Points pts;
+  std::vector<uint8_t> on_box;
+};
+
+// Floor and four walls of a 6 x 5 x 2.5 m room sampled every 2.5 cm (with jitter), 5 mm noise;
+// optionally a 0.5 x 0.4 x 0.3 m box on the floor at (1.5, 0.8), yaw 20 deg (the floor under it
+// is not seen).
+Room room(bool with_box, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> g(0, 0.005);
+  std::uniform_real_distribution<double> j(-0.0125, 0.0125);
+  Room r;
+  const Eigen::Vector3d c(1.5, 0.8, 0.15), half(0.25, 0.2, 0.15);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(20 * M_PI / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  auto inBox = [&](const Eigen::Vector3d& p) {
+    const Eigen::Vector3d q = R.transpose() * (p - c);
+    return (q.cwiseAbs() - half).maxCoeff() < 0;
+  };
+  auto add = [&](Eigen::Vector3d p, const Eigen::Vector3d& n, bool box) {
+    p += n * g(rng);
+    r.pts.push_back(p.cast<float>());
+    r.on_box.push_back(box);
+  };
+  const double s = 0.025;
+  for (double x = -3; x < 3; x += s)
+    for (double y = -2.5; y < 2.5; y += s) {
+      const Eigen::Vector3d p(x + j(rng), y + j(rng), 0);
+      if (with_box && inBox(p + Eigen::Vector3d(0, 0, 0.01))) continue;
+      add(p, Eigen::Vector3d::UnitZ(), false);
+    }
+  for (double z = 0; z < 2.5; z += s) {
+    for (double x = -3; x < 3; x += s) {
+      add({x + j(rng), -2.5, z + j(rng)}, Eigen::Vector3d::UnitY(), false);
+      add({x + j(rng), 2.5, z + j(rng)}, Eigen::Vector3d::UnitY(), false);
+    }
+    for (double y = -2.5; y < 2.5; y += s) {
+      add({-3, y + j(rng), z + j(rng)}, Eigen::Vector3d::UnitX(), false);
+      add({3, y + j(rng), z + j(rng)}, Eigen::Vector3d::UnitX(), false);
+    }
+  }
+  if (with_box) {
+    // Top and four sides.
+    for (double u = -half.x(); u < half.x(); u += s / 2)
+      for (double v = -half.y(); v < half.y(); v += s / 2) add(c + R * Eigen::Vector3d(u, v, half.z()), R.col(2), true);
+    for (double u = -half.x(); u < half.x(); u += s / 2)
+      for (double w = -half.z(); w < half.z(); w += s / 2) {
+        add(c + R * Eigen::Vector3d(u, half.y(), w), R.col(1), true);
+        add(c + R * Eigen::Vector3d(u, -half.y(), w), R.col(1), true);
+      }
+    for (double v = -half.y(); v < half.y(); v += s / 2)
+      for (double w = -half.z(); w < half.z(); w += s / 2) {
+        add(c + R * Eigen::Vector3d(half.x(), v, w), R.col(0), true);
+        add(c + R * Eigen::Vector3d(-half.x(), v, w), R.col(0), true);
+      }
+  }
+  return r;
+}
+
+}  // namespace
+
+TEST(Detector, NoChangeGivesNoNovelty) {
+  const Room a = room(false, 1), b = room(false, 2);
+  const auto r = detectNovelty(a.pts, b.pts);
+  EXPECT_EQ(r.objects.size(), 0u);
+  size_t changed = 0;
+  for (auto c : r.changed_current) changed += c;
+  for (auto c : r.changed_reference) changed += c;
+  EXPECT_EQ(changed, 0u);
+  EXPECT_GT(r.reference_mixture.size(), 4u);
+  EXPECT_NEAR(r.noise_sigma_m, 0.005, 0.003);
+}
+
+TEST(Detector, FindsTheBoxAndItsShape) {
+  const Room a = room(false, 1), b = room(true, 3);
+  const auto r = detectNovelty(a.pts, b.pts);
+  ASSERT_EQ(r.objects.size(), 1u);
+  const auto& o = r.objects[0];
+  EXPECT_TRUE(o.appeared);
+  EXPECT_LT((o.centroid.head<2>() - Eigen::Vector2d(1.5, 0.8)).norm(), 0.1);
+  // Segmentation against the truth: points of the box more than 3 cm above the floor (below,
+  // within 6 sigma of the 5 mm noise, the floor explains them; not scored).
+  size_t tp = 0, fp = 0, fn = 0;
+  for (size_t i = 0; i < b.pts.size(); ++i) {
+    const bool truth = b.on_box[i] && b.pts[i].z() > 0.03;
+    const bool dontcare = b.on_box[i] && !truth;
+    if (dontcare) continue;
+    tp += truth && r.changed_current[i];
+    fp += !truth && r.changed_current[i];
+    fn += truth && !r.changed_current[i];
+  }
+  EXPECT_GT(double(tp) / (tp + fn), 0.95);
+  EXPECT_GT(double(tp) / (tp + fp), 0.95);
+  ASSERT_TRUE(o.has_shape);
+  std::vector<double> a_sorted = {o.shape.a.x(), o.shape.a.y(), o.shape.a.z()};
+  std::sort(a_sorted.begin(), a_sorted.end());
+  // The height is fitted to the points above that band: up to ~1.5 cm short (a3 = 0.15).
+  EXPECT_NEAR(a_sorted[0], 0.15, 0.02);
+  EXPECT_NEAR(a_sorted[1], 0.20, 0.015);
+  EXPECT_NEAR(a_sorted[2], 0.25, 0.015);
+}
+
+TEST(Detector, SwappedInputsGiveWhatDisappeared) {
+  const Room a = room(true, 3), b = room(false, 1);
+  const auto r = detectNovelty(a.pts, b.pts);
+  ASSERT_EQ(r.objects.size(), 1u);
+  EXPECT_FALSE(r.objects[0].appeared);
+  EXPECT_LT((r.objects[0].centroid.head<2>() - Eigen::Vector2d(1.5, 0.8)).norm(), 0.1);
+}
+
+TEST(Detector, ResidualMisregistrationIsRemoved) {
+  const Room a = room(false, 1), b = room(true, 3);
+  Eigen::Isometry3f E = Eigen::Isometry3f::Identity();
+  E.linear() = Eigen::AngleAxisf(0.4f * float(M_PI) / 180, Eigen::Vector3f(0.3f, 0.5f, 1).normalized()).toRotationMatrix();
+  E.translation() = Eigen::Vector3f(0.012f, -0.008f, 0.01f);
+  Points moved = b.pts;
+  for (auto& p : moved) p = E * p;
+  const auto r = detectNovelty(a.pts, moved);
+  EXPECT_EQ(r.objects.size(), 1u);
+  // The alignment undoes E (to a few mm over the room).
+  const Eigen::Isometry3d residual = r.T_reference_current * E.cast<double>();
+  EXPECT_LT(residual.translation().norm(), 0.006);
+  EXPECT_LT(Eigen::AngleAxisd(residual.linear()).angle() * 180 / M_PI, 0.1);
+}
+
+TEST(Detector, RejectsBadInput) {
+  Points few(10, Eigen::Vector3f::Zero());
+  const Room a = room(false, 1);
+  EXPECT_THROW(detectNovelty(few, a.pts), NoveltyError);
+  EXPECT_THROW(detectNovelty(a.pts, few), NoveltyError);
+  DetectorConfig bad;
+  bad.voxel_m = -1;
+  EXPECT_THROW(detectNovelty(a.pts, a.pts, bad), NoveltyError);
+  bad = DetectorConfig{};
+  bad.mahalanobis_k = std::nan("");
+  EXPECT_THROW(detectNovelty(a.pts, a.pts, bad), NoveltyError);
+  Points nan_pts = a.pts;
+  for (size_t i = 0; i < nan_pts.size(); i += 7) nan_pts[i].x() = std::nanf("");
+  EXPECT_NO_THROW(detectNovelty(a.pts, nan_pts));
+}

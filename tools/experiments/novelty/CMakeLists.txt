@@ -1,0 +1,7 @@
+# The novelty experiment's driver and the simulated maps it shares with the benchmark.
+add_library(rc_novelty_sim STATIC sim.cpp)
+target_include_directories(rc_novelty_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+find_package(TBB REQUIRED)
+target_link_libraries(rc_novelty_sim PUBLIC rc_simulation rc_geometry Eigen3::Eigen PRIVATE TBB::tbb)
+add_executable(experiment_novelty experiment_novelty.cpp)
+target_link_libraries(experiment_novelty PRIVATE rc_novelty_sim rc_novelty)

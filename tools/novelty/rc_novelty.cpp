@@ -1,0 +1,200 @@
+// rc-novelty REFERENCE CURRENT [--json FILE] [--ply FILE] [--png FILE] [--register] [--voxel M]
+//             [--k K] [--no-disappeared] [--seed N]
+// Detects what appeared in CURRENT and what disappeared from REFERENCE (PLY or PCD clouds in one
+// frame, or registered first with --register), prints each novelty and writes the segmented
+// points. Exit codes: 0 done, 1 failure (message on stderr), 2 bad usage.
+#include <rc/io/cloud.hpp>
+#if __has_include(<rc/io/pcd.hpp>)
+#include <rc/io/pcd.hpp>
+#define RC_NOVELTY_HAVE_PCD 1
+#endif
+#ifdef RC_NOVELTY_HAVE_REGISTRATION
+#include <rc/registration/registration.hpp>
+#endif
+#include <rc/novelty/detector.hpp>
+#include <rc/novelty/render.hpp>
+
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <string>
+
+using namespace rc::novelty;
+
+namespace {
+
+int usage() {
+  std::fprintf(stderr,
+               "usage: rc-novelty REFERENCE CURRENT [--json FILE] [--ply FILE] [--png FILE] [--register]\n"
+               "                  [--voxel M] [--k K] [--no-disappeared] [--seed N]\n"
+               "  REFERENCE, CURRENT  PLY or PCD clouds (x y z), metres, one frame\n"
+               "  --json FILE         the report (docs/novelty.md)\n"
+               "  --ply FILE          the segmented points (x y z novelty appeared)\n"
+               "  --png FILE          a rendering with the superquadrics drawn\n"
+               "  --register          align CURRENT onto REFERENCE first (point-to-plane ICP)\n"
+               "  --voxel M           sampling scale, m (0.05)\n"
+               "  --k K               the threshold knob, sigma (4)\n");
+  return 2;
+}
+
+rc::io::Cloud readAny(const std::string& path) {
+  const auto dot = path.rfind('.');
+  std::string ext = dot == std::string::npos ? "" : path.substr(dot + 1);
+  for (auto& c : ext) c = char(std::tolower(c));
+  if (ext == "ply") return rc::io::readPly(path);
+  if (ext == "pcd") {
+#ifdef RC_NOVELTY_HAVE_PCD
+    return rc::io::readPcd(path);
+#else
+    throw std::runtime_error(path + ": PCD needs rc/io/pcd.hpp, not in this build");
+#endif
+  }
+  throw std::runtime_error(path + ": unknown extension (want .ply or .pcd)");
+}
+
+Points toPoints(const rc::io::Cloud& c) {
+  Points p(c.size());
+  for (size_t i = 0; i < c.size(); ++i) p[i] = Eigen::Vector3f(c.x[i], c.y[i], c.z[i]);
+  return p;
+}
+
+void poseJson(std::ostream& o, const Eigen::Isometry3d& T) {
+  o << "[";
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) o << (r || c ? ", " : "") << T.matrix()(r, c);
+  o << "]";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string ref_path, cur_path, json_path, ply_path, png_path;
+  bool do_register = false;
+  DetectorConfig cfg;
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      auto next = [&]() -> std::string {
+        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
+        return argv[++i];
+      };
+      if (a == "--json") json_path = next();
+      else if (a == "--ply") ply_path = next();
+      else if (a == "--png") png_path = next();
+      else if (a == "--register") do_register = true;
+      else if (a == "--voxel") cfg.voxel_m = std::stod(next());
+      else if (a == "--k") cfg.mahalanobis_k = std::stod(next());
+      else if (a == "--seed") cfg.seed = std::stoull(next());
+      else if (a == "--no-disappeared") cfg.detect_disappeared = false;
+      else if (a == "-h" || a == "--help") return usage();
+      else if (!a.empty() && a[0] == '-') {
+        std::fprintf(stderr, "rc-novelty: unknown option %s\n", a.c_str());
+        return usage();
+      } else if (ref_path.empty()) ref_path = a;
+      else if (cur_path.empty()) cur_path = a;
+      else return usage();
+    }
+    if (ref_path.empty() || cur_path.empty()) return usage();
+    cfg.validate();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rc-novelty: %s\n", e.what());
+    return 2;
+  }
+  try {
+    const rc::io::Cloud ref_cloud = readAny(ref_path), cur_cloud = readAny(cur_path);
+    Points ref = toPoints(ref_cloud), cur = toPoints(cur_cloud);
+    Eigen::Isometry3d T_reg = Eigen::Isometry3d::Identity();
+    if (do_register) {
+#ifdef RC_NOVELTY_HAVE_REGISTRATION
+      rc::reg::Params p;
+      p.method = rc::reg::Method::PointToPlane;
+      p.threads = 2;
+      p.rejection.max_distance = 0.3;
+      p.kernel.type = rc::reg::Kernel::Huber;
+      p.kernel.scale = 0.05;
+      rc::reg::Registration reg(p);
+      const auto target = rc::reg::voxelDownsample(rc::reg::fromIoCloud(ref_cloud), 0.05);
+      const auto source = rc::reg::voxelDownsample(rc::reg::fromIoCloud(cur_cloud), 0.05);
+      reg.setTarget(target);
+      const auto r = reg.align(source);
+      T_reg.matrix() = r.T_target_source;
+      const Eigen::Isometry3f Tf = T_reg.cast<float>();
+      for (auto& q : cur) q = Tf * q;
+      std::printf("registered: fitness %.3f, inlier rmse %.4f m, %d iterations (%s)\n", r.fitness, r.inlier_rmse,
+                  r.iterations, r.stop_reason.c_str());
+#else
+      throw std::runtime_error("--register needs libs/registration, not in this build");
+#endif
+    }
+    const DetectionResult res = detectNovelty(ref, cur, cfg);
+    std::printf("reference %zu points, current %zu points; mixtures %zu / %zu components; EMD %.4f m; "
+                "noise %.4f m; %.3f s\n",
+                ref.size(), cur.size(), res.reference_mixture.size(), res.current_mixture.size(), res.emd,
+                res.noise_sigma_m, res.seconds);
+    for (size_t i = 0; i < res.objects.size(); ++i) {
+      const auto& o = res.objects[i];
+      std::printf("novelty %zu: %s, %zu points, centroid (%.3f, %.3f, %.3f)", i, o.appeared ? "appeared" : "disappeared",
+                  o.points.size(), o.centroid.x(), o.centroid.y(), o.centroid.z());
+      if (o.has_shape) {
+        const auto t = o.shape.T_world_object.translation();
+        std::printf("; superquadric a = (%.3f, %.3f, %.3f) m, e = (%.2f, %.2f), centre (%.3f, %.3f, %.3f), "
+                    "residual %.4f m",
+                    o.shape.a.x(), o.shape.a.y(), o.shape.a.z(), o.shape.e1, o.shape.e2, t.x(), t.y(), t.z(),
+                    o.shape.residual_m);
+      }
+      std::printf("\n");
+    }
+    if (res.objects.empty()) std::printf("no novelty\n");
+    if (!json_path.empty()) {
+      std::ofstream o(json_path);
+      if (!o) throw std::runtime_error("cannot write " + json_path);
+      o.precision(9);
+      o << "{\n  \"reference\": \"" << ref_path << "\",\n  \"current\": \"" << cur_path << "\",\n";
+      o << "  \"reference_points\": " << ref.size() << ",\n  \"current_points\": " << cur.size() << ",\n";
+      o << "  \"reference_components\": " << res.reference_mixture.size()
+        << ",\n  \"current_components\": " << res.current_mixture.size() << ",\n";
+      o << "  \"emd\": " << res.emd << ",\n  \"noise_sigma_m\": " << res.noise_sigma_m << ",\n";
+      o << "  \"k\": " << cfg.mahalanobis_k << ",\n  \"voxel_m\": " << cfg.voxel_m << ",\n";
+      o << "  \"T_reference_current\": ";
+      poseJson(o, res.T_reference_current * T_reg);
+      o << ",\n  \"seconds\": " << res.seconds << ",\n  \"novelties\": [";
+      for (size_t i = 0; i < res.objects.size(); ++i) {
+        const auto& ob = res.objects[i];
+        o << (i ? "," : "") << "\n    {\"id\": " << i << ", \"appeared\": " << (ob.appeared ? "true" : "false")
+          << ", \"points\": " << ob.points.size() << ", \"centroid\": [" << ob.centroid.x() << ", " << ob.centroid.y()
+          << ", " << ob.centroid.z() << "]";
+        if (ob.has_shape)
+          o << ", \"superquadric\": {\"a\": [" << ob.shape.a.x() << ", " << ob.shape.a.y() << ", " << ob.shape.a.z()
+            << "], \"e1\": " << ob.shape.e1 << ", \"e2\": " << ob.shape.e2 << ", \"residual_m\": " << ob.shape.residual_m
+            << ", \"world_from_object\": ",
+              poseJson(o, ob.shape.T_world_object), o << "}";
+        o << "}";
+      }
+      o << "\n  ]\n}\n";
+    }
+    if (!ply_path.empty()) {
+      rc::io::Cloud out;
+      out.property("novelty");
+      out.property("appeared");
+      auto& id = out.property("novelty");  // both columns exist: references stay valid
+      auto& app = out.property("appeared");
+      for (size_t i = 0; i < res.objects.size(); ++i)
+        for (const auto& q : res.objects[i].points) {
+          out.x.push_back(q.x()), out.y.push_back(q.y()), out.z.push_back(q.z());
+          id.push_back(float(i));
+          app.push_back(res.objects[i].appeared ? 1.0f : 0.0f);
+        }
+      out.comment = "rc-novelty: segmented change of " + cur_path + " against " + ref_path;
+      rc::io::writePly(ply_path, out);
+    }
+    if (!png_path.empty()) {
+      Points shown = ref;
+      renderScene(png_path, shown, res);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rc-novelty: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
