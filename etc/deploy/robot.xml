@@ -44,12 +44,92 @@
   <color value="#FF3333" />
  </node>
 
- <!-- Added by later issues, once their binaries exist (real drivers, endpoints on every interface):
-      board:   camera            commonbehavior:tcp -h board -p 11005    depends on rcnode
-               thermalcamera     commonbehavior:tcp -h board -p 11007    depends on rcnode
-               differentialrobot commonbehavior:tcp -h board -p 11008    depends on rcnode
-      desktop: fusion            depends on rcnode, laser3d, camera, thermalcamera, differentialrobot
-               mapper            depends on rcnode, fusion
-               novelty           depends on mapper -->
+ <!-- board: the webcam (V4L2) -->
+ <node alias="camera" endpoint="commonbehavior:tcp -h board -p 11005">
+  <dependence alias="rcnode" />
+  <workingDir path="$RC_ROOT" />
+  <upCommand command="$RC_BUILD_DIR/bin/camera etc/camera.conf --Camera.Driver=v4l2 --Camera.Device=/dev/video0 --Camera.Intrinsics=etc/calibration/rgb.yml '--CameraSimple.Endpoints=tcp -p 10005' '--CameraExt.Endpoints=tcp -p 10006' '--CommonBehavior.Endpoints=tcp -p 11005' '--TopicManager.Proxy=IceStorm/TopicManager:tcp -h desktop -p 9999'" />
+  <downCommand command="" />
+  <configFile path="etc/camera.conf" />
+  <host value="board" />
+  <xpos value="0.0" />
+  <ypos value="120.0" />
+  <radius value="10.0" />
+  <color value="#FF3333" />
+ </node>
+
+ <!-- board: the radiometric thermal camera (V4L2 Y16) on its pan servo -->
+ <node alias="thermalcamera" endpoint="commonbehavior:tcp -h board -p 11007">
+  <dependence alias="rcnode" />
+  <workingDir path="$RC_ROOT" />
+  <upCommand command="$RC_BUILD_DIR/bin/thermalcamera etc/thermalcamera.conf --Thermal.Driver=y16 --Thermal.Device=/dev/video1 '--ThermalCamera.Endpoints=tcp -p 10007' '--CommonBehavior.Endpoints=tcp -p 11007' '--TopicManager.Proxy=IceStorm/TopicManager:tcp -h desktop -p 9999'" />
+  <downCommand command="" />
+  <configFile path="etc/thermalcamera.conf" />
+  <host value="board" />
+  <xpos value="0.0" />
+  <ypos value="190.0" />
+  <radius value="10.0" />
+  <color value="#FF3333" />
+ </node>
+
+ <!-- board: the base, through the robot's RoboComp DifferentialRobot driver -->
+ <node alias="differentialrobot" endpoint="commonbehavior:tcp -h board -p 11008">
+  <dependence alias="rcnode" />
+  <workingDir path="$RC_ROOT" />
+  <upCommand command="$RC_BUILD_DIR/bin/differentialrobot etc/differentialrobot.conf --Base.Driver=robocomp '--DifferentialRobot.Endpoints=tcp -p 10008' '--GenericBase.Endpoints=tcp -p 10009' '--CommonBehavior.Endpoints=tcp -p 11008' '--TopicManager.Proxy=IceStorm/TopicManager:tcp -h desktop -p 9999'" />
+  <downCommand command="" />
+  <configFile path="etc/differentialrobot.conf" />
+  <host value="board" />
+  <xpos value="0.0" />
+  <ypos value="260.0" />
+  <radius value="10.0" />
+  <color value="#FF3333" />
+ </node>
+
+ <!-- desktop: fusion, mapping, novelty -->
+ <node alias="fusion" endpoint="commonbehavior:tcp -h desktop -p 11010">
+  <dependence alias="rcnode" />
+  <dependence alias="laser3d" />
+  <dependence alias="camera" />
+  <dependence alias="thermalcamera" />
+  <dependence alias="differentialrobot" />
+  <workingDir path="$RC_ROOT" />
+  <upCommand command="$RC_BUILD_DIR/bin/fusion etc/fusion.conf '--Fusion.Endpoints=tcp -p 10010' '--Subscriptions.Endpoints=tcp' '--CommonBehavior.Endpoints=tcp -p 11010' '--Laser3DExtProxy=laser3dext:tcp -h board -p 10004' '--TopicManager.Proxy=IceStorm/TopicManager:tcp -h desktop -p 9999'" />
+  <downCommand command="" />
+  <configFile path="etc/fusion.conf" />
+  <host value="desktop" />
+  <xpos value="150.0" />
+  <ypos value="120.0" />
+  <radius value="10.0" />
+  <color value="#33AA33" />
+ </node>
+
+ <node alias="mapper" endpoint="commonbehavior:tcp -h desktop -p 11020">
+  <dependence alias="rcnode" />
+  <dependence alias="fusion" />
+  <workingDir path="$RC_ROOT" />
+  <upCommand command="$RC_BUILD_DIR/bin/mapper etc/mapper.conf '--Mapper.Endpoints=tcp -p 10020' '--Subscriptions.Endpoints=tcp' '--CommonBehavior.Endpoints=tcp -p 11020' '--TopicManager.Proxy=IceStorm/TopicManager:tcp -h desktop -p 9999'" />
+  <downCommand command="" />
+  <configFile path="etc/mapper.conf" />
+  <host value="desktop" />
+  <xpos value="300.0" />
+  <ypos value="120.0" />
+  <radius value="10.0" />
+  <color value="#33AA33" />
+ </node>
+
+ <node alias="novelty" endpoint="commonbehavior:tcp -h desktop -p 11030">
+  <dependence alias="rcnode" />
+  <dependence alias="mapper" />
+  <workingDir path="$RC_ROOT" />
+  <upCommand command="$RC_BUILD_DIR/bin/novelty etc/novelty.conf '--Novelty.Endpoints=tcp -p 10030' '--CommonBehavior.Endpoints=tcp -p 11030' '--MapperProxy=mapper:tcp -h desktop -p 10020' '--TopicManager.Proxy=IceStorm/TopicManager:tcp -h desktop -p 9999'" />
+  <downCommand command="" />
+  <configFile path="etc/novelty.conf" />
+  <host value="desktop" />
+  <xpos value="450.0" />
+  <ypos value="120.0" />
+  <radius value="10.0" />
+  <color value="#33AA33" />
+ </node>
 
 </rcmanager>

@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- The simulated robot on this machine: rcnode, the simulator and laser3d, with the commands the
-     integration tests use. RoboComp's rcmanager format, so its tools open it too.
+<!-- The simulated robot on this machine: rcnode, the simulator, the board's components (laser3d,
+     camera, thermalcamera, differentialrobot) and the desktop's (fusion, mapper, novelty). RoboComp's rcmanager format, so its tools open it too.
        tools/rc up etc/deploy/simulated.xml        start what is not running, in dependency order
        tools/rc status etc/deploy/simulated.xml    alive or dead, uptime, pid
        tools/rc supervise etc/deploy/simulated.xml up, then restart what dies
@@ -54,12 +54,86 @@
   <color value="#FF3333" />
  </node>
 
- <!-- Added by later issues, once their binaries exist (same pattern; ports from etc/NAME.conf):
-      camera            commonbehavior:tcp -h 127.0.0.1 -p 11005  depends on rcnode, simulator
-      thermalcamera     commonbehavior:tcp -h 127.0.0.1 -p 11007  depends on rcnode, simulator
-      differentialrobot commonbehavior:tcp -h 127.0.0.1 -p 11008  depends on rcnode, simulator
-      fusion            depends on rcnode, laser3d, camera, thermalcamera, differentialrobot
-      mapper            depends on rcnode, fusion
-      novelty           depends on mapper -->
+ <node alias="camera" endpoint="commonbehavior:tcp -h 127.0.0.1 -p 11005">
+  <dependence alias="rcnode" />
+  <dependence alias="simulator" />
+  <workingDir path="$RC_ROOT" />
+  <upCommand command="$RC_BUILD_DIR/bin/camera etc/camera.conf" />
+  <downCommand command="" />
+  <configFile path="etc/camera.conf" />
+  <xpos value="0.0" />
+  <ypos value="120.0" />
+  <radius value="10.0" />
+  <color value="#FF3333" />
+ </node>
+
+ <node alias="thermalcamera" endpoint="commonbehavior:tcp -h 127.0.0.1 -p 11007">
+  <dependence alias="rcnode" />
+  <dependence alias="simulator" />
+  <workingDir path="$RC_ROOT" />
+  <upCommand command="$RC_BUILD_DIR/bin/thermalcamera etc/thermalcamera.conf" />
+  <downCommand command="" />
+  <configFile path="etc/thermalcamera.conf" />
+  <xpos value="0.0" />
+  <ypos value="190.0" />
+  <radius value="10.0" />
+  <color value="#FF3333" />
+ </node>
+
+ <node alias="differentialrobot" endpoint="commonbehavior:tcp -h 127.0.0.1 -p 11008">
+  <dependence alias="rcnode" />
+  <dependence alias="simulator" />
+  <workingDir path="$RC_ROOT" />
+  <upCommand command="$RC_BUILD_DIR/bin/differentialrobot etc/differentialrobot.conf" />
+  <downCommand command="" />
+  <configFile path="etc/differentialrobot.conf" />
+  <xpos value="0.0" />
+  <ypos value="260.0" />
+  <radius value="10.0" />
+  <color value="#FF3333" />
+ </node>
+
+ <!-- desktop side -->
+ <node alias="fusion" endpoint="commonbehavior:tcp -h 127.0.0.1 -p 11010">
+  <dependence alias="rcnode" />
+  <dependence alias="laser3d" />
+  <dependence alias="camera" />
+  <dependence alias="thermalcamera" />
+  <dependence alias="differentialrobot" />
+  <workingDir path="$RC_ROOT" />
+  <upCommand command="$RC_BUILD_DIR/bin/fusion etc/fusion.conf" />
+  <downCommand command="" />
+  <configFile path="etc/fusion.conf" />
+  <xpos value="150.0" />
+  <ypos value="120.0" />
+  <radius value="10.0" />
+  <color value="#33AA33" />
+ </node>
+
+ <node alias="mapper" endpoint="commonbehavior:tcp -h 127.0.0.1 -p 11020">
+  <dependence alias="rcnode" />
+  <dependence alias="fusion" />
+  <workingDir path="$RC_ROOT" />
+  <upCommand command="$RC_BUILD_DIR/bin/mapper etc/mapper.conf" />
+  <downCommand command="" />
+  <configFile path="etc/mapper.conf" />
+  <xpos value="300.0" />
+  <ypos value="120.0" />
+  <radius value="10.0" />
+  <color value="#33AA33" />
+ </node>
+
+ <node alias="novelty" endpoint="commonbehavior:tcp -h 127.0.0.1 -p 11030">
+  <dependence alias="rcnode" />
+  <dependence alias="mapper" />
+  <workingDir path="$RC_ROOT" />
+  <upCommand command="$RC_BUILD_DIR/bin/novelty etc/novelty.conf" />
+  <downCommand command="" />
+  <configFile path="etc/novelty.conf" />
+  <xpos value="450.0" />
+  <ypos value="120.0" />
+  <radius value="10.0" />
+  <color value="#33AA33" />
+ </node>
 
 </rcmanager>

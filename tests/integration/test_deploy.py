@@ -295,7 +295,10 @@ class DeploymentFile(unittest.TestCase):
             self.assertEqual(f.read(), ROBOCOMP_XML)
 
     def test_shipped_files_are_valid(self):
-        for name, order in (("simulated.xml", "rcnode simulator laser3d"), ("robot.xml", "rcnode laser3d")):
+        board = "laser3d camera thermalcamera differentialrobot"
+        desktop = "fusion mapper novelty"
+        for name, order in (("simulated.xml", "rcnode simulator %s %s" % (board, desktop)),
+                            ("robot.xml", "rcnode %s %s" % (board, desktop))):
             path = os.path.join(h.ROOT, "etc", "deploy", name)
             r = subprocess.run([h.binary("rc-deploy"), "check", path], capture_output=True, text=True, timeout=30)
             self.assertEqual(r.returncode, 0, r.stderr)

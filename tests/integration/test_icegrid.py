@@ -39,10 +39,29 @@ DEPLOYMENT = """<?xml version="1.0" encoding="UTF-8"?>
  </node>
  <node alias="simulator" endpoint="commonbehavior:tcp -h {B} -p 11100">
   <workingDir path="$RC_ROOT" />
-  <upCommand command="$RC_BUILD_DIR/bin/simulator etc/simulator.conf '--Simulator.Endpoints=tcp -h {B} -p 11000' '--CommonBehavior.Endpoints=tcp -h {B} -p 11100' --Simulator.Camera.Enabled=false --Simulator.Thermal.Enabled=false" />
+  <upCommand command="$RC_BUILD_DIR/bin/simulator etc/simulator.conf '--Simulator.Endpoints=tcp -h {B} -p 11000' '--CommonBehavior.Endpoints=tcp -h {B} -p 11100' --Simulator.Camera.Enabled=false --Simulator.Thermal.Enabled=false --Simulator.Robot=robex" />
   <downCommand command="" />
   <configFile path="etc/simulator.conf" />
   <host value="board" />
+ </node>
+ <node alias="differentialrobot" endpoint="commonbehavior:tcp -h {B} -p 11008">
+  <dependence alias="rcnode" />
+  <dependence alias="simulator" />
+  <workingDir path="$RC_ROOT" />
+  <upCommand command="$RC_BUILD_DIR/bin/differentialrobot etc/differentialrobot.conf '--DifferentialRobot.Endpoints=tcp -h {B} -p 10008' '--GenericBase.Endpoints=tcp -h {B} -p 10009' '--CommonBehavior.Endpoints=tcp -h {B} -p 11008' '--TopicManager.Proxy=IceStorm/TopicManager:tcp -h {D} -p 9999' '--SimBaseProxy=simbase:tcp -h {B} -p 11000'" />
+  <downCommand command="" />
+  <configFile path="etc/differentialrobot.conf" />
+  <host value="board" />
+ </node>
+ <node alias="fusion" endpoint="commonbehavior:tcp -h {D} -p 11010">
+  <dependence alias="rcnode" />
+  <dependence alias="laser3d" />
+  <dependence alias="differentialrobot" />
+  <workingDir path="$RC_ROOT" />
+  <upCommand command="$RC_BUILD_DIR/bin/fusion etc/fusion.conf '--Fusion.Endpoints=tcp -h {D} -p 10010' '--Subscriptions.Endpoints=tcp -h {D}' '--CommonBehavior.Endpoints=tcp -h {D} -p 11010' '--TopicManager.Proxy=IceStorm/TopicManager:tcp -h {D} -p 9999' '--Laser3DExtProxy=laser3dext:tcp -h {B} -p 10004' --Fusion.WaitTimeout=1" />
+  <downCommand command="" />
+  <configFile path="etc/fusion.conf" />
+  <host value="desktop" />
  </node>
  <node alias="laser3d" endpoint="commonbehavior:tcp -h {B} -p 11003">
   <dependence alias="rcnode" />
@@ -124,6 +143,22 @@ CLIENT = textwrap.dedent("""
             print(json.dumps({"ok": len(got) >= 40, "lines": len(got),
                               "beams": sorted(set(b for _, b in got)),
                               "seq_ordered": all(b[0] > a[0] for a, b in zip(got, got[1:]))}))
+        elif mode == "fused":
+            # One sweep on the board's laser, fused by the desktop's fusion (no cameras here: geometry
+            # and odometry only), fetched from fusion.
+            fusion = rc.FusionPrx.uncheckedCast(ic.stringToProxy(sys.argv[2]).ice_timeout(20000))
+            ext = rc.Laser3DExtPrx.uncheckedCast(ic.stringToProxy(sys.argv[3]))
+            n0 = fusion.getStatus().sweepsFused
+            ext.sweep(-0.5, 0.5, 1.0, True, 1)
+            t0 = time.time()
+            st = fusion.getStatus()
+            while st.sweepsFused <= n0 and time.time() - t0 < 30:
+                time.sleep(0.2)
+                st = fusion.getStatus()
+            sw = fusion.getLastSweep() if st.sweepsFused > n0 else None
+            print(json.dumps({"ok": sw is not None and sw.points > 1000, "points": sw.points if sw else 0,
+                              "lines": st.linesReceived, "odometry": st.odometryReceived,
+                              "error": st.lastError}))
     finally:
         ic.destroy()
 """) % os.path.dirname(os.path.abspath(__file__))
@@ -137,7 +172,7 @@ def _skip_reason():
     for t in ("icegridregistry", "icegridnode", "icegridadmin", "icebox"):
         if not shutil.which(t):
             return "%s is not installed (Debian package zeroc-icegrid / zeroc-icebox)" % t
-    for b in ("laser3d", "simulator", "rc-grab-sweep"):
+    for b in ("laser3d", "simulator", "rc-grab-sweep", "fusion", "differentialrobot"):
         if not os.path.exists(os.path.join(h.build_dir(), "bin", b)):
             return "%s is not built" % b
     probe = "rc-probe-%d" % os.getpid()
@@ -322,12 +357,18 @@ class IceGridTwoHosts(unittest.TestCase):
         r = cls.client("ready", "laser3dext:tcp -h %s -p 10004" % n.B, "20")
         if not r["ok"]:
             raise RuntimeError("laser3d hardware not ready: %s" % r)
+        cls.admin("server", "start", "differentialrobot")
+        cls.admin("server", "start", "fusion")
+        r = cls.client("ping", "fusion:tcp -h %s -p 10010" % n.D, "20")
+        if not r["ok"]:
+            raise RuntimeError("fusion did not answer: %s" % r)
 
     def test_0_shipped_robot_xml_gives_two_nodes(self):
         out = run([PY, GEN, os.path.join(ROOT, "etc", "deploy", "robot.xml")]).stdout
         app = ET.fromstring(out).find("application")
         nodes = {nd.get("name"): [s.get("id") for s in nd.findall("server")] for nd in app.findall("node")}
-        self.assertEqual(nodes, {"desktop": ["rcnode"], "board": ["laser3d"]})
+        self.assertEqual(nodes, {"desktop": ["rcnode", "fusion", "mapper", "novelty"],
+                                 "board": ["laser3d", "camera", "thermalcamera", "differentialrobot"]})
         opts = [o.text for o in app.find("node[@name='board']/server").findall("option")]
         self.assertEqual(opts[0], "-c")
         self.assertTrue(opts[1].startswith("exec $RC_BUILD_DIR/bin/laser3d etc/laser3d.conf"), opts)
@@ -374,6 +415,14 @@ class IceGridTwoHosts(unittest.TestCase):
         self.assertTrue(r["seq_ordered"], r)
         self.assertEqual(r["beams"], [1081], r)
         print("\n  LaserLines on the desktop's rcnode: %d lines from the board" % r["lines"], file=sys.stderr)
+
+    def test_5_sweep_taken_on_board_fused_on_desktop(self):
+        n = self.n
+        r = self.client("fused", "fusion:tcp -h %s -p 10010" % n.D, "laser3dext:tcp -h %s -p 10004" % n.B)
+        self.assertTrue(r["ok"], str(r) + n.logs())
+        self.assertGreater(r["odometry"], 0, r)
+        print("\n  fused on %s (%s): %d points of a sweep taken on %s" % (n.desk, n.D, r["points"], n.board),
+              file=sys.stderr)
 
     def test_4_icegrid_stops_and_restarts_laser3d(self):
         self.admin("server", "stop", "laser3d")

@@ -39,6 +39,16 @@ void FusionCore::addLine(fu::LaserLineData line, Clock::time_point now) {
     throw fu::InvalidInput("line " + std::to_string(line.seq) + ": rangesM, jointRad (and intensities) must have the same, non-zero length");
   std::lock_guard<std::mutex> lock(mutex_);
   ++status_.lines;
+  // laser3d restarted (its line counter went back): its sweep ids start again from 0, so the
+  // sweeps of the old run are history for getSweep no longer, and unfinished ones are dropped.
+  if (line.seq < last_line_seq_) {
+    status_.last_error = "laser3d restarted (line " + std::to_string(line.seq) + " after " +
+                         std::to_string(last_line_seq_) + "): sweep ids start again";
+    pending_.clear();
+    history_.clear();
+    last_line_sweep_ = -1;
+  }
+  last_line_seq_ = line.seq;
   const int id = line.sweep_id;
   // A line of a later sweep (or outside any sweep) completes the sweeps before it.
   for (auto& [pid, p] : pending_)

@@ -112,6 +112,7 @@ class FusionCore {
   std::unique_ptr<rc::fusion::Fuser> fuser_;
   std::map<int, Pending> pending_;
   int last_line_sweep_ = -1;
+  int64_t last_line_seq_ = -1;  // laser3d's line counter: going back means it restarted
   rc::fusion::PoseBuffer poses_;
   std::string odom_source_;  // the source in use
   std::deque<std::shared_ptr<const rc::fusion::RgbImage>> rgb_;

@@ -26,8 +26,8 @@ struct ManagerConfig {
   QString thermal = "thermalcamera:tcp -h 127.0.0.1 -p 10007";
   QString odometry = "differentialrobot:tcp -h 127.0.0.1 -p 10008";
   QString fusion = "fusion:tcp -h 127.0.0.1 -p 10010";
-  QString mapper = "mapper:tcp -h 127.0.0.1 -p 10011";
-  QString novelty = "novelty:tcp -h 127.0.0.1 -p 10012";
+  QString mapper = "mapper:tcp -h 127.0.0.1 -p 10020";
+  QString novelty = "novelty:tcp -h 127.0.0.1 -p 10030";
   int probe_timeout_ms = 300;  // one ice_ping
   int probe_period_ms = 500;
   int sensor_period_ms = 500;
