@@ -1,11 +1,29 @@
-"""tools/rc demo: the main job at this stage. Starts rcnode, the simulator (lab-room scene) and
-laser3d as separate processes talking Ice on loopback, takes one 3D sweep, and writes
-out/demo/sweep.ply (robot frame, metres; the robot stands at the world origin) and
-out/demo/sweep_top.png (top view coloured by height)."""
+"""tools/rc demo: the main job, end to end over Ice.
+
+The wide-area rescue scenario (etc/scenes/wide-area.scene: three rooms, a corridor, three victims,
+warm machinery): on the "board" side rcnode, the simulator, laser3d (rotating table, beta = 60 deg,
+scanning continuously), camera, thermalcamera (its pan table swinging) and differentialrobot; on
+the "desktop" side fusion, mapper and novelty, each a separate process. The robot drives the whole
+floor without stopping (etc/scenes/demo-wide-area.path); every sweep is fused with colour and
+temperature, registered into the map, and the victims are found in the binarised map. At the end:
+
+  out/demo/map.ply, map_binarised.ply           the map (colour, temperature), hot/cold
+  out/demo/top_temperature.png, top_height.png, top_binarised.png (victims marked)
+  out/demo/victims.json                          per victim: position, extent, peak temperature
+  out/demo/report.md                             what ran, figures, victims against the truth
+  out/demo/logs/                                 every component's log
+
+Options: --scenario NAME (a path in etc/scenes: wide-area, corridor, lab-room, board, ...), --seed N,
+--realtime (1x; default: as fast as this machine keeps up with), --gui (the manager on the same run).
+"""
 import argparse
+import json
+import math
 import os
+import re
 import subprocess
 import sys
+import threading
 import time
 
 root = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
@@ -14,73 +32,378 @@ sys.path.insert(0, os.path.join(root, "tools", "py"))
 import rcharness as h  # noqa: E402
 import rcimage  # noqa: E402
 
+import numpy as np  # noqa: E402
+
+SCENARIOS = {
+    # name: (path file in etc/scenes, rig, laser sweep (min, max, speed) in table/tilt angle)
+    "wide-area": ("demo-wide-area.path", "rotating", (0.0, math.pi, 2 * math.pi * 6 / 60)),
+    "corridor": ("corridor.path", "rotating", (0.0, math.pi, 2 * math.pi * 6 / 60)),
+    "board": ("board.path", "rotating", (0.0, math.pi, 2 * math.pi * 6 / 60)),
+    "lab-room": ("lab-room-31.path", "nodding", (-1.2, 1.2, 0.5)),
+    "novelty-box": ("novelty-box.path", "nodding", (-1.2, 1.2, 0.5)),
+}
+
+
+def say(*a):
+    print("demo:", *a, flush=True)
+
+
+def read_path(name):
+    """Start pose (x, y, yaw), waypoints and the scene/robot of a .path file."""
+    text = open(os.path.join(root, "etc", "scenes", name)).read()
+    scene, robot, start, pts = None, "kenaf", (0.0, 0.0, 0.0), []
+    for line in text.splitlines():
+        w = line.split("#")[0].split()
+        if not w:
+            continue
+        if w[0] == "scene":
+            scene = w[1]
+        elif w[0] == "robot":
+            robot = w[1]
+        elif w[0] == "start":
+            yaw = w[3] if len(w) > 3 else "0"
+            start = (float(w[1]), float(w[2]),
+                     math.radians(float(yaw[:-3])) if yaw.endswith("deg") else float(yaw.rstrip("rad") or 0))
+        elif w[0] == "waypoint":
+            pts.append((float(w[1]), float(w[2])))
+    return scene, robot, start, pts
+
+
+def read_victims(scene):
+    """The scene's true victims: name, x, y, posture."""
+    out = []
+    for line in open(os.path.join(root, "etc", "scenes", scene + ".scene")):
+        w = line.split("#")[0].split()
+        if len(w) >= 5 and w[0] == "victim" and w[2] == "pose":
+            out.append({"name": w[1], "x": float(w[3]), "y": float(w[4]),
+                        "posture": w[w.index("posture") + 1] if "posture" in w else ""})
+    return out
+
+
+def pose_xy_yaw(p):
+    return p.tx, p.ty, math.atan2(p.m10, p.m00)
+
+
+def write_ply(path, xyz, rgb=None, temperature=None):
+    """Binary little-endian PLY with x y z, optional red green blue and a float temperature."""
+    n = len(xyz)
+    fields = [("x", "<f4"), ("y", "<f4"), ("z", "<f4")]
+    if rgb is not None:
+        fields += [("red", "u1"), ("green", "u1"), ("blue", "u1")]
+    if temperature is not None:
+        fields += [("temperature", "<f4")]
+    a = np.zeros(n, dtype=fields)
+    a["x"], a["y"], a["z"] = xyz[:, 0], xyz[:, 1], xyz[:, 2]
+    if rgb is not None:
+        a["red"], a["green"], a["blue"] = rgb[:, 0], rgb[:, 1], rgb[:, 2]
+    if temperature is not None:
+        a["temperature"] = temperature
+    types = {"<f4": "float", "u1": "uchar"}
+    with open(path, "wb") as f:
+        f.write(b"ply\nformat binary_little_endian 1.0\ncomment rc-map 1 (tools/rc demo)\n")
+        f.write(("element vertex %d\n" % n).encode())
+        for name, t in fields:
+            f.write(("property %s %s\n" % (types[t], name)).encode())
+        f.write(b"end_header\n")
+        f.write(a.tobytes())
+
+
+class Progress:
+    """One line on a terminal (a bar), a line every few seconds otherwise."""
+
+    def __init__(self):
+        self.tty = sys.stdout.isatty()
+        self.last = 0.0
+
+    def show(self, frac, text):
+        now = time.time()
+        if self.tty:
+            n = int(30 * min(max(frac, 0), 1))
+            sys.stdout.write("\rdemo: [%s%s] %3.0f%% %s   " % ("#" * n, "." * (30 - n), 100 * frac, text))
+            sys.stdout.flush()
+        elif now - self.last > 5:
+            say("%3.0f%% %s" % (100 * frac, text))
+            self.last = now
+
+    def done(self):
+        if self.tty:
+            sys.stdout.write("\n")
+
+
+def manager_file(path, s, eps):
+    """An rcmanager XML naming the running components (no up commands: they already run)."""
+    xml = ['<?xml version="1.0" encoding="UTF-8"?>\n<rcmanager>\n']
+    for i, (alias, ep) in enumerate(eps.items()):
+        xml.append(' <node alias="%s" endpoint="%s">\n  <workingDir path="$RC_ROOT" />\n'
+                   '  <upCommand command="" />\n  <downCommand command="" />\n'
+                   '  <xpos value="%d" />\n  <ypos value="%d" />\n  <radius value="10.0" />\n </node>\n'
+                   % (alias, ep, 150 * (i // 4), 70 * (i % 4)))
+    xml.append("</rcmanager>\n")
+    with open(path, "w") as f:
+        f.write("".join(xml))
+
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__)
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--build", default=h.build_dir())
     ap.add_argument("--out", default=os.path.join(root, "out", "demo"))
-    ap.add_argument("--min", type=float, default=-1.2, help="lowest tilt, rad")
-    ap.add_argument("--max", type=float, default=1.2, help="highest tilt, rad")
-    ap.add_argument("--speed", type=float, default=0.5, help="tilt speed, rad/s")
+    ap.add_argument("--scenario", default="wide-area", help="one of: " + ", ".join(SCENARIOS))
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--realtime", action="store_true", help="run at 1x (default: faster, see --time-scale)")
+    ap.add_argument("--time-scale", type=float, default=None,
+                    help="simulated seconds per second (default 2 on 2 cores, 1 with --realtime)")
+    ap.add_argument("--gui", action="store_true", help="open the manager on the run")
+    ap.add_argument("--max-minutes", type=float, default=15, help="give up after this long")
+    ap.add_argument("--without", action="append", default=[], choices=["novelty"],
+                    help="leave a desktop component out")
     a = ap.parse_args()
+    if a.scenario not in SCENARIOS:
+        print("demo: unknown scenario '%s' (have: %s)" % (a.scenario, ", ".join(SCENARIOS)), file=sys.stderr)
+        return 2
+    path_file, rig, (smin, smax, sspeed) = SCENARIOS[a.scenario]
+    scene, robot, start, waypoints = read_path(path_file)
+    scale = a.time_scale or (1.0 if a.realtime else (2.0 if os.cpu_count() <= 2 else 3.0))
     os.environ["RC_BUILD_DIR"] = a.build
     os.makedirs(a.out, exist_ok=True)
     logs = os.path.join(a.out, "logs")
     os.makedirs(logs, exist_ok=True)
+    fusion_dir = os.path.join(a.out, "fusion")
+    os.makedirs(fusion_dir, exist_ok=True)
+    legs = [start[:2]] + waypoints
+    path_len = sum(math.dist(legs[i], legs[i + 1]) for i in range(len(legs) - 1))
     t0 = time.time()
-    with h.Stack(workdir=logs, sim_args=["--Simulator.Robot=robex"]) as s:
-        print("demo: starting rcnode ...", flush=True)
+    sim_args = ["--Simulator.Scene=scenes/%s.scene" % scene, "--Simulator.Robot=" + robot,
+                "--Simulator.Path=scenes/" + path_file, "--Simulator.TimeScale=%g" % scale,
+                "--Simulator.Seed=%d" % a.seed]
+    gui = None
+    with h.Stack(workdir=logs, sim_args=sim_args, rig=rig) as s:
+        say("scenario %s: scene %s, robot %s, path %s (%.1f m), %s rig, time scale %gx, seed %d"
+            % (a.scenario, scene, robot, path_file, path_len, rig, scale, a.seed))
+        say("board side: rcnode, simulator, laser3d, camera, thermalcamera, differentialrobot")
         s.start_rcnode()
-        print("demo: starting the simulator (scene lab-room) ...", flush=True)
         s.start_simulator()
-        print("demo: starting laser3d (nodding UTM-30LX, sim drivers) ...", flush=True)
         s.start_laser3d()
-        print("demo: starting camera, thermalcamera and differentialrobot ...", flush=True)
         cam = s.start_component("camera", ["CameraSimple", "CameraExt"], ready_identity=("CameraExt", "cameraext"))
         th = s.start_component("thermalcamera", ["ThermalCamera"], ready_identity=("ThermalCamera", "thermalcamera"))
-        s.start_component("differentialrobot", ["DifferentialRobot", "GenericBase"],
-                          ready_identity=("DifferentialRobot", "differentialrobot"))
+        dr = s.start_component("differentialrobot", ["DifferentialRobot", "GenericBase"],
+                               ready_identity=("DifferentialRobot", "differentialrobot"))
+        say("desktop side: fusion, mapper, novelty")
+        fu = s.start_component("fusion", ["Fusion", "Subscriptions"], ready_identity=("Fusion", "fusion"),
+                               extra=["--Laser3DExtProxy=laser3dext:" + s.ep(s.l3dx_port),
+                                      "--Fusion.OutputDir=" + fusion_dir])
+        mp = s.start_component("mapper", ["Mapper", "Subscriptions"], ready_identity=("Mapper", "mapper"),
+                               extra=["--Mapper.OutputDir=" + os.path.join(a.out, "mapper")])
+        nv = None
+        if "novelty" not in a.without:
+            nv = s.start_component("novelty", ["Novelty"], ready_identity=("Novelty", "novelty"),
+                                   extra=["--MapperProxy=mapper:" + mp["Mapper"]])
         import rc
-        import numpy as np
-        camext = rc.CameraExtPrx.uncheckedCast(s.proxy("cameraext:" + cam["CameraExt"]))
+        sim = s.simcontrol()
+        ext = s.laser3dext()
         thermal = rc.ThermalCameraPrx.uncheckedCast(s.proxy("thermalcamera:" + th["ThermalCamera"]))
-        s.wait_for(lambda: camext.getLastFrame() is not None, 20, "a camera frame")
-        s.wait_for(lambda: thermal.getLastFrame() is not None, 20, "a thermal frame")
-        f = camext.getLastFrame()
-        bgr = np.frombuffer(f.bgr, dtype=np.uint8).reshape(f.intrinsics.height, f.intrinsics.width, 3)
-        rcimage.write_png(os.path.join(a.out, "camera.png"), np.ascontiguousarray(bgr[:, :, ::-1]))
-        print("demo: taking a thermal panorama (-90..+90 deg pan) ...", flush=True)
-        pano = thermal.takePanorama(-1.5707963, 1.5707963, 9)
-        t = np.asarray(pano.temperatureC, dtype=np.float64).reshape(pano.height, pano.width)
-        rcimage.write_temperature_png(os.path.join(a.out, "thermal_panorama.png"), t)
-        tf = thermal.getLastFrame()
-        rcimage.write_temperature_png(os.path.join(a.out, "thermal.png"),
-                                      np.asarray(tf.temperatureC).reshape(tf.intrinsics.height, tf.intrinsics.width))
-        print("demo: wrote camera.png, thermal.png and thermal_panorama.png (%.1f x %.1f deg) in %s"
-              % (np.degrees(pano.width * pano.radPerColumn), np.degrees(pano.height * pano.radPerRow), a.out))
-        ply = os.path.join(a.out, "sweep.ply")
-        head = h.rig_value("nodding", "Rig.RobotFromHead")
-        r = subprocess.run([os.path.join(a.build, "bin", "rc-grab-sweep"), "--proxy", "laser3dext:" + s.ep(s.l3dx_port),
-                            "--out", ply, "--min", str(a.min), "--max", str(a.max), "--speed", str(a.speed),
-                            "--robot-from-head", head], text=True, capture_output=True)
-        sys.stderr.write(r.stderr.replace("\r", "\n") if not sys.stderr.isatty() else r.stderr)
-        if r.returncode != 0:
-            print("demo: the sweep failed; logs in " + logs, file=sys.stderr)
+        fusion = rc.FusionPrx.uncheckedCast(s.proxy("fusion:" + fu["Fusion"]).ice_timeout(20000))
+        mapper = rc.MapperPrx.uncheckedCast(s.proxy("mapper:" + mp["Mapper"]).ice_timeout(20000))
+        novelty = nv and rc.NoveltyDetectorPrx.uncheckedCast(
+            s.proxy("novelty:" + nv["Novelty"]).ice_timeout(60000))
+        if a.gui:
+            eps = {n: "commonbehavior:" + e["CommonBehavior"] for n, e in
+                   (("camera", cam), ("thermalcamera", th), ("differentialrobot", dr), ("fusion", fu),
+                    ("mapper", mp), ("novelty", nv)) if e}
+            eps["laser3d"] = "commonbehavior:" + s.ep(s.l3d_cb)
+            mf = os.path.join(logs, "demo-manager.xml")
+            manager_file(mf, s, eps)
+            gui = subprocess.Popen([os.path.join(a.build, "bin", "rc-manager"), mf, "--out", logs,
+                                    "--laser", "laser3dext:" + s.ep(s.l3dx_port),
+                                    "--camera", "cameraext:" + cam["CameraExt"],
+                                    "--thermal", "thermalcamera:" + th["ThermalCamera"],
+                                    "--odometry", "differentialrobot:" + dr["DifferentialRobot"],
+                                    "--fusion", "fusion:" + fu["Fusion"], "--mapper", "mapper:" + mp["Mapper"],
+                                    "--novelty", "novelty:" + nv["Novelty"] if nv else ""])
+            say("manager opened (pid %d)" % gui.pid)
+
+        # Scan continuously while driving; the thermal camera's pan table swings side to side.
+        _, period = ext.sweep(smin, smax, sspeed, False, 0)
+        say("laser sweeping continuously, %.1f s per sweep (simulated)" % period)
+        stop = threading.Event()
+
+        def swing():
+            side = 1.0
+            while not stop.is_set():
+                try:
+                    thermal.setPan(side * 1.2, 1.0)
+                    while not stop.is_set():
+                        st = thermal.getPanStatus()
+                        if not st.moving:
+                            break
+                        time.sleep(0.05)
+                except Exception:  # a pan error must not stop the run; the fusion copes
+                    time.sleep(0.5)
+                side = -side
+        pan_thread = threading.Thread(target=swing, daemon=True)
+        pan_thread.start()
+
+        progress = Progress()
+        travelled, last_xy, still_since, end_reason = 0.0, None, None, "path finished"
+        first_ref = False
+        deadline = t0 + a.max_minutes * 60
+        while True:
+            st = sim.getStatus()
+            x, y, _ = pose_xy_yaw(sim.getRobotPose(st.nowUs))  # true pose, scene frame
+            if last_xy is not None:
+                travelled += math.dist(last_xy, (x, y))
+            moved = last_xy is None or math.dist(last_xy, (x, y)) > 1e-4
+            last_xy = (x, y)
+            fs = fusion.getStatus()
+            ms = mapper.getStatus()
+            if novelty and not first_ref and ms.mapPoints > 0:
+                try:
+                    novelty.captureReferenceFromMapper()
+                    first_ref = True
+                except rc.NotAvailable:
+                    pass
+            end_dist = math.dist((x, y), legs[-1])
+            progress.show(min(travelled / path_len, 1.0),
+                          "robot (%.1f, %.1f) m, %d sweeps fused, %d keyframes, map %d points"
+                          % (x, y, fs.sweepsFused, ms.keyframes, ms.mapPoints))
+            if end_dist < 0.05 and not moved:
+                still_since = still_since or time.time()
+                if time.time() - still_since > 2 * period / scale + 3:
+                    break
+            else:
+                still_since = None
+            if time.time() > deadline:
+                end_reason = "stopped after %.0f minutes (--max-minutes)" % a.max_minutes
+                break
             for name, p in s.procs.items():
-                print("--- %s (last lines)\n%s" % (name, "\n".join(p.text().splitlines()[-10:])), file=sys.stderr)
-            return 1
-    import numpy as np
-    from struct import unpack
-    with open(ply, "rb") as f:
-        data = f.read()
-    end = data.index(b"end_header\n") + len(b"end_header\n")
-    pts = np.frombuffer(data[end:], dtype=np.float32).reshape(-1, 4)
-    png = os.path.join(a.out, "sweep_top.png")
-    rcimage.top_view(pts[pts[:, 2] < 2.2, :3], png)  # below the ceiling, so the room shows
-    print("demo: %s" % r.stdout.strip())
-    print("demo: wrote %s (%d points, robot frame, binary PLY for CloudCompare/MeshLab)" % (ply, len(pts)))
-    print("demo: wrote %s (top view, coloured by height)" % png)
-    print("demo: logs in %s; took %.1f s" % (logs, time.time() - t0))
+                if not p.alive():
+                    progress.done()
+                    print("demo: %s died; last log lines:\n%s" % (name, "\n".join(p.text().splitlines()[-15:])),
+                          file=sys.stderr)
+                    return 1
+            time.sleep(0.5)
+        progress.done()
+        stop.set()
+        ext.stop()
+        # Let the last sweep through fusion and the mapper.
+        n0 = fusion.getStatus().sweepsFused
+        s.wait_for(lambda: mapper.getStatus().sweepsReceived >= n0, 60, "the mapper to take the last sweep")
+        run_s = time.time() - t0
+        say("%s: %.1f m driven, %.0f s simulated in %.0f s" % (end_reason, travelled, st.nowUs / 1e6, run_s))
+
+        m = mapper.getMap()
+        xyz = np.asarray(m.xyz, dtype=np.float32).reshape(-1, 3)
+        rgb = np.asarray(bytearray(m.rgb), dtype=np.uint8).reshape(-1, 3) if len(m.rgb) else None
+        temp = np.asarray(m.temperatureC, dtype=np.float32)
+        hot_c = fusion.getStatus().hotThresholdC
+        if not math.isfinite(hot_c):  # automatic per sweep: the binarised map uses the usual 30 degC
+            hot_c = 30.0
+        victims = fusion.getVictims()
+        poses = mapper.getPoses()
+        try:
+            nov = novelty.detectFromMapper() if novelty else None
+        except Exception as e:  # reported, not fatal
+            nov = None
+            say("novelty detection: %s" % e)
+        fstat, mstat = fusion.getStatus(), mapper.getStatus()
+
+    if gui is not None:
+        gui.terminate()
+    # --- files ---
+    write_ply(os.path.join(a.out, "map.ply"), xyz, rgb, temp)
+    hot = np.isfinite(temp) & (temp >= hot_c)
+    cold = np.isfinite(temp) & ~hot
+    brgb = np.full((len(xyz), 3), 128, dtype=np.uint8)
+    brgb[hot] = (255, 40, 30)
+    brgb[cold] = (40, 90, 255)
+    write_ply(os.path.join(a.out, "map_binarised.ply"), xyz, brgb, temp)
+    below = xyz[:, 2] < 1.9  # below the ceiling, so the rooms show from above
+    tv = rcimage.TopView(xyz[below], resolution=0.03)
+    # A fixed 15..40 degC scale: rooms (~20) blue, bodies (30-37) orange to red; unobserved dim grey.
+    c, lo, hi = rcimage.colour_by(temp[below], 15.0, 40.0, invalid=(55, 55, 55))
+    img = tv.render(c, "TEMPERATURE %.0f-%.0f C  GREY: NOT SEEN" % (lo, hi))
+    rcimage.write_png(os.path.join(a.out, "top_temperature.png"), img)
+    c, zlo, zhi = rcimage.colour_by(xyz[below, 2])
+    img = tv.render(c, "HEIGHT %.1f-%.1f M" % (zlo, zhi))
+    path_px = [tv.pixel(k.worldFromRobot.tx, k.worldFromRobot.ty) for k in poses]
+    for px, py in path_px:
+        rcimage.draw_ring(img, px, py, 2, (255, 255, 255), 2)
+    rcimage.write_png(os.path.join(a.out, "top_height.png"), img)
+    img = tv.render(brgb[below], "BINARISED: HOT >= %.1f C" % hot_c)
+    # The map is in the odometry frame, which starts at the robot's start pose: the scene's victims
+    # go into that frame to be compared.
+    truth = read_victims(scene)
+    c0, s0 = math.cos(start[2]), math.sin(start[2])
+    for t in truth:
+        dx, dy = t["x"] - start[0], t["y"] - start[1]
+        t["x_map"], t["y_map"] = round(c0 * dx + s0 * dy, 3), round(-s0 * dx + c0 * dy, 3)
+    for t in truth:
+        tv.mark(img, t["x_map"], t["y_map"], "", radius_m=0.9, colour=(255, 255, 255))
+    for v in victims:
+        tv.mark(img, v.x, v.y, "V%d %.1fC" % (v.id, v.peakC), radius_m=0.6)
+    rcimage.write_png(os.path.join(a.out, "top_binarised.png"), img)
+
+    # --- victims against the truth ---
+    found, used = [], set()
+    for t in truth:
+        best = None
+        for v in victims:
+            d = math.hypot(v.x - t["x_map"], v.y - t["y_map"])
+            if v.id not in used and d < 1.0 and (best is None or d < best[0]):
+                best = (d, v)
+        if best:
+            used.add(best[1].id)
+            found.append({"truth": t["name"], "error_m": round(best[0], 3), "id": best[1].id})
+    vj = [{"id": v.id, "position_m": [round(v.x, 3), round(v.y, 3), round(v.z, 3)],
+           "extent_m": [round(v.sizeX, 3), round(v.sizeY, 3), round(v.sizeZ, 3)],
+           "peak_c": round(v.peakC, 2), "mean_c": round(v.meanC, 2), "points": v.points,
+           "seen_stamps_us": list(v.seenStampsUs)[:50],
+           "matches_truth": next((f["truth"] for f in found if f["id"] == v.id), None)} for v in victims]
+    with open(os.path.join(a.out, "victims.json"), "w") as f:
+        json.dump({"scenario": a.scenario, "seed": a.seed, "hot_threshold_c": round(hot_c, 2),
+                   "victims": vj, "truth": truth}, f, indent=2)
+    false_pos = len(victims) - len(found)
+    max_err = max((f["error_m"] for f in found), default=None)
+    summary = {
+        "scenario": a.scenario, "seed": a.seed, "time_scale": scale, "seconds": round(run_s, 1),
+        "simulated_seconds": round(st.nowUs / 1e6, 1), "driven_m": round(travelled, 2),
+        "sweeps_fused": fstat.sweepsFused, "keyframes": mstat.keyframes, "loop_closures": mstat.loopClosures,
+        "map_points": len(xyz), "victims_true": len(truth), "victims_found": len(found),
+        "false_positives": false_pos, "max_position_error_m": max_err,
+        "novelties": None if nov is None else len(nov.novelties),
+    }
+    with open(os.path.join(a.out, "summary.json"), "w") as f:
+        json.dump(summary, f, indent=2)
+    rep = ["# rc3d demo: %s" % a.scenario, "",
+           "Run `tools/rc demo --scenario %s --seed %d` (time scale %gx) on %d cores: **%.0f s** wall for "
+           "%.0f s simulated." % (a.scenario, a.seed, scale, os.cpu_count(), run_s, st.nowUs / 1e6), "",
+           "## What ran", "",
+           "| side | processes |", "|---|---|",
+           "| board | rcnode (IceStorm), simulator (scene `%s`, robot `%s`, path `%s`), laser3d (%s rig), "
+           "camera, thermalcamera (pan table swinging +-69 deg), differentialrobot |" % (scene, robot, path_file, rig),
+           "| desktop | fusion, mapper, novelty |", "",
+           "Each is a separate process talking Ice on loopback; logs in `logs/`.", "",
+           "## Figures", "", "| | |", "|---|---|"]
+    for k, v in summary.items():
+        rep.append("| %s | %s |" % (k, v))
+    rep += ["", "## Victims", "", "Positions in the map frame (odometry, origin at the robot's start pose).", "",
+            "| truth | posture | found as | error (m) |", "|---|---|---|---|"]
+    for t in truth:
+        f = next((f for f in found if f["truth"] == t["name"]), None)
+        rep.append("| %s (%.2f, %.2f) | %s | %s | %s |" % (t["name"], t["x_map"], t["y_map"], t["posture"],
+                                                         "V%d" % f["id"] if f else "**missed**",
+                                                         f["error_m"] if f else "-"))
+    for v in victims:
+        if v.id not in used:
+            rep.append("| - | - | V%d at (%.2f, %.2f), %.1f C: **false positive** | - |" % (v.id, v.x, v.y, v.peakC))
+    rep += ["", "## Pictures", "",
+            "![temperature](top_temperature.png)", "", "![height](top_height.png)", "",
+            "![binarised](top_binarised.png) (white rings: true victims; magenta: found)", "",
+            "Open `map.ply` / `map_binarised.ply` in CloudCompare or MeshLab (float `temperature` property).", ""]
+    with open(os.path.join(a.out, "report.md"), "w") as f:
+        f.write("\n".join(rep))
+    say("victims: %d of %d found, %d false, max error %s m" % (len(found), len(truth), false_pos, max_err))
+    say("map: %d points -> %s/map.ply, pictures and report.md in %s" % (len(xyz), a.out, a.out))
+    say("took %.0f s" % (time.time() - t0))
     return 0
 
 
