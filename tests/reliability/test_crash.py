@@ -1,6 +1,6 @@
 """kill -9 laser3d in the middle of a sweep while rc-deploy supervises it: restarted and answering
-within 2 s, the next complete sweep arrives on LaserSweeps, rcnode, the simulator and the recorder
-are untouched, and the recording holds every line published before the kill."""
+within 2 s, the next complete sweep arrives on LaserSweeps and fusion fuses it, rcnode, the simulator,
+fusion and the recorder are untouched, and the recording holds every line published before the kill."""
 import os
 import signal
 import sys
@@ -49,6 +49,24 @@ class CrashUnderSupervision(unittest.TestCase):
                                   "--Recorder.Laser3DExtProxy=laser3dext:" + d.ep(d.l3dx)],
                      os.path.join(d.dir, "recorder.log"))
         self.addCleanup(rec.stop)
+        # fusion on the "desktop", fed by laser3d's lines (no cameras, no base here: geometry only).
+        fport, fcb = h.free_ports(2)
+        fusion_proc = h.Proc("fusion", [h.binary("fusion"), os.path.join(h.ROOT, "etc", "fusion.conf"),
+                                        "--TopicManager.Proxy=" + d.endpoint("rcnode"),
+                                        "--Fusion.Endpoints=" + d.ep(fport), "--CommonBehavior.Endpoints=" + d.ep(fcb),
+                                        "--Laser3DExtProxy=laser3dext:" + d.ep(d.l3dx), "--Fusion.WaitTimeout=1",
+                                        "--Fusion.OdometrySource=none"],
+                             os.path.join(d.dir, "fusion.log"))
+        self.addCleanup(fusion_proc.stop)
+        fusion = rc.FusionPrx.uncheckedCast(d.ic.stringToProxy("fusion:" + d.ep(fport)).ice_timeout(5000))
+        def fusion_answers():
+            self.assertTrue(fusion_proc.alive(), fusion_proc.text()[-2000:])
+            try:
+                fusion.ice_ping()
+                return True
+            except Exception:
+                return False
+        d.wait_for(fusion_answers, 15, "fusion to answer")
         sweeps, lines = r.Sweeps(), r.Lines()
         adapters = [subscribe(d, "LaserSweeps", sweeps), subscribe(d, "LaserLines", lines)]
         for a in adapters:
@@ -58,6 +76,10 @@ class CrashUnderSupervision(unittest.TestCase):
         # Nodding at 1 rad/s over 1.6 rad: a sweep every ~1.7 s, ~68 lines.
         ext.sweep(-0.8, 0.8, 1.0, False, 0)
         d.wait_for(lambda: len(sweeps.snapshot()) >= 2, 20, "two sweeps before the kill")
+        try:
+            d.wait_for(lambda: fusion.getStatus().sweepsFused >= 1, 20, "fusion to fuse a sweep before the kill")
+        except AssertionError:
+            raise AssertionError("fusion fused nothing: %s\n%s" % (fusion.getStatus(), fusion_proc.text()[-3000:]))
         # Mid-sweep: 0.8 s after a sweep ended.
         last_end = sweeps.snapshot()[-1][4]
         time.sleep(max(0.0, last_end + 0.8 - time.time()))
@@ -86,6 +108,15 @@ class CrashUnderSupervision(unittest.TestCase):
         self.assertLess(q.min(), -0.78)
         self.assertGreater(q.max(), 0.78)
         self.assertTrue(d.answers("rcnode") and d.answers("simulator"))
+        # fusion goes on with the first complete sweep of the new laser3d (its sweep ids start again).
+        fused0 = fusion.getStatus().sweepsFused
+        d.wait_for(lambda: fusion.getStatus().sweepsFused > fused0 and fusion.getLastSweep().sweepId >= sid, 20,
+                   "fusion to fuse a sweep of the restarted laser3d")
+        fs = fusion.getLastSweep()
+        print("fusion after the restart: sweep %d, %d points" % (fs.sweepId, fs.points))
+        self.assertGreater(fs.points, 1000)
+        self.assertGreaterEqual(fs.startUs, start_us)
+        self.assertTrue(fusion_proc.alive(), "fusion survived the crash of its source")
         self.assertTrue(rec.alive(), "the recorder survived the crash of its source")
 
         # The recording: every line the test saw before the kill, then lines of the new process.

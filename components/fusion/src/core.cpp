@@ -128,6 +128,7 @@ void FusionCore::addOdometry(int64_t stamp_us, const fu::Isometry3d& T, const st
   std::lock_guard<std::mutex> lock(mutex_);
   ++status_.odometry;
   const std::string& want = cfg_.odometry_source;
+  if (want == "none") return;  // a standing scanner: the robot frame is the world frame
   if (want == "auto") {
     // gyro3d when present: the first gyro3d sample switches the buffer over for good.
     if (source == "gyro3d" && odom_source_ != "gyro3d") {
@@ -150,7 +151,7 @@ bool FusionCore::readyLocked(const Pending& p, Clock::time_point now, bool* time
   if (!p.complete_since || p.lines.empty()) return false;
   const int64_t end = p.end_us;
   const int64_t margin = int64_t(cfg_.fusion.image_time_margin_s * 1e6);
-  const bool odom_ok = poses_.latestUs() >= end;
+  const bool odom_ok = cfg_.odometry_source == "none" || poses_.latestUs() >= end;
   // A stream that has delivered something must also have passed the sweep's end (plus the
   // margin in which images still count); a stream that never delivered is not waited for.
   const bool rgb_ok = rgb_.empty() || rgb_.back()->stamp_us >= end + margin;
@@ -184,6 +185,10 @@ int FusionCore::process(Clock::time_point now, const std::function<void(const fu
       const int64_t t0 = p.lines.front().stamp_us, t1 = p.end_us;
       const int64_t margin = int64_t(cfg_.fusion.image_time_margin_s * 1e6);
       // The odometry around the sweep (one sample before and after, so it brackets it).
+      if (cfg_.odometry_source == "none") {
+        poses.add(t0 - margin, fu::Isometry3d::Identity());
+        poses.add(t1 + margin, fu::Isometry3d::Identity());
+      }
       const auto& s = poses_.samples();
       for (size_t i = 0; i < s.size(); ++i) {
         const bool next_in = i + 1 < s.size() && s[i + 1].stamp_us >= t0 - margin;
