@@ -278,6 +278,28 @@ class Laser3DLifecycle(unittest.TestCase):
             self.assertEqual(len(errors), 1, out.stderr)
             self.assertIn("Laser3DExt.Endpoints", errors[0])
 
+    def test_start_sweep_key_scans_without_a_command(self):
+        # Laser3D.StartSweep: a (supervised) laser3d goes back to scanning by itself.
+        with h.Stack() as s:
+            s.start_rcnode()
+            s.start_simulator()
+            s.start_laser3d(["--Laser3D.StartSweep=-0.5 0.5 1.0"])
+            ext = s.laser3dext()
+            s.wait_for(lambda: ext.getStatus().sweepsDone >= 2, 20, "two sweeps nobody asked for over Ice")
+            st = ext.getStatus()
+            self.assertTrue(st.sweeping and st.continuous)
+            self.assertAlmostEqual(st.minAngRad, -0.5, places=5)
+            self.assertAlmostEqual(st.maxAngRad, 0.5, places=5)
+            q = np.asarray(ext.getLastSweep().jointRad)
+            self.assertLess(q.min(), -0.48)
+            self.assertGreater(q.max(), 0.48)
+            s.stop("laser3d")
+            out = subprocess.run(s.laser3d_argv(["--Laser3D.StartSweep=-0.5 fast"]), capture_output=True,
+                                 text=True, timeout=20)
+            self.assertEqual(out.returncode, 2)
+            self.assertIn("Laser3D.StartSweep", out.stderr)
+            self.assertIn("MIN MAX SPEED", out.stderr)
+
     def test_no_config_file(self):
         out = subprocess.run([h.binary("laser3d")], capture_output=True, text=True, timeout=20)
         self.assertEqual(out.returncode, 2)

@@ -5,6 +5,9 @@
 #include "core.hpp"
 #include "drivers_factory.hpp"
 
+#include <cmath>
+#include <optional>
+#include <sstream>
 #include <rc/runtime/component.hpp>
 #include <rc/runtime/rig.hpp>
 #include <rc/runtime/topics.hpp>
@@ -37,6 +40,10 @@ struct State {
   int history = 4;
   std::atomic<bool> ready{false};
   std::string connect_error = "connecting to the laser";  // guarded by mutex, until the first open
+  // Laser3D.StartSweep: a continuous sweep started as soon as the hardware first answers, so a
+  // supervised restart goes back to scanning by itself.
+  std::optional<SweepCommand> start_sweep;
+  bool start_sweep_done = false;
 };
 
 Core& coreOrThrow(State& s) {
@@ -168,6 +175,16 @@ void acquire(rt::Component& c, State& s, rt::TopicPublisher& lines_topic, rt::To
         }
         s.core->setHardware(true, "");
         s.ready = true;
+        if (s.start_sweep && !s.start_sweep_done) {
+          s.start_sweep_done = true;
+          try {
+            const auto plan = s.core->sweep(*s.actuator, *s.start_sweep);
+            rt::info("Laser3D.StartSweep: sweeping ", s.start_sweep->min_rad, "..", s.start_sweep->max_rad, " rad at ",
+                     s.start_sweep->speed_rad_s, " rad/s, ", plan.period_s, " s per sweep");
+          } catch (const std::exception& e) {
+            rt::warn("Laser3D.StartSweep refused: ", e.what());
+          }
+        }
         rt::info("laser '", s.laser->name(), "' (", s.spec.model, ", ", s.spec.beams, " beams) and actuator '",
                  s.actuator->name(), "' ready");
       },
@@ -191,6 +208,15 @@ int main(int argc, char* argv[]) {
     State s;
     s.rig = rt::readRig(cfg);
     s.history = std::max(1, cfg.integer("Laser3D.SweepHistory", 4));
+    if (const std::string v = cfg.str("Laser3D.StartSweep", ""); !v.empty()) {
+      std::istringstream in(v);
+      double lo = 0, hi = 0, speed = 0;
+      std::string rest;
+      if (!(in >> lo >> hi >> speed) || (in >> rest) || !std::isfinite(lo) || !std::isfinite(hi) || !std::isfinite(speed))
+        throw rt::ConfigError("config key 'Laser3D.StartSweep' in " + cfg.source() +
+                              " must be 'MIN MAX SPEED' (rad, rad, rad/s), got '" + v + "'");
+      s.start_sweep = SweepCommand{lo, hi, speed, false, 0};
+    }
     c.setPeriod(cfg.integer("Laser3D.Period", 100));
     s.laser = makeLaserDriver(c);
     s.actuator = makeActuatorDriver(c, s.rig);
