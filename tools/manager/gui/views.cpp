@@ -277,9 +277,9 @@ void CloudView::paintData(QPainter& p) {
              QString("%1 points, z %2..%3 m").arg(points_.size()).arg(zmin_, 0, 'f', 2).arg(zmax_, 0, 'f', 2));
 }
 
-void CloudView::mousePressEvent(QMouseEvent* e) { last_ = e->pos(); }
+void OrbitView::mousePressEvent(QMouseEvent* e) { last_ = e->pos(); }
 
-void CloudView::mouseMoveEvent(QMouseEvent* e) {
+void OrbitView::mouseMoveEvent(QMouseEvent* e) {
   const QPoint d = e->pos() - last_;
   last_ = e->pos();
   yaw_ += d.x() * 0.01;
@@ -287,7 +287,7 @@ void CloudView::mouseMoveEvent(QMouseEvent* e) {
   update();
 }
 
-void CloudView::wheelEvent(QWheelEvent* e) {
+void OrbitView::wheelEvent(QWheelEvent* e) {
   scale_ *= std::pow(1.0015, e->angleDelta().y());
   update();
 }
@@ -425,21 +425,6 @@ void MapView::paintData(QPainter& p) {
     legend += QString::fromUtf8(", hot ≥ %1 °C").arg(hot_c_, 0, 'f', 1);
   if (mode_ == Mode::Height) legend += QString(" z %1..%2 m").arg(zmin_, 0, 'f', 2).arg(zmax_, 0, 'f', 2);
   p.drawText(rect().adjusted(6, 4, -6, -4), Qt::AlignRight | Qt::AlignBottom, legend);
-}
-
-void MapView::mousePressEvent(QMouseEvent* e) { last_ = e->pos(); }
-
-void MapView::mouseMoveEvent(QMouseEvent* e) {
-  const QPoint d = e->pos() - last_;
-  last_ = e->pos();
-  yaw_ += d.x() * 0.01;
-  pitch_ = std::clamp(pitch_ + d.y() * 0.01, -1.5, 1.5);
-  update();
-}
-
-void MapView::wheelEvent(QWheelEvent* e) {
-  scale_ *= std::pow(1.0015, e->angleDelta().y());
-  update();
 }
 
 // ---------------------------------------------------------------- PathView

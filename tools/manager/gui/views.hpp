@@ -109,27 +109,36 @@ class ThermalView : public SensorView {
   float min_c_ = 0, max_c_ = 0;
 };
 
-// Software-projected points, coloured by height; drag to orbit, wheel to zoom.
-class CloudView : public SensorView {
+// A 3D view the mouse orbits (drag) and zooms (wheel): the camera state both 3D views share.
+class OrbitView : public SensorView {
   Q_OBJECT
  public:
   using SensorView::SensorView;
+
+ protected:
+  void mousePressEvent(QMouseEvent*) override;
+  void mouseMoveEvent(QMouseEvent*) override;
+  void wheelEvent(QWheelEvent*) override;
+  double yaw_ = -0.6, pitch_ = 0.5, scale_ = 1.0;
+  QPoint last_;
+};
+
+// Software-projected points, coloured by height; drag to orbit, wheel to zoom.
+class CloudView : public OrbitView {
+  Q_OBJECT
+ public:
+  using OrbitView::OrbitView;
   int points() const { return points_.size(); }
  public slots:
   void setPoints(const QVector<QVector3D>& points_m);
 
  protected:
   void paintData(QPainter& p) override;
-  void mousePressEvent(QMouseEvent*) override;
-  void mouseMoveEvent(QMouseEvent*) override;
-  void wheelEvent(QWheelEvent*) override;
 
  private:
   QVector<QVector3D> points_;
   float zmin_ = 0, zmax_ = 1;
   QVector3D centre_;
-  double yaw_ = -0.6, pitch_ = 0.5, scale_ = 1.0;
-  QPoint last_;
 };
 
 // The fused map in 3D: colour by height, RGB, temperature or hot/cold (binarised), with the
@@ -141,11 +150,11 @@ struct MapMarker {
   enum class Kind { Victim, Appeared, Disappeared } kind = Kind::Victim;
 };
 
-class MapView : public SensorView {
+class MapView : public OrbitView {
   Q_OBJECT
  public:
   enum class Mode { Height, Rgb, Temperature, Binarised };
-  using SensorView::SensorView;
+  using OrbitView::OrbitView;
   int points() const { return xyz_.size(); }
   Mode mode() const { return mode_; }
   int markers() const { return markers_.size(); }
@@ -162,9 +171,6 @@ class MapView : public SensorView {
 
  protected:
   void paintData(QPainter& p) override;
-  void mousePressEvent(QMouseEvent*) override;
-  void mouseMoveEvent(QMouseEvent*) override;
-  void wheelEvent(QWheelEvent*) override;
 
  private:
   QPointF project(const QVector3D& q, double* depth = nullptr) const;
@@ -175,8 +181,6 @@ class MapView : public SensorView {
   float hot_c_ = NAN, tmin_ = 0, tmax_ = 1, zmin_ = 0, zmax_ = 1;
   Mode mode_ = Mode::Height;
   QVector3D centre_;
-  double yaw_ = -0.6, pitch_ = 0.7, scale_ = 1.0;
-  QPoint last_;
 };
 
 // The robot's path (odometry, m) seen from above.
