@@ -11,6 +11,7 @@
 #include <RcLaser.h>
 #include <RcOdometry.h>
 
+#include <rc/runtime/pose.hpp>
 #include <rc/runtime/component.hpp>
 #include <rc/runtime/rig.hpp>
 #include <rc/runtime/topics.hpp>
@@ -28,16 +29,8 @@ using rc::fusioncomp::FusionCore;
 namespace {
 
 // Slice -> library values. Malformed data throws fu::InvalidInput (logged by the caller).
-fu::Isometry3d fromSlice(const rc::Pose& p) {
-  fu::Isometry3d T = fu::Isometry3d::Identity();
-  T.matrix() << p.m00, p.m01, p.m02, p.tx, p.m10, p.m11, p.m12, p.ty, p.m20, p.m21, p.m22, p.tz, 0, 0, 0, 1;
-  return T;
-}
-
-rc::Pose toSlice(const fu::Isometry3d& T) {
-  const auto& m = T.matrix();
-  return {m(0, 0), m(0, 1), m(0, 2), m(0, 3), m(1, 0), m(1, 1), m(1, 2), m(1, 3), m(2, 0), m(2, 1), m(2, 2), m(2, 3)};
-}
+using rc::runtime::fromSlice;
+using rc::runtime::toSlice;
 
 fu::CameraModel modelOf(const rc::CameraIntrinsics& k) {
   fu::CameraModel m;

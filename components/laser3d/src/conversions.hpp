@@ -4,13 +4,14 @@
 #include <RcLaser.h>
 #include <RcSimulator.h>
 
+#include <rc/runtime/pose.hpp>
 #include <rc/runtime/rig.hpp>
 #include <rc/sensors/laser_types.hpp>
 
 namespace rc::laser3d {
 
-rc::Pose toSlice(const Eigen::Isometry3d& T);
-Eigen::Isometry3d fromSlice(const rc::Pose& p);
+using rc::runtime::fromSlice;
+using rc::runtime::toSlice;
 
 rc::LaserInfo toSlice(const rc::sensors::LaserSpec& spec, const rc::runtime::Rig& rig, const std::string& driver);
 rc::LaserLine toSlice(const rc::sensors::Line& line, const rc::sensors::LaserSpec& spec);

@@ -4,10 +4,11 @@
 #include <RcMapper.h>
 
 #include <rc/mapping/mapper.hpp>
+#include <rc/runtime/pose.hpp>
 
 namespace rc::mapper {
 
-rc::Pose toSlice(const Eigen::Isometry3d& T);
+using rc::runtime::toSlice;
 Eigen::Isometry3d fromSlice(const rc::Pose& p);
 // Throws rc::mapping::MappingError when the sequences do not match `points`.
 rc::mapping::Sweep fromSlice(const rc::FusedSweep& s);

@@ -5,6 +5,7 @@
 
 #include <RcSimulator.h>
 
+#include <rc/runtime/pose.hpp>
 #include <rc/runtime/component.hpp>
 #include <rc/runtime/rig.hpp>
 
@@ -19,10 +20,7 @@ using rc::simulator::World;
 
 namespace {
 
-rc::Pose toSlice(const Eigen::Isometry3d& T) {
-  const auto& m = T.matrix();
-  return {m(0, 0), m(0, 1), m(0, 2), m(0, 3), m(1, 0), m(1, 1), m(1, 2), m(1, 3), m(2, 0), m(2, 1), m(2, 2), m(2, 3)};
-}
+using rc::runtime::toSlice;
 
 // Simulated time runs at time_scale x wall time from the start.
 class Clock {
