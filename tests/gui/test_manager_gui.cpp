@@ -21,23 +21,30 @@
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
+#include <vector>
 #include <rc/deploy/controller.hpp>
 
 #include "manager_window.hpp"
 
 namespace {
 
-// A port nobody listens on now (bound to 0, read back, closed).
-int freePort() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t len = sizeof a;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
+// Ports nobody listens on now, all different: each is bound to 0 and read back, and the sockets
+// are closed only after all are chosen (a port closed at once could come back from the next bind).
+std::vector<int> freePorts(int n) {
+  std::vector<int> fds, ports;
+  for (int i = 0; i < n; ++i) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+    socklen_t len = sizeof a;
+    ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+    fds.push_back(fd);
+    ports.push_back(ntohs(a.sin_port));
+  }
+  for (int fd : fds) ::close(fd);
+  return ports;
 }
 
 // Listens and never accepts: the kernel completes the handshake, Ice waits for a validation
@@ -108,10 +115,12 @@ void TestManagerGui::initTestCase() {
   QDir().mkpath(shots_);
   out_ = dir_ + "/out";
 
-  const int sim = freePort(), sim_cb = freePort(), l3d = freePort(), l3dx = freePort(), l3d_cb = freePort(),
-            th = freePort(), th_cb = freePort(), tm = freePort(), dr = freePort(), gb = freePort(), dr_cb = freePort();
+  // The hanging listener first: it stays open, so none of the free ports can be its port.
   int hang = 0;
   hang_fd_ = hangingListener(&hang);
+  const std::vector<int> p = freePorts(11);
+  const int sim = p[0], sim_cb = p[1], l3d = p[2], l3dx = p[3], l3d_cb = p[4], th = p[5], th_cb = p[6], tm = p[7],
+            dr = p[8], gb = p[9], dr_cb = p[10];
   const QString topic = "IceStorm/TopicManager:" + ep(tm);  // no rcnode: components start without it
   const QString sim_cmd = QString(
                               "$RC_BUILD_DIR/bin/simulator etc/simulator.conf '--Simulator.Endpoints=%1' "
@@ -208,8 +217,25 @@ void TestManagerGui::deadEndpointKeepsEventLoopResponsive() {
 
 void TestManagerGui::startFromGuiTurnsNodesGreenAndShowsViews() {
   w_->start({"laser3d", "thermalcamera", "differentialrobot"});
-  QTRY_VERIFY_WITH_TIMEOUT(
-      std::all_of(started_.begin(), started_.end(), [&](const QString& a) { return w_->isAlive(a); }), 60000);
+  const auto all_alive = [&] {
+    return std::all_of(started_.begin(), started_.end(), [&](const QString& a) { return w_->isAlive(a); });
+  };
+  QElapsedTimer up_clock;
+  up_clock.start();
+  while (!all_alive() && up_clock.elapsed() < 60000) QTest::qWait(50);
+  if (!all_alive()) {
+    // Say why: the controller's messages (they carry the log tail of a component that failed) and each log.
+    std::printf("components not up after %lld ms; controller messages:\n%s\n", (long long)up_clock.elapsed(),
+                qPrintable(w_->messages()));
+    for (const auto& a : started_) {
+      QFile log(out_ + "/logs/" + a + ".log");
+      std::printf("%s alive=%d probe error '%s'; log %s:\n%s\n", qPrintable(a), int(w_->isAlive(a)),
+                  qPrintable(w_->lastProbeError(a)), qPrintable(log.fileName()),
+                  log.open(QIODevice::ReadOnly) ? log.readAll().right(3000).constData() : "(missing)");
+    }
+  }
+  QVERIFY(all_alive());
+  std::printf("components up after %lld ms\n", (long long)up_clock.elapsed());
   QVERIFY(!w_->isAlive("ghost"));
 
   // CommonBehavior of the selected component.

@@ -320,6 +320,8 @@ QString ManagerWindow::commonBehaviorStatus() const { return cb_status_->text();
 const rc::deploy::Component* ManagerWindow::selectedComponent() const { return d_.find(selected_.toStdString()); }
 
 void ManagerWindow::start(const QStringList& aliases) { emit opUp(aliases); }
+
+QString ManagerWindow::messages() const { return messages_->toPlainText(); }
 void ManagerWindow::stop(const QStringList& aliases) { emit opDown(aliases); }
 void ManagerWindow::restart(const QStringList& aliases) { emit opRestart(aliases); }
 void ManagerWindow::startLaserSweep() { emit laserSweep(-0.6f, 0.6f, 0.6f); }

@@ -46,6 +46,7 @@ class ManagerWindow : public QMainWindow {
   int probeRounds() const { return probe_rounds_; }
   QString commonBehaviorStatus() const;
   bool busy() const { return busy_; }
+  QString messages() const;  // what the controller reported, one line each
   QStringList aliases() const;
 
   GraphView* graph() const { return graph_; }
