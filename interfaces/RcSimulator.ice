@@ -133,8 +133,9 @@ module rc
             // The true pose of a camera's optical frame (OpenCV: x right, y down, z forward) in the
             // world at a stamp; camera is "rgb" or "thermal" (with its pan angle at that stamp).
             Pose getCameraPose(string camera, long stampUs) throws NotAvailable, InvalidArgument;
-            // Distance from each world point to the nearest scene surface (for tests), m.
-            FloatSeq distanceToSurfaces(FloatSeq xyz);
+            // Distance from each world point (x, y, z triples) to the nearest scene surface (for
+            // tests), m; NaN for a non-finite point. A length that is not a multiple of 3 is refused.
+            FloatSeq distanceToSurfaces(FloatSeq xyz) throws InvalidArgument;
         }
     }
 }

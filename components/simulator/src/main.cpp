@@ -171,6 +171,8 @@ class SimControlI : public rc::simhw::SimControl {
     }
   }
   rc::FloatSeq distanceToSurfaces(rc::FloatSeq xyz, const Ice::Current&) override {
+    if (xyz.size() % 3 != 0)
+      throw rc::InvalidArgument("xyz", std::to_string(xyz.size()) + " floats is not a whole number of x, y, z points");
     rc::FloatSeq out(xyz.size() / 3);
     for (size_t i = 0; i < out.size(); ++i)
       out[i] = float(w_.scene().distanceToSurface(Eigen::Vector3d(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2])));
