@@ -6,9 +6,18 @@ component's core, victims accumulated across sweeps. Runs tools/experiments/wide
 (rc-experiment-wide-area, in process) and writes its JSON, plus out/experiments/wide-area_top.png
 (top view by temperature) and wide-area_binarised.png (hot points, victims found and true).
 
-Keys: victims_true, victims_found, false_positives, max_position_error_m (world frame, odometry
-drift included), max_position_error_xy_m, max_position_error_drift_removed_m, per-victim details.
-Deterministic for a seed."""
+Victims are located by their body (rc::fusion::detectVictims' body estimate: the laser points grown
+from the hot cluster above the fitted floor) and scored against the centre of each victim's
+primitives' box. Three pipelines: "mapped" (the headline keys: each sweep's victim evidence moved by
+the desktop mapper's pose correction, rc::mapping::Mapper in icp_odometry_loop, then detected over
+all sweeps together), "accumulated" (the same evidence in the odometry frame) and "core" (the fusion
+component's FusionCore::victims(), odometry frame).
+
+Keys: victims_true, victims_found, false_positives, max_position_error_m (world frame: what drift
+the mapper left counts), max_position_error_xy_m, max_position_error_drift_removed_m,
+accumulated_* and core_* (the same for the other pipelines), mapper_* and
+trajectory_max_error_{odometry,mapped}_m (sweep-start positions against the truth), and per
+pipeline the truth and found victims (size, body_points, completed_m). Deterministic for a seed."""
 import argparse
 import json
 import os
@@ -39,6 +48,10 @@ def main():
     with open(a.out) as f:
         res = json.load(f)
     print(json.dumps(res, indent=2))
+    for p in ("accumulated", "core"):
+        print("%s: %d of 3, %d false, max error %.3f m (drift removed %.3f m)" % (
+            p, res[p + "_victims_found"], res[p + "_false_positives"], res[p + "_max_position_error_m"],
+            res[p + "_max_position_error_drift_removed_m"]))
     ok = (res["victims_found"] == res["victims_true"] == 3 and res["false_positives"] == 0
           and res["max_position_error_m"] <= 0.15)
     print("goal (3 of 3, 0 false, error <= 0.15 m): %s" % ("met" if ok else "NOT met"))

@@ -234,14 +234,32 @@ int FusionCore::process(Clock::time_point now, const std::function<void(const fu
       cloud->sweep_id = p.id;
       const float secs = float(double(std::clock() - t_cpu0) / CLOCKS_PER_SEC);
       std::vector<fu::Victim> found;
-      try {
-        found = fu::detectVictims(*cloud, cfg_.victims);
-      } catch (const fu::FusionError&) {
+      std::vector<std::shared_ptr<const fu::FusedCloud>> window;
+      if (accumulateEvidence()) {
+        // Only this thread changes evidence_: read it, detect outside the lock, then publish.
+        auto ev = std::make_shared<fu::FusedCloud>(fu::victimEvidence(*cloud, cfg_.victims));
+        {
+          std::lock_guard<std::mutex> lock(mutex_);
+          window.assign(evidence_.begin(), evidence_.end());
+        }
+        if (ev->size() > 0) window.push_back(ev);
+        while (window.size() > cfg_.victim_evidence_sweeps) window.erase(window.begin());
+        found = detectOverEvidence(window);
+      } else {
+        try {
+          found = fu::detectVictims(*cloud, cfg_.victims);
+        } catch (const fu::FusionError&) {
+        }
       }
       std::lock_guard<std::mutex> lock(mutex_);
       history_.push_back(cloud);
       while (history_.size() > cfg_.sweep_history) history_.pop_front();
-      mergeVictimsLocked(found, cloud->start_us);
+      if (accumulateEvidence()) {
+        evidence_.assign(window.begin(), window.end());
+        updateVictimsLocked(found, evidence_.empty() ? cloud->start_us : evidence_.front()->start_us);
+      } else {
+        mergeVictimsLocked(found, cloud->start_us);
+      }
       ++status_.sweeps_fused;
       status_.last_sweep_id = p.id;
       status_.last_seconds = secs;
@@ -280,11 +298,15 @@ void FusionCore::mergeVictimsLocked(const std::vector<fu::Victim>& found, int64_
     std::sort(t.seen_stamps_us.begin(), t.seen_stamps_us.end());
   };
   for (const auto& v : found) {
-    const Eigen::Vector3d lo = v.centroid_world - 0.5 * v.extent, hi = v.centroid_world + 0.5 * v.extent;
+    // Position and box: the body estimate (rc::fusion::Victim::centre_world, body_min/max: the
+    // laser points connected to the hot cluster), which equals the hot points' mean and box when
+    // the library could not estimate a body.
+    const Eigen::Vector3d& centre = v.centre_world;
+    const Eigen::Vector3d lo = v.body_min, hi = v.body_max;
     TrackedVictim* best = nullptr;
     double best_d = 1e9;
     for (auto& t : victims_) {
-      const double d = (t.centroid - v.centroid_world).norm();
+      const double d = (t.centroid - centre).norm();
       const bool near = d <= cfg_.victim_merge_m ||
                         (gap(t.min, t.max, lo, hi) <= cfg_.victim_gap_m && human(t.min.cwiseMin(lo), t.max.cwiseMax(hi)));
       if (near && d < best_d) {
@@ -295,7 +317,7 @@ void FusionCore::mergeVictimsLocked(const std::vector<fu::Victim>& found, int64_
     if (!best) {
       TrackedVictim t;
       t.id = next_victim_id_++;
-      t.centroid = v.centroid_world;
+      t.centroid = centre;
       t.min = lo;
       t.max = hi;
       t.peak_c = v.peak_c;
@@ -305,7 +327,7 @@ void FusionCore::mergeVictimsLocked(const std::vector<fu::Victim>& found, int64_
       victims_.push_back(std::move(t));
       continue;
     }
-    join(*best, v.centroid_world, lo, hi, v.peak_c, v.mean_c, v.points, {stamp});
+    join(*best, centre, lo, hi, v.peak_c, v.mean_c, v.points, {stamp});
     // The grown victim may now touch another tracked one: fold those in too.
     for (bool again = true; again;) {
       again = false;
@@ -329,9 +351,72 @@ void FusionCore::mergeVictimsLocked(const std::vector<fu::Victim>& found, int64_
   }
 }
 
+bool FusionCore::accumulateEvidence() const {
+  // One body's hot clusters are merged through their body estimates: without them, the old
+  // per-sweep merging by distance and gap.
+  return cfg_.victim_evidence_sweeps > 0 && cfg_.victims.body.enabled;
+}
+
+std::vector<fu::Victim> FusionCore::detectOverEvidence(const std::vector<std::shared_ptr<const fu::FusedCloud>>& evidence) const {
+  std::vector<const fu::FusedCloud*> ptrs;
+  for (const auto& e : evidence) ptrs.push_back(e.get());
+  if (ptrs.empty()) return {};
+  try {
+    return fu::detectVictims(ptrs, cfg_.victims);
+  } catch (const fu::FusionError&) {
+    return {};
+  }
+}
+
+void FusionCore::updateVictimsLocked(const std::vector<fu::Victim>& found, int64_t window_start_us) {
+  std::vector<TrackedVictim> next;
+  std::vector<char> used(victims_.size(), 0);
+  for (const auto& v : found) {
+    TrackedVictim t;
+    t.centroid = v.centre_world;
+    t.min = v.body_min;
+    t.max = v.body_max;
+    t.peak_c = v.peak_c;
+    t.mean_c = v.mean_c;
+    t.points = v.points;
+    t.seen_stamps_us = v.seen_stamps_us;
+    int best = -1;
+    double best_d = cfg_.victim_merge_m;
+    for (size_t k = 0; k < victims_.size(); ++k) {
+      const double d = (victims_[k].centroid - t.centroid).norm();
+      if (!used[k] && d <= best_d) {
+        best_d = d;
+        best = int(k);
+      }
+    }
+    if (best >= 0) {
+      used[size_t(best)] = 1;
+      t.id = victims_[size_t(best)].id;
+      // Sightings from before the window are still sightings.
+      for (int64_t s : victims_[size_t(best)].seen_stamps_us)
+        if (s < window_start_us) t.seen_stamps_us.push_back(s);
+      std::sort(t.seen_stamps_us.begin(), t.seen_stamps_us.end());
+      t.seen_stamps_us.erase(std::unique(t.seen_stamps_us.begin(), t.seen_stamps_us.end()), t.seen_stamps_us.end());
+    } else {
+      t.id = next_victim_id_++;
+    }
+    next.push_back(std::move(t));
+  }
+  for (size_t k = 0; k < victims_.size(); ++k)
+    if (!used[k] && !victims_[k].seen_stamps_us.empty() && victims_[k].seen_stamps_us.back() < window_start_us)
+      next.push_back(victims_[k]);  // its evidence has left the window: kept as last estimated
+  std::sort(next.begin(), next.end(), [](const TrackedVictim& a, const TrackedVictim& b) { return a.id < b.id; });
+  victims_ = std::move(next);
+}
+
 void FusionCore::recomputeVictimsLocked() {
   victims_.clear();
   next_victim_id_ = 0;
+  if (accumulateEvidence()) {
+    updateVictimsLocked(detectOverEvidence({evidence_.begin(), evidence_.end()}),
+                        evidence_.empty() ? 0 : evidence_.front()->start_us);
+    return;
+  }
   for (const auto& c : history_) {
     try {
       mergeVictimsLocked(fu::detectVictims(*c, cfg_.victims), c->start_us);
@@ -380,6 +465,19 @@ void FusionCore::setHotThreshold(float c) {
       continue;  // too few temperatures for the automatic rule: keep as it was
     }
     h = copy;
+  }
+  // The evidence with the same threshold (the automatic one: its sweep's, while kept).
+  for (auto& e : evidence_) {
+    float t = c;
+    if (std::isnan(t)) {
+      t = e->hot_threshold_c;
+      for (const auto& h : history_)
+        if (h->sweep_id == e->sweep_id) t = h->hot_threshold_c;
+    }
+    if (!std::isfinite(t)) continue;
+    auto copy = std::make_shared<fu::FusedCloud>(*e);
+    fu::binarise(*copy, t, cfg_.hot);
+    e = copy;
   }
   recomputeVictimsLocked();
 }

@@ -38,6 +38,12 @@ struct CoreConfig {
   double wait_timeout_s = 3.0;   // wall time to wait for frames/odometry after a sweep completes
   double victim_merge_m = 0.5;   // victims of successive sweeps closer than this are one
   double victim_gap_m = 0.5;     // ... or whose boxes come this close and stay of human size together
+  // Victim evidence (rc::fusion::victimEvidence: the points around a sweep's hot points) of the
+  // last this many sweeps is kept and the victims are detected over all of it together, so a
+  // body seen in parts from several places is one body estimate. Victims whose sweeps have all
+  // left the window stay as they were last estimated. 0 (or victims.body disabled) = per-sweep
+  // detections merged by distance (victim_merge_m, victim_gap_m).
+  size_t victim_evidence_sweeps = 48;
   // Mounts (optical frames), used for frames that carry no pose of their own.
   rc::fusion::Isometry3d T_robot_rgb = rc::fusion::Isometry3d::Identity();
   rc::fusion::PanMount thermal_mount;
@@ -104,6 +110,13 @@ class FusionCore {
   };
   bool readyLocked(const Pending& p, Clock::time_point now, bool* timed_out) const;
   void mergeVictimsLocked(const std::vector<rc::fusion::Victim>& found, int64_t stamp);
+  // Replaces the victims by `found` (detected over the evidence window starting at
+  // window_start_us), keeping the ids of those within victim_merge_m of a previous one and the
+  // previous victims whose sweeps all lie before the window.
+  void updateVictimsLocked(const std::vector<rc::fusion::Victim>& found, int64_t window_start_us);
+  bool accumulateEvidence() const;
+  std::vector<rc::fusion::Victim> detectOverEvidence(
+      const std::vector<std::shared_ptr<const rc::fusion::FusedCloud>>& evidence) const;
   void recomputeVictimsLocked();
 
   mutable std::mutex mutex_;
@@ -118,6 +131,7 @@ class FusionCore {
   std::deque<std::shared_ptr<const rc::fusion::RgbImage>> rgb_;
   std::deque<std::shared_ptr<const rc::fusion::ThermalImage>> thermal_;
   std::deque<std::shared_ptr<const rc::fusion::FusedCloud>> history_;
+  std::deque<std::shared_ptr<const rc::fusion::FusedCloud>> evidence_;  // victim evidence per sweep
   std::vector<TrackedVictim> victims_;
   int next_victim_id_ = 0;
   CoreStatus status_;

@@ -1,10 +1,13 @@
 // Binarised thermography map and victims.
 #include <rc/fusion/fusion.hpp>
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <array>
 #include <numeric>
 #include <unordered_map>
+#include <unordered_set>
 
 namespace rc::fusion {
 namespace {
@@ -125,6 +128,25 @@ void VictimConfig::validate() const {
   if (!(std::isfinite(min_mean_c) && std::isfinite(max_mean_c) && min_mean_c <= max_mean_c))
     throw InvalidInput("VictimConfig: min_mean_c <= max_mean_c, both finite");
   if (!std::isfinite(max_peak_c)) throw InvalidInput("VictimConfig.max_peak_c must be finite");
+  body.validate();
+}
+
+void VictimBodyConfig::validate() const {
+  auto pos = [](double v) { return std::isfinite(v) && v > 0; };
+  auto nonneg = [](double v) { return std::isfinite(v) && v >= 0; };
+  if (!pos(search_m)) throw InvalidInput("VictimBodyConfig.search_m must be > 0");
+  if (!pos(floor_band_m)) throw InvalidInput("VictimBodyConfig.floor_band_m must be > 0");
+  if (min_floor_points < 3) throw InvalidInput("VictimBodyConfig.min_floor_points must be >= 3");
+  if (!nonneg(top_margin_m)) throw InvalidInput("VictimBodyConfig.top_margin_m must be >= 0");
+  if (!pos(grow_radius_m)) throw InvalidInput("VictimBodyConfig.grow_radius_m must be > 0");
+  if (!nonneg(cold_margin_c)) throw InvalidInput("VictimBodyConfig.cold_margin_c must be >= 0");
+  if (!pos(column_cell_m)) throw InvalidInput("VictimBodyConfig.column_cell_m must be > 0");
+  if (!pos(column_top_m)) throw InvalidInput("VictimBodyConfig.column_top_m must be > 0");
+  if (!pos(body_length_m) || !pos(body_width_m)) throw InvalidInput("VictimBodyConfig.body_length_m/body_width_m must be > 0");
+  if (!(std::isfinite(min_elongation) && min_elongation >= 1)) throw InvalidInput("VictimBodyConfig.min_elongation must be >= 1");
+  if (!pos(end_probe_m)) throw InvalidInput("VictimBodyConfig.end_probe_m must be > 0");
+  if (min_end_floor_points < 1) throw InvalidInput("VictimBodyConfig.min_end_floor_points must be >= 1");
+  if (!(std::isfinite(open_end_ratio) && open_end_ratio >= 0 && open_end_ratio <= 1)) throw InvalidInput("VictimBodyConfig.open_end_ratio must be in [0, 1]");
 }
 
 namespace {
@@ -147,6 +169,239 @@ struct HotPoint {
   float x, y, z, t;
   int64_t sweep_stamp;
 };
+
+struct BodyPoint {
+  Eigen::Vector3d p;
+  float t;    // NaN unless FlagTemperature
+  float thr;  // the sweep's hot threshold (NaN: unknown)
+  uint8_t flags;
+  double h = 0;  // above the fitted floor
+};
+
+uint64_t cellKey(int64_t i, int64_t j, int64_t k = 0) {
+  return uint64_t((i & 0x1FFFFF) | ((j & 0x1FFFFF) << 21) | ((k & 0x1FFFFF) << 42));
+}
+
+// The body around one hot cluster (box hot_lo..hot_hi); fills v's body fields or leaves them at
+// the hot cluster's values.
+void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3d& hot_hi,
+                  const std::vector<const FusedCloud*>& sweeps, const VictimConfig& cfg) {
+  const VictimBodyConfig& b = cfg.body;
+  v.centre_world = v.centroid_world;
+  v.body_min = hot_lo;
+  v.body_max = hot_hi;
+  if (!b.enabled) return;
+  // 1. The points around the cluster (mixed returns excluded).
+  const double x0 = hot_lo.x() - b.search_m, x1 = hot_hi.x() + b.search_m;
+  const double y0 = hot_lo.y() - b.search_m, y1 = hot_hi.y() + b.search_m;
+  const double z0 = hot_lo.z() - 0.6, z1 = hot_hi.z() + b.column_top_m;
+  std::vector<BodyPoint> g;
+  for (const FusedCloud* c : sweeps)
+    for (size_t i = 0; i < c->size(); ++i) {
+      if (c->flags[i] & FlagMixedEdge) continue;
+      const double x = c->xyz_world[3 * i], y = c->xyz_world[3 * i + 1], z = c->xyz_world[3 * i + 2];
+      if (!(x >= x0 && x <= x1 && y >= y0 && y <= y1 && z >= z0 && z <= z1)) continue;
+      const bool has_t = (c->flags[i] & FlagTemperature) && std::isfinite(c->temperature_c[i]);
+      g.push_back({Eigen::Vector3d(x, y, z), has_t ? c->temperature_c[i] : NAN, c->hot_threshold_c, c->flags[i]});
+    }
+  if (g.size() < size_t(b.min_floor_points)) return;
+  // 2. The floor: a plane z = a x + b y + c through the lowest points (two trimmed fits).
+  std::vector<float> low;
+  for (const auto& q : g)
+    if (q.p.z() <= hot_lo.z() + 0.05) low.push_back(float(q.p.z()));
+  if (low.size() < size_t(b.min_floor_points)) return;
+  std::nth_element(low.begin(), low.begin() + long(low.size() / 20), low.end());
+  const double zf = low[low.size() / 20];
+  const Eigen::Vector2d c0 = 0.5 * (hot_lo + hot_hi).head<2>();
+  Eigen::Vector3d plane(0, 0, zf);  // a, b, c with z = a (x - cx) + b (y - cy) + c
+  auto floorAt = [&](double x, double y) { return plane[0] * (x - c0.x()) + plane[1] * (y - c0.y()) + plane[2]; };
+  for (double band : {0.06, 0.03, 0.02}) {
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d r = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (const auto& q : g) {
+      if (std::fabs(q.p.z() - floorAt(q.p.x(), q.p.y())) > band) continue;
+      const Eigen::Vector3d row(q.p.x() - c0.x(), q.p.y() - c0.y(), 1.0);
+      A += row * row.transpose();
+      r += row * q.p.z();
+      ++n;
+    }
+    if (n < b.min_floor_points) return;
+    Eigen::Vector3d sol = A.ldlt().solve(r);
+    if (!sol.allFinite() || std::fabs(sol[0]) > 0.15 || std::fabs(sol[1]) > 0.15) sol = Eigen::Vector3d(0, 0, r[2] / A(2, 2));
+    plane = sol;
+  }
+  for (auto& q : g) q.h = q.p.z() - floorAt(q.p.x(), q.p.y());
+  // 3. Seeds: the cluster's hot points; the top of the body.
+  auto inHot = [&](const Eigen::Vector3d& p) {
+    return (p.array() >= hot_lo.array() - 1e-4).all() && (p.array() <= hot_hi.array() + 1e-4).all();
+  };
+  std::vector<char> seed(g.size(), 0);
+  double top = 0;
+  for (size_t k = 0; k < g.size(); ++k)
+    if ((g[k].flags & FlagHot) && std::isfinite(g[k].t) && inHot(g[k].p) && g[k].h > b.floor_band_m) {
+      seed[k] = 1;
+      top = std::max(top, g[k].h);
+    }
+  if (!(top > b.floor_band_m)) return;
+  const double cap = top + b.top_margin_m;
+  // 4. Cells holding something taller than the body (below the ceiling cut) are structure.
+  const double cc = b.column_cell_m;
+  std::unordered_set<uint64_t> tall;
+  for (const auto& q : g)
+    if (q.h > cap && q.h <= b.column_top_m)
+      tall.insert(cellKey(int64_t(std::floor(q.p.x() / cc)), int64_t(std::floor(q.p.y() / cc))));
+  // 5. Candidates and region growing from the seeds.
+  std::vector<char> cand(g.size(), 0);
+  for (size_t k = 0; k < g.size(); ++k) {
+    const auto& q = g[k];
+    if (seed[k]) {
+      cand[k] = 1;
+      continue;
+    }
+    if (!(q.h > b.floor_band_m && q.h <= cap)) continue;
+    if (std::isfinite(q.t) && std::isfinite(q.thr) && q.t < q.thr - b.cold_margin_c) continue;
+    if (tall.count(cellKey(int64_t(std::floor(q.p.x() / cc)), int64_t(std::floor(q.p.y() / cc))))) continue;
+    cand[k] = 1;
+  }
+  const double gr = b.grow_radius_m, gr2 = gr * gr;
+  std::unordered_map<uint64_t, std::vector<int>> grid;
+  auto gkey = [&](const Eigen::Vector3d& p) {
+    return std::array<int64_t, 3>{int64_t(std::floor(p.x() / gr)), int64_t(std::floor(p.y() / gr)), int64_t(std::floor(p.z() / gr))};
+  };
+  for (size_t k = 0; k < g.size(); ++k)
+    if (cand[k]) {
+      const auto c = gkey(g[k].p);
+      grid[cellKey(c[0], c[1], c[2])].push_back(int(k));
+    }
+  std::vector<char> in(g.size(), 0);
+  std::vector<int> queue;
+  for (size_t k = 0; k < g.size(); ++k)
+    if (seed[k]) {
+      in[k] = 1;
+      queue.push_back(int(k));
+    }
+  for (size_t qi = 0; qi < queue.size(); ++qi) {
+    const Eigen::Vector3d& p = g[size_t(queue[qi])].p;
+    const auto c = gkey(p);
+    for (int di = -1; di <= 1; ++di)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int dk = -1; dk <= 1; ++dk) {
+          auto it = grid.find(cellKey(c[0] + di, c[1] + dj, c[2] + dk));
+          if (it == grid.end()) continue;
+          for (int o : it->second)
+            if (!in[size_t(o)] && (g[size_t(o)].p - p).squaredNorm() <= gr2) {
+              in[size_t(o)] = 1;
+              queue.push_back(o);
+            }
+        }
+  }
+  std::vector<int> region;
+  for (size_t k = 0; k < g.size(); ++k)
+    if (in[k]) region.push_back(int(k));
+  auto boxOf = [&](const std::vector<int>& idx, Eigen::Vector3d& lo, Eigen::Vector3d& hi) {
+    // Extremes, ignoring the outermost 0.05 % per side (single stray links; more would cut the
+    // sparse ends of the body: feet, head, hands).
+    lo = Eigen::Vector3d::Constant(1e300);
+    hi = -lo;
+    const size_t trim = idx.size() / 2000;
+    for (int a = 0; a < 3; ++a) {
+      std::vector<double> v;
+      v.reserve(idx.size());
+      for (int k : idx) v.push_back(g[size_t(k)].p[a]);
+      std::sort(v.begin(), v.end());
+      lo[a] = v[trim];
+      hi[a] = v[v.size() - 1 - trim];
+    }
+  };
+  Eigen::Vector3d lo, hi;
+  boxOf(region, lo, hi);
+  if (std::max(hi.x() - lo.x(), hi.y() - lo.y()) > cfg.max_extent_m) {
+    // Leaked into something else: the hot points alone.
+    region.clear();
+    for (size_t k = 0; k < g.size(); ++k)
+      if (seed[k]) region.push_back(int(k));
+    boxOf(region, lo, hi);
+  }
+  double top_r = 0;
+  for (int k : region) top_r = std::max(top_r, g[size_t(k)].h);
+  // 6. The main axis (PCA of the region in 2D) and completion towards a hidden end.
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (int k : region) mean += g[size_t(k)].p.head<2>();
+  mean /= double(region.size());
+  Eigen::Matrix2d C = Eigen::Matrix2d::Zero();
+  for (int k : region) {
+    const Eigen::Vector2d d = g[size_t(k)].p.head<2>() - mean;
+    C += d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(C);
+  const Eigen::Vector2d u = es.eigenvectors().col(1), w(-u.y(), u.x());
+  double s0 = 1e300, s1 = -1e300, w0 = 1e300, w1 = -1e300;
+  for (int k : region) {
+    const Eigen::Vector2d d = g[size_t(k)].p.head<2>() - mean;
+    s0 = std::min(s0, d.dot(u));
+    s1 = std::max(s1, d.dot(u));
+    w0 = std::min(w0, d.dot(w));
+    w1 = std::max(w1, d.dot(w));
+  }
+  const double L = s1 - s0, W = std::max(w1 - w0, 1e-3);
+  Eigen::Vector2d centre_xy = 0.5 * (lo + hi).head<2>();
+  v.completed_m = 0;
+  // Observed floor where the rest of a body would lie means it is not there (a body hides the
+  // floor under it): per axis, a side is open if the floor strip beyond it (over the missing
+  // size, at least end_probe_m / a third of it across) holds fewer than min_end_floor_points and
+  // fewer than open_end_ratio times the other side's; a box short of the body's size grows
+  // towards the one open side.
+  double e0 = s0, e1 = s1, f0 = w0, f1 = w1;
+  auto complete = [&](bool along, double missing, double probe, double gap) {
+    int n[2] = {0, 0};
+    for (const auto& q : g) {
+      if (q.h > b.floor_band_m) continue;
+      const Eigen::Vector2d d = q.p.head<2>() - mean;
+      const double s = d.dot(u), t = d.dot(w);
+      const double a = along ? s : t, c = along ? t : s;
+      const double lo_c = along ? w0 : s0, hi_c = along ? w1 : s1;
+      const double lo_a = along ? s0 : w0, hi_a = along ? s1 : w1;
+      if (c < lo_c || c > hi_c) continue;
+      if (a < lo_a - gap && a >= lo_a - probe) ++n[0];
+      if (a > hi_a + gap && a <= hi_a + probe) ++n[1];
+    }
+    auto open = [&](int k) {
+      return n[k] < b.min_end_floor_points || double(n[k]) < b.open_end_ratio * double(n[1 - k]);
+    };
+    const bool o0 = open(0) && !open(1), o1 = open(1) && !open(0);
+    if (!o0 && !o1) return;
+    double& lo_e = along ? e0 : f0;
+    double& hi_e = along ? e1 : f1;
+    if (o0) lo_e -= missing;
+    if (o1) hi_e += missing;
+    v.completed_m += missing;
+  };
+  v.completed_m = 0;
+  if (L / W >= b.min_elongation && top < 0.5) {
+    const double missing_l = b.body_length_m - L, missing_w = b.body_width_m - W;
+    if (missing_l > 0.1) complete(true, missing_l, std::max(missing_l, b.end_probe_m), 0.05);
+    if (missing_w > 0.03) complete(false, missing_w, std::max(missing_w, b.end_probe_m / 3), 0.02);
+  }
+  if (v.completed_m > 0) {
+    centre_xy = mean + 0.5 * (e0 + e1) * u + 0.5 * (f0 + f1) * w;
+    // The completed box's corners widen the AABB.
+    for (double s : {e0, e1})
+      for (double t : {f0, f1}) {
+        const Eigen::Vector2d q = mean + s * u + t * w;
+        lo.head<2>() = lo.head<2>().cwiseMin(q);
+        hi.head<2>() = hi.head<2>().cwiseMax(q);
+      }
+  }
+  const double fz = floorAt(centre_xy.x(), centre_xy.y());
+  v.centre_world = Eigen::Vector3d(centre_xy.x(), centre_xy.y(), fz + 0.5 * top_r);
+  v.floor_z = fz;
+  lo.z() = std::min(lo.z(), fz);
+  v.body_min = lo;
+  v.body_max = hi;
+  v.body_points = int(region.size());
+  v.body_estimated = true;
+}
 
 }  // namespace
 
@@ -208,7 +463,11 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
     auto& c = clusters[uf.find(int(v))];
     c.insert(c.end(), members[v].begin(), members[v].end());
   }
-  std::vector<Victim> out;
+  struct Candidate {
+    Victim v;
+    Eigen::Vector3d lo, hi;  // the hot points' box
+  };
+  std::vector<Candidate> cands;
   for (auto& [root, idx] : clusters) {
     if (int(idx.size()) < cfg.min_points) continue;
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo, sum = Eigen::Vector3d::Zero();
@@ -237,8 +496,49 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
     v.mean_c = float(mean);
     v.points = int(idx.size());
     v.seen_stamps_us = std::move(stamps);
-    out.push_back(std::move(v));
+    estimateBody(v, lo, hi, sweeps, cfg);
+    cands.push_back({std::move(v), lo, hi});
   }
+  // Hot clusters of one body (legs apart from the torso, a part seen again from elsewhere): a
+  // cluster whose hot box touches another's body box joins it (largest first) if their hot
+  // points together stay of human size; the body is then estimated again from both.
+  std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) {
+    if (a.v.points != b.v.points) return a.v.points > b.v.points;
+    return a.v.centroid_world.x() < b.v.centroid_world.x();
+  });
+  auto touches = [&](const Eigen::Vector3d& alo, const Eigen::Vector3d& ahi, const Eigen::Vector3d& blo, const Eigen::Vector3d& bhi) {
+    const double m = cfg.body.grow_radius_m;
+    return ((alo.array() - m) <= bhi.array()).all() && ((blo.array() - m) <= ahi.array()).all();
+  };
+  std::vector<Candidate> kept;
+  for (auto& c : cands) {
+    bool merged = false;
+    if (cfg.body.enabled)
+      for (auto& k : kept) {
+        if (!(touches(c.lo, c.hi, k.v.body_min, k.v.body_max) || touches(k.lo, k.hi, c.v.body_min, c.v.body_max))) continue;
+        const Eigen::Vector3d lo = k.lo.cwiseMin(c.lo), hi = k.hi.cwiseMax(c.hi), ext = hi - lo;
+        if (ext.head<2>().maxCoeff() > cfg.max_extent_m || ext.z() > cfg.max_height_m) continue;
+        Victim& a = k.v;
+        const Victim& b = c.v;
+        const double wa = a.points, wb = b.points;
+        a.centroid_world = (wa * a.centroid_world + wb * b.centroid_world) / (wa + wb);
+        a.mean_c = float((wa * a.mean_c + wb * b.mean_c) / (wa + wb));
+        a.peak_c = std::max(a.peak_c, b.peak_c);
+        a.points += b.points;
+        a.seen_stamps_us.insert(a.seen_stamps_us.end(), b.seen_stamps_us.begin(), b.seen_stamps_us.end());
+        std::sort(a.seen_stamps_us.begin(), a.seen_stamps_us.end());
+        a.seen_stamps_us.erase(std::unique(a.seen_stamps_us.begin(), a.seen_stamps_us.end()), a.seen_stamps_us.end());
+        a.extent = ext;
+        k.lo = lo;
+        k.hi = hi;
+        estimateBody(a, lo, hi, sweeps, cfg);
+        merged = true;
+        break;
+      }
+    if (!merged) kept.push_back(std::move(c));
+  }
+  std::vector<Victim> out;
+  for (auto& k : kept) out.push_back(std::move(k.v));
   std::sort(out.begin(), out.end(), [](const Victim& a, const Victim& b) {
     if (a.points != b.points) return a.points > b.points;
     return a.centroid_world.x() < b.centroid_world.x();
@@ -249,6 +549,60 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
 
 std::vector<Victim> detectVictims(const FusedCloud& sweep, const VictimConfig& cfg) {
   return detectVictims(std::vector<const FusedCloud*>{&sweep}, cfg);
+}
+
+FusedCloud victimEvidence(const FusedCloud& sweep, const VictimConfig& cfg) {
+  cfg.validate();
+  sweep.validate();
+  // 2D cells of side m holding a hot point; a point is kept if its cell is within the margin.
+  const double margin = cfg.body.search_m + 0.3, m = 0.25;
+  const int reach = int(std::ceil(margin / m));
+  std::unordered_set<uint64_t> hot;
+  for (size_t i = 0; i < sweep.size(); ++i)
+    if ((sweep.flags[i] & FlagHot) && (sweep.flags[i] & FlagTemperature))
+      hot.insert(cellKey(int64_t(std::floor(sweep.xyz_world[3 * i] / m)), int64_t(std::floor(sweep.xyz_world[3 * i + 1] / m))));
+  std::unordered_set<uint64_t> near;
+  for (uint64_t k : hot) {
+    auto sx = [](uint64_t v) { return int64_t(v & 0x1FFFFF) - ((v & 0x100000) ? 0x200000 : 0); };
+    const int64_t i = sx(k), j = sx(k >> 21);
+    for (int di = -reach; di <= reach; ++di)
+      for (int dj = -reach; dj <= reach; ++dj) near.insert(cellKey(i + di, j + dj));
+  }
+  FusedCloud out;
+  out.sweep_id = sweep.sweep_id;
+  out.start_us = sweep.start_us;
+  out.end_us = sweep.end_us;
+  out.T_world_robot_start = sweep.T_world_robot_start;
+  out.T_world_robot_end = sweep.T_world_robot_end;
+  out.hot_threshold_c = sweep.hot_threshold_c;
+  std::vector<size_t> keep;
+  for (size_t i = 0; i < sweep.size(); ++i)
+    if (near.count(cellKey(int64_t(std::floor(sweep.xyz_world[3 * i] / m)), int64_t(std::floor(sweep.xyz_world[3 * i + 1] / m)))))
+      keep.push_back(i);
+  out.resize(keep.size());
+  for (size_t k = 0; k < keep.size(); ++k) {
+    const size_t i = keep[k];
+    for (int a = 0; a < 3; ++a) {
+      out.xyz_world[3 * k + a] = sweep.xyz_world[3 * i + a];
+      out.xyz_sensor[3 * k + a] = sweep.xyz_sensor[3 * i + a];
+    }
+    out.temperature_c[k] = sweep.temperature_c[i];
+    out.flags[k] = sweep.flags[i];
+    out.stamps_us[k] = sweep.stamps_us[i];
+  }
+  return out;
+}
+
+void transformWorld(FusedCloud& cloud, const Isometry3d& T) {
+  cloud.validate();
+  const Eigen::Matrix3f R = T.linear().cast<float>();
+  const Eigen::Vector3f t = T.translation().cast<float>();
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    Eigen::Map<Eigen::Vector3f> p(&cloud.xyz_world[3 * i]);
+    p = R * p + t;
+  }
+  cloud.T_world_robot_start = T * cloud.T_world_robot_start;
+  cloud.T_world_robot_end = T * cloud.T_world_robot_end;
 }
 
 }  // namespace rc::fusion

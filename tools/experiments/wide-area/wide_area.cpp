@@ -11,10 +11,27 @@
 // set to the true start pose, so the odometry frame starts on the world frame and its drift
 // counts), and also in the odometry frame of the sweep that first saw the victim (drift removed).
 //
+// Three victim pipelines are scored (the headline keys are the first):
+//  - "mapped": the desktop's way. Every fused sweep also goes to rc::mapping::Mapper (as the mapper
+//    component gets it: icp_odometry_loop, p2plane, etc/mapper.conf's defaults); the victim
+//    evidence of each sweep (rc::fusion::victimEvidence: the points around its hot points) is
+//    moved by that sweep's correction T_map_odom = T_map_robot * T_odom_robot^-1 and the victims are
+//    detected once over all sweeps' evidence together (rc::fusion::detectVictims, body estimate).
+//  - "accumulated": the same evidence accumulated in the odometry frame (no correction).
+//  - "core": FusionCore::victims() (per-sweep detections merged by distance, odometry frame), what
+//    the fusion component publishes.
+// A victim's position is Victim::centre_world (the body estimate: laser points grown from the hot
+// cluster above the fitted floor, completed to body length towards a hidden end); the truth is
+// the centre of the axis-aligned box of the victim's primitives (trueVictims), the same kind of
+// box, so the comparison is like for like.
+//
 // Usage: rc-experiment-wide-area --root REPO --out FILE.json [--top PNG] [--binarised PNG] [--seed N]
+//        [--mapper-mode icp_odometry_loop|icp_odometry|odometry|icp] [--no-body]
+//        [--body-cold-margin C] [--body-grow M] [--body-top-margin M]   (VictimBodyConfig studies)
 #include "core.hpp"
 #include "sim_capture.hpp"
 
+#include <rc/mapping/mapper.hpp>
 #include <rc/simulation/path.hpp>
 #include <rc/simulation/robot.hpp>
 #include <rc/simulation/terrain.hpp>
@@ -25,6 +42,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <sstream>
@@ -85,6 +103,15 @@ std::vector<TrueVictim> trueVictims(const rc::sim::Scene& scene) {
   for (auto& [k, v] : m) out.push_back(v);
   return out;
 }
+
+// A found victim as scored (from rc::fusion::Victim or the core's TrackedVictim).
+struct FoundVictim {
+  Eigen::Vector3d centre, min, max;
+  float peak_c, mean_c;
+  int points, body_points;
+  double completed_m;
+  std::vector<int64_t> stamps;
+};
 
 // Top-view rasters: per pixel the highest point below z_max (its temperature, or hot flag).
 struct TopView {
@@ -179,12 +206,42 @@ int main(int argc, char** argv) {
     size_t points_total = 0, points_with_t = 0;
     std::vector<float> thresholds;
     std::vector<std::pair<int64_t, Eigen::Isometry3d>> odom_truth_offset;  // T_world_odom at stamps
+    // The victims' settings (the core's defaults, body estimate on unless --no-body).
+    fu::VictimConfig victim_cfg;
+    for (int i = 1; i < argc; ++i)
+      if (std::string(argv[i]) == "--no-body") victim_cfg.body.enabled = false;
+    victim_cfg.body.cold_margin_c = std::stod(arg(argc, argv, "--body-cold-margin", std::to_string(victim_cfg.body.cold_margin_c)));
+    victim_cfg.body.grow_radius_m = std::stod(arg(argc, argv, "--body-grow", std::to_string(victim_cfg.body.grow_radius_m)));
+    victim_cfg.body.top_margin_m = std::stod(arg(argc, argv, "--body-top-margin", std::to_string(victim_cfg.body.top_margin_m)));
+    std::vector<fu::FusedCloud> evidence;  // per sweep, odometry frame
+    // The desktop's mapper (etc/mapper.conf defaults).
+    rc::mapping::MapperConfig mcfg;
+    mcfg.mode = rc::mapping::parseMode(arg(argc, argv, "--mapper-mode", "icp_odometry_loop"));
+    rc::mapping::Mapper mapper(mcfg, mcfg.mode == rc::mapping::MapperMode::Odometry ? nullptr
+                                                                                     : rc::mapping::makeRegistrar(mcfg.registration));
+    int mapper_rejected = 0;
     auto on_fused = [&](const fu::FusedCloud& c) {
       ++sweeps_fused;
       points_total += c.size();
       for (auto f : c.flags) points_with_t += (f & fu::FlagTemperature) != 0;
       thresholds.push_back(c.hot_threshold_c);
       top.add(c, 1.8);
+      evidence.push_back(fu::victimEvidence(c, victim_cfg));
+      rc::mapping::Sweep ms;
+      ms.sweep_id = c.sweep_id;
+      ms.start_us = c.start_us;
+      ms.end_us = c.end_us;
+      ms.T_world_robot_start = c.T_world_robot_start;
+      ms.T_world_robot_end = c.T_world_robot_end;
+      ms.hot_threshold_c = c.hot_threshold_c;
+      ms.xyz_world.resize(c.size());
+      for (size_t i = 0; i < c.size(); ++i) ms.xyz_world[i] = Eigen::Vector3f(c.xyz_world[3 * i], c.xyz_world[3 * i + 1], c.xyz_world[3 * i + 2]);
+      ms.rgb = c.rgb;
+      ms.temperature_c = c.temperature_c;
+      ms.flags = c.flags;
+      const auto r = mapper.addSweep(ms);
+      if (r.report && !r.report->accepted) ++mapper_rejected;
+      if (!r.warning.empty()) std::cerr << "wide-area: mapper: " << r.warning << "\n";
     };
     auto step = [&](ex::Capture& cap, int64_t t) {
       if (!core) {
@@ -209,6 +266,7 @@ int main(int argc, char** argv) {
         const std::string hm = arg(argc, argv, "--hot-method", "background");
         cfg.hot.method = hm == "auto" ? fu::HotThresholdMethod::Auto : hm == "otsu" ? fu::HotThresholdMethod::Otsu
                                                                                      : fu::HotThresholdMethod::BackgroundRelative;
+        cfg.victims = victim_cfg;
         core = std::make_unique<FusionCore>(rig, cfg);
         meta.thermal_model = cap.thermal_model;
         sweep_t0 = ex::kWorldStartUs + 100'000;  // the odometry starts with the first base reading
@@ -258,67 +316,133 @@ int main(int argc, char** argv) {
     core->process(FusionCore::Clock::now() + std::chrono::hours(2), on_fused);
 
     // Score.
-    const auto found = core->victims();
     auto offsetAt = [&](int64_t t) {
       auto it = std::lower_bound(odom_truth_offset.begin(), odom_truth_offset.end(), t,
                                  [](const auto& a, int64_t s) { return a.first < s; });
       if (it == odom_truth_offset.end()) --it;
       return it->second;
     };
-    std::vector<int> matched_true(victims_true.size(), -1);
-    std::vector<double> err_world(victims_true.size(), NAN), err_local(victims_true.size(), NAN);
-    int false_positives = 0;
-    std::ostringstream fl;
-    for (size_t j = 0; j < found.size(); ++j) {
-      const auto& v = found[j];
-      int best = -1;
-      double bd = match_m;
-      for (size_t i = 0; i < victims_true.size(); ++i) {
-        const double d = (v.centroid - victims_true[i].centre()).norm();
-        if (d < bd) {
-          bd = d;
-          best = int(i);
+    // The mapper's correction per sweep start (identity for unmapped pipelines).
+    std::map<int64_t, Eigen::Isometry3d> correction;  // start_us -> T_map_odom
+    for (const auto& p : mapper.poses()) correction[p.stamp_us] = p.T_world_robot * p.T_world_robot_odometry.inverse();
+    struct Scored {
+      int found = 0, false_positives = 0;
+      double max_err = 0, max_err_xy = 0, max_err_local = 0;
+      std::string truth_json, found_json;
+    };
+    // frame_to_world(stamp): T_world_frame for "drift removed" (the victim's frame at the first
+    // sweep that saw it, mapped onto the truth with that sweep's true pose).
+    auto score = [&](const std::vector<FoundVictim>& found, const std::function<Eigen::Isometry3d(int64_t)>& frame_to_world) {
+      Scored r;
+      std::vector<int> matched_true(victims_true.size(), -1);
+      std::vector<double> err_world(victims_true.size(), NAN), err_local(victims_true.size(), NAN);
+      std::ostringstream fl;
+      fl.precision(6);
+      for (size_t j = 0; j < found.size(); ++j) {
+        const auto& v = found[j];
+        int best = -1;
+        double bd = match_m;
+        for (size_t i = 0; i < victims_true.size(); ++i) {
+          const double d = (v.centre - victims_true[i].centre()).norm();
+          if (d < bd) {
+            bd = d;
+            best = int(i);
+          }
         }
+        const Eigen::Vector3d local = frame_to_world(v.stamps.empty() ? 0 : v.stamps.front()) * v.centre;
+        fl << (j ? ",\n      " : "") << "{\"x\": " << v.centre.x() << ", \"y\": " << v.centre.y() << ", \"z\": " << v.centre.z()
+           << ", \"size\": [" << (v.max - v.min).x() << ", " << (v.max - v.min).y() << ", " << (v.max - v.min).z()
+           << "], \"peak_c\": " << v.peak_c << ", \"mean_c\": " << v.mean_c << ", \"points\": " << v.points
+           << ", \"body_points\": " << v.body_points << ", \"completed_m\": " << v.completed_m
+           << ", \"sweeps\": " << v.stamps.size() << ", \"matches\": \""
+           << (best >= 0 ? victims_true[size_t(best)].name : std::string("none")) << "\"}";
+        if (best < 0 || matched_true[size_t(best)] >= 0) {
+          ++r.false_positives;
+          continue;
+        }
+        matched_true[size_t(best)] = int(j);
+        err_world[size_t(best)] = bd;
+        err_local[size_t(best)] = (local - victims_true[size_t(best)].centre()).norm();
       }
-      const Eigen::Isometry3d off = offsetAt(v.seen_stamps_us.empty() ? 0 : v.seen_stamps_us.front());
-      const Eigen::Vector3d local = off * v.centroid;  // odometry -> world with that sweep's offset
-      fl << (j ? ",\n    " : "") << "{\"x\": " << v.centroid.x() << ", \"y\": " << v.centroid.y() << ", \"z\": " << v.centroid.z()
-         << ", \"size\": [" << (v.max - v.min).x() << ", " << (v.max - v.min).y() << ", " << (v.max - v.min).z()
-         << "], \"peak_c\": " << v.peak_c << ", \"mean_c\": " << v.mean_c << ", \"points\": " << v.points
-         << ", \"sweeps\": " << v.seen_stamps_us.size() << ", \"matches\": \""
-         << (best >= 0 ? victims_true[size_t(best)].name : std::string("none")) << "\"}";
-      if (best < 0 || matched_true[size_t(best)] >= 0) {
-        ++false_positives;
-        continue;
+      std::ostringstream tv;
+      tv.precision(6);
+      for (size_t i = 0; i < victims_true.size(); ++i) {
+        const auto c = victims_true[i].centre();
+        tv << (i ? ",\n      " : "") << "{\"name\": \"" << victims_true[i].name << "\", \"x\": " << c.x() << ", \"y\": " << c.y()
+           << ", \"z\": " << c.z() << ", \"size\": [" << (victims_true[i].hi - victims_true[i].lo).x() << ", "
+           << (victims_true[i].hi - victims_true[i].lo).y() << ", " << (victims_true[i].hi - victims_true[i].lo).z()
+           << "], \"found\": " << (matched_true[i] >= 0 ? "true" : "false");
+        if (matched_true[i] >= 0) {
+          ++r.found;
+          r.max_err = std::max(r.max_err, err_world[i]);
+          r.max_err_local = std::max(r.max_err_local, err_local[i]);
+          const auto& v = found[size_t(matched_true[i])];
+          const double exy = (v.centre - c).head<2>().norm();
+          r.max_err_xy = std::max(r.max_err_xy, exy);
+          tv << ", \"error_m\": " << err_world[i] << ", \"error_xy_m\": " << exy << ", \"error_drift_removed_m\": " << err_local[i];
+        }
+        tv << "}";
       }
-      matched_true[size_t(best)] = int(j);
-      err_world[size_t(best)] = bd;
-      err_local[size_t(best)] = (local - victims_true[size_t(best)].centre()).norm();
+      r.truth_json = tv.str();
+      r.found_json = fl.str();
+      return r;
+    };
+    auto fromLibrary = [](const std::vector<fu::Victim>& vs) {
+      std::vector<FoundVictim> out;
+      for (const auto& v : vs)
+        out.push_back({v.centre_world, v.body_min, v.body_max, v.peak_c, v.mean_c, v.points, v.body_points, v.completed_m,
+                       v.seen_stamps_us});
+      return out;
+    };
+    // Pipeline "mapped": evidence moved by the mapper's corrections, detected together.
+    std::vector<fu::FusedCloud> moved = evidence;
+    for (auto& e : moved) {
+      auto it = correction.find(e.start_us);
+      if (it != correction.end()) fu::transformWorld(e, it->second);
     }
-    int n_found = 0;
-    double max_err = 0, max_err_local = 0, max_err_xy = 0;
-    std::ostringstream tv;
-    for (size_t i = 0; i < victims_true.size(); ++i) {
-      const auto c = victims_true[i].centre();
-      tv << (i ? ",\n    " : "") << "{\"name\": \"" << victims_true[i].name << "\", \"x\": " << c.x() << ", \"y\": " << c.y()
-         << ", \"z\": " << c.z() << ", \"found\": " << (matched_true[i] >= 0 ? "true" : "false");
-      if (matched_true[i] >= 0) {
-        ++n_found;
-        max_err = std::max(max_err, err_world[i]);
-        max_err_local = std::max(max_err_local, err_local[i]);
-        const auto& v = found[size_t(matched_true[i])];
-        const double exy = (v.centroid - c).head<2>().norm();
-        max_err_xy = std::max(max_err_xy, exy);
-        tv << ", \"error_m\": " << err_world[i] << ", \"error_xy_m\": " << exy << ", \"error_drift_removed_m\": " << err_local[i];
-      }
-      tv << "}";
+    auto detectAll = [&](const std::vector<fu::FusedCloud>& ev) {
+      std::vector<const fu::FusedCloud*> ptrs;
+      for (const auto& e : ev) ptrs.push_back(&e);
+      return fromLibrary(fu::detectVictims(ptrs, victim_cfg));
+    };
+    const auto found_mapped = detectAll(moved);
+    const auto found_accumulated = detectAll(evidence);
+    std::vector<FoundVictim> found_core;
+    for (const auto& v : core->victims())
+      found_core.push_back({v.centroid, v.min, v.max, v.peak_c, v.mean_c, v.points, 0, 0, v.seen_stamps_us});
+    const auto odomFrame = [&](int64_t t) { return offsetAt(t); };
+    const auto mapFrame = [&](int64_t t) {
+      auto it = correction.find(t);
+      const Eigen::Isometry3d C = it == correction.end() ? Eigen::Isometry3d::Identity() : it->second;
+      return Eigen::Isometry3d(offsetAt(t) * C.inverse());  // T_world_odom * T_odom_map
+    };
+    const Scored sm = score(found_mapped, mapFrame), sa = score(found_accumulated, odomFrame), sc = score(found_core, odomFrame);
+    // The mapper's own error: position of every sweep start against the truth.
+    double traj_max_map = 0, traj_max_odom = 0;
+    for (const auto& p : mapper.poses()) {
+      const Eigen::Isometry3d T_true = offsetAt(p.stamp_us) * p.T_world_robot_odometry;
+      traj_max_map = std::max(traj_max_map, (T_true.translation() - p.T_world_robot.translation()).norm());
+      traj_max_odom = std::max(traj_max_odom, (T_true.translation() - p.T_world_robot_odometry.translation()).norm());
     }
+    const auto found = found_mapped;
+    auto nan_or = [](int n, double v) { return n ? v : NAN; };
     std::ostringstream js;
     js.precision(5);
-    js << "{\n  \"victims_true\": " << victims_true.size() << ",\n  \"victims_found\": " << n_found
-       << ",\n  \"false_positives\": " << false_positives << ",\n  \"max_position_error_m\": " << (n_found ? max_err : NAN)
-       << ",\n  \"max_position_error_xy_m\": " << (n_found ? max_err_xy : NAN)
-       << ",\n  \"max_position_error_drift_removed_m\": " << (n_found ? max_err_local : NAN)
+    js << "{\n  \"victims_true\": " << victims_true.size() << ",\n  \"victims_found\": " << sm.found
+       << ",\n  \"false_positives\": " << sm.false_positives << ",\n  \"max_position_error_m\": " << nan_or(sm.found, sm.max_err)
+       << ",\n  \"max_position_error_xy_m\": " << nan_or(sm.found, sm.max_err_xy)
+       << ",\n  \"max_position_error_drift_removed_m\": " << nan_or(sm.found, sm.max_err_local)
+       << ",\n  \"pipeline\": \"mapped\""
+       << ",\n  \"accumulated_victims_found\": " << sa.found << ",\n  \"accumulated_false_positives\": " << sa.false_positives
+       << ",\n  \"accumulated_max_position_error_m\": " << nan_or(sa.found, sa.max_err)
+       << ",\n  \"accumulated_max_position_error_drift_removed_m\": " << nan_or(sa.found, sa.max_err_local)
+       << ",\n  \"core_victims_found\": " << sc.found << ",\n  \"core_false_positives\": " << sc.false_positives
+       << ",\n  \"core_max_position_error_m\": " << nan_or(sc.found, sc.max_err)
+       << ",\n  \"core_max_position_error_drift_removed_m\": " << nan_or(sc.found, sc.max_err_local)
+       << ",\n  \"mapper_mode\": \"" << rc::mapping::modeName(mcfg.mode) << "\",\n  \"mapper_keyframes\": " << mapper.keyframes()
+       << ",\n  \"mapper_loop_closures\": " << mapper.loopClosures() << ",\n  \"mapper_rejected_registrations\": " << mapper_rejected
+       << ",\n  \"trajectory_max_error_odometry_m\": " << traj_max_odom << ",\n  \"trajectory_max_error_mapped_m\": " << traj_max_map
+       << ",\n  \"body_estimate\": " << (victim_cfg.body.enabled ? "true" : "false")
        << ",\n  \"sweeps_fused\": " << sweeps_fused << ",\n  \"points\": " << points_total
        << ",\n  \"points_with_temperature\": " << points_with_t << ",\n  \"hot_threshold_c_median\": ";
     if (!thresholds.empty()) {
@@ -329,8 +453,11 @@ int main(int argc, char** argv) {
       js << "null";
     }
     const auto st = core->status();
-    js << ",\n  \"last_error\": \"" << st.last_error << "\",\n  \"seed\": " << seed << ",\n  \"truth\": [\n    " << tv.str()
-       << "\n  ],\n  \"found\": [\n    " << fl.str() << "\n  ]\n}\n";
+    js << ",\n  \"last_error\": \"" << st.last_error << "\",\n  \"seed\": " << seed;
+    for (const auto& [name, sr] : {std::pair<const char*, const Scored*>{"mapped", &sm}, {"accumulated", &sa}, {"core", &sc}})
+      js << ",\n  \"" << name << "\": {\n    \"truth\": [\n      " << sr->truth_json << "\n    ],\n    \"found\": [\n      "
+         << sr->found_json << "\n    ]\n  }";
+    js << "\n}\n";
     std::string text = js.str();
     if (!out_path.empty()) {
       std::ofstream f(out_path);
@@ -356,7 +483,7 @@ int main(int argc, char** argv) {
         cv::putText(b, tvv.name, top.px(c.x() + 0.3, c.y() + 0.3), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(60, 230, 60), 1);
       }
       for (const auto& v : found) {
-        cv::circle(b, top.px(v.centroid.x(), v.centroid.y()), int(0.6 / top.res), cv::Scalar(0, 220, 255), 2);
+        cv::circle(b, top.px(v.centre.x(), v.centre.y()), int(0.6 / top.res), cv::Scalar(0, 220, 255), 2);
         cv::rectangle(b, top.px(v.min.x(), v.min.y()), top.px(v.max.x(), v.max.y()), cv::Scalar(0, 220, 255), 1);
       }
       cv::putText(a, "top view (z < 1.8 m) by temperature, 15..40 degC; grey: no temperature", cv::Point(8, 18),

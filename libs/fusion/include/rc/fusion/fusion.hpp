@@ -221,6 +221,12 @@ enum class ThermalEdgeMode {
   Blend,    // bilinear regardless
   Nearest,  // take the nearest pixel (no invented in-between temperature)
   Reject,   // no temperature from this view (FlagThermalEdge if no other view gives one)
+  // Mixed thermal pixels: bilinear, but where the 3 x 3 pixels around the sample span more than
+  // thermal_edge_step_c and the sample lies inside the middle of that span (farther than
+  // thermal_mixed_band * span from both its ends), the point's footprint straddles a
+  // temperature edge: no temperature (FlagThermalEdge). Samples near either end are kept, so
+  // only the points in the blurred band of an edge are excluded, not every point near one.
+  Mixed,
 };
 
 // How mixed returns are found. A neighbour pair (beam j, neighbour n on the line or on the
@@ -257,6 +263,7 @@ struct FusionConfig {
   // Thermal sampling.
   ThermalEdgeMode thermal_edge_mode = ThermalEdgeMode::Reject;
   double thermal_edge_step_c = 4.0;
+  double thermal_mixed_band = 0.25;  // ThermalEdgeMode::Mixed, in [0, 0.5)
 
   // Mixed returns.
   MixedEdgeRule mixed_edge_rule = MixedEdgeRule::AnyJump;
@@ -276,6 +283,15 @@ struct FusionConfig {
 
   // Hot threshold for FlagHot: a value in degC, or NaN for the automatic rule (autoHotThreshold).
   float hot_threshold_c = std::numeric_limits<float>::quiet_NaN();
+
+  // Near-duplicate frame pruning (per camera kind, images in the order given): an image whose
+  // camera pose lies within frame_prune_translation_m AND frame_prune_rotation_rad of an image
+  // of the same kind and model already kept for this sweep is skipped (it would see the same
+  // points from the same place; only the nearest-in-time tie-break could differ). Translation
+  // 0 = off (every image is used, the exact result). RGB at 10 fps on a robot at 0.2 m/s: frames
+  // 2 cm apart, so 0.10 m keeps one in five. Rotation in (0, pi].
+  double frame_prune_translation_m = 0.0;
+  double frame_prune_rotation_rad = 3.0 * M_PI / 180.0;
 
   void validate() const;  // throws InvalidInput naming the field
 };
@@ -322,6 +338,8 @@ struct FusionStats {
   size_t rgb_images_used = 0;
   size_t thermal_images = 0;
   size_t thermal_images_used = 0;
+  size_t rgb_images_pruned = 0;      // skipped as near-duplicates (frame_prune_*)
+  size_t thermal_images_pruned = 0;
   size_t with_rgb = 0;
   size_t with_temperature = 0;
   size_t occluded = 0;
@@ -407,6 +425,36 @@ float autoHotThreshold(const std::vector<float>& temperatures_c, const HotThresh
 // it elsewhere. threshold_c NaN: autoHotThreshold of the cloud. Returns the threshold used.
 float binarise(FusedCloud& cloud, float threshold_c, const HotThresholdConfig& cfg = {});
 
+// The body behind a victim's hot cluster (VictimConfig::body). From a camera ~0.85 m up, the 45 deg
+// glancing rule keeps only the near parts of a lying person, so the hot cluster's mean is biased
+// towards the camera. The laser sees the whole visible body at any angle: around the cluster, the
+// local floor is fitted (a plane through the lowest points), and the cluster grows over the laser
+// points that stand above that floor and below the cluster's top (plus a margin), that are not
+// confidently cold (a valid temperature below the sweep's hot threshold - cold_margin_c), and whose
+// 2D cell holds no taller structure (walls, boxes, shelves). If the grown body is shorter along
+// its main axis than body_length_m and one end is bounded by observed floor while the other is
+// not (hidden: occluder or no data), the box is completed to body_length_m towards the hidden end
+// (and likewise across, to body_width_m, towards a hidden side).
+// The victim's centre is then the centre of that body box (x, y) and half its top above the floor.
+struct VictimBodyConfig {
+  bool enabled = true;
+  double search_m = 1.2;          // horizontal margin around the hot cluster's box
+  double floor_band_m = 0.035;    // points up to this above the fitted floor are floor
+  int min_floor_points = 30;      // fewer: no body estimate (centre = hot mean)
+  double top_margin_m = 0.08;     // body points at most this above the hot cluster's top
+  double grow_radius_m = 0.07;    // region growing link distance
+  double cold_margin_c = 3.0;
+  double column_cell_m = 0.08;    // structure test cells
+  double column_top_m = 1.9;      // points above this (above the floor) are ceiling: ignored
+  double body_length_m = 1.7;     // a person (lying); completion target
+  double body_width_m = 0.55;     // arms included; width completion target
+  double min_elongation = 1.6;    // main-axis length / width needed to trust the axis
+  double end_probe_m = 0.35;      // how far beyond each end floor evidence is looked for
+  int min_end_floor_points = 8;   // floor points beyond an end that bound it
+  double open_end_ratio = 0.25;   // ... and at least this share of the other end's
+  void validate() const;          // throws InvalidInput
+};
+
 // Victims: hot points are grouped by Euclidean clustering (points closer than cluster_radius_m
 // are connected; voxel grid + union-find), and a cluster is a victim if it is of human size and
 // temperature.
@@ -422,6 +470,7 @@ struct VictimConfig {
   double min_mean_c = 28.0;
   double max_mean_c = 37.0;
   double max_peak_c = 45.0;
+  VictimBodyConfig body;        // body extent from the laser geometry (additive; enabled)
   void validate() const;
 };
 
@@ -433,6 +482,14 @@ struct Victim {
   float mean_c = 0;
   int points = 0;
   std::vector<int64_t> seen_stamps_us;  // start_us of the sweeps with points in it, increasing
+  // Body estimate (VictimBodyConfig); without one (disabled, too few floor points) centre_world =
+  // centroid_world and body_min/max = the hot points' box.
+  Eigen::Vector3d centre_world = Eigen::Vector3d::Zero();  // best estimate of the body's centre
+  Eigen::Vector3d body_min = Eigen::Vector3d::Zero(), body_max = Eigen::Vector3d::Zero();  // AABB
+  double floor_z = std::numeric_limits<double>::quiet_NaN();  // fitted floor under centre_world
+  int body_points = 0;        // laser points of the grown body
+  bool body_estimated = false;
+  double completed_m = 0;     // length added towards a hidden end (0: none)
 };
 
 // Victims among the points with FlagHot set of one or more fused sweeps (in one world frame),
@@ -440,6 +497,13 @@ struct Victim {
 std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps,
                                   const VictimConfig& cfg = {});
 std::vector<Victim> detectVictims(const FusedCloud& sweep, const VictimConfig& cfg = {});
+// The points of a sweep a later detectVictims needs (every point within body.search_m + 0.3 m,
+// horizontally, of a hot point): a small cloud to keep per sweep, e.g. to accumulate victims
+// across many sweeps after correcting their poses. Columns xyz_world, temperature_c, flags,
+// stamps_us are copied (the others resized); the header fields are the sweep's.
+FusedCloud victimEvidence(const FusedCloud& sweep, const VictimConfig& cfg = {});
+// Applies T (e.g. corrected_world <- odometry_world) to xyz_world and the start/end poses.
+void transformWorld(FusedCloud& cloud, const Isometry3d& T);
 
 // ---------------------------------------------------------------------------------------------
 // Fused sweep files (/work/notes/fused_format.md; docs/fusion-algorithms.md)
