@@ -6,7 +6,10 @@ really hit. Runs tools/experiments/board (rc-experiment-board, in process: rc_si
 rc_fusion) and writes its JSON, plus out/experiments/board.png.
 
 Keys: board_points, excluded, correct, fraction_correct, fraction_excluded,
-fraction_correct_without_motion_compensation (and diagnostics). Deterministic for a seed."""
+fraction_correct_without_motion_compensation (and diagnostics). Deterministic for a seed.
+Thermal mixed pixels (ThermalEdgeMode::Mixed, band 0.46 by default; `--mixed-band B` or
+`--edge-mode blend|reject|nearest` as extra arguments) are excluded like mixed laser returns
+(docs/fusion.md has the trade-off)."""
 import argparse
 import json
 import os

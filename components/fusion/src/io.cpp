@@ -98,8 +98,20 @@ CoreConfig readCoreConfig(rt::Config& cfg) {
     f.thermal_edge_mode = fu::ThermalEdgeMode::Nearest;
   else if (edge == "reject")
     f.thermal_edge_mode = fu::ThermalEdgeMode::Reject;
+  else if (edge == "mixed")
+    f.thermal_edge_mode = fu::ThermalEdgeMode::Mixed;
   else
-    throw rt::ConfigError("config key 'Fusion.ThermalEdgeMode' in " + cfg.source() + " must be blend, nearest or reject");
+    throw rt::ConfigError("config key 'Fusion.ThermalEdgeMode' in " + cfg.source() +
+                          " must be blend, nearest, reject or mixed");
+  f.thermal_mixed_band = cfg.number("Fusion.ThermalMixedBand", f.thermal_mixed_band);
+  if (!(f.thermal_mixed_band >= 0 && f.thermal_mixed_band < 0.5))
+    throw rt::ConfigError("config key 'Fusion.ThermalMixedBand' in " + cfg.source() + " must be in [0, 0.5)");
+  f.frame_prune_translation_m = cfg.number("Fusion.FramePruneTranslation", f.frame_prune_translation_m);
+  f.frame_prune_rotation_rad = deg(cfg, "Fusion.FramePruneRotationDeg", f.frame_prune_rotation_rad * 180.0 / M_PI);
+  if (!(f.frame_prune_translation_m >= 0 && std::isfinite(f.frame_prune_translation_m)))
+    throw rt::ConfigError("config key 'Fusion.FramePruneTranslation' in " + cfg.source() + " must be >= 0 m (0 = off)");
+  if (!(f.frame_prune_rotation_rad >= 0 && f.frame_prune_rotation_rad <= M_PI))
+    throw rt::ConfigError("config key 'Fusion.FramePruneRotationDeg' in " + cfg.source() + " must be in [0, 180]");
   f.frontal_tie_rad = deg(cfg, "Fusion.FrontalTieDeg", 45.0);
   const std::string mixed = cfg.str("Fusion.MixedEdgeRule", "isolated");
   if (mixed == "isolated")

@@ -208,6 +208,7 @@ struct ScoreArgs {
   float abs_tol, rel_tol, cell_rad, tie, cos_max_g, max_d, stamp_f;
   int32_t image, in_view, visible;
   int width;
+  float umax_i, vmax_i;  // width - 1, height - 1 (as floats)
   DepthGrid grid;
   const float* zbuf;
   const int32_t* edge;  // thermal, ThermalEdgeMode::Reject: 1 where a 2x2 neighbourhood spans a step
@@ -254,12 +255,16 @@ __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in
       const Projected q = projectPoint(pc, x, y, z);
       const float d = std::sqrt(q.X * q.X + q.Y * q.Y + q.Z * q.Z);
       const float dot = (x - cx0) * nx[p] + (y - cy0) * ny[p] + (z - cz0) * nz[p];
-      // NaN without a normal: then g is NaN and the slope term takes its cap (tan = 4).
       const float cg = std::min(1.0f, std::fabs(dot) / d);
       const float sg = std::sqrt(std::max(0.0f, 1.0f - cg * cg));
+      // A point without a normal (NaN, e.g. a sparse sweep whose lines are farther apart than
+      // normal_max_neighbour_m) counts as frontal: std::min(1, NaN) = 1, so cg = 1, g = 0 and the
+      // slope term is 0, as this fuser has always done (the OpenCV baseline of tests/bench instead
+      // gives such points no temperature). `has` stays 1; a test on cg == cg here kept GCC from
+      // vectorising the loop.
       const float tang = std::min(4.0f, sg / std::max(cg, 1e-6f));
       const float g = acos01(cg);
-      const int has = int(cg == cg);
+      const int has = 1;
       const int in = q.in;
       const int test = in & int(pid[p] >= 0);
       const int32_t cell = in ? int32_t((q.v + 0.5f) * A.grid.inv) * A.grid.gw + int32_t((q.u + 0.5f) * A.grid.inv)
@@ -270,7 +275,7 @@ __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in
       int valid;
       if (Thermal) {
         const int glancing = has & int(cg < A.cos_max_g), far = has & int(d > A.max_d);
-        s |= (vis & glancing ? int32_t(kThGlancing) : 0) | (vis & far ? int32_t(kThFar) : 0);
+        s |= ((vis & glancing) * int32_t(kThGlancing)) | ((vis & far) * int32_t(kThFar));
         const float mg = minga[p];
         minga[p] = (vis & has & int(!(mg <= g))) ? g : mg;
         valid = vis & has & (1 - glancing) & (1 - far);
@@ -282,10 +287,12 @@ __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in
       const float og = bg[p], od = bd[p];
       int better = valid & (int(gs < og - A.tie) | (int(gs <= og + A.tie) & int(dt < od)));
       if (Edge) {
-        const int u0 = std::max(0, int(std::floor(q.u))), v0 = std::max(0, int(std::floor(q.v)));
-        const int pix = in ? v0 * A.width + u0 : 0;
+        // floor(u) clamped to the image, branch-free (max(0, NaN) = 0): the loop still vectorises.
+        const int u0 = int(std::min(A.umax_i, std::max(0.0f, q.u)));
+        const int v0 = int(std::min(A.vmax_i, std::max(0.0f, q.v)));
+        const int pix = v0 * A.width + u0;  // in the image even for points outside it (better = 0)
         const int ed = int(edge[pix] != 0);
-        s |= (better & ed) ? int32_t(kThEdge) : 0;
+        s |= (better & ed) * int32_t(kThEdge);
         better = better & (1 - ed);
       }
       sta[p] = s;
@@ -298,10 +305,20 @@ __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in
   return used;
 }
 
-RC_FUSION_CLONES int scoreThermal(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr,
-                                  const ScoreArgs& A, const float* tf, int32_t* st, float* ming, BestView b) {
-  return A.edge ? scoreRunsT<true, true>(pc, pts, runs, nr, A, tf, st, ming, b)
-                : scoreRunsT<true, false>(pc, pts, runs, nr, A, tf, st, ming, b);
+RC_FUSION_CLONES int scoreThermalEdge(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr,
+                                      const ScoreArgs& A, const float* tf, int32_t* st, float* ming, BestView b) {
+  return scoreRunsT<true, true>(pc, pts, runs, nr, A, tf, st, ming, b);
+}
+
+RC_FUSION_CLONES int scoreThermalPlain(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr,
+                                       const ScoreArgs& A, const float* tf, int32_t* st, float* ming, BestView b) {
+  return scoreRunsT<true, false>(pc, pts, runs, nr, A, tf, st, ming, b);
+}
+
+int scoreThermal(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr, const ScoreArgs& A,
+                 const float* tf, int32_t* st, float* ming, BestView b) {
+  return A.edge ? scoreThermalEdge(pc, pts, runs, nr, A, tf, st, ming, b)
+                : scoreThermalPlain(pc, pts, runs, nr, A, tf, st, ming, b);
 }
 
 RC_FUSION_CLONES int scoreRgb(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr,
@@ -327,6 +344,68 @@ RC_FUSION_CLONES void edgeMap(const float* __restrict T, int W, int H,
   }
 }
 
+// Constants of one pose segment of a laser line (see Impl::geometry).
+struct BeamArgs {
+  float Ra[9], Rd[9], ta[3], td[3];  // T_world_robot at the segment's start and its change over it
+  float m[9], tr[3];                 // robot <- joint
+  float tl[3], axt[3], a[3], adt;    // joint axis a, T_joint_laser translation tl, a x tl, a . tl
+  float u0, du;                      // beam b's fraction of the segment: u0 + b * du
+};
+
+// Beams [lo, hi) of a line: the joint-frame point by Rodrigues on r v + t_jl, the robot point, and
+// the world point through the pose interpolated linearly over the segment (rotation entries and
+// translation; the segment is short enough for the chord error to stay within pose_tolerance_m).
+RC_FUSION_CLONES void beamPoints(const BeamArgs& g_in, int lo, int hi, const float* __restrict rr,
+                                 const float* __restrict cq, const float* __restrict sq, const float* __restrict vx,
+                                 const float* __restrict vy, const float* __restrict vz, const float* __restrict avx,
+                                 const float* __restrict avy, const float* __restrict avz, const float* __restrict adv,
+                                 float* __restrict orx, float* __restrict ory, float* __restrict orz,
+                                 float* __restrict owx, float* __restrict owy, float* __restrict owz) {
+  const BeamArgs g = g_in;
+  for (int b = lo; b < hi; ++b) {
+    const float r = rr[b];
+    const float c = cq[b], sn = sq[b], omc = 1.0f - c;
+    const float ra = omc * (r * adv[b] + g.adt);
+    const float jx = r * (vx[b] * c + avx[b] * sn) + (g.tl[0] * c + g.axt[0] * sn) + g.a[0] * ra;
+    const float jy = r * (vy[b] * c + avy[b] * sn) + (g.tl[1] * c + g.axt[1] * sn) + g.a[1] * ra;
+    const float jz = r * (vz[b] * c + avz[b] * sn) + (g.tl[2] * c + g.axt[2] * sn) + g.a[2] * ra;
+    const float rx = g.m[0] * jx + g.m[1] * jy + g.m[2] * jz + g.tr[0];
+    const float ry = g.m[3] * jx + g.m[4] * jy + g.m[5] * jz + g.tr[1];
+    const float rz = g.m[6] * jx + g.m[7] * jy + g.m[8] * jz + g.tr[2];
+    const float u = g.u0 + float(b) * g.du;
+    float R[9];
+    for (int e = 0; e < 9; ++e) R[e] = g.Ra[e] + u * g.Rd[e];
+    orx[b] = rx;
+    ory[b] = ry;
+    orz[b] = rz;
+    owx[b] = R[0] * rx + R[1] * ry + R[2] * rz + g.ta[0] + u * g.td[0];
+    owy[b] = R[3] * rx + R[4] * ry + R[5] * rz + g.ta[1] + u * g.td[1];
+    owz[b] = R[6] * rx + R[7] * ry + R[8] * rz + g.ta[2] + u * g.td[2];
+  }
+}
+
+// 1 where the sphere (x, y, z, r) may intersect the camera's frustum (in front of zmin and not
+// wholly behind one of the four side planes pl . (X, Y, Z) >= 0, |pl| = pln), else 0.
+RC_FUSION_CLONES void cullSpheres(const PreparedCamera& pc_in, const float (*pl)[3], const float* pln,
+                                  const float* __restrict x, const float* __restrict y, const float* __restrict z,
+                                  const float* __restrict r, size_t n, uint8_t* __restrict out) {
+  const PreparedCamera pc = pc_in;
+  float P[4][3], L[4];
+  for (int q = 0; q < 4; ++q) {
+    for (int c = 0; c < 3; ++c) P[q][c] = pl[q][c];
+    L[q] = pln[q];
+  }
+  for (size_t k = 0; k < n; ++k) {
+    const float X = pc.R[0] * x[k] + pc.R[1] * y[k] + pc.R[2] * z[k] + pc.t[0];
+    const float Y = pc.R[3] * x[k] + pc.R[4] * y[k] + pc.R[5] * z[k] + pc.t[1];
+    const float Z = pc.R[6] * x[k] + pc.R[7] * y[k] + pc.R[8] * z[k] + pc.t[2];
+    const float rad = r[k];
+    int in = int(Z + rad >= pc.zmin);
+    for (int q = 0; q < 4; ++q) in &= int(P[q][0] * X + P[q][1] * Y + P[q][2] * Z >= -rad * L[q]);
+    out[k] = uint8_t(in);
+  }
+}
+
 }  // namespace
 
 struct Fuser::Impl {
@@ -339,6 +418,9 @@ struct Fuser::Impl {
   double table_amin = 0, table_astep = 0;
   // Per beam: v = R_jl [cos b, sin b, 0] and its Rodrigues parts.
   std::vector<float> vx, vy, vz, avx, avy, avz, adv;
+  // Per line scratch: joint cos/sin, robot and world points of every beam; beam stamp offsets.
+  std::vector<float> cq, sq, lrx, lry, lrz, lwx, lwy, lwz;
+  std::vector<int64_t> boff;
 
   // Per point scratch (SoA).
   std::vector<float> px, py, pz;  // world
@@ -347,6 +429,7 @@ struct Fuser::Impl {
   std::vector<float> range;       // per point
   std::vector<int32_t> grid_to_point;  // lines * beams -> point or -1
   std::vector<float> bsx, bsy, bsz, bsr;  // block bounding spheres
+  std::vector<uint8_t> bmask;             // culling result of the current image
   std::vector<int32_t> state;
   std::vector<int32_t> pid;       // p, or -(p + 1) for mixed returns
   std::vector<float> tf;          // beam stamp - sweep start, us (float: best-view time ties)
@@ -365,6 +448,29 @@ struct Fuser::Impl {
   } best_th, best_rgb;
   std::vector<float> min_g_th;
   std::vector<Run> runs;  // of the current image
+  // Images kept in this sweep (frame pruning): pose, model, kind.
+  struct Kept {
+    Isometry3d T;
+    const CameraModel* model;
+    bool thermal;
+  };
+  std::vector<Kept> kept;
+  // True (and the image is to be skipped) if pruning is on and an image of the same kind and
+  // model kept before lies within the translation and rotation limits; else records it as kept.
+  bool duplicate(const Isometry3d& T, const CameraModel* m, bool thermal) {
+    if (!(cfg.frame_prune_translation_m > 0)) return false;
+    const double dmax = cfg.frame_prune_translation_m;
+    // Rotation angle from the trace: cos(th) = (tr(Ra^T Rb) - 1) / 2.
+    const double cmin = std::cos(cfg.frame_prune_rotation_rad);
+    for (const Kept& k : kept) {
+      if (k.thermal != thermal || !(*k.model == *m)) continue;
+      if ((k.T.translation() - T.translation()).norm() > dmax) continue;
+      const double c = 0.5 * ((k.T.linear().transpose() * T.linear()).trace() - 1.0);
+      if (c >= cmin) return true;
+    }
+    kept.push_back({T, m, thermal});
+    return false;
+  }
   std::vector<float> zbuf;
   std::vector<ModelInfo> models;  // validated models
   double spacing_rad = 0;        // angular point spacing of the sweep (for the depth buffer)
@@ -490,7 +596,11 @@ void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedClo
   const double max_seg_rad = std::sqrt(8.0 * cfg.pose_tolerance_m / rmax);
   const auto& samples = poses.samples();
 
-  std::vector<float> cq(s.beams), sq(s.beams);
+  cq.resize(s.beams);
+  sq.resize(s.beams);
+  for (auto* v : {&lrx, &lry, &lrz, &lwx, &lwy, &lwz}) v->resize(s.beams);
+  boff.resize(s.beams);
+  for (int b = 0; b < s.beams; ++b) boff[b] = int64_t(std::llround(b * bt_us));
   size_t p = 0;
   for (int l = 0; l < s.lines; ++l) {
     const size_t base = size_t(l) * s.beams;
@@ -543,55 +653,61 @@ void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedClo
     }
     if (knots.size() == 1) knots.push_back(knots.front());
 
+    // Per segment of the line (the beams whose stamps it spans), every beam's robot and world
+    // point in the vectorised beamPoints, then the beams with a return are compacted.
     size_t seg = 0;
-    float Ra[9], Rd[9], ta3[3], td3[3];
-    double seg_t0 = 0, seg_inv = 0;
-    auto loadSeg = [&](size_t sidx) {
-      const Isometry3d& A = knots[sidx].second;
-      const Isometry3d& B = knots[sidx + 1].second;
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) {
-          Ra[3 * r + c] = float(A.linear()(r, c));
-          Rd[3 * r + c] = float(B.linear()(r, c) - A.linear()(r, c));
+    int lo = 0;
+    const float* rr = &s.ranges_m[base];
+    while (lo < s.beams) {
+      int hi = lo;
+      // Beam b belongs to segment seg while its stamp is <= the segment's end (the last takes the rest).
+      if (seg + 2 >= knots.size())
+        hi = s.beams;
+      else
+        while (hi < s.beams && double(t0) + hi * bt_us <= double(knots[seg + 1].first)) ++hi;
+      if (hi > lo) {
+        const Isometry3d& A = knots[seg].second;
+        const Isometry3d& Bk = knots[seg + 1].second;
+        BeamArgs g;
+        for (int r = 0; r < 3; ++r) {
+          for (int c = 0; c < 3; ++c) {
+            g.Ra[3 * r + c] = float(A.linear()(r, c));
+            g.Rd[3 * r + c] = float(Bk.linear()(r, c) - A.linear()(r, c));
+          }
+          g.ta[r] = float(A.translation()(r));
+          g.td[r] = float(Bk.translation()(r) - A.translation()(r));
         }
-        ta3[r] = float(A.translation()(r));
-        td3[r] = float(B.translation()(r) - A.translation()(r));
+        for (int e = 0; e < 9; ++e) g.m[e] = m[e];
+        for (int r = 0; r < 3; ++r) {
+          g.tr[r] = float(tr(r));
+          g.tl[r] = float(tl(r));
+          g.axt[r] = float(axt(r));
+          g.a[r] = float(a(r));
+        }
+        g.adt = float(adt);
+        const double seg_t0 = double(knots[seg].first);
+        const double span = double(knots[seg + 1].first - knots[seg].first);
+        const double seg_inv = span > 0 ? 1.0 / span : 0.0;
+        g.u0 = float((double(t0) - seg_t0) * seg_inv);
+        g.du = float(bt_us * seg_inv);
+        beamPoints(g, lo, hi, rr, cq.data(), sq.data(), vx.data(), vy.data(), vz.data(), avx.data(), avy.data(),
+                   avz.data(), adv.data(), lrx.data(), lry.data(), lrz.data(), lwx.data(), lwy.data(), lwz.data());
       }
-      seg_t0 = double(knots[sidx].first);
-      const double span = double(knots[sidx + 1].first - knots[sidx].first);
-      seg_inv = span > 0 ? 1.0 / span : 0.0;
-    };
-    loadSeg(0);
+      lo = hi;
+      if (seg + 2 < knots.size()) ++seg;
+    }
+    const float rmin = float(rig.range_min_m), rmaxf = float(rig.range_max_m);
     for (int b = 0; b < s.beams; ++b) {
       const size_t k = base + b;
-      const float r = s.ranges_m[k];
-      if (!(r >= rig.range_min_m && r <= rig.range_max_m && r > 0)) continue;
-      const double tb = double(t0) + b * bt_us;
-      while (seg + 2 < knots.size() && tb > double(knots[seg + 1].first)) loadSeg(++seg);
-      // Joint frame point: Rodrigues on r v + t_jl.
-      const float c = cq[b], sn = sq[b], omc = 1.0f - c;
-      const float jx = r * (vx[b] * c + avx[b] * sn) + float(tl.x() * c + axt.x() * sn) +
-                       float(a.x()) * omc * float(r * adv[b] + adt);
-      const float jy = r * (vy[b] * c + avy[b] * sn) + float(tl.y() * c + axt.y() * sn) +
-                       float(a.y()) * omc * float(r * adv[b] + adt);
-      const float jz = r * (vz[b] * c + avz[b] * sn) + float(tl.z() * c + axt.z() * sn) +
-                       float(a.z()) * omc * float(r * adv[b] + adt);
-      const float rx = m[0] * jx + m[1] * jy + m[2] * jz + float(tr.x());
-      const float ry = m[3] * jx + m[4] * jy + m[5] * jz + float(tr.y());
-      const float rz = m[6] * jx + m[7] * jy + m[8] * jz + float(tr.z());
-      const float u = float((tb - seg_t0) * seg_inv);
-      float R[9];
-      for (int e = 0; e < 9; ++e) R[e] = Ra[e] + u * Rd[e];
-      const float wx = R[0] * rx + R[1] * ry + R[2] * rz + ta3[0] + u * td3[0];
-      const float wy = R[3] * rx + R[4] * ry + R[5] * rz + ta3[1] + u * td3[1];
-      const float wz = R[6] * rx + R[7] * ry + R[8] * rz + ta3[2] + u * td3[2];
-      out.xyz_sensor[3 * p] = rx;
-      out.xyz_sensor[3 * p + 1] = ry;
-      out.xyz_sensor[3 * p + 2] = rz;
-      out.xyz_world[3 * p] = px[p] = wx;
-      out.xyz_world[3 * p + 1] = py[p] = wy;
-      out.xyz_world[3 * p + 2] = pz[p] = wz;
-      out.stamps_us[p] = t0 + int64_t(std::llround(b * bt_us));
+      const float r = rr[b];
+      if (!(r >= rmin && r <= rmaxf && r > 0)) continue;
+      out.xyz_sensor[3 * p] = lrx[b];
+      out.xyz_sensor[3 * p + 1] = lry[b];
+      out.xyz_sensor[3 * p + 2] = lrz[b];
+      out.xyz_world[3 * p] = px[p] = lwx[b];
+      out.xyz_world[3 * p + 1] = py[p] = lwy[b];
+      out.xyz_world[3 * p + 2] = pz[p] = lwz[b];
+      out.stamps_us[p] = t0 + boff[b];
       tf[p] = float(out.stamps_us[p] - out.start_us);
       out.intensity[p] = s.intensities.empty() ? 0.0f : s.intensities[k];
       out.grid_index[p] = int32_t(k);
@@ -620,20 +736,24 @@ void Fuser::Impl::mixedEdges(const SweepData& s, FusedCloud& out) {
     const float rn = range[q];
     return std::fabs(r - rn) > ja + jr * std::min(r, rn) ? 2 : 1;
   };
-  for (size_t p = 0; p < out.size(); ++p) {
-    const int k = out.grid_index[p], l = k / B, b = k % B;
-    const float r = range[p];
-    const int left = rel(r, l, b - 1), right = rel(r, l, b + 1), prev = rel(r, l - 1, b), next = rel(r, l + 1, b);
-    bool mixed;
-    if (cfg.mixed_edge_rule == MixedEdgeRule::AnyJump)
-      mixed = left == 2 || right == 2 || prev == 2 || next == 2;
-    else
-      mixed = (left == 2 && right == 2) || (prev == 2 && next == 2);
-    if (mixed) {
-      out.flags[p] |= FlagMixedEdge;
-      ++stats.mixed;
+  // Grid order (line-major) is point order: no division per point.
+  for (int l = 0; l < L; ++l)
+    for (int b = 0; b < B; ++b) {
+      const int32_t pp = grid_to_point[size_t(l) * B + b];
+      if (pp < 0) continue;
+      const size_t p = size_t(pp);
+      const float r = range[p];
+      const int left = rel(r, l, b - 1), right = rel(r, l, b + 1), prev = rel(r, l - 1, b), next = rel(r, l + 1, b);
+      bool mixed;
+      if (cfg.mixed_edge_rule == MixedEdgeRule::AnyJump)
+        mixed = left == 2 || right == 2 || prev == 2 || next == 2;
+      else
+        mixed = (left == 2 && right == 2) || (prev == 2 && next == 2);
+      if (mixed) {
+        out.flags[p] |= FlagMixedEdge;
+        ++stats.mixed;
+      }
     }
-  }
 }
 
 void Fuser::Impl::normalsAndBlocks(const SweepData& s, FusedCloud& out) {
@@ -655,27 +775,30 @@ void Fuser::Impl::normalsAndBlocks(const SweepData& s, FusedCloud& out) {
   };
   double spacing_sum = 0;
   size_t spacing_n = 0;
-  for (size_t p = 0; p < n; ++p) {
-    const int k = out.grid_index[p], l = k / B, b = k % B;
-    const int32_t a0 = nb(p, l, b - 1), a1 = nb(p, l, b + 1), c0 = nb(p, l - 1, b), c1 = nb(p, l + 1, b);
-    if ((a0 < 0 && a1 < 0) || (c0 < 0 && c1 < 0)) continue;
-    const int32_t ia = a1 >= 0 ? a1 : int32_t(p), ib = a0 >= 0 ? a0 : int32_t(p);
-    const int32_t ic = c1 >= 0 ? c1 : int32_t(p), id = c0 >= 0 ? c0 : int32_t(p);
-    const float ux = px[ia] - px[ib], uy = py[ia] - py[ib], uz = pz[ia] - pz[ib];
-    const float vx_ = px[ic] - px[id], vy_ = py[ic] - py[id], vz_ = pz[ic] - pz[id];
-    const float cx = uy * vz_ - uz * vy_, cy = uz * vx_ - ux * vz_, cz = ux * vy_ - uy * vx_;
-    const float len = std::sqrt(cx * cx + cy * cy + cz * cz);
-    if (!(len > 0)) continue;
-    nx[p] = cx / len;
-    ny[p] = cy / len;
-    nz[p] = cz / len;
-    // Angular spacing across lines (a sample of points), for the depth buffer's cell size.
-    if ((p & 63) == 0 && c1 >= 0) {
-      const float dx = px[c1] - px[p], dy = py[c1] - py[p], dz = pz[c1] - pz[p];
-      spacing_sum += std::sqrt(dx * dx + dy * dy + dz * dz) / std::max(range[p], 0.05f);
-      ++spacing_n;
+  for (int l = 0; l < L; ++l)
+    for (int b = 0; b < B; ++b) {
+      const int32_t pp = grid_to_point[size_t(l) * B + b];
+      if (pp < 0) continue;
+      const size_t p = size_t(pp);
+      const int32_t a0 = nb(p, l, b - 1), a1 = nb(p, l, b + 1), c0 = nb(p, l - 1, b), c1 = nb(p, l + 1, b);
+      if ((a0 < 0 && a1 < 0) || (c0 < 0 && c1 < 0)) continue;
+      const int32_t ia = a1 >= 0 ? a1 : int32_t(p), ib = a0 >= 0 ? a0 : int32_t(p);
+      const int32_t ic = c1 >= 0 ? c1 : int32_t(p), id = c0 >= 0 ? c0 : int32_t(p);
+      const float ux = px[ia] - px[ib], uy = py[ia] - py[ib], uz = pz[ia] - pz[ib];
+      const float vx_ = px[ic] - px[id], vy_ = py[ic] - py[id], vz_ = pz[ic] - pz[id];
+      const float cx = uy * vz_ - uz * vy_, cy = uz * vx_ - ux * vz_, cz = ux * vy_ - uy * vx_;
+      const float len = std::sqrt(cx * cx + cy * cy + cz * cz);
+      if (!(len > 0)) continue;
+      nx[p] = cx / len;
+      ny[p] = cy / len;
+      nz[p] = cz / len;
+      // Angular spacing across lines (a sample of points), for the depth buffer's cell size.
+      if ((p & 63) == 0 && c1 >= 0) {
+        const float dx = px[c1] - px[p], dy = py[c1] - py[p], dz = pz[c1] - pz[p];
+        spacing_sum += std::sqrt(dx * dx + dy * dy + dz * dz) / std::max(range[p], 0.05f);
+        ++spacing_n;
+      }
     }
-  }
   const double across = spacing_n ? spacing_sum / double(spacing_n) : std::fabs(s.angle_step_rad);
   spacing_rad = std::max(std::fabs(s.angle_step_rad), across);
   normals3.resize(3 * n);
@@ -738,16 +861,12 @@ void Fuser::Impl::cull(const PreparedCamera& pc, size_t n) {
   const float pl[4][3] = {{1, 0, -pc.xmin}, {-1, 0, pc.xmax}, {0, 1, -pc.ymin}, {0, -1, pc.ymax}};
   float pln[4];
   for (int k = 0; k < 4; ++k) pln[k] = std::sqrt(pl[k][0] * pl[k][0] + pl[k][1] * pl[k][1] + pl[k][2] * pl[k][2]);
-  const float* R = pc.R;
-  for (size_t k = 0; k < blocks; ++k) {
-    const float X = R[0] * bsx[k] + R[1] * bsy[k] + R[2] * bsz[k] + pc.t[0];
-    const float Y = R[3] * bsx[k] + R[4] * bsy[k] + R[5] * bsz[k] + pc.t[1];
-    const float Z = R[6] * bsx[k] + R[7] * bsy[k] + R[8] * bsz[k] + pc.t[2];
-    const float rad = bsr[k];
-    bool outside = Z + rad < pc.zmin;
-    for (int q = 0; q < 4 && !outside; ++q) outside = (pl[q][0] * X + pl[q][1] * Y + pl[q][2] * Z) < -rad * pln[q];
-    if (outside) continue;
-    const size_t a = k * kBlock, e = std::min(n, a + kBlock);
+  // The branch-free sphere test over all blocks (vectorised), then runs of consecutive visible blocks.
+  bmask.resize(blocks);
+  cullSpheres(pc, pl, pln, bsx.data(), bsy.data(), bsz.data(), bsr.data(), blocks, bmask.data());
+  for (size_t b = 0; b < blocks; ++b) {
+    if (!bmask[b]) continue;
+    const size_t a = b * kBlock, e = std::min(n, a + kBlock);
     if (!runs.empty() && runs.back().e == a && runs.back().e - runs.back().a + (e - a) <= size_t(kRun))
       runs.back().e = e;
     else
@@ -791,6 +910,8 @@ bool Fuser::Impl::score(const PreparedCamera& pc, int image, int64_t stamp, cons
   A.in_view = Thermal ? kThInView : kRgbInView;
   A.visible = Thermal ? kThVisible : kRgbVisible;
   A.width = pc.width;
+  A.umax_i = float(pc.width - 1);
+  A.vmax_i = float(pc.height - 1);
   A.grid = grid;
   A.zbuf = zbuf.data();
   A.edge = nullptr;
@@ -809,10 +930,13 @@ void Fuser::Impl::finish(FusedCloud& out, const std::vector<const RgbImage*>& rg
                          const std::vector<const ThermalImage*>& thermal) {
   const size_t n = out.size();
   const bool nearest = cfg.thermal_edge_mode == ThermalEdgeMode::Nearest;
+  const bool mixed = cfg.thermal_edge_mode == ThermalEdgeMode::Mixed;
+  const float band = float(cfg.thermal_mixed_band);
   const float edge_step = float(cfg.thermal_edge_step_c);
   for (size_t p = 0; p < n; ++p) {
     uint8_t& f = out.flags[p];
     const uint8_t s = state[p];
+    bool mixed_px = false;  // ThermalEdgeMode::Mixed rejected the best view's sample
     if (best_th.image[p] >= 0) {
       const ThermalImage& im = *thermal[best_th.image[p]];
       const int W = im.model.width, H = im.model.height;
@@ -829,7 +953,27 @@ void Fuser::Impl::finish(FusedCloud& out, const std::vector<const RgbImage*>& rg
         const float hi = std::max(std::max(t00, t10), std::max(t01, t11));
         if (hi - lo > edge_step) t = fu < 0.5f ? (fv < 0.5f ? t00 : t01) : (fv < 0.5f ? t10 : t11);
       }
-      if (t == t) {
+      bool is_mixed = false;
+      if (mixed && t == t) {
+        // The 3 x 3 pixels around the nearest one (clamped at the border).
+        const int uc = std::clamp(int(std::lround(u)), 0, W - 1), vc = std::clamp(int(std::lround(v)), 0, H - 1);
+        float lo = t, hi = t;
+        for (int dv = -1; dv <= 1; ++dv) {
+          const float* row = T + size_t(std::clamp(vc + dv, 0, H - 1)) * W;
+          for (int du = -1; du <= 1; ++du) {
+            const float x = row[std::clamp(uc + du, 0, W - 1)];
+            lo = std::min(lo, x);  // NaN neighbours are ignored (min/max keep lo, hi)
+            hi = std::max(hi, x);
+          }
+        }
+        const float span = hi - lo;
+        is_mixed = span > edge_step && t > lo + band * span && t < hi - band * span;
+      }
+      if (is_mixed) {
+        mixed_px = true;
+        f |= FlagThermalEdge;
+        out.glancing_rad[p] = best_th.g[p];
+      } else if (t == t) {
         out.temperature_c[p] = t;
         out.thermal_frame_ids[p] = int32_t(im.frame_id);
         out.glancing_rad[p] = best_th.g[p];
@@ -861,7 +1005,7 @@ void Fuser::Impl::finish(FusedCloud& out, const std::vector<const RgbImage*>& rg
         if (s & kThFar) f |= FlagTooFar;
         if (s & kThEdge) f |= FlagThermalEdge;
       }
-      out.glancing_rad[p] = min_g_th[p];
+      if (!mixed_px) out.glancing_rad[p] = min_g_th[p];
     }
     if (!(f & FlagRgb) && (s & kRgbInView) && !(s & kRgbVisible)) f |= FlagOccluded;
     if (f & FlagRgb) ++stats.with_rgb;
@@ -905,10 +1049,15 @@ void Fuser::Impl::fuse(const SweepData& sweep, const PoseBuffer& poses, const st
   min_g_th.assign(n, kNaN);
   if (n > 0) {
     PreparedCamera pc;
+    kept.clear();
     for (size_t i = 0; i < thermal.size(); ++i) {
       const ThermalImage* im = thermal[i];
       Isometry3d T;
       if (!cameraPose(im->stamp_us, im->T_robot_camera, im->T_world_camera, poses, out, T)) continue;
+      if (duplicate(T, &im->model, true)) {
+        ++stats.thermal_images_pruned;
+        continue;
+      }
       prepare(pc, model(im->model, "ThermalImage"), T);
       best_th.cams[i] = pc;
       cull(pc, n);
@@ -918,6 +1067,10 @@ void Fuser::Impl::fuse(const SweepData& sweep, const PoseBuffer& poses, const st
       const RgbImage* im = rgb[i];
       Isometry3d T;
       if (!cameraPose(im->stamp_us, im->T_robot_camera, im->T_world_camera, poses, out, T)) continue;
+      if (duplicate(T, &im->model, false)) {
+        ++stats.rgb_images_pruned;
+        continue;
+      }
       prepare(pc, model(im->model, "RgbImage"), T);
       best_rgb.cams[i] = pc;
       cull(pc, n);

@@ -160,6 +160,12 @@ void FusionConfig::validate() const {
   require(finitePos(normal_max_neighbour_m), "FusionConfig.normal_max_neighbour_m must be > 0");
   require(finitePos(pose_tolerance_m), "FusionConfig.pose_tolerance_m must be > 0");
   require(std::isnan(hot_threshold_c) || std::isfinite(hot_threshold_c), "FusionConfig.hot_threshold_c must be finite or NaN");
+  require(std::isfinite(thermal_mixed_band) && thermal_mixed_band >= 0 && thermal_mixed_band < 0.5,
+          "FusionConfig.thermal_mixed_band must be in [0, 0.5)");
+  require(std::isfinite(frame_prune_translation_m) && frame_prune_translation_m >= 0,
+          "FusionConfig.frame_prune_translation_m must be finite and >= 0");
+  require(std::isfinite(frame_prune_rotation_rad) && frame_prune_rotation_rad > 0 && frame_prune_rotation_rad <= M_PI,
+          "FusionConfig.frame_prune_rotation_rad must be in (0, pi]");
 }
 
 void FusedCloud::resize(size_t n) {

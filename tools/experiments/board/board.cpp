@@ -9,7 +9,7 @@
 // (mixed edge, glancing, too far, occluded, thermal-edge, no view) are `excluded`.
 //
 // Usage: rc-experiment-board --root REPO --out FILE.json [--png FILE.png] [--seed N]
-//                            [--edge-mode blend|nearest|reject]
+//                            [--edge-mode mixed|blend|nearest|reject] [--mixed-band B]
 #include "pipeline.hpp"
 #include "sim_capture.hpp"
 
@@ -133,7 +133,9 @@ int main(int argc, char** argv) {
     const std::string root = arg(argc, argv, "--root", ".");
     const std::string out_path = arg(argc, argv, "--out", "");
     const std::string png = arg(argc, argv, "--png", "");
-    const std::string edge = arg(argc, argv, "--edge-mode", "blend");
+    // Mixed thermal pixels (a sample inside the middle of a step across its 3 x 3 pixels) are
+    // excluded like the laser's mixed returns; --mixed-band trades exclusions for errors (docs/fusion.md).
+    const std::string edge = arg(argc, argv, "--edge-mode", "mixed");
     const uint64_t seed = std::stoull(arg(argc, argv, "--seed", "1"));
     const double pan = std::stod(arg(argc, argv, "--pan-deg", "70")) * M_PI / 180;
 
@@ -205,9 +207,11 @@ int main(int argc, char** argv) {
     rig.range_min_m = cap.spec.range_min_m;
     rig.range_max_m = cap.spec.range_max_m;
     fu::FusionConfig fc;
-    fc.thermal_edge_mode = edge == "reject" ? fu::ThermalEdgeMode::Reject
+    fc.thermal_edge_mode = edge == "reject"    ? fu::ThermalEdgeMode::Reject
                            : edge == "nearest" ? fu::ThermalEdgeMode::Nearest
+                           : edge == "mixed"   ? fu::ThermalEdgeMode::Mixed
                                                : fu::ThermalEdgeMode::Blend;
+    fc.thermal_mixed_band = std::stod(arg(argc, argv, "--mixed-band", "0.46"));
     fc.frontal_tie_rad = std::stod(arg(argc, argv, "--frontal-tie-deg", "45")) * M_PI / 180;
     fc.max_glancing_rad = std::stod(arg(argc, argv, "--glancing-deg", "45")) * M_PI / 180;
     const std::string mixed = arg(argc, argv, "--mixed-rule", "isolated");
@@ -271,6 +275,17 @@ int main(int argc, char** argv) {
           ++n_wrong;
         }
       }
+      {
+        std::vector<float> hot_t, cold_t;
+        for (size_t i = 0; i < cloud.size(); ++i)
+          if (s.state[i] > 0) (scored.truth[size_t(cloud.grid_index[i])].emissivity >= 0.5f ? hot_t : cold_t).push_back(cloud.temperature_c[i]);
+        std::sort(hot_t.begin(), hot_t.end());
+        std::sort(cold_t.begin(), cold_t.end());
+        if (!hot_t.empty() && !cold_t.empty())
+          std::cerr << "tape T p5/p50/p95 " << hot_t[hot_t.size() / 20] << " " << hot_t[hot_t.size() / 2] << " "
+                    << hot_t[hot_t.size() * 19 / 20] << "; aluminium " << cold_t[cold_t.size() / 20] << " "
+                    << cold_t[cold_t.size() / 2] << " " << cold_t[cold_t.size() * 19 / 20] << "\n";
+      }
       std::cerr << "pixel error mean " << sum_err / n_err << " max " << max_err << " mean vec " << (mean_d / n_err).transpose()
                 << " wrong mean " << (n_wrong ? sum_wrong / n_wrong : 0) << "\n";
       std::map<int, int> ns;
@@ -307,7 +322,7 @@ int main(int argc, char** argv) {
     js << "},\n  \"sweep_points\": " << cloud.size() << ",\n  \"thermal_frames\": " << thermal.size()
        << ",\n  \"thermal_frames_used\": " << st.thermal_images_used << ",\n  \"seed\": " << seed
        << ",\n  \"scan_start_s\": " << (t0 - ex::kWorldStartUs) * 1e-6 << ",\n  \"pan_deg\": " << pan * 180 / M_PI << ",\n  \"tilt_deg\": " << tilt * 180 / M_PI
-       << ",\n  \"thermal_edge_mode\": \"" << edge << "\",\n  \"fusion_seconds\": " << st.seconds_total << "\n}\n";
+       << ",\n  \"thermal_edge_mode\": \"" << edge << "\",\n  \"thermal_mixed_band\": " << fc.thermal_mixed_band << ",\n  \"fusion_seconds\": " << st.seconds_total << "\n}\n";
     if (!out_path.empty()) {
       std::ofstream f(out_path);
       f << js.str();
