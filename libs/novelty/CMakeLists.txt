@@ -10,3 +10,5 @@ target_include_directories(rc_novelty SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(rc_novelty PUBLIC Eigen3::Eigen rc_io PRIVATE TBB::tbb Threads::Threads
   opencv_core opencv_imgproc opencv_imgcodecs)
 target_compile_features(rc_novelty PUBLIC cxx_std_17)
+# `#pragma omp simd` only (vectorised reductions in the E step's screening); no OpenMP runtime.
+target_compile_options(rc_novelty PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-fopenmp-simd>)

@@ -10,9 +10,13 @@
 #include <pcl/point_types.h>
 
 #include <sys/resource.h>
+#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
+#include <cstdlib>
+#include <memory>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -65,6 +69,25 @@ Pair subsample(const Pair& full, size_t n) {
   return p;
 }
 
+// FNV-1a over the segmentation and the mixtures' parameters (to check that a faster
+// implementation gives the same result bit for bit).
+uint64_t fingerprint(const DetectionResult& r) {
+  uint64_t h = 1469598103934665603ULL;
+  auto bytes = [&](const void* p, size_t n) {
+    const auto* c = static_cast<const unsigned char*>(p);
+    for (size_t i = 0; i < n; ++i) h = (h ^ c[i]) * 1099511628211ULL;
+  };
+  bytes(r.changed_current.data(), r.changed_current.size());
+  bytes(r.changed_reference.data(), r.changed_reference.size());
+  for (const Mixture* m : {&r.reference_mixture, &r.current_mixture})
+    for (const auto& g : m->components) {
+      bytes(&g.weight, sizeof(double));
+      bytes(g.mean.data(), 3 * sizeof(double));
+      bytes(g.cov.data(), 9 * sizeof(double));
+    }
+  return h;
+}
+
 struct PclRun {
   double seconds = 0, cpu = 0, f1 = 0, precision = 0, recall = 0;
 };
@@ -96,13 +119,20 @@ PclRun runPcl(const Pair& p, double resolution) {
 int main(int argc, char** argv) {
   std::string scenes = "etc/scenes", cache = "out/bench/novelty_cache", out = "out/bench/novelty.json";
   int repeats = 3;
+  std::string only;  // e.g. "1e6": that size only (profiling)
+  int threads = 0;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--scenes") scenes = argv[i + 1];
     else if (a == "--cache") cache = argv[i + 1];
     else if (a == "--out") out = argv[i + 1];
     else if (a == "--repeats") repeats = std::stoi(argv[i + 1]);
+    else if (a == "--only") only = argv[i + 1];
+    else if (a == "--threads") threads = std::stoi(argv[i + 1]);
   }
+  // --threads N: at most N worker threads (profiling; the default is all cores).
+  std::unique_ptr<tbb::global_control> limit;
+  if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
   // 308 lines per stop x 3 stops x 1081 beams ~ 1.0e6 points per map.
   SweepSettings sa, sb;
   sa.lines_per_stop = sb.lines_per_stop = 308;
@@ -127,6 +157,7 @@ int main(int argc, char** argv) {
   const size_t sizes[3] = {10000, 100000, 1000000};
   const char* names[3] = {"1e4", "1e5", "1e6"};
   for (int s = 0; s < 3; ++s) {
+    if (!only.empty() && only != names[s]) continue;
     const Pair p = subsample(full_err, std::min(sizes[s], full_err.cur.points.size()));
     const Pair p0 = subsample(full, std::min(sizes[s], full.cur.points.size()));
     std::vector<double> wall, cpu, wall_sq;
@@ -139,6 +170,11 @@ int main(int argc, char** argv) {
       wall.push_back(now() - t0);
       cpu.push_back(cpuSeconds() - c0);
       f1 = f1Of(p.truth, res.changed_current, &prec, &rec);
+      if (r == 0 && std::getenv("RC_NOVELTY_FINGERPRINT"))
+        std::fprintf(stderr, "%s: fingerprint %016llx K %zu/%zu changed %ld/%ld objects %zu\n", names[s],
+                     (unsigned long long)fingerprint(res), res.reference_mixture.size(), res.current_mixture.size(),
+                     long(std::count(res.changed_current.begin(), res.changed_current.end(), 1)),
+                     long(std::count(res.changed_reference.begin(), res.changed_reference.end(), 1)), res.objects.size());
       cfg.fit_superquadrics = true;
       const double t1 = now();
       detectNovelty(p.ref.points, p.cur.points, cfg);
@@ -153,12 +189,15 @@ int main(int argc, char** argv) {
                  "  \"seconds_%s\": %.4f,\n  \"cpu_seconds_%s\": %.4f,\n  \"seconds_with_superquadrics_%s\": %.4f,\n"
                  "  \"f1_%s\": %.4f,\n  \"precision_%s\": %.4f,\n  \"recall_%s\": %.4f,\n"
                  "  \"pcl_seconds_%s\": %.4f,\n  \"pcl_cpu_seconds_%s\": %.4f,\n  \"pcl_f1_%s\": %.4f,\n"
-                 "  \"pcl_precision_%s\": %.4f,\n  \"pcl_recall_%s\": %.4f,\n  \"pcl_f1_no_registration_error_%s\": %.4f,\n",
+                 "  \"pcl_precision_%s\": %.4f,\n  \"pcl_recall_%s\": %.4f,\n  \"pcl_f1_no_registration_error_%s\": %.4f,\n"
+                 "  \"seconds_min_%s\": %.4f,\n  \"cpu_seconds_min_%s\": %.4f,\n",
                  names[s], wall[wall.size() / 2], names[s], cpu[cpu.size() / 2], names[s], wall_sq[wall_sq.size() / 2],
                  names[s], f1, names[s], prec, names[s], rec, names[s], pcl.seconds, names[s], pcl.cpu, names[s], pcl.f1,
-                 names[s], pcl.precision, names[s], pcl.recall, names[s], pcl0.f1);
-    std::fprintf(stderr, "%s: ours %.3f s (cpu %.3f) f1 %.3f | pcl %.3f s f1 %.3f (no reg. error %.3f)\n", names[s],
-                 wall[wall.size() / 2], cpu[cpu.size() / 2], f1, pcl.seconds, pcl.f1, pcl0.f1);
+                 names[s], pcl.precision, names[s], pcl.recall, names[s], pcl0.f1, names[s], wall.front(), names[s],
+                 cpu.front());
+    std::fprintf(stderr, "%s: ours %.3f s (cpu %.3f; min %.3f s, cpu %.3f) f1 %.3f | pcl %.3f s f1 %.3f (no reg. error %.3f)\n",
+                 names[s], wall[wall.size() / 2], cpu[cpu.size() / 2], wall.front(), cpu.front(), f1, pcl.seconds, pcl.f1,
+                 pcl0.f1);
     if (s == 2) std::fprintf(fo, "  \"pcl_seconds\": %.4f,\n  \"pcl_f1\": %.4f,\n", pcl.seconds, pcl.f1);
   }
   std::fprintf(fo, "  \"points_reference_1e6\": %zu,\n  \"points_current_1e6\": %zu,\n  \"resolution_m\": 0.05,\n",

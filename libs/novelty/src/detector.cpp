@@ -2,6 +2,7 @@
 
 #include <nanoflann.hpp>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -14,6 +15,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <unordered_map>
 
 namespace rc::novelty {
@@ -32,13 +34,27 @@ struct CloudAdaptor {
 using KdTree3 = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, CloudAdaptor>,
                                                     CloudAdaptor, 3, uint32_t>;
 
+// Nearest neighbour with an upper bound on its squared distance: the search prunes every branch
+// beyond it, and finds the same point as an unbounded search whenever that point is within it
+// (ties aside: the first point found at the minimum wins in both).
+struct BoundedNearest {
+  double best;
+  uint32_t index = std::numeric_limits<uint32_t>::max();
+  explicit BoundedNearest(double bound2) : best(bound2) {}
+  double worstDist() const { return best; }
+  bool addPoint(double d2, uint32_t i) {
+    if (d2 < best) best = d2, index = i;
+    return true;
+  }
+  bool full() const { return index != std::numeric_limits<uint32_t>::max(); }
+};
+
 // RMS thickness (sqrt of the smallest eigenvalue) of the planar level-0 voxels: the noise.
 double measureNoise(const VoxelLevel& L) {
   std::vector<double> t;
   for (size_t v = 0; v < L.size(); ++v) {
     if (L.count[v] < 6) continue;
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(L.covariance[v], Eigen::EigenvaluesOnly);
-    const Eigen::Vector3d ev = es.eigenvalues();
+    const Eigen::Vector3d& ev = L.eigenvalues[v];
     if (ev(1) <= 0) continue;
     if (ev(0) < 0.25 * ev(1)) t.push_back(std::sqrt(std::max(0.0, ev(0))));
   }
@@ -61,10 +77,9 @@ Eigen::Isometry3d refineAlignment(const VoxelPyramid& ref, const VoxelPyramid& c
   std::vector<Eigen::Vector3d> tn;
   for (size_t v = 0; v < T.size(); ++v) {
     if (T.count[v] < 4) continue;
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(T.covariance[v]);
-    if (es.eigenvalues()(0) > 0.3 * es.eigenvalues()(1)) continue;  // not planar
+    if (T.eigenvalues[v](0) > 0.3 * T.eigenvalues[v](1)) continue;  // not planar
     tp.push_back(T.centroid[v]);
-    tn.push_back(es.eigenvectors().col(0));
+    tn.push_back(T.normal[v]);
   }
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   if (tp.size() < 50 || S.size() < 50) return X;
@@ -76,6 +91,10 @@ Eigen::Isometry3d refineAlignment(const VoxelPyramid& ref, const VoxelPyramid& c
   double max_d = 4 * h;
   const double huber = std::max(2 * sigma, 0.3 * h);
   int inliers = 0;
+  // Each source voxel's previous match: the transform changes little between iterations, so the
+  // distance to it bounds the new nearest neighbour's (and max_d bounds it anyway: beyond, the
+  // pair is rejected).
+  std::vector<uint32_t> prev(ns, std::numeric_limits<uint32_t>::max());
   for (int it = 0; it < iterations; ++it) {
     constexpr size_t kB = 512;
     const size_t nb = (ns + kB - 1) / kB;
@@ -88,12 +107,16 @@ Eigen::Isometry3d refineAlignment(const VoxelPyramid& ref, const VoxelPyramid& c
       int c = 0;
       for (size_t i = b * kB; i < std::min(ns, (b + 1) * kB); ++i) {
         const Eigen::Vector3d p = X * S.centroid[i];
-        uint32_t idx;
-        double d2;
-        nanoflann::KNNResultSet<double, uint32_t> rs(1);
-        rs.init(&idx, &d2);
+        double bound = max_d * max_d;
+        if (prev[i] != std::numeric_limits<uint32_t>::max()) bound = std::min(bound, (p - tp[prev[i]]).squaredNorm());
+        // Slightly inflated, so that a neighbour exactly at the bound is still found.
+        BoundedNearest rs(bound * (1 + 1e-9) + 1e-300);
         tree.findNeighbors(rs, p.data(), nanoflann::SearchParams(10));
-        if (rs.size() == 0 || d2 > max_d * max_d) continue;
+        if (!rs.full()) continue;
+        const uint32_t idx = rs.index;
+        const double d2 = rs.best;
+        prev[i] = idx;
+        if (d2 > max_d * max_d) continue;
         const Eigen::Vector3d& n = tn[idx];
         const double r = n.dot(p - tp[idx]);
         const double w = S.mass[i] * (std::abs(r) <= huber ? 1.0 : huber / std::abs(r));
@@ -150,24 +173,6 @@ double minMahalanobis2(const Widened& w, const Eigen::Vector3d& x) {
   return best;
 }
 
-// Points of each level-0 voxel (CSR).
-struct VoxelPoints {
-  std::vector<int> start, items;
-};
-VoxelPoints voxelPoints(const VoxelPyramid& pyr) {
-  const auto& par = pyr.levels[0].parent_of_child;
-  VoxelPoints vp;
-  vp.start.assign(pyr.levels[0].size() + 1, 0);
-  for (int v : par)
-    if (v >= 0) ++vp.start[v + 1];
-  std::partial_sum(vp.start.begin(), vp.start.end(), vp.start.begin());
-  vp.items.resize(vp.start.back());
-  std::vector<int> fill(vp.start.begin(), vp.start.end() - 1);
-  for (size_t i = 0; i < par.size(); ++i)
-    if (par[i] >= 0) vp.items[fill[par[i]]++] = int(i);
-  return vp;
-}
-
 // Euclidean clustering of voxels: centroids closer than `radius` join one cluster.
 std::vector<std::vector<int>> clusterVoxels(const VoxelLevel& L, const std::vector<int>& voxels, double radius) {
   std::vector<int> parent(voxels.size());
@@ -215,10 +220,9 @@ struct PlaneIndex {
     for (size_t v = 0; v < c.size(); ++v) {
       var[v] = -1;
       if (L.count[v] < 4) continue;
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(L.covariance[v]);
-      if (es.eigenvalues()(0) > 0.3 * es.eigenvalues()(1)) continue;
-      n[v] = es.eigenvectors().col(0);
-      var[v] = std::max(0.0, es.eigenvalues()(0));
+      if (L.eigenvalues[v](0) > 0.3 * L.eigenvalues[v](1)) continue;
+      n[v] = L.normal[v];
+      var[v] = std::max(0.0, L.eigenvalues[v](0));
     }
     ad = std::make_unique<CloudAdaptor>(CloudAdaptor{c});
     tree = std::make_unique<KdTree3>(3, *ad, nanoflann::KDTreeSingleIndexAdaptorParams(12));
@@ -257,15 +261,18 @@ struct OneWay {
   std::vector<std::pair<int, double>> bic_curve;
 };
 
-OneWay oneWay(const VoxelPyramid& A, const VoxelPyramid& B, const Points& b_points, const PlaneIndex& a_planes,
-              const DetectorConfig& cfg, double sigma, const PyramidFitSettings& gs) {
+// b_points are taken to the common frame by Tb (the residual alignment; identity for the reference).
+OneWay oneWay(const VoxelPyramid& A, const VoxelPyramid& B, const Points& b_points, const Eigen::Isometry3f* Tb,
+              const PlaneIndex& a_planes, const DetectorConfig& cfg, double sigma, const PyramidFitSettings& gs) {
   OneWay ow;
+  const auto tw = Clock::now();
   const double s2 = 2 * sigma * sigma;
   const double k = cfg.mahalanobis_k;
   const PyramidFit rf = fitPyramid(A, gs);
   ow.a_mix = rf.mixture;
   ow.bic_curve = rf.bic_curve;
   ow.frozen = int(rf.mixture.size());
+  const double t_fit = since(tw);
   // Seeds: B's BIC-level voxels beyond 3 sigma of A's mixture, grouped by Euclidean clustering;
   // one Gaussian per group of at least 3 voxels (its mean and covariance), at most 24.
   const int lv = std::min<int>(bicLevel(B, gs), int(B.levels.size()) - 1);
@@ -298,7 +305,9 @@ OneWay oneWay(const VoxelPyramid& A, const VoxelPyramid& B, const Points& b_poin
     }
   }
   ow.seeds = int(seeds.size());
+  const double t_seeds = since(tw);
   ow.b_mix = fitPyramidFrom(B, rf.mixture, seeds, gs).mixture;
+  const double t_from = since(tw);
   const Eigen::MatrixXd D = groundDistances(ow.a_mix, ow.b_mix, GroundDistance::Wasserstein2);
   {
     std::vector<double> wa, wb;
@@ -327,8 +336,8 @@ OneWay oneWay(const VoxelPyramid& A, const VoxelPyramid& B, const Points& b_poin
   }
   ow.changed.assign(b_points.size(), 0);
   if (std::getenv("RC_NOVELTY_DEBUG")) {
-    std::fprintf(stderr, "  oneway: K %zu + %d seeds (level %d) -> %zu; emd %.3f lambda %.2f\n", ow.a_mix.size(),
-                 ow.seeds, lv, ow.b_mix.size(), ow.emd, ow.lambda);
+    std::fprintf(stderr, "  oneway: K %zu + %d seeds (level %d) -> %zu; emd %.3f lambda %.2f; fit %.3f seeds %.3f from %.3f emd %.3f s\n", ow.a_mix.size(),
+                 ow.seeds, lv, ow.b_mix.size(), ow.emd, ow.lambda, t_fit, t_seeds, t_from, since(tw));
     for (size_t j = ow.frozen; j < ow.b_mix.size(); ++j)
       std::fprintf(stderr, "   new comp %zu mass %.1f unexplained %.1f mean (%.2f %.2f %.2f) nearest %.3f%s\n", j, mb[j],
                    um.b[j], ow.b_mix.components[j].mean.x(), ow.b_mix.components[j].mean.y(),
@@ -338,15 +347,16 @@ OneWay oneWay(const VoxelPyramid& A, const VoxelPyramid& B, const Points& b_poin
   const VoxelLevel& L0 = B.levels[0];
   const auto owner = assign(ow.b_mix, L0.centroid);
   const Widened wa = widen(ow.a_mix, s2);
-  const VoxelPoints vp = voxelPoints(B);
+  const auto& vstart = L0.point_start;
+  const auto& vitems = L0.point_items;
   const double k2 = k * k;
   std::vector<uint8_t> vox_changed(L0.size(), 0);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, L0.size(), 64), [&](const auto& r) {
     for (size_t v = r.begin(); v != r.end(); ++v) {
       if (!novel[owner[v]]) continue;
-      for (int q = vp.start[v]; q < vp.start[v + 1]; ++q) {
-        const int i = vp.items[q];
-        const Eigen::Vector3d p = b_points[i].cast<double>();
+      for (int q = vstart[v]; q < vstart[v + 1]; ++q) {
+        const int i = vitems[q];
+        const Eigen::Vector3d p = (Tb ? Eigen::Vector3f(*Tb * b_points[i]) : b_points[i]).cast<double>();
         if (minMahalanobis2(wa, p) > k2 && a_planes.score2(p, sigma * sigma) > k2) {
           ow.changed[i] = 1;
           vox_changed[v] = 1;
@@ -378,52 +388,55 @@ DetectionResult detectNovelty(const Points& reference, const Points& current_in,
   if (finite(reference) < 50) throw NoveltyError("reference: fewer than 50 finite points");
   if (finite(current_in) < 50) throw NoveltyError("current: fewer than 50 finite points");
   DetectionResult res;
-  const VoxelPyramid ref = buildPyramid(reference, cfg.voxel_m, cfg.levels);
-  VoxelPyramid cur = buildPyramid(current_in, cfg.voxel_m, cfg.levels);
+  VoxelPyramid ref, cur;
+  tbb::parallel_invoke([&] { ref = buildPyramid(reference, cfg.voxel_m, cfg.levels); },
+                       [&] { cur = buildPyramid(current_in, cfg.voxel_m, cfg.levels); });
   const double t_pyr = since(t0);
   const double sig_r = measureNoise(ref.levels[0]), sig_c = measureNoise(cur.levels[0]);
   res.noise_sigma_m = std::max(sig_r, sig_c);
-  // Residual alignment; the current side is moved (points and voxels) into the reference frame.
-  Points current_moved;
-  const Points* current = &current_in;
-  if (cfg.refine_alignment && cfg.align_iterations > 0) {
-    res.T_reference_current = refineAlignment(ref, cur, cfg.align_iterations, res.noise_sigma_m);
-    if (!res.T_reference_current.isApprox(Eigen::Isometry3d::Identity(), 1e-12)) {
-      const Eigen::Isometry3f Tf = res.T_reference_current.cast<float>();
-      current_moved.resize(current_in.size());
-      tbb::parallel_for(tbb::blocked_range<size_t>(0, current_in.size(), 8192), [&](const auto& r) {
-        for (size_t i = r.begin(); i != r.end(); ++i) current_moved[i] = Tf * current_in[i];
-      });
-      current = &current_moved;
-      const Eigen::Matrix3d R = res.T_reference_current.linear();
-      for (auto& L : cur.levels) {
-        for (auto& c : L.centroid) c = res.T_reference_current * c;
-        for (auto& C : L.covariance) C = R * C * R.transpose();
-      }
+  const double sigma = res.noise_sigma_m;
+  // Residual alignment; the current side is moved (voxels now, points where they are used) into
+  // the reference frame. The reference's plane index does not depend on it: built meanwhile.
+  std::unique_ptr<PlaneIndex> ref_planes;
+  std::optional<Eigen::Isometry3f> Tcur;
+  tbb::parallel_invoke([&] { ref_planes = std::make_unique<PlaneIndex>(ref.levels[0]); },
+                       [&] {
+                         if (cfg.refine_alignment && cfg.align_iterations > 0)
+                           res.T_reference_current = refineAlignment(ref, cur, cfg.align_iterations, sigma);
+                       });
+  if (!res.T_reference_current.isApprox(Eigen::Isometry3d::Identity(), 1e-12)) {
+    Tcur = res.T_reference_current.cast<float>();
+    const Eigen::Matrix3d R = res.T_reference_current.linear();
+    for (auto& L : cur.levels) {
+      for (auto& c : L.centroid) c = res.T_reference_current * c;
+      for (auto& C : L.covariance) C = R * C * R.transpose();
     }
+    // The normals turn with the voxels (the eigenvalues do not change).
+    for (auto& n : cur.levels[0].normal) n = R * n;
   }
   const double t_align = since(t0);
   const auto tm = Clock::now();
   PyramidFitSettings gs = cfg.gmm;
   gs.em.seed = cfg.seed;
-  const double sigma = res.noise_sigma_m;
-  const PlaneIndex ref_planes(ref.levels[0]);
-  const OneWay ap = oneWay(ref, cur, *current, ref_planes, cfg, sigma, gs);
+  // The two directions are independent: appeared (current against the reference) and
+  // disappeared (reference against the current).
+  OneWay ap, dis;
+  tbb::parallel_invoke(
+      [&] { ap = oneWay(ref, cur, current_in, Tcur ? &*Tcur : nullptr, *ref_planes, cfg, sigma, gs); },
+      [&] {
+        if (!cfg.detect_disappeared) return;
+        const PlaneIndex cur_planes(cur.levels[0]);
+        dis = oneWay(cur, ref, reference, nullptr, cur_planes, cfg, sigma, gs);
+      });
   res.reference_mixture = ap.a_mix;
   res.current_mixture = ap.b_mix;
   res.unexplained_reference = ap.unexplained_a;
   res.unexplained_current = ap.unexplained_b;
   res.emd = ap.emd;
   res.lambda_m = ap.lambda;
-  res.changed_current = ap.changed;
-  OneWay dis;
-  if (cfg.detect_disappeared) {
-    const PlaneIndex cur_planes(cur.levels[0]);
-    dis = oneWay(cur, ref, reference, cur_planes, cfg, sigma, gs);
-    res.changed_reference = dis.changed;
-  } else {
-    res.changed_reference.assign(reference.size(), 0);
-  }
+  res.changed_current = std::move(ap.changed);
+  if (cfg.detect_disappeared) res.changed_reference = std::move(dis.changed);
+  else res.changed_reference.assign(reference.size(), 0);
   res.seconds_mixtures = since(tm);
   if (std::getenv("RC_NOVELTY_DEBUG"))
     std::fprintf(stderr, "novelty: voxels %zu/%zu sigma %.4f T=(%.3f %.3f %.3f) pyramids %.2f align %.2f mixtures+seg %.2f\n",
@@ -433,25 +446,26 @@ DetectionResult detectNovelty(const Points& reference, const Points& current_in,
   // Objects: Euclidean clustering of the changed voxels (neighbours within two voxel edges);
   // groups smaller than (3 h0)^2 of surface are dropped (the sampling scale, not a knob).
   const double min_voxels = 9.0;
-  auto objects = [&](const VoxelPyramid& pyr, const Points& pts, const std::vector<int>& vox, bool appeared,
-                     std::vector<uint8_t>& changed) {
+  auto objects = [&](const VoxelPyramid& pyr, const Points& pts, const Eigen::Isometry3f* T, const std::vector<int>& vox,
+                     bool appeared, std::vector<uint8_t>& changed) {
     const VoxelLevel& L = pyr.levels[0];
-    const VoxelPoints vp = voxelPoints(pyr);
+    const auto& vstart = L.point_start;
+    const auto& vitems = L.point_items;
     for (auto& cl : clusterVoxels(L, vox, 2.01 * cfg.voxel_m)) {
       if (double(cl.size()) < min_voxels) {
         for (int v : cl)
-          for (int q = vp.start[v]; q < vp.start[v + 1]; ++q) changed[vp.items[q]] = 0;
+          for (int q = vstart[v]; q < vstart[v + 1]; ++q) changed[vitems[q]] = 0;
         continue;
       }
       NoveltyObject o;
       o.appeared = appeared;
       for (int v : cl)
-        for (int q = vp.start[v]; q < vp.start[v + 1]; ++q) {
-          const int i = vp.items[q];
+        for (int q = vstart[v]; q < vstart[v + 1]; ++q) {
+          const int i = vitems[q];
           if (!changed[i]) continue;
           o.indices.push_back(i);
-          o.points.push_back(pts[i]);
-          o.centroid += pts[i].cast<double>();
+          o.points.push_back(T ? Eigen::Vector3f(*T * pts[i]) : pts[i]);
+          o.centroid += o.points.back().cast<double>();
         }
       if (o.points.empty()) continue;
       o.centroid /= double(o.points.size());
@@ -459,8 +473,8 @@ DetectionResult detectNovelty(const Points& reference, const Points& current_in,
       res.objects.push_back(std::move(o));
     }
   };
-  objects(cur, *current, ap.changed_voxels, true, res.changed_current);
-  if (cfg.detect_disappeared) objects(ref, reference, dis.changed_voxels, false, res.changed_reference);
+  objects(cur, current_in, Tcur ? &*Tcur : nullptr, ap.changed_voxels, true, res.changed_current);
+  if (cfg.detect_disappeared) objects(ref, reference, nullptr, dis.changed_voxels, false, res.changed_reference);
   const double t_seg = since(t0);
   if (cfg.fit_superquadrics) {
     SuperquadricSettings ss;

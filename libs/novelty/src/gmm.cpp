@@ -8,6 +8,10 @@
 #include <limits>
 #include <numeric>
 #include <random>
+#include <cstring>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 
 namespace rc::novelty {
 namespace {
@@ -54,41 +58,192 @@ struct Stats {
   }
 };
 
+// Component screening. For a point, the exact (double) log densities are needed only of the
+// components within 30 nats of the best one (the rest have responsibilities below e^-30, which
+// the E step treats as zero); those are found by a vectorised single-precision pass over all
+// components, with a margin that bounds its rounding error, and only they are evaluated exactly.
+// The exact values are computed exactly as before, so the results do not change by one bit.
+
+// The points in single precision relative to an origin (their mean), structure of arrays.
+struct FloatPoints {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  std::vector<float> x, y, z;
+  double radius = 0;  // max |p - origin|
+};
+FloatPoints floatPoints(const std::vector<Eigen::Vector3d>& p) {
+  FloatPoints f;
+  for (const auto& q : p) f.origin += q;
+  if (!p.empty()) f.origin /= double(p.size());
+  f.x.resize(p.size()), f.y.resize(p.size()), f.z.resize(p.size());
+  for (size_t i = 0; i < p.size(); ++i) {
+    const Eigen::Vector3d d = p[i] - f.origin;
+    f.x[i] = float(d.x()), f.y[i] = float(d.y()), f.z[i] = float(d.z());
+    f.radius = std::max(f.radius, d.norm());
+  }
+  return f;
+}
+
+// The components in single precision (padded to a multiple of 8 with empty ones).
+struct Screen {
+  int k = 0, kp = 0;
+  std::vector<float> m0, m1, m2, l00, l10, l11, l20, l21, l22, ln;
+  double ew = 0;      // bound on the error of a whitened coordinate
+  double lnmax = 0;   // max |log_norm|
+  bool usable = true; // false: screening cannot bound its error; evaluate everything
+};
+Screen makeScreen(const std::vector<Prepared>& P, const FloatPoints& f) {
+  Screen s;
+  s.k = int(P.size());
+  s.kp = (s.k + 7) / 8 * 8;
+  for (auto* v : {&s.m0, &s.m1, &s.m2, &s.l00, &s.l10, &s.l11, &s.l20, &s.l21, &s.l22}) v->assign(s.kp, 0.0f);
+  s.ln.assign(s.kp, -std::numeric_limits<float>::infinity());
+  double lmax = 0, rmax = f.radius;
+  for (int j = 0; j < s.k; ++j) {
+    const Prepared& p = P[j];
+    const Eigen::Vector3d m = p.mean - f.origin;
+    rmax = std::max(rmax, m.norm());
+    lmax = std::max(lmax, p.Linv.norm());
+    s.lnmax = std::max(s.lnmax, std::abs(p.log_norm));
+    // Linv is lower triangular (the inverse of a Cholesky factor, or diagonal).
+    if (p.Linv(0, 1) != 0 || p.Linv(0, 2) != 0 || p.Linv(1, 2) != 0) s.usable = false;
+    s.m0[j] = float(m.x()), s.m1[j] = float(m.y()), s.m2[j] = float(m.z());
+    s.l00[j] = float(p.Linv(0, 0)), s.l10[j] = float(p.Linv(1, 0)), s.l11[j] = float(p.Linv(1, 1));
+    s.l20[j] = float(p.Linv(2, 0)), s.l21[j] = float(p.Linv(2, 1)), s.l22[j] = float(p.Linv(2, 2));
+    s.ln[j] = float(p.log_norm);
+  }
+  // Each whitened coordinate sums at most three products of |Linv| and |x - m| <= 2 rmax, with
+  // the inputs rounded to float and a few float operations: 1e-6 |Linv|_F rmax is a generous
+  // bound (float epsilon 6e-8, about 8 roundings, sqrt 3).
+  s.ew = 1e-6 * lmax * std::max(rmax, 1e-3);
+  if (!std::isfinite(s.ew) || !std::isfinite(s.lnmax)) s.usable = false;
+  return s;
+}
+
+// Single-precision log densities of all components at (x, y, z) into out[0 .. kp); returns their
+// maximum.
+__attribute__((always_inline)) inline float screenLogDens(const Screen& s, float x, float y, float z, float* out) {
+  const float* m0 = s.m0.data();
+  const float* m1 = s.m1.data();
+  const float* m2 = s.m2.data();
+  const float* l00 = s.l00.data();
+  const float* l10 = s.l10.data();
+  const float* l11 = s.l11.data();
+  const float* l20 = s.l20.data();
+  const float* l21 = s.l21.data();
+  const float* l22 = s.l22.data();
+  const float* ln = s.ln.data();
+  const int kp = s.kp;
+  float mx = -std::numeric_limits<float>::infinity();
+#pragma omp simd reduction(max : mx)
+  for (int j = 0; j < kp; ++j) {
+    const float dx = x - m0[j], dy = y - m1[j], dz = z - m2[j];
+    const float a = l00[j] * dx;
+    const float b = l10[j] * dx + l11[j] * dy;
+    const float c = l20[j] * dx + l21[j] * dy + l22[j] * dz;
+    const float v = ln[j] - 0.5f * (a * a + b * b + c * c);
+    out[j] = v;
+    mx = v > mx ? v : mx;
+  }
+  return mx;
+}
+
+// Indices j < kp with v[j] >= thr, ascending, into out; returns their count. `flag` is scratch of
+// kp bytes (kp a multiple of 8).
+__attribute__((always_inline)) inline int above(const float* v, int kp, float thr, uint8_t* flag, int* out) {
+#pragma omp simd
+  for (int j = 0; j < kp; ++j) flag[j] = v[j] >= thr ? 1 : 0;
+  int n = 0;
+  for (int j0 = 0; j0 < kp; j0 += 8) {
+    uint64_t word;
+    std::memcpy(&word, flag + j0, 8);
+    if (word == 0) continue;
+    // Eight 0/1 bytes to eight bits (bit b = byte b), then the set bits in order.
+    unsigned bits = unsigned((word * 0x0102040810204080ULL) >> 56);
+    while (bits) {
+      out[n++] = j0 + __builtin_ctz(bits);
+      bits &= bits - 1;
+    }
+  }
+  return n;
+}
+
+// The components whose exact log density can be within `window` nats of the exact maximum at
+// point i (ascending). `lpf` and `flag` are scratch of s.kp floats and bytes, `out` of s.kp ints.
+// Returns their count. Cloned for AVX2 where the CPU has it (the same IEEE operations either way:
+// without -ffp-contract the clone does not fuse, and max and comparisons are exact).
+__attribute__((target_clones("avx2", "default"))) int candidates(const Screen& s, const FloatPoints& f, size_t i,
+                                                                 double window, float* lpf, uint8_t* flag, int* out) {
+  if (s.usable) {
+    const float mx = screenLogDens(s, f.x[i], f.y[i], f.z[i], lpf);
+    if (std::isfinite(mx)) {
+      // Error bound of one float log density whose exact value is within window + 1 of the
+      // maximum: |d| ew + 1.5 ew^2 from the whitened coordinates (d^2 <= 2 (|lp| + |ln|)),
+      // 1e-7 (d^2 + |ln| + |lp|) from the float arithmetic. The maximum and a candidate are both
+      // off by at most that, hence twice it.
+      const double v = std::abs(double(mx)) + window + 1 + s.lnmax;
+      const double d2 = 2 * (v + s.lnmax);
+      const double eps = std::sqrt(d2) * s.ew + 1.5 * s.ew * s.ew + 1e-7 * (d2 + v + s.lnmax);
+      if (eps < 0.5) {
+        // Padding components are -inf, below any finite threshold.
+        const float thr = float(double(mx) - window - 2 * eps - 1e-3);
+        return above(lpf, s.kp, thr, flag, out);
+      }
+    }
+  }
+  for (int j = 0; j < s.k; ++j) out[j] = j;
+  return s.k;
+}
+
 // One E step with accumulated sufficient statistics (moments about each component's current
 // mean, for accuracy). Returns the weighted log-likelihood.
-double eStep(const std::vector<Eigen::Vector3d>& x, const std::vector<double>& w,
+double eStep(const std::vector<Eigen::Vector3d>& x, const FloatPoints& f, const std::vector<double>& w,
              const std::vector<Prepared>& P, Stats& total) {
   const int k = int(P.size());
   const size_t nb = (x.size() + kBlock - 1) / kBlock;
+  const Screen scr = makeScreen(P, f);
   std::vector<Stats> blocks(nb);
   tbb::parallel_for(size_t(0), nb, [&](size_t b) {
     Stats& st = blocks[b];
     st.reset(k);
     std::vector<double> lp(k);
+    std::vector<float> lpf(scr.kp);
+    std::vector<uint8_t> flag(scr.kp);
+    std::vector<int> cand(scr.kp);
     const size_t end = std::min(x.size(), (b + 1) * kBlock);
     for (size_t i = b * kBlock; i < end; ++i) {
+      const int nc = candidates(scr, f, i, 30.0, lpf.data(), flag.data(), cand.data());
       double mx = -std::numeric_limits<double>::infinity();
-      for (int j = 0; j < k; ++j) {
+      for (int c = 0; c < nc; ++c) {
+        const int j = cand[c];
         lp[j] = logDens(P[j], x[i]);
         mx = std::max(mx, lp[j]);
       }
       // Terms below e^-30 of the largest are zero for every purpose here; skipping them also
       // avoids exp's slow underflow path.
       double sum = 0;
-      for (int j = 0; j < k; ++j) {
+      for (int c = 0; c < nc; ++c) {
+        const int j = cand[c];
         const double d = lp[j] - mx;
         sum += (lp[j] = d > -30.0 ? std::exp(d) : 0.0);
       }
       const double wi = w.empty() ? 1.0 : w[i];
-      st.ll += wi * (mx + std::log(sum));
+      st.ll += wi * (sum == 1.0 ? mx : mx + std::log(sum));  // one term: log 1 = 0 exactly
       const double inv = wi / sum;
-      for (int j = 0; j < k; ++j) {
+      for (int c = 0; c < nc; ++c) {
+        const int j = cand[c];
         const double r = lp[j] * inv;
         if (r < 1e-12) continue;
-        const Eigen::Vector3d d = x[i] - P[j].mean;
+        // st.s1 += r d, st.s2 += (r d) d^T, element by element (Eigen's expression went through
+        // a stack temporary that stalled store forwarding; the same products and sums).
+        const double d0 = x[i].x() - P[j].mean.x(), d1 = x[i].y() - P[j].mean.y(), d2 = x[i].z() - P[j].mean.z();
+        const double t0 = r * d0, t1 = r * d1, t2 = r * d2;
         st.n[j] += r;
-        st.s1[j] += r * d;
-        st.s2[j] += r * d * d.transpose();
+        double* s1 = st.s1[j].data();
+        s1[0] += t0, s1[1] += t1, s1[2] += t2;
+        double* s2 = st.s2[j].data();  // column-major: s2[k + 3 l] = (k, l)
+        s2[0] += t0 * d0, s2[1] += t1 * d0, s2[2] += t2 * d0;
+        s2[3] += t0 * d1, s2[4] += t1 * d1, s2[5] += t2 * d1;
+        s2[6] += t0 * d2, s2[7] += t1 * d2, s2[8] += t2 * d2;
       }
     }
   });
@@ -139,15 +294,19 @@ std::vector<Prepared> prepareAll(const Mixture& m) {
 }
 
 // Runs EM in place; returns (log-likelihood, iterations).
+// Without `final_ll` the returned log-likelihood is that of the last E step (of the parameters
+// before the last M step), which saves an E step where the caller does not use it.
 std::pair<double, int> runEm(const std::vector<Eigen::Vector3d>& x, const std::vector<double>& w,
-                             Mixture& m, int iterations, double tol, double min_var, int frozen = 0) {
+                             Mixture& m, int iterations, double tol, double min_var, int frozen = 0,
+                             bool final_ll = true) {
   double wsum = w.empty() ? double(x.size()) : std::accumulate(w.begin(), w.end(), 0.0);
   double prev = -std::numeric_limits<double>::infinity(), ll = prev;
   int it = 0;
   Stats st;
+  const FloatPoints f = floatPoints(x);
   for (; it < iterations; ++it) {
     const auto P = prepareAll(m);
-    ll = eStep(x, w, P, st);
+    ll = eStep(x, f, w, P, st);
     if (!mStep(st, P, min_var, m, frozen)) throw NoveltyError("EM: every component lost its mass");
     if (std::abs(ll - prev) <= tol * std::abs(ll) + 1e-12 * wsum) {
       ++it;
@@ -155,9 +314,10 @@ std::pair<double, int> runEm(const std::vector<Eigen::Vector3d>& x, const std::v
     }
     prev = ll;
   }
+  if (!final_ll) return {ll, it};
   // Final likelihood of the returned parameters.
   const auto P = prepareAll(m);
-  ll = eStep(x, w, P, st);
+  ll = eStep(x, f, w, P, st);
   return {ll, it};
 }
 
@@ -229,8 +389,6 @@ Mixture kmeansppInit(const std::vector<Eigen::Vector3d>& x, const std::vector<do
   return m;
 }
 
-std::vector<Eigen::Vector3d> levelPoints(const VoxelLevel& L) { return L.centroid; }
-
 // Weights normalised to sum to the number of points (so BIC's n is the number of voxels).
 std::vector<double> levelWeights(const VoxelLevel& L) {
   std::vector<double> w = L.mass;
@@ -281,13 +439,21 @@ EmResult fitEm(const std::vector<Eigen::Vector3d>& x, const std::vector<double>&
 
 std::vector<int> assign(const Mixture& m, const std::vector<Eigen::Vector3d>& x) {
   const auto P = prepareAll(m);
+  const FloatPoints f = floatPoints(x);
+  const Screen scr = makeScreen(P, f);
   std::vector<int> out(x.size(), -1);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, x.size(), 512), [&](const auto& r) {
+    std::vector<float> lpf(scr.kp);
+    std::vector<uint8_t> flag(scr.kp);
+    std::vector<int> cand(scr.kp);
     for (size_t i = r.begin(); i != r.end(); ++i) {
+      // Only the components that can be the exact maximum.
+      const int nc = candidates(scr, f, i, 0.0, lpf.data(), flag.data(), cand.data());
       double best = -std::numeric_limits<double>::infinity();
-      for (size_t j = 0; j < P.size(); ++j) {
+      for (int c = 0; c < nc; ++c) {
+        const int j = cand[c];
         const double v = logDens(P[j], x[i]);
-        if (v > best) best = v, out[i] = int(j);
+        if (v > best) best = v, out[i] = j;
       }
     }
   });
@@ -305,7 +471,7 @@ void refineDown(const VoxelPyramid& pyr, int from_level, const PyramidFitSetting
   for (int lv = from_level - 1; lv >= s.refine_down_to_level; --lv) {
     const auto& L = pyr.levels[lv];
     const auto w = levelWeights(L);
-    runEm(L.centroid, w, m, s.refine_iterations, s.em.tolerance, s.em.min_variance);
+    runEm(L.centroid, w, m, s.refine_iterations, s.em.tolerance, s.em.min_variance, 0, false);
   }
 }
 }  // namespace
@@ -333,6 +499,9 @@ PyramidFit fitPyramid(const VoxelPyramid& pyr, const PyramidFitSettings& s) {
       done[c] = true;
     });
     for (size_t c = i; c < hi; ++c) {
+      if (std::getenv("RC_NOVELTY_DEBUG"))
+        std::fprintf(stderr, "    bic: k %d -> %zu, %d iterations, ll %.1f, bic %.1f (n %zu)\n", ks[c], fits[c].mixture.size(),
+                     fits[c].iterations, fits[c].log_likelihood, fits[c].bic, L.size());
       out.bic_curve.push_back({ks[c], fits[c].bic});
       if (best < 0 || fits[c].bic < fits[best].bic) {
         best = int(c);
@@ -368,7 +537,7 @@ PyramidFit fitPyramidFrom(const VoxelPyramid& pyr, const Mixture& start, const M
   for (int lv = out.bic_level; lv >= s.refine_down_to_level; --lv) {
     const auto& Ll = pyr.levels[lv];
     runEm(Ll.centroid, levelWeights(Ll), m, lv == out.bic_level ? s.em.max_iterations : s.refine_iterations,
-          s.em.tolerance, s.em.min_variance, frozen);
+          s.em.tolerance, s.em.min_variance, frozen, false);
   }
   out.chosen_k = int(m.size());
   m.mass = pyr.totalMass();

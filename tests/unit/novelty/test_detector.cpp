@@ -3,6 +3,7 @@
 #include <rc/novelty/detector.hpp>
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <random>
 
@@ -133,6 +134,38 @@ TEST(Detector, ResidualMisregistrationIsRemoved) {
   const Eigen::Isometry3d residual = r.T_reference_current * E.cast<double>();
   EXPECT_LT(residual.translation().norm(), 0.006);
   EXPECT_LT(Eigen::AngleAxisd(residual.linear()).angle() * 180 / M_PI, 0.1);
+}
+
+TEST(Detector, ThreadCountDoesNotChangeTheResult) {
+  // Both directions in parallel, parallel loops inside: one worker thread or all give the same
+  // segmentation and the same mixtures, bit for bit (with a residual misregistration, so that the
+  // alignment and the moved voxels are part of it).
+  const Room a = room(false, 1), b = room(true, 3);
+  Eigen::Isometry3f E = Eigen::Isometry3f::Identity();
+  E.linear() = Eigen::AngleAxisf(0.3f * float(M_PI) / 180, Eigen::Vector3f::UnitZ()).toRotationMatrix();
+  E.translation() = Eigen::Vector3f(0.01f, 0.005f, 0);
+  Points moved = b.pts;
+  for (auto& p : moved) p = E * p;
+  DetectorConfig cfg;
+  cfg.fit_superquadrics = false;
+  auto run = [&](int threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    return detectNovelty(a.pts, moved, cfg);
+  };
+  const DetectionResult r1 = run(1), r4 = run(4);
+  EXPECT_EQ(r1.changed_current, r4.changed_current);
+  EXPECT_EQ(r1.changed_reference, r4.changed_reference);
+  ASSERT_EQ(r1.objects.size(), r4.objects.size());
+  EXPECT_TRUE(r1.T_reference_current.matrix() == r4.T_reference_current.matrix());
+  for (const auto* pair : {&r1.reference_mixture, &r1.current_mixture}) {
+    const Mixture& m4 = pair == &r1.reference_mixture ? r4.reference_mixture : r4.current_mixture;
+    ASSERT_EQ(pair->size(), m4.size());
+    for (size_t j = 0; j < m4.size(); ++j) {
+      EXPECT_EQ(pair->components[j].weight, m4.components[j].weight);
+      EXPECT_EQ(pair->components[j].mean, m4.components[j].mean);
+      EXPECT_EQ(pair->components[j].cov, m4.components[j].cov);
+    }
+  }
 }
 
 TEST(Detector, RejectsBadInput) {

@@ -2,8 +2,10 @@
 #include <rc/novelty/gmm.hpp>
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <Eigen/Cholesky>
+#include <cmath>
 #include <random>
 
 using namespace rc::novelty;
@@ -136,4 +138,140 @@ TEST(Pyramid, LevelsAggregateMassAndCentroids) {
   EXPECT_NEAR(pyr.levels[0].covariance[0](0, 0), (0.01 * 0.01) * (100 - 1) / 12.0, 1e-7);
   EXPECT_EQ(pyr.ancestor(pyr.voxelOfPoint(0), 2), pyr.ancestor(pyr.voxelOfPoint(101), 2));
   EXPECT_THROW(buildPyramid(p, 0.0, 2), NoveltyError);
+}
+
+namespace {
+
+// Plain EM, every component evaluated at every point (the reference for the library's screened
+// E step): `iterations` E and M steps from `m`.
+Mixture denseEm(const std::vector<Eigen::Vector3d>& x, Mixture m, int iterations, double min_var) {
+  const size_t k = m.size();
+  for (int it = 0; it < iterations; ++it) {
+    std::vector<double> n(k, 0.0);
+    std::vector<Eigen::Vector3d> s1(k, Eigen::Vector3d::Zero());
+    std::vector<Eigen::Matrix3d> s2(k, Eigen::Matrix3d::Zero());
+    std::vector<double> lp(k);
+    for (const auto& p : x) {
+      double mx = -INFINITY;
+      for (size_t j = 0; j < k; ++j) mx = std::max(mx, lp[j] = std::log(m.components[j].weight) + logGaussian(m.components[j], p));
+      double sum = 0;
+      for (size_t j = 0; j < k; ++j) sum += lp[j] = std::exp(lp[j] - mx);
+      for (size_t j = 0; j < k; ++j) {
+        const double r = lp[j] / sum;
+        n[j] += r, s1[j] += r * p, s2[j] += r * p * p.transpose();
+      }
+    }
+    double total = 0;
+    for (double v : n) total += v;
+    for (size_t j = 0; j < k; ++j) {
+      auto& g = m.components[j];
+      g.mean = s1[j] / n[j];
+      g.cov = s2[j] / n[j] - g.mean * g.mean.transpose();
+      g.cov.diagonal().array() += min_var;
+      g.weight = n[j] / total;
+    }
+  }
+  return m;
+}
+
+void expectSameMixture(const Mixture& a, const Mixture& b, double tol) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t j = 0; j < a.size(); ++j) {
+    EXPECT_NEAR(a.components[j].weight, b.components[j].weight, tol) << j;
+    EXPECT_LT((a.components[j].mean - b.components[j].mean).norm(), tol) << j;
+    EXPECT_LT((a.components[j].cov - b.components[j].cov).norm(), tol * b.components[j].cov.norm()) << j;
+  }
+}
+
+}  // namespace
+
+TEST(Em, ScreenedEStepEqualsTheDenseOne) {
+  // Overlapping components, and small clusters 3-5 m away (far in Mahalanobis terms): the screen
+  // must keep every component that carries responsibility. Tolerances: the library drops
+  // responsibilities below 1e-12 and takes moments about the old means; 20 components.
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> g;
+  std::uniform_real_distribution<double> u(-1, 1);
+  Mixture init;
+  for (int j = 0; j < 20; ++j) {
+    Gaussian c;
+    c.weight = 1.0 / 20;
+    c.mean = Eigen::Vector3d(u(rng), u(rng), 0.2 * u(rng));
+    c.cov = Eigen::Vector3d(0.02 + 0.01 * u(rng), 0.02 + 0.01 * u(rng), 0.0005).asDiagonal();
+    init.components.push_back(c);
+  }
+  std::vector<Eigen::Vector3d> x = sample(init, 6000, 12);
+  for (int c = 0; c < 3; ++c) {
+    const Eigen::Vector3d centre(3 + c, -4 + c, 1);
+    for (int i = 0; i < 20; ++i) x.push_back(centre + 0.05 * Eigen::Vector3d(g(rng), g(rng), g(rng)));
+  }
+  EmSettings s;
+  s.max_iterations = 6;
+  s.tolerance = 0;
+  const EmResult r = fitEm(x, {}, 0, &init, s);
+  ASSERT_EQ(r.iterations, 6);
+  expectSameMixture(r.mixture, denseEm(x, init, 6, s.min_variance), 1e-8);
+}
+
+TEST(Em, ScreenedEStepFallsBackFarFromTheOrigin) {
+  // A point 10 km away makes the single-precision screen's error bound useless: the E step must
+  // then evaluate every component, and still equal the dense one.
+  std::vector<Eigen::Vector3d> x = sample(truth(), 3000, 13);
+  x.push_back(Eigen::Vector3d(1e4, 0, 0));
+  EmSettings s;
+  s.max_iterations = 4;
+  s.tolerance = 0;
+  const Mixture init = truth();
+  const EmResult r = fitEm(x, {}, 0, &init, s);
+  expectSameMixture(r.mixture, denseEm(x, init, 4, s.min_variance), 1e-8);
+}
+
+TEST(Em, AssignIsTheArgmaxOfTheWeightedDensities) {
+  std::mt19937_64 rng(14);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Mixture m;
+  for (int j = 0; j < 30; ++j) {
+    Gaussian c;
+    c.weight = 0.5 + 0.5 * u(rng);
+    c.mean = Eigen::Vector3d(u(rng), u(rng), u(rng));
+    const Eigen::Matrix3d A = Eigen::Matrix3d::Random() * 0.2;
+    c.cov = A * A.transpose() + 0.001 * Eigen::Matrix3d::Identity();
+    m.components.push_back(c);
+  }
+  std::vector<Eigen::Vector3d> x;
+  for (int i = 0; i < 20000; ++i) x.emplace_back(2 * u(rng), 2 * u(rng), 2 * u(rng));
+  const std::vector<int> got = assign(m, x);
+  int mismatches = 0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    int best = -1;
+    double bv = -INFINITY;
+    for (size_t j = 0; j < m.size(); ++j) {
+      const double v = std::log(m.components[j].weight) + logGaussian(m.components[j], x[i]);
+      if (v > bv) bv = v, best = int(j);
+    }
+    mismatches += got[i] != best;
+  }
+  EXPECT_EQ(mismatches, 0);
+}
+
+TEST(Em, ThreadCountDoesNotChangeThePyramidFit) {
+  // Fixed reduction blocks and fixed sort chunks: one worker thread or all give the same bits.
+  std::vector<Eigen::Vector3d> x = sample(truth(), 60000, 15);
+  Points p;
+  for (const auto& q : x) p.push_back(q.cast<float>());
+  auto fit = [&](int threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    const VoxelPyramid pyr = buildPyramid(p, 0.02, 4);
+    PyramidFitSettings s;
+    s.bic_level_max_points = 3000;
+    s.candidate_k = {2, 3, 4, 6};
+    return fitPyramid(pyr, s);
+  };
+  const PyramidFit a = fit(1), b = fit(4);
+  ASSERT_EQ(a.mixture.size(), b.mixture.size());
+  for (size_t j = 0; j < a.mixture.size(); ++j) {
+    EXPECT_EQ(a.mixture.components[j].weight, b.mixture.components[j].weight);
+    EXPECT_EQ(a.mixture.components[j].mean, b.mixture.components[j].mean);
+    EXPECT_EQ(a.mixture.components[j].cov, b.mixture.components[j].cov);
+  }
 }

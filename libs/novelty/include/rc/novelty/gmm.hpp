@@ -1,7 +1,10 @@
 #pragma once
 // Gaussian mixtures fitted by EM (full covariances) on weighted points, the number of components
-// chosen by BIC, warm-started across the scales of a voxel pyramid. Deterministic for a seed
-// (the parallel reductions are over fixed blocks, summed in order).
+// chosen by BIC, warm-started across the scales of a voxel pyramid. Deterministic for a seed and
+// independent of the thread count (the parallel reductions are over fixed blocks, summed in
+// order). The E step evaluates exactly (double) only the components within 30 nats of a point's
+// best one (the others' responsibilities are below e^-30, taken as zero), found by a vectorised
+// single-precision screen with a bounded rounding error: the same result as a dense E step.
 #include <Eigen/Core>
 #include <cstdint>
 #include <rc/novelty/voxel.hpp>

@@ -27,8 +27,14 @@ struct VoxelLevel {
   std::vector<Eigen::Vector3d> centroid;  // per occupied voxel
   std::vector<double> mass;               // level-0 voxels inside (level 0: 1 each)
   std::vector<int> count;                 // raw points inside
-  // Level 0 only: per voxel the covariance of its raw points (zero when count < 2).
+  // Level 0 only: per voxel the covariance of its raw points (zero when count < 2), and for the
+  // voxels of at least 4 points its eigenvalues (ascending) and the eigenvector of the smallest
+  // (the local normal; zero vectors below 4 points). Computed once here, used by the detector.
   std::vector<Eigen::Matrix3d> covariance;
+  std::vector<Eigen::Vector3d> eigenvalues, normal;
+  // Level 0 only: the raw points of voxel v are point_items[point_start[v] .. point_start[v+1]),
+  // in ascending order.
+  std::vector<int> point_start, point_items;
   // Index of the voxel of the next-finer level's voxel i (level 0: of raw point i).
   std::vector<int> parent_of_child;
   size_t size() const { return centroid.size(); }
@@ -43,8 +49,11 @@ struct VoxelPyramid {
   int ancestor(int v, int level) const;
 };
 
-// Builds `levels` levels (>= 1) with edge h0 (> 0) at level 0. Non-finite points are ignored (their
-// parent index is -1). Deterministic; parallel over points. Throws NoveltyError on bad arguments.
+// Builds `levels` levels (>= 1) with edge h0 (> 0) at level 0. Non-finite points (and points
+// beyond +-2^20 voxels) are ignored (their parent index is -1). Voxels are numbered in the
+// lexicographic order of their integer (x, y, z) cell. Deterministic and independent of the
+// thread count (a stable radix sort over fixed chunks); parallel over points. Throws NoveltyError
+// on bad arguments.
 VoxelPyramid buildPyramid(const Points& points, double h0, int levels);
 
 }  // namespace rc::novelty
