@@ -40,6 +40,7 @@ const char* kUsage =
     "       rc-calibrate extrinsics --camera CAM.yml --sweeps 'DIR/pair_*.ply' --images 'DIR/pair_*.png'\n"
     "                               --out LASER_CAM.yml [--board 5x7] [--square 0.05] [--margin 0.05]\n"
     "                               [--board-size 0.30x0.40] [--corner-sigma PX] [--plane-sigma M] [--no-planes]\n"
+    "                               [--chessboard-sigma PX] [--no-joint]\n"
     "       rc-calibrate thermal-pan --camera THERMAL.yml --views VIEWS.csv --nominal 'x y z roll pitch yaw'\n"
     "                               [--portrait] --out PAN.yml [--board 5x7] [--square 0.05] [--margin 0.05]\n"
     "intrinsics:\n"
@@ -58,6 +59,8 @@ const char* kUsage =
     "                      corners (--board, --square) sit --margin inside its edge\n"
     "  --corner-sigma PX   weight of the corner reprojection residuals (default 3)\n"
     "  --plane-sigma M     weight of the laser-point-to-board-plane residuals (default 0.01); --no-planes: off\n"
+    "  --chessboard-sigma PX  then the joint refinement (extrinsics with every board's pose, from the\n"
+    "                      chessboard corners, default 0.1 px, and the plane residuals); --no-joint: skip it\n"
     "thermal-pan (T_pan_camera: camera pose at pan q = Rz(q) * T_pan_camera):\n"
     "  --views FILE        CSV lines 'image,pan_rad,placement' (relative paths from the CSV's folder)\n"
     "  --nominal POSE      the drawing's camera body pose on the pan table (fixes the angle about the axis\n"
@@ -194,8 +197,8 @@ cal::Board chessboard(const Args& a) {
 int extrinsics(int argc, char** argv) {
   const auto a = parseArgs(argc, argv,
                            {"--camera", "--sweeps", "--images", "--out", "--board", "--square", "--margin",
-                            "--board-size", "--corner-sigma", "--plane-sigma"},
-                           {"--no-planes"});
+                            "--board-size", "--corner-sigma", "--plane-sigma", "--chessboard-sigma"},
+                           {"--no-planes", "--no-joint"});
   const auto cam = cal::cameraModel(cal::readYaml(need(a, "--camera", "CAM.yml")));
   const auto sweeps = cal::expandPattern(need(a, "--sweeps", "PATTERN"));
   const auto images = cal::expandPattern(need(a, "--images", "PATTERN"));
@@ -216,6 +219,7 @@ int extrinsics(int argc, char** argv) {
                              " images: give one image per sweep");
   std::vector<cal::BoardPose> lb, cb;
   std::vector<cal::LaserBoard> lboards;
+  std::vector<cal::ImageBoard> ibs;
   for (size_t i = 0; i < sweeps.size(); ++i) {
     const auto cloud = rc::io::readPly(sweeps[i]);
     const auto* line = cloud.find("line");
@@ -249,6 +253,7 @@ int extrinsics(int argc, char** argv) {
                 sweeps.size(), b.inliers.size(), b.plane_rms_m * 1e3, b.edge_rms_m * 1e3, ib->pnp_rms_px);
     lb.push_back(b.pose);
     cb.push_back(ib->pose);
+    ibs.push_back(*ib);
     lboards.push_back(std::move(b));
   }
   const auto m = cal::matchBoards(lb, cb);
@@ -263,7 +268,7 @@ int extrinsics(int argc, char** argv) {
     cal::PlaneConstraint pc;
     pc.normal_camera = cb[i].T_sensor_board.linear().col(2);
     pc.d_camera = pc.normal_camera.dot(cb[i].T_sensor_board.translation());
-    pc.laser_points = cal::interiorPoints(lboards[i]);
+    pc.laser_points = cal::interiorPoints(lboards[i], 0.02, 0.03, 0);
     planes.push_back(std::move(pc));
   }
   cal::RefineOptions ro;
@@ -282,7 +287,30 @@ int extrinsics(int argc, char** argv) {
   show("refined", ref.T_camera_laser);
   std::printf("         (corner rms %.3f px, plane rms %.2f mm, %d iterations)\n", ref.rms_px, ref.rms_plane_m * 1e3,
               ref.iterations);
-  cal::writeTransformYaml(out, "T_camera_laser", ref.T_camera_laser,
+  rc::geometry::Isometry3d result = ref.T_camera_laser;
+  if (ro.use_planes && !a.flags.count("--no-joint")) {
+    // Joint refinement: extrinsics with every board's pose, from the chessboard corners and the
+    // laser points on each board's plane.
+    std::vector<cal::JointBoard> jb;
+    const auto obj = cal::boardPoints(board);
+    for (size_t i = 0; i < ibs.size(); ++i) {
+      cal::JointBoard j;
+      for (const auto& p : obj) j.object_points.emplace_back(p.x, p.y, p.z);
+      for (const auto& c : ibs[i].corners) j.pixels.emplace_back(c.x, c.y);
+      j.T_camera_board = ibs[i].T_camera_object;
+      j.laser_points = planes[i].laser_points;
+      jb.push_back(std::move(j));
+    }
+    cal::JointOptions jo;
+    jo.corner_sigma_px = toDouble("--chessboard-sigma", get(a, "--chessboard-sigma", "0.1"));
+    jo.plane_sigma_m = ro.plane_sigma_m;
+    const auto joint = cal::refineExtrinsicsJoint(cam, ref.T_camera_laser, jb, jo);
+    show("joint", joint.T_camera_laser);
+    std::printf("         (chessboard rms %.3f px, plane rms %.2f mm, %d iterations)\n", joint.rms_px,
+                joint.rms_plane_m * 1e3, joint.iterations);
+    result = joint.T_camera_laser;
+  }
+  cal::writeTransformYaml(out, "T_camera_laser", result,
                           "rc-calibrate extrinsics: camera optical frame <- laser sweep frame");
   std::printf("wrote %s\n", out.c_str());
   return 0;

@@ -265,7 +265,13 @@ std::vector<Vector3d> interiorPoints(const LaserBoard& b, double inset, double m
   const Isometry3d inv = b.pose.T_sensor_board.inverse();
   std::vector<Vector3d> in;
   for (const auto& p : b.inliers) {
-    const Vector3d q = inv * p;
+    // Inside or outside is decided where the point's ray meets the plane: the ray's direction is
+    // exact, only the range is noisy. Testing the noisy point itself would keep, near each side
+    // of the rectangle, the points whose range error happens to push them inwards: the kept
+    // points' range errors then change sign across the board, which tilts every fitted plane
+    // (~0.2 deg at 10 mm of noise, measured against the simulator's truth).
+    const double np = b.normal.dot(p);
+    const Vector3d q = inv * (std::abs(np) > 1e-9 ? Vector3d(p * (b.d / np)) : p);
     if (std::abs(q.x()) <= b.pose.width / 2 - inset && std::abs(q.y()) <= b.pose.height / 2 - inset &&
         std::abs(b.normal.dot(p) - b.d) <= max_off)
       in.push_back(p);
@@ -328,6 +334,9 @@ std::optional<ImageBoard> detectBoardInImage(const cv::Mat& image, const Board& 
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) Re(r, c) = R(r, c);
   const Vector3d t(tvec[0], tvec[1], tvec[2]);
+  out.T_camera_object = Isometry3d::Identity();
+  out.T_camera_object.linear() = Re;
+  out.T_camera_object.translation() = t;
   const double gw = (board.inner.width - 1) * board.square, gh = (board.inner.height - 1) * board.square;
   const Vector3d centre = Re * Vector3d(gw / 2, gh / 2, 0) + t;
   const Vector3d bx = Re.col(0);

@@ -50,6 +50,26 @@ double planarity(const std::vector<Vector3d>& P, Vector3d* mean_out = nullptr) {
   return std::sqrt(std::max(es.eigenvalues()(0), 0.0) / lmax);
 }
 
+// The plane residual of a laser point q (laser frame, its ray from the laser frame's origin),
+// metres. along_ray: the range error, the measured range minus the range at which the ray meets
+// the plane n.X = d (camera frame); the laser's noise is along its rays, so this is the
+// maximum-likelihood residual. The orthogonal distance (along_ray false) equals the range error
+// times the cosine of the incidence, and fitting orientations with it is biased towards the
+// rays' direction by ~sigma^2 sin(a) cos(a) / (board extent)^2: 0.3-0.6 deg for a 0.3 m board
+// and 10 mm of noise at 30-60 deg of incidence.
+inline double planeResidual(const Isometry3d& T, const Vector3d& q, const Vector3d& n, double d, bool along_ray) {
+  const Vector3d p = T * q;
+  const double orth = n.dot(p) - d;
+  if (!along_ray) return orth;
+  const double range = q.norm();
+  if (!(range > 0)) return orth;
+  const double c = n.dot(T.linear() * q) / range;  // cos of the incidence, signed
+  // Grazing rays: cap the gain so that a residual never explodes.
+  const double cmin = 0.1;
+  const double cc = std::abs(c) < cmin ? (c < 0 ? -cmin : cmin) : c;
+  return orth / cc;
+}
+
 }  // namespace
 
 Isometry3d expPose(const Eigen::Matrix<double, 6, 1>& xi) {
@@ -238,7 +258,8 @@ RefineResult refineExtrinsics(const rc::geometry::CameraModel& camera, const Iso
     }
     if (use_p)
       for (const auto& pl : planes)
-        for (const auto& q : pl.laser_points) r(k++) = (pl.normal_camera.dot(T * q) - pl.d_camera) / opt.plane_sigma_m;
+        for (const auto& q : pl.laser_points)
+          r(k++) = planeResidual(T, q, pl.normal_camera, pl.d_camera, opt.range_residuals) / opt.plane_sigma_m;
   };
   Eigen::VectorXd step(6);
   step << 1e-6, 1e-6, 1e-6, 1e-6, 1e-6, 1e-6;
@@ -260,11 +281,130 @@ RefineResult refineExtrinsics(const rc::geometry::CameraModel& camera, const Iso
   if (use_p)
     for (const auto& pl : planes)
       for (const auto& q : pl.laser_points) {
-        const double d = pl.normal_camera.dot(out.T_camera_laser * q) - pl.d_camera;
+        const double d = planeResidual(out.T_camera_laser, q, pl.normal_camera, pl.d_camera, opt.range_residuals);
         p2 += d * d;
       }
   out.rms_px = nc ? std::sqrt(e2 / nc) : 0;
   out.rms_plane_m = use_p ? std::sqrt(p2 / double(plane_points)) : 0;
+  return out;
+}
+
+JointResult refineExtrinsicsJoint(const rc::geometry::CameraModel& camera, const Isometry3d& initial,
+                                  const std::vector<JointBoard>& boards, const JointOptions& opt) {
+  try {
+    camera.validate();
+  } catch (const std::exception& e) {
+    throw CalibrationError(K::InvalidInput, std::string("joint refinement: camera model: ") + e.what());
+  }
+  if (!(opt.corner_sigma_px > 0) || !(opt.plane_sigma_m > 0) || opt.max_iterations < 1)
+    throw CalibrationError(K::InvalidInput, "joint refinement: sigmas must be > 0 and max_iterations >= 1");
+  const int nb = int(boards.size());
+  if (nb < 3)
+    throw CalibrationError(K::TooFewPoints, "joint refinement: needs at least 3 boards, got " + std::to_string(nb));
+  int m = 0;
+  for (int b = 0; b < nb; ++b) {
+    const auto& B = boards[size_t(b)];
+    if (B.object_points.size() != B.pixels.size())
+      throw CalibrationError(K::InvalidInput, "joint refinement: board " + std::to_string(b) + " has " +
+                                                  std::to_string(B.object_points.size()) + " corners but " +
+                                                  std::to_string(B.pixels.size()) + " pixels");
+    if (B.object_points.size() < 4 || B.laser_points.empty())
+      throw CalibrationError(K::TooFewPoints, "joint refinement: board " + std::to_string(b) +
+                                                  " needs >= 4 corners and some laser points");
+    for (const auto& p : B.object_points)
+      if (!p.allFinite()) throw CalibrationError(K::InvalidInput, "joint refinement: non-finite corner");
+    for (const auto& p : B.pixels)
+      if (!p.allFinite()) throw CalibrationError(K::InvalidInput, "joint refinement: non-finite pixel");
+    for (const auto& p : B.laser_points)
+      if (!p.allFinite()) throw CalibrationError(K::InvalidInput, "joint refinement: non-finite laser point");
+    if (!B.T_camera_board.matrix().allFinite())
+      throw CalibrationError(K::InvalidInput, "joint refinement: non-finite board pose");
+    m += 2 * int(B.pixels.size()) + int(B.laser_points.size());
+  }
+  // Planes must not all be parallel.
+  double max_angle = 0;
+  for (int i = 0; i < nb; ++i)
+    for (int j = i + 1; j < nb; ++j) {
+      const double c = std::abs(boards[size_t(i)].T_camera_board.linear().col(2).dot(
+          boards[size_t(j)].T_camera_board.linear().col(2)));
+      max_angle = std::max(max_angle, std::acos(std::min(1.0, c)));
+    }
+  if (max_angle < 5.0 * M_PI / 180)
+    throw CalibrationError(K::Degenerate, "joint refinement: all boards are (nearly) parallel");
+  const int n_focal = opt.estimate_focal ? 1 : 0, n_pp = opt.estimate_principal_point ? 2 : 0;
+  const int n = 6 + 6 * nb + n_focal + n_pp;
+  const int i_focal = 6 + 6 * nb, i_pp = i_focal + n_focal;
+  auto cameraOf = [&](const Eigen::VectorXd& x) {
+    rc::geometry::CameraModel c = camera;
+    if (n_focal) {
+      const double s = std::exp(x(i_focal));
+      c.fx *= s;
+      c.fy *= s;
+    }
+    if (n_pp) c.cx += x(i_pp), c.cy += x(i_pp + 1);
+    return c;
+  };
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  auto boardPose = [&](const Eigen::VectorXd& x, int b) {
+    return Isometry3d(expPose(Vec6(x.segment<6>(6 + 6 * b))) * boards[size_t(b)].T_camera_board);
+  };
+  auto fill = [&](const Eigen::VectorXd& x, Eigen::VectorXd& r) {
+    r.resize(m);
+    const Isometry3d T = expPose(Vec6(x.head<6>())) * initial;
+    const auto cam = cameraOf(x);
+    int k = 0;
+    for (int b = 0; b < nb; ++b) {
+      const auto& B = boards[size_t(b)];
+      const Isometry3d Tb = boardPose(x, b);
+      for (size_t i = 0; i < B.pixels.size(); ++i) {
+        const auto p = cam.project(Tb * B.object_points[i]);
+        if (p) {
+          r(k++) = (p->x() - B.pixels[i].x()) / opt.corner_sigma_px;
+          r(k++) = (p->y() - B.pixels[i].y()) / opt.corner_sigma_px;
+        } else {
+          r(k++) = 1e6;
+          r(k++) = 1e6;
+        }
+      }
+      const Vector3d nrm = Tb.linear().col(2);
+      const double d = nrm.dot(Tb.translation());
+      for (const auto& q : B.laser_points) r(k++) = planeResidual(T, q, nrm, d, opt.range_residuals) / opt.plane_sigma_m;
+    }
+  };
+  Eigen::VectorXd step = Eigen::VectorXd::Constant(n, 1e-6);
+  const auto lm = detail::levenbergMarquardt(fill, Eigen::VectorXd::Zero(n), step, opt.huber, opt.max_iterations);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(lm.JtJ);
+  if (!(es.eigenvalues()(0) > 1e-12 * es.eigenvalues()(n - 1)))
+    throw CalibrationError(K::Degenerate, "joint refinement: the data do not constrain every parameter "
+                                          "(parallel boards, or the focal length with boards all at one distance?)");
+  JointResult out;
+  out.T_camera_laser = expPose(Vec6(lm.x.head<6>())) * initial;
+  out.camera = cameraOf(lm.x);
+  for (int b = 0; b < nb; ++b) out.T_camera_board.push_back(boardPose(lm.x, b));
+  out.iterations = lm.iterations;
+  out.converged = lm.converged;
+  const Eigen::MatrixXd cov = lm.JtJ.inverse();
+  out.covariance = cov.topLeftCorner<6, 6>();
+  double e2 = 0, p2 = 0;
+  size_t nc = 0, np = 0;
+  for (int b = 0; b < nb; ++b) {
+    const auto& B = boards[size_t(b)];
+    const Isometry3d& Tb = out.T_camera_board[size_t(b)];
+    for (size_t i = 0; i < B.pixels.size(); ++i) {
+      const auto p = out.camera.project(Tb * B.object_points[i]);
+      e2 += p ? (*p - B.pixels[i]).squaredNorm() : 1e12;
+    }
+    const Vector3d nrm = Tb.linear().col(2);
+    const double d = nrm.dot(Tb.translation());
+    for (const auto& q : B.laser_points) {
+      const double e = planeResidual(out.T_camera_laser, q, nrm, d, opt.range_residuals);
+      p2 += e * e;
+    }
+    nc += B.pixels.size();
+    np += B.laser_points.size();
+  }
+  out.rms_px = std::sqrt(e2 / double(nc));
+  out.rms_plane_m = std::sqrt(p2 / double(np));
   return out;
 }
 

@@ -15,6 +15,7 @@
 #include <rc/simulation/scene.hpp>
 
 #include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
 
 #include <cmath>
 #include <random>
@@ -178,6 +179,189 @@ TEST(RefineExtrinsics, PlanesAloneRecoverTheExactPose) {
   // Two planes cannot fix six degrees of freedom.
   planes.resize(2);
   EXPECT_THROW(cal::refineExtrinsics(c, start, {}, {}, planes), cal::CalibrationError);
+}
+
+// Boards for the joint refinement: a 5 x 7 chessboard (0.05 m) seen by the camera at several
+// depths and tilts, with laser points on each board's plane (laser frame).
+std::vector<cal::JointBoard> jointBoards(const rc::geometry::CameraModel& c, const Isometry3d& T_cl, int boards,
+                                         double corner_noise_px, double range_noise_m, std::mt19937_64& rng,
+                                         std::vector<Isometry3d>* truth_poses = nullptr) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::normal_distribution<double> npx(0, corner_noise_px > 0 ? corner_noise_px : 1), nr(0, range_noise_m > 0 ? range_noise_m : 1);
+  std::vector<cal::JointBoard> out;
+  for (int b = 0; b < boards; ++b) {
+    // Board frame: chessboard in its x-y plane, z away from the camera; centre at depth 1..2.5 m.
+    const double depth = 1.0 + 1.5 * b / std::max(1, boards - 1);
+    const Isometry3d T_cb = fromXyzRpy(0.25 * u(rng), 0.15 * u(rng), depth, 0.5 * u(rng), 0.5 * u(rng), 0.3 * u(rng)) *
+                            fromXyzRpy(-0.1, -0.15, 0, 0, 0, 0);
+    if (truth_poses) truth_poses->push_back(T_cb);
+    cal::JointBoard jb;
+    for (int j = 0; j < 7; ++j)
+      for (int i = 0; i < 5; ++i) {
+        const Vector3d P(0.05 * i, 0.05 * j, 0);
+        jb.object_points.push_back(P);
+        Vector2d px = *c.project(T_cb * P);
+        if (corner_noise_px > 0) px += Vector2d(npx(rng), npx(rng));
+        jb.pixels.push_back(px);
+      }
+    const Isometry3d T_lc = T_cl.inverse();
+    for (int k = 0; k < 300; ++k) {
+      const Vector3d q = T_lc * (T_cb * Vector3d(0.1 + 0.14 * u(rng), 0.15 + 0.19 * u(rng), 0));
+      // Range noise along the laser's ray.
+      jb.laser_points.push_back(range_noise_m > 0 ? Vector3d(q + q.normalized() * nr(rng)) : q);
+    }
+    jb.T_camera_board = T_cb;
+    out.push_back(std::move(jb));
+  }
+  return out;
+}
+
+TEST(JointRefinement, ExactDataGiveTheExactPoseAndFocalLength) {
+  const auto T = truthCameraLaser();
+  const auto c = camera(true);
+  std::mt19937_64 rng(21);
+  auto boards = jointBoards(c, T, 5, 0, 0, rng);
+  // Start from perturbed board poses, extrinsics and a focal length 0.5 % off.
+  for (auto& b : boards) b.T_camera_board = fromXyzRpy(0.004, -0.003, 0.01, 0.004, -0.003, 0.002) * b.T_camera_board;
+  auto c0 = c;
+  c0.fx *= 1.005, c0.fy *= 1.005;
+  const Isometry3d start = fromXyzRpy(0.02, -0.015, 0.01, 0.01, -0.02, 0.015) * T;
+  cal::JointOptions o;
+  o.estimate_focal = true;
+  o.estimate_principal_point = true;
+  const auto r = cal::refineExtrinsicsJoint(c0, start, boards, o);
+  EXPECT_LT(cal::translationError(r.T_camera_laser, T), 1e-6);
+  EXPECT_LT(cal::rotationError(r.T_camera_laser, T), 1e-6);
+  EXPECT_NEAR(r.camera.fx, c.fx, 1e-6 * c.fx);
+  EXPECT_NEAR(r.camera.fy, c.fy, 1e-6 * c.fy);
+  EXPECT_NEAR(r.camera.cx, c.cx, 1e-5);
+  EXPECT_NEAR(r.camera.cy, c.cy, 1e-5);
+  EXPECT_LT(r.rms_px, 1e-6);
+  EXPECT_LT(r.rms_plane_m, 1e-8);
+  ASSERT_EQ(r.T_camera_board.size(), boards.size());
+}
+
+TEST(JointRefinement, NoisyDataBeatThePoseOnlyRefinementOnFixedPlanes) {
+  // Corners with 0.1 px noise and laser points with 10 mm: the pose-only refinement takes each
+  // board's plane from the noisy corners as exact; the joint one weighs both sensors.
+  const auto T = truthCameraLaser();
+  const auto c = camera(true);
+  double joint_t = 0, joint_r = 0, fixed_t = 0, fixed_r = 0;
+  const int runs = 6;
+  for (int run = 0; run < runs; ++run) {
+    std::mt19937_64 rng(300 + run);
+    auto boards = jointBoards(c, T, 6, 0.1, 0.01, rng);
+    // The boards' poses from the noisy corners alone (solvePnP), as the pose-only refinement
+    // takes them.
+    std::vector<cal::PlaneConstraint> planes;
+    const cv::Matx33d K(c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
+    const cv::Vec<double, 5> D(c.k1, c.k2, c.p1, c.p2, c.k3);
+    for (auto& b : boards) {
+      std::vector<cv::Point3d> obj;
+      std::vector<cv::Point2d> img;
+      for (const auto& p : b.object_points) obj.emplace_back(p.x(), p.y(), p.z());
+      for (const auto& p : b.pixels) img.emplace_back(p.x(), p.y());
+      cv::Vec3d rvec, tvec;
+      ASSERT_TRUE(cv::solvePnP(obj, img, K, D, rvec, tvec));
+      cv::Matx33d R;
+      cv::Rodrigues(rvec, R);
+      Isometry3d Tb = Isometry3d::Identity();
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) Tb.linear()(i, j) = R(i, j);
+        Tb.translation()(i) = tvec[i];
+      }
+      b.T_camera_board = Tb;
+      cal::PlaneConstraint pc;
+      pc.normal_camera = Tb.linear().col(2);
+      pc.d_camera = pc.normal_camera.dot(Tb.translation());
+      pc.laser_points = b.laser_points;
+      planes.push_back(pc);
+    }
+    const Isometry3d start = fromXyzRpy(0.02, -0.015, 0.01, 0.01, -0.02, 0.015) * T;
+    const auto fixed = cal::refineExtrinsics(c, start, {}, {}, planes);
+    cal::JointOptions o;
+    o.estimate_focal = false;
+    const auto joint = cal::refineExtrinsicsJoint(c, start, boards, o);
+    EXPECT_TRUE(joint.converged);
+    fixed_t += cal::translationError(fixed.T_camera_laser, T) / runs;
+    fixed_r += cal::rotationError(fixed.T_camera_laser, T) / runs;
+    joint_t += cal::translationError(joint.T_camera_laser, T) / runs;
+    joint_r += cal::rotationError(joint.T_camera_laser, T) / runs;
+  }
+  std::printf("fixed planes %.2f mm %.3f deg, joint %.2f mm %.3f deg\n", fixed_t * 1e3, fixed_r / kDeg, joint_t * 1e3, joint_r / kDeg);
+  // Measured: fixed planes 9.5 mm 0.42 deg, joint 7.3 mm 0.26 deg (300 laser points per board).
+  EXPECT_LT(joint_r, fixed_r);
+  EXPECT_LT(joint_t, fixed_t);
+  EXPECT_LT(joint_t, 0.010);
+  EXPECT_LT(joint_r, 0.35 * kDeg);
+}
+
+TEST(JointRefinement, TypedErrors) {
+  const auto T = truthCameraLaser();
+  const auto c = camera(false);
+  std::mt19937_64 rng(5);
+  auto boards = jointBoards(c, T, 4, 0, 0, rng);
+  auto expectKind = [&](const std::vector<cal::JointBoard>& b, cal::CalibrationError::Kind k) {
+    try {
+      cal::refineExtrinsicsJoint(c, T, b, {});
+      ADD_FAILURE() << "no error";
+    } catch (const cal::CalibrationError& e) {
+      EXPECT_EQ(e.kind(), k) << e.what();
+    }
+  };
+  expectKind({boards.begin(), boards.begin() + 2}, cal::CalibrationError::Kind::TooFewPoints);
+  auto bad = boards;
+  bad[1].pixels.pop_back();
+  expectKind(bad, cal::CalibrationError::Kind::InvalidInput);
+  bad = boards;
+  bad[2].laser_points[3].x() = std::nan("");
+  expectKind(bad, cal::CalibrationError::Kind::InvalidInput);
+  bad = boards;
+  for (auto& b : bad) b.T_camera_board.linear() = boards[0].T_camera_board.linear();
+  expectKind(bad, cal::CalibrationError::Kind::Degenerate);
+  cal::JointOptions o;
+  o.corner_sigma_px = 0;
+  EXPECT_THROW(cal::refineExtrinsicsJoint(c, T, boards, o), cal::CalibrationError);
+}
+
+TEST(RefineExtrinsics, RangeResidualsRemoveTheObliqueIncidenceBias) {
+  // Boards seen at 40-60 deg of incidence, 10 mm range noise along the laser's rays, many points
+  // (the noise alone then gives ~0.02 deg). Orthogonal distances tilt the fitted orientation
+  // towards the rays (sigma^2 sin a cos a / extent^2, ~0.3 deg); range residuals do not.
+  const auto T = truthCameraLaser();
+  const auto c = camera(false);
+  std::mt19937_64 rng(77);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::normal_distribution<double> nr(0, 0.01);
+  std::vector<cal::PlaneConstraint> planes;
+  // All turned the same way (as a board beside the rig leans towards it): the biases add up.
+  const double yaw[4] = {40, 55, 45, 60}, pitch[4] = {-30, 0, 30, 10};
+  for (int b = 0; b < 4; ++b) {
+    // Board centre 1.7 m ahead of the laser, normal turned by yaw/pitch from the laser's view.
+    const Isometry3d T_lb = fromXyzRpy(1.7, 0.2 * u(rng), 0.3, 0, pitch[b] * kDeg, yaw[b] * kDeg);
+    cal::PlaneConstraint pc;
+    for (int k = 0; k < 20000; ++k) {
+      const Vector3d q = T_lb * Vector3d(0, 0.15 * u(rng), 0.2 * u(rng));
+      pc.laser_points.push_back(q + q.normalized() * nr(rng));
+    }
+    const Isometry3d T_cb = T * T_lb;
+    pc.normal_camera = T_cb.linear().col(0);
+    pc.d_camera = pc.normal_camera.dot(T_cb.translation());
+    planes.push_back(std::move(pc));
+  }
+  cal::RefineOptions o;
+  o.huber = 0;
+  o.range_residuals = false;
+  const auto orth = cal::refineExtrinsics(c, T, {}, {}, planes, o);
+  o.range_residuals = true;
+  const auto range = cal::refineExtrinsics(c, T, {}, {}, planes, o);
+  std::printf("orthogonal distances %.3f deg %.2f mm, range residuals %.3f deg %.2f mm\n",
+              cal::rotationError(orth.T_camera_laser, T) / kDeg, cal::translationError(orth.T_camera_laser, T) * 1e3,
+              cal::rotationError(range.T_camera_laser, T) / kDeg, cal::translationError(range.T_camera_laser, T) * 1e3);
+  EXPECT_GT(cal::rotationError(orth.T_camera_laser, T), 0.15 * kDeg);
+  EXPECT_LT(cal::rotationError(range.T_camera_laser, T), 0.05 * kDeg);
+  EXPECT_LT(cal::translationError(range.T_camera_laser, T), 0.002);
+  EXPECT_NEAR(range.rms_plane_m, 0.01, 0.0005);  // the range noise itself
 }
 
 TEST(MatchBoards, ResolvesTheHalfTurnOfEachBoard) {

@@ -11,10 +11,16 @@
 //  2. Thermal intrinsics: the same board rendered by the thermal camera (320 x 240, footprint
 //     integration, NETD 0.1 degC, offset), normalised to 8 bits, corners, Zhang's method.
 //  3. Laser-camera extrinsics: the robot (etc/rigs/nodding.conf) parked at several poses in front
-//     of the board; at each a nodding sweep (SimulatedLaser: 10 mm noise, conical beam, mixed
-//     pixels, the laser moving during each line) and an RGB frame. The board is found in both
-//     (board_detect.hpp), paired (matchBoards), then Tsai's linear method and the refinement with
-//     the plane constraint, with the calibrated RGB intrinsics.
+//     of the board, the board at three leans in turn (--leans); at each a slow nodding sweep
+//     (SimulatedLaser: 10 mm noise, conical beam, mixed pixels, the laser moving during each
+//     line; --sweep-lines) and an RGB frame. The board is found in both (board_detect.hpp),
+//     paired (matchBoards), then Tsai's linear method, the pose-only refinement with the plane
+//     constraint and the joint refinement (extrinsics + board poses), with the calibrated RGB
+//     intrinsics. Debug switches (environment): RC_CALIB_DEBUG=1 prints each board's errors
+//     against the truth; RC_CALIB_TRUTH_INTRINSICS=1 uses the truth lens; RC_CALIB_LASER_NOISE=M
+//     and RC_CALIB_DIVERGENCE=RAD change the laser; RC_CALIB_FOCAL=1 / RC_CALIB_PP=1 let the joint
+//     refinement estimate the focal length / principal point; RC_CALIB_CAP=1 caps the plane
+//     points at 1500 per board.
 //  4. Thermal pan axis: at several robot poses, thermal frames at several pan angles plus a sweep
 //     (the board's pose in the pan base frame, from the laser and the rig's mounts).
 // And OpenCV's 13 real chessboard photographs (if present) through the same intrinsics code.
@@ -31,6 +37,7 @@
 #include <rc/simulation/render.hpp>
 #include <rc/simulation/scene.hpp>
 
+#include <Eigen/Eigenvalues>
 #include <Ice/Ice.h>
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -42,6 +49,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <random>
 #include <sstream>
 #include <string>
@@ -292,25 +300,67 @@ Isometry3d robotPose(const Vector3d& target_ground, double azimuth, double dista
 struct ExtrinsicsRun {
   double t_lin = 0, r_lin = 0, t_ref = 0, r_ref = 0, t_corner_only = 0, r_corner_only = 0, t_planes_only = 0,
          r_planes_only = 0;
-  double fx_linear = 0, rms_ref_px = 0, rms_plane_m = 0, laser_corner_err_m = 0;
+  double fx_linear = 0, rms_ref_px = 0, rms_plane_m = 0, laser_corner_err_m = 0, fx_joint = 0;
+  double t_pose_only = 0, r_pose_only = 0;
   int boards = 0;
   Isometry3d T_ref;
 };
 
-ExtrinsicsRun extrinsicsRun(const Truth& truth, const BoardTruth& bt, std::shared_ptr<const rc::sim::Scene> scene,
-                            rc::sim::Renderer& renderer, const CameraModel& rgb_cal, int poses, std::uint64_t seed,
-                            const std::string& dump_dir, double pixel_sigma) {
+// The board on its stand at another lean: the scene's `board` box turned about the world y axis
+// through its centre so that its face leans back by lean_rad (the scene file's board: 35 deg).
+// A calibration needs board normals that differ in elevation as well as in azimuth: with one
+// lean every normal lies on one cone and the translation along the board's slope is poorly
+// conditioned (a 1 mm plane error became ~7 mm).
+struct Stand {
+  std::shared_ptr<const rc::sim::Scene> scene;
+  std::unique_ptr<rc::sim::Renderer> renderer;
+  std::unique_ptr<rc::sim::SimulatedLaser> laser;
+  BoardTruth bt;
+  double lean_deg = 0;
+};
+
+std::shared_ptr<const rc::sim::Scene> leanedScene(const rc::sim::Scene& scene, double lean_rad) {
+  auto prims = scene.primitives();
+  const int i = scene.findPrimitive("board");
+  if (i < 0) throw std::runtime_error("scene has no primitive named 'board'");
+  auto* box = std::get_if<rc::sim::Box>(&prims[size_t(i)].shape);
+  if (!box) throw std::runtime_error("the scene's 'board' is not a box");
+  box->R_world_box = rc::geometry::Ry(lean_rad);
+  return std::make_shared<const rc::sim::Scene>(rc::sim::Scene::build(
+      scene.name(), scene.materials(), prims, scene.environment(), scene.heatSources()));
+}
+
+ExtrinsicsRun extrinsicsRun(const Truth& truth, const rc::sim::Scene& base_scene, const std::vector<double>& leans_deg,
+                            const CameraModel& rgb_cal, int poses, std::uint64_t seed,
+                            const std::string& dump_dir, double pixel_sigma, int sweep_lines) {
   std::mt19937_64 rng(seed * 7919 + 1);
   std::uniform_real_distribution<double> u(0, 1);
   rc::sim::LaserModel lm;
   lm.seed = seed;
-  rc::sim::SimulatedLaser laser(scene, lm);
+  if (const char* e = std::getenv("RC_CALIB_LASER_NOISE")) lm.range_noise_sigma_m = std::atof(e);
+  if (const char* e = std::getenv("RC_CALIB_DIVERGENCE")) lm.divergence_rad = std::atof(e);
+  std::vector<Stand> stands;
+  for (double lean : leans_deg) {
+    Stand s;
+    s.lean_deg = lean;
+    s.scene = leanedScene(base_scene, lean * kDeg);
+    s.renderer = std::make_unique<rc::sim::Renderer>(s.scene);
+    s.laser = std::make_unique<rc::sim::SimulatedLaser>(s.scene, lm);
+    s.bt = boardTruth(*s.scene);
+    stands.push_back(std::move(s));
+  }
   std::vector<cal::BoardPose> lb, cb;
   std::vector<cal::LaserBoard> lboards;
+  std::vector<cal::ImageBoard> ibs;
   double corner_err = 0;
   const Isometry3d T_cam_head_true = truth.T_camera_head();
-  const Vector3d ground(bt.centre.x(), bt.centre.y(), 0);
   for (int k = 0, tries = 0; k < poses && tries < 20 * poses; ++tries) {
+    // The leans take turns; the azimuths sweep -40..40 deg for each lean.
+    const Stand& st = stands[size_t(k) % stands.size()];
+    const BoardTruth& bt = st.bt;
+    rc::sim::Renderer& renderer = *st.renderer;
+    const rc::sim::SimulatedLaser& laser = *st.laser;
+    const Vector3d ground(bt.centre.x(), bt.centre.y(), 0);
     const double az = (-40 + 80.0 * (k + 0.5) / poses + 8 * (u(rng) - 0.5)) * kDeg;
     const double dist = 1.3 + 0.8 * u(rng);
     const Isometry3d T_world_robot = robotPose(ground, az, dist, (u(rng) - 0.5) * 16 * kDeg);
@@ -319,7 +369,10 @@ ExtrinsicsRun extrinsicsRun(const Truth& truth, const BoardTruth& bt, std::share
     const cv::Mat img = renderGrey(renderer, truth.rgb, T_world_cam, rng);
     const auto ib = cal::detectBoardInImage(img, kBoard, kMargin, rgb_cal);
     if (!ib) continue;
-    const auto grid = sweep(laser, truth, T_world_robot, 360, -1.3, 1.3, std::int64_t(seed) * 100000000 + k * 10000000);
+    // A slow calibration nod (sweep_lines lines over the same range; 1080 = 27 s): the board's
+    // normal from the laser is the rotation's main source of noise.
+    const auto grid = sweep(laser, truth, T_world_robot, sweep_lines, -1.3, 1.3,
+                            std::int64_t(seed) * 10000000000 + std::int64_t(k) * 100000000);
     cal::LaserBoard b;
     try {
       b = cal::detectBoardInSweep(grid, cal::RectBoard{0.30, 0.40});
@@ -351,9 +404,22 @@ ExtrinsicsRun extrinsicsRun(const Truth& truth, const BoardTruth& bt, std::share
                    std::acos(std::min(1.0, ib->pose.T_sensor_board.linear().col(2).dot(n_true_cam))) / kDeg, dc.norm() * 1e3,
                    b.inliers.size(), b.edge_rms_m * 1e3, n_true_head.dot(b.pose.T_sensor_board.translation() - true_centre_head) * 1e3,
                    n_true_cam.dot(dc) * 1e3);
+      // The interior points' plane (what the plane constraint uses).
+      const auto ip = cal::interiorPoints(b);
+      Vector3d mu = Vector3d::Zero();
+      for (const auto& p : ip) mu += p;
+      mu /= double(ip.size());
+      Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+      for (const auto& p : ip) C += (p - mu) * (p - mu).transpose();
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+      const Vector3d ni = es.eigenvectors().col(0);
+      std::fprintf(stderr, "    lean %.0f: interior %zu pts normal err %.3f deg, offset err %.2f mm\n", st.lean_deg, ip.size(),
+                   std::acos(std::min(1.0, std::abs(ni.dot(n_true_head)))) / kDeg,
+                   n_true_head.dot(mu - true_centre_head) * 1e3);
     }
     lb.push_back(b.pose);
     cb.push_back(ib->pose);
+    ibs.push_back(*ib);
     lboards.push_back(b);
     ++k;
   }
@@ -375,7 +441,7 @@ ExtrinsicsRun extrinsicsRun(const Truth& truth, const BoardTruth& bt, std::share
     cal::PlaneConstraint pc;
     pc.normal_camera = cb[i].T_sensor_board.linear().col(2);
     pc.d_camera = pc.normal_camera.dot(cb[i].T_sensor_board.translation());
-    pc.laser_points = cal::interiorPoints(lboards[i]);
+    pc.laser_points = cal::interiorPoints(lboards[i], 0.02, 0.03, std::getenv("RC_CALIB_CAP") ? 1500 : 0);
     planes.push_back(pc);
   }
   cal::RefineOptions ro;
@@ -396,11 +462,48 @@ ExtrinsicsRun extrinsicsRun(const Truth& truth, const BoardTruth& bt, std::share
     out.r_planes_only = cal::rotationError(po.T_camera_laser, T_cam_head_true);
   }
   const auto ref = cal::refineExtrinsics(rgb_cal, lin.T_camera_laser, match.laser_points, px, planes, ro);
-  out.t_ref = cal::translationError(ref.T_camera_laser, T_cam_head_true);
-  out.r_ref = cal::rotationError(ref.T_camera_laser, T_cam_head_true);
-  out.rms_ref_px = ref.rms_px;
-  out.rms_plane_m = ref.rms_plane_m;
-  out.T_ref = ref.T_camera_laser;
+  out.t_pose_only = cal::translationError(ref.T_camera_laser, T_cam_head_true);
+  out.r_pose_only = cal::rotationError(ref.T_camera_laser, T_cam_head_true);
+  // The joint refinement: extrinsics, board poses and the focal length, from the chessboard
+  // corners and the laser points on each board's plane.
+  std::vector<cal::JointBoard> jb;
+  const auto obj = cal::boardPoints(kBoard);
+  for (size_t i = 0; i < ibs.size(); ++i) {
+    cal::JointBoard j;
+    for (const auto& p : obj) j.object_points.emplace_back(p.x, p.y, p.z);
+    for (const auto& c : ibs[i].corners) j.pixels.emplace_back(c.x, c.y);
+    j.T_camera_board = ibs[i].T_camera_object;
+    j.laser_points = planes[i].laser_points;
+    jb.push_back(std::move(j));
+  }
+  cal::JointOptions jo;
+  jo.estimate_focal = std::getenv("RC_CALIB_FOCAL") != nullptr;
+  jo.estimate_principal_point = std::getenv("RC_CALIB_PP") != nullptr;
+  const auto joint = cal::refineExtrinsicsJoint(rgb_cal, ref.T_camera_laser, jb, jo);
+  out.t_ref = cal::translationError(joint.T_camera_laser, T_cam_head_true);
+  out.r_ref = cal::rotationError(joint.T_camera_laser, T_cam_head_true);
+  out.rms_ref_px = joint.rms_px;
+  out.rms_plane_m = joint.rms_plane_m;
+  out.fx_joint = joint.camera.fx;
+  out.T_ref = joint.T_camera_laser;
+  if (std::getenv("RC_CALIB_DEBUG"))
+    std::fprintf(stderr, "  pose-only %.2f mm %.3f deg; joint %.2f mm %.3f deg, fx %.3f -> %.3f (true %.3f), "
+                 "cx %.2f cy %.2f, %.3f px, plane %.2f mm, %d it\n",
+                 out.t_pose_only * 1e3, out.r_pose_only / kDeg, out.t_ref * 1e3, out.r_ref / kDeg, rgb_cal.fx,
+                 joint.camera.fx, truth.rgb.fx, joint.camera.cx, joint.camera.cy, joint.rms_px,
+                 joint.rms_plane_m * 1e3, joint.iterations);
+  if (std::getenv("RC_CALIB_DEBUG")) {
+    const Isometry3d E = joint.T_camera_laser * T_cam_head_true.inverse();
+    const Eigen::AngleAxisd aa(Eigen::Matrix3d(E.linear()));
+    const Vector3d dt = joint.T_camera_laser.translation() - T_cam_head_true.translation();
+    std::fprintf(stderr, "  joint error (camera frame): t %.2f %.2f %.2f mm, rotation %.3f deg about %.2f %.2f %.2f\n",
+                 dt.x() * 1e3, dt.y() * 1e3, dt.z() * 1e3, aa.angle() / kDeg, aa.axis().x(), aa.axis().y(), aa.axis().z());
+  }
+  if (std::getenv("RC_CALIB_DEBUG"))
+    std::fprintf(stderr, "  joint sigma: rot %.3f %.3f %.3f deg, trans %.2f %.2f %.2f mm\n",
+                 std::sqrt(joint.covariance(0, 0)) / kDeg, std::sqrt(joint.covariance(1, 1)) / kDeg,
+                 std::sqrt(joint.covariance(2, 2)) / kDeg, std::sqrt(joint.covariance(3, 3)) * 1e3,
+                 std::sqrt(joint.covariance(4, 4)) * 1e3, std::sqrt(joint.covariance(5, 5)) * 1e3);
   return out;
 }
 
@@ -522,15 +625,17 @@ std::string arr(const std::vector<double>& v) {
 const char* kUsage =
     "usage: rc-experiment-calibration --root DIR --out FILE.json [--runs N] [--rig FILE] [--scene FILE]\n"
     "                                 [--real-data DIR] [--yaml-dir DIR] [--dump DIR] [--rgb-views N]\n"
-    "                                 [--thermal-views N] [--poses N] [--corner-sigma PX]\n";
+    "                                 [--thermal-views N] [--poses N] [--corner-sigma PX]\n"
+    "                                 [--sweep-lines N] [--leans DEG,DEG,..]  (board leans for the extrinsics, default 35,10,-15)\n";
 
 }  // namespace
 
 int main(int argc, char** argv) {
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   std::string root = ".", out_path, rig, scene_path, real_dir, yaml_dir, dump_dir;
-  int runs = 3, rgb_views = 30, thermal_views = 25, poses = 6;
+  int runs = 3, rgb_views = 30, thermal_views = 25, poses = 9, sweep_lines = 1080;
   double corner_sigma = 3.0;
+  std::vector<double> leans{35, 10, -15};
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -549,13 +654,22 @@ int main(int argc, char** argv) {
       else if (a == "--rgb-views") rgb_views = std::stoi(value());
       else if (a == "--thermal-views") thermal_views = std::stoi(value());
       else if (a == "--poses") poses = std::stoi(value());
+      else if (a == "--sweep-lines") sweep_lines = std::stoi(value());
       else if (a == "--corner-sigma") corner_sigma = std::stod(value());
+      else if (a == "--leans") {
+        leans.clear();
+        std::stringstream ss(value());
+        for (std::string item; std::getline(ss, item, ',');) leans.push_back(std::stod(item));
+        if (leans.empty()) throw std::runtime_error("--leans needs at least one angle");
+        for (double l : leans)
+          if (!(std::abs(l) < 60)) throw std::runtime_error("--leans: each lean must be within +-60 deg");
+      }
       else if (a == "-h" || a == "--help") { std::fputs(kUsage, stdout); return 0; }
       else throw std::runtime_error("unknown option '" + a + "'");
     }
     if (out_path.empty()) throw std::runtime_error("--out FILE.json is required");
-    if (runs < 1 || rgb_views < 4 || thermal_views < 4 || poses < 3)
-      throw std::runtime_error("--runs >= 1, --rgb-views/--thermal-views >= 4, --poses >= 3");
+    if (runs < 1 || rgb_views < 4 || thermal_views < 4 || poses < 3 || sweep_lines < 50)
+      throw std::runtime_error("--runs >= 1, --rgb-views/--thermal-views >= 4, --poses >= 3, --sweep-lines >= 50");
     if (rig.empty()) rig = (fs::path(root) / "etc/rigs/nodding.conf").string();
     if (scene_path.empty()) scene_path = (fs::path(root) / "etc/scenes/calib-board.scene").string();
     if (real_dir.empty()) real_dir = (fs::path(root) / "../shared/data/opencv-chessboard").string();
@@ -571,6 +685,7 @@ int main(int argc, char** argv) {
     rc::sim::Renderer renderer(scene);
 
     std::vector<double> rgb_rep, th_rep, rgb_fx_err, th_fx_err, t_lin, r_lin, t_ref, r_ref, t_co, r_co, t_po, r_po, fx_lin;
+    std::vector<double> t_pose, r_pose;
     std::vector<double> pan_t, pan_r, pan_axis, pan_off, pan_axis_nom, pan_off_nom, pan_rep, laser_centre, boards;
     cal::Result rgb_first, th_first;
     Isometry3d ext_first, pan_first;
@@ -585,13 +700,15 @@ int main(int argc, char** argv) {
       th_rep.push_back(th.result.mean_error);
       rgb_fx_err.push_back(std::abs(rgb.result.fx() - truth.rgb.fx) / truth.rgb.fx);
       th_fx_err.push_back(std::abs(th.result.fx() - truth.thermal.fx) / truth.thermal.fx);
-      const CameraModel rgb_cal = cal::cameraModel(rgb.result), th_cal = cal::cameraModel(th.result);
+      const CameraModel rgb_cal = std::getenv("RC_CALIB_TRUTH_INTRINSICS") ? truth.rgb : cal::cameraModel(rgb.result);
+      const CameraModel th_cal = cal::cameraModel(th.result);
       std::fprintf(stderr, "run %d: laser-camera extrinsics\n", run + 1);
-      const auto ex = extrinsicsRun(truth, bt, scene, renderer, rgb_cal, poses, seed, dump, corner_sigma);
+      const auto ex = extrinsicsRun(truth, *scene, leans, rgb_cal, poses, seed, dump, corner_sigma, sweep_lines);
       t_lin.push_back(ex.t_lin * 1000), r_lin.push_back(ex.r_lin / kDeg);
       t_ref.push_back(ex.t_ref * 1000), r_ref.push_back(ex.r_ref / kDeg);
       t_co.push_back(ex.t_corner_only * 1000), r_co.push_back(ex.r_corner_only / kDeg);
       t_po.push_back(ex.t_planes_only * 1000), r_po.push_back(ex.r_planes_only / kDeg);
+      t_pose.push_back(ex.t_pose_only * 1000), r_pose.push_back(ex.r_pose_only / kDeg);
       fx_lin.push_back(ex.fx_linear);
       laser_centre.push_back(ex.laser_corner_err_m * 1000);
       boards.push_back(ex.boards);
@@ -622,6 +739,8 @@ int main(int argc, char** argv) {
     key("extrinsic_rotation_error_deg_refined", num(mean(r_ref)));
     key("extrinsic_translation_error_mm_refined_max", num(maxOf(t_ref)));
     key("extrinsic_rotation_error_deg_refined_max", num(maxOf(r_ref)));
+    key("extrinsic_translation_error_mm_pose_only", num(mean(t_pose)));
+    key("extrinsic_rotation_error_deg_pose_only", num(mean(r_pose)));
     key("extrinsic_translation_error_mm_corners_only", num(mean(t_co)));
     key("extrinsic_rotation_error_deg_corners_only", num(mean(r_co)));
     key("extrinsic_translation_error_mm_planes_only", num(mean(t_po)));
@@ -642,6 +761,8 @@ int main(int argc, char** argv) {
     js << "    \"extrinsic_rotation_error_deg_linear\": " << arr(r_lin) << ",\n";
     js << "    \"extrinsic_translation_error_mm_refined\": " << arr(t_ref) << ",\n";
     js << "    \"extrinsic_rotation_error_deg_refined\": " << arr(r_ref) << ",\n";
+    js << "    \"extrinsic_translation_error_mm_pose_only\": " << arr(t_pose) << ",\n";
+    js << "    \"extrinsic_rotation_error_deg_pose_only\": " << arr(r_pose) << ",\n";
     js << "    \"linear_fx_px\": " << arr(fx_lin) << ",\n";
     js << "    \"laser_board_centre_error_mm\": " << arr(laser_centre) << ",\n";
     js << "    \"boards\": " << arr(boards) << ",\n";

@@ -63,14 +63,19 @@ LaserBoard detectBoardInSweep(const LaserGrid& grid, const RectBoard& board,
                               const BoardDetectOptions& options = {});
 
 // The board's points at least `inset` m inside its fitted rectangle and within max_off m of its
-// plane, at most max_points of them (evenly strided): the plane constraint's data, without the
-// edge returns that a conical beam mixes with the background.
+// plane, at most max_points of them (evenly strided; 0 = all): the plane constraint's data,
+// without the edge returns that a conical beam mixes with the background. Inside is tested where
+// each point's ray (from the sensor origin) meets the plane, so that the selection does not
+// depend on the range noise.
 std::vector<Eigen::Vector3d> interiorPoints(const LaserBoard& board, double inset = 0.02, double max_off = 0.03,
                                             size_t max_points = 1500);
 
 struct ImageBoard {
   std::vector<cv::Point2f> corners;  // inner corners, as found
   BoardPose pose;                    // camera frame
+  // The chessboard's own frame in the camera frame (solvePnP's): boardPoints(board) map to the
+  // camera by T_camera_object (for refineExtrinsicsJoint).
+  rc::geometry::Isometry3d T_camera_object = rc::geometry::Isometry3d::Identity();
   double pnp_rms_px = 0;
 };
 

@@ -61,7 +61,7 @@ LinearExtrinsics linearExtrinsics(const std::vector<Eigen::Vector3d>& points,
                                   const std::vector<Eigen::Vector2d>& pixels, double cx, double cy);
 
 // A board plane seen by the camera, n . X = d in the camera frame (n unit), and laser points on
-// that board (laser frame).
+// that board (laser frame, measured along rays from the laser frame's origin).
 struct PlaneConstraint {
   Eigen::Vector3d normal_camera = Eigen::Vector3d::UnitZ();
   double d_camera = 1.0;
@@ -75,6 +75,10 @@ struct RefineOptions {
   int max_iterations = 100;
   bool use_correspondences = true;
   bool use_planes = true;
+  // Plane residuals as range errors along the laser's rays (from the laser frame's origin), the
+  // laser's noise model, rather than orthogonal distances (biased orientations at oblique
+  // incidence). rms_plane_m is then a range RMS.
+  bool range_residuals = true;
 };
 
 struct RefineResult {
@@ -95,6 +99,51 @@ RefineResult refineExtrinsics(const rc::geometry::CameraModel& camera,
                               const std::vector<Eigen::Vector2d>& pixels,
                               const std::vector<PlaneConstraint>& planes,
                               const RefineOptions& options = {});
+
+// Joint refinement (a small bundle adjustment): the extrinsics together with every board's pose
+// in the camera frame and, optionally, the focal length (fx and fy scaled together, the aspect
+// kept) and the principal point. Residuals:
+//  - each board's chessboard corners, reprojected from the board pose through the camera model
+//    (distortion included), over corner_sigma_px;
+//  - each laser point on a board, its range error to that board's plane (the plane of the board
+//    pose, so of the corners as well) along its ray from the laser frame's origin, over
+//    plane_sigma_m.
+// The laser's ranges are metric and unbiased, the corners' scale comes from the focal length: the
+// planes therefore tell the focal length, which Zhang's method on other views leaves uncertain by
+// ~0.05 % (a 1-2 mm error in every board's depth at 2 m). No edge or corner of the laser's board
+// is used: a conical beam biases the edges outwards.
+struct JointBoard {
+  std::vector<Eigen::Vector3d> object_points;  // chessboard corners in the board frame (z = 0)
+  std::vector<Eigen::Vector2d> pixels;         // their measured (distorted) pixels
+  rc::geometry::Isometry3d T_camera_board = rc::geometry::Isometry3d::Identity();  // initial, e.g. solvePnP
+  std::vector<Eigen::Vector3d> laser_points;   // laser points on this board (laser frame)
+};
+
+struct JointOptions {
+  double corner_sigma_px = 0.1;  // the chessboard corners' sub-pixel noise
+  double plane_sigma_m = 0.01;   // the laser's range noise
+  double huber = 3.0;            // on normalised residuals; <= 0 = plain squares
+  bool estimate_focal = false;   // one common scale of fx and fy (needs boards over a wide depth range)
+  bool estimate_principal_point = false;
+  bool range_residuals = true;   // as RefineOptions::range_residuals
+  int max_iterations = 60;
+};
+
+struct JointResult {
+  rc::geometry::Isometry3d T_camera_laser = rc::geometry::Isometry3d::Identity();
+  rc::geometry::CameraModel camera;                        // with the refined fx, fy (cx, cy)
+  std::vector<rc::geometry::Isometry3d> T_camera_board;    // refined board poses
+  double rms_px = 0, rms_plane_m = 0;
+  int iterations = 0;
+  bool converged = false;
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();  // of the extrinsics (rot, trans)
+};
+
+// Needs >= 3 boards whose planes are not parallel, each with >= 4 corners and some laser points.
+// Throws CalibrationError.
+JointResult refineExtrinsicsJoint(const rc::geometry::CameraModel& camera,
+                                  const rc::geometry::Isometry3d& initial_T_camera_laser,
+                                  const std::vector<JointBoard>& boards, const JointOptions& options = {});
 
 // A rectangular board's pose in a sensor frame: origin at the rectangle's centre, x along the
 // side of length width, y along height, z = x cross y pointing away from the sensor.
