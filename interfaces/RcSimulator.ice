@@ -123,6 +123,17 @@ module rc
             long scansProduced;
         };
 
+        // The world-frame bounds of a named object of the scene (a victim's primitives
+        // "v1/torso", "v1/head", ... together), m.
+        struct ObjectBox
+        {
+            string name;
+            double minX; double minY; double minZ;
+            double maxX; double maxY; double maxZ;
+            int primitives;
+        };
+        sequence<ObjectBox> ObjectBoxSeq;
+
         interface SimControl
         {
             SimStatus getStatus();
@@ -136,6 +147,8 @@ module rc
             // Distance from each world point (x, y, z triples) to the nearest scene surface (for
             // tests), m; NaN for a non-finite point. A length that is not a multiple of 3 is refused.
             FloatSeq distanceToSurfaces(FloatSeq xyz) throws InvalidArgument;
+            // Every named object of the scene with its bounds (for scoring against the truth).
+            ObjectBoxSeq getObjectBoxes();
         }
     }
 }

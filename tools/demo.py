@@ -80,6 +80,11 @@ def read_victims(scene):
     return out
 
 
+def mat4(p):
+    return np.array([[p.m00, p.m01, p.m02, p.tx], [p.m10, p.m11, p.m12, p.ty], [p.m20, p.m21, p.m22, p.tz],
+                     [0.0, 0.0, 0.0, 1.0]])
+
+
 def pose_xy_yaw(p):
     return p.tx, p.ty, math.atan2(p.m10, p.m00)
 
@@ -299,6 +304,7 @@ def main():
             hot_c = 30.0
         victims = fusion.getVictims()
         poses = mapper.getPoses()
+        boxes = {b.name: b for b in sim.getObjectBoxes()}
         try:
             nov = novelty.detectFromMapper() if novelty else None
         except Exception as e:  # reported, not fatal
@@ -331,29 +337,54 @@ def main():
     img = tv.render(brgb[below], "BINARISED: HOT >= %.1f C" % hot_c)
     # The map is in the odometry frame, which starts at the robot's start pose: the scene's victims
     # go into that frame to be compared.
+    # The truth: the centre of each victim's primitives (the simulator's bounds), in that frame.
     truth = read_victims(scene)
     c0, s0 = math.cos(start[2]), math.sin(start[2])
     for t in truth:
+        b = boxes.get(t["name"])
+        if b is not None:
+            t["x"], t["y"], t["z"] = 0.5 * (b.minX + b.maxX), 0.5 * (b.minY + b.maxY), 0.5 * (b.minZ + b.maxZ)
+            t["size_m"] = [round(b.maxX - b.minX, 3), round(b.maxY - b.minY, 3), round(b.maxZ - b.minZ, 3)]
         dx, dy = t["x"] - start[0], t["y"] - start[1]
         t["x_map"], t["y_map"] = round(c0 * dx + s0 * dy, 3), round(-s0 * dx + c0 * dy, 3)
+        t["z_map"] = round(t.get("z", float("nan")), 3)
+    # Fusion finds victims in the odometry frame; the mapper's keyframes say how far that frame had
+    # drifted when they were seen: each victim moves by T_map * T_odometry^-1 of the keyframe nearest
+    # in time to the median sweep that saw it.
+    kf = sorted(poses, key=lambda k: k.stampUs)
+    placed = {}
+    for v in victims:
+        p = np.array([v.x, v.y, v.z, 1.0])
+        if kf and len(v.seenStampsUs):
+            stamp = sorted(v.seenStampsUs)[len(v.seenStampsUs) // 2]
+            k = min(kf, key=lambda k: abs(k.stampUs - stamp))
+            p = mat4(k.worldFromRobot) @ np.linalg.inv(mat4(k.worldFromRobotOdometry)) @ p
+        placed[v.id] = p[:3]
     for t in truth:
         tv.mark(img, t["x_map"], t["y_map"], "", radius_m=0.9, colour=(255, 255, 255))
     for v in victims:
-        tv.mark(img, v.x, v.y, "V%d %.1fC" % (v.id, v.peakC), radius_m=0.6)
+        tv.mark(img, placed[v.id][0], placed[v.id][1], "V%d %.1fC" % (v.id, v.peakC), radius_m=0.6)
     rcimage.write_png(os.path.join(a.out, "top_binarised.png"), img)
 
-    # --- victims against the truth ---
+    # --- victims against the truth (matched within 1 m in the plane; the error is 3D) ---
     found, used = [], set()
     for t in truth:
         best = None
         for v in victims:
-            d = math.hypot(v.x - t["x_map"], v.y - t["y_map"])
+            q = placed[v.id]
+            d = math.hypot(q[0] - t["x_map"], q[1] - t["y_map"])
             if v.id not in used and d < 1.0 and (best is None or d < best[0]):
                 best = (d, v)
         if best:
-            used.add(best[1].id)
-            found.append({"truth": t["name"], "error_m": round(best[0], 3), "id": best[1].id})
-    vj = [{"id": v.id, "position_m": [round(v.x, 3), round(v.y, 3), round(v.z, 3)],
+            v = best[1]
+            used.add(v.id)
+            q = placed[v.id]
+            e3 = math.sqrt(best[0] ** 2 + (q[2] - t["z_map"]) ** 2) if math.isfinite(t["z_map"]) else best[0]
+            found.append({"truth": t["name"], "error_m": round(e3, 3), "error_xy_m": round(best[0], 3),
+                          "error_odometry_frame_m": round(math.hypot(v.x - t["x_map"], v.y - t["y_map"]), 3),
+                          "id": v.id})
+    vj = [{"id": v.id, "position_m": [round(float(c), 3) for c in placed[v.id]],
+           "position_odometry_frame_m": [round(v.x, 3), round(v.y, 3), round(v.z, 3)],
            "extent_m": [round(v.sizeX, 3), round(v.sizeY, 3), round(v.sizeZ, 3)],
            "peak_c": round(v.peakC, 2), "mean_c": round(v.meanC, 2), "points": v.points,
            "seen_stamps_us": list(v.seenStampsUs)[:50],
@@ -369,6 +400,8 @@ def main():
         "sweeps_fused": fstat.sweepsFused, "keyframes": mstat.keyframes, "loop_closures": mstat.loopClosures,
         "map_points": len(xyz), "victims_true": len(truth), "victims_found": len(found),
         "false_positives": false_pos, "max_position_error_m": max_err,
+        "max_position_error_xy_m": max((f["error_xy_m"] for f in found), default=None),
+        "max_position_error_odometry_frame_m": max((f["error_odometry_frame_m"] for f in found), default=None),
         "novelties": None if nov is None else len(nov.novelties),
     }
     with open(os.path.join(a.out, "summary.json"), "w") as f:
@@ -385,16 +418,20 @@ def main():
            "## Figures", "", "| | |", "|---|---|"]
     for k, v in summary.items():
         rep.append("| %s | %s |" % (k, v))
-    rep += ["", "## Victims", "", "Positions in the map frame (odometry, origin at the robot's start pose).", "",
-            "| truth | posture | found as | error (m) |", "|---|---|---|---|"]
+    rep += ["", "## Victims", "",
+            "Positions in the map frame (origin at the robot's start pose; fusion's victims moved by the "
+            "mapper's correction of the keyframe nearest in time). Truth: the centre of each victim's body "
+            "(the bounds of its primitives). Errors in 3D, in the plane, and without the mapper's correction.", "",
+            "| truth | posture | found as | error (m) | in the plane | odometry frame |", "|---|---|---|---|---|---|"]
     for t in truth:
         f = next((f for f in found if f["truth"] == t["name"]), None)
-        rep.append("| %s (%.2f, %.2f) | %s | %s | %s |" % (t["name"], t["x_map"], t["y_map"], t["posture"],
-                                                         "V%d" % f["id"] if f else "**missed**",
-                                                         f["error_m"] if f else "-"))
+        rep.append("| %s (%.2f, %.2f) | %s | %s | %s | %s | %s |" % (
+            t["name"], t["x_map"], t["y_map"], t["posture"], "V%d" % f["id"] if f else "**missed**",
+            f["error_m"] if f else "-", f["error_xy_m"] if f else "-", f["error_odometry_frame_m"] if f else "-"))
     for v in victims:
         if v.id not in used:
-            rep.append("| - | - | V%d at (%.2f, %.2f), %.1f C: **false positive** | - |" % (v.id, v.x, v.y, v.peakC))
+            q = placed[v.id]
+            rep.append("| - | - | V%d at (%.2f, %.2f), %.1f C: **false positive** | - | - | - |" % (v.id, q[0], q[1], v.peakC))
     rep += ["", "## Pictures", "",
             "![temperature](top_temperature.png)", "", "![height](top_height.png)", "",
             "![binarised](top_binarised.png) (white rings: true victims; magenta: found)", "",

@@ -86,6 +86,7 @@ TABLE = [
     ("simulator", "simcontrol", rc.simhw.SimControlPrx, "getRobotPose", "l", 2, False),
     ("simulator", "simcontrol", rc.simhw.SimControlPrx, "getCameraPose", "Cl", 2, False),
     ("simulator", "simcontrol", rc.simhw.SimControlPrx, "distanceToSurfaces", "F", 2, False),
+    ("simulator", "simcontrol", rc.simhw.SimControlPrx, "getObjectBoxes", "", 0.5, False),
 ]
 # Operations where a non-finite number is data, not an error: the distance of a NaN point is NaN
 # (a test-only query that declares no exception).

@@ -154,6 +154,13 @@ CoreConfig readCoreConfig(rt::Config& cfg) {
   c.victims.max_peak_c = cfg.number("Fusion.Victims.MaxPeak", c.victims.max_peak_c);
   c.victim_merge_m = cfg.number("Fusion.Victims.MergeDistance", c.victim_merge_m);
   c.victim_gap_m = cfg.number("Fusion.Victims.MergeGap", c.victim_gap_m);
+  // The body from the laser points around the hot ones, over the evidence of the last N sweeps.
+  c.victims.body.enabled = cfg.flag("Fusion.Victims.Body", c.victims.body.enabled);
+  const int evidence = cfg.integer("Fusion.Victims.EvidenceSweeps", int(c.victim_evidence_sweeps));
+  if (evidence < 0 || evidence > 1000)
+    throw rt::ConfigError("config key 'Fusion.Victims.EvidenceSweeps' in " + cfg.source() +
+                          " must be in 0..1000 (0 = each sweep merged on its own)");
+  c.victim_evidence_sweeps = size_t(evidence);
   c.odometry_source = cfg.str("Fusion.OdometrySource", "auto");
   c.wait_timeout_s = cfg.number("Fusion.WaitTimeout", c.wait_timeout_s);
   c.sweep_history = size_t(std::max(1, cfg.integer("Fusion.SweepHistory", int(c.sweep_history))));

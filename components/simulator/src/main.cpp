@@ -178,6 +178,14 @@ class SimControlI : public rc::simhw::SimControl {
       out[i] = float(w_.scene().distanceToSurface(Eigen::Vector3d(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2])));
     return out;
   }
+  rc::simhw::ObjectBoxSeq getObjectBoxes(const Ice::Current&) override {
+    rc::simhw::ObjectBoxSeq out;
+    for (const auto& n : w_.scene().namedBounds()) {
+      const auto& b = n.bounds;
+      out.push_back({n.name, b.min.x(), b.min.y(), b.min.z(), b.max.x(), b.max.y(), b.max.z(), n.primitives});
+    }
+    return out;
+  }
 
  private:
   World& w_;

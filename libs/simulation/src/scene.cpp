@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <rc/simulation/scene.hpp>
 #include <sstream>
@@ -214,6 +215,43 @@ std::optional<Hit> Scene::castBruteForce(const Eigen::Vector3d& origin,
 double Scene::distanceToSurface(const Eigen::Vector3d& p) const { return accel_->distance(p); }
 
 Aabb Scene::bounds() const { return accel_->bounds; }
+
+Aabb primitiveBounds(const Primitive& p) {
+  Aabb b;
+  if (const auto* x = std::get_if<Box>(&p.shape)) {
+    const Eigen::Vector3d e = x->R_world_box.cwiseAbs() * (0.5 * x->size);
+    b.extend(x->centre - e);
+    b.extend(x->centre + e);
+  } else if (const auto* x = std::get_if<Sphere>(&p.shape)) {
+    b.extend(x->centre - Eigen::Vector3d::Constant(x->radius));
+    b.extend(x->centre + Eigen::Vector3d::Constant(x->radius));
+  } else if (const auto* x = std::get_if<Cylinder>(&p.shape)) {
+    // A cap of radius r with unit normal a spans r * sqrt(1 - a_i^2) along axis i.
+    const Eigen::Vector3d e = x->radius * (Eigen::Vector3d::Ones() - x->axis.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
+    for (const Eigen::Vector3d& c : {x->base, Eigen::Vector3d(x->base + x->height * x->axis)}) {
+      b.extend(c - e);
+      b.extend(c + e);
+    }
+  } else if (const auto* x = std::get_if<Mesh>(&p.shape)) {
+    for (const auto& v : x->vertices) b.extend(v);
+  }
+  return b;
+}
+
+std::vector<NamedBounds> Scene::namedBounds() const {
+  std::vector<NamedBounds> out;
+  for (const Primitive& p : primitives_) {
+    if (p.name.empty()) continue;
+    const Aabb b = primitiveBounds(p);
+    if (b.empty()) continue;
+    const std::string name = p.name.substr(0, p.name.find('/'));
+    auto it = std::find_if(out.begin(), out.end(), [&](const NamedBounds& n) { return n.name == name; });
+    if (it == out.end()) it = out.insert(out.end(), NamedBounds{name, {}, 0});
+    it->bounds.extend(b);
+    ++it->primitives;
+  }
+  return out;
+}
 std::size_t Scene::bvhNodeCount() const { return accel_->nodes.size(); }
 std::size_t Scene::bvhItemCount() const { return accel_->items.size(); }
 

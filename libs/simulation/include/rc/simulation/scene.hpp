@@ -125,6 +125,17 @@ struct Aabb {
   }
 };
 
+// World-frame bounds of one primitive (empty for an infinite plane).
+Aabb primitiveBounds(const Primitive& p);
+
+// A named object: the primitives called "NAME/part" (as a victim expands into), or a primitive
+// called "NAME", grouped under NAME with their joint bounds.
+struct NamedBounds {
+  std::string name;
+  Aabb bounds;
+  int primitives = 0;
+};
+
 struct Hit {
   double distance = 0.0;                             // along the ray, m
   Eigen::Vector3d point = Eigen::Vector3d::Zero();   // world
@@ -181,6 +192,8 @@ class Scene {
 
   // Bounds of the bounded primitives (infinite planes are not included; empty() if none).
   Aabb bounds() const;
+  // The named objects in the order they first appear (unnamed primitives and planes left out).
+  std::vector<NamedBounds> namedBounds() const;
   // Number of BVH nodes and leaf items (triangles count one each); for benchmarks.
   std::size_t bvhNodeCount() const;
   std::size_t bvhItemCount() const;
