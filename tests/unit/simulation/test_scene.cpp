@@ -548,3 +548,47 @@ TEST(ShippedScenes, TestBoxWalls) {
 }
 
 }  // namespace
+
+TEST(SceneBounds, NamedObjectsGroupTheirPartsWithClosedFormBounds) {
+  const Scene s = Scene::parse(
+      "material m\n"
+      "plane point 0 0 0 normal 0 0 1 material m name floor\n"
+      "box centre 1 2 0.5 size 2 1 1 yaw 90deg material m name crate\n"
+      "sphere centre 5 0 1 radius 0.5 material m name ball/top\n"
+      "cylinder base 5 0 0 radius 0.25 height 0.5 axis 0 0 1 material m name ball/stand\n"
+      "box centre 9 9 9 size 1 1 1 material m\n"
+      "victim v1 pose 3 4 0 0deg posture lying\n",
+      "bounds.scene");
+  const auto named = s.namedBounds();
+  // The infinite floor and the unnamed box are left out; order of first appearance.
+  ASSERT_EQ(named.size(), 3u);
+  EXPECT_EQ(named[0].name, "crate");
+  EXPECT_EQ(named[1].name, "ball");
+  EXPECT_EQ(named[2].name, "v1");
+  // A 2 x 1 x 1 box turned 90 deg about z spans 1 in x and 2 in y.
+  EXPECT_NEAR(named[0].bounds.min.x(), 0.5, 1e-12);
+  EXPECT_NEAR(named[0].bounds.max.x(), 1.5, 1e-12);
+  EXPECT_NEAR(named[0].bounds.min.y(), 1.0, 1e-12);
+  EXPECT_NEAR(named[0].bounds.max.y(), 3.0, 1e-12);
+  EXPECT_NEAR(named[0].bounds.max.z(), 1.0, 1e-12);
+  // Sphere over a stand: x 4.5..5.5 from the sphere, z 0..1.5.
+  EXPECT_EQ(named[1].primitives, 2);
+  EXPECT_NEAR(named[1].bounds.min.x(), 4.5, 1e-12);
+  EXPECT_NEAR(named[1].bounds.max.x(), 5.5, 1e-12);
+  EXPECT_NEAR(named[1].bounds.min.z(), 0.0, 1e-12);
+  EXPECT_NEAR(named[1].bounds.max.z(), 1.5, 1e-12);
+  // A lying person (docs/scenes.md: 1.71 m long, head towards +x) on the floor around its pelvis.
+  EXPECT_GT(named[2].primitives, 4);
+  EXPECT_NEAR(named[2].bounds.max.x() - named[2].bounds.min.x(), 1.71, 0.05);
+  EXPECT_NEAR(named[2].bounds.min.z(), 0.0, 0.02);
+  EXPECT_LT(named[2].bounds.max.z(), 0.4);
+  EXPECT_GT(named[2].bounds.max.x(), 3.0);
+  EXPECT_LT(named[2].bounds.min.x(), 3.0);
+  // Every part lies inside its object's bounds (checked against each primitive's own bounds).
+  for (const auto& p : s.primitives()) {
+    const auto b = rc::sim::primitiveBounds(p);
+    if (b.empty() || p.name.rfind("v1/", 0) != 0) continue;
+    EXPECT_TRUE((b.min.array() >= named[2].bounds.min.array() - 1e-12).all());
+    EXPECT_TRUE((b.max.array() <= named[2].bounds.max.array() + 1e-12).all());
+  }
+}

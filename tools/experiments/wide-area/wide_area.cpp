@@ -72,32 +72,10 @@ std::vector<TrueVictim> trueVictims(const rc::sim::Scene& scene) {
     if (slash == std::string::npos) continue;
     auto& v = m[p.name.substr(0, slash)];
     v.name = p.name.substr(0, slash);
-    auto ext = [&](const Eigen::Vector3d& q) {
-      v.lo = v.lo.cwiseMin(q);
-      v.hi = v.hi.cwiseMax(q);
-    };
-    if (auto* b = std::get_if<rc::sim::Box>(&p.shape)) {
-      for (int k = 0; k < 8; ++k) {
-        const Eigen::Vector3d s((k & 1 ? 0.5 : -0.5) * b->size.x(), (k & 2 ? 0.5 : -0.5) * b->size.y(),
-                                (k & 4 ? 0.5 : -0.5) * b->size.z());
-        ext(b->centre + b->R_world_box * s);
-      }
-    } else if (auto* s = std::get_if<rc::sim::Sphere>(&p.shape)) {
-      ext(s->centre - Eigen::Vector3d::Constant(s->radius));
-      ext(s->centre + Eigen::Vector3d::Constant(s->radius));
-    } else if (auto* c = std::get_if<rc::sim::Cylinder>(&p.shape)) {
-      for (double t : {0.0, c->height}) {
-        const Eigen::Vector3d a = c->base + t * c->axis;
-        for (int k = 0; k < 3; ++k) {
-          const double r = c->radius * std::sqrt(std::max(0.0, 1 - c->axis[k] * c->axis[k]));
-          Eigen::Vector3d lo = a, hi = a;
-          lo[k] -= r;
-          hi[k] += r;
-          ext(lo);
-          ext(hi);
-        }
-      }
-    }
+    const rc::sim::Aabb b = rc::sim::primitiveBounds(p);
+    if (b.empty()) continue;
+    v.lo = v.lo.cwiseMin(b.min);
+    v.hi = v.hi.cwiseMax(b.max);
   }
   std::vector<TrueVictim> out;
   for (auto& [k, v] : m) out.push_back(v);
