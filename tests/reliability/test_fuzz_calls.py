@@ -29,6 +29,9 @@ import RoboCompLaser3D  # noqa: E402
 CALLS = int(os.environ.get("RC_FUZZ_CALLS", "10000"))
 SEED = int(os.environ.get("RC_FUZZ_SEED", "8"))
 TIMEOUT_MS = 4000
+# Calls that block for work they were asked to do get the time that work takes: a panorama of N
+# steps waits N times for the table to settle and for two frames at 8 fps.
+SLOW_TIMEOUT_MS = {("thermalcamera", "takePanorama"): lambda a: TIMEOUT_MS + 1000 * max(0, min(int(a[2]), 64))}
 
 # Argument kinds: f float, d double, i int, l long, b bool, s string, F float sequence,
 # T TBaseState, P CommonBehavior ParameterList, C camera name.
@@ -250,6 +253,8 @@ class FuzzCalls(unittest.TestCase):
                 continue
             args = gen.args(kinds)
             prx = self.prx[(comp, name)]
+            if (comp, op) in SLOW_TIMEOUT_MS:
+                prx = prx.ice_invocationTimeout(SLOW_TIMEOUT_MS[(comp, op)](args))
             shown = "%s %s.%s(%s)" % (comp, name, op, ", ".join(repr(a)[:40] for a in args))
             try:
                 getattr(prx, op)(*args)
