@@ -53,7 +53,9 @@ void expectMatchesBruteForce(const Points& p, double h, const VoxelPyramid& pyr)
     ++v;
   }
   for (size_t i = 0; i < p.size(); ++i) {
-    if (!valid[i]) EXPECT_EQ(pyr.voxelOfPoint(i), -1) << "point " << i;
+    if (!valid[i]) {
+      EXPECT_EQ(pyr.voxelOfPoint(i), -1) << "point " << i;
+    }
   }
 }
 
