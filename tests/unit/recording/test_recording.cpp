@@ -70,7 +70,10 @@ std::vector<ChunkEntry> writeLines(const std::string& p, int lines, int chunk, b
     delete w;
   } else {
     w->flush();
-    // Leak it on purpose: what a kill -9 leaves behind is the flushed chunks and no footer.
+    // Never closed or destroyed, on purpose: what a kill -9 leaves behind is the flushed chunks and
+    // no footer. Kept reachable so that LeakSanitizer does not count it as a leak.
+    static std::vector<Writer*> abandoned;
+    abandoned.push_back(w);
   }
   Reader r(p);
   return r.chunks();
