@@ -71,9 +71,11 @@ std::vector<ChunkEntry> writeLines(const std::string& p, int lines, int chunk, b
   } else {
     w->flush();
     // Never closed or destroyed, on purpose: what a kill -9 leaves behind is the flushed chunks and
-    // no footer. Kept reachable so that LeakSanitizer does not count it as a leak.
-    static std::vector<Writer*> abandoned;
-    abandoned.push_back(w);
+    // no footer. Kept reachable (plain static storage, never destroyed) so that LeakSanitizer
+    // does not count it as a leak.
+    static Writer* abandoned[64];
+    static size_t n_abandoned = 0;
+    abandoned[n_abandoned++ % 64] = w;
   }
   Reader r(p);
   return r.chunks();
