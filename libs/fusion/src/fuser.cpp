@@ -1050,32 +1050,27 @@ void Fuser::Impl::fuse(const SweepData& sweep, const PoseBuffer& poses, const st
   if (n > 0) {
     PreparedCamera pc;
     kept.clear();
-    for (size_t i = 0; i < thermal.size(); ++i) {
-      const ThermalImage* im = thermal[i];
-      Isometry3d T;
-      if (!cameraPose(im->stamp_us, im->T_robot_camera, im->T_world_camera, poses, out, T)) continue;
-      if (duplicate(T, &im->model, true)) {
-        ++stats.thermal_images_pruned;
-        continue;
+    // One pass per camera: pose, pruning, projection set-up, culling, scoring.
+    auto pass = [&](const auto& images, auto& best, size_t& pruned, size_t& used, const char* what, auto is_thermal) {
+      constexpr bool kThermal = decltype(is_thermal)::value;
+      for (size_t i = 0; i < images.size(); ++i) {
+        const auto* im = images[i];
+        Isometry3d T;
+        if (!cameraPose(im->stamp_us, im->T_robot_camera, im->T_world_camera, poses, out, T)) continue;
+        if (duplicate(T, &im->model, kThermal)) {
+          ++pruned;
+          continue;
+        }
+        prepare(pc, model(im->model, what), T);
+        best.cams[i] = pc;
+        cull(pc, n);
+        const float* temperatures = nullptr;
+        if constexpr (kThermal) temperatures = im->temperature_c.data();
+        if (!runs.empty() && score<kThermal>(pc, int(i), im->stamp_us, temperatures, out)) ++used;
       }
-      prepare(pc, model(im->model, "ThermalImage"), T);
-      best_th.cams[i] = pc;
-      cull(pc, n);
-      if (!runs.empty() && score<true>(pc, int(i), im->stamp_us, im->temperature_c.data(), out)) ++stats.thermal_images_used;
-    }
-    for (size_t i = 0; i < rgb.size(); ++i) {
-      const RgbImage* im = rgb[i];
-      Isometry3d T;
-      if (!cameraPose(im->stamp_us, im->T_robot_camera, im->T_world_camera, poses, out, T)) continue;
-      if (duplicate(T, &im->model, false)) {
-        ++stats.rgb_images_pruned;
-        continue;
-      }
-      prepare(pc, model(im->model, "RgbImage"), T);
-      best_rgb.cams[i] = pc;
-      cull(pc, n);
-      if (!runs.empty() && score<false>(pc, int(i), im->stamp_us, nullptr, out)) ++stats.rgb_images_used;
-    }
+    };
+    pass(thermal, best_th, stats.thermal_images_pruned, stats.thermal_images_used, "ThermalImage", std::true_type{});
+    pass(rgb, best_rgb, stats.rgb_images_pruned, stats.rgb_images_used, "RgbImage", std::false_type{});
     finish(out, rgb, thermal);
     size_t valid = 0;
     for (size_t p = 0; p < n; ++p) valid += (out.flags[p] & FlagTemperature) ? 1 : 0;
