@@ -244,11 +244,13 @@ std::vector<NamedBounds> Scene::namedBounds() const {
     if (p.name.empty()) continue;
     const Aabb b = primitiveBounds(p);
     if (b.empty()) continue;
-    const std::string name = p.name.substr(0, p.name.find('/'));
+    const size_t slash = p.name.find('/');
+    const std::string name = p.name.substr(0, slash);
     auto it = std::find_if(out.begin(), out.end(), [&](const NamedBounds& n) { return n.name == name; });
-    if (it == out.end()) it = out.insert(out.end(), NamedBounds{name, {}, 0});
+    if (it == out.end()) it = out.insert(out.end(), NamedBounds{name, {}, 0, false});
     it->bounds.extend(b);
     ++it->primitives;
+    it->parts = it->parts || slash != std::string::npos;
   }
   return out;
 }

@@ -565,6 +565,9 @@ TEST(SceneBounds, NamedObjectsGroupTheirPartsWithClosedFormBounds) {
   EXPECT_EQ(named[0].name, "crate");
   EXPECT_EQ(named[1].name, "ball");
   EXPECT_EQ(named[2].name, "v1");
+  EXPECT_FALSE(named[0].parts);
+  EXPECT_TRUE(named[1].parts);
+  EXPECT_TRUE(named[2].parts);
   // A 2 x 1 x 1 box turned 90 deg about z spans 1 in x and 2 in y.
   EXPECT_NEAR(named[0].bounds.min.x(), 0.5, 1e-12);
   EXPECT_NEAR(named[0].bounds.max.x(), 1.5, 1e-12);

@@ -66,19 +66,10 @@ struct TrueVictim {
 };
 
 std::vector<TrueVictim> trueVictims(const rc::sim::Scene& scene) {
-  std::map<std::string, TrueVictim> m;
-  for (const auto& p : scene.primitives()) {
-    const auto slash = p.name.find('/');
-    if (slash == std::string::npos) continue;
-    auto& v = m[p.name.substr(0, slash)];
-    v.name = p.name.substr(0, slash);
-    const rc::sim::Aabb b = rc::sim::primitiveBounds(p);
-    if (b.empty()) continue;
-    v.lo = v.lo.cwiseMin(b.min);
-    v.hi = v.hi.cwiseMax(b.max);
-  }
+  // Victims are the composite objects (primitives "vN/part"), in the order the scene gives them.
   std::vector<TrueVictim> out;
-  for (auto& [k, v] : m) out.push_back(v);
+  for (const auto& n : scene.namedBounds())
+    if (n.parts) out.push_back({n.name, n.bounds.min, n.bounds.max});
   return out;
 }
 

@@ -134,6 +134,7 @@ struct NamedBounds {
   std::string name;
   Aabb bounds;
   int primitives = 0;
+  bool parts = false;  // named "NAME/part" (a composite such as a victim), not a lone "NAME"
 };
 
 struct Hit {
