@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cstring>
 #include <ctime>
 #if defined(__x86_64__)
 // Hot loops are cloned for AVX-512, AVX2 and baseline x86-64, picked at load time.
@@ -120,6 +121,7 @@ struct PointsView {
 // A run of consecutive points whose culling blocks may be in view of the image.
 struct Run {
   size_t a, e;
+  size_t o = 0;  // offset of the run's first point in the projection scratch (Projections)
 };
 
 // acos on [0, 1] (Abramowitz & Stegun 4.4.46, |error| <= 2e-8 rad), branch-free so it vectorises.
@@ -160,12 +162,6 @@ __attribute__((always_inline)) inline Projected projectPoint(const PreparedCamer
   return r;
 }
 
-inline void projectOne(const PreparedCamera& pc, float x, float y, float z, float& u, float& v) {
-  const Projected r = projectPoint(pc, x, y, z);
-  u = r.u;
-  v = r.v;
-}
-
 // The depth-buffer geometry of one image.
 struct DepthGrid {
   float inv;   // 1 / cell size in pixels
@@ -174,31 +170,65 @@ struct DepthGrid {
 };
 
 // Pass 1 over the runs: every point inside the image lowers its cell's nearest depth. The
-// projection vectorises; the min-scatter (cells may repeat) stays scalar and branch-free.
-// Returns how many points were inside.
+// projection vectorises; the min-scatter (cells may repeat) stays scalar and branch-free. The
+// projection is kept per candidate (in run order: cell, or the scratch cell outside the image;
+// depth; pixel) for the scoring pass and the sampling. Returns how many points were inside.
+struct Projections {
+  int32_t* cell;  // the scoring pass's cell: the scratch cell also for mixed returns (not tested)
+  float *z, *u, *v;
+  uint8_t* block;  // per kBlock points of each run: 1 if some point is inside and not mixed
+};
+
 RC_FUSION_CLONES size_t splatRuns(const PreparedCamera& pc_in, const PointsView& pts, const Run* runs, size_t nr,
-                                  const DepthGrid& g_in, float* __restrict zb) {
+                                  const DepthGrid& g_in, float* __restrict zb, Projections out) {
   const PreparedCamera pc = pc_in;  // local copies: no aliasing with the stores below
   const DepthGrid g = g_in;
+  // Local buffers (GCC does not vectorise the projection when it stores through the pointers).
   alignas(64) int32_t CELL[kRun];
-  alignas(64) float ZZ[kRun];
-  size_t inside = 0;
+  alignas(64) float ZZ[kRun], UU[kRun], VV[kRun];
+  size_t inside = 0, o = 0;
   for (size_t r = 0; r < nr; ++r) {
     const size_t a = runs[r].a;
     const int m = int(runs[r].e - a);
     const float* __restrict px = pts.px + a;
     const float* __restrict py = pts.py + a;
     const float* __restrict pz = pts.pz + a;
+    const int32_t* __restrict pid = pts.pid + a;
+    alignas(64) int32_t TCELL[kRun];
     int cnt = 0;
     for (int j = 0; j < m; ++j) {
       const Projected q = projectPoint(pc, px[j], py[j], pz[j]);
       const int32_t cell = int32_t((q.v + 0.5f) * g.inv) * g.gw + int32_t((q.u + 0.5f) * g.inv);
       CELL[j] = q.in ? cell : g.dummy;
+      TCELL[j] = (q.in & int(pid[j] >= 0)) ? cell : g.dummy;
       ZZ[j] = q.Z;
+      UU[j] = q.u;
+      VV[j] = q.v;
       cnt += q.in;
     }
-    for (int j = 0; j < m; ++j) zb[CELL[j]] = std::min(zb[CELL[j]], ZZ[j]);
+    // Consecutive points of a line mostly fall into the same cell, so each read-modify-write
+    // waits for the store before it. Four quarters of the run, interleaved, make four independent
+    // chains (program order is kept, so a cell two quarters share still gets their minimum).
+    const int q4 = m / 4;
+    for (int j = 0; j < q4; ++j) {
+      const int j0 = j, j1 = q4 + j, j2 = 2 * q4 + j, j3 = 3 * q4 + j;
+      zb[CELL[j0]] = std::min(zb[CELL[j0]], ZZ[j0]);
+      zb[CELL[j1]] = std::min(zb[CELL[j1]], ZZ[j1]);
+      zb[CELL[j2]] = std::min(zb[CELL[j2]], ZZ[j2]);
+      zb[CELL[j3]] = std::min(zb[CELL[j3]], ZZ[j3]);
+    }
+    for (int j = 4 * q4; j < m; ++j) zb[CELL[j]] = std::min(zb[CELL[j]], ZZ[j]);
+    for (int k = 0; k * kBlock < m; ++k) {
+      int any = 0;
+      for (int j = k * kBlock; j < std::min(m, (k + 1) * kBlock); ++j) any |= int(TCELL[j] != g.dummy);
+      out.block[(o + size_t(k) * kBlock) / kBlock] = uint8_t(any);
+    }
+    std::memcpy(out.cell + o, TCELL, sizeof(int32_t) * size_t(m));
+    std::memcpy(out.z + o, ZZ, sizeof(float) * size_t(m));
+    std::memcpy(out.u + o, UU, sizeof(float) * size_t(m));
+    std::memcpy(out.v + o, VV, sizeof(float) * size_t(m));
     inside += size_t(cnt);
+    o += size_t(m);
   }
   return inside;
 }
@@ -215,18 +245,19 @@ struct ScoreArgs {
 };
 
 struct BestView {
-  float *g, *dt;
+  float *g, *dt, *u, *v;  // glancing, |dt|, pixel of the best view
   int32_t* image;
 };
 
-// Pass 2 over the runs: projection again (cheaper than storing it), the occlusion test against
-// the depth buffer, the validity rules and the best-view comparison, without branches. The
-// per-point state is contiguous over a run, so only the depth buffer (and edge map) are gathered
-// and the loop vectorises with AVX2 as well as AVX-512.
+// Pass 2 over the runs: the occlusion test against the depth buffer (with the projections pass 1
+// kept), the validity rules and the best-view comparison, without branches. The per-point state
+// is contiguous over a run, so only the depth buffer (and edge map) are gathered and the loop
+// vectorises with AVX2 as well as AVX-512.
 template <bool Thermal, bool Edge>
 __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in, const PointsView& pts, const Run* runs,
-                                                     size_t nr, const ScoreArgs& A_in, const float* __restrict tf,
-                                                     int32_t* __restrict st, float* __restrict ming, BestView b) {
+                                                     size_t nr, const ScoreArgs& A_in, const Projections& P,
+                                                     const float* __restrict tf, int32_t* __restrict st,
+                                                     float* __restrict ming, BestView b) {
   const PreparedCamera pc = pc_in;  // local copies: no aliasing with the stores below
   const ScoreArgs A = A_in;
   const float* __restrict zb = A.zbuf;
@@ -242,19 +273,24 @@ __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in
     const float* __restrict nx = pts.nx + a;
     const float* __restrict ny = pts.ny + a;
     const float* __restrict nz = pts.nz + a;
-    const int32_t* __restrict pid = pts.pid + a;
+    const size_t o = runs[r].o;
+    const int32_t* __restrict pcell = P.cell + o;
+    const float* __restrict pzc = P.z + o;
+    const float* __restrict pu = P.u + o;
+    const float* __restrict pv = P.v + o;
     const float* __restrict tfa = tf + a;
     int32_t* __restrict sta = st + a;
     float* __restrict minga = ming + a;
     float* __restrict bg = b.g + a;
     float* __restrict bd = b.dt + a;
+    float* __restrict bu = b.u + a;
+    float* __restrict bv = b.v + a;
     int32_t* __restrict bi = b.image + a;
 #pragma GCC ivdep
     for (int p = 0; p < m; ++p) {
-      const float x = px[p], y = py[p], z = pz[p];
-      const Projected q = projectPoint(pc, x, y, z);
-      const float d = std::sqrt(q.X * q.X + q.Y * q.Y + q.Z * q.Z);
-      const float dot = (x - cx0) * nx[p] + (y - cy0) * ny[p] + (z - cz0) * nz[p];
+      const float dx = px[p] - cx0, dy = py[p] - cy0, dz = pz[p] - cz0;
+      const float d = std::sqrt(dx * dx + dy * dy + dz * dz);
+      const float dot = dx * nx[p] + dy * ny[p] + dz * nz[p];
       const float cg = std::min(1.0f, std::fabs(dot) / d);
       const float sg = std::sqrt(std::max(0.0f, 1.0f - cg * cg));
       // A point without a normal (NaN, e.g. a sparse sweep whose lines are farther apart than
@@ -265,11 +301,10 @@ __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in
       const float tang = std::min(4.0f, sg / std::max(cg, 1e-6f));
       const float g = acos01(cg);
       const int has = 1;
-      const int in = q.in;
-      const int test = in & int(pid[p] >= 0);
-      const int32_t cell = in ? int32_t((q.v + 0.5f) * A.grid.inv) * A.grid.gw + int32_t((q.u + 0.5f) * A.grid.inv)
-                              : A.grid.dummy;
-      const int vis = test & int(q.Z <= zb[cell] + A.abs_tol + q.Z * (A.rel_tol + A.cell_rad * tang));
+      const int32_t cell = pcell[p];
+      const float Z = pzc[p];
+      const int test = int(cell != A.grid.dummy);  // inside the image and not a mixed return
+      const int vis = test & int(Z <= zb[cell] + A.abs_tol + Z * (A.rel_tol + A.cell_rad * tang));
       const int32_t s0 = sta[p];
       int32_t s = s0 | (test ? A.in_view : 0) | (vis ? A.visible : 0);
       int valid;
@@ -285,11 +320,12 @@ __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in
       const float gs = has ? g : float(M_PI / 2);
       const float dt = std::fabs(A.stamp_f - tfa[p]);
       const float og = bg[p], od = bd[p];
+      const float u = pu[p], v = pv[p];
       int better = valid & (int(gs < og - A.tie) | (int(gs <= og + A.tie) & int(dt < od)));
       if (Edge) {
         // floor(u) clamped to the image, branch-free (max(0, NaN) = 0): the loop still vectorises.
-        const int u0 = int(std::min(A.umax_i, std::max(0.0f, q.u)));
-        const int v0 = int(std::min(A.vmax_i, std::max(0.0f, q.v)));
+        const int u0 = int(std::min(A.umax_i, std::max(0.0f, u)));
+        const int v0 = int(std::min(A.vmax_i, std::max(0.0f, v)));
         const int pix = v0 * A.width + u0;  // in the image even for points outside it (better = 0)
         const int ed = int(edge[pix] != 0);
         s |= (better & ed) * int32_t(kThEdge);
@@ -298,6 +334,8 @@ __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in
       sta[p] = s;
       bg[p] = better ? gs : og;
       bd[p] = better ? dt : od;
+      bu[p] = better ? u : bu[p];
+      bv[p] = better ? v : bv[p];
       bi[p] = better ? A.image : bi[p];
       used |= better;
     }
@@ -306,24 +344,27 @@ __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in
 }
 
 RC_FUSION_CLONES int scoreThermalEdge(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr,
-                                      const ScoreArgs& A, const float* tf, int32_t* st, float* ming, BestView b) {
-  return scoreRunsT<true, true>(pc, pts, runs, nr, A, tf, st, ming, b);
+                                      const ScoreArgs& A, const Projections& P, const float* tf, int32_t* st,
+                                      float* ming, BestView b) {
+  return scoreRunsT<true, true>(pc, pts, runs, nr, A, P, tf, st, ming, b);
 }
 
 RC_FUSION_CLONES int scoreThermalPlain(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr,
-                                       const ScoreArgs& A, const float* tf, int32_t* st, float* ming, BestView b) {
-  return scoreRunsT<true, false>(pc, pts, runs, nr, A, tf, st, ming, b);
+                                       const ScoreArgs& A, const Projections& P, const float* tf, int32_t* st,
+                                       float* ming, BestView b) {
+  return scoreRunsT<true, false>(pc, pts, runs, nr, A, P, tf, st, ming, b);
 }
 
 int scoreThermal(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr, const ScoreArgs& A,
-                 const float* tf, int32_t* st, float* ming, BestView b) {
-  return A.edge ? scoreThermalEdge(pc, pts, runs, nr, A, tf, st, ming, b)
-                : scoreThermalPlain(pc, pts, runs, nr, A, tf, st, ming, b);
+                 const Projections& P, const float* tf, int32_t* st, float* ming, BestView b) {
+  return A.edge ? scoreThermalEdge(pc, pts, runs, nr, A, P, tf, st, ming, b)
+                : scoreThermalPlain(pc, pts, runs, nr, A, P, tf, st, ming, b);
 }
 
 RC_FUSION_CLONES int scoreRgb(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr,
-                              const ScoreArgs& A, const float* tf, int32_t* st, float* ming, BestView b) {
-  return scoreRunsT<false, false>(pc, pts, runs, nr, A, tf, st, ming, b);
+                              const ScoreArgs& A, const Projections& P, const float* tf, int32_t* st, float* ming,
+                              BestView b) {
+  return scoreRunsT<false, false>(pc, pts, runs, nr, A, P, tf, st, ming, b);
 }
 
 // 1 where the 2x2 neighbourhood whose top-left pixel is (u, v) (clamped at the border) spans more
@@ -436,16 +477,21 @@ struct Fuser::Impl {
   std::vector<int32_t> edge;      // edge map of the current thermal image
   // Best view so far per point and camera kind: glancing (rad), |dt| (us), image, pixel.
   struct Best {
-    std::vector<float> g, dt;
+    std::vector<float> g, dt, u, v;
     std::vector<int32_t> image;
-    std::vector<PreparedCamera> cams;  // per image (valid where some point chose it)
-    void reset(size_t n, size_t images) {
+    void reset(size_t n) {
       g.assign(n, std::numeric_limits<float>::infinity());
       dt.assign(n, 0.0f);
+      u.resize(n);  // written where image >= 0
+      v.resize(n);
       image.assign(n, -1);
-      cams.resize(images);
     }
   } best_th, best_rgb;
+  // Projections of the current image's candidates (splatRuns), in run order.
+  std::vector<int32_t> proj_cell;
+  std::vector<float> proj_z, proj_u, proj_v;
+  std::vector<uint8_t> proj_block;
+  std::vector<Run> score_runs;  // the runs' blocks with a point to test
   std::vector<float> min_g_th;
   std::vector<Run> runs;  // of the current image
   // Images kept in this sweep (frame pruning): pose, model, kind.
@@ -894,9 +940,36 @@ bool Fuser::Impl::score(const PreparedCamera& pc, int image, int64_t stamp, cons
   zbuf.assign(size_t(gw) * gh + 1, std::numeric_limits<float>::infinity());
   const DepthGrid grid{1.0f / float(cell), gw, gw * gh};
   const PointsView pts{px.data(), py.data(), pz.data(), nx.data(), ny.data(), nz.data(), pid.data()};
-  const size_t inside = splatRuns(pc, pts, runs.data(), runs.size(), grid, zbuf.data());
+  size_t cand = 0;
+  for (Run& r : runs) {
+    r.o = cand;
+    cand += r.e - r.a;
+  }
+  if (proj_cell.size() < cand) {
+    proj_cell.resize(cand);
+    proj_z.resize(cand);
+    proj_u.resize(cand);
+    proj_v.resize(cand);
+  }
+  proj_block.resize((cand + kBlock - 1) / kBlock);
+  const Projections P{proj_cell.data(), proj_z.data(), proj_u.data(), proj_v.data(), proj_block.data()};
+  const size_t inside = splatRuns(pc, pts, runs.data(), runs.size(), grid, zbuf.data(), P);
   stats.projections += inside;
   if (inside == 0) return false;
+  // Scoring skips the blocks without a point to test (all outside the image or mixed): for them
+  // it would change nothing.
+  score_runs.clear();
+  for (const Run& r : runs)
+    for (size_t a = r.a; a < r.e; a += kBlock) {
+      const size_t o = r.o + (a - r.a);
+      if (!proj_block[o / kBlock]) continue;
+      const size_t e = std::min(r.e, a + kBlock);
+      Run& last = score_runs.empty() ? score_runs.emplace_back(Run{a, a, o}) : score_runs.back();
+      if (last.e == a && last.o + (last.e - last.a) == o)
+        last.e = e;
+      else
+        score_runs.push_back({a, e, o});
+    }
 
   ScoreArgs A;
   A.abs_tol = float(cfg.occlusion_abs_m);
@@ -921,9 +994,12 @@ bool Fuser::Impl::score(const PreparedCamera& pc, int image, int64_t stamp, cons
     A.edge = edge.data();
   }
   Best& best = Thermal ? best_th : best_rgb;
-  const BestView bv{best.g.data(), best.dt.data(), best.image.data()};
-  return Thermal ? scoreThermal(pc, pts, runs.data(), runs.size(), A, tf.data(), state.data(), min_g_th.data(), bv) != 0
-                 : scoreRgb(pc, pts, runs.data(), runs.size(), A, tf.data(), state.data(), min_g_th.data(), bv) != 0;
+  const BestView bv{best.g.data(), best.dt.data(), best.u.data(), best.v.data(), best.image.data()};
+  return Thermal
+             ? scoreThermal(pc, pts, score_runs.data(), score_runs.size(), A, P, tf.data(), state.data(),
+                            min_g_th.data(), bv) != 0
+             : scoreRgb(pc, pts, score_runs.data(), score_runs.size(), A, P, tf.data(), state.data(), min_g_th.data(),
+                        bv) != 0;
 }
 
 void Fuser::Impl::finish(FusedCloud& out, const std::vector<const RgbImage*>& rgb,
@@ -940,8 +1016,7 @@ void Fuser::Impl::finish(FusedCloud& out, const std::vector<const RgbImage*>& rg
     if (best_th.image[p] >= 0) {
       const ThermalImage& im = *thermal[best_th.image[p]];
       const int W = im.model.width, H = im.model.height;
-      float u, v;
-      projectOne(best_th.cams[best_th.image[p]], px[p], py[p], pz[p], u, v);
+      const float u = best_th.u[p], v = best_th.v[p];
       const float uf = std::floor(u), vf = std::floor(v), fu = u - uf, fv = v - vf;
       const int u0 = std::max(0, int(uf)), v0 = std::max(0, int(vf));
       const int u1 = std::min(W - 1, int(uf) + 1), v1 = std::min(H - 1, int(vf) + 1);
@@ -983,8 +1058,7 @@ void Fuser::Impl::finish(FusedCloud& out, const std::vector<const RgbImage*>& rg
     if (best_rgb.image[p] >= 0) {
       const RgbImage& im = *rgb[best_rgb.image[p]];
       const int W = im.model.width, H = im.model.height;
-      float u, v;
-      projectOne(best_rgb.cams[best_rgb.image[p]], px[p], py[p], pz[p], u, v);
+      const float u = best_rgb.u[p], v = best_rgb.v[p];
       const float uf = std::floor(u), vf = std::floor(v), fu = u - uf, fv = v - vf;
       const int u0 = std::max(0, int(uf)), v0 = std::max(0, int(vf));
       const int u1 = std::min(W - 1, int(uf) + 1), v1 = std::min(H - 1, int(vf) + 1);
@@ -1044,14 +1118,14 @@ void Fuser::Impl::fuse(const SweepData& sweep, const PoseBuffer& poses, const st
   stats.thermal_images = thermal.size();
   const size_t n = out.size();
   state.assign(n, 0);
-  best_th.reset(n, thermal.size());
-  best_rgb.reset(n, rgb.size());
+  best_th.reset(n);
+  best_rgb.reset(n);
   min_g_th.assign(n, kNaN);
   if (n > 0) {
     PreparedCamera pc;
     kept.clear();
     // One pass per camera: pose, pruning, projection set-up, culling, scoring.
-    auto pass = [&](const auto& images, auto& best, size_t& pruned, size_t& used, const char* what, auto is_thermal) {
+    auto pass = [&](const auto& images, size_t& pruned, size_t& used, const char* what, auto is_thermal) {
       constexpr bool kThermal = decltype(is_thermal)::value;
       for (size_t i = 0; i < images.size(); ++i) {
         const auto* im = images[i];
@@ -1062,15 +1136,14 @@ void Fuser::Impl::fuse(const SweepData& sweep, const PoseBuffer& poses, const st
           continue;
         }
         prepare(pc, model(im->model, what), T);
-        best.cams[i] = pc;
         cull(pc, n);
         const float* temperatures = nullptr;
         if constexpr (kThermal) temperatures = im->temperature_c.data();
         if (!runs.empty() && score<kThermal>(pc, int(i), im->stamp_us, temperatures, out)) ++used;
       }
     };
-    pass(thermal, best_th, stats.thermal_images_pruned, stats.thermal_images_used, "ThermalImage", std::true_type{});
-    pass(rgb, best_rgb, stats.rgb_images_pruned, stats.rgb_images_used, "RgbImage", std::false_type{});
+    pass(thermal, stats.thermal_images_pruned, stats.thermal_images_used, "ThermalImage", std::true_type{});
+    pass(rgb, stats.rgb_images_pruned, stats.rgb_images_used, "RgbImage", std::false_type{});
     finish(out, rgb, thermal);
     size_t valid = 0;
     for (size_t p = 0; p < n; ++p) valid += (out.flags[p] & FlagTemperature) ? 1 : 0;

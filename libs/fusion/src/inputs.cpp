@@ -8,6 +8,10 @@
 namespace rc::fusion {
 namespace {
 
+// A literal message costs nothing until it is needed (these checks run per beam).
+void require(bool ok, const char* what) {
+  if (!ok) throw InvalidInput(what);
+}
 void require(bool ok, const std::string& what) {
   if (!ok) throw InvalidInput(what);
 }
@@ -45,7 +49,9 @@ void SweepData::append(const LaserLineData& line) {
   require(finitePos(line.beam_time_s) || line.beam_time_s == 0, "LaserLineData.beam_time_s must be finite and >= 0");
   require(std::isfinite(line.angle_min_rad) && std::isfinite(line.angle_step_rad),
           "LaserLineData: beam angles must be finite");
-  for (float q : line.joint_rad) require(std::isfinite(q), "LaserLineData.joint_rad holds a non-finite angle");
+  bool finite = true;
+  for (float q : line.joint_rad) finite &= std::isfinite(q);
+  require(finite, "LaserLineData.joint_rad holds a non-finite angle");
   if (lines == 0) {
     beams = int(n);
     beam_time_s = line.beam_time_s;
@@ -98,8 +104,11 @@ void SweepData::validate() const {
   require(std::isfinite(beam_time_s) && beam_time_s >= 0, "SweepData.beam_time_s must be finite and >= 0");
   require(std::isfinite(angle_min_rad) && std::isfinite(angle_step_rad), "SweepData: beam angles must be finite");
   for (int l = 1; l < lines; ++l)
-    require(line_stamps_us[l] > line_stamps_us[l - 1], "SweepData.line_stamps_us not increasing at line " + std::to_string(l));
-  for (float q : joint_rad) require(std::isfinite(q), "SweepData.joint_rad holds a non-finite angle");
+    if (!(line_stamps_us[l] > line_stamps_us[l - 1]))
+      throw InvalidInput("SweepData.line_stamps_us not increasing at line " + std::to_string(l));
+  bool finite = true;
+  for (float q : joint_rad) finite &= std::isfinite(q);
+  require(finite, "SweepData.joint_rad holds a non-finite angle");
 }
 
 SweepData SweepData::fromSensors(const rc::sensors::Sweep& s, const rc::sensors::LaserSpec& spec) {
