@@ -492,6 +492,7 @@ struct Fuser::Impl {
   std::vector<float> proj_z, proj_u, proj_v;
   std::vector<uint8_t> proj_block;
   std::vector<Run> score_runs;  // the runs' blocks with a point to test
+  std::vector<uint32_t> group_start, group_pos, group_order;  // points by best image (finish)
   std::vector<float> min_g_th;
   std::vector<Run> runs;  // of the current image
   // Images kept in this sweep (frame pruning): pose, model, kind.
@@ -1009,18 +1010,53 @@ void Fuser::Impl::finish(FusedCloud& out, const std::vector<const RgbImage*>& rg
   const bool mixed = cfg.thermal_edge_mode == ThermalEdgeMode::Mixed;
   const float band = float(cfg.thermal_mixed_band);
   const float edge_step = float(cfg.thermal_edge_step_c);
-  for (size_t p = 0; p < n; ++p) {
-    uint8_t& f = out.flags[p];
-    const uint8_t s = state[p];
-    bool mixed_px = false;  // ThermalEdgeMode::Mixed rejected the best view's sample
-    if (best_th.image[p] >= 0) {
-      const ThermalImage& im = *thermal[best_th.image[p]];
-      const int W = im.model.width, H = im.model.height;
-      const float u = best_th.u[p], v = best_th.v[p];
+  // Local pointers and counters: the uint8_t stores below may alias anything, which would make
+  // the compiler reload every vector's data pointer and counter after each of them.
+  uint8_t* __restrict flags = out.flags.data();
+  uint8_t* __restrict rgb_out = out.rgb.data();
+  float* __restrict temp_out = out.temperature_c.data();
+  float* __restrict glancing_out = out.glancing_rad.data();
+  int32_t* __restrict frame_out = out.thermal_frame_ids.data();
+  const int32_t* __restrict st = state.data();
+  const int32_t* __restrict th_image = best_th.image.data();
+  const float* __restrict th_u = best_th.u.data();
+  const float* __restrict th_v = best_th.v.data();
+  const float* __restrict th_g = best_th.g.data();
+  const int32_t* __restrict rgb_image = best_rgb.image.data();
+  const float* __restrict rgb_u = best_rgb.u.data();
+  const float* __restrict rgb_v = best_rgb.v.data();
+  const float* __restrict min_g = min_g_th.data();
+  // The points are sampled image by image (grouped by a counting sort on their best image), so
+  // that each image is read while it is in cache instead of all images in turn along each line.
+  auto group = [&](const int32_t* img, size_t images) {
+    group_start.assign(images + 1, 0);
+    for (size_t p = 0; p < n; ++p)
+      if (img[p] >= 0) ++group_start[size_t(img[p]) + 1];
+    for (size_t i = 0; i < images; ++i) group_start[i + 1] += group_start[i];
+    group_pos.assign(group_start.begin(), group_start.end() - 1);
+    group_order.resize(group_start[images]);
+    for (size_t p = 0; p < n; ++p)
+      if (img[p] >= 0) group_order[group_pos[size_t(img[p])]++] = uint32_t(p);
+  };
+  group(th_image, thermal.size());
+  for (size_t i = 0; i < thermal.size(); ++i) {
+    if (group_start[i] == group_start[i + 1]) continue;
+    const ThermalImage& im = *thermal[i];
+    const int W = im.model.width, H = im.model.height;
+    const float* T = im.temperature_c.data();
+    const uint32_t k1 = group_start[i + 1];
+    for (uint32_t k = group_start[i]; k < k1; ++k) {
+      const size_t p = group_order[k];
+      if (k + 8 < k1) {
+        const size_t q = group_order[k + 8];
+        const int qu = std::clamp(int(th_u[q]), 0, W - 1), qv = std::clamp(int(th_v[q]), 0, H - 2);
+        __builtin_prefetch(T + size_t(qv) * W + qu);
+        __builtin_prefetch(T + size_t(qv + 1) * W + qu);
+      }
+      const float u = th_u[p], v = th_v[p];
       const float uf = std::floor(u), vf = std::floor(v), fu = u - uf, fv = v - vf;
       const int u0 = std::max(0, int(uf)), v0 = std::max(0, int(vf));
       const int u1 = std::min(W - 1, int(uf) + 1), v1 = std::min(H - 1, int(vf) + 1);
-      const float* T = im.temperature_c.data();
       const float t00 = T[v0 * W + u0], t10 = T[v0 * W + u1], t01 = T[v1 * W + u0], t11 = T[v1 * W + u1];
       float t = (1 - fu) * (1 - fv) * t00 + fu * (1 - fv) * t10 + (1 - fu) * fv * t01 + fu * fv * t11;
       if (nearest) {
@@ -1045,33 +1081,50 @@ void Fuser::Impl::finish(FusedCloud& out, const std::vector<const RgbImage*>& rg
         is_mixed = span > edge_step && t > lo + band * span && t < hi - band * span;
       }
       if (is_mixed) {
-        mixed_px = true;
-        f |= FlagThermalEdge;
-        out.glancing_rad[p] = best_th.g[p];
+        flags[p] |= FlagThermalEdge;  // before finish() only FlagMixedEdge is set: this marks the mixed sample
+        glancing_out[p] = th_g[p];
       } else if (t == t) {
-        out.temperature_c[p] = t;
-        out.thermal_frame_ids[p] = int32_t(im.frame_id);
-        out.glancing_rad[p] = best_th.g[p];
-        f |= FlagTemperature;
+        temp_out[p] = t;
+        frame_out[p] = int32_t(im.frame_id);
+        glancing_out[p] = th_g[p];
+        flags[p] |= FlagTemperature;
       }
     }
-    if (best_rgb.image[p] >= 0) {
-      const RgbImage& im = *rgb[best_rgb.image[p]];
-      const int W = im.model.width, H = im.model.height;
-      const float u = best_rgb.u[p], v = best_rgb.v[p];
+  }
+  group(rgb_image, rgb.size());
+  for (size_t i = 0; i < rgb.size(); ++i) {
+    if (group_start[i] == group_start[i + 1]) continue;
+    const RgbImage& im = *rgb[i];
+    const int W = im.model.width, H = im.model.height;
+    const uint8_t* I = im.bgr.data();
+    const uint32_t k1 = group_start[i + 1];
+    for (uint32_t k = group_start[i]; k < k1; ++k) {
+      const size_t p = group_order[k];
+      if (k + 8 < k1) {  // the pixels a few points ahead: the image is mostly not in cache
+        const size_t q = group_order[k + 8];
+        const int qu = std::clamp(int(rgb_u[q]), 0, W - 1), qv = std::clamp(int(rgb_v[q]), 0, H - 2);
+        __builtin_prefetch(I + 3 * (size_t(qv) * W + qu));
+        __builtin_prefetch(I + 3 * (size_t(qv + 1) * W + qu));
+      }
+      const float u = rgb_u[p], v = rgb_v[p];
       const float uf = std::floor(u), vf = std::floor(v), fu = u - uf, fv = v - vf;
       const int u0 = std::max(0, int(uf)), v0 = std::max(0, int(vf));
       const int u1 = std::min(W - 1, int(uf) + 1), v1 = std::min(H - 1, int(vf) + 1);
       const float w00 = (1 - fu) * (1 - fv), w10 = fu * (1 - fv), w01 = (1 - fu) * fv, w11 = fu * fv;
-      const uint8_t* I = im.bgr.data();
       const uint8_t *a00 = I + 3 * (v0 * W + u0), *a10 = I + 3 * (v0 * W + u1), *a01 = I + 3 * (v1 * W + u0),
                     *a11 = I + 3 * (v1 * W + u1);
       for (int ch = 0; ch < 3; ++ch) {
         const float val = w00 * a00[ch] + w10 * a10[ch] + w01 * a01[ch] + w11 * a11[ch];
-        out.rgb[3 * p + (2 - ch)] = uint8_t(std::min(255.0f, val + 0.5f));
+        rgb_out[3 * p + (2 - ch)] = uint8_t(std::min(255.0f, val + 0.5f));
       }
-      f |= FlagRgb;
+      flags[p] |= FlagRgb;
     }
+  }
+  size_t with_rgb = 0, with_temperature = 0, occluded = 0, glancing = 0, too_far = 0, thermal_edge = 0;
+  for (size_t p = 0; p < n; ++p) {
+    uint8_t f = flags[p];
+    const int32_t s = st[p];
+    const bool mixed_px = f & FlagThermalEdge;  // ThermalEdgeMode::Mixed rejected the best view's sample
     if (!(f & FlagTemperature)) {
       if ((s & kThInView) && !(s & kThVisible)) f |= FlagOccluded;
       if (s & kThVisible) {
@@ -1079,16 +1132,23 @@ void Fuser::Impl::finish(FusedCloud& out, const std::vector<const RgbImage*>& rg
         if (s & kThFar) f |= FlagTooFar;
         if (s & kThEdge) f |= FlagThermalEdge;
       }
-      if (!mixed_px) out.glancing_rad[p] = min_g_th[p];
+      if (!mixed_px) glancing_out[p] = min_g[p];
     }
     if (!(f & FlagRgb) && (s & kRgbInView) && !(s & kRgbVisible)) f |= FlagOccluded;
-    if (f & FlagRgb) ++stats.with_rgb;
-    if (f & FlagTemperature) ++stats.with_temperature;
-    if (f & FlagOccluded) ++stats.occluded;
-    if (f & FlagGlancing) ++stats.glancing;
-    if (f & FlagTooFar) ++stats.too_far;
-    if (f & FlagThermalEdge) ++stats.thermal_edge;
+    flags[p] = f;
+    with_rgb += (f & FlagRgb) ? 1 : 0;
+    with_temperature += (f & FlagTemperature) ? 1 : 0;
+    occluded += (f & FlagOccluded) ? 1 : 0;
+    glancing += (f & FlagGlancing) ? 1 : 0;
+    too_far += (f & FlagTooFar) ? 1 : 0;
+    thermal_edge += (f & FlagThermalEdge) ? 1 : 0;
   }
+  stats.with_rgb += with_rgb;
+  stats.with_temperature += with_temperature;
+  stats.occluded += occluded;
+  stats.glancing += glancing;
+  stats.too_far += too_far;
+  stats.thermal_edge += thermal_edge;
 }
 
 void Fuser::Impl::fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
