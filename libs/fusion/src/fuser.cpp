@@ -7,6 +7,7 @@
 #include <array>
 #include <chrono>
 #include <cstring>
+#include <type_traits>
 #include <ctime>
 #if defined(__x86_64__)
 // Hot loops are cloned for AVX-512, AVX2 and baseline x86-64, picked at load time.
@@ -121,7 +122,6 @@ struct PointsView {
 // A run of consecutive points whose culling blocks may be in view of the image.
 struct Run {
   size_t a, e;
-  size_t o = 0;  // offset of the run's first point in the projection scratch (Projections)
 };
 
 // acos on [0, 1] (Abramowitz & Stegun 4.4.46, |error| <= 2e-8 rad), branch-free so it vectorises.
@@ -170,23 +170,17 @@ struct DepthGrid {
 };
 
 // Pass 1 over the runs: every point inside the image lowers its cell's nearest depth. The
-// projection vectorises; the min-scatter (cells may repeat) stays scalar and branch-free. The
-// projection is kept per candidate (in run order: cell, or the scratch cell outside the image;
-// depth; pixel) for the scoring pass and the sampling. Returns how many points were inside.
-struct Projections {
-  int32_t* cell;  // the scoring pass's cell: the scratch cell also for mixed returns (not tested)
-  float *z, *u, *v;
-  uint8_t* block;  // per kBlock points of each run: 1 if some point is inside and not mixed
-};
-
+// projection vectorises; the min-scatter (cells may repeat) stays scalar. `any` (indexed by the
+// global block, runs start at block boundaries) marks the blocks with a point to test in pass 2
+// (inside the image and not a mixed return). Returns how many points were inside.
 RC_FUSION_CLONES size_t splatRuns(const PreparedCamera& pc_in, const PointsView& pts, const Run* runs, size_t nr,
-                                  const DepthGrid& g_in, float* __restrict zb, Projections out) {
+                                  const DepthGrid& g_in, float* __restrict zb, uint8_t* __restrict any,
+                                  int& marked) {
   const PreparedCamera pc = pc_in;  // local copies: no aliasing with the stores below
   const DepthGrid g = g_in;
-  // Local buffers (GCC does not vectorise the projection when it stores through the pointers).
-  alignas(64) int32_t CELL[kRun];
-  alignas(64) float ZZ[kRun], UU[kRun], VV[kRun];
-  size_t inside = 0, o = 0;
+  alignas(64) int32_t CELL[kRun], TEST[kRun];
+  alignas(64) float ZZ[kRun];
+  size_t inside = 0;
   for (size_t r = 0; r < nr; ++r) {
     const size_t a = runs[r].a;
     const int m = int(runs[r].e - a);
@@ -194,16 +188,13 @@ RC_FUSION_CLONES size_t splatRuns(const PreparedCamera& pc_in, const PointsView&
     const float* __restrict py = pts.py + a;
     const float* __restrict pz = pts.pz + a;
     const int32_t* __restrict pid = pts.pid + a;
-    alignas(64) int32_t TCELL[kRun];
     int cnt = 0;
     for (int j = 0; j < m; ++j) {
       const Projected q = projectPoint(pc, px[j], py[j], pz[j]);
       const int32_t cell = int32_t((q.v + 0.5f) * g.inv) * g.gw + int32_t((q.u + 0.5f) * g.inv);
       CELL[j] = q.in ? cell : g.dummy;
-      TCELL[j] = (q.in & int(pid[j] >= 0)) ? cell : g.dummy;
+      TEST[j] = q.in & int(pid[j] >= 0);
       ZZ[j] = q.Z;
-      UU[j] = q.u;
-      VV[j] = q.v;
       cnt += q.in;
     }
     // Consecutive points of a line mostly fall into the same cell, so each read-modify-write
@@ -219,16 +210,12 @@ RC_FUSION_CLONES size_t splatRuns(const PreparedCamera& pc_in, const PointsView&
     }
     for (int j = 4 * q4; j < m; ++j) zb[CELL[j]] = std::min(zb[CELL[j]], ZZ[j]);
     for (int k = 0; k * kBlock < m; ++k) {
-      int any = 0;
-      for (int j = k * kBlock; j < std::min(m, (k + 1) * kBlock); ++j) any |= int(TCELL[j] != g.dummy);
-      out.block[(o + size_t(k) * kBlock) / kBlock] = uint8_t(any);
+      int t = 0;
+      for (int j = k * kBlock; j < std::min(m, (k + 1) * kBlock); ++j) t |= TEST[j];
+      any[a / kBlock + size_t(k)] = uint8_t(t);
+      marked |= t;
     }
-    std::memcpy(out.cell + o, TCELL, sizeof(int32_t) * size_t(m));
-    std::memcpy(out.z + o, ZZ, sizeof(float) * size_t(m));
-    std::memcpy(out.u + o, UU, sizeof(float) * size_t(m));
-    std::memcpy(out.v + o, VV, sizeof(float) * size_t(m));
     inside += size_t(cnt);
-    o += size_t(m);
   }
   return inside;
 }
@@ -241,7 +228,7 @@ struct ScoreArgs {
   float umax_i, vmax_i;  // width - 1, height - 1 (as floats)
   DepthGrid grid;
   const float* zbuf;
-  const int32_t* edge;  // thermal, ThermalEdgeMode::Reject: 1 where a 2x2 neighbourhood spans a step
+  const uint32_t* edge;  // thermal, ThermalEdgeMode::Reject: bit set where a 2x2 neighbourhood spans a step
 };
 
 struct BestView {
@@ -249,19 +236,19 @@ struct BestView {
   int32_t* image;
 };
 
-// Pass 2 over the runs: the occlusion test against the depth buffer (with the projections pass 1
-// kept), the validity rules and the best-view comparison, without branches. The per-point state
+// Pass 2 over the runs: projection again (cheaper than storing it: the loops are bound by memory
+// traffic), the occlusion test against the depth buffer, the validity rules and the best-view
+// comparison, without branches. The per-point state
 // is contiguous over a run, so only the depth buffer (and edge map) are gathered and the loop
 // vectorises with AVX2 as well as AVX-512.
 template <bool Thermal, bool Edge>
 __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in, const PointsView& pts, const Run* runs,
-                                                     size_t nr, const ScoreArgs& A_in, const Projections& P,
-                                                     const float* __restrict tf, int32_t* __restrict st,
+                                                     size_t nr, const ScoreArgs& A_in, const float* __restrict tf, int32_t* __restrict st,
                                                      float* __restrict ming, BestView b) {
   const PreparedCamera pc = pc_in;  // local copies: no aliasing with the stores below
   const ScoreArgs A = A_in;
   const float* __restrict zb = A.zbuf;
-  const int32_t* __restrict edge = A.edge;
+  const uint32_t* __restrict edge = A.edge;
   int used = 0;
   const float cx0 = pc.c[0], cy0 = pc.c[1], cz0 = pc.c[2];
   for (size_t r = 0; r < nr; ++r) {
@@ -273,11 +260,7 @@ __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in
     const float* __restrict nx = pts.nx + a;
     const float* __restrict ny = pts.ny + a;
     const float* __restrict nz = pts.nz + a;
-    const size_t o = runs[r].o;
-    const int32_t* __restrict pcell = P.cell + o;
-    const float* __restrict pzc = P.z + o;
-    const float* __restrict pu = P.u + o;
-    const float* __restrict pv = P.v + o;
+    const int32_t* __restrict pid = pts.pid + a;
     const float* __restrict tfa = tf + a;
     int32_t* __restrict sta = st + a;
     float* __restrict minga = ming + a;
@@ -288,7 +271,9 @@ __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in
     int32_t* __restrict bi = b.image + a;
 #pragma GCC ivdep
     for (int p = 0; p < m; ++p) {
-      const float dx = px[p] - cx0, dy = py[p] - cy0, dz = pz[p] - cz0;
+      const float x = px[p], y = py[p], z = pz[p];
+      const Projected q = projectPoint(pc, x, y, z);
+      const float dx = x - cx0, dy = y - cy0, dz = z - cz0;
       const float d = std::sqrt(dx * dx + dy * dy + dz * dz);
       const float dot = dx * nx[p] + dy * ny[p] + dz * nz[p];
       const float cg = std::min(1.0f, std::fabs(dot) / d);
@@ -301,9 +286,10 @@ __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in
       const float tang = std::min(4.0f, sg / std::max(cg, 1e-6f));
       const float g = acos01(cg);
       const int has = 1;
-      const int32_t cell = pcell[p];
-      const float Z = pzc[p];
-      const int test = int(cell != A.grid.dummy);  // inside the image and not a mixed return
+      const int test = q.in & int(pid[p] >= 0);
+      const int32_t cell = q.in ? int32_t((q.v + 0.5f) * A.grid.inv) * A.grid.gw + int32_t((q.u + 0.5f) * A.grid.inv)
+                                : A.grid.dummy;
+      const float Z = q.Z;
       const int vis = test & int(Z <= zb[cell] + A.abs_tol + Z * (A.rel_tol + A.cell_rad * tang));
       const int32_t s0 = sta[p];
       int32_t s = s0 | (test ? A.in_view : 0) | (vis ? A.visible : 0);
@@ -320,14 +306,14 @@ __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in
       const float gs = has ? g : float(M_PI / 2);
       const float dt = std::fabs(A.stamp_f - tfa[p]);
       const float og = bg[p], od = bd[p];
-      const float u = pu[p], v = pv[p];
+      const float u = q.u, v = q.v;
       int better = valid & (int(gs < og - A.tie) | (int(gs <= og + A.tie) & int(dt < od)));
       if (Edge) {
         // floor(u) clamped to the image, branch-free (max(0, NaN) = 0): the loop still vectorises.
         const int u0 = int(std::min(A.umax_i, std::max(0.0f, u)));
         const int v0 = int(std::min(A.vmax_i, std::max(0.0f, v)));
         const int pix = v0 * A.width + u0;  // in the image even for points outside it (better = 0)
-        const int ed = int(edge[pix] != 0);
+        const int ed = int((edge[pix >> 5] >> (pix & 31)) & 1u);
         s |= (better & ed) * int32_t(kThEdge);
         better = better & (1 - ed);
       }
@@ -344,44 +330,54 @@ __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in
 }
 
 RC_FUSION_CLONES int scoreThermalEdge(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr,
-                                      const ScoreArgs& A, const Projections& P, const float* tf, int32_t* st,
-                                      float* ming, BestView b) {
-  return scoreRunsT<true, true>(pc, pts, runs, nr, A, P, tf, st, ming, b);
+                                      const ScoreArgs& A, const float* tf, int32_t* st, float* ming, BestView b) {
+  return scoreRunsT<true, true>(pc, pts, runs, nr, A, tf, st, ming, b);
 }
 
 RC_FUSION_CLONES int scoreThermalPlain(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr,
-                                       const ScoreArgs& A, const Projections& P, const float* tf, int32_t* st,
-                                       float* ming, BestView b) {
-  return scoreRunsT<true, false>(pc, pts, runs, nr, A, P, tf, st, ming, b);
+                                       const ScoreArgs& A, const float* tf, int32_t* st, float* ming, BestView b) {
+  return scoreRunsT<true, false>(pc, pts, runs, nr, A, tf, st, ming, b);
 }
 
 int scoreThermal(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr, const ScoreArgs& A,
-                 const Projections& P, const float* tf, int32_t* st, float* ming, BestView b) {
-  return A.edge ? scoreThermalEdge(pc, pts, runs, nr, A, P, tf, st, ming, b)
-                : scoreThermalPlain(pc, pts, runs, nr, A, P, tf, st, ming, b);
+                 const float* tf, int32_t* st, float* ming, BestView b) {
+  return A.edge ? scoreThermalEdge(pc, pts, runs, nr, A, tf, st, ming, b)
+                : scoreThermalPlain(pc, pts, runs, nr, A, tf, st, ming, b);
 }
 
 RC_FUSION_CLONES int scoreRgb(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr,
-                              const ScoreArgs& A, const Projections& P, const float* tf, int32_t* st, float* ming,
-                              BestView b) {
-  return scoreRunsT<false, false>(pc, pts, runs, nr, A, P, tf, st, ming, b);
+                              const ScoreArgs& A, const float* tf, int32_t* st, float* ming, BestView b) {
+  return scoreRunsT<false, false>(pc, pts, runs, nr, A, tf, st, ming, b);
 }
 
-// 1 where the 2x2 neighbourhood whose top-left pixel is (u, v) (clamped at the border) spans more
-// than step_c or holds a NaN.
-RC_FUSION_CLONES void edgeMap(const float* __restrict T, int W, int H,
-                                                                         float step_c, int32_t* __restrict out) {
+// Bit (v W + u) set where the 2x2 neighbourhood whose top-left pixel is (u, v) (clamped at the
+// border) spans more than step_c or holds a NaN; packed 32 pixels to a word (scoring gathers
+// words: there is no vector gather of bytes).
+RC_FUSION_CLONES void edgeMap(const float* __restrict T, int W, int H, float step_c, uint32_t* __restrict out,
+                              uint8_t* __restrict row) {
+  const size_t words = (size_t(W) * H + 31) / 32;
+  for (size_t k = 0; k < words; ++k) out[k] = 0;
   for (int v = 0; v < H; ++v) {
     const float* r0 = T + size_t(v) * W;
     const float* r1 = T + size_t(std::min(H - 1, v + 1)) * W;
-    int32_t* o = out + size_t(v) * W;
     for (int u = 0; u + 1 < W; ++u) {
       const float a = r0[u], b = r0[u + 1], c = r1[u], d = r1[u + 1];
       const float lo = std::min(std::min(a, b), std::min(c, d)), hi = std::max(std::max(a, b), std::max(c, d));
-      o[u] = !(hi - lo <= step_c);
+      row[u] = !(hi - lo <= step_c);
     }
     const float a = r0[W - 1], c = r1[W - 1];
-    o[W - 1] = !(std::fabs(a - c) <= step_c);
+    row[W - 1] = !(std::fabs(a - c) <= step_c);
+    const size_t base = size_t(v) * W;
+    if (W % 32 == 0) {  // rows start on a word: pack 32 pixels at a time (vectorises)
+      for (int k = 0; k < W / 32; ++k) {
+        uint32_t w = 0;
+        for (int j = 0; j < 32; ++j) w |= uint32_t(row[32 * k + j]) << j;
+        out[base / 32 + size_t(k)] = w;
+      }
+    } else {
+      for (int u = 0; u < W; ++u)
+        if (row[u]) out[(base + u) >> 5] |= 1u << ((base + u) & 31);
+    }
   }
 }
 
@@ -474,7 +470,8 @@ struct Fuser::Impl {
   std::vector<int32_t> state;
   std::vector<int32_t> pid;       // p, or -(p + 1) for mixed returns
   std::vector<float> tf;          // beam stamp - sweep start, us (float: best-view time ties)
-  std::vector<int32_t> edge;      // edge map of the current thermal image
+  std::vector<uint32_t> edges;    // edge maps of the thermal images (ThermalEdgeMode::Reject), bits
+  std::vector<uint8_t> edge_row;
   // Best view so far per point and camera kind: glancing (rad), |dt| (us), image, pixel.
   struct Best {
     std::vector<float> g, dt, u, v;
@@ -487,11 +484,23 @@ struct Fuser::Impl {
       image.assign(n, -1);
     }
   } best_th, best_rgb;
-  // Projections of the current image's candidates (splatRuns), in run order.
-  std::vector<int32_t> proj_cell;
-  std::vector<float> proj_z, proj_u, proj_v;
-  std::vector<uint8_t> proj_block;
-  std::vector<Run> score_runs;  // the runs' blocks with a point to test
+  // One image to fuse (not pruned, pose known): its camera, depth buffer and scoring constants.
+  struct Job {
+    PreparedCamera pc;
+    int image;
+    bool thermal;
+    const float* temperature;  // thermal
+    ScoreArgs A;               // zbuf and edge set once the buffers are allocated
+    size_t zoff, eoff;         // offsets in zbufs / edges
+    size_t inside;             // points inside the image (pass 1)
+    bool used;                 // improved some point (pass 2)
+  };
+  std::vector<Job> jobs;
+  std::vector<float> zbufs;   // every job's depth buffer, one after the other
+  std::vector<uint8_t> any;   // per job and block: a point to test (pass 1 -> pass 2)
+  std::vector<float> csx, csy, csz, csr;  // chunk bounding spheres
+  std::vector<uint8_t> cmask;             // per job and chunk: may be in view
+  std::vector<std::pair<uint32_t, uint32_t>> pairs;  // (chunk, job) with a point to test
   std::vector<uint32_t> group_start, group_pos, group_order;  // points by best image (finish)
   std::vector<float> min_g_th;
   std::vector<Run> runs;  // of the current image
@@ -518,7 +527,6 @@ struct Fuser::Impl {
     kept.push_back({T, m, thermal});
     return false;
   }
-  std::vector<float> zbuf;
   std::vector<ModelInfo> models;  // validated models
   double spacing_rad = 0;        // angular point spacing of the sweep (for the depth buffer)
 
@@ -541,10 +549,10 @@ struct Fuser::Impl {
   void normalsAndBlocks(const SweepData& s, FusedCloud& out);
   bool cameraPose(int64_t stamp, const Isometry3d& T_robot_camera, const std::optional<Isometry3d>& T_world_camera,
                   const PoseBuffer& poses, const FusedCloud& out, Isometry3d& T) const;
-  void cull(const PreparedCamera& pc, size_t n);
+  void cull(const PreparedCamera& pc, size_t n, size_t b0, size_t b1);
   int cellPx(const PreparedCamera& pc) const;
-  template <bool Thermal>
-  bool score(const PreparedCamera& pc, int image, int64_t stamp, const float* temperature, FusedCloud& out);
+  void images(const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+              const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
   void finish(FusedCloud& out, const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal);
   void fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
             const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
@@ -901,18 +909,18 @@ bool Fuser::Impl::cameraPose(int64_t stamp, const Isometry3d& T_robot_camera,
   return true;
 }
 
-// The runs of points whose culling blocks may be in view (sphere vs the frustum's side planes).
-void Fuser::Impl::cull(const PreparedCamera& pc, size_t n) {
+// The runs of points of blocks [b0, b1) whose culling spheres may be in view (sphere vs the
+// frustum's side planes).
+void Fuser::Impl::cull(const PreparedCamera& pc, size_t n, size_t b0, size_t b1) {
   runs.clear();
-  const size_t blocks = bsx.size();
   const float pl[4][3] = {{1, 0, -pc.xmin}, {-1, 0, pc.xmax}, {0, 1, -pc.ymin}, {0, -1, pc.ymax}};
   float pln[4];
   for (int k = 0; k < 4; ++k) pln[k] = std::sqrt(pl[k][0] * pl[k][0] + pl[k][1] * pl[k][1] + pl[k][2] * pl[k][2]);
-  // The branch-free sphere test over all blocks (vectorised), then runs of consecutive visible blocks.
-  bmask.resize(blocks);
-  cullSpheres(pc, pl, pln, bsx.data(), bsy.data(), bsz.data(), bsr.data(), blocks, bmask.data());
-  for (size_t b = 0; b < blocks; ++b) {
-    if (!bmask[b]) continue;
+  // The branch-free sphere test over the blocks (vectorised), then runs of consecutive visible blocks.
+  bmask.resize(b1 - b0);
+  cullSpheres(pc, pl, pln, bsx.data() + b0, bsy.data() + b0, bsz.data() + b0, bsr.data() + b0, b1 - b0, bmask.data());
+  for (size_t b = b0; b < b1; ++b) {
+    if (!bmask[b - b0]) continue;
     const size_t a = b * kBlock, e = std::min(n, a + kBlock);
     if (!runs.empty() && runs.back().e == a && runs.back().e - runs.back().a + (e - a) <= size_t(kRun))
       runs.back().e = e;
@@ -929,78 +937,167 @@ int Fuser::Impl::cellPx(const PreparedCamera& pc) const {
   return std::clamp(cell, 2, std::max(2, std::min(pc.width, pc.height) / 4));
 }
 
-// One image: the depth buffer from all its candidates, then per candidate the occlusion test,
-// the validity rules and the best-view comparison. Sampling waits for finish() (one sample per
-// point, from its best image), except the thermal edge test of ThermalEdgeMode::Reject, which
-// decides whether a view counts. Returns whether the image improved some point.
-template <bool Thermal>
-bool Fuser::Impl::score(const PreparedCamera& pc, int image, int64_t stamp, const float* temperature,
-                        FusedCloud& out) {
-  const int cell = cellPx(pc);
-  const int gw = (pc.width + cell - 1) / cell + 1, gh = (pc.height + cell - 1) / cell + 1;
-  zbuf.assign(size_t(gw) * gh + 1, std::numeric_limits<float>::infinity());
-  const DepthGrid grid{1.0f / float(cell), gw, gw * gh};
-  const PointsView pts{px.data(), py.data(), pz.data(), nx.data(), ny.data(), nz.data(), pid.data()};
-  size_t cand = 0;
-  for (Run& r : runs) {
-    r.o = cand;
-    cand += r.e - r.a;
-  }
-  if (proj_cell.size() < cand) {
-    proj_cell.resize(cand);
-    proj_z.resize(cand);
-    proj_u.resize(cand);
-    proj_v.resize(cand);
-  }
-  proj_block.resize((cand + kBlock - 1) / kBlock);
-  const Projections P{proj_cell.data(), proj_z.data(), proj_u.data(), proj_v.data(), proj_block.data()};
-  const size_t inside = splatRuns(pc, pts, runs.data(), runs.size(), grid, zbuf.data(), P);
-  stats.projections += inside;
-  if (inside == 0) return false;
-  // Scoring skips the blocks without a point to test (all outside the image or mixed): for them
-  // it would change nothing.
-  score_runs.clear();
-  for (const Run& r : runs)
-    for (size_t a = r.a; a < r.e; a += kBlock) {
-      const size_t o = r.o + (a - r.a);
-      if (!proj_block[o / kBlock]) continue;
-      const size_t e = std::min(r.e, a + kBlock);
-      Run& last = score_runs.empty() ? score_runs.emplace_back(Run{a, a, o}) : score_runs.back();
-      if (last.e == a && last.o + (last.e - last.a) == o)
-        last.e = e;
-      else
-        score_runs.push_back({a, e, o});
+// Every image: the depth buffer from all its candidates (pass 1), then per candidate the occlusion
+// test, the validity rules and the best-view comparison (pass 2). Both passes go chunk by chunk of
+// points and, within a chunk, image by image, so that a chunk's points and state stay in cache
+// while every image sees them (image by image over the whole sweep, the loops were bound by
+// memory traffic). A point meets the images in the same order either way, so the result is the
+// same. Sampling waits for finish() (one sample per point, from its best image), except the
+// thermal edge test of ThermalEdgeMode::Reject, which decides whether a view counts.
+void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+                         const std::vector<const ThermalImage*>& thermal, FusedCloud& out) {
+  const size_t n = out.size();
+  jobs.clear();
+  kept.clear();
+  // The images to use: pose, pruning, projection set-up, scoring constants.
+  auto collect = [&](const auto& ims, size_t& pruned, const char* what, bool is_thermal) {
+    for (size_t i = 0; i < ims.size(); ++i) {
+      const auto* im = ims[i];
+      Isometry3d T;
+      if (!cameraPose(im->stamp_us, im->T_robot_camera, im->T_world_camera, poses, out, T)) continue;
+      if (duplicate(T, &im->model, is_thermal)) {
+        ++pruned;
+        continue;
+      }
+      Job j;
+      prepare(j.pc, model(im->model, what), T);
+      j.image = int(i);
+      j.thermal = is_thermal;
+      j.temperature = nullptr;
+      if constexpr (std::is_same_v<std::decay_t<decltype(*im)>, ThermalImage>) j.temperature = im->temperature_c.data();
+      const int cell = cellPx(j.pc);
+      const int gw = (j.pc.width + cell - 1) / cell + 1, gh = (j.pc.height + cell - 1) / cell + 1;
+      ScoreArgs& A = j.A;
+      A.grid = DepthGrid{1.0f / float(cell), gw, gw * gh};
+      A.abs_tol = float(cfg.occlusion_abs_m);
+      A.rel_tol = float(cfg.occlusion_rel);
+      A.cell_rad = float(cell) / std::max(j.pc.fx, j.pc.fy);
+      A.tie = float(cfg.frontal_tie_rad);
+      A.cos_max_g = float(std::cos(is_thermal ? cfg.max_glancing_rad : cfg.rgb_max_glancing_rad));
+      A.max_d = float(is_thermal ? cfg.thermal_max_distance_m : cfg.rgb_max_distance_m);
+      A.stamp_f = float(im->stamp_us - out.start_us);
+      A.image = int32_t(i);
+      A.in_view = is_thermal ? kThInView : kRgbInView;
+      A.visible = is_thermal ? kThVisible : kRgbVisible;
+      A.width = j.pc.width;
+      A.umax_i = float(j.pc.width - 1);
+      A.vmax_i = float(j.pc.height - 1);
+      A.zbuf = nullptr;
+      A.edge = nullptr;
+      j.zoff = j.eoff = 0;
+      j.inside = 0;
+      j.used = false;
+      jobs.push_back(j);
     }
-
-  ScoreArgs A;
-  A.abs_tol = float(cfg.occlusion_abs_m);
-  A.rel_tol = float(cfg.occlusion_rel);
-  A.cell_rad = float(cell) / std::max(pc.fx, pc.fy);
-  A.tie = float(cfg.frontal_tie_rad);
-  A.cos_max_g = float(std::cos(Thermal ? cfg.max_glancing_rad : cfg.rgb_max_glancing_rad));
-  A.max_d = float(Thermal ? cfg.thermal_max_distance_m : cfg.rgb_max_distance_m);
-  A.stamp_f = float(stamp - out.start_us);
-  A.image = image;
-  A.in_view = Thermal ? kThInView : kRgbInView;
-  A.visible = Thermal ? kThVisible : kRgbVisible;
-  A.width = pc.width;
-  A.umax_i = float(pc.width - 1);
-  A.vmax_i = float(pc.height - 1);
-  A.grid = grid;
-  A.zbuf = zbuf.data();
-  A.edge = nullptr;
-  if (Thermal && cfg.thermal_edge_mode == ThermalEdgeMode::Reject) {
-    edge.resize(size_t(pc.width) * pc.height);
-    edgeMap(temperature, pc.width, pc.height, float(cfg.thermal_edge_step_c), edge.data());
-    A.edge = edge.data();
+  };
+  collect(thermal, stats.thermal_images_pruned, "ThermalImage", true);
+  collect(rgb, stats.rgb_images_pruned, "RgbImage", false);
+  if (jobs.empty()) return;
+  size_t ztotal = 0;
+  for (Job& j : jobs) {
+    j.zoff = ztotal;
+    ztotal += size_t(j.A.grid.dummy) + 1;
   }
-  Best& best = Thermal ? best_th : best_rgb;
-  const BestView bv{best.g.data(), best.dt.data(), best.u.data(), best.v.data(), best.image.data()};
-  return Thermal
-             ? scoreThermal(pc, pts, score_runs.data(), score_runs.size(), A, P, tf.data(), state.data(),
-                            min_g_th.data(), bv) != 0
-             : scoreRgb(pc, pts, score_runs.data(), score_runs.size(), A, P, tf.data(), state.data(), min_g_th.data(),
-                        bv) != 0;
+  zbufs.assign(ztotal, std::numeric_limits<float>::infinity());
+  for (Job& j : jobs) j.A.zbuf = zbufs.data() + j.zoff;
+  const size_t blocks = bsx.size();
+  any.assign(jobs.size() * blocks, 0);
+  const PointsView pts{px.data(), py.data(), pz.data(), nx.data(), ny.data(), nz.data(), pid.data()};
+  constexpr size_t kChunk = 64;  // blocks per chunk (1,024 points)
+
+  // Bounding spheres of the chunks, tested against every image first.
+  const size_t chunks = (blocks + kChunk - 1) / kChunk;
+  csx.resize(chunks);
+  csy.resize(chunks);
+  csz.resize(chunks);
+  csr.resize(chunks);
+  for (size_t c = 0; c < chunks; ++c) {
+    float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+    for (size_t b = c * kChunk; b < std::min(blocks, (c + 1) * kChunk); ++b) {
+      lo[0] = std::min(lo[0], bsx[b] - bsr[b]);
+      hi[0] = std::max(hi[0], bsx[b] + bsr[b]);
+      lo[1] = std::min(lo[1], bsy[b] - bsr[b]);
+      hi[1] = std::max(hi[1], bsy[b] + bsr[b]);
+      lo[2] = std::min(lo[2], bsz[b] - bsr[b]);
+      hi[2] = std::max(hi[2], bsz[b] + bsr[b]);
+    }
+    csx[c] = 0.5f * (lo[0] + hi[0]);
+    csy[c] = 0.5f * (lo[1] + hi[1]);
+    csz[c] = 0.5f * (lo[2] + hi[2]);
+    const float dx = hi[0] - lo[0], dy = hi[1] - lo[1], dz = hi[2] - lo[2];
+    csr[c] = 0.5f * std::sqrt(dx * dx + dy * dy + dz * dz) * 1.0001f + 1e-4f;
+  }
+  cmask.resize(jobs.size() * chunks);
+  for (size_t k = 0; k < jobs.size(); ++k) {
+    const PreparedCamera& pc = jobs[k].pc;
+    const float pl[4][3] = {{1, 0, -pc.xmin}, {-1, 0, pc.xmax}, {0, 1, -pc.ymin}, {0, -1, pc.ymax}};
+    float pln[4];
+    for (int q = 0; q < 4; ++q) pln[q] = std::sqrt(pl[q][0] * pl[q][0] + pl[q][1] * pl[q][1] + pl[q][2] * pl[q][2]);
+    cullSpheres(pc, pl, pln, csx.data(), csy.data(), csz.data(), csr.data(), chunks, cmask.data() + k * chunks);
+  }
+
+  // Pass 1: the depth buffers; the (chunk, image) pairs with a point to test, in chunk-major order.
+  pairs.clear();
+  for (size_t c = 0; c < chunks; ++c) {
+    const size_t b0 = c * kChunk, b1 = std::min(blocks, b0 + kChunk);
+    for (size_t k = 0; k < jobs.size(); ++k) {
+      if (!cmask[k * chunks + c]) continue;
+      Job& j = jobs[k];
+      cull(j.pc, n, b0, b1);
+      if (runs.empty()) continue;
+      int marked = 0;
+      j.inside += splatRuns(j.pc, pts, runs.data(), runs.size(), j.A.grid, zbufs.data() + j.zoff,
+                            any.data() + k * blocks, marked);
+      if (marked) pairs.push_back({uint32_t(c), uint32_t(k)});
+    }
+  }
+  // The thermal edge maps (ThermalEdgeMode::Reject) of the images some point fell into.
+  if (cfg.thermal_edge_mode == ThermalEdgeMode::Reject) {
+    size_t etotal = 0;
+    for (Job& j : jobs)
+      if (j.thermal && j.inside > 0) {
+        j.eoff = etotal;
+        etotal += (size_t(j.pc.width) * j.pc.height + 31) / 32;
+      }
+    edges.resize(etotal);
+    for (Job& j : jobs)
+      if (j.thermal && j.inside > 0) {
+        edge_row.resize(size_t(j.pc.width));
+        edgeMap(j.temperature, j.pc.width, j.pc.height, float(cfg.thermal_edge_step_c), edges.data() + j.eoff,
+                edge_row.data());
+        j.A.edge = edges.data() + j.eoff;
+      }
+  }
+  for (const Job& j : jobs) stats.projections += j.inside;
+
+  // Pass 2: scoring, over the blocks pass 1 marked.
+  for (const auto& [c, k] : pairs) {
+    Job& j = jobs[k];
+    const size_t b0 = size_t(c) * kChunk, b1 = std::min(blocks, b0 + kChunk);
+    const uint8_t* mark = any.data() + size_t(k) * blocks;
+    runs.clear();
+    for (size_t b = b0; b < b1; ++b) {
+      if (!mark[b]) continue;
+      const size_t a = b * kBlock, e = std::min(n, a + kBlock);
+      if (!runs.empty() && runs.back().e == a)
+        runs.back().e = e;
+      else
+        runs.push_back({a, e});
+    }
+    Best& best = j.thermal ? best_th : best_rgb;
+    const BestView bv{best.g.data(), best.dt.data(), best.u.data(), best.v.data(), best.image.data()};
+    const int used =
+        j.thermal ? scoreThermal(j.pc, pts, runs.data(), runs.size(), j.A, tf.data(), state.data(), min_g_th.data(), bv)
+                  : scoreRgb(j.pc, pts, runs.data(), runs.size(), j.A, tf.data(), state.data(), min_g_th.data(), bv);
+    j.used = j.used || used != 0;
+  }
+  for (const Job& j : jobs) {
+    if (!j.used) continue;
+    if (j.thermal)
+      ++stats.thermal_images_used;
+    else
+      ++stats.rgb_images_used;
+  }
 }
 
 void Fuser::Impl::finish(FusedCloud& out, const std::vector<const RgbImage*>& rgb,
@@ -1182,28 +1279,7 @@ void Fuser::Impl::fuse(const SweepData& sweep, const PoseBuffer& poses, const st
   best_rgb.reset(n);
   min_g_th.assign(n, kNaN);
   if (n > 0) {
-    PreparedCamera pc;
-    kept.clear();
-    // One pass per camera: pose, pruning, projection set-up, culling, scoring.
-    auto pass = [&](const auto& images, size_t& pruned, size_t& used, const char* what, auto is_thermal) {
-      constexpr bool kThermal = decltype(is_thermal)::value;
-      for (size_t i = 0; i < images.size(); ++i) {
-        const auto* im = images[i];
-        Isometry3d T;
-        if (!cameraPose(im->stamp_us, im->T_robot_camera, im->T_world_camera, poses, out, T)) continue;
-        if (duplicate(T, &im->model, kThermal)) {
-          ++pruned;
-          continue;
-        }
-        prepare(pc, model(im->model, what), T);
-        cull(pc, n);
-        const float* temperatures = nullptr;
-        if constexpr (kThermal) temperatures = im->temperature_c.data();
-        if (!runs.empty() && score<kThermal>(pc, int(i), im->stamp_us, temperatures, out)) ++used;
-      }
-    };
-    pass(thermal, stats.thermal_images_pruned, stats.thermal_images_used, "ThermalImage", std::true_type{});
-    pass(rgb, stats.rgb_images_pruned, stats.rgb_images_used, "RgbImage", std::false_type{});
+    images(poses, rgb, thermal, out);
     finish(out, rgb, thermal);
     size_t valid = 0;
     for (size_t p = 0; p < n; ++p) valid += (out.flags[p] & FlagTemperature) ? 1 : 0;
