@@ -22,6 +22,7 @@ namespace {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr int kBlock = 16;  // points per culling block (consecutive points of one line)
 constexpr int kRun = 256;   // most points projected per call (runs of visible blocks)
+constexpr int kScratch = 64;  // scratch cells after each depth buffer (outside points spread over them)
 
 double cpuSeconds() {
   timespec ts;
@@ -166,7 +167,7 @@ __attribute__((always_inline)) inline Projected projectPoint(const PreparedCamer
 struct DepthGrid {
   float inv;   // 1 / cell size in pixels
   int gw;      // cells per row
-  int dummy;   // index of the scratch cell (points outside the image write there)
+  int dummy;   // index of the first of kScratch scratch cells (points outside the image write there)
 };
 
 // Pass 1 over the runs: every point inside the image lowers its cell's nearest depth. The
@@ -192,7 +193,8 @@ RC_FUSION_CLONES size_t splatRuns(const PreparedCamera& pc_in, const PointsView&
     for (int j = 0; j < m; ++j) {
       const Projected q = projectPoint(pc, px[j], py[j], pz[j]);
       const int32_t cell = int32_t((q.v + 0.5f) * g.inv) * g.gw + int32_t((q.u + 0.5f) * g.inv);
-      CELL[j] = q.in ? cell : g.dummy;
+      // Outside points go to different scratch cells: on one cell, their writes would wait for each other.
+      CELL[j] = q.in ? cell : g.dummy + (j & (kScratch - 1));
       TEST[j] = q.in & int(pid[j] >= 0);
       ZZ[j] = q.Z;
       cnt += q.in;
@@ -996,7 +998,7 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
   size_t ztotal = 0;
   for (Job& j : jobs) {
     j.zoff = ztotal;
-    ztotal += size_t(j.A.grid.dummy) + 1;
+    ztotal += size_t(j.A.grid.dummy) + kScratch;
   }
   zbufs.assign(ztotal, std::numeric_limits<float>::infinity());
   for (Job& j : jobs) j.A.zbuf = zbufs.data() + j.zoff;
