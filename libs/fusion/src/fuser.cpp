@@ -445,6 +445,70 @@ RC_FUSION_CLONES void cullSpheres(const PreparedCamera& pc_in, const float (*pl)
   }
 }
 
+// One line of the grid (beams [lo, hi)): mixed returns (MixedEdgeRule) and normals, branch-free so
+// that the interior of the line vectorises. Neighbours: left/right in the line (b -/+ 1: the caller
+// keeps lo >= 1 and hi <= B - 1, or passes single border beams with el/er = 0), previous/next line
+// (P*/N* point at line l -/+ 1, or at line l itself with ep/en = 0 at the grid's border).
+struct GridLineArgs {
+  float ja, jr, dmax2;
+  int none_jump, any_jump;  // mixed_no_return_is_jump, MixedEdgeRule::AnyJump (else Opposite)
+  int el, er, ep, en;       // the neighbour exists (inside the grid)
+};
+
+__attribute__((always_inline)) inline void gridLineT(const GridLineArgs& G, int lo, int hi, const float* __restrict X,
+                                                     const float* __restrict Y, const float* __restrict Z,
+                                                     const float* __restrict R, const float* __restrict PX,
+                                                     const float* __restrict PY, const float* __restrict PZ,
+                                                     const float* __restrict PR, const float* __restrict NX,
+                                                     const float* __restrict NY, const float* __restrict NZ,
+                                                     const float* __restrict NR, uint8_t* __restrict mixed,
+                                                     float* __restrict onx, float* __restrict ony,
+                                                     float* __restrict onz) {
+  const float ja = G.ja, jr = G.jr, dmax2 = G.dmax2;
+  const int nj = G.none_jump, any = G.any_jump, el = G.el, er = G.er, ep = G.ep, en = G.en;
+  for (int b = lo; b < hi; ++b) {
+    const float r = R[b], x = X[b], y = Y[b], z = Z[b];
+    const int self = int(r == r);
+    // Per neighbour: has a return, range jump, usable for the normal (no jump, near enough).
+    const float rl = R[b - el], rr = R[b + er], rp = PR[b], rn = NR[b];
+    const int hl = el & int(rl == rl), hr = er & int(rr == rr), hp = ep & int(rp == rp), hn = en & int(rn == rn);
+    const int jl = int(std::fabs(r - rl) > ja + jr * std::min(r, rl));
+    const int jrr = int(std::fabs(r - rr) > ja + jr * std::min(r, rr));
+    const int jp = int(std::fabs(r - rp) > ja + jr * std::min(r, rp));
+    const int jn = int(std::fabs(r - rn) > ja + jr * std::min(r, rn));
+    // Mixed: a neighbour inside the grid jumps (or has no return, with none_jump).
+    const int ml = (hl & jl) | (el & (1 - hl) & nj), mr = (hr & jrr) | (er & (1 - hr) & nj);
+    const int mp = (hp & jp) | (ep & (1 - hp) & nj), mn = (hn & jn) | (en & (1 - hn) & nj);
+    const int mx = any ? (ml | mr | mp | mn) : ((ml & mr) | (mp & mn));
+    mixed[b] = uint8_t(self & mx);
+    // Normals from the usable neighbours (self where one side is not usable).
+    const float xl = X[b - el], yl = Y[b - el], zl = Z[b - el], xr = X[b + er], yr = Y[b + er], zr = Z[b + er];
+    const float xp = PX[b], yp = PY[b], zp = PZ[b], xn = NX[b], yn = NY[b], zn = NZ[b];
+    auto d2 = [&](float a, float bb, float c) { return (a - x) * (a - x) + (bb - y) * (bb - y) + (c - z) * (c - z); };
+    const int ul = hl & (1 - jl) & int(d2(xl, yl, zl) <= dmax2), ur = hr & (1 - jrr) & int(d2(xr, yr, zr) <= dmax2);
+    const int up = hp & (1 - jp) & int(d2(xp, yp, zp) <= dmax2), un = hn & (1 - jn) & int(d2(xn, yn, zn) <= dmax2);
+    const float ax = ur ? xr : x, ay = ur ? yr : y, az = ur ? zr : z;  // ia
+    const float bx = ul ? xl : x, by = ul ? yl : y, bz = ul ? zl : z;  // ib
+    const float cx_ = un ? xn : x, cy_ = un ? yn : y, cz_ = un ? zn : z;  // ic
+    const float dx_ = up ? xp : x, dy_ = up ? yp : y, dz_ = up ? zp : z;  // id
+    const float ux = ax - bx, uy = ay - by, uz = az - bz;
+    const float vx = cx_ - dx_, vy = cy_ - dy_, vz = cz_ - dz_;
+    const float cx = uy * vz - uz * vy, cy = uz * vx - ux * vz, cz = ux * vy - uy * vx;
+    const float len = std::sqrt(cx * cx + cy * cy + cz * cz);
+    const int ok = self & (ul | ur) & (up | un) & int(len > 0);
+    onx[b] = ok ? cx / len : kNaN;
+    ony[b] = ok ? cy / len : kNaN;
+    onz[b] = ok ? cz / len : kNaN;
+  }
+}
+
+RC_FUSION_CLONES void gridLine(const GridLineArgs& G, int lo, int hi, const float* X, const float* Y, const float* Z,
+                               const float* R, const float* PX, const float* PY, const float* PZ, const float* PR,
+                               const float* NX, const float* NY, const float* NZ, const float* NR, uint8_t* mixed,
+                               float* onx, float* ony, float* onz) {
+  gridLineT(G, lo, hi, X, Y, Z, R, PX, PY, PZ, PR, NX, NY, NZ, NR, mixed, onx, ony, onz);
+}
+
 }  // namespace
 
 struct Fuser::Impl {
@@ -467,6 +531,9 @@ struct Fuser::Impl {
   std::vector<float> normals3;    // interleaved, for normals()
   std::vector<float> range;       // per point
   std::vector<int32_t> grid_to_point;  // lines * beams -> point or -1
+  std::vector<float> gx, gy, gz, gr;   // lines * beams: world point, range (NaN: no return)
+  std::vector<uint8_t> gmixed;         // lines * beams: mixed return
+  std::vector<float> gnx, gny, gnz;    // lines * beams: normal
   std::vector<float> bsx, bsy, bsz, bsr;  // block bounding spheres
   std::vector<uint8_t> bmask;             // culling result of the current image
   std::vector<int32_t> state;
@@ -547,7 +614,7 @@ struct Fuser::Impl {
 
   void beamTables(const SweepData& s);
   void geometry(const SweepData& s, const PoseBuffer& poses, FusedCloud& out);
-  void mixedEdges(const SweepData& s, FusedCloud& out);
+  void edgesAndNormals(const SweepData& s, FusedCloud& out);
   void normalsAndBlocks(const SweepData& s, FusedCloud& out);
   bool cameraPose(int64_t stamp, const Isometry3d& T_robot_camera, const std::optional<Isometry3d>& T_world_camera,
                   const PoseBuffer& poses, const FusedCloud& out, Isometry3d& T) const;
@@ -635,6 +702,7 @@ void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedClo
   tf.resize(n);
   range.resize(n);
   grid_to_point.assign(cells, -1);
+  for (auto* v : {&gx, &gy, &gz, &gr}) v->resize(cells);
 
   // Robot-from-joint and the joint's fixed offset (T_joint_laser translation) in Rodrigues form.
   const Isometry3d T_robot_joint = rig.T_robot_head * rig.chain.T_head_joint;
@@ -754,6 +822,14 @@ void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedClo
       if (seg + 2 < knots.size()) ++seg;
     }
     const float rmin = float(rig.range_min_m), rmaxf = float(rig.range_max_m);
+    // The line in the grid (world points; range, NaN without a return) for edges and normals.
+    std::memcpy(gx.data() + base, lwx.data(), sizeof(float) * size_t(s.beams));
+    std::memcpy(gy.data() + base, lwy.data(), sizeof(float) * size_t(s.beams));
+    std::memcpy(gz.data() + base, lwz.data(), sizeof(float) * size_t(s.beams));
+    for (int b = 0; b < s.beams; ++b) {
+      const float r = rr[b];
+      gr[base + b] = (r >= rmin && r <= rmaxf && r > 0) ? r : kNaN;
+    }
     for (int b = 0; b < s.beams; ++b) {
       const size_t k = base + b;
       const float r = rr[b];
@@ -774,51 +850,70 @@ void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedClo
     }
   }
   stats.points = n;
-  mixedEdges(s, out);
-  pid.resize(n);
-  for (size_t q = 0; q < n; ++q) pid[q] = (out.flags[q] & FlagMixedEdge) ? -int32_t(q) - 1 : int32_t(q);
+  edgesAndNormals(s, out);
   normalsAndBlocks(s, out);
 }
 
-void Fuser::Impl::mixedEdges(const SweepData& s, FusedCloud& out) {
-  if (cfg.mixed_edge_rule == MixedEdgeRule::Off) return;
+// Mixed returns and normals over the grid (gridLine), then per point.
+void Fuser::Impl::edgesAndNormals(const SweepData& s, FusedCloud& out) {
+  const size_t n = out.size();
   const int L = s.lines, B = s.beams;
-  const float ja = float(cfg.mixed_jump_m), jr = float(cfg.mixed_jump_rel);
-  const bool none_jump = cfg.mixed_no_return_is_jump;
-  // 0: no neighbour (grid border or no return, not counted), 1: continuous, 2: jump.
-  auto rel = [&](float r, int l, int b) -> int {
-    if (l < 0 || l >= L || b < 0 || b >= B) return 0;
-    const int32_t q = grid_to_point[size_t(l) * B + b];
-    if (q < 0) return none_jump ? 2 : 0;
-    const float rn = range[q];
-    return std::fabs(r - rn) > ja + jr * std::min(r, rn) ? 2 : 1;
-  };
-  // Grid order (line-major) is point order: no division per point.
-  for (int l = 0; l < L; ++l)
-    for (int b = 0; b < B; ++b) {
-      const int32_t pp = grid_to_point[size_t(l) * B + b];
-      if (pp < 0) continue;
-      const size_t p = size_t(pp);
-      const float r = range[p];
-      const int left = rel(r, l, b - 1), right = rel(r, l, b + 1), prev = rel(r, l - 1, b), next = rel(r, l + 1, b);
-      bool mixed;
-      if (cfg.mixed_edge_rule == MixedEdgeRule::AnyJump)
-        mixed = left == 2 || right == 2 || prev == 2 || next == 2;
-      else
-        mixed = (left == 2 && right == 2) || (prev == 2 && next == 2);
-      if (mixed) {
-        out.flags[p] |= FlagMixedEdge;
-        ++stats.mixed;
-      }
+  const size_t cells = size_t(L) * B;
+  gmixed.resize(cells);
+  gnx.resize(cells);
+  gny.resize(cells);
+  gnz.resize(cells);
+  GridLineArgs G;
+  G.ja = float(cfg.mixed_jump_m);
+  G.jr = float(cfg.mixed_jump_rel);
+  G.dmax2 = float(cfg.normal_max_neighbour_m * cfg.normal_max_neighbour_m);
+  G.none_jump = cfg.mixed_no_return_is_jump ? 1 : 0;
+  G.any_jump = cfg.mixed_edge_rule == MixedEdgeRule::AnyJump ? 1 : 0;
+  for (int l = 0; l < L; ++l) {
+    const size_t base = size_t(l) * B;
+    const size_t pb = l > 0 ? base - B : base, nbase = l + 1 < L ? base + B : base;
+    G.ep = l > 0 ? 1 : 0;
+    G.en = l + 1 < L ? 1 : 0;
+    auto run = [&](int lo, int hi, int el, int er) {
+      GridLineArgs g = G;
+      g.el = el;
+      g.er = er;
+      gridLine(g, lo, hi, gx.data() + base, gy.data() + base, gz.data() + base, gr.data() + base, gx.data() + pb,
+               gy.data() + pb, gz.data() + pb, gr.data() + pb, gx.data() + nbase, gy.data() + nbase, gz.data() + nbase,
+               gr.data() + nbase, gmixed.data() + base, gnx.data() + base, gny.data() + base, gnz.data() + base);
+    };
+    if (B == 1) {
+      run(0, 1, 0, 0);
+    } else {
+      run(0, 1, 0, 1);
+      run(1, B - 1, 1, 1);
+      run(B - 1, B, 1, 0);
     }
+  }
+  const bool mixed_on = cfg.mixed_edge_rule != MixedEdgeRule::Off;
+  nx.resize(n);
+  ny.resize(n);
+  nz.resize(n);
+  size_t mixed = 0;
+  const int32_t* __restrict gi = out.grid_index.data();
+  uint8_t* __restrict flags = out.flags.data();
+  for (size_t p = 0; p < n; ++p) {
+    const size_t k = size_t(gi[p]);
+    const uint8_t m = mixed_on ? gmixed[k] : 0;
+    flags[p] |= m ? uint8_t(FlagMixedEdge) : uint8_t(0);
+    mixed += m;
+    nx[p] = gnx[k];
+    ny[p] = gny[k];
+    nz[p] = gnz[k];
+  }
+  stats.mixed += mixed;
+  pid.resize(n);
+  for (size_t q = 0; q < n; ++q) pid[q] = (flags[q] & FlagMixedEdge) ? -int32_t(q) - 1 : int32_t(q);
 }
 
 void Fuser::Impl::normalsAndBlocks(const SweepData& s, FusedCloud& out) {
   const size_t n = out.size();
   const int L = s.lines, B = s.beams;
-  nx.assign(n, kNaN);
-  ny.assign(n, kNaN);
-  nz.assign(n, kNaN);
   const float dmax2 = float(cfg.normal_max_neighbour_m * cfg.normal_max_neighbour_m);
   const float ja = float(cfg.mixed_jump_m), jr = float(cfg.mixed_jump_rel);
   // A usable neighbour: has a return, no range jump, within normal_max_neighbour_m.
@@ -830,32 +925,18 @@ void Fuser::Impl::normalsAndBlocks(const SweepData& s, FusedCloud& out) {
     const float dx = px[q] - px[p], dy = py[q] - py[p], dz = pz[q] - pz[p];
     return dx * dx + dy * dy + dz * dz <= dmax2 ? q : -1;
   };
+  // Angular spacing across lines (a sample of points with a normal), for the depth buffer's cell size.
   double spacing_sum = 0;
   size_t spacing_n = 0;
-  for (int l = 0; l < L; ++l)
-    for (int b = 0; b < B; ++b) {
-      const int32_t pp = grid_to_point[size_t(l) * B + b];
-      if (pp < 0) continue;
-      const size_t p = size_t(pp);
-      const int32_t a0 = nb(p, l, b - 1), a1 = nb(p, l, b + 1), c0 = nb(p, l - 1, b), c1 = nb(p, l + 1, b);
-      if ((a0 < 0 && a1 < 0) || (c0 < 0 && c1 < 0)) continue;
-      const int32_t ia = a1 >= 0 ? a1 : int32_t(p), ib = a0 >= 0 ? a0 : int32_t(p);
-      const int32_t ic = c1 >= 0 ? c1 : int32_t(p), id = c0 >= 0 ? c0 : int32_t(p);
-      const float ux = px[ia] - px[ib], uy = py[ia] - py[ib], uz = pz[ia] - pz[ib];
-      const float vx_ = px[ic] - px[id], vy_ = py[ic] - py[id], vz_ = pz[ic] - pz[id];
-      const float cx = uy * vz_ - uz * vy_, cy = uz * vx_ - ux * vz_, cz = ux * vy_ - uy * vx_;
-      const float len = std::sqrt(cx * cx + cy * cy + cz * cz);
-      if (!(len > 0)) continue;
-      nx[p] = cx / len;
-      ny[p] = cy / len;
-      nz[p] = cz / len;
-      // Angular spacing across lines (a sample of points), for the depth buffer's cell size.
-      if ((p & 63) == 0 && c1 >= 0) {
-        const float dx = px[c1] - px[p], dy = py[c1] - py[p], dz = pz[c1] - pz[p];
-        spacing_sum += std::sqrt(dx * dx + dy * dy + dz * dz) / std::max(range[p], 0.05f);
-        ++spacing_n;
-      }
-    }
+  for (size_t p = 0; p < n; p += 64) {
+    if (!(nx[p] == nx[p])) continue;
+    const int l = int(out.grid_index[p] / B), b = int(out.grid_index[p] % B);
+    const int32_t c1 = nb(p, l + 1, b);
+    if (c1 < 0) continue;
+    const float dx = px[c1] - px[p], dy = py[c1] - py[p], dz = pz[c1] - pz[p];
+    spacing_sum += std::sqrt(dx * dx + dy * dy + dz * dz) / std::max(range[p], 0.05f);
+    ++spacing_n;
+  }
   const double across = spacing_n ? spacing_sum / double(spacing_n) : std::fabs(s.angle_step_rad);
   spacing_rad = std::max(std::fabs(s.angle_step_rad), across);
   normals3.resize(3 * n);
