@@ -734,7 +734,15 @@ void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedClo
     // little within a line), exactly otherwise.
     const double qm = q[s.beams / 2];
     double dmax = 0;
-    for (int b = 0; b < s.beams; ++b) dmax = std::max(dmax, std::fabs(double(q[b]) - qm));
+    {
+      // Four partial maxima: one would be a chain of dependent maxsd.
+      double m4[4] = {0, 0, 0, 0};
+      int b = 0;
+      for (; b + 4 <= s.beams; b += 4)
+        for (int t = 0; t < 4; ++t) m4[t] = std::max(m4[t], std::fabs(double(q[b + t]) - qm));
+      for (; b < s.beams; ++b) m4[0] = std::max(m4[0], std::fabs(double(q[b]) - qm));
+      dmax = std::max(std::max(m4[0], m4[1]), std::max(m4[2], m4[3]));
+    }
     if (dmax <= 0.2) {
       const double cm = std::cos(qm), sm = std::sin(qm);
       for (int b = 0; b < s.beams; ++b) {
@@ -830,22 +838,35 @@ void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedClo
       const float r = rr[b];
       gr[base + b] = (r >= rmin && r <= rmaxf && r > 0) ? r : kNaN;
     }
+    // Local pointers: the stores would otherwise make the compiler reload every vector's data.
+    float* __restrict xs = out.xyz_sensor.data();
+    float* __restrict xw = out.xyz_world.data();
+    int64_t* __restrict stamps = out.stamps_us.data();
+    float* __restrict inten = out.intensity.data();
+    int32_t* __restrict gidx = out.grid_index.data();
+    float *__restrict qx = px.data(), *__restrict qy = py.data(), *__restrict qz = pz.data();
+    float *__restrict qtf = tf.data(), *__restrict qr = range.data();
+    int32_t* __restrict g2p = grid_to_point.data();
+    const float* __restrict sin_ = s.intensities.empty() ? nullptr : s.intensities.data() + base;
+    const int64_t* __restrict bo = boff.data();
+    const int64_t start = out.start_us;
     for (int b = 0; b < s.beams; ++b) {
       const size_t k = base + b;
       const float r = rr[b];
       if (!(r >= rmin && r <= rmaxf && r > 0)) continue;
-      out.xyz_sensor[3 * p] = lrx[b];
-      out.xyz_sensor[3 * p + 1] = lry[b];
-      out.xyz_sensor[3 * p + 2] = lrz[b];
-      out.xyz_world[3 * p] = px[p] = lwx[b];
-      out.xyz_world[3 * p + 1] = py[p] = lwy[b];
-      out.xyz_world[3 * p + 2] = pz[p] = lwz[b];
-      out.stamps_us[p] = t0 + boff[b];
-      tf[p] = float(out.stamps_us[p] - out.start_us);
-      out.intensity[p] = s.intensities.empty() ? 0.0f : s.intensities[k];
-      out.grid_index[p] = int32_t(k);
-      range[p] = r;
-      grid_to_point[k] = int32_t(p);
+      xs[3 * p] = lrx[b];
+      xs[3 * p + 1] = lry[b];
+      xs[3 * p + 2] = lrz[b];
+      xw[3 * p] = qx[p] = lwx[b];
+      xw[3 * p + 1] = qy[p] = lwy[b];
+      xw[3 * p + 2] = qz[p] = lwz[b];
+      const int64_t st = t0 + bo[b];
+      stamps[p] = st;
+      qtf[p] = float(st - start);
+      inten[p] = sin_ ? sin_[b] : 0.0f;
+      gidx[p] = int32_t(k);
+      qr[p] = r;
+      g2p[k] = int32_t(p);
       ++p;
     }
   }
