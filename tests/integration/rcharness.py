@@ -34,6 +34,11 @@ def load_slice():
     return sys.modules
 
 
+# A slow build (sanitizers: tools/rc sanitize sets RC_TIME_SCALE) runs the simulator this many times
+# slower than real time, so that it still keeps its own schedule; waits grow by the same factor.
+TIME_SCALE = max(1.0, float(os.environ.get("RC_TIME_SCALE", "1") or 1))
+
+
 def build_dir():
     return os.environ.get("RC_BUILD_DIR", os.path.join(ROOT, "build"))
 
@@ -159,7 +164,10 @@ class Stack:
         argv = [binary("simulator"), os.path.join(ROOT, "etc", "simulator.conf"),
                 "--Simulator.Endpoints=" + self.ep(self.sim_port),
                 "--CommonBehavior.Endpoints=" + self.ep(self.sim_cb),
-                "--Include=rigs/%s.conf" % self.rig] + self.sim_args + list(extra)
+                "--Include=rigs/%s.conf" % self.rig]
+        if TIME_SCALE > 1:
+            argv.append("--Simulator.TimeScale=%g" % (1.0 / TIME_SCALE))
+        argv += self.sim_args + list(extra)
         self.procs["simulator"] = Proc("simulator", argv, os.path.join(self.dir, "simulator.log"))
         self.wait_ping("simcontrol:" + self.ep(self.sim_port), "simulator")
 
@@ -218,6 +226,7 @@ class Stack:
         raise RuntimeError("%s did not answer on %s within %.0f s" % (name, proxy_text, timeout))
 
     def wait_for(self, cond, timeout, what, period=0.05):
+        timeout *= TIME_SCALE
         t0 = time.time()
         while time.time() - t0 < timeout:
             try:

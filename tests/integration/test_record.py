@@ -130,9 +130,9 @@ class RecordReplay(unittest.TestCase):
         mine = Lines()
         topic, prx, adapter = subscribe(s, "LaserLines", mine)
         try:
-            p = h.Proc("recorder", recorder_argv(s, path, ["--Recorder.DurationS=5"]),
+            p = h.Proc("recorder", recorder_argv(s, path, ["--Recorder.DurationS=%g" % (5 * h.TIME_SCALE)]),
                        os.path.join(s.dir, "recorder.log"))
-            p.p.wait(40)
+            p.p.wait(40 * h.TIME_SCALE)
             log = p.text()
             self.assertEqual(p.p.returncode, 0, log[-3000:])
         finally:
@@ -236,7 +236,7 @@ class RecordReplay(unittest.TestCase):
         try:
             p = h.Proc("recorder2", recorder_argv(s, path), os.path.join(s.dir, "recorder2.log"))
             s.wait_for(lambda: os.path.exists(path) and os.path.getsize(path) > 200000, 20, "data in the recording")
-            time.sleep(2.3)
+            time.sleep(2.3 * h.TIME_SCALE)
             with mine.lock:
                 last_seen = mine.lines[-1][0]
             p.p.send_signal(signal.SIGKILL)
@@ -251,7 +251,10 @@ class RecordReplay(unittest.TestCase):
         records, footer = read_rcrec(path)
         self.assertFalse(footer)
         seqs = [line_of(b)[0] for sid, _, b in records if sid == 1]
-        self.assertTrue(np.all(np.diff(seqs) == 1))
+        # Every line published between the first and the last recorded one is in the recording.
+        with mine.lock:
+            published = [l[0] for l in mine.lines if seqs[0] <= l[0] <= seqs[-1]]
+        self.assertEqual(seqs, published)
         # Chunks close every 0.5 s (Recorder.ChunkPeriodS): at 40 lines/s at most ~20 lines plus the
         # in-flight ones are missing at the end; 1 s (40 lines) is the promise.
         missing = last_seen - seqs[-1]

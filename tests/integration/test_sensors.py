@@ -104,8 +104,8 @@ class Sensors(unittest.TestCase):
         self.assertLess(np.median(t), 30)
         self.thermal.setPan(0.5, 1.0)
         self.s.wait_for(lambda: not self.thermal.getPanStatus().moving, 5, "the pan table to arrive")
-        time.sleep(0.4)
-        self.assertAlmostEqual(self.thermal.getLastFrame().panRad, 0.5, delta=0.01)
+        # The next frames are taken at the new angle.
+        self.s.wait_for(lambda: abs(self.thermal.getLastFrame().panRad - 0.5) <= 0.01, 2, "a frame at pan 0.5 rad")
         for args, arg in [((float("nan"), 1.0), "angleRad"), ((3.0, 1.0), "angleRad"), ((0.2, 0.0), "speedRadS"),
                           ((0.2, 100.0), "speedRadS")]:
             with self.assertRaises(rc.InvalidArgument) as cm:
@@ -138,9 +138,11 @@ class Sensors(unittest.TestCase):
             st0 = sc.getStatus()
             T0 = mat(sc.getRobotPose(st0.nowUs - 20000))
             self.base.setSpeedBase(300.0, 0.0)  # mm/s, rad/s
-            time.sleep(2.0)
+            # 2 s of simulated time driving, then 1 s to stop (however fast the simulator runs).
+            self.s.wait_for(lambda: sc.getStatus().nowUs >= st0.nowUs + 2000000, 10, "2 s of simulated driving")
             self.base.stopBase()
-            time.sleep(1.0)
+            st_stop = sc.getStatus()
+            self.s.wait_for(lambda: sc.getStatus().nowUs >= st_stop.nowUs + 1000000, 10, "1 s of simulated stopping")
             st = self.base.getBaseState()
             x, z, alpha = self.generic.getBasePose()
             self.assertEqual((x, z), (round(st.x), round(st.z)))

@@ -73,7 +73,12 @@ void V4l2Driver::open() {
   bool ok = false;
   try {
     const bool index = !device_.empty() && device_.find_first_not_of("0123456789") == std::string::npos;
-    ok = index ? cap_->open(std::stoi(device_), cv::CAP_V4L2) : cap_->open(device_, is_file_ ? cv::CAP_ANY : cv::CAP_ANY);
+    // A device (index or /dev/...) goes straight to V4L2: probing every backend for it (GStreamer,
+    // libusb-based ones) is slow and leaves their allocations behind. Files and URLs: any backend.
+    const bool device_path = device_.rfind("/dev/", 0) == 0 && !is_file_;
+    ok = index         ? cap_->open(std::stoi(device_), cv::CAP_V4L2)
+         : device_path ? cap_->open(device_, cv::CAP_V4L2)
+                       : cap_->open(device_, cv::CAP_ANY);
   } catch (const cv::Exception& e) {
     throw HardwareError("camera '" + device_ + "': " + e.msg);
   }
