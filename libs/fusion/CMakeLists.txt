@@ -4,7 +4,8 @@ add_library(rc_fusion STATIC
   src/inputs.cpp
   src/fuser.cpp
   src/thermo_map.cpp
-  src/fused_io.cpp)
+  src/fused_io.cpp
+  src/thermal_time_blend.cpp)
 target_include_directories(rc_fusion PUBLIC include PRIVATE src)
 target_link_libraries(rc_fusion PUBLIC rc_geometry rc_io Eigen3::Eigen PRIVATE rc_sensors)
 # The per-point loops are written to vectorise. -O3 with -fno-math-errno and -fno-trapping-math

@@ -9,7 +9,12 @@ Keys: board_points, excluded, correct, fraction_correct, fraction_excluded,
 fraction_correct_without_motion_compensation (and diagnostics). Deterministic for a seed.
 Thermal mixed pixels (ThermalEdgeMode::Mixed, band 0.46 by default; `--mixed-band B` or
 `--edge-mode blend|reject|nearest` as extra arguments) are excluded like mixed laser returns
-(docs/fusion.md has the trade-off)."""
+(docs/fusion.md has the trade-off). Registration (docs/fusion.md, "Board: registration below
+0.1 px"): the table angle from a local fit of the quantised encoder readings (`--joint-fit 0` to
+compare), the temperature blended in time between the frames around each beam (`--time-blend 0`),
+range smoothing over +-4 beams x +-1 line (`--smooth-half-beams 2` was the former window).
+Diagnostics: `--odometry truth|wheel|gyro-period|true-rotation|true-translation`,
+`--odometry-noise 0`, `--laser-noise 0`, `--encoder-res 0`; `diag_pixel_error_*` in the JSON."""
 import argparse
 import json
 import os

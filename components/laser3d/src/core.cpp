@@ -13,8 +13,9 @@ std::string num(double v) {
 }
 }  // namespace
 
-Core::Core(const rc::runtime::Rig& rig, rc::sensors::LaserSpec spec, int history)
-    : rig_(rig), spec_(std::move(spec)), history_(std::max(1, history)), lines_(spec_, 5.0, rig.actuator.kind == "rotating"),
+Core::Core(const rc::runtime::Rig& rig, rc::sensors::LaserSpec spec, int history, rc::sensors::JointFitConfig joint_fit)
+    : rig_(rig), spec_(std::move(spec)), history_(std::max(1, history)),
+      lines_(spec_, 5.0, rig.actuator.kind == "rotating", joint_fit),
       sweeps_(rc::sensors::SweepAssembler::Config{rig.actuator.kind, rig.actuator.min_rad,
                                                    rig.actuator.kind == "rotating" ? rig.actuator.min_rad + 2 * M_PI
                                                                                    : rig.actuator.max_rad}) {

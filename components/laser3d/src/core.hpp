@@ -44,7 +44,9 @@ struct Status {
 
 class Core {
  public:
-  Core(const rc::runtime::Rig& rig, rc::sensors::LaserSpec spec, int history = 4);
+  // joint_fit: the table angle per beam from a local fit of the encoder readings (Laser3D.JointFit).
+  Core(const rc::runtime::Rig& rig, rc::sensors::LaserSpec spec, int history = 4,
+       rc::sensors::JointFitConfig joint_fit = {});
 
   // Checks the arguments (throws ArgumentError), then programs the actuator.
   SweepPlan sweep(ActuatorDriver& act, const SweepCommand& cmd);

@@ -38,6 +38,7 @@ struct State {
   std::shared_ptr<const rc::Sweep> last_slice;
   std::shared_ptr<const RoboCompLaser3D::TLaserData> last_robocomp;
   int history = 4;
+  rc::sensors::JointFitConfig joint_fit;  // Laser3D.JointFit*
   std::atomic<bool> ready{false};
   std::string connect_error = "connecting to the laser";  // guarded by mutex, until the first open
   // Laser3D.StartSweep: a continuous sweep started as soon as the hardware first answers, so a
@@ -171,7 +172,7 @@ void acquire(rt::Component& c, State& s, rt::TopicPublisher& lines_topic, rt::To
         s.actuator->open();
         if (!s.core) {
           s.spec = s.laser->spec();
-          s.core = std::make_unique<Core>(s.rig, s.spec, s.history);
+          s.core = std::make_unique<Core>(s.rig, s.spec, s.history, s.joint_fit);
         }
         s.core->setHardware(true, "");
         s.ready = true;
@@ -216,6 +217,18 @@ int main(int argc, char* argv[]) {
         throw rt::ConfigError("config key 'Laser3D.StartSweep' in " + cfg.source() +
                               " must be 'MIN MAX SPEED' (rad, rad, rad/s), got '" + v + "'");
       s.start_sweep = SweepCommand{lo, hi, speed, false, 0};
+    }
+    // The joint angle per beam: a local fit over the encoder readings (de-quantised), or the
+    // plain interpolation between the two readings around each beam (docs/components.md).
+    s.joint_fit.enabled = cfg.flag("Laser3D.JointFit", true);
+    s.joint_fit.half_window_s = cfg.number("Laser3D.JointFitWindow", 0.15);
+    s.joint_fit.resolution_rad = cfg.number("Laser3D.JointFitResolution", s.rig.actuator.encoder_resolution_rad);
+    if (s.joint_fit.enabled) {
+      try {
+        s.joint_fit.validate();
+      } catch (const std::invalid_argument& e) {
+        throw rt::ConfigError("Laser3D.JointFitWindow / Laser3D.JointFitResolution in " + cfg.source() + ": " + e.what());
+      }
     }
     c.setPeriod(cfg.integer("Laser3D.Period", 100));
     s.laser = makeLaserDriver(c);

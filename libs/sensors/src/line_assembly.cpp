@@ -43,21 +43,166 @@ void Sweep::append(const Line& line) {
 
 // ---- JointInterpolator ----
 
+void JointFitConfig::validate() const {
+  if (!(half_window_s > 0) || !std::isfinite(half_window_s) || half_window_s > 10)
+    throw std::invalid_argument("joint fit: half window must be in (0, 10] s");
+  if (!(resolution_rad >= 0) || !std::isfinite(resolution_rad))
+    throw std::invalid_argument("joint fit: encoder resolution must be >= 0 rad");
+  if (!(max_residual_quanta >= 0) || !std::isfinite(max_residual_quanta) || !(max_residual_rad >= 0) ||
+      !std::isfinite(max_residual_rad) || !(max_residual_rad + max_residual_quanta * resolution_rad > 0))
+    throw std::invalid_argument("joint fit: the residual tolerance must be finite and > 0");
+  if (min_readings < 1 || min_readings > 100000) throw std::invalid_argument("joint fit: min readings per side must be >= 1");
+}
+
+JointInterpolator::JointInterpolator(double keep_s, JointFitConfig fit) : keep_us_(static_cast<int64_t>(keep_s * 1e6)) {
+  setFit(fit);
+}
+
+void JointInterpolator::setFit(const JointFitConfig& fit) {
+  if (fit.enabled) fit.validate();
+  fit_ = fit;
+}
+
+bool JointInterpolator::settled(int64_t t_us) const {
+  const int64_t wait = fit_.enabled ? static_cast<int64_t>(std::llround(fit_.half_window_s * 1e6)) : 0;
+  return !readings_.empty() && readings_.back().stamp_us >= t_us + wait;
+}
+
 void JointInterpolator::add(const EncoderReading& r) {
   if (!readings_.empty() && r.stamp_us <= readings_.back().stamp_us) return;
   readings_.push_back(r);
   while (readings_.size() > 2 && readings_.front().stamp_us < r.stamp_us - keep_us_) readings_.pop_front();
 }
 
+JointInterpolator::Fit JointInterpolator::fitRange(size_t i0, size_t i1) const {
+  Fit f;
+  const size_t n = i1 - i0;
+  if (n < 3) return f;
+  const EncoderReading& mid = readings_[i0 + n / 2];
+  f.t_ref = mid.stamp_us;
+  f.q_ref = mid.angle_rad;
+  const double tol = fit_.max_residual_rad + fit_.max_residual_quanta * fit_.resolution_rad;
+  // Abscissae scaled to [-1, 1] for conditioning; coefficients converted back to seconds.
+  double xs = 0;
+  for (size_t k = i0; k < i1; ++k) xs = std::max(xs, std::abs(double(readings_[k].stamp_us - f.t_ref)) * 1e-6);
+  if (!(xs > 0)) return f;
+  auto X = [&](size_t k) { return double(readings_[k].stamp_us - f.t_ref) * 1e-6 / xs; };
+  auto Y = [&](size_t k) { return readings_[k].angle_rad - f.q_ref; };
+  auto passes = [&](double c0, double c1, double c2) {
+    for (size_t k = i0; k < i1; ++k) {
+      const double x = X(k);
+      if (!(std::abs(Y(k) - (c0 + x * (c1 + x * c2))) <= tol)) return false;
+    }
+    return true;
+  };
+  // Sums of x^0..x^4 and y x^0..x^2.
+  double S[5] = {0, 0, 0, 0, 0}, T[3] = {0, 0, 0};
+  for (size_t k = i0; k < i1; ++k) {
+    const double x = X(k), y = Y(k);
+    double p = 1;
+    for (int e = 0; e < 5; ++e) {
+      S[e] += p;
+      if (e < 3) T[e] += p * y;
+      p *= x;
+    }
+  }
+  // Line.
+  const double den = S[0] * S[2] - S[1] * S[1];
+  if (den > 1e-12 * S[0] * S[0]) {
+    const double c1 = (S[0] * T[1] - S[1] * T[0]) / den;
+    const double c0 = (T[0] - c1 * S[1]) / S[0];
+    if (passes(c0, c1, 0)) {
+      f.ok = true;
+      f.kind = 1;
+      f.c0 = c0;
+      f.c1 = c1 / xs;
+      return f;
+    }
+  }
+  // Quadratic: the 3 x 3 normal equations by Cramer's rule (well conditioned on [-1, 1]).
+  if (n >= 4) {
+    const double a[3][3] = {{S[0], S[1], S[2]}, {S[1], S[2], S[3]}, {S[2], S[3], S[4]}};
+    auto det3 = [](const double m[3][3]) {
+      return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+             m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    };
+    const double D = det3(a);
+    if (std::abs(D) > 1e-12 * S[0] * S[0] * S[0]) {
+      double c[3];
+      for (int j = 0; j < 3; ++j) {
+        double m[3][3];
+        for (int r = 0; r < 3; ++r)
+          for (int q = 0; q < 3; ++q) m[r][q] = q == j ? T[r] : a[r][q];
+        c[j] = det3(m) / D;
+      }
+      if (passes(c[0], c[1], c[2])) {
+        f.ok = true;
+        f.kind = 2;
+        f.c0 = c[0];
+        f.c1 = c[1] / xs;
+        f.c2 = c[2] / (xs * xs);
+        return f;
+      }
+    }
+  }
+  return f;
+}
+
+std::optional<double> JointInterpolator::fitted(double t, Cache& cache) const {
+  const double h_us = fit_.half_window_s * 1e6;
+  auto lower = [&](double v) {
+    return size_t(std::lower_bound(readings_.begin(), readings_.end(), v,
+                                   [](const EncoderReading& r, double x) { return double(r.stamp_us) < x; }) -
+                  readings_.begin());
+  };
+  auto upper = [&](double v) {
+    return size_t(std::upper_bound(readings_.begin(), readings_.end(), v,
+                                   [](double x, const EncoderReading& r) { return x < double(r.stamp_us); }) -
+                  readings_.begin());
+  };
+  const size_t split = lower(t);  // readings before t: [.., split)
+  const size_t need = size_t(fit_.min_readings);
+  for (int pass = 0; pass < 2; ++pass) {
+    const double h = pass == 0 ? h_us : 0.5 * h_us;
+    const size_t i0 = lower(t - h), i1 = upper(t + h);
+    if (split - i0 < need || i1 - split < need) continue;
+    bool& have = pass == 0 ? cache.have : cache.have_half;
+    size_t& c0 = pass == 0 ? cache.i0 : cache.h0;
+    size_t& c1 = pass == 0 ? cache.i1 : cache.h1;
+    Fit& f = pass == 0 ? cache.full : cache.half;
+    if (!have || c0 != i0 || c1 != i1) {
+      f = fitRange(i0, i1);
+      have = true;
+      c0 = i0;
+      c1 = i1;
+    }
+    if (f.ok) {
+      (f.kind == 1 ? counts_.line : counts_.quadratic)++;
+      return f.eval(t);
+    }
+  }
+  return std::nullopt;
+}
+
+double JointInterpolator::plainAt(size_t i, double t) const {
+  // i: the first reading at or after t.
+  const EncoderReading& b = readings_[i];
+  if (double(b.stamp_us) == t || i == 0) return b.angle_rad;
+  const EncoderReading& a = readings_[i - 1];
+  const double s = (t - double(a.stamp_us)) / double(b.stamp_us - a.stamp_us);
+  return a.angle_rad + s * (b.angle_rad - a.angle_rad);
+}
+
 std::optional<double> JointInterpolator::at(int64_t t) const {
   if (readings_.empty() || t < readings_.front().stamp_us || t > readings_.back().stamp_us) return std::nullopt;
+  if (fit_.enabled) {
+    Cache cache;
+    if (auto q = fitted(double(t), cache)) return q;
+  }
   auto it = std::lower_bound(readings_.begin(), readings_.end(), t,
                              [](const EncoderReading& r, int64_t v) { return r.stamp_us < v; });
-  if (it->stamp_us == t) return it->angle_rad;
-  const EncoderReading& b = *it;
-  const EncoderReading& a = *(it - 1);
-  const double s = double(t - a.stamp_us) / double(b.stamp_us - a.stamp_us);
-  return a.angle_rad + s * (b.angle_rad - a.angle_rad);
+  if (fit_.enabled) ++counts_.plain;
+  return plainAt(size_t(it - readings_.begin()), double(t));
 }
 
 bool JointInterpolator::fill(int64_t t0, double dt_s, int n, float* out, bool wrap) const {
@@ -68,19 +213,17 @@ bool JointInterpolator::fill(int64_t t0, double dt_s, int n, float* out, bool wr
   // Walk the readings once: beams are in time order.
   auto it = std::lower_bound(readings_.begin(), readings_.end(), t0,
                              [](const EncoderReading& r, int64_t v) { return r.stamp_us < v; });
+  Cache cache;
   for (int i = 0; i < n; ++i) {
     const double t = double(t0) + i * dt_us;
     while (it != readings_.end() && double(it->stamp_us) < t) ++it;
     if (it == readings_.end()) return false;  // cannot happen given the bracket check
-    double q;
-    if (double(it->stamp_us) == t || it == readings_.begin()) {
-      q = it->angle_rad;
-    } else {
-      const EncoderReading& b = *it;
-      const EncoderReading& a = *(it - 1);
-      const double s = (t - double(a.stamp_us)) / double(b.stamp_us - a.stamp_us);
-      q = a.angle_rad + s * (b.angle_rad - a.angle_rad);
+    std::optional<double> qf;
+    if (fit_.enabled) {
+      qf = fitted(t, cache);
+      if (!qf) ++counts_.plain;
     }
+    double q = qf ? *qf : plainAt(size_t(it - readings_.begin()), t);
     if (wrap) {
       q = std::fmod(q, 2 * M_PI);
       if (q < 0) q += 2 * M_PI;
@@ -196,6 +339,8 @@ std::optional<Line> LineAssembler::next() {
   RawScan& s = pending_.front();
   Line line;
   const int n = static_cast<int>(s.ranges_m.size());
+  if (n > 0 && !joint_.settled(s.stamp_us + static_cast<int64_t>(std::llround((n - 1) * spec_.beam_time_s * 1e6))))
+    return std::nullopt;
   line.joint_rad.resize(n);
   if (!joint_.fill(s.stamp_us, spec_.beam_time_s, n, line.joint_rad.data(), wrap_)) return std::nullopt;
   line.seq = s.seq;

@@ -8,12 +8,22 @@
 // board's true pattern there (masking tape = hot, aluminium = cold). Points the fusion rejects
 // (mixed edge, glancing, too far, occluded, thermal-edge, no view) are `excluded`.
 //
+// Registration (docs/fusion.md, "Board: registration below 0.1 px"): the table angle from a local
+// fit of the encoder readings (JointFitConfig, in the capture), the temperature blended in time
+// between the two frames around each beam (rc::fusion::blendThermalInTime), range smoothing over
+// +-4 beams x +-1 line.
+//
 // Usage: rc-experiment-board --root REPO --out FILE.json [--png FILE.png] [--seed N]
 //                            [--edge-mode mixed|blend|nearest|reject] [--mixed-band B]
+//                            [--joint-fit 0|1] [--joint-window-s S] [--time-blend 0|1]
+//                            [--time-blend-gap-s S] [--smooth-half-beams N] [--smooth-half-lines N]
+//   diagnostics: [--odometry gyro3d|truth|wheel|gyro-period|true-rotation|true-translation]
+//                [--odometry-noise 0] [--laser-noise 0] [--encoder-res R] [--debug 1]
 #include "pipeline.hpp"
 #include "sim_capture.hpp"
 
 #include <rc/fusion/fusion.hpp>
+#include <rc/fusion/thermal_time_blend.hpp>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -72,6 +82,52 @@ Score score(const fu::FusedCloud& c, const ex::Capture& cap, int board_prim) {
     }
   }
   return s;
+}
+
+// Diagnostic (uses the truth, only reported): the registration error in the thermal image of the
+// scored, not excluded points: where the fused point projects (the odometry's camera pose) against
+// where the beam's true hit projects (the true camera pose), in the frame nearest in time and, as
+// the time blend samples, the time-weighted mean of the errors in the two frames around the beam.
+struct Registration {
+  double nearest_px = NAN, blend_px = NAN;
+  int n = 0;
+};
+
+Registration registration(const fu::FusedCloud& c, const Score& s, const ex::Capture& scored, const fu::PoseBuffer& poses) {
+  Registration r;
+  const auto& th = scored.thermal;  // in stamp order
+  double sn = 0, sb = 0;
+  int nb = 0;
+  auto err = [&](size_t k, const Eigen::Vector3d& pw, const Eigen::Vector3d& pt) -> std::optional<Eigen::Vector2d> {
+    const auto T = poses.at(th[k].stamp_us);
+    if (!T) return std::nullopt;
+    const Eigen::Isometry3d Tc = *T * scored.T_robot_thermal(th[k].pan_rad);
+    const auto a = scored.thermal_model.project(Tc.inverse() * pw);
+    const auto b = scored.thermal_model.project(th[k].T_world_optical_true.inverse() * pt);
+    if (!a || !b) return std::nullopt;
+    return Eigen::Vector2d(*a - *b);
+  };
+  for (size_t i = 0; i < c.size(); ++i) {
+    if (s.state[i] <= 0) continue;
+    const auto& t = scored.truth[size_t(c.grid_index[i])];
+    const Eigen::Vector3d pw(c.xyz_world[3 * i], c.xyz_world[3 * i + 1], c.xyz_world[3 * i + 2]), pt(t.x, t.y, t.z);
+    const int64_t ts = c.stamps_us[i];
+    size_t k = 0;
+    while (k + 1 < th.size() && th[k + 1].stamp_us <= ts) ++k;
+    if (k + 1 >= th.size() || th[k].stamp_us > ts) continue;
+    const auto ea = err(k, pw, pt), eb = err(k + 1, pw, pt);
+    if (!ea || !eb) continue;
+    const double w = double(ts - th[k].stamp_us) / double(th[k + 1].stamp_us - th[k].stamp_us);
+    sn += (w < 0.5 ? *ea : *eb).norm();
+    sb += ((1 - w) * *ea + w * *eb).norm();
+    ++nb;
+  }
+  if (nb) {
+    r.nearest_px = sn / nb;
+    r.blend_px = sb / nb;
+  }
+  r.n = nb;
+  return r;
 }
 
 std::string arg(int argc, char** argv, const std::string& key, const std::string& def) {
@@ -153,6 +209,9 @@ int main(int argc, char** argv) {
     if (arg(argc, argv, "--encoder-res", "") != "")
       cc.rig_overrides.push_back({"Rig.Actuator.EncoderResolution", arg(argc, argv, "--encoder-res", "")});
     cc.laser_noise = arg(argc, argv, "--laser-noise", "1") == "1";
+    cc.odometry_noise = arg(argc, argv, "--odometry-noise", "1") == "1";
+    cc.joint_fit.enabled = arg(argc, argv, "--joint-fit", "1") == "1";
+    cc.joint_fit.half_window_s = std::stod(arg(argc, argv, "--joint-window-s", "0.15"));
     cc.thermal_samples_per_axis = std::stoi(arg(argc, argv, "--thermal-spp", "8"));
     const auto marks = ex::pathScanMarks(cc.scene_file, cc.path_file, ex::kWorldStartUs);
     std::int64_t t0 = -1;
@@ -189,8 +248,20 @@ int main(int argc, char** argv) {
 
     fu::PoseBuffer poses(120.0);
     const std::string odo = arg(argc, argv, "--odometry", "gyro3d");
-    for (const auto& o : cap.odom)
-      poses.add(o.stamp_us, odo == "truth" ? o.T_world_robot_true : odo == "wheel" ? o.T_odom_robot_wheel : o.T_odom_robot);
+    // Diagnostics (docs/fusion.md, "board"): truth, wheel (2D), gyro-period (see OdomSample),
+    // true-rotation / true-translation (the gyro odometry with one half replaced by the truth).
+    if (odo != "gyro3d" && odo != "truth" && odo != "wheel" && odo != "gyro-period" && odo != "true-rotation" &&
+        odo != "true-translation")
+      throw std::runtime_error("--odometry must be gyro3d, truth, wheel, gyro-period, true-rotation or true-translation");
+    for (const auto& o : cap.odom) {
+      Eigen::Isometry3d T = o.T_odom_robot;
+      if (odo == "truth") T = o.T_world_robot_true;
+      if (odo == "wheel") T = o.T_odom_robot_wheel;
+      if (odo == "gyro-period") T = o.T_odom_robot_period;
+      if (odo == "true-rotation") T.linear() = o.T_world_robot_true.linear();
+      if (odo == "true-translation") T.translation() = o.T_world_robot_true.translation();
+      poses.add(o.stamp_us, T);
+    }
     std::vector<fu::ThermalImage> thermal;
     for (const auto& f : cap.thermal) {
       fu::ThermalImage im;
@@ -220,6 +291,8 @@ int main(int argc, char** argv) {
     fu::Fuser fuser(rig, fc);
     rc::fusioncomp::SmoothConfig smooth;
     smooth.enabled = arg(argc, argv, "--smooth", "1") == "1";
+    smooth.half_beams = std::stoi(arg(argc, argv, "--smooth-half-beams", "4"));
+    smooth.half_lines = std::stoi(arg(argc, argv, "--smooth-half-lines", "1"));
     const fu::SweepData raw_sweep = sweep;
     rc::fusioncomp::smoothRanges(sweep, smooth);
     rc::fusioncomp::FootprintConfig foot;
@@ -232,6 +305,16 @@ int main(int argc, char** argv) {
     fu::FusionStats st;
     fu::FusedCloud cloud = rc::fusioncomp::fuseChunked(fuser, sweep, poses, {}, tp, chunk, NAN, {}, &st);
     rc::fusioncomp::flagPartialFootprints(cloud, raw_sweep, foot);
+    // The temperature as the time-weighted blend of the frames before and after each beam
+    // (rc/fusion/thermal_time_blend.hpp): cancels the odometry's velocity error to first order.
+    fu::TimeBlendConfig tb;
+    tb.max_gap_s = std::stod(arg(argc, argv, "--time-blend-gap-s", "0.2"));
+    tb.mixed_test = fc.thermal_edge_mode == fu::ThermalEdgeMode::Mixed;
+    tb.mixed_band = fc.thermal_mixed_band;
+    tb.edge_step_c = fc.thermal_edge_step_c;
+    const bool blend = arg(argc, argv, "--time-blend", "1") == "1";
+    fu::TimeBlendStats tbs;
+    if (blend) tbs = fu::blendThermalInTime(cloud, poses, tp, tb);
     const int board = cap.scene->findPrimitive("board");
     const Score s = score(cloud, scored, board);
     if (arg(argc, argv, "--debug", "0") == "1") {
@@ -246,6 +329,29 @@ int main(int argc, char** argv) {
             std::cerr << "pt " << i << " state " << s.state[i] << " dt " << dt << " T " << cloud.temperature_c[i]
                       << " glancing " << cloud.glancing_rad[i] * 180 / M_PI << "\n";
         }
+      {  // Relative odometry error over 40 ms (two base periods), robot frame, during the sweep.
+        Eigen::Vector3d se(0, 0, 0), sm(0, 0, 0);
+        double sr = 0;
+        int n = 0;
+        for (size_t k = 2; k < cap.odom.size(); ++k) {
+          const auto &a = cap.odom[k - 2], &b = cap.odom[k];
+          if (a.stamp_us < t0 || b.stamp_us > t1) continue;
+          const Eigen::Isometry3d dO = a.T_odom_robot.inverse() * b.T_odom_robot;
+          const Eigen::Isometry3d dT = a.T_world_robot_true.inverse() * b.T_world_robot_true;
+          const Eigen::Vector3d e = dO.translation() - dT.translation();
+          se += e.cwiseAbs2();
+          sm += dT.translation().cwiseAbs();
+          sr += Eigen::AngleAxisd(dO.linear().transpose() * dT.linear()).angle();
+          ++n;
+          if (k % 25 == 0)
+            std::cerr << "odo t " << (b.stamp_us - t0) * 1e-6 << " true d " << dT.translation().transpose() * 1e3
+                      << " mm, err " << e.transpose() * 1e3 << " mm\n";
+        }
+        if (n)
+          std::cerr << "odometry 40 ms: translation error rms xyz " << (se / n).cwiseSqrt().transpose() * 1e3
+                    << " mm (true motion mean |xyz| " << (sm / n).transpose() * 1e3 << " mm), rotation error mean "
+                    << sr / n * 1e3 << " mrad\n";
+      }
       std::map<int64_t, const ex::ThermalShot*> shot;
       for (const auto& f : cap.thermal) shot[f.id] = &f;
       double sum_err = 0, max_err = 0, sum_wrong = 0;
@@ -303,6 +409,7 @@ int main(int argc, char** argv) {
     rc::fusioncomp::flagPartialFootprints(cloud_nm, raw_sweep, foot);
     const Score snm = score(cloud_nm, scored, board);
 
+    const Registration reg = registration(cloud, s, scored, poses);
     auto frac = [](int a, int b) { return b > 0 ? double(a) / b : 0.0; };
     std::ostringstream js;
     js.precision(6);
@@ -313,6 +420,16 @@ int main(int argc, char** argv) {
        << ",\n  \"fraction_correct_without_motion_compensation\": "
        << frac(snm.correct, snm.board_points - snm.excluded)
        << ",\n  \"excluded_without_motion_compensation\": " << snm.excluded
+       << ",\n  \"wrong\": " << (s.board_points - s.excluded - s.correct)
+       << ",\n  \"diag_pixel_error_nearest_frame_px\": " << reg.nearest_px
+       << ",\n  \"diag_pixel_error_time_blend_px\": " << reg.blend_px
+       << ",\n  \"joint_fit\": " << (cc.joint_fit.enabled ? "true" : "false")
+       << ",\n  \"joint_fit_half_window_s\": " << cc.joint_fit.half_window_s
+       << ",\n  \"time_blend\": " << (blend ? "true" : "false")
+       << ",\n  \"time_blend_points\": " << tbs.blended
+       << ",\n  \"odometry\": \"" << odo << "\""
+       << ",\n  \"laser_noise\": " << (cc.laser_noise ? "true" : "false")
+       << ",\n  \"encoder_resolution_rad\": \"" << (arg(argc, argv, "--encoder-res", "") == "" ? std::string("rig") : arg(argc, argv, "--encoder-res", "")) << "\""
        << ",\n  \"hot_threshold_c\": " << s.threshold << ",\n  \"excluded_by\": {";
     bool first = true;
     for (const auto& [k, v] : s.excluded_by) {

@@ -125,12 +125,17 @@ Capture capture(const CaptureConfig& cfg, const std::function<void(std::int64_t)
   out.thermal_model = modelOf(th.camera.width, th.camera.height, th.camera.hfov_rad);
   if (wc.path) out.scan_marks = pathScanMarks(cfg.scene_file, cfg.path_file, wc.start_us);
 
-  rc::sensors::LineAssembler lines(out.spec, 5.0, rig.actuator.kind == "rotating");
+  rc::sensors::JointFitConfig jf = cfg.joint_fit;
+  if (!(jf.resolution_rad > 0)) jf.resolution_rad = rig.actuator.encoder_resolution_rad;
+  rc::sensors::LineAssembler lines(out.spec, 5.0, rig.actuator.kind == "rotating", jf);
   const rc::sensors::BaseGeometry geo{wc.encoders.wheel_radius_m, wc.encoders.axis_length_m, wc.encoders.ticks_per_rev};
   rc::sensors::GyroOdometry gyro(geo);
   rc::sensors::WheelOdometry wheel(geo);
   // The odometer is set to the true start pose: the odometry frame starts on the world frame.
   gyro.setPose(world.T_world_robot(wc.start_us));
+  Eigen::Isometry3d T_period = world.T_world_robot(wc.start_us);
+  bool period_started = false;
+  std::int64_t period_l = 0, period_r = 0, period_t = 0;
   wheel.setPose(world.T_world_robot(wc.start_us));
 
   rc::sim::Renderer renderer(out.scene);
@@ -153,8 +158,26 @@ Capture capture(const CaptureConfig& cfg, const std::function<void(std::int64_t)
       base_after = b.stamp_us;
       const auto& g = gyro.update(b.stamp_us, b.left_ticks, b.right_ticks, b.gyro_rad_s);
       const auto& w = wheel.update(b.stamp_us, b.left_ticks, b.right_ticks);
+      if (period_started && b.stamp_us > period_t) {
+        const double k = 2 * M_PI * geo.wheel_radius_m / geo.ticks_per_rev;
+        const double ds = 0.5 * double((b.left_ticks - period_l) + (b.right_ticks - period_r)) * k;
+        const Eigen::Vector3d phi = b.gyro_rad_s * ((b.stamp_us - period_t) * 1e-6);
+        const double a = phi.norm();
+        Eigen::Matrix3d dR = Eigen::Matrix3d::Identity(), dRh = Eigen::Matrix3d::Identity();
+        if (a > 1e-12) {
+          dR = Eigen::AngleAxisd(a, phi / a).toRotationMatrix();
+          dRh = Eigen::AngleAxisd(0.5 * a, phi / a).toRotationMatrix();
+        }
+        const double chord = a > 1e-9 ? std::sin(0.5 * a) / (0.5 * a) : 1.0;
+        T_period.translation() += T_period.linear() * dRh * Eigen::Vector3d(ds * chord, 0, 0);
+        T_period.linear() = T_period.linear() * dR;
+      }
+      period_started = true;
+      period_l = b.left_ticks;
+      period_r = b.right_ticks;
+      period_t = b.stamp_us;
       if (b.stamp_us >= cfg.t_begin_us - 1'000'000 && b.stamp_us <= cfg.t_end_us + 1'000'000)
-        out.odom.push_back({b.stamp_us, g.T_odom_robot, w.T_odom_robot, world.T_world_robot(b.stamp_us)});
+        out.odom.push_back({b.stamp_us, g.T_odom_robot, w.T_odom_robot, T_period, world.T_world_robot(b.stamp_us)});
     }
     for (const auto& r : world.readingsAfter(reading_after)) {
       reading_after = r.stamp_us;

@@ -8,6 +8,7 @@
 #include <rc/geometry/camera_model.hpp>
 #include <rc/geometry/kinematics.hpp>
 #include <rc/sensors/laser_types.hpp>
+#include <rc/sensors/line_assembly.hpp>
 #include <rc/simulation/render.hpp>
 #include <rc/simulation/scene.hpp>
 
@@ -40,12 +41,24 @@ struct CaptureConfig {
   std::int64_t t_end_us = 0;
   bool beam_truth = false;  // ray-cast every beam's centre ray from the true laser pose
   int thermal_samples_per_axis = 3;  // footprint integration (thermal.hpp)
+  // The table angle per beam from the quantised encoder readings: a local fit (as laser3d does,
+  // Laser3D.JointFit*); resolution_rad 0 = the rig's Rig.Actuator.EncoderResolution.
+  rc::sensors::JointFitConfig joint_fit = defaultJointFit();
+  static rc::sensors::JointFitConfig defaultJointFit() {
+    rc::sensors::JointFitConfig f;
+    f.enabled = true;
+    return f;
+  }
 };
 
 struct OdomSample {
   std::int64_t stamp_us = 0;
   Eigen::Isometry3d T_odom_robot = Eigen::Isometry3d::Identity();  // gyro-based 3D odometry
   Eigen::Isometry3d T_odom_robot_wheel = Eigen::Isometry3d::Identity();
+  // Diagnostic: the same gyro and wheel readings integrated taking each gyro sample as the mean
+  // rate over its own period (the simulator's GyroSim definition), where rc::sensors::GyroOdometry
+  // averages two consecutive samples (a trapezoid: half a sample of lag for such a gyro).
+  Eigen::Isometry3d T_odom_robot_period = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d T_world_robot_true = Eigen::Isometry3d::Identity();
 };
 

@@ -1,0 +1,48 @@
+#pragma once
+// Temperature from the two thermal frames around a point's beam stamp, blended in time.
+//
+// Why: the odometry's error over the fraction of a second between a beam and a thermal exposure
+// is mostly a velocity error (a tracked robot's slip while it climbs: the tracks report 2-3 times
+// the true progress), so a point projected into a frame exposed dt before or after its beam lands
+// off by about e * dt, with e unknown. Sampling the frame just before (t_a <= t) and the one just
+// after (t_b > t) and blending with the weights (t_b - t, t - t_a) / (t_b - t_a) cancels any error
+// linear in time: the blend is the temperature at the point's true place to first order (exactly
+// for a temperature field linear across the two sample positions). On the board experiment it
+// halves the misclassified points (docs/fusion.md, board).
+//
+// A post-step on a fused cloud (like rc::fusioncomp::flagPartialFootprints): only points the
+// fuser gave a temperature or rejected as a mixed thermal pixel (FlagTemperature or
+// FlagThermalEdge, not FlagMixedEdge) are resampled; the fuser's validity rules (glancing angle,
+// distance, occlusion) stay those of its chosen view, and the partner frame, at most max_gap_s
+// away, is taken as seeing the point the same way (its occlusion is not tested again). The mixed
+// thermal pixel test (ThermalEdgeMode::Mixed) is applied to the blended value against the union of
+// both frames' 3 x 3 neighbourhoods. Needs the motion-compensated cloud (xyz_world at each beam's
+// own pose) and the same poses the fuser used.
+#include <rc/fusion/fusion.hpp>
+
+#include <vector>
+
+namespace rc::fusion {
+
+struct TimeBlendConfig {
+  double max_gap_s = 0.2;        // the two frames at most this far apart (8 fps: 0.125 s)
+  bool mixed_test = true;        // apply the mixed thermal pixel test to the blend
+  double mixed_band = 0.46;      // as FusionConfig::thermal_mixed_band
+  double edge_step_c = 4.0;      // as FusionConfig::thermal_edge_step_c
+  void validate() const;         // throws InvalidInput
+};
+
+struct TimeBlendStats {
+  size_t blended = 0;       // points given the blended temperature
+  size_t became_edge = 0;   // had a temperature, the blend is a mixed pixel: FlagThermalEdge
+  size_t edge_cleared = 0;  // were FlagThermalEdge, the blend is not mixed: temperature
+  size_t no_pair = 0;       // candidates without two usable frames around them (left as they were)
+};
+
+// In place. thermal: the frames the cloud was fused with (any order; frames without a pose at
+// their stamp, or whose camera model does not see the point, give no pair). FlagHot follows the
+// cloud's hot_threshold_c. Throws InvalidInput on a bad config or an inconsistent cloud.
+TimeBlendStats blendThermalInTime(FusedCloud& cloud, const PoseBuffer& poses,
+                                  const std::vector<const ThermalImage*>& thermal, const TimeBlendConfig& cfg);
+
+}  // namespace rc::fusion

@@ -1,0 +1,113 @@
+#include <rc/fusion/thermal_time_blend.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace rc::fusion {
+
+void TimeBlendConfig::validate() const {
+  if (!(max_gap_s > 0) || !std::isfinite(max_gap_s)) throw InvalidInput("time blend: max_gap_s must be > 0");
+  if (!(mixed_band >= 0 && mixed_band < 0.5)) throw InvalidInput("time blend: mixed_band must be in [0, 0.5)");
+  if (!(edge_step_c > 0) || !std::isfinite(edge_step_c)) throw InvalidInput("time blend: edge_step_c must be > 0");
+}
+
+namespace {
+
+struct Frame {
+  const ThermalImage* im;
+  Isometry3d T_camera_world;
+};
+
+// Bilinear sample (pixel centres at integer coordinates, as the fuser) and the 3 x 3 range.
+bool sample(const Frame& f, const Eigen::Vector3d& p_world, float& value, float& lo, float& hi) {
+  const auto& m = f.im->model;
+  const auto uv = m.project(f.T_camera_world * p_world);
+  const int W = m.width, H = m.height;
+  if (!uv || !(uv->x() >= 0 && uv->x() <= W - 1 && uv->y() >= 0 && uv->y() <= H - 1)) return false;
+  const float u = float(uv->x()), v = float(uv->y());
+  const float uf = std::floor(u), vf = std::floor(v), a = u - uf, b = v - vf;
+  const int u0 = int(uf), v0 = int(vf), u1 = std::min(W - 1, u0 + 1), v1 = std::min(H - 1, v0 + 1);
+  const float* T = f.im->temperature_c.data();
+  value = (1 - a) * (1 - b) * T[v0 * W + u0] + a * (1 - b) * T[v0 * W + u1] + (1 - a) * b * T[v1 * W + u0] +
+          a * b * T[v1 * W + u1];
+  if (!(value == value)) return false;
+  const int uc = std::clamp(int(std::lround(u)), 0, W - 1), vc = std::clamp(int(std::lround(v)), 0, H - 1);
+  for (int dv = -1; dv <= 1; ++dv)
+    for (int du = -1; du <= 1; ++du) {
+      const float x = T[size_t(std::clamp(vc + dv, 0, H - 1)) * W + std::clamp(uc + du, 0, W - 1)];
+      lo = std::min(lo, x);  // NaN neighbours are ignored
+      hi = std::max(hi, x);
+    }
+  return true;
+}
+
+}  // namespace
+
+TimeBlendStats blendThermalInTime(FusedCloud& c, const PoseBuffer& poses, const std::vector<const ThermalImage*>& thermal,
+                                  const TimeBlendConfig& cfg) {
+  cfg.validate();
+  c.validate();
+  TimeBlendStats st;
+  std::vector<Frame> frames;
+  for (const ThermalImage* im : thermal) {
+    if (!im) throw InvalidInput("time blend: null thermal image");
+    if (im->temperature_c.size() != size_t(im->model.width) * size_t(im->model.height))
+      throw InvalidInput("time blend: thermal image " + std::to_string(im->frame_id) + " has the wrong pixel count");
+    if (im->T_world_camera) {
+      frames.push_back({im, im->T_world_camera->inverse()});
+    } else if (auto T = poses.at(im->stamp_us)) {
+      frames.push_back({im, (*T * im->T_robot_camera).inverse()});
+    }
+  }
+  std::stable_sort(frames.begin(), frames.end(), [](const Frame& a, const Frame& b) { return a.im->stamp_us < b.im->stamp_us; });
+  const int64_t max_gap_us = int64_t(std::llround(cfg.max_gap_s * 1e6));
+  const float band = float(cfg.mixed_band), step = float(cfg.edge_step_c);
+  for (size_t i = 0; i < c.size(); ++i) {
+    uint8_t& f = c.flags[i];
+    if (!(f & (FlagTemperature | FlagThermalEdge)) || (f & FlagMixedEdge)) continue;
+    const int64_t t = c.stamps_us[i];
+    // The last frame at or before t, and the next one.
+    const auto it = std::upper_bound(frames.begin(), frames.end(), t,
+                                     [](int64_t x, const Frame& fr) { return x < fr.im->stamp_us; });
+    if (it == frames.begin() || it == frames.end()) {
+      ++st.no_pair;
+      continue;
+    }
+    const Frame &A = *(it - 1), &B = *it;
+    const int64_t ta = A.im->stamp_us, tb = B.im->stamp_us;
+    if (tb - ta > max_gap_us || tb == ta) {
+      ++st.no_pair;
+      continue;
+    }
+    const Eigen::Vector3d p(c.xyz_world[3 * i], c.xyz_world[3 * i + 1], c.xyz_world[3 * i + 2]);
+    float va, vb, lo = INFINITY, hi = -INFINITY;
+    if (!sample(A, p, va, lo, hi) || !sample(B, p, vb, lo, hi)) {
+      ++st.no_pair;
+      continue;
+    }
+    const double w = double(t - ta) / double(tb - ta);
+    const float v = float((1 - w) * va + w * vb);
+    const float span = hi - lo;
+    const bool mixed = cfg.mixed_test && span > step && v > lo + band * span && v < hi - band * span;
+    const bool had_temperature = f & FlagTemperature;
+    if (mixed) {
+      f = uint8_t((f | FlagThermalEdge) & ~(FlagTemperature | FlagHot));
+      c.temperature_c[i] = NAN;
+      c.thermal_frame_ids[i] = -1;
+      if (had_temperature) ++st.became_edge;
+    } else {
+      f = uint8_t((f | FlagTemperature) & ~(FlagThermalEdge | FlagGlancing | FlagTooFar));
+      c.temperature_c[i] = v;
+      c.thermal_frame_ids[i] = int32_t((w < 0.5 ? A : B).im->frame_id);
+      if (v >= c.hot_threshold_c)
+        f |= FlagHot;
+      else
+        f = uint8_t(f & ~FlagHot);
+      if (!had_temperature) ++st.edge_cleared;
+      ++st.blended;
+    }
+  }
+  return st;
+}
+
+}  // namespace rc::fusion
