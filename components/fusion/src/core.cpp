@@ -231,6 +231,14 @@ int FusionCore::process(Clock::time_point now, const std::function<void(const fu
         } catch (const fu::InvalidInput&) {
         }
       }
+      if (cfg_.time_blend && !tp.empty()) {
+        fu::TimeBlendConfig tb;
+        tb.max_gap_s = cfg_.time_blend_max_gap_s;
+        tb.mixed_test = cfg_.fusion.thermal_edge_mode == fu::ThermalEdgeMode::Mixed;
+        tb.mixed_band = cfg_.fusion.thermal_mixed_band;
+        tb.edge_step_c = cfg_.fusion.thermal_edge_step_c;
+        fu::blendThermalInTime(*cloud, poses, tp, tb);  // FlagHot follows the cloud's threshold
+      }
       cloud->sweep_id = p.id;
       const float secs = float(double(std::clock() - t_cpu0) / CLOCKS_PER_SEC);
       std::vector<fu::Victim> found;

@@ -7,6 +7,7 @@
 #include "pipeline.hpp"
 
 #include <rc/fusion/fusion.hpp>
+#include <rc/fusion/thermal_time_blend.hpp>
 
 #include <chrono>
 #include <deque>
@@ -27,6 +28,10 @@ struct CoreConfig {
   SmoothConfig smooth;  // range smoothing before fusion (pipeline.hpp)
   ChunkConfig chunk;    // chunked fusion (pipeline.hpp)
   FootprintConfig footprint;  // partial footprints at depth edges (pipeline.hpp)
+  // Temperatures blended between the thermal frames before and after each beam
+  // (rc/fusion/thermal_time_blend.hpp; mixed band and edge step follow `fusion`).
+  bool time_blend = true;
+  double time_blend_max_gap_s = 0.2;
   // Odometry source: "auto" (gyro3d when present, else wheel), "gyro3d", "wheel", or any name.
   std::string odometry_source = "auto";
   double odometry_keep_s = 120.0;

@@ -123,6 +123,15 @@ CoreConfig readCoreConfig(rt::Config& cfg) {
   else
     throw rt::ConfigError("config key 'Fusion.MixedEdgeRule' in " + cfg.source() + " must be isolated, any or off");
   c.smooth.enabled = cfg.flag("Fusion.Smooth", true);
+  c.smooth.half_beams = int(cfg.number("Fusion.SmoothHalfBeams", c.smooth.half_beams));
+  c.smooth.half_lines = int(cfg.number("Fusion.SmoothHalfLines", c.smooth.half_lines));
+  if (c.smooth.half_beams < 0 || c.smooth.half_beams > 32 || c.smooth.half_lines < 0 || c.smooth.half_lines > 8)
+    throw rt::ConfigError("config keys 'Fusion.SmoothHalfBeams' / 'Fusion.SmoothHalfLines' in " + cfg.source() +
+                          " must be in [0, 32] / [0, 8]");
+  c.time_blend = cfg.flag("Fusion.TimeBlend", c.time_blend);
+  c.time_blend_max_gap_s = cfg.number("Fusion.TimeBlendMaxGap", c.time_blend_max_gap_s);
+  if (!(c.time_blend_max_gap_s > 0 && c.time_blend_max_gap_s <= 5))
+    throw rt::ConfigError("config key 'Fusion.TimeBlendMaxGap' in " + cfg.source() + " must be in (0, 5] s");
   c.chunk.chunk_s = cfg.number("Fusion.ChunkSeconds", c.chunk.chunk_s);
   c.footprint.ratio = cfg.number("Fusion.FootprintRatio", c.footprint.ratio);
   c.footprint.enabled = c.footprint.ratio > 0;

@@ -27,7 +27,7 @@
 namespace rc::fusioncomp {
 
 struct SmoothConfig {
-  int half_beams = 2;        // window half width along a line (beams)
+  int half_beams = 4;        // window half width along a line (beams; 4 measured best on the board experiment)
   int half_lines = 1;        // ... and across lines
   double max_jump_m = 0.03;  // a neighbour more than this (+ max_jump_rel * range) away is another surface
   double max_jump_rel = 0.01;
