@@ -1107,7 +1107,7 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
   const size_t blocks = bsx.size();
   any.assign(jobs.size() * blocks, 0);
   const PointsView pts{px.data(), py.data(), pz.data(), nx.data(), ny.data(), nz.data(), pid.data()};
-  constexpr size_t kChunk = 64;  // blocks per chunk (1,024 points)
+  constexpr size_t kChunk = 256;  // blocks per chunk (4,096 points)
 
   // Bounding spheres of the chunks, tested against every image first.
   const size_t chunks = (blocks + kChunk - 1) / kChunk;
