@@ -334,7 +334,7 @@ def main():
     for px, py in path_px:
         rcimage.draw_ring(img, px, py, 2, (255, 255, 255), 2)
     rcimage.write_png(os.path.join(a.out, "top_height.png"), img)
-    img = tv.render(brgb[below], "BINARISED: HOT >= %.1f C" % hot_c)
+    img = tv.render(brgb[below], "BINARISED: HOT >= %.1f C" % hot_c, emphasis=hot[below])
     # The map is in the odometry frame, which starts at the robot's start pose: the scene's victims
     # go into that frame to be compared.
     # The truth: the centre of each victim's primitives (the simulator's bounds), in that frame.

@@ -139,15 +139,25 @@ class TopView:
     def pixel(self, x, y):
         return (x - self.mn[0]) / self.res, self.h - 1 - (y - self.mn[1]) / self.res
 
-    def render(self, colours, legend=None):
-        """colours: (N, 3) uint8 per point. Returns the (H, W, 3) image."""
+    def render(self, colours, legend=None, emphasis=None):
+        """colours: (N, 3) uint8 per point. emphasis: optional (N,) bool; those points are drawn last
+        and 3 x 3 pixels large (e.g. the hot points of a binarised map, so they stand out).
+        Returns the (H, W, 3) image."""
         px, py = self.pixel(self.xyz[:, 0], self.xyz[:, 1])
         px, py = px.astype(int), py.astype(int)
         ok = (px >= 0) & (px < self.w) & (py >= 0) & (py < self.h)
         order = np.argsort(self.xyz[:, 2])
         order = order[ok[order]]
         img = np.full((self.h, self.w, 3), 24, dtype=np.uint8)
-        img[py[order], px[order]] = np.asarray(colours, dtype=np.uint8)[order]
+        colours = np.asarray(colours, dtype=np.uint8)
+        img[py[order], px[order]] = colours[order]
+        if emphasis is not None:
+            sel = order[np.asarray(emphasis, dtype=bool)[order]]
+            for dy in (-1, 0, 1):
+                for dx in (-1, 0, 1):
+                    qx, qy = px[sel] + dx, py[sel] + dy
+                    m = (qx >= 0) & (qx < self.w) & (qy >= 0) & (qy < self.h)
+                    img[qy[m], qx[m]] = colours[sel[m]]
         bar = int(round(1.0 / self.res))  # 1 m scale bar, lower left
         img[self.h - 14:self.h - 10, 10:10 + bar] = 255
         draw_text(img, 14 + bar, self.h - 18, "1 M")
