@@ -212,10 +212,14 @@ class RoboCompBaseBridge(unittest.TestCase):
             bridge = RoboCompDifferentialRobot.DifferentialRobotPrx.uncheckedCast(s.proxy("differentialrobot:" + eps[0]))
             s.wait_for(lambda: bridge.getBaseState() is not None, 15, "the bridge to reach the base")
             bridge.resetOdometer()
+            sc = s.simcontrol()
+            t0 = sc.getStatus().nowUs
             bridge.setSpeedBase(250.0, 0.2)
-            time.sleep(1.5)
+            # 1.5 s of simulated driving and 0.8 s to stop (however fast the simulator runs).
+            s.wait_for(lambda: sc.getStatus().nowUs >= t0 + 1500000, 10, "1.5 s of simulated driving")
             bridge.stopBase()
-            time.sleep(0.8)
+            t1 = sc.getStatus().nowUs
+            s.wait_for(lambda: sc.getStatus().nowUs >= t1 + 800000, 10, "0.8 s of simulated stopping")
             a, b = remote.getBaseState(), bridge.getBaseState()
             self.assertGreater(a.z, 200, "the command reached the base")
             self.assertAlmostEqual(a.z, b.z, delta=1)

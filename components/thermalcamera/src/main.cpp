@@ -86,7 +86,13 @@ class ThermalCameraI : public rc::ThermalCamera {
         s_.driver->setPan(a, s_.mount.pan_max_speed_rad_s);
         // Wait until the table has settled, then for a frame exposed after that.
         const auto t0 = std::chrono::steady_clock::now();
-        while (s_.driver->pan().moving) {
+        // The table's state may lag the command (the simulator, a serial controller): wait until
+        // it reports the new target, stopped at it.
+        auto arrived = [&] {
+          const auto st = s_.driver->pan();
+          return !st.moving && std::abs(st.target - a) < 1e-3 && std::abs(st.angle - a) < 5e-3;
+        };
+        while (!arrived()) {
           if (c_.stopping() || std::chrono::steady_clock::now() - t0 > std::chrono::seconds(10))
             throw rc::HardwareFailed("the pan table did not reach " + std::to_string(a) + " rad");
           std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -94,6 +100,8 @@ class ThermalCameraI : public rc::ThermalCamera {
         const int64_t after = last() ? last()->frameId : -1;
         std::shared_ptr<const rc::ThermalFrame> f;
         for (int skip = 0; skip < 2; ++skip) f = waitFrame(f ? f->frameId : after);  // a frame fully after arrival
+        // A frame exposed before the table's reported arrival may still show it moving: a few more.
+        for (int more = 0; more < 8 && std::abs(f->panRad - a) > 5e-3; ++more) f = waitFrame(f->frameId);
         frames.push_back({f->panRad, f->stampUs, std::vector<float>(f->temperatureC.begin(), f->temperatureC.end())});
         out.frames.push_back(*f);
       }
