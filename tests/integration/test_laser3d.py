@@ -100,7 +100,7 @@ class Laser3DStack(unittest.TestCase):
         topic.subscribeAndGetPublisher({"reliability": "ordered"}, sub)
         try:
             ext.sweep(-1.2, 1.2, 1.0, False, 0)
-            time.sleep(3.0)
+            time.sleep(3.0 * h.TIME_SCALE)  # 3 s of lines (the simulator runs TIME_SCALE times slower)
             with counter.lock:
                 lines = list(counter.lines)
             self.assertGreater(len(lines), 100)

@@ -75,7 +75,7 @@ class Sensors(unittest.TestCase):
         # 60 deg horizontal field of view (etc/rigs/nodding.conf): fx = 320 / tan(30 deg).
         self.assertAlmostEqual(k.fx, 320 / math.tan(math.radians(30)), delta=1.0)
         a = self.camext.getLastFrame()
-        time.sleep(0.35)
+        self.s.wait_for(lambda: self.camext.getLastFrame().frameId > a.frameId, 1.0, "the next camera frame")
         b = self.camext.getLastFrame()
         self.assertGreater(b.frameId, a.frameId)
         # 10 fps in simulated time: stamps are whole 100 ms apart.
