@@ -39,7 +39,7 @@ DEPLOYMENT = """<?xml version="1.0" encoding="UTF-8"?>
  </node>
  <node alias="simulator" endpoint="commonbehavior:tcp -h {B} -p 11100">
   <workingDir path="$RC_ROOT" />
-  <upCommand command="$RC_BUILD_DIR/bin/simulator etc/simulator.conf '--Simulator.Endpoints=tcp -h {B} -p 11000' '--CommonBehavior.Endpoints=tcp -h {B} -p 11100' --Simulator.Camera.Enabled=false --Simulator.Thermal.Enabled=false --Simulator.Robot=robex" />
+  <upCommand command="$RC_BUILD_DIR/bin/simulator etc/simulator.conf '--Simulator.Endpoints=tcp -h {B} -p 11000' '--CommonBehavior.Endpoints=tcp -h {B} -p 11100' --Simulator.Camera.Enabled=false --Simulator.Thermal.Enabled=false --Simulator.Robot=robex --Simulator.TimeScale={TS}" />
   <downCommand command="" />
   <configFile path="etc/simulator.conf" />
   <host value="board" />
@@ -152,7 +152,7 @@ CLIENT = textwrap.dedent("""
             ext.sweep(-0.5, 0.5, 1.0, True, 1)
             t0 = time.time()
             st = fusion.getStatus()
-            while st.sweepsFused <= n0 and time.time() - t0 < 30:
+            while st.sweepsFused <= n0 and time.time() - t0 < 30 * h.TIME_SCALE:
                 time.sleep(0.2)
                 st = fusion.getStatus()
             sw = fusion.getLastSweep() if st.sweepsFused > n0 else None
@@ -297,6 +297,7 @@ class IceGridTwoHosts(unittest.TestCase):
 
     @classmethod
     def client(cls, *args, timeout=40):
+        timeout *= h.TIME_SCALE
         n = cls.n
         path = os.path.join(n.dir, "client.py")
         if not os.path.exists(path):
@@ -340,7 +341,7 @@ class IceGridTwoHosts(unittest.TestCase):
             time.sleep(0.2)
         src = os.path.join(d, "robot-ns.xml")
         with open(src, "w") as f:
-            f.write(DEPLOYMENT.format(B=n.B, D=n.D))
+            f.write(DEPLOYMENT.format(B=n.B, D=n.D, TS="%g" % (1.0 / h.TIME_SCALE)))
         cls.app = os.path.join(d, "robot-ns.icegrid.xml")
         run([PY, GEN, src, "--out", cls.app, "--name", "robot", "--build-dir", h.build_dir()])
         cls.admin("application", "add", "'%s'" % cls.app)
@@ -397,8 +398,8 @@ class IceGridTwoHosts(unittest.TestCase):
         ply = os.path.join(n.dir, "sweep.ply")
         r = run(n.ns(n.desk, os.path.join(h.build_dir(), "bin", "rc-grab-sweep"),
                      "--proxy", "laser3dext:tcp -h %s -p 10004" % n.B, "--out", ply,
-                     "--min", "-0.5", "--max", "0.5", "--speed", "1.0", "--timeout", "20"),
-                check=False, timeout=40)
+                     "--min", "-0.5", "--max", "0.5", "--speed", "1.0", "--timeout", "%g" % (20 * h.TIME_SCALE)),
+                check=False, timeout=40 * h.TIME_SCALE)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr + n.logs())
         with open(ply, "rb") as f:
             head = f.read(2000).split(b"end_header")[0].decode("ascii", "replace")
