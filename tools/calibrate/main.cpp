@@ -291,16 +291,7 @@ int extrinsics(int argc, char** argv) {
   if (ro.use_planes && !a.flags.count("--no-joint")) {
     // Joint refinement: extrinsics with every board's pose, from the chessboard corners and the
     // laser points on each board's plane.
-    std::vector<cal::JointBoard> jb;
-    const auto obj = cal::boardPoints(board);
-    for (size_t i = 0; i < ibs.size(); ++i) {
-      cal::JointBoard j;
-      for (const auto& p : obj) j.object_points.emplace_back(p.x, p.y, p.z);
-      for (const auto& c : ibs[i].corners) j.pixels.emplace_back(c.x, c.y);
-      j.T_camera_board = ibs[i].T_camera_object;
-      j.laser_points = planes[i].laser_points;
-      jb.push_back(std::move(j));
-    }
+    const std::vector<cal::JointBoard> jb = cal::jointBoards(board, ibs, planes);
     cal::JointOptions jo;
     jo.corner_sigma_px = toDouble("--chessboard-sigma", get(a, "--chessboard-sigma", "0.1"));
     jo.plane_sigma_m = ro.plane_sigma_m;

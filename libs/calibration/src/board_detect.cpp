@@ -10,6 +10,8 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <stdexcept>
+#include <string>
 
 namespace rc::calibration {
 
@@ -367,6 +369,25 @@ rc::geometry::CameraModel cameraModel(const Result& r) {
   m.p2 = r.distortion[3];
   m.k3 = r.distortion[4];
   return m;
+}
+
+std::vector<JointBoard> jointBoards(const Board& board, const std::vector<ImageBoard>& images,
+                                    const std::vector<PlaneConstraint>& planes) {
+  if (images.size() != planes.size())
+    throw std::invalid_argument("jointBoards: " + std::to_string(images.size()) + " image boards for " +
+                                std::to_string(planes.size()) + " laser planes");
+  const auto obj = boardPoints(board);
+  std::vector<JointBoard> out;
+  out.reserve(images.size());
+  for (size_t i = 0; i < images.size(); ++i) {
+    JointBoard j;
+    for (const auto& p : obj) j.object_points.emplace_back(p.x, p.y, p.z);
+    for (const auto& c : images[i].corners) j.pixels.emplace_back(c.x, c.y);
+    j.T_camera_board = images[i].T_camera_object;
+    j.laser_points = planes[i].laser_points;
+    out.push_back(std::move(j));
+  }
+  return out;
 }
 
 }  // namespace rc::calibration

@@ -3,6 +3,8 @@
 // choices; the per-point loops work on float structure-of-arrays so that GCC vectorises them.
 #include <rc/fusion/fusion.hpp>
 
+#include "thermal_sampling.hpp"
+
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -1255,31 +1257,18 @@ void Fuser::Impl::finish(FusedCloud& out, const std::vector<const RgbImage*>& rg
         __builtin_prefetch(T + size_t(qv + 1) * W + qu);
       }
       const float u = th_u[p], v = th_v[p];
-      const float uf = std::floor(u), vf = std::floor(v), fu = u - uf, fv = v - vf;
-      const int u0 = std::max(0, int(uf)), v0 = std::max(0, int(vf));
-      const int u1 = std::min(W - 1, int(uf) + 1), v1 = std::min(H - 1, int(vf) + 1);
-      const float t00 = T[v0 * W + u0], t10 = T[v0 * W + u1], t01 = T[v1 * W + u0], t11 = T[v1 * W + u1];
-      float t = (1 - fu) * (1 - fv) * t00 + fu * (1 - fv) * t10 + (1 - fu) * fv * t01 + fu * fv * t11;
+      const detail::Corners q = detail::corners(T, W, H, u, v);
+      float t = q.bilinear();
       if (nearest) {
-        const float lo = std::min(std::min(t00, t10), std::min(t01, t11));
-        const float hi = std::max(std::max(t00, t10), std::max(t01, t11));
-        if (hi - lo > edge_step) t = fu < 0.5f ? (fv < 0.5f ? t00 : t01) : (fv < 0.5f ? t10 : t11);
+        const float lo = std::min(std::min(q.t00, q.t10), std::min(q.t01, q.t11));
+        const float hi = std::max(std::max(q.t00, q.t10), std::max(q.t01, q.t11));
+        if (hi - lo > edge_step) t = q.fu < 0.5f ? (q.fv < 0.5f ? q.t00 : q.t01) : (q.fv < 0.5f ? q.t10 : q.t11);
       }
       bool is_mixed = false;
       if (mixed && t == t) {
-        // The 3 x 3 pixels around the nearest one (clamped at the border).
-        const int uc = std::clamp(int(std::lround(u)), 0, W - 1), vc = std::clamp(int(std::lround(v)), 0, H - 1);
         float lo = t, hi = t;
-        for (int dv = -1; dv <= 1; ++dv) {
-          const float* row = T + size_t(std::clamp(vc + dv, 0, H - 1)) * W;
-          for (int du = -1; du <= 1; ++du) {
-            const float x = row[std::clamp(uc + du, 0, W - 1)];
-            lo = std::min(lo, x);  // NaN neighbours are ignored (min/max keep lo, hi)
-            hi = std::max(hi, x);
-          }
-        }
-        const float span = hi - lo;
-        is_mixed = span > edge_step && t > lo + band * span && t < hi - band * span;
+        detail::widenBy3x3(T, W, H, u, v, lo, hi);
+        is_mixed = detail::isMixedSample(t, lo, hi, edge_step, band);
       }
       if (is_mixed) {
         flags[p] |= FlagThermalEdge;  // before finish() only FlagMixedEdge is set: this marks the mixed sample

@@ -1,5 +1,7 @@
 #include <rc/fusion/thermal_time_blend.hpp>
 
+#include "thermal_sampling.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -25,19 +27,10 @@ bool sample(const Frame& f, const Eigen::Vector3d& p_world, float& value, float&
   const int W = m.width, H = m.height;
   if (!uv || !(uv->x() >= 0 && uv->x() <= W - 1 && uv->y() >= 0 && uv->y() <= H - 1)) return false;
   const float u = float(uv->x()), v = float(uv->y());
-  const float uf = std::floor(u), vf = std::floor(v), a = u - uf, b = v - vf;
-  const int u0 = int(uf), v0 = int(vf), u1 = std::min(W - 1, u0 + 1), v1 = std::min(H - 1, v0 + 1);
   const float* T = f.im->temperature_c.data();
-  value = (1 - a) * (1 - b) * T[v0 * W + u0] + a * (1 - b) * T[v0 * W + u1] + (1 - a) * b * T[v1 * W + u0] +
-          a * b * T[v1 * W + u1];
+  value = detail::corners(T, W, H, u, v).bilinear();
   if (!(value == value)) return false;
-  const int uc = std::clamp(int(std::lround(u)), 0, W - 1), vc = std::clamp(int(std::lround(v)), 0, H - 1);
-  for (int dv = -1; dv <= 1; ++dv)
-    for (int du = -1; du <= 1; ++du) {
-      const float x = T[size_t(std::clamp(vc + dv, 0, H - 1)) * W + std::clamp(uc + du, 0, W - 1)];
-      lo = std::min(lo, x);  // NaN neighbours are ignored
-      hi = std::max(hi, x);
-    }
+  detail::widenBy3x3(T, W, H, u, v, lo, hi);
   return true;
 }
 
@@ -87,8 +80,7 @@ TimeBlendStats blendThermalInTime(FusedCloud& c, const PoseBuffer& poses, const 
     }
     const double w = double(t - ta) / double(tb - ta);
     const float v = float((1 - w) * va + w * vb);
-    const float span = hi - lo;
-    const bool mixed = cfg.mixed_test && span > step && v > lo + band * span && v < hi - band * span;
+    const bool mixed = cfg.mixed_test && detail::isMixedSample(v, lo, hi, step, band);
     const bool had_temperature = f & FlagTemperature;
     if (mixed) {
       f = uint8_t((f | FlagThermalEdge) & ~(FlagTemperature | FlagHot));

@@ -466,16 +466,7 @@ ExtrinsicsRun extrinsicsRun(const Truth& truth, const rc::sim::Scene& base_scene
   out.r_pose_only = cal::rotationError(ref.T_camera_laser, T_cam_head_true);
   // The joint refinement: extrinsics, board poses and the focal length, from the chessboard
   // corners and the laser points on each board's plane.
-  std::vector<cal::JointBoard> jb;
-  const auto obj = cal::boardPoints(kBoard);
-  for (size_t i = 0; i < ibs.size(); ++i) {
-    cal::JointBoard j;
-    for (const auto& p : obj) j.object_points.emplace_back(p.x, p.y, p.z);
-    for (const auto& c : ibs[i].corners) j.pixels.emplace_back(c.x, c.y);
-    j.T_camera_board = ibs[i].T_camera_object;
-    j.laser_points = planes[i].laser_points;
-    jb.push_back(std::move(j));
-  }
+  const std::vector<cal::JointBoard> jb = cal::jointBoards(kBoard, ibs, planes);
   cal::JointOptions jo;
   jo.estimate_focal = std::getenv("RC_CALIB_FOCAL") != nullptr;
   jo.estimate_principal_point = std::getenv("RC_CALIB_PP") != nullptr;

@@ -89,6 +89,12 @@ std::optional<ImageBoard> detectBoardInImage(const cv::Mat& image, const Board& 
                                              const rc::geometry::CameraModel& camera,
                                              const DetectOptions& options = {});
 
+// The boards of refineExtrinsicsJoint: board i's corners (boardPoints order), their pixels and
+// pose from images[i], its laser points from planes[i]. Throws std::invalid_argument if the two
+// lists differ in length.
+std::vector<JointBoard> jointBoards(const Board& board, const std::vector<ImageBoard>& images,
+                                    const std::vector<PlaneConstraint>& planes);
+
 // cv::Mat K and distortion of a CameraModel, and back.
 rc::geometry::CameraModel cameraModel(const Result& r);
 
