@@ -45,11 +45,13 @@ Isometry3d bodyOptical(bool portrait) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: bench_fusion SCENE_FILE [--reps N] [--rgb-fps F] [--thermal-fps F] [--no-baseline]\n");
+    std::fprintf(stderr, "usage: bench_fusion SCENE_FILE [--reps N] [--rgb-fps F] [--thermal-fps F] [--no-baseline] [--exact-reps N] [--dump FILE]\n");
     return 2;
   }
   const std::string scene_path = argv[1];
   int reps = 5;
+  std::string dump_path;  // --dump FILE: the timed run's output columns, raw (to compare two builds with cmp)
+  int exact_reps = -1;  // timed runs of the exact (unpruned) fusion; default: reps
   double rgb_fps = 10, thermal_fps = 8;
   bool baseline = true;
   // Near-duplicate frame pruning of the timed run (FusionConfig::frame_prune_*); the exact run
@@ -61,6 +63,8 @@ int main(int argc, char** argv) {
     else if (a == "--rgb-fps" && i + 1 < argc) rgb_fps = std::atof(argv[++i]);
     else if (a == "--thermal-fps" && i + 1 < argc) thermal_fps = std::atof(argv[++i]);
     else if (a == "--no-baseline") baseline = false;
+    else if (a == "--dump" && i + 1 < argc) dump_path = argv[++i];
+    else if (a == "--exact-reps" && i + 1 < argc) exact_reps = std::max(1, std::atoi(argv[++i]));
     else if (a == "--prune-m" && i + 1 < argc) prune_m = std::atof(argv[++i]);
     else if (a == "--prune-deg" && i + 1 < argc) prune_deg = std::atof(argv[++i]);
     else {
@@ -181,7 +185,7 @@ int main(int argc, char** argv) {
   cfg.hot_threshold_c = 28.0f;  // binarisation is not part of the timed per-point work
   // Median CPU seconds of `reps` fuse() calls after a warm-up (buffers, model validation).
   auto timeFuse = [&](const rc::fusion::FusionConfig& c, rc::fusion::FusedCloud& out, rc::fusion::FusionStats& st,
-                      double& geo_s, double& min_s) {
+                      double& geo_s, double& min_s, int reps) {
     rc::fusion::Fuser fuser(rig, c);
     std::vector<double> times, geo_times;
     fuser.fuse(data, poses, rp, tp, out);
@@ -204,9 +208,20 @@ int main(int argc, char** argv) {
   rc::fusion::FusedCloud fast, exact;
   rc::fusion::FusionStats st, st_exact;
   double geo_s = 0, geo_exact_s = 0, fast_min_s = 0, exact_min_s = 0;
-  const double fast_s = timeFuse(cfg_pruned, fast, st, geo_s, fast_min_s);
-  const double exact_s = timeFuse(cfg, exact, st_exact, geo_exact_s, exact_min_s);
+  const double fast_s = timeFuse(cfg_pruned, fast, st, geo_s, fast_min_s, reps);
+  const double exact_s = timeFuse(cfg, exact, st_exact, geo_exact_s, exact_min_s, exact_reps > 0 ? exact_reps : reps);
   const double points = double(fast.size());
+  if (!dump_path.empty()) {
+    std::FILE* f = std::fopen(dump_path.c_str(), "wb");
+    if (!f) {
+      std::fprintf(stderr, "bench_fusion: cannot write %s\n", dump_path.c_str());
+      return 1;
+    }
+    auto put = [&](const auto& v) { std::fwrite(v.data(), sizeof(v[0]), v.size(), f); };
+    put(fast.xyz_world), put(fast.xyz_sensor), put(fast.rgb), put(fast.temperature_c), put(fast.intensity);
+    put(fast.glancing_rad), put(fast.stamps_us), put(fast.flags), put(fast.thermal_frame_ids), put(fast.grid_index);
+    std::fclose(f);
+  }
 
   std::printf("{\n");
   std::printf("  \"scene\": \"%s\",\n", wc.scene->name().c_str());

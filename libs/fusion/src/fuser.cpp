@@ -354,28 +354,83 @@ RC_FUSION_CLONES int scoreRgb(const PreparedCamera& pc, const PointsView& pts, c
   return scoreRunsT<false, false>(pc, pts, runs, nr, A, tf, st, ming, b);
 }
 
+// The flags that explain a missing temperature or colour (from the assignment state), for m points
+// after their sampling, and the angle kept for points without a temperature; branch-free.
+struct FlagCounts {
+  int32_t rgb = 0, temperature = 0, occluded = 0, glancing = 0, too_far = 0, edge = 0;
+};
+
+static_assert(FlagRgb == 1 && FlagTemperature == 2 && FlagOccluded == 4 && FlagGlancing == 8 && FlagTooFar == 16 &&
+                  FlagThermalEdge == 128 && kThInView == 1 && kThVisible == 2 && kThGlancing == 4 && kThFar == 8 &&
+                  kThEdge == 16 && kRgbInView == 32 && kRgbVisible == 64,
+              "explainFlags shifts by these bit positions");
+
+// The angles are moved as bits (a select on floats kept GCC from vectorising the loop).
+typedef uint32_t __attribute__((may_alias)) AliasU32;
+
+RC_FUSION_CLONES void explainFlags(size_t m, const int32_t* __restrict st, const float* __restrict min_g_f,
+                                   uint8_t* __restrict flags, float* __restrict glancing_f, FlagCounts& out) {
+  const AliasU32* __restrict min_g = reinterpret_cast<const AliasU32*>(min_g_f);
+  AliasU32* __restrict glancing_out = reinterpret_cast<AliasU32*>(glancing_f);
+  // Masks (0 or ~0) and shifts only: GCC 12 vectorises this form, not the one with 0/1 integers.
+  auto bit = [](uint32_t x, int k) { return 0u - ((x >> k) & 1u); };
+  for (size_t i = 0; i < m; ++i) {
+    const uint32_t f0 = flags[i];
+    const uint32_t s = uint32_t(st[i]);
+    const uint32_t no_t = ~bit(f0, 1);  // no FlagTemperature
+    const uint32_t vis = bit(s, 1);     // kThVisible
+    // Occluded: in some thermal view but visible in none (and no temperature), or the same for RGB.
+    const uint32_t occ = (no_t & bit(s, 0) & ~vis) | (~bit(f0, 0) & bit(s, 5) & ~bit(s, 6));
+    const uint32_t nv = no_t & vis;
+    // kThGlancing, kThFar, kThEdge (bits 2, 3, 4) -> FlagGlancing, FlagTooFar, FlagThermalEdge (3, 4, 7).
+    const uint32_t f = f0 | (occ & 4u) | (nv & ((s << 1) & 8u)) | (nv & ((s << 1) & 16u)) | (nv & ((s << 3) & 128u));
+    // Without a temperature (and no mixed sample, which keeps its view's angle): the most frontal
+    // visible view's angle, NaN if none.
+    const uint32_t keep = ~no_t | bit(f0, 7);
+    glancing_out[i] = (glancing_out[i] & keep) | (min_g[i] & ~keep);
+    flags[i] = uint8_t(f);
+  }
+  int32_t n_rgb = 0, n_t = 0, n_occ = 0, n_gl = 0, n_far = 0, n_edge = 0;
+  for (size_t i = 0; i < m; ++i) {
+    const uint32_t f = flags[i];
+    n_rgb += f & 1;
+    n_t += (f >> 1) & 1;
+    n_occ += (f >> 2) & 1;
+    n_gl += (f >> 3) & 1;
+    n_far += (f >> 4) & 1;
+    n_edge += (f >> 7) & 1;
+  }
+  out.rgb += n_rgb;
+  out.temperature += n_t;
+  out.occluded += n_occ;
+  out.glancing += n_gl;
+  out.too_far += n_far;
+  out.edge += n_edge;
+}
+
 // Bit (v W + u) set where the 2x2 neighbourhood whose top-left pixel is (u, v) (clamped at the
 // border) spans more than step_c or holds a NaN; packed 32 pixels to a word (scoring gathers
 // words: there is no vector gather of bytes).
 RC_FUSION_CLONES void edgeMap(const float* __restrict T, int W, int H, float step_c, uint32_t* __restrict out,
-                              uint8_t* __restrict row) {
+                              uint32_t* __restrict row) {
   const size_t words = (size_t(W) * H + 31) / 32;
   for (size_t k = 0; k < words; ++k) out[k] = 0;
   for (int v = 0; v < H; ++v) {
     const float* r0 = T + size_t(v) * W;
     const float* r1 = T + size_t(std::min(H - 1, v + 1)) * W;
+    // 0/1 in 32-bit lanes (a byte row kept GCC from vectorising the loop).
     for (int u = 0; u + 1 < W; ++u) {
       const float a = r0[u], b = r0[u + 1], c = r1[u], d = r1[u + 1];
       const float lo = std::min(std::min(a, b), std::min(c, d)), hi = std::max(std::max(a, b), std::max(c, d));
-      row[u] = !(hi - lo <= step_c);
+      row[u] = (hi - lo <= step_c) ? 0u : 1u;
     }
     const float a = r0[W - 1], c = r1[W - 1];
-    row[W - 1] = !(std::fabs(a - c) <= step_c);
+    row[W - 1] = (std::fabs(a - c) <= step_c) ? 0u : 1u;
     const size_t base = size_t(v) * W;
     if (W % 32 == 0) {  // rows start on a word: pack 32 pixels at a time (vectorises)
       for (int k = 0; k < W / 32; ++k) {
         uint32_t w = 0;
-        for (int j = 0; j < 32; ++j) w |= uint32_t(row[32 * k + j]) << j;
+        for (int j = 0; j < 32; ++j) w |= row[32 * k + j] << j;
         out[base / 32 + size_t(k)] = w;
       }
     } else {
@@ -423,6 +478,57 @@ RC_FUSION_CLONES void beamPoints(const BeamArgs& g_in, int lo, int hi, const flo
     owy[b] = R[3] * rx + R[4] * ry + R[5] * rz + g.ta[1] + u * g.td[1];
     owz[b] = R[6] * rx + R[7] * ry + R[8] * rz + g.ta[2] + u * g.td[2];
   }
+}
+
+// cos and sin of a line's joint angles q[0, n) by series around the line's middle angle qm
+// (cm, sm: its cos and sin); the joint moves little within a line.
+RC_FUSION_CLONES void jointSeries(const float* __restrict q, int n, double qm, double cm, double sm,
+                                  float* __restrict cq, float* __restrict sq) {
+  for (int b = 0; b < n; ++b) {
+    const double d = double(q[b]) - qm, d2 = d * d;
+    const double sd = d * (1 - d2 / 6 * (1 - d2 / 20 * (1 - d2 / 42)));
+    const double cd = 1 - d2 / 2 * (1 - d2 / 12 * (1 - d2 / 30 * (1 - d2 / 56)));
+    cq[b] = float(cm * cd - sm * sd);
+    sq[b] = float(sm * cd + cm * sd);
+  }
+}
+
+// Beams [b, e) of a line, all with a return, to points [p, p + e - b): the output columns and the
+// fuser's own per-point arrays, in straight loops (the caller splits the line at beams without a
+// return).
+struct RunOut {
+  float *xs, *xw, *qx, *qy, *qz, *tf, *inten;
+  int64_t* stamps;
+  int32_t* gidx;
+};
+
+RC_FUSION_CLONES void copyRun(int b, int e, size_t p, const RunOut& o, const float* __restrict lrx,
+                              const float* __restrict lry, const float* __restrict lrz, const float* __restrict wx,
+                              const float* __restrict wy, const float* __restrict wz, const float* __restrict in,
+                              const int64_t* __restrict bo, int64_t t0, int64_t start, int32_t base) {
+  float* __restrict xs = o.xs + 3 * p;
+  float* __restrict xw = o.xw + 3 * p;
+  float *__restrict qx = o.qx + p, *__restrict qy = o.qy + p, *__restrict qz = o.qz + p;
+  float *__restrict tf = o.tf + p, *__restrict inten = o.inten + p;
+  int64_t* __restrict stamps = o.stamps + p;
+  int32_t* __restrict gidx = o.gidx + p;
+  const int m = e - b;
+  for (int i = 0; i < m; ++i) {
+    xs[3 * i] = lrx[b + i];
+    xs[3 * i + 1] = lry[b + i];
+    xs[3 * i + 2] = lrz[b + i];
+    xw[3 * i] = qx[i] = wx[b + i];
+    xw[3 * i + 1] = qy[i] = wy[b + i];
+    xw[3 * i + 2] = qz[i] = wz[b + i];
+    const int64_t st = t0 + bo[b + i];
+    stamps[i] = st;
+    tf[i] = float(st - start);
+    gidx[i] = base + b + i;
+  }
+  if (in)
+    for (int i = 0; i < m; ++i) inten[i] = in[b + i];
+  else
+    for (int i = 0; i < m; ++i) inten[i] = 0.0f;
 }
 
 // 1 where the sphere (x, y, z, r) may intersect the camera's frustum (in front of zmin and not
@@ -524,15 +630,13 @@ struct Fuser::Impl {
   // Per beam: v = R_jl [cos b, sin b, 0] and its Rodrigues parts.
   std::vector<float> vx, vy, vz, avx, avy, avz, adv;
   // Per line scratch: joint cos/sin, robot and world points of every beam; beam stamp offsets.
-  std::vector<float> cq, sq, lrx, lry, lrz, lwx, lwy, lwz;
+  std::vector<float> cq, sq, lrx, lry, lrz;
   std::vector<int64_t> boff;
 
   // Per point scratch (SoA).
   std::vector<float> px, py, pz;  // world
   std::vector<float> nx, ny, nz;  // world normals
   std::vector<float> normals3;    // interleaved, for normals()
-  std::vector<float> range;       // per point
-  std::vector<int32_t> grid_to_point;  // lines * beams -> point or -1
   std::vector<float> gx, gy, gz, gr;   // lines * beams: world point, range (NaN: no return)
   std::vector<uint8_t> gmixed;         // lines * beams: mixed return
   std::vector<float> gnx, gny, gnz;    // lines * beams: normal
@@ -542,7 +646,7 @@ struct Fuser::Impl {
   std::vector<int32_t> pid;       // p, or -(p + 1) for mixed returns
   std::vector<float> tf;          // beam stamp - sweep start, us (float: best-view time ties)
   std::vector<uint32_t> edges;    // edge maps of the thermal images (ThermalEdgeMode::Reject), bits
-  std::vector<uint8_t> edge_row;
+  std::vector<uint32_t> edge_row;
   // Best view so far per point and camera kind: glancing (rad), |dt| (us), image, pixel.
   struct Best {
     std::vector<float> g, dt, u, v;
@@ -572,7 +676,7 @@ struct Fuser::Impl {
   std::vector<float> csx, csy, csz, csr;  // chunk bounding spheres
   std::vector<uint8_t> cmask;             // per job and chunk: may be in view
   std::vector<std::pair<uint32_t, uint32_t>> pairs;  // (chunk, job) with a point to test
-  std::vector<uint32_t> group_start, group_pos, group_order;  // points by best image (finish)
+  std::vector<uint32_t> chunk_list;  // finishChunk: the chunk's points with a best view
   std::vector<float> min_g_th;
   std::vector<Run> runs;  // of the current image
   // Images kept in this sweep (frame pruning): pose, model, kind.
@@ -624,7 +728,8 @@ struct Fuser::Impl {
   int cellPx(const PreparedCamera& pc) const;
   void images(const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
               const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
-  void finish(FusedCloud& out, const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal);
+  void finishChunk(FusedCloud& out, size_t a0, size_t m, const std::vector<const RgbImage*>& rgb,
+                   const std::vector<const ThermalImage*>& thermal);
   void fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
             const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
 };
@@ -693,17 +798,16 @@ void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedClo
   out.stamps_us.resize(n);
   out.intensity.resize(n);
   out.grid_index.resize(n);
-  out.rgb.assign(n3, 0);
-  out.temperature_c.assign(n, kNaN);
-  out.glancing_rad.assign(n, kNaN);
+  // Written for every point by images() (or set to "no view" by Fuser::geometry).
+  out.rgb.resize(n3);
+  out.temperature_c.resize(n);
+  out.glancing_rad.resize(n);
+  out.thermal_frame_ids.resize(n);
   out.flags.assign(n, 0);
-  out.thermal_frame_ids.assign(n, -1);
   px.resize(n);
   py.resize(n);
   pz.resize(n);
   tf.resize(n);
-  range.resize(n);
-  grid_to_point.assign(cells, -1);
   for (auto* v : {&gx, &gy, &gz, &gr}) v->resize(cells);
 
   // Robot-from-joint and the joint's fixed offset (T_joint_laser translation) in Rodrigues form.
@@ -725,7 +829,7 @@ void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedClo
 
   cq.resize(s.beams);
   sq.resize(s.beams);
-  for (auto* v : {&lrx, &lry, &lrz, &lwx, &lwy, &lwz}) v->resize(s.beams);
+  for (auto* v : {&lrx, &lry, &lrz}) v->resize(s.beams);
   boff.resize(s.beams);
   for (int b = 0; b < s.beams; ++b) boff[b] = int64_t(std::llround(b * bt_us));
   size_t p = 0;
@@ -746,14 +850,7 @@ void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedClo
       dmax = std::max(std::max(m4[0], m4[1]), std::max(m4[2], m4[3]));
     }
     if (dmax <= 0.2) {
-      const double cm = std::cos(qm), sm = std::sin(qm);
-      for (int b = 0; b < s.beams; ++b) {
-        const double d = double(q[b]) - qm, d2 = d * d;
-        const double sd = d * (1 - d2 / 6 * (1 - d2 / 20 * (1 - d2 / 42)));
-        const double cd = 1 - d2 / 2 * (1 - d2 / 12 * (1 - d2 / 30 * (1 - d2 / 56)));
-        cq[b] = float(cm * cd - sm * sd);
-        sq[b] = float(sm * cd + cm * sd);
-      }
+      jointSeries(q, s.beams, qm, std::cos(qm), std::sin(qm), cq.data(), sq.data());
     } else {
       for (int b = 0; b < s.beams; ++b) {
         cq[b] = float(std::cos(double(q[b])));
@@ -826,50 +923,33 @@ void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedClo
         g.u0 = float((double(t0) - seg_t0) * seg_inv);
         g.du = float(bt_us * seg_inv);
         beamPoints(g, lo, hi, rr, cq.data(), sq.data(), vx.data(), vy.data(), vz.data(), avx.data(), avy.data(),
-                   avz.data(), adv.data(), lrx.data(), lry.data(), lrz.data(), lwx.data(), lwy.data(), lwz.data());
+                   avz.data(), adv.data(), lrx.data(), lry.data(), lrz.data(), gx.data() + base, gy.data() + base,
+                   gz.data() + base);
       }
       lo = hi;
       if (seg + 2 < knots.size()) ++seg;
     }
     const float rmin = float(rig.range_min_m), rmaxf = float(rig.range_max_m);
-    // The line in the grid (world points; range, NaN without a return) for edges and normals.
-    std::memcpy(gx.data() + base, lwx.data(), sizeof(float) * size_t(s.beams));
-    std::memcpy(gy.data() + base, lwy.data(), sizeof(float) * size_t(s.beams));
-    std::memcpy(gz.data() + base, lwz.data(), sizeof(float) * size_t(s.beams));
+    // The line's ranges in the grid (NaN without a return), for edges and normals.
+    float* __restrict grl = gr.data() + base;
     for (int b = 0; b < s.beams; ++b) {
       const float r = rr[b];
-      gr[base + b] = (r >= rmin && r <= rmaxf && r > 0) ? r : kNaN;
+      grl[b] = (r >= rmin && r <= rmaxf && r > 0) ? r : kNaN;
     }
-    // Local pointers: the stores would otherwise make the compiler reload every vector's data.
-    float* __restrict xs = out.xyz_sensor.data();
-    float* __restrict xw = out.xyz_world.data();
-    int64_t* __restrict stamps = out.stamps_us.data();
-    float* __restrict inten = out.intensity.data();
-    int32_t* __restrict gidx = out.grid_index.data();
-    float *__restrict qx = px.data(), *__restrict qy = py.data(), *__restrict qz = pz.data();
-    float *__restrict qtf = tf.data(), *__restrict qr = range.data();
-    int32_t* __restrict g2p = grid_to_point.data();
-    const float* __restrict sin_ = s.intensities.empty() ? nullptr : s.intensities.data() + base;
-    const int64_t* __restrict bo = boff.data();
-    const int64_t start = out.start_us;
-    for (int b = 0; b < s.beams; ++b) {
-      const size_t k = base + b;
-      const float r = rr[b];
-      if (!(r >= rmin && r <= rmaxf && r > 0)) continue;
-      xs[3 * p] = lrx[b];
-      xs[3 * p + 1] = lry[b];
-      xs[3 * p + 2] = lrz[b];
-      xw[3 * p] = qx[p] = lwx[b];
-      xw[3 * p + 1] = qy[p] = lwy[b];
-      xw[3 * p + 2] = qz[p] = lwz[b];
-      const int64_t st = t0 + bo[b];
-      stamps[p] = st;
-      qtf[p] = float(st - start);
-      inten[p] = sin_ ? sin_[b] : 0.0f;
-      gidx[p] = int32_t(k);
-      qr[p] = r;
-      g2p[k] = int32_t(p);
-      ++p;
+    // The beams with a return, run by run.
+    const RunOut o{out.xyz_sensor.data(), out.xyz_world.data(), px.data(), py.data(), pz.data(), tf.data(),
+                   out.intensity.data(), out.stamps_us.data(), out.grid_index.data()};
+    const float* in = s.intensities.empty() ? nullptr : s.intensities.data() + base;
+    for (int b = 0; b < s.beams;) {
+      while (b < s.beams && !(grl[b] == grl[b])) ++b;
+      int e = b;
+      while (e < s.beams && grl[e] == grl[e]) ++e;
+      if (e > b) {
+        copyRun(b, e, p, o, lrx.data(), lry.data(), lrz.data(), gx.data() + base, gy.data() + base,
+                gz.data() + base, in, boff.data(), t0, out.start_us, int32_t(base));
+        p += size_t(e - b);
+      }
+      b = e;
     }
   }
   stats.points = n;
@@ -939,25 +1019,28 @@ void Fuser::Impl::normalsAndBlocks(const SweepData& s, FusedCloud& out) {
   const int L = s.lines, B = s.beams;
   const float dmax2 = float(cfg.normal_max_neighbour_m * cfg.normal_max_neighbour_m);
   const float ja = float(cfg.mixed_jump_m), jr = float(cfg.mixed_jump_rel);
-  // A usable neighbour: has a return, no range jump, within normal_max_neighbour_m.
-  auto nb = [&](size_t p, int l, int b) -> int32_t {
+  // A usable neighbour of point p (grid cell kp) in the grid: has a return, no range jump, within
+  // normal_max_neighbour_m. Returns its cell, or -1.
+  auto nb = [&](size_t kp, int l, int b) -> int64_t {
     if (l < 0 || l >= L || b < 0 || b >= B) return -1;
-    const int32_t q = grid_to_point[size_t(l) * B + b];
-    if (q < 0) return -1;
-    if (std::fabs(range[p] - range[q]) > ja + jr * std::min(range[p], range[q])) return -1;
-    const float dx = px[q] - px[p], dy = py[q] - py[p], dz = pz[q] - pz[p];
-    return dx * dx + dy * dy + dz * dz <= dmax2 ? q : -1;
+    const size_t k = size_t(l) * B + b;
+    const float rp = gr[kp], rq = gr[k];
+    if (!(rq == rq)) return -1;
+    if (std::fabs(rp - rq) > ja + jr * std::min(rp, rq)) return -1;
+    const float dx = gx[k] - gx[kp], dy = gy[k] - gy[kp], dz = gz[k] - gz[kp];
+    return dx * dx + dy * dy + dz * dz <= dmax2 ? int64_t(k) : -1;
   };
   // Angular spacing across lines (a sample of points with a normal), for the depth buffer's cell size.
   double spacing_sum = 0;
   size_t spacing_n = 0;
   for (size_t p = 0; p < n; p += 64) {
     if (!(nx[p] == nx[p])) continue;
-    const int l = int(out.grid_index[p] / B), b = int(out.grid_index[p] % B);
-    const int32_t c1 = nb(p, l + 1, b);
+    const size_t kp = size_t(out.grid_index[p]);
+    const int l = int(kp / B), b = int(kp % B);
+    const int64_t c1 = nb(kp, l + 1, b);
     if (c1 < 0) continue;
-    const float dx = px[c1] - px[p], dy = py[c1] - py[p], dz = pz[c1] - pz[p];
-    spacing_sum += std::sqrt(dx * dx + dy * dy + dz * dz) / std::max(range[p], 0.05f);
+    const float dx = gx[c1] - gx[kp], dy = gy[c1] - gy[kp], dz = gz[c1] - gz[kp];
+    spacing_sum += std::sqrt(dx * dx + dy * dy + dz * dz) / std::max(gr[kp], 0.05f);
     ++spacing_n;
   }
   const double across = spacing_n ? spacing_sum / double(spacing_n) : std::fabs(s.angle_step_rad);
@@ -1098,7 +1181,6 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
   };
   collect(thermal, stats.thermal_images_pruned, "ThermalImage", true);
   collect(rgb, stats.rgb_images_pruned, "RgbImage", false);
-  if (jobs.empty()) return;
   size_t ztotal = 0;
   for (Job& j : jobs) {
     j.zoff = ztotal;
@@ -1176,26 +1258,51 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
   }
   for (const Job& j : jobs) stats.projections += j.inside;
 
-  // Pass 2: scoring, over the blocks pass 1 marked.
-  for (const auto& [c, k] : pairs) {
-    Job& j = jobs[k];
-    const size_t b0 = size_t(c) * kChunk, b1 = std::min(blocks, b0 + kChunk);
-    const uint8_t* mark = any.data() + size_t(k) * blocks;
-    runs.clear();
-    for (size_t b = b0; b < b1; ++b) {
-      if (!mark[b]) continue;
-      const size_t a = b * kBlock, e = std::min(n, a + kBlock);
-      if (!runs.empty() && runs.back().e == a)
-        runs.back().e = e;
-      else
-        runs.push_back({a, e});
+  // Pass 2 and the final sampling, chunk by chunk: the (chunk, image) pairs of a chunk are
+  // consecutive (pass 1 made them in chunk-major order), so once they are scored the chunk's best
+  // views are final and its points are sampled at once, while their state is in cache. The state
+  // lives in chunk-sized arrays, indexed from the chunk's first point.
+  const size_t chunk_pts = kChunk * kBlock;
+  for (Best* b : {&best_th, &best_rgb}) b->reset(chunk_pts);
+  state.resize(chunk_pts);
+  chunk_list.resize(chunk_pts);
+  min_g_th.resize(chunk_pts);
+  size_t next = 0;
+  for (size_t c = 0; c < chunks; ++c) {
+    const size_t a0 = c * chunk_pts, m = std::min(n, a0 + chunk_pts) - a0;
+    std::fill_n(state.begin(), m, 0);
+    std::fill_n(min_g_th.begin(), m, kNaN);
+    for (Best* b : {&best_th, &best_rgb}) {
+      std::fill_n(b->g.begin(), m, std::numeric_limits<float>::infinity());
+      std::fill_n(b->dt.begin(), m, 0.0f);
+      std::fill_n(b->image.begin(), m, -1);
     }
-    Best& best = j.thermal ? best_th : best_rgb;
-    const BestView bv{best.g.data(), best.dt.data(), best.u.data(), best.v.data(), best.image.data()};
-    const int used =
-        j.thermal ? scoreThermal(j.pc, pts, runs.data(), runs.size(), j.A, tf.data(), state.data(), min_g_th.data(), bv)
-                  : scoreRgb(j.pc, pts, runs.data(), runs.size(), j.A, tf.data(), state.data(), min_g_th.data(), bv);
-    j.used = j.used || used != 0;
+    const PointsView cpts{px.data() + a0, py.data() + a0, pz.data() + a0, nx.data() + a0,
+                          ny.data() + a0, nz.data() + a0, pid.data() + a0};
+    for (; next < pairs.size() && pairs[next].first == c; ++next) {
+      const size_t k = pairs[next].second;
+      Job& j = jobs[k];
+      const size_t b0 = c * kChunk, b1 = std::min(blocks, b0 + kChunk);
+      const uint8_t* mark = any.data() + k * blocks;
+      runs.clear();
+      for (size_t b = b0; b < b1; ++b) {
+        if (!mark[b]) continue;
+        const size_t a = b * kBlock - a0, e = std::min(n - a0, a + kBlock);
+        if (!runs.empty() && runs.back().e == a)
+          runs.back().e = e;
+        else
+          runs.push_back({a, e});
+      }
+      Best& best = j.thermal ? best_th : best_rgb;
+      const BestView bv{best.g.data(), best.dt.data(), best.u.data(), best.v.data(), best.image.data()};
+      const float* tfc = tf.data() + a0;
+      const int used = j.thermal ? scoreThermal(j.pc, cpts, runs.data(), runs.size(), j.A, tfc, state.data(),
+                                                min_g_th.data(), bv)
+                                 : scoreRgb(j.pc, cpts, runs.data(), runs.size(), j.A, tfc, state.data(),
+                                            min_g_th.data(), bv);
+      j.used = j.used || used != 0;
+    }
+    finishChunk(out, a0, m, rgb, thermal);
   }
   for (const Job& j : jobs) {
     if (!j.used) continue;
@@ -1206,20 +1313,22 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
   }
 }
 
-void Fuser::Impl::finish(FusedCloud& out, const std::vector<const RgbImage*>& rgb,
-                         const std::vector<const ThermalImage*>& thermal) {
-  const size_t n = out.size();
+// The points [a0, a0 + m) of one chunk, once their best views are known (state and best views in
+// the chunk arrays): temperature and colour sampled from the best image, the frame used, the
+// glancing angle, and the flags that explain a missing temperature or colour.
+void Fuser::Impl::finishChunk(FusedCloud& out, size_t a0, size_t m, const std::vector<const RgbImage*>& rgb,
+                              const std::vector<const ThermalImage*>& thermal) {
   const bool nearest = cfg.thermal_edge_mode == ThermalEdgeMode::Nearest;
   const bool mixed = cfg.thermal_edge_mode == ThermalEdgeMode::Mixed;
   const float band = float(cfg.thermal_mixed_band);
   const float edge_step = float(cfg.thermal_edge_step_c);
-  // Local pointers and counters: the uint8_t stores below may alias anything, which would make
-  // the compiler reload every vector's data pointer and counter after each of them.
-  uint8_t* __restrict flags = out.flags.data();
-  uint8_t* __restrict rgb_out = out.rgb.data();
-  float* __restrict temp_out = out.temperature_c.data();
-  float* __restrict glancing_out = out.glancing_rad.data();
-  int32_t* __restrict frame_out = out.thermal_frame_ids.data();
+  // Local pointers: the uint8_t stores below may alias anything, which would make the compiler
+  // reload every vector's data pointer after each of them.
+  uint8_t* __restrict flags = out.flags.data() + a0;
+  uint8_t* __restrict rgb_out = out.rgb.data() + 3 * a0;
+  float* __restrict temp_out = out.temperature_c.data() + a0;
+  float* __restrict glancing_out = out.glancing_rad.data() + a0;
+  int32_t* __restrict frame_out = out.thermal_frame_ids.data() + a0;
   const int32_t* __restrict st = state.data();
   const int32_t* __restrict th_image = best_th.image.data();
   const float* __restrict th_u = best_th.u.data();
@@ -1229,118 +1338,99 @@ void Fuser::Impl::finish(FusedCloud& out, const std::vector<const RgbImage*>& rg
   const float* __restrict rgb_u = best_rgb.u.data();
   const float* __restrict rgb_v = best_rgb.v.data();
   const float* __restrict min_g = min_g_th.data();
-  // The points are sampled image by image (grouped by a counting sort on their best image), so
-  // that each image is read while it is in cache instead of all images in turn along each line.
-  auto group = [&](const int32_t* img, size_t images) {
-    group_start.assign(images + 1, 0);
-    for (size_t p = 0; p < n; ++p)
-      if (img[p] >= 0) ++group_start[size_t(img[p]) + 1];
-    for (size_t i = 0; i < images; ++i) group_start[i + 1] += group_start[i];
-    group_pos.assign(group_start.begin(), group_start.end() - 1);
-    group_order.resize(group_start[images]);
-    for (size_t p = 0; p < n; ++p)
-      if (img[p] >= 0) group_order[group_pos[size_t(img[p])]++] = uint32_t(p);
-  };
-  group(th_image, thermal.size());
-  for (size_t i = 0; i < thermal.size(); ++i) {
-    if (group_start[i] == group_start[i + 1]) continue;
-    const ThermalImage& im = *thermal[i];
+  // Defaults (no view), then the points with a best view, listed first so that the pixels a few
+  // points ahead can be prefetched: the images are mostly not in cache.
+  for (size_t i = 0; i < m; ++i) {
+    temp_out[i] = kNaN;
+    frame_out[i] = -1;
+  }
+  std::memset(rgb_out, 0, 3 * m);
+  uint32_t* __restrict list = chunk_list.data();
+  size_t cnt = 0;
+  for (size_t i = 0; i < m; ++i) {
+    list[cnt] = uint32_t(i);
+    cnt += th_image[i] >= 0 ? 1 : 0;
+  }
+  for (size_t k = 0; k < cnt; ++k) {
+    const size_t i = list[k];
+    if (k + 8 < cnt) {
+      const size_t q = list[k + 8];
+      const ThermalImage& qi = *thermal[size_t(th_image[q])];
+      const int W = qi.model.width, H = qi.model.height;
+      const int qu = std::clamp(int(th_u[q]), 0, W - 1), qv = std::clamp(int(th_v[q]), 0, H - 2);
+      const float* T = qi.temperature_c.data();
+      __builtin_prefetch(T + size_t(qv) * W + qu);
+      __builtin_prefetch(T + size_t(qv + 1) * W + qu);
+    }
+    const ThermalImage& im = *thermal[size_t(th_image[i])];
     const int W = im.model.width, H = im.model.height;
     const float* T = im.temperature_c.data();
-    const uint32_t k1 = group_start[i + 1];
-    for (uint32_t k = group_start[i]; k < k1; ++k) {
-      const size_t p = group_order[k];
-      if (k + 8 < k1) {
-        const size_t q = group_order[k + 8];
-        const int qu = std::clamp(int(th_u[q]), 0, W - 1), qv = std::clamp(int(th_v[q]), 0, H - 2);
-        __builtin_prefetch(T + size_t(qv) * W + qu);
-        __builtin_prefetch(T + size_t(qv + 1) * W + qu);
-      }
-      const float u = th_u[p], v = th_v[p];
-      const detail::Corners q = detail::corners(T, W, H, u, v);
-      float t = q.bilinear();
-      if (nearest) {
-        const float lo = std::min(std::min(q.t00, q.t10), std::min(q.t01, q.t11));
-        const float hi = std::max(std::max(q.t00, q.t10), std::max(q.t01, q.t11));
-        if (hi - lo > edge_step) t = q.fu < 0.5f ? (q.fv < 0.5f ? q.t00 : q.t01) : (q.fv < 0.5f ? q.t10 : q.t11);
-      }
-      bool is_mixed = false;
-      if (mixed && t == t) {
-        float lo = t, hi = t;
-        detail::widenBy3x3(T, W, H, u, v, lo, hi);
-        is_mixed = detail::isMixedSample(t, lo, hi, edge_step, band);
-      }
-      if (is_mixed) {
-        flags[p] |= FlagThermalEdge;  // before finish() only FlagMixedEdge is set: this marks the mixed sample
-        glancing_out[p] = th_g[p];
-      } else if (t == t) {
-        temp_out[p] = t;
-        frame_out[p] = int32_t(im.frame_id);
-        glancing_out[p] = th_g[p];
-        flags[p] |= FlagTemperature;
-      }
+    const float u = th_u[i], v = th_v[i];
+    const detail::Corners q = detail::corners(T, W, H, u, v);
+    float t = q.bilinear();
+    if (nearest) {
+      const float lo = std::min(std::min(q.t00, q.t10), std::min(q.t01, q.t11));
+      const float hi = std::max(std::max(q.t00, q.t10), std::max(q.t01, q.t11));
+      if (hi - lo > edge_step) t = q.fu < 0.5f ? (q.fv < 0.5f ? q.t00 : q.t01) : (q.fv < 0.5f ? q.t10 : q.t11);
+    }
+    bool is_mixed = false;
+    if (mixed && t == t) {
+      float lo = t, hi = t;
+      detail::widenBy3x3(T, W, H, u, v, lo, hi);
+      is_mixed = detail::isMixedSample(t, lo, hi, edge_step, band);
+    }
+    if (is_mixed) {
+      flags[i] |= FlagThermalEdge;  // before this only FlagMixedEdge is set: this marks the mixed sample
+      glancing_out[i] = th_g[i];
+    } else if (t == t) {
+      temp_out[i] = t;
+      frame_out[i] = int32_t(im.frame_id);
+      glancing_out[i] = th_g[i];
+      flags[i] |= FlagTemperature;
     }
   }
-  group(rgb_image, rgb.size());
-  for (size_t i = 0; i < rgb.size(); ++i) {
-    if (group_start[i] == group_start[i + 1]) continue;
-    const RgbImage& im = *rgb[i];
+  cnt = 0;
+  for (size_t i = 0; i < m; ++i) {
+    list[cnt] = uint32_t(i);
+    cnt += rgb_image[i] >= 0 ? 1 : 0;
+  }
+  for (size_t k = 0; k < cnt; ++k) {
+    const size_t i = list[k];
+    if (k + 8 < cnt) {
+      const size_t q = list[k + 8];
+      const RgbImage& qi = *rgb[size_t(rgb_image[q])];
+      const int W = qi.model.width, H = qi.model.height;
+      const int qu = std::clamp(int(rgb_u[q]), 0, W - 1), qv = std::clamp(int(rgb_v[q]), 0, H - 2);
+      const uint8_t* I = qi.bgr.data();
+      __builtin_prefetch(I + 3 * (size_t(qv) * W + qu));
+      __builtin_prefetch(I + 3 * (size_t(qv + 1) * W + qu));
+    }
+    const RgbImage& im = *rgb[size_t(rgb_image[i])];
     const int W = im.model.width, H = im.model.height;
     const uint8_t* I = im.bgr.data();
-    const uint32_t k1 = group_start[i + 1];
-    for (uint32_t k = group_start[i]; k < k1; ++k) {
-      const size_t p = group_order[k];
-      if (k + 8 < k1) {  // the pixels a few points ahead: the image is mostly not in cache
-        const size_t q = group_order[k + 8];
-        const int qu = std::clamp(int(rgb_u[q]), 0, W - 1), qv = std::clamp(int(rgb_v[q]), 0, H - 2);
-        __builtin_prefetch(I + 3 * (size_t(qv) * W + qu));
-        __builtin_prefetch(I + 3 * (size_t(qv + 1) * W + qu));
-      }
-      const float u = rgb_u[p], v = rgb_v[p];
-      const float uf = std::floor(u), vf = std::floor(v), fu = u - uf, fv = v - vf;
-      const int u0 = std::max(0, int(uf)), v0 = std::max(0, int(vf));
-      const int u1 = std::min(W - 1, int(uf) + 1), v1 = std::min(H - 1, int(vf) + 1);
-      const float w00 = (1 - fu) * (1 - fv), w10 = fu * (1 - fv), w01 = (1 - fu) * fv, w11 = fu * fv;
-      const uint8_t *a00 = I + 3 * (v0 * W + u0), *a10 = I + 3 * (v0 * W + u1), *a01 = I + 3 * (v1 * W + u0),
-                    *a11 = I + 3 * (v1 * W + u1);
-      for (int ch = 0; ch < 3; ++ch) {
-        const float val = w00 * a00[ch] + w10 * a10[ch] + w01 * a01[ch] + w11 * a11[ch];
-        rgb_out[3 * p + (2 - ch)] = uint8_t(std::min(255.0f, val + 0.5f));
-      }
-      flags[p] |= FlagRgb;
+    const float u = rgb_u[i], v = rgb_v[i];
+    const float uf = std::floor(u), vf = std::floor(v), fu = u - uf, fv = v - vf;
+    const int u0 = std::max(0, int(uf)), v0 = std::max(0, int(vf));
+    const int u1 = std::min(W - 1, int(uf) + 1), v1 = std::min(H - 1, int(vf) + 1);
+    const float w00 = (1 - fu) * (1 - fv), w10 = fu * (1 - fv), w01 = (1 - fu) * fv, w11 = fu * fv;
+    const uint8_t *a00 = I + 3 * (v0 * W + u0), *a10 = I + 3 * (v0 * W + u1), *a01 = I + 3 * (v1 * W + u0),
+                  *a11 = I + 3 * (v1 * W + u1);
+    for (int ch = 0; ch < 3; ++ch) {
+      const float val = w00 * a00[ch] + w10 * a10[ch] + w01 * a01[ch] + w11 * a11[ch];
+      rgb_out[3 * i + (2 - ch)] = uint8_t(std::min(255.0f, val + 0.5f));
     }
+    flags[i] |= FlagRgb;
   }
-  size_t with_rgb = 0, with_temperature = 0, occluded = 0, glancing = 0, too_far = 0, thermal_edge = 0;
-  for (size_t p = 0; p < n; ++p) {
-    uint8_t f = flags[p];
-    const int32_t s = st[p];
-    const bool mixed_px = f & FlagThermalEdge;  // ThermalEdgeMode::Mixed rejected the best view's sample
-    if (!(f & FlagTemperature)) {
-      if ((s & kThInView) && !(s & kThVisible)) f |= FlagOccluded;
-      if (s & kThVisible) {
-        if (s & kThGlancing) f |= FlagGlancing;
-        if (s & kThFar) f |= FlagTooFar;
-        if (s & kThEdge) f |= FlagThermalEdge;
-      }
-      if (!mixed_px) glancing_out[p] = min_g[p];
-    }
-    if (!(f & FlagRgb) && (s & kRgbInView) && !(s & kRgbVisible)) f |= FlagOccluded;
-    flags[p] = f;
-    with_rgb += (f & FlagRgb) ? 1 : 0;
-    with_temperature += (f & FlagTemperature) ? 1 : 0;
-    occluded += (f & FlagOccluded) ? 1 : 0;
-    glancing += (f & FlagGlancing) ? 1 : 0;
-    too_far += (f & FlagTooFar) ? 1 : 0;
-    thermal_edge += (f & FlagThermalEdge) ? 1 : 0;
-  }
-  stats.with_rgb += with_rgb;
-  stats.with_temperature += with_temperature;
-  stats.occluded += occluded;
-  stats.glancing += glancing;
-  stats.too_far += too_far;
-  stats.thermal_edge += thermal_edge;
+  // The flags that explain a missing temperature or colour, branch-free.
+  FlagCounts c;
+  explainFlags(m, st, min_g, flags, glancing_out, c);
+  stats.with_rgb += size_t(c.rgb);
+  stats.with_temperature += size_t(c.temperature);
+  stats.occluded += size_t(c.occluded);
+  stats.glancing += size_t(c.glancing);
+  stats.too_far += size_t(c.too_far);
+  stats.thermal_edge += size_t(c.edge);
 }
-
 void Fuser::Impl::fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
                        const std::vector<const ThermalImage*>& thermal, FusedCloud& out) {
   // Images: the model is validated once per distinct model (cached), the rest every time.
@@ -1367,16 +1457,9 @@ void Fuser::Impl::fuse(const SweepData& sweep, const PoseBuffer& poses, const st
   stats.rgb_images = rgb.size();
   stats.thermal_images = thermal.size();
   const size_t n = out.size();
-  state.assign(n, 0);
-  best_th.reset(n);
-  best_rgb.reset(n);
-  min_g_th.assign(n, kNaN);
   if (n > 0) {
-    images(poses, rgb, thermal, out);
-    finish(out, rgb, thermal);
-    size_t valid = 0;
-    for (size_t p = 0; p < n; ++p) valid += (out.flags[p] & FlagTemperature) ? 1 : 0;
-    if (!std::isnan(cfg.hot_threshold_c) || valid >= 10) binarise(out, cfg.hot_threshold_c);
+    images(poses, rgb, thermal, out);  // writes every point's temperature, colour and glancing angle
+    if (!std::isnan(cfg.hot_threshold_c) || stats.with_temperature >= 10) binarise(out, cfg.hot_threshold_c);
   }
   const double t2 = cpuSeconds();
   stats.seconds_images = t2 - t1;
@@ -1408,6 +1491,10 @@ FusedCloud Fuser::geometry(const SweepData& sweep, const PoseBuffer& poses) {
   const double t0 = cpuSeconds();
   FusedCloud out;
   impl_->geometry(sweep, poses, out);
+  std::fill(out.rgb.begin(), out.rgb.end(), uint8_t(0));
+  std::fill(out.temperature_c.begin(), out.temperature_c.end(), kNaN);
+  std::fill(out.glancing_rad.begin(), out.glancing_rad.end(), kNaN);
+  std::fill(out.thermal_frame_ids.begin(), out.thermal_frame_ids.end(), -1);
   impl_->stats.seconds_geometry = impl_->stats.seconds_total = cpuSeconds() - t0;
   return out;
 }
