@@ -23,7 +23,9 @@ namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr int kBlock = 16;  // points per culling block (consecutive points of one line)
+constexpr size_t kGroup = 16;  // blocks per culling group (tested before its blocks)
 constexpr int kRun = 256;   // most points projected per call (runs of visible blocks)
+constexpr size_t kAhead = 8;  // finishChunk: prefetch the pixels of the point this far ahead
 constexpr int kScratch = 64;  // scratch cells after each depth buffer (outside points spread over them)
 
 double cpuSeconds() {
@@ -177,7 +179,7 @@ struct DepthGrid {
 // global block, runs start at block boundaries) marks the blocks with a point to test in pass 2
 // (inside the image and not a mixed return). Returns how many points were inside.
 RC_FUSION_CLONES size_t splatRuns(const PreparedCamera& pc_in, const PointsView& pts, const Run* runs, size_t nr,
-                                  const DepthGrid& g_in, float* __restrict zb, uint8_t* __restrict any,
+                                  const DepthGrid& g_in, float* __restrict zb, uint64_t* __restrict any,
                                   int& marked) {
   const PreparedCamera pc = pc_in;  // local copies: no aliasing with the stores below
   const DepthGrid g = g_in;
@@ -216,12 +218,58 @@ RC_FUSION_CLONES size_t splatRuns(const PreparedCamera& pc_in, const PointsView&
     for (int k = 0; k * kBlock < m; ++k) {
       int t = 0;
       for (int j = k * kBlock; j < std::min(m, (k + 1) * kBlock); ++j) t |= TEST[j];
-      any[a / kBlock + size_t(k)] = uint8_t(t);
+      const size_t blk = a / kBlock + size_t(k);
+      any[blk >> 6] |= uint64_t(t) << (blk & 63);
       marked |= t;
     }
     inside += size_t(cnt);
   }
   return inside;
+}
+
+// Bit k of the words <- bytes[k] != 0 (n bytes; the words are overwritten).
+RC_FUSION_CLONES void packBits(const uint8_t* __restrict bytes, size_t n, uint64_t* __restrict words) {
+  for (size_t w = 0; w * 64 < n; ++w) {
+    uint64_t x = 0;
+    const size_t m = std::min<size_t>(64, n - 64 * w);
+    for (size_t j = 0; j < m; ++j) x |= uint64_t(bytes[64 * w + j] != 0) << j;
+    words[w] = x;
+  }
+}
+
+// The runs of points of the blocks whose bits are set (bit i of words[0, nw) = block b0 + i),
+// relative to point `origin`, at most max_pts points each (0: no limit); the last block ends at
+// point n. Returns the number of points in the runs.
+size_t bitRuns(const uint64_t* words, size_t nw, size_t b0, size_t n, size_t origin, size_t max_pts,
+               std::vector<Run>& runs) {
+  size_t pts = 0;
+  for (size_t i = 0; i < nw; ++i) {
+    uint64_t w = words[i];
+    while (w) {
+      const int s = __builtin_ctzll(w);
+      const uint64_t rest = ~(w >> s);
+      const int len = rest ? __builtin_ctzll(rest) : 64 - s;
+      w = s + len >= 64 ? 0 : w & (~uint64_t(0) << (s + len));
+      const size_t blk = b0 + 64 * i + size_t(s);
+      size_t a = blk * kBlock;
+      const size_t e = std::min(n, (blk + size_t(len)) * kBlock);
+      pts += e - a;
+      a -= origin;
+      const size_t ee = e - origin;
+      while (a < ee) {
+        if (!runs.empty() && runs.back().e == a && (max_pts == 0 || runs.back().e - runs.back().a < max_pts)) {
+          const size_t take = max_pts ? std::min(ee, runs.back().a + max_pts) : ee;
+          runs.back().e = take;
+          a = take;
+        } else {
+          const size_t take = max_pts ? std::min(ee, a + max_pts) : ee;
+          runs.push_back({a, take});
+          a = take;
+        }
+      }
+    }
+  }
+  return pts;
 }
 
 // Per-image constants of the scoring pass.
@@ -636,12 +684,15 @@ struct Fuser::Impl {
   // Per point scratch (SoA).
   std::vector<float> px, py, pz;  // world
   std::vector<float> nx, ny, nz;  // world normals
-  std::vector<float> normals3;    // interleaved, for normals()
+  std::vector<float> normals3;    // interleaved, for normals() (built on the first call after a sweep)
+  bool normals3_ready = true;
   std::vector<float> gx, gy, gz, gr;   // lines * beams: world point, range (NaN: no return)
   std::vector<uint8_t> gmixed;         // lines * beams: mixed return
   std::vector<float> gnx, gny, gnz;    // lines * beams: normal
   std::vector<float> bsx, bsy, bsz, bsr;  // block bounding spheres
-  std::vector<uint8_t> bmask;             // culling result of the current image
+  std::vector<float> gsx, gsy, gsz, gsr;  // group bounding spheres (kGroup blocks)
+  std::vector<uint8_t> bmask, gmask;      // culling results of the current image (blocks, groups)
+  std::vector<uint64_t> bbits;            // the same as bits
   std::vector<int32_t> state;
   std::vector<int32_t> pid;       // p, or -(p + 1) for mixed returns
   std::vector<float> tf;          // beam stamp - sweep start, us (float: best-view time ties)
@@ -672,7 +723,7 @@ struct Fuser::Impl {
   };
   std::vector<Job> jobs;
   std::vector<float> zbufs;   // every job's depth buffer, one after the other
-  std::vector<uint8_t> any;   // per job and block: a point to test (pass 1 -> pass 2)
+  std::vector<uint64_t> any;  // per job, a bit per block: a point to test (pass 1 -> pass 2)
   std::vector<float> csx, csy, csz, csr;  // chunk bounding spheres
   std::vector<uint8_t> cmask;             // per job and chunk: may be in view
   std::vector<std::pair<uint32_t, uint32_t>> pairs;  // (chunk, job) with a point to test
@@ -774,6 +825,8 @@ void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedClo
     out.resize(0);
     px.clear();
     normals3.clear();
+    nx.clear();
+    normals3_ready = true;
     return;
   }
   out.start_us = s.startUs();
@@ -1014,6 +1067,33 @@ void Fuser::Impl::edgesAndNormals(const SweepData& s, FusedCloud& out) {
   for (size_t q = 0; q < n; ++q) pid[q] = (flags[q] & FlagMixedEdge) ? -int32_t(q) - 1 : int32_t(q);
 }
 
+// Spheres holding every `per` consecutive spheres of (x, y, z, r) (from their bounding box).
+void enclose(const std::vector<float>& x, const std::vector<float>& y, const std::vector<float>& z,
+             const std::vector<float>& r, size_t per, std::vector<float>& ox, std::vector<float>& oy,
+             std::vector<float>& oz, std::vector<float>& orad) {
+  const size_t n = x.size(), m = (n + per - 1) / per;
+  ox.resize(m);
+  oy.resize(m);
+  oz.resize(m);
+  orad.resize(m);
+  for (size_t c = 0; c < m; ++c) {
+    float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+    for (size_t b = c * per; b < std::min(n, (c + 1) * per); ++b) {
+      lo[0] = std::min(lo[0], x[b] - r[b]);
+      hi[0] = std::max(hi[0], x[b] + r[b]);
+      lo[1] = std::min(lo[1], y[b] - r[b]);
+      hi[1] = std::max(hi[1], y[b] + r[b]);
+      lo[2] = std::min(lo[2], z[b] - r[b]);
+      hi[2] = std::max(hi[2], z[b] + r[b]);
+    }
+    ox[c] = 0.5f * (lo[0] + hi[0]);
+    oy[c] = 0.5f * (lo[1] + hi[1]);
+    oz[c] = 0.5f * (lo[2] + hi[2]);
+    const float dx = hi[0] - lo[0], dy = hi[1] - lo[1], dz = hi[2] - lo[2];
+    orad[c] = 0.5f * std::sqrt(dx * dx + dy * dy + dz * dz) * 1.0001f + 1e-4f;
+  }
+}
+
 void Fuser::Impl::normalsAndBlocks(const SweepData& s, FusedCloud& out) {
   const size_t n = out.size();
   const int L = s.lines, B = s.beams;
@@ -1045,12 +1125,7 @@ void Fuser::Impl::normalsAndBlocks(const SweepData& s, FusedCloud& out) {
   }
   const double across = spacing_n ? spacing_sum / double(spacing_n) : std::fabs(s.angle_step_rad);
   spacing_rad = std::max(std::fabs(s.angle_step_rad), across);
-  normals3.resize(3 * n);
-  for (size_t p = 0; p < n; ++p) {
-    normals3[3 * p] = nx[p];
-    normals3[3 * p + 1] = ny[p];
-    normals3[3 * p + 2] = nz[p];
-  }
+  normals3_ready = false;  // interleaved on demand by normals()
   // Culling blocks: bounding spheres of kBlock consecutive points.
   const size_t nb_blocks = (n + kBlock - 1) / kBlock;
   bsx.resize(nb_blocks);
@@ -1074,6 +1149,8 @@ void Fuser::Impl::normalsAndBlocks(const SweepData& s, FusedCloud& out) {
     const float dx = hi[0] - lo[0], dy = hi[1] - lo[1], dz = hi[2] - lo[2];
     bsr[k] = 0.5f * std::sqrt(dx * dx + dy * dy + dz * dz) * 1.0001f + 1e-4f;
   }
+  // Group spheres (kGroup blocks), each holding its blocks' spheres: culled first.
+  enclose(bsx, bsy, bsz, bsr, kGroup, gsx, gsy, gsz, gsr);
 }
 
 // ------------------------------------------------------------------------------------------
@@ -1106,17 +1183,22 @@ void Fuser::Impl::cull(const PreparedCamera& pc, size_t n, size_t b0, size_t b1)
   float pln[4];
   for (int k = 0; k < 4; ++k) pln[k] = std::sqrt(pl[k][0] * pl[k][0] + pl[k][1] * pl[k][1] + pl[k][2] * pl[k][2]);
   // The branch-free sphere test over the blocks (vectorised), then runs of consecutive visible blocks.
+  // The group spheres first, then the blocks of the groups that may be in view.
   bmask.resize(b1 - b0);
-  cullSpheres(pc, pl, pln, bsx.data() + b0, bsy.data() + b0, bsz.data() + b0, bsr.data() + b0, b1 - b0, bmask.data());
-  for (size_t b = b0; b < b1; ++b) {
-    if (!bmask[b - b0]) continue;
-    const size_t a = b * kBlock, e = std::min(n, a + kBlock);
-    if (!runs.empty() && runs.back().e == a && runs.back().e - runs.back().a + (e - a) <= size_t(kRun))
-      runs.back().e = e;
+  const size_t g0 = b0 / kGroup, g1 = (b1 + kGroup - 1) / kGroup;
+  gmask.resize(g1 - g0);
+  cullSpheres(pc, pl, pln, gsx.data() + g0, gsy.data() + g0, gsz.data() + g0, gsr.data() + g0, g1 - g0, gmask.data());
+  for (size_t g = g0; g < g1; ++g) {
+    const size_t lo = std::max(b0, g * kGroup), hi = std::min(b1, (g + 1) * kGroup);
+    if (gmask[g - g0])
+      cullSpheres(pc, pl, pln, bsx.data() + lo, bsy.data() + lo, bsz.data() + lo, bsr.data() + lo, hi - lo,
+                  bmask.data() + (lo - b0));
     else
-      runs.push_back({a, e});
-    stats.projected += e - a;
+      std::memset(bmask.data() + (lo - b0), 0, hi - lo);
   }
+  bbits.resize((b1 - b0 + 63) / 64);
+  packBits(bmask.data(), b1 - b0, bbits.data());
+  stats.projected += bitRuns(bbits.data(), bbits.size(), b0, n, 0, size_t(kRun), runs);
 }
 
 int Fuser::Impl::cellPx(const PreparedCamera& pc) const {
@@ -1189,32 +1271,15 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
   zbufs.assign(ztotal, std::numeric_limits<float>::infinity());
   for (Job& j : jobs) j.A.zbuf = zbufs.data() + j.zoff;
   const size_t blocks = bsx.size();
-  any.assign(jobs.size() * blocks, 0);
+  const size_t job_words = (blocks + 63) / 64;  // chunks start on a word (kChunk % 64 == 0)
+  any.assign(jobs.size() * job_words, 0);
   const PointsView pts{px.data(), py.data(), pz.data(), nx.data(), ny.data(), nz.data(), pid.data()};
   constexpr size_t kChunk = 256;  // blocks per chunk (4,096 points)
+  static_assert(kChunk % 64 == 0, "a chunk's block bits start on a word");
 
   // Bounding spheres of the chunks, tested against every image first.
   const size_t chunks = (blocks + kChunk - 1) / kChunk;
-  csx.resize(chunks);
-  csy.resize(chunks);
-  csz.resize(chunks);
-  csr.resize(chunks);
-  for (size_t c = 0; c < chunks; ++c) {
-    float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
-    for (size_t b = c * kChunk; b < std::min(blocks, (c + 1) * kChunk); ++b) {
-      lo[0] = std::min(lo[0], bsx[b] - bsr[b]);
-      hi[0] = std::max(hi[0], bsx[b] + bsr[b]);
-      lo[1] = std::min(lo[1], bsy[b] - bsr[b]);
-      hi[1] = std::max(hi[1], bsy[b] + bsr[b]);
-      lo[2] = std::min(lo[2], bsz[b] - bsr[b]);
-      hi[2] = std::max(hi[2], bsz[b] + bsr[b]);
-    }
-    csx[c] = 0.5f * (lo[0] + hi[0]);
-    csy[c] = 0.5f * (lo[1] + hi[1]);
-    csz[c] = 0.5f * (lo[2] + hi[2]);
-    const float dx = hi[0] - lo[0], dy = hi[1] - lo[1], dz = hi[2] - lo[2];
-    csr[c] = 0.5f * std::sqrt(dx * dx + dy * dy + dz * dz) * 1.0001f + 1e-4f;
-  }
+  enclose(bsx, bsy, bsz, bsr, kChunk, csx, csy, csz, csr);
   cmask.resize(jobs.size() * chunks);
   for (size_t k = 0; k < jobs.size(); ++k) {
     const PreparedCamera& pc = jobs[k].pc;
@@ -1235,7 +1300,7 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
       if (runs.empty()) continue;
       int marked = 0;
       j.inside += splatRuns(j.pc, pts, runs.data(), runs.size(), j.A.grid, zbufs.data() + j.zoff,
-                            any.data() + k * blocks, marked);
+                            any.data() + k * job_words, marked);
       if (marked) pairs.push_back({uint32_t(c), uint32_t(k)});
     }
   }
@@ -1283,16 +1348,8 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
       const size_t k = pairs[next].second;
       Job& j = jobs[k];
       const size_t b0 = c * kChunk, b1 = std::min(blocks, b0 + kChunk);
-      const uint8_t* mark = any.data() + k * blocks;
       runs.clear();
-      for (size_t b = b0; b < b1; ++b) {
-        if (!mark[b]) continue;
-        const size_t a = b * kBlock - a0, e = std::min(n - a0, a + kBlock);
-        if (!runs.empty() && runs.back().e == a)
-          runs.back().e = e;
-        else
-          runs.push_back({a, e});
-      }
+      bitRuns(any.data() + k * job_words + b0 / 64, (b1 - b0 + 63) / 64, b0, n, a0, 0, runs);
       Best& best = j.thermal ? best_th : best_rgb;
       const BestView bv{best.g.data(), best.dt.data(), best.u.data(), best.v.data(), best.image.data()};
       const float* tfc = tf.data() + a0;
@@ -1353,8 +1410,8 @@ void Fuser::Impl::finishChunk(FusedCloud& out, size_t a0, size_t m, const std::v
   }
   for (size_t k = 0; k < cnt; ++k) {
     const size_t i = list[k];
-    if (k + 8 < cnt) {
-      const size_t q = list[k + 8];
+    if (k + kAhead < cnt) {
+      const size_t q = list[k + kAhead];
       const ThermalImage& qi = *thermal[size_t(th_image[q])];
       const int W = qi.model.width, H = qi.model.height;
       const int qu = std::clamp(int(th_u[q]), 0, W - 1), qv = std::clamp(int(th_v[q]), 0, H - 2);
@@ -1396,8 +1453,8 @@ void Fuser::Impl::finishChunk(FusedCloud& out, size_t a0, size_t m, const std::v
   }
   for (size_t k = 0; k < cnt; ++k) {
     const size_t i = list[k];
-    if (k + 8 < cnt) {
-      const size_t q = list[k + 8];
+    if (k + kAhead < cnt) {
+      const size_t q = list[k + kAhead];
       const RgbImage& qi = *rgb[size_t(rgb_image[q])];
       const int W = qi.model.width, H = qi.model.height;
       const int qu = std::clamp(int(rgb_u[q]), 0, W - 1), qv = std::clamp(int(rgb_v[q]), 0, H - 2);
@@ -1484,7 +1541,20 @@ void Fuser::setConfig(const FusionConfig& c) {
   c.validate();
   impl_->cfg = c;
 }
-const std::vector<float>& Fuser::normals() const { return impl_->normals3; }
+const std::vector<float>& Fuser::normals() const {
+  Impl& m = *impl_;
+  if (!m.normals3_ready) {
+    const size_t n = m.nx.size();
+    m.normals3.resize(3 * n);
+    for (size_t p = 0; p < n; ++p) {
+      m.normals3[3 * p] = m.nx[p];
+      m.normals3[3 * p + 1] = m.ny[p];
+      m.normals3[3 * p + 2] = m.nz[p];
+    }
+    m.normals3_ready = true;
+  }
+  return m.normals3;
+}
 const FusionStats& Fuser::lastStats() const { return impl_->stats; }
 
 FusedCloud Fuser::geometry(const SweepData& sweep, const PoseBuffer& poses) {

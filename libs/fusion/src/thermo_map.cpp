@@ -110,9 +110,16 @@ float binarise(FusedCloud& cloud, float threshold_c, const HotThresholdConfig& c
   } else if (!std::isfinite(t)) {
     throw InvalidInput("binarise: threshold must be finite or NaN");
   }
-  for (size_t i = 0; i < cloud.size(); ++i) {
-    const bool hot = (cloud.flags[i] & FlagTemperature) && cloud.temperature_c[i] >= t;
-    cloud.flags[i] = uint8_t(hot ? (cloud.flags[i] | FlagHot) : (cloud.flags[i] & ~FlagHot));
+  static_assert(FlagTemperature == 2, "the loop below tests bit 1");
+  // Local pointers, branch-free (the byte stores would otherwise make the compiler reload both).
+  uint8_t* __restrict flags = cloud.flags.data();
+  const float* __restrict temp = cloud.temperature_c.data();
+  const size_t n = cloud.size();
+  for (size_t i = 0; i < n; ++i) {
+    const uint32_t f = flags[i];
+    const uint32_t ge = temp[i] >= t ? ~0u : 0u;
+    const uint32_t hot = ge & (0u - ((f >> 1) & 1u));  // FlagTemperature = 2
+    flags[i] = uint8_t((f & ~uint32_t(FlagHot)) | (hot & uint32_t(FlagHot)));
   }
   cloud.hot_threshold_c = t;
   return t;
