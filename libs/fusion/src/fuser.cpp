@@ -193,7 +193,7 @@ RC_FUSION_CLONES size_t splatRuns(const PreparedCamera& pc_in, const PointsView&
     const float* __restrict py = pts.py + a;
     const float* __restrict pz = pts.pz + a;
     const int32_t* __restrict pid = pts.pid + a;
-    int cnt = 0;
+    int cnt = 0, first = m, last = -1;
     for (int j = 0; j < m; ++j) {
       const Projected q = projectPoint(pc, px[j], py[j], pz[j]);
       const int32_t cell = int32_t((q.v + 0.5f) * g.inv) * g.gw + int32_t((q.u + 0.5f) * g.inv);
@@ -202,19 +202,27 @@ RC_FUSION_CLONES size_t splatRuns(const PreparedCamera& pc_in, const PointsView&
       TEST[j] = q.in & int(pid[j] >= 0);
       ZZ[j] = q.Z;
       cnt += q.in;
+      const int out = q.in - 1;  // 0 inside, -1 outside (masks: selects here kept GCC from vectorising)
+      first = std::min(first, j | (out & 0x7fffffff));
+      last = std::max(last, (j & ~out) | out);
     }
-    // Consecutive points of a line mostly fall into the same cell, so each read-modify-write
-    // waits for the store before it. Four quarters of the run, interleaved, make four independent
-    // chains (program order is kept, so a cell two quarters share still gets their minimum).
-    const int q4 = m / 4;
+    // Only the points from the first to the last inside the image are written (a run that crosses
+    // the image border is mostly outside at one end). Consecutive points of a line mostly fall into
+    // the same cell, so each read-modify-write waits for the store before it. Four quarters of the
+    // span, interleaved, make four independent chains (program order is kept, so a cell two
+    // quarters share still gets their minimum).
+    const int span = last - first + 1;
+    const int q4 = span > 0 ? span / 4 : 0;
+    const int32_t* __restrict C = CELL + first;
+    const float* __restrict Zs = ZZ + first;
     for (int j = 0; j < q4; ++j) {
       const int j0 = j, j1 = q4 + j, j2 = 2 * q4 + j, j3 = 3 * q4 + j;
-      zb[CELL[j0]] = std::min(zb[CELL[j0]], ZZ[j0]);
-      zb[CELL[j1]] = std::min(zb[CELL[j1]], ZZ[j1]);
-      zb[CELL[j2]] = std::min(zb[CELL[j2]], ZZ[j2]);
-      zb[CELL[j3]] = std::min(zb[CELL[j3]], ZZ[j3]);
+      zb[C[j0]] = std::min(zb[C[j0]], Zs[j0]);
+      zb[C[j1]] = std::min(zb[C[j1]], Zs[j1]);
+      zb[C[j2]] = std::min(zb[C[j2]], Zs[j2]);
+      zb[C[j3]] = std::min(zb[C[j3]], Zs[j3]);
     }
-    for (int j = 4 * q4; j < m; ++j) zb[CELL[j]] = std::min(zb[CELL[j]], ZZ[j]);
+    for (int j = 4 * q4; j < span; ++j) zb[C[j]] = std::min(zb[C[j]], Zs[j]);
     for (int k = 0; k * kBlock < m; ++k) {
       int t = 0;
       for (int j = k * kBlock; j < std::min(m, (k + 1) * kBlock); ++j) t |= TEST[j];
