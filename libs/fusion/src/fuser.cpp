@@ -291,9 +291,18 @@ struct ScoreArgs {
   const uint32_t* edge;  // thermal, ThermalEdgeMode::Reject: bit set where a 2x2 neighbourhood spans a step
 };
 
-struct BestView {
-  float *g, *dt, *u, *v;  // glancing, |dt|, pixel of the best view
-  int32_t* image;
+// The assignment state of one chunk's points (indexed from the chunk's first point), one block of
+// memory: the scoring loop reaches every array from one pointer (separate pointers spilled).
+constexpr size_t kChunkPts = 4096;  // points per chunk (a whole number of culling blocks)
+struct ChunkState {
+  struct View {
+    float g[kChunkPts], dt[kChunkPts], u[kChunkPts], v[kChunkPts];  // glancing, |dt|, pixel of the best view
+    int32_t image[kChunkPts];                                        // -1: none
+  };
+  int32_t state[kChunkPts];   // k* bits
+  float min_g[kChunkPts];     // thermal: most frontal visible view's glancing angle (NaN: none)
+  View th, rgb;
+  uint32_t list[kChunkPts];   // finishChunk: the points with a best view
 };
 
 // Pass 2 over the runs: projection again (cheaper than storing it: the loops are bound by memory
@@ -303,8 +312,8 @@ struct BestView {
 // vectorises with AVX2 as well as AVX-512.
 template <bool Thermal, bool Edge>
 __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in, const PointsView& pts, const Run* runs,
-                                                     size_t nr, const ScoreArgs& A_in, const float* __restrict tf, int32_t* __restrict st,
-                                                     float* __restrict ming, BestView b) {
+                                                     size_t nr, const ScoreArgs& A_in, const float* __restrict tf,
+                                                     ChunkState* __restrict S) {
   const PreparedCamera pc = pc_in;  // local copies: no aliasing with the stores below
   const ScoreArgs A = A_in;
   const float* __restrict zb = A.zbuf;
@@ -322,8 +331,9 @@ __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in
     const float* __restrict nz = pts.nz + a;
     const int32_t* __restrict pid = pts.pid + a;
     const float* __restrict tfa = tf + a;
-    int32_t* __restrict sta = st + a;
-    float* __restrict minga = ming + a;
+    ChunkState::View& b = Thermal ? S->th : S->rgb;
+    int32_t* __restrict sta = S->state + a;
+    float* __restrict minga = S->min_g + a;
     float* __restrict bg = b.g + a;
     float* __restrict bd = b.dt + a;
     float* __restrict bu = b.u + a;
@@ -390,24 +400,23 @@ __attribute__((always_inline)) inline int scoreRunsT(const PreparedCamera& pc_in
 }
 
 RC_FUSION_CLONES int scoreThermalEdge(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr,
-                                      const ScoreArgs& A, const float* tf, int32_t* st, float* ming, BestView b) {
-  return scoreRunsT<true, true>(pc, pts, runs, nr, A, tf, st, ming, b);
+                                      const ScoreArgs& A, const float* tf, ChunkState* S) {
+  return scoreRunsT<true, true>(pc, pts, runs, nr, A, tf, S);
 }
 
 RC_FUSION_CLONES int scoreThermalPlain(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr,
-                                       const ScoreArgs& A, const float* tf, int32_t* st, float* ming, BestView b) {
-  return scoreRunsT<true, false>(pc, pts, runs, nr, A, tf, st, ming, b);
+                                       const ScoreArgs& A, const float* tf, ChunkState* S) {
+  return scoreRunsT<true, false>(pc, pts, runs, nr, A, tf, S);
 }
 
 int scoreThermal(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr, const ScoreArgs& A,
-                 const float* tf, int32_t* st, float* ming, BestView b) {
-  return A.edge ? scoreThermalEdge(pc, pts, runs, nr, A, tf, st, ming, b)
-                : scoreThermalPlain(pc, pts, runs, nr, A, tf, st, ming, b);
+                 const float* tf, ChunkState* S) {
+  return A.edge ? scoreThermalEdge(pc, pts, runs, nr, A, tf, S) : scoreThermalPlain(pc, pts, runs, nr, A, tf, S);
 }
 
 RC_FUSION_CLONES int scoreRgb(const PreparedCamera& pc, const PointsView& pts, const Run* runs, size_t nr,
-                              const ScoreArgs& A, const float* tf, int32_t* st, float* ming, BestView b) {
-  return scoreRunsT<false, false>(pc, pts, runs, nr, A, tf, st, ming, b);
+                              const ScoreArgs& A, const float* tf, ChunkState* S) {
+  return scoreRunsT<false, false>(pc, pts, runs, nr, A, tf, S);
 }
 
 // The flags that explain a missing temperature or colour (from the assignment state), for m points
@@ -701,23 +710,11 @@ struct Fuser::Impl {
   std::vector<float> gsx, gsy, gsz, gsr;  // group bounding spheres (kGroup blocks)
   std::vector<uint8_t> bmask, gmask;      // culling results of the current image (blocks, groups)
   std::vector<uint64_t> bbits;            // the same as bits
-  std::vector<int32_t> state;
   std::vector<int32_t> pid;       // p, or -(p + 1) for mixed returns
   std::vector<float> tf;          // beam stamp - sweep start, us (float: best-view time ties)
   std::vector<uint32_t> edges;    // edge maps of the thermal images (ThermalEdgeMode::Reject), bits
   std::vector<uint32_t> edge_row;
-  // Best view so far per point and camera kind: glancing (rad), |dt| (us), image, pixel.
-  struct Best {
-    std::vector<float> g, dt, u, v;
-    std::vector<int32_t> image;
-    void reset(size_t n) {
-      g.assign(n, std::numeric_limits<float>::infinity());
-      dt.assign(n, 0.0f);
-      u.resize(n);  // written where image >= 0
-      v.resize(n);
-      image.assign(n, -1);
-    }
-  } best_th, best_rgb;
+  std::unique_ptr<ChunkState> chunk_state;  // images(): the current chunk's assignment state
   // One image to fuse (not pruned, pose known): its camera, depth buffer and scoring constants.
   struct Job {
     PreparedCamera pc;
@@ -735,8 +732,6 @@ struct Fuser::Impl {
   std::vector<float> csx, csy, csz, csr;  // chunk bounding spheres
   std::vector<uint8_t> cmask;             // per job and chunk: may be in view
   std::vector<std::pair<uint32_t, uint32_t>> pairs;  // (chunk, job) with a point to test
-  std::vector<uint32_t> chunk_list;  // finishChunk: the chunk's points with a best view
-  std::vector<float> min_g_th;
   std::vector<Run> runs;  // of the current image
   // Images kept in this sweep (frame pruning): pose, model, kind.
   struct Kept {
@@ -1336,19 +1331,18 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
   // views are final and its points are sampled at once, while their state is in cache. The state
   // lives in chunk-sized arrays, indexed from the chunk's first point.
   const size_t chunk_pts = kChunk * kBlock;
-  for (Best* b : {&best_th, &best_rgb}) b->reset(chunk_pts);
-  state.resize(chunk_pts);
-  chunk_list.resize(chunk_pts);
-  min_g_th.resize(chunk_pts);
+  static_assert(kChunk * kBlock == kChunkPts, "chunk sizes");
+  if (!chunk_state) chunk_state = std::make_unique<ChunkState>();
+  ChunkState& S = *chunk_state;
   size_t next = 0;
   for (size_t c = 0; c < chunks; ++c) {
     const size_t a0 = c * chunk_pts, m = std::min(n, a0 + chunk_pts) - a0;
-    std::fill_n(state.begin(), m, 0);
-    std::fill_n(min_g_th.begin(), m, kNaN);
-    for (Best* b : {&best_th, &best_rgb}) {
-      std::fill_n(b->g.begin(), m, std::numeric_limits<float>::infinity());
-      std::fill_n(b->dt.begin(), m, 0.0f);
-      std::fill_n(b->image.begin(), m, -1);
+    std::fill_n(S.state, m, 0);
+    std::fill_n(S.min_g, m, kNaN);
+    for (ChunkState::View* b : {&S.th, &S.rgb}) {
+      std::fill_n(b->g, m, std::numeric_limits<float>::infinity());
+      std::fill_n(b->dt, m, 0.0f);
+      std::fill_n(b->image, m, -1);
     }
     const PointsView cpts{px.data() + a0, py.data() + a0, pz.data() + a0, nx.data() + a0,
                           ny.data() + a0, nz.data() + a0, pid.data() + a0};
@@ -1358,13 +1352,9 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
       const size_t b0 = c * kChunk, b1 = std::min(blocks, b0 + kChunk);
       runs.clear();
       bitRuns(any.data() + k * job_words + b0 / 64, (b1 - b0 + 63) / 64, b0, n, a0, 0, runs);
-      Best& best = j.thermal ? best_th : best_rgb;
-      const BestView bv{best.g.data(), best.dt.data(), best.u.data(), best.v.data(), best.image.data()};
       const float* tfc = tf.data() + a0;
-      const int used = j.thermal ? scoreThermal(j.pc, cpts, runs.data(), runs.size(), j.A, tfc, state.data(),
-                                                min_g_th.data(), bv)
-                                 : scoreRgb(j.pc, cpts, runs.data(), runs.size(), j.A, tfc, state.data(),
-                                            min_g_th.data(), bv);
+      const int used = j.thermal ? scoreThermal(j.pc, cpts, runs.data(), runs.size(), j.A, tfc, &S)
+                                 : scoreRgb(j.pc, cpts, runs.data(), runs.size(), j.A, tfc, &S);
       j.used = j.used || used != 0;
     }
     finishChunk(out, a0, m, rgb, thermal);
@@ -1394,15 +1384,16 @@ void Fuser::Impl::finishChunk(FusedCloud& out, size_t a0, size_t m, const std::v
   float* __restrict temp_out = out.temperature_c.data() + a0;
   float* __restrict glancing_out = out.glancing_rad.data() + a0;
   int32_t* __restrict frame_out = out.thermal_frame_ids.data() + a0;
-  const int32_t* __restrict st = state.data();
-  const int32_t* __restrict th_image = best_th.image.data();
-  const float* __restrict th_u = best_th.u.data();
-  const float* __restrict th_v = best_th.v.data();
-  const float* __restrict th_g = best_th.g.data();
-  const int32_t* __restrict rgb_image = best_rgb.image.data();
-  const float* __restrict rgb_u = best_rgb.u.data();
-  const float* __restrict rgb_v = best_rgb.v.data();
-  const float* __restrict min_g = min_g_th.data();
+  ChunkState& S = *chunk_state;
+  const int32_t* __restrict st = S.state;
+  const int32_t* __restrict th_image = S.th.image;
+  const float* __restrict th_u = S.th.u;
+  const float* __restrict th_v = S.th.v;
+  const float* __restrict th_g = S.th.g;
+  const int32_t* __restrict rgb_image = S.rgb.image;
+  const float* __restrict rgb_u = S.rgb.u;
+  const float* __restrict rgb_v = S.rgb.v;
+  const float* __restrict min_g = S.min_g;
   // Defaults (no view), then the points with a best view, listed first so that the pixels a few
   // points ahead can be prefetched: the images are mostly not in cache.
   for (size_t i = 0; i < m; ++i) {
@@ -1410,7 +1401,7 @@ void Fuser::Impl::finishChunk(FusedCloud& out, size_t a0, size_t m, const std::v
     frame_out[i] = -1;
   }
   std::memset(rgb_out, 0, 3 * m);
-  uint32_t* __restrict list = chunk_list.data();
+  uint32_t* __restrict list = S.list;
   size_t cnt = 0;
   for (size_t i = 0; i < m; ++i) {
     list[cnt] = uint32_t(i);
