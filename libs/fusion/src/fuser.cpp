@@ -704,8 +704,7 @@ struct Fuser::Impl {
   std::vector<float> normals3;    // interleaved, for normals() (built on the first call after a sweep)
   bool normals3_ready = true;
   std::vector<float> gx, gy, gz, gr;   // lines * beams: world point, range (NaN: no return)
-  std::vector<uint8_t> gmixed;         // lines * beams: mixed return
-  std::vector<float> gnx, gny, gnz;    // lines * beams: normal
+  std::vector<uint8_t> pmixed;         // per point: mixed return (MixedEdgeRule)
   std::vector<float> bsx, bsy, bsz, bsr;  // block bounding spheres
   std::vector<float> gsx, gsy, gsz, gsr;  // group bounding spheres (kGroup blocks)
   std::vector<uint8_t> bmask, gmask;      // culling results of the current image (blocks, groups)
@@ -1017,57 +1016,68 @@ void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedClo
 void Fuser::Impl::edgesAndNormals(const SweepData& s, FusedCloud& out) {
   const size_t n = out.size();
   const int L = s.lines, B = s.beams;
-  const size_t cells = size_t(L) * B;
-  gmixed.resize(cells);
-  gnx.resize(cells);
-  gny.resize(cells);
-  gnz.resize(cells);
   GridLineArgs G;
   G.ja = float(cfg.mixed_jump_m);
   G.jr = float(cfg.mixed_jump_rel);
   G.dmax2 = float(cfg.normal_max_neighbour_m * cfg.normal_max_neighbour_m);
   G.none_jump = cfg.mixed_no_return_is_jump ? 1 : 0;
   G.any_jump = cfg.mixed_edge_rule == MixedEdgeRule::AnyJump ? 1 : 0;
+  nx.resize(n);
+  ny.resize(n);
+  nz.resize(n);
+  pmixed.resize(n);
+  // Line by line, the runs of beams with a return (in point order, as geometry() numbered them):
+  // gridLine reads the grid and writes straight into the point arrays.
+  size_t p = 0;
   for (int l = 0; l < L; ++l) {
     const size_t base = size_t(l) * B;
     const size_t pb = l > 0 ? base - B : base, nbase = l + 1 < L ? base + B : base;
     G.ep = l > 0 ? 1 : 0;
     G.en = l + 1 < L ? 1 : 0;
-    auto run = [&](int lo, int hi, int el, int er) {
+    const float* grl = gr.data() + base;
+    auto run = [&](int lo, int hi, int el, int er, size_t p_lo) {
+      if (hi <= lo) return;
       GridLineArgs g = G;
       g.el = el;
       g.er = er;
+      // Outputs indexed by beam: shifted so that beam lo lands on point p_lo.
+      const ptrdiff_t off = ptrdiff_t(p_lo) - lo;
       gridLine(g, lo, hi, gx.data() + base, gy.data() + base, gz.data() + base, gr.data() + base, gx.data() + pb,
                gy.data() + pb, gz.data() + pb, gr.data() + pb, gx.data() + nbase, gy.data() + nbase, gz.data() + nbase,
-               gr.data() + nbase, gmixed.data() + base, gnx.data() + base, gny.data() + base, gnz.data() + base);
+               gr.data() + nbase, pmixed.data() + off, nx.data() + off, ny.data() + off, nz.data() + off);
     };
-    if (B == 1) {
-      run(0, 1, 0, 0);
-    } else {
-      run(0, 1, 0, 1);
-      run(1, B - 1, 1, 1);
-      run(B - 1, B, 1, 0);
+    for (int b = 0; b < B;) {
+      while (b < B && !(grl[b] == grl[b])) ++b;
+      int e = b;
+      while (e < B && grl[e] == grl[e]) ++e;
+      if (e > b) {
+        if (B == 1) {
+          run(0, 1, 0, 0, p);
+        } else {
+          // The grid's first and last beams have one neighbour in the line.
+          const int lo = std::max(b, 1), hi = std::min(e, B - 1);
+          if (b == 0) run(0, 1, 0, 1, p);
+          run(lo, std::max(lo, hi), 1, 1, p + size_t(lo - b));
+          if (e == B) run(B - 1, B, 1, 0, p + size_t(B - 1 - b));
+        }
+        p += size_t(e - b);
+      }
+      b = e;
     }
   }
-  const bool mixed_on = cfg.mixed_edge_rule != MixedEdgeRule::Off;
-  nx.resize(n);
-  ny.resize(n);
-  nz.resize(n);
-  size_t mixed = 0;
-  const int32_t* __restrict gi = out.grid_index.data();
+  const uint8_t mixed_on = cfg.mixed_edge_rule != MixedEdgeRule::Off ? 1 : 0;
   uint8_t* __restrict flags = out.flags.data();
-  for (size_t p = 0; p < n; ++p) {
-    const size_t k = size_t(gi[p]);
-    const uint8_t m = mixed_on ? gmixed[k] : 0;
-    flags[p] |= m ? uint8_t(FlagMixedEdge) : uint8_t(0);
+  const uint8_t* __restrict pm = pmixed.data();
+  pid.resize(n);
+  int32_t* __restrict pi = pid.data();
+  size_t mixed = 0;
+  for (size_t q = 0; q < n; ++q) {
+    const uint8_t m = pm[q] & mixed_on;
+    flags[q] |= uint8_t(m * FlagMixedEdge);
     mixed += m;
-    nx[p] = gnx[k];
-    ny[p] = gny[k];
-    nz[p] = gnz[k];
+    pi[q] = m ? -int32_t(q) - 1 : int32_t(q);
   }
   stats.mixed += mixed;
-  pid.resize(n);
-  for (size_t q = 0; q < n; ++q) pid[q] = (flags[q] & FlagMixedEdge) ? -int32_t(q) - 1 : int32_t(q);
 }
 
 // Spheres holding every `per` consecutive spheres of (x, y, z, r) (from their bounding box).
