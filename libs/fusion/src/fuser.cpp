@@ -598,15 +598,10 @@ RC_FUSION_CLONES void copyRun(int b, int e, size_t p, const RunOut& o, const flo
 
 // 1 where the sphere (x, y, z, r) may intersect the camera's frustum (in front of zmin and not
 // wholly behind one of the four side planes pl . (X, Y, Z) >= 0, |pl| = pln), else 0.
-RC_FUSION_CLONES void cullSpheres(const PreparedCamera& pc_in, const float (*pl)[3], const float* pln,
-                                  const float* __restrict x, const float* __restrict y, const float* __restrict z,
-                                  const float* __restrict r, size_t n, uint8_t* __restrict out) {
-  const PreparedCamera pc = pc_in;
-  float P[4][3], L[4];
-  for (int q = 0; q < 4; ++q) {
-    for (int c = 0; c < 3; ++c) P[q][c] = pl[q][c];
-    L[q] = pln[q];
-  }
+__attribute__((always_inline)) inline void cullSpheresT(const PreparedCamera& pc, const float (&P)[4][3],
+                                                        const float (&L)[4], const float* __restrict x,
+                                                        const float* __restrict y, const float* __restrict z,
+                                                        const float* __restrict r, size_t n, uint8_t* __restrict out) {
   for (size_t k = 0; k < n; ++k) {
     const float X = pc.R[0] * x[k] + pc.R[1] * y[k] + pc.R[2] * z[k] + pc.t[0];
     const float Y = pc.R[3] * x[k] + pc.R[4] * y[k] + pc.R[5] * z[k] + pc.t[1];
@@ -615,6 +610,43 @@ RC_FUSION_CLONES void cullSpheres(const PreparedCamera& pc_in, const float (*pl)
     int in = int(Z + rad >= pc.zmin);
     for (int q = 0; q < 4; ++q) in &= int(P[q][0] * X + P[q][1] * Y + P[q][2] * Z >= -rad * L[q]);
     out[k] = uint8_t(in);
+  }
+}
+
+struct Spheres {
+  const float *x, *y, *z, *r;
+};
+
+RC_FUSION_CLONES void cullSpheres(const PreparedCamera& pc_in, const float (*pl)[3], const float* pln, Spheres s,
+                                  size_t n, uint8_t* __restrict out) {
+  const PreparedCamera pc = pc_in;
+  float P[4][3], L[4];
+  for (int q = 0; q < 4; ++q) {
+    for (int c = 0; c < 3; ++c) P[q][c] = pl[q][c];
+    L[q] = pln[q];
+  }
+  cullSpheresT(pc, P, L, s.x, s.y, s.z, s.r, n, out);
+}
+
+// Blocks [b0, b1): the spheres of their groups (group = per blocks) first, then the blocks of the
+// groups that may be in view; gmask: scratch of one byte per group.
+RC_FUSION_CLONES void cullBlocks(const PreparedCamera& pc_in, const float (*pl)[3], const float* pln, Spheres groups,
+                                 Spheres blocks, size_t per, size_t b0, size_t b1, uint8_t* __restrict gmask,
+                                 uint8_t* __restrict out) {
+  const PreparedCamera pc = pc_in;
+  float P[4][3], L[4];
+  for (int q = 0; q < 4; ++q) {
+    for (int c = 0; c < 3; ++c) P[q][c] = pl[q][c];
+    L[q] = pln[q];
+  }
+  const size_t g0 = b0 / per, g1 = (b1 + per - 1) / per;
+  cullSpheresT(pc, P, L, groups.x + g0, groups.y + g0, groups.z + g0, groups.r + g0, g1 - g0, gmask);
+  for (size_t g = g0; g < g1; ++g) {
+    const size_t lo = std::max(b0, g * per), hi = std::min(b1, (g + 1) * per);
+    if (gmask[g - g0])
+      cullSpheresT(pc, P, L, blocks.x + lo, blocks.y + lo, blocks.z + lo, blocks.r + lo, hi - lo, out + (lo - b0));
+    else
+      for (size_t b = lo; b < hi; ++b) out[b - b0] = 0;
   }
 }
 
@@ -1198,17 +1230,9 @@ void Fuser::Impl::cull(const PreparedCamera& pc, size_t n, size_t b0, size_t b1)
   // The branch-free sphere test over the blocks (vectorised), then runs of consecutive visible blocks.
   // The group spheres first, then the blocks of the groups that may be in view.
   bmask.resize(b1 - b0);
-  const size_t g0 = b0 / kGroup, g1 = (b1 + kGroup - 1) / kGroup;
-  gmask.resize(g1 - g0);
-  cullSpheres(pc, pl, pln, gsx.data() + g0, gsy.data() + g0, gsz.data() + g0, gsr.data() + g0, g1 - g0, gmask.data());
-  for (size_t g = g0; g < g1; ++g) {
-    const size_t lo = std::max(b0, g * kGroup), hi = std::min(b1, (g + 1) * kGroup);
-    if (gmask[g - g0])
-      cullSpheres(pc, pl, pln, bsx.data() + lo, bsy.data() + lo, bsz.data() + lo, bsr.data() + lo, hi - lo,
-                  bmask.data() + (lo - b0));
-    else
-      std::memset(bmask.data() + (lo - b0), 0, hi - lo);
-  }
+  gmask.resize((b1 - b0) / kGroup + 2);
+  cullBlocks(pc, pl, pln, Spheres{gsx.data(), gsy.data(), gsz.data(), gsr.data()},
+             Spheres{bsx.data(), bsy.data(), bsz.data(), bsr.data()}, kGroup, b0, b1, gmask.data(), bmask.data());
   bbits.resize((b1 - b0 + 63) / 64);
   packBits(bmask.data(), b1 - b0, bbits.data());
   stats.projected += bitRuns(bbits.data(), bbits.size(), b0, n, 0, size_t(kRun), runs);
@@ -1299,7 +1323,7 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
     const float pl[4][3] = {{1, 0, -pc.xmin}, {-1, 0, pc.xmax}, {0, 1, -pc.ymin}, {0, -1, pc.ymax}};
     float pln[4];
     for (int q = 0; q < 4; ++q) pln[q] = std::sqrt(pl[q][0] * pl[q][0] + pl[q][1] * pl[q][1] + pl[q][2] * pl[q][2]);
-    cullSpheres(pc, pl, pln, csx.data(), csy.data(), csz.data(), csr.data(), chunks, cmask.data() + k * chunks);
+    cullSpheres(pc, pl, pln, Spheres{csx.data(), csy.data(), csz.data(), csr.data()}, chunks, cmask.data() + k * chunks);
   }
 
   // Pass 1: the depth buffers; the (chunk, image) pairs with a point to test, in chunk-major order.
