@@ -12,6 +12,7 @@
 #include <type_traits>
 #include <ctime>
 #if defined(__x86_64__)
+#include <immintrin.h>
 // Hot loops are cloned for AVX-512, AVX2 and baseline x86-64, picked at load time.
 #define RC_FUSION_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
@@ -235,16 +236,6 @@ RC_FUSION_CLONES size_t splatRuns(const PreparedCamera& pc_in, const PointsView&
   return inside;
 }
 
-// Bit k of the words <- bytes[k] != 0 (n bytes; the words are overwritten).
-RC_FUSION_CLONES void packBits(const uint8_t* __restrict bytes, size_t n, uint64_t* __restrict words) {
-  for (size_t w = 0; w * 64 < n; ++w) {
-    uint64_t x = 0;
-    const size_t m = std::min<size_t>(64, n - 64 * w);
-    for (size_t j = 0; j < m; ++j) x |= uint64_t(bytes[64 * w + j] != 0) << j;
-    words[w] = x;
-  }
-}
-
 // The runs of points of the blocks whose bits are set (bit i of words[0, nw) = block b0 + i),
 // relative to point `origin`, at most max_pts points each (0: no limit); the last block ends at
 // point n. Returns the number of points in the runs.
@@ -294,6 +285,7 @@ struct ScoreArgs {
 // The assignment state of one chunk's points (indexed from the chunk's first point), one block of
 // memory: the scoring loop reaches every array from one pointer (separate pointers spilled).
 constexpr size_t kChunkPts = 4096;  // points per chunk (a whole number of culling blocks)
+constexpr size_t kChunkBlocks = kChunkPts / kBlock;
 struct ChunkState {
   struct View {
     float g[kChunkPts], dt[kChunkPts], u[kChunkPts], v[kChunkPts];  // glancing, |dt|, pixel of the best view
@@ -628,25 +620,75 @@ RC_FUSION_CLONES void cullSpheres(const PreparedCamera& pc_in, const float (*pl)
   cullSpheresT(pc, P, L, s.x, s.y, s.z, s.r, n, out);
 }
 
-// Blocks [b0, b1): the spheres of their groups (group = per blocks) first, then the blocks of the
-// groups that may be in view; gmask: scratch of one byte per group.
-RC_FUSION_CLONES void cullBlocks(const PreparedCamera& pc_in, const float (*pl)[3], const float* pln, Spheres groups,
-                                 Spheres blocks, size_t per, size_t b0, size_t b1, uint8_t* __restrict gmask,
-                                 uint8_t* __restrict out) {
+#if defined(__x86_64__)
+// cullChunk with AVX-512 (GCC vectorises the generic one below with 128-bit operations and byte
+// extraction): 16 spheres per vector, the comparison mask is the block bits.
+// Row k of R p + t.
+__attribute__((target("avx512f"))) inline __m512 cullRow(const PreparedCamera& pc, int k, __m512 vx, __m512 vy,
+                                                         __m512 vz) {
+  return _mm512_add_ps(_mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(pc.R[3 * k]), vx),
+                                                   _mm512_mul_ps(_mm512_set1_ps(pc.R[3 * k + 1]), vy)),
+                                     _mm512_mul_ps(_mm512_set1_ps(pc.R[3 * k + 2]), vz)),
+                       _mm512_set1_ps(pc.t[k]));
+}
+
+__attribute__((target("avx512f"))) inline __mmask16 cull16(const PreparedCamera& pc, const __m512 (&P)[4][3],
+                                                          const __m512 (&nL)[4], const float* x, const float* y,
+                                                          const float* z, const float* r) {
+  const __m512 vx = _mm512_loadu_ps(x), vy = _mm512_loadu_ps(y), vz = _mm512_loadu_ps(z), vr = _mm512_loadu_ps(r);
+  const __m512 X = cullRow(pc, 0, vx, vy, vz), Y = cullRow(pc, 1, vx, vy, vz), Z = cullRow(pc, 2, vx, vy, vz);
+  __mmask16 in = _mm512_cmp_ps_mask(_mm512_add_ps(Z, vr), _mm512_set1_ps(pc.zmin), _CMP_GE_OQ);
+  for (int q = 0; q < 4; ++q) {
+    const __m512 d = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(P[q][0], X), _mm512_mul_ps(P[q][1], Y)),
+                                   _mm512_mul_ps(P[q][2], Z));
+    in &= _mm512_cmp_ps_mask(d, _mm512_mul_ps(vr, nL[q]), _CMP_GE_OQ);
+  }
+  return in;
+}
+
+static_assert(kGroup == 16 && kChunkBlocks / kGroup == 16, "cullChunkAvx512: 16 groups of 16 blocks");
+__attribute__((target("avx512f"))) void cullChunkAvx512(const PreparedCamera& pc, const float (*pl)[3],
+                                                       const float* pln, Spheres groups, Spheres blocks,
+                                                       uint64_t* __restrict words) {
+  __m512 P[4][3], nL[4];
+  for (int q = 0; q < 4; ++q) {
+    for (int c = 0; c < 3; ++c) P[q][c] = _mm512_set1_ps(pl[q][c]);
+    nL[q] = _mm512_set1_ps(-pln[q]);
+  }
+  uint32_t gm = cull16(pc, P, nL, groups.x, groups.y, groups.z, groups.r);
+  for (size_t w = 0; w < kChunkBlocks / 64; ++w) words[w] = 0;
+  while (gm) {
+    const int g = __builtin_ctz(gm);
+    gm &= gm - 1;
+    const size_t b = size_t(g) * kGroup;
+    const uint64_t bits = cull16(pc, P, nL, blocks.x + b, blocks.y + b, blocks.z + b, blocks.r + b);
+    words[b / 64] |= bits << (b % 64);
+  }
+}
+#endif
+
+// The blocks of one chunk (kChunkBlocks, padded): the spheres of its groups (kGroup blocks) first,
+// then the blocks of the groups that may be in view; bit k of words[k / 64] for block k.
+RC_FUSION_CLONES void cullChunk(const PreparedCamera& pc_in, const float (*pl)[3], const float* pln, Spheres groups,
+                                Spheres blocks, uint64_t* __restrict words) {
   const PreparedCamera pc = pc_in;
   float P[4][3], L[4];
   for (int q = 0; q < 4; ++q) {
     for (int c = 0; c < 3; ++c) P[q][c] = pl[q][c];
     L[q] = pln[q];
   }
-  const size_t g0 = b0 / per, g1 = (b1 + per - 1) / per;
-  cullSpheresT(pc, P, L, groups.x + g0, groups.y + g0, groups.z + g0, groups.r + g0, g1 - g0, gmask);
-  for (size_t g = g0; g < g1; ++g) {
-    const size_t lo = std::max(b0, g * per), hi = std::min(b1, (g + 1) * per);
-    if (gmask[g - g0])
-      cullSpheresT(pc, P, L, blocks.x + lo, blocks.y + lo, blocks.z + lo, blocks.r + lo, hi - lo, out + (lo - b0));
-    else
-      for (size_t b = lo; b < hi; ++b) out[b - b0] = 0;
+  constexpr size_t G = kChunkBlocks / kGroup;
+  static_assert(kChunkBlocks % kGroup == 0 && 64 % kGroup == 0, "groups tile the chunk and its words");
+  uint8_t gm[G], bm[kGroup];
+  cullSpheresT(pc, P, L, groups.x, groups.y, groups.z, groups.r, G, gm);
+  for (size_t w = 0; w < kChunkBlocks / 64; ++w) words[w] = 0;
+  for (size_t g = 0; g < G; ++g) {
+    if (!gm[g]) continue;
+    const size_t b = g * kGroup;
+    cullSpheresT(pc, P, L, blocks.x + b, blocks.y + b, blocks.z + b, blocks.r + b, kGroup, bm);
+    uint64_t bits = 0;
+    for (size_t j = 0; j < kGroup; ++j) bits |= uint64_t(bm[j]) << j;
+    words[b / 64] |= bits << (b % 64);
   }
 }
 
@@ -737,9 +779,9 @@ struct Fuser::Impl {
   bool normals3_ready = true;
   std::vector<float> gx, gy, gz, gr;   // lines * beams: world point, range (NaN: no return)
   std::vector<uint8_t> pmixed;         // per point: mixed return (MixedEdgeRule)
-  std::vector<float> bsx, bsy, bsz, bsr;  // block bounding spheres
+  std::vector<float> bsx, bsy, bsz, bsr;  // block bounding spheres (padded to whole chunks)
+  size_t nblocks = 0;                     // blocks with points
   std::vector<float> gsx, gsy, gsz, gsr;  // group bounding spheres (kGroup blocks)
-  std::vector<uint8_t> bmask, gmask;      // culling results of the current image (blocks, groups)
   std::vector<uint64_t> bbits;            // the same as bits
   std::vector<int32_t> pid;       // p, or -(p + 1) for mixed returns
   std::vector<float> tf;          // beam stamp - sweep start, us (float: best-view time ties)
@@ -809,7 +851,7 @@ struct Fuser::Impl {
   void normalsAndBlocks(const SweepData& s, FusedCloud& out);
   bool cameraPose(int64_t stamp, const Isometry3d& T_robot_camera, const std::optional<Isometry3d>& T_world_camera,
                   const PoseBuffer& poses, const FusedCloud& out, Isometry3d& T) const;
-  void cull(const PreparedCamera& pc, size_t n, size_t b0, size_t b1);
+  void cull(const PreparedCamera& pc, size_t n, size_t b0);
   int cellPx(const PreparedCamera& pc) const;
   void images(const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
               const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
@@ -1172,11 +1214,15 @@ void Fuser::Impl::normalsAndBlocks(const SweepData& s, FusedCloud& out) {
   spacing_rad = std::max(std::fabs(s.angle_step_rad), across);
   normals3_ready = false;  // interleaved on demand by normals()
   // Culling blocks: bounding spheres of kBlock consecutive points.
+  // The arrays are padded to whole chunks with spheres that are never in view (radius -1e30), so
+  // that culling works on fixed-size groups.
   const size_t nb_blocks = (n + kBlock - 1) / kBlock;
-  bsx.resize(nb_blocks);
-  bsy.resize(nb_blocks);
-  bsz.resize(nb_blocks);
-  bsr.resize(nb_blocks);
+  nblocks = nb_blocks;
+  const size_t padded = (nb_blocks + kChunkBlocks - 1) / kChunkBlocks * kChunkBlocks;
+  bsx.assign(padded, 0.0f);
+  bsy.assign(padded, 0.0f);
+  bsz.assign(padded, 0.0f);
+  bsr.assign(padded, -1e30f);
   for (size_t k = 0; k < nb_blocks; ++k) {
     const size_t a = k * kBlock, e = std::min(n, a + kBlock);
     float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
@@ -1222,19 +1268,23 @@ bool Fuser::Impl::cameraPose(int64_t stamp, const Isometry3d& T_robot_camera,
 
 // The runs of points of blocks [b0, b1) whose culling spheres may be in view (sphere vs the
 // frustum's side planes).
-void Fuser::Impl::cull(const PreparedCamera& pc, size_t n, size_t b0, size_t b1) {
+void Fuser::Impl::cull(const PreparedCamera& pc, size_t n, size_t b0) {
   runs.clear();
   const float pl[4][3] = {{1, 0, -pc.xmin}, {-1, 0, pc.xmax}, {0, 1, -pc.ymin}, {0, -1, pc.ymax}};
   float pln[4];
   for (int k = 0; k < 4; ++k) pln[k] = std::sqrt(pl[k][0] * pl[k][0] + pl[k][1] * pl[k][1] + pl[k][2] * pl[k][2]);
-  // The branch-free sphere test over the blocks (vectorised), then runs of consecutive visible blocks.
-  // The group spheres first, then the blocks of the groups that may be in view.
-  bmask.resize(b1 - b0);
-  gmask.resize((b1 - b0) / kGroup + 2);
-  cullBlocks(pc, pl, pln, Spheres{gsx.data(), gsy.data(), gsz.data(), gsr.data()},
-             Spheres{bsx.data(), bsy.data(), bsz.data(), bsr.data()}, kGroup, b0, b1, gmask.data(), bmask.data());
-  bbits.resize((b1 - b0 + 63) / 64);
-  packBits(bmask.data(), b1 - b0, bbits.data());
+  // The branch-free sphere tests (vectorised), groups then blocks, then runs of consecutive visible blocks.
+  const size_t g0 = b0 / kGroup;
+  bbits.resize(kChunkBlocks / 64);
+  const Spheres gs{gsx.data() + g0, gsy.data() + g0, gsz.data() + g0, gsr.data() + g0};
+  const Spheres bs{bsx.data() + b0, bsy.data() + b0, bsz.data() + b0, bsr.data() + b0};
+#if defined(__x86_64__)
+  static const bool avx512 = __builtin_cpu_supports("avx512f");
+  if (avx512)
+    cullChunkAvx512(pc, pl, pln, gs, bs, bbits.data());
+  else
+#endif
+    cullChunk(pc, pl, pln, gs, bs, bbits.data());
   stats.projected += bitRuns(bbits.data(), bbits.size(), b0, n, 0, size_t(kRun), runs);
 }
 
@@ -1307,11 +1357,11 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
   }
   zbufs.assign(ztotal, std::numeric_limits<float>::infinity());
   for (Job& j : jobs) j.A.zbuf = zbufs.data() + j.zoff;
-  const size_t blocks = bsx.size();
+  const size_t blocks = nblocks;
   const size_t job_words = (blocks + 63) / 64;  // chunks start on a word (kChunk % 64 == 0)
   any.assign(jobs.size() * job_words, 0);
   const PointsView pts{px.data(), py.data(), pz.data(), nx.data(), ny.data(), nz.data(), pid.data()};
-  constexpr size_t kChunk = 256;  // blocks per chunk (4,096 points)
+  constexpr size_t kChunk = kChunkBlocks;  // blocks per chunk (4,096 points)
   static_assert(kChunk % 64 == 0, "a chunk's block bits start on a word");
 
   // Bounding spheres of the chunks, tested against every image first.
@@ -1329,11 +1379,11 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
   // Pass 1: the depth buffers; the (chunk, image) pairs with a point to test, in chunk-major order.
   pairs.clear();
   for (size_t c = 0; c < chunks; ++c) {
-    const size_t b0 = c * kChunk, b1 = std::min(blocks, b0 + kChunk);
+    const size_t b0 = c * kChunk;
     for (size_t k = 0; k < jobs.size(); ++k) {
       if (!cmask[k * chunks + c]) continue;
       Job& j = jobs[k];
-      cull(j.pc, n, b0, b1);
+      cull(j.pc, n, b0);
       if (runs.empty()) continue;
       int marked = 0;
       j.inside += splatRuns(j.pc, pts, runs.data(), runs.size(), j.A.grid, zbufs.data() + j.zoff,
