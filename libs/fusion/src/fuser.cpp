@@ -497,6 +497,43 @@ RC_FUSION_CLONES void edgeMap(const float* __restrict T, int W, int H, float ste
   }
 }
 
+#if defined(__x86_64__)
+// edgeMap with AVX-512 for images whose rows start on a word (W % 32 == 0): 16 pixels per vector,
+// the comparison mask is the bits. _mm512_min_ps(b, a) is std::min(a, b), NaN included (and the
+// same for max), so the bits are those of the generic loop.
+// (GCC 12 warns of the undefined vector inside _mm512_min_ps / _mm512_max_ps: a false positive.)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+__attribute__((target("avx512f"))) void edgeMapAvx512(const float* __restrict T, int W, int H, float step_c,
+                                                     uint32_t* __restrict out) {
+  const __m512 step = _mm512_set1_ps(step_c);
+  for (int v = 0; v < H; ++v) {
+    const float* r0 = T + size_t(v) * W;
+    const float* r1 = T + size_t(std::min(H - 1, v + 1)) * W;
+    uint32_t* o = out + size_t(v) * W / 32;
+    auto edge16 = [&](int u) __attribute__((target("avx512f"))) {
+      const __m512 a = _mm512_loadu_ps(r0 + u), b = _mm512_loadu_ps(r0 + u + 1), c = _mm512_loadu_ps(r1 + u),
+                   d = _mm512_loadu_ps(r1 + u + 1);
+      const __m512 lo = _mm512_min_ps(_mm512_min_ps(d, c), _mm512_min_ps(b, a));
+      const __m512 hi = _mm512_max_ps(_mm512_max_ps(d, c), _mm512_max_ps(b, a));
+      return uint32_t(_mm512_cmp_ps_mask(_mm512_sub_ps(hi, lo), step, _CMP_NLE_UQ));
+    };
+    // Whole words but the row's last (its last pixel has no right neighbour).
+    for (int k = 0; k + 1 < W / 32; ++k) o[k] = edge16(32 * k) | (edge16(32 * k + 16) << 16);
+    const int u0 = W - 32;
+    uint32_t w = edge16(u0);
+    for (int u = u0 + 16; u + 1 < W; ++u) {
+      const float a = r0[u], b = r0[u + 1], c = r1[u], d = r1[u + 1];
+      const float lo = std::min(std::min(a, b), std::min(c, d)), hi = std::max(std::max(a, b), std::max(c, d));
+      w |= uint32_t(!(hi - lo <= step_c)) << (u - u0);
+    }
+    w |= uint32_t(!(std::fabs(r0[W - 1] - r1[W - 1]) <= step_c)) << 31;
+    o[W / 32 - 1] = w;
+  }
+}
+#pragma GCC diagnostic pop
+#endif
+
 // Constants of one pose segment of a laser line (see Impl::geometry).
 struct BeamArgs {
   float Ra[9], Rd[9], ta[3], td[3];  // T_world_robot at the segment's start and its change over it
@@ -1403,8 +1440,14 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
     for (Job& j : jobs)
       if (j.thermal && j.inside > 0) {
         edge_row.resize(size_t(j.pc.width));
-        edgeMap(j.temperature, j.pc.width, j.pc.height, float(cfg.thermal_edge_step_c), edges.data() + j.eoff,
-                edge_row.data());
+#if defined(__x86_64__)
+        static const bool avx512 = __builtin_cpu_supports("avx512f");
+        if (avx512 && j.pc.width % 32 == 0 && j.pc.width >= 32)
+          edgeMapAvx512(j.temperature, j.pc.width, j.pc.height, float(cfg.thermal_edge_step_c), edges.data() + j.eoff);
+        else
+#endif
+          edgeMap(j.temperature, j.pc.width, j.pc.height, float(cfg.thermal_edge_step_c), edges.data() + j.eoff,
+                  edge_row.data());
         j.A.edge = edges.data() + j.eoff;
       }
   }

@@ -187,3 +187,66 @@ TEST(MixedThermal, PointsOnTheBlurredEdgeAreExcluded) {
   EXPECT_GT(kept_far, 1000u);
   EXPECT_EQ(fm.lastStats().thermal_edge, excluded);
 }
+
+// ThermalEdgeMode::Reject on a hard step (0 / 30 C) with a block of dead (NaN) pixels: a view is
+// refused exactly where the 2 x 2 sampling neighbourhood of its pixel spans the step or holds a
+// NaN (FlagThermalEdge, no temperature, it being the only view); elsewhere the temperature is the
+// Blend one. The image is 320 pixels wide, so the fuser's vectorised edge map is the one tested.
+TEST(RejectThermal, ViewsWhoseSampleSpansAStepOrANaNAreRefused) {
+  Wall w;
+  ThermalImage im = linearImage(synth::lookAt(Vector3d(0.2, 0.1, 0.6), Vector3d(3, 0.1, 0.6)), w.s.startUs() + 1000, 5);
+  const int W = im.model.width, H = im.model.height, u_edge = W / 2 + 7;
+  ASSERT_EQ(W % 32, 0);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  auto val = [&](int u, int v) -> float {
+    if (u >= 60 && u < 75 && v >= 100 && v < 118) return nan;
+    return u < u_edge ? 0.0f : 30.0f;
+  };
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u) im.temperature_c[size_t(v) * W + u] = val(u, v);
+  FusionConfig blend;
+  blend.thermal_edge_mode = ThermalEdgeMode::Blend;
+  FusionConfig reject = blend;
+  reject.thermal_edge_mode = ThermalEdgeMode::Reject;
+  Fuser fb(w.rig, blend), fr(w.rig, reject);
+  const FusedCloud cb = fb.fuse(w.s, w.pb, std::vector<RgbImage>{}, std::vector<ThermalImage>{im});
+  const FusedCloud cr = fr.fuse(w.s, w.pb, std::vector<RgbImage>{}, std::vector<ThermalImage>{im});
+  ASSERT_EQ(cb.size(), cr.size());
+  const Isometry3d T_cw = im.T_robot_camera.inverse();
+  size_t refused_step = 0, refused_nan = 0, kept = 0;
+  for (size_t p = 0; p < cr.size(); ++p) {
+    const auto px = im.model.project(T_cw * point(cr, p));
+    if (!px) continue;
+    const double u = px->x(), v = px->y();
+    // Too close to a pixel boundary to say which neighbourhood the float projection takes.
+    if (std::fabs(u - std::round(u)) < 1e-3 || std::fabs(v - std::round(v)) < 1e-3) continue;
+    const bool seen = (cr.flags[p] & FlagTemperature) || (cr.flags[p] & FlagThermalEdge);
+    if (!seen) continue;  // occluded, glancing or mixed return: not this test's business
+    const int u0 = std::clamp(int(std::floor(u)), 0, W - 1), v0 = std::clamp(int(std::floor(v)), 0, H - 1);
+    const int u1 = std::min(W - 1, u0 + 1), v1 = std::min(H - 1, v0 + 1);
+    const float q[4] = {val(u0, v0), val(u1, v0), val(u0, v1), val(u1, v1)};
+    bool has_nan = false;
+    float lo = 1e30f, hi = -1e30f;
+    for (float x : q) {
+      has_nan |= std::isnan(x);
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
+    }
+    const bool refuse = has_nan || hi - lo > reject.thermal_edge_step_c;
+    if (refuse) {
+      (has_nan ? refused_nan : refused_step) += 1;
+      EXPECT_FALSE(cr.flags[p] & FlagTemperature) << p << " u " << u << " v " << v;
+      EXPECT_TRUE(cr.flags[p] & FlagThermalEdge) << p;
+    } else {
+      ++kept;
+      ASSERT_TRUE(cr.flags[p] & FlagTemperature) << p << " u " << u << " v " << v;
+      EXPECT_EQ(cr.temperature_c[p], cb.temperature_c[p]) << p;
+      // One side of the step only (bilinear weights of equal pixels: within float rounding).
+      EXPECT_TRUE(std::fabs(cr.temperature_c[p]) < 1e-4f || std::fabs(cr.temperature_c[p] - 30.0f) < 1e-4f)
+          << cr.temperature_c[p];
+    }
+  }
+  EXPECT_GT(refused_step, 20u);
+  EXPECT_GT(refused_nan, 20u);
+  EXPECT_GT(kept, 1000u);
+}
