@@ -534,6 +534,31 @@ __attribute__((target("avx512f"))) void edgeMapAvx512(const float* __restrict T,
 #pragma GCC diagnostic pop
 #endif
 
+#if defined(__x86_64__)
+// The bounding spheres of `blocks` whole blocks of 16 points (one vector each), as in
+// normalsAndBlocks (min and max are exact, so the order of the reduction does not matter).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // as for edgeMapAvx512
+__attribute__((target("avx512f"))) void blockSpheresAvx512(const float* __restrict x, const float* __restrict y,
+                                                          const float* __restrict z, size_t blocks,
+                                                          float* __restrict sx, float* __restrict sy,
+                                                          float* __restrict sz, float* __restrict sr) {
+  static_assert(kBlock == 16, "one vector per block");
+  for (size_t k = 0; k < blocks; ++k) {
+    const __m512 vx = _mm512_loadu_ps(x + 16 * k), vy = _mm512_loadu_ps(y + 16 * k), vz = _mm512_loadu_ps(z + 16 * k);
+    const float lx = _mm512_reduce_min_ps(vx), hx = _mm512_reduce_max_ps(vx);
+    const float ly = _mm512_reduce_min_ps(vy), hy = _mm512_reduce_max_ps(vy);
+    const float lz = _mm512_reduce_min_ps(vz), hz = _mm512_reduce_max_ps(vz);
+    sx[k] = 0.5f * (lx + hx);
+    sy[k] = 0.5f * (ly + hy);
+    sz[k] = 0.5f * (lz + hz);
+    const float dx = hx - lx, dy = hy - ly, dz = hz - lz;
+    sr[k] = 0.5f * std::sqrt(dx * dx + dy * dy + dz * dz) * 1.0001f + 1e-4f;
+  }
+}
+#pragma GCC diagnostic pop
+#endif
+
 // Constants of one pose segment of a laser line (see Impl::geometry).
 struct BeamArgs {
   float Ra[9], Rd[9], ta[3], td[3];  // T_world_robot at the segment's start and its change over it
@@ -1260,7 +1285,15 @@ void Fuser::Impl::normalsAndBlocks(const SweepData& s, FusedCloud& out) {
   bsy.assign(padded, 0.0f);
   bsz.assign(padded, 0.0f);
   bsr.assign(padded, -1e30f);
-  for (size_t k = 0; k < nb_blocks; ++k) {
+  size_t k0 = 0;
+#if defined(__x86_64__)
+  static const bool avx512 = __builtin_cpu_supports("avx512f");
+  if (avx512) {
+    k0 = n / kBlock;  // the whole blocks
+    blockSpheresAvx512(px.data(), py.data(), pz.data(), k0, bsx.data(), bsy.data(), bsz.data(), bsr.data());
+  }
+#endif
+  for (size_t k = k0; k < nb_blocks; ++k) {
     const size_t a = k * kBlock, e = std::min(n, a + kBlock);
     float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
     for (size_t p = a; p < e; ++p) {
