@@ -850,6 +850,14 @@ struct Fuser::Impl {
   std::vector<uint32_t> edges;    // edge maps of the thermal images (ThermalEdgeMode::Reject), bits
   std::vector<uint32_t> edge_row;
   std::unique_ptr<ChunkState> chunk_state;  // images(): the current chunk's assignment state
+  // The images' data as finishChunk reads them (no reloads through the image objects after
+  // each byte store).
+  struct ImageRef {
+    const void* data;
+    int W, H;
+    int32_t frame_id;
+  };
+  std::vector<ImageRef> rgb_refs, th_refs;
   // One image to fuse (not pruned, pose known): its camera, depth buffer and scoring constants.
   struct Job {
     PreparedCamera pc;
@@ -1494,6 +1502,11 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
   static_assert(kChunk * kBlock == kChunkPts, "chunk sizes");
   if (!chunk_state) chunk_state = std::make_unique<ChunkState>();
   ChunkState& S = *chunk_state;
+  rgb_refs.clear();
+  th_refs.clear();
+  for (const RgbImage* im : rgb) rgb_refs.push_back({im->bgr.data(), im->model.width, im->model.height, 0});
+  for (const ThermalImage* im : thermal)
+    th_refs.push_back({im->temperature_c.data(), im->model.width, im->model.height, int32_t(im->frame_id)});
   size_t next = 0;
   for (size_t c = 0; c < chunks; ++c) {
     const size_t a0 = c * chunk_pts, m = std::min(n, a0 + chunk_pts) - a0;
@@ -1554,6 +1567,8 @@ void Fuser::Impl::finishChunk(FusedCloud& out, size_t a0, size_t m, const std::v
   const float* __restrict rgb_u = S.rgb.u;
   const float* __restrict rgb_v = S.rgb.v;
   const float* __restrict min_g = S.min_g;
+  const ImageRef* __restrict th_ref = th_refs.data();
+  const ImageRef* __restrict rgb_ref = rgb_refs.data();
   // Defaults (no view), then the points with a best view, listed first so that the pixels a few
   // points ahead can be prefetched: the images are mostly not in cache.
   for (size_t i = 0; i < m; ++i) {
@@ -1571,16 +1586,15 @@ void Fuser::Impl::finishChunk(FusedCloud& out, size_t a0, size_t m, const std::v
     const size_t i = list[k];
     if (k + kAhead < cnt) {
       const size_t q = list[k + kAhead];
-      const ThermalImage& qi = *thermal[size_t(th_image[q])];
-      const int W = qi.model.width, H = qi.model.height;
-      const int qu = std::clamp(int(th_u[q]), 0, W - 1), qv = std::clamp(int(th_v[q]), 0, H - 2);
-      const float* T = qi.temperature_c.data();
-      __builtin_prefetch(T + size_t(qv) * W + qu);
-      __builtin_prefetch(T + size_t(qv + 1) * W + qu);
+      const ImageRef& qi = th_ref[th_image[q]];
+      const int qu = std::clamp(int(th_u[q]), 0, qi.W - 1), qv = std::clamp(int(th_v[q]), 0, qi.H - 2);
+      const float* T = static_cast<const float*>(qi.data);
+      __builtin_prefetch(T + size_t(qv) * qi.W + qu);
+      __builtin_prefetch(T + size_t(qv + 1) * qi.W + qu);
     }
-    const ThermalImage& im = *thermal[size_t(th_image[i])];
-    const int W = im.model.width, H = im.model.height;
-    const float* T = im.temperature_c.data();
+    const ImageRef& im = th_ref[th_image[i]];
+    const int W = im.W, H = im.H;
+    const float* T = static_cast<const float*>(im.data);
     const float u = th_u[i], v = th_v[i];
     const detail::Corners q = detail::corners(T, W, H, u, v);
     float t = q.bilinear();
@@ -1600,7 +1614,7 @@ void Fuser::Impl::finishChunk(FusedCloud& out, size_t a0, size_t m, const std::v
       glancing_out[i] = th_g[i];
     } else if (t == t) {
       temp_out[i] = t;
-      frame_out[i] = int32_t(im.frame_id);
+      frame_out[i] = im.frame_id;
       glancing_out[i] = th_g[i];
       flags[i] |= FlagTemperature;
     }
@@ -1614,16 +1628,15 @@ void Fuser::Impl::finishChunk(FusedCloud& out, size_t a0, size_t m, const std::v
     const size_t i = list[k];
     if (k + kAhead < cnt) {
       const size_t q = list[k + kAhead];
-      const RgbImage& qi = *rgb[size_t(rgb_image[q])];
-      const int W = qi.model.width, H = qi.model.height;
-      const int qu = std::clamp(int(rgb_u[q]), 0, W - 1), qv = std::clamp(int(rgb_v[q]), 0, H - 2);
-      const uint8_t* I = qi.bgr.data();
-      __builtin_prefetch(I + 3 * (size_t(qv) * W + qu));
-      __builtin_prefetch(I + 3 * (size_t(qv + 1) * W + qu));
+      const ImageRef& qi = rgb_ref[rgb_image[q]];
+      const int qu = std::clamp(int(rgb_u[q]), 0, qi.W - 1), qv = std::clamp(int(rgb_v[q]), 0, qi.H - 2);
+      const uint8_t* I = static_cast<const uint8_t*>(qi.data);
+      __builtin_prefetch(I + 3 * (size_t(qv) * qi.W + qu));
+      __builtin_prefetch(I + 3 * (size_t(qv + 1) * qi.W + qu));
     }
-    const RgbImage& im = *rgb[size_t(rgb_image[i])];
-    const int W = im.model.width, H = im.model.height;
-    const uint8_t* I = im.bgr.data();
+    const ImageRef& im = rgb_ref[rgb_image[i]];
+    const int W = im.W, H = im.H;
+    const uint8_t* I = static_cast<const uint8_t*>(im.data);
     const float u = rgb_u[i], v = rgb_v[i];
     const float uf = std::floor(u), vf = std::floor(v), fu = u - uf, fv = v - vf;
     const int u0 = std::max(0, int(uf)), v0 = std::max(0, int(vf));
