@@ -8,7 +8,10 @@
 // simulator's renderer at the true poses; odometry = the true pose at 50 Hz.
 //
 // Usage: bench_fusion SCENE_FILE [--reps N] [--rgb-fps F] [--thermal-fps F] [--no-baseline]
-// Prints one JSON object.
+//                     [--prune-m M] [--prune-deg D] [--exact-reps N] [--dump FILE]
+// Prints one JSON object. --exact-reps: timed runs of the exact fusion (default --reps; 1 when
+// profiling the pruned one). --dump: the pruned run's output columns, raw, so that two builds
+// can be compared byte for byte (cmp) after a change meant to keep the output.
 #include "bench_fusion_baseline.hpp"
 #include "world.hpp"
 
@@ -185,7 +188,7 @@ int main(int argc, char** argv) {
   cfg.hot_threshold_c = 28.0f;  // binarisation is not part of the timed per-point work
   // Median CPU seconds of `reps` fuse() calls after a warm-up (buffers, model validation).
   auto timeFuse = [&](const rc::fusion::FusionConfig& c, rc::fusion::FusedCloud& out, rc::fusion::FusionStats& st,
-                      double& geo_s, double& min_s, int reps) {
+                      double& geo_s, double& min_s, int reps, std::vector<double>* series = nullptr) {
     rc::fusion::Fuser fuser(rig, c);
     std::vector<double> times, geo_times;
     fuser.fuse(data, poses, rp, tp, out);
@@ -195,6 +198,7 @@ int main(int argc, char** argv) {
       times.push_back(cpuNow() - c0);
       geo_times.push_back(fuser.lastStats().seconds_geometry);
     }
+    if (series) *series = times;  // in run order (the host's speed changes show here)
     std::sort(times.begin(), times.end());
     std::sort(geo_times.begin(), geo_times.end());
     st = fuser.lastStats();
@@ -208,7 +212,8 @@ int main(int argc, char** argv) {
   rc::fusion::FusedCloud fast, exact;
   rc::fusion::FusionStats st, st_exact;
   double geo_s = 0, geo_exact_s = 0, fast_min_s = 0, exact_min_s = 0;
-  const double fast_s = timeFuse(cfg_pruned, fast, st, geo_s, fast_min_s, reps);
+  std::vector<double> fast_series;
+  const double fast_s = timeFuse(cfg_pruned, fast, st, geo_s, fast_min_s, reps, &fast_series);
   const double exact_s = timeFuse(cfg, exact, st_exact, geo_exact_s, exact_min_s, exact_reps > 0 ? exact_reps : reps);
   const double points = double(fast.size());
   if (!dump_path.empty()) {
@@ -239,6 +244,9 @@ int main(int argc, char** argv) {
   std::printf("  \"fast_seconds\": %.5f, \"fast_min_seconds\": %.5f, \"fast_geometry_seconds\": %.5f, "
               "\"points_per_s_best_run\": %.0f,\n",
               fast_s, fast_min_s, geo_s, points / fast_min_s);
+  std::printf("  \"fast_run_seconds\": [");
+  for (size_t k = 0; k < fast_series.size(); ++k) std::printf("%s%.5f", k ? ", " : "", fast_series[k]);
+  std::printf("],\n");
   std::printf("  \"frame_prune_translation_m\": %.3f, \"frame_prune_rotation_deg\": %.2f, \"rgb_images_pruned\": %zu, "
               "\"thermal_images_pruned\": %zu,\n",
               prune_m, prune_deg, st.rgb_images_pruned, st.thermal_images_pruned);

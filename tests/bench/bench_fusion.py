@@ -17,7 +17,9 @@ ratio, exact_ratio      baseline CPU seconds / pruned (exact) CPU seconds
 agreement               how often the exact run and the baseline agree (flags, frame, values)
 pruned_vs_exact         how the pruned output differs from the exact one: identical flags and
                         thermal frame, temperature and colour differences (max, mean, p99)
-data                    scene, sweep size, images, projections per point, robot travel
+data                    scene, sweep size, images, projections per point, robot travel;
+                        fast_run_seconds: every timed run in order (this machine's speed changes
+                        by about a third from one moment to the next: it shows here)
 
 Data: the thermography rig (UTM-30LX tilted 60 deg, table at 6 rpm, one 360 deg sweep in 10 s)
 on the Kenaf driving along the wide-area corridor, RGB 640 x 480 at 10 fps and thermal
