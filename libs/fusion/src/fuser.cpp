@@ -1378,8 +1378,9 @@ int Fuser::Impl::cellPx(const PreparedCamera& pc) const {
 // points and, within a chunk, image by image, so that a chunk's points and state stay in cache
 // while every image sees them (image by image over the whole sweep, the loops were bound by
 // memory traffic). A point meets the images in the same order either way, so the result is the
-// same. Sampling waits for finish() (one sample per point, from its best image), except the
-// thermal edge test of ThermalEdgeMode::Reject, which decides whether a view counts.
+// same. Sampling waits until a chunk's pairs are all scored (finishChunk: one sample per point,
+// from its best image), except the thermal edge test of ThermalEdgeMode::Reject, which decides
+// whether a view counts.
 void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
                          const std::vector<const ThermalImage*>& thermal, FusedCloud& out) {
   const size_t n = out.size();
