@@ -282,6 +282,14 @@ struct ScoreArgs {
   const uint32_t* edge;  // thermal, ThermalEdgeMode::Reject: bit set where a 2x2 neighbourhood spans a step
 };
 
+// An image's data as finishChunk reads it (no reloads through the image objects after each byte
+// store).
+struct ImageRef {
+  const void* data;
+  int W, H;
+  int32_t frame_id;
+};
+
 // The assignment state of one chunk's points (indexed from the chunk's first point), one block of
 // memory: the scoring loop reaches every array from one pointer (separate pointers spilled).
 constexpr size_t kChunkPts = 4096;  // points per chunk (a whole number of culling blocks)
@@ -850,14 +858,7 @@ struct Fuser::Impl {
   std::vector<uint32_t> edges;    // edge maps of the thermal images (ThermalEdgeMode::Reject), bits
   std::vector<uint32_t> edge_row;
   std::unique_ptr<ChunkState> chunk_state;  // images(): the current chunk's assignment state
-  // The images' data as finishChunk reads them (no reloads through the image objects after
-  // each byte store).
-  struct ImageRef {
-    const void* data;
-    int W, H;
-    int32_t frame_id;
-  };
-  std::vector<ImageRef> rgb_refs, th_refs;
+  std::vector<ImageRef> rgb_refs, th_refs;  // finishChunk's view of the images
   // One image to fuse (not pruned, pose known): its camera, depth buffer and scoring constants.
   struct Job {
     PreparedCamera pc;
@@ -1542,6 +1543,24 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
   }
 }
 
+// The indices i < m with a best view (image[i] >= 0), in order; returns their number.
+static size_t withView(const int32_t* __restrict image, size_t m, uint32_t* __restrict list) {
+  size_t cnt = 0;
+  for (size_t i = 0; i < m; ++i) {
+    list[cnt] = uint32_t(i);
+    cnt += image[i] >= 0 ? 1 : 0;
+  }
+  return cnt;
+}
+
+// Prefetches both rows of the 2 x 2 neighbourhood of (u, v) in an image of `px` bytes per pixel.
+static void prefetchPixel(const ImageRef& r, float u, float v, size_t px) {
+  const int qu = std::clamp(int(u), 0, r.W - 1), qv = std::clamp(int(v), 0, r.H - 2);
+  const char* row = static_cast<const char*>(r.data) + px * (size_t(qv) * r.W + qu);
+  __builtin_prefetch(row);
+  __builtin_prefetch(row + px * size_t(r.W));
+}
+
 // The points [a0, a0 + m) of one chunk, once their best views are known (state and best views in
 // the chunk arrays): temperature and colour sampled from the best image, the frame used, the
 // glancing angle, and the flags that explain a missing temperature or colour.
@@ -1578,20 +1597,12 @@ void Fuser::Impl::finishChunk(FusedCloud& out, size_t a0, size_t m, const std::v
   }
   std::memset(rgb_out, 0, 3 * m);
   uint32_t* __restrict list = S.list;
-  size_t cnt = 0;
-  for (size_t i = 0; i < m; ++i) {
-    list[cnt] = uint32_t(i);
-    cnt += th_image[i] >= 0 ? 1 : 0;
-  }
+  size_t cnt = withView(th_image, m, list);
   for (size_t k = 0; k < cnt; ++k) {
     const size_t i = list[k];
     if (k + kAhead < cnt) {
       const size_t q = list[k + kAhead];
-      const ImageRef& qi = th_ref[th_image[q]];
-      const int qu = std::clamp(int(th_u[q]), 0, qi.W - 1), qv = std::clamp(int(th_v[q]), 0, qi.H - 2);
-      const float* T = static_cast<const float*>(qi.data);
-      __builtin_prefetch(T + size_t(qv) * qi.W + qu);
-      __builtin_prefetch(T + size_t(qv + 1) * qi.W + qu);
+      prefetchPixel(th_ref[th_image[q]], th_u[q], th_v[q], sizeof(float));
     }
     const ImageRef& im = th_ref[th_image[i]];
     const int W = im.W, H = im.H;
@@ -1620,20 +1631,12 @@ void Fuser::Impl::finishChunk(FusedCloud& out, size_t a0, size_t m, const std::v
       flags[i] |= FlagTemperature;
     }
   }
-  cnt = 0;
-  for (size_t i = 0; i < m; ++i) {
-    list[cnt] = uint32_t(i);
-    cnt += rgb_image[i] >= 0 ? 1 : 0;
-  }
+  cnt = withView(rgb_image, m, list);
   for (size_t k = 0; k < cnt; ++k) {
     const size_t i = list[k];
     if (k + kAhead < cnt) {
       const size_t q = list[k + kAhead];
-      const ImageRef& qi = rgb_ref[rgb_image[q]];
-      const int qu = std::clamp(int(rgb_u[q]), 0, qi.W - 1), qv = std::clamp(int(rgb_v[q]), 0, qi.H - 2);
-      const uint8_t* I = static_cast<const uint8_t*>(qi.data);
-      __builtin_prefetch(I + 3 * (size_t(qv) * qi.W + qu));
-      __builtin_prefetch(I + 3 * (size_t(qv + 1) * qi.W + qu));
+      prefetchPixel(rgb_ref[rgb_image[q]], rgb_u[q], rgb_v[q], 3);
     }
     const ImageRef& im = rgb_ref[rgb_image[i]];
     const int W = im.W, H = im.H;
