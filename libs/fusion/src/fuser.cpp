@@ -659,7 +659,7 @@ RC_FUSION_CLONES void copyRun(int b, int e, size_t p, const RunOut& o, const flo
 }
 
 // 1 where the sphere (x, y, z, r) may intersect the camera's frustum (in front of zmin and not
-// wholly behind one of the four side planes pl . (X, Y, Z) >= 0, |pl| = pln), else 0.
+// wholly behind one of the four side planes P . (X, Y, Z) >= 0, |P| = L: Frustum), else 0.
 __attribute__((always_inline)) inline void cullSpheresT(const PreparedCamera& pc, const float (&P)[4][3],
                                                         const float (&L)[4], const float* __restrict x,
                                                         const float* __restrict y, const float* __restrict z,
@@ -679,15 +679,22 @@ struct Spheres {
   const float *x, *y, *z, *r;
 };
 
-RC_FUSION_CLONES void cullSpheres(const PreparedCamera& pc_in, const float (*pl)[3], const float* pln, Spheres s,
-                                  size_t n, uint8_t* __restrict out) {
-  const PreparedCamera pc = pc_in;
+// The camera frustum's four side planes P . (X, Y, Z) >= 0 (camera frame) and their norms L.
+struct Frustum {
   float P[4][3], L[4];
-  for (int q = 0; q < 4; ++q) {
-    for (int c = 0; c < 3; ++c) P[q][c] = pl[q][c];
-    L[q] = pln[q];
-  }
-  cullSpheresT(pc, P, L, s.x, s.y, s.z, s.r, n, out);
+};
+
+Frustum frustumOf(const PreparedCamera& pc) {
+  Frustum f{{{1, 0, -pc.xmin}, {-1, 0, pc.xmax}, {0, 1, -pc.ymin}, {0, -1, pc.ymax}}, {}};
+  for (int q = 0; q < 4; ++q) f.L[q] = std::sqrt(f.P[q][0] * f.P[q][0] + f.P[q][1] * f.P[q][1] + f.P[q][2] * f.P[q][2]);
+  return f;
+}
+
+RC_FUSION_CLONES void cullSpheres(const PreparedCamera& pc_in, const Frustum& f_in, Spheres s, size_t n,
+                                  uint8_t* __restrict out) {
+  const PreparedCamera pc = pc_in;  // local copies: no aliasing with the stores
+  const Frustum f = f_in;
+  cullSpheresT(pc, f.P, f.L, s.x, s.y, s.z, s.r, n, out);
 }
 
 #if defined(__x86_64__)
@@ -717,13 +724,12 @@ __attribute__((target("avx512f"))) inline __mmask16 cull16(const PreparedCamera&
 }
 
 static_assert(kGroup == 16 && kChunkBlocks / kGroup == 16, "cullChunkAvx512: 16 groups of 16 blocks");
-__attribute__((target("avx512f"))) void cullChunkAvx512(const PreparedCamera& pc, const float (*pl)[3],
-                                                       const float* pln, Spheres groups, Spheres blocks,
-                                                       uint64_t* __restrict words) {
+__attribute__((target("avx512f"))) void cullChunkAvx512(const PreparedCamera& pc, const Frustum& f, Spheres groups,
+                                                       Spheres blocks, uint64_t* __restrict words) {
   __m512 P[4][3], nL[4];
   for (int q = 0; q < 4; ++q) {
-    for (int c = 0; c < 3; ++c) P[q][c] = _mm512_set1_ps(pl[q][c]);
-    nL[q] = _mm512_set1_ps(-pln[q]);
+    for (int c = 0; c < 3; ++c) P[q][c] = _mm512_set1_ps(f.P[q][c]);
+    nL[q] = _mm512_set1_ps(-f.L[q]);
   }
   uint32_t gm = cull16(pc, P, nL, groups.x, groups.y, groups.z, groups.r);
   for (size_t w = 0; w < kChunkBlocks / 64; ++w) words[w] = 0;
@@ -739,14 +745,12 @@ __attribute__((target("avx512f"))) void cullChunkAvx512(const PreparedCamera& pc
 
 // The blocks of one chunk (kChunkBlocks, padded): the spheres of its groups (kGroup blocks) first,
 // then the blocks of the groups that may be in view; bit k of words[k / 64] for block k.
-RC_FUSION_CLONES void cullChunk(const PreparedCamera& pc_in, const float (*pl)[3], const float* pln, Spheres groups,
-                                Spheres blocks, uint64_t* __restrict words) {
+RC_FUSION_CLONES void cullChunk(const PreparedCamera& pc_in, const Frustum& f_in, Spheres groups, Spheres blocks,
+                                uint64_t* __restrict words) {
   const PreparedCamera pc = pc_in;
-  float P[4][3], L[4];
-  for (int q = 0; q < 4; ++q) {
-    for (int c = 0; c < 3; ++c) P[q][c] = pl[q][c];
-    L[q] = pln[q];
-  }
+  const Frustum f = f_in;
+  const auto& P = f.P;
+  const auto& L = f.L;
   constexpr size_t G = kChunkBlocks / kGroup;
   static_assert(kChunkBlocks % kGroup == 0 && 64 % kGroup == 0, "groups tile the chunk and its words");
   uint8_t gm[G], bm[kGroup];
@@ -1349,9 +1353,7 @@ bool Fuser::Impl::cameraPose(int64_t stamp, const Isometry3d& T_robot_camera,
 // frustum's side planes).
 void Fuser::Impl::cull(const PreparedCamera& pc, size_t n, size_t b0) {
   runs.clear();
-  const float pl[4][3] = {{1, 0, -pc.xmin}, {-1, 0, pc.xmax}, {0, 1, -pc.ymin}, {0, -1, pc.ymax}};
-  float pln[4];
-  for (int k = 0; k < 4; ++k) pln[k] = std::sqrt(pl[k][0] * pl[k][0] + pl[k][1] * pl[k][1] + pl[k][2] * pl[k][2]);
+  const Frustum f = frustumOf(pc);
   // The branch-free sphere tests (vectorised), groups then blocks, then runs of consecutive visible blocks.
   const size_t g0 = b0 / kGroup;
   bbits.resize(kChunkBlocks / 64);
@@ -1360,10 +1362,10 @@ void Fuser::Impl::cull(const PreparedCamera& pc, size_t n, size_t b0) {
 #if defined(__x86_64__)
   static const bool avx512 = __builtin_cpu_supports("avx512f");
   if (avx512)
-    cullChunkAvx512(pc, pl, pln, gs, bs, bbits.data());
+    cullChunkAvx512(pc, f, gs, bs, bbits.data());
   else
 #endif
-    cullChunk(pc, pl, pln, gs, bs, bbits.data());
+    cullChunk(pc, f, gs, bs, bbits.data());
   stats.projected += bitRuns(bbits.data(), bbits.size(), b0, n, 0, size_t(kRun), runs);
 }
 
@@ -1450,10 +1452,8 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
   cmask.resize(jobs.size() * chunks);
   for (size_t k = 0; k < jobs.size(); ++k) {
     const PreparedCamera& pc = jobs[k].pc;
-    const float pl[4][3] = {{1, 0, -pc.xmin}, {-1, 0, pc.xmax}, {0, 1, -pc.ymin}, {0, -1, pc.ymax}};
-    float pln[4];
-    for (int q = 0; q < 4; ++q) pln[q] = std::sqrt(pl[q][0] * pl[q][0] + pl[q][1] * pl[q][1] + pl[q][2] * pl[q][2]);
-    cullSpheres(pc, pl, pln, Spheres{csx.data(), csy.data(), csz.data(), csr.data()}, chunks, cmask.data() + k * chunks);
+    cullSpheres(pc, frustumOf(pc), Spheres{csx.data(), csy.data(), csz.data(), csr.data()}, chunks,
+                cmask.data() + k * chunks);
   }
 
   // Pass 1: the depth buffers; the (chunk, image) pairs with a point to test, in chunk-major order.
