@@ -658,6 +658,59 @@ RC_FUSION_CLONES void copyRun(int b, int e, size_t p, const RunOut& o, const flo
     for (int i = 0; i < m; ++i) inten[i] = 0.0f;
 }
 
+#if defined(__x86_64__)
+// copyRun with AVX-512 (GCC left the interleaved x, y, z stores scalar): 16 points per step, the
+// triplets built with two two-source permutations per output vector; the rest as copyRun.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // as for edgeMapAvx512
+__attribute__((target("avx512f,avx512dq"))) inline void interleave16(__m512 x, __m512 y, __m512 z, float* out) {
+  // Output vector k, lane e: g = 16 k + e is component g % 3 of point g / 3.
+  alignas(64) static const int32_t ixy[3][16] = {
+      {0, 16, 0, 1, 17, 0, 2, 18, 0, 3, 19, 0, 4, 20, 0, 5},
+      {21, 0, 6, 22, 0, 7, 23, 0, 8, 24, 0, 9, 25, 0, 10, 26},
+      {0, 11, 27, 0, 12, 28, 0, 13, 29, 0, 14, 30, 0, 15, 31, 0}};
+  alignas(64) static const int32_t iz[3][16] = {
+      {0, 1, 16, 3, 4, 17, 6, 7, 18, 9, 10, 19, 12, 13, 20, 15},
+      {0, 21, 2, 3, 22, 5, 6, 23, 8, 9, 24, 11, 12, 25, 14, 15},
+      {26, 1, 2, 27, 4, 5, 28, 7, 8, 29, 10, 11, 30, 13, 14, 31}};
+  for (int k = 0; k < 3; ++k) {
+    const __m512 a = _mm512_permutex2var_ps(x, _mm512_load_si512(ixy[k]), y);
+    _mm512_storeu_ps(out + 16 * k, _mm512_permutex2var_ps(a, _mm512_load_si512(iz[k]), z));
+  }
+}
+
+__attribute__((target("avx512f,avx512dq"))) void copyRunAvx512(int b, int e, size_t p, const RunOut& o,
+                                                              const float* __restrict lrx, const float* __restrict lry,
+                                                              const float* __restrict lrz, const float* __restrict wx,
+                                                              const float* __restrict wy, const float* __restrict wz,
+                                                              const float* __restrict in,
+                                                              const int64_t* __restrict bo, int64_t t0, int64_t start,
+                                                              int32_t base) {
+  const int m = e - b, m16 = m / 16 * 16;
+  const __m512i t0v = _mm512_set1_epi64(t0), startv = _mm512_set1_epi64(start);
+  for (int i = 0; i < m16; i += 16) {
+    const int j = b + i;
+    interleave16(_mm512_loadu_ps(lrx + j), _mm512_loadu_ps(lry + j), _mm512_loadu_ps(lrz + j), o.xs + 3 * (p + i));
+    const __m512 x = _mm512_loadu_ps(wx + j), y = _mm512_loadu_ps(wy + j), z = _mm512_loadu_ps(wz + j);
+    interleave16(x, y, z, o.xw + 3 * (p + i));
+    _mm512_storeu_ps(o.qx + p + i, x);
+    _mm512_storeu_ps(o.qy + p + i, y);
+    _mm512_storeu_ps(o.qz + p + i, z);
+    for (int h = 0; h < 16; h += 8) {
+      const __m512i st = _mm512_add_epi64(t0v, _mm512_loadu_si512(bo + j + h));
+      _mm512_storeu_si512(o.stamps + p + i + h, st);
+      _mm256_storeu_ps(o.tf + p + i + h, _mm512_cvtepi64_ps(_mm512_sub_epi64(st, startv)));
+    }
+    _mm512_storeu_si512(o.gidx + p + i, _mm512_add_epi32(_mm512_set1_epi32(base + j),
+                                                         _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12,
+                                                                           13, 14, 15)));
+    _mm512_storeu_ps(o.inten + p + i, in ? _mm512_loadu_ps(in + j) : _mm512_setzero_ps());
+  }
+  if (m16 < m) copyRun(b + m16, e, p + size_t(m16), o, lrx, lry, lrz, wx, wy, wz, in, bo, t0, start, base);
+}
+#pragma GCC diagnostic pop
+#endif
+
 // 1 where the sphere (x, y, z, r) may intersect the camera's frustum (in front of zmin and not
 // wholly behind one of the four side planes P . (X, Y, Z) >= 0, |P| = L: Frustum), else 0.
 __attribute__((always_inline)) inline void cullSpheresT(const PreparedCamera& pc, const float (&P)[4][3],
@@ -1149,8 +1202,15 @@ void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedClo
       int e = b;
       while (e < s.beams && grl[e] == grl[e]) ++e;
       if (e > b) {
-        copyRun(b, e, p, o, lrx.data(), lry.data(), lrz.data(), gx.data() + base, gy.data() + base,
-                gz.data() + base, in, boff.data(), t0, out.start_us, int32_t(base));
+#if defined(__x86_64__)
+        static const bool avx512 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
+        if (avx512)
+          copyRunAvx512(b, e, p, o, lrx.data(), lry.data(), lrz.data(), gx.data() + base, gy.data() + base,
+                        gz.data() + base, in, boff.data(), t0, out.start_us, int32_t(base));
+        else
+#endif
+          copyRun(b, e, p, o, lrx.data(), lry.data(), lrz.data(), gx.data() + base, gy.data() + base,
+                  gz.data() + base, in, boff.data(), t0, out.start_us, int32_t(base));
         p += size_t(e - b);
       }
       b = e;
@@ -1544,7 +1604,8 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
 }
 
 // The indices i < m with a best view (image[i] >= 0), in order; returns their number.
-static size_t withView(const int32_t* __restrict image, size_t m, uint32_t* __restrict list) {
+__attribute__((always_inline)) inline size_t withView(const int32_t* __restrict image, size_t m,
+                                                     uint32_t* __restrict list) {
   size_t cnt = 0;
   for (size_t i = 0; i < m; ++i) {
     list[cnt] = uint32_t(i);
@@ -1553,12 +1614,13 @@ static size_t withView(const int32_t* __restrict image, size_t m, uint32_t* __re
   return cnt;
 }
 
-// Prefetches both rows of the 2 x 2 neighbourhood of (u, v) in an image of `px` bytes per pixel.
-static void prefetchPixel(const ImageRef& r, float u, float v, size_t px) {
+// Prefetches both rows of the 2 x 2 neighbourhood of (u, v) in an image of Px bytes per pixel.
+template <size_t Px>
+__attribute__((always_inline)) inline void prefetchPixel(const ImageRef& r, float u, float v) {
   const int qu = std::clamp(int(u), 0, r.W - 1), qv = std::clamp(int(v), 0, r.H - 2);
-  const char* row = static_cast<const char*>(r.data) + px * (size_t(qv) * r.W + qu);
+  const char* row = static_cast<const char*>(r.data) + Px * (size_t(qv) * r.W + qu);
   __builtin_prefetch(row);
-  __builtin_prefetch(row + px * size_t(r.W));
+  __builtin_prefetch(row + Px * size_t(r.W));
 }
 
 // The points [a0, a0 + m) of one chunk, once their best views are known (state and best views in
@@ -1602,7 +1664,7 @@ void Fuser::Impl::finishChunk(FusedCloud& out, size_t a0, size_t m, const std::v
     const size_t i = list[k];
     if (k + kAhead < cnt) {
       const size_t q = list[k + kAhead];
-      prefetchPixel(th_ref[th_image[q]], th_u[q], th_v[q], sizeof(float));
+      prefetchPixel<sizeof(float)>(th_ref[th_image[q]], th_u[q], th_v[q]);
     }
     const ImageRef& im = th_ref[th_image[i]];
     const int W = im.W, H = im.H;
@@ -1636,7 +1698,7 @@ void Fuser::Impl::finishChunk(FusedCloud& out, size_t a0, size_t m, const std::v
     const size_t i = list[k];
     if (k + kAhead < cnt) {
       const size_t q = list[k + kAhead];
-      prefetchPixel(rgb_ref[rgb_image[q]], rgb_u[q], rgb_v[q], 3);
+      prefetchPixel<3>(rgb_ref[rgb_image[q]], rgb_u[q], rgb_v[q]);
     }
     const ImageRef& im = rgb_ref[rgb_image[i]];
     const int W = im.W, H = im.H;
