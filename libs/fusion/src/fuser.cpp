@@ -659,6 +659,12 @@ RC_FUSION_CLONES void copyRun(int b, int e, size_t p, const RunOut& o, const flo
 }
 
 #if defined(__x86_64__)
+// The hand-written AVX-512 paths below (AVX-512F and DQ) run when the CPU has them.
+bool hasAvx512() {
+  static const bool yes = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
+  return yes;
+}
+
 // copyRun with AVX-512 (GCC left the interleaved x, y, z stores scalar): 16 points per step, the
 // triplets built with two two-source permutations per output vector; the rest as copyRun.
 #pragma GCC diagnostic push
@@ -1203,8 +1209,7 @@ void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedClo
       while (e < s.beams && grl[e] == grl[e]) ++e;
       if (e > b) {
 #if defined(__x86_64__)
-        static const bool avx512 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
-        if (avx512)
+        if (hasAvx512())
           copyRunAvx512(b, e, p, o, lrx.data(), lry.data(), lrz.data(), gx.data() + base, gy.data() + base,
                         gz.data() + base, in, boff.data(), t0, out.start_us, int32_t(base));
         else
@@ -1360,8 +1365,7 @@ void Fuser::Impl::normalsAndBlocks(const SweepData& s, FusedCloud& out) {
   bsr.assign(padded, -1e30f);
   size_t k0 = 0;
 #if defined(__x86_64__)
-  static const bool avx512 = __builtin_cpu_supports("avx512f");
-  if (avx512) {
+  if (hasAvx512()) {
     k0 = n / kBlock;  // the whole blocks
     blockSpheresAvx512(px.data(), py.data(), pz.data(), k0, bsx.data(), bsy.data(), bsz.data(), bsr.data());
   }
@@ -1420,8 +1424,7 @@ void Fuser::Impl::cull(const PreparedCamera& pc, size_t n, size_t b0) {
   const Spheres gs{gsx.data() + g0, gsy.data() + g0, gsz.data() + g0, gsr.data() + g0};
   const Spheres bs{bsx.data() + b0, bsy.data() + b0, bsz.data() + b0, bsr.data() + b0};
 #if defined(__x86_64__)
-  static const bool avx512 = __builtin_cpu_supports("avx512f");
-  if (avx512)
+  if (hasAvx512())
     cullChunkAvx512(pc, f, gs, bs, bbits.data());
   else
 #endif
@@ -1544,8 +1547,7 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
       if (j.thermal && j.inside > 0) {
         edge_row.resize(size_t(j.pc.width));
 #if defined(__x86_64__)
-        static const bool avx512 = __builtin_cpu_supports("avx512f");
-        if (avx512 && j.pc.width % 32 == 0 && j.pc.width >= 32)
+        if (hasAvx512() && j.pc.width % 32 == 0 && j.pc.width >= 32)
           edgeMapAvx512(j.temperature, j.pc.width, j.pc.height, float(cfg.thermal_edge_step_c), edges.data() + j.eoff);
         else
 #endif
