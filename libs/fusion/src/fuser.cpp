@@ -8,7 +8,9 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
+#include <string>
 #include <type_traits>
 #include <ctime>
 #if defined(__x86_64__)
@@ -659,9 +661,12 @@ RC_FUSION_CLONES void copyRun(int b, int e, size_t p, const RunOut& o, const flo
 }
 
 #if defined(__x86_64__)
-// The hand-written AVX-512 paths below (AVX-512F and DQ) run when the CPU has them.
+// The hand-written AVX-512 paths below (AVX-512F and DQ) run when the CPU has them, unless the
+// environment sets RC_FUSION_GENERIC=1: then the generic loops run everywhere (the unit tests run
+// a second time so, as generic_loops.*, to keep those loops tested on AVX-512 machines).
 bool hasAvx512() {
-  static const bool yes = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
+  static const bool yes = !(std::getenv("RC_FUSION_GENERIC") && std::string(std::getenv("RC_FUSION_GENERIC")) == "1") &&
+                          __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
   return yes;
 }
 
