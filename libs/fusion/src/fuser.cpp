@@ -920,7 +920,7 @@ struct Fuser::Impl {
   std::vector<float> bsx, bsy, bsz, bsr;  // block bounding spheres (padded to whole chunks)
   size_t nblocks = 0;                     // blocks with points
   std::vector<float> gsx, gsy, gsz, gsr;  // group bounding spheres (kGroup blocks)
-  std::vector<uint64_t> bbits;            // the same as bits
+  std::array<uint64_t, kChunkBlocks / 64> bbits;  // culling result of the current chunk and image, bits
   std::vector<int32_t> pid;       // p, or -(p + 1) for mixed returns
   std::vector<float> tf;          // beam stamp - sweep start, us (float: best-view time ties)
   std::vector<uint32_t> edges;    // edge maps of the thermal images (ThermalEdgeMode::Reject), bits
@@ -1425,7 +1425,6 @@ void Fuser::Impl::cull(const PreparedCamera& pc, size_t n, size_t b0) {
   const Frustum f = frustumOf(pc);
   // The branch-free sphere tests (vectorised), groups then blocks, then runs of consecutive visible blocks.
   const size_t g0 = b0 / kGroup;
-  bbits.resize(kChunkBlocks / 64);
   const Spheres gs{gsx.data() + g0, gsy.data() + g0, gsz.data() + g0, gsr.data() + g0};
   const Spheres bs{bsx.data() + b0, bsy.data() + b0, bsz.data() + b0, bsr.data() + b0};
 #if defined(__x86_64__)
@@ -1508,15 +1507,14 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
   zbufs.assign(ztotal, std::numeric_limits<float>::infinity());
   for (Job& j : jobs) j.A.zbuf = zbufs.data() + j.zoff;
   const size_t blocks = nblocks;
-  const size_t job_words = (blocks + 63) / 64;  // chunks start on a word (kChunk % 64 == 0)
+  const size_t job_words = (blocks + 63) / 64;  // chunks start on a word (kChunkBlocks % 64 == 0)
   any.assign(jobs.size() * job_words, 0);
   const PointsView pts{px.data(), py.data(), pz.data(), nx.data(), ny.data(), nz.data(), pid.data()};
-  constexpr size_t kChunk = kChunkBlocks;  // blocks per chunk (4,096 points)
-  static_assert(kChunk % 64 == 0, "a chunk's block bits start on a word");
+  static_assert(kChunkBlocks % 64 == 0, "a chunk's block bits start on a word");
 
   // Bounding spheres of the chunks, tested against every image first.
-  const size_t chunks = (blocks + kChunk - 1) / kChunk;
-  enclose(bsx, bsy, bsz, bsr, kChunk, csx, csy, csz, csr);
+  const size_t chunks = (blocks + kChunkBlocks - 1) / kChunkBlocks;
+  enclose(bsx, bsy, bsz, bsr, kChunkBlocks, csx, csy, csz, csr);
   cmask.resize(jobs.size() * chunks);
   for (size_t k = 0; k < jobs.size(); ++k) {
     const PreparedCamera& pc = jobs[k].pc;
@@ -1527,7 +1525,7 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
   // Pass 1: the depth buffers; the (chunk, image) pairs with a point to test, in chunk-major order.
   pairs.clear();
   for (size_t c = 0; c < chunks; ++c) {
-    const size_t b0 = c * kChunk;
+    const size_t b0 = c * kChunkBlocks;
     for (size_t k = 0; k < jobs.size(); ++k) {
       if (!cmask[k * chunks + c]) continue;
       Job& j = jobs[k];
@@ -1567,8 +1565,6 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
   // consecutive (pass 1 made them in chunk-major order), so once they are scored the chunk's best
   // views are final and its points are sampled at once, while their state is in cache. The state
   // lives in chunk-sized arrays, indexed from the chunk's first point.
-  const size_t chunk_pts = kChunk * kBlock;
-  static_assert(kChunk * kBlock == kChunkPts, "chunk sizes");
   if (!chunk_state) chunk_state = std::make_unique<ChunkState>();
   ChunkState& S = *chunk_state;
   rgb_refs.clear();
@@ -1578,7 +1574,7 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
     th_refs.push_back({im->temperature_c.data(), im->model.width, im->model.height, int32_t(im->frame_id)});
   size_t next = 0;
   for (size_t c = 0; c < chunks; ++c) {
-    const size_t a0 = c * chunk_pts, m = std::min(n, a0 + chunk_pts) - a0;
+    const size_t a0 = c * kChunkPts, m = std::min(n, a0 + kChunkPts) - a0;
     std::fill_n(S.state, m, 0);
     std::fill_n(S.min_g, m, kNaN);
     for (ChunkState::View* b : {&S.th, &S.rgb}) {
@@ -1591,7 +1587,7 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
     for (; next < pairs.size() && pairs[next].first == c; ++next) {
       const size_t k = pairs[next].second;
       Job& j = jobs[k];
-      const size_t b0 = c * kChunk, b1 = std::min(blocks, b0 + kChunk);
+      const size_t b0 = c * kChunkBlocks, b1 = std::min(blocks, b0 + kChunkBlocks);
       runs.clear();
       bitRuns(any.data() + k * job_words + b0 / 64, (b1 - b0 + 63) / 64, b0, n, a0, 0, runs);
       const float* tfc = tf.data() + a0;

@@ -43,6 +43,27 @@ ThermalImage linearImage(const Isometry3d& T_robot_camera, int64_t stamp, int64_
   return im;
 }
 
+// A thermal image of the wall from one pose, pixel (u, v) = value(u, v).
+template <class Value>
+ThermalImage patternImage(const Wall& w, Value value) {
+  ThermalImage im = linearImage(synth::lookAt(Vector3d(0.2, 0.1, 0.6), Vector3d(3, 0.1, 0.6)), w.s.startUs() + 1000, 5);
+  for (int v = 0; v < im.model.height; ++v)
+    for (int u = 0; u < im.model.width; ++u) im.temperature_c[size_t(v) * im.model.width + u] = value(u, v);
+  return im;
+}
+
+// The wall's sweep fused with that one thermal image, with `mode` (and the figures of the run).
+FusedCloud fuseWith(const Wall& w, const ThermalImage& im, ThermalEdgeMode mode, FusionStats* stats = nullptr,
+                    double mixed_band = 0.25) {
+  FusionConfig cfg;
+  cfg.thermal_edge_mode = mode;
+  cfg.thermal_mixed_band = mixed_band;
+  Fuser f(w.rig, cfg);
+  FusedCloud c = f.fuse(w.s, w.pb, std::vector<RgbImage>{}, std::vector<ThermalImage>{im});
+  if (stats) *stats = f.lastStats();
+  return c;
+}
+
 }  // namespace
 
 // Two images from the same pose are one view: with pruning the second is skipped and every
@@ -138,18 +159,13 @@ TEST(FramePruning, BadLimitsAreRefused) {
 // middle of it gets FlagThermalEdge and no temperature; every other point keeps the Blend value.
 TEST(MixedThermal, PointsOnTheBlurredEdgeAreExcluded) {
   Wall w;
-  ThermalImage im = linearImage(synth::lookAt(Vector3d(0.2, 0.1, 0.6), Vector3d(3, 0.1, 0.6)), w.s.startUs() + 1000, 5);
-  const int W = im.model.width, H = im.model.height, u_edge = W / 2;
-  for (int v = 0; v < H; ++v)
-    for (int u = 0; u < W; ++u) im.temperature_c[size_t(v) * W + u] = u < u_edge ? 0.0f : u == u_edge ? 15.0f : 30.0f;
-  FusionConfig blend;
-  blend.thermal_edge_mode = ThermalEdgeMode::Blend;
-  FusionConfig mixed = blend;
-  mixed.thermal_edge_mode = ThermalEdgeMode::Mixed;
-  mixed.thermal_mixed_band = 0.25;
-  Fuser fb(w.rig, blend), fm(w.rig, mixed);
-  const FusedCloud cb = fb.fuse(w.s, w.pb, std::vector<RgbImage>{}, std::vector<ThermalImage>{im});
-  const FusedCloud cm = fm.fuse(w.s, w.pb, std::vector<RgbImage>{}, std::vector<ThermalImage>{im});
+  const int u_edge = CameraModel::thermal().width / 2;
+  const ThermalImage im = patternImage(w, [&](int u, int) { return u < u_edge ? 0.0f : u == u_edge ? 15.0f : 30.0f; });
+  const int W = im.model.width, H = im.model.height;
+  const double step_c = FusionConfig{}.thermal_edge_step_c;
+  FusionStats stats_mixed;
+  const FusedCloud cb = fuseWith(w, im, ThermalEdgeMode::Blend);
+  const FusedCloud cm = fuseWith(w, im, ThermalEdgeMode::Mixed, &stats_mixed, 0.25);
   ASSERT_EQ(cb.size(), cm.size());
   const Isometry3d T_cw = im.T_robot_camera.inverse();
   size_t excluded = 0, kept = 0, kept_far = 0;
@@ -168,7 +184,7 @@ TEST(MixedThermal, PointsOnTheBlurredEdgeAreExcluded) {
     int lo_u = std::max(0, uc - 1), hi_u = std::min(W - 1, uc + 1);
     auto val = [&](int u) { return u < u_edge ? 0.0 : u == u_edge ? 15.0 : 30.0; };
     const double lo = val(lo_u), hi = val(hi_u), span = hi - lo;
-    const bool expect_mixed = spans && span > blend.thermal_edge_step_c && t > lo + 0.25 * span && t < hi - 0.25 * span;
+    const bool expect_mixed = spans && span > step_c && t > lo + 0.25 * span && t < hi - 0.25 * span;
     // Samples within 1e-3 of a band limit may go either way in float.
     if (spans && (std::fabs(t - (lo + 0.25 * span)) < 1e-3 || std::fabs(t - (hi - 0.25 * span)) < 1e-3)) continue;
     if (expect_mixed) {
@@ -185,7 +201,7 @@ TEST(MixedThermal, PointsOnTheBlurredEdgeAreExcluded) {
   }
   EXPECT_GT(excluded, 20u);
   EXPECT_GT(kept_far, 1000u);
-  EXPECT_EQ(fm.lastStats().thermal_edge, excluded);
+  EXPECT_EQ(stats_mixed.thermal_edge, excluded);
 }
 
 // ThermalEdgeMode::Reject on a hard step (0 / 30 C) with a block of dead (NaN) pixels: a view is
@@ -194,23 +210,18 @@ TEST(MixedThermal, PointsOnTheBlurredEdgeAreExcluded) {
 // Blend one. The image is 320 pixels wide, so the fuser's vectorised edge map is the one tested.
 TEST(RejectThermal, ViewsWhoseSampleSpansAStepOrANaNAreRefused) {
   Wall w;
-  ThermalImage im = linearImage(synth::lookAt(Vector3d(0.2, 0.1, 0.6), Vector3d(3, 0.1, 0.6)), w.s.startUs() + 1000, 5);
-  const int W = im.model.width, H = im.model.height, u_edge = W / 2 + 7;
-  ASSERT_EQ(W % 32, 0);
+  const int u_edge = CameraModel::thermal().width / 2 + 7;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   auto val = [&](int u, int v) -> float {
     if (u >= 60 && u < 75 && v >= 100 && v < 118) return nan;
     return u < u_edge ? 0.0f : 30.0f;
   };
-  for (int v = 0; v < H; ++v)
-    for (int u = 0; u < W; ++u) im.temperature_c[size_t(v) * W + u] = val(u, v);
-  FusionConfig blend;
-  blend.thermal_edge_mode = ThermalEdgeMode::Blend;
-  FusionConfig reject = blend;
-  reject.thermal_edge_mode = ThermalEdgeMode::Reject;
-  Fuser fb(w.rig, blend), fr(w.rig, reject);
-  const FusedCloud cb = fb.fuse(w.s, w.pb, std::vector<RgbImage>{}, std::vector<ThermalImage>{im});
-  const FusedCloud cr = fr.fuse(w.s, w.pb, std::vector<RgbImage>{}, std::vector<ThermalImage>{im});
+  const ThermalImage im = patternImage(w, val);
+  const int W = im.model.width, H = im.model.height;
+  ASSERT_EQ(W % 32, 0);
+  const double step_c = FusionConfig{}.thermal_edge_step_c;
+  const FusedCloud cb = fuseWith(w, im, ThermalEdgeMode::Blend);
+  const FusedCloud cr = fuseWith(w, im, ThermalEdgeMode::Reject);
   ASSERT_EQ(cb.size(), cr.size());
   const Isometry3d T_cw = im.T_robot_camera.inverse();
   size_t refused_step = 0, refused_nan = 0, kept = 0;
@@ -232,7 +243,7 @@ TEST(RejectThermal, ViewsWhoseSampleSpansAStepOrANaNAreRefused) {
       lo = std::min(lo, x);
       hi = std::max(hi, x);
     }
-    const bool refuse = has_nan || hi - lo > reject.thermal_edge_step_c;
+    const bool refuse = has_nan || hi - lo > step_c;
     if (refuse) {
       (has_nan ? refused_nan : refused_step) += 1;
       EXPECT_FALSE(cr.flags[p] & FlagTemperature) << p << " u " << u << " v " << v;
