@@ -11,6 +11,7 @@
 
 #include <sys/resource.h>
 #include <tbb/global_control.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <chrono>
@@ -92,10 +93,10 @@ struct PclRun {
   double seconds = 0, cpu = 0, f1 = 0, precision = 0, recall = 0;
 };
 
-PclRun runPcl(const Pair& p, double resolution) {
-  pcl::PointCloud<pcl::PointXYZ>::Ptr a(new pcl::PointCloud<pcl::PointXYZ>), b(new pcl::PointCloud<pcl::PointXYZ>);
-  for (const auto& q : p.ref.points) a->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
-  for (const auto& q : p.cur.points) b->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
+// One timed run of PCL's change detector the way its documentation uses it: build the octree
+// on the reference, switch buffers, add the current, read the new voxels' points.
+PclRun runPclOnce(const pcl::PointCloud<pcl::PointXYZ>::Ptr& a, const pcl::PointCloud<pcl::PointXYZ>::Ptr& b,
+                  const Pair& p, double resolution) {
   PclRun r;
   std::vector<int> idx;
   const double t0 = now(), c0 = cpuSeconds();
@@ -112,6 +113,23 @@ PclRun runPcl(const Pair& p, double resolution) {
   for (int i : idx) pred[i] = 1;
   r.f1 = f1Of(p.truth, pred, &r.precision, &r.recall);
   return r;
+}
+
+// PCL at its best: warm (one untimed run first), the median of `repeats` timed runs, like ours.
+PclRun runPcl(const Pair& p, double resolution, int repeats) {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr a(new pcl::PointCloud<pcl::PointXYZ>), b(new pcl::PointCloud<pcl::PointXYZ>);
+  for (const auto& q : p.ref.points) a->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
+  for (const auto& q : p.cur.points) b->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
+  runPclOnce(a, b, p, resolution);
+  std::vector<PclRun> runs;
+  for (int r = 0; r < std::max(1, repeats); ++r) runs.push_back(runPclOnce(a, b, p, resolution));
+  std::sort(runs.begin(), runs.end(), [](const PclRun& x, const PclRun& y) { return x.seconds < y.seconds; });
+  return runs[runs.size() / 2];
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
 }
 
 }  // namespace
@@ -154,6 +172,8 @@ int main(int argc, char** argv) {
   FILE* fo = std::fopen(out.c_str(), "w");
   if (!fo) return 1;
   std::fprintf(fo, "{\n");
+  // PCL's octree at the detector's own level-0 voxel, so both sides work at one resolution.
+  const double cfg_voxel_m = DetectorConfig{}.voxel_m;
   const size_t sizes[3] = {10000, 100000, 1000000};
   const char* names[3] = {"1e4", "1e5", "1e6"};
   for (int s = 0; s < 3; ++s) {
@@ -180,11 +200,27 @@ int main(int argc, char** argv) {
       detectNovelty(p.ref.points, p.cur.points, cfg);
       wall_sq.push_back(now() - t1);
     }
+    // The same detection on one thread (TBB limited to one worker), as many timed runs.
+    std::vector<double> wall_one, cpu_one;
+    {
+      tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+      for (int r = 0; r < repeats; ++r) {
+        DetectorConfig cfg;
+        cfg.fit_superquadrics = false;
+        const double t0 = now(), c0 = cpuSeconds();
+        detectNovelty(p.ref.points, p.cur.points, cfg);
+        wall_one.push_back(now() - t0);
+        cpu_one.push_back(cpuSeconds() - c0);
+      }
+    }
     std::sort(wall.begin(), wall.end());
     std::sort(cpu.begin(), cpu.end());
     std::sort(wall_sq.begin(), wall_sq.end());
-    const PclRun pcl = runPcl(p, 0.05);
-    const PclRun pcl0 = runPcl(p0, 0.05);
+    const PclRun pcl = runPcl(p, cfg_voxel_m, repeats);
+    const PclRun pcl0 = runPcl(p0, cfg_voxel_m, repeats);
+    std::fprintf(fo, "  \"seconds_one_thread_%s\": %.4f,\n  \"cpu_seconds_one_thread_%s\": %.4f,\n"
+                     "  \"seconds_all_threads_%s\": %.4f,\n",
+                 names[s], median(wall_one), names[s], median(cpu_one), names[s], wall[wall.size() / 2]);
     std::fprintf(fo,
                  "  \"seconds_%s\": %.4f,\n  \"cpu_seconds_%s\": %.4f,\n  \"seconds_with_superquadrics_%s\": %.4f,\n"
                  "  \"f1_%s\": %.4f,\n  \"precision_%s\": %.4f,\n  \"recall_%s\": %.4f,\n"
@@ -195,13 +231,20 @@ int main(int argc, char** argv) {
                  names[s], f1, names[s], prec, names[s], rec, names[s], pcl.seconds, names[s], pcl.cpu, names[s], pcl.f1,
                  names[s], pcl.precision, names[s], pcl.recall, names[s], pcl0.f1, names[s], wall.front(), names[s],
                  cpu.front());
-    std::fprintf(stderr, "%s: ours %.3f s (cpu %.3f; min %.3f s, cpu %.3f) f1 %.3f | pcl %.3f s f1 %.3f (no reg. error %.3f)\n",
-                 names[s], wall[wall.size() / 2], cpu[cpu.size() / 2], wall.front(), cpu.front(), f1, pcl.seconds, pcl.f1,
-                 pcl0.f1);
+    std::fprintf(stderr,
+                 "%s: ours %.3f s all threads (cpu %.3f; min %.3f s), %.3f s one thread, f1 %.3f | pcl %.3f s f1 %.3f "
+                 "(no reg. error %.3f)\n",
+                 names[s], wall[wall.size() / 2], cpu[cpu.size() / 2], wall.front(), median(wall_one), f1, pcl.seconds,
+                 pcl.f1, pcl0.f1);
     if (s == 2) std::fprintf(fo, "  \"pcl_seconds\": %.4f,\n  \"pcl_f1\": %.4f,\n", pcl.seconds, pcl.f1);
   }
-  std::fprintf(fo, "  \"points_reference_1e6\": %zu,\n  \"points_current_1e6\": %zu,\n  \"resolution_m\": 0.05,\n",
-               full.ref.points.size(), full.cur.points.size());
+  std::fprintf(fo, "  \"points_reference_1e6\": %zu,\n  \"points_current_1e6\": %zu,\n  \"resolution_m\": %.3f,\n",
+               full.ref.points.size(), full.cur.points.size(), cfg_voxel_m);
+  std::fprintf(fo,
+               "  \"threads_all\": %d,\n  \"timing\": \"ours: median of repeats on all threads (seconds_*, "
+               "seconds_all_threads_*) and on one TBB thread (seconds_one_thread_*); PCL: one warm-up run, then the "
+               "median of repeats (its change detector is single-threaded)\",\n",
+               tbb::this_task_arena::max_concurrency());
   std::fprintf(fo, "  \"registration_error\": \"0.2-0.5 deg, 1-2 cm (seed 77)\",\n  \"repeats\": %d\n}\n", repeats);
   std::fclose(fo);
   return 0;

@@ -45,8 +45,9 @@ def main():
         pass
     with open(args.out, "w") as f:
         json.dump(d, f, indent=2)
-    print(json.dumps({k: d[k] for k in ("seconds_1e4", "seconds_1e5", "seconds_1e6", "cpu_seconds_1e6", "f1_1e6",
-                                        "pcl_seconds_1e6", "pcl_f1") if k in d}, indent=2))
+    print(json.dumps({k: d[k] for k in ("seconds_1e4", "seconds_1e5", "seconds_1e6",
+                                        "seconds_one_thread_1e6", "seconds_all_threads_1e6", "cpu_seconds_1e6",
+                                        "f1_1e6", "pcl_seconds_1e6", "pcl_f1") if k in d}, indent=2))
     return 0
 
 
