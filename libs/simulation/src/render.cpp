@@ -1,5 +1,6 @@
 // Simulated RGB and thermal cameras (render.hpp): rasterised visibility, exact per-ray shading.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <rc/simulation/render.hpp>
@@ -877,7 +878,8 @@ struct Renderer::Impl {
     const double eps_set = sensor.assumed_emissivity;
     const double l_refl_set =
         rad.radiance(sensor.assumed_reflected_c.value_or(scene->environment().ambient_c));
-    const double offset = sensor.offsetC();
+    const double offset = sensor.offsetC() + sensor.driftC(stamp_us);
+    const float* fixed = sensor.nonUniform() ? fixedPattern(sensor, model) : nullptr;
     for (std::size_t p = 0; p < pixels; p += 2) {
       double g0 = 0, g1 = 0;
       if (sensor.netd_c > 0)
@@ -885,13 +887,31 @@ struct Renderer::Impl {
       for (std::size_t q = p; q < std::min(p + 2, pixels); ++q) {
         double l = radiance_buf[q];
         if (eps_set < 1.0) l = std::max(1e-30, (l - (1.0 - eps_set) * l_refl_set) / eps_set);
-        out[q] =
-            static_cast<float>(rad.temperatureC(l) + offset + sensor.netd_c * (q == p ? g0 : g1));
+        const double fixed_c = fixed ? fixed[q] : 0.0;
+        out[q] = static_cast<float>(rad.temperatureC(l) + offset + fixed_c +
+                                    sensor.netd_c * (q == p ? g0 : g1));
       }
     }
     stats.raster_ms = ms(t0, t1);
     stats.shade_ms = ms(t1, Clock::now());
   }
+
+  // The sensor's vignetting and fixed pattern per pixel, computed once per sensor and image.
+  const float* fixedPattern(const ThermalSensor& sensor, const CameraModel& model) {
+    const std::array<double, 7> key{double(sensor.seed), sensor.vignetting_c, sensor.fixed_pattern_sigma_c,
+                                    double(model.width), double(model.height), model.cx, model.cy};
+    if (key != fixed_key || fixed_c.empty()) {
+      fixed_key = key;
+      fixed_c.resize(static_cast<std::size_t>(model.width) * model.height);
+      for (int py = 0; py < model.height; ++py)
+        for (int px = 0; px < model.width; ++px)
+          fixed_c[static_cast<std::size_t>(py) * model.width + px] = static_cast<float>(
+              sensor.fixedPatternC(px, py, model.width, model.height, model.cx, model.cy));
+    }
+    return fixed_c.data();
+  }
+  std::array<double, 7> fixed_key{};
+  std::vector<float> fixed_c;
 
   void depth(const rc::geometry::Isometry3d& T, const CameraModel& model, float* depth_m,
              std::int32_t* primitive) {

@@ -65,11 +65,41 @@ double ThermalSensor::offsetC() const {
   return offset_sigma_c * detail::gaussianFromCounter(seed, 0x6f6666736574ULL, 0);
 }
 
+double ThermalSensor::driftC(std::int64_t stamp_us) const {
+  if (!(drift_sigma_c_per_min > 0)) return 0;
+  const double t_s = 1e-6 * static_cast<double>(stamp_us);
+  const double k = std::floor(t_s / ffc_interval_s);
+  const double since_s = t_s - k * ffc_interval_s;
+  const double rate_c_per_s =
+      drift_sigma_c_per_min / 60.0 *
+      detail::gaussianFromCounter(seed, 0x6472696674ULL, static_cast<std::uint64_t>(static_cast<std::int64_t>(k)));
+  return rate_c_per_s * since_s;
+}
+
+double ThermalSensor::fixedPatternC(int px, int py, int width, int height, double cx, double cy) const {
+  double v = 0;
+  if (vignetting_c != 0) {
+    const double rx = std::max(cx, width - cx), ry = std::max(cy, height - cy);
+    const double dx = px + 0.5 - cx, dy = py + 0.5 - cy;
+    v += vignetting_c * (dx * dx + dy * dy) / (rx * rx + ry * ry);
+  }
+  if (fixed_pattern_sigma_c > 0)
+    v += fixed_pattern_sigma_c *
+         detail::gaussianFromCounter(seed, 0x66706eULL,
+                                     static_cast<std::uint64_t>(py) * static_cast<std::uint64_t>(width) + px);
+  return v;
+}
+
 void ThermalSensor::validate() const {
   auto bad = [](const std::string& what) { throw std::invalid_argument("ThermalSensor." + what); };
   if (samples_per_axis < 1 || samples_per_axis > 8) bad("samples_per_axis must be in 1..8");
   if (!(netd_c >= 0 && netd_c < 100)) bad("netd_c must be in [0, 100) degC");
   if (!(offset_sigma_c >= 0 && offset_sigma_c < 100)) bad("offset_sigma_c must be in [0, 100)");
+  if (!(std::abs(vignetting_c) < 50)) bad("vignetting_c must be in (-50, 50) degC");
+  if (!(fixed_pattern_sigma_c >= 0 && fixed_pattern_sigma_c < 50)) bad("fixed_pattern_sigma_c must be in [0, 50) degC");
+  if (!(drift_sigma_c_per_min >= 0 && drift_sigma_c_per_min < 50))
+    bad("drift_sigma_c_per_min must be in [0, 50) degC/min");
+  if (!(ffc_interval_s >= 1 && ffc_interval_s < 1e6)) bad("ffc_interval_s must be in [1, 1e6) s");
   if (!(assumed_emissivity > 0.01 && assumed_emissivity <= 1))
     bad("assumed_emissivity must be in (0.01, 1]");
   if (assumed_reflected_c && !(*assumed_reflected_c > -273.15 && *assumed_reflected_c < 1e4))

@@ -173,6 +173,69 @@ TEST(RenderThermal, NoiseIsNetdAndFramesAreReproducible) {
   EXPECT_NEAR(mo - ma, other.offsetC() - s.offsetC(), 0.002);
 }
 
+TEST(RenderThermal, NonUniformityIsVignettingFixedPatternAndDrift) {
+  // A black wall at 25 degC fills the view (emissivity 1: the same reading at every angle).
+  Renderer r(
+      parse("environment ambient 20\nmaterial w temperature 25 emissivity 1\n"
+            "plane point 2 0 0 normal -1 0 0 material w\n"));
+  const Isometry3d T = lookAt(Vector3d::Zero(), Vector3d::UnitX());
+  EXPECT_FALSE(exactSensor().nonUniform());
+  EXPECT_EQ(exactSensor().driftC(123456789), 0.0);
+  // Vignetting alone: the corners read vignetting_c lower (to within the half pixel between the
+  // corner pixel's centre and the image corner), the principal point unchanged; radial.
+  ThermalSensor v = exactSensor();
+  v.vignetting_c = -1.5;
+  const Thermal f = thermal(r, T, v);
+  const CameraModel& m = f.m;
+  const double rx = std::max(m.cx, m.width - m.cx), ry = std::max(m.cy, m.height - m.cy);
+  auto expected = [&](int u, int w) {
+    const double dx = u + 0.5 - m.cx, dy = w + 0.5 - m.cy;
+    return 25.0 - 1.5 * (dx * dx + dy * dy) / (rx * rx + ry * ry);
+  };
+  EXPECT_NEAR(f.at(160, 120), 25.0, 1e-3);
+  for (auto [u, w] : {std::pair{0, 0}, {319, 239}, {0, 120}, {200, 30}}) EXPECT_NEAR(f.at(u, w), expected(u, w), 1e-4);
+  EXPECT_NEAR(f.at(0, 0), 25.0 - 1.5, 0.05);  // the corner pixel's centre is 0.7 px in from the corner
+  // Fixed pattern alone: a per-pixel offset of sd fixed_pattern_sigma_c, the same in every frame.
+  ThermalSensor p = exactSensor();
+  p.fixed_pattern_sigma_c = 0.2;
+  const Thermal a = thermal(r, T, p, 1000), b = thermal(r, T, p, 5000000);
+  EXPECT_EQ(a.c, b.c);
+  double mean = 0, sd = 0;
+  for (float x : a.c) mean += x;
+  mean /= a.c.size();
+  for (float x : a.c) sd += (x - mean) * (x - mean);
+  sd = std::sqrt(sd / (a.c.size() - 1));
+  EXPECT_NEAR(sd, 0.2, 0.006);  // 76,800 draws: 3 standard errors of the sd
+  EXPECT_NEAR(mean, 25.0, 0.003);
+  // Drift: linear since the last flat-field correction, back to 0 at each one, a new rate after.
+  ThermalSensor d = exactSensor();
+  d.drift_sigma_c_per_min = 0.5;
+  d.ffc_interval_s = 60;
+  EXPECT_EQ(d.driftC(0), 0.0);
+  const double r1 = d.driftC(10'000'000) / 10.0;  // degC/s in the first interval
+  EXPECT_NEAR(d.driftC(30'000'000), 30.0 * r1, 1e-12);
+  EXPECT_NEAR(d.driftC(60'000'000), 0.0, 1e-12);
+  const double r2 = d.driftC(70'000'000) / 10.0;
+  EXPECT_NE(r1, r2);
+  const Thermal g = thermal(r, T, d, 30'000'000);
+  EXPECT_NEAR(g.at(100, 100), 25.0 + 30.0 * r1, 1e-4);
+  // Over many intervals the rates have sd drift_sigma_c_per_min / 60.
+  double s2 = 0;
+  const int n = 4000;
+  for (int k = 0; k < n; ++k) {
+    const double rate = d.driftC(std::int64_t(k) * 60'000'000 + 1'000'000) / 1.0;
+    s2 += rate * rate;
+  }
+  EXPECT_NEAR(std::sqrt(s2 / n), 0.5 / 60.0, 0.5 / 60.0 * 0.05);  // 4000 draws: 5 % is ~4.5 SE
+  // Validation names the field.
+  ThermalSensor bad = exactSensor();
+  bad.fixed_pattern_sigma_c = -1;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad = exactSensor();
+  bad.ffc_interval_s = 0;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
 TEST(RenderThermal, CameraEmissivitySettingRecoversTheSurfaceTemperature) {
   Renderer r(
       parse("environment ambient 20\nmaterial w temperature 45 emissivity 0.8\n"

@@ -74,8 +74,31 @@ struct ThermalSensor {
   double assumed_emissivity = 1.0;
   std::optional<double> assumed_reflected_c;  // default: the scene's ambient
 
+  // Non-uniformity of an uncooled microbolometer (all 0 = a perfectly flat sensor; docs/scenes.md,
+  // "Thermal camera errors"). Each is drawn from seed, so frames stay reproducible from
+  // (seed, stamp):
+  //  - vignetting_c: the reading's change at the image corners (the housing's own radiation and
+  //    the lens's fall-off; typically -0.5..-2 °C): + vignetting_c * (r / r_corner)^2 with r the
+  //    distance from the principal point;
+  //  - fixed_pattern_sigma_c: a per-pixel offset N(0, sigma) drawn once (the residual of the
+  //    factory's non-uniformity correction), °C;
+  //  - drift_sigma_c_per_min and ffc_interval_s: between two flat-field corrections (one every
+  //    ffc_interval_s, the first at stamp 0) the offset drifts linearly at a rate drawn
+  //    N(0, drift_sigma_c_per_min) per interval; each correction sets it back to offsetC().
+  double vignetting_c = 0;
+  double fixed_pattern_sigma_c = 0;
+  double drift_sigma_c_per_min = 0;
+  double ffc_interval_s = 120;
+
   // This camera's offset (°C): N(0, offset_sigma_c) drawn from seed.
   double offsetC() const;
+  // The drift since the last flat-field correction at stamp_us (°C); 0 when drift is off.
+  double driftC(std::int64_t stamp_us) const;
+  // The fixed part of pixel (px, py)'s error in an image of width x height with the principal
+  // point (cx, cy): vignetting plus fixed pattern (°C), offsetC() not included.
+  double fixedPatternC(int px, int py, int width, int height, double cx, double cy) const;
+  // True when any non-uniformity term is on.
+  bool nonUniform() const { return vignetting_c != 0 || fixed_pattern_sigma_c > 0 || drift_sigma_c_per_min > 0; }
   // Throws std::invalid_argument naming the field.
   void validate() const;
 };
