@@ -1,4 +1,4 @@
-add_library(rc_simworld STATIC src/world.cpp src/cameras.cpp)
+add_library(rc_simworld STATIC src/world.cpp src/cameras.cpp src/clock.cpp)
 target_include_directories(rc_simworld PUBLIC src)
 target_link_libraries(rc_simworld PUBLIC rc_simulation rc_geometry Threads::Threads)
 add_executable(simulator src/main.cpp)

@@ -9,6 +9,7 @@ CameraSim::CameraSim(World& world, Config cfg, std::function<double()> time_scal
       renderer_(world.config().scene), pan_(cfg_.pan) {
   cfg_.model.validate();
   if (!(cfg_.fps > 0 && cfg_.fps <= 200)) throw std::invalid_argument("camera: fps must be in (0, 200]");
+  next_us_ = world_.now() + periodUs();
 }
 
 CameraSim::~CameraSim() { stop(); }
@@ -63,9 +64,11 @@ std::shared_ptr<const CameraFrame> CameraSim::frameAfter(int64_t after, int wait
   return last_ && last_->id > after ? last_ : nullptr;
 }
 
+int64_t CameraSim::periodUs() const { return int64_t(std::llround(1e6 / cfg_.fps)); }
+
 void CameraSim::loop() {
-  const int64_t period = int64_t(std::llround(1e6 / cfg_.fps));
-  int64_t next = world_.now() + period;
+  const int64_t period = periodUs();
+  int64_t next = next_us_.load();
   int64_t id = 0;
   const size_t n = size_t(cfg_.model.width) * cfg_.model.height;
   while (!stop_) {
@@ -74,7 +77,12 @@ void CameraSim::loop() {
       if (sleep_(std::min(0.05, double(next - now) * 1e-6 / scale_()))) break;
       continue;
     }
-    if (now - next > 2 * period) next = now - (now - next) % period;  // too slow: drop frames, keep the phase
+    if (now - next > 2 * period) {  // too slow: drop frames, keep the phase
+      const int64_t skip_to = now - (now - next) % period;
+      skipped_ += (skip_to - next) / period;
+      next = skip_to;
+      next_us_ = next;
+    }
     auto f = std::make_shared<CameraFrame>();
     f->id = id++;
     f->stamp_us = next;
@@ -98,6 +106,7 @@ void CameraSim::loop() {
     cv_.notify_all();
     ++rendered_;
     next += period;
+    next_us_ = next;
   }
 }
 

@@ -41,6 +41,11 @@ class CameraSim {
   std::shared_ptr<const CameraFrame> frameAfter(int64_t after, int wait_ms);
   const Config& config() const { return cfg_; }
   int64_t framesRendered() const { return rendered_.load(); }
+  // The stamp of the next frame to render: every frame before it has been rendered.
+  int64_t nextFrameUs() const { return next_us_.load(); }
+  int64_t periodUs() const;
+  // Frames skipped because rendering fell behind by more than two periods (0 under a paced clock).
+  int64_t framesSkipped() const { return skipped_.load(); }
 
   // Pan table (thermal): throws std::invalid_argument.
   void setPan(double angle, double speed);
@@ -66,6 +71,8 @@ class CameraSim {
   int64_t last_cmd_us_ = 0;
   std::atomic<bool> stop_{false};
   std::atomic<int64_t> rendered_{0};
+  std::atomic<int64_t> skipped_{0};
+  std::atomic<int64_t> next_us_;
   std::thread thread_;
 };
 

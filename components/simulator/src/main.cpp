@@ -1,6 +1,7 @@
 // simulator: stands in for the robot's hardware. It owns the scene, the clock and the true poses,
 // and serves the simulated laser and actuator to laser3d's `sim` drivers, plus ground truth.
 #include "cameras.hpp"
+#include "clock.hpp"
 #include "world.hpp"
 
 #include <RcSimulator.h>
@@ -22,24 +23,8 @@ namespace {
 
 using rc::runtime::toSlice;
 
-// Simulated time runs at time_scale x wall time from the start.
-class Clock {
- public:
-  Clock(int64_t start_us, double scale) : start_us_(start_us), scale_(scale), wall0_(std::chrono::steady_clock::now()) {}
-  int64_t now() const {
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
-    return start_us_ + int64_t(s * scale_ * 1e6);
-  }
-  std::chrono::steady_clock::time_point wallAt(int64_t sim_us) const {
-    return wall0_ + std::chrono::microseconds(int64_t(double(sim_us - start_us_) / scale_));
-  }
-  double scale() const { return scale_; }
-
- private:
-  int64_t start_us_;
-  double scale_;
-  std::chrono::steady_clock::time_point wall0_;
-};
+// Simulated time: time_scale x wall time, held while a simulated sensor lags (clock.hpp).
+using Clock = rc::simulator::PacedClock;
 
 // std::invalid_argument messages from the models read "argument: why"; split them for the caller.
 [[noreturn]] void rethrowInvalid(const std::invalid_argument& e) {
@@ -81,7 +66,7 @@ class SimLaserI : public rc::simhw::SimLaser {
 
 class SimActuatorI : public rc::simhw::SimActuator {
  public:
-  SimActuatorI(World& w, const Clock& c, rt::ActuatorLimits lim) : w_(w), clock_(c), lim_(std::move(lim)) {}
+  SimActuatorI(World& w, Clock& c, rt::ActuatorLimits lim) : w_(w), clock_(c), lim_(std::move(lim)) {}
   rc::simhw::ActuatorSpec getSpec(const Ice::Current&) override {
     return {lim_.kind,
             float(lim_.min_rad),
@@ -122,13 +107,13 @@ class SimActuatorI : public rc::simhw::SimActuator {
 
  private:
   World& w_;
-  const Clock& clock_;
+  Clock& clock_;
   rt::ActuatorLimits lim_;
 };
 
 class SimControlI : public rc::simhw::SimControl {
  public:
-  SimControlI(World& w, const Clock& c) : w_(w), clock_(c) {}
+  SimControlI(World& w, Clock& c) : w_(w), clock_(c) {}
   void setCameras(rc::simulator::CameraSim* rgb, rc::simulator::CameraSim* thermal) {
     rgb_ = rgb;
     thermal_ = thermal;
@@ -189,7 +174,7 @@ class SimControlI : public rc::simhw::SimControl {
 
  private:
   World& w_;
-  const Clock& clock_;
+  Clock& clock_;
   rc::simulator::CameraSim* rgb_ = nullptr;
   rc::simulator::CameraSim* thermal_ = nullptr;
 };
@@ -282,7 +267,7 @@ class SimThermalI : public rc::simhw::SimThermal {
 
 class SimBaseI : public rc::simhw::SimBase {
  public:
-  SimBaseI(World& w, const Clock& c) : w_(w), clock_(c) {}
+  SimBaseI(World& w, Clock& c) : w_(w), clock_(c) {}
   rc::simhw::BaseSpec getSpec(const Ice::Current&) override {
     if (!w_.hasBase()) throw Ice::UnknownUserException(__FILE__, __LINE__, "this simulation has no moving base");
     const auto& e = w_.config().encoders;
@@ -308,7 +293,7 @@ class SimBaseI : public rc::simhw::SimBase {
 
  private:
   World& w_;
-  const Clock& clock_;
+  Clock& clock_;
 };
 
 rc::sim::ActuatorConfig actuatorConfig(const rt::ActuatorLimits& lim) {
@@ -411,6 +396,16 @@ int main(int argc, char* argv[]) {
       cc.T_robot_mount = m.T_robot_pan;
       cc.T_mount_optical = m.camera.T_robot_body * m.camera.T_body_optical();
       cc.sensor.seed = wc.laser.seed + 2;
+      // The microbolometer's non-uniformity (docs/scenes.md, "Thermal camera errors"); 0 = flat.
+      cc.sensor.vignetting_c = cfg.number("Simulator.Thermal.VignettingC", cc.sensor.vignetting_c);
+      cc.sensor.fixed_pattern_sigma_c = cfg.number("Simulator.Thermal.FixedPatternSigmaC", cc.sensor.fixed_pattern_sigma_c);
+      cc.sensor.drift_sigma_c_per_min = cfg.number("Simulator.Thermal.DriftSigmaCPerMin", cc.sensor.drift_sigma_c_per_min);
+      cc.sensor.ffc_interval_s = cfg.number("Simulator.Thermal.FfcIntervalS", cc.sensor.ffc_interval_s);
+      try {
+        cc.sensor.validate();
+      } catch (const std::invalid_argument& e) {
+        throw rt::ConfigError(std::string("Simulator.Thermal: ") + e.what());
+      }
       cc.pan = rc::sim::ActuatorConfig::nodding();
       cc.pan.min_angle_rad = m.pan_min_rad;
       cc.pan.max_angle_rad = m.pan_max_rad;
@@ -423,6 +418,15 @@ int main(int argc, char* argv[]) {
     }
     adapter->add(std::make_shared<SimBaseI>(world, clock), Ice::stringToIdentity("simbase"));
     control->setCameras(rgb.get(), thermal.get());
+    // The clock waits for the laser and the cameras (a line and a frame period of slack), so a
+    // slow machine slows the simulation instead of losing data.
+    {
+      const auto& lm = world.config().laser;
+      const int64_t line_us = int64_t(std::llround(lm.line_period_s * 1e6));
+      clock.addProducer([&world] { return world.nextScanUs(); }, 2 * line_us + lm.beamOffsetUs(lm.beams - 1));
+    }
+    for (auto* cam : {rgb.get(), thermal.get()})
+      if (cam) clock.addProducer([cam] { return cam->nextFrameUs(); }, cam->periodUs());
     if (rgb) rgb->start();
     if (thermal) thermal->start();
 
@@ -444,6 +448,9 @@ int main(int argc, char* argv[]) {
     const int rc = c.run();
     world.wakeAll();
     sim.join();
+    rt::info("simulated ", (world.now() - wc.start_us) * 1e-6, " s at ", clock.achievedScale(), "x (asked ", scale,
+             "x; held ", clock.heldUs() * 1e-6, " s waiting for the sensors); frames skipped: rgb ",
+             rgb ? rgb->framesSkipped() : 0, ", thermal ", thermal ? thermal->framesSkipped() : 0);
     if (rgb) rgb->stop();
     if (thermal) thermal->stop();
     return rc;

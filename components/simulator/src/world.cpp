@@ -72,6 +72,11 @@ int64_t World::nextEventUs() const {
   return std::min(scan_end, next_reading_us_);
 }
 
+int64_t World::nextScanUs() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return next_scan_us_;
+}
+
 int64_t World::scansProduced() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return seq_;

@@ -66,6 +66,8 @@ class World {
   int64_t now() const;  // the time advanced to
   // When the next scan or reading is due.
   int64_t nextEventUs() const;
+  // The stamp of the next laser line to produce: every line before it has been produced.
+  int64_t nextScanUs() const;
 
   // Actuator commands, taking effect at max(t_us, now()+1). Throw std::invalid_argument.
   void moveTo(int64_t t_us, double angle, double speed);
