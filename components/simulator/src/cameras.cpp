@@ -1,5 +1,6 @@
 #include "cameras.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace rc::simulator {
@@ -10,6 +11,7 @@ CameraSim::CameraSim(World& world, Config cfg, std::function<double()> time_scal
   cfg_.model.validate();
   if (!(cfg_.fps > 0 && cfg_.fps <= 200)) throw std::invalid_argument("camera: fps must be in (0, 200]");
   next_us_ = world_.now() + periodUs();
+  keep_frames_ = std::max<size_t>(2, size_t(std::ceil(kKeepS * cfg_.fps)));
 }
 
 CameraSim::~CameraSim() { stop(); }
@@ -59,9 +61,14 @@ CameraSim::PanState CameraSim::pan() {
 
 std::shared_ptr<const CameraFrame> CameraSim::frameAfter(int64_t after, int wait_ms) {
   std::unique_lock<std::mutex> lock(mutex_);
-  auto have = [&] { return stop_.load() || (last_ && last_->id > after); };
+  auto have = [&] { return stop_.load() || (!kept_.empty() && kept_.back()->id > after); };
   if (wait_ms > 0 && !have()) cv_.wait_for(lock, std::chrono::milliseconds(wait_ms), have);
-  return last_ && last_->id > after ? last_ : nullptr;
+  if (kept_.empty() || kept_.back()->id <= after) return nullptr;
+  if (after < 0) return kept_.back();  // a new client starts at the newest frame
+  // The next frame in order (the oldest kept if the client fell behind the history).
+  for (const auto& f : kept_)
+    if (f->id > after) return f;
+  return kept_.back();
 }
 
 int64_t CameraSim::periodUs() const { return int64_t(std::llround(1e6 / cfg_.fps)); }
@@ -100,7 +107,8 @@ void CameraSim::loop() {
     }
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      last_ = f;
+      kept_.push_back(f);
+      while (kept_.size() > keep_frames_) kept_.pop_front();
       pan_.forgetBefore(next - 10'000'000);
     }
     cv_.notify_all();

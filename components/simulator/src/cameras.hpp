@@ -7,6 +7,7 @@
 #include <rc/simulation/render.hpp>
 
 #include <atomic>
+#include <deque>
 #include <functional>
 #include <thread>
 
@@ -37,7 +38,10 @@ class CameraSim {
   void start();
   void stop();
 
-  // The newest frame with id > after, waiting up to wait_ms.
+  // The next frame with id > after, waiting up to wait_ms: in order while it is kept (the last
+  // kKeepS seconds of frames), so a client that is briefly slower than the camera loses nothing;
+  // after < 0 gives the newest.
+  static constexpr double kKeepS = 2.0;
   std::shared_ptr<const CameraFrame> frameAfter(int64_t after, int wait_ms);
   const Config& config() const { return cfg_; }
   int64_t framesRendered() const { return rendered_.load(); }
@@ -65,7 +69,8 @@ class CameraSim {
   rc::sim::Renderer renderer_;
   std::mutex mutex_;
   std::condition_variable cv_;
-  std::shared_ptr<const CameraFrame> last_;
+  std::deque<std::shared_ptr<const CameraFrame>> kept_;
+  size_t keep_frames_ = 2;
   rc::sim::ActuatorModel pan_;
   double pan_target_ = 0;
   int64_t last_cmd_us_ = 0;
