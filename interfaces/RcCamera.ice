@@ -79,6 +79,10 @@ module rc
         // Turns the pan table to angle at speed (rad, rad/s; within the table's limits).
         void setPan(float angleRad, float speedRadS) throws InvalidArgument, HardwareFailed;
         PanStatus getPanStatus() throws HardwareFailed;
+        // Swings the table between minRad and maxRad at speedRadS (rad, rad/s; within the table's
+        // limits) until the next setPan, sweepPan or takePanorama; timed by the table, so the
+        // pattern is the same whatever the client's timing.
+        void sweepPan(float minRad, float maxRad, float speedRadS) throws InvalidArgument, HardwareFailed;
         // Steps the table from minRad to maxRad and stitches the frames (blocks until done).
         Panorama takePanorama(float minRad, float maxRad, int steps) throws InvalidArgument, HardwareFailed;
     }

@@ -84,6 +84,8 @@ module rc
             CameraIntrinsics getIntrinsics();
             ThermalFrame getFrame(long afterId, int waitMs) throws NotAvailable;
             void setPan(float angleRad, float speedRadS) throws InvalidArgument;
+            // Swings the table between minRad and maxRad at speedRadS until the next command.
+            void sweepPan(float minRad, float maxRad, float speedRadS) throws InvalidArgument;
             PanStatus getPanStatus();
         }
 
@@ -149,6 +151,10 @@ module rc
             FloatSeq distanceToSurfaces(FloatSeq xyz) throws InvalidArgument;
             // Every named object of the scene with its bounds (for scoring against the truth).
             ObjectBoxSeq getObjectBoxes();
+            // Paused, simulated time stands still (Simulator.StartPaused starts so): a client sets
+            // everything up (sweeps, pan patterns) and resumes, so a run does not depend on how
+            // long the components took to start.
+            void setPaused(bool paused);
         }
     }
 }

@@ -23,7 +23,6 @@ import os
 import re
 import subprocess
 import sys
-import threading
 import time
 
 root = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
@@ -179,7 +178,10 @@ def main():
     t0 = time.time()
     sim_args = ["--Simulator.Scene=scenes/%s.scene" % scene, "--Simulator.Robot=" + robot,
                 "--Simulator.Path=scenes/" + path_file, "--Simulator.TimeScale=%g" % scale,
-                "--Simulator.Seed=%d" % a.seed]
+                "--Simulator.Seed=%d" % a.seed,
+                # Paused until every component runs and the sensors' patterns are set, so the run
+                # does not depend on how long the start took (docs/simulation.md).
+                "--Simulator.StartPaused=true"]
     gui = None
     with h.Stack(workdir=logs, sim_args=sim_args, rig=rig) as s:
         say("scenario %s: scene %s, robot %s, path %s (%.1f m), %s rig, time scale %gx, seed %d"
@@ -226,26 +228,12 @@ def main():
                                     "--novelty", "novelty:" + nv["Novelty"] if nv else ""])
             say("manager opened (pid %d)" % gui.pid)
 
-        # Scan continuously while driving; the thermal camera's pan table swings side to side.
+        # Scan continuously while driving; the thermal camera's pan table swings side to side
+        # (timed by the table, in simulated time). Then the simulated time starts.
         _, period = ext.sweep(smin, smax, sspeed, False, 0)
         say("laser sweeping continuously, %.1f s per sweep (simulated)" % period)
-        stop = threading.Event()
-
-        def swing():
-            side = 1.0
-            while not stop.is_set():
-                try:
-                    thermal.setPan(side * 1.2, 1.0)
-                    while not stop.is_set():
-                        st = thermal.getPanStatus()
-                        if not st.moving:
-                            break
-                        time.sleep(0.05)
-                except Exception:  # a pan error must not stop the run; the fusion copes
-                    time.sleep(0.5)
-                side = -side
-        pan_thread = threading.Thread(target=swing, daemon=True)
-        pan_thread.start()
+        thermal.sweepPan(-1.2, 1.2, 1.0)
+        sim.setPaused(False)
 
         progress = Progress()
         travelled, last_xy, still_since, end_reason = 0.0, None, None, "path finished"
@@ -287,7 +275,6 @@ def main():
                     return 1
             time.sleep(0.5)
         progress.done()
-        stop.set()
         ext.stop()
         # Let the last sweep through fusion and the mapper.
         n0 = fusion.getStatus().sweepsFused

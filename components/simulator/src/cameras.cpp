@@ -52,6 +52,17 @@ void CameraSim::setPan(double angle, double speed) {
   pan_target_ = angle;
 }
 
+void CameraSim::sweepPan(double lo, double hi, double speed) {
+  const auto& c = cfg_.pan;
+  if (lo < c.min_angle_rad && lo > c.min_angle_rad - 1e-5) lo = c.min_angle_rad;
+  if (hi > c.max_angle_rad && hi < c.max_angle_rad + 1e-5) hi = c.max_angle_rad;
+  std::lock_guard<std::mutex> lock(mutex_);
+  const int64_t t = std::max(world_.now(), last_cmd_us_ + 1);
+  pan_.sweep(t, lo, hi, speed);
+  last_cmd_us_ = t;
+  pan_target_ = hi;
+}
+
 CameraSim::PanState CameraSim::pan() {
   const int64_t now = world_.now();
   std::lock_guard<std::mutex> lock(mutex_);

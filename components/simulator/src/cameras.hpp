@@ -53,6 +53,8 @@ class CameraSim {
 
   // Pan table (thermal): throws std::invalid_argument.
   void setPan(double angle, double speed);
+  // Swing between lo and hi at speed until the next command (throws std::invalid_argument).
+  void sweepPan(double lo, double hi, double speed);
   struct PanState {
     double angle, target;
     bool moving;

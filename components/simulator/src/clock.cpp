@@ -22,18 +22,34 @@ void PacedClock::addProducer(std::function<int64_t()> frontier_us, int64_t slack
 int64_t PacedClock::nowLocked(WallClock::time_point wall) {
   const double dt_s = std::chrono::duration<double>(wall - anchor_wall_).count();
   const int64_t free_us = anchor_us_ + int64_t(std::max(0.0, dt_s) * scale_ * 1e6);
-  int64_t limit = free_us;
+  int64_t limit = paused_ ? last_us_ : free_us;
   for (const auto& p : producers_) limit = std::min(limit, p.frontier_us() + p.slack_us);
   int64_t t = free_us;
   if (limit < free_us) {
     // Held: run on from here once the producers catch up.
     t = std::max(limit, last_us_);
-    held_us_ += free_us - t;
+    if (!paused_) held_us_ += free_us - t;
     anchor_us_ = t;
     anchor_wall_ = wall;
   }
   last_us_ = std::max(last_us_, t);
   return last_us_;
+}
+
+void PacedClock::setPaused(bool paused) {
+  const auto wall = wall_now_();
+  std::lock_guard<std::mutex> lock(mutex_);
+  nowLocked(wall);
+  if (paused_ && !paused) paused_wall_ += wall - paused_since_;
+  if (!paused_ && paused) paused_since_ = wall;
+  paused_ = paused;
+  anchor_us_ = last_us_;
+  anchor_wall_ = wall;
+}
+
+bool PacedClock::paused() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return paused_;
 }
 
 int64_t PacedClock::now() {
@@ -57,7 +73,9 @@ int64_t PacedClock::heldUs() {
 double PacedClock::achievedScale() {
   const auto wall = wall_now_();
   std::lock_guard<std::mutex> lock(mutex_);
-  const double s = std::chrono::duration<double>(wall - wall_start_).count();
+  const double s = std::chrono::duration<double>(wall - wall_start_ - paused_wall_ -
+                                                 (paused_ ? wall - paused_since_ : WallClock::duration{}))
+                       .count();
   return s > 0 ? double(nowLocked(wall) - start_us_) * 1e-6 / s : scale_;
 }
 

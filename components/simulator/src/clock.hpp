@@ -24,6 +24,11 @@ class PacedClock {
   // not call back into this clock. Add every producer before the clock is read from other threads.
   void addProducer(std::function<int64_t()> frontier_us, int64_t slack_us);
 
+  // Paused, the clock stands still (commands given meanwhile take effect at the paused instant);
+  // resumed, it runs on from there.
+  void setPaused(bool paused);
+  bool paused();
+
   // Simulated now (µs), monotonic.
   int64_t now();
   // The wall time at which the clock reaches sim_us if nothing holds it.
@@ -50,6 +55,9 @@ class PacedClock {
   WallClock::time_point anchor_wall_;
   int64_t last_us_;
   int64_t held_us_ = 0;
+  bool paused_ = false;
+  WallClock::duration paused_wall_{};  // wall time spent paused
+  WallClock::time_point paused_since_{};
 };
 
 }  // namespace rc::simulator

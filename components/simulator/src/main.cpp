@@ -131,6 +131,10 @@ class SimControlI : public rc::simhw::SimControl {
       throw rc::NotAvailable(e.what());
     }
   }
+  void setPaused(bool paused, const Ice::Current&) override {
+    clock_.setPaused(paused);
+    rt::info(paused ? "paused" : "running");
+  }
   rc::simhw::SimStatus getStatus(const Ice::Current&) override {
     return {w_.now(), clock_.scale(), w_.scene().name(), w_.scansProduced()};
   }
@@ -254,6 +258,13 @@ class SimThermalI : public rc::simhw::SimThermal {
       rethrowInvalid(e);
     }
   }
+  void sweepPan(float lo, float hi, float s, const Ice::Current&) override {
+    try {
+      c_.sweepPan(lo, hi, s);
+    } catch (const std::invalid_argument& e) {
+      rethrowInvalid(e);
+    }
+  }
   rc::PanStatus getPanStatus(const Ice::Current&) override {
     const auto p = c_.pan();
     const auto& a = c_.config().pan;
@@ -360,6 +371,8 @@ int main(int argc, char* argv[]) {
     }
     World world(wc);
     Clock clock(wc.start_us, scale);
+    // Started paused, the clock waits for SimControl.setPaused(false) (docs/simulation.md).
+    if (cfg.flag("Simulator.StartPaused", false)) clock.setPaused(true);
     rt::info("scene '", wc.scene->name(), "' from ", scene_path, ": ", wc.scene->primitives().size(), " primitives");
 
     auto adapter = c.adapter("Simulator");

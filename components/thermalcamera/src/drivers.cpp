@@ -75,6 +75,15 @@ class SimDriver : public ThermalDriver {
       throw HardwareError("simulated pan table: " + rc::runtime::describe(e));
     }
   }
+  void sweepPan(double lo, double hi, double s) override {
+    try {
+      prx_->sweepPan(float(lo), float(hi), float(s));
+    } catch (const rc::InvalidArgument& e) {
+      throw std::invalid_argument(e.argument + ": " + e.reason);
+    } catch (const std::exception& e) {
+      throw HardwareError("simulated pan table: " + rc::runtime::describe(e));
+    }
+  }
   Pan pan() override {
     try {
       auto st = prx_->getPanStatus();
@@ -164,6 +173,12 @@ class Y16Driver : public ThermalDriver {
     pan_.moveTo(std::max(nowUs(), last_cmd_ + 1), a, s);
     last_cmd_ = nowUs();
     target_ = a;
+  }
+  void sweepPan(double lo, double hi, double s) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    pan_.sweep(std::max(nowUs(), last_cmd_ + 1), lo, hi, s);
+    last_cmd_ = nowUs();
+    target_ = hi;
   }
   Pan pan() override {
     std::lock_guard<std::mutex> lock(mutex_);

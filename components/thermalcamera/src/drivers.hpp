@@ -35,6 +35,8 @@ class ThermalDriver {
   virtual rc::geometry::CameraModel intrinsics() const = 0;
   virtual std::optional<Frame> grab(int timeout_ms) = 0;
   virtual void setPan(double angle_rad, double speed_rad_s) = 0;  // throws std::invalid_argument
+  // Swing between min and max at speed until the next command, timed by the table itself.
+  virtual void sweepPan(double min_rad, double max_rad, double speed_rad_s) = 0;  // std::invalid_argument
   virtual Pan pan() = 0;
 };
 

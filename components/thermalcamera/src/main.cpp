@@ -62,6 +62,18 @@ class ThermalCameraI : public rc::ThermalCamera {
       throw rc::HardwareFailed(e.what());
     }
   }
+  void sweepPan(float lo, float hi, float speed, const Ice::Current&) override {
+    check(lo, speed);
+    if (!std::isfinite(hi) || hi < s_.mount.pan_min_rad - 1e-6 || hi > s_.mount.pan_max_rad + 1e-6 || !(hi > lo))
+      throw rc::InvalidArgument("maxRad", "must be finite, above minRad and within the pan table's range");
+    try {
+      s_.driver->sweepPan(clampPan(lo), clampPan(hi), speed);
+    } catch (const std::invalid_argument& e) {
+      throw rc::InvalidArgument("minRad", e.what());
+    } catch (const HardwareError& e) {
+      throw rc::HardwareFailed(e.what());
+    }
+  }
   rc::PanStatus getPanStatus(const Ice::Current&) override {
     try {
       const Pan p = s_.driver->pan();

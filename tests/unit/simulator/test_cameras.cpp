@@ -81,4 +81,53 @@ TEST(SimCameras, PacedClockLosesNoFrameAndClientsReadInOrder) {
   EXPECT_FALSE(cam.frameAfter(rendered - 1, 0));
 }
 
+TEST(SimCameras, PanSweepSwingsBetweenItsEndsInSimulatedTime) {
+  rc::simulator::WorldConfig cfg;
+  cfg.scene = std::make_shared<const rc::sim::Scene>(
+      rc::sim::Scene::parse("material w temperature 25\nplane point 3 0 0 normal -1 0 0 material w\n", "t.scene"));
+  cfg.actuator = rc::sim::ActuatorConfig::nodding();
+  cfg.chain = rc::geometry::KinematicChain::nodding();
+  World world(cfg);
+  CameraSim::Config cc;
+  cc.thermal = true;
+  cc.model = rc::sim::CameraModel::fromFov(16, 12, 0.87, 0.65);
+  cc.fps = 8;
+  cc.pan = rc::sim::ActuatorConfig::nodding();
+  cc.pan.min_angle_rad = -1.5;
+  cc.pan.max_angle_rad = 1.5;
+  cc.pan.max_speed_rad_s = 2;
+  cc.pan.max_accel_rad_s2 = 8;
+  std::atomic<bool> stop{false};
+  CameraSim cam(world, cc, [] { return 1.0; }, [&](double) {
+    std::this_thread::sleep_for(1ms);
+    return stop.load();
+  });
+  cam.sweepPan(-0.5, 0.5, 1.0);
+  EXPECT_THROW(cam.sweepPan(-0.5, 2.5, 1.0), std::invalid_argument);  // beyond the table
+  // Sample the table as the frames see it over 6 s (three legs of 1 rad at 1 rad/s).
+  double lo = 1e9, hi = -1e9;
+  int turns = 0;
+  double prev = 0, dir = 0;
+  for (int64_t t = cfg.start_us; t <= cfg.start_us + 6'000'000; t += 50'000) {
+    // With no mount offsets the optical frame is the pan head's: its x axis is (cos pan, sin pan, 0).
+    const double a = cam.T_world_optical(t).linear().col(0).y();
+    lo = std::min(lo, a);
+    hi = std::max(hi, a);
+    if (t > cfg.start_us) {
+      const double d = a - prev;
+      if (std::abs(d) > 1e-6) {
+        if (dir != 0 && (d > 0) != (dir > 0)) ++turns;
+        dir = d;
+      }
+    }
+    prev = a;
+  }
+  stop = true;
+  // The table swings between sin(-0.5) and sin(0.5) of the optical axis (mount without tilt), and
+  // turns at each end.
+  EXPECT_NEAR(lo, -std::sin(0.5), 0.02);
+  EXPECT_NEAR(hi, std::sin(0.5), 0.02);
+  EXPECT_GE(turns, 4);
+}
+
 }  // namespace

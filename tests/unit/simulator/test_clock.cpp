@@ -70,6 +70,24 @@ TEST(PacedClock, IsMonotonicWhenAProducerGoesBack) {
   EXPECT_EQ(c.now(), 600'000);
 }
 
+TEST(PacedClock, PausedItStandsStillAndResumedRunsOnFromThere) {
+  FakeWall w;
+  PacedClock c(0, 2.0, [&] { return w(); });
+  c.setPaused(true);
+  EXPECT_TRUE(c.paused());
+  w.t += 10s;
+  EXPECT_EQ(c.now(), 0);
+  EXPECT_EQ(c.heldUs(), 0);  // a pause is not a hold
+  c.setPaused(false);
+  w.t += 1s;
+  EXPECT_EQ(c.now(), 2'000'000);
+  EXPECT_DOUBLE_EQ(c.achievedScale(), 2.0);  // the paused wall time does not count
+  c.setPaused(true);
+  w.t += 1s;
+  EXPECT_EQ(c.now(), 2'000'000);
+  EXPECT_DOUBLE_EQ(c.achievedScale(), 2.0);
+}
+
 TEST(PacedClock, RejectsBadArguments) {
   EXPECT_THROW(PacedClock(0, 0.0), std::invalid_argument);
   PacedClock c(0, 1.0);
