@@ -49,6 +49,9 @@ module rc
         int revision;
         string mode;              // "icp", "odometry", "icp_odometry", "icp_odometry_loop"
         string lastError;
+        int sweepsMapped;         // taken from the queue and mapped (or refused with lastError)
+        int sweepsDropped;        // dropped because the queue was full (Mapper.QueueMax)
+        int sweepsQueued;         // waiting to be mapped
     };
 
     interface MapUpdateTopic

@@ -277,8 +277,15 @@ def main():
         progress.done()
         ext.stop()
         # Let the last sweep through fusion and the mapper.
+        # Let the last sweep through fusion, then let the mapper work off its queue (it may run
+        # behind the sensors on a loaded machine; it drops nothing unless its queue overflows).
         n0 = fusion.getStatus().sweepsFused
         s.wait_for(lambda: mapper.getStatus().sweepsReceived >= n0, 60, "the mapper to take the last sweep")
+
+        def mapped():
+            m = mapper.getStatus()
+            return m.sweepsMapped + m.sweepsDropped >= m.sweepsReceived and m.sweepsQueued == 0
+        s.wait_for(mapped, 600, "the mapper to map its queued sweeps")
         run_s = time.time() - t0
         say("%s: %.1f m driven, %.0f s simulated in %.0f s" % (end_reason, travelled, st.nowUs / 1e6, run_s))
 
@@ -390,6 +397,17 @@ def main():
         "max_position_error_xy_m": max((f["error_xy_m"] for f in found), default=None),
         "max_position_error_odometry_frame_m": max((f["error_odometry_frame_m"] for f in found), default=None),
         "novelties": None if nov is None else len(nov.novelties),
+        # What reached the desktop against what the simulated sensors made (simulated seconds x
+        # their rates), and what the mapper dropped (a full queue).
+        "streams": {
+            "laser_lines_received": fstat.linesReceived,
+            "laser_lines_expected": int(round(st.nowUs / 1e6 * 40)),
+            "thermal_frames_received": fstat.thermalFramesReceived,
+            "thermal_frames_expected": int(round(st.nowUs / 1e6 * 8)),
+            "rgb_frames_received": fstat.rgbFramesReceived,
+            "rgb_frames_expected": int(round(st.nowUs / 1e6 * 10)),
+            "mapper_sweeps_dropped": mstat.sweepsDropped,
+        },
     }
     with open(os.path.join(a.out, "summary.json"), "w") as f:
         json.dump(summary, f, indent=2)

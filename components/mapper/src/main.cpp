@@ -30,13 +30,13 @@ struct Snapshot {
 struct State {
   mp::MapperConfig config;
   std::string output_dir;
-  size_t queue_max = 8;
+  size_t queue_max = 256;
   std::mutex mapper_mutex;  // guards mapper (held while a sweep is processed)
   std::unique_ptr<mp::Mapper> mapper;
   std::mutex mutex;  // guards the rest
   std::deque<mp::Sweep> queue;
   Snapshot snap;
-  int sweeps_received = 0;
+  int sweeps_received = 0, sweeps_mapped = 0, sweeps_dropped = 0;
   std::string last_error;
   int revision_base = 0;  // keeps revisions increasing across reset()
 
@@ -56,9 +56,11 @@ class SweepsI : public rc::FusedSweepTopic {
       std::lock_guard<std::mutex> lock(s_.mutex);
       ++s_.sweeps_received;
       if (s_.queue.size() >= s_.queue_max) {
-        s_.last_error = "mapping falls behind: dropped sweep " + std::to_string(s_.queue.front().sweep_id);
+        s_.last_error = "mapping falls behind: dropped sweep " + std::to_string(s_.queue.front().sweep_id) +
+                        " (Mapper.QueueMax " + std::to_string(s_.queue_max) + ")";
         rt::warn(s_.last_error);
         s_.queue.pop_front();
+        ++s_.sweeps_dropped;
       }
       s_.queue.push_back(std::move(sw));
     } catch (const std::exception& e) {
@@ -78,6 +80,9 @@ class MapperI : public rc::Mapper {
     std::lock_guard<std::mutex> lock(s_.mutex);
     rc::MapperStatus st;
     st.sweepsReceived = s_.sweeps_received;
+    st.sweepsMapped = s_.sweeps_mapped;
+    st.sweepsDropped = s_.sweeps_dropped;
+    st.sweepsQueued = int(s_.queue.size());
     st.keyframes = s_.snap.keyframe_count;
     st.loopClosures = s_.snap.loops;
     st.mapPoints = s_.snap.map ? int(s_.snap.map->size()) : 0;
@@ -145,7 +150,7 @@ class MapperI : public rc::Mapper {
     s_.revision_base = s_.snap.revision + 1;
     s_.snap = Snapshot{};
     s_.snap.revision = s_.revision_base;
-    s_.sweeps_received = 0;
+    s_.sweeps_received = s_.sweeps_mapped = s_.sweeps_dropped = 0;
     s_.last_error.clear();
     rt::info("reset: map and poses cleared");
   }
@@ -197,7 +202,7 @@ int main(int argc, char* argv[]) {
     State s;
     s.config = readConfig(cfg);
     s.output_dir = cfg.path("Mapper.OutputDir", "../out/mapper");
-    s.queue_max = size_t(std::max(1, cfg.integer("Mapper.QueueMax", 8)));
+    s.queue_max = size_t(std::max(1, cfg.integer("Mapper.QueueMax", int(s.queue_max))));
     auto registrar = s.config.mode == mp::MapperMode::Odometry ? nullptr : mp::makeRegistrar(s.config.registration);
     s.mapper = std::make_unique<mp::Mapper>(s.config, registrar);
 
@@ -245,6 +250,8 @@ int main(int argc, char* argv[]) {
             } catch (const std::exception& e) {
               s.error("sweep " + std::to_string(sw.sweep_id) + " not mapped: " + e.what());
             }
+            std::lock_guard<std::mutex> lock(s.mutex);
+            ++s.sweeps_mapped;
           }
         },
         20);
