@@ -1,5 +1,5 @@
 // bench_fusion: the per-point fusion work on a real simulated sweep, fast (rc::fusion::Fuser)
-// against the straightforward OpenCV way (bench_fusion_baseline.cpp), one core.
+// against the straightforward OpenCV way (tests/unit/fusion/baseline), one core.
 //
 // Data, generated in-process: the thermography rig (UTM-30LX tilted 60 deg on a table at 6 rpm,
 // one 10 s sweep of 360 deg) on the Kenaf driving down the corridor of `wide-area` (or any
@@ -9,10 +9,12 @@
 //
 // Usage: bench_fusion SCENE_FILE [--reps N] [--rgb-fps F] [--thermal-fps F] [--no-baseline]
 //                     [--prune-m M] [--prune-deg D] [--exact-reps N] [--dump FILE]
+//                     [--kernels auto|generic|avx512]
 // Prints one JSON object. --exact-reps: timed runs of the exact fusion (default --reps; 1 when
 // profiling the pruned one). --dump: the pruned run's output columns, raw, so that two builds
-// can be compared byte for byte (cmp) after a change meant to keep the output.
-#include "bench_fusion_baseline.hpp"
+// can be compared byte for byte (cmp) after a change meant to keep the output. --kernels: the
+// Fuser's kernel set (rc::fusion::FuserKernels; default auto).
+#include "fusion_baseline.hpp"
 #include "world.hpp"
 
 #include <rc/fusion/fusion.hpp>
@@ -48,7 +50,8 @@ Isometry3d bodyOptical(bool portrait) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: bench_fusion SCENE_FILE [--reps N] [--rgb-fps F] [--thermal-fps F] [--no-baseline] [--exact-reps N] [--dump FILE]\n");
+    std::fprintf(stderr, "usage: bench_fusion SCENE_FILE [--reps N] [--rgb-fps F] [--thermal-fps F] [--no-baseline] "
+                         "[--prune-m M] [--prune-deg D] [--exact-reps N] [--dump FILE] [--kernels auto|generic|avx512]\n");
     return 2;
   }
   const std::string scene_path = argv[1];
@@ -60,6 +63,7 @@ int main(int argc, char** argv) {
   // Near-duplicate frame pruning of the timed run (FusionConfig::frame_prune_*); the exact run
   // (no pruning) is timed too and the two outputs compared.
   double prune_m = 0.10, prune_deg = 3.0;
+  rc::fusion::FuserKernels kernels = rc::fusion::FuserKernels::Auto;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--reps" && i + 1 < argc) reps = std::atoi(argv[++i]);
@@ -70,10 +74,24 @@ int main(int argc, char** argv) {
     else if (a == "--exact-reps" && i + 1 < argc) exact_reps = std::max(1, std::atoi(argv[++i]));
     else if (a == "--prune-m" && i + 1 < argc) prune_m = std::atof(argv[++i]);
     else if (a == "--prune-deg" && i + 1 < argc) prune_deg = std::atof(argv[++i]);
+    else if (a == "--kernels" && i + 1 < argc) {
+      const std::string k = argv[++i];
+      if (k == "auto") kernels = rc::fusion::FuserKernels::Auto;
+      else if (k == "generic") kernels = rc::fusion::FuserKernels::Generic;
+      else if (k == "avx512") kernels = rc::fusion::FuserKernels::Avx512;
+      else {
+        std::fprintf(stderr, "bench_fusion: --kernels: auto, generic or avx512, not %s\n", k.c_str());
+        return 2;
+      }
+    }
     else {
       std::fprintf(stderr, "bench_fusion: unknown argument %s\n", a.c_str());
       return 2;
     }
+  }
+  if (kernels == rc::fusion::FuserKernels::Avx512 && !rc::fusion::avx512KernelsAvailable()) {
+    std::fprintf(stderr, "bench_fusion: --kernels avx512: this CPU lacks AVX-512F/DQ\n");
+    return 2;
   }
   const double t_setup0 = cpuNow();
   // --- the simulated robot --------------------------------------------------------------------
@@ -186,10 +204,12 @@ int main(int argc, char** argv) {
   rig.T_robot_head = wc.T_robot_head;
   rc::fusion::FusionConfig cfg;
   cfg.hot_threshold_c = 28.0f;  // binarisation is not part of the timed per-point work
+  rc::fusion::FuserKernels kernels_used = kernels;
   // Median CPU seconds of `reps` fuse() calls after a warm-up (buffers, model validation).
   auto timeFuse = [&](const rc::fusion::FusionConfig& c, rc::fusion::FusedCloud& out, rc::fusion::FusionStats& st,
                       double& geo_s, double& min_s, int reps, std::vector<double>* series = nullptr) {
-    rc::fusion::Fuser fuser(rig, c);
+    rc::fusion::Fuser fuser(rig, c, kernels);
+    kernels_used = fuser.kernels();
     std::vector<double> times, geo_times;
     fuser.fuse(data, poses, rp, tp, out);
     for (int r = 0; r < reps; ++r) {
@@ -230,6 +250,7 @@ int main(int argc, char** argv) {
 
   std::printf("{\n");
   std::printf("  \"scene\": \"%s\",\n", wc.scene->name().c_str());
+  std::printf("  \"kernels\": \"%s\",\n", kernels_used == rc::fusion::FuserKernels::Avx512 ? "avx512" : "generic");
   std::printf("  \"sweep_lines\": %d, \"sweep_beams\": %d, \"points\": %zu,\n", data.lines, data.beams, fast.size());
   std::printf("  \"sweep_seconds\": %.3f, \"robot_travel_m\": %.3f,\n", double(t1 - t0) * 1e-6,
               (poses.require(t1).translation() - poses.require(t0).translation()).norm());
@@ -307,36 +328,18 @@ int main(int argc, char** argv) {
     const rc::fusion::FusedCloud base = rc::fusion::baseline::fuse(data, rig, cfg, poses, rp, tp);
     const double base_s = cpuNow() - b0;
     // Agreement of the exact run (every image, as the baseline) with the baseline (float vs double
-    // arithmetic flips a few threshold cases).
-    size_t same_t = 0, same_rgb = 0, same_id = 0, both_t = 0, close_t = 0, both_rgb = 0, close_rgb = 0;
-    double pos_err = 0;
-    const size_t n = std::min(base.size(), exact.size());
-    for (size_t p = 0; p < n; ++p) {
-      for (int a = 0; a < 3; ++a) pos_err = std::max(pos_err, double(std::fabs(base.xyz_world[3 * p + a] - exact.xyz_world[3 * p + a])));
-      const bool bt = base.flags[p] & rc::fusion::FlagTemperature, ft = exact.flags[p] & rc::fusion::FlagTemperature;
-      const bool br = base.flags[p] & rc::fusion::FlagRgb, fr = exact.flags[p] & rc::fusion::FlagRgb;
-      same_t += bt == ft;
-      same_rgb += br == fr;
-      if (bt && ft) {
-        ++both_t;
-        same_id += base.thermal_frame_ids[p] == exact.thermal_frame_ids[p];
-        close_t += std::fabs(base.temperature_c[p] - exact.temperature_c[p]) < 0.05;
-      }
-      if (br && fr) {
-        ++both_rgb;
-        int d = 0;
-        for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(int(base.rgb[3 * p + c]) - int(exact.rgb[3 * p + c])));
-        close_rgb += d <= 2;
-      }
-    }
+    // arithmetic flips a few threshold cases; the stated tolerance: baseline::Tolerance).
+    const rc::fusion::baseline::Tolerance tol;
+    const rc::fusion::baseline::Agreement ag = rc::fusion::baseline::agreement(exact, base, tol);
     std::printf(",\n  \"baseline_seconds\": %.4f,\n", base_s);
     std::printf("  \"baseline_points_per_s\": %.0f,\n", double(base.size()) / base_s);
     std::printf("  \"ratio\": %.2f, \"exact_ratio\": %.2f,\n", base_s / fast_s, base_s / exact_s);
-    std::printf("  \"agreement\": {\"points_equal\": %s, \"max_position_diff_m\": %.6f, \"temperature_flag\": %.5f, "
-                "\"rgb_flag\": %.5f, \"thermal_frame\": %.5f, \"temperature_within_0.05c\": %.5f, \"rgb_within_2\": %.5f}",
-                base.size() == exact.size() ? "true" : "false", pos_err, double(same_t) / n, double(same_rgb) / n,
-                both_t ? double(same_id) / both_t : 1.0, both_t ? double(close_t) / both_t : 1.0,
-                both_rgb ? double(close_rgb) / both_rgb : 1.0);
+    std::printf("  \"agreement\": {\"points_equal\": %s, \"max_position_diff_m\": %.6f, \"flags_identical\": %.5f, "
+                "\"temperature_flag\": %.5f, \"rgb_flag\": %.5f, \"thermal_frame\": %.5f, "
+                "\"temperature_within_0.05c\": %.5f, \"rgb_within_2\": %.5f, \"within_tolerance\": %s}",
+                ag.points_equal ? "true" : "false", ag.max_position_diff_m, ag.flags_identical, ag.temperature_flag,
+                ag.rgb_flag, ag.thermal_frame, ag.temperature_within, ag.rgb_within,
+                rc::fusion::baseline::within(ag, tol) ? "true" : "false");
   }
   std::printf(",\n  \"setup_cpu_seconds\": %.2f, \"render_cpu_seconds\": %.2f\n}\n", setup_s, render_s);
   return 0;

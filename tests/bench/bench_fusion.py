@@ -11,10 +11,12 @@ points_per_s            points / CPU second of rc::fusion::Fuser::fuse (median o
 points_per_s_best_run   the same from the fastest run (the least disturbed on a shared machine)
 exact_points_per_s      the same without pruning (every image used)
 baseline_points_per_s   the same work on the same data the straightforward OpenCV way, every image
-                        (tests/bench/bench_fusion_baseline.cpp: per-point slerp, cv::projectPoints
-                        per image over the sweep, the same occlusion and validity rules)
+                        (tests/unit/fusion/baseline: per-point slerp, cv::projectPoints per image
+                        over the sweep, the same occlusion and validity rules)
 ratio, exact_ratio      baseline CPU seconds / pruned (exact) CPU seconds
-agreement               how often the exact run and the baseline agree (flags, frame, values)
+agreement               how often the exact run and the baseline agree (flags, frame, values), and
+                        whether that is within the baseline's stated tolerance
+kernels                 the Fuser's kernel set (--kernels auto|generic|avx512; data.kernels)
 pruned_vs_exact         how the pruned output differs from the exact one: identical flags and
                         thermal frame, temperature and colour differences (max, mean, p99)
 data                    scene, sweep size, images, projections per point, robot travel;
@@ -44,13 +46,16 @@ def main():
     ap.add_argument("--reps", type=int, default=7)
     ap.add_argument("--prune-m", type=float, default=0.10, help="frame_prune_translation_m (0: off)")
     ap.add_argument("--prune-deg", type=float, default=3.0, help="frame_prune_rotation_rad in degrees")
+    ap.add_argument("--kernels", choices=("auto", "generic", "avx512"), default="auto",
+                    help="the Fuser's kernel set (rc::fusion::FuserKernels)")
     args = ap.parse_args()
     exe = os.path.join(args.build, "bin", "bench_fusion")
     if not os.path.exists(exe):
         sys.exit("bench fusion: %s is missing (build the target bench_fusion)" % exe)
     t0 = time.time()
     # One core: pin the process to the first CPU it may use.
-    cmd = [exe, args.scene, "--reps", str(args.reps), "--prune-m", str(args.prune_m), "--prune-deg", str(args.prune_deg)]
+    cmd = [exe, args.scene, "--reps", str(args.reps), "--prune-m", str(args.prune_m), "--prune-deg", str(args.prune_deg),
+           "--kernels", args.kernels]
     try:
         cpus = sorted(os.sched_getaffinity(0))
         cmd = ["taskset", "-c", str(cpus[0])] + cmd

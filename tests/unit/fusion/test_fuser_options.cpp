@@ -2,6 +2,7 @@
 // (FusionConfig::frame_prune_*) and mixed thermal pixels (ThermalEdgeMode::Mixed).
 #include <gtest/gtest.h>
 
+#include "kernels.hpp"
 #include "synth.hpp"
 
 using namespace rc::fusion;
@@ -58,7 +59,7 @@ FusedCloud fuseWith(const Wall& w, const ThermalImage& im, ThermalEdgeMode mode,
   FusionConfig cfg;
   cfg.thermal_edge_mode = mode;
   cfg.thermal_mixed_band = mixed_band;
-  Fuser f(w.rig, cfg);
+  Fuser f(w.rig, cfg, fusion_test::kernels());
   FusedCloud c = f.fuse(w.s, w.pb, std::vector<RgbImage>{}, std::vector<ThermalImage>{im});
   if (stats) *stats = f.lastStats();
   return c;
@@ -77,18 +78,18 @@ TEST(FramePruning, DuplicatePosesAreSkippedDistinctOnesKept) {
   const std::vector<ThermalImage> th = {linearImage(A, t + 100'000, 1), linearImage(A, t + 200'000, 2),
                                         linearImage(B, t + 300'000, 3)};
   FusionConfig exact;
-  Fuser f_exact(w.rig, exact);
+  Fuser f_exact(w.rig, exact, fusion_test::kernels());
   const FusedCloud ce = f_exact.fuse(w.s, w.pb, std::vector<RgbImage>{}, th);
   EXPECT_EQ(f_exact.lastStats().thermal_images_pruned, 0u);
 
   FusionConfig pr;
   pr.frame_prune_translation_m = 0.05;
   pr.frame_prune_rotation_rad = 2.0 * M_PI / 180;
-  Fuser f_pr(w.rig, pr);
+  Fuser f_pr(w.rig, pr, fusion_test::kernels());
   const FusedCloud cp = f_pr.fuse(w.s, w.pb, std::vector<RgbImage>{}, th);
   EXPECT_EQ(f_pr.lastStats().thermal_images_pruned, 1u);
   // Pruning is exactly fusing without the duplicate: the same cloud as from frames 1 and 3 alone.
-  Fuser f_13(w.rig, exact);
+  Fuser f_13(w.rig, exact, fusion_test::kernels());
   const FusedCloud c13 = f_13.fuse(w.s, w.pb, std::vector<RgbImage>{}, std::vector<ThermalImage>{th[0], th[2]});
   ASSERT_EQ(cp.size(), ce.size());
   ASSERT_EQ(cp.size(), c13.size());
@@ -128,7 +129,7 @@ TEST(FramePruning, RotationLimit) {
     FusionConfig c;
     c.frame_prune_translation_m = 0.05;
     c.frame_prune_rotation_rad = lim_deg * M_PI / 180;
-    Fuser f(w.rig, c);
+    Fuser f(w.rig, c, fusion_test::kernels());
     f.fuse(w.s, w.pb, std::vector<RgbImage>{}, th);
     EXPECT_EQ(f.lastStats().thermal_images_pruned, lim_deg < 10 ? 0u : 1u) << lim_deg;
   }

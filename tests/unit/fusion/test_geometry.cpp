@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 #include <rc/sensors/laser_types.hpp>
 
+#include "kernels.hpp"
 #include "synth.hpp"
 
 using namespace rc::fusion;
@@ -35,7 +36,7 @@ TEST(Geometry, MatchesTheKinematicChainAndThePoseAtEachBeam) {
     if (variant == 1) sp.q0 = 0, sp.q1 = 2.0;
     const SweepData s = synth::makeSweep(sc, rig, movingRobot, sp);
     const PoseBuffer pb = synth::poseBuffer(movingRobot, s.startUs(), s.endUs());
-    Fuser fuser(rig);
+    Fuser fuser(rig, {}, fusion_test::kernels());
     const FusedCloud c = fuser.geometry(s, pb);
     ASSERT_GT(c.size(), 1000u);
     double worst_s = 0, worst_w = 0;
@@ -74,7 +75,7 @@ TEST(Geometry, MotionCompensationPutsPointsOnTheTrueSurface) {
   const SweepData s = synth::makeSweep(sc, rig, robot, sp);
   const PoseBuffer pb = synth::poseBuffer(robot, s.startUs(), s.endUs());
   FusionConfig cfg;
-  Fuser fuser(rig, cfg);
+  Fuser fuser(rig, cfg, fusion_test::kernels());
   const FusedCloud c = fuser.geometry(s, pb);
   ASSERT_GT(c.size(), 20000u);
   double sum2 = 0, worst = 0;
@@ -120,7 +121,7 @@ TEST(Geometry, MixedEdgesFromRangeJumps) {
   pb.add(2'000'000, Isometry3d::Identity());
   FusionConfig cfg;
   cfg.mixed_edge_rule = MixedEdgeRule::AnyJump;
-  Fuser fuser(rig, cfg);
+  Fuser fuser(rig, cfg, fusion_test::kernels());
   FusedCloud c = fuser.geometry(s, pb);
   ASSERT_EQ(c.size(), 300u);
   for (size_t p = 0; p < c.size(); ++p) {
@@ -145,7 +146,7 @@ TEST(Geometry, NormalsOfAPlane) {
   synth::SweepSpec sp;
   const SweepData s = synth::makeSweep(sc, rig, [](int64_t) { return Isometry3d::Identity(); }, sp);
   const PoseBuffer pb = synth::poseBuffer([](int64_t) { return Isometry3d::Identity(); }, s.startUs(), s.endUs());
-  Fuser fuser(rig);
+  Fuser fuser(rig, {}, fusion_test::kernels());
   const FusedCloud c = fuser.geometry(s, pb);
   const auto& nn = fuser.normals();
   ASSERT_EQ(nn.size(), 3 * c.size());
@@ -161,7 +162,7 @@ TEST(Geometry, NormalsOfAPlane) {
 
 TEST(Geometry, BadInputIsATypedError) {
   const LaserRig rig = synth::noddingRig();
-  Fuser fuser(rig);
+  Fuser fuser(rig, {}, fusion_test::kernels());
   PoseBuffer pb;
   pb.add(0, Isometry3d::Identity());
   pb.add(10'000'000, Isometry3d::Identity());

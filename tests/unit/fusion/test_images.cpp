@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include "kernels.hpp"
 #include "synth.hpp"
 
 using namespace rc::fusion;
@@ -47,7 +48,7 @@ TEST(Images, PlaneProjectsIntoKnownPixels) {
   im.temperature_c.resize(size_t(im.model.width) * im.model.height);
   for (int v = 0; v < im.model.height; ++v)
     for (int u = 0; u < im.model.width; ++u) im.temperature_c[size_t(v) * im.model.width + u] = 20.0f + 0.01f * u + 0.02f * v;
-  Fuser fuser(rig);
+  Fuser fuser(rig, {}, fusion_test::kernels());
   const FusedCloud c = fuser.fuse(s, pb, std::vector<RgbImage>{}, std::vector<ThermalImage>{im});
   const Isometry3d T_cw = im.T_robot_camera.inverse();
   size_t checked = 0, inside = 0;
@@ -94,7 +95,7 @@ TEST(Images, OcclusionByTheSweepsOwnDepthBuffer) {
   const Isometry3d T_wc = synth::lookAt(Vector3d(0.0, 0.7, 0.5), Vector3d(4, 0.0, 0.5));
   ThermalImage im = synth::thermalImage(sc, m, T_wc, s.startUs(), 1);
   im.T_robot_camera = T_wc;
-  Fuser fuser(rig);
+  Fuser fuser(rig, {}, fusion_test::kernels());
   const FusedCloud c = fuser.fuse(s, pb, {}, std::vector<const ThermalImage*>{&im});
   // Seen from the camera, is the point (displaced by +-d across the line of sight) behind the box?
   auto hidden = [&](const Vector3d& q, double d) {
@@ -161,7 +162,7 @@ TEST(Images, GlancingAndDistanceRules) {
   im.T_robot_camera = T_wc;
   FusionConfig cfg;
   cfg.thermal_max_distance_m = 2.5;  // on this wall, d = 2.12 m / cos(g)
-  Fuser fuser(rig, cfg);
+  Fuser fuser(rig, cfg, fusion_test::kernels());
   const FusedCloud c = fuser.fuse(s, pb, {}, std::vector<const ThermalImage*>{&im});
   size_t valid = 0, glancing = 0, far = 0;
   for (size_t p = 0; p < c.size(); ++p) {
@@ -215,7 +216,7 @@ TEST(Images, BestImageSelection) {
   const Isometry3d oblique = synth::lookAt(Vector3d(0.5, -1.8, 0.5), Vector3d(3, 0, 0.5));
   const ThermalImage a = uniform(25, 1, s.startUs(), oblique);
   const ThermalImage b = uniform(30, 2, s.endUs(), front);  // farther in time from most beams
-  Fuser fuser(rig);
+  Fuser fuser(rig, {}, fusion_test::kernels());
   FusedCloud c = fuser.fuse(s, pb, {}, std::vector<const ThermalImage*>{&a, &b});
   size_t both = 0;
   for (size_t p = 0; p < c.size(); ++p) {
@@ -272,7 +273,7 @@ TEST(Images, MotionCompensatedCameraPoses) {
     im.T_robot_camera = T_rc;
     ims.push_back(std::move(im));
   }
-  Fuser fuser(rig);
+  Fuser fuser(rig, {}, fusion_test::kernels());
   const FusedCloud c = fuser.fuse(s, pb, {}, ims);
   size_t n = 0;
   double worst = 0;
@@ -313,7 +314,7 @@ TEST(Images, RgbColourAndCameraPoseOverride) {
   RgbImage im = synth::rgbImage(sc, m, T_wc, s.startUs(), 3);
   im.T_robot_camera = Isometry3d::Identity();  // wrong on purpose:
   im.T_world_camera = T_wc;                    // the override wins
-  Fuser fuser(rig);
+  Fuser fuser(rig, {}, fusion_test::kernels());
   const FusedCloud c = fuser.fuse(s, pb, std::vector<RgbImage>{im}, {});
   size_t n = 0;
   for (size_t p = 0; p < c.size(); ++p) {
@@ -339,7 +340,7 @@ TEST(Images, BadImagesAreTypedErrors) {
   sp.lines = 3;
   const SweepData s = synth::makeSweep(sc, rig, still, sp);
   const PoseBuffer pb = synth::poseBuffer(still, s.startUs(), s.endUs());
-  Fuser fuser(rig);
+  Fuser fuser(rig, {}, fusion_test::kernels());
   ThermalImage t;
   t.model = CameraModel::thermal();
   t.temperature_c.assign(10, 20.0f);

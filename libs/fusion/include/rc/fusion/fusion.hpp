@@ -355,10 +355,21 @@ struct FusionStats {
 
 // ---------------------------------------------------------------------------------------------
 // The fuser: keeps its scratch buffers between sweeps (not thread-safe; one per thread).
+
+// The per-point kernels a Fuser runs. Both sets give byte-identical output (tests/unit/fusion).
+enum class FuserKernels {
+  Auto,     // Avx512 where avx512KernelsAvailable(), else Generic
+  Generic,  // loops vectorised by the compiler (cloned for AVX-512, AVX2, x86-64; picked at load)
+  Avx512,   // Generic with hand-written AVX-512 code in four kernels (x86-64 with AVX-512F and DQ)
+};
+// True if this build is for x86-64 and the CPU has AVX-512F and DQ (checked once per process).
+bool avx512KernelsAvailable();
+
 class Fuser {
  public:
-  // Throws InvalidInput on an invalid rig or config.
-  Fuser(LaserRig rig, FusionConfig config = {});
+  // Throws InvalidInput on an invalid rig or config, or for FuserKernels::Avx512 where
+  // avx512KernelsAvailable() is false.
+  Fuser(LaserRig rig, FusionConfig config = {}, FuserKernels kernels = FuserKernels::Auto);
   ~Fuser();
   Fuser(Fuser&&) noexcept;
   Fuser& operator=(Fuser&&) noexcept;
@@ -366,6 +377,7 @@ class Fuser {
   const LaserRig& rig() const;
   const FusionConfig& config() const;
   void setConfig(const FusionConfig& config);  // validates
+  FuserKernels kernels() const;                 // the set in use: Generic or Avx512
 
   // Fuses one sweep with the images given (any of them may be outside the sweep's time window
   // or see none of its points: they are skipped). The poses must cover the sweep (OutOfRange

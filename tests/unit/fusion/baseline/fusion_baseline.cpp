@@ -1,10 +1,12 @@
-#include "bench_fusion_baseline.hpp"
+#include "fusion_baseline.hpp"
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <string>
 
 namespace rc::fusion::baseline {
 namespace {
@@ -166,7 +168,8 @@ FusedCloud fuse(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg
       st[p] |= thermal_img ? 1 : 32;
       const Eigen::Vector3d ray = Eigen::Vector3d(pw[p].x, pw[p].y, pw[p].z) - T_wc.translation();
       const double dist = ray.norm();
-      double g = NAN, tang = 4.0;  // no normal: the slope term at its cap
+      // No normal: frontal (the glancing rule cannot be checked, the slope term is 0), as Fuser.
+      double g = 0, tang = 0;
       if (!std::isnan(normal[p].x())) {
         const double cg = std::min(1.0, std::fabs(ray.dot(normal[p])) / dist);
         g = std::acos(cg);
@@ -177,25 +180,23 @@ FusedCloud fuse(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg
       if (z > zn + cfg.occlusion_abs_m + cfg.occlusion_rel * z + z * cell_rad * tang) continue;
       st[p] |= thermal_img ? 2 : 64;
       if (thermal_img) {
-        if (std::isnan(g)) continue;
         if (std::isnan(min_g[p]) || g < min_g[p]) min_g[p] = g;
         bool rej = false;
         if (g > max_g) st[p] |= 4, rej = true;
         if (dist > max_d) st[p] |= 8, rej = true;
         if (rej) continue;
       } else {
-        if (!std::isnan(g) && g > max_g) continue;
+        if (g > max_g) continue;
         if (dist > max_d) continue;
       }
       const double u = px[p].x, v = px[p].y;
       const double uf = std::floor(u), vf = std::floor(v), fu = u - uf, fv = v - vf;
       const int u0 = std::max(0, int(uf)), v0 = std::max(0, int(vf));
       const int u1 = std::min(m.width - 1, int(uf) + 1), v1 = std::min(m.height - 1, int(vf) + 1);
-      const double gs = std::isnan(g) ? M_PI / 2 : g;
       const double dt = double(std::llabs(stamp - out.stamps_us[p]));
       double& bg = thermal_img ? best_g_th[p] : best_g_rgb[p];
       double& bd = thermal_img ? best_dt_th[p] : best_dt_rgb[p];
-      if (!(std::isnan(bg) || gs < bg - cfg.frontal_tie_rad || (gs <= bg + cfg.frontal_tie_rad && dt < bd))) continue;
+      if (!(std::isnan(bg) || g < bg - cfg.frontal_tie_rad || (g <= bg + cfg.frontal_tie_rad && dt < bd))) continue;
       const double w00 = (1 - fu) * (1 - fv), w10 = fu * (1 - fv), w01 = (1 - fu) * fv, w11 = fu * fv;
       if (thermal_img) {
         const float* T = static_cast<const float*>(pixels);
@@ -223,7 +224,7 @@ FusedCloud fuse(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg
         }
         out.flags[p] |= FlagRgb;
       }
-      bg = gs;
+      bg = g;
       bd = dt;
     }
   };
@@ -244,6 +245,63 @@ FusedCloud fuse(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg
     if (!(f & FlagRgb) && (st[p] & 32) && !(st[p] & 64)) f |= FlagOccluded;
   }
   return out;
+}
+
+Agreement agreement(const FusedCloud& f, const FusedCloud& b, const Tolerance& tol) {
+  Agreement a;
+  a.points = f.size();
+  a.points_equal = f.size() == b.size() && f.grid_index == b.grid_index && f.stamps_us == b.stamps_us;
+  const size_t n = std::min(f.size(), b.size());
+  size_t same_flags = 0, same_t = 0, same_rgb = 0, same_frame = 0, close_t = 0, close_rgb = 0;
+  for (size_t p = 0; p < n; ++p) {
+    for (int k = 0; k < 3; ++k) {
+      const double dw = std::fabs(double(f.xyz_world[3 * p + k]) - b.xyz_world[3 * p + k]);
+      const double ds = std::fabs(double(f.xyz_sensor[3 * p + k]) - b.xyz_sensor[3 * p + k]);
+      a.max_position_diff_m = std::max(a.max_position_diff_m, std::max(dw, ds));
+    }
+    const int ff = f.flags[p] & ~FlagHot, bf = b.flags[p] & ~FlagHot;
+    same_flags += ff == bf;
+    const bool ft = ff & FlagTemperature, bt = bf & FlagTemperature;
+    const bool fr = ff & FlagRgb, br = bf & FlagRgb;
+    same_t += ft == bt;
+    same_rgb += fr == br;
+    if (ft && bt) {
+      ++a.both_temperature;
+      same_frame += f.thermal_frame_ids[p] == b.thermal_frame_ids[p];
+      close_t += std::fabs(f.temperature_c[p] - b.temperature_c[p]) < tol.temperature_c;
+    }
+    if (fr && br) {
+      ++a.both_rgb;
+      int d = 0;
+      for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(int(f.rgb[3 * p + c]) - int(b.rgb[3 * p + c])));
+      close_rgb += d <= tol.rgb;
+    }
+  }
+  auto frac = [](size_t k, size_t m) { return m ? double(k) / double(m) : 1.0; };
+  a.flags_identical = frac(same_flags, n);
+  a.temperature_flag = frac(same_t, n);
+  a.rgb_flag = frac(same_rgb, n);
+  a.thermal_frame = frac(same_frame, a.both_temperature);
+  a.temperature_within = frac(close_t, a.both_temperature);
+  a.rgb_within = frac(close_rgb, a.both_rgb);
+  return a;
+}
+
+bool within(const Agreement& a, const Tolerance& tol, std::string* why) {
+  auto fail = [&](const char* what, double value, double limit) {
+    if (why) *why = std::string(what) + " = " + std::to_string(value) + " (limit " + std::to_string(limit) + ")";
+    return false;
+  };
+  if (!a.points_equal) return fail("points_equal", 0, 1);
+  if (!(a.max_position_diff_m <= tol.position_m)) return fail("max_position_diff_m", a.max_position_diff_m, tol.position_m);
+  if (!(a.flags_identical >= tol.flags)) return fail("flags_identical", a.flags_identical, tol.flags);
+  if (!(a.temperature_flag >= tol.flags)) return fail("temperature_flag", a.temperature_flag, tol.flags);
+  if (!(a.rgb_flag >= tol.flags)) return fail("rgb_flag", a.rgb_flag, tol.flags);
+  if (!(a.thermal_frame >= tol.thermal_frame)) return fail("thermal_frame", a.thermal_frame, tol.thermal_frame);
+  if (!(a.temperature_within >= tol.temperature_within))
+    return fail("temperature_within", a.temperature_within, tol.temperature_within);
+  if (!(a.rgb_within >= tol.rgb_within)) return fail("rgb_within", a.rgb_within, tol.rgb_within);
+  return true;
 }
 
 }  // namespace rc::fusion::baseline
