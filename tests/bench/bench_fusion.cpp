@@ -50,8 +50,9 @@ Isometry3d bodyOptical(bool portrait) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: bench_fusion SCENE_FILE [--reps N] [--rgb-fps F] [--thermal-fps F] [--no-baseline] "
-                         "[--prune-m M] [--prune-deg D] [--exact-reps N] [--dump FILE] [--kernels auto|generic|avx512]\n");
+    std::fprintf(stderr,
+                 "usage: bench_fusion SCENE_FILE [--reps N] [--rgb-fps F] [--thermal-fps F] [--no-baseline] "
+                 "[--prune-m M] [--prune-deg D] [--exact-reps N] [--dump FILE] [--kernels auto|generic|avx512]\n");
     return 2;
   }
   const std::string scene_path = argv[1];

@@ -3,8 +3,9 @@
 // in it may run before the CPU check of selectKernels: no static initialisers, and no inline or
 // template code shared with other translation units (a copy compiled here could be the one the
 // linker keeps: fuser_kernels.hpp includes no such code, and std::min, std::max, std::sqrt and
-// std::fabs on floats are always inlined at -O3). Each kernel gives the bits of its generic version (fuser_kernels.cpp); the rest
-// of a call that does not fill a whole vector goes to the generic kernel.
+// std::fabs on floats are always inlined at -O3; FuserKernels.Avx512UnitHoldsOnlyItsKernels checks
+// the object). Each kernel gives the bits of its generic version (fuser_kernels.cpp); the rest of
+// a call that does not fill a whole vector goes to the generic kernel.
 #include "fuser_kernels.hpp"
 
 #if defined(__x86_64__)

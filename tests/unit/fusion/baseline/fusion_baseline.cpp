@@ -293,7 +293,8 @@ bool within(const Agreement& a, const Tolerance& tol, std::string* why) {
     return false;
   };
   if (!a.points_equal) return fail("points_equal", 0, 1);
-  if (!(a.max_position_diff_m <= tol.position_m)) return fail("max_position_diff_m", a.max_position_diff_m, tol.position_m);
+  if (!(a.max_position_diff_m <= tol.position_m))
+    return fail("max_position_diff_m", a.max_position_diff_m, tol.position_m);
   if (!(a.flags_identical >= tol.flags)) return fail("flags_identical", a.flags_identical, tol.flags);
   if (!(a.temperature_flag >= tol.flags)) return fail("temperature_flag", a.temperature_flag, tol.flags);
   if (!(a.rgb_flag >= tol.flags)) return fail("rgb_flag", a.rgb_flag, tol.flags);
