@@ -1,5 +1,11 @@
 // bench_registration --scene etc/scenes/lab-room.scene [--voxel M] [--max-distance M]
 //   [--iterations N] [--repeat N] [--skip-ours]
+// bench_registration --real-pair DIR [--repeat N]
+//   The real LiDAR pair (DIR/source.ply, target.ply, T_target_source.txt): for each method the
+//   whole process as rc-register runs it with its defaults (read both files, voxel from the data,
+//   down-sample, normals or covariances, k-d tree, align from the identity; one thread), its
+//   pose error and times (CPU and wall, median of --repeat); also GICP and point-to-plane with
+//   small_gicp's settings (0.10 m voxel, fixed 1.0 m gate, no kernel). Prints one JSON object.
 // One simulated lab-room sweep pair (~100k points each), the same voxel down-sampling and normals
 // for everyone, then ours (rc::reg, 1 and 2 threads) against pcl::IterativeClosestPoint and
 // pcl::IterativeClosestPointWithNormals: same maximum correspondence distance, iteration cap and
@@ -7,6 +13,10 @@
 // Times are the median of --repeat runs of the alignment (k-d tree of the target included).
 // Prints one JSON object.
 #include "sweep_sim.hpp"
+
+#include <rc/io/pcd.hpp>
+
+#include <Eigen/SVD>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -18,6 +28,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -64,6 +75,84 @@ struct Run {
   int iterations = 0;
 };
 
+struct Phases {
+  double read_ms = 0, voxel_ms = 0, align_ms = 0, cpu_ms = 0, wall_ms = 0;
+  double voxel_m = 0;
+  size_t source_points = 0, target_points = 0;
+  Result r;
+};
+
+// One whole run: read, voxel (chosen from the data or given), down-sample, registration
+// (normals or covariances, k-d tree and the alignment happen inside registerClouds).
+Phases wholeProcess(const std::string& dir, const Params& p, double voxel_given) {
+  Phases ph;
+  const double c0 = cpuMs();
+  const auto t0 = Clock::now();
+  auto ms = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+  PointCloud src = fromIoCloud(rc::io::readCloud(dir + "/source.ply"));
+  PointCloud tgt = fromIoCloud(rc::io::readCloud(dir + "/target.ply"));
+  const auto t1 = Clock::now();
+  ph.voxel_m = voxel_given >= 0 ? voxel_given : chooseVoxel(src.size() > tgt.size() ? src : tgt);
+  if (ph.voxel_m > 0) src = voxelDownsample(src, ph.voxel_m), tgt = voxelDownsample(tgt, ph.voxel_m);
+  const auto t2 = Clock::now();
+  ph.r = registerClouds(src, tgt, p);
+  const auto t3 = Clock::now();
+  ph.cpu_ms = cpuMs() - c0;
+  ph.read_ms = ms(t0, t1), ph.voxel_ms = ms(t1, t2), ph.align_ms = ms(t2, t3), ph.wall_ms = ms(t0, t3);
+  ph.source_points = src.size(), ph.target_points = tgt.size();
+  return ph;
+}
+
+int realPair(const std::string& dir, int repeat) {
+  Eigen::Matrix4d truth;
+  {
+    std::ifstream in(dir + "/T_target_source.txt");
+    for (int i = 0; i < 16; ++i) in >> truth(i / 4, i % 4);
+    if (!in) throw std::runtime_error("cannot read " + dir + "/T_target_source.txt");
+    // 6 significant digits: use the nearest rotation (as the test does).
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(truth.topLeftCorner<3, 3>(), Eigen::ComputeFullU | Eigen::ComputeFullV);
+    truth.topLeftCorner<3, 3>() = svd.matrixU() * svd.matrixV().transpose();
+  }
+  struct Case {
+    std::string name;
+    Method method;
+    bool small_gicp_settings;
+  };
+  const std::vector<Case> cases = {{"gicp", Method::Gicp, false},     {"p2plane", Method::PointToPlane, false},
+                                   {"p2p", Method::PointToPoint, false}, {"gicp_small_gicp_settings", Method::Gicp, true},
+                                   {"p2plane_small_gicp_settings", Method::PointToPlane, true}};
+  std::printf("{\n  \"data\": \"%s\",\n  \"repeat\": %d,\n  \"threads\": 1,\n", dir.c_str(), repeat);
+  for (size_t c = 0; c < cases.size(); ++c) {
+    Params p;
+    p.method = cases[c].method;
+    p.convergence.max_iterations = 50;  // rc-register's default
+    double voxel = -1;                  // from the data
+    if (cases[c].small_gicp_settings) {
+      voxel = 0.10;
+      p.rejection.max_distance = 1.0;
+      p.rejection.adaptive = false;
+      p.kernel.type = Kernel::None;
+    }
+    std::vector<Phases> runs;
+    for (int k = 0; k < repeat; ++k) runs.push_back(wholeProcess(dir, p, voxel));
+    auto med = [&](double Phases::*f) {
+      std::vector<double> v;
+      for (auto& r : runs) v.push_back(r.*f);
+      return median(v);
+    };
+    const Phases& last = runs.back();
+    std::printf("  \"%s\": {\"rotation_error_deg\": %.5f, \"translation_error_mm\": %.3f, \"seconds\": %.4f, \"wall_seconds\": %.4f, "
+                "\"read_ms\": %.2f, \"voxel_ms\": %.2f, \"registration_ms\": %.2f, \"voxel_m\": %.4f, \"source_points\": %zu, "
+                "\"target_points\": %zu, \"iterations\": %d, \"converged\": %s, \"final_gate_m\": %.4f, \"fitness\": %.4f}%s\n",
+                cases[c].name.c_str(), rotationErrorDeg(last.r.T_target_source, truth), 1e3 * translationError(last.r.T_target_source, truth),
+                med(&Phases::cpu_ms) / 1e3, med(&Phases::wall_ms) / 1e3, med(&Phases::read_ms), med(&Phases::voxel_ms), med(&Phases::align_ms),
+                last.voxel_m, last.source_points, last.target_points, last.r.iterations, last.r.converged ? "true" : "false",
+                last.r.final_gate_m, last.r.fitness, c + 1 < cases.size() ? "," : "");
+  }
+  std::printf("}\n");
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -71,6 +160,7 @@ int main(int argc, char** argv) {
   double voxel = 0.05, maxd = 0.3;
   int iters = 50, repeat = 3, lines = 100;
   bool skip_ours = false, skip_pcl = false;
+  std::string real_pair;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() { return std::string(i + 1 < argc ? argv[++i] : ""); };
@@ -82,12 +172,14 @@ int main(int argc, char** argv) {
     else if (a == "--lines") lines = std::stoi(next());
     else if (a == "--skip-ours") skip_ours = true;
     else if (a == "--skip-pcl") skip_pcl = true;
+    else if (a == "--real-pair") real_pair = next();
     else {
       std::fprintf(stderr, "bench_registration: unknown option %s\n", a.c_str());
       return 2;
     }
   }
   try {
+    if (!real_pair.empty()) return realPair(real_pair, repeat);
     auto scene = std::make_shared<const rc::sim::Scene>(rc::sim::Scene::load(scene_path));
     // Two sweeps from the lab-room run: 0.5 m apart with a 0.2 rad turn.
     const auto T_w_a = rc::regsim::planarPose(-1.8, 0.6, -0.20);
@@ -105,6 +197,8 @@ int main(int argc, char** argv) {
     Params p;
     p.rejection.max_distance = maxd;
     p.rejection.max_normal_angle_rad = 0;  // PCL does not reject on normals
+    p.rejection.adaptive = false;          // PCL's fixed gate, no kernel: like for like
+    p.kernel.type = Kernel::None;
     p.convergence.max_iterations = iters;
     p.convergence.translation_eps = 1e-5;
     p.convergence.rotation_eps = 1e-5;

@@ -5,6 +5,9 @@ Runs BUILD/bin/bench_registration (one simulated lab-room sweep pair, ~100k poin
 voxel, normals, maximum correspondence distance and iteration cap for everyone, one thread):
 once as installed (PCL's FLANN with GCC's libgomp: pcl_*_ms_plain) and once with LLVM's OpenMP
 runtime preloaded (libomp.so.5 from libomp5-14: pcl_*_ms); the speedups use the latter.
+Key real_pair: the real LiDAR pair of ../shared/data/lidar-pair, each method's whole process with
+rc-register's defaults (read, voxel from the data, down-sample, normals/covariances, tree, align;
+one thread; CPU seconds, median of >= 5), its pose error, and small_gicp's figures beside them.
 *_ms are process CPU times of one-thread runs (on this shared machine wall times mostly measure
 the other users; *_wall_ms are given too); ours_p2plane_ms_2threads is wall time.
 """
@@ -52,6 +55,7 @@ def main():
     ap.add_argument("--voxel", default="0.05")
     ap.add_argument("--max-distance", default="0.3")
     ap.add_argument("--iterations", default="50")
+    ap.add_argument("--real-pair", help="folder of the real LiDAR pair (default ../shared/data/lidar-pair)")
     args = ap.parse_args()
     exe = os.path.join(args.build, "bin", "bench_registration")
     if not os.access(exe, os.X_OK):
@@ -83,6 +87,22 @@ def main():
     res["speedup_p2plane"] = round(res["pcl_p2plane_ms"] / res["ours_p2plane_ms"], 3)
     res["speedup_p2p_plain"] = round(res["pcl_p2p_ms_plain"] / res["ours_p2p_ms"], 3)
     res["speedup_p2plane_plain"] = round(res["pcl_p2plane_ms_plain"] / res["ours_p2plane_ms"], 3)
+    # The real LiDAR pair (../shared/data/lidar-pair): whole process with rc-register's defaults.
+    pair = os.path.join(os.path.dirname(ROOT), "shared", "data", "lidar-pair")
+    if args.real_pair:
+        pair = args.real_pair
+    if os.path.exists(os.path.join(pair, "source.ply")):
+        rp = run(exe, ["--real-pair", pair, "--repeat", str(max(args.repeat, 5))])
+        rp["small_gicp_reference"] = {"gicp": {"rotation_error_deg": 0.057, "translation_error_mm": 0.2, "seconds": 0.12},
+                                      "p2plane": {"rotation_error_deg": 0.085, "translation_error_mm": 11.9},
+                                      "p2p": {"rotation_error_deg": 0.35, "translation_error_mm": 49}}
+        g, q = rp["gicp"], rp["p2plane"]
+        rp["goals"] = {"gicp within 0.1 deg and 5 mm": g["rotation_error_deg"] <= 0.1 and g["translation_error_mm"] <= 5,
+                       "p2plane within 0.1 deg and 12 mm": q["rotation_error_deg"] <= 0.1 and q["translation_error_mm"] <= 12,
+                       "gicp whole process <= 0.12 s (CPU, one thread)": g["seconds"] <= 0.12}
+        res["real_pair"] = rp
+    else:
+        print("bench registration: %s absent; no real_pair" % pair, file=sys.stderr)
     try:
         res["load_average_1min"] = os.getloadavg()[0]
     except OSError:

@@ -23,7 +23,7 @@ namespace {
 
 const char* kUsage =
     "usage: rc-map INPUT [--out DIR] [--mode icp|odometry|icp_odometry|icp_odometry_loop]\n"
-    "              [--method p2p|p2plane|thermo] [--voxel M] [--map-voxel M] [--max-range M]\n"
+    "              [--method p2p|p2plane|gicp|thermo] [--voxel M] [--map-voxel M] [--max-range M]\n"
     "              [--z-cut M] [--threads N] [--pcd]\n"
     "  INPUT: a directory of fused-sweep PLYs (sweep_NNNNNN.ply, docs/mapping.md).\n"
     "  Writes DIR/map.ply, DIR/poses.json, DIR/top_height.png, DIR/top_temperature.png\n"

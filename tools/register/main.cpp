@@ -16,15 +16,21 @@
 namespace {
 
 const char* kUsage =
-    "usage: rc-register SOURCE TARGET [--method p2p|p2plane|thermo] [--voxel M] [--max-distance M]\n"
-    "                   [--init 4x4-file] [--json FILE] [--threads N] [--max-iterations N]\n"
-    "                   [--kernel none|huber|tukey|cauchy[:SCALE]] [--trim F] [--temperature-from-intensity]\n"
-    "                   [--K K] [--k-scale S] [--gradient-weight W] [--point-weight W] [--eps E] [--quiet]\n"
+    "usage: rc-register SOURCE TARGET [--method p2p|p2plane|gicp|thermo] [--voxel M] [--max-distance M]\n"
+    "                   [--min-distance M] [--fixed-gate] [--init 4x4-file] [--json FILE] [--threads N]\n"
+    "                   [--max-iterations N] [--kernel none|huber|tukey|cauchy[:SCALE]] [--trim F]\n"
+    "                   [--temperature-from-intensity] [--K K] [--k-scale S] [--gradient-weight W]\n"
+    "                   [--point-weight W] [--gicp-k K] [--eps E] [--quiet]\n"
     "  SOURCE, TARGET   .ply or .pcd clouds; temperature from a 'temperature' property (or from\n"
     "                   'intensity' with --temperature-from-intensity)\n"
-    "  --voxel M        voxel down-sampling before registration (0: none; default: none up to 300k\n"
-    "                   points, else the smallest of 0.02 m x 1.5^k that leaves <= 300k points)\n"
-    "  --max-distance M maximum correspondence distance (default 0.5 m)\n"
+    "  --method M       p2plane (default), gicp (plane-to-plane, Segal et al.), p2p, thermo\n"
+    "  --voxel M        voxel down-sampling before registration (0: none; default: from the data,\n"
+    "                   the smallest 0.01 m x 2^(k/4) leaving <= 16384 points, none if fewer)\n"
+    "  --max-distance M first correspondence gate: the largest initial error expected (default 1 m);\n"
+    "                   the gate then shrinks to 3 robust sigmas of the pair distances, not below\n"
+    "                   --min-distance (default 3 x the target's point spacing)\n"
+    "  --fixed-gate     keep --max-distance as a fixed gate (no adaptation)\n"
+    "  --kernel K[:S]   robust kernel on the residuals (default cauchy, scale = gate / 3)\n"
     "  --init FILE      initial T_target_source: 16 numbers (row-major 4x4) or 12 (3x4)\n"
     "  --json FILE      also write the result as JSON (T_target_source as 16 row-major numbers)\n";
 
@@ -94,6 +100,10 @@ int main(int argc, char** argv) {
       } else if (a == "--method") p.method = methodFromName(val());
       else if (a == "--voxel") voxel = number(a, val());
       else if (a == "--max-distance") p.rejection.max_distance = number(a, val());
+      else if (a == "--min-distance") p.rejection.min_distance = number(a, val());
+      else if (a == "--fixed-gate") p.rejection.adaptive = false;
+      else if (a == "--gicp-k") p.gicp.k = int(number(a, val()));
+      else if (a == "--normal-k") p.normal_k = int(number(a, val()));
       else if (a == "--init") init_file = val();
       else if (a == "--json") json_file = val();
       else if (a == "--threads") p.threads = int(number(a, val()));
@@ -108,6 +118,7 @@ int main(int argc, char** argv) {
       else if (a == "--quiet") quiet = true;
       else if (a == "--kernel") {
         std::string k = val();
+        p.kernel.scale = 0;  // adaptive unless given
         const size_t colon = k.find(':');
         if (colon != std::string::npos) p.kernel.scale = number("--kernel scale", k.substr(colon + 1).c_str()), k = k.substr(0, colon);
         if (k == "none") p.kernel.type = Kernel::None;
@@ -122,6 +133,8 @@ int main(int argc, char** argv) {
     if (p.threads < 1 || p.threads > 256) throw Usage("--threads must be in 1..256");
     if (!(p.rejection.max_distance > 0)) throw Usage("--max-distance must be > 0");
     if (p.convergence.max_iterations < 1) throw Usage("--max-iterations must be >= 1");
+    if (p.rejection.min_distance < 0) throw Usage("--min-distance must be >= 0");
+    if (p.gicp.k < 3) throw Usage("--gicp-k must be >= 3");
   } catch (const Usage& e) {
     std::fprintf(stderr, "rc-register: %s\n%s", e.what(), kUsage);
     return 2;
@@ -135,17 +148,7 @@ int main(int argc, char** argv) {
     const Eigen::Matrix4d init = init_file.empty() ? Eigen::Matrix4d::Identity() : readInit(init_file);
     const double t_load = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const size_t n_src = src.size(), n_tgt = tgt.size();
-    if (voxel < 0) {
-      // Automatic: nothing for small clouds; else the smallest 0.02 * 1.5^k leaving <= 300k points.
-      voxel = 0;
-      const size_t cap = 300000;
-      if (std::max(n_src, n_tgt) > cap)
-        for (double v = 0.02; v < 100; v *= 1.5)
-          if (voxelDownsample(n_src > n_tgt ? src : tgt, v).size() <= cap) {
-            voxel = v;
-            break;
-          }
-    }
+    if (voxel < 0) voxel = chooseVoxel(n_src > n_tgt ? src : tgt);  // from the data (0: small enough as it is)
     if (voxel > 0) {
       src = voxelDownsample(src, voxel);
       tgt = voxelDownsample(tgt, voxel);
@@ -162,7 +165,8 @@ int main(int argc, char** argv) {
                   src.validTemperatureCount());
       std::printf("target %s: %zu points (%zu after voxel %.3g m), %zu valid temperatures\n", pos[1].c_str(), n_tgt, tgt.size(), voxel,
                   tgt.validTemperatureCount());
-      std::printf("method %s, max distance %.3g m, %d thread(s)%s\n", methodName(p.method).c_str(), p.rejection.max_distance, p.threads,
+      std::printf("method %s, correspondence gate %.3g m%s, %d thread(s)%s\n", methodName(p.method).c_str(), p.rejection.max_distance,
+                  p.rejection.adaptive ? (" -> " + std::to_string(r.final_gate_m) + " m (adaptive)").c_str() : " (fixed)", p.threads,
                   p.method == Method::Thermo ? (", K " + std::to_string(r.K) + " m^2/degC^2").c_str() : "");
     }
     std::printf("T_target_source =\n");

@@ -164,6 +164,7 @@ mp::MapperConfig readConfig(rt::Config& cfg) {
   auto& r = c.registration;
   r.method = cfg.str("Mapper.Method", r.method);
   r.voxel_m = cfg.number("Mapper.RegistrationVoxel", r.voxel_m);
+  r.adaptive_gate = cfg.flag("Mapper.AdaptiveGate", r.adaptive_gate);
   r.max_correspondence_m = cfg.number("Mapper.MaxCorrespondence", r.max_correspondence_m);
   r.coarse_correspondence_m = cfg.number("Mapper.CoarseCorrespondence", r.coarse_correspondence_m);
   r.inlier_distance_m = cfg.number("Mapper.InlierDistance", r.inlier_distance_m);

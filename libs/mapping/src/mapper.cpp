@@ -26,11 +26,13 @@ MapperMode parseMode(const std::string& s) {
 }
 
 void RegistrationSettings::validate() const {
-  if (method != "p2p" && method != "p2plane" && method != "thermo")
-    throw std::invalid_argument("registration method must be p2p, p2plane or thermo, got '" + method + "'");
+  if (method != "p2p" && method != "p2plane" && method != "gicp" && method != "thermo")
+    throw std::invalid_argument("registration method must be p2p, p2plane, gicp or thermo, got '" + method + "'");
   if (!(voxel_m > 0)) throw std::invalid_argument("registration voxel must be > 0 m");
-  if (!(max_correspondence_m > 0) || !(coarse_correspondence_m >= max_correspondence_m))
-    throw std::invalid_argument("correspondence distances must be > 0 with coarse >= fine");
+  if (adaptive_gate ? !(max_correspondence_m >= 0) : !(max_correspondence_m > 0))
+    throw std::invalid_argument(std::string("max_correspondence_m must be ") + (adaptive_gate ? ">= 0 (0: from the data)" : "> 0 with a staged gate"));
+  if (!(coarse_correspondence_m > 0) || !(coarse_correspondence_m >= max_correspondence_m))
+    throw std::invalid_argument("coarse_correspondence_m must be > 0 and >= max_correspondence_m");
   if (!(inlier_distance_m > 0)) throw std::invalid_argument("inlier distance must be > 0 m");
   if (max_iterations < 1 || threads < 1) throw std::invalid_argument("iterations and threads must be >= 1");
 }

@@ -1,6 +1,6 @@
-// The mapper's registration on rc_registration: prepared clouds are down-sampled with normals
-// and keep their own target structures (k-d trees) for every alignment against them; an
-// alignment runs coarse-to-fine over the correspondence distance.
+// The mapper's registration on rc_registration: prepared clouds are down-sampled with normals (or
+// GICP covariances) and keep their own target structures (k-d trees) for every alignment against
+// them; an alignment runs with rc::reg's adaptive gate (or coarse-to-fine fixed stages).
 #include <rc/mapping/pose_graph.hpp>
 #include <rc/mapping/registrar.hpp>
 #include <rc/registration/registration.hpp>
@@ -25,9 +25,13 @@ class RegRegistrar : public Registrar {
   explicit RegRegistrar(RegistrationSettings s) : s_(std::move(s)) {
     s_.validate();
     method_ = rc::reg::methodFromName(s_.method);
-    // Distances from coarse to fine, halving.
-    for (double d = s_.coarse_correspondence_m; d > s_.max_correspondence_m * 1.0001; d *= 0.5) stages_.push_back(d);
-    stages_.push_back(s_.max_correspondence_m);
+    if (s_.adaptive_gate) {
+      stages_.push_back(s_.coarse_correspondence_m);  // one alignment, the gate adapts
+    } else {
+      // Distances from coarse to fine, halving.
+      for (double d = s_.coarse_correspondence_m; d > s_.max_correspondence_m * 1.0001; d *= 0.5) stages_.push_back(d);
+      stages_.push_back(s_.max_correspondence_m);
+    }
   }
 
   std::shared_ptr<const PreparedCloud> prepare(const RegistrationCloud& c) const override {
@@ -36,7 +40,15 @@ class RegRegistrar : public Registrar {
     if (c.temperature_c.size() == c.xyz.size()) pc.temperature = c.temperature_c;
     auto out = std::make_shared<RegPrepared>();
     out->cloud = rc::reg::voxelDownsample(pc, s_.voxel_m);
-    if (out->cloud.size() >= 6) rc::reg::estimateNormals(out->cloud, 12, s_.threads);
+    if (out->cloud.size() >= 6) {
+      // GICP: covariances and normals from one neighbour search (the tree is the cloud's own).
+      if (method_ == rc::reg::Method::Gicp) {
+        const rc::reg::GicpParams g;
+        rc::reg::estimateCovariances(out->cloud, g.k, s_.threads, g.epsilon);
+      } else {
+        rc::reg::estimateNormals(out->cloud, 12, s_.threads);
+      }
+    }
     return out;
   }
 
@@ -64,10 +76,18 @@ class RegRegistrar : public Registrar {
     rc::reg::Result r;
     for (size_t k = 0; k < stages_.size(); ++k) {
       p.rejection.max_distance = stages_[k];
-      const bool last = k + 1 == stages_.size();
-      // Far guesses: a soft kernel over the wide gate; then Huber near the noise level.
-      p.kernel.type = last ? rc::reg::Kernel::Huber : rc::reg::Kernel::Cauchy;
-      p.kernel.scale = last ? std::max(0.02, 0.5 * s_.voxel_m) : 0.5 * stages_[k];
+      if (s_.adaptive_gate) {
+        p.rejection.adaptive = true;
+        p.rejection.min_distance = s_.max_correspondence_m;  // 0: 3 x the point spacing
+        p.rejection.sigma_factor = 3;
+        p.kernel = {rc::reg::Kernel::Cauchy, 0};             // a third of the gate
+      } else {
+        p.rejection.adaptive = false;
+        const bool last = k + 1 == stages_.size();
+        // Far guesses: a soft kernel over the wide gate; then Huber near the noise level.
+        p.kernel.type = last ? rc::reg::Kernel::Huber : rc::reg::Kernel::Cauchy;
+        p.kernel.scale = last ? std::max(0.02, 0.5 * s_.voxel_m) : 0.5 * stages_[k];
+      }
       tgt.target->setParams(p);
       r = tgt.target->align(src.cloud, T);
       if (!r.T_target_source.allFinite()) break;

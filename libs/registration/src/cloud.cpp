@@ -28,6 +28,7 @@ void PointCloud::validate() const {
   if (!temperature_valid.empty() && temperature_valid.size() != n)
     throw RegistrationError("cloud: temperature validity and points differ in count");
   if (!colour.empty() && colour.size() != n) throw RegistrationError("cloud: colours and points differ in count");
+  if (!covariances.empty() && covariances.size() != n) throw RegistrationError("cloud: covariances and points differ in count");
   for (size_t i = 0; i < n; ++i)
     if (!points[i].allFinite()) throw RegistrationError("cloud: point " + std::to_string(i) + " is not finite");
 }
@@ -115,24 +116,103 @@ PointCloud transformed(const PointCloud& cloud, const Eigen::Isometry3d& T) {
   const Eigen::Vector3f t = T.translation().cast<float>();
   for (auto& p : out.points) p = R * p + t;
   for (auto& n : out.normals) n = R * n;
+  for (auto& C : out.covariances) C = R * C * R.transpose();
   return out;
+}
+
+namespace {
+
+// Voxel keys as voxelDownsample makes them (grid anchored at the bounding box's low corner).
+struct Grid {
+  Eigen::Vector3f lo;
+  double inv;
+  uint64_t key(const Eigen::Vector3f& p) const {
+    const Eigen::Vector3d q = ((p - lo).cast<double>() * inv).array().floor();
+    return (uint64_t(q.x()) << 42) | (uint64_t(q.y()) << 21) | uint64_t(q.z());
+  }
+};
+
+Grid makeGrid(const PointCloud& cloud, double voxel) {
+  if (!(voxel > 0) || !std::isfinite(voxel)) throw RegistrationError("voxelDownsample: the voxel size must be > 0");
+  Eigen::Vector3f lo = cloud.points[0], hi = cloud.points[0];
+  for (auto& p : cloud.points) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  const double inv = 1.0 / voxel;
+  const Eigen::Vector3d span = ((hi - lo).cast<double>() * inv).array().floor();
+  if (span.maxCoeff() >= double(1 << 21)) throw RegistrationError("voxelDownsample: the voxel is too small for the cloud's extent");
+  return {lo, inv};
+}
+
+// Distinct keys by open addressing (slots reused between calls of one chooseVoxel).
+size_t countDistinct(const PointCloud& cloud, const Grid& g, std::vector<uint64_t>& slots) {
+  size_t cap = 16;
+  while (cap < 2 * cloud.size()) cap <<= 1;
+  const uint64_t empty = ~uint64_t(0);  // not a key: keys use 63 bits
+  slots.assign(cap, empty);
+  const uint64_t mask = cap - 1;
+  size_t count = 0;
+  for (const auto& p : cloud.points) {
+    const uint64_t k = g.key(p);
+    uint64_t h = (k * 0x9E3779B97F4A7C15ull) >> 20;
+    for (;; ++h) {
+      uint64_t& s = slots[h & mask];
+      if (s == k) break;
+      if (s == empty) {
+        s = k, ++count;
+        break;
+      }
+    }
+  }
+  return count;
+}
+
+}  // namespace
+
+size_t countVoxels(const PointCloud& cloud, double voxel) {
+  cloud.validate();
+  if (cloud.empty()) return 0;
+  std::vector<uint64_t> slots;
+  return countDistinct(cloud, makeGrid(cloud, voxel), slots);
+}
+
+double chooseVoxel(const PointCloud& cloud, const AutoVoxel& rule) {
+  if (rule.max_points == 0) throw RegistrationError("chooseVoxel: max_points must be > 0");
+  if (!(rule.voxel_min_m > 0) || !(rule.voxel_max_m >= rule.voxel_min_m))
+    throw RegistrationError("chooseVoxel: need 0 < voxel_min_m <= voxel_max_m");
+  cloud.validate();
+  if (cloud.size() <= rule.max_points) return 0;
+  const int top = int(std::floor(4 * std::log2(rule.voxel_max_m / rule.voxel_min_m) + 1e-9));
+  auto voxel = [&](int k) { return rule.voxel_min_m * std::exp2(k / 4.0); };
+  std::vector<uint64_t> slots;
+  Eigen::Vector3f lo_p = cloud.points[0], hi_p = cloud.points[0];
+  for (auto& p : cloud.points) lo_p = lo_p.cwiseMin(p), hi_p = hi_p.cwiseMax(p);
+  const double extent = double((hi_p - lo_p).maxCoeff());
+  auto fits = [&](int k) {
+    if (extent / voxel(k) >= double(1 << 20)) return false;  // finer than the grid can index
+    return countDistinct(cloud, makeGrid(cloud, voxel(k)), slots) <= rule.max_points;
+  };
+  // Smallest k whose count fits (the count falls with the voxel; bisection over the ladder).
+  int lo = 0, hi = top;
+  if (!fits(hi)) return voxel(hi);
+  while (lo < hi) {
+    const int mid = (lo + hi) / 2;
+    if (fits(mid)) hi = mid;
+    else lo = mid + 1;
+  }
+  return voxel(lo);
 }
 
 PointCloud voxelDownsample(const PointCloud& cloud, double voxel) {
   if (!(voxel > 0) || !std::isfinite(voxel)) throw RegistrationError("voxelDownsample: the voxel size must be > 0");
   cloud.validate();
   const size_t n = cloud.size();
-  if (n == 0) return cloud;
-  Eigen::Vector3f lo = cloud.points[0], hi = cloud.points[0];
-  for (auto& p : cloud.points) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
-  const double inv = 1.0 / voxel;
-  const Eigen::Vector3d span = ((hi - lo).cast<double>() * inv).array().floor();
-  if (span.maxCoeff() >= double(1 << 21)) throw RegistrationError("voxelDownsample: the voxel is too small for the cloud's extent");
-  std::vector<std::pair<uint64_t, uint32_t>> keys(n);
-  for (size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d q = ((cloud.points[i] - lo).cast<double>() * inv).array().floor();
-    keys[i] = {(uint64_t(q.x()) << 42) | (uint64_t(q.y()) << 21) | uint64_t(q.z()), uint32_t(i)};
+  if (n == 0) {
+    PointCloud out = cloud;
+    out.covariances.clear();
+    return out;
   }
+  const Grid g = makeGrid(cloud, voxel);
+  std::vector<std::pair<uint64_t, uint32_t>> keys(n);
+  for (size_t i = 0; i < n; ++i) keys[i] = {g.key(cloud.points[i]), uint32_t(i)};
   std::sort(keys.begin(), keys.end());
   PointCloud out;
   const bool nrm = cloud.hasNormals(), tmp = cloud.hasTemperature(), col = cloud.hasColour();
@@ -174,7 +254,8 @@ Method methodFromName(const std::string& s) {
   if (s == "p2p" || s == "point-to-point") return Method::PointToPoint;
   if (s == "p2plane" || s == "point-to-plane") return Method::PointToPlane;
   if (s == "thermo" || s == "thermo-icp") return Method::Thermo;
-  throw RegistrationError("unknown registration method '" + s + "' (use p2p, p2plane or thermo)");
+  if (s == "gicp" || s == "generalized-icp") return Method::Gicp;
+  throw RegistrationError("unknown registration method '" + s + "' (use p2p, p2plane, gicp or thermo)");
 }
 
 std::string methodName(Method m) {
@@ -182,6 +263,7 @@ std::string methodName(Method m) {
     case Method::PointToPoint: return "p2p";
     case Method::PointToPlane: return "p2plane";
     case Method::Thermo: return "thermo";
+    case Method::Gicp: return "gicp";
   }
   return "?";
 }

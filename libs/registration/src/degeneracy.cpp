@@ -88,8 +88,10 @@ Eigen::Isometry3d expTwist(const Vector6d& d) {
 
 double rotationErrorDeg(const Eigen::Matrix4d& A, const Eigen::Matrix4d& B) {
   const Eigen::Matrix3d R = A.topLeftCorner<3, 3>().transpose() * B.topLeftCorner<3, 3>();
-  const double c = std::clamp((R.trace() - 1) / 2, -1.0, 1.0);
-  return std::acos(c) * 180 / M_PI;
+  // atan2 of the skew part and the trace: accurate for small angles, where acos of the trace
+  // loses half the digits (and a rounded rotation matrix pushes the trace past 1).
+  const Eigen::Vector3d w(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));
+  return std::atan2(0.5 * w.norm(), 0.5 * (R.trace() - 1)) * 180 / M_PI;
 }
 
 double translationError(const Eigen::Matrix4d& A, const Eigen::Matrix4d& B) {

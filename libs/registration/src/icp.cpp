@@ -1,4 +1,5 @@
-// Point-to-point, point-to-plane and Thermo-ICP (see docs/registration.md for the cost terms).
+// Point-to-point, point-to-plane, GICP and Thermo-ICP with an adaptive correspondence gate (see
+// docs/registration.md for the cost terms).
 #include <rc/registration/registration.hpp>
 
 #include <Eigen/Eigenvalues>
@@ -36,6 +37,8 @@ Matrix6d twistFromCentre(const Eigen::Vector3d& c) {  // d_origin = A d_c
 struct Acc {
   Matrix6d H = Matrix6d::Zero();   // point-to-plane (geometric)
   Vector6d b = Vector6d::Zero();
+  Matrix6d Hg = Matrix6d::Zero();  // GICP's plane-to-plane
+  Vector6d bg = Vector6d::Zero();
   Matrix6d Hp = Matrix6d::Zero();  // point-to-point
   Vector6d bp = Vector6d::Zero();
   Matrix6d Ht = Matrix6d::Zero();  // temperature gradient
@@ -47,7 +50,7 @@ struct Acc {
   size_t inliers = 0;
   double sq_sum = 0;
   void add(const Acc& o) {
-    H += o.H, b += o.b, Hp += o.Hp, bp += o.bp, Ht += o.Ht, bt += o.bt;
+    H += o.H, b += o.b, Hg += o.Hg, bg += o.bg, Hp += o.Hp, bp += o.bp, Ht += o.Ht, bt += o.bt;
     W += o.W, sp += o.sp, sq += o.sq, spq += o.spq;
     inliers += o.inliers, sq_sum += o.sq_sum;
   }
@@ -79,14 +82,41 @@ struct Registration::Impl {
   std::vector<uint8_t> grad_ok;
   std::vector<float> salience;  // 0..1: how well the temperature pins a target point along its surface
   double spacing = 0;            // median nearest-neighbour distance in the target
+  bool spacing_ready = false;
+  bool covariances_ready = false;
+  bool covariances_estimated = true;  // the target's covariances are ours (not given with it)
 
   void ensureTree() {
     if (!tree3) tree3 = std::make_unique<KdTree>(target.points);
   }
   void ensureNormals() {
     if (normals_ready) return;
-    if (!target.hasNormals()) estimateNormals(target, params.normal_k, params.threads, centre.cast<float>() + Eigen::Vector3f(0, 0, 0));
+    ensureTree();
+    if (!target.hasNormals()) estimateNormals(target, params.normal_k, params.threads, centre.cast<float>(), nullptr, tree3.get());
     normals_ready = true;
+  }
+  // GICP: covariances (and normals, when missing) from one pass over the shared tree.
+  void ensureCovariances() {
+    if (covariances_ready) return;
+    ensureTree();
+    if (!target.hasCovariances())
+      estimateCovariances(target, params.gicp.k, params.threads, params.gicp.epsilon, tree3.get(), centre.cast<float>());
+    covariances_ready = true;
+    normals_ready = target.hasNormals();
+    ensureNormals();  // covariances given without normals
+  }
+  // Median nearest-neighbour distance (a subsample of about 2000 points): the adaptive gate's floor.
+  void ensureSpacing() {
+    if (spacing_ready) return;
+    ensureTree();
+    const size_t n = target.size(), step = std::max<size_t>(1, n / 2000);
+    std::vector<double> nn;
+    int idx[2];
+    float d2[2];
+    for (size_t i = 0; i < n; i += step)
+      if (tree3->knn(target.points[i], 2, idx, d2) == 2) nn.push_back(std::sqrt(double(d2[1])));
+    spacing = std::max(1e-4, median(nn));
+    spacing_ready = true;
   }
   void ensureThermo();
   Result align(const PointCloud& source, const Eigen::Matrix4d& init);
@@ -127,6 +157,7 @@ void Registration::Impl::ensureThermo() {
   sigma_geom = tp.sigma_geom > 0 ? tp.sigma_geom : std::max(0.002, median(geo));
   sigma_temp = tp.sigma_temp > 0 ? tp.sigma_temp : std::max(0.05, 1.4826 * median(dtemp) / std::sqrt(2.0));
   spacing = std::max(1e-4, median(nn1));
+  spacing_ready = true;
   K = tp.K > 0 ? tp.K : tp.k_scale * (sigma_geom / sigma_temp) * (sigma_geom / sigma_temp);
   // 4-D tree over the target points with valid temperatures.
   std::vector<Eigen::Vector3f> pts;
@@ -187,11 +218,16 @@ Result Registration::Impl::align(const PointCloud& source, const Eigen::Matrix4d
   if (!init.allFinite()) throw RegistrationError("registration: the initial transform is not finite");
   const Params& P = params;
   if (!(P.rejection.max_distance > 0)) throw RegistrationError("registration: max_distance must be > 0");
+  if (P.rejection.adaptive && !(P.rejection.sigma_factor > 0)) throw RegistrationError("registration: sigma_factor must be > 0");
+  if (P.method == Method::Gicp && (P.gicp.k < 3 || !(P.gicp.epsilon > 0) || !(P.gicp.epsilon <= 1)))
+    throw RegistrationError("registration: gicp.k must be >= 3 and gicp.epsilon in (0, 1]");
   if (P.convergence.max_iterations < 1) throw RegistrationError("registration: max_iterations must be >= 1");
   if (P.rejection.trim_fraction < 0 || P.rejection.trim_fraction > 0.9) throw RegistrationError("registration: trim_fraction must be in [0, 0.9]");
   const Method method = P.method;
   const bool thermo = method == Method::Thermo;
+  const bool gicp = method == Method::Gicp;
   ensureTree();
+  if (gicp) ensureCovariances();
   const bool need_normals = method != Method::PointToPoint || P.report_degeneracy;
   if (need_normals) ensureNormals();
   if (thermo) ensureThermo();
@@ -199,10 +235,35 @@ Result Registration::Impl::align(const PointCloud& source, const Eigen::Matrix4d
   const float sk = float(std::sqrt(std::max(K, 0.0)));
   const int threads = std::max(1, P.threads);
   const size_t n = source.size();
-  const double maxd = P.rejection.max_distance;
-  const float maxd2 = float(maxd * maxd);
+  // Source covariances for GICP: the cloud's own, else estimated here (its own tree).
+  std::vector<Eigen::Matrix3f> src_cov_own;
+  const std::vector<Eigen::Matrix3f>* src_cov = nullptr;
+  if (gicp) {
+    if (source.hasCovariances()) {
+      src_cov = &source.covariances;
+    } else {
+      PointCloud tmp;
+      tmp.points = source.points;
+      if (source.hasNormals()) tmp.normals = source.normals;  // not needed: kept so none are estimated
+      estimateCovariances(tmp, P.gicp.k, threads, P.gicp.epsilon);
+      src_cov_own = std::move(tmp.covariances);
+      src_cov = &src_cov_own;
+    }
+  }
+  // The correspondence gate (adaptive: shrinks from max_distance to the residuals' spread).
+  double gate = P.rejection.max_distance;
+  double gate_floor = P.rejection.min_distance;
+  if (P.rejection.adaptive && !(gate_floor > 0)) {
+    ensureSpacing();
+    gate_floor = 3 * spacing;
+    // GICP's covariances give a pair unit variance (1 m^2) along the planes: within 1 m a pair is
+    // no outlier in its own model, so its gate does not shrink below that.
+    if (gicp) gate_floor = std::max(gate_floor, 1.0);
+  }
+  gate_floor = std::min(gate_floor, gate);
+  float maxd2 = float(gate * gate);
   // 4-D search radius: the 3-D limit plus the temperature difference of sigma_temp * 10.
-  const float max4 = float(maxd * maxd + K * std::pow(10 * sigma_temp, 2));
+  float max4 = float(gate * gate + K * std::pow(10 * sigma_temp, 2));
   const bool normal_check = P.rejection.max_normal_angle_rad > 0 && source.hasNormals() && normals_ready;
   const float cos_max = float(std::cos(P.rejection.max_normal_angle_rad));
   const double lambda_t = thermo ? P.thermo.gradient_weight * K : 0;
@@ -212,6 +273,8 @@ Result Registration::Impl::align(const PointCloud& source, const Eigen::Matrix4d
 
   Eigen::Isometry3d T(init);
   std::vector<int> corr(n, -1), nn_prev(n, -1);
+  std::vector<float> gate_scratch;
+  gate_scratch.reserve(n);
   std::vector<float> cd2(n, 0);
   Result res;
   res.K = thermo ? K : 0;
@@ -267,9 +330,15 @@ Result Registration::Impl::align(const PointCloud& source, const Eigen::Matrix4d
     return d[keep - 1];
   };
   // Accumulate the terms at pose Tc over the current correspondences.
-  auto accumulate = [&](const Eigen::Isometry3d& Tc, float trim2, bool p2p_sums, bool plane, bool point, bool temp, bool robust) {
+  auto accumulate = [&](const Eigen::Isometry3d& Tc, float trim2, bool p2p_sums, bool plane, bool point, bool temp, bool robust,
+                        bool plane2plane = false) {
     const Eigen::Matrix3d R = Tc.linear();
     const Eigen::Vector3d t = Tc.translation();
+    // GICP: the adaptive scale is the gate itself (its residual already discounts offsets along the
+    // planes; at a third of the gate the kernel drops the far, sparse pairs of a LiDAR scan that
+    // fix its rotation: 0.14 deg instead of 0.05 on the real pair, docs/registration.md).
+    const RobustKernel kernel = P.kernel.at(gicp ? 3 * gate : gate);
+    const double eps2 = 2 * P.gicp.epsilon;
     detail::parallelChunks(n, threads, [&](size_t b, size_t e, int c) {
       Acc a;
       for (size_t i = b; i < e; ++i) {
@@ -281,13 +350,13 @@ Result Registration::Impl::align(const PointCloud& source, const Eigen::Matrix4d
         a.inliers++;
         a.sq_sum += e3.squaredNorm();
         if (p2p_sums) {
-          const double w = robust ? P.kernel.weight(e3.norm()) : 1.0;
+          const double w = robust ? kernel.weight(e3.norm()) : 1.0;
           a.W += w, a.sp += w * p, a.sq += w * q, a.spq += w * p * q.transpose();
         }
         if (plane) {
           const Eigen::Vector3d nn = target.normals[size_t(j)].cast<double>();
           const double r = nn.dot(e3);
-          const double w = robust ? P.kernel.weight(r) : 1.0;
+          const double w = robust ? kernel.weight(r) : 1.0;
           Vector6d J;
           J << p.cross(nn), nn;
           a.H.selfadjointView<Eigen::Upper>().rankUpdate(J, w);
@@ -298,11 +367,25 @@ Result Registration::Impl::align(const PointCloud& source, const Eigen::Matrix4d
           // pair's temperatures (the 4-D match) fix its position.
           const Eigen::Vector3d gd = grad[size_t(j)].cast<double>().normalized();
           const double r = gd.dot(e3);
-          const double w = (robust ? P.kernel.weight(r) : 1.0) * salience[size_t(j)];
+          const double w = (robust ? kernel.weight(r) : 1.0) * salience[size_t(j)];
           Vector6d J;
           J << p.cross(gd), gd;
           a.Hp.selfadjointView<Eigen::Upper>().rankUpdate(J, w);
           a.bp += w * r * J;
+        }
+        if (plane2plane) {
+          // GICP: e^T M e, M = (C_q + R C_p R^T)^-1; the kernel sees sqrt(2 eps e^T M e), which is
+          // the distance across the planes (in m) when both are flat.
+          const Eigen::Matrix3d Cp = (*src_cov)[i].cast<double>();
+          const Eigen::Matrix3d M = (target.covariances[size_t(j)].cast<double>() + R * Cp * R.transpose()).inverse();
+          const Eigen::Vector3d Me = M * e3;
+          const double w = robust ? kernel.weight(std::sqrt(std::max(0.0, eps2 * e3.dot(Me)))) : 1.0;
+          Eigen::Matrix<double, 3, 6> J;
+          J.leftCols<3>() = -skew(p);
+          J.rightCols<3>().setIdentity();
+          const Eigen::Matrix<double, 6, 3> JtM = J.transpose() * M;
+          a.Hg.noalias() += w * JtM * J;
+          a.bg.noalias() += w * J.transpose() * Me;
         }
         if (temp && grad_ok[size_t(j)] && source.temperatureValid(i)) {
           const Eigen::Vector3d g = grad[size_t(j)].cast<double>();
@@ -329,11 +412,28 @@ Result Registration::Impl::align(const PointCloud& source, const Eigen::Matrix4d
   for (; it < P.convergence.max_iterations; ++it) {
     correspond(T, use_temp);
     const float trim2 = trimThreshold();
+    // GICP also sums the point-to-plane Hessian: the degeneracy test below is the same for all.
     const bool plane = method != Method::PointToPoint;
-    Acc acc = accumulate(T, trim2, method == Method::PointToPoint, plane, thermo, use_temp && lambda_t > 0, true);
+    Acc acc = accumulate(T, trim2, method == Method::PointToPoint, plane, thermo, use_temp && lambda_t > 0, true, gicp);
     if (acc.inliers < 6) {
       res.stop_reason = "too few correspondences";
       break;
+    }
+    // Next gate from these pairs' distances: sigma_factor robust sigmas, never below the floor,
+    // never above the current gate. It takes effect once the pose has settled at the current gate
+    // (coarse to fine): shrinking it earlier would lock in the pairs that happen to be close (a
+    // yaw error leaves the far walls out of a tight gate for good).
+    double next_gate = gate;
+    if (P.rejection.adaptive && gate > gate_floor) {
+      std::vector<float>& d = gate_scratch;
+      d.clear();
+      for (size_t i = 0; i < n; ++i)
+        if (corr[i] >= 0) d.push_back(cd2[i]);
+      if (!d.empty()) {
+        const size_t m = d.size() / 2;
+        std::nth_element(d.begin(), d.begin() + long(m), d.end());
+        next_gate = std::clamp(P.rejection.sigma_factor * 1.4826 * std::sqrt(double(d[m])), gate_floor, gate);
+      }
     }
     Eigen::Isometry3d inc = Eigen::Isometry3d::Identity();
     if (method == Method::PointToPoint) {
@@ -352,12 +452,18 @@ Result Registration::Impl::align(const PointCloud& source, const Eigen::Matrix4d
       // Scaled, centred Gauss-Newton: Hs ds = -bs, d = s .* ds (twist about the centre).
       Matrix6d Hs = s.asDiagonal() * acc.H * s.asDiagonal();
       Vector6d bs = s.asDiagonal() * acc.b;
-      Eigen::SelfAdjointEigenSolver<Matrix6d> es(Hs);
+      const Matrix6d Hgeo = Hs;
+      Eigen::SelfAdjointEigenSolver<Matrix6d> es(Hgeo);
       const double top = std::max(es.eigenvalues()(5), 1e-30);
       Matrix6d Pfree = Matrix6d::Zero();
       for (int k = 0; k < 6; ++k)
         if (es.eigenvalues()(k) < P.degeneracy.relative_threshold * top)
           Pfree += es.eigenvectors().col(k) * es.eigenvectors().col(k).transpose();
+      if (gicp) {
+        // Plane-to-plane: its own Hessian (the degenerate directions above come from the planes).
+        Hs = s.asDiagonal() * acc.Hg * s.asDiagonal();
+        bs = s.asDiagonal() * acc.bg;
+      }
       if (thermo) {
         // Point-to-point term only where the planes leave the pose free; temperature gradient
         // term everywhere.
@@ -411,7 +517,17 @@ Result Registration::Impl::align(const PointCloud& source, const Eigen::Matrix4d
     if (!done && P.convergence.relative_rmse_eps > 0 && prev_rmse > 0 &&
         std::abs(rmse - prev_rmse) / prev_rmse < P.convergence.relative_rmse_eps)
       done = true;
-    prev_rmse = rmse;
+    // Settled at this gate (steps within 10 x the final thresholds): the next, tighter one.
+    bool gate_shrunk = false;
+    if (next_gate < 0.99 * gate && (done || (dr < 10 * P.convergence.rotation_eps && dt < 10 * P.convergence.translation_eps))) {
+      gate = next_gate;
+      maxd2 = float(gate * gate);
+      max4 = float(gate * gate + K * std::pow(10 * sigma_temp, 2));
+      gate_shrunk = true;
+      done = false;
+    }
+    if (gate_shrunk) prev_rmse = -1;  // another cost: its RMSE is not comparable
+    else prev_rmse = rmse;
     if (done) {
       res.converged = true;
       res.stop_reason = "converged";
@@ -423,9 +539,10 @@ Result Registration::Impl::align(const PointCloud& source, const Eigen::Matrix4d
   // Final report at the final pose: 3-D correspondences within the inlier distance. When the last
   // iteration already used exactly those (converged: its update is below the thresholds; 3-D
   // pairs, no trimming, no kernel, no normal test), its pairs are reused instead of a new search.
-  const double ind = P.inlier_distance > 0 ? P.inlier_distance : maxd;
-  const bool reuse = res.converged && !thermo && ind == maxd && P.rejection.trim_fraction <= 0 &&
-                     P.kernel.type == Kernel::None && !normal_check;
+  // (The kernel only weighs pairs; it does not change which they are.)
+  res.final_gate_m = gate;
+  const double ind = P.inlier_distance > 0 ? P.inlier_distance : gate;
+  const bool reuse = res.converged && !thermo && ind == gate && P.rejection.trim_fraction <= 0 && !normal_check;
   if (!reuse) {
     const Eigen::Matrix3f R = T.linear().cast<float>();
     const Eigen::Vector3f t = T.translation().cast<float>();
@@ -457,8 +574,13 @@ void Registration::setParams(const Params& p) {
   const bool thermo_changed = p.thermo.K != impl_->params.thermo.K || p.thermo.sigma_geom != impl_->params.thermo.sigma_geom ||
                               p.thermo.sigma_temp != impl_->params.thermo.sigma_temp || p.thermo.k_scale != impl_->params.thermo.k_scale ||
                               p.thermo.gradient_k != impl_->params.thermo.gradient_k;
+  const bool gicp_changed = p.gicp.k != impl_->params.gicp.k || p.gicp.epsilon != impl_->params.gicp.epsilon;
   impl_->params = p;
   if (thermo_changed) impl_->thermo_ready = false;
+  if (gicp_changed && impl_->covariances_estimated && impl_->covariances_ready) {
+    impl_->target.covariances.clear();  // ours, made with the old k / epsilon
+    impl_->covariances_ready = false;
+  }
 }
 
 void Registration::setTarget(const PointCloud& target) {
@@ -471,6 +593,9 @@ void Registration::setTarget(const PointCloud& target) {
   m.tree4.reset();
   m.normals_ready = false;
   m.thermo_ready = false;
+  m.spacing_ready = false;
+  m.covariances_ready = false;
+  m.covariances_estimated = !target.hasCovariances();
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
   for (auto& p : target.points) c += p.cast<double>();
   c /= double(target.size());

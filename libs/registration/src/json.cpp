@@ -38,6 +38,7 @@ std::string toJson(const Result& r, const std::string& method) {
   o << "  \"inliers\": " << r.inliers << ",\n";
   o << "  \"seconds\": " << num(r.seconds) << ",\n";
   o << "  \"K\": " << num(r.K) << ",\n";
+  o << "  \"final_gate_m\": " << num(r.final_gate_m) << ",\n";
   o << "  \"stop_reason\": \"" << r.stop_reason << "\",\n";
   o << "  \"hessian\": " << arr(H, 36) << ",\n";
   const auto& d = r.degeneracy;

@@ -110,9 +110,11 @@ SimRun makeRun(int n, double turn_per_step) {
   return r;
 }
 
-std::vector<Eigen::Isometry3d> mapRun(const SimRun& r, MapperMode mode, Mapper** keep = nullptr) {
+std::vector<Eigen::Isometry3d> mapRun(const SimRun& r, MapperMode mode, Mapper** keep = nullptr,
+                                      const RegistrationSettings& reg = {}) {
   MapperConfig cfg;
   cfg.mode = mode;
+  cfg.registration = reg;
   cfg.loop_min_gap = 3;
   static std::unique_ptr<Mapper> last;
   last = std::make_unique<Mapper>(cfg, mode == MapperMode::Odometry ? nullptr : makeRegistrar(cfg.registration));
@@ -160,6 +162,29 @@ TEST(Mapper, IcpOdometryRemovesTheOdometryError) {
         map.xyz[i].z() < 0.55f)
       warm = warm || std::abs(map.temperature_c[i] - 36.0f) < 0.01f;
   EXPECT_TRUE(warm);
+}
+
+// The same run with GICP, and with the fixed coarse-to-fine stages instead of the adaptive gate.
+TEST(Mapper, IcpOdometryWithGicpAndWithStagedGates) {
+  const SimRun r = makeRun(6, 0.2);
+  RegistrationSettings gicp;
+  gicp.method = "gicp";
+  RegistrationSettings staged;
+  staged.adaptive_gate = false;
+  staged.max_correspondence_m = 0.25;
+  for (const RegistrationSettings& reg : {gicp, staged}) {
+    const auto est = mapRun(r, MapperMode::IcpOdometry, nullptr, reg);
+    for (size_t i = 0; i < est.size(); ++i) {
+      EXPECT_LT((est[i].translation() - r.truth[i].translation()).norm(), 0.01) << reg.method << " sweep " << i;
+      EXPECT_LT(angleDeg(est[i], r.truth[i]), 0.3) << reg.method << " sweep " << i;
+    }
+  }
+  RegistrationSettings bad;
+  bad.adaptive_gate = false;  // a staged gate needs a last stage > 0
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad.adaptive_gate = true;
+  bad.method = "ndt";
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
 }
 
 TEST(Mapper, IcpAloneHoldsLargeTurnsWithoutOdometry) {

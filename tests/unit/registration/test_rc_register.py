@@ -70,7 +70,7 @@ with tempfile.TemporaryDirectory() as d:
     sp, tp, js = os.path.join(d, "s.pcd"), os.path.join(d, "t.ply"), os.path.join(d, "r.json")
     write_pcd(sp, src, 20 + src[:, 0])
     write_ply(tp, tgt)
-    for method in ("p2p", "p2plane", "thermo"):
+    for method in ("p2p", "p2plane", "thermo", "gicp"):
         r = subprocess.run([exe, sp, tp, "--method", method, "--json", js, "--max-iterations", "80"],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         check(r.returncode == 0, "%s runs (%s)" % (method, r.stderr.strip()))
@@ -99,6 +99,6 @@ with tempfile.TemporaryDirectory() as d:
               "%s -> one error line, exit 1 (%d, %r)" % (why, r.returncode, r.stderr.strip()))
     r = subprocess.run([exe, sp], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     check(r.returncode == 2, "missing TARGET -> usage, exit 2")
-    r = subprocess.run([exe, sp, tp, "--method", "gicp"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    r = subprocess.run([exe, sp, tp, "--method", "ndt"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     check(r.returncode == 2 and "unknown registration method" in r.stderr, "bad method -> exit 2")
 sys.exit(1 if fails else 0)

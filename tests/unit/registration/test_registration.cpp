@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 using namespace rc::reg;
@@ -172,7 +173,168 @@ TEST_P(Methods, RecoversAKnownRigidTransform) {
   EXPECT_FALSE(r.degeneracy.degenerate) << r.degeneracy.describe();
 }
 
-INSTANTIATE_TEST_SUITE_P(All, Methods, ::testing::Values(Method::PointToPoint, Method::PointToPlane, Method::Thermo));
+INSTANTIATE_TEST_SUITE_P(All, Methods, ::testing::Values(Method::PointToPoint, Method::PointToPlane, Method::Thermo, Method::Gicp));
+
+// Each method with its defaults from a pose 0.3 m and 8 deg off (the default first gate is 1 m).
+TEST_P(Methods, RecoversAKnownTransformWithDefaults) {
+  std::mt19937 rng(13);
+  PointCloud target = room(rng, 0.003);
+  for (auto& p : target.points) target.temperature.push_back(20 + 0.5f * p.x());
+  const Eigen::Isometry3d T = pose(0.25, 0.15, -0.05, 8, -2, 1);
+  const PointCloud source = moved(target, T);
+  Params p;
+  p.method = GetParam();
+  const Result r = registerClouds(source, target, p);
+  EXPECT_TRUE(r.converged) << r.stop_reason;
+  EXPECT_LT(translationError(r.T_target_source, T.matrix()), 1e-3) << methodName(p.method);
+  EXPECT_LT(rotationErrorDeg(r.T_target_source, T.matrix()), 0.02) << methodName(p.method);
+}
+
+// GICP's covariances on a plane: eigenvalues (epsilon, 1, 1) with the small one along the normal,
+// and the normals filled from the same pass.
+TEST(Registration, GicpCovariancesOfAPlane) {
+  PointCloud c;
+  for (int i = 0; i < 30; ++i)
+    for (int j = 0; j < 30; ++j) c.points.emplace_back(0.05f * i, 0.05f * j, 0.1f * 0.05f * i + 2.0f);
+  estimateCovariances(c, 20, 2, 1e-3);
+  ASSERT_TRUE(c.hasCovariances());
+  ASSERT_TRUE(c.hasNormals());
+  const Eigen::Vector3f n = Eigen::Vector3f(-0.1f, 0, 1).normalized();
+  const Eigen::Vector3f u = Eigen::Vector3f(1, 0, 0.1f).normalized();
+  for (size_t i = 0; i < c.size(); ++i) {
+    const Eigen::Matrix3f& C = c.covariances[i];
+    EXPECT_NEAR(n.dot(C * n), 1e-3, 1e-4);
+    EXPECT_NEAR(u.dot(C * u), 1.0, 1e-4);
+    EXPECT_NEAR(C.trace(), 2.001, 1e-4);
+    EXPECT_GT(std::abs(c.normals[i].dot(n)), 0.9999);
+  }
+  // A rigid motion rotates them: C' = R C R^T.
+  const Eigen::Isometry3d T = pose(1, 2, 3, 30, 10, -5);
+  const PointCloud m = transformed(c, T);
+  const Eigen::Matrix3f R = T.linear().cast<float>();
+  EXPECT_LT((m.covariances[7] - R * c.covariances[7] * R.transpose()).norm(), 1e-5);
+  // Voxel down-sampling drops them (they belong to one density).
+  EXPECT_FALSE(voxelDownsample(c, 0.1).hasCovariances());
+  PointCloud bad = c;
+  bad.covariances.resize(3);
+  EXPECT_THROW(bad.validate(), RegistrationError);
+  EXPECT_THROW(estimateCovariances(c, 2), RegistrationError);
+  EXPECT_THROW(estimateCovariances(c, 20, 1, 0.0), RegistrationError);
+}
+
+// GICP on a pair sampled differently (two noisy samplings of the same room, on other grids).
+TEST(Registration, GicpOnDifferentSamplings) {
+  std::mt19937 rng(14);
+  const PointCloud target = room(rng, 0.004);
+  const Eigen::Isometry3d T = pose(0.2, -0.1, 0.04, -6, 1, 2);
+  // The same surfaces on other grids (0.07 m walls, 0.04 m furniture): no point repeats.
+  std::mt19937 rng2(15);
+  PointCloud other;
+  addBox(other, {-3, -2, 0}, {3, 2, 2.5}, 0.07, rng2, 0.004);
+  addBox(other, {0.5, 0.3, 0}, {1.3, 1.1, 0.8}, 0.04, rng2, 0.004);
+  addBox(other, {-2, -1.5, 0}, {-1.4, -0.6, 1.4}, 0.04, rng2, 0.004);
+  addBox(other, {-0.5, 1.2, 0.6}, {0.4, 1.9, 1.1}, 0.04, rng2, 0.004);
+  const PointCloud source = moved(other, T);
+  Params p;
+  p.method = Method::Gicp;
+  const Result g = registerClouds(source, target, p);
+  EXPECT_TRUE(g.converged) << g.stop_reason;
+  EXPECT_LT(translationError(g.T_target_source, T.matrix()), 3e-3);
+  EXPECT_LT(rotationErrorDeg(g.T_target_source, T.matrix()), 0.05);
+  // Covariances given with the clouds are used as they are (the same answer).
+  PointCloud s2 = source, t2 = target;
+  estimateCovariances(s2, p.gicp.k, 1, p.gicp.epsilon);
+  estimateCovariances(t2, p.gicp.k, 1, p.gicp.epsilon);
+  s2.normals.clear();  // (source normals would switch on the normal-angle test)
+  t2.normals.clear();  // the target's are then estimated for the report
+  const Result g2 = registerClouds(s2, t2, p);
+  EXPECT_LT((g2.T_target_source - g.T_target_source).norm(), 1e-9);
+  EXPECT_TRUE(g2.converged);
+}
+
+// The adaptive gate: from max_distance it shrinks to the floor (3 x the target's point spacing) on
+// a clean pair, honours a given floor, stays put when fixed, and never rises above max_distance.
+TEST(Registration, AdaptiveGateShrinksToTheResiduals) {
+  std::mt19937 rng(16);
+  PointCloud target;
+  addBox(target, {-3, -2, 0}, {3, 2, 2.5}, 0.05, rng, 0.001);
+  addBox(target, {0.5, 0.3, 0}, {1.3, 1.1, 0.8}, 0.05, rng, 0.001);
+  const Eigen::Isometry3d T = pose(0.1, 0.05, 0, 3);
+  const PointCloud source = moved(target, T);
+  Params p;
+  p.rejection.max_distance = 1.0;
+  const Result a = registerClouds(source, target, p);
+  EXPECT_TRUE(a.converged);
+  // Grid spacing 0.05 m (noise 1 mm): the median nearest neighbour is 0.05 m, floor 0.15 m.
+  EXPECT_NEAR(a.final_gate_m, 0.15, 0.01);
+  EXPECT_LT(translationError(a.T_target_source, T.matrix()), 1e-3);
+  p.rejection.min_distance = 0.08;
+  const Result b = registerClouds(source, target, p);
+  EXPECT_NEAR(b.final_gate_m, 0.08, 1e-9);  // a clean pair: 3 sigmas of mm residuals are below it
+  p.rejection.adaptive = false;
+  const Result c = registerClouds(source, target, p);
+  EXPECT_DOUBLE_EQ(c.final_gate_m, 1.0);
+  p.rejection.adaptive = true;
+  p.rejection.min_distance = 5.0;  // a floor above the first gate: the first gate holds
+  const Result d = registerClouds(source, target, p);
+  EXPECT_DOUBLE_EQ(d.final_gate_m, 1.0);
+}
+
+// Outliers: the source carries clutter the target does not have (25 % of its points, 0.1 to 0.5 m
+// in front of one wall). With a fixed 0.5 m gate and no kernel they pull the pose; the defaults
+// (adaptive gate, Cauchy kernel) of point-to-plane and GICP land within 1 cm and 0.1 deg.
+TEST(Registration, DefaultsShedOutliersAFixedGatePullsOn) {
+  std::mt19937 rng(17);
+  const PointCloud target = room(rng, 0.003);
+  const Eigen::Isometry3d T = pose(0.15, -0.1, 0.02, 4);
+  PointCloud source = moved(target, T);
+  std::uniform_real_distribution<double> u(0, 1);
+  const size_t n0 = source.size();
+  // Clutter on one side only (towards +x of the target room), so its pull does not cancel out.
+  for (size_t i = 0; i < n0 / 4; ++i) {
+    const Eigen::Vector3d q(2.9 - 0.1 - 0.4 * u(rng), -1.8 + 3.6 * u(rng), 0.2 + 2.0 * u(rng));
+    source.points.push_back((T.inverse() * q).cast<float>());
+  }
+  for (Method m : {Method::PointToPlane, Method::Gicp}) {
+    Params fixed;
+    fixed.method = m;
+    fixed.rejection.max_distance = 0.5;
+    fixed.rejection.adaptive = false;
+    fixed.kernel.type = Kernel::None;
+    const Result bad = registerClouds(source, target, fixed);
+    Params def;
+    def.method = m;
+    const Result good = registerClouds(source, target, def);
+    const double e_bad = translationError(bad.T_target_source, T.matrix()), e_good = translationError(good.T_target_source, T.matrix());
+    std::printf("%s: fixed gate %.2f mm %.3f deg, defaults %.2f mm %.3f deg\n", methodName(m).c_str(), 1e3 * e_bad,
+                rotationErrorDeg(bad.T_target_source, T.matrix()), 1e3 * e_good, rotationErrorDeg(good.T_target_source, T.matrix()));
+    EXPECT_LT(e_good, 0.01) << methodName(m);
+    EXPECT_LT(rotationErrorDeg(good.T_target_source, T.matrix()), 0.1) << methodName(m);
+    // Point-to-plane: 0.21 m with the fixed gate, 1 mm with the defaults. GICP's covariances
+    // already discount the clutter (3.5 mm fixed, 5.6 mm with defaults): both stay within 1 cm.
+    if (m == Method::PointToPlane) EXPECT_GT(e_bad, 0.05);
+    else EXPECT_LT(e_bad, 0.01);
+  }
+}
+
+// The voxel chosen from the data: the smallest of the ladder that fits the point budget.
+TEST(Registration, ChooseVoxelIsTheSmallestThatFits) {
+  std::mt19937 rng(18);
+  const PointCloud c = room(rng);  // ~16k points
+  AutoVoxel rule;
+  rule.max_points = 4000;
+  const double v = chooseVoxel(c, rule);
+  ASSERT_GT(v, 0);
+  EXPECT_LE(voxelDownsample(c, v).size(), rule.max_points);
+  EXPECT_EQ(countVoxels(c, v), voxelDownsample(c, v).size());
+  EXPECT_GT(countVoxels(c, v / std::exp2(0.25)), rule.max_points);  // one step finer does not fit
+  const double k = 4 * std::log2(v / rule.voxel_min_m);
+  EXPECT_NEAR(k, std::round(k), 1e-9);  // on the ladder 0.01 m x 2^(k/4)
+  rule.max_points = c.size();
+  EXPECT_EQ(chooseVoxel(c, rule), 0.0);  // small enough: no down-sampling
+  rule.max_points = 0;
+  EXPECT_THROW(chooseVoxel(c, rule), RegistrationError);
+}
 
 TEST(Registration, DeterministicForAThreadCount) {
   std::mt19937 rng(4);
@@ -263,7 +425,9 @@ TEST(Registration, BadInputIsATypedError) {
   EXPECT_THROW(registerClouds(nan, ok, p), RegistrationError);
   p.rejection.max_distance = 0;
   EXPECT_THROW(registerClouds(ok, ok, p), RegistrationError);
-  EXPECT_THROW(methodFromName("gicp"), RegistrationError);
+  EXPECT_THROW(methodFromName("ndt"), RegistrationError);
+  EXPECT_EQ(methodFromName("gicp"), Method::Gicp);
+  EXPECT_EQ(methodName(Method::Gicp), "gicp");
 }
 
 TEST(Registration, ImportsFusedSweepValidity) {

@@ -23,7 +23,7 @@ struct PreparedCloud {
 };
 
 struct RegistrationOutcome {
-  std::string method;  // "p2p", "p2plane", "thermo"
+  std::string method;  // "p2p", "p2plane", "gicp", "thermo"
   Eigen::Isometry3d T_target_source = Eigen::Isometry3d::Identity();
   bool converged = false;
   int iterations = 0;
@@ -38,14 +38,20 @@ struct RegistrationOutcome {
 };
 
 struct RegistrationSettings {
-  std::string method = "p2plane";       // p2p | p2plane | thermo
+  std::string method = "p2plane";       // p2p | p2plane | gicp | thermo
   double voxel_m = 0.05;                // down-sampling of prepared clouds, > 0
-  double max_correspondence_m = 0.25;   // final (finest) inlier distance, > 0
-  double coarse_correspondence_m = 1.0; // first stage (>= max_correspondence_m): from far guesses
+  // Correspondence gate. Adaptive (the default): the first gate is coarse_correspondence_m (the
+  // largest error of a guess expected), then it shrinks with the residuals (rc::reg's adaptive
+  // gate, Cauchy kernel at a third of the gate), never below max_correspondence_m (0: 3 x the
+  // local map's point spacing). Staged (adaptive_gate false): fixed gates from coarse to
+  // max_correspondence_m (> 0), halving, Cauchy on the wide ones and Huber on the last.
+  bool adaptive_gate = true;
+  double max_correspondence_m = 0;      // m: floor of the adaptive gate (0: from the data), or the last stage
+  double coarse_correspondence_m = 1.0; // m: first gate (>= max_correspondence_m): from far guesses
   double inlier_distance_m = 0.10;      // pairs closer than this count for fitness and RMSE
-  int max_iterations = 40;              // per stage
+  int max_iterations = 40;              // per stage (adaptive: for the whole alignment)
   int threads = 1;
-  void validate() const;  // throws std::invalid_argument
+  void validate() const;  // throws std::invalid_argument naming the field
 };
 
 class Registrar {

@@ -1,9 +1,12 @@
 #pragma once
-// rc::reg — scan registration: voxel down-sampling, normals, k-d trees (nanoflann), correspondence
-// rejection, robust kernels, point-to-point ICP (closed form, Umeyama), point-to-plane ICP
-// (Gauss-Newton, 6x6 normal equations) and Thermo-ICP (correspondences in (x, y, z, sqrt(K) h),
-// temperature-gradient term, K from the data), with a degeneracy report from the eigen-analysis
-// of the geometric 6x6 Hessian. Pure C++ (Eigen, nanoflann, std::thread). See docs/registration.md.
+// rc::reg — scan registration: voxel down-sampling (voxel chosen from the data on request),
+// normals and GICP covariances from one k-nearest-neighbour pass, k-d trees (nanoflann),
+// correspondence rejection with an adaptive gate (shrinks from the expected initial error to the
+// residuals' spread), robust kernels, point-to-point ICP (closed form, Umeyama), point-to-plane ICP
+// (Gauss-Newton, 6x6 normal equations), GICP (Segal et al.: plane-to-plane, per-point regularised
+// covariances) and Thermo-ICP (correspondences in (x, y, z, sqrt(K) h), temperature-gradient term,
+// K from the data), with a degeneracy report from the eigen-analysis of the geometric 6x6 Hessian.
+// Pure C++ (Eigen, nanoflann, std::thread). See docs/registration.md.
 //
 // Conventions: T_target_source maps source points into the target frame (p_t = T * p_s).
 // Pose increments are twists d = [rx ry rz tx ty tz] (rad, m), applied on the left in the target
@@ -39,12 +42,16 @@ struct PointCloud {
   std::vector<float> temperature;         // empty or one per point (degC); NaN = unobserved
   std::vector<uint8_t> temperature_valid; // empty (valid = finite temperature) or one per point
   std::vector<Eigen::Vector3f> colour;    // empty or one per point (0..255), kept by voxelDownsample
+  // Empty or one per point: GICP's regularised covariance (m^2, see estimateCovariances). Rotated
+  // by transformed(); voxelDownsample drops them (they describe the neighbourhood at one density).
+  std::vector<Eigen::Matrix3f> covariances;
 
   size_t size() const { return points.size(); }
   bool empty() const { return points.empty(); }
   bool hasNormals() const { return !normals.empty() && normals.size() == points.size(); }
   bool hasTemperature() const { return !temperature.empty() && temperature.size() == points.size(); }
   bool hasColour() const { return !colour.empty() && colour.size() == points.size(); }
+  bool hasCovariances() const { return !covariances.empty() && covariances.size() == points.size(); }
   // Usable temperature at i: present, finite and (if given) flagged valid.
   bool temperatureValid(size_t i) const;
   size_t validTemperatureCount() const;
@@ -67,7 +74,7 @@ PointCloud fromIoCloud(const rc::io::Cloud& cloud, const ImportOptions& options 
 // x y z, red green blue (if colour), normal_x.. (if normals), temperature (if present).
 rc::io::Cloud toIoCloud(const PointCloud& cloud);
 
-// Rigidly moves points and normals: returns T * cloud.
+// Rigidly moves points, normals and covariances: returns T * cloud.
 PointCloud transformed(const PointCloud& cloud, const Eigen::Isometry3d& T);
 
 // Voxel grid: one point per occupied voxel at the mean of its points; normals averaged and
@@ -75,11 +82,37 @@ PointCloud transformed(const PointCloud& cloud, const Eigen::Isometry3d& T);
 // invalid when none). Deterministic (output ordered by voxel key). Throws on voxel <= 0.
 PointCloud voxelDownsample(const PointCloud& cloud, double voxel_m);
 
+// A voxel size chosen from the data: the smallest of voxel_min_m * 2^(k/4) that leaves at most
+// max_points occupied voxels (the registration's cost grows with the points, its accuracy
+// saturates once the surfaces are sampled a few times per neighbourhood). Returns 0 when the
+// cloud already has <= max_points points. Throws on max_points == 0 or voxel_min_m <= 0.
+struct AutoVoxel {
+  size_t max_points = 16384;  // points left after down-sampling (at most)
+  double voxel_min_m = 0.01;  // m: the smallest voxel tried
+  double voxel_max_m = 5.0;   // m: the largest voxel tried (returned if even it leaves more)
+};
+double chooseVoxel(const PointCloud& cloud, const AutoVoxel& rule = {});
+// Occupied voxels of a grid of size voxel_m (what voxelDownsample would return, counted only).
+size_t countVoxels(const PointCloud& cloud, double voxel_m);
+
+class KdTree;
+
 // Normals by PCA over the k nearest neighbours (k >= 3), oriented towards viewpoint. Also
-// returns (if asked) the surface variation lambda_min / sum(lambda) per point.
+// returns (if asked) the surface variation lambda_min / sum(lambda) per point. tree: a k-d tree
+// over cloud.points to reuse (built here when null).
 void estimateNormals(PointCloud& cloud, int k = 12, int threads = 1,
                      const Eigen::Vector3f& viewpoint = Eigen::Vector3f::Zero(),
-                     std::vector<float>* curvature = nullptr);
+                     std::vector<float>* curvature = nullptr, const KdTree* tree = nullptr);
+
+// GICP covariances (Segal et al. 2009) from the same k-nearest-neighbour PCA as the normals: per
+// point the neighbourhood's eigenvectors with the eigenvalues replaced by (epsilon, 1, 1), i.e. a
+// plane (unit variance along it, epsilon across it), which keeps the plane-to-plane metric well
+// conditioned on noisy and degenerate neighbourhoods. Fills cloud.covariances, and cloud.normals
+// (the eigenvector of the smallest eigenvalue, towards viewpoint) when the cloud has none.
+// Points with fewer than 3 neighbours get an isotropic (1, 1, 1) covariance.
+void estimateCovariances(PointCloud& cloud, int k = 10, int threads = 1, double epsilon = 1e-3,
+                         const KdTree* tree = nullptr,
+                         const Eigen::Vector3f& viewpoint = Eigen::Vector3f::Zero());
 
 // A static k-d tree over 3-D (or 4-D: x y z, w) points, nanoflann underneath.
 class KdTree {
@@ -104,22 +137,44 @@ class KdTree {
 };
 
 // Robust kernels: weight w(r) for IRLS on a residual r (m).
+// The default is Cauchy with an adaptive scale: a third of the current correspondence gate, so
+// pairs near the gate weigh a tenth of the ones that fit (p2p: on the 3-D distance; p2plane,
+// thermo: on the plane residual). GICP: on sqrt(2 epsilon e^T M e), the distance across the
+// planes, with the gate itself as the adaptive scale.
 enum class Kernel { None, Huber, Tukey, Cauchy };
 struct RobustKernel {
-  Kernel type = Kernel::None;
-  double scale = 0.05;  // m (Huber k, Tukey c, Cauchy c)
+  Kernel type = Kernel::Cauchy;
+  double scale = 0;  // m (Huber k, Tukey c, Cauchy c); <= 0: adaptive, the current gate / 3
   double weight(double r) const;
   double rho(double r) const;  // the loss itself (for reporting)
+  // The same kernel with an adaptive scale resolved for a gate of gate_m.
+  RobustKernel at(double gate_m) const { return {type, scale > 0 ? scale : gate_m / 3}; }
 };
 
-enum class Method { PointToPoint, PointToPlane, Thermo };
-Method methodFromName(const std::string& name);  // "p2p", "p2plane", "thermo"; throws otherwise
+enum class Method { PointToPoint, PointToPlane, Thermo, Gicp };
+Method methodFromName(const std::string& name);  // "p2p", "p2plane", "thermo", "gicp"; throws otherwise
 std::string methodName(Method m);
 
+// Correspondence gate. With adaptive (the default) max_distance is only the first gate, the
+// largest initial error expected; after every iteration the gate becomes
+//   min(gate, max(min_distance, sigma_factor * 1.4826 * median of the pair distances)),
+// so it shrinks from the expected motion to the residuals' own spread (the outliers, far in the
+// tail, drop out) and never grows back. Without adaptive, max_distance is the fixed gate.
 struct RejectionParams {
-  double max_distance = 0.5;           // m: pairs farther apart are dropped (3-D distance)
+  double max_distance = 1.0;           // m: pairs farther apart are dropped (3-D distance); the first gate
+  bool adaptive = true;                // shrink the gate from the residuals (above)
+  // m: floor of the adaptive gate; <= 0: 3 x the target's median nearest-neighbour spacing (the
+  // distance at which correctly aligned but differently sampled surfaces still pair up); for GICP
+  // at least 1 m, the in-plane standard deviation of its regularised covariances.
+  double min_distance = 0;
+  double sigma_factor = 3.0;           // gate = sigma_factor * robust sigma of the pair distances
   double max_normal_angle_rad = 1.0472;  // 60 deg between source and target normals (if both have normals); <= 0 off
   double trim_fraction = 0.0;          // drop this fraction of the worst pairs (0..0.9)
+};
+
+struct GicpParams {
+  int k = 10;             // neighbours for the covariances (when a cloud has none; small_gicp's usual 10)
+  double epsilon = 1e-3;  // regularised eigenvalue across the local plane (in-plane ones are 1)
 };
 
 struct ConvergenceParams {
@@ -165,11 +220,12 @@ struct Params {
   RobustKernel kernel;
   ConvergenceParams convergence;
   ThermoParams thermo;
+  GicpParams gicp;
   DegeneracyParams degeneracy;
   PosePrior prior;
   int threads = 1;           // worker threads (results identical for a given count)
   int normal_k = 12;         // when normals are needed and missing
-  // Fitness/RMSE are computed with this inlier distance (<= 0: rejection.max_distance).
+  // Fitness/RMSE are computed with this inlier distance (<= 0: the final gate).
   double inlier_distance = 0;
   // Estimate target normals (if missing) and the point-to-plane Hessian for the degeneracy report
   // also for point-to-point (costs a normal estimation); p2plane/thermo always report.
@@ -205,11 +261,13 @@ struct Result {
   Matrix6d hessian = Matrix6d::Zero();  // geometric term at the final pose (see header note)
   DegeneracyReport degeneracy;
   double K = 0;            // Thermo-ICP: K used (m^2/degC^2)
+  double final_gate_m = 0;  // m: the correspondence gate of the last iteration (adaptive)
   double seconds = 0;      // wall time of the alignment (including tree and normals)
   std::string stop_reason;
 };
 
-// One target, many sources: the target's trees (3-D, 4-D), normals and gradients are built once.
+// One target, many sources: the target's trees (3-D, 4-D), normals, covariances and gradients are
+// built once. A source without covariances gets them (GICP) on each align call.
 class Registration {
  public:
   explicit Registration(Params params = {});
@@ -244,7 +302,7 @@ double rotationErrorDeg(const Eigen::Matrix4d& A, const Eigen::Matrix4d& B);
 double translationError(const Eigen::Matrix4d& A, const Eigen::Matrix4d& B);
 
 // Result as JSON (T_target_source as 16 row-major numbers, converged, iterations, fitness,
-// inlier_rmse, inliers, seconds, K, hessian (36), degeneracy {degenerate, eigenvalues,
+// inlier_rmse, inliers, seconds, K, final_gate_m, hessian (36), degeneracy {degenerate, eigenvalues,
 // directions [{translation, rotation, is_translation, relative}]}).
 std::string toJson(const Result& r, const std::string& method);
 
