@@ -71,7 +71,11 @@ with tempfile.TemporaryDirectory() as d:
     write_pcd(sp, src, 20 + src[:, 0])
     write_ply(tp, tgt)
     for method in ("p2p", "p2plane", "thermo", "gicp"):
-        r = subprocess.run([exe, sp, tp, "--method", method, "--json", js, "--max-iterations", "80"],
+        # (This room has more than 16384 points, so the defaults voxelise both clouds; point-to-point
+        # pairs between differently voxelised clouds are biased by the sampling, so p2p runs on
+        # the full clouds.)
+        extra = ["--voxel", "0"] if method == "p2p" else []
+        r = subprocess.run([exe, sp, tp, "--method", method, "--json", js, "--max-iterations", "80"] + extra,
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         check(r.returncode == 0, "%s runs (%s)" % (method, r.stderr.strip()))
         if r.returncode == 0:
