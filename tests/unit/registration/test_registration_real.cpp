@@ -66,7 +66,10 @@ Outcome registerWithDefaults(PointCloud src, PointCloud tgt, Method m, const Eig
   p.method = m;
   p.convergence.max_iterations = 50;  // rc-register's default
   const Result r = registerClouds(src, tgt, p);
-  return {rotationErrorDeg(r.T_target_source, truth), translationError(r.T_target_source, truth), voxel, r};
+  const Outcome o{rotationErrorDeg(r.T_target_source, truth), translationError(r.T_target_source, truth), voxel, r};
+  std::printf("%s: %.4f deg, %.2f mm (voxel %.4f m, %d iterations, final gate %.3f m)\n", methodName(m).c_str(), o.rot_deg,
+              1e3 * o.trans_m, voxel, r.iterations, r.final_gate_m);
+  return o;
 }
 
 class LidarPair : public ::testing::Test {
@@ -89,15 +92,13 @@ class LidarPair : public ::testing::Test {
 // The goals: GICP within 0.1 deg and 5 mm (small_gicp: 0.057 deg, 0.2 mm).
 TEST_F(LidarPair, GicpWithDefaultsMeetsTheGoal) {
   const Outcome o = registerWithDefaults(src_, tgt_, Method::Gicp, truth_);
-  RecordProperty("rotation_error_deg", std::to_string(o.rot_deg));
-  RecordProperty("translation_error_m", std::to_string(o.trans_m));
   EXPECT_TRUE(o.r.converged) << o.r.stop_reason;
   EXPECT_LT(o.rot_deg, 0.1) << "voxel " << o.voxel;
   EXPECT_LT(o.trans_m, 0.005) << "voxel " << o.voxel;
 }
 
 // Point-to-plane: the goal is 0.1 deg and 12 mm (small_gicp's point-to-plane: 0.085 deg,
-// 11.9 mm). Measured with the defaults: 0.115 deg and 8.9 mm, so the translation meets it and the
+// 11.9 mm). Measured with the defaults: 0.115 deg and 8.6 mm, so the translation meets it and the
 // rotation does not; this bound (0.13 deg, 12 mm) holds the measured figure against regressions.
 TEST_F(LidarPair, PointToPlaneWithDefaults) {
   const Outcome o = registerWithDefaults(src_, tgt_, Method::PointToPlane, truth_);
