@@ -70,8 +70,12 @@ with tempfile.TemporaryDirectory() as d:
     sp, tp, js = os.path.join(d, "s.pcd"), os.path.join(d, "t.ply"), os.path.join(d, "r.json")
     write_pcd(sp, src, 20 + src[:, 0])
     write_ply(tp, tgt)
-    for method in ("p2p", "p2plane", "thermo"):
-        r = subprocess.run([exe, sp, tp, "--method", method, "--json", js, "--max-iterations", "80"],
+    for method in ("p2p", "p2plane", "thermo", "gicp"):
+        # (This room has more than 16384 points, so the defaults voxelise both clouds; point-to-point
+        # pairs between differently voxelised clouds are biased by the sampling, so p2p runs on
+        # the full clouds.)
+        extra = ["--voxel", "0"] if method == "p2p" else []
+        r = subprocess.run([exe, sp, tp, "--method", method, "--json", js, "--max-iterations", "80"] + extra,
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         check(r.returncode == 0, "%s runs (%s)" % (method, r.stderr.strip()))
         if r.returncode == 0:
@@ -99,6 +103,6 @@ with tempfile.TemporaryDirectory() as d:
               "%s -> one error line, exit 1 (%d, %r)" % (why, r.returncode, r.stderr.strip()))
     r = subprocess.run([exe, sp], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     check(r.returncode == 2, "missing TARGET -> usage, exit 2")
-    r = subprocess.run([exe, sp, tp, "--method", "gicp"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    r = subprocess.run([exe, sp, tp, "--method", "ndt"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     check(r.returncode == 2 and "unknown registration method" in r.stderr, "bad method -> exit 2")
 sys.exit(1 if fails else 0)
