@@ -1,4 +1,4 @@
-foreach(t scip-emulator grab-sweep manager calibrate register map novelty record experiments)
+foreach(t scip-emulator grab-sweep manager calibrate register map novelty record experiments scene)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}/CMakeLists.txt)
     add_subdirectory(${t})
   endif()

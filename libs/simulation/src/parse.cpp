@@ -416,7 +416,8 @@ class Parser {
   }
 
   void victim() {
-    if (tok_.size() < 2) fail("expected 'victim NAME pose X Y Z YAW posture lying|sitting'");
+    if (tok_.size() < 2)
+      fail("expected 'victim NAME pose X Y Z YAW posture lying|sitting|prone|side|curled'");
     const std::string name = tok_[1];
     for (const Primitive& p : prims_)
       if (p.name.rfind(name + "/", 0) == 0)
@@ -426,13 +427,17 @@ class Parser {
                          {"posture", nullptr, 1, Kind::Word},
                          {"height", nullptr, 1, Kind::Number},
                          {"skin", nullptr, 1, Kind::Word},
-                         {"clothes", nullptr, 1, Kind::Word}},
+                         {"clothes", nullptr, 1, Kind::Word},
+                         {"legs", nullptr, 1, Kind::Word}},
                         "victim");
     require(k, "pose", "victim");
     require(k, "posture", "victim");
     const std::string& posture = k.word("posture");
-    if (posture != "lying" && posture != "sitting")
-      fail("'posture' must be lying or sitting, got " + detail::shown(posture));
+    if (posture != "lying" && posture != "sitting" && posture != "prone" && posture != "side" &&
+        posture != "curled")
+      fail("'posture' must be lying or sitting (on the back, upright) or prone, side or curled, "
+           "got " +
+           detail::shown(posture));
     double height = 1.70;
     if (k.has("height")) {
       height = k.num("height");
@@ -450,6 +455,9 @@ class Parser {
     clothes_default.reflectivity = 0.30;
     const int skin = materialOrDefault(k, "skin", "victim_skin", skin_default);
     const int clothes = materialOrDefault(k, "clothes", "victim_clothes", clothes_default);
+    // Trousers: the legs' own material if given, else the clothes.
+    int legs = clothes;
+    if (k.has("legs")) legs = materialOrDefault(k, "legs", "", clothes_default);
 
     const auto& pose = k.nums("pose");
     const Eigen::Matrix3d R = rc::geometry::Rz(pose[3]);
@@ -498,10 +506,49 @@ class Parser {
       for (int side = 0; side < 2; ++side) {
         const double y = side ? -1 : 1;
         const std::string lr = side ? "right" : "left";
-        cyl(at(0.0, 0.10 * y, 0.08), dir(-1, 0, 0), 0.075, 0.90, clothes, ("leg_" + lr).c_str());
+        cyl(at(0.0, 0.10 * y, 0.08), dir(-1, 0, 0), 0.075, 0.90, legs, ("leg_" + lr).c_str());
         cyl(at(0.50, 0.235 * y, 0.06), dir(-1, 0, 0), 0.045, 0.30, clothes,
             ("upper_arm_" + lr).c_str());
         cyl(at(0.20, 0.235 * y, 0.05), dir(-1, 0, 0), 0.04, 0.38, skin, ("forearm_" + lr).c_str());
+      }
+    } else if (posture == "prone") {
+      // On the belly, head towards +x, the arms bent up beside the head.
+      box(at(0.28, 0, 0.11), {0.56, 0.36, 0.22}, clothes, "torso");
+      ball(at(0.70, 0, 0.10), 0.10, skin, "head");
+      for (int side = 0; side < 2; ++side) {
+        const double y = side ? -1 : 1;
+        const std::string lr = side ? "right" : "left";
+        cyl(at(0.0, 0.10 * y, 0.08), dir(-1, 0, 0), 0.075, 0.90, legs, ("leg_" + lr).c_str());
+        cyl(at(0.50, 0.235 * y, 0.05), dir(1, 0.5 * y, 0), 0.045, 0.30, clothes,
+            ("upper_arm_" + lr).c_str());
+        cyl(at(0.768, 0.369 * y, 0.045), dir(0.5, -1 * y, 0), 0.04, 0.22, skin,
+            ("forearm_" + lr).c_str());
+      }
+    } else if (posture == "side" || posture == "curled") {
+      // On the left side, front towards +y, head towards +x: `side` with the legs stretched,
+      // `curled` (foetal) with the thighs drawn up towards +y and the shins folded back.
+      const bool curled = posture == "curled";
+      const double tl = curled ? 0.50 : 0.56;  // torso length
+      box(at(tl / 2, 0, 0.18), {tl, 0.22, 0.36}, clothes, "torso");
+      ball(at(tl + 0.14, curled ? 0.08 : 0.02, 0.12), 0.11, skin, "head");
+      for (int side = 0; side < 2; ++side) {
+        const double z = side ? 0.225 : 0.075;  // left leg underneath, right leg on top
+        const std::string lr = side ? "right" : "left";
+        if (!curled) {
+          cyl(at(0.0, 0.03 * side, z), dir(-1, 0.05 * side, 0), 0.075, 0.90, legs,
+              ("leg_" + lr).c_str());
+        } else {
+          cyl(at(0.02 - 0.04 * side, 0, z), dir(0, 1, 0), 0.075, 0.42, legs,
+              ("leg_" + lr).c_str());
+          cyl(at(0.02 - 0.04 * side, 0.42, z), dir(-1, 0, 0), 0.06, 0.42, legs,
+              ("shin_" + lr).c_str());
+        }
+        // Arms in front of the chest: the lower one on the floor, the upper one higher.
+        const double az = side ? 0.26 : 0.045;
+        cyl(at(tl - 0.06, 0.10, az), dir(-0.3, 1, 0), 0.045, 0.28, clothes,
+            ("upper_arm_" + lr).c_str());
+        cyl(at(tl - 0.06 - 0.08, 0.37, az), dir(1, 0.15, 0), 0.04, 0.28, skin,
+            ("forearm_" + lr).c_str());
       }
     } else {
       box(at(-0.02, 0, 0.34), {0.22, 0.36, 0.56}, clothes, "torso");
@@ -509,7 +556,7 @@ class Parser {
       for (int side = 0; side < 2; ++side) {
         const double y = side ? -1 : 1;
         const std::string lr = side ? "right" : "left";
-        cyl(at(0.06, 0.10 * y, 0.08), dir(1, 0, 0), 0.075, 0.90, clothes, ("leg_" + lr).c_str());
+        cyl(at(0.06, 0.10 * y, 0.08), dir(1, 0, 0), 0.075, 0.90, legs, ("leg_" + lr).c_str());
         cyl(at(-0.02, 0.235 * y, 0.58), dir(0, 0, -1), 0.045, 0.30, clothes,
             ("upper_arm_" + lr).c_str());
         cyl(at(-0.02, 0.235 * y, 0.28), dir(1, 0, -0.4), 0.04, 0.38, skin,
