@@ -1092,14 +1092,19 @@ class Generator {
   }
 
   // Viewpoints: a lattice over the room, each moved to the nearest turnable reachable cell.
-  std::vector<Vector2d> viewpoints(int room, const std::vector<char>& comp) const {
+  // In snake order (rows along x, alternating), from the row and the end nearest the door.
+  std::vector<Vector2d> viewpoints(int room, const std::vector<char>& comp, const Vector2d& door) const {
     const FloorRect& f = b_.rooms[room].floor;
     const double s = cfg_.view_spacing_m;
     const int nx = std::max(1, static_cast<int>(std::round((f.x1 - f.x0) / s)));
     const int ny = std::max(1, static_cast<int>(std::round((f.y1 - f.y0) / s)));
+    const bool rows_down = std::abs(door.y() - f.y1) < std::abs(door.y() - f.y0);
+    const bool first_left = std::abs(door.x() - f.x0) < std::abs(door.x() - f.x1);
     std::vector<Vector2d> out;
-    for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i) {
+    for (int jj = 0; jj < ny; ++jj)
+      for (int ii = 0; ii < nx; ++ii) {
+        const int j = rows_down ? ny - 1 - jj : jj;
+        const int i = ((jj % 2 == 0) == first_left) ? ii : nx - 1 - ii;
         const Vector2d want(f.x0 + (i + 0.5) * (f.x1 - f.x0) / nx, f.y0 + (j + 0.5) * (f.y1 - f.y0) / ny);
         double best = 1e9;
         std::optional<Vector2d> got;
@@ -1172,7 +1177,7 @@ class Generator {
           return false;
         }
       }
-      auto views = viewpoints(d->room_b, comp);
+      auto views = viewpoints(d->room_b, comp, d->approach_b);
       // Coverage: every bit of free floor within 3.9 m of a viewpoint (the tests ask 4 m of
       // the scene's floor), or the contents are drawn again.
       {
@@ -1191,16 +1196,7 @@ class Generator {
             }
           }
       }
-      // Nearest neighbour order from the door.
-      Vector2d cur = here;
-      while (!views.empty()) {
-        std::size_t best = 0;
-        for (std::size_t i = 1; i < views.size(); ++i)
-          if ((views[i] - cur).norm() < (views[best] - cur).norm()) best = i;
-        const Vector2d v = views[best];
-        views.erase(views.begin() + static_cast<long>(best));
-        if (go(v)) cur = v;
-      }
+      for (const Vector2d& v : views) go(v);  // one that cannot be reached is left out
       if (!go(d->approach_b)) {
         why_ = "no way back to " + b_.rooms[d->room_b].name + "'s door";
         return false;
