@@ -207,8 +207,7 @@ class Generator {
       Generator copy = *this;  // contents are redrawn from here if the tour fails
       copy.rng_ = Rng(cfg_.seed * 1000003ull + 17ull * static_cast<std::uint64_t>(attempt + 1));
       copy.contents();
-      if (copy.tour()) {
-        copy.climbables();
+      if (copy.tour() && copy.climbables()) {
         copy.write();
         return std::move(copy.b_);
       }
@@ -233,12 +232,12 @@ class Generator {
       const double wc = rng_.uniform(1.6, 2.3);
       std::vector<double> wn, ws, dn, ds;
       for (int i = 0; i < north; ++i) {
-        wn.push_back(rng_.uniform(3.0, 6.5));
-        dn.push_back(rng_.uniform(3.2, 6.0));
+        wn.push_back(rng_.uniform(3.0, 7.0));
+        dn.push_back(rng_.uniform(3.2, 6.5));
       }
       for (int i = 0; i < south; ++i) {
-        ws.push_back(rng_.uniform(3.0, 6.5));
-        ds.push_back(rng_.uniform(3.2, 6.0));
+        ws.push_back(rng_.uniform(3.0, 7.0));
+        ds.push_back(rng_.uniform(3.2, 6.5));
       }
       auto extent = [&](const std::vector<double>& w) {
         double s = 0;
@@ -1247,8 +1246,9 @@ class Generator {
   }
 
   // ---- climbables -----------------------------------------------------------------------------
-  void climbables() {
-    if (climb_max_ < 0.03) return;
+  // False if there is nothing both to pitch and to roll on (the contents are drawn again).
+  bool climbables() {
+    if (climb_max_ < 0.03) return true;
     const auto& w = b_.waypoints;
     std::vector<std::pair<double, std::size_t>> segs;  // (length, index of its end waypoint)
     Vector2d prev = b_.start.head<2>();
@@ -1363,6 +1363,11 @@ class Generator {
         b_.climbables.push_back(it);
         ++placed;
       }
+    if (pitch == 0 || roll == 0) {
+      why_ = "no straight stretch takes a step or ramp and rubble";
+      return false;
+    }
+    return true;
   }
 
   // ---- output ---------------------------------------------------------------------------------
