@@ -155,6 +155,9 @@ module rc
             // everything up (sweeps, pan patterns) and resumes, so a run does not depend on how
             // long the components took to start.
             void setPaused(bool paused);
+            // Pauses exactly at stampUs (simulated time), so a run ends at the same instant
+            // whatever the client's timing.
+            void pauseAt(long stampUs);
         }
     }
 }

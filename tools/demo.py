@@ -79,6 +79,32 @@ def read_victims(scene):
     return out
 
 
+def arrival_us(sim, now_us):
+    """When the robot came to rest: the earliest stamp of the last 50 s whose true pose is the
+    robot's pose at now_us (within 1 mm), to 1 ms, rounded up to a whole second (so that runs
+    whose searches start at different instants agree)."""
+    def at(t):
+        p = sim.getRobotPose(t)
+        return (p.tx, p.ty, p.tz)
+    end = at(now_us)
+
+    def still(t):
+        try:
+            return math.dist(at(t), end) < 1e-3
+        except Exception:  # outside the kept history: count as moving
+            return False
+    lo, hi = now_us - 1_000_000, now_us
+    while now_us - lo < 50_000_000 and still(lo):
+        hi, lo = lo, lo - 1_000_000
+    while hi - lo > 1_000:
+        mid = (lo + hi) // 2
+        if still(mid):
+            hi = mid
+        else:
+            lo = mid
+    return -(-hi // 1_000_000) * 1_000_000
+
+
 def mat4(p):
     return np.array([[p.m00, p.m01, p.m02, p.tx], [p.m10, p.m11, p.m12, p.ty], [p.m20, p.m21, p.m22, p.tz],
                      [0.0, 0.0, 0.0, 1.0]])
@@ -259,11 +285,17 @@ def main():
                           "robot (%.1f, %.1f) m, %d sweeps fused, %d keyframes, map %d points"
                           % (x, y, fs.sweepsFused, ms.keyframes, ms.mapPoints))
             if end_dist < 0.05 and not moved:
-                still_since = still_since or time.time()
-                if time.time() - still_since > 2 * period / scale + 3:
+                # The path is done. The run ends two sweeps after the robot stopped, at an instant
+                # of simulated time found from the true pose history, so every run of a seed ends
+                # at the same instant whatever the machine's timing.
+                stop_us = arrival_us(sim, st.nowUs) + int(2 * period * 1e6)
+                if stop_us > st.nowUs:
+                    sim.pauseAt(stop_us)
+                    s.wait_for(lambda: sim.getStatus().nowUs >= stop_us, 600, "the simulation to reach its end")
+                    st = sim.getStatus()
                     break
-            else:
-                still_since = None
+                end_reason = "path finished (seen late: the end instant depends on timing)"
+                break
             if time.time() > deadline:
                 end_reason = "stopped after %.0f minutes (--max-minutes)" % a.max_minutes
                 break
@@ -276,10 +308,15 @@ def main():
             time.sleep(0.5)
         progress.done()
         ext.stop()
-        # Let the last sweep through fusion and the mapper.
-        # Let the last sweep through fusion, then let the mapper work off its queue (it may run
-        # behind the sensors on a loaded machine; it drops nothing unless its queue overflows).
-        n0 = fusion.getStatus().sweepsFused
+        # Let the last complete sweep through fusion (it waits up to Fusion.WaitTimeout for frames
+        # past a sweep's end), then let the mapper work off its queue (it may run behind the
+        # sensors on a loaded machine; it drops nothing unless its queue overflows).
+        n0, quiet_since = -1, time.time()
+        while time.time() - quiet_since < 8 * h.TIME_SCALE:
+            n = fusion.getStatus().sweepsFused
+            if n != n0:
+                n0, quiet_since = n, time.time()
+            time.sleep(0.25)
         s.wait_for(lambda: mapper.getStatus().sweepsReceived >= n0, 60, "the mapper to take the last sweep")
 
         def mapped():

@@ -24,6 +24,12 @@ int64_t PacedClock::nowLocked(WallClock::time_point wall) {
   const int64_t free_us = anchor_us_ + int64_t(std::max(0.0, dt_s) * scale_ * 1e6);
   int64_t limit = paused_ ? last_us_ : free_us;
   for (const auto& p : producers_) limit = std::min(limit, p.frontier_us() + p.slack_us);
+  if (!paused_ && limit >= pause_at_us_) {  // the scheduled pause: stop exactly there
+    limit = std::max(pause_at_us_, last_us_);
+    paused_ = true;
+    paused_since_ = wall;
+    pause_at_us_ = INT64_MAX;
+  }
   int64_t t = free_us;
   if (limit < free_us) {
     // Held: run on from here once the producers catch up.
@@ -45,6 +51,11 @@ void PacedClock::setPaused(bool paused) {
   paused_ = paused;
   anchor_us_ = last_us_;
   anchor_wall_ = wall;
+}
+
+void PacedClock::pauseAt(int64_t sim_us) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  pause_at_us_ = sim_us;
 }
 
 bool PacedClock::paused() {

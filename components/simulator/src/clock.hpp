@@ -28,6 +28,8 @@ class PacedClock {
   // resumed, it runs on from there.
   void setPaused(bool paused);
   bool paused();
+  // The clock stops at sim_us (it pauses there; setPaused(false) or a later pauseAt lets it run on).
+  void pauseAt(int64_t sim_us);
 
   // Simulated now (µs), monotonic.
   int64_t now();
@@ -56,6 +58,7 @@ class PacedClock {
   int64_t last_us_;
   int64_t held_us_ = 0;
   bool paused_ = false;
+  int64_t pause_at_us_ = INT64_MAX;
   WallClock::duration paused_wall_{};  // wall time spent paused
   WallClock::time_point paused_since_{};
 };

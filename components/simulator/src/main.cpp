@@ -135,6 +135,10 @@ class SimControlI : public rc::simhw::SimControl {
     clock_.setPaused(paused);
     rt::info(paused ? "paused" : "running");
   }
+  void pauseAt(long long stampUs, const Ice::Current&) override {
+    clock_.pauseAt(stampUs);
+    rt::info("pausing at ", stampUs * 1e-6, " s");
+  }
   rc::simhw::SimStatus getStatus(const Ice::Current&) override {
     return {w_.now(), clock_.scale(), w_.scene().name(), w_.scansProduced()};
   }

@@ -88,6 +88,24 @@ TEST(PacedClock, PausedItStandsStillAndResumedRunsOnFromThere) {
   EXPECT_DOUBLE_EQ(c.achievedScale(), 2.0);
 }
 
+TEST(PacedClock, AScheduledPauseStopsExactlyThere) {
+  FakeWall w;
+  PacedClock c(0, 1.0, [&] { return w(); });
+  c.pauseAt(1'234'567);
+  w.t += 1s;
+  EXPECT_EQ(c.now(), 1'000'000);
+  EXPECT_FALSE(c.paused());
+  w.t += 5s;  // well past it, in one step
+  EXPECT_EQ(c.now(), 1'234'567);
+  EXPECT_TRUE(c.paused());
+  w.t += 5s;
+  EXPECT_EQ(c.now(), 1'234'567);
+  EXPECT_EQ(c.heldUs(), 0);
+  c.setPaused(false);
+  w.t += 1s;
+  EXPECT_EQ(c.now(), 2'234'567);
+}
+
 TEST(PacedClock, RejectsBadArguments) {
   EXPECT_THROW(PacedClock(0, 0.0), std::invalid_argument);
   PacedClock c(0, 1.0);
