@@ -27,6 +27,9 @@ endif()
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
+# rc_add_component(): one call per component (components/*/CMakeLists.txt).
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/RcComponent.cmake)
+
 # Binaries land in build/bin so tools and tests find them in one place.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 

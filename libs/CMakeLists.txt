@@ -1,6 +1,4 @@
-# Pure C++ libraries: no Ice, no Qt.
+# Pure C++ libraries: no Ice, no Qt. In dependency order.
 foreach(lib geometry sensors simulation io calibration fusion registration mapping novelty recording)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
-    add_subdirectory(${lib})
-  endif()
+  add_subdirectory(${lib})
 endforeach()

@@ -1,5 +1,3 @@
 foreach(t scip-emulator grab-sweep manager calibrate register map novelty record experiments)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}/CMakeLists.txt)
-    add_subdirectory(${t})
-  endif()
+  add_subdirectory(${t})
 endforeach()

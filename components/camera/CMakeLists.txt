@@ -1,4 +1,7 @@
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc videoio)
-add_executable(camera src/main.cpp src/sim_driver.cpp src/v4l2_driver.cpp)
-target_link_libraries(camera PRIVATE rc_runtime opencv_core opencv_imgproc opencv_videoio)
-target_include_directories(camera PRIVATE src ${OpenCV_INCLUDE_DIRS})
+# camera: an RGB camera as RoboCompCameraSimple and rc.CameraExt; drivers sim and v4l2.
+rc_add_component(camera
+  SOURCES src/main.cpp
+  CORE rc_camera_core src/drivers_factory.cpp src/sim_driver.cpp src/v4l2_driver.cpp
+  CORE_LIBS rc_runtime opencv_core opencv_imgproc opencv_videoio
+  SLICE CameraSimple RcCamera RcSimulator
+  OPENCV core imgproc videoio)

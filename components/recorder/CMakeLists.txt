@@ -1,6 +1,6 @@
 # recorder: the robot's streams into one .rcrec file; the replay publisher shares its code.
-add_library(rc_recorder_core STATIC src/recorder.cpp src/conversions.cpp)
-target_include_directories(rc_recorder_core PUBLIC src)
-target_link_libraries(rc_recorder_core PUBLIC rc_runtime rc_recording)
-add_executable(recorder src/main.cpp)
-target_link_libraries(recorder PRIVATE rc_recorder_core)
+rc_add_component(recorder
+  SOURCES src/main.cpp
+  CORE rc_recorder_core src/recorder.cpp src/conversions.cpp
+  CORE_LIBS rc_runtime rc_recording
+  SLICE RcLaser RcCamera RcOdometry RcSimulator)

@@ -1,7 +1,9 @@
-add_library(rc_simworld STATIC src/world.cpp src/cameras.cpp)
-target_include_directories(rc_simworld PUBLIC src)
-target_link_libraries(rc_simworld PUBLIC rc_simulation rc_geometry Threads::Threads)
-add_executable(simulator src/main.cpp)
-find_package(OpenCV 4 REQUIRED COMPONENTS core)
-target_link_libraries(simulator PRIVATE rc_simworld rc_runtime opencv_core)
-target_include_directories(simulator PRIVATE ${OpenCV_INCLUDE_DIRS})
+# simulator: the scene, clock and true poses; serves the simulated hardware (RcSimulator.ice).
+# rc_simworld (world and cameras, no Ice) is also used in process by the experiments and benches.
+rc_add_component(simulator
+  SOURCES src/main.cpp
+  CORE rc_simworld src/world.cpp src/cameras.cpp
+  CORE_LIBS rc_simulation rc_geometry Threads::Threads
+  SLICE RcSimulator
+  LIBS rc_runtime
+  OPENCV core)

@@ -1,4 +1,7 @@
-find_package(OpenCV 4 REQUIRED COMPONENTS core videoio)
-add_executable(thermalcamera src/main.cpp src/drivers.cpp)
-target_link_libraries(thermalcamera PRIVATE rc_runtime rc_sensors rc_simulation opencv_core opencv_videoio)
-target_include_directories(thermalcamera PRIVATE src ${OpenCV_INCLUDE_DIRS})
+# thermalcamera: a thermal camera on a pan table as rc.ThermalCamera; drivers sim and y16.
+rc_add_component(thermalcamera
+  SOURCES src/main.cpp
+  CORE rc_thermalcamera_core src/drivers_factory.cpp src/sim_driver.cpp src/y16_driver.cpp
+  CORE_LIBS rc_runtime rc_sensors rc_simulation opencv_core opencv_videoio
+  SLICE RcCamera RcSimulator
+  OPENCV core videoio)

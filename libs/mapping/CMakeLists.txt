@@ -9,12 +9,7 @@ add_library(rc_mapping STATIC
   src/keyframes.cpp
   src/render.cpp
   src/mapper.cpp
-  src/map_io.cpp)
+  src/map_io.cpp
+  src/registrar.cpp)
 target_include_directories(rc_mapping PUBLIC include)
-target_link_libraries(rc_mapping PUBLIC rc_io rc_geometry Eigen3::Eigen PRIVATE Ceres::ceres)
-if(TARGET rc_registration)
-  target_sources(rc_mapping PRIVATE src/registrar.cpp)
-  target_link_libraries(rc_mapping PUBLIC rc_registration)
-else()
-  target_sources(rc_mapping PRIVATE src/registrar_missing.cpp)
-endif()
+target_link_libraries(rc_mapping PUBLIC rc_io rc_geometry rc_registration Eigen3::Eigen PRIVATE Ceres::ceres)

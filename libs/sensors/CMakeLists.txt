@@ -3,6 +3,4 @@ add_library(rc_sensors STATIC src/line_assembly.cpp src/laser_conversions.cpp sr
 target_include_directories(rc_sensors PUBLIC include)
 target_link_libraries(rc_sensors PUBLIC rc_geometry)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scip.cmake)
-  include(${CMAKE_CURRENT_SOURCE_DIR}/scip.cmake)
-endif()
+include(${CMAKE_CURRENT_SOURCE_DIR}/scip.cmake)

@@ -4,13 +4,8 @@
 // frame, or registered first with --register), prints each novelty and writes the segmented
 // points. Exit codes: 0 done, 1 failure (message on stderr), 2 bad usage.
 #include <rc/io/cloud.hpp>
-#if __has_include(<rc/io/pcd.hpp>)
 #include <rc/io/pcd.hpp>
-#define RC_NOVELTY_HAVE_PCD 1
-#endif
-#ifdef RC_NOVELTY_HAVE_REGISTRATION
 #include <rc/registration/registration.hpp>
-#endif
 #include <rc/novelty/detector.hpp>
 #include <rc/novelty/render.hpp>
 
@@ -43,13 +38,7 @@ rc::io::Cloud readAny(const std::string& path) {
   std::string ext = dot == std::string::npos ? "" : path.substr(dot + 1);
   for (auto& c : ext) c = char(std::tolower(c));
   if (ext == "ply") return rc::io::readPly(path);
-  if (ext == "pcd") {
-#ifdef RC_NOVELTY_HAVE_PCD
-    return rc::io::readPcd(path);
-#else
-    throw std::runtime_error(path + ": PCD needs rc/io/pcd.hpp, not in this build");
-#endif
-  }
+  if (ext == "pcd") return rc::io::readPcd(path);
   throw std::runtime_error(path + ": unknown extension (want .ply or .pcd)");
 }
 
@@ -106,7 +95,6 @@ int main(int argc, char** argv) {
     Points ref = toPoints(ref_cloud), cur = toPoints(cur_cloud);
     Eigen::Isometry3d T_reg = Eigen::Isometry3d::Identity();
     if (do_register) {
-#ifdef RC_NOVELTY_HAVE_REGISTRATION
       rc::reg::Params p;
       p.method = rc::reg::Method::PointToPlane;
       p.threads = 2;
@@ -123,9 +111,6 @@ int main(int argc, char** argv) {
       for (auto& q : cur) q = Tf * q;
       std::printf("registered: fitness %.3f, inlier rmse %.4f m, %d iterations (%s)\n", r.fitness, r.inlier_rmse,
                   r.iterations, r.stop_reason.c_str());
-#else
-      throw std::runtime_error("--register needs libs/registration, not in this build");
-#endif
     }
     const DetectionResult res = detectNovelty(ref, cur, cfg);
     std::printf("reference %zu points, current %zu points; mixtures %zu / %zu components; EMD %.4f m; "

@@ -1,7 +1,7 @@
 // camera: an RGB camera served as RoboCompCameraSimple.CameraSimple (getImage) and rc.CameraExt
 // (stamped frames with intrinsics), frames published on the IceStorm topic "RgbFrames".
+#include "drivers_factory.hpp"
 #include "sim_driver.hpp"
-#include "v4l2_driver.hpp"
 
 #include <CameraSimple.h>
 #include <RcCamera.h>
@@ -77,20 +77,6 @@ class CameraExtI : public rc::CameraExt {
  private:
   State& s_;
 };
-
-std::unique_ptr<CameraDriver> makeDriver(rt::Component& c) {
-  auto& cfg = c.config();
-  const std::string d = cfg.str("Camera.Driver", "sim");
-  if (d == "sim") {
-    const std::string text = cfg.required("SimCameraProxy", "the simulator's camera, e.g. 'simcamera:tcp -h 127.0.0.1 -p 11000'");
-    return std::make_unique<SimDriver>(c.proxy<rc::simhw::SimCameraPrx>("SimCameraProxy", "the simulator's camera"), text);
-  }
-  if (d == "v4l2")
-    return std::make_unique<V4l2Driver>(cfg.str("Camera.Device", "/dev/video0"), cfg.path("Camera.Intrinsics", ""),
-                                        cfg.integer("Camera.Width", 640), cfg.integer("Camera.Height", 480),
-                                        cfg.number("Camera.Fps", 10.0), cfg.flag("Camera.Loop", true));
-  throw rt::ConfigError("config key 'Camera.Driver' in " + cfg.source() + " must be 'sim' or 'v4l2', got '" + d + "'");
-}
 
 }  // namespace
 

@@ -39,4 +39,12 @@ std::optional<Frame> SimDriver::grab(int timeout_ms) {
   }
 }
 
+// Camera.Driver = sim: the simulator's camera (SimCameraProxy).
+std::unique_ptr<CameraDriver> makeSimCamera(rc::runtime::Component& c) {
+  const std::string text =
+      c.config().required("SimCameraProxy", "the simulator's camera, e.g. 'simcamera:tcp -h 127.0.0.1 -p 11000'");
+  return std::make_unique<SimDriver>(c.proxy<rc::simhw::SimCameraPrx>("SimCameraProxy", "the simulator's camera"),
+                                     text);
+}
+
 }  // namespace rc::camera

@@ -1,5 +1,7 @@
 #include "v4l2_driver.hpp"
 
+#include <rc/runtime/component.hpp>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -141,6 +143,14 @@ std::optional<Frame> V4l2Driver::grab(int timeout_ms) {
   f.bgr.resize(size_t(img.cols) * img.rows * 3);
   for (int r = 0; r < img.rows; ++r) std::memcpy(f.bgr.data() + size_t(r) * img.cols * 3, img.ptr(r), size_t(img.cols) * 3);
   return f;
+}
+
+// Camera.Driver = v4l2: OpenCV's VideoCapture on Camera.Device.
+std::unique_ptr<CameraDriver> makeV4l2Camera(rc::runtime::Component& c) {
+  auto& cfg = c.config();
+  return std::make_unique<V4l2Driver>(cfg.str("Camera.Device", "/dev/video0"), cfg.path("Camera.Intrinsics", ""),
+                                      cfg.integer("Camera.Width", 640), cfg.integer("Camera.Height", 480),
+                                      cfg.number("Camera.Fps", 10.0), cfg.flag("Camera.Loop", true));
 }
 
 }  // namespace rc::camera

@@ -1,5 +1,7 @@
 #include "scip_laser_driver.hpp"
 
+#include <rc/runtime/component.hpp>
+
 namespace rc::laser3d {
 
 ScipLaserDriver::ScipLaserDriver(rc::scip::Driver::Options opt) : opt_(std::move(opt)) {
@@ -56,6 +58,22 @@ std::vector<rc::sensors::RawScan> ScipLaserDriver::read(int timeout_ms) {
     throw HardwareError("Hokuyo at '" + opt_.device + "': " + e.what());
   }
   return out;
+}
+
+// Laser3D.Driver = scip: a Hokuyo on Laser3D.Device (serial or TCP).
+std::unique_ptr<LaserDriver> makeScipLaser(rc::runtime::Component& c) {
+  auto& cfg = c.config();
+  rc::scip::Driver::Options o;
+  o.device = cfg.str("Laser3D.Device", "/dev/ttyACM0");
+  o.intensity = cfg.flag("Laser3D.Intensity", true);
+  o.cluster = cfg.integer("Laser3D.Cluster", 1);
+  o.timeout_ms = cfg.integer("Laser3D.TimeoutMs", 1000);
+  o.stamp_offset_us = cfg.integer("Laser3D.StampOffsetUs", 0);
+  try {
+    return std::make_unique<ScipLaserDriver>(o);
+  } catch (const std::invalid_argument& e) {
+    throw rc::runtime::ConfigError("Laser3D.* scip settings in " + cfg.source() + ": " + e.what());
+  }
 }
 
 }  // namespace rc::laser3d

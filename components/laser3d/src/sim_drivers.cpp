@@ -3,6 +3,7 @@
 #include "conversions.hpp"
 
 #include <rc/runtime/component.hpp>
+#include <rc/runtime/rig.hpp>
 
 namespace rc::laser3d {
 
@@ -82,6 +83,20 @@ std::vector<rc::sensors::EncoderReading> SimActuatorDriver::readings() {
     out.push_back({r.stampUs, r.angleRad});
   }
   return out;
+}
+
+// Laser3D.Driver = sim: the simulator's laser (SimLaserProxy).
+std::unique_ptr<LaserDriver> makeSimLaser(rc::runtime::Component& c) {
+  const std::string text =
+      c.config().required("SimLaserProxy", "the simulator's laser, e.g. 'simlaser:tcp -h 127.0.0.1 -p 11001'");
+  return std::make_unique<SimLaserDriver>(c.proxy<rc::simhw::SimLaserPrx>("SimLaserProxy", "the simulator's laser"),
+                                          text);
+}
+
+// Laser3D.Actuator = sim: the simulator's actuator (SimActuatorProxy).
+std::unique_ptr<ActuatorDriver> makeSimActuator(rc::runtime::Component& c, const rc::runtime::Rig&) {
+  return std::make_unique<SimActuatorDriver>(c.proxy<rc::simhw::SimActuatorPrx>(
+      "SimActuatorProxy", "the simulator's actuator, e.g. 'simactuator:tcp -h 127.0.0.1 -p 11001'"));
 }
 
 }  // namespace rc::laser3d

@@ -1,6 +1,9 @@
 #include "stepper_driver.hpp"
 
+#include <rc/runtime/component.hpp>
+
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 namespace rc::laser3d {
@@ -55,6 +58,14 @@ std::vector<rc::sensors::EncoderReading> StepperDriver::readings() {
   for (; next_us_ <= now; next_us_ += period_us_) out.push_back({next_us_, model_.encoderAt(next_us_)});
   model_.forgetBefore(now - 10'000'000);
   return out;
+}
+
+// Laser3D.Actuator = stepper: the open-loop step motor of the rig's actuator, on the host clock.
+std::unique_ptr<ActuatorDriver> makeStepperActuator(rc::runtime::Component&, const rc::runtime::Rig& rig) {
+  return std::make_unique<StepperDriver>(rig.actuator, [] {
+    return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+  });
 }
 
 }  // namespace rc::laser3d

@@ -1,7 +1,7 @@
 // thermalcamera: a thermal camera (degC per pixel) on a pan table, served as rc.ThermalCamera:
 // frames with the pan angle at exposure, pan control, and a panorama mode that steps the table and
 // stitches the frames (keeping each frame and its pan angle). Frames go out on "ThermalFrames".
-#include "drivers.hpp"
+#include "drivers_factory.hpp"
 
 #include <RcCamera.h>
 
@@ -19,10 +19,6 @@
 
 namespace rt = rc::runtime;
 using namespace rc::thermal;
-
-namespace rc::thermal {
-std::unique_ptr<ThermalDriver> makeDriver(rt::Component& c, const rt::ThermalMount& m);
-}
 
 namespace {
 

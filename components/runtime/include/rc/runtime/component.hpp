@@ -9,6 +9,7 @@
 // It reads the Ice property file given as `--Ice.Config=FILE` or as a bare path, applies
 // `--Key=Value` overrides, serves RoboComp's CommonBehavior, runs the compute loop at its period,
 // and shuts down on SIGINT/SIGTERM or killYourSelf().
+#include <rc/runtime/errors.hpp>
 #include <rc/runtime/log.hpp>
 
 #include <Ice/Ice.h>
@@ -25,11 +26,6 @@
 #include <vector>
 
 namespace rc::runtime {
-
-// A missing or malformed configuration entry; what() names the key and the file.
-struct ConfigError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
 // Typed access to the component's properties; each value read is logged once with its origin.
 class Config {
@@ -148,7 +144,7 @@ void runDevice(Component& c, const std::string& what, const std::function<void()
 int runMain(const std::string& name, int argc, char* argv[], const std::function<int(Component&)>& body);
 
 // Keeps large buffers between calls instead of returning them to the system, so that a big
-// message per call does not page-fault on every page (see ARCHITECTURE.md, "Memory").
+// message per call does not page-fault on every page (see docs/architecture.md, "Memory").
 void keepLargeBuffers();
 
 // A short, single-line description of an exception for logs.

@@ -1,8 +1,6 @@
-// The `sim` driver (the simulator's SimThermal over Ice) and the `y16` driver (a radiometric
-// camera exposed by V4L2 as 16-bit Y16, raw -> degC by a linear law, on an open-loop pan servo).
+// The `y16` driver: a radiometric camera exposed by V4L2 as 16-bit Y16, raw -> degC by a linear
+// law, on an open-loop pan servo.
 #include "drivers.hpp"
-
-#include <RcSimulator.h>
 
 #include <rc/runtime/component.hpp>
 #include <rc/runtime/rig.hpp>
@@ -12,84 +10,18 @@
 #include <opencv2/videoio.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <mutex>
 #include <thread>
 
 namespace rc::thermal {
 
 namespace {
+
 int64_t nowUs() {
   return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now().time_since_epoch())
       .count();
 }
-}  // namespace
-
-rc::geometry::CameraModel fromSlice(const rc::CameraIntrinsics& c) {
-  rc::geometry::CameraModel p;
-  p.width = c.width;
-  p.height = c.height;
-  p.fx = c.fx;
-  p.fy = c.fy;
-  p.cx = c.cx;
-  p.cy = c.cy;
-  p.k1 = c.k1;
-  p.k2 = c.k2;
-  p.p1 = c.p1;
-  p.p2 = c.p2;
-  p.k3 = c.k3;
-  return p;
-}
-
-class SimDriver : public ThermalDriver {
- public:
-  SimDriver(rc::simhw::SimThermalPrxPtr prx, std::string text) : prx_(std::move(prx)), text_(std::move(text)) {}
-  std::string name() const override { return "sim"; }
-  std::string device() const override { return text_; }
-  void open() override {
-    try {
-      intr_ = fromSlice(prx_->getIntrinsics());
-    } catch (const std::exception& e) {
-      throw HardwareError("simulated thermal camera at '" + text_ + "' unreachable (" + rc::runtime::describe(e) +
-                          "): start the simulator (tools/rc run simulator)");
-    }
-  }
-  rc::geometry::CameraModel intrinsics() const override { return intr_; }
-  std::optional<Frame> grab(int timeout_ms) override {
-    try {
-      rc::ThermalFrame f = prx_->ice_invocationTimeout(timeout_ms + 2000)->getFrame(last_, timeout_ms);
-      if (f.frameId <= last_) return std::nullopt;
-      last_ = f.frameId;
-      return Frame{f.stampUs, f.frameId, f.panRad, std::move(f.temperatureC)};
-    } catch (const rc::NotAvailable&) {
-      return std::nullopt;
-    } catch (const std::exception& e) {
-      throw HardwareError("simulated thermal camera at '" + text_ + "': " + rc::runtime::describe(e));
-    }
-  }
-  void setPan(double a, double s) override {
-    try {
-      prx_->setPan(float(a), float(s));
-    } catch (const rc::InvalidArgument& e) {
-      throw std::invalid_argument(e.argument + ": " + e.reason);
-    } catch (const std::exception& e) {
-      throw HardwareError("simulated pan table: " + rc::runtime::describe(e));
-    }
-  }
-  Pan pan() override {
-    try {
-      auto st = prx_->getPanStatus();
-      return {st.panRad, st.targetRad, st.moving};
-    } catch (const std::exception& e) {
-      throw HardwareError("simulated pan table: " + rc::runtime::describe(e));
-    }
-  }
-
- private:
-  rc::simhw::SimThermalPrxPtr prx_;
-  std::string text_;
-  rc::geometry::CameraModel intr_;
-  int64_t last_ = -1;
-};
 
 class Y16Driver : public ThermalDriver {
  public:
@@ -98,8 +30,8 @@ class Y16Driver : public ThermalDriver {
   Y16Driver(std::string device, rc::geometry::CameraModel intr, double raw_offset, double raw_scale,
             const rc::runtime::ThermalMount& m, double fps)
       : device_(std::move(device)), intr_(intr), raw_offset_(raw_offset), raw_scale_(raw_scale),
-        pan_(panConfig(m)), sequence_(device_.find('%') != std::string::npos),
-        period_us_(fps > 0 ? int64_t(1e6 / fps) : 0) {}
+        sequence_(device_.find('%') != std::string::npos), period_us_(fps > 0 ? int64_t(1e6 / fps) : 0),
+        pan_(panConfig(m)) {}
   std::string name() const override { return "y16"; }
   std::string device() const override { return device_; }
   void open() override {
@@ -195,21 +127,18 @@ class Y16Driver : public ThermalDriver {
   int64_t next_id_ = 0;
 };
 
-std::unique_ptr<ThermalDriver> makeDriver(rc::runtime::Component& c, const rc::runtime::ThermalMount& m) {
+}  // namespace
+
+// Thermal.Driver = y16: Thermal.Device, with the rig's thermal camera geometry and pan table.
+std::unique_ptr<ThermalDriver> makeY16Thermal(rc::runtime::Component& c, const rc::runtime::ThermalMount& m) {
   auto& cfg = c.config();
-  const std::string d = cfg.str("Thermal.Driver", "sim");
-  if (d == "sim") {
-    const std::string text = cfg.required("SimThermalProxy", "the simulator's thermal camera, e.g. 'simthermal:tcp -h 127.0.0.1 -p 11000'");
-    return std::make_unique<SimDriver>(c.proxy<rc::simhw::SimThermalPrx>("SimThermalProxy", "the simulator's thermal camera"), text);
-  }
-  if (d == "y16") {
-    auto intr = rc::geometry::CameraModel::fromFov(m.camera.width, m.camera.height, m.camera.hfov_rad,
-                                                     2 * std::atan(std::tan(m.camera.hfov_rad / 2) * m.camera.height / m.camera.width));
-    // Optris-style law by default: degC = (raw - 1000) / 10.
-    return std::make_unique<Y16Driver>(cfg.str("Thermal.Device", "/dev/video1"), intr, cfg.number("Thermal.RawOffset", 1000),
-                                       cfg.number("Thermal.RawScale", 10), m, cfg.number("Thermal.Fps", 8));
-  }
-  throw rc::runtime::ConfigError("config key 'Thermal.Driver' in " + cfg.source() + " must be 'sim' or 'y16', got '" + d + "'");
+  auto intr = rc::geometry::CameraModel::fromFov(
+      m.camera.width, m.camera.height, m.camera.hfov_rad,
+      2 * std::atan(std::tan(m.camera.hfov_rad / 2) * m.camera.height / m.camera.width));
+  // Optris-style law by default: degC = (raw - 1000) / 10.
+  return std::make_unique<Y16Driver>(cfg.str("Thermal.Device", "/dev/video1"), intr,
+                                     cfg.number("Thermal.RawOffset", 1000), cfg.number("Thermal.RawScale", 10), m,
+                                     cfg.number("Thermal.Fps", 8));
 }
 
 }  // namespace rc::thermal
