@@ -1,4 +1,5 @@
-# One test binary per library module; each folder registers its own with rc_add_unit_test.
+# Folders mirror libs/ and components/ (one test binary per library or component part); each
+# folder registers its own with rc_add_unit_test.
 include(GoogleTest)
 function(rc_add_unit_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})

@@ -1,5 +1,14 @@
+# libs/simulation: scenes and ray casting, the simulated laser and actuator, the robot base
+# (kinematics, terrain, paths), simulated odometry (and RoboComp's odometer rules), cameras
+# (intrinsics, radiometry, renderers, appearance). OpenCV's calib3d is the reference
+# implementation for projection and undistortion.
+find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 rc_add_unit_test(test_simulation
   SOURCES test_scene.cpp test_laser.cpp test_actuator.cpp
-  LIBS rc_simulation)
+          test_robot.cpp test_path.cpp test_terrain.cpp test_odometry_noise.cpp test_odometry_robocomp.cpp
+          test_scene_paths.cpp
+          test_camera.cpp test_thermal.cpp test_render.cpp test_appearance.cpp
+  LIBS rc_simulation opencv_core opencv_calib3d)
+target_include_directories(test_simulation SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(test_simulation PRIVATE
   RC_SCENES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../../etc/scenes")

@@ -377,7 +377,6 @@ TEST(ScipDriverOptions, Validate) {
   EXPECT_THROW(o.validate(), std::invalid_argument);
 }
 
-#ifdef RC_SCIP_EMULATOR
 // The executable: first stdout line is the port (or pty path); it stops on SIGTERM.
 TEST(ScipEmulatorExecutable, ServesAndStopsOnSigterm) {
   for (const char* mode : {"--tcp", "--pty"}) {
@@ -418,7 +417,6 @@ TEST(ScipEmulatorExecutable, ServesAndStopsOnSigterm) {
     std::fclose(f);
   }
 }
-#endif
 
 }  // namespace
 }  // namespace rc::scip
