@@ -4,7 +4,7 @@
 Our whole detection (voxel pyramid, EM, EMD, segmentation, clustering) on pairs of 1e4, 1e5 and
 1e6 points (novelty-empty vs novelty-box, 1 cm noise, a 0.2-0.5 deg / 1-2 cm registration error),
 against PCL's OctreePointCloudChangeDetector at 5 cm on the same pairs; PCL also with LLVM's
-libomp preloaded (docs: ARCHITECTURE.md, threads). Writes figures; never fails on speed.
+libomp preloaded (docs/architecture.md, "Threads of a component"). Writes figures; never fails on speed.
 """
 import argparse
 import json

@@ -15,7 +15,7 @@ int main(int argc, char* argv[]) {
     std::fprintf(stderr, "usage: bench_sweep_fetch PROXY N\n");
     return 2;
   }
-  // As the components do: keep big buffers between calls (see ARCHITECTURE.md, "Memory").
+  // As the components do: keep big buffers between calls (see docs/architecture.md, "Memory").
   mallopt(M_MMAP_THRESHOLD, 256 * 1024 * 1024);
   mallopt(M_TRIM_THRESHOLD, 512 * 1024 * 1024);
   Ice::InitializationData init;

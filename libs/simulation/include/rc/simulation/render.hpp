@@ -16,8 +16,8 @@
 // encoding. Thermal: thermal.hpp (radiometry, footprint integration, noise).
 //
 // A Renderer keeps its tessellation and buffers between frames (big buffers are kept alive on
-// purpose, see ARCHITECTURE.md); it is not thread-safe: use one per thread (they may share the
-// scene). Frames do not depend on earlier frames.
+// purpose, see docs/architecture.md, "Memory"); it is not thread-safe: use one per thread (they
+// may share the scene). Frames do not depend on earlier frames.
 #include <cstdint>
 #include <memory>
 #include <rc/geometry/pose.hpp>
