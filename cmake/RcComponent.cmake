@@ -12,6 +12,7 @@
 #     [LIBS     <targets>]    what the executable links besides the core
 #     [OPENCV   <modules>])   OpenCV 4 modules (core, imgproc, videoio, ...): found here, linked to
 #                             the executable; a core that needs them names opencv_<module> in CORE_LIBS
+#                             (OpenCV's targets carry their include path)
 #
 # Sources are relative to the calling folder, whose src/ is on the include path of both targets.
 function(rc_add_component name)
@@ -40,9 +41,6 @@ function(rc_add_component name)
     add_library(${core} STATIC ${C_CORE})
     target_include_directories(${core} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
     target_link_libraries(${core} PUBLIC ${C_CORE_LIBS})
-    if(C_OPENCV)
-      target_include_directories(${core} SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-    endif()
   elseif(C_CORE_LIBS)
     message(FATAL_ERROR "rc_add_component(${name}): CORE_LIBS without CORE")
   endif()
