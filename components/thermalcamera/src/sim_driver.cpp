@@ -61,6 +61,15 @@ class SimDriver : public ThermalDriver {
       throw HardwareError("simulated pan table: " + rc::runtime::describe(e));
     }
   }
+  void sweepPan(double lo, double hi, double s) override {
+    try {
+      prx_->sweepPan(float(lo), float(hi), float(s));
+    } catch (const rc::InvalidArgument& e) {
+      throw std::invalid_argument(e.argument + ": " + e.reason);
+    } catch (const std::exception& e) {
+      throw HardwareError("simulated pan table: " + rc::runtime::describe(e));
+    }
+  }
   Pan pan() override {
     try {
       auto st = prx_->getPanStatus();

@@ -97,6 +97,12 @@ class Y16Driver : public ThermalDriver {
     last_cmd_ = nowUs();
     target_ = a;
   }
+  void sweepPan(double lo, double hi, double s) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    pan_.sweep(std::max(nowUs(), last_cmd_ + 1), lo, hi, s);
+    last_cmd_ = nowUs();
+    target_ = hi;
+  }
   Pan pan() override {
     std::lock_guard<std::mutex> lock(mutex_);
     const int64_t t = nowUs();
