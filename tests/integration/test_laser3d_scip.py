@@ -103,7 +103,7 @@ class ScipLaser3D(unittest.TestCase):
                 self.assertGreater(ext.getStatus().linesReceived - l1, 30)
                 self.assertTrue(s.procs["laser3d"].alive())
                 log = s.procs["laser3d"].text()
-                self.assertIn("hardware failure", log)
+                self.assertIn("the laser failed: ", log)
                 ext.stop()
             finally:
                 emu.close()

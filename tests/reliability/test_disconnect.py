@@ -59,7 +59,7 @@ class Disconnect(unittest.TestCase):
         self.assertLess(q.min(), -0.49)
         self.assertGreater(q.max(), 0.49)
         self.assertTrue(s.procs["laser3d"].alive())
-        self.assertIn("hardware failure", s.procs["laser3d"].text())
+        self.assertIn("the laser failed: ", s.procs["laser3d"].text())
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""A fuzzing client: 10,000 seeded random calls (NaN, +-inf, huge and negative numbers, empty and
+"""A fuzzing client: 3,000 (10,000 under the label `heavy`) seeded random calls (NaN, +-inf, huge and negative numbers, empty and
 oversized sequences and strings, any order) to every operation of every running component. Zero
 crashes and hangs; every failure a typed exception with a reason (Ice.UnknownException and
 UnknownLocalException are failures; UnknownUserException only where RoboComp's interface declares
@@ -26,7 +26,9 @@ import RoboCompDifferentialRobot  # noqa: E402
 import RoboCompGenericBase  # noqa: E402
 import RoboCompLaser3D  # noqa: E402
 
-CALLS = int(os.environ.get("RC_FUZZ_CALLS", "10000"))
+# 3,000 calls under ctest -L reliability (about 20 s); the label `heavy` (FuzzCallsHeavy) makes 10,000.
+HEAVY = bool(os.environ.get("RC_RELIABILITY_HEAVY"))
+CALLS = int(os.environ.get("RC_FUZZ_CALLS", "10000" if HEAVY else "3000"))
 SEED = int(os.environ.get("RC_FUZZ_SEED", "8"))
 TIMEOUT_MS = 4000
 # Calls that block for work they were asked to do get the time that work takes: a panorama of N
@@ -349,6 +351,10 @@ class FuzzCalls(unittest.TestCase):
         self.assertGreater(b, a)
         T = sc.getRobotPose(b)
         self.assertTrue(all(math.isfinite(v) for v in (T.m00, T.tx, T.ty, T.tz)))
+
+
+class FuzzCallsHeavy(FuzzCalls):
+    """The same with 10,000 calls (ctest -L heavy sets RC_RELIABILITY_HEAVY)."""
 
 
 if __name__ == "__main__":

@@ -19,24 +19,27 @@ using namespace rc::camera;
 namespace {
 
 struct State {
+  explicit State(rt::Peer& p) : cam(p) {}
+  rt::Peer& cam;  // the camera (or the simulator's)
   std::unique_ptr<CameraDriver> driver;
   std::mutex mutex;
   std::shared_ptr<const rc::RgbFrame> last;
-  std::string error = "connecting to the camera";
-  std::atomic<bool> ok{false};
-  Intrinsics intr;
+  Intrinsics intr;  // from config until the camera has answered, then the camera's
 };
+
+// A frame needs the camera attached; NotReady says the state and what to start.
+std::shared_ptr<const rc::RgbFrame> lastFrame(State& s, const char* op) {
+  s.cam.require(op);
+  std::lock_guard<std::mutex> lock(s.mutex);
+  return s.last;
+}
 
 class CameraSimpleI : public RoboCompCameraSimple::CameraSimple {
  public:
   explicit CameraSimpleI(State& s) : s_(s) {}
   RoboCompCameraSimple::TImage getImage(const Ice::Current&) override {
-    std::shared_ptr<const rc::RgbFrame> f;
-    {
-      std::lock_guard<std::mutex> lock(s_.mutex);
-      f = s_.last;
-      if (!f || !s_.ok) throw RoboCompCameraSimple::HardwareFailedException(s_.error);
-    }
+    const auto f = rt::refuseAs<RoboCompCameraSimple::HardwareFailedException>([&] { return lastFrame(s_, "getImage"); });
+    if (!f) throw RoboCompCameraSimple::HardwareFailedException("getImage refused: the camera is attached but no frame has arrived yet");
     RoboCompCameraSimple::TImage img;
     img.compressed = false;
     img.width = f->intrinsics.width;
@@ -59,18 +62,14 @@ class CameraSimpleI : public RoboCompCameraSimple::CameraSimple {
 class CameraExtI : public rc::CameraExt {
  public:
   explicit CameraExtI(State& s) : s_(s) {}
+  // The configured intrinsics until the camera answers, then the camera's (a stable property, served in any state).
   rc::CameraIntrinsics getIntrinsics(const Ice::Current&) override {
     std::lock_guard<std::mutex> lock(s_.mutex);
     return toSlice(s_.intr);
   }
   GetLastFrameMarshaledResult getLastFrame(const Ice::Current& c) override {
-    std::shared_ptr<const rc::RgbFrame> f;
-    {
-      std::lock_guard<std::mutex> lock(s_.mutex);
-      if (!s_.ok) throw rc::HardwareFailed(s_.error);
-      f = s_.last;
-    }
-    if (!f) throw rc::NotAvailable("no frame yet");
+    const auto f = rt::refuseAs<rc::HardwareFailed>([&] { return lastFrame(s_, "getLastFrame"); });
+    if (!f) throw rc::NotAvailable("no frame yet: the camera is attached, the first frame is on its way");
     return GetLastFrameMarshaledResult(*f, c);
   }
 
@@ -97,7 +96,11 @@ std::unique_ptr<CameraDriver> makeDriver(rt::Component& c) {
 int main(int argc, char* argv[]) {
   return rt::runMain("camera", argc, argv, [](rt::Component& c) {
     auto& cfg = c.config();
-    State s;
+    const bool sim = cfg.str("Camera.Driver", "sim") == "sim";
+    rt::Peer& cam = c.peer("the camera", sim ? "start the simulator (tools/rc run simulator)"
+                                             : "connect the camera or give a playable source in Camera.Device (" +
+                                                   cfg.str("Camera.Device", "/dev/video0") + ")");
+    State s(cam);
     s.driver = makeDriver(c);
     c.setPeriod(cfg.integer("Camera.Period", 100));
     rt::TopicPublisher topic(c, cfg.str("Camera.Topic", "RgbFrames"));
@@ -108,14 +111,13 @@ int main(int argc, char* argv[]) {
 
     std::thread acq([&] {
       rt::runDevice(
-          c, "camera",
+          c, cam,
           [&] {
             s.driver->open();
             {
               std::lock_guard<std::mutex> lock(s.mutex);
               s.intr = s.driver->intrinsics();
             }
-            s.ok = true;
             rt::info("camera '", s.driver->name(), "' at ", s.driver->device(), " ready (", s.intr.width, "x",
                      s.intr.height, ")");
           },
@@ -139,11 +141,6 @@ int main(int argc, char* argv[]) {
             topic.publish<rc::RgbFrameTopicPrx>([&](rc::RgbFrameTopicPrx& pub) {
               pub.pushFrame(*frame);
             });
-          },
-          [&](const std::string& error) {
-            std::lock_guard<std::mutex> lock(s.mutex);
-            s.error = error;
-            s.ok = false;
           });
     });
     const int rc = c.run();

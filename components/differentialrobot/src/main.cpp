@@ -20,62 +20,64 @@ using RoboCompGenericBase::HardwareFailedException;
 
 namespace {
 
-struct State {
-  rc::simhw::SimBasePrxPtr base;
-  // `robocomp` driver: a RoboComp DifferentialRobot component that drives real hardware.
-  RoboCompDifferentialRobot::DifferentialRobotPrxPtr remote;
+// What exists once the base has answered: the odometers (they need its wheel geometry) and the
+// corrections RoboComp's calls make to them. Reached only through State::odo, i.e. through a
+// check that the base is attached.
+struct Odometers {
+  explicit Odometers(const rc::sensors::BaseGeometry& g) : wheel(g), gyro(g) {}
+  std::mutex mutex;  // guards everything below (servant threads against the acquisition thread)
+  rc::sensors::WheelOdometry wheel;
+  rc::sensors::GyroOdometry gyro;
+  // `robocomp` driver: the remote's own odometry, converted.
   rc::sensors::OdometryState remote_state;
-  std::string base_text;
-  rc::sensors::BaseGeometry geometry;
-  double max_adv_m_s = 1.0, max_rot_rad_s = 2.0;
-  std::mutex mutex;
-  std::unique_ptr<rc::sensors::WheelOdometry> wheel;
-  std::unique_ptr<rc::sensors::GyroOdometry> gyro;
-  std::string source = "gyro3d";  // which odometry feeds RoboComp's state
   // RoboComp's corrected pose = correction * raw odometry (both in the plane).
   rc::geometry::Isometry3d T_corr = rc::geometry::Isometry3d::Identity();
   double adv_cmd = 0, rot_cmd = 0;
-  bool ok = false;
-  std::string error = "connecting to the base";
   int64_t seq = 0;
+};
+
+struct State {
+  explicit State(rt::Peer& p) : base_peer(p), odo(p) {}
+  rt::Peer& base_peer;
+  rt::Attached<Odometers> odo;
+  rc::simhw::SimBasePrxPtr base;
+  // `robocomp` driver: a RoboComp DifferentialRobot component that drives real hardware.
+  RoboCompDifferentialRobot::DifferentialRobotPrxPtr remote;
+  std::string base_text;
+  double max_adv_m_s = 1.0, max_rot_rad_s = 2.0;
+  std::string source = "gyro3d";  // which odometry feeds RoboComp's state
 };
 
 rc::geometry::Isometry3d planar(const rc::geometry::Isometry3d& T) {
   return rc::geometry::fromXyzRpy(T.translation().x(), T.translation().y(), 0, 0, 0, rc::sensors::yawOf(T));
 }
 
+// Every operation runs through serve(): a call the base's state cannot serve (never attached,
+// lost, shutting down) is refused with HardwareFailedException naming the state and what to start.
 class Base : public RoboCompDifferentialRobot::DifferentialRobot {
  public:
   explicit Base(State& s) : s_(s) {}
 
   void getBaseState(RoboCompGenericBase::TBaseState& st, const Ice::Current&) override {
-    if (s_.remote) return forward([&] { s_.remote->getBaseState(st); });
-    std::lock_guard<std::mutex> lock(s_.mutex);
-    ensure();
-    const auto& o = odom();
-    const rc::geometry::Isometry3d raw = planar(o.T_odom_robot);
-    const rc::geometry::Isometry3d cor = s_.T_corr * raw;
-    const auto r = rc::sensors::toRoboComp(raw.translation().x(), raw.translation().y(), rc::sensors::yawOf(raw));
-    const auto c = rc::sensors::toRoboComp(cor.translation().x(), cor.translation().y(), rc::sensors::yawOf(cor));
-    st.x = float(r.x_mm);
-    st.z = float(r.z_mm);
-    st.alpha = float(r.alpha_rad);
-    st.correctedX = float(c.x_mm);
-    st.correctedZ = float(c.z_mm);
-    st.correctedAlpha = float(c.alpha_rad);
-    // Velocity in RoboComp's world frame (mm/s), rotation speed positive turning right.
-    const double yaw = rc::sensors::yawOf(raw), v = o.v_robot.x();
-    st.advVx = float(-1000.0 * v * std::sin(yaw));
-    st.advVz = float(1000.0 * v * std::cos(yaw));
-    st.rotV = float(-o.w_robot.z());
-    st.isMoving = std::abs(v) > 1e-3 || std::abs(o.w_robot.z()) > 1e-3;
+    serve("getBaseState", [&](Odometers& o) {
+      if (s_.remote) return forward([&] { s_.remote->getBaseState(st); });
+      std::lock_guard<std::mutex> lock(o.mutex);
+      st = stateOf(o);
+    });
   }
-  void getBasePose(int& x, int& z, float& alpha, const Ice::Current& c) override {
-    RoboCompGenericBase::TBaseState st;
-    getBaseState(st, c);
-    x = int(std::lround(st.x));
-    z = int(std::lround(st.z));
-    alpha = st.alpha;
+  void getBasePose(int& x, int& z, float& alpha, const Ice::Current&) override {
+    serve("getBasePose", [&](Odometers& o) {
+      RoboCompGenericBase::TBaseState st;
+      if (s_.remote) {
+        forward([&] { s_.remote->getBaseState(st); });
+      } else {
+        std::lock_guard<std::mutex> lock(o.mutex);
+        st = stateOf(o);
+      }
+      x = int(std::lround(st.x));
+      z = int(std::lround(st.z));
+      alpha = st.alpha;
+    });
   }
   void setSpeedBase(float adv, float rot, const Ice::Current&) override {
     if (!std::isfinite(adv)) throw HardwareFailedException("adv must be a finite speed in mm/s, got " + std::to_string(adv));
@@ -86,49 +88,53 @@ class Base : public RoboCompDifferentialRobot::DifferentialRobot {
     if (std::abs(rot) > s_.max_rot_rad_s + 1e-6)
       throw HardwareFailedException("rot " + std::to_string(rot) + " rad/s is above the maximum " +
                                     std::to_string(s_.max_rot_rad_s) + " rad/s");
-    command(adv / 1000.0, -rot);
+    serve("setSpeedBase", [&](Odometers& o) { command(o, adv / 1000.0, -rot); });
   }
-  void stopBase(const Ice::Current&) override { command(0, 0); }
+  void stopBase(const Ice::Current&) override {
+    serve("stopBase", [&](Odometers& o) { command(o, 0, 0); });
+  }
   void resetOdometer(const Ice::Current&) override {
-    if (s_.remote) return forward([&] { s_.remote->resetOdometer(); });
-    std::lock_guard<std::mutex> lock(s_.mutex);
-    s_.wheel->setPose(rc::geometry::Isometry3d::Identity());
-    s_.gyro->setPose(rc::geometry::Isometry3d::Identity());
-    s_.T_corr = rc::geometry::Isometry3d::Identity();
+    serve("resetOdometer", [&](Odometers& o) {
+      if (s_.remote) return forward([&] { s_.remote->resetOdometer(); });
+      std::lock_guard<std::mutex> lock(o.mutex);
+      o.wheel.setPose(rc::geometry::Isometry3d::Identity());
+      o.gyro.setPose(rc::geometry::Isometry3d::Identity());
+      o.T_corr = rc::geometry::Isometry3d::Identity();
+    });
   }
-  void setOdometer(RoboCompGenericBase::TBaseState st, const Ice::Current& c) override {
-    if (s_.remote) return forward([&] { s_.remote->setOdometer(st); });
+  void setOdometer(RoboCompGenericBase::TBaseState st, const Ice::Current&) override {
     if (!(std::abs(st.x) < 2e9f && std::abs(st.z) < 2e9f))
       throw HardwareFailedException("x and z must be finite mm (|v| < 2e9)");
-    setOdometerPose(int(std::lround(st.x)), int(std::lround(st.z)), st.alpha, c);
+    if (!std::isfinite(st.alpha)) throw HardwareFailedException("alpha must be finite");
+    serve("setOdometer", [&](Odometers& o) {
+      if (s_.remote) return forward([&] { s_.remote->setOdometer(st); });
+      setPose(o, int(std::lround(st.x)), int(std::lround(st.z)), st.alpha);
+    });
   }
   void setOdometerPose(int x, int z, float alpha, const Ice::Current&) override {
-    if (s_.remote) return forward([&] { s_.remote->setOdometerPose(x, z, alpha); });
     if (!std::isfinite(alpha)) throw HardwareFailedException("alpha must be finite");
-    double px, py, yaw;
-    rc::sensors::fromRoboComp({double(x), double(z), alpha}, px, py, yaw);
-    std::lock_guard<std::mutex> lock(s_.mutex);
-    const auto T = rc::geometry::fromXyzRpy(px, py, 0, 0, 0, yaw);
-    // Keep the 3D attitude of the gyro odometry; set its position and heading.
-    auto G = s_.gyro->state().T_odom_robot;
-    const double dyaw = yaw - rc::sensors::yawOf(G);
-    G.linear() = rc::geometry::Rz(dyaw) * G.linear();
-    G.translation() = Eigen::Vector3d(px, py, G.translation().z());
-    s_.wheel->setPose(T);
-    s_.gyro->setPose(G);
-    s_.T_corr = rc::geometry::Isometry3d::Identity();
+    serve("setOdometerPose", [&](Odometers& o) {
+      if (s_.remote) return forward([&] { s_.remote->setOdometerPose(x, z, alpha); });
+      setPose(o, x, z, alpha);
+    });
   }
   void correctOdometer(int x, int z, float alpha, const Ice::Current&) override {
-    if (s_.remote) return forward([&] { s_.remote->correctOdometer(x, z, alpha); });
     if (!std::isfinite(alpha)) throw HardwareFailedException("alpha must be finite");
-    double px, py, yaw;
-    rc::sensors::fromRoboComp({double(x), double(z), alpha}, px, py, yaw);
-    std::lock_guard<std::mutex> lock(s_.mutex);
-    // From now on the corrected pose follows the odometry from this corrected pose.
-    s_.T_corr = rc::geometry::fromXyzRpy(px, py, 0, 0, 0, yaw) * planar(odom().T_odom_robot).inverse();
+    serve("correctOdometer", [&](Odometers& o) {
+      if (s_.remote) return forward([&] { s_.remote->correctOdometer(x, z, alpha); });
+      double px, py, yaw;
+      rc::sensors::fromRoboComp({double(x), double(z), alpha}, px, py, yaw);
+      std::lock_guard<std::mutex> lock(o.mutex);
+      // From now on the corrected pose follows the odometry from this corrected pose.
+      o.T_corr = rc::geometry::fromXyzRpy(px, py, 0, 0, 0, yaw) * planar(odom(o).T_odom_robot).inverse();
+    });
   }
 
  private:
+  template <class F>
+  void serve(const char* op, F&& body) {
+    rt::refuseAs<HardwareFailedException>([&] { body(*s_.odo.require(op)); });
+  }
   // The `robocomp` driver passes RoboComp's calls through: the remote has the same units and semantics.
   template <class F>
   void forward(F&& f) {
@@ -140,26 +146,53 @@ class Base : public RoboCompDifferentialRobot::DifferentialRobot {
       throw HardwareFailedException("the RoboComp base at '" + s_.base_text + "' does not answer: " + rt::describe(e));
     }
   }
-  const rc::sensors::OdometryState& odom() const {
-    if (s_.remote) return s_.remote_state;
-    return s_.source == "wheel" ? s_.wheel->state() : s_.gyro->state();
+  const rc::sensors::OdometryState& odom(const Odometers& o) const {
+    return s_.source == "wheel" ? o.wheel.state() : o.gyro.state();
   }
-  void ensure() const {
-    if (!s_.ok) throw HardwareFailedException(s_.error);
+  RoboCompGenericBase::TBaseState stateOf(const Odometers& o) const {
+    RoboCompGenericBase::TBaseState st;
+    const auto& od = odom(o);
+    const rc::geometry::Isometry3d raw = planar(od.T_odom_robot);
+    const rc::geometry::Isometry3d cor = o.T_corr * raw;
+    const auto r = rc::sensors::toRoboComp(raw.translation().x(), raw.translation().y(), rc::sensors::yawOf(raw));
+    const auto c = rc::sensors::toRoboComp(cor.translation().x(), cor.translation().y(), rc::sensors::yawOf(cor));
+    st.x = float(r.x_mm);
+    st.z = float(r.z_mm);
+    st.alpha = float(r.alpha_rad);
+    st.correctedX = float(c.x_mm);
+    st.correctedZ = float(c.z_mm);
+    st.correctedAlpha = float(c.alpha_rad);
+    // Velocity in RoboComp's world frame (mm/s), rotation speed positive turning right.
+    const double yaw = rc::sensors::yawOf(raw), v = od.v_robot.x();
+    st.advVx = float(-1000.0 * v * std::sin(yaw));
+    st.advVz = float(1000.0 * v * std::cos(yaw));
+    st.rotV = float(-od.w_robot.z());
+    st.isMoving = std::abs(v) > 1e-3 || std::abs(od.w_robot.z()) > 1e-3;
+    return st;
   }
-  void command(double v, double w) {
-    {
-      std::lock_guard<std::mutex> lock(s_.mutex);
-      ensure();
-    }
+  void setPose(Odometers& o, int x, int z, float alpha) {
+    double px, py, yaw;
+    rc::sensors::fromRoboComp({double(x), double(z), alpha}, px, py, yaw);
+    std::lock_guard<std::mutex> lock(o.mutex);
+    const auto T = rc::geometry::fromXyzRpy(px, py, 0, 0, 0, yaw);
+    // Keep the 3D attitude of the gyro odometry; set its position and heading.
+    auto G = o.gyro.state().T_odom_robot;
+    const double dyaw = yaw - rc::sensors::yawOf(G);
+    G.linear() = rc::geometry::Rz(dyaw) * G.linear();
+    G.translation() = Eigen::Vector3d(px, py, G.translation().z());
+    o.wheel.setPose(T);
+    o.gyro.setPose(G);
+    o.T_corr = rc::geometry::Isometry3d::Identity();
+  }
+  void command(Odometers& o, double v, double w) {
     try {
       if (s_.remote)
         s_.remote->setSpeedBase(float(1000.0 * v), float(-w));  // RoboComp's units: mm/s, rad/s turning right
       else
         s_.base->setSpeed(float(v), float(w));
-      std::lock_guard<std::mutex> lock(s_.mutex);
-      s_.adv_cmd = v;
-      s_.rot_cmd = w;
+      std::lock_guard<std::mutex> lock(o.mutex);
+      o.adv_cmd = v;
+      o.rot_cmd = w;
     } catch (const rc::InvalidArgument& e) {
       throw HardwareFailedException(e.argument + ": " + e.reason);
     } catch (const HardwareFailedException&) {
@@ -203,8 +236,10 @@ rc::Odometry toSlice(const rc::sensors::OdometryState& o, const std::string& sou
 int main(int argc, char* argv[]) {
   return rt::runMain("differentialrobot", argc, argv, [](rt::Component& c) {
     auto& cfg = c.config();
-    State s;
     const std::string driver = cfg.str("Base.Driver", "sim");
+    rt::Peer& peer = c.peer("the base", driver == "robocomp" ? "start the RoboComp base component (RoboCompBaseProxy)"
+                                                             : "start the simulator (tools/rc run simulator)");
+    State s(peer);
     if (driver == "sim") {
       s.base_text = cfg.required("SimBaseProxy", "the simulator's base, e.g. 'simbase:tcp -h 127.0.0.1 -p 11000'");
       s.base = c.proxy<rc::simhw::SimBasePrx>("SimBaseProxy", "the simulator's base");
@@ -212,6 +247,7 @@ int main(int argc, char* argv[]) {
       s.base_text = cfg.required("RoboCompBaseProxy",
                                  "a RoboComp DifferentialRobot that drives the hardware, e.g. 'differentialrobot:tcp -h HOST -p 10004'");
       s.remote = c.proxy<RoboCompDifferentialRobot::DifferentialRobotPrx>("RoboCompBaseProxy", "the RoboComp base");
+      peer.setHint("start the RoboComp base component at '" + s.base_text + "' (RoboCompBaseProxy)");
     } else {
       throw rt::ConfigError("config key 'Base.Driver' in " + cfg.source() + " must be 'sim' or 'robocomp', got '" + driver + "'");
     }
@@ -230,8 +266,9 @@ int main(int argc, char* argv[]) {
 
     std::thread acq([&] {
       int64_t after = INT64_MIN;
+      std::shared_ptr<Odometers> odo;  // this thread's handle on what s.odo publishes
       rt::runDevice(
-          c, "base",
+          c, peer,
           [&] {
             if (s.remote) {
               try {
@@ -241,29 +278,35 @@ int main(int argc, char* argv[]) {
                 throw std::runtime_error("RoboComp base at '" + s.base_text + "' unreachable (" + rt::describe(e) +
                                          "): start its component");
               }
-              std::lock_guard<std::mutex> lock(s.mutex);
-              if (!s.wheel) {
-                s.wheel = std::make_unique<rc::sensors::WheelOdometry>(s.geometry);
-                s.gyro = std::make_unique<rc::sensors::GyroOdometry>(s.geometry);
-              }
-              s.ok = true;
+              if (!odo) odo = std::make_shared<Odometers>(rc::sensors::BaseGeometry{});
+              s.odo.set(odo);
               rt::info("base 'robocomp' at ", s.base_text, " ready");
               return;
             }
             rc::simhw::BaseSpec spec;
+            rc::simhw::WheelReadingSeq newest;
             try {
               spec = s.base->getSpec();
+              newest = s.base->getReadings(INT64_MIN);
+            } catch (const Ice::UnknownUserException& e) {
+              // The simulator's base answers but the simulation has none (Simulator.Robot=none).
+              throw std::runtime_error("the simulator at '" + s.base_text + "' refuses the base (" + e.unknown +
+                                       "): start it with a robot (Simulator.Robot=robex or kenaf in etc/simulator.conf)");
             } catch (const std::exception& e) {
               throw std::runtime_error("simulated base at '" + s.base_text + "' unreachable (" + rt::describe(e) +
                                        "): start the simulator (tools/rc run simulator)");
             }
-            std::lock_guard<std::mutex> lock(s.mutex);
-            s.geometry = {spec.wheelRadiusM, spec.axisLengthM, spec.ticksPerRev};
-            if (!s.wheel) {
-              s.wheel = std::make_unique<rc::sensors::WheelOdometry>(s.geometry);
-              s.gyro = std::make_unique<rc::sensors::GyroOdometry>(s.geometry);
+            const rc::sensors::BaseGeometry g{spec.wheelRadiusM, spec.axisLengthM, spec.ticksPerRev};
+            // A simulator started again has its clock and its encoders back at zero: a new
+            // odometry session (the robot is back at its start pose). Otherwise the odometry
+            // goes on from the readings it missed.
+            const bool restarted = after != INT64_MIN && (newest.empty() || newest.back().stampUs < after);
+            if (!odo || restarted) {
+              if (odo) rt::info("the simulator was restarted: odometry starts again from its start pose");
+              odo = std::make_shared<Odometers>(g);
+              after = INT64_MIN;
             }
-            s.ok = true;
+            s.odo.set(odo);
             rt::info("base '", driver, "' ready (wheel radius ", spec.wheelRadiusM, " m, axis ", spec.axisLengthM, " m)");
           },
           [&] {
@@ -278,8 +321,8 @@ int main(int argc, char* argv[]) {
               rc::sensors::fromRoboComp({st.x, st.z, st.alpha}, x, y, yaw);
               rc::Odometry o;
               {
-                std::lock_guard<std::mutex> lock(s.mutex);
-                auto& r = s.remote_state;
+                std::lock_guard<std::mutex> lock(odo->mutex);
+                auto& r = odo->remote_state;
                 const rc::geometry::Isometry3d T = rc::geometry::fromXyzRpy(x, y, 0, 0, 0, yaw);
                 const double dt = r.stamp_us > 0 ? (now - r.stamp_us) * 1e-6 : 0;
                 // Speeds from RoboComp's world-frame velocity (mm/s) and rotation (rad/s, turning right).
@@ -289,7 +332,7 @@ int main(int argc, char* argv[]) {
                 if (dt > 0) r.distance_m += (T.translation() - r.T_odom_robot.translation()).norm();
                 r.T_odom_robot = T;
                 r.stamp_us = now;
-                o = toSlice(r, "robocomp", s.seq++, sigma);
+                o = toSlice(r, "robocomp", odo->seq++, sigma);
               }
               topic.publish<rc::OdometryTopicPrx>([&](rc::OdometryTopicPrx& pub) {
                 pub.pushOdometry(o);
@@ -303,12 +346,12 @@ int main(int argc, char* argv[]) {
               after = r.stampUs;
               rc::Odometry w, g;
               {
-                std::lock_guard<std::mutex> lock(s.mutex);
-                const auto& ow = s.wheel->update(r.stampUs, r.leftTicks, r.rightTicks);
-                const auto& og = s.gyro->update(r.stampUs, r.leftTicks, r.rightTicks, {r.gyroX, r.gyroY, r.gyroZ});
-                w = toSlice(ow, "wheel", s.seq, sigma);
-                g = toSlice(og, "gyro3d", s.seq, sigma);
-                ++s.seq;
+                std::lock_guard<std::mutex> lock(odo->mutex);
+                const auto& ow = odo->wheel.update(r.stampUs, r.leftTicks, r.rightTicks);
+                const auto& og = odo->gyro.update(r.stampUs, r.leftTicks, r.rightTicks, {r.gyroX, r.gyroY, r.gyroZ});
+                w = toSlice(ow, "wheel", odo->seq, sigma);
+                g = toSlice(og, "gyro3d", odo->seq, sigma);
+                ++odo->seq;
               }
               topic.publish<rc::OdometryTopicPrx>([&](rc::OdometryTopicPrx& pub) {
                 pub.pushOdometry(g);
@@ -316,11 +359,6 @@ int main(int argc, char* argv[]) {
               });
             }
             c.sleepFor(0.01);
-          },
-          [&](const std::string& error) {
-            std::lock_guard<std::mutex> lock(s.mutex);
-            s.error = "the base does not answer: " + error;
-            s.ok = false;
           });
     });
     const int rc = c.run();

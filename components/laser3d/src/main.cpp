@@ -28,31 +28,36 @@ namespace {
 }
 
 struct State {
+  explicit State(rt::Peer& p) : hw(p), core(p) {}
   rt::Rig rig;
+  rt::Peer& hw;  // the laser and its actuator
   std::unique_ptr<LaserDriver> laser;
   std::unique_ptr<ActuatorDriver> actuator;
-  std::unique_ptr<Core> core;
-  rc::sensors::LaserSpec spec;
+  // The sweep state machine, made when the laser first answers (it needs the laser's own spec).
+  rt::Attached<Core> core;
+  // The spec from config, until the laser has told its own (core's spec()); never written after start.
+  rc::sensors::LaserSpec configured_spec;
   std::mutex mutex;  // guards the caches below
   std::map<int, std::shared_ptr<const rc::Sweep>> slice_sweeps;
   std::shared_ptr<const rc::Sweep> last_slice;
   std::shared_ptr<const RoboCompLaser3D::TLaserData> last_robocomp;
   int history = 4;
   rc::sensors::JointFitConfig joint_fit;  // Laser3D.JointFit*
-  std::atomic<bool> ready{false};
-  std::string connect_error = "connecting to the laser";  // guarded by mutex, until the first open
   // Laser3D.StartSweep: a continuous sweep started as soon as the hardware first answers, so a
   // supervised restart goes back to scanning by itself.
   std::optional<SweepCommand> start_sweep;
   bool start_sweep_done = false;
+
+  rc::sensors::LaserSpec spec() const {
+    auto c = core.peek();
+    return c ? c->spec() : configured_spec;
+  }
 };
 
-Core& coreOrThrow(State& s) {
-  if (!s.ready || !s.core) {
-    std::lock_guard<std::mutex> lock(s.mutex);
-    throw HardwareError("the laser has not answered yet: " + s.connect_error);
-  }
-  return *s.core;
+// A command needs the laser attached: NotReady (state, last error, what to start) otherwise.
+Core& coreFor(State& s, const char* op, std::shared_ptr<Core>& keep) {
+  keep = s.core.require(op);
+  return *keep;
 }
 
 class Laser3DI : public RoboCompLaser3D::Laser3D {
@@ -60,68 +65,95 @@ class Laser3DI : public RoboCompLaser3D::Laser3D {
   explicit Laser3DI(State& s) : s_(s) {}
   void moveToAndSweepAtSpeed(float minAng, float maxAng, float speed, bool once, int numScans, int& nScans,
                              float& period, const Ice::Current&) override {
-    try {
-      auto plan = coreOrThrow(s_).sweep(*s_.actuator, {minAng, maxAng, speed, once, numScans});
+    robocomp([&] {
+      std::shared_ptr<Core> keep;
+      auto plan = coreFor(s_, "moveToAndSweepAtSpeed", keep).sweep(*s_.actuator, {minAng, maxAng, speed, once, numScans});
       nScans = plan.n_scans;
       period = float(plan.period_s);
+    });
+  }
+  void stop(const Ice::Current&) override {
+    robocomp([&] {
+      std::shared_ptr<Core> keep;
+      coreFor(s_, "stop", keep).stop(*s_.actuator);
+    });
+  }
+  RoboCompLaser3D::TLaserData getLaserData(const Ice::Current&) override {
+    // Data already acquired stays readable whatever the laser's state; RoboComp clients expect an
+    // empty sweep before the first one.
+    auto core = s_.core.peek();
+    std::shared_ptr<const rc::sensors::Sweep> sweep = core ? core->lastSweep() : nullptr;
+    if (!sweep) return {};
+    std::lock_guard<std::mutex> lock(s_.mutex);
+    if (!s_.last_robocomp || s_.last_robocomp->seqNumber != sweep->sweep_id)
+      s_.last_robocomp = std::make_shared<const RoboCompLaser3D::TLaserData>(toRoboComp(*sweep, core->spec()));
+    return *s_.last_robocomp;
+  }
+  RoboCompLaser3D::Laser3DConfData getLaserConfData(const Ice::Current&) override {
+    return toRoboCompConf(s_.spec(), s_.laser->name(), s_.laser->device());
+  }
+
+ private:
+  // RoboComp's Laser3D declares no exceptions: the typed reason travels in UnknownUserException's text.
+  template <class F>
+  void robocomp(F&& body) {
+    try {
+      body();
     } catch (const ArgumentError& e) {
       throwUnknown("::RoboCompLaser3D::InvalidArgument: " + std::string(e.what()));
     } catch (const HardwareError& e) {
       throwUnknown("::RoboCompGenericBase::HardwareFailedException: " + std::string(e.what()));
-    }
-  }
-  void stop(const Ice::Current&) override {
-    try {
-      coreOrThrow(s_).stop(*s_.actuator);
-    } catch (const HardwareError& e) {
+    } catch (const rt::NotReady& e) {
       throwUnknown("::RoboCompGenericBase::HardwareFailedException: " + std::string(e.what()));
     }
   }
-  RoboCompLaser3D::TLaserData getLaserData(const Ice::Current&) override {
-    std::shared_ptr<const rc::sensors::Sweep> sweep = s_.core ? s_.core->lastSweep() : nullptr;
-    if (!sweep) return {};  // RoboComp clients expect an empty sweep before the first one
-    std::lock_guard<std::mutex> lock(s_.mutex);
-    if (!s_.last_robocomp || s_.last_robocomp->seqNumber != sweep->sweep_id)
-      s_.last_robocomp = std::make_shared<const RoboCompLaser3D::TLaserData>(toRoboComp(*sweep, s_.spec));
-    return *s_.last_robocomp;
-  }
-  RoboCompLaser3D::Laser3DConfData getLaserConfData(const Ice::Current&) override {
-    return toRoboCompConf(s_.spec, s_.laser->name(), s_.laser->device());
-  }
-
- private:
   State& s_;
 };
 
 class Laser3DExtI : public rc::Laser3DExt {
  public:
   explicit Laser3DExtI(State& s) : s_(s) {}
-  rc::LaserInfo getInfo(const Ice::Current&) override { return toSlice(s_.spec, s_.rig, s_.laser->name()); }
+  rc::LaserInfo getInfo(const Ice::Current&) override { return toSlice(s_.spec(), s_.rig, s_.laser->name()); }
   int sweep(float minAng, float maxAng, float speed, bool once, int numScans, float& periodS,
             const Ice::Current&) override {
     try {
-      auto plan = coreOrThrow(s_).sweep(*s_.actuator, {minAng, maxAng, speed, once, numScans});
+      std::shared_ptr<Core> keep;
+      auto plan = coreFor(s_, "sweep", keep).sweep(*s_.actuator, {minAng, maxAng, speed, once, numScans});
       periodS = float(plan.period_s);
       return plan.n_scans;
     } catch (const ArgumentError& e) {
       throw rc::InvalidArgument(e.argument, e.reason);
     } catch (const HardwareError& e) {
       throw rc::HardwareFailed(e.what());
+    } catch (const rt::NotReady& e) {
+      throw rc::HardwareFailed(e.what());
     }
   }
   void stop(const Ice::Current&) override {
     try {
-      coreOrThrow(s_).stop(*s_.actuator);
+      std::shared_ptr<Core> keep;
+      coreFor(s_, "stop", keep).stop(*s_.actuator);
     } catch (const HardwareError& e) {
+      throw rc::HardwareFailed(e.what());
+    } catch (const rt::NotReady& e) {
       throw rc::HardwareFailed(e.what());
     }
   }
   rc::Laser3DStatus getStatus(const Ice::Current&) override {
-    if (!s_.core) return {};
-    const Status st = s_.core->status();
-    return {st.sweeping, st.continuous, st.sweeps_done, st.sweeps_requested, float(st.command.min_rad),
-            float(st.command.max_rad), float(st.command.speed_rad_s), float(st.joint_rad), st.lines_received,
-            st.hardware_ok, st.last_error};
+    auto core = s_.core.peek();
+    rc::Laser3DStatus out{};
+    if (core) {
+      const Status st = core->status();
+      out = {st.sweeping, st.continuous, st.sweeps_done, st.sweeps_requested, float(st.command.min_rad),
+             float(st.command.max_rad), float(st.command.speed_rad_s), float(st.joint_rad), st.lines_received,
+             st.hardware_ok, st.last_error};
+    }
+    // The status says why commands are refused: the peer's state and what to start.
+    if (!s_.hw.ready()) {
+      out.hardwareOk = false;
+      out.lastError = s_.hw.refusal("sweep");
+    }
+    return out;
   }
   GetLastSweepMarshaledResult getLastSweep(const Ice::Current& c) override {
     std::shared_ptr<const rc::Sweep> s;
@@ -129,7 +161,10 @@ class Laser3DExtI : public rc::Laser3DExt {
       std::lock_guard<std::mutex> lock(s_.mutex);
       s = s_.last_slice;
     }
-    if (!s) throw rc::NotAvailable("no complete sweep yet: call sweep() and wait one period");
+    if (!s) {
+      if (!s_.hw.ready()) throw rc::NotAvailable("no complete sweep yet; " + s_.hw.refusal("sweep"));
+      throw rc::NotAvailable("no complete sweep yet: call sweep() and wait one period");
+    }
     return GetLastSweepMarshaledResult(*s, c);
   }
   GetSweepMarshaledResult getSweep(int id, const Ice::Current& c) override {
@@ -148,13 +183,14 @@ class Laser3DExtI : public rc::Laser3DExt {
 };
 
 void acquire(rt::Component& c, State& s, rt::TopicPublisher& lines_topic, rt::TopicPublisher& sweeps_topic) {
+  std::shared_ptr<Core> core;  // this thread's handle on what s.core publishes
   auto on_line = [&](const rc::sensors::Line& line) {
     lines_topic.publish<rc::LaserLineTopicPrx>([&](rc::LaserLineTopicPrx& pub) {
-      pub.pushLine(toSlice(line, s.spec));
+      pub.pushLine(toSlice(line, core->spec()));
     });
   };
   auto on_sweep = [&](std::shared_ptr<const rc::sensors::Sweep> sw) {
-    auto slice = std::make_shared<const rc::Sweep>(toSlice(*sw, s.spec));
+    auto slice = std::make_shared<const rc::Sweep>(toSlice(*sw, core->spec()));
     {
       std::lock_guard<std::mutex> lock(s.mutex);
       s.last_slice = slice;
@@ -166,38 +202,35 @@ void acquire(rt::Component& c, State& s, rt::TopicPublisher& lines_topic, rt::To
     });
   };
   rt::runDevice(
-      c, "hardware",
+      c, s.hw,
       [&] {
         s.laser->open();
         s.actuator->open();
-        if (!s.core) {
-          s.spec = s.laser->spec();
-          s.core = std::make_unique<Core>(s.rig, s.spec, s.history, s.joint_fit);
+        if (!core) {
+          core = std::make_shared<Core>(s.rig, s.laser->spec(), s.history, s.joint_fit);
+          s.core.set(core);
         }
-        s.core->setHardware(true, "");
-        s.ready = true;
+        core->setHardware(true, "");
         if (s.start_sweep && !s.start_sweep_done) {
           s.start_sweep_done = true;
           try {
-            const auto plan = s.core->sweep(*s.actuator, *s.start_sweep);
+            const auto plan = core->sweep(*s.actuator, *s.start_sweep);
             rt::info("Laser3D.StartSweep: sweeping ", s.start_sweep->min_rad, "..", s.start_sweep->max_rad, " rad at ",
                      s.start_sweep->speed_rad_s, " rad/s, ", plan.period_s, " s per sweep");
           } catch (const std::exception& e) {
             rt::warn("Laser3D.StartSweep refused: ", e.what());
           }
         }
-        rt::info("laser '", s.laser->name(), "' (", s.spec.model, ", ", s.spec.beams, " beams) and actuator '",
+        rt::info("laser '", s.laser->name(), "' (", core->spec().model, ", ", core->spec().beams, " beams) and actuator '",
                  s.actuator->name(), "' ready");
       },
       [&] {
         auto scans = s.laser->read(200);
         auto readings = s.actuator->readings();
-        s.core->process(*s.actuator, std::move(scans), readings, on_line, on_sweep);
+        core->process(*s.actuator, std::move(scans), readings, on_line, on_sweep);
       },
       [&](const std::string& error) {
-        if (s.core) s.core->setHardware(false, error);
-        std::lock_guard<std::mutex> lock(s.mutex);
-        s.connect_error = error;
+        if (core) core->setHardware(false, error);
       });
 }
 
@@ -206,7 +239,11 @@ void acquire(rt::Component& c, State& s, rt::TopicPublisher& lines_topic, rt::To
 int main(int argc, char* argv[]) {
   return rt::runMain("laser3d", argc, argv, [](rt::Component& c) {
     auto& cfg = c.config();
-    State s;
+    const std::string driver = cfg.str("Laser3D.Driver", "sim");
+    rt::Peer& hw = c.peer("the laser", driver == "sim" ? "start the simulator (tools/rc run simulator)"
+                                                       : "connect the laser at Laser3D.Device (" +
+                                                             cfg.str("Laser3D.Device", "/dev/ttyACM0") + ")");
+    State s(hw);
     s.rig = rt::readRig(cfg);
     s.history = std::max(1, cfg.integer("Laser3D.SweepHistory", 4));
     if (const std::string v = cfg.str("Laser3D.StartSweep", ""); !v.empty()) {
@@ -233,7 +270,7 @@ int main(int argc, char* argv[]) {
     c.setPeriod(cfg.integer("Laser3D.Period", 100));
     s.laser = makeLaserDriver(c);
     s.actuator = makeActuatorDriver(c, s.rig);
-    s.spec = s.laser->spec();
+    s.configured_spec = s.laser->spec();
 
     rt::TopicPublisher lines_topic(c, cfg.str("Laser3D.LineTopic", "LaserLines"));
     rt::TopicPublisher sweeps_topic(c, cfg.str("Laser3D.SweepTopic", "LaserSweeps"));
@@ -250,8 +287,9 @@ int main(int argc, char* argv[]) {
     bool silent = false;
     c.setCompute(
         [&] {
-          if (!s.core) return;
-          const auto st = s.core->status();
+          auto core = s.core.peek();
+          if (!core) return;
+          const auto st = core->status();
           const auto now = std::chrono::steady_clock::now();
           if (st.lines_received != last_lines || !st.hardware_ok) {
             if (silent && st.hardware_ok) rt::info("laser lines flowing again");

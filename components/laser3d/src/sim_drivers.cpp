@@ -18,7 +18,7 @@ void SimLaserDriver::open() {
     last_seq_ = -1;
   } catch (const std::exception& e) {
     throw HardwareError("simulated laser at '" + proxy_text_ + "' unreachable (" + describe(e) +
-                        "): start the simulator (tools/rc sim)");
+                        "): start the simulator (tools/rc run simulator)");
   }
 }
 

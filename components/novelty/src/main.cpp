@@ -101,13 +101,14 @@ class NoveltyDetectorI : public rc::NoveltyDetector {
 
  private:
   nv::Points fromMapper() {
-    if (!s_.mapper) throw rc::NotAvailable("no MapperProxy configured");
+    if (!s_.mapper) throw rc::NotAvailable("no MapperProxy configured: set it in etc/novelty.conf to use the mapper's map");
     try {
       return pointsFromMap(s_.mapper->getMap());
     } catch (const rc::NotAvailable&) {
       throw;
     } catch (const Ice::Exception& e) {
-      throw rc::NotAvailable(std::string("the mapper is unreachable: ") + e.what());
+      throw rc::NotAvailable("the mapper does not answer (" + rt::describe(e) +
+                             "): start it (tools/rc run mapper) or check MapperProxy");
     }
   }
 

@@ -325,8 +325,19 @@ bool Component::sleepFor(double s) {
   return cv_.wait_for(lock, std::chrono::microseconds(int64_t(s * 1e6)), [this] { return stopping_.load(); });
 }
 
+Peer& Component::peer(const std::string& what, const std::string& hint) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  peers_.push_back(std::make_unique<Peer>(name_, what, hint));
+  if (stopping_) peers_.back()->shuttingDown();
+  return *peers_.back();
+}
+
 void Component::shutdown() {
   if (stopping_.exchange(true)) return;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (auto& p : peers_) p->shuttingDown();
+  }
   cv_.notify_all();
   try {
     communicator_->shutdown();
@@ -394,11 +405,15 @@ int Component::run() {
 
 // ---------------- devices ----------------
 
-void runDevice(Component& c, const std::string& what, const std::function<void()>& open,
-               const std::function<void()>& step, const std::function<void(const std::string&)>& failed) {
+void runDevice(Component& c, Peer& peer, const std::function<void()>& open, const std::function<void()>& step,
+               const std::function<void(const std::string&)>& on_failed) {
   Backoff backoff(5.0);
   bool is_open = false;
   std::string last_error;
+  auto failed = [&](const std::string& msg) {
+    peer.failed(msg);
+    if (on_failed) on_failed(msg);
+  };
   while (!c.stopping()) {
     if (!is_open) {
       if (!backoff.due()) {
@@ -410,6 +425,7 @@ void runDevice(Component& c, const std::string& what, const std::function<void()
         is_open = true;
         backoff.succeed();
         last_error.clear();
+        peer.attached();
       } catch (const std::exception& e) {
         const double d = backoff.fail();
         const std::string msg = describe(e);
@@ -423,7 +439,7 @@ void runDevice(Component& c, const std::string& what, const std::function<void()
       step();
     } catch (const std::exception& e) {
       const std::string msg = describe(e);
-      warn(what, " failure: ", msg, "; reconnecting");
+      warn(peer.what(), " failed: ", msg, "; reconnecting");
       last_error = msg;
       failed(msg);
       is_open = false;

@@ -31,14 +31,14 @@ rc::CameraIntrinsics toSlice(const rc::geometry::CameraModel& p) {
 }
 
 struct State {
+  explicit State(rt::Peer& p) : cam(p) {}
+  rt::Peer& cam;  // the thermal camera and its pan table (or the simulator's)
   rt::ThermalMount mount;
   std::unique_ptr<ThermalDriver> driver;
   std::mutex mutex;
   std::condition_variable cv;
   std::shared_ptr<const rc::ThermalFrame> last;
-  std::string error = "connecting to the thermal camera";
-  std::atomic<bool> ok{false};
-  rc::geometry::CameraModel intr;
+  rc::geometry::CameraModel intr;  // from the rig until the camera has answered, then the camera's
 };
 
 class ThermalCameraI : public rc::ThermalCamera {
@@ -54,6 +54,7 @@ class ThermalCameraI : public rc::ThermalCamera {
   }
   void setPan(float angle, float speed, const Ice::Current&) override {
     check(angle, speed);
+    require("setPan");
     try {
       s_.driver->setPan(clampPan(angle), speed);
     } catch (const std::invalid_argument& e) {
@@ -63,6 +64,7 @@ class ThermalCameraI : public rc::ThermalCamera {
     }
   }
   rc::PanStatus getPanStatus(const Ice::Current&) override {
+    require("getPanStatus");
     try {
       const Pan p = s_.driver->pan();
       return {float(p.angle), float(p.target), p.moving, float(s_.mount.pan_min_rad), float(s_.mount.pan_max_rad),
@@ -77,6 +79,7 @@ class ThermalCameraI : public rc::ThermalCamera {
     if (!std::isfinite(hi) || hi > s_.mount.pan_max_rad + 1e-6 || !(hi > lo))
       throw rc::InvalidArgument("maxRad", "must be finite, above minRad and within the pan table's range");
     if (steps < 2 || steps > 64) throw rc::InvalidArgument("steps", "must be 2..64");
+    require("takePanorama");
     std::lock_guard<std::mutex> busy(panorama_mutex_);  // one panorama at a time
     std::vector<rc::sensors::PanFrame> frames;
     rc::Panorama out;
@@ -93,11 +96,16 @@ class ThermalCameraI : public rc::ThermalCamera {
           return !st.moving && std::abs(st.target - a) < 1e-3 && std::abs(st.angle - a) < 5e-3;
         };
         while (!arrived()) {
-          if (c_.stopping() || std::chrono::steady_clock::now() - t0 > std::chrono::seconds(10))
+          require("takePanorama");  // the camera lost or the component stopping mid-panorama
+          if (std::chrono::steady_clock::now() - t0 > std::chrono::seconds(10))
             throw rc::HardwareFailed("the pan table did not reach " + std::to_string(a) + " rad");
           std::this_thread::sleep_for(std::chrono::milliseconds(20));
         }
-        const int64_t after = last() ? last()->frameId : -1;
+        int64_t after = -1;
+        {
+          std::lock_guard<std::mutex> lock(s_.mutex);
+          if (s_.last) after = s_.last->frameId;
+        }
         std::shared_ptr<const rc::ThermalFrame> f;
         for (int skip = 0; skip < 2; ++skip) f = waitFrame(f ? f->frameId : after);  // a frame fully after arrival
         // A frame exposed before the table's reported arrival may still show it moving: a few more.
@@ -135,18 +143,31 @@ class ThermalCameraI : public rc::ThermalCamera {
     if (!std::isfinite(speed) || !(speed > 0) || speed > s_.mount.pan_max_speed_rad_s + 1e-6)
       throw rc::InvalidArgument("speedRadS", "must be > 0 and at most " + std::to_string(s_.mount.pan_max_speed_rad_s) + " rad/s");
   }
+  void require(const char* op) {
+    rt::refuseAs<rc::HardwareFailed>([&] { s_.cam.require(op); });
+  }
   // Angles that pass the checks within float rounding are put exactly on the limits.
   double clampPan(double a) const { return std::clamp(a, s_.mount.pan_min_rad, s_.mount.pan_max_rad); }
   std::shared_ptr<const rc::ThermalFrame> last() {
+    require("getLastFrame");
     std::lock_guard<std::mutex> lock(s_.mutex);
-    if (!s_.ok) throw rc::HardwareFailed(s_.error);
-    if (!s_.last) throw rc::NotAvailable("no frame yet");
+    if (!s_.last) throw rc::NotAvailable("no frame yet: the thermal camera is attached, the first frame is on its way");
     return s_.last;
   }
+  // The next frame after `after`; refused as soon as the camera is lost or the component stops
+  // (the acquisition thread and shutdown wake this wait).
   std::shared_ptr<const rc::ThermalFrame> waitFrame(int64_t after) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
     std::unique_lock<std::mutex> lock(s_.mutex);
-    if (!s_.cv.wait_for(lock, std::chrono::seconds(5), [&] { return s_.last && s_.last->frameId > after; }))
-      throw rc::HardwareFailed("no thermal frame for 5 s");
+    while (!(s_.last && s_.last->frameId > after)) {
+      lock.unlock();
+      require("takePanorama");
+      lock.lock();
+      if (s_.cv.wait_until(lock, std::min(until, std::chrono::steady_clock::now() + std::chrono::milliseconds(100))) ==
+              std::cv_status::timeout &&
+          std::chrono::steady_clock::now() >= until)
+        throw rc::HardwareFailed("takePanorama: no thermal frame for 5 s");
+    }
     return s_.last;
   }
   State& s_;
@@ -159,22 +180,28 @@ class ThermalCameraI : public rc::ThermalCamera {
 int main(int argc, char* argv[]) {
   return rt::runMain("thermalcamera", argc, argv, [](rt::Component& c) {
     auto& cfg = c.config();
-    State s;
+    const bool sim = cfg.str("Thermal.Driver", "sim") == "sim";
+    rt::Peer& cam = c.peer("the thermal camera", sim ? "start the simulator (tools/rc run simulator)"
+                                                     : "connect the thermal camera at Thermal.Device (" +
+                                                           cfg.str("Thermal.Device", "/dev/video1") + ")");
+    State s(cam);
     s.mount = rt::readThermalMount(cfg);
     s.driver = makeDriver(c, s.mount);
+    const auto& m = s.mount.camera;
+    s.intr = rc::geometry::CameraModel::fromFov(m.width, m.height, m.hfov_rad,
+                                                2 * std::atan(std::tan(m.hfov_rad / 2) * m.height / m.width));
     rt::TopicPublisher topic(c, cfg.str("Thermal.Topic", "ThermalFrames"));
     c.adapter("ThermalCamera")->add(std::make_shared<ThermalCameraI>(s, c), Ice::stringToIdentity("thermalcamera"));
     c.addParameter("Thermal.Driver", {s.driver->name(), "string", false, {}});
     std::thread acq([&] {
       rt::runDevice(
-          c, "thermal camera",
+          c, cam,
           [&] {
             s.driver->open();
             {
               std::lock_guard<std::mutex> lock(s.mutex);
               s.intr = s.driver->intrinsics();
             }
-            s.ok = true;
             rt::info("thermal camera '", s.driver->name(), "' ready (", s.intr.width, "x", s.intr.height, ")");
           },
           [&] {
@@ -195,11 +222,7 @@ int main(int argc, char* argv[]) {
               pub.pushFrame(*frame);
             });
           },
-          [&](const std::string& error) {
-            std::lock_guard<std::mutex> lock(s.mutex);
-            s.error = error;
-            s.ok = false;
-          });
+          [&](const std::string&) { s.cv.notify_all(); });
     });
     const int rc = c.run();
     acq.join();

@@ -10,6 +10,7 @@
 // `--Key=Value` overrides, serves RoboComp's CommonBehavior, runs the compute loop at its period,
 // and shuts down on SIGINT/SIGTERM or killYourSelf().
 #include <rc/runtime/log.hpp>
+#include <rc/runtime/peer.hpp>
 
 #include <Ice/Ice.h>
 
@@ -105,6 +106,10 @@ class Component {
   // Work done every ~250 ms on the maintenance thread (reconnects, subscriptions).
   void addMaintenance(std::function<void()> fn);
 
+  // A peer this component serves from (hardware, the simulator, a remote server), owned by the
+  // component: shutdown() moves it to ShuttingDown. what: "the base"; hint: what to start.
+  Peer& peer(const std::string& what, const std::string& hint);
+
   void addParameter(const std::string& name, ParameterDef def);
   std::map<std::string, ParameterDef> parameters();
   void setParameter(const std::string& name, const std::string& value);
@@ -134,15 +139,17 @@ class Component {
   std::mutex mutex_;
   std::condition_variable cv_;
   std::map<std::string, ParameterDef> params_;
+  std::vector<std::unique_ptr<Peer>> peers_;
   std::chrono::steady_clock::time_point started_;
   std::thread compute_thread_, maintenance_thread_;
 };
 
-// Keeps a device open and working until shutdown: calls open() with back-off until it succeeds,
-// then step() until it throws; each distinct failure is logged once and passed to failed() (which
-// records it for the component's callers). `what` names the device in the log ("camera").
-void runDevice(Component& c, const std::string& what, const std::function<void()>& open,
-               const std::function<void()>& step, const std::function<void(const std::string&)>& failed);
+// Keeps a device open and working until shutdown: calls open() with back-off until it succeeds
+// (the peer is then attached), then step() until it throws (the peer is lost, open() is tried
+// again). Each distinct failure is logged once, recorded in the peer (its refusals carry it) and
+// passed to on_failed when given.
+void runDevice(Component& c, Peer& peer, const std::function<void()>& open, const std::function<void()>& step,
+               const std::function<void(const std::string&)>& on_failed = {});
 
 // Runs body with the component, turning any exception into one clear line and exit code 1.
 int runMain(const std::string& name, int argc, char* argv[], const std::function<int(Component&)>& body);
