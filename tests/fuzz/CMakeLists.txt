@@ -1,7 +1,7 @@
 # libFuzzer targets for the SCIP decoder, the scene parser, the recording reader and the PLY
 # reader, each with a seed corpus (corpus/NAME), run for RC_FUZZ_SECONDS each as ctest tests
-# (label `fuzz`). They need clang with libFuzzer (Debian: clang-14, libclang-rt-14-dev); without
-# it they are skipped with a message. RC_BUILD_FUZZERS=OFF leaves them out.
+# (label `fuzz`). They need clang with libFuzzer (Debian: clang-14, libclang-rt-14-dev, both in
+# tools/rc's packages); without it configuring fails. RC_BUILD_FUZZERS=OFF leaves them out.
 option(RC_BUILD_FUZZERS "Build and run the libFuzzer targets (needs clang)" ON)
 set(RC_FUZZ_SECONDS 20 CACHE STRING "How long each fuzzer runs under ctest (s)")
 if(NOT RC_BUILD_FUZZERS)
@@ -19,8 +19,8 @@ if(RC_CLANGXX)
   endif()
 endif()
 if(NOT RC_FUZZ_OK)
-  message(STATUS "fuzzers: skipped (no clang++ with -fsanitize=fuzzer; apt-get install clang-14 libclang-rt-14-dev)")
-  return()
+  message(FATAL_ERROR "fuzzers: no clang++ with -fsanitize=fuzzer (Debian: apt-get install clang libclang-rt-14-dev, "
+                      "or tools/rc setup); configure with -DRC_BUILD_FUZZERS=OFF to build without them")
 endif()
 include(ExternalProject)
 find_program(RC_CCACHE ccache)

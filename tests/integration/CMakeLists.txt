@@ -19,9 +19,10 @@ file(GLOB RC_INTEGRATION_CMAKE CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c
 foreach(f ${RC_INTEGRATION_CMAKE})
   include(${f})
 endforeach()
+# tests/rcunittest.py exits 77 when a test skipped (ctest: Skipped, not Passed).
 foreach(t ${RC_INTEGRATION_TESTS})
-  add_test(NAME integration_${t} COMMAND ${PY} -m unittest -v test_${t}
+  add_test(NAME integration_${t} COMMAND ${PY} ${PROJECT_SOURCE_DIR}/tests/rcunittest.py test_${t}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  set_tests_properties(integration_${t} PROPERTIES LABELS integration TIMEOUT 300
+  set_tests_properties(integration_${t} PROPERTIES LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77
                        ENVIRONMENT "RC_BUILD_DIR=${CMAKE_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1")
 endforeach()
