@@ -168,6 +168,9 @@ class Stack:
         if TIME_SCALE > 1:
             argv.append("--Simulator.TimeScale=%g" % (1.0 / TIME_SCALE))
         argv += self.sim_args + list(extra)
+        # etc/simulator.conf drives a robot (the by-hand session); a test without one asks for it.
+        if not any(a.startswith("--Simulator.Robot=") for a in argv):
+            argv.append("--Simulator.Robot=none")
         self.procs["simulator"] = Proc("simulator", argv, os.path.join(self.dir, "simulator.log"))
         self.wait_ping("simcontrol:" + self.ep(self.sim_port), "simulator")
 
