@@ -258,6 +258,9 @@ class FuzzStates(unittest.TestCase):
         # 2. A simulator without a moving base: the cameras and the laser attach, the base says why not.
         robot.start_simulator("none")
         s.wait_for(lambda: p[("laser3d", "laser3dext")].getStatus().hardwareOk, 15, "laser3d to attach")
+        # The base retries with back-off (up to 5 s): wait for its next look at the simulator.
+        s.wait_for(lambda: self._no_base(p[("differentialrobot", "differentialrobot")]), 10,
+                   "differentialrobot to see a simulator without a base")
         text = c.call([r for r in TABLE if r[3] == "resetOdometer"][0], (), "no base", "state never-attached")
         self.assertIn("Simulator.Robot", text or "")
         c.round("no base", ["differentialrobot"], "state never-attached")
@@ -308,6 +311,14 @@ class FuzzStates(unittest.TestCase):
         # 10. SIGTERM while calls are in flight: every component exits cleanly, no call hangs.
         self.sigterm_in_flight(robot, c, embedded + desktop)
         c.report(self)
+
+    @staticmethod
+    def _no_base(base):
+        try:
+            base.resetOdometer()
+            return False
+        except RoboCompGenericBase.HardwareFailedException as e:
+            return "Simulator.Robot" in e.what
 
     @staticmethod
     def _refused(prx):
