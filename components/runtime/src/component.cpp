@@ -472,10 +472,20 @@ void keepLargeBuffers() {
 }
 
 namespace {
-std::atomic<Component*> g_component{nullptr};
+// The component the signal thread shuts down. The mutex keeps it alive while the signal thread is
+// inside shutdown(): without it, the main thread could destroy the communicator under that call
+// (ThreadSanitizer: a mutex destroyed while locked, on SIGTERM).
+std::mutex g_component_mutex;
+Component* g_component = nullptr;
 struct ComponentRegistration {
-  explicit ComponentRegistration(Component* c) { g_component = c; }
-  ~ComponentRegistration() { g_component = nullptr; }
+  explicit ComponentRegistration(Component* c) {
+    std::lock_guard<std::mutex> lock(g_component_mutex);
+    g_component = c;
+  }
+  ~ComponentRegistration() {
+    std::lock_guard<std::mutex> lock(g_component_mutex);
+    g_component = nullptr;
+  }
 };
 }  // namespace
 
@@ -496,9 +506,10 @@ int runMain(const std::string& name, int argc, char* argv[], const std::function
     std::thread watcher([set]() mutable {
       int sig = 0;
       while (sigwait(&set, &sig) == 0) {
-        if (auto comp = g_component.load()) {
+        std::lock_guard<std::mutex> lock(g_component_mutex);
+        if (g_component) {
           info("signal ", sig, ": shutting down");
-          comp->shutdown();
+          g_component->shutdown();
         }
         return;
       }
