@@ -325,8 +325,19 @@ bool Component::sleepFor(double s) {
   return cv_.wait_for(lock, std::chrono::microseconds(int64_t(s * 1e6)), [this] { return stopping_.load(); });
 }
 
+Peer& Component::peer(const std::string& what, const std::string& hint) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  peers_.push_back(std::make_unique<Peer>(name_, what, hint));
+  if (stopping_) peers_.back()->shuttingDown();
+  return *peers_.back();
+}
+
 void Component::shutdown() {
   if (stopping_.exchange(true)) return;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (auto& p : peers_) p->shuttingDown();
+  }
   cv_.notify_all();
   try {
     communicator_->shutdown();
@@ -394,11 +405,15 @@ int Component::run() {
 
 // ---------------- devices ----------------
 
-void runDevice(Component& c, const std::string& what, const std::function<void()>& open,
-               const std::function<void()>& step, const std::function<void(const std::string&)>& failed) {
+void runDevice(Component& c, Peer& peer, const std::function<void()>& open, const std::function<void()>& step,
+               const std::function<void(const std::string&)>& on_failed) {
   Backoff backoff(5.0);
   bool is_open = false;
   std::string last_error;
+  auto failed = [&](const std::string& msg) {
+    peer.failed(msg);
+    if (on_failed) on_failed(msg);
+  };
   while (!c.stopping()) {
     if (!is_open) {
       if (!backoff.due()) {
@@ -410,6 +425,7 @@ void runDevice(Component& c, const std::string& what, const std::function<void()
         is_open = true;
         backoff.succeed();
         last_error.clear();
+        peer.attached();
       } catch (const std::exception& e) {
         const double d = backoff.fail();
         const std::string msg = describe(e);
@@ -423,7 +439,7 @@ void runDevice(Component& c, const std::string& what, const std::function<void()
       step();
     } catch (const std::exception& e) {
       const std::string msg = describe(e);
-      warn(what, " failure: ", msg, "; reconnecting");
+      warn(peer.what(), " failed: ", msg, "; reconnecting");
       last_error = msg;
       failed(msg);
       is_open = false;
@@ -456,10 +472,20 @@ void keepLargeBuffers() {
 }
 
 namespace {
-std::atomic<Component*> g_component{nullptr};
+// The component the signal thread shuts down. The mutex keeps it alive while the signal thread is
+// inside shutdown(): without it, the main thread could destroy the communicator under that call
+// (ThreadSanitizer: a mutex destroyed while locked, on SIGTERM).
+std::mutex g_component_mutex;
+Component* g_component = nullptr;
 struct ComponentRegistration {
-  explicit ComponentRegistration(Component* c) { g_component = c; }
-  ~ComponentRegistration() { g_component = nullptr; }
+  explicit ComponentRegistration(Component* c) {
+    std::lock_guard<std::mutex> lock(g_component_mutex);
+    g_component = c;
+  }
+  ~ComponentRegistration() {
+    std::lock_guard<std::mutex> lock(g_component_mutex);
+    g_component = nullptr;
+  }
 };
 }  // namespace
 
@@ -480,9 +506,10 @@ int runMain(const std::string& name, int argc, char* argv[], const std::function
     std::thread watcher([set]() mutable {
       int sig = 0;
       while (sigwait(&set, &sig) == 0) {
-        if (auto comp = g_component.load()) {
+        std::lock_guard<std::mutex> lock(g_component_mutex);
+        if (g_component) {
           info("signal ", sig, ": shutting down");
-          comp->shutdown();
+          g_component->shutdown();
         }
         return;
       }
