@@ -60,6 +60,7 @@ class ThermalCameraI : public rc::ThermalCamera {
     }
   }
   void sweepPan(float lo, float hi, float speed, const Ice::Current&) override {
+    require("sweepPan");
     check(lo, speed);
     if (!std::isfinite(hi) || hi < s_.mount.pan_min_rad - 1e-6 || hi > s_.mount.pan_max_rad + 1e-6 || !(hi > lo))
       throw rc::InvalidArgument("maxRad", "must be finite, above minRad and within the pan table's range");
