@@ -1,9 +1,11 @@
 # Calibration: camera intrinsics (Zhang's method through OpenCV), laser-camera extrinsics (Tsai's
 # linear method + Levenberg-Marquardt with the board-plane constraint), automatic board detection
-# in laser sweeps and images, and the thermal camera's pan axis. Pure C++ (Eigen, OpenCV): no Ice,
-# no Qt.
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
-add_library(rc_calibration STATIC src/intrinsics.cpp src/extrinsics.cpp src/board_detect.cpp src/pan.cpp src/rig_yaml.cpp)
+# in laser sweeps and images, calibration targets as thermal cameras see them (target.hpp: coded
+# and ChArUco boards, partial views, either polarity), and the thermal camera's pan axis. Pure C++
+# (Eigen, OpenCV with its contrib aruco module): no Ice, no Qt.
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco)
+add_library(rc_calibration STATIC src/intrinsics.cpp src/extrinsics.cpp src/board_detect.cpp src/pan.cpp src/rig_yaml.cpp
+            src/target.cpp src/saddle_grid.cpp)
 target_include_directories(rc_calibration PUBLIC include)
 target_include_directories(rc_calibration SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(rc_calibration PUBLIC ${OpenCV_LIBS} rc_geometry)
