@@ -12,6 +12,7 @@
 #include <rc/calibration/intrinsics.hpp>
 #include <rc/calibration/pan.hpp>
 #include <rc/calibration/rig_yaml.hpp>
+#include <rc/calibration/target.hpp>
 #include <rc/io/cloud.hpp>
 
 #include <opencv2/imgcodecs.hpp>
@@ -36,7 +37,10 @@ namespace {
 const char* kUsage =
     "usage: rc-calibrate intrinsics --images 'DIR/left*.jpg' --board 9x6 --square 0.025 --out FILE.yml\n"
     "                               [--fix-aspect] [--refine-window N] [--refine-epsilon PX] [--min-views N]\n"
-    "                               [--adaptive]\n"
+    "                               [--adaptive] [--board-type chessboard|coded|charuco] [--board-file FILE]\n"
+    "                               [--marker M] [--marker-bits BITS] [--hidden-squares N] [--dictionary NAME]\n"
+    "                               [--charuco-marker M] [--min-corners N] [--require-ids] [--zero-tangent] [--fix-k3]\n"
+    "                               [--keep-outliers]\n"
     "       rc-calibrate extrinsics --camera CAM.yml --sweeps 'DIR/pair_*.ply' --images 'DIR/pair_*.png'\n"
     "                               --out LASER_CAM.yml [--board 5x7] [--square 0.05] [--margin 0.05]\n"
     "                               [--board-size 0.30x0.40] [--corner-sigma PX] [--plane-sigma M] [--no-planes]\n"
@@ -51,6 +55,20 @@ const char* kUsage =
     "  --refine-epsilon PX cornerSubPix stops when a corner moves less than this (default 0.1, as the sample)\n"
     "  --min-views N       fewest boards to accept (default 3)\n"
     "  --adaptive          sub-pixel window from the corner spacing, SB detector as fallback (small boards)\n"
+    "  --board-type T      chessboard (default; whole boards as OpenCV finds them, else partial views in\n"
+    "                      their own grid coordinates), coded (chessboard with a marker in its centre: board\n"
+    "                      ids even in partial views), charuco (OpenCV's ChArUco, --dictionary, --charuco-marker)\n"
+    "  --board-file FILE   the board described in a file (docs/calibration.md) instead of the flags\n"
+    "  --marker M          coded: the marker's side in metres incl. its black border (default 0.1615, MRT board)\n"
+    "  --marker-bits BITS  coded: its data cells row by row, 1 = white (default 011/110/010, MRT board)\n"
+    "  --hidden-squares N  coded: side in squares of the white field around the marker (default 4)\n"
+    "  --dictionary NAME   charuco: OpenCV dictionary, e.g. DICT_4X4_50; --charuco-marker M: marker side\n"
+    "  --min-corners N     fewest corners a view must keep (default 12)\n"
+    "  --require-ids       use only views whose corners got board indices (marker read / whole board)\n"
+    "  --zero-tangent      p1 = p2 = 0 (CALIB_ZERO_TANGENT_DIST); --fix-k3: k3 = 0\n"
+    "  Views whose reprojection error stands out (or that keep too few corners after dropping outlying\n"
+    "  corners) are rejected automatically; the summary says how many were used. --keep-outliers: one\n"
+    "  calibration with every corner of every view found (as OpenCV's calibration sample does).\n"
     "extrinsics (T_camera_laser, the laser's sweep frame into the camera's optical frame):\n"
     "  --camera FILE       the camera's intrinsics (OpenCV YAML, from 'intrinsics')\n"
     "  --sweeps PATTERN    one PLY per board pose: x y z (laser frame) and float line, beam (grid indices)\n"
@@ -93,11 +111,14 @@ int toInt(const std::string& key, const std::string& v) {
 
 int intrinsics(int argc, char** argv) {
   namespace cal = rc::calibration;
-  std::string images, board_text, out;
-  double square = 0;
+  std::string images, board_text, out, board_file, type_text = "chessboard", bits;
+  double square = 0, marker = 0, charuco_marker = 0;
+  int hidden = -1;
   bool have_square = false;
+  std::string dictionary;
   cal::DetectOptions dopt;
-  cal::CalibrateOptions copt;
+  cal::TargetDetectOptions topt;
+  cal::TargetCalibrateOptions copt;
   bool adaptive = false;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
@@ -110,10 +131,22 @@ int intrinsics(int argc, char** argv) {
     else if (a == "--square") square = toDouble(a, value()), have_square = true;
     else if (a == "--out") out = value();
     else if (a == "--fix-aspect") copt.fix_aspect = true;
+    else if (a == "--fix-k3") copt.fix_k3 = true;
+    else if (a == "--zero-tangent") copt.zero_tangent = true;
     else if (a == "--refine-window") dopt.refine_window = toInt(a, value());
     else if (a == "--refine-epsilon") dopt.refine_epsilon = toDouble(a, value());
     else if (a == "--min-views") copt.min_views = toInt(a, value());
+    else if (a == "--min-corners") topt.min_corners = copt.min_corners = toInt(a, value());
     else if (a == "--adaptive") adaptive = true;
+    else if (a == "--board-type") type_text = value();
+    else if (a == "--board-file") board_file = value();
+    else if (a == "--marker") marker = toDouble(a, value());
+    else if (a == "--marker-bits") bits = value();
+    else if (a == "--hidden-squares") hidden = toInt(a, value());
+    else if (a == "--dictionary") dictionary = value();
+    else if (a == "--charuco-marker") charuco_marker = toDouble(a, value());
+    else if (a == "--require-ids") topt.require_identified = true;
+    else if (a == "--keep-outliers") copt.reject_outliers = false;
     else if (a == "-h" || a == "--help") { std::fputs(kUsage, stdout); return 0; }
     else if (!a.empty() && a[0] != '-')
       throw std::runtime_error("unexpected argument '" + a + "' (quote the --images pattern so the shell does not expand it)");
@@ -121,31 +154,107 @@ int intrinsics(int argc, char** argv) {
   }
   dopt.adaptive = adaptive;
   if (images.empty()) throw std::runtime_error("--images PATTERN is required");
-  if (board_text.empty()) throw std::runtime_error("--board COLSxROWS is required");
-  if (!have_square) throw std::runtime_error("--square METRES is required");
   if (out.empty()) throw std::runtime_error("--out FILE.yml is required");
   if (dopt.refine_window < 0) throw std::runtime_error("--refine-window must be >= 0");
 
-  cal::Board board{cal::parseBoardSize(board_text), square};
+  cal::Target target;
+  if (!board_file.empty()) {
+    target = cal::readTarget(board_file);
+  } else {
+    if (board_text.empty()) throw std::runtime_error("--board COLSxROWS (or --board-file FILE) is required");
+    if (!have_square) throw std::runtime_error("--square METRES is required");
+    try {
+      target.type = cal::parseTargetType(type_text);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(std::string("--board-type: ") + e.what());
+    }
+    target.inner = cal::parseBoardSize(board_text);
+    target.square_m = square;
+    if (target.type == cal::TargetType::Coded) {
+      // The MRT board's marker unless told otherwise.
+      const cal::Target mrt = cal::mrtCodedTarget();
+      target.marker_m = marker > 0 ? marker : mrt.marker_m;
+      target.hidden_squares = hidden >= 0 ? hidden : mrt.hidden_squares;
+      target.marker_bits = mrt.marker_bits;
+      if (!bits.empty()) {
+        target.marker_bits.clear();
+        for (char c : bits) {
+          if (c == '0' || c == '1') target.marker_bits.push_back(c - '0');
+          else if (c != '/') throw std::runtime_error("--marker-bits: 0 and 1 only, rows may be separated by '/'");
+        }
+      }
+    }
+    if (target.type == cal::TargetType::Charuco) {
+      target.charuco_marker_m = charuco_marker;
+      if (!dictionary.empty()) {
+        try {
+          target.dictionary = cal::parseDictionary(dictionary);
+        } catch (const std::invalid_argument& e) {
+          throw std::runtime_error(std::string("--dictionary: ") + e.what());
+        }
+      }
+    }
+    try {
+      target.validate();
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(e.what());
+    }
+  }
+  const cal::Board board = target.chessboard();
   board.validate();
   const auto paths = cal::expandPattern(images);
-  std::printf("calibrating from %zu images, board %dx%d, square %g m, refine window %d%s\n", paths.size(),
-              board.inner.width, board.inner.height, board.square, dopt.refine_window,
+  std::printf("calibrating from %zu images, %s board %dx%d inner corners, square %g m%s\n", paths.size(),
+              cal::targetTypeName(target.type), board.inner.width, board.inner.height, board.square,
               copt.fix_aspect ? ", fixed aspect ratio" : "");
-  const auto det = cal::detectInFiles(paths, board, dopt, [](size_t i, size_t n, const cal::View& v) {
-    std::printf("[%zu/%zu] %s: %s\n", i + 1, n, v.source.c_str(), v.found ? "board found" : "NO BOARD, skipped");
+  std::vector<cal::TargetView> views;
+  cv::Size size;
+  for (size_t i = 0; i < paths.size(); ++i) {
+    const std::string& p = paths[i];
+    const cv::Mat img = cv::imread(p, cv::IMREAD_UNCHANGED);  // 8- or 16-bit as stored
+    if (img.empty()) throw std::runtime_error("cannot read image '" + p + "' (missing or not an image)");
+    if (size.empty()) size = img.size();
+    else if (img.size() != size)
+      throw std::runtime_error("image '" + p + "' is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+                               ", the first image is " + std::to_string(size.width) + "x" + std::to_string(size.height));
+    cal::TargetView v;
+    v.source = p;
+    v.image_size = img.size();
+    if (target.type == cal::TargetType::Chessboard && img.depth() == CV_8U) {
+      // A whole board as OpenCV finds it (as before), then partial views.
+      const cal::View cv_view = adaptive ? cal::detectCornersAdaptive(img, board, dopt, p) : cal::detectCorners(img, board, dopt, p);
+      if (cv_view.found) {
+        v.found = v.identified = true;
+        v.reason = "whole board (findChessboardCorners)";
+        v.image_points = cv_view.corners;
+        v.object_points = cal::boardPoints(board);
+        for (int k = 0; k < board.inner.area(); ++k) v.ids.push_back(k);
+      }
+    }
+    if (!v.found) v = cal::detectTarget(img, target, topt, p);
+    std::printf("[%zu/%zu] %s: ", i + 1, paths.size(), p.c_str());
+    if (v.found)
+      std::printf("board found, %zu corners%s (%s)\n", v.image_points.size(), v.identified ? " with board ids" : "",
+                  v.reason.c_str());
+    else
+      std::printf("NO BOARD (%s)\n", v.reason.c_str());
     std::fflush(stdout);
-  });
-  const auto r = cal::calibrate(det, board, copt);
-  std::printf("used %zu of %zu images (%zu without a board)\n", r.images.size(), det.views.size(), det.failed.size());
-  for (size_t i = 0; i < r.images.size(); ++i)
-    std::printf("  %-40s reprojection %.4f px\n", r.images[i].c_str(), r.per_view_error[i]);
+    views.push_back(std::move(v));
+  }
+  const auto tc = cal::calibrateTargets(views, target, size, copt);
+  const auto& r = tc.result;
+  const size_t without = size_t(std::count_if(views.begin(), views.end(), [](const cal::TargetView& v) { return !v.found; }));
+  std::printf("used %d of %zu images (%zu without a board, %zu rejected as outliers), %d corners\n", tc.used,
+              views.size(), without, views.size() - without - size_t(tc.used), tc.corners_used);
+  for (const auto& v : tc.views)
+    if (v.found)
+      std::printf("  %-40s %-5s %3d/%3d corners, reprojection %.4f px%s%s\n", v.source.c_str(), v.used ? "used" : "NOT",
+                  v.corners_used, v.corners, v.rms_px, v.used ? "" : ": ", v.used ? "" : v.reason.c_str());
   std::printf("image      %dx%d\n", r.image_size.width, r.image_size.height);
   std::printf("fx fy      %.4f %.4f\n", r.fx(), r.fy());
   std::printf("cx cy      %.4f %.4f\n", r.cx(), r.cy());
   std::printf("distortion k1 %.6f k2 %.6f p1 %.6f p2 %.6f k3 %.6f\n", r.distortion[0], r.distortion[1],
               r.distortion[2], r.distortion[3], r.distortion[4]);
-  std::printf("reprojection error %.4f px (RMS over all corners)\n", r.mean_error);
+  std::printf("reprojection error %.4f px (RMS over all corners used)\n", r.mean_error);
   cal::writeYaml(out, r);
   std::printf("wrote %s\n", out.c_str());
   return 0;

@@ -82,9 +82,7 @@ void TargetCalibrateOptions::validate() const {
   if (max_rounds < 1) throw std::invalid_argument("calibrate: max_rounds must be >= 1");
 }
 
-namespace {
-
-int dictionaryByName(const std::string& s) {
+int parseDictionary(const std::string& s) {
   static const std::map<std::string, int> names = {
       {"DICT_4X4_50", cv::aruco::DICT_4X4_50},       {"DICT_4X4_100", cv::aruco::DICT_4X4_100},
       {"DICT_4X4_250", cv::aruco::DICT_4X4_250},     {"DICT_4X4_1000", cv::aruco::DICT_4X4_1000},
@@ -99,8 +97,6 @@ int dictionaryByName(const std::string& s) {
   if (it == names.end()) throw std::invalid_argument("dictionary '" + s + "' is not one of OpenCV's");
   return it->second;
 }
-
-}  // namespace
 
 Target readTarget(const std::string& path) {
   cv::FileStorage fs;
@@ -138,7 +134,7 @@ Target readTarget(const std::string& path) {
     }
     const std::string dict = str("dictionary");
     try {
-      if (!dict.empty()) t.dictionary = dictionaryByName(dict);
+      if (!dict.empty()) t.dictionary = parseDictionary(dict);
     } catch (const std::invalid_argument& e) {
       fail(e.what());
     }
@@ -679,6 +675,7 @@ TargetCalibration calibrateTargets(const std::vector<TargetView>& views, const T
     return std::sqrt(sq / double(std::max<size_t>(n, 1)));
   };
   bool changed = true;
+  if (!opt.reject_outliers) changed = false, solve();
   for (int round = 0; round < opt.max_rounds && changed; ++round) {
     const double rms = solve();
     changed = false;

@@ -32,6 +32,9 @@ namespace rc::calibration {
 enum class TargetType { Chessboard, Coded, Charuco };
 const char* targetTypeName(TargetType t);
 TargetType parseTargetType(const std::string& name);  // chessboard|coded|charuco; throws
+// An OpenCV predefined dictionary by name (DICT_4X4_50 ... DICT_7X7_1000, DICT_ARUCO_ORIGINAL);
+// throws std::invalid_argument.
+int parseDictionary(const std::string& name);
 
 struct Target {
   TargetType type = TargetType::Chessboard;
@@ -113,6 +116,7 @@ struct TargetCalibrateOptions {
   double view_outlier_px = 0.6, view_outlier_factor = 2.5;
   int min_corners = 12;
   int max_rounds = 6;
+  bool reject_outliers = true;  // false: one calibration with every corner of every found view
   void validate() const;
 };
 
