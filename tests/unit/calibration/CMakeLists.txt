@@ -34,7 +34,7 @@ set(rc_calib_sim "${CMAKE_CURRENT_BINARY_DIR}/sim")
 add_test(NAME rc_calibrate_cli_simulated
   COMMAND sh -c "rm -rf '${rc_calib_sim}' && \
 '$<TARGET_FILE:rc-experiment-calibration>' --root '${CMAKE_SOURCE_DIR}' --out '${rc_calib_sim}/exp.json' --runs 1 \
---rgb-views 10 --thermal-views 10 --poses 4 --sweep-lines 360 --dump '${rc_calib_sim}' --yaml-dir '${rc_calib_sim}' --real-data /nonexistent > /dev/null 2>&1 || exit 1; \
+--rgb-views 10 --thermal-views 10 --poses 4 --sweep-lines 360 --hard-views 4 --dump '${rc_calib_sim}' --yaml-dir '${rc_calib_sim}' --real-data /nonexistent --thermal-real /nonexistent > /dev/null 2>&1 || exit 1; \
 '$<TARGET_FILE:rc-calibrate>' extrinsics --camera '${rc_calib_sim}/rgb.yml' --sweeps '${rc_calib_sim}/pair_*.ply' \
 --images '${rc_calib_sim}/pair_*.png' --out '${rc_calib_sim}/laser_rgb_cli.yml' || exit 1; \
 '$<TARGET_FILE:rc-calibrate>' thermal-pan --camera '${rc_calib_sim}/thermal.yml' --views '${rc_calib_sim}/pan_views.csv' \

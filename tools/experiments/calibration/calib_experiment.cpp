@@ -23,13 +23,19 @@
 //     points at 1500 per board.
 //  4. Thermal pan axis: at several robot poses, thermal frames at several pan angles plus a sweep
 //     (the board's pose in the pan base frame, from the laser and the rig's mounts).
-// And OpenCV's 13 real chessboard photographs (if present) through the same intrinsics code.
+//  5. Thermal intrinsics with a hand-held board's difficulties (--hard-views, thermalHardRun):
+//     partial views, a quarter of the contrast, more noise, a warm hand, both polarities, 8- and
+//     16-bit; detectTarget and calibrateTargets (target.hpp) against the truth lens.
+// And OpenCV's 13 real chessboard photographs (if present) through the same intrinsics code, and
+// the real thermal views of a coded board (--thermal-real, ../shared/data/thermal-board): found,
+// reprojection, and the spread of fx, fy, cx, cy over calibrations on random halves.
 // Writes the JSON keys of the issue and, with --yaml-dir, the calibration files (OpenCV YAML).
 #include <rc/calibration/board_detect.hpp>
 #include <rc/calibration/extrinsics.hpp>
 #include <rc/calibration/intrinsics.hpp>
 #include <rc/calibration/pan.hpp>
 #include <rc/calibration/rig_yaml.hpp>
+#include <rc/calibration/target.hpp>
 #include <rc/geometry/kinematics.hpp>
 #include <rc/io/cloud.hpp>
 #include <rc/runtime/rig.hpp>
@@ -51,6 +57,7 @@
 #include <map>
 #include <memory>
 #include <random>
+#include <algorithm>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -249,6 +256,156 @@ IntrinsicsRun intrinsicsRun(bool thermal, const Truth& truth, const BoardTruth& 
     std::fprintf(stderr, "  %s: fx %.3f (true %.3f) cx %.3f (%.3f) cy %.3f (%.3f) k1 %.4f (%.4f) k2 %.4f k3 %.4f\n",
                  thermal ? "thermal" : "rgb", out.result.fx(), m.fx, out.result.cx(), m.cx, out.result.cy(), m.cy,
                  out.result.distortion[0], m.k1, out.result.distortion[1], out.result.distortion[4]);
+  return out;
+}
+
+// The thermal board as a hand-held real one looks (issue 16): views with the board partly outside
+// the image (a third of its outline may leave it), a quarter of the contrast with three times the
+// noise, a warm hand-sized blob over the board's edge in every third view, the polarity inverted
+// in every other view, and 16-bit counts in every fourth; found with detectTarget (partial views
+// in grid coordinates), calibrated with calibrateTargets (outlier rejection).
+struct HardRun {
+  cal::Result result;
+  int rendered = 0, found = 0, used = 0;
+};
+
+HardRun thermalHardRun(const Truth& truth, const BoardTruth& bt, rc::sim::Renderer& renderer, int views,
+                       std::uint64_t seed, const std::string& dump_dir) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::normal_distribution<float> noise(0.f, 0.3f);  // degC, on top of the sensor's 0.1 NETD
+  const CameraModel& m = truth.thermal;
+  rc::sim::ThermalSensor sensor;
+  sensor.seed = seed;
+  cal::Target target;
+  target.type = cal::TargetType::Chessboard;
+  target.inner = kBoard.inner;
+  target.square_m = kBoard.square;
+  HardRun out;
+  std::vector<cal::TargetView> tviews;
+  int attempts = 0;
+  while (out.rendered < views && attempts < 100 * views) {
+    ++attempts;
+    const double d = 0.45 + 0.5 * u(rng);
+    const double tilt = 60 * kDeg * std::sqrt(u(rng)), az = 2 * M_PI * u(rng);
+    const Vector3d e1 = bt.T_world_face.linear().col(0), e2 = bt.T_world_face.linear().col(1);
+    const Vector3d dir = (std::cos(tilt) * bt.normal + std::sin(tilt) * (std::cos(az) * e1 + std::sin(az) * e2)).normalized();
+    const Vector3d pos = bt.centre + d * dir;
+    if (pos.z() < 0.15) continue;
+    // Aimed off the board's centre by up to 0.8 of its size: often cut by the image border.
+    const Vector3d aim = bt.centre + (u(rng) - 0.5) * 0.5 * e1 + (u(rng) - 0.5) * 0.6 * e2;
+    const Isometry3d T = lookAt(pos, aim, (u(rng) - 0.5) * 70 * kDeg);
+    if (bt.normal.dot(T.translation() - bt.centre) <= 0) continue;
+    // At least two thirds of the outline's corners... at least 2 of the 4 inside, and 35 % of the
+    // board's area in view (sampled on a grid over the face).
+    int inside = 0, area = 0;
+    const Isometry3d Tc = T.inverse();
+    for (const auto& q : bt.outline) {
+      const auto px = m.project(Tc * q);
+      inside += px && px->x() >= 0 && px->y() >= 0 && px->x() < m.width && px->y() < m.height;
+    }
+    for (int a = 0; a < 10; ++a)
+      for (int b = 0; b < 10; ++b) {
+        const Vector3d q = bt.T_world_face * Vector3d((a + 0.5) / 10 * 0.3 - 0.15, (b + 0.5) / 10 * 0.4 - 0.2, 0);
+        const auto px = m.project(Tc * q);
+        area += px && px->x() >= 2 && px->y() >= 2 && px->x() < m.width - 2 && px->y() < m.height - 2;
+      }
+    if (inside < 2 || area < 35) continue;
+    std::vector<float> c(size_t(m.width) * m.height);
+    renderer.renderThermal(T, m, sensor, std::int64_t(out.rendered + 1) * 125000, c.data());
+    cv::Mat img(m.height, m.width, CV_32F, c.data());
+    img = img.clone();
+    const float median = [&] {
+      std::vector<float> v(c);
+      std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
+      return v[v.size() / 2];
+    }();
+    for (int y = 0; y < img.rows; ++y)
+      for (int x = 0; x < img.cols; ++x) {
+        float& t = img.at<float>(y, x);
+        t = median + 0.25f * (t - median) + noise(rng);
+      }
+    const int k = out.rendered;
+    if (k % 3 == 2) {
+      // A warm hand (34 degC) over the board's rim.
+      const Vector3d edge = bt.T_world_face * Vector3d((u(rng) - 0.5) * 0.3, (u(rng) < 0.5 ? -1 : 1) * 0.2, 0);
+      const auto px = m.project(Tc * edge);
+      if (px) cv::ellipse(img, cv::Point(int(px->x()), int(px->y())), cv::Size(14, 22), 360 * u(rng), 0, 360, cv::Scalar(34), -1);
+    }
+    if (k % 2 == 1) img = -img;  // cold-on-warm
+    cv::Mat input;
+    if (k % 4 == 3) {
+      double lo = 0, hi = 0;
+      cv::minMaxLoc(img, &lo, &hi);
+      img.convertTo(input, CV_16U, 400.0, -lo * 400.0 + 1000);  // 16-bit counts, 2.5 mK each
+    } else {
+      input = cal::normaliseTo8Bit(img);
+    }
+    ++out.rendered;
+    if (!dump_dir.empty()) {
+      char name[64];
+      std::snprintf(name, sizeof name, "thermal_hard_%02d.png", out.rendered);
+      cv::imwrite((fs::path(dump_dir) / name).string(), input);
+    }
+    auto v = cal::detectTarget(input, target, {}, "hard " + std::to_string(out.rendered));
+    out.found += v.found;
+    tviews.push_back(std::move(v));
+  }
+  cal::TargetCalibrateOptions copt;
+  copt.fix_aspect = true;
+  const auto tc = cal::calibrateTargets(tviews, target, cv::Size(m.width, m.height), copt);
+  out.result = tc.result;
+  out.used = tc.used;
+  return out;
+}
+
+// The real thermal views (../shared/data/thermal-board, Schramm et al.'s coded board): how many
+// views give a board, the reprojection error, and the spread of fx, fy, cx, cy between
+// calibrations on random halves of the views (20 seeded splits).
+struct RealThermal {
+  int images = 0, found = 0, identified = 0, used = 0;
+  cal::Result result;
+  double half_spread_median_pct = 0, half_spread_max_pct = 0;
+};
+
+RealThermal realThermal(const std::string& dir) {
+  RealThermal out;
+  const auto paths = cal::expandPattern((fs::path(dir) / "images" / "*.png").string());
+  const cal::Target target = cal::mrtCodedTarget();
+  std::vector<cal::TargetView> views;
+  cv::Size size;
+  for (const auto& p : paths) {
+    const cv::Mat img = cv::imread(p, cv::IMREAD_UNCHANGED);
+    if (img.empty()) throw std::runtime_error("cannot read " + p);
+    size = img.size();
+    views.push_back(cal::detectTarget(img, target, {}, p));
+    out.found += views.back().found;
+    out.identified += views.back().found && views.back().identified;
+  }
+  out.images = int(paths.size());
+  cal::TargetCalibrateOptions copt;
+  copt.zero_tangent = true;  // p1, p2 measured at 0.0003-0.0005; free, they trade with cx, cy
+  const auto all = cal::calibrateTargets(views, target, size, copt);
+  out.result = all.result;
+  out.used = all.used;
+  std::mt19937_64 rng(16);
+  std::vector<double> spread;
+  for (int split = 0; split < 20; ++split) {
+    std::vector<size_t> idx(views.size());
+    for (size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+    std::shuffle(idx.begin(), idx.end(), rng);
+    std::vector<cal::TargetView> a, b;
+    for (size_t i = 0; i < idx.size(); ++i) (i < idx.size() / 2 ? a : b).push_back(views[idx[i]]);
+    const auto ra = cal::calibrateTargets(a, target, size, copt).result;
+    const auto rb = cal::calibrateTargets(b, target, size, copt).result;
+    const double pa[4] = {ra.fx(), ra.fy(), ra.cx(), ra.cy()}, pb[4] = {rb.fx(), rb.fy(), rb.cx(), rb.cy()};
+    double worst = 0;
+    for (int k = 0; k < 4; ++k) worst = std::max(worst, 200 * std::abs(pa[k] - pb[k]) / (pa[k] + pb[k]));
+    spread.push_back(worst);
+  }
+  std::sort(spread.begin(), spread.end());
+  out.half_spread_median_pct = 0.5 * (spread[9] + spread[10]);
+  out.half_spread_max_pct = spread.back();
   return out;
 }
 
@@ -617,14 +774,15 @@ const char* kUsage =
     "usage: rc-experiment-calibration --root DIR --out FILE.json [--runs N] [--rig FILE] [--scene FILE]\n"
     "                                 [--real-data DIR] [--yaml-dir DIR] [--dump DIR] [--rgb-views N]\n"
     "                                 [--thermal-views N] [--poses N] [--corner-sigma PX]\n"
-    "                                 [--sweep-lines N] [--leans DEG,DEG,..]  (board leans for the extrinsics, default 35,10,-15)\n";
+    "                                 [--sweep-lines N] [--leans DEG,DEG,..]  (board leans for the extrinsics, default 35,10,-15)\n"
+    "                                 [--thermal-real DIR] [--hard-views N]\n";
 
 }  // namespace
 
 int main(int argc, char** argv) {
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
-  std::string root = ".", out_path, rig, scene_path, real_dir, yaml_dir, dump_dir;
-  int runs = 3, rgb_views = 30, thermal_views = 25, poses = 9, sweep_lines = 1080;
+  std::string root = ".", out_path, rig, scene_path, real_dir, yaml_dir, dump_dir, thermal_real_dir;
+  int runs = 3, rgb_views = 30, thermal_views = 25, poses = 9, sweep_lines = 1080, hard_views = 25;
   double corner_sigma = 3.0;
   std::vector<double> leans{35, 10, -15};
   try {
@@ -640,6 +798,8 @@ int main(int argc, char** argv) {
       else if (a == "--rig") rig = value();
       else if (a == "--scene") scene_path = value();
       else if (a == "--real-data") real_dir = value();
+      else if (a == "--thermal-real") thermal_real_dir = value();
+      else if (a == "--hard-views") hard_views = std::stoi(value());
       else if (a == "--yaml-dir") yaml_dir = value();
       else if (a == "--dump") dump_dir = value();
       else if (a == "--rgb-views") rgb_views = std::stoi(value());
@@ -664,6 +824,8 @@ int main(int argc, char** argv) {
     if (rig.empty()) rig = (fs::path(root) / "etc/rigs/nodding.conf").string();
     if (scene_path.empty()) scene_path = (fs::path(root) / "etc/scenes/calib-board.scene").string();
     if (real_dir.empty()) real_dir = (fs::path(root) / "../shared/data/opencv-chessboard").string();
+    if (thermal_real_dir.empty()) thermal_real_dir = (fs::path(root) / "../shared/data/thermal-board").string();
+    if (hard_views < 4) throw std::runtime_error("--hard-views >= 4");
     if (!dump_dir.empty()) {
       fs::create_directories(dump_dir);
       fs::remove(fs::path(dump_dir) / "pan_views.csv");
@@ -677,6 +839,7 @@ int main(int argc, char** argv) {
 
     std::vector<double> rgb_rep, th_rep, rgb_fx_err, th_fx_err, t_lin, r_lin, t_ref, r_ref, t_co, r_co, t_po, r_po, fx_lin;
     std::vector<double> t_pose, r_pose;
+    std::vector<double> hard_found, hard_rep, hard_fx_err, hard_used;
     std::vector<double> pan_t, pan_r, pan_axis, pan_off, pan_axis_nom, pan_off_nom, pan_rep, laser_centre, boards;
     cal::Result rgb_first, th_first;
     Isometry3d ext_first, pan_first;
@@ -689,6 +852,12 @@ int main(int argc, char** argv) {
       const auto th = intrinsicsRun(true, truth, bt, renderer, thermal_views, seed + 500, dump);
       rgb_rep.push_back(rgb.result.mean_error);
       th_rep.push_back(th.result.mean_error);
+      std::fprintf(stderr, "run %d: thermal intrinsics, hand-held difficulties\n", run + 1);
+      const auto hard = thermalHardRun(truth, bt, renderer, hard_views, seed + 900, dump);
+      hard_found.push_back(double(hard.found) / hard.rendered);
+      hard_rep.push_back(hard.result.mean_error);
+      hard_fx_err.push_back(std::abs(hard.result.fx() - truth.thermal.fx) / truth.thermal.fx);
+      hard_used.push_back(hard.used);
       rgb_fx_err.push_back(std::abs(rgb.result.fx() - truth.rgb.fx) / truth.rgb.fx);
       th_fx_err.push_back(std::abs(th.result.fx() - truth.thermal.fx) / truth.thermal.fx);
       const CameraModel rgb_cal = std::getenv("RC_CALIB_TRUTH_INTRINSICS") ? truth.rgb : cal::cameraModel(rgb.result);
@@ -745,6 +914,10 @@ int main(int argc, char** argv) {
     key("thermal_pan_reprojection_px", num(mean(pan_rep)));
     key("rgb_fx_relative_error", num(mean(rgb_fx_err)));
     key("thermal_fx_relative_error", num(mean(th_fx_err)));
+    key("thermal_hard_found", num(mean(hard_found)));
+    key("thermal_hard_reprojection_px", num(mean(hard_rep)));
+    key("thermal_hard_fx_relative_error", num(mean(hard_fx_err)));
+    key("thermal_hard_views_used", num(mean(hard_used)));
     js << "  \"per_run\": {\n";
     js << "    \"rgb_reprojection_px\": " << arr(rgb_rep) << ",\n";
     js << "    \"thermal_reprojection_px\": " << arr(th_rep) << ",\n";
@@ -758,7 +931,10 @@ int main(int argc, char** argv) {
     js << "    \"laser_board_centre_error_mm\": " << arr(laser_centre) << ",\n";
     js << "    \"boards\": " << arr(boards) << ",\n";
     js << "    \"thermal_pan_translation_error_mm\": " << arr(pan_t) << ",\n";
-    js << "    \"thermal_pan_rotation_error_deg\": " << arr(pan_r) << "\n";
+    js << "    \"thermal_pan_rotation_error_deg\": " << arr(pan_r) << ",\n";
+    js << "    \"thermal_hard_found\": " << arr(hard_found) << ",\n";
+    js << "    \"thermal_hard_reprojection_px\": " << arr(hard_rep) << ",\n";
+    js << "    \"thermal_hard_fx_relative_error\": " << arr(hard_fx_err) << "\n";
     js << "  },\n";
     // The real photographs.
     const fs::path real(real_dir);
@@ -780,7 +956,28 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "real chessboard set absent (%s): opencv_* keys skipped\n", real.string().c_str());
       key("opencv_skipped", "\"" + real.string() + " absent\"");
     }
+    // The real thermal views.
+    if (fs::is_directory(fs::path(thermal_real_dir) / "images")) {
+      std::fprintf(stderr, "real thermal views (%s)\n", thermal_real_dir.c_str());
+      const auto rt = realThermal(thermal_real_dir);
+      key("thermal_real_found", num(double(rt.found) / rt.images));
+      key("thermal_real_identified", num(double(rt.identified) / rt.images));
+      key("thermal_real_images", std::to_string(rt.images));
+      key("thermal_real_views_used", std::to_string(rt.used));
+      key("thermal_real_reprojection_px", num(rt.result.mean_error));
+      key("thermal_real_half_spread_pct", num(rt.half_spread_median_pct));
+      key("thermal_real_half_spread_pct_max", num(rt.half_spread_max_pct));
+      key("thermal_real_fx", num(rt.result.fx(), 8));
+      key("thermal_real_fy", num(rt.result.fy(), 8));
+      key("thermal_real_cx", num(rt.result.cx(), 8));
+      key("thermal_real_cy", num(rt.result.cy(), 8));
+      if (!yaml_dir.empty()) cal::writeYaml((fs::path(yaml_dir) / "thermal_real.yml").string(), rt.result);
+    } else {
+      std::fprintf(stderr, "real thermal views absent (%s): thermal_real_* keys skipped\n", thermal_real_dir.c_str());
+      key("thermal_real_skipped", "\"" + thermal_real_dir + " absent\"");
+    }
     key("goals", "{\"extrinsic_translation_mm\": 5, \"extrinsic_rotation_deg\": 0.2, \"reprojection_px\": 0.5}");
+    key("goals_thermal_real", "{\"found\": 0.9, \"reprojection_px\": 0.5, \"half_spread_pct\": 1.0}");
     js << "  \"truth\": \"etc/rigs/nodding.conf mounts; RGB " << truth.rgb.width << "x" << truth.rgb.height
        << ", thermal " << truth.thermal.width << "x" << truth.thermal.height << "\"\n}\n";
     std::ofstream f(out_path);
