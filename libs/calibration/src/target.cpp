@@ -426,6 +426,9 @@ TargetView detectCharuco(const cv::Mat& unit, const Target& t, const TargetDetec
     std::nth_element(sp.begin(), sp.begin() + long(sp.size() / 2), sp.end());
     v.spacing_px = sp[sp.size() / 2];
   }
+  // interpolateCornersCharuco's own cornerSubPix is kept: the saddle refinement of the other
+  // boards measured 0.45 px RMS against its 0.34 px on a rendered low-contrast view (the markers
+  // reach within 0.125 square of each corner).
   for (size_t i = 0; i < cc.size(); ++i) {
     v.image_points.push_back(cc[i]);
     v.ids.push_back(cid[i]);

@@ -4,8 +4,13 @@ rc_add_unit_test(test_calibration
 rc_add_unit_test(test_extrinsics
   SOURCES test_extrinsics.cpp
   LIBS rc_calibration rc_simulation rc_geometry)
-# Real chessboard photographs (../shared/data/opencv-chessboard); RC_SHARED_DATA overrides at run time.
+rc_add_unit_test(test_target
+  SOURCES test_target.cpp
+  LIBS rc_calibration)
+# Real chessboard photographs (../shared/data/opencv-chessboard) and thermal views
+# (../shared/data/thermal-board); RC_SHARED_DATA overrides at run time.
 target_compile_definitions(test_calibration PRIVATE RC_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
+target_compile_definitions(test_target PRIVATE RC_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
 
 # The command-line tool: the real set end to end (skipped, code 77, where the data is absent), and
 # bad input giving a non-zero exit. With outlier rejection (the default) left02 goes: its RMS is
