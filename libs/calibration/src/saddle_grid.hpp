@@ -12,8 +12,11 @@
 //  3. growGrid(): from a seed and its two neighbours along its edges, the grid grows position by
 //     position; each new position is predicted by a homography (affine with few points) fitted to
 //     the known corners around it, and the nearest candidate within a fraction of the local
-//     spacing is accepted if its dark/bright arrangement alternates as a chessboard's must. Gaps
-//     (a hand, a marker, the image border) are bridged up to two positions.
+//     spacing is accepted if its edges run along the grid, its dark/bright arrangement alternates
+//     as a chessboard's must, and the grid lines to its neighbours and its four arms are edges of
+//     the right sign (thresholds: multiples of the measured noise). Where no candidate fits, the
+//     prediction itself is refined to a saddle and checked the same way. Gaps inside the grid (a
+//     hand, the marker) are bridged up to two positions.
 //  4. refineSaddle(): sub-pixel position as the saddle point of the smoothed image (Newton on the
 //     gradient): an X-junction is point-symmetric, so its smoothed image has zero gradient exactly
 //     at the corner, whatever the angle between its edges.
@@ -41,7 +44,7 @@ struct GridOptions {
 
 struct Grid {
   std::map<std::pair<int, int>, cv::Point2f> corners;  // (i, j) -> px; i along u, j along v
-  int parity = 1;  // +1: the square (i, j)-(i+1, j+1) with i + j even is bright in `norm`
+  int parity = 1;  // +1: the square (i, j)-(i+1, j+1) with i + j even is the brighter one
   double spacing_px = 0;  // median neighbour distance
 };
 

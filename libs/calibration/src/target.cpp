@@ -530,7 +530,6 @@ TargetView detectTarget(const cv::Mat& image, const Target& t, const TargetDetec
     int flip = 1;
     if (!identified) {
       const auto& c = g.corners;
-      const auto a = c.begin();
       cv::Point2f u(0, 0), w(0, 0);
       for (const auto& [k, p] : c) {
         auto r = c.find({k.first + 1, k.second});
@@ -538,7 +537,6 @@ TargetView detectTarget(const cv::Mat& image, const Target& t, const TargetDetec
         if (r != c.end()) u += r->second - p;
         if (dn != c.end()) w += dn->second - p;
       }
-      (void)a;
       flip = (u.x * w.y - u.y * w.x) < 0 ? -1 : 1;
     }
     for (const auto& [k, p] : g.corners) {
@@ -575,8 +573,6 @@ TargetView detectTarget(const cv::Mat& image, const Target& t, const TargetDetec
                             : why + "; grid coordinates only";
     else
       v.reason = identified ? "full board" : "partial board, grid coordinates";
-    if (!identified && t.type == TargetType::Chessboard)
-      v.inverted = false;  // not known without the board's first square
     return v;
   }
   v.reason = why.empty() ? "no grid of the board's size" : why;

@@ -94,7 +94,7 @@ struct TargetView {
   std::vector<cv::Point3f> object_points;  // board frame, m
   std::vector<int> ids;                    // board corner index, or -1 (grid coordinates only)
   bool identified = false;                 // ids are the board's own corner indices
-  bool inverted = false;                   // the board's black squares look bright
+  bool inverted = false;                   // coded: the board's black squares look bright
   int marker_mismatches = -1;              // coded: marker cells read wrongly (-1: not read)
   double spacing_px = 0;                   // median corner spacing
 };
