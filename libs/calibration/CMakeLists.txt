@@ -3,7 +3,8 @@
 # in laser sweeps and images, and the thermal camera's pan axis. Pure C++ (Eigen, OpenCV): no Ice,
 # no Qt.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
-add_library(rc_calibration STATIC src/intrinsics.cpp src/extrinsics.cpp src/board_detect.cpp src/pan.cpp src/rig_yaml.cpp)
+add_library(rc_calibration STATIC src/intrinsics.cpp src/extrinsics.cpp src/board_detect.cpp src/pan.cpp src/rig_yaml.cpp
+            src/camera_yaml.cpp)
 target_include_directories(rc_calibration PUBLIC include)
 target_include_directories(rc_calibration SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(rc_calibration PUBLIC ${OpenCV_LIBS} rc_geometry)

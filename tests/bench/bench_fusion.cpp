@@ -186,6 +186,11 @@ int main(int argc, char** argv) {
   rig.T_robot_head = wc.T_robot_head;
   rc::fusion::FusionConfig cfg;
   cfg.hot_threshold_c = 28.0f;  // binarisation is not part of the timed per-point work
+  // The bench's rules (its figures and dumps were taken with them; not the deployed ones): every
+  // thermal-edge view rejected, both sides of a depth edge mixed, a 2 deg frontal tie.
+  cfg.thermal_edge_mode = rc::fusion::ThermalEdgeMode::Reject;
+  cfg.mixed_edge_rule = rc::fusion::MixedEdgeRule::AnyJump;
+  cfg.frontal_tie_rad = 2.0 * M_PI / 180.0;
   // Median CPU seconds of `reps` fuse() calls after a warm-up (buffers, model validation).
   auto timeFuse = [&](const rc::fusion::FusionConfig& c, rc::fusion::FusedCloud& out, rc::fusion::FusionStats& st,
                       double& geo_s, double& min_s, int reps, std::vector<double>* series = nullptr) {

@@ -3,6 +3,7 @@
 #include <RcLaser.h>
 
 #include <rc/geometry/pose.hpp>
+#include <rc/runtime/pose.hpp>
 #include <rc/io/cloud.hpp>
 #include <rc/sensors/laser_conversions.hpp>
 
@@ -17,11 +18,7 @@
 
 namespace {
 
-Eigen::Isometry3d fromSlice(const rc::Pose& p) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.matrix() << p.m00, p.m01, p.m02, p.tx, p.m10, p.m11, p.m12, p.ty, p.m20, p.m21, p.m22, p.tz, 0, 0, 0, 1;
-  return T;
-}
+using rc::runtime::fromSlice;
 
 void usage() {
   std::cerr << "usage: rc-grab-sweep --proxy PROXY --out FILE.ply [--min RAD] [--max RAD] [--speed RAD_S]\n"

@@ -1,5 +1,7 @@
 #include "v4l2_driver.hpp"
 
+#include <rc/calibration/camera_yaml.hpp>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -24,39 +26,26 @@ bool isRegularFile(const std::string& p) {
 }  // namespace
 
 Intrinsics readIntrinsics(const std::string& path) {
-  cv::FileStorage fs;
+  rc::calibration::CameraYaml y;
   try {
-    if (!fs.open(path, cv::FileStorage::READ)) throw HardwareError("cannot read intrinsics file '" + path + "'");
-  } catch (const cv::Exception& e) {
-    throw HardwareError("intrinsics file '" + path + "' is not OpenCV YAML/XML: " + e.msg);
+    y = rc::calibration::readCameraYaml(path, false);  // the size may come from the device
+  } catch (const rc::calibration::CameraYamlError& e) {
+    throw HardwareError(std::string("intrinsics: ") + e.what());
   }
-  cv::Mat K, D;
-  fs["camera_matrix"] >> K;
-  fs["distortion_coefficients"] >> D;
-  if (K.empty() || K.rows != 3 || K.cols != 3) throw HardwareError("'" + path + "' has no 3x3 camera_matrix");
-  K.convertTo(K, CV_64F);
+  const auto& m = y.model;
   Intrinsics in;
-  in.fx = K.at<double>(0, 0);
-  in.fy = K.at<double>(1, 1);
-  in.cx = K.at<double>(0, 2);
-  in.cy = K.at<double>(1, 2);
-  if (!D.empty()) {
-    D = D.reshape(1, 1);
-    D.convertTo(D, CV_64F);
-    const double* d = D.ptr<double>();
-    const int n = D.cols;
-    in.k1 = n > 0 ? d[0] : 0;
-    in.k2 = n > 1 ? d[1] : 0;
-    in.p1 = n > 2 ? d[2] : 0;
-    in.p2 = n > 3 ? d[3] : 0;
-    in.k3 = n > 4 ? d[4] : 0;
-  }
-  int w = 0, h = 0;
-  fs["image_width"] >> w;
-  fs["image_height"] >> h;
-  if (w > 0 && h > 0) {
-    in.width = w;
-    in.height = h;
+  in.fx = m.fx;
+  in.fy = m.fy;
+  in.cx = m.cx;
+  in.cy = m.cy;
+  in.k1 = m.k1;
+  in.k2 = m.k2;
+  in.p1 = m.p1;
+  in.p2 = m.p2;
+  in.k3 = m.k3;
+  if (m.width > 0 && m.height > 0) {
+    in.width = m.width;
+    in.height = m.height;
   }
   return in;
 }

@@ -3,14 +3,14 @@
 // Odometry (differentialrobot); fuses each complete sweep with rc::fusion (libs/fusion) once the
 // frames and odometry covering it have arrived (or a timeout passed); serves rc::Fusion, publishes
 // each FusedSweep on "FusedSweeps" and optionally writes each sweep's PLY into Fusion.SaveDir.
-#include "core.hpp"
-#include "io.hpp"
+#include "config.hpp"
 
 #include <RcCamera.h>
 #include <RcFusion.h>
 #include <RcLaser.h>
 #include <RcOdometry.h>
 
+#include <rc/io/output_path.hpp>
 #include <rc/runtime/pose.hpp>
 #include <rc/runtime/component.hpp>
 #include <rc/runtime/rig.hpp>
@@ -24,7 +24,7 @@
 
 namespace rt = rc::runtime;
 namespace fu = rc::fusion;
-using rc::fusioncomp::FusionCore;
+using rc::fusion::StreamFusion;
 
 namespace {
 
@@ -91,7 +91,7 @@ fu::LaserRig rigFrom(const rt::Rig& rig, const rc::LaserInfo* info) {
 }
 
 struct Shared {
-  std::unique_ptr<FusionCore> core;
+  std::unique_ptr<StreamFusion> core;
   std::string output_dir;
   std::atomic<long long> bad_inputs{0};
   std::mutex log_mutex;
@@ -135,7 +135,7 @@ class SweepsI : public rc::LaserSweepTopic {
  public:
   explicit SweepsI(Shared& s) : s_(s) {}
   void sweepReady(int id, int lines, long long start, long long end, const Ice::Current&) override {
-    s_.core->sweepReady(id, lines, start, end);
+    s_.core->sweepReady(id, lines);
   }
 
  private:
@@ -242,9 +242,12 @@ class FusionI : public rc::Fusion {
     return out;
   }
   void save(int sweep_id, std::string name, const Ice::Current&) override {
-    std::string reason;
-    const auto path = rc::fusioncomp::resolveOutputPath(s_.output_dir, name, &reason);
-    if (!path) throw rc::InvalidArgument("fileName", reason);
+    std::string path;
+    try {
+      path = rc::io::safeOutputPath(s_.output_dir, name);
+    } catch (const rc::io::OutputPathError& e) {
+      throw rc::InvalidArgument("fileName", e.what());
+    }
     fu::FusedCloud cloud;
     if (sweep_id >= 0) {
       auto c = s_.core->sweep(sweep_id);
@@ -253,13 +256,13 @@ class FusionI : public rc::Fusion {
     } else {
       const auto h = s_.core->history();
       if (h.empty()) throw rc::NotAvailable("no sweep fused yet");
-      cloud = rc::fusioncomp::concatenate(h);
+      cloud = fu::concatenate(h);
     }
     try {
-      std::filesystem::create_directories(std::filesystem::path(*path).parent_path());
-      rc::fusioncomp::writeCloud(*path, cloud);
+      std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+      fu::writeFusedCloud(path, cloud);
     } catch (const std::exception& e) {
-      throw rc::InvalidArgument("fileName", std::string("cannot write '") + *path + "': " + e.what());
+      throw rc::InvalidArgument("fileName", std::string("cannot write '") + path + "': " + e.what());
     }
   }
   void setHotThreshold(float c, const Ice::Current&) override {
@@ -281,13 +284,13 @@ int main(int argc, char* argv[]) {
     auto& cfg = c.config();
     Shared s;
     const rt::Rig rig = rt::readRig(cfg);
-    rc::fusioncomp::CoreConfig cc;
+    fu::StreamFusionConfig cc;
     try {
-      cc = rc::fusioncomp::readCoreConfig(cfg);
+      cc = rc::fusioncomp::readFusionConfig(cfg);
     } catch (const fu::FusionError& e) {
       throw rt::ConfigError(e.what());
     }
-    s.core = std::make_unique<FusionCore>(rigFrom(rig, nullptr), cc);
+    s.core = std::make_unique<StreamFusion>(rigFrom(rig, nullptr), cc);
     s.output_dir = cfg.path("Fusion.OutputDir", "../out/fusion");
     const std::string save_dir = cfg.str("Fusion.SaveDir", "").empty() ? "" : cfg.path("Fusion.SaveDir", "");
     c.setPeriod(cfg.integer("Fusion.Period", 50));
@@ -301,7 +304,7 @@ int main(int argc, char* argv[]) {
     rt::TopicSubscriber thermal(c, cfg.str("Fusion.ThermalTopic", "ThermalFrames"), subs, std::make_shared<ThermalI>(s));
     rt::TopicSubscriber odom(c, cfg.str("Fusion.OdometryTopic", "Odometry"), subs, std::make_shared<OdometryI>(s));
     rt::TopicPublisher fused(c, cfg.str("Fusion.FusedTopic", "FusedSweeps"));
-    c.addParameter("Fusion.OdometrySource", {cc.odometry_source, "string", false, {}});
+    c.addParameter("Fusion.OdometrySource", {cc.assembly.odometry_source, "string", false, {}});
     c.addParameter("Fusion.SaveDir", {save_dir, "string", false, {}});
 
     // The laser's kinematics from laser3d (authoritative; the rig file's until it answers).
@@ -328,7 +331,7 @@ int main(int argc, char* argv[]) {
 
     c.setCompute(
         [&] {
-          s.core->process(FusionCore::Clock::now(), [&](const fu::FusedCloud& cloud) {
+          s.core->process(StreamFusion::Clock::now(), [&](const fu::FusedCloud& cloud) {
             const rc::FusedSweep msg = toSlice(cloud);
             fused.publish<rc::FusedSweepTopicPrx>([&](rc::FusedSweepTopicPrx& pub) { pub.pushSweep(msg); });
             if (!save_dir.empty()) {

@@ -3,6 +3,7 @@
 // announced on "MapUpdates" (rc::MapUpdateTopic). Keys: docs/mapping.md, etc/mapper.conf.
 #include "conversions.hpp"
 
+#include <rc/io/output_path.hpp>
 #include <rc/mapping/map_io.hpp>
 #include <rc/mapping/mapper.hpp>
 #include <rc/runtime/component.hpp>
@@ -113,21 +114,18 @@ class MapperI : public rc::Mapper {
   }
 
   void save(std::string fileName, const Ice::Current&) override {
-    if (fileName.empty()) throw rc::InvalidArgument("fileName", "is empty");
-    const fs::path p(fileName);
-    if (p.is_absolute()) throw rc::InvalidArgument("fileName", "must be relative to the mapper's output folder, got an absolute path");
-    for (const auto& part : p)
-      if (part == "..") throw rc::InvalidArgument("fileName", "must stay inside the output folder ('..' is not allowed)");
-    std::string ext = p.extension().string();
-    for (auto& ch : ext) ch = char(std::tolower(static_cast<unsigned char>(ch)));
-    if (ext != ".ply" && ext != ".pcd") throw rc::InvalidArgument("fileName", "must end in .ply or .pcd");
+    fs::path full;
+    try {
+      full = rc::io::safeOutputPath(s_.output_dir, fileName);
+    } catch (const rc::io::OutputPathError& e) {
+      throw rc::InvalidArgument("fileName", e.what());
+    }
     std::shared_ptr<const mp::MapPoints> map;
     {
       std::lock_guard<std::mutex> lock(s_.mutex);
       map = s_.snap.map;
     }
     if (!map || map->size() == 0) throw rc::NotAvailable("the map is empty: nothing to save");
-    const fs::path full = fs::path(s_.output_dir) / p;
     try {
       fs::create_directories(full.parent_path());
       mp::saveMap(full.string(), *map);

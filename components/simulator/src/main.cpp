@@ -5,11 +5,10 @@
 
 #include <RcSimulator.h>
 
+#include <rc/calibration/camera_yaml.hpp>
 #include <rc/runtime/pose.hpp>
 #include <rc/runtime/component.hpp>
 #include <rc/runtime/rig.hpp>
-
-#include <opencv2/core.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -195,44 +194,11 @@ class SimControlI : public rc::simhw::SimControl {
 };
 
 rc::sim::CameraModel readCameraModel(const std::string& path) {
-  cv::FileStorage fs;
   try {
-    if (!fs.open(path, cv::FileStorage::READ)) throw rt::ConfigError("Simulator.Camera.Intrinsics: cannot read '" + path + "'");
-  } catch (const cv::Exception& e) {
-    throw rt::ConfigError("Simulator.Camera.Intrinsics: '" + path + "' is not OpenCV YAML/XML: " + e.msg);
+    return rc::calibration::readCameraYaml(path).model;
+  } catch (const rc::calibration::CameraYamlError& e) {
+    throw rt::ConfigError(std::string("Simulator.Camera.Intrinsics: ") + e.what());
   }
-  cv::Mat K, D;
-  fs["camera_matrix"] >> K;
-  fs["distortion_coefficients"] >> D;
-  int w = 0, h = 0;
-  fs["image_width"] >> w;
-  fs["image_height"] >> h;
-  if (K.rows != 3 || K.cols != 3 || w < 1 || h < 1)
-    throw rt::ConfigError("Simulator.Camera.Intrinsics: '" + path + "' needs camera_matrix (3x3), image_width and image_height");
-  K.convertTo(K, CV_64F);
-  rc::sim::CameraModel m;
-  m.width = w;
-  m.height = h;
-  m.fx = K.at<double>(0, 0);
-  m.fy = K.at<double>(1, 1);
-  m.cx = K.at<double>(0, 2);
-  m.cy = K.at<double>(1, 2);
-  if (!D.empty()) {
-    D = D.reshape(1, 1);
-    D.convertTo(D, CV_64F);
-    const double* d = D.ptr<double>();
-    m.k1 = D.cols > 0 ? d[0] : 0;
-    m.k2 = D.cols > 1 ? d[1] : 0;
-    m.p1 = D.cols > 2 ? d[2] : 0;
-    m.p2 = D.cols > 3 ? d[3] : 0;
-    m.k3 = D.cols > 4 ? d[4] : 0;
-  }
-  try {
-    m.validate();
-  } catch (const std::exception& e) {
-    throw rt::ConfigError("Simulator.Camera.Intrinsics: '" + path + "': " + e.what());
-  }
-  return m;
 }
 
 rc::CameraIntrinsics toSlice(const rc::sim::CameraModel& m) {

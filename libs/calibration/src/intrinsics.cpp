@@ -1,3 +1,4 @@
+#include <rc/calibration/camera_yaml.hpp>
 #include <rc/calibration/intrinsics.hpp>
 
 #include <opencv2/calib3d.hpp>
@@ -262,26 +263,20 @@ void writeYaml(const std::string& path, const Result& r) {
 }
 
 Result readYaml(const std::string& path) {
-  cv::FileStorage fs;
   Result r;
   try {
+    const auto m = readCameraYaml(path).model;
+    r.K = cv::Matx33d(m.fx, 0, m.cx, 0, m.fy, m.cy, 0, 0, 1);
+    const double d[5] = {m.k1, m.k2, m.p1, m.p2, m.k3};
+    for (int i = 0; i < 5; ++i) r.distortion[i] = d[i];
+    r.image_size = {m.width, m.height};
+  } catch (const CameraYamlError& e) {
+    fail(e.what());
+  }
+  cv::FileStorage fs;
+  try {
     if (!fs.open(path, cv::FileStorage::READ)) fail("cannot read '" + path + "'");
-    cv::Mat K, D, per;
-    fs["camera_matrix"] >> K;
-    fs["distortion_coefficients"] >> D;
-    int w = 0, h = 0;
-    fs["image_width"] >> w;
-    fs["image_height"] >> h;
-    if (K.rows != 3 || K.cols != 3 || w < 1 || h < 1)
-      fail("'" + path + "' needs camera_matrix (3x3), image_width and image_height");
-    K.convertTo(K, CV_64F);
-    r.K = cv::Matx33d(K.ptr<double>());
-    if (!D.empty()) {
-      D = D.reshape(1, 1);
-      D.convertTo(D, CV_64F);
-      for (int i = 0; i < std::min(D.cols, 5); ++i) r.distortion[i] = D.at<double>(0, i);
-    }
-    r.image_size = {w, h};
+    cv::Mat per;
     if (!fs["flags"].empty()) fs["flags"] >> r.flags;
     if (!fs["avg_reprojection_error"].empty()) fs["avg_reprojection_error"] >> r.mean_error;
     if (!fs["board_width"].empty()) fs["board_width"] >> r.board.inner.width;

@@ -1,14 +1,19 @@
-// Fused sweep files: /work/notes/fused_format.md (copied in docs/fusion-algorithms.md).
+// Fused sweep files: docs/fusion-algorithms.md; the columns: rc/io/fused_schema.hpp.
 #include <rc/fusion/fusion.hpp>
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <sstream>
 
 namespace rc::fusion {
 namespace {
 
-const char* kFloatNames[] = {"xs", "ys", "zs", "temperature", "intensity", "glancing", "dt", "flags", "thermal_frame"};
+const auto& kFloatNames = rc::io::kFusedPlyFloatColumns;
 
 // The value after `key ` on its header line, or throws.
 std::string headerValue(const std::vector<std::string>& lines, size_t index, const std::string& key) {
@@ -59,7 +64,7 @@ rc::io::Cloud toIoCloud(const FusedCloud& f) {
   rc::io::Cloud c;
   std::ostringstream h;
   h << std::setprecision(9);
-  h << "rc-fused-sweep 1\n"
+  h << rc::io::kFusedPlyMagic << "\n"
     << "sweep_id " << f.sweep_id << "\n"
     << "start_us " << f.start_us << "\n"
     << "end_us " << f.end_us << "\n"
@@ -107,7 +112,7 @@ FusedCloud fromIoCloud(const rc::io::Cloud& c) {
     std::istringstream is(c.comment);
     for (std::string l; std::getline(is, l);) lines.push_back(l);
   }
-  if (lines.empty() || lines[0] != "rc-fused-sweep 1")
+  if (lines.empty() || lines[0] != rc::io::kFusedPlyMagic)
     throw FormatError("fused sweep: the first header comment is not `rc-fused-sweep 1`");
   FusedCloud f;
   f.sweep_id = int(parseInt(headerValue(lines, 1, "sweep_id"), "sweep_id"));
@@ -183,6 +188,66 @@ FusedCloud readFusedPly(const std::string& path) {
   } catch (const FormatError& e) {
     throw FormatError(path + ": " + e.what());
   }
+}
+
+void writeFusedPcd(const std::string& path, const FusedCloud& c) {
+  std::ofstream f(path, std::ios::binary);
+  if (!f) throw FormatError("cannot open '" + path + "' for writing");
+  const size_t n = c.size();
+  f << "# .PCD v0.7 - fused sweep " << c.sweep_id << " (rc fusion)\n"
+    << "VERSION 0.7\nFIELDS " << rc::io::kFusedPcdFields << "\nSIZE " << rc::io::kFusedPcdSizes << "\n"
+    << "TYPE " << rc::io::kFusedPcdTypes << "\nCOUNT 1 1 1 1 1 1 1\nWIDTH " << n << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n
+    << "\nDATA binary\n";
+  std::vector<char> buf(n * 28);
+  for (size_t i = 0; i < n; ++i) {
+    char* p = buf.data() + i * 28;
+    const uint32_t rgb = (uint32_t(c.rgb[3 * i]) << 16) | (uint32_t(c.rgb[3 * i + 1]) << 8) | uint32_t(c.rgb[3 * i + 2]);
+    const uint32_t flags = c.flags[i];
+    std::memcpy(p, &c.xyz_world[3 * i], 12);
+    std::memcpy(p + 12, &rgb, 4);
+    std::memcpy(p + 16, &c.temperature_c[i], 4);
+    std::memcpy(p + 20, &c.intensity[i], 4);
+    std::memcpy(p + 24, &flags, 4);
+  }
+  f.write(buf.data(), std::streamsize(buf.size()));
+  if (!f) throw FormatError("write to '" + path + "' failed");
+}
+
+void writeFusedCloud(const std::string& path, const FusedCloud& cloud) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
+  if (ext == ".pcd")
+    writeFusedPcd(path, cloud);
+  else
+    writeFusedPly(path, cloud);
+}
+
+FusedCloud concatenate(const std::vector<std::shared_ptr<const FusedCloud>>& sweeps) {
+  FusedCloud out;
+  if (sweeps.empty()) return out;
+  const auto& first = *sweeps.front();
+  const auto& last = *sweeps.back();
+  out.sweep_id = -1;
+  out.start_us = first.start_us;
+  out.end_us = last.end_us;
+  out.T_world_robot_start = first.T_world_robot_start;
+  out.T_world_robot_end = last.T_world_robot_end;
+  out.hot_threshold_c = last.hot_threshold_c;
+  auto app = [](auto& a, const auto& b) { a.insert(a.end(), b.begin(), b.end()); };
+  for (const auto& sp : sweeps) {
+    const auto& s = *sp;
+    app(out.xyz_world, s.xyz_world);
+    app(out.xyz_sensor, s.xyz_sensor);
+    app(out.rgb, s.rgb);
+    app(out.temperature_c, s.temperature_c);
+    app(out.intensity, s.intensity);
+    app(out.glancing_rad, s.glancing_rad);
+    app(out.stamps_us, s.stamps_us);
+    app(out.flags, s.flags);
+    app(out.thermal_frame_ids, s.thermal_frame_ids);
+    out.grid_index.insert(out.grid_index.end(), s.size(), -1);
+  }
+  return out;
 }
 
 }  // namespace rc::fusion

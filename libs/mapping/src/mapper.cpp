@@ -134,7 +134,7 @@ AddResult Mapper::addSweep(const Sweep& s) {
   src_index.reserve(s.size());
   for (size_t i = 0; i < s.size(); ++i) {
     if (!s.xyz_world[i].allFinite()) continue;
-    if (!s.flags.empty() && (s.flags[i] & kFlagMixedEdge)) continue;
+    if (!s.flags.empty() && (s.flags[i] & rc::io::FlagMixedEdge)) continue;
     const Eigen::Vector3f p = T_robot_world * s.xyz_world[i];
     if (cfg_.max_range_m > 0 && p.norm() > cfg_.max_range_m) continue;
     pts.push_back(p);
@@ -149,7 +149,7 @@ AddResult Mapper::addSweep(const Sweep& s) {
   auto local = std::make_shared<VoxelMap>(cfg_.map_voxel_m);
   for (size_t k = 0; k < pts.size(); ++k) {
     const size_t i = src_index[k];
-    const bool has_rgb = !s.rgb.empty() && (s.flags.empty() ? true : (s.flags[i] & kFlagRgb) != 0);
+    const bool has_rgb = !s.rgb.empty() && (s.flags.empty() ? true : (s.flags[i] & rc::io::FlagRgb) != 0);
     const float t = s.temperature_c.empty() ? NAN : s.temperature_c[i];
     const Eigen::Vector3d p = pts[k].cast<double>();
     reg_vox.add(p, nullptr, t);

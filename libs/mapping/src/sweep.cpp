@@ -1,4 +1,5 @@
 #include <rc/io/cloud.hpp>
+#include <rc/io/fused_schema.hpp>
 #include <rc/mapping/sweep.hpp>
 
 #include <algorithm>
@@ -143,7 +144,7 @@ void writeSweepPly(const std::string& path, const Sweep& s) {
       c.blue[i] = s.rgb[3 * i + 2];
     }
   // Columns in the format's order; property() may reallocate, so each is filled before the next.
-  for (const char* name : {"xs", "ys", "zs", "temperature", "intensity", "glancing", "dt", "flags", "thermal_frame"}) c.property(name);
+  for (const char* name : rc::io::kFusedPlyFloatColumns) c.property(name);
   const Eigen::Isometry3f T_robot_world = s.T_world_robot_start.inverse().cast<float>();
   std::vector<float>* xs = &c.property("xs");
   std::vector<float>* ys = &c.property("ys");
@@ -165,7 +166,7 @@ void writeSweepPly(const std::string& path, const Sweep& s) {
   std::ostringstream h;
   h.precision(17);
   double m[12];
-  h << "rc-fused-sweep 1\nsweep_id " << s.sweep_id << "\nstart_us " << s.start_us << "\nend_us " << s.end_us << "\nT_world_robot_start";
+  h << rc::io::kFusedPlyMagic << "\nsweep_id " << s.sweep_id << "\nstart_us " << s.start_us << "\nend_us " << s.end_us << "\nT_world_robot_start";
   poseTo12(s.T_world_robot_start, m);
   for (double v : m) h << ' ' << v;
   h << "\nT_world_robot_end";

@@ -265,14 +265,12 @@ struct OneWay {
 OneWay oneWay(const VoxelPyramid& A, const VoxelPyramid& B, const Points& b_points, const Eigen::Isometry3f* Tb,
               const PlaneIndex& a_planes, const DetectorConfig& cfg, double sigma, const PyramidFitSettings& gs) {
   OneWay ow;
-  const auto tw = Clock::now();
   const double s2 = 2 * sigma * sigma;
   const double k = cfg.mahalanobis_k;
   const PyramidFit rf = fitPyramid(A, gs);
   ow.a_mix = rf.mixture;
   ow.bic_curve = rf.bic_curve;
   ow.frozen = int(rf.mixture.size());
-  const double t_fit = since(tw);
   // Seeds: B's BIC-level voxels beyond 3 sigma of A's mixture, grouped by Euclidean clustering;
   // one Gaussian per group of at least 3 voxels (its mean and covariance), at most 24.
   const int lv = std::min<int>(bicLevel(B, gs), int(B.levels.size()) - 1);
@@ -305,9 +303,7 @@ OneWay oneWay(const VoxelPyramid& A, const VoxelPyramid& B, const Points& b_poin
     }
   }
   ow.seeds = int(seeds.size());
-  const double t_seeds = since(tw);
   ow.b_mix = fitPyramidFrom(B, rf.mixture, seeds, gs).mixture;
-  const double t_from = since(tw);
   const Eigen::MatrixXd D = groundDistances(ow.a_mix, ow.b_mix, GroundDistance::Wasserstein2);
   {
     std::vector<double> wa, wb;
@@ -335,14 +331,6 @@ OneWay oneWay(const VoxelPyramid& A, const VoxelPyramid& B, const Points& b_poin
     any = any || novel[j];
   }
   ow.changed.assign(b_points.size(), 0);
-  if (std::getenv("RC_NOVELTY_DEBUG")) {
-    std::fprintf(stderr, "  oneway: K %zu + %d seeds (level %d) -> %zu; emd %.3f lambda %.2f; fit %.3f seeds %.3f from %.3f emd %.3f s\n", ow.a_mix.size(),
-                 ow.seeds, lv, ow.b_mix.size(), ow.emd, ow.lambda, t_fit, t_seeds, t_from, since(tw));
-    for (size_t j = ow.frozen; j < ow.b_mix.size(); ++j)
-      std::fprintf(stderr, "   new comp %zu mass %.1f unexplained %.1f mean (%.2f %.2f %.2f) nearest %.3f%s\n", j, mb[j],
-                   um.b[j], ow.b_mix.components[j].mean.x(), ow.b_mix.components[j].mean.y(),
-                   ow.b_mix.components[j].mean.z(), D.col(j).minCoeff(), novel[j] ? " NOVEL" : "");
-  }
   if (!any) return ow;
   const VoxelLevel& L0 = B.levels[0];
   const auto owner = assign(ow.b_mix, L0.centroid);
@@ -438,11 +426,8 @@ DetectionResult detectNovelty(const Points& reference, const Points& current_in,
   if (cfg.detect_disappeared) res.changed_reference = std::move(dis.changed);
   else res.changed_reference.assign(reference.size(), 0);
   res.seconds_mixtures = since(tm);
-  if (std::getenv("RC_NOVELTY_DEBUG"))
-    std::fprintf(stderr, "novelty: voxels %zu/%zu sigma %.4f T=(%.3f %.3f %.3f) pyramids %.2f align %.2f mixtures+seg %.2f\n",
-                 ref.levels[0].size(), cur.levels[0].size(), sigma, res.T_reference_current.translation().x(),
-                 res.T_reference_current.translation().y(), res.T_reference_current.translation().z(), t_pyr,
-                 t_align, res.seconds_mixtures);
+  res.seconds_pyramids = t_pyr;
+  res.seconds_alignment = t_align - t_pyr;
   // Objects: Euclidean clustering of the changed voxels (neighbours within two voxel edges);
   // groups smaller than (3 h0)^2 of surface are dropped (the sampling scale, not a knob).
   const double min_voxels = 9.0;
@@ -475,7 +460,6 @@ DetectionResult detectNovelty(const Points& reference, const Points& current_in,
   };
   objects(cur, current_in, Tcur ? &*Tcur : nullptr, ap.changed_voxels, true, res.changed_current);
   if (cfg.detect_disappeared) objects(ref, reference, nullptr, dis.changed_voxels, false, res.changed_reference);
-  const double t_seg = since(t0);
   if (cfg.fit_superquadrics) {
     SuperquadricSettings ss;
     ss.noise_sigma_m = std::max(0.003, res.noise_sigma_m);
@@ -489,7 +473,6 @@ DetectionResult detectNovelty(const Points& reference, const Points& current_in,
     });
   }
   res.seconds = since(t0);
-  if (std::getenv("RC_NOVELTY_DEBUG")) std::fprintf(stderr, "novelty: segmented at %.2f s, total %.2f s\n", t_seg, res.seconds);
   return res;
 }
 

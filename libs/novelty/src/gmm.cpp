@@ -499,9 +499,6 @@ PyramidFit fitPyramid(const VoxelPyramid& pyr, const PyramidFitSettings& s) {
       done[c] = true;
     });
     for (size_t c = i; c < hi; ++c) {
-      if (std::getenv("RC_NOVELTY_DEBUG"))
-        std::fprintf(stderr, "    bic: k %d -> %zu, %d iterations, ll %.1f, bic %.1f (n %zu)\n", ks[c], fits[c].mixture.size(),
-                     fits[c].iterations, fits[c].log_likelihood, fits[c].bic, L.size());
       out.bic_curve.push_back({ks[c], fits[c].bic});
       if (best < 0 || fits[c].bic < fits[best].bic) {
         best = int(c);

@@ -1,5 +1,5 @@
 rc_add_unit_test(test_calibration
-  SOURCES test_calibration.cpp
+  SOURCES test_calibration.cpp test_camera_yaml.cpp
   LIBS rc_calibration)
 rc_add_unit_test(test_extrinsics
   SOURCES test_extrinsics.cpp

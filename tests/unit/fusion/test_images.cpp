@@ -94,7 +94,10 @@ TEST(Images, OcclusionByTheSweepsOwnDepthBuffer) {
   const Isometry3d T_wc = synth::lookAt(Vector3d(0.0, 0.7, 0.5), Vector3d(4, 0.0, 0.5));
   ThermalImage im = synth::thermalImage(sc, m, T_wc, s.startUs(), 1);
   im.T_robot_camera = T_wc;
-  Fuser fuser(rig);
+  // Samples straddling the box's 20/35 degC outline are rejected, so every temperature is exact.
+  FusionConfig cfg;
+  cfg.thermal_edge_mode = ThermalEdgeMode::Reject;
+  Fuser fuser(rig, cfg);
   const FusedCloud c = fuser.fuse(s, pb, {}, std::vector<const ThermalImage*>{&im});
   // Seen from the camera, is the point (displaced by +-d across the line of sight) behind the box?
   auto hidden = [&](const Vector3d& q, double d) {
@@ -215,7 +218,10 @@ TEST(Images, BestImageSelection) {
   const Isometry3d oblique = synth::lookAt(Vector3d(0.5, -1.8, 0.5), Vector3d(3, 0, 0.5));
   const ThermalImage a = uniform(25, 1, s.startUs(), oblique);
   const ThermalImage b = uniform(30, 2, s.endUs(), front);  // farther in time from most beams
-  Fuser fuser(rig);
+  // Views within 2 deg are equally frontal (the deployed 45 deg would let time decide here).
+  FusionConfig cfg;
+  cfg.frontal_tie_rad = 2.0 * M_PI / 180.0;
+  Fuser fuser(rig, cfg);
   FusedCloud c = fuser.fuse(s, pb, {}, std::vector<const ThermalImage*>{&a, &b});
   size_t both = 0;
   for (size_t p = 0; p < c.size(); ++p) {

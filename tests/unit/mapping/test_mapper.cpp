@@ -76,7 +76,7 @@ Sweep makeSweep(const Room& room, int id, const Eigen::Isometry3d& truth, const 
     s.xyz_world.push_back(T_odo * p);
     s.rgb.insert(s.rgb.end(), {uint8_t(100), uint8_t(110), uint8_t(120)});
     s.temperature_c.push_back(room.temp[i]);
-    s.flags.push_back(kFlagRgb | kFlagTemperature);
+    s.flags.push_back(rc::io::FlagRgb | rc::io::FlagTemperature);
   }
   return s;
 }

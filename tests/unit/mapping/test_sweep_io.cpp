@@ -33,7 +33,7 @@ TEST(SweepIo, RoundTrip) {
   s.xyz_world = {{1, 2, 3}, {4, 5, 6}};
   s.rgb = {10, 20, 30, 40, 50, 60};
   s.temperature_c = {25.0f, NAN};
-  s.flags = {kFlagRgb | kFlagTemperature, kFlagRgb | kFlagGlancing};
+  s.flags = {rc::io::FlagRgb | rc::io::FlagTemperature, rc::io::FlagRgb | rc::io::FlagGlancing};
   const auto dir = tmpDir("rt");
   writeSweepPly((dir / "sweep_000042.ply").string(), s);
   const Sweep r = readSweepPly((dir / "sweep_000042.ply").string());

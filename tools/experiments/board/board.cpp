@@ -19,10 +19,11 @@
 //                            [--time-blend-gap-s S] [--smooth-half-beams N] [--smooth-half-lines N]
 //   diagnostics: [--odometry gyro3d|truth|wheel|gyro-period|true-rotation|true-translation]
 //                [--odometry-noise 0] [--laser-noise 0] [--encoder-res R] [--debug 1]
-#include "pipeline.hpp"
 #include "sim_capture.hpp"
 
 #include <rc/fusion/fusion.hpp>
+#include <rc/fusion/pipeline.hpp>
+#include <rc/fusion/stream_fusion.hpp>
 #include <rc/fusion/thermal_time_blend.hpp>
 
 #include <opencv2/imgcodecs.hpp>
@@ -134,6 +135,16 @@ std::string arg(int argc, char** argv, const std::string& key, const std::string
   for (int i = 1; i + 1 < argc; ++i)
     if (argv[i] == key) return argv[i + 1];
   return def;
+}
+// A number option; absent: `def` as it is (the library's default, so the rules have one home).
+double num(int argc, char** argv, const std::string& key, double def) {
+  const std::string v = arg(argc, argv, key, "");
+  return v.empty() ? def : std::stod(v);
+}
+// An angle option in degrees; absent: `def_rad` as it is.
+double deg(int argc, char** argv, const std::string& key, double def_rad) {
+  const std::string v = arg(argc, argv, key, "");
+  return v.empty() ? def_rad : std::stod(v) * M_PI / 180;
 }
 
 // The board seen face-on (its own u right, v up), true pattern faint, points coloured by state.
@@ -283,32 +294,34 @@ int main(int argc, char** argv) {
                            : edge == "mixed"   ? fu::ThermalEdgeMode::Mixed
                                                : fu::ThermalEdgeMode::Blend;
     fc.thermal_mixed_band = std::stod(arg(argc, argv, "--mixed-band", "0.46"));
-    fc.frontal_tie_rad = std::stod(arg(argc, argv, "--frontal-tie-deg", "45")) * M_PI / 180;
-    fc.max_glancing_rad = std::stod(arg(argc, argv, "--glancing-deg", "45")) * M_PI / 180;
-    const std::string mixed = arg(argc, argv, "--mixed-rule", "isolated");
-    fc.mixed_edge_rule = mixed == "any" ? fu::MixedEdgeRule::AnyJump : mixed == "off" ? fu::MixedEdgeRule::Off : fu::MixedEdgeRule::Isolated;
-    fc.thermal_edge_step_c = std::stod(arg(argc, argv, "--edge-step", "4"));
+    // The library's (deployed) rules unless an option changes one.
+    fc.frontal_tie_rad = deg(argc, argv, "--frontal-tie-deg", fc.frontal_tie_rad);
+    fc.max_glancing_rad = deg(argc, argv, "--glancing-deg", fc.max_glancing_rad);
+    const std::string mixed = arg(argc, argv, "--mixed-rule", "");
+    if (!mixed.empty())
+      fc.mixed_edge_rule = mixed == "any" ? fu::MixedEdgeRule::AnyJump : mixed == "off" ? fu::MixedEdgeRule::Off : fu::MixedEdgeRule::Isolated;
+    fc.thermal_edge_step_c = num(argc, argv, "--edge-step", fc.thermal_edge_step_c);
     fu::Fuser fuser(rig, fc);
-    rc::fusioncomp::SmoothConfig smooth;
+    fu::SmoothConfig smooth;
     smooth.enabled = arg(argc, argv, "--smooth", "1") == "1";
-    smooth.half_beams = std::stoi(arg(argc, argv, "--smooth-half-beams", "4"));
-    smooth.half_lines = std::stoi(arg(argc, argv, "--smooth-half-lines", "1"));
+    smooth.half_beams = int(num(argc, argv, "--smooth-half-beams", smooth.half_beams));
+    smooth.half_lines = int(num(argc, argv, "--smooth-half-lines", smooth.half_lines));
     const fu::SweepData raw_sweep = sweep;
-    rc::fusioncomp::smoothRanges(sweep, smooth);
-    rc::fusioncomp::FootprintConfig foot;
+    fu::smoothRanges(sweep, smooth);
+    fu::FootprintConfig foot;
     foot.enabled = arg(argc, argv, "--footprint", "1") == "1";
-    foot.ratio = std::stod(arg(argc, argv, "--footprint-ratio", "0.93"));
-    rc::fusioncomp::ChunkConfig chunk;
-    chunk.chunk_s = std::stod(arg(argc, argv, "--chunk-s", "0.5"));
+    foot.ratio = num(argc, argv, "--footprint-ratio", foot.ratio);
+    fu::ChunkConfig chunk;
+    chunk.chunk_s = num(argc, argv, "--chunk-s", chunk.chunk_s);
     std::vector<const fu::ThermalImage*> tp;
     for (const auto& im : thermal) tp.push_back(&im);
     fu::FusionStats st;
-    fu::FusedCloud cloud = rc::fusioncomp::fuseChunked(fuser, sweep, poses, {}, tp, chunk, NAN, {}, &st);
-    rc::fusioncomp::flagPartialFootprints(cloud, raw_sweep, foot);
+    fu::FusedCloud cloud = fu::fuseChunked(fuser, sweep, poses, {}, tp, chunk, NAN, {}, &st);
+    fu::flagPartialFootprints(cloud, raw_sweep, foot);
     // The temperature as the time-weighted blend of the frames before and after each beam
     // (rc/fusion/thermal_time_blend.hpp): cancels the odometry's velocity error to first order.
     fu::TimeBlendConfig tb;
-    tb.max_gap_s = std::stod(arg(argc, argv, "--time-blend-gap-s", "0.2"));
+    tb.max_gap_s = num(argc, argv, "--time-blend-gap-s", fu::StreamFusionConfig{}.time_blend_max_gap_s);
     tb.mixed_test = fc.thermal_edge_mode == fu::ThermalEdgeMode::Mixed;
     tb.mixed_band = fc.thermal_mixed_band;
     tb.edge_step_c = fc.thermal_edge_step_c;
@@ -405,8 +418,8 @@ int main(int argc, char** argv) {
 
     fc.motion_compensation = false;
     fuser.setConfig(fc);
-    fu::FusedCloud cloud_nm = rc::fusioncomp::fuseChunked(fuser, sweep, poses, {}, tp, chunk, NAN);
-    rc::fusioncomp::flagPartialFootprints(cloud_nm, raw_sweep, foot);
+    fu::FusedCloud cloud_nm = fu::fuseChunked(fuser, sweep, poses, {}, tp, chunk, NAN);
+    fu::flagPartialFootprints(cloud_nm, raw_sweep, foot);
     const Score snm = score(cloud_nm, scored, board);
 
     const Registration reg = registration(cloud, s, scored, poses);

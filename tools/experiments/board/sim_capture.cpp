@@ -2,15 +2,12 @@
 
 #include "world.hpp"
 
-#include <rc/runtime/component.hpp>
-#include <rc/runtime/rig.hpp>
+#include <rc/geometry/rig.hpp>
 #include <rc/sensors/line_assembly.hpp>
 #include <rc/sensors/odometry.hpp>
 #include <rc/simulation/path.hpp>
 #include <rc/simulation/robot.hpp>
 #include <rc/simulation/terrain.hpp>
-
-#include <Ice/Ice.h>
 
 #include <cmath>
 #include <stdexcept>
@@ -39,19 +36,13 @@ std::vector<std::pair<std::string, std::int64_t>> pathScanMarks(const std::strin
 
 namespace {
 
-rc::runtime::Rig loadRig(const std::string& file, const std::vector<std::pair<std::string, std::string>>& overrides,
-                         rc::runtime::CameraMount& cam, rc::runtime::ThermalMount& th) {
-  auto props = Ice::createProperties();
-  try {
-    props->load(file);
-  } catch (const Ice::Exception& e) {
-    throw std::runtime_error("cannot read the rig file '" + file + "': " + e.what());
-  }
-  for (const auto& [k, v] : overrides) props->setProperty(k, v);
-  rc::runtime::Config cfg(props, file);
-  auto rig = rc::runtime::readRig(cfg);
-  cam = rc::runtime::readCameraMount(cfg);
-  th = rc::runtime::readThermalMount(cfg);
+rc::geometry::Rig loadRig(const std::string& file, const std::vector<std::pair<std::string, std::string>>& overrides,
+                          rc::geometry::CameraMount& cam, rc::geometry::ThermalMount& th) {
+  auto keys = rc::geometry::PropertiesFile::load(file);
+  for (const auto& [k, v] : overrides) keys.set(k, v);
+  auto rig = rc::geometry::readRig(keys);
+  cam = rc::geometry::readCameraMount(keys);
+  th = rc::geometry::readThermalMount(keys);
   return rig;
 }
 
@@ -71,8 +62,8 @@ double panAt(const CaptureConfig& c, std::int64_t t_us) {
 Capture capture(const CaptureConfig& cfg, const std::function<void(std::int64_t)>& progress,
                 const std::function<void(Capture&, std::int64_t)>& on_step) {
   Capture out;
-  rc::runtime::CameraMount cam;
-  rc::runtime::ThermalMount th;
+  rc::geometry::CameraMount cam;
+  rc::geometry::ThermalMount th;
   const auto rig = loadRig(cfg.rig_file, cfg.rig_overrides, cam, th);
   out.scene = std::make_shared<const rc::sim::Scene>(rc::sim::Scene::load(cfg.scene_file));
 

@@ -4,7 +4,7 @@
 // RGB cameras rendered at their true poses, turned into what the desktop side receives (laser
 // lines with joint angles, gyro-based 3D odometry, stamped frames with their pan angle), and the
 // ground truth the experiments score against. No Ice: the rig comes from an etc/rigs/*.conf file
-// read with the runtime's Config (the same keys the components read).
+// read with rc::geometry::PropertiesFile (the same keys and rules the components read).
 #include <rc/geometry/camera_model.hpp>
 #include <rc/geometry/kinematics.hpp>
 #include <rc/sensors/laser_types.hpp>

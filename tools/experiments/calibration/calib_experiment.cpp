@@ -32,13 +32,12 @@
 #include <rc/calibration/rig_yaml.hpp>
 #include <rc/geometry/kinematics.hpp>
 #include <rc/io/cloud.hpp>
-#include <rc/runtime/rig.hpp>
+#include <rc/geometry/rig.hpp>
 #include <rc/simulation/laser.hpp>
 #include <rc/simulation/render.hpp>
 #include <rc/simulation/scene.hpp>
 
 #include <Eigen/Eigenvalues>
-#include <Ice/Ice.h>
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -76,12 +75,10 @@ struct Truth {
 };
 
 Truth readTruth(const std::string& rig_path) {
-  auto props = Ice::createProperties();
-  props->load(rig_path);
-  rc::runtime::Config cfg(props, rig_path);
-  const auto rig = rc::runtime::readRig(cfg);
-  const auto cm = rc::runtime::readCameraMount(cfg);
-  const auto tm = rc::runtime::readThermalMount(cfg);
+  auto keys = rc::geometry::PropertiesFile::load(rig_path);
+  const auto rig = rc::geometry::readRig(keys);
+  const auto cm = rc::geometry::readCameraMount(keys);
+  const auto tm = rc::geometry::readThermalMount(keys);
   Truth t;
   t.chain = rig.chain;
   t.T_robot_head = rig.T_robot_head;

@@ -1,6 +1,7 @@
 #include "sweep_sim.hpp"
 
 #include <rc/geometry/kinematics.hpp>
+#include <rc/io/fused_schema.hpp>
 #include <rc/simulation/appearance.hpp>
 #include <rc/simulation/laser.hpp>
 #include <rc/simulation/thermal.hpp>
@@ -61,11 +62,11 @@ Sweep simulateSweep(const std::shared_ptr<const rc::sim::Scene>& scene, const rc
           const double reading = rc::sim::apparentTemperatureC(rad, app.temperature_c, app.emissivity, cosi,
                                                                rc::sim::environmentRadiance(env, rad, mirror));
           const double value = reading + o.thermal_offset_c + netd(rng);
-          if (g > o.max_glancing_rad) fl |= 8;
-          else if (dist > o.thermal_max_range_m) fl |= 16;
-          else fl |= 2, h = float(value);
+          if (g > o.max_glancing_rad) fl |= rc::io::FlagGlancing;
+          else if (dist > o.thermal_max_range_m) fl |= rc::io::FlagTooFar;
+          else fl |= rc::io::FlagTemperature, h = float(value);
         } else {
-          fl |= 4;  // occluded
+          fl |= rc::io::FlagOccluded;
         }
       }
       io.x.push_back(float(p_robot.x()));
@@ -78,7 +79,9 @@ Sweep simulateSweep(const std::shared_ptr<const rc::sim::Scene>& scene, const rc
       intensity.push_back(inten[size_t(i)]);
     }
   }
-  io.float_names = {"xs", "ys", "zs", "temperature", "intensity", "glancing", "flags"};
+  const auto& col = rc::io::kFusedPlyFloatColumns;
+  using namespace rc::io;
+  io.float_names = {col[kColXs], col[kColYs], col[kColZs], col[kColTemperature], col[kColIntensity], col[kColGlancing], col[kColFlags]};
   io.float_values = {xs, ys, zs, temp, intensity, glance, flags};
   s.cloud = rc::reg::fromIoCloud(io);
   return s;

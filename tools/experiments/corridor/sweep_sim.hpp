@@ -6,9 +6,10 @@
 // field and heat sources, Fresnel emissivity at the viewing angle, reflected ambient, NETD noise
 // and the camera's offset), with the fusion's validity rules: seen by the thermal camera on its
 // pan table (pan +-90 deg, +-25 deg horizontal and +-32 deg vertical field of view), not
-// occluded, glancing angle <= 45 deg, distance <= thermal_max_range_m. Points are in the robot
+// occluded, glancing angle and distance within the fusion's limits (FusionConfig). Points are in the robot
 // frame (x y z), as rc::reg::PointCloud and as an rc::io::Cloud with fused-sweep columns
 // (temperature NaN where invalid, glancing, flags).
+#include <rc/fusion/fusion.hpp>
 #include <rc/geometry/pose.hpp>
 #include <rc/io/cloud.hpp>
 #include <rc/registration/registration.hpp>
@@ -21,8 +22,9 @@ namespace rc::regsim {
 struct SweepOptions {
   int lines = 400;                  // laser lines over one turn of the table
   double max_range_m = 0;           // drop returns farther than this (0: the laser's own limit)
-  double thermal_max_range_m = 8.0;
-  double max_glancing_rad = 0.785398163397448;
+  // The fusion's validity rules (rc::fusion::FusionConfig's defaults, the deployed ones).
+  double thermal_max_range_m = rc::fusion::FusionConfig{}.thermal_max_distance_m;
+  double max_glancing_rad = rc::fusion::FusionConfig{}.max_glancing_rad;
   double netd_c = 0.1;
   double thermal_offset_c = 0.3;    // the camera's (constant) offset
   double range_noise_m = 0.01;

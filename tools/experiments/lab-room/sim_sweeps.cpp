@@ -1,5 +1,6 @@
 #include "sim_sweeps.hpp"
 
+#include <rc/fusion/fusion.hpp>
 #include <rc/geometry/kinematics.hpp>
 #include <rc/geometry/pose.hpp>
 #include <rc/simulation/actuator.hpp>
@@ -150,6 +151,10 @@ SimSweeps simulateSweeps(const SimSweepConfig& cfg, const std::function<void(int
       int64_t stamp;
     };
     std::vector<std::vector<Beam>> per_line(lines.size());
+    // The fusion's validity rules for temperatures (FusionConfig's defaults, the deployed ones).
+    const rc::fusion::FusionConfig fusion_rules;
+    const double cos_max_glancing = std::cos(fusion_rules.max_glancing_rad);
+    const float max_distance_m = float(fusion_rules.thermal_max_distance_m);
     auto work = [&](size_t lo, size_t hi) {
       std::vector<float> ranges(lm.beams), intens(lm.beams);
       for (size_t l = lo; l < hi; ++l) {
@@ -175,13 +180,13 @@ SimSweeps simulateSweeps(const SimSweepConfig& cfg, const std::function<void(int
           if (auto hit = scene->cast(T_wl.translation(), d, double(r) + 0.5)) {
             const auto app = rc::sim::appearanceAt(*scene, *hit);
             for (int c = 0; c < 3; ++c) be.rgb[c] = toSrgb(app.albedo[c]);
-            be.flags |= rc::mapping::kFlagRgb;
+            be.flags |= rc::io::FlagRgb;
             const double cos_inc = -hit->normal.dot(d);
-            if (cos_inc >= std::cos(M_PI / 4) && r <= 8.0f) {
+            if (cos_inc >= cos_max_glancing && r <= max_distance_m) {
               be.temp = float(app.temperature_c);
-              be.flags |= rc::mapping::kFlagTemperature;
+              be.flags |= rc::io::FlagTemperature;
             } else {
-              be.flags |= cos_inc < std::cos(M_PI / 4) ? rc::mapping::kFlagGlancing : rc::mapping::kFlagTooFar;
+              be.flags |= cos_inc < cos_max_glancing ? rc::io::FlagGlancing : rc::io::FlagTooFar;
             }
           }
           bl.push_back(be);

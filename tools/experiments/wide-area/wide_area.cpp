@@ -2,7 +2,7 @@
 // (rc_simworld + rc::sim::Renderer + the fusion component's core over rc_fusion, no Ice). The
 // Kenaf drives etc/scenes/wide-area-moving.path (three rooms and a corridor) without stopping while
 // the table turns at 6 rpm (one sweep every 10 s) and the thermal camera pans back and forth;
-// every sweep is fused as the component fuses it (FusionCore: smoothing, chunked fusion,
+// every sweep is fused as the component fuses it (rc::fusion::StreamFusion: smoothing, chunked fusion,
 // automatic hot threshold, victims merged across sweeps) with gyro-based 3D odometry.
 //
 // Found victims are matched to the scene's (victim primitives vN/...): a found victim within
@@ -18,7 +18,7 @@
 //    moved by that sweep's correction T_map_odom = T_map_robot * T_odom_robot^-1 and the victims are
 //    detected once over all sweeps' evidence together (rc::fusion::detectVictims, body estimate).
 //  - "accumulated": the same evidence accumulated in the odometry frame (no correction).
-//  - "core": FusionCore::victims() (per-sweep detections merged by distance, odometry frame), what
+//  - "core": StreamFusion::victims() (per-sweep detections merged by distance, odometry frame), what
 //    the fusion component publishes.
 // A victim's position is Victim::centre_world (the body estimate: laser points grown from the hot
 // cluster above the fitted floor, completed to body length towards a hidden end); the truth is
@@ -28,9 +28,9 @@
 // Usage: rc-experiment-wide-area --root REPO --out FILE.json [--top PNG] [--binarised PNG] [--seed N]
 //        [--mapper-mode icp_odometry_loop|icp_odometry|odometry|icp] [--no-body]
 //        [--body-cold-margin C] [--body-grow M] [--body-top-margin M]   (VictimBodyConfig studies)
-#include "core.hpp"
 #include "sim_capture.hpp"
 
+#include <rc/fusion/stream_fusion.hpp>
 #include <rc/mapping/mapper.hpp>
 #include <rc/simulation/path.hpp>
 #include <rc/simulation/robot.hpp>
@@ -49,7 +49,7 @@
 
 namespace fu = rc::fusion;
 namespace ex = rc::experiments;
-using rc::fusioncomp::FusionCore;
+using rc::fusion::StreamFusion;
 
 namespace {
 
@@ -164,7 +164,7 @@ int main(int argc, char** argv) {
     const int64_t sweep_us = 10'000'000;  // 6 rpm: one turn of the table
 
     // The fusion component's core, configured as etc/fusion.conf does by default.
-    std::unique_ptr<FusionCore> core;
+    std::unique_ptr<StreamFusion> core;
     ex::Capture meta;
     const auto victims_true = trueVictims(rc::sim::Scene::load(cc.scene_file));
     TopView top(-0.5, -6.5, 24.5, 6.5, 0.03);
@@ -219,24 +219,22 @@ int main(int argc, char** argv) {
         rig.T_robot_head = cap.T_robot_head;
         rig.range_min_m = cap.spec.range_min_m;
         rig.range_max_m = cap.spec.range_max_m;
-        rc::fusioncomp::CoreConfig cfg;
-        cfg.T_robot_rgb = cap.T_robot_rgb;
-        cfg.thermal_mount.T_robot_pan = cap.T_robot_pan;
-        cfg.thermal_mount.T_pan_camera = cap.T_pan_thermal;
-        cfg.max_frames = 200;
-        cfg.wait_timeout_s = 3600;
-        cfg.odometry_source = "gyro3d";
-        cfg.fusion.frontal_tie_rad = 45.0 * M_PI / 180;
-        cfg.fusion.mixed_edge_rule = fu::MixedEdgeRule::Isolated;
-        cfg.fusion.thermal_edge_mode = fu::ThermalEdgeMode::Blend;
+        // The component's configuration (the library's defaults) but for the inputs of this run.
+        fu::StreamFusionConfig cfg;
+        cfg.assembly.T_robot_rgb = cap.T_robot_rgb;
+        cfg.assembly.thermal_mount.T_robot_pan = cap.T_robot_pan;
+        cfg.assembly.thermal_mount.T_pan_camera = cap.T_pan_thermal;
+        cfg.assembly.max_frames = 200;
+        cfg.assembly.wait_timeout_s = 3600;
+        cfg.assembly.odometry_source = "gyro3d";
         // Indoors, the hot minority is warmer than the background (Fusion.HotMethod=background):
         // the library's Auto rule picks Otsu on these near-uniform rooms (walls 20, floor 19,
         // ceiling 21 degC) and its threshold (~19.9 degC) makes every wall hot.
         const std::string hm = arg(argc, argv, "--hot-method", "background");
         cfg.hot.method = hm == "auto" ? fu::HotThresholdMethod::Auto : hm == "otsu" ? fu::HotThresholdMethod::Otsu
                                                                                      : fu::HotThresholdMethod::BackgroundRelative;
-        cfg.victims = victim_cfg;
-        core = std::make_unique<FusionCore>(rig, cfg);
+        cfg.victims.detection = victim_cfg;
+        core = std::make_unique<StreamFusion>(rig, cfg);
         meta.thermal_model = cap.thermal_model;
         sweep_t0 = ex::kWorldStartUs + 100'000;  // the odometry starts with the first base reading
       }
@@ -256,7 +254,7 @@ int main(int argc, char** argv) {
         if (l.stamp_us < sweep_t0) continue;
         const int k = int((l.stamp_us - sweep_t0) / sweep_us);
         if (k != current_sweep) {
-          if (current_sweep >= 0) core->sweepReady(current_sweep, lines_in_sweep, 0, 0);
+          if (current_sweep >= 0) core->sweepReady(current_sweep, lines_in_sweep);
           current_sweep = k;
           lines_in_sweep = 0;
         }
@@ -277,12 +275,12 @@ int main(int argc, char** argv) {
       cap.thermal.clear();
       cap.lines.clear();
       cap.rgb.clear();
-      core->process(FusionCore::Clock::now(), on_fused);
+      core->process(StreamFusion::Clock::now(), on_fused);
       (void)t;
     };
     ex::capture(cc, [](int64_t t) { std::cerr << "wide-area: t = " << (t - ex::kWorldStartUs) * 1e-6 << " s\n"; }, step);
-    if (current_sweep >= 0) core->sweepReady(current_sweep, lines_in_sweep, 0, 0);
-    core->process(FusionCore::Clock::now() + std::chrono::hours(2), on_fused);
+    if (current_sweep >= 0) core->sweepReady(current_sweep, lines_in_sweep);
+    core->process(StreamFusion::Clock::now() + std::chrono::hours(2), on_fused);
 
     // Score.
     auto offsetAt = [&](int64_t t) {

@@ -5,7 +5,7 @@ set(CMAKE_AUTOMOC ON)
 add_library(rc_manager_gui STATIC manager_window.cpp workers.cpp views.cpp
             manager_window.hpp workers.hpp views.hpp)
 target_include_directories(rc_manager_gui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(rc_manager_gui PUBLIC rc_deploy Qt5::Widgets PRIVATE rc_interfaces Eigen3::Eigen)
+target_link_libraries(rc_manager_gui PUBLIC rc_deploy Qt5::Widgets PRIVATE rc_interfaces rc_runtime Eigen3::Eigen)
 
 add_executable(rc-manager main.cpp)
 target_link_libraries(rc-manager PRIVATE rc_manager_gui)

@@ -13,6 +13,7 @@
 #include <QTimer>
 #include <cmath>
 #include <rc/deploy/probe.hpp>
+#include <rc/runtime/pose.hpp>
 
 namespace rc::gui {
 namespace {
@@ -38,12 +39,6 @@ QString why(const std::exception& e) {
   QString s = QString::fromStdString(e.what());
   if (auto* ue = dynamic_cast<const Ice::UserException*>(&e)) s = QString::fromStdString(ue->ice_id());
   return s.section('\n', 0, 0).left(120);
-}
-
-Eigen::Isometry3d toIso(const rc::Pose& p) {
-  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-  m << p.m00, p.m01, p.m02, p.tx, p.m10, p.m11, p.m12, p.ty, p.m20, p.m21, p.m22, p.tz, 0, 0, 0, 1;
-  return Eigen::Isometry3d(m);
 }
 
 }  // namespace
@@ -250,7 +245,7 @@ void SensorWorker::poll() {
         emit laserLine(line);
         // p_head = T_head_joint * Rot(axis, q) * T_joint_laser * [r cos b, r sin b, 0]
         const auto& k = impl_->info->kinematics;
-        const Eigen::Isometry3d H = toIso(k.headFromJoint), J = toIso(k.jointFromLaser);
+        const Eigen::Isometry3d H = rc::runtime::fromSlice(k.headFromJoint), J = rc::runtime::fromSlice(k.jointFromLaser);
         const Eigen::Vector3d axis = Eigen::Vector3d(k.axisX, k.axisY, k.axisZ).normalized();
         const size_t n = std::min(sw.rangesM.size(), sw.jointRad.size());
         const size_t stride = std::max<size_t>(1, n / 60000);

@@ -26,6 +26,7 @@
 #include <rc/geometry/kinematics.hpp>
 #include <rc/geometry/pose.hpp>
 #include <rc/io/cloud.hpp>
+#include <rc/io/fused_schema.hpp>
 
 #include <cmath>
 #include <cstdint>
@@ -64,28 +65,23 @@ struct InvalidInput : FusionError {
 struct OutOfRange : FusionError {
   using FusionError::FusionError;
 };
-// A file that is not a fused sweep as /work/notes/fused_format.md describes (readFusedPly,
+// A file that is not a fused sweep as docs/fusion-algorithms.md describes (readFusedPly,
 // fromIoCloud), or an I/O failure.
 struct FormatError : FusionError {
   using FusionError::FusionError;
 };
 
 // ---------------------------------------------------------------------------------------------
-// Per-point flags: the FusedSweep Flag* bits of interfaces/RcFusion.ice (same values).
-enum Flag : uint8_t {
-  FlagRgb = 1,          // rgb holds a colour seen by the RGB camera
-  FlagTemperature = 2,  // temperature_c holds a valid temperature
-  FlagOccluded = 4,     // in some camera's view, but hidden behind nearer surfaces in every view
-                        // of that camera kind, so it got no value of that kind
-  FlagGlancing = 8,     // seen by the thermal camera, but only at a glancing angle above the limit
-  FlagTooFar = 16,      // seen by the thermal camera, but only beyond the distance limit
-  FlagMixedEdge = 32,   // mixed return at a depth edge (conical beam): excluded from fusion
-  FlagHot = 64,         // binarised map: temperature >= the hot threshold
-  // Library addition (fits the byte; not yet a constant in RcFusion.ice): the only thermal views
-  // had a temperature step across the 2x2 sampling neighbourhood (a pattern edge) and were
-  // rejected (ThermalEdgeMode::Reject).
-  FlagThermalEdge = 128,
-};
+// Per-point flags: rc/io/fused_schema.hpp (the FusedSweep Flag* bits of interfaces/RcFusion.ice).
+using Flag = rc::io::FusedFlag;
+using rc::io::FlagGlancing;
+using rc::io::FlagHot;
+using rc::io::FlagMixedEdge;
+using rc::io::FlagOccluded;
+using rc::io::FlagRgb;
+using rc::io::FlagTemperature;
+using rc::io::FlagThermalEdge;
+using rc::io::FlagTooFar;
 
 // ---------------------------------------------------------------------------------------------
 // 1. Pose buffer
@@ -240,6 +236,8 @@ enum class MixedEdgeRule {
   Off,
 };
 
+// The defaults are the deployed configuration: the fusion component reads only overrides
+// (Fusion.* keys, docs/fusion.md), and the experiments' simulators take their rules from here.
 struct FusionConfig {
   // Thermal validity (the paper's rules).
   double max_glancing_rad = 45.0 * M_PI / 180.0;  // angle between the camera ray and the normal
@@ -247,8 +245,9 @@ struct FusionConfig {
   // RGB validity.
   double rgb_max_glancing_rad = 85.0 * M_PI / 180.0;
   double rgb_max_distance_m = 30.0;
-  // Best view: glancing angles within this are equally frontal, then the nearest in time wins.
-  double frontal_tie_rad = 2.0 * M_PI / 180.0;
+  // Best view: glancing angles within this are equally frontal, then the nearest in time wins
+  // (45 deg: the nearest valid view; odometry is best over short times).
+  double frontal_tie_rad = 45.0 * M_PI / 180.0;
   // Images exposed more than this before the sweep's start or after its end are not used.
   double image_time_margin_s = 0.5;
 
@@ -261,12 +260,12 @@ struct FusionConfig {
   double occlusion_rel = 0.01;
 
   // Thermal sampling.
-  ThermalEdgeMode thermal_edge_mode = ThermalEdgeMode::Reject;
+  ThermalEdgeMode thermal_edge_mode = ThermalEdgeMode::Blend;
   double thermal_edge_step_c = 4.0;
   double thermal_mixed_band = 0.25;  // ThermalEdgeMode::Mixed, in [0, 0.5)
 
   // Mixed returns.
-  MixedEdgeRule mixed_edge_rule = MixedEdgeRule::AnyJump;
+  MixedEdgeRule mixed_edge_rule = MixedEdgeRule::Isolated;
   double mixed_jump_m = 0.06;
   double mixed_jump_rel = 0.02;
   bool mixed_no_return_is_jump = false;
@@ -516,6 +515,13 @@ FusedCloud fromIoCloud(const rc::io::Cloud& cloud);
 // Binary little-endian PLY; throws FormatError (with the path) on I/O errors.
 void writeFusedPly(const std::string& path, const FusedCloud& cloud);
 FusedCloud readFusedPly(const std::string& path);
+// Binary PCD (rc/io/fused_schema.hpp: x y z rgb temperature intensity flags); throws FormatError.
+void writeFusedPcd(const std::string& path, const FusedCloud& cloud);
+// PCD for a .pcd name (any case), else PLY.
+void writeFusedCloud(const std::string& path, const FusedCloud& cloud);
+// Several sweeps as one cloud (an accumulated map): points appended, grid_index -1, the header
+// of the first (start) and the last (end, hot threshold), sweep_id -1.
+FusedCloud concatenate(const std::vector<std::shared_ptr<const FusedCloud>>& sweeps);
 
 // The 12 numbers (row-major 3x4) of a pose as the header writes them, and back.
 std::string poseToHeader(const Isometry3d& T);

@@ -10,7 +10,7 @@
 // for a temperature field linear across the two sample positions). On the board experiment it
 // halves the misclassified points (docs/fusion.md, board).
 //
-// A post-step on a fused cloud (like rc::fusioncomp::flagPartialFootprints): only points the
+// A post-step on a fused cloud (like flagPartialFootprints, pipeline.hpp): only points the
 // fuser gave a temperature or rejected as a mixed thermal pixel (FlagTemperature or
 // FlagThermalEdge, not FlagMixedEdge) are resampled; the fuser's validity rules (glancing angle,
 // distance, occlusion) stay those of its chosen view, and the partner frame, at most max_gap_s

@@ -2,6 +2,8 @@
 // A fused sweep as the mapper sees it (the fields of rc::FusedSweep that mapping uses), its PLY
 // file (docs in /work/notes/fused_format.md and docs/mapping.md), and the sources that feed the
 // offline pipeline one sweep at a time.
+#include <rc/io/fused_schema.hpp>
+
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <functional>
@@ -21,16 +23,8 @@ struct MappingError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Flag bits of a point (interfaces/RcFusion.ice, FusedSweep::flags).
-enum PointFlag : uint8_t {
-  kFlagRgb = 1,
-  kFlagTemperature = 2,
-  kFlagOccluded = 4,
-  kFlagGlancing = 8,
-  kFlagTooFar = 16,
-  kFlagMixedEdge = 32,
-  kFlagHot = 64,
-};
+// Flag bits of a point: rc::io::FusedFlag (rc/io/fused_schema.hpp).
+using rc::io::FusedFlag;
 
 struct Sweep {
   int sweep_id = 0;
@@ -41,9 +35,9 @@ struct Sweep {
   Eigen::Isometry3d T_world_robot_end = Eigen::Isometry3d::Identity();
   float hot_threshold_c = std::numeric_limits<float>::quiet_NaN();
   std::vector<Eigen::Vector3f> xyz_world;  // odometry world frame, m (motion-compensated)
-  std::vector<uint8_t> rgb;                // 3 per point; meaningful where kFlagRgb
+  std::vector<uint8_t> rgb;                // 3 per point; meaningful where FlagRgb
   std::vector<float> temperature_c;        // NaN where unobserved
-  std::vector<uint8_t> flags;              // PointFlag bits, empty = none known
+  std::vector<uint8_t> flags;              // FusedFlag bits, empty = none known
   // Optional odometry covariance of the motion since the previous sweep, 6x6 over
   // (x y z roll pitch yaw) in the previous sweep's robot frame; absent in the PLY format (the
   // mapper then uses its motion model).

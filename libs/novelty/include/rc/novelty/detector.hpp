@@ -59,7 +59,11 @@ struct DetectionResult {
   double lambda_m = 0;                  // dustbin cost used
   Eigen::Isometry3d T_reference_current = Eigen::Isometry3d::Identity();  // alignment applied
   std::vector<double> unexplained_current, unexplained_reference;  // per component, mass
+  // Wall-clock phase times, s: the whole call, the voxel pyramids, the residual alignment
+  // (step 2), the mixtures and the segmentation.
   double seconds = 0;
+  double seconds_pyramids = 0;
+  double seconds_alignment = 0;
   double seconds_mixtures = 0;
 };
 

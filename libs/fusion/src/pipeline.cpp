@@ -1,16 +1,14 @@
-#include "pipeline.hpp"
+#include <rc/fusion/pipeline.hpp>
 
 #include <algorithm>
 #include <cmath>
 
-namespace fu = rc::fusion;
+namespace rc::fusion {
 
-namespace rc::fusioncomp {
-
-void smoothRanges(fu::SweepData& s, const SmoothConfig& cfg) {
+void smoothRanges(SweepData& s, const SmoothConfig& cfg) {
   if (!cfg.enabled || s.lines <= 0 || s.beams <= 0) return;
   if (cfg.half_beams < 0 || cfg.half_lines < 0 || !(cfg.max_jump_m > 0) || !(cfg.max_jump_rel >= 0))
-    throw fu::InvalidInput("smoothing: half widths must be >= 0 and max_jump_m > 0");
+    throw InvalidInput("smoothing: half widths must be >= 0 and max_jump_m > 0");
   const int L = s.lines, B = s.beams;
   const std::vector<float> r0 = s.ranges_m;
   auto ok = [](float r) { return std::isfinite(r) && r > 0; };
@@ -36,7 +34,7 @@ void smoothRanges(fu::SweepData& s, const SmoothConfig& cfg) {
     }
 }
 
-size_t flagPartialFootprints(fu::FusedCloud& c, const fu::SweepData& s, const FootprintConfig& cfg) {
+size_t flagPartialFootprints(FusedCloud& c, const SweepData& s, const FootprintConfig& cfg) {
   if (!cfg.enabled || s.lines <= 0 || s.beams <= 0 || s.intensities.size() != s.ranges_m.size()) return 0;
   const int L = s.lines, B = s.beams;
   auto ok = [](float r) { return std::isfinite(r) && r > 0; };
@@ -71,7 +69,7 @@ size_t flagPartialFootprints(fu::FusedCloud& c, const fu::SweepData& s, const Fo
     std::nth_element(ref.begin(), ref.begin() + long(ref.size() / 2), ref.end());
     const float med = ref[ref.size() / 2];
     if (!(in < float(cfg.ratio) * med)) continue;
-    c.flags[i] = uint8_t((c.flags[i] | fu::FlagMixedEdge) & ~(fu::FlagTemperature | fu::FlagRgb | fu::FlagHot));
+    c.flags[i] = uint8_t((c.flags[i] | FlagMixedEdge) & ~(FlagTemperature | FlagRgb | FlagHot));
     c.temperature_c[i] = NAN;
     c.thermal_frame_ids[i] = -1;
     for (int k = 0; k < 3; ++k) c.rgb[3 * i + k] = 0;
@@ -82,7 +80,7 @@ size_t flagPartialFootprints(fu::FusedCloud& c, const fu::SweepData& s, const Fo
 
 namespace {
 
-void appendPoint(fu::FusedCloud& out, const fu::FusedCloud& c, size_t i, int32_t grid) {
+void appendPoint(FusedCloud& out, const FusedCloud& c, size_t i, int32_t grid) {
   for (int k = 0; k < 3; ++k) {
     out.xyz_world.push_back(c.xyz_world[3 * i + k]);
     out.xyz_sensor.push_back(c.xyz_sensor[3 * i + k]);
@@ -99,20 +97,20 @@ void appendPoint(fu::FusedCloud& out, const fu::FusedCloud& c, size_t i, int32_t
 
 }  // namespace
 
-fu::FusedCloud fuseChunked(fu::Fuser& fuser, const fu::SweepData& sweep, const fu::PoseBuffer& poses,
-                           const std::vector<const fu::RgbImage*>& rgb, const std::vector<const fu::ThermalImage*>& thermal,
-                           const ChunkConfig& cfg, float hot_threshold_c, const fu::HotThresholdConfig& hot,
-                           fu::FusionStats* stats) {
+FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& poses,
+                           const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
+                           const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
+                           FusionStats* stats) {
   sweep.validate();
   if (!(cfg.chunk_s >= 0) || !(cfg.context_s >= 0) || !(cfg.image_margin_s >= 0))
-    throw fu::InvalidInput("chunking: chunk_s, context_s and image_margin_s must be >= 0");
+    throw InvalidInput("chunking: chunk_s, context_s and image_margin_s must be >= 0");
   // Chunks binarise nothing (the threshold is the whole sweep's): an unreachable fixed threshold.
-  const fu::FusionConfig saved = fuser.config();
-  fu::FusionConfig c = saved;
+  const FusionConfig saved = fuser.config();
+  FusionConfig c = saved;
   c.hot_threshold_c = 1e30f;
   fuser.setConfig(c);
-  fu::FusedCloud out;
-  fu::FusionStats total;
+  FusedCloud out;
+  FusionStats total;
   const int L = sweep.lines, B = sweep.beams;
   const auto& st = sweep.line_stamps_us;
   const int64_t line_span = int64_t(std::llround(sweep.beam_time_s * 1e6 * (B - 1)));
@@ -133,7 +131,7 @@ fu::FusedCloud fuseChunked(fu::Fuser& fuser, const fu::SweepData& sweep, const f
         int j0 = i0, j1 = i1;
         while (j0 > 0 && st[j0 - 1] >= st[i0] - ctx_us) --j0;
         while (j1 < L && st[j1] <= st[i1 - 1] + ctx_us) ++j1;
-        fu::SweepData sub;
+        SweepData sub;
         sub.sweep_id = sweep.sweep_id;
         sub.lines = j1 - j0;
         sub.beams = B;
@@ -149,13 +147,13 @@ fu::FusedCloud fuseChunked(fu::Fuser& fuser, const fu::SweepData& sweep, const f
         sub.intensities = slice(sweep.intensities);
         sub.joint_rad = slice(sweep.joint_rad);
         const int64_t t0 = st[i0] - margin_us, t1 = st[i1 - 1] + line_span + margin_us;
-        std::vector<const fu::RgbImage*> r;
-        std::vector<const fu::ThermalImage*> t;
+        std::vector<const RgbImage*> r;
+        std::vector<const ThermalImage*> t;
         for (auto* im : rgb)
           if (im->stamp_us >= t0 && im->stamp_us <= t1) r.push_back(im);
         for (auto* im : thermal)
           if (im->stamp_us >= t0 && im->stamp_us <= t1) t.push_back(im);
-        const fu::FusedCloud part = fuser.fuse(sub, poses, r, t);
+        const FusedCloud part = fuser.fuse(sub, poses, r, t);
         const auto& ps = fuser.lastStats();
         total.beams += size_t(i1 - i0) * B;
         total.rgb_images += r.size();
@@ -190,25 +188,25 @@ fu::FusedCloud fuseChunked(fu::Fuser& fuser, const fu::SweepData& sweep, const f
   }
   fuser.setConfig(saved);
   out.hot_threshold_c = NAN;
-  for (auto& f : out.flags) f = uint8_t(f & ~fu::FlagHot);
+  for (auto& f : out.flags) f = uint8_t(f & ~FlagHot);
   try {
-    fu::binarise(out, hot_threshold_c, hot);
-  } catch (const fu::InvalidInput&) {
+    binarise(out, hot_threshold_c, hot);
+  } catch (const InvalidInput&) {
     // Too few temperatures for the automatic threshold: no point is hot.
   }
   total.points = out.size();
   for (size_t i = 0; i < out.size(); ++i) {
     const uint8_t f = out.flags[i];
-    total.mixed += (f & fu::FlagMixedEdge) != 0;
-    total.with_rgb += (f & fu::FlagRgb) != 0;
-    total.with_temperature += (f & fu::FlagTemperature) != 0;
-    total.occluded += (f & fu::FlagOccluded) != 0;
-    total.glancing += (f & fu::FlagGlancing) != 0;
-    total.too_far += (f & fu::FlagTooFar) != 0;
-    total.thermal_edge += (f & fu::FlagThermalEdge) != 0;
+    total.mixed += (f & FlagMixedEdge) != 0;
+    total.with_rgb += (f & FlagRgb) != 0;
+    total.with_temperature += (f & FlagTemperature) != 0;
+    total.occluded += (f & FlagOccluded) != 0;
+    total.glancing += (f & FlagGlancing) != 0;
+    total.too_far += (f & FlagTooFar) != 0;
+    total.thermal_edge += (f & FlagThermalEdge) != 0;
   }
   if (stats) *stats = total;
   return out;
 }
 
-}  // namespace rc::fusioncomp
+}  // namespace rc::fusion

@@ -1,5 +1,5 @@
 #pragma once
-// Two steps the component (and the experiments) wrap around rc::fusion::Fuser::fuse:
+// The steps the live fusion (stream_fusion.hpp) and the experiments wrap around Fuser::fuse:
 //
 //  - smoothRanges: range noise (1 cm on the UTM-30LX) is larger than the beam spacing at a few
 //    metres (4-6 mm), so grid-neighbour normals and the projected positions of points near a
@@ -24,7 +24,7 @@
 
 #include <vector>
 
-namespace rc::fusioncomp {
+namespace rc::fusion {
 
 struct SmoothConfig {
   int half_beams = 4;        // window half width along a line (beams; 4 measured best on the board experiment)
@@ -35,7 +35,7 @@ struct SmoothConfig {
 };
 
 // In place; ranges <= 0 or non-finite stay as they are.
-void smoothRanges(rc::fusion::SweepData& sweep, const SmoothConfig& cfg);
+void smoothRanges(SweepData& sweep, const SmoothConfig& cfg);
 
 // Partial footprints at depth edges: a beam next to a depth jump (or a beam without return) whose
 // intensity is clearly below that of its neighbours on the same surface had part of its cone off
@@ -52,7 +52,7 @@ struct FootprintConfig {
 };
 // Returns the number of points flagged. The sweep must be the one the cloud was fused from
 // (grid_index into it).
-size_t flagPartialFootprints(rc::fusion::FusedCloud& cloud, const rc::fusion::SweepData& sweep,
+size_t flagPartialFootprints(FusedCloud& cloud, const SweepData& sweep,
                              const FootprintConfig& cfg);
 
 struct ChunkConfig {
@@ -63,12 +63,12 @@ struct ChunkConfig {
 
 // Fuses the sweep chunk by chunk (see above); grid_index refers to the whole sweep's grid.
 // hot_threshold_c NaN = automatic over the whole sweep.
-rc::fusion::FusedCloud fuseChunked(rc::fusion::Fuser& fuser, const rc::fusion::SweepData& sweep,
-                                   const rc::fusion::PoseBuffer& poses,
-                                   const std::vector<const rc::fusion::RgbImage*>& rgb,
-                                   const std::vector<const rc::fusion::ThermalImage*>& thermal,
+FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep,
+                                   const PoseBuffer& poses,
+                                   const std::vector<const RgbImage*>& rgb,
+                                   const std::vector<const ThermalImage*>& thermal,
                                    const ChunkConfig& cfg, float hot_threshold_c,
-                                   const rc::fusion::HotThresholdConfig& hot = {},
-                                   rc::fusion::FusionStats* stats = nullptr);
+                                   const HotThresholdConfig& hot = {},
+                                   FusionStats* stats = nullptr);
 
-}  // namespace rc::fusioncomp
+}  // namespace rc::fusion

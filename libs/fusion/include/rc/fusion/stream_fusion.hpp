@@ -1,0 +1,89 @@
+#pragma once
+// Live fusion of streamed sweeps, as the fusion component runs it (and the wide-area experiment
+// in process): the SweepAssembler gathers each sweep with its odometry and frames; a ready
+// sweep is smoothed (pipeline.hpp), fused chunk by chunk with rc::fusion::Fuser, its partial
+// footprints flagged, its temperatures blended between frames in time (thermal_time_blend.hpp)
+// and binarised; a short history of fused sweeps is kept and the VictimTracker accumulates the
+// victims. Thread-safe: inputs may come from several threads while one thread calls process().
+#include <rc/fusion/fusion.hpp>
+#include <rc/fusion/pipeline.hpp>
+#include <rc/fusion/sweep_assembler.hpp>
+#include <rc/fusion/victim_tracker.hpp>
+
+#include <chrono>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace rc::fusion {
+
+struct StreamFusionConfig {
+  FusionConfig fusion;
+  HotThresholdConfig hot;
+  SmoothConfig smooth;        // range smoothing before fusion
+  ChunkConfig chunk;          // chunked fusion
+  FootprintConfig footprint;  // partial footprints at depth edges
+  // Temperatures blended between the thermal frames before and after each beam (max gap in s;
+  // mixed band and edge step follow `fusion`).
+  bool time_blend = true;
+  double time_blend_max_gap_s = 0.2;
+  size_t sweep_history = 8;  // fused sweeps kept for sweep()
+  SweepAssemblyConfig assembly;
+  VictimTrackerConfig victims;
+  void validate() const;  // throws InvalidInput naming the field
+};
+
+struct StreamFusionStatus {
+  long long lines = 0, rgb = 0, thermal = 0, odometry = 0;
+  int sweeps_fused = 0;
+  int last_sweep_id = -1;
+  float last_seconds = 0;     // CPU time of the last sweep's fusion
+  float hot_threshold_c = 0;  // NaN: automatic
+  std::string last_error;
+};
+
+class StreamFusion {
+ public:
+  using Clock = std::chrono::steady_clock;
+  // Throws InvalidInput on a bad configuration or rig.
+  StreamFusion(LaserRig rig, StreamFusionConfig cfg);
+
+  // Inputs (thread-safe). Each throws InvalidInput on malformed data.
+  void addLine(LaserLineData line, Clock::time_point now = Clock::now());
+  void sweepReady(int sweep_id, int lines, Clock::time_point now = Clock::now());
+  void addRgb(RgbImage image);
+  void addThermal(ThermalImage image, double pan_rad);
+  void addOdometry(int64_t stamp_us, const Isometry3d& T_odom_robot, const std::string& source);
+
+  // Fuses every sweep that is ready (or timed out); calls on_fused for each, outside the lock.
+  // Returns how many were fused. A sweep that fails is reported in status().last_error.
+  int process(Clock::time_point now = Clock::now(), const std::function<void(const FusedCloud&)>& on_fused = {});
+
+  StreamFusionStatus status() const;
+  std::shared_ptr<const FusedCloud> last() const;
+  std::shared_ptr<const FusedCloud> sweep(int sweep_id) const;
+  std::vector<std::shared_ptr<const FusedCloud>> history() const;
+  std::vector<TrackedVictim> victims() const;
+  // NaN = automatic; otherwise must be finite in [-100, 500] (InvalidInput). Re-binarises the
+  // kept sweeps and recomputes the victims from them.
+  void setHotThreshold(float c);
+  float hotThreshold() const;
+  void setLaserRig(const LaserRig& rig);
+  bool hasRig() const;
+
+ private:
+  mutable std::mutex mutex_;
+  StreamFusionConfig cfg_;
+  std::optional<LaserRig> rig_;
+  std::unique_ptr<Fuser> fuser_;
+  StreamFusionStatus status_;
+  SweepAssembler assembler_;
+  std::deque<std::shared_ptr<const FusedCloud>> history_;
+  VictimTracker tracker_;
+};
+
+}  // namespace rc::fusion

@@ -1,0 +1,76 @@
+#pragma once
+// Victims across sweeps (world frame of the odometry). Two ways, by configuration:
+//  - evidence (evidence_sweeps > 0 and detection.body enabled): the victim evidence of the last
+//    evidence_sweeps sweeps (victimEvidence: the points around each sweep's hot points) is kept
+//    and the victims are detected over all of it together, so a body seen in parts from several
+//    places is one body estimate. A victim keeps its id when a new detection lies within merge_m
+//    of it; victims whose sweeps have all left the window stay as they were last estimated.
+//  - per sweep: each sweep's detections join a tracked victim when their centres are within
+//    merge_m, or their boxes come within gap_m and together stay of human size (parts of one
+//    body seen from different places); a grown victim folds in the others it now touches.
+// Not thread-safe; prepare() is const and may run outside the owner's lock.
+#include <rc/fusion/fusion.hpp>
+
+#include <deque>
+#include <memory>
+#include <vector>
+
+namespace rc::fusion {
+
+struct VictimTrackerConfig {
+  VictimConfig detection;
+  double merge_m = 0.5;  // victims of successive sweeps closer than this (m) are one
+  double gap_m = 0.5;    // ... or whose boxes come this close (m) and stay of human size together
+  size_t evidence_sweeps = 48;  // 0 = per-sweep detections merged by distance
+  void validate() const;  // throws InvalidInput naming the field
+};
+
+struct TrackedVictim {
+  int id = 0;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // body estimate, m
+  Eigen::Vector3d min = Eigen::Vector3d::Zero(), max = Eigen::Vector3d::Zero();  // its box, m
+  float peak_c = 0, mean_c = 0;
+  int points = 0;
+  std::vector<int64_t> seen_stamps_us;  // start stamps of the sweeps that saw it, sorted
+};
+
+class VictimTracker {
+ public:
+  using CloudPtr = std::shared_ptr<const FusedCloud>;
+  explicit VictimTracker(VictimTrackerConfig cfg);  // throws InvalidInput
+
+  bool accumulatesEvidence() const;
+
+  // What one fused sweep changes, computed from the sweep and the evidence kept so far without
+  // touching the tracker (detection failures give no victims; victimEvidence errors throw).
+  struct Step {
+    std::vector<Victim> found;
+    std::vector<CloudPtr> window;  // the evidence window after the sweep (evidence mode)
+  };
+  Step prepare(const FusedCloud& sweep, std::vector<CloudPtr> evidence_so_far) const;
+  void apply(const Step& step, const FusedCloud& sweep);
+
+  // The hot threshold changed: the kept evidence is binarised again with `celsius` (NaN: the
+  // threshold of its sweep in `history` if still there, else its own) and the victims are
+  // detected again from the evidence, or from the history's sweeps in per-sweep mode.
+  void rethreshold(float celsius, const std::deque<CloudPtr>& history, const HotThresholdConfig& hot);
+
+  const std::deque<CloudPtr>& evidence() const { return evidence_; }
+  const std::vector<TrackedVictim>& victims() const { return victims_; }
+  const VictimTrackerConfig& config() const { return cfg_; }
+
+ private:
+  void merge(const std::vector<Victim>& found, int64_t stamp);
+  // Replaces the victims by `found` (detected over the evidence window starting at
+  // window_start_us), keeping the ids of those within merge_m of a previous one and the previous
+  // victims whose sweeps all lie before the window.
+  void update(const std::vector<Victim>& found, int64_t window_start_us);
+  std::vector<Victim> detectOver(const std::vector<CloudPtr>& evidence) const;
+
+  VictimTrackerConfig cfg_;
+  std::deque<CloudPtr> evidence_;
+  std::vector<TrackedVictim> victims_;
+  int next_id_ = 0;
+};
+
+}  // namespace rc::fusion

@@ -1,0 +1,189 @@
+#include <rc/fusion/stream_fusion.hpp>
+#include <rc/fusion/thermal_time_blend.hpp>
+
+#include <cmath>
+#include <ctime>
+
+namespace rc::fusion {
+
+void StreamFusionConfig::validate() const {
+  fusion.validate();
+  hot.validate();
+  assembly.validate();
+  victims.validate();
+  if (sweep_history < 1) throw InvalidInput("StreamFusionConfig.sweep_history must be >= 1");
+  if (!(time_blend_max_gap_s > 0)) throw InvalidInput("StreamFusionConfig.time_blend_max_gap_s must be > 0");
+}
+
+StreamFusion::StreamFusion(LaserRig rig, StreamFusionConfig cfg)
+    : cfg_((cfg.validate(), std::move(cfg))),
+      assembler_(cfg_.assembly, cfg_.fusion.image_time_margin_s, [this](const std::string& e) { status_.last_error = e; }),
+      tracker_(cfg_.victims) {
+  status_.hot_threshold_c = cfg_.fusion.hot_threshold_c;
+  setLaserRig(rig);
+}
+
+void StreamFusion::setLaserRig(const LaserRig& rig) {
+  rig.validate();
+  auto f = std::make_unique<Fuser>(rig, cfg_.fusion);
+  std::lock_guard<std::mutex> lock(mutex_);
+  rig_ = rig;
+  fuser_ = std::move(f);
+}
+
+bool StreamFusion::hasRig() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return rig_.has_value();
+}
+
+void StreamFusion::addLine(LaserLineData line, Clock::time_point now) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  // laser3d restarted: its sweep ids start again, so the old run's sweeps are history no longer.
+  if (assembler_.addLine(std::move(line), now)) history_.clear();
+}
+
+void StreamFusion::sweepReady(int sweep_id, int lines, Clock::time_point now) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  assembler_.sweepReady(sweep_id, lines, now);
+}
+
+void StreamFusion::addRgb(RgbImage image) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  assembler_.addRgb(std::move(image));
+}
+
+void StreamFusion::addThermal(ThermalImage image, double pan_rad) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  assembler_.addThermal(std::move(image), pan_rad);
+}
+
+void StreamFusion::addOdometry(int64_t stamp_us, const Isometry3d& T, const std::string& source) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  assembler_.addOdometry(stamp_us, T, source);
+}
+
+int StreamFusion::process(Clock::time_point now, const std::function<void(const FusedCloud&)>& on_fused) {
+  int done = 0;
+  for (;;) {
+    std::optional<AssembledSweep> a;
+    Fuser* fuser = nullptr;
+    float hot = NAN;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!fuser_) return done;
+      a = assembler_.take(now);
+      if (!a) return done;
+      fuser = fuser_.get();
+      hot = status_.hot_threshold_c;
+    }
+    // Fusion outside the lock (only this thread uses the fuser).
+    std::shared_ptr<FusedCloud> cloud;
+    try {
+      SweepData sweep;
+      for (const auto& l : a->lines) sweep.append(l);
+      sweep.sweep_id = a->id;
+      std::vector<const RgbImage*> rp;
+      std::vector<const ThermalImage*> tp;
+      for (const auto& f : a->rgb) rp.push_back(f.get());
+      for (const auto& f : a->thermal) tp.push_back(f.get());
+      const auto t_cpu0 = std::clock();
+      const SweepData raw = cfg_.smooth.enabled ? sweep : SweepData{};
+      smoothRanges(sweep, cfg_.smooth);
+      cloud = std::make_shared<FusedCloud>(fuseChunked(*fuser, sweep, a->poses, rp, tp, cfg_.chunk, hot, cfg_.hot));
+      if (flagPartialFootprints(*cloud, cfg_.smooth.enabled ? raw : sweep, cfg_.footprint) > 0) {
+        try {
+          binarise(*cloud, hot, cfg_.hot);
+        } catch (const InvalidInput&) {
+        }
+      }
+      if (cfg_.time_blend && !tp.empty()) {
+        TimeBlendConfig tb;
+        tb.max_gap_s = cfg_.time_blend_max_gap_s;
+        tb.mixed_test = cfg_.fusion.thermal_edge_mode == ThermalEdgeMode::Mixed;
+        tb.mixed_band = cfg_.fusion.thermal_mixed_band;
+        tb.edge_step_c = cfg_.fusion.thermal_edge_step_c;
+        blendThermalInTime(*cloud, a->poses, tp, tb);  // FlagHot follows the cloud's threshold
+      }
+      cloud->sweep_id = a->id;
+      const float secs = float(double(std::clock() - t_cpu0) / CLOCKS_PER_SEC);
+      // Only this thread changes the tracker: read its evidence, detect outside the lock, then apply.
+      std::vector<VictimTracker::CloudPtr> evidence;
+      if (tracker_.accumulatesEvidence()) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        evidence.assign(tracker_.evidence().begin(), tracker_.evidence().end());
+      }
+      const VictimTracker::Step step = tracker_.prepare(*cloud, std::move(evidence));
+      std::lock_guard<std::mutex> lock(mutex_);
+      history_.push_back(cloud);
+      while (history_.size() > cfg_.sweep_history) history_.pop_front();
+      assembler_.markFused(a->id);
+      tracker_.apply(step, *cloud);
+      ++status_.sweeps_fused;
+      status_.last_sweep_id = a->id;
+      status_.last_seconds = secs;
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      status_.last_error = "sweep " + std::to_string(a->id) + ": " + e.what();
+      continue;
+    }
+    ++done;
+    if (on_fused) on_fused(*cloud);
+  }
+}
+
+StreamFusionStatus StreamFusion::status() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  StreamFusionStatus s = status_;
+  const AssemblyCounts& n = assembler_.counts();
+  s.lines = n.lines;
+  s.rgb = n.rgb;
+  s.thermal = n.thermal;
+  s.odometry = n.odometry;
+  return s;
+}
+
+std::shared_ptr<const FusedCloud> StreamFusion::last() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return history_.empty() ? nullptr : history_.back();
+}
+
+std::shared_ptr<const FusedCloud> StreamFusion::sweep(int id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (const auto& c : history_)
+    if (c->sweep_id == id) return c;
+  return nullptr;
+}
+
+std::vector<std::shared_ptr<const FusedCloud>> StreamFusion::history() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return {history_.begin(), history_.end()};
+}
+
+std::vector<TrackedVictim> StreamFusion::victims() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return tracker_.victims();
+}
+
+void StreamFusion::setHotThreshold(float c) {
+  if (!std::isnan(c) && !(std::isfinite(c) && c >= -100 && c <= 500))
+    throw InvalidInput("celsius: must be NaN (automatic) or a temperature in [-100, 500] degC, got " + std::to_string(c));
+  std::lock_guard<std::mutex> lock(mutex_);
+  status_.hot_threshold_c = c;
+  for (auto& h : history_) {
+    auto copy = std::make_shared<FusedCloud>(*h);
+    try {
+      binarise(*copy, c, cfg_.hot);
+    } catch (const FusionError&) {
+      continue;  // too few temperatures for the automatic rule: keep as it was
+    }
+    h = copy;
+  }
+  tracker_.rethreshold(c, history_, cfg_.hot);
+}
+
+float StreamFusion::hotThreshold() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return status_.hot_threshold_c;
+}
+
+}  // namespace rc::fusion

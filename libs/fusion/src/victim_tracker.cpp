@@ -1,0 +1,201 @@
+#include <rc/fusion/victim_tracker.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace rc::fusion {
+
+void VictimTrackerConfig::validate() const {
+  detection.validate();
+  if (!(merge_m > 0)) throw InvalidInput("VictimTrackerConfig.merge_m must be > 0");
+  if (!(gap_m >= 0)) throw InvalidInput("VictimTrackerConfig.gap_m must be >= 0");
+}
+
+VictimTracker::VictimTracker(VictimTrackerConfig cfg) : cfg_(std::move(cfg)) { cfg_.validate(); }
+
+bool VictimTracker::accumulatesEvidence() const {
+  // One body's hot clusters are merged through their body estimates: without them, the
+  // per-sweep merging by distance and gap.
+  return cfg_.evidence_sweeps > 0 && cfg_.detection.body.enabled;
+}
+
+std::vector<Victim> VictimTracker::detectOver(const std::vector<CloudPtr>& evidence) const {
+  std::vector<const FusedCloud*> ptrs;
+  for (const auto& e : evidence) ptrs.push_back(e.get());
+  if (ptrs.empty()) return {};
+  try {
+    return detectVictims(ptrs, cfg_.detection);
+  } catch (const FusionError&) {
+    return {};
+  }
+}
+
+VictimTracker::Step VictimTracker::prepare(const FusedCloud& sweep, std::vector<CloudPtr> evidence_so_far) const {
+  Step s;
+  if (accumulatesEvidence()) {
+    auto ev = std::make_shared<FusedCloud>(victimEvidence(sweep, cfg_.detection));
+    s.window = std::move(evidence_so_far);
+    if (ev->size() > 0) s.window.push_back(ev);
+    while (s.window.size() > cfg_.evidence_sweeps) s.window.erase(s.window.begin());
+    s.found = detectOver(s.window);
+  } else {
+    try {
+      s.found = detectVictims(sweep, cfg_.detection);
+    } catch (const FusionError&) {
+    }
+  }
+  return s;
+}
+
+void VictimTracker::apply(const Step& step, const FusedCloud& sweep) {
+  if (accumulatesEvidence()) {
+    evidence_.assign(step.window.begin(), step.window.end());
+    update(step.found, evidence_.empty() ? sweep.start_us : evidence_.front()->start_us);
+  } else {
+    merge(step.found, sweep.start_us);
+  }
+}
+
+void VictimTracker::merge(const std::vector<Victim>& found, int64_t stamp) {
+  auto gap = [](const Eigen::Vector3d& alo, const Eigen::Vector3d& ahi, const Eigen::Vector3d& blo, const Eigen::Vector3d& bhi) {
+    return (alo - bhi).cwiseMax(blo - ahi).cwiseMax(0.0).norm();
+  };
+  auto human = [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+    const Eigen::Vector3d e = hi - lo;
+    return std::max(e.x(), e.y()) <= cfg_.detection.max_extent_m && e.z() <= cfg_.detection.max_height_m;
+  };
+  auto join = [&](TrackedVictim& t, const Eigen::Vector3d& c, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                  float peak, float mean, int points, const std::vector<int64_t>& stamps) {
+    const double w0 = t.points, w1 = points, w = std::max(1.0, w0 + w1);
+    t.centroid = (w0 * t.centroid + w1 * c) / w;
+    t.mean_c = float((w0 * t.mean_c + w1 * mean) / w);
+    t.min = t.min.cwiseMin(lo);
+    t.max = t.max.cwiseMax(hi);
+    t.peak_c = std::max(t.peak_c, peak);
+    t.points += points;
+    for (int64_t s : stamps)
+      if (std::find(t.seen_stamps_us.begin(), t.seen_stamps_us.end(), s) == t.seen_stamps_us.end()) t.seen_stamps_us.push_back(s);
+    std::sort(t.seen_stamps_us.begin(), t.seen_stamps_us.end());
+  };
+  for (const auto& v : found) {
+    // Position and box: the body estimate (Victim::centre_world, body_min/max: the laser points
+    // connected to the hot cluster), which equals the hot points' mean and box when the library
+    // could not estimate a body.
+    const Eigen::Vector3d& centre = v.centre_world;
+    const Eigen::Vector3d lo = v.body_min, hi = v.body_max;
+    TrackedVictim* best = nullptr;
+    double best_d = 1e9;
+    for (auto& t : victims_) {
+      const double d = (t.centroid - centre).norm();
+      const bool near = d <= cfg_.merge_m || (gap(t.min, t.max, lo, hi) <= cfg_.gap_m && human(t.min.cwiseMin(lo), t.max.cwiseMax(hi)));
+      if (near && d < best_d) {
+        best_d = d;
+        best = &t;
+      }
+    }
+    if (!best) {
+      TrackedVictim t;
+      t.id = next_id_++;
+      t.centroid = centre;
+      t.min = lo;
+      t.max = hi;
+      t.peak_c = v.peak_c;
+      t.mean_c = v.mean_c;
+      t.points = v.points;
+      t.seen_stamps_us = {stamp};
+      victims_.push_back(std::move(t));
+      continue;
+    }
+    join(*best, centre, lo, hi, v.peak_c, v.mean_c, v.points, {stamp});
+    // The grown victim may now touch another tracked one: fold those in too.
+    for (bool again = true; again;) {
+      again = false;
+      for (size_t k = 0; k < victims_.size(); ++k) {
+        TrackedVictim& o = victims_[k];
+        if (&o == best) continue;
+        if ((o.centroid - best->centroid).norm() <= cfg_.merge_m ||
+            (gap(o.min, o.max, best->min, best->max) <= cfg_.gap_m && human(o.min.cwiseMin(best->min), o.max.cwiseMax(best->max)))) {
+          TrackedVictim other = o;
+          const int keep_id = best->id;
+          victims_.erase(victims_.begin() + long(k));
+          for (auto& t : victims_)
+            if (t.id == keep_id) best = &t;
+          join(*best, other.centroid, other.min, other.max, other.peak_c, other.mean_c, other.points, other.seen_stamps_us);
+          again = true;
+          break;
+        }
+      }
+    }
+  }
+}
+
+void VictimTracker::update(const std::vector<Victim>& found, int64_t window_start_us) {
+  std::vector<TrackedVictim> next;
+  std::vector<char> used(victims_.size(), 0);
+  for (const auto& v : found) {
+    TrackedVictim t;
+    t.centroid = v.centre_world;
+    t.min = v.body_min;
+    t.max = v.body_max;
+    t.peak_c = v.peak_c;
+    t.mean_c = v.mean_c;
+    t.points = v.points;
+    t.seen_stamps_us = v.seen_stamps_us;
+    int best = -1;
+    double best_d = cfg_.merge_m;
+    for (size_t k = 0; k < victims_.size(); ++k) {
+      const double d = (victims_[k].centroid - t.centroid).norm();
+      if (!used[k] && d <= best_d) {
+        best_d = d;
+        best = int(k);
+      }
+    }
+    if (best >= 0) {
+      used[size_t(best)] = 1;
+      t.id = victims_[size_t(best)].id;
+      // Sightings from before the window are still sightings.
+      for (int64_t s : victims_[size_t(best)].seen_stamps_us)
+        if (s < window_start_us) t.seen_stamps_us.push_back(s);
+      std::sort(t.seen_stamps_us.begin(), t.seen_stamps_us.end());
+      t.seen_stamps_us.erase(std::unique(t.seen_stamps_us.begin(), t.seen_stamps_us.end()), t.seen_stamps_us.end());
+    } else {
+      t.id = next_id_++;
+    }
+    next.push_back(std::move(t));
+  }
+  for (size_t k = 0; k < victims_.size(); ++k)
+    if (!used[k] && !victims_[k].seen_stamps_us.empty() && victims_[k].seen_stamps_us.back() < window_start_us)
+      next.push_back(victims_[k]);  // its evidence has left the window: kept as last estimated
+  std::sort(next.begin(), next.end(), [](const TrackedVictim& a, const TrackedVictim& b) { return a.id < b.id; });
+  victims_ = std::move(next);
+}
+
+void VictimTracker::rethreshold(float c, const std::deque<CloudPtr>& history, const HotThresholdConfig& hot) {
+  // The evidence with the same threshold (the automatic one: its sweep's, while kept).
+  for (auto& e : evidence_) {
+    float t = c;
+    if (std::isnan(t)) {
+      t = e->hot_threshold_c;
+      for (const auto& h : history)
+        if (h->sweep_id == e->sweep_id) t = h->hot_threshold_c;
+    }
+    if (!std::isfinite(t)) continue;
+    auto copy = std::make_shared<FusedCloud>(*e);
+    binarise(*copy, t, hot);
+    e = copy;
+  }
+  victims_.clear();
+  next_id_ = 0;
+  if (accumulatesEvidence()) {
+    update(detectOver({evidence_.begin(), evidence_.end()}), evidence_.empty() ? 0 : evidence_.front()->start_us);
+    return;
+  }
+  for (const auto& h : history) {
+    try {
+      merge(detectVictims(*h, cfg_.detection), h->start_us);
+    } catch (const FusionError&) {
+    }
+  }
+}
+
+}  // namespace rc::fusion

@@ -1,0 +1,159 @@
+// The steps around Fuser::fuse (rc/fusion/pipeline.hpp): range smoothing (closed forms of the
+// symmetric-pair mean), partial footprints (a dim beam at a depth edge), and chunked fusion
+// against the whole-sweep fusion it must reproduce on a static scene (the reference).
+#include "synth.hpp"
+
+#include <gtest/gtest.h>
+#include <rc/fusion/pipeline.hpp>
+
+#include <cmath>
+
+using namespace rc::fusion;
+using Eigen::Vector3d;
+
+namespace {
+
+SweepData grid(int lines, int beams, const std::function<float(int, int)>& range) {
+  SweepData s;
+  s.lines = lines;
+  s.beams = beams;
+  s.angle_step_rad = 0.01;
+  for (int l = 0; l < lines; ++l) s.line_stamps_us.push_back(1'000'000 + l * 25'000);
+  for (int l = 0; l < lines; ++l)
+    for (int b = 0; b < beams; ++b) s.ranges_m.push_back(range(l, b));
+  s.intensities.assign(s.ranges_m.size(), 1000.0f);
+  s.joint_rad.assign(s.ranges_m.size(), 0.0f);
+  return s;
+}
+
+}  // namespace
+
+TEST(Pipeline, SmoothingKeepsLinearRangesAndDepthEdges) {
+  // Linear in line and beam on each side of a 1 m step at beam 10: every symmetric pair's mean is
+  // the centre's range, and no pair crosses the step (a jump of 1 m): nothing moves (beyond the
+  // float rounding of the sums, 1e-6 m).
+  const SweepData s0 = grid(9, 21, [](int l, int b) { return float(2.0 + 0.001 * b + 0.002 * l + (b >= 10 ? 1.0 : 0.0)); });
+  SweepData s = s0;
+  smoothRanges(s, SmoothConfig{});
+  for (size_t i = 0; i < s.ranges_m.size(); ++i) EXPECT_NEAR(s.ranges_m[i], s0.ranges_m[i], 1e-6) << i;
+}
+
+TEST(Pipeline, SmoothingSpreadsASpikeOverItsWindow) {
+  // A constant 2 m with one range 2 cm long (under the 3 cm + 1% jump): with half widths 4 beams
+  // and 1 line the window holds 13 symmetric pairs, 27 ranges. The spike becomes 2 + 0.02 / 27,
+  // and so does every point whose window's pairs include it; the others keep 2 m.
+  const int L = 9, B = 21, l0 = 4, b0 = 10;
+  SweepData s = grid(L, B, [&](int l, int b) { return l == l0 && b == b0 ? 2.02f : 2.0f; });
+  SmoothConfig cfg;
+  ASSERT_EQ(cfg.half_beams, 4);
+  ASSERT_EQ(cfg.half_lines, 1);
+  smoothRanges(s, cfg);
+  for (int l = 0; l < L; ++l)
+    for (int b = 0; b < B; ++b) {
+      const bool in_window = std::abs(l - l0) <= 1 && std::abs(b - b0) <= 4 && !(l == l0 && b == b0);
+      // A neighbour's pair (spike, mirror) needs the mirror inside the grid: all are here.
+      const double want = (l == l0 && b == b0) || in_window ? 2.0 + (2.02f - 2.0f) / 27.0 : 2.0;
+      EXPECT_NEAR(s.ranges_m[size_t(l) * B + b], want, 2e-7) << l << " " << b;
+    }
+  // Disabled: untouched.
+  SweepData t = grid(L, B, [&](int l, int b) { return l == l0 && b == b0 ? 2.02f : 2.0f; });
+  cfg.enabled = false;
+  smoothRanges(t, cfg);
+  EXPECT_EQ(t.ranges_m[size_t(l0) * B + b0], 2.02f);
+}
+
+TEST(Pipeline, PartialFootprintIsTheDimBeamAtTheEdge) {
+  // 2 m up to beam 10, no return beyond: beam 10 of every line is next to the edge. On line 2 it
+  // returned 800 where its same-surface neighbours returned 1000 (< 0.93 * 1000): a partial
+  // footprint, flagged and stripped of colour and temperature. The others at the edge are full.
+  const int L = 5, B = 21;
+  SweepData s = grid(L, B, [](int, int b) { return b <= 10 ? 2.0f : 0.0f; });
+  s.intensities[size_t(2) * B + 10] = 800.0f;
+  FusedCloud c;
+  for (int l = 0; l < L; ++l)
+    for (int b = 0; b <= 10; ++b) {
+      const size_t i = c.size();
+      c.resize(i + 1);
+      c.grid_index[i] = l * B + b;
+      c.flags[i] = FlagRgb | FlagTemperature | FlagHot;
+      c.temperature_c[i] = 35.0f;
+      c.thermal_frame_ids[i] = 7;
+      for (int k = 0; k < 3; ++k) c.rgb[3 * i + k] = 200;
+    }
+  EXPECT_EQ(flagPartialFootprints(c, s, FootprintConfig{}), 1u);
+  for (size_t i = 0; i < c.size(); ++i) {
+    const bool dim = c.grid_index[i] == 2 * B + 10;
+    EXPECT_EQ(bool(c.flags[i] & FlagMixedEdge), dim) << c.grid_index[i];
+    if (dim) {
+      EXPECT_EQ(c.flags[i], FlagMixedEdge);
+      EXPECT_TRUE(std::isnan(c.temperature_c[i]));
+      EXPECT_EQ(c.thermal_frame_ids[i], -1);
+      EXPECT_EQ(c.rgb[3 * i], 0);
+    } else {
+      EXPECT_EQ(c.flags[i], FlagRgb | FlagTemperature | FlagHot);
+    }
+  }
+  // 0.8 is not below a ratio of 0.75: nothing.
+  FootprintConfig lax;
+  lax.ratio = 0.75;
+  FusedCloud c2 = c;
+  for (auto& f : c2.flags) f = FlagTemperature;
+  EXPECT_EQ(flagPartialFootprints(c2, s, lax), 0u);
+}
+
+TEST(Pipeline, ChunkedFusionReproducesTheWholeSweepOnAStaticScene) {
+  const LaserRig rig = synth::noddingRig();
+  synth::Scene sc;
+  sc.addPlane(Vector3d(3, 0, 0), -Vector3d::UnitX(), 20);
+  sc.surfaces[0].temperature = [](const Vector3d& p) { return 20.0 + 10.0 * p.y() + 5.0 * p.z(); };
+  synth::SweepSpec sp;
+  sp.lines = 60;  // 1.5 s: three chunks of 0.5 s
+  auto still = [](int64_t) { return Isometry3d::Identity(); };
+  const SweepData s = synth::makeSweep(sc, rig, still, sp);
+  const PoseBuffer pb = synth::poseBuffer(still, s.startUs() - 600'000, s.endUs() + 600'000);
+  const rc::geometry::CameraModel m = rc::geometry::CameraModel::thermal();
+  std::vector<ThermalImage> ims;
+  for (int k = 0; k < 4; ++k) {
+    const Isometry3d T = synth::lookAt(Vector3d(0, 0, 0.6), Vector3d(3, 0.2 * k - 0.3, 0.5));
+    ims.push_back(synth::thermalImage(sc, m, T, s.startUs() + k * 450'000, k));
+    ims.back().T_robot_camera = T;
+  }
+  std::vector<const ThermalImage*> tp;
+  for (const auto& im : ims) tp.push_back(&im);
+  Fuser fuser(rig);
+  // chunk_s = 0: exactly Fuser::fuse followed by binarise (the reference implementation).
+  ChunkConfig whole;
+  whole.chunk_s = 0;
+  const FusedCloud a = fuseChunked(fuser, s, pb, {}, tp, whole, 25.0f);
+  FusedCloud ref = fuser.fuse(s, pb, {}, tp);
+  binarise(ref, 25.0f);
+  ASSERT_EQ(a.size(), ref.size());
+  EXPECT_EQ(a.xyz_world, ref.xyz_world);
+  EXPECT_EQ(a.flags, ref.flags);
+  EXPECT_EQ(a.hot_threshold_c, 25.0f);
+  // Chunks of 0.5 s: the same points from the same beams, the same flags, and the same
+  // temperatures (each point sees the images of its chunk; here every image within 0.25 s of a
+  // chunk covers the wall the same way, and the temperature field is exact).
+  FusionStats st;
+  const FusedCloud b = fuseChunked(fuser, s, pb, {}, tp, ChunkConfig{}, 25.0f, {}, &st);
+  ASSERT_EQ(b.size(), ref.size());
+  EXPECT_EQ(b.grid_index, ref.grid_index);
+  EXPECT_EQ(b.xyz_world, ref.xyz_world);
+  size_t hot = 0, with_t = 0;
+  for (size_t i = 0; i < b.size(); ++i) {
+    hot += (b.flags[i] & FlagHot) != 0;
+    with_t += (b.flags[i] & FlagTemperature) != 0;
+    if ((b.flags[i] & FlagTemperature) && (ref.flags[i] & FlagTemperature)) {
+      // Bilinear sampling of a field linear on the wall, seen from different frames: equal to
+      // the field within the bilinear error of a projected plane (1e-3 degC at 3 m).
+      EXPECT_NEAR(b.temperature_c[i], ref.temperature_c[i], 2e-2) << i;
+    }
+  }
+  EXPECT_GT(with_t, b.size() / 4);
+  EXPECT_EQ(st.points, b.size());
+  EXPECT_EQ(st.with_temperature, with_t);
+  EXPECT_EQ(st.beams, size_t(s.lines) * s.beams);
+  EXPECT_GT(hot, 0u);
+  EXPECT_EQ(b.start_us, s.startUs());
+  EXPECT_EQ(b.end_us, s.endUs());
+}

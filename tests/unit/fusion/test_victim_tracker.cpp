@@ -1,0 +1,149 @@
+// VictimTracker: victims across sweeps. The detections are given (VictimTracker::Step), so the
+// known answers are those of the merging rules themselves: point-weighted centroids, union boxes,
+// ids kept within merge_m, parts of one human-sized body joined by their gap.
+#include <gtest/gtest.h>
+#include <rc/fusion/victim_tracker.hpp>
+
+using namespace rc::fusion;
+using Eigen::Vector3d;
+
+namespace {
+
+Victim detection(const Vector3d& centre, const Vector3d& half, int points, float peak, float mean) {
+  Victim v;
+  v.centre_world = v.centroid_world = centre;
+  v.body_min = centre - half;
+  v.body_max = centre + half;
+  v.points = points;
+  v.peak_c = peak;
+  v.mean_c = mean;
+  return v;
+}
+
+FusedCloud sweepAt(int64_t start_us) {
+  FusedCloud c;
+  c.start_us = start_us;
+  c.end_us = start_us + 10'000'000;
+  return c;
+}
+
+VictimTrackerConfig perSweep() {
+  VictimTrackerConfig c;
+  c.evidence_sweeps = 0;  // per-sweep detections merged by distance and gap
+  return c;
+}
+
+}  // namespace
+
+TEST(VictimTracker, PerSweepDetectionsMergeByDistanceWithPointWeights) {
+  VictimTracker t(perSweep());
+  ASSERT_FALSE(t.accumulatesEvidence());
+  const Vector3d half(0.2, 0.2, 0.1);
+  t.apply({{detection({1, 0, 0}, half, 30, 34.f, 32.f)}, {}}, sweepAt(0));
+  t.apply({{detection({1.3, 0, 0}, half, 90, 36.f, 33.f), detection({6, 0, 0}, half, 40, 35.f, 31.f)}, {}},
+          sweepAt(10'000'000));
+  const auto& v = t.victims();
+  ASSERT_EQ(v.size(), 2u);
+  EXPECT_EQ(v[0].id, 0);
+  // (30 * 1.0 + 90 * 1.3) / 120 = 1.225; means weighted the same way: (30*32 + 90*33) / 120 = 32.75.
+  EXPECT_NEAR(v[0].centroid.x(), 1.225, 1e-12);
+  EXPECT_NEAR(v[0].mean_c, 32.75f, 1e-5);
+  EXPECT_EQ(v[0].peak_c, 36.f);
+  EXPECT_EQ(v[0].points, 120);
+  EXPECT_NEAR(v[0].min.x(), 0.8, 1e-12);
+  EXPECT_NEAR(v[0].max.x(), 1.5, 1e-12);
+  EXPECT_EQ(v[0].seen_stamps_us, (std::vector<int64_t>{0, 10'000'000}));
+  EXPECT_EQ(v[1].id, 1);
+  EXPECT_EQ(v[1].seen_stamps_us, (std::vector<int64_t>{10'000'000}));
+}
+
+TEST(VictimTracker, PartsOfOneBodyJoinByGapOnlyWhileHumanSized) {
+  VictimTrackerConfig cfg = perSweep();
+  cfg.merge_m = 0.3;
+  cfg.gap_m = 0.2;
+  VictimTracker t(cfg);
+  const double max_extent = cfg.detection.max_extent_m;
+  // Torso and legs: centres 0.8 m apart (beyond merge_m), boxes 0.1 m apart (within gap_m), together
+  // 0.4 + 0.1 + 0.5 = 1.0 m long, within max_extent_m: one body.
+  ASSERT_LT(1.0, max_extent);
+  t.apply({{detection({0.2, 0, 0.1}, {0.2, 0.15, 0.1}, 50, 35.f, 33.f)}, {}}, sweepAt(0));
+  t.apply({{detection({0.85, 0, 0.1}, {0.25, 0.15, 0.1}, 50, 34.f, 32.f)}, {}}, sweepAt(1));
+  ASSERT_EQ(t.victims().size(), 1u);
+  EXPECT_NEAR(t.victims()[0].min.x(), 0.0, 1e-12);
+  EXPECT_NEAR(t.victims()[0].max.x(), 1.1, 1e-12);
+  // A part that would make the body longer than max_extent_m stays a victim of its own.
+  const double far_lo = 1.1 + 0.1, far_hi = max_extent + 0.2;
+  t.apply({{detection({(far_lo + far_hi) / 2, 0, 0.1}, {(far_hi - far_lo) / 2, 0.15, 0.1}, 50, 34.f, 32.f)}, {}}, sweepAt(2));
+  EXPECT_EQ(t.victims().size(), 2u);
+}
+
+TEST(VictimTracker, AGrownVictimFoldsInTheOneItNowTouches) {
+  VictimTrackerConfig cfg = perSweep();  // merge_m 0.5
+  cfg.gap_m = 0;                         // distance only
+  VictimTracker t(cfg);
+  const Vector3d half(0.1, 0.1, 0.1);
+  // A at 0 and B at 0.9: 0.9 apart, two victims.
+  t.apply({{detection({0, 0, 0}, half, 10, 35.f, 33.f), detection({0.9, 0, 0}, half, 10, 36.f, 33.f)}, {}}, sweepAt(0));
+  ASSERT_EQ(t.victims().size(), 2u);
+  // A heavy detection at 0.42 (0.42 from A, 0.48 from B) joins the nearer, A, whose centroid moves
+  // to 1000 * 0.42 / 1010 = 0.41584: now 0.48416 from B, so B is folded into A (id 0 kept):
+  // centroid (420 + 10 * 0.9) / 1020, 1020 points, the union box.
+  t.apply({{detection({0.42, 0, 0}, half, 1000, 37.f, 34.f)}, {}}, sweepAt(1));
+  ASSERT_EQ(t.victims().size(), 1u);
+  const auto& v = t.victims()[0];
+  EXPECT_EQ(v.id, 0);
+  EXPECT_EQ(v.points, 1020);
+  EXPECT_NEAR(v.centroid.x(), (420.0 + 9.0) / 1020.0, 1e-12);
+  EXPECT_NEAR(v.min.x(), -0.1, 1e-12);
+  EXPECT_NEAR(v.max.x(), 1.0, 1e-12);
+  EXPECT_EQ(v.peak_c, 37.f);
+  EXPECT_EQ(v.seen_stamps_us, (std::vector<int64_t>{0, 1}));
+  // Ids are not reused: the next new victim is 2.
+  t.apply({{detection({5, 0, 0}, half, 10, 35.f, 33.f)}, {}}, sweepAt(2));
+  ASSERT_EQ(t.victims().size(), 2u);
+  EXPECT_EQ(t.victims()[1].id, 2);
+}
+
+TEST(VictimTracker, EvidenceModeKeepsIdsWithinMergeDistanceAndOldVictims) {
+  VictimTrackerConfig cfg;
+  cfg.evidence_sweeps = 4;
+  VictimTracker t(cfg);
+  ASSERT_TRUE(t.accumulatesEvidence());
+  const Vector3d half(0.3, 0.2, 0.1);
+  auto ev = [](int64_t start) { return std::make_shared<const FusedCloud>(sweepAt(start)); };
+  auto seen = [&](Victim v, std::vector<int64_t> s) {
+    v.seen_stamps_us = std::move(s);
+    return v;
+  };
+  // Window of sweeps starting at 0: victims A (at x 0) and B (at x 3).
+  t.apply({{seen(detection({0, 0, 0}, half, 40, 35.f, 33.f), {0}), seen(detection({3, 0, 0}, half, 40, 35.f, 33.f), {0})},
+           {ev(0)}},
+          sweepAt(0));
+  ASSERT_EQ(t.victims().size(), 2u);
+  // The window moves to start at 20 s; A is re-estimated 0.3 m away (keeps id 0, its sighting at 0
+  // is kept); B is not detected but was seen only before the window: kept as it was; C is new.
+  t.apply({{seen(detection({0.3, 0, 0}, half, 60, 36.f, 33.f), {20'000'000}), seen(detection({9, 0, 0}, half, 40, 35.f, 33.f), {20'000'000})},
+           {ev(20'000'000)}},
+          sweepAt(20'000'000));
+  const auto& v = t.victims();
+  ASSERT_EQ(v.size(), 3u);
+  EXPECT_EQ(v[0].id, 0);
+  EXPECT_NEAR(v[0].centroid.x(), 0.3, 1e-12);
+  EXPECT_EQ(v[0].seen_stamps_us, (std::vector<int64_t>{0, 20'000'000}));
+  EXPECT_EQ(v[1].id, 1);
+  EXPECT_NEAR(v[1].centroid.x(), 3.0, 1e-12);
+  EXPECT_EQ(v[2].id, 2);
+  ASSERT_EQ(t.evidence().size(), 1u);
+  EXPECT_EQ(t.evidence().front()->start_us, 20'000'000);
+}
+
+TEST(VictimTracker, BadConfigNamesTheField) {
+  VictimTrackerConfig c;
+  c.merge_m = 0;
+  try {
+    VictimTracker t(c);
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("merge_m"), std::string::npos);
+  }
+}
