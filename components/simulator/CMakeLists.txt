@@ -6,5 +6,5 @@ rc_add_component(simulator
   CORE rc_simworld src/world.cpp src/cameras.cpp src/clock.cpp
   CORE_LIBS rc_simulation rc_geometry Threads::Threads
   SLICE RcSimulator
-  LIBS rc_runtime
+  LIBS rc_runtime rc_calibration
   OPENCV core)

@@ -10,7 +10,8 @@ target_link_libraries(rc_fusion_baseline PUBLIC rc_fusion PRIVATE opencv_core op
 # (kernels.hpp). They run as they are (auto), and once more with the generic kernels as
 # generic_loops.*, so that the loops CPUs without AVX-512 run stay tested on machines with it.
 add_executable(test_fusion test_main.cpp test_pose_buffer.cpp test_geometry.cpp test_images.cpp
-               test_thermo_map.cpp test_io.cpp test_fuser_options.cpp test_victims.cpp test_time_blend.cpp)
+               test_thermo_map.cpp test_io.cpp test_fuser_options.cpp test_victims.cpp test_time_blend.cpp
+               test_pipeline.cpp test_sweep_assembler.cpp test_victim_tracker.cpp test_stream_fusion.cpp)
 target_link_libraries(test_fusion PRIVATE rc_fusion rc_sensors GTest::gtest)
 gtest_discover_tests(test_fusion DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 gtest_discover_tests(test_fusion TEST_PREFIX "generic_loops." EXTRA_ARGS --kernels=generic DISCOVERY_TIMEOUT 60
@@ -26,3 +27,6 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_avx512_unit.cmake)
   set_tests_properties(FuserKernels.Avx512UnitHoldsOnlyItsKernels PROPERTIES LABELS unit)
 endif()
+
+# The fused-point schema against the Slice constants and the mapping reader.
+rc_add_unit_test(test_fusion_schema SOURCES test_schema.cpp LIBS rc_fusion rc_mapping rc_interfaces)
