@@ -206,10 +206,11 @@ void acquire(rt::Component& c, State& s, rt::TopicPublisher& lines_topic, rt::To
       [&] {
         s.laser->open();
         s.actuator->open();
-        if (!core) {
-          core = std::make_shared<Core>(s.rig, s.laser->spec(), s.history, s.joint_fit);
-          s.core.set(core);
-        }
+        // Every connection is a new session: the hardware (a restarted simulator, a power-cycled
+        // laser) may start its clock again, and the core's line assembly and joint tracking must
+        // not wait for stamps to pass those of the previous one.
+        core = std::make_shared<Core>(s.rig, s.laser->spec(), s.history, s.joint_fit);
+        s.core.set(core);
         core->setHardware(true, "");
         if (s.start_sweep && !s.start_sweep_done) {
           s.start_sweep_done = true;

@@ -58,6 +58,9 @@ void SimActuatorDriver::call(const char* what, F&& f) {
 
 void SimActuatorDriver::open() {
   call("getSpec", [&] { prx_->getSpec(); });
+  // A new connection may be a restarted simulator whose clock starts again: take its readings
+  // from the start rather than only those after the last one of the previous run.
+  last_us_ = INT64_MIN;
 }
 void SimActuatorDriver::moveTo(double a, double s) {
   call("moveTo", [&] { prx_->moveTo(float(a), float(s)); });

@@ -151,11 +151,22 @@ void expectIdentical(const Fused& a, const Fused& b) {
     EXPECT_EQ(u, v);
 }
 
-// The configurations compared: the defaults (ThermalEdgeMode::Reject: the edge maps), and
-// variants through the other branches of the kernels.
+// The rules that reach the edge maps: thermal-edge views rejected, both sides of a depth edge
+// mixed, a 2 deg frontal tie.
+FusionConfig rejectConfig() {
+  FusionConfig c;
+  c.thermal_edge_mode = ThermalEdgeMode::Reject;
+  c.mixed_edge_rule = MixedEdgeRule::AnyJump;
+  c.frontal_tie_rad = 2.0 * M_PI / 180.0;
+  return c;
+}
+
+// The configurations compared: the defaults (the deployed rules), the reject rules (the edge
+// maps), and variants through the other branches of the kernels.
 std::vector<std::pair<std::string, FusionConfig>> configs() {
   std::vector<std::pair<std::string, FusionConfig>> v;
   v.emplace_back("defaults", FusionConfig{});
+  v.emplace_back("reject", rejectConfig());
   FusionConfig c;
   c.thermal_edge_mode = ThermalEdgeMode::Mixed;
   c.mixed_edge_rule = MixedEdgeRule::Isolated;
@@ -179,7 +190,7 @@ std::vector<std::pair<std::string, FusionConfig>> configs() {
 
 // The sweep reaches every case the comparisons rely on (else they would prove little).
 TEST(FuserKernels, TheSweepExercisesEveryKernel) {
-  const Fused r = fuseWith(FuserKernels::Generic, FusionConfig{});
+  const Fused r = fuseWith(FuserKernels::Generic, rejectConfig());
   const FusionStats& s = r.stats;
   EXPECT_GT(s.points, 3 * 4096u);  // more than three chunks
   EXPECT_GT(s.mixed, 50u);
