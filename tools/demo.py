@@ -459,7 +459,18 @@ def main():
            "Each is a separate process talking Ice on loopback; logs in `logs/`.", "",
            "## Figures", "", "| | |", "|---|---|"]
     for k, v in summary.items():
-        rep.append("| %s | %s |" % (k, v))
+        if k != "streams":
+            rep.append("| %s | %s |" % (k, v))
+    sm = summary["streams"]
+    rep += ["", "## Streams: what reached the desktop", "",
+            "Made = simulated seconds x the sensor's rate (it counts the simulator's first second, before "
+            "the sensors start); received = counted by fusion; the mapper's drops are sweeps its full queue "
+            "lost.", "",
+            "| stream | received | made |", "|---|---|---|",
+            "| laser lines | %d | %d |" % (sm["laser_lines_received"], sm["laser_lines_expected"]),
+            "| thermal frames | %d | %d |" % (sm["thermal_frames_received"], sm["thermal_frames_expected"]),
+            "| RGB frames | %d | %d |" % (sm["rgb_frames_received"], sm["rgb_frames_expected"]),
+            "| fused sweeps dropped by the mapper | %d | |" % sm["mapper_sweeps_dropped"]]
     rep += ["", "## Victims", "",
             "Positions in the map frame (origin at the robot's start pose; fusion's victims moved by the "
             "mapper's correction of the keyframe nearest in time). Truth: the centre of each victim's body "
