@@ -187,6 +187,22 @@ def nonfinite(v):
     return False
 
 
+def one_sweep(tc, s, ext):
+    """A once-sweep of -0.5..0.5 rad at 1 rad/s: it is accepted, completes within 30 s and is whole
+    (1081 beams, >= 30 lines, the joint over the commanded range). Returns the sweep and its period."""
+    done = ext.getStatus().sweepsDone
+    n, period = ext.sweep(-0.5, 0.5, 1.0, True, 1)
+    tc.assertEqual(n, 1)
+    s.wait_for(lambda: ext.getStatus().sweepsDone > done and not ext.getStatus().sweeping, 30, "a sweep")
+    sw = ext.getLastSweep()
+    tc.assertEqual(sw.beams, 1081)
+    tc.assertGreaterEqual(sw.lines, 30)
+    q = np.asarray(sw.jointRad)
+    tc.assertLess(q.min(), -0.49)
+    tc.assertGreater(q.max(), 0.49)
+    return sw, period
+
+
 def reason_of(e):
     """The reason a typed exception carries, or None when it has none."""
     for field in ("reason", "what", "unknown"):
@@ -312,16 +328,7 @@ class FuzzCalls(unittest.TestCase):
         # laser3d: a whole sweep with valid arguments, points where they were before the fuzzing.
         ext = p[("laser3d", "laser3dext")]
         ext.stop()
-        done = ext.getStatus().sweepsDone
-        n, period = ext.sweep(-0.5, 0.5, 1.0, True, 1)
-        self.assertEqual(n, 1)
-        s.wait_for(lambda: ext.getStatus().sweepsDone > done and not ext.getStatus().sweeping, 30, "a sweep")
-        sw = ext.getLastSweep()
-        self.assertEqual(sw.beams, 1081)
-        self.assertGreaterEqual(sw.lines, 30)
-        q = np.asarray(sw.jointRad)
-        self.assertLess(q.min(), -0.49)
-        self.assertGreater(q.max(), 0.49)
+        sw, period = one_sweep(self, s, ext)
         # camera and thermal camera: fresh whole frames.
         f1 = p[("camera", "cameraext")].getLastFrame()
         s.wait_for(lambda: p[("camera", "cameraext")].getLastFrame().frameId > f1.frameId, 10, "a new RGB frame")

@@ -332,16 +332,7 @@ class FuzzStates(unittest.TestCase):
         s, p = robot.s, robot.prx
         ext = p[("laser3d", "laser3dext")]
         s.wait_for(lambda: ext.getStatus().hardwareOk, 15, "laser3d to attach again")
-        done = ext.getStatus().sweepsDone
-        n, _ = ext.sweep(-0.5, 0.5, 1.0, True, 1)
-        self.assertEqual(n, 1)
-        s.wait_for(lambda: ext.getStatus().sweepsDone > done and not ext.getStatus().sweeping, 30, "a sweep")
-        sw = ext.getLastSweep()
-        self.assertEqual(sw.beams, 1081)
-        self.assertGreaterEqual(sw.lines, 30)
-        q = np.asarray(sw.jointRad)
-        self.assertLess(q.min(), -0.49)
-        self.assertGreater(q.max(), 0.49)
+        sw, _ = fz.one_sweep(self, s, ext)
         # lab-room: the robot stands in a free square |x|, |y| < 1 m of an 8 m x 6 m room.
         rng_m = np.asarray(sw.rangesM)
         self.assertTrue(1.0 < np.median(rng_m[rng_m > 0]) < 6.0, "ranges of the room")

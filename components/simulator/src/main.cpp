@@ -404,9 +404,7 @@ int main(int argc, char* argv[]) {
     // The clock waits for the laser and the cameras (a line and a frame period of slack), so a
     // slow machine slows the simulation instead of losing data.
     if (cfg.flag("Simulator.PacedClock", true)) {
-      const auto& lm = world.config().laser;
-      const int64_t line_us = int64_t(std::llround(lm.line_period_s * 1e6));
-      clock.addProducer([&world] { return world.nextScanUs(); }, 2 * line_us + lm.beamOffsetUs(lm.beams - 1));
+      clock.addProducer([&world] { return world.nextScanUs(); }, world.scanSlackUs());
       for (auto* cam : {rgb.get(), thermal.get()})
         if (cam) clock.addProducer([cam] { return cam->nextFrameUs(); }, cam->periodUs());
     }

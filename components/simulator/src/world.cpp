@@ -77,6 +77,11 @@ int64_t World::nextScanUs() const {
   return next_scan_us_;
 }
 
+int64_t World::scanSlackUs() const {
+  const auto& m = laser_->model();
+  return 2 * int64_t(std::llround(m.line_period_s * 1e6)) + m.beamOffsetUs(m.beams - 1);
+}
+
 int64_t World::scansProduced() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return seq_;

@@ -68,6 +68,9 @@ class World {
   int64_t nextEventUs() const;
   // The stamp of the next laser line to produce: every line before it has been produced.
   int64_t nextScanUs() const;
+  // How far a paced clock may run ahead of nextScanUs() so that advancing to it always produces
+  // the next line: two line periods and one line's beam sweep.
+  int64_t scanSlackUs() const;
 
   // Actuator commands, taking effect at max(t_us, now()+1). Throw std::invalid_argument.
   void moveTo(int64_t t_us, double angle, double speed);

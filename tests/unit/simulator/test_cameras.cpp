@@ -41,8 +41,7 @@ TEST(SimCameras, PacedClockLosesNoFrameAndClientsReadInOrder) {
     std::lock_guard<std::mutex> l(wall_mutex);
     return wall;
   });
-  const auto& lm = world.config().laser;
-  clock.addProducer([&] { return world.nextScanUs(); }, 2 * int64_t(lm.line_period_s * 1e6) + lm.beamOffsetUs(lm.beams - 1));
+  clock.addProducer([&] { return world.nextScanUs(); }, world.scanSlackUs());
   clock.addProducer([&] { return cam.nextFrameUs(); }, cam.periodUs());
   cam.start();
   const int64_t end_us = cfg.start_us + 3'000'000;  // 3 s simulated: 30 frames, more than the 2 s kept
