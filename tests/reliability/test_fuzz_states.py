@@ -383,11 +383,12 @@ class FuzzStates(unittest.TestCase):
                     outcomes.setdefault(comp, set()).add("ok")
                 except Ice.InvocationTimeoutException:
                     caller.hangs.append("[SIGTERM] %s.%s" % (comp, row[3]))
+                except (Ice.UserException, Ice.UnknownUserException):
+                    # Before UnknownException: in Python, UnknownUserException is one of its subclasses.
+                    outcomes.setdefault(comp, set()).add("typed")
                 except (Ice.UnknownException, Ice.UnknownLocalException) as e:
                     caller.failures.append("[SIGTERM] %s.%s -> %s: %s" % (comp, row[3], type(e).__name__,
                                                                          e.unknown[:200]))
-                except (Ice.UserException, Ice.UnknownUserException):
-                    outcomes.setdefault(comp, set()).add("typed")
                 except Ice.LocalException:
                     # The process has gone (connection refused or closed): expected once it exits.
                     outcomes.setdefault(comp, set()).add("gone")
