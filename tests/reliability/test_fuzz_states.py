@@ -338,14 +338,24 @@ class FuzzStates(unittest.TestCase):
         self.assertTrue(1.0 < np.median(rng_m[rng_m > 0]) < 6.0, "ranges of the room")
         cam = p[("camera", "cameraext")]
         s.wait_for(lambda: cam.getLastFrame() is not None, 15, "an RGB frame")
+        # A frame made after this point, not one kept from before the restart.
+        first = cam.getLastFrame().frameId
+        s.wait_for(lambda: cam.getLastFrame().frameId != first, 5, "a new RGB frame")
         f = cam.getLastFrame()
         self.assertEqual(len(f.bgr), 640 * 480 * 3)
         self.assertGreater(np.frombuffer(f.bgr, dtype=np.uint8).std(), 5, "a rendered scene, not a blank image")
         th = p[("thermalcamera", "thermalcamera")]
         s.wait_for(lambda: th.getLastFrame() is not None, 15, "a thermal frame")
         th.setPan(0.3, 1.0)
-        s.wait_for(lambda: not th.getPanStatus().moving and abs(th.getLastFrame().panRad - 0.3) < 0.02, 10,
-                   "a thermal frame at the new pan")
+        seen = {}
+
+        def at_new_pan():
+            seen["status"], seen["frame pan"] = th.getPanStatus(), th.getLastFrame().panRad
+            return not seen["status"].moving and abs(seen["frame pan"] - 0.3) < 0.02
+        try:
+            s.wait_for(at_new_pan, 10, "a thermal frame at the new pan")
+        except AssertionError as e:
+            raise AssertionError("%s (last seen: %s)" % (e, seen)) from None
         t = np.asarray(th.getLastFrame().temperatureC)
         self.assertEqual(len(t), 320 * 240)
         self.assertTrue(np.all(np.isfinite(t)))

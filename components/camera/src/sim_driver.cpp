@@ -12,6 +12,7 @@ rc::CameraIntrinsics toSlice(const Intrinsics& i) {
 }
 
 void SimDriver::open() {
+  last_id_ = -1;  // each connection is a new session: a restarted simulator counts its frames from 0 again
   try {
     intr_ = fromSlice(prx_->getIntrinsics());
   } catch (const std::exception& e) {

@@ -32,6 +32,7 @@ class SimDriver : public ThermalDriver {
   std::string name() const override { return "sim"; }
   std::string device() const override { return text_; }
   void open() override {
+    last_ = -1;  // each connection is a new session: a restarted simulator counts its frames from 0 again
     try {
       intr_ = fromSlice(prx_->getIntrinsics());
     } catch (const std::exception& e) {
