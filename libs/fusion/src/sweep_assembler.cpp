@@ -31,11 +31,18 @@ bool SweepAssembler::addLine(LaserLineData line, Clock::time_point now) {
     throw InvalidInput("line " + std::to_string(line.seq) + ": rangesM, jointRad (and intensities) must have the same, non-zero length");
   ++counts_.lines;
   bool restarted = false;
-  // laser3d restarted (its line counter went back): its sweep ids start again from 0, so the
-  // sweeps of the old run are no longer late, and unfinished ones are dropped.
-  if (line.seq < last_line_seq_) {
-    report_("laser3d restarted (line " + std::to_string(line.seq) + " after " + std::to_string(last_line_seq_) +
-            "): sweep ids start again");
+  // laser3d restarted: its sweep ids start again from 0, so the sweeps of the old run are no
+  // longer late, and unfinished ones are dropped. Seen as its line counter going back, or (when
+  // the counter is the hardware's, which a restart of laser3d alone does not reset, as with the
+  // simulator) as a sweep id going back: in one run of laser3d the ids only grow, and IceStorm
+  // delivers the lines in order.
+  const bool seq_back = line.seq < last_line_seq_;
+  const bool sweep_back = line.sweep_id >= 0 && line.sweep_id < last_line_sweep_;
+  if (seq_back || sweep_back) {
+    report_(seq_back ? "laser3d restarted (line " + std::to_string(line.seq) + " after " +
+                           std::to_string(last_line_seq_) + "): sweep ids start again"
+                     : "laser3d restarted (sweep " + std::to_string(line.sweep_id) + " after sweep " +
+                           std::to_string(last_line_sweep_) + "): sweep ids start again");
     pending_.clear();
     last_fused_.reset();
     last_line_sweep_ = -1;

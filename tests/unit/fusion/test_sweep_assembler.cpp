@@ -154,6 +154,31 @@ TEST(SweepAssembler, LateLinesRestartsAndTooManyPendingSweeps) {
   EXPECT_EQ(s->lines.front().stamp_us, 3'000'000);
 }
 
+TEST(SweepAssembler, RestartSeenBySweepIdWhenTheLineCounterGoesOn) {
+  // A simulated (or hardware) line counter survives a restart of laser3d alone; its sweep ids
+  // start again from 0. The new sweep 0 must be fused, not taken for a late line of the old one.
+  Fixture f;
+  f.odometry(0, 5'000'000);
+  int64_t seq = 0;
+  for (int sweep = 0; sweep < 3; ++sweep) {
+    for (int k = 0; k < 2; ++k, ++seq) f.a->addLine(line(sweep, seq, 1'000'000 + seq * 25'000), f.t0);
+    f.a->sweepReady(sweep, 2, f.t0);
+    auto s = f.a->take(f.t0);
+    ASSERT_TRUE(s);
+    f.a->markFused(s->id);
+  }
+  EXPECT_TRUE(f.a->addLine(line(0, seq, 3'000'000), f.t0));
+  ASSERT_EQ(f.reports.size(), 1u);
+  EXPECT_EQ(f.reports[0], "laser3d restarted (sweep 0 after sweep 2): sweep ids start again");
+  EXPECT_FALSE(f.a->addLine(line(0, seq + 1, 3'025'000), f.t0));
+  f.a->sweepReady(0, 2, f.t0);
+  auto s = f.a->take(f.t0);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->id, 0);
+  EXPECT_EQ(s->lines.size(), 2u);
+  EXPECT_EQ(s->lines.front().stamp_us, 3'000'000);
+}
+
 TEST(SweepAssembler, OdometrySourceAutoSwitchesToGyroForGood) {
   Fixture f;
   f.odometry(0, 100'000, "wheel");

@@ -59,7 +59,8 @@ class SweepAssembler {
   SweepAssembler(SweepAssemblyConfig cfg, double image_time_margin_s, std::function<void(const std::string&)> report);
 
   // Each throws InvalidInput on malformed data. addLine returns true when laser3d restarted (its
-  // line counter went back): the pending sweeps were dropped and sweep ids start again.
+  // line counter or its sweep id went back): the pending sweeps were dropped and sweep ids start
+  // again.
   bool addLine(LaserLineData line, Clock::time_point now);
   void sweepReady(int sweep_id, int lines, Clock::time_point now);
   void addRgb(RgbImage image);
