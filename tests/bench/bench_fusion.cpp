@@ -1,5 +1,7 @@
-// bench_fusion: the per-point fusion work on a real simulated sweep, fast (rc::fusion::Fuser)
-// against the straightforward OpenCV way (tests/unit/fusion/baseline), one core.
+// bench_fusion: the fusion component's per-sweep work on a real simulated sweep, fast
+// (rc::fusion::fuseSweep with rc::fusion::Fuser, as StreamFusion::process runs it) against a fair
+// OpenCV baseline (the same steps with tests/unit/fusion/baseline's culled cv::projectPoints
+// fusion in place of the Fuser), one core, CPU time.
 //
 // Data, generated in-process: the thermography rig (UTM-30LX tilted 60 deg on a table at 6 rpm,
 // one 10 s sweep of 360 deg) on the Kenaf driving down the corridor of `wide-area` (or any
@@ -7,17 +9,29 @@
 // (320 x 240 portrait on its pan table, distorted, panning +-60 deg) at 8 fps rendered by the
 // simulator's renderer at the true poses; odometry = the true pose at 50 Hz.
 //
-// Usage: bench_fusion SCENE_FILE [--reps N] [--rgb-fps F] [--thermal-fps F] [--no-baseline]
-//                     [--prune-m M] [--prune-deg D] [--exact-reps N] [--dump FILE]
+// The configuration is the component's: CONFIG (default etc/fusion.conf, with its Include) read
+// by the component's own reader (components/fusion/src/config.cpp, readFusionConfig) over the
+// library's defaults.
+//
+// Usage: bench_fusion SCENE_FILE [--config FILE] [--reps N] [--rgb-fps F] [--thermal-fps F]
+//                     [--no-baseline] [--no-diag] [--prune-m M] [--prune-deg D] [--dump FILE]
 //                     [--kernels auto|generic|avx512]
-// Prints one JSON object. --exact-reps: timed runs of the exact fusion (default --reps; 1 when
-// profiling the pruned one). --dump: the pruned run's output columns, raw, so that two builds
-// can be compared byte for byte (cmp) after a change meant to keep the output. --kernels: the
-// Fuser's kernel set (rc::fusion::FuserKernels; default auto).
+// Prints one JSON object (rc::io::Json). --dump: the shipped run's output columns, raw, so that two
+// builds can be compared byte for byte (cmp) after a change meant to keep the output. --kernels:
+// the Fuser's kernel set (rc::fusion::FuserKernels; default auto, as the component). --no-diag:
+// without the diagnostics (the whole sweep at once with the bench's former rules, pruned and
+// exact, and the naive baseline). --prune-m / --prune-deg: the pruning of the diagnostic run.
+#include "config.hpp"  // components/fusion/src: the component's reader of its Fusion.* keys
 #include "fusion_baseline.hpp"
 #include "world.hpp"
 
 #include <rc/fusion/fusion.hpp>
+#include <rc/fusion/stream_fusion.hpp>
+#include <rc/fusion/thermal_time_blend.hpp>
+#include <rc/io/json.hpp>
+#include <rc/runtime/component.hpp>
+
+#include <Ice/Ice.h>
 #include <rc/sensors/line_assembly.hpp>
 #include <rc/simulation/path.hpp>
 #include <rc/simulation/render.hpp>
@@ -27,6 +41,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <fstream>
+#include <iostream>
+#include <sstream>
 #include <string>
 
 namespace {
@@ -38,6 +55,33 @@ double cpuNow() {
 }
 
 using rc::geometry::Isometry3d;
+using rc::io::Json;
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// The config file as the component loads it (rc::runtime::Component): the file, then the files of
+// its `Include` key for keys not set yet.
+Ice::PropertiesPtr loadConfig(const std::string& file) {
+  auto props = Ice::createProperties();
+  props->load(file);
+  const auto slash = file.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "." : file.substr(0, slash);
+  std::istringstream list(props->getProperty("Include"));
+  std::string inc;
+  while (std::getline(list, inc, ',')) {
+    inc.erase(0, inc.find_first_not_of(" \t"));
+    inc.erase(inc.find_last_not_of(" \t") + 1);
+    if (inc.empty()) continue;
+    auto extra = Ice::createProperties();
+    extra->load(inc[0] == '/' ? inc : dir + "/" + inc);
+    for (auto& [k, v] : extra->getPropertiesForPrefix(""))
+      if (props->getProperty(k).empty()) props->setProperty(k, v);
+  }
+  return props;
+}
 
 Isometry3d bodyOptical(bool portrait) {
   Isometry3d T = Isometry3d::Identity();
@@ -48,31 +92,32 @@ Isometry3d bodyOptical(bool portrait) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int main(int argc, char** argv) try {
   if (argc < 2) {
     std::fprintf(stderr,
-                 "usage: bench_fusion SCENE_FILE [--reps N] [--rgb-fps F] [--thermal-fps F] [--no-baseline] "
-                 "[--prune-m M] [--prune-deg D] [--exact-reps N] [--dump FILE] [--kernels auto|generic|avx512]\n");
+                 "usage: bench_fusion SCENE_FILE [--config FILE] [--reps N] [--rgb-fps F] [--thermal-fps F] "
+                 "[--no-baseline] [--no-diag] [--prune-m M] [--prune-deg D] [--dump FILE] "
+                 "[--kernels auto|generic|avx512]\n");
     return 2;
   }
   const std::string scene_path = argv[1];
-  int reps = 5;
-  std::string dump_path;  // --dump FILE: the timed run's output columns, raw (to compare two builds with cmp)
-  int exact_reps = -1;  // timed runs of the exact (unpruned) fusion; default: reps
+  std::string config_path = RC_DEFAULT_CONFIG;
+  int reps = 7;
+  std::string dump_path;  // --dump FILE: the shipped run's output columns, raw (to compare two builds with cmp)
   double rgb_fps = 10, thermal_fps = 8;
-  bool baseline = true;
-  // Near-duplicate frame pruning of the timed run (FusionConfig::frame_prune_*); the exact run
-  // (no pruning) is timed too and the two outputs compared.
+  bool baseline = true, diag = true;
+  // Near-duplicate frame pruning of the diagnostic run (FusionConfig::frame_prune_*).
   double prune_m = 0.10, prune_deg = 3.0;
   rc::fusion::FuserKernels kernels = rc::fusion::FuserKernels::Auto;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--reps" && i + 1 < argc) reps = std::atoi(argv[++i]);
+    if (a == "--reps" && i + 1 < argc) reps = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--config" && i + 1 < argc) config_path = argv[++i];
     else if (a == "--rgb-fps" && i + 1 < argc) rgb_fps = std::atof(argv[++i]);
     else if (a == "--thermal-fps" && i + 1 < argc) thermal_fps = std::atof(argv[++i]);
     else if (a == "--no-baseline") baseline = false;
+    else if (a == "--no-diag") diag = false;
     else if (a == "--dump" && i + 1 < argc) dump_path = argv[++i];
-    else if (a == "--exact-reps" && i + 1 < argc) exact_reps = std::max(1, std::atoi(argv[++i]));
     else if (a == "--prune-m" && i + 1 < argc) prune_m = std::atof(argv[++i]);
     else if (a == "--prune-deg" && i + 1 < argc) prune_deg = std::atof(argv[++i]);
     else if (a == "--kernels" && i + 1 < argc) {
@@ -94,6 +139,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bench_fusion: --kernels avx512: this CPU lacks AVX-512F/DQ\n");
     return 2;
   }
+  // Large buffers kept between calls, as in every component (rc::runtime::runMain does this).
+  rc::runtime::keepLargeBuffers();
+  // The component's configuration (its reader logs each key it reads to stderr).
+  rc::runtime::Config conf(loadConfig(config_path), config_path);
+  const rc::fusion::StreamFusionConfig shipped = rc::fusioncomp::readFusionConfig(conf);
   const double t_setup0 = cpuNow();
   // --- the simulated robot --------------------------------------------------------------------
   rc::simulator::WorldConfig wc;
@@ -199,49 +249,33 @@ int main(int argc, char** argv) {
   for (const auto& im : thermal) tp.push_back(&im);
   const double setup_s = cpuNow() - t_setup0;
 
-  // --- fast ----------------------------------------------------------------------------------
+  // --- the shipped configuration: every per-sweep step of the component ------------------------
   rc::fusion::LaserRig rig;
   rig.chain = wc.chain;
   rig.T_robot_head = wc.T_robot_head;
-  rc::fusion::FusionConfig cfg;
-  cfg.hot_threshold_c = 28.0f;  // binarisation is not part of the timed per-point work
+  const float hot0 = shipped.fusion.hot_threshold_c;  // as StreamFusion: NaN = automatic per sweep
+  Json out = Json::object();
+  out.set("scene", wc.scene->name()).set("config", config_path);
+  rc::fusion::FusedCloud fast;
+  std::vector<double> fast_series;
   rc::fusion::FuserKernels kernels_used = kernels;
-  // The bench's rules (its figures and dumps were taken with them; not the deployed ones): every
-  // thermal-edge view rejected, both sides of a depth edge mixed, a 2 deg frontal tie.
-  cfg.thermal_edge_mode = rc::fusion::ThermalEdgeMode::Reject;
-  cfg.mixed_edge_rule = rc::fusion::MixedEdgeRule::AnyJump;
-  cfg.frontal_tie_rad = 2.0 * M_PI / 180.0;
-  // Median CPU seconds of `reps` fuse() calls after a warm-up (buffers, model validation).
-  auto timeFuse = [&](const rc::fusion::FusionConfig& c, rc::fusion::FusedCloud& out, rc::fusion::FusionStats& st,
-                      double& geo_s, double& min_s, int reps, std::vector<double>* series = nullptr) {
-    rc::fusion::Fuser fuser(rig, c, kernels);
+  {
+    rc::fusion::Fuser fuser(rig, shipped.fusion, kernels);  // as StreamFusion::setLaserRig (one per rig)
     kernels_used = fuser.kernels();
-    std::vector<double> times, geo_times;
-    fuser.fuse(data, poses, rp, tp, out);
+    fast = rc::fusion::fuseSweep(fuser, data, poses, rp, tp, shipped, hot0);  // warm-up
     for (int r = 0; r < reps; ++r) {
       const double c0 = cpuNow();
-      fuser.fuse(data, poses, rp, tp, out);
-      times.push_back(cpuNow() - c0);
-      geo_times.push_back(fuser.lastStats().seconds_geometry);
+      fast = rc::fusion::fuseSweep(fuser, data, poses, rp, tp, shipped, hot0);
+      fast_series.push_back(cpuNow() - c0);
     }
-    if (series) *series = times;  // in run order (the host's speed changes show here)
-    std::sort(times.begin(), times.end());
-    std::sort(geo_times.begin(), geo_times.end());
-    st = fuser.lastStats();
-    geo_s = geo_times[geo_times.size() / 2];
-    min_s = times.front();
-    return times[times.size() / 2];
-  };
-  rc::fusion::FusionConfig cfg_pruned = cfg;
-  cfg_pruned.frame_prune_translation_m = prune_m;
-  cfg_pruned.frame_prune_rotation_rad = prune_deg * M_PI / 180;
-  rc::fusion::FusedCloud fast, exact;
-  rc::fusion::FusionStats st, st_exact;
-  double geo_s = 0, geo_exact_s = 0, fast_min_s = 0, exact_min_s = 0;
-  std::vector<double> fast_series;
-  const double fast_s = timeFuse(cfg_pruned, fast, st, geo_s, fast_min_s, reps, &fast_series);
-  const double exact_s = timeFuse(cfg, exact, st_exact, geo_exact_s, exact_min_s, exact_reps > 0 ? exact_reps : reps);
+  }
+  const double fast_s = median(fast_series);
   const double points = double(fast.size());
+  out.set("points_per_s", Json::fixed(points / fast_s, 0));
+  out.set("points_per_s_best_run", Json::fixed(points / *std::min_element(fast_series.begin(), fast_series.end()), 0));
+  out.set("fast_seconds", Json::fixed(fast_s, 5));
+  out.set("fast_run_seconds", Json::array());
+  for (double t : fast_series) out["fast_run_seconds"].push(Json::fixed(t, 5));
   if (!dump_path.empty()) {
     std::FILE* f = std::fopen(dump_path.c_str(), "wb");
     if (!f) {
@@ -254,99 +288,195 @@ int main(int argc, char** argv) {
     std::fclose(f);
   }
 
-  std::printf("{\n");
-  std::printf("  \"scene\": \"%s\",\n", wc.scene->name().c_str());
-  std::printf("  \"kernels\": \"%s\",\n", kernels_used == rc::fusion::FuserKernels::Avx512 ? "avx512" : "generic");
-  std::printf("  \"sweep_lines\": %d, \"sweep_beams\": %d, \"points\": %zu,\n", data.lines, data.beams, fast.size());
-  std::printf("  \"sweep_seconds\": %.3f, \"robot_travel_m\": %.3f,\n", double(t1 - t0) * 1e-6,
-              (poses.require(t1).translation() - poses.require(t0).translation()).norm());
-  std::printf("  \"rgb_images\": %zu, \"thermal_images\": %zu, \"rgb_images_used\": %zu, \"thermal_images_used\": %zu,\n",
-              rgb.size(), thermal.size(), st.rgb_images_used, st.thermal_images_used);
-  std::printf("  \"projections_per_point\": %.2f, \"transforms_per_point\": %.2f,\n", double(st.projections) / points,
-              double(st.projected) / points);
-  std::printf("  \"with_rgb\": %zu, \"with_temperature\": %zu, \"occluded\": %zu, \"glancing\": %zu, \"too_far\": %zu, "
-              "\"mixed\": %zu, \"thermal_edge\": %zu,\n",
-              st.with_rgb, st.with_temperature, st.occluded, st.glancing, st.too_far, st.mixed, st.thermal_edge);
-  // Median and fastest run (the machine is shared: the fastest is the least disturbed one).
-  std::printf("  \"fast_seconds\": %.5f, \"fast_min_seconds\": %.5f, \"fast_geometry_seconds\": %.5f, "
-              "\"points_per_s_best_run\": %.0f,\n",
-              fast_s, fast_min_s, geo_s, points / fast_min_s);
-  std::printf("  \"fast_run_seconds\": [");
-  for (size_t k = 0; k < fast_series.size(); ++k) std::printf("%s%.5f", k ? ", " : "", fast_series[k]);
-  std::printf("],\n");
-  std::printf("  \"frame_prune_translation_m\": %.3f, \"frame_prune_rotation_deg\": %.2f, \"rgb_images_pruned\": %zu, "
-              "\"thermal_images_pruned\": %zu,\n",
-              prune_m, prune_deg, st.rgb_images_pruned, st.thermal_images_pruned);
+  // Where the time goes: each step of fuseSweep on its own (the same calls in the same order), the
+  // median of as many runs.
   {
-    // The pruned output against the exact one (every image used).
-    const size_t n = std::min(fast.size(), exact.size());
-    size_t same_flags = 0, both_t = 0, same_frame = 0, same_t = 0, both_rgb = 0, same_rgb = 0, rgb_le8 = 0, t_le05 = 0;
-    double max_dt = 0, sum_dt = 0, max_drgb = 0, sum_drgb = 0;
-    std::vector<float> dts, drgbs;
-    for (size_t p = 0; p < n; ++p) {
-      same_flags += fast.flags[p] == exact.flags[p];
-      const bool ft = fast.flags[p] & rc::fusion::FlagTemperature, et = exact.flags[p] & rc::fusion::FlagTemperature;
-      if (ft && et) {
-        ++both_t;
-        same_frame += fast.thermal_frame_ids[p] == exact.thermal_frame_ids[p];
-        const double d = std::fabs(double(fast.temperature_c[p]) - exact.temperature_c[p]);
-        same_t += d == 0;
-        t_le05 += d <= 0.5;
-        max_dt = std::max(max_dt, d);
-        sum_dt += d;
-        dts.push_back(float(d));
+    rc::fusion::Fuser fuser(rig, shipped.fusion, kernels);
+    std::vector<double> copy_s, smooth_s, chunked_s, footprint_s, blend_s;
+    size_t footprints = 0;
+    rc::fusion::TimeBlendStats tbs;
+    rc::fusion::FusionStats fst;
+    for (int r = 0; r <= reps; ++r) {
+      double c0 = cpuNow();
+      rc::fusion::SweepData sweep = data;
+      const rc::fusion::SweepData raw = shipped.smooth.enabled ? sweep : rc::fusion::SweepData{};
+      double c1 = cpuNow();
+      const double t_copy = c1 - c0;
+      rc::fusion::smoothRanges(sweep, shipped.smooth);
+      c0 = cpuNow();
+      const double t_smooth = c0 - c1;
+      rc::fusion::FusedCloud cloud = rc::fusion::fuseChunked(fuser, sweep, poses, rp, tp, shipped.chunk, hot0, shipped.hot, &fst);
+      c1 = cpuNow();
+      const double t_chunked = c1 - c0;
+      footprints = rc::fusion::flagPartialFootprints(cloud, shipped.smooth.enabled ? raw : sweep, shipped.footprint);
+      if (footprints > 0) {
+        try {
+          rc::fusion::binarise(cloud, hot0, shipped.hot);
+        } catch (const rc::fusion::InvalidInput&) {
+        }
       }
-      const bool fr = fast.flags[p] & rc::fusion::FlagRgb, er = exact.flags[p] & rc::fusion::FlagRgb;
-      if (fr && er) {
-        ++both_rgb;
-        int d = 0;
-        for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(int(fast.rgb[3 * p + c]) - int(exact.rgb[3 * p + c])));
-        same_rgb += d == 0;
-        rgb_le8 += d <= 8;
-        max_drgb = std::max(max_drgb, double(d));
-        sum_drgb += d;
-        drgbs.push_back(float(d));
+      c0 = cpuNow();
+      const double t_footprint = c0 - c1;
+      if (shipped.time_blend && !tp.empty()) {
+        rc::fusion::TimeBlendConfig tb;
+        tb.max_gap_s = shipped.time_blend_max_gap_s;
+        tb.mixed_test = shipped.fusion.thermal_edge_mode == rc::fusion::ThermalEdgeMode::Mixed;
+        tb.mixed_band = shipped.fusion.thermal_mixed_band;
+        tb.edge_step_c = shipped.fusion.thermal_edge_step_c;
+        tbs = rc::fusion::blendThermalInTime(cloud, poses, tp, tb);
       }
+      const double t_blend = cpuNow() - c0;
+      if (r == 0) continue;  // warm-up
+      copy_s.push_back(t_copy), smooth_s.push_back(t_smooth), chunked_s.push_back(t_chunked);
+      footprint_s.push_back(t_footprint), blend_s.push_back(t_blend);
     }
-    auto p99 = [](std::vector<float>& v) {
-      if (v.empty()) return 0.0;
-      std::nth_element(v.begin(), v.begin() + long(v.size() * 99 / 100), v.end());
-      return double(v[v.size() * 99 / 100]);
-    };
-    auto fr = [](size_t a, size_t b) { return b ? double(a) / double(b) : 1.0; };
-    std::printf("  \"exact_seconds\": %.5f, \"exact_min_seconds\": %.5f, \"exact_points_per_s\": %.0f, "
-                "\"exact_with_rgb\": %zu, \"exact_with_temperature\": %zu,\n",
-                exact_s, exact_min_s, double(exact.size()) / exact_s, st_exact.with_rgb, st_exact.with_temperature);
-    std::printf("  \"pruned_vs_exact\": {\"points_equal\": %s, \"flags_identical\": %.5f, "
-                "\"thermal_frame_identical\": %.5f, \"temperature_identical\": %.5f, \"temperature_within_0.5c\": %.5f, "
-                "\"temperature_max_diff_c\": %.3f, \"temperature_mean_diff_c\": %.4f, \"temperature_p99_diff_c\": %.3f, "
-                "\"rgb_identical\": %.5f, \"rgb_within_8\": %.5f, \"rgb_max_diff\": %.0f, \"rgb_mean_diff\": %.3f, "
-                "\"rgb_p99_diff\": %.0f},\n",
-                fast.size() == exact.size() ? "true" : "false", fr(same_flags, n), fr(same_frame, both_t),
-                fr(same_t, both_t), fr(t_le05, both_t), max_dt, both_t ? sum_dt / double(both_t) : 0.0, p99(dts),
-                fr(same_rgb, both_rgb), fr(rgb_le8, both_rgb), max_drgb, both_rgb ? sum_drgb / double(both_rgb) : 0.0,
-                p99(drgbs));
+    Json steps = Json::object();
+    steps.set("copy_sweep", Json::fixed(median(copy_s), 5))
+        .set("smooth_ranges", Json::fixed(median(smooth_s), 5))
+        .set("fuse_chunked", Json::fixed(median(chunked_s), 5))
+        .set("partial_footprints_and_binarise", Json::fixed(median(footprint_s), 5))
+        .set("time_blend", Json::fixed(median(blend_s), 5));
+    out.set("step_seconds", steps);
+    Json sh = Json::object();
+    sh.set("chunk_s", shipped.chunk.chunk_s)
+        .set("chunks_rgb_images", fst.rgb_images)
+        .set("chunks_thermal_images", fst.thermal_images)
+        .set("projections_per_point", Json::fixed(double(fst.projections) / points, 2))
+        .set("partial_footprints", footprints)
+        .set("time_blended", tbs.blended)
+        .set("with_rgb", size_t(std::count_if(fast.flags.begin(), fast.flags.end(), [](uint8_t f) { return f & rc::fusion::FlagRgb; })))
+        .set("with_temperature", size_t(std::count_if(fast.flags.begin(), fast.flags.end(),
+                                                      [](uint8_t f) { return f & rc::fusion::FlagTemperature; })))
+        .set("hot_threshold_c", fast.hot_threshold_c);
+    out.set("shipped_run", sh);
   }
-  std::printf("  \"points_per_s\": %.0f", points / fast_s);
 
+  // --- the fair OpenCV baseline: the same steps, the culled cv::projectPoints fusion -----------
+  const rc::fusion::FuseFunction culled = [&](const rc::fusion::SweepData& s, const std::vector<const rc::fusion::RgbImage*>& r,
+                                              const std::vector<const rc::fusion::ThermalImage*>& t, rc::fusion::FusedCloud& part,
+                                              rc::fusion::FusionStats& st) {
+    st = {};
+    part = rc::fusion::baseline::fuse(s, rig, shipped.fusion, poses, r, t, rc::fusion::baseline::Projection::Culled);
+  };
   if (baseline) {
-    const double b0 = cpuNow();
-    const rc::fusion::FusedCloud base = rc::fusion::baseline::fuse(data, rig, cfg, poses, rp, tp);
-    const double base_s = cpuNow() - b0;
-    // Agreement of the exact run (every image, as the baseline) with the baseline (float vs double
-    // arithmetic flips a few threshold cases; the stated tolerance: baseline::Tolerance).
+    rc::fusion::FusedCloud base = rc::fusion::fuseSweep(culled, data, poses, rp, tp, shipped, hot0);  // warm-up
+    std::vector<double> base_series;
+    for (int r = 0; r < reps; ++r) {
+      const double c0 = cpuNow();
+      base = rc::fusion::fuseSweep(culled, data, poses, rp, tp, shipped, hot0);
+      base_series.push_back(cpuNow() - c0);
+    }
+    const double base_s = median(base_series);
+    out.set("baseline_points_per_s", Json::fixed(double(base.size()) / base_s, 0));
+    out.set("baseline_seconds", Json::fixed(base_s, 5));
+    out.set("baseline_run_seconds", Json::array());
+    for (double t : base_series) out["baseline_run_seconds"].push(Json::fixed(t, 5));
+    out.set("ratio", Json::fixed(base_s / fast_s, 2));
     const rc::fusion::baseline::Tolerance tol;
-    const rc::fusion::baseline::Agreement ag = rc::fusion::baseline::agreement(exact, base, tol);
-    std::printf(",\n  \"baseline_seconds\": %.4f,\n", base_s);
-    std::printf("  \"baseline_points_per_s\": %.0f,\n", double(base.size()) / base_s);
-    std::printf("  \"ratio\": %.2f, \"exact_ratio\": %.2f,\n", base_s / fast_s, base_s / exact_s);
-    std::printf("  \"agreement\": {\"points_equal\": %s, \"max_position_diff_m\": %.6f, \"flags_identical\": %.5f, "
-                "\"temperature_flag\": %.5f, \"rgb_flag\": %.5f, \"thermal_frame\": %.5f, "
-                "\"temperature_within_0.05c\": %.5f, \"rgb_within_2\": %.5f, \"within_tolerance\": %s}",
-                ag.points_equal ? "true" : "false", ag.max_position_diff_m, ag.flags_identical, ag.temperature_flag,
-                ag.rgb_flag, ag.thermal_frame, ag.temperature_within, ag.rgb_within,
-                rc::fusion::baseline::within(ag, tol) ? "true" : "false");
+    const rc::fusion::baseline::Agreement ag = rc::fusion::baseline::agreement(fast, base, tol);
+    Json a = Json::object();
+    a.set("points_equal", ag.points_equal)
+        .set("max_position_diff_m", Json::sig(ag.max_position_diff_m, 3))
+        .set("flags_identical", Json::fixed(ag.flags_identical, 5))
+        .set("temperature_flag", Json::fixed(ag.temperature_flag, 5))
+        .set("rgb_flag", Json::fixed(ag.rgb_flag, 5))
+        .set("thermal_frame", Json::fixed(ag.thermal_frame, 5))
+        .set("temperature_within_0.05c", Json::fixed(ag.temperature_within, 5))
+        .set("rgb_within_2", Json::fixed(ag.rgb_within, 5))
+        .set("within_tolerance", rc::fusion::baseline::within(ag, tol));
+    out.set("agreement", a);
   }
-  std::printf(",\n  \"setup_cpu_seconds\": %.2f, \"render_cpu_seconds\": %.2f\n}\n", setup_s, render_s);
+  out.set("goal_points_per_s", 1e7).set("goal_ratio", 10.0);
+  out.set("kernels", kernels_used == rc::fusion::FuserKernels::Avx512 ? "avx512" : "generic");
+
+  // --- diagnostics: the whole sweep at once with the bench's former rules ---------------------
+  if (diag) {
+    rc::fusion::FusionConfig cfg;
+    cfg.hot_threshold_c = 28.0f;  // binarisation is not part of the timed per-point work
+    // The former bench rules (not the shipped ones): every thermal-edge view rejected, both sides
+    // of a depth edge mixed, a 2 deg frontal tie; no smoothing, chunks, footprints, time blend.
+    cfg.thermal_edge_mode = rc::fusion::ThermalEdgeMode::Reject;
+    cfg.mixed_edge_rule = rc::fusion::MixedEdgeRule::AnyJump;
+    cfg.frontal_tie_rad = 2.0 * M_PI / 180.0;
+    auto timeFuse = [&](const rc::fusion::FusionConfig& c, rc::fusion::FusedCloud& res, rc::fusion::FusionStats& st) {
+      rc::fusion::Fuser fuser(rig, c, kernels);
+      std::vector<double> times;
+      fuser.fuse(data, poses, rp, tp, res);
+      for (int r = 0; r < reps; ++r) {
+        const double c0 = cpuNow();
+        fuser.fuse(data, poses, rp, tp, res);
+        times.push_back(cpuNow() - c0);
+      }
+      st = fuser.lastStats();
+      return median(times);
+    };
+    rc::fusion::FusionConfig cfg_pruned = cfg;
+    cfg_pruned.frame_prune_translation_m = prune_m;
+    cfg_pruned.frame_prune_rotation_rad = prune_deg * M_PI / 180;
+    rc::fusion::FusedCloud pruned, exact;
+    rc::fusion::FusionStats st, st_exact;
+    const double pruned_s = timeFuse(cfg_pruned, pruned, st);
+    const double exact_s = timeFuse(cfg, exact, st_exact);
+    Json d = Json::object();
+    d.set("what", "Fuser::fuse alone on the whole sweep at once (no smoothing, chunks, footprints, time blend), "
+                  "rules Reject / AnyJump / 2 deg tie; median of reps; naive baseline timed once");
+    d.set("diag_pruned_points_per_s", Json::fixed(double(pruned.size()) / pruned_s, 0));
+    d.set("diag_exact_points_per_s", Json::fixed(double(exact.size()) / exact_s, 0));
+    d.set("frame_prune_translation_m", prune_m).set("frame_prune_rotation_deg", prune_deg);
+    d.set("rgb_images_pruned", st.rgb_images_pruned).set("thermal_images_pruned", st.thermal_images_pruned);
+    d.set("projections_per_point", Json::fixed(double(st_exact.projections) / double(exact.size()), 2));
+    {
+      // The pruned output against the exact one (every image used).
+      const size_t n = std::min(pruned.size(), exact.size());
+      size_t same_flags = 0, both_t = 0, same_frame = 0;
+      double max_dt = 0;
+      for (size_t p = 0; p < n; ++p) {
+        same_flags += pruned.flags[p] == exact.flags[p];
+        if ((pruned.flags[p] & rc::fusion::FlagTemperature) && (exact.flags[p] & rc::fusion::FlagTemperature)) {
+          ++both_t;
+          same_frame += pruned.thermal_frame_ids[p] == exact.thermal_frame_ids[p];
+          max_dt = std::max(max_dt, std::fabs(double(pruned.temperature_c[p]) - exact.temperature_c[p]));
+        }
+      }
+      auto fr = [](size_t a, size_t b) { return b ? double(a) / double(b) : 1.0; };
+      Json pe = Json::object();
+      pe.set("points_equal", pruned.size() == exact.size())
+          .set("flags_identical", Json::fixed(fr(same_flags, n), 5))
+          .set("thermal_frame_identical", Json::fixed(fr(same_frame, both_t), 5))
+          .set("temperature_max_diff_c", Json::fixed(max_dt, 3));
+      d.set("pruned_vs_exact", pe);
+    }
+    if (baseline) {
+      const double b0 = cpuNow();
+      const rc::fusion::FusedCloud naive = rc::fusion::baseline::fuse(data, rig, cfg, poses, rp, tp, rc::fusion::baseline::Projection::All);
+      const double naive_s = cpuNow() - b0;
+      const double c0 = cpuNow();
+      const rc::fusion::FusedCloud cull = rc::fusion::baseline::fuse(data, rig, cfg, poses, rp, tp, rc::fusion::baseline::Projection::Culled);
+      const double cull_s = cpuNow() - c0;
+      const rc::fusion::baseline::Tolerance tol;
+      d.set("diag_naive_baseline_seconds", Json::fixed(naive_s, 3));
+      d.set("diag_naive_baseline_ratio", Json::fixed(naive_s / pruned_s, 2));
+      d.set("diag_naive_baseline_exact_ratio", Json::fixed(naive_s / exact_s, 2));
+      d.set("diag_culled_baseline_whole_sweep_seconds", Json::fixed(cull_s, 3));
+      d.set("diag_culled_baseline_whole_sweep_exact_ratio", Json::fixed(cull_s / exact_s, 2));
+      d.set("naive_agreement_within_tolerance", rc::fusion::baseline::within(rc::fusion::baseline::agreement(exact, naive, tol), tol));
+      d.set("culled_equals_naive", cull.flags == naive.flags && cull.temperature_c == naive.temperature_c &&
+                                       cull.rgb == naive.rgb && cull.thermal_frame_ids == naive.thermal_frame_ids);
+    }
+    out.set("diagnostics", d);
+  }
+
+  Json dd = Json::object();
+  dd.set("sweep_lines", data.lines).set("sweep_beams", data.beams).set("points", fast.size());
+  dd.set("sweep_seconds", Json::fixed(double(t1 - t0) * 1e-6, 3));
+  dd.set("robot_travel_m", Json::fixed((poses.require(t1).translation() - poses.require(t0).translation()).norm(), 3));
+  dd.set("rgb_images", rgb.size()).set("thermal_images", thermal.size());
+  dd.set("reps", reps);
+  dd.set("setup_cpu_seconds", Json::fixed(setup_s, 2)).set("render_cpu_seconds", Json::fixed(render_s, 2));
+  out.set("data", dd);
+  std::printf("%s\n", out.dump().c_str());
   return 0;
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "bench_fusion: %s\n", e.what());
+  return 1;
 }

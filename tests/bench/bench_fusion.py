@@ -1,27 +1,29 @@
 """tools/rc bench fusion -> out/bench/fusion.json
 
-The per-point fusion work of one real simulated sweep on one core: pose interpolation per beam,
-points, mixed edges, normals, projection into every thermal and RGB image, the depth-buffer
-occlusion test, the validity rules, best-view selection and sampling.
+The fusion component's per-sweep work on one real simulated sweep, on one core, CPU time: what
+StreamFusion::process runs on an assembled sweep (rc::fusion::fuseSweep: range smoothing, chunked
+fusion with rc::fusion::Fuser, partial footprints, binarisation, the time blend), configured by
+etc/fusion.conf (read by the component's own reader over the library's defaults; frame pruning
+off, as shipped).
 
-points_per_s            points / CPU second of rc::fusion::Fuser::fuse (median of --reps runs) with
-                        near-duplicate frame pruning (FusionConfig::frame_prune_translation_m =
-                        0.10 m, frame_prune_rotation_rad = 3 deg: images whose camera pose is that
-                        close to an already used one of the same camera are skipped)
+points_per_s            points / CPU second of fuseSweep, median of --reps warm runs (one untimed
+                        run first), the shipped configuration
 points_per_s_best_run   the same from the fastest run (the least disturbed on a shared machine)
-exact_points_per_s      the same without pruning (every image used)
-baseline_points_per_s   the same work on the same data the straightforward OpenCV way, every image
-                        (tests/unit/fusion/baseline: per-point slerp, cv::projectPoints per image
-                        over the sweep, the same occlusion and validity rules)
-ratio, exact_ratio      baseline CPU seconds / pruned (exact) CPU seconds
-agreement               how often the exact run and the baseline agree (flags, frame, values), and
-                        whether that is within the baseline's stated tolerance
-kernels                 the Fuser's kernel set (--kernels auto|generic|avx512; data.kernels)
-pruned_vs_exact         how the pruned output differs from the exact one: identical flags and
-                        thermal frame, temperature and colour differences (max, mean, p99)
-data                    scene, sweep size, images, projections per point, robot travel;
-                        fast_run_seconds: every timed run in order (this machine's speed changes
-                        by about a third from one moment to the next: it shows here)
+step_seconds            each step of fuseSweep timed on its own (median of --reps)
+baseline_points_per_s   the same steps on the same data with the OpenCV fusion of
+                        tests/unit/fusion/baseline (Projection::Culled: per image the points culled
+                        by depth and frustum first, cv::projectPoints with distortion on the points
+                        in view only, the same depth-buffer occlusion rule, validity rules and best
+                        view) in place of the Fuser; warm, median of as many runs
+ratio                   baseline CPU seconds / fast CPU seconds (medians)
+agreement               the fast and the baseline outputs (baseline::Tolerance)
+diagnostics             the former figures, not the shipped configuration: Fuser::fuse alone on
+                        the whole sweep at once with the bench's former rules, with frame pruning
+                        (diag_pruned_points_per_s) and without (diag_exact_points_per_s), against
+                        the naive baseline (every point through cv::projectPoints for every image,
+                        timed once: diag_naive_baseline_ratio) and the culled one on the whole sweep
+kernels                 the Fuser's kernel set (--kernels auto|generic|avx512)
+data                    scene, sweep size, images, robot travel
 
 Data: the thermography rig (UTM-30LX tilted 60 deg, table at 6 rpm, one 360 deg sweep in 10 s)
 on the Kenaf driving along the wide-area corridor, RGB 640 x 480 at 10 fps and thermal
@@ -44,8 +46,10 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "bench", "fusion.json"))
     ap.add_argument("--scene", default=os.path.join(ROOT, "etc", "scenes", "wide-area.scene"))
     ap.add_argument("--reps", type=int, default=7)
-    ap.add_argument("--prune-m", type=float, default=0.10, help="frame_prune_translation_m (0: off)")
-    ap.add_argument("--prune-deg", type=float, default=3.0, help="frame_prune_rotation_rad in degrees")
+    ap.add_argument("--config", default=os.path.join(ROOT, "etc", "fusion.conf"), help="the fusion component's config")
+    ap.add_argument("--prune-m", type=float, default=0.10, help="diagnostic run: frame_prune_translation_m")
+    ap.add_argument("--prune-deg", type=float, default=3.0, help="diagnostic run: frame_prune_rotation_rad in degrees")
+    ap.add_argument("--no-diag", action="store_true", help="without the diagnostics")
     ap.add_argument("--kernels", choices=("auto", "generic", "avx512"), default="auto",
                     help="the Fuser's kernel set (rc::fusion::FuserKernels)")
     args = ap.parse_args()
@@ -54,8 +58,8 @@ def main():
         sys.exit("bench fusion: %s is missing (build the target bench_fusion)" % exe)
     t0 = time.time()
     # One core: pin the process to the first CPU it may use.
-    cmd = [exe, args.scene, "--reps", str(args.reps), "--prune-m", str(args.prune_m), "--prune-deg", str(args.prune_deg),
-           "--kernels", args.kernels]
+    cmd = [exe, args.scene, "--config", args.config, "--reps", str(args.reps), "--prune-m", str(args.prune_m),
+           "--prune-deg", str(args.prune_deg), "--kernels", args.kernels] + (["--no-diag"] if args.no_diag else [])
     try:
         cpus = sorted(os.sched_getaffinity(0))
         cmd = ["taskset", "-c", str(cpus[0])] + cmd
@@ -65,24 +69,9 @@ def main():
     if res.returncode != 0:
         sys.stderr.write(res.stderr)
         sys.exit("bench fusion: bench_fusion failed (%d)" % res.returncode)
-    raw = json.loads(res.stdout)
-    top = ("points_per_s", "points_per_s_best_run", "exact_points_per_s", "baseline_points_per_s", "ratio",
-           "exact_ratio", "agreement", "pruned_vs_exact")
-    out = {
-        "points_per_s": raw["points_per_s"],
-        "points_per_s_best_run": raw["points_per_s_best_run"],
-        "exact_points_per_s": raw["exact_points_per_s"],
-        "baseline_points_per_s": raw["baseline_points_per_s"],
-        "ratio": raw["ratio"],
-        "exact_ratio": raw["exact_ratio"],
-        "goal_points_per_s": 1e7,
-        "goal_ratio": 3.0,
-        "agreement": raw["agreement"],
-        "pruned_vs_exact": raw["pruned_vs_exact"],
-        "data": {k: v for k, v in raw.items() if k not in top},
-        "load_average": os.getloadavg()[0],
-        "wall_seconds": round(time.time() - t0, 1),
-    }
+    out = json.loads(res.stdout)
+    out["load_average_1min"] = os.getloadavg()[0]
+    out["wall_seconds"] = round(time.time() - t0, 1)
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as f:
         json.dump(out, f, indent=2)

@@ -2,8 +2,41 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+
+#if defined(__x86_64__)
+#define RC_PIPELINE_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define RC_PIPELINE_CLONES
+#endif
 
 namespace rc::fusion {
+
+namespace {
+
+// One symmetric pair (the beams at +db on line A and -db on line B) added to the sums of beams
+// [b0, b1) of a line: branch-free (masks, no selects of floats) so that GCC vectorises it, and
+// cloned for AVX-512, AVX2 and baseline x86-64 as the fuser's kernels (fuser_kernels.cpp).
+RC_PIPELINE_CLONES void addPair(
+    const float* __restrict ra, const float* __restrict rb, const float* __restrict r,
+    const float* __restrict jump, double* __restrict sum, int* __restrict cnt, int b0, int b1) {
+  for (int b = b0; b < b1; ++b) {
+    const float x = ra[b], y = rb[b], c = r[b], j = jump[b];
+    const bool ok = (x > 0) & (x < INFINITY) & (y > 0) & (y < INFINITY) & (std::fabs(x - c) <= j) &
+                    (std::fabs(y - c) <= j);
+    const double add = double(x) + double(y);
+    uint64_t bits;
+    std::memcpy(&bits, &add, sizeof bits);
+    bits &= uint64_t(0) - uint64_t(ok);  // +0.0 where the pair is left out
+    double masked;
+    std::memcpy(&masked, &bits, sizeof masked);
+    sum[b] += masked;
+    cnt[b] += int(ok) << 1;
+  }
+}
+
+}  // namespace
 
 void smoothRanges(SweepData& s, const SmoothConfig& cfg) {
   if (!cfg.enabled || s.lines <= 0 || s.beams <= 0) return;
@@ -11,27 +44,37 @@ void smoothRanges(SweepData& s, const SmoothConfig& cfg) {
     throw InvalidInput("smoothing: half widths must be >= 0 and max_jump_m > 0");
   const int L = s.lines, B = s.beams;
   const std::vector<float> r0 = s.ranges_m;
-  auto ok = [](float r) { return std::isfinite(r) && r > 0; };
-  for (int l = 0; l < L; ++l)
+  // Line by line, each symmetric pair (dl, db) over the whole line at once (loops that vectorise
+  // across beams). Every beam adds its pairs in the same order as one beam at a time would (dl
+  // outer, db inner; a pair left out adds +0.0, which leaves the positive sum as it is), so the
+  // result is bit for bit that of the per-beam loop.
+  std::vector<double> sum(static_cast<size_t>(B));
+  std::vector<int> cnt(static_cast<size_t>(B));
+  std::vector<float> jump(static_cast<size_t>(B));
+  for (int l = 0; l < L; ++l) {
+    const float* r = r0.data() + size_t(l) * B;
     for (int b = 0; b < B; ++b) {
-      const float r = r0[size_t(l) * B + b];
-      if (!ok(r)) continue;
-      const float jump = float(cfg.max_jump_m + cfg.max_jump_rel * r);
-      double sum = r;
-      int n = 1;
-      for (int dl = 0; dl <= cfg.half_lines; ++dl)
-        for (int db = -cfg.half_beams; db <= cfg.half_beams; ++db) {
-          // Each symmetric pair once: (dl, db) with dl > 0, or dl == 0 and db > 0.
-          if (dl == 0 && db <= 0) continue;
-          const int la = l + dl, ba = b + db, lb = l - dl, bb = b - db;
-          if (la >= L || lb < 0 || ba < 0 || ba >= B || bb < 0 || bb >= B) continue;
-          const float ra = r0[size_t(la) * B + ba], rb = r0[size_t(lb) * B + bb];
-          if (!ok(ra) || !ok(rb) || std::fabs(ra - r) > jump || std::fabs(rb - r) > jump) continue;
-          sum += double(ra) + rb;
-          n += 2;
-        }
-      s.ranges_m[size_t(l) * B + b] = float(sum / n);
+      sum[b] = r[b];
+      cnt[b] = 1;
+      jump[b] = float(cfg.max_jump_m + cfg.max_jump_rel * r[b]);
     }
+    for (int dl = 0; dl <= cfg.half_lines; ++dl) {
+      if (l + dl >= L || l - dl < 0) continue;
+      const float* ra_line = r0.data() + size_t(l + dl) * B;
+      const float* rb_line = r0.data() + size_t(l - dl) * B;
+      for (int db = -cfg.half_beams; db <= cfg.half_beams; ++db) {
+        // Each symmetric pair once: (dl, db) with dl > 0, or dl == 0 and db > 0.
+        if (dl == 0 && db <= 0) continue;
+        const int ad = db < 0 ? -db : db;
+        if (ad >= B) continue;
+        // Beams b with b + db and b - db inside the line.
+        addPair(ra_line + db, rb_line - db, r, jump.data(), sum.data(), cnt.data(), ad, B - ad);
+      }
+    }
+    float* out = s.ranges_m.data() + size_t(l) * B;
+    for (int b = 0; b < B; ++b)
+      if (r[b] > 0 && r[b] < INFINITY) out[b] = float(sum[b] / cnt[b]);
+  }
 }
 
 size_t flagPartialFootprints(FusedCloud& c, const SweepData& s, const FootprintConfig& cfg) {
@@ -80,19 +123,22 @@ size_t flagPartialFootprints(FusedCloud& c, const SweepData& s, const FootprintC
 
 namespace {
 
-void appendPoint(FusedCloud& out, const FusedCloud& c, size_t i, int32_t grid) {
-  for (int k = 0; k < 3; ++k) {
-    out.xyz_world.push_back(c.xyz_world[3 * i + k]);
-    out.xyz_sensor.push_back(c.xyz_sensor[3 * i + k]);
-    out.rgb.push_back(c.rgb[3 * i + k]);
-  }
-  out.temperature_c.push_back(c.temperature_c[i]);
-  out.intensity.push_back(c.intensity[i]);
-  out.glancing_rad.push_back(c.glancing_rad[i]);
-  out.stamps_us.push_back(c.stamps_us[i]);
-  out.flags.push_back(c.flags[i]);
-  out.thermal_frame_ids.push_back(c.thermal_frame_ids[i]);
-  out.grid_index.push_back(grid);
+// Appends points [p0, p1) of `c` to `out`, their grid indices moved by grid_offset.
+void appendPoints(FusedCloud& out, const FusedCloud& c, size_t p0, size_t p1, int32_t grid_offset) {
+  if (p1 <= p0) return;
+  auto add = [&](auto& dst, const auto& src, size_t k) { dst.insert(dst.end(), src.begin() + long(k * p0), src.begin() + long(k * p1)); };
+  add(out.xyz_world, c.xyz_world, 3);
+  add(out.xyz_sensor, c.xyz_sensor, 3);
+  add(out.rgb, c.rgb, 3);
+  add(out.temperature_c, c.temperature_c, 1);
+  add(out.intensity, c.intensity, 1);
+  add(out.glancing_rad, c.glancing_rad, 1);
+  add(out.stamps_us, c.stamps_us, 1);
+  add(out.flags, c.flags, 1);
+  add(out.thermal_frame_ids, c.thermal_frame_ids, 1);
+  const size_t g0 = out.grid_index.size();
+  add(out.grid_index, c.grid_index, 1);
+  for (size_t k = g0; k < out.grid_index.size(); ++k) out.grid_index[k] += grid_offset;
 }
 
 }  // namespace
@@ -110,14 +156,37 @@ FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& p
   c.hot_threshold_c = 1e30f;
   fuser.setConfig(c);
   FusedCloud out;
+  try {
+    out = fuseChunked(
+        [&fuser, &poses](const SweepData& s, const std::vector<const RgbImage*>& r,
+                         const std::vector<const ThermalImage*>& t, FusedCloud& part, FusionStats& st) {
+          fuser.fuse(s, poses, r, t, part);
+          st = fuser.lastStats();
+        },
+        sweep, poses, rgb, thermal, cfg, hot_threshold_c, hot, stats);
+  } catch (...) {
+    fuser.setConfig(saved);
+    throw;
+  }
+  fuser.setConfig(saved);
+  return out;
+}
+
+FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const PoseBuffer& poses,
+                       const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
+                       const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
+                       FusionStats* stats) {
+  sweep.validate();
+  if (!(cfg.chunk_s >= 0) || !(cfg.context_s >= 0) || !(cfg.image_margin_s >= 0))
+    throw InvalidInput("chunking: chunk_s, context_s and image_margin_s must be >= 0");
+  FusedCloud out;
   FusionStats total;
   const int L = sweep.lines, B = sweep.beams;
   const auto& st = sweep.line_stamps_us;
   const int64_t line_span = int64_t(std::llround(sweep.beam_time_s * 1e6 * (B - 1)));
-  try {
+  {
     if (cfg.chunk_s <= 0) {
-      out = fuser.fuse(sweep, poses, rgb, thermal);
-      total = fuser.lastStats();
+      fuse(sweep, rgb, thermal, out, total);
     } else {
       out.sweep_id = sweep.sweep_id;
       out.lines = L;
@@ -125,13 +194,22 @@ FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& p
       const int64_t chunk_us = std::max<int64_t>(1, std::llround(cfg.chunk_s * 1e6));
       const int64_t ctx_us = std::llround(cfg.context_s * 1e6), margin_us = std::llround(cfg.image_margin_s * 1e6);
       bool first = true;
+      // One chunk's sub-sweep and fused part, their memory reused from chunk to chunk.
+      SweepData sub;
+      FusedCloud part;
+      std::vector<const RgbImage*> r;
+      std::vector<const ThermalImage*> t;
+      const size_t n_max = sweep.ranges_m.size();
+      out.xyz_world.reserve(3 * n_max), out.xyz_sensor.reserve(3 * n_max), out.rgb.reserve(3 * n_max);
+      out.temperature_c.reserve(n_max), out.intensity.reserve(n_max), out.glancing_rad.reserve(n_max);
+      out.stamps_us.reserve(n_max), out.flags.reserve(n_max), out.thermal_frame_ids.reserve(n_max);
+      out.grid_index.reserve(n_max);
       for (int i0 = 0; i0 < L;) {
         int i1 = i0 + 1;
         while (i1 < L && st[i1] < st[i0] + chunk_us) ++i1;
         int j0 = i0, j1 = i1;
         while (j0 > 0 && st[j0 - 1] >= st[i0] - ctx_us) --j0;
         while (j1 < L && st[j1] <= st[i1 - 1] + ctx_us) ++j1;
-        SweepData sub;
         sub.sweep_id = sweep.sweep_id;
         sub.lines = j1 - j0;
         sub.beams = B;
@@ -139,22 +217,24 @@ FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& p
         sub.angle_min_rad = sweep.angle_min_rad;
         sub.angle_step_rad = sweep.angle_step_rad;
         sub.line_stamps_us.assign(st.begin() + j0, st.begin() + j1);
-        auto slice = [&](const std::vector<float>& v) {
-          return v.empty() ? std::vector<float>{}
-                           : std::vector<float>(v.begin() + long(j0) * B, v.begin() + long(j1) * B);
+        auto slice = [&](const std::vector<float>& v, std::vector<float>& dst) {
+          if (v.empty())
+            dst.clear();
+          else
+            dst.assign(v.begin() + long(j0) * B, v.begin() + long(j1) * B);
         };
-        sub.ranges_m = slice(sweep.ranges_m);
-        sub.intensities = slice(sweep.intensities);
-        sub.joint_rad = slice(sweep.joint_rad);
+        slice(sweep.ranges_m, sub.ranges_m);
+        slice(sweep.intensities, sub.intensities);
+        slice(sweep.joint_rad, sub.joint_rad);
         const int64_t t0 = st[i0] - margin_us, t1 = st[i1 - 1] + line_span + margin_us;
-        std::vector<const RgbImage*> r;
-        std::vector<const ThermalImage*> t;
+        r.clear();
+        t.clear();
         for (auto* im : rgb)
           if (im->stamp_us >= t0 && im->stamp_us <= t1) r.push_back(im);
         for (auto* im : thermal)
           if (im->stamp_us >= t0 && im->stamp_us <= t1) t.push_back(im);
-        const FusedCloud part = fuser.fuse(sub, poses, r, t);
-        const auto& ps = fuser.lastStats();
+        FusionStats ps;
+        fuse(sub, r, t, part, ps);
         total.beams += size_t(i1 - i0) * B;
         total.rgb_images += r.size();
         total.thermal_images += t.size();
@@ -164,11 +244,17 @@ FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& p
         total.seconds_geometry += ps.seconds_geometry;
         total.seconds_images += ps.seconds_images;
         total.seconds_total += ps.seconds_total;
-        for (size_t p = 0; p < part.size(); ++p) {
-          const int g = part.grid_index[p];
-          const int l = j0 + g / B;
-          if (l < i0 || l >= i1) continue;
-          appendPoint(out, part, p, int32_t(l * B + g % B));
+        // The chunk's own lines (not its context), in runs of consecutive points.
+        const int32_t g_lo = int32_t(i0 - j0) * B, g_hi = int32_t(i1 - j0) * B;
+        for (size_t p = 0; p < part.size();) {
+          if (part.grid_index[p] < g_lo || part.grid_index[p] >= g_hi) {
+            ++p;
+            continue;
+          }
+          size_t q = p + 1;
+          while (q < part.size() && part.grid_index[q] >= g_lo && part.grid_index[q] < g_hi) ++q;
+          appendPoints(out, part, p, q, int32_t(j0) * B);
+          p = q;
         }
         if (first) {
           out.T_world_robot_start = part.T_world_robot_start;
@@ -182,11 +268,7 @@ FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& p
       if (auto a = poses.at(out.start_us)) out.T_world_robot_start = *a;
       if (auto b = poses.at(out.end_us)) out.T_world_robot_end = *b;
     }
-  } catch (...) {
-    fuser.setConfig(saved);
-    throw;
   }
-  fuser.setConfig(saved);
   out.hot_threshold_c = NAN;
   for (auto& f : out.flags) f = uint8_t(f & ~FlagHot);
   try {

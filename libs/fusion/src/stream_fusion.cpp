@@ -15,6 +15,48 @@ void StreamFusionConfig::validate() const {
   if (!(time_blend_max_gap_s > 0)) throw InvalidInput("StreamFusionConfig.time_blend_max_gap_s must be > 0");
 }
 
+namespace {
+
+template <class ChunkedFusion>
+FusedCloud fuseSweepWith(const ChunkedFusion& chunked, SweepData sweep, const PoseBuffer& poses,
+                         const std::vector<const ThermalImage*>& tp, const StreamFusionConfig& cfg, float hot) {
+  const SweepData raw = cfg.smooth.enabled ? sweep : SweepData{};
+  smoothRanges(sweep, cfg.smooth);
+  FusedCloud cloud = chunked(sweep);
+  if (flagPartialFootprints(cloud, cfg.smooth.enabled ? raw : sweep, cfg.footprint) > 0) {
+    try {
+      binarise(cloud, hot, cfg.hot);
+    } catch (const InvalidInput&) {
+    }
+  }
+  if (cfg.time_blend && !tp.empty()) {
+    TimeBlendConfig tb;
+    tb.max_gap_s = cfg.time_blend_max_gap_s;
+    tb.mixed_test = cfg.fusion.thermal_edge_mode == ThermalEdgeMode::Mixed;
+    tb.mixed_band = cfg.fusion.thermal_mixed_band;
+    tb.edge_step_c = cfg.fusion.thermal_edge_step_c;
+    blendThermalInTime(cloud, poses, tp, tb);  // FlagHot follows the cloud's threshold
+  }
+  return cloud;
+}
+
+}  // namespace
+
+FusedCloud fuseSweep(Fuser& fuser, SweepData sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rp,
+                     const std::vector<const ThermalImage*>& tp, const StreamFusionConfig& cfg, float hot) {
+  return fuseSweepWith(
+      [&](const SweepData& s) { return fuseChunked(fuser, s, poses, rp, tp, cfg.chunk, hot, cfg.hot); },
+      std::move(sweep), poses, tp, cfg, hot);
+}
+
+FusedCloud fuseSweep(const FuseFunction& fuse, SweepData sweep, const PoseBuffer& poses,
+                     const std::vector<const RgbImage*>& rp, const std::vector<const ThermalImage*>& tp,
+                     const StreamFusionConfig& cfg, float hot) {
+  return fuseSweepWith(
+      [&](const SweepData& s) { return fuseChunked(fuse, s, poses, rp, tp, cfg.chunk, hot, cfg.hot); },
+      std::move(sweep), poses, tp, cfg, hot);
+}
+
 StreamFusion::StreamFusion(LaserRig rig, StreamFusionConfig cfg)
     : cfg_((cfg.validate(), std::move(cfg))),
       assembler_(cfg_.assembly, cfg_.fusion.image_time_margin_s, [this](const std::string& e) { status_.last_error = e; }),
@@ -87,23 +129,7 @@ int StreamFusion::process(Clock::time_point now, const std::function<void(const 
       for (const auto& f : a->rgb) rp.push_back(f.get());
       for (const auto& f : a->thermal) tp.push_back(f.get());
       const auto t_cpu0 = std::clock();
-      const SweepData raw = cfg_.smooth.enabled ? sweep : SweepData{};
-      smoothRanges(sweep, cfg_.smooth);
-      cloud = std::make_shared<FusedCloud>(fuseChunked(*fuser, sweep, a->poses, rp, tp, cfg_.chunk, hot, cfg_.hot));
-      if (flagPartialFootprints(*cloud, cfg_.smooth.enabled ? raw : sweep, cfg_.footprint) > 0) {
-        try {
-          binarise(*cloud, hot, cfg_.hot);
-        } catch (const InvalidInput&) {
-        }
-      }
-      if (cfg_.time_blend && !tp.empty()) {
-        TimeBlendConfig tb;
-        tb.max_gap_s = cfg_.time_blend_max_gap_s;
-        tb.mixed_test = cfg_.fusion.thermal_edge_mode == ThermalEdgeMode::Mixed;
-        tb.mixed_band = cfg_.fusion.thermal_mixed_band;
-        tb.edge_step_c = cfg_.fusion.thermal_edge_step_c;
-        blendThermalInTime(*cloud, a->poses, tp, tb);  // FlagHot follows the cloud's threshold
-      }
+      cloud = std::make_shared<FusedCloud>(fuseSweep(*fuser, std::move(sweep), a->poses, rp, tp, cfg_, hot));
       cloud->sweep_id = a->id;
       const float secs = float(double(std::clock() - t_cpu0) / CLOCKS_PER_SEC);
       // Only this thread changes the tracker: read its evidence, detect outside the lock, then apply.

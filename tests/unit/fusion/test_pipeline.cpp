@@ -6,7 +6,10 @@
 #include <gtest/gtest.h>
 #include <rc/fusion/pipeline.hpp>
 
+#include <array>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 using namespace rc::fusion;
 using Eigen::Vector3d;
@@ -60,6 +63,66 @@ TEST(Pipeline, SmoothingSpreadsASpikeOverItsWindow) {
   cfg.enabled = false;
   smoothRanges(t, cfg);
   EXPECT_EQ(t.ranges_m[size_t(l0) * B + b0], 2.02f);
+}
+
+// The per-beam definition of the smoothing, one beam at a time (the reference the line-wise,
+// vectorised smoothRanges must reproduce bit for bit).
+void smoothOneBeamAtATime(SweepData& s, const SmoothConfig& cfg) {
+  const int L = s.lines, B = s.beams;
+  const std::vector<float> r0 = s.ranges_m;
+  auto ok = [](float r) { return std::isfinite(r) && r > 0; };
+  for (int l = 0; l < L; ++l)
+    for (int b = 0; b < B; ++b) {
+      const float r = r0[size_t(l) * B + b];
+      if (!ok(r)) continue;
+      const float jump = float(cfg.max_jump_m + cfg.max_jump_rel * r);
+      double sum = r;
+      int n = 1;
+      for (int dl = 0; dl <= cfg.half_lines; ++dl)
+        for (int db = -cfg.half_beams; db <= cfg.half_beams; ++db) {
+          if (dl == 0 && db <= 0) continue;
+          const int la = l + dl, ba = b + db, lb = l - dl, bb = b - db;
+          if (la >= L || lb < 0 || ba < 0 || ba >= B || bb < 0 || bb >= B) continue;
+          const float ra = r0[size_t(la) * B + ba], rb = r0[size_t(lb) * B + bb];
+          if (!ok(ra) || !ok(rb) || std::fabs(ra - r) > jump || std::fabs(rb - r) > jump) continue;
+          sum += double(ra) + rb;
+          n += 2;
+        }
+      s.ranges_m[size_t(l) * B + b] = float(sum / n);
+    }
+}
+
+TEST(Pipeline, SmoothingIsBitForBitThePerBeamDefinition) {
+  // Noisy ranges over depth steps, with no-returns (0, negative, NaN, +-inf) and tiny positive
+  // ranges scattered in, on grids narrower and wider than the window.
+  uint32_t state = 12345;
+  auto rnd = [&]() {
+    state = state * 1664525u + 1013904223u;
+    return float(state >> 8) / float(1u << 24);
+  };
+  const float specials[] = {0.0f, -1.0f, NAN, INFINITY, -INFINITY, 1e-30f, 0.02f};
+  for (const auto& [lines, beams, hb, hl] : std::vector<std::array<int, 4>>{{7, 3, 4, 1}, {9, 40, 4, 1}, {12, 61, 2, 2},
+                                                                            {5, 33, 0, 3}, {6, 17, 9, 0}}) {
+    SweepData s = grid(lines, beams, [&](int l, int b) {
+      const float u = rnd();
+      if (u < 0.06f) return specials[int(rnd() * 7) % 7];
+      return (b < beams / 2 ? 2.0f : 3.5f) + 0.01f * float(l) + 0.02f * (rnd() - 0.5f);
+    });
+    SmoothConfig cfg;
+    cfg.half_beams = hb;
+    cfg.half_lines = hl;
+    SweepData ref = s;
+    smoothOneBeamAtATime(ref, cfg);
+    smoothRanges(s, cfg);
+    ASSERT_EQ(s.ranges_m.size(), ref.ranges_m.size());
+    for (size_t k = 0; k < s.ranges_m.size(); ++k) {
+      uint32_t a, b;
+      std::memcpy(&a, &s.ranges_m[k], 4);
+      std::memcpy(&b, &ref.ranges_m[k], 4);
+      EXPECT_EQ(a, b) << "grid " << lines << " x " << beams << " window " << hb << "/" << hl << " at " << k << ": "
+                      << s.ranges_m[k] << " vs " << ref.ranges_m[k];
+    }
+  }
 }
 
 TEST(Pipeline, PartialFootprintIsTheDimBeamAtTheEdge) {

@@ -39,7 +39,8 @@ Bounds bounds(const CameraModel& m) {
 }  // namespace
 
 FusedCloud fuse(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg, const PoseBuffer& poses,
-                const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal) {
+                const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
+                Projection projection) {
   s.validate();
   FusedCloud out;
   out.sweep_id = s.sweep_id;
@@ -139,26 +140,53 @@ FusedCloud fuse(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg
     cv::Rodrigues(R, rvec);
     const cv::Mat K = (cv::Mat_<double>(3, 3) << m.fx, 0, m.cx, 0, m.fy, m.cy, 0, 0, 1);
     const cv::Mat D = (cv::Mat_<double>(1, 5) << m.k1, m.k2, m.p1, m.p2, m.k3);
-    std::vector<cv::Point2d> px;
-    cv::projectPoints(pw, rvec, tvec, K, D, px);
     const Bounds bb = bounds(m);
+    // Pixel of each point in view (Culled: only those through cv::projectPoints).
+    std::vector<cv::Point2d> px;
+    std::vector<double> depth(n);
+    std::vector<char> inview(n, 0);
+    if (projection == Projection::All) {
+      cv::projectPoints(pw, rvec, tvec, K, D, px);
+      for (size_t p = 0; p < n; ++p) {
+        const Eigen::Vector3d pc = T_cw * Eigen::Vector3d(pw[p].x, pw[p].y, pw[p].z);
+        depth[p] = pc.z();
+        if (!(pc.z() > 0.05)) continue;
+        const double xn = pc.x() / pc.z(), yn = pc.y() / pc.z();
+        if (xn < bb.xmin || xn > bb.xmax || yn < bb.ymin || yn > bb.ymax) continue;
+        inview[p] = 1;
+      }
+    } else {
+      std::vector<cv::Point3d> sel;
+      std::vector<size_t> idx;
+      for (size_t p = 0; p < n; ++p) {
+        const Eigen::Vector3d pc = T_cw * Eigen::Vector3d(pw[p].x, pw[p].y, pw[p].z);
+        depth[p] = pc.z();
+        if (!(pc.z() > 0.05)) continue;
+        const double xn = pc.x() / pc.z(), yn = pc.y() / pc.z();
+        if (xn < bb.xmin || xn > bb.xmax || yn < bb.ymin || yn > bb.ymax) continue;
+        inview[p] = 1;
+        sel.push_back(pw[p]);
+        idx.push_back(p);
+      }
+      if (idx.empty()) return;
+      std::vector<cv::Point2d> sp;
+      cv::projectPoints(sel, rvec, tvec, K, D, sp);
+      px.assign(n, cv::Point2d(-1e9, -1e9));
+      for (size_t k = 0; k < idx.size(); ++k) px[idx[k]] = sp[k];
+    }
     const int cell = cfg.zbuffer_cell_px > 0
                          ? cfg.zbuffer_cell_px
                          : std::clamp(int(std::ceil(2.0 * spacing * std::max(m.fx, m.fy))), 2, std::max(2, std::min(m.width, m.height) / 4));
     const int gw = (m.width + cell - 1) / cell + 1, gh = (m.height + cell - 1) / cell + 1;
     std::vector<double> zb(size_t(gw) * gh, 1e30);
-    std::vector<double> depth(n);
-    std::vector<char> inview(n, 0);
     for (size_t p = 0; p < n; ++p) {
-      const Eigen::Vector3d pc = T_cw * Eigen::Vector3d(pw[p].x, pw[p].y, pw[p].z);
-      depth[p] = pc.z();
-      if (!(pc.z() > 0.05)) continue;
-      const double xn = pc.x() / pc.z(), yn = pc.y() / pc.z();
-      if (xn < bb.xmin || xn > bb.xmax || yn < bb.ymin || yn > bb.ymax) continue;
-      if (!(px[p].x >= -0.5 && px[p].x < m.width - 0.5 && px[p].y >= -0.5 && px[p].y < m.height - 0.5)) continue;
-      inview[p] = 1;
+      if (!inview[p]) continue;
+      if (!(px[p].x >= -0.5 && px[p].x < m.width - 0.5 && px[p].y >= -0.5 && px[p].y < m.height - 0.5)) {
+        inview[p] = 0;
+        continue;
+      }
       double& z = zb[size_t(int((px[p].y + 0.5) / cell)) * gw + int((px[p].x + 0.5) / cell)];
-      z = std::min(z, pc.z());
+      z = std::min(z, depth[p]);
     }
     const double cell_rad = double(cell) / std::max(m.fx, m.fy);
     const double max_g = thermal_img ? cfg.max_glancing_rad : cfg.rgb_max_glancing_rad;

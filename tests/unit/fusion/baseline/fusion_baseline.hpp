@@ -1,10 +1,13 @@
 #pragma once
-// The reference fusion, "the straightforward way a user of OpenCV would write it": per-point pose
-// interpolation (slerp per beam), points in double through KinematicChain::point, and per image
-// cv::projectPoints over the whole sweep, then the same depth-buffer occlusion rule, validity
-// rules and best-view selection as rc::fusion::Fuser (docs/fusion-algorithms.md). Target
-// rc_fusion_baseline: the reference of tests/unit/fusion/test_kernels.cpp and bench_fusion's
-// speed ratio and `agreement`.
+// The reference fusion, "the way a user of OpenCV would write it": per-point pose interpolation
+// (slerp per beam), points in double through KinematicChain::point, and per image the points
+// projected with cv::projectPoints (distortion included), then the same depth-buffer occlusion
+// rule, validity rules and best-view selection as rc::fusion::Fuser (docs/fusion-algorithms.md).
+// Projection::Culled (what a competent user writes; bench_fusion's `ratio`): per image the points
+// are first culled by depth and by the undistorted frustum, and only those in view go through
+// cv::projectPoints. Projection::All (tests/unit/fusion/test_kernels.cpp; bench_fusion's
+// diag_naive_baseline_ratio): every point of the sweep through cv::projectPoints for every image,
+// culled afterwards. Both give the same cloud. Target rc_fusion_baseline.
 //
 // What it does not do: FlagHot, frame pruning, ThermalEdgeMode::Mixed (taken as Nearest).
 #include <rc/fusion/fusion.hpp>
@@ -15,9 +18,12 @@
 
 namespace rc::fusion::baseline {
 
+enum class Projection { All, Culled };
+
 // Returns a cloud with the same columns as Fuser::fuse (no FlagHot).
 FusedCloud fuse(const SweepData& sweep, const LaserRig& rig, const FusionConfig& cfg, const PoseBuffer& poses,
-                const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal);
+                const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
+                Projection projection = Projection::All);
 
 // How a Fuser's cloud (every image used, no pruning) agrees with this reference's.
 struct Agreement {

@@ -22,6 +22,7 @@
 //    and binarised once over the whole sweep.
 #include <rc/fusion/fusion.hpp>
 
+#include <functional>
 #include <vector>
 
 namespace rc::fusion {
@@ -70,5 +71,15 @@ FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep,
                                    const ChunkConfig& cfg, float hot_threshold_c,
                                    const HotThresholdConfig& hot = {},
                                    FusionStats* stats = nullptr);
+
+// The fusion of one (part of a) sweep with the given images into `out` (its memory may be
+// reused), as Fuser::fuse does it, and its stats. The Fuser overload above uses its fuser; this
+// one lets the same chunked steps run with another fusion (bench_fusion's OpenCV baseline).
+using FuseFunction = std::function<void(const SweepData&, const std::vector<const RgbImage*>&,
+                                        const std::vector<const ThermalImage*>&, FusedCloud& out, FusionStats&)>;
+FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const PoseBuffer& poses,
+                       const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
+                       const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot = {},
+                       FusionStats* stats = nullptr);
 
 }  // namespace rc::fusion

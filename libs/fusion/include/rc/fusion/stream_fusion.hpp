@@ -37,6 +37,17 @@ struct StreamFusionConfig {
   void validate() const;  // throws InvalidInput naming the field
 };
 
+// Every step the live fusion runs on one assembled sweep (StreamFusion::process calls it): range
+// smoothing, chunked fusion, partial footprints (on the raw ranges), binarisation and the time
+// blend. hot_threshold_c NaN = automatic. bench_fusion times this call.
+FusedCloud fuseSweep(Fuser& fuser, SweepData sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+                     const std::vector<const ThermalImage*>& thermal, const StreamFusionConfig& cfg,
+                     float hot_threshold_c);
+// The same steps with another fusion in place of the Fuser (bench_fusion's OpenCV baseline).
+FusedCloud fuseSweep(const FuseFunction& fuse, SweepData sweep, const PoseBuffer& poses,
+                     const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
+                     const StreamFusionConfig& cfg, float hot_threshold_c);
+
 struct StreamFusionStatus {
   long long lines = 0, rgb = 0, thermal = 0, odometry = 0;
   int sweeps_fused = 0;
