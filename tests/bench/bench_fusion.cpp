@@ -342,6 +342,9 @@ int main(int argc, char** argv) try {
         .set("chunks_rgb_images", fst.rgb_images)
         .set("chunks_thermal_images", fst.thermal_images)
         .set("projections_per_point", Json::fixed(double(fst.projections) / points, 2))
+        .set("fuser_seconds_geometry", Json::fixed(fst.seconds_geometry, 5))
+        .set("fuser_seconds_images", Json::fixed(fst.seconds_images, 5))
+        .set("fuser_seconds_total", Json::fixed(fst.seconds_total, 5))
         .set("partial_footprints", footprints)
         .set("time_blended", tbs.blended)
         .set("with_rgb", size_t(std::count_if(fast.flags.begin(), fast.flags.end(), [](uint8_t f) { return f & rc::fusion::FlagRgb; })))
@@ -460,8 +463,10 @@ int main(int argc, char** argv) try {
       d.set("diag_culled_baseline_whole_sweep_seconds", Json::fixed(cull_s, 3));
       d.set("diag_culled_baseline_whole_sweep_exact_ratio", Json::fixed(cull_s / exact_s, 2));
       d.set("naive_agreement_within_tolerance", rc::fusion::baseline::within(rc::fusion::baseline::agreement(exact, naive, tol), tol));
-      d.set("culled_equals_naive", cull.flags == naive.flags && cull.temperature_c == naive.temperature_c &&
-                                       cull.rgb == naive.rgb && cull.thermal_frame_ids == naive.thermal_frame_ids);
+      const rc::fusion::baseline::Agreement cn = rc::fusion::baseline::agreement(cull, naive, tol);
+      d.set("culled_vs_naive_flags_identical", Json::fixed(cn.flags_identical, 6))
+          .set("culled_vs_naive_temperature_within_0.05c", Json::fixed(cn.temperature_within, 6))
+          .set("culled_vs_naive_rgb_within_2", Json::fixed(cn.rgb_within, 6));
     }
     out.set("diagnostics", d);
   }

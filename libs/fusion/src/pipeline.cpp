@@ -36,6 +36,26 @@ RC_PIPELINE_CLONES void addPair(
   }
 }
 
+// Marks the beams of one line next to a depth edge: a 4-neighbour (on this line, the line before
+// `up` or after `down`, either may be null) without a return or farther than the jump limit.
+// Branch-free over the beams, so that it vectorises.
+RC_PIPELINE_CLONES void edgeLine(const float* __restrict r, const float* __restrict up, const float* __restrict down,
+                                 int B, double max_jump_m, double max_jump_rel, uint8_t* __restrict edge) {
+  auto bad = [](float rn, float c, float jump) {
+    return !((rn > 0) & (rn < INFINITY)) | (std::fabs(rn - c) > jump);
+  };
+  for (int b = 0; b < B; ++b) {
+    const float c = r[b];
+    const float jump = float(max_jump_m + max_jump_rel * c);
+    bool e = false;
+    if (b + 1 < B) e |= bad(r[b + 1], c, jump);
+    if (b > 0) e |= bad(r[b - 1], c, jump);
+    if (up) e |= bad(up[b], c, jump);
+    if (down) e |= bad(down[b], c, jump);
+    edge[b] = uint8_t(e);
+  }
+}
+
 }  // namespace
 
 void smoothRanges(SweepData& s, const SmoothConfig& cfg) {
@@ -83,23 +103,20 @@ size_t flagPartialFootprints(FusedCloud& c, const SweepData& s, const FootprintC
   auto ok = [](float r) { return std::isfinite(r) && r > 0; };
   size_t flagged = 0;
   std::vector<float> ref;
+  // Next to a depth edge? (every beam of the grid at once)
+  std::vector<uint8_t> edge(size_t(L) * B);
+  for (int l = 0; l < L; ++l) {
+    const float* row = s.ranges_m.data() + size_t(l) * B;
+    edgeLine(row, l > 0 ? row - B : nullptr, l + 1 < L ? row + B : nullptr, B, cfg.max_jump_m, cfg.max_jump_rel,
+             edge.data() + size_t(l) * B);
+  }
   for (size_t i = 0; i < c.size(); ++i) {
     const int g = c.grid_index[i];
-    if (g < 0 || g >= L * B) continue;
+    if (g < 0 || g >= L * B || !edge[size_t(g)]) continue;
     const int l = g / B, b = g % B;
     const float r = s.ranges_m[size_t(g)], in = s.intensities[size_t(g)];
     if (!ok(r)) continue;
     const float jump = float(cfg.max_jump_m + cfg.max_jump_rel * r);
-    // Next to a depth edge?
-    bool edge = false;
-    const int n4[4][2] = {{0, 1}, {0, -1}, {1, 0}, {-1, 0}};
-    for (const auto& d : n4) {
-      const int ll = l + d[0], bb = b + d[1];
-      if (ll < 0 || ll >= L || bb < 0 || bb >= B) continue;
-      const float rn = s.ranges_m[size_t(ll) * B + bb];
-      if (!ok(rn) || std::fabs(rn - r) > jump) edge = true;
-    }
-    if (!edge) continue;
     ref.clear();
     for (int dl = -cfg.half_lines; dl <= cfg.half_lines; ++dl)
       for (int db = -cfg.half_beams; db <= cfg.half_beams; ++db) {
