@@ -39,21 +39,41 @@ RC_PIPELINE_CLONES void addPair(
 // Marks the beams of one line next to a depth edge: a 4-neighbour (on this line, the line before
 // `up` or after `down`, either may be null) without a return or farther than the jump limit.
 // Branch-free over the beams, so that it vectorises.
-RC_PIPELINE_CLONES void edgeLine(const float* __restrict r, const float* __restrict up, const float* __restrict down,
-                                 int B, double max_jump_m, double max_jump_rel, uint8_t* __restrict edge) {
-  auto bad = [](float rn, float c, float jump) {
-    return !((rn > 0) & (rn < INFINITY)) | (std::fabs(rn - c) > jump);
-  };
-  for (int b = 0; b < B; ++b) {
+inline bool badNeighbour(float rn, float c, float jump) {
+  return !((rn > 0) & (rn < INFINITY)) | (std::fabs(rn - c) > jump);
+}
+
+// Beams [b0, b1) of a line whose four neighbours are all inside the grid (branch-free).
+RC_PIPELINE_CLONES void edgeInterior(const float* __restrict r, const float* __restrict up,
+                                     const float* __restrict down, int b0, int b1, double max_jump_m,
+                                     double max_jump_rel, uint8_t* __restrict edge) {
+  for (int b = b0; b < b1; ++b) {
+    const float c = r[b];
+    const float jump = float(max_jump_m + max_jump_rel * c);
+    edge[b] = uint8_t(badNeighbour(r[b + 1], c, jump) | badNeighbour(r[b - 1], c, jump) |
+                      badNeighbour(up[b], c, jump) | badNeighbour(down[b], c, jump));
+  }
+}
+
+void edgeLine(const float* r, const float* up, const float* down, int B, double max_jump_m, double max_jump_rel,
+              uint8_t* edge) {
+  auto one = [&](int b) {
     const float c = r[b];
     const float jump = float(max_jump_m + max_jump_rel * c);
     bool e = false;
-    if (b + 1 < B) e |= bad(r[b + 1], c, jump);
-    if (b > 0) e |= bad(r[b - 1], c, jump);
-    if (up) e |= bad(up[b], c, jump);
-    if (down) e |= bad(down[b], c, jump);
+    if (b + 1 < B) e |= badNeighbour(r[b + 1], c, jump);
+    if (b > 0) e |= badNeighbour(r[b - 1], c, jump);
+    if (up) e |= badNeighbour(up[b], c, jump);
+    if (down) e |= badNeighbour(down[b], c, jump);
     edge[b] = uint8_t(e);
+  };
+  if (B < 3 || !up || !down) {
+    for (int b = 0; b < B; ++b) one(b);
+    return;
   }
+  one(0);
+  edgeInterior(r, up, down, 1, B - 1, max_jump_m, max_jump_rel, edge);
+  one(B - 1);
 }
 
 }  // namespace
@@ -117,18 +137,33 @@ size_t flagPartialFootprints(FusedCloud& c, const SweepData& s, const FootprintC
     const float r = s.ranges_m[size_t(g)], in = s.intensities[size_t(g)];
     if (!ok(r)) continue;
     const float jump = float(cfg.max_jump_m + cfg.max_jump_rel * r);
+    // The reference: the median (element n/2 in order) of the same-surface neighbours'
+    // intensities. in < ratio * median holds exactly when at least n - n/2 of them have
+    // in < ratio * x (x -> ratio * x is monotone), so the median itself is only needed where a
+    // neighbour's intensity is NaN (no order).
     ref.clear();
+    size_t above = 0;
+    bool nan = false;
+    const float ratio = float(cfg.ratio);
     for (int dl = -cfg.half_lines; dl <= cfg.half_lines; ++dl)
       for (int db = -cfg.half_beams; db <= cfg.half_beams; ++db) {
         const int ll = l + dl, bb = b + db;
         if ((dl == 0 && db == 0) || ll < 0 || ll >= L || bb < 0 || bb >= B) continue;
         const float rn = s.ranges_m[size_t(ll) * B + bb];
-        if (ok(rn) && std::fabs(rn - r) <= jump) ref.push_back(s.intensities[size_t(ll) * B + bb]);
+        if (ok(rn) && std::fabs(rn - r) <= jump) {
+          const float x = s.intensities[size_t(ll) * B + bb];
+          ref.push_back(x);
+          above += in < ratio * x;
+          nan |= x != x;
+        }
       }
     if (ref.size() < 3) continue;
-    std::nth_element(ref.begin(), ref.begin() + long(ref.size() / 2), ref.end());
-    const float med = ref[ref.size() / 2];
-    if (!(in < float(cfg.ratio) * med)) continue;
+    if (nan) {
+      std::nth_element(ref.begin(), ref.begin() + long(ref.size() / 2), ref.end());
+      if (!(in < ratio * ref[ref.size() / 2])) continue;
+    } else if (above < ref.size() - ref.size() / 2) {
+      continue;
+    }
     c.flags[i] = uint8_t((c.flags[i] | FlagMixedEdge) & ~(FlagTemperature | FlagRgb | FlagHot));
     c.temperature_c[i] = NAN;
     c.thermal_frame_ids[i] = -1;
@@ -164,9 +199,7 @@ FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& p
                            const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
                            const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
                            FusionStats* stats) {
-  sweep.validate();
-  if (!(cfg.chunk_s >= 0) || !(cfg.context_s >= 0) || !(cfg.image_margin_s >= 0))
-    throw InvalidInput("chunking: chunk_s, context_s and image_margin_s must be >= 0");
+  // (The sweep and cfg are checked by the overload below.)
   // Chunks binarise nothing (the threshold is the whole sweep's): an unreachable fixed threshold.
   const FusionConfig saved = fuser.config();
   FusionConfig c = saved;
