@@ -1,10 +1,14 @@
 // bench_novelty: the whole detection (sampling, EM, EMD, segmentation, clustering; superquadrics
-// timed separately) on pairs of 1e4, 1e5 and 1e6 points, and PCL's octree change detector at the
-// same resolution on the same pairs: times (wall and CPU) and F1 against the simulator's labels.
+// timed separately) on pairs of 1e4, 1e5 and 1e6 points, on one thread and on all threads, and
+// PCL's octree change detector at the same resolution on the same pairs (single-threaded: its
+// octree has no OpenMP or TBB; at its best: warm, the cheaper of its two ways to set the octree's
+// bounds by CPU time): times (wall and CPU) and F1 against the simulator's labels, written with rc::io::Json.
 #include "sim.hpp"
 
+#include <rc/io/json.hpp>
 #include <rc/novelty/detector.hpp>
 
+#include <pcl/common/common.h>
 #include <pcl/octree/octree_pointcloud_changedetector.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -94,13 +98,22 @@ struct PclRun {
 };
 
 // One timed run of PCL's change detector the way its documentation uses it: build the octree
-// on the reference, switch buffers, add the current, read the new voxels' points.
+// on the reference, switch buffers, add the current, read the new voxels' points. bounds: the
+// octree's box defined first from both clouds (getMinMax3D, timed too), so that adding points
+// never grows the tree; otherwise PCL grows it as points arrive (its default).
 PclRun runPclOnce(const pcl::PointCloud<pcl::PointXYZ>::Ptr& a, const pcl::PointCloud<pcl::PointXYZ>::Ptr& b,
-                  const Pair& p, double resolution) {
+                  const Pair& p, double resolution, bool bounds) {
   PclRun r;
   std::vector<int> idx;
   const double t0 = now(), c0 = cpuSeconds();
   pcl::octree::OctreePointCloudChangeDetector<pcl::PointXYZ> oct(resolution);
+  if (bounds) {
+    pcl::PointXYZ lo_a, hi_a, lo_b, hi_b;
+    pcl::getMinMax3D(*a, lo_a, hi_a);
+    pcl::getMinMax3D(*b, lo_b, hi_b);
+    oct.defineBoundingBox(std::min(lo_a.x, lo_b.x), std::min(lo_a.y, lo_b.y), std::min(lo_a.z, lo_b.z),
+                          std::max(hi_a.x, hi_b.x), std::max(hi_a.y, hi_b.y), std::max(hi_a.z, hi_b.z));
+  }
   oct.setInputCloud(a);
   oct.addPointsFromInputCloud();
   oct.switchBuffers();
@@ -116,15 +129,22 @@ PclRun runPclOnce(const pcl::PointCloud<pcl::PointXYZ>::Ptr& a, const pcl::Point
 }
 
 // PCL at its best: warm (one untimed run first), the median of `repeats` timed runs, like ours.
-PclRun runPcl(const Pair& p, double resolution, int repeats) {
+PclRun runPcl(const Pair& p, double resolution, int repeats, bool bounds) {
   pcl::PointCloud<pcl::PointXYZ>::Ptr a(new pcl::PointCloud<pcl::PointXYZ>), b(new pcl::PointCloud<pcl::PointXYZ>);
   for (const auto& q : p.ref.points) a->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
   for (const auto& q : p.cur.points) b->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
-  runPclOnce(a, b, p, resolution);
+  runPclOnce(a, b, p, resolution, bounds);
   std::vector<PclRun> runs;
-  for (int r = 0; r < std::max(1, repeats); ++r) runs.push_back(runPclOnce(a, b, p, resolution));
+  for (int r = 0; r < std::max(1, repeats); ++r) runs.push_back(runPclOnce(a, b, p, resolution, bounds));
+  // The median wall time and, apart, the median CPU time (on a loaded machine a single-threaded
+  // run's CPU time is the better estimate of its wall time on an idle core).
+  std::vector<double> cpu;
+  for (const auto& r : runs) cpu.push_back(r.cpu);
+  std::sort(cpu.begin(), cpu.end());
   std::sort(runs.begin(), runs.end(), [](const PclRun& x, const PclRun& y) { return x.seconds < y.seconds; });
-  return runs[runs.size() / 2];
+  PclRun m = runs[runs.size() / 2];
+  m.cpu = cpu[cpu.size() / 2];
+  return m;
 }
 
 double median(std::vector<double> v) {
@@ -169,9 +189,7 @@ int main(int argc, char** argv) {
   Pair full_err = full;
   const Eigen::Isometry3f E = registrationError(77, 0.2, 0.5, 0.01, 0.02).cast<float>();
   for (auto& q : full_err.cur.points) q = E * q;
-  FILE* fo = std::fopen(out.c_str(), "w");
-  if (!fo) return 1;
-  std::fprintf(fo, "{\n");
+  rc::io::Json js = rc::io::Json::object();
   // PCL's octree at the detector's own level-0 voxel, so both sides work at one resolution.
   const double cfg_voxel_m = DetectorConfig{}.voxel_m;
   const size_t sizes[3] = {10000, 100000, 1000000};
@@ -213,39 +231,54 @@ int main(int argc, char** argv) {
         cpu_one.push_back(cpuSeconds() - c0);
       }
     }
-    std::sort(wall.begin(), wall.end());
-    std::sort(cpu.begin(), cpu.end());
-    std::sort(wall_sq.begin(), wall_sq.end());
-    const PclRun pcl = runPcl(p, cfg_voxel_m, repeats);
-    const PclRun pcl0 = runPcl(p0, cfg_voxel_m, repeats);
-    std::fprintf(fo, "  \"seconds_one_thread_%s\": %.4f,\n  \"cpu_seconds_one_thread_%s\": %.4f,\n"
-                     "  \"seconds_all_threads_%s\": %.4f,\n",
-                 names[s], median(wall_one), names[s], median(cpu_one), names[s], wall[wall.size() / 2]);
-    std::fprintf(fo,
-                 "  \"seconds_%s\": %.4f,\n  \"cpu_seconds_%s\": %.4f,\n  \"seconds_with_superquadrics_%s\": %.4f,\n"
-                 "  \"f1_%s\": %.4f,\n  \"precision_%s\": %.4f,\n  \"recall_%s\": %.4f,\n"
-                 "  \"pcl_seconds_%s\": %.4f,\n  \"pcl_cpu_seconds_%s\": %.4f,\n  \"pcl_f1_%s\": %.4f,\n"
-                 "  \"pcl_precision_%s\": %.4f,\n  \"pcl_recall_%s\": %.4f,\n  \"pcl_f1_no_registration_error_%s\": %.4f,\n"
-                 "  \"seconds_min_%s\": %.4f,\n  \"cpu_seconds_min_%s\": %.4f,\n",
-                 names[s], wall[wall.size() / 2], names[s], cpu[cpu.size() / 2], names[s], wall_sq[wall_sq.size() / 2],
-                 names[s], f1, names[s], prec, names[s], rec, names[s], pcl.seconds, names[s], pcl.cpu, names[s], pcl.f1,
-                 names[s], pcl.precision, names[s], pcl.recall, names[s], pcl0.f1, names[s], wall.front(), names[s],
-                 cpu.front());
+    const PclRun pcl_grow = runPcl(p, cfg_voxel_m, repeats, false);
+    const PclRun pcl_box = runPcl(p, cfg_voxel_m, repeats, true);
+    const bool box_best = pcl_box.cpu < pcl_grow.cpu;  // by CPU time (see runPcl)
+    const PclRun& pcl = box_best ? pcl_box : pcl_grow;
+    const PclRun pcl0 = runPcl(p0, cfg_voxel_m, repeats, box_best);
+    const std::string n = names[s];
+    using rc::io::Json;
+    auto t4 = [](double x) { return Json::fixed(x, 4); };
+    // Ours: TBB on all cores, and limited to one worker.
+    js.set("seconds_one_thread_" + n, t4(median(wall_one)));
+    js.set("cpu_seconds_one_thread_" + n, t4(median(cpu_one)));
+    js.set("seconds_all_threads_" + n, t4(median(wall)));
+    js.set("cpu_seconds_all_threads_" + n, t4(median(cpu)));
+    js.set("seconds_min_all_threads_" + n, t4(*std::min_element(wall.begin(), wall.end())));
+    js.set("seconds_min_one_thread_" + n, t4(*std::min_element(wall_one.begin(), wall_one.end())));
+    js.set("seconds_all_threads_with_superquadrics_" + n, t4(median(wall_sq)));
+    js.set("f1_" + n, t4(f1)).set("precision_" + n, t4(prec)).set("recall_" + n, t4(rec));
+    // PCL: single-threaded whatever the cores (its one-thread time is its all-threads time).
+    js.set("pcl_seconds_one_thread_" + n, t4(pcl.seconds));
+    js.set("pcl_cpu_seconds_one_thread_" + n, t4(pcl.cpu));
+    js.set("pcl_seconds_one_thread_grown_bounds_" + n, t4(pcl_grow.seconds));
+    js.set("pcl_seconds_one_thread_defined_bounds_" + n, t4(pcl_box.seconds));
+    js.set("pcl_bounds_" + n, box_best ? "defined" : "grown");
+    // The bounds move the voxel grid's origin, so the two ways split the points differently.
+    js.set("pcl_f1_grown_bounds_" + n, t4(pcl_grow.f1)).set("pcl_f1_defined_bounds_" + n, t4(pcl_box.f1));
+    js.set("pcl_f1_" + n, t4(pcl.f1)).set("pcl_precision_" + n, t4(pcl.precision)).set("pcl_recall_" + n, t4(pcl.recall));
+    js.set("pcl_f1_no_registration_error_" + n, t4(pcl0.f1));
+    js.set("pcl_cpu_seconds_one_thread_grown_bounds_" + n, t4(pcl_grow.cpu));
+    js.set("pcl_cpu_seconds_one_thread_defined_bounds_" + n, t4(pcl_box.cpu));
+    js.set("ours_over_pcl_seconds_one_thread_" + n, Json::fixed(median(wall_one) / pcl.seconds, 2));
+    js.set("ours_over_pcl_cpu_seconds_one_thread_" + n, Json::fixed(median(cpu_one) / pcl.cpu, 2));
     std::fprintf(stderr,
-                 "%s: ours %.3f s all threads (cpu %.3f; min %.3f s), %.3f s one thread, f1 %.3f | pcl %.3f s f1 %.3f "
-                 "(no reg. error %.3f)\n",
-                 names[s], wall[wall.size() / 2], cpu[cpu.size() / 2], wall.front(), median(wall_one), f1, pcl.seconds,
-                 pcl.f1, pcl0.f1);
-    if (s == 2) std::fprintf(fo, "  \"pcl_seconds\": %.4f,\n  \"pcl_f1\": %.4f,\n", pcl.seconds, pcl.f1);
+                 "%s: ours %.3f s one thread (cpu %.3f), %.3f s all threads, f1 %.3f | pcl %.3f s one thread (%s bounds), "
+                 "f1 %.3f (no reg. error %.3f)\n",
+                 names[s], median(wall_one), median(cpu_one), median(wall), f1, pcl.seconds,
+                 box_best ? "defined" : "grown", pcl.f1, pcl0.f1);
   }
-  std::fprintf(fo, "  \"points_reference_1e6\": %zu,\n  \"points_current_1e6\": %zu,\n  \"resolution_m\": %.3f,\n",
-               full.ref.points.size(), full.cur.points.size(), cfg_voxel_m);
-  std::fprintf(fo,
-               "  \"threads_all\": %d,\n  \"timing\": \"ours: median of repeats on all threads (seconds_*, "
-               "seconds_all_threads_*) and on one TBB thread (seconds_one_thread_*); PCL: one warm-up run, then the "
-               "median of repeats (its change detector is single-threaded)\",\n",
-               tbb::this_task_arena::max_concurrency());
-  std::fprintf(fo, "  \"registration_error\": \"0.2-0.5 deg, 1-2 cm (seed 77)\",\n  \"repeats\": %d\n}\n", repeats);
-  std::fclose(fo);
+  js.set("goal_seconds_one_thread_1e6", 1.0);
+  js.set("points_reference_1e6", full.ref.points.size()).set("points_current_1e6", full.cur.points.size());
+  js.set("resolution_m", cfg_voxel_m);
+  js.set("threads_all", tbb::this_task_arena::max_concurrency());
+  js.set("pcl_threads", 1);
+  js.set("timing",
+         "wall seconds, median of `repeats` runs each; ours on all threads (TBB, seconds_all_threads_*) and on one "
+         "TBB worker (seconds_one_thread_*); PCL's OctreePointCloudChangeDetector (single-threaded) after one untimed "
+         "warm-up, the one of its grown and defined octree bounds (pcl_bounds_*) with less CPU time, with the "
+         "process's LD_PRELOAD; cpu_seconds_*: CPU time of the process, the better figure on a loaded machine");
+  js.set("registration_error", "0.2-0.5 deg, 1-2 cm (seed 77)").set("repeats", repeats);
+  rc::io::writeJsonFile(out, js);
   return 0;
 }

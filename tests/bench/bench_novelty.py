@@ -3,8 +3,11 @@
 
 Our whole detection (voxel pyramid, EM, EMD, segmentation, clustering) on pairs of 1e4, 1e5 and
 1e6 points (novelty-empty vs novelty-box, 1 cm noise, a 0.2-0.5 deg / 1-2 cm registration error),
-against PCL's OctreePointCloudChangeDetector at 5 cm on the same pairs; PCL also with LLVM's
-libomp preloaded (docs/architecture.md, "Threads of a component"). Writes figures; never fails on speed.
+on one thread (seconds_one_thread_*) and on all threads (seconds_all_threads_*), against PCL's
+OctreePointCloudChangeDetector at the same voxel (5 cm) on the same pairs, which is single-threaded
+(pcl_seconds_one_thread_*; warm, the one of its two ways to bound the octree with less CPU time). The process runs
+with LLVM's libomp preloaded (docs/architecture.md, "Threads of a component"; PCL's libraries link
+libgomp, its octree code has no OpenMP region). Writes figures; never fails on speed.
 """
 import argparse
 import json
@@ -45,9 +48,11 @@ def main():
         pass
     with open(args.out, "w") as f:
         json.dump(d, f, indent=2)
-    print(json.dumps({k: d[k] for k in ("seconds_1e4", "seconds_1e5", "seconds_1e6",
-                                        "seconds_one_thread_1e6", "seconds_all_threads_1e6", "cpu_seconds_1e6",
-                                        "f1_1e6", "pcl_seconds_1e6", "pcl_f1") if k in d}, indent=2))
+        f.write("\n")
+    print(json.dumps({k: d[k] for k in ("seconds_one_thread_1e4", "seconds_one_thread_1e5", "seconds_one_thread_1e6",
+                                        "cpu_seconds_one_thread_1e6", "seconds_all_threads_1e6",
+                                        "cpu_seconds_all_threads_1e6", "f1_1e6", "pcl_seconds_one_thread_1e6",
+                                        "pcl_cpu_seconds_one_thread_1e6", "pcl_bounds_1e6", "pcl_f1_1e6", "loadavg_at_end") if k in d}, indent=2))
     return 0
 
 

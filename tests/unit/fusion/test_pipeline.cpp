@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <rc/fusion/pipeline.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -121,6 +122,79 @@ TEST(Pipeline, SmoothingIsBitForBitThePerBeamDefinition) {
       std::memcpy(&b, &ref.ranges_m[k], 4);
       EXPECT_EQ(a, b) << "grid " << lines << " x " << beams << " window " << hb << "/" << hl << " at " << k << ": "
                       << s.ranges_m[k] << " vs " << ref.ranges_m[k];
+    }
+  }
+}
+
+// The per-point definition of the partial-footprint rule (the median by nth_element), the
+// reference flagPartialFootprints must reproduce: the flagged points, as a list of grid indices.
+std::vector<int> footprintsOneAtATime(const FusedCloud& c, const SweepData& s, const FootprintConfig& cfg) {
+  const int L = s.lines, B = s.beams;
+  auto ok = [](float r) { return std::isfinite(r) && r > 0; };
+  std::vector<int> flagged;
+  for (size_t i = 0; i < c.size(); ++i) {
+    const int g = c.grid_index[i], l = g / B, b = g % B;
+    const float r = s.ranges_m[size_t(g)], in = s.intensities[size_t(g)];
+    if (!ok(r)) continue;
+    const float jump = float(cfg.max_jump_m + cfg.max_jump_rel * r);
+    bool edge = false;
+    const int n4[4][2] = {{0, 1}, {0, -1}, {1, 0}, {-1, 0}};
+    for (const auto& d : n4) {
+      const int ll = l + d[0], bb = b + d[1];
+      if (ll < 0 || ll >= L || bb < 0 || bb >= B) continue;
+      const float rn = s.ranges_m[size_t(ll) * B + bb];
+      if (!ok(rn) || std::fabs(rn - r) > jump) edge = true;
+    }
+    if (!edge) continue;
+    std::vector<float> ref;
+    for (int dl = -cfg.half_lines; dl <= cfg.half_lines; ++dl)
+      for (int db = -cfg.half_beams; db <= cfg.half_beams; ++db) {
+        const int ll = l + dl, bb = b + db;
+        if ((dl == 0 && db == 0) || ll < 0 || ll >= L || bb < 0 || bb >= B) continue;
+        const float rn = s.ranges_m[size_t(ll) * B + bb];
+        if (ok(rn) && std::fabs(rn - r) <= jump) ref.push_back(s.intensities[size_t(ll) * B + bb]);
+      }
+    if (ref.size() < 3) continue;
+    std::nth_element(ref.begin(), ref.begin() + long(ref.size() / 2), ref.end());
+    if (in < float(cfg.ratio) * ref[ref.size() / 2]) flagged.push_back(g);
+  }
+  return flagged;
+}
+
+TEST(Pipeline, PartialFootprintsAreThePerPointDefinition) {
+  // Random depth steps and no-returns, intensities spread around 1000 so that many edge beams
+  // lie near the ratio, and ties (repeated intensities) for the median; a point per return.
+  uint32_t state = 777;
+  auto rnd = [&]() {
+    state = state * 1664525u + 1013904223u;
+    return float(state >> 8) / float(1u << 24);
+  };
+  for (const auto& [L, B] : std::vector<std::array<int, 2>>{{1, 9}, {2, 2}, {9, 57}, {24, 101}}) {
+    SweepData s = grid(L, B, [&](int, int) {
+      const float u = rnd();
+      return u < 0.08f ? 0.0f : u < 0.5f ? 2.0f + 0.01f * rnd() : 3.0f + 0.01f * rnd();
+    });
+    for (auto& x : s.intensities) x = rnd() < 0.3f ? 1000.0f : 850.0f + 300.0f * rnd();
+    FusedCloud c;
+    for (int g = 0; g < L * B; ++g) {
+      if (!(s.ranges_m[size_t(g)] > 0)) continue;
+      const size_t i = c.size();
+      c.resize(i + 1);
+      c.grid_index[i] = g;
+      c.flags[i] = FlagRgb | FlagTemperature;
+      c.temperature_c[i] = 30.0f;
+    }
+    for (double ratio : {0.93, 0.99, 1.2}) {
+      FootprintConfig cfg;
+      cfg.ratio = ratio;
+      const std::vector<int> want = footprintsOneAtATime(c, s, cfg);
+      FusedCloud got = c;
+      EXPECT_EQ(flagPartialFootprints(got, s, cfg), want.size());
+      std::vector<int> flagged;
+      for (size_t i = 0; i < got.size(); ++i)
+        if (got.flags[i] & FlagMixedEdge) flagged.push_back(got.grid_index[i]);
+      EXPECT_EQ(flagged, want) << L << " x " << B << " ratio " << ratio;
+      if (L * B > 1000) EXPECT_GT(want.size(), 10u);  // the rule is exercised
     }
   }
 }
