@@ -288,6 +288,7 @@ int main(int argc, char** argv) try {
     std::fclose(f);
   }
 
+  double fast_chunked_s = 0;  // the Fuser's chunked fusion alone (median)
   // Where the time goes: each step of fuseSweep on its own (the same calls in the same order), the
   // median of as many runs.
   {
@@ -337,6 +338,7 @@ int main(int argc, char** argv) try {
         .set("partial_footprints_and_binarise", Json::fixed(median(footprint_s), 5))
         .set("time_blend", Json::fixed(median(blend_s), 5));
     out.set("step_seconds", steps);
+    fast_chunked_s = median(chunked_s);
     Json sh = Json::object();
     sh.set("chunk_s", shipped.chunk.chunk_s)
         .set("chunks_rgb_images", fst.rgb_images)
@@ -375,6 +377,17 @@ int main(int argc, char** argv) try {
     out.set("baseline_run_seconds", Json::array());
     for (double t : base_series) out["baseline_run_seconds"].push(Json::fixed(t, 5));
     out.set("ratio", Json::fixed(base_s / fast_s, 2));
+    // The fusion step alone (fuseChunked with each fusion), the steps both share left out.
+    std::vector<double> chunked_series;
+    for (int r = 0; r < reps; ++r) {
+      rc::fusion::SweepData sweep = data;
+      rc::fusion::smoothRanges(sweep, shipped.smooth);
+      const double c0 = cpuNow();
+      rc::fusion::fuseChunked(culled, sweep, poses, rp, tp, shipped.chunk, hot0, shipped.hot);
+      chunked_series.push_back(cpuNow() - c0);
+    }
+    out.set("baseline_fuse_chunked_seconds", Json::fixed(median(chunked_series), 5));
+    out.set("diag_fuse_chunked_ratio", Json::fixed(median(chunked_series) / fast_chunked_s, 2));
     const rc::fusion::baseline::Tolerance tol;
     const rc::fusion::baseline::Agreement ag = rc::fusion::baseline::agreement(fast, base, tol);
     Json a = Json::object();
