@@ -47,6 +47,8 @@ module rc
     };
     sequence<Victim> VictimSeq;
 
+    dictionary<string, long> DropCounts;
+
     struct FusionStatus
     {
         long linesReceived;
@@ -58,6 +60,10 @@ module rc
         float lastSweepSeconds;    // CPU time of the last fusion
         float hotThresholdC;
         string lastError;
+        // What fusion dropped or went on without, by cause (docs/components.md#fusion): lines,
+        // frames and odometry missed (a gap in the sender's counter), late, out of order;
+        // sweeps dropped, timed out, failed; malformed inputs.
+        DropCounts drops;
     };
 
     interface FusedSweepTopic

@@ -122,7 +122,11 @@ module rc
             long nowUs;
             double timeScale;
             string scene;
-            long scansProduced;
+            long scansProduced;        // laser lines made since the start
+            long rgbFramesMade;        // frames rendered (0 when the camera is disabled)
+            long thermalFramesMade;
+            long framesSkipped;        // frames of either camera not rendered: it fell behind (0 under a paced clock)
+            long heldUs;               // simulated time the paced clock held, waiting for the sensors
         };
 
         // The world-frame bounds of a named object of the scene (a victim's primitives

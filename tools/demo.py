@@ -184,6 +184,11 @@ def main():
                     help="simulated seconds per second (default 2 on 2 cores, 1 with --realtime)")
     ap.add_argument("--gui", action="store_true", help="open the manager on the run")
     ap.add_argument("--max-minutes", type=float, default=15, help="give up after this long")
+    ap.add_argument("--end-s", type=float, default=None,
+                    help="end the run this many simulated seconds after the start, wherever the robot is "
+                         "(default: two sweeps after the robot reached the end of its path)")
+    ap.add_argument("--save-sweeps", action="store_true",
+                    help="fusion writes every fused sweep as PLY into OUT/fusion/sweeps (to compare runs)")
     ap.add_argument("--without", action="append", default=[], choices=["novelty"],
                     help="leave a desktop component out")
     a = ap.parse_args()
@@ -223,7 +228,8 @@ def main():
         say("desktop side: fusion, mapper, novelty")
         fu = s.start_component("fusion", ["Fusion", "Subscriptions"], ready_identity=("Fusion", "fusion"),
                                extra=["--Laser3DExtProxy=laser3dext:" + s.ep(s.l3dx_port),
-                                      "--Fusion.OutputDir=" + fusion_dir])
+                                      "--Fusion.OutputDir=" + fusion_dir]
+                               + (["--Fusion.SaveDir=" + os.path.join(fusion_dir, "sweeps")] if a.save_sweeps else []))
         mp = s.start_component("mapper", ["Mapper", "Subscriptions"], ready_identity=("Mapper", "mapper"),
                                extra=["--Mapper.OutputDir=" + os.path.join(a.out, "mapper")])
         nv = None
@@ -259,6 +265,10 @@ def main():
         _, period = ext.sweep(smin, smax, sspeed, False, 0)
         say("laser sweeping continuously, %.1f s per sweep (simulated)" % period)
         thermal.sweepPan(-1.2, 1.2, 1.0)
+        start_us = sim.getStatus().nowUs
+        end_at_us = None if a.end_s is None else start_us + int(round(a.end_s * 1e6))
+        if end_at_us is not None:
+            sim.pauseAt(end_at_us)
         sim.setPaused(False)
 
         progress = Progress()
@@ -284,7 +294,10 @@ def main():
             progress.show(min(travelled / path_len, 1.0),
                           "robot (%.1f, %.1f) m, %d sweeps fused, %d keyframes, map %d points"
                           % (x, y, fs.sweepsFused, ms.keyframes, ms.mapPoints))
-            if end_dist < 0.05 and not moved:
+            if end_at_us is not None and st.nowUs >= end_at_us:
+                end_reason = "reached the end instant (--end-s %g)" % a.end_s
+                break
+            if end_at_us is None and end_dist < 0.05 and not moved:
                 # The path is done. The run ends two sweeps after the robot stopped, at an instant
                 # of simulated time found from the true pose history, so every run of a seed ends
                 # at the same instant whatever the machine's timing.
@@ -342,6 +355,7 @@ def main():
             nov = None
             say("novelty detection: %s" % e)
         fstat, mstat = fusion.getStatus(), mapper.getStatus()
+        sstat, lstat = sim.getStatus(), ext.getStatus()
 
     if gui is not None:
         gui.terminate()
@@ -434,18 +448,26 @@ def main():
         "max_position_error_xy_m": max((f["error_xy_m"] for f in found), default=None),
         "max_position_error_odometry_frame_m": max((f["error_odometry_frame_m"] for f in found), default=None),
         "novelties": None if nov is None else len(nov.novelties),
-        # What reached the desktop against what the simulated sensors made (simulated seconds x
-        # their rates), and what the mapper dropped (a full queue).
+        # What the simulated sensors made (the simulator's counts), what reached laser3d and fusion,
+        # and every drop by the component that made it (docs/components.md: drops).
         "streams": {
+            "laser_lines_made": sstat.scansProduced,
+            "laser_lines_received_laser3d": lstat.linesReceived,
+            # Not dropped: laser3d's line assembly holds the last lines at the end instant (its joint
+            # fit waits for encoder readings up to Laser3D.JointFit's half window past each line).
+            "laser_lines_held_in_laser3d_at_end": sstat.scansProduced - lstat.linesReceived,
             "laser_lines_received": fstat.linesReceived,
-            "laser_lines_expected": int(round(st.nowUs / 1e6 * 40)),
+            "thermal_frames_made": sstat.thermalFramesMade,
             "thermal_frames_received": fstat.thermalFramesReceived,
-            "thermal_frames_expected": int(round(st.nowUs / 1e6 * 8)),
+            "rgb_frames_made": sstat.rgbFramesMade,
             "rgb_frames_received": fstat.rgbFramesReceived,
-            "rgb_frames_expected": int(round(st.nowUs / 1e6 * 10)),
+            "simulator_frames_skipped": sstat.framesSkipped,
+            "simulator_held_s": round(sstat.heldUs / 1e6, 2),
+            "fusion_drops": dict(sorted(fstat.drops.items())),
             "mapper_sweeps_dropped": mstat.sweepsDropped,
         },
     }
+    summary["drops_total"] = (sum(fstat.drops.values()) + mstat.sweepsDropped + sstat.framesSkipped)
     with open(os.path.join(a.out, "summary.json"), "w") as f:
         json.dump(summary, f, indent=2)
     rep = ["# rc3d demo: %s" % a.scenario, "",
@@ -462,15 +484,33 @@ def main():
         if k != "streams":
             rep.append("| %s | %s |" % (k, v))
     sm = summary["streams"]
-    rep += ["", "## Streams: what reached the desktop", "",
-            "Made = simulated seconds x the sensor's rate (it counts the simulator's first second, before "
-            "the sensors start); received = counted by fusion; the mapper's drops are sweeps its full queue "
-            "lost.", "",
-            "| stream | received | made |", "|---|---|---|",
-            "| laser lines | %d | %d |" % (sm["laser_lines_received"], sm["laser_lines_expected"]),
-            "| thermal frames | %d | %d |" % (sm["thermal_frames_received"], sm["thermal_frames_expected"]),
-            "| RGB frames | %d | %d |" % (sm["rgb_frames_received"], sm["rgb_frames_expected"]),
-            "| fused sweeps dropped by the mapper | %d | |" % sm["mapper_sweeps_dropped"]]
+    fd = sm["fusion_drops"]
+    rep += ["", "## Streams: what was made, what arrived, what was dropped", "",
+            "Made = counted by the simulator; received = counted by fusion (lines also by laser3d). Missed = "
+            "a gap in the sender's counter (never received); late = arrived after its sweep was fused; out "
+            "of order = a stamp not after the last one kept (docs/components.md, fusion: drops).", "",
+            "| stream | made | received | missed | late | out of order |", "|---|---|---|---|---|---|",
+            "| laser lines | %d | %d (laser3d %d) | %d | %d | %d |" % (
+                sm["laser_lines_made"], sm["laser_lines_received"], sm["laser_lines_received_laser3d"],
+                fd.get("linesMissed", 0), fd.get("linesLate", 0), fd.get("linesOutOfOrder", 0)),
+            "| thermal frames | %d | %d | %d | %d | %d |" % (
+                sm["thermal_frames_made"], sm["thermal_frames_received"], fd.get("thermalMissed", 0),
+                fd.get("thermalLate", 0), fd.get("thermalOutOfOrder", 0)),
+            "| RGB frames | %d | %d | %d | %d | %d |" % (
+                sm["rgb_frames_made"], sm["rgb_frames_received"], fd.get("rgbMissed", 0),
+                fd.get("rgbLate", 0), fd.get("rgbOutOfOrder", 0)),
+            "| odometry | | %d | %d | %d | |" % (fstat.odometryReceived, fd.get("odometryMissed", 0),
+                                               fd.get("odometryLate", 0)),
+            "", "| component | drop | count |", "|---|---|---|",
+            "| simulator | frames not rendered in time | %d |" % sm["simulator_frames_skipped"]]
+    rep += ["| fusion | %s | %d |" % (k, v) for k, v in fd.items()]
+    rep += ["| mapper | fused sweeps its full queue lost | %d |" % sm["mapper_sweeps_dropped"], "",
+            "**%d drops in all.** Laser lines made but not received: %d, the last %.3f s of lines, held in "
+            "laser3d's line assembly at the end instant (the joint angle of a line is fitted to the encoder "
+            "readings of 0.15 s either side, which the paused simulation does not make); not dropped. The "
+            "simulator held its clock %.1f s (simulated) waiting for the sensors."
+            % (summary["drops_total"], sm["laser_lines_held_in_laser3d_at_end"],
+               sm["laser_lines_held_in_laser3d_at_end"] * 0.025, sm["simulator_held_s"])]
     rep += ["", "## Victims", "",
             "Positions in the map frame (origin at the robot's start pose; fusion's victims moved by the "
             "mapper's correction of the keyframe nearest in time). Truth: the centre of each victim's body "

@@ -90,6 +90,36 @@ fu::LaserRig rigFrom(const rt::Rig& rig, const rc::LaserInfo* info) {
   return r;
 }
 
+// The drops by cause, named as in the status (RcFusion.ice).
+rc::DropCounts dropCounts(const fu::StreamFusionStatus& st, long long bad_inputs) {
+  const fu::AssemblyDrops& d = st.drops;
+  return {{"linesMissed", d.lines_missed},
+          {"linesLate", d.lines_late},
+          {"linesOutOfOrder", d.lines_out_of_order},
+          {"linesOverflow", d.lines_overflow},
+          {"rgbMissed", d.rgb_missed},
+          {"rgbLate", d.rgb_late},
+          {"rgbOutOfOrder", d.rgb_out_of_order},
+          {"thermalMissed", d.thermal_missed},
+          {"thermalLate", d.thermal_late},
+          {"thermalOutOfOrder", d.thermal_out_of_order},
+          {"odometryMissed", d.odometry_missed},
+          {"odometryLate", d.odometry_late},
+          {"sweepsOverflow", d.sweeps_overflow},
+          {"sweepsNoOdometry", d.sweeps_no_odometry},
+          {"sweepsTimedOut", d.sweeps_timed_out},
+          {"sweepsFailed", st.sweeps_failed},
+          {"badInputs", bad_inputs}};
+}
+
+// "name n, ..." of the non-zero counts ("none" when all are zero).
+std::string describeDrops(const rc::DropCounts& d) {
+  std::string out;
+  for (const auto& [k, n] : d)
+    if (n) out += (out.empty() ? "" : ", ") + k + " " + std::to_string(n);
+  return out.empty() ? "none" : out;
+}
+
 struct Shared {
   std::unique_ptr<StreamFusion> core;
   std::string output_dir;
@@ -193,7 +223,7 @@ class OdometryI : public rc::OdometryTopic {
       fu::Isometry3d T = fu::Isometry3d::Identity();
       T.linear() = q.normalized().toRotationMatrix();
       T.translation() = Eigen::Vector3d(o.x, o.y, o.z);
-      s_.core->addOdometry(o.stampUs, T, o.source);
+      s_.core->addOdometry(o.stampUs, T, o.source, o.seq);
     } catch (const std::exception& e) {
       s_.bad(e.what());
     }
@@ -209,7 +239,7 @@ class FusionI : public rc::Fusion {
   rc::FusionStatus getStatus(const Ice::Current&) override {
     const auto st = s_.core->status();
     return {st.lines, st.rgb, st.thermal, st.odometry, st.sweeps_fused, st.last_sweep_id, st.last_seconds,
-            st.hot_threshold_c, st.last_error};
+            st.hot_threshold_c, st.last_error, dropCounts(st, s_.bad_inputs)};
   }
   GetLastSweepMarshaledResult getLastSweep(const Ice::Current& c) override {
     auto l = s_.core->last();
@@ -329,6 +359,7 @@ int main(int argc, char* argv[]) {
       }
     });
 
+    long long drops_logged = 0;
     c.setCompute(
         [&] {
           s.core->process(StreamFusion::Clock::now(), [&](const fu::FusedCloud& cloud) {
@@ -345,9 +376,17 @@ int main(int argc, char* argv[]) {
               }
             }
             rt::info("sweep ", cloud.sweep_id, ": ", cloud.size(), " points fused");
+            const auto st = s.core->status();
+            const long long total = st.drops.total() + st.sweeps_failed + s.bad_inputs;
+            if (total != drops_logged) {
+              rt::warn("drops so far: ", describeDrops(dropCounts(st, s.bad_inputs)));
+              drops_logged = total;
+            }
           });
         },
         c.period());
-    return c.run();
+    const int code = c.run();
+    rt::info("drops over the run: ", describeDrops(dropCounts(s.core->status(), s.bad_inputs)));
+    return code;
   });
 }

@@ -6,11 +6,13 @@
 
 namespace rc::simulator {
 
-PacedClock::PacedClock(int64_t start_us, double time_scale, std::function<WallClock::time_point()> wall_now)
+PacedClock::PacedClock(int64_t start_us, double time_scale, std::function<WallClock::time_point()> wall_now,
+                       bool start_paused)
     : wall_now_(std::move(wall_now)), scale_(time_scale), start_us_(start_us) {
   if (!(time_scale > 0 && std::isfinite(time_scale))) throw std::invalid_argument("time_scale: must be > 0");
-  wall_start_ = anchor_wall_ = wall_now_();
+  wall_start_ = anchor_wall_ = paused_since_ = wall_now_();
   anchor_us_ = last_us_ = start_us;
+  paused_ = start_paused;
 }
 
 void PacedClock::addProducer(std::function<int64_t()> frontier_us, int64_t slack_us) {

@@ -16,8 +16,11 @@ namespace rc::simulator {
 class PacedClock {
  public:
   using WallClock = std::chrono::steady_clock;
-  // wall_now: the wall clock (tests pass a fake one).
-  PacedClock(int64_t start_us, double time_scale, std::function<WallClock::time_point()> wall_now = WallClock::now);
+  // wall_now: the wall clock (tests pass a fake one). start_paused: the clock stands exactly at
+  // start_us until setPaused(false) (pausing it after construction would let a few µs of wall time
+  // through, and commands given while paused would take effect at an instant that differs by run).
+  PacedClock(int64_t start_us, double time_scale, std::function<WallClock::time_point()> wall_now = WallClock::now,
+             bool start_paused = false);
 
   // A producer: frontier_us() is the stamp up to which it has produced (it will produce the datum
   // at frontier_us() next); the clock never runs more than slack_us ahead of it. frontier_us() must

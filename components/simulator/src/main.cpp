@@ -139,7 +139,14 @@ class SimControlI : public rc::simhw::SimControl {
     rt::info("pausing at ", stampUs * 1e-6, " s");
   }
   rc::simhw::SimStatus getStatus(const Ice::Current&) override {
-    return {w_.now(), clock_.scale(), w_.scene().name(), w_.scansProduced()};
+    return {w_.now(),
+            clock_.scale(),
+            w_.scene().name(),
+            w_.scansProduced(),
+            rgb_ ? rgb_->framesRendered() : 0,
+            thermal_ ? thermal_->framesRendered() : 0,
+            (rgb_ ? rgb_->framesSkipped() : 0) + (thermal_ ? thermal_->framesSkipped() : 0),
+            clock_.heldUs()};
   }
   rc::Pose getLaserPose(long long stampUs, const Ice::Current&) override {
     const int64_t keep = int64_t(w_.config().keep_s * 1e6);
@@ -340,9 +347,9 @@ int main(int argc, char* argv[]) {
       throw rt::ConfigError("config key 'Simulator.Robot' in " + cfg.source() + " must be none, kenaf or robex");
     }
     World world(wc);
-    Clock clock(wc.start_us, scale);
-    // Started paused, the clock waits for SimControl.setPaused(false) (docs/simulation.md).
-    if (cfg.flag("Simulator.StartPaused", false)) clock.setPaused(true);
+    // Started paused, the clock waits at exactly wc.start_us for SimControl.setPaused(false)
+    // (docs/simulation.md).
+    Clock clock(wc.start_us, scale, Clock::WallClock::now, cfg.flag("Simulator.StartPaused", false));
     rt::info("scene '", wc.scene->name(), "' from ", scene_path, ": ", wc.scene->primitives().size(), " primitives");
 
     auto adapter = c.adapter("Simulator");

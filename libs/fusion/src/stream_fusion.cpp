@@ -57,9 +57,9 @@ void StreamFusion::addThermal(ThermalImage image, double pan_rad) {
   assembler_.addThermal(std::move(image), pan_rad);
 }
 
-void StreamFusion::addOdometry(int64_t stamp_us, const Isometry3d& T, const std::string& source) {
+void StreamFusion::addOdometry(int64_t stamp_us, const Isometry3d& T, const std::string& source, int64_t seq) {
   std::lock_guard<std::mutex> lock(mutex_);
-  assembler_.addOdometry(stamp_us, T, source);
+  assembler_.addOdometry(stamp_us, T, source, seq);
 }
 
 int StreamFusion::process(Clock::time_point now, const std::function<void(const FusedCloud&)>& on_fused) {
@@ -124,6 +124,7 @@ int StreamFusion::process(Clock::time_point now, const std::function<void(const 
     } catch (const std::exception& e) {
       std::lock_guard<std::mutex> lock(mutex_);
       status_.last_error = "sweep " + std::to_string(a->id) + ": " + e.what();
+      ++status_.sweeps_failed;
       continue;
     }
     ++done;
@@ -139,6 +140,7 @@ StreamFusionStatus StreamFusion::status() const {
   s.rgb = n.rgb;
   s.thermal = n.thermal;
   s.odometry = n.odometry;
+  s.drops = assembler_.drops();
   return s;
 }
 

@@ -25,11 +25,20 @@ SweepAssembler::SweepAssembler(SweepAssemblyConfig cfg, double image_time_margin
   if (!report_) report_ = [](const std::string&) {};
 }
 
+void SweepAssembler::arrived(Stream& s, int64_t id, long long& missed) {
+  if (id >= 0) {
+    if (s.last_id >= 0 && id > s.last_id + 1) missed += id - s.last_id - 1;
+    if (id > s.last_id) s.last_id = id;
+  }
+  s.last_arrival = last_now_;
+}
+
 bool SweepAssembler::addLine(LaserLineData line, Clock::time_point now) {
   if (line.ranges_m.empty() || line.joint_rad.size() != line.ranges_m.size() ||
       (!line.intensities.empty() && line.intensities.size() != line.ranges_m.size()))
     throw InvalidInput("line " + std::to_string(line.seq) + ": rangesM, jointRad (and intensities) must have the same, non-zero length");
   ++counts_.lines;
+  last_now_ = std::max(last_now_, now);
   bool restarted = false;
   // laser3d restarted (its line counter went back): its sweep ids start again from 0, so the
   // sweeps of the old run are no longer late, and unfinished ones are dropped.
@@ -39,9 +48,11 @@ bool SweepAssembler::addLine(LaserLineData line, Clock::time_point now) {
     pending_.clear();
     last_fused_.reset();
     last_line_sweep_ = -1;
+    line_stream_ = Stream{};
     restarted = true;
   }
   last_line_seq_ = line.seq;
+  arrived(line_stream_, line.seq, drops_.lines_missed);
   const int id = line.sweep_id;
   // A line of a later sweep (or outside any sweep) completes the sweeps before it.
   for (auto& [pid, p] : pending_)
@@ -50,8 +61,12 @@ bool SweepAssembler::addLine(LaserLineData line, Clock::time_point now) {
   if (id < 0) return restarted;
   auto it = pending_.find(id);
   if (it == pending_.end()) {
-    if (late(id)) return restarted;  // already fused: a late line
+    if (late(id)) {  // already fused: a late line
+      ++drops_.lines_late;
+      return restarted;
+    }
     if (pending_.size() >= cfg_.max_pending_sweeps) {
+      ++drops_.sweeps_overflow;
       report_("dropped sweep " + std::to_string(pending_.begin()->first) + ": its frames or odometry never arrived");
       pending_.erase(pending_.begin());
     }
@@ -59,8 +74,14 @@ bool SweepAssembler::addLine(LaserLineData line, Clock::time_point now) {
     it->second.id = id;
   }
   auto& p = it->second;
-  if (p.lines.size() >= cfg_.max_lines_per_sweep) return restarted;
-  if (!p.lines.empty() && line.stamp_us <= p.lines.back().stamp_us) return restarted;  // duplicate or out of order
+  if (p.lines.size() >= cfg_.max_lines_per_sweep) {
+    ++drops_.lines_overflow;
+    return restarted;
+  }
+  if (!p.lines.empty() && line.stamp_us <= p.lines.back().stamp_us) {  // duplicate or out of order
+    ++drops_.lines_out_of_order;
+    return restarted;
+  }
   p.end_us = std::max(p.end_us, int64_t(line.stamp_us + std::llround(line.beam_time_s * 1e6 * double(line.ranges_m.size() - 1))));
   p.lines.push_back(std::move(line));
   if (p.expected_lines >= 0 && int(p.lines.size()) >= p.expected_lines && !p.complete_since) p.complete_since = now;
@@ -68,6 +89,7 @@ bool SweepAssembler::addLine(LaserLineData line, Clock::time_point now) {
 }
 
 void SweepAssembler::sweepReady(int sweep_id, int lines, Clock::time_point now) {
+  last_now_ = std::max(last_now_, now);
   auto it = pending_.find(sweep_id);
   if (it == pending_.end()) {
     if (late(sweep_id)) return;
@@ -92,7 +114,12 @@ void SweepAssembler::addRgb(RgbImage image) {
   image.validate();
   auto p = std::make_shared<const RgbImage>(std::move(image));
   ++counts_.rgb;
-  if (!rgb_.empty() && p->stamp_us <= rgb_.back()->stamp_us) return;
+  arrived(rgb_stream_, p->frame_id, drops_.rgb_missed);
+  if (!rgb_.empty() && p->stamp_us <= rgb_.back()->stamp_us) {
+    ++drops_.rgb_out_of_order;
+    return;
+  }
+  if (p->stamp_us < rgb_stream_.late_before_us) ++drops_.rgb_late;  // kept for the sweeps after
   rgb_.push_back(p);
   while (rgb_.size() > cfg_.max_frames || (rgb_.front()->stamp_us < p->stamp_us - int64_t(cfg_.frame_keep_s * 1e6)))
     rgb_.pop_front();
@@ -109,13 +136,18 @@ void SweepAssembler::addThermal(ThermalImage image, double pan_rad) {
   image.validate();
   auto p = std::make_shared<const ThermalImage>(std::move(image));
   ++counts_.thermal;
-  if (!thermal_.empty() && p->stamp_us <= thermal_.back()->stamp_us) return;
+  arrived(thermal_stream_, p->frame_id, drops_.thermal_missed);
+  if (!thermal_.empty() && p->stamp_us <= thermal_.back()->stamp_us) {
+    ++drops_.thermal_out_of_order;
+    return;
+  }
+  if (p->stamp_us < thermal_stream_.late_before_us) ++drops_.thermal_late;
   thermal_.push_back(p);
   while (thermal_.size() > cfg_.max_frames || (thermal_.front()->stamp_us < p->stamp_us - int64_t(cfg_.frame_keep_s * 1e6)))
     thermal_.pop_front();
 }
 
-void SweepAssembler::addOdometry(int64_t stamp_us, const Isometry3d& T, const std::string& source) {
+void SweepAssembler::addOdometry(int64_t stamp_us, const Isometry3d& T, const std::string& source, int64_t seq) {
   ++counts_.odometry;
   const std::string& want = cfg_.odometry_source;
   if (want == "none") return;  // a standing scanner: the robot frame is the world frame
@@ -124,6 +156,7 @@ void SweepAssembler::addOdometry(int64_t stamp_us, const Isometry3d& T, const st
     if (source == "gyro3d" && odom_source_ != "gyro3d") {
       odom_source_ = "gyro3d";
       poses_.clear();
+      odom_stream_.last_id = -1;
     } else if (odom_source_.empty()) {
       odom_source_ = source;
     }
@@ -133,6 +166,8 @@ void SweepAssembler::addOdometry(int64_t stamp_us, const Isometry3d& T, const st
   } else {
     odom_source_ = source;
   }
+  arrived(odom_stream_, seq, drops_.odometry_missed);
+  if (stamp_us < odom_stream_.late_before_us) ++drops_.odometry_late;
   poses_.add(stamp_us, T);  // throws InvalidInput on a non-finite pose; older stamps are ignored
 }
 
@@ -140,14 +175,19 @@ bool SweepAssembler::ready(const Pending& p, Clock::time_point now, bool* timed_
   *timed_out = false;
   if (!p.complete_since || p.lines.empty()) return false;
   const int64_t end = p.end_us;
-  const bool odom_ok = cfg_.odometry_source == "none" || poses_.latestUs() >= end;
+  const bool odom_ok = cfg_.odometry_source == "none" || poses_.latestUs() >= end + margin_us_;
   // A stream that has delivered something must also have passed the sweep's end (plus the
   // margin in which images still count); a stream that never delivered is not waited for.
   const bool rgb_ok = rgb_.empty() || rgb_.back()->stamp_us >= end + margin_us_;
   const bool th_ok = thermal_.empty() || thermal_.back()->stamp_us >= end + margin_us_;
   const bool lines_ok = p.expected_lines < 0 || int(p.lines.size()) >= p.expected_lines || last_line_sweep_ > p.id;
   if (odom_ok && rgb_ok && th_ok && lines_ok) return true;
-  if (now - *p.complete_since > std::chrono::duration<double>(cfg_.wait_timeout_s)) {
+  // Timed out only when every stream still waited for has been silent for the timeout too: one
+  // that delivers, late, is waited for by stamp.
+  const auto timeout = std::chrono::duration<double>(cfg_.wait_timeout_s);
+  const auto silent = [&](const Stream& s) { return now - s.last_arrival > timeout; };
+  if ((odom_ok || silent(odom_stream_)) && (rgb_ok || silent(rgb_stream_)) && (th_ok || silent(thermal_stream_)) &&
+      (lines_ok || silent(line_stream_)) && now - *p.complete_since > timeout) {
     *timed_out = true;
     return true;
   }
@@ -155,6 +195,7 @@ bool SweepAssembler::ready(const Pending& p, Clock::time_point now, bool* timed_
 }
 
 std::optional<AssembledSweep> SweepAssembler::take(Clock::time_point now) {
+  last_now_ = std::max(last_now_, now);
   for (;;) {
     if (pending_.empty()) return std::nullopt;
     auto it = pending_.begin();
@@ -184,6 +225,7 @@ std::optional<AssembledSweep> SweepAssembler::take(Clock::time_point now) {
     for (const auto& f : thermal_)
       if (f->stamp_us >= t0 - margin && f->stamp_us <= t1 + margin) out.thermal.push_back(f);
     if (timed_out && !out.poses.covers(t0, t1)) {
+      ++drops_.sweeps_no_odometry;
       report_("sweep " + std::to_string(p.id) + " dropped: odometry does not cover [" + std::to_string(t0) + ", " +
               std::to_string(t1) + "] us (have " +
               (poses_.empty() ? std::string("none")
@@ -191,6 +233,10 @@ std::optional<AssembledSweep> SweepAssembler::take(Clock::time_point now) {
               ")");
       continue;
     }
+    if (timed_out) ++drops_.sweeps_timed_out;
+    // What arrives from now on stamped within this sweep's window came too late for it.
+    for (Stream* st : {&rgb_stream_, &thermal_stream_, &odom_stream_})
+      st->late_before_us = std::max(st->late_before_us, t1 + margin);
     out.lines = std::move(p.lines);
     return out;
   }

@@ -185,3 +185,94 @@ TEST(SweepAssembler, MalformedInputAndConfigThrowNamingTheField) {
     EXPECT_NE(std::string(e.what()).find("wait_timeout_s"), std::string::npos);
   }
 }
+
+TEST(SweepAssembler, AStreamThatStillDeliversLateIsWaitedForByStamp) {
+  Fixture f(0.1);
+  f.cfg.wait_timeout_s = 3.0;
+  f.make(0.1);
+  int64_t id = 0;
+  const auto frame = [&](int64_t stamp_us) {  // consecutive frame ids: nothing missed
+    ThermalImage im = thermal(stamp_us);
+    im.frame_id = id++;
+    return im;
+  };
+  f.odometry(900'000, 1'500'000);
+  f.a->addThermal(frame(950'000), 0.0);
+  for (int k = 0; k < 3; ++k) f.a->addLine(line(0, k, 1'000'000 + k * 25'000), f.t0);
+  f.a->sweepReady(0, 3, f.t0);  // ends at 1'051'000 us: thermal frames up to 1'151'000 count
+  // The thermal stream lags (a frame a second of wall time) but delivers: waited for, long past
+  // the timeout, until a frame past the end + margin arrives.
+  for (int s = 1; s <= 6; ++s) {
+    const auto now = f.t0 + std::chrono::seconds(s);
+    EXPECT_FALSE(f.a->take(now)) << s << " s";
+    f.a->addThermal(frame(950'000 + s * 30'000), 0.0);  // up to 1'130'000: not past 1'151'000
+  }
+  EXPECT_FALSE(f.a->take(f.t0 + std::chrono::milliseconds(6500)));
+  f.a->addThermal(frame(1'160'000), 0.0);
+  auto s = f.a->take(f.t0 + std::chrono::milliseconds(6600));
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->thermal.size(), 7u) << "every frame of [900'000, 1'151'000]";
+  EXPECT_EQ(f.a->drops().sweeps_timed_out, 0);
+  EXPECT_EQ(f.a->drops().total(), 0);
+
+  // Sweep 1: the thermal stream falls silent; after 3 s of silence the sweep goes on without it.
+  for (int k = 0; k < 3; ++k) f.a->addLine(line(1, 3 + k, 1'200'000 + k * 25'000), f.t0 + std::chrono::seconds(7));
+  f.a->sweepReady(1, 3, f.t0 + std::chrono::seconds(7));
+  EXPECT_FALSE(f.a->take(f.t0 + std::chrono::milliseconds(9500)));
+  s = f.a->take(f.t0 + std::chrono::milliseconds(10100));
+  ASSERT_TRUE(s) << "the thermal stream was silent from 6.6 s, the sweep complete from 7 s";
+  EXPECT_EQ(f.a->drops().sweeps_timed_out, 1);
+  // A frame of that window arriving now is late for it (kept for later sweeps).
+  f.a->addThermal(frame(1'200'000), 0.0);
+  EXPECT_EQ(f.a->drops().thermal_late, 1);
+  EXPECT_EQ(f.a->drops().total(), 2);
+}
+
+TEST(SweepAssembler, OdometryMustPassTheEndPlusTheImageMargin) {
+  // The frames in the margin after the sweep need the robot's pose at their stamps.
+  Fixture f(0.1);
+  for (int k = 0; k < 3; ++k) f.a->addLine(line(0, k, 1'000'000 + k * 25'000), f.t0);
+  f.a->sweepReady(0, 3, f.t0);  // ends at 1'051'000
+  f.odometry(900'000, 1'140'000);
+  EXPECT_FALSE(f.a->take(f.t0)) << "odometry to 1'140'000 < 1'151'000";
+  f.odometry(1'150'000, 1'160'000);
+  auto s = f.a->take(f.t0);
+  ASSERT_TRUE(s);
+  EXPECT_GE(s->poses.latestUs(), 1'151'000);
+}
+
+TEST(SweepAssembler, DropsAreCountedByCause) {
+  Fixture f;
+  f.cfg.max_lines_per_sweep = 4;
+  f.make(0.0);
+  for (int64_t k = 0; k < 10; ++k)
+    if (k != 4 && k != 5) f.a->addOdometry(900'000 + k * 20'000, Isometry3d::Identity(), "wheel", k);  // 4, 5 missed
+  f.a->addLine(line(0, 0, 1'000'000), f.t0);
+  f.a->addLine(line(0, 1, 1'025'000), f.t0);
+  f.a->addLine(line(0, 1, 1'025'000), f.t0);  // a duplicate
+  f.a->addLine(line(0, 4, 1'100'000), f.t0);  // lines 2 and 3 missed
+  f.a->addLine(line(0, 5, 1'125'000), f.t0);
+  f.a->addLine(line(0, 6, 1'150'000), f.t0);  // a fifth line: over max_lines_per_sweep
+  f.a->sweepReady(0, 4, f.t0);
+  ThermalImage a = thermal(900'000), b = thermal(1'200'000), c = thermal(1'190'000);
+  a.frame_id = 10;
+  b.frame_id = 13;  // 11, 12 missed
+  c.frame_id = 14;  // stamped before the last one kept
+  f.a->addThermal(a, 0.0);
+  f.a->addThermal(b, 0.0);
+  f.a->addThermal(c, 0.0);
+  f.odometry(1'100'000, 1'200'000);
+  ASSERT_TRUE(f.a->take(f.t0));
+  f.a->markFused(0);
+  f.a->addLine(line(0, 7, 1'175'000), f.t0);  // its sweep is fused: late
+  const AssemblyDrops& d = f.a->drops();
+  EXPECT_EQ(d.lines_missed, 2);
+  EXPECT_EQ(d.lines_out_of_order, 1);
+  EXPECT_EQ(d.lines_overflow, 1);
+  EXPECT_EQ(d.lines_late, 1);
+  EXPECT_EQ(d.thermal_missed, 2);
+  EXPECT_EQ(d.thermal_out_of_order, 1);
+  EXPECT_EQ(d.odometry_missed, 2);
+  EXPECT_EQ(d.sweeps_timed_out, 0);
+  EXPECT_EQ(d.total(), 10);
+}

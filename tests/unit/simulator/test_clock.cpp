@@ -113,3 +113,21 @@ TEST(PacedClock, RejectsBadArguments) {
 }
 
 }  // namespace
+
+TEST(PacedClock, StartedPausedItStandsExactlyAtTheStart) {
+  // Pausing after construction lets the wall time in between through (a few µs that differ by
+  // run); started paused, the clock is at start_us to the microsecond.
+  FakeWall w;
+  PacedClock late(1'000'000, 2.0, [&] { return w(); });
+  w.t += std::chrono::microseconds(3);
+  late.setPaused(true);
+  EXPECT_EQ(late.now(), 1'000'006);
+  PacedClock c(1'000'000, 2.0, [&] { return w(); }, true);
+  EXPECT_TRUE(c.paused());
+  w.t += 10s;
+  EXPECT_EQ(c.now(), 1'000'000);
+  c.setPaused(false);
+  w.t += 1s;
+  EXPECT_EQ(c.now(), 3'000'000);
+  EXPECT_EQ(c.heldUs(), 0);
+}

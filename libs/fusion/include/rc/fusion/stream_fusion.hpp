@@ -44,6 +44,8 @@ struct StreamFusionStatus {
   float last_seconds = 0;     // CPU time of the last sweep's fusion
   float hot_threshold_c = 0;  // NaN: automatic
   std::string last_error;
+  AssemblyDrops drops;        // what the assembly dropped or went on without, by cause
+  int sweeps_failed = 0;      // handed out but not fused (an error, in last_error)
 };
 
 class StreamFusion {
@@ -57,7 +59,7 @@ class StreamFusion {
   void sweepReady(int sweep_id, int lines, Clock::time_point now = Clock::now());
   void addRgb(RgbImage image);
   void addThermal(ThermalImage image, double pan_rad);
-  void addOdometry(int64_t stamp_us, const Isometry3d& T_odom_robot, const std::string& source);
+  void addOdometry(int64_t stamp_us, const Isometry3d& T_odom_robot, const std::string& source, int64_t seq = -1);
 
   // Fuses every sweep that is ready (or timed out); calls on_fused for each, outside the lock.
   // Returns how many were fused. A sweep that fails is reported in status().last_error.
