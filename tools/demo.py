@@ -14,7 +14,13 @@ temperature, registered into the map, and the victims are found in the binarised
   out/demo/logs/                                 every component's log
 
 Options: --scenario NAME (a path in etc/scenes: wide-area, corridor, lab-room, board, ...), --seed N,
---realtime (1x; default: as fast as this machine keeps up with), --gui (the manager on the same run).
+--realtime (1x; default: as fast as this machine keeps up with), --gui (the manager on the same run),
+--end-s S (end S simulated seconds after the start), --save-sweeps (every fused sweep as PLY).
+
+A run is reproducible: the simulator starts paused at an exact stamp, its clock holds while a
+sensor lags, fusion waits for every stream by stamp, and the run ends at a simulated instant, so the
+same seed gives the same fused sweeps, map and victims whatever the machine's load. report.md lists
+what the sensors made, what arrived, and every drop by the component that made it.
 """
 import argparse
 import json

@@ -26,3 +26,7 @@ foreach(t ${RC_INTEGRATION_TESTS})
   set_tests_properties(integration_${t} PROPERTIES LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77
                        ENVIRONMENT "RC_BUILD_DIR=${CMAKE_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1")
 endforeach()
+# Four short demo runs (about a minute each on 2 cores, more on a loaded machine).
+if(TEST integration_reproducible)
+  set_tests_properties(integration_reproducible PROPERTIES TIMEOUT 900)
+endif()

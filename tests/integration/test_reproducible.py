@@ -1,9 +1,10 @@
 """The main job is reproducible: the demo's deployment (tools/demo.py: rcnode, simulator, laser3d,
 camera, thermalcamera, differentialrobot, fusion and mapper as separate processes over Ice), ended
-at a fixed simulated instant (--end-s) once the robot has victim v1 in view in room A, is run three
-times on one seed, the third with a busy process competing for the CPU. Every run must find the
-same victims at the same positions (1 cm) and make the same map (point count within 0.5 %, the
-same number of fused sweeps), and drop nothing. A run on another seed must differ by more than
+at a fixed simulated instant (--end-s) once the robot has had victim v1 in view for two sweeps, is
+run three times on one seed, the third with the other core busy: a Python busy loop and, beside
+it, the whole deployment again on another seed. Every run of the seed must find the same victims at
+the same positions (1 cm) and make the same map (point count within 0.5 %, the same number of
+fused sweeps), and drop nothing; the run on the other seed must differ from them by more than
 those tolerances (so the comparison can fail).
 
 Tolerances (issue 14 §5): positions 1 cm, map points 0.5 %. With the simulator's paced clock and
@@ -22,28 +23,32 @@ sys.path.insert(0, os.path.dirname(__file__))
 import rcharness as h  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
-# Simulated seconds: the robot drives along the corridor and turns into room A; by then fusion has
-# found v1 (lying at (4.0, 3.8) m) in a dozen sweeps.
-END_S = 55
+# Simulated seconds: the robot drives along the corridor towards room A; v1 (lying at (4.0, 3.8) m)
+# is in view from the sweep that starts 30 s in, so the two sweeps that end before 45 s see it.
+END_S = 45
 POSITION_TOL_M = 0.01
 POINTS_TOL = 0.005
 
 
-def run_demo(out, seed, busy=False):
-    """One run of tools/demo.py into out; returns (summary, victims). busy: a Python busy loop runs
-    beside it for the whole run (on 2 cores: one core's worth of competition)."""
-    hog = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy else None
+def start_demo(out, seed):
+    """tools/demo.py into out, started (a Popen; its output in out.log)."""
+    os.makedirs(out, exist_ok=True)
+    log = open(out + ".log", "w")
+    return subprocess.Popen([sys.executable, os.path.join(ROOT, "tools", "demo.py"), "--build", h.build_dir(),
+                             "--out", out, "--seed", str(seed), "--end-s", str(END_S), "--without", "novelty",
+                             "--max-minutes", "8"], stdout=log, stderr=subprocess.STDOUT)
+
+
+def finish_demo(p, out):
+    """Waits for a run; returns (summary, victims)."""
     try:
-        p = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "demo.py"), "--build", h.build_dir(),
-                            "--out", out, "--seed", str(seed), "--end-s", str(END_S), "--without", "novelty",
-                            "--max-minutes", "4"],
-                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
-    finally:
-        if hog:
-            hog.kill()
-            hog.wait()
-    if p.returncode != 0:
-        raise AssertionError("demo failed (%d):\n%s" % (p.returncode, p.stdout[-3000:]))
+        code = p.wait(timeout=600)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        code = p.wait()
+    if code != 0:
+        with open(out + ".log") as f:
+            raise AssertionError("demo failed (%d):\n%s" % (code, f.read()[-3000:]))
     with open(os.path.join(out, "summary.json")) as f:
         summary = json.load(f)
     with open(os.path.join(out, "victims.json")) as f:
@@ -80,7 +85,20 @@ class Reproducible(unittest.TestCase):
         if not os.path.exists(os.path.join(h.build_dir(), "bin", "fusion")):
             self.skipTest("the components are not built in %s" % h.build_dir())
         with tempfile.TemporaryDirectory(prefix="rc-repro-") as tmp:
-            runs = [run_demo(os.path.join(tmp, "run%d" % i), seed=1, busy=(i == 2)) for i in range(3)]
+            runs = []
+            for i in range(2):
+                out = os.path.join(tmp, "run%d" % i)
+                runs.append(finish_demo(start_demo(out, 1), out))
+            # The third run with the other core busy: a busy loop, and the other seed's run beside it.
+            hog = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+            try:
+                o2, os2 = os.path.join(tmp, "run2"), os.path.join(tmp, "seed2")
+                p2, ps2 = start_demo(o2, 1), start_demo(os2, 2)
+                runs.append(finish_demo(p2, o2))
+                other = finish_demo(ps2, os2)
+            finally:
+                hog.kill()
+                hog.wait()
             first = runs[0]
             self.assertIn("v1", [v["matches_truth"] for v in first[1]["victims"]],
                           "v1 must be in view by %d s simulated: %s" % (END_S, first[1]["victims"]))
@@ -94,7 +112,6 @@ class Reproducible(unittest.TestCase):
                 self.assertEqual(differences(first, runs[i]), [], "run %d against run 0" % i)
             # The comparison sees a real difference: another seed draws other noise (laser ranges,
             # odometry, thermal), so its map and victims differ beyond the tolerances.
-            other = run_demo(os.path.join(tmp, "seed2"), seed=2)
             print("seed 2: %d sweeps, %d map points, victims %s" % (
                 other[0]["sweeps_fused"], other[0]["map_points"],
                 {v["matches_truth"]: v["position_m"] for v in other[1]["victims"]}))
