@@ -517,6 +517,9 @@ def main():
             "simulator held its clock %.1f s (simulated) waiting for the sensors."
             % (summary["drops_total"], sm["laser_lines_held_in_laser3d_at_end"],
                sm["laser_lines_held_in_laser3d_at_end"] * 0.025, sm["simulator_held_s"])]
+    if fd.get("sweepsTimedOut", 0):
+        rep += ["", "Fusion's last report: \"%s\" (sweep %d was the last fused: a sweep cut by the end instant "
+                "waits for streams that stopped with the simulation)." % (fstat.lastError, fstat.lastSweepId)]
     rep += ["", "## Victims", "",
             "Positions in the map frame (origin at the robot's start pose; fusion's victims moved by the "
             "mapper's correction of the keyframe nearest in time). Truth: the centre of each victim's body "

@@ -233,7 +233,11 @@ std::optional<AssembledSweep> SweepAssembler::take(Clock::time_point now) {
               ")");
       continue;
     }
-    if (timed_out) ++drops_.sweeps_timed_out;
+    if (timed_out) {
+      ++drops_.sweeps_timed_out;
+      report_("sweep " + std::to_string(p.id) + " fused after the timeout: the streams fell silent before they passed " +
+              std::to_string(t1 + margin) + " us");
+    }
     // What arrives from now on stamped within this sweep's window came too late for it.
     for (Stream* st : {&rgb_stream_, &thermal_stream_, &odom_stream_})
       st->late_before_us = std::max(st->late_before_us, t1 + margin);

@@ -109,6 +109,10 @@ TEST(SweepAssembler, TimeoutFusesWithoutTheMissingStreamOrDropsWithoutOdometry) 
   auto s = f.a->take(f.t0 + milliseconds(3001));
   ASSERT_TRUE(s) << "timed out: fused with what there is";
   EXPECT_TRUE(s->thermal.empty());
+  ASSERT_EQ(f.reports.size(), 1u);
+  EXPECT_EQ(f.reports[0], "sweep 0 fused after the timeout: the streams fell silent before they passed 1051000 us");
+  EXPECT_EQ(f.a->drops().sweeps_timed_out, 1);
+  f.reports.clear();
 
   // Sweep 1: no odometry covers it; after the timeout it is dropped and reported.
   const auto t1 = f.t0 + std::chrono::seconds(10);
