@@ -455,7 +455,7 @@ def main():
         "max_position_error_odometry_frame_m": max((f["error_odometry_frame_m"] for f in found), default=None),
         "novelties": None if nov is None else len(nov.novelties),
         # What the simulated sensors made (the simulator's counts), what reached laser3d and fusion,
-        # and every drop by the component that made it (docs/components.md: drops).
+        # and every drop by the component that made it (docs/fusion.md, "Drops").
         "streams": {
             "laser_lines_made": sstat.scansProduced,
             "laser_lines_received_laser3d": lstat.linesReceived,
@@ -494,7 +494,7 @@ def main():
     rep += ["", "## Streams: what was made, what arrived, what was dropped", "",
             "Made = counted by the simulator; received = counted by fusion (lines also by laser3d). Missed = "
             "a gap in the sender's counter (never received); late = arrived after its sweep was fused; out "
-            "of order = a stamp not after the last one kept (docs/components.md, fusion: drops).", "",
+            "of order = a stamp not after the last one kept (docs/fusion.md, Drops).", "",
             "| stream | made | received | missed | late | out of order |", "|---|---|---|---|---|---|",
             "| laser lines | %d | %d (laser3d %d) | %d | %d | %d |" % (
                 sm["laser_lines_made"], sm["laser_lines_received"], sm["laser_lines_received_laser3d"],
