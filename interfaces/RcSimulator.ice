@@ -127,6 +127,8 @@ module rc
             long thermalFramesMade;
             long framesSkipped;        // frames of either camera not rendered: it fell behind (0 under a paced clock)
             long heldUs;               // simulated time the paced clock held, waiting for the sensors
+            long scansExpired;         // laser scans a client asked for after they left the kept history: lost unread
+            long framesExpired;        // the same for either camera's frames
         };
 
         // The world-frame bounds of a named object of the scene (a victim's primitives

@@ -326,16 +326,34 @@ def main():
                     return 1
             time.sleep(0.5)
         progress.done()
-        ext.stop()
-        # Let the last complete sweep through fusion (it waits up to Fusion.WaitTimeout for frames
-        # past a sweep's end), then let the mapper work off its queue (it may run behind the
-        # sensors on a loaded machine; it drops nothing unless its queue overflows).
+        # The laser keeps its command until the results are read: stopping it now would end the
+        # sweep in progress early (its lines after the stop close it), and whether laser3d had
+        # caught up with the end instant by then would decide whether that partial sweep is fused.
+        # First laser3d takes every line up to the end instant (all but the last few, which its
+        # joint fit holds), then fusion fuses every sweep laser3d completed (it waits for each
+        # stream by stamp), then the mapper works off its queue (it may run behind the sensors on a
+        # loaded machine; it drops nothing unless its queue overflows).
+        l0, quiet_since = -1, time.time()
+        while time.time() - quiet_since < 3 * h.TIME_SCALE:
+            n = ext.getStatus().linesReceived
+            if n != l0:
+                l0, quiet_since = n, time.time()
+            time.sleep(0.25)
+        sweeps_done = ext.getStatus().sweepsDone
+
+        def fused_all():
+            f = fusion.getStatus()
+            gone = sum(f.drops.get(k, 0) for k in ("sweepsOverflow", "sweepsNoOdometry", "sweepsFailed"))
+            return f.sweepsFused + gone >= sweeps_done
+        # A sweep laser3d completed before fusion's first line (none, normally) is never fused: after
+        # 30 s without a new one the wait ends anyway.
         n0, quiet_since = -1, time.time()
-        while time.time() - quiet_since < 8 * h.TIME_SCALE:
+        while not fused_all() and time.time() - quiet_since < 30 * h.TIME_SCALE:
             n = fusion.getStatus().sweepsFused
             if n != n0:
                 n0, quiet_since = n, time.time()
             time.sleep(0.25)
+        n0 = fusion.getStatus().sweepsFused
         s.wait_for(lambda: mapper.getStatus().sweepsReceived >= n0, 60, "the mapper to take the last sweep")
 
         def mapped():
@@ -362,6 +380,7 @@ def main():
             say("novelty detection: %s" % e)
         fstat, mstat = fusion.getStatus(), mapper.getStatus()
         sstat, lstat = sim.getStatus(), ext.getStatus()
+        ext.stop()
 
     if gui is not None:
         gui.terminate()
@@ -468,12 +487,15 @@ def main():
             "rgb_frames_made": sstat.rgbFramesMade,
             "rgb_frames_received": fstat.rgbFramesReceived,
             "simulator_frames_skipped": sstat.framesSkipped,
+            "simulator_scans_expired": sstat.scansExpired,
+            "simulator_frames_expired": sstat.framesExpired,
             "simulator_held_s": round(sstat.heldUs / 1e6, 2),
             "fusion_drops": dict(sorted(fstat.drops.items())),
             "mapper_sweeps_dropped": mstat.sweepsDropped,
         },
     }
-    summary["drops_total"] = (sum(fstat.drops.values()) + mstat.sweepsDropped + sstat.framesSkipped)
+    summary["drops_total"] = (sum(fstat.drops.values()) + mstat.sweepsDropped + sstat.framesSkipped
+                              + sstat.scansExpired + sstat.framesExpired)
     with open(os.path.join(a.out, "summary.json"), "w") as f:
         json.dump(summary, f, indent=2)
     rep = ["# rc3d demo: %s" % a.scenario, "",
@@ -508,7 +530,10 @@ def main():
             "| odometry | | %d | %d | %d | |" % (fstat.odometryReceived, fd.get("odometryMissed", 0),
                                                fd.get("odometryLate", 0)),
             "", "| component | drop | count |", "|---|---|---|",
-            "| simulator | frames not rendered in time | %d |" % sm["simulator_frames_skipped"]]
+            "| simulator | frames not rendered in time | %d |" % sm["simulator_frames_skipped"],
+            "| simulator | laser scans expired unread (laser3d fell behind) | %d |" % sm["simulator_scans_expired"],
+            "| simulator | camera frames expired unread (a camera component fell behind) | %d |"
+            % sm["simulator_frames_expired"]]
     rep += ["| fusion | %s | %d |" % (k, v) for k, v in fd.items()]
     rep += ["| mapper | fused sweeps its full queue lost | %d |" % sm["mapper_sweeps_dropped"], "",
             "**%d drops in all.** Laser lines made but not received: %d, the last %.3f s of lines, held in "

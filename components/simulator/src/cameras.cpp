@@ -76,9 +76,13 @@ std::shared_ptr<const CameraFrame> CameraSim::frameAfter(int64_t after, int wait
   if (wait_ms > 0 && !have()) cv_.wait_for(lock, std::chrono::milliseconds(wait_ms), have);
   if (kept_.empty() || kept_.back()->id <= after) return nullptr;
   if (after < 0) return kept_.back();  // a new client starts at the newest frame
-  // The next frame in order (the oldest kept if the client fell behind the history).
+  // The next frame in order (the oldest kept if the client fell behind the history: the frames in
+  // between expired unread, counted).
   for (const auto& f : kept_)
-    if (f->id > after) return f;
+    if (f->id > after) {
+      if (f->id > after + 1) expired_ += f->id - after - 1;
+      return f;
+    }
   return kept_.back();
 }
 

@@ -50,6 +50,9 @@ class CameraSim {
   int64_t periodUs() const;
   // Frames skipped because rendering fell behind by more than two periods (0 under a paced clock).
   int64_t framesSkipped() const { return skipped_.load(); }
+  // Frames a client asked for in order after they had left the kept history (it fell behind by
+  // more than kKeepS): lost unread.
+  int64_t framesExpired() const { return expired_.load(); }
 
   // Pan table (thermal): throws std::invalid_argument.
   void setPan(double angle, double speed);
@@ -79,6 +82,7 @@ class CameraSim {
   std::atomic<bool> stop_{false};
   std::atomic<int64_t> rendered_{0};
   std::atomic<int64_t> skipped_{0};
+  std::atomic<int64_t> expired_{0};
   std::atomic<int64_t> next_us_;
   std::thread thread_;
 };

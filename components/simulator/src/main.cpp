@@ -146,7 +146,9 @@ class SimControlI : public rc::simhw::SimControl {
             rgb_ ? rgb_->framesRendered() : 0,
             thermal_ ? thermal_->framesRendered() : 0,
             (rgb_ ? rgb_->framesSkipped() : 0) + (thermal_ ? thermal_->framesSkipped() : 0),
-            clock_.heldUs()};
+            clock_.heldUs(),
+            w_.scansExpired(),
+            (rgb_ ? rgb_->framesExpired() : 0) + (thermal_ ? thermal_->framesExpired() : 0)};
   }
   rc::Pose getLaserPose(long long stampUs, const Ice::Current&) override {
     const int64_t keep = int64_t(w_.config().keep_s * 1e6);

@@ -87,6 +87,11 @@ int64_t World::scansProduced() const {
   return seq_;
 }
 
+int64_t World::scansExpired() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return scans_expired_;
+}
+
 int World::advanceTo(int64_t t_us) {
   const auto& m = laser_->model();
   const int64_t last_beam = m.beamOffsetUs(m.beams - 1);
@@ -181,6 +186,8 @@ std::vector<std::shared_ptr<const Scan>> World::scansAfter(int64_t after_seq, in
   std::vector<std::shared_ptr<const Scan>> out;
   for (auto& s : scans_)
     if (s->seq > after_seq) {
+      // The client fell behind the kept history (keep_s): the scans in between expired unread.
+      if (out.empty() && after_seq >= 0 && s->seq > after_seq + 1) scans_expired_ += s->seq - after_seq - 1;
       out.push_back(s);
       if (out.size() >= max_count) break;
     }

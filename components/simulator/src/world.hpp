@@ -93,6 +93,8 @@ class World {
   const WorldConfig& config() const { return cfg_; }
   const rc::sim::Scene& scene() const { return *cfg_.scene; }
   int64_t scansProduced() const;
+  // Scans a client asked for in order after they had left the kept history (keep_s): lost unread.
+  int64_t scansExpired() const;
 
  private:
   int64_t commandTime(int64_t t_us) const;
@@ -107,6 +109,7 @@ class World {
   int64_t next_scan_us_;
   int64_t next_reading_us_;
   int64_t seq_ = 0;
+  int64_t scans_expired_ = 0;
   bool woken_ = false;
   std::deque<std::shared_ptr<const Scan>> scans_;
   std::deque<Reading> readings_;

@@ -74,9 +74,12 @@ TEST(SimCameras, PacedClockLosesNoFrameAndClientsReadInOrder) {
     EXPECT_EQ(g->id, id + 1);
     EXPECT_EQ(g->stamp_us, cfg.start_us + (id + 2) * cam.periodUs());  // every frame at its own stamp
   }
+  EXPECT_EQ(cam.framesExpired(), 0) << "read in order: nothing lost";
   auto oldest = cam.frameAfter(0, 0);
   ASSERT_TRUE(oldest);
   EXPECT_EQ(oldest->id, rendered - kept);
+  // Frames 1 .. rendered - kept - 1 left the history before this client asked: lost unread.
+  EXPECT_EQ(cam.framesExpired(), rendered - kept - 1);
   EXPECT_FALSE(cam.frameAfter(rendered - 1, 0));
 }
 
