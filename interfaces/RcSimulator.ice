@@ -122,7 +122,13 @@ module rc
             long nowUs;
             double timeScale;
             string scene;
-            long scansProduced;
+            long scansProduced;        // laser lines made since the start
+            long rgbFramesMade;        // frames rendered (0 when the camera is disabled)
+            long thermalFramesMade;
+            long framesSkipped;        // frames of either camera not rendered: it fell behind (0 under a paced clock)
+            long heldUs;               // simulated time the paced clock held, waiting for the sensors
+            long scansExpired;         // laser scans a client asked for after they left the kept history: lost unread
+            long framesExpired;        // the same for either camera's frames
         };
 
         // The world-frame bounds of a named object of the scene (a victim's primitives

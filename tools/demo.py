@@ -14,7 +14,13 @@ temperature, registered into the map, and the victims are found in the binarised
   out/demo/logs/                                 every component's log
 
 Options: --scenario NAME (a path in etc/scenes: wide-area, corridor, lab-room, board, ...), --seed N,
---realtime (1x; default: as fast as this machine keeps up with), --gui (the manager on the same run).
+--realtime (1x; default: as fast as this machine keeps up with), --gui (the manager on the same run),
+--end-s S (end S simulated seconds after the start), --save-sweeps (every fused sweep as PLY).
+
+A run is reproducible: the simulator starts paused at an exact stamp, its clock holds while a
+sensor lags, fusion waits for every stream by stamp, and the run ends at a simulated instant, so the
+same seed gives the same fused sweeps, map and victims whatever the machine's load. report.md lists
+what the sensors made, what arrived, and every drop by the component that made it.
 """
 import argparse
 import json
@@ -184,6 +190,11 @@ def main():
                     help="simulated seconds per second (default 2 on 2 cores, 1 with --realtime)")
     ap.add_argument("--gui", action="store_true", help="open the manager on the run")
     ap.add_argument("--max-minutes", type=float, default=15, help="give up after this long")
+    ap.add_argument("--end-s", type=float, default=None,
+                    help="end the run this many simulated seconds after the start, wherever the robot is "
+                         "(default: two sweeps after the robot reached the end of its path)")
+    ap.add_argument("--save-sweeps", action="store_true",
+                    help="fusion writes every fused sweep as PLY into OUT/fusion/sweeps (to compare runs)")
     ap.add_argument("--without", action="append", default=[], choices=["novelty"],
                     help="leave a desktop component out")
     a = ap.parse_args()
@@ -223,7 +234,8 @@ def main():
         say("desktop side: fusion, mapper, novelty")
         fu = s.start_component("fusion", ["Fusion", "Subscriptions"], ready_identity=("Fusion", "fusion"),
                                extra=["--Laser3DExtProxy=laser3dext:" + s.ep(s.l3dx_port),
-                                      "--Fusion.OutputDir=" + fusion_dir])
+                                      "--Fusion.OutputDir=" + fusion_dir]
+                               + (["--Fusion.SaveDir=" + os.path.join(fusion_dir, "sweeps")] if a.save_sweeps else []))
         mp = s.start_component("mapper", ["Mapper", "Subscriptions"], ready_identity=("Mapper", "mapper"),
                                extra=["--Mapper.OutputDir=" + os.path.join(a.out, "mapper")])
         nv = None
@@ -259,6 +271,10 @@ def main():
         _, period = ext.sweep(smin, smax, sspeed, False, 0)
         say("laser sweeping continuously, %.1f s per sweep (simulated)" % period)
         thermal.sweepPan(-1.2, 1.2, 1.0)
+        start_us = sim.getStatus().nowUs
+        end_at_us = None if a.end_s is None else start_us + int(round(a.end_s * 1e6))
+        if end_at_us is not None:
+            sim.pauseAt(end_at_us)
         sim.setPaused(False)
 
         progress = Progress()
@@ -284,7 +300,10 @@ def main():
             progress.show(min(travelled / path_len, 1.0),
                           "robot (%.1f, %.1f) m, %d sweeps fused, %d keyframes, map %d points"
                           % (x, y, fs.sweepsFused, ms.keyframes, ms.mapPoints))
-            if end_dist < 0.05 and not moved:
+            if end_at_us is not None and st.nowUs >= end_at_us:
+                end_reason = "reached the end instant (--end-s %g)" % a.end_s
+                break
+            if end_at_us is None and end_dist < 0.05 and not moved:
                 # The path is done. The run ends two sweeps after the robot stopped, at an instant
                 # of simulated time found from the true pose history, so every run of a seed ends
                 # at the same instant whatever the machine's timing.
@@ -307,16 +326,34 @@ def main():
                     return 1
             time.sleep(0.5)
         progress.done()
-        ext.stop()
-        # Let the last complete sweep through fusion (it waits up to Fusion.WaitTimeout for frames
-        # past a sweep's end), then let the mapper work off its queue (it may run behind the
-        # sensors on a loaded machine; it drops nothing unless its queue overflows).
+        # The laser keeps its command until the results are read: stopping it now would end the
+        # sweep in progress early (its lines after the stop close it), and whether laser3d had
+        # caught up with the end instant by then would decide whether that partial sweep is fused.
+        # First laser3d takes every line up to the end instant (all but the last few, which its
+        # joint fit holds), then fusion fuses every sweep laser3d completed (it waits for each
+        # stream by stamp), then the mapper works off its queue (it may run behind the sensors on a
+        # loaded machine; it drops nothing unless its queue overflows).
+        l0, quiet_since = -1, time.time()
+        while time.time() - quiet_since < 3 * h.TIME_SCALE:
+            n = ext.getStatus().linesReceived
+            if n != l0:
+                l0, quiet_since = n, time.time()
+            time.sleep(0.25)
+        sweeps_done = ext.getStatus().sweepsDone
+
+        def fused_all():
+            f = fusion.getStatus()
+            gone = sum(f.drops.get(k, 0) for k in ("sweepsOverflow", "sweepsNoOdometry", "sweepsFailed"))
+            return f.sweepsFused + gone >= sweeps_done
+        # A sweep laser3d completed before fusion's first line (none, normally) is never fused: after
+        # 30 s without a new one the wait ends anyway.
         n0, quiet_since = -1, time.time()
-        while time.time() - quiet_since < 8 * h.TIME_SCALE:
+        while not fused_all() and time.time() - quiet_since < 30 * h.TIME_SCALE:
             n = fusion.getStatus().sweepsFused
             if n != n0:
                 n0, quiet_since = n, time.time()
             time.sleep(0.25)
+        n0 = fusion.getStatus().sweepsFused
         s.wait_for(lambda: mapper.getStatus().sweepsReceived >= n0, 60, "the mapper to take the last sweep")
 
         def mapped():
@@ -342,6 +379,8 @@ def main():
             nov = None
             say("novelty detection: %s" % e)
         fstat, mstat = fusion.getStatus(), mapper.getStatus()
+        sstat, lstat = sim.getStatus(), ext.getStatus()
+        ext.stop()
 
     if gui is not None:
         gui.terminate()
@@ -434,18 +473,29 @@ def main():
         "max_position_error_xy_m": max((f["error_xy_m"] for f in found), default=None),
         "max_position_error_odometry_frame_m": max((f["error_odometry_frame_m"] for f in found), default=None),
         "novelties": None if nov is None else len(nov.novelties),
-        # What reached the desktop against what the simulated sensors made (simulated seconds x
-        # their rates), and what the mapper dropped (a full queue).
+        # What the simulated sensors made (the simulator's counts), what reached laser3d and fusion,
+        # and every drop by the component that made it (docs/fusion.md, "Drops").
         "streams": {
+            "laser_lines_made": sstat.scansProduced,
+            "laser_lines_received_laser3d": lstat.linesReceived,
+            # Not dropped: laser3d's line assembly holds the last lines at the end instant (its joint
+            # fit waits for encoder readings up to Laser3D.JointFit's half window past each line).
+            "laser_lines_held_in_laser3d_at_end": sstat.scansProduced - lstat.linesReceived,
             "laser_lines_received": fstat.linesReceived,
-            "laser_lines_expected": int(round(st.nowUs / 1e6 * 40)),
+            "thermal_frames_made": sstat.thermalFramesMade,
             "thermal_frames_received": fstat.thermalFramesReceived,
-            "thermal_frames_expected": int(round(st.nowUs / 1e6 * 8)),
+            "rgb_frames_made": sstat.rgbFramesMade,
             "rgb_frames_received": fstat.rgbFramesReceived,
-            "rgb_frames_expected": int(round(st.nowUs / 1e6 * 10)),
+            "simulator_frames_skipped": sstat.framesSkipped,
+            "simulator_scans_expired": sstat.scansExpired,
+            "simulator_frames_expired": sstat.framesExpired,
+            "simulator_held_s": round(sstat.heldUs / 1e6, 2),
+            "fusion_drops": dict(sorted(fstat.drops.items())),
             "mapper_sweeps_dropped": mstat.sweepsDropped,
         },
     }
+    summary["drops_total"] = (sum(fstat.drops.values()) + mstat.sweepsDropped + sstat.framesSkipped
+                              + sstat.scansExpired + sstat.framesExpired)
     with open(os.path.join(a.out, "summary.json"), "w") as f:
         json.dump(summary, f, indent=2)
     rep = ["# rc3d demo: %s" % a.scenario, "",
@@ -462,15 +512,39 @@ def main():
         if k != "streams":
             rep.append("| %s | %s |" % (k, v))
     sm = summary["streams"]
-    rep += ["", "## Streams: what reached the desktop", "",
-            "Made = simulated seconds x the sensor's rate (it counts the simulator's first second, before "
-            "the sensors start); received = counted by fusion; the mapper's drops are sweeps its full queue "
-            "lost.", "",
-            "| stream | received | made |", "|---|---|---|",
-            "| laser lines | %d | %d |" % (sm["laser_lines_received"], sm["laser_lines_expected"]),
-            "| thermal frames | %d | %d |" % (sm["thermal_frames_received"], sm["thermal_frames_expected"]),
-            "| RGB frames | %d | %d |" % (sm["rgb_frames_received"], sm["rgb_frames_expected"]),
-            "| fused sweeps dropped by the mapper | %d | |" % sm["mapper_sweeps_dropped"]]
+    fd = sm["fusion_drops"]
+    rep += ["", "## Streams: what was made, what arrived, what was dropped", "",
+            "Made = counted by the simulator; received = counted by fusion (lines also by laser3d). Missed = "
+            "a gap in the sender's counter (never received); late = arrived after its sweep was fused; out "
+            "of order = a stamp not after the last one kept (docs/fusion.md, Drops).", "",
+            "| stream | made | received | missed | late | out of order |", "|---|---|---|---|---|---|",
+            "| laser lines | %d | %d (laser3d %d) | %d | %d | %d |" % (
+                sm["laser_lines_made"], sm["laser_lines_received"], sm["laser_lines_received_laser3d"],
+                fd.get("linesMissed", 0), fd.get("linesLate", 0), fd.get("linesOutOfOrder", 0)),
+            "| thermal frames | %d | %d | %d | %d | %d |" % (
+                sm["thermal_frames_made"], sm["thermal_frames_received"], fd.get("thermalMissed", 0),
+                fd.get("thermalLate", 0), fd.get("thermalOutOfOrder", 0)),
+            "| RGB frames | %d | %d | %d | %d | %d |" % (
+                sm["rgb_frames_made"], sm["rgb_frames_received"], fd.get("rgbMissed", 0),
+                fd.get("rgbLate", 0), fd.get("rgbOutOfOrder", 0)),
+            "| odometry | | %d | %d | %d | |" % (fstat.odometryReceived, fd.get("odometryMissed", 0),
+                                               fd.get("odometryLate", 0)),
+            "", "| component | drop | count |", "|---|---|---|",
+            "| simulator | frames not rendered in time | %d |" % sm["simulator_frames_skipped"],
+            "| simulator | laser scans expired unread (laser3d fell behind) | %d |" % sm["simulator_scans_expired"],
+            "| simulator | camera frames expired unread (a camera component fell behind) | %d |"
+            % sm["simulator_frames_expired"]]
+    rep += ["| fusion | %s | %d |" % (k, v) for k, v in fd.items()]
+    rep += ["| mapper | fused sweeps its full queue lost | %d |" % sm["mapper_sweeps_dropped"], "",
+            "**%d drops in all.** Laser lines made but not received: %d, the last %.3f s of lines, held in "
+            "laser3d's line assembly at the end instant (the joint angle of a line is fitted to the encoder "
+            "readings of 0.15 s either side, which the paused simulation does not make); not dropped. The "
+            "simulator held its clock %.1f s (simulated) waiting for the sensors."
+            % (summary["drops_total"], sm["laser_lines_held_in_laser3d_at_end"],
+               sm["laser_lines_held_in_laser3d_at_end"] * 0.025, sm["simulator_held_s"])]
+    if fd.get("sweepsTimedOut", 0):
+        rep += ["", "Fusion's last report: \"%s\" (sweep %d was the last fused: a sweep cut by the end instant "
+                "waits for streams that stopped with the simulation)." % (fstat.lastError, fstat.lastSweepId)]
     rep += ["", "## Victims", "",
             "Positions in the map frame (origin at the robot's start pose; fusion's victims moved by the "
             "mapper's correction of the keyframe nearest in time). Truth: the centre of each victim's body "
