@@ -24,28 +24,13 @@
 #include <vector>
 #include <rc/deploy/controller.hpp>
 
+#include "gui_test_support.hpp"
 #include "manager_window.hpp"
 
-namespace {
+using rc::guitest::ep;
+using rc::guitest::freePorts;
 
-// Ports nobody listens on now, all different: each is bound to 0 and read back, and the sockets
-// are closed only after all are chosen (a port closed at once could come back from the next bind).
-std::vector<int> freePorts(int n) {
-  std::vector<int> fds, ports;
-  for (int i = 0; i < n; ++i) {
-    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-    socklen_t len = sizeof a;
-    ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-    fds.push_back(fd);
-    ports.push_back(ntohs(a.sin_port));
-  }
-  for (int fd : fds) ::close(fd);
-  return ports;
-}
+namespace {
 
 // Listens and never accepts: the kernel completes the handshake, Ice waits for a validation
 // message that never comes, and the call times out.
@@ -62,7 +47,6 @@ int hangingListener(int* port) {
   return fd;
 }
 
-QString ep(int port) { return QString("tcp -h 127.0.0.1 -p %1").arg(port); }
 
 QString node(const QString& alias, const QString& endpoint, const QStringList& deps, const QString& cmd,
              const QString& config, double x, double y) {
@@ -186,25 +170,25 @@ void TestManagerGui::shot(QWidget* w, const QString& name) {
 }
 
 void TestManagerGui::deadEndpointKeepsEventLoopResponsive() {
-  // A 20 ms timer on the GUI thread, watched for 3 s while every probe round waits out the ghost.
-  QElapsedTimer clock, since;
+  // The GUI thread's event loop watched for 3 s while every probe round waits out the ghost. No
+  // remote call may run on it (counted exactly), and it may not stall beyond kStallBoundMs
+  // (gui_test_support.hpp: why that bound holds on a loaded machine and still catches a blocked call).
+  const int calls0 = rc::gui::remoteCallsOnGuiThread();
+  rc::guitest::StallWatch watch;
+  QElapsedTimer clock;
   clock.start();
-  since.start();
-  qint64 worst = 0;
-  int ticks = 0;
-  QTimer t;
-  t.setInterval(20);
-  connect(&t, &QTimer::timeout, [&] {
-    worst = std::max(worst, since.restart());
-    ++ticks;
-  });
   const int rounds0 = w_->probeRounds();
-  t.start();
+  watch.start();
   while (clock.elapsed() < 3000) QTest::qWait(5);
-  t.stop();
-  std::printf("GUI timer: %d ticks in 3 s, longest gap %lld ms; %d probe rounds\n", ticks, (long long)worst,
-              w_->probeRounds() - rounds0);
-  QVERIFY2(worst < 100, qPrintable(QString("the event loop stalled for %1 ms").arg(worst)));
+  watch.stop();
+  std::printf("GUI thread: longest stall %lld ms in 3 s (control thread %lld ms); %d probe rounds\n",
+              (long long)watch.worst(), (long long)watch.controlWorst(), w_->probeRounds() - rounds0);
+  QVERIFY2(rc::gui::remoteCallsOnGuiThread() == calls0,
+           qPrintable("a remote call ran on the GUI thread: " + rc::gui::lastRemoteCallOnGuiThread()));
+  QVERIFY2(watch.worst() < rc::guitest::kStallBoundMs,
+           qPrintable(QString("the event loop stalled for %1 ms (control thread %2 ms)")
+                          .arg(watch.worst())
+                          .arg(watch.controlWorst())));
   QVERIFY(w_->probeRounds() - rounds0 >= 3);
   QVERIFY(!w_->isAlive("ghost"));
   QVERIFY2(w_->lastProbeError("ghost").contains("imeout", Qt::CaseInsensitive),

@@ -19,4 +19,10 @@ if(RC_BUILD_TESTS)
   add_test(NAME manager_gui COMMAND ${gui_tests}/run_under_xvfb.sh $<TARGET_FILE:test_manager_gui>)
   set_tests_properties(manager_gui PROPERTIES LABELS gui SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE
     ENVIRONMENT "RC_ROOT=${PROJECT_SOURCE_DIR};RC_BUILD_DIR=${PROJECT_BINARY_DIR}")
+  # Every action in every state of the components (issue 17 §1): needs the components built.
+  add_executable(test_manager_states ${gui_tests}/test_manager_states.cpp)
+  target_link_libraries(test_manager_states PRIVATE rc_manager_gui rc_interfaces Qt5::Test)
+  add_test(NAME manager_gui_states COMMAND ${gui_tests}/run_under_xvfb.sh $<TARGET_FILE:test_manager_states>)
+  set_tests_properties(manager_gui_states PROPERTIES LABELS "gui;reliability" SKIP_RETURN_CODE 77 TIMEOUT 400
+    RUN_SERIAL TRUE ENVIRONMENT "RC_ROOT=${PROJECT_SOURCE_DIR};RC_BUILD_DIR=${PROJECT_BINARY_DIR}")
 endif()

@@ -63,13 +63,14 @@ ManagerWindow::ManagerWindow(ManagerConfig config, QWidget* parent)
   rc::deploy::Options o;
   o.paths = paths_;
   o.out_dir = out_dir_.toStdString();
+  o.start_timeout_s = cfg_.start_timeout_s;
   auto* ops = new OpsWorker(d_, o);
+  ops_ = ops;
   adopt(ops, "ops");
   connect(this, &ManagerWindow::opUp, ops, &OpsWorker::up);
   connect(this, &ManagerWindow::opDown, ops, &OpsWorker::down);
   connect(this, &ManagerWindow::opRestart, ops, &OpsWorker::restart);
-  connect(ops, &OpsWorker::message, this,
-          [this](const QString& line, bool error) { messages_->appendPlainText(error ? "! " + line : line); });
+  connect(ops, &OpsWorker::message, this, &ManagerWindow::say);
   connect(ops, &OpsWorker::busyChanged, this, [this](bool b) {
     busy_ = b;
     statusBar()->showMessage(b ? "working..." : "ready");
@@ -93,7 +94,9 @@ ManagerWindow::ManagerWindow(ManagerConfig config, QWidget* parent)
 
   // CommonBehavior calls.
   auto* cb = new CommonBehaviorWorker;
+  cb_worker_ = cb;
   adopt(cb, "commonbehavior");
+  connect(cb, &CommonBehaviorWorker::notice, this, &ManagerWindow::say);
   connect(this, &ManagerWindow::cbFetch, cb, &CommonBehaviorWorker::fetch);
   connect(this, &ManagerWindow::cbSetPeriod, cb, &CommonBehaviorWorker::setPeriod);
   connect(this, &ManagerWindow::cbSetParameters, cb, &CommonBehaviorWorker::setParameters);
@@ -102,7 +105,9 @@ ManagerWindow::ManagerWindow(ManagerConfig config, QWidget* parent)
   // Sensors: one client thread each, so one slow component does not hold up the others.
   auto sensor = [this](SensorWorker::Kind k, const QString& proxy, SensorView* view, const char* name) {
     auto* w = new SensorWorker(k, proxy, cfg_.sensor_period_ms);
+    sensor_workers_.push_back(w);
     adopt(w, name);
+    connect(w, &SensorWorker::notice, this, &ManagerWindow::say);
     connect(w, &SensorWorker::connection, view, &SensorView::setConnection);
     QMetaObject::invokeMethod(w, "begin", Qt::QueuedConnection);
     return w;
@@ -121,6 +126,7 @@ ManagerWindow::ManagerWindow(ManagerConfig config, QWidget* parent)
 
   // The desktop side: fused map, victims, novelties, corrected path.
   auto* mw = new MapWorker(cfg_.mapper, cfg_.fusion, cfg_.novelty, std::max(cfg_.sensor_period_ms, 1000));
+  map_worker_ = mw;
   adopt(mw, "map");
   connect(mw, &MapWorker::connection, map_, &SensorView::setConnection);
   connect(mw, &MapWorker::map, map_, &MapView::setMap);
@@ -137,8 +143,24 @@ ManagerWindow::ManagerWindow(ManagerConfig config, QWidget* parent)
 }
 
 ManagerWindow::~ManagerWindow() {
+  // Closing must not wait out a component: a pending Start gives up within its 0.1 s poll, and
+  // every client's communicator is destroyed, so calls in flight fail at once (a Stop in progress
+  // still finishes: at most its grace period per component).
+  ops_->interrupt();
+  cb_worker_->interrupt();
+  for (auto* w : sensor_workers_) w->interrupt();
+  map_worker_->interrupt();
   for (auto* t : threads_) t->quit();
   for (auto* t : threads_) t->wait();
+}
+
+void ManagerWindow::say(const QString& line, bool error) { messages_->appendPlainText(error ? "! " + line : line); }
+
+void ManagerWindow::queueNotice(const char* what, const QStringList& aliases) {
+  // Operations run one after the other on the ops thread: say so when one has to wait.
+  if (busy_)
+    say(QString("%1 %2: queued behind the operation in progress").arg(what, aliases.isEmpty() ? "all" : aliases.join(", ")),
+        false);
 }
 
 void ManagerWindow::adopt(QObject* worker, const QString& name) {
@@ -256,20 +278,7 @@ void ManagerWindow::buildNodePanel() {
   tabs_->addTab(cbw, "CommonBehavior");
   connect(refresh, &QPushButton::clicked, this, &ManagerWindow::refreshCommonBehavior);
   connect(setp, &QPushButton::clicked, this, [this] { setPeriod(period_->value()); });
-  connect(apply, &QPushButton::clicked, this, [this] {
-    auto* c = selectedComponent();
-    if (!c) return;
-    QVector<CbParam> ps;
-    for (int r = 0; r < params_->rowCount(); ++r) {
-      CbParam p;
-      p.name = params_->item(r, 0)->text();
-      p.value = params_->item(r, 1)->text();
-      p.type = params_->item(r, 2)->text();
-      p.editable = params_->item(r, 1)->flags() & Qt::ItemIsEditable;
-      ps.push_back(p);
-    }
-    emit cbSetParameters(selected_, QString::fromStdString(rc::deploy::expand(c->endpoint, paths_)), ps);
-  });
+  connect(apply, &QPushButton::clicked, this, &ManagerWindow::applyParameters);
 }
 
 void ManagerWindow::buildDocks() {
@@ -319,16 +328,28 @@ QString ManagerWindow::commonBehaviorStatus() const { return cb_status_->text();
 
 const rc::deploy::Component* ManagerWindow::selectedComponent() const { return d_.find(selected_.toStdString()); }
 
-void ManagerWindow::start(const QStringList& aliases) { emit opUp(aliases); }
+void ManagerWindow::start(const QStringList& aliases) {
+  queueNotice("start", aliases);
+  emit opUp(aliases);
+}
 
 QString ManagerWindow::messages() const { return messages_->toPlainText(); }
-void ManagerWindow::stop(const QStringList& aliases) { emit opDown(aliases); }
-void ManagerWindow::restart(const QStringList& aliases) { emit opRestart(aliases); }
+void ManagerWindow::stop(const QStringList& aliases) {
+  queueNotice("stop", aliases);
+  emit opDown(aliases);
+}
+void ManagerWindow::restart(const QStringList& aliases) {
+  queueNotice("restart", aliases);
+  emit opRestart(aliases);
+}
 void ManagerWindow::startLaserSweep() { emit laserSweep(-0.6f, 0.6f, 0.6f); }
 
 void ManagerWindow::select(const QString& alias) {
   const auto* c = d_.find(alias.toStdString());
-  if (!c) return;
+  if (!c) {
+    say("no component '" + alias + "' in " + cfg_.deployment_file, true);
+    return;
+  }
   selected_ = alias;
   graph_->setSelected(alias);
   node_title_->setText(QString("<b>%1</b> &nbsp; %2").arg(alias, QString::fromStdString(c->endpoint).toHtmlEscaped()));
@@ -339,22 +360,31 @@ void ManagerWindow::select(const QString& alias) {
   QFile f(path);
   config_edit_->setPlainText(!path.isEmpty() && f.open(QIODevice::ReadOnly) ? QString::fromUtf8(f.readAll()) : "");
   config_edit_->document()->setModified(false);
+  params_->setRowCount(0);  // the table is the selected component's only
+  params_alias_.clear();
   refreshCommonBehavior();
 }
 
 void ManagerWindow::saveConfig() {
   const auto* c = selectedComponent();
-  if (!c || c->config_file.empty()) return;
+  if (!c) {
+    say("save: no component selected", true);
+    return;
+  }
+  if (c->config_file.empty()) {
+    say("save refused: " + selected_ + " has no configFile in the deployment", true);
+    return;
+  }
   const QString path = QString::fromStdString(rc::deploy::resolvePath(c->config_file, paths_));
   QString text = config_edit_->toPlainText();
   if (!text.isEmpty() && !text.endsWith('\n')) text += '\n';  // property files are read line by line
   QFile f(path);
   if (!f.open(QIODevice::WriteOnly | QIODevice::Truncate) || f.write(text.toUtf8()) < 0) {
-    messages_->appendPlainText("! cannot write " + path + ": " + f.errorString());
+    say("save refused: cannot write " + path + ": " + f.errorString(), true);
     return;
   }
   config_edit_->document()->setModified(false);
-  messages_->appendPlainText("saved " + path + " (restart " + selected_ + " to apply)");
+  say("saved " + path + " (restart " + selected_ + " to apply)", false);
 }
 
 void ManagerWindow::refreshCommonBehavior() {
@@ -364,9 +394,40 @@ void ManagerWindow::refreshCommonBehavior() {
   emit cbFetch(selected_, QString::fromStdString(rc::deploy::expand(c->endpoint, paths_)));
 }
 
+void ManagerWindow::applyParameters() {
+  auto* c = selectedComponent();
+  if (!c) {
+    say("apply parameters: no component selected", true);
+    return;
+  }
+  if (params_alias_ != selected_) {
+    say("apply parameters refused: no parameters of " + selected_ + " fetched yet (Refresh once it answers)", true);
+    return;
+  }
+  // Only the editable ones: the others are read-only in the component, which refuses them.
+  QVector<CbParam> ps;
+  for (int r = 0; r < params_->rowCount(); ++r) {
+    if (!params_->item(r, 0) || !params_->item(r, 1) || !params_->item(r, 2)) continue;
+    if (!(params_->item(r, 1)->flags() & Qt::ItemIsEditable)) continue;
+    CbParam p;
+    p.name = params_->item(r, 0)->text();
+    p.value = params_->item(r, 1)->text();
+    p.type = params_->item(r, 2)->text();
+    p.editable = true;
+    ps.push_back(p);
+  }
+  if (ps.isEmpty()) {
+    say("apply parameters: " + selected_ + " has no editable parameters", true);
+    return;
+  }
+  emit cbSetParameters(selected_, QString::fromStdString(rc::deploy::expand(c->endpoint, paths_)), ps);
+}
+
 void ManagerWindow::setPeriod(int period_ms) {
   if (auto* c = selectedComponent())
     emit cbSetPeriod(selected_, QString::fromStdString(rc::deploy::expand(c->endpoint, paths_)), period_ms);
+  else
+    say("set period: no component selected", true);
 }
 
 void ManagerWindow::onFetched(const QString& alias, bool ok, int period, const QVector<CbParam>& params,
@@ -377,6 +438,7 @@ void ManagerWindow::onFetched(const QString& alias, bool ok, int period, const Q
     return;
   }
   cb_status_->setText(QString("%1: period %2 ms, %3 parameters").arg(alias).arg(period).arg(params.size()));
+  params_alias_ = alias;
   period_->setValue(period);
   params_->setRowCount(params.size());
   for (int r = 0; r < params.size(); ++r) {

@@ -31,6 +31,7 @@ struct ManagerConfig {
   int probe_timeout_ms = 300;  // one ice_ping
   int probe_period_ms = 500;
   int sensor_period_ms = 500;
+  double start_timeout_s = 20;  // Start: a component that has not answered by then did not come up
 };
 
 class ManagerWindow : public QMainWindow {
@@ -66,6 +67,7 @@ class ManagerWindow : public QMainWindow {
   void saveConfig();
   void refreshCommonBehavior();
   void setPeriod(int period_ms);  // of the selected component, through CommonBehavior
+  void applyParameters();         // the parameter table, through CommonBehavior::setParameterList
   void startLaserSweep();
 
  signals:
@@ -83,6 +85,8 @@ class ManagerWindow : public QMainWindow {
   void buildNodePanel();
   void buildDocks();
   void refreshLogs();
+  void say(const QString& line, bool error);  // one line in the Control tab's messages
+  void queueNotice(const char* what, const QStringList& aliases);
   void onFetched(const QString& alias, bool ok, int period, const QVector<CbParam>& params, const QString& error);
   const rc::deploy::Component* selectedComponent() const;
 
@@ -91,11 +95,16 @@ class ManagerWindow : public QMainWindow {
   rc::deploy::Paths paths_;
   QString out_dir_;
   std::vector<QThread*> threads_;
+  OpsWorker* ops_ = nullptr;  // owned by their threads (deleted when those end)
+  CommonBehaviorWorker* cb_worker_ = nullptr;
+  std::vector<SensorWorker*> sensor_workers_;
+  MapWorker* map_worker_ = nullptr;
   QMap<QString, bool> alive_;
   QMap<QString, QString> why_;
   int probe_rounds_ = 0;
   bool busy_ = false;
   QString selected_;
+  QString params_alias_;  // whose parameters the CommonBehavior table shows ("" = none)
 
   GraphView* graph_ = nullptr;
   QLabel* node_title_ = nullptr;

@@ -146,6 +146,7 @@ void SensorView::paintEvent(QPaintEvent*) {
 void PolarView::setLine(const QVector<QPointF>& line) {
   line_ = line;
   has_data_ = !line_.isEmpty();
+  ++updates_;
   update();
 }
 
@@ -177,6 +178,7 @@ void PolarView::paintData(QPainter& p) {
 void ImageView::setImage(const QImage& image) {
   image_ = image;
   has_data_ = !image_.isNull();
+  ++updates_;
   update();
 }
 
@@ -211,6 +213,7 @@ void ThermalView::setFrame(int w, int h, const QVector<float>& t) {
     for (int x = 0; x < w; ++x) row[x] = colour((t[y * w + x] - min_c_) / (max_c_ - min_c_));
   }
   has_data_ = true;
+  ++updates_;
   update();
 }
 
@@ -239,6 +242,7 @@ void ThermalView::paintData(QPainter& p) {
 void CloudView::setPoints(const QVector<QVector3D>& pts) {
   points_ = pts;
   has_data_ = !points_.isEmpty();
+  ++updates_;
   if (has_data_) {
     QVector3D lo = points_[0], hi = points_[0];
     for (const auto& q : points_) {
@@ -309,6 +313,7 @@ void MapView::setMap(const QVector<QVector3D>& xyz, const QVector<QRgb>& rgb, co
   temp_ = t.size() == xyz.size() ? t : QVector<float>(xyz.size(), NAN);
   hot_c_ = hot_c;
   has_data_ = !xyz_.isEmpty();
+  ++updates_;
   if (!has_data_) {
     update();
     return;
@@ -434,6 +439,7 @@ void PathView::addPose(double x, double y, double yaw) {
   if (path_.size() > 20000) path_.remove(0, 1000);
   yaw_ = yaw;
   has_data_ = true;
+  ++updates_;
   update();
 }
 

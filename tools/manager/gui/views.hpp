@@ -50,6 +50,8 @@ class SensorView : public QWidget {
   explicit SensorView(QString title, QWidget* parent = nullptr);
   bool connected() const { return connected_; }
   bool hasData() const { return has_data_; }
+  QString why() const { return why_; }       // what the view says besides its data ("" = nothing)
+  int updates() const { return updates_; }   // data handed to the view so far
   QSize sizeHint() const override { return {360, 280}; }
  public slots:
   void setConnection(bool connected, const QString& why);
@@ -58,6 +60,7 @@ class SensorView : public QWidget {
   void paintEvent(QPaintEvent*) override;
   virtual void paintData(QPainter& p) = 0;
   bool has_data_ = false;
+  int updates_ = 0;
 
  private:
   QString title_, why_ = "connecting...";

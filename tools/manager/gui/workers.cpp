@@ -9,24 +9,60 @@
 #include <RcMapper.h>
 #include <RcNovelty.h>
 
+#include <Ice/Instrumentation.h>
+
 #include <Eigen/Geometry>
+#include <QCoreApplication>
+#include <QThread>
 #include <QTimer>
 #include <cmath>
+#include <mutex>
 #include <rc/deploy/probe.hpp>
 #include <rc/runtime/pose.hpp>
 
 namespace rc::gui {
 namespace {
 
-// Short timeouts and no retries: a client of the GUI must fail fast, not wait.
-Ice::CommunicatorHolder makeCommunicator() {
-  Ice::InitializationData init;
-  init.properties = Ice::createProperties();
-  init.properties->setProperty("Ice.RetryIntervals", "-1");
-  init.properties->setProperty("Ice.Warn.Connections", "0");
-  init.properties->setProperty("Ice.MessageSizeMax", "65536");
-  return Ice::CommunicatorHolder(init);
-}
+std::atomic<int> g_gui_calls{0};
+std::mutex g_gui_mutex;
+QString g_gui_last;
+
+// Counts the invocations that start on the GUI thread (Ice asks for an invocation observer in the
+// calling thread, before anything is sent); observes nothing else.
+class GuiThreadCalls : public Ice::Instrumentation::CommunicatorObserver {
+ public:
+  std::shared_ptr<Ice::Instrumentation::Observer> getConnectionEstablishmentObserver(
+      const std::shared_ptr<Ice::Endpoint>&, const std::string&) override {
+    return nullptr;
+  }
+  std::shared_ptr<Ice::Instrumentation::Observer> getEndpointLookupObserver(const std::shared_ptr<Ice::Endpoint>&) override {
+    return nullptr;
+  }
+  std::shared_ptr<Ice::Instrumentation::ConnectionObserver> getConnectionObserver(
+      const std::shared_ptr<Ice::ConnectionInfo>&, const std::shared_ptr<Ice::Endpoint>&,
+      Ice::Instrumentation::ConnectionState, const std::shared_ptr<Ice::Instrumentation::ConnectionObserver>&) override {
+    return nullptr;
+  }
+  std::shared_ptr<Ice::Instrumentation::ThreadObserver> getThreadObserver(
+      const std::string&, const std::string&, Ice::Instrumentation::ThreadState,
+      const std::shared_ptr<Ice::Instrumentation::ThreadObserver>&) override {
+    return nullptr;
+  }
+  std::shared_ptr<Ice::Instrumentation::InvocationObserver> getInvocationObserver(
+      const std::shared_ptr<Ice::ObjectPrx>& prx, const std::string& operation, const Ice::Context&) override {
+    const auto* app = QCoreApplication::instance();
+    if (app && QThread::currentThread() == app->thread()) {
+      ++g_gui_calls;
+      std::lock_guard<std::mutex> lock(g_gui_mutex);
+      g_gui_last = QString::fromStdString(operation + " on " + (prx ? prx->ice_toString() : std::string("?")));
+    }
+    return nullptr;
+  }
+  std::shared_ptr<Ice::Instrumentation::DispatchObserver> getDispatchObserver(const Ice::Current&, int) override {
+    return nullptr;
+  }
+  void setObserverUpdater(const std::shared_ptr<Ice::Instrumentation::ObserverUpdater>&) override {}
+};
 
 template <class Prx>
 std::shared_ptr<Prx> proxy(const Ice::CommunicatorPtr& ic, const std::string& s, int timeout_ms) {
@@ -35,13 +71,51 @@ std::shared_ptr<Prx> proxy(const Ice::CommunicatorPtr& ic, const std::string& s,
   return Ice::uncheckedCast<Prx>(base->ice_timeout(timeout_ms)->ice_invocationTimeout(4 * timeout_ms));
 }
 
-QString why(const std::exception& e) {
-  QString s = QString::fromStdString(e.what());
-  if (auto* ue = dynamic_cast<const Ice::UserException*>(&e)) s = QString::fromStdString(ue->ice_id());
-  return s.section('\n', 0, 0).left(120);
-}
+QString firstLine(const std::string& s, int max = 160) { return QString::fromStdString(s).section('\n', 0, 0).left(max); }
+
+QString why(const std::exception& e) { return describeFailure(e); }
 
 }  // namespace
+
+std::shared_ptr<Ice::Communicator> makeClientCommunicator() {
+  Ice::InitializationData init;
+  init.properties = Ice::createProperties();
+  // Short timeouts and no retries: a client of the GUI must fail fast, not wait.
+  init.properties->setProperty("Ice.RetryIntervals", "-1");
+  init.properties->setProperty("Ice.Warn.Connections", "0");
+  init.properties->setProperty("Ice.MessageSizeMax", "65536");
+  init.observer = std::make_shared<GuiThreadCalls>();
+  return Ice::initialize(init);
+}
+
+int remoteCallsOnGuiThread() { return g_gui_calls.load(); }
+
+QString lastRemoteCallOnGuiThread() {
+  std::lock_guard<std::mutex> lock(g_gui_mutex);
+  return g_gui_last;
+}
+
+QString describeFailure(const std::exception& e) {
+  if (auto* x = dynamic_cast<const rc::HardwareFailed*>(&e)) return "hardware failed: " + firstLine(x->reason);
+  if (auto* x = dynamic_cast<const rc::NotAvailable*>(&e)) return "not available: " + firstLine(x->reason);
+  if (auto* x = dynamic_cast<const rc::InvalidArgument*>(&e))
+    return "invalid argument '" + QString::fromStdString(x->argument) + "': " + firstLine(x->reason);
+  if (auto* x = dynamic_cast<const RoboCompGenericBase::HardwareFailedException*>(&e))
+    return "hardware failed: " + firstLine(x->what);
+  if (auto* x = dynamic_cast<const Ice::UserException*>(&e)) return "refused with " + QString::fromStdString(x->ice_id());
+  if (dynamic_cast<const Ice::ConnectionRefusedException*>(&e)) return "not running (connection refused)";
+  if (dynamic_cast<const Ice::ConnectTimeoutException*>(&e)) return "no answer (connect timeout)";
+  if (dynamic_cast<const Ice::InvocationTimeoutException*>(&e)) return "no answer (invocation timeout)";
+  if (dynamic_cast<const Ice::TimeoutException*>(&e)) return "no answer (timeout)";
+  if (dynamic_cast<const Ice::CommunicatorDestroyedException*>(&e)) return "the manager is closing";
+  if (auto* x = dynamic_cast<const Ice::ObjectNotExistException*>(&e))
+    return "no object '" + QString::fromStdString(x->id.name) + "' there (another component on that port?)";
+  if (dynamic_cast<const Ice::OperationNotExistException*>(&e)) return "operation not served there (another interface?)";
+  if (dynamic_cast<const Ice::ConnectionLostException*>(&e)) return "connection lost (the component went away)";
+  if (auto* x = dynamic_cast<const Ice::UnknownException*>(&e)) return "failed inside the component: " + firstLine(x->unknown);
+  if (auto* x = dynamic_cast<const Ice::Exception*>(&e)) return QString::fromStdString(x->ice_id()) + ": " + firstLine(e.what(), 120);
+  return firstLine(e.what());
+}
 
 // ---------------------------------------------------------------- ProbeWorker
 ProbeWorker::ProbeWorker(QStringList aliases, QStringList endpoints, int timeout_ms, int period_ms)
@@ -71,6 +145,7 @@ OpsWorker::OpsWorker(rc::deploy::Deployment d, rc::deploy::Options o) {
   c_ = std::make_unique<rc::deploy::Controller>(
       std::move(d), std::move(o), [this](const std::string& s) { emit message(QString::fromStdString(s), false); },
       [this](const std::string& s) { emit message(QString::fromStdString(s), true); });
+  c_->setInterrupt(&interrupted_);
 }
 OpsWorker::~OpsWorker() = default;
 
@@ -113,14 +188,16 @@ void OpsWorker::restart(const QStringList& aliases) {
 
 // ---------------------------------------------------------------- CommonBehaviorWorker
 struct CommonBehaviorWorker::Impl {
-  Ice::CommunicatorHolder ic = makeCommunicator();
+  const std::shared_ptr<Ice::Communicator> ic = makeClientCommunicator();
+  ~Impl() { ic->destroy(); }
   std::shared_ptr<RoboCompCommonBehavior::CommonBehaviorPrx> cb(const QString& ep) {
-    return proxy<RoboCompCommonBehavior::CommonBehaviorPrx>(ic.communicator(), ep.toStdString(), 500);
+    return proxy<RoboCompCommonBehavior::CommonBehaviorPrx>(ic, ep.toStdString(), 500);
   }
 };
 
 CommonBehaviorWorker::CommonBehaviorWorker() : impl_(std::make_unique<Impl>()) {}
 CommonBehaviorWorker::~CommonBehaviorWorker() = default;
+void CommonBehaviorWorker::interrupt() { impl_->ic->destroy(); }
 
 void CommonBehaviorWorker::fetch(const QString& alias, const QString& endpoint) {
   try {
@@ -140,9 +217,11 @@ void CommonBehaviorWorker::setPeriod(const QString& alias, const QString& endpoi
   try {
     impl_->cb(endpoint)->setPeriod(period_ms);
   } catch (const std::exception& e) {
+    emit notice(alias + ": setPeriod(" + QString::number(period_ms) + " ms) failed: " + why(e), true);
     emit fetched(alias, false, 0, {}, "setPeriod: " + why(e));
     return;
   }
+  emit notice(alias + ": period set to " + QString::number(period_ms) + " ms", false);
   fetch(alias, endpoint);
 }
 
@@ -153,15 +232,18 @@ void CommonBehaviorWorker::setParameters(const QString& alias, const QString& en
     for (const auto& p : params) l[p.name.toStdString()] = {p.editable, p.value.toStdString(), p.type.toStdString()};
     impl_->cb(endpoint)->setParameterList(l);
   } catch (const std::exception& e) {
+    emit notice(alias + ": setParameterList failed: " + why(e), true);
     emit fetched(alias, false, 0, {}, "setParameterList: " + why(e));
     return;
   }
+  emit notice(alias + ": parameters sent (" + QString::number(params.size()) + ")", false);
   fetch(alias, endpoint);
 }
 
 // ---------------------------------------------------------------- SensorWorker
 struct SensorWorker::Impl {
-  Ice::CommunicatorHolder ic = makeCommunicator();
+  const std::shared_ptr<Ice::Communicator> ic = makeClientCommunicator();
+  ~Impl() { ic->destroy(); }
   std::shared_ptr<rc::Laser3DExtPrx> laser;
   std::shared_ptr<rc::CameraExtPrx> camera;
   std::shared_ptr<rc::ThermalCameraPrx> thermal;
@@ -174,12 +256,12 @@ struct SensorWorker::Impl {
 };
 
 SensorWorker::SensorWorker(Kind kind, QString proxy, int period_ms)
-    : kind_(kind), proxy_(std::move(proxy)), period_ms_(period_ms) {}
+    : kind_(kind), proxy_(std::move(proxy)), period_ms_(period_ms), impl_(std::make_unique<Impl>()) {}
 SensorWorker::~SensorWorker() = default;
+void SensorWorker::interrupt() { impl_->ic->destroy(); }
 
 void SensorWorker::begin() {
-  impl_ = std::make_unique<Impl>();
-  const auto ic = impl_->ic.communicator();
+  const auto ic = impl_->ic;
   const std::string s = proxy_.toStdString();
   try {
     switch (kind_) {
@@ -208,11 +290,21 @@ void SensorWorker::begin() {
 }
 
 void SensorWorker::startSweep(float min_rad, float max_rad, float speed_rad_s) {
-  if (!impl_ || !impl_->laser) return;
+  if (!impl_->laser) {
+    emit notice("laser sweep refused: no laser proxy (" + proxy_ + ")", true);
+    return;
+  }
   try {
     float period = 0;
     impl_->laser->sweep(min_rad, max_rad, speed_rad_s, false, 0, period);
+    emit notice(QString("laser: sweeping %1..%2 rad at %3 rad/s (%4 s a sweep)")
+                    .arg(min_rad, 0, 'f', 2)
+                    .arg(max_rad, 0, 'f', 2)
+                    .arg(speed_rad_s, 0, 'f', 2)
+                    .arg(period, 0, 'f', 2),
+                false);
   } catch (const std::exception& e) {
+    emit notice("laser sweep refused: " + why(e), true);
     emit connection(impl_->connected, "sweep: " + why(e));
   }
 }
@@ -301,7 +393,8 @@ void SensorWorker::poll() {
 
 // ---------------------------------------------------------------- MapWorker
 struct MapWorker::Impl {
-  Ice::CommunicatorHolder ic = makeCommunicator();
+  const std::shared_ptr<Ice::Communicator> ic = makeClientCommunicator();
+  ~Impl() { ic->destroy(); }
   std::shared_ptr<rc::MapperPrx> mapper;
   std::shared_ptr<rc::FusionPrx> fusion;
   std::shared_ptr<rc::NoveltyDetectorPrx> novelty;
@@ -313,12 +406,16 @@ struct MapWorker::Impl {
 };
 
 MapWorker::MapWorker(QString mapper, QString fusion, QString novelty, int period_ms)
-    : mapper_(std::move(mapper)), fusion_(std::move(fusion)), novelty_(std::move(novelty)), period_ms_(period_ms) {}
+    : mapper_(std::move(mapper)),
+      fusion_(std::move(fusion)),
+      novelty_(std::move(novelty)),
+      period_ms_(period_ms),
+      impl_(std::make_unique<Impl>()) {}
 MapWorker::~MapWorker() = default;
+void MapWorker::interrupt() { impl_->ic->destroy(); }
 
 void MapWorker::begin() {
-  impl_ = std::make_unique<Impl>();
-  const auto ic = impl_->ic.communicator();
+  const auto ic = impl_->ic;
   try {
     // The map can be tens of MB: a longer invocation timeout than the sensors', still bounded.
     if (!mapper_.isEmpty()) impl_->mapper = proxy<rc::MapperPrx>(ic, mapper_.toStdString(), 2000);

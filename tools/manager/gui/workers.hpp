@@ -7,6 +7,7 @@
 #include <QStringList>
 #include <QVector3D>
 #include <QVector>
+#include <atomic>
 #include <memory>
 #include <rc/deploy/controller.hpp>
 #include <rc/deploy/deployment.hpp>
@@ -15,7 +16,23 @@
 
 class QTimer;
 
+namespace Ice {
+class Communicator;
+}
+
 namespace rc::gui {
+
+// Every Ice client of the manager (the workers' communicators) comes from here: short timeouts,
+// no retries, and an instrumentation observer that counts invocations made on the GUI thread
+// (QCoreApplication's thread). That count must stay 0: a call there would freeze the window for
+// as long as the component takes to answer or time out. The tests assert it.
+std::shared_ptr<Ice::Communicator> makeClientCommunicator();
+int remoteCallsOnGuiThread();
+QString lastRemoteCallOnGuiThread();  // "operation on proxy" of the last one counted
+
+// A clear, one-line reason for a failed call: typed refusals with their reason
+// ("hardware failed: ..."), "not running (connection refused)", "no answer within ...".
+QString describeFailure(const std::exception& e);
 
 // Pings every endpoint each period with rc_deploy's Probe (short timeout), one round at a time.
 class ProbeWorker : public QObject {
@@ -43,6 +60,8 @@ class OpsWorker : public QObject {
  public:
   OpsWorker(rc::deploy::Deployment d, rc::deploy::Options o);
   ~OpsWorker() override;
+  // Thread-safe: a pending up() returns within its 0.1 s poll (the window is closing).
+  void interrupt() { interrupted_ = true; }
  public slots:
   void up(const QStringList& aliases);
   void down(const QStringList& aliases);
@@ -52,6 +71,7 @@ class OpsWorker : public QObject {
   void busyChanged(bool busy);
 
  private:
+  std::atomic<bool> interrupted_{false};
   std::unique_ptr<rc::deploy::Controller> c_;
 };
 
@@ -66,6 +86,7 @@ class CommonBehaviorWorker : public QObject {
  public:
   CommonBehaviorWorker();
   ~CommonBehaviorWorker() override;
+  void interrupt();  // thread-safe: destroys the communicator, so a pending call fails at once
  public slots:
   void fetch(const QString& alias, const QString& endpoint);
   void setPeriod(const QString& alias, const QString& endpoint, int period_ms);
@@ -73,6 +94,8 @@ class CommonBehaviorWorker : public QObject {
  signals:
   void fetched(const QString& alias, bool ok, int period_ms, const QVector<rc::gui::CbParam>& params,
                const QString& error);
+  // The outcome of a user's action (setPeriod, setParameterList), for the messages pane.
+  void notice(const QString& line, bool error);
 
  private:
   struct Impl;
@@ -86,6 +109,7 @@ class SensorWorker : public QObject {
   enum class Kind { Laser, Camera, Thermal, Odometry };
   SensorWorker(Kind kind, QString proxy, int period_ms);
   ~SensorWorker() override;
+  void interrupt();  // thread-safe: destroys the communicator, so a pending call fails at once
  public slots:
   void begin();
   void startSweep(float min_rad, float max_rad, float speed_rad_s);  // laser only
@@ -97,6 +121,8 @@ class SensorWorker : public QObject {
   void rgbFrame(const QImage& image);
   void thermalFrame(int width, int height, const QVector<float>& temperature_c);
   void odometry(double x_m, double y_m, double yaw_rad);
+  // The outcome of a user's action (the laser sweep), for the messages pane.
+  void notice(const QString& line, bool error);
 
  private:
   void poll();
@@ -115,6 +141,7 @@ class MapWorker : public QObject {
  public:
   MapWorker(QString mapper, QString fusion, QString novelty, int period_ms);
   ~MapWorker() override;
+  void interrupt();  // thread-safe: destroys the communicator, so a pending call fails at once
  public slots:
   void begin();
  signals:

@@ -385,13 +385,14 @@ bool Controller::supervise(const std::vector<std::string>& aliases, const std::a
     return false;
   }
   const auto order = d_.startOrder(aliases);
+  const std::atomic<bool>* interrupt = stop_;
   stop_ = &stop;
   out_("supervisor: pid " + std::to_string(getpid()) + ", watching every " + secs(o_.period_s) + ", at most " +
        std::to_string(o_.max_restarts) + " restarts per component");
   up(aliases);
   if (stop) {
     out_("supervisor: stopping; the components keep running (down stops them)");
-    stop_ = nullptr;
+    stop_ = interrupt;
     return true;
   }
 
@@ -533,7 +534,7 @@ bool Controller::supervise(const std::vector<std::string>& aliases, const std::a
     }
   }
   out_("supervisor: stopping; the components keep running (down stops them)");
-  stop_ = nullptr;
+  stop_ = interrupt;
   return true;
 }
 

@@ -70,6 +70,10 @@ class Controller {
   // watching the same output directory is stopped first. False if something is left running.
   bool down(const std::vector<std::string>& aliases = {});
 
+  // While *flag is true, a pending up() gives up waiting and returns false ("up: interrupted"):
+  // the manager GUI sets it when its window closes. nullptr (the default) = never.
+  void setInterrupt(const std::atomic<bool>* flag) { stop_ = flag; }
+
   // Every component of the file, in start order.
   std::vector<ComponentStatus> status();
 
@@ -104,7 +108,7 @@ class Controller {
   std::unique_ptr<Probe> probe_;
   std::set<std::string> local_names_;
   std::map<int, int> exits_;  // pid -> wait status of reaped children
-  const std::atomic<bool>* stop_ = nullptr;  // while supervising: ends a pending up() early
+  const std::atomic<bool>* stop_ = nullptr;  // setInterrupt, or supervise's stop: ends a pending up() early
 };
 
 // "3h02m07s", "4m05s", "12s".

@@ -1,0 +1,155 @@
+#pragma once
+// Shared by the manager GUI tests: free ports, a frozen Ice peer, and a watch on the GUI thread.
+#include <Ice/Ice.h>
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <QElapsedTimer>
+#include <QObject>
+#include <QString>
+#include <QThread>
+#include <QTimer>
+#include <algorithm>
+#include <atomic>
+#include <functional>
+#include <mutex>
+#include <vector>
+
+namespace rc::guitest {
+
+// Ports nobody listens on now, all different: each is bound to 0 and read back, and the sockets
+// are closed only after all are chosen (a port closed at once could come back from the next bind).
+inline std::vector<int> freePorts(int n) {
+  std::vector<int> fds, ports;
+  for (int i = 0; i < n; ++i) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+    socklen_t len = sizeof a;
+    ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+    fds.push_back(fd);
+    ports.push_back(ntohs(a.sin_port));
+  }
+  for (int fd : fds) ::close(fd);
+  return ports;
+}
+
+inline QString ep(int port) { return QString("tcp -h 127.0.0.1 -p %1").arg(port); }
+
+// An Ice peer that accepts every connection and every request, for any identity and operation,
+// and never answers (asynchronous dispatch whose reply is never sent): a component frozen in a
+// call. A client waits for its invocation timeout: 2 s for the manager's sensor and
+// CommonBehavior clients (4 x 500 ms), 8 s for its map client, the probe's 300 ms.
+class FrozenPeer {
+ public:
+  FrozenPeer() {
+    Ice::InitializationData init;
+    init.properties = Ice::createProperties();
+    init.properties->setProperty("Ice.Warn.Connections", "0");
+    init.properties->setProperty("Ice.Warn.Dispatch", "0");
+    ic_ = Ice::initialize(init);
+    adapter_ = ic_->createObjectAdapterWithEndpoints("Frozen", "tcp -h 127.0.0.1");
+    servant_ = std::make_shared<Servant>();
+    adapter_->addDefaultServant(servant_, "");
+    adapter_->activate();
+    port_ = std::dynamic_pointer_cast<Ice::TCPEndpointInfo>(adapter_->getEndpoints().front()->getInfo())->port;
+  }
+  ~FrozenPeer() {
+    // The held requests count as dispatches in progress, which destroy() would wait for: end them.
+    std::vector<std::function<void(std::exception_ptr)>> held;
+    {
+      std::lock_guard<std::mutex> lock(servant_->m);
+      held.swap(servant_->held);
+    }
+    for (auto& e : held) e(std::make_exception_ptr(Ice::UnknownException(__FILE__, __LINE__, "frozen peer closing")));
+    ic_->destroy();
+  }
+  int port() const { return port_; }
+  int calls() const { return servant_->calls.load(); }
+
+ private:
+  struct Servant : Ice::BlobjectAsync {
+    std::mutex m;
+    std::vector<std::function<void(std::exception_ptr)>> held;  // answered only when the peer closes
+    std::atomic<int> calls{0};
+    void ice_invokeAsync(std::vector<Ice::Byte>, std::function<void(bool, const std::vector<Ice::Byte>&)>,
+                         std::function<void(std::exception_ptr)> error, const Ice::Current&) override {
+      std::lock_guard<std::mutex> lock(m);
+      held.push_back(std::move(error));  // the caller waits
+      ++calls;
+    }
+  };
+  Ice::CommunicatorPtr ic_;
+  Ice::ObjectAdapterPtr adapter_;
+  std::shared_ptr<Servant> servant_;
+  int port_ = 0;
+};
+
+// The longest gap between two turns of the GUI thread's event loop, seen by a 10 ms timer on it.
+//
+// Why the bound the tests use (kStallBoundMs) is 1000 ms, and why it is not flaky: the manager's
+// GUI thread only paints and hands queued signals on; every remote call runs on a worker thread,
+// which the tests check exactly with rc::gui::remoteCallsOnGuiThread() (counted by an Ice
+// observer, no clock involved). The timing check is the second line: a call that did block the
+// GUI thread on the frozen peer would hold it for its invocation timeout, 2000 ms or more, twice
+// the bound; while a runnable thread on a loaded 2-core machine waits for a core for tens of
+// milliseconds (the scheduler's latency grows with the run queue: ~3 ms per runnable task), so
+// even a load of 8-10 and a build beside it stay well under 1000 ms. A control thread with the
+// same timer and nothing else to do is watched alongside: its gap is printed with the GUI's, so a
+// failing run shows whether the whole machine stalled (both high) or the GUI thread did (only it).
+constexpr qint64 kStallBoundMs = 1000;
+
+class StallWatch : public QObject {
+ public:
+  StallWatch() {
+    connect(&timer_, &QTimer::timeout, this, [this] { worst_ = std::max(worst_, since_.restart()); });
+    timer_.setInterval(10);
+    control_thread_.start();
+    control_ = new Control;
+    control_->moveToThread(&control_thread_);
+    QMetaObject::invokeMethod(control_, [c = control_] { c->begin(); }, Qt::QueuedConnection);
+  }
+  ~StallWatch() override {
+    control_->deleteLater();  // thread-safe; run when its thread finishes at the latest
+    control_thread_.quit();
+    control_thread_.wait();
+  }
+  void start() {
+    worst_ = 0;
+    control_->worst = 0;
+    since_.start();
+    timer_.start();
+  }
+  void stop() { timer_.stop(); }
+  // The longest gap so far; restarted by start().
+  qint64 worst() const { return worst_; }
+  qint64 controlWorst() const { return control_->worst.load(); }
+
+ private:
+  struct Control : QObject {
+    QTimer* t = nullptr;
+    QElapsedTimer since;
+    std::atomic<qint64> worst{0};
+    void begin() {
+      t = new QTimer(this);
+      t->setInterval(10);
+      since.start();
+      connect(t, &QTimer::timeout, this, [this] {
+        const qint64 g = since.restart();
+        if (g > worst.load()) worst = g;
+      });
+      t->start();
+    }
+  };
+  QTimer timer_;
+  QElapsedTimer since_;
+  qint64 worst_ = 0;
+  QThread control_thread_;
+  Control* control_ = nullptr;
+};
+
+}  // namespace rc::guitest
