@@ -91,6 +91,8 @@ class ScipLaser3D(unittest.TestCase):
                     s.laser3d().moveToAndSweepAtSpeed(-0.5, 0.5, 1.0, True, 1)
                 self.assertIn("HardwareFailedException", cm.exception.unknown)
                 s.wait_for(lambda: ext.getStatus().hardwareOk, 15, "laser3d to reconnect")
+                # The continuous sweep commanded before the drop goes on over the new connection.
+                s.wait_for(lambda: ext.getStatus().sweeping, 5, "the continuous sweep to resume")
                 l0 = ext.getStatus().linesReceived
                 time.sleep(1.0)
                 self.assertGreater(ext.getStatus().linesReceived - l0, 30, "lines flow again after the reconnect")

@@ -293,38 +293,59 @@ class Soak:
 
     def report(self):
         a = self.args
-        growth = {}
-        ten = min(600.0, 0.1 * a.minutes * 60.0)  # minute 10, or 10 % of a shorter run
-        for name, series in self.rss.items():
-            pts = [(t, k) for t, k in series]
-            # Only the last process of a restarted component: its samples after its own start.
-            restarts = [t for t, _ in pts]
-            last_start = (self.starts[name][-1] - self.starts[name][0]) * self.speed if name in self.starts else 0
-            pts = [(t, k) for t, k in pts if t >= last_start]
-            base = [k for t, k in pts if t >= last_start + ten]
-            if len(base) < 2:
-                growth[name] = {"measured": False, "why": "restarted too late to measure", "samples": len(restarts)}
-                continue
-            g = (base[-1] - base[0]) / float(base[0])
-            growth[name] = {"measured": True, "from_s": [t for t, k in pts if t >= last_start + ten][0],
-                            "rss_kib_from": base[0], "rss_kib_end": base[-1], "growth": round(g, 4),
-                            "ok": g <= 0.05}
-        out = {
-            "minutes": a.minutes, "speed": self.speed, "fault_every_s": a.fault_every, "seed": a.seed,
-            "faults": self.faults,
-            "rss_kib": {n: s for n, s in self.rss.items()},
-            "rss_growth_after_10_min": growth,
-            "goals": {
-                "every_fault_recovered": all(f["recovered"] for f in self.faults),
-                "loss_only_within_fault_windows": all(f["loss_within_window"] for f in self.faults),
-                "memory_growth_at_most_5_percent": all(g.get("ok", True) for g in growth.values()),
-            },
-        }
-        return out
+        return analyse({"minutes": a.minutes, "speed": self.speed, "fault_every_s": a.fault_every, "seed": a.seed,
+                        "faults": self.faults, "rss_kib": {n: s for n, s in self.rss.items()}})
 
     def close(self):
         self.emu.close()
         self.s.close()
+
+
+def runs_of(name, faults, end_s):
+    """The process runs of one component: [start, end) in simulated seconds of the soak, split where
+    a fault killed and restarted it (kill of that component; rcnode's restart)."""
+    cuts = sorted(f["at_s"] for f in faults
+                  if (f["kind"] == "kill" and f.get("component") == name) or (f["kind"] == "rcnode" and name == "rcnode"))
+    bounds = [0.0] + cuts + [end_s + 1.0]
+    return list(zip(bounds[:-1], bounds[1:]))
+
+
+def analyse(out):
+    """Adds rss_growth_after_10_min and goals to a soak's raw record (faults, rss_kib).
+
+    Memory: each process run of a component (split at the faults that restarted it) is measured
+    from its own minute 10 (half the soak for one under 20 minutes) to its last
+    sample; runs too short for that are listed as not measured. A component meets the goal if
+    every measured run grew by at most 5 %."""
+    faults = out["faults"]
+    ten = min(600.0, 0.5 * out["minutes"] * 60.0)  # minute 10 of each run (half of a soak under 20 minutes)
+    end_s = out["minutes"] * 60.0
+    growth = {}
+    for name, series in out["rss_kib"].items():
+        runs = []
+        for t0, t1 in runs_of(name, faults, end_s):
+            # A sample taken at a fault's own time comes just before the kill: the old process's.
+            pts = [(t, k) for t, k in series if (t0 < t or t0 == 0.0) and t <= t1 and not (t == t1 and t1 > end_s)]
+            base = [(t, k) for t, k in pts if t >= t0 + ten]
+            if len(base) < 2:
+                runs.append({"from_start_s": t0, "measured": False, "samples": len(pts),
+                             "why": "ran %.0f s, too short to measure from its minute 10" % ((pts[-1][0] - t0) if pts else 0)})
+                continue
+            g = (base[-1][1] - base[0][1]) / float(base[0][1])
+            runs.append({"from_start_s": t0, "measured": True, "from_s": base[0][0], "to_s": base[-1][0],
+                         "rss_kib_from": base[0][1], "rss_kib_end": base[-1][1], "rss_kib_max": max(k for _, k in pts),
+                         "growth": round(g, 4), "ok": g <= 0.05})
+        measured = [r for r in runs if r["measured"]]
+        growth[name] = {"measured": bool(measured), "runs": runs,
+                        "ok": all(r["ok"] for r in measured) if measured else None,
+                        "largest_growth": max((r["growth"] for r in measured), default=None)}
+    out["rss_growth_after_10_min"] = growth
+    out["goals"] = {
+        "every_fault_recovered": all(f["recovered"] for f in faults),
+        "loss_only_within_fault_windows": all(f["loss_within_window"] for f in faults),
+        "memory_growth_at_most_5_percent": all(g["ok"] is not False for g in growth.values()),
+    }
+    return out
 
 
 def main():
@@ -335,7 +356,16 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--cycle", action="store_true", help="faults in a fixed cycle instead of at random")
     ap.add_argument("--out", default=os.path.join(h.ROOT, "out", "soak.json"))
+    ap.add_argument("--analyse", metavar="SOAK_JSON",
+                    help="no run: recompute growth and goals of an earlier soak's record, written to --out")
     args = ap.parse_args()
+    if args.analyse:
+        with open(args.analyse) as f:
+            out = analyse(json.load(f))
+        with open(args.out, "w") as f:
+            json.dump(out, f, indent=1)
+        print("soak: %s" % json.dumps(out["goals"]), file=sys.stderr)
+        return 0 if all(out["goals"].values()) else 1
     soak = Soak(args)
     try:
         out = soak.run()

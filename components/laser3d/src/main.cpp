@@ -209,10 +209,25 @@ void acquire(rt::Component& c, State& s, rt::TopicPublisher& lines_topic, rt::To
         // Every connection is a new session: the hardware (a restarted simulator, a power-cycled
         // laser) may start its clock again, and the core's line assembly and joint tracking must
         // not wait for stamps to pass those of the previous one.
+        // A continuous sweep that was running when the connection went (a dropped SCIP link, a
+        // restarted simulator) goes on over the new one: its client commanded it once.
+        std::optional<SweepCommand> resume;
+        if (core) {
+          const Status was = core->status();
+          if (was.sweeping && was.continuous) resume = was.command;
+        }
         core = std::make_shared<Core>(s.rig, s.laser->spec(), s.history, s.joint_fit);
         s.core.set(core);
         core->setHardware(true, "");
-        if (s.start_sweep && !s.start_sweep_done) {
+        if (resume) {
+          try {
+            core->sweep(*s.actuator, *resume);
+            rt::info("resuming the continuous sweep ", resume->min_rad, "..", resume->max_rad, " rad at ",
+                     resume->speed_rad_s, " rad/s after the reconnection");
+          } catch (const std::exception& e) {
+            rt::warn("the continuous sweep could not be resumed: ", e.what());
+          }
+        } else if (s.start_sweep && !s.start_sweep_done) {
           s.start_sweep_done = true;
           try {
             const auto plan = core->sweep(*s.actuator, *s.start_sweep);
