@@ -89,18 +89,31 @@ struct Registration::Impl {
   void ensureTree() {
     if (!tree3) tree3 = std::make_unique<KdTree>(target.points);
   }
+  // Neighbours for normals: the given count, else the method's own (see Params::normal_k).
+  int normalK() const {
+    if (params.normal_k > 0) return params.normal_k;
+    return params.method == Method::PointToPlane || params.method == Method::Gicp ? params.gicp.k : 12;
+  }
+  int normals_k = 0;  // the k our target normals were estimated with (0: given with the cloud)
   void ensureNormals() {
-    if (normals_ready) return;
+    if (normals_ready && (normals_k == 0 || normals_k == normalK())) return;
     ensureTree();
-    if (!target.hasNormals()) estimateNormals(target, params.normal_k, params.threads, centre.cast<float>(), nullptr, tree3.get());
+    if (!target.hasNormals() || normals_k > 0) {
+      estimateNormals(target, normalK(), params.threads, centre.cast<float>(), nullptr, tree3.get());
+      normals_k = normalK();
+      thermo_ready = false;  // its gradients use the normals
+    }
     normals_ready = true;
   }
   // GICP: covariances (and normals, when missing) from one pass over the shared tree.
   void ensureCovariances() {
     if (covariances_ready) return;
     ensureTree();
-    if (!target.hasCovariances())
+    if (!target.hasCovariances()) {
+      const bool had_normals = target.hasNormals();
       estimateCovariances(target, params.gicp.k, params.threads, params.gicp.epsilon, tree3.get(), centre.cast<float>());
+      if (!had_normals) normals_k = params.gicp.k;  // normals from the same pass
+    }
     covariances_ready = true;
     normals_ready = target.hasNormals();
     ensureNormals();  // covariances given without normals
@@ -250,6 +263,30 @@ Result Registration::Impl::align(const PointCloud& source, const Eigen::Matrix4d
       src_cov = &src_cov_own;
     }
   }
+  // Point-to-plane weighted by normal agreement: source normals, the cloud's own or estimated here
+  // (its own tree, the target's k).
+  const double agree_eps = method == Method::PointToPlane ? P.plane.agreement_epsilon : 0;
+  const bool agreement = agree_eps > 0;
+  std::vector<Eigen::Vector3f> src_nrm_own;
+  const std::vector<Eigen::Vector3f>* src_nrm = nullptr;
+  if (agreement) {
+    if (source.hasNormals()) {
+      src_nrm = &source.normals;
+    } else {
+      PointCloud tmp;
+      tmp.points = source.points;
+      estimateNormals(tmp, normalK(), threads);
+      src_nrm_own = std::move(tmp.normals);
+      src_nrm = &src_nrm_own;
+    }
+  }
+  // The epsilon in use: agreement_epsilon, or the pairs' median sin^2(a/2) when larger (far from
+  // the pose every pair's normals differ by about the rotation error, and weighing by agreement
+  // then would favour the wrong pairs that happen to agree).
+  double agree_now = agree_eps;
+  std::vector<double> agree_scratch;
+  // GICP's gate floor and kernel scale (also for point-to-plane weighted by normal agreement).
+  const bool plane_metric = gicp || agreement;
   // The correspondence gate (adaptive: shrinks from max_distance to the residuals' spread).
   double gate = P.rejection.max_distance;
   double gate_floor = P.rejection.min_distance;
@@ -258,7 +295,8 @@ Result Registration::Impl::align(const PointCloud& source, const Eigen::Matrix4d
     gate_floor = 3 * spacing;
     // GICP's covariances give a pair unit variance (1 m^2) along the planes: within 1 m a pair is
     // no outlier in its own model, so its gate does not shrink below that.
-    if (gicp) gate_floor = std::max(gate_floor, 1.0);
+    // Point-to-plane with normal agreement: the same (its weights are GICP's along the normal).
+    if (plane_metric) gate_floor = std::max(gate_floor, 1.0);
   }
   gate_floor = std::min(gate_floor, gate);
   float maxd2 = float(gate * gate);
@@ -331,13 +369,13 @@ Result Registration::Impl::align(const PointCloud& source, const Eigen::Matrix4d
   };
   // Accumulate the terms at pose Tc over the current correspondences.
   auto accumulate = [&](const Eigen::Isometry3d& Tc, float trim2, bool p2p_sums, bool plane, bool point, bool temp, bool robust,
-                        bool plane2plane = false) {
+                        bool plane2plane = false, bool agree = false) {
     const Eigen::Matrix3d R = Tc.linear();
     const Eigen::Vector3d t = Tc.translation();
     // GICP: the adaptive scale is the gate itself (its residual already discounts offsets along the
     // planes; at a third of the gate the kernel drops the far, sparse pairs of a LiDAR scan that
     // fix its rotation: 0.14 deg instead of 0.05 on the real pair, docs/registration.md).
-    const RobustKernel kernel = P.kernel.at(gicp ? 3 * gate : gate);
+    const RobustKernel kernel = P.kernel.at(plane_metric ? 3 * gate : gate);
     const double eps2 = 2 * P.gicp.epsilon;
     detail::parallelChunks(n, threads, [&](size_t b, size_t e, int c) {
       Acc a;
@@ -356,7 +394,13 @@ Result Registration::Impl::align(const PointCloud& source, const Eigen::Matrix4d
         if (plane) {
           const Eigen::Vector3d nn = target.normals[size_t(j)].cast<double>();
           const double r = nn.dot(e3);
-          const double w = robust ? kernel.weight(r) : 1.0;
+          double w = robust ? kernel.weight(r) : 1.0;
+          if (agree) {
+            // GICP's weight along the normal: sin^2(a/2) = (1 - |cos a|) / 2.
+            const double c = std::min(1.0, std::abs((R * (*src_nrm)[i].cast<double>()).dot(nn)));
+            const double s2 = 0.5 * (1 - c);
+            w *= agree_now / (agree_now * (1 - s2) + s2);
+          }
           Vector6d J;
           J << p.cross(nn), nn;
           a.H.selfadjointView<Eigen::Upper>().rankUpdate(J, w);
@@ -412,9 +456,17 @@ Result Registration::Impl::align(const PointCloud& source, const Eigen::Matrix4d
   for (; it < P.convergence.max_iterations; ++it) {
     correspond(T, use_temp);
     const float trim2 = trimThreshold();
+    if (agreement) {
+      const Eigen::Matrix3d Rc = T.linear();
+      agree_scratch.clear();
+      for (size_t i = 0; i < n; ++i)
+        if (corr[i] >= 0)
+          agree_scratch.push_back(0.5 * (1 - std::min(1.0, std::abs((Rc * (*src_nrm)[i].cast<double>()).dot(target.normals[size_t(corr[i])].cast<double>())))));
+      agree_now = std::max(agree_eps, median(agree_scratch));
+    }
     // GICP also sums the point-to-plane Hessian: the degeneracy test below is the same for all.
     const bool plane = method != Method::PointToPoint;
-    Acc acc = accumulate(T, trim2, method == Method::PointToPoint, plane, thermo, use_temp && lambda_t > 0, true, gicp);
+    Acc acc = accumulate(T, trim2, method == Method::PointToPoint, plane, thermo, use_temp && lambda_t > 0, true, gicp, agreement);
     if (acc.inliers < 6) {
       res.stop_reason = "too few correspondences";
       break;
@@ -596,6 +648,7 @@ void Registration::setTarget(const PointCloud& target) {
   m.spacing_ready = false;
   m.covariances_ready = false;
   m.covariances_estimated = !target.hasCovariances();
+  m.normals_k = 0;
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
   for (auto& p : target.points) c += p.cast<double>();
   c /= double(target.size());

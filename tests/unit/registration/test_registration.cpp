@@ -254,6 +254,7 @@ TEST(Registration, GicpOnDifferentSamplings) {
 
 // The adaptive gate: from max_distance it shrinks to the floor (3 x the target's point spacing) on
 // a clean pair, honours a given floor, stays put when fixed, and never rises above max_distance.
+// Plain point-to-plane (no normal-agreement weighting, whose floor is GICP's 1 m).
 TEST(Registration, AdaptiveGateShrinksToTheResiduals) {
   std::mt19937 rng(16);
   PointCloud target;
@@ -263,6 +264,7 @@ TEST(Registration, AdaptiveGateShrinksToTheResiduals) {
   const PointCloud source = moved(target, T);
   Params p;
   p.rejection.max_distance = 1.0;
+  p.plane.agreement_epsilon = 0;
   const Result a = registerClouds(source, target, p);
   EXPECT_TRUE(a.converged);
   // Grid spacing 0.05 m (noise 1 mm): the median nearest neighbour is 0.05 m, floor 0.15 m.
@@ -281,8 +283,9 @@ TEST(Registration, AdaptiveGateShrinksToTheResiduals) {
 }
 
 // Outliers: the source carries clutter the target does not have (25 % of its points, 0.1 to 0.5 m
-// in front of one wall). With a fixed 0.5 m gate and no kernel they pull the pose; the defaults
-// (adaptive gate, Cauchy kernel) of point-to-plane and GICP land within 1 cm and 0.1 deg.
+// in front of one wall). With a fixed 0.5 m gate and no kernel they pull plain point-to-plane; its
+// defaults (adaptive gate, Cauchy kernel), point-to-plane weighted by normal agreement (the
+// default) and GICP land within 1 cm and 0.1 deg, the last two with the fixed gate too.
 TEST(Registration, DefaultsShedOutliersAFixedGatePullsOn) {
   std::mt19937 rng(17);
   const PointCloud target = room(rng, 0.003);
@@ -295,25 +298,31 @@ TEST(Registration, DefaultsShedOutliersAFixedGatePullsOn) {
     const Eigen::Vector3d q(2.9 - 0.1 - 0.4 * u(rng), -1.8 + 3.6 * u(rng), 0.2 + 2.0 * u(rng));
     source.points.push_back((T.inverse() * q).cast<float>());
   }
-  for (Method m : {Method::PointToPlane, Method::Gicp}) {
+  for (int c = 0; c < 3; ++c) {
+    const Method m = c == 2 ? Method::Gicp : Method::PointToPlane;
+    const bool plain = c == 0;
+    const std::string name = plain ? "plain p2plane" : methodName(m);
     Params fixed;
     fixed.method = m;
+    if (plain) fixed.plane.agreement_epsilon = 0;
     fixed.rejection.max_distance = 0.5;
     fixed.rejection.adaptive = false;
     fixed.kernel.type = Kernel::None;
     const Result bad = registerClouds(source, target, fixed);
     Params def;
     def.method = m;
+    if (plain) def.plane.agreement_epsilon = 0;
     const Result good = registerClouds(source, target, def);
     const double e_bad = translationError(bad.T_target_source, T.matrix()), e_good = translationError(good.T_target_source, T.matrix());
-    std::printf("%s: fixed gate %.2f mm %.3f deg, defaults %.2f mm %.3f deg\n", methodName(m).c_str(), 1e3 * e_bad,
+    std::printf("%s: fixed gate %.2f mm %.3f deg, defaults %.2f mm %.3f deg\n", name.c_str(), 1e3 * e_bad,
                 rotationErrorDeg(bad.T_target_source, T.matrix()), 1e3 * e_good, rotationErrorDeg(good.T_target_source, T.matrix()));
-    EXPECT_LT(e_good, 0.01) << methodName(m);
-    EXPECT_LT(rotationErrorDeg(good.T_target_source, T.matrix()), 0.1) << methodName(m);
-    // Point-to-plane: 0.21 m with the fixed gate, 1 mm with the defaults. GICP's covariances
-    // already discount the clutter (3.5 mm fixed, 5.6 mm with defaults): both stay within 1 cm.
-    if (m == Method::PointToPlane) EXPECT_GT(e_bad, 0.05);
-    else EXPECT_LT(e_bad, 0.01);
+    EXPECT_LT(e_good, 0.01) << name;
+    EXPECT_LT(rotationErrorDeg(good.T_target_source, T.matrix()), 0.1) << name;
+    // Plain point-to-plane: 0.21 m with the fixed gate, 1 mm with the defaults. GICP's covariances
+    // and the normal-agreement weights already discount the clutter (the clutter's normals do not
+    // match the wall's): 3.5-3.6 mm with the fixed gate, 5-5.6 mm with defaults, within 1 cm.
+    if (plain) EXPECT_GT(e_bad, 0.05);
+    else EXPECT_LT(e_bad, 0.01) << name;
   }
 }
 

@@ -97,13 +97,12 @@ TEST_F(LidarPair, GicpWithDefaultsMeetsTheGoal) {
   EXPECT_LT(o.trans_m, 0.005) << "voxel " << o.voxel;
 }
 
-// Point-to-plane: the goal is 0.1 deg and 12 mm (small_gicp's point-to-plane: 0.085 deg,
-// 11.9 mm). Measured with the defaults: 0.115 deg and 8.6 mm, so the translation meets it and the
-// rotation does not; this bound (0.13 deg, 12 mm) holds the measured figure against regressions.
+// Point-to-plane: the goal, 0.1 deg and 12 mm (small_gicp's point-to-plane: 0.085 deg,
+// 11.9 mm). Measured with the defaults (normal-agreement weights): 0.054 deg, 4.1 mm.
 TEST_F(LidarPair, PointToPlaneWithDefaults) {
   const Outcome o = registerWithDefaults(src_, tgt_, Method::PointToPlane, truth_);
   EXPECT_TRUE(o.r.converged) << o.r.stop_reason;
-  EXPECT_LT(o.rot_deg, 0.13) << "voxel " << o.voxel;
+  EXPECT_LT(o.rot_deg, 0.1) << "voxel " << o.voxel;
   EXPECT_LT(o.trans_m, 0.012) << "voxel " << o.voxel;
 }
 

@@ -172,6 +172,19 @@ struct RejectionParams {
   double trim_fraction = 0.0;          // drop this fraction of the worst pairs (0..0.9)
 };
 
+// Point-to-plane weighting by normal agreement: a pair counts as much as GICP's plane-to-plane
+// metric (covariances with eigenvalues (epsilon, 1, 1)) counts it along its normal, relative to two
+// coplanar patches: w = epsilon / (epsilon cos^2(a/2) + sin^2(a/2)), a the angle between the source's
+// and the target's normal (half weight at a = 3.6 deg for epsilon = 1e-3). A neighbourhood that does
+// not fix a normal (one LiDAR ring: a line; sparse points at range) gives a normal that its partner
+// in the other scan does not share, so its pairs weigh little. Source normals are estimated (k as the
+// target's) when the source has none. With it on, the adaptive gate's floor and the kernel's scale
+// are GICP's (at least 1 m; the gate itself): the pairs' 3-D distances include their offsets along
+// the planes, which grow with the point spacing at range, and are no outlier test for them.
+struct PlaneParams {
+  double agreement_epsilon = 1e-3;  // <= 0: off (plain point-to-plane, floor 3 x spacing, kernel gate / 3)
+};
+
 struct GicpParams {
   int k = 10;             // neighbours for the covariances (when a cloud has none; small_gicp's usual 10)
   double epsilon = 1e-3;  // regularised eigenvalue across the local plane (in-plane ones are 1)
@@ -221,10 +234,13 @@ struct Params {
   ConvergenceParams convergence;
   ThermoParams thermo;
   GicpParams gicp;
+  PlaneParams plane;
   DegeneracyParams degeneracy;
   PosePrior prior;
   int threads = 1;           // worker threads (results identical for a given count)
-  int normal_k = 12;         // when normals are needed and missing
+  // Neighbours for the normals when they are needed and missing; <= 0: the method's own, gicp.k
+  // (10) for p2plane and GICP (the same neighbourhoods for both), 12 for thermo and p2p's report.
+  int normal_k = 0;
   // Fitness/RMSE are computed with this inlier distance (<= 0: the final gate).
   double inlier_distance = 0;
   // Estimate target normals (if missing) and the point-to-plane Hessian for the degeneracy report
