@@ -11,12 +11,12 @@ target_compile_features(rc_simulation PUBLIC cxx_std_17)
 
 if(NOT DEFINED RC_BUILD_BENCHMARKS OR RC_BUILD_BENCHMARKS)
   add_executable(bench_raycast bench/bench_raycast.cpp)
-  target_link_libraries(bench_raycast PRIVATE rc_simulation)
+  target_link_libraries(bench_raycast PRIVATE rc_simulation rc_io)
   # The default scene, so the benchmark runs without arguments from any folder.
   target_compile_definitions(bench_raycast PRIVATE
     RC_DEFAULT_SCENE="${CMAKE_CURRENT_SOURCE_DIR}/../../etc/scenes/lab-room.scene")
   add_executable(bench_render bench/bench_render.cpp)
-  target_link_libraries(bench_render PRIVATE rc_simulation)
+  target_link_libraries(bench_render PRIVATE rc_simulation rc_io)
   target_compile_definitions(bench_render PRIVATE
     RC_DEFAULT_SCENE="${CMAKE_CURRENT_SOURCE_DIR}/../../etc/scenes/lab-room.scene")
 endif()

@@ -12,7 +12,6 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <string>
 
@@ -107,7 +106,8 @@ int main(int argc, char** argv) {
     const MapPoints& map = mapper.map();
     saveMap(out_dir + "/map.ply", map);
     if (pcd) saveMap(out_dir + "/map.pcd", map);
-    std::ofstream(out_dir + "/poses.json") << posesJson(mapper.poses(), modeName(cfg.mode), mapper.keyframes(), mapper.loopClosures());
+    rc::io::writeJsonFile(out_dir + "/poses.json",
+                          posesJson(mapper.poses(), modeName(cfg.mode), mapper.keyframes(), mapper.loopClosures()));
     top.colour = TopViewColour::Height;
     RgbImage h = renderTopView(map, top);
     std::vector<Eigen::Isometry3d> traj;

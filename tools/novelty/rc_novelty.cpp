@@ -4,6 +4,7 @@
 // frame, or registered first with --register), prints each novelty and writes the segmented
 // points. Exit codes: 0 done, 1 failure (message on stderr), 2 bad usage.
 #include <rc/io/cloud.hpp>
+#include <rc/io/json.hpp>
 #include <rc/io/pcd.hpp>
 #include <rc/registration/registration.hpp>
 #include <rc/novelty/detector.hpp>
@@ -11,7 +12,6 @@
 
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <iostream>
 #include <string>
 
@@ -48,11 +48,17 @@ Points toPoints(const rc::io::Cloud& c) {
   return p;
 }
 
-void poseJson(std::ostream& o, const Eigen::Isometry3d& T) {
-  o << "[";
+// Figures to nine significant digits, as the report has always carried them.
+rc::io::Json num(double v) { return rc::io::Json::sig(v, 9); }
+
+rc::io::Json vec3(const Eigen::Vector3d& v) { return rc::io::Json::array({num(v.x()), num(v.y()), num(v.z())}); }
+
+// The 3x4 [R | t], row-major.
+rc::io::Json poseJson(const Eigen::Isometry3d& T) {
+  rc::io::Json a = rc::io::Json::array();
   for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 4; ++c) o << (r || c ? ", " : "") << T.matrix()(r, c);
-  o << "]";
+    for (int c = 0; c < 4; ++c) a.push(num(T.matrix()(r, c)));
+  return a;
 }
 
 }  // namespace
@@ -132,31 +138,35 @@ int main(int argc, char** argv) {
     }
     if (res.objects.empty()) std::printf("no novelty\n");
     if (!json_path.empty()) {
-      std::ofstream o(json_path);
-      if (!o) throw std::runtime_error("cannot write " + json_path);
-      o.precision(9);
-      o << "{\n  \"reference\": \"" << ref_path << "\",\n  \"current\": \"" << cur_path << "\",\n";
-      o << "  \"reference_points\": " << ref.size() << ",\n  \"current_points\": " << cur.size() << ",\n";
-      o << "  \"reference_components\": " << res.reference_mixture.size()
-        << ",\n  \"current_components\": " << res.current_mixture.size() << ",\n";
-      o << "  \"emd\": " << res.emd << ",\n  \"noise_sigma_m\": " << res.noise_sigma_m << ",\n";
-      o << "  \"k\": " << cfg.mahalanobis_k << ",\n  \"voxel_m\": " << cfg.voxel_m << ",\n";
-      o << "  \"T_reference_current\": ";
-      poseJson(o, res.T_reference_current * T_reg);
-      o << ",\n  \"seconds\": " << res.seconds << ",\n  \"novelties\": [";
+      using rc::io::Json;
+      Json j = Json::object();
+      j.set("reference", ref_path)
+          .set("current", cur_path)
+          .set("reference_points", ref.size())
+          .set("current_points", cur.size())
+          .set("reference_components", res.reference_mixture.size())
+          .set("current_components", res.current_mixture.size())
+          .set("emd", num(res.emd))
+          .set("noise_sigma_m", num(res.noise_sigma_m))
+          .set("k", num(cfg.mahalanobis_k))
+          .set("voxel_m", num(cfg.voxel_m))
+          .set("T_reference_current", poseJson(res.T_reference_current * T_reg))
+          .set("seconds", num(res.seconds));
+      Json& novelties = j["novelties"] = Json::array();
       for (size_t i = 0; i < res.objects.size(); ++i) {
         const auto& ob = res.objects[i];
-        o << (i ? "," : "") << "\n    {\"id\": " << i << ", \"appeared\": " << (ob.appeared ? "true" : "false")
-          << ", \"points\": " << ob.points.size() << ", \"centroid\": [" << ob.centroid.x() << ", " << ob.centroid.y()
-          << ", " << ob.centroid.z() << "]";
+        Json n = Json::object();
+        n.set("id", i).set("appeared", ob.appeared).set("points", ob.points.size()).set("centroid", vec3(ob.centroid));
         if (ob.has_shape)
-          o << ", \"superquadric\": {\"a\": [" << ob.shape.a.x() << ", " << ob.shape.a.y() << ", " << ob.shape.a.z()
-            << "], \"e1\": " << ob.shape.e1 << ", \"e2\": " << ob.shape.e2 << ", \"residual_m\": " << ob.shape.residual_m
-            << ", \"world_from_object\": ",
-              poseJson(o, ob.shape.T_world_object), o << "}";
-        o << "}";
+          n.set("superquadric", Json::object()
+                                    .set("a", vec3(ob.shape.a))
+                                    .set("e1", num(ob.shape.e1))
+                                    .set("e2", num(ob.shape.e2))
+                                    .set("residual_m", num(ob.shape.residual_m))
+                                    .set("world_from_object", poseJson(ob.shape.T_world_object)));
+        novelties.push(std::move(n));
       }
-      o << "\n  ]\n}\n";
+      rc::io::writeJsonFile(json_path, j);
     }
     if (!ply_path.empty()) {
       rc::io::Cloud out;

@@ -177,10 +177,7 @@ int main(int argc, char** argv) {
     std::printf("time %.3f s (registration), %.3f s (reading)\n", r.seconds, t_load);
     std::printf("degeneracy: %s\n", r.degeneracy.describe().c_str());
     if (!json_file.empty()) {
-      std::ofstream o(json_file);
-      if (!o) throw std::runtime_error("cannot write '" + json_file + "': " + std::strerror(errno));
-      o << toJson(r, methodName(p.method));
-      if (!o) throw std::runtime_error("writing '" + json_file + "' failed");
+      rc::io::writeJsonFile(json_file, toJson(r, methodName(p.method)));
     }
     return 0;
   } catch (const std::exception& e) {

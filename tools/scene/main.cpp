@@ -1,5 +1,6 @@
 // rc-scene: writes generated buildings (rc::sim::generateBuilding) as a scene, a robot path and
 // their ground truth, and draws top views of any scene (optionally with a path).
+#include <rc/io/json.hpp>
 #include <rc/simulation/building_generator.hpp>
 #include <rc/simulation/path.hpp>
 #include <rc/simulation/render.hpp>
@@ -51,48 +52,56 @@ void writeText(const std::string& path, const std::string& text) {
   if (!f) throw std::runtime_error("cannot write '" + path + "'");
 }
 
-std::string jnum(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.4f", std::abs(v) < 5e-5 ? 0.0 : v);
-  return b;
-}
-std::string jstr(const std::string& s) { return "\"" + s + "\""; }
+// Positions and sizes to 0.1 mm, temperatures to 0.1 mK: the truth is compared, not re-read.
+rc::io::Json jnum(double v) { return rc::io::Json::fixed(v, 4); }
 
-std::string truthJson(const rc::sim::Building& b) {
-  std::string o = "{\n  \"name\": " + jstr(b.name) + ",\n  \"seed\": " + std::to_string(b.config.seed) +
-                  ",\n  \"floor_area_m2\": " + jnum(b.floor_area_m2) + ",\n  \"rooms\": [";
-  for (std::size_t i = 0; i < b.rooms.size(); ++i) {
-    const auto& r = b.rooms[i];
-    o += std::string(i ? "," : "") + "\n    {\"name\": " + jstr(r.name) + ", \"kind\": " + jstr(r.kind) +
-         ", \"x0\": " + jnum(r.floor.x0) + ", \"y0\": " + jnum(r.floor.y0) + ", \"x1\": " + jnum(r.floor.x1) +
-         ", \"y1\": " + jnum(r.floor.y1) + "}";
-  }
-  o += "\n  ],\n  \"victims\": [";
-  for (std::size_t i = 0; i < b.victims.size(); ++i) {
-    const auto& v = b.victims[i];
-    o += std::string(i ? "," : "") + "\n    {\"name\": " + jstr(v.name) + ", \"posture\": " + jstr(v.posture) +
-         ", \"x\": " + jnum(v.pose.x()) + ", \"y\": " + jnum(v.pose.y()) + ", \"yaw_rad\": " + jnum(v.pose.z()) +
-         ", \"centre_x\": " + jnum(v.centre.x()) + ", \"centre_y\": " + jnum(v.centre.y()) +
-         ", \"room\": " + jstr(b.rooms[v.room].name) + ", \"body_length_m\": " + jnum(v.body_length_m) +
-         ", \"skin_c\": " + jnum(v.skin_c) + ", \"clothes_c\": " + jnum(v.clothes_c) +
-         ", \"legs_c\": " + jnum(v.legs_c) + ", \"cover\": " + jstr(v.cover_kind) +
-         ", \"cover_name\": " + jstr(v.cover_name) + ", \"covered_fraction\": " + jnum(v.covered_fraction) +
-         ", \"against_wall\": " + (v.against_wall ? "true" : "false") + "}";
-  }
+rc::io::Json truthJson(const rc::sim::Building& b) {
+  using rc::io::Json;
+  Json j = Json::object();
+  j.set("name", b.name).set("seed", b.config.seed).set("floor_area_m2", jnum(b.floor_area_m2));
+  Json& rooms = j["rooms"] = Json::array();
+  for (const auto& r : b.rooms)
+    rooms.push(Json::object()
+                   .set("name", r.name)
+                   .set("kind", r.kind)
+                   .set("x0", jnum(r.floor.x0))
+                   .set("y0", jnum(r.floor.y0))
+                   .set("x1", jnum(r.floor.x1))
+                   .set("y1", jnum(r.floor.y1)));
+  Json& victims = j["victims"] = Json::array();
+  for (const auto& v : b.victims)
+    victims.push(Json::object()
+                     .set("name", v.name)
+                     .set("posture", v.posture)
+                     .set("x", jnum(v.pose.x()))
+                     .set("y", jnum(v.pose.y()))
+                     .set("yaw_rad", jnum(v.pose.z()))
+                     .set("centre_x", jnum(v.centre.x()))
+                     .set("centre_y", jnum(v.centre.y()))
+                     .set("room", b.rooms[v.room].name)
+                     .set("body_length_m", jnum(v.body_length_m))
+                     .set("skin_c", jnum(v.skin_c))
+                     .set("clothes_c", jnum(v.clothes_c))
+                     .set("legs_c", jnum(v.legs_c))
+                     .set("cover", v.cover_kind)
+                     .set("cover_name", v.cover_name)
+                     .set("covered_fraction", jnum(v.covered_fraction))
+                     .set("against_wall", v.against_wall));
   auto items = [&](const char* key, const std::vector<rc::sim::GeneratedItem>& list) {
-    o += "\n  ],\n  \"" + std::string(key) + "\": [";
-    for (std::size_t i = 0; i < list.size(); ++i) {
-      const auto& it = list[i];
-      o += std::string(i ? "," : "") + "\n    {\"name\": " + jstr(it.name) + ", \"kind\": " + jstr(it.kind) +
-           ", \"x\": " + jnum(it.position.x()) + ", \"y\": " + jnum(it.position.y()) +
-           ", \"z\": " + jnum(it.position.z()) + ", \"temperature_c\": " + jnum(it.temperature_c) +
-           ", \"room\": " + jstr(b.rooms[it.room].name) + "}";
-    }
+    Json& out = j[key] = Json::array();
+    for (const auto& it : list)
+      out.push(Json::object()
+                   .set("name", it.name)
+                   .set("kind", it.kind)
+                   .set("x", jnum(it.position.x()))
+                   .set("y", jnum(it.position.y()))
+                   .set("z", jnum(it.position.z()))
+                   .set("temperature_c", jnum(it.temperature_c))
+                   .set("room", b.rooms[it.room].name));
   };
   items("distractors", b.distractors);
   items("climbables", b.climbables);
-  o += "\n  ]\n}\n";
-  return o;
+  return j;
 }
 
 // Turbo-like false colour for t in [0, 1] (a few control points, linear in between).
@@ -266,7 +275,7 @@ int run(int argc, char** argv) {
     if (path.empty()) path = (scene_file.parent_path() / (name + ".path")).string();
     writeText(out, b.scene_text);
     writeText(path, b.path_text);
-    if (!truth.empty()) writeText(truth, truthJson(b));
+    if (!truth.empty()) rc::io::writeJsonFile(truth, truthJson(b));
     std::fprintf(
         stderr,
         "rc-scene: %s and %s: %zu rooms, %.1f m2, %zu victims, %zu distractors, %zu climbables, %zu waypoints\n",

@@ -42,28 +42,26 @@ void saveMap(const std::string& path, const MapPoints& m) {
   rc::io::writeCloud(path, mapToCloud(m));
 }
 
-std::string posesJson(const std::vector<SweepPose>& poses, const std::string& mode, int keyframes, int loops) {
-  std::ostringstream j;
-  j.precision(9);
-  auto pose = [&](const Eigen::Isometry3d& T) {
+rc::io::Json posesJson(const std::vector<SweepPose>& poses, const std::string& mode, int keyframes, int loops) {
+  using rc::io::Json;
+  auto pose = [](const Eigen::Isometry3d& T) {
     double m[12];
     poseTo12(T, m);
-    j << "[";
-    for (int k = 0; k < 12; ++k) j << (k ? ", " : "") << m[k];
-    j << "]";
+    Json a = Json::array();
+    for (double v : m) a.push(Json::sig(v, 9));
+    return a;
   };
-  j << "{\n  \"mode\": \"" << mode << "\",\n  \"keyframes\": " << keyframes << ",\n  \"loop_closures\": " << loops << ",\n  \"sweeps\": [";
-  for (size_t i = 0; i < poses.size(); ++i) {
-    const auto& p = poses[i];
-    j << (i ? "," : "") << "\n    {\"sweep_id\": " << p.sweep_id << ", \"stamp_us\": " << p.stamp_us
-      << ", \"keyframe\": " << (p.keyframe ? "true" : "false") << ", \"T_world_robot\": ";
-    pose(p.T_world_robot);
-    j << ", \"T_world_robot_odometry\": ";
-    pose(p.T_world_robot_odometry);
-    j << "}";
-  }
-  j << "\n  ]\n}\n";
-  return j.str();
+  Json j = Json::object();
+  j.set("mode", mode).set("keyframes", keyframes).set("loop_closures", loops);
+  Json& sweeps = j["sweeps"] = Json::array();
+  for (const auto& p : poses)
+    sweeps.push(Json::object()
+                    .set("sweep_id", p.sweep_id)
+                    .set("stamp_us", p.stamp_us)
+                    .set("keyframe", p.keyframe)
+                    .set("T_world_robot", pose(p.T_world_robot))
+                    .set("T_world_robot_odometry", pose(p.T_world_robot_odometry)));
+  return j;
 }
 
 }  // namespace rc::mapping

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <memory>
 #include <random>
+#include <rc/io/json.hpp>
 #include <rc/simulation/laser.hpp>
 #include <rc/simulation/scene.hpp>
 #include <string>
@@ -94,21 +95,25 @@ int main(int argc, char** argv) {
     rc::sim::SimulatedLaser probe(scene, def);
     const int sub = probe.subRayCount();
 
-    std::printf("{\n");
-    std::printf("  \"scene\": \"%s\",\n", scene->name().c_str());
-    std::printf("  \"primitives\": %zu,\n  \"bvh_items\": %zu,\n  \"bvh_nodes\": %zu,\n",
-                scene->primitives().size(), scene->bvhItemCount(), scene->bvhNodeCount());
-    std::printf("  \"rays\": %ld,\n  \"hit_fraction\": %.4f,\n", rays,
-                static_cast<double>(hits) / rays);
-    std::printf("  \"bvh_rays_per_s\": %.0f,\n", bvh_rays_s);
-    std::printf("  \"brute_force_rays_per_s\": %.0f,\n", brute_rays_s);
-    std::printf("  \"distance_queries_per_s\": %.0f,\n", dist_s);
-    std::printf("  \"laser_beams\": %d,\n  \"laser_sub_rays\": %d,\n", def.beams, sub);
-    std::printf("  \"scans_per_s\": %.1f,\n", sps_default);
-    std::printf("  \"scan_rays_per_s\": %.0f,\n", sps_default * def.beams * sub);
-    std::printf("  \"realtime_factor\": %.2f,\n", sps_default * def.line_period_s);
-    std::printf("  \"scans_per_s_no_divergence\": %.1f,\n", sps_thin);
-    std::printf("  \"checksum\": %.6g\n}\n", checksum);
+    using rc::io::Json;
+    Json j = Json::object();
+    j.set("scene", scene->name())
+        .set("primitives", scene->primitives().size())
+        .set("bvh_items", scene->bvhItemCount())
+        .set("bvh_nodes", scene->bvhNodeCount())
+        .set("rays", rays)
+        .set("hit_fraction", Json::fixed(static_cast<double>(hits) / rays, 4))
+        .set("bvh_rays_per_s", Json::fixed(bvh_rays_s, 0))
+        .set("brute_force_rays_per_s", Json::fixed(brute_rays_s, 0))
+        .set("distance_queries_per_s", Json::fixed(dist_s, 0))
+        .set("laser_beams", def.beams)
+        .set("laser_sub_rays", sub)
+        .set("scans_per_s", Json::fixed(sps_default, 1))
+        .set("scan_rays_per_s", Json::fixed(sps_default * def.beams * sub, 0))
+        .set("realtime_factor", Json::fixed(sps_default * def.line_period_s, 2))
+        .set("scans_per_s_no_divergence", Json::fixed(sps_thin, 1))
+        .set("checksum", Json::sig(checksum, 6));
+    std::printf("%s\n", j.dump().c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_raycast: %s\n", e.what());
     return 1;

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <rc/io/json.hpp>
 #include <rc/simulation/render.hpp>
 #include <string>
 #include <vector>
@@ -63,13 +64,18 @@ Figures timeFrames(rc::sim::Renderer& r, const Eigen::Vector3d& eye, int frames,
   return f;
 }
 
-void print(const char* name, const Figures& f, bool last) {
-  std::printf(
-      "  \"%s\": {\"ms_mean\": %.2f, \"ms_p50\": %.2f, \"ms_p90\": %.2f, \"ms_max\": %.2f, "
-      "\"fps\": %.1f, \"raster_ms\": %.2f, \"shade_ms\": %.2f, \"fallback_ray_fraction\": %.5f, "
-      "\"triangles\": %.0f}%s\n",
-      name, f.mean, f.p50, f.p90, f.max, 1000.0 / f.mean, f.raster, f.shade, f.fallback,
-      f.triangles, last ? "" : ",");
+rc::io::Json figures(const Figures& f) {
+  using rc::io::Json;
+  return Json::object()
+      .set("ms_mean", Json::fixed(f.mean, 2))
+      .set("ms_p50", Json::fixed(f.p50, 2))
+      .set("ms_p90", Json::fixed(f.p90, 2))
+      .set("ms_max", Json::fixed(f.max, 2))
+      .set("fps", Json::fixed(1000.0 / f.mean, 1))
+      .set("raster_ms", Json::fixed(f.raster, 2))
+      .set("shade_ms", Json::fixed(f.shade, 2))
+      .set("fallback_ray_fraction", Json::fixed(f.fallback, 5))
+      .set("triangles", Json::fixed(f.triangles, 0));
 }
 
 }  // namespace
@@ -142,19 +148,21 @@ int main(int argc, char** argv) {
     };
     const double bvh_rgb = bvhMs(rgb, 1), bvh_th = bvhMs(thermal, sensor.samples_per_axis);
 
-    std::printf("{\n  \"scene\": \"%s\",\n  \"primitives\": %zu,\n  \"frames\": %d,\n",
-                scene->name().c_str(), scene->primitives().size(), frames);
-    std::printf("  \"thermal_samples_per_pixel\": %d,\n",
-                sensor.samples_per_axis * sensor.samples_per_axis);
-    print("rgb_640x480", f_rgb, false);
-    print("thermal_320x240", f_th, false);
-    print("rgb_640x480_distorted", f_rgb_d, false);
-    print("thermal_320x240_distorted", f_th_d, false);
-    print("depth_640x480", f_depth, false);
-    std::printf(
-        "  \"bvh_primary_rays_only_ms\": {\"rgb_640x480\": %.1f, \"thermal_320x240\": %.1f}\n",
-        bvh_rgb, bvh_th);
-    std::printf("}\n");
+    using rc::io::Json;
+    Json j = Json::object();
+    j.set("scene", scene->name())
+        .set("primitives", scene->primitives().size())
+        .set("frames", frames)
+        .set("thermal_samples_per_pixel", sensor.samples_per_axis * sensor.samples_per_axis)
+        .set("rgb_640x480", figures(f_rgb))
+        .set("thermal_320x240", figures(f_th))
+        .set("rgb_640x480_distorted", figures(f_rgb_d))
+        .set("thermal_320x240_distorted", figures(f_th_d))
+        .set("depth_640x480", figures(f_depth))
+        .set("bvh_primary_rays_only_ms", Json::object()
+                                             .set("rgb_640x480", Json::fixed(bvh_rgb, 1))
+                                             .set("thermal_320x240", Json::fixed(bvh_th, 1)));
+    std::printf("%s\n", j.dump().c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_render: %s\n", e.what());
     return 1;

@@ -248,3 +248,18 @@ TEST(MapIo, PlyAndPcdWithTemperature) {
   EXPECT_THROW(saveMap((dir / "m.txt").string(), m), MappingError);
   std::filesystem::remove_all(dir);
 }
+
+TEST(MapIo, PosesJsonKeepsItsSchemaAndNineDigits) {
+  SweepPose p;
+  p.sweep_id = 3;
+  p.stamp_us = 12345678901;
+  p.keyframe = true;
+  p.T_world_robot = Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ());  // cos 0.1 = 0.99500416527...
+  p.T_world_robot.translation() << 1.0 / 3.0, -2, 0;
+  const std::string s = posesJson({p}, "icp_odometry", 1, 0).dump();
+  EXPECT_EQ(s,
+            "{\n  \"mode\": \"icp_odometry\",\n  \"keyframes\": 1,\n  \"loop_closures\": 0,\n  \"sweeps\": [\n"
+            "    {\n      \"sweep_id\": 3,\n      \"stamp_us\": 12345678901,\n      \"keyframe\": true,\n"
+            "      \"T_world_robot\": [0.995004165, -0.0998334166, 0, 0.333333333, 0.0998334166, 0.995004165, 0, -2, 0, 0, "
+            "1, 0],\n      \"T_world_robot_odometry\": [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0]\n    }\n  ]\n}");
+}

@@ -14,6 +14,7 @@
 // uses that order and frame (about the target origin).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <rc/io/json.hpp>
 
 #include <cstdint>
 #include <memory>
@@ -304,6 +305,6 @@ double translationError(const Eigen::Matrix4d& A, const Eigen::Matrix4d& B);
 // Result as JSON (T_target_source as 16 row-major numbers, converged, iterations, fitness,
 // inlier_rmse, inliers, seconds, K, final_gate_m, hessian (36), degeneracy {degenerate, eigenvalues,
 // directions [{translation, rotation, is_translation, relative}]}).
-std::string toJson(const Result& r, const std::string& method);
+rc::io::Json toJson(const Result& r, const std::string& method);
 
 }  // namespace rc::reg
