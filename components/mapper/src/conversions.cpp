@@ -4,11 +4,6 @@
 
 namespace rc::mapper {
 
-Eigen::Isometry3d fromSlice(const rc::Pose& p) {
-  const double m[12] = {p.m00, p.m01, p.m02, p.tx, p.m10, p.m11, p.m12, p.ty, p.m20, p.m21, p.m22, p.tz};
-  return rc::mapping::poseFrom12(m);
-}
-
 rc::mapping::Sweep fromSlice(const rc::FusedSweep& s) {
   using rc::mapping::MappingError;
   if (s.points < 0) throw MappingError("sweep " + std::to_string(s.sweepId) + ": negative point count");

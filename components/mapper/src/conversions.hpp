@@ -9,7 +9,8 @@
 namespace rc::mapper {
 
 using rc::runtime::toSlice;
-Eigen::Isometry3d fromSlice(const rc::Pose& p);
+// Poses come in re-orthonormalised: the mapper composes them further.
+inline Eigen::Isometry3d fromSlice(const rc::Pose& p) { return rc::runtime::fromSliceOrthonormalised(p); }
 // Throws rc::mapping::MappingError when the sequences do not match `points`.
 rc::mapping::Sweep fromSlice(const rc::FusedSweep& s);
 rc::MapCloud toSlice(const rc::mapping::MapPoints& m, int revision);

@@ -15,13 +15,6 @@ rc::CameraIntrinsics toSlice(const rec::Intrinsics& k) {
 }
 }  // namespace
 
-rec::Pose34 toRecord(const rc::Pose& p) {
-  return {p.m00, p.m01, p.m02, p.tx, p.m10, p.m11, p.m12, p.ty, p.m20, p.m21, p.m22, p.tz};
-}
-rc::Pose toSlice(const rec::Pose34& a) {
-  return {a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11]};
-}
-
 rec::LaserLineMsg toRecord(const rc::LaserLine& m) {
   rec::LaserLineMsg r;
   r.stamp_us = m.stampUs;
@@ -100,9 +93,9 @@ rec::LaserInfoMsg toRecord(const rc::LaserInfo& m, int64_t stamp_us) {
   r.range_min_m = m.rangeMinM;
   r.range_max_m = m.rangeMaxM;
   r.kind = m.kinematics.kind;
-  r.T_head_joint = toRecord(m.kinematics.headFromJoint);
+  r.T_head_joint = rc::runtime::toRowMajor34(m.kinematics.headFromJoint);
   r.axis_x = m.kinematics.axisX, r.axis_y = m.kinematics.axisY, r.axis_z = m.kinematics.axisZ;
-  r.T_joint_laser = toRecord(m.kinematics.jointFromLaser);
+  r.T_joint_laser = rc::runtime::toRowMajor34(m.kinematics.jointFromLaser);
   return r;
 }
 rc::LaserInfo toSlice(const rec::LaserInfoMsg& r) {
@@ -116,7 +109,8 @@ rc::LaserInfo toSlice(const rec::LaserInfoMsg& r) {
   m.linePeriodS = r.line_period_s;
   m.rangeMinM = r.range_min_m;
   m.rangeMaxM = r.range_max_m;
-  m.kinematics = {r.kind, toSlice(r.T_head_joint), r.axis_x, r.axis_y, r.axis_z, toSlice(r.T_joint_laser)};
+  m.kinematics = {r.kind, rc::runtime::toSlice(r.T_head_joint), r.axis_x, r.axis_y, r.axis_z,
+                  rc::runtime::toSlice(r.T_joint_laser)};
   return m;
 }
 

@@ -6,6 +6,7 @@
 #include <RcOdometry.h>
 
 #include <rc/recording/messages.hpp>
+#include <rc/runtime/pose.hpp>  // poses: rc::runtime::toRowMajor34 / toSlice (rec::Pose34 is RowMajor34)
 
 namespace rc::recorder {
 
@@ -16,13 +17,11 @@ rec::RgbFrameMsg toRecord(const rc::RgbFrame& m);
 rec::ThermalFrameMsg toRecord(const rc::ThermalFrame& m);
 rec::OdometryMsg toRecord(const rc::Odometry& m);
 rec::LaserInfoMsg toRecord(const rc::LaserInfo& m, int64_t stamp_us);
-rec::Pose34 toRecord(const rc::Pose& p);
 
 rc::LaserLine toSlice(const rec::LaserLineMsg& m);
 rc::RgbFrame toSlice(const rec::RgbFrameMsg& m);
 rc::ThermalFrame toSlice(const rec::ThermalFrameMsg& m);
 rc::Odometry toSlice(const rec::OdometryMsg& m);
 rc::LaserInfo toSlice(const rec::LaserInfoMsg& m);
-rc::Pose toSlice(const rec::Pose34& p);
 
 }  // namespace rc::recorder

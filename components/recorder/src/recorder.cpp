@@ -175,7 +175,7 @@ int runRecorder(rt::Component& c) {
           rec::TruthPoseMsg m;
           m.stamp_us = now;
           m.frame = "robot";
-          m.T_world_frame = toRecord(sim->getRobotPose(now));
+          m.T_world_frame = rc::runtime::toRowMajor34(sim->getRobotPose(now));
           sink.put(m);
           last_truth = now;
           if (sim_warned) rt::info("simulator truth flowing again");

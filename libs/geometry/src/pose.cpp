@@ -51,4 +51,26 @@ double rotationAngle(const Isometry3d& a, const Isometry3d& b) {
   return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle();
 }
 
+RowMajor34 toRowMajor34(const Isometry3d& T) {
+  const auto& M = T.matrix();
+  return {M(0, 0), M(0, 1), M(0, 2), M(0, 3), M(1, 0), M(1, 1), M(1, 2), M(1, 3), M(2, 0), M(2, 1), M(2, 2), M(2, 3)};
+}
+
+Isometry3d fromRowMajor34(const RowMajor34& m) {
+  Isometry3d T = Isometry3d::Identity();
+  T.matrix() << m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11], 0, 0, 0, 1;
+  return T;
+}
+
+Isometry3d fromRowMajor34Orthonormalised(const RowMajor34& m) {
+  Eigen::Matrix3d R;
+  R << m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10];
+  Eigen::Quaterniond q(R);
+  q.normalize();
+  Isometry3d T = Isometry3d::Identity();
+  T.linear() = q.toRotationMatrix();
+  T.translation() << m[3], m[7], m[11];
+  return T;
+}
+
 }  // namespace rc::geometry

@@ -1,3 +1,4 @@
+#include <rc/geometry/pose.hpp>
 #include <rc/io/cloud.hpp>
 #include <rc/io/fused_schema.hpp>
 #include <rc/mapping/sweep.hpp>
@@ -14,22 +15,15 @@ namespace rc::mapping {
 namespace fs = std::filesystem;
 
 Eigen::Isometry3d poseFrom12(const double* m) {
-  Eigen::Matrix3d R;
-  R << m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10];
-  // Re-orthonormalise: a text round trip (or float Slice fields) leaves a slightly skewed matrix.
-  Eigen::Quaterniond q(R);
-  q.normalize();
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = q.toRotationMatrix();
-  T.translation() << m[3], m[7], m[11];
-  return T;
+  rc::geometry::RowMajor34 a;
+  std::copy(m, m + 12, a.begin());
+  // A text round trip (or float Slice fields) leaves a slightly skewed matrix.
+  return rc::geometry::fromRowMajor34Orthonormalised(a);
 }
 
 void poseTo12(const Eigen::Isometry3d& T, double* m) {
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) m[4 * r + c] = T.linear()(r, c);
-    m[4 * r + 3] = T.translation()(r);
-  }
+  const rc::geometry::RowMajor34 a = rc::geometry::toRowMajor34(T);
+  std::copy(a.begin(), a.end(), m);
 }
 
 void Sweep::validate() const {

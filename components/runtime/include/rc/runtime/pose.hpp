@@ -1,20 +1,29 @@
 #pragma once
-// rc::Pose (the Slice 3x4, row-major) <-> Eigen::Isometry3d: the one conversion every component uses.
+// rc::Pose (the Slice 3x4, row-major) <-> Eigen::Isometry3d and the twelve row-major numbers
+// (rc::geometry::RowMajor34, the recording's Pose34): the one conversion every component uses.
 #include <RcCommon.h>
 
-#include <Eigen/Geometry>
+#include <rc/geometry/pose.hpp>
 
 namespace rc::runtime {
 
-inline rc::Pose toSlice(const Eigen::Isometry3d& T) {
-  const auto& m = T.matrix();
-  return {m(0, 0), m(0, 1), m(0, 2), m(0, 3), m(1, 0), m(1, 1), m(1, 2), m(1, 3), m(2, 0), m(2, 1), m(2, 2), m(2, 3)};
+inline rc::Pose toSlice(const rc::geometry::RowMajor34& m) {
+  return {m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10], m[11]};
 }
 
-inline Eigen::Isometry3d fromSlice(const rc::Pose& p) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.matrix() << p.m00, p.m01, p.m02, p.tx, p.m10, p.m11, p.m12, p.ty, p.m20, p.m21, p.m22, p.tz, 0, 0, 0, 1;
-  return T;
+inline rc::geometry::RowMajor34 toRowMajor34(const rc::Pose& p) {
+  return {p.m00, p.m01, p.m02, p.tx, p.m10, p.m11, p.m12, p.ty, p.m20, p.m21, p.m22, p.tz};
+}
+
+inline rc::Pose toSlice(const Eigen::Isometry3d& T) { return toSlice(rc::geometry::toRowMajor34(T)); }
+
+// Exact: the twelve numbers as sent.
+inline Eigen::Isometry3d fromSlice(const rc::Pose& p) { return rc::geometry::fromRowMajor34(toRowMajor34(p)); }
+
+// The rotation re-orthonormalised (rc::geometry::fromRowMajor34Orthonormalised): for a pose the
+// receiver composes further, e.g. the mapper's odometry poses.
+inline Eigen::Isometry3d fromSliceOrthonormalised(const rc::Pose& p) {
+  return rc::geometry::fromRowMajor34Orthonormalised(toRowMajor34(p));
 }
 
 }  // namespace rc::runtime
