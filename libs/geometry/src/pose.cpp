@@ -1,4 +1,5 @@
 #include <rc/geometry/pose.hpp>
+#include <rc/geometry/row_major34.hpp>
 
 #include <algorithm>
 #include <cmath>

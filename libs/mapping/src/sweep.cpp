@@ -1,4 +1,4 @@
-#include <rc/geometry/pose.hpp>
+#include <rc/geometry/row_major34.hpp>
 #include <rc/io/cloud.hpp>
 #include <rc/io/fused_schema.hpp>
 #include <rc/mapping/sweep.hpp>

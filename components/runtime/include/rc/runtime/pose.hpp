@@ -3,7 +3,7 @@
 // (rc::geometry::RowMajor34, the recording's Pose34): the one conversion every component uses.
 #include <RcCommon.h>
 
-#include <rc/geometry/pose.hpp>
+#include <rc/geometry/row_major34.hpp>
 
 namespace rc::runtime {
 
