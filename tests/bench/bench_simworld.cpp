@@ -2,6 +2,8 @@
 // scene at 40 Hz while the actuator nods. Usage: bench_simworld SCENE RIG(nodding|rotating) SECONDS
 #include "world.hpp"
 
+#include <rc/io/json.hpp>
+
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -46,8 +48,14 @@ int main(int argc, char* argv[]) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c1);
   const double cpu = (c1.tv_sec - c0.tv_sec) + 1e-9 * (c1.tv_nsec - c0.tv_nsec);
-  std::printf("{\"sim_seconds\": %.3f, \"wall_seconds\": %.3f, \"cpu_seconds\": %.3f, \"scans\": %lld, "
-              "\"sim_realtime_factor\": %.2f, \"scans_per_cpu_second\": %.1f}\n",
-              seconds, wall, cpu, (long long)scans, seconds / wall, scans / cpu);
+  using rc::io::Json;
+  Json j = Json::object();
+  j.set("sim_seconds", Json::fixed(seconds, 3))
+      .set("wall_seconds", Json::fixed(wall, 3))
+      .set("cpu_seconds", Json::fixed(cpu, 3))
+      .set("scans", scans)
+      .set("sim_realtime_factor", Json::fixed(seconds / wall, 2))
+      .set("scans_per_cpu_second", Json::fixed(scans / cpu, 1));
+  std::printf("%s\n", j.dump(-1).c_str());
   return 0;
 }

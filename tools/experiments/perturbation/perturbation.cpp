@@ -6,15 +6,14 @@
 // Success: within 2 deg and 5 cm of the truth.
 #include "sweep_sim.hpp"
 
+#include <rc/io/json.hpp>
 #include <rc/io/pcd.hpp>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <random>
-#include <sstream>
 #include <string>
 
 using namespace rc::reg;
@@ -89,8 +88,11 @@ int main(int argc, char** argv) {
     }
   }
   try {
-    std::ostringstream js;
-    js << "{\n  \"trials\": " << trials << ",\n  \"max_perturbation_m\": 0.5,\n  \"max_perturbation_deg\": 30,\n";
+    using rc::io::Json;
+    // Rates and seconds to six significant digits, as the figures have always been written.
+    auto num = [](double v) { return Json::sig(v, 6); };
+    Json js = Json::object();
+    js.set("trials", trials).set("max_perturbation_m", 0.5).set("max_perturbation_deg", 30);
     auto scene = std::make_shared<const rc::sim::Scene>(rc::sim::Scene::load(scene_path));
     const auto T_w_a = rc::regsim::planarPose(-1.8, 0.6, -0.20);
     const auto T_w_b = rc::regsim::planarPose(-1.3, 0.45, 0.0);
@@ -105,7 +107,7 @@ int main(int argc, char** argv) {
     for (Method m : {Method::PointToPoint, Method::PointToPlane, Method::Thermo}) {
       double sec = 0;
       const double r = successRate(py, m, truth, trials, threads, &sec);
-      js << "  \"success_rate_" << methodName(m) << "\": " << r << ",\n  \"seconds_" << methodName(m) << "\": " << sec << ",\n";
+      js.set("success_rate_" + methodName(m), num(r)).set("seconds_" + methodName(m), num(sec));
       std::fprintf(stderr, "lab-room %s: %.2f (%.1f s)\n", methodName(m).c_str(), r, sec);
     }
     if (!real.empty()) {
@@ -127,16 +129,12 @@ int main(int argc, char** argv) {
       const Pyramid pr = pyramid(cloud, t, 0.1);
       double sec = 0;
       const double r = successRate(pr, Method::PointToPlane, T_t_s.matrix(), trials, threads, &sec);
-      js << "  \"success_rate_real_p2plane\": " << r << ",\n  \"seconds_real_p2plane\": " << sec << ",\n";
-      js << "  \"real_points\": " << cloud.size() << ",\n";
+      js.set("success_rate_real_p2plane", num(r)).set("seconds_real_p2plane", num(sec)).set("real_points", cloud.size());
       std::fprintf(stderr, "real p2plane: %.2f (%.1f s)\n", r, sec);
     }
-    js << "  \"lab_room_points\": [" << sb.cloud.size() << ", " << sa.cloud.size() << "]\n}\n";
-    std::printf("%s", js.str().c_str());
-    if (!out.empty()) {
-      std::ofstream o(out);
-      o << js.str();
-    }
+    js.set("lab_room_points", Json::array({sb.cloud.size(), sa.cloud.size()}));
+    std::printf("%s\n", js.dump().c_str());
+    if (!out.empty()) rc::io::writeJsonFile(out, js);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rc-experiment-perturbation: error: %s\n", e.what());
