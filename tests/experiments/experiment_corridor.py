@@ -1,8 +1,14 @@
 #!/usr/bin/env python3
-"""tools/rc experiment corridor: the thermography paper's Thermo-ICP corridor (docs/registration.md).
+"""tools/rc experiment corridor [--seeds A..B]: the thermography paper's Thermo-ICP corridor
+(docs/registration.md), one run per seed (default 1..10; about 25 s a seed).
 
-Runs BUILD/bin/rc-experiment-corridor (two simulated sweeps of etc/scenes/corridor.scene with the
-rotating rig, temperatures as a fused sweep carries them; ICP vs Thermo-ICP) and writes its keys.
+Each seed runs BUILD/bin/rc-experiment-corridor: the Kenaf stands at the experiment's origin and at
+(-200 mm, 0, 0, 10 deg) from it in etc/scenes/corridor.scene; each sweep is the simulated rotating
+laser with the thermal camera's rendered frames, fused by the fusion component's core
+(rc::fusion::StreamFusion, etc/fusion.conf's values) from the gyro odometry; then plain ICP and
+Thermo-ICP from the identity. Seed N draws the simulator's noise with seeds 2N-1 and 2N.
+Writes the per-seed table, the mean, the worst seed and how many seeds met the goals
+(tests/experiments/seedtable.py).
 """
 import argparse
 import json
@@ -10,40 +16,67 @@ import os
 import subprocess
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from seedtable import Goal, SeedTable, parse_seeds, SeedsError  # noqa: E402
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+GOALS = [
+    Goal("thermo_error_mm", "<=", 10.0),
+    Goal("thermo_yaw_error_deg", "<=", 0.3),
+    Goal("icp_degenerate", "==", True),
+]
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "experiments", "corridor.json"))
-    ap.add_argument("--clouds", help="also write the two sweeps (PLY) to this folder")
+    ap.add_argument("--seeds", default="1..10", help="seeds to run, e.g. 1..10, 3 or 1,4,7 (default 1..10)")
+    ap.add_argument("--rig", help="rig file the fusion uses (default etc/rigs/rotating.conf)")
+    ap.add_argument("--clouds", help="also write each seed's two fused sweeps (PLY) to this folder")
     args = ap.parse_args()
+    try:
+        seeds = parse_seeds(args.seeds)
+    except SeedsError as e:
+        sys.exit("experiment corridor: %s" % e)
     exe = os.path.join(args.build, "bin", "rc-experiment-corridor")
     if not os.access(exe, os.X_OK):
         sys.exit("experiment corridor: %s is missing (build target rc-experiment-corridor)" % exe)
-    cmd = [exe, "--scene", os.path.join(ROOT, "etc", "scenes", "corridor.scene"), "--out", args.out]
-    if args.clouds:
-        os.makedirs(args.clouds, exist_ok=True)
-        cmd += ["--clouds", args.clouds]
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    if r.returncode != 0:
-        sys.stderr.write(r.stderr)
-        sys.exit("experiment corridor: the driver failed (exit %d)" % r.returncode)
-    res = json.load(open(args.out))
-    goals = {
-        "thermo_error_mm <= 10": res["thermo_error_mm"] <= 10,
-        "thermo yaw error <= 0.3 deg": abs(res["thermo_yaw_deg"] - res["truth_yaw_deg"]) <= 0.3,
-        "ICP flagged degenerate along the corridor": res["icp_degenerate"],
-    }
-    res["goals_met"] = all(goals.values())
+    out_dir = os.path.dirname(os.path.abspath(args.out))
+    os.makedirs(out_dir, exist_ok=True)
+    table = SeedTable("corridor", GOALS)
+    for seed in seeds:
+        seed_out = os.path.join(out_dir, "corridor-seed%d.json" % seed)
+        cmd = [exe, "--root", ROOT, "--seed", str(seed), "--out", seed_out]
+        if args.rig:
+            cmd += ["--rig", args.rig]
+        if args.clouds:
+            d = os.path.join(args.clouds, "seed%d" % seed)
+            os.makedirs(d, exist_ok=True)
+            cmd += ["--clouds", d]
+        r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        if r.returncode != 0:
+            sys.stderr.write(r.stderr)
+            sys.exit("experiment corridor: the driver failed on seed %d (exit %d)" % (seed, r.returncode))
+        with open(seed_out) as f:
+            res = json.load(f)
+        os.remove(seed_out)
+        res.pop("seed", None)
+        table.add(seed, res)
+        print("corridor seed %d: thermo %.2f mm %.3f deg, icp %.1f mm degenerate %s (%.0f s)" % (
+            seed, res["thermo_error_mm"], res["thermo_yaw_error_deg"], res["icp_error_mm"],
+            res["icp_degenerate"], res["seconds"]), file=sys.stderr)
+    summary = table.summary()
+    summary["goals_met"] = summary["goals_met_on_worst_seed"]
+    summary["method"] = ("two stop-and-scan sweeps per seed through the in-process pipeline (simulated robot, "
+                         "rendered thermal frames, rc::fusion::StreamFusion with etc/fusion.conf's values, gyro odometry); "
+                         "calibration: the rig file the renderer uses (exact)")
     with open(args.out, "w") as f:
-        json.dump(res, f, indent=2)
+        json.dump(summary, f, indent=2)
         f.write("\n")
-    print(json.dumps(res, indent=2))
-    for k, v in goals.items():
-        print("%-45s %s" % (k, "ok" if v else "MISSED"), file=sys.stderr)
+    print(table.text())
+    print("wrote %s" % args.out, file=sys.stderr)
 
 
 if __name__ == "__main__":

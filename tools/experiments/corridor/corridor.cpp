@@ -1,38 +1,196 @@
-// rc-experiment-corridor --scene etc/scenes/corridor.scene --out FILE.json [--clouds DIR]
-// The thermography paper's Thermo-ICP experiment: two sweeps of a featureless corridor, at the
-// origin and at (x, y, z, yaw) = (-200 mm, 0, 0, +10 deg) from it, a body warmer on the wall;
+// rc-experiment-corridor --root REPO --seed N --out FILE.json [--rig FILE] [--clouds DIR] [--pan-deg D]
+//                        [--voxel M] [--max-range M]
+// The thermography paper's Thermo-ICP experiment: two sweeps of a featureless corridor
+// (etc/scenes/corridor.scene), the Kenaf standing at the origin of the experiment (on the centre
+// line, 0.4 m before the body warmer) and at (x, y, z, yaw) = (-200 mm, 0, 0, +10 deg) from it;
 // plain ICP (point-to-point) against Thermo-ICP, both from the identity.
-#include "sweep_sim.hpp"
-
+//
+// Both sweeps come through the pipeline a user runs, in process (no Ice): the simulated robot
+// (rc_simworld: rotating laser table at 6 rpm with its quantised encoder, the tracked base with
+// its wheel encoders and gyro) and the thermal camera rendered by rc::sim::Renderer at 8 fps with
+// its pan table swinging +-1.2 rad at 1 rad/s (as tools/rc demo drives it), fused by the fusion
+// component's core (rc::fusion::StreamFusion, the library's defaults = etc/fusion.conf: range
+// smoothing, chunked fusion, footprint flags, the time blend, the validity rules) from the
+// gyro odometry. Each fused sweep is taken into the robot frame at its start by the odometry's
+// pose there; a temperature is valid where the fusion set FlagTemperature (and not a mixed edge).
+//
+// The rig the fusion uses is the rig file's (the calibration the pipeline would load); the
+// renderer uses the same file, so the extrinsics and intrinsics are exact here (docs/registration.md).
+#include <rc/fusion/stream_fusion.hpp>
+#include <rc/geometry/kinematics.hpp>
 #include <rc/io/cloud.hpp>
-#include <rc/simulation/scene.hpp>
+#include <rc/io/json.hpp>
+#include <rc/registration/registration.hpp>
 
+#include "sim_capture.hpp"
+
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <unistd.h>
 
+namespace ex = rc::experiments;
+namespace fu = rc::fusion;
 using namespace rc::reg;
+using rc::io::Json;
 
 namespace {
-std::string vec(const Eigen::Vector3d& v) {
-  char b[128];
-  std::snprintf(b, sizeof b, "[%.3f, %.3f, %.3f]", v.x(), v.y(), v.z());
-  return b;
-}
+
 double yawDeg(const Eigen::Matrix4d& T) { return std::atan2(T(1, 0), T(0, 0)) * 180 / M_PI; }
+
+Json vec3(const Eigen::Vector3d& v, int decimals) {
+  return Json::array({Json::fixed(v.x(), decimals), Json::fixed(v.y(), decimals), Json::fixed(v.z(), decimals)});
+}
+
+struct Pose2 {
+  double x, y, yaw_deg;
+};
+
+struct Taken {
+  PointCloud cloud;                  // robot frame at the sweep's start (odometry pose)
+  rc::io::Cloud io;                  // the same, for --clouds
+  Eigen::Isometry3d T_world_robot_true = Eigen::Isometry3d::Identity();
+  size_t points = 0, with_temperature = 0;
+  int thermal_frames = 0;
+  double hot_threshold_c = NAN;
+};
+
+// One stop-and-scan at `pose`: a path standing there for the sweep, captured and fused.
+Taken takeSweep(const std::string& root, const std::string& rig_file, const Pose2& pose, uint64_t seed,
+                double pan_rad, const std::string& tmp_dir) {
+  const std::string path_file = tmp_dir + "/corridor-" + std::to_string(seed) + ".path";
+  {
+    std::ofstream p(path_file);
+    char b[256];
+    std::snprintf(b, sizeof b, "start %.6f %.6f %.9fdeg\n", pose.x, pose.y, pose.yaw_deg);
+    p << "version 1\npath corridor-stop\nscene corridor\nrobot kenaf\n" << b << "wait 1\nscan s\nwait 12\n";
+    if (!p) throw std::runtime_error("cannot write " + path_file);
+  }
+  ex::CaptureConfig cc;
+  cc.scene_file = root + "/etc/scenes/corridor.scene";
+  cc.path_file = path_file;
+  cc.rig_file = rig_file;
+  cc.seed = seed;
+  cc.thermal_fps = 8.0;
+  // The thermal table stands panned towards the north wall (as the board experiment pans towards
+  // the board): a point gets a temperature only from frames within the fusion's time margin of
+  // its beam (image_time_margin_s), so a swinging pan leaves most of a standing sweep unseen.
+  cc.pan_rad = pan_rad;
+  cc.thermal_samples_per_axis = 3;
+  const auto marks = ex::pathScanMarks(cc.scene_file, cc.path_file, ex::kWorldStartUs);
+  if (marks.empty()) throw std::logic_error("corridor: the stop path has no scan mark");
+  const int64_t t0 = marks.front().second, t1 = t0 + 10'000'000;  // one turn of the table (6 rpm)
+  cc.t_begin_us = ex::kWorldStartUs;
+  cc.t_end_us = t1 + 500'000;
+
+  std::unique_ptr<fu::StreamFusion> core;
+  std::shared_ptr<const fu::FusedCloud> fused;
+  int lines = 0, frames = 0;
+  std::vector<std::pair<int64_t, Eigen::Isometry3d>> truth;
+  auto step = [&](ex::Capture& cap, int64_t) {
+    if (!core) {
+      fu::LaserRig rig;
+      rig.chain = cap.chain;
+      rig.T_robot_head = cap.T_robot_head;
+      rig.range_min_m = cap.spec.range_min_m;
+      rig.range_max_m = cap.spec.range_max_m;
+      fu::StreamFusionConfig cfg;  // the library's defaults: etc/fusion.conf's values
+      cfg.assembly.T_robot_rgb = cap.T_robot_rgb;
+      cfg.assembly.thermal_mount.T_robot_pan = cap.T_robot_pan;
+      cfg.assembly.thermal_mount.T_pan_camera = cap.T_pan_thermal;
+      cfg.assembly.max_frames = 200;
+      cfg.assembly.wait_timeout_s = 3600;
+      cfg.assembly.odometry_source = "gyro3d";
+      core = std::make_unique<fu::StreamFusion>(rig, cfg);
+    }
+    for (const auto& o : cap.odom) {
+      core->addOdometry(o.stamp_us, o.T_odom_robot, "gyro3d");
+      truth.emplace_back(o.stamp_us, o.T_world_robot_true);
+    }
+    for (auto& f : cap.thermal) {
+      fu::ThermalImage im;
+      im.stamp_us = f.stamp_us;
+      im.frame_id = f.id;
+      im.model = cap.thermal_model;
+      im.temperature_c = std::move(f.celsius);
+      core->addThermal(std::move(im), f.pan_rad);
+      ++frames;
+    }
+    for (auto& l : cap.lines) {
+      if (l.stamp_us < t0 || l.stamp_us >= t1) continue;
+      fu::LaserLineData d;
+      d.stamp_us = l.stamp_us;
+      d.seq = l.seq;
+      d.sweep_id = 0;
+      d.beam_time_s = cap.spec.beam_time_s;
+      d.angle_min_rad = cap.spec.angle_min_rad;
+      d.angle_step_rad = cap.spec.angle_step_rad;
+      d.ranges_m = std::move(l.ranges_m);
+      d.intensities = std::move(l.intensities);
+      d.joint_rad = std::move(l.joint_rad);
+      core->addLine(std::move(d));
+      ++lines;
+    }
+    cap.odom.clear();
+    cap.thermal.clear();
+    cap.lines.clear();
+    cap.rgb.clear();
+  };
+  ex::capture(cc, {}, step);
+  if (!core || lines == 0) throw std::runtime_error("corridor: the capture produced no laser lines");
+  core->sweepReady(0, lines);
+  core->process(fu::StreamFusion::Clock::now() + std::chrono::hours(2),
+                [&](const fu::FusedCloud& c) { fused = std::make_shared<fu::FusedCloud>(c); });
+  if (!fused) throw std::runtime_error("corridor: the sweep was not fused: " + core->status().last_error);
+
+  Taken t;
+  t.thermal_frames = frames;
+  t.hot_threshold_c = fused->hot_threshold_c;
+  const Eigen::Isometry3f T_robot_world = fused->T_world_robot_start.inverse().cast<float>();
+  auto& io = t.io;
+  std::vector<float> temp;
+  for (size_t i = 0; i < fused->size(); ++i) {
+    const Eigen::Vector3f pw(fused->xyz_world[3 * i], fused->xyz_world[3 * i + 1], fused->xyz_world[3 * i + 2]);
+    const Eigen::Vector3f p = T_robot_world * pw;
+    const uint8_t f = fused->flags[i];
+    const bool valid = (f & fu::FlagTemperature) && !(f & fu::FlagMixedEdge) && std::isfinite(fused->temperature_c[i]);
+    t.cloud.points.push_back(p);
+    t.cloud.temperature.push_back(valid ? fused->temperature_c[i] : NAN);
+    io.x.push_back(p.x()), io.y.push_back(p.y()), io.z.push_back(p.z());
+    temp.push_back(valid ? fused->temperature_c[i] : NAN);
+    t.with_temperature += valid;
+  }
+  io.float_names = {"temperature"};
+  io.float_values = {temp};
+  t.points = fused->size();
+  // The true pose at the sweep's start (nearest base reading).
+  for (const auto& [s, T] : truth)
+    if (s <= fused->start_us) t.T_world_robot_true = T;
+  return t;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string scene_path = "etc/scenes/corridor.scene", out, clouds;
+  std::string root = ".", out, clouds, rig_file;
+  uint64_t seed = 1;
   double voxel = 0.03, max_range = 6.0;
+  // 65 deg: midway between the warmer's bearings from the thermal camera at the two stops (75 and
+  // 54 deg), from the scene's layout.
+  double pan_deg = 65;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
-    if (a == "--scene") scene_path = argv[i + 1];
+    if (a == "--root") root = argv[i + 1];
     else if (a == "--out") out = argv[i + 1];
     else if (a == "--clouds") clouds = argv[i + 1];
+    else if (a == "--rig") rig_file = argv[i + 1];
+    else if (a == "--seed") seed = std::stoull(argv[i + 1]);
     else if (a == "--voxel") voxel = std::stod(argv[i + 1]);
+    else if (a == "--pan-deg") pan_deg = std::stod(argv[i + 1]);
     else if (a == "--max-range") max_range = std::stod(argv[i + 1]);
     else {
       std::fprintf(stderr, "rc-experiment-corridor: unknown option %s\n", a.c_str());
@@ -40,23 +198,36 @@ int main(int argc, char** argv) {
     }
   }
   try {
-    auto scene = std::make_shared<const rc::sim::Scene>(rc::sim::Scene::load(scene_path));
+    if (rig_file.empty()) rig_file = root + "/etc/rigs/rotating.conf";
+    const auto wall0 = std::chrono::steady_clock::now();
+    const std::string tmp = std::filesystem::temp_directory_path() / ("rc-corridor-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(tmp);
     // Origin of the experiment: on the centre line, 0.4 m before the warmer (x = 12 on the north wall).
-    const rc::geometry::Isometry3d T_w_r1 = rc::regsim::planarPose(11.6, 0, 0);
-    const rc::geometry::Isometry3d T_r1_r2 = rc::regsim::planarPose(-0.2, 0, 10.0 * M_PI / 180);
-    const rc::geometry::Isometry3d T_w_r2 = T_w_r1 * T_r1_r2;
-    rc::regsim::SweepOptions so;
-    so.max_range_m = max_range;  // the corridor's ends (11.6 m and 12.4 m away) stay out of range
-    so.seed = 1;
-    const auto s1 = rc::regsim::simulateSweep(scene, T_w_r1, so);
-    so.seed = 2;
-    const auto s2 = rc::regsim::simulateSweep(scene, T_w_r2, so);
+    const Pose2 p1{11.6, 0, 0};
+    const rc::geometry::Isometry3d T_r1_r2_nominal = rc::geometry::fromXyzRpy(-0.2, 0, 0, 0, 0, 10.0 * M_PI / 180);
+    const rc::geometry::Isometry3d T_w_r2 = rc::geometry::fromXyzRpy(p1.x, p1.y, 0, 0, 0, 0) * T_r1_r2_nominal;
+    const Pose2 p2{T_w_r2.translation().x(), T_w_r2.translation().y(), 10.0};
+    // Independent noise for the two sweeps: seeds 2N-1 and 2N of the simulator's models.
+    Taken s1 = takeSweep(root, rig_file, p1, 2 * seed - 1, pan_deg * M_PI / 180, tmp);
+    Taken s2 = takeSweep(root, rig_file, p2, 2 * seed, pan_deg * M_PI / 180, tmp);
+    std::filesystem::remove_all(tmp);
+    // Returns beyond max_range are dropped (the corridor's ends, 11.6 m and 12.4 m away, would
+    // otherwise fix the translation along it).
+    auto crop = [&](const PointCloud& c) {
+      PointCloud o;
+      for (size_t i = 0; i < c.size(); ++i)
+        if (c.points[i].norm() <= max_range) o.points.push_back(c.points[i]), o.temperature.push_back(c.temperature[i]);
+      return o;
+    };
     if (!clouds.empty()) {
+      std::filesystem::create_directories(clouds);
       rc::io::writePly(clouds + "/corridor_target.ply", s1.io);
       rc::io::writePly(clouds + "/corridor_source.ply", s2.io);
     }
-    const PointCloud target = voxelDownsample(s1.cloud, voxel), source = voxelDownsample(s2.cloud, voxel);
-    const Eigen::Matrix4d truth = T_r1_r2.matrix();
+    const PointCloud target = voxelDownsample(crop(s1.cloud), voxel), source = voxelDownsample(crop(s2.cloud), voxel);
+    // Truth: the true relative pose of the two stops (the base settles on the floor: the nominal
+    // (-0.2, 0, 0, 10 deg) to well below a millimetre).
+    const Eigen::Matrix4d truth = (s1.T_world_robot_true.inverse() * s2.T_world_robot_true).matrix();
     Params p;
     p.rejection.max_distance = 0.5;
     p.convergence.max_iterations = 100;
@@ -65,7 +236,7 @@ int main(int argc, char** argv) {
     const Result icp = registerClouds(source, target, p);
     p.method = Method::Thermo;
     const Result th = registerClouds(source, target, p);
-    const Eigen::Vector3d axis = T_w_r1.linear().transpose() * Eigen::Vector3d::UnitX();  // corridor axis, target frame
+    const Eigen::Vector3d axis = Eigen::Vector3d::UnitX();  // the corridor's axis in the target (robot 1) frame
     bool icp_deg = false;
     Eigen::Vector3d deg_dir = Eigen::Vector3d::Zero();
     for (const auto& d : icp.degeneracy.directions)
@@ -76,31 +247,46 @@ int main(int argc, char** argv) {
     if (!icp_deg && !icp.degeneracy.directions.empty()) deg_dir = icp.degeneracy.directions[0].translation;
     const Eigen::Vector3d ti = icp.T_target_source.topRightCorner<3, 1>() * 1000, tt = th.T_target_source.topRightCorner<3, 1>() * 1000;
     const Eigen::Vector3d tr = truth.topRightCorner<3, 1>() * 1000;
-    char buf[4096];
-    std::snprintf(buf, sizeof buf,
-                  "{\n  \"truth_translation_mm\": %s,\n  \"truth_yaw_deg\": %.3f,\n"
-                  "  \"icp_translation_mm\": %s,\n  \"icp_yaw_deg\": %.3f,\n  \"icp_error_mm\": %.2f,\n"
-                  "  \"icp_rotation_error_deg\": %.3f,\n  \"icp_iterations\": %d,\n"
-                  "  \"thermo_translation_mm\": %s,\n  \"thermo_yaw_deg\": %.3f,\n  \"thermo_error_mm\": %.2f,\n"
-                  "  \"thermo_yaw_error_deg\": %.3f,\n  \"thermo_rotation_error_deg\": %.3f,\n  \"thermo_iterations\": %d,\n"
-                  "  \"thermo_K\": %.6g,\n  \"icp_degenerate\": %s,\n  \"degenerate_direction\": %s,\n"
-                  "  \"icp_degeneracy_relative_eigenvalue\": %.3g,\n  \"thermo_degenerate\": %s,\n"
-                  "  \"source_points\": %zu,\n  \"target_points\": %zu,\n  \"source_valid_temperatures\": %zu,\n"
-                  "  \"voxel_m\": %.3f,\n  \"max_range_m\": %.1f\n}\n",
-                  vec(tr).c_str(), 10.0, vec(ti).c_str(), yawDeg(icp.T_target_source), (ti - tr).norm(),
-                  rotationErrorDeg(icp.T_target_source, truth), icp.iterations, vec(tt).c_str(), yawDeg(th.T_target_source),
-                  (tt - tr).norm(), std::abs(yawDeg(th.T_target_source) - 10.0), rotationErrorDeg(th.T_target_source, truth),
-                  th.iterations, th.K, icp_deg ? "true" : "false", vec(deg_dir).c_str(),
-                  icp.degeneracy.directions.empty() ? 1.0 : icp.degeneracy.directions[0].relative,
-                  th.degeneracy.degenerate ? "true" : "false", source.size(), target.size(), source.validTemperatureCount(), voxel,
-                  max_range);
-    std::cout << buf;
+    const double truth_yaw = yawDeg(truth);
+    Json j = Json::object();
+    j.set("seed", int64_t(seed));
+    j.set("truth_translation_mm", vec3(tr, 3));
+    j.set("truth_yaw_deg", Json::fixed(truth_yaw, 4));
+    j.set("icp_translation_mm", vec3(ti, 3));
+    j.set("icp_yaw_deg", Json::fixed(yawDeg(icp.T_target_source), 4));
+    j.set("icp_error_mm", Json::fixed((ti - tr).norm(), 3));
+    j.set("icp_rotation_error_deg", Json::fixed(rotationErrorDeg(icp.T_target_source, truth), 4));
+    j.set("icp_iterations", icp.iterations);
+    j.set("thermo_translation_mm", vec3(tt, 3));
+    j.set("thermo_yaw_deg", Json::fixed(yawDeg(th.T_target_source), 4));
+    j.set("thermo_error_mm", Json::fixed((tt - tr).norm(), 3));
+    j.set("thermo_yaw_error_deg", Json::fixed(std::abs(yawDeg(th.T_target_source) - truth_yaw), 4));
+    j.set("thermo_rotation_error_deg", Json::fixed(rotationErrorDeg(th.T_target_source, truth), 4));
+    j.set("thermo_iterations", th.iterations);
+    j.set("thermo_K", Json::sig(th.K, 6));
+    j.set("icp_degenerate", icp_deg);
+    j.set("degenerate_direction", vec3(deg_dir, 3));
+    j.set("icp_degeneracy_relative_eigenvalue",
+          Json::sig(icp.degeneracy.directions.empty() ? 1.0 : icp.degeneracy.directions[0].relative, 3));
+    j.set("thermo_degenerate", th.degeneracy.degenerate);
+    j.set("source_points", source.size());
+    j.set("target_points", target.size());
+    j.set("source_valid_temperatures", source.validTemperatureCount());
+    j.set("target_valid_temperatures", target.validTemperatureCount());
+    j.set("fused_points", Json::array({Json(s1.points), Json(s2.points)}));
+    j.set("fused_with_temperature", Json::array({Json(s1.with_temperature), Json(s2.with_temperature)}));
+    j.set("thermal_frames", Json::array({Json(s1.thermal_frames), Json(s2.thermal_frames)}));
+    j.set("hot_threshold_c", Json::array({Json::fixed(s1.hot_threshold_c, 2), Json::fixed(s2.hot_threshold_c, 2)}));
+    j.set("voxel_m", voxel);
+    j.set("max_range_m", max_range);
+    j.set("thermal_pan_deg", pan_deg);
+    j.set("rig_file", rig_file);
+    j.set("calibration", "rig file (the renderer's own: exact)");
+    j.set("temperatures", "rendered thermal frames fused by rc::fusion::StreamFusion (etc/fusion.conf defaults)");
+    j.set("seconds", Json::fixed(std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(), 1));
+    std::cout << j.dump() << "\n";
     std::cerr << "icp degeneracy: " << icp.degeneracy.describe() << "\n";
-    if (!out.empty()) {
-      std::ofstream o(out);
-      o << buf;
-      if (!o) throw std::runtime_error("cannot write " + out);
-    }
+    if (!out.empty()) rc::io::writeJsonFile(out, j);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rc-experiment-corridor: error: %s\n", e.what());
