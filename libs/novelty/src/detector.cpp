@@ -365,7 +365,87 @@ void DetectorConfig::validate() const {
   if (align_iterations < 0 || align_iterations > 100) throw NoveltyError("config: align_iterations must be in 0..100");
 }
 
+namespace {
+
+// Range images of a map from its viewpoints: per viewpoint and direction bin (azimuth x
+// elevation), the farthest return of the map in that bin.
+class SeenThrough {
+ public:
+  SeenThrough(const Points& map, const Eigen::Isometry3f* T_map, const Points& origins, const Eigen::Isometry3f* T_origins,
+              double bin_deg)
+      : bin_(bin_deg * M_PI / 180), naz_(int(std::ceil(2 * M_PI / bin_))), nel_(int(std::ceil(M_PI / bin_)) + 1) {
+    for (const auto& o : origins) origins_.push_back(T_origins ? Eigen::Vector3f(*T_origins * o) : o);
+    far_.assign(origins_.size() * size_t(naz_) * size_t(nel_), 0.0f);
+    tbb::parallel_for(size_t(0), origins_.size(), [&](size_t k) {
+      float* img = &far_[k * size_t(naz_) * size_t(nel_)];
+      for (const auto& q0 : map) {
+        if (!q0.allFinite()) continue;
+        const Eigen::Vector3f q = T_map ? Eigen::Vector3f(*T_map * q0) : q0;
+        const Eigen::Vector3f d = q - origins_[k];
+        const float r = d.norm();
+        if (!(r > 1e-3f)) continue;
+        float& cell = img[index(d, r)];
+        cell = std::max(cell, r);
+      }
+    });
+  }
+  // Some viewpoint has a return beyond p (by margin) within one bin of p's direction.
+  bool seenThrough(const Eigen::Vector3f& p, double margin) const {
+    for (size_t k = 0; k < origins_.size(); ++k) {
+      const Eigen::Vector3f d = p - origins_[k];
+      const float r = d.norm();
+      if (!(r > 1e-3f)) continue;
+      const int az = azBin(d), el = elBin(d, r);
+      const float* img = &far_[k * size_t(naz_) * size_t(nel_)];
+      for (int de = -1; de <= 1; ++de) {
+        const int e = el + de;
+        if (e < 0 || e >= nel_) continue;
+        for (int da = -1; da <= 1; ++da)
+          if (img[size_t(e) * naz_ + size_t((az + da + naz_) % naz_)] > r + margin) return true;
+      }
+    }
+    return false;
+  }
+
+ private:
+  int azBin(const Eigen::Vector3f& d) const {
+    const double a = std::atan2(double(d.y()), double(d.x())) + M_PI;
+    return std::min(naz_ - 1, int(a / bin_));
+  }
+  int elBin(const Eigen::Vector3f& d, float r) const {
+    const double e = std::asin(std::clamp(double(d.z()) / r, -1.0, 1.0)) + M_PI / 2;
+    return std::min(nel_ - 1, int(e / bin_));
+  }
+  size_t index(const Eigen::Vector3f& d, float r) const { return size_t(elBin(d, r)) * naz_ + size_t(azBin(d)); }
+  double bin_;
+  int naz_, nel_;
+  Points origins_;
+  std::vector<float> far_;
+};
+
+DetectionResult detectImpl(const Points& reference, const Points& current_in, const DetectorConfig& cfg,
+                           const Viewpoints* views);
+
+}  // namespace
+
 DetectionResult detectNovelty(const Points& reference, const Points& current_in, const DetectorConfig& cfg) {
+  return detectImpl(reference, current_in, cfg, nullptr);
+}
+
+DetectionResult detectNovelty(const Points& reference, const Points& current_in, const DetectorConfig& cfg,
+                              const Viewpoints& views) {
+  if (!(views.bin_deg > 0.05 && views.bin_deg <= 10)) throw NoveltyError("viewpoints: bin_deg must be in (0.05, 10]");
+  if (!(views.margin_m >= 0 && views.margin_m < 10)) throw NoveltyError("viewpoints: margin_m must be in [0, 10) m");
+  for (const auto* side : {&views.reference, &views.current})
+    for (const auto& o : *side)
+      if (!o.allFinite()) throw NoveltyError("viewpoints: a viewpoint is not finite");
+  return detectImpl(reference, current_in, cfg, &views);
+}
+
+namespace {
+
+DetectionResult detectImpl(const Points& reference, const Points& current_in, const DetectorConfig& cfg,
+                           const Viewpoints* views) {
   const auto t0 = Clock::now();
   cfg.validate();
   auto finite = [](const Points& p) {
@@ -425,6 +505,31 @@ DetectionResult detectNovelty(const Points& reference, const Points& current_in,
   res.changed_current = std::move(ap.changed);
   if (cfg.detect_disappeared) res.changed_reference = std::move(dis.changed);
   else res.changed_reference.assign(reference.size(), 0);
+  // Visibility: changed only where the other map saw through the point.
+  auto visible = [&](std::vector<uint8_t>& changed, std::vector<int>& changed_voxels, const VoxelPyramid& pyr, const Points& pts,
+                     const Eigen::Isometry3f* T_pts, const Points& other, const Eigen::Isometry3f* T_other,
+                     const Points& other_views) {
+    if (other_views.empty()) return;
+    const SeenThrough st(other, T_other, other_views, T_other, views->bin_deg);
+    const double margin = std::max(views->margin_m, 3 * sigma);
+    tbb::parallel_for(size_t(0), changed.size(), [&](size_t i) {
+      if (changed[i] && !st.seenThrough(T_pts ? Eigen::Vector3f(*T_pts * pts[i]) : pts[i], margin)) changed[i] = 0;
+    });
+    const VoxelLevel& L = pyr.levels[0];
+    std::vector<int> kept;
+    for (int v : changed_voxels) {
+      bool any = false;
+      for (int q = L.point_start[v]; q < L.point_start[v + 1] && !any; ++q) any = changed[L.point_items[q]] != 0;
+      if (any) kept.push_back(v);
+    }
+    changed_voxels = std::move(kept);
+  };
+  if (views) {
+    visible(res.changed_current, ap.changed_voxels, cur, current_in, Tcur ? &*Tcur : nullptr, reference, nullptr, views->reference);
+    if (cfg.detect_disappeared)
+      visible(res.changed_reference, dis.changed_voxels, ref, reference, nullptr, current_in, Tcur ? &*Tcur : nullptr,
+              views->current);
+  }
   res.seconds_mixtures = since(tm);
   res.seconds_pyramids = t_pyr;
   res.seconds_alignment = t_align - t_pyr;
@@ -475,5 +580,7 @@ DetectionResult detectNovelty(const Points& reference, const Points& current_in,
   res.seconds = since(t0);
   return res;
 }
+
+}  // namespace
 
 }  // namespace rc::novelty

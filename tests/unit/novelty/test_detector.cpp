@@ -121,6 +121,74 @@ TEST(Detector, SwappedInputsGiveWhatDisappeared) {
   EXPECT_LT((r.objects[0].centroid.head<2>() - Eigen::Vector2d(1.5, 0.8)).norm(), 0.1);
 }
 
+// Visibility (Viewpoints): a cabinet (0.6 x 0.4 x 1 m at (-2, 1.5)) stands in both rooms; the
+// reference saw only the two faces turned to its viewpoint at the room's centre, the current map
+// has its back and top too (scanned from elsewhere). Without the test those faces are an appeared
+// object; with the reference's viewpoint (behind the box's points it has floor or wall, behind
+// the cabinet's back its own front face) only the box is.
+TEST(Detector, WhatTheOtherMapNeverSawIsNotAChange) {
+  const Eigen::Vector3f c(-2, 1.5, 0.5), h(0.3, 0.2, 0.5);
+  auto cabinet = [&](bool all_faces, Points& out) {
+    const float s = 0.02f;
+    for (float u = -1; u <= 1; u += s / h.y())
+      for (float w = -1; w <= 1; w += s / h.z()) {
+        out.push_back(c + Eigen::Vector3f(h.x(), u * h.y(), w * h.z()));    // +x, seen
+        if (all_faces) out.push_back(c + Eigen::Vector3f(-h.x(), u * h.y(), w * h.z()));
+      }
+    for (float u = -1; u <= 1; u += s / h.x())
+      for (float w = -1; w <= 1; w += s / h.z()) {
+        out.push_back(c + Eigen::Vector3f(u * h.x(), -h.y(), w * h.z()));   // -y, seen
+        if (all_faces) out.push_back(c + Eigen::Vector3f(u * h.x(), h.y(), w * h.z()));
+      }
+    if (all_faces)
+      for (float u = -1; u <= 1; u += s / h.x())
+        for (float v = -1; v <= 1; v += s / h.y()) out.push_back(c + Eigen::Vector3f(u * h.x(), v * h.y(), h.z()));
+  };
+  // A scan's map: the reference keeps only what its viewpoint sees past the cabinet (slab test).
+  const Eigen::Vector3f o_ref(0, 0, 0.5);
+  auto hidden = [&](const Eigen::Vector3f& p) {
+    const Eigen::Vector3f d = p - o_ref;
+    float t0 = 0, t1 = 0.98f;  // up to just before the point
+    for (int k = 0; k < 3; ++k) {
+      if (std::abs(d[k]) < 1e-9f) {
+        if (std::abs(o_ref[k] - c[k]) > h[k]) return false;
+        continue;
+      }
+      float ta = (c[k] - h[k] - o_ref[k]) / d[k], tb = (c[k] + h[k] - o_ref[k]) / d[k];
+      if (ta > tb) std::swap(ta, tb);
+      t0 = std::max(t0, ta), t1 = std::min(t1, tb);
+      if (t0 > t1) return false;
+    }
+    return true;
+  };
+  Room a, b = room(true, 3);
+  for (const auto& p : room(false, 1).pts)
+    if (!hidden(p)) a.pts.push_back(p);
+  cabinet(false, a.pts);
+  const size_t b_room = b.pts.size();
+  cabinet(true, b.pts);
+  auto nearCabinet = [&](const NoveltyObject& o) { return (o.centroid.head<2>() - Eigen::Vector2d(-2, 1.5)).norm() < 0.5; };
+  auto nearBox = [](const NoveltyObject& o) { return (o.centroid.head<2>() - Eigen::Vector2d(1.5, 0.8)).norm() < 0.1; };
+  const auto plain = detectNovelty(a.pts, b.pts);
+  int unseen = 0;
+  for (const auto& o : plain.objects) unseen += o.appeared && nearCabinet(o);
+  EXPECT_GE(unseen, 1);  // the condition the test removes is there
+  Viewpoints views;
+  views.reference = {o_ref};
+  views.current = {Eigen::Vector3f(-1, 0, 0.5), Eigen::Vector3f(-2.8, 2.3, 1.5)};
+  const auto r = detectNovelty(a.pts, b.pts, DetectorConfig{}, views);
+  ASSERT_EQ(r.objects.size(), 1u);
+  EXPECT_TRUE(r.objects[0].appeared);
+  EXPECT_TRUE(nearBox(r.objects[0]));
+  for (size_t i = b_room; i < b.pts.size(); ++i) ASSERT_EQ(r.changed_current[i], 0) << i;
+  Viewpoints bad;
+  bad.reference = {Eigen::Vector3f(NAN, 0, 0)};
+  EXPECT_THROW(detectNovelty(a.pts, b.pts, DetectorConfig{}, bad), NoveltyError);
+  bad.reference.clear();
+  bad.bin_deg = 0;
+  EXPECT_THROW(detectNovelty(a.pts, b.pts, DetectorConfig{}, bad), NoveltyError);
+}
+
 TEST(Detector, ResidualMisregistrationIsRemoved) {
   const Room a = room(false, 1), b = room(true, 3);
   Eigen::Isometry3f E = Eigen::Isometry3f::Identity();

@@ -10,6 +10,7 @@
 
 #include <rc/mapping/mapper.hpp>
 #include <rc/mapping/render.hpp>
+#include <rc/io/json.hpp>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -30,6 +31,7 @@ namespace fs = std::filesystem;
 using namespace rc::mapping;
 using rc::experiments::SimSweepConfig;
 using rc::experiments::SimSweeps;
+using rc::io::Json;
 
 namespace {
 
@@ -134,18 +136,11 @@ cv::Mat toMat(const RgbImage& img) {
   return m;
 }
 
-std::string num(double v) {
-  if (!std::isfinite(v)) return "null";
-  char b[64];
-  std::snprintf(b, sizeof b, "%.6g", v);
-  return b;
-}
-
 // Registration alone against turns in place: the Robex stands at s05 of lab-room-24 and turns by
 // 0.1 rad steps up to 1.5 rad, a (coarse) sweep at each heading; each is registered to the
 // first by mode icp without odometry, once from the no-motion guess only and once with the yaw
 // fan. Held: within 1 deg and 3 cm of the truth.
-std::string turnTest(const std::string& repo, const std::string& cache) {
+rc::io::Json turnTest(const std::string& repo, const std::string& cache) {
   SimSweepConfig c;
   c.scene_file = repo + "/etc/scenes/lab-room.scene";
   c.path_file = "turn-test";
@@ -157,10 +152,8 @@ std::string turnTest(const std::string& repo, const std::string& cache) {
   for (int k = 1; k <= 15; ++k) p << "turnby 0.1\nscan\nwait 6\n";
   c.path_text = p.str();
   const SimSweeps s = sweepsFor(c, cache, "turn test");
-  std::ostringstream js;
   double held_plain = 0, held_fan = 0, fail_plain = INFINITY, fail_fan = INFINITY;
-  js << "  \"turn_test\": {\"turns_rad\": [";
-  std::string plain_list, fan_list;
+  Json turns = Json::array(), plain_list = Json::array(), fan_list = Json::array();
   for (size_t k = 1; k < s.sweeps.size(); ++k) {
     SimSweeps pair;
     pair.sweeps = {s.sweeps[0], s.sweeps[k]};
@@ -173,15 +166,16 @@ std::string turnTest(const std::string& repo, const std::string& cache) {
     const bool hp = plain.steps[0].second, hf = fan.steps[0].second;
     if (hp) held_plain = std::max(held_plain, turn); else fail_plain = std::min(fail_plain, turn);
     if (hf) held_fan = std::max(held_fan, turn); else fail_fan = std::min(fail_fan, turn);
-    js << (k > 1 ? ", " : "") << num(turn);
-    plain_list += std::string(k > 1 ? ", " : "") + (hp ? "true" : "false");
-    fan_list += std::string(k > 1 ? ", " : "") + (hf ? "true" : "false");
+    turns.push(Json::sig(turn, 6));
+    plain_list.push(hp);
+    fan_list.push(hf);
     progressBar("turn test: registering", int(k), int(s.sweeps.size() - 1));
   }
-  js << "], \"held_no_yaw_search\": [" << plain_list << "], \"held_icp_mode\": [" << fan_list << "],\n"
-     << "    \"max_turn_held_no_yaw_search_rad\": " << num(held_plain) << ", \"min_turn_failed_no_yaw_search_rad\": " << num(fail_plain)
-     << ", \"max_turn_held_icp_mode_rad\": " << num(held_fan) << ", \"min_turn_failed_icp_mode_rad\": " << num(fail_fan) << "},\n";
-  return js.str();
+  Json j = Json::object();
+  j.set("turns_rad", turns).set("held_no_yaw_search", plain_list).set("held_icp_mode", fan_list);
+  j.set("max_turn_held_no_yaw_search_rad", Json::sig(held_plain, 6)).set("min_turn_failed_no_yaw_search_rad", Json::sig(fail_plain, 6));
+  j.set("max_turn_held_icp_mode_rad", Json::sig(held_fan, 6)).set("min_turn_failed_icp_mode_rad", Json::sig(fail_fan, 6));
+  return j;
 }
 
 int generate(const Args& a) {
@@ -225,40 +219,45 @@ int main(int argc, char** argv) {
     const std::string cache = a.get("cache", "out/experiments/lab-room-cache");
     const auto runs = split(a.get("runs", "24,31"), ',');
     const auto modes = split(a.get("modes", "icp,odometry,icp_odometry,icp_odometry_loop"), ',');
-    std::ostringstream js;
-    js << "{\n";
+    Json js = Json::object();
+    js.set("seed", int64_t(std::stoull(a.get("seed", "1"))));
     std::vector<cv::Mat> panels, tpanels;
     bool goal_drift = true;
-    double icp_max_held = 0, icp_min_failed = INFINITY;
+    double icp_max_held = 0, icp_min_failed = INFINITY, loop_drift_max = 0;
     for (size_t ri = 0; ri < runs.size(); ++ri) {
       const std::string& run = runs[ri];
       const SimSweepConfig c = sweepConfig(repo, run, a);
       const SimSweeps s = sweepsFor(c, cache + "/" + run + (a.has("quick") ? "-quick" : ""), "lab-room-" + run);
       double max_turn = 0;
       for (double t : s.turn_rad) max_turn = std::max(max_turn, t);
-      js << "  \"run" << run << "\": {\n    \"scans\": " << s.sweeps.size() << ",\n    \"max_turn_rad\": " << num(max_turn) << ",\n";
+      Json jr = Json::object();
+      jr.set("scans", s.sweeps.size()).set("max_turn_rad", Json::sig(max_turn, 6));
       std::map<std::string, ModeResult> results;
       for (size_t mi = 0; mi < modes.size(); ++mi) {
         const MapperMode mode = parseMode(modes[mi]);
         ModeResult r = runMode(s, mode, "lab-room-" + run + " " + modes[mi]);
-        js << "    \"" << modes[mi] << "\": {\"ate_rmse_m\": " << num(r.err.ate_rmse_m) << ", \"final_drift_m\": " << num(r.err.final_drift_m)
-           << ", \"max_rotation_error_deg\": " << num(r.err.max_rotation_error_deg) << ", \"seconds\": " << num(r.seconds)
-           << ", \"keyframes\": " << r.keyframes << ", \"loop_closures\": " << r.loops << ", \"rejected_registrations\": " << r.rejected;
+        Json jm = Json::object();
+        jm.set("ate_rmse_m", Json::sig(r.err.ate_rmse_m, 6)).set("final_drift_m", Json::sig(r.err.final_drift_m, 6));
+        jm.set("max_rotation_error_deg", Json::sig(r.err.max_rotation_error_deg, 6)).set("seconds", Json::sig(r.seconds, 4));
+        jm.set("keyframes", r.keyframes).set("loop_closures", r.loops).set("rejected_registrations", r.rejected);
         if (mode == MapperMode::Icp) {
           double held = 0, failed = INFINITY;
           for (const auto& st : r.steps) {
             if (st.second) held = std::max(held, st.first);
             else failed = std::min(failed, st.first);
           }
-          js << ", \"max_turn_held_rad\": " << num(held) << ", \"min_turn_failed_rad\": " << num(failed);
+          jm.set("max_turn_held_rad", Json::sig(held, 6)).set("min_turn_failed_rad", Json::sig(failed, 6));
           icp_max_held = std::max(icp_max_held, held);
           icp_min_failed = std::min(icp_min_failed, failed);
         }
-        js << "}" << (mi + 1 < modes.size() ? "," : "") << "\n";
-        if (mode == MapperMode::IcpOdometryLoop && r.err.final_drift_m > 0.02) goal_drift = false;
+        jr.set(modes[mi], jm);
+        if (mode == MapperMode::IcpOdometryLoop) {
+          loop_drift_max = std::max(loop_drift_max, r.err.final_drift_m);
+          if (r.err.final_drift_m > 0.02) goal_drift = false;
+        }
         results[modes[mi]] = std::move(r);
       }
-      js << "  },\n";
+      js.set("run" + run, jr);
       // Figure: the best mode's map by height with truth (black), odometry (blue) and estimate (red).
       const std::string shown = results.count("icp_odometry_loop") ? "icp_odometry_loop" : results.begin()->first;
       const ModeResult& best = results[shown];
@@ -278,12 +277,15 @@ int main(int argc, char** argv) {
       o.colour = TopViewColour::Temperature;
       tpanels.push_back(toMat(renderTopView(best.map, o)));
     }
-    if (!a.has("no-turn-test")) js << turnTest(repo, cache + "/turn-test");
-    js << "  \"goals\": {\"icp_max_turn_held_rad\": " << num(icp_max_held) << ", \"icp_min_turn_failed_rad\": " << num(icp_min_failed)
-       << ", \"icp_holds_0_6_rad\": " << (icp_max_held >= 0.6 && icp_min_failed > 0.6 ? "true" : "false")
-       << ", \"icp_odometry_loop_final_drift_le_0_02\": " << (goal_drift ? "true" : "false") << "}\n}\n";
-    fs::create_directories(fs::path(out).parent_path().empty() ? "." : fs::path(out).parent_path());
-    std::ofstream(out) << js.str();
+    if (!a.has("no-turn-test")) js.set("turn_test", turnTest(repo, cache + "/turn-test"));
+    Json goals = Json::object();
+    goals.set("icp_max_turn_held_rad", Json::sig(icp_max_held, 6)).set("icp_min_turn_failed_rad", Json::sig(icp_min_failed, 6));
+    goals.set("icp_holds_0_6_rad", icp_max_held >= 0.6 && icp_min_failed > 0.6);
+    goals.set("icp_odometry_loop_final_drift_le_0_02", goal_drift);
+    js.set("goals", goals);
+    // The worst loop-closure drift over the runs (mode icp_odometry_loop): the seed table's key.
+    js.set("loop_final_drift_m", Json::sig(loop_drift_max, 6));
+    rc::io::writeJsonFile(out, js);
     auto hcat = [](const std::vector<cv::Mat>& ps) {
       int h = 0;
       for (auto& p : ps) h = std::max(h, p.rows);
@@ -304,7 +306,7 @@ int main(int argc, char** argv) {
       tpng = (dot == std::string::npos ? tpng : tpng.substr(0, dot)) + "_temperature.png";
       cv::imwrite(tpng, hcat(tpanels));
     }
-    std::cout << js.str();
+    std::cout << js.dump() << "\n";
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rc-experiment-lab-room: %s\n", e.what());

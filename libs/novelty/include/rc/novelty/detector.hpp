@@ -73,4 +73,21 @@ struct DetectionResult {
 DetectionResult detectNovelty(const Points& reference, const Points& current,
                               const DetectorConfig& config = {});
 
+// Where each map was scanned from: the sensor origins of its sweeps, in that map's own frame
+// (the reference's, and the current's before the residual alignment).
+struct Viewpoints {
+  Points reference, current;
+  double bin_deg = 1.0;     // direction bins of the range images, deg
+  double margin_m = 0.05;   // a return must lie this much (or 3 noise sigma) beyond the point
+};
+
+// The same, with the visibility test: a point is reported changed only where the other map saw
+// through it, i.e. from one of the other map's viewpoints that map has a return beyond the point
+// (in the point's direction, within one bin either side). Space the other map never observed
+// (a corner hidden from its stops, a wall seen only from the current path) is unknown, not a
+// change. An empty side of `views` leaves that direction's test off. Throws NoveltyError on bad
+// input (and on non-finite viewpoints or bin_deg outside (0.05, 10]).
+DetectionResult detectNovelty(const Points& reference, const Points& current, const DetectorConfig& config,
+                              const Viewpoints& views);
+
 }  // namespace rc::novelty
