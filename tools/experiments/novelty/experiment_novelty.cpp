@@ -339,6 +339,8 @@ int main(int argc, char** argv) {
           for (size_t i = 0; i < P.size(); ++i)
             if (C[i] && T[i] == 0) std::fprintf(stderr, "FP %s %d %.3f %.3f %.3f\n", c.name.c_str(), side, P[i].x(), P[i].y(), P[i].z());
         }
+        for (const auto& o : views.reference) std::fprintf(stderr, "VIEW 0 %.3f %.3f %.3f\n", o.x(), o.y(), o.z());
+        for (const auto& o : views.current) std::fprintf(stderr, "VIEW 1 %.3f %.3f %.3f\n", o.x(), o.y(), o.z());
         for (const auto& o : r.objects)
           std::fprintf(stderr, "OBJ %d n %zu c %.2f %.2f %.2f\n", int(o.appeared), o.indices.size(), o.centroid.x(), o.centroid.y(), o.centroid.z());
       }

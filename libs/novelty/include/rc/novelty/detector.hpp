@@ -78,7 +78,10 @@ DetectionResult detectNovelty(const Points& reference, const Points& current,
 struct Viewpoints {
   Points reference, current;
   double bin_deg = 1.0;     // direction bins of the range images, deg
-  double margin_m = 0.05;   // a return must lie this much (or 3 noise sigma) beyond the point
+  // A return must lie this much (or 3 noise sigma) beyond the point: more than the range change
+  // along a surface seen at a grazing angle within one bin (r * bin / tan(incidence): 0.125 m at
+  // 2.6 m, 1 deg, 20 deg), less than the free space behind an object of interest.
+  double margin_m = 0.15;
 };
 
 // The same, with the visibility test: a point is reported changed only where the other map saw
