@@ -64,7 +64,11 @@ Capture capture(const CaptureConfig& cfg, const std::function<void(std::int64_t)
   Capture out;
   rc::geometry::CameraMount cam;
   rc::geometry::ThermalMount th;
-  const auto rig = loadRig(cfg.rig_file, cfg.rig_overrides, cam, th);
+  auto rig = loadRig(cfg.rig_file, cfg.rig_overrides, cam, th);
+  if (cfg.rig_truth) {
+    rig.chain = cfg.rig_truth->rig.chain;
+    rig.T_robot_head = cfg.rig_truth->rig.T_robot_head;
+  }
   out.scene = std::make_shared<const rc::sim::Scene>(rc::sim::Scene::load(cfg.scene_file));
 
   rc::simulator::WorldConfig wc;
@@ -114,6 +118,18 @@ Capture capture(const CaptureConfig& cfg, const std::function<void(std::int64_t)
   out.T_robot_pan = th.T_robot_pan;
   out.T_pan_thermal = th.camera.T_robot_body * th.camera.T_body_optical();
   out.thermal_model = modelOf(th.camera.width, th.camera.height, th.camera.hfov_rad);
+  double pan_resolution = 0;
+  std::int64_t clock_offset_us = 0;
+  if (cfg.rig_truth) {
+    const SimRig& t = cfg.rig_truth->rig;
+    out.T_robot_rgb = t.T_robot_rgb;
+    out.rgb_model = t.rgb_model;
+    out.T_robot_pan = t.T_robot_pan;
+    out.T_pan_thermal = t.T_pan_thermal;
+    out.thermal_model = t.thermal_model;
+    pan_resolution = th.pan_resolution_rad;
+    if (cfg.thermal_clock_offset) clock_offset_us = std::llround(cfg.rig_truth->thermal_clock_offset_s * 1e6);
+  }
   if (wc.path) out.scan_marks = pathScanMarks(cfg.scene_file, cfg.path_file, wc.start_us);
 
   rc::sensors::JointFitConfig jf = cfg.joint_fit;
@@ -133,6 +149,7 @@ Capture capture(const CaptureConfig& cfg, const std::function<void(std::int64_t)
   rc::sim::ThermalSensor sensor;
   sensor.seed = cfg.seed + 2;
   sensor.samples_per_axis = cfg.thermal_samples_per_axis;
+  if (cfg.rig_truth) sensor = realThermalSensor(cfg.seed + 2, cfg.thermal_samples_per_axis);
 
   world.spin(wc.start_us, cfg.table_speed_rad_s);
   const std::int64_t step = 100'000;
@@ -212,9 +229,11 @@ Capture capture(const CaptureConfig& cfg, const std::function<void(std::int64_t)
       if (next_th >= cfg.t_begin_us - 500'000 && next_th <= cfg.t_end_us + 500'000) {
         ThermalShot f;
         f.id = th_id;
-        f.stamp_us = next_th;
-        f.pan_rad = panAt(cfg, next_th);
-        f.T_world_optical_true = world.T_world_robot(next_th) * out.T_robot_thermal(f.pan_rad);
+        f.exposure_us = next_th;
+        f.stamp_us = next_th + clock_offset_us;
+        f.pan_true_rad = panAt(cfg, next_th);
+        f.pan_rad = quantise(f.pan_true_rad, pan_resolution);
+        f.T_world_optical_true = world.T_world_robot(next_th) * out.T_robot_thermal(f.pan_true_rad);
         f.celsius.resize(size_t(out.thermal_model.width) * out.thermal_model.height);
         renderer.renderThermal(f.T_world_optical_true, out.thermal_model, sensor, next_th, f.celsius.data());
         out.thermal.push_back(std::move(f));

@@ -5,6 +5,16 @@
 // lines with joint angles, gyro-based 3D odometry, stamped frames with their pan angle), and the
 // ground truth the experiments score against. No Ice: the rig comes from an etc/rigs/*.conf file
 // read with rc::geometry::PropertiesFile (the same keys and rules the components read).
+//
+// With CaptureConfig::rig_truth set (the experiments' way: sim_rig.hpp's assembleRig), the
+// simulated robot is that rig as assembled: the laser turns with the true chain on the true head,
+// the cameras render through the true lenses at the true mounts, the thermal frames carry the
+// camera's clock (stamp = exposure + the offset) and the pan encoder's reading, the thermal sensor
+// is a real one (realThermalSensor: non-uniformity, drift between flat-field corrections). The
+// Capture's rig fields are then the TRUE rig: the renderer's, for scoring and diagnostics only;
+// a pipeline takes its rig from calibration (sim_calibration.hpp).
+#include "sim_rig.hpp"
+
 #include <rc/geometry/camera_model.hpp>
 #include <rc/geometry/kinematics.hpp>
 #include <rc/sensors/laser_types.hpp>
@@ -15,6 +25,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,6 +52,10 @@ struct CaptureConfig {
   std::int64_t t_end_us = 0;
   bool beam_truth = false;  // ray-cast every beam's centre ray from the true laser pose
   int thermal_samples_per_axis = 3;  // footprint integration (thermal.hpp)
+  // The rig as assembled (replaces the rig file's mounts, chain and lenses; the file still gives
+  // the actuator's limits), its thermal clock offset, pan quantisation and a real thermal sensor.
+  std::optional<RigTruth> rig_truth;
+  bool thermal_clock_offset = true;  // with rig_truth: stamps carry the offset (false: diagnostic)
   // The table angle per beam from the quantised encoder readings: a local fit (as laser3d does,
   // Laser3D.JointFit*); resolution_rad 0 = the rig's Rig.Actuator.EncoderResolution.
   rc::sensors::JointFitConfig joint_fit = defaultJointFit();
@@ -63,8 +78,10 @@ struct OdomSample {
 };
 
 struct ThermalShot {
-  std::int64_t id = 0, stamp_us = 0;
-  double pan_rad = 0;
+  std::int64_t id = 0, stamp_us = 0;  // stamp: the camera's clock (exposure + clock offset)
+  std::int64_t exposure_us = 0;       // when it was truly taken (truth)
+  double pan_rad = 0;                 // the pan encoder's reading
+  double pan_true_rad = 0;
   std::vector<float> celsius;  // width * height
   Eigen::Isometry3d T_world_optical_true = Eigen::Isometry3d::Identity();
 };

@@ -1,0 +1,95 @@
+// rc-experiment-rig: the simulated rig of a seed as assembled (sim_rig.hpp) and as the project's
+// calibration estimates it from simulated board captures (sim_calibration.hpp), with the
+// estimate's errors against the truth. What the fusion experiments run per seed, on its own:
+//
+//   rc-experiment-rig --root REPO [--rig etc/rigs/rotating.conf] [--seed N] [--no-rgb] [--out FILE.json]
+#include "sim_calibration.hpp"
+
+#include <rc/geometry/pose.hpp>
+#include <rc/io/json.hpp>
+
+#include <cmath>
+#include <iostream>
+#include <string>
+
+namespace {
+
+rc::io::Json poseJson(const rc::geometry::Isometry3d& T) {
+  const auto v = rc::geometry::toXyzRpy(T);
+  return rc::io::Json(std::vector<double>(v.begin(), v.end()));
+}
+
+rc::io::Json lensJson(const rc::geometry::CameraModel& m) {
+  return rc::io::Json::object()
+      .set("fx", m.fx).set("fy", m.fy).set("cx", m.cx).set("cy", m.cy)
+      .set("k1", m.k1).set("k2", m.k2).set("p1", m.p1).set("p2", m.p2).set("k3", m.k3);
+}
+
+rc::io::Json rigJson(const rc::experiments::SimRig& r) {
+  return rc::io::Json::object()
+      .set("T_robot_head_xyzrpy", poseJson(r.T_robot_head))
+      .set("T_robot_rgb_xyzrpy", poseJson(r.T_robot_rgb))
+      .set("T_robot_pan_xyzrpy", poseJson(r.T_robot_pan))
+      .set("T_pan_thermal_xyzrpy", poseJson(r.T_pan_thermal))
+      .set("rgb", lensJson(r.rgb_model))
+      .set("thermal", lensJson(r.thermal_model));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    std::string root = ".", rig_file, out;
+    std::uint64_t seed = 1;
+    bool rgb = true;
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      auto value = [&]() -> std::string {
+        if (i + 1 >= argc) throw std::runtime_error(a + " needs a value");
+        return argv[++i];
+      };
+      if (a == "--root") root = value();
+      else if (a == "--rig") rig_file = value();
+      else if (a == "--seed") seed = std::stoull(value());
+      else if (a == "--out") out = value();
+      else if (a == "--no-rgb") rgb = false;
+      else throw std::runtime_error("unknown option '" + a + "'");
+    }
+    if (rig_file.empty()) rig_file = root + "/etc/rigs/rotating.conf";
+    namespace ex = rc::experiments;
+    const ex::SimRig nominal = ex::nominalRig(rig_file);
+    const ex::RigTruth truth = ex::assembleRig(nominal, seed);
+    ex::SimCalibrationConfig cc;
+    cc.scene_file = root + "/etc/scenes/calib-board.scene";
+    cc.rgb = rgb;
+    const ex::SimCalibration est = ex::calibrateSimulatedRig(nominal, truth, seed, cc);
+    const auto e = ex::calibrationErrors(est.rig, truth.rig);
+    const auto e0 = ex::calibrationErrors(nominal, truth.rig);
+    rc::io::Json j = rc::io::Json::object();
+    j.set("seed", seed).set("rig_file", rig_file);
+    j.set("thermal_reprojection_px", est.thermal_reprojection_px)
+        .set("thermal_views_found", est.thermal_views_found)
+        .set("thermal_views_rendered", est.thermal_views_rendered)
+        .set("pan_views", est.pan_views).set("pan_placements", est.pan_placements).set("pan_rms_px", est.pan_rms_px)
+        .set("pan_joint_rms_px", est.pan_joint_rms_px).set("pan_joint_rms_plane_m", est.pan_joint_rms_plane_m);
+    if (rgb)
+      j.set("rgb_reprojection_px", est.rgb_reprojection_px).set("extrinsic_boards", est.extrinsic_boards)
+          .set("extrinsic_rms_px", est.extrinsic_rms_px).set("extrinsic_rms_plane_m", est.extrinsic_rms_plane_m);
+    auto errs = [&](const ex::CalibrationErrors& x) {
+      rc::io::Json o = rc::io::Json::object();
+      o.set("thermal_fx_rel", x.thermal_fx_rel).set("thermal_mount_mm", x.thermal_mount_mm)
+          .set("thermal_mount_deg", x.thermal_mount_deg).set("thermal_px_at_2m", x.thermal_px_at_2m);
+      if (rgb) o.set("rgb_fx_rel", x.rgb_fx_rel).set("rgb_mount_mm", x.rgb_mount_mm).set("rgb_mount_deg", x.rgb_mount_deg).set("rgb_px_at_2m", x.rgb_px_at_2m);
+      return o;
+    };
+    j.set("diag_estimate_error", errs(e)).set("diag_nominal_error", errs(e0));
+    j.set("thermal_clock_offset_s", truth.thermal_clock_offset_s);
+    j.set("diag_true_rig", rigJson(truth.rig)).set("estimated_rig", rigJson(est.rig)).set("nominal_rig", rigJson(nominal));
+    if (!out.empty()) rc::io::writeJsonFile(out, j);
+    std::cout << j.dump() << "\n";
+    return 0;
+  } catch (const std::exception& ex) {
+    std::cerr << "rc-experiment-rig: " << ex.what() << "\n";
+    return 1;
+  }
+}

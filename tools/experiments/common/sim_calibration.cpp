@@ -1,0 +1,472 @@
+#include "sim_calibration.hpp"
+
+#include <rc/calibration/board_detect.hpp>
+#include <rc/calibration/extrinsics.hpp>
+#include <rc/calibration/intrinsics.hpp>
+#include <rc/calibration/pan.hpp>
+#include <rc/simulation/laser.hpp>
+#include <rc/simulation/render.hpp>
+#include <rc/simulation/scene.hpp>
+
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <memory>
+#include <random>
+#include <stdexcept>
+
+namespace rc::experiments {
+
+namespace {
+
+namespace cal = rc::calibration;
+using Eigen::Vector2d;
+using Eigen::Vector3d;
+using rc::geometry::CameraModel;
+using rc::geometry::Isometry3d;
+constexpr double kDeg = M_PI / 180.0;
+const cal::Board kBoard{{5, 7}, 0.05};
+constexpr double kMargin = 0.05;
+
+// The board's front face (the box's -x face) in the world.
+struct BoardTruth {
+  Isometry3d T_world_face;  // x along the board's width, y up its height, z its outward normal
+  Vector3d centre, normal;
+  std::vector<Vector3d> outline;
+};
+
+BoardTruth boardTruth(const rc::sim::Scene& scene) {
+  const int i = scene.findPrimitive("board");
+  if (i < 0) throw std::runtime_error("calibration scene has no primitive named 'board'");
+  const auto* box = std::get_if<rc::sim::Box>(&scene.primitives()[size_t(i)].shape);
+  if (!box) throw std::runtime_error("the calibration scene's 'board' is not a box");
+  BoardTruth b;
+  const Eigen::Matrix3d R = box->R_world_box;
+  b.normal = -R.col(0);
+  b.centre = box->centre + b.normal * box->size.x() / 2;
+  b.T_world_face = Isometry3d::Identity();
+  b.T_world_face.linear().col(0) = -R.col(1);
+  b.T_world_face.linear().col(1) = R.col(2);
+  b.T_world_face.linear().col(2) = b.normal;
+  b.T_world_face.translation() = b.centre;
+  const double hw = box->size.y() / 2, hh = box->size.z() / 2;
+  for (auto [u, v] : {std::pair{-hw, -hh}, {hw, -hh}, {hw, hh}, {-hw, hh}}) b.outline.push_back(b.T_world_face * Vector3d(u, v, 0));
+  return b;
+}
+
+std::shared_ptr<const rc::sim::Scene> leanedScene(const rc::sim::Scene& scene, double lean_rad) {
+  auto prims = scene.primitives();
+  auto* box = std::get_if<rc::sim::Box>(&prims[size_t(scene.findPrimitive("board"))].shape);
+  box->R_world_box = rc::geometry::Ry(lean_rad);
+  return std::make_shared<const rc::sim::Scene>(
+      rc::sim::Scene::build(scene.name(), scene.materials(), prims, scene.environment(), scene.heatSources()));
+}
+
+// The board's stand set to another height (its centre at centre_z_m).
+std::shared_ptr<const rc::sim::Scene> raisedScene(const rc::sim::Scene& scene, double centre_z_m) {
+  auto prims = scene.primitives();
+  auto* box = std::get_if<rc::sim::Box>(&prims[size_t(scene.findPrimitive("board"))].shape);
+  box->centre.z() = centre_z_m;
+  return std::make_shared<const rc::sim::Scene>(
+      rc::sim::Scene::build(scene.name(), scene.materials(), prims, scene.environment(), scene.heatSources()));
+}
+
+Isometry3d lookAt(const Vector3d& pos, const Vector3d& aim, double roll) {
+  const Vector3d z = (aim - pos).normalized();
+  Vector3d x = z.cross(Vector3d::UnitZ());
+  if (x.norm() < 1e-6) x = Vector3d::UnitX();
+  x.normalize();
+  const Vector3d y = z.cross(x);
+  Isometry3d T = Isometry3d::Identity();
+  T.linear().col(0) = x;
+  T.linear().col(1) = y;
+  T.linear().col(2) = z;
+  T.linear() = T.linear() * rc::geometry::Rz(roll);
+  T.translation() = pos;
+  return T;
+}
+
+// What the operator checks on the live image: the whole board in view, facing the camera.
+bool boardInView(const CameraModel& m, const Isometry3d& T_world_cam, const BoardTruth& b, double margin) {
+  const Isometry3d T = T_world_cam.inverse();
+  for (const auto& p : b.outline) {
+    const auto px = m.project(T * p);
+    if (!px || px->x() < margin || px->y() < margin || px->x() > m.width - 1 - margin || px->y() > m.height - 1 - margin)
+      return false;
+  }
+  return b.normal.dot(T_world_cam.translation() - b.centre) > 0;
+}
+
+cv::Mat renderGrey(rc::sim::Renderer& r, const CameraModel& m, const Isometry3d& T_world_cam, std::mt19937_64& rng) {
+  std::vector<std::uint8_t> bgr(size_t(m.width) * m.height * 3);
+  rc::sim::RgbOptions o;
+  o.samples_per_axis = 3;
+  r.renderRgb(T_world_cam, m, bgr.data(), o);
+  // Silver and beige have one luminance and differ in colour: blue minus red, as with the real board.
+  cv::Mat img(m.height, m.width, CV_8UC3, bgr.data());
+  std::vector<cv::Mat> ch;
+  cv::split(img, ch);
+  cv::Mat blue, red;
+  ch[0].convertTo(blue, CV_32F);
+  ch[2].convertTo(red, CV_32F);
+  cv::Mat f;
+  cal::normaliseTo8Bit(cv::Mat(blue - red)).convertTo(f, CV_32F);
+  std::normal_distribution<float> n(0.f, 2.f);
+  for (int y = 0; y < f.rows; ++y)
+    for (int x = 0; x < f.cols; ++x) f.at<float>(y, x) += n(rng);
+  cv::Mat grey;
+  f.convertTo(grey, CV_8U);
+  return grey;
+}
+
+cv::Mat renderThermal8(rc::sim::Renderer& r, const CameraModel& m, const rc::sim::ThermalSensor& s,
+                       const Isometry3d& T_world_cam, std::int64_t stamp) {
+  std::vector<float> c(size_t(m.width) * m.height);
+  r.renderThermal(T_world_cam, m, s, stamp, c.data());
+  return cal::normaliseTo8Bit(cv::Mat(m.height, m.width, CV_32F, c.data()).clone());
+}
+
+// A robot pose on the ground at `distance` from target_ground along `azimuth`, facing it turned by
+// yaw_offset.
+Isometry3d robotPose(const Vector3d& target_ground, double azimuth, double distance, double yaw_offset) {
+  const Vector3d p = target_ground - distance * Vector3d(std::cos(azimuth), std::sin(azimuth), 0);
+  return rc::geometry::fromXyzRpy(p.x(), p.y(), 0, 0, 0, azimuth + yaw_offset);
+}
+
+// One slow sweep of the parked robot's laser table: scanned with the true rig, its points computed
+// (head frame) with the nominal chain from the encoder's readings.
+cal::LaserGrid sweep(const rc::sim::SimulatedLaser& laser, const SimRig& truth, const SimRig& nominal,
+                     const Isometry3d& T_world_robot, int lines, std::int64_t t0_us) {
+  const bool rotating = nominal.kind == "rotating";
+  // A rotating table's tilted plane covers the sphere twice per turn: half a turn, centred on the
+  // front (the plane holds the forward direction at q = pi / 2).
+  const double q0 = rotating ? 0.0 : -1.3, q1 = rotating ? M_PI : 1.3;
+  const auto& lm = laser.model();
+  const double period_us = lm.line_period_s * 1e6;
+  const double rate = (q1 - q0) / (lines * period_us);
+  cal::LaserGrid g;
+  g.lines = lines;
+  g.beams = lm.beams;
+  g.points.assign(size_t(lines) * lm.beams, Eigen::Vector3f::Constant(std::nanf("")));
+  std::vector<float> r(size_t(lm.beams));
+  const Isometry3d T_world_head = T_world_robot * truth.T_robot_head;
+  for (int l = 0; l < lines; ++l) {
+    const std::int64_t stamp = t0_us + std::int64_t(l * period_us);
+    auto q_at = [&](std::int64_t t) { return q0 + rate * double(t - t0_us); };
+    laser.scan(stamp, [&](std::int64_t t) { return T_world_head * truth.chain.T_head_laser(q_at(t)); }, r.data(), nullptr);
+    for (int b = 0; b < lm.beams; ++b)
+      if (r[size_t(b)] > 0) {
+        const double q_read = quantise(q_at(stamp + lm.beamOffsetUs(b)), nominal.encoder_resolution_rad);
+        g.points[size_t(l) * lm.beams + b] = nominal.chain.point(r[size_t(b)], lm.beamAngle(b), q_read).cast<float>();
+      }
+  }
+  return g;
+}
+
+struct Intrinsics {
+  cal::Result result;
+  int rendered = 0, found = 0;
+};
+
+// Board views from random hand-held poses in front of the board (the calibration experiment's).
+Intrinsics intrinsics(bool thermal, const CameraModel& true_lens, const BoardTruth& bt, rc::sim::Renderer& renderer,
+                      const rc::sim::ThermalSensor& sensor, int views, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  Intrinsics out;
+  std::vector<std::vector<cv::Point2f>> sets;
+  int attempts = 0;
+  while (int(sets.size()) < views && attempts < 50 * views && out.rendered < 3 * views) {
+    ++attempts;
+    const double dmin = thermal ? 0.55 : 0.6, dmax = thermal ? 1.0 : 1.5;
+    const double d = dmin + (dmax - dmin) * u(rng);
+    const double tilt = 50 * kDeg * std::sqrt(u(rng)), az = 2 * M_PI * u(rng);
+    const Vector3d e1 = bt.T_world_face.linear().col(0), e2 = bt.T_world_face.linear().col(1);
+    const Vector3d dir = (std::cos(tilt) * bt.normal + std::sin(tilt) * (std::cos(az) * e1 + std::sin(az) * e2)).normalized();
+    const Vector3d pos = bt.centre + d * dir;
+    if (pos.z() < 0.15) continue;
+    const Vector3d aim = bt.centre + (u(rng) - 0.5) * 0.5 * d * e1 + (u(rng) - 0.5) * 0.4 * d * e2;
+    const double roll = (u(rng) - 0.5) * 60 * kDeg + (u(rng) < 0.3 ? M_PI / 2 : 0);
+    const Isometry3d T = lookAt(pos, aim, roll);
+    if (!boardInView(true_lens, T, bt, 6)) continue;
+    const cv::Mat img = thermal ? renderThermal8(renderer, true_lens, sensor, T, std::int64_t(sets.size() + 1) * 125000)
+                                : renderGrey(renderer, true_lens, T, rng);
+    ++out.rendered;
+    cal::DetectOptions dopt;
+    dopt.refine_epsilon = 0.001;
+    dopt.refine_iterations = 100;
+    const auto v = cal::detectCornersAdaptive(img, kBoard, dopt);
+    if (!v.found) continue;
+    ++out.found;
+    sets.push_back(v.corners);
+  }
+  cal::CalibrateOptions copt;
+  copt.fix_aspect = true;
+  out.result = cal::calibrate(sets, kBoard, cv::Size(true_lens.width, true_lens.height), copt);
+  return out;
+}
+
+struct Stand {
+  std::shared_ptr<const rc::sim::Scene> scene;
+  std::unique_ptr<rc::sim::Renderer> renderer;
+  std::unique_ptr<rc::sim::SimulatedLaser> laser;
+  BoardTruth bt;
+};
+
+}  // namespace
+
+void SimCalibrationConfig::validate() const {
+  if (scene_file.empty()) throw std::invalid_argument("SimCalibrationConfig.scene_file is required");
+  if (thermal_views < 4) throw std::invalid_argument("SimCalibrationConfig.thermal_views must be >= 4");
+  if (rgb && rgb_views < 4) throw std::invalid_argument("SimCalibrationConfig.rgb_views must be >= 4");
+  if (rgb && extrinsic_poses < 3) throw std::invalid_argument("SimCalibrationConfig.extrinsic_poses must be >= 3");
+  if (sweep_lines < 50 || pan_sweep_lines < 50) throw std::invalid_argument("SimCalibrationConfig: sweep lines >= 50");
+  if (leans_deg.empty()) throw std::invalid_argument("SimCalibrationConfig.leans_deg needs a lean");
+}
+
+SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& truth_all, std::uint64_t seed,
+                                     const SimCalibrationConfig& cfg) {
+  cfg.validate();
+  const SimRig& truth = truth_all.rig;
+  auto scene = std::make_shared<const rc::sim::Scene>(rc::sim::Scene::load(cfg.scene_file));
+  const BoardTruth bt = boardTruth(*scene);
+  rc::sim::Renderer renderer(scene);
+  const rc::sim::ThermalSensor sensor = realThermalSensor(seed * 31 + 7);
+  SimCalibration out;
+  out.rig = nominal;
+
+  // 1. Thermal intrinsics.
+  const auto th = intrinsics(true, truth.thermal_model, bt, renderer, sensor, cfg.thermal_views, seed * 1000 + 501);
+  out.rig.thermal_model = cal::cameraModel(th.result);
+  out.thermal_reprojection_px = th.result.mean_error;
+  out.thermal_views_found = th.found;
+  out.thermal_views_rendered = th.rendered;
+
+  rc::sim::LaserModel lm;
+  lm.seed = seed * 1000 + 77;
+
+  // 2, 3. RGB intrinsics, laser-RGB extrinsics.
+  if (cfg.rgb) {
+    const auto rgb = intrinsics(false, truth.rgb_model, bt, renderer, sensor, cfg.rgb_views, seed * 1000 + 1);
+    const CameraModel rgb_cal = cal::cameraModel(rgb.result);
+    out.rig.rgb_model = rgb_cal;
+    out.rgb_reprojection_px = rgb.result.mean_error;
+    out.rgb_views_found = rgb.found;
+    std::vector<Stand> stands;
+    for (double lean : cfg.leans_deg) {
+      Stand s;
+      s.scene = leanedScene(*scene, lean * kDeg);
+      s.renderer = std::make_unique<rc::sim::Renderer>(s.scene);
+      s.laser = std::make_unique<rc::sim::SimulatedLaser>(s.scene, lm);
+      s.bt = boardTruth(*s.scene);
+      stands.push_back(std::move(s));
+    }
+    std::mt19937_64 rng(seed * 7919 + 1);
+    std::uniform_real_distribution<double> u(0, 1);
+    std::vector<cal::BoardPose> lb, cb;
+    std::vector<cal::LaserBoard> lboards;
+    std::vector<cal::ImageBoard> ibs;
+    const int poses = cfg.extrinsic_poses;
+    for (int k = 0, tries = 0; k < poses && tries < 20 * poses; ++tries) {
+      const Stand& st = stands[size_t(k) % stands.size()];
+      const Vector3d ground(st.bt.centre.x(), st.bt.centre.y(), 0);
+      const double az = (-40 + 80.0 * (k + 0.5) / poses + 8 * (u(rng) - 0.5)) * kDeg;
+      const double dist = 1.3 + 0.8 * u(rng);
+      const Isometry3d T_world_robot = robotPose(ground, az, dist, (u(rng) - 0.5) * 16 * kDeg);
+      const Isometry3d T_world_cam = T_world_robot * truth.T_robot_rgb;
+      if (!boardInView(truth.rgb_model, T_world_cam, st.bt, 10)) continue;
+      const cv::Mat img = renderGrey(*st.renderer, truth.rgb_model, T_world_cam, rng);
+      const auto ib = cal::detectBoardInImage(img, kBoard, kMargin, rgb_cal);
+      if (!ib) continue;
+      const auto grid = sweep(*st.laser, truth, nominal, T_world_robot, cfg.sweep_lines,
+                              std::int64_t(seed) * 10000000000 + std::int64_t(tries) * 100000000);
+      cal::LaserBoard b;
+      try {
+        b = cal::detectBoardInSweep(grid, cal::RectBoard{0.30, 0.40});
+      } catch (const cal::CalibrationError&) {
+        continue;
+      }
+      lb.push_back(b.pose);
+      cb.push_back(ib->pose);
+      ibs.push_back(*ib);
+      lboards.push_back(b);
+      ++k;
+    }
+    const auto match = cal::matchBoards(lb, cb);
+    std::vector<Vector2d> px, px_und;
+    for (const auto& c : match.camera_points) {
+      px.push_back(*rgb_cal.project(c));
+      px_und.emplace_back(rgb_cal.fx * c.x() / c.z() + rgb_cal.cx, rgb_cal.fy * c.y() / c.z() + rgb_cal.cy);
+    }
+    const auto lin = cal::linearExtrinsics(match.laser_points, px_und, rgb_cal.cx, rgb_cal.cy);
+    std::vector<cal::PlaneConstraint> planes;
+    for (size_t i = 0; i < lboards.size(); ++i) {
+      cal::PlaneConstraint pc;
+      pc.normal_camera = cb[i].T_sensor_board.linear().col(2);
+      pc.d_camera = pc.normal_camera.dot(cb[i].T_sensor_board.translation());
+      pc.laser_points = cal::interiorPoints(lboards[i], 0.02, 0.03, 0);
+      planes.push_back(pc);
+    }
+    cal::RefineOptions ro;
+    ro.pixel_sigma = 3.0;
+    ro.plane_sigma_m = 0.010;
+    const auto ref = cal::refineExtrinsics(rgb_cal, lin.T_camera_laser, match.laser_points, px, planes, ro);
+    const auto joint = cal::refineExtrinsicsJoint(rgb_cal, ref.T_camera_laser, cal::jointBoards(kBoard, ibs, planes));
+    out.extrinsic_boards = int(lb.size());
+    out.extrinsic_rms_px = joint.rms_px;
+    out.extrinsic_rms_plane_m = joint.rms_plane_m;
+    // T_camera_laser is the RGB optical frame <- the laser head frame; the head sits where the rig
+    // file says.
+    out.rig.T_robot_rgb = nominal.T_robot_head * joint.T_camera_laser.inverse();
+  }
+
+  // 4. The thermal camera on its pan table.
+  {
+    std::mt19937_64 rng(seed * 104729 + 3);
+    std::uniform_real_distribution<double> u(0, 1);
+    rc::sim::LaserModel plm = lm;
+    plm.seed = lm.seed + 1000;
+    // The stand at the leans of the extrinsics (board normals that differ in elevation, so that the
+    // joint refinement below sees planes in several directions) and at the heights the operator
+    // may set it to (a camera pitched down sees a low board).
+    std::vector<std::vector<Stand>> stands_by_lean;
+    for (double lean : cfg.leans_deg) {
+      const auto leaned = leanedScene(*scene, lean * kDeg);
+      std::vector<Stand> heights;
+      for (double z : {1.0, 0.8, 0.6, 0.45}) {
+        Stand st;
+        st.scene = raisedScene(*leaned, z);
+        st.renderer = std::make_unique<rc::sim::Renderer>(st.scene);
+        st.laser = std::make_unique<rc::sim::SimulatedLaser>(st.scene, plm);
+        st.bt = boardTruth(*st.scene);
+        heights.push_back(std::move(st));
+      }
+      stands_by_lean.push_back(std::move(heights));
+    }
+    std::vector<cal::PanView> views;
+    std::vector<cal::BoardPose> known;
+    std::vector<cal::ImageBoard> view_boards;       // per view
+    std::vector<cal::PlaneConstraint> view_planes;  // per view: the laser's board points in the pan head frame
+    int placement = 0;
+    int attempt = 0;
+    for (double a : {-50.0, -30.0, -10.0, 10.0, 30.0, 50.0}) {  // the board's direction in the pan base frame
+      const std::vector<Stand>& heights = stands_by_lean[size_t(attempt++) % stands_by_lean.size()];
+      const double az_world = (u(rng) - 0.5) * 50 * kDeg;
+      const double d0 = 1.0 + 0.3 * u(rng);
+      // The operator sets the stand's height and moves the robot back until the whole board is in
+      // the thermal image at the middle pan angle.
+      std::vector<cal::PanView> here;
+      std::vector<cal::ImageBoard> here_boards;
+      Isometry3d T_world_robot = Isometry3d::Identity();
+      const Stand* stand = nullptr;
+      for (const Stand& st : heights) {
+        const Vector3d ground(st.bt.centre.x(), st.bt.centre.y(), 0);
+        for (double dist = d0; dist < d0 + 1.6 && !stand; dist += 0.2) {
+          T_world_robot = robotPose(ground, az_world, dist, -a * kDeg);
+          const Isometry3d T_world_cam = T_world_robot * truth.T_robot_pan * cal::panCameraPose(truth.T_pan_thermal, a * kDeg);
+          if (boardInView(truth.thermal_model, T_world_cam, st.bt, 12)) stand = &st;
+        }
+        if (stand) break;
+      }
+      if (!stand) continue;
+      for (int k = -2; k <= 2; ++k) {
+        const double q = a * kDeg + k * 5 * kDeg + (u(rng) - 0.5) * 2 * kDeg;
+        const double q_read = quantise(q, nominal.pan_resolution_rad);
+        const Isometry3d T_world_cam = T_world_robot * truth.T_robot_pan * cal::panCameraPose(truth.T_pan_thermal, q);
+        if (!boardInView(truth.thermal_model, T_world_cam, stand->bt, 4)) continue;
+        const cv::Mat img = renderThermal8(*stand->renderer, truth.thermal_model, sensor, T_world_cam,
+                                           std::int64_t(placement * 10 + k + 3) * 125000 + 40'000'000);
+        const auto ib = cal::detectBoardInImage(img, kBoard, kMargin, out.rig.thermal_model);
+        if (!ib) continue;
+        cal::PanView v;
+        v.pan_rad = q_read;
+        v.placement = placement;
+        v.corners = ib->corners;
+        here.push_back(v);
+        here_boards.push_back(*ib);
+      }
+      if (here.size() < 2) continue;
+      const auto grid = sweep(*stand->laser, truth, nominal, T_world_robot, cfg.pan_sweep_lines,
+                              std::int64_t(seed) * 100000000 + placement * 10000000);
+      cal::LaserBoard b;
+      try {
+        b = cal::detectBoardInSweep(grid, cal::RectBoard{0.30, 0.40});
+      } catch (const cal::CalibrationError&) {
+        continue;
+      }
+      cal::BoardPose bp = b.pose;
+      bp.T_sensor_board = nominal.T_robot_pan.inverse() * nominal.T_robot_head * b.pose.T_sensor_board;
+      known.push_back(bp);
+      const Isometry3d T_base_head = nominal.T_robot_pan.inverse() * nominal.T_robot_head;
+      const auto interior = cal::interiorPoints(b, 0.02, 0.03, 0);
+      for (size_t k = 0; k < here.size(); ++k) {
+        // The pan head's frame at this view: p_head_frame = Rz(-q) * p_base.
+        Isometry3d R = Isometry3d::Identity();
+        R.linear() = rc::geometry::Rz(-here[k].pan_rad);
+        cal::PlaneConstraint pc;
+        pc.normal_camera = here_boards[k].pose.T_sensor_board.linear().col(2);
+        pc.d_camera = pc.normal_camera.dot(here_boards[k].pose.T_sensor_board.translation());
+        for (const auto& p : interior) pc.laser_points.push_back(R * T_base_head * p);
+        view_planes.push_back(std::move(pc));
+        view_boards.push_back(here_boards[k]);
+      }
+      views.insert(views.end(), here.begin(), here.end());
+      ++placement;
+    }
+    // calibratePan with the laser's boards as fixed poses (rc-calibrate pan's way) lets their
+    // in-plane errors (7-20 mm on seeds 101-102: the laser's conical edges and the chain's assembly
+    // error) pull the camera by up to 3 deg (a 2.7 px fit). The laser's planes are good (range noise averages out),
+    // its rectangle's position is not: so the laser-RGB method (refineExtrinsicsJoint: corners plus
+    // laser points on each board's plane, no laser edges) with the pan head as the "laser" frame:
+    // every view's laser points are carried into the pan head's frame at its pan reading (the
+    // nominal base), where the camera is fixed. calibratePan's known-board fit starts it.
+    cal::PanOptions po;
+    po.nominal_T_pan_camera = nominal.T_pan_thermal;
+    po.known_boards = known;
+    const auto r = cal::calibratePan(out.rig.thermal_model, kBoard, kMargin, views, po);
+    cal::JointOptions jo;
+    jo.corner_sigma_px = 0.1;
+    jo.plane_sigma_m = 0.01;
+    const auto joint = cal::refineExtrinsicsJoint(out.rig.thermal_model, r.T_pan_camera.inverse(),
+                                                  cal::jointBoards(kBoard, view_boards, view_planes), jo);
+    out.rig.T_pan_thermal = joint.T_camera_laser.inverse();
+    out.pan_joint_rms_px = joint.rms_px;
+    out.pan_joint_rms_plane_m = joint.rms_plane_m;
+    out.pan_views = int(views.size());
+    out.pan_placements = placement;
+    out.pan_rms_px = r.rms_px;
+  }
+  return out;
+}
+CalibrationErrors calibrationErrors(const SimRig& est, const SimRig& truth) {
+  CalibrationErrors e;
+  e.thermal_fx_rel = std::abs(est.thermal_model.fx - truth.thermal_model.fx) / truth.thermal_model.fx;
+  e.rgb_fx_rel = std::abs(est.rgb_model.fx - truth.rgb_model.fx) / truth.rgb_model.fx;
+  // Where a point 2 m in front of the true camera appears through the estimate (head frame as the
+  // common reference), against where it truly appears.
+  auto pxError = [](const CameraModel& me, const Isometry3d& T_head_cam_e, const CameraModel& mt, const Isometry3d& T_head_cam_t) {
+    double worst = 0;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        const Vector2d pix((0.1 + 0.4 * i) * mt.width, (0.1 + 0.4 * j) * mt.height);
+        const Vector3d p_head = T_head_cam_t * Vector3d(mt.ray(pix) * (2.0 / mt.ray(pix).z()));
+        const auto pe = me.project(T_head_cam_e.inverse() * p_head);
+        if (pe) worst = std::max(worst, (*pe - pix).norm());
+      }
+    return worst;
+  };
+  const Isometry3d Te_rgb = est.T_robot_head.inverse() * est.T_robot_rgb, Tt_rgb = truth.T_robot_head.inverse() * truth.T_robot_rgb;
+  e.rgb_mount_mm = rc::calibration::translationError(Te_rgb, Tt_rgb) * 1e3;
+  e.rgb_mount_deg = rc::calibration::rotationError(Te_rgb, Tt_rgb) / kDeg;
+  e.rgb_px_at_2m = pxError(est.rgb_model, Te_rgb, truth.rgb_model, Tt_rgb);
+  for (double q = -60; q <= 60; q += 30) {
+    const Isometry3d Te = est.T_robot_head.inverse() * est.T_robot_thermal(q * kDeg);
+    const Isometry3d Tt = truth.T_robot_head.inverse() * truth.T_robot_thermal(q * kDeg);
+    e.thermal_mount_mm = std::max(e.thermal_mount_mm, rc::calibration::translationError(Te, Tt) * 1e3);
+    e.thermal_mount_deg = std::max(e.thermal_mount_deg, rc::calibration::rotationError(Te, Tt) / kDeg);
+    e.thermal_px_at_2m = std::max(e.thermal_px_at_2m, pxError(est.thermal_model, Te, truth.thermal_model, Tt));
+  }
+  return e;
+}
+
+}  // namespace rc::experiments

@@ -1,0 +1,73 @@
+#pragma once
+// Calibration in the loop: the rig as the project's own calibration (libs/calibration, the steps
+// `rc-calibrate` and tools/experiments/calibration run) estimates it from simulated board captures
+// of the true (assembled) rig, for one seed. The fusion experiments fuse with this estimate, never
+// with the renderer's rig.
+//
+// The captures (etc/scenes/calib-board.scene: the paper's 0.3 x 0.4 m aluminium/tape board, 5 x 7
+// inner corners of 50 mm, three leans of its stand), each rendered or scanned with the TRUE rig:
+//  1. thermal intrinsics: thermal_views board views from random hand-held poses (realThermalSensor:
+//     NETD, offset, vignetting, fixed pattern, drift), corners, Zhang's method (fixed aspect);
+//  2. RGB intrinsics (if rgb): rgb_views views, 2 DN noise, corners in blue minus red, Zhang;
+//  3. laser-RGB extrinsics (if rgb): the robot parked at extrinsic_poses poses before the board (the
+//     leans in turn); at each a slow sweep of the laser table (the true chain; the sweep's points
+//     computed by the NOMINAL chain from the quantised encoder readings, as laser3d computes them)
+//     and an RGB frame; boards found in both, Tsai's linear method, the pose-only refinement with
+//     the plane constraint and the joint refinement;
+//  4. thermal pan mount: the robot at four placements, thermal frames at five pan angles each (the
+//     pan encoder's reading), the board's pose from a laser sweep carried into the pan base by the
+//     NOMINAL mounts; calibratePan with those known boards starts T_pan_camera, the joint
+//     refinement of the laser-RGB extrinsics (corners + the laser's points on each board's plane)
+//     with the pan head as the laser's frame gives it (sim_calibration.cpp says why).
+// What the estimate takes from the rig file, not from calibration: the laser's chain and its head on
+// the robot, the pan table's base on the robot (nothing in libs/calibration measures them; their
+// assembly errors stay in the estimate, and the pan calibration absorbs what it can of the base's).
+#include "sim_rig.hpp"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace rc::experiments {
+
+struct SimCalibrationConfig {
+  std::string scene_file;  // the calibration yard (etc/scenes/calib-board.scene), required
+  bool rgb = true;         // also the RGB intrinsics and the laser-RGB extrinsics
+  int thermal_views = 25;
+  int rgb_views = 30;
+  int extrinsic_poses = 9;
+  int sweep_lines = 1080;  // lines of each extrinsics sweep (nodding: -1.3..1.3 rad; rotating: half a turn)
+  int pan_sweep_lines = 1080;
+  std::vector<double> leans_deg{35, 10, -15};  // the board stand's leans (extrinsics)
+  void validate() const;   // throws std::invalid_argument naming the field
+};
+
+struct SimCalibration {
+  SimRig rig;  // the estimate (see above); rgb_model, T_robot_rgb nominal when !rgb
+  double thermal_reprojection_px = 0, rgb_reprojection_px = 0;
+  int thermal_views_found = 0, thermal_views_rendered = 0, rgb_views_found = 0;
+  int extrinsic_boards = 0;
+  double extrinsic_rms_px = 0, extrinsic_rms_plane_m = 0;
+  int pan_views = 0, pan_placements = 0;
+  double pan_rms_px = 0;                                   // calibratePan's fit (its start)
+  double pan_joint_rms_px = 0, pan_joint_rms_plane_m = 0;  // the joint refinement's
+};
+
+// Throws std::runtime_error (rc::calibration::CalibrationError among them) when a step finds too
+// few boards. Deterministic for (truth, seed, cfg).
+SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& truth, std::uint64_t seed,
+                                     const SimCalibrationConfig& cfg);
+
+// The estimate against the truth (diagnostics; the pipeline never sees them). Camera mounts are
+// compared relative to the laser head (what fusion needs), the thermal one at pan angles -60..60 deg
+// (worst), and as the error of the image position of a point 2 m in front of the camera (px, worst
+// over pan angles and over 9 points across the image).
+struct CalibrationErrors {
+  double thermal_fx_rel = 0, rgb_fx_rel = 0;
+  double thermal_mount_mm = 0, thermal_mount_deg = 0;
+  double rgb_mount_mm = 0, rgb_mount_deg = 0;
+  double thermal_px_at_2m = 0, rgb_px_at_2m = 0;
+};
+CalibrationErrors calibrationErrors(const SimRig& estimate, const SimRig& truth);
+
+}  // namespace rc::experiments
