@@ -1,3 +1,10 @@
 # The experiments' shared Python parts (the drivers themselves run from tools/rc experiment).
 add_test(NAME experiments_seedtable COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_seedtable.py)
 set_tests_properties(experiments_seedtable PROPERTIES LABELS unit ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+
+# The experiments' rig error and calibration errors (tools/experiments/common): seconds.
+include(GoogleTest)
+add_executable(test_sim_rig test_sim_rig.cpp)
+target_link_libraries(test_sim_rig PRIVATE rc_exp_rig GTest::gtest_main)
+target_compile_definitions(test_sim_rig PRIVATE RC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(test_sim_rig DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
