@@ -1,52 +1,88 @@
 #!/usr/bin/env python3
-"""The thermography paper's board experiment (issue 4, section 3): one 10 s scan of the rotating
-laser (beta = 60 deg, 6 rpm) while the Kenaf climbs the block, every board point classified hot or
-cold from the fused temperature and compared with the board's true pattern where its central beam
-really hit. Runs tools/experiments/board (rc-experiment-board, in process: rc_simworld + renderer +
-rc_fusion) and writes its JSON, plus out/experiments/board.png.
+"""The thermography paper's board experiment (issue 4 section 3, issue 14): one 10 s scan of the
+rotating laser (beta = 60 deg, 6 rpm) while the Kenaf climbs the block, every board point
+classified hot or cold from the fused temperature and compared with the board's true pattern where
+its central beam really hit. Per seed, tools/experiments/board (rc-experiment-board, in process:
+rc_simworld + renderer + the fusion component's core):
+  - the robot is etc/rigs/rotating-board.conf as assembled for the seed (mounts, lenses, pan axis,
+    thermal clock offset, encoders, a real thermal sensor: docs/simulation.md);
+  - the rig the pipeline uses is what the project's calibration estimates from simulated board
+    captures of that robot (tools/experiments/common/sim_calibration.hpp);
+  - the fusion runs the shipped configuration (the library's defaults = etc/fusion.conf).
 
-Keys: board_points, excluded, correct, fraction_correct, fraction_excluded,
-fraction_correct_without_motion_compensation (and diagnostics). Deterministic for a seed.
-Thermal mixed pixels (ThermalEdgeMode::Mixed, band 0.46 by default; `--mixed-band B` or
-`--edge-mode blend|reject|nearest` as extra arguments) are excluded like mixed laser returns
-(docs/fusion.md has the trade-off). Registration (docs/fusion.md, "Board: registration below
-0.1 px"): the table angle from a local fit of the quantised encoder readings (`--joint-fit 0` to
-compare), the temperature blended in time between the frames around each beam (`--time-blend 0`),
-range smoothing over +-4 beams x +-1 line (`--smooth-half-beams 2` was the former window).
-Diagnostics: `--odometry truth|wheel|gyro-period|true-rotation|true-translation`,
-`--odometry-noise 0`, `--laser-noise 0`, `--encoder-res 0`; `diag_pixel_error_*` in the JSON."""
+`--seeds A..B` (default 1..10; settings were tuned on 101..110 only) runs one seed at a time
+(`--jobs N` in parallel, under nice) and writes out/experiments/board.json: the per-seed keys, the
+mean, the worst seed and the seeds meeting the goals (tests/experiments/seedtable.py), plus the
+same table for the exact (true) calibration (`diag_exact_calibration`) and without the thermal
+clock offset (`diag_no_clock_offset`). Per-seed JSON and pictures in out/experiments/board/.
+
+Keys per seed: board_points, excluded, correct, fraction_correct, fraction_excluded,
+fraction_correct_without_motion_compensation, hot_threshold_c, excluded_by, calibration{...},
+thermal_clock_offset_s, diag_pixel_error_*, and diag_exact_calibration_* / diag_no_clock_offset_*.
+Goal on the worst seed: fraction_correct >= 0.99 with fraction_excluded <= 0.10."""
 import argparse
 import json
 import os
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from seedtable import Goal, SeedTable, SeedsError, parse_seeds  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+GOALS = [("fraction_correct", ">=", 0.99), ("fraction_excluded", "<=", 0.10)]
+
+
+def run_seed(exe, d, seed, extra):
+    out = os.path.join(d, "seed-%d.json" % seed)
+    cmd = ["nice", exe, "--root", ROOT, "--out", out, "--png", os.path.join(d, "seed-%d.png" % seed),
+           "--seed", str(seed)] + extra
+    r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if r.returncode != 0:
+        sys.stderr.write(r.stderr[-4000:])
+        raise RuntimeError("rc-experiment-board --seed %d failed (exit %d)" % (seed, r.returncode))
+    with open(out) as f:
+        return json.load(f)
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--build", default=os.environ.get("RC_BUILD_DIR", os.path.join(ROOT, "build")))
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "experiments", "board.json"))
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("extra", nargs="*", help="passed to rc-experiment-board (e.g. --chunk-s 0)")
+    ap.add_argument("--seeds", default="1..10")
+    ap.add_argument("--jobs", type=int, default=1, help="seeds run at once (only on an idle machine)")
+    ap.add_argument("extra", nargs="*", help="passed to rc-experiment-board (e.g. --rig FILE)")
     a = ap.parse_args()
+    try:
+        seeds = parse_seeds(a.seeds)
+    except SeedsError as e:
+        sys.exit(str(e))
     exe = os.path.join(a.build, "bin", "rc-experiment-board")
     if not os.path.exists(exe):
         sys.exit("%s is not built (tools/rc setup)" % exe)
-    os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
-    png = os.path.join(os.path.dirname(os.path.abspath(a.out)), "board.png")
-    cmd = [exe, "--root", ROOT, "--out", a.out, "--png", png, "--seed", str(a.seed)] + a.extra
-    r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    if r.returncode != 0:
-        sys.stderr.write(r.stderr[-4000:])
-        sys.exit("rc-experiment-board failed (exit %d)" % r.returncode)
-    with open(a.out) as f:
-        res = json.load(f)
-    print(json.dumps(res, indent=2))
-    print("picture: %s" % png)
-    ok = res["fraction_correct"] >= 0.99 and res["fraction_excluded"] <= 0.10
-    print("goal (fraction_correct >= 0.99, fraction_excluded <= 0.10): %s" % ("met" if ok else "NOT met"))
+    d = os.path.join(os.path.dirname(os.path.abspath(a.out)), "board")
+    os.makedirs(d, exist_ok=True)
+    with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
+        results = list(pool.map(lambda s: run_seed(exe, d, s, a.extra), seeds))
+    head = SeedTable("board", [Goal(*g) for g in GOALS])
+    exact = SeedTable("board, exact calibration", [Goal("diag_exact_calibration_" + k, op, v) for k, op, v in GOALS])
+    no_off = SeedTable("board, no clock offset", [Goal("diag_no_clock_offset_" + k, op, v) for k, op, v in GOALS])
+    for s, r in zip(seeds, results):
+        head.add(s, r)
+        exact.add(s, {k: v for k, v in r.items() if k.startswith("diag_exact_calibration_")})
+        no_off.add(s, {k: v for k, v in r.items() if k.startswith("diag_no_clock_offset_")})
+    res = head.summary()
+    res["diag_exact_calibration"] = exact.summary()
+    res["diag_no_clock_offset"] = no_off.summary()
+    res["command"] = "tools/rc experiment board --seeds %s" % a.seeds
+    with open(a.out, "w") as f:
+        json.dump(res, f, indent=2)
+        f.write("\n")
+    print(head.text())
+    print(exact.text())
+    print(no_off.text())
+    print("written: %s (per seed: %s)" % (a.out, d))
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <cmath>
 #include <array>
 #include <numeric>
 #include <unordered_map>
@@ -63,9 +64,10 @@ void HotThresholdConfig::validate() const {
   if (!(std::isfinite(k_mad) && k_mad >= 0)) throw InvalidInput("HotThresholdConfig.k_mad must be finite and >= 0");
   if (!(std::isfinite(clamp_lo_c) && std::isfinite(clamp_hi_c) && clamp_lo_c <= clamp_hi_c))
     throw InvalidInput("HotThresholdConfig: clamp_lo_c <= clamp_hi_c, both finite");
+
 }
 
-float autoHotThreshold(const std::vector<float>& temps, const HotThresholdConfig& cfg) {
+HotThresholdDecision decideHotThreshold(const std::vector<float>& temps, const HotThresholdConfig& cfg) {
   cfg.validate();
   std::vector<float> v;
   v.reserve(temps.size());
@@ -73,29 +75,73 @@ float autoHotThreshold(const std::vector<float>& temps, const HotThresholdConfig
     if (std::isfinite(t)) v.push_back(t);
   if (v.size() < 10)
     throw InvalidInput("autoHotThreshold: " + std::to_string(v.size()) + " valid temperatures, need at least 10");
-  auto background = [&]() {
+  HotThresholdDecision d;
+  d.samples = v.size();
+  {
     std::vector<float> w = v;
-    const float med = median(w);
-    for (float& t : w) t = std::fabs(t - med);
-    const float mad = median(w);
-    return float(std::clamp(double(med) + cfg.k_mad * 1.4826 * double(mad), cfg.clamp_lo_c, cfg.clamp_hi_c));
-  };
-  switch (cfg.method) {
-    case HotThresholdMethod::BackgroundRelative:
-      return background();
-    case HotThresholdMethod::Otsu:
-      return otsu(v, 0.1);
-    case HotThresholdMethod::Auto: {
-      double means[2];
-      const float t_otsu = otsu(v, 0.1, means);
-      std::vector<float> w = v;
-      const float med = median(w);
-      // A cold minority: split halfway between the classes' means (Otsu's own split hugs the
-      // smaller class, which puts pattern-edge pixels blurred half-way on the wrong side).
-      return t_otsu < med ? float(0.5 * (means[0] + means[1])) : background();
+    d.median_c = median(w);
+    for (float& t : w) t = std::fabs(t - d.median_c);
+    d.mad_c = median(w);
+  }
+  const float background = float(std::clamp(double(d.median_c) + cfg.k_mad * 1.4826 * double(d.mad_c), cfg.clamp_lo_c, cfg.clamp_hi_c));
+  if (cfg.method == HotThresholdMethod::BackgroundRelative) {
+    d.threshold_c = background;
+    d.rule = HotThresholdDecision::Rule::Background;
+    return d;
+  }
+  double means[2];
+  d.otsu_c = otsu(v, 0.1, means);
+  // Otsu's classes: their means and spreads, and Ashman's D = sqrt(2) |m1 - m0| / sqrt(s0^2 + s1^2)
+  // (D > 2: a clean separation of two classes, not one broad class cut in two).
+  double n0 = 0, n1 = 0, q0 = 0, q1 = 0;
+  for (float t : v) {
+    if (t < d.otsu_c) {
+      n0 += 1;
+      q0 += (t - means[0]) * (t - means[0]);
+    } else {
+      n1 += 1;
+      q1 += (t - means[1]) * (t - means[1]);
     }
   }
-  return background();
+  d.class_mean_c[0] = means[0];
+  d.class_mean_c[1] = means[1];
+  d.cold_fraction = n0 / double(v.size());
+  const double s2 = (n0 > 0 ? q0 / n0 : 0) + (n1 > 0 ? q1 / n1 : 0);
+  d.ashman_d = s2 > 0 ? std::sqrt(2.0) * std::abs(means[1] - means[0]) / std::sqrt(s2) : INFINITY;
+  if (cfg.method == HotThresholdMethod::Otsu) {
+    d.threshold_c = d.otsu_c;
+    d.rule = HotThresholdDecision::Rule::Otsu;
+    return d;
+  }
+  // Auto: a cold minority (Otsu's split below the median) that lies as far below the background
+  // as a hot point must lie above it (k_mad robust sigmas: the board's aluminium mirroring the sky,
+  // tens of degrees below the tape): split halfway between the classes' means (Otsu's own split
+  // hugs the smaller class, which puts pattern-edge pixels blurred half-way on the wrong side).
+  // Anything else (rooms: floor, walls and ceiling a degree or two apart, which Otsu cuts between
+  // two of them; people and machines a warm minority) is a background with a warm minority.
+  d.cold_margin_c = d.median_c - means[0];
+  d.background_spread_c = cfg.k_mad * 1.4826 * double(d.mad_c);
+  if (d.otsu_c < d.median_c && d.cold_margin_c > d.background_spread_c) {
+    d.threshold_c = float(0.5 * (means[0] + means[1]));
+    d.rule = HotThresholdDecision::Rule::ColdMinority;
+  } else {
+    d.threshold_c = background;
+    d.rule = HotThresholdDecision::Rule::Background;
+  }
+  return d;
+}
+
+const char* HotThresholdDecision::ruleName() const {
+  switch (rule) {
+    case Rule::Background: return "background";
+    case Rule::Otsu: return "otsu";
+    case Rule::ColdMinority: return "cold_minority";
+  }
+  return "background";
+}
+
+float autoHotThreshold(const std::vector<float>& temps, const HotThresholdConfig& cfg) {
+  return decideHotThreshold(temps, cfg).threshold_c;
 }
 
 float binarise(FusedCloud& cloud, float threshold_c, const HotThresholdConfig& cfg) {

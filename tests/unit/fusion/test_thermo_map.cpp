@@ -72,6 +72,38 @@ TEST(ThermoMap, AutomaticThresholdSeparatesTapeFromColdAluminium) {
   EXPECT_THROW(autoHotThreshold(std::vector<float>(50, NAN)), InvalidInput);
 }
 
+TEST(ThermoMap, AutomaticRuleTakesRoomsForBackgroundNotAColdMinority) {
+  // Rooms: floor 19, walls 20, ceiling 21 degC (narrow classes, so Otsu cuts between floor and
+  // walls, below the median), two people at 33. Auto must not take the floor for a cold minority
+  // (its split would make every wall hot): the floor is 1 degC below the median, less than the
+  // 6 robust sigmas a hot point needs above it.
+  std::mt19937 rng(6);
+  std::normal_distribution<float> floor_c(19.0f, 0.2f), wall(20.0f, 0.2f), ceiling(21.0f, 0.2f), body(33.0f, 1.0f);
+  std::vector<float> t;
+  for (int k = 0; k < 12000; ++k) t.push_back(floor_c(rng));
+  for (int k = 0; k < 14000; ++k) t.push_back(wall(rng));
+  for (int k = 0; k < 6000; ++k) t.push_back(ceiling(rng));
+  for (int k = 0; k < 600; ++k) t.push_back(body(rng));
+  const HotThresholdDecision d = decideHotThreshold(t);
+  EXPECT_LT(d.otsu_c, d.median_c);  // the case the rule must tell apart
+  EXPECT_EQ(d.rule, HotThresholdDecision::Rule::Background);
+  EXPECT_STREQ(d.ruleName(), "background");
+  EXPECT_FLOAT_EQ(d.threshold_c, 28.0f);  // 20 + 6 * 1.4826 * MAD (~0.6) ~ 25, clamped to 28
+  EXPECT_LT(d.cold_margin_c, d.background_spread_c);
+  EXPECT_FLOAT_EQ(autoHotThreshold(t), d.threshold_c);
+  // The board's histogram (the test above): a cold minority, 34 degC below the median.
+  std::mt19937 rng2(4);
+  std::vector<float> b;
+  std::normal_distribution<float> ground(19.5f, 1.0f), tape(22.0f, 0.3f), alu(-15.0f, 1.5f);
+  for (int k = 0; k < 30000; ++k) b.push_back(ground(rng2));
+  for (int k = 0; k < 900; ++k) b.push_back(tape(rng2));
+  for (int k = 0; k < 900; ++k) b.push_back(alu(rng2));
+  const HotThresholdDecision db = decideHotThreshold(b);
+  EXPECT_EQ(db.rule, HotThresholdDecision::Rule::ColdMinority);
+  EXPECT_NEAR(db.cold_margin_c, 19.5 + 15, 0.5);
+  EXPECT_GT(db.ashman_d, 2.0);  // logged: two cleanly separated classes
+}
+
 // A floor with three victims of known size, a hot cup (too small), a generator (too hot), a
 // pump (warm but too hot on average) and cold boxes: 3 victims at the right places.
 TEST(ThermoMap, BinarisationAndVictimClusters) {

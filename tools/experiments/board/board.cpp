@@ -3,23 +3,26 @@
 // the Kenaf climbing the block during one 10 s scan (the path's `climb1`), thermal camera
 // panned towards the board at 8 fps, real resolution (320 x 240) with footprint integration.
 //
+// The robot is the rig file's rig as assembled for the seed (common/sim_rig.hpp: mounts, lenses,
+// pan axis, thermal clock offset, encoders, a real thermal sensor); the sweep is fused by the
+// fusion component's core (rc::fusion::StreamFusion) in its shipped configuration (the library's
+// defaults = etc/fusion.conf), with the rig the project's calibration estimates from simulated
+// board captures of that same robot (common/sim_calibration.hpp). The same sweep is fused again,
+// as diagnostics: with the exact (true) rig and exposure stamps (diag_exact_calibration_*), with
+// the estimate but exposure stamps (diag_no_clock_offset_*: what the clock offset costs), and
+// without motion compensation.
+//
 // Every fused point whose central beam truly hit the board (ray cast from the true laser pose at
 // the beam's stamp) is classified hot/cold by the sweep's hot threshold and compared with the
 // board's true pattern there (masking tape = hot, aluminium = cold). Points the fusion rejects
 // (mixed edge, glancing, too far, occluded, thermal-edge, no view) are `excluded`.
 //
-// Registration (docs/fusion.md, "Board: registration below 0.1 px"): the table angle from a local
-// fit of the encoder readings (JointFitConfig, in the capture), the temperature blended in time
-// between the two frames around each beam (rc::fusion::blendThermalInTime), range smoothing over
-// +-4 beams x +-1 line.
-//
 // Usage: rc-experiment-board --root REPO --out FILE.json [--png FILE.png] [--seed N]
-//                            [--edge-mode mixed|blend|nearest|reject] [--mixed-band B]
-//                            [--joint-fit 0|1] [--joint-window-s S] [--time-blend 0|1]
-//                            [--time-blend-gap-s S] [--smooth-half-beams N] [--smooth-half-lines N]
-//   diagnostics: [--odometry gyro3d|truth|wheel|gyro-period|true-rotation|true-translation]
-//                [--odometry-noise 0] [--laser-noise 0] [--encoder-res R] [--debug 1]
+//                            [--rig etc/rigs/rotating-board.conf]
+#include "sim_calibration.hpp"
 #include "sim_capture.hpp"
+
+#include <rc/io/json.hpp>
 
 #include <rc/fusion/fusion.hpp>
 #include <rc/fusion/pipeline.hpp>
@@ -34,6 +37,7 @@
 #include <fstream>
 #include <iostream>
 #include <algorithm>
+#include <chrono>
 #include <map>
 #include <sstream>
 #include <string>
@@ -94,16 +98,17 @@ struct Registration {
   int n = 0;
 };
 
-Registration registration(const fu::FusedCloud& c, const Score& s, const ex::Capture& scored, const fu::PoseBuffer& poses) {
+Registration registration(const fu::FusedCloud& c, const Score& s, const ex::Capture& scored, const fu::PoseBuffer& poses,
+                          const ex::SimRig& rig, const std::vector<fu::ThermalImage>& frames) {
   Registration r;
-  const auto& th = scored.thermal;  // in stamp order
+  const auto& th = scored.thermal;  // in stamp order, as `frames`
   double sn = 0, sb = 0;
   int nb = 0;
   auto err = [&](size_t k, const Eigen::Vector3d& pw, const Eigen::Vector3d& pt) -> std::optional<Eigen::Vector2d> {
-    const auto T = poses.at(th[k].stamp_us);
+    const auto T = poses.at(frames[k].stamp_us);
     if (!T) return std::nullopt;
-    const Eigen::Isometry3d Tc = *T * scored.T_robot_thermal(th[k].pan_rad);
-    const auto a = scored.thermal_model.project(Tc.inverse() * pw);
+    const Eigen::Isometry3d Tc = *T * rig.T_robot_thermal(th[k].pan_rad);
+    const auto a = rig.thermal_model.project(Tc.inverse() * pw);
     const auto b = scored.thermal_model.project(th[k].T_world_optical_true.inverse() * pt);
     if (!a || !b) return std::nullopt;
     return Eigen::Vector2d(*a - *b);
@@ -114,11 +119,11 @@ Registration registration(const fu::FusedCloud& c, const Score& s, const ex::Cap
     const Eigen::Vector3d pw(c.xyz_world[3 * i], c.xyz_world[3 * i + 1], c.xyz_world[3 * i + 2]), pt(t.x, t.y, t.z);
     const int64_t ts = c.stamps_us[i];
     size_t k = 0;
-    while (k + 1 < th.size() && th[k + 1].stamp_us <= ts) ++k;
-    if (k + 1 >= th.size() || th[k].stamp_us > ts) continue;
+    while (k + 1 < frames.size() && frames[k + 1].stamp_us <= ts) ++k;
+    if (k + 1 >= frames.size() || frames[k].stamp_us > ts) continue;
     const auto ea = err(k, pw, pt), eb = err(k + 1, pw, pt);
     if (!ea || !eb) continue;
-    const double w = double(ts - th[k].stamp_us) / double(th[k + 1].stamp_us - th[k].stamp_us);
+    const double w = double(ts - frames[k].stamp_us) / double(frames[k + 1].stamp_us - frames[k].stamp_us);
     sn += (w < 0.5 ? *ea : *eb).norm();
     sb += ((1 - w) * *ea + w * *eb).norm();
     ++nb;
@@ -136,17 +141,6 @@ std::string arg(int argc, char** argv, const std::string& key, const std::string
     if (argv[i] == key) return argv[i + 1];
   return def;
 }
-// A number option; absent: `def` as it is (the library's default, so the rules have one home).
-double num(int argc, char** argv, const std::string& key, double def) {
-  const std::string v = arg(argc, argv, key, "");
-  return v.empty() ? def : std::stod(v);
-}
-// An angle option in degrees; absent: `def_rad` as it is.
-double deg(int argc, char** argv, const std::string& key, double def_rad) {
-  const std::string v = arg(argc, argv, key, "");
-  return v.empty() ? def_rad : std::stod(v) * M_PI / 180;
-}
-
 // The board seen face-on (its own u right, v up), true pattern faint, points coloured by state.
 void drawBoard(const std::string& path, const fu::FusedCloud& c, const Score& s, const ex::Capture& cap,
                int board_prim) {
@@ -193,6 +187,87 @@ void drawBoard(const std::string& path, const fu::FusedCloud& c, const Score& s,
   cv::imwrite(path, img);
 }
 
+
+
+// One sweep through the fusion component's core, configured as shipped, with `rig` as the
+// pipeline's rig (mounts and lenses) and the thermal stamps shifted by -stamp_correction_us.
+struct Fused {
+  fu::FusedCloud cloud;
+  fu::PoseBuffer poses{120.0};
+  std::vector<fu::ThermalImage> thermal;
+};
+
+Fused fuseSweep(const ex::Capture& cap, const ex::SimRig& rig, const fu::SweepData& sweep, int64_t stamp_correction_us,
+                bool motion_compensation) {
+  fu::LaserRig lr;
+  lr.chain = rig.chain;
+  lr.T_robot_head = rig.T_robot_head;
+  lr.range_min_m = cap.spec.range_min_m;
+  lr.range_max_m = cap.spec.range_max_m;
+  fu::StreamFusionConfig cfg;  // the shipped configuration (etc/fusion.conf = the library's defaults)
+  cfg.fusion.motion_compensation = motion_compensation;
+  cfg.assembly.T_robot_rgb = rig.T_robot_rgb;
+  cfg.assembly.thermal_mount.T_robot_pan = rig.T_robot_pan;
+  cfg.assembly.thermal_mount.T_pan_camera = rig.T_pan_thermal;
+  cfg.assembly.thermal_model = rig.thermal_model;
+  cfg.assembly.odometry_source = "gyro3d";
+  cfg.assembly.wait_timeout_s = 3600;
+  fu::StreamFusion core(lr, cfg);
+  Fused out;
+  for (const auto& o : cap.odom) {
+    core.addOdometry(o.stamp_us, o.T_odom_robot, "gyro3d");
+    out.poses.add(o.stamp_us, o.T_odom_robot);
+  }
+  for (const auto& f : cap.thermal) {
+    fu::ThermalImage im;
+    im.stamp_us = f.stamp_us - stamp_correction_us;
+    im.frame_id = f.id;
+    im.model = rig.thermal_model;
+    im.temperature_c = f.celsius;
+    im.T_robot_camera = rig.T_robot_thermal(f.pan_rad);
+    out.thermal.push_back(im);
+    core.addThermal(std::move(im), f.pan_rad);
+  }
+  const int nb = sweep.beams;
+  for (int l = 0; l < sweep.lines; ++l) {
+    fu::LaserLineData d;
+    d.stamp_us = sweep.line_stamps_us[size_t(l)];
+    d.seq = l;
+    d.sweep_id = 0;
+    d.beam_time_s = sweep.beam_time_s;
+    d.angle_min_rad = sweep.angle_min_rad;
+    d.angle_step_rad = sweep.angle_step_rad;
+    d.ranges_m.assign(sweep.ranges_m.begin() + long(l) * nb, sweep.ranges_m.begin() + long(l + 1) * nb);
+    if (!sweep.intensities.empty())
+      d.intensities.assign(sweep.intensities.begin() + long(l) * nb, sweep.intensities.begin() + long(l + 1) * nb);
+    d.joint_rad.assign(sweep.joint_rad.begin() + long(l) * nb, sweep.joint_rad.begin() + long(l + 1) * nb);
+    core.addLine(std::move(d));
+  }
+  core.sweepReady(0, sweep.lines);
+  bool got = false;
+  core.process(fu::StreamFusion::Clock::now() + std::chrono::hours(2), [&](const fu::FusedCloud& c) {
+    out.cloud = c;
+    got = true;
+  });
+  if (!got) throw std::runtime_error("the fusion core fused no sweep: " + core.status().last_error);
+  return out;
+}
+
+// The score's keys, each prefixed (the headline: no prefix).
+void setScore(rc::io::Json& j, const std::string& p, const Score& s, const Registration& reg, float threshold_c) {
+  auto frac = [](int a, int b) { return b > 0 ? double(a) / b : 0.0; };
+  j.set(p + "board_points", s.board_points).set(p + "excluded", s.excluded).set(p + "correct", s.correct)
+      .set(p + "fraction_correct", frac(s.correct, s.board_points - s.excluded))
+      .set(p + "fraction_excluded", frac(s.excluded, s.board_points))
+      .set(p + "wrong", s.board_points - s.excluded - s.correct)
+      .set((p.empty() ? std::string("diag_") : p) + "pixel_error_nearest_frame_px", reg.nearest_px)
+      .set((p.empty() ? std::string("diag_") : p) + "pixel_error_time_blend_px", reg.blend_px)
+      .set(p + "hot_threshold_c", threshold_c);
+  rc::io::Json by = rc::io::Json::object();
+  for (const auto& [k, v] : s.excluded_by) by.set(k, v);
+  j.set(p + "excluded_by", by);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -200,30 +275,28 @@ int main(int argc, char** argv) {
     const std::string root = arg(argc, argv, "--root", ".");
     const std::string out_path = arg(argc, argv, "--out", "");
     const std::string png = arg(argc, argv, "--png", "");
-    // Mixed thermal pixels (a sample inside the middle of a step across its 3 x 3 pixels) are
-    // excluded like the laser's mixed returns; --mixed-band trades exclusions for errors (docs/fusion.md).
-    const std::string edge = arg(argc, argv, "--edge-mode", "mixed");
     const uint64_t seed = std::stoull(arg(argc, argv, "--seed", "1"));
-    const double pan = std::stod(arg(argc, argv, "--pan-deg", "70")) * M_PI / 180;
+    const double pan = 70 * M_PI / 180;  // the thermal camera turned towards the board
 
     ex::CaptureConfig cc;
     cc.scene_file = root + "/etc/scenes/board.scene";
     cc.path_file = root + "/etc/scenes/board.path";
-    cc.rig_file = root + "/etc/rigs/rotating.conf";
+    cc.rig_file = arg(argc, argv, "--rig", root + "/etc/rigs/rotating-board.conf");
     cc.seed = seed;
     cc.pan_rad = pan;
     cc.beam_truth = true;
-    // The thermal camera looks at the board: panned towards it, and pitched down on its pan head
-    // (the board's centre is 0.35 m below it, and the base pitches up 17 deg on the block).
-    const double tilt = std::stod(arg(argc, argv, "--tilt-deg", "20")) * M_PI / 180;
-    cc.rig_overrides.push_back({"Rig.Thermal.PanFromCamera", "0.03 0 0.05 0 " + std::to_string(tilt) + " 0"});
-    if (arg(argc, argv, "--encoder-res", "") != "")
-      cc.rig_overrides.push_back({"Rig.Actuator.EncoderResolution", arg(argc, argv, "--encoder-res", "")});
-    cc.laser_noise = arg(argc, argv, "--laser-noise", "1") == "1";
-    cc.odometry_noise = arg(argc, argv, "--odometry-noise", "1") == "1";
-    cc.joint_fit.enabled = arg(argc, argv, "--joint-fit", "1") == "1";
-    cc.joint_fit.half_window_s = std::stod(arg(argc, argv, "--joint-window-s", "0.15"));
-    cc.thermal_samples_per_axis = std::stoi(arg(argc, argv, "--thermal-spp", "8"));
+    cc.thermal_samples_per_axis = 8;
+    // The robot as assembled, and the rig its calibration estimates.
+    const ex::SimRig nominal = ex::nominalRig(cc.rig_file);
+    cc.rig_truth = ex::assembleRig(nominal, seed);
+    ex::SimCalibrationConfig calcfg;
+    calcfg.scene_file = root + "/etc/scenes/calib-board.scene";
+    calcfg.rgb = false;  // this experiment fuses temperatures only
+    std::cerr << "board: seed " << seed << ": calibrating the simulated rig\n";
+    const ex::SimCalibration calib = ex::calibrateSimulatedRig(nominal, *cc.rig_truth, seed, calcfg);
+    const ex::SimRig& truth = cc.rig_truth->rig;
+    const auto cal_err = ex::calibrationErrors(calib.rig, truth);
+
     const auto marks = ex::pathScanMarks(cc.scene_file, cc.path_file, ex::kWorldStartUs);
     std::int64_t t0 = -1;
     for (const auto& m : marks)
@@ -232,11 +305,12 @@ int main(int argc, char** argv) {
     const std::int64_t t1 = t0 + 10'000'000;
     cc.t_begin_us = t0 - 100'000;
     cc.t_end_us = t1 + 100'000;
+    std::cerr << "board: capturing\n";
     const ex::Capture cap = ex::capture(cc);
 
     // The sweep: the lines whose first beam lies in [t0, t1).
     fu::SweepData sweep;
-    std::vector<ex::BeamTruth> truth;
+    std::vector<ex::BeamTruth> truth_beams;
     const int nb = cap.spec.beams;
     for (size_t l = 0; l < cap.lines.size(); ++l) {
       const auto& L = cap.lines[l];
@@ -252,214 +326,58 @@ int main(int argc, char** argv) {
       d.intensities = L.intensities;
       d.joint_rad = L.joint_rad;
       sweep.append(d);
-      truth.insert(truth.end(), cap.truth.begin() + long(l * nb), cap.truth.begin() + long((l + 1) * nb));
+      truth_beams.insert(truth_beams.end(), cap.truth.begin() + long(l * nb), cap.truth.begin() + long((l + 1) * nb));
     }
     ex::Capture scored = cap;  // truth re-indexed to the sweep's grid
-    scored.truth = std::move(truth);
-
-    fu::PoseBuffer poses(120.0);
-    const std::string odo = arg(argc, argv, "--odometry", "gyro3d");
-    // Diagnostics (docs/fusion.md, "board"): truth, wheel (2D), gyro-period (see OdomSample),
-    // true-rotation / true-translation (the gyro odometry with one half replaced by the truth).
-    if (odo != "gyro3d" && odo != "truth" && odo != "wheel" && odo != "gyro-period" && odo != "true-rotation" &&
-        odo != "true-translation")
-      throw std::runtime_error("--odometry must be gyro3d, truth, wheel, gyro-period, true-rotation or true-translation");
-    for (const auto& o : cap.odom) {
-      Eigen::Isometry3d T = o.T_odom_robot;
-      if (odo == "truth") T = o.T_world_robot_true;
-      if (odo == "wheel") T = o.T_odom_robot_wheel;
-      if (odo == "gyro-period") T = o.T_odom_robot_period;
-      if (odo == "true-rotation") T.linear() = o.T_world_robot_true.linear();
-      if (odo == "true-translation") T.translation() = o.T_world_robot_true.translation();
-      poses.add(o.stamp_us, T);
-    }
-    std::vector<fu::ThermalImage> thermal;
-    for (const auto& f : cap.thermal) {
-      fu::ThermalImage im;
-      im.stamp_us = f.stamp_us;
-      im.frame_id = f.id;
-      im.model = cap.thermal_model;
-      im.temperature_c = f.celsius;
-      im.T_robot_camera = cap.T_robot_thermal(f.pan_rad);
-      thermal.push_back(std::move(im));
-    }
-    fu::LaserRig rig;
-    rig.chain = cap.chain;
-    rig.T_robot_head = cap.T_robot_head;
-    rig.range_min_m = cap.spec.range_min_m;
-    rig.range_max_m = cap.spec.range_max_m;
-    fu::FusionConfig fc;
-    fc.thermal_edge_mode = edge == "reject"    ? fu::ThermalEdgeMode::Reject
-                           : edge == "nearest" ? fu::ThermalEdgeMode::Nearest
-                           : edge == "mixed"   ? fu::ThermalEdgeMode::Mixed
-                                               : fu::ThermalEdgeMode::Blend;
-    fc.thermal_mixed_band = std::stod(arg(argc, argv, "--mixed-band", "0.46"));
-    // The library's (deployed) rules unless an option changes one.
-    fc.frontal_tie_rad = deg(argc, argv, "--frontal-tie-deg", fc.frontal_tie_rad);
-    fc.max_glancing_rad = deg(argc, argv, "--glancing-deg", fc.max_glancing_rad);
-    const std::string mixed = arg(argc, argv, "--mixed-rule", "");
-    if (!mixed.empty())
-      fc.mixed_edge_rule = mixed == "any" ? fu::MixedEdgeRule::AnyJump : mixed == "off" ? fu::MixedEdgeRule::Off : fu::MixedEdgeRule::Isolated;
-    fc.thermal_edge_step_c = num(argc, argv, "--edge-step", fc.thermal_edge_step_c);
-    fu::Fuser fuser(rig, fc);
-    fu::SmoothConfig smooth;
-    smooth.enabled = arg(argc, argv, "--smooth", "1") == "1";
-    smooth.half_beams = int(num(argc, argv, "--smooth-half-beams", smooth.half_beams));
-    smooth.half_lines = int(num(argc, argv, "--smooth-half-lines", smooth.half_lines));
-    const fu::SweepData raw_sweep = sweep;
-    fu::smoothRanges(sweep, smooth);
-    fu::FootprintConfig foot;
-    foot.enabled = arg(argc, argv, "--footprint", "1") == "1";
-    foot.ratio = num(argc, argv, "--footprint-ratio", foot.ratio);
-    fu::ChunkConfig chunk;
-    chunk.chunk_s = num(argc, argv, "--chunk-s", chunk.chunk_s);
-    std::vector<const fu::ThermalImage*> tp;
-    for (const auto& im : thermal) tp.push_back(&im);
-    fu::FusionStats st;
-    fu::FusedCloud cloud = fu::fuseChunked(fuser, sweep, poses, {}, tp, chunk, NAN, {}, &st);
-    fu::flagPartialFootprints(cloud, raw_sweep, foot);
-    // The temperature as the time-weighted blend of the frames before and after each beam
-    // (rc/fusion/thermal_time_blend.hpp): cancels the odometry's velocity error to first order.
-    fu::TimeBlendConfig tb;
-    tb.max_gap_s = num(argc, argv, "--time-blend-gap-s", fu::StreamFusionConfig{}.time_blend_max_gap_s);
-    tb.mixed_test = fc.thermal_edge_mode == fu::ThermalEdgeMode::Mixed;
-    tb.mixed_band = fc.thermal_mixed_band;
-    tb.edge_step_c = fc.thermal_edge_step_c;
-    const bool blend = arg(argc, argv, "--time-blend", "1") == "1";
-    fu::TimeBlendStats tbs;
-    if (blend) tbs = fu::blendThermalInTime(cloud, poses, tp, tb);
+    scored.truth = std::move(truth_beams);
     const int board = cap.scene->findPrimitive("board");
-    const Score s = score(cloud, scored, board);
-    if (arg(argc, argv, "--debug", "0") == "1") {
-      std::map<int64_t, int64_t> stamp_of;
-      for (const auto& f : cap.thermal) stamp_of[f.id] = f.stamp_us;
-      std::vector<double> dts;
-      for (size_t i = 0; i < cloud.size(); ++i)
-        if (s.state[i] > 0) {
-          const double dt = std::abs(double(cloud.stamps_us[i] - stamp_of[cloud.thermal_frame_ids[i]])) * 1e-6;
-          dts.push_back(dt);
-          if (dts.size() % 50 == 0)
-            std::cerr << "pt " << i << " state " << s.state[i] << " dt " << dt << " T " << cloud.temperature_c[i]
-                      << " glancing " << cloud.glancing_rad[i] * 180 / M_PI << "\n";
-        }
-      {  // Relative odometry error over 40 ms (two base periods), robot frame, during the sweep.
-        Eigen::Vector3d se(0, 0, 0), sm(0, 0, 0);
-        double sr = 0;
-        int n = 0;
-        for (size_t k = 2; k < cap.odom.size(); ++k) {
-          const auto &a = cap.odom[k - 2], &b = cap.odom[k];
-          if (a.stamp_us < t0 || b.stamp_us > t1) continue;
-          const Eigen::Isometry3d dO = a.T_odom_robot.inverse() * b.T_odom_robot;
-          const Eigen::Isometry3d dT = a.T_world_robot_true.inverse() * b.T_world_robot_true;
-          const Eigen::Vector3d e = dO.translation() - dT.translation();
-          se += e.cwiseAbs2();
-          sm += dT.translation().cwiseAbs();
-          sr += Eigen::AngleAxisd(dO.linear().transpose() * dT.linear()).angle();
-          ++n;
-          if (k % 25 == 0)
-            std::cerr << "odo t " << (b.stamp_us - t0) * 1e-6 << " true d " << dT.translation().transpose() * 1e3
-                      << " mm, err " << e.transpose() * 1e3 << " mm\n";
-        }
-        if (n)
-          std::cerr << "odometry 40 ms: translation error rms xyz " << (se / n).cwiseSqrt().transpose() * 1e3
-                    << " mm (true motion mean |xyz| " << (sm / n).transpose() * 1e3 << " mm), rotation error mean "
-                    << sr / n * 1e3 << " mrad\n";
-      }
-      std::map<int64_t, const ex::ThermalShot*> shot;
-      for (const auto& f : cap.thermal) shot[f.id] = &f;
-      double sum_err = 0, max_err = 0, sum_wrong = 0;
-      int n_err = 0, n_wrong = 0;
-      Eigen::Vector2d mean_d(0, 0);
-      for (size_t i = 0; i < cloud.size(); ++i) {
-        if (s.state[i] <= 0) continue;
-        const auto* f = shot[cloud.thermal_frame_ids[i]];
-        const auto& t = scored.truth[size_t(cloud.grid_index[i])];
-        const Eigen::Vector3d pw(cloud.xyz_world[3 * i], cloud.xyz_world[3 * i + 1], cloud.xyz_world[3 * i + 2]);
-        const Eigen::Isometry3d Tc = poses.require(f->stamp_us) * cap.T_robot_thermal(f->pan_rad);
-        auto a = cap.thermal_model.project(Tc.inverse() * pw);
-        auto b = cap.thermal_model.project(f->T_world_optical_true.inverse() * Eigen::Vector3d(t.x, t.y, t.z));
-        if (!a || !b) continue;
-        const double e = (*a - *b).norm();
-        mean_d += *a - *b;
-        sum_err += e;
-        max_err = std::max(max_err, e);
-        ++n_err;
-        if (s.state[i] == 2) {
-          const auto& bx = std::get<rc::sim::Box>(cap.scene->primitives()[size_t(board)].shape);
-          const Eigen::Vector3d q = bx.R_world_box.transpose() * (Eigen::Vector3d(t.x, t.y, t.z) - bx.centre);
-          auto de = [](double x) { const double m = std::fmod(x + 10.0, 0.05); return std::min(m, 0.05 - m); };
-          std::cerr << "wrong: edge dist u " << de(q.x() + 0.15) * 1e3 << " v " << de(q.z() + 0.2) * 1e3 << " mm, T "
-                    << cloud.temperature_c[i] << " thr " << cloud.hot_threshold_c << " eps " << t.emissivity << " px " << a->transpose() << "\n";
-          sum_wrong += e;
-          ++n_wrong;
-        }
-      }
-      {
-        std::vector<float> hot_t, cold_t;
-        for (size_t i = 0; i < cloud.size(); ++i)
-          if (s.state[i] > 0) (scored.truth[size_t(cloud.grid_index[i])].emissivity >= 0.5f ? hot_t : cold_t).push_back(cloud.temperature_c[i]);
-        std::sort(hot_t.begin(), hot_t.end());
-        std::sort(cold_t.begin(), cold_t.end());
-        if (!hot_t.empty() && !cold_t.empty())
-          std::cerr << "tape T p5/p50/p95 " << hot_t[hot_t.size() / 20] << " " << hot_t[hot_t.size() / 2] << " "
-                    << hot_t[hot_t.size() * 19 / 20] << "; aluminium " << cold_t[cold_t.size() / 20] << " "
-                    << cold_t[cold_t.size() / 2] << " " << cold_t[cold_t.size() * 19 / 20] << "\n";
-      }
-      std::cerr << "pixel error mean " << sum_err / n_err << " max " << max_err << " mean vec " << (mean_d / n_err).transpose()
-                << " wrong mean " << (n_wrong ? sum_wrong / n_wrong : 0) << "\n";
-      std::map<int, int> ns;
-      for (size_t i = 0; i < cloud.size(); ++i)
-        if (s.state[i] == 0 && !(cloud.flags[i] & ~fu::FlagHot)) ns[int((cloud.stamps_us[i] - t0) / 250000)]++;
-      for (auto [k, v] : ns) std::cerr << "not seen at " << k * 0.25 << " s: " << v << "\n";
-      std::sort(dts.begin(), dts.end());
-      if (!dts.empty())
-        std::cerr << "dt median " << dts[dts.size() / 2] << " p90 " << dts[dts.size() * 9 / 10] << " max " << dts.back() << "\n";
-    }
+    const int64_t offset_us = std::llround(cc.rig_truth->thermal_clock_offset_s * 1e6);
 
-    fc.motion_compensation = false;
-    fuser.setConfig(fc);
-    fu::FusedCloud cloud_nm = fu::fuseChunked(fuser, sweep, poses, {}, tp, chunk, NAN);
-    fu::flagPartialFootprints(cloud_nm, raw_sweep, foot);
-    const Score snm = score(cloud_nm, scored, board);
+    struct Run {
+      Score s;
+      Registration reg;
+      fu::FusedCloud cloud;
+    };
+    auto run = [&](const ex::SimRig& rig, int64_t correction_us, bool mc) {
+      const Fused f = fuseSweep(cap, rig, sweep, correction_us, mc);
+      Run r;
+      r.s = score(f.cloud, scored, board);
+      // The registration diagnostic: where the pipeline's point falls in the image (its camera
+      // pose, its rig) against where the beam's hit truly falls (the true camera at the exposure).
+      r.reg = registration(f.cloud, r.s, scored, f.poses, rig, f.thermal);
+      r.cloud = f.cloud;
+      return r;
+    };
+    std::cerr << "board: fusing\n";
+    const Run head = run(calib.rig, 0, true);
+    const Run exact = run(truth, offset_us, true);
+    const Run no_offset = run(calib.rig, offset_us, true);
+    const Run no_mc = run(calib.rig, 0, false);
 
-    const Registration reg = registration(cloud, s, scored, poses);
     auto frac = [](int a, int b) { return b > 0 ? double(a) / b : 0.0; };
-    std::ostringstream js;
-    js.precision(6);
-    js << "{\n  \"board_points\": " << s.board_points << ",\n  \"excluded\": " << s.excluded
-       << ",\n  \"correct\": " << s.correct
-       << ",\n  \"fraction_correct\": " << frac(s.correct, s.board_points - s.excluded)
-       << ",\n  \"fraction_excluded\": " << frac(s.excluded, s.board_points)
-       << ",\n  \"fraction_correct_without_motion_compensation\": "
-       << frac(snm.correct, snm.board_points - snm.excluded)
-       << ",\n  \"excluded_without_motion_compensation\": " << snm.excluded
-       << ",\n  \"wrong\": " << (s.board_points - s.excluded - s.correct)
-       << ",\n  \"diag_pixel_error_nearest_frame_px\": " << reg.nearest_px
-       << ",\n  \"diag_pixel_error_time_blend_px\": " << reg.blend_px
-       << ",\n  \"joint_fit\": " << (cc.joint_fit.enabled ? "true" : "false")
-       << ",\n  \"joint_fit_half_window_s\": " << cc.joint_fit.half_window_s
-       << ",\n  \"time_blend\": " << (blend ? "true" : "false")
-       << ",\n  \"time_blend_points\": " << tbs.blended
-       << ",\n  \"odometry\": \"" << odo << "\""
-       << ",\n  \"laser_noise\": " << (cc.laser_noise ? "true" : "false")
-       << ",\n  \"encoder_resolution_rad\": \"" << (arg(argc, argv, "--encoder-res", "") == "" ? std::string("rig") : arg(argc, argv, "--encoder-res", "")) << "\""
-       << ",\n  \"hot_threshold_c\": " << s.threshold << ",\n  \"excluded_by\": {";
-    bool first = true;
-    for (const auto& [k, v] : s.excluded_by) {
-      js << (first ? "" : ", ") << "\"" << k << "\": " << v;
-      first = false;
-    }
-    js << "},\n  \"sweep_points\": " << cloud.size() << ",\n  \"thermal_frames\": " << thermal.size()
-       << ",\n  \"thermal_frames_used\": " << st.thermal_images_used << ",\n  \"seed\": " << seed
-       << ",\n  \"scan_start_s\": " << (t0 - ex::kWorldStartUs) * 1e-6 << ",\n  \"pan_deg\": " << pan * 180 / M_PI << ",\n  \"tilt_deg\": " << tilt * 180 / M_PI
-       << ",\n  \"thermal_edge_mode\": \"" << edge << "\",\n  \"thermal_mixed_band\": " << fc.thermal_mixed_band << ",\n  \"fusion_seconds\": " << st.seconds_total << "\n}\n";
-    if (!out_path.empty()) {
-      std::ofstream f(out_path);
-      f << js.str();
-      if (!f) throw std::runtime_error("cannot write " + out_path);
-    }
-    std::cout << js.str();
-    if (!png.empty()) drawBoard(png, cloud, s, scored, board);
+    rc::io::Json js = rc::io::Json::object();
+    setScore(js, "", head.s, head.reg, head.cloud.hot_threshold_c);
+    js.set("fraction_correct_without_motion_compensation", frac(no_mc.s.correct, no_mc.s.board_points - no_mc.s.excluded))
+        .set("excluded_without_motion_compensation", no_mc.s.excluded);
+    setScore(js, "diag_exact_calibration_", exact.s, exact.reg, exact.cloud.hot_threshold_c);
+    setScore(js, "diag_no_clock_offset_", no_offset.s, no_offset.reg, no_offset.cloud.hot_threshold_c);
+    js.set("thermal_clock_offset_s", cc.rig_truth->thermal_clock_offset_s);
+    js.set("calibration", rc::io::Json::object()
+                              .set("thermal_reprojection_px", calib.thermal_reprojection_px)
+                              .set("thermal_views_found", calib.thermal_views_found)
+                              .set("pan_views", calib.pan_views)
+                              .set("pan_rms_px", calib.pan_rms_px)
+                              .set("diag_thermal_fx_rel_error", cal_err.thermal_fx_rel)
+                              .set("diag_thermal_mount_error_mm", cal_err.thermal_mount_mm)
+                              .set("diag_thermal_mount_error_deg", cal_err.thermal_mount_deg)
+                              .set("diag_thermal_px_error_at_2m", cal_err.thermal_px_at_2m));
+    js.set("sweep_points", head.cloud.size()).set("thermal_frames", cap.thermal.size()).set("seed", seed)
+        .set("rig_file", cc.rig_file)
+        .set("scan_start_s", (t0 - ex::kWorldStartUs) * 1e-6).set("pan_deg", pan * 180 / M_PI)
+        .set("configuration", "shipped (rc::fusion::StreamFusionConfig defaults = etc/fusion.conf)");
+    if (!out_path.empty()) rc::io::writeJsonFile(out_path, js);
+    std::cout << js.dump() << "\n";
+    if (!png.empty()) drawBoard(png, head.cloud, head.s, scored, board);
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "rc-experiment-board: " << e.what() << "\n";

@@ -3,6 +3,7 @@
 // estimate's errors against the truth. What the fusion experiments run per seed, on its own:
 //
 //   rc-experiment-rig --root REPO [--rig etc/rigs/rotating.conf] [--seed N] [--no-rgb] [--out FILE.json]
+//                     [--diag-exact-chain]   (the laser's chain and head as drawn: what their error costs)
 #include "sim_calibration.hpp"
 
 #include <rc/geometry/pose.hpp>
@@ -42,6 +43,7 @@ int main(int argc, char** argv) {
     std::string root = ".", rig_file, out;
     std::uint64_t seed = 1;
     bool rgb = true;
+    bool exact_chain = false;  // diagnostic: the laser's chain and head as drawn (no assembly error there)
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
       auto value = [&]() -> std::string {
@@ -53,12 +55,17 @@ int main(int argc, char** argv) {
       else if (a == "--seed") seed = std::stoull(value());
       else if (a == "--out") out = value();
       else if (a == "--no-rgb") rgb = false;
+      else if (a == "--diag-exact-chain") exact_chain = true;
       else throw std::runtime_error("unknown option '" + a + "'");
     }
     if (rig_file.empty()) rig_file = root + "/etc/rigs/rotating.conf";
     namespace ex = rc::experiments;
     const ex::SimRig nominal = ex::nominalRig(rig_file);
-    const ex::RigTruth truth = ex::assembleRig(nominal, seed);
+    ex::RigTruth truth = ex::assembleRig(nominal, seed);
+    if (exact_chain) {
+      truth.rig.chain = nominal.chain;
+      truth.rig.T_robot_head = nominal.T_robot_head;
+    }
     ex::SimCalibrationConfig cc;
     cc.scene_file = root + "/etc/scenes/calib-board.scene";
     cc.rgb = rgb;
@@ -66,7 +73,7 @@ int main(int argc, char** argv) {
     const auto e = ex::calibrationErrors(est.rig, truth.rig);
     const auto e0 = ex::calibrationErrors(nominal, truth.rig);
     rc::io::Json j = rc::io::Json::object();
-    j.set("seed", seed).set("rig_file", rig_file);
+    j.set("seed", seed).set("rig_file", rig_file).set("diag_exact_chain", exact_chain);
     j.set("thermal_reprojection_px", est.thermal_reprojection_px)
         .set("thermal_views_found", est.thermal_views_found)
         .set("thermal_views_rendered", est.thermal_views_rendered)

@@ -28,7 +28,10 @@
 // Usage: rc-experiment-wide-area --root REPO --out FILE.json [--top PNG] [--binarised PNG] [--seed N]
 //        [--mapper-mode icp_odometry_loop|icp_odometry|odometry|icp] [--no-body]
 //        [--body-cold-margin C] [--body-grow M] [--body-top-margin M]   (VictimBodyConfig studies)
+#include "sim_calibration.hpp"
 #include "sim_capture.hpp"
+
+#include <rc/io/json.hpp>
 
 #include <rc/fusion/stream_fusion.hpp>
 #include <rc/mapping/mapper.hpp>
@@ -142,12 +145,21 @@ int main(int argc, char** argv) {
     ex::CaptureConfig cc;
     cc.scene_file = root + "/etc/scenes/wide-area.scene";
     cc.path_file = root + "/etc/scenes/" + arg(argc, argv, "--path", "wide-area-moving.path");
-    cc.rig_file = root + "/etc/rigs/rotating.conf";
+    cc.rig_file = arg(argc, argv, "--rig", root + "/etc/rigs/rotating-wide-area.conf");
     cc.seed = seed;
     cc.pan_rad = 0;
-    cc.pan_sweep_rad = std::stod(arg(argc, argv, "--pan-sweep-deg", "60")) * M_PI / 180;
+    cc.pan_sweep_rad = 60 * M_PI / 180;  // the thermal camera swinging +-60 deg, one period in 8 s
     cc.pan_sweep_period_s = 8.0;
-    cc.rig_overrides.push_back({"Rig.Thermal.PanFromCamera", "0.03 0 0.05 0 " + arg(argc, argv, "--tilt", "0.25") + " 0"});
+    // The robot as assembled, and the rig its calibration estimates (common/sim_calibration.hpp).
+    const ex::SimRig nominal = ex::nominalRig(cc.rig_file);
+    cc.rig_truth = ex::assembleRig(nominal, seed);
+    const bool exact_pass = arg(argc, argv, "--diag-exact", "1") == "1";
+    ex::SimCalibrationConfig calcfg;
+    calcfg.scene_file = root + "/etc/scenes/calib-board.scene";
+    calcfg.rgb = false;  // temperatures only
+    std::cerr << "wide-area: seed " << seed << ": calibrating the simulated rig\n";
+    const ex::SimCalibration calib = ex::calibrateSimulatedRig(nominal, *cc.rig_truth, seed, calcfg);
+    const auto cal_err = ex::calibrationErrors(calib.rig, cc.rig_truth->rig);
     cc.thermal_samples_per_axis = 3;
     // The run: until the path ends (from a dry run of the robot), plus one sweep.
     {
@@ -163,9 +175,12 @@ int main(int argc, char** argv) {
     cc.t_begin_us = ex::kWorldStartUs;
     const int64_t sweep_us = 10'000'000;  // 6 rpm: one turn of the table
 
+    // One run of the pipeline over the capture: `prig` is the pipeline's rig; exposure_stamps: the
+    // thermal frames stamped at their true exposure (the exact pass) instead of the camera's clock.
+    auto experiment = [&](const ex::SimRig& prig, bool exposure_stamps, bool pictures, const std::string& prefix,
+                          rc::io::Json& js) {
     // The fusion component's core, configured as etc/fusion.conf does by default.
     std::unique_ptr<StreamFusion> core;
-    ex::Capture meta;
     const auto victims_true = trueVictims(rc::sim::Scene::load(cc.scene_file));
     TopView top(-0.5, -6.5, 24.5, 6.5, 0.03);
     int current_sweep = -1;
@@ -174,6 +189,8 @@ int main(int argc, char** argv) {
     int sweeps_fused = 0;
     size_t points_total = 0, points_with_t = 0;
     std::vector<float> thresholds;
+    std::map<std::string, int> hot_rules;
+    std::vector<double> ashman;
     std::vector<std::pair<int64_t, Eigen::Isometry3d>> odom_truth_offset;  // T_world_odom at stamps
     // The victims' settings (the core's defaults, body estimate on unless --no-body).
     fu::VictimConfig victim_cfg;
@@ -194,6 +211,18 @@ int main(int argc, char** argv) {
       points_total += c.size();
       for (auto f : c.flags) points_with_t += (f & fu::FlagTemperature) != 0;
       thresholds.push_back(c.hot_threshold_c);
+      {  // The automatic hot rule's decision for this sweep (logged in the JSON).
+        std::vector<float> valid;
+        for (size_t i = 0; i < c.size(); ++i)
+          if (c.flags[i] & fu::FlagTemperature) valid.push_back(c.temperature_c[i]);
+        try {
+          const auto d = fu::decideHotThreshold(valid, fu::HotThresholdConfig{});
+          hot_rules[d.ruleName()]++;
+          ashman.push_back(d.ashman_d);
+        } catch (const fu::InvalidInput&) {
+          hot_rules["too_few"]++;
+        }
+      }
       top.add(c, 1.8);
       evidence.push_back(fu::victimEvidence(c, victim_cfg));
       rc::mapping::Sweep ms;
@@ -215,27 +244,22 @@ int main(int argc, char** argv) {
     auto step = [&](ex::Capture& cap, int64_t t) {
       if (!core) {
         fu::LaserRig rig;
-        rig.chain = cap.chain;
-        rig.T_robot_head = cap.T_robot_head;
+        rig.chain = prig.chain;
+        rig.T_robot_head = prig.T_robot_head;
         rig.range_min_m = cap.spec.range_min_m;
         rig.range_max_m = cap.spec.range_max_m;
-        // The component's configuration (the library's defaults) but for the inputs of this run.
+        // The component's configuration (the library's defaults = etc/fusion.conf) with this
+        // rig's mounts and lenses (the calibration's estimate, or the truth in the exact pass).
         fu::StreamFusionConfig cfg;
-        cfg.assembly.T_robot_rgb = cap.T_robot_rgb;
-        cfg.assembly.thermal_mount.T_robot_pan = cap.T_robot_pan;
-        cfg.assembly.thermal_mount.T_pan_camera = cap.T_pan_thermal;
+        cfg.assembly.T_robot_rgb = prig.T_robot_rgb;
+        cfg.assembly.thermal_mount.T_robot_pan = prig.T_robot_pan;
+        cfg.assembly.thermal_mount.T_pan_camera = prig.T_pan_thermal;
+        cfg.assembly.thermal_model = prig.thermal_model;
         cfg.assembly.max_frames = 200;
         cfg.assembly.wait_timeout_s = 3600;
         cfg.assembly.odometry_source = "gyro3d";
-        // Indoors, the hot minority is warmer than the background (Fusion.HotMethod=background):
-        // the library's Auto rule picks Otsu on these near-uniform rooms (walls 20, floor 19,
-        // ceiling 21 degC) and its threshold (~19.9 degC) makes every wall hot.
-        const std::string hm = arg(argc, argv, "--hot-method", "background");
-        cfg.hot.method = hm == "auto" ? fu::HotThresholdMethod::Auto : hm == "otsu" ? fu::HotThresholdMethod::Otsu
-                                                                                     : fu::HotThresholdMethod::BackgroundRelative;
         cfg.victims.detection = victim_cfg;
         core = std::make_unique<StreamFusion>(rig, cfg);
-        meta.thermal_model = cap.thermal_model;
         sweep_t0 = ex::kWorldStartUs + 100'000;  // the odometry starts with the first base reading
       }
       for (const auto& o : cap.odom) {
@@ -244,9 +268,9 @@ int main(int argc, char** argv) {
       }
       for (auto& f : cap.thermal) {
         fu::ThermalImage im;
-        im.stamp_us = f.stamp_us;
+        im.stamp_us = exposure_stamps ? f.exposure_us : f.stamp_us;
         im.frame_id = f.id;
-        im.model = cap.thermal_model;
+        im.model = prig.thermal_model;
         im.temperature_c = std::move(f.celsius);
         core->addThermal(std::move(im), f.pan_rad);
       }
@@ -295,7 +319,7 @@ int main(int argc, char** argv) {
     struct Scored {
       int found = 0, false_positives = 0;
       double max_err = 0, max_err_xy = 0, max_err_local = 0;
-      std::string truth_json, found_json;
+      rc::io::Json truth_json = rc::io::Json::array(), found_json = rc::io::Json::array();
     };
     // frame_to_world(stamp): T_world_frame for "drift removed" (the victim's frame at the first
     // sweep that saw it, mapped onto the truth with that sweep's true pose).
@@ -303,8 +327,6 @@ int main(int argc, char** argv) {
       Scored r;
       std::vector<int> matched_true(victims_true.size(), -1);
       std::vector<double> err_world(victims_true.size(), NAN), err_local(victims_true.size(), NAN);
-      std::ostringstream fl;
-      fl.precision(6);
       for (size_t j = 0; j < found.size(); ++j) {
         const auto& v = found[j];
         int best = -1;
@@ -317,12 +339,13 @@ int main(int argc, char** argv) {
           }
         }
         const Eigen::Vector3d local = frame_to_world(v.stamps.empty() ? 0 : v.stamps.front()) * v.centre;
-        fl << (j ? ",\n      " : "") << "{\"x\": " << v.centre.x() << ", \"y\": " << v.centre.y() << ", \"z\": " << v.centre.z()
-           << ", \"size\": [" << (v.max - v.min).x() << ", " << (v.max - v.min).y() << ", " << (v.max - v.min).z()
-           << "], \"peak_c\": " << v.peak_c << ", \"mean_c\": " << v.mean_c << ", \"points\": " << v.points
-           << ", \"body_points\": " << v.body_points << ", \"completed_m\": " << v.completed_m
-           << ", \"sweeps\": " << v.stamps.size() << ", \"matches\": \""
-           << (best >= 0 ? victims_true[size_t(best)].name : std::string("none")) << "\"}";
+        r.found_json.push(rc::io::Json::object()
+                              .set("x", v.centre.x()).set("y", v.centre.y()).set("z", v.centre.z())
+                              .set("size", rc::io::Json::array({(v.max - v.min).x(), (v.max - v.min).y(), (v.max - v.min).z()}))
+                              .set("peak_c", v.peak_c).set("mean_c", v.mean_c).set("points", v.points)
+                              .set("body_points", v.body_points).set("completed_m", v.completed_m)
+                              .set("sweeps", v.stamps.size())
+                              .set("matches", best >= 0 ? victims_true[size_t(best)].name : std::string("none")));
         if (best < 0 || matched_true[size_t(best)] >= 0) {
           ++r.false_positives;
           continue;
@@ -331,14 +354,12 @@ int main(int argc, char** argv) {
         err_world[size_t(best)] = bd;
         err_local[size_t(best)] = (local - victims_true[size_t(best)].centre()).norm();
       }
-      std::ostringstream tv;
-      tv.precision(6);
       for (size_t i = 0; i < victims_true.size(); ++i) {
         const auto c = victims_true[i].centre();
-        tv << (i ? ",\n      " : "") << "{\"name\": \"" << victims_true[i].name << "\", \"x\": " << c.x() << ", \"y\": " << c.y()
-           << ", \"z\": " << c.z() << ", \"size\": [" << (victims_true[i].hi - victims_true[i].lo).x() << ", "
-           << (victims_true[i].hi - victims_true[i].lo).y() << ", " << (victims_true[i].hi - victims_true[i].lo).z()
-           << "], \"found\": " << (matched_true[i] >= 0 ? "true" : "false");
+        const Eigen::Vector3d sz = victims_true[i].hi - victims_true[i].lo;
+        rc::io::Json tv = rc::io::Json::object();
+        tv.set("name", victims_true[i].name).set("x", c.x()).set("y", c.y()).set("z", c.z())
+            .set("size", rc::io::Json::array({sz.x(), sz.y(), sz.z()})).set("found", matched_true[i] >= 0);
         if (matched_true[i] >= 0) {
           ++r.found;
           r.max_err = std::max(r.max_err, err_world[i]);
@@ -346,12 +367,10 @@ int main(int argc, char** argv) {
           const auto& v = found[size_t(matched_true[i])];
           const double exy = (v.centre - c).head<2>().norm();
           r.max_err_xy = std::max(r.max_err_xy, exy);
-          tv << ", \"error_m\": " << err_world[i] << ", \"error_xy_m\": " << exy << ", \"error_drift_removed_m\": " << err_local[i];
+          tv.set("error_m", err_world[i]).set("error_xy_m", exy).set("error_drift_removed_m", err_local[i]);
         }
-        tv << "}";
+        r.truth_json.push(tv);
       }
-      r.truth_json = tv.str();
-      r.found_json = fl.str();
       return r;
     };
     auto fromLibrary = [](const std::vector<fu::Victim>& vs) {
@@ -393,46 +412,48 @@ int main(int argc, char** argv) {
     }
     const auto found = found_mapped;
     auto nan_or = [](int n, double v) { return n ? v : NAN; };
-    std::ostringstream js;
-    js.precision(5);
-    js << "{\n  \"victims_true\": " << victims_true.size() << ",\n  \"victims_found\": " << sm.found
-       << ",\n  \"false_positives\": " << sm.false_positives << ",\n  \"max_position_error_m\": " << nan_or(sm.found, sm.max_err)
-       << ",\n  \"max_position_error_xy_m\": " << nan_or(sm.found, sm.max_err_xy)
-       << ",\n  \"max_position_error_drift_removed_m\": " << nan_or(sm.found, sm.max_err_local)
-       << ",\n  \"pipeline\": \"mapped\""
-       << ",\n  \"accumulated_victims_found\": " << sa.found << ",\n  \"accumulated_false_positives\": " << sa.false_positives
-       << ",\n  \"accumulated_max_position_error_m\": " << nan_or(sa.found, sa.max_err)
-       << ",\n  \"accumulated_max_position_error_drift_removed_m\": " << nan_or(sa.found, sa.max_err_local)
-       << ",\n  \"core_victims_found\": " << sc.found << ",\n  \"core_false_positives\": " << sc.false_positives
-       << ",\n  \"core_max_position_error_m\": " << nan_or(sc.found, sc.max_err)
-       << ",\n  \"core_max_position_error_drift_removed_m\": " << nan_or(sc.found, sc.max_err_local)
-       << ",\n  \"mapper_mode\": \"" << rc::mapping::modeName(mcfg.mode) << "\",\n  \"mapper_keyframes\": " << mapper.keyframes()
-       << ",\n  \"mapper_loop_closures\": " << mapper.loopClosures() << ",\n  \"mapper_rejected_registrations\": " << mapper_rejected
-       << ",\n  \"trajectory_max_error_odometry_m\": " << traj_max_odom << ",\n  \"trajectory_max_error_mapped_m\": " << traj_max_map
-       << ",\n  \"body_estimate\": " << (victim_cfg.body.enabled ? "true" : "false")
-       << ",\n  \"sweeps_fused\": " << sweeps_fused << ",\n  \"points\": " << points_total
-       << ",\n  \"points_with_temperature\": " << points_with_t << ",\n  \"hot_threshold_c_median\": ";
+    const std::string& p = prefix;
+    js.set(p + "victims_true", victims_true.size()).set(p + "victims_found", sm.found)
+        .set(p + "false_positives", sm.false_positives).set(p + "max_position_error_m", nan_or(sm.found, sm.max_err))
+        .set(p + "max_position_error_xy_m", nan_or(sm.found, sm.max_err_xy))
+        .set(p + "max_position_error_drift_removed_m", nan_or(sm.found, sm.max_err_local));
+    if (!p.empty()) {
+      js.set(p + "accumulated_victims_found", sa.found).set(p + "accumulated_false_positives", sa.false_positives)
+          .set(p + "accumulated_max_position_error_m", nan_or(sa.found, sa.max_err));
+      return;
+    }
+    js.set("pipeline", "mapped")
+        .set("accumulated_victims_found", sa.found).set("accumulated_false_positives", sa.false_positives)
+        .set("accumulated_max_position_error_m", nan_or(sa.found, sa.max_err))
+        .set("accumulated_max_position_error_drift_removed_m", nan_or(sa.found, sa.max_err_local))
+        .set("core_victims_found", sc.found).set("core_false_positives", sc.false_positives)
+        .set("core_max_position_error_m", nan_or(sc.found, sc.max_err))
+        .set("core_max_position_error_drift_removed_m", nan_or(sc.found, sc.max_err_local))
+        .set("mapper_mode", rc::mapping::modeName(mcfg.mode)).set("mapper_keyframes", mapper.keyframes())
+        .set("mapper_loop_closures", mapper.loopClosures()).set("mapper_rejected_registrations", mapper_rejected)
+        .set("trajectory_max_error_odometry_m", traj_max_odom).set("trajectory_max_error_mapped_m", traj_max_map)
+        .set("body_estimate", victim_cfg.body.enabled)
+        .set("sweeps_fused", sweeps_fused).set("points", points_total).set("points_with_temperature", points_with_t);
     if (!thresholds.empty()) {
       auto t = thresholds;
       std::sort(t.begin(), t.end());
-      js << t[t.size() / 2];
+      js.set("hot_threshold_c_median", t[t.size() / 2]);
     } else {
-      js << "null";
+      js.set("hot_threshold_c_median", nullptr);
     }
-    const auto st = core->status();
-    js << ",\n  \"last_error\": \"" << st.last_error << "\",\n  \"seed\": " << seed;
+    rc::io::Json rules = rc::io::Json::object();
+    for (const auto& [k, v] : hot_rules) rules.set(k, v);
+    js.set("hot_rule_sweeps", rules);
+    if (!ashman.empty()) {
+      auto t = ashman;
+      std::sort(t.begin(), t.end());
+      js.set("hot_rule_ashman_d_median", t[t.size() / 2]);
+    }
+    js.set("last_error", core->status().last_error).set("seed", seed);
     for (const auto& [name, sr] : {std::pair<const char*, const Scored*>{"mapped", &sm}, {"accumulated", &sa}, {"core", &sc}})
-      js << ",\n  \"" << name << "\": {\n    \"truth\": [\n      " << sr->truth_json << "\n    ],\n    \"found\": [\n      "
-         << sr->found_json << "\n    ]\n  }";
-    js << "\n}\n";
-    std::string text = js.str();
-    if (!out_path.empty()) {
-      std::ofstream f(out_path);
-      f << text;
-      if (!f) throw std::runtime_error("cannot write " + out_path);
-    }
-    std::cout << text;
+      js.set(name, rc::io::Json::object().set("truth", sr->truth_json).set("found", sr->found_json));
 
+    if (!pictures) return;
     // Pictures.
     if (!top_png.empty() || !bin_png.empty()) {
       cv::Mat a(top.H, top.W, CV_8UC3, cv::Scalar(30, 30, 30)), b(top.H, top.W, CV_8UC3, cv::Scalar(30, 30, 30));
@@ -460,6 +481,26 @@ int main(int argc, char** argv) {
       if (!top_png.empty()) cv::imwrite(top_png, a);
       if (!bin_png.empty()) cv::imwrite(bin_png, b);
     }
+    };
+    rc::io::Json js = rc::io::Json::object();
+    experiment(calib.rig, false, true, "", js);
+    if (exact_pass) {
+      std::cerr << "wide-area: the exact-calibration pass\n";
+      experiment(cc.rig_truth->rig, true, false, "diag_exact_calibration_", js);
+    }
+    js.set("thermal_clock_offset_s", cc.rig_truth->thermal_clock_offset_s).set("rig_file", cc.rig_file)
+        .set("configuration", "shipped (rc::fusion::StreamFusionConfig defaults = etc/fusion.conf)");
+    js.set("calibration", rc::io::Json::object()
+                              .set("thermal_reprojection_px", calib.thermal_reprojection_px)
+                              .set("thermal_views_found", calib.thermal_views_found)
+                              .set("pan_views", calib.pan_views)
+                              .set("pan_rms_px", calib.pan_rms_px)
+                              .set("diag_thermal_fx_rel_error", cal_err.thermal_fx_rel)
+                              .set("diag_thermal_mount_error_mm", cal_err.thermal_mount_mm)
+                              .set("diag_thermal_mount_error_deg", cal_err.thermal_mount_deg)
+                              .set("diag_thermal_px_error_at_2m", cal_err.thermal_px_at_2m));
+    if (!out_path.empty()) rc::io::writeJsonFile(out_path, js);
+    std::cout << js.dump() << "\n";
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "rc-experiment-wide-area: " << e.what() << "\n";

@@ -415,9 +415,13 @@ enum class HotThresholdMethod {
   BackgroundRelative,
   // Otsu's threshold on a 0.1 degC histogram of the valid temperatures.
   Otsu,
-  // Otsu if Otsu's threshold lies below the median (the scene's minority is colder than its
-  // background, e.g. the board's aluminium reflecting the sky: warm tape vs cold metal), else
-  // BackgroundRelative (the minority is warmer: people, machines, in rooms).
+  // Decided from the sweep's temperature histogram (decideHotThreshold): the cold-minority split
+  // (halfway between Otsu's class means) if Otsu's threshold lies below the median (the scene's
+  // minority is colder than its background, e.g. the board's aluminium reflecting the sky: warm
+  // tape vs cold metal) AND the colder class's mean lies more than k_mad robust sigmas
+  // (k_mad * 1.4826 * MAD) below the median, the margin a hot point needs above it; else
+  // BackgroundRelative (the minority is warmer: people, machines, in rooms whose floor, walls and
+  // ceiling differ by a degree or two, which Otsu would split between two of them).
   Auto,
 };
 
@@ -428,6 +432,25 @@ struct HotThresholdConfig {
   double clamp_hi_c = 34.0;
   void validate() const;
 };
+
+// What the automatic rule decided for a set of temperatures, and from what (to log it).
+struct HotThresholdDecision {
+  enum class Rule { Background, Otsu, ColdMinority };
+  float threshold_c = NAN;
+  Rule rule = Rule::Background;
+  float median_c = NAN, mad_c = NAN;  // of the valid temperatures
+  float otsu_c = NAN;                 // Otsu's threshold (NaN for BackgroundRelative)
+  double class_mean_c[2] = {NAN, NAN};  // Otsu's classes: below, above
+  double cold_fraction = NAN;         // share below Otsu's threshold
+  double ashman_d = NAN;              // Otsu's classes' separation sqrt(2)|m1-m0|/sqrt(s0^2+s1^2)
+  double cold_margin_c = NAN;         // median - the colder class's mean
+  double background_spread_c = NAN;   // k_mad * 1.4826 * MAD: the margin it must exceed (Auto)
+  size_t samples = 0;
+  const char* ruleName() const;       // "background", "otsu", "cold_minority"
+};
+// The hot threshold and how it was decided (cfg.method). Throws InvalidInput if fewer than 10
+// finite values remain.
+HotThresholdDecision decideHotThreshold(const std::vector<float>& temperatures_c, const HotThresholdConfig& cfg = {});
 
 // The automatic hot threshold of a set of temperatures (NaN entries ignored). Throws
 // InvalidInput if fewer than 10 finite values remain.
