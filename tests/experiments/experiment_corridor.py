@@ -33,7 +33,11 @@ def main():
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "experiments", "corridor.json"))
     ap.add_argument("--seeds", default="1..10", help="seeds to run, e.g. 1..10, 3 or 1,4,7 (default 1..10)")
-    ap.add_argument("--rig", help="rig file the fusion uses (default etc/rigs/rotating.conf)")
+    ap.add_argument("--rig", help="rig file (default etc/rigs/rotating.conf)")
+    ap.add_argument("--calibration", default="rig-file", choices=["rig-file", "estimated"],
+                    help="rig-file: the renderer and the fusion use the rig file (exact); estimated: the robot as "
+                         "assembled per seed and the rig its calibration estimates (tools/experiments/common/"
+                         "sim_calibration.hpp; minutes more a seed)")
     ap.add_argument("--clouds", help="also write each seed's two fused sweeps (PLY) to this folder")
     args = ap.parse_args()
     try:
@@ -51,6 +55,7 @@ def main():
         cmd = [exe, "--root", ROOT, "--seed", str(seed), "--out", seed_out]
         if args.rig:
             cmd += ["--rig", args.rig]
+        cmd += ["--calibration", args.calibration]
         if args.clouds:
             d = os.path.join(args.clouds, "seed%d" % seed)
             os.makedirs(d, exist_ok=True)
@@ -71,7 +76,8 @@ def main():
     summary["goals_met"] = summary["goals_met_on_worst_seed"]
     summary["method"] = ("two stop-and-scan sweeps per seed through the in-process pipeline (simulated robot, "
                          "rendered thermal frames, rc::fusion::StreamFusion with etc/fusion.conf's values, gyro odometry); "
-                         "calibration: the rig file the renderer uses (exact)")
+                         "calibration: %s" % ("the rig file the renderer uses (exact)" if args.calibration == "rig-file"
+                                              else "estimated by calibrateSimulatedRig on the seed's assembled rig"))
     with open(args.out, "w") as f:
         json.dump(summary, f, indent=2)
         f.write("\n")

@@ -1,4 +1,5 @@
 // rc-experiment-corridor --root REPO --seed N --out FILE.json [--rig FILE] [--clouds DIR] [--pan-deg D]
+//                        [--calibration rig-file|estimated]
 //                        [--voxel M] [--max-range M]
 // The thermography paper's Thermo-ICP experiment: two sweeps of a featureless corridor
 // (etc/scenes/corridor.scene), the Kenaf standing at the origin of the experiment (on the centre
@@ -22,6 +23,7 @@
 #include <rc/io/json.hpp>
 #include <rc/registration/registration.hpp>
 
+#include "sim_calibration.hpp"
 #include "sim_capture.hpp"
 
 #include <chrono>
@@ -30,6 +32,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <unistd.h>
 
@@ -60,8 +63,10 @@ struct Taken {
 };
 
 // One stop-and-scan at `pose`: a path standing there for the sweep, captured and fused.
+// rig_truth / rig_fusion: with calibration in the loop, the robot as assembled (the renderer's and
+// the laser's rig) and the rig its calibration estimates (the fusion's); null: the rig file for both.
 Taken takeSweep(const std::string& root, const std::string& rig_file, const Pose2& pose, uint64_t seed,
-                double pan_rad, const std::string& tmp_dir) {
+                double pan_rad, const std::string& tmp_dir, const ex::RigTruth* rig_truth, const ex::SimRig* rig_fusion) {
   const std::string path_file = tmp_dir + "/corridor-" + std::to_string(seed) + ".path";
   {
     std::ofstream p(path_file);
@@ -74,6 +79,7 @@ Taken takeSweep(const std::string& root, const std::string& rig_file, const Pose
   cc.scene_file = root + "/etc/scenes/corridor.scene";
   cc.path_file = path_file;
   cc.rig_file = rig_file;
+  if (rig_truth) cc.rig_truth = *rig_truth;
   cc.seed = seed;
   cc.thermal_fps = 8.0;
   // The thermal table stands panned towards the north wall (as the board experiment pans towards
@@ -94,14 +100,15 @@ Taken takeSweep(const std::string& root, const std::string& rig_file, const Pose
   auto step = [&](ex::Capture& cap, int64_t) {
     if (!core) {
       fu::LaserRig rig;
-      rig.chain = cap.chain;
-      rig.T_robot_head = cap.T_robot_head;
+      rig.chain = rig_fusion ? rig_fusion->chain : cap.chain;
+      rig.T_robot_head = rig_fusion ? rig_fusion->T_robot_head : cap.T_robot_head;
       rig.range_min_m = cap.spec.range_min_m;
       rig.range_max_m = cap.spec.range_max_m;
       fu::StreamFusionConfig cfg;  // the library's defaults: etc/fusion.conf's values
-      cfg.assembly.T_robot_rgb = cap.T_robot_rgb;
-      cfg.assembly.thermal_mount.T_robot_pan = cap.T_robot_pan;
-      cfg.assembly.thermal_mount.T_pan_camera = cap.T_pan_thermal;
+      cfg.assembly.T_robot_rgb = rig_fusion ? rig_fusion->T_robot_rgb : cap.T_robot_rgb;
+      cfg.assembly.thermal_mount.T_robot_pan = rig_fusion ? rig_fusion->T_robot_pan : cap.T_robot_pan;
+      cfg.assembly.thermal_mount.T_pan_camera = rig_fusion ? rig_fusion->T_pan_thermal : cap.T_pan_thermal;
+      if (rig_fusion) cfg.assembly.thermal_model = rig_fusion->thermal_model;
       cfg.assembly.max_frames = 200;
       cfg.assembly.wait_timeout_s = 3600;
       cfg.assembly.odometry_source = "gyro3d";
@@ -115,7 +122,7 @@ Taken takeSweep(const std::string& root, const std::string& rig_file, const Pose
       fu::ThermalImage im;
       im.stamp_us = f.stamp_us;
       im.frame_id = f.id;
-      im.model = cap.thermal_model;
+      im.model = rig_fusion ? rig_fusion->thermal_model : cap.thermal_model;
       im.temperature_c = std::move(f.celsius);
       core->addThermal(std::move(im), f.pan_rad);
       ++frames;
@@ -182,6 +189,7 @@ int main(int argc, char** argv) {
   // 65 deg: midway between the warmer's bearings from the thermal camera at the two stops (75 and
   // 54 deg), from the scene's layout.
   double pan_deg = 65;
+  std::string calibration = "rig-file";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--root") root = argv[i + 1];
@@ -190,6 +198,7 @@ int main(int argc, char** argv) {
     else if (a == "--rig") rig_file = argv[i + 1];
     else if (a == "--seed") seed = std::stoull(argv[i + 1]);
     else if (a == "--voxel") voxel = std::stod(argv[i + 1]);
+    else if (a == "--calibration") calibration = argv[i + 1];
     else if (a == "--pan-deg") pan_deg = std::stod(argv[i + 1]);
     else if (a == "--max-range") max_range = std::stod(argv[i + 1]);
     else {
@@ -208,8 +217,30 @@ int main(int argc, char** argv) {
     const rc::geometry::Isometry3d T_w_r2 = rc::geometry::fromXyzRpy(p1.x, p1.y, 0, 0, 0, 0) * T_r1_r2_nominal;
     const Pose2 p2{T_w_r2.translation().x(), T_w_r2.translation().y(), 10.0};
     // Independent noise for the two sweeps: seeds 2N-1 and 2N of the simulator's models.
-    Taken s1 = takeSweep(root, rig_file, p1, 2 * seed - 1, pan_deg * M_PI / 180, tmp);
-    Taken s2 = takeSweep(root, rig_file, p2, 2 * seed, pan_deg * M_PI / 180, tmp);
+    // --calibration estimated: the robot as assembled for this seed (tools/experiments/common/
+    // sim_rig.hpp) and the rig its calibration estimates from simulated board captures of it
+    // (sim_calibration.hpp); rig-file: the rig file for the renderer and the fusion (exact).
+    std::optional<ex::RigTruth> truth_rig;
+    std::optional<ex::SimCalibration> calib;
+    Json cal_json = Json::object();
+    if (calibration == "estimated") {
+      const ex::SimRig nominal = ex::nominalRig(rig_file);
+      truth_rig = ex::assembleRig(nominal, seed);
+      ex::SimCalibrationConfig calcfg;
+      calcfg.scene_file = root + "/etc/scenes/calib-board.scene";
+      calcfg.rgb = false;  // temperatures only
+      calib = ex::calibrateSimulatedRig(nominal, *truth_rig, seed, calcfg);
+      const auto e = ex::calibrationErrors(calib->rig, truth_rig->rig);
+      cal_json.set("thermal_fx_rel", Json::sig(e.thermal_fx_rel, 4)).set("thermal_mount_mm", Json::fixed(e.thermal_mount_mm, 3));
+      cal_json.set("thermal_mount_deg", Json::fixed(e.thermal_mount_deg, 4)).set("thermal_px_at_2m", Json::fixed(e.thermal_px_at_2m, 3));
+      cal_json.set("thermal_clock_offset_s", truth_rig->thermal_clock_offset_s);
+    } else if (calibration != "rig-file") {
+      throw std::invalid_argument("--calibration must be estimated or rig-file");
+    }
+    const ex::RigTruth* rt = truth_rig ? &*truth_rig : nullptr;
+    const ex::SimRig* rf = calib ? &calib->rig : nullptr;
+    Taken s1 = takeSweep(root, rig_file, p1, 2 * seed - 1, pan_deg * M_PI / 180, tmp, rt, rf);
+    Taken s2 = takeSweep(root, rig_file, p2, 2 * seed, pan_deg * M_PI / 180, tmp, rt, rf);
     std::filesystem::remove_all(tmp);
     // Returns beyond max_range are dropped (the corridor's ends, 11.6 m and 12.4 m away, would
     // otherwise fix the translation along it).
@@ -281,7 +312,9 @@ int main(int argc, char** argv) {
     j.set("max_range_m", max_range);
     j.set("thermal_pan_deg", pan_deg);
     j.set("rig_file", rig_file);
-    j.set("calibration", "rig file (the renderer's own: exact)");
+    j.set("calibration", calibration == "estimated" ? "estimated (calibrateSimulatedRig on the assembled rig)"
+                                                    : "rig file (the renderer's own: exact)");
+    if (calibration == "estimated") j.set("calibration_errors", cal_json);
     j.set("temperatures", "rendered thermal frames fused by rc::fusion::StreamFusion (etc/fusion.conf defaults)");
     j.set("seconds", Json::fixed(std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(), 1));
     std::cout << j.dump() << "\n";
