@@ -1,12 +1,16 @@
 #!/usr/bin/env python3
 """tools/rc experiment corridor [--seeds A..B]: the thermography paper's Thermo-ICP corridor
-(docs/registration.md), one run per seed (default 1..10; about 25 s a seed).
+(docs/registration.md), one run per seed (default 1..10; 3-4 minutes a seed with the calibration
+in the loop, the default; about 25-60 s with --calibration rig-file).
 
 Each seed runs BUILD/bin/rc-experiment-corridor: the Kenaf stands at the experiment's origin and at
 (-200 mm, 0, 0, 10 deg) from it in etc/scenes/corridor.scene; each sweep is the simulated rotating
 laser with the thermal camera's rendered frames, fused by the fusion component's core
 (rc::fusion::StreamFusion, etc/fusion.conf's values) from the gyro odometry; then plain ICP and
-Thermo-ICP from the identity. Seed N draws the simulator's noise with seeds 2N-1 and 2N.
+Thermo-ICP from the identity. Seed N draws the simulator's noise with seeds 2N-1 and 2N and, with
+--calibration estimated (default), the robot as assembled for seed N (tools/experiments/common/
+sim_rig.hpp) whose rig the fusion takes from calibrateSimulatedRig (simulated board captures of
+that robot); --calibration rig-file fuses with the rig file the renderer also uses (exact).
 Writes the per-seed table, the mean, the worst seed and how many seeds met the goals
 (tests/experiments/seedtable.py).
 """
@@ -34,7 +38,7 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "experiments", "corridor.json"))
     ap.add_argument("--seeds", default="1..10", help="seeds to run, e.g. 1..10, 3 or 1,4,7 (default 1..10)")
     ap.add_argument("--rig", help="rig file (default etc/rigs/rotating.conf)")
-    ap.add_argument("--calibration", default="rig-file", choices=["rig-file", "estimated"],
+    ap.add_argument("--calibration", default="estimated", choices=["rig-file", "estimated"],
                     help="rig-file: the renderer and the fusion use the rig file (exact); estimated: the robot as "
                          "assembled per seed and the rig its calibration estimates (tools/experiments/common/"
                          "sim_calibration.hpp; minutes more a seed)")

@@ -189,7 +189,7 @@ int main(int argc, char** argv) {
   // 65 deg: midway between the warmer's bearings from the thermal camera at the two stops (75 and
   // 54 deg), from the scene's layout.
   double pan_deg = 65;
-  std::string calibration = "rig-file";
+  std::string calibration = "estimated";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--root") root = argv[i + 1];
