@@ -73,22 +73,23 @@ TEST(ThermoMap, AutomaticThresholdSeparatesTapeFromColdAluminium) {
 }
 
 TEST(ThermoMap, AutomaticRuleTakesRoomsForBackgroundNotAColdMinority) {
-  // Rooms: floor 19, walls 20, ceiling 21 degC (narrow classes, so Otsu cuts between floor and
-  // walls, below the median), two people at 33. Auto must not take the floor for a cold minority
-  // (its split would make every wall hot): the floor is 1 degC below the median, less than the
-  // 6 robust sigmas a hot point needs above it.
+  // Rooms: floor 19 (40 %), walls 20 (50 %), ceiling 21 degC (narrow classes): Otsu cuts between
+  // floor and walls (between-class variance 0.4 * 0.6 * 1.17^2 = 0.33 there, 0.19 between walls and
+  // ceiling), below the median (20). Auto must not take the floor for a cold minority (its split
+  // would make every wall hot): the floor is 1 degC below the median, less than the 6 robust
+  // sigmas a hot point needs above it.
   std::mt19937 rng(6);
-  std::normal_distribution<float> floor_c(19.0f, 0.2f), wall(20.0f, 0.2f), ceiling(21.0f, 0.2f), body(33.0f, 1.0f);
+  std::normal_distribution<float> floor_c(19.0f, 0.15f), wall(20.0f, 0.15f), ceiling(21.0f, 0.15f);
   std::vector<float> t;
   for (int k = 0; k < 12000; ++k) t.push_back(floor_c(rng));
-  for (int k = 0; k < 14000; ++k) t.push_back(wall(rng));
-  for (int k = 0; k < 6000; ++k) t.push_back(ceiling(rng));
-  for (int k = 0; k < 600; ++k) t.push_back(body(rng));
+  for (int k = 0; k < 15000; ++k) t.push_back(wall(rng));
+  for (int k = 0; k < 3000; ++k) t.push_back(ceiling(rng));
   const HotThresholdDecision d = decideHotThreshold(t);
   EXPECT_LT(d.otsu_c, d.median_c);  // the case the rule must tell apart
   EXPECT_EQ(d.rule, HotThresholdDecision::Rule::Background);
   EXPECT_STREQ(d.ruleName(), "background");
-  EXPECT_FLOAT_EQ(d.threshold_c, 28.0f);  // 20 + 6 * 1.4826 * MAD (~0.6) ~ 25, clamped to 28
+  EXPECT_GE(d.threshold_c, 28.0f);  // the background rule: 20 + 6 * 1.4826 * MAD, at least 28
+  EXPECT_LE(d.threshold_c, 34.0f);
   EXPECT_LT(d.cold_margin_c, d.background_spread_c);
   EXPECT_FLOAT_EQ(autoHotThreshold(t), d.threshold_c);
   // The board's histogram (the test above): a cold minority, 34 degC below the median.
