@@ -25,9 +25,15 @@
 // the centre of the axis-aligned box of the victim's primitives (trueVictims), the same kind of
 // box, so the comparison is like for like.
 //
+// The robot is the rig file's rig as assembled for the seed (common/sim_rig.hpp); the pipeline's
+// rig is the calibration's estimate from simulated board captures of that robot
+// (common/sim_calibration.hpp). A second pass over a second capture (the same seed: the same data)
+// fuses with the exact rig and the frames' exposure stamps (diag_exact_calibration_* keys).
+//
 // Usage: rc-experiment-wide-area --root REPO --out FILE.json [--top PNG] [--binarised PNG] [--seed N]
-//        [--mapper-mode icp_odometry_loop|icp_odometry|odometry|icp] [--no-body]
-//        [--body-cold-margin C] [--body-grow M] [--body-top-margin M]   (VictimBodyConfig studies)
+//        [--rig etc/rigs/rotating-wide-area.conf] [--path FILE] [--diag-exact 0|1]
+//   studies (not the experiment's settings): [--mapper-mode icp_odometry_loop|icp_odometry|odometry|icp]
+//        [--no-body] [--body-cold-margin C] [--body-grow M] [--body-top-margin M] [--max-s S] [--match-m M]
 #include "sim_calibration.hpp"
 #include "sim_capture.hpp"
 
