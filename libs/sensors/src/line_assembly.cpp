@@ -24,6 +24,9 @@ void Sweep::clear() {
   ranges_m.clear();
   intensities.clear();
   joint_rad.clear();
+  echo_counts.clear();
+  echo_ranges_m.clear();
+  echo_intensities.clear();
 }
 
 void Sweep::append(const Line& line) {
@@ -39,6 +42,22 @@ void Sweep::append(const Line& line) {
   else
     intensities.insert(intensities.end(), line.ranges_m.size(), 0.0f);
   joint_rad.insert(joint_rad.end(), line.joint_rad.begin(), line.joint_rad.end());
+  // Echoes: kept while every line has them (the sweep's columns are whole or empty).
+  const size_t n = line.ranges_m.size(), E = static_cast<size_t>(kMaxEchoes);
+  const size_t before = static_cast<size_t>(lines - 1) * n;
+  const bool line_has = line.echo_counts.size() == n && line.echo_ranges_m.size() == n * E;
+  if (line_has && echo_counts.size() == before) {
+    echo_counts.insert(echo_counts.end(), line.echo_counts.begin(), line.echo_counts.end());
+    echo_ranges_m.insert(echo_ranges_m.end(), line.echo_ranges_m.begin(), line.echo_ranges_m.end());
+    if (line.echo_intensities.size() == n * E && echo_intensities.size() == before * E)
+      echo_intensities.insert(echo_intensities.end(), line.echo_intensities.begin(), line.echo_intensities.end());
+    else
+      echo_intensities.clear();
+  } else {
+    echo_counts.clear();
+    echo_ranges_m.clear();
+    echo_intensities.clear();
+  }
 }
 
 // ---- JointInterpolator ----
@@ -347,6 +366,9 @@ std::optional<Line> LineAssembler::next() {
   line.stamp_us = s.stamp_us;
   line.ranges_m = std::move(s.ranges_m);
   line.intensities = std::move(s.intensities);
+  line.echo_counts = std::move(s.echo_counts);
+  line.echo_ranges_m = std::move(s.echo_ranges_m);
+  line.echo_intensities = std::move(s.echo_intensities);
   pending_.pop_front();
   return line;
 }

@@ -2,6 +2,7 @@
 // bytes either parse or throw Error.
 #include <rc/sensors/scip.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 namespace rc::scip {
@@ -156,8 +157,10 @@ std::map<std::string, std::string> parseInfo(const Response& response) {
   return out;
 }
 
-ScanData parseScanData(const Response& response, int value_chars, bool intensity, size_t expected_values) {
+ScanData parseScanData(const Response& response, int value_chars, bool intensity, size_t expected_values,
+                       bool multi_echo) {
   if (value_chars < 2 || value_chars > 4) throw std::invalid_argument("parseScanData: value_chars must be 2..4");
+  if (multi_echo && value_chars != 3) throw std::invalid_argument("parseScanData: multi-echo values have 3 characters");
   if (response.status != "00" && response.status != "99")
     throw Error(Error::Kind::Device, describeStatus(std::string_view(response.echo).substr(0, 2), response.status),
                 response.status);
@@ -177,7 +180,47 @@ ScanData parseScanData(const Response& response, int value_chars, bool intensity
                                              " characters");
     payload.append(data);
   }
-  const size_t per_step = static_cast<size_t>(value_chars) * (intensity ? 2 : 1);
+  const size_t w = static_cast<size_t>(value_chars);
+  const size_t per_step = w * (intensity ? 2 : 1);
+  const std::string_view p = payload;
+  if (multi_echo) {
+    const size_t E = static_cast<size_t>(kMaxEchoes);
+    const size_t max_steps = expected_values ? expected_values : p.size() / per_step + 1;
+    out.ranges_mm.reserve(std::min(max_steps, p.size() / per_step + 1));
+    for (size_t pos = 0; pos < p.size();) {
+      const bool later = p[pos] == kEchoSeparator;
+      if (later) {
+        if (out.echo_counts.empty())
+          throw Error(Error::Kind::Protocol, "multi-echo payload begins with '&'");
+        if (out.echo_counts.back() >= kMaxEchoes)
+          throw Error(Error::Kind::Protocol, "step " + std::to_string(out.echo_counts.size() - 1) + " has more than " +
+                                                 std::to_string(kMaxEchoes) + " echoes");
+        ++pos;
+      }
+      if (p.size() - pos < per_step)
+        throw Error(Error::Kind::Protocol, "multi-echo payload ends inside a value at character " + std::to_string(pos));
+      const uint32_t r = decode(p.substr(pos, w));
+      const uint32_t in = intensity ? decode(p.substr(pos + w, w)) : 0;
+      pos += per_step;
+      if (!later) {
+        if (expected_values && out.echo_counts.size() >= expected_values)
+          throw Error(Error::Kind::Protocol, "scan of more than " + std::to_string(expected_values) + " steps");
+        out.echo_counts.push_back(0);
+        out.ranges_mm.push_back(r);
+        if (intensity) out.intensities.push_back(in);
+        out.echo_ranges_mm.resize(out.echo_ranges_mm.size() + E, 0);
+        if (intensity) out.echo_intensities.resize(out.echo_intensities.size() + E, 0);
+      }
+      const size_t slot = (out.echo_counts.size() - 1) * E + out.echo_counts.back();
+      out.echo_ranges_mm[slot] = r;
+      if (intensity) out.echo_intensities[slot] = in;
+      ++out.echo_counts.back();
+    }
+    if (expected_values && out.echo_counts.size() != expected_values)
+      throw Error(Error::Kind::Protocol, "scan of " + std::to_string(out.echo_counts.size()) + " steps, expected " +
+                                             std::to_string(expected_values));
+    return out;
+  }
   if (payload.size() % per_step != 0)
     throw Error(Error::Kind::Protocol, "payload of " + std::to_string(payload.size()) +
                                            " characters is not a whole number of steps");
@@ -185,15 +228,36 @@ ScanData parseScanData(const Response& response, int value_chars, bool intensity
   if (expected_values && n != expected_values)
     throw Error(Error::Kind::Protocol, "scan of " + std::to_string(n) + " steps, expected " +
                                            std::to_string(expected_values));
-  const std::string_view p = payload;
   out.ranges_mm.resize(n);
   if (intensity) out.intensities.resize(n);
-  const size_t w = static_cast<size_t>(value_chars);
   for (size_t k = 0; k < n; ++k) {
     out.ranges_mm[k] = decode(p.substr(k * per_step, w));
     if (intensity) out.intensities[k] = decode(p.substr(k * per_step + w, w));
   }
   return out;
+}
+
+std::string encodeMultiEchoPayload(const std::vector<uint8_t>& counts, const std::vector<uint32_t>& ranges_mm,
+                                   const std::vector<uint32_t>* intensities) {
+  const size_t E = static_cast<size_t>(kMaxEchoes);
+  if (ranges_mm.size() != counts.size() * E)
+    throw std::invalid_argument("encodeMultiEchoPayload: ranges_mm must hold kMaxEchoes values per step");
+  if (intensities && intensities->size() != ranges_mm.size())
+    throw std::invalid_argument("encodeMultiEchoPayload: intensities must be laid out as ranges_mm");
+  constexpr uint32_t kMax3 = (1u << 18) - 1;
+  std::string p;
+  p.reserve(counts.size() * (intensities ? 7 : 4));
+  for (size_t k = 0; k < counts.size(); ++k) {
+    if (counts[k] < 1 || counts[k] > kMaxEchoes)
+      throw std::invalid_argument("encodeMultiEchoPayload: step " + std::to_string(k) + " has " +
+                                  std::to_string(counts[k]) + " echoes (1.." + std::to_string(kMaxEchoes) + ")");
+    for (size_t e = 0; e < counts[k]; ++e) {
+      if (e > 0) p += kEchoSeparator;
+      p += encode(std::min(ranges_mm[k * E + e], kMax3), 3);
+      if (intensities) p += encode(std::min((*intensities)[k * E + e], kMax3), 3);
+    }
+  }
+  return p;
 }
 
 std::string describeStatus(std::string_view command, std::string_view status) {
@@ -218,7 +282,9 @@ std::string describeStatus(std::string_view command, std::string_view status) {
   else if (cmd == "BM" && st == "01") text = "unable to control the laser (laser malfunction)";
   else if (cmd == "BM" && st == "02") text = "laser already on";
   else if (cmd == "TM" && st == "01") text = "time-adjust mode in the wrong state for this TM command";
-  else if ((cmd == "MD" || cmd == "MS" || cmd == "ME" || cmd == "GD" || cmd == "GS" || cmd == "GE") && n >= 1) {
+  else if ((cmd == "MD" || cmd == "MS" || cmd == "ME" || cmd == "GD" || cmd == "GS" || cmd == "GE" || cmd == "ND" ||
+            cmd == "NE" || cmd == "HD" || cmd == "HE") &&
+           n >= 1) {
     if (n == 1) text = "starting step has a non-numeric value";
     else if (n == 2) text = "end step has a non-numeric value";
     else if (n == 3) text = "cluster count has a non-numeric value";

@@ -11,7 +11,7 @@ namespace rc::scip {
 namespace {
 
 constexpr size_t kMaxLine = 8192;         // longer runs without LF are garbage
-constexpr size_t kMaxBlockLines = 4096;   // a full 1081-step ME scan has ~103 lines
+constexpr size_t kMaxBlockLines = 4096;   // a full 1081-step ME scan has ~103 lines, NE ~350
 constexpr size_t kReadChunk = 16384;
 
 int64_t steadyUs() {
@@ -308,7 +308,8 @@ void Driver::startStreaming() {
   ensureOpen("startStreaming");
   want_streaming_ = true;
   if (streaming_) return;
-  const std::string cmd = scanCommand(options_.intensity ? "ME" : "MD", true);
+  const char* letters = options_.multi_echo ? (options_.intensity ? "NE" : "ND") : (options_.intensity ? "ME" : "MD");
+  const std::string cmd = scanCommand(letters, true);
   command(cmd);
   stream_prefix_ = cmd.substr(0, cmd.size() - 2);
   streaming_ = true;
@@ -401,7 +402,7 @@ std::optional<Scan> Driver::readScan(int timeout_ms) {
         throw Error(Error::Kind::Device, options_.device + ": " + describeStatus(echo, r.status), r.status);
       ScanData data;
       try {
-        data = parseScanData(r, 3, options_.intensity, expected);
+        data = parseScanData(r, 3, options_.intensity, expected, options_.multi_echo);
       } catch (const Error& e) {
         if (e.kind() == Error::Kind::Checksum) {
           ++stats_.checksum_errors;
@@ -428,8 +429,9 @@ std::optional<Scan> Driver::readScan(int timeout_ms) {
 Scan Driver::singleScan() {
   ensureOpen("singleScan");
   if (streaming_) throw Error(Error::Kind::Protocol, "singleScan: " + options_.device + " is streaming");
-  Response r = command(scanCommand(options_.intensity ? "GE" : "GD", false));
-  ScanData data = parseScanData(r, 3, options_.intensity, static_cast<size_t>(beamCount()));
+  const char* letters = options_.multi_echo ? (options_.intensity ? "HE" : "HD") : (options_.intensity ? "GE" : "GD");
+  Response r = command(scanCommand(letters, false));
+  ScanData data = parseScanData(r, 3, options_.intensity, static_cast<size_t>(beamCount()), options_.multi_echo);
   ++stats_.scans_ok;
   return makeScan(data, hostNow(), false, false);
 }
@@ -454,6 +456,29 @@ Scan Driver::makeScan(const ScanData& data, int64_t arrival_host_us, bool fresh,
   s.ranges_m.resize(data.ranges_mm.size());
   std::transform(data.ranges_mm.begin(), data.ranges_mm.end(), s.ranges_m.begin(), rangeToM);
   s.intensities.assign(data.intensities.begin(), data.intensities.end());
+  if (!data.echo_counts.empty()) {
+    // Valid echoes only (error codes dropped), nearest first.
+    const size_t n = data.echo_counts.size(), E = static_cast<size_t>(kMaxEchoes);
+    const bool with_i = !data.echo_intensities.empty();
+    s.echo_counts.assign(n, 0);
+    s.echo_ranges_m.assign(n * E, 0.0f);
+    if (with_i) s.echo_intensities.assign(n * E, 0.0f);
+    for (size_t k = 0; k < n; ++k) {
+      std::pair<float, float> e[kMaxEchoes];
+      size_t c = 0;
+      for (size_t j = 0; j < data.echo_counts[k]; ++j) {
+        const float r = rangeToM(data.echo_ranges_mm[k * E + j]);
+        if (r > 0) e[c++] = {r, with_i ? static_cast<float>(data.echo_intensities[k * E + j]) : 0.0f};
+      }
+      for (size_t j = 1; j < c; ++j)  // insertion sort of at most kMaxEchoes
+        for (size_t q = j; q > 0 && e[q].first < e[q - 1].first; --q) std::swap(e[q], e[q - 1]);
+      s.echo_counts[k] = static_cast<uint8_t>(c);
+      for (size_t j = 0; j < c; ++j) {
+        s.echo_ranges_m[k * E + j] = e[j].first;
+        if (with_i) s.echo_intensities[k * E + j] = e[j].second;
+      }
+    }
+  }
   s.angle_min_rad = beamAngleRad(0);
   s.angle_increment_rad = 2.0 * 3.14159265358979323846 * options_.cluster / params_.ares;
   s.time_increment_s = beamTimeS(1);

@@ -57,6 +57,7 @@ struct Emulator::Impl {
     std::string letters;
     int first = 0, last = 0, cluster = 1, skip = 0, count = 0, remaining = 0, chars = 3;
     bool intensity = false;
+    bool multi = false;  // ND/NE/HD/HE
     int64_t counter = 0;
   };
 
@@ -182,30 +183,61 @@ struct Emulator::Impl {
     out += '\n';
   }
 
-  std::string payload(const std::vector<uint32_t>& r, const std::vector<uint32_t>& inten, int first, int last,
-                      int cluster, int chars, bool intensity) const {
+  struct Measured {
+    std::vector<uint32_t> r, inten;          // first echo per step
+    std::vector<uint32_t> later, later_int;  // (kMaxEchoes - 1) per step
+  };
+
+  std::string payload(const Measured& meas, const Stream& s) const {
+    const int chars = s.chars;
     const uint32_t max = (1u << (6 * chars)) - 1;
+    const std::vector<uint32_t>& r = meas.r;
+    constexpr int L = kMaxEchoes - 1;
     std::string p;
-    p.reserve(static_cast<size_t>((last - first) / cluster + 1) * static_cast<size_t>(chars) * 2);
-    for (int g0 = first; g0 <= last; g0 += cluster) {
-      const int g1 = std::min(last, g0 + cluster - 1);
+    std::vector<uint8_t> counts;
+    std::vector<uint32_t> er, ei;
+    p.reserve(static_cast<size_t>((s.last - s.first) / s.cluster + 1) * static_cast<size_t>(chars) * 2);
+    for (int g0 = s.first; g0 <= s.last; g0 += s.cluster) {
+      const int g1 = std::min(s.last, g0 + s.cluster - 1);
       // A cluster reports its shortest valid range, as the device does.
       int pick = g0;
       for (int k = g0; k <= g1; ++k)
         if (r[k] >= kMinRangeMm && (r[pick] < kMinRangeMm || r[k] < r[pick])) pick = k;
-      p += encode(std::min(r[pick], max), chars);
-      if (intensity) p += encode(std::min(inten[pick], max), chars);
+      if (!s.multi) {
+        p += encode(std::min(r[pick], max), chars);
+        if (s.intensity) p += encode(std::min(meas.inten[pick], max), chars);
+        continue;
+      }
+      uint8_t c = 1;
+      er.push_back(r[pick]);
+      ei.push_back(meas.inten[pick]);
+      for (int e = 0; e < L; ++e) {
+        const size_t at = static_cast<size_t>(pick) * L + static_cast<size_t>(e);
+        const bool has = r[pick] >= kMinRangeMm && c == e + 1 && meas.later[at] >= kMinRangeMm;
+        er.push_back(has ? meas.later[at] : 0);
+        ei.push_back(has ? meas.later_int[at] : 0);
+        c = static_cast<uint8_t>(c + (has ? 1 : 0));
+      }
+      counts.push_back(c);
     }
+    if (s.multi) p = encodeMultiEchoPayload(counts, er, s.intensity ? &ei : nullptr);
     return p;
   }
 
-  void measure(int64_t t, std::vector<uint32_t>& r, std::vector<uint32_t>& inten) const {
-    r.assign(kSteps, 0);
-    inten.assign(kSteps, 0);
-    if (opt.source) opt.source(t, r, inten);
-    else Emulator::syntheticRoom(t, r, inten);
-    r.resize(kSteps, 1);
-    inten.resize(kSteps, 0);
+  void measure(int64_t t, Measured& out) const {
+    out.r.assign(kSteps, 0);
+    out.inten.assign(kSteps, 0);
+    if (opt.source) opt.source(t, out.r, out.inten);
+    else Emulator::syntheticRoom(t, out.r, out.inten);
+    out.r.resize(kSteps, 1);
+    out.inten.resize(kSteps, 0);
+    const size_t nl = static_cast<size_t>(kSteps) * (kMaxEchoes - 1);
+    out.later.assign(nl, 0);
+    out.later_int.assign(nl, 0);
+    if (opt.echo_source) opt.echo_source(t, out.later, out.later_int);
+    else if (!opt.source) Emulator::syntheticRoomEchoes(t, out.later, out.later_int);
+    out.later.resize(nl, 0);
+    out.later_int.resize(nl, 0);
   }
 
   // Parses the step fields of a G*/M* command; returns the status to send.
@@ -227,6 +259,7 @@ struct Emulator::Impl {
     s.remaining = s.count;
     s.chars = s.letters[1] == 'S' ? 2 : 3;
     s.intensity = s.letters[1] == 'E';
+    s.multi = s.letters[0] == 'N' || s.letters[0] == 'H';
     if (s.first > kAmax || s.last > kAmax || s.first < kAmin) return "04";
     if (s.last < s.first) return "05";
     return "00";
@@ -299,7 +332,7 @@ struct Emulator::Impl {
       tm = false;
       return reply(line, "00");
     }
-    if (letters == "MD" || letters == "MS" || letters == "ME") {
+    if (letters == "MD" || letters == "MS" || letters == "ME" || letters == "ND" || letters == "NE") {
       Stream s;
       const std::string status = parseScanCommand(base, true, s);
       reply(line, status);
@@ -312,16 +345,14 @@ struct Emulator::Impl {
       echo_ = line;
       return;
     }
-    if (letters == "GD" || letters == "GS" || letters == "GE") {
+    if (letters == "GD" || letters == "GS" || letters == "GE" || letters == "HD" || letters == "HE") {
       Stream s;
       const std::string status = parseScanCommand(base, false, s);
       if (status != "00") return reply(line, status);
       if (!laser) return reply(line, "10");
-      std::vector<uint32_t> r, inten;
-      measure(t, r, inten);
-      return reply(line, "00",
-                   checkedLine(encode(sensorMs(t), 4)) +
-                       encodeBlock(payload(r, inten, s.first, s.last, s.cluster, s.chars, s.intensity)));
+      Measured meas;
+      measure(t, meas);
+      return reply(line, "00", checkedLine(encode(sensorMs(t), 4)) + encodeBlock(payload(meas, s)));
     }
     reply(line, "0E");
   }
@@ -355,9 +386,9 @@ struct Emulator::Impl {
       reply(echo, status);
       return;
     }
-    std::vector<uint32_t> r, inten;
-    measure(t, r, inten);
-    const std::string p = payload(r, inten, stream.first, stream.last, stream.cluster, stream.chars, stream.intensity);
+    Measured meas;
+    measure(t, meas);
+    const std::string p = payload(meas, stream);
     std::string block = echo + "\n" + checkedLine("99") + checkedLine(encode(stamp_ms, 4));
     const size_t data_start = block.size();
     int corrupted = 0;
@@ -647,6 +678,29 @@ void Emulator::syntheticRoom(int64_t, std::vector<uint32_t>& ranges_mm, std::vec
     ranges_mm[static_cast<size_t>(i)] = roomRangeMm(i + kAmin);
     intensities[static_cast<size_t>(i)] = roomIntensity(i + kAmin);
   }
+}
+
+uint32_t Emulator::roomEchoRangeMm(int step, int echo) {
+  if (step % 97 == 0 || echo < 1 || echo >= kMaxEchoes) return 0;
+  if (echo == 1 && step % 10 == 0) return roomRangeMm(step) + 700;
+  if (echo == 2 && step % 30 == 0) return roomRangeMm(step) + 1500;
+  return 0;
+}
+
+uint32_t Emulator::roomEchoIntensity(int step, int echo) {
+  return roomEchoRangeMm(step, echo) ? roomIntensity(step) >> echo : 0;
+}
+
+void Emulator::syntheticRoomEchoes(int64_t, std::vector<uint32_t>& later_ranges_mm,
+                                   std::vector<uint32_t>& later_intensities) {
+  constexpr int L = kMaxEchoes - 1;
+  later_ranges_mm.assign(static_cast<size_t>(kSteps) * L, 0);
+  later_intensities.assign(static_cast<size_t>(kSteps) * L, 0);
+  for (int i = 0; i < kSteps; ++i)
+    for (int e = 0; e < L; ++e) {
+      later_ranges_mm[static_cast<size_t>(i) * L + e] = roomEchoRangeMm(i + kAmin, e + 1);
+      later_intensities[static_cast<size_t>(i) * L + e] = roomEchoIntensity(i + kAmin, e + 1);
+    }
 }
 
 }  // namespace rc::scip

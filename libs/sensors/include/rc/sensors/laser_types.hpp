@@ -7,6 +7,9 @@
 
 namespace rc::sensors {
 
+// Echoes per beam a multi-echo laser reports at most (UTM-30LX: 3).
+inline constexpr int kMaxEchoes = 3;
+
 struct LaserSpec {
   std::string model = "UTM-30LX";
   int beams = 1081;
@@ -27,6 +30,12 @@ struct RawScan {
   int64_t stamp_us = 0;  // beam 0
   std::vector<float> ranges_m;
   std::vector<float> intensities;
+  // Multi-echo (empty when the laser gives none): per beam its echoes (0..kMaxEchoes), and
+  // kMaxEchoes slots per beam (beam i, echo e at i * kMaxEchoes + e) of their ranges (m) and
+  // intensities, nearest first, 0 past the count. ranges_m keeps the laser's primary return.
+  std::vector<uint8_t> echo_counts;
+  std::vector<float> echo_ranges_m;
+  std::vector<float> echo_intensities;  // empty or as echo_ranges_m
 };
 
 struct EncoderReading {
@@ -42,6 +51,12 @@ struct Line {
   std::vector<float> ranges_m;
   std::vector<float> intensities;
   std::vector<float> joint_rad;
+  // Multi-echo (empty when the laser gives none): per beam its echoes (0..kMaxEchoes), and
+  // kMaxEchoes slots per beam (beam i, echo e at i * kMaxEchoes + e) of their ranges (m) and
+  // intensities, nearest first, 0 past the count. ranges_m keeps the laser's primary return.
+  std::vector<uint8_t> echo_counts;
+  std::vector<float> echo_ranges_m;
+  std::vector<float> echo_intensities;  // empty or as echo_ranges_m
 };
 
 // A complete sweep, line-major: element (l, b) at l * beams + b.
@@ -54,6 +69,11 @@ struct Sweep {
   std::vector<float> ranges_m;
   std::vector<float> intensities;
   std::vector<float> joint_rad;
+  // Multi-echo, as Line's, per grid element (element k's echo e at k * kMaxEchoes + e); kept
+  // only while every line appended has them (else empty).
+  std::vector<uint8_t> echo_counts;
+  std::vector<float> echo_ranges_m;
+  std::vector<float> echo_intensities;
 
   void clear();
   void append(const Line& line);

@@ -13,6 +13,12 @@
 // it, then a status line ("00P": two characters + checksum), then data lines each ending with a
 // checksum character, then an empty line. Values are 2, 3 or 4 characters of 6 bits
 // (char - 0x30). Scan payloads are cut into lines of 64 characters, a value may straddle lines.
+// Multi-echo replies (HD/HE single, ND/NE streamed; 3-character values only) send each step's
+// first echo as usual and every further echo of the same step after a '&' (0x26), which counts
+// as a payload character (in the 64 per line and in the line checksum):
+//   "0Ab" "&0C4" "0Ac" = step 0 with echoes 0Ab and 0C4, step 1 with one echo 0Ac (HD).
+#include <rc/sensors/laser_types.hpp>
+
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -50,6 +56,8 @@ inline constexpr int kLineDataChars = 64;        // payload characters per data 
 inline constexpr uint32_t kStampWrap = 1u << 24;  // the sensor's ms counter has 24 bits (~4.66 h)
 inline constexpr uint32_t kMinRangeMm = 20;       // smaller range values are error codes
 inline constexpr int kDefaultTcpPort = 10940;     // UTM-30LX-EW
+inline constexpr int kMaxEchoes = rc::sensors::kMaxEchoes;  // echoes per step in HD/HE/ND/NE (3)
+inline constexpr char kEchoSeparator = '&';       // before each echo after a step's first
 
 // Checksum character of a line's data: (sum of bytes & 0x3F) + 0x30.
 char checksum(std::string_view data);
@@ -78,14 +86,29 @@ std::map<std::string, std::string> parseInfo(const Response& response);
 
 struct ScanData {
   uint32_t stamp_ms = 0;                // raw 24-bit sensor time
-  std::vector<uint32_t> ranges_mm;      // raw values: < kMinRangeMm are error codes
+  std::vector<uint32_t> ranges_mm;      // raw values: < kMinRangeMm are error codes; multi-echo:
+                                        // each step's first echo
   std::vector<uint32_t> intensities;    // empty unless requested
+  // Multi-echo replies only (empty otherwise): values sent per step (1..kMaxEchoes), and
+  // kMaxEchoes slots per step (step k, echo e at k * kMaxEchoes + e) in the order sent, 0 past
+  // the step's count; intensities empty unless requested.
+  std::vector<uint8_t> echo_counts;
+  std::vector<uint32_t> echo_ranges_mm;
+  std::vector<uint32_t> echo_intensities;
 };
 // The timestamp line and payload of a GD/GS/GE/MD/MS/ME reply. value_chars is 2 (GS/MS) or 3;
-// with intensity each step is range + intensity. expected_values = 0 accepts any count.
+// with intensity each step is range + intensity. expected_values = 0 accepts any count (of
+// steps). multi_echo: an HD/HE/ND/NE reply (value_chars must be 3), '&'-separated echoes; a '&'
+// before the first step or a step with more than kMaxEchoes echoes is Error(Protocol).
 // Throws Error(Checksum) on a bad line checksum, Error(Protocol) otherwise.
 ScanData parseScanData(const Response& response, int value_chars, bool intensity,
-                       size_t expected_values = 0);
+                       size_t expected_values = 0, bool multi_echo = false);
+// The payload (before encodeBlock) of a multi-echo reply: step k has counts[k] (1..kMaxEchoes)
+// echoes, ranges_mm[k * kMaxEchoes + e] (and intensities, when not null, the same layout), each
+// 3 characters; values above 3 characters' range are clamped. Throws std::invalid_argument on
+// sizes or counts that do not fit.
+std::string encodeMultiEchoPayload(const std::vector<uint8_t>& counts, const std::vector<uint32_t>& ranges_mm,
+                                   const std::vector<uint32_t>* intensities);
 
 // A human-readable meaning of a status code for a command, always including the code.
 std::string describeStatus(std::string_view command, std::string_view status);
@@ -184,6 +207,12 @@ struct Scan {
   int64_t seq = 0;               // scan number counted from sensor time: dropped scans leave gaps
   std::vector<float> ranges_m;   // per beam; 0 = no return (error code)
   std::vector<float> intensities;  // per beam, sensor units; empty without intensity
+  // Options::multi_echo only (empty otherwise): per beam its echoes with a valid range
+  // (0..kMaxEchoes), and kMaxEchoes slots per beam of their ranges (m) and intensities, nearest
+  // first, 0 past the count. ranges_m holds each beam's first echo as sent.
+  std::vector<uint8_t> echo_counts;
+  std::vector<float> echo_ranges_m;
+  std::vector<float> echo_intensities;
   double angle_min_rad = 0;        // angle of beam 0, laser frame
   double angle_increment_rad = 0;  // between beams
   double time_increment_s = 0;     // between beams
@@ -205,6 +234,7 @@ class Driver {
   struct Options {
     std::string device;       // "/dev/ttyACM0" | "tcp:HOST[:PORT]" | "HOST:PORT" (numeric port)
     bool intensity = true;    // ME / GE (range + intensity) instead of MD / GD
+    bool multi_echo = false;  // ND / NE (HD / HE): up to kMaxEchoes echoes per beam
     int first_step = -1;      // -1 = AMIN
     int last_step = -1;       // -1 = AMAX
     int cluster = 1;          // adjacent steps merged per beam, 1..99
@@ -239,7 +269,7 @@ class Driver {
   const ClockModel& clock() const { return clock_; }
   const Options& options() const { return options_; }
 
-  // MD or ME with 0 = endless scans.
+  // MD or ME (ND or NE with multi_echo) with 0 = endless scans.
   void startStreaming();
   // QT: ends the stream, laser off.
   void stopStreaming();
@@ -250,7 +280,7 @@ class Driver {
   // wait goes on. Throws Error(Device) when the stream carries an error status, Error(Link)
   // when the connection is lost (isOpen() becomes false).
   std::optional<Scan> readScan(int timeout_ms);
-  // One scan with GD / GE while not streaming.
+  // One scan with GD / GE (HD / HE with multi_echo) while not streaming.
   Scan singleScan();
 
   // Beams per scan and the geometry of beam i with the configured steps and cluster.

@@ -4,7 +4,10 @@
 // same across simulated unplugs) or over TCP on 127.0.0.1. Runs its own 24-bit ms clock with an
 // offset and a drift relative to the host so clock estimation can be checked, and injects faults.
 //
-// Commands: SCIP2.0 VV PP II BM QT RS TM0 TM1 TM2 MD MS ME GD GS GE (others: status 0E).
+// Commands: SCIP2.0 VV PP II BM QT RS TM0 TM1 TM2 MD MS ME GD GS GE, and the multi-echo ND NE HD
+// HE (others: status 0E). MD/ME/GD/GE report each step's first echo; ND/NE/HD/HE add the later
+// echoes of the steps that have them ('&'-separated, scip.hpp). With clusters, a group reports
+// the echoes of its step with the shortest valid first echo.
 // The sensor clock is continuous across simulated disconnects; device state (laser, stream,
 // time-adjust mode) is reset by them and by a new TCP connection.
 #include <rc/sensors/scip.hpp>
@@ -23,6 +26,11 @@ class Emulator {
   // time t_us. Range values below 20 are error codes, as on the device.
   using RangeSource =
       std::function<void(int64_t t_us, std::vector<uint32_t>& ranges_mm, std::vector<uint32_t>& intensities)>;
+  // The echoes after the first, kMaxEchoes - 1 slots per step (step k's echo e + 1 at
+  // k * (kMaxEchoes - 1) + e), range 0 = no such echo; the echoes of a step are sent in slot
+  // order up to its first empty slot.
+  using EchoSource = std::function<void(int64_t t_us, std::vector<uint32_t>& later_ranges_mm,
+                                        std::vector<uint32_t>& later_intensities)>;
 
   struct Options {
     enum class Transport { Pty, Tcp };
@@ -33,6 +41,7 @@ class Emulator {
     double drift_ppm = 0;          // sensor clock rate error, + = sensor runs fast
     int scan_period_us = 25000;    // in sensor time; PP reports SCAN = 60 s / period
     RangeSource source;            // empty = syntheticRoom
+    EchoSource echo_source;        // empty = syntheticRoomEchoes with the default source, else none
     std::function<int64_t()> host_clock_us;  // empty = steady_clock
   };
 
@@ -86,6 +95,13 @@ class Emulator {
   static uint32_t roomRangeMm(int step);
   static uint32_t roomIntensity(int step);
   static void syntheticRoom(int64_t t_us, std::vector<uint32_t>& ranges_mm, std::vector<uint32_t>& intensities);
+  // Its later echoes: every 10th step (not an error code) sees a second echo 0.7 m behind the
+  // first, every 30th also a third 1.5 m behind; roomEchoRangeMm(step, e) is 0 where echo e
+  // (1 = the second) is absent. Intensities: the first echo's halved per echo.
+  static uint32_t roomEchoRangeMm(int step, int echo);
+  static uint32_t roomEchoIntensity(int step, int echo);
+  static void syntheticRoomEchoes(int64_t t_us, std::vector<uint32_t>& later_ranges_mm,
+                                  std::vector<uint32_t>& later_intensities);
 
  private:
   struct Impl;
