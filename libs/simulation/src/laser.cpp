@@ -124,7 +124,13 @@ BeamReturn SimulatedLaser::measure(const rc::geometry::Isometry3d& T_world_laser
   if (count == 0) return out;
   std::sort(subs.begin(), subs.begin() + count,
             [](const Sub& a, const Sub& b) { return a.r < b.r; });
-  // Split into echoes at depth gaps; keep the one with the most energy.
+  // Split into echoes at depth gaps; keep the one with the most energy (and all of them, for
+  // the echo list).
+  struct Cluster {
+    double e, er, ei;
+  };
+  std::array<Cluster, kMaxSubRays> clusters;
+  int nclusters = 0, best_cluster = 0;
   double best_e = -1, best_er = 0, best_ei = 0;
   int best_first = 0, best_last = 0;
   for (int a = 0; a < count;) {
@@ -142,12 +148,42 @@ BeamReturn SimulatedLaser::measure(const rc::geometry::Isometry3d& T_world_laser
       best_ei = ei;
       best_first = a;
       best_last = b;
+      best_cluster = nclusters;
     }
+    clusters[nclusters++] = {e, er, ei};
     a = b + 1;
   }
   const double r = best_er / best_e;
-  if (best_e < model_.detection_threshold_m2 || r < model_.range_min_m || r > model_.range_max_m)
-    return out;
+  // Echoes (in range order already): those that pass the detection test, nearest first.
+  const bool primary_valid =
+      !(best_e < model_.detection_threshold_m2 || r < model_.range_min_m || r > model_.range_max_m);
+  auto detected = [&](const Cluster& c) {
+    const double rc = c.er / c.e;
+    return !(c.e < model_.detection_threshold_m2 || rc < model_.range_min_m || rc > model_.range_max_m);
+  };
+  double primary_noisy = 0;
+  if (primary_valid) {
+    primary_noisy = r;
+    if (model_.range_noise_sigma_m > 0)
+      primary_noisy += model_.range_noise_sigma_m * gaussian(model_.seed, stamp_us, i);
+  }
+  for (int c = 0; c < nclusters && out.echoes < LaserModel::kMaxEchoes; ++c) {
+    if (!detected(clusters[c])) continue;
+    const double rc = clusters[c].er / clusters[c].e;
+    double noisy = rc;
+    if (c == best_cluster) {
+      noisy = primary_noisy;
+    } else if (model_.range_noise_sigma_m > 0) {
+      // Its own generator (echo index folded into the seed): the primary's noise is unchanged.
+      noisy += model_.range_noise_sigma_m *
+               gaussian(splitmix64(model_.seed + 0xEC40ULL * static_cast<std::uint64_t>(c + 1)), stamp_us, i);
+    }
+    out.echo_noiseless_range_m[out.echoes] = rc;
+    out.echo_range_m[out.echoes] = static_cast<float>(std::max(noisy, model_.range_min_m));
+    out.echo_intensity[out.echoes] = static_cast<float>(model_.intensity_scale * clusters[c].ei);
+    ++out.echoes;
+  }
+  if (!primary_valid) return out;
   int strongest = best_first;
   bool mixed = false;
   for (int k = best_first; k <= best_last; ++k) {
@@ -158,10 +194,7 @@ BeamReturn SimulatedLaser::measure(const rc::geometry::Isometry3d& T_world_laser
   out.mixed = mixed;
   out.primitive = subs[strongest].prim;
   out.intensity = static_cast<float>(model_.intensity_scale * best_ei);
-  double noisy = r;
-  if (model_.range_noise_sigma_m > 0)
-    noisy += model_.range_noise_sigma_m * gaussian(model_.seed, stamp_us, i);
-  out.range_m = static_cast<float>(std::max(noisy, model_.range_min_m));
+  out.range_m = static_cast<float>(std::max(primary_noisy, model_.range_min_m));
   return out;
 }
 
@@ -174,6 +207,11 @@ BeamReturn SimulatedLaser::beam(const rc::geometry::Isometry3d& T_world_laser, i
 
 void SimulatedLaser::scan(std::int64_t stamp_us, const PoseAtFn& T_world_laser_at, float* ranges_m,
                           float* intensities) const {
+  scan(stamp_us, T_world_laser_at, ranges_m, intensities, EchoBuffers{});
+}
+
+void SimulatedLaser::scan(std::int64_t stamp_us, const PoseAtFn& T_world_laser_at, float* ranges_m,
+                          float* intensities, const EchoBuffers& echoes) const {
   const int n = model_.beams;
   const int K = model_.pose_samples;
   std::vector<rc::geometry::Isometry3d> samples;
@@ -198,6 +236,14 @@ void SimulatedLaser::scan(std::int64_t stamp_us, const PoseAtFn& T_world_laser_a
     const BeamReturn b = measure(T, i, stamp_us);
     ranges_m[i] = b.range_m;
     if (intensities) intensities[i] = b.intensity;
+    if (echoes.counts) {
+      constexpr int E = LaserModel::kMaxEchoes;
+      echoes.counts[i] = static_cast<std::uint8_t>(b.echoes);
+      for (int e = 0; e < E; ++e) {
+        echoes.ranges_m[size_t(i) * E + e] = b.echo_range_m[e];
+        if (echoes.intensities) echoes.intensities[size_t(i) * E + e] = b.echo_intensity[e];
+      }
+    }
   }
 }
 

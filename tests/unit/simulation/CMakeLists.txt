@@ -4,7 +4,7 @@
 # implementation for projection and undistortion.
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 rc_add_unit_test(test_simulation
-  SOURCES test_scene.cpp test_laser.cpp test_actuator.cpp
+  SOURCES test_scene.cpp test_laser.cpp test_laser_echoes.cpp test_actuator.cpp
           test_robot.cpp test_path.cpp test_terrain.cpp test_odometry_noise.cpp
           test_scene_paths.cpp
           test_camera.cpp test_thermal.cpp test_render.cpp test_appearance.cpp

@@ -15,6 +15,12 @@
 // energy is at least detection_threshold_m2 and its range is in [range_min_m, range_max_m];
 // otherwise the beam reports 0 (no return). Gaussian range noise is added last.
 //
+// Multi-echo (BeamReturn::echoes, EchoBuffers; the World reports them with multi_echo): every
+// echo that passes the same detection test, up to kMaxEchoes, nearest first, each at its own
+// energy-weighted range and intensity. A footprint straddling a depth edge wider than
+// mixing_max_gap_m gives two echoes (foreground, background); a narrower one gives one echo, the
+// blended mixed pixel. The reported (primary) return stays the strongest echo.
+//
 // Noise is counter-based: beam i of the scan stamped stamp_us uses a generator seeded from
 // (seed, stamp_us, i), so a scan is reproducible whatever else was simulated before it.
 #include <cstdint>
@@ -53,6 +59,11 @@ struct LaserModel {
   // call it K + 1 times over the line and interpolate (translation linear, rotation slerp).
   int pose_samples = 0;
   std::uint64_t seed = 1;  // noise seed
+  // Report every echo of a beam as well (the UTM-30LX's ND/NE), not only the primary return.
+  // Read by whoever runs the laser (the simulator's World); SimulatedLaser fills echo buffers
+  // whenever it is given some.
+  bool multi_echo = false;
+  static constexpr int kMaxEchoes = 3;  // echoes per beam at most (rc::sensors::kMaxEchoes)
 
   double beamAngle(int i) const { return angle_min_rad + i * angle_step_rad; }
   // Offset of beam i from the scan stamp, microseconds (rounded).
@@ -68,6 +79,20 @@ struct BeamReturn {
   double noiseless_range_m = 0.0;  // before noise; 0 = no return
   bool mixed = false;              // the reported echo combines sub-rays from several primitives
   int primitive = -1;              // primitive hit by the strongest sub-ray of the echo
+  // Every detected echo, nearest first (with noise; the primary return's own value where it is
+  // one of them); 0 past `echoes`.
+  int echoes = 0;
+  float echo_range_m[LaserModel::kMaxEchoes] = {};
+  float echo_intensity[LaserModel::kMaxEchoes] = {};
+  double echo_noiseless_range_m[LaserModel::kMaxEchoes] = {};
+};
+
+// Where a scan writes its echoes: per beam the count, and kMaxEchoes slots per beam (beam i,
+// echo e at i * kMaxEchoes + e), 0 past the count. intensities may be null.
+struct EchoBuffers {
+  std::uint8_t* counts = nullptr;
+  float* ranges_m = nullptr;
+  float* intensities = nullptr;
 };
 
 struct ScanResult {
@@ -90,6 +115,9 @@ class SimulatedLaser {
   // intensities (may be null) must hold model().beams values. Thread-safe (const, no state).
   void scan(std::int64_t stamp_us, const PoseAtFn& T_world_laser_at, float* ranges_m,
             float* intensities) const;
+  // The same, also writing every beam's echoes (EchoBuffers; counts and ranges_m not null).
+  void scan(std::int64_t stamp_us, const PoseAtFn& T_world_laser_at, float* ranges_m,
+            float* intensities, const EchoBuffers& echoes) const;
   // The same with a laser that does not move during the line.
   void scan(std::int64_t stamp_us, const rc::geometry::Isometry3d& T_world_laser, float* ranges_m,
             float* intensities) const;
