@@ -29,6 +29,10 @@ module rc
     };
 
     // One line of the laser: ranges in m (0 = no return), intensity, the joint angle at every beam.
+    // Multi-echo (Laser3D.MultiEcho, or the simulator's Laser.MultiEcho; all three empty
+    // otherwise): echoCounts per beam (0..3), and 3 slots per beam (beam i, echo e at 3i + e) of
+    // the echoes' ranges (m) and intensities, nearest first, 0 past the count. rangesM keeps the
+    // laser's primary return (what RoboCompLaser3D reports).
     struct LaserLine
     {
         long stampUs;          // acquisition time of beam 0
@@ -40,9 +44,13 @@ module rc
         FloatSeq rangesM;
         FloatSeq intensities;
         FloatSeq jointRad;
+        ByteSeq echoCounts;
+        FloatSeq echoRangesM;
+        FloatSeq echoIntensities;
     };
 
-    // A complete sweep: lines x beams, row-major (line-major), same conventions as LaserLine.
+    // A complete sweep: lines x beams, row-major (line-major), same conventions as LaserLine (the
+    // echo columns per grid element: element k's echo e at 3k + e; empty unless every line has them).
     struct Sweep
     {
         int sweepId;
@@ -56,6 +64,9 @@ module rc
         FloatSeq rangesM;
         FloatSeq intensities;
         FloatSeq jointRad;
+        ByteSeq echoCounts;
+        FloatSeq echoRangesM;
+        FloatSeq echoIntensities;
     };
 
     // Published by laser3d on the topic "LaserLines".

@@ -16,6 +16,10 @@ module rc
             long stampUs;      // time of beam 0, simulator clock
             FloatSeq rangesM;  // 0 = no return
             FloatSeq intensities;
+            // Multi-echo (Laser.MultiEcho; empty otherwise), as rc::LaserLine's echo columns.
+            ByteSeq echoCounts;
+            FloatSeq echoRangesM;
+            FloatSeq echoIntensities;
         };
         sequence<RawScan> RawScanSeq;
 

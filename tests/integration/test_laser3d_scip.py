@@ -25,6 +25,24 @@ def room_range_m(step):
     return (3000 + 10 * (step % 50)) / 1000.0
 
 
+def room_echoes_m(step):
+    # Its echoes (Emulator::roomEchoRangeMm): a second 0.7 m behind every 10th step, a third
+    # 1.5 m behind every 30th, none where the first is an error code.
+    first = room_range_m(step)
+    if first == 0.0:
+        return []
+    out = [first]
+    if step % 10 == 0:
+        out.append(first + 0.7)
+        if step % 30 == 0:
+            out.append(first + 1.5)
+    return out
+
+
+def room_intensity(step):
+    return 500 + (step * 37) % 2000
+
+
 class Emulator:
     def __init__(self, mode, workdir):
         args = [h.binary("rc-scip-emulator")] + (["--tcp", "0"] if mode == "tcp" else
@@ -110,6 +128,47 @@ class ScipLaser3D(unittest.TestCase):
 
     def test_tcp(self):
         self.run_mode("tcp")
+
+    def test_multi_echo(self):
+        # Laser3D.MultiEcho: the driver streams NE; every echo reaches rc.Laser3DExt's sweep and
+        # line topic, and RoboCompLaser3D keeps the first echo.
+        with h.Stack() as s:
+            emu = Emulator("tcp", s.dir)
+            try:
+                s.start_rcnode()
+                s.start_laser3d(["--Laser3D.Driver=scip", "--Laser3D.Device=" + emu.device,
+                                 "--Laser3D.Actuator=stepper", "--Laser3D.MultiEcho=1"])
+                ext = s.laser3dext()
+                ext.sweep(-0.2, 0.2, 1.0, True, 1)
+                s.wait_for(lambda: ext.getStatus().sweepsDone >= 1 and not ext.getStatus().sweeping, 20, "a sweep")
+                sw = ext.getLastSweep()
+                L, B = sw.lines, sw.beams
+                self.assertEqual(B, 1081)
+                counts = np.frombuffer(bytes(sw.echoCounts), dtype=np.uint8).reshape(L, B)
+                er = np.asarray(sw.echoRangesM).reshape(L, B, 3)
+                ei = np.asarray(sw.echoIntensities).reshape(L, B, 3)
+                want_r = np.zeros((B, 3))
+                want_i = np.zeros((B, 3))
+                want_n = np.zeros(B, dtype=np.uint8)
+                for i in range(B):
+                    e = room_echoes_m(i)
+                    want_n[i] = len(e)
+                    want_r[i, :len(e)] = e
+                    want_i[i, :len(e)] = [room_intensity(i) >> k for k in range(len(e))]
+                self.assertTrue(np.array_equal(counts, np.broadcast_to(want_n, (L, B))), "echo counts per beam")
+                self.assertEqual(int((want_n >= 2).sum()), 107)
+                self.assertTrue(np.allclose(er, want_r[None], atol=1e-6), "echo ranges, to the mm")
+                self.assertTrue(np.array_equal(ei, np.broadcast_to(want_i, (L, B, 3))), "echo intensities")
+                r = np.asarray(sw.rangesM).reshape(L, B)
+                want = np.array([room_range_m(i) for i in range(B)])
+                self.assertTrue(np.allclose(r, want[None, :], atol=1e-6), "rangesM keeps the first echo")
+                rc_data = s.laser3d().getLaserData()
+                mm = np.array([m.range for m in rc_data.vector[:B]])
+                self.assertTrue(np.array_equal(mm, np.round(want * 1000).astype(int)),
+                                "RoboCompLaser3D reports the first echo in mm")
+                ext.stop()
+            finally:
+                emu.close()
 
     def test_pty(self):
         self.run_mode("pty")

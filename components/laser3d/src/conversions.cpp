@@ -37,6 +37,9 @@ rc::LaserLine toSlice(const rc::sensors::Line& line, const rc::sensors::LaserSpe
   out.rangesM = line.ranges_m;
   out.intensities = line.intensities;
   out.jointRad = line.joint_rad;
+  out.echoCounts.assign(line.echo_counts.begin(), line.echo_counts.end());
+  out.echoRangesM = line.echo_ranges_m;
+  out.echoIntensities = line.echo_intensities;
   return out;
 }
 
@@ -53,6 +56,9 @@ rc::Sweep toSlice(const rc::sensors::Sweep& s, const rc::sensors::LaserSpec& spe
   out.rangesM = s.ranges_m;
   out.intensities = s.intensities;
   out.jointRad = s.joint_rad;
+  out.echoCounts.assign(s.echo_counts.begin(), s.echo_counts.end());
+  out.echoRangesM = s.echo_ranges_m;
+  out.echoIntensities = s.echo_intensities;
   return out;
 }
 
@@ -107,6 +113,9 @@ rc::sensors::RawScan fromSlice(rc::simhw::RawScan&& s) {
   o.stamp_us = s.stampUs;
   o.ranges_m = std::move(s.rangesM);
   o.intensities = std::move(s.intensities);
+  o.echo_counts.assign(s.echoCounts.begin(), s.echoCounts.end());
+  o.echo_ranges_m = std::move(s.echoRangesM);
+  o.echo_intensities = std::move(s.echoIntensities);
   return o;
 }
 

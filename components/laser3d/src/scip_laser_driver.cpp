@@ -51,6 +51,9 @@ std::vector<rc::sensors::RawScan> ScipLaserDriver::read(int timeout_ms) {
       r.stamp_us = s->stamp_us;
       r.ranges_m = std::move(s->ranges_m);
       r.intensities = std::move(s->intensities);
+      r.echo_counts = std::move(s->echo_counts);
+      r.echo_ranges_m = std::move(s->echo_ranges_m);
+      r.echo_intensities = std::move(s->echo_intensities);
       out.push_back(std::move(r));
     }
   } catch (const rc::scip::Error& e) {
@@ -66,6 +69,7 @@ std::unique_ptr<LaserDriver> makeScipLaser(rc::runtime::Component& c) {
   rc::scip::Driver::Options o;
   o.device = cfg.str("Laser3D.Device", "/dev/ttyACM0");
   o.intensity = cfg.flag("Laser3D.Intensity", true);
+  o.multi_echo = cfg.flag("Laser3D.MultiEcho", false);
   o.cluster = cfg.integer("Laser3D.Cluster", 1);
   o.timeout_ms = cfg.integer("Laser3D.TimeoutMs", 1000);
   o.stamp_offset_us = cfg.integer("Laser3D.StampOffsetUs", 0);

@@ -55,6 +55,9 @@ class SimLaserI : public rc::simhw::SimLaser {
       out[i].stampUs = scans[i]->stamp_us;
       out[i].rangesM = scans[i]->ranges_m;
       out[i].intensities = scans[i]->intensities;
+      out[i].echoCounts.assign(scans[i]->echo_counts.begin(), scans[i]->echo_counts.end());
+      out[i].echoRangesM = scans[i]->echo_ranges_m;
+      out[i].echoIntensities = scans[i]->echo_intensities;
     }
     return out;
   }
@@ -305,6 +308,7 @@ int main(int argc, char* argv[]) {
     wc.laser.range_noise_sigma_m = cfg.number("Simulator.Laser.NoiseSigma", wc.laser.range_noise_sigma_m);
     wc.laser.divergence_rad = cfg.number("Simulator.Laser.Divergence", wc.laser.divergence_rad);
     wc.laser.sub_rays = cfg.integer("Simulator.Laser.SubRays", wc.laser.sub_rays);
+    wc.laser.multi_echo = cfg.flag("Simulator.Laser.MultiEcho", wc.laser.multi_echo);
     wc.actuator = actuatorConfig(rig.actuator);
     wc.reading_period_s = rig.actuator.reading_period_s;
     wc.chain = rig.chain;

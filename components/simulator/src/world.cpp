@@ -130,6 +130,14 @@ int World::advanceTo(int64_t t_us) {
     scan->stamp_us = scan_t0;
     scan->ranges_m.resize(m.beams);
     scan->intensities.resize(m.beams);
+    rc::sim::EchoBuffers echoes;
+    if (m.multi_echo) {
+      const size_t slots = size_t(m.beams) * rc::sim::LaserModel::kMaxEchoes;
+      scan->echo_counts.resize(m.beams);
+      scan->echo_ranges_m.resize(slots);
+      scan->echo_intensities.resize(slots);
+      echoes = {scan->echo_counts.data(), scan->echo_ranges_m.data(), scan->echo_intensities.data()};
+    }
     laser_->scan(
         scan_t0,
         [&](int64_t t) {
@@ -142,7 +150,7 @@ int World::advanceTo(int64_t t_us) {
           }
           return rc::geometry::Isometry3d(T_wr * cfg_.T_robot_head * cfg_.chain.T_head_laser(q));
         },
-        scan->ranges_m.data(), scan->intensities.data());
+        scan->ranges_m.data(), scan->intensities.data(), echoes);
     {
       std::lock_guard<std::mutex> lock(mutex_);
       scan->seq = seq_++;

@@ -49,6 +49,10 @@ struct Scan {
   int64_t stamp_us = 0;
   std::vector<float> ranges_m;
   std::vector<float> intensities;
+  // With laser.multi_echo (else empty): rc::sim::EchoBuffers' layout (kMaxEchoes per beam).
+  std::vector<uint8_t> echo_counts;
+  std::vector<float> echo_ranges_m;
+  std::vector<float> echo_intensities;
 };
 
 struct Reading {

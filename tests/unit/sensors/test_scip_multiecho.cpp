@@ -1,5 +1,6 @@
 // SCIP 2.0 multi-echo (HD/HE/ND/NE): the '&'-separated payload, byte for byte and in round
 // trips, its malformed forms, and the driver against the emulator's echoes.
+#include <rc/sensors/line_assembly.hpp>
 #include <rc/sensors/scip.hpp>
 #include <rc/sensors/scip_emulator.hpp>
 
@@ -245,6 +246,53 @@ TEST_P(ScipMultiEchoDriver, ClusterReportsTheEchoesOfItsShortestStep) {
       EXPECT_EQ(std::lround(s.echo_ranges_m[b * E + 1] * 1000.0f), static_cast<long>(Emulator::roomEchoRangeMm(pick, 1)));
     }
   }
+}
+
+// The echo columns ride from a scan to its line and into the sweep; a line without them drops
+// the sweep's columns (whole or empty).
+TEST(LaserEchoes, CarriedFromScanToLineToSweep) {
+  const rc::sensors::LaserSpec spec;
+  rc::sensors::LineAssembler la(spec);
+  for (int64_t t = 990'000; t <= 1'100'000; t += 5'000) la.addReading({t, 0.001 * double(t - 990'000)});
+  const int n = spec.beams;
+  auto scan = [&](int64_t seq, int64_t stamp, bool echoes) {
+    rc::sensors::RawScan s;
+    s.seq = seq;
+    s.stamp_us = stamp;
+    s.ranges_m.assign(n, 2.0f);
+    if (echoes) {
+      s.echo_counts.assign(n, 1);
+      s.echo_counts[7] = 2;
+      s.echo_ranges_m.assign(size_t(n) * E, 0.0f);
+      s.echo_intensities.assign(size_t(n) * E, 0.0f);
+      for (int i = 0; i < n; ++i) s.echo_ranges_m[size_t(i) * E] = 2.0f;
+      s.echo_ranges_m[7 * E + 1] = 3.5f + float(seq);
+      s.echo_intensities[7 * E + 1] = 42.0f;
+    }
+    return s;
+  };
+  la.addScan(scan(1, 1'000'000, true));
+  la.addScan(scan(2, 1'025'000, true));
+  la.addScan(scan(3, 1'050'000, false));
+  rc::sensors::Sweep sw;
+  auto l1 = la.next();
+  ASSERT_TRUE(l1);
+  ASSERT_EQ(l1->echo_counts.size(), size_t(n));
+  EXPECT_EQ(l1->echo_counts[7], 2);
+  EXPECT_EQ(l1->echo_ranges_m[7 * E + 1], 4.5f);
+  sw.append(*l1);
+  sw.append(*la.next());
+  ASSERT_EQ(sw.echo_counts.size(), size_t(2 * n));
+  ASSERT_EQ(sw.echo_ranges_m.size(), size_t(2 * n) * E);
+  EXPECT_EQ(sw.echo_ranges_m[(size_t(n) + 7) * E + 1], 5.5f);
+  EXPECT_EQ(sw.echo_intensities[(size_t(n) + 7) * E + 1], 42.0f);
+  sw.append(*la.next());
+  EXPECT_TRUE(sw.echo_counts.empty());
+  EXPECT_TRUE(sw.echo_ranges_m.empty());
+  EXPECT_TRUE(sw.echo_intensities.empty());
+  sw.clear();
+  sw.append(*l1);
+  EXPECT_EQ(sw.echo_counts.size(), size_t(n));
 }
 
 INSTANTIATE_TEST_SUITE_P(Transports, ScipMultiEchoDriver,
