@@ -15,7 +15,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (mode & 1) rc::scip::parseInfo(r);
     const int chars = (mode & 2) ? 3 : 2;
     const bool intensity = mode & 4;
-    const auto scan = rc::scip::parseScanData(r, chars, intensity, (mode & 8) ? 1081 : 0);
+    const bool multi_echo = (mode & 16) && chars == 3;  // HD/HE/ND/NE: '&'-separated echoes
+    const auto scan = rc::scip::parseScanData(r, chars, intensity, (mode & 8) ? 1081 : 0, multi_echo);
     for (uint32_t v : scan.ranges_mm) (void)rc::scip::rangeToM(v);
     (void)rc::scip::unwrapStamp(scan.stamp_ms, int64_t(mode) << 20);
   } catch (const rc::scip::Error&) {

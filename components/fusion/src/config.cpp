@@ -71,6 +71,8 @@ fu::StreamFusionConfig readFusionConfig(rt::Config& cfg) {
   f.frontal_tie_rad = deg(cfg, "Fusion.FrontalTieDeg", f.frontal_tie_rad);
   f.mixed_edge_rule = choice(cfg, "Fusion.MixedEdgeRule", f.mixed_edge_rule,
                              {{"isolated", fu::MixedEdgeRule::Isolated}, {"any", fu::MixedEdgeRule::AnyJump}, {"off", fu::MixedEdgeRule::Off}});
+  f.echo_mixed_rule = choice(cfg, "Fusion.EchoMixedRule", f.echo_mixed_rule,
+                             {{"add", fu::EchoMixedRule::Add}, {"replace", fu::EchoMixedRule::Replace}, {"off", fu::EchoMixedRule::Off}});
   c.smooth.enabled = cfg.flag("Fusion.Smooth", c.smooth.enabled);
   c.smooth.half_beams = int(cfg.number("Fusion.SmoothHalfBeams", c.smooth.half_beams));
   c.smooth.half_lines = int(cfg.number("Fusion.SmoothHalfLines", c.smooth.half_lines));

@@ -121,6 +121,7 @@ class LinesI : public rc::LaserLineTopic {
       d.ranges_m = std::move(l.rangesM);
       d.intensities = std::move(l.intensities);
       d.joint_rad = std::move(l.jointRad);
+      d.echo_counts.assign(l.echoCounts.begin(), l.echoCounts.end());
       s_.core->addLine(std::move(d));
     } catch (const std::exception& e) {
       s_.bad(e.what());

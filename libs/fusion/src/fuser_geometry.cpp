@@ -315,14 +315,33 @@ void Fuser::Impl::edgesAndNormals(const SweepData& s, FusedCloud& out) {
   const uint8_t* __restrict pm = pts.mixed.data();
   pts.pid.resize(n);
   int32_t* __restrict pi = pts.pid.data();
-  size_t mixed = 0;
-  for (size_t q = 0; q < n; ++q) {
-    const uint8_t m = pm[q] & mixed_on;
-    flags[q] |= uint8_t(m * FlagMixedEdge);
-    mixed += m;
-    pi[q] = m ? -int32_t(q) - 1 : int32_t(q);
+  size_t mixed = 0, by_echo = 0;
+  if (s.echo_counts.empty() || cfg.echo_mixed_rule == EchoMixedRule::Off) {
+    for (size_t q = 0; q < n; ++q) {
+      const uint8_t m = pm[q] & mixed_on;
+      flags[q] |= uint8_t(m * FlagMixedEdge);
+      mixed += m;
+      pi[q] = m ? -int32_t(q) - 1 : int32_t(q);
+    }
+  } else {
+    // Echo information: a second echo is a straddled edge; Replace keeps the neighbour rule only
+    // for beams without echo information (no echo counted).
+    const uint8_t* __restrict ec = s.echo_counts.data();
+    const int32_t* __restrict gi = out.grid_index.data();
+    const bool add = cfg.echo_mixed_rule == EchoMixedRule::Add;
+    for (size_t q = 0; q < n; ++q) {
+      const uint8_t c = ec[gi[q]];
+      const uint8_t e = c >= 2 ? 1 : 0;
+      const uint8_t neighbours_on = (add || c == 0) ? mixed_on : 0;
+      const uint8_t m = uint8_t((pm[q] & neighbours_on) | e);
+      flags[q] |= uint8_t(m * FlagMixedEdge);
+      mixed += m;
+      by_echo += e;
+      pi[q] = m ? -int32_t(q) - 1 : int32_t(q);
+    }
   }
   stats.mixed += mixed;
+  stats.mixed_by_echo += by_echo;
 }
 
 // The sweep's angular point spacing (for the depth buffers' cell size) and the culling spheres.

@@ -46,6 +46,9 @@ void SweepData::append(const LaserLineData& line) {
   require(line.intensities.empty() || line.intensities.size() == n,
           "LaserLineData.intensities: " + std::to_string(line.intensities.size()) + " values for " +
               std::to_string(n) + " ranges");
+  require(line.echo_counts.empty() || line.echo_counts.size() == n,
+          "LaserLineData.echo_counts: " + std::to_string(line.echo_counts.size()) + " values for " +
+              std::to_string(n) + " ranges");
   require(finitePos(line.beam_time_s) || line.beam_time_s == 0, "LaserLineData.beam_time_s must be finite and >= 0");
   require(std::isfinite(line.angle_min_rad) && std::isfinite(line.angle_step_rad),
           "LaserLineData: beam angles must be finite");
@@ -72,6 +75,11 @@ void SweepData::append(const LaserLineData& line) {
   ranges_m.insert(ranges_m.end(), line.ranges_m.begin(), line.ranges_m.end());
   if (!line.intensities.empty()) intensities.insert(intensities.end(), line.intensities.begin(), line.intensities.end());
   joint_rad.insert(joint_rad.end(), line.joint_rad.begin(), line.joint_rad.end());
+  // Echo counts: whole (every line so far has them) or empty.
+  if (!line.echo_counts.empty() && echo_counts.size() == size_t(lines) * n)
+    echo_counts.insert(echo_counts.end(), line.echo_counts.begin(), line.echo_counts.end());
+  else
+    echo_counts.clear();
   ++lines;
 }
 
@@ -101,6 +109,8 @@ void SweepData::validate() const {
                                      std::to_string(lines) + " x " + std::to_string(beams));
   require(intensities.empty() || intensities.size() == n,
           "SweepData.intensities: " + std::to_string(intensities.size()) + " values for " + std::to_string(n));
+  require(echo_counts.empty() || echo_counts.size() == n,
+          "SweepData.echo_counts: " + std::to_string(echo_counts.size()) + " values for " + std::to_string(n));
   require(std::isfinite(beam_time_s) && beam_time_s >= 0, "SweepData.beam_time_s must be finite and >= 0");
   require(std::isfinite(angle_min_rad) && std::isfinite(angle_step_rad), "SweepData: beam angles must be finite");
   for (int l = 1; l < lines; ++l)
@@ -123,6 +133,7 @@ SweepData SweepData::fromSensors(const rc::sensors::Sweep& s, const rc::sensors:
   d.ranges_m = s.ranges_m;
   d.intensities = s.intensities;
   d.joint_rad = s.joint_rad;
+  d.echo_counts = s.echo_counts;
   d.validate();
   return d;
 }

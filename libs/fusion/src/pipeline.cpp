@@ -146,6 +146,8 @@ FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& p
         sub.ranges_m = slice(sweep.ranges_m);
         sub.intensities = slice(sweep.intensities);
         sub.joint_rad = slice(sweep.joint_rad);
+        if (!sweep.echo_counts.empty())
+          sub.echo_counts.assign(sweep.echo_counts.begin() + long(j0) * B, sweep.echo_counts.begin() + long(j1) * B);
         const int64_t t0 = st[i0] - margin_us, t1 = st[i1 - 1] + line_span + margin_us;
         std::vector<const RgbImage*> r;
         std::vector<const ThermalImage*> t;
@@ -195,9 +197,13 @@ FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& p
     // Too few temperatures for the automatic threshold: no point is hot.
   }
   total.points = out.size();
+  total.mixed_by_echo = 0;
+  const bool echoes = !sweep.echo_counts.empty() && saved.echo_mixed_rule != EchoMixedRule::Off;
   for (size_t i = 0; i < out.size(); ++i) {
     const uint8_t f = out.flags[i];
     total.mixed += (f & FlagMixedEdge) != 0;
+    if (echoes && out.grid_index[i] >= 0)
+      total.mixed_by_echo += sweep.echo_counts[size_t(out.grid_index[i])] >= 2;
     total.with_rgb += (f & FlagRgb) != 0;
     total.with_temperature += (f & FlagTemperature) != 0;
     total.occluded += (f & FlagOccluded) != 0;

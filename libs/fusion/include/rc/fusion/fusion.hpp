@@ -8,7 +8,9 @@
 //  2. Geometry: every beam with a return becomes a point, in the robot frame at the beam's own
 //     stamp (KinematicChain + T_robot_head) and in the world frame through the pose at that stamp
 //     (motion compensation). Mixed returns at depth edges are flagged from range discontinuities
-//     along the line and between lines; surface normals come from the sweep grid's neighbours.
+//     along the line and between lines, and from the laser's echoes where it gives them (a beam
+//     with a second echo straddles an edge: EchoMixedRule); surface normals come from the sweep
+//     grid's neighbours.
 //  3. Each image (RGB or thermal) gets its camera pose at its exposure stamp,
 //        T_world_camera = T_world_robot(t_exposure) * T_robot_camera(t_exposure)
 //     so a point measured from one place is projected into an image taken from another:
@@ -148,6 +150,9 @@ struct LaserLineData {
   std::vector<float> ranges_m;  // 0 = no return; NaN is treated as no return
   std::vector<float> intensities;  // empty or as long as ranges_m
   std::vector<float> joint_rad;    // as long as ranges_m
+  // Echoes per beam (0..3) of a multi-echo laser (LaserLine.echoCounts); empty = no echo
+  // information.
+  std::vector<uint8_t> echo_counts;
 };
 
 // A sweep as a grid, line-major: element (l, b) at l * beams + b (RcLaser.ice's Sweep).
@@ -162,6 +167,9 @@ struct SweepData {
   std::vector<float> ranges_m;          // lines * beams
   std::vector<float> intensities;       // lines * beams or empty
   std::vector<float> joint_rad;         // lines * beams
+  // lines * beams echo counts, or empty (no echo information: append() keeps it only while
+  // every line has them).
+  std::vector<uint8_t> echo_counts;
 
   // Appends a line; the first line sets beams and the beam geometry, later ones must match
   // (InvalidInput otherwise, or if its stamp is not after the previous line's).
@@ -236,6 +244,18 @@ enum class MixedEdgeRule {
   Off,
 };
 
+// What a multi-echo laser's echoes say about mixed returns (beams with echo information only;
+// without it, and for sweeps without echoes, only MixedEdgeRule applies). A second echo means the
+// beam's footprint met two surfaces farther apart than the laser separates echoes: the beam
+// straddles a depth edge, whichever surface its range came from.
+enum class EchoMixedRule {
+  Add,      // a beam with a second echo is mixed, and MixedEdgeRule applies as well (a single
+            // echo may still blend surfaces closer than the laser separates)
+  Replace,  // a beam with echoes is mixed iff it has a second echo (the neighbour rule only for
+            // beams that counted none)
+  Off,      // echoes ignored
+};
+
 // The defaults are the deployed configuration: the fusion component reads only overrides
 // (Fusion.* keys, docs/fusion.md), and the experiments' simulators take their rules from here.
 struct FusionConfig {
@@ -269,6 +289,7 @@ struct FusionConfig {
   double mixed_jump_m = 0.06;
   double mixed_jump_rel = 0.02;
   bool mixed_no_return_is_jump = false;
+  EchoMixedRule echo_mixed_rule = EchoMixedRule::Add;
 
   // Normals: neighbours farther than normal_max_neighbour_m (or across a jump) are not used.
   double normal_max_neighbour_m = 0.3;
@@ -333,6 +354,7 @@ struct FusionStats {
   size_t beams = 0;          // beams in the sweep
   size_t points = 0;         // beams with a return
   size_t mixed = 0;          // FlagMixedEdge
+  size_t mixed_by_echo = 0;  // of which flagged from a second echo (EchoMixedRule)
   size_t rgb_images = 0;     // images given / used (in time and with some point in view)
   size_t rgb_images_used = 0;
   size_t thermal_images = 0;
