@@ -17,8 +17,10 @@
 //                            [--edge-mode mixed|blend|nearest|reject] [--mixed-band B]
 //                            [--joint-fit 0|1] [--joint-window-s S] [--time-blend 0|1]
 //                            [--time-blend-gap-s S] [--smooth-half-beams N] [--smooth-half-lines N]
+//                            [--echo-rule add|replace]
 //   diagnostics: [--odometry gyro3d|truth|wheel|gyro-period|true-rotation|true-translation]
 //                [--odometry-noise 0] [--laser-noise 0] [--encoder-res R] [--debug 1]
+#include "board_echoes.hpp"
 #include "sim_capture.hpp"
 
 #include <rc/fusion/fusion.hpp>
@@ -224,6 +226,7 @@ int main(int argc, char** argv) {
     cc.joint_fit.enabled = arg(argc, argv, "--joint-fit", "1") == "1";
     cc.joint_fit.half_window_s = std::stod(arg(argc, argv, "--joint-window-s", "0.15"));
     cc.thermal_samples_per_axis = std::stoi(arg(argc, argv, "--thermal-spp", "8"));
+    cc.laser_echoes = true;  // for the run with echoes (board_echoes.hpp); the plain run ignores them
     const auto marks = ex::pathScanMarks(cc.scene_file, cc.path_file, ex::kWorldStartUs);
     std::int64_t t0 = -1;
     for (const auto& m : marks)
@@ -301,6 +304,7 @@ int main(int argc, char** argv) {
     if (!mixed.empty())
       fc.mixed_edge_rule = mixed == "any" ? fu::MixedEdgeRule::AnyJump : mixed == "off" ? fu::MixedEdgeRule::Off : fu::MixedEdgeRule::Isolated;
     fc.thermal_edge_step_c = num(argc, argv, "--edge-step", fc.thermal_edge_step_c);
+    if (arg(argc, argv, "--echo-rule", "add") == "replace") fc.echo_mixed_rule = fu::EchoMixedRule::Replace;  // the run with echoes
     fu::Fuser fuser(rig, fc);
     fu::SmoothConfig smooth;
     smooth.enabled = arg(argc, argv, "--smooth", "1") == "1";
@@ -330,6 +334,15 @@ int main(int argc, char** argv) {
     if (blend) tbs = fu::blendThermalInTime(cloud, poses, tp, tb);
     const int board = cap.scene->findPrimitive("board");
     const Score s = score(cloud, scored, board);
+    const ex::EchoComparison echoes = ex::compareEchoes(
+        sweep, cap.lines, t0, t1, {s.board_points, s.excluded, s.correct, 0}, [&](const fu::SweepData& sw) {
+          fu::FusionStats es;
+          fu::FusedCloud ce = fu::fuseChunked(fuser, sw, poses, {}, tp, chunk, NAN, {}, &es);
+          fu::flagPartialFootprints(ce, raw_sweep, foot);
+          if (blend) fu::blendThermalInTime(ce, poses, tp, tb);
+          const Score se = score(ce, scored, board);
+          return ex::BoardRun{se.board_points, se.excluded, se.correct, int(es.mixed_by_echo)};
+        });
     if (arg(argc, argv, "--debug", "0") == "1") {
       std::map<int64_t, int64_t> stamp_of;
       for (const auto& f : cap.thermal) stamp_of[f.id] = f.stamp_us;
@@ -434,6 +447,7 @@ int main(int argc, char** argv) {
        << frac(snm.correct, snm.board_points - snm.excluded)
        << ",\n  \"excluded_without_motion_compensation\": " << snm.excluded
        << ",\n  \"wrong\": " << (s.board_points - s.excluded - s.correct)
+       << ex::echoJsonKeys(echoes, fc.echo_mixed_rule)
        << ",\n  \"diag_pixel_error_nearest_frame_px\": " << reg.nearest_px
        << ",\n  \"diag_pixel_error_time_blend_px\": " << reg.blend_px
        << ",\n  \"joint_fit\": " << (cc.joint_fit.enabled ? "true" : "false")

@@ -71,6 +71,7 @@ Capture capture(const CaptureConfig& cfg, const std::function<void(std::int64_t)
   wc.scene = out.scene;
   wc.laser.seed = cfg.seed;
   if (!cfg.laser_noise) wc.laser.range_noise_sigma_m = 0;
+  wc.laser.multi_echo = cfg.laser_echoes;
   wc.actuator = rig.actuator.kind == "rotating" ? rc::sim::ActuatorConfig::rotating() : rc::sim::ActuatorConfig::nodding();
   wc.actuator.min_angle_rad = rig.actuator.min_rad;
   wc.actuator.max_angle_rad = rig.actuator.max_rad;
@@ -181,6 +182,9 @@ Capture capture(const CaptureConfig& cfg, const std::function<void(std::int64_t)
       raw.stamp_us = s->stamp_us;
       raw.ranges_m = s->ranges_m;
       raw.intensities = s->intensities;
+      raw.echo_counts = s->echo_counts;  // empty without cfg.laser_echoes
+      raw.echo_ranges_m = s->echo_ranges_m;
+      raw.echo_intensities = s->echo_intensities;
       if (s->stamp_us >= cfg.t_begin_us && s->stamp_us <= cfg.t_end_us) {
         lines.addScan(std::move(raw));
         if (cfg.beam_truth) {

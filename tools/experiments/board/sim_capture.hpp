@@ -36,6 +36,7 @@ struct CaptureConfig {
   std::uint64_t seed = 1;
   bool odometry_noise = true;
   bool laser_noise = true;
+  bool laser_echoes = false;  // the laser's echoes too (Line::echo_*; the primary return is the same)
   // Capture window in simulator time (us); data before t_begin is simulated but not kept.
   std::int64_t t_begin_us = 0;
   std::int64_t t_end_us = 0;
