@@ -6,6 +6,7 @@ import subprocess
 import sys
 import threading
 import time
+import types
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
@@ -232,6 +233,58 @@ class RotatingRig(unittest.TestCase):
                   % (sw.lines, len(pw), float(np.sqrt(np.mean(d ** 2))), float(np.median(d))))
             self.assertLess(float(np.median(d)), 0.010)
             self.assertGreater(float(np.mean(d < 0.03)), 0.97)
+
+
+class SimMultiEcho(unittest.TestCase):
+    """Simulator.Laser.MultiEcho: the simulated laser's echoes through laser3d's sim driver."""
+
+    def test_echoes_lie_on_the_scene_surfaces(self):
+        with h.Stack() as s:
+            s.start_rcnode()
+            s.start_simulator(["--Simulator.Laser.MultiEcho=1"])
+            s.start_laser3d()
+            ext = s.laser3dext()
+            info = ext.getInfo()
+            ext.sweep(-1.0, 1.0, 1.0, True, 1)
+            wait_sweeps(self, ext, 1, 30)
+            sw = ext.getLastSweep()
+            L, B = sw.lines, sw.beams
+            n = np.frombuffer(bytes(sw.echoCounts), dtype=np.uint8).reshape(L, B)
+            er = np.asarray(sw.echoRangesM).reshape(L, B, 3)
+            r = np.asarray(sw.rangesM).reshape(L, B)
+            self.assertEqual(len(sw.echoIntensities), L * B * 3)
+            # Every return is one of its beam's echoes (the strongest), to the bit; echoes nearest first.
+            hit = r > 0
+            self.assertTrue(np.all(n[hit] >= 1))
+            self.assertTrue(np.all(np.any(er[hit] == r[hit][:, None], axis=1)))
+            two = n >= 2
+            self.assertTrue(np.all(er[two][:, 1] > er[two][:, 0]))
+            self.assertTrue(np.all(er[n < 2][:, 1] == 0))
+            # The other echoes are real surfaces too (range noise 1 cm): the far side of depth edges.
+            self.assertGreater(int(two.sum()), 10, "depth edges in the lab room give second echoes")
+            other = np.where(er[:, :, 0] == r, er[:, :, 1], er[:, :, 0]) * two
+            ph = h.sweep_points_head(types.SimpleNamespace(
+                rangesM=other.reshape(-1), jointRad=sw.jointRad, lines=L, beams=B,
+                angleMinRad=sw.angleMinRad, angleStepRad=sw.angleStepRad), info)
+            T = h.xyzrpy(*[float(v) for v in h.rig_value("nodding", "Rig.RobotFromHead").split()])
+            pw = (T[:3, :3] @ ph.T).T + T[:3, 3]
+            d = np.asarray(s.simcontrol().distanceToSurfaces(pw.astype(np.float32).reshape(-1).tolist()))
+            print("\nmulti-echo sweep: %d beams with a second echo, its other echo %.4f m median from the "
+                  "surfaces" % (int(two.sum()), float(np.median(d))))
+            self.assertLess(float(np.median(d)), 0.02)
+            ext.stop()
+
+    def test_off_by_default(self):
+        with h.Stack() as s:
+            s.start_rcnode()
+            s.start_simulator()
+            s.start_laser3d()
+            ext = s.laser3dext()
+            ext.sweep(-0.2, 0.2, 1.0, True, 1)
+            wait_sweeps(self, ext, 1, 30)
+            sw = ext.getLastSweep()
+            self.assertEqual(len(sw.echoCounts), 0)
+            self.assertEqual(len(sw.echoRangesM), 0)
 
 
 class Laser3DLifecycle(unittest.TestCase):
