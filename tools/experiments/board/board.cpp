@@ -20,6 +20,7 @@
 // Usage: rc-experiment-board --root REPO --out FILE.json [--png FILE.png] [--seed N]
 //                            [--rig etc/rigs/rotating-board.conf]
 #include "sim_calibration.hpp"
+#include "board_echoes.hpp"
 #include "sim_capture.hpp"
 
 #include <rc/io/json.hpp>
@@ -241,6 +242,8 @@ Fused fuseSweep(const ex::Capture& cap, const ex::SimRig& rig, const fu::SweepDa
     if (!sweep.intensities.empty())
       d.intensities.assign(sweep.intensities.begin() + long(l) * nb, sweep.intensities.begin() + long(l + 1) * nb);
     d.joint_rad.assign(sweep.joint_rad.begin() + long(l) * nb, sweep.joint_rad.begin() + long(l + 1) * nb);
+    if (!sweep.echo_counts.empty())
+      d.echo_counts.assign(sweep.echo_counts.begin() + long(l) * nb, sweep.echo_counts.begin() + long(l + 1) * nb);
     core.addLine(std::move(d));
   }
   core.sweepReady(0, sweep.lines);
@@ -286,6 +289,7 @@ int main(int argc, char** argv) {
     cc.pan_rad = pan;
     cc.beam_truth = true;
     cc.thermal_samples_per_axis = 8;
+    cc.laser_echoes = true;  // for the run with echoes (board_echoes.hpp); the plain run ignores them
     // The robot as assembled, and the rig its calibration estimates.
     const ex::SimRig nominal = ex::nominalRig(cc.rig_file);
     cc.rig_truth = ex::assembleRig(nominal, seed);
@@ -353,12 +357,27 @@ int main(int argc, char** argv) {
     const Run exact = run(truth, offset_us, true);
     const Run no_offset = run(calib.rig, offset_us, true);
     const Run no_mc = run(calib.rig, 0, false);
+    // The same with the laser's echoes (issue 16 §3): a beam with a second echo is flagged mixed.
+    std::cerr << "board: fusing with the laser's echoes\n";
+    const ex::EchoComparison echoes = ex::compareEchoes(
+        sweep, cap.lines, t0, t1, {head.s.board_points, head.s.excluded, head.s.correct, 0},
+        [&](const fu::SweepData& with) {
+          const Fused f = fuseSweep(cap, calib.rig, with, 0, true);
+          const Score se = score(f.cloud, scored, board);
+          int by_echo = 0;
+          for (size_t i = 0; i < f.cloud.size(); ++i)
+            if (f.cloud.grid_index[i] >= 0 && (f.cloud.flags[i] & fu::FlagMixedEdge) &&
+                with.echo_counts[size_t(f.cloud.grid_index[i])] >= 2)
+              ++by_echo;
+          return ex::BoardRun{se.board_points, se.excluded, se.correct, by_echo};
+        });
 
     auto frac = [](int a, int b) { return b > 0 ? double(a) / b : 0.0; };
     rc::io::Json js = rc::io::Json::object();
     setScore(js, "", head.s, head.reg, head.cloud.hot_threshold_c);
     js.set("fraction_correct_without_motion_compensation", frac(no_mc.s.correct, no_mc.s.board_points - no_mc.s.excluded))
         .set("excluded_without_motion_compensation", no_mc.s.excluded);
+    ex::setEchoKeys(js, echoes, fu::StreamFusionConfig{}.fusion.echo_mixed_rule);
     setScore(js, "diag_exact_calibration_", exact.s, exact.reg, exact.cloud.hot_threshold_c);
     setScore(js, "diag_no_clock_offset_", no_offset.s, no_offset.reg, no_offset.cloud.hot_threshold_c);
     js.set("thermal_clock_offset_s", cc.rig_truth->thermal_clock_offset_s);
