@@ -219,6 +219,7 @@ FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& p
     throw;
   }
   fuser.setConfig(saved);
+  if (stats && saved.echo_mixed_rule == EchoMixedRule::Off) stats->mixed_by_echo = 0;
   return out;
 }
 
@@ -332,7 +333,9 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
   }
   total.points = out.size();
   total.mixed_by_echo = 0;
-  const bool echoes = !sweep.echo_counts.empty() && saved.echo_mixed_rule != EchoMixedRule::Off;
+  // Points on a beam with a second echo (flagged mixed unless the fuser's EchoMixedRule is Off:
+  // the Fuser overload then zeroes the count).
+  const bool echoes = !sweep.echo_counts.empty();
   for (size_t i = 0; i < out.size(); ++i) {
     const uint8_t f = out.flags[i];
     total.mixed += (f & FlagMixedEdge) != 0;
