@@ -1,6 +1,6 @@
 # Benchmark helpers (driven by tests/bench/bench_*.py through `tools/rc bench NAME`).
 add_executable(bench_sweep_fetch bench_sweep_fetch.cpp)
-target_link_libraries(bench_sweep_fetch PRIVATE rc_interfaces)
+target_link_libraries(bench_sweep_fetch PRIVATE rc_interfaces rc_io)
 add_executable(bench_simworld bench_simworld.cpp)
 target_link_libraries(bench_simworld PRIVATE rc_simworld rc_io)
 

@@ -2,6 +2,7 @@
 // separate client processes would be), call rc.Laser3DExt.getLastSweep at RATE_HZ on a fixed
 // schedule for SECONDS; prints calls, errors, latency percentiles and the achieved rate as JSON.
 // A call that starts after its slot is not skipped: it is counted late and the schedule goes on.
+#include <rc/io/json.hpp>
 #include <RcLaser.h>
 
 #include <Ice/Ice.h>
@@ -82,18 +83,20 @@ int main(int argc, char* argv[]) {
     return ms.empty() ? 0.0 : ms[std::min(ms.size() - 1, size_t(p * (ms.size() - 1) + 0.5))];
   };
   long nerr = 0;
-  std::string err_json;
+  rc::io::Json kinds = rc::io::Json::object();
   for (auto& [k, v] : errors) {
     nerr += v;
-    err_json += (err_json.empty() ? "" : ", ") + std::string("\"") + k + "\": " + std::to_string(v);
+    kinds.set(k, v);
   }
   const long calls = long(ms.size()) + nerr;
-  std::printf(
-      "{\"clients\": %d, \"rate_hz_per_client\": %.1f, \"seconds\": %.1f, \"calls\": %ld, "
-      "\"target_calls\": %ld, \"errors\": %ld, \"error_kinds\": {%s}, \"late_calls\": %ld, "
-      "\"p50_ms\": %.3f, \"p90_ms\": %.3f, \"p99_ms\": %.3f, \"max_ms\": %.3f, "
-      "\"achieved_rate_hz\": %.1f, \"mb_per_s\": %.1f}\n",
-      clients, rate, seconds, calls, long(clients * rate * seconds), nerr, err_json.c_str(), late.load(), pct(0.5),
-      pct(0.9), pct(0.99), ms.empty() ? 0.0 : ms.back(), calls / seconds, bytes.load() / seconds / 1e6);
+  using rc::io::Json;
+  Json j = Json::object();
+  j.set("clients", clients).set("rate_hz_per_client", Json::fixed(rate, 1)).set("seconds", Json::fixed(seconds, 1))
+      .set("calls", calls).set("target_calls", long(clients * rate * seconds)).set("errors", nerr)
+      .set("error_kinds", kinds).set("late_calls", late.load())
+      .set("p50_ms", Json::fixed(pct(0.5), 3)).set("p90_ms", Json::fixed(pct(0.9), 3))
+      .set("p99_ms", Json::fixed(pct(0.99), 3)).set("max_ms", Json::fixed(ms.empty() ? 0.0 : ms.back(), 3))
+      .set("achieved_rate_hz", Json::fixed(calls / seconds, 1)).set("mb_per_s", Json::fixed(bytes.load() / seconds / 1e6, 1));
+  std::printf("%s\n", j.dump(-1).c_str());
   return 0;
 }

@@ -12,6 +12,7 @@
 // step thresholds (PCL's transformation / rotation epsilons set so it can stop early), one thread.
 // Times are the median of --repeat runs of the alignment (k-d tree of the target included).
 // Prints one JSON object.
+#include <rc/io/json.hpp>
 #include "sweep_sim.hpp"
 
 #include <rc/io/pcd.hpp>
@@ -121,7 +122,9 @@ int realPair(const std::string& dir, int repeat) {
   const std::vector<Case> cases = {{"gicp", Method::Gicp, false},     {"p2plane", Method::PointToPlane, false},
                                    {"p2p", Method::PointToPoint, false}, {"gicp_small_gicp_settings", Method::Gicp, true},
                                    {"p2plane_small_gicp_settings", Method::PointToPlane, true}};
-  std::printf("{\n  \"data\": \"%s\",\n  \"repeat\": %d,\n  \"threads\": 1,\n", dir.c_str(), repeat);
+  using rc::io::Json;
+  Json out = Json::object();
+  out.set("data", dir).set("repeat", repeat).set("threads", 1);
   for (size_t c = 0; c < cases.size(); ++c) {
     Params p;
     p.method = cases[c].method;
@@ -141,15 +144,24 @@ int realPair(const std::string& dir, int repeat) {
       return median(v);
     };
     const Phases& last = runs.back();
-    std::printf("  \"%s\": {\"rotation_error_deg\": %.5f, \"translation_error_mm\": %.3f, \"seconds\": %.4f, \"wall_seconds\": %.4f, "
-                "\"read_ms\": %.2f, \"voxel_ms\": %.2f, \"registration_ms\": %.2f, \"voxel_m\": %.4f, \"source_points\": %zu, "
-                "\"target_points\": %zu, \"iterations\": %d, \"converged\": %s, \"final_gate_m\": %.4f, \"fitness\": %.4f}%s\n",
-                cases[c].name.c_str(), rotationErrorDeg(last.r.T_target_source, truth), 1e3 * translationError(last.r.T_target_source, truth),
-                med(&Phases::cpu_ms) / 1e3, med(&Phases::wall_ms) / 1e3, med(&Phases::read_ms), med(&Phases::voxel_ms), med(&Phases::align_ms),
-                last.voxel_m, last.source_points, last.target_points, last.r.iterations, last.r.converged ? "true" : "false",
-                last.r.final_gate_m, last.r.fitness, c + 1 < cases.size() ? "," : "");
+    out.set(cases[c].name,
+            Json::object()
+                .set("rotation_error_deg", Json::fixed(rotationErrorDeg(last.r.T_target_source, truth), 5))
+                .set("translation_error_mm", Json::fixed(1e3 * translationError(last.r.T_target_source, truth), 3))
+                .set("seconds", Json::fixed(med(&Phases::cpu_ms) / 1e3, 4))
+                .set("wall_seconds", Json::fixed(med(&Phases::wall_ms) / 1e3, 4))
+                .set("read_ms", Json::fixed(med(&Phases::read_ms), 2))
+                .set("voxel_ms", Json::fixed(med(&Phases::voxel_ms), 2))
+                .set("registration_ms", Json::fixed(med(&Phases::align_ms), 2))
+                .set("voxel_m", Json::fixed(last.voxel_m, 4))
+                .set("source_points", last.source_points)
+                .set("target_points", last.target_points)
+                .set("iterations", last.r.iterations)
+                .set("converged", bool(last.r.converged))
+                .set("final_gate_m", Json::fixed(last.r.final_gate_m, 4))
+                .set("fitness", Json::fixed(last.r.fitness, 4)));
   }
-  std::printf("}\n");
+  std::printf("%s\n", out.dump().c_str());
   return 0;
 }
 
@@ -269,13 +281,19 @@ int main(int argc, char** argv) {
       r.wall_ms = median(t);
       return r;
     };
-    auto err = [&](const Run& r, const char* name, bool last = false) {
-      std::printf("  \"%s_ms\": %.3f,\n  \"%s_wall_ms\": %.3f,\n  \"%s_iterations\": %d,\n  \"%s_rotation_error_deg\": %.5f,\n  \"%s_translation_error_m\": %.6f%s\n", name,
-                  r.ms, name, r.wall_ms, name, r.iterations, name, rotationErrorDeg(r.T, truth), name, translationError(r.T, truth), last ? "" : ",");
+    using rc::io::Json;
+    Json out = Json::object();
+    auto err = [&](const Run& r, const std::string& name) {
+      out.set(name + "_ms", Json::fixed(r.ms, 3))
+          .set(name + "_wall_ms", Json::fixed(r.wall_ms, 3))
+          .set(name + "_iterations", r.iterations)
+          .set(name + "_rotation_error_deg", Json::fixed(rotationErrorDeg(r.T, truth), 5))
+          .set(name + "_translation_error_m", Json::fixed(translationError(r.T, truth), 6));
     };
-    std::printf("{\n  \"source_points_raw\": %zu,\n  \"target_points_raw\": %zu,\n  \"source_points\": %zu,\n  \"target_points\": %zu,\n",
-                sb.cloud.size(), sa.cloud.size(), source.size(), target.size());
-    std::printf("  \"voxel_m\": %.3f,\n  \"max_distance_m\": %.3f,\n  \"iteration_cap\": %d,\n  \"repeat\": %d,\n", voxel, maxd, iters, repeat);
+    out.set("source_points_raw", sb.cloud.size()).set("target_points_raw", sa.cloud.size())
+        .set("source_points", source.size()).set("target_points", target.size())
+        .set("voxel_m", Json::fixed(voxel, 3)).set("max_distance_m", Json::fixed(maxd, 3))
+        .set("iteration_cap", iters).set("repeat", repeat);
     if (!skip_ours) {
       err(ours(Method::PointToPoint, 1), "ours_p2p");
       err(ours(Method::PointToPlane, 1), "ours_p2plane");
@@ -283,11 +301,11 @@ int main(int argc, char** argv) {
     }
     if (!skip_pcl) {
       err(pclRun(false), "pcl_p2p");
-      err(pclRun(true), "pcl_p2plane", true);
+      err(pclRun(true), "pcl_p2plane");
     } else {
-      std::printf("  \"pcl_skipped\": true\n");
+      out.set("pcl_skipped", true);
     }
-    std::printf("}\n");
+    std::printf("%s\n", out.dump().c_str());
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_registration: error: %s\n", e.what());

@@ -1,5 +1,6 @@
 // Fetches whole sweeps from laser3d (rc.Laser3DExt.getLastSweep) N times and prints the latency
 // percentiles as JSON. Usage: bench_sweep_fetch PROXY N
+#include <rc/io/json.hpp>
 #include <RcLaser.h>
 
 #include <Ice/Ice.h>
@@ -37,8 +38,11 @@ int main(int argc, char* argv[]) {
   }
   std::sort(ms.begin(), ms.end());
   auto pct = [&](double p) { return ms[std::min(ms.size() - 1, size_t(p * (ms.size() - 1) + 0.5))]; };
-  std::printf("{\"calls\": %zu, \"sweep_points\": %zu, \"sweep_lines\": %d, \"p50_ms\": %.3f, \"p99_ms\": %.3f, "
-              "\"max_ms\": %.3f, \"bytes\": %zu}\n",
-              ms.size(), points, lines, pct(0.5), pct(0.99), ms.back(), points * 12 + size_t(lines) * 16);
+  using rc::io::Json;
+  Json j = Json::object();
+  j.set("calls", ms.size()).set("sweep_points", points).set("sweep_lines", lines)
+      .set("p50_ms", Json::fixed(pct(0.5), 3)).set("p99_ms", Json::fixed(pct(0.99), 3))
+      .set("max_ms", Json::fixed(ms.back(), 3)).set("bytes", points * 12 + size_t(lines) * 16);
+  std::printf("%s\n", j.dump(-1).c_str());
   return 0;
 }

@@ -30,6 +30,7 @@
 // the real thermal views of a coded board (--thermal-real, ../shared/data/thermal-board): found,
 // reprojection, and the spread of fx, fy, cx, cy over calibrations on random halves.
 // Writes the JSON keys of the issue and, with --yaml-dir, the calibration files (OpenCV YAML).
+#include <rc/io/json.hpp>
 #include <rc/calibration/board_detect.hpp>
 #include <rc/calibration/extrinsics.hpp>
 #include <rc/calibration/intrinsics.hpp>
@@ -761,11 +762,6 @@ std::string num(double x, int prec) {
   return b;
 }
 
-std::string arr(const std::vector<double>& v) {
-  std::string s = "[";
-  for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + num(v[i]);
-  return s + "]";
-}
 
 const char* kUsage =
     "usage: rc-experiment-calibration --root DIR --out FILE.json [--runs N] [--rig FILE] [--scene FILE]\n"
@@ -884,55 +880,60 @@ int main(int argc, char** argv) {
                    pan.r_err / kDeg, pan.views);
     }
 
-    std::ostringstream js;
-    js << "{\n";
-    auto key = [&](const std::string& k, const std::string& v) { js << "  \"" << k << "\": " << v << ",\n"; };
-    key("runs", std::to_string(runs));
-    key("rgb_reprojection_px", num(mean(rgb_rep)));
-    key("thermal_reprojection_px", num(mean(th_rep)));
-    key("extrinsic_translation_error_mm_linear", num(mean(t_lin)));
-    key("extrinsic_rotation_error_deg_linear", num(mean(r_lin)));
-    key("extrinsic_translation_error_mm_refined", num(mean(t_ref)));
-    key("extrinsic_rotation_error_deg_refined", num(mean(r_ref)));
-    key("extrinsic_translation_error_mm_refined_max", num(maxOf(t_ref)));
-    key("extrinsic_rotation_error_deg_refined_max", num(maxOf(r_ref)));
-    key("extrinsic_translation_error_mm_pose_only", num(mean(t_pose)));
-    key("extrinsic_rotation_error_deg_pose_only", num(mean(r_pose)));
-    key("extrinsic_translation_error_mm_corners_only", num(mean(t_co)));
-    key("extrinsic_rotation_error_deg_corners_only", num(mean(r_co)));
-    key("extrinsic_translation_error_mm_planes_only", num(mean(t_po)));
-    key("extrinsic_rotation_error_deg_planes_only", num(mean(r_po)));
-    key("thermal_pan_translation_error_mm", num(mean(pan_t)));
-    key("thermal_pan_rotation_error_deg", num(mean(pan_r)));
-    key("thermal_pan_axis_angle_error_deg", num(mean(pan_axis)));
-    key("thermal_pan_axis_offset_error_mm", num(mean(pan_off)));
-    key("thermal_pan_axis_angle_error_deg_without_laser", num(mean(pan_axis_nom)));
-    key("thermal_pan_axis_offset_error_mm_without_laser", num(mean(pan_off_nom)));
-    key("thermal_pan_reprojection_px", num(mean(pan_rep)));
-    key("rgb_fx_relative_error", num(mean(rgb_fx_err)));
-    key("thermal_fx_relative_error", num(mean(th_fx_err)));
-    key("thermal_hard_found", num(mean(hard_found)));
-    key("thermal_hard_reprojection_px", num(mean(hard_rep)));
-    key("thermal_hard_fx_relative_error", num(mean(hard_fx_err)));
-    key("thermal_hard_views_used", num(mean(hard_used)));
-    js << "  \"per_run\": {\n";
-    js << "    \"rgb_reprojection_px\": " << arr(rgb_rep) << ",\n";
-    js << "    \"thermal_reprojection_px\": " << arr(th_rep) << ",\n";
-    js << "    \"extrinsic_translation_error_mm_linear\": " << arr(t_lin) << ",\n";
-    js << "    \"extrinsic_rotation_error_deg_linear\": " << arr(r_lin) << ",\n";
-    js << "    \"extrinsic_translation_error_mm_refined\": " << arr(t_ref) << ",\n";
-    js << "    \"extrinsic_rotation_error_deg_refined\": " << arr(r_ref) << ",\n";
-    js << "    \"extrinsic_translation_error_mm_pose_only\": " << arr(t_pose) << ",\n";
-    js << "    \"extrinsic_rotation_error_deg_pose_only\": " << arr(r_pose) << ",\n";
-    js << "    \"linear_fx_px\": " << arr(fx_lin) << ",\n";
-    js << "    \"laser_board_centre_error_mm\": " << arr(laser_centre) << ",\n";
-    js << "    \"boards\": " << arr(boards) << ",\n";
-    js << "    \"thermal_pan_translation_error_mm\": " << arr(pan_t) << ",\n";
-    js << "    \"thermal_pan_rotation_error_deg\": " << arr(pan_r) << ",\n";
-    js << "    \"thermal_hard_found\": " << arr(hard_found) << ",\n";
-    js << "    \"thermal_hard_reprojection_px\": " << arr(hard_rep) << ",\n";
-    js << "    \"thermal_hard_fx_relative_error\": " << arr(hard_fx_err) << "\n";
-    js << "  },\n";
+    using rc::io::Json;
+    Json js = Json::object();
+    auto num6 = [](double x) { return Json::sig(x, 6); };
+    auto arr = [](const std::vector<double>& v) {
+      Json a = Json::array();
+      for (double x : v) a.push(Json::sig(x, 6));
+      return a;
+    };
+    js.set("runs", runs);
+    js.set("rgb_reprojection_px", num6(mean(rgb_rep)));
+    js.set("thermal_reprojection_px", num6(mean(th_rep)));
+    js.set("extrinsic_translation_error_mm_linear", num6(mean(t_lin)));
+    js.set("extrinsic_rotation_error_deg_linear", num6(mean(r_lin)));
+    js.set("extrinsic_translation_error_mm_refined", num6(mean(t_ref)));
+    js.set("extrinsic_rotation_error_deg_refined", num6(mean(r_ref)));
+    js.set("extrinsic_translation_error_mm_refined_max", num6(maxOf(t_ref)));
+    js.set("extrinsic_rotation_error_deg_refined_max", num6(maxOf(r_ref)));
+    js.set("extrinsic_translation_error_mm_pose_only", num6(mean(t_pose)));
+    js.set("extrinsic_rotation_error_deg_pose_only", num6(mean(r_pose)));
+    js.set("extrinsic_translation_error_mm_corners_only", num6(mean(t_co)));
+    js.set("extrinsic_rotation_error_deg_corners_only", num6(mean(r_co)));
+    js.set("extrinsic_translation_error_mm_planes_only", num6(mean(t_po)));
+    js.set("extrinsic_rotation_error_deg_planes_only", num6(mean(r_po)));
+    js.set("thermal_pan_translation_error_mm", num6(mean(pan_t)));
+    js.set("thermal_pan_rotation_error_deg", num6(mean(pan_r)));
+    js.set("thermal_pan_axis_angle_error_deg", num6(mean(pan_axis)));
+    js.set("thermal_pan_axis_offset_error_mm", num6(mean(pan_off)));
+    js.set("thermal_pan_axis_angle_error_deg_without_laser", num6(mean(pan_axis_nom)));
+    js.set("thermal_pan_axis_offset_error_mm_without_laser", num6(mean(pan_off_nom)));
+    js.set("thermal_pan_reprojection_px", num6(mean(pan_rep)));
+    js.set("rgb_fx_relative_error", num6(mean(rgb_fx_err)));
+    js.set("thermal_fx_relative_error", num6(mean(th_fx_err)));
+    js.set("thermal_hard_found", num6(mean(hard_found)));
+    js.set("thermal_hard_reprojection_px", num6(mean(hard_rep)));
+    js.set("thermal_hard_fx_relative_error", num6(mean(hard_fx_err)));
+    js.set("thermal_hard_views_used", num6(mean(hard_used)));
+    Json per_run = Json::object();
+    per_run.set("rgb_reprojection_px", arr(rgb_rep));
+    per_run.set("thermal_reprojection_px", arr(th_rep));
+    per_run.set("extrinsic_translation_error_mm_linear", arr(t_lin));
+    per_run.set("extrinsic_rotation_error_deg_linear", arr(r_lin));
+    per_run.set("extrinsic_translation_error_mm_refined", arr(t_ref));
+    per_run.set("extrinsic_rotation_error_deg_refined", arr(r_ref));
+    per_run.set("extrinsic_translation_error_mm_pose_only", arr(t_pose));
+    per_run.set("extrinsic_rotation_error_deg_pose_only", arr(r_pose));
+    per_run.set("linear_fx_px", arr(fx_lin));
+    per_run.set("laser_board_centre_error_mm", arr(laser_centre));
+    per_run.set("boards", arr(boards));
+    per_run.set("thermal_pan_translation_error_mm", arr(pan_t));
+    per_run.set("thermal_pan_rotation_error_deg", arr(pan_r));
+    per_run.set("thermal_hard_found", arr(hard_found));
+    per_run.set("thermal_hard_reprojection_px", arr(hard_rep));
+    per_run.set("thermal_hard_fx_relative_error", arr(hard_fx_err));
+    js.set("per_run", per_run);
     // The real photographs.
     const fs::path real(real_dir);
     if (fs::exists(real / "left01.jpg")) {
@@ -942,45 +943,43 @@ int main(int argc, char** argv) {
       cal::CalibrateOptions o;
       o.fix_aspect = true;
       const auto r = cal::calibrate(det, b, o);
-      key("opencv_fx", num(r.fx(), 8));
-      key("opencv_fy", num(r.fy(), 8));
-      key("opencv_cx", num(r.cx(), 8));
-      key("opencv_cy", num(r.cy(), 8));
-      key("opencv_reprojection_px", num(r.mean_error));
-      key("opencv_views", std::to_string(r.images.size()));
-      key("opencv_corner_refinement", "\"cornerSubPix 11x11 window, 30 iterations / 0.1 px (OpenCV's sample)\"");
+      js.set("opencv_fx", Json::sig(r.fx(), 8));
+      js.set("opencv_fy", Json::sig(r.fy(), 8));
+      js.set("opencv_cx", Json::sig(r.cx(), 8));
+      js.set("opencv_cy", Json::sig(r.cy(), 8));
+      js.set("opencv_reprojection_px", num6(r.mean_error));
+      js.set("opencv_views", r.images.size());
+      js.set("opencv_corner_refinement", "cornerSubPix 11x11 window, 30 iterations / 0.1 px (OpenCV's sample)");
     } else {
       std::fprintf(stderr, "real chessboard set absent (%s): opencv_* keys skipped\n", real.string().c_str());
-      key("opencv_skipped", "\"" + real.string() + " absent\"");
+      js.set("opencv_skipped", real.string() + " absent");
     }
     // The real thermal views.
     if (fs::is_directory(fs::path(thermal_real_dir) / "images")) {
       std::fprintf(stderr, "real thermal views (%s)\n", thermal_real_dir.c_str());
       const auto rt = realThermal(thermal_real_dir);
-      key("thermal_real_found", num(double(rt.found) / rt.images));
-      key("thermal_real_identified", num(double(rt.identified) / rt.images));
-      key("thermal_real_images", std::to_string(rt.images));
-      key("thermal_real_views_used", std::to_string(rt.used));
-      key("thermal_real_reprojection_px", num(rt.result.mean_error));
-      key("thermal_real_half_spread_pct", num(rt.half_spread_median_pct));
-      key("thermal_real_half_spread_pct_max", num(rt.half_spread_max_pct));
-      key("thermal_real_fx", num(rt.result.fx(), 8));
-      key("thermal_real_fy", num(rt.result.fy(), 8));
-      key("thermal_real_cx", num(rt.result.cx(), 8));
-      key("thermal_real_cy", num(rt.result.cy(), 8));
+      js.set("thermal_real_found", num6(double(rt.found) / rt.images));
+      js.set("thermal_real_identified", num6(double(rt.identified) / rt.images));
+      js.set("thermal_real_images", rt.images);
+      js.set("thermal_real_views_used", rt.used);
+      js.set("thermal_real_reprojection_px", num6(rt.result.mean_error));
+      js.set("thermal_real_half_spread_pct", num6(rt.half_spread_median_pct));
+      js.set("thermal_real_half_spread_pct_max", num6(rt.half_spread_max_pct));
+      js.set("thermal_real_fx", Json::sig(rt.result.fx(), 8));
+      js.set("thermal_real_fy", Json::sig(rt.result.fy(), 8));
+      js.set("thermal_real_cx", Json::sig(rt.result.cx(), 8));
+      js.set("thermal_real_cy", Json::sig(rt.result.cy(), 8));
       if (!yaml_dir.empty()) cal::writeYaml((fs::path(yaml_dir) / "thermal_real.yml").string(), rt.result);
     } else {
       std::fprintf(stderr, "real thermal views absent (%s): thermal_real_* keys skipped\n", thermal_real_dir.c_str());
-      key("thermal_real_skipped", "\"" + thermal_real_dir + " absent\"");
+      js.set("thermal_real_skipped", thermal_real_dir + " absent");
     }
-    key("goals", "{\"extrinsic_translation_mm\": 5, \"extrinsic_rotation_deg\": 0.2, \"reprojection_px\": 0.5}");
-    key("goals_thermal_real", "{\"found\": 0.9, \"reprojection_px\": 0.5, \"half_spread_pct\": 1.0}");
-    js << "  \"truth\": \"etc/rigs/nodding.conf mounts; RGB " << truth.rgb.width << "x" << truth.rgb.height
-       << ", thermal " << truth.thermal.width << "x" << truth.thermal.height << "\"\n}\n";
-    std::ofstream f(out_path);
-    if (!f) throw std::runtime_error("cannot write " + out_path);
-    f << js.str();
-    f.close();
+    js.set("goals", Json::object().set("extrinsic_translation_mm", 5).set("extrinsic_rotation_deg", 0.2).set("reprojection_px", 0.5));
+    js.set("goals_thermal_real", Json::object().set("found", 0.9).set("reprojection_px", 0.5).set("half_spread_pct", Json::fixed(1.0, 1)));
+    js.set("truth", "etc/rigs/nodding.conf mounts; RGB " + std::to_string(truth.rgb.width) + "x" +
+                        std::to_string(truth.rgb.height) + ", thermal " + std::to_string(truth.thermal.width) + "x" +
+                        std::to_string(truth.thermal.height));
+    rc::io::writeJsonFile(out_path, js);
     if (!yaml_dir.empty()) {
       cal::writeYaml((fs::path(yaml_dir) / "rgb.yml").string(), rgb_first);
       cal::writeYaml((fs::path(yaml_dir) / "thermal.yml").string(), th_first);
@@ -989,7 +988,7 @@ int main(int argc, char** argv) {
       cal::writeTransformYaml((fs::path(yaml_dir) / "thermal_pan.yml").string(), "T_pan_camera", pan_first,
                               "thermal optical frame in the pan table frame: T_base_camera(q) = Rz(q) T_pan_camera");
     }
-    std::fputs(js.str().c_str(), stdout);
+    std::puts(js.dump().c_str());
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rc-experiment-calibration: %s\n", e.what());
