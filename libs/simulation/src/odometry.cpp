@@ -133,8 +133,9 @@ WheelEncoderConfig WheelEncoderConfig::kenafTypical() { return WheelEncoderConfi
 
 WheelEncoderConfig WheelEncoderConfig::robexTypical() {
   WheelEncoderConfig c;
-  c.wheel_radius_m = 0.10;
-  c.axis_length_m = 0.40;
+  const RobotConfig robex = RobotConfig::robex();  // its wheels: one home for their geometry
+  c.wheel_radius_m = robex.wheel_radius_m;
+  c.axis_length_m = robex.axis_length_m;
   c.ticks_per_rev = 40000;
   c.radius_error_sigma = 0.002;
   c.slip_mean = 0.0;

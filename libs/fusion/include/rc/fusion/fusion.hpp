@@ -260,7 +260,7 @@ enum class EchoMixedRule {
 // (Fusion.* keys, docs/fusion.md), and the experiments' simulators take their rules from here.
 struct FusionConfig {
   // Thermal validity (the paper's rules).
-  double max_glancing_rad = 45.0 * M_PI / 180.0;  // angle between the camera ray and the normal
+  double max_glancing_rad = rc::io::kThermalMaxGlancingRad;  // 45 deg: angle between the camera ray and the normal
   double thermal_max_distance_m = 8.0;            // camera-to-point distance limit
   // RGB validity.
   double rgb_max_glancing_rad = 85.0 * M_PI / 180.0;

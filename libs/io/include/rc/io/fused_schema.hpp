@@ -22,6 +22,11 @@ enum FusedFlag : uint8_t {
                           // and were rejected (ThermalEdgeMode::Reject): no temperature
 };
 
+// A temperature is valid only where the thermal ray met the surface within this angle of its
+// normal (the thermography paper's 45 deg rule): the fusion's default (FusionConfig) and the rule
+// a reader of fused sweeps applies to their "glancing" column (rc::reg::ImportOptions).
+inline constexpr double kThermalMaxGlancingRad = 0.78539816339744830962;  // 45 deg
+
 // The fused sweep PLY (docs/fusion-algorithms.md, "Files"): the first header comment, then
 // vertex x y z (odometry world frame, m) and red green blue (uchar), then these float columns in
 // this order: xs ys zs (robot frame at the beam's stamp, m), temperature (degC, NaN = none),

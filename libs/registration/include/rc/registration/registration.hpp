@@ -12,6 +12,7 @@
 // Pose increments are twists d = [rx ry rz tx ty tz] (rad, m), applied on the left in the target
 // frame: T <- Exp(d) * T. The Hessian (J^T W J of the geometric term, units m^2 per m^2 / rad^2)
 // uses that order and frame (about the target origin).
+#include <rc/io/fused_schema.hpp>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <rc/io/json.hpp>
@@ -66,7 +67,7 @@ struct ImportOptions {
   // Validity rules for temperatures (fused sweeps): a "flags" column with FlagTemperature (2)
   // must have it set; a "glancing" column (rad) must be <= max_glancing_rad; the range (from
   // "xs ys zs" if present, else from the point itself) must be <= max_range_m (<= 0: no limit).
-  double max_glancing_rad = 0.785398163397448;  // 45 deg
+  double max_glancing_rad = rc::io::kThermalMaxGlancingRad;  // 45 deg, as the fusion
   double max_range_m = 0;
   bool read_normals = true;  // "normal_x normal_y normal_z" (or "nx ny nz") when present
   bool drop_non_finite = true;  // drop points with NaN/inf coordinates (else RegistrationError)
