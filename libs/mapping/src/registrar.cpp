@@ -66,6 +66,10 @@ class RegRegistrar : public Registrar {
     p.threads = s_.threads;
     p.convergence.max_iterations = s_.max_iterations;
     p.rejection.max_normal_angle_rad = 0;  // submap normals face several viewpoints
+    // Plain point-to-plane: the normal-agreement weights (rc::reg::PlaneParams) are for two
+    // scans of the same surfaces; against a submap merged from several keyframes they took the
+    // demo (seed 1) from 704,804 map points and 0.09 m to 856,138 points and 0.22 m.
+    p.plane.agreement_epsilon = 0;
     p.inlier_distance = s_.inlier_distance_m;
     p.report_degeneracy = true;
     if (!tgt.target) {
