@@ -46,10 +46,7 @@ Json Json::fixed(double x, int decimals) {
   if (!std::isfinite(x)) return Json();
   Json j(Kind::Number);
   j.text_ = formatted("%.*f", decimals, x);
-  if (j.text_ == "-0" || j.text_.rfind("-0.", 0) == 0) {
-    bool zero = j.text_.find_first_not_of("-0.") == std::string::npos;
-    if (zero) j.text_.erase(0, 1);  // no "-0.000"
-  }
+  if (j.text_[0] == '-' && j.text_.find_first_not_of("-0.") == std::string::npos) j.text_.erase(0, 1);  // no "-0.00"
   return j;
 }
 

@@ -319,17 +319,7 @@ int main(int argc, char** argv) {
     for (size_t l = 0; l < cap.lines.size(); ++l) {
       const auto& L = cap.lines[l];
       if (L.stamp_us < t0 || L.stamp_us >= t1) continue;
-      fu::LaserLineData d;
-      d.stamp_us = L.stamp_us;
-      d.seq = L.seq;
-      d.sweep_id = 0;
-      d.beam_time_s = cap.spec.beam_time_s;
-      d.angle_min_rad = cap.spec.angle_min_rad;
-      d.angle_step_rad = cap.spec.angle_step_rad;
-      d.ranges_m = L.ranges_m;
-      d.intensities = L.intensities;
-      d.joint_rad = L.joint_rad;
-      sweep.append(d);
+      sweep.append(ex::toLineData(rc::sensors::Line(L), cap.spec, 0));
       truth_beams.insert(truth_beams.end(), cap.truth.begin() + long(l * nb), cap.truth.begin() + long((l + 1) * nb));
     }
     ex::Capture scored = cap;  // truth re-indexed to the sweep's grid

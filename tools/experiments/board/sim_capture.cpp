@@ -275,4 +275,18 @@ Capture capture(const CaptureConfig& cfg, const std::function<void(std::int64_t)
   return out;
 }
 
+rc::fusion::LaserLineData toLineData(rc::sensors::Line&& line, const rc::sensors::LaserSpec& spec, int sweep_id) {
+  rc::fusion::LaserLineData d;
+  d.stamp_us = line.stamp_us;
+  d.seq = line.seq;
+  d.sweep_id = sweep_id;
+  d.beam_time_s = spec.beam_time_s;
+  d.angle_min_rad = spec.angle_min_rad;
+  d.angle_step_rad = spec.angle_step_rad;
+  d.ranges_m = std::move(line.ranges_m);
+  d.intensities = std::move(line.intensities);
+  d.joint_rad = std::move(line.joint_rad);
+  return d;
+}
+
 }  // namespace rc::experiments

@@ -15,6 +15,7 @@
 // a pipeline takes its rig from calibration (sim_calibration.hpp).
 #include "sim_rig.hpp"
 
+#include <rc/fusion/fusion.hpp>
 #include <rc/geometry/camera_model.hpp>
 #include <rc/geometry/kinematics.hpp>
 #include <rc/sensors/laser_types.hpp>
@@ -133,6 +134,10 @@ std::vector<std::pair<std::string, std::int64_t>> pathScanMarks(const std::strin
 // lines, odometry and frames out (and clear them) to stream a long run.
 Capture capture(const CaptureConfig& cfg, const std::function<void(std::int64_t)>& progress = {},
                 const std::function<void(Capture&, std::int64_t)>& on_step = {});
+
+// A captured line as the fusion takes it (rc::fusion::LaserLineData) in sweep `sweep_id`: ranges,
+// intensities and joint angles moved from `line` (pass a copy to keep it); no echo information.
+rc::fusion::LaserLineData toLineData(rc::sensors::Line&& line, const rc::sensors::LaserSpec& spec, int sweep_id);
 
 // The simulator's world start stamp (rc_simworld's default).
 constexpr std::int64_t kWorldStartUs = 1'000'000;

@@ -129,17 +129,7 @@ Taken takeSweep(const std::string& root, const std::string& rig_file, const Pose
     }
     for (auto& l : cap.lines) {
       if (l.stamp_us < t0 || l.stamp_us >= t1) continue;
-      fu::LaserLineData d;
-      d.stamp_us = l.stamp_us;
-      d.seq = l.seq;
-      d.sweep_id = 0;
-      d.beam_time_s = cap.spec.beam_time_s;
-      d.angle_min_rad = cap.spec.angle_min_rad;
-      d.angle_step_rad = cap.spec.angle_step_rad;
-      d.ranges_m = std::move(l.ranges_m);
-      d.intensities = std::move(l.intensities);
-      d.joint_rad = std::move(l.joint_rad);
-      core->addLine(std::move(d));
+      core->addLine(ex::toLineData(std::move(l), cap.spec, 0));
       ++lines;
     }
     cap.odom.clear();

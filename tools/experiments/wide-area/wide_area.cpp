@@ -288,17 +288,7 @@ int main(int argc, char** argv) {
           current_sweep = k;
           lines_in_sweep = 0;
         }
-        fu::LaserLineData d;
-        d.stamp_us = l.stamp_us;
-        d.seq = l.seq;
-        d.sweep_id = k;
-        d.beam_time_s = cap.spec.beam_time_s;
-        d.angle_min_rad = cap.spec.angle_min_rad;
-        d.angle_step_rad = cap.spec.angle_step_rad;
-        d.ranges_m = std::move(l.ranges_m);
-        d.intensities = std::move(l.intensities);
-        d.joint_rad = std::move(l.joint_rad);
-        core->addLine(std::move(d));
+        core->addLine(ex::toLineData(std::move(l), cap.spec, k));
         ++lines_in_sweep;
       }
       cap.odom.clear();
