@@ -40,6 +40,38 @@ inline std::vector<int> freePorts(int n) {
 
 inline QString ep(int port) { return QString("tcp -h 127.0.0.1 -p %1").arg(port); }
 
+// The deployment's command lines (as the rcmanager XML holds them) for a simulator with the test
+// box and a Robex base, and for laser3d, thermalcamera and differentialrobot attached to it.
+inline QString simulatorCommand(int sim, int sim_cb) {
+  return QString(
+             "$RC_BUILD_DIR/bin/simulator etc/simulator.conf '--Simulator.Endpoints=%1' "
+             "'--CommonBehavior.Endpoints=%2' --Simulator.Scene=scenes/test-box.scene "
+             "--Simulator.Camera.Enabled=false --Simulator.Robot=robex")
+      .arg(ep(sim), ep(sim_cb));
+}
+inline QString laser3dCommand(int l3d, int l3dx, int l3d_cb, const QString& topic, int sim) {
+  return QString(
+             "$RC_BUILD_DIR/bin/laser3d etc/laser3d.conf '--Laser3D.Endpoints=%1' "
+             "'--Laser3DExt.Endpoints=%2' '--CommonBehavior.Endpoints=%3' "
+             "'--TopicManager.Proxy=%4' '--SimLaserProxy=simlaser:%5' "
+             "'--SimActuatorProxy=simactuator:%5'")
+      .arg(ep(l3d), ep(l3dx), ep(l3d_cb), topic, ep(sim));
+}
+inline QString thermalCommand(int th, int th_cb, const QString& topic, int sim) {
+  return QString(
+             "$RC_BUILD_DIR/bin/thermalcamera etc/thermalcamera.conf "
+             "'--ThermalCamera.Endpoints=%1' '--CommonBehavior.Endpoints=%2' "
+             "'--TopicManager.Proxy=%3' '--SimThermalProxy=simthermal:%4'")
+      .arg(ep(th), ep(th_cb), topic, ep(sim));
+}
+inline QString baseCommand(int dr, int gb, int dr_cb, const QString& topic, int sim) {
+  return QString(
+             "$RC_BUILD_DIR/bin/differentialrobot etc/differentialrobot.conf "
+             "'--DifferentialRobot.Endpoints=%1' '--GenericBase.Endpoints=%2' "
+             "'--CommonBehavior.Endpoints=%3' '--TopicManager.Proxy=%4' '--SimBaseProxy=simbase:%5'")
+      .arg(ep(dr), ep(gb), ep(dr_cb), topic, ep(sim));
+}
+
 // An Ice peer that accepts every connection and every request, for any identity and operation,
 // and never answers (asynchronous dispatch whose reply is never sent): a component frozen in a
 // call. A client waits for its invocation timeout: 2 s for the manager's sensor and

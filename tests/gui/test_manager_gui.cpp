@@ -27,7 +27,11 @@
 #include "gui_test_support.hpp"
 #include "manager_window.hpp"
 
+using rc::guitest::baseCommand;
 using rc::guitest::ep;
+using rc::guitest::laser3dCommand;
+using rc::guitest::simulatorCommand;
+using rc::guitest::thermalCommand;
 using rc::guitest::freePorts;
 
 namespace {
@@ -106,27 +110,10 @@ void TestManagerGui::initTestCase() {
   const int sim = p[0], sim_cb = p[1], l3d = p[2], l3dx = p[3], l3d_cb = p[4], th = p[5], th_cb = p[6], tm = p[7],
             dr = p[8], gb = p[9], dr_cb = p[10];
   const QString topic = "IceStorm/TopicManager:" + ep(tm);  // no rcnode: components start without it
-  const QString sim_cmd = QString(
-                              "$RC_BUILD_DIR/bin/simulator etc/simulator.conf '--Simulator.Endpoints=%1' "
-                              "'--CommonBehavior.Endpoints=%2' --Simulator.Scene=scenes/test-box.scene "
-                              "--Simulator.Camera.Enabled=false --Simulator.Robot=robex")
-                              .arg(ep(sim), ep(sim_cb));
-  const QString l3d_cmd = QString(
-                              "$RC_BUILD_DIR/bin/laser3d etc/laser3d.conf '--Laser3D.Endpoints=%1' "
-                              "'--Laser3DExt.Endpoints=%2' '--CommonBehavior.Endpoints=%3' "
-                              "'--TopicManager.Proxy=%4' '--SimLaserProxy=simlaser:%5' "
-                              "'--SimActuatorProxy=simactuator:%5'")
-                              .arg(ep(l3d), ep(l3dx), ep(l3d_cb), topic, ep(sim));
-  const QString th_cmd = QString(
-                             "$RC_BUILD_DIR/bin/thermalcamera etc/thermalcamera.conf "
-                             "'--ThermalCamera.Endpoints=%1' '--CommonBehavior.Endpoints=%2' "
-                             "'--TopicManager.Proxy=%3' '--SimThermalProxy=simthermal:%4'")
-                             .arg(ep(th), ep(th_cb), topic, ep(sim));
-  const QString dr_cmd = QString(
-                             "$RC_BUILD_DIR/bin/differentialrobot etc/differentialrobot.conf "
-                             "'--DifferentialRobot.Endpoints=%1' '--GenericBase.Endpoints=%2' "
-                             "'--CommonBehavior.Endpoints=%3' '--TopicManager.Proxy=%4' '--SimBaseProxy=simbase:%5'")
-                             .arg(ep(dr), ep(gb), ep(dr_cb), topic, ep(sim));
+  const QString sim_cmd = simulatorCommand(sim, sim_cb);
+  const QString l3d_cmd = laser3dCommand(l3d, l3dx, l3d_cb, topic, sim);
+  const QString th_cmd = thermalCommand(th, th_cb, topic, sim);
+  const QString dr_cmd = baseCommand(dr, gb, dr_cb, topic, sim);
   // laser3d's config as the manager shows it: a copy, so that saving from the GUI leaves etc/ alone.
   const QString laser_conf = dir_ + "/laser3d.conf";
   QFile::remove(laser_conf);

@@ -31,7 +31,11 @@
 #include "gui_test_support.hpp"
 #include "manager_window.hpp"
 
+using rc::guitest::baseCommand;
 using rc::guitest::ep;
+using rc::guitest::laser3dCommand;
+using rc::guitest::simulatorCommand;
+using rc::guitest::thermalCommand;
 
 namespace {
 
@@ -172,27 +176,10 @@ void TestManagerStates::initTestCase() {
   out.close();
   const QString topic = "IceStorm/TopicManager:" + ep(tm);
   const QString rcnode_cmd = "tools/rcnode '--Ice.Config=" + rcnode_conf + "'";
-  const QString sim_cmd = QString(
-                              "$RC_BUILD_DIR/bin/simulator etc/simulator.conf '--Simulator.Endpoints=%1' "
-                              "'--CommonBehavior.Endpoints=%2' --Simulator.Scene=scenes/test-box.scene "
-                              "--Simulator.Camera.Enabled=false --Simulator.Robot=robex")
-                              .arg(ep(sim), ep(sim_cb));
-  const QString l3d_cmd = QString(
-                              "$RC_BUILD_DIR/bin/laser3d etc/laser3d.conf '--Laser3D.Endpoints=%1' "
-                              "'--Laser3DExt.Endpoints=%2' '--CommonBehavior.Endpoints=%3' "
-                              "'--TopicManager.Proxy=%4' '--SimLaserProxy=simlaser:%5' "
-                              "'--SimActuatorProxy=simactuator:%5'")
-                              .arg(ep(l3d), ep(l3dx), ep(l3d_cb), topic, ep(sim));
-  const QString th_cmd = QString(
-                             "$RC_BUILD_DIR/bin/thermalcamera etc/thermalcamera.conf "
-                             "'--ThermalCamera.Endpoints=%1' '--CommonBehavior.Endpoints=%2' "
-                             "'--TopicManager.Proxy=%3' '--SimThermalProxy=simthermal:%4'")
-                             .arg(ep(th), ep(th_cb), topic, ep(sim));
-  const QString dr_cmd = QString(
-                             "$RC_BUILD_DIR/bin/differentialrobot etc/differentialrobot.conf "
-                             "'--DifferentialRobot.Endpoints=%1' '--GenericBase.Endpoints=%2' "
-                             "'--CommonBehavior.Endpoints=%3' '--TopicManager.Proxy=%4' '--SimBaseProxy=simbase:%5'")
-                             .arg(ep(dr), ep(gb), ep(dr_cb), topic, ep(sim));
+  const QString sim_cmd = simulatorCommand(sim, sim_cb);
+  const QString l3d_cmd = laser3dCommand(l3d, l3dx, l3d_cb, topic, sim);
+  const QString th_cmd = thermalCommand(th, th_cb, topic, sim);
+  const QString dr_cmd = baseCommand(dr, gb, dr_cb, topic, sim);
   laser_conf_ = dir_ + "/laser3d.conf";  // a copy: Save from the GUI leaves etc/ alone
   QFile::remove(laser_conf_);
   QVERIFY(QFile::copy(QString(root) + "/etc/laser3d.conf", laser_conf_));
