@@ -37,6 +37,8 @@
 #include <rc/calibration/pan.hpp>
 #include <rc/calibration/rig_yaml.hpp>
 #include <rc/calibration/target.hpp>
+#include "sim_board.hpp"
+
 #include <rc/geometry/kinematics.hpp>
 #include <rc/io/cloud.hpp>
 #include <rc/geometry/rig.hpp>
@@ -65,6 +67,13 @@
 namespace {
 
 namespace cal = rc::calibration;
+using rc::experiments::BoardTruth;
+using rc::experiments::boardInView;
+using rc::experiments::boardTruth;
+using rc::experiments::leanedScene;
+using rc::experiments::lookAt;
+using rc::experiments::renderGrey;
+using rc::experiments::robotPose;
 namespace fs = std::filesystem;
 using Eigen::Vector2d;
 using Eigen::Vector3d;
@@ -106,88 +115,6 @@ Truth readTruth(const std::string& rig_path) {
   t.rgb.validate();
   t.thermal.validate();
   return t;
-}
-
-// The board's geometry in the world (from the scene's `board` box): its front face's frame.
-struct BoardTruth {
-  Isometry3d T_world_face;  // centre of the -x face, x: along u (right), y: up (v), z: outward normal
-  Vector3d centre, normal;
-  std::vector<Vector3d> outline;  // the four outer corners
-};
-
-BoardTruth boardTruth(const rc::sim::Scene& scene) {
-  const int i = scene.findPrimitive("board");
-  if (i < 0) throw std::runtime_error("scene has no primitive named 'board'");
-  const auto* box = std::get_if<rc::sim::Box>(&scene.primitives()[size_t(i)].shape);
-  if (!box) throw std::runtime_error("the scene's 'board' is not a box");
-  BoardTruth b;
-  const Eigen::Matrix3d R = box->R_world_box;
-  b.normal = -R.col(0);
-  b.centre = box->centre + b.normal * box->size.x() / 2;
-  b.T_world_face = Isometry3d::Identity();
-  b.T_world_face.linear().col(0) = -R.col(1);
-  b.T_world_face.linear().col(1) = R.col(2);
-  b.T_world_face.linear().col(2) = b.normal;
-  b.T_world_face.translation() = b.centre;
-  const double hw = box->size.y() / 2, hh = box->size.z() / 2;
-  for (auto [u, v] : {std::pair{-hw, -hh}, {hw, -hh}, {hw, hh}, {-hw, hh}})
-    b.outline.push_back(b.T_world_face * Vector3d(u, v, 0));
-  return b;
-}
-
-// An optical frame at `pos` looking at `aim`, rolled about its axis.
-Isometry3d lookAt(const Vector3d& pos, const Vector3d& aim, double roll) {
-  const Vector3d z = (aim - pos).normalized();
-  Vector3d x = z.cross(Vector3d::UnitZ());
-  if (x.norm() < 1e-6) x = Vector3d::UnitX();
-  x.normalize();
-  const Vector3d y = z.cross(x);
-  Isometry3d T = Isometry3d::Identity();
-  T.linear().col(0) = x;
-  T.linear().col(1) = y;
-  T.linear().col(2) = z;
-  T.linear() = T.linear() * rc::geometry::Rz(roll);
-  T.translation() = pos;
-  return T;
-}
-
-bool boardInView(const CameraModel& m, const Isometry3d& T_world_cam, const BoardTruth& b, double margin) {
-  const Isometry3d T = T_world_cam.inverse();
-  for (const auto& p : b.outline) {
-    const auto px = m.project(T * p);
-    if (!px || px->x() < margin || px->y() < margin || px->x() > m.width - 1 - margin ||
-        px->y() > m.height - 1 - margin)
-      return false;
-  }
-  // Facing the camera.
-  return b.normal.dot(T_world_cam.translation() - b.centre) > 0;
-}
-
-cv::Mat renderGrey(rc::sim::Renderer& r, const CameraModel& m, const Isometry3d& T_world_cam, std::mt19937_64& rng) {
-  std::vector<std::uint8_t> bgr(size_t(m.width) * m.height * 3);
-  rc::sim::RgbOptions o;
-  o.samples_per_axis = 3;
-  r.renderRgb(T_world_cam, m, bgr.data(), o);
-  // The board's silver and beige have the same luminance; they differ in colour (the beige tape
-  // absorbs blue), so corners are found in blue minus red, as one would with the real board:
-  // there the silver cells look like the (grey) background and the board like a chessboard with
-  // a white border.
-  cv::Mat img(m.height, m.width, CV_8UC3, bgr.data()), grey;
-  std::vector<cv::Mat> ch;
-  cv::split(img, ch);
-  cv::Mat blue, red;
-  ch[0].convertTo(blue, CV_32F);
-  ch[2].convertTo(red, CV_32F);
-  grey = cal::normaliseTo8Bit(cv::Mat(blue - red));
-  cv::Mat noise(grey.size(), CV_32F);
-  std::normal_distribution<float> n(0.f, 2.f);
-  for (int y = 0; y < noise.rows; ++y)
-    for (int x = 0; x < noise.cols; ++x) noise.at<float>(y, x) = n(rng);
-  cv::Mat f;
-  grey.convertTo(f, CV_32F);
-  f += noise;
-  f.convertTo(grey, CV_8U);
-  return grey;
 }
 
 cv::Mat renderThermal8(rc::sim::Renderer& r, const CameraModel& m, const rc::sim::ThermalSensor& s,
@@ -446,12 +373,6 @@ void dumpSweep(const cal::LaserGrid& g, const std::string& path) {
   rc::io::writePly(path, c);
 }
 
-// A robot pose on the ground looking towards `target` with a yaw offset.
-Isometry3d robotPose(const Vector3d& target_ground, double azimuth, double distance, double yaw_offset) {
-  const Vector3d p = target_ground - distance * Vector3d(std::cos(azimuth), std::sin(azimuth), 0);
-  return rc::geometry::fromXyzRpy(p.x(), p.y(), 0, 0, 0, azimuth + yaw_offset);
-}
-
 struct ExtrinsicsRun {
   double t_lin = 0, r_lin = 0, t_ref = 0, r_ref = 0, t_corner_only = 0, r_corner_only = 0, t_planes_only = 0,
          r_planes_only = 0;
@@ -473,17 +394,6 @@ struct Stand {
   BoardTruth bt;
   double lean_deg = 0;
 };
-
-std::shared_ptr<const rc::sim::Scene> leanedScene(const rc::sim::Scene& scene, double lean_rad) {
-  auto prims = scene.primitives();
-  const int i = scene.findPrimitive("board");
-  if (i < 0) throw std::runtime_error("scene has no primitive named 'board'");
-  auto* box = std::get_if<rc::sim::Box>(&prims[size_t(i)].shape);
-  if (!box) throw std::runtime_error("the scene's 'board' is not a box");
-  box->R_world_box = rc::geometry::Ry(lean_rad);
-  return std::make_shared<const rc::sim::Scene>(rc::sim::Scene::build(
-      scene.name(), scene.materials(), prims, scene.environment(), scene.heatSources()));
-}
 
 ExtrinsicsRun extrinsicsRun(const Truth& truth, const rc::sim::Scene& base_scene, const std::vector<double>& leans_deg,
                             const CameraModel& rgb_cal, int poses, std::uint64_t seed,
@@ -761,7 +671,6 @@ std::string num(double x, int prec) {
   std::snprintf(b, sizeof b, "%.*g", prec, x);
   return b;
 }
-
 
 const char* kUsage =
     "usage: rc-experiment-calibration --root DIR --out FILE.json [--runs N] [--rig FILE] [--scene FILE]\n"

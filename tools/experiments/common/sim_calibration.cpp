@@ -1,4 +1,5 @@
 #include "sim_calibration.hpp"
+#include "sim_board.hpp"
 
 #include <rc/calibration/board_detect.hpp>
 #include <rc/calibration/extrinsics.hpp>
@@ -28,40 +29,6 @@ constexpr double kDeg = M_PI / 180.0;
 const cal::Board kBoard{{5, 7}, 0.05};
 constexpr double kMargin = 0.05;
 
-// The board's front face (the box's -x face) in the world.
-struct BoardTruth {
-  Isometry3d T_world_face;  // x along the board's width, y up its height, z its outward normal
-  Vector3d centre, normal;
-  std::vector<Vector3d> outline;
-};
-
-BoardTruth boardTruth(const rc::sim::Scene& scene) {
-  const int i = scene.findPrimitive("board");
-  if (i < 0) throw std::runtime_error("calibration scene has no primitive named 'board'");
-  const auto* box = std::get_if<rc::sim::Box>(&scene.primitives()[size_t(i)].shape);
-  if (!box) throw std::runtime_error("the calibration scene's 'board' is not a box");
-  BoardTruth b;
-  const Eigen::Matrix3d R = box->R_world_box;
-  b.normal = -R.col(0);
-  b.centre = box->centre + b.normal * box->size.x() / 2;
-  b.T_world_face = Isometry3d::Identity();
-  b.T_world_face.linear().col(0) = -R.col(1);
-  b.T_world_face.linear().col(1) = R.col(2);
-  b.T_world_face.linear().col(2) = b.normal;
-  b.T_world_face.translation() = b.centre;
-  const double hw = box->size.y() / 2, hh = box->size.z() / 2;
-  for (auto [u, v] : {std::pair{-hw, -hh}, {hw, -hh}, {hw, hh}, {-hw, hh}}) b.outline.push_back(b.T_world_face * Vector3d(u, v, 0));
-  return b;
-}
-
-std::shared_ptr<const rc::sim::Scene> leanedScene(const rc::sim::Scene& scene, double lean_rad) {
-  auto prims = scene.primitives();
-  auto* box = std::get_if<rc::sim::Box>(&prims[size_t(scene.findPrimitive("board"))].shape);
-  box->R_world_box = rc::geometry::Ry(lean_rad);
-  return std::make_shared<const rc::sim::Scene>(
-      rc::sim::Scene::build(scene.name(), scene.materials(), prims, scene.environment(), scene.heatSources()));
-}
-
 // The board's stand set to another height (its centre at centre_z_m).
 std::shared_ptr<const rc::sim::Scene> raisedScene(const rc::sim::Scene& scene, double centre_z_m) {
   auto prims = scene.primitives();
@@ -71,66 +38,11 @@ std::shared_ptr<const rc::sim::Scene> raisedScene(const rc::sim::Scene& scene, d
       rc::sim::Scene::build(scene.name(), scene.materials(), prims, scene.environment(), scene.heatSources()));
 }
 
-Isometry3d lookAt(const Vector3d& pos, const Vector3d& aim, double roll) {
-  const Vector3d z = (aim - pos).normalized();
-  Vector3d x = z.cross(Vector3d::UnitZ());
-  if (x.norm() < 1e-6) x = Vector3d::UnitX();
-  x.normalize();
-  const Vector3d y = z.cross(x);
-  Isometry3d T = Isometry3d::Identity();
-  T.linear().col(0) = x;
-  T.linear().col(1) = y;
-  T.linear().col(2) = z;
-  T.linear() = T.linear() * rc::geometry::Rz(roll);
-  T.translation() = pos;
-  return T;
-}
-
-// What the operator checks on the live image: the whole board in view, facing the camera.
-bool boardInView(const CameraModel& m, const Isometry3d& T_world_cam, const BoardTruth& b, double margin) {
-  const Isometry3d T = T_world_cam.inverse();
-  for (const auto& p : b.outline) {
-    const auto px = m.project(T * p);
-    if (!px || px->x() < margin || px->y() < margin || px->x() > m.width - 1 - margin || px->y() > m.height - 1 - margin)
-      return false;
-  }
-  return b.normal.dot(T_world_cam.translation() - b.centre) > 0;
-}
-
-cv::Mat renderGrey(rc::sim::Renderer& r, const CameraModel& m, const Isometry3d& T_world_cam, std::mt19937_64& rng) {
-  std::vector<std::uint8_t> bgr(size_t(m.width) * m.height * 3);
-  rc::sim::RgbOptions o;
-  o.samples_per_axis = 3;
-  r.renderRgb(T_world_cam, m, bgr.data(), o);
-  // Silver and beige have one luminance and differ in colour: blue minus red, as with the real board.
-  cv::Mat img(m.height, m.width, CV_8UC3, bgr.data());
-  std::vector<cv::Mat> ch;
-  cv::split(img, ch);
-  cv::Mat blue, red;
-  ch[0].convertTo(blue, CV_32F);
-  ch[2].convertTo(red, CV_32F);
-  cv::Mat f;
-  cal::normaliseTo8Bit(cv::Mat(blue - red)).convertTo(f, CV_32F);
-  std::normal_distribution<float> n(0.f, 2.f);
-  for (int y = 0; y < f.rows; ++y)
-    for (int x = 0; x < f.cols; ++x) f.at<float>(y, x) += n(rng);
-  cv::Mat grey;
-  f.convertTo(grey, CV_8U);
-  return grey;
-}
-
 cv::Mat renderThermal8(rc::sim::Renderer& r, const CameraModel& m, const rc::sim::ThermalSensor& s,
                        const Isometry3d& T_world_cam, std::int64_t stamp) {
   std::vector<float> c(size_t(m.width) * m.height);
   r.renderThermal(T_world_cam, m, s, stamp, c.data());
   return cal::normaliseTo8Bit(cv::Mat(m.height, m.width, CV_32F, c.data()).clone());
-}
-
-// A robot pose on the ground at `distance` from target_ground along `azimuth`, facing it turned by
-// yaw_offset.
-Isometry3d robotPose(const Vector3d& target_ground, double azimuth, double distance, double yaw_offset) {
-  const Vector3d p = target_ground - distance * Vector3d(std::cos(azimuth), std::sin(azimuth), 0);
-  return rc::geometry::fromXyzRpy(p.x(), p.y(), 0, 0, 0, azimuth + yaw_offset);
 }
 
 // One slow sweep of the parked robot's laser table: scanned with the true rig, its points computed
