@@ -2,6 +2,8 @@
 // Shared by the manager GUI tests: free ports, a frozen Ice peer, and a watch on the GUI thread.
 #include <Ice/Ice.h>
 #include <arpa/inet.h>
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -12,6 +14,11 @@
 #include <QThread>
 #include <QTimer>
 #include <algorithm>
+#include <cstdlib>
+#include <ctime>
+#include <random>
+#include <stdexcept>
+#include <string>
 #include <atomic>
 #include <functional>
 #include <mutex>
@@ -19,22 +26,48 @@
 
 namespace rc::guitest {
 
-// Ports nobody listens on now, all different: each is bound to 0 and read back, and the sockets
-// are closed only after all are chosen (a port closed at once could come back from the next bind).
+// Ports nobody listens on now, all different, taken as tests/integration/rcharness.py takes them:
+// from below Linux's ephemeral range (a port from bind(0), once closed, can go to any process's
+// next outgoing connection), each reserved by a file in $TMPDIR/rc-test-ports so that tests run
+// side by side never share one; a reservation older than an hour is taken over.
+inline bool reservePort(const std::string& dir, int port) {
+  const std::string mark = dir + "/" + std::to_string(port);
+  auto create = [&] {
+    const int fd = ::open(mark.c_str(), O_CREAT | O_EXCL | O_WRONLY, 0644);
+    if (fd < 0) return false;
+    ::close(fd);
+    return true;
+  };
+  if (create()) return true;
+  struct stat st {};
+  if (::stat(mark.c_str(), &st) != 0 || ::time(nullptr) - st.st_mtime < 3600) return false;
+  const std::string stale = mark + ".stale." + std::to_string(::getpid());
+  if (::rename(mark.c_str(), stale.c_str()) != 0) return false;
+  ::unlink(stale.c_str());
+  return create();
+}
+
 inline std::vector<int> freePorts(int n) {
-  std::vector<int> fds, ports;
-  for (int i = 0; i < n; ++i) {
+  const char* tmp = std::getenv("TMPDIR");
+  const std::string dir = std::string(tmp && *tmp ? tmp : "/tmp") + "/rc-test-ports";
+  ::mkdir(dir.c_str(), 0777);
+  std::random_device rd;
+  std::mt19937 rng(rd());
+  std::uniform_int_distribution<int> pick(20000, 31999);
+  std::vector<int> ports;
+  for (int tries = 0; tries < 200 * n && static_cast<int>(ports.size()) < n; ++tries) {
+    const int port = pick(rng);
+    if (std::find(ports.begin(), ports.end(), port) != ports.end() || !reservePort(dir, port)) continue;
     const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
     sockaddr_in a{};
     a.sin_family = AF_INET;
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-    socklen_t len = sizeof a;
-    ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-    fds.push_back(fd);
-    ports.push_back(ntohs(a.sin_port));
+    a.sin_port = htons(static_cast<uint16_t>(port));
+    const bool ok = ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+    ::close(fd);
+    if (ok) ports.push_back(port);
   }
-  for (int fd : fds) ::close(fd);
+  if (static_cast<int>(ports.size()) < n) throw std::runtime_error("no free test ports in 20000-31999 (" + dir + ")");
   return ports;
 }
 

@@ -4,6 +4,7 @@ Every process gets free ports (passed as --Key=Value overrides of its etc/ confi
 file, and is stopped (SIGTERM, then SIGKILL) when the stack closes.
 """
 import os
+import random
 import re
 import signal
 import socket
@@ -50,16 +51,56 @@ def binary(name):
     return p
 
 
+# Test ports come from below Linux's ephemeral range (32768-60999 by default): a port taken from
+# there by bind(0) and closed again can be handed to any process's next outgoing connection before
+# the component under test binds it. Each port is also reserved by a file, so that tests running
+# side by side (ctest -j) never pick the same one; a reservation older than an hour is taken over.
+PORT_LO, PORT_HI = 20000, 32000
+PORT_DIR = os.path.join(tempfile.gettempdir(), "rc-test-ports")
+PORT_RESERVATION_S = 3600
+
+
+def _reserve(port):
+    mark = os.path.join(PORT_DIR, str(port))
+    try:
+        os.close(os.open(mark, os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+        return True
+    except FileExistsError:
+        pass
+    try:
+        if time.time() - os.path.getmtime(mark) < PORT_RESERVATION_S:
+            return False
+        # Stale: only one taker wins the rename, then creates it anew.
+        os.rename(mark, "%s.stale.%d" % (mark, os.getpid()))
+        os.unlink("%s.stale.%d" % (mark, os.getpid()))
+        os.close(os.open(mark, os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+        return True
+    except OSError:
+        return False
+
+
 def free_ports(n):
-    socks, ports = [], []
-    for _ in range(n):
+    """n distinct ports that nobody listens on now and no other test has been given."""
+    os.makedirs(PORT_DIR, exist_ok=True)
+    rng = random.SystemRandom()
+    ports = []
+    for _ in range(200 * n):
+        if len(ports) == n:
+            return ports
+        port = rng.randrange(PORT_LO, PORT_HI)
+        if port in ports or not _reserve(port):
+            continue
         s = socket.socket()
-        s.bind(("127.0.0.1", 0))
-        socks.append(s)
-        ports.append(s.getsockname()[1])
-    for s in socks:
-        s.close()
-    return ports
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            continue
+        finally:
+            s.close()
+        ports.append(port)
+    if len(ports) == n:
+        return ports
+    raise RuntimeError("no %d free test ports in %d-%d (reservations in %s)" % (n, PORT_LO, PORT_HI, PORT_DIR))
 
 
 def communicator():

@@ -203,6 +203,24 @@ class BadFiles(unittest.TestCase):
             self.assertEqual(len(errors), 1, "%s: %s" % (name, out.stderr[-2000:]))
             print("\n  %-16s %s" % (name, errors[0][:160]), end="")
 
+    def test_busy_port(self):
+        # An endpoint already in use (another process was quicker): the error, exit 2, not
+        # std::terminate from an acquisition thread that was already running.
+        import socket
+        busy = socket.socket()
+        busy.bind(("127.0.0.1", h.free_ports(1)[0]))
+        busy.listen()
+        self.addCleanup(busy.close)
+        ep = "tcp -h 127.0.0.1 -p %d" % busy.getsockname()[1]
+        for name in ("camera", "thermalcamera", "differentialrobot", "laser3d", "simulator"):
+            argv = [h.binary(name), os.path.join(h.ROOT, "etc", name + ".conf"), "--CommonBehavior.Endpoints=" + ep]
+            out = run(argv, cap=False)
+            self.assertClean(out, name)
+            errors = [line for line in out.stderr.splitlines() if " error: " in line]
+            self.assertEqual(len(errors), 1, "%s: %s" % (name, out.stderr[-2000:]))
+            self.assertIn("Address already in use", errors[0])
+            self.assertIn("CommonBehavior", errors[0])
+
 
 if __name__ == "__main__":
     unittest.main(verbosity=2)

@@ -95,7 +95,7 @@ int main(int argc, char* argv[]) {
     c.addParameter("Camera.Driver", {s.driver->name(), "string", false, {}});
     c.addParameter("Camera.Device", {s.driver->device(), "string", false, {}});
 
-    std::thread acq([&] {
+    rt::ComponentThread acq(c, [&] {
       rt::runDevice(
           c, cam,
           [&] {

@@ -215,7 +215,7 @@ int main(int argc, char* argv[]) {
       });
     };
 
-    std::thread acq([&] {
+    rt::ComponentThread acq(c, [&] {
       std::shared_ptr<Odometers> odo;  // this thread's handle on what s.odo publishes
       rt::runDevice(
           c, peer,

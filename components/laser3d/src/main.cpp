@@ -318,7 +318,7 @@ int main(int argc, char* argv[]) {
           }
         },
         0);
-    std::thread acq([&] { acquire(c, s, lines_topic, sweeps_topic); });
+    rt::ComponentThread acq(c, [&] { acquire(c, s, lines_topic, sweeps_topic); });
     const int rc = c.run();
     acq.join();
     return rc;

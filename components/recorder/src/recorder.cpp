@@ -234,7 +234,7 @@ int runReplay(rt::Component& c, const ReplayOptions& o) {
   topic(rec::Stream::Odometry, "Recorder.OdometryTopic", "Odometry");
 
   int code = rv.clean() ? 0 : 3;
-  std::thread worker([&] {
+  rt::ComponentThread worker(c, [&] {
     while (!c.running() && !c.stopping()) std::this_thread::sleep_for(std::chrono::milliseconds(10));
     // Every publisher attached before the first record, or nothing is sent.
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.wait_s);

@@ -424,7 +424,7 @@ int main(int argc, char* argv[]) {
     if (rgb) rgb->start();
     if (thermal) thermal->start();
 
-    std::thread sim([&] {
+    rt::ComponentThread sim(c, [&] {
       while (!c.stopping()) {
         try {
           world.advanceTo(clock.now());
@@ -438,7 +438,7 @@ int main(int argc, char* argv[]) {
         if (wait > 0) c.sleepFor(std::min(wait, 0.1));
       }
       world.wakeAll();
-    });
+    }, [&] { world.wakeAll(); });
     const int rc = c.run();
     world.wakeAll();
     sim.join();

@@ -202,7 +202,7 @@ int main(int argc, char* argv[]) {
     rt::TopicPublisher topic(c, cfg.str("Thermal.Topic", "ThermalFrames"));
     c.adapter("ThermalCamera")->add(std::make_shared<ThermalCameraI>(s, c), Ice::stringToIdentity("thermalcamera"));
     c.addParameter("Thermal.Driver", {s.driver->name(), "string", false, {}});
-    std::thread acq([&] {
+    rt::ComponentThread acq(c, [&] {
       rt::runDevice(
           c, cam,
           [&] {

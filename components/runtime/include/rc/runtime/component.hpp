@@ -140,6 +140,32 @@ class Component {
   std::thread compute_thread_, maintenance_thread_;
 };
 
+// A thread working for a component (acquisition, simulation), joined when it leaves scope. When
+// that happens without join() (main's body threw: an endpoint already in use, a bad servant), it
+// first shuts the component down and calls `wake` (to release anything the thread waits on), so
+// the process ends with its error message instead of std::terminate.
+class ComponentThread {
+ public:
+  ComponentThread(Component& c, std::function<void()> fn, std::function<void()> wake = {})
+      : c_(c), wake_(std::move(wake)), t_(std::move(fn)) {}
+  ~ComponentThread() {
+    if (!t_.joinable()) return;
+    c_.shutdown();
+    if (wake_) wake_();
+    t_.join();
+  }
+  ComponentThread(const ComponentThread&) = delete;
+  ComponentThread& operator=(const ComponentThread&) = delete;
+  void join() {
+    if (t_.joinable()) t_.join();
+  }
+
+ private:
+  Component& c_;
+  std::function<void()> wake_;
+  std::thread t_;
+};
+
 // Keeps a device open and working until shutdown: calls open() with back-off until it succeeds
 // (the peer is then attached), then step() until it throws (the peer is lost, open() is tried
 // again). Each distinct failure is logged once, recorded in the peer (its refusals carry it) and
