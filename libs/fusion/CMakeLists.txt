@@ -15,7 +15,8 @@ add_library(rc_fusion STATIC
   src/pipeline.cpp
   src/sweep_assembler.cpp
   src/victim_tracker.cpp
-  src/stream_fusion.cpp)
+  src/stream_fusion.cpp
+  src/thermal_coverage.cpp)
 target_include_directories(rc_fusion PUBLIC include PRIVATE src)
 target_link_libraries(rc_fusion PUBLIC rc_geometry rc_io Eigen3::Eigen PRIVATE rc_sensors)
 # The per-point loops are written to vectorise. -O3 with -fno-math-errno and -fno-trapping-math

@@ -1,0 +1,143 @@
+// rc-thermal-coverage: the thermal coverage of a map (rc::fusion::thermalCoverage): the fraction of
+// points with a temperature and the fraction of the surface the thermal camera could have seen
+// from the path (within range, at most the incidence limit, its pan table's reach) that carries one.
+// Prints a JSON object on stdout; tools/rc demo calls it on its map.
+#include <rc/fusion/thermal_coverage.hpp>
+#include <rc/geometry/rig.hpp>
+#include <rc/io/cloud.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+
+using namespace rc::fusion;
+
+namespace {
+
+const char* kUsage =
+    "usage: rc-thermal-coverage MAP.ply --rig RIG.conf --poses POSES.txt [--max-range M]\n"
+    "                           [--incidence-deg D] [--cell M] [--classes OUT.u8]\n"
+    "  MAP.ply: x y z and a float 'temperature' (NaN = none), in the map frame.\n"
+    "  RIG.conf: the rig file (Rig.Thermal.*: pan table mount, limits, camera field of view).\n"
+    "  POSES.txt: the robot's path in the map frame, one pose a line: the 12 numbers of the\n"
+    "    3 x 4 matrix T_map_robot, row by row ('#' lines skipped).\n"
+    "  --classes: writes one byte per map point: 0 out of the camera's reach, 1 reachable and\n"
+    "    with a temperature, 2 reachable without one.\n"
+    "  Prints the figures as JSON on stdout.\n";
+
+double number(const std::string& opt, const char* v) {
+  char* end = nullptr;
+  const double d = std::strtod(v, &end);
+  if (!end || *end || !std::isfinite(d)) throw std::invalid_argument(opt + " needs a number, got '" + v + "'");
+  return d;
+}
+
+std::vector<Isometry3d> readPoses(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read '" + path + "'");
+  std::vector<Isometry3d> out;
+  std::string line;
+  int ln = 0;
+  while (std::getline(in, line)) {
+    ++ln;
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream s(line);
+    Eigen::Matrix<double, 3, 4> m;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c)
+        if (!(s >> m(r, c))) throw std::runtime_error(path + ":" + std::to_string(ln) + ": needs 12 numbers");
+    Isometry3d T = Isometry3d::Identity();
+    T.matrix().topRows<3>() = m;
+    if ((T.linear().transpose() * T.linear() - Eigen::Matrix3d::Identity()).norm() > 1e-4)
+      throw std::runtime_error(path + ":" + std::to_string(ln) + ": the rotation is not orthonormal");
+    out.push_back(T);
+  }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string map_path, rig_path, poses_path, classes_path;
+  ThermalCoverageConfig cfg;
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      auto val = [&]() -> const char* {
+        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
+        return argv[++i];
+      };
+      if (a == "-h" || a == "--help") {
+        std::fputs(kUsage, stdout);
+        return 0;
+      } else if (a == "--rig") rig_path = val();
+      else if (a == "--poses") poses_path = val();
+      else if (a == "--classes") classes_path = val();
+      else if (a == "--max-range") cfg.max_range_m = number(a, val());
+      else if (a == "--incidence-deg") cfg.max_incidence_rad = number(a, val()) * M_PI / 180;
+      else if (a == "--cell") cfg.cell_m = number(a, val());
+      else if (!a.empty() && a[0] == '-') throw std::invalid_argument("unknown option '" + a + "'");
+      else if (map_path.empty()) map_path = a;
+      else throw std::invalid_argument("more than one map ('" + map_path + "', '" + a + "')");
+    }
+    if (map_path.empty() || rig_path.empty() || poses_path.empty())
+      throw std::invalid_argument("MAP.ply, --rig and --poses are needed");
+
+    auto keys = rc::geometry::PropertiesFile::load(rig_path);
+    const auto mount = rc::geometry::readThermalMount(keys);
+    const auto& cam = mount.camera;
+    // Fields of view across the image's two axes (pinhole: the same focal length on both).
+    const double f_px = 0.5 * cam.width / std::tan(0.5 * cam.hfov_rad);
+    const double fov_w = cam.hfov_rad, fov_h = 2 * std::atan(0.5 * cam.height / f_px);
+    // A portrait camera has its width along the pan axis.
+    cfg.hfov_rad = cam.portrait ? fov_h : fov_w;
+    cfg.vfov_rad = cam.portrait ? fov_w : fov_h;
+    cfg.pan_min_rad = mount.pan_min_rad;
+    cfg.pan_max_rad = mount.pan_max_rad;
+    cfg.camera_offset_m = cam.T_robot_body.translation();
+    const Eigen::Vector3d forward = cam.T_robot_body.linear().col(0);
+    cfg.tilt_rad = std::atan2(forward.z(), std::hypot(forward.x(), forward.y()));
+    cfg.validate();
+
+    const auto cloud = rc::io::readPly(map_path);
+    const auto* temp = cloud.find("temperature");
+    if (!temp) throw std::runtime_error("'" + map_path + "' has no 'temperature' property");
+    std::vector<float> xyz(3 * cloud.size());
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      xyz[3 * i] = cloud.x[i];
+      xyz[3 * i + 1] = cloud.y[i];
+      xyz[3 * i + 2] = cloud.z[i];
+    }
+    std::vector<Isometry3d> views;
+    for (const auto& T : readPoses(poses_path)) views.push_back(T * mount.T_robot_pan);
+    if (views.empty()) throw std::runtime_error("'" + poses_path + "' holds no pose");
+    const auto r = thermalCoverage(xyz, *temp, views, cfg);
+
+    if (!classes_path.empty()) {
+      std::ofstream out(classes_path, std::ios::binary);
+      out.write(reinterpret_cast<const char*>(r.point_class.data()), std::streamsize(r.point_class.size()));
+      if (!out) throw std::runtime_error("cannot write '" + classes_path + "'");
+    }
+    std::printf(
+        "{\"points\": %zu, \"points_with_temperature\": %zu, \"points_fraction\": %.4f,\n"
+        " \"cells\": %zu, \"cell_m\": %.3f, \"seen_cells\": %zu, \"reachable_cells\": %zu, "
+        "\"reachable_seen_cells\": %zu, \"reachable_fraction\": %.4f,\n"
+        " \"viewpoints\": %zu, \"viewpoints_used\": %zu, \"max_range_m\": %.2f, \"max_incidence_deg\": %.1f,\n"
+        " \"hfov_deg\": %.2f, \"vfov_deg\": %.2f, \"tilt_deg\": %.2f, \"pan_min_deg\": %.1f, \"pan_max_deg\": %.1f}\n",
+        r.points, r.points_with_temperature, r.points_fraction(), r.cells, cfg.cell_m, r.seen_cells,
+        r.reachable_cells, r.reachable_seen_cells, r.reachable_fraction(), views.size(), r.viewpoints_used,
+        cfg.max_range_m, cfg.max_incidence_rad * 180 / M_PI, cfg.hfov_rad * 180 / M_PI, cfg.vfov_rad * 180 / M_PI,
+        cfg.tilt_rad * 180 / M_PI, cfg.pan_min_rad * 180 / M_PI, cfg.pan_max_rad * 180 / M_PI);
+    return 0;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "rc-thermal-coverage: %s\n%s", e.what(), kUsage);
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rc-thermal-coverage: %s\n", e.what());
+    return 1;
+  }
+}
