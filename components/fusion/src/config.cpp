@@ -84,6 +84,9 @@ fu::StreamFusionConfig readFusionConfig(rt::Config& cfg) {
   if (!(c.time_blend_max_gap_s > 0 && c.time_blend_max_gap_s <= 5))
     throw rt::ConfigError("config key 'Fusion.TimeBlendMaxGap' in " + cfg.source() + " must be in (0, 5] s");
   c.chunk.chunk_s = cfg.number("Fusion.ChunkSeconds", c.chunk.chunk_s);
+  c.chunk.thermal_fallback_margin_s = cfg.number("Fusion.ThermalFallbackSeconds", c.chunk.thermal_fallback_margin_s);
+  if (!(c.chunk.thermal_fallback_margin_s >= 0 && c.chunk.thermal_fallback_margin_s <= 5))
+    throw rt::ConfigError("config key 'Fusion.ThermalFallbackSeconds' in " + cfg.source() + " must be in [0, 5] s");
   c.footprint.ratio = cfg.number("Fusion.FootprintRatio", c.footprint.enabled ? c.footprint.ratio : 0.0);
   c.footprint.enabled = c.footprint.ratio > 0;
   if (!(c.chunk.chunk_s >= 0)) throw rt::ConfigError("config key 'Fusion.ChunkSeconds' must be >= 0");

@@ -204,6 +204,8 @@ FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& p
   const FusionConfig saved = fuser.config();
   FusionConfig c = saved;
   c.hot_threshold_c = 1e30f;
+  // The chunks pick their images themselves; the fuser's own margin must not drop the fallback's.
+  if (cfg.chunk_s > 0) c.image_time_margin_s = std::max(c.image_time_margin_s, cfg.thermal_fallback_margin_s);
   fuser.setConfig(c);
   FusedCloud out;
   try {
@@ -228,8 +230,9 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
                        const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
                        FusionStats* stats) {
   sweep.validate();
-  if (!(cfg.chunk_s >= 0) || !(cfg.context_s >= 0) || !(cfg.image_margin_s >= 0))
-    throw InvalidInput("chunking: chunk_s, context_s and image_margin_s must be >= 0");
+  if (!(cfg.chunk_s >= 0) || !(cfg.context_s >= 0) || !(cfg.image_margin_s >= 0) ||
+      !(cfg.thermal_fallback_margin_s >= 0))
+    throw InvalidInput("chunking: chunk_s, context_s, image_margin_s and thermal_fallback_margin_s must be >= 0");
   FusedCloud out;
   FusionStats total;
   const int L = sweep.lines, B = sweep.beams;
@@ -247,9 +250,9 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
       bool first = true;
       // One chunk's sub-sweep and fused part, their memory reused from chunk to chunk.
       SweepData sub;
-      FusedCloud part;
-      std::vector<const RgbImage*> r;
-      std::vector<const ThermalImage*> t;
+      FusedCloud part, part_far;
+      std::vector<const RgbImage*> r, no_rgb;
+      std::vector<const ThermalImage*> t, t_far;
       const size_t n_max = sweep.ranges_m.size();
       out.xyz_world.reserve(3 * n_max), out.xyz_sensor.reserve(3 * n_max), out.rgb.reserve(3 * n_max);
       out.temperature_c.reserve(n_max), out.intensity.reserve(n_max), out.glancing_rad.reserve(n_max);
@@ -290,6 +293,37 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
           if (im->stamp_us >= t0 && im->stamp_us <= t1) t.push_back(im);
         FusionStats ps;
         fuse(sub, r, t, part, ps);
+        if (cfg.thermal_fallback_margin_s > cfg.image_margin_s) {
+          // The chunk's own points without a temperature, from the farther thermal frames.
+          const int32_t c_lo = int32_t(i0 - j0) * B, c_hi = int32_t(i1 - j0) * B;
+          bool need = false;
+          for (size_t p = 0; p < part.size() && !need; ++p)
+            need = part.grid_index[p] >= c_lo && part.grid_index[p] < c_hi &&
+                   !(part.flags[p] & (FlagTemperature | FlagMixedEdge));
+          const int64_t fb_us = std::llround(cfg.thermal_fallback_margin_s * 1e6);
+          const int64_t f0 = st[i0] - fb_us, f1 = st[i1 - 1] + line_span + fb_us;
+          t_far.clear();
+          if (need)
+            for (auto* im : thermal)
+              if (im->stamp_us >= f0 && im->stamp_us <= f1 && (im->stamp_us < t0 || im->stamp_us > t1)) t_far.push_back(im);
+          if (!t_far.empty()) {
+            FusionStats ps2;
+            fuse(sub, no_rgb, t_far, part_far, ps2);
+            total.thermal_images += t_far.size();
+            total.projections += ps2.projections;
+            total.seconds_images += ps2.seconds_images;
+            total.seconds_total += ps2.seconds_total;
+            constexpr uint8_t kThermal = FlagTemperature | FlagGlancing | FlagTooFar | FlagThermalEdge | FlagOccluded;
+            if (part_far.size() == part.size())
+              for (size_t p = 0; p < part.size(); ++p)
+                if (!(part.flags[p] & (FlagTemperature | FlagMixedEdge)) && (part_far.flags[p] & FlagTemperature) &&
+                    part_far.grid_index[p] == part.grid_index[p]) {
+                  part.temperature_c[p] = part_far.temperature_c[p];
+                  part.thermal_frame_ids[p] = part_far.thermal_frame_ids[p];
+                  part.flags[p] = uint8_t((part.flags[p] & ~kThermal) | (part_far.flags[p] & kThermal));
+                }
+          }
+        }
         total.beams += size_t(i1 - i0) * B;
         total.rgb_images += r.size();
         total.thermal_images += t.size();

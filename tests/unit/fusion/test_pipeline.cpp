@@ -294,3 +294,53 @@ TEST(Pipeline, ChunkedFusionReproducesTheWholeSweepOnAStaticScene) {
   EXPECT_EQ(b.start_us, s.startUs());
   EXPECT_EQ(b.end_us, s.endUs());
 }
+
+// The thermal fallback: one frame 1 s before the sweep's last chunk sees the whole wall. With the
+// shipped margin (0.25 s) that chunk's points get no temperature from it; with a fallback margin
+// of 1.5 s they get exactly what the whole-sweep fusion (every frame for every point) gives them,
+// and the chunks that had a frame of their own keep theirs.
+TEST(Pipeline, ThermalFallbackTakesFartherFramesOnlyWhereNoneWasNear) {
+  const LaserRig rig = synth::noddingRig();
+  synth::Scene sc;
+  sc.addPlane(Vector3d(3, 0, 0), -Vector3d::UnitX(), 20);
+  sc.surfaces[0].temperature = [](const Vector3d& p) { return 20.0 + 10.0 * p.y() + 5.0 * p.z(); };
+  synth::SweepSpec sp;
+  sp.lines = 60;  // 1.5 s: chunks [0, 0.5), [0.5, 1.0), [1.0, 1.5) s
+  auto still = [](int64_t) { return Isometry3d::Identity(); };
+  const SweepData s = synth::makeSweep(sc, rig, still, sp);
+  const PoseBuffer pb = synth::poseBuffer(still, s.startUs() - 600'000, s.endUs() + 600'000);
+  const rc::geometry::CameraModel m = rc::geometry::CameraModel::thermal();
+  const Isometry3d T = synth::lookAt(Vector3d(0, 0, 0.6), Vector3d(3, 0, 0.5));
+  // At 0.1 s: within 0.25 s of the first chunk only (the second starts 0.4 s later, the third 0.9 s).
+  std::vector<ThermalImage> ims{synth::thermalImage(sc, m, T, s.startUs() + 100'000, 0)};
+  ims[0].T_robot_camera = T;
+  const std::vector<const ThermalImage*> tp{&ims[0]};
+  Fuser fuser(rig);
+  ChunkConfig whole;
+  whole.chunk_s = 0;
+  const FusedCloud ref = fuseChunked(fuser, s, pb, {}, tp, whole, 25.0f);
+  ChunkConfig near;
+  const FusedCloud a = fuseChunked(fuser, s, pb, {}, tp, near, 25.0f);
+  ChunkConfig fallback;
+  fallback.thermal_fallback_margin_s = 1.5;
+  const FusedCloud b = fuseChunked(fuser, s, pb, {}, tp, fallback, 25.0f);
+  ASSERT_EQ(a.size(), ref.size());
+  ASSERT_EQ(b.size(), ref.size());
+  const int64_t chunk2_us = s.startUs() + 500'000;
+  size_t late_ref = 0, late_a = 0, late_b = 0;
+  for (size_t i = 0; i < ref.size(); ++i) {
+    const bool late = s.line_stamps_us[size_t(ref.grid_index[i] / s.beams)] >= chunk2_us;
+    const bool r = ref.flags[i] & FlagTemperature, ta = a.flags[i] & FlagTemperature, tb = b.flags[i] & FlagTemperature;
+    EXPECT_EQ(tb, r) << i;
+    if (r && tb) EXPECT_NEAR(b.temperature_c[i], ref.temperature_c[i], 2e-2) << i;
+    if (!late && ta) EXPECT_EQ(b.temperature_c[i], a.temperature_c[i]) << i;  // kept as it was
+    late_ref += late && r;
+    late_a += late && ta;
+    late_b += late && tb;
+  }
+  EXPECT_GT(late_ref, ref.size() / 4);
+  EXPECT_EQ(late_a, 0u);
+  EXPECT_EQ(late_b, late_ref);
+  fallback.thermal_fallback_margin_s = -1;
+  EXPECT_THROW(fuseChunked(fuser, s, pb, {}, tp, fallback, 25.0f), InvalidInput);
+}

@@ -60,6 +60,11 @@ struct ChunkConfig {
   double chunk_s = 0.5;         // 0: the whole sweep at once
   double context_s = 0.1;       // extra lines each side
   double image_margin_s = 0.25;  // images within this of the chunk's time span
+  // Points of a chunk that no thermal frame within image_margin_s gave a temperature (not mixed
+  // edges) take one from the thermal frames within this margin, in a second fusion of the chunk
+  // with those frames only (the same validity rules; the depth buffer is still the chunk's).
+  // 0 (or <= image_margin_s): off.
+  double thermal_fallback_margin_s = 0.0;
 };
 
 // Fuses the sweep chunk by chunk (see above); grid_index refers to the whole sweep's grid.
