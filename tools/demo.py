@@ -2,15 +2,18 @@
 
 The wide-area rescue scenario (etc/scenes/wide-area.scene: three rooms, a corridor, three victims,
 warm machinery): on the "board" side rcnode, the simulator, laser3d (rotating table, beta = 60 deg,
-scanning continuously), camera, thermalcamera (its pan table swinging) and differentialrobot; on
+scanning continuously), camera, thermalcamera (its pan table tracking the laser's scan every other
+sweep: docs/thermal-coverage.md) and differentialrobot; on
 the "desktop" side fusion, mapper and novelty, each a separate process. The robot drives the whole
 floor without stopping (etc/scenes/demo-wide-area.path); every sweep is fused with colour and
 temperature, registered into the map, and the victims are found in the binarised map. At the end:
 
   out/demo/map.ply, map_binarised.ply           the map (colour, temperature), hot/cold
-  out/demo/top_temperature.png, top_height.png, top_binarised.png (victims marked)
+  out/demo/top_temperature.png, top_height.png, top_binarised.png   top views at 2 cm/px, victims numbered
+  out/demo/oblique.png, coverage.png             the map in perspective (temperature; thermal coverage)
+  out/demo/victims/                              per victim: the thermal frames that saw it, its 3D cluster
   out/demo/victims.json                          per victim: position, extent, peak temperature
-  out/demo/report.md                             what ran, figures, victims against the truth
+  out/demo/report.md                             what ran, figures, thermal coverage, victims against the truth
   out/demo/logs/                                 every component's log
 
 Options: --scenario NAME (a path in etc/scenes: wide-area, corridor, lab-room, board, ...), --seed N,
@@ -144,6 +147,207 @@ def write_ply(path, xyz, rgb=None, temperature=None):
         f.write(a.tobytes())
 
 
+def rig_keys(rig):
+    """The Rig.* keys of etc/rigs/RIG.conf as a dict of strings."""
+    keys = {}
+    for line in open(os.path.join(root, "etc", "rigs", rig + ".conf")):
+        line = line.split("#")[0].strip()
+        if "=" in line:
+            k, v = line.split("=", 1)
+            keys[k.strip()] = v.strip()
+    return keys
+
+
+def pan_plan(mode, rig, period_s, status):
+    """The thermal pan table's pattern (docs/thermal-coverage.md).
+
+    track (rotating rig): the laser's scan plane, tilted by beta about the turning table, crosses
+    the horizon in front of the robot at azimuth (table angle mod pi) - 90 deg, moving from -90 to
+    +90 deg once per sweep (half a turn). The pan table swings over its whole range with legs that
+    last exactly one sweep, and starts late enough that every leg towards +90 deg runs with that
+    crossing: the thermal camera then looks where the laser scans at the moment it scans there, so
+    fusion's short time window around each chunk of lines finds a frame on it, every other sweep,
+    over the whole front half. The legs back cross the laser once.
+    swing: the old pattern, +-69 deg at 1 rad/s, unrelated to the laser."""
+    if mode == "swing" or rig != "rotating":
+        return {"mode": "swing", "min_rad": -1.2, "max_rad": 1.2, "speed_rad_s": 1.0, "delay_s": 0.0,
+                "text": "swinging +-69 deg at 1 rad/s"}
+    keys = rig_keys(rig)
+    accel = float(keys["Rig.Thermal.PanMaxAccel"])
+    table_accel = float(keys["Rig.Actuator.MaxAccel"])
+    lo, hi = float(status.minRad), float(status.maxRad)
+    D, P = hi - lo, period_s
+    # Rest-to-rest legs of D/v + v/accel (trapezoids) that last exactly P.
+    disc = P * P - 4 * D / accel
+    if disc <= 0:
+        raise RuntimeError("the pan table cannot swing %.2f rad in %.2f s" % (D, P))
+    v = 0.5 * accel * (P - math.sqrt(disc))
+    if v > status.maxSpeedRadS:
+        raise RuntimeError("tracking needs %.2f rad/s, above the pan table's %.2f" % (v, status.maxSpeedRadS))
+    omega = math.pi / P
+    # From rest at the current angle the table first goes to the farther end (hi on a tie): a leg
+    # of L1, then down to lo, arriving at delay + L1 + P. The table angle then must be lo + pi/2
+    # (mod pi), with the laser table's angle omega * (t - omega / (2 table_accel)) from 0.
+    q0 = float(status.panRad)
+    first = hi if abs(hi - q0) >= abs(lo - q0) else lo
+    dist = abs(first - q0)
+    L1 = dist / v + v / accel if dist >= v * v / accel else 2 * math.sqrt(dist / accel)
+    tau = omega / (2 * table_accel)
+    base = (lo + math.pi / 2) / omega + tau - L1 - (P if first == hi else 0.0)
+    delay = base - math.floor(base / P) * P
+    return {"mode": "track", "min_rad": lo, "max_rad": hi, "speed_rad_s": v, "delay_s": delay,
+            "text": "tracking the laser's front crossing: %.0f..%.0f deg at %.4f rad/s (legs of %.2f s, one sweep), "
+                    "started %.3f s after the laser" % (math.degrees(lo), math.degrees(hi), v, P, delay)}
+
+
+def pan_offsets(sim, stamps_us):
+    """At each stamp, the azimuth (robot frame, deg) of the laser scan plane's crossing of the
+    horizon in front of the robot minus that of the thermal camera's optical axis."""
+    out = []
+    for t in stamps_us:
+        try:
+            R = mat4(sim.getRobotPose(t))[:3, :3]
+            n = R.T @ mat4(sim.getLaserPose(t))[:3, 2]
+            z = R.T @ mat4(sim.getCameraPose("thermal", t))[:3, 2]
+        except Exception:  # outside the kept history
+            continue
+        d = np.cross(n, [0.0, 0.0, 1.0])
+        if d[0] < 0:
+            d = -d
+        diff = math.degrees(math.atan2(d[1], d[0]) - math.atan2(z[1], z[0]))
+        out.append((diff + 180.0) % 360.0 - 180.0)
+    return out
+
+
+def thermal_store(stack, rc):
+    """Subscribes to ThermalFrames and keeps every frame with something warm in it (max >= 27 degC,
+    quantised to 0.25 degC), so that the report can show the frames that saw each victim; locate()
+    adds each kept frame's true optical pose (the simulator's, scene frame) while it is in the
+    simulator's history."""
+    import threading
+    import IceStorm
+
+    class Store(rc.ThermalFrameTopic):
+        def __init__(self):
+            self.lock = threading.Lock()
+            self.kept = []
+
+        def pushFrame(self, f, current=None):
+            t = np.asarray(f.temperatureC, dtype=np.float32)
+            if not len(t) or not np.nanmax(t) >= 27.0:
+                return
+            k = f.intrinsics
+            q = np.clip(np.round((np.nan_to_num(t, nan=0.0) - 10.0) * 4.0), 0, 255).astype(np.uint8)
+            with self.lock:
+                self.kept.append({"stamp_us": f.stampUs, "id": f.frameId, "w": k.width, "h": k.height,
+                                  "K": (k.fx, k.fy, k.cx, k.cy), "pan_rad": f.panRad, "q": q, "pose": None})
+
+        def locate(self, sim):
+            with self.lock:
+                todo = [f for f in self.kept if f["pose"] is None and not f.get("lost")]
+            for f in todo:
+                try:
+                    f["pose"] = mat4(sim.getCameraPose("thermal", f["stamp_us"]))
+                except Exception:
+                    f["lost"] = True
+
+    store = Store()
+    adapter = stack.ic.createObjectAdapterWithEndpoints("", "tcp -h 127.0.0.1")
+    prx = adapter.addWithUUID(store)
+    tm = IceStorm.TopicManagerPrx.checkedCast(stack.proxy(stack.topic_manager))
+    try:
+        topic = tm.retrieve("ThermalFrames")
+    except IceStorm.NoSuchTopic:
+        topic = tm.create("ThermalFrames")
+    topic.subscribeAndGetPublisher({}, prx)
+    adapter.activate()
+    return store
+
+
+def write_pictures(out, xyz, temp, hot, hot_c, brgb, cov_class, poses, truth, victims, placed, T_map_scene, frames):
+    """Every picture of the run (tools/py/demo_pictures.py) into OUT and OUT/victims; returns
+    what the report shows: {"victims": [{"id", "frames": [(file, text)], "cluster": file}]}."""
+    import demo_pictures as dp
+    res = 0.02
+    marks = [(v.id, placed[v.id][0], placed[v.id][1], v.peakC) for v in victims]
+    rings = [(t["x_map"], t["y_map"]) for t in truth]
+    n_seen = int(np.isfinite(temp).sum())
+    img, tf = dp.top_view(xyz, temp, res)
+    img = dp.decorate_top(img, tf, res, "THERMOGRAPHY MAP FROM ABOVE  (2 CM/PX)", marks, rings,
+                          note="COLOUR: TEMPERATURE WHERE MEASURED (%.0f%% OF POINTS). GREY: NOT MEASURED  DARK = TALL. "
+                               "CYAN: VICTIMS FOUND (PEAK C). WHITE RINGS: TRUE VICTIMS." % (100.0 * n_seen / max(len(xyz), 1)))
+    rcimage.write_png(os.path.join(out, "top_temperature.png"), img)
+    # Coverage in 3D (reachable surface is mostly walls, which a top view shows edge-on).
+    ccol = np.full((len(xyz), 3), 150.0)
+    ccol[cov_class == 1] = (70, 200, 90)
+    ccol[cov_class == 2] = (255, 0, 220)
+    rcimage.write_png(os.path.join(out, "coverage.png"), dp.oblique_view(
+        xyz, temp, colours=ccol, title="THERMAL COVERAGE. GREEN: REACHABLE AND MEASURED. MAGENTA: REACHABLE "
+                                       "(6 M  45 DEG) AND NOT MEASURED. GREY: OUT OF REACH"))
+    img, tf = dp.top_view(xyz, np.full(len(xyz), np.nan), res, mode="structure")
+    for k in poses:  # the keyframes' path
+        cx, cy = tf(k.worldFromRobot.tx, k.worldFromRobot.ty)
+        dp.disc(img, cx, cy, 5, (255, 255, 255))
+        dp.disc(img, cx, cy, 3, (0, 120, 255))
+    img = dp.decorate_top(img, tf, res, "STRUCTURE FROM ABOVE", marks, rings, legend=False,
+                          note="SHADED BY HEIGHT (DARK = TALL). BLUE DOTS: THE MAPPER KEYFRAMES (ROBOT PATH).")
+    rcimage.write_png(os.path.join(out, "top_height.png"), img)
+    binar = np.where(hot, 36.0, np.where(np.isfinite(temp), 18.0, np.nan))
+    img, tf = dp.top_view(xyz, binar, res)
+    img = dp.decorate_top(img, tf, res, "BINARISED MAP: HOT >= %.1f C" % hot_c, marks, rings, legend=False,
+                          note="RED: HOT. BLUE: MEASURED AND NOT HOT. GREY: NOT MEASURED.")
+    rcimage.write_png(os.path.join(out, "top_binarised.png"), img)
+    vmarks = [(v.id, placed[v.id][0], placed[v.id][1], placed[v.id][2], v.peakC) for v in victims]
+    for name, direction, side in (("oblique.png", (-0.45, -0.9), "SOUTH-WEST"), ("oblique_ne.png", (0.45, 0.9), "NORTH-EAST")):
+        rcimage.write_png(os.path.join(out, name), dp.oblique_view(
+            xyz, temp, victims=vmarks, direction=direction,
+            title="THERMOGRAPHY MAP FROM THE %s  CEILING CUT AWAY. COLOUR: TEMPERATURE (C  SCALE OF THE TOP VIEW). "
+                  "GREY: NOT MEASURED" % side))
+
+    vdir = os.path.join(out, "victims")
+    os.makedirs(vdir, exist_ok=True)
+    T_scene_map = np.linalg.inv(T_map_scene)
+    shown = []
+    for v in victims:
+        c_map = np.asarray(placed[v.id], dtype=np.float64)
+        half = np.array([v.sizeX, v.sizeY, v.sizeZ]) / 2
+        c_scene = (T_scene_map @ np.append(c_map, 1.0))[:3]
+        r = max(half[0], half[1])
+        crops = []
+        for f in frames.kept:
+            if f["pose"] is None:
+                continue
+            got = dp.frame_crop(f, c_scene, (r, r, half[2]))
+            if got and got[1] <= 8.0 and got[2] >= 28.0:
+                crops.append((got[1], f["stamp_us"], got[0], got[2], got[3]))
+        # Shown: the frame that saw most of it (warm pixels in its box), and the first and the last
+        # of those that saw at least half as much.
+        chosen = []
+        if crops:
+            best = max(crops, key=lambda c: c[4])
+            chosen.append(best)
+            good = sorted((c for c in crops if c[4] >= 0.5 * best[4]), key=lambda c: c[1])
+            for c in (good[:1] + good[-1:]):
+                if all(abs(c[1] - d[1]) > 1_000_000 for d in chosen):
+                    chosen.append(c)
+        files = []
+        for k, (dist, stamp, img, peak, _) in enumerate(sorted(chosen, key=lambda c: c[1])):
+            top = np.full((34, max(img.shape[1], 260), 3), 24, dtype=np.uint8)
+            rcimage.draw_text(top, 6, 4, "V%d  T %.1f S  %.1f M  PEAK %.1f C" % (v.id, stamp / 1e6, dist, peak), scale=2)
+            rcimage.draw_text(top, 6, 18, "WHOLE FRAME (BOX: THE VICTIM)  AND THE BOX ENLARGED", (190, 190, 190), scale=2)
+            pad = np.full((img.shape[0], top.shape[1], 3), 24, dtype=np.uint8)
+            pad[:, :img.shape[1]] = img
+            name = "victim_%d_frame_%d.png" % (v.id, k + 1)
+            rcimage.write_png(os.path.join(vdir, name), np.concatenate([top, pad], axis=0))
+            files.append(("victims/" + name, "frame at %.1f s, %.1f m away, peak %.1f C" % (stamp / 1e6, dist, peak)))
+        cname = "victim_%d_cluster.png" % v.id
+        rcimage.write_png(os.path.join(vdir, cname), dp.cluster_views(
+            xyz, temp, c_map, half, title="V%d  PEAK %.1f C  MEAN %.1f C  %d POINTS  GREY: NOT MEASURED"
+                                          % (v.id, v.peakC, v.meanC, v.points)))
+        shown.append({"id": v.id, "frames": files, "frames_seen": len(crops), "cluster": "victims/" + cname})
+    return {"victims": shown}
+
+
 class Progress:
     """One line on a terminal (a bar), a line every few seconds otherwise."""
 
@@ -195,6 +399,12 @@ def main():
                          "(default: two sweeps after the robot reached the end of its path)")
     ap.add_argument("--save-sweeps", action="store_true",
                     help="fusion writes every fused sweep as PLY into OUT/fusion/sweeps (to compare runs)")
+    ap.add_argument("--table-rpm", type=float, default=None,
+                    help="the rotating laser table's speed (default: the scenario's, 6 rpm as the paper)")
+    ap.add_argument("--fusion-key", action="append", default=[], metavar="KEY=VALUE",
+                    help="a fusion key for this run (e.g. Fusion.ThermalFallbackSeconds=2.5; docs/fusion.md, Keys)")
+    ap.add_argument("--pan", default="track", choices=["track", "swing"],
+                    help="the thermal pan pattern: track the laser's scan (default) or the old free swing")
     ap.add_argument("--without", action="append", default=[], choices=["novelty"],
                     help="leave a desktop component out")
     a = ap.parse_args()
@@ -202,6 +412,8 @@ def main():
         print("demo: unknown scenario '%s' (have: %s)" % (a.scenario, ", ".join(SCENARIOS)), file=sys.stderr)
         return 2
     path_file, rig, (smin, smax, sspeed) = SCENARIOS[a.scenario]
+    if a.table_rpm is not None and rig == "rotating":
+        sspeed = 2 * math.pi * a.table_rpm / 60
     scene, robot, start, waypoints = read_path(path_file)
     scale = a.time_scale or (1.0 if a.realtime else (2.0 if os.cpu_count() <= 2 else 3.0))
     os.environ["RC_BUILD_DIR"] = a.build
@@ -234,7 +446,7 @@ def main():
         say("desktop side: fusion, mapper, novelty")
         fu = s.start_component("fusion", ["Fusion", "Subscriptions"], ready_identity=("Fusion", "fusion"),
                                extra=["--Laser3DExtProxy=laser3dext:" + s.ep(s.l3dx_port),
-                                      "--Fusion.OutputDir=" + fusion_dir]
+                                      "--Fusion.OutputDir=" + fusion_dir] + ["--" + k for k in a.fusion_key]
                                + (["--Fusion.SaveDir=" + os.path.join(fusion_dir, "sweeps")] if a.save_sweeps else []))
         mp = s.start_component("mapper", ["Mapper", "Subscriptions"], ready_identity=("Mapper", "mapper"),
                                extra=["--Mapper.OutputDir=" + os.path.join(a.out, "mapper")])
@@ -244,6 +456,7 @@ def main():
                                    extra=["--MapperProxy=mapper:" + mp["Mapper"]])
         import rc
         sim = s.simcontrol()
+        frames = thermal_store(s, rc)
         ext = s.laser3dext()
         thermal = rc.ThermalCameraPrx.uncheckedCast(s.proxy("thermalcamera:" + th["ThermalCamera"]))
         fusion = rc.FusionPrx.uncheckedCast(s.proxy("fusion:" + fu["Fusion"]).ice_timeout(20000))
@@ -270,8 +483,16 @@ def main():
         # (timed by the table, in simulated time). Then the simulated time starts.
         _, period = ext.sweep(smin, smax, sspeed, False, 0)
         say("laser sweeping continuously, %.1f s per sweep (simulated)" % period)
-        thermal.sweepPan(-1.2, 1.2, 1.0)
         start_us = sim.getStatus().nowUs
+        pan = pan_plan(a.pan, rig, period, thermal.getPanStatus())
+        if pan["delay_s"] > 0:
+            # The table starts its pattern at an exact simulated instant: pause there, command it.
+            sim.pauseAt(start_us + int(round(pan["delay_s"] * 1e6)))
+            sim.setPaused(False)
+            s.wait_for(lambda: sim.getStatus().nowUs >= start_us + int(round(pan["delay_s"] * 1e6)), 120,
+                       "the pause before the pan pattern")
+        thermal.sweepPan(pan["min_rad"], pan["max_rad"], pan["speed_rad_s"])
+        say("thermal pan: %s" % pan["text"])
         end_at_us = None if a.end_s is None else start_us + int(round(a.end_s * 1e6))
         if end_at_us is not None:
             sim.pauseAt(end_at_us)
@@ -281,8 +502,29 @@ def main():
         travelled, last_xy, still_since, end_reason = 0.0, None, None, "path finished"
         first_ref = False
         deadline = t0 + a.max_minutes * 60
+        # The true path (for the thermal coverage: where the camera could have looked from) every
+        # 0.25 s of simulated time, and the pan's offset from the laser's scan once a second.
+        path_us, path_T, offsets = [], [], []
+        next_path_us, next_offset_us = start_us, start_us + 1_000_000
+
+        def sample_path(until_us):
+            nonlocal next_path_us, next_offset_us
+            while next_path_us <= until_us:
+                try:
+                    path_T.append(mat4(sim.getRobotPose(next_path_us)))
+                    path_us.append(next_path_us)
+                except Exception:  # outside the kept history (not on a run that polls)
+                    pass
+                next_path_us += 250_000
+            stamps = []
+            while next_offset_us <= until_us:
+                stamps.append(next_offset_us)
+                next_offset_us += 1_000_000
+            offsets.extend(pan_offsets(sim, stamps))
+            frames.locate(sim)
         while True:
             st = sim.getStatus()
+            sample_path(st.nowUs)
             x, y, _ = pose_xy_yaw(sim.getRobotPose(st.nowUs))  # true pose, scene frame
             if last_xy is not None:
                 travelled += math.dist(last_xy, (x, y))
@@ -312,6 +554,7 @@ def main():
                     sim.pauseAt(stop_us)
                     s.wait_for(lambda: sim.getStatus().nowUs >= stop_us, 600, "the simulation to reach its end")
                     st = sim.getStatus()
+                    sample_path(st.nowUs)
                     break
                 end_reason = "path finished (seen late: the end instant depends on timing)"
                 break
@@ -386,30 +629,42 @@ def main():
         gui.terminate()
     # --- files ---
     write_ply(os.path.join(a.out, "map.ply"), xyz, rgb, temp)
+    # --- thermal coverage (rc-thermal-coverage over the map and the true path in the map frame) ---
+    c0, s0 = math.cos(start[2]), math.sin(start[2])
+    T_map_scene = np.array([[c0, s0, 0.0, -(c0 * start[0] + s0 * start[1])],
+                            [-s0, c0, 0.0, s0 * start[0] - c0 * start[1]], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+    path_file_map = os.path.join(a.out, "path_map.txt")
+    with open(path_file_map, "w") as f:
+        f.write("# T_map_robot (true path, every 0.25 s simulated), 3 x 4 row by row\n")
+        for T in path_T:
+            f.write(" ".join("%.6f" % v for v in (T_map_scene @ T)[:3].ravel()) + "\n")
+    classes_file = os.path.join(a.out, "coverage_classes.u8")
+    cov = json.loads(subprocess.run(
+        [os.path.join(a.build, "bin", "rc-thermal-coverage"), os.path.join(a.out, "map.ply"),
+         "--rig", os.path.join(root, "etc", "rigs", rig + ".conf"), "--poses", path_file_map,
+         "--classes", classes_file], check=True, capture_output=True, text=True).stdout)
+    cov_class = np.fromfile(classes_file, dtype=np.uint8)
+    off = np.abs(np.array(offsets)) if offsets else np.array([np.nan])
+    thermal_coverage = {
+        "points_with_temperature": round(cov["points_fraction"], 4),
+        "reachable_surface_seen": round(cov["reachable_fraction"], 4),
+        "reachable_cells": cov["reachable_cells"], "reachable_seen_cells": cov["reachable_seen_cells"],
+        "cells": cov["cells"], "cell_m": cov["cell_m"], "max_range_m": cov["max_range_m"],
+        "max_incidence_deg": cov["max_incidence_deg"], "viewpoints": cov["viewpoints_used"],
+        "pan": pan["mode"], "pan_text": pan["text"],
+        "laser_crossing_in_thermal_frame": round(float(np.mean(off <= 0.5 * cov["hfov_deg"])), 3),
+        "pan_offset_median_deg": round(float(np.median(off)), 1),
+    }
     hot = np.isfinite(temp) & (temp >= hot_c)
     cold = np.isfinite(temp) & ~hot
     brgb = np.full((len(xyz), 3), 128, dtype=np.uint8)
     brgb[hot] = (255, 40, 30)
     brgb[cold] = (40, 90, 255)
     write_ply(os.path.join(a.out, "map_binarised.ply"), xyz, brgb, temp)
-    below = xyz[:, 2] < 1.9  # below the ceiling, so the rooms show from above
-    tv = rcimage.TopView(xyz[below], resolution=0.03)
-    # A fixed 15..40 degC scale: rooms (~20) blue, bodies (30-37) orange to red; unobserved dim grey.
-    c, lo, hi = rcimage.colour_by(temp[below], 15.0, 40.0, invalid=(55, 55, 55))
-    img = tv.render(c, "TEMPERATURE %.0f-%.0f C  GREY: NOT SEEN" % (lo, hi))
-    rcimage.write_png(os.path.join(a.out, "top_temperature.png"), img)
-    c, zlo, zhi = rcimage.colour_by(xyz[below, 2])
-    img = tv.render(c, "HEIGHT %.1f-%.1f M" % (zlo, zhi))
-    path_px = [tv.pixel(k.worldFromRobot.tx, k.worldFromRobot.ty) for k in poses]
-    for px, py in path_px:
-        rcimage.draw_ring(img, px, py, 2, (255, 255, 255), 2)
-    rcimage.write_png(os.path.join(a.out, "top_height.png"), img)
-    img = tv.render(brgb[below], "BINARISED: HOT >= %.1f C" % hot_c, emphasis=hot[below])
     # The map is in the odometry frame, which starts at the robot's start pose: the scene's victims
     # go into that frame to be compared.
     # The truth: the centre of each victim's primitives (the simulator's bounds), in that frame.
     truth = read_victims(scene)
-    c0, s0 = math.cos(start[2]), math.sin(start[2])
     for t in truth:
         b = boxes.get(t["name"])
         if b is not None:
@@ -430,12 +685,8 @@ def main():
             k = min(kf, key=lambda k: abs(k.stampUs - stamp))
             p = mat4(k.worldFromRobot) @ np.linalg.inv(mat4(k.worldFromRobotOdometry)) @ p
         placed[v.id] = p[:3]
-    for t in truth:
-        tv.mark(img, t["x_map"], t["y_map"], "", radius_m=0.9, colour=(255, 255, 255))
-    for v in victims:
-        tv.mark(img, placed[v.id][0], placed[v.id][1], "V%d %.1fC" % (v.id, v.peakC), radius_m=0.6)
-    rcimage.write_png(os.path.join(a.out, "top_binarised.png"), img)
-
+    pictures = write_pictures(a.out, xyz, temp, hot, hot_c, brgb, cov_class, poses, truth, victims, placed,
+                              T_map_scene, frames)
     # --- victims against the truth (matched within 1 m in the plane; the error is 3D) ---
     found, used = [], set()
     for t in truth:
@@ -473,6 +724,7 @@ def main():
         "max_position_error_xy_m": max((f["error_xy_m"] for f in found), default=None),
         "max_position_error_odometry_frame_m": max((f["error_odometry_frame_m"] for f in found), default=None),
         "novelties": None if nov is None else len(nov.novelties),
+        "thermal_coverage": thermal_coverage,
         # What the simulated sensors made (the simulator's counts), what reached laser3d and fusion,
         # and every drop by the component that made it (docs/fusion.md, "Drops").
         "streams": {
@@ -504,13 +756,29 @@ def main():
            "## What ran", "",
            "| side | processes |", "|---|---|",
            "| board | rcnode (IceStorm), simulator (scene `%s`, robot `%s`, path `%s`), laser3d (%s rig), "
-           "camera, thermalcamera (pan table swinging +-69 deg), differentialrobot |" % (scene, robot, path_file, rig),
+           "camera, thermalcamera (pan table %s), differentialrobot |" % (scene, robot, path_file, rig, pan["text"]),
            "| desktop | fusion, mapper, novelty |", "",
            "Each is a separate process talking Ice on loopback; logs in `logs/`.", "",
            "## Figures", "", "| | |", "|---|---|"]
     for k, v in summary.items():
-        if k != "streams":
+        if k not in ("streams", "thermal_coverage"):
             rep.append("| %s | %s |" % (k, v))
+    tc = thermal_coverage
+    rep += ["", "## Thermal coverage", "",
+            "| measure | value |", "|---|---|",
+            "| map points carrying a temperature | **%.1f %%** of %d |" % (100 * tc["points_with_temperature"], len(xyz)),
+            "| reachable surface carrying one | **%.1f %%** (%d of %d cells of %.0f cm) |" % (
+                100 * tc["reachable_surface_seen"], tc["reachable_seen_cells"], tc["reachable_cells"],
+                100 * tc["cell_m"]),
+            "| thermal pan | %s |" % tc["pan_text"],
+            "| laser's front crossing inside the thermal frame | %.0f %% of the time (median offset %.1f deg) |" % (
+                100 * tc["laser_crossing_in_thermal_frame"], tc["pan_offset_median_deg"]), "",
+            "Reachable: a %.0f cm surface cell the thermal camera could have seen from the robot's path by turning "
+            "its pan table (within %.0f m, at most %.0f deg incidence, inside the field of view, not hidden by "
+            "another cell of the map); it counts as seen when half its points carry a temperature "
+            "(rc-thermal-coverage, rc::fusion::thermalCoverage). `coverage.png` shows the reachable cells "
+            "seen (green) and not seen (magenta)." % (100 * tc["cell_m"], tc["max_range_m"],
+                                                                   tc["max_incidence_deg"])]
     sm = summary["streams"]
     fd = sm["fusion_drops"]
     rep += ["", "## Streams: what was made, what arrived, what was dropped", "",
@@ -560,9 +828,23 @@ def main():
             q = placed[v.id]
             rep.append("| - | - | V%d at (%.2f, %.2f), %.1f C: **false positive** | - | - | - |" % (v.id, q[0], q[1], v.peakC))
     rep += ["", "## Pictures", "",
-            "![temperature](top_temperature.png)", "", "![height](top_height.png)", "",
-            "![binarised](top_binarised.png) (white rings: true victims; magenta: found)", "",
-            "Open `map.ply` / `map_binarised.ply` in CloudCompare or MeshLab (float `temperature` property).", ""]
+            "Top views at 2 cm per pixel: the structure shaded by height (walls and tall things dark), the "
+            "temperature colour where measured, victims found as numbered cyan markers with their peak "
+            "temperature, the true victims as white rings.", "",
+            "![temperature](top_temperature.png)", "",
+            "![structure](top_height.png)", "", "![binarised](top_binarised.png)", "",
+            "The whole map in perspective, ceiling cut away, temperature-coloured:", "",
+            "![oblique](oblique.png)", "", "![oblique from the north-east](oblique_ne.png)", "",
+            "Thermal coverage (section Thermal coverage): green reachable and measured, magenta reachable and "
+            "not measured, grey out of the camera's reach:", "", "![coverage](coverage.png)", "",
+            "## Each victim: the thermal frames that saw it, and its 3D cluster", ""]
+    for vp in pictures["victims"]:
+        rep += ["### V%d" % vp["id"], "",
+                "%d thermal frames saw it (within 8 m, warm in its box); shown: the one that saw most of it, and "
+                "the first and the last of those that saw at least half as much." % vp["frames_seen"], ""]
+        rep += ["![V%d %s](%s)" % (vp["id"], text, f) for f, text in vp["frames"]]
+        rep += ["", "![V%d cluster](%s)" % (vp["id"], vp["cluster"]), ""]
+    rep += ["Open `map.ply` / `map_binarised.ply` in CloudCompare or MeshLab (float `temperature` property).", ""]
     with open(os.path.join(a.out, "report.md"), "w") as f:
         f.write("\n".join(rep))
     say("victims: %d of %d found, %d false, max error %s m" % (len(found), len(truth), false_pos, max_err))
