@@ -295,9 +295,9 @@ TEST(Pipeline, ChunkedFusionReproducesTheWholeSweepOnAStaticScene) {
   EXPECT_EQ(b.end_us, s.endUs());
 }
 
-// The thermal fallback: one frame 1 s before the sweep's last chunk sees the whole wall. With the
-// shipped margin (0.25 s) that chunk's points get no temperature from it; with a fallback margin
-// of 1.5 s they get exactly what the whole-sweep fusion (every frame for every point) gives them,
+// The thermal fallback: one frame 1 s before the sweep's last chunk sees the whole wall. Without
+// the fallback (margin 0.25 s) the later chunks' points get no temperature from it; with a fallback
+// margin of 1.5 s they get exactly what the whole-sweep fusion (every frame for every point) gives them,
 // and the chunks that had a frame of their own keep theirs.
 TEST(Pipeline, ThermalFallbackTakesFartherFramesOnlyWhereNoneWasNear) {
   const LaserRig rig = synth::noddingRig();
@@ -320,6 +320,7 @@ TEST(Pipeline, ThermalFallbackTakesFartherFramesOnlyWhereNoneWasNear) {
   whole.chunk_s = 0;
   const FusedCloud ref = fuseChunked(fuser, s, pb, {}, tp, whole, 25.0f);
   ChunkConfig near;
+  near.thermal_fallback_margin_s = 0;
   const FusedCloud a = fuseChunked(fuser, s, pb, {}, tp, near, 25.0f);
   ChunkConfig fallback;
   fallback.thermal_fallback_margin_s = 1.5;

@@ -63,8 +63,10 @@ struct ChunkConfig {
   // Points of a chunk that no thermal frame within image_margin_s gave a temperature (not mixed
   // edges) take one from the thermal frames within this margin, in a second fusion of the chunk
   // with those frames only (the same validity rules; the depth buffer is still the chunk's).
+  // Half a 6 rpm sweep: with the pan tracking the laser every other sweep (docs/thermal-coverage.md)
+  // the legs back see each azimuth within 2.5 s of the laser for the middle 90 deg.
   // 0 (or <= image_margin_s): off.
-  double thermal_fallback_margin_s = 0.0;
+  double thermal_fallback_margin_s = 2.5;
 };
 
 // Fuses the sweep chunk by chunk (see above); grid_index refers to the whole sweep's grid.
