@@ -306,6 +306,9 @@ def write_pictures(out, xyz, temp, hot, hot_c, brgb, cov_class, poses, truth, vi
 
     vdir = os.path.join(out, "victims")
     os.makedirs(vdir, exist_ok=True)
+    for name in os.listdir(vdir):  # a previous run's pictures
+        if re.match(r"victim_\d+_(frame_\d+|cluster)\.png$", name):
+            os.remove(os.path.join(vdir, name))
     T_scene_map = np.linalg.inv(T_map_scene)
     shown = []
     for v in victims:
@@ -341,8 +344,11 @@ def write_pictures(out, xyz, temp, hot, hot_c, brgb, cov_class, poses, truth, vi
             rcimage.write_png(os.path.join(vdir, name), np.concatenate([top, pad], axis=0))
             files.append(("victims/" + name, "frame at %.1f s, %.1f m away, peak %.1f C" % (stamp / 1e6, dist, peak)))
         cname = "victim_%d_cluster.png" % v.id
+        near_kf = min(poses, key=lambda k: math.hypot(k.worldFromRobot.tx - c_map[0], k.worldFromRobot.ty - c_map[1]),
+                      default=None)
+        toward = None if near_kf is None else (near_kf.worldFromRobot.tx, near_kf.worldFromRobot.ty)
         rcimage.write_png(os.path.join(vdir, cname), dp.cluster_views(
-            xyz, temp, c_map, half, title="V%d  PEAK %.1f C  MEAN %.1f C  %d POINTS  GREY: NOT MEASURED"
+            xyz, temp, c_map, half, toward_xy=toward, title="V%d  PEAK %.1f C  MEAN %.1f C  %d POINTS  GREY: NOT MEASURED"
                                           % (v.id, v.peakC, v.meanC, v.points)))
         shown.append({"id": v.id, "frames": files, "frames_seen": len(crops), "cluster": "victims/" + cname})
     return {"victims": shown}

@@ -329,13 +329,14 @@ def oblique_view(xyz, temperature, z_cut=1.9, width=1800, height=1100, victims=(
     return img
 
 
-def cluster_views(xyz, temperature, centre, half_extent, size=(520, 420), title=None):
-    """A victim's neighbourhood (its extent plus 0.4 m, below 1.3 m above its base) from above
-    and from the side at 30 deg, side by side with a label row. Returns the image."""
+def cluster_views(xyz, temperature, centre, half_extent, size=(520, 420), title=None, toward_xy=None):
+    """A victim's neighbourhood (its extent plus 0.4 m, up to 0.3 m above its top) from above and
+    from the side at 30 deg (from toward_xy, e.g. where the robot passed, so that the wall it lies
+    or sits against is behind it), side by side with a label row. Returns the image."""
     xyz = np.asarray(xyz, dtype=np.float64)
     cx, cy, cz = centre
     hx, hy = half_extent[0] + 0.4, half_extent[1] + 0.4
-    m = (np.abs(xyz[:, 0] - cx) < hx) & (np.abs(xyz[:, 1] - cy) < hy) & (xyz[:, 2] < cz + 1.3)
+    m = (np.abs(xyz[:, 0] - cx) < hx) & (np.abs(xyz[:, 1] - cy) < hy) & (xyz[:, 2] < cz + half_extent[2] + 0.3)
     p, t = xyz[m], np.asarray(temperature)[m]
     W, H = size
     if len(p) == 0:
@@ -345,10 +346,14 @@ def cluster_views(xyz, temperature, centre, half_extent, size=(520, 420), title=
     target = np.array([cx, cy, cz])
     top = render(p, col, target + np.array([0.0, -0.001, 3.0 * reach]), target, W, H, fov_deg=40, point_m=0.04,
                  up=(0.0, 1.0, 0.0))
-    side_eye = target + np.array([-2.2 * reach * 0.5, -2.2 * reach * 0.866, 1.3 * reach])
+    d = np.array([-0.5, -0.866])
+    if toward_xy is not None and math.hypot(toward_xy[0] - cx, toward_xy[1] - cy) > 1e-3:
+        d = np.array([toward_xy[0] - cx, toward_xy[1] - cy])
+        d /= np.linalg.norm(d)
+    side_eye = target + np.array([2.2 * reach * d[0], 2.2 * reach * d[1], 1.3 * reach])
     side = render(p, col, side_eye, target, W, H, fov_deg=45, point_m=0.04)
     rcimage.draw_text(top, 8, 8, "FROM ABOVE", scale=3)
-    rcimage.draw_text(side, 8, 8, "FROM THE SIDE (30 DEG)", scale=3)
+    rcimage.draw_text(side, 8, 8, "FROM THE ROBOT SIDE (30 DEG)", scale=3)
     pic = np.concatenate([top, np.full((H, 6, 3), 60, dtype=np.uint8), side], axis=1)
     if title:
         head = np.full((30, pic.shape[1], 3), 24, dtype=np.uint8)
