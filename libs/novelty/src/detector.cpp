@@ -363,6 +363,78 @@ void DetectorConfig::validate() const {
   if (levels < 2 || levels > 8) throw NoveltyError("config: levels must be in 2..8");
   if (!(mahalanobis_k > 0.5 && mahalanobis_k < 50)) throw NoveltyError("config: mahalanobis_k must be in (0.5, 50)");
   if (align_iterations < 0 || align_iterations > 100) throw NoveltyError("config: align_iterations must be in 0..100");
+  support.validate();
+}
+
+void SupportSettings::validate() const {
+  if (!(ring_m > 0 && ring_m < 10)) throw NoveltyError("support: ring_m must be in (0, 10) m");
+  if (!(max_gap_m > 0 && max_gap_m < 10)) throw NoveltyError("support: max_gap_m must be in (0, 10) m");
+  if (!(sigma_m > 0 && sigma_m < 1)) throw NoveltyError("support: sigma_m must be in (0, 1) m");
+}
+
+std::optional<SupportPlane> findSupportPlane(const Points& map, const std::vector<Eigen::Vector3d>& obj,
+                                             const SupportSettings& s, const Eigen::Isometry3f* T_map) {
+  s.validate();
+  std::vector<Eigen::Vector3d> o;
+  for (const auto& q : obj)
+    if (q.allFinite()) o.push_back(q);
+  if (o.empty()) throw NoveltyError("support: the object has no finite points");
+  // The footprint: horizontal centre and radius (98 %), the lowest points (2 % height quantile).
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (const auto& q : o) c += q.head<2>();
+  c /= double(o.size());
+  std::vector<double> rad, z;
+  for (const auto& q : o) rad.push_back((q.head<2>() - c).norm()), z.push_back(q.z());
+  std::sort(rad.begin(), rad.end());
+  std::sort(z.begin(), z.end());
+  const double r_obj = rad[size_t(0.98 * double(rad.size() - 1))];
+  const double z_low = z[size_t(0.02 * double(z.size() - 1))];
+  const double reach = r_obj + s.ring_m;
+  const double band = 3 * s.sigma_m;
+  // Candidates: below the object's lowest points (and a band above them: the floor's own noise).
+  std::vector<Eigen::Vector3d> cand;
+  for (const auto& q0 : map) {
+    if (!q0.allFinite()) continue;
+    const Eigen::Vector3d q = (T_map ? Eigen::Vector3f(*T_map * q0) : q0).cast<double>();
+    if (q.z() > z_low + band || q.z() < z_low - s.max_gap_m - band) continue;
+    if ((q.head<2>() - c).norm() > reach) continue;
+    cand.push_back(q);
+  }
+  if (cand.size() < 30) return std::nullopt;
+  // The densest 1 cm height bin starts a horizontal plane.
+  const double z0 = z_low - s.max_gap_m - band;
+  const int nb = int(std::ceil((s.max_gap_m + 2 * band) / 0.01)) + 1;
+  std::vector<int> hist(size_t(nb), 0);
+  for (const auto& q : cand) ++hist[size_t(std::clamp(int((q.z() - z0) / 0.01), 0, nb - 1))];
+  const int peak = int(std::max_element(hist.begin(), hist.end()) - hist.begin());
+  Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
+  double d = z0 + 0.01 * (peak + 0.5);
+  size_t support = 0;
+  for (int round = 0; round < 3; ++round) {
+    Eigen::Vector3d m = Eigen::Vector3d::Zero();
+    std::vector<const Eigen::Vector3d*> in;
+    const double tol = round == 0 ? std::max(band, 0.01) : band;
+    for (const auto& q : cand)
+      if (std::abs(n.dot(q) - d) <= tol) in.push_back(&q), m += q;
+    support = in.size();
+    if (support < 30) return std::nullopt;
+    m /= double(support);
+    Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+    for (const auto* q : in) C += (*q - m) * (*q - m).transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+    n = es.eigenvectors().col(0);
+    if (n.z() < 0) n = -n;
+    d = n.dot(m);
+  }
+  if (n.z() < std::cos(20.0 * M_PI / 180)) return std::nullopt;
+  // The object's lowest points above the plane, under the footprint's centre.
+  const double plane_z = (d - n.x() * c.x() - n.y() * c.y()) / n.z();
+  const double gap = (z_low - plane_z) * n.z();
+  if (gap > s.max_gap_m || gap < -band) return std::nullopt;
+  SupportPlane pl;
+  pl.normal = n;
+  pl.offset_m = d;
+  return pl;
 }
 
 namespace {
@@ -568,12 +640,19 @@ DetectionResult detectImpl(const Points& reference, const Points& current_in, co
   if (cfg.fit_superquadrics) {
     SuperquadricSettings ss;
     ss.noise_sigma_m = std::max(0.003, res.noise_sigma_m);
+    SupportSettings sup = cfg.support;
+    sup.sigma_m = std::max(0.003, res.noise_sigma_m);
     tbb::parallel_for(size_t(0), res.objects.size(), [&](size_t i) {
       auto& o = res.objects[i];
       if (o.points.size() < 30) return;
       std::vector<Eigen::Vector3d> p(o.points.size());
       for (size_t j = 0; j < p.size(); ++j) p[j] = o.points[j].cast<double>();
-      o.shape = fitSuperquadric(p, ss);
+      // The plane it stands on, from its own map (the current one, moved into the reference frame,
+      // for what appeared).
+      std::optional<SupportPlane> plane;
+      if (cfg.fit_on_support)
+        plane = o.appeared ? findSupportPlane(current_in, p, sup, Tcur ? &*Tcur : nullptr) : findSupportPlane(reference, p, sup);
+      o.shape = plane ? fitObjectShape(p, &*plane, ss) : fitObjectShape(p, nullptr, ss);
       o.has_shape = true;
     });
   }

@@ -107,10 +107,58 @@ TEST(Detector, FindsTheBoxAndItsShape) {
   ASSERT_TRUE(o.has_shape);
   std::vector<double> a_sorted = {o.shape.a.x(), o.shape.a.y(), o.shape.a.z()};
   std::sort(a_sorted.begin(), a_sorted.end());
-  // The height is fitted to the points above that band: up to ~1.5 cm short (a3 = 0.15).
-  EXPECT_NEAR(a_sorted[0], 0.15, 0.02);
-  EXPECT_NEAR(a_sorted[1], 0.20, 0.015);
-  EXPECT_NEAR(a_sorted[2], 0.25, 0.015);
+  // The segmented points stop above that band, but the box stands on the floor (z = 0, found in
+  // the current map around it), so the fit spans the whole box: its height and centre are the
+  // truth's to the noise (5 mm) and the sampling (2.5 cm / 2 on the box).
+  EXPECT_TRUE(o.shape.on_plane);
+  EXPECT_NEAR(a_sorted[0], 0.15, 0.006);
+  EXPECT_NEAR(a_sorted[1], 0.20, 0.01);
+  EXPECT_NEAR(a_sorted[2], 0.25, 0.01);
+  EXPECT_LT((o.shape.T_world_object.translation() - Eigen::Vector3d(1.5, 0.8, 0.15)).norm(), 0.01);
+  // Without the support the old bias is back (the condition the support removes): the centre
+  // is more than 1 cm too high.
+  DetectorConfig free_cfg;
+  free_cfg.fit_on_support = false;
+  const auto rf = detectNovelty(a.pts, b.pts, free_cfg);
+  ASSERT_EQ(rf.objects.size(), 1u);
+  ASSERT_TRUE(rf.objects[0].has_shape);
+  EXPECT_FALSE(rf.objects[0].shape.on_plane);
+  EXPECT_GT(rf.objects[0].shape.T_world_object.translation().z() - 0.15, 0.01);
+}
+
+// The support of an object: the plane under it in its own map (a floor at z = 0.02, 5 mm noise),
+// found to the noise; none for an object far above any plane, or without a map around it.
+TEST(Detector, SupportPlaneUnderAnObject) {
+  std::mt19937_64 rng(21);
+  std::normal_distribution<double> g(0, 0.005);
+  std::uniform_real_distribution<double> u(-1.5, 1.5);
+  Points floor;
+  for (int i = 0; i < 20000; ++i) floor.emplace_back(float(u(rng)), float(u(rng)), float(0.02 + g(rng)));
+  // An object (its sides from 6 cm up to 30 cm) at (0.3, -0.2), and the same 0.5 m higher.
+  std::vector<Eigen::Vector3d> obj, lifted;
+  for (int i = 0; i < 400; ++i) {
+    const double ang = 2 * M_PI * i / 400.0, z = 0.06 + 0.24 * (i % 17) / 16.0;
+    obj.emplace_back(0.3 + 0.2 * std::cos(ang), -0.2 + 0.2 * std::sin(ang), z);
+    lifted.push_back(obj.back() + Eigen::Vector3d(0, 0, 0.5));
+  }
+  SupportSettings s;
+  s.sigma_m = 0.005;
+  const auto pl = findSupportPlane(floor, obj, s);
+  ASSERT_TRUE(pl.has_value());
+  EXPECT_GT(pl->normal.z(), std::cos(0.5 * M_PI / 180));
+  EXPECT_NEAR(pl->offset_m / pl->normal.z(), 0.02, 0.002);
+  // A tilted floor (4 deg about y), moved by T_map: the plane follows.
+  Eigen::Isometry3f T = Eigen::Isometry3f::Identity();
+  T.linear() = Eigen::AngleAxisf(4.0f * float(M_PI) / 180, Eigen::Vector3f::UnitY()).toRotationMatrix();
+  const auto tilted = findSupportPlane(floor, obj, s, &T);
+  ASSERT_TRUE(tilted.has_value());
+  EXPECT_NEAR(std::acos(tilted->normal.z()) * 180 / M_PI, 4.0, 0.3);
+  EXPECT_FALSE(findSupportPlane(floor, lifted, s).has_value());
+  EXPECT_FALSE(findSupportPlane(Points(100, Eigen::Vector3f(5, 5, 0)), obj, s).has_value());
+  EXPECT_THROW(findSupportPlane(floor, {}, s), NoveltyError);
+  SupportSettings bad = s;
+  bad.max_gap_m = -1;
+  EXPECT_THROW(findSupportPlane(floor, obj, bad), NoveltyError);
 }
 
 TEST(Detector, SwappedInputsGiveWhatDisappeared) {

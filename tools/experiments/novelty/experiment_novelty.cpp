@@ -378,6 +378,24 @@ int main(int argc, char** argv) {
           removed_found += removed;
           if (!best->has_shape) continue;
           const ShapeError e = shapeError(best->shape, truthShape(S.primitives()[pi]));
+          if (const char* dump = std::getenv("RC_NOVELTY_DUMP")) {
+            // Diagnostic: the object's points, its own map around it (reference frame) and the truth.
+            const std::string fn = std::string(dump) + "/seed" + std::to_string(seed) + "_" + c.name + "_" +
+                                   (appeared ? "app" : "dis") + ".txt";
+            std::ofstream d(fn);
+            const SuperquadricParams ts = truthShape(S.primitives()[pi]);
+            d << "T " << ts.a.transpose() << " " << ts.e1 << " " << ts.e2 << " " << ts.T_world_object.translation().transpose()
+              << " " << Eigen::Map<const Eigen::Matrix<double, 9, 1>>(Eigen::Matrix3d(ts.T_world_object.linear()).data()).transpose() << "\n";
+            d << "S " << r.noise_sigma_m << "\n";
+            for (const auto& q : best->points) d << "O " << q.transpose() << "\n";
+            const auto& P = appeared ? B : A;
+            const Eigen::Isometry3f Tm = appeared ? r.T_reference_current.cast<float>() : Eigen::Isometry3f::Identity();
+            for (const auto& q0 : P) {
+              const Eigen::Vector3f q = Tm * q0;
+              if ((q.head<2>().cast<double>() - best->centroid.head<2>()).norm() < 1.0 && q.z() < 1.0) d << "M " << q.transpose() << "\n";
+            }
+            for (const auto& o : (appeared ? views.current : views.reference)) d << "V " << (Tm * o).transpose() << "\n";
+          }
           size_pct.push_back(e.size_pct);
           pos_m.push_back(e.position_m);
           rot_deg.push_back(e.rotation_deg);

@@ -20,10 +20,18 @@
 #include <rc/novelty/gmm.hpp>
 #include <rc/novelty/superquadric.hpp>
 #include <rc/novelty/voxel.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace rc::novelty {
+
+struct SupportSettings {
+  double ring_m = 0.3;        // horizontal reach beyond the object's footprint, m
+  double max_gap_m = 0.15;    // the object's lowest points at most this above the plane, m (where it is looked for)
+  double sigma_m = 0.01;      // the map's noise (the inlier band is 3 sigma)
+  void validate() const;      // throws NoveltyError naming the field
+};
 
 struct DetectorConfig {
   double voxel_m = 0.05;          // level-0 voxel edge (sampling scale), m
@@ -33,9 +41,13 @@ struct DetectorConfig {
   int align_iterations = 12;
   double min_object_m2 = 0.01;    // objects smaller than this surface area are dropped, m^2
   bool fit_superquadrics = true;
+  // Superquadrics of objects standing on a plane of their own map are fitted down to it
+  // (findSupportPlane, fitObjectShape); false: the free fit only.
+  bool fit_on_support = true;
   bool detect_disappeared = true;
   uint64_t seed = 1;
   PyramidFitSettings gmm;
+  SupportSettings support;        // sigma_m is set from the measured noise
   // Throws NoveltyError naming the field.
   void validate() const;
 };
@@ -72,6 +84,17 @@ struct DetectionResult {
 // NoveltyError on bad input (fewer than 50 finite points, bad config).
 DetectionResult detectNovelty(const Points& reference, const Points& current,
                               const DetectorConfig& config = {});
+
+// The plane an object stands on, from its own map around it (the map's z axis is up, as a map
+// built from a ground robot's poses is): the map points within `ring_m` of the object's footprint
+// and at most `max_gap_m` below its lowest points (its 2 % height quantile), the densest 1 cm height bin of them as
+// the start, then least squares over the points within 3 sigma of the plane (three rounds). The
+// plane is returned when at least 30 points support it, it is tilted less than 20 deg from
+// horizontal and the object's lowest points are at most `max_gap_m` above it under the
+// footprint's centre (an object higher than that above a plane is not "on" it). Throws NoveltyError on an empty object.
+// `T_map` (optional) moves the map's points into the object's frame.
+std::optional<SupportPlane> findSupportPlane(const Points& map, const std::vector<Eigen::Vector3d>& object_points,
+                                             const SupportSettings& s = {}, const Eigen::Isometry3f* T_map = nullptr);
 
 // Where each map was scanned from: the sensor origins of its sweeps, in that map's own frame
 // (the reference's, and the current's before the residual alignment).

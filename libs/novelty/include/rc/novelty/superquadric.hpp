@@ -24,6 +24,7 @@ struct SuperquadricParams {
   double residual_m = 0;   // RMS radial distance of the inliers, m
   double inlier_fraction = 0;
   int iterations = 0;
+  bool on_plane = false;   // fitted standing on a SupportPlane (fitSuperquadricOnPlane)
 };
 
 struct SuperquadricSettings {
@@ -42,6 +43,30 @@ Eigen::Vector3d surfacePoint(const SuperquadricParams& sq, double eta, double om
 // Throws NoveltyError with fewer than 10 points.
 SuperquadricParams fitSuperquadric(const std::vector<Eigen::Vector3d>& points,
                                    const SuperquadricSettings& s = {});
+
+// A plane an object stands on: the points x with normal . x = offset_m (normal a unit vector,
+// pointing from the plane towards the object).
+struct SupportPlane {
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+  double offset_m = 0;
+};
+
+// The same fit for an object standing on `plane`: one of its axes along the plane's normal and
+// its lowest point on the plane (the centre at offset + a_k along the normal), free in yaw about
+// the normal, in position along the plane, in size and shape (8 parameters). For a laser map the
+// band of an object within a few noise sigma of its support cannot be told from the support, so
+// its points stop short of the plane; constrained this way the fit still spans the whole object.
+// Starts: each object axis along the normal, the principal direction in the plane and 45 deg from
+// it, both start exponents. Throws NoveltyError with fewer than 10 points or a bad plane.
+SuperquadricParams fitSuperquadricOnPlane(const std::vector<Eigen::Vector3d>& points, const SupportPlane& plane,
+                                          const SuperquadricSettings& s = {});
+
+// The shape of a segmented object: the free fit and, given a support plane, the fit on it. The fit
+// on the plane is taken unless it explains the points clearly worse than the free one (an
+// inlier fraction lower by more than 0.05, or an RMS residual larger by more than half the noise
+// sigma): an object standing tilted, or not on that plane, keeps its free fit.
+SuperquadricParams fitObjectShape(const std::vector<Eigen::Vector3d>& points, const SupportPlane* plane,
+                                  const SuperquadricSettings& s = {});
 
 // Error of a fit against a true superquadric after resolving its symmetries: axes paired by
 // size, signs chosen to minimise the angle. rotation_deg compares the axes that are defined (for
