@@ -149,6 +149,8 @@ int main(int argc, char* argv[]) {
     s.cfg.mahalanobis_k = cfg.number("Novelty.K", s.cfg.mahalanobis_k);
     s.cfg.detect_disappeared = cfg.flag("Novelty.Disappeared", true);
     s.cfg.fit_superquadrics = cfg.flag("Novelty.Superquadrics", true);
+    // Objects standing on a plane of their own map are fitted down to it (docs/novelty.md, step 8).
+    s.cfg.fit_on_support = cfg.flag("Novelty.FitOnSupport", true);
     s.cfg.refine_alignment = cfg.flag("Novelty.RefineAlignment", true);
     try {
       s.cfg.validate();

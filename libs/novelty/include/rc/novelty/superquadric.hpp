@@ -29,7 +29,10 @@ struct SuperquadricParams {
 
 struct SuperquadricSettings {
   double noise_sigma_m = 0.01;  // expected surface noise (robust scale)
-  double outlier_ratio = 0.1;   // prior outlier probability
+  // Prior outlier probability: even odds, so the data decide. A laser map has mixed returns at the
+  // silhouette of a face seen at a grazing angle, in the face's plane beyond its edge; with a
+  // prior of 0.1 the fit of some boxes stretched 2-3 cm over them (tuning seeds 101-110).
+  double outlier_ratio = 0.5;
   int max_iterations = 60;
   int max_points = 1000;        // subsampled (deterministically) above this
 };
