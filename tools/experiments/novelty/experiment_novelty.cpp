@@ -24,6 +24,9 @@
 //
 //   experiment_novelty --scenes DIR --cache DIR --seed N --out JSON [--png PNG] [--case NAME]
 //                      [--k K] [--export DIR] [--rig etc/rigs/nodding.conf] [--no-visibility]
+// RC_NOVELTY_DUMP=DIR (diagnostic): per matched object a text file of its points (O), its own map
+// within 1 m (M), its map's viewpoints (V), the noise (S) and the true shape (T: a, e1, e2, centre,
+// rotation column-major).
 #include "sim_sweeps.hpp"
 
 #include <rc/geometry/rig.hpp>
