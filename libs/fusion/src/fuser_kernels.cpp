@@ -1,7 +1,7 @@
 // The generic kernels of the fuser: every per-point loop, written so that GCC vectorises it
 // (float structure of arrays, branch-free selects, masks instead of 0/1 integers where GCC 12
 // gives up otherwise) and cloned for AVX-512, AVX2 and baseline x86-64 (target_clones: the loader
-// picks the clone for the CPU). After them: the two kernel tables (the AVX-512 one takes four
+// picks the clone for the CPU). After them: the two kernel tables (the AVX-512 one takes five
 // kernels from fuser_kernels_avx512.cpp), their selection, and the helpers of both passes.
 // docs/fusion-algorithms.md explains the choices.
 #include "fuser_impl.hpp"
@@ -523,9 +523,9 @@ constexpr KernelTable kGeneric{FuserKernels::Generic, jointSeries, beamPoints, c
                                blockSpheres,          cullSpheres, cullChunk,  splatRuns, edgeMap,
                                scoreThermal,          scoreRgb,    explainFlags};
 #if defined(__x86_64__)
-// The generic set with the four hand-written kernels of fuser_kernels_avx512.cpp.
+// The generic set with the five hand-written kernels of fuser_kernels_avx512.cpp.
 constexpr KernelTable kAvx512{FuserKernels::Avx512, jointSeries,          beamPoints, avx512::copyRun,
-                              gridLine,             avx512::blockSpheres, cullSpheres, avx512::cullChunk,
+                              avx512::gridLine,             avx512::blockSpheres, cullSpheres, avx512::cullChunk,
                               splatRuns,            avx512::edgeMap,      scoreThermal, scoreRgb,
                               explainFlags};
 #endif

@@ -6,8 +6,8 @@
 //  - generic (fuser_kernels.cpp): loops written so that GCC vectorises them, each cloned for
 //    AVX-512, AVX2 and baseline x86-64 (target_clones, picked by the loader);
 //  - AVX-512 (fuser_kernels_avx512.cpp, its own translation unit compiled with -mavx512f
-//    -mavx512dq): the generic set with hand-written intrinsics for the four kernels that GCC
-//    vectorises poorly (copyRun, blockSpheres, cullChunk, edgeMap).
+//    -mavx512dq): the generic set with hand-written intrinsics for the five kernels that GCC
+//    vectorises poorly (copyRun, blockSpheres, cullChunk, edgeMap, gridLine).
 // A Fuser picks one table when it is made (FuserKernels) and calls every kernel through it.
 //
 // This header is included by the AVX-512 translation unit, so it holds plain data and
@@ -191,6 +191,9 @@ void blockSpheres(const float* x, const float* y, const float* z, size_t n, floa
                   float* sr);
 void cullChunk(const PreparedCamera& pc, const Frustum& f, Spheres groups, Spheres blocks, uint64_t* words);
 void edgeMap(const float* T, int W, int H, float step_c, uint32_t* out, uint32_t* row);
+void gridLine(const GridLineArgs& G, int lo, int hi, const float* X, const float* Y, const float* Z, const float* R,
+              const float* PX, const float* PY, const float* PZ, const float* PR, const float* NX, const float* NY,
+              const float* NZ, const float* NR, uint8_t* mixed, float* onx, float* ony, float* onz);
 }  // namespace avx512
 #endif
 

@@ -1,4 +1,4 @@
-// The hand-written AVX-512 kernels of the fuser, for the four loops GCC vectorises poorly. This
+// The hand-written AVX-512 kernels of the fuser, for the five loops GCC vectorises poorly. This
 // translation unit is compiled with -mavx512f -mavx512dq (libs/fusion/CMakeLists.txt), so nothing
 // in it may run before the CPU check of selectKernels: no static initialisers, and no inline or
 // template code shared with other translation units (a copy compiled here could be the one the
@@ -169,6 +169,79 @@ void edgeMap(const float* __restrict T, int W, int H, float step_c, uint32_t* __
     w |= uint32_t(!(std::fabs(r0[W - 1] - r1[W - 1]) <= step_c)) << 31;
     o[W / 32 - 1] = w;
   }
+}
+
+// gridLine (GCC vectorises the generic one over 32 beams at a time, for the byte of `mixed`, with
+// 256-bit vectors and most of its values spilled to the stack). Its bits: in the generic kernel
+// (fuser_kernels.cpp, the avx512f clone) the vectorised beams, every whole 16 of a call, are
+// computed with a separate multiply and add for each a * b + c of the source (GCC forms no FMA
+// there), and the rest of a call, fewer than 16 beams, by its scalar loop, which contracts them
+// to FMAs. So here: the whole 16s with the _round_ forms of multiply, add and subtract (which GCC
+// never contracts), in the source's order of operations, and the rest by the generic kernel.
+void gridLine(const GridLineArgs& G, int lo, int hi, const float* __restrict X, const float* __restrict Y,
+              const float* __restrict Z, const float* __restrict R, const float* __restrict PX,
+              const float* __restrict PY, const float* __restrict PZ, const float* __restrict PR,
+              const float* __restrict NX, const float* __restrict NY, const float* __restrict NZ,
+              const float* __restrict NR, uint8_t* __restrict mixed, float* __restrict onx, float* __restrict ony,
+              float* __restrict onz) {
+  constexpr int kR = _MM_FROUND_CUR_DIRECTION;
+  auto mul = [](__m512 a, __m512 b) { return _mm512_mul_round_ps(a, b, kR); };
+  auto add = [](__m512 a, __m512 b) { return _mm512_add_round_ps(a, b, kR); };
+  auto sub = [](__m512 a, __m512 b) { return _mm512_sub_round_ps(a, b, kR); };
+  const int n16 = (hi - lo) / 16 * 16;
+  const __m512 ja = _mm512_set1_ps(G.ja), jr = _mm512_set1_ps(G.jr), dmax2 = _mm512_set1_ps(G.dmax2);
+  const __m512 nan = _mm512_set1_ps(std::numeric_limits<float>::quiet_NaN());
+  const __m512 zero = _mm512_setzero_ps();
+  const int el = G.el, er = G.er;
+  const __mmask16 all = 0xffff;
+  const __mmask16 mel = el ? all : 0, mer = er ? all : 0, mep = G.ep ? all : 0, men = G.en ? all : 0;
+  const __mmask16 nj = G.none_jump ? all : 0;
+  auto absv = [](__m512 a) { return _mm512_castsi512_ps(_mm512_and_si512(_mm512_castps_si512(a), _mm512_set1_epi32(0x7fffffff))); };
+  // |r - q| > ja + jr * std::min(r, q) (std::min(r, q) = _mm512_min_ps(q, r), NaN included).
+  auto jump = [&](__m512 r, __m512 q) {
+    return _mm512_cmp_ps_mask(absv(sub(r, q)), add(ja, mul(jr, _mm512_min_ps(q, r))), _CMP_GT_OQ);
+  };
+  for (int i = 0; i < n16; i += 16) {
+    const int b = lo + i;
+    const __m512 r = _mm512_loadu_ps(R + b), x = _mm512_loadu_ps(X + b), y = _mm512_loadu_ps(Y + b),
+                 z = _mm512_loadu_ps(Z + b);
+    const __mmask16 self = _mm512_cmp_ps_mask(r, r, _CMP_ORD_Q);
+    const __m512 rl = _mm512_loadu_ps(R + b - el), rr = _mm512_loadu_ps(R + b + er), rp = _mm512_loadu_ps(PR + b),
+                 rn = _mm512_loadu_ps(NR + b);
+    const __mmask16 hl = mel & _mm512_cmp_ps_mask(rl, rl, _CMP_ORD_Q), hr = mer & _mm512_cmp_ps_mask(rr, rr, _CMP_ORD_Q);
+    const __mmask16 hp = mep & _mm512_cmp_ps_mask(rp, rp, _CMP_ORD_Q), hn = men & _mm512_cmp_ps_mask(rn, rn, _CMP_ORD_Q);
+    const __mmask16 jl = jump(r, rl), jrr = jump(r, rr), jp = jump(r, rp), jn = jump(r, rn);
+    const __mmask16 ml = (hl & jl) | (mel & ~hl & nj), mr = (hr & jrr) | (mer & ~hr & nj);
+    const __mmask16 mp = (hp & jp) | (mep & ~hp & nj), mn = (hn & jn) | (men & ~hn & nj);
+    const __mmask16 mx = G.any_jump ? (ml | mr | mp | mn) : ((ml & mr) | (mp & mn));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(mixed + b),
+                     _mm512_cvtepi32_epi8(_mm512_maskz_mov_epi32(self & mx, _mm512_set1_epi32(1))));
+    const __m512 xl = _mm512_loadu_ps(X + b - el), yl = _mm512_loadu_ps(Y + b - el), zl = _mm512_loadu_ps(Z + b - el);
+    const __m512 xr = _mm512_loadu_ps(X + b + er), yr = _mm512_loadu_ps(Y + b + er), zr = _mm512_loadu_ps(Z + b + er);
+    const __m512 xp = _mm512_loadu_ps(PX + b), yp = _mm512_loadu_ps(PY + b), zp = _mm512_loadu_ps(PZ + b);
+    const __m512 xn = _mm512_loadu_ps(NX + b), yn = _mm512_loadu_ps(NY + b), zn = _mm512_loadu_ps(NZ + b);
+    // (a - x)^2 + (b - y)^2 + (c - z)^2 <= dmax2, left to right.
+    auto near = [&](__m512 a, __m512 bb, __m512 c) {
+      const __m512 dx = sub(a, x), dy = sub(bb, y), dz = sub(c, z);
+      return _mm512_cmp_ps_mask(add(add(mul(dx, dx), mul(dy, dy)), mul(dz, dz)), dmax2, _CMP_LE_OQ);
+    };
+    const __mmask16 ul = hl & ~jl & near(xl, yl, zl), ur = hr & ~jrr & near(xr, yr, zr);
+    const __mmask16 up = hp & ~jp & near(xp, yp, zp), un = hn & ~jn & near(xn, yn, zn);
+    const __m512 ax = _mm512_mask_mov_ps(x, ur, xr), ay = _mm512_mask_mov_ps(y, ur, yr), az = _mm512_mask_mov_ps(z, ur, zr);
+    const __m512 bx = _mm512_mask_mov_ps(x, ul, xl), by = _mm512_mask_mov_ps(y, ul, yl), bz = _mm512_mask_mov_ps(z, ul, zl);
+    const __m512 cx_ = _mm512_mask_mov_ps(x, un, xn), cy_ = _mm512_mask_mov_ps(y, un, yn), cz_ = _mm512_mask_mov_ps(z, un, zn);
+    const __m512 dx_ = _mm512_mask_mov_ps(x, up, xp), dy_ = _mm512_mask_mov_ps(y, up, yp), dz_ = _mm512_mask_mov_ps(z, up, zp);
+    const __m512 ux = sub(ax, bx), uy = sub(ay, by), uz = sub(az, bz);
+    const __m512 vx = sub(cx_, dx_), vy = sub(cy_, dy_), vz = sub(cz_, dz_);
+    const __m512 cx = sub(mul(uy, vz), mul(uz, vy)), cy = sub(mul(uz, vx), mul(ux, vz)), cz = sub(mul(ux, vy), mul(uy, vx));
+    const __m512 len = _mm512_sqrt_ps(add(add(mul(cx, cx), mul(cy, cy)), mul(cz, cz)));
+    const __mmask16 ok = self & (ul | ur) & (up | un) & _mm512_cmp_ps_mask(len, zero, _CMP_GT_OQ);
+    _mm512_storeu_ps(onx + b, _mm512_mask_div_ps(nan, ok, cx, len));
+    _mm512_storeu_ps(ony + b, _mm512_mask_div_ps(nan, ok, cy, len));
+    _mm512_storeu_ps(onz + b, _mm512_mask_div_ps(nan, ok, cz, len));
+  }
+  if (lo + n16 < hi)
+    genericKernels().gridLine(G, lo + n16, hi, X, Y, Z, R, PX, PY, PZ, PR, NX, NY, NZ, NR, mixed, onx, ony, onz);
 }
 
 #pragma GCC diagnostic pop
