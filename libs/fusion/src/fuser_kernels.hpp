@@ -194,6 +194,12 @@ void edgeMap(const float* T, int W, int H, float step_c, uint32_t* out, uint32_t
 void gridLine(const GridLineArgs& G, int lo, int hi, const float* X, const float* Y, const float* Z, const float* R,
               const float* PX, const float* PY, const float* PZ, const float* PR, const float* NX, const float* NY,
               const float* NZ, const float* NR, uint8_t* mixed, float* onx, float* ony, float* onz);
+// One line of smoothRanges (pipeline.cpp; called where avx512KernelsAvailable()): c the line's
+// ranges, for pair k the ranges of its two lines (pa[k], pb[k], each at beam 0) and its beam offset
+// db[k] (beam b pairs pa[k][b + db[k]] with pb[k][b - db[k]]), in the order the pairs are added;
+// jump the per-beam same-surface limit; out the line's smoothed ranges (written at returns only).
+void smoothLine(const float* c, int B, const float* const* pa, const float* const* pb, const int* db, int np,
+                const float* jump, float* out);
 }  // namespace avx512
 #endif
 

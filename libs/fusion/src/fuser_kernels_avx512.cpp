@@ -1,6 +1,7 @@
-// The hand-written AVX-512 kernels of the fuser, for the five loops GCC vectorises poorly. This
-// translation unit is compiled with -mavx512f -mavx512dq (libs/fusion/CMakeLists.txt), so nothing
-// in it may run before the CPU check of selectKernels: no static initialisers, and no inline or
+// The hand-written AVX-512 kernels of the fuser (and of the range smoothing before it,
+// pipeline.cpp), for the six loops GCC vectorises poorly. This translation unit is compiled with
+// -mavx512f -mavx512dq (libs/fusion/CMakeLists.txt), so nothing in it may run before the CPU check
+// (selectKernels, avx512KernelsAvailable): no static initialisers, and no inline or
 // template code shared with other translation units (a copy compiled here could be the one the
 // linker keeps: fuser_kernels.hpp includes no such code, and std::min, std::max, std::sqrt and
 // std::fabs on floats are always inlined at -O3; FuserKernels.Avx512UnitHoldsOnlyItsKernels checks
@@ -242,6 +243,49 @@ void gridLine(const GridLineArgs& G, int lo, int hi, const float* __restrict X, 
   }
   if (lo + n16 < hi)
     genericKernels().gridLine(G, lo + n16, hi, X, Y, Z, R, PX, PY, PZ, PR, NX, NY, NZ, NR, mixed, onx, ony, onz);
+}
+
+// One line of smoothRanges (pipeline.cpp), its symmetric pairs' sums kept in registers over 16
+// beams at a time (the generic loop adds one pair over the whole line at a time, through memory).
+// Each beam adds its pairs in the same order, so the bits are the generic loop's. For a beam with
+// a return (only those are written), |x - c| <= jump already rules out NaN and infinite x.
+void smoothLine(const float* __restrict c, int B, const float* const* pa, const float* const* pb, const int* db,
+                int np, const float* __restrict jump, float* __restrict out) {
+  const __m512 zero = _mm512_setzero_ps(), inf = _mm512_set1_ps(INFINITY);
+  const __m512 absmask = _mm512_castsi512_ps(_mm512_set1_epi32(0x7fffffff));
+  const __m512d two = _mm512_set1_pd(2.0);
+  for (int b = 0; b < B; b += 16) {
+    const __mmask16 lanes = B - b >= 16 ? __mmask16(0xffff) : __mmask16((1u << (B - b)) - 1);
+    const __m512 vc = _mm512_maskz_loadu_ps(lanes, c + b), vj = _mm512_maskz_loadu_ps(lanes, jump + b);
+    __m512d s0 = _mm512_cvtps_pd(_mm512_castps512_ps256(vc));
+    __m512d s1 = _mm512_cvtps_pd(_mm512_extractf32x8_ps(vc, 1));
+    __m512d n0 = _mm512_set1_pd(1.0), n1 = n0;
+    for (int k = 0; k < np; ++k) {
+      const int d = db[k], ad = d < 0 ? -d : d;
+      // Beams b + i with ad <= b + i < B - ad.
+      const int lo = std::max(0, ad - b), hi = std::min(16, B - ad - b);
+      if (hi <= lo) continue;
+      const __mmask16 in = __mmask16(((hi >= 16 ? 0xffffu : (1u << hi) - 1)) & ~((1u << lo) - 1));
+      const __m512 x = _mm512_maskz_loadu_ps(in, pa[k] + b + d), y = _mm512_maskz_loadu_ps(in, pb[k] + b - d);
+      const __mmask16 ok =
+          in & _mm512_cmp_ps_mask(x, zero, _CMP_GT_OQ) & _mm512_cmp_ps_mask(y, zero, _CMP_GT_OQ) &
+          _mm512_cmp_ps_mask(_mm512_and_ps(_mm512_sub_ps(x, vc), absmask), vj, _CMP_LE_OQ) &
+          _mm512_cmp_ps_mask(_mm512_and_ps(_mm512_sub_ps(y, vc), absmask), vj, _CMP_LE_OQ);
+      if (!ok) continue;
+      const __m512d a0 = _mm512_add_pd(_mm512_cvtps_pd(_mm512_castps512_ps256(x)), _mm512_cvtps_pd(_mm512_castps512_ps256(y)));
+      const __m512d a1 = _mm512_add_pd(_mm512_cvtps_pd(_mm512_extractf32x8_ps(x, 1)),
+                                       _mm512_cvtps_pd(_mm512_extractf32x8_ps(y, 1)));
+      const __mmask8 k0 = __mmask8(ok & 0xff), k1 = __mmask8(ok >> 8);
+      s0 = _mm512_mask_add_pd(s0, k0, s0, a0);
+      s1 = _mm512_mask_add_pd(s1, k1, s1, a1);
+      n0 = _mm512_mask_add_pd(n0, k0, n0, two);
+      n1 = _mm512_mask_add_pd(n1, k1, n1, two);
+    }
+    const __m512 res = _mm512_insertf32x8(_mm512_castps256_ps512(_mm512_cvtpd_ps(_mm512_div_pd(s0, n0))),
+                                          _mm512_cvtpd_ps(_mm512_div_pd(s1, n1)), 1);
+    const __mmask16 valid = lanes & _mm512_cmp_ps_mask(vc, zero, _CMP_GT_OQ) & _mm512_cmp_ps_mask(vc, inf, _CMP_LT_OQ);
+    _mm512_mask_storeu_ps(out + b, valid, res);
+  }
 }
 
 #pragma GCC diagnostic pop

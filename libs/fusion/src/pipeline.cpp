@@ -1,5 +1,7 @@
 #include <rc/fusion/pipeline.hpp>
 
+#include "fuser_kernels.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -91,12 +93,34 @@ void smoothRanges(SweepData& s, const SmoothConfig& cfg) {
   std::vector<double> sum(static_cast<size_t>(B));
   std::vector<int> cnt(static_cast<size_t>(B));
   std::vector<float> jump(static_cast<size_t>(B));
+  // The AVX-512 kernel (fuser_kernels_avx512.cpp) takes a line's pairs as a list, in the order
+  // below, and keeps their sums in registers.
+  [[maybe_unused]] const bool avx512 = avx512KernelsAvailable();
+  std::vector<const float*> pa, pb;
+  std::vector<int> pd;
   for (int l = 0; l < L; ++l) {
     const float* r = r0.data() + size_t(l) * B;
+    for (int b = 0; b < B; ++b) jump[b] = float(cfg.max_jump_m + cfg.max_jump_rel * r[b]);
+#if defined(__x86_64__)
+    if (avx512) {
+      pa.clear(), pb.clear(), pd.clear();
+      for (int dl = 0; dl <= cfg.half_lines; ++dl) {
+        if (l + dl >= L || l - dl < 0) continue;
+        for (int db = -cfg.half_beams; db <= cfg.half_beams; ++db) {
+          if (dl == 0 && db <= 0) continue;
+          pa.push_back(r0.data() + size_t(l + dl) * B);
+          pb.push_back(r0.data() + size_t(l - dl) * B);
+          pd.push_back(db);
+        }
+      }
+      detail::avx512::smoothLine(r, B, pa.data(), pb.data(), pd.data(), int(pd.size()), jump.data(),
+                                 s.ranges_m.data() + size_t(l) * B);
+      continue;
+    }
+#endif
     for (int b = 0; b < B; ++b) {
       sum[b] = r[b];
       cnt[b] = 1;
-      jump[b] = float(cfg.max_jump_m + cfg.max_jump_rel * r[b]);
     }
     for (int dl = 0; dl <= cfg.half_lines; ++dl) {
       if (l + dl >= L || l - dl < 0) continue;
@@ -335,18 +359,29 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
   total.mixed_by_echo = 0;
   // Points on a beam with a second echo (flagged mixed unless the fuser's EchoMixedRule is Off:
   // the Fuser overload then zeroes the count).
-  const bool echoes = !sweep.echo_counts.empty();
-  for (size_t i = 0; i < out.size(); ++i) {
-    const uint8_t f = out.flags[i];
-    total.mixed += (f & FlagMixedEdge) != 0;
-    if (echoes && out.grid_index[i] >= 0)
-      total.mixed_by_echo += sweep.echo_counts[size_t(out.grid_index[i])] >= 2;
-    total.with_rgb += (f & FlagRgb) != 0;
-    total.with_temperature += (f & FlagTemperature) != 0;
-    total.occluded += (f & FlagOccluded) != 0;
-    total.glancing += (f & FlagGlancing) != 0;
-    total.too_far += (f & FlagTooFar) != 0;
-    total.thermal_edge += (f & FlagThermalEdge) != 0;
+  if (!sweep.echo_counts.empty())
+    for (size_t i = 0; i < out.size(); ++i)
+      if (out.grid_index[i] >= 0) total.mixed_by_echo += sweep.echo_counts[size_t(out.grid_index[i])] >= 2;
+  // The flag counts in local counters (in `total` they stayed in memory, and the loop scalar).
+  {
+    const uint8_t* __restrict fl = out.flags.data();
+    const size_t n = out.size();
+    for (size_t i0 = 0; i0 < n; i0 += size_t(1) << 24) {  // 32-bit counters: blocks of 2^24 points
+      const size_t i1 = std::min(n, i0 + (size_t(1) << 24));
+      uint32_t m = 0, r = 0, t = 0, o = 0, g = 0, fa = 0, e = 0;
+      for (size_t i = i0; i < i1; ++i) {
+        const uint32_t f = fl[i];
+        m += (f & FlagMixedEdge) != 0;
+        r += (f & FlagRgb) != 0;
+        t += (f & FlagTemperature) != 0;
+        o += (f & FlagOccluded) != 0;
+        g += (f & FlagGlancing) != 0;
+        fa += (f & FlagTooFar) != 0;
+        e += (f & FlagThermalEdge) != 0;
+      }
+      total.mixed += m, total.with_rgb += r, total.with_temperature += t, total.occluded += o;
+      total.glancing += g, total.too_far += fa, total.thermal_edge += e;
+    }
   }
   if (stats) *stats = total;
   return out;
