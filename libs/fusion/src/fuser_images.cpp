@@ -76,17 +76,6 @@ void prepare(PreparedCamera& pc, const ModelInfo& mi, const Isometry3d& T_world_
   pc.zmin = 0.05f;
 }
 
-// The indices i < m with a best view (image[i] >= 0), in order; returns their number.
-__attribute__((always_inline)) inline size_t withView(const int32_t* __restrict image, size_t m,
-                                                     uint32_t* __restrict list) {
-  size_t cnt = 0;
-  for (size_t i = 0; i < m; ++i) {
-    list[cnt] = uint32_t(i);
-    cnt += image[i] >= 0 ? 1 : 0;
-  }
-  return cnt;
-}
-
 // Prefetches both rows of the 2 x 2 neighbourhood of (u, v) in an image of Px bytes per pixel.
 template <size_t Px>
 __attribute__((always_inline)) inline void prefetchPixel(const ImageRef& r, float u, float v) {
@@ -367,7 +356,7 @@ void Fuser::Impl::finishChunk(FusedCloud& out, size_t a0, size_t m) {
   }
   std::memset(rgb_out, 0, 3 * m);
   uint32_t* __restrict list = S.list;
-  size_t cnt = withView(th_image, m, list);
+  size_t cnt = kernels->withView(th_image, m, list);
   for (size_t k = 0; k < cnt; ++k) {
     const size_t i = list[k];
     if (k + kAhead < cnt) {
@@ -401,7 +390,7 @@ void Fuser::Impl::finishChunk(FusedCloud& out, size_t a0, size_t m) {
       flags[i] |= FlagTemperature;
     }
   }
-  cnt = withView(rgb_image, m, list);
+  cnt = kernels->withView(rgb_image, m, list);
   for (size_t k = 0; k < cnt; ++k) {
     const size_t i = list[k];
     if (k + kAhead < cnt) {

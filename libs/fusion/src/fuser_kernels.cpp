@@ -1,7 +1,7 @@
 // The generic kernels of the fuser: every per-point loop, written so that GCC vectorises it
 // (float structure of arrays, branch-free selects, masks instead of 0/1 integers where GCC 12
 // gives up otherwise) and cloned for AVX-512, AVX2 and baseline x86-64 (target_clones: the loader
-// picks the clone for the CPU). After them: the two kernel tables (the AVX-512 one takes five
+// picks the clone for the CPU). After them: the two kernel tables (the AVX-512 one takes six
 // kernels from fuser_kernels_avx512.cpp), their selection, and the helpers of both passes.
 // docs/fusion-algorithms.md explains the choices.
 #include "fuser_impl.hpp"
@@ -281,6 +281,16 @@ RC_FUSION_CLONES void explainFlags(size_t m, const int32_t* __restrict st, const
   out.edge += n_edge;
 }
 
+// The indices i < m with a best view (image[i] >= 0), in order; returns their number.
+RC_FUSION_CLONES size_t withView(const int32_t* __restrict image, size_t m, uint32_t* __restrict list) {
+  size_t cnt = 0;
+  for (size_t i = 0; i < m; ++i) {
+    list[cnt] = uint32_t(i);
+    cnt += image[i] >= 0 ? 1 : 0;
+  }
+  return cnt;
+}
+
 // Bit (v W + u) set where the 2x2 neighbourhood whose top-left pixel is (u, v) (clamped at the
 // border) spans more than step_c or holds a NaN; packed 32 pixels to a word (scoring gathers
 // words: there is no vector gather of bytes).
@@ -521,13 +531,13 @@ void blockSpheres(const float* __restrict x, const float* __restrict y, const fl
 
 constexpr KernelTable kGeneric{FuserKernels::Generic, jointSeries, beamPoints, copyRun,   gridLine,
                                blockSpheres,          cullSpheres, cullChunk,  splatRuns, edgeMap,
-                               scoreThermal,          scoreRgb,    explainFlags};
+                               scoreThermal,          scoreRgb,    explainFlags, withView};
 #if defined(__x86_64__)
-// The generic set with the five hand-written kernels of fuser_kernels_avx512.cpp.
+// The generic set with the six hand-written kernels of fuser_kernels_avx512.cpp.
 constexpr KernelTable kAvx512{FuserKernels::Avx512, jointSeries,          beamPoints, avx512::copyRun,
                               avx512::gridLine,             avx512::blockSpheres, cullSpheres, avx512::cullChunk,
                               splatRuns,            avx512::edgeMap,      scoreThermal, scoreRgb,
-                              explainFlags};
+                              explainFlags,         avx512::withView};
 #endif
 
 }  // namespace

@@ -6,8 +6,8 @@
 //  - generic (fuser_kernels.cpp): loops written so that GCC vectorises them, each cloned for
 //    AVX-512, AVX2 and baseline x86-64 (target_clones, picked by the loader);
 //  - AVX-512 (fuser_kernels_avx512.cpp, its own translation unit compiled with -mavx512f
-//    -mavx512dq): the generic set with hand-written intrinsics for the five kernels that GCC
-//    vectorises poorly (copyRun, blockSpheres, cullChunk, edgeMap, gridLine).
+//    -mavx512dq): the generic set with hand-written intrinsics for the six kernels that GCC
+//    vectorises poorly (copyRun, blockSpheres, cullChunk, edgeMap, gridLine, withView).
 // A Fuser picks one table when it is made (FuserKernels) and calls every kernel through it.
 //
 // This header is included by the AVX-512 translation unit, so it holds plain data and
@@ -171,6 +171,7 @@ struct KernelTable {
                   const float* tf, ChunkState* S);
   void (*explainFlags)(size_t m, const int32_t* st, const float* min_g, uint8_t* flags, float* glancing,
                        FlagCounts& out);
+  size_t (*withView)(const int32_t* image, size_t m, uint32_t* list);
 };
 
 // The table a Fuser uses for `k`: Auto resolved (the CPU checked once per process), InvalidInput
@@ -194,6 +195,7 @@ void edgeMap(const float* T, int W, int H, float step_c, uint32_t* out, uint32_t
 void gridLine(const GridLineArgs& G, int lo, int hi, const float* X, const float* Y, const float* Z, const float* R,
               const float* PX, const float* PY, const float* PZ, const float* PR, const float* NX, const float* NY,
               const float* NZ, const float* NR, uint8_t* mixed, float* onx, float* ony, float* onz);
+size_t withView(const int32_t* image, size_t m, uint32_t* list);
 // One line of smoothRanges (pipeline.cpp; called where avx512KernelsAvailable()): c the line's
 // ranges, for pair k the ranges of its two lines (pa[k], pb[k], each at beam 0) and its beam offset
 // db[k] (beam b pairs pa[k][b + db[k]] with pb[k][b - db[k]]), in the order the pairs are added;

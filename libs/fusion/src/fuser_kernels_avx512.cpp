@@ -1,5 +1,5 @@
 // The hand-written AVX-512 kernels of the fuser (and of the range smoothing before it,
-// pipeline.cpp), for the six loops GCC vectorises poorly. This translation unit is compiled with
+// pipeline.cpp), for the seven loops GCC vectorises poorly. This translation unit is compiled with
 // -mavx512f -mavx512dq (libs/fusion/CMakeLists.txt), so nothing in it may run before the CPU check
 // (selectKernels, avx512KernelsAvailable): no static initialisers, and no inline or
 // template code shared with other translation units (a copy compiled here could be the one the
@@ -243,6 +243,25 @@ void gridLine(const GridLineArgs& G, int lo, int hi, const float* __restrict X, 
   }
   if (lo + n16 < hi)
     genericKernels().gridLine(G, lo + n16, hi, X, Y, Z, R, PX, PY, PZ, PR, NX, NY, NZ, NR, mixed, onx, ony, onz);
+}
+
+// withView (a scalar loop in GCC's hands; most points of a chunk have no view): 16 indices per
+// step, the points with a view compressed into the list.
+size_t withView(const int32_t* __restrict image, size_t m, uint32_t* __restrict list) {
+  size_t cnt = 0, i = 0;
+  __m512i idx = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m512i step = _mm512_set1_epi32(16), zero = _mm512_setzero_si512();
+  for (; i + 16 <= m; i += 16) {
+    const __mmask16 k = _mm512_cmp_epi32_mask(_mm512_loadu_si512(image + i), zero, _MM_CMPINT_NLT);
+    _mm512_mask_compressstoreu_epi32(list + cnt, k, idx);
+    cnt += size_t(__builtin_popcount(uint32_t(k)));
+    idx = _mm512_add_epi32(idx, step);
+  }
+  for (; i < m; ++i) {
+    list[cnt] = uint32_t(i);
+    cnt += image[i] >= 0 ? 1 : 0;
+  }
+  return cnt;
 }
 
 // One line of smoothRanges (pipeline.cpp), its symmetric pairs' sums kept in registers over 16

@@ -381,7 +381,7 @@ struct FusionStats {
 enum class FuserKernels {
   Auto,     // Avx512 where avx512KernelsAvailable(), else Generic
   Generic,  // loops vectorised by the compiler (cloned for AVX-512, AVX2, x86-64; picked at load)
-  Avx512,   // Generic with hand-written AVX-512 code in five kernels (x86-64 with AVX-512F and DQ)
+  Avx512,   // Generic with hand-written AVX-512 code in six kernels (x86-64 with AVX-512F and DQ)
 };
 // True if this build is for x86-64 and the CPU has AVX-512F and DQ (checked once per process).
 bool avx512KernelsAvailable();
