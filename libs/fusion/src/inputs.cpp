@@ -3,6 +3,7 @@
 #include <rc/sensors/laser_types.hpp>
 
 #include <cmath>
+#include <cstring>
 #include <sstream>
 
 namespace rc::fusion {
@@ -98,27 +99,39 @@ int64_t SweepData::endUs() const {
 }
 
 void SweepData::validate() const {
+  // The messages are built only on failure (validate runs on every sweep and chunk).
   require(lines >= 0 && beams >= 0, "SweepData: negative lines or beams");
   require(lines == 0 || beams > 0, "SweepData.beams must be > 0");
   const size_t n = size_t(lines) * size_t(beams);
-  require(line_stamps_us.size() == size_t(lines), "SweepData.line_stamps_us: " + std::to_string(line_stamps_us.size()) +
-                                                        " stamps for " + std::to_string(lines) + " lines");
-  require(ranges_m.size() == n, "SweepData.ranges_m: " + std::to_string(ranges_m.size()) + " values for " +
-                                    std::to_string(lines) + " x " + std::to_string(beams));
-  require(joint_rad.size() == n, "SweepData.joint_rad: " + std::to_string(joint_rad.size()) + " values for " +
-                                     std::to_string(lines) + " x " + std::to_string(beams));
-  require(intensities.empty() || intensities.size() == n,
-          "SweepData.intensities: " + std::to_string(intensities.size()) + " values for " + std::to_string(n));
-  require(echo_counts.empty() || echo_counts.size() == n,
-          "SweepData.echo_counts: " + std::to_string(echo_counts.size()) + " values for " + std::to_string(n));
+  if (line_stamps_us.size() != size_t(lines))
+    throw InvalidInput("SweepData.line_stamps_us: " + std::to_string(line_stamps_us.size()) + " stamps for " +
+                       std::to_string(lines) + " lines");
+  if (ranges_m.size() != n)
+    throw InvalidInput("SweepData.ranges_m: " + std::to_string(ranges_m.size()) + " values for " +
+                       std::to_string(lines) + " x " + std::to_string(beams));
+  if (joint_rad.size() != n)
+    throw InvalidInput("SweepData.joint_rad: " + std::to_string(joint_rad.size()) + " values for " +
+                       std::to_string(lines) + " x " + std::to_string(beams));
+  if (!intensities.empty() && intensities.size() != n)
+    throw InvalidInput("SweepData.intensities: " + std::to_string(intensities.size()) + " values for " +
+                       std::to_string(n));
+  if (!echo_counts.empty() && echo_counts.size() != n)
+    throw InvalidInput("SweepData.echo_counts: " + std::to_string(echo_counts.size()) + " values for " +
+                       std::to_string(n));
   require(std::isfinite(beam_time_s) && beam_time_s >= 0, "SweepData.beam_time_s must be finite and >= 0");
   require(std::isfinite(angle_min_rad) && std::isfinite(angle_step_rad), "SweepData: beam angles must be finite");
   for (int l = 1; l < lines; ++l)
     if (!(line_stamps_us[l] > line_stamps_us[l - 1]))
       throw InvalidInput("SweepData.line_stamps_us not increasing at line " + std::to_string(l));
-  bool finite = true;
-  for (float q : joint_rad) finite &= std::isfinite(q);
-  require(finite, "SweepData.joint_rad holds a non-finite angle");
+  // Finite: |q| <= FLT_MAX (false for NaN), as bits so that the loop vectorises.
+  uint32_t bad = 0;
+  const float* __restrict q = joint_rad.data();
+  for (size_t k = 0; k < n; ++k) {
+    uint32_t u;
+    std::memcpy(&u, q + k, sizeof u);
+    bad |= uint32_t((u & 0x7fffffffu) >= 0x7f800000u);
+  }
+  require(!bad, "SweepData.joint_rad holds a non-finite angle");
 }
 
 SweepData SweepData::fromSensors(const rc::sensors::Sweep& s, const rc::sensors::LaserSpec& spec) {

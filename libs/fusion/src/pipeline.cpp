@@ -154,38 +154,48 @@ size_t flagPartialFootprints(FusedCloud& c, const SweepData& s, const FootprintC
     edgeLine(row, l > 0 ? row - B : nullptr, l + 1 < L ? row + B : nullptr, B, cfg.max_jump_m, cfg.max_jump_rel,
              edge.data() + size_t(l) * B);
   }
+  const float* __restrict R = s.ranges_m.data();
+  const float* __restrict I = s.intensities.data();
+  const float ratio = float(cfg.ratio);
   for (size_t i = 0; i < c.size(); ++i) {
     const int g = c.grid_index[i];
     if (g < 0 || g >= L * B || !edge[size_t(g)]) continue;
     const int l = g / B, b = g % B;
-    const float r = s.ranges_m[size_t(g)], in = s.intensities[size_t(g)];
+    const float r = R[size_t(g)], in = I[size_t(g)];
     if (!ok(r)) continue;
     const float jump = float(cfg.max_jump_m + cfg.max_jump_rel * r);
     // The reference: the median (element n/2 in order) of the same-surface neighbours'
     // intensities. in < ratio * median holds exactly when at least n - n/2 of them have
     // in < ratio * x (x -> ratio * x is monotone), so the median itself is only needed where a
-    // neighbour's intensity is NaN (no order).
-    ref.clear();
-    size_t above = 0;
-    bool nan = false;
-    const float ratio = float(cfg.ratio);
-    for (int dl = -cfg.half_lines; dl <= cfg.half_lines; ++dl)
-      for (int db = -cfg.half_beams; db <= cfg.half_beams; ++db) {
-        const int ll = l + dl, bb = b + db;
-        if ((dl == 0 && db == 0) || ll < 0 || ll >= L || bb < 0 || bb >= B) continue;
-        const float rn = s.ranges_m[size_t(ll) * B + bb];
-        if (ok(rn) && std::fabs(rn - r) <= jump) {
-          const float x = s.intensities[size_t(ll) * B + bb];
-          ref.push_back(x);
-          above += in < ratio * x;
-          nan |= x != x;
-        }
+    // neighbour's intensity is NaN (no order). Same surface: 0 < rn < inf and |rn - r| <= jump
+    // (false for a NaN rn), counted without branches.
+    const int l0 = std::max(0, l - cfg.half_lines), l1 = std::min(L - 1, l + cfg.half_lines);
+    const int b0 = std::max(0, b - cfg.half_beams), b1 = std::min(B - 1, b + cfg.half_beams);
+    uint32_t n = 0, above = 0, nan = 0;
+    for (int ll = l0; ll <= l1; ++ll) {
+      const float* rr = R + size_t(ll) * B;
+      const float* ir = I + size_t(ll) * B;
+      for (int bb = b0; bb <= b1; ++bb) {
+        const float rn = rr[bb], x = ir[bb];
+        const uint32_t same =
+            uint32_t((rn > 0) & (rn < INFINITY) & (std::fabs(rn - r) <= jump)) & uint32_t((ll != l) | (bb != b));
+        n += same;
+        above += same & uint32_t(in < ratio * x);
+        nan |= same & uint32_t(x != x);
       }
-    if (ref.size() < 3) continue;
+    }
+    if (n < 3) continue;
     if (nan) {
+      ref.clear();
+      for (int ll = l0; ll <= l1; ++ll)
+        for (int bb = b0; bb <= b1; ++bb) {
+          if (ll == l && bb == b) continue;
+          const float rn = R[size_t(ll) * B + bb];
+          if (ok(rn) && std::fabs(rn - r) <= jump) ref.push_back(I[size_t(ll) * B + bb]);
+        }
       std::nth_element(ref.begin(), ref.begin() + long(ref.size() / 2), ref.end());
       if (!(in < ratio * ref[ref.size() / 2])) continue;
-    } else if (above < ref.size() - ref.size() / 2) {
+    } else if (above < n - n / 2) {
       continue;
     }
     c.flags[i] = uint8_t((c.flags[i] | FlagMixedEdge) & ~(FlagTemperature | FlagRgb | FlagHot));

@@ -20,9 +20,17 @@ namespace {
 template <class ChunkedFusion>
 FusedCloud fuseSweepWith(const ChunkedFusion& chunked, SweepData sweep, const PoseBuffer& poses,
                          const std::vector<const ThermalImage*>& tp, const StreamFusionConfig& cfg, float hot) {
-  const SweepData raw = cfg.smooth.enabled ? sweep : SweepData{};
+  // The footprint rule reads the raw ranges and the intensities (the grid only): the ranges are
+  // copied before smoothing, the intensities moved over once the fusion is done with the sweep.
+  SweepData raw;
+  if (cfg.smooth.enabled) {
+    raw.lines = sweep.lines;
+    raw.beams = sweep.beams;
+    raw.ranges_m = sweep.ranges_m;
+  }
   smoothRanges(sweep, cfg.smooth);
   FusedCloud cloud = chunked(sweep);
+  if (cfg.smooth.enabled) raw.intensities = std::move(sweep.intensities);
   if (flagPartialFootprints(cloud, cfg.smooth.enabled ? raw : sweep, cfg.footprint) > 0) {
     try {
       binarise(cloud, hot, cfg.hot);
