@@ -53,19 +53,25 @@ FusedCloud fuse(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg
   out.T_world_robot_end = poses.require(out.end_us);
   const int L = s.lines, B = s.beams;
   std::vector<int> grid(size_t(L) * B, -1);
+  auto has_return = [&](float r) { return r >= rig.range_min_m && r <= rig.range_max_m && r > 0; };
+  // The cloud sized once (its columns grown point by point took a tenth of the time).
+  size_t returns = 0;
+  for (float r : s.ranges_m) returns += has_return(r);
+  out.resize(returns);
   std::vector<cv::Point3d> pw;
   std::vector<double> range;
+  pw.reserve(returns);
+  range.reserve(returns);
   for (int l = 0; l < L; ++l)
     for (int b = 0; b < B; ++b) {
       const size_t k = size_t(l) * B + b;
       const float r = s.ranges_m[k];
-      if (!(r >= rig.range_min_m && r <= rig.range_max_m && r > 0)) continue;
+      if (!has_return(r)) continue;
       const int64_t stamp = s.line_stamps_us[l] + int64_t(std::llround(b * s.beam_time_s * 1e6));
       const Isometry3d T = poses.require(stamp);  // per-point slerp
       const Eigen::Vector3d pr = rig.T_robot_head * rig.chain.point(r, s.angle_min_rad + b * s.angle_step_rad, s.joint_rad[k]);
       const Eigen::Vector3d w = T * pr;
-      const size_t p = out.size();
-      out.resize(p + 1);
+      const size_t p = pw.size();
       for (int a = 0; a < 3; ++a) {
         out.xyz_sensor[3 * p + a] = float(pr[a]);
         out.xyz_world[3 * p + a] = float(w[a]);
@@ -119,6 +125,12 @@ FusedCloud fuse(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg
   std::vector<double> best_g_th(n, NAN), best_dt_th(n, 0), best_g_rgb(n, NAN), best_dt_rgb(n, 0), min_g(n, NAN);
   std::vector<uint8_t> st(n, 0);  // 1 th in view, 2 th visible, 4 glancing, 8 far, 16 edge, 32 rgb in view, 64 rgb visible
   const int64_t margin = int64_t(cfg.image_time_margin_s * 1e6);
+  // Per image (memory kept from image to image): the points in view, their depths and pixels.
+  std::vector<size_t> idx;
+  std::vector<double> depth, zb;
+  std::vector<cv::Point3d> sel;
+  std::vector<cv::Point2d> px, px_all;
+  std::vector<char> inimage;
 
   auto process = [&](bool thermal_img, int64_t stamp, int64_t frame_id, const CameraModel& m, const Isometry3d& T_rc,
                      const std::optional<Isometry3d>& T_wc_opt, const void* pixels) {
@@ -141,58 +153,46 @@ FusedCloud fuse(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg
     const cv::Mat K = (cv::Mat_<double>(3, 3) << m.fx, 0, m.cx, 0, m.fy, m.cy, 0, 0, 1);
     const cv::Mat D = (cv::Mat_<double>(1, 5) << m.k1, m.k2, m.p1, m.p2, m.k3);
     const Bounds bb = bounds(m);
-    // Pixel of each point in view (Culled: only those through cv::projectPoints).
-    std::vector<cv::Point2d> px;
-    std::vector<double> depth(n);
-    std::vector<char> inview(n, 0);
+    // The points in view (depth and the frustum box), then their pixels (Culled: only theirs
+    // through cv::projectPoints); the later loops go over these points only.
+    idx.clear();
+    depth.clear();
+    if (projection == Projection::All) cv::projectPoints(pw, rvec, tvec, K, D, px_all);
+    sel.clear();
+    for (size_t p = 0; p < n; ++p) {
+      const Eigen::Vector3d pc = T_cw * Eigen::Vector3d(pw[p].x, pw[p].y, pw[p].z);
+      if (!(pc.z() > 0.05)) continue;
+      const double xn = pc.x() / pc.z(), yn = pc.y() / pc.z();
+      if (xn < bb.xmin || xn > bb.xmax || yn < bb.ymin || yn > bb.ymax) continue;
+      idx.push_back(p);
+      depth.push_back(pc.z());
+      if (projection != Projection::All) sel.push_back(pw[p]);
+    }
+    if (idx.empty()) return;
     if (projection == Projection::All) {
-      cv::projectPoints(pw, rvec, tvec, K, D, px);
-      for (size_t p = 0; p < n; ++p) {
-        const Eigen::Vector3d pc = T_cw * Eigen::Vector3d(pw[p].x, pw[p].y, pw[p].z);
-        depth[p] = pc.z();
-        if (!(pc.z() > 0.05)) continue;
-        const double xn = pc.x() / pc.z(), yn = pc.y() / pc.z();
-        if (xn < bb.xmin || xn > bb.xmax || yn < bb.ymin || yn > bb.ymax) continue;
-        inview[p] = 1;
-      }
+      px.resize(idx.size());
+      for (size_t k = 0; k < idx.size(); ++k) px[k] = px_all[idx[k]];
     } else {
-      std::vector<cv::Point3d> sel;
-      std::vector<size_t> idx;
-      for (size_t p = 0; p < n; ++p) {
-        const Eigen::Vector3d pc = T_cw * Eigen::Vector3d(pw[p].x, pw[p].y, pw[p].z);
-        depth[p] = pc.z();
-        if (!(pc.z() > 0.05)) continue;
-        const double xn = pc.x() / pc.z(), yn = pc.y() / pc.z();
-        if (xn < bb.xmin || xn > bb.xmax || yn < bb.ymin || yn > bb.ymax) continue;
-        inview[p] = 1;
-        sel.push_back(pw[p]);
-        idx.push_back(p);
-      }
-      if (idx.empty()) return;
-      std::vector<cv::Point2d> sp;
-      cv::projectPoints(sel, rvec, tvec, K, D, sp);
-      px.assign(n, cv::Point2d(-1e9, -1e9));
-      for (size_t k = 0; k < idx.size(); ++k) px[idx[k]] = sp[k];
+      cv::projectPoints(sel, rvec, tvec, K, D, px);
     }
     const int cell = cfg.zbuffer_cell_px > 0
                          ? cfg.zbuffer_cell_px
                          : std::clamp(int(std::ceil(2.0 * spacing * std::max(m.fx, m.fy))), 2, std::max(2, std::min(m.width, m.height) / 4));
     const int gw = (m.width + cell - 1) / cell + 1, gh = (m.height + cell - 1) / cell + 1;
-    std::vector<double> zb(size_t(gw) * gh, 1e30);
-    for (size_t p = 0; p < n; ++p) {
-      if (!inview[p]) continue;
-      if (!(px[p].x >= -0.5 && px[p].x < m.width - 0.5 && px[p].y >= -0.5 && px[p].y < m.height - 0.5)) {
-        inview[p] = 0;
-        continue;
-      }
-      double& z = zb[size_t(int((px[p].y + 0.5) / cell)) * gw + int((px[p].x + 0.5) / cell)];
-      z = std::min(z, depth[p]);
+    zb.assign(size_t(gw) * gh, 1e30);
+    inimage.assign(idx.size(), 0);
+    for (size_t k = 0; k < idx.size(); ++k) {
+      if (!(px[k].x >= -0.5 && px[k].x < m.width - 0.5 && px[k].y >= -0.5 && px[k].y < m.height - 0.5)) continue;
+      inimage[k] = 1;
+      double& z = zb[size_t(int((px[k].y + 0.5) / cell)) * gw + int((px[k].x + 0.5) / cell)];
+      z = std::min(z, depth[k]);
     }
     const double cell_rad = double(cell) / std::max(m.fx, m.fy);
     const double max_g = thermal_img ? cfg.max_glancing_rad : cfg.rgb_max_glancing_rad;
     const double max_d = thermal_img ? cfg.thermal_max_distance_m : cfg.rgb_max_distance_m;
-    for (size_t p = 0; p < n; ++p) {
-      if (!inview[p] || (out.flags[p] & FlagMixedEdge)) continue;
+    for (size_t k = 0; k < idx.size(); ++k) {
+      const size_t p = idx[k];
+      if (!inimage[k] || (out.flags[p] & FlagMixedEdge)) continue;
       st[p] |= thermal_img ? 1 : 32;
       const Eigen::Vector3d ray = Eigen::Vector3d(pw[p].x, pw[p].y, pw[p].z) - T_wc.translation();
       const double dist = ray.norm();
@@ -203,8 +203,8 @@ FusedCloud fuse(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg
         g = std::acos(cg);
         tang = std::min(4.0, std::tan(g));
       }
-      const double z = depth[p];
-      const double zn = zb[size_t(int((px[p].y + 0.5) / cell)) * gw + int((px[p].x + 0.5) / cell)];
+      const double z = depth[k];
+      const double zn = zb[size_t(int((px[k].y + 0.5) / cell)) * gw + int((px[k].x + 0.5) / cell)];
       if (z > zn + cfg.occlusion_abs_m + cfg.occlusion_rel * z + z * cell_rad * tang) continue;
       st[p] |= thermal_img ? 2 : 64;
       if (thermal_img) {
@@ -217,7 +217,7 @@ FusedCloud fuse(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg
         if (g > max_g) continue;
         if (dist > max_d) continue;
       }
-      const double u = px[p].x, v = px[p].y;
+      const double u = px[k].x, v = px[k].y;
       const double uf = std::floor(u), vf = std::floor(v), fu = u - uf, fv = v - vf;
       const int u0 = std::max(0, int(uf)), v0 = std::max(0, int(vf));
       const int u1 = std::min(m.width - 1, int(uf) + 1), v1 = std::min(m.height - 1, int(vf) + 1);
