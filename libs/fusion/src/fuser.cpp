@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <ctime>
+#include <string>
 
 namespace rc::fusion {
 
@@ -20,8 +21,7 @@ double cpuSeconds() {
 
 }  // namespace
 
-void Fuser::Impl::fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
-                       const std::vector<const ThermalImage*>& thermal, FusedCloud& out) {
+void Fuser::Impl::checkImages(const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal) {
   // Images: the model is validated once per distinct model (cached), the rest every time.
   auto posesOk = [](const Isometry3d& T, const std::optional<Isometry3d>& W) {
     return T.matrix().allFinite() && (!W || W->matrix().allFinite());
@@ -39,20 +39,85 @@ void Fuser::Impl::fuse(const SweepData& sweep, const PoseBuffer& poses, const st
         !posesOk(im->T_robot_camera, im->T_world_camera))
       im->validate();
   }
+}
+
+void Fuser::Impl::passes(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+                         const std::vector<const ThermalImage*>& thermal, FusedCloud& out, bool hot) {
   const double t0 = cpuSeconds();
   geometry(sweep, poses, out);
   const double t1 = cpuSeconds();
   stats.seconds_geometry = t1 - t0;
   stats.rgb_images = rgb.size();
   stats.thermal_images = thermal.size();
-  const size_t n = out.size();
+  const size_t n = out.size() - ob;
   if (n > 0) {
     images(poses, rgb, thermal, out);  // writes every point's temperature, colour and glancing angle
-    if (!std::isnan(cfg.hot_threshold_c) || stats.with_temperature >= 10) binarise(out, cfg.hot_threshold_c);
+    if (hot && (!std::isnan(cfg.hot_threshold_c) || stats.with_temperature >= 10)) binarise(out, cfg.hot_threshold_c);
   }
   const double t2 = cpuSeconds();
   stats.seconds_images = t2 - t1;
   stats.seconds_total = t2 - t0;
+}
+
+void Fuser::Impl::fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+                       const std::vector<const ThermalImage*>& thermal, FusedCloud& out) {
+  checkImages(rgb, thermal);
+  ob = 0;
+  passes(sweep, poses, rgb, thermal, out, true);
+}
+
+// Every column of two clouds, with its values per point: f(column of a, column of b, k).
+template <class F>
+void eachColumn(FusedCloud& a, FusedCloud& b, F&& f) {
+  f(a.xyz_world, b.xyz_world, 3), f(a.xyz_sensor, b.xyz_sensor, 3), f(a.rgb, b.rgb, 3);
+  f(a.temperature_c, b.temperature_c, 1), f(a.intensity, b.intensity, 1), f(a.glancing_rad, b.glancing_rad, 1);
+  f(a.stamps_us, b.stamps_us, 1), f(a.flags, b.flags, 1), f(a.thermal_frame_ids, b.thermal_frame_ids, 1);
+  f(a.grid_index, b.grid_index, 1);
+}
+
+// The chunks of fuseChunked follow each other: out then ends with the points of the sweep's lines
+// before first_line (the previous chunks' points), which the sweep's own points of those lines
+// (its context) overwrite. Those few are kept aside and put back, so the passes write the
+// sweep's points straight into out, and the points appended are not copied.
+size_t Fuser::Impl::fuseAppend(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+                               const std::vector<const ThermalImage*>& thermal, int first_line, int end_line,
+                               int32_t grid_offset, FusedCloud& out) {
+  sweep.validate();
+  out.validate();
+  if (first_line < 0 || end_line < first_line || end_line > sweep.lines)
+    throw InvalidInput("Fuser::fuseAppend: lines [" + std::to_string(first_line) + ", " + std::to_string(end_line) +
+                       ") outside the sweep's " + std::to_string(sweep.lines));
+  checkImages(rgb, thermal);
+  const size_t B = size_t(sweep.beams);
+  const size_t at = out.size();
+  const size_t before = returns(sweep, 0, size_t(first_line) * B);
+  const size_t kept = returns(sweep, size_t(first_line) * B, size_t(end_line) * B);
+  // Over out's last `before` points (put back afterwards), or where out holds fewer: after them,
+  // the points kept moved down.
+  const bool in_place = before <= at;
+  ob = in_place ? at - before : at;
+  if (in_place)
+    eachColumn(out, saved, [&](auto& o, auto& sv, size_t k) { sv.assign(o.begin() + long(k * ob), o.begin() + long(k * at)); });
+  try {
+    passes(sweep, poses, rgb, thermal, out, false);
+  } catch (...) {
+    ob = 0;
+    out.resize(at);
+    if (in_place) eachColumn(out, saved, [&](auto& o, auto& sv, size_t k) { std::copy(sv.begin(), sv.end(), o.begin() + long(k * (at - before))); });
+    throw;
+  }
+  if (in_place) {
+    eachColumn(out, saved, [&](auto& o, auto& sv, size_t k) { std::copy(sv.begin(), sv.end(), o.begin() + long(k * ob)); });
+  } else {
+    eachColumn(out, out, [&](auto& o, auto&, size_t k) {
+      std::copy(o.begin() + long(k * (at + before)), o.begin() + long(k * (at + before + kept)), o.begin() + long(k * at));
+    });
+  }
+  int32_t* gi = out.grid_index.data();
+  for (size_t p = at; p < at + kept; ++p) gi[p] += grid_offset;
+  out.resize(at + kept);
+  ob = 0;
+  return kept;
 }
 
 // ------------------------------------------------------------------------------------------
@@ -114,6 +179,12 @@ FusedCloud Fuser::fuse(const SweepData& sweep, const PoseBuffer& poses, const st
 void Fuser::fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
                  const std::vector<const ThermalImage*>& thermal, FusedCloud& out) {
   impl_->fuse(sweep, poses, rgb, thermal, out);
+}
+
+size_t Fuser::fuseAppend(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+                         const std::vector<const ThermalImage*>& thermal, int first_line, int end_line,
+                         int32_t grid_offset, FusedCloud& out) {
+  return impl_->fuseAppend(sweep, poses, rgb, thermal, first_line, end_line, grid_offset, out);
 }
 
 FusedCloud Fuser::fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<RgbImage>& rgb,

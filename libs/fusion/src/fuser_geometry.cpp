@@ -35,6 +35,15 @@ void Fuser::Impl::beamTable(const SweepData& s) {
   t.angle_step_rad = s.angle_step_rad;
 }
 
+size_t Fuser::Impl::returns(const SweepData& s, size_t k0, size_t k1) const {
+  size_t n = 0;
+  for (size_t k = k0; k < k1; ++k) {
+    const float r = s.ranges_m[k];
+    if (r >= rig.range_min_m && r <= rig.range_max_m && r > 0) ++n;
+  }
+  return n;
+}
+
 void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedCloud& out) {
   s.validate();
   out.sweep_id = s.sweep_id;
@@ -46,7 +55,7 @@ void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedClo
   stats = FusionStats{};
   stats.beams = size_t(s.lines) * s.beams;
   if (s.lines == 0) {
-    out.resize(0);
+    out.resize(ob);
     pts.x.clear();
     pts.normals3.clear();
     pts.nx.clear();
@@ -63,24 +72,22 @@ void Fuser::Impl::geometry(const SweepData& s, const PoseBuffer& poses, FusedClo
   beamTable(s);
 
   const size_t cells = size_t(s.lines) * s.beams;
-  size_t n = 0;
-  for (size_t k = 0; k < cells; ++k) {
-    const float r = s.ranges_m[k];
-    if (r >= rig.range_min_m && r <= rig.range_max_m && r > 0) ++n;
-  }
-  // Columns the loop below writes fully are only resized (their memory is reused across sweeps).
-  const size_t n3 = 3 * n;
-  out.xyz_world.resize(n3);
-  out.xyz_sensor.resize(n3);
-  out.stamps_us.resize(n);
-  out.intensity.resize(n);
-  out.grid_index.resize(n);
+  const size_t n = returns(s, 0, cells);
+  // Columns the loop below writes fully are only resized (their memory is reused across sweeps);
+  // the points go to out from point ob on (fuseAppend; else ob = 0).
+  const size_t e = ob + n, e3 = 3 * e;
+  out.xyz_world.resize(e3);
+  out.xyz_sensor.resize(e3);
+  out.stamps_us.resize(e);
+  out.intensity.resize(e);
+  out.grid_index.resize(e);
   // Written for every point by images() (or set to "no view" by Fuser::geometry).
-  out.rgb.resize(n3);
-  out.temperature_c.resize(n);
-  out.glancing_rad.resize(n);
-  out.thermal_frame_ids.resize(n);
-  out.flags.assign(n, 0);
+  out.rgb.resize(e3);
+  out.temperature_c.resize(e);
+  out.glancing_rad.resize(e);
+  out.thermal_frame_ids.resize(e);
+  out.flags.resize(e);
+  std::fill(out.flags.begin() + long(ob), out.flags.end(), uint8_t(0));
   pts.x.resize(n);
   pts.y.resize(n);
   pts.z.resize(n);
@@ -237,9 +244,13 @@ size_t Fuser::Impl::compactLine(const SweepData& s, int l, size_t p, FusedCloud&
     const float r = rr[b];
     grl[b] = (r >= rmin && r <= rmaxf && r > 0) ? r : kNaN;
   }
-  const RunOut o{out.xyz_sensor.data(), out.xyz_world.data(), pts.x.data(),         pts.y.data(),
-                 pts.z.data(),          pts.tf.data(),        out.intensity.data(), out.stamps_us.data(),
-                 out.grid_index.data()};
+  const RunOut o{out.xyz_sensor.data() + 3 * ob, out.xyz_world.data() + 3 * ob, pts.x.data(),
+                 pts.y.data(),
+                 pts.z.data(),
+                 pts.tf.data(),
+                 out.intensity.data() + ob,
+                 out.stamps_us.data() + ob,
+                 out.grid_index.data() + ob};
   const float* in = s.intensities.empty() ? nullptr : s.intensities.data() + base;
   for (int b = 0; b < s.beams;) {
     while (b < s.beams && !(grl[b] == grl[b])) ++b;
@@ -258,7 +269,7 @@ size_t Fuser::Impl::compactLine(const SweepData& s, int l, size_t p, FusedCloud&
 
 // Mixed returns and normals over the grid (gridLine), then per point.
 void Fuser::Impl::edgesAndNormals(const SweepData& s, FusedCloud& out) {
-  const size_t n = out.size();
+  const size_t n = out.size() - ob;
   const int L = s.lines, B = s.beams;
   GridLineArgs G;
   G.ja = float(cfg.mixed_jump_m);
@@ -311,7 +322,7 @@ void Fuser::Impl::edgesAndNormals(const SweepData& s, FusedCloud& out) {
     }
   }
   const uint8_t mixed_on = cfg.mixed_edge_rule != MixedEdgeRule::Off ? 1 : 0;
-  uint8_t* __restrict flags = out.flags.data();
+  uint8_t* __restrict flags = out.flags.data() + ob;
   const uint8_t* __restrict pm = pts.mixed.data();
   pts.pid.resize(n);
   int32_t* __restrict pi = pts.pid.data();
@@ -327,7 +338,7 @@ void Fuser::Impl::edgesAndNormals(const SweepData& s, FusedCloud& out) {
     // Echo information: a second echo is a straddled edge; Replace keeps the neighbour rule only
     // for beams without echo information (no echo counted).
     const uint8_t* __restrict ec = s.echo_counts.data();
-    const int32_t* __restrict gi = out.grid_index.data();
+    const int32_t* __restrict gi = out.grid_index.data() + ob;
     const bool add = cfg.echo_mixed_rule == EchoMixedRule::Add;
     for (size_t q = 0; q < n; ++q) {
       const uint8_t c = ec[gi[q]];
@@ -346,7 +357,7 @@ void Fuser::Impl::edgesAndNormals(const SweepData& s, FusedCloud& out) {
 
 // The sweep's angular point spacing (for the depth buffers' cell size) and the culling spheres.
 void Fuser::Impl::spacingAndBlocks(const SweepData& s, FusedCloud& out) {
-  const size_t n = out.size();
+  const size_t n = out.size() - ob;
   const int L = s.lines, B = s.beams;
   const float dmax2 = float(cfg.normal_max_neighbour_m * cfg.normal_max_neighbour_m);
   const float ja = float(cfg.mixed_jump_m), jr = float(cfg.mixed_jump_rel);
@@ -367,7 +378,7 @@ void Fuser::Impl::spacingAndBlocks(const SweepData& s, FusedCloud& out) {
   size_t spacing_n = 0;
   for (size_t p = 0; p < n; p += 64) {
     if (!(pts.nx[p] == pts.nx[p])) continue;
-    const size_t kp = size_t(out.grid_index[p]);
+    const size_t kp = size_t(out.grid_index[ob + p]);
     const int l = int(kp / B), b = int(kp % B);
     const int64_t c1 = nb(kp, l + 1, b);
     if (c1 < 0) continue;

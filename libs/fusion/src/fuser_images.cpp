@@ -153,7 +153,7 @@ int Fuser::Impl::cellPx(const PreparedCamera& pc) const {
 // whether a view counts.
 void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
                          const std::vector<const ThermalImage*>& thermal, FusedCloud& out) {
-  const size_t n = out.size();
+  const size_t n = out.size() - ob;
   img.jobs.clear();
   img.kept.clear();
   collectJobs(thermal, true, stats.thermal_images_pruned, "ThermalImage", poses, out);
@@ -331,11 +331,11 @@ void Fuser::Impl::finishChunk(FusedCloud& out, size_t a0, size_t m) {
   const float edge_step = float(cfg.thermal_edge_step_c);
   // Local pointers: the uint8_t stores below may alias anything, which would make the compiler
   // reload every vector's data pointer after each of them.
-  uint8_t* __restrict flags = out.flags.data() + a0;
-  uint8_t* __restrict rgb_out = out.rgb.data() + 3 * a0;
-  float* __restrict temp_out = out.temperature_c.data() + a0;
-  float* __restrict glancing_out = out.glancing_rad.data() + a0;
-  int32_t* __restrict frame_out = out.thermal_frame_ids.data() + a0;
+  uint8_t* __restrict flags = out.flags.data() + ob + a0;
+  uint8_t* __restrict rgb_out = out.rgb.data() + 3 * (ob + a0);
+  float* __restrict temp_out = out.temperature_c.data() + ob + a0;
+  float* __restrict glancing_out = out.glancing_rad.data() + ob + a0;
+  int32_t* __restrict frame_out = out.thermal_frame_ids.data() + ob + a0;
   ChunkState& S = *img.chunk;
   const int32_t* __restrict st = S.state;
   const int32_t* __restrict th_image = S.th.image;

@@ -159,13 +159,28 @@ struct Fuser::Impl {
   detail::CullingSpheres spheres;
   detail::ImageScratch img;
   detail::ModelCache models;
+  // Where the passes write the sweep's points in the output cloud: point p at ob + p (fuseAppend;
+  // 0 otherwise).
+  size_t ob = 0;
+  // fuseAppend: the output's points it overwrites before the ones it appends (kept aside and put
+  // back).
+  FusedCloud saved;
 
   // fuser.cpp
+  void checkImages(const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal);
+  // geometry() and images() into out from point ob on, then (hot) the binarisation.
+  void passes(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+              const std::vector<const ThermalImage*>& thermal, FusedCloud& out, bool hot);
   void fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
             const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
 
+  size_t fuseAppend(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+                    const std::vector<const ThermalImage*>& thermal, int first_line, int end_line, int32_t grid_offset,
+                    FusedCloud& out);
+
   // fuser_geometry.cpp: the cloud's points (every column but colour and temperature), mixed
   // returns, normals and the culling spheres.
+  size_t returns(const SweepData& s, size_t k0, size_t k1) const;  // beams with a return in cells [k0, k1)
   void geometry(const SweepData& s, const PoseBuffer& poses, FusedCloud& out);
   void beamTable(const SweepData& s);
   void lineTrig(const float* q, int beams);

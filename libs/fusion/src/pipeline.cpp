@@ -229,35 +229,13 @@ void appendPoints(FusedCloud& out, const FusedCloud& c, size_t p0, size_t p1, in
 
 }  // namespace
 
-FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& poses,
-                           const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
-                           const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
-                           FusionStats* stats) {
-  // (The sweep and cfg are checked by the overload below.)
-  // Chunks binarise nothing (the threshold is the whole sweep's): an unreachable fixed threshold.
-  const FusionConfig saved = fuser.config();
-  FusionConfig c = saved;
-  c.hot_threshold_c = 1e30f;
-  fuser.setConfig(c);
-  FusedCloud out;
-  try {
-    out = fuseChunked(
-        [&fuser, &poses](const SweepData& s, const std::vector<const RgbImage*>& r,
-                         const std::vector<const ThermalImage*>& t, FusedCloud& part, FusionStats& st) {
-          fuser.fuse(s, poses, r, t, part);
-          st = fuser.lastStats();
-        },
-        sweep, poses, rgb, thermal, cfg, hot_threshold_c, hot, stats);
-  } catch (...) {
-    fuser.setConfig(saved);
-    throw;
-  }
-  fuser.setConfig(saved);
-  if (stats && saved.echo_mixed_rule == EchoMixedRule::Off) stats->mixed_by_echo = 0;
-  return out;
-}
+namespace {
 
-FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const PoseBuffer& poses,
+// The chunked fusion with `whole` (the sweep at once: chunk_s 0) and `chunk` (one chunk's
+// sub-sweep: appends the points of its lines [first_line, end_line) to the joined cloud, their
+// grid indices moved by grid_offset, and gives its stats and start/end poses).
+template <class Whole, class Chunk>
+FusedCloud chunkedWith(const Whole& fuse, const Chunk& chunk, const SweepData& sweep, const PoseBuffer& poses,
                        const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
                        const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
                        FusionStats* stats) {
@@ -279,9 +257,9 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
       const int64_t chunk_us = std::max<int64_t>(1, std::llround(cfg.chunk_s * 1e6));
       const int64_t ctx_us = std::llround(cfg.context_s * 1e6), margin_us = std::llround(cfg.image_margin_s * 1e6);
       bool first = true;
-      // One chunk's sub-sweep and fused part, their memory reused from chunk to chunk.
+      Isometry3d T_first = Isometry3d::Identity(), T_last = Isometry3d::Identity();
+      // One chunk's sub-sweep, its memory reused from chunk to chunk.
       SweepData sub;
-      FusedCloud part;
       std::vector<const RgbImage*> r;
       std::vector<const ThermalImage*> t;
       const size_t n_max = sweep.ranges_m.size();
@@ -323,7 +301,8 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
         for (auto* im : thermal)
           if (im->stamp_us >= t0 && im->stamp_us <= t1) t.push_back(im);
         FusionStats ps;
-        fuse(sub, r, t, part, ps);
+        Isometry3d T_s, T_e;
+        chunk(sub, r, t, i0 - j0, i1 - j0, int32_t(j0) * B, out, ps, T_s, T_e);
         total.beams += size_t(i1 - i0) * B;
         total.rgb_images += r.size();
         total.thermal_images += t.size();
@@ -333,25 +312,18 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
         total.seconds_geometry += ps.seconds_geometry;
         total.seconds_images += ps.seconds_images;
         total.seconds_total += ps.seconds_total;
-        // The chunk's own lines (not its context), in runs of consecutive points.
-        const int32_t g_lo = int32_t(i0 - j0) * B, g_hi = int32_t(i1 - j0) * B;
-        for (size_t p = 0; p < part.size();) {
-          if (part.grid_index[p] < g_lo || part.grid_index[p] >= g_hi) {
-            ++p;
-            continue;
-          }
-          size_t q = p + 1;
-          while (q < part.size() && part.grid_index[q] >= g_lo && part.grid_index[q] < g_hi) ++q;
-          appendPoints(out, part, p, q, int32_t(j0) * B);
-          p = q;
-        }
         if (first) {
-          out.T_world_robot_start = part.T_world_robot_start;
+          T_first = T_s;
           first = false;
         }
-        out.T_world_robot_end = part.T_world_robot_end;
+        T_last = T_e;
         i0 = i1;
       }
+      out.sweep_id = sweep.sweep_id;
+      out.lines = L;
+      out.beams = B;
+      out.T_world_robot_start = T_first;
+      out.T_world_robot_end = T_last;
       out.start_us = sweep.startUs();
       out.end_us = sweep.endUs();
       if (auto a = poses.at(out.start_us)) out.T_world_robot_start = *a;
@@ -394,6 +366,76 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
     }
   }
   if (stats) *stats = total;
+  return out;
+}
+
+}  // namespace
+
+FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const PoseBuffer& poses,
+                       const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
+                       const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
+                       FusionStats* stats) {
+  // One chunk's fused part, its memory reused from chunk to chunk; its own lines (not its
+  // context) appended to the joined cloud in runs of consecutive points.
+  FusedCloud part;
+  return chunkedWith(
+      fuse,
+      [&](const SweepData& s, const std::vector<const RgbImage*>& r, const std::vector<const ThermalImage*>& t,
+          int first_line, int end_line, int32_t grid_offset, FusedCloud& out, FusionStats& st, Isometry3d& T_start,
+          Isometry3d& T_end) {
+        fuse(s, r, t, part, st);
+        const int32_t g_lo = int32_t(first_line) * s.beams, g_hi = int32_t(end_line) * s.beams;
+        for (size_t p = 0; p < part.size();) {
+          if (part.grid_index[p] < g_lo || part.grid_index[p] >= g_hi) {
+            ++p;
+            continue;
+          }
+          size_t q = p + 1;
+          while (q < part.size() && part.grid_index[q] >= g_lo && part.grid_index[q] < g_hi) ++q;
+          appendPoints(out, part, p, q, grid_offset);
+          p = q;
+        }
+        T_start = part.T_world_robot_start;
+        T_end = part.T_world_robot_end;
+      },
+      sweep, poses, rgb, thermal, cfg, hot_threshold_c, hot, stats);
+}
+
+
+FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& poses,
+                           const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
+                           const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
+                           FusionStats* stats) {
+  // Chunks binarise nothing (the threshold is the whole sweep's): fuseAppend leaves FlagHot
+  // alone, and the whole sweep at once (chunk_s 0) runs with an unreachable fixed threshold.
+  const FusionConfig saved = fuser.config();
+  FusionConfig c = saved;
+  c.hot_threshold_c = 1e30f;
+  fuser.setConfig(c);
+  FusedCloud out;
+  try {
+    // Each chunk's points go straight into the joined cloud (Fuser::fuseAppend).
+    out = chunkedWith(
+        [&](const SweepData& s, const std::vector<const RgbImage*>& r, const std::vector<const ThermalImage*>& t,
+            FusedCloud& part, FusionStats& st) {
+          fuser.fuse(s, poses, r, t, part);
+          st = fuser.lastStats();
+        },
+        [&](const SweepData& s, const std::vector<const RgbImage*>& r, const std::vector<const ThermalImage*>& t,
+            int first_line, int end_line, int32_t grid_offset, FusedCloud& joined, FusionStats& st, Isometry3d& T_start,
+            Isometry3d& T_end) {
+          fuser.fuseAppend(s, poses, r, t, first_line, end_line, grid_offset, joined);
+          st = fuser.lastStats();
+          T_start = joined.T_world_robot_start;
+          T_end = joined.T_world_robot_end;
+        },
+        sweep, poses, rgb, thermal, cfg, hot_threshold_c, hot, stats);
+  } catch (...) {
+    fuser.setConfig(saved);
+    throw;
+  }
+  fuser.setConfig(saved);
+  if (stats && saved.echo_mixed_rule == EchoMixedRule::Off) stats->mixed_by_echo = 0;
   return out;
 }
 

@@ -294,3 +294,84 @@ TEST(Pipeline, ChunkedFusionReproducesTheWholeSweepOnAStaticScene) {
   EXPECT_EQ(b.start_us, s.startUs());
   EXPECT_EQ(b.end_us, s.endUs());
 }
+
+// Fuser::fuseAppend (the Fuser's chunks written straight into the joined cloud) against the same
+// chunks fused on their own and copied (the FuseFunction overload of fuseChunked, which copies
+// each chunk's own lines): byte for byte, on a moving robot (every chunk sees other images), with
+// returns missing (the points before a chunk's first line differ from its lines' count). Then
+// fuseAppend alone: onto fewer points than the sweep has before first_line (the points moved down),
+// and lines outside the sweep refused with `out` untouched.
+TEST(Pipeline, FuseAppendIsTheChunkCopiedOut) {
+  const LaserRig rig = synth::noddingRig();
+  synth::Scene sc;
+  sc.addPlane(Vector3d(3, 0, 0), -Vector3d::UnitX(), 20);
+  sc.surfaces[0].temperature = [](const Vector3d& p) { return 20.0 + 10.0 * p.y() + 5.0 * p.z(); };
+  synth::SweepSpec sp;
+  sp.lines = 70;
+  auto moving = [](int64_t t) { return rc::geometry::fromXyzRpy(0.2e-6 * double(t - 1'000'000), 0, 0, 0, 0, 0.05e-6 * double(t - 1'000'000)); };
+  SweepData s = synth::makeSweep(sc, rig, moving, sp);
+  for (size_t k = 0; k < s.ranges_m.size(); k += 7) s.ranges_m[k] = 0;  // no return
+  const PoseBuffer pb = synth::poseBuffer(moving, s.startUs() - 600'000, s.endUs() + 600'000);
+  const rc::geometry::CameraModel m = rc::geometry::CameraModel::thermal();
+  std::vector<ThermalImage> ims;
+  for (int k = 0; k < 7; ++k) {
+    const Isometry3d T = synth::lookAt(Vector3d(0, 0, 0.6), Vector3d(3, 0.15 * k - 0.45, 0.5));
+    ims.push_back(synth::thermalImage(sc, m, T, s.startUs() + k * 280'000, k));
+    ims.back().T_robot_camera = T;
+  }
+  std::vector<const ThermalImage*> tp;
+  for (const auto& im : ims) tp.push_back(&im);
+  Fuser direct(rig), copied(rig);
+  FusionConfig fc = copied.config();
+  fc.hot_threshold_c = 1e30f;  // as the Fuser overload runs its chunks
+  copied.setConfig(fc);
+  const FuseFunction copy = [&](const SweepData& sub, const std::vector<const RgbImage*>& r,
+                                const std::vector<const ThermalImage*>& t, FusedCloud& part, FusionStats& st) {
+    copied.fuse(sub, pb, r, t, part);
+    st = copied.lastStats();
+  };
+  ChunkConfig cc;
+  cc.chunk_s = 0.3;
+  const FusedCloud a = fuseChunked(direct, s, pb, {}, tp, cc, 25.0f);
+  const FusedCloud b = fuseChunked(copy, s, pb, {}, tp, cc, 25.0f);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_GT(a.size(), size_t(s.lines) * s.beams / 2);
+  EXPECT_EQ(a.xyz_world, b.xyz_world);
+  EXPECT_EQ(a.xyz_sensor, b.xyz_sensor);
+  EXPECT_EQ(a.rgb, b.rgb);
+  EXPECT_EQ(std::memcmp(a.temperature_c.data(), b.temperature_c.data(), 4 * a.size()), 0);
+  EXPECT_EQ(std::memcmp(a.glancing_rad.data(), b.glancing_rad.data(), 4 * a.size()), 0);
+  EXPECT_EQ(a.intensity, b.intensity);
+  EXPECT_EQ(a.stamps_us, b.stamps_us);
+  EXPECT_EQ(a.flags, b.flags);
+  EXPECT_EQ(a.thermal_frame_ids, b.thermal_frame_ids);
+  EXPECT_EQ(a.grid_index, b.grid_index);
+  EXPECT_EQ(a.T_world_robot_start.matrix(), b.T_world_robot_start.matrix());
+  EXPECT_EQ(a.T_world_robot_end.matrix(), b.T_world_robot_end.matrix());
+  EXPECT_EQ(a.lines, s.lines);
+  size_t with_t = 0;
+  for (uint8_t f : a.flags) with_t += (f & FlagTemperature) != 0;
+  EXPECT_GT(with_t, a.size() / 4);
+
+  // Lines [20, 45) onto an empty cloud: the whole sweep's fusion, its points of those lines.
+  FusedCloud whole;
+  copied.fuse(s, pb, {}, tp, whole);
+  FusedCloud part;
+  const size_t n = direct.fuseAppend(s, pb, {}, tp, 20, 45, 1000, part);
+  std::vector<size_t> want;
+  for (size_t i = 0; i < whole.size(); ++i)
+    if (whole.grid_index[i] >= 20 * s.beams && whole.grid_index[i] < 45 * s.beams) want.push_back(i);
+  ASSERT_EQ(n, want.size());
+  ASSERT_EQ(part.size(), want.size());
+  for (size_t k = 0; k < n; ++k) {
+    const size_t i = want[k];
+    ASSERT_EQ(part.grid_index[k], whole.grid_index[i] + 1000) << k;
+    EXPECT_EQ(part.flags[k], whole.flags[i] & ~FlagHot) << k;
+    EXPECT_EQ(part.xyz_world[3 * k + 2], whole.xyz_world[3 * i + 2]) << k;
+    EXPECT_EQ(part.thermal_frame_ids[k], whole.thermal_frame_ids[i]) << k;
+  }
+  FusedCloud untouched = part;
+  EXPECT_THROW(direct.fuseAppend(s, pb, {}, tp, 10, s.lines + 1, 0, part), InvalidInput);
+  EXPECT_EQ(part.grid_index, untouched.grid_index);
+  EXPECT_EQ(part.flags, untouched.flags);
+}

@@ -415,6 +415,17 @@ class Fuser {
   void fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
             const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
 
+  // For chunked fusion (fuseChunked): fuses `sweep` as fuse() does but without the binarisation
+  // (no FlagHot), and appends to `out` the points of the sweep's lines [first_line, end_line),
+  // their grid_index moved by grid_offset. The points of `out` stay as they are; its header
+  // fields become the sweep's (as fuse() sets them). When `out` ends with at least as many points
+  // as the sweep has in its lines before first_line (consecutive chunks of one sweep), the points
+  // are written in place and not copied. Returns the number of points appended; throws as fuse(),
+  // and InvalidInput for lines outside the sweep (out is then as it was).
+  size_t fuseAppend(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+                    const std::vector<const ThermalImage*>& thermal, int first_line, int end_line,
+                    int32_t grid_offset, FusedCloud& out);
+
   // Stage 2 alone: points, flags FlagMixedEdge, no colour or temperature.
   FusedCloud geometry(const SweepData& sweep, const PoseBuffer& poses);
   // Unit surface normals (world frame) of the last geometry()/fuse() cloud, 3n; NaN where the
