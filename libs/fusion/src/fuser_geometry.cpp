@@ -36,10 +36,15 @@ void Fuser::Impl::beamTable(const SweepData& s) {
 }
 
 size_t Fuser::Impl::returns(const SweepData& s, size_t k0, size_t k1) const {
+  // Branch-free, in blocks with 32-bit counts (the loop vectorises).
+  const double rmin = rig.range_min_m, rmax = rig.range_max_m;
+  const float* __restrict r = s.ranges_m.data();
   size_t n = 0;
-  for (size_t k = k0; k < k1; ++k) {
-    const float r = s.ranges_m[k];
-    if (r >= rig.range_min_m && r <= rig.range_max_m && r > 0) ++n;
+  for (size_t a = k0; a < k1; a += size_t(1) << 24) {
+    const size_t e = std::min(k1, a + (size_t(1) << 24));
+    uint32_t c = 0;
+    for (size_t k = a; k < e; ++k) c += uint32_t((double(r[k]) >= rmin) & (double(r[k]) <= rmax) & (r[k] > 0));
+    n += c;
   }
   return n;
 }

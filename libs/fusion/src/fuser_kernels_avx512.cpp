@@ -273,38 +273,71 @@ void smoothLine(const float* __restrict c, int B, const float* const* pa, const 
   const __m512 zero = _mm512_setzero_ps(), inf = _mm512_set1_ps(INFINITY);
   const __m512 absmask = _mm512_castsi512_ps(_mm512_set1_epi32(0x7fffffff));
   const __m512d two = _mm512_set1_pd(2.0);
-  for (int b = 0; b < B; b += 16) {
-    const __mmask16 lanes = B - b >= 16 ? __mmask16(0xffff) : __mmask16((1u << (B - b)) - 1);
-    const __m512 vc = _mm512_maskz_loadu_ps(lanes, c + b), vj = _mm512_maskz_loadu_ps(lanes, jump + b);
-    __m512d s0 = _mm512_cvtps_pd(_mm512_castps512_ps256(vc));
-    __m512d s1 = _mm512_cvtps_pd(_mm512_extractf32x8_ps(vc, 1));
-    __m512d n0 = _mm512_set1_pd(1.0), n1 = n0;
+  int maxad = 0;
+  for (int k = 0; k < np; ++k) maxad = std::max(maxad, db[k] < 0 ? -db[k] : db[k]);
+  // 16 beams from b: the sums and counts in two halves of 8 doubles.
+  struct Acc {
+    __m512 c, j;
+    __m512d s0, s1, n0, n1;
+  };
+  auto start = [&](int b, __mmask16 lanes) {
+    Acc a;
+    a.c = _mm512_maskz_loadu_ps(lanes, c + b);
+    a.j = _mm512_maskz_loadu_ps(lanes, jump + b);
+    a.s0 = _mm512_cvtps_pd(_mm512_castps512_ps256(a.c));
+    a.s1 = _mm512_cvtps_pd(_mm512_extractf32x8_ps(a.c, 1));
+    a.n0 = a.n1 = _mm512_set1_pd(1.0);
+    return a;
+  };
+  auto pair = [&](Acc& a, __mmask16 in, const float* xa, const float* ya) {
+    const __m512 x = _mm512_maskz_loadu_ps(in, xa), y = _mm512_maskz_loadu_ps(in, ya);
+    const __mmask16 ok = in & _mm512_cmp_ps_mask(x, zero, _CMP_GT_OQ) & _mm512_cmp_ps_mask(y, zero, _CMP_GT_OQ) &
+                         _mm512_cmp_ps_mask(_mm512_and_ps(_mm512_sub_ps(x, a.c), absmask), a.j, _CMP_LE_OQ) &
+                         _mm512_cmp_ps_mask(_mm512_and_ps(_mm512_sub_ps(y, a.c), absmask), a.j, _CMP_LE_OQ);
+    const __m512d a0 = _mm512_add_pd(_mm512_cvtps_pd(_mm512_castps512_ps256(x)), _mm512_cvtps_pd(_mm512_castps512_ps256(y)));
+    const __m512d a1 = _mm512_add_pd(_mm512_cvtps_pd(_mm512_extractf32x8_ps(x, 1)),
+                                     _mm512_cvtps_pd(_mm512_extractf32x8_ps(y, 1)));
+    const __mmask8 k0 = __mmask8(ok & 0xff), k1 = __mmask8(ok >> 8);
+    a.s0 = _mm512_mask_add_pd(a.s0, k0, a.s0, a0);
+    a.s1 = _mm512_mask_add_pd(a.s1, k1, a.s1, a1);
+    a.n0 = _mm512_mask_add_pd(a.n0, k0, a.n0, two);
+    a.n1 = _mm512_mask_add_pd(a.n1, k1, a.n1, two);
+  };
+  auto finish = [&](const Acc& a, int b, __mmask16 lanes) {
+    const __m512 res = _mm512_insertf32x8(_mm512_castps256_ps512(_mm512_cvtpd_ps(_mm512_div_pd(a.s0, a.n0))),
+                                          _mm512_cvtpd_ps(_mm512_div_pd(a.s1, a.n1)), 1);
+    const __mmask16 valid = lanes & _mm512_cmp_ps_mask(a.c, zero, _CMP_GT_OQ) & _mm512_cmp_ps_mask(a.c, inf, _CMP_LT_OQ);
+    _mm512_mask_storeu_ps(out + b, valid, res);
+  };
+  // Beams 16 at a time, masked, where some pair reaches outside the line (its ends); between
+  // them 32 at a time (two independent chains of adds) with every pair inside. Each beam's result
+  // does not depend on the grouping.
+  auto masked = [&](int b0) {
+    const __mmask16 lanes = B - b0 >= 16 ? __mmask16(0xffff) : __mmask16((1u << (B - b0)) - 1);
+    Acc a = start(b0, lanes);
     for (int k = 0; k < np; ++k) {
       const int d = db[k], ad = d < 0 ? -d : d;
-      // Beams b + i with ad <= b + i < B - ad.
-      const int lo = std::max(0, ad - b), hi = std::min(16, B - ad - b);
+      // Beams b0 + i with ad <= b0 + i < B - ad.
+      const int lo = std::max(0, ad - b0), hi = std::min(16, B - ad - b0);
       if (hi <= lo) continue;
       const __mmask16 in = __mmask16(((hi >= 16 ? 0xffffu : (1u << hi) - 1)) & ~((1u << lo) - 1));
-      const __m512 x = _mm512_maskz_loadu_ps(in, pa[k] + b + d), y = _mm512_maskz_loadu_ps(in, pb[k] + b - d);
-      const __mmask16 ok =
-          in & _mm512_cmp_ps_mask(x, zero, _CMP_GT_OQ) & _mm512_cmp_ps_mask(y, zero, _CMP_GT_OQ) &
-          _mm512_cmp_ps_mask(_mm512_and_ps(_mm512_sub_ps(x, vc), absmask), vj, _CMP_LE_OQ) &
-          _mm512_cmp_ps_mask(_mm512_and_ps(_mm512_sub_ps(y, vc), absmask), vj, _CMP_LE_OQ);
-      if (!ok) continue;
-      const __m512d a0 = _mm512_add_pd(_mm512_cvtps_pd(_mm512_castps512_ps256(x)), _mm512_cvtps_pd(_mm512_castps512_ps256(y)));
-      const __m512d a1 = _mm512_add_pd(_mm512_cvtps_pd(_mm512_extractf32x8_ps(x, 1)),
-                                       _mm512_cvtps_pd(_mm512_extractf32x8_ps(y, 1)));
-      const __mmask8 k0 = __mmask8(ok & 0xff), k1 = __mmask8(ok >> 8);
-      s0 = _mm512_mask_add_pd(s0, k0, s0, a0);
-      s1 = _mm512_mask_add_pd(s1, k1, s1, a1);
-      n0 = _mm512_mask_add_pd(n0, k0, n0, two);
-      n1 = _mm512_mask_add_pd(n1, k1, n1, two);
+      pair(a, in, pa[k] + b0 + d, pb[k] + b0 - d);
     }
-    const __m512 res = _mm512_insertf32x8(_mm512_castps256_ps512(_mm512_cvtpd_ps(_mm512_div_pd(s0, n0))),
-                                          _mm512_cvtpd_ps(_mm512_div_pd(s1, n1)), 1);
-    const __mmask16 valid = lanes & _mm512_cmp_ps_mask(vc, zero, _CMP_GT_OQ) & _mm512_cmp_ps_mask(vc, inf, _CMP_LT_OQ);
-    _mm512_mask_storeu_ps(out + b, valid, res);
+    finish(a, b0, lanes);
+  };
+  int b = 0;
+  for (; b < B && b < maxad; b += 16) masked(b);
+  for (; b + 32 <= B - maxad; b += 32) {
+    Acc a = start(b, 0xffff), a2 = start(b + 16, 0xffff);
+    for (int k = 0; k < np; ++k) {
+      const int d = db[k];
+      pair(a, 0xffff, pa[k] + b + d, pb[k] + b - d);
+      pair(a2, 0xffff, pa[k] + b + 16 + d, pb[k] + b + 16 - d);
+    }
+    finish(a, b, 0xffff);
+    finish(a2, b + 16, 0xffff);
   }
+  for (; b < B; b += 16) masked(b);
 }
 
 #pragma GCC diagnostic pop
