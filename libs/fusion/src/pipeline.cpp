@@ -1,5 +1,7 @@
 #include <rc/fusion/pipeline.hpp>
 
+#include "fuser_kernels.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -91,12 +93,34 @@ void smoothRanges(SweepData& s, const SmoothConfig& cfg) {
   std::vector<double> sum(static_cast<size_t>(B));
   std::vector<int> cnt(static_cast<size_t>(B));
   std::vector<float> jump(static_cast<size_t>(B));
+  // The AVX-512 kernel (fuser_kernels_avx512.cpp) takes a line's pairs as a list, in the order
+  // below, and keeps their sums in registers.
+  [[maybe_unused]] const bool avx512 = avx512KernelsAvailable();
+  std::vector<const float*> pa, pb;
+  std::vector<int> pd;
   for (int l = 0; l < L; ++l) {
     const float* r = r0.data() + size_t(l) * B;
+    for (int b = 0; b < B; ++b) jump[b] = float(cfg.max_jump_m + cfg.max_jump_rel * r[b]);
+#if defined(__x86_64__)
+    if (avx512) {
+      pa.clear(), pb.clear(), pd.clear();
+      for (int dl = 0; dl <= cfg.half_lines; ++dl) {
+        if (l + dl >= L || l - dl < 0) continue;
+        for (int db = -cfg.half_beams; db <= cfg.half_beams; ++db) {
+          if (dl == 0 && db <= 0) continue;
+          pa.push_back(r0.data() + size_t(l + dl) * B);
+          pb.push_back(r0.data() + size_t(l - dl) * B);
+          pd.push_back(db);
+        }
+      }
+      detail::avx512::smoothLine(r, B, pa.data(), pb.data(), pd.data(), int(pd.size()), jump.data(),
+                                 s.ranges_m.data() + size_t(l) * B);
+      continue;
+    }
+#endif
     for (int b = 0; b < B; ++b) {
       sum[b] = r[b];
       cnt[b] = 1;
-      jump[b] = float(cfg.max_jump_m + cfg.max_jump_rel * r[b]);
     }
     for (int dl = 0; dl <= cfg.half_lines; ++dl) {
       if (l + dl >= L || l - dl < 0) continue;
@@ -130,38 +154,48 @@ size_t flagPartialFootprints(FusedCloud& c, const SweepData& s, const FootprintC
     edgeLine(row, l > 0 ? row - B : nullptr, l + 1 < L ? row + B : nullptr, B, cfg.max_jump_m, cfg.max_jump_rel,
              edge.data() + size_t(l) * B);
   }
+  const float* __restrict R = s.ranges_m.data();
+  const float* __restrict I = s.intensities.data();
+  const float ratio = float(cfg.ratio);
   for (size_t i = 0; i < c.size(); ++i) {
     const int g = c.grid_index[i];
     if (g < 0 || g >= L * B || !edge[size_t(g)]) continue;
     const int l = g / B, b = g % B;
-    const float r = s.ranges_m[size_t(g)], in = s.intensities[size_t(g)];
+    const float r = R[size_t(g)], in = I[size_t(g)];
     if (!ok(r)) continue;
     const float jump = float(cfg.max_jump_m + cfg.max_jump_rel * r);
     // The reference: the median (element n/2 in order) of the same-surface neighbours'
     // intensities. in < ratio * median holds exactly when at least n - n/2 of them have
     // in < ratio * x (x -> ratio * x is monotone), so the median itself is only needed where a
-    // neighbour's intensity is NaN (no order).
-    ref.clear();
-    size_t above = 0;
-    bool nan = false;
-    const float ratio = float(cfg.ratio);
-    for (int dl = -cfg.half_lines; dl <= cfg.half_lines; ++dl)
-      for (int db = -cfg.half_beams; db <= cfg.half_beams; ++db) {
-        const int ll = l + dl, bb = b + db;
-        if ((dl == 0 && db == 0) || ll < 0 || ll >= L || bb < 0 || bb >= B) continue;
-        const float rn = s.ranges_m[size_t(ll) * B + bb];
-        if (ok(rn) && std::fabs(rn - r) <= jump) {
-          const float x = s.intensities[size_t(ll) * B + bb];
-          ref.push_back(x);
-          above += in < ratio * x;
-          nan |= x != x;
-        }
+    // neighbour's intensity is NaN (no order). Same surface: 0 < rn < inf and |rn - r| <= jump
+    // (false for a NaN rn), counted without branches.
+    const int l0 = std::max(0, l - cfg.half_lines), l1 = std::min(L - 1, l + cfg.half_lines);
+    const int b0 = std::max(0, b - cfg.half_beams), b1 = std::min(B - 1, b + cfg.half_beams);
+    uint32_t n = 0, above = 0, nan = 0;
+    for (int ll = l0; ll <= l1; ++ll) {
+      const float* rr = R + size_t(ll) * B;
+      const float* ir = I + size_t(ll) * B;
+      for (int bb = b0; bb <= b1; ++bb) {
+        const float rn = rr[bb], x = ir[bb];
+        const uint32_t same =
+            uint32_t((rn > 0) & (rn < INFINITY) & (std::fabs(rn - r) <= jump)) & uint32_t((ll != l) | (bb != b));
+        n += same;
+        above += same & uint32_t(in < ratio * x);
+        nan |= same & uint32_t(x != x);
       }
-    if (ref.size() < 3) continue;
+    }
+    if (n < 3) continue;
     if (nan) {
+      ref.clear();
+      for (int ll = l0; ll <= l1; ++ll)
+        for (int bb = b0; bb <= b1; ++bb) {
+          if (ll == l && bb == b) continue;
+          const float rn = R[size_t(ll) * B + bb];
+          if (ok(rn) && std::fabs(rn - r) <= jump) ref.push_back(I[size_t(ll) * B + bb]);
+        }
       std::nth_element(ref.begin(), ref.begin() + long(ref.size() / 2), ref.end());
       if (!(in < ratio * ref[ref.size() / 2])) continue;
-    } else if (above < ref.size() - ref.size() / 2) {
+    } else if (above < n - n / 2) {
       continue;
     }
     c.flags[i] = uint8_t((c.flags[i] | FlagMixedEdge) & ~(FlagTemperature | FlagRgb | FlagHot));
@@ -195,37 +229,13 @@ void appendPoints(FusedCloud& out, const FusedCloud& c, size_t p0, size_t p1, in
 
 }  // namespace
 
-FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& poses,
-                           const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
-                           const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
-                           FusionStats* stats) {
-  // (The sweep and cfg are checked by the overload below.)
-  // Chunks binarise nothing (the threshold is the whole sweep's): an unreachable fixed threshold.
-  const FusionConfig saved = fuser.config();
-  FusionConfig c = saved;
-  c.hot_threshold_c = 1e30f;
-  // The chunks pick their images themselves; the fuser's own margin must not drop the fallback's.
-  if (cfg.chunk_s > 0) c.image_time_margin_s = std::max(c.image_time_margin_s, cfg.thermal_fallback_margin_s);
-  fuser.setConfig(c);
-  FusedCloud out;
-  try {
-    out = fuseChunked(
-        [&fuser, &poses](const SweepData& s, const std::vector<const RgbImage*>& r,
-                         const std::vector<const ThermalImage*>& t, FusedCloud& part, FusionStats& st) {
-          fuser.fuse(s, poses, r, t, part);
-          st = fuser.lastStats();
-        },
-        sweep, poses, rgb, thermal, cfg, hot_threshold_c, hot, stats);
-  } catch (...) {
-    fuser.setConfig(saved);
-    throw;
-  }
-  fuser.setConfig(saved);
-  if (stats && saved.echo_mixed_rule == EchoMixedRule::Off) stats->mixed_by_echo = 0;
-  return out;
-}
+namespace {
 
-FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const PoseBuffer& poses,
+// The chunked fusion with `whole` (the sweep at once: chunk_s 0) and `chunk` (one chunk's
+// sub-sweep: appends the points of its lines [first_line, end_line) to the joined cloud, their
+// grid indices moved by grid_offset, and gives its stats and start/end poses).
+template <class Whole, class Chunk>
+FusedCloud chunkedWith(const Whole& fuse, const Chunk& chunk, const SweepData& sweep, const PoseBuffer& poses,
                        const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
                        const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
                        FusionStats* stats) {
@@ -248,11 +258,12 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
       const int64_t chunk_us = std::max<int64_t>(1, std::llround(cfg.chunk_s * 1e6));
       const int64_t ctx_us = std::llround(cfg.context_s * 1e6), margin_us = std::llround(cfg.image_margin_s * 1e6);
       bool first = true;
-      // One chunk's sub-sweep and fused part, their memory reused from chunk to chunk.
+      Isometry3d T_first = Isometry3d::Identity(), T_last = Isometry3d::Identity();
+      // One chunk's sub-sweep, its memory reused from chunk to chunk.
       SweepData sub;
-      FusedCloud part, part_far;
       std::vector<const RgbImage*> r, no_rgb;
       std::vector<const ThermalImage*> t, t_far;
+      FusedCloud part_far;  // the thermal fallback's fusion of the chunk
       const size_t n_max = sweep.ranges_m.size();
       out.xyz_world.reserve(3 * n_max), out.xyz_sensor.reserve(3 * n_max), out.rgb.reserve(3 * n_max);
       out.temperature_c.reserve(n_max), out.intensity.reserve(n_max), out.glancing_rad.reserve(n_max);
@@ -292,20 +303,22 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
         for (auto* im : thermal)
           if (im->stamp_us >= t0 && im->stamp_us <= t1) t.push_back(im);
         FusionStats ps;
-        fuse(sub, r, t, part, ps);
+        Isometry3d T_s, T_e;
+        const size_t appended = out.size();
+        chunk(sub, r, t, i0 - j0, i1 - j0, int32_t(j0) * B, out, ps, T_s, T_e);
         if (cfg.thermal_fallback_margin_s > cfg.image_margin_s) {
-          // The chunk's own points without a temperature, from the farther thermal frames.
-          const int32_t c_lo = int32_t(i0 - j0) * B, c_hi = int32_t(i1 - j0) * B;
+          // The chunk's own points without a temperature (just appended to out), from the
+          // farther thermal frames: a second fusion of the chunk with those frames only.
           bool need = false;
-          for (size_t p = 0; p < part.size() && !need; ++p)
-            need = part.grid_index[p] >= c_lo && part.grid_index[p] < c_hi &&
-                   !(part.flags[p] & (FlagTemperature | FlagMixedEdge));
+          for (size_t p = appended; p < out.size() && !need; ++p)
+            need = !(out.flags[p] & (FlagTemperature | FlagMixedEdge));
           const int64_t fb_us = std::llround(cfg.thermal_fallback_margin_s * 1e6);
           const int64_t f0 = st[i0] - fb_us, f1 = st[i1 - 1] + line_span + fb_us;
           t_far.clear();
           if (need)
             for (auto* im : thermal)
-              if (im->stamp_us >= f0 && im->stamp_us <= f1 && (im->stamp_us < t0 || im->stamp_us > t1)) t_far.push_back(im);
+              if (im->stamp_us >= f0 && im->stamp_us <= f1 && (im->stamp_us < t0 || im->stamp_us > t1))
+                t_far.push_back(im);
           if (!t_far.empty()) {
             FusionStats ps2;
             fuse(sub, no_rgb, t_far, part_far, ps2);
@@ -313,15 +326,22 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
             total.projections += ps2.projections;
             total.seconds_images += ps2.seconds_images;
             total.seconds_total += ps2.seconds_total;
+            // The same geometry gives the same points in the same order: walk part_far's points
+            // of the chunk's own lines beside the appended ones, matched by grid index.
             constexpr uint8_t kThermal = FlagTemperature | FlagGlancing | FlagTooFar | FlagThermalEdge | FlagOccluded;
-            if (part_far.size() == part.size())
-              for (size_t p = 0; p < part.size(); ++p)
-                if (!(part.flags[p] & (FlagTemperature | FlagMixedEdge)) && (part_far.flags[p] & FlagTemperature) &&
-                    part_far.grid_index[p] == part.grid_index[p]) {
-                  part.temperature_c[p] = part_far.temperature_c[p];
-                  part.thermal_frame_ids[p] = part_far.thermal_frame_ids[p];
-                  part.flags[p] = uint8_t((part.flags[p] & ~kThermal) | (part_far.flags[p] & kThermal));
-                }
+            const int32_t off = int32_t(j0) * B, c_lo = int32_t(i0 - j0) * B, c_hi = int32_t(i1 - j0) * B;
+            size_t q = appended;
+            for (size_t p = 0; p < part_far.size() && q < out.size(); ++p) {
+              const int32_t g = part_far.grid_index[p];
+              if (g < c_lo || g >= c_hi) continue;
+              if (out.grid_index[q] != g + off) break;  // not the same points: leave the rest as they are
+              if (!(out.flags[q] & (FlagTemperature | FlagMixedEdge)) && (part_far.flags[p] & FlagTemperature)) {
+                out.temperature_c[q] = part_far.temperature_c[p];
+                out.thermal_frame_ids[q] = part_far.thermal_frame_ids[p];
+                out.flags[q] = uint8_t((out.flags[q] & ~kThermal) | (part_far.flags[p] & kThermal));
+              }
+              ++q;
+            }
           }
         }
         total.beams += size_t(i1 - i0) * B;
@@ -333,25 +353,18 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
         total.seconds_geometry += ps.seconds_geometry;
         total.seconds_images += ps.seconds_images;
         total.seconds_total += ps.seconds_total;
-        // The chunk's own lines (not its context), in runs of consecutive points.
-        const int32_t g_lo = int32_t(i0 - j0) * B, g_hi = int32_t(i1 - j0) * B;
-        for (size_t p = 0; p < part.size();) {
-          if (part.grid_index[p] < g_lo || part.grid_index[p] >= g_hi) {
-            ++p;
-            continue;
-          }
-          size_t q = p + 1;
-          while (q < part.size() && part.grid_index[q] >= g_lo && part.grid_index[q] < g_hi) ++q;
-          appendPoints(out, part, p, q, int32_t(j0) * B);
-          p = q;
-        }
         if (first) {
-          out.T_world_robot_start = part.T_world_robot_start;
+          T_first = T_s;
           first = false;
         }
-        out.T_world_robot_end = part.T_world_robot_end;
+        T_last = T_e;
         i0 = i1;
       }
+      out.sweep_id = sweep.sweep_id;
+      out.lines = L;
+      out.beams = B;
+      out.T_world_robot_start = T_first;
+      out.T_world_robot_end = T_last;
       out.start_us = sweep.startUs();
       out.end_us = sweep.endUs();
       if (auto a = poses.at(out.start_us)) out.T_world_robot_start = *a;
@@ -369,20 +382,103 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
   total.mixed_by_echo = 0;
   // Points on a beam with a second echo (flagged mixed unless the fuser's EchoMixedRule is Off:
   // the Fuser overload then zeroes the count).
-  const bool echoes = !sweep.echo_counts.empty();
-  for (size_t i = 0; i < out.size(); ++i) {
-    const uint8_t f = out.flags[i];
-    total.mixed += (f & FlagMixedEdge) != 0;
-    if (echoes && out.grid_index[i] >= 0)
-      total.mixed_by_echo += sweep.echo_counts[size_t(out.grid_index[i])] >= 2;
-    total.with_rgb += (f & FlagRgb) != 0;
-    total.with_temperature += (f & FlagTemperature) != 0;
-    total.occluded += (f & FlagOccluded) != 0;
-    total.glancing += (f & FlagGlancing) != 0;
-    total.too_far += (f & FlagTooFar) != 0;
-    total.thermal_edge += (f & FlagThermalEdge) != 0;
+  if (!sweep.echo_counts.empty())
+    for (size_t i = 0; i < out.size(); ++i)
+      if (out.grid_index[i] >= 0) total.mixed_by_echo += sweep.echo_counts[size_t(out.grid_index[i])] >= 2;
+  // The flag counts in local counters (in `total` they stayed in memory, and the loop scalar).
+  {
+    const uint8_t* __restrict fl = out.flags.data();
+    const size_t n = out.size();
+    for (size_t i0 = 0; i0 < n; i0 += size_t(1) << 24) {  // 32-bit counters: blocks of 2^24 points
+      const size_t i1 = std::min(n, i0 + (size_t(1) << 24));
+      uint32_t m = 0, r = 0, t = 0, o = 0, g = 0, fa = 0, e = 0;
+      for (size_t i = i0; i < i1; ++i) {
+        const uint32_t f = fl[i];
+        m += (f & FlagMixedEdge) != 0;
+        r += (f & FlagRgb) != 0;
+        t += (f & FlagTemperature) != 0;
+        o += (f & FlagOccluded) != 0;
+        g += (f & FlagGlancing) != 0;
+        fa += (f & FlagTooFar) != 0;
+        e += (f & FlagThermalEdge) != 0;
+      }
+      total.mixed += m, total.with_rgb += r, total.with_temperature += t, total.occluded += o;
+      total.glancing += g, total.too_far += fa, total.thermal_edge += e;
+    }
   }
   if (stats) *stats = total;
+  return out;
+}
+
+}  // namespace
+
+FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const PoseBuffer& poses,
+                       const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
+                       const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
+                       FusionStats* stats) {
+  // One chunk's fused part, its memory reused from chunk to chunk; its own lines (not its
+  // context) appended to the joined cloud in runs of consecutive points.
+  FusedCloud part;
+  return chunkedWith(
+      fuse,
+      [&](const SweepData& s, const std::vector<const RgbImage*>& r, const std::vector<const ThermalImage*>& t,
+          int first_line, int end_line, int32_t grid_offset, FusedCloud& out, FusionStats& st, Isometry3d& T_start,
+          Isometry3d& T_end) {
+        fuse(s, r, t, part, st);
+        const int32_t g_lo = int32_t(first_line) * s.beams, g_hi = int32_t(end_line) * s.beams;
+        for (size_t p = 0; p < part.size();) {
+          if (part.grid_index[p] < g_lo || part.grid_index[p] >= g_hi) {
+            ++p;
+            continue;
+          }
+          size_t q = p + 1;
+          while (q < part.size() && part.grid_index[q] >= g_lo && part.grid_index[q] < g_hi) ++q;
+          appendPoints(out, part, p, q, grid_offset);
+          p = q;
+        }
+        T_start = part.T_world_robot_start;
+        T_end = part.T_world_robot_end;
+      },
+      sweep, poses, rgb, thermal, cfg, hot_threshold_c, hot, stats);
+}
+
+
+FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& poses,
+                           const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
+                           const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
+                           FusionStats* stats) {
+  // Chunks binarise nothing (the threshold is the whole sweep's): fuseAppend leaves FlagHot
+  // alone, and the whole sweep at once (chunk_s 0) runs with an unreachable fixed threshold.
+  const FusionConfig saved = fuser.config();
+  FusionConfig c = saved;
+  c.hot_threshold_c = 1e30f;
+  // The chunks pick their images themselves; the fuser's own margin must not drop the fallback's.
+  if (cfg.chunk_s > 0) c.image_time_margin_s = std::max(c.image_time_margin_s, cfg.thermal_fallback_margin_s);
+  fuser.setConfig(c);
+  FusedCloud out;
+  try {
+    // Each chunk's points go straight into the joined cloud (Fuser::fuseAppend).
+    out = chunkedWith(
+        [&](const SweepData& s, const std::vector<const RgbImage*>& r, const std::vector<const ThermalImage*>& t,
+            FusedCloud& part, FusionStats& st) {
+          fuser.fuse(s, poses, r, t, part);
+          st = fuser.lastStats();
+        },
+        [&](const SweepData& s, const std::vector<const RgbImage*>& r, const std::vector<const ThermalImage*>& t,
+            int first_line, int end_line, int32_t grid_offset, FusedCloud& joined, FusionStats& st, Isometry3d& T_start,
+            Isometry3d& T_end) {
+          fuser.fuseAppend(s, poses, r, t, first_line, end_line, grid_offset, joined);
+          st = fuser.lastStats();
+          T_start = joined.T_world_robot_start;
+          T_end = joined.T_world_robot_end;
+        },
+        sweep, poses, rgb, thermal, cfg, hot_threshold_c, hot, stats);
+  } catch (...) {
+    fuser.setConfig(saved);
+    throw;
+  }
+  fuser.setConfig(saved);
+  if (stats && saved.echo_mixed_rule == EchoMixedRule::Off) stats->mixed_by_echo = 0;
   return out;
 }
 

@@ -381,7 +381,7 @@ struct FusionStats {
 enum class FuserKernels {
   Auto,     // Avx512 where avx512KernelsAvailable(), else Generic
   Generic,  // loops vectorised by the compiler (cloned for AVX-512, AVX2, x86-64; picked at load)
-  Avx512,   // Generic with hand-written AVX-512 code in four kernels (x86-64 with AVX-512F and DQ)
+  Avx512,   // Generic with hand-written AVX-512 code in six kernels (x86-64 with AVX-512F and DQ)
 };
 // True if this build is for x86-64 and the CPU has AVX-512F and DQ (checked once per process).
 bool avx512KernelsAvailable();
@@ -414,6 +414,17 @@ class Fuser {
   // The same into `out`, reusing its memory (a stream of sweeps then allocates nothing).
   void fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
             const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
+
+  // For chunked fusion (fuseChunked): fuses `sweep` as fuse() does but without the binarisation
+  // (no FlagHot), and appends to `out` the points of the sweep's lines [first_line, end_line),
+  // their grid_index moved by grid_offset. The points of `out` stay as they are; its header
+  // fields become the sweep's (as fuse() sets them). When `out` ends with at least as many points
+  // as the sweep has in its lines before first_line (consecutive chunks of one sweep), the points
+  // are written in place and not copied. Returns the number of points appended; throws as fuse(),
+  // and InvalidInput for lines outside the sweep (out is then as it was).
+  size_t fuseAppend(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+                    const std::vector<const ThermalImage*>& thermal, int first_line, int end_line,
+                    int32_t grid_offset, FusedCloud& out);
 
   // Stage 2 alone: points, flags FlagMixedEdge, no colour or temperature.
   FusedCloud geometry(const SweepData& sweep, const PoseBuffer& poses);
