@@ -62,6 +62,23 @@ def line_of(body):
     return seq, stamp, ranges
 
 
+def echoes_of(body):
+    """The multi-echo columns of a LaserLine body (counts u8, ranges f32, intensities f32), after
+    rangesM, intensities and jointRad; empty where the body ends after jointRad."""
+    p = 32
+    for _ in range(3):  # rangesM, intensities, jointRad
+        p += 4 + 4 * struct.unpack_from("<I", body, p)[0]
+    if p == len(body):
+        return np.zeros(0, np.uint8), np.zeros(0, np.float32), np.zeros(0, np.float32)
+    out = []
+    for dtype, size in (("<u1", 1), ("<f4", 4), ("<f4", 4)):
+        k = struct.unpack_from("<I", body, p)[0]
+        out.append(np.frombuffer(body, dtype=dtype, count=k, offset=p + 4))
+        p += 4 + size * k
+    assert p == len(body), "LaserLine body: %d bytes after the echo columns" % (len(body) - p)
+    return tuple(out)
+
+
 def truth_of(body):
     stamp = struct.unpack_from("<q", body, 0)[0]
     n = struct.unpack_from("<I", body, 8)[0]
@@ -72,11 +89,15 @@ def truth_of(body):
 class Lines(rc.LaserLineTopic):
     def __init__(self):
         self.lines = []
+        self.echoes = {}  # seq -> (echoCounts, echoRangesM, echoIntensities)
         self.lock = threading.Lock()
 
     def pushLine(self, line, current=None):
         with self.lock:
             self.lines.append((line.seq, line.stampUs, np.asarray(line.rangesM, dtype=np.float32).copy()))
+            self.echoes[line.seq] = (np.frombuffer(bytes(line.echoCounts), dtype=np.uint8),
+                                     np.asarray(line.echoRangesM, dtype=np.float32).copy(),
+                                     np.asarray(line.echoIntensities, dtype=np.float32).copy())
 
 
 def recorder_argv(s, path, extra=()):
@@ -106,7 +127,10 @@ def info(path):
 class RecordReplay(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.s = s = h.Stack(sim_args=["--Simulator.Scene=scenes/test-box.scene", "--Simulator.Robot=robex"])
+        # The simulated laser reports up to three echoes per beam (the lab room's depth edges give second
+        # echoes): the echo columns are recorded and replayed.
+        cls.s = s = h.Stack(sim_args=["--Simulator.Scene=scenes/lab-room.scene", "--Simulator.Robot=robex",
+                                      "--Simulator.Laser.MultiEcho=1"])
         try:
             s.start_rcnode()
             s.start_simulator()
@@ -163,6 +187,19 @@ class RecordReplay(unittest.TestCase):
         self.assertGreater(len(common), 0.8 * len(lines))
         for q, _, rr in common:
             self.assertTrue(np.array_equal(rr, theirs[q]), "line %d: recorded ranges differ" % q)
+        # The multi-echo columns, bit for bit as published (docs/recording.md's layout).
+        echoes = {line_of(b)[0]: echoes_of(b) for _, b in by["LaserLine"]}
+        two = 0
+        for q, _, rr in common:
+            n, er, ei = echoes[q]
+            self.assertEqual(len(n), len(rr), "line %d: an echo count per beam" % q)
+            self.assertEqual((len(er), len(ei)), (3 * len(rr), 3 * len(rr)))
+            for mine_col, rec_col in zip(mine.echoes[q], (n, er, ei)):
+                self.assertTrue(np.array_equal(mine_col, rec_col), "line %d: recorded echo columns differ" % q)
+            two += int(np.sum(n >= 2))
+        print("recorded echo columns of %d lines, %d beams with two or more echoes" % (len(common), two))
+        self.assertGreater(two, 0, "the lab room's depth edges give second echoes")
+        self.__class__.echoes = echoes
         # RGB and thermal frames: whole images.
         rgb_stamp, rgb = by["RgbFrame"][-1]
         w, hgt = struct.unpack_from("<ii", rgb, 16)
@@ -206,6 +243,8 @@ class RecordReplay(unittest.TestCase):
             for (q, st, rr), (q2, st2, rr2) in zip(rep, self.lines):
                 self.assertEqual(st, st2, "original stamps")
                 self.assertTrue(np.array_equal(rr, rr2))
+                for got_col, rec_col in zip(got.echoes[q], self.echoes[q]):
+                    self.assertTrue(np.array_equal(got_col, rec_col), "line %d: replayed echo columns differ" % q)
             # --fast: everything again, no sleeping.
             with got.lock:
                 got.lines.clear()

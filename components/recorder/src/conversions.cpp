@@ -26,11 +26,14 @@ rec::LaserLineMsg toRecord(const rc::LaserLine& m) {
   r.ranges_m = vec(m.rangesM);
   r.intensities = vec(m.intensities);
   r.joint_rad = vec(m.jointRad);
+  r.echo_counts = vec(m.echoCounts);  // Ice::Byte is unsigned char
+  r.echo_ranges_m = vec(m.echoRangesM);
+  r.echo_intensities = vec(m.echoIntensities);
   return r;
 }
 rc::LaserLine toSlice(const rec::LaserLineMsg& r) {
-  return {r.stamp_us,       r.seq,      r.sweep_id,    r.beam_time_s, r.angle_min_rad,
-          r.angle_step_rad, r.ranges_m, r.intensities, r.joint_rad};
+  return {r.stamp_us,    r.seq,       r.sweep_id,    r.beam_time_s,   r.angle_min_rad,   r.angle_step_rad,
+          r.ranges_m,    r.intensities, r.joint_rad, r.echo_counts, r.echo_ranges_m, r.echo_intensities};
 }
 
 rec::RgbFrameMsg toRecord(const rc::RgbFrame& m) {

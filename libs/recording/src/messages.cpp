@@ -79,6 +79,7 @@ class In {
     if (k.width < 0 || k.height < 0) fail("intrinsics: negative image size");
     return k;
   }
+  bool atEnd() const { return p_ == n_; }
   void end() {
     if (p_ != n_) fail(std::to_string(n_ - p_) + " bytes left over after the last field");
   }
@@ -103,6 +104,7 @@ std::vector<uint8_t> encode(const LaserLineMsg& m) {
   o.put(m.stamp_us), o.put(m.seq), o.put(m.sweep_id);
   o.put(m.beam_time_s), o.put(m.angle_min_rad), o.put(m.angle_step_rad);
   o.seq(m.ranges_m), o.seq(m.intensities), o.seq(m.joint_rad);
+  o.seq(m.echo_counts), o.seq(m.echo_ranges_m), o.seq(m.echo_intensities);
   return std::move(o.b);
 }
 template <>
@@ -118,6 +120,22 @@ LaserLineMsg decode<LaserLineMsg>(const uint8_t* d, size_t n) {
   m.ranges_m = i.seq<float>("rangesM");
   m.intensities = i.seq<float>("intensities");
   m.joint_rad = i.seq<float>("jointRad");
+  // The echo columns follow; a line recorded before they were part of the format ends here.
+  if (!i.atEnd()) {
+    m.echo_counts = i.seq<uint8_t>("echoCounts");
+    m.echo_ranges_m = i.seq<float>("echoRangesM");
+    m.echo_intensities = i.seq<float>("echoIntensities");
+    const size_t beams = m.echo_counts.size();
+    if (beams != 0 && beams != m.ranges_m.size())
+      i.fail("echoCounts has " + std::to_string(beams) + " beams, rangesM " + std::to_string(m.ranges_m.size()));
+    if (m.echo_ranges_m.size() != kMaxEchoesPerBeam * beams || m.echo_intensities.size() != kMaxEchoesPerBeam * beams)
+      i.fail("echoRangesM/echoIntensities have " + std::to_string(m.echo_ranges_m.size()) + "/" +
+             std::to_string(m.echo_intensities.size()) + " values, 3 per beam of echoCounts is " +
+             std::to_string(kMaxEchoesPerBeam * beams));
+    for (size_t k = 0; k < beams; ++k)
+      if (m.echo_counts[k] > kMaxEchoesPerBeam)
+        i.fail("echoCounts[" + std::to_string(k) + "] is " + std::to_string(int(m.echo_counts[k])) + ", at most 3");
+  }
   i.end();
   return m;
 }

@@ -152,6 +152,92 @@ TEST(Messages, RoundTrips) {
   EXPECT_EQ(decode<MetaMsg>(encode(me)).value, "v1");
 }
 
+// The laser's multi-echo columns (rc.LaserLine echoCounts / echoRangesM / echoIntensities).
+LaserLineMsg echoLine(int64_t seq) {
+  LaserLineMsg m = line(seq);
+  const size_t beams = m.ranges_m.size();
+  m.echo_counts.resize(beams);
+  m.echo_ranges_m.assign(3 * beams, 0.f);
+  m.echo_intensities.assign(3 * beams, 0.f);
+  for (size_t i = 0; i < beams; ++i) {
+    const uint8_t n = uint8_t(i % 4);  // 0, 1, 2, 3 echoes in turn
+    m.echo_counts[i] = n;
+    for (uint8_t e = 0; e < n; ++e) {
+      m.echo_ranges_m[3 * i + e] = m.ranges_m[i] + 0.5f * e;
+      m.echo_intensities[3 * i + e] = 1000.f - 100.f * e + float(i);
+    }
+  }
+  return m;
+}
+
+TEST(Messages, LaserLineEchoColumnsRoundTrip) {
+  const auto l = echoLine(11);
+  const auto b = encode(l);
+  // The three sequences follow jointRad: u32 count + 1 byte per beam, then 2 x (u32 + 3 floats per beam).
+  EXPECT_EQ(b.size(), encode(line(11)).size() + 1081 + 2 * 3 * 1081 * 4);
+  const auto l2 = decode<LaserLineMsg>(b);
+  EXPECT_EQ(l2.ranges_m, l.ranges_m);
+  EXPECT_EQ(l2.echo_counts, l.echo_counts);
+  EXPECT_EQ(l2.echo_ranges_m, l.echo_ranges_m);  // bit for bit
+  EXPECT_EQ(l2.echo_intensities, l.echo_intensities);
+  // Without multi-echo the columns are empty and stay empty (three zero counts on the file).
+  const auto plain = decode<LaserLineMsg>(encode(line(2)));
+  EXPECT_TRUE(plain.echo_counts.empty() && plain.echo_ranges_m.empty() && plain.echo_intensities.empty());
+  // A line written before the echo columns were in the format (the body ends after jointRad) reads
+  // as a line without echoes.
+  auto old = encode(line(2));
+  old.resize(old.size() - 12);
+  const auto o = decode<LaserLineMsg>(old);
+  EXPECT_EQ(o.joint_rad, line(2).joint_rad);
+  EXPECT_TRUE(o.echo_counts.empty());
+}
+
+TEST(Messages, InconsistentEchoColumnsAreTypedErrors) {
+  auto expectRefused = [](const LaserLineMsg& m, const char* phrase) {
+    try {
+      decode<LaserLineMsg>(encode(m));
+      FAIL() << "decoded a line with " << phrase;
+    } catch (const RecordingError& e) {
+      EXPECT_NE(std::string(e.what()).find(phrase), std::string::npos) << e.what();
+    }
+  };
+  auto m = echoLine(1);
+  m.echo_counts.pop_back();
+  expectRefused(m, "echoCounts has 1080 beams");
+  m = echoLine(1);
+  m.echo_ranges_m.pop_back();
+  expectRefused(m, "3 per beam");
+  m = echoLine(1);
+  m.echo_intensities.clear();
+  expectRefused(m, "3 per beam");
+  m = echoLine(1);
+  m.echo_counts[5] = 4;
+  expectRefused(m, "echoCounts[5] is 4");
+  // Echo columns cut in the middle: the body is short, as any other truncated record.
+  const auto b = encode(echoLine(1));
+  EXPECT_THROW(decode<LaserLineMsg>(b.data(), b.size() - 5), RecordingError);
+}
+
+TEST_F(Rec, EchoColumnsThroughAFile) {
+  const std::string p = path("echo.rcrec");
+  {
+    Writer w(p);
+    for (int i = 0; i < 20; ++i) w.write(i % 2 ? echoLine(i) : line(i));
+    w.close();
+  }
+  Reader r(p);
+  EXPECT_TRUE(r.recovery().clean()) << r.recovery().summary();
+  int n = 0;
+  for (Record rec; r.next(rec); ++n) {
+    const auto m = rec.as<LaserLineMsg>();
+    const auto want = n % 2 ? echoLine(n) : line(n);
+    EXPECT_EQ(m.echo_counts, want.echo_counts) << n;
+    EXPECT_EQ(m.echo_ranges_m, want.echo_ranges_m) << n;
+    EXPECT_EQ(m.echo_intensities, want.echo_intensities) << n;
+  }
+  EXPECT_EQ(n, 20);
+}
+
 TEST(Messages, TruncatedOrPaddedBodiesAreTypedErrors) {
   const auto b = encode(line(3));
   for (size_t n : {size_t(0), size_t(7), size_t(40), b.size() - 1}) {

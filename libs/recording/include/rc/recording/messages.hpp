@@ -20,7 +20,13 @@ struct LaserLineMsg {
   int32_t sweep_id = -1;
   float beam_time_s = 0, angle_min_rad = 0, angle_step_rad = 0;
   std::vector<float> ranges_m, intensities, joint_rad;
+  // Multi-echo columns (rc::LaserLine's; all three empty without multi-echo): echo_counts per
+  // beam (0..kMaxEchoesPerBeam), and kMaxEchoesPerBeam slots per beam (beam i, echo e at 3i + e)
+  // of the echoes' ranges (m) and intensities, nearest first, 0 past the count.
+  std::vector<uint8_t> echo_counts;
+  std::vector<float> echo_ranges_m, echo_intensities;
 };
+constexpr size_t kMaxEchoesPerBeam = 3;
 
 struct SweepReadyMsg {
   static constexpr Stream kStream = Stream::SweepReady;
