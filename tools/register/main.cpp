@@ -15,24 +15,113 @@
 
 namespace {
 
-const char* kUsage =
-    "usage: rc-register SOURCE TARGET [--method p2p|p2plane|gicp|thermo] [--voxel M] [--max-distance M]\n"
-    "                   [--min-distance M] [--fixed-gate] [--init 4x4-file] [--json FILE] [--threads N]\n"
-    "                   [--max-iterations N] [--kernel none|huber|tukey|cauchy[:SCALE]] [--trim F]\n"
-    "                   [--temperature-from-intensity] [--K K] [--k-scale S] [--gradient-weight W]\n"
-    "                   [--point-weight W] [--gicp-k K] [--eps E] [--quiet]\n"
-    "  SOURCE, TARGET   .ply or .pcd clouds; temperature from a 'temperature' property (or from\n"
-    "                   'intensity' with --temperature-from-intensity)\n"
-    "  --method M       p2plane (default), gicp (plane-to-plane, Segal et al.), p2p, thermo\n"
-    "  --voxel M        voxel down-sampling before registration (0: none; default: from the data,\n"
-    "                   the smallest 0.01 m x 2^(k/4) leaving <= 16384 points, none if fewer)\n"
-    "  --max-distance M first correspondence gate: the largest initial error expected (default 1 m);\n"
-    "                   the gate then shrinks to 3 robust sigmas of the pair distances, not below\n"
-    "                   --min-distance (default 3 x the target's point spacing)\n"
-    "  --fixed-gate     keep --max-distance as a fixed gate (no adaptation)\n"
-    "  --kernel K[:S]   robust kernel on the residuals (default cauchy, scale = gate / 3)\n"
-    "  --init FILE      initial T_target_source: 16 numbers (row-major 4x4) or 12 (3x4)\n"
-    "  --json FILE      also write the result as JSON (T_target_source as 16 row-major numbers)\n";
+// rc-register's settings without options: the library's defaults (rc::reg::Params{}).
+rc::reg::Params cliDefaults() { return rc::reg::Params{}; }
+
+std::string num(double x) {
+  std::ostringstream o;
+  o << x;
+  return o.str();
+}
+
+const char* kernelName(rc::reg::Kernel k) {
+  switch (k) {
+    case rc::reg::Kernel::None: return "none";
+    case rc::reg::Kernel::Huber: return "huber";
+    case rc::reg::Kernel::Tukey: return "tukey";
+    case rc::reg::Kernel::Cauchy: return "cauchy";
+  }
+  return "?";
+}
+
+// The help. Every default in it is read from the code that applies it: Params{} and AutoVoxel{},
+// and the method rules of registration.hpp (usesPlaneMetric, defaultGateFloor,
+// adaptiveKernelScale, normalNeighbours), evaluated for each method.
+std::string usage() {
+  using namespace rc::reg;
+  const Params d = cliDefaults();
+  const AutoVoxel v;
+  auto with = [&](Method m) {
+    Params p = d;
+    p.method = m;
+    return p;
+  };
+  // Which methods follow the plane-metric rules, and which the others.
+  std::vector<std::string> plane_v, other_v;
+  for (Method m : {Method::PointToPlane, Method::Gicp, Method::PointToPoint, Method::Thermo})
+    (usesPlaneMetric(with(m)) ? plane_v : other_v).push_back(methodName(m));
+  auto join = [](const std::vector<std::string>& v) {
+    std::string out;
+    for (size_t i = 0; i < v.size(); ++i) out += (i == 0 ? "" : i + 1 == v.size() ? " and " : ", ") + v[i];
+    return out;
+  };
+  const std::string plane = join(plane_v), other = join(other_v);
+  const double g = d.rejection.max_distance;
+  // The kernel's adaptive scale as a fraction of the gate, for each group.
+  auto fraction = [&](Method m) {
+    const double f = adaptiveKernelScale(with(m), 1.0);
+    if (f == 1.0) return std::string("the current gate");
+    const double n = std::round(1 / f);
+    return std::abs(n * f - 1) < 1e-9 ? "the current gate / " + num(n) : "the current gate x " + num(f);
+  };
+  std::ostringstream o;
+  o << "usage: rc-register SOURCE TARGET [--method p2p|p2plane|gicp|thermo] [--voxel M] [--max-distance M]\n"
+       "                   [--min-distance M] [--fixed-gate] [--init 4x4-file] [--json FILE] [--threads N]\n"
+       "                   [--max-iterations N] [--kernel none|huber|tukey|cauchy[:SCALE]] [--trim F]\n"
+       "                   [--temperature-from-intensity] [--K K] [--k-scale S] [--gradient-weight W]\n"
+       "                   [--point-weight W] [--gicp-k K] [--normal-k K] [--eps E] [--quiet]\n"
+       "  SOURCE, TARGET   .ply or .pcd clouds; temperature from a 'temperature' property (or from\n"
+       "                   'intensity' with --temperature-from-intensity)\n"
+    << "  --method M       " << methodName(d.method)
+    << " (default), gicp (plane-to-plane, Segal et al.), p2p, thermo\n"
+    << "  --voxel M        voxel down-sampling of both clouds before registration (0: none). Default, from\n"
+       "                   the data: none if the larger cloud has at most "
+    << v.max_points << " points, else the smallest\n"
+    << "                   " << num(v.voxel_min_m) << " m x 2^(k/4) (k = 0, 1, ...; at most " << num(v.voxel_max_m)
+    << " m) that leaves it at most " << v.max_points << " points\n"
+    << "  --max-distance M the first correspondence gate (3-D distance), the largest initial error\n"
+       "                   expected (default "
+    << num(g) << " m). After each iteration the gate becomes\n"
+    << "                   min(gate, max(floor, " << num(d.rejection.sigma_factor)
+    << " x 1.4826 x median pair distance)): it never grows\n"
+    << "  --min-distance M the adaptive gate's floor (default: " << num(kGateFloorSpacings)
+    << " x the target's median point spacing,\n"
+    << "                   for " << plane << " at least " << num(kPlaneMetricGateFloorM)
+    << " m; never above --max-distance";
+  if (defaultGateFloor(with(Method::PointToPlane), 0.0) >= g)
+    o << ": with the default\n                   first gate of " << num(g) << " m the gate of " << plane << " stays "
+      << num(g) << " m)\n";
+  else
+    o << ")\n";
+  o << "  --fixed-gate     keep --max-distance as a fixed gate (no adaptation)\n"
+    << "  --kernel K[:S]   robust kernel on the residuals: none, huber, tukey, cauchy (default "
+    << kernelName(d.kernel.type) << ");\n"
+    << "                   scale S in m, default adaptive: " << fraction(Method::PointToPlane) << " for " << plane
+    << ",\n                   " << fraction(Method::PointToPoint) << " for " << other << "\n"
+    << "  --trim F         drop this fraction of the worst pairs (0..0.9; default " << num(d.rejection.trim_fraction)
+    << ")\n"
+    << "  --max-iterations N  at most N iterations (default " << d.convergence.max_iterations << ")\n"
+    << "  --eps E          stop when the update is below E m and E rad (default " << num(d.convergence.translation_eps)
+    << " m, " << num(d.convergence.rotation_eps) << " rad)\n"
+    << "  --gicp-k K       neighbours for the GICP covariances (>= 3; default " << d.gicp.k << ")\n"
+    << "  --normal-k K     neighbours for the normals (default: " << normalNeighbours(with(Method::PointToPlane))
+    << " for p2plane and gicp (--gicp-k),\n"
+    << "                   " << normalNeighbours(with(Method::PointToPoint)) << " for p2p and thermo)\n"
+    << "  --K K            thermo: K in m^2/degC^2 (default " << num(d.thermo.K) << ": from the data)\n"
+    << "  --k-scale S      thermo: multiplies the data-chosen K (default " << num(d.thermo.k_scale) << ")\n"
+    << "  --gradient-weight W  thermo: weight of the temperature-gradient term (default "
+    << num(d.thermo.gradient_weight) << "; 0: off)\n"
+    << "  --point-weight W thermo: point-to-point term along degenerate directions (default "
+    << num(d.thermo.point_weight) << ")\n"
+    << "  --init FILE      initial T_target_source: 16 numbers (row-major 4x4) or 12 (3x4); default identity\n"
+       "  --json FILE      also write the result as JSON (T_target_source as 16 row-major numbers)\n"
+       "  --threads N      worker threads (1..256; default "
+    << d.threads << ")\n"
+    << "  --quiet          leave out the clouds' and the method's lines\n"
+    << "Pairs whose normals differ by more than " << num(std::round(d.rejection.max_normal_angle_rad * 180 / M_PI))
+    << " deg are dropped (when the source cloud has normals).\n";
+  return o.str();
+}
 
 struct Usage : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -81,8 +170,7 @@ rc::reg::PointCloud load(const std::string& path, const rc::reg::ImportOptions& 
 int main(int argc, char** argv) {
   using namespace rc::reg;
   std::vector<std::string> pos;
-  Params p;
-  p.convergence.max_iterations = 50;
+  Params p = cliDefaults();
   double voxel = -1;
   std::string init_file, json_file;
   bool quiet = false;
@@ -95,7 +183,7 @@ int main(int argc, char** argv) {
         return argv[++i];
       };
       if (a == "-h" || a == "--help") {
-        std::cout << kUsage;
+        std::cout << usage();
         return 0;
       } else if (a == "--method") p.method = methodFromName(val());
       else if (a == "--voxel") voxel = number(a, val());
@@ -136,7 +224,7 @@ int main(int argc, char** argv) {
     if (p.rejection.min_distance < 0) throw Usage("--min-distance must be >= 0");
     if (p.gicp.k < 3) throw Usage("--gicp-k must be >= 3");
   } catch (const Usage& e) {
-    std::fprintf(stderr, "rc-register: %s\n%s", e.what(), kUsage);
+    std::fprintf(stderr, "rc-register: %s\n%s", e.what(), usage().c_str());
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rc-register: %s\n", e.what());

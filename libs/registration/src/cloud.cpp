@@ -268,6 +268,26 @@ std::string methodName(Method m) {
   return "?";
 }
 
+bool usesPlaneMetric(const Params& p) {
+  return p.method == Method::Gicp || (p.method == Method::PointToPlane && p.plane.agreement_epsilon > 0);
+}
+
+double defaultGateFloor(const Params& p, double target_spacing_m) {
+  double floor = kGateFloorSpacings * target_spacing_m;
+  // GICP's covariances give a pair unit variance (1 m^2) along the planes: within 1 m a pair is
+  // no outlier in its own model, so its gate does not shrink below that.
+  // Point-to-plane with normal agreement: the same (its weights are GICP's along the normal).
+  if (usesPlaneMetric(p)) floor = std::max(floor, kPlaneMetricGateFloorM);
+  return std::min(floor, p.rejection.max_distance);
+}
+
+double adaptiveKernelScale(const Params& p, double gate_m) { return usesPlaneMetric(p) ? gate_m : gate_m / 3; }
+
+int normalNeighbours(const Params& p) {
+  if (p.normal_k > 0) return p.normal_k;
+  return p.method == Method::PointToPlane || p.method == Method::Gicp ? p.gicp.k : kOtherNormalK;
+}
+
 double RobustKernel::weight(double r) const {
   const double a = std::abs(r), c = scale;
   switch (type) {

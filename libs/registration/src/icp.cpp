@@ -90,10 +90,7 @@ struct Registration::Impl {
     if (!tree3) tree3 = std::make_unique<KdTree>(target.points);
   }
   // Neighbours for normals: the given count, else the method's own (see Params::normal_k).
-  int normalK() const {
-    if (params.normal_k > 0) return params.normal_k;
-    return params.method == Method::PointToPlane || params.method == Method::Gicp ? params.gicp.k : 12;
-  }
+  int normalK() const { return normalNeighbours(params); }
   int normals_k = 0;  // the k our target normals were estimated with (0: given with the cloud)
   void ensureNormals() {
     if (normals_ready && (normals_k == 0 || normals_k == normalK())) return;
@@ -285,18 +282,14 @@ Result Registration::Impl::align(const PointCloud& source, const Eigen::Matrix4d
   // then would favour the wrong pairs that happen to agree).
   double agree_now = agree_eps;
   std::vector<double> agree_scratch;
-  // GICP's gate floor and kernel scale (also for point-to-plane weighted by normal agreement).
-  const bool plane_metric = gicp || agreement;
+  // GICP's gate floor and kernel scale also for point-to-plane weighted by normal agreement
+  // (usesPlaneMetric, defaultGateFloor, adaptiveKernelScale).
   // The correspondence gate (adaptive: shrinks from max_distance to the residuals' spread).
   double gate = P.rejection.max_distance;
   double gate_floor = P.rejection.min_distance;
   if (P.rejection.adaptive && !(gate_floor > 0)) {
     ensureSpacing();
-    gate_floor = 3 * spacing;
-    // GICP's covariances give a pair unit variance (1 m^2) along the planes: within 1 m a pair is
-    // no outlier in its own model, so its gate does not shrink below that.
-    // Point-to-plane with normal agreement: the same (its weights are GICP's along the normal).
-    if (plane_metric) gate_floor = std::max(gate_floor, 1.0);
+    gate_floor = defaultGateFloor(P, spacing);  // 3 x spacing; GICP / p2plane with agreement: at least 1 m
   }
   gate_floor = std::min(gate_floor, gate);
   float maxd2 = float(gate * gate);
@@ -375,7 +368,8 @@ Result Registration::Impl::align(const PointCloud& source, const Eigen::Matrix4d
     // GICP: the adaptive scale is the gate itself (its residual already discounts offsets along the
     // planes; at a third of the gate the kernel drops the far, sparse pairs of a LiDAR scan that
     // fix its rotation: 0.14 deg instead of 0.05 on the real pair, docs/registration.md).
-    const RobustKernel kernel = P.kernel.at(plane_metric ? 3 * gate : gate);
+    const RobustKernel kernel =
+        P.kernel.scale > 0 ? P.kernel : RobustKernel{P.kernel.type, adaptiveKernelScale(P, gate)};
     const double eps2 = 2 * P.gicp.epsilon;
     detail::parallelChunks(n, threads, [&](size_t b, size_t e, int c) {
       Acc a;

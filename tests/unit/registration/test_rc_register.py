@@ -4,6 +4,7 @@ clear error line with a non-zero exit for bad input. Usage: test_rc_register.py 
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -70,6 +71,7 @@ with tempfile.TemporaryDirectory() as d:
     sp, tp, js = os.path.join(d, "s.pcd"), os.path.join(d, "t.ply"), os.path.join(d, "r.json")
     write_pcd(sp, src, 20 + src[:, 0])
     write_ply(tp, tgt)
+    outputs = {}
     for method in ("p2p", "p2plane", "thermo", "gicp"):
         # (This room has more than 16384 points, so the defaults voxelise both clouds; point-to-point
         # pairs between differently voxelised clouds are biased by the sampling, so p2p runs on
@@ -84,6 +86,36 @@ with tempfile.TemporaryDirectory() as d:
             check(np.abs(T[:3, 3] - t).max() < 0.003, "%s translation %s" % (method, T[:3, 3]))
             check(abs(math.atan2(T[1, 0], T[0, 0]) - yaw) < math.radians(0.05), "%s yaw" % method)
             check("T_target_source =" in r.stdout and "degeneracy" in r.stdout, "%s prints the report" % method)
+            outputs[method] = r.stdout
+    # --help states the defaults the code applies (it is generated from them); the gate it
+    # promises is the gate the runs above ended with.
+    r = subprocess.run([exe, "--help"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    helptext = " ".join(r.stdout.split())
+    check(r.returncode == 0, "--help exits 0")
+    for phrase in ("p2plane (default)", "(default 1 m)", "for p2plane and gicp at least 1 m",
+                   "the gate of p2plane and gicp stays 1 m", "(default cauchy)",
+                   "the current gate for p2plane and gicp, the current gate / 3 for p2p and thermo",
+                   "at most N iterations (default 50)", "at most 16384 points", "(>= 3; default 10)"):
+        check(phrase in helptext, "--help says %r" % phrase)
+
+    def final_gate(out):
+        m = re.search(r"correspondence gate ([0-9.e+-]+) m -> ([0-9.e+-]+) m \(adaptive\)", out)
+        return (float(m.group(1)), float(m.group(2))) if m else (None, None)
+
+    for method in ("p2plane", "gicp"):
+        first, last = final_gate(outputs.get(method, ""))
+        check(first == 1.0 and last == 1.0, "%s: the gate stayed 1 m as --help says (%s -> %s)" % (method, first, last))
+    # p2p: the gate shrinks, not below 3 x the target's median point spacing (nearest neighbours of
+    # 2000 sampled target points against all of them).
+    sample = tgt[np.random.default_rng(0).choice(len(tgt), 2000, replace=False)]
+    nn = []
+    for q in sample:
+        d2 = np.sum((tgt - q) ** 2, axis=1)
+        nn.append(np.sqrt(np.partition(d2, 1)[1]))
+    spacing = float(np.median(nn))
+    first, last = final_gate(outputs.get("p2p", ""))
+    check(last is not None and 0.9 * 3 * spacing <= last < 1.0,
+          "p2p: the gate shrank to %s m, not below 3 x spacing (%.4f m)" % (last, 3 * spacing))
     init = os.path.join(d, "init.txt")
     with open(init, "w") as f:
         f.write("1 0 0 0.1\n0 1 0 -0.05\n0 0 1 0.02\n0 0 0 1\n")

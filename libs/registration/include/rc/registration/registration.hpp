@@ -269,6 +269,23 @@ struct DegeneracyReport {
   std::string describe() const;             // one line per direction
 };
 
+// The method-dependent rules behind the defaults, shared by registerClouds and by what rc-register
+// --help says (tools/register). The plane metric: GICP, or point-to-plane weighted by normal
+// agreement (PlaneParams::agreement_epsilon > 0, the default).
+bool usesPlaneMetric(const Params& p);
+// Floor of the adaptive gate when RejectionParams::min_distance <= 0: kGateFloorSpacings x the
+// target's median nearest-neighbour spacing, with the plane metric at least kPlaneMetricGateFloorM;
+// never above the first gate (max_distance).
+constexpr double kGateFloorSpacings = 3.0;
+constexpr double kPlaneMetricGateFloorM = 1.0;  // m
+double defaultGateFloor(const Params& p, double target_spacing_m);
+// An adaptive kernel's scale (RobustKernel::scale <= 0) for the current gate: the gate itself with
+// the plane metric, a third of it otherwise (p2p, thermo, plain point-to-plane).
+double adaptiveKernelScale(const Params& p, double gate_m);
+// Neighbours for normals: Params::normal_k, or gicp.k for p2plane and GICP, kOtherNormalK otherwise.
+constexpr int kOtherNormalK = 12;
+int normalNeighbours(const Params& p);
+
 struct Result {
   Eigen::Matrix4d T_target_source = Eigen::Matrix4d::Identity();
   bool converged = false;
