@@ -10,7 +10,9 @@
 #include <cmath>
 #include <string>
 
-#if defined(__x86_64__)
+// Not under ThreadSanitizer: the loader runs a clone's resolver before libtsan is initialised, and
+// the instrumented resolver crashes the process at start-up (SIGSEGV in ld.so).
+#if defined(__x86_64__) && !defined(__SANITIZE_THREAD__)
 #define RC_FUSION_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
 #define RC_FUSION_CLONES

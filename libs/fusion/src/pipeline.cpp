@@ -5,7 +5,8 @@
 #include <cstdint>
 #include <cstring>
 
-#if defined(__x86_64__)
+// Not under ThreadSanitizer (its resolver would run before libtsan is initialised: see fuser_kernels.cpp).
+#if defined(__x86_64__) && !defined(__SANITIZE_THREAD__)
 #define RC_PIPELINE_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
 #define RC_PIPELINE_CLONES

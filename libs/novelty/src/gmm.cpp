@@ -171,8 +171,15 @@ __attribute__((always_inline)) inline int above(const float* v, int kp, float th
 // point i (ascending). `lpf` and `flag` are scratch of s.kp floats and bytes, `out` of s.kp ints.
 // Returns their count. Cloned for AVX2 where the CPU has it (the same IEEE operations either way:
 // without -ffp-contract the clone does not fuse, and max and comparisons are exact).
-__attribute__((target_clones("avx2", "default"))) int candidates(const Screen& s, const FloatPoints& f, size_t i,
-                                                                 double window, float* lpf, uint8_t* flag, int* out) {
+// (Not under ThreadSanitizer: the loader would run the clone's resolver before libtsan is
+// initialised, which crashes the process at start-up.)
+#if defined(__x86_64__) && !defined(__SANITIZE_THREAD__)
+#define RC_GMM_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define RC_GMM_CLONES
+#endif
+RC_GMM_CLONES int candidates(const Screen& s, const FloatPoints& f, size_t i, double window, float* lpf, uint8_t* flag,
+                             int* out) {
   if (s.usable) {
     const float mx = screenLogDens(s, f.x[i], f.y[i], f.z[i], lpf);
     if (std::isfinite(mx)) {
