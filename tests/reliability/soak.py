@@ -73,6 +73,7 @@ class Soak:
         self.rss = {}
         self.starts = {}
         self.faults = []
+        self.load = []  # (simulated s, 1-minute load average): the machine is shared
 
     # --- processes ---
     def start(self, name):
@@ -206,6 +207,8 @@ class Soak:
         for name, p in list(self.s.procs.items()):
             if p.alive():
                 self.rss.setdefault(name, []).append((round(t_run, 1), r.proc_rss_kib(p.p.pid)))
+        with open("/proc/loadavg") as f:
+            self.load.append((round(t_run, 1), float(f.read().split()[0])))
 
     # --- faults ---
     def inject(self, kind, rng):
@@ -294,7 +297,8 @@ class Soak:
     def report(self):
         a = self.args
         return analyse({"minutes": a.minutes, "speed": self.speed, "fault_every_s": a.fault_every, "seed": a.seed,
-                        "faults": self.faults, "rss_kib": {n: s for n, s in self.rss.items()}})
+                        "faults": self.faults, "rss_kib": {n: s for n, s in self.rss.items()},
+                        "load_average_1min": self.load})
 
     def close(self):
         self.emu.close()
@@ -332,14 +336,23 @@ def analyse(out):
                              "why": "ran %.0f s, too short to measure from its minute 10" % ((pts[-1][0] - t0) if pts else 0)})
                 continue
             g = (base[-1][1] - base[0][1]) / float(base[0][1])
+            # Diagnostic only (not a goal): the growth over the measured span's second half. A leak
+            # keeps growing there; buffers filling up to their bounds late (a lagging process) do not.
+            half = [(t, k) for t, k in base if t >= 0.5 * (base[0][0] + base[-1][0])]
+            g2 = (half[-1][1] - half[0][1]) / float(half[0][1]) if len(half) >= 2 else None
             runs.append({"from_start_s": t0, "measured": True, "from_s": base[0][0], "to_s": base[-1][0],
                          "rss_kib_from": base[0][1], "rss_kib_end": base[-1][1], "rss_kib_max": max(k for _, k in pts),
-                         "growth": round(g, 4), "ok": g <= 0.05})
+                         "growth": round(g, 4), "ok": g <= 0.05,
+                         "growth_second_half": None if g2 is None else round(g2, 4)})
         measured = [r for r in runs if r["measured"]]
         growth[name] = {"measured": bool(measured), "runs": runs,
                         "ok": all(r["ok"] for r in measured) if measured else None,
                         "largest_growth": max((r["growth"] for r in measured), default=None)}
     out["rss_growth_after_10_min"] = growth
+    load = [v for _, v in out.get("load_average_1min", [])]
+    if load:
+        load.sort()
+        out["load_average_summary"] = {"min": load[0], "median": load[len(load) // 2], "max": load[-1]}
     out["goals"] = {
         "every_fault_recovered": all(f["recovered"] for f in faults),
         "loss_only_within_fault_windows": all(f["loss_within_window"] for f in faults),
