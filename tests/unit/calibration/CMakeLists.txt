@@ -51,3 +51,7 @@ add_test(NAME rc_calibrate_cli_extrinsics_bad
 set_tests_properties(rc_calibrate_cli_extrinsics_bad PROPERTIES WILL_FAIL TRUE LABELS unit)
 add_test(NAME rc_calibrate_cli_unknown_command COMMAND rc-calibrate frobnicate)
 set_tests_properties(rc_calibrate_cli_unknown_command PROPERTIES WILL_FAIL TRUE LABELS unit)
+# The rotating laser's mount from its own sweeps, against a known synthetic mount error (seconds).
+rc_add_unit_test(test_laser_mount
+  SOURCES test_laser_mount.cpp
+  LIBS rc_calibration)

@@ -379,7 +379,15 @@ int main(int argc, char** argv) {
                               .set("diag_thermal_fx_rel_error", cal_err.thermal_fx_rel)
                               .set("diag_thermal_mount_error_mm", cal_err.thermal_mount_mm)
                               .set("diag_thermal_mount_error_deg", cal_err.thermal_mount_deg)
-                              .set("diag_thermal_px_error_at_2m", cal_err.thermal_px_at_2m));
+                              .set("diag_thermal_px_error_at_2m", cal_err.thermal_px_at_2m)
+                              .set("laser_mount_correction_mrad_mm",
+                                   rc::io::Json::array({calib.laser_mount_correction[0] * 1e3, calib.laser_mount_correction[1] * 1e3,
+                                                        calib.laser_mount_correction[2] * 1e3, calib.laser_mount_correction[3] * 1e3}))
+                              .set("laser_mount_rms_before_mm", calib.laser_mount_rms_before_m * 1e3)
+                              .set("laser_mount_rms_after_mm", calib.laser_mount_rms_after_m * 1e3)
+                              .set("laser_mount_matches", calib.laser_mount_matches)
+                              .set("diag_laser_shape_error_mm", cal_err.laser_shape_mm)
+                              .set("diag_laser_shape_error_nominal_mm", ex::calibrationErrors(nominal, truth).laser_shape_mm));
     js.set("sweep_points", head.cloud.size()).set("thermal_frames", cap.thermal.size()).set("seed", seed)
         .set("rig_file", cc.rig_file)
         .set("scan_start_s", (t0 - ex::kWorldStartUs) * 1e-6).set("pan_deg", pan * 180 / M_PI)

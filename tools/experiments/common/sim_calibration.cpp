@@ -4,12 +4,15 @@
 #include <rc/calibration/board_detect.hpp>
 #include <rc/calibration/extrinsics.hpp>
 #include <rc/calibration/intrinsics.hpp>
+#include <rc/calibration/laser_mount.hpp>
 #include <rc/calibration/pan.hpp>
 #include <rc/simulation/laser.hpp>
 #include <rc/simulation/render.hpp>
 #include <rc/simulation/scene.hpp>
 
 #include <opencv2/imgproc.hpp>
+
+#include <Eigen/SVD>
 
 #include <cmath>
 #include <memory>
@@ -46,9 +49,11 @@ cv::Mat renderThermal8(rc::sim::Renderer& r, const CameraModel& m, const rc::sim
 }
 
 // One slow sweep of the parked robot's laser table: scanned with the true rig, its points computed
-// (head frame) with the nominal chain from the encoder's readings.
+// (head frame) with the pipeline's chain (`chain`: the nominal one with the self-calibrated laser
+// mount) from the encoder's readings.
 cal::LaserGrid sweep(const rc::sim::SimulatedLaser& laser, const SimRig& truth, const SimRig& nominal,
-                     const Isometry3d& T_world_robot, int lines, std::int64_t t0_us) {
+                     const rc::geometry::KinematicChain& chain, const Isometry3d& T_world_robot, int lines,
+                     std::int64_t t0_us) {
   const bool rotating = nominal.kind == "rotating";
   // A rotating table's tilted plane covers the sphere twice per turn: half a turn, centred on the
   // front (the plane holds the forward direction at q = pi / 2).
@@ -69,10 +74,37 @@ cal::LaserGrid sweep(const rc::sim::SimulatedLaser& laser, const SimRig& truth, 
     for (int b = 0; b < lm.beams; ++b)
       if (r[size_t(b)] > 0) {
         const double q_read = quantise(q_at(stamp + lm.beamOffsetUs(b)), nominal.encoder_resolution_rad);
-        g.points[size_t(l) * lm.beams + b] = nominal.chain.point(r[size_t(b)], lm.beamAngle(b), q_read).cast<float>();
+        g.points[size_t(l) * lm.beams + b] = chain.point(r[size_t(b)], lm.beamAngle(b), q_read).cast<float>();
       }
   }
   return g;
+}
+
+// One full turn (and a little more) of the parked robot's rotating table, as raw beams: ranges
+// scanned with the true rig, the table angle as its encoder reads it.
+std::vector<cal::LaserBeam> fullTurn(const rc::sim::SimulatedLaser& laser, const SimRig& truth, const SimRig& nominal,
+                                     const Isometry3d& T_world_robot, int lines, std::int64_t t0_us) {
+  const auto& lm = laser.model();
+  const double period_us = lm.line_period_s * 1e6;
+  const int total = lines + lines / 50;  // 2 % overlap: every table angle at least once
+  const double rate = 2 * M_PI / (lines * period_us);
+  const Isometry3d T_world_head = T_world_robot * truth.T_robot_head;
+  std::vector<cal::LaserBeam> out;
+  out.reserve(size_t(total) * size_t(lm.beams));
+  std::vector<float> r(size_t(lm.beams));
+  for (int l = 0; l < total; ++l) {
+    const std::int64_t stamp = t0_us + std::int64_t(l * period_us);
+    auto q_at = [&](std::int64_t t) { return rate * double(t - t0_us); };
+    laser.scan(stamp, [&](std::int64_t t) { return T_world_head * truth.chain.T_head_laser(q_at(t)); }, r.data(), nullptr);
+    for (int b = 0; b < lm.beams; ++b) {
+      cal::LaserBeam beam;
+      beam.range_m = r[size_t(b)];
+      beam.beam_rad = float(lm.beamAngle(b));
+      beam.joint_rad = quantise(q_at(stamp + lm.beamOffsetUs(b)), nominal.encoder_resolution_rad);
+      out.push_back(beam);
+    }
+  }
+  return out;
 }
 
 struct Intrinsics {
@@ -134,6 +166,8 @@ void SimCalibrationConfig::validate() const {
   if (rgb && extrinsic_poses < 3) throw std::invalid_argument("SimCalibrationConfig.extrinsic_poses must be >= 3");
   if (sweep_lines < 50 || pan_sweep_lines < 50) throw std::invalid_argument("SimCalibrationConfig: sweep lines >= 50");
   if (leans_deg.empty()) throw std::invalid_argument("SimCalibrationConfig.leans_deg needs a lean");
+  if (laser_mount && mount_sweeps < 1) throw std::invalid_argument("SimCalibrationConfig.mount_sweeps must be >= 1");
+  if (laser_mount && mount_lines < 360) throw std::invalid_argument("SimCalibrationConfig.mount_lines must be >= 360");
 }
 
 SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& truth_all, std::uint64_t seed,
@@ -156,6 +190,30 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
 
   rc::sim::LaserModel lm;
   lm.seed = seed * 1000 + 77;
+
+  // 0. The laser's mount on its rotating table, from the laser's own full turns (the robot parked
+  // in the yard at mount_sweeps headings): everything after computes the laser's points with it.
+  if (cfg.laser_mount && nominal.kind == "rotating") {
+    rc::sim::LaserModel mlm = lm;
+    mlm.seed = lm.seed + 500;
+    rc::sim::SimulatedLaser laser(scene, mlm);
+    std::vector<std::vector<cal::LaserBeam>> turns;
+    for (int k = 0; k < cfg.mount_sweeps; ++k) {
+      const double yaw = 2 * M_PI * k / cfg.mount_sweeps + 0.3;
+      Isometry3d T_world_robot = Isometry3d::Identity();
+      T_world_robot.linear() = rc::geometry::Rz(yaw);
+      T_world_robot.translation() = Vector3d(-1.5 - 0.5 * k, 0.8 * (k - 1), 0);
+      turns.push_back(fullTurn(laser, truth, nominal, T_world_robot, cfg.mount_lines,
+                               std::int64_t(seed) * 1000000000 + std::int64_t(k) * 100000000));
+    }
+    const auto mount = cal::selfCalibrateLaserMount(turns, nominal.chain);
+    out.rig.chain = mount.chain;
+    out.laser_mount_correction = mount.correction;
+    out.laser_mount_sigma = mount.sigma;
+    out.laser_mount_rms_before_m = mount.rms_before_m;
+    out.laser_mount_rms_after_m = mount.rms_after_m;
+    out.laser_mount_matches = mount.matches;
+  }
 
   // 2, 3. RGB intrinsics, laser-RGB extrinsics.
   if (cfg.rgb) {
@@ -190,7 +248,7 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       const cv::Mat img = renderGrey(*st.renderer, truth.rgb_model, T_world_cam, rng);
       const auto ib = cal::detectBoardInImage(img, kBoard, kMargin, rgb_cal);
       if (!ib) continue;
-      const auto grid = sweep(*st.laser, truth, nominal, T_world_robot, cfg.sweep_lines,
+      const auto grid = sweep(*st.laser, truth, nominal, out.rig.chain, T_world_robot, cfg.sweep_lines,
                               std::int64_t(seed) * 10000000000 + std::int64_t(tries) * 100000000);
       cal::LaserBoard b;
       try {
@@ -298,7 +356,7 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
         here_boards.push_back(*ib);
       }
       if (here.size() < 2) continue;
-      const auto grid = sweep(*stand->laser, truth, nominal, T_world_robot, cfg.pan_sweep_lines,
+      const auto grid = sweep(*stand->laser, truth, nominal, out.rig.chain, T_world_robot, cfg.pan_sweep_lines,
                               std::int64_t(seed) * 100000000 + placement * 10000000);
       cal::LaserBoard b;
       try {
@@ -350,8 +408,32 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
   }
   return out;
 }
+double chainShapeError(const rc::geometry::KinematicChain& est, const rc::geometry::KinematicChain& truth) {
+  std::vector<Vector3d> a, b;
+  for (double q = 0; q < 2 * M_PI; q += 5 * kDeg)
+    for (double th = -135 * kDeg; th <= 135 * kDeg; th += 5 * kDeg)
+      for (double r = 1; r <= 5; r += 1) {
+        a.push_back(est.point(r, th, q));
+        b.push_back(truth.point(r, th, q));
+      }
+  Vector3d ca = Vector3d::Zero(), cb = Vector3d::Zero();
+  for (size_t i = 0; i < a.size(); ++i) ca += a[i], cb += b[i];
+  ca /= double(a.size());
+  cb /= double(b.size());
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < a.size(); ++i) H += (a[i] - ca) * (b[i] - cb).transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d V = svd.matrixV();
+  if ((V * svd.matrixU().transpose()).determinant() < 0) V.col(2) *= -1;
+  const Eigen::Matrix3d R = V * svd.matrixU().transpose();
+  double worst = 0;
+  for (size_t i = 0; i < a.size(); ++i) worst = std::max(worst, (R * (a[i] - ca) + cb - b[i]).norm());
+  return worst;
+}
+
 CalibrationErrors calibrationErrors(const SimRig& est, const SimRig& truth) {
   CalibrationErrors e;
+  e.laser_shape_mm = chainShapeError(est.chain, truth.chain) * 1e3;
   e.thermal_fx_rel = std::abs(est.thermal_model.fx - truth.thermal_model.fx) / truth.thermal_model.fx;
   e.rgb_fx_rel = std::abs(est.rgb_model.fx - truth.rgb_model.fx) / truth.rgb_model.fx;
   // Where a point 2 m in front of the true camera appears through the estimate (head frame as the

@@ -6,24 +6,33 @@
 //
 // The captures (etc/scenes/calib-board.scene: the paper's 0.3 x 0.4 m aluminium/tape board, 5 x 7
 // inner corners of 50 mm, three leans of its stand), each rendered or scanned with the TRUE rig:
+//  0. the laser's mount on its rotating table (if laser_mount and the rig rotates): the robot parked
+//     in the yard at mount_sweeps headings, one full slow turn of the table each (mount_lines
+//     lines), the raw beams (range, beam angle, the encoder's reading) given to
+//     rc::calibration::selfCalibrateLaserMount (the two half-turns of every surface made to agree);
+//     every later step computes the laser's points with the chain it returns;
 //  1. thermal intrinsics: thermal_views board views from random hand-held poses (realThermalSensor:
 //     NETD, offset, vignetting, fixed pattern, drift), corners, Zhang's method (fixed aspect);
 //  2. RGB intrinsics (if rgb): rgb_views views, 2 DN noise, corners in blue minus red, Zhang;
 //  3. laser-RGB extrinsics (if rgb): the robot parked at extrinsic_poses poses before the board (the
 //     leans in turn); at each a slow sweep of the laser table (the true chain; the sweep's points
-//     computed by the NOMINAL chain from the quantised encoder readings, as laser3d computes them)
+//     computed by the ESTIMATED chain, step 0, from the quantised encoder readings, as laser3d
+//     computes them with the calibrated chain)
 //     and an RGB frame; boards found in both, Tsai's linear method, the pose-only refinement with
 //     the plane constraint and the joint refinement;
 //  4. thermal pan mount: the robot at four placements, thermal frames at five pan angles each (the
-//     pan encoder's reading), the board's pose from a laser sweep carried into the pan base by the
-//     NOMINAL mounts; calibratePan with those known boards starts T_pan_camera, the joint
+//     pan encoder's reading), the board's pose from a laser sweep (the estimated chain) carried into
+//     the pan base by the NOMINAL mounts; calibratePan with those known boards starts T_pan_camera, the joint
 //     refinement of the laser-RGB extrinsics (corners + the laser's points on each board's plane)
 //     with the pan head as the laser's frame gives it (sim_calibration.cpp says why).
-// What the estimate takes from the rig file, not from calibration: the laser's chain and its head on
-// the robot, the pan table's base on the robot (nothing in libs/calibration measures them; their
+// What the estimate takes from the rig file, not from calibration: the table's joint in the laser
+// head (its error moves the whole sweep rigidly: the camera calibrations, made against the laser's
+// points, absorb it), the laser's mount along and about the table's axis (the same), the head on the
+// robot and the pan table's base on the robot (nothing in libs/calibration measures them; their
 // assembly errors stay in the estimate, and the pan calibration absorbs what it can of the base's).
 #include "sim_rig.hpp"
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -39,11 +48,18 @@ struct SimCalibrationConfig {
   int sweep_lines = 1080;  // lines of each extrinsics sweep (nodding: -1.3..1.3 rad; rotating: half a turn)
   int pan_sweep_lines = 1080;
   std::vector<double> leans_deg{35, 10, -15};  // the board stand's leans (extrinsics)
+  bool laser_mount = true;  // step 0 (rotating rigs): false keeps the nominal chain
+  int mount_sweeps = 3;     // parked headings, one full turn each
+  int mount_lines = 1440;   // lines per turn (36 s at the UTM-30LX's 25 ms: 0.25 deg per line)
   void validate() const;   // throws std::invalid_argument naming the field
 };
 
 struct SimCalibration {
   SimRig rig;  // the estimate (see above); rgb_model, T_robot_rgb nominal when !rgb
+  Eigen::Vector4d laser_mount_correction = Eigen::Vector4d::Zero();  // rx, ry (rad), tx, ty (m): laser_mount.hpp
+  Eigen::Vector4d laser_mount_sigma = Eigen::Vector4d::Zero();
+  double laser_mount_rms_before_m = 0, laser_mount_rms_after_m = 0;
+  int laser_mount_matches = 0;
   double thermal_reprojection_px = 0, rgb_reprojection_px = 0;
   int thermal_views_found = 0, thermal_views_rendered = 0, rgb_views_found = 0;
   int extrinsic_boards = 0;
@@ -62,7 +78,11 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
 // compared relative to the laser head (what fusion needs), the thermal one at pan angles -60..60 deg
 // (worst), and as the error of the image position of a point 2 m in front of the camera (px, worst
 // over pan angles and over 9 points across the image).
+// laser_shape_mm: the worst distance between the same beams' points (1..5 m, all beam and table
+// angles) by the estimated and the true chain after the best rigid alignment (the part of the
+// chain's error that bends the sweep, which no camera calibration can absorb).
 struct CalibrationErrors {
+  double laser_shape_mm = 0;
   double thermal_fx_rel = 0, rgb_fx_rel = 0;
   double thermal_mount_mm = 0, thermal_mount_deg = 0;
   double rgb_mount_mm = 0, rgb_mount_deg = 0;

@@ -1,0 +1,190 @@
+// Self-calibration of the rotating laser's mount (rc/calibration/laser_mount.hpp) against a known
+// synthetic mount error: a parked rotating rig (beta = 60 deg, L = 50 mm) in a box-shaped room,
+// ranges ray-cast with the TRUE chain (the laser on its table a few mm and a few tenths of a
+// degree off the drawing) plus the UTM-30LX's 10 mm range noise, the beams' points computed with
+// the NOMINAL chain. What the fusion needs is the sweep's shape: the estimated chain's points must
+// match the true ones up to one rigid motion (the gauge the method cannot see and the camera
+// calibration absorbs). That is measured by the RMS distance after the best rigid alignment (Kabsch)
+// of the same beams computed by both chains, noise-free.
+#include <rc/calibration/laser_mount.hpp>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+
+#include <cmath>
+#include <random>
+
+namespace {
+
+namespace cal = rc::calibration;
+using Eigen::Vector3d;
+using rc::geometry::Isometry3d;
+using rc::geometry::KinematicChain;
+
+constexpr double kDeg = M_PI / 180;
+
+// The distance from o (inside) along unit d to the walls of the box [lo, hi].
+double castBox(const Vector3d& o, const Vector3d& d, const Vector3d& lo, const Vector3d& hi) {
+  double t = INFINITY;
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] > 1e-12) t = std::min(t, (hi[a] - o[a]) / d[a]);
+    if (d[a] < -1e-12) t = std::min(t, (lo[a] - o[a]) / d[a]);
+  }
+  return t;
+}
+
+struct Room {
+  Vector3d lo{-3.0, -2.5, 0.0}, hi{4.0, 3.0, 2.8};
+  Isometry3d T_room_head = Isometry3d::Identity();
+};
+
+// One full turn (plus a little) of the table, `lines` lines of `beams` beams over 270 deg.
+std::vector<cal::LaserBeam> sweep(const Room& room, const KinematicChain& truth, int lines, int beams, double noise_m,
+                                  std::uint64_t seed, bool floor_only = false) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n(0, noise_m);
+  std::vector<cal::LaserBeam> out;
+  for (int l = 0; l < lines; ++l) {
+    const double q = 2 * M_PI * (l + 0.5) / lines - M_PI + 0.01;
+    for (int b = 0; b < beams; ++b) {
+      const double th = -135 * kDeg + 270 * kDeg * b / (beams - 1);
+      const Isometry3d T = room.T_room_head * truth.T_head_laser(q);
+      const Vector3d d = T.linear() * Vector3d(std::cos(th), std::sin(th), 0);
+      const Vector3d o = T.translation();
+      double r;
+      if (floor_only) {
+        r = d.z() < -1e-6 ? -o.z() / d.z() : INFINITY;
+      } else {
+        r = castBox(o, d, room.lo, room.hi);
+      }
+      cal::LaserBeam beam;
+      beam.beam_rad = float(th);
+      beam.joint_rad = q;
+      beam.range_m = std::isfinite(r) && r < 30 ? float(r + (noise_m > 0 ? n(rng) : 0.0)) : 0.0f;
+      out.push_back(beam);
+    }
+  }
+  // Wrap-around: the last line reaches the first's angle plus a full turn.
+  return out;
+}
+
+KinematicChain withMountError(const KinematicChain& nominal, const Vector3d& rot, const Vector3d& t) {
+  KinematicChain c = nominal;
+  Isometry3d d = Isometry3d::Identity();
+  d.linear() = Eigen::AngleAxisd(rot.norm(), rot.normalized()).toRotationMatrix();
+  d.translation() = t;
+  c.T_joint_laser = nominal.T_joint_laser * d;  // the error in the laser's own frame, as rigs are assembled
+  return c;
+}
+
+// RMS distance between the same beams' noise-free points by `estimate` and by `truth`, after the
+// best rigid alignment (the gauge): ranges every 0.5 m from 1 to 5 m, every 5 deg of beam and table.
+double shapeError(const KinematicChain& estimate, const KinematicChain& truth) {
+  std::vector<Vector3d> a, b;
+  for (double q = 0; q < 2 * M_PI; q += 5 * kDeg)
+    for (double th = -135 * kDeg; th <= 135 * kDeg; th += 5 * kDeg)
+      for (double r = 1; r <= 5; r += 0.5) {
+        a.push_back(estimate.point(r, th, q));
+        b.push_back(truth.point(r, th, q));
+      }
+  Vector3d ca = Vector3d::Zero(), cb = Vector3d::Zero();
+  for (size_t i = 0; i < a.size(); ++i) ca += a[i], cb += b[i];
+  ca /= double(a.size());
+  cb /= double(b.size());
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < a.size(); ++i) H += (a[i] - ca) * (b[i] - cb).transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d R = svd.matrixV() * svd.matrixU().transpose();
+  if (R.determinant() < 0) {
+    Eigen::Matrix3d V = svd.matrixV();
+    V.col(2) *= -1;
+    R = V * svd.matrixU().transpose();
+  }
+  double s = 0;
+  for (size_t i = 0; i < a.size(); ++i) s += (R * (a[i] - ca) + cb - b[i]).squaredNorm();
+  return std::sqrt(s / double(a.size()));
+}
+
+class LaserMount : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    nominal = KinematicChain::rotating(60 * kDeg, 0.05);
+    // About 1.5 sigma of the simulated rigs' assembly error on every axis (sim_rig.hpp: 2 mm, 0.17 deg).
+    truth = withMountError(nominal, Vector3d(0.004, -0.005, 0.003), Vector3d(0.003, -0.002, 0.004));
+    room.T_room_head.translation() = Vector3d(0.3, -0.2, 0.6);
+    room.T_room_head.linear() = Eigen::AngleAxisd(20 * kDeg, Vector3d::UnitZ()).toRotationMatrix();
+  }
+  KinematicChain nominal, truth;
+  Room room;
+};
+
+TEST_F(LaserMount, RecoversTheSweepsShapeFromItsTwoHalfTurns) {
+  // The error this test must see: the nominal chain bends the sweep by millimetres (18.7 mm RMS).
+  const double before = shapeError(nominal, truth);
+  ASSERT_GT(before, 10e-3);
+  const auto beams = sweep(room, truth, 720, 541, 0.010, 7);  // 0.5 deg lines and beams
+  const auto res = cal::selfCalibrateLaserMount(beams, nominal);
+  const double after = shapeError(res.chain, truth);
+  // Measured 0.16-0.6 mm (360-720 lines): the 10 mm range noise leaves a small bias along the
+  // weakest direction of a box room (a tilt about v with a shift along u); 1 mm is 5 % of the
+  // bend, far below what the nominal chain leaves.
+  EXPECT_LT(after, 1.0e-3) << "before " << before << " m";
+  EXPECT_GT(res.matches, 5000);
+  // The residual after is the two patches' centroids' noise along the normal (16 points each of
+  // 10 mm along the beam, within 60 deg of the normal: ~3.5 mm), and lower than before.
+  EXPECT_LT(res.rms_after_m, 0.6 * res.rms_before_m);
+  EXPECT_LT(res.rms_after_m, 0.005);
+  for (int i = 0; i < 4; ++i) EXPECT_LT(res.sigma[i], 2e-4) << i;
+  EXPECT_GE(res.iterations, 2);
+}
+
+TEST_F(LaserMount, ANominalRigNeedsNoCorrection) {
+  const auto beams = sweep(room, nominal, 720, 541, 0.010, 3);
+  const auto res = cal::selfCalibrateLaserMount(beams, nominal);
+  EXPECT_LT(shapeError(res.chain, nominal), 1.0e-3);
+  EXPECT_LT(res.correction.head<2>().norm(), 1e-3);  // rad
+  EXPECT_LT(res.correction.tail<2>().norm(), 1e-3);  // m
+}
+
+TEST_F(LaserMount, BadInputGivesTypedErrors) {
+  auto half = sweep(room, truth, 360, 271, 0.01, 1);
+  half.resize(half.size() / 2);  // half a turn
+  try {
+    cal::selfCalibrateLaserMount(half, nominal);
+    FAIL() << "half a turn accepted";
+  } catch (const cal::CalibrationError& e) {
+    EXPECT_EQ(e.kind(), cal::CalibrationError::Kind::InvalidInput);
+  }
+  auto none = sweep(room, truth, 360, 271, 0.01, 1);
+  for (auto& b : none) b.range_m = 0;
+  try {
+    cal::selfCalibrateLaserMount(none, nominal);
+    FAIL() << "no returns accepted";
+  } catch (const cal::CalibrationError& e) {
+    EXPECT_EQ(e.kind(), cal::CalibrationError::Kind::TooFewPoints);
+  }
+  auto nan = sweep(room, truth, 360, 271, 0.01, 1);
+  nan[10].joint_rad = NAN;
+  EXPECT_THROW(cal::selfCalibrateLaserMount(nan, nominal), cal::CalibrationError);
+  cal::MountSelfCalibrationOptions o;
+  o.neighbours = 2;
+  EXPECT_THROW(cal::selfCalibrateLaserMount(sweep(room, truth, 360, 271, 0.01, 1), nominal, o), std::invalid_argument);
+}
+
+TEST_F(LaserMount, ALonePlaneIsRefused) {
+  // Only the floor, seen from 0.6 m: mostly at grazing incidence, and a plane cannot tell the four
+  // parameters apart: too few matches or a degenerate system, never a confident answer.
+  const auto beams = sweep(room, truth, 360, 271, 0.01, 5, true);
+  try {
+    cal::selfCalibrateLaserMount(beams, nominal);
+    FAIL() << "a lone plane accepted";
+  } catch (const cal::CalibrationError& e) {
+    EXPECT_TRUE(e.kind() == cal::CalibrationError::Kind::Degenerate ||
+                e.kind() == cal::CalibrationError::Kind::TooFewPoints)
+        << e.what();
+  }
+}
+
+}  // namespace
