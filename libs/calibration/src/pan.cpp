@@ -2,6 +2,10 @@
 
 #include "lm.hpp"
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <rc/geometry/pose.hpp>
+
 #include <opencv2/calib3d.hpp>
 
 #include <cmath>
@@ -186,6 +190,134 @@ PanCalibration calibratePan(const rc::geometry::CameraModel& camera, const Board
   out.rms_px = rms;
   out.views = nv;
   panAxisInCamera(X, out.axis_camera, out.axis_point_camera);
+  return out;
+}
+
+
+PanJointResult refinePanAxisJoint(const rc::geometry::CameraModel& camera, const Isometry3d& T_laser_base0,
+                                  const Isometry3d& T_pan_camera0, const std::vector<PanJointView>& views,
+                                  const std::vector<std::vector<Eigen::Vector3d>>& laser_points,
+                                  const JointOptions& opt) {
+  try {
+    camera.validate();
+  } catch (const std::exception& e) {
+    throw CalibrationError(K::InvalidInput, std::string("pan axis refinement: camera model: ") + e.what());
+  }
+  if (!(opt.corner_sigma_px > 0) || !(opt.plane_sigma_m > 0) || opt.max_iterations < 1)
+    throw CalibrationError(K::InvalidInput, "pan axis refinement: sigmas must be > 0 and max_iterations >= 1");
+  const int np = int(laser_points.size());
+  if (np < 2) throw CalibrationError(K::TooFewPoints, "pan axis refinement: needs >= 2 placements");
+  std::vector<std::set<double>> pans(static_cast<size_t>(np));
+  std::vector<int> first(static_cast<size_t>(np), -1);
+  int m = 0;
+  for (size_t v = 0; v < views.size(); ++v) {
+    const auto& V = views[v];
+    if (V.placement < 0 || V.placement >= np)
+      throw CalibrationError(K::InvalidInput, "pan axis refinement: view " + std::to_string(v) + " names placement " +
+                                                  std::to_string(V.placement) + " of " + std::to_string(np));
+    if (V.object_points.size() != V.pixels.size() || V.object_points.size() < 4)
+      throw CalibrationError(K::InvalidInput, "pan axis refinement: view " + std::to_string(v) +
+                                                  " needs >= 4 corners, as many as pixels");
+    if (!std::isfinite(V.pan_rad) || !V.T_camera_object.matrix().allFinite())
+      throw CalibrationError(K::InvalidInput, "pan axis refinement: non-finite pan angle or pose");
+    pans[size_t(V.placement)].insert(V.pan_rad);
+    if (first[size_t(V.placement)] < 0) first[size_t(V.placement)] = int(v);
+    m += 2 * int(V.pixels.size());
+  }
+  for (int p = 0; p < np; ++p) {
+    if (pans[size_t(p)].size() < 2)
+      throw CalibrationError(K::TooFewPoints, "pan axis refinement: placement " + std::to_string(p) +
+                                                  " needs views at >= 2 pan angles");
+    if (laser_points[size_t(p)].empty())
+      throw CalibrationError(K::TooFewPoints, "pan axis refinement: placement " + std::to_string(p) + " has no laser points");
+    m += int(laser_points[size_t(p)].size());
+  }
+  auto D = [](const Eigen::Vector4d& c) {
+    Isometry3d d = Isometry3d::Identity();
+    d.linear() = (Eigen::AngleAxisd(c[0], Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(c[1], Eigen::Vector3d::UnitY())).toRotationMatrix();
+    d.translation() = Eigen::Vector3d(c[2], c[3], 0);
+    return d;
+  };
+  auto expP = [](const Eigen::Matrix<double, 6, 1>& xi) {
+    Isometry3d T = Isometry3d::Identity();
+    const Eigen::Vector3d w = xi.head<3>();
+    if (w.norm() > 0) T.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+    T.translation() = xi.tail<3>();
+    return T;
+  };
+  auto laserCamera = [&](const Isometry3d& T_laser_base, const Isometry3d& T_pan_camera, double q) {
+    return Isometry3d(T_laser_base * panCameraPose(T_pan_camera, q));
+  };
+  // Initial boards in the laser frame from each placement's first view; a view whose board frame
+  // is turned 180 deg about its normal against it (the corners found in the other order) maps its
+  // object points through that turn.
+  std::vector<Isometry3d> board0(static_cast<size_t>(np));
+  for (int p = 0; p < np; ++p) {
+    const auto& V = views[size_t(first[size_t(p)])];
+    board0[size_t(p)] = laserCamera(T_laser_base0, T_pan_camera0, V.pan_rad) * V.T_camera_object;
+  }
+  std::vector<Isometry3d> F(views.size(), Isometry3d::Identity());  // object (view) -> object (placement)
+  for (size_t v = 0; v < views.size(); ++v) {
+    const auto& V = views[v];
+    const Isometry3d Tb = laserCamera(T_laser_base0, T_pan_camera0, V.pan_rad) * V.T_camera_object;
+    const Isometry3d rel = board0[size_t(V.placement)].inverse() * Tb;  // ~ identity or Rz(pi)
+    if (rel.linear()(0, 0) < 0) {
+      F[v].linear() = rc::geometry::Rz(M_PI);
+      // Centre of the corners: the turn is about the grid's centre.
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (const auto& o : V.object_points) c += o;
+      c /= double(V.object_points.size());
+      F[v].translation() = c - F[v].linear() * c;
+    }
+  }
+  const int n = 10 + 6 * np;
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  auto unpack = [&](const Eigen::VectorXd& x, Isometry3d& T_laser_base, Isometry3d& T_pan_camera) {
+    T_laser_base = T_laser_base0 * D(Eigen::Vector4d(x.head<4>()));
+    T_pan_camera = expP(Vec6(x.segment<6>(4))) * T_pan_camera0;
+  };
+  auto boardOf = [&](const Eigen::VectorXd& x, int p) { return Isometry3d(board0[size_t(p)] * expP(Vec6(x.segment<6>(10 + 6 * p)))); };
+  int n_px = 0;
+  for (const auto& V : views) n_px += 2 * int(V.pixels.size());
+  auto fill = [&](const Eigen::VectorXd& x, Eigen::VectorXd& r) {
+    r.resize(m);
+    Isometry3d Tlb, Tpc;
+    unpack(x, Tlb, Tpc);
+    int k = 0;
+    for (size_t v = 0; v < views.size(); ++v) {
+      const auto& V = views[v];
+      const Isometry3d T_cam_obj = laserCamera(Tlb, Tpc, V.pan_rad).inverse() * boardOf(x, V.placement) * F[v];
+      for (size_t i = 0; i < V.pixels.size(); ++i) {
+        const auto px = camera.project(T_cam_obj * V.object_points[i]);
+        r(k++) = px ? (px->x() - V.pixels[i].x()) / opt.corner_sigma_px : 1e6;
+        r(k++) = px ? (px->y() - V.pixels[i].y()) / opt.corner_sigma_px : 1e6;
+      }
+    }
+    for (int p = 0; p < np; ++p) {
+      const Isometry3d Tb = boardOf(x, p);
+      const Eigen::Vector3d nrm = Tb.linear().col(2);
+      const double d = nrm.dot(Tb.translation());
+      for (const auto& q : laser_points[size_t(p)]) r(k++) = (nrm.dot(q) - d) / opt.plane_sigma_m;
+    }
+  };
+  const Eigen::VectorXd step = Eigen::VectorXd::Constant(n, 1e-6);
+  const auto lm = detail::levenbergMarquardt(fill, Eigen::VectorXd::Zero(n), step, opt.huber, opt.max_iterations);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(lm.JtJ);
+  if (!(es.eigenvalues()(0) > 1e-12 * es.eigenvalues()(n - 1)))
+    throw CalibrationError(K::Degenerate, "pan axis refinement: the data do not constrain every parameter "
+                                          "(boards all parallel, or one pan angle per placement?)");
+  PanJointResult out;
+  unpack(lm.x, out.T_laser_base, out.T_pan_camera);
+  out.base_correction = lm.x.head<4>();
+  for (int p = 0; p < np; ++p) out.T_laser_board.push_back(boardOf(lm.x, p));
+  Eigen::VectorXd r;
+  fill(lm.x, r);
+  double spx = 0, spl = 0;
+  for (int i = 0; i < n_px; ++i) spx += std::pow(r(i) * opt.corner_sigma_px, 2);
+  for (int i = n_px; i < m; ++i) spl += std::pow(r(i) * opt.plane_sigma_m, 2);
+  out.rms_px = std::sqrt(spx / std::max(1, n_px / 2));
+  out.rms_plane_m = std::sqrt(spl / std::max(1, m - n_px));
+  out.iterations = lm.iterations;
   return out;
 }
 

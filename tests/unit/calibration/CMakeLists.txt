@@ -55,3 +55,7 @@ set_tests_properties(rc_calibrate_cli_unknown_command PROPERTIES WILL_FAIL TRUE 
 rc_add_unit_test(test_laser_mount
   SOURCES test_laser_mount.cpp
   LIBS rc_calibration)
+# The pan table's axis against the laser, against a known synthetic rig (a second).
+rc_add_unit_test(test_pan_axis
+  SOURCES test_pan_axis.cpp
+  LIBS rc_calibration)

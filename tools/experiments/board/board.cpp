@@ -386,6 +386,11 @@ int main(int argc, char** argv) {
                               .set("laser_mount_rms_before_mm", calib.laser_mount_rms_before_m * 1e3)
                               .set("laser_mount_rms_after_mm", calib.laser_mount_rms_after_m * 1e3)
                               .set("laser_mount_matches", calib.laser_mount_matches)
+                              .set("pan_axis_correction_mrad_mm",
+                                   rc::io::Json::array({calib.pan_axis_correction[0] * 1e3, calib.pan_axis_correction[1] * 1e3,
+                                                        calib.pan_axis_correction[2] * 1e3, calib.pan_axis_correction[3] * 1e3}))
+                              .set("pan_axis_rms_px", calib.pan_axis_rms_px)
+                              .set("pan_axis_rms_plane_mm", calib.pan_axis_rms_plane_m * 1e3)
                               .set("diag_laser_shape_error_mm", cal_err.laser_shape_mm)
                               .set("diag_laser_shape_error_nominal_mm", ex::calibrationErrors(nominal, truth).laser_shape_mm));
     js.set("sweep_points", head.cloud.size()).set("thermal_frames", cap.thermal.size()).set("seed", seed)

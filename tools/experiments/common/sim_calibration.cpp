@@ -317,6 +317,7 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
     std::vector<cal::BoardPose> known;
     std::vector<cal::ImageBoard> view_boards;       // per view
     std::vector<cal::PlaneConstraint> view_planes;  // per view: the laser's board points in the pan head frame
+    std::vector<std::vector<Vector3d>> placement_points;  // per placement: the laser's board points (head frame)
     int placement = 0;
     int attempt = 0;
     for (double a : {-50.0, -30.0, -10.0, 10.0, 30.0, 50.0}) {  // the board's direction in the pan base frame
@@ -369,6 +370,7 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       known.push_back(bp);
       const Isometry3d T_base_head = nominal.T_robot_pan.inverse() * nominal.T_robot_head;
       const auto interior = cal::interiorPoints(b, 0.02, 0.03, 0);
+      placement_points.push_back(interior);  // head frame
       for (size_t k = 0; k < here.size(); ++k) {
         // The pan head's frame at this view: p_head_frame = Rz(-q) * p_base.
         Isometry3d R = Isometry3d::Identity();
@@ -402,6 +404,31 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
     out.rig.T_pan_thermal = joint.T_camera_laser.inverse();
     out.pan_joint_rms_px = joint.rms_px;
     out.pan_joint_rms_plane_m = joint.rms_plane_m;
+    if (cfg.pan_axis) {
+      // The pan table's axis against the laser: one board per placement in the laser's frame,
+      // seen at its five pan readings (calibration/pan.hpp refinePanAxisJoint), started from the
+      // fit above. The drawing's base would leave the tilt of the pan base and of the laser head
+      // against each other in every camera pose away from the calibration's pan angles.
+      const auto jb = cal::jointBoards(kBoard, view_boards, view_planes);
+      std::vector<cal::PanJointView> pv;
+      for (size_t k = 0; k < jb.size(); ++k) {
+        cal::PanJointView v;
+        v.placement = views[k].placement;
+        v.pan_rad = views[k].pan_rad;
+        v.object_points = jb[k].object_points;
+        v.pixels = jb[k].pixels;
+        v.T_camera_object = jb[k].T_camera_board;
+        pv.push_back(std::move(v));
+      }
+      const Isometry3d T_head_base0 = nominal.T_robot_head.inverse() * nominal.T_robot_pan;
+      const auto pj = cal::refinePanAxisJoint(out.rig.thermal_model, T_head_base0, out.rig.T_pan_thermal, pv,
+                                              placement_points, jo);
+      out.rig.T_robot_pan = nominal.T_robot_head * pj.T_laser_base;
+      out.rig.T_pan_thermal = pj.T_pan_camera;
+      out.pan_axis_correction = pj.base_correction;
+      out.pan_axis_rms_px = pj.rms_px;
+      out.pan_axis_rms_plane_m = pj.rms_plane_m;
+    }
     out.pan_views = int(views.size());
     out.pan_placements = placement;
     out.pan_rms_px = r.rms_px;

@@ -51,6 +51,7 @@ struct SimCalibrationConfig {
   bool laser_mount = true;  // step 0 (rotating rigs): false keeps the nominal chain
   int mount_sweeps = 3;     // parked headings, one full turn each
   int mount_lines = 1440;   // lines per turn (36 s at the UTM-30LX's 25 ms: 0.25 deg per line)
+  bool pan_axis = true;     // step 4 also fits the pan base against the laser (refinePanAxisJoint)
   void validate() const;   // throws std::invalid_argument naming the field
 };
 
@@ -60,6 +61,8 @@ struct SimCalibration {
   Eigen::Vector4d laser_mount_sigma = Eigen::Vector4d::Zero();
   double laser_mount_rms_before_m = 0, laser_mount_rms_after_m = 0;
   int laser_mount_matches = 0;
+  Eigen::Vector4d pan_axis_correction = Eigen::Vector4d::Zero();  // rx, ry (rad), tx, ty (m): pan.hpp
+  double pan_axis_rms_px = 0, pan_axis_rms_plane_m = 0;
   double thermal_reprojection_px = 0, rgb_reprojection_px = 0;
   int thermal_views_found = 0, thermal_views_rendered = 0, rgb_views_found = 0;
   int extrinsic_boards = 0;

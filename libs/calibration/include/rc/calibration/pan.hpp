@@ -54,6 +54,44 @@ struct PanCalibration {
 PanCalibration calibratePan(const rc::geometry::CameraModel& camera, const Board& board, double margin,
                             const std::vector<PanView>& views, const PanOptions& options = {});
 
+// The pan table's axis against the laser, with the camera on it: a bundle over board placements,
+// each scanned once by the laser and seen by the camera at several pan angles.
+//   T_laser_camera(q) = T_laser_base * Rz(q) * T_pan_camera,   T_laser_base = T_laser_base0 * D(c),
+//   D(c) = [Rx(c0) Ry(c1), (c2, c3, 0)]  (the base's tilt across its axis and shift across it).
+// A rotation about the axis and a shift along it are T_pan_camera's (the gauge), so D has four
+// degrees of freedom. Unknowns: c, T_pan_camera and each placement's board pose in the laser frame;
+// residuals: every view's corners (through the camera at its pan reading, / corner_sigma_px) and
+// every placement's laser board points' distance to its board's plane (/ plane_sigma_m), with a
+// Huber loss (JointOptions::huber). Without the base's correction (the drawing's T_laser_base0
+// held), an error of the pan base or of the laser head's tilt against each other stays in every
+// camera pose away from the views' pan angles.
+struct PanJointView {
+  int placement = 0;
+  double pan_rad = 0;                           // the pan encoder's reading
+  std::vector<Eigen::Vector3d> object_points;   // chessboard corners in the board's object frame (z = 0)
+  std::vector<Eigen::Vector2d> pixels;          // their detected (distorted) pixels
+  rc::geometry::Isometry3d T_camera_object = rc::geometry::Isometry3d::Identity();  // e.g. solvePnP
+};
+
+struct PanJointResult {
+  rc::geometry::Isometry3d T_laser_base = rc::geometry::Isometry3d::Identity();
+  rc::geometry::Isometry3d T_pan_camera = rc::geometry::Isometry3d::Identity();
+  Eigen::Vector4d base_correction = Eigen::Vector4d::Zero();  // c: rx, ry (rad), tx, ty (m)
+  std::vector<rc::geometry::Isometry3d> T_laser_board;        // per placement (object frame)
+  double rms_px = 0, rms_plane_m = 0;
+  int iterations = 0;
+};
+
+// views: >= 2 placements, each with >= 2 views at distinct pan angles; laser_points[p]: the laser's
+// points on placement p's board (laser frame), non-empty. Each view's 180 deg board symmetry is
+// resolved against its placement's first view. Throws CalibrationError.
+PanJointResult refinePanAxisJoint(const rc::geometry::CameraModel& camera,
+                                  const rc::geometry::Isometry3d& T_laser_base0,
+                                  const rc::geometry::Isometry3d& initial_T_pan_camera,
+                                  const std::vector<PanJointView>& views,
+                                  const std::vector<std::vector<Eigen::Vector3d>>& laser_points,
+                                  const JointOptions& options = {});
+
 // The camera pose in the base frame at a pan angle.
 rc::geometry::Isometry3d panCameraPose(const rc::geometry::Isometry3d& T_pan_camera, double pan_rad);
 

@@ -1,0 +1,156 @@
+// The pan table's axis against the laser (rc/calibration/pan.hpp refinePanAxisJoint), against a
+// known synthetic rig: the pan base tilted (6, -4 mrad) and shifted (3, -2 mm) across its axis from
+// the drawing, six board placements in the laser's frame, each seen at five pan angles (corners
+// with 0.05 px noise) and scanned once by the laser (points on the board with 5 mm noise along its
+// normal). What the fusion needs is the camera's pose in the laser's frame at every pan angle,
+// also beyond the calibration's (70 deg here; the views span -58..58 deg), as the calibration
+// in the loop's captures (tools/experiments/common/sim_calibration.cpp step 4) are laid out.
+#include <rc/calibration/pan.hpp>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <random>
+
+namespace {
+
+namespace cal = rc::calibration;
+using Eigen::Vector3d;
+using rc::geometry::Isometry3d;
+constexpr double kDeg = M_PI / 180;
+
+Isometry3d pose(const Vector3d& rotvec, const Vector3d& t) {
+  Isometry3d T = Isometry3d::Identity();
+  if (rotvec.norm() > 0) T.linear() = Eigen::AngleAxisd(rotvec.norm(), rotvec.normalized()).toRotationMatrix();
+  T.translation() = t;
+  return T;
+}
+
+double rotDeg(const Isometry3d& a, const Isometry3d& b) {
+  return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() / kDeg;
+}
+
+struct Synthetic {
+  rc::geometry::CameraModel cam = rc::geometry::CameraModel::fromFov(320, 240, 50 * kDeg, 37.5 * kDeg);
+  Isometry3d T_laser_base0, T_laser_base, T_pan_camera;
+  std::vector<cal::PanJointView> views;
+  std::vector<std::vector<Vector3d>> laser;
+};
+
+Synthetic make(std::uint64_t seed) {
+  Synthetic s;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n01(0, 1);
+  // The drawing: the pan base 0.2 m above and 0.1 m ahead of the laser head.
+  s.T_laser_base0 = pose(Vector3d::Zero(), Vector3d(0.1, 0, 0.2));
+  Isometry3d D = Isometry3d::Identity();
+  D.linear() = (Eigen::AngleAxisd(0.006, Vector3d::UnitX()) * Eigen::AngleAxisd(-0.004, Vector3d::UnitY())).toRotationMatrix();
+  D.translation() = Vector3d(0.003, -0.002, 0);
+  s.T_laser_base = s.T_laser_base0 * D;
+  // The camera on the pan head: looking along the base's x, 30 mm ahead and 50 mm above the axis.
+  Eigen::Matrix3d R;
+  R.col(0) = Vector3d(0, -1, 0);
+  R.col(1) = Vector3d(0, 0, -1);
+  R.col(2) = Vector3d(1, 0, 0);
+  s.T_pan_camera.setIdentity();
+  s.T_pan_camera.linear() = R * Eigen::AngleAxisd(0.01, Vector3d::UnitX()).toRotationMatrix();
+  s.T_pan_camera.translation() = Vector3d(0.03, 0.0, 0.05);
+  const double sq = 0.05;
+  std::vector<Vector3d> grid;
+  for (int j = 0; j < 7; ++j)
+    for (int i = 0; i < 5; ++i) grid.emplace_back(i * sq, j * sq, 0);
+  const Vector3d centre(2 * sq, 3 * sq, 0);
+  int p = 0;
+  const double leans[3] = {35, 10, -15};
+  for (double a : {-50.0, -30.0, -10.0, 10.0, 30.0, 50.0}) {
+    // The board 1.1 m in front of the camera at pan a, off-centre, leaned as the stand allows.
+    const Isometry3d cam_a = s.T_laser_base * cal::panCameraPose(s.T_pan_camera, a * kDeg);
+    Isometry3d T_cam_board = pose(Vector3d(leans[p % 3] * kDeg, ((p % 2) ? 15 : -15) * kDeg, 0),
+                                  Vector3d(0.08 * (p % 3 - 1), 0.1 * ((p % 2) * 2 - 1), 1.1));
+    T_cam_board.translation() -= T_cam_board.linear() * centre;
+    const Isometry3d T_laser_board = cam_a * T_cam_board;
+    for (int k = -2; k <= 2; ++k) {
+      const double q = (a + 4 * k) * kDeg;
+      const Isometry3d T_cam_obj = (s.T_laser_base * cal::panCameraPose(s.T_pan_camera, q)).inverse() * T_laser_board;
+      cal::PanJointView v;
+      v.placement = p;
+      v.pan_rad = q;
+      // Every other view finds the corners in the other order (the board's 180 deg symmetry).
+      const bool flipped = (k + 2) % 2 == 1;
+      for (const auto& g : grid) {
+        const Vector3d o = flipped ? Vector3d(2 * centre - g) : g;
+        const auto px = s.cam.project(T_cam_obj * g);
+        EXPECT_TRUE(px.has_value());
+        v.object_points.push_back(o);
+        v.pixels.emplace_back(px->x() + 0.05 * n01(rng), px->y() + 0.05 * n01(rng));
+      }
+      Isometry3d F = Isometry3d::Identity();
+      if (flipped) {
+        F.linear() = Eigen::AngleAxisd(M_PI, Vector3d::UnitZ()).toRotationMatrix();
+        F.translation() = 2 * centre;
+      }
+      // solvePnP's start: the view's true pose a few mm and a few mrad off.
+      v.T_camera_object = T_cam_obj * F * pose(Vector3d(0.003 * n01(rng), 0.003 * n01(rng), 0.003 * n01(rng)),
+                                                Vector3d(0.003 * n01(rng), 0.003 * n01(rng), 0.003 * n01(rng)));
+      s.views.push_back(v);
+    }
+    std::vector<Vector3d> pts;
+    for (int u = 1; u < 10; ++u)
+      for (int w = 1; w < 13; ++w) {
+        const Vector3d o(-0.025 + 0.025 * u, -0.025 + 0.025 * w, 0.005 * n01(rng));
+        pts.push_back(T_laser_board * o);
+      }
+    s.laser.push_back(pts);
+    ++p;
+  }
+  return s;
+}
+
+TEST(PanAxis, RecoversTheCameraAgainstTheLaserBeyondTheCalibratedPanAngles) {
+  const Synthetic s = make(3);
+  const Isometry3d start = pose(Vector3d(0.002, -0.002, 0.001), Vector3d(0.002, 0.001, -0.002)) * s.T_pan_camera;
+  const auto res = cal::refinePanAxisJoint(s.cam, s.T_laser_base0, start, s.views, s.laser);
+  for (double q : {-60.0, 0.0, 70.0}) {
+    const Isometry3d truth = s.T_laser_base * cal::panCameraPose(s.T_pan_camera, q * kDeg);
+    const Isometry3d est = res.T_laser_base * cal::panCameraPose(res.T_pan_camera, q * kDeg);
+    // Measured 0.076 deg and 1.5 mm: the laser's 5 mm on 0.25 x 0.35 m boards fixes each plane to
+    // ~0.05 deg, and each placement gives the camera against the laser only through its one plane.
+    EXPECT_LT(rotDeg(est, truth), 0.15) << q;
+    EXPECT_LT((est.translation() - truth.translation()).norm(), 3e-3) << q;
+    // The drawing's base (what the fit corrects) is off by its 0.41 deg tilt.
+    const Isometry3d drawn = s.T_laser_base0 * cal::panCameraPose(s.T_pan_camera, q * kDeg);
+    EXPECT_GT(rotDeg(drawn, truth), 0.3) << q;
+  }
+  EXPECT_NEAR(res.base_correction[0], 0.006, 1.5e-3);
+  EXPECT_NEAR(res.base_correction[1], -0.004, 1.5e-3);
+  EXPECT_LT(res.rms_px, 0.1);  // the corners' 0.05 px noise (per corner, both axes: 0.07)
+  EXPECT_NEAR(res.rms_plane_m, 0.005, 0.001);
+}
+
+TEST(PanAxis, BadInputGivesTypedErrors) {
+  Synthetic s = make(4);
+  auto kind = [&](const std::vector<cal::PanJointView>& v, const std::vector<std::vector<Vector3d>>& l) {
+    try {
+      cal::refinePanAxisJoint(s.cam, s.T_laser_base0, s.T_pan_camera, v, l);
+    } catch (const cal::CalibrationError& e) {
+      return int(e.kind());
+    }
+    return -1;
+  };
+  // One pan angle per placement: the axis is not seen.
+  std::vector<cal::PanJointView> one;
+  for (const auto& v : s.views)
+    if (std::abs(std::remainder(v.pan_rad / kDeg - 10, 20)) < 1e-6) one.push_back(v);
+  EXPECT_EQ(kind(one, s.laser), int(cal::CalibrationError::Kind::TooFewPoints));
+  auto bad = s.views;
+  bad[0].placement = 9;
+  EXPECT_EQ(kind(bad, s.laser), int(cal::CalibrationError::Kind::InvalidInput));
+  auto nolaser = s.laser;
+  nolaser[1].clear();
+  EXPECT_EQ(kind(s.views, nolaser), int(cal::CalibrationError::Kind::TooFewPoints));
+  EXPECT_EQ(kind(s.views, {s.laser[0]}), int(cal::CalibrationError::Kind::TooFewPoints));
+}
+
+}  // namespace
