@@ -389,6 +389,7 @@ int main(int argc, char** argv) {
                               .set("pan_axis_correction_mrad_mm",
                                    rc::io::Json::array({calib.pan_axis_correction[0] * 1e3, calib.pan_axis_correction[1] * 1e3,
                                                         calib.pan_axis_correction[2] * 1e3, calib.pan_axis_correction[3] * 1e3}))
+                              .set("pan_axis_status", calib.pan_axis_status)
                               .set("pan_axis_rms_px", calib.pan_axis_rms_px)
                               .set("pan_axis_rms_plane_mm", calib.pan_axis_rms_plane_m * 1e3)
                               .set("diag_laser_shape_error_mm", cal_err.laser_shape_mm)

@@ -421,13 +421,20 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
         pv.push_back(std::move(v));
       }
       const Isometry3d T_head_base0 = nominal.T_robot_head.inverse() * nominal.T_robot_pan;
-      const auto pj = cal::refinePanAxisJoint(out.rig.thermal_model, T_head_base0, out.rig.T_pan_thermal, pv,
-                                              placement_points, jo);
-      out.rig.T_robot_pan = nominal.T_robot_head * pj.T_laser_base;
-      out.rig.T_pan_thermal = pj.T_pan_camera;
-      out.pan_axis_correction = pj.base_correction;
-      out.pan_axis_rms_px = pj.rms_px;
-      out.pan_axis_rms_plane_m = pj.rms_plane_m;
+      // A refused bundle (too few or degenerate placements) keeps the joint fit with the drawn base,
+      // as an operator would, and says so (pan_axis_status).
+      try {
+        const auto pj = cal::refinePanAxisJoint(out.rig.thermal_model, T_head_base0, out.rig.T_pan_thermal, pv,
+                                                placement_points, jo);
+        out.rig.T_robot_pan = nominal.T_robot_head * pj.T_laser_base;
+        out.rig.T_pan_thermal = pj.T_pan_camera;
+        out.pan_axis_correction = pj.base_correction;
+        out.pan_axis_rms_px = pj.rms_px;
+        out.pan_axis_rms_plane_m = pj.rms_plane_m;
+        out.pan_axis_status = "fitted";
+      } catch (const cal::CalibrationError& e) {
+        out.pan_axis_status = std::string("refused (") + cal::kindName(e.kind()) + "): " + e.what();
+      }
     }
     out.pan_views = int(views.size());
     out.pan_placements = placement;

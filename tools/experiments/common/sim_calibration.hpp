@@ -63,6 +63,7 @@ struct SimCalibration {
   int laser_mount_matches = 0;
   Eigen::Vector4d pan_axis_correction = Eigen::Vector4d::Zero();  // rx, ry (rad), tx, ty (m): pan.hpp
   double pan_axis_rms_px = 0, pan_axis_rms_plane_m = 0;
+  std::string pan_axis_status = "off";  // "fitted", or "refused (...)": the drawn base kept
   double thermal_reprojection_px = 0, rgb_reprojection_px = 0;
   int thermal_views_found = 0, thermal_views_rendered = 0, rgb_views_found = 0;
   int extrinsic_boards = 0;
