@@ -184,6 +184,57 @@ void VictimConfig::validate() const {
   body.validate();
 }
 
+void BodyModel::validate() const {
+  if (!(std::isfinite(min_stature_m) && min_stature_m > 0)) throw InvalidInput("BodyModel.min_stature_m must be > 0");
+  if (!(std::isfinite(max_stature_m) && max_stature_m >= min_stature_m))
+    throw InvalidInput("BodyModel.max_stature_m must be >= min_stature_m");
+  if (!(std::isfinite(width_per_stature) && width_per_stature > 0 && width_per_stature < 1))
+    throw InvalidInput("BodyModel.width_per_stature must be in (0, 1)");
+}
+
+const char* postureName(Posture p) {
+  switch (p) {
+    case Posture::Lying: return "lying";
+    case Posture::Side: return "side";
+    case Posture::Curled: return "curled";
+    case Posture::Sitting: return "sitting";
+    default: return "unknown";
+  }
+}
+
+Posture classifyPosture(double length_m, double width_m, double height_m) {
+  // Scale-free ratios of the postures' extents (docs/scenes.md, for any stature): lying (back or
+  // belly) height/length 0.13, on the side 0.21, curled 0.30 with length/width 2.0 (lying and on
+  // the side 3.0), sitting 0.9. The thresholds sit between them.
+  if (!(length_m > 0.05 && width_m > 0.01 && height_m > 0.01)) return Posture::Unknown;
+  const double hl = height_m / length_m, lw = length_m / width_m;
+  if (hl > 0.5) return Posture::Sitting;
+  if (lw < 2.5 && hl > 0.2) return Posture::Curled;
+  if (hl > 0.17) return Posture::Side;
+  return Posture::Lying;
+}
+
+VictimConfidence victimConfidence(float mean_c, float peak_c, double length_m, double height_m, bool body_estimated,
+                                  int points, size_t sweeps, const VictimConfig& cfg) {
+  auto clamp01 = [](double x) { return std::clamp(std::isfinite(x) ? x : 0.0, 0.0, 1.0); };
+  VictimConfidence c;
+  // 0.25 at the band's edge, 1 from 3 degC inside it (mean) / 3 degC below the peak limit.
+  const double t_mean = std::min(clamp01((mean_c - (cfg.min_mean_c - 1.0)) / 4.0), clamp01((cfg.max_mean_c + 1.0 - mean_c) / 4.0));
+  const double t_peak = clamp01((cfg.max_peak_c + 1.0 - peak_c) / 4.0);
+  c.temperature = t_mean * t_peak;
+  // A body of human size (any posture: from a curled child to a tall adult, arms overhead) and
+  // low enough; half as sure without a body estimate (the hot points alone).
+  const BodyModel& m = cfg.body.model;
+  const double lo = 0.3 * m.min_stature_m, hi = 1.1 * m.max_stature_m;
+  const double size = length_m < lo ? clamp01(length_m / lo) : length_m > hi ? clamp01(1.0 - (length_m - hi) / 0.5) : 1.0;
+  const double tall = height_m > 1.1 ? clamp01(1.0 - (height_m - 1.1) / 0.5) : 1.0;
+  c.shape = size * tall * (body_estimated ? 1.0 : 0.5);
+  // Seen in several sweeps, with more hot points than the minimum.
+  c.evidence = clamp01(1.0 - std::exp(-double(sweeps) / 2.0)) * clamp01(double(points) / (3.0 * cfg.min_points));
+  c.value = std::cbrt(c.temperature * c.shape * c.evidence);
+  return c;
+}
+
 void VictimBodyConfig::validate() const {
   auto pos = [](double v) { return std::isfinite(v) && v > 0; };
   auto nonneg = [](double v) { return std::isfinite(v) && v >= 0; };
@@ -195,7 +246,7 @@ void VictimBodyConfig::validate() const {
   if (!nonneg(cold_margin_c)) throw InvalidInput("VictimBodyConfig.cold_margin_c must be >= 0");
   if (!pos(column_cell_m)) throw InvalidInput("VictimBodyConfig.column_cell_m must be > 0");
   if (!pos(column_top_m)) throw InvalidInput("VictimBodyConfig.column_top_m must be > 0");
-  if (!pos(body_length_m) || !pos(body_width_m)) throw InvalidInput("VictimBodyConfig.body_length_m/body_width_m must be > 0");
+  model.validate();
   if (!(std::isfinite(min_elongation) && min_elongation >= 1)) throw InvalidInput("VictimBodyConfig.min_elongation must be >= 1");
   if (!pos(end_probe_m)) throw InvalidInput("VictimBodyConfig.end_probe_m must be > 0");
   if (min_end_floor_points < 1) throw InvalidInput("VictimBodyConfig.min_end_floor_points must be >= 1");
@@ -221,6 +272,7 @@ struct UnionFind {
 struct HotPoint {
   float x, y, z, t;
   int64_t sweep_stamp;
+  int32_t frame_id;
 };
 
 struct BodyPoint {
@@ -243,6 +295,14 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
   v.centre_world = v.centroid_world;
   v.body_min = hot_lo;
   v.body_max = hot_hi;
+  {  // the hot box's extents until a body is estimated
+    const Eigen::Vector3d e = hot_hi - hot_lo;
+    v.length_m = std::max(e.x(), e.y());
+    v.width_m = std::min(e.x(), e.y());
+    v.height_m = e.z();
+    v.posture = Posture::Unknown;
+    v.body_estimated = false;
+  }
   if (!b.enabled) return;
   // 1. The points around the cluster (mixed returns excluded).
   const double x0 = hot_lo.x() - b.search_m, x1 = hot_hi.x() + b.search_m;
@@ -398,6 +458,8 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
     w1 = std::max(w1, d.dot(w));
   }
   const double L = s1 - s0, W = std::max(w1 - w0, 1e-3);
+  v.length_m = L;
+  v.width_m = W;
   Eigen::Vector2d centre_xy = 0.5 * (lo + hi).head<2>();
   v.completed_m = 0;
   // Observed floor where the rest of a body would lie means it is not there (a body hides the
@@ -431,10 +493,18 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
     v.completed_m += missing;
   };
   v.completed_m = 0;
-  if (L / W >= b.min_elongation && top < 0.5) {
-    const double missing_l = b.body_length_m - L, missing_w = b.body_width_m - W;
+  if (b.model.complete && L / W >= b.min_elongation && top < 0.5) {
+    // The body the observed part implies: its stature from the width (arms included) or the
+    // length, within the model's range; its width from that stature.
+    const BodyModel& m = b.model;
+    const double stature = std::clamp(std::max(L, W / m.width_per_stature), m.min_stature_m, m.max_stature_m);
+    const double missing_l = stature - L, missing_w = m.width_per_stature * stature - W;
     if (missing_l > 0.1) complete(true, missing_l, std::max(missing_l, b.end_probe_m), 0.05);
     if (missing_w > 0.03) complete(false, missing_w, std::max(missing_w, b.end_probe_m / 3), 0.02);
+    if (v.completed_m > 0) {
+      v.length_m = e1 - e0;
+      v.width_m = f1 - f0;
+    }
   }
   if (v.completed_m > 0) {
     centre_xy = mean + 0.5 * (e0 + e1) * u + 0.5 * (f0 + f1) * w;
@@ -454,6 +524,8 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
   v.body_max = hi;
   v.body_points = int(region.size());
   v.body_estimated = true;
+  v.height_m = top_r;
+  v.posture = classifyPosture(v.length_m, v.width_m, v.height_m);
 }
 
 }  // namespace
@@ -467,7 +539,7 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
     for (size_t i = 0; i < c->size(); ++i)
       if ((c->flags[i] & FlagHot) && (c->flags[i] & FlagTemperature) && std::isfinite(c->temperature_c[i]))
         pts.push_back({c->xyz_world[3 * i], c->xyz_world[3 * i + 1], c->xyz_world[3 * i + 2], c->temperature_c[i],
-                       c->start_us});
+                       c->start_us, i < c->thermal_frame_ids.size() ? c->thermal_frame_ids[i] : -1});
   }
   if (pts.empty()) return {};
   // Voxels of side r / sqrt(3): all points of one voxel are within r of each other, and points
@@ -527,7 +599,9 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
     double tsum = 0;
     float peak = -1e30f;
     std::vector<int64_t> stamps;
+    std::vector<int32_t> frames;
     for (int p : idx) {
+      if (pts[p].frame_id >= 0) frames.push_back(pts[p].frame_id);
       const Eigen::Vector3d q(pts[p].x, pts[p].y, pts[p].z);
       lo = lo.cwiseMin(q);
       hi = hi.cwiseMax(q);
@@ -542,7 +616,10 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
     if (mean < cfg.min_mean_c || mean > cfg.max_mean_c || peak > cfg.max_peak_c) continue;
     std::sort(stamps.begin(), stamps.end());
     stamps.erase(std::unique(stamps.begin(), stamps.end()), stamps.end());
+    std::sort(frames.begin(), frames.end());
+    frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
     Victim v;
+    v.thermal_frame_ids = std::move(frames);
     v.centroid_world = sum / double(idx.size());
     v.extent = ext;
     v.peak_c = peak;
@@ -581,6 +658,9 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
         a.seen_stamps_us.insert(a.seen_stamps_us.end(), b.seen_stamps_us.begin(), b.seen_stamps_us.end());
         std::sort(a.seen_stamps_us.begin(), a.seen_stamps_us.end());
         a.seen_stamps_us.erase(std::unique(a.seen_stamps_us.begin(), a.seen_stamps_us.end()), a.seen_stamps_us.end());
+        a.thermal_frame_ids.insert(a.thermal_frame_ids.end(), b.thermal_frame_ids.begin(), b.thermal_frame_ids.end());
+        std::sort(a.thermal_frame_ids.begin(), a.thermal_frame_ids.end());
+        a.thermal_frame_ids.erase(std::unique(a.thermal_frame_ids.begin(), a.thermal_frame_ids.end()), a.thermal_frame_ids.end());
         a.extent = ext;
         k.lo = lo;
         k.hi = hi;
@@ -642,6 +722,7 @@ FusedCloud victimEvidence(const FusedCloud& sweep, const VictimConfig& cfg) {
     out.temperature_c[k] = sweep.temperature_c[i];
     out.flags[k] = sweep.flags[i];
     out.stamps_us[k] = sweep.stamps_us[i];
+    out.thermal_frame_ids[k] = sweep.thermal_frame_ids[i];
   }
   return out;
 }

@@ -5,6 +5,24 @@
 
 namespace rc::fusion {
 
+namespace {
+// A tracked victim's description from the detection that made it (extent, posture, evidence).
+void describe(TrackedVictim& t, const Victim& v) {
+  t.length_m = v.length_m;
+  t.width_m = v.width_m;
+  t.height_m = v.height_m;
+  t.posture = v.posture;
+  t.body_points = v.body_points;
+  t.body_estimated = v.body_estimated;
+  t.thermal_frame_ids = v.thermal_frame_ids;
+}
+void addFrames(std::vector<int32_t>& to, const std::vector<int32_t>& from) {
+  to.insert(to.end(), from.begin(), from.end());
+  std::sort(to.begin(), to.end());
+  to.erase(std::unique(to.begin(), to.end()), to.end());
+}
+}  // namespace
+
 void VictimTrackerConfig::validate() const {
   detection.validate();
   if (!(merge_m > 0)) throw InvalidInput("VictimTrackerConfig.merge_m must be > 0");
@@ -103,10 +121,23 @@ void VictimTracker::merge(const std::vector<Victim>& found, int64_t stamp) {
       t.mean_c = v.mean_c;
       t.points = v.points;
       t.seen_stamps_us = {stamp};
+      describe(t, v);
+      t.confidence = victimConfidence(t.mean_c, t.peak_c, t.length_m, t.height_m, t.body_estimated, t.points, t.seen_stamps_us.size(),
+                                      cfg_.detection);
       victims_.push_back(std::move(t));
       continue;
     }
     join(*best, centre, lo, hi, v.peak_c, v.mean_c, v.points, {stamp});
+    {  // the joined box's extents (axis-aligned: the per-sweep mode keeps no oriented body)
+      const Eigen::Vector3d e = best->max - best->min;
+      best->length_m = std::max({best->length_m, e.x(), e.y()});
+      best->width_m = std::max(best->width_m, std::min(e.x(), e.y()));
+      best->height_m = std::max(best->height_m, v.height_m);
+      best->body_points = std::max(best->body_points, v.body_points);
+      best->body_estimated = best->body_estimated || v.body_estimated;
+      best->posture = classifyPosture(best->length_m, best->width_m, best->height_m);
+      addFrames(best->thermal_frame_ids, v.thermal_frame_ids);
+    }
     // The grown victim may now touch another tracked one: fold those in too.
     for (bool again = true; again;) {
       again = false;
@@ -121,11 +152,14 @@ void VictimTracker::merge(const std::vector<Victim>& found, int64_t stamp) {
           for (auto& t : victims_)
             if (t.id == keep_id) best = &t;
           join(*best, other.centroid, other.min, other.max, other.peak_c, other.mean_c, other.points, other.seen_stamps_us);
+          addFrames(best->thermal_frame_ids, other.thermal_frame_ids);
           again = true;
           break;
         }
       }
     }
+    best->confidence = victimConfidence(best->mean_c, best->peak_c, best->length_m, best->height_m, best->body_estimated,
+                                        best->points, best->seen_stamps_us.size(), cfg_.detection);
   }
 }
 
@@ -141,6 +175,7 @@ void VictimTracker::update(const std::vector<Victim>& found, int64_t window_star
     t.mean_c = v.mean_c;
     t.points = v.points;
     t.seen_stamps_us = v.seen_stamps_us;
+    describe(t, v);
     int best = -1;
     double best_d = cfg_.merge_m;
     for (size_t k = 0; k < victims_.size(); ++k) {
@@ -161,6 +196,8 @@ void VictimTracker::update(const std::vector<Victim>& found, int64_t window_star
     } else {
       t.id = next_id_++;
     }
+    t.confidence = victimConfidence(t.mean_c, t.peak_c, t.length_m, t.height_m, t.body_estimated, t.points, t.seen_stamps_us.size(),
+                                    cfg_.detection);
     next.push_back(std::move(t));
   }
   for (size_t k = 0; k < victims_.size(); ++k)

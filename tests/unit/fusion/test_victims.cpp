@@ -99,20 +99,38 @@ TEST(Victims, BodyFromTheLaserPointsNotJustTheHotOnes) {
 }
 
 TEST(Victims, CompletedTowardsTheHiddenEndOnly) {
-  // The far 0.5 m of the body (x >= 3.2) is hidden: neither it nor the floor beyond it was seen;
-  // the near end is bounded by observed floor.
+  // A person of stature 1.7 m (0.56 m wide with the arms: BodyModel::width_per_stature 0.33)
+  // whose far 0.5 m (x >= 3.2) is hidden: neither it nor the floor beyond it was seen; the near
+  // end is bounded by observed floor. With completion on, the body grows to the stature its width
+  // implies (0.56 / 0.33 = 1.70 m) towards the hidden end.
+  const Vector3d blo(2.0, 1.0, 0.0), bhi(3.7, 1.56, 0.22);
   Builder b;
-  b.floor(0, 6, -1, 3.5, [](double x, double y) { return under(x, y, kLo, kHi) || (x >= 3.2 && x <= 4.5 && y > 0.7 && y < 1.8); });
-  b.body(kLo, kHi, 2.6, 3.2);
-  const auto v = detectVictims(b.c);
+  b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, blo, bhi) || (x >= 3.2 && x <= 4.5 && y > 0.7 && y < 1.8); });
+  b.body(blo, bhi, 2.6, 3.2);
+  VictimConfig on;
+  on.body.model.complete = true;
+  const auto v = detectVictims(b.c, on);
   ASSERT_EQ(v.size(), 1u);
-  const Vector3d truth = 0.5 * (kLo + kHi);
-  EXPECT_NEAR(v[0].completed_m, 0.5, 0.05);
+  const Vector3d truth = 0.5 * (blo + bhi);
+  // The stature comes from the measured width (points 2.5 cm apart, 4 mm noise: ~1-2 cm off),
+  // and 1 cm of width is 3 cm of stature: 8 cm.
+  EXPECT_NEAR(v[0].completed_m, 0.5, 0.08);
   EXPECT_NEAR(v[0].centre_world.x(), truth.x(), 0.05);
   EXPECT_NEAR(v[0].centre_world.y(), truth.y(), 0.03);
-  // Without completion the centre sits 0.25 m short (the test can tell).
+  EXPECT_NEAR(v[0].length_m, 1.7, 0.08);
+  // A child's width (0.36 m: stature 1.09 m) completes a 0.8 m seen part to ~1.09 m, not 1.7.
+  {
+    const Vector3d clo(2.0, 1.0, 0.0), chi(2.8, 1.36, 0.15);
+    Builder c;
+    c.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, clo, chi) || (x >= 2.8 && x <= 4.0 && y > 0.7 && y < 1.7); });
+    c.body(clo, chi, 2.5);
+    const auto k = detectVictims(c.c, on);
+    ASSERT_EQ(k.size(), 1u);
+    EXPECT_NEAR(k[0].completed_m, 0.36 / 0.33 - 0.8, 0.08);
+  }
+  // Without completion (the default) the centre sits 0.25 m short (the test can tell).
   VictimConfig nc;
-  nc.body.body_length_m = 1.0;
+  EXPECT_FALSE(nc.body.model.complete);
   const auto w = detectVictims(b.c, nc);
   ASSERT_EQ(w.size(), 1u);
   EXPECT_EQ(w[0].completed_m, 0.0);
@@ -122,7 +140,7 @@ TEST(Victims, CompletedTowardsTheHiddenEndOnly) {
   const Vector3d lo(2.0, 1.0, 0.0), hi(3.2, 1.5, 0.22);
   s.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, lo, hi); });
   s.body(lo, hi, 2.6);
-  const auto u = detectVictims(s.c);
+  const auto u = detectVictims(s.c, on);
   ASSERT_EQ(u.size(), 1u);
   EXPECT_EQ(u[0].completed_m, 0.0);
   EXPECT_NEAR(u[0].centre_world.x(), 2.6, 0.03);
@@ -135,16 +153,19 @@ TEST(Victims, CompletedTowardsAHiddenSide) {
   const Vector3d lo(2.0, 1.0, 0.0), hi(3.7, 1.55, 0.22), seen_hi(3.7, 1.45, 0.22);
   b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, lo, hi) || (y > 1.44 && y < 1.9 && x > 1.9 && x < 3.8); });
   b.body(lo, seen_hi, 2.6);
-  const auto v = detectVictims(b.c);
+  VictimConfig on;
+  on.body.model.complete = true;
+  const auto v = detectVictims(b.c, on);
   ASSERT_EQ(v.size(), 1u);
-  EXPECT_NEAR(v[0].completed_m, 0.10, 0.03);
+  // The stature is the seen length (1.7 m): 0.33 * 1.7 = 0.56 m wide, 0.11 m more than seen.
+  EXPECT_NEAR(v[0].completed_m, 0.11, 0.03);
   EXPECT_NEAR(v[0].centre_world.y(), 0.5 * (lo.y() + hi.y()), 0.02);
   EXPECT_NEAR(v[0].centre_world.x(), 0.5 * (lo.x() + hi.x()), 0.03);
   // Floor seen on both sides: no completion, the centre of what was seen.
   Builder s;
   s.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, lo, seen_hi); });
   s.body(lo, seen_hi, 2.6);
-  const auto w = detectVictims(s.c);
+  const auto w = detectVictims(s.c, on);
   ASSERT_EQ(w.size(), 1u);
   EXPECT_EQ(w[0].completed_m, 0.0);
   EXPECT_NEAR(w[0].centre_world.y(), 0.5 * (lo.y() + seen_hi.y()), 0.02);
@@ -212,6 +233,66 @@ TEST(Victims, EvidenceAndFrameChange) {
   EXPECT_LT((m[0].centre_world - T * full[0].centre_world).norm(), 0.03);
 }
 
+TEST(Victims, PostureFromTheBodysExtent) {
+  // The generator's postures (docs/scenes.md, extents for stature 1.7 m; all scale with stature):
+  // length, width, height of the body as seen from above.
+  for (double k : {1.0 / 1.7, 1.0, 1.95 / 1.7}) {
+    EXPECT_EQ(classifyPosture(1.71 * k, 0.56 * k, 0.22 * k), Posture::Lying) << k;   // on the back
+    EXPECT_EQ(classifyPosture(1.80 * k, 0.56 * k, 0.22 * k), Posture::Lying) << k;   // prone, arms up
+    EXPECT_EQ(classifyPosture(1.71 * k, 0.56 * k, 0.36 * k), Posture::Side) << k;
+    EXPECT_EQ(classifyPosture(1.19 * k, 0.59 * k, 0.36 * k), Posture::Curled) << k;
+    EXPECT_EQ(classifyPosture(0.95 * k, 0.56 * k, 0.87 * k), Posture::Sitting) << k;
+  }
+  EXPECT_EQ(classifyPosture(0, 0.5, 0.2), Posture::Unknown);
+  EXPECT_EQ(classifyPosture(NAN, 0.5, 0.2), Posture::Unknown);
+  EXPECT_STREQ(postureName(Posture::Curled), "curled");
+  EXPECT_STREQ(postureName(Posture::Unknown), "unknown");
+  // A detected lying body (1.7 x 0.5 x 0.22 m) says so, with its oriented extent.
+  Builder b;
+  b.floor(0, 6, -1, 3.5, [](double x, double y) { return under(x, y, kLo, kHi); });
+  b.body(kLo, kHi, 2.6);
+  const auto v = detectVictims(b.c);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_EQ(v[0].posture, Posture::Lying);
+  EXPECT_NEAR(v[0].length_m, 1.7, 0.04);
+  EXPECT_NEAR(v[0].width_m, 0.5, 0.04);
+  EXPECT_NEAR(v[0].height_m, 0.22, 0.02);
+}
+
+TEST(Victims, ConfidenceParts) {
+  const VictimConfig cfg;  // mean 28..37, peak <= 45, min_points 30
+  // A clear case: skin-warm, a human-sized body, seen in 6 sweeps with many points.
+  const auto a = victimConfidence(32.0f, 35.0f, 1.6, 0.25, true, 400, 6, cfg);
+  EXPECT_DOUBLE_EQ(a.temperature, 1.0);
+  EXPECT_DOUBLE_EQ(a.shape, 1.0);
+  EXPECT_NEAR(a.evidence, 1.0 - std::exp(-3.0), 1e-12);
+  EXPECT_NEAR(a.value, std::cbrt(a.temperature * a.shape * a.evidence), 1e-12);
+  // At the edge of the band (mean 28.0): a quarter; the peak near the limit lowers it too.
+  EXPECT_NEAR(victimConfidence(28.0f, 35.0f, 1.6, 0.25, true, 400, 6, cfg).temperature, 0.25, 1e-6);
+  EXPECT_NEAR(victimConfidence(32.0f, 44.0f, 1.6, 0.25, true, 400, 6, cfg).temperature, 0.5, 1e-6);
+  // No body estimate halves the shape; a 2.8 m "body" is not human; one sweep with 30 points is thin.
+  EXPECT_DOUBLE_EQ(victimConfidence(32.0f, 35.0f, 1.6, 0.25, false, 400, 6, cfg).shape, 0.5);
+  EXPECT_DOUBLE_EQ(victimConfidence(32.0f, 35.0f, 2.8, 0.25, true, 400, 6, cfg).shape, 0.0);
+  const auto thin = victimConfidence(32.0f, 35.0f, 1.6, 0.25, true, 30, 1, cfg);
+  EXPECT_NEAR(thin.evidence, (1.0 - std::exp(-0.5)) / 3.0, 1e-12);
+  EXPECT_LT(thin.value, a.value);
+  for (double x : {a.value, thin.value}) {
+    EXPECT_GE(x, 0.0);
+    EXPECT_LE(x, 1.0);
+  }
+}
+
+TEST(Victims, ThermalFramesBehindTheHotPoints) {
+  Builder b;
+  b.floor(0, 6, -1, 3.5, [](double x, double y) { return under(x, y, kLo, kHi); });
+  b.body(kLo, kHi, 2.6);
+  for (size_t i = 0; i < b.c.size(); ++i)
+    if (b.c.flags[i] & FlagHot) b.c.thermal_frame_ids[i] = b.c.xyz_world[3 * i] < 2.3f ? 17 : 4;
+  const auto v = detectVictims(victimEvidence(b.c));  // the evidence keeps the frame ids
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_EQ(v[0].thermal_frame_ids, (std::vector<int32_t>{4, 17}));
+}
+
 TEST(Victims, BadConfigurationIsRefused) {
   Builder b;
   b.floor(0, 2, 0, 2, [](double, double) { return false; });
@@ -223,6 +304,12 @@ TEST(Victims, BadConfigurationIsRefused) {
   EXPECT_THROW(victimEvidence(b.c, c), InvalidInput);
   c = {};
   c.body.search_m = NAN;
+  EXPECT_THROW(c.validate(), InvalidInput);
+  c = {};
+  c.body.model.max_stature_m = 0.9;  // below min_stature_m
+  EXPECT_THROW(c.validate(), InvalidInput);
+  c = {};
+  c.body.model.width_per_stature = 1.5;
   EXPECT_THROW(c.validate(), InvalidInput);
   // No hot points: no victims, an evidence cloud without points.
   EXPECT_TRUE(detectVictims(b.c).empty());

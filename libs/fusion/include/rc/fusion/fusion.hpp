@@ -487,11 +487,33 @@ float binarise(FusedCloud& cloud, float threshold_c, const HotThresholdConfig& c
 // local floor is fitted (a plane through the lowest points), and the cluster grows over the laser
 // points that stand above that floor and below the cluster's top (plus a margin), that are not
 // confidently cold (a valid temperature below the sweep's hot threshold - cold_margin_c), and whose
-// 2D cell holds no taller structure (walls, boxes, shelves). If the grown body is shorter along
-// its main axis than body_length_m and one end is bounded by observed floor while the other is
-// not (hidden: occluder or no data), the box is completed to body_length_m towards the hidden end
-// (and likewise across, to body_width_m, towards a hidden side).
+// 2D cell holds no taller structure (walls, boxes, shelves).
+// The body model (BodyModel) spans people from children to tall adults in every posture of
+// docs/scenes.md; with `complete` on, a grown body shorter along its main axis than the body its
+// width implies (width_per_stature, at least min_stature_m) with one end bounded by observed floor
+// and the other not (hidden: occluder or no data) is completed towards the hidden end.
 // The victim's centre is then the centre of that body box (x, y) and half its top above the floor.
+// People as the laser and the thermal camera see them: standing height (stature) from a small
+// child to a tall adult; lying on the back or the belly, on the side, curled or sitting against a
+// wall (docs/scenes.md, "Victims"); partly covered. Body extents scale with stature.
+struct BodyModel {
+  double min_stature_m = 1.0;       // children
+  double max_stature_m = 1.95;      // tall adults
+  double width_per_stature = 0.33;  // a lying body's width with the arms / its stature
+  // Completion towards a hidden end (VictimBodyConfig's step 4). Off: the victims experiment
+  // (docs/victims.md) scores the centre of the visible body, and completion moved it by up to
+  // the whole hidden share (a cover over the legs reads as a hidden end).
+  bool complete = false;
+  void validate() const;  // throws InvalidInput
+};
+
+// The posture a body's oriented extent suggests (classifyPosture; docs/victims.md).
+enum class Posture { Unknown, Lying, Side, Curled, Sitting };
+const char* postureName(Posture p);  // "unknown", "lying", "side", "curled", "sitting"
+// length: along the main axis, width: across, height: top above the floor (m). Lying covers on
+// the back and prone (the laser cannot tell them apart).
+Posture classifyPosture(double length_m, double width_m, double height_m);
+
 struct VictimBodyConfig {
   bool enabled = true;
   double search_m = 1.2;          // horizontal margin around the hot cluster's box
@@ -502,8 +524,7 @@ struct VictimBodyConfig {
   double cold_margin_c = 3.0;
   double column_cell_m = 0.08;    // structure test cells
   double column_top_m = 1.9;      // points above this (above the floor) are ceiling: ignored
-  double body_length_m = 1.7;     // a person (lying); completion target
-  double body_width_m = 0.55;     // arms included; width completion target
+  BodyModel model;                // the sizes and shapes of people (postures, completion)
   double min_elongation = 1.6;    // main-axis length / width needed to trust the axis
   double end_probe_m = 0.35;      // how far beyond each end floor evidence is looked for
   int min_end_floor_points = 8;   // floor points beyond an end that bound it
@@ -546,7 +567,21 @@ struct Victim {
   int body_points = 0;        // laser points of the grown body
   bool body_estimated = false;
   double completed_m = 0;     // length added towards a hidden end (0: none)
+  // Oriented extent of the body (main axis in the plane, across, top above the floor), m; of the
+  // hot points when no body was estimated.
+  double length_m = 0, width_m = 0, height_m = 0;
+  Posture posture = Posture::Unknown;
+  std::vector<int32_t> thermal_frame_ids;  // the frames that gave its hot points, increasing
 };
+
+// How sure a victim is, each part in [0, 1] (docs/victims.md): temperature (mean and peak inside
+// the human band of VictimConfig, with a margin), shape (a body estimate of human size), evidence
+// (sweeps that saw it, hot points). value = the geometric mean of the three.
+struct VictimConfidence {
+  double temperature = 0, shape = 0, evidence = 0, value = 0;
+};
+VictimConfidence victimConfidence(float mean_c, float peak_c, double length_m, double height_m, bool body_estimated,
+                                  int points, size_t sweeps, const VictimConfig& cfg = {});
 
 // Victims among the points with FlagHot set of one or more fused sweeps (in one world frame),
 // largest first; ids 0, 1, ... in that order.
@@ -555,8 +590,9 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps,
 std::vector<Victim> detectVictims(const FusedCloud& sweep, const VictimConfig& cfg = {});
 // The points of a sweep a later detectVictims needs (every point within body.search_m + 0.3 m,
 // horizontally, of a hot point): a small cloud to keep per sweep, e.g. to accumulate victims
-// across many sweeps after correcting their poses. Columns xyz_world, temperature_c, flags,
-// stamps_us are copied (the others resized); the header fields are the sweep's.
+// across many sweeps after correcting their poses. Columns xyz_world, xyz_sensor, temperature_c,
+// flags, stamps_us and thermal_frame_ids are copied (the others resized); the header fields are
+// the sweep's.
 FusedCloud victimEvidence(const FusedCloud& sweep, const VictimConfig& cfg = {});
 // Applies T (e.g. corrected_world <- odometry_world) to xyz_world and the start/end poses.
 void transformWorld(FusedCloud& cloud, const Isometry3d& T);

@@ -30,8 +30,17 @@ struct TrackedVictim {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // body estimate, m
   Eigen::Vector3d min = Eigen::Vector3d::Zero(), max = Eigen::Vector3d::Zero();  // its box, m
   float peak_c = 0, mean_c = 0;
-  int points = 0;
+  int points = 0;                       // hot points
   std::vector<int64_t> seen_stamps_us;  // start stamps of the sweeps that saw it, sorted
+  // The body's oriented extent (Victim::length_m, width_m, height_m), posture and confidence
+  // (victimConfidence over the tracked values), laser points of the body, the thermal frames
+  // that gave its hot points (sorted).
+  double length_m = 0, width_m = 0, height_m = 0;
+  Posture posture = Posture::Unknown;
+  VictimConfidence confidence;
+  int body_points = 0;
+  bool body_estimated = false;
+  std::vector<int32_t> thermal_frame_ids;
 };
 
 class VictimTracker {

@@ -1,0 +1,888 @@
+// rc-experiment-victims: one generated building (rc::sim::generateBuilding, docs/scenes.md), the
+// shipped victim pipeline in one process, scored against the building's truth.
+//
+// The pipeline is the demo's (tools/rc demo), without Ice: the simulated robot of rc_simworld on
+// the building's path (Kenaf, gyro-based 3D odometry), the rotating laser at 6 rpm cut into sweeps
+// of a half turn (laser3d's `sweep(0, pi, 0.628 rad/s)`: 5 s), the thermal camera at 8 fps with its
+// pan table swinging -1.2..1.2 rad at 1 rad/s (the demo's `sweepPan`), the rig of
+// etc/rigs/rotating.conf (nominal, as the demo's components read it), rc::fusion::StreamFusion with
+// the library defaults (= etc/fusion.conf), and the desktop's mapper (rc::mapping::Mapper,
+// icp_odometry_loop, etc/mapper.conf's defaults). The reported victims are the fusion's
+// (StreamFusion::victims(), odometry frame) moved by the mapper's correction of the keyframe
+// nearest in time to the median sweep that saw each, as tools/demo.py places them.
+//
+// Truth, per victim (the scene's primitives vN/...): its surface sampled every --sample-m (parts'
+// faces inside another part and faces resting on the floor left out), and per sample
+//  - thermal-seen: inside a thermal frame (the true lens and pose) at <= 8 m, <= 45 deg incidence,
+//    with a clear line of sight; checked on every --frame-step-th frame;
+//  - visible: a clear line of sight from the thermal camera's centre within 8 m at < 85 deg
+//    incidence at some time (the laser turns all around near it); checked once a second.
+// A victim is detectable when the seen samples hold >= 20 % of its surface area. The position
+// truth is the centre of the visible samples' box in x, y, and z = half the visible top above the
+// floor under the body (the detector's own definition of a body centre, docs/victims.md).
+// The report time of a victim: the simulated time at which the fusion's victims first held one
+// within match_m (plane) of it; the first thermal frame that saw it: the first checked frame with
+// >= 2 % of its surface seen.
+//
+// Usage: rc-experiment-victims --root REPO --seed N --out FILE.json [--sheet PNG] [--work DIR]
+//        [--scene FILE --path FILE] (a given scene instead of a generated one) [--max-s S]
+//        [--match-m M] [--sample-m M] [--frame-step N] [--thermal-samples N (3)] [--core-tracker 0|1]
+// With --work DIR a simulated run also writes DIR/replay-N.txt, DIR/evidence-N/ (each sweep's
+// victim evidence, rc::fusion::victimEvidence) and DIR/map-N.bin (the sheet's points);
+// `--replay DIR --seed N` scores that run again without simulating (the same tracker over the
+// same evidence: identical victims for the same settings; for studies of the victim rules:
+// [--min-mean-c C] [--max-mean-c C] [--max-peak-c C] [--min-points N] [--min-extent M]
+// [--cluster-radius M] [--body-cold-margin C] [--body-grow M] [--body-top-margin M]
+// [--complete 0|1] [--merge-m M] [--evidence-sweeps N]).
+#include "sim_capture.hpp"
+#include "sim_rig.hpp"
+
+#include <rc/fusion/stream_fusion.hpp>
+#include <rc/io/cloud.hpp>
+#include <rc/io/json.hpp>
+#include <rc/mapping/mapper.hpp>
+#include <rc/simulation/building_generator.hpp>
+#include <rc/simulation/path.hpp>
+#include <rc/simulation/robot.hpp>
+#include <rc/simulation/terrain.hpp>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <variant>
+
+namespace fu = rc::fusion;
+namespace ex = rc::experiments;
+namespace sim = rc::sim;
+using rc::fusion::StreamFusion;
+using rc::io::Json;
+
+namespace {
+
+std::string arg(int argc, char** argv, const std::string& key, const std::string& def) {
+  for (int i = 1; i + 1 < argc; ++i)
+    if (argv[i] == key) return argv[i + 1];
+  return def;
+}
+
+constexpr double kDetectRangeM = 8.0;      // issue 15: a thermal frame sees a victim at <= 8 m
+constexpr double kDetectIncidenceDeg = 45;  // ... and <= 45 deg incidence
+constexpr double kDetectableShare = 0.20;   // >= 20 % of the surface ever seen: detectable
+constexpr double kFirstSeenShare = 0.02;    // a frame with >= 2 % of it seen "saw" it
+constexpr double kVisibleIncidenceDeg = 85;
+
+struct Sample {
+  Eigen::Vector3d p, n;
+  double area = 0;
+  bool seen = false, visible = false;
+};
+
+struct TrueVictim {
+  std::string name, posture, cover_kind;
+  double length_m = NAN, covered = NAN;
+  bool against_wall = false;
+  sim::Aabb full;
+  std::vector<Sample> samples;
+  double area = 0;
+  int64_t first_seen_us = -1;  // exposure of the first frame that saw >= kFirstSeenShare
+  double seenShare() const {
+    double a = 0;
+    for (const auto& s : samples) a += s.seen ? s.area : 0;
+    return area > 0 ? a / area : 0;
+  }
+  double visibleShare() const {
+    double a = 0;
+    for (const auto& s : samples) a += s.visible ? s.area : 0;
+    return area > 0 ? a / area : 0;
+  }
+  // The visible body's centre (the full body's when nothing was visible).
+  Eigen::Vector3d visibleCentre() const {
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = Eigen::Vector3d::Constant(-1e9);
+    int n = 0;
+    for (const auto& s : samples)
+      if (s.visible) {
+        lo = lo.cwiseMin(s.p);
+        hi = hi.cwiseMax(s.p);
+        ++n;
+      }
+    if (n < 3) return 0.5 * (full.min + full.max);
+    const double floor_z = full.min.z();
+    return {0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), floor_z + 0.5 * (hi.z() - floor_z)};
+  }
+};
+
+bool insideShape(const sim::Shape& s, const Eigen::Vector3d& p, double eps) {
+  if (const auto* b = std::get_if<sim::Box>(&s)) {
+    const Eigen::Vector3d q = b->R_world_box.transpose() * (p - b->centre);
+    return (q.cwiseAbs().array() < (0.5 * b->size.array() - eps)).all();
+  }
+  if (const auto* c = std::get_if<sim::Sphere>(&s)) return (p - c->centre).norm() < c->radius - eps;
+  if (const auto* c = std::get_if<sim::Cylinder>(&s)) {
+    const Eigen::Vector3d q = p - c->base;
+    const double h = q.dot(c->axis);
+    return h > eps && h < c->height - eps && (q - h * c->axis).norm() < c->radius - eps;
+  }
+  return false;
+}
+
+// Samples on one primitive's surface, about `h` apart: (point, outward normal, area).
+void sampleShape(const sim::Shape& s, double h, std::vector<Sample>& out) {
+  if (const auto* b = std::get_if<sim::Box>(&s)) {
+    for (int k = 0; k < 3; ++k)
+      for (int sg = -1; sg <= 1; sg += 2) {
+        const int a = (k + 1) % 3, c = (k + 2) % 3;
+        const int na = std::max(1, int(std::ceil(b->size[a] / h))), nc = std::max(1, int(std::ceil(b->size[c] / h)));
+        const double da = b->size[a] / na, dc = b->size[c] / nc;
+        Eigen::Vector3d nl = Eigen::Vector3d::Zero();
+        nl[k] = sg;
+        for (int i = 0; i < na; ++i)
+          for (int j = 0; j < nc; ++j) {
+            Eigen::Vector3d q = Eigen::Vector3d::Zero();
+            q[k] = sg * 0.5 * b->size[k];
+            q[a] = -0.5 * b->size[a] + (i + 0.5) * da;
+            q[c] = -0.5 * b->size[c] + (j + 0.5) * dc;
+            out.push_back({b->centre + b->R_world_box * q, b->R_world_box * nl, da * dc});
+          }
+      }
+  } else if (const auto* sp = std::get_if<sim::Sphere>(&s)) {
+    const double A = 4 * M_PI * sp->radius * sp->radius;
+    const int n = std::max(8, int(std::ceil(A / (h * h))));
+    const double ga = M_PI * (3 - std::sqrt(5.0));
+    for (int i = 0; i < n; ++i) {
+      const double z = 1 - 2 * (i + 0.5) / n, r = std::sqrt(1 - z * z), t = ga * i;
+      const Eigen::Vector3d d(r * std::cos(t), r * std::sin(t), z);
+      out.push_back({sp->centre + sp->radius * d, d, A / n});
+    }
+  } else if (const auto* c = std::get_if<sim::Cylinder>(&s)) {
+    const Eigen::Vector3d ax = c->axis;
+    const Eigen::Vector3d u = (std::abs(ax.z()) < 0.9 ? ax.cross(Eigen::Vector3d::UnitZ()) : ax.cross(Eigen::Vector3d::UnitX())).normalized();
+    const Eigen::Vector3d v = ax.cross(u);
+    const int na = std::max(6, int(std::ceil(2 * M_PI * c->radius / h))), nh = std::max(1, int(std::ceil(c->height / h)));
+    for (int i = 0; i < na; ++i)
+      for (int j = 0; j < nh; ++j) {
+        const double t = 2 * M_PI * (i + 0.5) / na;
+        const Eigen::Vector3d d = std::cos(t) * u + std::sin(t) * v;
+        out.push_back({c->base + (j + 0.5) * c->height / nh * ax + c->radius * d, d,
+                       2 * M_PI * c->radius / na * c->height / nh});
+      }
+    const int nr = std::max(1, int(std::ceil(c->radius / h)));
+    for (int cap = 0; cap < 2; ++cap)
+      for (int k = 0; k < nr; ++k) {
+        const double rk = (k + 0.5) * c->radius / nr;
+        const int m = std::max(3, int(std::ceil(2 * M_PI * rk / h)));
+        for (int i = 0; i < m; ++i) {
+          const double t = 2 * M_PI * (i + 0.5) / m;
+          out.push_back({c->base + (cap ? c->height : 0.0) * ax + rk * (std::cos(t) * u + std::sin(t) * v),
+                         cap ? ax : Eigen::Vector3d(-ax), 2 * M_PI * rk * (c->radius / nr) / m});
+        }
+      }
+  }
+}
+
+std::vector<TrueVictim> trueVictims(const sim::Scene& scene, const sim::Building* b, double h) {
+  std::vector<TrueVictim> out;
+  for (const auto& nb : scene.namedBounds()) {
+    if (!nb.parts) continue;
+    TrueVictim v;
+    v.name = nb.name;
+    v.full = nb.bounds;
+    if (b)
+      for (const auto& g : b->victims)
+        if (g.name == v.name) {
+          v.posture = g.posture;
+          v.length_m = g.body_length_m;
+          v.covered = g.covered_fraction;
+          v.cover_kind = g.cover_kind;
+          v.against_wall = g.against_wall;
+        }
+    std::vector<const sim::Primitive*> parts;
+    for (const auto& p : scene.primitives())
+      if (p.name.rfind(v.name + "/", 0) == 0) parts.push_back(&p);
+    for (const auto* p : parts) {
+      std::vector<Sample> s;
+      sampleShape(p->shape, h, s);
+      for (const auto& q : s) {
+        bool inside = false;
+        for (const auto* o : parts)
+          if (o != p && insideShape(o->shape, q.p, 1e-3)) inside = true;
+        // Faces resting on the floor are no surface anyone sees.
+        if (inside || (q.n.z() < -0.7 && q.p.z() < v.full.min.z() + 0.02)) continue;
+        v.samples.push_back(q);
+        v.area += q.area;
+      }
+    }
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
+bool lineOfSight(const sim::Scene& scene, const Eigen::Vector3d& eye, const Sample& s, double d) {
+  const Eigen::Vector3d dir = (s.p - eye) / d;
+  const auto hit = scene.cast(eye, dir, d + 0.05);
+  return !hit || hit->distance > d - 0.012;
+}
+
+cv::Vec3b turbo(double s) {
+  s = std::clamp(s, 0.0, 1.0);
+  const double c[3][6] = {{0.13572138, 4.61539260, -42.66032258, 132.13108234, -152.94239396, 59.28637943},
+                          {0.09140261, 2.19418839, 4.84296658, -14.18503333, 4.27729857, 2.82956604},
+                          {0.10667330, 12.64194608, -60.58204836, 110.36276771, -89.90310912, 27.34824973}};
+  double v[3];
+  for (int k = 0; k < 3; ++k) {
+    v[k] = 0;
+    for (int j = 5; j >= 0; --j) v[k] = v[k] * s + c[k][j];
+  }
+  auto b = [](double x) { return uchar(std::clamp(x, 0.0, 1.0) * 255); };
+  return {b(v[2]), b(v[1]), b(v[0])};
+}
+
+// A true victim as scored: what was placed and what the thermal camera could see of it.
+struct TruthRow {
+  std::string name, posture = "-", cover_kind = "-";
+  double length_m = NAN, covered = NAN;
+  bool against_wall = false;
+  Eigen::Vector3d full_min = Eigen::Vector3d::Zero(), full_max = Eigen::Vector3d::Zero();
+  Eigen::Vector3d visible_centre = Eigen::Vector3d::Zero();
+  double surface_m2 = 0, seen_share = 0, visible_share = 0;
+  int64_t first_seen_us = -1;
+  bool detectable() const { return seen_share >= kDetectableShare; }
+};
+
+struct KeyframeRow {
+  int64_t stamp_us = 0;
+  Eigen::Isometry3d T_world_robot = Eigen::Isometry3d::Identity(), T_world_robot_odometry = Eigen::Isometry3d::Identity();
+};
+
+struct SweepRow {
+  std::shared_ptr<const fu::FusedCloud> evidence;
+  int64_t fused_at_us = 0;  // simulated time at which the pipeline had fused it
+};
+
+struct RunFacts {
+  double floor_area_m2 = NAN, simulated_s = 0, hot_median_c = NAN;
+  int rooms = 0, sweeps_fused = 0, keyframes = 0, loops = 0;
+  long points = 0, points_with_t = 0;
+};
+
+struct Found {
+  fu::TrackedVictim v;
+  Eigen::Vector3d centre_map, min_map, max_map;
+  int64_t reported_us = -1;
+  int match = -1;
+};
+
+void writeIso(std::ostream& o, const Eigen::Isometry3d& T) {
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) o << ' ' << T.matrix()(r, c);
+}
+Eigen::Isometry3d readIso(std::istream& i) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) i >> T.matrix()(r, c);
+  return T;
+}
+
+// The replay file: what scoring needs from a simulated run (docs/victims.md, "Tuning").
+void writeReplay(const std::string& dir, uint64_t seed, const RunFacts& f, const std::vector<TruthRow>& truth,
+                 const std::vector<KeyframeRow>& kf, const std::vector<SweepRow>& sweeps) {
+  const std::string ev = dir + "/evidence-" + std::to_string(seed);
+  std::filesystem::create_directories(ev);
+  std::ofstream o(dir + "/replay-" + std::to_string(seed) + ".txt");
+  o.precision(17);
+  o << "run " << f.floor_area_m2 << ' ' << f.rooms << ' ' << f.simulated_s << ' ' << f.sweeps_fused << ' ' << f.points << ' '
+    << f.points_with_t << ' ' << f.keyframes << ' ' << f.loops << ' ' << f.hot_median_c << '\n';
+  for (const auto& t : truth) {
+    o << "truth " << t.name << ' ' << t.posture << ' ' << t.cover_kind << ' ' << t.length_m << ' ' << t.covered << ' '
+      << t.against_wall;
+    for (const auto* v : {&t.full_min, &t.full_max, &t.visible_centre}) o << ' ' << v->x() << ' ' << v->y() << ' ' << v->z();
+    o << ' ' << t.surface_m2 << ' ' << t.seen_share << ' ' << t.visible_share << ' ' << t.first_seen_us << '\n';
+  }
+  for (const auto& k : kf) {
+    o << "keyframe " << k.stamp_us;
+    writeIso(o, k.T_world_robot);
+    writeIso(o, k.T_world_robot_odometry);
+    o << '\n';
+  }
+  for (size_t i = 0; i < sweeps.size(); ++i) {
+    o << "sweep " << i << ' ' << sweeps[i].fused_at_us << '\n';
+    fu::writeFusedPly(ev + "/sweep-" + std::to_string(i) + ".ply", *sweeps[i].evidence);
+  }
+}
+
+void readReplay(const std::string& dir, uint64_t seed, RunFacts& f, std::vector<TruthRow>& truth, std::vector<KeyframeRow>& kf,
+                std::vector<SweepRow>& sweeps) {
+  const std::string path = dir + "/replay-" + std::to_string(seed) + ".txt";
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream is(line);
+    std::string kind;
+    is >> kind;
+    if (kind == "run") {
+      is >> f.floor_area_m2 >> f.rooms >> f.simulated_s >> f.sweeps_fused >> f.points >> f.points_with_t >> f.keyframes >> f.loops >> f.hot_median_c;
+    } else if (kind == "truth") {
+      TruthRow t;
+      is >> t.name >> t.posture >> t.cover_kind >> t.length_m >> t.covered >> t.against_wall;
+      for (auto* v : {&t.full_min, &t.full_max, &t.visible_centre}) is >> v->x() >> v->y() >> v->z();
+      is >> t.surface_m2 >> t.seen_share >> t.visible_share >> t.first_seen_us;
+      truth.push_back(t);
+    } else if (kind == "keyframe") {
+      KeyframeRow k;
+      is >> k.stamp_us;
+      k.T_world_robot = readIso(is);
+      k.T_world_robot_odometry = readIso(is);
+      kf.push_back(k);
+    } else if (kind == "sweep") {
+      int i = 0;
+      SweepRow s;
+      is >> i >> s.fused_at_us;
+      auto c = std::make_shared<fu::FusedCloud>(
+          fu::fromIoCloud(rc::io::readPly(dir + "/evidence-" + std::to_string(seed) + "/sweep-" + std::to_string(i) + ".ply")));
+      s.evidence = c;
+      sweeps.push_back(s);
+    }
+  }
+}
+
+double pct(std::vector<double> x, double q) {
+  if (x.empty()) return std::nan("");
+  std::sort(x.begin(), x.end());
+  const double k = q * double(x.size() - 1);
+  const size_t a = size_t(std::floor(k)), b = std::min(x.size() - 1, a + 1);
+  return x[a] + (k - double(a)) * (x[b] - x[a]);
+}
+
+Json vec3(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
+
+// Generated postures as the classifier names them (prone is lying on the belly).
+std::string postureClass(const std::string& p) { return p == "prone" ? "lying" : p; }
+
+// The shipped victim pipeline over the sweeps' evidence (the fusion component's VictimTracker, as
+// StreamFusion runs it), placed as tools/demo.py places the component's victims, and scored.
+struct Evaluation {
+  Json js;
+  std::vector<Found> found;
+  std::vector<int> truth_match;
+};
+
+Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<TruthRow>& truth, const std::vector<KeyframeRow>& kf,
+                    const std::vector<SweepRow>& sweeps, const fu::VictimTrackerConfig& tcfg, double match_m) {
+  fu::VictimTracker tracker(tcfg);
+  std::map<int, int64_t> first_report;
+  for (const auto& s : sweeps) {
+    const auto step = tracker.prepare(*s.evidence, {tracker.evidence().begin(), tracker.evidence().end()});
+    tracker.apply(step, *s.evidence);
+    for (const auto& v : tracker.victims())
+      if (!first_report.count(v.id)) first_report[v.id] = s.fused_at_us;
+  }
+  auto correctionAt = [&](int64_t stamp) {
+    Eigen::Isometry3d C = Eigen::Isometry3d::Identity();
+    int64_t best = INT64_MAX;
+    for (const auto& k : kf)
+      if (std::llabs(k.stamp_us - stamp) < best) {
+        best = std::llabs(k.stamp_us - stamp);
+        C = k.T_world_robot * k.T_world_robot_odometry.inverse();
+      }
+    return C;
+  };
+  Evaluation ev;
+  for (const auto& v : tracker.victims()) {
+    Found f;
+    f.v = v;
+    const int64_t med = v.seen_stamps_us.empty() ? 0 : v.seen_stamps_us[v.seen_stamps_us.size() / 2];
+    const Eigen::Isometry3d C = correctionAt(med);
+    f.centre_map = C * v.centroid;
+    const Eigen::Vector3d half = 0.5 * (v.max - v.min);
+    f.min_map = f.centre_map - half;
+    f.max_map = f.centre_map + half;
+    f.reported_us = first_report[v.id];
+    ev.found.push_back(f);
+  }
+  // Matching: nearest pairs first, within match_m in the plane, against the visible body.
+  std::vector<std::tuple<double, int, int>> pairs;
+  for (size_t j = 0; j < ev.found.size(); ++j)
+    for (size_t i = 0; i < truth.size(); ++i) {
+      const double d = (ev.found[j].centre_map - truth[i].visible_centre).head<2>().norm();
+      if (d < match_m) pairs.emplace_back(d, int(i), int(j));
+    }
+  std::sort(pairs.begin(), pairs.end());
+  ev.truth_match.assign(truth.size(), -1);
+  for (const auto& [d, i, j] : pairs)
+    if (ev.truth_match[size_t(i)] < 0 && ev.found[size_t(j)].match < 0) {
+      ev.truth_match[size_t(i)] = j;
+      ev.found[size_t(j)].match = i;
+    }
+  int detectable = 0, detectable_found = 0, nondet_found = 0, fp = 0, posture_right = 0, posture_scored = 0;
+  std::vector<double> errors, latencies;
+  Json tj = Json::array(), fj = Json::array();
+  for (size_t i = 0; i < truth.size(); ++i) {
+    const auto& t = truth[i];
+    detectable += t.detectable();
+    const Eigen::Vector3d fc = 0.5 * (t.full_min + t.full_max);
+    Json o = Json::object();
+    o.set("name", t.name).set("posture", t.posture).set("body_length_m", t.length_m).set("covered_fraction", t.covered)
+        .set("cover", t.cover_kind).set("against_wall", t.against_wall).set("visible_centre", vec3(t.visible_centre))
+        .set("body_centre", vec3(fc)).set("surface_m2", t.surface_m2).set("thermal_seen_share", t.seen_share)
+        .set("visible_share", t.visible_share).set("detectable", t.detectable()).set("found", ev.truth_match[i] >= 0);
+    if (t.first_seen_us >= 0) o.set("first_seen_s", (t.first_seen_us - ex::kWorldStartUs) * 1e-6);
+    if (ev.truth_match[i] >= 0) {
+      const auto& f = ev.found[size_t(ev.truth_match[i])];
+      const double e = (f.centre_map - t.visible_centre).norm();
+      o.set("found_id", f.v.id).set("error_m", e).set("error_xy_m", (f.centre_map - t.visible_centre).head<2>().norm())
+          .set("error_to_body_centre_m", (f.centre_map - fc).norm()).set("posture_found", fu::postureName(f.v.posture));
+      ++posture_scored;
+      posture_right += postureClass(t.posture) == fu::postureName(f.v.posture);
+      if (t.detectable()) {
+        ++detectable_found;
+        errors.push_back(e);
+      } else {
+        ++nondet_found;
+      }
+      if (t.first_seen_us >= 0) {
+        const double lat = (f.reported_us - t.first_seen_us) * 1e-6;
+        o.set("report_s", (f.reported_us - ex::kWorldStartUs) * 1e-6).set("latency_s", lat);
+        if (t.detectable()) latencies.push_back(lat);
+      }
+    }
+    tj.push(o);
+  }
+  for (const auto& f : ev.found) {
+    fp += f.match < 0;
+    Json stamps = Json::array(), frames = Json::array();
+    for (auto s : f.v.seen_stamps_us) stamps.push(s);
+    for (auto s : f.v.thermal_frame_ids) frames.push(s);
+    fj.push(Json::object()
+                .set("id", f.v.id).set("position_m", vec3(f.centre_map)).set("position_odometry_frame_m", vec3(f.v.centroid))
+                .set("box_min_m", vec3(f.min_map)).set("box_max_m", vec3(f.max_map))
+                .set("extent_m", vec3(f.max_map - f.min_map))
+                .set("body_extent_m", Json::array({f.v.length_m, f.v.width_m, f.v.height_m}))
+                .set("posture", fu::postureName(f.v.posture)).set("peak_c", f.v.peak_c).set("mean_c", f.v.mean_c)
+                .set("confidence", Json::object().set("value", f.v.confidence.value).set("temperature", f.v.confidence.temperature)
+                                       .set("shape", f.v.confidence.shape).set("evidence", f.v.confidence.evidence))
+                .set("seen_stamps_us", stamps)
+                .set("evidence", Json::object().set("sweeps", f.v.seen_stamps_us.size()).set("thermal_frame_ids", frames)
+                                     .set("hot_points", f.v.points).set("body_points", f.v.body_points))
+                .set("reported_s", (f.reported_us - ex::kWorldStartUs) * 1e-6)
+                .set("matches_truth", f.match >= 0 ? Json(truth[size_t(f.match)].name) : Json(nullptr)));
+  }
+  Json errs = Json::array(), lats = Json::array();
+  for (double e : errors) errs.push(e);
+  for (double l : latencies) lats.push(l);
+  auto orNull = [](bool ok, double v) { return ok ? Json(v) : Json(nullptr); };
+  Json& js = ev.js;
+  js = Json::object();
+  js.set("seed", seed).set("victims_true", truth.size()).set("victims_detectable", detectable)
+      .set("victims_found", detectable_found + nondet_found).set("detectable_found", detectable_found)
+      .set("nondetectable_found", nondet_found).set("reported", ev.found.size()).set("false_positives", fp)
+      .set("recall", orNull(detectable > 0, double(detectable_found) / std::max(1, detectable)))
+      .set("precision", orNull(!ev.found.empty(), double(ev.found.size() - size_t(fp)) / std::max<size_t>(1, ev.found.size())))
+      .set("position_error_median_m", orNull(!errors.empty(), pct(errors, 0.5)))
+      .set("position_error_p95_m", orNull(!errors.empty(), pct(errors, 0.95)))
+      .set("position_error_max_m", orNull(!errors.empty(), pct(errors, 1.0)))
+      .set("position_errors_m", errs).set("latencies_s", lats)
+      .set("latency_median_s", orNull(!latencies.empty(), pct(latencies, 0.5)))
+      .set("latency_max_s", orNull(!latencies.empty(), pct(latencies, 1.0)))
+      .set("posture_right", posture_right).set("posture_scored", posture_scored)
+      .set("sweeps_fused", facts.sweeps_fused).set("points", facts.points).set("points_with_temperature", facts.points_with_t)
+      .set("simulated_s", facts.simulated_s).set("mapper_keyframes", facts.keyframes).set("mapper_loop_closures", facts.loops)
+      .set("floor_area_m2", facts.floor_area_m2).set("rooms", facts.rooms).set("hot_threshold_c_median", facts.hot_median_c)
+      .set("truth", tj).set("found", fj);
+  return ev;
+}
+
+// The picture sheet: a top view of the map (z < 1.8 m; points x y z t, map frame) by temperature,
+// the true victims (green: detectable, grey: not; the cross at the visible body's centre, the box
+// the full body), the reported ones (yellow ring and box, "V<id>"; red when false), and a zoom on
+// each true victim with what it was and whether it was found.
+void drawSheet(const std::string& png, uint64_t seed, const std::vector<float>& map4, const sim::Aabb& bb,
+               const std::vector<TruthRow>& truth, const Evaluation& ev) {
+  const double res = 0.02, x0 = bb.min.x() - 0.5, y0 = bb.min.y() - 0.5;
+  const int W = int((bb.max.x() + 0.5 - x0) / res) + 1, H = int((bb.max.y() + 0.5 - y0) / res) + 1;
+  std::vector<float> zb(size_t(W) * H, -1e9f), tb(size_t(W) * H, NAN);
+  for (size_t i = 0; i + 3 < map4.size(); i += 4) {
+    if (map4[i + 2] > 1.8f) continue;
+    const int u = int((map4[i] - x0) / res), vv = int((map4[i + 1] - y0) / res);
+    if (u < 0 || vv < 0 || u >= W || vv >= H) continue;
+    const size_t q = size_t(H - 1 - vv) * W + u;
+    if (map4[i + 2] > zb[q]) {
+      zb[q] = map4[i + 2];
+      tb[q] = map4[i + 3];
+    }
+  }
+  auto px = [&](double x, double y) { return cv::Point(int((x - x0) / res), H - 1 - int((y - y0) / res)); };
+  cv::Mat top(H, W, CV_8UC3, cv::Scalar(25, 25, 25));
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u) {
+      const size_t q = size_t(v) * W + u;
+      if (zb[q] < -1e8f) continue;
+      if (std::isfinite(tb[q])) {
+        top.at<cv::Vec3b>(v, u) = turbo((tb[q] - 15) / 25);
+      } else {
+        const uchar g = uchar(std::clamp(80 + 60 * zb[q], 60.0f, 200.0f));
+        top.at<cv::Vec3b>(v, u) = cv::Vec3b(g, g, g);
+      }
+    }
+  for (const auto& t : truth) {
+    const cv::Scalar col = t.detectable() ? cv::Scalar(60, 230, 60) : cv::Scalar(170, 170, 170);
+    cv::rectangle(top, px(t.full_min.x(), t.full_min.y()), px(t.full_max.x(), t.full_max.y()), col, 1);
+    cv::drawMarker(top, px(t.visible_centre.x(), t.visible_centre.y()), col, cv::MARKER_CROSS, 18, 2);
+    cv::putText(top, t.name + (t.detectable() ? "" : " (not detectable)"), px(t.full_max.x() + 0.1, t.full_max.y() + 0.1),
+                cv::FONT_HERSHEY_SIMPLEX, 0.5, col, 1);
+  }
+  for (const auto& f : ev.found) {
+    const cv::Scalar col = f.match >= 0 ? cv::Scalar(0, 220, 255) : cv::Scalar(40, 40, 255);
+    cv::circle(top, px(f.centre_map.x(), f.centre_map.y()), int(0.5 / res), col, 2);
+    cv::rectangle(top, px(f.min_map.x(), f.min_map.y()), px(f.max_map.x(), f.max_map.y()), col, 1);
+    char txt[80];
+    std::snprintf(txt, sizeof txt, "V%d %.1fC %.2f%s", f.v.id, f.v.peak_c, f.v.confidence.value, f.match >= 0 ? "" : " FALSE");
+    cv::putText(top, txt, px(f.centre_map.x() + 0.5, f.centre_map.y() - 0.3), cv::FONT_HERSHEY_SIMPLEX, 0.5, col, 1);
+  }
+  std::vector<cv::Mat> zooms;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    const cv::Point c = px(truth[i].visible_centre.x(), truth[i].visible_centre.y());
+    const int half = int(1.5 / res);
+    cv::Rect r(c.x - half, c.y - half, 2 * half, 2 * half);
+    r &= cv::Rect(0, 0, W, H);
+    if (r.area() <= 0) continue;
+    cv::Mat z;
+    cv::resize(top(r), z, cv::Size(), 2, 2, cv::INTER_NEAREST);
+    char txt[200];
+    const auto& t = truth[i];
+    std::snprintf(txt, sizeof txt, "%s %s %.2fm %s %.0f%% seen %.0f%%%s", t.name.c_str(), t.posture.c_str(), t.length_m,
+                  t.cover_kind.c_str(), 100 * t.covered, 100 * t.seen_share, ev.truth_match[i] >= 0 ? "" : " MISSED");
+    cv::putText(z, txt, cv::Point(6, 18), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1);
+    zooms.push_back(z);
+  }
+  const int head_h = 30;
+  int zw = 0, zh = 0;
+  for (const auto& z : zooms) {
+    zw += z.cols + 4;
+    zh = std::max(zh, z.rows);
+  }
+  cv::Mat sheet(head_h + top.rows + (zh ? zh + 4 : 0), std::max(top.cols, zw), CV_8UC3, cv::Scalar(0, 0, 0));
+  top.copyTo(sheet(cv::Rect(0, head_h, top.cols, top.rows)));
+  int x = 0;
+  for (const auto& z : zooms) {
+    z.copyTo(sheet(cv::Rect(x, head_h + top.rows + 4, z.cols, z.rows)));
+    x += z.cols + 4;
+  }
+  int det = 0, found = 0, fp = 0;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    det += truth[i].detectable();
+    found += ev.truth_match[i] >= 0;
+  }
+  for (const auto& f : ev.found) fp += f.match < 0;
+  char head[200];
+  std::snprintf(head, sizeof head, "building %llu: %d victims, %d detectable, %d found, %d false; temperature 15-40 C, grey: none",
+                (unsigned long long)seed, int(truth.size()), det, found, fp);
+  cv::putText(sheet, head, cv::Point(8, 20), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(255, 255, 255), 1);
+  cv::imwrite(png, sheet);
+}
+
+// Study overrides of the victim configuration (the defaults are the shipped ones).
+void applyStudyArgs(int argc, char** argv, fu::VictimTrackerConfig& t) {
+  auto num = [&](const std::string& k, double def) { return std::stod(arg(argc, argv, k, std::to_string(def))); };
+  auto& d = t.detection;
+  d.min_mean_c = num("--min-mean-c", d.min_mean_c);
+  d.max_mean_c = num("--max-mean-c", d.max_mean_c);
+  d.max_peak_c = num("--max-peak-c", d.max_peak_c);
+  d.min_points = int(num("--min-points", d.min_points));
+  d.min_extent_m = num("--min-extent", d.min_extent_m);
+  d.cluster_radius_m = num("--cluster-radius", d.cluster_radius_m);
+  d.body.cold_margin_c = num("--body-cold-margin", d.body.cold_margin_c);
+  d.body.grow_radius_m = num("--body-grow", d.body.grow_radius_m);
+  d.body.top_margin_m = num("--body-top-margin", d.body.top_margin_m);
+  d.body.model.complete = num("--complete", d.body.model.complete) != 0;
+  t.merge_m = num("--merge-m", t.merge_m);
+  t.evidence_sweeps = size_t(num("--evidence-sweeps", double(t.evidence_sweeps)));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    const auto wall0 = std::chrono::steady_clock::now();
+    const std::string root = arg(argc, argv, "--root", ".");
+    const std::string out_path = arg(argc, argv, "--out", "");
+    const std::string sheet_png = arg(argc, argv, "--sheet", "");
+    const std::string replay_dir = arg(argc, argv, "--replay", "");
+    const uint64_t seed = std::stoull(arg(argc, argv, "--seed", "1"));
+    const double match_m = std::stod(arg(argc, argv, "--match-m", "1.0"));
+    const double sample_m = std::stod(arg(argc, argv, "--sample-m", "0.04"));
+    const int frame_step = std::stoi(arg(argc, argv, "--frame-step", "2"));
+    std::string work = arg(argc, argv, "--work", "");
+    std::string scene_file = arg(argc, argv, "--scene", ""), path_file = arg(argc, argv, "--path", "");
+    fu::StreamFusionConfig shipped;  // the library's defaults = etc/fusion.conf
+    fu::VictimTrackerConfig tcfg = shipped.victims;
+    applyStudyArgs(argc, argv, tcfg);
+
+    RunFacts facts;
+    std::vector<TruthRow> truth_rows;
+    std::vector<KeyframeRow> keyframes;
+    std::vector<SweepRow> sweeps;
+    std::vector<float> map4;  // x y z t per point, map frame (the sheet)
+    sim::Aabb scene_bounds;
+    Json diag = Json::object();
+    std::optional<Evaluation> evaluated;
+    if (!replay_dir.empty()) {
+      readReplay(replay_dir, seed, facts, truth_rows, keyframes, sweeps);
+      std::ifstream m(replay_dir + "/map-" + std::to_string(seed) + ".bin", std::ios::binary);
+      float b[6];
+      if (m.read(reinterpret_cast<char*>(b), sizeof b)) {
+        scene_bounds.min = Eigen::Vector3d(b[0], b[1], b[2]);
+        scene_bounds.max = Eigen::Vector3d(b[3], b[4], b[5]);
+        float q[4];
+        while (m.read(reinterpret_cast<char*>(q), sizeof q)) map4.insert(map4.end(), q, q + 4);
+      }
+    } else {
+      std::optional<sim::Building> building;
+      if (scene_file.empty()) {
+        if (work.empty()) work = std::filesystem::temp_directory_path().string();
+        std::filesystem::create_directories(work);
+        sim::BuildingConfig bc;
+        bc.seed = seed;
+        const std::string name = "building-" + std::to_string(seed);
+        building = sim::generateBuilding(bc, name);
+        scene_file = work + "/" + name + ".scene";
+        path_file = work + "/" + name + ".path";
+        std::ofstream(scene_file) << building->scene_text;
+        std::ofstream(path_file) << building->path_text;
+        facts.floor_area_m2 = building->floor_area_m2;
+        facts.rooms = int(building->rooms.size()) - 1;
+      }
+      auto scene = std::make_shared<const sim::Scene>(sim::Scene::load(scene_file));
+      scene_bounds = scene->bounds();
+      std::vector<TrueVictim> truth = trueVictims(*scene, building ? &*building : nullptr, sample_m);
+
+      ex::CaptureConfig cc;
+      cc.scene_file = scene_file;
+      cc.path_file = path_file;
+      cc.rig_file = root + "/etc/rigs/rotating.conf";
+      cc.seed = seed;
+      cc.pan_rad = 0;
+      cc.pan_sweep_rad = 1.2;           // the demo's sweepPan(-1.2, 1.2, 1.0 rad/s)
+      cc.pan_sweep_period_s = 4 * 1.2;  // a triangle at 1 rad/s
+      cc.rgb_fps = 0;                   // colour plays no part in finding victims
+      // Rays per thermal pixel per axis (the sensor's footprint; the simulator component's is 3).
+      cc.thermal_samples_per_axis = std::stoi(arg(argc, argv, "--thermal-samples", "3"));
+      const ex::SimRig prig = ex::nominalRig(cc.rig_file);
+      {  // the run: until the path ends (a dry run of the robot) plus two sweeps, as the demo ends
+        auto path = sim::Path::load(cc.path_file);
+        sim::RobotSim robot = sim::RobotSim::fromPath(sim::RobotConfig::kenaf(), sim::Terrain::fromScene(scene), path, ex::kWorldStartUs);
+        const auto done = robot.runPath(ex::kWorldStartUs + 7'200'000'000LL);
+        if (!done) throw std::runtime_error("the path does not finish within two hours");
+        const double max_s = std::stod(arg(argc, argv, "--max-s", "1e9"));
+        cc.t_end_us = std::min<int64_t>(*done + 10'000'000, ex::kWorldStartUs + int64_t(max_s * 1e6));
+      }
+      cc.t_begin_us = ex::kWorldStartUs;
+      facts.simulated_s = (cc.t_end_us - ex::kWorldStartUs) * 1e-6;
+      const int64_t sweep_us = 5'000'000;  // a half turn of the table at 6 rpm
+
+      std::unique_ptr<StreamFusion> core;
+      rc::mapping::MapperConfig mcfg;
+      rc::mapping::Mapper mapper(mcfg, rc::mapping::makeRegistrar(mcfg.registration));
+      int current_sweep = -1, lines_in_sweep = 0, frames = 0;
+      const int64_t sweep_t0 = ex::kWorldStartUs + 100'000;
+      int64_t now_us = 0;
+      struct MapSample {
+        int64_t start_us;
+        std::vector<float> xyz, t;
+      };
+      std::vector<MapSample> map_samples;
+      std::vector<float> thresholds;
+      auto on_fused = [&](const fu::FusedCloud& c) {
+        ++facts.sweeps_fused;
+        facts.points += long(c.size());
+        thresholds.push_back(c.hot_threshold_c);
+        sweeps.push_back({std::make_shared<fu::FusedCloud>(fu::victimEvidence(c, tcfg.detection)), now_us});
+        MapSample ms{c.start_us, {}, {}};
+        for (size_t i = 0; i < c.size(); ++i) {
+          const bool has_t = c.flags[i] & fu::FlagTemperature;
+          facts.points_with_t += has_t;
+          if ((i % 3 && !(c.flags[i] & fu::FlagHot)) || (c.flags[i] & fu::FlagMixedEdge)) continue;
+          ms.xyz.insert(ms.xyz.end(), {c.xyz_world[3 * i], c.xyz_world[3 * i + 1], c.xyz_world[3 * i + 2]});
+          ms.t.push_back(has_t ? c.temperature_c[i] : NAN);
+        }
+        map_samples.push_back(std::move(ms));
+        rc::mapping::Sweep s;
+        s.sweep_id = c.sweep_id;
+        s.start_us = c.start_us;
+        s.end_us = c.end_us;
+        s.T_world_robot_start = c.T_world_robot_start;
+        s.T_world_robot_end = c.T_world_robot_end;
+        s.hot_threshold_c = c.hot_threshold_c;
+        s.xyz_world.resize(c.size());
+        for (size_t i = 0; i < c.size(); ++i) s.xyz_world[i] = Eigen::Vector3f(c.xyz_world[3 * i], c.xyz_world[3 * i + 1], c.xyz_world[3 * i + 2]);
+        s.rgb = c.rgb;
+        s.temperature_c = c.temperature_c;
+        s.flags = c.flags;
+        mapper.addSweep(s);
+      };
+      const double cos_det = std::cos(kDetectIncidenceDeg * M_PI / 180), cos_vis = std::cos(kVisibleIncidenceDeg * M_PI / 180);
+      auto step = [&](ex::Capture& cap, int64_t t) {
+        now_us = t;
+        if (!core) {
+          fu::LaserRig rig;
+          rig.chain = prig.chain;
+          rig.T_robot_head = prig.T_robot_head;
+          rig.range_min_m = cap.spec.range_min_m;
+          rig.range_max_m = cap.spec.range_max_m;
+          fu::StreamFusionConfig cfg = shipped;
+          cfg.victims = tcfg;
+          // --core-tracker 0: the component's own tracker off (per-sweep detection without the
+          // body, cheap); this tool's replay of the same tracker gives the victims either way.
+          if (arg(argc, argv, "--core-tracker", "1") == "0") {
+            cfg.victims.evidence_sweeps = 0;
+            cfg.victims.detection.body.enabled = false;
+          }
+          cfg.assembly.T_robot_rgb = prig.T_robot_rgb;
+          cfg.assembly.thermal_mount.T_robot_pan = prig.T_robot_pan;
+          cfg.assembly.thermal_mount.T_pan_camera = prig.T_pan_thermal;
+          cfg.assembly.thermal_model = prig.thermal_model;
+          cfg.assembly.wait_timeout_s = 3600;  // in process nothing is late
+          cfg.assembly.odometry_source = "gyro3d";
+          core = std::make_unique<StreamFusion>(rig, cfg);
+        }
+        // Truth: what each thermal frame saw of each victim.
+        for (const auto& f : cap.thermal) {
+          const int fi = frames++;
+          const bool th_check = fi % frame_step == 0, vis_check = fi % 8 == 0;
+          if (!th_check && !vis_check) continue;
+          const Eigen::Isometry3d T_cw = f.T_world_optical_true.inverse();
+          const Eigen::Vector3d eye = f.T_world_optical_true.translation();
+          for (auto& v : truth) {
+            const Eigen::Vector3d c = 0.5 * (v.full.min + v.full.max);
+            if ((c - eye).norm() > kDetectRangeM + 1.5) continue;
+            double seen_now = 0;
+            const bool need_share = v.first_seen_us < 0;
+            for (auto& s : v.samples) {
+              if (s.seen && !need_share) continue;  // seen (and visible) already
+              const Eigen::Vector3d r = s.p - eye;
+              const double d = r.norm();
+              if (d > kDetectRangeM || d < 0.05) continue;
+              const double cosi = -s.n.dot(r) / d;
+              if (vis_check && !s.visible && cosi > cos_vis && lineOfSight(*scene, eye, s, d)) s.visible = true;
+              if (!th_check || cosi < cos_det) continue;
+              const Eigen::Vector3d pc = T_cw * s.p;
+              if (pc.z() <= 0) continue;
+              const auto pxl = cap.thermal_model.project(pc);
+              if (!pxl || !cap.thermal_model.inImage(*pxl)) continue;
+              if (!lineOfSight(*scene, eye, s, d)) continue;
+              s.seen = s.visible = true;
+              seen_now += s.area;
+            }
+            if (v.first_seen_us < 0 && v.area > 0 && seen_now / v.area >= kFirstSeenShare) v.first_seen_us = f.exposure_us;
+          }
+        }
+        for (const auto& o : cap.odom) core->addOdometry(o.stamp_us, o.T_odom_robot, "gyro3d");
+        for (auto& f : cap.thermal) {
+          fu::ThermalImage im;
+          im.stamp_us = f.stamp_us;
+          im.frame_id = f.id;
+          im.model = prig.thermal_model;
+          im.temperature_c = std::move(f.celsius);
+          core->addThermal(std::move(im), f.pan_rad);
+        }
+        for (auto& l : cap.lines) {
+          if (l.stamp_us < sweep_t0) continue;
+          const int k = int((l.stamp_us - sweep_t0) / sweep_us);
+          if (k != current_sweep) {
+            if (current_sweep >= 0) core->sweepReady(current_sweep, lines_in_sweep);
+            current_sweep = k;
+            lines_in_sweep = 0;
+          }
+          core->addLine(ex::toLineData(std::move(l), cap.spec, k));
+          ++lines_in_sweep;
+        }
+        cap.odom.clear();
+        cap.thermal.clear();
+        cap.lines.clear();
+        cap.rgb.clear();
+        core->process(StreamFusion::Clock::now(), on_fused);
+      };
+      ex::capture(cc, [&](int64_t t) {
+        std::cerr << "victims: seed " << seed << ": t = " << (t - ex::kWorldStartUs) * 1e-6 << " / " << facts.simulated_s << " s, "
+                  << facts.sweeps_fused << " sweeps\n";
+      }, step);
+      now_us = cc.t_end_us;
+      if (current_sweep >= 0) core->sweepReady(current_sweep, lines_in_sweep);
+      core->process(StreamFusion::Clock::now() + std::chrono::hours(2), on_fused);
+      for (const auto& k : mapper.keyframePoses()) keyframes.push_back({k.stamp_us, k.T_world_robot, k.T_world_robot_odometry});
+      facts.keyframes = mapper.keyframes();
+      facts.loops = mapper.loopClosures();
+      if (!thresholds.empty()) {
+        std::sort(thresholds.begin(), thresholds.end());
+        facts.hot_median_c = thresholds[thresholds.size() / 2];
+      }
+      for (const auto& v : truth) {
+        TruthRow r;
+        r.name = v.name;
+        if (!v.posture.empty()) r.posture = v.posture;
+        if (!v.cover_kind.empty()) r.cover_kind = v.cover_kind;
+        r.length_m = v.length_m;
+        r.covered = v.covered;
+        r.against_wall = v.against_wall;
+        r.full_min = v.full.min;
+        r.full_max = v.full.max;
+        r.visible_centre = v.visibleCentre();
+        r.surface_m2 = v.area;
+        r.seen_share = v.seenShare();
+        r.visible_share = v.visibleShare();
+        r.first_seen_us = v.first_seen_us;
+        truth_rows.push_back(r);
+      }
+      // The map for the sheet: each sweep's points moved by its mapper correction.
+      std::map<int64_t, Eigen::Isometry3d> corr;
+      for (const auto& p : mapper.poses()) corr[p.stamp_us] = p.T_world_robot * p.T_world_robot_odometry.inverse();
+      for (const auto& ms : map_samples) {
+        const auto it = corr.find(ms.start_us);
+        const Eigen::Isometry3d C = it == corr.end() ? Eigen::Isometry3d::Identity() : it->second;
+        for (size_t i = 0; i < ms.t.size(); ++i) {
+          const Eigen::Vector3d p = C * Eigen::Vector3d(ms.xyz[3 * i], ms.xyz[3 * i + 1], ms.xyz[3 * i + 2]);
+          map4.insert(map4.end(), {float(p.x()), float(p.y()), float(p.z()), ms.t[i]});
+        }
+      }
+      // The component's own victims (StreamFusion::victims) against this tool's tracker replay.
+      const auto core_victims = core->victims();
+      diag.set("core_victims", core_victims.size()).set("last_error", core->status().last_error);
+      if (!work.empty()) {
+        writeReplay(work, seed, facts, truth_rows, keyframes, sweeps);
+        std::ofstream m(work + "/map-" + std::to_string(seed) + ".bin", std::ios::binary);
+        const float b[6] = {float(scene_bounds.min.x()), float(scene_bounds.min.y()), float(scene_bounds.min.z()),
+                            float(scene_bounds.max.x()), float(scene_bounds.max.y()), float(scene_bounds.max.z())};
+        m.write(reinterpret_cast<const char*>(b), sizeof b);
+        m.write(reinterpret_cast<const char*>(map4.data()), std::streamsize(map4.size() * sizeof(float)));
+      }
+      const Evaluation& check = evaluated.emplace(evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m));
+      double worst = 0;
+      bool same = check.found.size() == core_victims.size();
+      for (size_t i = 0; same && i < core_victims.size(); ++i) {
+        same = core_victims[i].id == check.found[i].v.id;
+        worst = std::max(worst, (core_victims[i].centroid - check.found[i].v.centroid).norm());
+      }
+      if (arg(argc, argv, "--core-tracker", "1") != "0")
+        diag.set("replay_equals_core", same && worst < 1e-6).set("replay_vs_core_max_m", worst);
+    }
+    Evaluation ev = evaluated ? std::move(*evaluated) : evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m);
+    Json& js = ev.js;
+    js.set("diag", diag).set("mode", replay_dir.empty() ? "simulated" : "replayed")
+        .set("wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
+    if (!sheet_png.empty() && !map4.empty()) drawSheet(sheet_png, seed, map4, scene_bounds, truth_rows, ev);
+    if (!out_path.empty()) rc::io::writeJsonFile(out_path, js);
+    std::cout << js.dump() << "\n";
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "rc-experiment-victims: " << e.what() << "\n";
+    return 1;
+  }
+}
