@@ -35,15 +35,24 @@ module rc
         float hotThresholdC;      // threshold used for FlagHot
     };
 
+    // A victim as fusion tracks it (docs/victims.md: victims.json has the same fields).
     struct Victim
     {
-        int id;
-        double x; double y; double z;          // centroid, world frame, m
-        double sizeX; double sizeY; double sizeZ; // axis-aligned extent, m
+        int id;                                // stays with the victim across sweeps
+        double x; double y; double z;          // body centre, odometry world frame, m
+        double sizeX; double sizeY; double sizeZ; // axis-aligned body box, m
         float peakC;
         float meanC;
-        int points;
+        int points;                            // hot points
         LongSeq seenStampsUs;                  // sweep start stamps that saw it
+        double lengthM; double widthM; double heightM; // oriented body extent (main axis, across, top above floor), m
+        string posture;                        // lying, side, curled, sitting or unknown
+        float confidence;                      // [0, 1]: the geometric mean of the three parts
+        float confidenceTemperature;           // mean/peak inside the human band
+        float confidenceShape;                 // body estimate of human size and shape
+        float confidenceEvidence;              // sweeps and hot points behind it
+        int bodyPoints;                        // laser points of the body estimate
+        IntSeq thermalFrameIds;                // thermal frames that gave its hot points
     };
     sequence<Victim> VictimSeq;
 

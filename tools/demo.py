@@ -54,7 +54,7 @@ def say(*a):
 
 
 def read_path(name):
-    """Start pose (x, y, yaw), waypoints and the scene/robot of a .path file."""
+    """Start pose (x, y, yaw), waypoints and the scene/robot of a .path file (in etc/scenes, or a path)."""
     text = open(os.path.join(root, "etc", "scenes", name)).read()
     scene, robot, start, pts = None, "kenaf", (0.0, 0.0, 0.0), []
     for line in text.splitlines():
@@ -77,7 +77,7 @@ def read_path(name):
 def read_victims(scene):
     """The scene's true victims: name, x, y, posture."""
     out = []
-    for line in open(os.path.join(root, "etc", "scenes", scene + ".scene")):
+    for line in open(scene if scene.endswith(".scene") else os.path.join(root, "etc", "scenes", scene + ".scene")):
         w = line.split("#")[0].split()
         if len(w) >= 5 and w[0] == "victim" and w[2] == "pose":
             out.append({"name": w[1], "x": float(w[3]), "y": float(w[4]),
@@ -185,6 +185,9 @@ def main():
     ap.add_argument("--out", default=os.path.join(root, "out", "demo"))
     ap.add_argument("--scenario", default="wide-area", help="one of: " + ", ".join(SCENARIOS))
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--path-file", default=None,
+                    help="run the scenario's rig on another building: a .path file whose scene (NAME.scene) lies "
+                         "next to it, e.g. one of tools/rc scene generate (the victims experiment compares with it)")
     ap.add_argument("--realtime", action="store_true", help="run at 1x (default: faster, see --time-scale)")
     ap.add_argument("--time-scale", type=float, default=None,
                     help="simulated seconds per second (default 2 on 2 cores, 1 with --realtime)")
@@ -202,7 +205,13 @@ def main():
         print("demo: unknown scenario '%s' (have: %s)" % (a.scenario, ", ".join(SCENARIOS)), file=sys.stderr)
         return 2
     path_file, rig, (smin, smax, sspeed) = SCENARIOS[a.scenario]
+    if a.path_file:
+        path_file = os.path.abspath(a.path_file)
     scene, robot, start, waypoints = read_path(path_file)
+    scene_arg = "scenes/%s.scene" % scene
+    if a.path_file:
+        scene = os.path.join(os.path.dirname(path_file), scene + ".scene")
+        scene_arg = scene
     scale = a.time_scale or (1.0 if a.realtime else (2.0 if os.cpu_count() <= 2 else 3.0))
     os.environ["RC_BUILD_DIR"] = a.build
     os.makedirs(a.out, exist_ok=True)
@@ -213,8 +222,9 @@ def main():
     legs = [start[:2]] + waypoints
     path_len = sum(math.dist(legs[i], legs[i + 1]) for i in range(len(legs) - 1))
     t0 = time.time()
-    sim_args = ["--Simulator.Scene=scenes/%s.scene" % scene, "--Simulator.Robot=" + robot,
-                "--Simulator.Path=scenes/" + path_file, "--Simulator.TimeScale=%g" % scale,
+    sim_args = ["--Simulator.Scene=" + scene_arg, "--Simulator.Robot=" + robot,
+                "--Simulator.Path=" + (path_file if a.path_file else "scenes/" + path_file),
+                "--Simulator.TimeScale=%g" % scale,
                 "--Simulator.Seed=%d" % a.seed,
                 # Paused until every component runs and the sensors' patterns are set, so the run
                 # does not depend on how long the start took (docs/simulation.md).
@@ -453,11 +463,17 @@ def main():
             found.append({"truth": t["name"], "error_m": round(e3, 3), "error_xy_m": round(best[0], 3),
                           "error_odometry_frame_m": round(math.hypot(v.x - t["x_map"], v.y - t["y_map"]), 3),
                           "id": v.id})
+    # docs/victims.md, "victims.json" (the victims experiment writes the same fields).
     vj = [{"id": v.id, "position_m": [round(float(c), 3) for c in placed[v.id]],
            "position_odometry_frame_m": [round(v.x, 3), round(v.y, 3), round(v.z, 3)],
            "extent_m": [round(v.sizeX, 3), round(v.sizeY, 3), round(v.sizeZ, 3)],
-           "peak_c": round(v.peakC, 2), "mean_c": round(v.meanC, 2), "points": v.points,
-           "seen_stamps_us": list(v.seenStampsUs)[:50],
+           "body_extent_m": [round(v.lengthM, 3), round(v.widthM, 3), round(v.heightM, 3)],
+           "posture": v.posture, "peak_c": round(v.peakC, 2), "mean_c": round(v.meanC, 2),
+           "confidence": {"value": round(v.confidence, 3), "temperature": round(v.confidenceTemperature, 3),
+                          "shape": round(v.confidenceShape, 3), "evidence": round(v.confidenceEvidence, 3)},
+           "points": v.points, "seen_stamps_us": list(v.seenStampsUs),
+           "evidence": {"sweeps": len(v.seenStampsUs), "thermal_frame_ids": list(v.thermalFrameIds),
+                        "hot_points": v.points, "body_points": v.bodyPoints},
            "matches_truth": next((f["truth"] for f in found if f["id"] == v.id), None)} for v in victims]
     with open(os.path.join(a.out, "victims.json"), "w") as f:
         json.dump({"scenario": a.scenario, "seed": a.seed, "hot_threshold_c": round(hot_c, 2),

@@ -3,6 +3,7 @@
 // endpoint accepts TCP but never speaks Ice, so every probe of it times out. The window must stay
 // responsive, turn nodes green after Start and red after Stop, and show the live views.
 #include <DifferentialRobot.h>
+#include <RcFusion.h>
 #include <Ice/Ice.h>
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -26,6 +27,7 @@
 
 #include "gui_test_support.hpp"
 #include "manager_window.hpp"
+#include "workers.hpp"
 
 using rc::guitest::baseCommand;
 using rc::guitest::ep;
@@ -77,6 +79,7 @@ class TestManagerGui : public QObject {
   void startFromGuiTurnsNodesGreenAndShowsViews();
   void stopFromGuiTurnsNodesRed();
   void fusedMapColourModesAndMarkers();
+  void victimListShowsFusionVictims();
   void cleanupTestCase();
 
  private:
@@ -327,6 +330,57 @@ void TestManagerGui::fusedMapColourModesAndMarkers() {
   QVERIFY(magenta > 50);
   QVERIFY(hot > 50);
   shot(v, "fused-map-binarised");
+}
+
+// The map dock lists fusion's victims from the same data the component serves (rc.Fusion
+// getVictims; docs/victims.md's fields): two victims given out of id order come out one row each,
+// in id order, with every field as sent.
+void TestManagerGui::victimListShowsFusionVictims() {
+  auto* list = w_->victimList();
+  QVERIFY(list);
+  QCOMPARE(w_->findChild<rc::gui::VictimList*>("victimList"), list);
+  rc::Victim a;
+  a.id = 7;
+  a.x = 2.5;
+  a.y = -1.25;
+  a.z = 0.11;
+  a.lengthM = 1.42;
+  a.widthM = 0.47;
+  a.heightM = 0.21;
+  a.posture = "lying";
+  a.peakC = 34.6f;
+  a.meanC = 31.2f;
+  a.confidence = 0.83f;
+  a.points = 412;
+  a.seenStampsUs = {1000000, 6000000, 11000000};
+  rc::Victim b = a;
+  b.id = 3;
+  b.x = -4.0;
+  b.posture = "sitting";
+  b.confidence = 0.4f;
+  b.seenStampsUs = {21000000};
+  const rc::gui::VictimRow ra = rc::gui::victimRow(a);
+  QCOMPARE(ra.id, 7);
+  QCOMPARE(ra.posture, QString("lying"));
+  QCOMPARE(ra.sweeps, 3);
+  list->setVictims({ra, rc::gui::victimRow(b)});
+  QCOMPARE(list->rows(), 2);
+  const QStringList cols = rc::gui::VictimList::columns();
+  auto col = [&](const char* name) { return int(cols.indexOf(name)); };
+  QCOMPARE(list->text(0, col("id")), QString("3"));
+  QCOMPARE(list->text(0, col("posture")), QString("sitting"));
+  QCOMPARE(list->text(0, col("x (m)")), QString("-4.00"));
+  QCOMPARE(list->text(0, col("sweeps")), QString("1"));
+  QCOMPARE(list->text(1, col("id")), QString("7"));
+  QCOMPARE(list->text(1, col("x (m)")), QString("2.50"));
+  QCOMPARE(list->text(1, col("y (m)")), QString("-1.25"));
+  QCOMPARE(list->text(1, col("extent (m)")), QString("1.42 x 0.47 x 0.21"));
+  QCOMPARE(list->text(1, col("peak °C")), QString("34.6"));
+  QCOMPARE(list->text(1, col("mean °C")), QString("31.2"));
+  QCOMPARE(list->text(1, col("confidence")), QString("0.83"));
+  QCOMPARE(list->text(1, col("points")), QString("412"));
+  list->setVictims({});
+  QCOMPARE(list->rows(), 0);
 }
 
 void TestManagerGui::cleanupTestCase() {

@@ -268,6 +268,16 @@ class FusionI : public rc::Fusion {
       o.meanC = v.mean_c;
       o.points = v.points;
       o.seenStampsUs.assign(v.seen_stamps_us.begin(), v.seen_stamps_us.end());
+      o.lengthM = v.length_m;
+      o.widthM = v.width_m;
+      o.heightM = v.height_m;
+      o.posture = fu::postureName(v.posture);
+      o.confidence = float(v.confidence.value);
+      o.confidenceTemperature = float(v.confidence.temperature);
+      o.confidenceShape = float(v.confidence.shape);
+      o.confidenceEvidence = float(v.confidence.evidence);
+      o.bodyPoints = v.body_points;
+      o.thermalFrameIds.assign(v.thermal_frame_ids.begin(), v.thermal_frame_ids.end());
       out.push_back(std::move(o));
     }
     return out;

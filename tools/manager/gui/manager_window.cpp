@@ -34,6 +34,7 @@ ManagerWindow::ManagerWindow(ManagerConfig config, QWidget* parent)
   qRegisterMetaType<QVector<float>>();
   qRegisterMetaType<QVector<QRgb>>("QVector<QRgb>");
   qRegisterMetaType<QVector<MapMarker>>("QVector<rc::gui::MapMarker>");
+  qRegisterMetaType<QVector<VictimRow>>("QVector<rc::gui::VictimRow>");
 
   d_ = rc::deploy::Deployment::load(cfg_.deployment_file.toStdString());
   d_.validate();
@@ -131,6 +132,7 @@ ManagerWindow::ManagerWindow(ManagerConfig config, QWidget* parent)
   connect(mw, &MapWorker::connection, map_, &SensorView::setConnection);
   connect(mw, &MapWorker::map, map_, &MapView::setMap);
   connect(mw, &MapWorker::markers, map_, &MapView::setMarkers);
+  connect(mw, &MapWorker::victims, victims_, &VictimList::setVictims);
   connect(mw, &MapWorker::path, map_, &MapView::setPath);
   QMetaObject::invokeMethod(mw, "begin", Qt::QueuedConnection);
 
@@ -300,6 +302,10 @@ void ManagerWindow::buildDocks() {
           [this, mode](int) { map_->setMode(MapView::Mode(mode->currentData().toInt())); });
   map_layout->addWidget(mode);
   map_layout->addWidget(map_, 1);
+  // Fusion's victims listed under the map (the fields of docs/victims.md's victims.json).
+  victims_ = new VictimList;
+  victims_->setObjectName("victimList");
+  map_layout->addWidget(victims_);
   QDockWidget* prev = nullptr;
   auto dock = [&](QWidget* w, const QString& title, Qt::DockWidgetArea area) {
     auto* d = new QDockWidget(title, this);

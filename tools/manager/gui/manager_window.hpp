@@ -57,6 +57,7 @@ class ManagerWindow : public QMainWindow {
   CloudView* cloudView() const { return cloud_; }
   PathView* pathView() const { return path_; }
   MapView* mapView() const { return map_; }
+  VictimList* victimList() const { return victims_; }
   QPlainTextEdit* configEditor() const { return config_edit_; }
 
  public slots:
@@ -124,6 +125,7 @@ class ManagerWindow : public QMainWindow {
   CloudView* cloud_ = nullptr;
   PathView* path_ = nullptr;
   MapView* map_ = nullptr;
+  VictimList* victims_ = nullptr;
 };
 
 }  // namespace rc::gui

@@ -1,6 +1,9 @@
 #include "views.hpp"
 
+#include <QHeaderView>
 #include <QMouseEvent>
+#include <QTableWidget>
+#include <QVBoxLayout>
 #include <QPainter>
 #include <QPainterPath>
 #include <QWheelEvent>
@@ -461,6 +464,44 @@ void PathView::paintData(QPainter& p) {
   const QPointF h = map(path_.last());
   p.setPen(QPen(QColor(255, 200, 0), 2));
   p.drawLine(h, h + QPointF(std::cos(yaw_) * 15, -std::sin(yaw_) * 15));
+}
+
+VictimList::VictimList(QWidget* parent) : QWidget(parent), table_(new QTableWidget(this)) {
+  auto* l = new QVBoxLayout(this);
+  l->setContentsMargins(0, 0, 0, 0);
+  l->addWidget(table_);
+  table_->setObjectName("victimTable");
+  table_->setColumnCount(columns().size());
+  table_->setHorizontalHeaderLabels(columns());
+  table_->verticalHeader()->setVisible(false);
+  table_->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  table_->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+}
+
+QStringList VictimList::columns() {
+  return {"id", "x (m)", "y (m)", "z (m)", "extent (m)", "posture", "peak °C", "mean °C", "confidence", "sweeps", "points"};
+}
+
+int VictimList::rows() const { return table_->rowCount(); }
+
+QString VictimList::text(int row, int column) const {
+  const auto* it = table_->item(row, column);
+  return it ? it->text() : QString();
+}
+
+void VictimList::setVictims(const QVector<VictimRow>& victims) {
+  QVector<VictimRow> v = victims;
+  std::sort(v.begin(), v.end(), [](const VictimRow& a, const VictimRow& b) { return a.id < b.id; });
+  table_->setRowCount(v.size());
+  auto num = [](double x, int decimals) { return std::isfinite(x) ? QString::number(x, 'f', decimals) : QString("-"); };
+  for (int r = 0; r < v.size(); ++r) {
+    const VictimRow& x = v[r];
+    const QStringList cells = {QString::number(x.id), num(x.position.x(), 2), num(x.position.y(), 2), num(x.position.z(), 2),
+                               QString("%1 x %2 x %3").arg(num(x.extent.x(), 2), num(x.extent.y(), 2), num(x.extent.z(), 2)),
+                               x.posture, num(x.peak_c, 1), num(x.mean_c, 1), num(x.confidence, 2),
+                               QString::number(x.sweeps), QString::number(x.points)};
+    for (int c = 0; c < cells.size(); ++c) table_->setItem(r, c, new QTableWidgetItem(cells[c]));
+  }
 }
 
 }  // namespace rc::gui

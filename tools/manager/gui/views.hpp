@@ -9,6 +9,8 @@
 #include <QWidget>
 #include <cmath>
 
+class QTableWidget;
+
 namespace rc::gui {
 
 struct GraphNode {
@@ -184,6 +186,32 @@ class MapView : public OrbitView {
   float hot_c_ = NAN, tmin_ = 0, tmax_ = 1, zmin_ = 0, zmax_ = 1;
   Mode mode_ = Mode::Height;
   QVector3D centre_;
+};
+
+// One victim as the manager lists it: the fields of docs/victims.md's victims.json, from fusion's
+// getVictims (rc::Victim; victimRow in workers.hpp converts).
+struct VictimRow {
+  int id = 0;
+  QVector3D position, extent;  // body centre and oriented extent (length, width, height), m
+  QString posture;
+  float peak_c = NAN, mean_c = NAN;
+  float confidence = NAN;      // [0, 1]
+  int sweeps = 0, points = 0;  // sweeps that saw it, hot points
+};
+
+// The victims under the map view: a row each, in id order (ids stay across sweeps).
+class VictimList : public QWidget {
+  Q_OBJECT
+ public:
+  explicit VictimList(QWidget* parent = nullptr);
+  static QStringList columns();
+  int rows() const;
+  QString text(int row, int column) const;
+ public slots:
+  void setVictims(const QVector<rc::gui::VictimRow>& victims);
+
+ private:
+  QTableWidget* table_;
 };
 
 // The robot's path (odometry, m) seen from above.

@@ -392,6 +392,20 @@ void SensorWorker::poll() {
 }
 
 // ---------------------------------------------------------------- MapWorker
+VictimRow victimRow(const rc::Victim& v) {
+  VictimRow r;
+  r.id = v.id;
+  r.position = QVector3D(float(v.x), float(v.y), float(v.z));
+  r.extent = QVector3D(float(v.lengthM), float(v.widthM), float(v.heightM));
+  r.posture = QString::fromStdString(v.posture);
+  r.peak_c = v.peakC;
+  r.mean_c = v.meanC;
+  r.confidence = v.confidence;
+  r.sweeps = int(v.seenStampsUs.size());
+  r.points = v.points;
+  return r;
+}
+
 struct MapWorker::Impl {
   const std::shared_ptr<Ice::Communicator> ic = makeClientCommunicator();
   ~Impl() { ic->destroy(); }
@@ -452,10 +466,14 @@ void MapWorker::poll() {
       any = true;
       hot_c = st.hotThresholdC;
       QVector<MapMarker> v;
-      for (const auto& x : impl_->fusion->getVictims())
+      QVector<VictimRow> rows;
+      for (const auto& x : impl_->fusion->getVictims()) {
         v.push_back({QVector3D(x.x, x.y, x.z), QVector3D(x.sizeX, x.sizeY, x.sizeZ),
                      QString::fromUtf8("victim %1  %2 °C").arg(x.id).arg(x.peakC, 0, 'f', 1), MapMarker::Kind::Victim});
+        rows.push_back(victimRow(x));
+      }
       impl_->victims = v;
+      emit victims(rows);
       // Without a mapper the view shows fusion's last sweep.
       if (!impl_->mapper && st.sweepsFused > 0 && st.lastSweepId != impl_->sweep_id) {
         const rc::FusedSweep sw = impl_->fusion->getLastSweep();

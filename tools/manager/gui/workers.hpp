@@ -20,6 +20,10 @@ namespace Ice {
 class Communicator;
 }
 
+namespace rc {
+struct Victim;  // RcFusion.ice
+}
+
 namespace rc::gui {
 
 // Every Ice client of the manager (the workers' communicators) comes from here: short timeouts,
@@ -134,6 +138,10 @@ class SensorWorker : public QObject {
   std::unique_ptr<Impl> impl_;
 };
 
+// One of fusion's victims (rc.Fusion getVictims) as the map's list shows it: the body centre, its
+// oriented extent, posture, temperatures, confidence, sweeps and hot points (docs/victims.md).
+VictimRow victimRow(const rc::Victim& v);
+
 // The desktop side for the 3D view: the mapper's map and poses (or, without a mapper, fusion's last
 // sweep), fusion's victims and the novelty detector's last report. Any of the three may be absent.
 class MapWorker : public QObject {
@@ -148,6 +156,7 @@ class MapWorker : public QObject {
   void connection(bool connected, const QString& why);
   void map(const QVector<QVector3D>& xyz_m, const QVector<QRgb>& rgb, const QVector<float>& temperature_c, float hot_c);
   void markers(const QVector<rc::gui::MapMarker>& markers);
+  void victims(const QVector<rc::gui::VictimRow>& victims);  // fusion's, each poll
   void path(const QVector<QVector3D>& path_m);
 
  private:
@@ -163,3 +172,4 @@ class MapWorker : public QObject {
 
 Q_DECLARE_METATYPE(rc::gui::CbParam)
 Q_DECLARE_METATYPE(rc::gui::MapMarker)
+Q_DECLARE_METATYPE(rc::gui::VictimRow)
