@@ -73,6 +73,8 @@ def main():
     ap.add_argument("--replay", action="store_true",
                     help="score the buildings' earlier runs again (their evidence in out/experiments/victims/) "
                          "without simulating: the same victims for the same settings, in seconds")
+    ap.add_argument("--collect", action="store_true",
+                    help="only gather the buildings' JSON files already in the folder (runs made earlier)")
     ap.add_argument("--dir", default=None, help="where the per-building files go (default: OUT's folder/victims)")
     ap.add_argument("extra", nargs="*", help="passed to rc-experiment-victims")
     a, unknown = ap.parse_known_args()
@@ -100,7 +102,11 @@ def main():
     results = {}
 
     def one(seed):
-        r = run_building(exe, d, seed, a.extra, show, a.replay)
+        if a.collect:
+            with open(os.path.join(d, "building-%d.json" % seed)) as f:
+                r = json.load(f)
+        else:
+            r = run_building(exe, d, seed, a.extra, show, a.replay)
         results[seed] = r
         if tty:
             sys.stdout.write("\n")
@@ -164,7 +170,8 @@ def main():
     res["total"] = total
     res["not_detectable"] = nondet
     res["per_building_detail"] = [results[s] for s in seeds]
-    res["command"] = "tools/rc experiment victims --scenes %s%s" % (a.scenes, " --replay" if a.replay else "")
+    res["command"] = "tools/rc experiment victims --scenes %s%s" % (
+        a.scenes, " --replay" if a.replay else " --collect" if a.collect else "")
     res["wall_s"] = round(time.time() - t0, 1)
     with open(a.out, "w") as f:
         json.dump(res, f, indent=2)

@@ -190,6 +190,8 @@ void BodyModel::validate() const {
     throw InvalidInput("BodyModel.max_stature_m must be >= min_stature_m");
   if (!(std::isfinite(width_per_stature) && width_per_stature > 0 && width_per_stature < 1))
     throw InvalidInput("BodyModel.width_per_stature must be in (0, 1)");
+  if (!(std::isfinite(sitting_top_per_stature) && sitting_top_per_stature > 0 && sitting_top_per_stature < 1))
+    throw InvalidInput("BodyModel.sitting_top_per_stature must be in (0, 1)");
 }
 
 const char* postureName(Posture p) {
@@ -627,6 +629,7 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
     v.points = int(idx.size());
     v.seen_stamps_us = std::move(stamps);
     estimateBody(v, lo, hi, sweeps, cfg);
+    if (v.body_estimated && v.height_m > cfg.body.model.sitting_top_per_stature * cfg.body.model.max_stature_m + 0.1) continue;
     cands.push_back({std::move(v), lo, hi});
   }
   // Hot clusters of one body (legs apart from the torso, a part seen again from elsewhere): a

@@ -259,6 +259,20 @@ TEST(Victims, PostureFromTheBodysExtent) {
   EXPECT_NEAR(v[0].height_m, 0.22, 0.02);
 }
 
+TEST(Victims, NothingStandsHigherThanASittingPerson) {
+  // A warm slab 1.6 m high (a sun-warmed window pane, a warm wall patch) with floor around: its
+  // hot points pass the cluster rules (<= 2 m high), but no posture's top is above 1.1 m
+  // (BodyModel: sitting, 0.51 x 1.95 m + 0.1 m).
+  Builder b;
+  const Vector3d lo(2.0, 1.0, 0.0), hi(3.0, 1.15, 1.6);
+  b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, lo, hi); });
+  b.body(lo, hi, 9.0);  // all of it hot
+  EXPECT_TRUE(detectVictims(b.c).empty());
+  VictimConfig off;
+  off.body.enabled = false;  // the hot cluster alone would pass
+  EXPECT_EQ(detectVictims(b.c, off).size(), 1u);
+}
+
 TEST(Victims, ConfidenceParts) {
   const VictimConfig cfg;  // mean 28..37, peak <= 45, min_points 30
   // A clear case: skin-warm, a human-sized body, seen in 6 sweeps with many points.

@@ -440,8 +440,10 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
       const double e = (f.centre_map - t.visible_centre).norm();
       o.set("found_id", f.v.id).set("error_m", e).set("error_xy_m", (f.centre_map - t.visible_centre).head<2>().norm())
           .set("error_to_body_centre_m", (f.centre_map - fc).norm()).set("posture_found", fu::postureName(f.v.posture));
-      ++posture_scored;
-      posture_right += postureClass(t.posture) == fu::postureName(f.v.posture);
+      if (t.posture != "-") {  // known for generated buildings only
+        ++posture_scored;
+        posture_right += postureClass(t.posture) == fu::postureName(f.v.posture);
+      }
       if (t.detectable()) {
         ++detectable_found;
         errors.push_back(e);

@@ -500,6 +500,9 @@ struct BodyModel {
   double min_stature_m = 1.0;       // children
   double max_stature_m = 1.95;      // tall adults
   double width_per_stature = 0.33;  // a lying body's width with the arms / its stature
+  // No posture stands higher than sitting: the head's top at 0.51 x stature (1.0 m for 1.95 m);
+  // an estimated body whose top is above this (plus 0.1 m) is no victim (a warm wall, a window).
+  double sitting_top_per_stature = 0.51;
   // Completion towards a hidden end (VictimBodyConfig's step 4). Off: the victims experiment
   // (docs/victims.md) scores the centre of the visible body, and completion moved it by up to
   // the whole hidden share (a cover over the legs reads as a hidden end).
