@@ -5,8 +5,9 @@ in the loop, the default; about 25-60 s with --calibration rig-file).
 
 Each seed runs BUILD/bin/rc-experiment-corridor: the Kenaf stands at the experiment's origin and at
 (-200 mm, 0, 0, 10 deg) from it in etc/scenes/corridor.scene; each sweep is the simulated rotating
-laser with the thermal camera's rendered frames, fused by the fusion component's core
-(rc::fusion::StreamFusion, etc/fusion.conf's values) from the gyro odometry; then plain ICP and
+laser with the thermal camera's rendered frames (its pan table swinging +-1.2 rad at 1 rad/s, as
+tools/rc demo swings it), fused by the fusion component's core (rc::fusion::StreamFusion,
+etc/fusion.conf's values) from the gyro odometry; then plain ICP and
 Thermo-ICP from the identity. Seed N draws the simulator's noise with seeds 2N-1 and 2N and, with
 --calibration estimated (default), the robot as assembled for seed N (tools/experiments/common/
 sim_rig.hpp) whose rig the fusion takes from calibrateSimulatedRig (simulated board captures of
@@ -19,6 +20,7 @@ import json
 import os
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from seedtable import Goal, SeedTable, parse_seeds, SeedsError  # noqa: E402
@@ -43,6 +45,7 @@ def main():
                          "assembled per seed and the rig its calibration estimates (tools/experiments/common/"
                          "sim_calibration.hpp; minutes more a seed)")
     ap.add_argument("--clouds", help="also write each seed's two fused sweeps (PLY) to this folder")
+    ap.add_argument("--jobs", type=int, default=1, help="seeds run at once (only on an idle machine)")
     args = ap.parse_args()
     try:
         seeds = parse_seeds(args.seeds)
@@ -53,8 +56,7 @@ def main():
         sys.exit("experiment corridor: %s is missing (build target rc-experiment-corridor)" % exe)
     out_dir = os.path.dirname(os.path.abspath(args.out))
     os.makedirs(out_dir, exist_ok=True)
-    table = SeedTable("corridor", GOALS)
-    for seed in seeds:
+    def run_seed(seed):
         seed_out = os.path.join(out_dir, "corridor-seed%d.json" % seed)
         cmd = [exe, "--root", ROOT, "--seed", str(seed), "--out", seed_out]
         if args.rig:
@@ -67,19 +69,29 @@ def main():
         r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         if r.returncode != 0:
             sys.stderr.write(r.stderr)
-            sys.exit("experiment corridor: the driver failed on seed %d (exit %d)" % (seed, r.returncode))
+            raise RuntimeError("experiment corridor: the driver failed on seed %d (exit %d)" % (seed, r.returncode))
         with open(seed_out) as f:
             res = json.load(f)
         os.remove(seed_out)
         res.pop("seed", None)
-        table.add(seed, res)
         print("corridor seed %d: thermo %.2f mm %.3f deg, icp %.1f mm degenerate %s (%.0f s)" % (
             seed, res["thermo_error_mm"], res["thermo_yaw_error_deg"], res["icp_error_mm"],
             res["icp_degenerate"], res["seconds"]), file=sys.stderr)
+        return res
+
+    try:
+        with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+            results = list(pool.map(run_seed, seeds))
+    except RuntimeError as e:
+        sys.exit(str(e))
+    table = SeedTable("corridor", GOALS)
+    for seed, res in zip(seeds, results):
+        table.add(seed, res)
     summary = table.summary()
     summary["goals_met"] = summary["goals_met_on_worst_seed"]
+    summary["command"] = "tools/rc experiment corridor --seeds %s" % args.seeds
     summary["method"] = ("two stop-and-scan sweeps per seed through the in-process pipeline (simulated robot, "
-                         "rendered thermal frames, rc::fusion::StreamFusion with etc/fusion.conf's values, gyro odometry); "
+                         "rendered thermal frames from the demo's swinging pan (+-1.2 rad at 1 rad/s), rc::fusion::StreamFusion with etc/fusion.conf's values, gyro odometry); "
                          "calibration: %s" % ("the rig file the renderer uses (exact)" if args.calibration == "rig-file"
                                               else "estimated by calibrateSimulatedRig on the seed's assembled rig"))
     with open(args.out, "w") as f:

@@ -24,6 +24,20 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 GOALS = [Goal("loop_final_drift_m", "<=", 0.02)]
 
 
+def write_summary(table, a, seeds):
+    summary = table.summary()
+    summary["goals_met"] = summary["goals_met_on_worst_seed"]
+    summary["seeds_requested"] = seeds
+    summary["method"] = ("per seed: runs %s simulated (Robex wheel odometry with its typical slip, nodding UTM-30LX, "
+                         "1 cm range noise), mapped by rc::mapping::Mapper with etc/mapper.conf's defaults" % a.runs)
+    summary["command"] = "tools/rc experiment lab-room --seeds %s" % a.seeds
+    tmp = a.out + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump(summary, f, indent=2)
+        f.write("\n")
+    os.replace(tmp, a.out)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
@@ -65,13 +79,9 @@ def main():
         res.pop("seed", None)
         table.add(seed, res)
         print("lab-room seed %d: loop-closure drift %.4f m" % (seed, res["loop_final_drift_m"]), file=sys.stderr)
-    summary = table.summary()
-    summary["goals_met"] = summary["goals_met_on_worst_seed"]
-    summary["method"] = ("per seed: runs %s simulated (Robex wheel odometry with its typical slip, nodding UTM-30LX, "
-                         "1 cm range noise), mapped by rc::mapping::Mapper with etc/mapper.conf's defaults" % a.runs)
-    with open(a.out, "w") as f:
-        json.dump(summary, f, indent=2)
-        f.write("\n")
+        # The table so far after every seed (a seed takes minutes): an interrupted run keeps the
+        # seeds it finished; `seeds_requested` says which were asked for.
+        write_summary(table, a, seeds)
     print(table.text())
     print("wrote %s" % a.out, file=sys.stderr)
 

@@ -230,6 +230,8 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
   sweep.validate();
   if (!(cfg.chunk_s >= 0) || !(cfg.context_s >= 0) || !(cfg.image_margin_s >= 0))
     throw InvalidInput("chunking: chunk_s, context_s and image_margin_s must be >= 0");
+  if (!(cfg.still_translation_m >= 0) || !(cfg.still_rotation_rad >= 0))
+    throw InvalidInput("chunking: still_translation_m and still_rotation_rad must be >= 0");
   FusedCloud out;
   FusionStats total;
   const int L = sweep.lines, B = sweep.beams;
@@ -244,6 +246,7 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
       out.beams = B;
       const int64_t chunk_us = std::max<int64_t>(1, std::llround(cfg.chunk_s * 1e6));
       const int64_t ctx_us = std::llround(cfg.context_s * 1e6), margin_us = std::llround(cfg.image_margin_s * 1e6);
+      const bool still_rule = cfg.still_translation_m > 0 && cfg.still_rotation_rad > 0;
       bool first = true;
       // One chunk's sub-sweep and fused part, their memory reused from chunk to chunk.
       SweepData sub;
@@ -258,6 +261,21 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
       for (int i0 = 0; i0 < L;) {
         int i1 = i0 + 1;
         while (i1 < L && st[i1] < st[i0] + chunk_us) ++i1;
+        // Standing still since the chunk's first line (the odometry's poses): grow the chunk while
+        // the robot stays within the bounds (ChunkConfig::still_*).
+        if (still_rule && i1 < L) {
+          if (const auto p0 = poses.at(st[i0])) {
+            auto still = [&](int line) {
+              const auto p = poses.at(st[line] + line_span);
+              if (!p) return false;
+              const Eigen::Isometry3d d = p0->inverse() * *p;
+              return d.translation().norm() <= cfg.still_translation_m &&
+                     Eigen::AngleAxisd(d.linear()).angle() <= cfg.still_rotation_rad;
+            };
+            if (still(i1 - 1))
+              while (i1 < L && still(i1)) ++i1;
+          }
+        }
         int j0 = i0, j1 = i1;
         while (j0 > 0 && st[j0 - 1] >= st[i0] - ctx_us) --j0;
         while (j1 < L && st[j1] <= st[i1 - 1] + ctx_us) ++j1;

@@ -1,6 +1,7 @@
 // The steps around Fuser::fuse (rc/fusion/pipeline.hpp): range smoothing (closed forms of the
 // symmetric-pair mean), partial footprints (a dim beam at a depth edge), and chunked fusion
-// against the whole-sweep fusion it must reproduce on a static scene (the reference).
+// against the whole-sweep fusion it must reproduce on a static scene (the reference), and the
+// standing robot's rule (one chunk while the odometry stands still; a moving robot chunked as before).
 #include "synth.hpp"
 
 #include <gtest/gtest.h>
@@ -271,8 +272,11 @@ TEST(Pipeline, ChunkedFusionReproducesTheWholeSweepOnAStaticScene) {
   // Chunks of 0.5 s: the same points from the same beams, the same flags, and the same
   // temperatures (each point sees the images of its chunk; here every image within 0.25 s of a
   // chunk covers the wall the same way, and the temperature field is exact).
+  // (The standing robot's rule would fuse this sweep as one chunk: off here, tested below.)
   FusionStats st;
-  const FusedCloud b = fuseChunked(fuser, s, pb, {}, tp, ChunkConfig{}, 25.0f, {}, &st);
+  ChunkConfig chunked;
+  chunked.still_translation_m = 0;
+  const FusedCloud b = fuseChunked(fuser, s, pb, {}, tp, chunked, 25.0f, {}, &st);
   ASSERT_EQ(b.size(), ref.size());
   EXPECT_EQ(b.grid_index, ref.grid_index);
   EXPECT_EQ(b.xyz_world, ref.xyz_world);
@@ -293,4 +297,108 @@ TEST(Pipeline, ChunkedFusionReproducesTheWholeSweepOnAStaticScene) {
   EXPECT_GT(hot, 0u);
   EXPECT_EQ(b.start_us, s.startUs());
   EXPECT_EQ(b.end_us, s.endUs());
+}
+
+namespace {
+
+// NaN-aware equality of two columns.
+bool sameFloats(const std::vector<float>& a, const std::vector<float>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
+}
+
+size_t withTemperature(const FusedCloud& c) {
+  size_t n = 0;
+  for (auto f : c.flags) n += (f & FlagTemperature) != 0;
+  return n;
+}
+
+}  // namespace
+
+// A stop-and-scan with one thermal frame exposed at the sweep's start (a panning camera looks at
+// the wall only then): 0.5 s chunks give that frame to the first chunk's points only; standing
+// still, the sweep is one chunk and the result is the whole-sweep fusion, bit for bit.
+TEST(Pipeline, AStandingRobotIsFusedAsOneChunk) {
+  const LaserRig rig = synth::noddingRig();
+  synth::Scene sc;
+  sc.addPlane(Vector3d(3, 0, 0), -Vector3d::UnitX(), 20);
+  sc.surfaces[0].temperature = [](const Vector3d& p) { return 20.0 + 10.0 * p.y() + 5.0 * p.z(); };
+  synth::SweepSpec sp;
+  sp.lines = 60;  // 1.5 s
+  auto still = [](int64_t) { return Isometry3d::Identity(); };
+  const SweepData s = synth::makeSweep(sc, rig, still, sp);
+  const PoseBuffer pb = synth::poseBuffer(still, s.startUs() - 600'000, s.endUs() + 600'000);
+  const rc::geometry::CameraModel m = rc::geometry::CameraModel::thermal();
+  const Isometry3d T = synth::lookAt(Vector3d(0, 0, 0.6), Vector3d(3, 0, 0.5));
+  ThermalImage im = synth::thermalImage(sc, m, T, s.startUs(), 0);
+  im.T_robot_camera = T;
+  const std::vector<const ThermalImage*> tp{&im};
+  Fuser fuser(rig);
+  ChunkConfig whole;
+  whole.chunk_s = 0;
+  const FusedCloud ref = fuseChunked(fuser, s, pb, {}, tp, whole, 25.0f);
+  const FusedCloud a = fuseChunked(fuser, s, pb, {}, tp, ChunkConfig{}, 25.0f);
+  ASSERT_EQ(a.size(), ref.size());
+  EXPECT_EQ(a.grid_index, ref.grid_index);
+  EXPECT_EQ(a.flags, ref.flags);
+  EXPECT_TRUE(sameFloats(a.temperature_c, ref.temperature_c));
+  EXPECT_TRUE(sameFloats(a.xyz_world, ref.xyz_world));
+  ChunkConfig off;
+  off.still_translation_m = 0;
+  const FusedCloud b = fuseChunked(fuser, s, pb, {}, tp, off, 25.0f);
+  ASSERT_EQ(b.size(), ref.size());
+  // The frame reaches the first chunk (0.5 s of 1.5 s, plus its context and margin) only.
+  EXPECT_GT(withTemperature(ref), ref.size() / 2);
+  EXPECT_LT(withTemperature(b), withTemperature(ref) / 2);
+  // Beyond the bounds (a robot creeping 1 cm/s: 5 mm in 0.5 s) the chunks are the plain ones.
+  auto creep = [&](int64_t t) {
+    return Isometry3d(Eigen::Translation3d(0, 0.01 * (t - s.startUs()) * 1e-6, 0));
+  };
+  const SweepData sc2 = synth::makeSweep(sc, rig, creep, sp);
+  const PoseBuffer pb2 = synth::poseBuffer(creep, s.startUs() - 600'000, s.endUs() + 600'000);
+  ChunkConfig tight;
+  tight.still_translation_m = 0.004;
+  const FusedCloud c1 = fuseChunked(fuser, sc2, pb2, {}, tp, tight, 25.0f), c2 = fuseChunked(fuser, sc2, pb2, {}, tp, off, 25.0f);
+  EXPECT_EQ(c1.flags, c2.flags);
+  EXPECT_TRUE(sameFloats(c1.temperature_c, c2.temperature_c));
+  // ... and within them (10 mm) one chunk again.
+  ChunkConfig loose;
+  loose.still_translation_m = 0.02;
+  const FusedCloud c3 = fuseChunked(fuser, sc2, pb2, {}, tp, loose, 25.0f);
+  EXPECT_GT(withTemperature(c3), 2 * withTemperature(c2));
+  ChunkConfig bad;
+  bad.still_rotation_rad = -1;
+  EXPECT_THROW(fuseChunked(fuser, s, pb, {}, tp, bad, 25.0f), InvalidInput);
+}
+
+// A robot driving at 0.2 m/s moves 0.1 m within a chunk: the rule changes nothing.
+TEST(Pipeline, AMovingRobotIsChunkedAsBefore) {
+  const LaserRig rig = synth::noddingRig();
+  synth::Scene sc;
+  sc.addPlane(Vector3d(3, 0, 0), -Vector3d::UnitX(), 20);
+  sc.surfaces[0].temperature = [](const Vector3d& p) { return 20.0 + 10.0 * p.y() + 5.0 * p.z(); };
+  synth::SweepSpec sp;
+  sp.lines = 60;
+  const int64_t t_start = 1'000'000;
+  auto drive = [&](int64_t t) { return Isometry3d(Eigen::Translation3d(0, 0.2 * (t - t_start) * 1e-6, 0)); };
+  const SweepData s = synth::makeSweep(sc, rig, drive, sp);
+  const PoseBuffer pb = synth::poseBuffer(drive, s.startUs() - 600'000, s.endUs() + 600'000);
+  const rc::geometry::CameraModel m = rc::geometry::CameraModel::thermal();
+  const Isometry3d T_robot_camera = synth::lookAt(Vector3d(0, 0, 0.6), Vector3d(3, 0, 0.5));
+  std::vector<ThermalImage> ims;
+  for (int k = 0; k < 4; ++k) {
+    const int64_t stamp = s.startUs() + k * 450'000;
+    ims.push_back(synth::thermalImage(sc, m, drive(stamp) * T_robot_camera, stamp, k));
+    ims.back().T_robot_camera = T_robot_camera;
+  }
+  std::vector<const ThermalImage*> tp;
+  for (const auto& im : ims) tp.push_back(&im);
+  Fuser fuser(rig);
+  ChunkConfig off;
+  off.still_translation_m = 0;
+  const FusedCloud a = fuseChunked(fuser, s, pb, {}, tp, ChunkConfig{}, 25.0f), b = fuseChunked(fuser, s, pb, {}, tp, off, 25.0f);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_GT(withTemperature(a), 0u);
+  EXPECT_EQ(a.flags, b.flags);
+  EXPECT_TRUE(sameFloats(a.temperature_c, b.temperature_c));
+  EXPECT_TRUE(sameFloats(a.xyz_world, b.xyz_world));
 }

@@ -1,5 +1,6 @@
-// rc-experiment-corridor --root REPO --seed N --out FILE.json [--rig FILE] [--clouds DIR] [--pan-deg D]
+// rc-experiment-corridor --root REPO --seed N --out FILE.json [--rig FILE] [--clouds DIR]
 //                        [--calibration rig-file|estimated]
+//                        [--pan-sweep-deg A] [--pan-speed-deg-s S] [--pan-deg D]
 //                        [--voxel M] [--max-range M]
 // The thermography paper's Thermo-ICP experiment: two sweeps of a featureless corridor
 // (etc/scenes/corridor.scene), the Kenaf standing at the origin of the experiment (on the centre
@@ -9,14 +10,16 @@
 // Both sweeps come through the pipeline a user runs, in process (no Ice): the simulated robot
 // (rc_simworld: rotating laser table at 6 rpm with its quantised encoder, the tracked base with
 // its wheel encoders and gyro) and the thermal camera rendered by rc::sim::Renderer at 8 fps with
-// its pan table swinging +-1.2 rad at 1 rad/s (as tools/rc demo drives it), fused by the fusion
+// its pan table swinging +-1.2 rad at 1 rad/s (as tools/rc demo drives it: thermal.sweepPan(-1.2,
+// 1.2, 1.0), a 4.8 s triangle; --pan-sweep-deg/--pan-speed-deg-s change it, --pan-sweep-deg 0
+// --pan-deg D holds the table at D, a study, not what a user runs), fused by the fusion
 // component's core (rc::fusion::StreamFusion, the library's defaults = etc/fusion.conf: range
 // smoothing, chunked fusion, footprint flags, the time blend, the validity rules) from the
 // gyro odometry. Each fused sweep is taken into the robot frame at its start by the odometry's
 // pose there; a temperature is valid where the fusion set FlagTemperature (and not a mixed edge).
 //
-// The rig the fusion uses is the rig file's (the calibration the pipeline would load); the
-// renderer uses the same file, so the extrinsics and intrinsics are exact here (docs/registration.md).
+// --calibration estimated (default): the robot is the rig file's rig as assembled for the seed and
+// the fusion uses the rig its calibration estimates; rig-file: both use the rig file (exact).
 #include <rc/fusion/stream_fusion.hpp>
 #include <rc/geometry/kinematics.hpp>
 #include <rc/io/cloud.hpp>
@@ -65,8 +68,14 @@ struct Taken {
 // One stop-and-scan at `pose`: a path standing there for the sweep, captured and fused.
 // rig_truth / rig_fusion: with calibration in the loop, the robot as assembled (the renderer's and
 // the laser's rig) and the rig its calibration estimates (the fusion's); null: the rig file for both.
+struct PanMotion {
+  double centre_rad = 0;       // fixed pan, or the centre of the swing
+  double amplitude_rad = 0;    // > 0: a triangle wave of this amplitude about centre_rad
+  double speed_rad_s = 1.0;    // of the swing
+};
+
 Taken takeSweep(const std::string& root, const std::string& rig_file, const Pose2& pose, uint64_t seed,
-                double pan_rad, const std::string& tmp_dir, const ex::RigTruth* rig_truth, const ex::SimRig* rig_fusion) {
+                const PanMotion& pan, const std::string& tmp_dir, const ex::RigTruth* rig_truth, const ex::SimRig* rig_fusion) {
   const std::string path_file = tmp_dir + "/corridor-" + std::to_string(seed) + ".path";
   {
     std::ofstream p(path_file);
@@ -82,10 +91,12 @@ Taken takeSweep(const std::string& root, const std::string& rig_file, const Pose
   if (rig_truth) cc.rig_truth = *rig_truth;
   cc.seed = seed;
   cc.thermal_fps = 8.0;
-  // The thermal table stands panned towards the north wall (as the board experiment pans towards
-  // the board): a point gets a temperature only from frames within the fusion's time margin of
-  // its beam (image_time_margin_s), so a swinging pan leaves most of a standing sweep unseen.
-  cc.pan_rad = pan_rad;
+  // The thermal table swings as the demo drives it (a point gets a temperature only from frames
+  // within the fusion's time margin of its beam, image_time_margin_s, so a swinging pan leaves part
+  // of a standing sweep without temperature), or stands at a fixed pan (--pan-sweep-deg 0).
+  cc.pan_rad = pan.centre_rad;
+  cc.pan_sweep_rad = pan.amplitude_rad;
+  if (pan.amplitude_rad > 0) cc.pan_sweep_period_s = 4 * pan.amplitude_rad / pan.speed_rad_s;
   cc.thermal_samples_per_axis = 3;
   const auto marks = ex::pathScanMarks(cc.scene_file, cc.path_file, ex::kWorldStartUs);
   if (marks.empty()) throw std::logic_error("corridor: the stop path has no scan mark");
@@ -176,9 +187,10 @@ int main(int argc, char** argv) {
   std::string root = ".", out, clouds, rig_file;
   uint64_t seed = 1;
   double voxel = 0.03, max_range = 6.0;
-  // 65 deg: midway between the warmer's bearings from the thermal camera at the two stops (75 and
-  // 54 deg), from the scene's layout.
-  double pan_deg = 65;
+  // The demo's pan motion (tools/demo.py: sweepPan(-1.2, 1.2, 1.0)). A fixed pan (--pan-sweep-deg 0
+  // --pan-deg 65: midway between the warmer's bearings from the thermal camera at the two stops, 75
+  // and 54 deg) is an easier study condition: the warmer is in view for the whole sweep.
+  double pan_deg = 0, pan_sweep_deg = 1.2 * 180 / M_PI, pan_speed_deg_s = 180 / M_PI;
   std::string calibration = "estimated";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
@@ -190,6 +202,8 @@ int main(int argc, char** argv) {
     else if (a == "--voxel") voxel = std::stod(argv[i + 1]);
     else if (a == "--calibration") calibration = argv[i + 1];
     else if (a == "--pan-deg") pan_deg = std::stod(argv[i + 1]);
+    else if (a == "--pan-sweep-deg") pan_sweep_deg = std::stod(argv[i + 1]);
+    else if (a == "--pan-speed-deg-s") pan_speed_deg_s = std::stod(argv[i + 1]);
     else if (a == "--max-range") max_range = std::stod(argv[i + 1]);
     else {
       std::fprintf(stderr, "rc-experiment-corridor: unknown option %s\n", a.c_str());
@@ -198,6 +212,12 @@ int main(int argc, char** argv) {
   }
   try {
     if (rig_file.empty()) rig_file = root + "/etc/rigs/rotating.conf";
+    if (!(pan_sweep_deg >= 0) || !(pan_speed_deg_s > 0))
+      throw std::invalid_argument("--pan-sweep-deg must be >= 0 and --pan-speed-deg-s > 0");
+    PanMotion pan;
+    pan.centre_rad = pan_deg * M_PI / 180;
+    pan.amplitude_rad = pan_sweep_deg * M_PI / 180;
+    pan.speed_rad_s = pan_speed_deg_s * M_PI / 180;
     const auto wall0 = std::chrono::steady_clock::now();
     const std::string tmp = std::filesystem::temp_directory_path() / ("rc-corridor-" + std::to_string(::getpid()));
     std::filesystem::create_directories(tmp);
@@ -229,8 +249,8 @@ int main(int argc, char** argv) {
     }
     const ex::RigTruth* rt = truth_rig ? &*truth_rig : nullptr;
     const ex::SimRig* rf = calib ? &calib->rig : nullptr;
-    Taken s1 = takeSweep(root, rig_file, p1, 2 * seed - 1, pan_deg * M_PI / 180, tmp, rt, rf);
-    Taken s2 = takeSweep(root, rig_file, p2, 2 * seed, pan_deg * M_PI / 180, tmp, rt, rf);
+    Taken s1 = takeSweep(root, rig_file, p1, 2 * seed - 1, pan, tmp, rt, rf);
+    Taken s2 = takeSweep(root, rig_file, p2, 2 * seed, pan, tmp, rt, rf);
     std::filesystem::remove_all(tmp);
     // Returns beyond max_range are dropped (the corridor's ends, 11.6 m and 12.4 m away, would
     // otherwise fix the translation along it).
@@ -300,7 +320,15 @@ int main(int argc, char** argv) {
     j.set("hot_threshold_c", Json::array({Json::fixed(s1.hot_threshold_c, 2), Json::fixed(s2.hot_threshold_c, 2)}));
     j.set("voxel_m", voxel);
     j.set("max_range_m", max_range);
-    j.set("thermal_pan_deg", pan_deg);
+    {
+      char b[128];
+      if (pan.amplitude_rad > 0)
+        std::snprintf(b, sizeof b, "swinging %.1f..%.1f deg at %.1f deg/s", pan_deg - pan_sweep_deg, pan_deg + pan_sweep_deg,
+                      pan_speed_deg_s);
+      else
+        std::snprintf(b, sizeof b, "fixed at %.1f deg", pan_deg);
+      j.set("thermal_pan", std::string(b));
+    }
     j.set("rig_file", rig_file);
     j.set("calibration", calibration == "estimated" ? "estimated (calibrateSimulatedRig on the assembled rig)"
                                                     : "rig file (the renderer's own: exact)");

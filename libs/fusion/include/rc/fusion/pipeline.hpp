@@ -60,6 +60,14 @@ struct ChunkConfig {
   double chunk_s = 0.5;         // 0: the whole sweep at once
   double context_s = 0.1;       // extra lines each side
   double image_margin_s = 0.25;  // images within this of the chunk's time span
+  // A robot standing still: chunks exist for the odometry's drift while the robot moves; while the
+  // odometry's pose stays within still_translation_m and still_rotation_rad of the pose at the
+  // chunk's first line, the chunk grows line by line (the whole sweep for a stop-and-scan), so its
+  // points see every image exposed while it stood (a panning thermal camera) and one depth buffer.
+  // A moving or turning robot leaves these bounds within a chunk_s and is chunked as before.
+  // 0 (either): off.
+  double still_translation_m = 0.005;
+  double still_rotation_rad = 0.25 * M_PI / 180;
 };
 
 // Fuses the sweep chunk by chunk (see above); grid_index refers to the whole sweep's grid.
