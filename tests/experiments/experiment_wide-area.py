@@ -51,6 +51,8 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "experiments", "wide-area.json"))
     ap.add_argument("--seeds", default="1..10")
     ap.add_argument("--jobs", type=int, default=1, help="seeds run at once (only on an idle machine)")
+    ap.add_argument("--collect", action="store_true",
+                    help="run nothing: build the table from the per-seed files a run wrote (seeds run in pieces)")
     ap.add_argument("extra", nargs="*", help="passed to rc-experiment-wide-area")
     a = ap.parse_args()
     try:
@@ -62,8 +64,17 @@ def main():
         sys.exit("%s is not built (tools/rc setup)" % exe)
     d = os.path.join(os.path.dirname(os.path.abspath(a.out)), "wide-area")
     os.makedirs(d, exist_ok=True)
-    with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
-        results = list(pool.map(lambda s: run_seed(exe, d, s, a.extra), seeds))
+    if a.collect:
+        results = []
+        for s in seeds:
+            f = os.path.join(d, "seed-%d.json" % s)
+            if not os.path.exists(f):
+                sys.exit("experiment wide-area --collect: %s is missing (seed %d not run)" % (f, s))
+            with open(f) as fh:
+                results.append(json.load(fh))
+    else:
+        with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
+            results = list(pool.map(lambda s: run_seed(exe, d, s, a.extra), seeds))
     head = SeedTable("wide-area", [Goal(*g) for g in GOALS])
     exact = SeedTable("wide-area, exact calibration", [Goal("diag_exact_calibration_" + k, op, v) for k, op, v in GOALS])
     for s, r in zip(seeds, results):
@@ -74,7 +85,9 @@ def main():
     res["per_seed_detail"] = results
     if exact.rows:
         res["diag_exact_calibration"] = exact.summary()
-    res["command"] = "tools/rc experiment wide-area --seeds %s" % a.seeds
+    res["command"] = "tools/rc experiment wide-area --seeds %s%s" % (a.seeds, "".join(" " + x for x in a.extra))
+    if a.collect:
+        res["collected_from"] = d
     with open(a.out, "w") as f:
         json.dump(res, f, indent=2)
         f.write("\n")

@@ -1,6 +1,8 @@
 // rc-experiment-corridor --root REPO --seed N --out FILE.json [--rig FILE] [--clouds DIR]
 //                        [--calibration rig-file|estimated]
 //                        [--pan-sweep-deg A] [--pan-speed-deg-s S] [--pan-deg D]
+//                        [--diag-true-chain 0|1]   (a diagnostic: the estimated rig with the laser's
+//                        true chain and head, which no calibration estimates yet)
 //                        [--voxel M] [--max-range M]
 // The thermography paper's Thermo-ICP experiment: two sweeps of a featureless corridor
 // (etc/scenes/corridor.scene), the Kenaf standing at the origin of the experiment (on the centre
@@ -192,6 +194,7 @@ int main(int argc, char** argv) {
   // and 54 deg) is an easier study condition: the warmer is in view for the whole sweep.
   double pan_deg = 0, pan_sweep_deg = 1.2 * 180 / M_PI, pan_speed_deg_s = 180 / M_PI;
   std::string calibration = "estimated";
+  bool diag_true_chain = false;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--root") root = argv[i + 1];
@@ -202,6 +205,7 @@ int main(int argc, char** argv) {
     else if (a == "--voxel") voxel = std::stod(argv[i + 1]);
     else if (a == "--calibration") calibration = argv[i + 1];
     else if (a == "--pan-deg") pan_deg = std::stod(argv[i + 1]);
+    else if (a == "--diag-true-chain") diag_true_chain = std::string(argv[i + 1]) == "1";
     else if (a == "--pan-sweep-deg") pan_sweep_deg = std::stod(argv[i + 1]);
     else if (a == "--pan-speed-deg-s") pan_speed_deg_s = std::stod(argv[i + 1]);
     else if (a == "--max-range") max_range = std::stod(argv[i + 1]);
@@ -248,6 +252,10 @@ int main(int argc, char** argv) {
       throw std::invalid_argument("--calibration must be estimated or rig-file");
     }
     const ex::RigTruth* rt = truth_rig ? &*truth_rig : nullptr;
+    if (diag_true_chain && calib) {
+      calib->rig.chain = truth_rig->rig.chain;
+      calib->rig.T_robot_head = truth_rig->rig.T_robot_head;
+    }
     const ex::SimRig* rf = calib ? &calib->rig : nullptr;
     Taken s1 = takeSweep(root, rig_file, p1, 2 * seed - 1, pan, tmp, rt, rf);
     Taken s2 = takeSweep(root, rig_file, p2, 2 * seed, pan, tmp, rt, rf);
@@ -333,6 +341,7 @@ int main(int argc, char** argv) {
     j.set("calibration", calibration == "estimated" ? "estimated (calibrateSimulatedRig on the assembled rig)"
                                                     : "rig file (the renderer's own: exact)");
     if (calibration == "estimated") j.set("calibration_errors", cal_json);
+    if (diag_true_chain) j.set("diag_true_chain", true);
     j.set("temperatures", "rendered thermal frames fused by rc::fusion::StreamFusion (etc/fusion.conf defaults)");
     j.set("seconds", Json::fixed(std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(), 1));
     std::cout << j.dump() << "\n";

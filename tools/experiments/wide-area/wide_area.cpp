@@ -32,6 +32,8 @@
 //
 // Usage: rc-experiment-wide-area --root REPO --out FILE.json [--top PNG] [--binarised PNG] [--seed N]
 //        [--rig etc/rigs/rotating-wide-area.conf] [--path FILE] [--diag-exact 0|1]
+//        [--diag-true-chain 0|1]  (a diagnostic: the estimated rig with the laser's true chain and
+//        head, which no calibration estimates yet; the headline keys then measure that rig)
 //   studies (not the experiment's settings): [--mapper-mode icp_odometry_loop|icp_odometry|odometry|icp]
 //        [--no-body] [--body-cold-margin C] [--body-grow M] [--body-top-margin M] [--max-s S] [--match-m M]
 #include "sim_calibration.hpp"
@@ -479,7 +481,14 @@ int main(int argc, char** argv) {
     }
     };
     rc::io::Json js = rc::io::Json::object();
-    experiment(calib.rig, false, true, "", js);
+    ex::SimRig pipeline_rig = calib.rig;
+    const bool true_chain = arg(argc, argv, "--diag-true-chain", "0") == "1";
+    if (true_chain) {
+      pipeline_rig.chain = cc.rig_truth->rig.chain;
+      pipeline_rig.T_robot_head = cc.rig_truth->rig.T_robot_head;
+      js.set("diag_true_chain", true);
+    }
+    experiment(pipeline_rig, false, true, "", js);
     if (exact_pass) {
       std::cerr << "wide-area: the exact-calibration pass\n";
       experiment(cc.rig_truth->rig, true, false, "diag_exact_calibration_", js);
