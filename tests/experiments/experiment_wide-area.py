@@ -85,7 +85,7 @@ def main():
     res["per_seed_detail"] = results
     if exact.rows:
         res["diag_exact_calibration"] = exact.summary()
-    res["command"] = "tools/rc experiment wide-area --seeds %s%s" % (a.seeds, "".join(" " + x for x in a.extra))
+    res["command"] = "tools/rc experiment wide-area --seeds %s%s" % (a.seeds, (" -- " + " ".join(a.extra)) if a.extra else "")
     if a.collect:
         res["collected_from"] = d
     with open(a.out, "w") as f:
