@@ -67,6 +67,14 @@ struct ChunkConfig {
   // the legs back see each azimuth within 2.5 s of the laser for the middle 90 deg.
   // 0 (or <= image_margin_s): off.
   double thermal_fallback_margin_s = 2.5;
+  // A robot standing still: chunks exist for the odometry's drift while the robot moves; while the
+  // odometry's pose stays within still_translation_m and still_rotation_rad of the pose at the
+  // chunk's first line, the chunk grows line by line (the whole sweep for a stop-and-scan), so its
+  // points see every image exposed while it stood (a panning thermal camera) and one depth buffer.
+  // A moving or turning robot leaves these bounds within a chunk_s and is chunked as before.
+  // 0 (either): off.
+  double still_translation_m = 0.005;
+  double still_rotation_rad = 0.25 * M_PI / 180;
 };
 
 // Fuses the sweep chunk by chunk (see above); grid_index refers to the whole sweep's grid.
