@@ -313,4 +313,27 @@ MountSelfCalibrationResult selfCalibrateLaserMount(const std::vector<LaserBeam>&
   return selfCalibrateLaserMount(std::vector<std::vector<LaserBeam>>{beams}, chain, options);
 }
 
+ChainShapeError chainShapeError(const rc::geometry::KinematicChain& estimate,
+                                const rc::geometry::KinematicChain& truth, double range_step_m) {
+  if (!(range_step_m > 0)) throw CalibrationError(CalibrationError::Kind::InvalidInput, "chain shape error: range_step_m must be > 0");
+  constexpr double kDeg = M_PI / 180;
+  std::vector<Vector3d> a, b;
+  for (double q = 0; q < 2 * M_PI; q += 5 * kDeg)
+    for (double th = -135 * kDeg; th <= 135 * kDeg; th += 5 * kDeg)
+      for (double r = 1; r <= 5; r += range_step_m) {
+        a.push_back(estimate.point(r, th, q));
+        b.push_back(truth.point(r, th, q));
+      }
+  const Isometry3d T = rigidFit(a, b);
+  ChainShapeError e;
+  double s = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const double d = (T * a[i] - b[i]).norm();
+    s += d * d;
+    e.max_m = std::max(e.max_m, d);
+  }
+  e.rms_m = std::sqrt(s / double(a.size()));
+  return e;
+}
+
 }  // namespace rc::calibration

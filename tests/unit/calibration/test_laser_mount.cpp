@@ -80,31 +80,9 @@ KinematicChain withMountError(const KinematicChain& nominal, const Vector3d& rot
 }
 
 // RMS distance between the same beams' noise-free points by `estimate` and by `truth`, after the
-// best rigid alignment (the gauge): ranges every 0.5 m from 1 to 5 m, every 5 deg of beam and table.
+// best rigid alignment (the gauge): rc::calibration::chainShapeError, ranges every 0.5 m.
 double shapeError(const KinematicChain& estimate, const KinematicChain& truth) {
-  std::vector<Vector3d> a, b;
-  for (double q = 0; q < 2 * M_PI; q += 5 * kDeg)
-    for (double th = -135 * kDeg; th <= 135 * kDeg; th += 5 * kDeg)
-      for (double r = 1; r <= 5; r += 0.5) {
-        a.push_back(estimate.point(r, th, q));
-        b.push_back(truth.point(r, th, q));
-      }
-  Vector3d ca = Vector3d::Zero(), cb = Vector3d::Zero();
-  for (size_t i = 0; i < a.size(); ++i) ca += a[i], cb += b[i];
-  ca /= double(a.size());
-  cb /= double(b.size());
-  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-  for (size_t i = 0; i < a.size(); ++i) H += (a[i] - ca) * (b[i] - cb).transpose();
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d R = svd.matrixV() * svd.matrixU().transpose();
-  if (R.determinant() < 0) {
-    Eigen::Matrix3d V = svd.matrixV();
-    V.col(2) *= -1;
-    R = V * svd.matrixU().transpose();
-  }
-  double s = 0;
-  for (size_t i = 0; i < a.size(); ++i) s += (R * (a[i] - ca) + cb - b[i]).squaredNorm();
-  return std::sqrt(s / double(a.size()));
+  return rc::calibration::chainShapeError(estimate, truth, 0.5).rms_m;
 }
 
 class LaserMount : public ::testing::Test {

@@ -371,15 +371,7 @@ int main(int argc, char** argv) {
     setScore(js, "diag_exact_calibration_", exact.s, exact.reg, exact.cloud.hot_threshold_c);
     setScore(js, "diag_no_clock_offset_", no_offset.s, no_offset.reg, no_offset.cloud.hot_threshold_c);
     js.set("thermal_clock_offset_s", cc.rig_truth->thermal_clock_offset_s);
-    js.set("calibration", rc::io::Json::object()
-                              .set("thermal_reprojection_px", calib.thermal_reprojection_px)
-                              .set("thermal_views_found", calib.thermal_views_found)
-                              .set("pan_views", calib.pan_views)
-                              .set("pan_rms_px", calib.pan_rms_px)
-                              .set("diag_thermal_fx_rel_error", cal_err.thermal_fx_rel)
-                              .set("diag_thermal_mount_error_mm", cal_err.thermal_mount_mm)
-                              .set("diag_thermal_mount_error_deg", cal_err.thermal_mount_deg)
-                              .set("diag_thermal_px_error_at_2m", cal_err.thermal_px_at_2m)
+    js.set("calibration", ex::calibrationJson(calib, cal_err)
                               .set("laser_mount_correction_mrad_mm",
                                    rc::io::Json::array({calib.laser_mount_correction[0] * 1e3, calib.laser_mount_correction[1] * 1e3,
                                                         calib.laser_mount_correction[2] * 1e3, calib.laser_mount_correction[3] * 1e3}))

@@ -289,4 +289,38 @@ rc::fusion::LaserLineData toLineData(rc::sensors::Line&& line, const rc::sensors
   return d;
 }
 
+void feedStreamFusion(rc::fusion::StreamFusion& core, Capture& cap, const rc::geometry::CameraModel& thermal_model,
+                      SweepCursor& cursor, bool exposure_stamps,
+                      const std::function<void(const rc::fusion::FusedCloud&)>& on_fused) {
+  for (const auto& o : cap.odom) core.addOdometry(o.stamp_us, o.T_odom_robot, "gyro3d");
+  for (auto& f : cap.thermal) {
+    rc::fusion::ThermalImage im;
+    im.stamp_us = exposure_stamps ? f.exposure_us : f.stamp_us;
+    im.frame_id = f.id;
+    im.model = thermal_model;
+    im.temperature_c = std::move(f.celsius);
+    core.addThermal(std::move(im), f.pan_rad);
+  }
+  for (auto& l : cap.lines) {
+    if (l.stamp_us < cursor.t0_us) continue;
+    const int k = int((l.stamp_us - cursor.t0_us) / cursor.sweep_us);
+    if (k != cursor.current) {
+      if (cursor.current >= 0) core.sweepReady(cursor.current, cursor.lines);
+      cursor.current = k;
+      cursor.lines = 0;
+    }
+    core.addLine(toLineData(std::move(l), cap.spec, k));
+    ++cursor.lines;
+  }
+  cap.odom.clear();
+  cap.thermal.clear();
+  cap.lines.clear();
+  cap.rgb.clear();
+  core.process(rc::fusion::StreamFusion::Clock::now(), on_fused);
+}
+
+void finishSweeps(rc::fusion::StreamFusion& core, const SweepCursor& cursor) {
+  if (cursor.current >= 0) core.sweepReady(cursor.current, cursor.lines);
+}
+
 }  // namespace rc::experiments

@@ -16,6 +16,7 @@
 #include "sim_rig.hpp"
 
 #include <rc/fusion/fusion.hpp>
+#include <rc/fusion/stream_fusion.hpp>
 #include <rc/geometry/camera_model.hpp>
 #include <rc/geometry/kinematics.hpp>
 #include <rc/sensors/laser_types.hpp>
@@ -138,6 +139,25 @@ Capture capture(const CaptureConfig& cfg, const std::function<void(std::int64_t)
 // A captured line as the fusion takes it (rc::fusion::LaserLineData) in sweep `sweep_id`: ranges,
 // intensities and joint angles moved from `line` (pass a copy to keep it); no echo information.
 rc::fusion::LaserLineData toLineData(rc::sensors::Line&& line, const rc::sensors::LaserSpec& spec, int sweep_id);
+
+// Where a capture's lines are in the fixed-length sweeps they are handed over in: sweep k holds
+// the lines stamped in [t0_us + k sweep_us, t0_us + (k + 1) sweep_us); earlier lines are dropped.
+struct SweepCursor {
+  std::int64_t t0_us = 0;
+  std::int64_t sweep_us = 0;
+  int current = -1;  // the sweep being filled, -1 before the first line
+  int lines = 0;     // its lines so far
+};
+
+// Hands one capture step to the fusion as the fusion component receives it: the odometry (source
+// "gyro3d"), the thermal frames (stamped by the camera's clock, or at their true exposure when
+// exposure_stamps: a diagnostic) with the thermal_model, the lines (sweepReady for a sweep when a
+// line of the next arrives); then empties the capture's streams and runs core.process().
+// finishSweeps() declares the last sweep ready.
+void feedStreamFusion(rc::fusion::StreamFusion& core, Capture& cap, const rc::geometry::CameraModel& thermal_model,
+                      SweepCursor& cursor, bool exposure_stamps,
+                      const std::function<void(const rc::fusion::FusedCloud&)>& on_fused);
+void finishSweeps(rc::fusion::StreamFusion& core, const SweepCursor& cursor);
 
 // The simulator's world start stamp (rc_simworld's default).
 constexpr std::int64_t kWorldStartUs = 1'000'000;

@@ -442,32 +442,23 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
   }
   return out;
 }
-double chainShapeError(const rc::geometry::KinematicChain& est, const rc::geometry::KinematicChain& truth) {
-  std::vector<Vector3d> a, b;
-  for (double q = 0; q < 2 * M_PI; q += 5 * kDeg)
-    for (double th = -135 * kDeg; th <= 135 * kDeg; th += 5 * kDeg)
-      for (double r = 1; r <= 5; r += 1) {
-        a.push_back(est.point(r, th, q));
-        b.push_back(truth.point(r, th, q));
-      }
-  Vector3d ca = Vector3d::Zero(), cb = Vector3d::Zero();
-  for (size_t i = 0; i < a.size(); ++i) ca += a[i], cb += b[i];
-  ca /= double(a.size());
-  cb /= double(b.size());
-  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-  for (size_t i = 0; i < a.size(); ++i) H += (a[i] - ca) * (b[i] - cb).transpose();
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d V = svd.matrixV();
-  if ((V * svd.matrixU().transpose()).determinant() < 0) V.col(2) *= -1;
-  const Eigen::Matrix3d R = V * svd.matrixU().transpose();
-  double worst = 0;
-  for (size_t i = 0; i < a.size(); ++i) worst = std::max(worst, (R * (a[i] - ca) + cb - b[i]).norm());
-  return worst;
+
+rc::io::Json calibrationJson(const SimCalibration& calib, const CalibrationErrors& err) {
+  rc::io::Json j = rc::io::Json::object();
+  j.set("thermal_reprojection_px", calib.thermal_reprojection_px)
+      .set("thermal_views_found", calib.thermal_views_found)
+      .set("pan_views", calib.pan_views)
+      .set("pan_rms_px", calib.pan_rms_px)
+      .set("diag_thermal_fx_rel_error", err.thermal_fx_rel)
+      .set("diag_thermal_mount_error_mm", err.thermal_mount_mm)
+      .set("diag_thermal_mount_error_deg", err.thermal_mount_deg)
+      .set("diag_thermal_px_error_at_2m", err.thermal_px_at_2m);
+  return j;
 }
 
 CalibrationErrors calibrationErrors(const SimRig& est, const SimRig& truth) {
   CalibrationErrors e;
-  e.laser_shape_mm = chainShapeError(est.chain, truth.chain) * 1e3;
+  e.laser_shape_mm = rc::calibration::chainShapeError(est.chain, truth.chain, 1.0).max_m * 1e3;
   e.thermal_fx_rel = std::abs(est.thermal_model.fx - truth.thermal_model.fx) / truth.thermal_model.fx;
   e.rgb_fx_rel = std::abs(est.rgb_model.fx - truth.rgb_model.fx) / truth.rgb_model.fx;
   // Where a point 2 m in front of the true camera appears through the estimate (head frame as the

@@ -32,6 +32,8 @@
 // assembly errors stay in the estimate, and the pan calibration absorbs what it can of the base's).
 #include "sim_rig.hpp"
 
+#include <rc/io/json.hpp>
+
 #include <Eigen/Core>
 #include <cstdint>
 #include <string>
@@ -93,5 +95,9 @@ struct CalibrationErrors {
   double thermal_px_at_2m = 0, rgb_px_at_2m = 0;
 };
 CalibrationErrors calibrationErrors(const SimRig& estimate, const SimRig& truth);
+
+// The calibration's own figures and, as diag_*, its thermal errors against the truth: the
+// "calibration" object the fusion experiments write (each may add its own keys).
+rc::io::Json calibrationJson(const SimCalibration& calib, const CalibrationErrors& err);
 
 }  // namespace rc::experiments

@@ -12,8 +12,9 @@
 // Both sweeps come through the pipeline a user runs, in process (no Ice): the simulated robot
 // (rc_simworld: rotating laser table at 6 rpm with its quantised encoder, the tracked base with
 // its wheel encoders and gyro) and the thermal camera rendered by rc::sim::Renderer at 8 fps with
-// its pan table swinging +-1.2 rad at 1 rad/s (as tools/rc demo drives it: thermal.sweepPan(-1.2,
-// 1.2, 1.0), a 4.8 s triangle; --pan-sweep-deg/--pan-speed-deg-s change it, --pan-sweep-deg 0
+// its pan table swinging +-1.2 rad at 1 rad/s (the free swing tools/rc demo drove before it tracked
+// the laser, thermal.sweepPan(-1.2, 1.2, 1.0), a 4.8 s triangle: not the demo's tracking pan of
+// docs/thermal-coverage.md, which this experiment does not run); --pan-sweep-deg/--pan-speed-deg-s change it, --pan-sweep-deg 0
 // --pan-deg D holds the table at D, a study, not what a user runs), fused by the fusion
 // component's core (rc::fusion::StreamFusion, the library's defaults = etc/fusion.conf: range
 // smoothing, chunked fusion, footprint flags, the time blend, the validity rules) from the
@@ -189,7 +190,7 @@ int main(int argc, char** argv) {
   std::string root = ".", out, clouds, rig_file;
   uint64_t seed = 1;
   double voxel = 0.03, max_range = 6.0;
-  // The demo's pan motion (tools/demo.py: sweepPan(-1.2, 1.2, 1.0)). A fixed pan (--pan-sweep-deg 0
+  // The demo's former free swing (sweepPan(-1.2, 1.2, 1.0); the demo now tracks the laser). A fixed pan (--pan-sweep-deg 0
   // --pan-deg 65: midway between the warmer's bearings from the thermal camera at the two stops, 75
   // and 54 deg) is an easier study condition: the warmer is in view for the whole sweep.
   double pan_deg = 0, pan_sweep_deg = 1.2 * 180 / M_PI, pan_speed_deg_s = 180 / M_PI;

@@ -672,11 +672,13 @@ int main(int argc, char** argv) {
       cc.rig_file = root + "/etc/rigs/rotating.conf";
       cc.seed = seed;
       cc.pan_rad = 0;
-      cc.pan_sweep_rad = 1.2;           // the demo's sweepPan(-1.2, 1.2, 1.0 rad/s)
+      cc.pan_sweep_rad = 1.2;           // the demo's former free swing sweepPan(-1.2, 1.2, 1.0 rad/s), not its tracking pan
       cc.pan_sweep_period_s = 4 * 1.2;  // a triangle at 1 rad/s
       cc.rgb_fps = 0;                   // colour plays no part in finding victims
       // Rays per thermal pixel per axis (the sensor's footprint; the simulator component's is 3).
       cc.thermal_samples_per_axis = std::stoi(arg(argc, argv, "--thermal-samples", "3"));
+      // The nominal rig, both simulated and fused: no assembly error and so an exact calibration,
+      // easier than a user's rig (issue 15 asks for issue 14's estimated calibration; not done yet).
       const ex::SimRig prig = ex::nominalRig(cc.rig_file);
       {  // the run: until the path ends (a dry run of the robot) plus two sweeps, as the demo ends
         auto path = sim::Path::load(cc.path_file);
@@ -693,8 +695,10 @@ int main(int argc, char** argv) {
       std::unique_ptr<StreamFusion> core;
       rc::mapping::MapperConfig mcfg;
       rc::mapping::Mapper mapper(mcfg, rc::mapping::makeRegistrar(mcfg.registration));
-      int current_sweep = -1, lines_in_sweep = 0, frames = 0;
-      const int64_t sweep_t0 = ex::kWorldStartUs + 100'000;
+      int frames = 0;
+      ex::SweepCursor cursor;
+      cursor.t0_us = ex::kWorldStartUs + 100'000;
+      cursor.sweep_us = sweep_us;
       int64_t now_us = 0;
       struct MapSample {
         int64_t start_us;
@@ -786,38 +790,14 @@ int main(int argc, char** argv) {
             if (v.first_seen_us < 0 && v.area > 0 && seen_now / v.area >= kFirstSeenShare) v.first_seen_us = f.exposure_us;
           }
         }
-        for (const auto& o : cap.odom) core->addOdometry(o.stamp_us, o.T_odom_robot, "gyro3d");
-        for (auto& f : cap.thermal) {
-          fu::ThermalImage im;
-          im.stamp_us = f.stamp_us;
-          im.frame_id = f.id;
-          im.model = prig.thermal_model;
-          im.temperature_c = std::move(f.celsius);
-          core->addThermal(std::move(im), f.pan_rad);
-        }
-        for (auto& l : cap.lines) {
-          if (l.stamp_us < sweep_t0) continue;
-          const int k = int((l.stamp_us - sweep_t0) / sweep_us);
-          if (k != current_sweep) {
-            if (current_sweep >= 0) core->sweepReady(current_sweep, lines_in_sweep);
-            current_sweep = k;
-            lines_in_sweep = 0;
-          }
-          core->addLine(ex::toLineData(std::move(l), cap.spec, k));
-          ++lines_in_sweep;
-        }
-        cap.odom.clear();
-        cap.thermal.clear();
-        cap.lines.clear();
-        cap.rgb.clear();
-        core->process(StreamFusion::Clock::now(), on_fused);
+        ex::feedStreamFusion(*core, cap, prig.thermal_model, cursor, false, on_fused);
       };
       ex::capture(cc, [&](int64_t t) {
         std::cerr << "victims: seed " << seed << ": t = " << (t - ex::kWorldStartUs) * 1e-6 << " / " << facts.simulated_s << " s, "
                   << facts.sweeps_fused << " sweeps\n";
       }, step);
       now_us = cc.t_end_us;
-      if (current_sweep >= 0) core->sweepReady(current_sweep, lines_in_sweep);
+      ex::finishSweeps(*core, cursor);
       core->process(StreamFusion::Clock::now() + std::chrono::hours(2), on_fused);
       for (const auto& k : mapper.keyframePoses()) keyframes.push_back({k.stamp_us, k.T_world_robot, k.T_world_robot_odometry});
       facts.keyframes = mapper.keyframes();

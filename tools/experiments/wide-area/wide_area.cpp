@@ -191,9 +191,8 @@ int main(int argc, char** argv) {
     std::unique_ptr<StreamFusion> core;
     const auto victims_true = trueVictims(rc::sim::Scene::load(cc.scene_file));
     TopView top(-0.5, -6.5, 24.5, 6.5, 0.03);
-    int current_sweep = -1;
-    int64_t sweep_t0 = 0;
-    int lines_in_sweep = 0;
+    ex::SweepCursor cursor;
+    cursor.sweep_us = sweep_us;
     int sweeps_fused = 0;
     size_t points_total = 0, points_with_t = 0;
     std::vector<float> thresholds;
@@ -268,40 +267,15 @@ int main(int argc, char** argv) {
         cfg.assembly.odometry_source = "gyro3d";
         cfg.victims.detection = victim_cfg;
         core = std::make_unique<StreamFusion>(rig, cfg);
-        sweep_t0 = ex::kWorldStartUs + 100'000;  // the odometry starts with the first base reading
+        cursor.t0_us = ex::kWorldStartUs + 100'000;  // the odometry starts with the first base reading
       }
-      for (const auto& o : cap.odom) {
-        core->addOdometry(o.stamp_us, o.T_odom_robot, "gyro3d");
+      for (const auto& o : cap.odom)
         odom_truth_offset.emplace_back(o.stamp_us, o.T_world_robot_true * o.T_odom_robot.inverse());
-      }
-      for (auto& f : cap.thermal) {
-        fu::ThermalImage im;
-        im.stamp_us = exposure_stamps ? f.exposure_us : f.stamp_us;
-        im.frame_id = f.id;
-        im.model = prig.thermal_model;
-        im.temperature_c = std::move(f.celsius);
-        core->addThermal(std::move(im), f.pan_rad);
-      }
-      for (auto& l : cap.lines) {
-        if (l.stamp_us < sweep_t0) continue;
-        const int k = int((l.stamp_us - sweep_t0) / sweep_us);
-        if (k != current_sweep) {
-          if (current_sweep >= 0) core->sweepReady(current_sweep, lines_in_sweep);
-          current_sweep = k;
-          lines_in_sweep = 0;
-        }
-        core->addLine(ex::toLineData(std::move(l), cap.spec, k));
-        ++lines_in_sweep;
-      }
-      cap.odom.clear();
-      cap.thermal.clear();
-      cap.lines.clear();
-      cap.rgb.clear();
-      core->process(StreamFusion::Clock::now(), on_fused);
+      ex::feedStreamFusion(*core, cap, prig.thermal_model, cursor, exposure_stamps, on_fused);
       (void)t;
     };
     ex::capture(cc, [](int64_t t) { std::cerr << "wide-area: t = " << (t - ex::kWorldStartUs) * 1e-6 << " s\n"; }, step);
-    if (current_sweep >= 0) core->sweepReady(current_sweep, lines_in_sweep);
+    ex::finishSweeps(*core, cursor);
     core->process(StreamFusion::Clock::now() + std::chrono::hours(2), on_fused);
 
     // Score.
@@ -495,15 +469,7 @@ int main(int argc, char** argv) {
     }
     js.set("thermal_clock_offset_s", cc.rig_truth->thermal_clock_offset_s).set("rig_file", cc.rig_file)
         .set("configuration", "shipped (rc::fusion::StreamFusionConfig defaults = etc/fusion.conf)");
-    js.set("calibration", rc::io::Json::object()
-                              .set("thermal_reprojection_px", calib.thermal_reprojection_px)
-                              .set("thermal_views_found", calib.thermal_views_found)
-                              .set("pan_views", calib.pan_views)
-                              .set("pan_rms_px", calib.pan_rms_px)
-                              .set("diag_thermal_fx_rel_error", cal_err.thermal_fx_rel)
-                              .set("diag_thermal_mount_error_mm", cal_err.thermal_mount_mm)
-                              .set("diag_thermal_mount_error_deg", cal_err.thermal_mount_deg)
-                              .set("diag_thermal_px_error_at_2m", cal_err.thermal_px_at_2m));
+    js.set("calibration", ex::calibrationJson(calib, cal_err));
     if (!out_path.empty()) rc::io::writeJsonFile(out_path, js);
     std::cout << js.dump() << "\n";
     return 0;

@@ -84,4 +84,14 @@ MountSelfCalibrationResult selfCalibrateLaserMount(const std::vector<std::vector
 rc::geometry::Isometry3d mountCorrection(const Eigen::Vector4d& correction, const Eigen::Vector3d& u_joint,
                                          const Eigen::Vector3d& v_joint);
 
+// How far the sweep of chain `estimate` is bent against that of `truth`: the same beams' noise-free
+// points (ranges 1..5 m every range_step_m, every 5 deg of beam over +-135 deg and of table angle),
+// after the best rigid alignment of the two (the gauge the laser-camera calibration absorbs).
+struct ChainShapeError {
+  double rms_m = 0;
+  double max_m = 0;
+};
+ChainShapeError chainShapeError(const rc::geometry::KinematicChain& estimate,
+                                const rc::geometry::KinematicChain& truth, double range_step_m = 0.5);
+
 }  // namespace rc::calibration
