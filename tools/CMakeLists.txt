@@ -1,3 +1,3 @@
-foreach(t scip-emulator grab-sweep manager calibrate register map novelty record experiments scene)
+foreach(t cli scip-emulator grab-sweep manager calibrate register map novelty record experiments scene)
   add_subdirectory(${t})
 endforeach()

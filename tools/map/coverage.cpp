@@ -2,9 +2,12 @@
 // points with a temperature and the fraction of the surface the thermal camera could have seen
 // from the path (within range, at most the incidence limit, its pan table's reach) that carries one.
 // Prints a JSON object on stdout; tools/rc demo calls it on its map.
+#include <rc/cli/args.hpp>
 #include <rc/fusion/thermal_coverage.hpp>
 #include <rc/geometry/rig.hpp>
+#include <rc/geometry/row_major34.hpp>
 #include <rc/io/cloud.hpp>
+#include <rc/io/json.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -29,13 +32,6 @@ const char* kUsage =
     "    with a temperature, 2 reachable without one.\n"
     "  Prints the figures as JSON on stdout.\n";
 
-double number(const std::string& opt, const char* v) {
-  char* end = nullptr;
-  const double d = std::strtod(v, &end);
-  if (!end || *end || !std::isfinite(d)) throw std::invalid_argument(opt + " needs a number, got '" + v + "'");
-  return d;
-}
-
 std::vector<Isometry3d> readPoses(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot read '" + path + "'");
@@ -46,12 +42,10 @@ std::vector<Isometry3d> readPoses(const std::string& path) {
     ++ln;
     if (line.empty() || line[0] == '#') continue;
     std::istringstream s(line);
-    Eigen::Matrix<double, 3, 4> m;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 4; ++c)
-        if (!(s >> m(r, c))) throw std::runtime_error(path + ":" + std::to_string(ln) + ": needs 12 numbers");
-    Isometry3d T = Isometry3d::Identity();
-    T.matrix().topRows<3>() = m;
+    rc::geometry::RowMajor34 m;
+    for (double& x : m)
+      if (!(s >> x)) throw std::runtime_error(path + ":" + std::to_string(ln) + ": needs 12 numbers");
+    const Isometry3d T = rc::geometry::fromRowMajor34(m);
     if ((T.linear().transpose() * T.linear() - Eigen::Matrix3d::Identity()).norm() > 1e-4)
       throw std::runtime_error(path + ":" + std::to_string(ln) + ": the rotation is not orthonormal");
     out.push_back(T);
@@ -65,21 +59,15 @@ int main(int argc, char** argv) {
   std::string map_path, rig_path, poses_path, classes_path;
   ThermalCoverageConfig cfg;
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto val = [&]() -> const char* {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "-h" || a == "--help") {
-        std::fputs(kUsage, stdout);
-        return 0;
-      } else if (a == "--rig") rig_path = val();
-      else if (a == "--poses") poses_path = val();
-      else if (a == "--classes") classes_path = val();
-      else if (a == "--max-range") cfg.max_range_m = number(a, val());
-      else if (a == "--incidence-deg") cfg.max_incidence_rad = number(a, val()) * M_PI / 180;
-      else if (a == "--cell") cfg.cell_m = number(a, val());
+    rc::cli::Args args(argc, argv, kUsage);
+    while (args.next()) {
+      const std::string& a = args.arg();
+      if (a == "--rig") rig_path = args.value();
+      else if (a == "--poses") poses_path = args.value();
+      else if (a == "--classes") classes_path = args.value();
+      else if (a == "--max-range") cfg.max_range_m = args.number();
+      else if (a == "--incidence-deg") cfg.max_incidence_rad = args.number() * M_PI / 180;
+      else if (a == "--cell") cfg.cell_m = args.number();
       else if (!a.empty() && a[0] == '-') throw std::invalid_argument("unknown option '" + a + "'");
       else if (map_path.empty()) map_path = a;
       else throw std::invalid_argument("more than one map ('" + map_path + "', '" + a + "')");
@@ -122,16 +110,20 @@ int main(int argc, char** argv) {
       out.write(reinterpret_cast<const char*>(r.point_class.data()), std::streamsize(r.point_class.size()));
       if (!out) throw std::runtime_error("cannot write '" + classes_path + "'");
     }
-    std::printf(
-        "{\"points\": %zu, \"points_with_temperature\": %zu, \"points_fraction\": %.4f,\n"
-        " \"cells\": %zu, \"cell_m\": %.3f, \"seen_cells\": %zu, \"reachable_cells\": %zu, "
-        "\"reachable_seen_cells\": %zu, \"reachable_fraction\": %.4f,\n"
-        " \"viewpoints\": %zu, \"viewpoints_used\": %zu, \"max_range_m\": %.2f, \"max_incidence_deg\": %.1f,\n"
-        " \"hfov_deg\": %.2f, \"vfov_deg\": %.2f, \"tilt_deg\": %.2f, \"pan_min_deg\": %.1f, \"pan_max_deg\": %.1f}\n",
-        r.points, r.points_with_temperature, r.points_fraction(), r.cells, cfg.cell_m, r.seen_cells,
-        r.reachable_cells, r.reachable_seen_cells, r.reachable_fraction(), views.size(), r.viewpoints_used,
-        cfg.max_range_m, cfg.max_incidence_rad * 180 / M_PI, cfg.hfov_rad * 180 / M_PI, cfg.vfov_rad * 180 / M_PI,
-        cfg.tilt_rad * 180 / M_PI, cfg.pan_min_rad * 180 / M_PI, cfg.pan_max_rad * 180 / M_PI);
+    using rc::io::Json;
+    const double deg = 180 / M_PI;
+    Json j = Json::object();
+    j.set("points", r.points).set("points_with_temperature", r.points_with_temperature);
+    j.set("points_fraction", Json::fixed(r.points_fraction(), 4));
+    j.set("cells", r.cells).set("cell_m", Json::fixed(cfg.cell_m, 3)).set("seen_cells", r.seen_cells);
+    j.set("reachable_cells", r.reachable_cells).set("reachable_seen_cells", r.reachable_seen_cells);
+    j.set("reachable_fraction", Json::fixed(r.reachable_fraction(), 4));
+    j.set("viewpoints", views.size()).set("viewpoints_used", r.viewpoints_used);
+    j.set("max_range_m", Json::fixed(cfg.max_range_m, 2)).set("max_incidence_deg", Json::fixed(cfg.max_incidence_rad * deg, 1));
+    j.set("hfov_deg", Json::fixed(cfg.hfov_rad * deg, 2)).set("vfov_deg", Json::fixed(cfg.vfov_rad * deg, 2));
+    j.set("tilt_deg", Json::fixed(cfg.tilt_rad * deg, 2));
+    j.set("pan_min_deg", Json::fixed(cfg.pan_min_rad * deg, 1)).set("pan_max_deg", Json::fixed(cfg.pan_max_rad * deg, 1));
+    std::printf("%s\n", j.dump().c_str());
     return 0;
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "rc-thermal-coverage: %s\n%s", e.what(), kUsage);

@@ -1,6 +1,7 @@
 // rc-map: maps a directory of fused-sweep PLYs (or any input a SweepSource factory recognises)
 // with the mapper's pipeline, printing progress on stderr, and writes into --out:
 // map.ply (and map.pcd), poses.json, top_height.png, top_temperature.png.
+#include <rc/cli/args.hpp>
 #include <rc/mapping/map_io.hpp>
 #include <rc/mapping/mapper.hpp>
 #include <rc/mapping/render.hpp>
@@ -38,13 +39,6 @@ void writePng(const std::string& path, const RgbImage& img) {
   if (!cv::imwrite(path, m)) throw MappingError("cannot write '" + path + "'");
 }
 
-double number(const char* opt, const char* v) {
-  char* end = nullptr;
-  const double d = std::strtod(v, &end);
-  if (!end || *end || !std::isfinite(d)) throw std::invalid_argument(std::string(opt) + " needs a number, got '" + v + "'");
-  return d;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -53,23 +47,17 @@ int main(int argc, char** argv) {
   bool pcd = false;
   TopViewOptions top;
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto val = [&]() -> const char* {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "-h" || a == "--help") {
-        std::fputs(kUsage, stdout);
-        return 0;
-      } else if (a == "--out") out_dir = val();
-      else if (a == "--mode") cfg.mode = parseMode(val());
-      else if (a == "--method") cfg.registration.method = val();
-      else if (a == "--voxel") cfg.registration.voxel_m = number("--voxel", val());
-      else if (a == "--map-voxel") cfg.map_voxel_m = number("--map-voxel", val());
-      else if (a == "--max-range") cfg.max_range_m = number("--max-range", val());
-      else if (a == "--z-cut") top.z_cut_m = number("--z-cut", val());
-      else if (a == "--threads") cfg.registration.threads = int(number("--threads", val()));
+    rc::cli::Args args(argc, argv, kUsage);
+    while (args.next()) {
+      const std::string& a = args.arg();
+      if (a == "--out") out_dir = args.value();
+      else if (a == "--mode") cfg.mode = parseMode(args.value());
+      else if (a == "--method") cfg.registration.method = args.value();
+      else if (a == "--voxel") cfg.registration.voxel_m = args.number();
+      else if (a == "--map-voxel") cfg.map_voxel_m = args.number();
+      else if (a == "--max-range") cfg.max_range_m = args.number();
+      else if (a == "--z-cut") top.z_cut_m = args.number();
+      else if (a == "--threads") cfg.registration.threads = int(args.number());
       else if (a == "--pcd") pcd = true;
       else if (!a.empty() && a[0] == '-') throw std::invalid_argument("unknown option '" + a + "'");
       else if (input.empty()) input = a;

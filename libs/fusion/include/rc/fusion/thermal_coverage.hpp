@@ -29,7 +29,7 @@ namespace rc::fusion {
 struct ThermalCoverageConfig {
   double cell_m = 0.05;                           // surface cell edge, m
   double max_range_m = 6.0;                       // camera centre to cell centroid, m
-  double max_incidence_rad = 0.7853981633974483;  // 45 deg: the fusion's thermal validity rule
+  double max_incidence_rad = rc::io::kThermalMaxGlancingRad;  // 45 deg: the fusion's thermal validity rule
   double hfov_rad = 0.6544984694978736;           // across the pan motion (37.5 deg: the portrait camera)
   double vfov_rad = 0.8726646259971648;           // along the pan axis (50 deg)
   double tilt_rad = 0.0;                          // optical axis above the pan table's plane, rad
