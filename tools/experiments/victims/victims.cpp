@@ -35,10 +35,12 @@
 // [--cluster-radius M] [--body-cold-margin C] [--body-grow M] [--body-top-margin M]
 // [--complete 0|1] [--merge-m M] [--evidence-sweeps N]).
 #include "sim_capture.hpp"
+#include "sim_fusion.hpp"
 #include "sim_rig.hpp"
 
 #include <rc/fusion/stream_fusion.hpp>
 #include <rc/io/cloud.hpp>
+#include <rc/io/fused_schema.hpp>
 #include <rc/io/json.hpp>
 #include <rc/mapping/mapper.hpp>
 #include <rc/simulation/building_generator.hpp>
@@ -75,7 +77,7 @@ std::string arg(int argc, char** argv, const std::string& key, const std::string
 }
 
 constexpr double kDetectRangeM = 8.0;      // issue 15: a thermal frame sees a victim at <= 8 m
-constexpr double kDetectIncidenceDeg = 45;  // ... and <= 45 deg incidence
+                                           // and <= 45 deg incidence (rc::io::kThermalMaxGlancingRad)
 constexpr double kDetectableShare = 0.20;   // >= 20 % of the surface ever seen: detectable
 constexpr double kFirstSeenShare = 0.02;    // a frame with >= 2 % of it seen "saw" it
 constexpr double kVisibleIncidenceDeg = 85;
@@ -720,29 +722,13 @@ int main(int argc, char** argv) {
           ms.t.push_back(has_t ? c.temperature_c[i] : NAN);
         }
         map_samples.push_back(std::move(ms));
-        rc::mapping::Sweep s;
-        s.sweep_id = c.sweep_id;
-        s.start_us = c.start_us;
-        s.end_us = c.end_us;
-        s.T_world_robot_start = c.T_world_robot_start;
-        s.T_world_robot_end = c.T_world_robot_end;
-        s.hot_threshold_c = c.hot_threshold_c;
-        s.xyz_world.resize(c.size());
-        for (size_t i = 0; i < c.size(); ++i) s.xyz_world[i] = Eigen::Vector3f(c.xyz_world[3 * i], c.xyz_world[3 * i + 1], c.xyz_world[3 * i + 2]);
-        s.rgb = c.rgb;
-        s.temperature_c = c.temperature_c;
-        s.flags = c.flags;
-        mapper.addSweep(s);
+        mapper.addSweep(ex::mappingSweep(c));
       };
-      const double cos_det = std::cos(kDetectIncidenceDeg * M_PI / 180), cos_vis = std::cos(kVisibleIncidenceDeg * M_PI / 180);
+      const double cos_det = std::cos(rc::io::kThermalMaxGlancingRad), cos_vis = std::cos(kVisibleIncidenceDeg * M_PI / 180);
       auto step = [&](ex::Capture& cap, int64_t t) {
         now_us = t;
         if (!core) {
-          fu::LaserRig rig;
-          rig.chain = prig.chain;
-          rig.T_robot_head = prig.T_robot_head;
-          rig.range_min_m = cap.spec.range_min_m;
-          rig.range_max_m = cap.spec.range_max_m;
+          const fu::LaserRig rig = ex::fusionLaserRig(prig, cap.spec);
           fu::StreamFusionConfig cfg = shipped;
           cfg.victims = tcfg;
           // --core-tracker 0: the component's own tracker off (per-sweep detection without the
@@ -751,12 +737,7 @@ int main(int argc, char** argv) {
             cfg.victims.evidence_sweeps = 0;
             cfg.victims.detection.body.enabled = false;
           }
-          cfg.assembly.T_robot_rgb = prig.T_robot_rgb;
-          cfg.assembly.thermal_mount.T_robot_pan = prig.T_robot_pan;
-          cfg.assembly.thermal_mount.T_pan_camera = prig.T_pan_thermal;
-          cfg.assembly.thermal_model = prig.thermal_model;
-          cfg.assembly.wait_timeout_s = 3600;  // in process nothing is late
-          cfg.assembly.odometry_source = "gyro3d";
+          ex::setInProcessAssembly(cfg.assembly, prig);
           core = std::make_unique<StreamFusion>(rig, cfg);
         }
         // Truth: what each thermal frame saw of each victim.

@@ -38,6 +38,7 @@
 //        [--no-body] [--body-cold-margin C] [--body-grow M] [--body-top-margin M] [--max-s S] [--match-m M]
 #include "sim_calibration.hpp"
 #include "sim_capture.hpp"
+#include "sim_fusion.hpp"
 
 #include <rc/io/json.hpp>
 
@@ -232,39 +233,18 @@ int main(int argc, char** argv) {
       }
       top.add(c, 1.8);
       evidence.push_back(fu::victimEvidence(c, victim_cfg));
-      rc::mapping::Sweep ms;
-      ms.sweep_id = c.sweep_id;
-      ms.start_us = c.start_us;
-      ms.end_us = c.end_us;
-      ms.T_world_robot_start = c.T_world_robot_start;
-      ms.T_world_robot_end = c.T_world_robot_end;
-      ms.hot_threshold_c = c.hot_threshold_c;
-      ms.xyz_world.resize(c.size());
-      for (size_t i = 0; i < c.size(); ++i) ms.xyz_world[i] = Eigen::Vector3f(c.xyz_world[3 * i], c.xyz_world[3 * i + 1], c.xyz_world[3 * i + 2]);
-      ms.rgb = c.rgb;
-      ms.temperature_c = c.temperature_c;
-      ms.flags = c.flags;
-      const auto r = mapper.addSweep(ms);
+      const auto r = mapper.addSweep(ex::mappingSweep(c));
       if (r.report && !r.report->accepted) ++mapper_rejected;
       if (!r.warning.empty()) std::cerr << "wide-area: mapper: " << r.warning << "\n";
     };
     auto step = [&](ex::Capture& cap, int64_t t) {
       if (!core) {
-        fu::LaserRig rig;
-        rig.chain = prig.chain;
-        rig.T_robot_head = prig.T_robot_head;
-        rig.range_min_m = cap.spec.range_min_m;
-        rig.range_max_m = cap.spec.range_max_m;
+        const fu::LaserRig rig = ex::fusionLaserRig(prig, cap.spec);
         // The component's configuration (the library's defaults = etc/fusion.conf) with this
         // rig's mounts and lenses (the calibration's estimate, or the truth in the exact pass).
         fu::StreamFusionConfig cfg;
-        cfg.assembly.T_robot_rgb = prig.T_robot_rgb;
-        cfg.assembly.thermal_mount.T_robot_pan = prig.T_robot_pan;
-        cfg.assembly.thermal_mount.T_pan_camera = prig.T_pan_thermal;
-        cfg.assembly.thermal_model = prig.thermal_model;
+        ex::setInProcessAssembly(cfg.assembly, prig);
         cfg.assembly.max_frames = 200;
-        cfg.assembly.wait_timeout_s = 3600;
-        cfg.assembly.odometry_source = "gyro3d";
         cfg.victims.detection = victim_cfg;
         core = std::make_unique<StreamFusion>(rig, cfg);
         cursor.t0_us = ex::kWorldStartUs + 100'000;  // the odometry starts with the first base reading
