@@ -82,10 +82,9 @@ class CameraExtI : public rc::CameraExt {
 int main(int argc, char* argv[]) {
   return rt::runMain("camera", argc, argv, [](rt::Component& c) {
     auto& cfg = c.config();
-    const bool sim = cfg.str("Camera.Driver", "sim") == "sim";
-    rt::Peer& cam = c.peer("the camera", sim ? "start the simulator (tools/rc run simulator)"
-                                             : "connect the camera or give a playable source in Camera.Device (" +
-                                                   cfg.str("Camera.Device", "/dev/video0") + ")");
+    rt::Peer& cam = rt::devicePeer(c, "the camera", "Camera.Driver", [&] {
+      return "connect the camera or give a playable source in Camera.Device (" + cfg.str("Camera.Device", "/dev/video0") + ")";
+    });
     State s(cam);
     s.driver = makeDriver(c);
     c.setPeriod(cfg.integer("Camera.Period", 100));

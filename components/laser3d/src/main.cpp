@@ -255,10 +255,9 @@ void acquire(rt::Component& c, State& s, rt::TopicPublisher& lines_topic, rt::To
 int main(int argc, char* argv[]) {
   return rt::runMain("laser3d", argc, argv, [](rt::Component& c) {
     auto& cfg = c.config();
-    const std::string driver = cfg.str("Laser3D.Driver", "sim");
-    rt::Peer& hw = c.peer("the laser", driver == "sim" ? "start the simulator (tools/rc run simulator)"
-                                                       : "connect the laser at Laser3D.Device (" +
-                                                             cfg.str("Laser3D.Device", "/dev/ttyACM0") + ")");
+    rt::Peer& hw = rt::devicePeer(c, "the laser", "Laser3D.Driver", [&] {
+      return "connect the laser at Laser3D.Device (" + cfg.str("Laser3D.Device", "/dev/ttyACM0") + ")";
+    });
     State s(hw);
     s.rig = rt::readRig(cfg);
     s.history = std::max(1, cfg.integer("Laser3D.SweepHistory", 4));

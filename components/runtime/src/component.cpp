@@ -332,6 +332,12 @@ Peer& Component::peer(const std::string& what, const std::string& hint) {
   return *peers_.back();
 }
 
+Peer& devicePeer(Component& c, const std::string& what, const std::string& driver_key,
+                 const std::function<std::string()>& device_hint) {
+  const bool sim = c.config().str(driver_key, "sim") == "sim";
+  return c.peer(what, sim ? "start the simulator (tools/rc run simulator)" : device_hint());
+}
+
 void Component::shutdown() {
   if (stopping_.exchange(true)) return;
   {

@@ -189,10 +189,9 @@ class ThermalCameraI : public rc::ThermalCamera {
 int main(int argc, char* argv[]) {
   return rt::runMain("thermalcamera", argc, argv, [](rt::Component& c) {
     auto& cfg = c.config();
-    const bool sim = cfg.str("Thermal.Driver", "sim") == "sim";
-    rt::Peer& cam = c.peer("the thermal camera", sim ? "start the simulator (tools/rc run simulator)"
-                                                     : "connect the thermal camera at Thermal.Device (" +
-                                                           cfg.str("Thermal.Device", "/dev/video1") + ")");
+    rt::Peer& cam = rt::devicePeer(c, "the thermal camera", "Thermal.Driver", [&] {
+      return "connect the thermal camera at Thermal.Device (" + cfg.str("Thermal.Device", "/dev/video1") + ")";
+    });
     State s(cam);
     s.mount = rt::readThermalMount(cfg);
     s.driver = makeDriver(c, s.mount);

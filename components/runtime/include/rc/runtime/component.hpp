@@ -173,6 +173,13 @@ class ComponentThread {
 void runDevice(Component& c, Peer& peer, const std::function<void()>& open, const std::function<void()>& step,
                const std::function<void(const std::string&)>& on_failed = {});
 
+// The peer of a sensor component's device (what: "the camera"): while the config's driver_key
+// names the driver "sim" (its default), the simulator, with the hint "start the simulator (tools/rc
+// run simulator)"; else the device, with device_hint() (called only then, so that a device key
+// is read only for a real device).
+Peer& devicePeer(Component& c, const std::string& what, const std::string& driver_key,
+                 const std::function<std::string()>& device_hint);
+
 // Runs body with the component, turning any exception into one clear line and exit code 1.
 int runMain(const std::string& name, int argc, char* argv[], const std::function<int(Component&)>& body);
 
