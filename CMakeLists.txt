@@ -34,6 +34,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 # rc_add_component(): one call per component (components/*/CMakeLists.txt).
 include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/RcComponent.cmake)
+# rc_add_subfolders(): every folder with a CMakeLists.txt (components, unit tests, experiments).
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/RcFolders.cmake)
 
 # Binaries land in build/bin so tools and tests find them in one place.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

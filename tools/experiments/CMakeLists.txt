@@ -1,7 +1,2 @@
 # Experiment drivers (C++), one folder each; driven by tests/experiments/experiment_*.py.
-file(GLOB children LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
-foreach(child ${children})
-  if(IS_DIRECTORY ${child} AND EXISTS ${child}/CMakeLists.txt)
-    add_subdirectory(${child})
-  endif()
-endforeach()
+rc_add_subfolders()
