@@ -612,7 +612,7 @@ FusedCloud victimEvidence(const FusedCloud& sweep, const VictimConfig& cfg = {})
 void transformWorld(FusedCloud& cloud, const Isometry3d& T);
 
 // ---------------------------------------------------------------------------------------------
-// Fused sweep files (/work/notes/fused_format.md; docs/fusion-algorithms.md)
+// Fused sweep files (docs/fusion-algorithms.md, "Fused sweep file")
 
 // FusedCloud <-> rc::io::Cloud with the header lines and vertex properties of the format.
 rc::io::Cloud toIoCloud(const FusedCloud& cloud);

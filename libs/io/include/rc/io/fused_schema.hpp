@@ -27,7 +27,7 @@ enum FusedFlag : uint8_t {
 // a reader of fused sweeps applies to their "glancing" column (rc::reg::ImportOptions).
 inline constexpr double kThermalMaxGlancingRad = 0.78539816339744830962;  // 45 deg
 
-// The fused sweep PLY (docs/fusion-algorithms.md, "Files"): the first header comment, then
+// The fused sweep PLY (docs/fusion-algorithms.md, "Fused sweep file"): the first header comment, then
 // vertex x y z (odometry world frame, m) and red green blue (uchar), then these float columns in
 // this order: xs ys zs (robot frame at the beam's stamp, m), temperature (degC, NaN = none),
 // intensity, glancing (rad), dt (s since start_us), flags (FusedFlag bits), thermal_frame (-1 = none).

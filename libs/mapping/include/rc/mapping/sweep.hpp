@@ -1,7 +1,7 @@
 #pragma once
 // A fused sweep as the mapper sees it (the fields of rc::FusedSweep that mapping uses), its PLY
-// file (docs in /work/notes/fused_format.md and docs/mapping.md), and the sources that feed the
-// offline pipeline one sweep at a time.
+// file (docs/fusion-algorithms.md, "Fused sweep file", and docs/mapping.md), and the sources that
+// feed the offline pipeline one sweep at a time.
 #include <rc/io/fused_schema.hpp>
 
 #include <Eigen/Geometry>
