@@ -8,6 +8,7 @@
 // extrinsics: laser-camera T_camera_laser from board poses (docs/calibration.md).
 // thermal-pan: the thermal camera's pose on its pan table, T_pan_camera (docs/calibration.md).
 #include <rc/calibration/board_detect.hpp>
+#include <rc/calibration/board_pairs.hpp>
 #include <rc/calibration/extrinsics.hpp>
 #include <rc/calibration/intrinsics.hpp>
 #include <rc/calibration/pan.hpp>
@@ -326,7 +327,6 @@ int extrinsics(int argc, char** argv) {
   if (sweeps.size() != images.size())
     throw std::runtime_error(std::to_string(sweeps.size()) + " sweeps but " + std::to_string(images.size()) +
                              " images: give one image per sweep");
-  std::vector<cal::BoardPose> lb, cb;
   std::vector<cal::LaserBoard> lboards;
   std::vector<cal::ImageBoard> ibs;
   for (size_t i = 0; i < sweeps.size(); ++i) {
@@ -360,37 +360,24 @@ int extrinsics(int argc, char** argv) {
     }
     std::printf("[%zu/%zu] board: %zu laser points (plane rms %.1f mm, edge rms %.1f mm), image PnP %.3f px\n", i + 1,
                 sweeps.size(), b.inliers.size(), b.plane_rms_m * 1e3, b.edge_rms_m * 1e3, ib->pnp_rms_px);
-    lb.push_back(b.pose);
-    cb.push_back(ib->pose);
     ibs.push_back(*ib);
     lboards.push_back(std::move(b));
   }
-  const auto m = cal::matchBoards(lb, cb);
-  std::vector<Eigen::Vector2d> px, und;
-  for (const auto& c : m.camera_points) {
-    px.push_back(*cam.project(c));
-    und.emplace_back(cam.fx * c.x() / c.z() + cam.cx, cam.fy * c.y() / c.z() + cam.cy);
-  }
-  const auto lin = cal::linearExtrinsics(m.laser_points, und, cam.cx, cam.cy);
-  std::vector<cal::PlaneConstraint> planes;
-  for (size_t i = 0; i < lboards.size(); ++i) {
-    cal::PlaneConstraint pc;
-    pc.normal_camera = cb[i].T_sensor_board.linear().col(2);
-    pc.d_camera = pc.normal_camera.dot(cb[i].T_sensor_board.translation());
-    pc.laser_points = cal::interiorPoints(lboards[i], 0.02, 0.03, 0);
-    planes.push_back(std::move(pc));
-  }
+  const auto pairs = cal::pairBoards(cam, lboards, ibs);
+  const auto& m = pairs.match;
+  const auto& lin = pairs.linear;
+  const auto& planes = pairs.planes;
   cal::RefineOptions ro;
   ro.pixel_sigma = toDouble("--corner-sigma", get(a, "--corner-sigma", "3"));
   ro.plane_sigma_m = toDouble("--plane-sigma", get(a, "--plane-sigma", "0.01"));
   ro.use_planes = !a.flags.count("--no-planes");
-  const auto ref = cal::refineExtrinsics(cam, lin.T_camera_laser, m.laser_points, px, planes, ro);
+  const auto ref = cal::refineExtrinsics(cam, lin.T_camera_laser, m.laser_points, pairs.pixels, planes, ro);
   auto show = [](const char* what, const rc::geometry::Isometry3d& T) {
     const auto v = rc::geometry::toXyzRpy(T.inverse());
     std::printf("%-8s camera in the laser frame: x %.4f y %.4f z %.4f m, roll %.3f pitch %.3f yaw %.3f deg\n", what,
                 v[0], v[1], v[2], v[3] * 180 / M_PI, v[4] * 180 / M_PI, v[5] * 180 / M_PI);
   };
-  std::printf("%zu boards, %zu corner correspondences\n", lb.size(), m.laser_points.size());
+  std::printf("%zu boards, %zu corner correspondences\n", lboards.size(), m.laser_points.size());
   show("linear", lin.T_camera_laser);
   std::printf("         (linear fx %.2f fy %.2f, pinhole rms %.3f px)\n", lin.fx, lin.fy, lin.rms_px);
   show("refined", ref.T_camera_laser);

@@ -3,6 +3,7 @@
 // Detects what appeared in CURRENT and what disappeared from REFERENCE (PLY or PCD clouds in one
 // frame, or registered first with --register), prints each novelty and writes the segmented
 // points. Exit codes: 0 done, 1 failure (message on stderr), 2 bad usage.
+#include <rc/cli/args.hpp>
 #include <rc/io/cloud.hpp>
 #include <rc/io/json.hpp>
 #include <rc/io/pcd.hpp>
@@ -68,12 +69,10 @@ int main(int argc, char** argv) {
   bool do_register = false;
   DetectorConfig cfg;
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto next = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
+    rc::cli::Args args(argc, argv);
+    while (args.next()) {
+      const std::string& a = args.arg();
+      auto next = [&] { return args.value(); };
       if (a == "--json") json_path = next();
       else if (a == "--ply") ply_path = next();
       else if (a == "--png") png_path = next();

@@ -30,8 +30,10 @@
 // the real thermal views of a coded board (--thermal-real, ../shared/data/thermal-board): found,
 // reprojection, and the spread of fx, fy, cx, cy over calibrations on random halves.
 // Writes the JSON keys of the issue and, with --yaml-dir, the calibration files (OpenCV YAML).
+#include <rc/cli/args.hpp>
 #include <rc/io/json.hpp>
 #include <rc/calibration/board_detect.hpp>
+#include <rc/calibration/board_pairs.hpp>
 #include <rc/calibration/extrinsics.hpp>
 #include <rc/calibration/intrinsics.hpp>
 #include <rc/calibration/pan.hpp>
@@ -70,6 +72,7 @@ namespace cal = rc::calibration;
 using rc::experiments::BoardTruth;
 using rc::experiments::boardInView;
 using rc::experiments::boardTruth;
+using rc::experiments::handHeldView;
 using rc::experiments::leanedScene;
 using rc::experiments::lookAt;
 using rc::experiments::renderGrey;
@@ -137,7 +140,6 @@ struct IntrinsicsRun {
 IntrinsicsRun intrinsicsRun(bool thermal, const Truth& truth, const BoardTruth& bt, rc::sim::Renderer& renderer,
                             int views, std::uint64_t seed, const std::string& dump_dir) {
   std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(0, 1);
   const CameraModel& m = thermal ? truth.thermal : truth.rgb;
   rc::sim::ThermalSensor sensor;
   sensor.seed = seed;
@@ -146,17 +148,9 @@ IntrinsicsRun intrinsicsRun(bool thermal, const Truth& truth, const BoardTruth& 
   int attempts = 0;
   while (int(sets.size()) < views && attempts < 50 * views && out.rendered < 3 * views) {
     ++attempts;
-    const double dmin = thermal ? 0.55 : 0.6, dmax = thermal ? 1.0 : 1.5;
-    const double d = dmin + (dmax - dmin) * u(rng);
-    // Direction: the board normal tilted by up to 40 deg.
-    const double tilt = 50 * kDeg * std::sqrt(u(rng)), az = 2 * M_PI * u(rng);
-    const Vector3d e1 = bt.T_world_face.linear().col(0), e2 = bt.T_world_face.linear().col(1);
-    const Vector3d dir = (std::cos(tilt) * bt.normal + std::sin(tilt) * (std::cos(az) * e1 + std::sin(az) * e2)).normalized();
-    const Vector3d pos = bt.centre + d * dir;
-    if (pos.z() < 0.15) continue;
-    const Vector3d aim = bt.centre + (u(rng) - 0.5) * 0.5 * d * e1 + (u(rng) - 0.5) * 0.4 * d * e2;
-    const double roll = (u(rng) - 0.5) * 60 * kDeg + (u(rng) < 0.3 ? M_PI / 2 : 0);
-    const Isometry3d T = lookAt(pos, aim, roll);
+    const auto view = handHeldView(bt, thermal, rng);
+    if (!view) continue;
+    const Isometry3d& T = *view;
     if (!boardInView(m, T, bt, 6)) continue;
     cv::Mat img = thermal ? renderThermal8(renderer, m, sensor, T, std::int64_t(sets.size() + 1) * 125000)
                           : renderGrey(renderer, m, T, rng);
@@ -414,7 +408,6 @@ ExtrinsicsRun extrinsicsRun(const Truth& truth, const rc::sim::Scene& base_scene
     s.bt = boardTruth(*s.scene);
     stands.push_back(std::move(s));
   }
-  std::vector<cal::BoardPose> lb, cb;
   std::vector<cal::LaserBoard> lboards;
   std::vector<cal::ImageBoard> ibs;
   double corner_err = 0;
@@ -482,33 +475,21 @@ ExtrinsicsRun extrinsicsRun(const Truth& truth, const rc::sim::Scene& base_scene
                    std::acos(std::min(1.0, std::abs(ni.dot(n_true_head)))) / kDeg,
                    n_true_head.dot(mu - true_centre_head) * 1e3);
     }
-    lb.push_back(b.pose);
-    cb.push_back(ib->pose);
     ibs.push_back(*ib);
     lboards.push_back(b);
     ++k;
   }
   ExtrinsicsRun out;
-  out.boards = int(lb.size());
-  out.laser_corner_err_m = lb.empty() ? 0 : std::sqrt(corner_err / double(lb.size()));
-  const auto match = cal::matchBoards(lb, cb);
-  std::vector<Vector2d> px, px_und;
-  for (const auto& c : match.camera_points) {
-    px.push_back(*rgb_cal.project(c));
-    px_und.emplace_back(rgb_cal.fx * c.x() / c.z() + rgb_cal.cx, rgb_cal.fy * c.y() / c.z() + rgb_cal.cy);
-  }
-  const auto lin = cal::linearExtrinsics(match.laser_points, px_und, rgb_cal.cx, rgb_cal.cy);
+  out.boards = int(lboards.size());
+  out.laser_corner_err_m = lboards.empty() ? 0 : std::sqrt(corner_err / double(lboards.size()));
+  const auto pairs = cal::pairBoards(rgb_cal, lboards, ibs, std::getenv("RC_CALIB_CAP") ? 1500 : 0);
+  const auto& match = pairs.match;
+  const auto& px = pairs.pixels;
+  const auto& lin = pairs.linear;
+  const auto& planes = pairs.planes;
   out.t_lin = cal::translationError(lin.T_camera_laser, T_cam_head_true);
   out.r_lin = cal::rotationError(lin.T_camera_laser, T_cam_head_true);
   out.fx_linear = lin.fx;
-  std::vector<cal::PlaneConstraint> planes;
-  for (size_t i = 0; i < lboards.size(); ++i) {
-    cal::PlaneConstraint pc;
-    pc.normal_camera = cb[i].T_sensor_board.linear().col(2);
-    pc.d_camera = pc.normal_camera.dot(cb[i].T_sensor_board.translation());
-    pc.laser_points = cal::interiorPoints(lboards[i], 0.02, 0.03, std::getenv("RC_CALIB_CAP") ? 1500 : 0);
-    planes.push_back(pc);
-  }
   cal::RefineOptions ro;
   ro.pixel_sigma = pixel_sigma;  // the laser's corners: ~8 mm at 1.7 m, ~3 px
   ro.plane_sigma_m = 0.010;  // the laser's range noise
@@ -688,12 +669,10 @@ int main(int argc, char** argv) {
   double corner_sigma = 3.0;
   std::vector<double> leans{35, 10, -15};
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::runtime_error(a + " needs a value");
-        return argv[++i];
-      };
+    rc::cli::Args args(argc, argv);
+    while (args.next()) {
+      const std::string& a = args.arg();
+      auto value = [&] { return args.value(); };
       if (a == "--root") root = value();
       else if (a == "--out") out_path = value();
       else if (a == "--runs") runs = std::stoi(value());

@@ -6,4 +6,4 @@ target_include_directories(rc_exp_rig PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rc_exp_rig PUBLIC rc_calibration rc_simulation rc_geometry rc_io)
 
 add_executable(rc-experiment-rig calibrate_rig.cpp)
-target_link_libraries(rc-experiment-rig PRIVATE rc_exp_rig rc_io)
+target_link_libraries(rc-experiment-rig PRIVATE rc_exp_rig rc_io rc_cli)

@@ -6,6 +6,7 @@
 //                     [--diag-exact-chain]   (the laser's chain and head as drawn: what their error costs)
 #include "sim_calibration.hpp"
 
+#include <rc/cli/args.hpp>
 #include <rc/geometry/pose.hpp>
 #include <rc/io/json.hpp>
 
@@ -44,12 +45,10 @@ int main(int argc, char** argv) {
     std::uint64_t seed = 1;
     bool rgb = true;
     bool exact_chain = false;  // diagnostic: the laser's chain and head as drawn (no assembly error there)
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::runtime_error(a + " needs a value");
-        return argv[++i];
-      };
+    rc::cli::Args args(argc, argv);
+    while (args.next()) {
+      const std::string& a = args.arg();
+      auto value = [&] { return args.value(); };
       if (a == "--root") root = value();
       else if (a == "--rig") rig_file = value();
       else if (a == "--seed") seed = std::stoull(value());

@@ -107,4 +107,20 @@ std::shared_ptr<const rc::sim::Scene> leanedScene(const rc::sim::Scene& scene, d
       scene.name(), scene.materials(), prims, scene.environment(), scene.heatSources()));
 }
 
+std::optional<rc::geometry::Isometry3d> handHeldView(const BoardTruth& bt, bool thermal, std::mt19937_64& rng) {
+  using Eigen::Vector3d;
+  constexpr double kDeg = M_PI / 180.0;
+  std::uniform_real_distribution<double> u(0, 1);
+  const double dmin = thermal ? 0.55 : 0.6, dmax = thermal ? 1.0 : 1.5;
+  const double d = dmin + (dmax - dmin) * u(rng);
+  const double tilt = 50 * kDeg * std::sqrt(u(rng)), az = 2 * M_PI * u(rng);
+  const Vector3d e1 = bt.T_world_face.linear().col(0), e2 = bt.T_world_face.linear().col(1);
+  const Vector3d dir = (std::cos(tilt) * bt.normal + std::sin(tilt) * (std::cos(az) * e1 + std::sin(az) * e2)).normalized();
+  const Vector3d pos = bt.centre + d * dir;
+  if (pos.z() < 0.15) return std::nullopt;
+  const Vector3d aim = bt.centre + (u(rng) - 0.5) * 0.5 * d * e1 + (u(rng) - 0.5) * 0.4 * d * e2;
+  const double roll = (u(rng) - 0.5) * 60 * kDeg + (u(rng) < 0.3 ? M_PI / 2 : 0);
+  return lookAt(pos, aim, roll);
+}
+
 }  // namespace rc::experiments

@@ -11,6 +11,7 @@
 #include <opencv2/core.hpp>
 
 #include <memory>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -27,6 +28,11 @@ struct BoardTruth {
 BoardTruth boardTruth(const rc::sim::Scene& scene);
 // An optical frame at `pos` looking at `aim`, rolled about its axis.
 rc::geometry::Isometry3d lookAt(const Eigen::Vector3d& pos, const Eigen::Vector3d& aim, double roll);
+// A hand-held view for intrinsics: the camera 0.55-1 m (thermal) or 0.6-1.5 m (RGB) from the board's
+// centre, up to 50 deg off its normal, aimed within a quarter (across) and a fifth (up) of that
+// distance of the centre, rolled by up to 30 deg (three times in ten by 90 deg more). Seven draws
+// from rng; nullopt after the first three when the camera would be below 0.15 m.
+std::optional<rc::geometry::Isometry3d> handHeldView(const BoardTruth& bt, bool thermal, std::mt19937_64& rng);
 // The whole board (its outline `margin` px inside the image) in view, and facing the camera.
 bool boardInView(const rc::geometry::CameraModel& m, const rc::geometry::Isometry3d& T_world_cam, const BoardTruth& b, double margin);
 // The RGB view as the corner detector gets it (blue minus red, 8-bit) with Gaussian pixel noise.

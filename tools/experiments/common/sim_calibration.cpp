@@ -2,6 +2,7 @@
 #include "sim_board.hpp"
 
 #include <rc/calibration/board_detect.hpp>
+#include <rc/calibration/board_pairs.hpp>
 #include <rc/calibration/extrinsics.hpp>
 #include <rc/calibration/intrinsics.hpp>
 #include <rc/calibration/laser_mount.hpp>
@@ -116,22 +117,14 @@ struct Intrinsics {
 Intrinsics intrinsics(bool thermal, const CameraModel& true_lens, const BoardTruth& bt, rc::sim::Renderer& renderer,
                       const rc::sim::ThermalSensor& sensor, int views, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(0, 1);
   Intrinsics out;
   std::vector<std::vector<cv::Point2f>> sets;
   int attempts = 0;
   while (int(sets.size()) < views && attempts < 50 * views && out.rendered < 3 * views) {
     ++attempts;
-    const double dmin = thermal ? 0.55 : 0.6, dmax = thermal ? 1.0 : 1.5;
-    const double d = dmin + (dmax - dmin) * u(rng);
-    const double tilt = 50 * kDeg * std::sqrt(u(rng)), az = 2 * M_PI * u(rng);
-    const Vector3d e1 = bt.T_world_face.linear().col(0), e2 = bt.T_world_face.linear().col(1);
-    const Vector3d dir = (std::cos(tilt) * bt.normal + std::sin(tilt) * (std::cos(az) * e1 + std::sin(az) * e2)).normalized();
-    const Vector3d pos = bt.centre + d * dir;
-    if (pos.z() < 0.15) continue;
-    const Vector3d aim = bt.centre + (u(rng) - 0.5) * 0.5 * d * e1 + (u(rng) - 0.5) * 0.4 * d * e2;
-    const double roll = (u(rng) - 0.5) * 60 * kDeg + (u(rng) < 0.3 ? M_PI / 2 : 0);
-    const Isometry3d T = lookAt(pos, aim, roll);
+    const auto view = handHeldView(bt, thermal, rng);
+    if (!view) continue;
+    const Isometry3d& T = *view;
     if (!boardInView(true_lens, T, bt, 6)) continue;
     const cv::Mat img = thermal ? renderThermal8(renderer, true_lens, sensor, T, std::int64_t(sets.size() + 1) * 125000)
                                 : renderGrey(renderer, true_lens, T, rng);
@@ -233,7 +226,6 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
     }
     std::mt19937_64 rng(seed * 7919 + 1);
     std::uniform_real_distribution<double> u(0, 1);
-    std::vector<cal::BoardPose> lb, cb;
     std::vector<cal::LaserBoard> lboards;
     std::vector<cal::ImageBoard> ibs;
     const int poses = cfg.extrinsic_poses;
@@ -256,33 +248,17 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       } catch (const cal::CalibrationError&) {
         continue;
       }
-      lb.push_back(b.pose);
-      cb.push_back(ib->pose);
       ibs.push_back(*ib);
       lboards.push_back(b);
       ++k;
     }
-    const auto match = cal::matchBoards(lb, cb);
-    std::vector<Vector2d> px, px_und;
-    for (const auto& c : match.camera_points) {
-      px.push_back(*rgb_cal.project(c));
-      px_und.emplace_back(rgb_cal.fx * c.x() / c.z() + rgb_cal.cx, rgb_cal.fy * c.y() / c.z() + rgb_cal.cy);
-    }
-    const auto lin = cal::linearExtrinsics(match.laser_points, px_und, rgb_cal.cx, rgb_cal.cy);
-    std::vector<cal::PlaneConstraint> planes;
-    for (size_t i = 0; i < lboards.size(); ++i) {
-      cal::PlaneConstraint pc;
-      pc.normal_camera = cb[i].T_sensor_board.linear().col(2);
-      pc.d_camera = pc.normal_camera.dot(cb[i].T_sensor_board.translation());
-      pc.laser_points = cal::interiorPoints(lboards[i], 0.02, 0.03, 0);
-      planes.push_back(pc);
-    }
+    const auto p = cal::pairBoards(rgb_cal, lboards, ibs);
     cal::RefineOptions ro;
     ro.pixel_sigma = 3.0;
     ro.plane_sigma_m = 0.010;
-    const auto ref = cal::refineExtrinsics(rgb_cal, lin.T_camera_laser, match.laser_points, px, planes, ro);
-    const auto joint = cal::refineExtrinsicsJoint(rgb_cal, ref.T_camera_laser, cal::jointBoards(kBoard, ibs, planes));
-    out.extrinsic_boards = int(lb.size());
+    const auto ref = cal::refineExtrinsics(rgb_cal, p.linear.T_camera_laser, p.match.laser_points, p.pixels, p.planes, ro);
+    const auto joint = cal::refineExtrinsicsJoint(rgb_cal, ref.T_camera_laser, cal::jointBoards(kBoard, ibs, p.planes));
+    out.extrinsic_boards = int(lboards.size());
     out.extrinsic_rms_px = joint.rms_px;
     out.extrinsic_rms_plane_m = joint.rms_plane_m;
     // T_camera_laser is the RGB optical frame <- the laser head frame; the head sits where the rig

@@ -29,6 +29,7 @@
 // rotation column-major).
 #include "sim_sweeps.hpp"
 
+#include <rc/cli/args.hpp>
 #include <rc/geometry/rig.hpp>
 #include <rc/io/cloud.hpp>
 #include <rc/io/json.hpp>
@@ -250,12 +251,10 @@ int main(int argc, char** argv) {
   bool visibility = true;
   double k_default = DetectorConfig{}.mahalanobis_k;
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto next = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
+    rc::cli::Args args(argc, argv);
+    while (args.next()) {
+      const std::string& a = args.arg();
+      auto next = [&] { return args.value(); };
       if (a == "--scenes") scenes = next();
       else if (a == "--cache") cache = next();
       else if (a == "--out") out = next();
