@@ -36,6 +36,7 @@
 // [--complete 0|1] [--merge-m M] [--evidence-sweeps N]).
 #include "sim_capture.hpp"
 #include "sim_fusion.hpp"
+#include "turbo.hpp"
 #include "sim_rig.hpp"
 
 #include <rc/fusion/stream_fusion.hpp>
@@ -231,20 +232,6 @@ bool lineOfSight(const sim::Scene& scene, const Eigen::Vector3d& eye, const Samp
   const Eigen::Vector3d dir = (s.p - eye) / d;
   const auto hit = scene.cast(eye, dir, d + 0.05);
   return !hit || hit->distance > d - 0.012;
-}
-
-cv::Vec3b turbo(double s) {
-  s = std::clamp(s, 0.0, 1.0);
-  const double c[3][6] = {{0.13572138, 4.61539260, -42.66032258, 132.13108234, -152.94239396, 59.28637943},
-                          {0.09140261, 2.19418839, 4.84296658, -14.18503333, 4.27729857, 2.82956604},
-                          {0.10667330, 12.64194608, -60.58204836, 110.36276771, -89.90310912, 27.34824973}};
-  double v[3];
-  for (int k = 0; k < 3; ++k) {
-    v[k] = 0;
-    for (int j = 5; j >= 0; --j) v[k] = v[k] * s + c[k][j];
-  }
-  auto b = [](double x) { return uchar(std::clamp(x, 0.0, 1.0) * 255); };
-  return {b(v[2]), b(v[1]), b(v[0])};
 }
 
 // A true victim as scored: what was placed and what the thermal camera could see of it.
@@ -530,7 +517,7 @@ void drawSheet(const std::string& png, uint64_t seed, const std::vector<float>& 
       const size_t q = size_t(v) * W + u;
       if (zb[q] < -1e8f) continue;
       if (std::isfinite(tb[q])) {
-        top.at<cv::Vec3b>(v, u) = turbo((tb[q] - 15) / 25);
+        top.at<cv::Vec3b>(v, u) = ex::turbo((tb[q] - 15) / 25);
       } else {
         const uchar g = uchar(std::clamp(80 + 60 * zb[q], 60.0f, 200.0f));
         top.at<cv::Vec3b>(v, u) = cv::Vec3b(g, g, g);

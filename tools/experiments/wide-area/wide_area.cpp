@@ -39,6 +39,7 @@
 #include "sim_calibration.hpp"
 #include "sim_capture.hpp"
 #include "sim_fusion.hpp"
+#include "turbo.hpp"
 
 #include <rc/io/json.hpp>
 
@@ -125,20 +126,6 @@ struct TopView {
   }
   cv::Point px(double x, double y) const { return {int((x - x0) / res), H - 1 - int((y - y0) / res)}; }
 };
-
-cv::Vec3b turbo(double s) {
-  s = std::clamp(s, 0.0, 1.0);
-  const double c[3][6] = {{0.13572138, 4.61539260, -42.66032258, 132.13108234, -152.94239396, 59.28637943},
-                          {0.09140261, 2.19418839, 4.84296658, -14.18503333, 4.27729857, 2.82956604},
-                          {0.10667330, 12.64194608, -60.58204836, 110.36276771, -89.90310912, 27.34824973}};
-  double v[3];
-  for (int k = 0; k < 3; ++k) {
-    v[k] = 0;
-    for (int j = 5; j >= 0; --j) v[k] = v[k] * s + c[k][j];
-  }
-  auto b = [](double x) { return uchar(std::clamp(x, 0.0, 1.0) * 255); };
-  return {b(v[2]), b(v[1]), b(v[0])};  // BGR
-}
 
 }  // namespace
 
@@ -414,7 +401,7 @@ int main(int argc, char** argv) {
         for (int u = 0; u < top.W; ++u) {
           const size_t p = size_t(v) * top.W + u;
           if (!top.any[p]) continue;
-          a.at<cv::Vec3b>(v, u) = std::isfinite(top.t[p]) ? turbo((top.t[p] - lo) / (hi - lo)) : cv::Vec3b(90, 90, 90);
+          a.at<cv::Vec3b>(v, u) = std::isfinite(top.t[p]) ? ex::turbo((top.t[p] - lo) / (hi - lo)) : cv::Vec3b(90, 90, 90);
           b.at<cv::Vec3b>(v, u) = top.hot[p] ? cv::Vec3b(40, 40, 235) : cv::Vec3b(110, 110, 110);
         }
       for (const auto& tvv : victims_true) {
