@@ -8,6 +8,7 @@
 
 #include <opencv2/calib3d.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <set>
@@ -194,10 +195,30 @@ PanCalibration calibratePan(const rc::geometry::CameraModel& camera, const Board
 }
 
 
+void PanAxisOptions::validate() const {
+  if (!(prior_tilt_sigma_rad >= 0) || !std::isfinite(prior_tilt_sigma_rad))
+    throw CalibrationError(K::InvalidInput, "PanAxisOptions.prior_tilt_sigma_rad must be finite and >= 0");
+  if (!(prior_shift_sigma_m >= 0) || !std::isfinite(prior_shift_sigma_m))
+    throw CalibrationError(K::InvalidInput, "PanAxisOptions.prior_shift_sigma_m must be finite and >= 0");
+  for (double q : sigma_pan_rad)
+    if (!std::isfinite(q)) throw CalibrationError(K::InvalidInput, "PanAxisOptions.sigma_pan_rad must be finite");
+}
+
 PanJointResult refinePanAxisJoint(const rc::geometry::CameraModel& camera, const Isometry3d& T_laser_base0,
                                   const Isometry3d& T_pan_camera0, const std::vector<PanJointView>& views,
                                   const std::vector<std::vector<Eigen::Vector3d>>& laser_points,
                                   const JointOptions& opt) {
+  PanAxisOptions o;
+  o.joint = opt;
+  return refinePanAxisJoint(camera, T_laser_base0, T_pan_camera0, views, laser_points, o);
+}
+
+PanJointResult refinePanAxisJoint(const rc::geometry::CameraModel& camera, const Isometry3d& T_laser_base0,
+                                  const Isometry3d& T_pan_camera0, const std::vector<PanJointView>& views,
+                                  const std::vector<std::vector<Eigen::Vector3d>>& laser_points,
+                                  const PanAxisOptions& popt) {
+  popt.validate();
+  const JointOptions& opt = popt.joint;
   try {
     camera.validate();
   } catch (const std::exception& e) {
@@ -232,6 +253,8 @@ PanJointResult refinePanAxisJoint(const rc::geometry::CameraModel& camera, const
       throw CalibrationError(K::TooFewPoints, "pan axis refinement: placement " + std::to_string(p) + " has no laser points");
     m += int(laser_points[size_t(p)].size());
   }
+  const int n_prior = (popt.prior_tilt_sigma_rad > 0 ? 2 : 0) + (popt.prior_shift_sigma_m > 0 ? 2 : 0);
+  m += n_prior;
   auto D = [](const Eigen::Vector4d& c) {
     Isometry3d d = Isometry3d::Identity();
     d.linear() = (Eigen::AngleAxisd(c[0], Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(c[1], Eigen::Vector3d::UnitY())).toRotationMatrix();
@@ -297,8 +320,23 @@ PanJointResult refinePanAxisJoint(const rc::geometry::CameraModel& camera, const
       const Isometry3d Tb = boardOf(x, p);
       const Eigen::Vector3d nrm = Tb.linear().col(2);
       const double d = nrm.dot(Tb.translation());
-      for (const auto& q : laser_points[size_t(p)]) r(k++) = (nrm.dot(q) - d) / opt.plane_sigma_m;
+      for (const auto& q : laser_points[size_t(p)]) {
+        const double orth = nrm.dot(q) - d;
+        // JointOptions::range_residuals: the range error along the laser's ray (from the laser
+        // frame's origin), as refineExtrinsicsJoint: orthogonal distances tilt each board towards
+        // the rays at oblique incidence (docs/calibration.md).
+        double c = 1;
+        if (opt.range_residuals && q.norm() > 0) {
+          c = nrm.dot(q) / q.norm();
+          if (std::abs(c) < 0.1) c = c < 0 ? -0.1 : 0.1;
+        }
+        r(k++) = orth / c / opt.plane_sigma_m;
+      }
     }
+    if (popt.prior_tilt_sigma_rad > 0)
+      for (int i = 0; i < 2; ++i) r(k++) = x[i] / popt.prior_tilt_sigma_rad;
+    if (popt.prior_shift_sigma_m > 0)
+      for (int i = 2; i < 4; ++i) r(k++) = x[i] / popt.prior_shift_sigma_m;
   };
   const Eigen::VectorXd step = Eigen::VectorXd::Constant(n, 1e-6);
   const auto lm = detail::levenbergMarquardt(fill, Eigen::VectorXd::Zero(n), step, opt.huber, opt.max_iterations);
@@ -314,10 +352,39 @@ PanJointResult refinePanAxisJoint(const rc::geometry::CameraModel& camera, const
   fill(lm.x, r);
   double spx = 0, spl = 0;
   for (int i = 0; i < n_px; ++i) spx += std::pow(r(i) * opt.corner_sigma_px, 2);
-  for (int i = n_px; i < m; ++i) spl += std::pow(r(i) * opt.plane_sigma_m, 2);
+  for (int i = n_px; i < m - n_prior; ++i) spl += std::pow(r(i) * opt.plane_sigma_m, 2);
   out.rms_px = std::sqrt(spx / std::max(1, n_px / 2));
-  out.rms_plane_m = std::sqrt(spl / std::max(1, m - n_px));
+  out.rms_plane_m = std::sqrt(spl / std::max(1, m - n_prior - n_px));
   out.iterations = lm.iterations;
+  // The camera pose's 1 sigma: the covariance of (c, T_pan_camera) (the boards marginalised: the
+  // block of the full inverse), pushed through the camera pose at each pan angle (numerically).
+  {
+    const Eigen::MatrixXd cov = es.eigenvectors() * es.eigenvalues().cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
+    const Eigen::MatrixXd C = cov.topLeftCorner(10, 10);
+    std::vector<double> qs = popt.sigma_pan_rad;
+    for (const auto& V : views) qs.push_back(V.pan_rad);
+    std::sort(qs.begin(), qs.end());
+    qs.erase(std::unique(qs.begin(), qs.end()), qs.end());
+    for (double q : qs) {
+      Isometry3d Tlb, Tpc;
+      unpack(lm.x, Tlb, Tpc);
+      const Isometry3d T0 = laserCamera(Tlb, Tpc, q);
+      Eigen::Matrix<double, 6, 10> Jc;
+      for (int j = 0; j < 10; ++j) {
+        Eigen::VectorXd xp = lm.x;
+        const double h = 1e-6;
+        xp[j] += h;
+        unpack(xp, Tlb, Tpc);
+        const Isometry3d T1 = laserCamera(Tlb, Tpc, q);
+        const Eigen::AngleAxisd dR(T0.linear().transpose() * T1.linear());
+        Jc.block<3, 1>(0, j) = dR.axis() * dR.angle() / h;
+        Jc.block<3, 1>(3, j) = (T1.translation() - T0.translation()) / h;
+      }
+      const Eigen::Matrix<double, 6, 6> S = Jc * C * Jc.transpose();
+      out.camera_sigma_rad = std::max(out.camera_sigma_rad, std::sqrt(S.topLeftCorner<3, 3>().trace()));
+      out.camera_sigma_m = std::max(out.camera_sigma_m, std::sqrt(S.bottomRightCorner<3, 3>().trace()));
+    }
+  }
   return out;
 }
 

@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 namespace {
@@ -39,7 +40,9 @@ struct Synthetic {
   std::vector<std::vector<Vector3d>> laser;
 };
 
-Synthetic make(std::uint64_t seed) {
+// ray_noise_m > 0: the laser's noise along its rays (from the laser frame's origin), as a real
+// range finder's, instead of 5 mm along the board's normal.
+Synthetic make(std::uint64_t seed, double ray_noise_m = 0) {
   Synthetic s;
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n01(0, 1);
@@ -99,8 +102,13 @@ Synthetic make(std::uint64_t seed) {
     std::vector<Vector3d> pts;
     for (int u = 1; u < 10; ++u)
       for (int w = 1; w < 13; ++w) {
-        const Vector3d o(-0.025 + 0.025 * u, -0.025 + 0.025 * w, 0.005 * n01(rng));
-        pts.push_back(T_laser_board * o);
+        if (ray_noise_m > 0) {
+          const Vector3d p0 = T_laser_board * Vector3d(-0.025 + 0.025 * u, -0.025 + 0.025 * w, 0);
+          pts.push_back(p0 + ray_noise_m * n01(rng) * p0.normalized());
+        } else {
+          const Vector3d o(-0.025 + 0.025 * u, -0.025 + 0.025 * w, 0.005 * n01(rng));
+          pts.push_back(T_laser_board * o);
+        }
       }
     s.laser.push_back(pts);
     ++p;
@@ -127,6 +135,86 @@ TEST(PanAxis, RecoversTheCameraAgainstTheLaserBeyondTheCalibratedPanAngles) {
   EXPECT_NEAR(res.base_correction[1], -0.004, 1.5e-3);
   EXPECT_LT(res.rms_px, 0.1);  // the corners' 0.05 px noise (per corner, both axes: 0.07)
   EXPECT_NEAR(res.rms_plane_m, 0.005, 0.001);
+}
+
+// The worst camera error against the truth over pan -60..70 deg (deg, m).
+std::pair<double, double> cameraError(const Synthetic& s, const cal::PanJointResult& res) {
+  double deg = 0, m = 0;
+  for (double q = -60; q <= 70; q += 10) {
+    const Isometry3d truth = s.T_laser_base * cal::panCameraPose(s.T_pan_camera, q * kDeg);
+    const Isometry3d est = res.T_laser_base * cal::panCameraPose(res.T_pan_camera, q * kDeg);
+    deg = std::max(deg, rotDeg(est, truth));
+    m = std::max(m, (est.translation() - truth.translation()).norm());
+  }
+  return {deg, m};
+}
+
+// A real laser's noise is along its rays: 10 mm (the UTM-30LX's) on boards seen at 10-50 deg
+// incidence. The plane residuals are range errors along the rays (JointOptions::range_residuals,
+// as refineExtrinsicsJoint); the fit must still recover the camera.
+TEST(PanAxis, RecoversTheCameraWithRangeNoiseAlongTheRays) {
+  const Synthetic s = make(5, 0.010);
+  const Isometry3d start = pose(Vector3d(0.002, -0.002, 0.001), Vector3d(0.002, 0.001, -0.002)) * s.T_pan_camera;
+  cal::PanAxisOptions o;
+  o.joint.corner_sigma_px = 0.05;
+  const auto res = cal::refinePanAxisJoint(s.cam, s.T_laser_base0, start, s.views, s.laser, o);
+  const auto e = cameraError(s, res);
+  // Measured 0.087 deg, 2.0 mm (orthogonal residuals: 0.073 deg, 2.6 mm; on these boards the
+  // difference is within the noise).
+  EXPECT_LT(e.first, 0.2);
+  EXPECT_LT(e.second, 4e-3);
+  EXPECT_NEAR(res.rms_plane_m, 0.010, 0.002);  // the range noise itself
+}
+
+// The fit's own 1 sigma of the camera pose (the residuals' sigmas set to the data's: 0.05 px,
+// 5 mm): six placements in three leans against three of them.
+TEST(PanAxis, ReportsTheCameraPoseSigma) {
+  const Synthetic s = make(6);
+  cal::PanAxisOptions o;
+  o.joint.corner_sigma_px = 0.05;
+  o.joint.plane_sigma_m = 0.005;
+  o.sigma_pan_rad = {70 * kDeg};
+  const auto six = cal::refinePanAxisJoint(s.cam, s.T_laser_base0, s.T_pan_camera, s.views, s.laser, o);
+  const auto e6 = cameraError(s, six);
+  std::vector<cal::PanJointView> three;
+  for (const auto& v : s.views)
+    if (v.placement % 2 == 0) {
+      three.push_back(v);
+      three.back().placement /= 2;
+    }
+  const auto t = cal::refinePanAxisJoint(s.cam, s.T_laser_base0, s.T_pan_camera, three, {s.laser[0], s.laser[2], s.laser[4]}, o);
+  std::printf("camera sigma: six placements %.2f mm %.2f mrad (error %.2f mm %.2f mrad), three %.2f mm %.2f mrad\n",
+              six.camera_sigma_m * 1e3, six.camera_sigma_rad * 1e3, e6.second * 1e3, e6.first * kDeg * 1e3,
+              t.camera_sigma_m * 1e3, t.camera_sigma_rad * 1e3);
+  EXPECT_GT(six.camera_sigma_m, 0);
+  EXPECT_GT(six.camera_sigma_rad, 0);
+  // The error lies within three of the reported sigmas (a 3D sigma: the trace of the covariance).
+  EXPECT_LT(e6.second, 3 * six.camera_sigma_m);
+  EXPECT_LT(e6.first * kDeg, 3 * six.camera_sigma_rad);
+  // Half the placements: at least sqrt(2) more.
+  EXPECT_GT(t.camera_sigma_m, 1.4 * six.camera_sigma_m);
+  EXPECT_GT(t.camera_sigma_rad, 1.4 * six.camera_sigma_rad);
+}
+
+// The drawing's tolerance as a prior on the base's correction: bad prior options are refused; a
+// prior much wider than the data's own uncertainty changes nothing, a tight one holds the
+// correction at the drawing.
+TEST(PanAxis, PriorOnTheBaseCorrection) {
+  const Synthetic s = make(7);
+  cal::PanAxisOptions o;
+  o.joint.corner_sigma_px = 0.05;
+  o.joint.plane_sigma_m = 0.005;
+  const auto free = cal::refinePanAxisJoint(s.cam, s.T_laser_base0, s.T_pan_camera, s.views, s.laser, o);
+  o.prior_tilt_sigma_rad = 1.0;
+  o.prior_shift_sigma_m = 1.0;
+  const auto wide = cal::refinePanAxisJoint(s.cam, s.T_laser_base0, s.T_pan_camera, s.views, s.laser, o);
+  EXPECT_LT((wide.base_correction - free.base_correction).cwiseAbs().maxCoeff(), 1e-5);
+  o.prior_tilt_sigma_rad = 1e-6;
+  o.prior_shift_sigma_m = 1e-6;
+  const auto tight = cal::refinePanAxisJoint(s.cam, s.T_laser_base0, s.T_pan_camera, s.views, s.laser, o);
+  EXPECT_LT(tight.base_correction.cwiseAbs().maxCoeff(), 1e-5);
+  o.prior_shift_sigma_m = -1;
+  EXPECT_THROW(cal::refinePanAxisJoint(s.cam, s.T_laser_base0, s.T_pan_camera, s.views, s.laser, o), cal::CalibrationError);
 }
 
 TEST(PanAxis, BadInputGivesTypedErrors) {

@@ -43,7 +43,10 @@ int main(int argc, char** argv) {
     std::string root = ".", rig_file, out;
     std::uint64_t seed = 1;
     bool rgb = true;
-    bool exact_chain = false;  // diagnostic: the laser's chain and head as drawn (no assembly error there)
+    bool exact_chain = false;
+    bool true_lens = false;  // diagnostic: the pan step with the true thermal lens
+    bool rig_only = false;
+    double prior_tilt = 0, prior_shift = 0;  // --pan-prior TILT_RAD SHIFT_M (SimCalibrationConfig)   // print the error figures only, not the rigs  // diagnostic: the laser's chain and head as drawn (no assembly error there)
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
       auto value = [&]() -> std::string {
@@ -56,6 +59,12 @@ int main(int argc, char** argv) {
       else if (a == "--out") out = value();
       else if (a == "--no-rgb") rgb = false;
       else if (a == "--diag-exact-chain") exact_chain = true;
+      else if (a == "--diag-true-thermal-lens") true_lens = true;
+      else if (a == "--rig-only") rig_only = true;
+      else if (a == "--pan-prior") {
+        prior_tilt = std::stod(value());
+        prior_shift = std::stod(value());
+      }
       else throw std::runtime_error("unknown option '" + a + "'");
     }
     if (rig_file.empty()) rig_file = root + "/etc/rigs/rotating.conf";
@@ -69,6 +78,9 @@ int main(int argc, char** argv) {
     ex::SimCalibrationConfig cc;
     cc.scene_file = root + "/etc/scenes/calib-board.scene";
     cc.rgb = rgb;
+    cc.diag_true_thermal_lens = true_lens;
+    cc.pan_prior_tilt_sigma_rad = prior_tilt;
+    cc.pan_prior_shift_sigma_m = prior_shift;
     const ex::SimCalibration est = ex::calibrateSimulatedRig(nominal, truth, seed, cc);
     const auto e = ex::calibrationErrors(est.rig, truth.rig);
     const auto e0 = ex::calibrationErrors(nominal, truth.rig);
@@ -85,13 +97,22 @@ int main(int argc, char** argv) {
     auto errs = [&](const ex::CalibrationErrors& x) {
       rc::io::Json o = rc::io::Json::object();
       o.set("thermal_fx_rel", x.thermal_fx_rel).set("thermal_mount_mm", x.thermal_mount_mm)
-          .set("thermal_mount_deg", x.thermal_mount_deg).set("thermal_px_at_2m", x.thermal_px_at_2m);
+          .set("thermal_mount_deg", x.thermal_mount_deg).set("thermal_px_at_2m", x.thermal_px_at_2m)
+          .set("thermal_chain_px_mean_at_70deg", x.thermal_chain_px_mean).set("thermal_chain_px_max_at_70deg", x.thermal_chain_px_max)
+          .set("thermal_chain_px_mean_worst_pan", x.thermal_chain_px_mean_worst_pan);
       if (rgb) o.set("rgb_fx_rel", x.rgb_fx_rel).set("rgb_mount_mm", x.rgb_mount_mm).set("rgb_mount_deg", x.rgb_mount_deg).set("rgb_px_at_2m", x.rgb_px_at_2m);
       return o;
     };
     j.set("diag_estimate_error", errs(e)).set("diag_nominal_error", errs(e0));
     j.set("thermal_clock_offset_s", truth.thermal_clock_offset_s);
-    j.set("diag_true_rig", rigJson(truth.rig)).set("estimated_rig", rigJson(est.rig)).set("nominal_rig", rigJson(nominal));
+    j.set("pan_status", est.pan_status).set("pan_camera_sigma_mm", est.pan_camera_sigma_m * 1e3)
+        .set("pan_axis_camera_sigma_mm", est.pan_axis_camera_sigma_m * 1e3)
+        .set("pan_axis_camera_sigma_mrad", est.pan_axis_camera_sigma_rad * 1e3);
+    j.set("pan_axis_status", est.pan_axis_status)
+        .set("pan_axis_correction", rc::io::Json(std::vector<double>{est.pan_axis_correction[0], est.pan_axis_correction[1],
+                                                                       est.pan_axis_correction[2], est.pan_axis_correction[3]}))
+        .set("pan_axis_rms_px", est.pan_axis_rms_px).set("pan_axis_rms_plane_m", est.pan_axis_rms_plane_m);
+    if (!rig_only) j.set("diag_true_rig", rigJson(truth.rig)).set("estimated_rig", rigJson(est.rig)).set("nominal_rig", rigJson(nominal));
     if (!out.empty()) rc::io::writeJsonFile(out, j);
     std::cout << j.dump() << "\n";
     return 0;

@@ -10,14 +10,18 @@
 #include <rc/simulation/render.hpp>
 #include <rc/simulation/scene.hpp>
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <Eigen/SVD>
 
 #include <cmath>
+#include <cstdlib>
+#include <iostream>
 #include <memory>
 #include <random>
 #include <stdexcept>
+#include <tuple>
 
 namespace rc::experiments {
 
@@ -166,6 +170,13 @@ void SimCalibrationConfig::validate() const {
   if (rgb && extrinsic_poses < 3) throw std::invalid_argument("SimCalibrationConfig.extrinsic_poses must be >= 3");
   if (sweep_lines < 50 || pan_sweep_lines < 50) throw std::invalid_argument("SimCalibrationConfig: sweep lines >= 50");
   if (leans_deg.empty()) throw std::invalid_argument("SimCalibrationConfig.leans_deg needs a lean");
+  if (pan_leans_deg.empty()) throw std::invalid_argument("SimCalibrationConfig.pan_leans_deg needs a lean");
+  if (pan_directions_deg.empty()) throw std::invalid_argument("SimCalibrationConfig.pan_directions_deg needs a direction");
+  if (pan_leans_per_direction < 1) throw std::invalid_argument("SimCalibrationConfig.pan_leans_per_direction must be >= 1");
+  if (!(pan_prior_tilt_sigma_rad >= 0) || !(pan_prior_shift_sigma_m >= 0))
+    throw std::invalid_argument("SimCalibrationConfig.pan_prior_*_sigma must be >= 0");
+  if (!(pan_max_sigma_m > 0) || !(pan_max_sigma_rad > 0))
+    throw std::invalid_argument("SimCalibrationConfig.pan_max_sigma_* must be > 0");
   if (laser_mount && mount_sweeps < 1) throw std::invalid_argument("SimCalibrationConfig.mount_sweeps must be >= 1");
   if (laser_mount && mount_lines < 360) throw std::invalid_argument("SimCalibrationConfig.mount_lines must be >= 360");
 }
@@ -187,6 +198,7 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
   out.thermal_reprojection_px = th.result.mean_error;
   out.thermal_views_found = th.found;
   out.thermal_views_rendered = th.rendered;
+  if (cfg.diag_true_thermal_lens) out.rig.thermal_model = truth.thermal_model;
 
   rc::sim::LaserModel lm;
   lm.seed = seed * 1000 + 77;
@@ -292,6 +304,7 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
 
   // 4. The thermal camera on its pan table.
   {
+    const bool debug = std::getenv("RC_PAN_DEBUG") != nullptr;
     std::mt19937_64 rng(seed * 104729 + 3);
     std::uniform_real_distribution<double> u(0, 1);
     rc::sim::LaserModel plm = lm;
@@ -300,7 +313,7 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
     // joint refinement below sees planes in several directions) and at the heights the operator
     // may set it to (a camera pitched down sees a low board).
     std::vector<std::vector<Stand>> stands_by_lean;
-    for (double lean : cfg.leans_deg) {
+    for (double lean : cfg.pan_leans_deg) {
       const auto leaned = leanedScene(*scene, lean * kDeg);
       std::vector<Stand> heights;
       for (double z : {1.0, 0.8, 0.6, 0.45}) {
@@ -320,12 +333,17 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
     std::vector<std::vector<Vector3d>> placement_points;  // per placement: the laser's board points (head frame)
     int placement = 0;
     int attempt = 0;
-    for (double a : {-50.0, -30.0, -10.0, 10.0, 30.0, 50.0}) {  // the board's direction in the pan base frame
-      const std::vector<Stand>& heights = stands_by_lean[size_t(attempt++) % stands_by_lean.size()];
+    std::vector<std::pair<double, int>> plan;  // (the board's direction in the pan base frame, lean)
+    for (double a : cfg.pan_directions_deg)
+      for (int j = 0; j < cfg.pan_leans_per_direction; ++j) plan.emplace_back(a, attempt++);
+    for (const auto& [a, lean_index] : plan) {
+      const std::vector<Stand>& heights = stands_by_lean[size_t(lean_index) % stands_by_lean.size()];
       const double az_world = (u(rng) - 0.5) * 50 * kDeg;
       const double d0 = 1.0 + 0.3 * u(rng);
       // The operator sets the stand's height and moves the robot back until the whole board is in
-      // the thermal image at the middle pan angle.
+      // the thermal image at the middle pan angle and the detector finds it there (its overlay on
+      // the live image: where the aluminium mirrors a warm wall instead of the sky, part of the
+      // board loses its contrast, seed 6 lost four of six placements so).
       std::vector<cal::PanView> here;
       std::vector<cal::ImageBoard> here_boards;
       Isometry3d T_world_robot = Isometry3d::Identity();
@@ -335,10 +353,17 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
         for (double dist = d0; dist < d0 + 1.6 && !stand; dist += 0.2) {
           T_world_robot = robotPose(ground, az_world, dist, -a * kDeg);
           const Isometry3d T_world_cam = T_world_robot * truth.T_robot_pan * cal::panCameraPose(truth.T_pan_thermal, a * kDeg);
-          if (boardInView(truth.thermal_model, T_world_cam, st.bt, 12)) stand = &st;
+          if (!boardInView(truth.thermal_model, T_world_cam, st.bt, 12)) continue;
+          if (cfg.pan_check_detection) {
+            const cv::Mat live = renderThermal8(*st.renderer, truth.thermal_model, sensor, T_world_cam,
+                                                std::int64_t(placement * 10) * 125000 + 20'000'000);
+            if (!cal::detectBoardInImage(live, kBoard, kMargin, out.rig.thermal_model)) continue;
+          }
+          stand = &st;
         }
         if (stand) break;
       }
+      if (debug && !stand) std::cerr << "pan placement a=" << a << ": no stand height and distance found the board\n";
       if (!stand) continue;
       for (int k = -2; k <= 2; ++k) {
         const double q = a * kDeg + k * 5 * kDeg + (u(rng) - 0.5) * 2 * kDeg;
@@ -348,6 +373,7 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
         const cv::Mat img = renderThermal8(*stand->renderer, truth.thermal_model, sensor, T_world_cam,
                                            std::int64_t(placement * 10 + k + 3) * 125000 + 40'000'000);
         const auto ib = cal::detectBoardInImage(img, kBoard, kMargin, out.rig.thermal_model);
+        if (debug && !ib) cv::imwrite("/tmp/pan_fail_" + std::to_string(int(a)) + "_" + std::to_string(k + 2) + ".png", img);
         if (!ib) continue;
         cal::PanView v;
         v.pan_rad = q_read;
@@ -356,21 +382,32 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
         here.push_back(v);
         here_boards.push_back(*ib);
       }
+      if (debug) std::cerr << "pan placement a=" << a << " lean " << cfg.pan_leans_deg[size_t(lean_index) % stands_by_lean.size()]
+                           << " z=" << stand->bt.centre.z() << " views " << here.size() << "\n";
       if (here.size() < 2) continue;
       const auto grid = sweep(*stand->laser, truth, nominal, out.rig.chain, T_world_robot, cfg.pan_sweep_lines,
                               std::int64_t(seed) * 100000000 + placement * 10000000);
       cal::LaserBoard b;
       try {
         b = cal::detectBoardInSweep(grid, cal::RectBoard{0.30, 0.40});
-      } catch (const cal::CalibrationError&) {
+      } catch (const cal::CalibrationError& e) {
+        if (debug) std::cerr << "  laser board not found: " << e.what() << "\n";
         continue;
+      }
+      if (debug) {
+        const Isometry3d T_head_board_true =
+            (T_world_robot * truth.T_robot_head).inverse() * stand->bt.T_world_face;
+        std::cerr << "  laser board centre " << b.pose.T_sensor_board.translation().transpose() << " truth face "
+                  << T_head_board_true.translation().transpose() << "\n";
       }
       cal::BoardPose bp = b.pose;
       bp.T_sensor_board = nominal.T_robot_pan.inverse() * nominal.T_robot_head * b.pose.T_sensor_board;
       known.push_back(bp);
       const Isometry3d T_base_head = nominal.T_robot_pan.inverse() * nominal.T_robot_head;
-      const auto interior = cal::interiorPoints(b, 0.02, 0.03, 0);
-      placement_points.push_back(interior);  // head frame
+      // The bundle takes up to 1500 of the board's interior points; the joint fit (only its start)
+      // 300 per view (every view repeats its placement's points: its cost grows with both).
+      placement_points.push_back(cal::interiorPoints(b, 0.02, 0.03, 1500));  // head frame
+      const auto interior = cal::interiorPoints(b, 0.02, 0.03, 300);
       for (size_t k = 0; k < here.size(); ++k) {
         // The pan head's frame at this view: p_head_frame = Rz(-q) * p_base.
         Isometry3d R = Isometry3d::Identity();
@@ -392,18 +429,45 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
     // laser points on each board's plane, no laser edges) with the pan head as the "laser" frame:
     // every view's laser points are carried into the pan head's frame at its pan reading (the
     // nominal base), where the camera is fixed. calibratePan's known-board fit starts it.
-    cal::PanOptions po;
-    po.nominal_T_pan_camera = nominal.T_pan_thermal;
-    po.known_boards = known;
-    const auto r = cal::calibratePan(out.rig.thermal_model, kBoard, kMargin, views, po);
+    out.pan_views = int(views.size());
+    out.pan_placements = placement;
+    // A fit that cannot be trusted is refused, not used: the drawing's camera mount and pan base are
+    // kept, and pan_status says why (fewer than three placements leave the camera's position
+    // against the laser free along the boards' planes: seed 6's two gave a joint fit 2.1 m off at a
+    // 0.14 px corner residual).
     cal::JointOptions jo;
     jo.corner_sigma_px = 0.1;
     jo.plane_sigma_m = 0.01;
-    const auto joint = cal::refineExtrinsicsJoint(out.rig.thermal_model, r.T_pan_camera.inverse(),
-                                                  cal::jointBoards(kBoard, view_boards, view_planes), jo);
-    out.rig.T_pan_thermal = joint.T_camera_laser.inverse();
-    out.pan_joint_rms_px = joint.rms_px;
-    out.pan_joint_rms_plane_m = joint.rms_plane_m;
+    try {
+      if (placement < 3)
+        throw cal::CalibrationError(cal::CalibrationError::Kind::TooFewPoints,
+                                    "thermal pan mount: " + std::to_string(placement) +
+                                        " board placements found by both the camera and the laser, 3 needed");
+      cal::PanOptions po;
+      po.nominal_T_pan_camera = nominal.T_pan_thermal;
+      po.known_boards = known;
+      const auto r = cal::calibratePan(out.rig.thermal_model, kBoard, kMargin, views, po);
+      out.pan_rms_px = r.rms_px;
+      const auto joint = cal::refineExtrinsicsJoint(out.rig.thermal_model, r.T_pan_camera.inverse(),
+                                                    cal::jointBoards(kBoard, view_boards, view_planes), jo);
+      const double joint_sigma_m = std::sqrt(joint.covariance.bottomRightCorner<3, 3>().trace());
+      const double joint_sigma_rad = std::sqrt(joint.covariance.topLeftCorner<3, 3>().trace());
+      out.pan_camera_sigma_m = joint_sigma_m;
+      out.pan_camera_sigma_rad = joint_sigma_rad;
+      if (joint_sigma_m > cfg.pan_max_sigma_m || joint_sigma_rad > cfg.pan_max_sigma_rad)
+        throw cal::CalibrationError(cal::CalibrationError::Kind::Degenerate,
+                                    "thermal pan mount: the joint fit's camera 1 sigma " +
+                                        std::to_string(joint_sigma_m * 1e3) + " mm, " +
+                                        std::to_string(joint_sigma_rad * 1e3) + " mrad exceeds its bound");
+      out.rig.T_pan_thermal = joint.T_camera_laser.inverse();
+      out.pan_joint_rms_px = joint.rms_px;
+      out.pan_joint_rms_plane_m = joint.rms_plane_m;
+      out.pan_status = "fitted";
+    } catch (const cal::CalibrationError& e) {
+      out.pan_status = std::string("refused (") + cal::kindName(e.kind()) + "): " + e.what() + "; the drawing's mount kept";
+      if (cfg.pan_axis) out.pan_axis_status = "refused (the pan mount was refused)";
+      return out;
+    }
     if (cfg.pan_axis) {
       // The pan table's axis against the laser: one board per placement in the laser's frame,
       // seen at its five pan readings (calibration/pan.hpp refinePanAxisJoint), started from the
@@ -421,11 +485,22 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
         pv.push_back(std::move(v));
       }
       const Isometry3d T_head_base0 = nominal.T_robot_head.inverse() * nominal.T_robot_pan;
-      // A refused bundle (too few or degenerate placements) keeps the joint fit with the drawn base,
-      // as an operator would, and says so (pan_axis_status).
+      cal::PanAxisOptions pao;
+      pao.joint = jo;
+      pao.prior_tilt_sigma_rad = cfg.pan_prior_tilt_sigma_rad;
+      pao.prior_shift_sigma_m = cfg.pan_prior_shift_sigma_m;
+      for (double q = -70; q <= 70; q += 10) pao.sigma_pan_rad.push_back(q * kDeg);
+      // A refused bundle (too few or degenerate placements, or a camera pose its own covariance
+      // does not pin down) keeps the joint fit with the drawn base, and says so (pan_axis_status).
       try {
         const auto pj = cal::refinePanAxisJoint(out.rig.thermal_model, T_head_base0, out.rig.T_pan_thermal, pv,
-                                                placement_points, jo);
+                                                placement_points, pao);
+        out.pan_axis_camera_sigma_m = pj.camera_sigma_m;
+        out.pan_axis_camera_sigma_rad = pj.camera_sigma_rad;
+        if (pj.camera_sigma_m > cfg.pan_max_sigma_m || pj.camera_sigma_rad > cfg.pan_max_sigma_rad)
+          throw cal::CalibrationError(cal::CalibrationError::Kind::Degenerate,
+                                      "pan axis bundle: the camera's 1 sigma " + std::to_string(pj.camera_sigma_m * 1e3) +
+                                          " mm, " + std::to_string(pj.camera_sigma_rad * 1e3) + " mrad exceeds its bound");
         out.rig.T_robot_pan = nominal.T_robot_head * pj.T_laser_base;
         out.rig.T_pan_thermal = pj.T_pan_camera;
         out.pan_axis_correction = pj.base_correction;
@@ -436,9 +511,6 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
         out.pan_axis_status = std::string("refused (") + cal::kindName(e.kind()) + "): " + e.what();
       }
     }
-    out.pan_views = int(views.size());
-    out.pan_placements = placement;
-    out.pan_rms_px = r.rms_px;
   }
   return out;
 }
@@ -449,14 +521,48 @@ rc::io::Json calibrationJson(const SimCalibration& calib, const CalibrationError
       .set("thermal_views_found", calib.thermal_views_found)
       .set("pan_views", calib.pan_views)
       .set("pan_rms_px", calib.pan_rms_px)
+      .set("pan_placements", calib.pan_placements)
+      .set("pan_status", calib.pan_status)
+      .set("pan_camera_sigma_mm", calib.pan_camera_sigma_m * 1e3)
+      .set("pan_camera_sigma_mrad", calib.pan_camera_sigma_rad * 1e3)
+      .set("pan_axis_camera_sigma_mm", calib.pan_axis_camera_sigma_m * 1e3)
+      .set("pan_axis_camera_sigma_mrad", calib.pan_axis_camera_sigma_rad * 1e3)
       .set("diag_thermal_fx_rel_error", err.thermal_fx_rel)
       .set("diag_thermal_mount_error_mm", err.thermal_mount_mm)
       .set("diag_thermal_mount_error_deg", err.thermal_mount_deg)
-      .set("diag_thermal_px_error_at_2m", err.thermal_px_at_2m);
+      .set("diag_thermal_px_error_at_2m", err.thermal_px_at_2m)
+      .set("diag_thermal_chain_px_mean", err.thermal_chain_px_mean)
+      .set("diag_thermal_chain_px_max", err.thermal_chain_px_max)
+      .set("diag_thermal_chain_px_mean_worst_pan", err.thermal_chain_px_mean_worst_pan);
   return j;
 }
 
-CalibrationErrors calibrationErrors(const SimRig& est, const SimRig& truth) {
+namespace {
+// Mean and worst image error of the beams the true camera sees at pan q (CalibrationErrors).
+std::pair<double, double> chainPixelError(const SimRig& est, const SimRig& truth, double q) {
+  const Isometry3d Te = (est.T_robot_head.inverse() * est.T_robot_thermal(q)).inverse();
+  const Isometry3d Tt = (truth.T_robot_head.inverse() * truth.T_robot_thermal(q)).inverse();
+  double s = 0, worst = 0;
+  int n = 0;
+  for (double a = 0; a < 2 * M_PI; a += 2.5 * kDeg)
+    for (double th = -135 * kDeg; th <= 135 * kDeg; th += 2.5 * kDeg)
+      for (double r = 1; r <= 4; r += 1) {
+        const auto pt = truth.thermal_model.project(Tt * truth.chain.point(r, th, a));
+        if (!pt || pt->x() < 0 || pt->y() < 0 || pt->x() >= truth.thermal_model.width ||
+            pt->y() >= truth.thermal_model.height)
+          continue;
+        const auto pe = est.thermal_model.project(Te * est.chain.point(r, th, a));
+        if (!pe) continue;
+        const double d = (*pe - *pt).norm();
+        s += d;
+        worst = std::max(worst, d);
+        ++n;
+      }
+  return {n ? s / n : 0.0, worst};
+}
+}  // namespace
+
+CalibrationErrors calibrationErrors(const SimRig& est, const SimRig& truth, double pan_rad) {
   CalibrationErrors e;
   e.laser_shape_mm = rc::calibration::chainShapeError(est.chain, truth.chain, 1.0).max_m * 1e3;
   e.thermal_fx_rel = std::abs(est.thermal_model.fx - truth.thermal_model.fx) / truth.thermal_model.fx;
@@ -484,7 +590,9 @@ CalibrationErrors calibrationErrors(const SimRig& est, const SimRig& truth) {
     e.thermal_mount_mm = std::max(e.thermal_mount_mm, rc::calibration::translationError(Te, Tt) * 1e3);
     e.thermal_mount_deg = std::max(e.thermal_mount_deg, rc::calibration::rotationError(Te, Tt) / kDeg);
     e.thermal_px_at_2m = std::max(e.thermal_px_at_2m, pxError(est.thermal_model, Te, truth.thermal_model, Tt));
+    e.thermal_chain_px_mean_worst_pan = std::max(e.thermal_chain_px_mean_worst_pan, chainPixelError(est, truth, q * kDeg).first);
   }
+  std::tie(e.thermal_chain_px_mean, e.thermal_chain_px_max) = chainPixelError(est, truth, pan_rad);
   return e;
 }
 

@@ -35,6 +35,7 @@
 #include <rc/io/json.hpp>
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -54,6 +55,26 @@ struct SimCalibrationConfig {
   int mount_sweeps = 3;     // parked headings, one full turn each
   int mount_lines = 1440;   // lines per turn (36 s at the UTM-30LX's 25 ms: 0.25 deg per line)
   bool pan_axis = true;     // step 4 also fits the pan base against the laser (refinePanAxisJoint)
+  // Step 4's capture plan: the board's directions in the pan base frame (deg; the experiments pan
+  // over -70..70), each at pan_leans_per_direction of the stand's leans (in turn); the operator
+  // accepts a stand height and distance only where the detector finds the board in the live image.
+  std::vector<double> pan_directions_deg{-70, -50, -30, -10, 10, 30, 50, 70};
+  int pan_leans_per_direction = 2;
+  // The stand's leans for step 4 (deg back). Leaned forward (-15) the aluminium mirrors the warm
+  // ground instead of the cold sky and the board loses its thermal contrast: the detector finds it
+  // in no view (seeds 6 and 101).
+  std::vector<double> pan_leans_deg{35, 10};
+  bool pan_check_detection = true;
+  // The bundle's prior on the pan base against the laser head (the drawing's tolerance; 0 = none).
+  double pan_prior_tilt_sigma_rad = 0;
+  double pan_prior_shift_sigma_m = 0;
+  // Step 4 is refused (the drawing's camera mount kept, pan_axis_status says why) when the fit's
+  // own 1 sigma of the camera pose in the laser frame, at any pan angle over -70..70 deg, exceeds these.
+  double pan_max_sigma_m = 0.005;
+  double pan_max_sigma_rad = 0.003;
+  // Diagnostics only (they read the truth; never in a headline figure): step 4 with the true thermal
+  // lens instead of step 1's.
+  bool diag_true_thermal_lens = false;
   void validate() const;   // throws std::invalid_argument naming the field
 };
 
@@ -71,6 +92,9 @@ struct SimCalibration {
   int extrinsic_boards = 0;
   double extrinsic_rms_px = 0, extrinsic_rms_plane_m = 0;
   int pan_views = 0, pan_placements = 0;
+  std::string pan_status = "off";  // step 4: "fitted", or "refused (...)": the drawing's mount kept
+  double pan_camera_sigma_m = 0, pan_camera_sigma_rad = 0;            // the joint fit's own 1 sigma
+  double pan_axis_camera_sigma_m = 0, pan_axis_camera_sigma_rad = 0;  // the bundle's, worst over -70..70 deg
   double pan_rms_px = 0;                                   // calibratePan's fit (its start)
   double pan_joint_rms_px = 0, pan_joint_rms_plane_m = 0;  // the joint refinement's
 };
@@ -87,14 +111,21 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
 // laser_shape_mm: the worst distance between the same beams' points (1..5 m, all beam and table
 // angles) by the estimated and the true chain after the best rigid alignment (the part of the
 // chain's error that bends the sweep, which no camera calibration can absorb).
+// thermal_chain_px_*: the registration the fusion gets from the calibration alone: every beam
+// (range 1..4 m, beam angles and table angles on a 2.5 deg grid, the same reading through both
+// chains) whose true point the true camera sees, projected through the estimated chain and camera
+// against through the true ones (head frame), mean and worst, at the pan angle `pan_rad` (the
+// board experiment's 70 deg unless set) and worst of the means over -60..60 deg.
 struct CalibrationErrors {
   double laser_shape_mm = 0;
+  double thermal_chain_px_mean = 0, thermal_chain_px_max = 0;  // at pan_rad
+  double thermal_chain_px_mean_worst_pan = 0;                  // worst mean over -60..60 deg
   double thermal_fx_rel = 0, rgb_fx_rel = 0;
   double thermal_mount_mm = 0, thermal_mount_deg = 0;
   double rgb_mount_mm = 0, rgb_mount_deg = 0;
   double thermal_px_at_2m = 0, rgb_px_at_2m = 0;
 };
-CalibrationErrors calibrationErrors(const SimRig& estimate, const SimRig& truth);
+CalibrationErrors calibrationErrors(const SimRig& estimate, const SimRig& truth, double pan_rad = 70 * M_PI / 180);
 
 // The calibration's own figures and, as diag_*, its thermal errors against the truth: the
 // "calibration" object the fusion experiments write (each may add its own keys).

@@ -80,6 +80,21 @@ struct PanJointResult {
   std::vector<rc::geometry::Isometry3d> T_laser_board;        // per placement (object frame)
   double rms_px = 0, rms_plane_m = 0;
   int iterations = 0;
+  // The fit's own quality: the 1 sigma of the camera's pose in the laser frame (position m,
+  // rotation rad), from the inverse normal matrix (the sigmas taken as the data's, the boards
+  // marginalised), worst over the views' pan angles and PanAxisOptions::sigma_pan_rad.
+  double camera_sigma_m = 0, camera_sigma_rad = 0;
+};
+
+// refinePanAxisJoint's options: the residuals' sigmas and loss, and an optional prior on the base's
+// correction D (the drawing's tolerance of the pan base against the laser head: a tilt of its axis
+// and a shift across it), a residual c_i / sigma per component; 0 = no prior.
+struct PanAxisOptions {
+  JointOptions joint;
+  double prior_tilt_sigma_rad = 0;  // on c0, c1
+  double prior_shift_sigma_m = 0;   // on c2, c3
+  std::vector<double> sigma_pan_rad;  // further pan angles at which camera_sigma_* are evaluated
+  void validate() const;              // throws CalibrationError(InvalidInput) naming the field
 };
 
 // views: >= 2 placements, each with >= 2 views at distinct pan angles; laser_points[p]: the laser's
@@ -91,6 +106,12 @@ PanJointResult refinePanAxisJoint(const rc::geometry::CameraModel& camera,
                                   const std::vector<PanJointView>& views,
                                   const std::vector<std::vector<Eigen::Vector3d>>& laser_points,
                                   const JointOptions& options = {});
+PanJointResult refinePanAxisJoint(const rc::geometry::CameraModel& camera,
+                                  const rc::geometry::Isometry3d& T_laser_base0,
+                                  const rc::geometry::Isometry3d& initial_T_pan_camera,
+                                  const std::vector<PanJointView>& views,
+                                  const std::vector<std::vector<Eigen::Vector3d>>& laser_points,
+                                  const PanAxisOptions& options);
 
 // The camera pose in the base frame at a pan angle.
 rc::geometry::Isometry3d panCameraPose(const rc::geometry::Isometry3d& T_pan_camera, double pan_rad);
