@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
     bool exact_chain = false;
     bool true_lens = false;  // diagnostic: the pan step with the true thermal lens
     bool rig_only = false;
-    double prior_tilt = 0, prior_shift = 0;  // --pan-prior TILT_RAD SHIFT_M (SimCalibrationConfig)   // print the error figures only, not the rigs  // diagnostic: the laser's chain and head as drawn (no assembly error there)
+    double prior_tilt = -1, prior_shift = -1;  // --pan-prior TILT_RAD SHIFT_M (0 0: none; default SimCalibrationConfig's)   // print the error figures only, not the rigs  // diagnostic: the laser's chain and head as drawn (no assembly error there)
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
       auto value = [&]() -> std::string {
@@ -79,8 +79,8 @@ int main(int argc, char** argv) {
     cc.scene_file = root + "/etc/scenes/calib-board.scene";
     cc.rgb = rgb;
     cc.diag_true_thermal_lens = true_lens;
-    cc.pan_prior_tilt_sigma_rad = prior_tilt;
-    cc.pan_prior_shift_sigma_m = prior_shift;
+    if (prior_tilt >= 0) cc.pan_prior_tilt_sigma_rad = prior_tilt;
+    if (prior_shift >= 0) cc.pan_prior_shift_sigma_m = prior_shift;
     const ex::SimCalibration est = ex::calibrateSimulatedRig(nominal, truth, seed, cc);
     const auto e = ex::calibrationErrors(est.rig, truth.rig);
     const auto e0 = ex::calibrationErrors(nominal, truth.rig);

@@ -65,9 +65,11 @@ struct SimCalibrationConfig {
   // in no view (seeds 6 and 101).
   std::vector<double> pan_leans_deg{35, 10};
   bool pan_check_detection = true;
-  // The bundle's prior on the pan base against the laser head (the drawing's tolerance; 0 = none).
-  double pan_prior_tilt_sigma_rad = 0;
-  double pan_prior_shift_sigma_m = 0;
+  // The bundle's prior on the pan base against the laser head: the drawing's tolerance (0 = none).
+  // The base's tilt and shift across its axis take up the pan table's own (0.29 deg, 2 mm per axis)
+  // and the laser head's on the robot (0.17 deg, 2 mm): about 6 mrad and 3 mm.
+  double pan_prior_tilt_sigma_rad = 0.006;
+  double pan_prior_shift_sigma_m = 0.003;
   // Step 4 is refused (the drawing's camera mount kept, pan_axis_status says why) when the fit's
   // own 1 sigma of the camera pose in the laser frame, at any pan angle over -70..70 deg, exceeds these.
   double pan_max_sigma_m = 0.005;
