@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 #include <rc/calibration/extrinsics.hpp>
 
+#include <Eigen/Geometry>
+
 #include <cmath>
 #include <string>
 
@@ -74,6 +76,32 @@ TEST(SimRig, CalibrationErrorOfAKnownFocalError) {
   const double dx = 0.4 * truth.thermal_model.width, dy = 0.4 * truth.thermal_model.height;
   EXPECT_NEAR(e.thermal_px_at_2m, 0.01 * std::hypot(dx + 0.5, dy + 0.5), 1e-6);  // from cx = (w - 1) / 2
   EXPECT_NEAR(e.thermal_mount_mm, 0.0, 1e-9);
+}
+
+TEST(SimRig, ChainPixelErrorOfKnownErrors) {
+  // The chain's registration figure: zero for the truth itself; a camera turned by 2 mrad about
+  // its own optical axis moves a point r pixels from the principal point by 2e-3 r (at most the
+  // image's half diagonal, 200 px for 320 x 240: 0.4 px), whatever the laser sees; the laser's
+  // whole sweep moved rigidly with the camera (the head moved on the robot) changes nothing.
+  const ex::SimRig truth = ex::nominalRig(rigFile());
+  const auto zero = ex::calibrationErrors(truth, truth);
+  EXPECT_NEAR(zero.thermal_chain_px_mean, 0.0, 1e-9);
+  EXPECT_NEAR(zero.thermal_chain_px_mean_worst_pan, 0.0, 1e-9);
+  ex::SimRig rolled = truth;
+  Eigen::Isometry3d R = Eigen::Isometry3d::Identity();
+  R.linear() = Eigen::AngleAxisd(2e-3, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  rolled.T_pan_thermal = truth.T_pan_thermal * R;
+  const auto e = ex::calibrationErrors(rolled, truth);
+  EXPECT_GT(e.thermal_chain_px_mean, 0.02);
+  EXPECT_LT(e.thermal_chain_px_max, 2e-3 * std::hypot(160.0, 120.0) + 1e-3);
+  EXPECT_GT(e.thermal_chain_px_max, 0.5 * 2e-3 * std::hypot(160.0, 120.0));
+  ex::SimRig moved = truth;
+  Eigen::Isometry3d M = Eigen::Isometry3d::Identity();
+  M.linear() = Eigen::AngleAxisd(5e-3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  M.translation() = Eigen::Vector3d(0.004, -0.003, 0.002);
+  moved.T_robot_head = truth.T_robot_head * M;
+  moved.T_robot_pan = truth.T_robot_head * M * truth.T_robot_head.inverse() * truth.T_robot_pan;
+  EXPECT_NEAR(ex::calibrationErrors(moved, truth).thermal_chain_px_max, 0.0, 1e-6);
 }
 
 TEST(SimRig, QuantiseRoundsToTheCount) {
