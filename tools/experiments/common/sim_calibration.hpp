@@ -20,11 +20,15 @@
 //     computes them with the calibrated chain)
 //     and an RGB frame; boards found in both, Tsai's linear method, the pose-only refinement with
 //     the plane constraint and the joint refinement;
-//  4. thermal pan mount: the robot at four placements, thermal frames at five pan angles each (the
-//     pan encoder's reading), the board's pose from a laser sweep (the estimated chain) carried into
-//     the pan base by the NOMINAL mounts; calibratePan with those known boards starts T_pan_camera, the joint
-//     refinement of the laser-RGB extrinsics (corners + the laser's points on each board's plane)
-//     with the pan head as the laser's frame gives it (sim_calibration.cpp says why).
+//  4. thermal pan mount (docs/calibration.md, "Capture procedure for the thermal pan mount"): the
+//     board in each of pan_directions_deg (-70..70) at each of pan_leans_deg (35, 10 back), the
+//     robot placed so that the live detector finds it at the middle pan angle; thermal frames at five
+//     pan angles each (the pan encoder's reading), the board's plane from a laser sweep (the
+//     estimated chain); calibratePan with the laser's boards starts the joint refinement (corners +
+//     the laser's points on each board's plane, the pan head as the laser's frame), which starts
+//     refinePanAxisJoint (the pan base against the laser head, with the drawing's tolerance as a
+//     prior). A fit that cannot be trusted (fewer than 3 placements, or its camera 1 sigma beyond
+//     pan_max_sigma_*) is refused and the drawing kept (pan_status, pan_axis_status).
 // What the estimate takes from the rig file, not from calibration: the table's joint in the laser
 // head (its error moves the whole sweep rigidly: the camera calibrations, made against the laser's
 // points, absorb it), the laser's mount along and about the table's axis (the same), the head on the

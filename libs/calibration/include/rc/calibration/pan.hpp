@@ -61,8 +61,9 @@ PanCalibration calibratePan(const rc::geometry::CameraModel& camera, const Board
 // A rotation about the axis and a shift along it are T_pan_camera's (the gauge), so D has four
 // degrees of freedom. Unknowns: c, T_pan_camera and each placement's board pose in the laser frame;
 // residuals: every view's corners (through the camera at its pan reading, / corner_sigma_px) and
-// every placement's laser board points' distance to its board's plane (/ plane_sigma_m), with a
-// Huber loss (JointOptions::huber). Without the base's correction (the drawing's T_laser_base0
+// every placement's laser board points' distance to its board's plane (/ plane_sigma_m; measured
+// along each point's ray from the laser frame's origin when JointOptions::range_residuals), with a
+// Huber loss (JointOptions::huber), and the optional prior on c (PanAxisOptions). Without the base's correction (the drawing's T_laser_base0
 // held), an error of the pan base or of the laser head's tilt against each other stays in every
 // camera pose away from the views' pan angles.
 struct PanJointView {
