@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
     bool exact_chain = false;
     bool true_lens = false;  // diagnostic: the pan step with the true thermal lens
     bool rig_only = false;
+    int bundle_points = -1;  // --pan-bundle-points N (SimCalibrationConfig::pan_bundle_points)
     double prior_tilt = -1, prior_shift = -1;  // --pan-prior TILT_RAD SHIFT_M (0 0: none; default SimCalibrationConfig's)   // print the error figures only, not the rigs  // diagnostic: the laser's chain and head as drawn (no assembly error there)
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -61,6 +62,7 @@ int main(int argc, char** argv) {
       else if (a == "--diag-exact-chain") exact_chain = true;
       else if (a == "--diag-true-thermal-lens") true_lens = true;
       else if (a == "--rig-only") rig_only = true;
+      else if (a == "--pan-bundle-points") bundle_points = std::stoi(value());
       else if (a == "--pan-prior") {
         prior_tilt = std::stod(value());
         prior_shift = std::stod(value());
@@ -79,6 +81,7 @@ int main(int argc, char** argv) {
     cc.scene_file = root + "/etc/scenes/calib-board.scene";
     cc.rgb = rgb;
     cc.diag_true_thermal_lens = true_lens;
+    if (bundle_points >= 0) cc.pan_bundle_points = bundle_points;
     if (prior_tilt >= 0) cc.pan_prior_tilt_sigma_rad = prior_tilt;
     if (prior_shift >= 0) cc.pan_prior_shift_sigma_m = prior_shift;
     const ex::SimCalibration est = ex::calibrateSimulatedRig(nominal, truth, seed, cc);

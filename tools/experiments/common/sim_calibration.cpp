@@ -404,9 +404,10 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       bp.T_sensor_board = nominal.T_robot_pan.inverse() * nominal.T_robot_head * b.pose.T_sensor_board;
       known.push_back(bp);
       const Isometry3d T_base_head = nominal.T_robot_pan.inverse() * nominal.T_robot_head;
-      // The bundle takes up to 1500 of the board's interior points; the joint fit (only its start)
+      // The bundle takes up to pan_bundle_points of the board's interior points; the joint fit (only its start)
       // 300 per view (every view repeats its placement's points: its cost grows with both).
-      placement_points.push_back(cal::interiorPoints(b, 0.02, 0.03, 1500));  // head frame
+      placement_points.push_back(cal::interiorPoints(b, 0.02, 0.03, size_t(cfg.pan_bundle_points)));  // head frame
+      if (debug) std::cerr << "  interior points " << cal::interiorPoints(b, 0.02, 0.03, 0).size() << "\n";
       const auto interior = cal::interiorPoints(b, 0.02, 0.03, 300);
       for (size_t k = 0; k < here.size(); ++k) {
         // The pan head's frame at this view: p_head_frame = Rz(-q) * p_base.

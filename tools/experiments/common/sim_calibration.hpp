@@ -76,6 +76,7 @@ struct SimCalibrationConfig {
   double pan_prior_shift_sigma_m = 0.003;
   // Step 4 is refused (the drawing's camera mount kept, pan_axis_status says why) when the fit's
   // own 1 sigma of the camera pose in the laser frame, at any pan angle over -70..70 deg, exceeds these.
+  int pan_bundle_points = 1500;  // laser points per placement in the pan axis bundle (0 = all)
   double pan_max_sigma_m = 0.005;
   double pan_max_sigma_rad = 0.003;
   // Diagnostics only (they read the truth; never in a headline figure): step 4 with the true thermal
