@@ -34,8 +34,11 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 GOALS = [("fraction_correct", ">=", 0.99), ("fraction_excluded", "<=", 0.10)]
 
 
-def run_seed(exe, d, seed, extra):
+def run_seed(exe, d, seed, extra, reuse=False):
     out = os.path.join(d, "seed-%d.json" % seed)
+    if reuse and os.path.exists(out):
+        with open(out) as f:
+            return json.load(f)
     cmd = ["nice", exe, "--root", ROOT, "--out", out, "--png", os.path.join(d, "seed-%d.png" % seed),
            "--seed", str(seed)] + extra
     r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -52,6 +55,9 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "experiments", "board.json"))
     ap.add_argument("--seeds", default="1..10")
     ap.add_argument("--jobs", type=int, default=1, help="seeds run at once (only on an idle machine)")
+    ap.add_argument("--reuse", action="store_true",
+                    help="take a seed's out/experiments/board/seed-N.json where it exists (seeds run one by one "
+                         "with the same build) instead of running it again")
     ap.add_argument("extra", nargs="*", help="passed to rc-experiment-board (e.g. --rig FILE)")
     a = ap.parse_args()
     try:
@@ -64,7 +70,7 @@ def main():
     d = os.path.join(os.path.dirname(os.path.abspath(a.out)), "board")
     os.makedirs(d, exist_ok=True)
     with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
-        results = list(pool.map(lambda s: run_seed(exe, d, s, a.extra), seeds))
+        results = list(pool.map(lambda s: run_seed(exe, d, s, a.extra, a.reuse), seeds))
     head = SeedTable("board", [Goal(*g) for g in GOALS])
     exact = SeedTable("board, exact calibration", [Goal("diag_exact_calibration_" + k, op, v) for k, op, v in GOALS])
     no_off = SeedTable("board, no clock offset", [Goal("diag_no_clock_offset_" + k, op, v) for k, op, v in GOALS])
@@ -75,7 +81,7 @@ def main():
     res = head.summary()
     res["diag_exact_calibration"] = exact.summary()
     res["diag_no_clock_offset"] = no_off.summary()
-    res["command"] = "tools/rc experiment board --seeds %s" % a.seeds
+    res["command"] = "tools/rc experiment board --seeds %s%s" % (a.seeds, " --reuse" if a.reuse else "")
     with open(a.out, "w") as f:
         json.dump(res, f, indent=2)
         f.write("\n")

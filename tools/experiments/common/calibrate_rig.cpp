@@ -4,6 +4,9 @@
 //
 //   rc-experiment-rig --root REPO [--rig etc/rigs/rotating.conf] [--seed N] [--no-rgb] [--out FILE.json]
 //                     [--diag-exact-chain]   (the laser's chain and head as drawn: what their error costs)
+//                     [--diag-true-thermal-lens] (the pan step with the true thermal lens: what its error costs)
+//                     [--thermal-views N] [--pan-bundle-points N] [--pan-prior TILT_RAD SHIFT_M]
+//                     [--rig-only]           (the figures only, not the three rigs)
 #include "sim_calibration.hpp"
 
 #include <rc/geometry/pose.hpp>
@@ -46,7 +49,8 @@ int main(int argc, char** argv) {
     bool exact_chain = false;
     bool true_lens = false;  // diagnostic: the pan step with the true thermal lens
     bool rig_only = false;
-    int bundle_points = -1;  // --pan-bundle-points N (SimCalibrationConfig::pan_bundle_points)
+    int bundle_points = -1;
+    int thermal_views = -1;  // --thermal-views N (SimCalibrationConfig::thermal_views)  // --pan-bundle-points N (SimCalibrationConfig::pan_bundle_points)
     double prior_tilt = -1, prior_shift = -1;  // --pan-prior TILT_RAD SHIFT_M (0 0: none; default SimCalibrationConfig's)   // print the error figures only, not the rigs  // diagnostic: the laser's chain and head as drawn (no assembly error there)
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -63,6 +67,7 @@ int main(int argc, char** argv) {
       else if (a == "--diag-true-thermal-lens") true_lens = true;
       else if (a == "--rig-only") rig_only = true;
       else if (a == "--pan-bundle-points") bundle_points = std::stoi(value());
+      else if (a == "--thermal-views") thermal_views = std::stoi(value());
       else if (a == "--pan-prior") {
         prior_tilt = std::stod(value());
         prior_shift = std::stod(value());
@@ -82,6 +87,7 @@ int main(int argc, char** argv) {
     cc.rgb = rgb;
     cc.diag_true_thermal_lens = true_lens;
     if (bundle_points >= 0) cc.pan_bundle_points = bundle_points;
+    if (thermal_views > 0) cc.thermal_views = thermal_views;
     if (prior_tilt >= 0) cc.pan_prior_tilt_sigma_rad = prior_tilt;
     if (prior_shift >= 0) cc.pan_prior_shift_sigma_m = prior_shift;
     const ex::SimCalibration est = ex::calibrateSimulatedRig(nominal, truth, seed, cc);
