@@ -7,6 +7,7 @@
 //                     [--diag-true-thermal-lens] (the pan step with the true thermal lens: what its error costs)
 //                     [--thermal-views N] [--pan-bundle-points N] [--pan-prior TILT_RAD SHIFT_M]
 //                     [--rig-only]           (the figures only, not the three rigs)
+//   RC_PAN_DEBUG=1: one line per pan placement on stderr (lean, height, views found, or why none)
 #include "sim_calibration.hpp"
 
 #include <rc/geometry/pose.hpp>

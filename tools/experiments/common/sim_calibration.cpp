@@ -10,7 +10,6 @@
 #include <rc/simulation/render.hpp>
 #include <rc/simulation/scene.hpp>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <Eigen/SVD>
@@ -172,6 +171,7 @@ void SimCalibrationConfig::validate() const {
   if (leans_deg.empty()) throw std::invalid_argument("SimCalibrationConfig.leans_deg needs a lean");
   if (pan_leans_deg.empty()) throw std::invalid_argument("SimCalibrationConfig.pan_leans_deg needs a lean");
   if (pan_directions_deg.empty()) throw std::invalid_argument("SimCalibrationConfig.pan_directions_deg needs a direction");
+  if (pan_bundle_points < 0) throw std::invalid_argument("SimCalibrationConfig.pan_bundle_points must be >= 0");
   if (pan_leans_per_direction < 1) throw std::invalid_argument("SimCalibrationConfig.pan_leans_per_direction must be >= 1");
   if (!(pan_prior_tilt_sigma_rad >= 0) || !(pan_prior_shift_sigma_m >= 0))
     throw std::invalid_argument("SimCalibrationConfig.pan_prior_*_sigma must be >= 0");
@@ -304,7 +304,7 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
 
   // 4. The thermal camera on its pan table.
   {
-    const bool debug = std::getenv("RC_PAN_DEBUG") != nullptr;
+    const bool debug = std::getenv("RC_PAN_DEBUG") != nullptr;  // one line per placement on stderr
     std::mt19937_64 rng(seed * 104729 + 3);
     std::uniform_real_distribution<double> u(0, 1);
     rc::sim::LaserModel plm = lm;
@@ -373,7 +373,6 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
         const cv::Mat img = renderThermal8(*stand->renderer, truth.thermal_model, sensor, T_world_cam,
                                            std::int64_t(placement * 10 + k + 3) * 125000 + 40'000'000);
         const auto ib = cal::detectBoardInImage(img, kBoard, kMargin, out.rig.thermal_model);
-        if (debug && !ib) cv::imwrite("/tmp/pan_fail_" + std::to_string(int(a)) + "_" + std::to_string(k + 2) + ".png", img);
         if (!ib) continue;
         cal::PanView v;
         v.pan_rad = q_read;
@@ -391,14 +390,8 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       try {
         b = cal::detectBoardInSweep(grid, cal::RectBoard{0.30, 0.40});
       } catch (const cal::CalibrationError& e) {
-        if (debug) std::cerr << "  laser board not found: " << e.what() << "\n";
+        if (debug) std::cerr << "pan placement a=" << a << ": laser board not found: " << e.what() << "\n";
         continue;
-      }
-      if (debug) {
-        const Isometry3d T_head_board_true =
-            (T_world_robot * truth.T_robot_head).inverse() * stand->bt.T_world_face;
-        std::cerr << "  laser board centre " << b.pose.T_sensor_board.translation().transpose() << " truth face "
-                  << T_head_board_true.translation().transpose() << "\n";
       }
       cal::BoardPose bp = b.pose;
       bp.T_sensor_board = nominal.T_robot_pan.inverse() * nominal.T_robot_head * b.pose.T_sensor_board;
@@ -407,7 +400,6 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       // The bundle takes up to pan_bundle_points of the board's interior points; the joint fit (only its start)
       // 300 per view (every view repeats its placement's points: its cost grows with both).
       placement_points.push_back(cal::interiorPoints(b, 0.02, 0.03, size_t(cfg.pan_bundle_points)));  // head frame
-      if (debug) std::cerr << "  interior points " << cal::interiorPoints(b, 0.02, 0.03, 0).size() << "\n";
       const auto interior = cal::interiorPoints(b, 0.02, 0.03, 300);
       for (size_t k = 0; k < here.size(); ++k) {
         // The pan head's frame at this view: p_head_frame = Rz(-q) * p_base.
