@@ -20,11 +20,15 @@
 //     computes them with the calibrated chain)
 //     and an RGB frame; boards found in both, Tsai's linear method, the pose-only refinement with
 //     the plane constraint and the joint refinement;
-//  4. thermal pan mount: the robot at four placements, thermal frames at five pan angles each (the
-//     pan encoder's reading), the board's pose from a laser sweep (the estimated chain) carried into
-//     the pan base by the NOMINAL mounts; calibratePan with those known boards starts T_pan_camera, the joint
-//     refinement of the laser-RGB extrinsics (corners + the laser's points on each board's plane)
-//     with the pan head as the laser's frame gives it (sim_calibration.cpp says why).
+//  4. thermal pan mount (docs/calibration.md, "Capture procedure for the thermal pan mount"): the
+//     board in each of pan_directions_deg (-70..70) at each of pan_leans_deg (35, 10 back), the
+//     robot placed so that the live detector finds it at the middle pan angle; thermal frames at five
+//     pan angles each (the pan encoder's reading), the board's plane from a laser sweep (the
+//     estimated chain); calibratePan with the laser's boards starts the joint refinement (corners +
+//     the laser's points on each board's plane, the pan head as the laser's frame), which starts
+//     refinePanAxisJoint (the pan base against the laser head, with the drawing's tolerance as a
+//     prior). A fit that cannot be trusted (fewer than 3 placements, or its camera 1 sigma beyond
+//     pan_max_sigma_*) is refused and the drawing kept (pan_status, pan_axis_status).
 // What the estimate takes from the rig file, not from calibration: the table's joint in the laser
 // head (its error moves the whole sweep rigidly: the camera calibrations, made against the laser's
 // points, absorb it), the laser's mount along and about the table's axis (the same), the head on the
@@ -35,6 +39,7 @@
 #include <rc/io/json.hpp>
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -54,6 +59,29 @@ struct SimCalibrationConfig {
   int mount_sweeps = 3;     // parked headings, one full turn each
   int mount_lines = 1440;   // lines per turn (36 s at the UTM-30LX's 25 ms: 0.25 deg per line)
   bool pan_axis = true;     // step 4 also fits the pan base against the laser (refinePanAxisJoint)
+  // Step 4's capture plan: the board's directions in the pan base frame (deg; the experiments pan
+  // over -70..70), each at pan_leans_per_direction of the stand's leans (in turn); the operator
+  // accepts a stand height and distance only where the detector finds the board in the live image.
+  std::vector<double> pan_directions_deg{-70, -50, -30, -10, 10, 30, 50, 70};
+  int pan_leans_per_direction = 2;
+  // The stand's leans for step 4 (deg back). Leaned forward (-15) the aluminium mirrors the warm
+  // ground instead of the cold sky and the board loses its thermal contrast: the detector finds it
+  // in no view (seeds 6 and 101).
+  std::vector<double> pan_leans_deg{35, 10};
+  bool pan_check_detection = true;
+  // The bundle's prior on the pan base against the laser head: the drawing's tolerance (0 = none).
+  // The base's tilt and shift across its axis take up the pan table's own (0.29 deg, 2 mm per axis)
+  // and the laser head's on the robot (0.17 deg, 2 mm): about 6 mrad and 3 mm.
+  double pan_prior_tilt_sigma_rad = 0.006;
+  double pan_prior_shift_sigma_m = 0.003;
+  // Step 4 is refused (the drawing's camera mount kept, pan_axis_status says why) when the fit's
+  // own 1 sigma of the camera pose in the laser frame, at any pan angle over -70..70 deg, exceeds these.
+  int pan_bundle_points = 1500;  // laser points per placement in the pan axis bundle (0 = all)
+  double pan_max_sigma_m = 0.005;
+  double pan_max_sigma_rad = 0.003;
+  // Diagnostics only (they read the truth; never in a headline figure): step 4 with the true thermal
+  // lens instead of step 1's.
+  bool diag_true_thermal_lens = false;
   void validate() const;   // throws std::invalid_argument naming the field
 };
 
@@ -71,6 +99,9 @@ struct SimCalibration {
   int extrinsic_boards = 0;
   double extrinsic_rms_px = 0, extrinsic_rms_plane_m = 0;
   int pan_views = 0, pan_placements = 0;
+  std::string pan_status = "off";  // step 4: "fitted", or "refused (...)": the drawing's mount kept
+  double pan_camera_sigma_m = 0, pan_camera_sigma_rad = 0;            // the joint fit's own 1 sigma
+  double pan_axis_camera_sigma_m = 0, pan_axis_camera_sigma_rad = 0;  // the bundle's, worst over -70..70 deg
   double pan_rms_px = 0;                                   // calibratePan's fit (its start)
   double pan_joint_rms_px = 0, pan_joint_rms_plane_m = 0;  // the joint refinement's
 };
@@ -87,14 +118,21 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
 // laser_shape_mm: the worst distance between the same beams' points (1..5 m, all beam and table
 // angles) by the estimated and the true chain after the best rigid alignment (the part of the
 // chain's error that bends the sweep, which no camera calibration can absorb).
+// thermal_chain_px_*: the registration the fusion gets from the calibration alone: every beam
+// (range 1..4 m, beam angles and table angles on a 2.5 deg grid, the same reading through both
+// chains) whose true point the true camera sees, projected through the estimated chain and camera
+// against through the true ones (head frame), mean and worst, at the pan angle `pan_rad` (the
+// board experiment's 70 deg unless set) and worst of the means over -60..60 deg.
 struct CalibrationErrors {
   double laser_shape_mm = 0;
+  double thermal_chain_px_mean = 0, thermal_chain_px_max = 0;  // at pan_rad
+  double thermal_chain_px_mean_worst_pan = 0;                  // worst mean over -60..60 deg
   double thermal_fx_rel = 0, rgb_fx_rel = 0;
   double thermal_mount_mm = 0, thermal_mount_deg = 0;
   double rgb_mount_mm = 0, rgb_mount_deg = 0;
   double thermal_px_at_2m = 0, rgb_px_at_2m = 0;
 };
-CalibrationErrors calibrationErrors(const SimRig& estimate, const SimRig& truth);
+CalibrationErrors calibrationErrors(const SimRig& estimate, const SimRig& truth, double pan_rad = 70 * M_PI / 180);
 
 // The calibration's own figures and, as diag_*, its thermal errors against the truth: the
 // "calibration" object the fusion experiments write (each may add its own keys).
