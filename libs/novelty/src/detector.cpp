@@ -1,8 +1,7 @@
 #include <rc/novelty/detector.hpp>
 
 #include <nanoflann.hpp>
-#include <tbb/parallel_for.h>
-#include <tbb/parallel_invoke.h>
+#include "parallel.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -101,7 +100,7 @@ Eigen::Isometry3d refineAlignment(const VoxelPyramid& ref, const VoxelPyramid& c
     std::vector<Eigen::Matrix<double, 6, 6>> Hs(nb);
     std::vector<Eigen::Matrix<double, 6, 1>> gs(nb);
     std::vector<int> cnt(nb);
-    tbb::parallel_for(size_t(0), nb, [&](size_t b) {
+    par::forEach(size_t(0), nb, [&](size_t b) {
       Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
       Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
       int c = 0;
@@ -339,7 +338,7 @@ OneWay oneWay(const VoxelPyramid& A, const VoxelPyramid& B, const Points& b_poin
   const auto& vitems = L0.point_items;
   const double k2 = k * k;
   std::vector<uint8_t> vox_changed(L0.size(), 0);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, L0.size(), 64), [&](const auto& r) {
+  par::forRange(0, L0.size(), 64, [&](const auto& r) {
     for (size_t v = r.begin(); v != r.end(); ++v) {
       if (!novel[owner[v]]) continue;
       for (int q = vstart[v]; q < vstart[v + 1]; ++q) {
@@ -448,7 +447,7 @@ class SeenThrough {
       : bin_(bin_deg * M_PI / 180), naz_(int(std::ceil(2 * M_PI / bin_))), nel_(int(std::ceil(M_PI / bin_)) + 1) {
     for (const auto& o : origins) origins_.push_back(T_origins ? Eigen::Vector3f(*T_origins * o) : o);
     far_.assign(origins_.size() * size_t(naz_) * size_t(nel_), 0.0f);
-    tbb::parallel_for(size_t(0), origins_.size(), [&](size_t k) {
+    par::forEach(size_t(0), origins_.size(), [&](size_t k) {
       float* img = &far_[k * size_t(naz_) * size_t(nel_)];
       for (const auto& q0 : map) {
         if (!q0.allFinite()) continue;
@@ -529,7 +528,7 @@ DetectionResult detectImpl(const Points& reference, const Points& current_in, co
   if (finite(current_in) < 50) throw NoveltyError("current: fewer than 50 finite points");
   DetectionResult res;
   VoxelPyramid ref, cur;
-  tbb::parallel_invoke([&] { ref = buildPyramid(reference, cfg.voxel_m, cfg.levels); },
+  par::invoke([&] { ref = buildPyramid(reference, cfg.voxel_m, cfg.levels); },
                        [&] { cur = buildPyramid(current_in, cfg.voxel_m, cfg.levels); });
   const double t_pyr = since(t0);
   const double sig_r = measureNoise(ref.levels[0]), sig_c = measureNoise(cur.levels[0]);
@@ -539,7 +538,7 @@ DetectionResult detectImpl(const Points& reference, const Points& current_in, co
   // the reference frame. The reference's plane index does not depend on it: built meanwhile.
   std::unique_ptr<PlaneIndex> ref_planes;
   std::optional<Eigen::Isometry3f> Tcur;
-  tbb::parallel_invoke([&] { ref_planes = std::make_unique<PlaneIndex>(ref.levels[0]); },
+  par::invoke([&] { ref_planes = std::make_unique<PlaneIndex>(ref.levels[0]); },
                        [&] {
                          if (cfg.refine_alignment && cfg.align_iterations > 0)
                            res.T_reference_current = refineAlignment(ref, cur, cfg.align_iterations, sigma);
@@ -561,7 +560,7 @@ DetectionResult detectImpl(const Points& reference, const Points& current_in, co
   // The two directions are independent: appeared (current against the reference) and
   // disappeared (reference against the current).
   OneWay ap, dis;
-  tbb::parallel_invoke(
+  par::invoke(
       [&] { ap = oneWay(ref, cur, current_in, Tcur ? &*Tcur : nullptr, *ref_planes, cfg, sigma, gs); },
       [&] {
         if (!cfg.detect_disappeared) return;
@@ -584,7 +583,7 @@ DetectionResult detectImpl(const Points& reference, const Points& current_in, co
     if (other_views.empty()) return;
     const SeenThrough st(other, T_other, other_views, T_other, views->bin_deg);
     const double margin = std::max(views->margin_m, 3 * sigma);
-    tbb::parallel_for(size_t(0), changed.size(), [&](size_t i) {
+    par::forEach(size_t(0), changed.size(), [&](size_t i) {
       if (changed[i] && !st.seenThrough(T_pts ? Eigen::Vector3f(*T_pts * pts[i]) : pts[i], margin)) changed[i] = 0;
     });
     const VoxelLevel& L = pyr.levels[0];
@@ -642,7 +641,7 @@ DetectionResult detectImpl(const Points& reference, const Points& current_in, co
     ss.noise_sigma_m = std::max(0.003, res.noise_sigma_m);
     SupportSettings sup = cfg.support;
     sup.sigma_m = std::max(0.003, res.noise_sigma_m);
-    tbb::parallel_for(size_t(0), res.objects.size(), [&](size_t i) {
+    par::forEach(size_t(0), res.objects.size(), [&](size_t i) {
       auto& o = res.objects[i];
       if (o.points.size() < 30) return;
       std::vector<Eigen::Vector3d> p(o.points.size());

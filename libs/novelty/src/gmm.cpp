@@ -1,6 +1,6 @@
 #include <rc/novelty/gmm.hpp>
 
-#include <tbb/parallel_for.h>
+#include "parallel.hpp"
 
 #include <Eigen/Cholesky>
 #include <algorithm>
@@ -209,7 +209,7 @@ double eStep(const std::vector<Eigen::Vector3d>& x, const FloatPoints& f, const 
   const size_t nb = (x.size() + kBlock - 1) / kBlock;
   const Screen scr = makeScreen(P, f);
   std::vector<Stats> blocks(nb);
-  tbb::parallel_for(size_t(0), nb, [&](size_t b) {
+  par::forEach(size_t(0), nb, [&](size_t b) {
     Stats& st = blocks[b];
     st.reset(k);
     std::vector<double> lp(k);
@@ -359,7 +359,7 @@ Mixture kmeansppInit(const std::vector<Eigen::Vector3d>& x, const std::vector<do
   // Three Lloyd iterations, then Gaussians from the hard partition.
   std::vector<int> lab(n, 0);
   for (int it = 0; it < 4; ++it) {
-    tbb::parallel_for(size_t(0), n, [&](size_t i) {
+    par::forEach(size_t(0), n, [&](size_t i) {
       double best = std::numeric_limits<double>::infinity();
       for (int j = 0; j < k; ++j) {
         const double d = (x[i] - centres[j]).squaredNorm();
@@ -449,7 +449,7 @@ std::vector<int> assign(const Mixture& m, const std::vector<Eigen::Vector3d>& x)
   const FloatPoints f = floatPoints(x);
   const Screen scr = makeScreen(P, f);
   std::vector<int> out(x.size(), -1);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, x.size(), 512), [&](const auto& r) {
+  par::forRange(0, x.size(), 512, [&](const auto& r) {
     std::vector<float> lpf(scr.kp);
     std::vector<uint8_t> flag(scr.kp);
     std::vector<int> cand(scr.kp);
@@ -495,15 +495,13 @@ PyramidFit fitPyramid(const VoxelPyramid& pyr, const PyramidFitSettings& s) {
   if (ks.empty()) ks.push_back(std::max(1, int(L.size() / 10)));
   // Candidates in pairs, in parallel; stop once BIC has risen twice in a row.
   std::vector<EmResult> fits(ks.size());
-  std::vector<bool> done(ks.size(), false);
   int best = -1, rises = 0;
   for (size_t i = 0; i < ks.size() && rises < 2; i += 2) {
     const size_t hi = std::min(ks.size(), i + 2);
-    tbb::parallel_for(i, hi, [&](size_t c) {
+    par::forEach(i, hi, [&](size_t c) {
       EmSettings e = s.em;
       e.seed = s.em.seed * 1000003ULL + uint64_t(ks[c]);
       fits[c] = fitEm(L.centroid, w, ks[c], nullptr, e);
-      done[c] = true;
     });
     for (size_t c = i; c < hi; ++c) {
       out.bic_curve.push_back({ks[c], fits[c].bic});

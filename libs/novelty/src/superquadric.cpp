@@ -1,7 +1,7 @@
 #include <rc/novelty/superquadric.hpp>
 #include <rc/novelty/voxel.hpp>
 
-#include <tbb/parallel_for.h>
+#include "parallel.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -232,14 +232,14 @@ SuperquadricParams fitFromStarts(const std::vector<Eigen::Vector3d>& p, const st
   SuperquadricSettings quick = s;
   quick.max_iterations = 12;
   std::vector<FitOut> fits(starts.size());
-  tbb::parallel_for(size_t(0), starts.size(),
+  par::forEach(size_t(0), starts.size(),
                     [&](size_t i) { fits[i] = lm(few, starts[i].pm, starts[i].x, quick, diameter); });
   std::vector<size_t> order(fits.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return fits[a].cost < fits[b].cost; });
   const size_t keep = std::min<size_t>(3, order.size());
   std::vector<FitOut> final_fits(keep);
-  tbb::parallel_for(size_t(0), keep, [&](size_t i) {
+  par::forEach(size_t(0), keep, [&](size_t i) {
     const FitOut& f0 = fits[order[i]];
     final_fits[i] = lm(p, f0.pm, f0.x, s, diameter);
   });

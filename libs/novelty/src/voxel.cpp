@@ -1,7 +1,6 @@
 #include <rc/novelty/voxel.hpp>
 
-#include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
+#include "parallel.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -78,7 +77,7 @@ uint64_t* radixSort(uint64_t* a, uint64_t* tmp, size_t n, int lo, int nbits) {
   for (int p = 0; p < passes; ++p) {
     const int shift = lo + p * digit;
     const uint64_t mask = radix - 1;
-    tbb::parallel_for(size_t(0), nchunks, [&](size_t c) {
+    par::forEach(size_t(0), nchunks, [&](size_t c) {
       size_t* h = &hist[c * radix];
       std::fill(h, h + radix, 0);
       const size_t end = std::min(n, (c + 1) * kChunk);
@@ -98,7 +97,7 @@ uint64_t* radixSort(uint64_t* a, uint64_t* tmp, size_t n, int lo, int nbits) {
       if (col == n) trivial = true;  // every key has this digit: the pass is the identity
     }
     if (trivial) continue;
-    tbb::parallel_for(size_t(0), nchunks, [&](size_t c) {
+    par::forEach(size_t(0), nchunks, [&](size_t c) {
       size_t* h = &hist[c * radix];
       const size_t end = std::min(n, (c + 1) * kChunk);
       for (size_t i = c * kChunk; i < end; ++i) tmp[h[(a[i] >> shift) & mask]++] = a[i];
@@ -118,7 +117,7 @@ Grouping groupByCell(size_t n, double inv_h, const Pos& pos) {
     size_t valid = 0;
   };
   std::vector<Box> boxes(nchunks);
-  tbb::parallel_for(size_t(0), nchunks, [&](size_t c) {
+  par::forEach(size_t(0), nchunks, [&](size_t c) {
     Box& b = boxes[c];
     const size_t end = std::min(n, (c + 1) * kChunk);
     for (size_t i = c * kChunk; i < end; ++i) {
@@ -156,7 +155,7 @@ Grouping groupByCell(size_t n, double inv_h, const Pos& pos) {
     Scratch& sc = scratch();
     sc.ensure(nvalid);
     uint64_t* keys = sc.a.get();
-    tbb::parallel_for(size_t(0), nchunks, [&](size_t c) {
+    par::forEach(size_t(0), nchunks, [&](size_t c) {
       size_t o = offset[c];
       const size_t end = std::min(n, (c + 1) * kChunk);
       for (size_t i = c * kChunk; i < end; ++i) {
@@ -170,7 +169,7 @@ Grouping groupByCell(size_t n, double inv_h, const Pos& pos) {
     // Items and run starts, per chunk, concatenated in order.
     const size_t vchunks = (nvalid + kChunk - 1) / kChunk;
     std::vector<std::vector<size_t>> runs(vchunks);
-    tbb::parallel_for(size_t(0), vchunks, [&](size_t c) {
+    par::forEach(size_t(0), vchunks, [&](size_t c) {
       const size_t end = std::min(nvalid, (c + 1) * kChunk);
       for (size_t i = c * kChunk; i < end; ++i) {
         g.items[i] = int(keys[i] & imask);
@@ -183,7 +182,7 @@ Grouping groupByCell(size_t n, double inv_h, const Pos& pos) {
     for (const auto& r : runs) g.starts.insert(g.starts.end(), r.begin(), r.end());
   } else {
     std::vector<std::pair<uint64_t, uint32_t>> keyed(nvalid);
-    tbb::parallel_for(size_t(0), nchunks, [&](size_t c) {
+    par::forEach(size_t(0), nchunks, [&](size_t c) {
       size_t o = offset[c];
       const size_t end = std::min(n, (c + 1) * kChunk);
       for (size_t i = c * kChunk; i < end; ++i) {
@@ -192,7 +191,7 @@ Grouping groupByCell(size_t n, double inv_h, const Pos& pos) {
         if (q.ok) keyed[o++] = {keyOf(q), uint32_t(i)};
       }
     });
-    tbb::parallel_sort(keyed.begin(), keyed.end());
+    par::sort(keyed.begin(), keyed.end());
     for (size_t i = 0; i < nvalid; ++i) {
       g.items[i] = int(keyed[i].second);
       if (i == 0 || keyed[i].first != keyed[i - 1].first) g.starts.push_back(i);
@@ -232,7 +231,7 @@ VoxelPyramid buildPyramid(const Points& points, double h0, int nlevels) {
     L.eigenvalues.resize(nv);
     L.normal.resize(nv);
     L.point_start.resize(nv + 1);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 512), [&](const auto& r) {
+    par::forRange(0, nv, 512, [&](const auto& r) {
       for (size_t v = r.begin(); v != r.end(); ++v) {
         Eigen::Vector3d s = Eigen::Vector3d::Zero();
         Eigen::Matrix3d ss = Eigen::Matrix3d::Zero();
