@@ -76,7 +76,8 @@ void TargetDetectOptions::validate() const {
 
 void TargetCalibrateOptions::validate() const {
   if (min_views < 1) throw std::invalid_argument("calibrate: min_views must be >= 1");
-  if (!(corner_outlier_px > 0 && corner_outlier_factor > 1)) throw std::invalid_argument("calibrate: corner_outlier_*");
+  if (!(corner_outlier_px > 0)) throw std::invalid_argument("calibrate: corner_outlier_px must be > 0");
+  if (!(corner_outlier_sigmas > 1)) throw std::invalid_argument("calibrate: corner_outlier_sigmas must be > 1");
   if (!(view_outlier_px > 0 && view_outlier_factor > 1)) throw std::invalid_argument("calibrate: view_outlier_*");
   if (min_corners < 4) throw std::invalid_argument("calibrate: min_corners must be >= 4");
   if (max_rounds < 1) throw std::invalid_argument("calibrate: max_rounds must be >= 1");
@@ -676,10 +677,15 @@ TargetCalibration calibrateTargets(const std::vector<TargetView>& views, const T
   bool changed = true;
   if (!opt.reject_outliers) changed = false, solve();
   for (int round = 0; round < opt.max_rounds && changed; ++round) {
-    const double rms = solve();
+    solve();
     changed = false;
-    // Corners: judged against this solution (a corner dropped earlier may come back).
-    const double corner_thr = std::max(opt.corner_outlier_px, opt.corner_outlier_factor * rms);
+    // Corners: judged against this solution (a corner dropped earlier may come back), at a
+    // multiple of the noise from the median residual of every corner of the active views.
+    std::vector<double> all_res;
+    for (size_t i : order) all_res.insert(all_res.end(), res[i].begin(), res[i].end());
+    std::nth_element(all_res.begin(), all_res.begin() + long(all_res.size() / 2), all_res.end());
+    const double sigma = all_res.empty() ? 0.0 : all_res[all_res.size() / 2] / 1.1774;
+    const double corner_thr = std::max(opt.corner_outlier_px, opt.corner_outlier_sigmas * sigma);
     std::vector<double> view_rms;
     for (size_t i : order) {
       int kept = 0;

@@ -13,16 +13,17 @@ target_compile_definitions(test_calibration PRIVATE RC_SHARED_DATA_DIR="${CMAKE_
 target_compile_definitions(test_target PRIVATE RC_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data")
 
 # The command-line tool: the real set end to end (skipped, code 77, where the data is absent), and
-# bad input giving a non-zero exit. With outlier rejection (the default) left02 goes: its RMS is
-# 0.67 px against a median of 0.19 px over the others (5 of its corners beyond 1.5 px); with
-# --keep-outliers every view is used, as in OpenCV's sample.
+# bad input giving a non-zero exit. With outlier rejection (the default) left02's bad corners go
+# (5 of them beyond 1.5 px; the corner rule is 3.4 x the noise from the median residual, 0.45 px
+# here): 48 of its 54 are kept, at 0.15 px; with --keep-outliers every corner is used, as in
+# OpenCV's sample.
 set(rc_calib_data "${CMAKE_SOURCE_DIR}/../shared/data/opencv-chessboard")
 add_test(NAME rc_calibrate_cli_real
   COMMAND sh -c "[ -f '${rc_calib_data}/left01.jpg' ] || { echo 'real data absent: skipped'; exit 77; }; \
 '$<TARGET_FILE:rc-calibrate>' intrinsics --images '${rc_calib_data}/left*.jpg' --board 9x6 --square 0.025 \
 --fix-aspect --out '${CMAKE_CURRENT_BINARY_DIR}/left_cli.yml' > '${CMAKE_CURRENT_BINARY_DIR}/left_cli.log' || exit 1; \
-cat '${CMAKE_CURRENT_BINARY_DIR}/left_cli.log'; grep -q 'used 12 of 13 images (0 without a board, 1 rejected' '${CMAKE_CURRENT_BINARY_DIR}/left_cli.log' && \
-grep -q 'left02.jpg NOT .*rejected: reprojection' '${CMAKE_CURRENT_BINARY_DIR}/left_cli.log' && \
+cat '${CMAKE_CURRENT_BINARY_DIR}/left_cli.log'; grep -q 'used 13 of 13 images (0 without a board, 0 rejected' '${CMAKE_CURRENT_BINARY_DIR}/left_cli.log' && \
+grep -Eq 'left02.jpg used +4[0-9]/ 54 corners' '${CMAKE_CURRENT_BINARY_DIR}/left_cli.log' && \
 grep -q '^camera_matrix:' '${CMAKE_CURRENT_BINARY_DIR}/left_cli.yml' || exit 1; \
 '$<TARGET_FILE:rc-calibrate>' intrinsics --images '${rc_calib_data}/left*.jpg' --board 9x6 --square 0.025 \
 --fix-aspect --keep-outliers --out '${CMAKE_CURRENT_BINARY_DIR}/left_cli_all.yml' | grep -q 'used 13 of 13 images'")

@@ -378,7 +378,14 @@ TEST(TargetCalibrate, PartialViewsAndARejectedOutlierView) {
   EXPECT_EQ(r.found, 16);
   EXPECT_FALSE(r.views[3].used) << r.views[3].reason;
   EXPECT_TRUE(r.views[7].used);
-  EXPECT_EQ(r.views[7].corners_used, r.views[7].corners - 1);
+  // The gross corner goes; the 3.4 sigma rule also drops 0.3 % of good corners (a Rayleigh
+  // tail), so at most one more of its ~56, and at most 1 % over every used view.
+  EXPECT_LE(r.views[7].corners_used, r.views[7].corners - 1);
+  EXPECT_GE(r.views[7].corners_used, r.views[7].corners - 2);
+  int corners = 0, kept = 0;
+  for (const auto& v : r.views)
+    if (v.used) corners += v.corners, kept += v.corners_used;
+  EXPECT_GE(kept, 0.99 * corners - 1) << kept << " of " << corners;
   EXPECT_FALSE(r.views[16].used);
   EXPECT_EQ(r.used, 15);
   EXPECT_LT(r.result.mean_error, 0.15);  // 0.1 px noise
@@ -443,9 +450,10 @@ TEST(TargetReal, ThermalCodedBoardMeetsTheIssueGoals) {
   EXPECT_LE(r.result.mean_error, 0.5);
   EXPECT_GE(r.used, int(0.8 * double(paths.size())));
   // Stability: calibrations on random halves (10 seeded splits). The goal is 1 % between the two
-  // halves' fx, fy, cx, cy; the median split measures 0.97 % and the worst 1.6 % (cy: 15 views
-  // fix the principal point to about +-1 px), so the median is held to 1.2 % and every split to
-  // 2.5 % (the tolerance: the splits' own scatter).
+  // halves' fx, fy, cx, cy; the median split measures 0.79 % and the worst 1.24 % (the principal
+  // point: 15 views fix it to about +-0.9 px, cv::calibrateCamera's own standard deviation), so
+  // the median is held to the goal and every split to 1.8 % (the tolerance: the splits' own
+  // scatter; the old corner rule, max(1 px, 4 x RMS), gave 0.97 % and 1.6 %).
   std::mt19937_64 rng(16);
   std::vector<double> spread;
   for (int split = 0; split < 10; ++split) {
@@ -461,8 +469,8 @@ TEST(TargetReal, ThermalCodedBoardMeetsTheIssueGoals) {
   std::sort(spread.begin(), spread.end());
   std::printf("real thermal: half-split spread median %.2f %%, worst %.2f %%\n", 0.5 * (spread[4] + spread[5]),
               spread.back());
-  EXPECT_LE(0.5 * (spread[4] + spread[5]), 1.2);
-  EXPECT_LE(spread.back(), 2.5);
+  EXPECT_LE(0.5 * (spread[4] + spread[5]), 1.0);
+  EXPECT_LE(spread.back(), 1.8);
 }
 
 }  // namespace

@@ -291,6 +291,9 @@ struct RealThermal {
   int images = 0, found = 0, identified = 0, used = 0;
   cal::Result result;
   double half_spread_median_pct = 0, half_spread_max_pct = 0;
+  // Per parameter (fx, fy, cx, cy): median and worst over the splits of the relative difference
+  // between the two halves (% of the parameter itself, as the goal's "within 1 % of each other").
+  double param_median_pct[4] = {0, 0, 0, 0}, param_max_pct[4] = {0, 0, 0, 0};
 };
 
 RealThermal realThermal(const std::string& dir) {
@@ -314,7 +317,7 @@ RealThermal realThermal(const std::string& dir) {
   out.result = all.result;
   out.used = all.used;
   std::mt19937_64 rng(16);
-  std::vector<double> spread;
+  std::vector<double> spread, per[4];
   for (int split = 0; split < 20; ++split) {
     std::vector<size_t> idx(views.size());
     for (size_t i = 0; i < idx.size(); ++i) idx[i] = i;
@@ -325,12 +328,20 @@ RealThermal realThermal(const std::string& dir) {
     const auto rb = cal::calibrateTargets(b, target, size, copt).result;
     const double pa[4] = {ra.fx(), ra.fy(), ra.cx(), ra.cy()}, pb[4] = {rb.fx(), rb.fy(), rb.cx(), rb.cy()};
     double worst = 0;
-    for (int k = 0; k < 4; ++k) worst = std::max(worst, 200 * std::abs(pa[k] - pb[k]) / (pa[k] + pb[k]));
+    for (int k = 0; k < 4; ++k) {
+      per[k].push_back(200 * std::abs(pa[k] - pb[k]) / (pa[k] + pb[k]));
+      worst = std::max(worst, per[k].back());
+    }
     spread.push_back(worst);
   }
   std::sort(spread.begin(), spread.end());
   out.half_spread_median_pct = 0.5 * (spread[9] + spread[10]);
   out.half_spread_max_pct = spread.back();
+  for (int k = 0; k < 4; ++k) {
+    std::sort(per[k].begin(), per[k].end());
+    out.param_median_pct[k] = 0.5 * (per[k][9] + per[k][10]);
+    out.param_max_pct[k] = per[k].back();
+  }
   return out;
 }
 
@@ -874,6 +885,13 @@ int main(int argc, char** argv) {
       js.set("thermal_real_reprojection_px", num6(rt.result.mean_error));
       js.set("thermal_real_half_spread_pct", num6(rt.half_spread_median_pct));
       js.set("thermal_real_half_spread_pct_max", num6(rt.half_spread_max_pct));
+      {
+        Json per = Json::object();
+        const char* names[4] = {"fx", "fy", "cx", "cy"};
+        for (int k = 0; k < 4; ++k)
+          per.set(names[k], Json::object().set("median", num6(rt.param_median_pct[k])).set("max", num6(rt.param_max_pct[k])));
+        js.set("thermal_real_half_spread_pct_by_parameter", per);
+      }
       js.set("thermal_real_fx", Json::sig(rt.result.fx(), 8));
       js.set("thermal_real_fy", Json::sig(rt.result.fy(), 8));
       js.set("thermal_real_cx", Json::sig(rt.result.cx(), 8));

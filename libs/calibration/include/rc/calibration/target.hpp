@@ -108,11 +108,14 @@ struct TargetCalibrateOptions {
   bool fix_k3 = false;       // CALIB_FIX_K3
   bool zero_tangent = false;  // CALIB_ZERO_TANGENT_DIST
   int min_views = 3;
-  // Outliers: a corner whose residual exceeds max(corner_outlier_px, corner_outlier_factor x
-  // the RMS) is dropped; a view whose RMS exceeds max(view_outlier_px, view_outlier_factor x the
-  // median view RMS), or that keeps fewer than min_corners corners, is rejected; repeated until
-  // nothing changes (at most max_rounds).
-  double corner_outlier_px = 1.0, corner_outlier_factor = 4.0;
+  // Outliers: a corner whose residual exceeds max(corner_outlier_px, corner_outlier_sigmas x
+  // sigma) is dropped, sigma being the corners' noise per axis estimated robustly from the median
+  // residual of the active views' corners (the norm of a 2-D Gaussian residual is Rayleigh:
+  // median = 1.1774 sigma; 3.4 sigma is its 99.7 % quantile, so 0.3 % of good corners go); a view
+  // whose RMS exceeds max(view_outlier_px, view_outlier_factor x the median view RMS), or that
+  // keeps fewer than min_corners corners, is rejected; repeated until nothing changes (at most
+  // max_rounds). The median, unlike the RMS, is not inflated by the outliers it is to find.
+  double corner_outlier_px = 0.1, corner_outlier_sigmas = 3.4;
   double view_outlier_px = 0.6, view_outlier_factor = 2.5;
   int min_corners = 12;
   int max_rounds = 6;
