@@ -16,7 +16,6 @@
 #include <rc/runtime/rig.hpp>
 #include <rc/runtime/topics.hpp>
 
-#include <malloc.h>
 
 #include <atomic>
 #include <cstring>
@@ -322,19 +321,8 @@ class FusionI : public rc::Fusion {
 
 }  // namespace
 
-// One malloc arena for the whole process, set before any thread starts. The frames (1.2 MB RGB,
-// 0.3 MB thermal) are allocated by Ice's dispatch threads and freed by the compute thread up to
-// 30 s later; with glibc's default of one arena per thread (up to 8 x cores), every dispatch
-// thread Ice's pool adds under load (a backlog after a stall) gets an arena of its own that keeps
-// its peak: keepLargeBuffers' trim threshold never gives it back, and the other threads do not
-// reuse it. Measured (fusion SIGSTOPped 10 s twice, 160 s runs, malloc_stats): default arenas, 11
-// arenas holding 737 MB for 424 MB in use, RSS 487 -> 682 MB; one arena, 485 MB for 428 MB, RSS
-// 444 -> 483 MB, each stall adding nothing. Small allocations still go through each thread's
-// tcache without the arena lock.
-void oneMallocArena() { mallopt(M_ARENA_MAX, 1); }
 
 int main(int argc, char* argv[]) {
-  oneMallocArena();
   return rt::runMain("fusion", argc, argv, [](rt::Component& c) {
     auto& cfg = c.config();
     Shared s;

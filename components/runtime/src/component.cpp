@@ -472,6 +472,14 @@ std::string describe(const std::exception& e) {
 
 void keepLargeBuffers() {
   // Allocations up to 256 MiB come from the heap and freed memory is not trimmed.
+  // One malloc arena for the whole process (called before any thread starts): with glibc's
+  // default of one arena per thread, every thread Ice's pools add under load (a backlog after a
+  // stall, a reconnection) gets an arena of its own that keeps its peak, since the trim threshold
+  // below never gives it back and the other threads do not reuse it. Measured on fusion (SIGSTOP
+  // 10 s twice, 160 s runs, malloc_stats): default, 11 arenas holding 737 MB for 424 MB in use,
+  // RSS 487 -> 682 MB; one arena, 485 MB for 428 MB, each stall adding nothing. Small
+  // allocations still go through each thread's tcache without the arena lock.
+  mallopt(M_ARENA_MAX, 1);
   mallopt(M_MMAP_THRESHOLD, 256 * 1024 * 1024);
   mallopt(M_TRIM_THRESHOLD, 512 * 1024 * 1024);
   mallopt(M_TOP_PAD, 16 * 1024 * 1024);

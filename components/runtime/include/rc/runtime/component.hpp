@@ -184,7 +184,8 @@ Peer& devicePeer(Component& c, const std::string& what, const std::string& drive
 int runMain(const std::string& name, int argc, char* argv[], const std::function<int(Component&)>& body);
 
 // Keeps large buffers between calls instead of returning them to the system, so that a big
-// message per call does not page-fault on every page (see docs/architecture.md, "Memory").
+// message per call does not page-fault on every page, and keeps one malloc arena for all threads
+// (see docs/architecture.md, "Memory"). runMain calls it before any thread starts.
 void keepLargeBuffers();
 
 // A short, single-line description of an exception for logs.
