@@ -33,7 +33,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from seedtable import Goal, SeedTable, SeedsError, parse_seeds  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
-GOAL_RECALL, GOAL_FP_PER_BUILDING, GOAL_P95_M = 0.95, 0.05, 0.20
+GOAL_RECALL, GOAL_FP_PER_BUILDING, GOAL_P95_M, GOAL_COVERAGE = 0.95, 0.05, 0.20, 0.80
 
 
 def percentile(xs, q):
@@ -48,7 +48,7 @@ def percentile(xs, q):
 
 def run_building(exe, d, seed, extra, show, replay):
     out = os.path.join(d, "building-%d.json" % seed)
-    cmd = ["nice", exe, "--root", ROOT, "--out", out, "--seed", str(seed),
+    cmd = [exe, "--root", ROOT, "--out", out, "--seed", str(seed),
            "--sheet", os.path.join(d, "building-%d.png" % seed)] + (["--replay", d] if replay else ["--work", d]) + extra
     t0 = time.time()
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -117,6 +117,10 @@ def main():
         return r
 
     t0 = time.time()
+    if not a.replay and not a.collect:
+        # The robot's calibration first, once (the buildings then read it from the folder).
+        subprocess.run([exe, "--root", ROOT, "--seed", str(seeds[0]), "--work", d, "--calibrate-only"] + a.extra,
+                       check=True, stdout=subprocess.DEVNULL)
     with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
         list(pool.map(one, seeds))
 
@@ -125,6 +129,8 @@ def main():
     table = SeedTable("victims", [Goal("recall", ">=", GOAL_RECALL), Goal("false_positives", "<=", 0),
                                   Goal("position_error_p95_m", "<=", GOAL_P95_M)])
     det = found = reported = fp = 0
+    cov_cells = cov_seen = 0.0
+    cov_per = []
     errors, lats, nondet = [], [], []
     for s in seeds:
         r = results[s]
@@ -133,6 +139,9 @@ def main():
         row["position_error_p95_m"] = 0.0 if r["position_error_p95_m"] is None else r["position_error_p95_m"]
         row["position_error_median_m"] = 0.0 if r["position_error_median_m"] is None else r["position_error_median_m"]
         row["precision"] = 1.0 if r["precision"] is None else r["precision"]
+        cov = r.get("thermal_coverage") or {}
+        row["thermal_coverage_reachable"] = cov.get("reachable_surface_seen")
+        row["thermal_coverage_points"] = cov.get("points_with_temperature")
         table.add(s, {k: v for k, v in row.items() if v is not None})
         det += r["victims_detectable"]
         found += r["detectable_found"]
@@ -140,6 +149,11 @@ def main():
         fp += r["false_positives"]
         errors += r["position_errors_m"]
         lats += r["latencies_s"]
+        cov = r.get("thermal_coverage") or {}
+        if cov.get("reachable_cells") and cov.get("reachable_surface_seen") is not None:
+            cov_cells += cov["reachable_cells"]
+            cov_seen += cov["reachable_cells"] * cov["reachable_surface_seen"]
+            cov_per.append(cov["reachable_surface_seen"])
         for t in r["truth"]:
             if not t["detectable"]:
                 nondet.append({"building": s, "name": t["name"], "posture": t["posture"],
@@ -157,6 +171,10 @@ def main():
         "latency_median_s": percentile(lats, 0.5), "latency_p95_s": percentile(lats, 0.95),
         "latency_max_s": max(lats) if lats else None,
         "wall_s_per_building_mean": sum(results[s]["wall_s"] for s in seeds) / len(seeds),
+        "thermal_coverage_reachable": cov_seen / cov_cells if cov_cells else None,
+        "thermal_coverage_reachable_min": min(cov_per) if cov_per else None,
+        "rig": sorted({results[s].get("rig", "-") for s in seeds}),
+        "pan": sorted({results[s].get("pan", "-") for s in seeds}),
     }
     total["goals"] = [
         {"key": "recall", "op": ">=", "value": GOAL_RECALL, "value_measured": total["recall"],
@@ -165,7 +183,10 @@ def main():
          "value_measured": total["false_positives_per_building"],
          "met": total["false_positives_per_building"] <= GOAL_FP_PER_BUILDING},
         {"key": "position_error_p95_m", "op": "<=", "value": GOAL_P95_M, "value_measured": total["position_error_p95_m"],
-         "met": total["position_error_p95_m"] is not None and total["position_error_p95_m"] <= GOAL_P95_M}]
+         "met": total["position_error_p95_m"] is not None and total["position_error_p95_m"] <= GOAL_P95_M},
+        {"key": "thermal_coverage_reachable", "op": ">=", "value": GOAL_COVERAGE,
+         "value_measured": total["thermal_coverage_reachable"],
+         "met": total["thermal_coverage_reachable"] is not None and total["thermal_coverage_reachable"] >= GOAL_COVERAGE}]
     total["goals_met"] = all(g["met"] for g in total["goals"])
     res["total"] = total
     res["not_detectable"] = nondet
@@ -178,10 +199,12 @@ def main():
         f.write("\n")
     print(table.text())
     print("total over %d buildings: recall %s of %d detectable, precision %s, %.3f false per building, position "
-          "error median %s m, p95 %s m; latency median %s s, max %s s; %d not detectable; goals %s"
+          "error median %s m, p95 %s m; latency median %s s, max %s s; %d not detectable; thermal coverage %s "
+          "of the reachable surface (worst building %s); goals %s"
           % (len(seeds), total["recall"], det, total["precision"], total["false_positives_per_building"],
              total["position_error_median_m"], total["position_error_p95_m"], total["latency_median_s"],
-             total["latency_max_s"], len(nondet), "met" if total["goals_met"] else "NOT met"))
+             total["latency_max_s"], len(nondet), total["thermal_coverage_reachable"],
+             total["thermal_coverage_reachable_min"], "met" if total["goals_met"] else "NOT met"))
     print("wrote %s and the sheets in %s" % (a.out, d))
     return 0
 

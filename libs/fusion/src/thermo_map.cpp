@@ -192,6 +192,8 @@ void BodyModel::validate() const {
     throw InvalidInput("BodyModel.width_per_stature must be in (0, 1)");
   if (!(std::isfinite(sitting_top_per_stature) && sitting_top_per_stature > 0 && sitting_top_per_stature < 1))
     throw InvalidInput("BodyModel.sitting_top_per_stature must be in (0, 1)");
+  if (!(std::isfinite(min_width_m) && min_width_m >= 0)) throw InvalidInput("BodyModel.min_width_m must be >= 0");
+  if (!(std::isfinite(min_top_m) && min_top_m >= 0)) throw InvalidInput("BodyModel.min_top_m must be >= 0");
 }
 
 const char* postureName(Posture p) {
@@ -253,6 +255,9 @@ void VictimBodyConfig::validate() const {
   if (!pos(end_probe_m)) throw InvalidInput("VictimBodyConfig.end_probe_m must be > 0");
   if (min_end_floor_points < 1) throw InvalidInput("VictimBodyConfig.min_end_floor_points must be >= 1");
   if (!(std::isfinite(open_end_ratio) && open_end_ratio >= 0 && open_end_ratio <= 1)) throw InvalidInput("VictimBodyConfig.open_end_ratio must be in [0, 1]");
+  if (!nonneg(wall_band_m)) throw InvalidInput("VictimBodyConfig.wall_band_m must be >= 0");
+  if (!(std::isfinite(max_wall_share) && max_wall_share >= 0 && max_wall_share <= 1))
+    throw InvalidInput("VictimBodyConfig.max_wall_share must be in [0, 1]");
 }
 
 namespace {
@@ -358,14 +363,30 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
       seed[k] = 1;
       top = std::max(top, g[k].h);
     }
-  if (!(top > b.floor_band_m)) return;
+  if (!(top > b.floor_band_m)) {  // every hot point lies in the floor band: flat on the floor
+    v.floor_z = floorAt(c0.x(), c0.y());
+    v.height_m = 0;
+    return;
+  }
   const double cap = top + b.top_margin_m;
   // 4. Cells holding something taller than the body (below the ceiling cut) are structure.
   const double cc = b.column_cell_m;
-  std::unordered_set<uint64_t> tall;
+  std::unordered_set<uint64_t> tall, wall;
   for (const auto& q : g)
-    if (q.h > cap && q.h <= b.column_top_m)
-      tall.insert(cellKey(int64_t(std::floor(q.p.x() / cc)), int64_t(std::floor(q.p.y() / cc))));
+    if (q.h > cap && q.h <= b.column_top_m) {
+      const uint64_t k = cellKey(int64_t(std::floor(q.p.x() / cc)), int64_t(std::floor(q.p.y() / cc)));
+      tall.insert(k);
+      if (q.h <= cap + b.wall_band_m) wall.insert(k);
+    }
+  {  // the share of the hot points on a surface going on upwards from the cluster's top
+    size_t n = 0, on = 0;
+    for (size_t k = 0; k < g.size(); ++k)
+      if (seed[k]) {
+        ++n;
+        on += wall.count(cellKey(int64_t(std::floor(g[k].p.x() / cc)), int64_t(std::floor(g[k].p.y() / cc))));
+      }
+    v.wall_share = n ? double(on) / double(n) : 0.0;
+  }
   // 5. Candidates and region growing from the seeds.
   std::vector<char> cand(g.size(), 0);
   for (size_t k = 0; k < g.size(); ++k) {
@@ -532,6 +553,18 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
 
 }  // namespace
 
+bool bodyPlausible(const Victim& v, const VictimConfig& cfg) {
+  const BodyModel& m = cfg.body.model;
+  // Without a body estimate nothing judges the shape, except a fitted floor with every hot point
+  // in its band (floor_z set, height 0): flat on the floor.
+  if (!v.body_estimated) return !(std::isfinite(v.floor_z) && v.height_m < m.min_top_m);
+  if (v.height_m > m.sitting_top_per_stature * m.max_stature_m + 0.1) return false;  // higher than sitting
+  if (v.height_m < m.min_top_m) return false;                                       // flat on the floor
+  if (v.width_m < m.min_width_m) return false;                                      // a strip, not a body
+  if (v.wall_share > cfg.body.max_wall_share) return false;                         // on a wall
+  return true;
+}
+
 std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, const VictimConfig& cfg) {
   cfg.validate();
   std::vector<HotPoint> pts;
@@ -629,7 +662,7 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
     v.points = int(idx.size());
     v.seen_stamps_us = std::move(stamps);
     estimateBody(v, lo, hi, sweeps, cfg);
-    if (v.body_estimated && v.height_m > cfg.body.model.sitting_top_per_stature * cfg.body.model.max_stature_m + 0.1) continue;
+    if (!bodyPlausible(v, cfg)) continue;
     cands.push_back({std::move(v), lo, hi});
   }
   // Hot clusters of one body (legs apart from the torso, a part seen again from elsewhere): a

@@ -329,3 +329,94 @@ TEST(Victims, BadConfigurationIsRefused) {
   EXPECT_TRUE(detectVictims(b.c).empty());
   EXPECT_EQ(victimEvidence(b.c).size(), 0u);
 }
+
+TEST(Victims, AStripOnAWallIsNoBody) {
+  // A warm strip 0.6 m long, 0.2 m high on a wall's face (a warm pipe, the halo of a body in front
+  // registered onto the wall behind): the wall goes on up above it (wall_share 1), and it is one
+  // laser surface thin (width ~0.01 m < min_width_m).
+  Builder b;
+  b.floor(0, 6, -1, 3.5, [](double, double y) { return y > 1.98; });
+  for (double x = 0; x <= 6; x += 0.025)
+    for (double z = 0.0; z <= 2.5; z += 0.025) {
+      const bool warm = x >= 2.0 && x <= 2.6 && z >= 0.1 && z <= 0.3;
+      b.add({x, 2.0, z}, warm ? 33.0f : 20.0f);
+    }
+  VictimConfig cfg;
+  EXPECT_TRUE(detectVictims(b.c, cfg).empty());
+  // Each rule alone rejects it: with the wall rule off, the width rule; with the width rule off,
+  // the wall rule; with both off it passes (the cluster rules alone: 0.6 m, 33 degC).
+  VictimConfig no_wall = cfg;
+  no_wall.body.max_wall_share = 1.0;
+  EXPECT_TRUE(detectVictims(b.c, no_wall).empty());
+  VictimConfig no_width = cfg;
+  no_width.body.model.min_width_m = 0;
+  EXPECT_TRUE(detectVictims(b.c, no_width).empty());
+  VictimConfig neither = no_wall;
+  neither.body.model.min_width_m = 0;
+  const auto v = detectVictims(b.c, neither);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_TRUE(v[0].body_estimated);
+  EXPECT_LT(v[0].width_m, 0.03);
+  EXPECT_GT(v[0].wall_share, 0.95);
+}
+
+TEST(Victims, ABodyAgainstAWallOrUnderATableStays) {
+  // A lying body 0.05 m from a wall (its hot side faces the wall's foot): the wall rule looks at
+  // the column just above the body's top, which holds the wall only where the body touches it.
+  {
+    Builder b;
+    b.floor(0, 6, -1, 3.5, [](double x, double y) { return under(x, y, kLo, kHi) || y > 1.53; });
+    b.body(kLo, kHi, 9.0);
+    for (double x = 0; x <= 6; x += 0.025)
+      for (double z = 0.0; z <= 2.5; z += 0.025) b.add({x, 1.55, z}, 20.0f);
+    const auto v = detectVictims(b.c);
+    ASSERT_EQ(v.size(), 1u);
+    EXPECT_LT(v[0].wall_share, 0.2);
+    EXPECT_NEAR(v[0].width_m, 0.5, 0.05);
+  }
+  // The same body under a table top 0.75 m high (legs at the corners): nothing just above the
+  // body's top, so not on a wall.
+  {
+    Builder b;
+    b.floor(0, 6, -1, 3.5, [](double x, double y) { return under(x, y, kLo, kHi); });
+    b.body(kLo, kHi, 9.0);
+    for (double x = 1.9; x <= 3.8; x += 0.025)
+      for (double y = 0.9; y <= 1.6; y += 0.025) b.add({x, y, 0.75}, 20.0f);
+    const auto v = detectVictims(b.c);
+    ASSERT_EQ(v.size(), 1u);
+    EXPECT_EQ(v[0].wall_share, 0.0);
+  }
+}
+
+TEST(Victims, AWarmFloorPatchIsNoBody) {
+  // A sun-warmed patch of floor 0.8 x 0.5 m at 31 degC, 1 cm proud of the floor (a rug): its top
+  // is below min_top_m (a lying child's top is 0.13 m), so no victim.
+  Builder b;
+  const Vector3d lo(2.0, 1.0, 0.0), hi(2.8, 1.5, 0.0);
+  b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, lo, hi); });
+  for (double x = lo.x(); x <= hi.x(); x += 0.025)
+    for (double y = lo.y(); y <= hi.y(); y += 0.025) b.add({x, y, 0.01}, 31.0f);
+  // The patch's points lie in the floor band: no body estimate, but a fitted floor with every hot
+  // point on it (height 0): rejected; without the rule the hot cluster alone passes.
+  VictimConfig cfg;
+  EXPECT_TRUE(detectVictims(b.c, cfg).empty());
+  VictimConfig none = cfg;
+  none.body.model.min_top_m = 0;
+  const auto v = detectVictims(b.c, none);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_FALSE(v[0].body_estimated);
+  EXPECT_NEAR(v[0].floor_z, 0.0, 0.01);
+  // A 6 cm high warm mat (seeds above the 3.5 cm floor band: a body estimate 0.06 m high) is
+  // rejected by min_top_m, and passes without it.
+  Builder m;
+  m.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, lo, hi); });
+  for (double x = lo.x(); x <= hi.x(); x += 0.025)
+    for (double y = lo.y(); y <= hi.y(); y += 0.025) m.add({x, y, 0.06}, 31.0f);
+  EXPECT_TRUE(detectVictims(m.c, cfg).empty());
+  VictimConfig off = cfg;
+  off.body.model.min_top_m = 0;
+  const auto w = detectVictims(m.c, off);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_TRUE(w[0].body_estimated);
+  EXPECT_NEAR(w[0].height_m, 0.06, 0.015);
+}

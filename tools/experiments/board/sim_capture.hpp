@@ -46,6 +46,9 @@ struct CaptureConfig {
   double pan_rad = 0.0;
   double pan_sweep_rad = 0.0;
   double pan_sweep_period_s = 8.0;
+  // Set: the pan table's true angle at a time (rad; e.g. a simulated pan actuator's profile, the
+  // demo's tracking pan); replaces pan_rad and the triangle.
+  std::function<double(std::int64_t)> pan_at_us;
   std::uint64_t seed = 1;
   bool odometry_noise = true;
   bool laser_noise = true;

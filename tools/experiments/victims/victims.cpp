@@ -3,9 +3,14 @@
 //
 // The pipeline is the demo's (tools/rc demo), without Ice: the simulated robot of rc_simworld on
 // the building's path (Kenaf, gyro-based 3D odometry), the rotating laser at 6 rpm cut into sweeps
-// of a half turn (laser3d's `sweep(0, pi, 0.628 rad/s)`: 5 s), the thermal camera at 8 fps with its
-// pan table swinging -1.2..1.2 rad at 1 rad/s (the demo's `sweepPan`), the rig of
-// etc/rigs/rotating.conf (nominal, as the demo's components read it), rc::fusion::StreamFusion with
+// of a half turn (laser3d's `sweep(0, pi, 0.628 rad/s)`: 5 s), the thermal camera at 8 fps on the
+// demo's tracking pan (tools/demo.py pan_plan: rest-to-rest legs over -90..90 deg lasting one
+// sweep, started so that the legs up run with the laser's front crossing; the pan table simulated
+// by rc::sim::ActuatorModel with the rig's speed and acceleration, as the simulator component
+// does), the robot of etc/rigs/rotating.conf as assembled for --rig-seed (common/sim_rig.hpp: one
+// robot for every building, seed 1 by default) and the pipeline's rig as the project's calibration
+// estimates it from simulated board captures of that robot (common/sim_calibration.hpp, cached in
+// the work folder as calibration-rigN.txt), rc::fusion::StreamFusion with
 // the library defaults (= etc/fusion.conf), and the desktop's mapper (rc::mapping::Mapper,
 // icp_odometry_loop, etc/mapper.conf's defaults). The reported victims are the fusion's
 // (StreamFusion::victims(), odometry frame) moved by the mapper's correction of the keyframe
@@ -27,6 +32,10 @@
 // Usage: rc-experiment-victims --root REPO --seed N --out FILE.json [--sheet PNG] [--work DIR]
 //        [--scene FILE --path FILE] (a given scene instead of a generated one) [--max-s S]
 //        [--match-m M] [--sample-m M] [--frame-step N] [--thermal-samples N (3)] [--core-tracker 0|1]
+//        [--rig estimated|nominal] [--rig-seed N (1)] [--pan track|swing] [--calibrate-only]
+// Diagnostics, not the experiment: --rig nominal (the drawn rig simulated and fused: an exact
+// calibration, as the demo's simulator and components run), --pan swing (the demo's former free
+// swing, -1.2..1.2 rad at 1 rad/s).
 // With --work DIR a simulated run also writes DIR/replay-N.txt, DIR/evidence-N/ (each sweep's
 // victim evidence, rc::fusion::victimEvidence) and DIR/map-N.bin (the sheet's points);
 // `--replay DIR --seed N` scores that run again without simulating (the same tracker over the
@@ -34,13 +43,17 @@
 // [--min-mean-c C] [--max-mean-c C] [--max-peak-c C] [--min-points N] [--min-extent M]
 // [--cluster-radius M] [--body-cold-margin C] [--body-grow M] [--body-top-margin M]
 // [--complete 0|1] [--merge-m M] [--evidence-sweeps N]).
+#include "sim_calibration.hpp"
 #include "sim_capture.hpp"
 #include "sim_rig.hpp"
 
 #include <rc/fusion/stream_fusion.hpp>
+#include <rc/fusion/thermal_coverage.hpp>
+#include <rc/geometry/rig.hpp>
 #include <rc/io/cloud.hpp>
 #include <rc/io/json.hpp>
 #include <rc/mapping/mapper.hpp>
+#include <rc/simulation/actuator.hpp>
 #include <rc/simulation/building_generator.hpp>
 #include <rc/simulation/path.hpp>
 #include <rc/simulation/robot.hpp>
@@ -67,6 +80,12 @@ using rc::fusion::StreamFusion;
 using rc::io::Json;
 
 namespace {
+
+bool has(int argc, char** argv, const std::string& key) {
+  for (int i = 1; i < argc; ++i)
+    if (argv[i] == key) return true;
+  return false;
+}
 
 std::string arg(int argc, char** argv, const std::string& key, const std::string& def) {
   for (int i = 1; i + 1 < argc; ++i)
@@ -271,6 +290,10 @@ struct RunFacts {
   double floor_area_m2 = NAN, simulated_s = 0, hot_median_c = NAN;
   int rooms = 0, sweeps_fused = 0, keyframes = 0, loops = 0;
   long points = 0, points_with_t = 0;
+  std::string rig = "-", pan = "-";  // the run's rig (estimated | nominal) and pan (track | swing)
+  // Thermal coverage (rc::fusion::thermalCoverage over the sheet's map and the true path).
+  double coverage_points = NAN, coverage_reachable = NAN;
+  long coverage_reachable_cells = 0, coverage_cells = 0;
 };
 
 struct Found {
@@ -300,6 +323,9 @@ void writeReplay(const std::string& dir, uint64_t seed, const RunFacts& f, const
   o.precision(17);
   o << "run " << f.floor_area_m2 << ' ' << f.rooms << ' ' << f.simulated_s << ' ' << f.sweeps_fused << ' ' << f.points << ' '
     << f.points_with_t << ' ' << f.keyframes << ' ' << f.loops << ' ' << f.hot_median_c << '\n';
+  o << "setup " << f.rig << ' ' << f.pan << '\n';
+  o << "coverage " << f.coverage_points << ' ' << f.coverage_reachable << ' ' << f.coverage_reachable_cells << ' '
+    << f.coverage_cells << '\n';
   for (const auto& t : truth) {
     o << "truth " << t.name << ' ' << t.posture << ' ' << t.cover_kind << ' ' << t.length_m << ' ' << t.covered << ' '
       << t.against_wall;
@@ -330,6 +356,10 @@ void readReplay(const std::string& dir, uint64_t seed, RunFacts& f, std::vector<
     is >> kind;
     if (kind == "run") {
       is >> f.floor_area_m2 >> f.rooms >> f.simulated_s >> f.sweeps_fused >> f.points >> f.points_with_t >> f.keyframes >> f.loops >> f.hot_median_c;
+    } else if (kind == "setup") {
+      is >> f.rig >> f.pan;
+    } else if (kind == "coverage") {
+      is >> f.coverage_points >> f.coverage_reachable >> f.coverage_reachable_cells >> f.coverage_cells;
     } else if (kind == "truth") {
       TruthRow t;
       is >> t.name >> t.posture >> t.cover_kind >> t.length_m >> t.covered >> t.against_wall;
@@ -364,6 +394,100 @@ double pct(std::vector<double> x, double q) {
 
 Json vec3(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
 
+// The demo's tracking pan (tools/demo.py pan_plan, docs/thermal-coverage.md): rest-to-rest legs
+// over the pan table's whole range lasting exactly one sweep (D / v + v / a = P), started `delay`
+// after the laser table so that every leg towards the upper end runs with the laser's front
+// crossing (azimuth = table angle mod pi - 90 deg). q0: the pan table's angle at rest before.
+struct PanPlan {
+  double lo = 0, hi = 0, speed_rad_s = 0, delay_s = 0;
+};
+PanPlan trackingPan(const rc::geometry::ThermalMount& th, double table_accel_rad_s2, double period_s, double q0 = 0) {
+  PanPlan p;
+  p.lo = th.pan_min_rad;
+  p.hi = th.pan_max_rad;
+  const double a = th.pan_max_accel_rad_s2, D = p.hi - p.lo, P = period_s;
+  const double disc = P * P - 4 * D / a;
+  if (!(disc > 0)) throw std::runtime_error("the pan table cannot swing its range in one sweep");
+  p.speed_rad_s = 0.5 * a * (P - std::sqrt(disc));
+  if (p.speed_rad_s > th.pan_max_speed_rad_s) throw std::runtime_error("tracking needs more than the pan table's speed");
+  const double omega = M_PI / P, v = p.speed_rad_s;
+  const double first = std::abs(p.hi - q0) >= std::abs(p.lo - q0) ? p.hi : p.lo;
+  const double dist = std::abs(first - q0);
+  const double L1 = dist >= v * v / a ? dist / v + v / a : 2 * std::sqrt(dist / a);
+  const double tau = omega / (2 * table_accel_rad_s2);
+  const double base = (p.lo + M_PI / 2) / omega + tau - L1 - (first == p.hi ? P : 0.0);
+  p.delay_s = base - std::floor(base / P) * P;
+  return p;
+}
+
+// The calibration's estimate kept between runs (one robot, calibrated once: every building of a
+// run uses the same --rig-seed). Text, 17 significant digits: the same doubles back.
+void writeCalibration(const std::string& file, const ex::SimCalibration& c) {
+  std::ofstream o(file);
+  o.precision(17);
+  const ex::SimRig& r = c.rig;
+  auto iso = [&](const Eigen::Isometry3d& T) { writeIso(o, T); o << '\n'; };
+  auto lens = [&](const rc::geometry::CameraModel& m) {
+    o << m.width << ' ' << m.height << ' ' << m.fx << ' ' << m.fy << ' ' << m.cx << ' ' << m.cy << ' ' << m.k1 << ' ' << m.k2
+      << ' ' << m.p1 << ' ' << m.p2 << ' ' << m.k3 << '\n';
+  };
+  o << "rc-victims-calibration 1\n" << r.kind << ' ' << r.chain.kind << '\n';
+  iso(r.chain.T_head_joint);
+  o << r.chain.axis.x() << ' ' << r.chain.axis.y() << ' ' << r.chain.axis.z() << '\n';
+  iso(r.chain.T_joint_laser);
+  iso(r.T_robot_head);
+  iso(r.T_robot_rgb);
+  lens(r.rgb_model);
+  iso(r.T_robot_pan);
+  iso(r.T_pan_thermal);
+  lens(r.thermal_model);
+  o << r.encoder_resolution_rad << ' ' << r.pan_resolution_rad << '\n';
+  o << c.thermal_reprojection_px << ' ' << c.thermal_views_found << ' ' << c.pan_views << ' ' << c.pan_rms_px << '\n';
+  if (!o) throw std::runtime_error("cannot write " + file);
+}
+std::optional<ex::SimCalibration> readCalibration(const std::string& file) {
+  std::ifstream in(file);
+  std::string magic;
+  int version = 0;
+  if (!(in >> magic >> version) || magic != "rc-victims-calibration" || version != 1) return std::nullopt;
+  ex::SimCalibration c;
+  ex::SimRig& r = c.rig;
+  auto lens = [&](rc::geometry::CameraModel& m) {
+    in >> m.width >> m.height >> m.fx >> m.fy >> m.cx >> m.cy >> m.k1 >> m.k2 >> m.p1 >> m.p2 >> m.k3;
+  };
+  in >> r.kind >> r.chain.kind;
+  r.chain.T_head_joint = readIso(in);
+  in >> r.chain.axis.x() >> r.chain.axis.y() >> r.chain.axis.z();
+  r.chain.T_joint_laser = readIso(in);
+  r.T_robot_head = readIso(in);
+  r.T_robot_rgb = readIso(in);
+  lens(r.rgb_model);
+  r.T_robot_pan = readIso(in);
+  r.T_pan_thermal = readIso(in);
+  lens(r.thermal_model);
+  in >> r.encoder_resolution_rad >> r.pan_resolution_rad;
+  in >> c.thermal_reprojection_px >> c.thermal_views_found >> c.pan_views >> c.pan_rms_px;
+  if (!in) throw std::runtime_error(file + ": a damaged calibration file (delete it to calibrate again)");
+  return c;
+}
+
+// rc-thermal-coverage's configuration from a rig file (tools/map/coverage.cpp: the same keys).
+fu::ThermalCoverageConfig coverageConfig(const rc::geometry::ThermalMount& mount) {
+  fu::ThermalCoverageConfig cfg;
+  const auto& cam = mount.camera;
+  const double f_px = 0.5 * cam.width / std::tan(0.5 * cam.hfov_rad);
+  const double fov_w = cam.hfov_rad, fov_h = 2 * std::atan(0.5 * cam.height / f_px);
+  cfg.hfov_rad = cam.portrait ? fov_h : fov_w;
+  cfg.vfov_rad = cam.portrait ? fov_w : fov_h;
+  cfg.pan_min_rad = mount.pan_min_rad;
+  cfg.pan_max_rad = mount.pan_max_rad;
+  cfg.camera_offset_m = cam.T_robot_body.translation();
+  const Eigen::Vector3d forward = cam.T_robot_body.linear().col(0);
+  cfg.tilt_rad = std::atan2(forward.z(), std::hypot(forward.x(), forward.y()));
+  cfg.validate();
+  return cfg;
+}
+
 // Generated postures as the classifier names them (prone is lying on the belly).
 std::string postureClass(const std::string& p) { return p == "prone" ? "lying" : p; }
 
@@ -376,7 +500,8 @@ struct Evaluation {
 };
 
 Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<TruthRow>& truth, const std::vector<KeyframeRow>& kf,
-                    const std::vector<SweepRow>& sweeps, const fu::VictimTrackerConfig& tcfg, double match_m) {
+                    const std::vector<SweepRow>& sweeps, const fu::VictimTrackerConfig& tcfg, double match_m,
+                    const std::vector<sim::GeneratedItem>& items) {
   fu::VictimTracker tracker(tcfg);
   std::map<int, int64_t> first_report;
   for (const auto& s : sweeps) {
@@ -458,6 +583,34 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
     }
     tj.push(o);
   }
+  // What a reported victim lies near (the causes of false alarms): the nearest generated warm or
+  // cold thing (map frame ~ world frame) and the nearest true victim's visible centre, in the plane.
+  auto nearJson = [&](const Eigen::Vector3d& c) {
+    Json o = Json::object();
+    const sim::GeneratedItem* best = nullptr;
+    double bd = 1e9;
+    for (const auto& it : items) {
+      const double d = (it.position - c).head<2>().norm();
+      if (d < bd) {
+        bd = d;
+        best = &it;
+      }
+    }
+    if (best)
+      o.set("item", best->name).set("item_kind", best->kind).set("item_temperature_c", best->temperature_c)
+          .set("item_distance_m", bd).set("item_z_m", best->position.z());
+    double vd = 1e9;
+    std::string vn;
+    for (const auto& t : truth) {
+      const double d = (t.visible_centre - c).head<2>().norm();
+      if (d < vd) {
+        vd = d;
+        vn = t.name;
+      }
+    }
+    if (!vn.empty()) o.set("victim", vn).set("victim_distance_m", vd);
+    return o;
+  };
   for (const auto& f : ev.found) {
     fp += f.match < 0;
     Json stamps = Json::array(), frames = Json::array();
@@ -475,7 +628,8 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
                 .set("evidence", Json::object().set("sweeps", f.v.seen_stamps_us.size()).set("thermal_frame_ids", frames)
                                      .set("hot_points", f.v.points).set("body_points", f.v.body_points))
                 .set("reported_s", (f.reported_us - ex::kWorldStartUs) * 1e-6)
-                .set("matches_truth", f.match >= 0 ? Json(truth[size_t(f.match)].name) : Json(nullptr)));
+                .set("matches_truth", f.match >= 0 ? Json(truth[size_t(f.match)].name) : Json(nullptr))
+                .set("near", nearJson(f.centre_map)));
   }
   Json errs = Json::array(), lats = Json::array();
   for (double e : errors) errs.push(e);
@@ -498,6 +652,12 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
       .set("sweeps_fused", facts.sweeps_fused).set("points", facts.points).set("points_with_temperature", facts.points_with_t)
       .set("simulated_s", facts.simulated_s).set("mapper_keyframes", facts.keyframes).set("mapper_loop_closures", facts.loops)
       .set("floor_area_m2", facts.floor_area_m2).set("rooms", facts.rooms).set("hot_threshold_c_median", facts.hot_median_c)
+      .set("rig", facts.rig).set("pan", facts.pan)
+      .set("thermal_coverage", Json::object()
+                                   .set("points_with_temperature", facts.coverage_points)
+                                   .set("reachable_surface_seen", facts.coverage_reachable)
+                                   .set("reachable_cells", facts.coverage_reachable_cells)
+                                   .set("cells", facts.coverage_cells))
       .set("truth", tj).set("found", fj);
   return ev;
 }
@@ -636,8 +796,14 @@ int main(int argc, char** argv) {
     sim::Aabb scene_bounds;
     Json diag = Json::object();
     std::optional<Evaluation> evaluated;
+    std::vector<sim::GeneratedItem> items;  // the building's warm and cold things (none for a given scene)
     if (!replay_dir.empty()) {
       readReplay(replay_dir, seed, facts, truth_rows, keyframes, sweeps);
+      if (scene_file.empty()) {
+        sim::BuildingConfig bc;
+        bc.seed = seed;
+        items = sim::generateBuilding(bc, "building-" + std::to_string(seed)).distractors;
+      }
       std::ifstream m(replay_dir + "/map-" + std::to_string(seed) + ".bin", std::ios::binary);
       float b[6];
       if (m.read(reinterpret_cast<char*>(b), sizeof b)) {
@@ -655,6 +821,7 @@ int main(int argc, char** argv) {
         bc.seed = seed;
         const std::string name = "building-" + std::to_string(seed);
         building = sim::generateBuilding(bc, name);
+        items = building->distractors;
         scene_file = work + "/" + name + ".scene";
         path_file = work + "/" + name + ".path";
         std::ofstream(scene_file) << building->scene_text;
@@ -671,15 +838,69 @@ int main(int argc, char** argv) {
       cc.path_file = path_file;
       cc.rig_file = root + "/etc/rigs/rotating.conf";
       cc.seed = seed;
-      cc.pan_rad = 0;
-      cc.pan_sweep_rad = 1.2;           // the demo's former free swing sweepPan(-1.2, 1.2, 1.0 rad/s), not its tracking pan
-      cc.pan_sweep_period_s = 4 * 1.2;  // a triangle at 1 rad/s
-      cc.rgb_fps = 0;                   // colour plays no part in finding victims
+      cc.rgb_fps = 0;  // colour plays no part in finding victims
       // Rays per thermal pixel per axis (the sensor's footprint; the simulator component's is 3).
       cc.thermal_samples_per_axis = std::stoi(arg(argc, argv, "--thermal-samples", "3"));
-      // The nominal rig, both simulated and fused: no assembly error and so an exact calibration,
-      // easier than a user's rig (issue 15 asks for issue 14's estimated calibration; not done yet).
-      const ex::SimRig prig = ex::nominalRig(cc.rig_file);
+      auto rig_keys = rc::geometry::PropertiesFile::load(cc.rig_file);
+      const auto thermal_mount = rc::geometry::readThermalMount(rig_keys);
+      const auto laser_rig = rc::geometry::readRig(rig_keys);
+      // The pan: the demo's tracking pan (default), or --pan swing: its former free swing
+      // (sweepPan(-1.2, 1.2, 1.0 rad/s), a 4.8 s triangle), a diagnostic.
+      facts.pan = arg(argc, argv, "--pan", "track");
+      if (facts.pan == "track") {
+        const PanPlan pp = trackingPan(thermal_mount, laser_rig.actuator.max_accel_rad_s2, M_PI / cc.table_speed_rad_s);
+        rc::sim::ActuatorConfig ac = rc::sim::ActuatorConfig::nodding();
+        ac.min_angle_rad = thermal_mount.pan_min_rad;
+        ac.max_angle_rad = thermal_mount.pan_max_rad;
+        ac.max_speed_rad_s = thermal_mount.pan_max_speed_rad_s;
+        ac.max_accel_rad_s2 = thermal_mount.pan_max_accel_rad_s2;
+        ac.encoder_resolution_rad = 0;  // the true angle (the capture quantises the reading)
+        ac.initial_angle_rad = 0;
+        auto table = std::make_shared<rc::sim::ActuatorModel>(ac);
+        table->sweep(ex::kWorldStartUs + std::llround(pp.delay_s * 1e6), pp.lo, pp.hi, pp.speed_rad_s);
+        cc.pan_at_us = [table](int64_t t) { return table->angleAt(t); };
+        diag.set("pan_speed_rad_s", pp.speed_rad_s).set("pan_delay_s", pp.delay_s);
+      } else if (facts.pan == "swing") {
+        cc.pan_rad = 0;
+        cc.pan_sweep_rad = 1.2;
+        cc.pan_sweep_period_s = 4 * 1.2;
+      } else {
+        throw std::runtime_error("--pan must be track or swing");
+      }
+      // The rig: the robot as assembled for --rig-seed (default: the building's seed) and the
+      // pipeline's rig as the project's calibration estimates it from simulated board captures
+      // of that robot (common/sim_calibration.hpp, as wide-area and board use it); or --rig
+      // nominal: the drawn rig both simulated and fused (an exact calibration: a diagnostic).
+      facts.rig = arg(argc, argv, "--rig", "estimated");
+      ex::SimRig prig = ex::nominalRig(cc.rig_file);
+      if (facts.rig == "estimated") {
+        const uint64_t rig_seed = std::stoull(arg(argc, argv, "--rig-seed", "1"));
+        cc.rig_truth = ex::assembleRig(prig, rig_seed);
+        const std::string cache = (work.empty() ? std::filesystem::temp_directory_path().string() : work) + "/calibration-rig" + std::to_string(rig_seed) + ".txt";
+        std::optional<ex::SimCalibration> cached = readCalibration(cache);
+        const auto c0 = std::chrono::steady_clock::now();
+        if (!cached) {
+          ex::SimCalibrationConfig calcfg;
+          calcfg.scene_file = root + "/etc/scenes/calib-board.scene";
+          calcfg.rgb = false;  // temperatures only
+          std::cerr << "victims: seed " << seed << ": calibrating the simulated rig (rig seed " << rig_seed << ")\n";
+          cached = ex::calibrateSimulatedRig(prig, *cc.rig_truth, rig_seed, calcfg);
+          const std::string tmp = cache + ".tmp" + std::to_string(seed);
+          writeCalibration(tmp, *cached);
+          std::filesystem::rename(tmp, cache);
+          diag.set("calibration_cached", false);
+        } else {
+          diag.set("calibration_cached", true);
+        }
+        const ex::SimCalibration& calib = *cached;
+        diag.set("calibration_wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count());
+        diag.set("calibration", ex::calibrationJson(calib, ex::calibrationErrors(calib.rig, cc.rig_truth->rig)))
+            .set("rig_seed", rig_seed);
+        prig = calib.rig;
+        if (has(argc, argv, "--calibrate-only")) return 0;  // the driver's first step: the cache filled
+      } else if (facts.rig != "nominal") {
+        throw std::runtime_error("--rig must be estimated or nominal");
+      }
       {  // the run: until the path ends (a dry run of the robot) plus two sweeps, as the demo ends
         auto path = sim::Path::load(cc.path_file);
         sim::RobotSim robot = sim::RobotSim::fromPath(sim::RobotConfig::kenaf(), sim::Terrain::fromScene(scene), path, ex::kWorldStartUs);
@@ -706,7 +927,16 @@ int main(int argc, char** argv) {
       };
       std::vector<MapSample> map_samples;
       std::vector<float> thresholds;
+      // Where the wall time goes (diag.wall_*_s): the truth's visibility checks, fusion (feeding
+      // StreamFusion, its processing), the victim evidence and the tracker, the mapper; the
+      // capture (the simulated robot, the laser and the thermal rendering) is the rest.
+      using Clock = std::chrono::steady_clock;
+      double wall_truth = 0, wall_fusion = 0, wall_mapper = 0, wall_victims = 0;
+      auto since = [](Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+      std::vector<Eigen::Isometry3d> path_true;  // the true robot pose every 0.25 s (thermal coverage)
+      int64_t next_pose_us = INT64_MIN;
       auto on_fused = [&](const fu::FusedCloud& c) {
+        const auto tv = Clock::now();
         ++facts.sweeps_fused;
         facts.points += long(c.size());
         thresholds.push_back(c.hot_threshold_c);
@@ -720,6 +950,8 @@ int main(int argc, char** argv) {
           ms.t.push_back(has_t ? c.temperature_c[i] : NAN);
         }
         map_samples.push_back(std::move(ms));
+        wall_victims += since(tv);
+        const auto tm = Clock::now();
         rc::mapping::Sweep s;
         s.sweep_id = c.sweep_id;
         s.start_us = c.start_us;
@@ -733,6 +965,7 @@ int main(int argc, char** argv) {
         s.temperature_c = c.temperature_c;
         s.flags = c.flags;
         mapper.addSweep(s);
+        wall_mapper += since(tm);
       };
       const double cos_det = std::cos(kDetectIncidenceDeg * M_PI / 180), cos_vis = std::cos(kVisibleIncidenceDeg * M_PI / 180);
       auto step = [&](ex::Capture& cap, int64_t t) {
@@ -759,6 +992,12 @@ int main(int argc, char** argv) {
           cfg.assembly.odometry_source = "gyro3d";
           core = std::make_unique<StreamFusion>(rig, cfg);
         }
+        for (const auto& o : cap.odom)
+          if (o.stamp_us >= next_pose_us) {
+            path_true.push_back(o.T_world_robot_true);
+            next_pose_us = o.stamp_us + 250'000;
+          }
+        const auto t_truth0 = Clock::now();
         // Truth: what each thermal frame saw of each victim.
         for (const auto& f : cap.thermal) {
           const int fi = frames++;
@@ -790,8 +1029,13 @@ int main(int argc, char** argv) {
             if (v.first_seen_us < 0 && v.area > 0 && seen_now / v.area >= kFirstSeenShare) v.first_seen_us = f.exposure_us;
           }
         }
+        wall_truth += since(t_truth0);
+        const auto t_fuse0 = Clock::now();
+        const double inner0 = wall_mapper + wall_victims;
         ex::feedStreamFusion(*core, cap, prig.thermal_model, cursor, false, on_fused);
+        wall_fusion += since(t_fuse0) - (wall_mapper + wall_victims - inner0);
       };
+      const auto t_capture0 = Clock::now();
       ex::capture(cc, [&](int64_t t) {
         std::cerr << "victims: seed " << seed << ": t = " << (t - ex::kWorldStartUs) * 1e-6 << " / " << facts.simulated_s << " s, "
                   << facts.sweeps_fused << " sweeps\n";
@@ -799,6 +1043,7 @@ int main(int argc, char** argv) {
       now_us = cc.t_end_us;
       ex::finishSweeps(*core, cursor);
       core->process(StreamFusion::Clock::now() + std::chrono::hours(2), on_fused);
+      const double wall_loop = since(t_capture0);
       for (const auto& k : mapper.keyframePoses()) keyframes.push_back({k.stamp_us, k.T_world_robot, k.T_world_robot_odometry});
       facts.keyframes = mapper.keyframes();
       facts.loops = mapper.loopClosures();
@@ -834,6 +1079,27 @@ int main(int argc, char** argv) {
           map4.insert(map4.end(), {float(p.x()), float(p.y()), float(p.z()), ms.t[i]});
         }
       }
+      {  // Thermal coverage of the map (the sheet's points: every third point and every hot one)
+        const auto t_cov0 = Clock::now();
+        std::vector<float> xyz, temp;
+        xyz.reserve(map4.size() / 4 * 3);
+        temp.reserve(map4.size() / 4);
+        for (size_t i = 0; i + 3 < map4.size(); i += 4) {
+          xyz.insert(xyz.end(), {map4[i], map4[i + 1], map4[i + 2]});
+          temp.push_back(map4[i + 3]);
+        }
+        std::vector<Eigen::Isometry3d> views;
+        for (const auto& T : path_true) views.push_back(T * thermal_mount.T_robot_pan);
+        const auto r = fu::thermalCoverage(xyz, temp, views, coverageConfig(thermal_mount));
+        facts.coverage_points = facts.points ? double(facts.points_with_t) / double(facts.points) : 0.0;  // every point
+        facts.coverage_reachable = r.reachable_fraction();
+        facts.coverage_reachable_cells = long(r.reachable_cells);
+        facts.coverage_cells = long(r.cells);
+        diag.set("wall_coverage_s", since(t_cov0));
+      }
+      diag.set("wall_loop_s", wall_loop).set("wall_truth_s", wall_truth).set("wall_fusion_s", wall_fusion)
+          .set("wall_mapper_s", wall_mapper).set("wall_victim_evidence_s", wall_victims)
+          .set("wall_capture_s", wall_loop - wall_truth - wall_fusion - wall_mapper - wall_victims);
       // The component's own victims (StreamFusion::victims) against this tool's tracker replay.
       const auto core_victims = core->victims();
       diag.set("core_victims", core_victims.size()).set("last_error", core->status().last_error);
@@ -845,7 +1111,7 @@ int main(int argc, char** argv) {
         m.write(reinterpret_cast<const char*>(b), sizeof b);
         m.write(reinterpret_cast<const char*>(map4.data()), std::streamsize(map4.size() * sizeof(float)));
       }
-      const Evaluation& check = evaluated.emplace(evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m));
+      const Evaluation& check = evaluated.emplace(evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m, items));
       double worst = 0;
       bool same = check.found.size() == core_victims.size();
       for (size_t i = 0; same && i < core_victims.size(); ++i) {
@@ -855,7 +1121,7 @@ int main(int argc, char** argv) {
       if (arg(argc, argv, "--core-tracker", "1") != "0")
         diag.set("replay_equals_core", same && worst < 1e-6).set("replay_vs_core_max_m", worst);
     }
-    Evaluation ev = evaluated ? std::move(*evaluated) : evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m);
+    Evaluation ev = evaluated ? std::move(*evaluated) : evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m, items);
     Json& js = ev.js;
     js.set("diag", diag).set("mode", replay_dir.empty() ? "simulated" : "replayed")
         .set("wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());

@@ -514,6 +514,13 @@ struct BodyModel {
   // No posture stands higher than sitting: the head's top at 0.51 x stature (1.0 m for 1.95 m);
   // an estimated body whose top is above this (plus 0.1 m) is no victim (a warm wall, a window).
   double sitting_top_per_stature = 0.51;
+  // Every posture of every stature is thicker than this across its main axis (a curled child's
+  // visible head: ~0.13 m); an estimated body thinner than this is no victim (a warm strip on a
+  // wall, a pipe, a halo of a warm body on the wall behind it).
+  double min_width_m = 0.08;
+  // A lying child's top stands 0.13 m above the floor; an estimated body whose top is lower than
+  // this is no victim (a sun-warmed floor patch, a spill).
+  double min_top_m = 0.08;
   // Completion towards a hidden end (VictimBodyConfig's step 4). Off: the victims experiment
   // (docs/victims.md) scores the centre of the visible body, and completion moved it by up to
   // the whole hidden share (a cover over the legs reads as a hidden end).
@@ -543,6 +550,13 @@ struct VictimBodyConfig {
   double end_probe_m = 0.35;      // how far beyond each end floor evidence is looked for
   int min_end_floor_points = 8;   // floor points beyond an end that bound it
   double open_end_ratio = 0.25;   // ... and at least this share of the other end's
+  // Attached to a wall: a hot point whose column cell (column_cell_m) also holds laser points
+  // just above the cluster's top (within wall_band_m above top + top_margin_m) sits on a surface
+  // that goes on upwards: a wall, a cupboard's face. A cluster with more than max_wall_share of
+  // its hot points there is no victim (a warm patch on a wall, a halo of a warm body in front
+  // registered onto the wall behind it). A body under a table is not (the table top is higher).
+  double wall_band_m = 0.3;
+  double max_wall_share = 0.5;    // 1 turns the rule off
   void validate() const;          // throws InvalidInput
 };
 
@@ -581,6 +595,7 @@ struct Victim {
   int body_points = 0;        // laser points of the grown body
   bool body_estimated = false;
   double completed_m = 0;     // length added towards a hidden end (0: none)
+  double wall_share = 0;      // share of its hot points on a surface going on upwards (VictimBodyConfig)
   // Oriented extent of the body (main axis in the plane, across, top above the floor), m; of the
   // hot points when no body was estimated.
   double length_m = 0, width_m = 0, height_m = 0;
@@ -597,8 +612,13 @@ struct VictimConfidence {
 VictimConfidence victimConfidence(float mean_c, float peak_c, double length_m, double height_m, bool body_estimated,
                                   int points, size_t sweeps, const VictimConfig& cfg = {});
 
+// Whether an estimated body can be a person (BodyModel, VictimBodyConfig): its top neither above
+// a sitting person's (sitting_top_per_stature) nor below min_top_m, at least min_width_m across,
+// and at most max_wall_share of its hot points on a wall. Without a body estimate: true.
+bool bodyPlausible(const Victim& v, const VictimConfig& cfg = {});
+
 // Victims among the points with FlagHot set of one or more fused sweeps (in one world frame),
-// largest first; ids 0, 1, ... in that order.
+// largest first; ids 0, 1, ... in that order; each candidate must pass bodyPlausible.
 std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps,
                                   const VictimConfig& cfg = {});
 std::vector<Victim> detectVictims(const FusedCloud& sweep, const VictimConfig& cfg = {});
