@@ -194,6 +194,7 @@ void BodyModel::validate() const {
     throw InvalidInput("BodyModel.sitting_top_per_stature must be in (0, 1)");
   if (!(std::isfinite(min_width_m) && min_width_m >= 0)) throw InvalidInput("BodyModel.min_width_m must be >= 0");
   if (!(std::isfinite(min_top_m) && min_top_m >= 0)) throw InvalidInput("BodyModel.min_top_m must be >= 0");
+  if (!(std::isfinite(max_hot_bottom_m) && max_hot_bottom_m > 0)) throw InvalidInput("BodyModel.max_hot_bottom_m must be > 0");
 }
 
 const char* postureName(Posture p) {
@@ -357,12 +358,16 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
     return (p.array() >= hot_lo.array() - 1e-4).all() && (p.array() <= hot_hi.array() + 1e-4).all();
   };
   std::vector<char> seed(g.size(), 0);
-  double top = 0;
+  double top = 0, bottom = 1e300;
   for (size_t k = 0; k < g.size(); ++k)
-    if ((g[k].flags & FlagHot) && std::isfinite(g[k].t) && inHot(g[k].p) && g[k].h > b.floor_band_m) {
-      seed[k] = 1;
-      top = std::max(top, g[k].h);
+    if ((g[k].flags & FlagHot) && std::isfinite(g[k].t) && inHot(g[k].p)) {
+      bottom = std::min(bottom, g[k].h);
+      if (g[k].h > b.floor_band_m) {
+        seed[k] = 1;
+        top = std::max(top, g[k].h);
+      }
     }
+  v.hot_bottom_m = bottom < 1e299 ? std::max(0.0, bottom) : 0.0;
   if (!(top > b.floor_band_m)) {  // every hot point lies in the floor band: flat on the floor
     v.floor_z = floorAt(c0.x(), c0.y());
     v.height_m = 0;
@@ -561,6 +566,7 @@ bool bodyPlausible(const Victim& v, const VictimConfig& cfg) {
   if (v.height_m > m.sitting_top_per_stature * m.max_stature_m + 0.1) return false;  // higher than sitting
   if (v.height_m < m.min_top_m) return false;                                       // flat on the floor
   if (v.width_m < m.min_width_m) return false;                                      // a strip, not a body
+  if (v.hot_bottom_m > m.max_hot_bottom_m) return false;                            // on a table, not the floor
   if (v.wall_share > cfg.body.max_wall_share) return false;                         // on a wall
   return true;
 }

@@ -420,3 +420,55 @@ TEST(Victims, AWarmFloorPatchIsNoBody) {
   EXPECT_TRUE(w[0].body_estimated);
   EXPECT_NEAR(w[0].height_m, 0.06, 0.015);
 }
+
+TEST(Victims, AWarmThingOnATableIsNoBody) {
+  // A cabinet 0.6 x 0.4 m, 0.5 m high, with a warm appliance on it (0.35 x 0.25 x 0.3 m, its faces
+  // at 33 degC): the lowest hot point stands 0.52 m above the floor, higher than
+  // max_hot_bottom_m (0.45 m; every posture has a warm part lower): no victim. With the rule off
+  // it passes.
+  Builder b;
+  const Vector3d clo(2.0, 1.0, 0.0), chi(2.6, 1.4, 0.5);
+  b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, clo, chi); });
+  const double s = 0.025;
+  for (double x = clo.x(); x <= chi.x() + 1e-9; x += s)
+    for (double y = clo.y(); y <= chi.y() + 1e-9; y += s) b.add({x, y, 0.5}, 20.0f);
+  for (double x = clo.x(); x <= chi.x() + 1e-9; x += s)
+    for (double z = 0.04; z < 0.5; z += s) b.add({x, clo.y(), z}, 20.0f);
+  const Vector3d alo(2.1, 1.05, 0.5), ahi(2.45, 1.3, 0.8);
+  for (double x = alo.x(); x <= ahi.x() + 1e-9; x += s) {
+    for (double z = 0.52; z <= ahi.z() + 1e-9; z += s) {
+      b.add({x, alo.y(), z}, 33.0f);
+      b.add({x, ahi.y(), z}, 33.0f);
+    }
+    for (double y = alo.y(); y <= ahi.y() + 1e-9; y += s) b.add({x, y, ahi.z()}, 33.0f);
+  }
+  VictimConfig cfg;
+  EXPECT_TRUE(detectVictims(b.c, cfg).empty());
+  VictimConfig off = cfg;
+  off.body.model.max_hot_bottom_m = 10;
+  const auto v = detectVictims(b.c, off);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_TRUE(v[0].body_estimated);
+  EXPECT_NEAR(v[0].hot_bottom_m, 0.52, 0.02);
+  // A lying body's lowest hot point is at the floor band.
+  Builder p;
+  p.floor(0, 6, -1, 3.5, [](double x, double y) { return under(x, y, kLo, kHi); });
+  p.body(kLo, kHi, 9.0);
+  const auto w = detectVictims(p.c, cfg);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_LT(w[0].hot_bottom_m, 0.06);
+}
+
+TEST(Victims, WarmerThanSkinIsNoBody) {
+  // A pet-sized warm body (38 degC fur, read 36.8 degC mean) is warmer than any person's skin
+  // (30-35 degC): max_mean_c 36 rejects it; a body at 33 degC passes.
+  for (float t : {36.8f, 33.0f}) {
+    Builder b;
+    const Vector3d lo(2.0, 1.0, 0.0), hi(2.7, 1.4, 0.22);
+    b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, lo, hi); });
+    b.body(lo, hi, 9.0);
+    for (size_t i = 0; i < b.c.size(); ++i)
+      if (b.c.flags[i] & FlagHot) b.c.temperature_c[i] = t;
+    EXPECT_EQ(detectVictims(b.c).size(), t > 36 ? 0u : 1u) << t;
+  }
+}

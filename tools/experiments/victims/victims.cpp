@@ -1079,19 +1079,16 @@ int main(int argc, char** argv) {
           map4.insert(map4.end(), {float(p.x()), float(p.y()), float(p.z()), ms.t[i]});
         }
       }
-      {  // Thermal coverage of the map (the sheet's points: every third point and every hot one)
+      {  // Thermal coverage of the mapper's map (what the demo measures: its map.ply is getMap)
         const auto t_cov0 = Clock::now();
-        std::vector<float> xyz, temp;
-        xyz.reserve(map4.size() / 4 * 3);
-        temp.reserve(map4.size() / 4);
-        for (size_t i = 0; i + 3 < map4.size(); i += 4) {
-          xyz.insert(xyz.end(), {map4[i], map4[i + 1], map4[i + 2]});
-          temp.push_back(map4[i + 3]);
-        }
+        const auto& mm = mapper.map();
+        std::vector<float> xyz, temp(mm.temperature_c.begin(), mm.temperature_c.end());
+        xyz.reserve(3 * mm.size());
+        for (const auto& q : mm.xyz) xyz.insert(xyz.end(), {q.x(), q.y(), q.z()});
         std::vector<Eigen::Isometry3d> views;
         for (const auto& T : path_true) views.push_back(T * thermal_mount.T_robot_pan);
         const auto r = fu::thermalCoverage(xyz, temp, views, coverageConfig(thermal_mount));
-        facts.coverage_points = facts.points ? double(facts.points_with_t) / double(facts.points) : 0.0;  // every point
+        facts.coverage_points = r.points_fraction();
         facts.coverage_reachable = r.reachable_fraction();
         facts.coverage_reachable_cells = long(r.reachable_cells);
         facts.coverage_cells = long(r.cells);

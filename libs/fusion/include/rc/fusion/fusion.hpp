@@ -521,6 +521,10 @@ struct BodyModel {
   // A lying child's top stands 0.13 m above the floor; an estimated body whose top is lower than
   // this is no victim (a sun-warmed floor patch, a spill).
   double min_top_m = 0.08;
+  // Every posture rests on the floor with a warm part low (lying: all of it; sitting: the pelvis
+  // and the torso from the floor up): a cluster whose lowest hot point stands higher than this
+  // above the fitted floor is no victim (a laptop or a lamp on a table 0.75 m high).
+  double max_hot_bottom_m = 0.45;
   // Completion towards a hidden end (VictimBodyConfig's step 4). Off: the victims experiment
   // (docs/victims.md) scores the centre of the visible body, and completion moved it by up to
   // the whole hidden share (a cover over the legs reads as a hidden end).
@@ -573,7 +577,7 @@ struct VictimConfig {
   // Temperature: mean in [min_mean_c, max_mean_c] (skin 33-35 and clothes 30-32 degC, read a
   // little lower through emissivity), peak <= max_peak_c (rejects generators, exhausts, pumps).
   double min_mean_c = 28.0;
-  double max_mean_c = 37.0;
+  double max_mean_c = 36.0;  // skin 30-35 degC (+1 degC of sensor offset and drift); a 38 degC pet read 36.8, a 40 degC pump 36.9-37.0
   double max_peak_c = 45.0;
   VictimBodyConfig body;        // body extent from the laser geometry (additive; enabled)
   void validate() const;
@@ -596,6 +600,7 @@ struct Victim {
   bool body_estimated = false;
   double completed_m = 0;     // length added towards a hidden end (0: none)
   double wall_share = 0;      // share of its hot points on a surface going on upwards (VictimBodyConfig)
+  double hot_bottom_m = 0;    // its lowest hot point above the fitted floor (body estimated)
   // Oriented extent of the body (main axis in the plane, across, top above the floor), m; of the
   // hot points when no body was estimated.
   double length_m = 0, width_m = 0, height_m = 0;
