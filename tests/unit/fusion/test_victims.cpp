@@ -329,3 +329,146 @@ TEST(Victims, BadConfigurationIsRefused) {
   EXPECT_TRUE(detectVictims(b.c).empty());
   EXPECT_EQ(victimEvidence(b.c).size(), 0u);
 }
+
+TEST(Victims, AStripOnAWallIsNoBody) {
+  // A warm strip 0.6 m long, 0.2 m high on a wall's face (a warm pipe, the halo of a body in front
+  // registered onto the wall behind): the wall goes on up above it (wall_share 1), and it is one
+  // laser surface thin (width ~0.01 m < min_width_m).
+  Builder b;
+  b.floor(0, 6, -1, 3.5, [](double, double y) { return y > 1.98; });
+  for (double x = 0; x <= 6; x += 0.025)
+    for (double z = 0.0; z <= 2.5; z += 0.025) {
+      const bool warm = x >= 2.0 && x <= 2.6 && z >= 0.1 && z <= 0.3;
+      b.add({x, 2.0, z}, warm ? 33.0f : 20.0f);
+    }
+  VictimConfig cfg;
+  EXPECT_TRUE(detectVictims(b.c, cfg).empty());
+  // Each rule alone rejects it: with the wall rule off, the width rule; with the width rule off,
+  // the wall rule; with both off it passes (the cluster rules alone: 0.6 m, 33 degC).
+  VictimConfig no_wall = cfg;
+  no_wall.body.max_wall_share = 1.0;
+  EXPECT_TRUE(detectVictims(b.c, no_wall).empty());
+  VictimConfig no_width = cfg;
+  no_width.body.model.min_width_m = 0;
+  EXPECT_TRUE(detectVictims(b.c, no_width).empty());
+  VictimConfig neither = no_wall;
+  neither.body.model.min_width_m = 0;
+  const auto v = detectVictims(b.c, neither);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_TRUE(v[0].body_estimated);
+  EXPECT_LT(v[0].width_m, 0.03);
+  EXPECT_GT(v[0].wall_share, 0.95);
+}
+
+TEST(Victims, ABodyAgainstAWallOrUnderATableStays) {
+  // A lying body 0.05 m from a wall (its hot side faces the wall's foot): the wall rule looks at
+  // the column just above the body's top, which holds the wall only where the body touches it.
+  {
+    Builder b;
+    b.floor(0, 6, -1, 3.5, [](double x, double y) { return under(x, y, kLo, kHi) || y > 1.53; });
+    b.body(kLo, kHi, 9.0);
+    for (double x = 0; x <= 6; x += 0.025)
+      for (double z = 0.0; z <= 2.5; z += 0.025) b.add({x, 1.55, z}, 20.0f);
+    const auto v = detectVictims(b.c);
+    ASSERT_EQ(v.size(), 1u);
+    EXPECT_LT(v[0].wall_share, 0.2);
+    EXPECT_NEAR(v[0].width_m, 0.5, 0.05);
+  }
+  // The same body under a table top 0.75 m high (legs at the corners): nothing just above the
+  // body's top, so not on a wall.
+  {
+    Builder b;
+    b.floor(0, 6, -1, 3.5, [](double x, double y) { return under(x, y, kLo, kHi); });
+    b.body(kLo, kHi, 9.0);
+    for (double x = 1.9; x <= 3.8; x += 0.025)
+      for (double y = 0.9; y <= 1.6; y += 0.025) b.add({x, y, 0.75}, 20.0f);
+    const auto v = detectVictims(b.c);
+    ASSERT_EQ(v.size(), 1u);
+    EXPECT_EQ(v[0].wall_share, 0.0);
+  }
+}
+
+TEST(Victims, AWarmFloorPatchIsNoBody) {
+  // A sun-warmed patch of floor 0.8 x 0.5 m at 31 degC, 1 cm proud of the floor (a rug): its top
+  // is below min_top_m (a lying child's top is 0.13 m), so no victim.
+  Builder b;
+  const Vector3d lo(2.0, 1.0, 0.0), hi(2.8, 1.5, 0.0);
+  b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, lo, hi); });
+  for (double x = lo.x(); x <= hi.x(); x += 0.025)
+    for (double y = lo.y(); y <= hi.y(); y += 0.025) b.add({x, y, 0.01}, 31.0f);
+  // The patch's points lie in the floor band: no body estimate, but a fitted floor with every hot
+  // point on it (height 0): rejected; without the rule the hot cluster alone passes.
+  VictimConfig cfg;
+  EXPECT_TRUE(detectVictims(b.c, cfg).empty());
+  VictimConfig none = cfg;
+  none.body.model.min_top_m = 0;
+  const auto v = detectVictims(b.c, none);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_FALSE(v[0].body_estimated);
+  EXPECT_NEAR(v[0].floor_z, 0.0, 0.01);
+  // A 6 cm high warm mat (seeds above the 3.5 cm floor band: a body estimate 0.06 m high) is
+  // rejected by min_top_m, and passes without it.
+  Builder m;
+  m.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, lo, hi); });
+  for (double x = lo.x(); x <= hi.x(); x += 0.025)
+    for (double y = lo.y(); y <= hi.y(); y += 0.025) m.add({x, y, 0.06}, 31.0f);
+  EXPECT_TRUE(detectVictims(m.c, cfg).empty());
+  VictimConfig off = cfg;
+  off.body.model.min_top_m = 0;
+  const auto w = detectVictims(m.c, off);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_TRUE(w[0].body_estimated);
+  EXPECT_NEAR(w[0].height_m, 0.06, 0.015);
+}
+
+TEST(Victims, AWarmThingOnATableIsNoBody) {
+  // A cabinet 0.6 x 0.4 m, 0.5 m high, with a warm appliance on it (0.35 x 0.25 x 0.3 m, its faces
+  // at 33 degC): the lowest hot point stands 0.52 m above the floor, higher than
+  // max_hot_bottom_m (0.45 m; every posture has a warm part lower): no victim. With the rule off
+  // it passes.
+  Builder b;
+  const Vector3d clo(2.0, 1.0, 0.0), chi(2.6, 1.4, 0.5);
+  b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, clo, chi); });
+  const double s = 0.025;
+  for (double x = clo.x(); x <= chi.x() + 1e-9; x += s)
+    for (double y = clo.y(); y <= chi.y() + 1e-9; y += s) b.add({x, y, 0.5}, 20.0f);
+  for (double x = clo.x(); x <= chi.x() + 1e-9; x += s)
+    for (double z = 0.04; z < 0.5; z += s) b.add({x, clo.y(), z}, 20.0f);
+  const Vector3d alo(2.1, 1.05, 0.5), ahi(2.45, 1.3, 0.8);
+  for (double x = alo.x(); x <= ahi.x() + 1e-9; x += s) {
+    for (double z = 0.52; z <= ahi.z() + 1e-9; z += s) {
+      b.add({x, alo.y(), z}, 33.0f);
+      b.add({x, ahi.y(), z}, 33.0f);
+    }
+    for (double y = alo.y(); y <= ahi.y() + 1e-9; y += s) b.add({x, y, ahi.z()}, 33.0f);
+  }
+  VictimConfig cfg;
+  EXPECT_TRUE(detectVictims(b.c, cfg).empty());
+  VictimConfig off = cfg;
+  off.body.model.max_hot_bottom_m = 10;
+  const auto v = detectVictims(b.c, off);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_TRUE(v[0].body_estimated);
+  EXPECT_NEAR(v[0].hot_bottom_m, 0.52, 0.02);
+  // A lying body's lowest hot point is at the floor band.
+  Builder p;
+  p.floor(0, 6, -1, 3.5, [](double x, double y) { return under(x, y, kLo, kHi); });
+  p.body(kLo, kHi, 9.0);
+  const auto w = detectVictims(p.c, cfg);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_LT(w[0].hot_bottom_m, 0.06);
+}
+
+TEST(Victims, WarmerThanSkinIsNoBody) {
+  // A pet-sized warm body (38 degC fur, read 36.8 degC mean) is warmer than any person's skin
+  // (30-35 degC): max_mean_c 36 rejects it; a body at 33 degC passes.
+  for (float t : {36.8f, 33.0f}) {
+    Builder b;
+    const Vector3d lo(2.0, 1.0, 0.0), hi(2.7, 1.4, 0.22);
+    b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, lo, hi); });
+    b.body(lo, hi, 9.0);
+    for (size_t i = 0; i < b.c.size(); ++i)
+      if (b.c.flags[i] & FlagHot) b.c.temperature_c[i] = t;
+    EXPECT_EQ(detectVictims(b.c).size(), t > 36 ? 0u : 1u) << t;
+  }
+}
