@@ -362,19 +362,35 @@ int main(int argc, char** argv) try {
   }
 
   // --- the fair OpenCV baseline: the same steps, the culled cv::projectPoints fusion -----------
+  // Its configuration: the shipped one with the image margin the Fuser overload of fuseChunked
+  // gives its fuser (the chunks pick their images themselves; a 0.5 s margin would drop the thermal
+  // fallback's farther frames).
+  rc::fusion::FusionConfig base_cfg = shipped.fusion;
+  if (shipped.chunk.chunk_s > 0)
+    base_cfg.image_time_margin_s = std::max(base_cfg.image_time_margin_s, shipped.chunk.thermal_fallback_margin_s);
+  // Each chunk's points are kept (baseline::Geometry), and the thermal fallback projects them into
+  // its farther frames without computing them again, as the Fuser does (Fuser::fuseThermalFallback).
+  rc::fusion::baseline::Geometry base_geo;
+  const std::vector<const rc::fusion::RgbImage*> no_rgb;
   const rc::fusion::FuseFunction culled = [&](const rc::fusion::SweepData& s, const std::vector<const rc::fusion::RgbImage*>& r,
                                               const std::vector<const rc::fusion::ThermalImage*>& t, rc::fusion::FusedCloud& part,
                                               rc::fusion::FusionStats& st) {
     st = {};
-    part = rc::fusion::baseline::fuse(s, rig, shipped.fusion, poses, r, t, rc::fusion::baseline::Projection::Culled);
+    rc::fusion::baseline::geometry(s, rig, base_cfg, poses, part, base_geo);
+    rc::fusion::baseline::images(base_geo, base_cfg, poses, r, t, rc::fusion::baseline::Projection::Culled, part, true);
+  };
+  const rc::fusion::ThermalAgainFunction culled_again = [&](const std::vector<const rc::fusion::ThermalImage*>& t,
+                                                            rc::fusion::FusedCloud& part, rc::fusion::FusionStats& st) {
+    st = {};
+    rc::fusion::baseline::images(base_geo, base_cfg, poses, no_rgb, t, rc::fusion::baseline::Projection::Culled, part, false);
   };
   if (baseline) {
-    rc::fusion::FusedCloud base = rc::fusion::fuseSweep(culled, data, poses, rp, tp, shipped, hot0);  // warm-up
+    rc::fusion::FusedCloud base = rc::fusion::fuseSweep(culled, culled_again, data, poses, rp, tp, shipped, hot0);  // warm-up
     std::vector<double> base_series;
     for (int r = 0; r < reps; ++r) {
       rc::fusion::SweepData in = data;
       const double c0 = cpuNow();
-      base = rc::fusion::fuseSweep(culled, std::move(in), poses, rp, tp, shipped, hot0);
+      base = rc::fusion::fuseSweep(culled, culled_again, std::move(in), poses, rp, tp, shipped, hot0);
       base_series.push_back(cpuNow() - c0);
     }
     const double base_s = median(base_series);
@@ -389,11 +405,25 @@ int main(int argc, char** argv) try {
       rc::fusion::SweepData sweep = data;
       rc::fusion::smoothRanges(sweep, shipped.smooth);
       const double c0 = cpuNow();
-      rc::fusion::fuseChunked(culled, sweep, poses, rp, tp, shipped.chunk, hot0, shipped.hot);
+      rc::fusion::fuseChunked(culled, culled_again, sweep, poses, rp, tp, shipped.chunk, hot0, shipped.hot);
       chunked_series.push_back(cpuNow() - c0);
     }
     out.set("baseline_fuse_chunked_seconds", Json::fixed(median(chunked_series), 5));
     out.set("diag_fuse_chunked_ratio", Json::fixed(median(chunked_series) / fast_chunked_s, 2));
+    // Diagnostic: the baseline's thermal fallback as a second full fusion of each chunk (its
+    // points computed again), the same output.
+    std::vector<double> refused_series;
+    rc::fusion::FusedCloud refused;
+    for (int r = 0; r < reps; ++r) {
+      rc::fusion::SweepData in = data;
+      const double c0 = cpuNow();
+      refused = rc::fusion::fuseSweep(culled, std::move(in), poses, rp, tp, shipped, hot0);
+      refused_series.push_back(cpuNow() - c0);
+    }
+    out.set("diag_baseline_fallback_refused_seconds", Json::fixed(median(refused_series), 5));
+    out.set("diag_baseline_fallback_refused_same_output",
+            refused.flags == base.flags && refused.thermal_frame_ids == base.thermal_frame_ids &&
+                std::memcmp(refused.temperature_c.data(), base.temperature_c.data(), 4 * base.size()) == 0);
     const rc::fusion::baseline::Tolerance tol;
     const rc::fusion::baseline::Agreement ag = rc::fusion::baseline::agreement(fast, base, tol);
     Json a = Json::object();

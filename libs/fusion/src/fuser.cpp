@@ -61,6 +61,7 @@ void Fuser::Impl::passes(const SweepData& sweep, const PoseBuffer& poses, const 
 
 void Fuser::Impl::fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
                        const std::vector<const ThermalImage*>& thermal, FusedCloud& out) {
+  last_append.valid = false;
   checkImages(rgb, thermal);
   ob = 0;
   passes(sweep, poses, rgb, thermal, out, true);
@@ -82,6 +83,7 @@ void eachColumn(FusedCloud& a, FusedCloud& b, F&& f) {
 size_t Fuser::Impl::fuseAppend(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
                                const std::vector<const ThermalImage*>& thermal, int first_line, int end_line,
                                int32_t grid_offset, FusedCloud& out) {
+  last_append.valid = false;
   sweep.validate();
   out.validate();
   if (first_line < 0 || end_line < first_line || end_line > sweep.lines)
@@ -117,7 +119,74 @@ size_t Fuser::Impl::fuseAppend(const SweepData& sweep, const PoseBuffer& poses, 
   for (size_t p = at; p < at + kept; ++p) gi[p] += grid_offset;
   out.resize(at + kept);
   ob = 0;
+  last_append.valid = true;
+  last_append.at = at;
+  last_append.before = before;
+  last_append.kept = kept;
   return kept;
+}
+
+// The image pass of fuse(sweep, poses, {}, thermal) over the last fuseAppend's geometry, into a
+// cloud of the image columns only (part: every point of that sweep, flags as the geometry pass
+// leaves them), then its temperatures for out's appended points that have none. The geometry
+// pass is deterministic, so this is what the second full fusion gave, without computing the
+// points, normals and culling spheres again.
+size_t Fuser::Impl::fuseThermalFallback(const PoseBuffer& poses, const std::vector<const ThermalImage*>& thermal,
+                                        FusedCloud& out) {
+  LastAppend& la = last_append;
+  if (!la.valid)
+    throw InvalidInput("Fuser::fuseThermalFallback: the last call was not a fuseAppend (no geometry to reuse)");
+  if (out.size() != la.at + la.kept || out.flags.size() != out.size() || out.temperature_c.size() != out.size() ||
+      out.thermal_frame_ids.size() != out.size())
+    throw InvalidInput("Fuser::fuseThermalFallback: `out` has " + std::to_string(out.size()) +
+                       " points, not the " + std::to_string(la.at + la.kept) + " the last fuseAppend left");
+  const std::vector<const RgbImage*> no_rgb;
+  checkImages(no_rgb, thermal);
+  const double t0 = cpuSeconds();
+  const size_t n = pts.x.size();
+  FusedCloud& part = la.part;
+  // The header the geometry pass gave the sweep (fuseAppend wrote it into out).
+  part.sweep_id = out.sweep_id;
+  part.start_us = out.start_us;
+  part.end_us = out.end_us;
+  part.T_world_robot_start = out.T_world_robot_start;
+  part.T_world_robot_end = out.T_world_robot_end;
+  // The columns the image pass writes for every point (rgb, temperature, glancing, frame ids)
+  // only resized; the flags as the geometry pass leaves them: FlagMixedEdge where pid < 0.
+  part.rgb.resize(3 * n);
+  part.temperature_c.resize(n);
+  part.glancing_rad.resize(n);
+  part.thermal_frame_ids.resize(n);
+  part.flags.resize(n);
+  {
+    const int32_t* __restrict pid = pts.pid.data();
+    uint8_t* __restrict fl = part.flags.data();
+    for (size_t q = 0; q < n; ++q) fl[q] = uint8_t(pid[q] < 0 ? FlagMixedEdge : 0);
+  }
+  const size_t beams = stats.beams, points = stats.points, mixed = stats.mixed, by_echo = stats.mixed_by_echo;
+  stats = FusionStats{};
+  stats.beams = beams, stats.points = points, stats.mixed = mixed, stats.mixed_by_echo = by_echo;
+  stats.thermal_images = thermal.size();
+  ob = 0;
+  if (n > 0) images(poses, no_rgb, thermal, part);
+  // The appended points [at, at + kept) are the sweep's points [before, before + kept).
+  constexpr uint8_t kThermal = FlagTemperature | FlagGlancing | FlagTooFar | FlagThermalEdge | FlagOccluded;
+  const uint8_t* __restrict pf = part.flags.data() + la.before;
+  const float* __restrict pt = part.temperature_c.data() + la.before;
+  const int32_t* __restrict pi = part.thermal_frame_ids.data() + la.before;
+  uint8_t* __restrict of = out.flags.data() + la.at;
+  float* __restrict ot = out.temperature_c.data() + la.at;
+  int32_t* __restrict oi = out.thermal_frame_ids.data() + la.at;
+  size_t filled = 0;
+  for (size_t i = 0; i < la.kept; ++i) {
+    if ((of[i] & (FlagTemperature | FlagMixedEdge)) || !(pf[i] & FlagTemperature)) continue;
+    ot[i] = pt[i];
+    oi[i] = pi[i];
+    of[i] = uint8_t((of[i] & ~kThermal) | (pf[i] & kThermal));
+    ++filled;
+  }
+  stats.seconds_images = stats.seconds_total = cpuSeconds() - t0;
+  return filled;
 }
 
 // ------------------------------------------------------------------------------------------
@@ -159,6 +228,7 @@ const FusionStats& Fuser::lastStats() const { return impl_->stats; }
 
 FusedCloud Fuser::geometry(const SweepData& sweep, const PoseBuffer& poses) {
   const double t0 = cpuSeconds();
+  impl_->last_append.valid = false;
   FusedCloud out;
   impl_->geometry(sweep, poses, out);
   std::fill(out.rgb.begin(), out.rgb.end(), uint8_t(0));
@@ -185,6 +255,11 @@ size_t Fuser::fuseAppend(const SweepData& sweep, const PoseBuffer& poses, const 
                          const std::vector<const ThermalImage*>& thermal, int first_line, int end_line,
                          int32_t grid_offset, FusedCloud& out) {
   return impl_->fuseAppend(sweep, poses, rgb, thermal, first_line, end_line, grid_offset, out);
+}
+
+size_t Fuser::fuseThermalFallback(const PoseBuffer& poses, const std::vector<const ThermalImage*>& thermal,
+                                  FusedCloud& out) {
+  return impl_->fuseThermalFallback(poses, thermal, out);
 }
 
 FusedCloud Fuser::fuse(const SweepData& sweep, const PoseBuffer& poses, const std::vector<RgbImage>& rgb,

@@ -153,7 +153,7 @@ int Fuser::Impl::cellPx(const PreparedCamera& pc) const {
 // whether a view counts.
 void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
                          const std::vector<const ThermalImage*>& thermal, FusedCloud& out) {
-  const size_t n = out.size() - ob;
+  const size_t n = pts.x.size();  // the geometry pass's points (out's from ob on)
   img.jobs.clear();
   img.kept.clear();
   collectJobs(thermal, true, stats.thermal_images_pruned, "ThermalImage", poses, out);

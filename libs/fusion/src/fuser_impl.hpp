@@ -165,6 +165,14 @@ struct Fuser::Impl {
   // fuseAppend: the output's points it overwrites before the ones it appends (kept aside and put
   // back).
   FusedCloud saved;
+  // The last fuseAppend, for fuseThermalFallback: its geometry (pts, spheres) is still the
+  // Fuser's; its points [before, before + kept) are out's [at, at + kept). `valid` is cleared by
+  // every geometry pass and set by a fuseAppend that succeeded.
+  struct LastAppend {
+    bool valid = false;
+    size_t at = 0, before = 0, kept = 0;
+    FusedCloud part;  // the fallback's image pass over all of the sweep's points (image columns only)
+  } last_append;
 
   // fuser.cpp
   void checkImages(const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal);
@@ -177,6 +185,7 @@ struct Fuser::Impl {
   size_t fuseAppend(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
                     const std::vector<const ThermalImage*>& thermal, int first_line, int end_line, int32_t grid_offset,
                     FusedCloud& out);
+  size_t fuseThermalFallback(const PoseBuffer& poses, const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
 
   // fuser_geometry.cpp: the cloud's points (every column but colour and temperature), mixed
   // returns, normals and the culling spheres.
@@ -192,7 +201,8 @@ struct Fuser::Impl {
   void spacingAndBlocks(const SweepData& s, FusedCloud& out);
 
   // fuser_images.cpp: colour, temperature, frames, glancing angles and the flags that explain
-  // missing values, for every point of the cloud geometry() made.
+  // missing values, for every point of the cloud geometry() made (pts: the points ob on of out;
+  // out's image columns and header are read and written, its geometry columns not).
   void images(const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
               const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
   template <class Image>

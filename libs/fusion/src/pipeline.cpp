@@ -232,11 +232,15 @@ void appendPoints(FusedCloud& out, const FusedCloud& c, size_t p0, size_t p1, in
 
 namespace {
 
-// The chunked fusion with `whole` (the sweep at once: chunk_s 0) and `chunk` (one chunk's
-// sub-sweep: appends the points of its lines [first_line, end_line) to the joined cloud, their
-// grid indices moved by grid_offset, and gives its stats and start/end poses).
-template <class Whole, class Chunk>
-FusedCloud chunkedWith(const Whole& fuse, const Chunk& chunk, const SweepData& sweep, const PoseBuffer& poses,
+// The chunked fusion with `fuse` (the sweep at once: chunk_s 0), `chunk` (one chunk's sub-sweep:
+// appends the points of its lines [first_line, end_line) to the joined cloud, their grid indices
+// moved by grid_offset, and gives its stats and start/end poses) and `fallback` (right after
+// `chunk`, the thermal fallback with the farther frames: the points `chunk` appended from
+// `appended` on without FlagTemperature or FlagMixedEdge take the temperature, frame and thermal
+// flags a fusion of the same sub-sweep with those frames alone gives them, where it gives one).
+template <class Whole, class Chunk, class Fallback>
+FusedCloud chunkedWith(const Whole& fuse, const Chunk& chunk, const Fallback& fallback, const SweepData& sweep,
+                       const PoseBuffer& poses,
                        const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
                        const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
                        FusionStats* stats) {
@@ -265,9 +269,8 @@ FusedCloud chunkedWith(const Whole& fuse, const Chunk& chunk, const SweepData& s
       Isometry3d T_first = Isometry3d::Identity(), T_last = Isometry3d::Identity();
       // One chunk's sub-sweep, its memory reused from chunk to chunk.
       SweepData sub;
-      std::vector<const RgbImage*> r, no_rgb;
+      std::vector<const RgbImage*> r;
       std::vector<const ThermalImage*> t, t_far;
-      FusedCloud part_far;  // the thermal fallback's fusion of the chunk
       const size_t n_max = sweep.ranges_m.size();
       out.xyz_world.reserve(3 * n_max), out.xyz_sensor.reserve(3 * n_max), out.rgb.reserve(3 * n_max);
       out.temperature_c.reserve(n_max), out.intensity.reserve(n_max), out.glancing_rad.reserve(n_max);
@@ -340,27 +343,11 @@ FusedCloud chunkedWith(const Whole& fuse, const Chunk& chunk, const SweepData& s
                 t_far.push_back(im);
           if (!t_far.empty()) {
             FusionStats ps2;
-            fuse(sub, no_rgb, t_far, part_far, ps2);
+            fallback(sub, t_far, i0 - j0, i1 - j0, int32_t(j0) * B, appended, out, ps2);
             total.thermal_images += t_far.size();
             total.projections += ps2.projections;
             total.seconds_images += ps2.seconds_images;
             total.seconds_total += ps2.seconds_total;
-            // The same geometry gives the same points in the same order: walk part_far's points
-            // of the chunk's own lines beside the appended ones, matched by grid index.
-            constexpr uint8_t kThermal = FlagTemperature | FlagGlancing | FlagTooFar | FlagThermalEdge | FlagOccluded;
-            const int32_t off = int32_t(j0) * B, c_lo = int32_t(i0 - j0) * B, c_hi = int32_t(i1 - j0) * B;
-            size_t q = appended;
-            for (size_t p = 0; p < part_far.size() && q < out.size(); ++p) {
-              const int32_t g = part_far.grid_index[p];
-              if (g < c_lo || g >= c_hi) continue;
-              if (out.grid_index[q] != g + off) break;  // not the same points: leave the rest as they are
-              if (!(out.flags[q] & (FlagTemperature | FlagMixedEdge)) && (part_far.flags[p] & FlagTemperature)) {
-                out.temperature_c[q] = part_far.temperature_c[p];
-                out.thermal_frame_ids[q] = part_far.thermal_frame_ids[p];
-                out.flags[q] = uint8_t((out.flags[q] & ~kThermal) | (part_far.flags[p] & kThermal));
-              }
-              ++q;
-            }
           }
         }
         total.beams += size_t(i1 - i0) * B;
@@ -435,9 +422,17 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
                        const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
                        const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
                        FusionStats* stats) {
+  return fuseChunked(fuse, ThermalAgainFunction(), sweep, poses, rgb, thermal, cfg, hot_threshold_c, hot, stats);
+}
+
+FusedCloud fuseChunked(const FuseFunction& fuse, const ThermalAgainFunction& again, const SweepData& sweep,
+                       const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+                       const std::vector<const ThermalImage*>& thermal, const ChunkConfig& cfg, float hot_threshold_c,
+                       const HotThresholdConfig& hot, FusionStats* stats) {
   // One chunk's fused part, its memory reused from chunk to chunk; its own lines (not its
   // context) appended to the joined cloud in runs of consecutive points.
-  FusedCloud part;
+  FusedCloud part, part_far;
+  const std::vector<const RgbImage*> no_rgb;
   return chunkedWith(
       fuse,
       [&](const SweepData& s, const std::vector<const RgbImage*>& r, const std::vector<const ThermalImage*>& t,
@@ -458,9 +453,33 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
         T_start = part.T_world_robot_start;
         T_end = part.T_world_robot_end;
       },
+      [&](const SweepData& s, const std::vector<const ThermalImage*>& t_far, int first_line, int end_line,
+          int32_t grid_offset, size_t appended, FusedCloud& out, FusionStats& st) {
+        // The chunk fused again with the farther frames only (onto the last call's geometry where
+        // `again` is given).
+        if (again)
+          again(t_far, part_far, st);
+        else
+          fuse(s, no_rgb, t_far, part_far, st);
+        // The same geometry gives the same points in the same order: walk part_far's points of
+        // the chunk's own lines beside the appended ones, matched by grid index.
+        constexpr uint8_t kThermal = FlagTemperature | FlagGlancing | FlagTooFar | FlagThermalEdge | FlagOccluded;
+        const int32_t c_lo = int32_t(first_line) * s.beams, c_hi = int32_t(end_line) * s.beams;
+        size_t q = appended;
+        for (size_t p = 0; p < part_far.size() && q < out.size(); ++p) {
+          const int32_t g = part_far.grid_index[p];
+          if (g < c_lo || g >= c_hi) continue;
+          if (out.grid_index[q] != g + grid_offset) break;  // not the same points: leave the rest as they are
+          if (!(out.flags[q] & (FlagTemperature | FlagMixedEdge)) && (part_far.flags[p] & FlagTemperature)) {
+            out.temperature_c[q] = part_far.temperature_c[p];
+            out.thermal_frame_ids[q] = part_far.thermal_frame_ids[p];
+            out.flags[q] = uint8_t((out.flags[q] & ~kThermal) | (part_far.flags[p] & kThermal));
+          }
+          ++q;
+        }
+      },
       sweep, poses, rgb, thermal, cfg, hot_threshold_c, hot, stats);
 }
-
 
 FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& poses,
                            const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
@@ -490,6 +509,12 @@ FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& p
           st = fuser.lastStats();
           T_start = joined.T_world_robot_start;
           T_end = joined.T_world_robot_end;
+        },
+        // The fallback's frames onto the geometry fuseAppend just made (Fuser::fuseThermalFallback).
+        [&](const SweepData&, const std::vector<const ThermalImage*>& t_far, int, int, int32_t, size_t,
+            FusedCloud& joined, FusionStats& st) {
+          fuser.fuseThermalFallback(poses, t_far, joined);
+          st = fuser.lastStats();
         },
         sweep, poses, rgb, thermal, cfg, hot_threshold_c, hot, stats);
   } catch (...) {

@@ -65,6 +65,14 @@ FusedCloud fuseSweep(const FuseFunction& fuse, SweepData sweep, const PoseBuffer
       std::move(sweep), poses, tp, cfg, hot);
 }
 
+FusedCloud fuseSweep(const FuseFunction& fuse, const ThermalAgainFunction& again, SweepData sweep,
+                     const PoseBuffer& poses, const std::vector<const RgbImage*>& rp,
+                     const std::vector<const ThermalImage*>& tp, const StreamFusionConfig& cfg, float hot) {
+  return fuseSweepWith(
+      [&](const SweepData& s) { return fuseChunked(fuse, again, s, poses, rp, tp, cfg.chunk, hot, cfg.hot); },
+      std::move(sweep), poses, tp, cfg, hot);
+}
+
 StreamFusion::StreamFusion(LaserRig rig, StreamFusionConfig cfg)
     : cfg_((cfg.validate(), std::move(cfg))),
       assembler_(cfg_.assembly, cfg_.fusion.image_time_margin_s, [this](const std::string& e) { status_.last_error = e; }),

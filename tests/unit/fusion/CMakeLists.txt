@@ -3,8 +3,8 @@
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 add_library(rc_fusion_baseline STATIC baseline/fusion_baseline.cpp)
 target_include_directories(rc_fusion_baseline PUBLIC baseline)
-target_include_directories(rc_fusion_baseline SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(rc_fusion_baseline PUBLIC rc_fusion PRIVATE opencv_core opencv_calib3d)
+target_include_directories(rc_fusion_baseline SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(rc_fusion_baseline PUBLIC rc_fusion opencv_core PRIVATE opencv_calib3d)
 
 # The fusion tests, with their own main: --kernels=auto|generic|avx512 picks the Fuser kernel set
 # (kernels.hpp). They run as they are (auto), and once more with the generic kernels as

@@ -450,6 +450,133 @@ size_t withTemperature(const FusedCloud& c) {
 
 }  // namespace
 
+// The thermal fallback onto each chunk's geometry (Fuser::fuseThermalFallback, the Fuser
+// overload of fuseChunked) against the fallback as a second full fusion of the chunk with the
+// farther frames (the FuseFunction overload, a Fuser without the geometry reuse): byte for byte,
+// on a moving robot with returns missing, a floor (occlusion and glancing views) and an RGB frame
+// in the first pass, where the middle chunks have no thermal frame within 0.25 s. Then the call
+// alone: its count, and typed errors where there is no fuseAppend's geometry to reuse.
+TEST(Pipeline, ThermalFallbackOntoTheChunkGeometryIsTheSecondFullFusion) {
+  const LaserRig rig = synth::noddingRig();
+  synth::Scene sc;
+  sc.addPlane(Vector3d(3, 0, 0), -Vector3d::UnitX(), 20);
+  sc.surfaces[0].temperature = [](const Vector3d& p) { return 20.0 + 10.0 * p.y() + 5.0 * p.z(); };
+  sc.addPlane(Vector3d(0, 0, -0.2), Vector3d::UnitZ(), 18);
+  synth::SweepSpec sp;
+  sp.lines = 80;  // 2 s: chunks of 0.3 s
+  auto moving = [](int64_t t) { return rc::geometry::fromXyzRpy(0.2e-6 * double(t - 1'000'000), 0, 0, 0, 0, 0.05e-6 * double(t - 1'000'000)); };
+  SweepData s = synth::makeSweep(sc, rig, moving, sp);
+  for (size_t k = 0; k < s.ranges_m.size(); k += 7) s.ranges_m[k] = 0;  // no return
+  const PoseBuffer pb = synth::poseBuffer(moving, s.startUs() - 3'000'000, s.endUs() + 3'000'000);
+  const rc::geometry::CameraModel m = rc::geometry::CameraModel::thermal();
+  // Thermal frames at 0.02 s and 1.9 s (near the first and last chunks only), one at 1.0 s looking away.
+  std::vector<ThermalImage> ims;
+  const int64_t at_us[3] = {20'000, 1'900'000, 1'000'000};
+  for (int k = 0; k < 3; ++k) {
+    const Isometry3d T = k < 2 ? synth::lookAt(Vector3d(0, 0, 0.6), Vector3d(3, 0.2 * k - 0.1, 0.3))
+                               : synth::lookAt(Vector3d(0, 0, 0.6), Vector3d(-3, 0, 0.5));
+    ims.push_back(synth::thermalImage(sc, m, moving(s.startUs() + at_us[k]) * T, s.startUs() + at_us[k], 10 + k));
+    ims.back().T_robot_camera = T;
+  }
+  std::vector<const ThermalImage*> tp;
+  for (const auto& im : ims) tp.push_back(&im);
+  const rc::geometry::CameraModel rm = rc::geometry::CameraModel::fromFov(320, 240, 1.0, 0.8);
+  RgbImage rgb;
+  rgb.stamp_us = s.startUs() + 1'000'000;
+  rgb.frame_id = 1;
+  rgb.model = rm;
+  rgb.T_robot_camera = synth::lookAt(Vector3d(0, 0, 0.5), Vector3d(3, 0, 0.3));
+  rgb.bgr.assign(size_t(rm.width) * rm.height * 3, 128);
+  const std::vector<const RgbImage*> rp{&rgb};
+  Fuser reuse(rig), refuse(rig);
+  FusionConfig fc = refuse.config();
+  fc.hot_threshold_c = 1e30f;  // as the Fuser overload runs its chunks, with its image margin
+  fc.image_time_margin_s = std::max(fc.image_time_margin_s, ChunkConfig{}.thermal_fallback_margin_s);
+  refuse.setConfig(fc);
+  const FuseFunction full = [&](const SweepData& sub, const std::vector<const RgbImage*>& r,
+                                const std::vector<const ThermalImage*>& t, FusedCloud& part, FusionStats& st) {
+    refuse.fuse(sub, pb, r, t, part);
+    st = refuse.lastStats();
+  };
+  ChunkConfig cc;
+  cc.chunk_s = 0.3;
+  cc.still_translation_m = 0;
+  FusionStats sa, sb;
+  const FusedCloud a = fuseChunked(reuse, s, pb, rp, tp, cc, 25.0f, {}, &sa);
+  const FusedCloud b = fuseChunked(full, s, pb, rp, tp, cc, 25.0f, {}, &sb);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(a.xyz_world, b.xyz_world);
+  EXPECT_EQ(a.xyz_sensor, b.xyz_sensor);
+  EXPECT_EQ(a.rgb, b.rgb);
+  EXPECT_TRUE(sameFloats(a.temperature_c, b.temperature_c));
+  EXPECT_TRUE(sameFloats(a.glancing_rad, b.glancing_rad));
+  EXPECT_EQ(a.intensity, b.intensity);
+  EXPECT_EQ(a.stamps_us, b.stamps_us);
+  EXPECT_EQ(a.flags, b.flags);
+  EXPECT_EQ(a.thermal_frame_ids, b.thermal_frame_ids);
+  EXPECT_EQ(a.grid_index, b.grid_index);
+  EXPECT_EQ(a.hot_threshold_c, b.hot_threshold_c);
+  EXPECT_EQ(sa.with_temperature, sb.with_temperature);
+  EXPECT_EQ(sa.occluded, sb.occluded);
+  EXPECT_EQ(sa.projections, sb.projections);
+  EXPECT_EQ(sa.thermal_images, sb.thermal_images);
+  // The fallback did something: the middle chunks' points (lines from 0.6 s to 1.5 s) have a
+  // temperature with it and none without it, from the frames at 0.02 s and 1.9 s.
+  ChunkConfig near = cc;
+  near.thermal_fallback_margin_s = 0;
+  const FusedCloud c = fuseChunked(reuse, s, pb, rp, tp, near, 25.0f);
+  ASSERT_EQ(c.size(), a.size());
+  size_t middle_a = 0, middle_c = 0, occluded = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const int64_t t = s.line_stamps_us[size_t(a.grid_index[i] / s.beams)] - s.startUs();
+    const bool middle = t >= 600'000 && t < 1'500'000;
+    const bool ta = a.flags[i] & FlagTemperature;
+    middle_a += middle && ta;
+    middle_c += middle && (c.flags[i] & FlagTemperature);
+    if (ta && !(c.flags[i] & FlagTemperature)) EXPECT_TRUE(a.thermal_frame_ids[i] == 10 || a.thermal_frame_ids[i] == 11) << i;
+    if (c.flags[i] & FlagTemperature) EXPECT_EQ(a.temperature_c[i], c.temperature_c[i]) << i;  // kept as it was
+    occluded += (a.flags[i] & FlagOccluded) != 0;
+  }
+  EXPECT_EQ(middle_c, 0u);
+  EXPECT_GT(middle_a, a.size() / 10);
+  EXPECT_GT(occluded, 0u);
+
+  // The call alone, after fuseAppend of lines [30, 45) (context 5 lines each side) with no thermal
+  // frame: the points given a temperature are counted, the others untouched.
+  SweepData sub = s;
+  const int j0 = 25, j1 = 50;
+  sub.lines = j1 - j0;
+  sub.line_stamps_us.assign(s.line_stamps_us.begin() + j0, s.line_stamps_us.begin() + j1);
+  auto cut = [&](const std::vector<float>& v) { return std::vector<float>(v.begin() + long(j0) * s.beams, v.begin() + long(j1) * s.beams); };
+  sub.ranges_m = cut(s.ranges_m);
+  sub.intensities = cut(s.intensities);
+  sub.joint_rad = cut(s.joint_rad);
+  Fuser f(rig, fc);
+  FusedCloud out;
+  const size_t kept = f.fuseAppend(sub, pb, rp, {}, 30 - j0, 45 - j0, j0 * s.beams, out);
+  ASSERT_GT(kept, 0u);
+  const FusedCloud before = out;
+  const size_t filled = f.fuseThermalFallback(pb, tp, out);
+  size_t changed = 0;
+  for (size_t i = 0; i < out.size(); ++i) {
+    changed += out.flags[i] != before.flags[i];
+    if (!(out.flags[i] & FlagTemperature)) EXPECT_EQ(out.flags[i], before.flags[i]) << i;
+  }
+  EXPECT_GT(filled, kept / 4);
+  EXPECT_EQ(changed, filled);
+  EXPECT_EQ(f.lastStats().seconds_geometry, 0.0);
+  // No geometry to reuse: after fuse(), or onto a cloud the fuseAppend did not leave.
+  out.resize(out.size() - 1);
+  EXPECT_THROW(f.fuseThermalFallback(pb, tp, out), InvalidInput);
+  FusedCloud whole;
+  f.fuse(sub, pb, rp, tp, whole);
+  EXPECT_THROW(f.fuseThermalFallback(pb, tp, whole), InvalidInput);
+  const std::vector<const ThermalImage*> bad{nullptr};
+  out = before;
+  f.fuseAppend(sub, pb, rp, {}, 30 - j0, 45 - j0, j0 * s.beams, out);
+  EXPECT_THROW(f.fuseThermalFallback(pb, bad, out), InvalidInput);
+}
+
 // A stop-and-scan with one thermal frame exposed at the sweep's start (a panning camera looks at
 // the wall only then): 0.5 s chunks give that frame to the first chunk's points only; standing
 // still, the sweep is one chunk and the result is the whole-sweep fusion, bit for bit.

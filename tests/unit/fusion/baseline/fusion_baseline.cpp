@@ -38,15 +38,22 @@ Bounds bounds(const CameraModel& m) {
 
 }  // namespace
 
-FusedCloud fuse(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg, const PoseBuffer& poses,
-                const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
-                Projection projection) {
+void geometry(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg, const PoseBuffer& poses,
+              FusedCloud& out, Geometry& g) {
   s.validate();
-  FusedCloud out;
+  out = FusedCloud{};
   out.sweep_id = s.sweep_id;
   out.lines = s.lines;
   out.beams = s.beams;
-  if (s.lines == 0) return out;
+  g.start_us = g.end_us = 0;
+  g.pw.clear();
+  g.normal.clear();
+  g.stamps_us.clear();
+  g.grid_index.clear();
+  g.mixed.clear();
+  if (s.lines == 0) return;
+  g.start_us = s.startUs();
+  g.end_us = s.endUs();
   out.start_us = s.startUs();
   out.end_us = s.endUs();
   out.T_world_robot_start = poses.require(out.start_us);
@@ -54,11 +61,17 @@ FusedCloud fuse(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg
   const int L = s.lines, B = s.beams;
   std::vector<int> grid(size_t(L) * B, -1);
   auto has_return = [&](float r) { return r >= rig.range_min_m && r <= rig.range_max_m && r > 0; };
-  // The cloud sized once (its columns grown point by point took a tenth of the time).
+  // The cloud sized once (its columns grown point by point took a tenth of the time); the image
+  // columns are images()'s.
   size_t returns = 0;
   for (float r : s.ranges_m) returns += has_return(r);
-  out.resize(returns);
-  std::vector<cv::Point3d> pw;
+  out.xyz_world.resize(3 * returns);
+  out.xyz_sensor.resize(3 * returns);
+  out.intensity.resize(returns);
+  out.stamps_us.resize(returns);
+  out.flags.resize(returns);
+  out.grid_index.resize(returns);
+  std::vector<cv::Point3d>& pw = g.pw;
   std::vector<double> range;
   pw.reserve(returns);
   range.reserve(returns);
@@ -91,7 +104,8 @@ FusedCloud fuse(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg
     if (q < 0) return cfg.mixed_no_return_is_jump ? 2 : 0;
     return std::fabs(range[p] - range[q]) > cfg.mixed_jump_m + cfg.mixed_jump_rel * std::min(range[p], range[q]) ? 2 : 1;
   };
-  std::vector<Eigen::Vector3d> normal(n, Eigen::Vector3d::Constant(NAN));
+  std::vector<Eigen::Vector3d>& normal = g.normal;
+  normal.assign(n, Eigen::Vector3d::Constant(NAN));
   double spacing_sum = 0;
   size_t spacing_n = 0;
   for (size_t p = 0; p < n; ++p) {
@@ -121,7 +135,34 @@ FusedCloud fuse(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg
       ++spacing_n;
     }
   }
-  const double spacing = std::max(std::fabs(s.angle_step_rad), spacing_n ? spacing_sum / spacing_n : std::fabs(s.angle_step_rad));
+  g.spacing = std::max(std::fabs(s.angle_step_rad), spacing_n ? spacing_sum / spacing_n : std::fabs(s.angle_step_rad));
+  // What the image pass reads besides the points (images() onto a cloud other than this one).
+  g.stamps_us = out.stamps_us;
+  g.grid_index = out.grid_index;
+  g.mixed.resize(n);
+  for (size_t p = 0; p < n; ++p) g.mixed[p] = out.flags[p] & FlagMixedEdge;
+}
+
+void images(const Geometry& g, const FusionConfig& cfg, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+            const std::vector<const ThermalImage*>& thermal, Projection projection, FusedCloud& out,
+            bool onto_geometry_cloud) {
+  const size_t n = g.pw.size();
+  const std::vector<cv::Point3d>& pw = g.pw;
+  const std::vector<Eigen::Vector3d>& normal = g.normal;
+  const double spacing = g.spacing;
+  // The image columns, written for every point (geometry() left them empty).
+  out.start_us = g.start_us;
+  out.end_us = g.end_us;
+  if (!onto_geometry_cloud) {
+    out.stamps_us = g.stamps_us;
+    out.grid_index = g.grid_index;
+  }
+  out.flags.assign(g.mixed.begin(), g.mixed.end());
+  out.rgb.assign(3 * n, 0);
+  out.temperature_c.assign(n, NAN);
+  out.glancing_rad.assign(n, NAN);
+  out.thermal_frame_ids.assign(n, -1);
+  if (n == 0) return;
   std::vector<double> best_g_th(n, NAN), best_dt_th(n, 0), best_g_rgb(n, NAN), best_dt_rgb(n, 0), min_g(n, NAN);
   std::vector<uint8_t> st(n, 0);  // 1 th in view, 2 th visible, 4 glancing, 8 far, 16 edge, 32 rgb in view, 64 rgb visible
   const int64_t margin = int64_t(cfg.image_time_margin_s * 1e6);
@@ -272,6 +313,15 @@ FusedCloud fuse(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg
     }
     if (!(f & FlagRgb) && (st[p] & 32) && !(st[p] & 64)) f |= FlagOccluded;
   }
+}
+
+FusedCloud fuse(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg, const PoseBuffer& poses,
+                const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
+                Projection projection) {
+  FusedCloud out;
+  Geometry g;
+  geometry(s, rig, cfg, poses, out, g);
+  images(g, cfg, poses, rgb, thermal, projection, out, true);
   return out;
 }
 

@@ -12,6 +12,8 @@
 // What it does not do: FlagHot, frame pruning, ThermalEdgeMode::Mixed (taken as Nearest).
 #include <rc/fusion/fusion.hpp>
 
+#include <opencv2/core.hpp>
+
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -20,10 +22,35 @@ namespace rc::fusion::baseline {
 
 enum class Projection { All, Culled };
 
-// Returns a cloud with the same columns as Fuser::fuse (no FlagHot).
+// Returns a cloud with the same columns as Fuser::fuse (no FlagHot): geometry() then images().
 FusedCloud fuse(const SweepData& sweep, const LaserRig& rig, const FusionConfig& cfg, const PoseBuffer& poses,
                 const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
                 Projection projection = Projection::All);
+
+// fuse() in its two steps, so that other images can be fused onto the same points without computing
+// them again (bench_fusion's thermal fallback: a chunk's points with farther thermal frames).
+// What the image step needs of a sweep's points: world points, normals (NaN: none), the angular
+// spacing, and each point's stamp, grid index and FlagMixedEdge.
+struct Geometry {
+  int64_t start_us = 0, end_us = 0;
+  std::vector<cv::Point3d> pw;
+  std::vector<Eigen::Vector3d> normal;
+  double spacing = 0;
+  std::vector<int64_t> stamps_us;
+  std::vector<int32_t> grid_index;
+  std::vector<uint8_t> mixed;
+};
+// The points of `sweep` into `out` (its point columns and FlagMixedEdge; the image columns rgb,
+// temperature_c, glancing_rad, thermal_frame_ids are left empty for images()) and g.
+void geometry(const SweepData& sweep, const LaserRig& rig, const FusionConfig& cfg, const PoseBuffer& poses,
+              FusedCloud& out, Geometry& g);
+// The images onto g's points: out's image columns and flags written for every point. Onto the cloud
+// geometry() made with g (onto_geometry_cloud), or onto any other cloud, which then gets g's
+// grid_index and stamps_us and keeps its other point columns as they are (the thermal fallback
+// reads only the image columns).
+void images(const Geometry& g, const FusionConfig& cfg, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+            const std::vector<const ThermalImage*>& thermal, Projection projection, FusedCloud& out,
+            bool onto_geometry_cloud);
 
 // How a Fuser's cloud (every image used, no pruning) agrees with this reference's.
 struct Agreement {

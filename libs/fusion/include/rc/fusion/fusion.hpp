@@ -425,6 +425,19 @@ class Fuser {
   size_t fuseAppend(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
                     const std::vector<const ThermalImage*>& thermal, int first_line, int end_line,
                     int32_t grid_offset, FusedCloud& out);
+  // The thermal fallback of chunked fusion (ChunkConfig::thermal_fallback_margin_s), right after
+  // fuseAppend(sweep, poses, rgb, thermal0, ..., out): the points that call appended to `out` with
+  // neither FlagTemperature nor FlagMixedEdge take the temperature that fuse(sweep, poses, {},
+  // thermal) would give them, from the image pass alone over that call's geometry (its sweep's
+  // points, context lines included, and so the same depth buffers; nothing of it is computed
+  // again). Where that gives a point a temperature, its temperature_c, thermal_frame_ids and the
+  // thermal flags (FlagTemperature, FlagGlancing, FlagTooFar, FlagThermalEdge, FlagOccluded) are
+  // replaced by those; its other columns (glancing_rad included) and every other point stay.
+  // `poses` must be the fuseAppend call's. lastStats() is then this pass's (seconds_geometry 0).
+  // Returns the number of points given a temperature. May be called again with other images.
+  // Throws InvalidInput if the last call was not a fuseAppend or `out` does not end with the
+  // points it appended (the size differs), and as fuse() for bad images.
+  size_t fuseThermalFallback(const PoseBuffer& poses, const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
 
   // Stage 2 alone: points, flags FlagMixedEdge, no colour or temperature.
   FusedCloud geometry(const SweepData& sweep, const PoseBuffer& poses);

@@ -62,7 +62,8 @@ struct ChunkConfig {
   double image_margin_s = 0.25;  // images within this of the chunk's time span
   // Points of a chunk that no thermal frame within image_margin_s gave a temperature (not mixed
   // edges) take one from the thermal frames within this margin, in a second fusion of the chunk
-  // with those frames only (the same validity rules; the depth buffer is still the chunk's).
+  // with those frames only (the same validity rules; the depth buffer is still the chunk's; the
+  // Fuser runs only its image pass again, onto the chunk's geometry: Fuser::fuseThermalFallback).
   // Half a 6 rpm sweep: with the pan tracking the laser every other sweep (docs/thermal-coverage.md)
   // the legs back see each azimuth within 2.5 s of the laser for the middle 90 deg.
   // 0 (or <= image_margin_s): off.
@@ -96,5 +97,16 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
                        const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
                        const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot = {},
                        FusionStats* stats = nullptr);
+// The thermal fallback's fusion (ChunkConfig::thermal_fallback_margin_s) of the (part of a) sweep
+// of the last FuseFunction call with other thermal images and no RGB into `out`: what that
+// function gives for (sweep, {}, thermal), its geometry reused (the Fuser overload does this with
+// Fuser::fuseThermalFallback). Without one (the overload above, or an empty function) the fallback
+// calls the FuseFunction again.
+using ThermalAgainFunction =
+    std::function<void(const std::vector<const ThermalImage*>&, FusedCloud& out, FusionStats&)>;
+FusedCloud fuseChunked(const FuseFunction& fuse, const ThermalAgainFunction& again, const SweepData& sweep,
+                       const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+                       const std::vector<const ThermalImage*>& thermal, const ChunkConfig& cfg, float hot_threshold_c,
+                       const HotThresholdConfig& hot = {}, FusionStats* stats = nullptr);
 
 }  // namespace rc::fusion

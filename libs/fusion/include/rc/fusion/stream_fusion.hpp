@@ -47,6 +47,11 @@ FusedCloud fuseSweep(Fuser& fuser, SweepData sweep, const PoseBuffer& poses, con
 FusedCloud fuseSweep(const FuseFunction& fuse, SweepData sweep, const PoseBuffer& poses,
                      const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
                      const StreamFusionConfig& cfg, float hot_threshold_c);
+// ... and the thermal fallback onto each chunk's geometry by `again` (pipeline.hpp).
+FusedCloud fuseSweep(const FuseFunction& fuse, const ThermalAgainFunction& again, SweepData sweep,
+                     const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+                     const std::vector<const ThermalImage*>& thermal, const StreamFusionConfig& cfg,
+                     float hot_threshold_c);
 
 struct StreamFusionStatus {
   long long lines = 0, rgb = 0, thermal = 0, odometry = 0;
