@@ -380,9 +380,12 @@ int main(int argc, char** argv) try {
     rc::fusion::baseline::images(base_geo, base_cfg, poses, r, t, rc::fusion::baseline::Projection::Culled, part, true);
   };
   const rc::fusion::ThermalAgainFunction culled_again = [&](const std::vector<const rc::fusion::ThermalImage*>& t,
-                                                            rc::fusion::FusedCloud& part, rc::fusion::FusionStats& st) {
+                                                            int first_line, int end_line, rc::fusion::FusedCloud& part,
+                                                            rc::fusion::FusionStats& st) {
     st = {};
-    rc::fusion::baseline::images(base_geo, base_cfg, poses, no_rgb, t, rc::fusion::baseline::Projection::Culled, part, false);
+    const int32_t beams = data.beams;  // the chunks' sub-sweeps have the sweep's beams
+    rc::fusion::baseline::images(base_geo, base_cfg, poses, no_rgb, t, rc::fusion::baseline::Projection::Culled, part,
+                                 false, first_line * beams, end_line * beams);
   };
   if (baseline) {
     rc::fusion::FusedCloud base = rc::fusion::fuseSweep(culled, culled_again, data, poses, rp, tp, shipped, hot0);  // warm-up

@@ -128,9 +128,11 @@ size_t Fuser::Impl::fuseAppend(const SweepData& sweep, const PoseBuffer& poses, 
 
 // The image pass of fuse(sweep, poses, {}, thermal) over the last fuseAppend's geometry, into a
 // cloud of the image columns only (part: every point of that sweep, flags as the geometry pass
-// leaves them), then its temperatures for out's appended points that have none. The geometry
-// pass is deterministic, so this is what the second full fusion gave, without computing the
-// points, normals and culling spheres again.
+// leaves them; the depth buffers from all of them, only the appended ones scored and sampled),
+// then its temperatures for out's appended points that have none. The geometry pass is
+// deterministic and a point's scoring depends only on the depth buffers, so this is what the
+// second full fusion gave those points, without computing the points, normals and culling
+// spheres again.
 size_t Fuser::Impl::fuseThermalFallback(const PoseBuffer& poses, const std::vector<const ThermalImage*>& thermal,
                                         FusedCloud& out) {
   LastAppend& la = last_append;
@@ -168,7 +170,8 @@ size_t Fuser::Impl::fuseThermalFallback(const PoseBuffer& poses, const std::vect
   stats.beams = beams, stats.points = points, stats.mixed = mixed, stats.mixed_by_echo = by_echo;
   stats.thermal_images = thermal.size();
   ob = 0;
-  if (n > 0) images(poses, no_rgb, thermal, part);
+  // Only the appended points are read below: the others are in the depth buffers, not scored.
+  if (n > 0) images(poses, no_rgb, thermal, part, la.before, la.before + la.kept);
   // The appended points [at, at + kept) are the sweep's points [before, before + kept).
   constexpr uint8_t kThermal = FlagTemperature | FlagGlancing | FlagTooFar | FlagThermalEdge | FlagOccluded;
   const uint8_t* __restrict pf = part.flags.data() + la.before;

@@ -152,7 +152,8 @@ int Fuser::Impl::cellPx(const PreparedCamera& pc) const {
 // from its best image), except the thermal edge test of ThermalEdgeMode::Reject, which decides
 // whether a view counts.
 void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
-                         const std::vector<const ThermalImage*>& thermal, FusedCloud& out) {
+                         const std::vector<const ThermalImage*>& thermal, FusedCloud& out, size_t score_lo,
+                         size_t score_hi) {
   const size_t n = pts.x.size();  // the geometry pass's points (out's from ob on)
   img.jobs.clear();
   img.kept.clear();
@@ -172,7 +173,7 @@ void Fuser::Impl::images(const PoseBuffer& poses, const std::vector<const RgbIma
   depthBuffers(n, chunks);
   if (cfg.thermal_edge_mode == ThermalEdgeMode::Reject) edgeMaps();
   for (const ImageJob& j : img.jobs) stats.projections += j.inside;
-  scoreAndSample(n, chunks, rgb, thermal, out);
+  scoreAndSample(n, chunks, rgb, thermal, out, score_lo, std::min(score_hi, n));
   for (const ImageJob& j : img.jobs) {
     if (!j.used) continue;
     if (j.thermal)
@@ -286,7 +287,8 @@ void Fuser::Impl::edgeMaps() {
 // views are final and its points are sampled at once, while their state is in cache. The state
 // lives in chunk-sized arrays, indexed from the chunk's first point.
 void Fuser::Impl::scoreAndSample(size_t n, size_t chunks, const std::vector<const RgbImage*>& rgb,
-                                 const std::vector<const ThermalImage*>& thermal, FusedCloud& out) {
+                                 const std::vector<const ThermalImage*>& thermal, FusedCloud& out, size_t lo,
+                                 size_t hi) {
   if (!img.chunk) img.chunk = std::make_unique<ChunkState>();
   ChunkState& S = *img.chunk;
   img.rgb_refs.clear();
@@ -298,6 +300,12 @@ void Fuser::Impl::scoreAndSample(size_t n, size_t chunks, const std::vector<cons
   size_t next = 0;
   for (size_t c = 0; c < chunks; ++c) {
     const size_t a0 = c * kChunkPts, m = std::min(n, a0 + kChunkPts) - a0;
+    if (a0 + m <= lo || a0 >= hi) {  // no point to score: its pairs skipped
+      while (next < img.pairs.size() && img.pairs[next].first == c) ++next;
+      continue;
+    }
+    // The points of [lo, hi) in this chunk, relative to a0 (runs without one are not scored).
+    const size_t r_lo = lo > a0 ? lo - a0 : 0, r_hi = std::min(m, hi - a0);
     std::fill_n(S.state, m, 0);
     std::fill_n(S.min_g, m, kNaN);
     for (ChunkState::View* b : {&S.th, &S.rgb}) {
@@ -312,6 +320,14 @@ void Fuser::Impl::scoreAndSample(size_t n, size_t chunks, const std::vector<cons
       const size_t b0 = c * kChunkBlocks, b1 = std::min(blocks, b0 + kChunkBlocks);
       img.runs.clear();
       bitRuns(img.any.data() + k * img.job_words + b0 / 64, (b1 - b0 + 63) / 64, b0, n, a0, 0, img.runs);
+      if (r_lo > 0 || r_hi < m) {
+        // Runs wholly outside dropped, the others kept whole: a run cut elsewhere would move
+        // points between the vectorised loop's body and its remainder, whose roundings differ.
+        size_t w = 0;
+        for (const Run& run : img.runs)
+          if (run.e > r_lo && run.a < r_hi) img.runs[w++] = run;
+        img.runs.resize(w);
+      }
       const float* tfc = pts.tf.data() + a0;
       const int used = j.thermal ? kernels->scoreThermal(j.pc, cpts, img.runs.data(), img.runs.size(), j.A, tfc, &S)
                                  : kernels->scoreRgb(j.pc, cpts, img.runs.data(), img.runs.size(), j.A, tfc, &S);

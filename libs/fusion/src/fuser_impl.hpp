@@ -203,8 +203,11 @@ struct Fuser::Impl {
   // fuser_images.cpp: colour, temperature, frames, glancing angles and the flags that explain
   // missing values, for every point of the cloud geometry() made (pts: the points ob on of out;
   // out's image columns and header are read and written, its geometry columns not).
+  // Points [score_lo, score_hi) only are scored and sampled (the others' image columns are then
+  // not meaningful); the depth buffers hold every point.
   void images(const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
-              const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
+              const std::vector<const ThermalImage*>& thermal, FusedCloud& out, size_t score_lo = 0,
+              size_t score_hi = SIZE_MAX);
   template <class Image>
   void collectJobs(const std::vector<const Image*>& ims, bool thermal, size_t& pruned, const char* what,
                    const PoseBuffer& poses, const FusedCloud& out);
@@ -216,7 +219,7 @@ struct Fuser::Impl {
   void cull(const detail::PreparedCamera& pc, size_t n, size_t b0);
   void edgeMaps();
   void scoreAndSample(size_t n, size_t chunks, const std::vector<const RgbImage*>& rgb,
-                      const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
+                      const std::vector<const ThermalImage*>& thermal, FusedCloud& out, size_t lo, size_t hi);
   void finishChunk(FusedCloud& out, size_t a0, size_t m);
 };
 

@@ -458,7 +458,7 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const ThermalAgainFunction& aga
         // The chunk fused again with the farther frames only (onto the last call's geometry where
         // `again` is given).
         if (again)
-          again(t_far, part_far, st);
+          again(t_far, first_line, end_line, part_far, st);
         else
           fuse(s, no_rgb, t_far, part_far, st);
         // The same geometry gives the same points in the same order: walk part_far's points of

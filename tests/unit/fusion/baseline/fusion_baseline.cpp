@@ -145,7 +145,7 @@ void geometry(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg, 
 
 void images(const Geometry& g, const FusionConfig& cfg, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
             const std::vector<const ThermalImage*>& thermal, Projection projection, FusedCloud& out,
-            bool onto_geometry_cloud) {
+            bool onto_geometry_cloud, int32_t score_lo, int32_t score_hi) {
   const size_t n = g.pw.size();
   const std::vector<cv::Point3d>& pw = g.pw;
   const std::vector<Eigen::Vector3d>& normal = g.normal;
@@ -173,6 +173,7 @@ void images(const Geometry& g, const FusionConfig& cfg, const PoseBuffer& poses,
   std::vector<cv::Point2d> px, px_all;
   std::vector<char> inimage;
 
+  std::vector<std::pair<CameraModel, Bounds>> bounds_of;
   auto process = [&](bool thermal_img, int64_t stamp, int64_t frame_id, const CameraModel& m, const Isometry3d& T_rc,
                      const std::optional<Isometry3d>& T_wc_opt, const void* pixels) {
     if (stamp < out.start_us - margin || stamp > out.end_us + margin) return;
@@ -193,7 +194,15 @@ void images(const Geometry& g, const FusionConfig& cfg, const PoseBuffer& poses,
     cv::Rodrigues(R, rvec);
     const cv::Mat K = (cv::Mat_<double>(3, 3) << m.fx, 0, m.cx, 0, m.fy, m.cy, 0, 0, 1);
     const cv::Mat D = (cv::Mat_<double>(1, 5) << m.k1, m.k2, m.p1, m.p2, m.k3);
-    const Bounds bb = bounds(m);
+    // The frustum box once per camera model (per call: the chunk's cameras).
+    const Bounds* bbp = nullptr;
+    for (const auto& c : bounds_of)
+      if (c.first == m) bbp = &c.second;
+    if (!bbp) {
+      bounds_of.emplace_back(m, bounds(m));
+      bbp = &bounds_of.back().second;
+    }
+    const Bounds bb = *bbp;
     // The points in view (depth and the frustum box), then their pixels (Culled: only theirs
     // through cv::projectPoints); the later loops go over these points only.
     idx.clear();
@@ -234,6 +243,7 @@ void images(const Geometry& g, const FusionConfig& cfg, const PoseBuffer& poses,
     for (size_t k = 0; k < idx.size(); ++k) {
       const size_t p = idx[k];
       if (!inimage[k] || (out.flags[p] & FlagMixedEdge)) continue;
+      if (g.grid_index[p] < score_lo || g.grid_index[p] >= score_hi) continue;  // in the depth buffer only
       st[p] |= thermal_img ? 1 : 32;
       const Eigen::Vector3d ray = Eigen::Vector3d(pw[p].x, pw[p].y, pw[p].z) - T_wc.translation();
       const double dist = ray.norm();

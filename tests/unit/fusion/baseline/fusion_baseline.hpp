@@ -15,6 +15,7 @@
 #include <opencv2/core.hpp>
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -47,10 +48,12 @@ void geometry(const SweepData& sweep, const LaserRig& rig, const FusionConfig& c
 // The images onto g's points: out's image columns and flags written for every point. Onto the cloud
 // geometry() made with g (onto_geometry_cloud), or onto any other cloud, which then gets g's
 // grid_index and stamps_us and keeps its other point columns as they are (the thermal fallback
-// reads only the image columns).
+// reads only the image columns). Only the points with grid_index in [score_lo, score_hi) are
+// scored and sampled (the thermal fallback reads only a chunk's own lines); the depth buffers hold
+// every point.
 void images(const Geometry& g, const FusionConfig& cfg, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
             const std::vector<const ThermalImage*>& thermal, Projection projection, FusedCloud& out,
-            bool onto_geometry_cloud);
+            bool onto_geometry_cloud, int32_t score_lo = 0, int32_t score_hi = INT32_MAX);
 
 // How a Fuser's cloud (every image used, no pruning) agrees with this reference's.
 struct Agreement {

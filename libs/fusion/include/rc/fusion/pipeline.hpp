@@ -100,10 +100,11 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
 // The thermal fallback's fusion (ChunkConfig::thermal_fallback_margin_s) of the (part of a) sweep
 // of the last FuseFunction call with other thermal images and no RGB into `out`: what that
 // function gives for (sweep, {}, thermal), its geometry reused (the Fuser overload does this with
-// Fuser::fuseThermalFallback). Without one (the overload above, or an empty function) the fallback
-// calls the FuseFunction again.
-using ThermalAgainFunction =
-    std::function<void(const std::vector<const ThermalImage*>&, FusedCloud& out, FusionStats&)>;
+// Fuser::fuseThermalFallback), for the points of lines [first_line, end_line) of that sweep, the
+// only ones read afterwards (out's other points may be left unscored). Without one (the overload
+// above, or an empty function) the fallback calls the FuseFunction again.
+using ThermalAgainFunction = std::function<void(const std::vector<const ThermalImage*>&, int first_line, int end_line,
+                                                FusedCloud& out, FusionStats&)>;
 FusedCloud fuseChunked(const FuseFunction& fuse, const ThermalAgainFunction& again, const SweepData& sweep,
                        const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
                        const std::vector<const ThermalImage*>& thermal, const ChunkConfig& cfg, float hot_threshold_c,
