@@ -210,6 +210,7 @@ const FusionConfig& Fuser::config() const { return impl_->cfg; }
 void Fuser::setConfig(const FusionConfig& c) {
   c.validate();
   impl_->cfg = c;
+  impl_->last_append.valid = false;  // the last geometry was made with the former config
 }
 FuserKernels Fuser::kernels() const { return impl_->kernels->kind; }
 

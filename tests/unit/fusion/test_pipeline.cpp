@@ -575,6 +575,8 @@ TEST(Pipeline, ThermalFallbackOntoTheChunkGeometryIsTheSecondFullFusion) {
   out = before;
   f.fuseAppend(sub, pb, rp, {}, 30 - j0, 45 - j0, j0 * s.beams, out);
   EXPECT_THROW(f.fuseThermalFallback(pb, bad, out), InvalidInput);
+  f.setConfig(f.config());  // a new config: the geometry is no longer the fuser's to reuse
+  EXPECT_THROW(f.fuseThermalFallback(pb, tp, out), InvalidInput);
 }
 
 // A stop-and-scan with one thermal frame exposed at the sweep's start (a panning camera looks at

@@ -435,8 +435,8 @@ class Fuser {
   // replaced by those; its other columns (glancing_rad included) and every other point stay.
   // `poses` must be the fuseAppend call's. lastStats() is then this pass's (seconds_geometry 0).
   // Returns the number of points given a temperature. May be called again with other images.
-  // Throws InvalidInput if the last call was not a fuseAppend or `out` does not end with the
-  // points it appended (the size differs), and as fuse() for bad images.
+  // Throws InvalidInput if the last call (setConfig included) was not a fuseAppend or `out` does
+  // not end with the points it appended (the size differs), and as fuse() for bad images.
   size_t fuseThermalFallback(const PoseBuffer& poses, const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
 
   // Stage 2 alone: points, flags FlagMixedEdge, no colour or temperature.
