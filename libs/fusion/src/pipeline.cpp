@@ -1,6 +1,7 @@
 #include <rc/fusion/pipeline.hpp>
 
 #include "fuser_kernels.hpp"
+#include "pipeline_detail.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -143,6 +144,19 @@ void smoothRanges(SweepData& s, const SmoothConfig& cfg) {
 }
 
 size_t flagPartialFootprints(FusedCloud& c, const SweepData& s, const FootprintConfig& cfg) {
+  return detail::flagPartialFootprints(c, s, cfg, nullptr);
+}
+
+void detail::binariseSweep(FusedCloud& out, float hot_threshold_c, const HotThresholdConfig& hot) {
+  try {
+    binarise(out, hot_threshold_c, hot);
+  } catch (const InvalidInput&) {
+    // Too few temperatures for the automatic threshold: no point is hot.
+  }
+}
+
+size_t detail::flagPartialFootprints(FusedCloud& c, const SweepData& s, const FootprintConfig& cfg,
+                                     std::vector<std::pair<size_t, float>>* stripped) {
   if (!cfg.enabled || s.lines <= 0 || s.beams <= 0 || s.intensities.size() != s.ranges_m.size()) return 0;
   const int L = s.lines, B = s.beams;
   auto ok = [](float r) { return std::isfinite(r) && r > 0; };
@@ -199,6 +213,7 @@ size_t flagPartialFootprints(FusedCloud& c, const SweepData& s, const FootprintC
     } else if (above < n - n / 2) {
       continue;
     }
+    if (stripped && (c.flags[i] & FlagTemperature)) stripped->emplace_back(i, c.temperature_c[i]);
     c.flags[i] = uint8_t((c.flags[i] | FlagMixedEdge) & ~(FlagTemperature | FlagRgb | FlagHot));
     c.temperature_c[i] = NAN;
     c.thermal_frame_ids[i] = -1;
@@ -242,8 +257,7 @@ template <class Whole, class Chunk, class Fallback>
 FusedCloud chunkedWith(const Whole& fuse, const Chunk& chunk, const Fallback& fallback, const SweepData& sweep,
                        const PoseBuffer& poses,
                        const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
-                       const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
-                       FusionStats* stats) {
+                       const ChunkConfig& cfg, FusionStats* stats) {
   sweep.validate();
   if (!(cfg.chunk_s >= 0) || !(cfg.context_s >= 0) || !(cfg.image_margin_s >= 0) ||
       !(cfg.thermal_fallback_margin_s >= 0))
@@ -377,13 +391,9 @@ FusedCloud chunkedWith(const Whole& fuse, const Chunk& chunk, const Fallback& fa
       if (auto b = poses.at(out.end_us)) out.T_world_robot_end = *b;
     }
   }
+  // Not binarised yet (binariseSweep: fuseChunked does it, fuseSweep after the footprints).
   out.hot_threshold_c = NAN;
   for (auto& f : out.flags) f = uint8_t(f & ~FlagHot);
-  try {
-    binarise(out, hot_threshold_c, hot);
-  } catch (const InvalidInput&) {
-    // Too few temperatures for the automatic threshold: no point is hot.
-  }
   total.points = out.size();
   total.mixed_by_echo = 0;
   // Points on a beam with a second echo (flagged mixed unless the fuser's EchoMixedRule is Off:
@@ -429,6 +439,25 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const ThermalAgainFunction& aga
                        const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
                        const std::vector<const ThermalImage*>& thermal, const ChunkConfig& cfg, float hot_threshold_c,
                        const HotThresholdConfig& hot, FusionStats* stats) {
+  FusedCloud out = detail::fuseChunkedUnbinarised(fuse, again, sweep, poses, rgb, thermal, cfg, stats);
+  detail::binariseSweep(out, hot_threshold_c, hot);
+  return out;
+}
+
+FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& poses,
+                       const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
+                       const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
+                       FusionStats* stats) {
+  FusedCloud out = detail::fuseChunkedUnbinarised(fuser, sweep, poses, rgb, thermal, cfg, stats);
+  detail::binariseSweep(out, hot_threshold_c, hot);
+  return out;
+}
+
+FusedCloud detail::fuseChunkedUnbinarised(const FuseFunction& fuse, const ThermalAgainFunction& again,
+                                          const SweepData& sweep, const PoseBuffer& poses,
+                                          const std::vector<const RgbImage*>& rgb,
+                                          const std::vector<const ThermalImage*>& thermal, const ChunkConfig& cfg,
+                                          FusionStats* stats) {
   // One chunk's fused part, its memory reused from chunk to chunk; its own lines (not its
   // context) appended to the joined cloud in runs of consecutive points.
   FusedCloud part, part_far;
@@ -478,13 +507,13 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const ThermalAgainFunction& aga
           ++q;
         }
       },
-      sweep, poses, rgb, thermal, cfg, hot_threshold_c, hot, stats);
+      sweep, poses, rgb, thermal, cfg, stats);
 }
 
-FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& poses,
-                           const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
-                           const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
-                           FusionStats* stats) {
+FusedCloud detail::fuseChunkedUnbinarised(Fuser& fuser, const SweepData& sweep, const PoseBuffer& poses,
+                                          const std::vector<const RgbImage*>& rgb,
+                                          const std::vector<const ThermalImage*>& thermal, const ChunkConfig& cfg,
+                                          FusionStats* stats) {
   // Chunks binarise nothing (the threshold is the whole sweep's): fuseAppend leaves FlagHot
   // alone, and the whole sweep at once (chunk_s 0) runs with an unreachable fixed threshold.
   const FusionConfig saved = fuser.config();
@@ -516,7 +545,7 @@ FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& p
           fuser.fuseThermalFallback(poses, t_far, joined);
           st = fuser.lastStats();
         },
-        sweep, poses, rgb, thermal, cfg, hot_threshold_c, hot, stats);
+        sweep, poses, rgb, thermal, cfg, stats);
   } catch (...) {
     fuser.setConfig(saved);
     throw;

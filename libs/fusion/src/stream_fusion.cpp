@@ -1,6 +1,8 @@
 #include <rc/fusion/stream_fusion.hpp>
 #include <rc/fusion/thermal_time_blend.hpp>
 
+#include "pipeline_detail.hpp"
+
 #include <cmath>
 #include <ctime>
 
@@ -29,12 +31,30 @@ FusedCloud fuseSweepWith(const ChunkedFusion& chunked, SweepData sweep, const Po
     raw.ranges_m = sweep.ranges_m;
   }
   smoothRanges(sweep, cfg.smooth);
-  FusedCloud cloud = chunked(sweep);
+  FusedCloud cloud = chunked(sweep);  // not binarised (detail::fuseChunkedUnbinarised)
   if (cfg.smooth.enabled) raw.intensities = std::move(sweep.intensities);
-  if (flagPartialFootprints(cloud, cfg.smooth.enabled ? raw : sweep, cfg.footprint) > 0) {
-    try {
-      binarise(cloud, hot, cfg.hot);
-    } catch (const InvalidInput&) {
+  std::vector<std::pair<size_t, float>> stripped;
+  detail::flagPartialFootprints(cloud, cfg.smooth.enabled ? raw : sweep, cfg.footprint, &stripped);
+  // Binarised once, after the footprints: what fuseChunked's binarisation and a second one after the
+  // footprints give. Where the footprints leave too few temperatures for the automatic threshold,
+  // that is the threshold of the temperatures before them (the points they took keep no FlagHot).
+  try {
+    binarise(cloud, hot, cfg.hot);
+  } catch (const InvalidInput&) {
+    if (!stripped.empty() && std::isnan(hot)) {
+      std::vector<float> before;
+      size_t k = 0;
+      for (size_t i = 0; i < cloud.size(); ++i) {
+        if (k < stripped.size() && stripped[k].first == i)
+          before.push_back(stripped[k++].second);
+        else if (cloud.flags[i] & FlagTemperature)
+          before.push_back(cloud.temperature_c[i]);
+      }
+      try {
+        binarise(cloud, autoHotThreshold(before, cfg.hot), cfg.hot);
+      } catch (const InvalidInput&) {
+        // Too few before them as well: no point is hot.
+      }
     }
   }
   if (cfg.time_blend && !tp.empty()) {
@@ -53,7 +73,7 @@ FusedCloud fuseSweepWith(const ChunkedFusion& chunked, SweepData sweep, const Po
 FusedCloud fuseSweep(Fuser& fuser, SweepData sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rp,
                      const std::vector<const ThermalImage*>& tp, const StreamFusionConfig& cfg, float hot) {
   return fuseSweepWith(
-      [&](const SweepData& s) { return fuseChunked(fuser, s, poses, rp, tp, cfg.chunk, hot, cfg.hot); },
+      [&](const SweepData& s) { return detail::fuseChunkedUnbinarised(fuser, s, poses, rp, tp, cfg.chunk, nullptr); },
       std::move(sweep), poses, tp, cfg, hot);
 }
 
@@ -61,7 +81,7 @@ FusedCloud fuseSweep(const FuseFunction& fuse, SweepData sweep, const PoseBuffer
                      const std::vector<const RgbImage*>& rp, const std::vector<const ThermalImage*>& tp,
                      const StreamFusionConfig& cfg, float hot) {
   return fuseSweepWith(
-      [&](const SweepData& s) { return fuseChunked(fuse, s, poses, rp, tp, cfg.chunk, hot, cfg.hot); },
+      [&](const SweepData& s) { return detail::fuseChunkedUnbinarised(fuse, ThermalAgainFunction(), s, poses, rp, tp, cfg.chunk, nullptr); },
       std::move(sweep), poses, tp, cfg, hot);
 }
 
@@ -69,7 +89,7 @@ FusedCloud fuseSweep(const FuseFunction& fuse, const ThermalAgainFunction& again
                      const PoseBuffer& poses, const std::vector<const RgbImage*>& rp,
                      const std::vector<const ThermalImage*>& tp, const StreamFusionConfig& cfg, float hot) {
   return fuseSweepWith(
-      [&](const SweepData& s) { return fuseChunked(fuse, again, s, poses, rp, tp, cfg.chunk, hot, cfg.hot); },
+      [&](const SweepData& s) { return detail::fuseChunkedUnbinarised(fuse, again, s, poses, rp, tp, cfg.chunk, nullptr); },
       std::move(sweep), poses, tp, cfg, hot);
 }
 
