@@ -302,7 +302,8 @@ int main(int argc, char** argv) try {
     for (int r = 0; r <= reps; ++r) {
       double c0 = cpuNow();
       rc::fusion::SweepData sweep = data;
-      // As fuseSweep: the raw ranges copied for the footprint rule, the intensities moved over later.
+      // As fuseSweep: the raw ranges copied for the footprint rule, the intensities moved over later
+      // (the public steps: fuseChunked binarises on its own, fuseSweep once after the footprints).
       rc::fusion::SweepData raw;
       if (shipped.smooth.enabled) raw.lines = sweep.lines, raw.beams = sweep.beams, raw.ranges_m = sweep.ranges_m;
       double c1 = cpuNow();
