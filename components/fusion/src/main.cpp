@@ -16,6 +16,7 @@
 #include <rc/runtime/rig.hpp>
 #include <rc/runtime/topics.hpp>
 
+
 #include <atomic>
 #include <cstring>
 #include <cmath>
@@ -319,6 +320,7 @@ class FusionI : public rc::Fusion {
 };
 
 }  // namespace
+
 
 int main(int argc, char* argv[]) {
   return rt::runMain("fusion", argc, argv, [](rt::Component& c) {
