@@ -165,6 +165,14 @@ struct Fuser::Impl {
   // fuseAppend: the output's points it overwrites before the ones it appends (kept aside and put
   // back).
   FusedCloud saved;
+  // The last fuseAppend, for fuseThermalFallback: its geometry (pts, spheres) is still the
+  // Fuser's; its points [before, before + kept) are out's [at, at + kept). `valid` is cleared by
+  // every geometry pass and set by a fuseAppend that succeeded.
+  struct LastAppend {
+    bool valid = false;
+    size_t at = 0, before = 0, kept = 0;
+    FusedCloud part;  // the fallback's image pass over all of the sweep's points (image columns only)
+  } last_append;
 
   // fuser.cpp
   void checkImages(const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal);
@@ -177,6 +185,7 @@ struct Fuser::Impl {
   size_t fuseAppend(const SweepData& sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
                     const std::vector<const ThermalImage*>& thermal, int first_line, int end_line, int32_t grid_offset,
                     FusedCloud& out);
+  size_t fuseThermalFallback(const PoseBuffer& poses, const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
 
   // fuser_geometry.cpp: the cloud's points (every column but colour and temperature), mixed
   // returns, normals and the culling spheres.
@@ -192,9 +201,13 @@ struct Fuser::Impl {
   void spacingAndBlocks(const SweepData& s, FusedCloud& out);
 
   // fuser_images.cpp: colour, temperature, frames, glancing angles and the flags that explain
-  // missing values, for every point of the cloud geometry() made.
+  // missing values, for every point of the cloud geometry() made (pts: the points ob on of out;
+  // out's image columns and header are read and written, its geometry columns not).
+  // Points [score_lo, score_hi) only are scored and sampled (the others' image columns are then
+  // not meaningful); the depth buffers hold every point.
   void images(const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
-              const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
+              const std::vector<const ThermalImage*>& thermal, FusedCloud& out, size_t score_lo = 0,
+              size_t score_hi = SIZE_MAX);
   template <class Image>
   void collectJobs(const std::vector<const Image*>& ims, bool thermal, size_t& pruned, const char* what,
                    const PoseBuffer& poses, const FusedCloud& out);
@@ -206,7 +219,7 @@ struct Fuser::Impl {
   void cull(const detail::PreparedCamera& pc, size_t n, size_t b0);
   void edgeMaps();
   void scoreAndSample(size_t n, size_t chunks, const std::vector<const RgbImage*>& rgb,
-                      const std::vector<const ThermalImage*>& thermal, FusedCloud& out);
+                      const std::vector<const ThermalImage*>& thermal, FusedCloud& out, size_t lo, size_t hi);
   void finishChunk(FusedCloud& out, size_t a0, size_t m);
 };
 

@@ -1,6 +1,7 @@
 #include <rc/fusion/pipeline.hpp>
 
 #include "fuser_kernels.hpp"
+#include "pipeline_detail.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -143,6 +144,19 @@ void smoothRanges(SweepData& s, const SmoothConfig& cfg) {
 }
 
 size_t flagPartialFootprints(FusedCloud& c, const SweepData& s, const FootprintConfig& cfg) {
+  return detail::flagPartialFootprints(c, s, cfg, nullptr);
+}
+
+void detail::binariseSweep(FusedCloud& out, float hot_threshold_c, const HotThresholdConfig& hot) {
+  try {
+    binarise(out, hot_threshold_c, hot);
+  } catch (const InvalidInput&) {
+    // Too few temperatures for the automatic threshold: no point is hot.
+  }
+}
+
+size_t detail::flagPartialFootprints(FusedCloud& c, const SweepData& s, const FootprintConfig& cfg,
+                                     std::vector<std::pair<size_t, float>>* stripped) {
   if (!cfg.enabled || s.lines <= 0 || s.beams <= 0 || s.intensities.size() != s.ranges_m.size()) return 0;
   const int L = s.lines, B = s.beams;
   auto ok = [](float r) { return std::isfinite(r) && r > 0; };
@@ -199,6 +213,7 @@ size_t flagPartialFootprints(FusedCloud& c, const SweepData& s, const FootprintC
     } else if (above < n - n / 2) {
       continue;
     }
+    if (stripped && (c.flags[i] & FlagTemperature)) stripped->emplace_back(i, c.temperature_c[i]);
     c.flags[i] = uint8_t((c.flags[i] | FlagMixedEdge) & ~(FlagTemperature | FlagRgb | FlagHot));
     c.temperature_c[i] = NAN;
     c.thermal_frame_ids[i] = -1;
@@ -232,14 +247,17 @@ void appendPoints(FusedCloud& out, const FusedCloud& c, size_t p0, size_t p1, in
 
 namespace {
 
-// The chunked fusion with `whole` (the sweep at once: chunk_s 0) and `chunk` (one chunk's
-// sub-sweep: appends the points of its lines [first_line, end_line) to the joined cloud, their
-// grid indices moved by grid_offset, and gives its stats and start/end poses).
-template <class Whole, class Chunk>
-FusedCloud chunkedWith(const Whole& fuse, const Chunk& chunk, const SweepData& sweep, const PoseBuffer& poses,
+// The chunked fusion with `fuse` (the sweep at once: chunk_s 0), `chunk` (one chunk's sub-sweep:
+// appends the points of its lines [first_line, end_line) to the joined cloud, their grid indices
+// moved by grid_offset, and gives its stats and start/end poses) and `fallback` (right after
+// `chunk`, the thermal fallback with the farther frames: the points `chunk` appended from
+// `appended` on without FlagTemperature or FlagMixedEdge take the temperature, frame and thermal
+// flags a fusion of the same sub-sweep with those frames alone gives them, where it gives one).
+template <class Whole, class Chunk, class Fallback>
+FusedCloud chunkedWith(const Whole& fuse, const Chunk& chunk, const Fallback& fallback, const SweepData& sweep,
+                       const PoseBuffer& poses,
                        const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
-                       const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
-                       FusionStats* stats) {
+                       const ChunkConfig& cfg, FusionStats* stats) {
   sweep.validate();
   if (!(cfg.chunk_s >= 0) || !(cfg.context_s >= 0) || !(cfg.image_margin_s >= 0) ||
       !(cfg.thermal_fallback_margin_s >= 0))
@@ -265,9 +283,8 @@ FusedCloud chunkedWith(const Whole& fuse, const Chunk& chunk, const SweepData& s
       Isometry3d T_first = Isometry3d::Identity(), T_last = Isometry3d::Identity();
       // One chunk's sub-sweep, its memory reused from chunk to chunk.
       SweepData sub;
-      std::vector<const RgbImage*> r, no_rgb;
+      std::vector<const RgbImage*> r;
       std::vector<const ThermalImage*> t, t_far;
-      FusedCloud part_far;  // the thermal fallback's fusion of the chunk
       const size_t n_max = sweep.ranges_m.size();
       out.xyz_world.reserve(3 * n_max), out.xyz_sensor.reserve(3 * n_max), out.rgb.reserve(3 * n_max);
       out.temperature_c.reserve(n_max), out.intensity.reserve(n_max), out.glancing_rad.reserve(n_max);
@@ -340,27 +357,11 @@ FusedCloud chunkedWith(const Whole& fuse, const Chunk& chunk, const SweepData& s
                 t_far.push_back(im);
           if (!t_far.empty()) {
             FusionStats ps2;
-            fuse(sub, no_rgb, t_far, part_far, ps2);
+            fallback(sub, t_far, i0 - j0, i1 - j0, int32_t(j0) * B, appended, out, ps2);
             total.thermal_images += t_far.size();
             total.projections += ps2.projections;
             total.seconds_images += ps2.seconds_images;
             total.seconds_total += ps2.seconds_total;
-            // The same geometry gives the same points in the same order: walk part_far's points
-            // of the chunk's own lines beside the appended ones, matched by grid index.
-            constexpr uint8_t kThermal = FlagTemperature | FlagGlancing | FlagTooFar | FlagThermalEdge | FlagOccluded;
-            const int32_t off = int32_t(j0) * B, c_lo = int32_t(i0 - j0) * B, c_hi = int32_t(i1 - j0) * B;
-            size_t q = appended;
-            for (size_t p = 0; p < part_far.size() && q < out.size(); ++p) {
-              const int32_t g = part_far.grid_index[p];
-              if (g < c_lo || g >= c_hi) continue;
-              if (out.grid_index[q] != g + off) break;  // not the same points: leave the rest as they are
-              if (!(out.flags[q] & (FlagTemperature | FlagMixedEdge)) && (part_far.flags[p] & FlagTemperature)) {
-                out.temperature_c[q] = part_far.temperature_c[p];
-                out.thermal_frame_ids[q] = part_far.thermal_frame_ids[p];
-                out.flags[q] = uint8_t((out.flags[q] & ~kThermal) | (part_far.flags[p] & kThermal));
-              }
-              ++q;
-            }
           }
         }
         total.beams += size_t(i1 - i0) * B;
@@ -390,13 +391,9 @@ FusedCloud chunkedWith(const Whole& fuse, const Chunk& chunk, const SweepData& s
       if (auto b = poses.at(out.end_us)) out.T_world_robot_end = *b;
     }
   }
+  // Not binarised yet (binariseSweep: fuseChunked does it, fuseSweep after the footprints).
   out.hot_threshold_c = NAN;
   for (auto& f : out.flags) f = uint8_t(f & ~FlagHot);
-  try {
-    binarise(out, hot_threshold_c, hot);
-  } catch (const InvalidInput&) {
-    // Too few temperatures for the automatic threshold: no point is hot.
-  }
   total.points = out.size();
   total.mixed_by_echo = 0;
   // Points on a beam with a second echo (flagged mixed unless the fuser's EchoMixedRule is Off:
@@ -435,9 +432,36 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
                        const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
                        const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
                        FusionStats* stats) {
+  return fuseChunked(fuse, ThermalAgainFunction(), sweep, poses, rgb, thermal, cfg, hot_threshold_c, hot, stats);
+}
+
+FusedCloud fuseChunked(const FuseFunction& fuse, const ThermalAgainFunction& again, const SweepData& sweep,
+                       const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
+                       const std::vector<const ThermalImage*>& thermal, const ChunkConfig& cfg, float hot_threshold_c,
+                       const HotThresholdConfig& hot, FusionStats* stats) {
+  FusedCloud out = detail::fuseChunkedUnbinarised(fuse, again, sweep, poses, rgb, thermal, cfg, stats);
+  detail::binariseSweep(out, hot_threshold_c, hot);
+  return out;
+}
+
+FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& poses,
+                       const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
+                       const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
+                       FusionStats* stats) {
+  FusedCloud out = detail::fuseChunkedUnbinarised(fuser, sweep, poses, rgb, thermal, cfg, stats);
+  detail::binariseSweep(out, hot_threshold_c, hot);
+  return out;
+}
+
+FusedCloud detail::fuseChunkedUnbinarised(const FuseFunction& fuse, const ThermalAgainFunction& again,
+                                          const SweepData& sweep, const PoseBuffer& poses,
+                                          const std::vector<const RgbImage*>& rgb,
+                                          const std::vector<const ThermalImage*>& thermal, const ChunkConfig& cfg,
+                                          FusionStats* stats) {
   // One chunk's fused part, its memory reused from chunk to chunk; its own lines (not its
   // context) appended to the joined cloud in runs of consecutive points.
-  FusedCloud part;
+  FusedCloud part, part_far;
+  const std::vector<const RgbImage*> no_rgb;
   return chunkedWith(
       fuse,
       [&](const SweepData& s, const std::vector<const RgbImage*>& r, const std::vector<const ThermalImage*>& t,
@@ -458,14 +482,38 @@ FusedCloud fuseChunked(const FuseFunction& fuse, const SweepData& sweep, const P
         T_start = part.T_world_robot_start;
         T_end = part.T_world_robot_end;
       },
-      sweep, poses, rgb, thermal, cfg, hot_threshold_c, hot, stats);
+      [&](const SweepData& s, const std::vector<const ThermalImage*>& t_far, int first_line, int end_line,
+          int32_t grid_offset, size_t appended, FusedCloud& out, FusionStats& st) {
+        // The chunk fused again with the farther frames only (onto the last call's geometry where
+        // `again` is given).
+        if (again)
+          again(t_far, first_line, end_line, part_far, st);
+        else
+          fuse(s, no_rgb, t_far, part_far, st);
+        // The same geometry gives the same points in the same order: walk part_far's points of
+        // the chunk's own lines beside the appended ones, matched by grid index.
+        constexpr uint8_t kThermal = FlagTemperature | FlagGlancing | FlagTooFar | FlagThermalEdge | FlagOccluded;
+        const int32_t c_lo = int32_t(first_line) * s.beams, c_hi = int32_t(end_line) * s.beams;
+        size_t q = appended;
+        for (size_t p = 0; p < part_far.size() && q < out.size(); ++p) {
+          const int32_t g = part_far.grid_index[p];
+          if (g < c_lo || g >= c_hi) continue;
+          if (out.grid_index[q] != g + grid_offset) break;  // not the same points: leave the rest as they are
+          if (!(out.flags[q] & (FlagTemperature | FlagMixedEdge)) && (part_far.flags[p] & FlagTemperature)) {
+            out.temperature_c[q] = part_far.temperature_c[p];
+            out.thermal_frame_ids[q] = part_far.thermal_frame_ids[p];
+            out.flags[q] = uint8_t((out.flags[q] & ~kThermal) | (part_far.flags[p] & kThermal));
+          }
+          ++q;
+        }
+      },
+      sweep, poses, rgb, thermal, cfg, stats);
 }
 
-
-FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& poses,
-                           const std::vector<const RgbImage*>& rgb, const std::vector<const ThermalImage*>& thermal,
-                           const ChunkConfig& cfg, float hot_threshold_c, const HotThresholdConfig& hot,
-                           FusionStats* stats) {
+FusedCloud detail::fuseChunkedUnbinarised(Fuser& fuser, const SweepData& sweep, const PoseBuffer& poses,
+                                          const std::vector<const RgbImage*>& rgb,
+                                          const std::vector<const ThermalImage*>& thermal, const ChunkConfig& cfg,
+                                          FusionStats* stats) {
   // Chunks binarise nothing (the threshold is the whole sweep's): fuseAppend leaves FlagHot
   // alone, and the whole sweep at once (chunk_s 0) runs with an unreachable fixed threshold.
   const FusionConfig saved = fuser.config();
@@ -491,7 +539,13 @@ FusedCloud fuseChunked(Fuser& fuser, const SweepData& sweep, const PoseBuffer& p
           T_start = joined.T_world_robot_start;
           T_end = joined.T_world_robot_end;
         },
-        sweep, poses, rgb, thermal, cfg, hot_threshold_c, hot, stats);
+        // The fallback's frames onto the geometry fuseAppend just made (Fuser::fuseThermalFallback).
+        [&](const SweepData&, const std::vector<const ThermalImage*>& t_far, int, int, int32_t, size_t,
+            FusedCloud& joined, FusionStats& st) {
+          fuser.fuseThermalFallback(poses, t_far, joined);
+          st = fuser.lastStats();
+        },
+        sweep, poses, rgb, thermal, cfg, stats);
   } catch (...) {
     fuser.setConfig(saved);
     throw;
