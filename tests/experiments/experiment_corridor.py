@@ -5,8 +5,8 @@ in the loop, the default; about 25-60 s with --calibration rig-file).
 
 Each seed runs BUILD/bin/rc-experiment-corridor: the Kenaf stands at the experiment's origin and at
 (-200 mm, 0, 0, 10 deg) from it in etc/scenes/corridor.scene; each sweep is the simulated rotating
-laser with the thermal camera's rendered frames (its pan table swinging +-1.2 rad at 1 rad/s, as
-tools/rc demo swings it), fused by the fusion component's core (rc::fusion::StreamFusion,
+laser with the thermal camera's rendered frames (its pan table tracking the laser as tools/rc demo
+drives it by default, --pan track; --pan swing: the demo's former free swing, +-1.2 rad at 1 rad/s), fused by the fusion component's core (rc::fusion::StreamFusion,
 etc/fusion.conf's values) from the gyro odometry; then plain ICP and
 Thermo-ICP from the identity. Seed N draws the simulator's noise with seeds 2N-1 and 2N and, with
 --calibration estimated (default), the robot as assembled for seed N (tools/experiments/common/
@@ -44,6 +44,10 @@ def main():
                     help="rig-file: the renderer and the fusion use the rig file (exact); estimated: the robot as "
                          "assembled per seed and the rig its calibration estimates (tools/experiments/common/"
                          "sim_calibration.hpp; minutes more a seed)")
+    ap.add_argument("--pan", default="track", choices=["track", "swing"],
+                    help="the thermal pan pattern: track the laser (tools/rc demo's default) or the former free swing")
+    ap.add_argument("--diag-true-chain", action="store_true",
+                    help="diagnostic: the estimated rig with the laser's true chain and head")
     ap.add_argument("--clouds", help="also write each seed's two fused sweeps (PLY) to this folder")
     ap.add_argument("--jobs", type=int, default=1, help="seeds run at once (only on an idle machine)")
     args = ap.parse_args()
@@ -61,7 +65,9 @@ def main():
         cmd = [exe, "--root", ROOT, "--seed", str(seed), "--out", seed_out]
         if args.rig:
             cmd += ["--rig", args.rig]
-        cmd += ["--calibration", args.calibration]
+        cmd += ["--calibration", args.calibration, "--pan", args.pan]
+        if args.diag_true_chain:
+            cmd += ["--diag-true-chain", "1"]
         if args.clouds:
             d = os.path.join(args.clouds, "seed%d" % seed)
             os.makedirs(d, exist_ok=True)
@@ -89,11 +95,15 @@ def main():
         table.add(seed, res)
     summary = table.summary()
     summary["goals_met"] = summary["goals_met_on_worst_seed"]
-    summary["command"] = "tools/rc experiment corridor --seeds %s" % args.seeds
+    summary["command"] = "tools/rc experiment corridor --seeds %s%s%s" % (
+        args.seeds, "" if args.pan == "track" else " --pan " + args.pan, " --diag-true-chain" if args.diag_true_chain else "")
+    pan_text = ("tracking the laser, as tools/rc demo --pan track" if args.pan == "track"
+                else "the demo's former free swing, +-1.2 rad at 1 rad/s")
+    cal_text = ("the rig file the renderer uses (exact)" if args.calibration == "rig-file"
+                else "estimated by calibrateSimulatedRig on the seed's assembled rig")
     summary["method"] = ("two stop-and-scan sweeps per seed through the in-process pipeline (simulated robot, "
-                         "rendered thermal frames from the demo's swinging pan (+-1.2 rad at 1 rad/s), rc::fusion::StreamFusion with etc/fusion.conf's values, gyro odometry); "
-                         "calibration: %s" % ("the rig file the renderer uses (exact)" if args.calibration == "rig-file"
-                                              else "estimated by calibrateSimulatedRig on the seed's assembled rig"))
+                         "rendered thermal frames (pan: %s), rc::fusion::StreamFusion with etc/fusion.conf's values, "
+                         "gyro odometry); calibration: %s" % (pan_text, cal_text))
     with open(args.out, "w") as f:
         json.dump(summary, f, indent=2)
         f.write("\n")

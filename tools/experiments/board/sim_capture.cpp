@@ -51,6 +51,7 @@ rc::geometry::CameraModel modelOf(int w, int h, double hfov) {
 }
 
 double panAt(const CaptureConfig& c, std::int64_t t_us) {
+  if (c.pan_at) return c.pan_at(t_us);
   if (!(c.pan_sweep_rad > 0)) return c.pan_rad;
   const double s = std::fmod((t_us - kWorldStartUs) * 1e-6 / c.pan_sweep_period_s, 1.0);
   const double tri = s < 0.5 ? 4 * s - 1 : 3 - 4 * s;  // -1 .. 1 .. -1

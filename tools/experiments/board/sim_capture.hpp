@@ -46,6 +46,9 @@ struct CaptureConfig {
   double pan_rad = 0.0;
   double pan_sweep_rad = 0.0;
   double pan_sweep_period_s = 8.0;
+  // Set: the pan table's true angle (rad) at a simulator time (us), in place of the above (a
+  // pattern timed to the laser, as tools/rc demo --pan track drives it).
+  std::function<double(std::int64_t)> pan_at;
   std::uint64_t seed = 1;
   bool odometry_noise = true;
   bool laser_noise = true;

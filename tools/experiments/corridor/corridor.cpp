@@ -1,6 +1,6 @@
 // rc-experiment-corridor --root REPO --seed N --out FILE.json [--rig FILE] [--clouds DIR]
 //                        [--calibration rig-file|estimated]
-//                        [--pan-sweep-deg A] [--pan-speed-deg-s S] [--pan-deg D]
+//                        [--pan track|swing|fixed] [--pan-sweep-deg A] [--pan-speed-deg-s S] [--pan-deg D]
 //                        [--diag-true-chain 0|1]   (a diagnostic: the estimated rig with the laser's
 //                        true chain and head, which no calibration estimates yet)
 //                        [--voxel M] [--max-range M]
@@ -12,10 +12,11 @@
 // Both sweeps come through the pipeline a user runs, in process (no Ice): the simulated robot
 // (rc_simworld: rotating laser table at 6 rpm with its quantised encoder, the tracked base with
 // its wheel encoders and gyro) and the thermal camera rendered by rc::sim::Renderer at 8 fps with
-// its pan table swinging +-1.2 rad at 1 rad/s (the free swing tools/rc demo drove before it tracked
-// the laser, thermal.sweepPan(-1.2, 1.2, 1.0), a 4.8 s triangle: not the demo's tracking pan of
-// docs/thermal-coverage.md, which this experiment does not run); --pan-sweep-deg/--pan-speed-deg-s change it, --pan-sweep-deg 0
-// --pan-deg D holds the table at D, a study, not what a user runs), fused by the fusion
+// its pan table tracking the laser as tools/rc demo drives it (--pan track, the default: legs over
+// the table's whole range lasting one sweep, timed to the laser's front crossing; tools/demo.py
+// pan_plan, docs/thermal-coverage.md). Studies, not what a user runs: --pan swing, the demo's former
+// free swing (+-1.2 rad at 1 rad/s, a 4.8 s triangle; --pan-sweep-deg/--pan-speed-deg-s change it),
+// --pan fixed --pan-deg D holds the table at D. Fused by the fusion
 // component's core (rc::fusion::StreamFusion, the library's defaults = etc/fusion.conf: range
 // smoothing, chunked fusion, footprint flags, the time blend, the validity rules) from the
 // gyro odometry. Each fused sweep is taken into the robot frame at its start by the odometry's
@@ -25,6 +26,7 @@
 // the fusion uses the rig its calibration estimates; rig-file: both use the rig file (exact).
 #include <rc/fusion/stream_fusion.hpp>
 #include <rc/geometry/kinematics.hpp>
+#include <rc/geometry/rig.hpp>
 #include <rc/io/cloud.hpp>
 #include <rc/io/json.hpp>
 #include <rc/registration/registration.hpp>
@@ -75,7 +77,30 @@ struct PanMotion {
   double centre_rad = 0;       // fixed pan, or the centre of the swing
   double amplitude_rad = 0;    // > 0: a triangle wave of this amplitude about centre_rad
   double speed_rad_s = 1.0;    // of the swing
+  // track: tools/rc demo's default (--pan track, tools/demo.py pan_plan, docs/thermal-coverage.md):
+  // rest-to-rest legs over the table's whole range [lo, hi] lasting one laser sweep (half a turn
+  // of the laser table, P), each leg towards hi starting at lo when the laser's scan plane crosses
+  // the horizon in front of the robot at azimuth lo (table angle 0 mod 2 pi).
+  bool track = false;
+  double lo_rad = -M_PI / 2, hi_rad = M_PI / 2, accel_rad_s2 = 8.0, leg_s = 5.0;
+  std::int64_t up_start_us = 0;  // a leg towards hi starts here (and every 2 P)
+  double cruise_rad_s = 0;       // solved: D / v + v / a = P
 };
+
+// The tracking pan's true angle at t: a periodic trapezoid (accelerate at a, cruise at v, brake).
+double trackingPanAt(const PanMotion& m, std::int64_t t_us) {
+  const double P = m.leg_s, a = m.accel_rad_s2, v = m.cruise_rad_s, ta = v / a;
+  double s = std::fmod((t_us - m.up_start_us) * 1e-6, 2 * P);
+  if (s < 0) s += 2 * P;
+  const bool up = s < P;
+  if (!up) s -= P;
+  const double D = m.hi_rad - m.lo_rad;
+  double d;  // distance covered along the leg
+  if (s < ta) d = 0.5 * a * s * s;
+  else if (s < P - ta) d = 0.5 * a * ta * ta + v * (s - ta);
+  else d = D - 0.5 * a * (P - s) * (P - s);
+  return up ? m.lo_rad + d : m.hi_rad - d;
+}
 
 Taken takeSweep(const std::string& root, const std::string& rig_file, const Pose2& pose, uint64_t seed,
                 const PanMotion& pan, const std::string& tmp_dir, const ex::RigTruth* rig_truth, const ex::SimRig* rig_fusion) {
@@ -100,6 +125,7 @@ Taken takeSweep(const std::string& root, const std::string& rig_file, const Pose
   cc.pan_rad = pan.centre_rad;
   cc.pan_sweep_rad = pan.amplitude_rad;
   if (pan.amplitude_rad > 0) cc.pan_sweep_period_s = 4 * pan.amplitude_rad / pan.speed_rad_s;
+  if (pan.track) cc.pan_at = [pan](std::int64_t t) { return trackingPanAt(pan, t); };
   cc.thermal_samples_per_axis = 3;
   const auto marks = ex::pathScanMarks(cc.scene_file, cc.path_file, ex::kWorldStartUs);
   if (marks.empty()) throw std::logic_error("corridor: the stop path has no scan mark");
@@ -190,11 +216,11 @@ int main(int argc, char** argv) {
   std::string root = ".", out, clouds, rig_file;
   uint64_t seed = 1;
   double voxel = 0.03, max_range = 6.0;
-  // The demo's former free swing (sweepPan(-1.2, 1.2, 1.0); the demo now tracks the laser). A fixed pan (--pan-sweep-deg 0
+  // --pan swing: the demo's former free swing (sweepPan(-1.2, 1.2, 1.0)). A fixed pan (--pan fixed
   // --pan-deg 65: midway between the warmer's bearings from the thermal camera at the two stops, 75
   // and 54 deg) is an easier study condition: the warmer is in view for the whole sweep.
   double pan_deg = 0, pan_sweep_deg = 1.2 * 180 / M_PI, pan_speed_deg_s = 180 / M_PI;
-  std::string calibration = "estimated";
+  std::string calibration = "estimated", pan_mode = "track";
   bool diag_true_chain = false;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
@@ -206,6 +232,7 @@ int main(int argc, char** argv) {
     else if (a == "--voxel") voxel = std::stod(argv[i + 1]);
     else if (a == "--calibration") calibration = argv[i + 1];
     else if (a == "--pan-deg") pan_deg = std::stod(argv[i + 1]);
+    else if (a == "--pan") pan_mode = argv[i + 1];
     else if (a == "--diag-true-chain") diag_true_chain = std::string(argv[i + 1]) == "1";
     else if (a == "--pan-sweep-deg") pan_sweep_deg = std::stod(argv[i + 1]);
     else if (a == "--pan-speed-deg-s") pan_speed_deg_s = std::stod(argv[i + 1]);
@@ -219,10 +246,36 @@ int main(int argc, char** argv) {
     if (rig_file.empty()) rig_file = root + "/etc/rigs/rotating.conf";
     if (!(pan_sweep_deg >= 0) || !(pan_speed_deg_s > 0))
       throw std::invalid_argument("--pan-sweep-deg must be >= 0 and --pan-speed-deg-s > 0");
+    if (pan_mode != "track" && pan_mode != "swing" && pan_mode != "fixed")
+      throw std::invalid_argument("--pan must be track, swing or fixed");
     PanMotion pan;
     pan.centre_rad = pan_deg * M_PI / 180;
-    pan.amplitude_rad = pan_sweep_deg * M_PI / 180;
-    pan.speed_rad_s = pan_speed_deg_s * M_PI / 180;
+    if (pan_mode == "swing") {
+      pan.amplitude_rad = pan_sweep_deg * M_PI / 180;
+      pan.speed_rad_s = pan_speed_deg_s * M_PI / 180;
+    } else if (pan_mode == "track") {
+      // tools/demo.py pan_plan for the rotating rig, from the rig file's limits: the laser table
+      // spins up from angle 0 at kWorldStartUs (ex::capture) at its MaxAccel, so its angle is
+      // omega (t - t0 - omega / (2 accel)); one sweep (half a turn) lasts P = pi / omega.
+      auto keys = rc::geometry::PropertiesFile::load(rig_file);
+      const auto limits = rc::geometry::readRig(keys).actuator;
+      const auto th = rc::geometry::readThermalMount(keys);
+      const double omega = ex::CaptureConfig{}.table_speed_rad_s;
+      pan.track = true;
+      pan.lo_rad = th.pan_min_rad;
+      pan.hi_rad = th.pan_max_rad;
+      pan.accel_rad_s2 = th.pan_max_accel_rad_s2;
+      pan.leg_s = M_PI / omega;
+      const double D = pan.hi_rad - pan.lo_rad, P = pan.leg_s, A = pan.accel_rad_s2;
+      const double disc = P * P - 4 * D / A;
+      if (!(disc > 0)) throw std::runtime_error("corridor: the pan table cannot swing its range in one sweep");
+      pan.cruise_rad_s = 0.5 * A * (P - std::sqrt(disc));
+      if (pan.cruise_rad_s > th.pan_max_speed_rad_s)
+        throw std::runtime_error("corridor: tracking needs a pan speed above the table's");
+      // The crossing is at azimuth (table angle mod pi) - 90 deg: at lo = -90 deg when the table angle is 0.
+      pan.up_start_us = ex::kWorldStartUs +
+                        std::llround(1e6 * ((pan.lo_rad + M_PI / 2) / omega + omega / (2 * limits.max_accel_rad_s2)));
+    }
     const auto wall0 = std::chrono::steady_clock::now();
     const std::string tmp = std::filesystem::temp_directory_path() / ("rc-corridor-" + std::to_string(::getpid()));
     std::filesystem::create_directories(tmp);
@@ -330,8 +383,11 @@ int main(int argc, char** argv) {
     j.set("voxel_m", voxel);
     j.set("max_range_m", max_range);
     {
-      char b[128];
-      if (pan.amplitude_rad > 0)
+      char b[160];
+      if (pan.track)
+        std::snprintf(b, sizeof b, "tracking the laser's front crossing: %.0f..%.0f deg at %.4f rad/s, legs of %.2f s",
+                      pan.lo_rad * 180 / M_PI, pan.hi_rad * 180 / M_PI, pan.cruise_rad_s, pan.leg_s);
+      else if (pan.amplitude_rad > 0)
         std::snprintf(b, sizeof b, "swinging %.1f..%.1f deg at %.1f deg/s", pan_deg - pan_sweep_deg, pan_deg + pan_sweep_deg,
                       pan_speed_deg_s);
       else
