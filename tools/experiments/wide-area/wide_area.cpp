@@ -34,11 +34,15 @@
 //        [--rig etc/rigs/rotating-wide-area.conf] [--path FILE] [--diag-exact 0|1]
 //        [--diag-true-chain 0|1]  (a diagnostic: the estimated rig with the laser's true chain and
 //        head, which no calibration estimates yet; the headline keys then measure that rig)
+//        [--diag-true-placement 0|1]  (a diagnostic: the estimated chain's shape, placed on the robot
+//        by the best rigid fit of its points to the true chain's (T_robot_head_true * T_fit): what
+//        the chain's placement on the robot, which no calibration estimates, costs)
 //   studies (not the experiment's settings): [--mapper-mode icp_odometry_loop|icp_odometry|odometry|icp]
 //        [--no-body] [--body-cold-margin C] [--body-grow M] [--body-top-margin M] [--max-s S] [--match-m M]
 #include "sim_calibration.hpp"
 #include "sim_capture.hpp"
 
+#include <rc/calibration/extrinsics.hpp>
 #include <rc/io/json.hpp>
 
 #include <rc/fusion/stream_fusion.hpp>
@@ -461,6 +465,23 @@ int main(int argc, char** argv) {
       pipeline_rig.chain = cc.rig_truth->rig.chain;
       pipeline_rig.T_robot_head = cc.rig_truth->rig.T_robot_head;
       js.set("diag_true_chain", true);
+    }
+    if (arg(argc, argv, "--diag-true-placement", "0") == "1") {
+      // The estimated chain's shape kept; its placement (a rigid transform of the head frame)
+      // fitted to the true chain over every beam and table angle at 1-5 m.
+      std::vector<Eigen::Vector3d> a, b;
+      for (double q = 0; q < 2 * M_PI; q += 5 * M_PI / 180)
+        for (double th = -135 * M_PI / 180; th <= 135 * M_PI / 180; th += 5 * M_PI / 180)
+          for (double r = 1; r <= 5; r += 1) {
+            a.push_back(pipeline_rig.chain.point(r, th, q));
+            b.push_back(cc.rig_truth->rig.chain.point(r, th, q));
+          }
+      const Eigen::Isometry3d T_fit = rc::calibration::rigidFit(a, b);
+      const Eigen::Isometry3d T_err = (cc.rig_truth->rig.T_robot_head * T_fit) * pipeline_rig.T_robot_head.inverse();
+      js.set("diag_true_placement", true)
+          .set("diag_placement_error_mrad", Eigen::AngleAxisd(T_err.rotation()).angle() * 1e3)
+          .set("diag_placement_error_mm", T_err.translation().norm() * 1e3);
+      pipeline_rig.T_robot_head = cc.rig_truth->rig.T_robot_head * T_fit;
     }
     experiment(pipeline_rig, false, true, "", js);
     if (exact_pass) {
