@@ -481,6 +481,11 @@ int main(int argc, char** argv) {
       js.set("diag_true_placement", true)
           .set("diag_placement_error_mrad", Eigen::AngleAxisd(T_err.rotation()).angle() * 1e3)
           .set("diag_placement_error_mm", T_err.translation().norm() * 1e3);
+      {  // robot frame: the rotation vector (x roll, y pitch, z yaw), mrad
+        const Eigen::AngleAxisd aa(T_err.rotation());
+        const Eigen::Vector3d w = aa.axis() * aa.angle() * 1e3;
+        js.set("diag_placement_error_rotvec_mrad", rc::io::Json::array({w.x(), w.y(), w.z()}));
+      }
       pipeline_rig.T_robot_head = cc.rig_truth->rig.T_robot_head * T_fit;
     }
     experiment(pipeline_rig, false, true, "", js);
