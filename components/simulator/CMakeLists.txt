@@ -1,10 +1,8 @@
-# simulator: the scene, clock and true poses; serves the simulated hardware (RcSimulator.ice).
-# rc_simworld (world, cameras, paced clock; no Ice) is also used in process by the experiments,
-# the benches and tests/unit/simulator.
+# simulator: serves the simulated hardware (RcSimulator.ice) over the robot in its scene that
+# libs/simulation runs (World, CameraSim, PacedClock; the experiments, the benches and
+# tests/unit/simulation drive the same classes in process).
 rc_add_component(simulator
   SOURCES src/main.cpp
-  CORE rc_simworld src/world.cpp src/cameras.cpp src/clock.cpp
-  CORE_LIBS rc_simulation rc_geometry Threads::Threads
   SLICE RcSimulator
-  LIBS rc_runtime rc_calibration
+  LIBS rc_simulation rc_runtime rc_calibration
   OPENCV core)

@@ -1,8 +1,10 @@
-# The simulator's core: scenes, ray casting, the simulated laser, actuator and cameras.
+# The simulator's core: scenes, ray casting, the simulated laser, actuator and cameras, and the
+# simulated robot in its scene (World, CameraSim, PacedClock: world.hpp, cameras.hpp, clock.hpp)
+# that the simulator component serves and the experiments, benches and tests drive in process.
 file(GLOB RC_SIMULATION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(rc_simulation STATIC ${RC_SIMULATION_SOURCES})
 target_include_directories(rc_simulation PUBLIC include PRIVATE src)
-target_link_libraries(rc_simulation PUBLIC rc_geometry Eigen3::Eigen)
+target_link_libraries(rc_simulation PUBLIC rc_geometry Eigen3::Eigen Threads::Threads)
 # OpenCV for image files only (texture images, writing rendered frames).
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
 target_include_directories(rc_simulation SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -2,7 +2,7 @@
 add_executable(bench_sweep_fetch bench_sweep_fetch.cpp)
 target_link_libraries(bench_sweep_fetch PRIVATE rc_interfaces rc_io)
 add_executable(bench_simworld bench_simworld.cpp)
-target_link_libraries(bench_simworld PRIVATE rc_simworld rc_io)
+target_link_libraries(bench_simworld PRIVATE rc_simulation rc_io)
 
 # Further benchmark helpers, one file per area (bench_fusion.cmake, bench_registration.cmake, ...).
 file(GLOB RC_BENCH_CMAKE CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)

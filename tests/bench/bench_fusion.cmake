@@ -5,7 +5,7 @@
 add_executable(bench_fusion ${CMAKE_CURRENT_LIST_DIR}/bench_fusion.cpp
                ${CMAKE_CURRENT_LIST_DIR}/../../components/fusion/src/config.cpp)
 target_include_directories(bench_fusion PRIVATE ${CMAKE_CURRENT_LIST_DIR}/../../components/fusion/src)
-target_link_libraries(bench_fusion PRIVATE rc_fusion rc_fusion_baseline rc_sensors rc_simworld rc_simulation rc_io
+target_link_libraries(bench_fusion PRIVATE rc_fusion rc_fusion_baseline rc_sensors rc_simulation rc_io
                       rc_calibration rc_runtime)
 target_compile_definitions(bench_fusion PRIVATE
   RC_DEFAULT_SCENE="${CMAKE_CURRENT_LIST_DIR}/../../etc/scenes/wide-area.scene"

@@ -23,7 +23,7 @@
 // exact, and the naive baseline). --prune-m / --prune-deg: the pruning of the diagnostic run.
 #include "config.hpp"  // components/fusion/src: the component's reader of its Fusion.* keys
 #include "fusion_baseline.hpp"
-#include "world.hpp"
+#include <rc/simulation/world.hpp>
 
 #include <rc/fusion/fusion.hpp>
 #include <rc/fusion/stream_fusion.hpp>

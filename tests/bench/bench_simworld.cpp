@@ -1,6 +1,6 @@
 // The simulator alone, unpaced: simulated seconds per wall second with the laser scanning the
 // scene at 40 Hz while the actuator nods. Usage: bench_simworld SCENE RIG(nodding|rotating) SECONDS
-#include "world.hpp"
+#include <rc/simulation/world.hpp>
 
 #include <rc/io/json.hpp>
 

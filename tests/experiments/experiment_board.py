@@ -3,7 +3,7 @@
 rotating laser (beta = 60 deg, 6 rpm) while the Kenaf climbs the block, every board point
 classified hot or cold from the fused temperature and compared with the board's true pattern where
 its central beam really hit. Per seed, tools/experiments/board (rc-experiment-board, in process:
-rc_simworld + renderer + the fusion component's core):
+libs/simulation's World + renderer + the fusion component's core):
   - the robot is etc/rigs/rotating-board.conf as assembled for the seed (mounts, lenses, pan axis,
     thermal clock offset, encoders, a real thermal sensor: docs/simulation.md);
   - the rig the pipeline uses is what the project's calibration estimates from simulated board

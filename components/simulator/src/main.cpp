@@ -1,8 +1,8 @@
 // simulator: stands in for the robot's hardware. It owns the scene, the clock and the true poses,
 // and serves the simulated laser and actuator to laser3d's `sim` drivers, plus ground truth.
-#include "cameras.hpp"
-#include "clock.hpp"
-#include "world.hpp"
+#include <rc/simulation/cameras.hpp>
+#include <rc/simulation/clock.hpp>
+#include <rc/simulation/world.hpp>
 
 #include <RcSimulator.h>
 

@@ -18,3 +18,9 @@ target_compile_definitions(test_simulation PRIVATE
 rc_add_unit_test(test_building
   SOURCES test_building_generator.cpp test_victim_postures.cpp
   LIBS rc_simulation)
+
+# The simulated robot in its scene: the paced clock against a fake wall clock, the cameras'
+# frames in simulated time (World, CameraSim, PacedClock).
+rc_add_unit_test(test_simulator_clock
+  SOURCES test_clock.cpp test_cameras.cpp
+  LIBS rc_simulation)

@@ -1,4 +1,4 @@
-// rc-experiment-board: the thermography paper's first experiment, in process (rc_simworld +
+// rc-experiment-board: the thermography paper's first experiment, in process (libs/simulation's World +
 // rc::sim::Renderer + rc_fusion, no Ice). Scene `board`, rotating table (beta = 60 deg) at 6 rpm,
 // the Kenaf climbing the block during one 10 s scan (the path's `climb1`), thermal camera
 // panned towards the board at 8 fps, real resolution (320 x 240) with footprint integration.

@@ -1,6 +1,6 @@
 #include "sim_capture.hpp"
 
-#include "world.hpp"
+#include <rc/simulation/world.hpp>
 
 #include <rc/geometry/rig.hpp>
 #include <rc/sensors/line_assembly.hpp>

@@ -1,5 +1,5 @@
 #pragma once
-// In-process capture for the fusion experiments: the whole simulated robot (rc_simworld: scene,
+// In-process capture for the fusion experiments: the whole simulated robot (libs/simulation's World: scene,
 // rotating laser table, tracked base on its path, wheel encoders and gyro) plus the thermal and
 // RGB cameras rendered at their true poses, turned into what the desktop side receives (laser
 // lines with joint angles, gyro-based 3D odometry, stamped frames with their pan angle), and the
@@ -162,7 +162,7 @@ void feedStreamFusion(rc::fusion::StreamFusion& core, Capture& cap, const rc::ge
                       const std::function<void(const rc::fusion::FusedCloud&)>& on_fused);
 void finishSweeps(rc::fusion::StreamFusion& core, const SweepCursor& cursor);
 
-// The simulator's world start stamp (rc_simworld's default).
+// The simulator's world start stamp (rc::simulator::WorldConfig's default).
 constexpr std::int64_t kWorldStartUs = 1'000'000;
 
 }  // namespace rc::experiments

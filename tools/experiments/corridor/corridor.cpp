@@ -10,7 +10,7 @@
 // plain ICP (point-to-point) against Thermo-ICP, both from the identity.
 //
 // Both sweeps come through the pipeline a user runs, in process (no Ice): the simulated robot
-// (rc_simworld: rotating laser table at 6 rpm with its quantised encoder, the tracked base with
+// (libs/simulation's World: rotating laser table at 6 rpm with its quantised encoder, the tracked base with
 // its wheel encoders and gyro) and the thermal camera rendered by rc::sim::Renderer at 8 fps with
 // its pan table tracking the laser as tools/rc demo drives it (--pan track, the default: legs over
 // the table's whole range lasting one sweep, timed to the laser's front crossing; tools/demo.py

@@ -1,7 +1,7 @@
 // rc-experiment-victims: one generated building (rc::sim::generateBuilding, docs/scenes.md), the
 // shipped victim pipeline in one process, scored against the building's truth.
 //
-// The pipeline is the demo's (tools/rc demo), without Ice: the simulated robot of rc_simworld on
+// The pipeline is the demo's (tools/rc demo), without Ice: the simulated robot of libs/simulation (World) on
 // the building's path (Kenaf, gyro-based 3D odometry), the rotating laser at 6 rpm cut into sweeps
 // of a half turn (laser3d's `sweep(0, pi, 0.628 rad/s)`: 5 s), the thermal camera at 8 fps on the
 // demo's tracking pan (tools/demo.py pan_plan: rest-to-rest legs over -90..90 deg lasting one

@@ -1,5 +1,5 @@
 // rc-experiment-wide-area: the thermography paper's building-floor experiment, in process
-// (rc_simworld + rc::sim::Renderer + the fusion component's core over rc_fusion, no Ice). The
+// (libs/simulation's World + rc::sim::Renderer + the fusion component's core over rc_fusion, no Ice). The
 // Kenaf drives etc/scenes/wide-area-moving.path (three rooms and a corridor) without stopping while
 // the table turns at 6 rpm (one sweep every 10 s) and the thermal camera pans back and forth;
 // every sweep is fused as the component fuses it (rc::fusion::StreamFusion: smoothing, chunked fusion,

@@ -1,4 +1,4 @@
-#include "cameras.hpp"
+#include <rc/simulation/cameras.hpp>
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "world.hpp"
+#include <rc/simulation/world.hpp>
 
 #include <chrono>
 #include <algorithm>

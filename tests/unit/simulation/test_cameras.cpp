@@ -1,9 +1,9 @@
 // The simulated cameras under the paced clock: with the wall clock racing far ahead (a machine
 // much slower than the time scale asks), the clock holds for the laser and the camera, so every
 // frame is rendered at its stamp, none is skipped, and a client reading in order gets them all.
-#include "cameras.hpp"
-#include "clock.hpp"
-#include "world.hpp"
+#include <rc/simulation/cameras.hpp>
+#include <rc/simulation/clock.hpp>
+#include <rc/simulation/world.hpp>
 
 #include <gtest/gtest.h>
 

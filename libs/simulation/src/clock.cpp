@@ -1,4 +1,4 @@
-#include "clock.hpp"
+#include <rc/simulation/clock.hpp>
 
 #include <algorithm>
 #include <cmath>

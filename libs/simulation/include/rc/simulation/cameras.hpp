@@ -1,7 +1,7 @@
 #pragma once
 // The simulated cameras: each renders its frames in its own thread at its rate in simulated time,
 // from the robot's true pose at the exposure stamp. Free of Ice.
-#include "world.hpp"
+#include <rc/simulation/world.hpp>
 
 #include <rc/simulation/actuator.hpp>
 #include <rc/simulation/render.hpp>

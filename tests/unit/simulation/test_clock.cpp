@@ -1,7 +1,7 @@
-// The simulator's paced clock (components/simulator/src/clock.hpp) against a fake wall clock:
+// The simulator's paced clock (libs/simulation: rc/simulation/clock.hpp) against a fake wall clock:
 // free running at the time scale, held at the slowest producer's frontier + slack, running on
 // from where it was held (no jump), monotonic.
-#include "clock.hpp"
+#include <rc/simulation/clock.hpp>
 
 #include <gtest/gtest.h>
 
