@@ -392,104 +392,74 @@ struct ExtrinsicsRun {
 // A calibration needs board normals that differ in elevation as well as in azimuth: with one
 // lean every normal lies on one cone and the translation along the board's slope is poorly
 // conditioned (a 1 mm plane error became ~7 mm).
-struct Stand {
-  std::shared_ptr<const rc::sim::Scene> scene;
-  std::unique_ptr<rc::sim::Renderer> renderer;
-  std::unique_ptr<rc::sim::SimulatedLaser> laser;
-  BoardTruth bt;
-  double lean_deg = 0;
-};
-
 ExtrinsicsRun extrinsicsRun(const Truth& truth, const rc::sim::Scene& base_scene, const std::vector<double>& leans_deg,
                             const CameraModel& rgb_cal, int poses, std::uint64_t seed,
                             const std::string& dump_dir, double pixel_sigma, int sweep_lines) {
   std::mt19937_64 rng(seed * 7919 + 1);
-  std::uniform_real_distribution<double> u(0, 1);
   rc::sim::LaserModel lm;
   lm.seed = seed;
   if (const char* e = std::getenv("RC_CALIB_LASER_NOISE")) lm.range_noise_sigma_m = std::atof(e);
   if (const char* e = std::getenv("RC_CALIB_DIVERGENCE")) lm.divergence_rad = std::atof(e);
-  std::vector<Stand> stands;
-  for (double lean : leans_deg) {
-    Stand s;
-    s.lean_deg = lean;
-    s.scene = leanedScene(base_scene, lean * kDeg);
-    s.renderer = std::make_unique<rc::sim::Renderer>(s.scene);
-    s.laser = std::make_unique<rc::sim::SimulatedLaser>(s.scene, lm);
-    s.bt = boardTruth(*s.scene);
-    stands.push_back(std::move(s));
-  }
-  std::vector<cal::LaserBoard> lboards;
-  std::vector<cal::ImageBoard> ibs;
+  const std::vector<rc::experiments::BoardStand> stands = rc::experiments::boardStands(base_scene, leans_deg, lm);
   double corner_err = 0;
   const Isometry3d T_cam_head_true = truth.T_camera_head();
-  for (int k = 0, tries = 0; k < poses && tries < 20 * poses; ++tries) {
-    // The leans take turns; the azimuths sweep -40..40 deg for each lean.
-    const Stand& st = stands[size_t(k) % stands.size()];
-    const BoardTruth& bt = st.bt;
-    rc::sim::Renderer& renderer = *st.renderer;
-    const rc::sim::SimulatedLaser& laser = *st.laser;
-    const Vector3d ground(bt.centre.x(), bt.centre.y(), 0);
-    const double az = (-40 + 80.0 * (k + 0.5) / poses + 8 * (u(rng) - 0.5)) * kDeg;
-    const double dist = 1.3 + 0.8 * u(rng);
-    const Isometry3d T_world_robot = robotPose(ground, az, dist, (u(rng) - 0.5) * 16 * kDeg);
-    const Isometry3d T_world_cam = T_world_robot * truth.T_robot_rgb;
-    if (!boardInView(truth.rgb, T_world_cam, bt, 10)) continue;
-    const cv::Mat img = renderGrey(renderer, truth.rgb, T_world_cam, rng);
-    const auto ib = cal::detectBoardInImage(img, kBoard, kMargin, rgb_cal);
-    if (!ib) continue;
-    // A slow calibration nod (sweep_lines lines over the same range; 1080 = 27 s): the board's
-    // normal from the laser is the rotation's main source of noise.
-    const auto grid = sweep(laser, truth, T_world_robot, sweep_lines, -1.3, 1.3,
-                            std::int64_t(seed) * 10000000000 + std::int64_t(k) * 100000000);
-    cal::LaserBoard b;
-    try {
-      b = cal::detectBoardInSweep(grid, cal::RectBoard{0.30, 0.40});
-    } catch (const cal::CalibrationError&) {
-      continue;
-    }
-    if (!dump_dir.empty()) {
-      char name[64];
-      std::snprintf(name, sizeof name, "pair_%02d", k);
-      cv::imwrite((fs::path(dump_dir) / (std::string(name) + ".png")).string(), img);
-      dumpSweep(grid, (fs::path(dump_dir) / (std::string(name) + ".ply")).string());
-    }
-    // Laser board centre against the truth (head frame).
-    const Vector3d true_centre_head = (T_world_robot * truth.T_robot_head).inverse() * bt.centre;
-    corner_err += (b.pose.T_sensor_board.translation() - true_centre_head).squaredNorm();
-    if (std::getenv("RC_CALIB_DEBUG")) {
-      const Isometry3d T_head_world = (T_world_robot * truth.T_robot_head).inverse();
-      const Vector3d n_true_head = -(T_head_world.linear() * bt.normal);  // away from the sensor
-      const Vector3d n_true_cam = (T_world_cam.inverse().linear() * -bt.normal);
-      const Vector3d c_true_cam = T_world_cam.inverse() * bt.centre;
-      const Vector3d dl = T_head_world.linear().transpose() * (b.pose.T_sensor_board.translation() - true_centre_head);
-      const Vector3d dc = ib->pose.T_sensor_board.translation() - c_true_cam;
-      std::fprintf(stderr,
-                   "  board %d az %.0f dist %.2f: laser normal %.3f deg centre err %.1f mm (world %.1f %.1f %.1f), "
-                   "camera normal %.3f deg centre err %.1f mm, %zu pts edge rms %.1f mm; plane offset err laser %.2f mm "
-                   "camera %.2f mm\n",
-                   k, az / kDeg, dist, std::acos(std::min(1.0, b.pose.T_sensor_board.linear().col(2).dot(n_true_head))) / kDeg,
-                   dl.norm() * 1e3, dl.x() * 1e3, dl.y() * 1e3, dl.z() * 1e3,
-                   std::acos(std::min(1.0, ib->pose.T_sensor_board.linear().col(2).dot(n_true_cam))) / kDeg, dc.norm() * 1e3,
-                   b.inliers.size(), b.edge_rms_m * 1e3, n_true_head.dot(b.pose.T_sensor_board.translation() - true_centre_head) * 1e3,
-                   n_true_cam.dot(dc) * 1e3);
-      // The interior points' plane (what the plane constraint uses).
-      const auto ip = cal::interiorPoints(b);
-      Vector3d mu = Vector3d::Zero();
-      for (const auto& p : ip) mu += p;
-      mu /= double(ip.size());
-      Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-      for (const auto& p : ip) C += (p - mu) * (p - mu).transpose();
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
-      const Vector3d ni = es.eigenvectors().col(0);
-      std::fprintf(stderr, "    lean %.0f: interior %zu pts normal err %.3f deg, offset err %.2f mm\n", st.lean_deg, ip.size(),
-                   std::acos(std::min(1.0, std::abs(ni.dot(n_true_head)))) / kDeg,
-                   n_true_head.dot(mu - true_centre_head) * 1e3);
-    }
-    ibs.push_back(*ib);
-    lboards.push_back(b);
-    ++k;
-  }
+  // The leans take turns; the azimuths sweep -40..40 deg for each lean.
+  const rc::experiments::BoardPairs captured = rc::experiments::captureBoardPairs(
+      stands, poses, truth.rgb, truth.T_robot_rgb, rgb_cal, kBoard, kMargin, rng,
+      [&](const rc::experiments::BoardStand& st, const Isometry3d& T_world_robot, int k, int) {
+        // A slow calibration nod (sweep_lines lines over the same range; 1080 = 27 s): the board's
+        // normal from the laser is the rotation's main source of noise.
+        return sweep(*st.laser, truth, T_world_robot, sweep_lines, -1.3, 1.3,
+                     std::int64_t(seed) * 10000000000 + std::int64_t(k) * 100000000);
+      },
+      [&](int k, const rc::experiments::BoardStand& st, const Isometry3d& T_world_robot, const cv::Mat& img,
+          const cal::LaserGrid& grid, const cal::LaserBoard& b, const cal::ImageBoard& ib) {
+        const BoardTruth& bt = st.bt;
+        const Isometry3d T_world_cam = T_world_robot * truth.T_robot_rgb;
+        if (!dump_dir.empty()) {
+          char name[64];
+          std::snprintf(name, sizeof name, "pair_%02d", k);
+          cv::imwrite((fs::path(dump_dir) / (std::string(name) + ".png")).string(), img);
+          dumpSweep(grid, (fs::path(dump_dir) / (std::string(name) + ".ply")).string());
+        }
+        // Laser board centre against the truth (head frame).
+        const Vector3d true_centre_head = (T_world_robot * truth.T_robot_head).inverse() * bt.centre;
+        corner_err += (b.pose.T_sensor_board.translation() - true_centre_head).squaredNorm();
+        if (std::getenv("RC_CALIB_DEBUG")) {
+          const Isometry3d T_head_world = (T_world_robot * truth.T_robot_head).inverse();
+          const Vector3d n_true_head = -(T_head_world.linear() * bt.normal);  // away from the sensor
+          const Vector3d n_true_cam = (T_world_cam.inverse().linear() * -bt.normal);
+          const Vector3d c_true_cam = T_world_cam.inverse() * bt.centre;
+          const Vector3d dl = T_head_world.linear().transpose() * (b.pose.T_sensor_board.translation() - true_centre_head);
+          const Vector3d dc = ib.pose.T_sensor_board.translation() - c_true_cam;
+          // The robot's azimuth and distance about the board's foot (as captureBoardPairs drew them).
+          const Vector3d to_board = Vector3d(bt.centre.x(), bt.centre.y(), 0) - T_world_robot.translation();
+          const double az = std::atan2(to_board.y(), to_board.x()), dist = to_board.head<2>().norm();
+          std::fprintf(stderr,
+                       "  board %d az %.0f dist %.2f: laser normal %.3f deg centre err %.1f mm (world %.1f %.1f %.1f), "
+                       "camera normal %.3f deg centre err %.1f mm, %zu pts edge rms %.1f mm; plane offset err laser %.2f mm "
+                       "camera %.2f mm\n",
+                       k, az / kDeg, dist, std::acos(std::min(1.0, b.pose.T_sensor_board.linear().col(2).dot(n_true_head))) / kDeg,
+                       dl.norm() * 1e3, dl.x() * 1e3, dl.y() * 1e3, dl.z() * 1e3,
+                       std::acos(std::min(1.0, ib.pose.T_sensor_board.linear().col(2).dot(n_true_cam))) / kDeg, dc.norm() * 1e3,
+                       b.inliers.size(), b.edge_rms_m * 1e3, n_true_head.dot(b.pose.T_sensor_board.translation() - true_centre_head) * 1e3,
+                       n_true_cam.dot(dc) * 1e3);
+          // The interior points' plane (what the plane constraint uses).
+          const auto ip = cal::interiorPoints(b);
+          Vector3d mu = Vector3d::Zero();
+          for (const auto& p : ip) mu += p;
+          mu /= double(ip.size());
+          Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+          for (const auto& p : ip) C += (p - mu) * (p - mu).transpose();
+          Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+          const Vector3d ni = es.eigenvectors().col(0);
+          std::fprintf(stderr, "    lean %.0f: interior %zu pts normal err %.3f deg, offset err %.2f mm\n", st.lean_deg, ip.size(),
+                       std::acos(std::min(1.0, std::abs(ni.dot(n_true_head)))) / kDeg,
+                       n_true_head.dot(mu - true_centre_head) * 1e3);
+        }
+      });
+  const std::vector<cal::LaserBoard>& lboards = captured.laser;
+  const std::vector<cal::ImageBoard>& ibs = captured.image;
   ExtrinsicsRun out;
   out.boards = int(lboards.size());
   out.laser_corner_err_m = lboards.empty() ? 0 : std::sqrt(corner_err / double(lboards.size()));

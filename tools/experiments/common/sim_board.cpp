@@ -123,4 +123,52 @@ std::optional<rc::geometry::Isometry3d> handHeldView(const BoardTruth& bt, bool 
   return lookAt(pos, aim, roll);
 }
 
+std::vector<BoardStand> boardStands(const rc::sim::Scene& scene, const std::vector<double>& leans_deg,
+                                    const rc::sim::LaserModel& laser) {
+  constexpr double kDeg = M_PI / 180.0;
+  std::vector<BoardStand> stands;
+  for (double lean : leans_deg) {
+    BoardStand s;
+    s.lean_deg = lean;
+    s.scene = leanedScene(scene, lean * kDeg);
+    s.renderer = std::make_unique<rc::sim::Renderer>(s.scene);
+    s.laser = std::make_unique<rc::sim::SimulatedLaser>(s.scene, laser);
+    s.bt = boardTruth(*s.scene);
+    stands.push_back(std::move(s));
+  }
+  return stands;
+}
+
+BoardPairs captureBoardPairs(const std::vector<BoardStand>& stands, int poses, const CameraModel& rgb_true,
+                             const Isometry3d& T_robot_rgb, const CameraModel& rgb_cal, const cal::Board& board,
+                             double margin, std::mt19937_64& rng, const StandSweep& sweep, const OnBoardPair& on_pair) {
+  constexpr double kDeg = M_PI / 180.0;
+  std::uniform_real_distribution<double> u(0, 1);
+  BoardPairs out;
+  for (int k = 0, tries = 0; k < poses && tries < 20 * poses; ++tries) {
+    const BoardStand& st = stands[size_t(k) % stands.size()];
+    const Vector3d ground(st.bt.centre.x(), st.bt.centre.y(), 0);
+    const double az = (-40 + 80.0 * (k + 0.5) / poses + 8 * (u(rng) - 0.5)) * kDeg;
+    const double dist = 1.3 + 0.8 * u(rng);
+    const Isometry3d T_world_robot = robotPose(ground, az, dist, (u(rng) - 0.5) * 16 * kDeg);
+    const Isometry3d T_world_cam = T_world_robot * T_robot_rgb;
+    if (!boardInView(rgb_true, T_world_cam, st.bt, 10)) continue;
+    const cv::Mat img = renderGrey(*st.renderer, rgb_true, T_world_cam, rng);
+    const auto ib = cal::detectBoardInImage(img, board, margin, rgb_cal);
+    if (!ib) continue;
+    const cal::LaserGrid grid = sweep(st, T_world_robot, k, tries);
+    cal::LaserBoard b;
+    try {
+      b = cal::detectBoardInSweep(grid, cal::RectBoard{0.30, 0.40});
+    } catch (const cal::CalibrationError&) {
+      continue;
+    }
+    if (on_pair) on_pair(k, st, T_world_robot, img, grid, b, *ib);
+    out.image.push_back(*ib);
+    out.laser.push_back(b);
+    ++k;
+  }
+  return out;
+}
+
 }  // namespace rc::experiments

@@ -146,13 +146,6 @@ Intrinsics intrinsics(bool thermal, const CameraModel& true_lens, const BoardTru
   return out;
 }
 
-struct Stand {
-  std::shared_ptr<const rc::sim::Scene> scene;
-  std::unique_ptr<rc::sim::Renderer> renderer;
-  std::unique_ptr<rc::sim::SimulatedLaser> laser;
-  BoardTruth bt;
-};
-
 }  // namespace
 
 void SimCalibrationConfig::validate() const {
@@ -227,43 +220,16 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
     out.rig.rgb_model = rgb_cal;
     out.rgb_reprojection_px = rgb.result.mean_error;
     out.rgb_views_found = rgb.found;
-    std::vector<Stand> stands;
-    for (double lean : cfg.leans_deg) {
-      Stand s;
-      s.scene = leanedScene(*scene, lean * kDeg);
-      s.renderer = std::make_unique<rc::sim::Renderer>(s.scene);
-      s.laser = std::make_unique<rc::sim::SimulatedLaser>(s.scene, lm);
-      s.bt = boardTruth(*s.scene);
-      stands.push_back(std::move(s));
-    }
+    const std::vector<BoardStand> stands = boardStands(*scene, cfg.leans_deg, lm);
     std::mt19937_64 rng(seed * 7919 + 1);
-    std::uniform_real_distribution<double> u(0, 1);
-    std::vector<cal::LaserBoard> lboards;
-    std::vector<cal::ImageBoard> ibs;
-    const int poses = cfg.extrinsic_poses;
-    for (int k = 0, tries = 0; k < poses && tries < 20 * poses; ++tries) {
-      const Stand& st = stands[size_t(k) % stands.size()];
-      const Vector3d ground(st.bt.centre.x(), st.bt.centre.y(), 0);
-      const double az = (-40 + 80.0 * (k + 0.5) / poses + 8 * (u(rng) - 0.5)) * kDeg;
-      const double dist = 1.3 + 0.8 * u(rng);
-      const Isometry3d T_world_robot = robotPose(ground, az, dist, (u(rng) - 0.5) * 16 * kDeg);
-      const Isometry3d T_world_cam = T_world_robot * truth.T_robot_rgb;
-      if (!boardInView(truth.rgb_model, T_world_cam, st.bt, 10)) continue;
-      const cv::Mat img = renderGrey(*st.renderer, truth.rgb_model, T_world_cam, rng);
-      const auto ib = cal::detectBoardInImage(img, kBoard, kMargin, rgb_cal);
-      if (!ib) continue;
-      const auto grid = sweep(*st.laser, truth, nominal, out.rig.chain, T_world_robot, cfg.sweep_lines,
-                              std::int64_t(seed) * 10000000000 + std::int64_t(tries) * 100000000);
-      cal::LaserBoard b;
-      try {
-        b = cal::detectBoardInSweep(grid, cal::RectBoard{0.30, 0.40});
-      } catch (const cal::CalibrationError&) {
-        continue;
-      }
-      ibs.push_back(*ib);
-      lboards.push_back(b);
-      ++k;
-    }
+    const BoardPairs pairs = captureBoardPairs(
+        stands, cfg.extrinsic_poses, truth.rgb_model, truth.T_robot_rgb, rgb_cal, kBoard, kMargin, rng,
+        [&](const BoardStand& st, const Isometry3d& T_world_robot, int, int tries) {
+          return sweep(*st.laser, truth, nominal, out.rig.chain, T_world_robot, cfg.sweep_lines,
+                       std::int64_t(seed) * 10000000000 + std::int64_t(tries) * 100000000);
+        });
+    const std::vector<cal::LaserBoard>& lboards = pairs.laser;
+    const std::vector<cal::ImageBoard>& ibs = pairs.image;
     const auto p = cal::pairBoards(rgb_cal, lboards, ibs);
     cal::RefineOptions ro;
     ro.pixel_sigma = 3.0;
@@ -288,12 +254,12 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
     // The stand at the leans of the extrinsics (board normals that differ in elevation, so that the
     // joint refinement below sees planes in several directions) and at the heights the operator
     // may set it to (a camera pitched down sees a low board).
-    std::vector<std::vector<Stand>> stands_by_lean;
+    std::vector<std::vector<BoardStand>> stands_by_lean;
     for (double lean : cfg.pan_leans_deg) {
       const auto leaned = leanedScene(*scene, lean * kDeg);
-      std::vector<Stand> heights;
+      std::vector<BoardStand> heights;
       for (double z : {1.0, 0.8, 0.6, 0.45}) {
-        Stand st;
+        BoardStand st;
         st.scene = raisedScene(*leaned, z);
         st.renderer = std::make_unique<rc::sim::Renderer>(st.scene);
         st.laser = std::make_unique<rc::sim::SimulatedLaser>(st.scene, plm);
@@ -313,7 +279,7 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
     for (double a : cfg.pan_directions_deg)
       for (int j = 0; j < cfg.pan_leans_per_direction; ++j) plan.emplace_back(a, attempt++);
     for (const auto& [a, lean_index] : plan) {
-      const std::vector<Stand>& heights = stands_by_lean[size_t(lean_index) % stands_by_lean.size()];
+      const std::vector<BoardStand>& heights = stands_by_lean[size_t(lean_index) % stands_by_lean.size()];
       const double az_world = (u(rng) - 0.5) * 50 * kDeg;
       const double d0 = 1.0 + 0.3 * u(rng);
       // The operator sets the stand's height and moves the robot back until the whole board is in
@@ -323,8 +289,8 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       std::vector<cal::PanView> here;
       std::vector<cal::ImageBoard> here_boards;
       Isometry3d T_world_robot = Isometry3d::Identity();
-      const Stand* stand = nullptr;
-      for (const Stand& st : heights) {
+      const BoardStand* stand = nullptr;
+      for (const BoardStand& st : heights) {
         const Vector3d ground(st.bt.centre.x(), st.bt.centre.y(), 0);
         for (double dist = d0; dist < d0 + 1.6 && !stand; dist += 0.2) {
           T_world_robot = robotPose(ground, az_world, dist, -a * kDeg);
