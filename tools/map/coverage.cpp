@@ -77,19 +77,7 @@ int main(int argc, char** argv) {
 
     auto keys = rc::geometry::PropertiesFile::load(rig_path);
     const auto mount = rc::geometry::readThermalMount(keys);
-    const auto& cam = mount.camera;
-    // Fields of view across the image's two axes (pinhole: the same focal length on both).
-    const double f_px = 0.5 * cam.width / std::tan(0.5 * cam.hfov_rad);
-    const double fov_w = cam.hfov_rad, fov_h = 2 * std::atan(0.5 * cam.height / f_px);
-    // A portrait camera has its width along the pan axis.
-    cfg.hfov_rad = cam.portrait ? fov_h : fov_w;
-    cfg.vfov_rad = cam.portrait ? fov_w : fov_h;
-    cfg.pan_min_rad = mount.pan_min_rad;
-    cfg.pan_max_rad = mount.pan_max_rad;
-    cfg.camera_offset_m = cam.T_robot_body.translation();
-    const Eigen::Vector3d forward = cam.T_robot_body.linear().col(0);
-    cfg.tilt_rad = std::atan2(forward.z(), std::hypot(forward.x(), forward.y()));
-    cfg.validate();
+    rc::fusion::setThermalCamera(cfg, mount);
 
     const auto cloud = rc::io::readPly(map_path);
     const auto* temp = cloud.find("temperature");

@@ -460,20 +460,10 @@ std::optional<ex::SimCalibration> readCalibration(const std::string& file) {
   return c;
 }
 
-// rc-thermal-coverage's configuration from a rig file (tools/map/coverage.cpp: the same keys).
+// rc-thermal-coverage's configuration from a rig file.
 fu::ThermalCoverageConfig coverageConfig(const rc::geometry::ThermalMount& mount) {
   fu::ThermalCoverageConfig cfg;
-  const auto& cam = mount.camera;
-  const double f_px = 0.5 * cam.width / std::tan(0.5 * cam.hfov_rad);
-  const double fov_w = cam.hfov_rad, fov_h = 2 * std::atan(0.5 * cam.height / f_px);
-  cfg.hfov_rad = cam.portrait ? fov_h : fov_w;
-  cfg.vfov_rad = cam.portrait ? fov_w : fov_h;
-  cfg.pan_min_rad = mount.pan_min_rad;
-  cfg.pan_max_rad = mount.pan_max_rad;
-  cfg.camera_offset_m = cam.T_robot_body.translation();
-  const Eigen::Vector3d forward = cam.T_robot_body.linear().col(0);
-  cfg.tilt_rad = std::atan2(forward.z(), std::hypot(forward.x(), forward.y()));
-  cfg.validate();
+  fu::setThermalCamera(cfg, mount);
   return cfg;
 }
 

@@ -19,6 +19,7 @@
 // the camera looks at pan 0); the camera centre sits at camera_offset_m in the turned pan frame.
 // Units: m, rad, degC.
 #include <rc/fusion/fusion.hpp>
+#include <rc/geometry/rig.hpp>
 
 #include <cstddef>
 #include <cstdint>
@@ -46,6 +47,10 @@ struct ThermalCoverageConfig {
   double min_turn_rad = 0.17453292519943295;  // 10 deg
   void validate() const;  // throws InvalidInput naming the field
 };
+
+// Sets the camera's fields of cfg (fields of view, tilt, pan limits, offset) from a rig's thermal
+// mount, the other fields kept; then validates cfg.
+void setThermalCamera(ThermalCoverageConfig& cfg, const rc::geometry::ThermalMount& mount);
 
 struct ThermalCoverageResult {
   size_t points = 0;                   // map points
