@@ -196,7 +196,6 @@ mp::MapperConfig readConfig(rt::Config& cfg) {
 
 int main(int argc, char* argv[]) {
   return rt::runMain("mapper", argc, argv, [](rt::Component& c) {
-    rt::keepLargeBuffers();
     auto& cfg = c.config();
     State s;
     s.config = readConfig(cfg);
