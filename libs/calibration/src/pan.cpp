@@ -202,6 +202,20 @@ void PanAxisOptions::validate() const {
     throw CalibrationError(K::InvalidInput, "PanAxisOptions.prior_shift_sigma_m must be finite and >= 0");
   for (double q : sigma_pan_rad)
     if (!std::isfinite(q)) throw CalibrationError(K::InvalidInput, "PanAxisOptions.sigma_pan_rad must be finite");
+  if (!(outline_sigma_m > 0) || !std::isfinite(outline_sigma_m))
+    throw CalibrationError(K::InvalidInput, "PanAxisOptions.outline_sigma_m must be finite and > 0");
+  if (!(outline_sigma_rad > 0) || !std::isfinite(outline_sigma_rad))
+    throw CalibrationError(K::InvalidInput, "PanAxisOptions.outline_sigma_rad must be finite and > 0");
+  if (!T_object_outline.matrix().allFinite())
+    throw CalibrationError(K::InvalidInput, "PanAxisOptions.T_object_outline must be finite");
+  for (size_t i = 0; i < outlines.size(); ++i) {
+    const auto& o = outlines[i];
+    if (!o.valid) continue;
+    if (!o.centre_laser.allFinite() || !(std::abs(o.axis_laser.norm() - 1) < 1e-6) ||
+        !(std::abs(o.normal_laser.norm() - 1) < 1e-6) || !(std::abs(o.axis_laser.dot(o.normal_laser)) < 1e-6))
+      throw CalibrationError(K::InvalidInput, "PanAxisOptions.outlines[" + std::to_string(i) +
+                                                  "]: centre must be finite, axis and normal orthogonal unit vectors");
+  }
 }
 
 PanJointResult refinePanAxisJoint(const rc::geometry::CameraModel& camera, const Isometry3d& T_laser_base0,
@@ -253,8 +267,13 @@ PanJointResult refinePanAxisJoint(const rc::geometry::CameraModel& camera, const
       throw CalibrationError(K::TooFewPoints, "pan axis refinement: placement " + std::to_string(p) + " has no laser points");
     m += int(laser_points[size_t(p)].size());
   }
+  if (!popt.outlines.empty() && int(popt.outlines.size()) != np)
+    throw CalibrationError(K::InvalidInput, "pan axis refinement: " + std::to_string(popt.outlines.size()) +
+                                                " outlines for " + std::to_string(np) + " placements");
+  int n_outline = 0;
+  for (const auto& o : popt.outlines) n_outline += o.valid ? 3 : 0;
   const int n_prior = (popt.prior_tilt_sigma_rad > 0 ? 2 : 0) + (popt.prior_shift_sigma_m > 0 ? 2 : 0);
-  m += n_prior;
+  m += n_outline + n_prior;
   auto D = [](const Eigen::Vector4d& c) {
     Isometry3d d = Isometry3d::Identity();
     d.linear() = (Eigen::AngleAxisd(c[0], Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(c[1], Eigen::Vector3d::UnitY())).toRotationMatrix();
@@ -333,6 +352,22 @@ PanJointResult refinePanAxisJoint(const rc::geometry::CameraModel& camera, const
         r(k++) = orth / c / opt.plane_sigma_m;
       }
     }
+    // The laser's outlines: the board's centre in the outline's plane, and its width direction
+    // about the outline's normal (modulo pi: the rectangle is symmetric).
+    for (int p = 0; p < int(popt.outlines.size()); ++p) {
+      const auto& o = popt.outlines[size_t(p)];
+      if (!o.valid) continue;
+      const Isometry3d Tb = boardOf(x, p) * popt.T_object_outline;
+      const Eigen::Vector3d ey = o.normal_laser.cross(o.axis_laser);
+      const Eigen::Vector3d dc = Tb.translation() - o.centre_laser;
+      r(k++) = dc.dot(o.axis_laser) / popt.outline_sigma_m;
+      r(k++) = dc.dot(ey) / popt.outline_sigma_m;
+      const Eigen::Vector3d bx = Tb.linear().col(0);
+      double ang = std::atan2(bx.dot(ey), bx.dot(o.axis_laser));
+      if (ang > M_PI / 2) ang -= M_PI;
+      if (ang < -M_PI / 2) ang += M_PI;
+      r(k++) = ang / popt.outline_sigma_rad;
+    }
     if (popt.prior_tilt_sigma_rad > 0)
       for (int i = 0; i < 2; ++i) r(k++) = x[i] / popt.prior_tilt_sigma_rad;
     if (popt.prior_shift_sigma_m > 0)
@@ -352,9 +387,22 @@ PanJointResult refinePanAxisJoint(const rc::geometry::CameraModel& camera, const
   fill(lm.x, r);
   double spx = 0, spl = 0;
   for (int i = 0; i < n_px; ++i) spx += std::pow(r(i) * opt.corner_sigma_px, 2);
-  for (int i = n_px; i < m - n_prior; ++i) spl += std::pow(r(i) * opt.plane_sigma_m, 2);
+  const int n_plane = m - n_prior - n_outline - n_px;
+  for (int i = n_px; i < n_px + n_plane; ++i) spl += std::pow(r(i) * opt.plane_sigma_m, 2);
   out.rms_px = std::sqrt(spx / std::max(1, n_px / 2));
-  out.rms_plane_m = std::sqrt(spl / std::max(1, m - n_prior - n_px));
+  out.rms_plane_m = std::sqrt(spl / std::max(1, n_plane));
+  {
+    double so = 0, sa = 0;
+    const int no = n_outline / 3;
+    for (int i = 0; i < no; ++i) {
+      const int b = n_px + n_plane + 3 * i;
+      so += std::pow(r(b) * popt.outline_sigma_m, 2) + std::pow(r(b + 1) * popt.outline_sigma_m, 2);
+      sa += std::pow(r(b + 2) * popt.outline_sigma_rad, 2);
+    }
+    out.outlines = no;
+    out.rms_outline_m = no > 0 ? std::sqrt(so / (2.0 * no)) : 0;
+    out.rms_outline_rad = no > 0 ? std::sqrt(sa / no) : 0;
+  }
   out.iterations = lm.iterations;
   // The camera pose's 1 sigma: the covariance of (c, T_pan_camera) (the boards marginalised: the
   // block of the full inverse), pushed through the camera pose at each pan angle (numerically).

@@ -38,6 +38,7 @@ struct Synthetic {
   Isometry3d T_laser_base0, T_laser_base, T_pan_camera;
   std::vector<cal::PanJointView> views;
   std::vector<std::vector<Vector3d>> laser;
+  std::vector<Isometry3d> boards;  // per placement: the true board (object frame) in the laser frame
 };
 
 // ray_noise_m > 0: the laser's noise along its rays (from the laser frame's origin), as a real
@@ -74,6 +75,7 @@ Synthetic make(std::uint64_t seed, double ray_noise_m = 0) {
                                   Vector3d(0.08 * (p % 3 - 1), 0.1 * ((p % 2) * 2 - 1), 1.1));
     T_cam_board.translation() -= T_cam_board.linear() * centre;
     const Isometry3d T_laser_board = cam_a * T_cam_board;
+    s.boards.push_back(T_laser_board);
     for (int k = -2; k <= 2; ++k) {
       const double q = (a + 4 * k) * kDeg;
       const Isometry3d T_cam_obj = (s.T_laser_base * cal::panCameraPose(s.T_pan_camera, q)).inverse() * T_laser_board;
@@ -239,6 +241,77 @@ TEST(PanAxis, BadInputGivesTypedErrors) {
   nolaser[1].clear();
   EXPECT_EQ(kind(s.views, nolaser), int(cal::CalibrationError::Kind::TooFewPoints));
   EXPECT_EQ(kind(s.views, {s.laser[0]}), int(cal::CalibrationError::Kind::TooFewPoints));
+}
+
+// The laser's board outlines (PanAxisOptions::outlines): each placement's rectangle centre and
+// width direction, as detectBoardInSweep fits them, with 1 mm and 3 mrad of error (the rectangle's
+// size, which the conical beam dilates, is not used; the direction's sign is free). With the
+// laser's 10 mm along its rays, the planes alone leave the camera's pose in the laser frame a few
+// mm and mrad loose; the outlines pin it down: the fit's own sigma and its error against the
+// truth must both fall.
+TEST(PanAxis, LaserOutlinesPinTheCameraInTheBoardsPlanes) {
+  const Synthetic s = make(8, 0.010);
+  std::mt19937_64 rng(81);
+  std::normal_distribution<double> n01(0, 1);
+  const Vector3d centre(0.1, 0.15, 0);  // the corner grid's centre: the board's
+  cal::PanAxisOptions o;
+  o.joint.corner_sigma_px = 0.05;
+  o.sigma_pan_rad = {70 * kDeg};
+  const Isometry3d start = pose(Vector3d(0.002, -0.002, 0.001), Vector3d(0.002, 0.001, -0.002)) * s.T_pan_camera;
+  const auto planes = cal::refinePanAxisJoint(s.cam, s.T_laser_base0, start, s.views, s.laser, o);
+  o.T_object_outline.translation() = centre;
+  o.outline_sigma_m = 0.001;
+  o.outline_sigma_rad = 0.003;
+  for (size_t p = 0; p < s.boards.size(); ++p) {
+    const Isometry3d& B = s.boards[p];
+    cal::PanBoardOutline ol;
+    ol.valid = true;
+    const Vector3d ex = B.linear().col(0), ey = B.linear().col(1), ez = B.linear().col(2);
+    ol.centre_laser = B * centre + 0.001 * n01(rng) * ex + 0.001 * n01(rng) * ey;
+    const double a = 0.003 * n01(rng);
+    ol.axis_laser = (p % 2 ? -1.0 : 1.0) * (std::cos(a) * ex + std::sin(a) * ey);
+    ol.normal_laser = (p % 3 ? 1.0 : -1.0) * ez;
+    o.outlines.push_back(ol);
+  }
+  const auto both = cal::refinePanAxisJoint(s.cam, s.T_laser_base0, start, s.views, s.laser, o);
+  const auto e0 = cameraError(s, planes), e1 = cameraError(s, both);
+  std::printf("planes only: error %.3f deg %.2f mm, sigma %.2f mm %.2f mrad; with outlines: error %.3f deg %.2f mm, "
+              "sigma %.2f mm %.2f mrad, outline rms %.2f mm %.2f mrad\n",
+              e0.first, e0.second * 1e3, planes.camera_sigma_m * 1e3, planes.camera_sigma_rad * 1e3, e1.first,
+              e1.second * 1e3, both.camera_sigma_m * 1e3, both.camera_sigma_rad * 1e3, both.rms_outline_m * 1e3,
+              both.rms_outline_rad * 1e3);
+  EXPECT_EQ(both.outlines, 6);
+  EXPECT_EQ(planes.outlines, 0);
+  // Measured: planes only 0.43 deg, 7.1 mm (1 sigma 4.6 mm, 5.5 mrad: six small boards with 10 mm
+  // along the rays); with the outlines 0.11 deg, 1.9 mm (1 sigma 1.8 mm, 1.8 mrad). Bounds: the
+  // error within three of the fit's own sigmas, below 3 mm and 0.2 deg (worst over -60..70 deg),
+  // and at most half the planes-only error; the sigma at most half the planes-only one.
+  EXPECT_LT(e1.second, 3e-3);
+  EXPECT_LT(e1.first, 0.2);
+  EXPECT_LT(e1.second, 3 * both.camera_sigma_m);
+  EXPECT_LT(e1.first * kDeg, 3 * both.camera_sigma_rad);
+  EXPECT_LT(e1.second, 0.5 * e0.second);
+  EXPECT_LT(e1.first, 0.5 * e0.first);
+  EXPECT_LT(both.camera_sigma_m, 0.5 * planes.camera_sigma_m);
+  EXPECT_LT(both.camera_sigma_rad, 0.5 * planes.camera_sigma_rad);
+  // The residuals are the outlines' errors (1 mm per axis, 3 mrad), not the sign of their axes.
+  EXPECT_LT(both.rms_outline_m, 2e-3);
+  EXPECT_LT(both.rms_outline_rad, 6e-3);
+  // A wrong count and a malformed outline are refused.
+  auto bad = o;
+  bad.outlines.pop_back();
+  EXPECT_THROW(cal::refinePanAxisJoint(s.cam, s.T_laser_base0, start, s.views, s.laser, bad), cal::CalibrationError);
+  bad = o;
+  bad.outlines[0].axis_laser = bad.outlines[0].normal_laser;
+  EXPECT_THROW(cal::refinePanAxisJoint(s.cam, s.T_laser_base0, start, s.views, s.laser, bad), cal::CalibrationError);
+  bad = o;
+  bad.outline_sigma_m = 0;
+  EXPECT_THROW(cal::refinePanAxisJoint(s.cam, s.T_laser_base0, start, s.views, s.laser, bad), cal::CalibrationError);
+  // Invalid outlines are skipped: all invalid is the planes-only fit.
+  bad = o;
+  for (auto& ol : bad.outlines) ol.valid = false;
+  const auto none = cal::refinePanAxisJoint(s.cam, s.T_laser_base0, start, s.views, s.laser, bad);
+  EXPECT_LT((none.T_pan_camera.matrix() - planes.T_pan_camera.matrix()).cwiseAbs().maxCoeff(), 1e-9);
 }
 
 }  // namespace

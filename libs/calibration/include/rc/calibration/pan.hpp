@@ -80,11 +80,25 @@ struct PanJointResult {
   Eigen::Vector4d base_correction = Eigen::Vector4d::Zero();  // c: rx, ry (rad), tx, ty (m)
   std::vector<rc::geometry::Isometry3d> T_laser_board;        // per placement (object frame)
   double rms_px = 0, rms_plane_m = 0;
+  int outlines = 0;                                  // PanAxisOptions::outlines used
+  double rms_outline_m = 0, rms_outline_rad = 0;     // their residuals (centre per axis, direction)
   int iterations = 0;
   // The fit's own quality: the 1 sigma of the camera's pose in the laser frame (position m,
   // rotation rad), from the inverse normal matrix (the sigmas taken as the data's, the boards
   // marginalised), worst over the views' pan angles and PanAxisOptions::sigma_pan_rad.
   double camera_sigma_m = 0, camera_sigma_rad = 0;
+};
+
+// A placement's board outline as the laser found it (detectBoardInSweep's fitted rectangle, its
+// LaserBoard::pose in the laser frame): the in-plane constraint the board's plane lacks. The
+// conical beam dilates the laser's board outwards by about its footprint's radius on every side
+// (4-10 mm), so the rectangle's size is biased, but its centre and its in-plane direction are not
+// (to first order: the dilation is the same on opposite sides). Only those are used.
+struct PanBoardOutline {
+  bool valid = false;                                      // false: this placement has none
+  Eigen::Vector3d centre_laser = Eigen::Vector3d::Zero();  // the rectangle's centre (laser frame, m)
+  Eigen::Vector3d axis_laser = Eigen::Vector3d::UnitX();   // its width direction (unit; the sign is free)
+  Eigen::Vector3d normal_laser = Eigen::Vector3d::UnitZ(); // its plane's normal (unit; the sign is free)
 };
 
 // refinePanAxisJoint's options: the residuals' sigmas and loss, and an optional prior on the base's
@@ -94,6 +108,18 @@ struct PanAxisOptions {
   JointOptions joint;
   double prior_tilt_sigma_rad = 0;  // on c0, c1
   double prior_shift_sigma_m = 0;   // on c2, c3
+  // The laser's board outlines (empty = none, else one per placement): per valid outline three
+  // residuals, the board's centre (T_object_outline's origin through the placement's board pose)
+  // against the outline's centre along the outline's two in-plane axes (/ outline_sigma_m), and
+  // the board's width direction against the outline's, turned about its normal (the angle modulo
+  // pi, / outline_sigma_rad).
+  std::vector<PanBoardOutline> outlines;
+  // The outline's frame (origin at the board's centre, x along its width, z its normal) in the
+  // views' object frame (the chessboard's: e.g. a translation to the corner grid's centre when
+  // the pattern is centred on the board).
+  rc::geometry::Isometry3d T_object_outline = rc::geometry::Isometry3d::Identity();
+  double outline_sigma_m = 0.002;    // m: the rectangle's centre in its plane
+  double outline_sigma_rad = 0.005;  // rad: its direction about its normal
   std::vector<double> sigma_pan_rad;  // further pan angles at which camera_sigma_* are evaluated
   void validate() const;              // throws CalibrationError(InvalidInput) naming the field
 };
