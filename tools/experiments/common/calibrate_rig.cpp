@@ -6,6 +6,7 @@
 //                     [--diag-exact-chain]   (the laser's chain and head as drawn: what their error costs)
 //                     [--diag-true-thermal-lens] (the pan step with the true thermal lens: what its error costs)
 //                     [--thermal-views N] [--pan-bundle-points N] [--pan-prior TILT_RAD SHIFT_M]
+//                     [--pan-outline 0|1] [--pan-outline-sigma M RAD] (the laser outlines in the pan bundle)
 //                     [--rig-only]           (the figures only, not the three rigs)
 //   RC_PAN_DEBUG=1: one line per pan placement on stderr (lean, height, views found, or why none)
 #include "sim_calibration.hpp"
@@ -53,6 +54,8 @@ int main(int argc, char** argv) {
     bool rig_only = false;     // print the error figures only, not the rigs
     int bundle_points = -1;    // --pan-bundle-points N (SimCalibrationConfig::pan_bundle_points)
     int thermal_views = -1;    // --thermal-views N (SimCalibrationConfig::thermal_views)
+    int pan_outline = -1;      // --pan-outline 0|1 (SimCalibrationConfig::pan_outline)
+    double outline_sigma_m = -1, outline_sigma_rad = -1;  // --pan-outline-sigma M RAD
     double prior_tilt = -1, prior_shift = -1;  // --pan-prior TILT_RAD SHIFT_M (0 0: none; default SimCalibrationConfig's)
     rc::cli::Args args(argc, argv);
     while (args.next()) {
@@ -68,6 +71,11 @@ int main(int argc, char** argv) {
       else if (a == "--rig-only") rig_only = true;
       else if (a == "--pan-bundle-points") bundle_points = std::stoi(value());
       else if (a == "--thermal-views") thermal_views = std::stoi(value());
+      else if (a == "--pan-outline") pan_outline = std::stoi(value());
+      else if (a == "--pan-outline-sigma") {
+        outline_sigma_m = std::stod(value());
+        outline_sigma_rad = std::stod(value());
+      }
       else if (a == "--pan-prior") {
         prior_tilt = std::stod(value());
         prior_shift = std::stod(value());
@@ -90,6 +98,9 @@ int main(int argc, char** argv) {
     if (thermal_views > 0) cc.thermal_views = thermal_views;
     if (prior_tilt >= 0) cc.pan_prior_tilt_sigma_rad = prior_tilt;
     if (prior_shift >= 0) cc.pan_prior_shift_sigma_m = prior_shift;
+    if (pan_outline >= 0) cc.pan_outline = pan_outline != 0;
+    if (outline_sigma_m > 0) cc.pan_outline_sigma_m = outline_sigma_m;
+    if (outline_sigma_rad > 0) cc.pan_outline_sigma_rad = outline_sigma_rad;
     const ex::SimCalibration est = ex::calibrateSimulatedRig(nominal, truth, seed, cc);
     const auto e = ex::calibrationErrors(est.rig, truth.rig);
     const auto e0 = ex::calibrationErrors(nominal, truth.rig);
@@ -120,7 +131,9 @@ int main(int argc, char** argv) {
     j.set("pan_axis_status", est.pan_axis_status)
         .set("pan_axis_correction", rc::io::Json(std::vector<double>{est.pan_axis_correction[0], est.pan_axis_correction[1],
                                                                        est.pan_axis_correction[2], est.pan_axis_correction[3]}))
-        .set("pan_axis_rms_px", est.pan_axis_rms_px).set("pan_axis_rms_plane_m", est.pan_axis_rms_plane_m);
+        .set("pan_axis_rms_px", est.pan_axis_rms_px).set("pan_axis_rms_plane_m", est.pan_axis_rms_plane_m)
+        .set("pan_axis_outlines", est.pan_axis_outlines).set("pan_axis_rms_outline_mm", est.pan_axis_rms_outline_m * 1e3)
+        .set("pan_axis_rms_outline_mrad", est.pan_axis_rms_outline_rad * 1e3);
     if (!rig_only) j.set("diag_true_rig", rigJson(truth.rig)).set("estimated_rig", rigJson(est.rig)).set("nominal_rig", rigJson(nominal));
     if (!out.empty()) rc::io::writeJsonFile(out, j);
     std::cout << j.dump() << "\n";

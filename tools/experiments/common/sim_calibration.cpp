@@ -157,6 +157,8 @@ void SimCalibrationConfig::validate() const {
   if (leans_deg.empty()) throw std::invalid_argument("SimCalibrationConfig.leans_deg needs a lean");
   if (pan_leans_deg.empty()) throw std::invalid_argument("SimCalibrationConfig.pan_leans_deg needs a lean");
   if (pan_directions_deg.empty()) throw std::invalid_argument("SimCalibrationConfig.pan_directions_deg needs a direction");
+  if (!(pan_outline_sigma_m > 0) || !(pan_outline_sigma_rad > 0))
+    throw std::invalid_argument("SimCalibrationConfig.pan_outline_sigma_* must be > 0");
   if (pan_bundle_points < 0) throw std::invalid_argument("SimCalibrationConfig.pan_bundle_points must be >= 0");
   if (pan_leans_per_direction < 1) throw std::invalid_argument("SimCalibrationConfig.pan_leans_per_direction must be >= 1");
   if (!(pan_prior_tilt_sigma_rad >= 0) || !(pan_prior_shift_sigma_m >= 0))
@@ -273,6 +275,7 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
     std::vector<cal::ImageBoard> view_boards;       // per view
     std::vector<cal::PlaneConstraint> view_planes;  // per view: the laser's board points in the pan head frame
     std::vector<std::vector<Vector3d>> placement_points;  // per placement: the laser's board points (head frame)
+    std::vector<cal::PanBoardOutline> placement_outlines;  // per placement: the laser's rectangle (head frame)
     int placement = 0;
     int attempt = 0;
     std::vector<std::pair<double, int>> plan;  // (the board's direction in the pan base frame, lean)
@@ -342,6 +345,14 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       // The bundle takes up to pan_bundle_points of the board's interior points; the joint fit (only its start)
       // 300 per view (every view repeats its placement's points: its cost grows with both).
       placement_points.push_back(cal::interiorPoints(b, 0.02, 0.03, size_t(cfg.pan_bundle_points)));  // head frame
+      {
+        cal::PanBoardOutline o;
+        o.valid = true;
+        o.centre_laser = b.pose.T_sensor_board.translation();
+        o.axis_laser = b.pose.T_sensor_board.linear().col(0);
+        o.normal_laser = b.pose.T_sensor_board.linear().col(2);
+        placement_outlines.push_back(o);
+      }
       const auto interior = cal::interiorPoints(b, 0.02, 0.03, 300);
       for (size_t k = 0; k < here.size(); ++k) {
         // The pan head's frame at this view: p_head_frame = Rz(-q) * p_base.
@@ -425,6 +436,16 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       pao.prior_tilt_sigma_rad = cfg.pan_prior_tilt_sigma_rad;
       pao.prior_shift_sigma_m = cfg.pan_prior_shift_sigma_m;
       for (double q = -70; q <= 70; q += 10) pao.sigma_pan_rad.push_back(q * kDeg);
+      if (cfg.pan_outline) {
+        // The laser's rectangle's centre and direction (its size is the conical beam's, not the
+        // board's): the corner grid is centred on the board, x along its width.
+        pao.outlines = placement_outlines;
+        Vector3d c = Vector3d::Zero();
+        for (const auto& p : pv.front().object_points) c += p;
+        pao.T_object_outline.translation() = c / double(pv.front().object_points.size());
+        pao.outline_sigma_m = cfg.pan_outline_sigma_m;
+        pao.outline_sigma_rad = cfg.pan_outline_sigma_rad;
+      }
       // A refused bundle (too few or degenerate placements, or a camera pose its own covariance
       // does not pin down) keeps the joint fit with the drawn base, and says so (pan_axis_status).
       try {
@@ -441,6 +462,9 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
         out.pan_axis_correction = pj.base_correction;
         out.pan_axis_rms_px = pj.rms_px;
         out.pan_axis_rms_plane_m = pj.rms_plane_m;
+        out.pan_axis_outlines = pj.outlines;
+        out.pan_axis_rms_outline_m = pj.rms_outline_m;
+        out.pan_axis_rms_outline_rad = pj.rms_outline_rad;
         out.pan_axis_status = "fitted";
       } catch (const cal::CalibrationError& e) {
         out.pan_axis_status = std::string("refused (") + cal::kindName(e.kind()) + "): " + e.what();
@@ -462,6 +486,9 @@ rc::io::Json calibrationJson(const SimCalibration& calib, const CalibrationError
       .set("pan_camera_sigma_mrad", calib.pan_camera_sigma_rad * 1e3)
       .set("pan_axis_camera_sigma_mm", calib.pan_axis_camera_sigma_m * 1e3)
       .set("pan_axis_camera_sigma_mrad", calib.pan_axis_camera_sigma_rad * 1e3)
+      .set("pan_axis_outlines", calib.pan_axis_outlines)
+      .set("pan_axis_rms_outline_mm", calib.pan_axis_rms_outline_m * 1e3)
+      .set("pan_axis_rms_outline_mrad", calib.pan_axis_rms_outline_rad * 1e3)
       .set("diag_thermal_fx_rel_error", err.thermal_fx_rel)
       .set("diag_thermal_mount_error_mm", err.thermal_mount_mm)
       .set("diag_thermal_mount_error_deg", err.thermal_mount_deg)

@@ -49,7 +49,7 @@ namespace rc::experiments {
 struct SimCalibrationConfig {
   std::string scene_file;  // the calibration yard (etc/scenes/calib-board.scene), required
   bool rgb = true;         // also the RGB intrinsics and the laser-RGB extrinsics
-  int thermal_views = 25;
+  int thermal_views = 50;  // step 1's hand-held views (25 left 0.02-0.10 px more at 70 deg, seeds 101-102)
   int rgb_views = 30;
   int extrinsic_poses = 9;
   int sweep_lines = 1080;  // lines of each extrinsics sweep (nodding: -1.3..1.3 rad; rotating: half a turn)
@@ -76,6 +76,12 @@ struct SimCalibrationConfig {
   double pan_prior_shift_sigma_m = 0.003;
   // Step 4 is refused (the drawing's camera mount kept, pan_axis_status says why) when the fit's
   // own 1 sigma of the camera pose in the laser frame, at any pan angle over -70..70 deg, exceeds these.
+  // The bundle also takes each placement's laser rectangle's centre and in-plane direction
+  // (PanAxisOptions::outlines; its size is biased by the conical beam, its centre not), with these
+  // sigmas: the outlines' own residuals in the bundle (0.8-1.3 mm, 2.9-3.7 mrad on seeds 101-102).
+  bool pan_outline = true;
+  double pan_outline_sigma_m = 0.001;
+  double pan_outline_sigma_rad = 0.0035;
   int pan_bundle_points = 1500;  // laser points per placement in the pan axis bundle (0 = all)
   double pan_max_sigma_m = 0.005;
   double pan_max_sigma_rad = 0.003;
@@ -93,6 +99,8 @@ struct SimCalibration {
   int laser_mount_matches = 0;
   Eigen::Vector4d pan_axis_correction = Eigen::Vector4d::Zero();  // rx, ry (rad), tx, ty (m): pan.hpp
   double pan_axis_rms_px = 0, pan_axis_rms_plane_m = 0;
+  int pan_axis_outlines = 0;                                    // laser outlines in the bundle
+  double pan_axis_rms_outline_m = 0, pan_axis_rms_outline_rad = 0;  // their residuals
   std::string pan_axis_status = "off";  // "fitted", or "refused (...)": the drawn base kept
   double thermal_reprojection_px = 0, rgb_reprojection_px = 0;
   int thermal_views_found = 0, thermal_views_rendered = 0, rgb_views_found = 0;
