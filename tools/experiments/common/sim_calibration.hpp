@@ -27,7 +27,7 @@
 //     estimated chain); calibratePan with the laser's boards starts the joint refinement (corners +
 //     the laser's points on each board's plane, the pan head as the laser's frame), which starts
 //     refinePanAxisJoint (the pan base against the laser head, with the drawing's tolerance as a
-//     prior). A fit that cannot be trusted (fewer than 3 placements, or its camera 1 sigma beyond
+//     prior, and each placement's laser rectangle's centre and direction: pan_outline). A fit that cannot be trusted (fewer than 3 placements, or its camera 1 sigma beyond
 //     pan_max_sigma_*) is refused and the drawing kept (pan_status, pan_axis_status).
 // What the estimate takes from the rig file, not from calibration: the table's joint in the laser
 // head (its error moves the whole sweep rigidly: the camera calibrations, made against the laser's
