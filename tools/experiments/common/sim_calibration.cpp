@@ -369,9 +369,11 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       ++placement;
     }
     // calibratePan with the laser's boards as fixed poses (rc-calibrate pan's way) lets their
-    // in-plane errors (7-20 mm on seeds 101-102: the laser's conical edges and the chain's assembly
-    // error) pull the camera by up to 3 deg (a 2.7 px fit). The laser's planes are good (range noise averages out),
-    // its rectangle's position is not: so the laser-RGB method (refineExtrinsicsJoint: corners plus
+    // in-plane errors (7-20 mm on seeds 101-102 in the drawn pan base frame: the laser's conical
+    // edges and the chain's and base's assembly error) pull the camera by up to 3 deg (a 2.7 px fit).
+    // The laser's planes are good (range noise averages out), its rectangle's pose in the drawn
+    // frame is not (in the pan axis bundle below, where the base is fitted, the rectangle's centre
+    // and direction agree to about 1 mm and 3 mrad and are used: pan_outline): so the laser-RGB method (refineExtrinsicsJoint: corners plus
     // laser points on each board's plane, no laser edges) with the pan head as the "laser" frame:
     // every view's laser points are carried into the pan head's frame at its pan reading (the
     // nominal base), where the camera is fixed. calibratePan's known-board fit starts it.
