@@ -1,5 +1,6 @@
 #include "saddle_grid.hpp"
 
+#include <Eigen/Dense>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -130,6 +131,130 @@ bool refineSaddle(const cv::Mat& dx, const cv::Mat& dy, const cv::Mat& dxx, cons
     if (n < 1e-3f) break;
   }
   p = q;
+  return true;
+}
+
+bool refineXCorner(const cv::Mat& unit, cv::Point2f& p, cv::Point2f u, cv::Point2f v, double radius,
+                   double max_shift, XCornerFit* fit) {
+  const double nu = std::hypot(u.x, u.y), nv = std::hypot(v.x, v.y);
+  if (!(radius >= 1.5) || !(nu > 0) || !(nv > 0)) return false;
+  struct Px {
+    double x, y, i;
+  };
+  // The window's pixels (centres within radius of the window's centre, inside the image).
+  auto window = [&](const cv::Point2d& c0, std::vector<Px>& px) {
+    px.clear();
+    const int x0 = int(std::floor(c0.x - radius)), x1 = int(std::ceil(c0.x + radius));
+    const int y0 = int(std::floor(c0.y - radius)), y1 = int(std::ceil(c0.y + radius));
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        if (x < 0 || y < 0 || x >= unit.cols || y >= unit.rows) continue;
+        if (std::hypot(x - c0.x, y - c0.y) > radius) continue;
+        const float val = unit.at<float>(y, x);
+        if (std::isfinite(val)) px.push_back({double(x), double(y), double(val)});
+      }
+  };
+  constexpr double kSqrt2 = 1.4142135623730951, kGauss = 0.7978845608028654;  // sqrt(2 / pi)
+  constexpr int N = 11;
+  using VecN = Eigen::Matrix<double, N, 1>;
+  using MatN = Eigen::Matrix<double, N, N>;
+  // q = cx, cy, t1, t2 (edge directions, rad), log s, then the linear ones: m, a (the X), b1, b2
+  // (a step across each edge: the four squares need not share two grey levels), gx, gy (a
+  // gradient across the window: the board's temperature is not uniform).
+  auto evaluate = [&](const VecN& q, const std::vector<Px>& px, MatN* JtJ, VecN* Jtr) {
+    const double s = std::exp(q[4]);
+    const double c1 = std::cos(q[2]), s1 = std::sin(q[2]), c2 = std::cos(q[3]), s2 = std::sin(q[3]);
+    double ssr = 0;
+    if (JtJ) JtJ->setZero(), Jtr->setZero();
+    for (const Px& e : px) {
+      const double dx = e.x - q[0], dy = e.y - q[1];
+      const double z1 = (-s1 * dx + c1 * dy) / s, z2 = (-s2 * dx + c2 * dy) / s;
+      const double E1 = std::erf(z1 / kSqrt2), E2 = std::erf(z2 / kSqrt2);
+      const double r = q[5] + q[6] * E1 * E2 + q[7] * E1 + q[8] * E2 + q[9] * dx + q[10] * dy - e.i;
+      ssr += r * r;
+      if (!JtJ) continue;
+      const double G1 = kGauss * std::exp(-0.5 * z1 * z1), G2 = kGauss * std::exp(-0.5 * z2 * z2);
+      const double A1 = (q[6] * E2 + q[7]) * G1, A2 = (q[6] * E1 + q[8]) * G2;  // d r / d z1, d z2
+      VecN J;
+      J[0] = (A1 * s1 + A2 * s2) / s - q[9];
+      J[1] = (-A1 * c1 - A2 * c2) / s - q[10];
+      J[2] = A1 * (-c1 * dx - s1 * dy) / s;
+      J[3] = A2 * (-c2 * dx - s2 * dy) / s;
+      J[4] = -(A1 * z1 + A2 * z2);
+      J[5] = 1;
+      J[6] = E1 * E2;
+      J[7] = E1;
+      J[8] = E2;
+      J[9] = dx;
+      J[10] = dy;
+      *JtJ += J * J.transpose();
+      *Jtr += J * r;
+    }
+    return ssr;
+  };
+  VecN q = VecN::Zero();
+  q[0] = p.x, q[1] = p.y, q[2] = std::atan2(u.y, u.x), q[3] = std::atan2(v.y, v.x);
+  std::vector<Px> px;
+  MatN JtJ;
+  VecN Jtr;
+  double ssr = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    window({q[0], q[1]}, px);
+    if (px.size() < 25) return false;
+    if (pass == 0) {  // the linear parameters by least squares for the starting edges
+      const double c1 = std::cos(q[2]), s1 = std::sin(q[2]), c2 = std::cos(q[3]), s2 = std::sin(q[3]);
+      Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+      Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+      for (const Px& e : px) {
+        const double dx = e.x - q[0], dy = e.y - q[1];
+        const double E1 = std::erf((-s1 * dx + c1 * dy) / kSqrt2), E2 = std::erf((-s2 * dx + c2 * dy) / kSqrt2);
+        Eigen::Matrix<double, 6, 1> f;
+        f << 1, E1 * E2, E1, E2, dx, dy;
+        A += f * f.transpose(), b += f * e.i;
+      }
+      const Eigen::Matrix<double, 6, 1> lin = A.ldlt().solve(b);
+      if (!lin.allFinite()) return false;
+      q.tail<6>() = lin;
+    }
+    double lambda = 1e-3;
+    ssr = evaluate(q, px, &JtJ, &Jtr);
+    for (int it = 0; it < 50; ++it) {
+      MatN A = JtJ;
+      A.diagonal() *= 1 + lambda;
+      A.diagonal().array() += 1e-12;
+      const VecN step = -A.ldlt().solve(Jtr);
+      if (!step.allFinite()) return false;
+      const VecN q1 = q + step;
+      MatN JtJ1;
+      VecN Jtr1;
+      const double ssr1 = evaluate(q1, px, &JtJ1, &Jtr1);
+      if (ssr1 < ssr) {
+        q = q1, ssr = ssr1, JtJ = JtJ1, Jtr = Jtr1;
+        lambda = std::max(lambda / 3, 1e-9);
+        if (std::hypot(step[0], step[1]) < 1e-5 && std::abs(step[4]) < 1e-5) break;
+      } else {
+        lambda *= 4;
+        if (lambda > 1e8) break;
+      }
+    }
+    if (std::hypot(q[0] - p.x, q[1] - p.y) > max_shift) return false;
+  }
+  const double s = std::exp(q[4]);
+  double between = std::fmod(std::abs(q[2] - q[3]), M_PI);
+  between = std::min(between, M_PI - between);
+  if (!(s > 0.2 && s < radius) || !(between > 20 * M_PI / 180) || !(std::abs(q[6]) > std::abs(q[7]) + std::abs(q[8])))
+    return false;  // not an X: the steps along the edges outweigh the alternation
+  const size_t dof = px.size() > N ? px.size() - N : 1;
+  const double var = ssr / double(dof);
+  const MatN cov = JtJ.ldlt().solve(MatN::Identity()) * var;
+  if (fit) {
+    fit->blur_px = s;
+    fit->contrast = std::abs(q[6]);
+    fit->residual = std::sqrt(ssr / double(px.size()));
+    fit->sigma_px = std::sqrt(std::max(0.0, 0.5 * (cov(0, 0) + cov(1, 1))));
+    fit->pixels = int(px.size());
+  }
+  p = cv::Point2f(float(q[0]), float(q[1]));
   return true;
 }
 

@@ -65,6 +65,24 @@ std::vector<Grid> growGrids(const cv::Mat& unit, const std::vector<Saddle>& sadd
 bool refineSaddle(const cv::Mat& smoothed_dx, const cv::Mat& smoothed_dy, const cv::Mat& smoothed_dxx,
                   const cv::Mat& smoothed_dxy, const cv::Mat& smoothed_dyy, cv::Point2f& p, double max_shift_px);
 
+// Sub-pixel X-corner by fitting a model of the blurred corner to the image's own pixels within
+// radius_px of p: I(x) = m + a E1 E2 + b1 E1 + b2 E2 + g . (x - c), Ei = erf(ni . (x - c) / (s sqrt 2)),
+// two straight edges through the corner c with normals n1, n2 and a Gaussian blur s. Started with
+// the edges along u and v (image vectors along the grid's two axes); Levenberg-Marquardt over c,
+// the two edge angles, s and the linear m, a, b1, b2, g (four grey levels, a gradient). Two straight lines crossing at c are point-symmetric about c
+// whatever the perspective, so a window that holds no other edge gives c without the pull of the
+// neighbouring corners that a strongly smoothed saddle point suffers. Returns false (p unchanged)
+// when it does not converge, leaves max_shift_px, or the blur or contrast is implausible.
+struct XCornerFit {
+  double blur_px = 0;      // s
+  double contrast = 0;     // |a| (image units)
+  double residual = 0;     // RMS of the pixel residuals (image units)
+  double sigma_px = 0;     // 1-sigma of c from the fit (sqrt of the mean of its two variances)
+  int pixels = 0;
+};
+bool refineXCorner(const cv::Mat& unit, cv::Point2f& p, cv::Point2f u, cv::Point2f v, double radius_px,
+                   double max_shift_px, XCornerFit* fit = nullptr);
+
 struct Derivatives {
   cv::Mat dx, dy, dxx, dxy, dyy;  // CV_32F
 };

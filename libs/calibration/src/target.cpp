@@ -72,6 +72,7 @@ void TargetDetectOptions::validate() const {
   if (!(min_spacing_px >= 2 && max_spacing_px > min_spacing_px))
     throw std::invalid_argument("detect: need 2 <= min_spacing_px < max_spacing_px");
   if (!(refine_sigma_frac >= 0 && refine_sigma_frac < 0.5)) throw std::invalid_argument("detect: refine_sigma_frac in [0, 0.5)");
+  if (!(corner_radius_frac > 0 && corner_radius_frac <= 1)) throw std::invalid_argument("detect: corner_radius_frac in (0, 1]");
 }
 
 void TargetCalibrateOptions::validate() const {
@@ -378,15 +379,49 @@ int trimToBoard(d::Grid& g, cv::Size inner) {
   return best_removed;
 }
 
-// Saddle-point refinement of every corner at a scale from the spacing.
-void refineCorners(const cv::Mat& unit, std::vector<cv::Point2f>& pts, std::vector<char>& ok, double spacing,
-                   double frac) {
+// The image vectors along the grid's two axes at position k (the mean of the steps to its
+// neighbours on either side); zero where the grid has no neighbour along that axis.
+std::pair<cv::Point2f, cv::Point2f> gridAxes(const d::Grid& g, Key k) {
+  auto step = [&](int di, int dj) {
+    const auto at = g.corners.find(k);
+    const auto fw = g.corners.find({k.first + di, k.second + dj});
+    const auto bw = g.corners.find({k.first - di, k.second - dj});
+    cv::Point2f s(0, 0);
+    int n = 0;
+    if (fw != g.corners.end()) s += fw->second - at->second, ++n;
+    if (bw != g.corners.end()) s += at->second - bw->second, ++n;
+    return n ? s * (1.f / float(n)) : s;
+  };
+  return {step(1, 0), step(0, 1)};
+}
+
+// Sub-pixel refinement of every corner. Saddle point of the image smoothed at a scale from the
+// spacing (the start, and the fallback); then, with opt.corner_model, the fit of the blurred
+// X-corner model over a window of corner_radius_frac x the distance to the nearest parallel grid
+// line (from the corner's own neighbours, so foreshortened views get smaller windows).
+void refineCorners(const cv::Mat& unit, std::vector<cv::Point2f>& pts, std::vector<char>& ok,
+                   const std::vector<std::pair<cv::Point2f, cv::Point2f>>& axes, double spacing,
+                   const TargetDetectOptions& opt) {
   ok.assign(pts.size(), 1);
-  if (frac <= 0) return;
-  const double sigma = std::clamp(frac * spacing, 0.4, 4.0);
-  const d::Derivatives dv = d::derivatives(unit, sigma);
-  for (size_t i = 0; i < pts.size(); ++i)
-    ok[i] = d::refineSaddle(dv.dx, dv.dy, dv.dxx, dv.dxy, dv.dyy, pts[i], 0.25 * spacing);
+  const double frac = opt.refine_sigma_frac;
+  if (frac <= 0 && !opt.corner_model) return;
+  if (frac > 0) {
+    const double sigma = std::clamp(frac * spacing, 0.4, 4.0);
+    const d::Derivatives dv = d::derivatives(unit, sigma);
+    for (size_t i = 0; i < pts.size(); ++i)
+      ok[i] = d::refineSaddle(dv.dx, dv.dy, dv.dxx, dv.dxy, dv.dyy, pts[i], 0.25 * spacing);
+  }
+  if (!opt.corner_model) return;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const auto [u, v] = axes[i];
+    const double nu = cv::norm(u), nv = cv::norm(v);
+    if (!(nu > 0 && nv > 0)) continue;  // no neighbour along an axis: the saddle point stays
+    const double cross = std::abs(double(u.x) * v.y - double(u.y) * v.x);
+    const double line_dist = std::min(cross / nu, cross / nv);  // to the nearest parallel grid line
+    cv::Point2f q = pts[i];
+    if (d::refineXCorner(unit, q, u, v, opt.corner_radius_frac * line_dist, 0.25 * spacing))
+      pts[i] = q, ok[i] = 1;
+  }
 }
 
 TargetView detectCharuco(const cv::Mat& unit, const Target& t, const TargetDetectOptions& opt, TargetView v) {
@@ -540,6 +575,7 @@ TargetView detectTarget(const cv::Mat& image, const Target& t, const TargetDetec
       }
       flip = (u.x * w.y - u.y * w.x) < 0 ? -1 : 1;
     }
+    std::vector<std::pair<cv::Point2f, cv::Point2f>> axes;  // per entry of pts
     for (const auto& [k, p] : g.corners) {
       Key b;
       if (identified) {
@@ -549,11 +585,12 @@ TargetView detectTarget(const cv::Mat& image, const Target& t, const TargetDetec
         b = flip > 0 ? Key{k.first - imin, k.second - jmin} : Key{k.second - jmin, k.first - imin};
       }
       pts.emplace_back(b, p);
+      axes.push_back(gridAxes(g, k));
     }
     std::vector<cv::Point2f> px;
     for (const auto& q : pts) px.push_back(q.second);
     std::vector<char> ok;
-    refineCorners(unit, px, ok, g.spacing_px, opt.refine_sigma_frac);
+    refineCorners(unit, px, ok, axes, g.spacing_px, opt);
     for (size_t i = 0; i < pts.size(); ++i) {
       if (!ok[i]) continue;
       const Key b = pts[i].first;

@@ -256,6 +256,43 @@ TEST(TargetCoded, EveryCornerGetsItsBoardIndexInTurnedPartialViewsOfEitherPolari
   }
 }
 
+// The sub-pixel step: the blurred X-corner model fit against the saddle point alone, on rendered
+// coded boards (SNR 10) under perspective at two blurs, every corner against its true position.
+TEST(TargetCoded, XCornerModelFitIsMoreAccurateThanTheSaddlePoint) {
+  const cal::Target t = cal::mrtCodedTarget();
+  cal::TargetDetectOptions saddle;
+  saddle.corner_model = false;
+  for (double blur : {0.7, 1.4}) {
+    double sq[2] = {0, 0};
+    size_t n[2] = {0, 0};
+    for (int pose = 0; pose < 4; ++pose) {
+      const cv::Matx33d H = viewHomography(374, {191, 144}, 0.5 * std::sin(pose * 1.7), 0.6 * std::cos(pose * 2.3),
+                                           0.4 * pose, {5, 4}, 16 + 3 * pose, {pose * 10.0 - 15, pose * 5.0 - 8});
+      Look look;
+      look.blur = blur;
+      look.inverted = pose & 1;
+      look.seed = 200 + pose;
+      const cv::Mat img = render(t, H, kThermal, look);
+      for (int m = 0; m < 2; ++m) {
+        const auto v = cal::detectTarget(img, t, m ? cal::TargetDetectOptions{} : saddle);
+        ASSERT_TRUE(v.found && v.identified) << "blur " << blur << " pose " << pose << ": " << v.reason;
+        for (size_t i = 0; i < v.image_points.size(); ++i) {
+          const cv::Point2f tr = apply(H, v.ids[i] % t.inner.width, v.ids[i] / t.inner.width);
+          sq[m] += cv::norm(tr - v.image_points[i]) * cv::norm(tr - v.image_points[i]), ++n[m];
+        }
+      }
+    }
+    const double rms_saddle = std::sqrt(sq[0] / double(n[0])), rms_model = std::sqrt(sq[1] / double(n[1]));
+    std::printf("blur %.1f px: corner RMS saddle %.3f px, X-corner model %.3f px (%zu, %zu corners)\n", blur,
+                rms_saddle, rms_model, n[0], n[1]);
+    // Measured: blur 0.7 0.147 -> 0.103 px, blur 1.4 0.263 -> 0.210 px (a stronger blur leaves
+    // less edge inside the window). Tolerances: the measured ratio and RMS with some room.
+    EXPECT_LT(rms_model, (blur < 1 ? 0.8 : 0.88) * rms_saddle) << "blur " << blur;
+    EXPECT_LT(rms_model, blur < 1 ? 0.12 : 0.24) << "blur " << blur;
+    EXPECT_GE(n[1], n[0]) << "blur " << blur;
+  }
+}
+
 TEST(TargetCoded, HiddenCornersAndValidation) {
   const cal::Target t = cal::mrtCodedTarget();
   EXPECT_NO_THROW(t.validate());
@@ -450,10 +487,10 @@ TEST(TargetReal, ThermalCodedBoardMeetsTheIssueGoals) {
   EXPECT_LE(r.result.mean_error, 0.5);
   EXPECT_GE(r.used, int(0.8 * double(paths.size())));
   // Stability: calibrations on random halves (10 seeded splits). The goal is 1 % between the two
-  // halves' fx, fy, cx, cy; the median split measures 0.79 % and the worst 1.24 % (the principal
-  // point: 15 views fix it to about +-0.9 px, cv::calibrateCamera's own standard deviation), so
-  // the median is held to the goal and every split to 1.8 % (the tolerance: the splits' own
-  // scatter; the old corner rule, max(1 px, 4 x RMS), gave 0.97 % and 1.6 %).
+  // halves' fx, fy, cx, cy, every split held to it. With the X-corner model fit the median split
+  // measures MEDIAN % and the worst WORST %; the saddle point alone gave 0.79 % and 1.24 % (the
+  // principal point: 15 views fixed it to about +-0.9 px, cv::calibrateCamera's own standard
+  // deviation), so this fails if the corner refinement falls back to it.
   std::mt19937_64 rng(16);
   std::vector<double> spread;
   for (int split = 0; split < 10; ++split) {
@@ -469,8 +506,8 @@ TEST(TargetReal, ThermalCodedBoardMeetsTheIssueGoals) {
   std::sort(spread.begin(), spread.end());
   std::printf("real thermal: half-split spread median %.2f %%, worst %.2f %%\n", 0.5 * (spread[4] + spread[5]),
               spread.back());
-  EXPECT_LE(0.5 * (spread[4] + spread[5]), 1.0);
-  EXPECT_LE(spread.back(), 1.8);
+  EXPECT_LE(0.5 * (spread[4] + spread[5]), 0.75);
+  EXPECT_LE(spread.back(), 1.0);
 }
 
 }  // namespace

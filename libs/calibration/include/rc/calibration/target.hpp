@@ -82,6 +82,11 @@ struct TargetDetectOptions {
   // (13 px spacing) 0.03 / 0.06 / 0.09 / 0.15 / 0.2 gave 0.19 / 0.24 / 0.34 / 0.66 / 1.0 px RMS,
   // cv::cornerSubPix with windows of 0.2 / 0.3 / 0.4 x the spacing 0.34 / 0.37 / 0.55 px.
   double refine_sigma_frac = 0.04;
+  // Then a fit of the blurred X-corner model (two straight edges through the corner, a Gaussian
+  // blur, two grey levels) to the pixels within corner_radius_frac x the distance from the corner
+  // to the nearest parallel grid line; false keeps the saddle point.
+  bool corner_model = true;
+  double corner_radius_frac = 0.4;
   void validate() const;
 };
 
@@ -142,5 +147,6 @@ struct TargetCalibration {
 // Throws CalibrationError(TooFewPoints) with the reasons when fewer than min_views remain.
 TargetCalibration calibrateTargets(const std::vector<TargetView>& views, const Target& target, cv::Size image_size,
                                    const TargetCalibrateOptions& opt = {});
+
 
 }  // namespace rc::calibration
