@@ -31,6 +31,7 @@ THERMAL_REAL_GOALS = [
     ("thermal_real_found", 0.9, True),
     ("thermal_real_reprojection_px", 0.5, False),
     ("thermal_real_half_spread_pct", 1.0, False),
+    ("thermal_real_half_spread_pct_max", 1.0, False),  # every split within 1 %, not only the median
 ]
 
 
@@ -75,10 +76,14 @@ def main():
                 "thermal_pan_axis_angle_error_deg", "thermal_pan_axis_offset_error_mm",
                 "opencv_fx", "opencv_fy", "opencv_cx", "opencv_cy", "opencv_reprojection_px",
                 "thermal_hard_found", "thermal_hard_reprojection_px", "thermal_hard_fx_relative_error",
-                "thermal_real_identified", "thermal_real_half_spread_pct_max", "thermal_real_fx",
+                "thermal_real_identified", "thermal_real_fx",
                 "thermal_real_fy", "thermal_real_cx", "thermal_real_cy"):
         if key in res:
             print(f"{key:45s} {res[key]:10.4f}")
+    if "thermal_real_saddle_corners" in res:
+        s = res["thermal_real_saddle_corners"]
+        print(f"{'thermal_real_saddle_corners (before)':45s} {s['reprojection_px']:.4f} px, half-split "
+              f"{s['half_spread_pct']:.3f} % median, {s['half_spread_pct_max']:.3f} % worst")
     print(f"wrote {args.out} and {yaml_dir}/")
 
 

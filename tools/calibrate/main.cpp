@@ -41,7 +41,7 @@ const char* kUsage =
     "                               [--adaptive] [--board-type chessboard|coded|charuco] [--board-file FILE]\n"
     "                               [--marker M] [--marker-bits BITS] [--hidden-squares N] [--dictionary NAME]\n"
     "                               [--charuco-marker M] [--min-corners N] [--require-ids] [--zero-tangent] [--fix-k3]\n"
-    "                               [--keep-outliers]\n"
+    "                               [--free-tangent] [--keep-outliers]\n"
     "       rc-calibrate extrinsics --camera CAM.yml --sweeps 'DIR/pair_*.ply' --images 'DIR/pair_*.png'\n"
     "                               --out LASER_CAM.yml [--board 5x7] [--square 0.05] [--margin 0.05]\n"
     "                               [--board-size 0.30x0.40] [--corner-sigma PX] [--plane-sigma M] [--no-planes]\n"
@@ -66,7 +66,10 @@ const char* kUsage =
     "  --dictionary NAME   charuco: OpenCV dictionary, e.g. DICT_4X4_50; --charuco-marker M: marker side\n"
     "  --min-corners N     fewest corners a view must keep (default 12)\n"
     "  --require-ids       use only views whose corners got board indices (marker read / whole board)\n"
-    "  --zero-tangent      p1 = p2 = 0 (CALIB_ZERO_TANGENT_DIST); --fix-k3: k3 = 0\n"
+    "  --zero-tangent      p1 = p2 = 0 (CALIB_ZERO_TANGENT_DIST); --fix-k3: k3 = 0. Otherwise p1, p2 are\n"
+    "                      decided from the data (5-fold cross-validation over the views; fixed at 0 unless\n"
+    "                      they lower the held-out error by more than its standard error)\n"
+    "  --free-tangent      p1, p2 always estimated (no decision)\n"
     "  Views whose reprojection error stands out (or that keep too few corners after dropping outlying\n"
     "  corners) are rejected automatically; the summary says how many were used. --keep-outliers: one\n"
     "  calibration with every corner of every view found (as OpenCV's calibration sample does).\n"
@@ -134,6 +137,7 @@ int intrinsics(int argc, char** argv) {
     else if (a == "--fix-aspect") copt.fix_aspect = true;
     else if (a == "--fix-k3") copt.fix_k3 = true;
     else if (a == "--zero-tangent") copt.zero_tangent = true;
+    else if (a == "--free-tangent") copt.auto_tangent = false;
     else if (a == "--refine-window") dopt.refine_window = toInt(a, value());
     else if (a == "--refine-epsilon") dopt.refine_epsilon = toDouble(a, value());
     else if (a == "--min-views") copt.min_views = toInt(a, value());
@@ -255,6 +259,7 @@ int intrinsics(int argc, char** argv) {
   std::printf("cx cy      %.4f %.4f\n", r.cx(), r.cy());
   std::printf("distortion k1 %.6f k2 %.6f p1 %.6f p2 %.6f k3 %.6f\n", r.distortion[0], r.distortion[1],
               r.distortion[2], r.distortion[3], r.distortion[4]);
+  std::printf("tangential %s\n", tc.tangential.c_str());
   std::printf("reprojection error %.4f px (RMS over all corners used)\n", r.mean_error);
   cal::writeYaml(out, r);
   std::printf("wrote %s\n", out.c_str());

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <limits>
 #include <array>
 #include <cmath>
 #include <map>
@@ -79,6 +80,7 @@ void TargetCalibrateOptions::validate() const {
   if (min_views < 1) throw std::invalid_argument("calibrate: min_views must be >= 1");
   if (!(corner_outlier_px > 0)) throw std::invalid_argument("calibrate: corner_outlier_px must be > 0");
   if (!(corner_outlier_sigmas > 1)) throw std::invalid_argument("calibrate: corner_outlier_sigmas must be > 1");
+  if (tangent_folds < 2) throw std::invalid_argument("calibrate: tangent_folds must be >= 2");
   if (!(view_outlier_px > 0 && view_outlier_factor > 1)) throw std::invalid_argument("calibrate: view_outlier_*");
   if (min_corners < 4) throw std::invalid_argument("calibrate: min_corners must be >= 4");
   if (max_rounds < 1) throw std::invalid_argument("calibrate: max_rounds must be >= 1");
@@ -664,6 +666,7 @@ TargetCalibration calibrateTargets(const std::vector<TargetView>& views, const T
   std::vector<size_t> order;
   double opencv_rms = 0;
   std::vector<std::vector<double>> res(views.size());
+  cv::Mat std_int;
   // Calibrates with the active views' kept corners; residuals of every corner of the active views.
   auto solve = [&]() {
     std::vector<std::vector<cv::Point3f>> obj;
@@ -687,7 +690,9 @@ TargetCalibration calibrateTargets(const std::vector<TargetView>& views, const T
     Km = cv::Mat::eye(3, 3, CV_64F);
     D = cv::Mat::zeros(5, 1, CV_64F);
     try {
-      opencv_rms = cv::calibrateCamera(obj, img, image_size, Km, D, rv, tv, flags);
+      // As cv::calibrateCamera, plus the parameters' standard deviations (fx fy cx cy k1 k2 p1 p2 k3).
+      cv::Mat std_ext, per_view;
+      opencv_rms = cv::calibrateCamera(obj, img, image_size, Km, D, rv, tv, std_int, std_ext, per_view, flags);
     } catch (const cv::Exception& e) {
       throw CalibrationError(K::Degenerate, "calibrate: cv::calibrateCamera failed: " + e.msg);
     }
@@ -711,48 +716,142 @@ TargetCalibration calibrateTargets(const std::vector<TargetView>& views, const T
     }
     return std::sqrt(sq / double(std::max<size_t>(n, 1)));
   };
-  bool changed = true;
-  if (!opt.reject_outliers) changed = false, solve();
-  for (int round = 0; round < opt.max_rounds && changed; ++round) {
-    solve();
-    changed = false;
-    // Corners: judged against this solution (a corner dropped earlier may come back), at a
-    // multiple of the noise from the median residual of every corner of the active views.
-    std::vector<double> all_res;
-    for (size_t i : order) all_res.insert(all_res.end(), res[i].begin(), res[i].end());
-    std::nth_element(all_res.begin(), all_res.begin() + long(all_res.size() / 2), all_res.end());
-    const double sigma = all_res.empty() ? 0.0 : all_res[all_res.size() / 2] / 1.1774;
-    const double corner_thr = std::max(opt.corner_outlier_px, opt.corner_outlier_sigmas * sigma);
-    std::vector<double> view_rms;
-    for (size_t i : order) {
-      int kept = 0;
-      double vs = 0;
-      for (size_t k = 0; k < keep[i].size(); ++k) {
-        const char want = res[i][k] <= corner_thr;
-        if (want != keep[i][k]) keep[i][k] = want, changed = true;
-        if (want) vs += res[i][k] * res[i][k], ++kept;
+  // The outlier rounds, until nothing changes; ends with the last selection's solution.
+  auto rounds = [&]() {
+    bool changed = true;
+    if (!opt.reject_outliers) changed = false, solve();
+    for (int round = 0; round < opt.max_rounds && changed; ++round) {
+      solve();
+      changed = false;
+      // Corners: judged against this solution (a corner dropped earlier may come back), at a
+      // multiple of the noise from the median residual of every corner of the active views.
+      std::vector<double> all_res;
+      for (size_t i : order) all_res.insert(all_res.end(), res[i].begin(), res[i].end());
+      std::nth_element(all_res.begin(), all_res.begin() + long(all_res.size() / 2), all_res.end());
+      const double sigma = all_res.empty() ? 0.0 : all_res[all_res.size() / 2] / 1.1774;
+      const double corner_thr = std::max(opt.corner_outlier_px, opt.corner_outlier_sigmas * sigma);
+      std::vector<double> view_rms;
+      for (size_t i : order) {
+        int kept = 0;
+        double vs = 0;
+        for (size_t k = 0; k < keep[i].size(); ++k) {
+          const char want = res[i][k] <= corner_thr;
+          if (want != keep[i][k]) keep[i][k] = want, changed = true;
+          if (want) vs += res[i][k] * res[i][k], ++kept;
+        }
+        out.views[i].corners_used = kept;
+        out.views[i].rms_px = kept ? std::sqrt(vs / kept) : 0;
+        view_rms.push_back(out.views[i].rms_px);
       }
-      out.views[i].corners_used = kept;
-      out.views[i].rms_px = kept ? std::sqrt(vs / kept) : 0;
-      view_rms.push_back(out.views[i].rms_px);
+      std::vector<double> sorted = view_rms;
+      std::nth_element(sorted.begin(), sorted.begin() + long(sorted.size() / 2), sorted.end());
+      const double view_thr = std::max(opt.view_outlier_px, opt.view_outlier_factor * sorted[sorted.size() / 2]);
+      for (size_t i : order) {
+        ViewReport& r = out.views[i];
+        if (r.corners_used < opt.min_corners) {
+          active[i] = 0, changed = true;
+          r.reason = "rejected: " + std::to_string(r.corners_used) + " corners left after outlier removal";
+        } else if (r.rms_px > view_thr) {
+          active[i] = 0, changed = true;
+          char b[96];
+          std::snprintf(b, sizeof b, "rejected: reprojection %.3f px > %.3f px", r.rms_px, view_thr);
+          r.reason = b;
+        }
+      }
     }
-    std::vector<double> sorted = view_rms;
-    std::nth_element(sorted.begin(), sorted.begin() + long(sorted.size() / 2), sorted.end());
-    const double view_thr = std::max(opt.view_outlier_px, opt.view_outlier_factor * sorted[sorted.size() / 2]);
+    if (changed) solve();  // the last selection's solution, so that the reports match the result
+  };
+  rounds();
+  // The tangential terms from the data: k-fold cross-validation over the used views (view a in
+  // fold a % k). Each fold's views are held out, the others calibrated with p1, p2 free and with
+  // them at 0, and each held-out view's kept corners reprojected through those intrinsics with its
+  // own pose (solvePnP from the full solution's). p1, p2 stay free only if that lowers the
+  // held-out error by more than its standard error (the one-standard-error rule); else they are
+  // fixed at 0 and the rounds run again.
+  if (opt.zero_tangent) {
+    out.tangential = "zero (asked)";
+  } else if (!opt.auto_tangent || !opt.reject_outliers) {
+    out.tangential = "free (asked)";
+  } else {
+    std::vector<std::vector<cv::Point3f>> obj;
+    std::vector<std::vector<cv::Point2f>> img;
     for (size_t i : order) {
-      ViewReport& r = out.views[i];
-      if (r.corners_used < opt.min_corners) {
-        active[i] = 0, changed = true;
-        r.reason = "rejected: " + std::to_string(r.corners_used) + " corners left after outlier removal";
-      } else if (r.rms_px > view_thr) {
-        active[i] = 0, changed = true;
-        char b[96];
-        std::snprintf(b, sizeof b, "rejected: reprojection %.3f px > %.3f px", r.rms_px, view_thr);
-        r.reason = b;
+      std::vector<cv::Point3f> o;
+      std::vector<cv::Point2f> q;
+      for (size_t k = 0; k < keep[i].size(); ++k)
+        if (keep[i][k]) o.push_back(views[i].object_points[k]), q.push_back(views[i].image_points[k]);
+      obj.push_back(o), img.push_back(q);
+    }
+    const std::vector<cv::Mat> rv_all = rv, tv_all = tv;
+    const int folds = std::min<int>(opt.tangent_folds, int(order.size()));
+    // Per used view: the mean squared held-out residual of its corners (NaN: not evaluated).
+    auto heldOut = [&](int fl) {
+      std::vector<double> mse(order.size(), std::numeric_limits<double>::quiet_NaN());
+      for (int f = 0; f < folds; ++f) {
+        std::vector<std::vector<cv::Point3f>> to;
+        std::vector<std::vector<cv::Point2f>> ti;
+        for (size_t a = 0; a < order.size(); ++a)
+          if (int(a % size_t(folds)) != f) to.push_back(obj[a]), ti.push_back(img[a]);
+        if (int(to.size()) < opt.min_views) continue;
+        cv::Mat Kf = cv::Mat::eye(3, 3, CV_64F), Df = cv::Mat::zeros(5, 1, CV_64F);
+        std::vector<cv::Mat> rf, tf;
+        try {
+          cv::calibrateCamera(to, ti, image_size, Kf, Df, rf, tf, fl);
+        } catch (const cv::Exception&) {
+          continue;
+        }
+        for (size_t a = 0; a < order.size(); ++a) {
+          if (int(a % size_t(folds)) != f) continue;
+          cv::Mat r = rv_all[a].clone(), tt = tv_all[a].clone();
+          cv::solvePnP(obj[a], img[a], Kf, Df, r, tt, true, cv::SOLVEPNP_ITERATIVE);
+          std::vector<cv::Point2f> proj;
+          cv::projectPoints(obj[a], r, tt, Kf, Df, proj);
+          double sq = 0;
+          for (size_t k = 0; k < proj.size(); ++k) {
+            const cv::Point2f dd = proj[k] - img[a][k];
+            sq += double(dd.dot(dd));
+          }
+          mse[a] = sq / double(std::max<size_t>(proj.size(), 1));
+        }
       }
+      return mse;
+    };
+    const auto m_free = heldOut(flags), m_zero = heldOut(flags | cv::CALIB_ZERO_TANGENT_DIST);
+    // The one-standard-error rule: the simpler model unless the fuller one's held-out error is
+    // lower by more than the standard error of the difference (views as the samples).
+    std::vector<double> diff;
+    double sum_free = 0, sum_zero = 0;
+    for (size_t a = 0; a < order.size(); ++a)
+      if (std::isfinite(m_free[a]) && std::isfinite(m_zero[a]))
+        diff.push_back(m_free[a] - m_zero[a]), sum_free += m_free[a], sum_zero += m_zero[a];
+    double mean = 0, se = 0;
+    for (double d : diff) mean += d;
+    mean /= double(std::max<size_t>(diff.size(), 1));
+    for (double d : diff) se += (d - mean) * (d - mean);
+    se = diff.size() > 1 ? std::sqrt(se / double(diff.size() - 1) / double(diff.size())) : 0;
+    const double nd = double(std::max<size_t>(diff.size(), 1));
+    const double e_free = std::sqrt(sum_free / nd), e_zero = std::sqrt(sum_zero / nd);
+    const bool keep_free = diff.size() >= 2 && mean < -se;
+    const double p1 = D.at<double>(2), p2 = D.at<double>(3);
+    const double s1 = std_int.total() > 7 ? std_int.at<double>(6) : 0, s2 = std_int.total() > 7 ? std_int.at<double>(7) : 0;
+    char b[200];
+    std::snprintf(b, sizeof b,
+                  "p1 %.2g +- %.2g, p2 %.2g +- %.2g; held-out RMS (%d-fold) %.4f px free, %.4f px at 0, "
+                  "difference %.2g +- %.2g px^2: ",
+                  p1, s1, p2, s2, folds, e_free, e_zero, mean, se);
+    out.tangential = b;
+    if (keep_free) {
+      out.tangential += "free";
+    } else {
+      out.tangential += "zero";
+      flags |= cv::CALIB_ZERO_TANGENT_DIST;
+      out.tangent_zeroed = true;
+      rounds();
     }
   }
-  if (changed) solve();  // the last selection's solution, so that the reports match the result
+  if (opt.zero_tangent) out.tangent_zeroed = true;
+  if (std_int.total() >= 4)
+    for (int k = 0; k < 4; ++k) out.sigma_intrinsics[k] = std_int.at<double>(k);
   Result& R = out.result;
   R.board = t.chessboard();
   R.image_size = image_size;

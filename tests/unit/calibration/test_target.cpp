@@ -440,6 +440,66 @@ TEST(TargetCalibrate, PartialViewsAndARejectedOutlierView) {
   EXPECT_THROW(cal::calibrateTargets(two, t, kThermal), cal::CalibrationError);
 }
 
+// p1, p2 decided from the data (auto_tangent): kept where the lens has them, fixed at 0 where it
+// has none. 16 views of a 9 x 7 board, 0.1 px of corner noise.
+std::vector<cal::TargetView> syntheticViews(const cal::Target& t, const cv::Matx33d& K, const cv::Vec<double, 5>& D,
+                                            std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::normal_distribution<double> noise(0, 0.1);
+  std::vector<cal::TargetView> views;
+  for (int k = 0; k < 16; ++k) {
+    cal::TargetView v;
+    v.source = "view " + std::to_string(k);
+    v.image_size = kThermal;
+    v.found = true;
+    const cv::Vec3d rvec(0.5 * u(rng), 0.5 * u(rng), 0.4 * u(rng));
+    const cv::Vec3d tvec(-0.2 + 0.1 * u(rng), -0.15 + 0.08 * u(rng), 0.7 + 0.2 * u(rng));
+    std::vector<cv::Point3f> obj;
+    for (int r = 0; r < t.inner.height; ++r)
+      for (int c = 0; c < t.inner.width; ++c) obj.push_back(t.point(c, r));
+    std::vector<cv::Point2f> px;
+    cv::projectPoints(obj, rvec, tvec, K, D, px);
+    for (size_t i = 0; i < px.size(); ++i) {
+      if (px[i].x < 0 || px[i].y < 0 || px[i].x >= kThermal.width || px[i].y >= kThermal.height) continue;
+      v.object_points.push_back(obj[i]);
+      v.image_points.emplace_back(float(px[i].x + noise(rng)), float(px[i].y + noise(rng)));
+    }
+    views.push_back(v);
+  }
+  return views;
+}
+
+TEST(TargetCalibrate, TangentialTermsFromTheData) {
+  cal::Target t;
+  t.inner = {9, 7};
+  t.square_m = 0.05;
+  const cv::Matx33d K(380, 0, 193.5, 0, 380, 142.0, 0, 0, 1);
+  // A decentred lens: p1, p2 of 0.002 move corners by up to ~0.5 px here, far above the noise.
+  const auto with = cal::calibrateTargets(syntheticViews(t, K, {-0.3, 0.12, 0.002, -0.0015, 0}, 8), t, kThermal);
+  std::printf("decentred lens: %s\n", with.tangential.c_str());
+  EXPECT_FALSE(with.tangent_zeroed) << with.tangential;
+  EXPECT_NEAR(with.result.distortion[2], 0.002, 0.0005);
+  EXPECT_NEAR(with.result.distortion[3], -0.0015, 0.0005);
+  // A centred lens: the held-out error does not improve with them, so they are fixed at 0.
+  const auto without = cal::calibrateTargets(syntheticViews(t, K, {-0.3, 0.12, 0, 0, 0}, 9), t, kThermal);
+  std::printf("centred lens: %s\n", without.tangential.c_str());
+  EXPECT_TRUE(without.tangent_zeroed) << without.tangential;
+  EXPECT_EQ(without.result.distortion[2], 0);
+  EXPECT_EQ(without.result.distortion[3], 0);
+  EXPECT_NEAR(without.result.cx(), 193.5, 1.0);
+  EXPECT_NEAR(without.result.cy(), 142.0, 1.0);
+  // Asked for: no decision.
+  cal::TargetCalibrateOptions zero;
+  zero.zero_tangent = true;
+  EXPECT_TRUE(cal::calibrateTargets(syntheticViews(t, K, {-0.3, 0.12, 0.002, -0.0015, 0}, 8), t, kThermal, zero)
+                  .tangent_zeroed);
+  cal::TargetCalibrateOptions bad;
+  bad.tangent_folds = 1;
+  EXPECT_THROW(cal::calibrateTargets(syntheticViews(t, K, {-0.3, 0.12, 0, 0, 0}, 9), t, kThermal, bad),
+               cal::CalibrationError);
+}
+
 // --- the real thermal views ---------------------------------------------------------------------
 
 fs::path realData() {

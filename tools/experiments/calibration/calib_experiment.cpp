@@ -288,9 +288,15 @@ struct RealThermal {
   // Per parameter (fx, fy, cx, cy): median and worst over the splits of the relative difference
   // between the two halves (% of the parameter itself, as the goal's "within 1 % of each other").
   double param_median_pct[4] = {0, 0, 0, 0}, param_max_pct[4] = {0, 0, 0, 0};
+  // calibrateTargets' own decision on p1, p2 (auto_tangent) over all views.
+  std::string auto_tangential;
+  bool auto_zeroed = false;
+  cal::Result auto_result;
 };
 
-RealThermal realThermal(const std::string& dir) {
+// detect: the corner refinement (the default: the blurred X-corner model fit; corner_model =
+// false: the saddle point alone, the method before).
+RealThermal realThermal(const std::string& dir, const cal::TargetDetectOptions& detect = {}) {
   RealThermal out;
   const auto paths = cal::expandPattern((fs::path(dir) / "images" / "*.png").string());
   const cal::Target target = cal::mrtCodedTarget();
@@ -300,13 +306,24 @@ RealThermal realThermal(const std::string& dir) {
     const cv::Mat img = cv::imread(p, cv::IMREAD_UNCHANGED);
     if (img.empty()) throw std::runtime_error("cannot read " + p);
     size = img.size();
-    views.push_back(cal::detectTarget(img, target, {}, p));
+    views.push_back(cal::detectTarget(img, target, detect, p));
     out.found += views.back().found;
     out.identified += views.back().found && views.back().identified;
   }
   out.images = int(paths.size());
   cal::TargetCalibrateOptions copt;
-  copt.zero_tangent = true;  // p1, p2 measured at 0.0003-0.0005; free, they trade with cx, cy
+  // p1 = p2 = 0, as measured before. The decision from the data (auto_tangent: 5-fold
+  // cross-validation, one-standard-error rule) keeps them on all 30 views (held-out error lower by
+  // 1.6 standard errors) but fixes them on most halves, and the flip moves cx by about 1 px: its
+  // outcome on all views is reported (thermal_real_auto_tangent), the splits keep the fixed model.
+  copt.zero_tangent = true;
+  {
+    cal::TargetCalibrateOptions auto_opt;
+    const auto au = cal::calibrateTargets(views, target, size, auto_opt);
+    out.auto_tangential = au.tangential;
+    out.auto_zeroed = au.tangent_zeroed;
+    out.auto_result = au.result;
+  }
   const auto all = cal::calibrateTargets(views, target, size, copt);
   out.result = all.result;
   out.used = all.used;
@@ -841,6 +858,38 @@ int main(int argc, char** argv) {
           per.set(names[k], Json::object().set("median", num6(rt.param_median_pct[k])).set("max", num6(rt.param_max_pct[k])));
         js.set("thermal_real_half_spread_pct_by_parameter", per);
       }
+      // The same with the corner refinement before (the saddle point of the lightly smoothed
+      // image alone), for comparison.
+      {
+        cal::TargetDetectOptions saddle;
+        saddle.corner_model = false;
+        const auto rs = realThermal(thermal_real_dir, saddle);
+        Json per = Json::object();
+        const char* names[4] = {"fx", "fy", "cx", "cy"};
+        for (int k = 0; k < 4; ++k)
+          per.set(names[k], Json::object().set("median", num6(rs.param_median_pct[k])).set("max", num6(rs.param_max_pct[k])));
+        js.set("thermal_real_saddle_corners",
+               Json::object()
+                   .set("found", num6(double(rs.found) / rs.images))
+                   .set("views_used", rs.used)
+                   .set("reprojection_px", num6(rs.result.mean_error))
+                   .set("half_spread_pct", num6(rs.half_spread_median_pct))
+                   .set("half_spread_pct_max", num6(rs.half_spread_max_pct))
+                   .set("half_spread_pct_by_parameter", per)
+                   .set("fx", Json::sig(rs.result.fx(), 8))
+                   .set("fy", Json::sig(rs.result.fy(), 8))
+                   .set("cx", Json::sig(rs.result.cx(), 8))
+                   .set("cy", Json::sig(rs.result.cy(), 8)));
+      }
+      js.set("thermal_real_auto_tangent", Json::object()
+                                              .set("decision", rt.auto_tangential)
+                                              .set("zeroed", rt.auto_zeroed)
+                                              .set("reprojection_px", num6(rt.auto_result.mean_error))
+                                              .set("fx", Json::sig(rt.auto_result.fx(), 8))
+                                              .set("fy", Json::sig(rt.auto_result.fy(), 8))
+                                              .set("cx", Json::sig(rt.auto_result.cx(), 8))
+                                              .set("cy", Json::sig(rt.auto_result.cy(), 8)));
+      js.set("thermal_real_corner_refinement", "X-corner model fit, window 0.4 x the distance to the next grid line");
       js.set("thermal_real_fx", Json::sig(rt.result.fx(), 8));
       js.set("thermal_real_fy", Json::sig(rt.result.fy(), 8));
       js.set("thermal_real_cx", Json::sig(rt.result.cx(), 8));

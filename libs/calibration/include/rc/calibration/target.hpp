@@ -112,6 +112,14 @@ struct TargetCalibrateOptions {
   bool fix_aspect = false;   // CALIB_FIX_ASPECT_RATIO (fy/fx = 1)
   bool fix_k3 = false;       // CALIB_FIX_K3
   bool zero_tangent = false;  // CALIB_ZERO_TANGENT_DIST
+  // The tangential terms decided from the data (unless zero_tangent): after the outlier rounds
+  // with p1, p2 free, a tangent_folds-fold cross-validation over the used views compares the
+  // held-out reprojection error with p1, p2 free and at 0; at 0 (and the rounds run again)
+  // unless free is lower by more than the difference's standard error over the views (the
+  // one-standard-error rule: the simpler model unless the data clearly want the fuller one). Ignored with reject_outliers = false (one plain calibration, as OpenCV's
+  // sample).
+  bool auto_tangent = true;
+  int tangent_folds = 5;
   int min_views = 3;
   // Outliers: a corner whose residual exceeds max(corner_outlier_px, corner_outlier_sigmas x
   // sigma) is dropped, sigma being the corners' noise per axis estimated robustly from the median
@@ -142,6 +150,9 @@ struct TargetCalibration {
   std::vector<ViewReport> views;  // every input view, in order
   int used = 0, found = 0;
   int corners_used = 0;
+  bool tangent_zeroed = false;  // p1 = p2 = 0 in the result
+  std::string tangential;       // how p1, p2 were decided (their values and sigmas when from the data)
+  double sigma_intrinsics[4] = {0, 0, 0, 0};  // 1-sigma of fx, fy, cx, cy (px), cv::calibrateCamera's
 };
 
 // Throws CalibrationError(TooFewPoints) with the reasons when fewer than min_views remain.
