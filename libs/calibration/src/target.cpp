@@ -8,9 +8,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
-#include <limits>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <stdexcept>
