@@ -539,16 +539,16 @@ TEST(TargetReal, ThermalCodedBoardMeetsTheIssueGoals) {
   EXPECT_GE(found, int(std::ceil(0.9 * double(paths.size()))));
   EXPECT_GE(identified, int(std::ceil(0.8 * double(paths.size()))));
   cal::TargetCalibrateOptions o;
-  o.zero_tangent = true;
+  o.zero_tangent = true;  // as the experiment (docs/calibration.md: the decision from the data flips between halves)
   const auto r = cal::calibrateTargets(views, t, size, o);
   std::printf("real thermal: %d views used, %.4f px, fx %.2f fy %.2f cx %.2f cy %.2f\n", r.used, r.result.mean_error,
               r.result.fx(), r.result.fy(), r.result.cx(), r.result.cy());
-  // Goal: RMS <= 0.5 px (measured 0.20 px).
+  // Goal: RMS <= 0.5 px (measured 0.119 px; 0.182 px with the saddle-point corners alone).
   EXPECT_LE(r.result.mean_error, 0.5);
   EXPECT_GE(r.used, int(0.8 * double(paths.size())));
   // Stability: calibrations on random halves (10 seeded splits). The goal is 1 % between the two
   // halves' fx, fy, cx, cy, every split held to it. With the X-corner model fit the median split
-  // measures MEDIAN % and the worst WORST %; the saddle point alone gave 0.79 % and 1.24 % (the
+  // measures 0.59 % and the worst 0.75 %; the saddle point alone gave 0.79 % and 1.24 % (the
   // principal point: 15 views fixed it to about +-0.9 px, cv::calibrateCamera's own standard
   // deviation), so this fails if the corner refinement falls back to it.
   std::mt19937_64 rng(16);
