@@ -256,6 +256,43 @@ TEST(TargetCoded, EveryCornerGetsItsBoardIndexInTurnedPartialViewsOfEitherPolari
   }
 }
 
+// The sub-pixel step: the blurred X-corner model fit against the saddle point alone, on rendered
+// coded boards (SNR 10) under perspective at two blurs, every corner against its true position.
+TEST(TargetCoded, XCornerModelFitIsMoreAccurateThanTheSaddlePoint) {
+  const cal::Target t = cal::mrtCodedTarget();
+  cal::TargetDetectOptions saddle;
+  saddle.corner_model = false;
+  for (double blur : {0.7, 1.4}) {
+    double sq[2] = {0, 0};
+    size_t n[2] = {0, 0};
+    for (int pose = 0; pose < 4; ++pose) {
+      const cv::Matx33d H = viewHomography(374, {191, 144}, 0.5 * std::sin(pose * 1.7), 0.6 * std::cos(pose * 2.3),
+                                           0.4 * pose, {5, 4}, 16 + 3 * pose, {pose * 10.0 - 15, pose * 5.0 - 8});
+      Look look;
+      look.blur = blur;
+      look.inverted = pose & 1;
+      look.seed = 200 + pose;
+      const cv::Mat img = render(t, H, kThermal, look);
+      for (int m = 0; m < 2; ++m) {
+        const auto v = cal::detectTarget(img, t, m ? cal::TargetDetectOptions{} : saddle);
+        ASSERT_TRUE(v.found && v.identified) << "blur " << blur << " pose " << pose << ": " << v.reason;
+        for (size_t i = 0; i < v.image_points.size(); ++i) {
+          const cv::Point2f tr = apply(H, v.ids[i] % t.inner.width, v.ids[i] / t.inner.width);
+          sq[m] += cv::norm(tr - v.image_points[i]) * cv::norm(tr - v.image_points[i]), ++n[m];
+        }
+      }
+    }
+    const double rms_saddle = std::sqrt(sq[0] / double(n[0])), rms_model = std::sqrt(sq[1] / double(n[1]));
+    std::printf("blur %.1f px: corner RMS saddle %.3f px, X-corner model %.3f px (%zu, %zu corners)\n", blur,
+                rms_saddle, rms_model, n[0], n[1]);
+    // Measured: blur 0.7 0.147 -> 0.103 px, blur 1.4 0.263 -> 0.210 px (a stronger blur leaves
+    // less edge inside the window). Tolerances: the measured ratio and RMS with some room.
+    EXPECT_LT(rms_model, (blur < 1 ? 0.8 : 0.88) * rms_saddle) << "blur " << blur;
+    EXPECT_LT(rms_model, blur < 1 ? 0.12 : 0.24) << "blur " << blur;
+    EXPECT_GE(n[1], n[0]) << "blur " << blur;
+  }
+}
+
 TEST(TargetCoded, HiddenCornersAndValidation) {
   const cal::Target t = cal::mrtCodedTarget();
   EXPECT_NO_THROW(t.validate());
@@ -403,6 +440,66 @@ TEST(TargetCalibrate, PartialViewsAndARejectedOutlierView) {
   EXPECT_THROW(cal::calibrateTargets(two, t, kThermal), cal::CalibrationError);
 }
 
+// p1, p2 decided from the data (auto_tangent): kept where the lens has them, fixed at 0 where it
+// has none. 16 views of a 9 x 7 board, 0.1 px of corner noise.
+std::vector<cal::TargetView> syntheticViews(const cal::Target& t, const cv::Matx33d& K, const cv::Vec<double, 5>& D,
+                                            std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::normal_distribution<double> noise(0, 0.1);
+  std::vector<cal::TargetView> views;
+  for (int k = 0; k < 16; ++k) {
+    cal::TargetView v;
+    v.source = "view " + std::to_string(k);
+    v.image_size = kThermal;
+    v.found = true;
+    const cv::Vec3d rvec(0.5 * u(rng), 0.5 * u(rng), 0.4 * u(rng));
+    const cv::Vec3d tvec(-0.2 + 0.1 * u(rng), -0.15 + 0.08 * u(rng), 0.7 + 0.2 * u(rng));
+    std::vector<cv::Point3f> obj;
+    for (int r = 0; r < t.inner.height; ++r)
+      for (int c = 0; c < t.inner.width; ++c) obj.push_back(t.point(c, r));
+    std::vector<cv::Point2f> px;
+    cv::projectPoints(obj, rvec, tvec, K, D, px);
+    for (size_t i = 0; i < px.size(); ++i) {
+      if (px[i].x < 0 || px[i].y < 0 || px[i].x >= kThermal.width || px[i].y >= kThermal.height) continue;
+      v.object_points.push_back(obj[i]);
+      v.image_points.emplace_back(float(px[i].x + noise(rng)), float(px[i].y + noise(rng)));
+    }
+    views.push_back(v);
+  }
+  return views;
+}
+
+TEST(TargetCalibrate, TangentialTermsFromTheData) {
+  cal::Target t;
+  t.inner = {9, 7};
+  t.square_m = 0.05;
+  const cv::Matx33d K(380, 0, 193.5, 0, 380, 142.0, 0, 0, 1);
+  // A decentred lens: p1, p2 of 0.002 move corners by up to ~0.5 px here, far above the noise.
+  const auto with = cal::calibrateTargets(syntheticViews(t, K, {-0.3, 0.12, 0.002, -0.0015, 0}, 8), t, kThermal);
+  std::printf("decentred lens: %s\n", with.tangential.c_str());
+  EXPECT_FALSE(with.tangent_zeroed) << with.tangential;
+  EXPECT_NEAR(with.result.distortion[2], 0.002, 0.0005);
+  EXPECT_NEAR(with.result.distortion[3], -0.0015, 0.0005);
+  // A centred lens: the held-out error does not improve with them, so they are fixed at 0.
+  const auto without = cal::calibrateTargets(syntheticViews(t, K, {-0.3, 0.12, 0, 0, 0}, 9), t, kThermal);
+  std::printf("centred lens: %s\n", without.tangential.c_str());
+  EXPECT_TRUE(without.tangent_zeroed) << without.tangential;
+  EXPECT_EQ(without.result.distortion[2], 0);
+  EXPECT_EQ(without.result.distortion[3], 0);
+  EXPECT_NEAR(without.result.cx(), 193.5, 1.0);
+  EXPECT_NEAR(without.result.cy(), 142.0, 1.0);
+  // Asked for: no decision.
+  cal::TargetCalibrateOptions zero;
+  zero.zero_tangent = true;
+  EXPECT_TRUE(cal::calibrateTargets(syntheticViews(t, K, {-0.3, 0.12, 0.002, -0.0015, 0}, 8), t, kThermal, zero)
+                  .tangent_zeroed);
+  cal::TargetCalibrateOptions bad;
+  bad.tangent_folds = 1;
+  EXPECT_THROW(cal::calibrateTargets(syntheticViews(t, K, {-0.3, 0.12, 0, 0, 0}, 9), t, kThermal, bad),
+               cal::CalibrationError);
+}
+
 // --- the real thermal views ---------------------------------------------------------------------
 
 fs::path realData() {
@@ -442,18 +539,18 @@ TEST(TargetReal, ThermalCodedBoardMeetsTheIssueGoals) {
   EXPECT_GE(found, int(std::ceil(0.9 * double(paths.size()))));
   EXPECT_GE(identified, int(std::ceil(0.8 * double(paths.size()))));
   cal::TargetCalibrateOptions o;
-  o.zero_tangent = true;
+  o.zero_tangent = true;  // as the experiment (docs/calibration.md: the decision from the data flips between halves)
   const auto r = cal::calibrateTargets(views, t, size, o);
   std::printf("real thermal: %d views used, %.4f px, fx %.2f fy %.2f cx %.2f cy %.2f\n", r.used, r.result.mean_error,
               r.result.fx(), r.result.fy(), r.result.cx(), r.result.cy());
-  // Goal: RMS <= 0.5 px (measured 0.20 px).
+  // Goal: RMS <= 0.5 px (measured 0.119 px; 0.182 px with the saddle-point corners alone).
   EXPECT_LE(r.result.mean_error, 0.5);
   EXPECT_GE(r.used, int(0.8 * double(paths.size())));
   // Stability: calibrations on random halves (10 seeded splits). The goal is 1 % between the two
-  // halves' fx, fy, cx, cy; the median split measures 0.79 % and the worst 1.24 % (the principal
-  // point: 15 views fix it to about +-0.9 px, cv::calibrateCamera's own standard deviation), so
-  // the median is held to the goal and every split to 1.8 % (the tolerance: the splits' own
-  // scatter; the old corner rule, max(1 px, 4 x RMS), gave 0.97 % and 1.6 %).
+  // halves' fx, fy, cx, cy, every split held to it. With the X-corner model fit the median split
+  // measures 0.59 % and the worst 0.75 %; the saddle point alone gave 0.79 % and 1.24 % (the
+  // principal point: 15 views fixed it to about +-0.9 px, cv::calibrateCamera's own standard
+  // deviation), so this fails if the corner refinement falls back to it.
   std::mt19937_64 rng(16);
   std::vector<double> spread;
   for (int split = 0; split < 10; ++split) {
@@ -469,8 +566,8 @@ TEST(TargetReal, ThermalCodedBoardMeetsTheIssueGoals) {
   std::sort(spread.begin(), spread.end());
   std::printf("real thermal: half-split spread median %.2f %%, worst %.2f %%\n", 0.5 * (spread[4] + spread[5]),
               spread.back());
-  EXPECT_LE(0.5 * (spread[4] + spread[5]), 1.0);
-  EXPECT_LE(spread.back(), 1.8);
+  EXPECT_LE(0.5 * (spread[4] + spread[5]), 0.75);
+  EXPECT_LE(spread.back(), 1.0);
 }
 
 }  // namespace
