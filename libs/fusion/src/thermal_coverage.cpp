@@ -163,11 +163,34 @@ ThermalCoverageResult thermalCoverage(const std::vector<float>& xyz, const std::
   std::vector<char> reachable(cells.size(), 0);
   std::vector<size_t> near;
   std::vector<Eigen::Vector3d> local;
+  // The cells' centroids in buckets of `bucket` metres (world frame): a view looks only at the
+  // buckets overlapping the cube around its pan axis point that holds the reach sphere (plus a
+  // margin for rounding), then keeps exactly the cells within reach as before, in index order.
+  const double reach = std::sqrt(reach2), bucket = std::max(1.0, 0.5 * reach), inv_bucket = 1.0 / bucket;
+  std::unordered_map<CellKey, std::vector<size_t>, CellHash> buckets;
+  auto bucketOf = [&](double v) { return int32_t(std::floor(v * inv_bucket)); };
+  for (size_t k = 0; k < cells.size(); ++k) {
+    const Eigen::Vector3d& c = cells[k].centroid;
+    buckets[{bucketOf(c.x()), bucketOf(c.y()), bucketOf(c.z())}].push_back(k);
+  }
+  std::vector<size_t> candidates;
   for (const auto& T : views) {
     const Isometry3d T_pan_world = T.inverse();
     near.clear();
     local.clear();
-    for (size_t k = 0; k < cells.size(); ++k) {
+    candidates.clear();
+    const Eigen::Vector3d centre = T * axis_point;
+    const double span = reach + 1e-3 * (1.0 + reach + centre.cwiseAbs().maxCoeff());
+    const CellKey lo{bucketOf(centre.x() - span), bucketOf(centre.y() - span), bucketOf(centre.z() - span)};
+    const CellKey hi{bucketOf(centre.x() + span), bucketOf(centre.y() + span), bucketOf(centre.z() + span)};
+    for (int32_t bx = lo.x; bx <= hi.x; ++bx)
+      for (int32_t by = lo.y; by <= hi.y; ++by)
+        for (int32_t bz = lo.z; bz <= hi.z; ++bz) {
+          const auto it = buckets.find({bx, by, bz});
+          if (it != buckets.end()) candidates.insert(candidates.end(), it->second.begin(), it->second.end());
+        }
+    std::sort(candidates.begin(), candidates.end());
+    for (const size_t k : candidates) {
       const Eigen::Vector3d p = T_pan_world * cells[k].centroid;
       if ((p - axis_point).squaredNorm() > reach2) continue;
       near.push_back(k);

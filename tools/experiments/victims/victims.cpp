@@ -49,6 +49,7 @@
 #include "turbo.hpp"
 #include "sim_rig.hpp"
 
+#include <rc/cli/args.hpp>
 #include <rc/fusion/stream_fusion.hpp>
 #include <rc/fusion/thermal_coverage.hpp>
 #include <rc/geometry/rig.hpp>
@@ -76,6 +77,9 @@
 #include <sstream>
 #include <variant>
 
+#include <sys/resource.h>
+#include <time.h>
+
 namespace fu = rc::fusion;
 namespace ex = rc::experiments;
 namespace sim = rc::sim;
@@ -95,6 +99,30 @@ std::string arg(int argc, char** argv, const std::string& key, const std::string
     if (argv[i] == key) return argv[i + 1];
   return def;
 }
+
+// Wall and CPU time (the calling thread's) spent on a piece of work: diag.wall_*_s, diag.cpu_*_s.
+struct Spent {
+  double wall_s = 0, cpu_s = 0;
+  Spent& operator+=(const Spent& o) {
+    wall_s += o.wall_s;
+    cpu_s += o.cpu_s;
+    return *this;
+  }
+  Spent operator-(const Spent& o) const { return {wall_s - o.wall_s, cpu_s - o.cpu_s}; }
+  Spent operator+(const Spent& o) const { return {wall_s + o.wall_s, cpu_s + o.cpu_s}; }
+};
+double threadCpuS() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+struct Mark {
+  std::chrono::steady_clock::time_point wall = std::chrono::steady_clock::now();
+  double cpu = threadCpuS();
+  Spent since() const {
+    return {std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count(), threadCpuS() - cpu};
+  }
+};
 
 constexpr double kDetectRangeM = 8.0;      // issue 15: a thermal frame sees a victim at <= 8 m
                                            // and <= 45 deg incidence (rc::io::kThermalMaxGlancingRad)
@@ -748,10 +776,36 @@ void applyStudyArgs(int argc, char** argv, fu::VictimTrackerConfig& t) {
   t.evidence_sweeps = size_t(num("--evidence-sweeps", double(t.evidence_sweeps)));
 }
 
+const char* kUsage =
+    "usage: rc-experiment-victims --root REPO --seed N --out FILE.json [--sheet PNG] [--work DIR]\n"
+    "         [--scene FILE --path FILE] [--max-s S] [--match-m M (1.0)] [--sample-m M (0.04)]\n"
+    "         [--frame-step N (2)] [--thermal-samples N (3)] [--core-tracker 0|1 (1)]\n"
+    "         [--rig estimated|nominal] [--rig-seed N (1)] [--pan track|swing] [--calibrate-only]\n"
+    "       rc-experiment-victims --replay DIR --seed N [--out FILE.json] [--sheet PNG] [study options]\n"
+    "One generated building (rc::sim::generateBuilding, seed N) or a given scene and path, the shipped\n"
+    "victim pipeline in one process, scored against the building's truth (docs/victims.md).\n"
+    "  --root REPO        the project (etc/rigs/rotating.conf, etc/scenes/calib-board.scene)\n"
+    "  --work DIR         the building's scene and path, the cached calibration, and the run's\n"
+    "                     replay file, evidence and map (for --replay)\n"
+    "  --max-s S          stop after S simulated seconds (default: the path's end + 10 s)\n"
+    "  --rig nominal      diagnostic: the drawn rig simulated and fused (an exact calibration)\n"
+    "  --pan swing        diagnostic: the demo's former free swing instead of the tracking pan\n"
+    "  --calibrate-only   fill the work folder's calibration cache and stop\n"
+    "Study options (the shipped victim rules by default): --min-mean-c C --max-mean-c C --max-peak-c C\n"
+    "  --min-points N --min-extent M --cluster-radius M --body-cold-margin C --body-grow M\n"
+    "  --body-top-margin M --complete 0|1 --merge-m M --evidence-sweeps N\n";
+
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
+    rc::cli::checkOptions(argc, argv, kUsage,
+                          {"--root", "--out", "--sheet", "--replay", "--seed", "--match-m", "--sample-m", "--frame-step",
+                           "--work", "--scene", "--path", "--max-s", "--thermal-samples", "--core-tracker", "--rig",
+                           "--rig-seed", "--pan", "--min-mean-c", "--max-mean-c", "--max-peak-c", "--min-points",
+                           "--min-extent", "--cluster-radius", "--body-cold-margin", "--body-grow", "--body-top-margin",
+                           "--complete", "--merge-m", "--evidence-sweeps"},
+                          {"--calibrate-only"});
     const auto wall0 = std::chrono::steady_clock::now();
     const std::string root = arg(argc, argv, "--root", ".");
     const std::string out_path = arg(argc, argv, "--out", "");
@@ -906,16 +960,14 @@ int main(int argc, char** argv) {
       };
       std::vector<MapSample> map_samples;
       std::vector<float> thresholds;
-      // Where the wall time goes (diag.wall_*_s): the truth's visibility checks, fusion (feeding
+      // Where the time goes (diag.wall_*_s, and this thread's CPU time diag.cpu_*_s): the truth's visibility checks, fusion (feeding
       // StreamFusion, its processing), the victim evidence and the tracker, the mapper; the
       // capture (the simulated robot, the laser and the thermal rendering) is the rest.
-      using Clock = std::chrono::steady_clock;
-      double wall_truth = 0, wall_fusion = 0, wall_mapper = 0, wall_victims = 0;
-      auto since = [](Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+      Spent spent_truth, spent_fusion, spent_mapper, spent_victims;
       std::vector<Eigen::Isometry3d> path_true;  // the true robot pose every 0.25 s (thermal coverage)
       int64_t next_pose_us = INT64_MIN;
       auto on_fused = [&](const fu::FusedCloud& c) {
-        const auto tv = Clock::now();
+        const Mark tv;
         ++facts.sweeps_fused;
         facts.points += long(c.size());
         thresholds.push_back(c.hot_threshold_c);
@@ -929,10 +981,10 @@ int main(int argc, char** argv) {
           ms.t.push_back(has_t ? c.temperature_c[i] : NAN);
         }
         map_samples.push_back(std::move(ms));
-        wall_victims += since(tv);
-        const auto tm = Clock::now();
+        spent_victims += tv.since();
+        const Mark tm;
         mapper.addSweep(ex::mappingSweep(c));
-        wall_mapper += since(tm);
+        spent_mapper += tm.since();
       };
       const double cos_det = std::cos(rc::io::kThermalMaxGlancingRad), cos_vis = std::cos(kVisibleIncidenceDeg * M_PI / 180);
       auto step = [&](ex::Capture& cap, int64_t t) {
@@ -955,7 +1007,7 @@ int main(int argc, char** argv) {
             path_true.push_back(o.T_world_robot_true);
             next_pose_us = o.stamp_us + 250'000;
           }
-        const auto t_truth0 = Clock::now();
+        const Mark t_truth0;
         // Truth: what each thermal frame saw of each victim.
         for (const auto& f : cap.thermal) {
           const int fi = frames++;
@@ -987,13 +1039,13 @@ int main(int argc, char** argv) {
             if (v.first_seen_us < 0 && v.area > 0 && seen_now / v.area >= kFirstSeenShare) v.first_seen_us = f.exposure_us;
           }
         }
-        wall_truth += since(t_truth0);
-        const auto t_fuse0 = Clock::now();
-        const double inner0 = wall_mapper + wall_victims;
+        spent_truth += t_truth0.since();
+        const Mark t_fuse0;
+        const Spent inner0 = spent_mapper + spent_victims;
         ex::feedStreamFusion(*core, cap, prig.thermal_model, cursor, false, on_fused);
-        wall_fusion += since(t_fuse0) - (wall_mapper + wall_victims - inner0);
+        spent_fusion += t_fuse0.since() - (spent_mapper + spent_victims - inner0);
       };
-      const auto t_capture0 = Clock::now();
+      const Mark t_capture0;
       ex::capture(cc, [&](int64_t t) {
         std::cerr << "victims: seed " << seed << ": t = " << (t - ex::kWorldStartUs) * 1e-6 << " / " << facts.simulated_s << " s, "
                   << facts.sweeps_fused << " sweeps\n";
@@ -1001,7 +1053,7 @@ int main(int argc, char** argv) {
       now_us = cc.t_end_us;
       ex::finishSweeps(*core, cursor);
       core->process(StreamFusion::Clock::now() + std::chrono::hours(2), on_fused);
-      const double wall_loop = since(t_capture0);
+      const Spent spent_loop = t_capture0.since();
       for (const auto& k : mapper.keyframePoses()) keyframes.push_back({k.stamp_us, k.T_world_robot, k.T_world_robot_odometry});
       facts.keyframes = mapper.keyframes();
       facts.loops = mapper.loopClosures();
@@ -1038,7 +1090,7 @@ int main(int argc, char** argv) {
         }
       }
       {  // Thermal coverage of the mapper's map (what the demo measures: its map.ply is getMap)
-        const auto t_cov0 = Clock::now();
+        const Mark t_cov0;
         const auto& mm = mapper.map();
         std::vector<float> xyz, temp(mm.temperature_c.begin(), mm.temperature_c.end());
         xyz.reserve(3 * mm.size());
@@ -1050,11 +1102,16 @@ int main(int argc, char** argv) {
         facts.coverage_reachable = r.reachable_fraction();
         facts.coverage_reachable_cells = long(r.reachable_cells);
         facts.coverage_cells = long(r.cells);
-        diag.set("wall_coverage_s", since(t_cov0));
+        const Spent c = t_cov0.since();
+        diag.set("wall_coverage_s", c.wall_s).set("cpu_coverage_s", c.cpu_s);
       }
-      diag.set("wall_loop_s", wall_loop).set("wall_truth_s", wall_truth).set("wall_fusion_s", wall_fusion)
-          .set("wall_mapper_s", wall_mapper).set("wall_victim_evidence_s", wall_victims)
-          .set("wall_capture_s", wall_loop - wall_truth - wall_fusion - wall_mapper - wall_victims);
+      const Spent spent_capture = spent_loop - spent_truth - spent_fusion - spent_mapper - spent_victims;
+      diag.set("wall_loop_s", spent_loop.wall_s).set("wall_truth_s", spent_truth.wall_s).set("wall_fusion_s", spent_fusion.wall_s)
+          .set("wall_mapper_s", spent_mapper.wall_s).set("wall_victim_evidence_s", spent_victims.wall_s)
+          .set("wall_capture_s", spent_capture.wall_s);
+      diag.set("cpu_loop_s", spent_loop.cpu_s).set("cpu_truth_s", spent_truth.cpu_s).set("cpu_fusion_s", spent_fusion.cpu_s)
+          .set("cpu_mapper_s", spent_mapper.cpu_s).set("cpu_victim_evidence_s", spent_victims.cpu_s)
+          .set("cpu_capture_s", spent_capture.cpu_s);
       // The component's own victims (StreamFusion::victims) against this tool's tracker replay.
       const auto core_victims = core->victims();
       diag.set("core_victims", core_victims.size()).set("last_error", core->status().last_error);
@@ -1078,8 +1135,16 @@ int main(int argc, char** argv) {
     }
     Evaluation ev = evaluated ? std::move(*evaluated) : evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m, items);
     Json& js = ev.js;
+    // What the run cost: the process's CPU time (every thread, getrusage), its peak memory.
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    const double cpu_user = double(ru.ru_utime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec);
+    const double cpu_sys = double(ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_stime.tv_usec);
     js.set("diag", diag).set("mode", replay_dir.empty() ? "simulated" : "replayed")
-        .set("wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
+        .set("wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count())
+        .set("cpu_s", cpu_user + cpu_sys).set("cpu_user_s", cpu_user).set("cpu_system_s", cpu_sys)
+        .set("cpu_s_per_simulated_s", facts.simulated_s > 0 ? Json(double(cpu_user + cpu_sys) / facts.simulated_s) : Json(nullptr))
+        .set("max_rss_mb", double(ru.ru_maxrss) / 1024.0);
     if (!sheet_png.empty() && !map4.empty()) drawSheet(sheet_png, seed, map4, scene_bounds, truth_rows, ev);
     if (!out_path.empty()) rc::io::writeJsonFile(out_path, js);
     std::cout << js.dump() << "\n";

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <initializer_list>
 #include <stdexcept>
 #include <string>
 
@@ -58,5 +59,26 @@ class Args {
   int i_ = 0;
   std::string arg_;
 };
+
+// For a tool that looks its options up by name (its own arg(argc, argv, "--seed", "1")): checks
+// the whole command line first. -h or --help prints the usage on stdout and exits 0; every other
+// word must be an option of `values` followed by its value, or one of `flags`; else it throws
+// std::invalid_argument ("unknown option '--x'", "--seed needs a value").
+inline void checkOptions(int argc, char** argv, const char* usage, std::initializer_list<const char*> values,
+                         std::initializer_list<const char*> flags = {}) {
+  Args args(argc, argv, usage);
+  auto in = [](const std::string& a, std::initializer_list<const char*> set) {
+    for (const char* s : set)
+      if (a == s) return true;
+    return false;
+  };
+  while (args.next()) {
+    const std::string& a = args.arg();
+    if (in(a, values))
+      args.value();
+    else if (!in(a, flags))
+      throw std::invalid_argument("unknown option '" + a + "' (--help lists the options)");
+  }
+}
 
 }  // namespace rc::cli
