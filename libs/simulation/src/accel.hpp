@@ -83,12 +83,25 @@ struct Accel {
   Aabb bounds;
 
   void build(const std::vector<Primitive>& primitives);
-  bool closest(const Vector3d& o, const Vector3d& d, double t_max, HitRecord& rec) const;
+  // hint_kind / hint_index (both or neither): the item a nearby ray hit (kind > kTriangle:
+  // none), tested first so that the search is bounded by its distance; set to this ray's hit
+  // item (planes: none). The answer is the same as without: see closest() in accel.cpp.
+  bool closest(const Vector3d& o, const Vector3d& d, double t_max, HitRecord& rec,
+               std::uint32_t* hint_kind = nullptr, std::uint32_t* hint_index = nullptr) const;
   bool closestBrute(const Vector3d& o, const Vector3d& d, double t_max, HitRecord& rec) const;
   double distance(const Vector3d& p) const;
   Hit makeHit(const Vector3d& o, const Vector3d& d, const HitRecord& rec) const;
 
   Aabb itemBounds(const Item& it) const;
+  bool validItem(std::uint32_t kind, std::uint32_t index) const {
+    switch (kind) {
+      case kBox: return index < boxes.size();
+      case kSphere: return index < spheres.size();
+      case kCylinder: return index < cylinders.size();
+      case kTriangle: return index < triangles.size();
+      default: return false;
+    }
+  }
   double itemDistance(const Item& it, const Vector3d& p) const;
   inline bool intersectItem(const Item& it, const Ray& r, HitRecord& rec) const;
 };

@@ -132,7 +132,7 @@ Capture capture(const CaptureConfig& cfg, const std::function<void(std::int64_t)
     pan_resolution = th.pan_resolution_rad;
     if (cfg.thermal_clock_offset) clock_offset_us = std::llround(cfg.rig_truth->thermal_clock_offset_s * 1e6);
   }
-  if (wc.path) out.scan_marks = pathScanMarks(cfg.scene_file, cfg.path_file, wc.start_us);
+  if (wc.path && cfg.scan_marks) out.scan_marks = pathScanMarks(cfg.scene_file, cfg.path_file, wc.start_us);
 
   rc::sensors::JointFitConfig jf = cfg.joint_fit;
   if (!(jf.resolution_rad > 0)) jf.resolution_rad = rig.actuator.encoder_resolution_rad;

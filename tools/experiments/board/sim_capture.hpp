@@ -58,6 +58,7 @@ struct CaptureConfig {
   std::int64_t t_end_us = 0;
   bool beam_truth = false;  // ray-cast every beam's centre ray from the true laser pose
   int thermal_samples_per_axis = 3;  // footprint integration (thermal.hpp)
+  bool scan_marks = true;  // fill Capture::scan_marks (a dry run of the robot over the whole path)
   // The rig as assembled (replaces the rig file's mounts, chain and lenses; the file still gives
   // the actuator's limits), its thermal clock offset, pan quantisation and a real thermal sensor.
   std::optional<RigTruth> rig_truth;

@@ -31,7 +31,7 @@
 //
 // Usage: rc-experiment-victims --root REPO --seed N --out FILE.json [--sheet PNG] [--work DIR]
 //        [--scene FILE --path FILE] (a given scene instead of a generated one) [--max-s S]
-//        [--match-m M] [--sample-m M] [--frame-step N] [--thermal-samples N (3)] [--core-tracker 0|1]
+//        [--match-m M] [--sample-m M] [--frame-step N] [--thermal-samples N (3)] [--core-tracker 0|1 (0)]
 //        [--rig estimated|nominal] [--rig-seed N (1)] [--pan track|swing] [--calibrate-only]
 // Diagnostics, not the experiment: --rig nominal (the drawn rig simulated and fused: an exact
 // calibration, as the demo's simulator and components run), --pan swing (the demo's former free
@@ -779,7 +779,7 @@ void applyStudyArgs(int argc, char** argv, fu::VictimTrackerConfig& t) {
 const char* kUsage =
     "usage: rc-experiment-victims --root REPO --seed N --out FILE.json [--sheet PNG] [--work DIR]\n"
     "         [--scene FILE --path FILE] [--max-s S] [--match-m M (1.0)] [--sample-m M (0.04)]\n"
-    "         [--frame-step N (2)] [--thermal-samples N (3)] [--core-tracker 0|1 (1)]\n"
+    "         [--frame-step N (2)] [--thermal-samples N (3)] [--core-tracker 0|1 (0)]\n"
     "         [--rig estimated|nominal] [--rig-seed N (1)] [--pan track|swing] [--calibrate-only]\n"
     "       rc-experiment-victims --replay DIR --seed N [--out FILE.json] [--sheet PNG] [study options]\n"
     "One generated building (rc::sim::generateBuilding, seed N) or a given scene and path, the shipped\n"
@@ -790,6 +790,8 @@ const char* kUsage =
     "  --max-s S          stop after S simulated seconds (default: the path's end + 10 s)\n"
     "  --rig nominal      diagnostic: the drawn rig simulated and fused (an exact calibration)\n"
     "  --pan swing        diagnostic: the demo's former free swing instead of the tracking pan\n"
+    "  --core-tracker 1   also run the fusion's own victim tracker during the run and check that\n"
+    "                     this tool's replay of it gives the same victims (diag.replay_equals_core)\n"
     "  --calibrate-only   fill the work folder's calibration cache and stop\n"
     "Study options (the shipped victim rules by default): --min-mean-c C --max-mean-c C --max-peak-c C\n"
     "  --min-points N --min-extent M --cluster-radius M --body-cold-margin C --body-grow M\n"
@@ -872,6 +874,7 @@ int main(int argc, char** argv) {
       cc.rig_file = root + "/etc/rigs/rotating.conf";
       cc.seed = seed;
       cc.rgb_fps = 0;  // colour plays no part in finding victims
+      cc.scan_marks = false;  // unused here (the run's end comes from its own dry run below)
       // Rays per thermal pixel per axis (the sensor's footprint; the simulator component's is 3).
       cc.thermal_samples_per_axis = std::stoi(arg(argc, argv, "--thermal-samples", "3"));
       auto rig_keys = rc::geometry::PropertiesFile::load(cc.rig_file);
@@ -993,9 +996,9 @@ int main(int argc, char** argv) {
           const fu::LaserRig rig = ex::fusionLaserRig(prig, cap.spec);
           fu::StreamFusionConfig cfg = shipped;
           cfg.victims = tcfg;
-          // --core-tracker 0: the component's own tracker off (per-sweep detection without the
+          // --core-tracker 0 (default): the component's own tracker off (per-sweep detection without the
           // body, cheap); this tool's replay of the same tracker gives the victims either way.
-          if (arg(argc, argv, "--core-tracker", "1") == "0") {
+          if (arg(argc, argv, "--core-tracker", "0") == "0") {
             cfg.victims.evidence_sweeps = 0;
             cfg.victims.detection.body.enabled = false;
           }
@@ -1130,7 +1133,7 @@ int main(int argc, char** argv) {
         same = core_victims[i].id == check.found[i].v.id;
         worst = std::max(worst, (core_victims[i].centroid - check.found[i].v.centroid).norm());
       }
-      if (arg(argc, argv, "--core-tracker", "1") != "0")
+      if (arg(argc, argv, "--core-tracker", "0") != "0")
         diag.set("replay_equals_core", same && worst < 1e-6).set("replay_vs_core_max_m", worst);
     }
     Evaluation ev = evaluated ? std::move(*evaluated) : evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m, items);
