@@ -23,6 +23,7 @@
 #include "board_echoes.hpp"
 #include "sim_capture.hpp"
 
+#include <rc/cli/args.hpp>
 #include <rc/io/json.hpp>
 
 #include <rc/fusion/fusion.hpp>
@@ -275,6 +276,11 @@ void setScore(rc::io::Json& j, const std::string& p, const Score& s, const Regis
 
 int main(int argc, char** argv) {
   try {
+    rc::cli::checkOptions(argc, argv,
+                          "usage: rc-experiment-board --root REPO --out FILE.json [--png FILE.png] [--seed N]\n"
+                          "                           [--rig etc/rigs/rotating-board.conf]\n"
+                          "The thermography paper's board experiment in process (docs/fusion.md).\n",
+                          {"--root", "--out", "--png", "--seed", "--rig"});
     const std::string root = arg(argc, argv, "--root", ".");
     const std::string out_path = arg(argc, argv, "--out", "");
     const std::string png = arg(argc, argv, "--png", "");

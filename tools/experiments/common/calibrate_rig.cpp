@@ -54,7 +54,13 @@ int main(int argc, char** argv) {
     int bundle_points = -1;    // --pan-bundle-points N (SimCalibrationConfig::pan_bundle_points)
     int thermal_views = -1;    // --thermal-views N (SimCalibrationConfig::thermal_views)
     double prior_tilt = -1, prior_shift = -1;  // --pan-prior TILT_RAD SHIFT_M (0 0: none; default SimCalibrationConfig's)
-    rc::cli::Args args(argc, argv);
+    static const char* const kUsage =
+        "usage: rc-experiment-rig --root REPO [--rig etc/rigs/rotating.conf] [--seed N] [--no-rgb] [--out FILE.json]\n"
+        "         [--diag-exact-chain] [--diag-true-thermal-lens] [--thermal-views N] [--pan-bundle-points N]\n"
+        "         [--pan-prior TILT_RAD SHIFT_M] [--rig-only]\n"
+        "The simulated rig of a seed as assembled and as the project's calibration estimates it, with the\n"
+        "estimate's errors against the truth (the header of calibrate_rig.cpp says what each option does).\n";
+    rc::cli::Args args(argc, argv, kUsage);
     while (args.next()) {
       const std::string& a = args.arg();
       auto value = [&] { return args.value(); };

@@ -24,6 +24,7 @@
 //
 // --calibration estimated (default): the robot is the rig file's rig as assembled for the seed and
 // the fusion uses the rig its calibration estimates; rig-file: both use the rig file (exact).
+#include <rc/cli/args.hpp>
 #include <rc/fusion/stream_fusion.hpp>
 #include <rc/geometry/kinematics.hpp>
 #include <rc/geometry/rig.hpp>
@@ -213,6 +214,19 @@ Taken takeSweep(const std::string& root, const std::string& rig_file, const Pose
 }  // namespace
 
 int main(int argc, char** argv) {
+  static const char* const kUsage =
+      "usage: rc-experiment-corridor --root REPO --out FILE.json [--clouds DIR] [--rig FILE] [--seed N]\n"
+      "         [--voxel M (0.03)] [--calibration estimated|...] [--pan track|swing|fixed] [--pan-deg D]\n"
+      "         [--pan-sweep-deg D] [--pan-speed-deg-s D] [--max-range M (6)] [--diag-true-chain 0|1]\n"
+      "The corridor experiment in process (tests/experiments/experiment_corridor.py drives it).\n";
+  try {
+    rc::cli::checkOptions(argc, argv, kUsage,
+                          {"--root", "--out", "--clouds", "--rig", "--seed", "--voxel", "--calibration", "--pan-deg",
+                           "--pan", "--diag-true-chain", "--pan-sweep-deg", "--pan-speed-deg-s", "--max-range"});
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rc-experiment-corridor: %s\n", e.what());
+    return 2;
+  }
   std::string root = ".", out, clouds, rig_file;
   uint64_t seed = 1;
   double voxel = 0.03, max_range = 6.0;

@@ -8,6 +8,7 @@
 //                          [--stride N] [--sub-rays N] [--speed RAD_S]   (fused sweeps for tests)
 #include "sim_sweeps.hpp"
 
+#include <rc/cli/args.hpp>
 #include <rc/mapping/mapper.hpp>
 #include <rc/mapping/render.hpp>
 #include <rc/io/json.hpp>
@@ -17,6 +18,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -195,6 +197,14 @@ int generate(const Args& a) {
 
 }  // namespace
 
+const char* kUsage =
+    "usage: rc-experiment-lab-room --repo ROOT --out FILE.json --png FILE.png [--cache DIR] [--runs 24,31]\n"
+    "                              [--modes icp,odometry,icp_odometry,icp_odometry_loop] [--seed N] [--quick]\n"
+    "                              [--no-turn-test]\n"
+    "       rc-experiment-lab-room generate --repo ROOT --run 24|31 --dir DIR [--max-scans N]\n"
+    "                              [--stride N] [--sub-rays N] [--speed RAD_S]   (fused sweeps for tests)\n"
+    "The cost-efficient paper's lab-room runs mapped in the four modes, against the simulator's truth.\n";
+
 int main(int argc, char** argv) {
   try {
     Args a;
@@ -203,8 +213,16 @@ int main(int argc, char** argv) {
     if (gen) first = 2;
     for (int i = first; i < argc; ++i) {
       std::string k = argv[i];
+      if (k == "-h" || k == "--help") {
+        std::fputs(kUsage, stdout);
+        return 0;
+      }
       if (k.rfind("--", 0) != 0) throw std::invalid_argument("unexpected argument '" + k + "'");
       k = k.substr(2);
+      static const char* const kKeys[] = {"cache", "dir", "max-scans", "modes", "out", "png", "repo", "run",
+                                          "runs", "seed", "speed", "stride", "sub-rays", "quick", "no-turn-test"};
+      if (std::find(std::begin(kKeys), std::end(kKeys), k) == std::end(kKeys))
+        throw std::invalid_argument("unknown option '--" + k + "' (--help lists the options)");
       if (k == "quick" || k == "no-turn-test") {
         a.kv[k] = "1";
         continue;

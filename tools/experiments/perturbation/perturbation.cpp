@@ -6,6 +6,7 @@
 // Success: within 2 deg and 5 cm of the truth.
 #include "sweep_sim.hpp"
 
+#include <rc/cli/args.hpp>
 #include <rc/io/json.hpp>
 #include <rc/io/pcd.hpp>
 
@@ -73,6 +74,16 @@ double successRate(const Pyramid& py, Method m, const Eigen::Matrix4d& truth, in
 }  // namespace
 
 int main(int argc, char** argv) {
+  static const char* const kUsage =
+      "usage: rc-experiment-perturbation [--scene FILE (etc/scenes/lab-room.scene)] [--real FILE]\n"
+      "         [--trials N (100)] [--threads N (2)] [--out FILE.json]\n"
+      "Registration's success rate against random start perturbations (docs/registration.md).\n";
+  try {
+    rc::cli::checkOptions(argc, argv, kUsage, {"--scene", "--real", "--trials", "--threads", "--out"});
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rc-experiment-perturbation: %s\n", e.what());
+    return 2;
+  }
   std::string scene_path = "etc/scenes/lab-room.scene", real, out;
   int trials = 100, threads = 2;
   for (int i = 1; i + 1 < argc; i += 2) {

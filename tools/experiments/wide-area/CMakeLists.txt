@@ -4,5 +4,5 @@
 # victims are accumulated in.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 add_executable(rc-experiment-wide-area wide_area.cpp)
-target_link_libraries(rc-experiment-wide-area PRIVATE rc_exp_rig rc_io rc_exp_capture rc_fusion rc_mapping opencv_core opencv_imgproc opencv_imgcodecs)
+target_link_libraries(rc-experiment-wide-area PRIVATE rc_cli rc_exp_rig rc_io rc_exp_capture rc_fusion rc_mapping opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(rc-experiment-wide-area PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -44,6 +44,7 @@
 #include "sim_fusion.hpp"
 #include "turbo.hpp"
 
+#include <rc/cli/args.hpp>
 #include <rc/calibration/extrinsics.hpp>
 #include <rc/io/json.hpp>
 
@@ -135,6 +136,17 @@ struct TopView {
 
 int main(int argc, char** argv) {
   try {
+    rc::cli::checkOptions(
+        argc, argv,
+        "usage: rc-experiment-wide-area --root REPO --out FILE.json [--top PNG] [--binarised PNG] [--seed N]\n"
+        "         [--rig etc/rigs/rotating-wide-area.conf] [--path FILE] [--match-m M] [--max-s S]\n"
+        "         [--diag-exact 0|1] [--diag-true-chain 0|1] [--diag-true-placement 0|1]\n"
+        "  studies: [--mapper-mode icp_odometry_loop|icp_odometry|odometry|icp] [--body-cold-margin C]\n"
+        "           [--body-grow M] [--body-top-margin M]\n"
+        "The wide-area experiment in process (the header of wide_area.cpp says what each key measures).\n",
+        {"--root", "--out", "--top", "--binarised", "--seed", "--match-m", "--path", "--rig", "--diag-exact",
+         "--diag-true-chain", "--diag-true-placement", "--mapper-mode", "--max-s", "--body-cold-margin", "--body-grow",
+         "--body-top-margin"});
     const std::string root = arg(argc, argv, "--root", ".");
     const std::string out_path = arg(argc, argv, "--out", "");
     const std::string top_png = arg(argc, argv, "--top", "");
