@@ -207,12 +207,19 @@ ThermalCoverageResult thermalCoverage(const std::vector<float>& xyz, const std::
       const int rb = int(std::ceil(ang / cfg.depth_bin_rad));
       const int ra = int(std::ceil(ang / std::max(std::cos(el), 0.05) / cfg.depth_bin_rad));
       const int a0 = bin_az(az), e0 = bin_el(el);
+      // The azimuth bins a0 - ra .. a0 + ra, wrapped round (stepped, not divided per bin; a disc
+      // that wraps round the whole row covers each bin once: the minimum is the same).
+      const int a_first = 2 * ra + 1 >= n_az ? 0 : ((a0 - ra) % n_az + n_az) % n_az;
+      const int a_count = std::min(2 * ra + 1, n_az);
+      const float rf = float(r);
       for (int de = -rb; de <= rb; ++de) {
         const int e = e0 + de;
         if (e < 0 || e >= n_el) continue;
-        for (int da = -ra; da <= ra; ++da) {
-          float& z = depth[size_t(e) * n_az + size_t(((a0 + da) % n_az + n_az) % n_az)];
-          z = std::min(z, float(r));
+        float* row = depth.data() + size_t(e) * n_az;
+        int a = a_first;
+        for (int k = 0; k < a_count; ++k) {
+          row[a] = std::min(row[a], rf);
+          if (++a == n_az) a = 0;
         }
       }
     }

@@ -235,30 +235,13 @@ void Accel::build(const std::vector<Primitive>& primitives) {
   for (const auto& w : work) items.push_back(w.item);
 }
 
-bool Accel::closest(const Vector3d& o, const Vector3d& d, double t_max, HitRecord& rec,
-                    std::uint32_t* hint_kind, std::uint32_t* hint_index) const {
+bool Accel::closest(const Vector3d& o, const Vector3d& d, double t_max, HitRecord& rec) const {
   Ray r{o, d, d.cwiseInverse()};
   // A hit at exactly t_max is kept (t in (0, t_max]): search slightly past it.
   rec = {std::nextafter(t_max, kInf), 0, 0, -1};
-  // The hint: if the item a nearby ray hit is hit by this one at t_h, nothing beyond t_h can be
-  // the answer, so the search starts with the bound just past t_h (the hint itself not taken).
-  // The answer is unchanged: the traversal below visits the nodes in an order that does not
-  // depend on the bound (a node's entry distance does not), it skips only nodes entered beyond
-  // the bound, and it keeps the first item in that order at the least distance t*; every node
-  // holding an item at t* <= t_h is entered before the bound, so is visited either way, and
-  // items are tested against the bound with the same strict comparison. Ties at t* resolve the
-  // same; the hint item is tested again in its place.
-  if (hint_kind && validItem(*hint_kind, *hint_index)) {
-    HitRecord h = rec;
-    if (intersectItem(Item{*hint_kind, *hint_index}, r, h)) rec.t = std::nextafter(h.t, kInf);
-  }
   bool found = false;
   for (std::size_t i = 0; i < planes.size(); ++i)
     found |= intersectPlane(planes[i], r, rec, static_cast<std::uint32_t>(i));
-  if (hint_kind) {
-    // Set below from the answer; a plane or no hit leaves no hint.
-    *hint_kind = ~0u;
-  }
   if (nodes.empty()) return found && rec.t <= t_max;
   std::uint32_t stack[kStackSize];
   int sp = 0;
@@ -302,10 +285,6 @@ bool Accel::closest(const Vector3d& o, const Vector3d& d, double t_max, HitRecor
       }
     }
     if (!next) break;
-  }
-  if (hint_kind && found && rec.kind <= kTriangle) {
-    *hint_kind = rec.kind;
-    *hint_index = rec.index;
   }
   return found && rec.t <= t_max;
 }

@@ -83,25 +83,12 @@ struct Accel {
   Aabb bounds;
 
   void build(const std::vector<Primitive>& primitives);
-  // hint_kind / hint_index (both or neither): the item a nearby ray hit (kind > kTriangle:
-  // none), tested first so that the search is bounded by its distance; set to this ray's hit
-  // item (planes: none). The answer is the same as without: see closest() in accel.cpp.
-  bool closest(const Vector3d& o, const Vector3d& d, double t_max, HitRecord& rec,
-               std::uint32_t* hint_kind = nullptr, std::uint32_t* hint_index = nullptr) const;
+  bool closest(const Vector3d& o, const Vector3d& d, double t_max, HitRecord& rec) const;
   bool closestBrute(const Vector3d& o, const Vector3d& d, double t_max, HitRecord& rec) const;
   double distance(const Vector3d& p) const;
   Hit makeHit(const Vector3d& o, const Vector3d& d, const HitRecord& rec) const;
 
   Aabb itemBounds(const Item& it) const;
-  bool validItem(std::uint32_t kind, std::uint32_t index) const {
-    switch (kind) {
-      case kBox: return index < boxes.size();
-      case kSphere: return index < spheres.size();
-      case kCylinder: return index < cylinders.size();
-      case kTriangle: return index < triangles.size();
-      default: return false;
-    }
-  }
   double itemDistance(const Item& it, const Vector3d& p) const;
   inline bool intersectItem(const Item& it, const Ray& r, HitRecord& rec) const;
 };
@@ -124,7 +111,8 @@ inline bool intersectBox(const BoxItem& b, const Ray& r, HitRecord& rec, std::ui
       if (std::abs(o[i]) > b.half[i]) return false;
       continue;
     }
-    const double inv = 1.0 / d[i];
+    // An aligned box has the ray's own direction: its reciprocal is the ray's (the same division).
+    const double inv = b.aligned ? r.inv[i] : 1.0 / d[i];
     double t0 = (-b.half[i] - o[i]) * inv, t1 = (b.half[i] - o[i]) * inv;
     int f0 = 2 * i, f1 = 2 * i + 1;  // entering through -h when moving in +i
     if (inv < 0) {

@@ -96,7 +96,7 @@ Eigen::Vector3d SimulatedLaser::subRayDirection(int i, int k) const {
 }
 
 BeamReturn SimulatedLaser::measure(const rc::geometry::Isometry3d& T_world_laser, int i,
-                                   std::int64_t stamp_us, Scene::CastHint* hint) const {
+                                   std::int64_t stamp_us) const {
   struct Sub {
     double r, e, e_int;
     int prim;
@@ -111,7 +111,7 @@ BeamReturn SimulatedLaser::measure(const rc::geometry::Isometry3d& T_world_laser
   const auto& materials = scene_->materials();
   for (int k = 0; k < static_cast<int>(offsets_.size()); ++k) {
     const Eigen::Vector3d d = R * subRayDirection(i, k);
-    const auto hit = hint ? scene_->cast(o, d, t_max, *hint) : scene_->cast(o, d, t_max);
+    const auto hit = scene_->cast(o, d, t_max);
     if (!hit) continue;
     const double cos_inc = std::max(0.0, -hit->normal.dot(d));
     const double rho = materials[hit->material].reflectivity;
@@ -223,7 +223,6 @@ void SimulatedLaser::scan(std::int64_t stamp_us, const PoseAtFn& T_world_laser_a
     }
   }
   int seg = 0;
-  Scene::CastHint hint;  // neighbouring beams and sub-rays mostly hit the same surface
   for (int i = 0; i < n; ++i) {
     rc::geometry::Isometry3d T;
     if (K == 0) {
@@ -234,7 +233,7 @@ void SimulatedLaser::scan(std::int64_t stamp_us, const PoseAtFn& T_world_laser_a
       T = rc::geometry::interpolate(samples[seg], samples[seg + 1],
                                     span > 0 ? (i - at[seg]) / span : 0.0);
     }
-    const BeamReturn b = measure(T, i, stamp_us, &hint);
+    const BeamReturn b = measure(T, i, stamp_us);
     ranges_m[i] = b.range_m;
     if (intensities) intensities[i] = b.intensity;
     if (echoes.counts) {
@@ -250,9 +249,8 @@ void SimulatedLaser::scan(std::int64_t stamp_us, const PoseAtFn& T_world_laser_a
 
 void SimulatedLaser::scan(std::int64_t stamp_us, const rc::geometry::Isometry3d& T_world_laser,
                           float* ranges_m, float* intensities) const {
-  Scene::CastHint hint;
   for (int i = 0; i < model_.beams; ++i) {
-    const BeamReturn b = measure(T_world_laser, i, stamp_us, &hint);
+    const BeamReturn b = measure(T_world_laser, i, stamp_us);
     ranges_m[i] = b.range_m;
     if (intensities) intensities[i] = b.intensity;
   }

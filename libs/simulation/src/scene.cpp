@@ -205,13 +205,6 @@ std::optional<Hit> Scene::cast(const Eigen::Vector3d& origin, const Eigen::Vecto
   return accel_->makeHit(origin, dir_unit, rec);
 }
 
-std::optional<Hit> Scene::cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir_unit,
-                               double t_max, CastHint& hint) const {
-  detail::HitRecord rec;
-  if (!(t_max > 0) || !accel_->closest(origin, dir_unit, t_max, rec, &hint.kind, &hint.index)) return std::nullopt;
-  return accel_->makeHit(origin, dir_unit, rec);
-}
-
 std::optional<Hit> Scene::castBruteForce(const Eigen::Vector3d& origin,
                                          const Eigen::Vector3d& dir_unit, double t_max) const {
   detail::HitRecord rec;

@@ -32,7 +32,7 @@
 // Usage: rc-experiment-victims --root REPO --seed N --out FILE.json [--sheet PNG] [--work DIR]
 //        [--scene FILE --path FILE] (a given scene instead of a generated one) [--max-s S]
 //        [--match-m M] [--sample-m M] [--frame-step N] [--thermal-samples N (3)] [--core-tracker 0|1 (0)]
-//        [--rig estimated|nominal] [--rig-seed N (1)] [--pan track|swing] [--calibrate-only]
+//        [--rig estimated|nominal] [--rig-seed N (1)] [--pan track|swing] [--calibrate-only] [--pipeline 0|1 (1)]
 // Diagnostics, not the experiment: --rig nominal (the drawn rig simulated and fused: an exact
 // calibration, as the demo's simulator and components run), --pan swing (the demo's former free
 // swing, -1.2..1.2 rad at 1 rad/s).
@@ -67,7 +67,13 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <thread>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -793,6 +799,7 @@ const char* kUsage =
     "  --core-tracker 1   also run the fusion's own victim tracker during the run and check that\n"
     "                     this tool's replay of it gives the same victims (diag.replay_equals_core)\n"
     "  --calibrate-only   fill the work folder's calibration cache and stop\n"
+    "  --pipeline 0|1     1 (default): simulate on a second thread ahead of the pipeline (same results)\n"
     "Study options (the shipped victim rules by default): --min-mean-c C --max-mean-c C --max-peak-c C\n"
     "  --min-points N --min-extent M --cluster-radius M --body-cold-margin C --body-grow M\n"
     "  --body-top-margin M --complete 0|1 --merge-m M --evidence-sweeps N\n";
@@ -803,7 +810,7 @@ int main(int argc, char** argv) {
   try {
     rc::cli::checkOptions(argc, argv, kUsage,
                           {"--root", "--out", "--sheet", "--replay", "--seed", "--match-m", "--sample-m", "--frame-step",
-                           "--work", "--scene", "--path", "--max-s", "--thermal-samples", "--core-tracker", "--rig",
+                           "--work", "--scene", "--path", "--max-s", "--thermal-samples", "--core-tracker", "--pipeline", "--rig",
                            "--rig-seed", "--pan", "--min-mean-c", "--max-mean-c", "--max-peak-c", "--min-points",
                            "--min-extent", "--cluster-radius", "--body-cold-margin", "--body-grow", "--body-top-margin",
                            "--complete", "--merge-m", "--evidence-sweeps"},
@@ -817,6 +824,9 @@ int main(int argc, char** argv) {
     const double match_m = std::stod(arg(argc, argv, "--match-m", "1.0"));
     const double sample_m = std::stod(arg(argc, argv, "--sample-m", "0.04"));
     const int frame_step = std::stoi(arg(argc, argv, "--frame-step", "2"));
+    // --pipeline 1 (default): the simulation runs on a second thread ahead of the pipeline (the
+    // same steps in the same order: the same results; less wall time on an idle second core).
+    const bool pipeline = arg(argc, argv, "--pipeline", "1") != "0";
     std::string work = arg(argc, argv, "--work", "");
     std::string scene_file = arg(argc, argv, "--scene", ""), path_file = arg(argc, argv, "--path", "");
     fu::StreamFusionConfig shipped;  // the library's defaults = etc/fusion.conf
@@ -1049,10 +1059,104 @@ int main(int argc, char** argv) {
         spent_fusion += t_fuse0.since() - (spent_mapper + spent_victims - inner0);
       };
       const Mark t_capture0;
-      ex::capture(cc, [&](int64_t t) {
+      std::atomic<int> sweeps_done{0};  // facts.sweeps_fused, for the progress lines
+      auto progress = [&](int64_t t) {
         std::cerr << "victims: seed " << seed << ": t = " << (t - ex::kWorldStartUs) * 1e-6 << " / " << facts.simulated_s << " s, "
-                  << facts.sweeps_fused << " sweeps\n";
-      }, step);
+                  << sweeps_done.load() << " sweeps\n";
+      };
+      auto counted_step = [&](ex::Capture& cap, int64_t t) {
+        step(cap, t);
+        sweeps_done = facts.sweeps_fused;
+      };
+      Spent spent_capture_thread;  // --pipeline 1: the simulation's own thread
+      if (pipeline) {
+        // The simulation (robot, laser, thermal rendering) on a thread of its own, a few steps
+        // ahead; this thread takes its steps in order and does the rest exactly as without.
+        struct Chunk {
+          int64_t t = 0;
+          std::vector<ex::OdomSample> odom;
+          std::vector<ex::ThermalShot> thermal;
+          std::vector<rc::sensors::Line> lines;
+        };
+        std::mutex m;
+        std::condition_variable cv;
+        std::deque<Chunk> queue;
+        bool finished = false, stop = false;
+        std::exception_ptr failure;
+        ex::Capture local;  // this thread's view of the capture: its constant fields, then each step's streams
+        bool have_local = false;
+        constexpr size_t kAhead = 20;  // steps of 0.1 s the simulation may run ahead
+        std::thread producer([&] {
+          const Mark t0;
+          try {
+            ex::capture(cc, progress, [&](ex::Capture& cap, int64_t t) {
+              Chunk c;
+              c.t = t;
+              c.odom = std::move(cap.odom);
+              c.thermal = std::move(cap.thermal);
+              c.lines = std::move(cap.lines);
+              cap.odom.clear();
+              cap.thermal.clear();
+              cap.lines.clear();
+              cap.rgb.clear();
+              std::unique_lock<std::mutex> lock(m);
+              if (!have_local) {
+                local.scene = cap.scene;
+                local.spec = cap.spec;
+                local.chain = cap.chain;
+                local.T_robot_head = cap.T_robot_head;
+                local.T_robot_rgb = cap.T_robot_rgb;
+                local.T_robot_pan = cap.T_robot_pan;
+                local.T_pan_thermal = cap.T_pan_thermal;
+                local.rgb_model = cap.rgb_model;
+                local.thermal_model = cap.thermal_model;
+                local.T_world_odom = cap.T_world_odom;
+                have_local = true;
+              }
+              cv.wait(lock, [&] { return queue.size() < kAhead || stop; });
+              if (stop) throw std::runtime_error("stopped");
+              queue.push_back(std::move(c));
+              cv.notify_all();
+            });
+          } catch (...) {
+            std::lock_guard<std::mutex> lock(m);
+            if (!stop) failure = std::current_exception();
+          }
+          std::lock_guard<std::mutex> lock(m);
+          spent_capture_thread = t0.since();
+          finished = true;
+          cv.notify_all();
+        });
+        try {
+          for (;;) {
+            Chunk c;
+            {
+              std::unique_lock<std::mutex> lock(m);
+              cv.wait(lock, [&] { return !queue.empty() || finished; });
+              if (queue.empty()) break;
+              c = std::move(queue.front());
+              queue.pop_front();
+              cv.notify_all();
+            }
+            local.odom = std::move(c.odom);
+            local.thermal = std::move(c.thermal);
+            local.lines = std::move(c.lines);
+            counted_step(local, c.t);
+          }
+        } catch (...) {
+          {
+            std::lock_guard<std::mutex> lock(m);
+            stop = true;
+            cv.notify_all();
+          }
+          producer.join();
+          throw;
+        }
+        producer.join();
+        if (failure) std::rethrow_exception(failure);
+      } else {
+        ex::capture(cc, progress, counted_step);
+      }
       now_us = cc.t_end_us;
       ex::finishSweeps(*core, cursor);
       core->process(StreamFusion::Clock::now() + std::chrono::hours(2), on_fused);
@@ -1108,7 +1212,8 @@ int main(int argc, char** argv) {
         const Spent c = t_cov0.since();
         diag.set("wall_coverage_s", c.wall_s).set("cpu_coverage_s", c.cpu_s);
       }
-      const Spent spent_capture = spent_loop - spent_truth - spent_fusion - spent_mapper - spent_victims;
+      // The capture: the rest of this thread's loop, or the simulation thread's own time.
+      const Spent spent_capture = pipeline ? spent_capture_thread : spent_loop - spent_truth - spent_fusion - spent_mapper - spent_victims;
       diag.set("wall_loop_s", spent_loop.wall_s).set("wall_truth_s", spent_truth.wall_s).set("wall_fusion_s", spent_fusion.wall_s)
           .set("wall_mapper_s", spent_mapper.wall_s).set("wall_victim_evidence_s", spent_victims.wall_s)
           .set("wall_capture_s", spent_capture.wall_s);

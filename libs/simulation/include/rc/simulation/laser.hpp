@@ -132,9 +132,8 @@ class SimulatedLaser {
   int subRayCount() const { return static_cast<int>(offsets_.size()); }
 
  private:
-  // hint: what the previous sub-ray hit (Scene::CastHint; the same returns with or without).
   BeamReturn measure(const rc::geometry::Isometry3d& T_world_laser, int i,
-                     std::int64_t stamp_us, Scene::CastHint* hint = nullptr) const;
+                     std::int64_t stamp_us) const;
 
   std::shared_ptr<const Scene> scene_;
   LaserModel model_;

@@ -185,16 +185,6 @@ class Scene {
   // Nearest surface hit with distance in (0, t_max]; dir_unit must be unit length.
   std::optional<Hit> cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir_unit,
                           double t_max) const;
-  // What the previous of a run of nearby rays hit (a laser's sub-rays and beams, a camera's
-  // neighbouring pixels): the next cast tests it first and searches only nearer. Opaque; start
-  // from a default-constructed one; it belongs to one scene.
-  struct CastHint {
-    std::uint32_t kind = ~0u, index = 0;
-  };
-  // cast() with a hint, and the hint updated to this ray's hit: exactly cast()'s answer (the
-  // hint only tightens the search; among equally near surfaces the same one is reported).
-  std::optional<Hit> cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir_unit,
-                          double t_max, CastHint& hint) const;
   // Same, by exhaustive test of every primitive (reference for tests; slow).
   std::optional<Hit> castBruteForce(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir_unit,
                                     double t_max) const;
