@@ -110,8 +110,8 @@ def main():
         results[seed] = r
         if tty:
             sys.stdout.write("\n")
-        print("victims: building %d done in %.0f s: %d victims, %d detectable, %d found, %d false, p95 %s m"
-              % (seed, r["wall_s"], r["victims_true"], r["victims_detectable"], r["detectable_found"],
+        print("victims: building %d done in %.0f s (%.0f CPU s): %d victims, %d detectable, %d found, %d false, p95 %s m"
+              % (seed, r["wall_s"], r.get("cpu_s", float("nan")), r["victims_true"], r["victims_detectable"], r["detectable_found"],
                  r["false_positives"], "-" if r["position_error_p95_m"] is None else "%.3f" % r["position_error_p95_m"]),
               flush=True)
         return r
@@ -171,6 +171,13 @@ def main():
         "latency_median_s": percentile(lats, 0.5), "latency_p95_s": percentile(lats, 0.95),
         "latency_max_s": max(lats) if lats else None,
         "wall_s_per_building_mean": sum(results[s]["wall_s"] for s in seeds) / len(seeds),
+        # What the buildings cost (each run's getrusage: every thread's CPU time, calibration included
+        # where it ran); with --replay, what the re-scoring cost.
+        "cpu_s_total": sum(results[s].get("cpu_s", 0.0) for s in seeds),
+        "cpu_s_per_building_mean": sum(results[s].get("cpu_s", 0.0) for s in seeds) / len(seeds),
+        "cpu_s_per_building_max": max(results[s].get("cpu_s", 0.0) for s in seeds),
+        "cpu_s_per_simulated_s": (sum(results[s].get("cpu_s", 0.0) for s in seeds) /
+                                  max(1e-9, sum(results[s].get("simulated_s", 0.0) for s in seeds))),
         "thermal_coverage_reachable": cov_seen / cov_cells if cov_cells else None,
         "thermal_coverage_reachable_min": min(cov_per) if cov_per else None,
         "rig": sorted({results[s].get("rig", "-") for s in seeds}),
