@@ -12,9 +12,11 @@
 // estimates it from simulated board captures of that robot (common/sim_calibration.hpp, cached in
 // the work folder as calibration-rigN.txt), rc::fusion::StreamFusion with
 // the library defaults (= etc/fusion.conf), and the desktop's mapper (rc::mapping::Mapper,
-// icp_odometry_loop, etc/mapper.conf's defaults). The reported victims are the fusion's
-// (StreamFusion::victims(), odometry frame) moved by the mapper's correction of the keyframe
-// nearest in time to the median sweep that saw each, as tools/demo.py places them.
+// icp_odometry_loop, etc/mapper.conf's defaults). The reported victims are the fusion's tracker
+// (rc::fusion::VictimTracker, StreamFusion's configuration) replayed over each sweep's evidence
+// (odometry frame; StreamFusion's own tracker gives the same and runs only with --core-tracker 1)
+// moved by the mapper's correction of the keyframe nearest in time to the median sweep that saw
+// each, as tools/demo.py places them.
 //
 // Truth, per victim (the scene's primitives vN/...): its surface sampled every --sample-m (parts'
 // faces inside another part and faces resting on the floor left out), and per sample
