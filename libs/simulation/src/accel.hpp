@@ -111,7 +111,8 @@ inline bool intersectBox(const BoxItem& b, const Ray& r, HitRecord& rec, std::ui
       if (std::abs(o[i]) > b.half[i]) return false;
       continue;
     }
-    const double inv = 1.0 / d[i];
+    // An aligned box has the ray's own direction: its reciprocal is the ray's (the same division).
+    const double inv = b.aligned ? r.inv[i] : 1.0 / d[i];
     double t0 = (-b.half[i] - o[i]) * inv, t1 = (b.half[i] - o[i]) * inv;
     int f0 = 2 * i, f1 = 2 * i + 1;  // entering through -h when moving in +i
     if (inv < 0) {

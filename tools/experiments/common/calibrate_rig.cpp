@@ -57,7 +57,13 @@ int main(int argc, char** argv) {
     int pan_outline = -1;      // --pan-outline 0|1 (SimCalibrationConfig::pan_outline)
     double outline_sigma_m = -1, outline_sigma_rad = -1;  // --pan-outline-sigma M RAD
     double prior_tilt = -1, prior_shift = -1;  // --pan-prior TILT_RAD SHIFT_M (0 0: none; default SimCalibrationConfig's)
-    rc::cli::Args args(argc, argv);
+    static const char* const kUsage =
+        "usage: rc-experiment-rig --root REPO [--rig etc/rigs/rotating.conf] [--seed N] [--no-rgb] [--out FILE.json]\n"
+        "         [--diag-exact-chain] [--diag-true-thermal-lens] [--thermal-views N] [--pan-bundle-points N]\n"
+        "         [--pan-prior TILT_RAD SHIFT_M] [--rig-only]\n"
+        "The simulated rig of a seed as assembled and as the project's calibration estimates it, with the\n"
+        "estimate's errors against the truth (the header of calibrate_rig.cpp says what each option does).\n";
+    rc::cli::Args args(argc, argv, kUsage);
     while (args.next()) {
       const std::string& a = args.arg();
       auto value = [&] { return args.value(); };

@@ -12,9 +12,11 @@
 // estimates it from simulated board captures of that robot (common/sim_calibration.hpp, cached in
 // the work folder as calibration-rigN.txt), rc::fusion::StreamFusion with
 // the library defaults (= etc/fusion.conf), and the desktop's mapper (rc::mapping::Mapper,
-// icp_odometry_loop, etc/mapper.conf's defaults). The reported victims are the fusion's
-// (StreamFusion::victims(), odometry frame) moved by the mapper's correction of the keyframe
-// nearest in time to the median sweep that saw each, as tools/demo.py places them.
+// icp_odometry_loop, etc/mapper.conf's defaults). The reported victims are the fusion's tracker
+// (rc::fusion::VictimTracker, StreamFusion's configuration) replayed over each sweep's evidence
+// (odometry frame; StreamFusion's own tracker gives the same and runs only with --core-tracker 1)
+// moved by the mapper's correction of the keyframe nearest in time to the median sweep that saw
+// each, as tools/demo.py places them.
 //
 // Truth, per victim (the scene's primitives vN/...): its surface sampled every --sample-m (parts'
 // faces inside another part and faces resting on the floor left out), and per sample
@@ -31,8 +33,8 @@
 //
 // Usage: rc-experiment-victims --root REPO --seed N --out FILE.json [--sheet PNG] [--work DIR]
 //        [--scene FILE --path FILE] (a given scene instead of a generated one) [--max-s S]
-//        [--match-m M] [--sample-m M] [--frame-step N] [--thermal-samples N (3)] [--core-tracker 0|1]
-//        [--rig estimated|nominal] [--rig-seed N (1)] [--pan track|swing] [--calibrate-only]
+//        [--match-m M] [--sample-m M] [--frame-step N] [--thermal-samples N (3)] [--core-tracker 0|1 (0)]
+//        [--rig estimated|nominal] [--rig-seed N (1)] [--pan track|swing] [--calibrate-only] [--pipeline 0|1 (1)]
 // Diagnostics, not the experiment: --rig nominal (the drawn rig simulated and fused: an exact
 // calibration, as the demo's simulator and components run), --pan swing (the demo's former free
 // swing, -1.2..1.2 rad at 1 rad/s).
@@ -49,6 +51,7 @@
 #include "turbo.hpp"
 #include "sim_rig.hpp"
 
+#include <rc/cli/args.hpp>
 #include <rc/fusion/stream_fusion.hpp>
 #include <rc/fusion/thermal_coverage.hpp>
 #include <rc/geometry/rig.hpp>
@@ -66,7 +69,13 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <thread>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -75,6 +84,9 @@
 #include <optional>
 #include <sstream>
 #include <variant>
+
+#include <sys/resource.h>
+#include <time.h>
 
 namespace fu = rc::fusion;
 namespace ex = rc::experiments;
@@ -95,6 +107,30 @@ std::string arg(int argc, char** argv, const std::string& key, const std::string
     if (argv[i] == key) return argv[i + 1];
   return def;
 }
+
+// Wall and CPU time (the calling thread's) spent on a piece of work: diag.wall_*_s, diag.cpu_*_s.
+struct Spent {
+  double wall_s = 0, cpu_s = 0;
+  Spent& operator+=(const Spent& o) {
+    wall_s += o.wall_s;
+    cpu_s += o.cpu_s;
+    return *this;
+  }
+  Spent operator-(const Spent& o) const { return {wall_s - o.wall_s, cpu_s - o.cpu_s}; }
+  Spent operator+(const Spent& o) const { return {wall_s + o.wall_s, cpu_s + o.cpu_s}; }
+};
+double threadCpuS() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+struct Mark {
+  std::chrono::steady_clock::time_point wall = std::chrono::steady_clock::now();
+  double cpu = threadCpuS();
+  Spent since() const {
+    return {std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count(), threadCpuS() - cpu};
+  }
+};
 
 constexpr double kDetectRangeM = 8.0;      // issue 15: a thermal frame sees a victim at <= 8 m
                                            // and <= 45 deg incidence (rc::io::kThermalMaxGlancingRad)
@@ -748,10 +784,39 @@ void applyStudyArgs(int argc, char** argv, fu::VictimTrackerConfig& t) {
   t.evidence_sweeps = size_t(num("--evidence-sweeps", double(t.evidence_sweeps)));
 }
 
+const char* kUsage =
+    "usage: rc-experiment-victims --root REPO --seed N --out FILE.json [--sheet PNG] [--work DIR]\n"
+    "         [--scene FILE --path FILE] [--max-s S] [--match-m M (1.0)] [--sample-m M (0.04)]\n"
+    "         [--frame-step N (2)] [--thermal-samples N (3)] [--core-tracker 0|1 (0)]\n"
+    "         [--rig estimated|nominal] [--rig-seed N (1)] [--pan track|swing] [--calibrate-only]\n"
+    "       rc-experiment-victims --replay DIR --seed N [--out FILE.json] [--sheet PNG] [study options]\n"
+    "One generated building (rc::sim::generateBuilding, seed N) or a given scene and path, the shipped\n"
+    "victim pipeline in one process, scored against the building's truth (docs/victims.md).\n"
+    "  --root REPO        the project (etc/rigs/rotating.conf, etc/scenes/calib-board.scene)\n"
+    "  --work DIR         the building's scene and path, the cached calibration, and the run's\n"
+    "                     replay file, evidence and map (for --replay)\n"
+    "  --max-s S          stop after S simulated seconds (default: the path's end + 10 s)\n"
+    "  --rig nominal      diagnostic: the drawn rig simulated and fused (an exact calibration)\n"
+    "  --pan swing        diagnostic: the demo's former free swing instead of the tracking pan\n"
+    "  --core-tracker 1   also run the fusion's own victim tracker during the run and check that\n"
+    "                     this tool's replay of it gives the same victims (diag.replay_equals_core)\n"
+    "  --calibrate-only   fill the work folder's calibration cache and stop\n"
+    "  --pipeline 0|1     1 (default): simulate on a second thread ahead of the pipeline (same results)\n"
+    "Study options (the shipped victim rules by default): --min-mean-c C --max-mean-c C --max-peak-c C\n"
+    "  --min-points N --min-extent M --cluster-radius M --body-cold-margin C --body-grow M\n"
+    "  --body-top-margin M --complete 0|1 --merge-m M --evidence-sweeps N\n";
+
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
+    rc::cli::checkOptions(argc, argv, kUsage,
+                          {"--root", "--out", "--sheet", "--replay", "--seed", "--match-m", "--sample-m", "--frame-step",
+                           "--work", "--scene", "--path", "--max-s", "--thermal-samples", "--core-tracker", "--pipeline", "--rig",
+                           "--rig-seed", "--pan", "--min-mean-c", "--max-mean-c", "--max-peak-c", "--min-points",
+                           "--min-extent", "--cluster-radius", "--body-cold-margin", "--body-grow", "--body-top-margin",
+                           "--complete", "--merge-m", "--evidence-sweeps"},
+                          {"--calibrate-only"});
     const auto wall0 = std::chrono::steady_clock::now();
     const std::string root = arg(argc, argv, "--root", ".");
     const std::string out_path = arg(argc, argv, "--out", "");
@@ -761,6 +826,9 @@ int main(int argc, char** argv) {
     const double match_m = std::stod(arg(argc, argv, "--match-m", "1.0"));
     const double sample_m = std::stod(arg(argc, argv, "--sample-m", "0.04"));
     const int frame_step = std::stoi(arg(argc, argv, "--frame-step", "2"));
+    // --pipeline 1 (default): the simulation runs on a second thread ahead of the pipeline (the
+    // same steps in the same order: the same results; less wall time on an idle second core).
+    const bool pipeline = arg(argc, argv, "--pipeline", "1") != "0";
     std::string work = arg(argc, argv, "--work", "");
     std::string scene_file = arg(argc, argv, "--scene", ""), path_file = arg(argc, argv, "--path", "");
     fu::StreamFusionConfig shipped;  // the library's defaults = etc/fusion.conf
@@ -818,6 +886,7 @@ int main(int argc, char** argv) {
       cc.rig_file = root + "/etc/rigs/rotating.conf";
       cc.seed = seed;
       cc.rgb_fps = 0;  // colour plays no part in finding victims
+      cc.scan_marks = false;  // unused here (the run's end comes from its own dry run below)
       // Rays per thermal pixel per axis (the sensor's footprint; the simulator component's is 3).
       cc.thermal_samples_per_axis = std::stoi(arg(argc, argv, "--thermal-samples", "3"));
       auto rig_keys = rc::geometry::PropertiesFile::load(cc.rig_file);
@@ -906,16 +975,14 @@ int main(int argc, char** argv) {
       };
       std::vector<MapSample> map_samples;
       std::vector<float> thresholds;
-      // Where the wall time goes (diag.wall_*_s): the truth's visibility checks, fusion (feeding
+      // Where the time goes (diag.wall_*_s, and this thread's CPU time diag.cpu_*_s): the truth's visibility checks, fusion (feeding
       // StreamFusion, its processing), the victim evidence and the tracker, the mapper; the
       // capture (the simulated robot, the laser and the thermal rendering) is the rest.
-      using Clock = std::chrono::steady_clock;
-      double wall_truth = 0, wall_fusion = 0, wall_mapper = 0, wall_victims = 0;
-      auto since = [](Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+      Spent spent_truth, spent_fusion, spent_mapper, spent_victims;
       std::vector<Eigen::Isometry3d> path_true;  // the true robot pose every 0.25 s (thermal coverage)
       int64_t next_pose_us = INT64_MIN;
       auto on_fused = [&](const fu::FusedCloud& c) {
-        const auto tv = Clock::now();
+        const Mark tv;
         ++facts.sweeps_fused;
         facts.points += long(c.size());
         thresholds.push_back(c.hot_threshold_c);
@@ -929,10 +996,10 @@ int main(int argc, char** argv) {
           ms.t.push_back(has_t ? c.temperature_c[i] : NAN);
         }
         map_samples.push_back(std::move(ms));
-        wall_victims += since(tv);
-        const auto tm = Clock::now();
+        spent_victims += tv.since();
+        const Mark tm;
         mapper.addSweep(ex::mappingSweep(c));
-        wall_mapper += since(tm);
+        spent_mapper += tm.since();
       };
       const double cos_det = std::cos(rc::io::kThermalMaxGlancingRad), cos_vis = std::cos(kVisibleIncidenceDeg * M_PI / 180);
       auto step = [&](ex::Capture& cap, int64_t t) {
@@ -941,9 +1008,9 @@ int main(int argc, char** argv) {
           const fu::LaserRig rig = ex::fusionLaserRig(prig, cap.spec);
           fu::StreamFusionConfig cfg = shipped;
           cfg.victims = tcfg;
-          // --core-tracker 0: the component's own tracker off (per-sweep detection without the
+          // --core-tracker 0 (default): the component's own tracker off (per-sweep detection without the
           // body, cheap); this tool's replay of the same tracker gives the victims either way.
-          if (arg(argc, argv, "--core-tracker", "1") == "0") {
+          if (arg(argc, argv, "--core-tracker", "0") == "0") {
             cfg.victims.evidence_sweeps = 0;
             cfg.victims.detection.body.enabled = false;
           }
@@ -955,7 +1022,7 @@ int main(int argc, char** argv) {
             path_true.push_back(o.T_world_robot_true);
             next_pose_us = o.stamp_us + 250'000;
           }
-        const auto t_truth0 = Clock::now();
+        const Mark t_truth0;
         // Truth: what each thermal frame saw of each victim.
         for (const auto& f : cap.thermal) {
           const int fi = frames++;
@@ -987,21 +1054,115 @@ int main(int argc, char** argv) {
             if (v.first_seen_us < 0 && v.area > 0 && seen_now / v.area >= kFirstSeenShare) v.first_seen_us = f.exposure_us;
           }
         }
-        wall_truth += since(t_truth0);
-        const auto t_fuse0 = Clock::now();
-        const double inner0 = wall_mapper + wall_victims;
+        spent_truth += t_truth0.since();
+        const Mark t_fuse0;
+        const Spent inner0 = spent_mapper + spent_victims;
         ex::feedStreamFusion(*core, cap, prig.thermal_model, cursor, false, on_fused);
-        wall_fusion += since(t_fuse0) - (wall_mapper + wall_victims - inner0);
+        spent_fusion += t_fuse0.since() - (spent_mapper + spent_victims - inner0);
       };
-      const auto t_capture0 = Clock::now();
-      ex::capture(cc, [&](int64_t t) {
+      const Mark t_capture0;
+      std::atomic<int> sweeps_done{0};  // facts.sweeps_fused, for the progress lines
+      auto progress = [&](int64_t t) {
         std::cerr << "victims: seed " << seed << ": t = " << (t - ex::kWorldStartUs) * 1e-6 << " / " << facts.simulated_s << " s, "
-                  << facts.sweeps_fused << " sweeps\n";
-      }, step);
+                  << sweeps_done.load() << " sweeps\n";
+      };
+      auto counted_step = [&](ex::Capture& cap, int64_t t) {
+        step(cap, t);
+        sweeps_done = facts.sweeps_fused;
+      };
+      Spent spent_capture_thread;  // --pipeline 1: the simulation's own thread
+      if (pipeline) {
+        // The simulation (robot, laser, thermal rendering) on a thread of its own, a few steps
+        // ahead; this thread takes its steps in order and does the rest exactly as without.
+        struct Chunk {
+          int64_t t = 0;
+          std::vector<ex::OdomSample> odom;
+          std::vector<ex::ThermalShot> thermal;
+          std::vector<rc::sensors::Line> lines;
+        };
+        std::mutex m;
+        std::condition_variable cv;
+        std::deque<Chunk> queue;
+        bool finished = false, stop = false;
+        std::exception_ptr failure;
+        ex::Capture local;  // this thread's view of the capture: its constant fields, then each step's streams
+        bool have_local = false;
+        constexpr size_t kAhead = 20;  // steps of 0.1 s the simulation may run ahead
+        std::thread producer([&] {
+          const Mark t0;
+          try {
+            ex::capture(cc, progress, [&](ex::Capture& cap, int64_t t) {
+              Chunk c;
+              c.t = t;
+              c.odom = std::move(cap.odom);
+              c.thermal = std::move(cap.thermal);
+              c.lines = std::move(cap.lines);
+              cap.odom.clear();
+              cap.thermal.clear();
+              cap.lines.clear();
+              cap.rgb.clear();
+              std::unique_lock<std::mutex> lock(m);
+              if (!have_local) {
+                local.scene = cap.scene;
+                local.spec = cap.spec;
+                local.chain = cap.chain;
+                local.T_robot_head = cap.T_robot_head;
+                local.T_robot_rgb = cap.T_robot_rgb;
+                local.T_robot_pan = cap.T_robot_pan;
+                local.T_pan_thermal = cap.T_pan_thermal;
+                local.rgb_model = cap.rgb_model;
+                local.thermal_model = cap.thermal_model;
+                local.T_world_odom = cap.T_world_odom;
+                have_local = true;
+              }
+              cv.wait(lock, [&] { return queue.size() < kAhead || stop; });
+              if (stop) throw std::runtime_error("stopped");
+              queue.push_back(std::move(c));
+              cv.notify_all();
+            });
+          } catch (...) {
+            std::lock_guard<std::mutex> lock(m);
+            if (!stop) failure = std::current_exception();
+          }
+          std::lock_guard<std::mutex> lock(m);
+          spent_capture_thread = t0.since();
+          finished = true;
+          cv.notify_all();
+        });
+        try {
+          for (;;) {
+            Chunk c;
+            {
+              std::unique_lock<std::mutex> lock(m);
+              cv.wait(lock, [&] { return !queue.empty() || finished; });
+              if (queue.empty()) break;
+              c = std::move(queue.front());
+              queue.pop_front();
+              cv.notify_all();
+            }
+            local.odom = std::move(c.odom);
+            local.thermal = std::move(c.thermal);
+            local.lines = std::move(c.lines);
+            counted_step(local, c.t);
+          }
+        } catch (...) {
+          {
+            std::lock_guard<std::mutex> lock(m);
+            stop = true;
+            cv.notify_all();
+          }
+          producer.join();
+          throw;
+        }
+        producer.join();
+        if (failure) std::rethrow_exception(failure);
+      } else {
+        ex::capture(cc, progress, counted_step);
+      }
       now_us = cc.t_end_us;
       ex::finishSweeps(*core, cursor);
       core->process(StreamFusion::Clock::now() + std::chrono::hours(2), on_fused);
-      const double wall_loop = since(t_capture0);
+      const Spent spent_loop = t_capture0.since();
       for (const auto& k : mapper.keyframePoses()) keyframes.push_back({k.stamp_us, k.T_world_robot, k.T_world_robot_odometry});
       facts.keyframes = mapper.keyframes();
       facts.loops = mapper.loopClosures();
@@ -1038,7 +1199,7 @@ int main(int argc, char** argv) {
         }
       }
       {  // Thermal coverage of the mapper's map (what the demo measures: its map.ply is getMap)
-        const auto t_cov0 = Clock::now();
+        const Mark t_cov0;
         const auto& mm = mapper.map();
         std::vector<float> xyz, temp(mm.temperature_c.begin(), mm.temperature_c.end());
         xyz.reserve(3 * mm.size());
@@ -1050,11 +1211,17 @@ int main(int argc, char** argv) {
         facts.coverage_reachable = r.reachable_fraction();
         facts.coverage_reachable_cells = long(r.reachable_cells);
         facts.coverage_cells = long(r.cells);
-        diag.set("wall_coverage_s", since(t_cov0));
+        const Spent c = t_cov0.since();
+        diag.set("wall_coverage_s", c.wall_s).set("cpu_coverage_s", c.cpu_s);
       }
-      diag.set("wall_loop_s", wall_loop).set("wall_truth_s", wall_truth).set("wall_fusion_s", wall_fusion)
-          .set("wall_mapper_s", wall_mapper).set("wall_victim_evidence_s", wall_victims)
-          .set("wall_capture_s", wall_loop - wall_truth - wall_fusion - wall_mapper - wall_victims);
+      // The capture: the rest of this thread's loop, or the simulation thread's own time.
+      const Spent spent_capture = pipeline ? spent_capture_thread : spent_loop - spent_truth - spent_fusion - spent_mapper - spent_victims;
+      diag.set("wall_loop_s", spent_loop.wall_s).set("wall_truth_s", spent_truth.wall_s).set("wall_fusion_s", spent_fusion.wall_s)
+          .set("wall_mapper_s", spent_mapper.wall_s).set("wall_victim_evidence_s", spent_victims.wall_s)
+          .set("wall_capture_s", spent_capture.wall_s);
+      diag.set("cpu_loop_s", spent_loop.cpu_s).set("cpu_truth_s", spent_truth.cpu_s).set("cpu_fusion_s", spent_fusion.cpu_s)
+          .set("cpu_mapper_s", spent_mapper.cpu_s).set("cpu_victim_evidence_s", spent_victims.cpu_s)
+          .set("cpu_capture_s", spent_capture.cpu_s);
       // The component's own victims (StreamFusion::victims) against this tool's tracker replay.
       const auto core_victims = core->victims();
       diag.set("core_victims", core_victims.size()).set("last_error", core->status().last_error);
@@ -1073,13 +1240,21 @@ int main(int argc, char** argv) {
         same = core_victims[i].id == check.found[i].v.id;
         worst = std::max(worst, (core_victims[i].centroid - check.found[i].v.centroid).norm());
       }
-      if (arg(argc, argv, "--core-tracker", "1") != "0")
+      if (arg(argc, argv, "--core-tracker", "0") != "0")
         diag.set("replay_equals_core", same && worst < 1e-6).set("replay_vs_core_max_m", worst);
     }
     Evaluation ev = evaluated ? std::move(*evaluated) : evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m, items);
     Json& js = ev.js;
+    // What the run cost: the process's CPU time (every thread, getrusage), its peak memory.
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    const double cpu_user = double(ru.ru_utime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec);
+    const double cpu_sys = double(ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_stime.tv_usec);
     js.set("diag", diag).set("mode", replay_dir.empty() ? "simulated" : "replayed")
-        .set("wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
+        .set("wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count())
+        .set("cpu_s", cpu_user + cpu_sys).set("cpu_user_s", cpu_user).set("cpu_system_s", cpu_sys)
+        .set("cpu_s_per_simulated_s", facts.simulated_s > 0 ? Json(double(cpu_user + cpu_sys) / facts.simulated_s) : Json(nullptr))
+        .set("max_rss_mb", double(ru.ru_maxrss) / 1024.0);
     if (!sheet_png.empty() && !map4.empty()) drawSheet(sheet_png, seed, map4, scene_bounds, truth_rows, ev);
     if (!out_path.empty()) rc::io::writeJsonFile(out_path, js);
     std::cout << js.dump() << "\n";
