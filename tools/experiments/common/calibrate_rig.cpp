@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
     static const char* const kUsage =
         "usage: rc-experiment-rig --root REPO [--rig etc/rigs/rotating.conf] [--seed N] [--no-rgb] [--out FILE.json]\n"
         "         [--diag-exact-chain] [--diag-true-thermal-lens] [--thermal-views N] [--pan-bundle-points N]\n"
-        "         [--pan-prior TILT_RAD SHIFT_M] [--rig-only]\n"
+        "         [--pan-prior TILT_RAD SHIFT_M] [--pan-outline 0|1] [--pan-outline-sigma M RAD] [--rig-only]\n"
         "The simulated rig of a seed as assembled and as the project's calibration estimates it, with the\n"
         "estimate's errors against the truth (the header of calibrate_rig.cpp says what each option does).\n";
     rc::cli::Args args(argc, argv, kUsage);

@@ -446,7 +446,20 @@ PanPlan trackingPan(const rc::geometry::ThermalMount& th, double table_accel_rad
 }
 
 // The calibration's estimate kept between runs (one robot, calibrated once: every building of a
-// run uses the same --rig-seed). Text, 17 significant digits: the same doubles back.
+// run uses the same --rig-seed). Text, 17 significant digits: the same doubles back. The file names
+// the binary that wrote it (size and modification time of /proc/self/exe; the libraries are linked
+// in statically, so a change to the calibration code relinks it): a cache from another build is
+// not read, and the rig is calibrated again.
+std::string binaryStamp() {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return "unknown";
+  const auto size = std::filesystem::file_size(exe, ec);
+  if (ec) return "unknown";
+  const auto mtime = std::filesystem::last_write_time(exe, ec);
+  if (ec) return "unknown";
+  return std::to_string(size) + ":" + std::to_string(mtime.time_since_epoch().count());
+}
 void writeCalibration(const std::string& file, const ex::SimCalibration& c) {
   std::ofstream o(file);
   o.precision(17);
@@ -456,7 +469,7 @@ void writeCalibration(const std::string& file, const ex::SimCalibration& c) {
     o << m.width << ' ' << m.height << ' ' << m.fx << ' ' << m.fy << ' ' << m.cx << ' ' << m.cy << ' ' << m.k1 << ' ' << m.k2
       << ' ' << m.p1 << ' ' << m.p2 << ' ' << m.k3 << '\n';
   };
-  o << "rc-victims-calibration 1\n" << r.kind << ' ' << r.chain.kind << '\n';
+  o << "rc-victims-calibration 2 " << binaryStamp() << '\n' << r.kind << ' ' << r.chain.kind << '\n';
   iso(r.chain.T_head_joint);
   o << r.chain.axis.x() << ' ' << r.chain.axis.y() << ' ' << r.chain.axis.z() << '\n';
   iso(r.chain.T_joint_laser);
@@ -474,7 +487,12 @@ std::optional<ex::SimCalibration> readCalibration(const std::string& file) {
   std::ifstream in(file);
   std::string magic;
   int version = 0;
-  if (!(in >> magic >> version) || magic != "rc-victims-calibration" || version != 1) return std::nullopt;
+  std::string stamp;
+  if (!(in >> magic >> version >> stamp) || magic != "rc-victims-calibration" || version != 2) return std::nullopt;
+  if (stamp != binaryStamp() || stamp == "unknown") {
+    std::cerr << "victims: " << file << " was written by another build of rc-experiment-victims: calibrating again\n";
+    return std::nullopt;
+  }
   ex::SimCalibration c;
   ex::SimRig& r = c.rig;
   auto lens = [&](rc::geometry::CameraModel& m) {
