@@ -249,6 +249,7 @@ void VictimBodyConfig::validate() const {
   if (!nonneg(top_margin_m)) throw InvalidInput("VictimBodyConfig.top_margin_m must be >= 0");
   if (!pos(grow_radius_m)) throw InvalidInput("VictimBodyConfig.grow_radius_m must be > 0");
   if (!nonneg(cold_margin_c)) throw InvalidInput("VictimBodyConfig.cold_margin_c must be >= 0");
+  if (!std::isfinite(cold_front_above_background_c)) throw InvalidInput("VictimBodyConfig.cold_front_above_background_c must be finite");
   if (!pos(column_cell_m)) throw InvalidInput("VictimBodyConfig.column_cell_m must be > 0");
   if (!pos(column_top_m)) throw InvalidInput("VictimBodyConfig.column_top_m must be > 0");
   model.validate();
@@ -392,8 +393,22 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
       }
     v.wall_share = n ? double(on) / double(n) : 0.0;
   }
-  // 5. Candidates and region growing from the seeds.
-  std::vector<char> cand(g.size(), 0);
+  // 5. Candidates and region growing from the seeds. Where a thing at room temperature (a cover
+  // of debris, furniture) touches the body at its height, its points without a temperature (the
+  // top, seen at a glancing angle like the body's) are reached from its own cold points too: a
+  // cold front grows from them at the same time, over points without a temperature only, and each
+  // such point belongs to the front that reaches it first.
+  double background_c = NAN;  // the neighbourhood's median valid temperature (floor, walls)
+  if (b.cold_front) {
+    std::vector<float> ts;
+    for (const auto& q : g)
+      if (std::isfinite(q.t)) ts.push_back(q.t);
+    if (!ts.empty()) {
+      std::nth_element(ts.begin(), ts.begin() + long(ts.size() / 2), ts.end());
+      background_c = ts[ts.size() / 2];
+    }
+  }
+  std::vector<char> cand(g.size(), 0), cold(g.size(), 0);
   for (size_t k = 0; k < g.size(); ++k) {
     const auto& q = g[k];
     if (seed[k]) {
@@ -401,8 +416,12 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
       continue;
     }
     if (!(q.h > b.floor_band_m && q.h <= cap)) continue;
-    if (std::isfinite(q.t) && std::isfinite(q.thr) && q.t < q.thr - b.cold_margin_c) continue;
     if (tall.count(cellKey(int64_t(std::floor(q.p.x() / cc)), int64_t(std::floor(q.p.y() / cc))))) continue;
+    if (std::isfinite(q.t) && std::isfinite(background_c) && q.t <= background_c + b.cold_front_above_background_c) {
+      cold[k] = 1;  // at the room's temperature: not warmed by a body
+      continue;
+    }
+    if (std::isfinite(q.t) && std::isfinite(q.thr) && q.t < q.thr - b.cold_margin_c) continue;
     cand[k] = 1;
   }
   const double gr = b.grow_radius_m, gr2 = gr * gr;
@@ -415,6 +434,8 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
       const auto c = gkey(g[k].p);
       grid[cellKey(c[0], c[1], c[2])].push_back(int(k));
     }
+  // in: 1 body, 2 cold. Breadth-first from both seed sets at once (hop by hop); the cold front
+  // takes only points without a temperature.
   std::vector<char> in(g.size(), 0);
   std::vector<int> queue;
   for (size_t k = 0; k < g.size(); ++k)
@@ -422,8 +443,15 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
       in[k] = 1;
       queue.push_back(int(k));
     }
+  for (size_t k = 0; k < g.size(); ++k)
+    if (cold[k]) {
+      in[k] = 2;
+      queue.push_back(int(k));
+    }
   for (size_t qi = 0; qi < queue.size(); ++qi) {
-    const Eigen::Vector3d& p = g[size_t(queue[qi])].p;
+    const int from = queue[qi];
+    const Eigen::Vector3d& p = g[size_t(from)].p;
+    const char label = in[size_t(from)];
     const auto c = gkey(p);
     for (int di = -1; di <= 1; ++di)
       for (int dj = -1; dj <= 1; ++dj)
@@ -431,15 +459,15 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
           auto it = grid.find(cellKey(c[0] + di, c[1] + dj, c[2] + dk));
           if (it == grid.end()) continue;
           for (int o : it->second)
-            if (!in[size_t(o)] && (g[size_t(o)].p - p).squaredNorm() <= gr2) {
-              in[size_t(o)] = 1;
+            if (!in[size_t(o)] && (label == 1 || !std::isfinite(g[size_t(o)].t)) && (g[size_t(o)].p - p).squaredNorm() <= gr2) {
+              in[size_t(o)] = label;
               queue.push_back(o);
             }
         }
   }
   std::vector<int> region;
   for (size_t k = 0; k < g.size(); ++k)
-    if (in[k]) region.push_back(int(k));
+    if (in[k] == 1) region.push_back(int(k));
   auto boxOf = [&](const std::vector<int>& idx, Eigen::Vector3d& lo, Eigen::Vector3d& hi) {
     // Extremes, ignoring the outermost 0.05 % per side (single stray links; more would cut the
     // sparse ends of the body: feet, head, hands).

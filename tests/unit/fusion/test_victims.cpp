@@ -472,3 +472,55 @@ TEST(Victims, WarmerThanSkinIsNoBody) {
     EXPECT_EQ(detectVictims(b.c).size(), t > 36 ? 0u : 1u) << t;
   }
 }
+
+TEST(Victims, AColdCoverIsNotGrownIntoTheBody) {
+  // A lying body (kLo..kHi) whose feet end (x >= 3.2) lies under a cover of debris at room
+  // temperature: a box 3.2..3.74 x 0.96..1.54, 0.25 m high (0.03 above the body). Its top is seen
+  // at a glancing angle (no temperature, like the body's far part), its sides facing the camera
+  // read 19.5 degC. The visible body is x 2.0..3.2 (its centre x 2.6); grown through the cover's
+  // untempered top the box would reach 3.74 (centre 2.87).
+  Builder b;
+  const Vector3d clo(3.2, 0.96, 0.0), chi(3.74, 1.54, 0.25);
+  b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, kLo, kHi) || under(x, y, clo, chi); });
+  b.body(kLo, kHi, 2.6, 3.2);
+  for (double x = clo.x(); x <= chi.x() + 1e-9; x += 0.025)
+    for (double y = clo.y(); y <= chi.y() + 1e-9; y += 0.025) b.add({x, y, chi.z()}, NAN);
+  for (double x = clo.x(); x <= chi.x() + 1e-9; x += 0.025)
+    for (double z = 0.04; z <= chi.z() - 0.02; z += 0.025) b.add({x, clo.y(), z}, 19.5f);
+  for (double y = clo.y(); y <= chi.y() + 1e-9; y += 0.025)
+    for (double z = 0.04; z <= chi.z() - 0.02; z += 0.025) b.add({chi.x(), y, z}, 19.5f);
+  // With the cold front (a study option) the cover's top goes mostly to the cold side.
+  VictimConfig on;
+  on.body.cold_front = true;
+  const auto v = detectVictims(b.c, on);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_LT(std::abs(v[0].centre_world.x() - 2.6), 0.15) << v[0].body_min.x() << " .. " << v[0].body_max.x();
+  EXPECT_LT(v[0].body_max.x(), 3.45);
+  EXPECT_NEAR(v[0].body_min.x(), 2.0, 0.03);
+  // Without it (the default) the body takes the cover.
+  const auto w = detectVictims(b.c);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_GT(w[0].body_max.x(), 3.65);
+  EXPECT_GT(std::abs(w[0].centre_world.x() - 2.6), 0.2);
+}
+
+TEST(Victims, TheColdFrontAlsoCutsABodyNextToAColdCrate) {
+  // Why the cold front is off by default: a cold crate 5 cm beyond a body's untempered feet end
+  // (WallsAndColdObjectsAreNotBody's scene) reaches the body's untempered part before the body's
+  // own front does and cuts it (the body front starts 1.1 m away, at the hot part).
+  Builder b;
+  b.floor(0, 6, -1, 3.5, [](double x, double y) { return under(x, y, kLo, kHi); });
+  b.body(kLo, kHi, 2.6);
+  for (double y = 1.0; y <= 1.5; y += 0.025)
+    for (double z = 0.04; z <= 0.2; z += 0.025) b.add({3.75, y, z}, 18.0f);
+  for (double x = 3.75; x <= 4.15; x += 0.025)
+    for (double y = 1.0; y <= 1.5; y += 0.025) b.add({x, y, 0.2}, 18.0f);
+  const auto w = detectVictims(b.c);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NEAR(w[0].body_max.x(), 3.7, 0.04);
+  VictimConfig on;
+  on.body.cold_front = true;
+  const auto v = detectVictims(b.c, on);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_LT(v[0].body_max.x(), 3.5);
+}

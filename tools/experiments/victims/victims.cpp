@@ -42,7 +42,9 @@
 // same evidence: identical victims for the same settings; for studies of the victim rules:
 // [--min-mean-c C] [--max-mean-c C] [--max-peak-c C] [--min-points N] [--min-extent M]
 // [--cluster-radius M] [--body-cold-margin C] [--body-grow M] [--body-top-margin M]
-// [--complete 0|1] [--merge-m M] [--evidence-sweeps N]).
+// [--complete 0|1] [--cold-front 0|1] [--merge-m M] [--evidence-sweeps N]). --error-terms adds the position error's
+// terms (the run's true, odometry and mapper poses per sweep: the detector in the true frame, the
+// keyframe correction's error; docs/victims.md) to each true victim and the building.
 #include "sim_calibration.hpp"
 #include "sim_capture.hpp"
 #include "sim_fusion.hpp"
@@ -70,6 +72,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <optional>
@@ -125,6 +128,18 @@ struct TrueVictim {
     double a = 0;
     for (const auto& s : samples) a += s.visible ? s.area : 0;
     return area > 0 ? a / area : 0;
+  }
+  // The visible samples' box (the full body's when nothing was visible).
+  sim::Aabb visibleBox() const {
+    sim::Aabb b{Eigen::Vector3d::Constant(1e9), Eigen::Vector3d::Constant(-1e9)};
+    int n = 0;
+    for (const auto& s : samples)
+      if (s.visible) {
+        b.min = b.min.cwiseMin(s.p);
+        b.max = b.max.cwiseMax(s.p);
+        ++n;
+      }
+    return n < 3 ? full : b;
   }
   // The visible body's centre (the full body's when nothing was visible).
   Eigen::Vector3d visibleCentre() const {
@@ -260,6 +275,7 @@ struct TruthRow {
   bool against_wall = false;
   Eigen::Vector3d full_min = Eigen::Vector3d::Zero(), full_max = Eigen::Vector3d::Zero();
   Eigen::Vector3d visible_centre = Eigen::Vector3d::Zero();
+  Eigen::Vector3d visible_min = Eigen::Vector3d::Constant(NAN), visible_max = Eigen::Vector3d::Constant(NAN);
   double surface_m2 = 0, seen_share = 0, visible_share = 0;
   int64_t first_seen_us = -1;
   bool detectable() const { return seen_share >= kDetectableShare; }
@@ -268,6 +284,16 @@ struct TruthRow {
 struct KeyframeRow {
   int64_t stamp_us = 0;
   Eigen::Isometry3d T_world_robot = Eigen::Isometry3d::Identity(), T_world_robot_odometry = Eigen::Isometry3d::Identity();
+};
+
+// Diagnostics of the position error (docs/victims.md, "Where the position error comes from"): per
+// fused sweep (the mapper's poses) the odometry's and the mapper's pose at its start and the true
+// one (nearest recorded true pose, 20 ms apart).
+struct PoseRow {
+  int64_t stamp_us = 0;
+  bool keyframe = false;
+  Eigen::Isometry3d T_true = Eigen::Isometry3d::Identity(), T_odom = Eigen::Isometry3d::Identity(),
+                    T_mapped = Eigen::Isometry3d::Identity();
 };
 
 struct SweepRow {
@@ -305,7 +331,7 @@ Eigen::Isometry3d readIso(std::istream& i) {
 
 // The replay file: what scoring needs from a simulated run (docs/victims.md, "Tuning").
 void writeReplay(const std::string& dir, uint64_t seed, const RunFacts& f, const std::vector<TruthRow>& truth,
-                 const std::vector<KeyframeRow>& kf, const std::vector<SweepRow>& sweeps) {
+                 const std::vector<KeyframeRow>& kf, const std::vector<SweepRow>& sweeps, const std::vector<PoseRow>& poses) {
   const std::string ev = dir + "/evidence-" + std::to_string(seed);
   std::filesystem::create_directories(ev);
   std::ofstream o(dir + "/replay-" + std::to_string(seed) + ".txt");
@@ -319,12 +345,19 @@ void writeReplay(const std::string& dir, uint64_t seed, const RunFacts& f, const
     o << "truth " << t.name << ' ' << t.posture << ' ' << t.cover_kind << ' ' << t.length_m << ' ' << t.covered << ' '
       << t.against_wall;
     for (const auto* v : {&t.full_min, &t.full_max, &t.visible_centre}) o << ' ' << v->x() << ' ' << v->y() << ' ' << v->z();
-    o << ' ' << t.surface_m2 << ' ' << t.seen_share << ' ' << t.visible_share << ' ' << t.first_seen_us << '\n';
+    o << ' ' << t.surface_m2 << ' ' << t.seen_share << ' ' << t.visible_share << ' ' << t.first_seen_us;
+    for (const auto* v : {&t.visible_min, &t.visible_max}) o << ' ' << v->x() << ' ' << v->y() << ' ' << v->z();
+    o << '\n';
   }
   for (const auto& k : kf) {
     o << "keyframe " << k.stamp_us;
     writeIso(o, k.T_world_robot);
     writeIso(o, k.T_world_robot_odometry);
+    o << '\n';
+  }
+  for (const auto& p : poses) {
+    o << "pose " << p.stamp_us << ' ' << p.keyframe;
+    for (const auto* T : {&p.T_true, &p.T_odom, &p.T_mapped}) writeIso(o, *T);
     o << '\n';
   }
   for (size_t i = 0; i < sweeps.size(); ++i) {
@@ -334,7 +367,7 @@ void writeReplay(const std::string& dir, uint64_t seed, const RunFacts& f, const
 }
 
 void readReplay(const std::string& dir, uint64_t seed, RunFacts& f, std::vector<TruthRow>& truth, std::vector<KeyframeRow>& kf,
-                std::vector<SweepRow>& sweeps) {
+                std::vector<SweepRow>& sweeps, std::vector<PoseRow>& poses) {
   const std::string path = dir + "/replay-" + std::to_string(seed) + ".txt";
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot read " + path);
@@ -354,6 +387,11 @@ void readReplay(const std::string& dir, uint64_t seed, RunFacts& f, std::vector<
       is >> t.name >> t.posture >> t.cover_kind >> t.length_m >> t.covered >> t.against_wall;
       for (auto* v : {&t.full_min, &t.full_max, &t.visible_centre}) is >> v->x() >> v->y() >> v->z();
       is >> t.surface_m2 >> t.seen_share >> t.visible_share >> t.first_seen_us;
+      Eigen::Vector3d a, b;  // the visible box (files written before it had none)
+      if (is >> a.x() >> a.y() >> a.z() >> b.x() >> b.y() >> b.z()) {
+        t.visible_min = a;
+        t.visible_max = b;
+      }
       truth.push_back(t);
     } else if (kind == "keyframe") {
       KeyframeRow k;
@@ -361,6 +399,13 @@ void readReplay(const std::string& dir, uint64_t seed, RunFacts& f, std::vector<
       k.T_world_robot = readIso(is);
       k.T_world_robot_odometry = readIso(is);
       kf.push_back(k);
+    } else if (kind == "pose") {
+      PoseRow p;
+      is >> p.stamp_us >> p.keyframe;
+      p.T_true = readIso(is);
+      p.T_odom = readIso(is);
+      p.T_mapped = readIso(is);
+      poses.push_back(p);
     } else if (kind == "sweep") {
       int i = 0;
       SweepRow s;
@@ -474,13 +519,31 @@ std::string postureClass(const std::string& p) { return p == "prone" ? "lying" :
 // StreamFusion runs it), placed as tools/demo.py places the component's victims, and scored.
 struct Evaluation {
   Json js;
+  Json diag = Json::object();  // the error terms' run-level figures (with the run's poses)
   std::vector<Found> found;
   std::vector<int> truth_match;
 };
 
+// The tracker over the sweeps' evidence, each sweep moved first by move(i) (nullptr: as fused).
+std::vector<fu::TrackedVictim> trackOver(const std::vector<SweepRow>& sweeps, const fu::VictimTrackerConfig& tcfg,
+                                         const std::function<Eigen::Isometry3d(size_t)>& move) {
+  fu::VictimTracker tracker(tcfg);
+  for (size_t i = 0; i < sweeps.size(); ++i) {
+    std::shared_ptr<const fu::FusedCloud> c = sweeps[i].evidence;
+    if (move) {
+      auto m = std::make_shared<fu::FusedCloud>(*c);
+      fu::transformWorld(*m, move(i));
+      c = m;
+    }
+    const auto step = tracker.prepare(*c, {tracker.evidence().begin(), tracker.evidence().end()});
+    tracker.apply(step, *c);
+  }
+  return tracker.victims();
+}
+
 Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<TruthRow>& truth, const std::vector<KeyframeRow>& kf,
                     const std::vector<SweepRow>& sweeps, const fu::VictimTrackerConfig& tcfg, double match_m,
-                    const std::vector<sim::GeneratedItem>& items) {
+                    const std::vector<sim::GeneratedItem>& items, const std::vector<PoseRow>& poses) {
   fu::VictimTracker tracker(tcfg);
   std::map<int, int64_t> first_report;
   for (const auto& s : sweeps) {
@@ -526,6 +589,126 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
       ev.truth_match[size_t(i)] = j;
       ev.found[size_t(j)].match = i;
     }
+  // Diagnostics (with the run's poses): the position error's terms per matched true victim
+  //  - odometry_frame_m: the fusion's victim (odometry frame) against the truth: no correction;
+  //  - true_correction_m: moved by the true correction (T_true T_odom^-1) of the median sweep that
+  //    saw it instead of the mapper's keyframe correction: the detector plus the drift's change
+  //    while the victim was in view;
+  //  - keyframe_correction_error_m: the mapper's keyframe correction against that true one at
+  //    the victim;
+  //  - true_frame_m: the same tracker over every sweep's evidence moved by its own true
+  //    correction: the detector alone (its notion of the centre, partial views); its body box
+  //    minus the visible box (min, max) says which side is off;
+  //  - mapped_sweeps_m: every sweep moved by its own mapper correction (not the keyframe's).
+  std::vector<Json> diag_truth;
+  if (!poses.empty()) {
+    auto poseAt = [&](int64_t stamp) -> const PoseRow& {
+      size_t best = 0;
+      for (size_t k = 1; k < poses.size(); ++k)
+        if (std::llabs(poses[k].stamp_us - stamp) < std::llabs(poses[best].stamp_us - stamp)) best = k;
+      return poses[best];
+    };
+    auto trueCorr = [&](int64_t stamp) {
+      const PoseRow& p = poseAt(stamp);
+      return Eigen::Isometry3d(p.T_true * p.T_odom.inverse());
+    };
+    auto mapCorr = [&](int64_t stamp) {
+      const PoseRow& p = poseAt(stamp);
+      return Eigen::Isometry3d(p.T_mapped * p.T_odom.inverse());
+    };
+    const auto in_true = trackOver(sweeps, tcfg, [&](size_t i) { return trueCorr(sweeps[i].evidence->start_us); });
+    const auto in_mapped = trackOver(sweeps, tcfg, [&](size_t i) { return mapCorr(sweeps[i].evidence->start_us); });
+    // One detection over every sweep's evidence (no window), in the true frame and in the
+    // odometry frame (then moved by the keyframe correction as the reported ones).
+    auto detectAll = [&](bool true_frame) {
+      std::vector<fu::FusedCloud> moved;
+      moved.reserve(sweeps.size());
+      for (const auto& w : sweeps) {
+        moved.push_back(*w.evidence);
+        if (true_frame) fu::transformWorld(moved.back(), trueCorr(w.evidence->start_us));
+      }
+      std::vector<const fu::FusedCloud*> ptrs;
+      for (const auto& m : moved) ptrs.push_back(&m);
+      std::vector<fu::TrackedVictim> out;
+      for (const auto& v : fu::detectVictims(ptrs, tcfg.detection)) {
+        fu::TrackedVictim t;
+        t.centroid = v.centre_world;
+        t.min = v.body_min;
+        t.max = v.body_max;
+        t.seen_stamps_us = v.seen_stamps_us;
+        t.length_m = v.length_m;
+        t.width_m = v.width_m;
+        t.height_m = v.height_m;
+        t.body_points = v.body_points;
+        t.body_estimated = v.body_estimated;
+        if (!true_frame && !t.seen_stamps_us.empty()) {
+          const Eigen::Isometry3d C = correctionAt(t.seen_stamps_us[t.seen_stamps_us.size() / 2]);
+          t.centroid = C * t.centroid;
+        }
+        out.push_back(t);
+      }
+      return out;
+    };
+    const auto all_true = detectAll(true), all_odom = detectAll(false);
+    auto nearest = [&](const std::vector<fu::TrackedVictim>& vs, const Eigen::Vector3d& c) -> const fu::TrackedVictim* {
+      const fu::TrackedVictim* b = nullptr;
+      double bd = match_m;
+      for (const auto& v : vs) {
+        const double d = (v.centroid - c).head<2>().norm();
+        if (d < bd) {
+          bd = d;
+          b = &v;
+        }
+      }
+      return b;
+    };
+    for (size_t i = 0; i < truth.size(); ++i) {
+      const auto& t = truth[i];
+      Json o = Json::object();
+      if (ev.truth_match[i] >= 0) {
+        const auto& f = ev.found[size_t(ev.truth_match[i])];
+        const int64_t med = f.v.seen_stamps_us.empty() ? 0 : f.v.seen_stamps_us[f.v.seen_stamps_us.size() / 2];
+        const Eigen::Vector3d ct = trueCorr(med) * f.v.centroid;
+        o.set("odometry_frame_m", (f.v.centroid - t.visible_centre).norm())
+            .set("true_correction_m", (ct - t.visible_centre).norm())
+            .set("true_correction_xy_m", (ct - t.visible_centre).head<2>().norm())
+            .set("keyframe_correction_error_m", (f.centre_map - ct).norm())
+            .set("sweeps_seen", f.v.seen_stamps_us.size())
+            .set("seen_span_s", f.v.seen_stamps_us.empty() ? 0.0 : (f.v.seen_stamps_us.back() - f.v.seen_stamps_us.front()) * 1e-6);
+      }
+      if (const auto* v = nearest(in_true, t.visible_centre)) {
+        o.set("true_frame_m", (v->centroid - t.visible_centre).norm())
+            .set("true_frame_xy_m", (v->centroid - t.visible_centre).head<2>().norm())
+            .set("true_frame_centre", vec3(v->centroid)).set("true_frame_box_min", vec3(v->min)).set("true_frame_box_max", vec3(v->max))
+            .set("true_frame_body_points", v->body_points).set("true_frame_body_estimated", v->body_estimated)
+            .set("true_frame_extent", Json::array({v->length_m, v->width_m, v->height_m}));
+        if (std::isfinite(t.visible_min.x()))
+          o.set("true_frame_box_min_minus_visible", vec3(v->min - t.visible_min))
+              .set("true_frame_box_max_minus_visible", vec3(v->max - t.visible_max));
+      }
+      if (const auto* v = nearest(in_mapped, t.visible_centre)) o.set("mapped_sweeps_m", (v->centroid - t.visible_centre).norm());
+      if (const auto* v = nearest(all_true, t.visible_centre))
+        o.set("true_frame_all_evidence_m", (v->centroid - t.visible_centre).norm())
+            .set("true_frame_all_evidence_xy_m", (v->centroid - t.visible_centre).head<2>().norm())
+            .set("true_frame_all_box_min", vec3(v->min)).set("true_frame_all_box_max", vec3(v->max))
+            .set("true_frame_all_extent", Json::array({v->length_m, v->width_m, v->height_m}));
+      if (const auto* v = nearest(all_odom, t.visible_centre)) o.set("all_evidence_keyframe_m", (v->centroid - t.visible_centre).norm());
+      if (std::isfinite(t.visible_min.x())) o.set("visible_box_min", vec3(t.visible_min)).set("visible_box_max", vec3(t.visible_max));
+      diag_truth.push_back(o);
+    }
+    int fp_true = 0, fp_mapped = 0;
+    int fp_all_true = 0, fp_all_odom = 0;
+    for (const auto* vs : {&in_true, &in_mapped, &all_true, &all_odom})
+      for (const auto& v : *vs) {
+        bool near = false;
+        for (const auto& t : truth) near |= (v.centroid - t.visible_centre).head<2>().norm() < match_m;
+        (vs == &in_true ? fp_true : vs == &in_mapped ? fp_mapped : vs == &all_true ? fp_all_true : fp_all_odom) += !near;
+      }
+    ev.diag = Json::object().set("true_frame_reported", in_true.size()).set("true_frame_false", fp_true)
+                  .set("mapped_sweeps_reported", in_mapped.size()).set("mapped_sweeps_false", fp_mapped)
+                  .set("true_frame_all_evidence_reported", all_true.size()).set("true_frame_all_evidence_false", fp_all_true)
+                  .set("all_evidence_keyframe_reported", all_odom.size()).set("all_evidence_keyframe_false", fp_all_odom);
+  }
   int detectable = 0, detectable_found = 0, nondet_found = 0, fp = 0, posture_right = 0, posture_scored = 0;
   std::vector<double> errors, latencies;
   Json tj = Json::array(), fj = Json::array();
@@ -560,6 +743,7 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
         if (t.detectable()) latencies.push_back(lat);
       }
     }
+    if (!diag_truth.empty()) o.set("error_terms", diag_truth[i]);
     tj.push(o);
   }
   // What a reported victim lies near (the causes of false alarms): the nearest generated warm or
@@ -637,7 +821,7 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
                                    .set("reachable_surface_seen", facts.coverage_reachable)
                                    .set("reachable_cells", facts.coverage_reachable_cells)
                                    .set("cells", facts.coverage_cells))
-      .set("truth", tj).set("found", fj);
+      .set("truth", tj).set("found", fj).set("error_terms", ev.diag);
   return ev;
 }
 
@@ -744,6 +928,7 @@ void applyStudyArgs(int argc, char** argv, fu::VictimTrackerConfig& t) {
   d.body.grow_radius_m = num("--body-grow", d.body.grow_radius_m);
   d.body.top_margin_m = num("--body-top-margin", d.body.top_margin_m);
   d.body.model.complete = num("--complete", d.body.model.complete) != 0;
+  d.body.cold_front = num("--cold-front", d.body.cold_front) != 0;
   t.merge_m = num("--merge-m", t.merge_m);
   t.evidence_sweeps = size_t(num("--evidence-sweeps", double(t.evidence_sweeps)));
 }
@@ -771,13 +956,14 @@ int main(int argc, char** argv) {
     std::vector<TruthRow> truth_rows;
     std::vector<KeyframeRow> keyframes;
     std::vector<SweepRow> sweeps;
+    std::vector<PoseRow> pose_rows;  // per sweep: true, odometry and mapped poses (diagnostics)
     std::vector<float> map4;  // x y z t per point, map frame (the sheet)
     sim::Aabb scene_bounds;
     Json diag = Json::object();
     std::optional<Evaluation> evaluated;
     std::vector<sim::GeneratedItem> items;  // the building's warm and cold things (none for a given scene)
     if (!replay_dir.empty()) {
-      readReplay(replay_dir, seed, facts, truth_rows, keyframes, sweeps);
+      readReplay(replay_dir, seed, facts, truth_rows, keyframes, sweeps, pose_rows);
       if (scene_file.empty()) {
         sim::BuildingConfig bc;
         bc.seed = seed;
@@ -913,6 +1099,7 @@ int main(int argc, char** argv) {
       double wall_truth = 0, wall_fusion = 0, wall_mapper = 0, wall_victims = 0;
       auto since = [](Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); };
       std::vector<Eigen::Isometry3d> path_true;  // the true robot pose every 0.25 s (thermal coverage)
+      std::vector<std::pair<int64_t, Eigen::Isometry3d>> track_true;  // every 20 ms (diagnostics)
       int64_t next_pose_us = INT64_MIN;
       auto on_fused = [&](const fu::FusedCloud& c) {
         const auto tv = Clock::now();
@@ -955,6 +1142,8 @@ int main(int argc, char** argv) {
             path_true.push_back(o.T_world_robot_true);
             next_pose_us = o.stamp_us + 250'000;
           }
+        for (const auto& o : cap.odom)
+          if (track_true.empty() || o.stamp_us >= track_true.back().first + 20'000) track_true.emplace_back(o.stamp_us, o.T_world_robot_true);
         const auto t_truth0 = Clock::now();
         // Truth: what each thermal frame saw of each victim.
         for (const auto& f : cap.thermal) {
@@ -1003,6 +1192,18 @@ int main(int argc, char** argv) {
       core->process(StreamFusion::Clock::now() + std::chrono::hours(2), on_fused);
       const double wall_loop = since(t_capture0);
       for (const auto& k : mapper.keyframePoses()) keyframes.push_back({k.stamp_us, k.T_world_robot, k.T_world_robot_odometry});
+      for (const auto& p : mapper.poses()) {
+        PoseRow r;
+        r.stamp_us = p.stamp_us;
+        r.keyframe = p.keyframe;
+        r.T_odom = p.T_world_robot_odometry;
+        r.T_mapped = p.T_world_robot;
+        auto it = std::lower_bound(track_true.begin(), track_true.end(), p.stamp_us,
+                                   [](const auto& a, int64_t t) { return a.first < t; });
+        if (it == track_true.end() || (it != track_true.begin() && p.stamp_us - std::prev(it)->first < it->first - p.stamp_us)) --it;
+        if (!track_true.empty()) r.T_true = it->second;
+        pose_rows.push_back(r);
+      }
       facts.keyframes = mapper.keyframes();
       facts.loops = mapper.loopClosures();
       if (!thresholds.empty()) {
@@ -1020,6 +1221,8 @@ int main(int argc, char** argv) {
         r.full_min = v.full.min;
         r.full_max = v.full.max;
         r.visible_centre = v.visibleCentre();
+        r.visible_min = v.visibleBox().min;
+        r.visible_max = v.visibleBox().max;
         r.surface_m2 = v.area;
         r.seen_share = v.seenShare();
         r.visible_share = v.visibleShare();
@@ -1059,14 +1262,15 @@ int main(int argc, char** argv) {
       const auto core_victims = core->victims();
       diag.set("core_victims", core_victims.size()).set("last_error", core->status().last_error);
       if (!work.empty()) {
-        writeReplay(work, seed, facts, truth_rows, keyframes, sweeps);
+        writeReplay(work, seed, facts, truth_rows, keyframes, sweeps, pose_rows);
         std::ofstream m(work + "/map-" + std::to_string(seed) + ".bin", std::ios::binary);
         const float b[6] = {float(scene_bounds.min.x()), float(scene_bounds.min.y()), float(scene_bounds.min.z()),
                             float(scene_bounds.max.x()), float(scene_bounds.max.y()), float(scene_bounds.max.z())};
         m.write(reinterpret_cast<const char*>(b), sizeof b);
         m.write(reinterpret_cast<const char*>(map4.data()), std::streamsize(map4.size() * sizeof(float)));
       }
-      const Evaluation& check = evaluated.emplace(evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m, items));
+      const std::vector<PoseRow> error_poses = has(argc, argv, "--error-terms") ? pose_rows : std::vector<PoseRow>{};
+      const Evaluation& check = evaluated.emplace(evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m, items, error_poses));
       double worst = 0;
       bool same = check.found.size() == core_victims.size();
       for (size_t i = 0; same && i < core_victims.size(); ++i) {
@@ -1076,7 +1280,8 @@ int main(int argc, char** argv) {
       if (arg(argc, argv, "--core-tracker", "1") != "0")
         diag.set("replay_equals_core", same && worst < 1e-6).set("replay_vs_core_max_m", worst);
     }
-    Evaluation ev = evaluated ? std::move(*evaluated) : evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m, items);
+    const std::vector<PoseRow> error_poses = has(argc, argv, "--error-terms") ? pose_rows : std::vector<PoseRow>{};
+    Evaluation ev = evaluated ? std::move(*evaluated) : evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m, items, error_poses);
     Json& js = ev.js;
     js.set("diag", diag).set("mode", replay_dir.empty() ? "simulated" : "replayed")
         .set("wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());

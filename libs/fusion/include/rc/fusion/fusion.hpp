@@ -560,6 +560,16 @@ struct VictimBodyConfig {
   double top_margin_m = 0.08;     // body points at most this above the hot cluster's top
   double grow_radius_m = 0.07;    // region growing link distance
   double cold_margin_c = 3.0;
+  // A cold front competes with the body's growth (step 3): points at the room's temperature
+  // (a valid temperature at most cold_front_above_background_c above the neighbourhood's median)
+  // in the body's height band and outside structure cells grow at the same time over points
+  // without a temperature; each such point goes to the front reaching it first. A cover of debris
+  // or furniture over part of a body is not grown into the body through its untempered top (every
+  // body surface is warmer than the room: clothes 24+ degC in rooms of ~20). Off: it equally
+  // cuts a body whose untempered part touches a cold thing (a crate at its feet) before the
+  // body's own front arrives (docs/victims.md, "Measured"); a study option.
+  bool cold_front = false;
+  double cold_front_above_background_c = 2.0;
   double column_cell_m = 0.08;    // structure test cells
   double column_top_m = 1.9;      // points above this (above the floor) are ceiling: ignored
   BodyModel model;                // the sizes and shapes of people (postures, completion)
