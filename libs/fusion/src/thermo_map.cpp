@@ -590,7 +590,10 @@ bool bodyPlausible(const Victim& v, const VictimConfig& cfg) {
   const BodyModel& m = cfg.body.model;
   // Without a body estimate nothing judges the shape, except a fitted floor with every hot point
   // in its band (floor_z set, height 0): flat on the floor.
-  if (!v.body_estimated) return !(std::isfinite(v.floor_z) && v.height_m < m.min_top_m);
+  // A hot cluster thinner than every posture (min_width_m, its hot box's smaller side in the
+  // plane) without a body estimate is a warm strip on a surface (a sun-warmed window pane high on
+  // a wall, where no floor lies within reach) whatever its height.
+  if (!v.body_estimated) return !(std::isfinite(v.floor_z) && v.height_m < m.min_top_m) && v.width_m >= m.min_width_m;
   if (v.height_m > m.sitting_top_per_stature * m.max_stature_m + 0.1) return false;  // higher than sitting
   if (v.height_m < m.min_top_m) return false;                                       // flat on the floor
   if (v.width_m < m.min_width_m) return false;                                      // a strip, not a body

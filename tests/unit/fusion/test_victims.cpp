@@ -524,3 +524,19 @@ TEST(Victims, TheColdFrontAlsoCutsABodyNextToAColdCrate) {
   ASSERT_EQ(v.size(), 1u);
   EXPECT_LT(v[0].body_max.x(), 3.5);
 }
+
+TEST(Victims, AThinWarmStripWithoutAFloorIsNoBody) {
+  // A sun-warmed window pane 0.3 m wide and 1.05 m high, 1 m above the floor, 2 cm deep (building
+  // 1005's false alarm, 31.6 degC): no floor within 0.6 m below it, so no body is estimated, and
+  // its hot box is thinner than min_width_m across (every posture's visible part is thicker).
+  Builder b;
+  for (double x = 2.0; x <= 2.3 + 1e-9; x += 0.02)
+    for (double z = 1.0; z <= 2.05 + 1e-9; z += 0.02)
+      for (double y : {1.0, 1.02}) b.add({x, y, z}, 31.6f);
+  const auto v = detectVictims(b.c);
+  EXPECT_TRUE(v.empty());
+  // Without the width rule it is reported.
+  VictimConfig off;
+  off.body.model.min_width_m = 0.0;
+  EXPECT_EQ(detectVictims(b.c, off).size(), 1u);
+}

@@ -1198,10 +1198,12 @@ int main(int argc, char** argv) {
         r.keyframe = p.keyframe;
         r.T_odom = p.T_world_robot_odometry;
         r.T_mapped = p.T_world_robot;
-        auto it = std::lower_bound(track_true.begin(), track_true.end(), p.stamp_us,
-                                   [](const auto& a, int64_t t) { return a.first < t; });
-        if (it == track_true.end() || (it != track_true.begin() && p.stamp_us - std::prev(it)->first < it->first - p.stamp_us)) --it;
-        if (!track_true.empty()) r.T_true = it->second;
+        if (!track_true.empty()) {  // the nearest recorded true pose
+          auto it = std::lower_bound(track_true.begin(), track_true.end(), p.stamp_us,
+                                     [](const auto& a, int64_t t) { return a.first < t; });
+          if (it == track_true.end() || (it != track_true.begin() && p.stamp_us - std::prev(it)->first < it->first - p.stamp_us)) --it;
+          r.T_true = it->second;
+        }
         pose_rows.push_back(r);
       }
       facts.keyframes = mapper.keyframes();

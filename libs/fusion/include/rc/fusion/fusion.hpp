@@ -567,7 +567,9 @@ struct VictimBodyConfig {
   // or furniture over part of a body is not grown into the body through its untempered top (every
   // body surface is warmer than the room: clothes 24+ degC in rooms of ~20). Off: it equally
   // cuts a body whose untempered part touches a cold thing (a crate at its feet) before the
-  // body's own front arrives (docs/victims.md, "Measured"); a study option.
+  // body's own front arrives; on tuning buildings 1001-1004 it lowered every detectable victim's
+  // error (p95 0.446 -> 0.350 m) and changed nothing else, not yet run on the demo's building
+  // (docs/victims.md, "Measured"): a study option for now.
   bool cold_front = false;
   double cold_front_above_background_c = 2.0;
   double column_cell_m = 0.08;    // structure test cells
@@ -642,7 +644,8 @@ VictimConfidence victimConfidence(float mean_c, float peak_c, double length_m, d
 
 // Whether an estimated body can be a person (BodyModel, VictimBodyConfig): its top neither above
 // a sitting person's (sitting_top_per_stature) nor below min_top_m, at least min_width_m across,
-// and at most max_wall_share of its hot points on a wall. Without a body estimate: true.
+// and at most max_wall_share of its hot points on a wall. Without a body estimate: its hot box at
+// least min_width_m across in the plane and, with a fitted floor, not every hot point in its band.
 bool bodyPlausible(const Victim& v, const VictimConfig& cfg = {});
 
 // Victims among the points with FlagHot set of one or more fused sweeps (in one world frame),
