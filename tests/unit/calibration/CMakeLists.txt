@@ -60,3 +60,7 @@ rc_add_unit_test(test_laser_mount
 rc_add_unit_test(test_pan_axis
   SOURCES test_pan_axis.cpp
   LIBS rc_calibration)
+# The laser's rigid placement on the robot by hand-eye calibration, against a known X (a second).
+rc_add_unit_test(test_laser_mount_placement
+  SOURCES test_laser_mount_placement.cpp
+  LIBS rc_calibration)
