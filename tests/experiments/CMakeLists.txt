@@ -8,3 +8,11 @@ add_executable(test_sim_rig test_sim_rig.cpp)
 target_link_libraries(test_sim_rig PRIVATE rc_exp_rig GTest::gtest_main)
 target_compile_definitions(test_sim_rig PRIVATE RC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(test_sim_rig DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
+# The demo's tracking pan: one C++ home (tools/experiments/common/pan_plan.hpp) against the
+# servo model and against tools/demo.py's plan (seconds).
+add_executable(test_pan_plan test_pan_plan.cpp)
+target_link_libraries(test_pan_plan PRIVATE rc_exp_rig GTest::gtest_main)
+gtest_discover_tests(test_pan_plan DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+add_test(NAME experiments_pan_plan_demo COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_pan_plan.py ${CMAKE_BINARY_DIR})
+set_tests_properties(experiments_pan_plan_demo PROPERTIES LABELS unit SKIP_RETURN_CODE 77 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")

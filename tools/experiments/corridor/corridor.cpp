@@ -31,6 +31,7 @@
 #include <rc/io/json.hpp>
 #include <rc/registration/registration.hpp>
 
+#include "pan_plan.hpp"
 #include "sim_calibration.hpp"
 #include "sim_capture.hpp"
 
@@ -77,30 +78,13 @@ struct PanMotion {
   double centre_rad = 0;       // fixed pan, or the centre of the swing
   double amplitude_rad = 0;    // > 0: a triangle wave of this amplitude about centre_rad
   double speed_rad_s = 1.0;    // of the swing
-  // track: tools/rc demo's default (--pan track, tools/demo.py pan_plan, docs/thermal-coverage.md):
-  // rest-to-rest legs over the table's whole range [lo, hi] lasting one laser sweep (half a turn
-  // of the laser table, P), each leg towards hi starting at lo when the laser's scan plane crosses
-  // the horizon in front of the robot at azimuth lo (table angle 0 mod 2 pi).
+  // track: tools/rc demo's default (--pan track; common/pan_plan.hpp, the plan tools/demo.py
+  // pan_plan solves): rest-to-rest legs over the table's whole range lasting one laser sweep, each
+  // leg towards hi running with the laser's front crossing; the robot parks with its pan already
+  // tracking (the periodic motion, TrackingPan::steadyAngleAt).
   bool track = false;
-  double lo_rad = -M_PI / 2, hi_rad = M_PI / 2, accel_rad_s2 = 8.0, leg_s = 5.0;
-  std::int64_t up_start_us = 0;  // a leg towards hi starts here (and every 2 P)
-  double cruise_rad_s = 0;       // solved: D / v + v / a = P
+  ex::TrackingPan tracking;
 };
-
-// The tracking pan's true angle at t: a periodic trapezoid (accelerate at a, cruise at v, brake).
-double trackingPanAt(const PanMotion& m, std::int64_t t_us) {
-  const double P = m.leg_s, a = m.accel_rad_s2, v = m.cruise_rad_s, ta = v / a;
-  double s = std::fmod((t_us - m.up_start_us) * 1e-6, 2 * P);
-  if (s < 0) s += 2 * P;
-  const bool up = s < P;
-  if (!up) s -= P;
-  const double D = m.hi_rad - m.lo_rad;
-  double d;  // distance covered along the leg
-  if (s < ta) d = 0.5 * a * s * s;
-  else if (s < P - ta) d = 0.5 * a * ta * ta + v * (s - ta);
-  else d = D - 0.5 * a * (P - s) * (P - s);
-  return up ? m.lo_rad + d : m.hi_rad - d;
-}
 
 Taken takeSweep(const std::string& root, const std::string& rig_file, const Pose2& pose, uint64_t seed,
                 const PanMotion& pan, const std::string& tmp_dir, const ex::RigTruth* rig_truth, const ex::SimRig* rig_fusion) {
@@ -125,7 +109,8 @@ Taken takeSweep(const std::string& root, const std::string& rig_file, const Pose
   cc.pan_rad = pan.centre_rad;
   cc.pan_sweep_rad = pan.amplitude_rad;
   if (pan.amplitude_rad > 0) cc.pan_sweep_period_s = 4 * pan.amplitude_rad / pan.speed_rad_s;
-  if (pan.track) cc.pan_at_us = [pan](std::int64_t t) { return trackingPanAt(pan, t); };
+  if (pan.track)
+    cc.pan_at_us = [plan = pan.tracking](std::int64_t t) { return plan.steadyAngleAt((t - ex::kWorldStartUs) * 1e-6); };
   cc.thermal_samples_per_axis = 3;
   const auto marks = ex::pathScanMarks(cc.scene_file, cc.path_file, ex::kWorldStartUs);
   if (marks.empty()) throw std::logic_error("corridor: the stop path has no scan mark");
@@ -262,19 +247,7 @@ int main(int argc, char** argv) {
       const auto th = rc::geometry::readThermalMount(keys);
       const double omega = ex::CaptureConfig{}.table_speed_rad_s;
       pan.track = true;
-      pan.lo_rad = th.pan_min_rad;
-      pan.hi_rad = th.pan_max_rad;
-      pan.accel_rad_s2 = th.pan_max_accel_rad_s2;
-      pan.leg_s = M_PI / omega;
-      const double D = pan.hi_rad - pan.lo_rad, P = pan.leg_s, A = pan.accel_rad_s2;
-      const double disc = P * P - 4 * D / A;
-      if (!(disc > 0)) throw std::runtime_error("corridor: the pan table cannot swing its range in one sweep");
-      pan.cruise_rad_s = 0.5 * A * (P - std::sqrt(disc));
-      if (pan.cruise_rad_s > th.pan_max_speed_rad_s)
-        throw std::runtime_error("corridor: tracking needs a pan speed above the table's");
-      // The crossing is at azimuth (table angle mod pi) - 90 deg: at lo = -90 deg when the table angle is 0.
-      pan.up_start_us = ex::kWorldStartUs +
-                        std::llround(1e6 * ((pan.lo_rad + M_PI / 2) / omega + omega / (2 * limits.max_accel_rad_s2)));
+      pan.tracking = ex::trackingPan(th, limits.max_accel_rad_s2, M_PI / omega);
     }
     const auto wall0 = std::chrono::steady_clock::now();
     const std::string tmp = std::filesystem::temp_directory_path() / ("rc-corridor-" + std::to_string(::getpid()));
@@ -386,7 +359,8 @@ int main(int argc, char** argv) {
       char b[160];
       if (pan.track)
         std::snprintf(b, sizeof b, "tracking the laser's front crossing: %.0f..%.0f deg at %.4f rad/s, legs of %.2f s",
-                      pan.lo_rad * 180 / M_PI, pan.hi_rad * 180 / M_PI, pan.cruise_rad_s, pan.leg_s);
+                      pan.tracking.lo_rad * 180 / M_PI, pan.tracking.hi_rad * 180 / M_PI, pan.tracking.speed_rad_s,
+                      pan.tracking.period_s);
       else if (pan.amplitude_rad > 0)
         std::snprintf(b, sizeof b, "swinging %.1f..%.1f deg at %.1f deg/s", pan_deg - pan_sweep_deg, pan_deg + pan_sweep_deg,
                       pan_speed_deg_s);

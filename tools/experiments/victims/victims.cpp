@@ -43,6 +43,7 @@
 // [--min-mean-c C] [--max-mean-c C] [--max-peak-c C] [--min-points N] [--min-extent M]
 // [--cluster-radius M] [--body-cold-margin C] [--body-grow M] [--body-top-margin M]
 // [--complete 0|1] [--merge-m M] [--evidence-sweeps N]).
+#include "pan_plan.hpp"
 #include "sim_calibration.hpp"
 #include "sim_capture.hpp"
 #include "sim_fusion.hpp"
@@ -382,32 +383,6 @@ double pct(std::vector<double> x, double q) {
 }
 
 Json vec3(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
-
-// The demo's tracking pan (tools/demo.py pan_plan, docs/thermal-coverage.md): rest-to-rest legs
-// over the pan table's whole range lasting exactly one sweep (D / v + v / a = P), started `delay`
-// after the laser table so that every leg towards the upper end runs with the laser's front
-// crossing (azimuth = table angle mod pi - 90 deg). q0: the pan table's angle at rest before.
-struct PanPlan {
-  double lo = 0, hi = 0, speed_rad_s = 0, delay_s = 0;
-};
-PanPlan trackingPan(const rc::geometry::ThermalMount& th, double table_accel_rad_s2, double period_s, double q0 = 0) {
-  PanPlan p;
-  p.lo = th.pan_min_rad;
-  p.hi = th.pan_max_rad;
-  const double a = th.pan_max_accel_rad_s2, D = p.hi - p.lo, P = period_s;
-  const double disc = P * P - 4 * D / a;
-  if (!(disc > 0)) throw std::runtime_error("the pan table cannot swing its range in one sweep");
-  p.speed_rad_s = 0.5 * a * (P - std::sqrt(disc));
-  if (p.speed_rad_s > th.pan_max_speed_rad_s) throw std::runtime_error("tracking needs more than the pan table's speed");
-  const double omega = M_PI / P, v = p.speed_rad_s;
-  const double first = std::abs(p.hi - q0) >= std::abs(p.lo - q0) ? p.hi : p.lo;
-  const double dist = std::abs(first - q0);
-  const double L1 = dist >= v * v / a ? dist / v + v / a : 2 * std::sqrt(dist / a);
-  const double tau = omega / (2 * table_accel_rad_s2);
-  const double base = (p.lo + M_PI / 2) / omega + tau - L1 - (first == p.hi ? P : 0.0);
-  p.delay_s = base - std::floor(base / P) * P;
-  return p;
-}
 
 // The calibration's estimate kept between runs (one robot, calibrated once: every building of a
 // run uses the same --rig-seed). Text, 17 significant digits: the same doubles back.
@@ -827,17 +802,9 @@ int main(int argc, char** argv) {
       // (sweepPan(-1.2, 1.2, 1.0 rad/s), a 4.8 s triangle), a diagnostic.
       facts.pan = arg(argc, argv, "--pan", "track");
       if (facts.pan == "track") {
-        const PanPlan pp = trackingPan(thermal_mount, laser_rig.actuator.max_accel_rad_s2, M_PI / cc.table_speed_rad_s);
-        rc::sim::ActuatorConfig ac = rc::sim::ActuatorConfig::nodding();
-        ac.min_angle_rad = thermal_mount.pan_min_rad;
-        ac.max_angle_rad = thermal_mount.pan_max_rad;
-        ac.max_speed_rad_s = thermal_mount.pan_max_speed_rad_s;
-        ac.max_accel_rad_s2 = thermal_mount.pan_max_accel_rad_s2;
-        ac.encoder_resolution_rad = 0;  // the true angle (the capture quantises the reading)
-        ac.initial_angle_rad = 0;
-        auto table = std::make_shared<rc::sim::ActuatorModel>(ac);
-        table->sweep(ex::kWorldStartUs + std::llround(pp.delay_s * 1e6), pp.lo, pp.hi, pp.speed_rad_s);
-        cc.pan_at_us = [table](int64_t t) { return table->angleAt(t); };
+        // The demo's tracking pan (common/pan_plan.hpp) on the simulated pan servo from rest.
+        const ex::TrackingPan pp = ex::trackingPan(thermal_mount, laser_rig.actuator.max_accel_rad_s2, M_PI / cc.table_speed_rad_s);
+        cc.pan_at_us = ex::trackingPanActuator(pp, thermal_mount, ex::kWorldStartUs);
         diag.set("pan_speed_rad_s", pp.speed_rad_s).set("pan_delay_s", pp.delay_s);
       } else if (facts.pan == "swing") {
         cc.pan_rad = 0;
