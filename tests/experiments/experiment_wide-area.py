@@ -7,7 +7,11 @@ tools/experiments/wide-area (rc-experiment-wide-area, in process):
   - the robot is etc/rigs/rotating-wide-area.conf as assembled for the seed (docs/simulation.md);
   - the pipeline's rig is what the project's calibration estimates from simulated board captures of
     that robot (tools/experiments/common/sim_calibration.hpp);
-  - a second pass fuses the same robot's data with the exact (true) rig and exposure stamps
+  - the laser's rigid placement on the robot: the pipeline runs first with the drawing's placement
+    (diag_drawing_placement_*), then with the one the hand-eye calibration of that pass's
+    registrations against the odometry estimates (rc::calibration::estimatePlacementHandEye), on
+    the same captured data (the headline keys; `-- --placement drawing`: one pass, the drawing's);
+  - a further pass fuses the same robot's data with the exact (true) rig and exposure stamps
     (diag_exact_calibration_*), so the cost of calibration and clock errors is visible.
 
 Victims are located by their body (rc::fusion::detectVictims' body estimate) and scored against
@@ -77,14 +81,20 @@ def main():
             results = list(pool.map(lambda s: run_seed(exe, d, s, a.extra), seeds))
     head = SeedTable("wide-area", [Goal(*g) for g in GOALS])
     exact = SeedTable("wide-area, exact calibration", [Goal("diag_exact_calibration_" + k, op, v) for k, op, v in GOALS])
+    drawing = SeedTable("wide-area, the drawing's laser placement (pass 1)",
+                        [Goal("diag_drawing_placement_" + k, op, v) for k, op, v in GOALS])
     for s, r in zip(seeds, results):
         head.add(s, {k: v for k, v in r.items() if not isinstance(v, dict)})
         if all("diag_exact_calibration_" + k in r for k, _, _ in GOALS):
             exact.add(s, {k: v for k, v in r.items() if k.startswith("diag_exact_calibration_")})
+        if all("diag_drawing_placement_" + k in r for k, _, _ in GOALS):
+            drawing.add(s, {k: v for k, v in r.items() if k.startswith("diag_drawing_placement_")})
     res = head.summary()
     res["per_seed_detail"] = results
     if exact.rows:
         res["diag_exact_calibration"] = exact.summary()
+    if drawing.rows:
+        res["diag_drawing_placement"] = drawing.summary()
     res["command"] = "tools/rc experiment wide-area --seeds %s%s" % (a.seeds, (" -- " + " ".join(a.extra)) if a.extra else "")
     if a.collect:
         res["collected_from"] = d
@@ -94,6 +104,8 @@ def main():
     print(head.text())
     if exact.rows:
         print(exact.text())
+    if drawing.rows:
+        print(drawing.text())
     print("written: %s (per seed: %s)" % (a.out, d))
 
 

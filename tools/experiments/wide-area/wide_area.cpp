@@ -34,9 +34,17 @@
 //        [--rig etc/rigs/rotating-wide-area.conf] [--path FILE] [--diag-exact 0|1]
 //        [--diag-true-chain 0|1]  (a diagnostic: the estimated rig with the laser's true chain and
 //        head, which no calibration estimates yet; the headline keys then measure that rig)
+//        [--placement hand-eye|drawing]  the laser's rigid placement on the robot: hand-eye (the
+//        default) runs the pipeline twice on the same captured data: first with the drawing's
+//        placement (Rig.RobotFromHead; keys diag_drawing_placement_*), then with the placement
+//        rc::calibration::estimatePlacementHandEye finds from the first pass's registrations against
+//        the odometry (placement_handeye; the cameras, calibrated against the laser, moved with it);
+//        drawing: one pass with the drawing's placement. [--handeye-rotation-sigma R]
+//        [--handeye-translation-sigma M] (its options)
 //        [--diag-true-placement 0|1]  (a diagnostic: the estimated chain's shape, placed on the robot
-//        by the best rigid fit of its points to the true chain's (T_robot_head_true * T_fit): what
-//        the chain's placement on the robot, which no calibration estimates, costs)
+//        by the best rigid fit of its points to the true chain's (T_robot_head_true * T_fit), the
+//        cameras moved with it: what the placement's error costs). placement_error_drawing and
+//        placement_error: the drawing's and the final pass's placement against that fit (truth).
 //   studies (not the experiment's settings): [--mapper-mode icp_odometry_loop|icp_odometry|odometry|icp]
 //        [--no-body] [--body-cold-margin C] [--body-grow M] [--body-top-margin M] [--max-s S] [--match-m M]
 #include "sim_calibration.hpp"
@@ -45,6 +53,7 @@
 #include "turbo.hpp"
 
 #include <rc/calibration/extrinsics.hpp>
+#include <rc/calibration/laser_mount_placement.hpp>
 #include <rc/io/json.hpp>
 
 #include <rc/fusion/stream_fusion.hpp>
@@ -177,8 +186,12 @@ int main(int argc, char** argv) {
 
     // One run of the pipeline over the capture: `prig` is the pipeline's rig; exposure_stamps: the
     // thermal frames stamped at their true exposure (the exact pass) instead of the camera's clock.
+    // record: keep every capture step (a copy) for a later pass; replay: run on those instead of
+    // capturing (the same robot's same data); pairs: the mapper's accepted sequential registrations
+    // with the odometry's motion over the same interval (the hand-eye calibration's input).
     auto experiment = [&](const ex::SimRig& prig, bool exposure_stamps, bool pictures, const std::string& prefix,
-                          rc::io::Json& js) {
+                          rc::io::Json& js, std::vector<ex::Capture>* record, const std::vector<ex::Capture>* replay,
+                          std::vector<rc::calibration::MotionPair>* pairs) {
     // The fusion component's core, configured as etc/fusion.conf does by default.
     std::unique_ptr<StreamFusion> core;
     const auto victims_true = trueVictims(rc::sim::Scene::load(cc.scene_file));
@@ -205,6 +218,7 @@ int main(int argc, char** argv) {
     rc::mapping::Mapper mapper(mcfg, mcfg.mode == rc::mapping::MapperMode::Odometry ? nullptr
                                                                                      : rc::mapping::makeRegistrar(mcfg.registration));
     int mapper_rejected = 0;
+    std::map<int, Eigen::Isometry3d> odom_at_sweep;  // sweep id -> the odometry's pose at its start
     auto on_fused = [&](const fu::FusedCloud& c) {
       ++sweeps_fused;
       points_total += c.size();
@@ -226,6 +240,12 @@ int main(int argc, char** argv) {
       evidence.push_back(fu::victimEvidence(c, victim_cfg));
       const auto r = mapper.addSweep(ex::mappingSweep(c));
       if (r.report && !r.report->accepted) ++mapper_rejected;
+      odom_at_sweep[r.pose.sweep_id] = r.pose.T_world_robot_odometry;
+      if (pairs && r.report && r.report->accepted && !r.report->loop) {
+        const auto kf = odom_at_sweep.find(r.report->target_sweep_id);
+        if (kf != odom_at_sweep.end())
+          pairs->push_back({kf->second.inverse() * r.pose.T_world_robot_odometry, r.report->outcome.T_target_source});
+      }
       if (!r.warning.empty()) std::cerr << "wide-area: mapper: " << r.warning << "\n";
     };
     auto step = [&](ex::Capture& cap, int64_t t) {
@@ -245,7 +265,18 @@ int main(int argc, char** argv) {
       ex::feedStreamFusion(*core, cap, prig.thermal_model, cursor, exposure_stamps, on_fused);
       (void)t;
     };
-    ex::capture(cc, [](int64_t t) { std::cerr << "wide-area: t = " << (t - ex::kWorldStartUs) * 1e-6 << " s\n"; }, step);
+    if (replay) {
+      for (const auto& c : *replay) {
+        ex::Capture copy = c;
+        step(copy, 0);
+      }
+    } else {
+      ex::capture(cc, [](int64_t t) { std::cerr << "wide-area: t = " << (t - ex::kWorldStartUs) * 1e-6 << " s\n"; },
+                  [&](ex::Capture& cap, int64_t t) {
+                    if (record) record->push_back(cap);
+                    step(cap, t);
+                  });
+    }
     ex::finishSweeps(*core, cursor);
     core->process(StreamFusion::Clock::now() + std::chrono::hours(2), on_fused);
 
@@ -362,7 +393,8 @@ int main(int argc, char** argv) {
         .set(p + "max_position_error_drift_removed_m", nan_or(sm.found, sm.max_err_local));
     if (!p.empty()) {
       js.set(p + "accumulated_victims_found", sa.found).set(p + "accumulated_false_positives", sa.false_positives)
-          .set(p + "accumulated_max_position_error_m", nan_or(sa.found, sa.max_err));
+          .set(p + "accumulated_max_position_error_m", nan_or(sa.found, sa.max_err))
+          .set(p + "trajectory_max_error_mapped_m", traj_max_map).set(p + "trajectory_max_error_odometry_m", traj_max_odom);
       return;
     }
     js.set("pipeline", "mapped")
@@ -433,32 +465,96 @@ int main(int argc, char** argv) {
       pipeline_rig.T_robot_head = cc.rig_truth->rig.T_robot_head;
       js.set("diag_true_chain", true);
     }
-    if (arg(argc, argv, "--diag-true-placement", "0") == "1") {
-      // The estimated chain's shape kept; its placement (a rigid transform of the head frame)
-      // fitted to the true chain over every beam and table angle at 1-5 m.
+    // The placement error of a rig's laser on the robot (a diagnostic: it reads the truth): the
+    // rig's chain shape fitted rigidly to the true chain over every beam and table angle at 1-5 m,
+    // T_err = (T_robot_head_true * T_fit) * T_robot_head^-1 (the rotation vector in robot axes).
+    auto truePlacement = [&](const ex::SimRig& r) {
       std::vector<Eigen::Vector3d> a, b;
       for (double q = 0; q < 2 * M_PI; q += 5 * M_PI / 180)
         for (double th = -135 * M_PI / 180; th <= 135 * M_PI / 180; th += 5 * M_PI / 180)
-          for (double r = 1; r <= 5; r += 1) {
-            a.push_back(pipeline_rig.chain.point(r, th, q));
-            b.push_back(cc.rig_truth->rig.chain.point(r, th, q));
+          for (double rr = 1; rr <= 5; rr += 1) {
+            a.push_back(r.chain.point(rr, th, q));
+            b.push_back(cc.rig_truth->rig.chain.point(rr, th, q));
           }
-      const Eigen::Isometry3d T_fit = rc::calibration::rigidFit(a, b);
-      const Eigen::Isometry3d T_err = (cc.rig_truth->rig.T_robot_head * T_fit) * pipeline_rig.T_robot_head.inverse();
-      js.set("diag_true_placement", true)
-          .set("diag_placement_error_mrad", Eigen::AngleAxisd(T_err.rotation()).angle() * 1e3)
-          .set("diag_placement_error_mm", T_err.translation().norm() * 1e3);
-      {  // robot frame: the rotation vector (x roll, y pitch, z yaw), mrad
-        const Eigen::AngleAxisd aa(T_err.rotation());
-        const Eigen::Vector3d w = aa.axis() * aa.angle() * 1e3;
-        js.set("diag_placement_error_rotvec_mrad", rc::io::Json::array({w.x(), w.y(), w.z()}));
+      return Eigen::Isometry3d(cc.rig_truth->rig.T_robot_head * rc::calibration::rigidFit(a, b));
+    };
+    auto placementErrorJson = [&](const ex::SimRig& r) {
+      const Eigen::Isometry3d T_err = truePlacement(r) * r.T_robot_head.inverse();
+      const Eigen::AngleAxisd aa(T_err.rotation());
+      const Eigen::Vector3d w = aa.axis() * aa.angle() * 1e3;
+      return rc::io::Json::object()
+          .set("mrad", aa.angle() * 1e3).set("mm", T_err.translation().norm() * 1e3)
+          .set("rotvec_mrad", rc::io::Json::array({w.x(), w.y(), w.z()}));
+    };
+    // Moves the laser head and the mounts calibrated against the laser (the cameras) by C on the
+    // robot: their relation to the laser is kept.
+    auto placeHead = [](ex::SimRig& r, const Eigen::Isometry3d& C) {
+      r.T_robot_head = C * r.T_robot_head;
+      r.T_robot_pan = C * r.T_robot_pan;
+      r.T_robot_rgb = C * r.T_robot_rgb;
+    };
+    js.set("placement_error_drawing", placementErrorJson(pipeline_rig));
+    const std::string placement = arg(argc, argv, "--placement", "hand-eye");
+    if (placement != "hand-eye" && placement != "drawing")
+      throw std::invalid_argument("--placement must be hand-eye or drawing, not '" + placement + "'");
+    rc::calibration::PlacementHandEyeOptions he_opt;
+    he_opt.rotation_sigma_rad = std::stod(arg(argc, argv, "--handeye-rotation-sigma", std::to_string(he_opt.rotation_sigma_rad)));
+    he_opt.translation_sigma_m = std::stod(arg(argc, argv, "--handeye-translation-sigma", std::to_string(he_opt.translation_sigma_m)));
+    auto handEyeJson = [](const rc::calibration::PlacementHandEyeResult& r) {
+      const Eigen::AngleAxisd aa(r.X.rotation());
+      const Eigen::Vector3d w = aa.axis() * aa.angle() * 1e3;
+      const Eigen::Vector3d t = r.X.translation() * 1e3;
+      return rc::io::Json::object()
+          .set("rotvec_mrad", rc::io::Json::array({w.x(), w.y(), w.z()}))
+          .set("rotation_sigma_mrad", rc::io::Json::array({r.rotation_sigma_rad.x() * 1e3, r.rotation_sigma_rad.y() * 1e3,
+                                                            r.rotation_sigma_rad.z() * 1e3}))
+          .set("translation_mm", rc::io::Json::array({t.x(), t.y(), t.z()}))
+          .set("odometry_scale", r.odometry_scale).set("odometry_scale_sigma", r.scale_sigma)
+          .set("pairs", r.pairs).set("downweighted", r.downweighted).set("iterations", r.iterations)
+          .set("rms_rotation_mrad_before", r.rms_rotation_before_rad * 1e3)
+          .set("rms_rotation_mrad_after", r.rms_rotation_after_rad * 1e3)
+          .set("rms_translation_mm_before", r.rms_translation_before_m * 1e3)
+          .set("rms_translation_mm_after", r.rms_translation_after_m * 1e3);
+    };
+    std::vector<rc::calibration::MotionPair> pairs_final;
+    if (arg(argc, argv, "--diag-true-placement", "0") == "1") {
+      // Diagnostic: the estimated chain's shape placed on the robot by its best rigid fit to the
+      // true chain (the cameras moved with it); what the placement's error costs.
+      js.set("diag_true_placement", true);
+      placeHead(pipeline_rig, truePlacement(pipeline_rig) * pipeline_rig.T_robot_head.inverse());
+      experiment(pipeline_rig, false, true, "", js, nullptr, nullptr, &pairs_final);
+    } else if (placement == "drawing") {
+      experiment(pipeline_rig, false, true, "", js, nullptr, nullptr, &pairs_final);
+    } else {
+      // The placement from the drive itself: a first pass with the drawing's placement gives the
+      // mapper's registrations; their hand-eye calibration against the odometry gives X (the
+      // sweeps' frame as placed, from the true robot's); the rig is corrected by X^-1 and the same
+      // captured data fused and mapped again (what a user does with a recording of the drive).
+      std::vector<ex::Capture> recorded;
+      std::vector<rc::calibration::MotionPair> pairs;
+      std::cerr << "wide-area: pass 1 (the drawing's placement)\n";
+      experiment(pipeline_rig, false, false, "diag_drawing_placement_", js, &recorded, nullptr, &pairs);
+      try {
+        const auto he = rc::calibration::estimatePlacementHandEye(pairs, he_opt);
+        js.set("placement_handeye", handEyeJson(he));
+        placeHead(pipeline_rig, he.X.inverse());
+      } catch (const rc::calibration::CalibrationError& e) {
+        // Refused (too few registrations, a drive that does not constrain it): the drawing kept.
+        js.set("placement_handeye", std::string("refused: ") + e.what());
       }
-      pipeline_rig.T_robot_head = cc.rig_truth->rig.T_robot_head * T_fit;
+      std::cerr << "wide-area: pass 2 (the hand-eye placement)\n";
+      experiment(pipeline_rig, false, true, "", js, nullptr, &recorded, &pairs_final);
     }
-    experiment(pipeline_rig, false, true, "", js);
+    js.set("placement", arg(argc, argv, "--diag-true-placement", "0") == "1" ? std::string("diag_true") : placement);
+    js.set("placement_error", placementErrorJson(pipeline_rig));
+    try {  // the same calibration on the final pass: what is left (about 0 when it converged)
+      js.set("placement_handeye_recheck", handEyeJson(rc::calibration::estimatePlacementHandEye(pairs_final, he_opt)));
+    } catch (const rc::calibration::CalibrationError& e) {
+      js.set("placement_handeye_recheck", std::string(e.what()));
+    }
     if (exact_pass) {
       std::cerr << "wide-area: the exact-calibration pass\n";
-      experiment(cc.rig_truth->rig, true, false, "diag_exact_calibration_", js);
+      experiment(cc.rig_truth->rig, true, false, "diag_exact_calibration_", js, nullptr, nullptr, nullptr);
     }
     js.set("thermal_clock_offset_s", cc.rig_truth->thermal_clock_offset_s).set("rig_file", cc.rig_file)
         .set("configuration", "shipped (rc::fusion::StreamFusionConfig defaults = etc/fusion.conf)");
