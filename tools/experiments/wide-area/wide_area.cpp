@@ -39,7 +39,10 @@
 //        placement (Rig.RobotFromHead; keys diag_drawing_placement_*), then with the placement
 //        rc::calibration::estimatePlacementHandEye finds from the first pass's registrations against
 //        the odometry (placement_handeye; the cameras, calibrated against the laser, moved with it);
-//        drawing: one pass with the drawing's placement. [--handeye-rotation-sigma R]
+//        drawing: one pass with the drawing's placement. [--placement-iterations N] (default 1:
+//        N estimates, each on the pass the previous one corrected) [--record 0|1] (1: keep the
+//        first pass's capture in memory for the later passes; 0: capture again, the same data)
+//        [--handeye-rotation-sigma R]
 //        [--handeye-translation-sigma M] (its options)
 //        [--diag-true-placement 0|1]  (a diagnostic: the estimated chain's shape, placed on the robot
 //        by the best rigid fit of its points to the true chain's (T_robot_head_true * T_fit), the
@@ -530,20 +533,39 @@ int main(int argc, char** argv) {
       // mapper's registrations; their hand-eye calibration against the odometry gives X (the
       // sweeps' frame as placed, from the true robot's); the rig is corrected by X^-1 and the same
       // captured data fused and mapped again (what a user does with a recording of the drive).
+      // --record 0: every pass captures again (the capture is deterministic for a seed: the same
+      // data) instead of keeping the first pass's in memory (about 1.3 GB). --placement-iterations
+      // N: N estimates, each from the pass before (the rig corrected by all so far), N + 1 passes.
+      const bool keep = arg(argc, argv, "--record", "1") == "1";
+      const int iterations = std::stoi(arg(argc, argv, "--placement-iterations", "1"));
+      if (iterations < 1) throw std::invalid_argument("--placement-iterations must be >= 1");
       std::vector<ex::Capture> recorded;
       std::vector<rc::calibration::MotionPair> pairs;
       std::cerr << "wide-area: pass 1 (the drawing's placement)\n";
-      experiment(pipeline_rig, false, false, "diag_drawing_placement_", js, &recorded, nullptr, &pairs);
-      try {
-        const auto he = rc::calibration::estimatePlacementHandEye(pairs, he_opt);
-        js.set("placement_handeye", handEyeJson(he));
-        placeHead(pipeline_rig, he.X.inverse());
-      } catch (const rc::calibration::CalibrationError& e) {
-        // Refused (too few registrations, a drive that does not constrain it): the drawing kept.
-        js.set("placement_handeye", std::string("refused: ") + e.what());
+      experiment(pipeline_rig, false, false, "diag_drawing_placement_", js, keep ? &recorded : nullptr, nullptr, &pairs);
+      rc::io::Json steps = rc::io::Json::array();
+      for (int it = 0; it < iterations; ++it) {
+        try {
+          const auto he = rc::calibration::estimatePlacementHandEye(pairs, he_opt);
+          if (it == 0) js.set("placement_handeye", handEyeJson(he));
+          steps.push(handEyeJson(he));
+          placeHead(pipeline_rig, he.X.inverse());
+        } catch (const rc::calibration::CalibrationError& e) {
+          // Refused (too few registrations, a drive that does not constrain it): the rig kept.
+          if (it == 0) js.set("placement_handeye", std::string("refused: ") + e.what());
+          steps.push(std::string("refused: ") + e.what());
+          break;
+        }
+        const bool last = it + 1 == iterations;
+        std::cerr << "wide-area: pass " << it + 2 << " (the hand-eye placement)\n";
+        pairs.clear();
+        if (last) experiment(pipeline_rig, false, true, "", js, nullptr, keep ? &recorded : nullptr, &pairs_final);
+        else {
+          rc::io::Json scratch = rc::io::Json::object();
+          experiment(pipeline_rig, false, false, "diag_pass_", scratch, nullptr, keep ? &recorded : nullptr, &pairs);
+        }
       }
-      std::cerr << "wide-area: pass 2 (the hand-eye placement)\n";
-      experiment(pipeline_rig, false, true, "", js, nullptr, &recorded, &pairs_final);
+      js.set("placement_iterations", iterations).set("placement_handeye_steps", steps);
     }
     js.set("placement", arg(argc, argv, "--diag-true-placement", "0") == "1" ? std::string("diag_true") : placement);
     js.set("placement_error", placementErrorJson(pipeline_rig));
