@@ -373,13 +373,11 @@ TEST(TargetCharuco, PartialInvertedNoisyView) {
 
 // --- calibration with partial views and outliers ------------------------------------------------
 
-TEST(TargetCalibrate, PartialViewsAndARejectedOutlierView) {
-  cal::Target t;
-  t.inner = {9, 7};
-  t.square_m = 0.05;
-  const cv::Matx33d K(380, 0, 193.5, 0, 380, 142.0, 0, 0, 1);
-  const cv::Vec<double, 5> D(-0.3, 0.12, 0, 0, 0);
-  std::mt19937_64 rng(5);
+// 16 synthetic views of the board through the lens K, D (the corners inside the image), 0.1 px of
+// corner noise.
+std::vector<cal::TargetView> syntheticViews(const cal::Target& t, const cv::Matx33d& K, const cv::Vec<double, 5>& D,
+                                            std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1, 1);
   std::normal_distribution<double> noise(0, 0.1);
   std::vector<cal::TargetView> views;
@@ -400,13 +398,21 @@ TEST(TargetCalibrate, PartialViewsAndARejectedOutlierView) {
       v.object_points.push_back(obj[i]);
       v.image_points.emplace_back(float(px[i].x + noise(rng)), float(px[i].y + noise(rng)));
     }
-    if (k == 3)  // a mislabelled view: one row shifted by one square
-      for (size_t i = 0; i < v.object_points.size(); ++i)
-        if (std::abs(v.object_points[i].y - 0.1f) < 1e-4f) v.object_points[i].x += float(t.square_m);
-    if (k == 7)  // a view with one gross corner
-      v.image_points[5].x += 4;
     views.push_back(v);
   }
+  return views;
+}
+
+TEST(TargetCalibrate, PartialViewsAndARejectedOutlierView) {
+  cal::Target t;
+  t.inner = {9, 7};
+  t.square_m = 0.05;
+  const cv::Matx33d K(380, 0, 193.5, 0, 380, 142.0, 0, 0, 1);
+  const cv::Vec<double, 5> D(-0.3, 0.12, 0, 0, 0);
+  std::vector<cal::TargetView> views = syntheticViews(t, K, D, 5);
+  for (auto& p : views[3].object_points)  // a mislabelled view: one row shifted by one square
+    if (std::abs(p.y - 0.1f) < 1e-4f) p.x += float(t.square_m);
+  views[7].image_points[5].x += 4;  // a view with one gross corner
   cal::TargetView none;
   none.source = "empty";
   none.reason = "nothing";
@@ -441,35 +447,7 @@ TEST(TargetCalibrate, PartialViewsAndARejectedOutlierView) {
 }
 
 // p1, p2 decided from the data (auto_tangent): kept where the lens has them, fixed at 0 where it
-// has none. 16 views of a 9 x 7 board, 0.1 px of corner noise.
-std::vector<cal::TargetView> syntheticViews(const cal::Target& t, const cv::Matx33d& K, const cv::Vec<double, 5>& D,
-                                            std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(-1, 1);
-  std::normal_distribution<double> noise(0, 0.1);
-  std::vector<cal::TargetView> views;
-  for (int k = 0; k < 16; ++k) {
-    cal::TargetView v;
-    v.source = "view " + std::to_string(k);
-    v.image_size = kThermal;
-    v.found = true;
-    const cv::Vec3d rvec(0.5 * u(rng), 0.5 * u(rng), 0.4 * u(rng));
-    const cv::Vec3d tvec(-0.2 + 0.1 * u(rng), -0.15 + 0.08 * u(rng), 0.7 + 0.2 * u(rng));
-    std::vector<cv::Point3f> obj;
-    for (int r = 0; r < t.inner.height; ++r)
-      for (int c = 0; c < t.inner.width; ++c) obj.push_back(t.point(c, r));
-    std::vector<cv::Point2f> px;
-    cv::projectPoints(obj, rvec, tvec, K, D, px);
-    for (size_t i = 0; i < px.size(); ++i) {
-      if (px[i].x < 0 || px[i].y < 0 || px[i].x >= kThermal.width || px[i].y >= kThermal.height) continue;
-      v.object_points.push_back(obj[i]);
-      v.image_points.emplace_back(float(px[i].x + noise(rng)), float(px[i].y + noise(rng)));
-    }
-    views.push_back(v);
-  }
-  return views;
-}
-
+// has none.
 TEST(TargetCalibrate, TangentialTermsFromTheData) {
   cal::Target t;
   t.inner = {9, 7};
