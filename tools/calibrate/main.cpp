@@ -2,11 +2,15 @@
 //                         [--fix-aspect] [--refine-window N] [--refine-epsilon PX] [--min-views N] [--adaptive]
 // rc-calibrate extrinsics --camera CAM.yml --sweeps 'DIR/pair_*.ply' --images 'DIR/pair_*.png' --out FILE.yml
 // rc-calibrate thermal-pan --camera THERMAL.yml --views VIEWS.csv --nominal 'x y z r p y' [--portrait] --out FILE.yml
+// rc-calibrate laser-placement --recording FILE.rcrec --rig RIG.conf --out NEW_RIG.conf [...]
 // intrinsics: detects the chessboard in each image (one progress line each), calibrates the camera
 // (Zhang's method, 5 distortion coefficients) and writes OpenCV YAML that the camera component
 // (Camera.Intrinsics) and the simulator (Simulator.Camera.Intrinsics) read.
 // extrinsics: laser-camera T_camera_laser from board poses (docs/calibration.md).
 // thermal-pan: the thermal camera's pose on its pan table, T_pan_camera (docs/calibration.md).
+// laser-placement: the laser head's placement on the robot from a recorded drive (laser_placement.cpp).
+#include "laser_placement.hpp"
+
 #include <rc/calibration/board_detect.hpp>
 #include <rc/calibration/board_pairs.hpp>
 #include <rc/calibration/extrinsics.hpp>
@@ -48,6 +52,7 @@ const char* kUsage =
     "                               [--chessboard-sigma PX] [--no-joint]\n"
     "       rc-calibrate thermal-pan --camera THERMAL.yml --views VIEWS.csv --nominal 'x y z roll pitch yaw'\n"
     "                               [--portrait] --out PAN.yml [--board 5x7] [--square 0.05] [--margin 0.05]\n"
+    "%s"
     "intrinsics:\n"
     "  --board COLSxROWS   inner corners of the chessboard\n"
     "  --square M          side of a square in metres\n"
@@ -87,7 +92,11 @@ const char* kUsage =
     "  --views FILE        CSV lines 'image,pan_rad,placement' (relative paths from the CSV's folder)\n"
     "  --nominal POSE      the drawing's camera body pose on the pan table (fixes the angle about the axis\n"
     "                      and the offset along it, which pan rotations cannot measure)\n"
-    "  --portrait          the camera is mounted rolled a quarter turn (as Rig.Thermal.Portrait)\n";
+    "  --portrait          the camera is mounted rolled a quarter turn (as Rig.Thermal.Portrait)\n"
+    "laser-placement (Rig.RobotFromHead and the cameras with it, from a recording of a drive; its own\n"
+    "  options: rc-calibrate laser-placement --help)\n";
+
+void printUsage(std::FILE* f) { std::fprintf(f, kUsage, rc::calibrate_tool::kLaserPlacementUsage); }
 
 double toDouble(const std::string& key, const std::string& v) {
   size_t used = 0;
@@ -152,7 +161,7 @@ int intrinsics(int argc, char** argv) {
     else if (a == "--charuco-marker") charuco_marker = toDouble(a, value());
     else if (a == "--require-ids") topt.require_identified = true;
     else if (a == "--keep-outliers") copt.reject_outliers = false;
-    else if (a == "-h" || a == "--help") { std::fputs(kUsage, stdout); return 0; }
+    else if (a == "-h" || a == "--help") { printUsage(stdout); return 0; }
     else if (!a.empty() && a[0] != '-')
       throw std::runtime_error("unexpected argument '" + a + "' (quote the --images pattern so the shell does not expand it)");
     else throw std::runtime_error("unknown option '" + a + "'");
@@ -472,12 +481,14 @@ int thermalPan(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   if (argc < 2 || std::string(argv[1]) == "-h" || std::string(argv[1]) == "--help") {
-    std::fputs(kUsage, argc < 2 ? stderr : stdout);
+    printUsage(argc < 2 ? stderr : stdout);
     return argc < 2 ? 2 : 0;
   }
   const std::string cmd = argv[1];
+  if (cmd == "laser-placement") return rc::calibrate_tool::laserPlacement(argc, argv);
   if (cmd != "intrinsics" && cmd != "extrinsics" && cmd != "thermal-pan") {
-    std::fprintf(stderr, "rc-calibrate: unknown command '%s' (have: intrinsics, extrinsics, thermal-pan)\n", argv[1]);
+    std::fprintf(stderr, "rc-calibrate: unknown command '%s' (have: intrinsics, extrinsics, thermal-pan, laser-placement)\n",
+                 argv[1]);
     return 2;
   }
   // Our errors say what went wrong in one line; OpenCV's own log lines would only repeat them.

@@ -64,3 +64,10 @@ rc_add_unit_test(test_pan_axis
 rc_add_unit_test(test_laser_mount_placement
   SOURCES test_laser_mount_placement.cpp
   LIBS rc_calibration)
+# rc-calibrate laser-placement end to end on a synthetic recorded drive with a known placement
+# error (seconds), its refusals and bad input, and placement_rig.hpp's pieces.
+rc_add_unit_test(test_laser_placement_cli
+  SOURCES test_laser_placement_cli.cpp
+  LIBS rc_calibration rc_recording rc_geometry)
+target_compile_definitions(test_laser_placement_cli PRIVATE RC_CALIBRATE_BIN="$<TARGET_FILE:rc-calibrate>")
+add_dependencies(test_laser_placement_cli rc-calibrate)

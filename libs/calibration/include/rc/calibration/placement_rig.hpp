@@ -1,0 +1,77 @@
+#pragma once
+// The laser's placement on the robot (laser_mount_placement.hpp) from a drive, as the wide-area
+// experiment and `rc-calibrate laser-placement` run it: the hand-eye pairs collected from the
+// mapper's results, and the rig corrected by the estimate.
+//
+// Pairs: for every sweep the mapper takes, the odometry's pose of the robot at the sweep's start
+// is kept; an accepted sequential registration (not a loop closure) of sweep j against keyframe
+// i's local map gives one pair: odometry T_i^-1 T_j (A) and the registration's T_target_source (B).
+//
+// Correction: with the estimate X (B X = X A: the sweeps' frame as placed, from the true robot's)
+// the head moves to X^-1 T_robot_head, and with it every mount calibrated against the laser (the
+// RGB camera, the thermal camera's pan table), which keeps their relation to the laser.
+#include <rc/calibration/laser_mount_placement.hpp>
+
+#include <Eigen/Geometry>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace rc::calibration {
+
+class PlacementMotions {
+ public:
+  // A sweep the mapper took, in the order taken: its id and T_world_robot_odometry at its start.
+  void addSweep(int sweep_id, const Eigen::Isometry3d& T_world_robot_odometry);
+  // An accepted sequential registration of sweep `source_id` against the local map of keyframe
+  // `target_id` (T_target_source). Both sweeps must have been added (else false, nothing kept).
+  bool addRegistration(int source_id, int target_id, const Eigen::Isometry3d& T_target_source);
+  // One rc::mapping::Mapper::addSweep result (rc::mapping::AddResult): its sweep, and its
+  // registration when accepted and not a loop closure. A template so that rc_calibration does
+  // not link the mapper.
+  template <class AddResult>
+  void addMapperResult(const AddResult& r) {
+    addSweep(r.pose.sweep_id, r.pose.T_world_robot_odometry);
+    if (!r.report) return;
+    if (r.report->loop) ++loops_;
+    else if (!r.report->accepted) ++rejected_;
+    else addRegistration(r.pose.sweep_id, r.report->target_sweep_id, r.report->outcome.T_target_source);
+  }
+  const std::vector<MotionPair>& pairs() const { return pairs_; }
+  int sweeps() const { return int(odometry_.size()); }
+  int rejected() const { return rejected_; }  // sequential registrations the mapper refused
+  int loops() const { return loops_; }        // loop-closure registrations (not pairs)
+  // Totals over the pairs' odometry: the rotation angle (rad) and the translation (m).
+  double turnedRad() const;
+  double drivenM() const;
+  void clear();
+
+ private:
+  std::map<int, Eigen::Isometry3d> odometry_;
+  std::vector<MotionPair> pairs_;
+  int rejected_ = 0, loops_ = 0;
+};
+
+// The mounts that move with the laser's placement (robot frame).
+struct LaserPlacedMounts {
+  Eigen::Isometry3d T_robot_head = Eigen::Isometry3d::Identity();  // Rig.RobotFromHead
+  Eigen::Isometry3d T_robot_rgb = Eigen::Isometry3d::Identity();   // Rig.Camera.RobotFromCamera (body)
+  Eigen::Isometry3d T_robot_pan = Eigen::Isometry3d::Identity();   // Rig.Thermal.RobotFromPan
+};
+
+// Every mount moved by C on the robot (C * T). With C = X^-1 this corrects the placement error X.
+LaserPlacedMounts placeMounts(const LaserPlacedMounts& mounts, const Eigen::Isometry3d& C);
+
+// A rig file (etc/rigs/*.conf, rc::geometry::PropertiesFile) corrected by X: `out_path` gets
+// every line of `in_path` as it is, with Rig.RobotFromHead, Rig.Camera.RobotFromCamera and
+// Rig.Thermal.RobotFromPan set to placeMounts(before, X^-1) (in place where the file has them,
+// appended where it leaves them at their defaults), and `comment` (one '#' line each) at the top.
+// out_path may be in_path. Throws rc::geometry::RigError naming the file and key for an
+// unreadable rig, std::runtime_error when out_path cannot be written.
+struct RigCorrection {
+  LaserPlacedMounts before, after;
+};
+RigCorrection correctRigFile(const std::string& in_path, const std::string& out_path, const Eigen::Isometry3d& X,
+                             const std::vector<std::string>& comment = {});
+
+}  // namespace rc::calibration
