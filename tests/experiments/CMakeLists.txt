@@ -16,3 +16,10 @@ target_link_libraries(test_pan_plan PRIVATE rc_exp_rig GTest::gtest_main)
 gtest_discover_tests(test_pan_plan DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 add_test(NAME experiments_pan_plan_demo COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_pan_plan.py ${CMAKE_BINARY_DIR})
 set_tests_properties(experiments_pan_plan_demo PROPERTIES LABELS unit SKIP_RETURN_CODE 77 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+
+# experiment_novelty's usage: --help prints it on stdout and exits 0; an unknown option exits 2
+# with it on stderr.
+add_test(NAME experiments_novelty_help
+  COMMAND sh -c "out=$('$<TARGET_FILE:experiment_novelty>' --help) || exit 1; echo \"$out\" | grep -q '^usage: experiment_novelty' || exit 1; \
+'$<TARGET_FILE:experiment_novelty>' --frobnicate 2> /dev/null; [ $? -eq 2 ]")
+set_tests_properties(experiments_novelty_help PROPERTIES LABELS unit)

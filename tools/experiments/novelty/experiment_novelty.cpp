@@ -243,6 +243,20 @@ Labels label(const std::vector<Eigen::Vector3f>& pts, const rc::sim::Scene& room
 
 }  // namespace
 
+const char* const kUsage =
+    "usage: experiment_novelty [--scenes DIR] [--cache DIR] [--seed N] [--out JSON] [--png PNG] [--case NAME]\n"
+    "                          [--k K] [--export DIR] [--rig etc/rigs/nodding.conf] [--no-visibility]\n"
+    "The novelty experiment for one seed (the header of experiment_novelty.cpp says what it measures):\n"
+    "  --scenes DIR     the scenes (default etc/scenes); --cache DIR: the maps' cache\n"
+    "                   (default out/experiments/novelty_cache)\n"
+    "  --seed N         the current run's seed; the reference run's is 1000 + N (default 1)\n"
+    "  --out JSON       the figures (default out/experiments/novelty.json); --png PNG: a picture\n"
+    "  --case NAME      one case only: box, cylinder, sphere, removed, moved, no_change\n"
+    "  --k K            the detector's Mahalanobis threshold (default DetectorConfig's)\n"
+    "  --export DIR     the maps as files; --rig FILE: the rig (the laser head on the robot)\n"
+    "  --no-visibility  the detector without the visibility test (diagnostic)\n"
+    "tests/experiments/experiment_novelty.py runs it over --seeds A..B.\n";
+
 int main(int argc, char** argv) {
   std::string scenes = "etc/scenes", cache = "out/experiments/novelty_cache", out = "out/experiments/novelty.json", png, only,
               export_dir;
@@ -251,7 +265,7 @@ int main(int argc, char** argv) {
   bool visibility = true;
   double k_default = DetectorConfig{}.mahalanobis_k;
   try {
-    rc::cli::Args args(argc, argv);
+    rc::cli::Args args(argc, argv, kUsage);  // -h, --help: the usage on stdout, exit 0
     while (args.next()) {
       const std::string& a = args.arg();
       auto next = [&] { return args.value(); };
@@ -268,8 +282,7 @@ int main(int argc, char** argv) {
       else throw std::invalid_argument("unknown option " + a);
     }
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "experiment_novelty: %s\nusage: experiment_novelty [--scenes DIR] [--cache DIR] --seed N [--out JSON] "
-                         "[--png PNG] [--case NAME] [--k K] [--export DIR]\n", e.what());
+    std::fprintf(stderr, "experiment_novelty: %s\n%s", e.what(), kUsage);
     return 2;
   }
   try {
