@@ -5,6 +5,9 @@
 #include "synth.hpp"
 
 #include <gtest/gtest.h>
+#include <cmath>
+#include <map>
+#include <vector>
 #include <rc/fusion/stream_fusion.hpp>
 #include <rc/fusion/thermal_time_blend.hpp>
 
@@ -131,4 +134,138 @@ TEST(StreamFusion, AStreamedSweepIsFusedAsThePipelineFusesIt) {
     }
   }
   EXPECT_THROW(core.setHotThreshold(1000.0f), InvalidInput);
+}
+
+// fuseSweep's thermal fallback after the partial footprints: where the footprints leave fewer
+// than 10 temperatures (too few for the automatic threshold), the threshold is the automatic one
+// of the temperatures before them, and the points they took keep no FlagHot. A 3 x 10 grid: beams
+// 0-4 at 2 m, 5-9 at 4 m (a depth edge between beams 4 and 5); the beam-4 points at half the
+// intensity of their neighbours on the same surface, so the footprint rule takes all three of
+// them. A FuseFunction of the test gives 12 points a temperature: nine away from the edge (20-26,
+// 36, 40 degC) and the three beam-4 points (50, 60, 70 degC). After the footprints 9 are left.
+namespace {
+
+struct EdgeSweep {
+  SweepData sweep;
+  std::map<int, float> temperature;  // grid index -> degC
+};
+
+EdgeSweep edgeSweep(const std::vector<float>& away_c, const std::vector<float>& edge_c) {
+  EdgeSweep e;
+  SweepData& s = e.sweep;
+  s.sweep_id = 1;
+  s.lines = 3;
+  s.beams = 10;
+  s.angle_min_rad = -0.05;
+  s.angle_step_rad = 0.01;
+  for (int l = 0; l < s.lines; ++l) {
+    s.line_stamps_us.push_back(1'000'000 + 25'000 * l);
+    for (int b = 0; b < s.beams; ++b) {
+      s.ranges_m.push_back(b < 5 ? 2.0f : 4.0f);
+      s.intensities.push_back(b == 4 ? 500.0f : 1000.0f);
+      s.joint_rad.push_back(0.0f);
+    }
+  }
+  const int away[] = {0, 1, 2, 10, 11, 12, 20, 21, 22};  // beams 0-2: no depth edge next to them
+  for (size_t k = 0; k < away_c.size(); ++k) e.temperature[away[k]] = away_c[k];
+  for (size_t k = 0; k < edge_c.size(); ++k) e.temperature[int(10 * k + 4)] = edge_c[k];
+  return e;
+}
+
+// Every beam a point, the chosen ones with their temperature (no images involved).
+FuseFunction fixedTemperatures(const std::map<int, float>& temperature) {
+  return [temperature](const SweepData& s, const std::vector<const RgbImage*>&, const std::vector<const ThermalImage*>&,
+                       FusedCloud& out, FusionStats&) {
+    out = FusedCloud();
+    out.sweep_id = s.sweep_id;
+    out.lines = s.lines;
+    out.beams = s.beams;
+    out.resize(size_t(s.lines) * size_t(s.beams));
+    for (int g = 0; g < s.lines * s.beams; ++g) {
+      out.grid_index[size_t(g)] = g;
+      out.stamps_us[size_t(g)] = s.line_stamps_us[size_t(g / s.beams)];
+      out.xyz_world[3 * size_t(g)] = s.ranges_m[size_t(g)];
+      out.intensity[size_t(g)] = s.intensities[size_t(g)];
+      const auto it = temperature.find(g);
+      if (it != temperature.end()) {
+        out.temperature_c[size_t(g)] = it->second;
+        out.flags[size_t(g)] = FlagTemperature;
+      }
+    }
+  };
+}
+
+StreamFusionConfig edgeConfig() {
+  StreamFusionConfig cfg;
+  cfg.smooth.enabled = false;  // the footprint rule on these very ranges
+  cfg.chunk.chunk_s = 0;       // the whole sweep in one call of the FuseFunction
+  cfg.chunk.thermal_fallback_margin_s = 0;
+  // An unclamped background rule (median + 1 robust sigma), so that the threshold depends on
+  // which temperatures it was computed from.
+  cfg.hot.k_mad = 1.0;
+  cfg.hot.clamp_lo_c = -100;
+  cfg.hot.clamp_hi_c = 500;
+  return cfg;
+}
+
+}  // namespace
+
+TEST(StreamFusion, TooFewTemperaturesAfterTheFootprintsTakeTheThresholdOfThoseBefore) {
+  const std::vector<float> away = {20, 21, 22, 23, 24, 25, 26, 36, 40}, edge = {50, 60, 70};
+  const EdgeSweep e = edgeSweep(away, edge);
+  const StreamFusionConfig cfg = edgeConfig();
+  const FusedCloud c = fuseSweep(fixedTemperatures(e.temperature), e.sweep, PoseBuffer(120.0), {}, {}, cfg, NAN);
+  ASSERT_EQ(c.size(), 30u);
+  // The footprints took exactly the three edge points' temperatures: 9 are left, too few.
+  int left = 0;
+  for (size_t i = 0; i < c.size(); ++i) {
+    const bool edge_point = c.grid_index[i] % 10 == 4;
+    EXPECT_EQ(bool(c.flags[i] & FlagMixedEdge), edge_point) << i;
+    left += (c.flags[i] & FlagTemperature) != 0;
+  }
+  ASSERT_EQ(left, 9);
+  std::vector<float> after;
+  for (float t : away) after.push_back(t);
+  EXPECT_THROW(autoHotThreshold(after, cfg.hot), InvalidInput);
+  // The threshold: the automatic one of the 12 temperatures before the footprints.
+  std::vector<float> before = after;
+  before.insert(before.end(), edge.begin(), edge.end());
+  const float expected = autoHotThreshold(before, cfg.hot);
+  EXPECT_EQ(c.hot_threshold_c, expected);
+  EXPECT_GT(expected, 26.0f);  // (about 34.9 here: 36 and 40 hot, 20-26 not)
+  EXPECT_LT(expected, 36.0f);
+  int hot = 0;
+  for (size_t i = 0; i < c.size(); ++i) {
+    const bool with_t = c.flags[i] & FlagTemperature;
+    EXPECT_EQ(bool(c.flags[i] & FlagHot), with_t && c.temperature_c[i] >= expected) << i;
+    hot += (c.flags[i] & FlagHot) != 0;
+  }
+  EXPECT_EQ(hot, 2);  // 36 and 40; the edge points' 50-70 degC were taken, none of them is hot
+
+  // Too few before them as well (4 away + 3 edge = 7): no point is hot, no threshold.
+  const EdgeSweep few = edgeSweep({20, 21, 36, 40}, edge);
+  const FusedCloud f = fuseSweep(fixedTemperatures(few.temperature), few.sweep, PoseBuffer(120.0), {}, {}, cfg, NAN);
+  for (size_t i = 0; i < f.size(); ++i) EXPECT_FALSE(f.flags[i] & FlagHot) << i;
+  EXPECT_TRUE(std::isnan(f.hot_threshold_c));
+
+  // A fixed threshold needs no temperatures to decide: 30 degC on the 9 left.
+  const FusedCloud x = fuseSweep(fixedTemperatures(e.temperature), e.sweep, PoseBuffer(120.0), {}, {}, cfg, 30.0f);
+  EXPECT_EQ(x.hot_threshold_c, 30.0f);
+  for (size_t i = 0; i < x.size(); ++i)
+    EXPECT_EQ(bool(x.flags[i] & FlagHot), bool(x.flags[i] & FlagTemperature) && x.temperature_c[i] >= 30.0f) << i;
+
+  // With enough temperatures after the footprints (3 more on beam 3, at its neighbours' intensity:
+  // the footprint rule keeps them) the threshold is the automatic one of the 12 after, not of the
+  // 15 before.
+  EdgeSweep many = edgeSweep(away, edge);
+  many.temperature[3] = 27;
+  many.temperature[13] = 28;
+  many.temperature[23] = 29;
+  const FusedCloud m = fuseSweep(fixedTemperatures(many.temperature), many.sweep, PoseBuffer(120.0), {}, {}, cfg, NAN);
+  std::vector<float> after_many = after;
+  for (float t : {27.0f, 28.0f, 29.0f}) after_many.push_back(t);
+  EXPECT_EQ(m.hot_threshold_c, autoHotThreshold(after_many, cfg.hot));
+  std::vector<float> before_many = after_many;
+  before_many.insert(before_many.end(), edge.begin(), edge.end());
+  EXPECT_NE(m.hot_threshold_c, autoHotThreshold(before_many, cfg.hot));
 }
