@@ -140,7 +140,11 @@ int run(int argc, char** argv) {
     else if (a == "--translation-sigma") he.translation_sigma_m = number(a, value());
     else if (a == "--prior-translation-sigma") he.prior_translation_sigma_m = number(a, value());
     else if (a == "--no-scale") he.estimate_scale = false;
-    else if (a == "--min-pairs") he.min_pairs = int(number(a, value()));
+    else if (a == "--min-pairs") {
+      const double n = number(a, value());
+      if (n != std::floor(n) || n < 0 || n > 1e6) throw InputError("--min-pairs needs a whole number");
+      he.min_pairs = int(n);
+    }
     else if (!a.empty() && a[0] != '-') throw InputError("unexpected argument '" + a + "'");
     else throw InputError("unknown option '" + a + "' (rc-calibrate laser-placement --help)");
   }
