@@ -9,7 +9,9 @@
 // translation is the truth divided by 1.02 (s = 1.02). The laser head truly sits at
 // T_true = X_err^-1 * T_drawing, with T_drawing the rig file's Rig.RobotFromHead and X_err a
 // rotation of (6, -5, 8) mrad and a translation of (2, -2, 0) mm: the rig file places every sweep
-// at X_err * p, as a mounting error does. The command must find X_err and write T_true.
+// at X_err * p, as a mounting error does. The command must find X_err and write T_true. The same
+// drive without stops (sweeps taken while moving) is corrected by about half (a limit of the
+// method, docs/calibration.md).
 #include <rc/calibration/placement_rig.hpp>
 #include <rc/geometry/kinematics.hpp>
 #include <rc/geometry/pose.hpp>
@@ -151,16 +153,18 @@ Isometry3d planar(const Vector3d& p) { return rc::geometry::fromXyzRpy(p.x(), p.
 struct Drive {
   Isometry3d T_robot_head_true;
   double odometry_scale = 1.02;  // true translation / odometry's
+  bool stops = true;             // false: no stops, every sweep taken while moving to the next pose
 };
 
 // Writes the recording of a stop-and-go drive through `poses`: a sweep (one table turn) at each
-// stop, 1 s of driving between stops (no lines then), odometry throughout.
+// stop, 1 s of driving between stops (no lines then), odometry throughout. Without stops: sweep k
+// is taken while the robot moves from pose k to pose k + 1 (the last one standing), back to back.
 void writeDrive(const std::string& path, const std::vector<Vector3d>& poses, const Drive& drive) {
   const rc::geometry::KinematicChain chain = rc::geometry::KinematicChain::rotating(1.0471975512, 0.05);
   const int beams = 541, lines = 80;
   const double step = 0.5 * M_PI / 180, amin = -135 * M_PI / 180, line_s = 0.025, beam_s = 0.025 / 1440;
   const double table_rad_s = 2 * M_PI / (lines * line_s);
-  const int64_t t0 = 1'000'000, sweep_us = int64_t(lines * line_s * 1e6), move_us = 1'000'000;
+  const int64_t t0 = 1'000'000, sweep_us = int64_t(lines * line_s * 1e6), move_us = drive.stops ? 1'000'000 : 0;
   std::mt19937 rng(7);
   std::normal_distribution<double> noise(0, 0.003);
 
@@ -199,7 +203,8 @@ void writeDrive(const std::string& path, const std::vector<Vector3d>& poses, con
     const size_t k = size_t(rel / period);
     if (k + 1 >= poses.size()) return poses.back();
     const int64_t in = rel - int64_t(k) * period;
-    const double s = in <= sweep_us ? 0.0 : double(in - sweep_us) / double(move_us);
+    const double s = !drive.stops ? double(in) / double(sweep_us)
+                     : in <= sweep_us ? 0.0 : double(in - sweep_us) / double(move_us);
     return Vector3d(poses[k] + s * (poses[k + 1] - poses[k]));
   };
   const int64_t t_end = t0 + int64_t(poses.size() - 1) * period + sweep_us + 500'000;
@@ -221,7 +226,7 @@ void writeDrive(const std::string& path, const std::vector<Vector3d>& poses, con
   };
   for (size_t k = 0; k < poses.size(); ++k) {
     const int64_t start = t0 + int64_t(k) * period;
-    const Isometry3d T_world_head = planar(poses[k]) * drive.T_robot_head_true;
+    Isometry3d T_world_head = planar(poses[k]) * drive.T_robot_head_true;
     for (int l = 0; l < lines; ++l) {
       const int64_t ls = start + int64_t(l * line_s * 1e6);
       odometryUntil(ls);
@@ -236,6 +241,7 @@ void writeDrive(const std::string& path, const std::vector<Vector3d>& poses, con
         const double tb = double(ls - start) * 1e-6 + b * beam_s;
         const double q = std::fmod(table_rad_s * tb, 2 * M_PI);
         const double th = amin + b * step;
+        if (!drive.stops) T_world_head = planar(poseAt(ls + int64_t(b * beam_s * 1e6))) * drive.T_robot_head_true;
         const Vector3d o = T_world_head * chain.point(0, th, q);
         const Vector3d d = (T_world_head * chain.point(1, th, q) - o).normalized();
         const double r = castRay(o, d);
@@ -326,6 +332,37 @@ TEST(LaserPlacementCli, RecoversAKnownPlacementErrorFromARecordedDrive) {
   const std::string text = readText(dir + "/new.conf");
   for (const char* l : {"Rig.Kind=rotating\n", "Rig.Beta=1.0471975512\n", "Rig.Thermal.PanFromCamera=0.03 0 0.05 0 0 0\n"})
     EXPECT_NE(text.find(l), std::string::npos) << l;
+  fs::remove_all(dir);
+}
+
+TEST(LaserPlacementCli, ADriveWithoutStopsIsCorrectedToo) {
+  const std::string dir = tempDir("moving");
+  Drive drive;
+  drive.T_robot_head_true = kXerr.inverse() * kDrawing;
+  drive.stops = false;
+  writeDrive(dir + "/drive.rcrec", stops(true, 12), drive);
+  writeText(dir + "/rig.conf", kRigText);
+  const CliRun r = runCalibrate("laser-placement --recording '" + dir + "/drive.rcrec' --rig '" + dir +
+                                    "/rig.conf' --out '" + dir + "/new.conf'",
+                                dir);
+  std::printf("%s%s", r.out.c_str(), r.err.c_str());
+  ASSERT_EQ(r.status, 0) << r.err;
+  auto keys = rc::geometry::PropertiesFile::load(dir + "/new.conf");
+  const Isometry3d left = rc::geometry::readRig(keys).T_robot_head * drive.T_robot_head_true.inverse();
+  const Vector3d w_left = rotvec(left.rotation());
+  std::printf("left: rotation %.3f %.3f %.3f mrad (%.3f), translation %.2f %.2f %.2f mm\n", w_left.x() * 1e3,
+              w_left.y() * 1e3, w_left.z() * 1e3, w_left.norm() * 1e3, left.translation().x() * 1e3,
+              left.translation().y() * 1e3, left.translation().z() * 1e3);
+  // Every sweep taken while driving 1.4-1.5 m or turning 0.5-0.9 rad: the sweeps are deskewed by
+  // the (2 % short) odometry and the pairs taken between the sweeps' start frames, where the
+  // placement's tilt about the turning robot is no rigid X of the whole sweep (docs/mapping.md,
+  // "What is left"). Measured: 11.7 -> 5.9 mrad, a gain of about one half, as the wide-area
+  // experiment's one step. Required: the error at most 0.6 of what it was, and better than the
+  // drawing on every axis it was off on by more than 4 mrad.
+  EXPECT_LT(w_left.norm(), 0.6 * rotvec(kXerr.rotation()).norm());
+  const Vector3d w_err = rotvec(kXerr.rotation());
+  for (int a = 0; a < 3; ++a)
+    if (std::abs(w_err[a]) > 0.004) EXPECT_LT(std::abs(w_left[a]), std::abs(w_err[a])) << a;
   fs::remove_all(dir);
 }
 
