@@ -586,23 +586,34 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
 
 }  // namespace
 
-bool bodyPlausible(const Victim& v, const VictimConfig& cfg) {
+const char* bodyRejection(const Victim& v, const VictimConfig& cfg) {
   const BodyModel& m = cfg.body.model;
   // Without a body estimate nothing judges the shape, except a fitted floor with every hot point
   // in its band (floor_z set, height 0): flat on the floor.
   // A hot cluster thinner than every posture (min_width_m, its hot box's smaller side in the
   // plane) without a body estimate is a warm strip on a surface (a sun-warmed window pane high on
   // a wall, where no floor lies within reach) whatever its height.
-  if (!v.body_estimated) return !(std::isfinite(v.floor_z) && v.height_m < m.min_top_m) && v.width_m >= m.min_width_m;
-  if (v.height_m > m.sitting_top_per_stature * m.max_stature_m + 0.1) return false;  // higher than sitting
-  if (v.height_m < m.min_top_m) return false;                                       // flat on the floor
-  if (v.width_m < m.min_width_m) return false;                                      // a strip, not a body
-  if (v.hot_bottom_m > m.max_hot_bottom_m) return false;                            // on a table, not the floor
-  if (v.wall_share > cfg.body.max_wall_share) return false;                         // on a wall
-  return true;
+  if (!v.body_estimated) {
+    if (std::isfinite(v.floor_z) && v.height_m < m.min_top_m) return "flat_on_floor";
+    if (v.width_m < m.min_width_m) return "strip_without_floor";
+    return nullptr;
+  }
+  if (v.height_m > m.sitting_top_per_stature * m.max_stature_m + 0.1) return "above_sitting";  // higher than sitting
+  if (v.height_m < m.min_top_m) return "below_min_top";                                       // flat on the floor
+  if (v.width_m < m.min_width_m) return "too_thin";                                           // a strip, not a body
+  if (v.hot_bottom_m > m.max_hot_bottom_m) return "hot_bottom_high";                          // on a table, not the floor
+  if (v.wall_share > cfg.body.max_wall_share) return "on_wall";                               // on a wall
+  return nullptr;
 }
 
+bool bodyPlausible(const Victim& v, const VictimConfig& cfg) { return bodyRejection(v, cfg) == nullptr; }
+
 std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, const VictimConfig& cfg) {
+  return detectVictims(sweeps, cfg, nullptr);
+}
+
+std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, const VictimConfig& cfg,
+                                  std::vector<VictimRejection>* rejected, int min_rejected_points) {
   cfg.validate();
   std::vector<HotPoint> pts;
   for (const FusedCloud* c : sweeps) {
@@ -665,8 +676,11 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
     Eigen::Vector3d lo, hi;  // the hot points' box
   };
   std::vector<Candidate> cands;
+  auto reject = [&](const char* rule, const Victim& v, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+    if (rejected) rejected->push_back({rule, v, lo, hi});
+  };
   for (auto& [root, idx] : clusters) {
-    if (int(idx.size()) < cfg.min_points) continue;
+    if (int(idx.size()) < cfg.min_points && !(rejected && int(idx.size()) >= min_rejected_points)) continue;
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo, sum = Eigen::Vector3d::Zero();
     double tsum = 0;
     float peak = -1e30f;
@@ -684,8 +698,26 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
     }
     const Eigen::Vector3d ext = hi - lo;
     const double mean = tsum / double(idx.size());
-    if (ext.maxCoeff() < cfg.min_extent_m || ext.maxCoeff() > cfg.max_extent_m || ext.z() > cfg.max_height_m) continue;
-    if (mean < cfg.min_mean_c || mean > cfg.max_mean_c || peak > cfg.max_peak_c) continue;
+    const char* rule = int(idx.size()) < cfg.min_points ? "min_points"
+                       : ext.maxCoeff() < cfg.min_extent_m ? "min_extent"
+                       : ext.maxCoeff() > cfg.max_extent_m ? "max_extent"
+                       : ext.z() > cfg.max_height_m        ? "max_height"
+                       : mean < cfg.min_mean_c             ? "min_mean"
+                       : mean > cfg.max_mean_c             ? "max_mean"
+                       : peak > cfg.max_peak_c             ? "max_peak"
+                                                           : nullptr;
+    if (rule) {
+      if (rejected) {
+        Victim r;
+        r.centroid_world = r.centre_world = sum / double(idx.size());
+        r.extent = ext;
+        r.peak_c = peak;
+        r.mean_c = float(mean);
+        r.points = int(idx.size());
+        reject(rule, r, lo, hi);
+      }
+      continue;
+    }
     std::sort(stamps.begin(), stamps.end());
     stamps.erase(std::unique(stamps.begin(), stamps.end()), stamps.end());
     std::sort(frames.begin(), frames.end());
@@ -699,7 +731,10 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
     v.points = int(idx.size());
     v.seen_stamps_us = std::move(stamps);
     estimateBody(v, lo, hi, sweeps, cfg);
-    if (!bodyPlausible(v, cfg)) continue;
+    if (const char* why = bodyRejection(v, cfg)) {
+      reject(why, v, lo, hi);
+      continue;
+    }
     cands.push_back({std::move(v), lo, hi});
   }
   // Hot clusters of one body (legs apart from the torso, a part seen again from elsewhere): a

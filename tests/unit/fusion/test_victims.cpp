@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <rc/fusion/fusion.hpp>
 
+#include <map>
 #include <random>
 
 using namespace rc::fusion;
@@ -539,4 +540,51 @@ TEST(Victims, AThinWarmStripWithoutAFloorIsNoBody) {
   VictimConfig off;
   off.body.model.min_width_m = 0.0;
   EXPECT_EQ(detectVictims(b.c, off).size(), 1u);
+}
+
+TEST(Victims, RejectedClustersNameTheirRule) {
+  // The diagnostic list (detectVictims with a rejection vector): a warm thing on a table, a warm
+  // floor patch, a cluster of 12 hot points and a 38 degC pet are each dropped by one rule, the
+  // lying body beside them is reported and not listed; without the list the result is the same.
+  Builder b;
+  const Vector3d plo(0.5, -0.8, 0.0), phi(1.3, -0.3, 0.0);        // floor patch
+  const Vector3d tlo(4.5, 2.3, 0.0), thi(5.1, 2.7, 0.5);          // cabinet
+  const Vector3d alo(0.5, 2.3, 0.0), ahi(1.2, 2.7, 0.22);         // pet
+  b.floor(0, 6, -1, 3.5, [&](double x, double y) {
+    return under(x, y, kLo, kHi) || under(x, y, plo, phi) || under(x, y, tlo, thi) || under(x, y, alo, ahi);
+  });
+  b.body(kLo, kHi, 9.0);
+  for (double x = plo.x(); x <= phi.x(); x += 0.025)
+    for (double y = plo.y(); y <= phi.y(); y += 0.025) b.add({x, y, 0.01}, 31.0f);
+  for (double x = tlo.x(); x <= thi.x() + 1e-9; x += 0.025)
+    for (double y = tlo.y(); y <= thi.y() + 1e-9; y += 0.025) b.add({x, y, 0.5}, 20.0f);
+  for (double x = 4.6; x <= 4.95 + 1e-9; x += 0.025)
+    for (double y = 2.35; y <= 2.6 + 1e-9; y += 0.025) b.add({x, y, 0.8}, 33.0f);
+  for (double x = 4.6; x <= 4.95 + 1e-9; x += 0.025)
+    for (double z = 0.52; z <= 0.8; z += 0.025) b.add({x, 2.35, z}, 33.0f);
+  const size_t before_pet = b.c.size();
+  b.body(alo, ahi, 9.0);
+  for (size_t i = before_pet; i < b.c.size(); ++i)
+    if (b.c.flags[i] & FlagHot) b.c.temperature_c[i] = 36.8f;
+  for (int k = 0; k < 12; ++k) b.add({5.5 + 0.01 * k, -0.5, 0.1}, 33.0f);  // a hot cup's few points
+  std::vector<VictimRejection> rej;
+  const auto v = detectVictims({&b.c}, VictimConfig{}, &rej);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_NEAR(v[0].centre_world.x(), 2.85, 0.05);
+  EXPECT_EQ(detectVictims(b.c).size(), 1u);
+  std::map<std::string, int> rules;
+  for (const auto& r : rej) {
+    ++rules[r.rule];
+    EXPECT_FALSE(r.hot_min.x() <= kHi.x() && r.hot_max.x() >= kLo.x() && r.hot_min.y() <= kHi.y() && r.hot_max.y() >= kLo.y())
+        << r.rule << ": the reported body is not listed";
+  }
+  EXPECT_EQ(rules["flat_on_floor"], 1);
+  EXPECT_EQ(rules["hot_bottom_high"], 1);
+  EXPECT_EQ(rules["max_mean"], 1);
+  EXPECT_EQ(rules["min_points"], 1);
+  EXPECT_EQ(rej.size(), 4u);
+  // min_rejected_points: the small cluster is left out below it.
+  rej.clear();
+  detectVictims({&b.c}, VictimConfig{}, &rej, 13);
+  EXPECT_EQ(rej.size(), 3u);
 }

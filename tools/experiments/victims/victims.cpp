@@ -44,7 +44,8 @@
 // same evidence: identical victims for the same settings; for studies of the victim rules:
 // [--min-mean-c C] [--max-mean-c C] [--max-peak-c C] [--min-points N] [--min-extent M]
 // [--cluster-radius M] [--body-cold-margin C] [--body-grow M] [--body-top-margin M]
-// [--complete 0|1] [--cold-front 0|1] [--merge-m M] [--evidence-sweeps N]). --error-terms adds the position error's
+// [--complete 0|1] [--cold-front 0|1] [--merge-m M] [--evidence-sweeps N]). --rejections adds per true
+// victim the clusters near it the detector dropped and the rule that dropped them. --error-terms adds the position error's
 // terms (the run's true, odometry and mapper poses per sweep: the detector in the true frame, the
 // keyframe correction's error; docs/victims.md) to each true victim and the building.
 #include "pan_plan.hpp"
@@ -570,9 +571,97 @@ std::vector<fu::TrackedVictim> trackOver(const std::vector<SweepRow>& sweeps, co
   return tracker.victims();
 }
 
+// Why a true victim gave no victim (--rejections, with the run's poses): every sweep's evidence
+// moved by its true correction (the detector alone, as true_frame_m), the tracker's evidence
+// windows (the last evidence_sweeps non-empty ones) detected again with the library's rejection
+// list; per true victim: the windows with its hot points (within 0.3 m of its visible box in the
+// plane) and the most of them in one window, the windows where a victim was reported within
+// match_m, and the clusters near it that were dropped, counted per rule, with the largest one.
+std::vector<Json> rejectionDiag(const std::vector<SweepRow>& sweeps, const fu::VictimTrackerConfig& tcfg,
+                                const std::vector<TruthRow>& truth, const std::vector<PoseRow>& poses, double match_m) {
+  auto trueCorr = [&](int64_t stamp) {
+    size_t best = 0;
+    for (size_t k = 1; k < poses.size(); ++k)
+      if (std::llabs(poses[k].stamp_us - stamp) < std::llabs(poses[best].stamp_us - stamp)) best = k;
+    return Eigen::Isometry3d(poses[best].T_true * poses[best].T_odom.inverse());
+  };
+  std::vector<std::shared_ptr<fu::FusedCloud>> moved;
+  for (const auto& w : sweeps) {
+    if (w.evidence->size() == 0) continue;
+    auto m = std::make_shared<fu::FusedCloud>(*w.evidence);
+    fu::transformWorld(*m, trueCorr(m->start_us));
+    moved.push_back(m);
+  }
+  struct Acc {
+    int windows_hot = 0, max_hot = 0, windows_found = 0;
+    std::map<std::string, int> rules;
+    std::optional<fu::VictimRejection> largest;
+  };
+  std::vector<Acc> acc(truth.size());
+  auto nearBox = [&](const TruthRow& t, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double margin) {
+    const Eigen::Vector3d a = std::isfinite(t.visible_min.x()) ? t.visible_min : t.full_min;
+    const Eigen::Vector3d b = std::isfinite(t.visible_max.x()) ? t.visible_max : t.full_max;
+    return lo.x() <= b.x() + margin && hi.x() >= a.x() - margin && lo.y() <= b.y() + margin && hi.y() >= a.y() - margin;
+  };
+  const size_t n_win = std::max<size_t>(1, tcfg.evidence_sweeps);
+  for (size_t i = 0; i < moved.size(); ++i) {
+    std::vector<const fu::FusedCloud*> win;
+    for (size_t k = i + 1 > n_win ? i + 1 - n_win : 0; k <= i; ++k) win.push_back(moved[k].get());
+    std::vector<fu::VictimRejection> rej;
+    std::vector<fu::Victim> found;
+    try {
+      found = fu::detectVictims(win, tcfg.detection, &rej);
+    } catch (const std::exception&) {
+      continue;
+    }
+    for (size_t j = 0; j < truth.size(); ++j) {
+      const TruthRow& t = truth[j];
+      int hot = 0;
+      for (const auto* c : win)
+        for (size_t q = 0; q < c->size(); ++q)
+          if ((c->flags[q] & fu::FlagHot) && (c->flags[q] & fu::FlagTemperature)) {
+            const Eigen::Vector3d p(c->xyz_world[3 * q], c->xyz_world[3 * q + 1], c->xyz_world[3 * q + 2]);
+            hot += nearBox(t, p, p, 0.3);
+          }
+      Acc& a = acc[j];
+      if (hot > 0) ++a.windows_hot;
+      a.max_hot = std::max(a.max_hot, hot);
+      bool f = false;
+      for (const auto& v : found) f |= (v.centre_world - t.visible_centre).head<2>().norm() < match_m;
+      a.windows_found += f;
+      for (const auto& r : rej) {
+        if (!nearBox(t, r.hot_min, r.hot_max, 0.3)) continue;
+        ++a.rules[r.rule];
+        if (!a.largest || r.v.points > a.largest->v.points) a.largest = r;
+      }
+    }
+  }
+  std::vector<Json> out;
+  for (const auto& a : acc) {
+    Json rules = Json::object();
+    for (const auto& [k, n] : a.rules) rules.set(k, n);
+    Json o = Json::object();
+    o.set("windows", moved.size()).set("windows_with_hot_points", a.windows_hot).set("max_hot_points_in_a_window", a.max_hot)
+        .set("windows_reported", a.windows_found).set("rejected_clusters_by_rule", rules);
+    if (a.largest) {
+      const auto& r = *a.largest;
+      o.set("largest_rejected", Json::object()
+                                    .set("rule", r.rule).set("points", r.v.points).set("hot_box_min", vec3(r.hot_min))
+                                    .set("hot_box_max", vec3(r.hot_max)).set("mean_c", r.v.mean_c).set("peak_c", r.v.peak_c)
+                                    .set("body_estimated", r.v.body_estimated).set("body_min", vec3(r.v.body_min))
+                                    .set("body_max", vec3(r.v.body_max))
+                                    .set("body_extent_m", Json::array({r.v.length_m, r.v.width_m, r.v.height_m}))
+                                    .set("hot_bottom_m", r.v.hot_bottom_m).set("wall_share", r.v.wall_share));
+    }
+    out.push_back(o);
+  }
+  return out;
+}
+
 Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<TruthRow>& truth, const std::vector<KeyframeRow>& kf,
                     const std::vector<SweepRow>& sweeps, const fu::VictimTrackerConfig& tcfg, double match_m,
-                    const std::vector<sim::GeneratedItem>& items, const std::vector<PoseRow>& poses) {
+                    const std::vector<sim::GeneratedItem>& items, const std::vector<PoseRow>& poses,
+                    const std::vector<PoseRow>& rejection_poses = {}) {
   fu::VictimTracker tracker(tcfg);
   std::map<int, int64_t> first_report;
   for (const auto& s : sweeps) {
@@ -738,6 +827,8 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
                   .set("true_frame_all_evidence_reported", all_true.size()).set("true_frame_all_evidence_false", fp_all_true)
                   .set("all_evidence_keyframe_reported", all_odom.size()).set("all_evidence_keyframe_false", fp_all_odom);
   }
+  const std::vector<Json> rejections =
+      rejection_poses.empty() ? std::vector<Json>{} : rejectionDiag(sweeps, tcfg, truth, rejection_poses, match_m);
   int detectable = 0, detectable_found = 0, nondet_found = 0, fp = 0, posture_right = 0, posture_scored = 0;
   std::vector<double> errors, latencies;
   Json tj = Json::array(), fj = Json::array();
@@ -773,6 +864,7 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
       }
     }
     if (!diag_truth.empty()) o.set("error_terms", diag_truth[i]);
+    if (!rejections.empty()) o.set("rejections", rejections[i]);
     tj.push(o);
   }
   // What a reported victim lies near (the causes of false alarms): the nearest generated warm or
@@ -983,7 +1075,9 @@ const char* kUsage =
     "Study options (the shipped victim rules by default): --min-mean-c C --max-mean-c C --max-peak-c C\n"
     "  --min-points N --min-extent M --cluster-radius M --body-cold-margin C --body-grow M\n"
     "  --body-top-margin M --complete 0|1 --cold-front 0|1 --merge-m M --evidence-sweeps N\n"
-    "  --error-terms      with --replay: the position error's terms per true victim (docs/victims.md)\n";
+    "  --error-terms      with --replay: the position error's terms per true victim (docs/victims.md)\n"
+    "  --rejections       with --replay: per true victim the clusters near it the detector dropped, by\n"
+    "                     rule (truth[].rejections; docs/victims.md)\n";
 
 }  // namespace
 
@@ -995,7 +1089,7 @@ int main(int argc, char** argv) {
                            "--rig-seed", "--pan", "--min-mean-c", "--max-mean-c", "--max-peak-c", "--min-points",
                            "--min-extent", "--cluster-radius", "--body-cold-margin", "--body-grow", "--body-top-margin",
                            "--complete", "--cold-front", "--merge-m", "--evidence-sweeps"},
-                          {"--calibrate-only", "--error-terms"});
+                          {"--calibrate-only", "--error-terms", "--rejections"});
     const auto wall0 = std::chrono::steady_clock::now();
     const std::string root = arg(argc, argv, "--root", ".");
     const std::string out_path = arg(argc, argv, "--out", "");
@@ -1436,7 +1530,9 @@ int main(int argc, char** argv) {
         diag.set("replay_equals_core", same && worst < 1e-6).set("replay_vs_core_max_m", worst);
     }
     const std::vector<PoseRow> error_poses = has(argc, argv, "--error-terms") ? pose_rows : std::vector<PoseRow>{};
-    Evaluation ev = evaluated ? std::move(*evaluated) : evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m, items, error_poses);
+    const std::vector<PoseRow> rejection_poses = has(argc, argv, "--rejections") ? pose_rows : std::vector<PoseRow>{};
+    Evaluation ev = evaluated ? std::move(*evaluated)
+                              : evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m, items, error_poses, rejection_poses);
     Json& js = ev.js;
     // What the run cost: the process's CPU time (every thread, getrusage), its peak memory.
     rusage ru{};

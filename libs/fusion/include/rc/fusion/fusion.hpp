@@ -647,11 +647,30 @@ VictimConfidence victimConfidence(float mean_c, float peak_c, double length_m, d
 // and at most max_wall_share of its hot points on a wall. Without a body estimate: its hot box at
 // least min_width_m across in the plane and, with a fitted floor, not every hot point in its band.
 bool bodyPlausible(const Victim& v, const VictimConfig& cfg = {});
+// The rule of bodyPlausible that rejects v ("above_sitting", "below_min_top", "too_thin",
+// "hot_bottom_high", "on_wall"; without a body estimate "flat_on_floor", "strip_without_floor"),
+// or nullptr if it is plausible.
+const char* bodyRejection(const Victim& v, const VictimConfig& cfg = {});
+
+// A hot cluster detectVictims did not report, and the rule that dropped it (a diagnostic: why a
+// person gave no victim). rule: "min_points" (fewer hot points than min_points), "min_extent",
+// "max_extent", "max_height" (the hot box), "min_mean", "max_mean", "max_peak" (temperature), or
+// one of bodyRejection's. The body fields of `v` are filled for the body rules only.
+struct VictimRejection {
+  std::string rule;
+  Victim v;                         // the cluster's fields (centroid_world, extent, points, mean/peak)
+  Eigen::Vector3d hot_min = Eigen::Vector3d::Zero(), hot_max = Eigen::Vector3d::Zero();  // hot box
+};
 
 // Victims among the points with FlagHot set of one or more fused sweeps (in one world frame),
 // largest first; ids 0, 1, ... in that order; each candidate must pass bodyPlausible.
 std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps,
                                   const VictimConfig& cfg = {});
+// The same, and every cluster that was not reported with the rule that dropped it (appended to
+// *rejected when not null; clusters of fewer than min_points hot points only if they hold at
+// least min_rejected_points).
+std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, const VictimConfig& cfg,
+                                  std::vector<VictimRejection>* rejected, int min_rejected_points = 5);
 std::vector<Victim> detectVictims(const FusedCloud& sweep, const VictimConfig& cfg = {});
 // The points of a sweep a later detectVictims needs (every point within body.search_m + 0.3 m,
 // horizontally, of a hot point): a small cloud to keep per sweep, e.g. to accumulate victims
