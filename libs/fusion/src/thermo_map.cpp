@@ -2,6 +2,7 @@
 #include <rc/fusion/fusion.hpp>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
@@ -434,8 +435,51 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
       const auto c = gkey(g[k].p);
       grid[cellKey(c[0], c[1], c[2])].push_back(int(k));
     }
+  // The cold things: the cold seeds linked within grow_radius_m, each with its footprint (2D box
+  // of its cold points, widened by grow_radius_m). The cold front of one thing claims untempered
+  // points inside that footprint only (cold_front_footprint): the top of a cover lies between
+  // its own cold faces, a body beside a cold crate does not lie inside the crate's.
+  std::vector<int> thing(g.size(), -1);
+  std::vector<Eigen::AlignedBox2d> footprint;
+  if (b.cold_front) {
+    std::unordered_map<uint64_t, std::vector<int>> cgrid;
+    std::vector<int> cidx;
+    for (size_t k = 0; k < g.size(); ++k)
+      if (cold[k]) {
+        const auto c = gkey(g[k].p);
+        cgrid[cellKey(c[0], c[1], c[2])].push_back(int(k));
+        cidx.push_back(int(k));
+      }
+    for (int start : cidx) {
+      if (thing[size_t(start)] >= 0) continue;
+      const int id = int(footprint.size());
+      footprint.emplace_back();
+      std::vector<int> q{start};
+      thing[size_t(start)] = id;
+      for (size_t qi = 0; qi < q.size(); ++qi) {
+        const Eigen::Vector3d& p = g[size_t(q[qi])].p;
+        footprint.back().extend(p.head<2>());
+        const auto c = gkey(p);
+        for (int di = -1; di <= 1; ++di)
+          for (int dj = -1; dj <= 1; ++dj)
+            for (int dk = -1; dk <= 1; ++dk) {
+              auto it = cgrid.find(cellKey(c[0] + di, c[1] + dj, c[2] + dk));
+              if (it == cgrid.end()) continue;
+              for (int o : it->second)
+                if (thing[size_t(o)] < 0 && (g[size_t(o)].p - p).squaredNorm() <= gr2) {
+                  thing[size_t(o)] = id;
+                  q.push_back(o);
+                }
+            }
+      }
+    }
+    for (auto& f : footprint) {
+      f.min() -= Eigen::Vector2d::Constant(gr);
+      f.max() += Eigen::Vector2d::Constant(gr);
+    }
+  }
   // in: 1 body, 2 cold. Breadth-first from both seed sets at once (hop by hop); the cold front
-  // takes only points without a temperature.
+  // takes only points without a temperature (inside its thing's footprint, if so configured).
   std::vector<char> in(g.size(), 0);
   std::vector<int> queue;
   for (size_t k = 0; k < g.size(); ++k)
@@ -458,11 +502,16 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
         for (int dk = -1; dk <= 1; ++dk) {
           auto it = grid.find(cellKey(c[0] + di, c[1] + dj, c[2] + dk));
           if (it == grid.end()) continue;
-          for (int o : it->second)
-            if (!in[size_t(o)] && (label == 1 || !std::isfinite(g[size_t(o)].t)) && (g[size_t(o)].p - p).squaredNorm() <= gr2) {
-              in[size_t(o)] = label;
-              queue.push_back(o);
+          for (int o : it->second) {
+            if (in[size_t(o)] || (g[size_t(o)].p - p).squaredNorm() > gr2) continue;
+            if (label == 2) {
+              if (std::isfinite(g[size_t(o)].t)) continue;
+              if (b.cold_front_footprint && !footprint[size_t(thing[size_t(from)])].contains(g[size_t(o)].p.head<2>())) continue;
+              thing[size_t(o)] = thing[size_t(from)];
             }
+            in[size_t(o)] = label;
+            queue.push_back(o);
+          }
         }
   }
   std::vector<int> region;

@@ -505,10 +505,11 @@ TEST(Victims, AColdCoverIsNotGrownIntoTheBody) {
   EXPECT_GT(std::abs(w[0].centre_world.x() - 2.6), 0.2);
 }
 
-TEST(Victims, TheColdFrontAlsoCutsABodyNextToAColdCrate) {
-  // Why the cold front is off by default: a cold crate 5 cm beyond a body's untempered feet end
-  // (WallsAndColdObjectsAreNotBody's scene) reaches the body's untempered part before the body's
-  // own front does and cuts it (the body front starts 1.1 m away, at the hot part).
+TEST(Victims, TheColdFrontStaysInsideItsThingsFootprint) {
+  // A cold crate 5 cm beyond a body's untempered feet end (WallsAndColdObjectsAreNotBody's scene)
+  // reaches the body's untempered part before the body's own front does (the body front starts
+  // 1.1 m away, at the hot part). Without the footprint guard (cold_front_footprint) its cold
+  // front cuts the body; with it the front stays inside the crate's box and the body is whole.
   Builder b;
   b.floor(0, 6, -1, 3.5, [](double x, double y) { return under(x, y, kLo, kHi); });
   b.body(kLo, kHi, 2.6);
@@ -521,7 +522,13 @@ TEST(Victims, TheColdFrontAlsoCutsABodyNextToAColdCrate) {
   EXPECT_NEAR(w[0].body_max.x(), 3.7, 0.04);
   VictimConfig on;
   on.body.cold_front = true;
-  const auto v = detectVictims(b.c, on);
+  const auto g = detectVictims(b.c, on);
+  ASSERT_EQ(g.size(), 1u);
+  EXPECT_NEAR(g[0].body_max.x(), 3.7, 0.04);
+  EXPECT_NEAR(g[0].centre_world.x(), 2.85, 0.03);
+  VictimConfig unguarded = on;
+  unguarded.body.cold_front_footprint = false;
+  const auto v = detectVictims(b.c, unguarded);
   ASSERT_EQ(v.size(), 1u);
   EXPECT_LT(v[0].body_max.x(), 3.5);
 }

@@ -44,7 +44,7 @@
 // same evidence: identical victims for the same settings; for studies of the victim rules:
 // [--min-mean-c C] [--max-mean-c C] [--max-peak-c C] [--min-points N] [--min-extent M]
 // [--cluster-radius M] [--body-cold-margin C] [--body-grow M] [--body-top-margin M]
-// [--complete 0|1] [--cold-front 0|1] [--merge-m M] [--evidence-sweeps N]). --rejections adds per true
+// [--complete 0|1] [--cold-front 0|1] [--cold-front-footprint 0|1] [--merge-m M] [--evidence-sweeps N]). --rejections adds per true
 // victim the clusters near it the detector dropped and the rule that dropped them. --error-terms adds the position error's
 // terms (the run's true, odometry and mapper poses per sweep: the detector in the true frame, the
 // keyframe correction's error; docs/victims.md) to each true victim and the building.
@@ -1050,6 +1050,7 @@ void applyStudyArgs(int argc, char** argv, fu::VictimTrackerConfig& t) {
   d.body.top_margin_m = num("--body-top-margin", d.body.top_margin_m);
   d.body.model.complete = num("--complete", d.body.model.complete) != 0;
   d.body.cold_front = num("--cold-front", d.body.cold_front) != 0;
+  d.body.cold_front_footprint = num("--cold-front-footprint", d.body.cold_front_footprint) != 0;
   t.merge_m = num("--merge-m", t.merge_m);
   t.evidence_sweeps = size_t(num("--evidence-sweeps", double(t.evidence_sweeps)));
 }
@@ -1074,7 +1075,8 @@ const char* kUsage =
     "  --pipeline 0|1     1 (default): simulate on a second thread ahead of the pipeline (same results)\n"
     "Study options (the shipped victim rules by default): --min-mean-c C --max-mean-c C --max-peak-c C\n"
     "  --min-points N --min-extent M --cluster-radius M --body-cold-margin C --body-grow M\n"
-    "  --body-top-margin M --complete 0|1 --cold-front 0|1 --merge-m M --evidence-sweeps N\n"
+    "  --body-top-margin M --complete 0|1 --cold-front 0|1 --cold-front-footprint 0|1 --merge-m M\n"
+    "  --evidence-sweeps N\n"
     "  --error-terms      with --replay: the position error's terms per true victim (docs/victims.md)\n"
     "  --rejections       with --replay: per true victim the clusters near it the detector dropped, by\n"
     "                     rule (truth[].rejections; docs/victims.md)\n";
@@ -1088,7 +1090,7 @@ int main(int argc, char** argv) {
                            "--work", "--scene", "--path", "--max-s", "--thermal-samples", "--core-tracker", "--pipeline", "--rig",
                            "--rig-seed", "--pan", "--min-mean-c", "--max-mean-c", "--max-peak-c", "--min-points",
                            "--min-extent", "--cluster-radius", "--body-cold-margin", "--body-grow", "--body-top-margin",
-                           "--complete", "--cold-front", "--merge-m", "--evidence-sweeps"},
+                           "--complete", "--cold-front", "--cold-front-footprint", "--merge-m", "--evidence-sweeps"},
                           {"--calibrate-only", "--error-terms", "--rejections"});
     const auto wall0 = std::chrono::steady_clock::now();
     const std::string root = arg(argc, argv, "--root", ".");

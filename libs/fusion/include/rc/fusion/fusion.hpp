@@ -572,6 +572,11 @@ struct VictimBodyConfig {
   // (docs/victims.md, "Measured"): a study option for now.
   bool cold_front = false;
   double cold_front_above_background_c = 2.0;
+  // The cold front of a cold thing (its cold points linked within grow_radius_m) claims only
+  // untempered points inside the thing's footprint (the 2D box of its cold points, widened by
+  // grow_radius_m): a cover's top lies between its own cold faces, a body next to a cold crate
+  // lies outside the crate's box.
+  bool cold_front_footprint = true;
   double column_cell_m = 0.08;    // structure test cells
   double column_top_m = 1.9;      // points above this (above the floor) are ceiling: ignored
   BodyModel model;                // the sizes and shapes of people (postures, completion)
