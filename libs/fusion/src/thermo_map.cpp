@@ -747,8 +747,12 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
     }
     const Eigen::Vector3d ext = hi - lo;
     const double mean = tsum / double(idx.size());
+    // A hot cluster smaller than min_extent_m is judged by its body (below): a small person's
+    // warm part can be smaller than that (a child on its side in clothes near the threshold,
+    // building 1002's v2: a hot patch 0.21 m high), while the laser sees the whole body.
+    const bool small = ext.maxCoeff() < cfg.min_extent_m;
     const char* rule = int(idx.size()) < cfg.min_points ? "min_points"
-                       : ext.maxCoeff() < cfg.min_extent_m ? "min_extent"
+                       : small && !cfg.body.enabled    ? "min_extent"
                        : ext.maxCoeff() > cfg.max_extent_m ? "max_extent"
                        : ext.z() > cfg.max_height_m        ? "max_height"
                        : mean < cfg.min_mean_c             ? "min_mean"
@@ -780,6 +784,13 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
     v.points = int(idx.size());
     v.seen_stamps_us = std::move(stamps);
     estimateBody(v, lo, hi, sweeps, cfg);
+    // A small hot cluster counts if its estimated body is at least half the smallest stature long
+    // (every posture of a person of min_stature_m shows that much to the laser; a cup's or a
+    // hand's body is the thing itself).
+    if (small && !(v.body_estimated && v.length_m >= 0.5 * cfg.body.model.min_stature_m)) {
+      reject("min_extent", v, lo, hi);
+      continue;
+    }
     if (const char* why = bodyRejection(v, cfg)) {
       reject(why, v, lo, hi);
       continue;

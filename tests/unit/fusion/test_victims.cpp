@@ -595,3 +595,36 @@ TEST(Victims, RejectedClustersNameTheirRule) {
   detectVictims({&b.c}, VictimConfig{}, &rej, 13);
   EXPECT_EQ(rej.size(), 3u);
 }
+
+TEST(Victims, ASmallHotPartOfABodyIsJudgedByTheBody) {
+  // A child 1.0 m long on its side (0.2 m across, 0.22 m high) whose only hot part is its near
+  // end, 0.18 m (clothes near the threshold; building 1002's v2: a hot patch 0.21 m high): the hot
+  // box is smaller than min_extent_m (0.25 m), but the laser sees the whole body, 1.0 m long, so
+  // it is a victim. A hot cup (0.08 m) on the floor, whose body is the cup itself, is not.
+  const Vector3d lo(2.0, 1.0, 0.0), hi(3.0, 1.2, 0.22);
+  Builder b;
+  b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, lo, hi); });
+  b.body(lo, hi, 2.18);
+  std::vector<VictimRejection> rej;
+  const auto v = detectVictims({&b.c}, VictimConfig{}, &rej);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_LT(v[0].extent.maxCoeff(), 0.25);
+  EXPECT_TRUE(v[0].body_estimated);
+  EXPECT_NEAR(v[0].length_m, 1.0, 0.05);
+  EXPECT_NEAR(v[0].centre_world.x(), 2.5, 0.05);
+  EXPECT_TRUE(rej.empty());
+  // Without a body estimate the size rule is the hot box's.
+  VictimConfig nobody;
+  nobody.body.enabled = false;
+  EXPECT_TRUE(detectVictims(b.c, nobody).empty());
+  // The cup: 0.08 x 0.08 x 0.1 m, hot (33 degC), on the floor.
+  Builder c;
+  const Vector3d clo(2.0, 1.0, 0.0), chi(2.08, 1.08, 0.1);
+  c.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, clo, chi); });
+  for (int k = 0; k < 3; ++k) c.body(clo, chi, 9.0);  // three sightings' points
+  rej.clear();
+  EXPECT_TRUE(detectVictims({&c.c}, VictimConfig{}, &rej).empty());
+  ASSERT_EQ(rej.size(), 1u);
+  EXPECT_EQ(rej[0].rule, "min_extent");
+  EXPECT_GE(rej[0].v.points, 30);
+}
