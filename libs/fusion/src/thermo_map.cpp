@@ -2,6 +2,7 @@
 #include <rc/fusion/fusion.hpp>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
@@ -434,8 +435,51 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
       const auto c = gkey(g[k].p);
       grid[cellKey(c[0], c[1], c[2])].push_back(int(k));
     }
+  // The cold things: the cold seeds linked within grow_radius_m, each with its footprint (2D box
+  // of its cold points, widened by grow_radius_m). The cold front of one thing claims untempered
+  // points inside that footprint only (cold_front_footprint): the top of a cover lies between
+  // its own cold faces, a body beside a cold crate does not lie inside the crate's.
+  std::vector<int> thing(g.size(), -1);
+  std::vector<Eigen::AlignedBox2d> footprint;
+  if (b.cold_front) {
+    std::unordered_map<uint64_t, std::vector<int>> cgrid;
+    std::vector<int> cidx;
+    for (size_t k = 0; k < g.size(); ++k)
+      if (cold[k]) {
+        const auto c = gkey(g[k].p);
+        cgrid[cellKey(c[0], c[1], c[2])].push_back(int(k));
+        cidx.push_back(int(k));
+      }
+    for (int start : cidx) {
+      if (thing[size_t(start)] >= 0) continue;
+      const int id = int(footprint.size());
+      footprint.emplace_back();
+      std::vector<int> q{start};
+      thing[size_t(start)] = id;
+      for (size_t qi = 0; qi < q.size(); ++qi) {
+        const Eigen::Vector3d& p = g[size_t(q[qi])].p;
+        footprint.back().extend(p.head<2>());
+        const auto c = gkey(p);
+        for (int di = -1; di <= 1; ++di)
+          for (int dj = -1; dj <= 1; ++dj)
+            for (int dk = -1; dk <= 1; ++dk) {
+              auto it = cgrid.find(cellKey(c[0] + di, c[1] + dj, c[2] + dk));
+              if (it == cgrid.end()) continue;
+              for (int o : it->second)
+                if (thing[size_t(o)] < 0 && (g[size_t(o)].p - p).squaredNorm() <= gr2) {
+                  thing[size_t(o)] = id;
+                  q.push_back(o);
+                }
+            }
+      }
+    }
+    for (auto& f : footprint) {
+      f.min() -= Eigen::Vector2d::Constant(gr);
+      f.max() += Eigen::Vector2d::Constant(gr);
+    }
+  }
   // in: 1 body, 2 cold. Breadth-first from both seed sets at once (hop by hop); the cold front
-  // takes only points without a temperature.
+  // takes only points without a temperature (inside its thing's footprint, if so configured).
   std::vector<char> in(g.size(), 0);
   std::vector<int> queue;
   for (size_t k = 0; k < g.size(); ++k)
@@ -458,11 +502,16 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
         for (int dk = -1; dk <= 1; ++dk) {
           auto it = grid.find(cellKey(c[0] + di, c[1] + dj, c[2] + dk));
           if (it == grid.end()) continue;
-          for (int o : it->second)
-            if (!in[size_t(o)] && (label == 1 || !std::isfinite(g[size_t(o)].t)) && (g[size_t(o)].p - p).squaredNorm() <= gr2) {
-              in[size_t(o)] = label;
-              queue.push_back(o);
+          for (int o : it->second) {
+            if (in[size_t(o)] || (g[size_t(o)].p - p).squaredNorm() > gr2) continue;
+            if (label == 2) {
+              if (std::isfinite(g[size_t(o)].t)) continue;
+              if (b.cold_front_footprint && !footprint[size_t(thing[size_t(from)])].contains(g[size_t(o)].p.head<2>())) continue;
+              thing[size_t(o)] = thing[size_t(from)];
             }
+            in[size_t(o)] = label;
+            queue.push_back(o);
+          }
         }
   }
   std::vector<int> region;
@@ -586,23 +635,34 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
 
 }  // namespace
 
-bool bodyPlausible(const Victim& v, const VictimConfig& cfg) {
+const char* bodyRejection(const Victim& v, const VictimConfig& cfg) {
   const BodyModel& m = cfg.body.model;
   // Without a body estimate nothing judges the shape, except a fitted floor with every hot point
   // in its band (floor_z set, height 0): flat on the floor.
   // A hot cluster thinner than every posture (min_width_m, its hot box's smaller side in the
   // plane) without a body estimate is a warm strip on a surface (a sun-warmed window pane high on
   // a wall, where no floor lies within reach) whatever its height.
-  if (!v.body_estimated) return !(std::isfinite(v.floor_z) && v.height_m < m.min_top_m) && v.width_m >= m.min_width_m;
-  if (v.height_m > m.sitting_top_per_stature * m.max_stature_m + 0.1) return false;  // higher than sitting
-  if (v.height_m < m.min_top_m) return false;                                       // flat on the floor
-  if (v.width_m < m.min_width_m) return false;                                      // a strip, not a body
-  if (v.hot_bottom_m > m.max_hot_bottom_m) return false;                            // on a table, not the floor
-  if (v.wall_share > cfg.body.max_wall_share) return false;                         // on a wall
-  return true;
+  if (!v.body_estimated) {
+    if (std::isfinite(v.floor_z) && v.height_m < m.min_top_m) return "flat_on_floor";
+    if (v.width_m < m.min_width_m) return "strip_without_floor";
+    return nullptr;
+  }
+  if (v.height_m > m.sitting_top_per_stature * m.max_stature_m + 0.1) return "above_sitting";  // higher than sitting
+  if (v.height_m < m.min_top_m) return "below_min_top";                                       // flat on the floor
+  if (v.width_m < m.min_width_m) return "too_thin";                                           // a strip, not a body
+  if (v.hot_bottom_m > m.max_hot_bottom_m) return "hot_bottom_high";                          // on a table, not the floor
+  if (v.wall_share > cfg.body.max_wall_share) return "on_wall";                               // on a wall
+  return nullptr;
 }
 
+bool bodyPlausible(const Victim& v, const VictimConfig& cfg) { return bodyRejection(v, cfg) == nullptr; }
+
 std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, const VictimConfig& cfg) {
+  return detectVictims(sweeps, cfg, nullptr);
+}
+
+std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, const VictimConfig& cfg,
+                                  std::vector<VictimRejection>* rejected, int min_rejected_points) {
   cfg.validate();
   std::vector<HotPoint> pts;
   for (const FusedCloud* c : sweeps) {
@@ -665,8 +725,11 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
     Eigen::Vector3d lo, hi;  // the hot points' box
   };
   std::vector<Candidate> cands;
+  auto reject = [&](const char* rule, const Victim& v, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+    if (rejected) rejected->push_back({rule, v, lo, hi});
+  };
   for (auto& [root, idx] : clusters) {
-    if (int(idx.size()) < cfg.min_points) continue;
+    if (int(idx.size()) < cfg.min_points && !(rejected && int(idx.size()) >= min_rejected_points)) continue;
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo, sum = Eigen::Vector3d::Zero();
     double tsum = 0;
     float peak = -1e30f;
@@ -684,8 +747,30 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
     }
     const Eigen::Vector3d ext = hi - lo;
     const double mean = tsum / double(idx.size());
-    if (ext.maxCoeff() < cfg.min_extent_m || ext.maxCoeff() > cfg.max_extent_m || ext.z() > cfg.max_height_m) continue;
-    if (mean < cfg.min_mean_c || mean > cfg.max_mean_c || peak > cfg.max_peak_c) continue;
+    // A hot cluster smaller than min_extent_m is judged by its body (below): a small person's
+    // warm part can be smaller than that (a child on its side in clothes near the threshold,
+    // building 1002's v2: a hot patch 0.21 m high), while the laser sees the whole body.
+    const bool small = ext.maxCoeff() < cfg.min_extent_m;
+    const char* rule = int(idx.size()) < cfg.min_points ? "min_points"
+                       : small && !cfg.body.enabled    ? "min_extent"
+                       : ext.maxCoeff() > cfg.max_extent_m ? "max_extent"
+                       : ext.z() > cfg.max_height_m        ? "max_height"
+                       : mean < cfg.min_mean_c             ? "min_mean"
+                       : mean > cfg.max_mean_c             ? "max_mean"
+                       : peak > cfg.max_peak_c             ? "max_peak"
+                                                           : nullptr;
+    if (rule) {
+      if (rejected) {
+        Victim r;
+        r.centroid_world = r.centre_world = sum / double(idx.size());
+        r.extent = ext;
+        r.peak_c = peak;
+        r.mean_c = float(mean);
+        r.points = int(idx.size());
+        reject(rule, r, lo, hi);
+      }
+      continue;
+    }
     std::sort(stamps.begin(), stamps.end());
     stamps.erase(std::unique(stamps.begin(), stamps.end()), stamps.end());
     std::sort(frames.begin(), frames.end());
@@ -699,7 +784,17 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
     v.points = int(idx.size());
     v.seen_stamps_us = std::move(stamps);
     estimateBody(v, lo, hi, sweeps, cfg);
-    if (!bodyPlausible(v, cfg)) continue;
+    // A small hot cluster counts if its estimated body is at least half the smallest stature long
+    // (every posture of a person of min_stature_m shows that much to the laser; a cup's or a
+    // hand's body is the thing itself).
+    if (small && !(v.body_estimated && v.length_m >= 0.5 * cfg.body.model.min_stature_m)) {
+      reject("min_extent", v, lo, hi);
+      continue;
+    }
+    if (const char* why = bodyRejection(v, cfg)) {
+      reject(why, v, lo, hi);
+      continue;
+    }
     cands.push_back({std::move(v), lo, hi});
   }
   // Hot clusters of one body (legs apart from the torso, a part seen again from elsewhere): a

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <rc/fusion/fusion.hpp>
 
+#include <map>
 #include <random>
 
 using namespace rc::fusion;
@@ -504,10 +505,11 @@ TEST(Victims, AColdCoverIsNotGrownIntoTheBody) {
   EXPECT_GT(std::abs(w[0].centre_world.x() - 2.6), 0.2);
 }
 
-TEST(Victims, TheColdFrontAlsoCutsABodyNextToAColdCrate) {
-  // Why the cold front is off by default: a cold crate 5 cm beyond a body's untempered feet end
-  // (WallsAndColdObjectsAreNotBody's scene) reaches the body's untempered part before the body's
-  // own front does and cuts it (the body front starts 1.1 m away, at the hot part).
+TEST(Victims, TheColdFrontStaysInsideItsThingsFootprint) {
+  // A cold crate 5 cm beyond a body's untempered feet end (WallsAndColdObjectsAreNotBody's scene)
+  // reaches the body's untempered part before the body's own front does (the body front starts
+  // 1.1 m away, at the hot part). Without the footprint guard (cold_front_footprint) its cold
+  // front cuts the body; with it the front stays inside the crate's box and the body is whole.
   Builder b;
   b.floor(0, 6, -1, 3.5, [](double x, double y) { return under(x, y, kLo, kHi); });
   b.body(kLo, kHi, 2.6);
@@ -520,7 +522,13 @@ TEST(Victims, TheColdFrontAlsoCutsABodyNextToAColdCrate) {
   EXPECT_NEAR(w[0].body_max.x(), 3.7, 0.04);
   VictimConfig on;
   on.body.cold_front = true;
-  const auto v = detectVictims(b.c, on);
+  const auto g = detectVictims(b.c, on);
+  ASSERT_EQ(g.size(), 1u);
+  EXPECT_NEAR(g[0].body_max.x(), 3.7, 0.04);
+  EXPECT_NEAR(g[0].centre_world.x(), 2.85, 0.03);
+  VictimConfig unguarded = on;
+  unguarded.body.cold_front_footprint = false;
+  const auto v = detectVictims(b.c, unguarded);
   ASSERT_EQ(v.size(), 1u);
   EXPECT_LT(v[0].body_max.x(), 3.5);
 }
@@ -539,4 +547,84 @@ TEST(Victims, AThinWarmStripWithoutAFloorIsNoBody) {
   VictimConfig off;
   off.body.model.min_width_m = 0.0;
   EXPECT_EQ(detectVictims(b.c, off).size(), 1u);
+}
+
+TEST(Victims, RejectedClustersNameTheirRule) {
+  // The diagnostic list (detectVictims with a rejection vector): a warm thing on a table, a warm
+  // floor patch, a cluster of 12 hot points and a 38 degC pet are each dropped by one rule, the
+  // lying body beside them is reported and not listed; without the list the result is the same.
+  Builder b;
+  const Vector3d plo(0.5, -0.8, 0.0), phi(1.3, -0.3, 0.0);        // floor patch
+  const Vector3d tlo(4.5, 2.3, 0.0), thi(5.1, 2.7, 0.5);          // cabinet
+  const Vector3d alo(0.5, 2.3, 0.0), ahi(1.2, 2.7, 0.22);         // pet
+  b.floor(0, 6, -1, 3.5, [&](double x, double y) {
+    return under(x, y, kLo, kHi) || under(x, y, plo, phi) || under(x, y, tlo, thi) || under(x, y, alo, ahi);
+  });
+  b.body(kLo, kHi, 9.0);
+  for (double x = plo.x(); x <= phi.x(); x += 0.025)
+    for (double y = plo.y(); y <= phi.y(); y += 0.025) b.add({x, y, 0.01}, 31.0f);
+  for (double x = tlo.x(); x <= thi.x() + 1e-9; x += 0.025)
+    for (double y = tlo.y(); y <= thi.y() + 1e-9; y += 0.025) b.add({x, y, 0.5}, 20.0f);
+  for (double x = 4.6; x <= 4.95 + 1e-9; x += 0.025)
+    for (double y = 2.35; y <= 2.6 + 1e-9; y += 0.025) b.add({x, y, 0.8}, 33.0f);
+  for (double x = 4.6; x <= 4.95 + 1e-9; x += 0.025)
+    for (double z = 0.52; z <= 0.8; z += 0.025) b.add({x, 2.35, z}, 33.0f);
+  const size_t before_pet = b.c.size();
+  b.body(alo, ahi, 9.0);
+  for (size_t i = before_pet; i < b.c.size(); ++i)
+    if (b.c.flags[i] & FlagHot) b.c.temperature_c[i] = 36.8f;
+  for (int k = 0; k < 12; ++k) b.add({5.5 + 0.01 * k, -0.5, 0.1}, 33.0f);  // a hot cup's few points
+  std::vector<VictimRejection> rej;
+  const auto v = detectVictims({&b.c}, VictimConfig{}, &rej);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_NEAR(v[0].centre_world.x(), 2.85, 0.05);
+  EXPECT_EQ(detectVictims(b.c).size(), 1u);
+  std::map<std::string, int> rules;
+  for (const auto& r : rej) {
+    ++rules[r.rule];
+    EXPECT_FALSE(r.hot_min.x() <= kHi.x() && r.hot_max.x() >= kLo.x() && r.hot_min.y() <= kHi.y() && r.hot_max.y() >= kLo.y())
+        << r.rule << ": the reported body is not listed";
+  }
+  EXPECT_EQ(rules["flat_on_floor"], 1);
+  EXPECT_EQ(rules["hot_bottom_high"], 1);
+  EXPECT_EQ(rules["max_mean"], 1);
+  EXPECT_EQ(rules["min_points"], 1);
+  EXPECT_EQ(rej.size(), 4u);
+  // min_rejected_points: the small cluster is left out below it.
+  rej.clear();
+  detectVictims({&b.c}, VictimConfig{}, &rej, 13);
+  EXPECT_EQ(rej.size(), 3u);
+}
+
+TEST(Victims, ASmallHotPartOfABodyIsJudgedByTheBody) {
+  // A child 1.0 m long on its side (0.2 m across, 0.22 m high) whose only hot part is its near
+  // end, 0.18 m (clothes near the threshold; building 1002's v2: a hot patch 0.21 m high): the hot
+  // box is smaller than min_extent_m (0.25 m), but the laser sees the whole body, 1.0 m long, so
+  // it is a victim. A hot cup (0.08 m) on the floor, whose body is the cup itself, is not.
+  const Vector3d lo(2.0, 1.0, 0.0), hi(3.0, 1.2, 0.22);
+  Builder b;
+  b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, lo, hi); });
+  b.body(lo, hi, 2.18);
+  std::vector<VictimRejection> rej;
+  const auto v = detectVictims({&b.c}, VictimConfig{}, &rej);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_LT(v[0].extent.maxCoeff(), 0.25);
+  EXPECT_TRUE(v[0].body_estimated);
+  EXPECT_NEAR(v[0].length_m, 1.0, 0.05);
+  EXPECT_NEAR(v[0].centre_world.x(), 2.5, 0.05);
+  EXPECT_TRUE(rej.empty());
+  // Without a body estimate the size rule is the hot box's.
+  VictimConfig nobody;
+  nobody.body.enabled = false;
+  EXPECT_TRUE(detectVictims(b.c, nobody).empty());
+  // The cup: 0.08 x 0.08 x 0.1 m, hot (33 degC), on the floor.
+  Builder c;
+  const Vector3d clo(2.0, 1.0, 0.0), chi(2.08, 1.08, 0.1);
+  c.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, clo, chi); });
+  for (int k = 0; k < 3; ++k) c.body(clo, chi, 9.0);  // three sightings' points
+  rej.clear();
+  EXPECT_TRUE(detectVictims({&c.c}, VictimConfig{}, &rej).empty());
+  ASSERT_EQ(rej.size(), 1u);
+  EXPECT_EQ(rej[0].rule, "min_extent");
+  EXPECT_GE(rej[0].v.points, 30);
 }
