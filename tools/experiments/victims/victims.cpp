@@ -1402,6 +1402,7 @@ int main(int argc, char** argv) {
         facts.coverage_reachable = r.reachable_fraction();
         facts.coverage_reachable_cells = long(r.reachable_cells);
         facts.coverage_cells = long(r.cells);
+        diag.set("map_points", r.points);  // the mapper's map (the demo's map.ply: getMap), to compare
         const Spent c = t_cov0.since();
         diag.set("wall_coverage_s", c.wall_s).set("cpu_coverage_s", c.cpu_s);
       }
