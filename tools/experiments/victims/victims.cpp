@@ -1138,7 +1138,12 @@ int main(int argc, char** argv) {
       rc::mapping::Mapper mapper(mcfg, rc::mapping::makeRegistrar(mcfg.registration));
       int frames = 0;
       ex::SweepCursor cursor;
-      cursor.t0_us = ex::kWorldStartUs + 100'000;
+      // The sweeps laser3d makes (rc::sensors::SweepAssembler): one per half turn of the table,
+      // cut where its angle crosses a multiple of pi, the first partial revolution not a sweep. The
+      // table starts from rest at the world start (max_accel), so the first cut after it is one
+      // half turn plus v / (2 a) later; a partial sweep at the end is not fused (below).
+      cursor.t0_us = ex::kWorldStartUs + sweep_us +
+                     std::llround(1e6 * cc.table_speed_rad_s / (2 * laser_rig.actuator.max_accel_rad_s2));
       cursor.sweep_us = sweep_us;
       int64_t now_us = 0;
       struct MapSample {
@@ -1335,7 +1340,8 @@ int main(int argc, char** argv) {
         ex::capture(cc, progress, counted_step);
       }
       now_us = cc.t_end_us;
-      ex::finishSweeps(*core, cursor);
+      // No finishSweeps(): laser3d never completes the half turn the run ends in, so the demo does
+      // not fuse it either (docs/victims.md, "In process and over Ice").
       core->process(StreamFusion::Clock::now() + std::chrono::hours(2), on_fused);
       const Spent spent_loop = t_capture0.since();
       for (const auto& k : mapper.keyframePoses()) keyframes.push_back({k.stamp_us, k.T_world_robot, k.T_world_robot_odometry});
