@@ -53,7 +53,8 @@ PlacementHandEyeResult estimatePlacementHandEye(const std::vector<MotionPair>& p
                                                 const PlacementHandEyeOptions& o) {
   o.validate();
   for (size_t i = 0; i < pairs.size(); ++i)
-    if (!finite(pairs[i].odometry) || !finite(pairs[i].registration))
+    if (!finite(pairs[i].odometry) || !finite(pairs[i].registration) || !finite(pairs[i].target_start_mid) ||
+        !finite(pairs[i].source_start_mid))
       throw CalibrationError(CalibrationError::Kind::InvalidInput,
                              "estimatePlacementHandEye: motion pair " + std::to_string(i) + " is not finite");
   if (int(pairs.size()) < o.min_pairs)
@@ -65,11 +66,16 @@ PlacementHandEyeResult estimatePlacementHandEye(const std::vector<MotionPair>& p
   std::vector<Vector3d> aA(n), aB(n), tA(n), tB(n);
   std::vector<Matrix3d> RB(n);
   for (size_t i = 0; i < n; ++i) {
-    aA[i] = rotvec(pairs[i].odometry.rotation());
-    aB[i] = rotvec(pairs[i].registration.rotation());
-    tA[i] = pairs[i].odometry.translation();
-    tB[i] = pairs[i].registration.translation();
-    RB[i] = pairs[i].registration.rotation();
+    // Between the sweeps' mean-stamp frames (see MotionPair): A' = M_t^-1 A M_s, B' = M_t^-1 B M_s,
+    // both with the odometry's M (the sweep was deskewed by the odometry, so B' needs no scale).
+    const Eigen::Isometry3d Mt_inv = pairs[i].target_start_mid.inverse();
+    const Eigen::Isometry3d A = Mt_inv * pairs[i].odometry * pairs[i].source_start_mid;
+    const Eigen::Isometry3d B = Mt_inv * pairs[i].registration * pairs[i].source_start_mid;
+    aA[i] = rotvec(A.rotation());
+    aB[i] = rotvec(B.rotation());
+    tA[i] = A.translation();
+    tB[i] = B.translation();
+    RB[i] = B.rotation();
   }
   const double wr0 = 1.0 / (o.rotation_sigma_rad * o.rotation_sigma_rad);
   const double wt0 = 1.0 / (o.translation_sigma_m * o.translation_sigma_m);

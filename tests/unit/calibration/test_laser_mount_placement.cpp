@@ -2,10 +2,12 @@
 // laser_mount_placement.hpp) against a known placement error X: synthetic motions A (the robot's
 // true ones), the registration's B = X A X^-1 (the closed form the method inverts), the
 // odometry's A with its translation scaled by 1/s (s: true / odometry).
+#include <rc/calibration/extrinsics.hpp>
 #include <rc/calibration/laser_mount_placement.hpp>
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -142,6 +144,96 @@ TEST(PlacementHandEye, OutliersAreDownweighted) {
   EXPECT_GT(err_ls.cwiseAbs().maxCoeff(), 3 * err.cwiseAbs().maxCoeff());
 }
 
+// A drive in continuous time: segments of (duration s, speed m/s, yaw rate rad/s), the pose every
+// 10 ms; `scale`: the odometry's integrated translation is the true one / scale.
+struct Drive {
+  std::vector<Isometry3d> truth, odom;  // at t = 0.01 k s
+  Isometry3d at(const std::vector<Isometry3d>& v, double t) const {
+    return v[std::min(v.size() - 1, size_t(std::lround(t / 0.01)))];
+  }
+};
+
+Drive makeDrive(const std::vector<Vector3d>& segments, double scale) {
+  Drive d;
+  Isometry3d T = Isometry3d::Identity(), O = Isometry3d::Identity();
+  d.truth.push_back(T);
+  d.odom.push_back(O);
+  for (const auto& seg : segments)
+    for (int k = 0; k < int(std::lround(seg[0] / 0.01)); ++k) {
+      const Isometry3d step = exp6(Vector3d(0, 0, seg[2] * 0.01), Vector3d(seg[1] * 0.01, 0, 0));
+      Isometry3d step_odom = step;
+      step_odom.translation() /= scale;
+      T = T * step;
+      O = O * step_odom;
+      d.truth.push_back(T);
+      d.odom.push_back(O);
+    }
+  return d;
+}
+
+TEST(PlacementHandEye, SweepsScannedWhileTurningTakeTheirMeanStampFrames) {
+  // Ground truth beyond the closed form: 10 s sweeps of a robot that drives and turns while it
+  // scans; every point is seen at its own stamp t and placed by the odometry's pose there with the
+  // placement error E (p = O(t0)^-1 O(t) E T(t)^-1 w, T the true pose, O the odometry's, 2 % short);
+  // the registration of two sweeps is the best rigid fit of the same 400 world points as each
+  // placed them (an ideal ICP with known correspondences). A turn at 0.09-0.16 rad/s runs through
+  // whole sweeps. Taking the pairs between the sweeps' start frames (the former method) falls short
+  // of E in the direction of E (a gain below 1, as the wide-area experiment showed); between the
+  // mean-stamp frames (MotionPair::target_start_mid / source_start_mid) it recovers E to the
+  // sweep's non-rigid remainder (a few percent of E).
+  const Isometry3d E = makeX(Vector3d(0.006, -0.007, 0.004), Vector3d(0.003, -0.002, 0.001));
+  const double scale = 1.02;
+  const Drive d = makeDrive({{20, 0.3, 0}, {25, 0.05, 0.09}, {20, 0.3, 0}, {20, 0.1, -0.16}, {15, 0.3, 0},
+                             {30, 0.0, 0.12}, {20, 0.3, 0.02}, {20, 0.05, -0.1}, {20, 0.3, 0}},
+                            scale);
+  const double sweep_s = 10;
+  const int sweeps = int((d.truth.size() - 1) * 0.01 / sweep_s);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<cal::MotionPair> start_frames, mid_frames;
+  for (int k = 1; k < sweeps; ++k)
+    for (int gap = 1; gap <= 2 && k - gap >= 0; ++gap) {
+      const int j = k - gap;
+      const double tj0 = j * sweep_s, tk0 = k * sweep_s;
+      // World points around the two sweeps' positions, 1.5-6 m away, floor to ceiling.
+      const Vector3d c = 0.5 * (d.at(d.truth, tj0 + 5).translation() + d.at(d.truth, tk0 + 5).translation());
+      std::vector<Vector3d> pj, pk;
+      double mean_tj = 0, mean_tk = 0;
+      const int n = 400;
+      for (int i = 0; i < n; ++i) {
+        const double az = 2 * M_PI * u(rng), r = 1.5 + 4.5 * u(rng);
+        const Vector3d w = c + Vector3d(r * std::cos(az), r * std::sin(az), -0.5 + 2.5 * u(rng));
+        const double tj = tj0 + sweep_s * u(rng), tk = tk0 + sweep_s * u(rng);
+        mean_tj += tj / n;
+        mean_tk += tk / n;
+        pj.push_back(d.at(d.odom, tj0).inverse() * d.at(d.odom, tj) * E * d.at(d.truth, tj).inverse() * w);
+        pk.push_back(d.at(d.odom, tk0).inverse() * d.at(d.odom, tk) * E * d.at(d.truth, tk).inverse() * w);
+      }
+      const Isometry3d B(cal::rigidFit(pk, pj));  // T_target_source: B pk ~ pj
+      const Isometry3d A = d.at(d.odom, tj0).inverse() * d.at(d.odom, tk0);
+      start_frames.push_back({A, B});
+      mid_frames.push_back({A, B, d.at(d.odom, tj0).inverse() * d.at(d.odom, mean_tj),
+                            d.at(d.odom, tk0).inverse() * d.at(d.odom, mean_tk)});
+    }
+  ASSERT_GE(mid_frames.size(), 30u);
+  cal::PlacementHandEyeOptions o;
+  o.rotation_sigma_rad = 0.001;
+  o.translation_sigma_m = 0.005;
+  const auto r_start = cal::estimatePlacementHandEye(start_frames, o);
+  const auto r_mid = cal::estimatePlacementHandEye(mid_frames, o);
+  const Vector3d e = rotvec(E.rotation());
+  const Vector3d left_start = rotvec(E.rotation() * r_start.X.rotation().transpose());
+  const Vector3d left_mid = rotvec(E.rotation() * r_mid.X.rotation().transpose());
+  std::printf("placement %.2f mrad: left with start frames %.2f mrad (along E %.2f), with mean-stamp frames %.2f mrad\n",
+              e.norm() * 1e3, left_start.norm() * 1e3, left_start.dot(e.normalized()) * 1e3, left_mid.norm() * 1e3);
+  // Mean-stamp frames: within 8 % of |E| (10.2 mrad: 0.8 mrad), the sweep's bend about its mean
+  // stamp (a turn of up to 1.6 rad a sweep) being the only model error.
+  EXPECT_LT(left_mid.norm(), 0.08 * e.norm());
+  EXPECT_NEAR(r_mid.odometry_scale, scale, 0.005);
+  // Start frames: short of E in E's direction by more than three times as much.
+  EXPECT_GT(left_start.dot(e.normalized()), 3 * left_mid.norm());
+}
+
 TEST(PlacementHandEye, StraightLegsOnlyAreDegenerate) {
   // Driving straight along x without turning: the roll about x is not observed (nothing rotates,
   // every translation is along the roll axis).
@@ -176,6 +268,9 @@ TEST(PlacementHandEye, BadInput) {
   } catch (const cal::CalibrationError& e) {
     EXPECT_EQ(e.kind(), cal::CalibrationError::Kind::InvalidInput);
   }
+  pairs = makePairs(X, 1.0, 10, true, 0, 0, 3);
+  pairs[2].source_start_mid.translation().y() = INFINITY;
+  EXPECT_THROW(cal::estimatePlacementHandEye(pairs), cal::CalibrationError);
   cal::PlacementHandEyeOptions o;
   o.translation_sigma_m = 0;
   EXPECT_THROW(cal::estimatePlacementHandEye(makePairs(X, 1.0, 10, true, 0, 0, 3), o), std::invalid_argument);

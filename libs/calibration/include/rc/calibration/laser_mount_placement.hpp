@@ -40,9 +40,25 @@ namespace rc::calibration {
 // One interval of the drive: the robot's motion between two stamps as the odometry measures it
 // (T_start_end in the odometry's robot frame) and as the registration of the sweeps taken at those
 // stamps finds it (T_target_source: the later sweep in the earlier one's frame).
+//
+// A sweep is not taken in an instant: every line is placed by the odometry's pose at its own stamp,
+// so a point seen at time t carries the placement error conjugated by the robot's motion since the
+// sweep's start, M(t) X M(t)^-1. A robot that turns while it scans tilts its sweep about an axis
+// that turns with it, and the sweep as a whole carries X as seen from the robot's pose at about the
+// sweep's mean stamp, not at its start. With M_target, M_source the odometry's motions from each
+// sweep's start to its mean point stamp (T_start_mid), the pair holds exactly (to first order in
+// the motion's change across a sweep) between those frames:
+//
+//   B' = M_target^-1 B M_source = X A' X^-1,   A' = M_target^-1 A M_source,
+//
+// which the estimator uses. Identity (the default): the sweep taken as if at its start; the
+// estimate then falls short of X where the robot turns during a sweep (a gain of about 1/2 on a
+// pair whose source sweep turns throughout, unit test).
 struct MotionPair {
   Eigen::Isometry3d odometry = Eigen::Isometry3d::Identity();      // A (translation up to the scale)
   Eigen::Isometry3d registration = Eigen::Isometry3d::Identity();  // B
+  Eigen::Isometry3d target_start_mid = Eigen::Isometry3d::Identity();  // M_target: odometry, start -> mean stamp
+  Eigen::Isometry3d source_start_mid = Eigen::Isometry3d::Identity();  // M_source: odometry, start -> mean stamp
 };
 
 struct PlacementHandEyeOptions {
