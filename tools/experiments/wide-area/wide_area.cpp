@@ -43,7 +43,10 @@
 //        N estimates, each on the pass the previous one corrected) [--record 0|1] (1: keep the
 //        first pass's capture in memory for the later passes; 0: capture again, the same data)
 //        [--handeye-rotation-sigma R]
-//        [--handeye-translation-sigma M] (its options)
+//        [--handeye-translation-sigma M] (its options) [--handeye-mid-frames 1|0] (1, the default:
+//        each pair between the two sweeps' mean-stamp frames, MotionPair::*_start_mid; 0: between
+//        their start frames, the former method; diag_placement_handeye_start_frames: that
+//        estimate on the same pairs and the placement error it would leave)
 //        [--diag-true-placement 0|1]  (a diagnostic: the estimated chain's shape, placed on the robot
 //        by the best rigid fit of its points to the true chain's (T_robot_head_true * T_fit), the
 //        cameras moved with it: what the placement's error costs). placement_error_drawing and
@@ -153,14 +156,14 @@ int main(int argc, char** argv) {
         "usage: rc-experiment-wide-area --root REPO --out FILE.json [--top PNG] [--binarised PNG] [--seed N]\n"
         "         [--rig etc/rigs/rotating-wide-area.conf] [--path FILE] [--match-m M] [--max-s S]\n"
         "         [--diag-exact 0|1] [--diag-true-chain 0|1] [--diag-true-placement 0|1]\n"
-        "         [--placement hand-eye|drawing] [--placement-iterations N] [--record 0|1]\n"
+        "         [--placement hand-eye|drawing] [--placement-iterations N] [--record 0|1] [--handeye-mid-frames 1|0]\n"
         "         [--handeye-rotation-sigma RAD] [--handeye-translation-sigma M]\n"
         "  studies: [--mapper-mode icp_odometry_loop|icp_odometry|odometry|icp] [--body-cold-margin C]\n"
         "           [--body-grow M] [--body-top-margin M]\n"
         "The wide-area experiment in process (the header of wide_area.cpp says what each key measures).\n",
         {"--root", "--out", "--top", "--binarised", "--seed", "--match-m", "--path", "--rig", "--diag-exact",
          "--diag-true-chain", "--diag-true-placement", "--mapper-mode", "--max-s", "--body-cold-margin", "--body-grow",
-         "--body-top-margin", "--placement", "--placement-iterations", "--record", "--handeye-rotation-sigma",
+         "--body-top-margin", "--placement", "--placement-iterations", "--record", "--handeye-mid-frames", "--handeye-rotation-sigma",
          "--handeye-translation-sigma"});
     const std::string root = arg(argc, argv, "--root", ".");
     const std::string out_path = arg(argc, argv, "--out", "");
@@ -237,6 +240,23 @@ int main(int argc, char** argv) {
                                                                                      : rc::mapping::makeRegistrar(mcfg.registration));
     int mapper_rejected = 0;
     std::map<int, Eigen::Isometry3d> odom_at_sweep;  // sweep id -> the odometry's pose at its start
+    // sweep id -> the odometry's motion from the sweep's start to its points' mean stamp (the
+    // hand-eye pairs' MotionPair::*_start_mid), from the odometry the fusion is fed.
+    std::map<int, Eigen::Isometry3d> start_mid_at_sweep;
+    std::vector<std::pair<int64_t, Eigen::Isometry3d>> odom_stream;  // (stamp, T_odom_robot)
+    auto odomAt = [&](int64_t t) {  // interpolated (translation linear, rotation slerp)
+      auto it = std::lower_bound(odom_stream.begin(), odom_stream.end(), t,
+                                 [](const auto& a, int64_t s) { return a.first < s; });
+      if (it == odom_stream.begin()) return it->second;
+      if (it == odom_stream.end()) return std::prev(it)->second;
+      const auto& a = *std::prev(it);
+      const auto& b = *it;
+      const double f = b.first > a.first ? double(t - a.first) / double(b.first - a.first) : 0.0;
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.linear() = Eigen::Quaterniond(a.second.rotation()).slerp(f, Eigen::Quaterniond(b.second.rotation())).toRotationMatrix();
+      T.translation() = (1 - f) * a.second.translation() + f * b.second.translation();
+      return T;
+    };
     auto on_fused = [&](const fu::FusedCloud& c) {
       ++sweeps_fused;
       points_total += c.size();
@@ -259,10 +279,24 @@ int main(int argc, char** argv) {
       const auto r = mapper.addSweep(ex::mappingSweep(c));
       if (r.report && !r.report->accepted) ++mapper_rejected;
       odom_at_sweep[r.pose.sweep_id] = r.pose.T_world_robot_odometry;
+      if (c.size() > 0 && !odom_stream.empty()) {
+        double mean_us = 0;  // relative to the start: no overflow, no loss
+        for (auto st : c.stamps_us) mean_us += double(st - c.start_us);
+        mean_us /= double(c.size());
+        start_mid_at_sweep[r.pose.sweep_id] =
+            odomAt(c.start_us).inverse() * odomAt(c.start_us + int64_t(std::llround(mean_us)));
+      }
       if (pairs && r.report && r.report->accepted && !r.report->loop) {
         const auto kf = odom_at_sweep.find(r.report->target_sweep_id);
-        if (kf != odom_at_sweep.end())
-          pairs->push_back({kf->second.inverse() * r.pose.T_world_robot_odometry, r.report->outcome.T_target_source});
+        if (kf != odom_at_sweep.end()) {
+          rc::calibration::MotionPair mp{kf->second.inverse() * r.pose.T_world_robot_odometry, r.report->outcome.T_target_source};
+          const auto mt = start_mid_at_sweep.find(r.report->target_sweep_id), ms = start_mid_at_sweep.find(r.pose.sweep_id);
+          if (mt != start_mid_at_sweep.end() && ms != start_mid_at_sweep.end()) {
+            mp.target_start_mid = mt->second;
+            mp.source_start_mid = ms->second;
+          }
+          pairs->push_back(mp);
+        }
       }
       if (!r.warning.empty()) std::cerr << "wide-area: mapper: " << r.warning << "\n";
     };
@@ -278,8 +312,10 @@ int main(int argc, char** argv) {
         core = std::make_unique<StreamFusion>(rig, cfg);
         cursor.t0_us = ex::kWorldStartUs + 100'000;  // the odometry starts with the first base reading
       }
-      for (const auto& o : cap.odom)
+      for (const auto& o : cap.odom) {
         odom_truth_offset.emplace_back(o.stamp_us, o.T_world_robot_true * o.T_odom_robot.inverse());
+        odom_stream.emplace_back(o.stamp_us, o.T_odom_robot);
+      }
       ex::feedStreamFusion(*core, cap, prig.thermal_model, cursor, exposure_stamps, on_fused);
       (void)t;
     };
@@ -518,6 +554,14 @@ int main(int argc, char** argv) {
     rc::calibration::PlacementHandEyeOptions he_opt;
     he_opt.rotation_sigma_rad = std::stod(arg(argc, argv, "--handeye-rotation-sigma", std::to_string(he_opt.rotation_sigma_rad)));
     he_opt.translation_sigma_m = std::stod(arg(argc, argv, "--handeye-translation-sigma", std::to_string(he_opt.translation_sigma_m)));
+    // --handeye-mid-frames 1 (default): each pair between the sweeps' mean-stamp frames
+    // (MotionPair::*_start_mid); 0: between their start frames (the former method, a study).
+    const std::string mid_frames = arg(argc, argv, "--handeye-mid-frames", "1");
+    if (mid_frames != "0" && mid_frames != "1") throw std::invalid_argument("--handeye-mid-frames must be 0 or 1");
+    auto startFrames = [](std::vector<rc::calibration::MotionPair> ps) {
+      for (auto& p : ps) p.target_start_mid = p.source_start_mid = Eigen::Isometry3d::Identity();
+      return ps;
+    };
     auto handEyeJson = [](const rc::calibration::PlacementHandEyeResult& r) {
       const Eigen::AngleAxisd aa(r.X.rotation());
       const Eigen::Vector3d w = aa.axis() * aa.angle() * 1e3;
@@ -560,11 +604,26 @@ int main(int argc, char** argv) {
       experiment(pipeline_rig, false, false, "diag_drawing_placement_", js, keep ? &recorded : nullptr, nullptr, &pairs);
       rc::io::Json steps = rc::io::Json::array();
       for (int it = 0; it < iterations; ++it) {
+        if (mid_frames == "0") pairs = startFrames(pairs);
+        if (it == 0 && mid_frames == "1") {
+          // Diagnostic: the same pairs between the sweeps' start frames (the former method) and
+          // the placement error that estimate would leave (truth), without a pass for it.
+          try {
+            const auto he0 = rc::calibration::estimatePlacementHandEye(startFrames(pairs), he_opt);
+            ex::SimRig r0 = pipeline_rig;
+            placeHead(r0, he0.X.inverse());
+            js.set("diag_placement_handeye_start_frames",
+                   handEyeJson(he0).set("placement_error_after", placementErrorJson(r0)));
+          } catch (const rc::calibration::CalibrationError& e) {
+            js.set("diag_placement_handeye_start_frames", std::string("refused: ") + e.what());
+          }
+        }
         try {
           const auto he = rc::calibration::estimatePlacementHandEye(pairs, he_opt);
           if (it == 0) js.set("placement_handeye", handEyeJson(he));
-          steps.push(handEyeJson(he));
           placeHead(pipeline_rig, he.X.inverse());
+          // The step's estimate and the placement error it leaves (truth: a diagnostic).
+          steps.push(handEyeJson(he).set("placement_error_after", placementErrorJson(pipeline_rig)));
         } catch (const rc::calibration::CalibrationError& e) {
           // Refused (too few registrations, a drive that does not constrain it): the rig kept.
           if (it == 0) js.set("placement_handeye", std::string("refused: ") + e.what());
@@ -576,8 +635,9 @@ int main(int argc, char** argv) {
         pairs.clear();
         if (last) experiment(pipeline_rig, false, true, "", js, nullptr, keep ? &recorded : nullptr, &pairs_final);
         else {
-          rc::io::Json scratch = rc::io::Json::object();
-          experiment(pipeline_rig, false, false, "diag_pass_", scratch, nullptr, keep ? &recorded : nullptr, &pairs);
+          // An intermediate pass: its figures under diag_pass_N_ (N = 2, 3, ...: the pass).
+          experiment(pipeline_rig, false, false, "diag_pass_" + std::to_string(it + 2) + "_", js, nullptr,
+                     keep ? &recorded : nullptr, &pairs);
         }
       }
       js.set("placement_iterations", iterations).set("placement_handeye_steps", steps);
@@ -585,7 +645,8 @@ int main(int argc, char** argv) {
     js.set("placement", arg(argc, argv, "--diag-true-placement", "0") == "1" ? std::string("diag_true") : placement);
     js.set("placement_error", placementErrorJson(pipeline_rig));
     try {  // the same calibration on the final pass: what is left (about 0 when it converged)
-      js.set("placement_handeye_recheck", handEyeJson(rc::calibration::estimatePlacementHandEye(pairs_final, he_opt)));
+      js.set("placement_handeye_recheck",
+           handEyeJson(rc::calibration::estimatePlacementHandEye(mid_frames == "0" ? startFrames(pairs_final) : pairs_final, he_opt)));
     } catch (const rc::calibration::CalibrationError& e) {
       js.set("placement_handeye_recheck", std::string(e.what()));
     }
