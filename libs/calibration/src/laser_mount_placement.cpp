@@ -73,6 +73,13 @@ PlacementHandEyeResult estimatePlacementHandEye(const std::vector<MotionPair>& p
     const Eigen::Isometry3d B = Mt_inv * pairs[i].registration * pairs[i].source_start_mid;
     aA[i] = rotvec(A.rotation());
     aB[i] = rotvec(B.rotation());
+    // Near a half turn the principal rotation vector flips (axis n at pi - e is -n at pi - e'
+    // once B turns past pi): take B's on the branch nearest A's (R_X is within mrad of I).
+    const double thB = aB[i].norm();
+    if (thB > 0.5 * M_PI) {
+      const Vector3d alt = aB[i] * ((thB - 2 * M_PI) / thB);  // the same rotation, the other branch
+      if ((alt - aA[i]).norm() < (aB[i] - aA[i]).norm()) aB[i] = alt;
+    }
     tA[i] = A.translation();
     tB[i] = B.translation();
     RB[i] = B.rotation();

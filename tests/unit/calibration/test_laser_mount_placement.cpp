@@ -234,6 +234,36 @@ TEST(PlacementHandEye, SweepsScannedWhileTurningTakeTheirMeanStampFrames) {
   EXPECT_GT(left_start.dot(e.normalized()), 3 * left_mid.norm());
 }
 
+TEST(PlacementHandEye, HalfTurnPairsTakeTheNearestBranch) {
+  // A U-turn between two sweeps: A turns by pi - 1 mrad about (about) z, the registration finds 3
+  // mrad more (its noise), past pi, so B's principal rotation vector flips to about -rotvec(A):
+  // a 2 pi residual on the principal branch. Taken on the branch nearest A's, the three U-turn
+  // pairs carry their 3 mrad only: X within 1 mrad, the residuals those 3 mrad, no pair
+  // downweighted.
+  const Isometry3d X = makeX(Vector3d(0.005, -0.004, 0.003), Vector3d(0.002, 0.001, -0.001));
+  auto pairs = makePairs(X, 1.0, 12, true, 0, 0, 21);
+  int flipped = 0;
+  for (int k = 0; k < 3; ++k) {
+    const Vector3d w = Vector3d(0.01 * (k - 1), 0.01 * (1 - k), 1).normalized();
+    const Isometry3d A = exp6(w * (M_PI - 0.001), Vector3d(0.3, 0.5 * k, 0));
+    const Isometry3d B = X * A * X.inverse() * exp6(w * 0.003, Vector3d::Zero());
+    flipped += rotvec(B.rotation()).dot(rotvec(A.rotation())) < 0 ? 1 : 0;
+    pairs.push_back({A, B});
+  }
+  ASSERT_EQ(flipped, 3);  // the case under test occurs
+  cal::PlacementHandEyeOptions o;
+  o.prior_translation_sigma_m = 1000;
+  o.prior_scale_sigma = 1000;
+  const auto r = cal::estimatePlacementHandEye(pairs, o);
+  std::printf("half turns: X off by %.3f mrad, rotation RMS %.3f mrad\n", angleBetween(r.X, X) * 1e3,
+              r.rms_rotation_after_rad * 1e3);
+  EXPECT_LT(angleBetween(r.X, X), 0.001);
+  // 3 mrad on 3 of 15 pairs: RMS sqrt(3 * 9 / 15) = 1.34 mrad at most (less where X absorbs some).
+  EXPECT_LT(r.rms_rotation_after_rad, 0.0014);
+  EXPECT_LT(r.rms_rotation_before_rad, 0.02);  // not a 2 pi residual
+  EXPECT_EQ(r.downweighted, 0);
+}
+
 TEST(PlacementHandEye, StraightLegsOnlyAreDegenerate) {
   // Driving straight along x without turning: the roll about x is not observed (nothing rotates,
   // every translation is along the roll axis).
