@@ -12,6 +12,7 @@ add_library(rc_fusion STATIC
   src/thermo_map.cpp
   src/fused_io.cpp
   src/thermal_time_blend.cpp
+  src/thermal_alignment.cpp
   src/pipeline.cpp
   src/sweep_assembler.cpp
   src/victim_tracker.cpp

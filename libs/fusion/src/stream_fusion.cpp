@@ -13,7 +13,10 @@ void StreamFusionConfig::validate() const {
   hot.validate();
   assembly.validate();
   victims.validate();
+  thermal_alignment.validate();
   if (sweep_history < 1) throw InvalidInput("StreamFusionConfig.sweep_history must be >= 1");
+  if (!(thermal_ambiguity_sigma_px >= 0) || !std::isfinite(thermal_ambiguity_sigma_px))
+    throw InvalidInput("StreamFusionConfig.thermal_ambiguity_sigma_px must be >= 0");
   if (!(time_blend_max_gap_s > 0)) throw InvalidInput("StreamFusionConfig.time_blend_max_gap_s must be > 0");
 }
 
@@ -63,6 +66,11 @@ FusedCloud fuseSweepWith(const ChunkedFusion& chunked, SweepData sweep, const Po
     tb.mixed_test = cfg.fusion.thermal_edge_mode == ThermalEdgeMode::Mixed;
     tb.mixed_band = cfg.fusion.thermal_mixed_band;
     tb.edge_step_c = cfg.fusion.thermal_edge_step_c;
+    tb.ambiguity_sigma_px = cfg.thermal_ambiguity_sigma_px;
+    if (cfg.thermal_alignment.enabled) {
+      cloud.thermal_alignment = alignThermalToDepthEdges(cloud, sweep, poses, tp, cfg.thermal_alignment);
+      tb.camera_correction = cloud.thermal_alignment.correction();
+    }
     blendThermalInTime(cloud, poses, tp, tb);  // FlagHot follows the cloud's threshold
   }
   return cloud;

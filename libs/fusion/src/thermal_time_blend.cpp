@@ -11,6 +11,8 @@ void TimeBlendConfig::validate() const {
   if (!(max_gap_s > 0) || !std::isfinite(max_gap_s)) throw InvalidInput("time blend: max_gap_s must be > 0");
   if (!(mixed_band >= 0 && mixed_band < 0.5)) throw InvalidInput("time blend: mixed_band must be in [0, 0.5)");
   if (!(edge_step_c > 0) || !std::isfinite(edge_step_c)) throw InvalidInput("time blend: edge_step_c must be > 0");
+  if (!(ambiguity_sigma_px >= 0) || !std::isfinite(ambiguity_sigma_px))
+    throw InvalidInput("time blend: ambiguity_sigma_px must be >= 0");
 }
 
 namespace {
@@ -20,16 +22,20 @@ struct Frame {
   Isometry3d T_camera_world;
 };
 
-// Bilinear sample (pixel centres at integer coordinates, as the fuser) and the 3 x 3 range.
-bool sample(const Frame& f, const Eigen::Vector3d& p_world, float& value, float& lo, float& hi) {
+// Bilinear sample (pixel centres at integer coordinates, as the fuser), the 3 x 3 range and the
+// bilinear surface's gradient at the sample (degC per px).
+bool sample(const Frame& f, const Eigen::Vector3d& p_world, float& value, float& lo, float& hi, Eigen::Vector2d& grad) {
   const auto& m = f.im->model;
   const auto uv = m.project(f.T_camera_world * p_world);
   const int W = m.width, H = m.height;
   if (!uv || !(uv->x() >= 0 && uv->x() <= W - 1 && uv->y() >= 0 && uv->y() <= H - 1)) return false;
   const float u = float(uv->x()), v = float(uv->y());
   const float* T = f.im->temperature_c.data();
-  value = detail::corners(T, W, H, u, v).bilinear();
+  const detail::Corners k = detail::corners(T, W, H, u, v);
+  value = k.bilinear();
   if (!(value == value)) return false;
+  grad = Eigen::Vector2d((1 - k.fv) * (k.t10 - k.t00) + k.fv * (k.t11 - k.t01),
+                         (1 - k.fu) * (k.t01 - k.t00) + k.fu * (k.t11 - k.t10));
   detail::widenBy3x3(T, W, H, u, v, lo, hi);
   return true;
 }
@@ -47,9 +53,9 @@ TimeBlendStats blendThermalInTime(FusedCloud& c, const PoseBuffer& poses, const 
     if (im->temperature_c.size() != size_t(im->model.width) * size_t(im->model.height))
       throw InvalidInput("time blend: thermal image " + std::to_string(im->frame_id) + " has the wrong pixel count");
     if (im->T_world_camera) {
-      frames.push_back({im, im->T_world_camera->inverse()});
+      frames.push_back({im, (*im->T_world_camera * cfg.camera_correction).inverse()});
     } else if (auto T = poses.at(im->stamp_us)) {
-      frames.push_back({im, (*T * im->T_robot_camera).inverse()});
+      frames.push_back({im, (*T * im->T_robot_camera * cfg.camera_correction).inverse()});
     }
   }
   std::stable_sort(frames.begin(), frames.end(), [](const Frame& a, const Frame& b) { return a.im->stamp_us < b.im->stamp_us; });
@@ -74,13 +80,18 @@ TimeBlendStats blendThermalInTime(FusedCloud& c, const PoseBuffer& poses, const 
     }
     const Eigen::Vector3d p(c.xyz_world[3 * i], c.xyz_world[3 * i + 1], c.xyz_world[3 * i + 2]);
     float va, vb, lo = INFINITY, hi = -INFINITY;
-    if (!sample(A, p, va, lo, hi) || !sample(B, p, vb, lo, hi)) {
+    Eigen::Vector2d ga, gb;
+    if (!sample(A, p, va, lo, hi, ga) || !sample(B, p, vb, lo, hi, gb)) {
       ++st.no_pair;
       continue;
     }
     const double w = double(t - ta) / double(tb - ta);
     const float v = float((1 - w) * va + w * vb);
-    const bool mixed = cfg.mixed_test && detail::isMixedSample(v, lo, hi, step, band);
+    const bool ambiguous = cfg.ambiguity_sigma_px > 0 && std::isfinite(c.hot_threshold_c) &&
+                           std::fabs(double(v) - double(c.hot_threshold_c)) <
+                               cfg.ambiguity_sigma_px * ((1 - w) * ga + w * gb).norm();
+    const bool mixed = ambiguous || (cfg.mixed_test && detail::isMixedSample(v, lo, hi, step, band));
+    if (ambiguous) ++st.ambiguous;
     const bool had_temperature = f & FlagTemperature;
     if (mixed) {
       f = uint8_t((f | FlagThermalEdge) & ~(FlagTemperature | FlagHot));

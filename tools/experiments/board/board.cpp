@@ -97,6 +97,7 @@ Score score(const fu::FusedCloud& c, const ex::Capture& cap, int board_prim) {
 // the time blend samples, the time-weighted mean of the errors in the two frames around the beam.
 struct Registration {
   double nearest_px = NAN, blend_px = NAN;
+  Eigen::Vector2d mean_blend_px{NAN, NAN};  // the mean error vector (u, v) of the blend: its constant part
   int n = 0;
 };
 
@@ -105,11 +106,13 @@ Registration registration(const fu::FusedCloud& c, const Score& s, const ex::Cap
   Registration r;
   const auto& th = scored.thermal;  // in stamp order, as `frames`
   double sn = 0, sb = 0;
+  Eigen::Vector2d sv = Eigen::Vector2d::Zero();
   int nb = 0;
   auto err = [&](size_t k, const Eigen::Vector3d& pw, const Eigen::Vector3d& pt) -> std::optional<Eigen::Vector2d> {
     const auto T = poses.at(frames[k].stamp_us);
     if (!T) return std::nullopt;
-    const Eigen::Isometry3d Tc = *T * rig.T_robot_thermal(th[k].pan_rad);
+    // The pipeline's camera: the rig's mount and the sweep's thermal alignment (identity if refused).
+    const Eigen::Isometry3d Tc = *T * rig.T_robot_thermal(th[k].pan_rad) * c.thermal_alignment.correction();
     const auto a = rig.thermal_model.project(Tc.inverse() * pw);
     const auto b = scored.thermal_model.project(th[k].T_world_optical_true.inverse() * pt);
     if (!a || !b) return std::nullopt;
@@ -128,11 +131,13 @@ Registration registration(const fu::FusedCloud& c, const Score& s, const ex::Cap
     const double w = double(ts - frames[k].stamp_us) / double(frames[k + 1].stamp_us - frames[k].stamp_us);
     sn += (w < 0.5 ? *ea : *eb).norm();
     sb += ((1 - w) * *ea + w * *eb).norm();
+    sv += (1 - w) * *ea + w * *eb;
     ++nb;
   }
   if (nb) {
     r.nearest_px = sn / nb;
     r.blend_px = sb / nb;
+    r.mean_blend_px = sv / nb;
   }
   r.n = nb;
   return r;
@@ -200,7 +205,7 @@ struct Fused {
 };
 
 Fused fuseSweep(const ex::Capture& cap, const ex::SimRig& rig, const fu::SweepData& sweep, int64_t stamp_correction_us,
-                bool motion_compensation) {
+                bool motion_compensation, int thermal_alignment = -1, double ambiguity_sigma_px = -1) {
   fu::LaserRig lr;
   lr.chain = rig.chain;
   lr.T_robot_head = rig.T_robot_head;
@@ -208,6 +213,10 @@ Fused fuseSweep(const ex::Capture& cap, const ex::SimRig& rig, const fu::SweepDa
   lr.range_max_m = cap.spec.range_max_m;
   fu::StreamFusionConfig cfg;  // the shipped configuration (etc/fusion.conf = the library's defaults)
   cfg.fusion.motion_compensation = motion_compensation;
+  // Diagnostic runs only (-1: as shipped): the per-sweep thermal alignment on (1) or off (0), the
+  // time blend's ambiguity rule at a registration uncertainty (px).
+  if (thermal_alignment >= 0) cfg.thermal_alignment.enabled = thermal_alignment == 1;
+  if (ambiguity_sigma_px >= 0) cfg.thermal_ambiguity_sigma_px = ambiguity_sigma_px;
   cfg.assembly.T_robot_rgb = rig.T_robot_rgb;
   cfg.assembly.thermal_mount.T_robot_pan = rig.T_robot_pan;
   cfg.assembly.thermal_mount.T_pan_camera = rig.T_pan_thermal;
@@ -258,7 +267,8 @@ Fused fuseSweep(const ex::Capture& cap, const ex::SimRig& rig, const fu::SweepDa
 }
 
 // The score's keys, each prefixed (the headline: no prefix).
-void setScore(rc::io::Json& j, const std::string& p, const Score& s, const Registration& reg, float threshold_c) {
+void setScore(rc::io::Json& j, const std::string& p, const Score& s, const Registration& reg, float threshold_c,
+              const fu::ThermalAlignment& al) {
   auto frac = [](int a, int b) { return b > 0 ? double(a) / b : 0.0; };
   j.set(p + "board_points", s.board_points).set(p + "excluded", s.excluded).set(p + "correct", s.correct)
       .set(p + "fraction_correct", frac(s.correct, s.board_points - s.excluded))
@@ -266,10 +276,23 @@ void setScore(rc::io::Json& j, const std::string& p, const Score& s, const Regis
       .set(p + "wrong", s.board_points - s.excluded - s.correct)
       .set((p.empty() ? std::string("diag_") : p) + "pixel_error_nearest_frame_px", reg.nearest_px)
       .set((p.empty() ? std::string("diag_") : p) + "pixel_error_time_blend_px", reg.blend_px)
+      .set((p.empty() ? std::string("diag_") : p) + "pixel_error_mean_vector_px",
+           rc::io::Json::array({reg.mean_blend_px.x(), reg.mean_blend_px.y()}))
       .set(p + "hot_threshold_c", threshold_c);
   rc::io::Json by = rc::io::Json::object();
   for (const auto& [k, v] : s.excluded_by) by.set(k, v);
   j.set(p + "excluded_by", by);
+  // The pipeline's per-sweep thermal alignment (rc/fusion/thermal_alignment.hpp): its decision.
+  j.set(p + "thermal_alignment", rc::io::Json::object()
+                                     .set("status", al.status)
+                                     .set("shift_px", rc::io::Json::array({al.shift_px.x(), al.shift_px.y()}))
+                                     .set("sigma_px", al.sigma_px)
+                                     .set("residual_px", al.residual_px)
+                                     .set("dilation_px", rc::io::Json::array({al.dilation_px[0], al.dilation_px[1]}))
+                                     .set("rotation_mrad", rc::io::Json::array({al.rotation_rad.x() * 1e3, al.rotation_rad.y() * 1e3,
+                                                                               al.rotation_rad.z() * 1e3}))
+                                     .set("edge_points", al.edge_points)
+                                     .set("profiles", al.profiles));
 }
 
 }  // namespace
@@ -338,8 +361,8 @@ int main(int argc, char** argv) {
       Registration reg;
       fu::FusedCloud cloud;
     };
-    auto run = [&](const ex::SimRig& rig, int64_t correction_us, bool mc) {
-      const Fused f = fuseSweep(cap, rig, sweep, correction_us, mc);
+    auto run = [&](const ex::SimRig& rig, int64_t correction_us, bool mc, int align = -1, double ambiguity = -1) {
+      const Fused f = fuseSweep(cap, rig, sweep, correction_us, mc, align, ambiguity);
       Run r;
       r.s = score(f.cloud, scored, board);
       // The registration diagnostic: where the pipeline's point falls in the image (its camera
@@ -353,6 +376,19 @@ int main(int argc, char** argv) {
     const Run exact = run(truth, offset_us, true);
     const Run no_offset = run(calib.rig, offset_us, true);
     const Run no_mc = run(calib.rig, 0, false);
+    // With the per-sweep thermal alignment (rc/fusion/thermal_alignment.hpp; off as shipped): what
+    // it gains (estimated and exact rig), and the time blend's ambiguity rule at two registration
+    // uncertainties (px; off as shipped), without and with the alignment.
+    std::vector<std::pair<std::string, Run>> diag_runs;
+    diag_runs.emplace_back("diag_thermal_alignment_", run(calib.rig, 0, true, 1));
+    diag_runs.emplace_back("diag_exact_calibration_thermal_alignment_", run(truth, offset_us, true, 1));
+    for (const double sg : {0.15, 0.3}) {
+      char name[64];
+      std::snprintf(name, sizeof name, "diag_ambiguity_%.2fpx_", sg);
+      diag_runs.emplace_back(std::string(name), run(calib.rig, 0, true, 0, sg));
+      std::snprintf(name, sizeof name, "diag_ambiguity_%.2fpx_thermal_alignment_", sg);
+      diag_runs.emplace_back(std::string(name), run(calib.rig, 0, true, 1, sg));
+    }
     // The same with the laser's echoes (issue 16 §3): a beam with a second echo is flagged mixed.
     std::cerr << "board: fusing with the laser's echoes\n";
     const ex::EchoComparison echoes = ex::compareEchoes(
@@ -370,12 +406,13 @@ int main(int argc, char** argv) {
 
     auto frac = [](int a, int b) { return b > 0 ? double(a) / b : 0.0; };
     rc::io::Json js = rc::io::Json::object();
-    setScore(js, "", head.s, head.reg, head.cloud.hot_threshold_c);
+    setScore(js, "", head.s, head.reg, head.cloud.hot_threshold_c, head.cloud.thermal_alignment);
     js.set("fraction_correct_without_motion_compensation", frac(no_mc.s.correct, no_mc.s.board_points - no_mc.s.excluded))
         .set("excluded_without_motion_compensation", no_mc.s.excluded);
     ex::setEchoKeys(js, echoes, fu::StreamFusionConfig{}.fusion.echo_mixed_rule);
-    setScore(js, "diag_exact_calibration_", exact.s, exact.reg, exact.cloud.hot_threshold_c);
-    setScore(js, "diag_no_clock_offset_", no_offset.s, no_offset.reg, no_offset.cloud.hot_threshold_c);
+    setScore(js, "diag_exact_calibration_", exact.s, exact.reg, exact.cloud.hot_threshold_c, exact.cloud.thermal_alignment);
+    for (const auto& [name, r] : diag_runs) setScore(js, name, r.s, r.reg, r.cloud.hot_threshold_c, r.cloud.thermal_alignment);
+    setScore(js, "diag_no_clock_offset_", no_offset.s, no_offset.reg, no_offset.cloud.hot_threshold_c, no_offset.cloud.thermal_alignment);
     js.set("thermal_clock_offset_s", cc.rig_truth->thermal_clock_offset_s);
     js.set("calibration", ex::calibrationJson(calib, cal_err)
                               .set("laser_mount_correction_mrad_mm",

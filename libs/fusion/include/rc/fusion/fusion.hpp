@@ -319,6 +319,23 @@ struct FusionConfig {
 // ---------------------------------------------------------------------------------------------
 // Output
 
+// The per-sweep refinement of the thermal camera's orientation from depth edges and what was decided
+// (rc/fusion/thermal_alignment.hpp).
+struct ThermalAlignment {
+  // "applied"; refused: "off", "no_frames", "too_few_edges", "unconstrained", "too_large".
+  std::string status = "off";
+  bool applied = false;
+  Eigen::Vector3d rotation_rad = Eigen::Vector3d::Zero();  // rotation vector, camera frame
+  Eigen::Vector2d shift_px = Eigen::Vector2d::Zero();      // the image shift at the profiles' mean pixel
+  double sigma_px = NAN;        // 1 sigma of that shift, worst direction
+  double residual_px = NAN;     // robust scale of the profile offsets after the fit
+  double dilation_px[2] = {NAN, NAN};  // the laser outline's dilation in the image: along u, along v (px)
+  int edge_points = 0;          // laser edge points found
+  int profiles = 0;             // profiles used in the last fit
+  // The correction to right-multiply onto every thermal camera pose (identity unless applied).
+  Isometry3d correction() const;
+};
+
 // One fused sweep: RcFusion.ice's FusedSweep as a library value. Only beams with a return are
 // points; grid_index says which beam each came from.
 struct FusedCloud {
@@ -341,6 +358,7 @@ struct FusedCloud {
   std::vector<uint8_t> flags;        // n; Flag bits
   std::vector<int32_t> thermal_frame_ids;  // n; ThermalImage::frame_id used, -1 none
   std::vector<int32_t> grid_index;   // n; line * beams + beam, -1 unknown (not stored in PLY)
+  ThermalAlignment thermal_alignment;  // the pipeline's thermal refinement of this sweep (not stored)
 
   size_t size() const { return stamps_us.size(); }
   // Resizes every column to n points (new points: NaN temperature/glancing, -1 ids, 0 elsewhere).

@@ -8,6 +8,7 @@
 #include <rc/fusion/fusion.hpp>
 #include <rc/fusion/pipeline.hpp>
 #include <rc/fusion/sweep_assembler.hpp>
+#include <rc/fusion/thermal_alignment.hpp>
 #include <rc/fusion/victim_tracker.hpp>
 
 #include <chrono>
@@ -31,6 +32,13 @@ struct StreamFusionConfig {
   // mixed band and edge step follow `fusion`).
   bool time_blend = true;
   double time_blend_max_gap_s = 0.2;
+  // The thermal camera's orientation refined per sweep from the laser's depth edges against the
+  // thermal image's edges (thermal_alignment.hpp), applied through the time blend's resampling
+  // (so only with time_blend); the decision is in FusedCloud::thermal_alignment.
+  ThermalAlignmentConfig thermal_alignment;
+  // The time blend's ambiguity rule (thermal_time_blend.hpp, TimeBlendConfig::ambiguity_sigma_px):
+  // px of registration uncertainty within which a sample's class is not trusted. 0 = off.
+  double thermal_ambiguity_sigma_px = 0.0;
   size_t sweep_history = 8;  // fused sweeps kept for sweep()
   SweepAssemblyConfig assembly;
   VictimTrackerConfig victims;
@@ -38,8 +46,8 @@ struct StreamFusionConfig {
 };
 
 // Every step the live fusion runs on one assembled sweep (StreamFusion::process calls it): range
-// smoothing, chunked fusion, partial footprints (on the raw ranges), binarisation and the time
-// blend. hot_threshold_c NaN = automatic. bench_fusion times this call.
+// smoothing, chunked fusion, partial footprints (on the raw ranges), binarisation, the thermal
+// alignment and the time blend. hot_threshold_c NaN = automatic. bench_fusion times this call.
 FusedCloud fuseSweep(Fuser& fuser, SweepData sweep, const PoseBuffer& poses, const std::vector<const RgbImage*>& rgb,
                      const std::vector<const ThermalImage*>& thermal, const StreamFusionConfig& cfg,
                      float hot_threshold_c);

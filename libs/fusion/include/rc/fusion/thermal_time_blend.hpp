@@ -29,6 +29,15 @@ struct TimeBlendConfig {
   bool mixed_test = true;        // apply the mixed thermal pixel test to the blend
   double mixed_band = 0.46;      // as FusionConfig::thermal_mixed_band
   double edge_step_c = 4.0;      // as FusionConfig::thermal_edge_step_c
+  // Right-multiplied onto every frame's camera pose (T_world_camera * camera_correction): the
+  // per-sweep thermal refinement (thermal_alignment.hpp); identity = the frames' own poses.
+  Isometry3d camera_correction = Isometry3d::Identity();
+  // Ambiguous class: a blended sample closer to the cloud's hot threshold than the registration's
+  // uncertainty can tell apart, |T - threshold| < ambiguity_sigma_px * |grad T| (grad T the image's
+  // gradient at the sample, degC per px, blended as the samples are), is a point whose class a
+  // registration error of ambiguity_sigma_px would flip: FlagThermalEdge, no temperature (counted
+  // in `ambiguous`). 0 = off. Only with a finite hot threshold.
+  double ambiguity_sigma_px = 0.0;
   void validate() const;         // throws InvalidInput
 };
 
@@ -37,6 +46,7 @@ struct TimeBlendStats {
   size_t became_edge = 0;   // had a temperature, the blend is a mixed pixel: FlagThermalEdge
   size_t edge_cleared = 0;  // were FlagThermalEdge, the blend is not mixed: temperature
   size_t no_pair = 0;       // candidates without two usable frames around them (left as they were)
+  size_t ambiguous = 0;     // excluded by the ambiguity rule (ambiguity_sigma_px)
 };
 
 // In place. thermal: the frames the cloud was fused with (any order; frames without a pose at

@@ -1,0 +1,87 @@
+#pragma once
+// Per-sweep refinement of the thermal camera's orientation from the sweep's own data: the laser's
+// occlusion edges (a surface in front of a farther one, or of no return) against the thermal
+// image's edges at the same place, in the style of online camera-laser calibration from edges
+// (Levinson & Thrun, RSS 2013), here as a least-squares fit of sub-pixel edge offsets.
+//
+// Why: the calibrated camera pose is good to about a millimetre and 0.6 mrad (docs/calibration.md,
+// the pan bundle's own 1 sigma), 0.3-0.6 px at 1.4 m, and the pan encoder's reading is quantised
+// (1.5 mrad steps, up to 0.23 px): a sub-pixel error that is nearly constant over one sweep and
+// that misclassifies the points near every temperature edge (docs/fusion.md, board). Wherever the
+// laser sees a depth edge whose two sides differ in temperature, the thermal image shows the same
+// edge; the offset between the two, measured along the image edge's normal, is the camera's
+// registration error there.
+//
+// Method, per sweep (after the first fusion, on its cloud and grid):
+//  1. Edge points: a point of the grid whose 4-neighbour in one grid direction is farther by more
+//     than depth_jump_m (+ depth_jump_rel * range) or has no return, and whose neighbour in the
+//     opposite direction lies on its own surface. Its laser edge is extrapolated half a grid step
+//     outwards (the true outline lies between the last hit and the first miss).
+//  2. Each edge point is projected into the thermal frame nearest its beam in time (at most
+//     max_frame_gap_s away: one measurement per laser point, so the measurements' errors are
+//     independent). The image edge's normal n (the thermal gradient around the projection,
+//     pointing away from the near surface) and a profile of the image along n (+-search_px) give
+//     the sub-pixel position where the profile crosses halfway between its two plateaus. The
+//     profile is used only if its plateaus differ by at least min_step_c and are each flat (the
+//     edge is a clean step: no other edge, such as a pattern's corner, in the window).
+//  3. Model: offset_i = n_i . J_i w - n_i' M n_i: w the camera's small rotation (camera frame; about
+//     its x and y axes, roll only with fit_roll), J_i the projection's derivative, M a symmetric
+//     2 x 2 dilation of the laser's outline in the image (px: the beam cone reports a surface while
+//     part of its spot is on it, an ellipse as the camera sees it; about constant in pixels, since
+//     laser and camera see the edge from nearly the same place). The shift is odd in n, the
+//     dilation even, so edges facing opposite ways separate them. Each offset weighs by its a-priori variance, the laser
+//     grid's step across the edge squared / 12 (the last hit lies anywhere within one step of
+//     the outline). Iteratively re-weighted least squares (Huber, scale
+//     from the median absolute residual), the profiles re-measured around the corrected
+//     projection each iteration.
+//  4. Decision: applied only if enough profiles were used, the fit's own 1 sigma of the image
+//     shift (the residual scale through the normal equations, worst direction) is at most
+//     max_sigma_px, and the shift is at most max_shift_px; otherwise refused with the reason.
+//     `status` says which.
+//
+// The correction is a rotation of the camera in its own frame: T_world_camera' = T_world_camera *
+// correction (at one range a translation error of the mount looks the same). The pipeline
+// (stream_fusion.hpp) applies it through the time blend, which samples every point's temperature
+// again in the two frames around its beam.
+#include <rc/fusion/fusion.hpp>
+
+#include <string>
+#include <vector>
+
+namespace rc::fusion {
+
+struct ThermalAlignmentConfig {
+  // Off as shipped: on the board experiment's tuning seeds it helps where the calibration is worst and
+  // hurts elsewhere (docs/fusion.md, board); the victims experiments were not run with it.
+  bool enabled = false;
+  double depth_jump_m = 0.25;     // an occluded neighbour is at least this much farther (m) ...
+  double depth_jump_rel = 0.10;   // ... plus this fraction of the point's range
+  double same_surface_m = 0.03;   // the inner neighbour within this (m) ...
+  double same_surface_rel = 0.01; // ... plus this fraction of the range: same surface
+  double max_frame_gap_s = 0.07;  // the nearest thermal frame at most this far from the beam (s)
+  double search_px = 4.0;         // profile half length along the normal (px)
+  double plateau_px = 1.5;        // each end of the profile over this length is a plateau (px)
+  double min_step_c = 4.0;        // the plateaus differ by at least this (degC)
+  double max_plateau_spread = 0.2;  // each plateau's range at most this fraction of the step
+  double min_normal_cos = 0.3;    // |cos| between the image normal and the grid's outward direction
+  int min_profiles = 40;          // fewer usable profiles: refused (too_few_edges)
+  double max_sigma_px = 0.15;     // the fitted image shift's 1 sigma above this: refused (unconstrained)
+  double max_shift_px = 4.0;      // a larger shift: refused (too_large)
+  int iterations = 4;             // re-measure and re-fit
+  // Also fit the turn about the optical axis (roll). Off: an object's outline spans a small part
+  // of the image, so its roll is weakly seen and soaks up the outline's own side-to-side biases.
+  bool fit_roll = false;
+  void validate() const;          // throws InvalidInput naming the field
+};
+
+// struct ThermalAlignment (the estimate and the decision): fusion.hpp, FusedCloud::thermal_alignment.
+
+
+// The estimate (nothing is changed). cloud: fused from `sweep` (grid_index into it) with the
+// thermal frames `thermal` and `poses` (xyz_world at each beam's pose). Throws InvalidInput on a
+// bad config or an inconsistent cloud; data that do not constrain the fit give a refused status.
+ThermalAlignment alignThermalToDepthEdges(const FusedCloud& cloud, const SweepData& sweep, const PoseBuffer& poses,
+                                          const std::vector<const ThermalImage*>& thermal,
+                                          const ThermalAlignmentConfig& cfg);
+
+}  // namespace rc::fusion

@@ -1,0 +1,357 @@
+#include <rc/fusion/thermal_alignment.hpp>
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace rc::fusion {
+
+void ThermalAlignmentConfig::validate() const {
+  auto pos = [](double v, const char* name) {
+    if (!(v > 0) || !std::isfinite(v)) throw InvalidInput(std::string("thermal alignment: ") + name + " must be > 0");
+  };
+  auto nonneg = [](double v, const char* name) {
+    if (!(v >= 0) || !std::isfinite(v)) throw InvalidInput(std::string("thermal alignment: ") + name + " must be >= 0");
+  };
+  pos(depth_jump_m, "depth_jump_m");
+  nonneg(depth_jump_rel, "depth_jump_rel");
+  pos(same_surface_m, "same_surface_m");
+  nonneg(same_surface_rel, "same_surface_rel");
+  pos(max_frame_gap_s, "max_frame_gap_s");
+  pos(search_px, "search_px");
+  pos(plateau_px, "plateau_px");
+  if (!(plateau_px < search_px)) throw InvalidInput("thermal alignment: plateau_px must be < search_px");
+  pos(min_step_c, "min_step_c");
+  if (!(max_plateau_spread > 0 && max_plateau_spread < 0.5))
+    throw InvalidInput("thermal alignment: max_plateau_spread must be in (0, 0.5)");
+  if (!(min_normal_cos >= 0 && min_normal_cos < 1)) throw InvalidInput("thermal alignment: min_normal_cos must be in [0, 1)");
+  if (min_profiles < 6) throw InvalidInput("thermal alignment: min_profiles must be >= 6");
+  pos(max_sigma_px, "max_sigma_px");
+  pos(max_shift_px, "max_shift_px");
+  if (iterations < 1 || iterations > 20) throw InvalidInput("thermal alignment: iterations must be in [1, 20]");
+}
+
+Isometry3d ThermalAlignment::correction() const {
+  Isometry3d C = Isometry3d::Identity();
+  if (applied && rotation_rad.norm() > 0)
+    C.linear() = Eigen::AngleAxisd(rotation_rad.norm(), rotation_rad.normalized()).toRotationMatrix();
+  return C;
+}
+
+namespace {
+
+struct Frame {
+  const ThermalImage* im;
+  Isometry3d T_camera_world;
+};
+
+struct Edge {
+  Eigen::Vector3d p_edge, p_inner;  // world
+  int64_t stamp_us;
+  int axis;  // 0: the occluded neighbour is on the same line (beam +-1); 1: on the next/previous line
+  int frame = -1;
+};
+
+// Bilinear sample, pixel centres at integer coordinates; NaN outside [0, W-1] x [0, H-1] or on NaN pixels.
+float bilinear(const ThermalImage& im, double u, double v) {
+  const int W = im.model.width, H = im.model.height;
+  if (!(u >= 0 && u <= W - 1 && v >= 0 && v <= H - 1)) return NAN;
+  const int u0 = std::min(int(u), W - 2 < 0 ? 0 : W - 2), v0 = std::min(int(v), H - 2 < 0 ? 0 : H - 2);
+  const int u1 = std::min(u0 + 1, W - 1), v1 = std::min(v0 + 1, H - 1);
+  const float fu = float(u - u0), fv = float(v - v0);
+  const float* T = im.temperature_c.data();
+  return (1 - fu) * (1 - fv) * T[v0 * W + u0] + fu * (1 - fv) * T[v0 * W + u1] + (1 - fu) * fv * T[v1 * W + u0] +
+         fu * fv * T[v1 * W + u1];
+}
+
+struct Measurement {
+  double offset;        // along n, px
+  double sigma;         // its a-priori 1 sigma (px): the laser grid's step across the edge, quantised
+  Eigen::RowVector3d a;  // n . J
+  Eigen::Matrix<double, 2, 3> J;
+  Eigen::Vector2d uv;
+  Eigen::Vector3d d;  // the dilation's columns: n_u^2, n_v^2, 2 n_u n_v
+  int axis;
+};
+
+double median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  const size_t m = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + long(m), v.end());
+  return v[m];
+}
+
+// One profile across the image edge at the edge point's projection (camera pose T_cw).
+bool measure(const Edge& e, const Frame& f, const Isometry3d& T_cw, const ThermalAlignmentConfig& cfg, Measurement& m) {
+  const auto& model = f.im->model;
+  const Eigen::Vector3d pc = T_cw * e.p_edge, pk = T_cw * e.p_inner;
+  const auto u0 = model.project(pc), uk = model.project(pk);
+  if (!u0 || !uk) return false;
+  const double R = cfg.search_px;
+  if (!(u0->x() >= R + 2 && u0->x() <= model.width - 3 - R && u0->y() >= R + 2 && u0->y() <= model.height - 3 - R))
+    return false;
+  Eigen::Vector2d g = *u0 - *uk;
+  if (!(g.norm() > 1e-6)) return false;
+  g.normalize();
+  const ThermalImage& im = *f.im;
+  // The image gradient around the projection (central differences at three places along g).
+  Eigen::Vector2d G = Eigen::Vector2d::Zero();
+  for (int t = -1; t <= 1; ++t) {
+    const Eigen::Vector2d q = *u0 + double(t) * g;
+    const float gx = bilinear(im, q.x() + 1, q.y()) - bilinear(im, q.x() - 1, q.y());
+    const float gy = bilinear(im, q.x(), q.y() + 1) - bilinear(im, q.x(), q.y() - 1);
+    if (!(gx == gx) || !(gy == gy)) return false;
+    G += Eigen::Vector2d(gx, gy);
+  }
+  if (!(G.norm() > 1e-6)) return false;
+  Eigen::Vector2d n = G.normalized();
+  if (n.dot(g) < 0) n = -n;
+  if (n.dot(g) < cfg.min_normal_cos) return false;
+  // The profile along n.
+  const double dt = 0.25;
+  const int N = int(std::lround(2 * R / dt)) + 1;
+  std::vector<double> s(static_cast<size_t>(N)), lo, hi;
+  for (int j = 0; j < N; ++j) {
+    const double t = -R + j * dt;
+    const float x = bilinear(im, u0->x() + t * n.x(), u0->y() + t * n.y());
+    if (!(x == x)) return false;
+    s[size_t(j)] = x;
+    if (t <= -R + cfg.plateau_px + 1e-9) lo.push_back(x);
+    if (t >= R - cfg.plateau_px - 1e-9) hi.push_back(x);
+  }
+  const double in = median(lo), out = median(hi), step = out - in;
+  if (!(std::fabs(step) >= cfg.min_step_c)) return false;
+  const auto spread = [](const std::vector<double>& v) {
+    return *std::max_element(v.begin(), v.end()) - *std::min_element(v.begin(), v.end());
+  };
+  if (spread(lo) > cfg.max_plateau_spread * std::fabs(step) || spread(hi) > cfg.max_plateau_spread * std::fabs(step))
+    return false;
+  const double mid = 0.5 * (in + out), sg = step > 0 ? 1.0 : -1.0;
+  int crossings = 0;
+  double tc = NAN;
+  for (int j = 0; j + 1 < N; ++j) {
+    const double a = (s[size_t(j)] - mid) * sg, b = (s[size_t(j + 1)] - mid) * sg;
+    if ((a < 0) != (b < 0)) {
+      ++crossings;
+      tc = -R + j * dt + dt * (-a) / (b - a);
+    }
+  }
+  if (crossings != 1) return false;
+  // The projection's derivative with respect to a small rotation of the camera (its own frame).
+  const double h = 1e-6;
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Vector3d w = Eigen::Vector3d::Zero();
+    w[k] = h;
+    const Eigen::Matrix3d Rk = Eigen::AngleAxisd(h, w / h).toRotationMatrix();
+    const auto uk2 = model.project(Rk.transpose() * pc);
+    if (!uk2) return false;
+    m.J.col(k) = (*uk2 - *u0) / h;
+  }
+  m.offset = tc;
+  // The last hit lies anywhere within one grid step of the outline: uniform over the step's
+  // component across the edge (std step / sqrt(12)), plus the image's own 0.1 px.
+  const double step_px = std::fabs(n.dot(*u0 - *uk)) * 2;  // p_edge is half a step beyond the last hit
+  m.sigma = std::sqrt(step_px * step_px / 12 + 0.01);
+  m.a = n.transpose() * m.J;
+  if (!cfg.fit_roll) m.a[2] = 0;
+  m.uv = *u0;
+  m.d = Eigen::Vector3d(n.x() * n.x(), n.y() * n.y(), 2 * n.x() * n.y());
+  m.axis = e.axis;
+  return true;
+}
+
+}  // namespace
+
+ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& sweep, const PoseBuffer& poses,
+                                          const std::vector<const ThermalImage*>& thermal,
+                                          const ThermalAlignmentConfig& cfg) {
+  cfg.validate();
+  c.validate();
+  ThermalAlignment out;
+  if (!cfg.enabled) return out;
+  const int L = sweep.lines, B = sweep.beams;
+  if (L <= 0 || B <= 0 || sweep.ranges_m.size() != size_t(L) * size_t(B))
+    throw InvalidInput("thermal alignment: the sweep's grid does not match its ranges");
+
+  // 1. The laser's occlusion edges.
+  std::vector<int> point_of(size_t(L) * size_t(B), -1);
+  for (size_t i = 0; i < c.size(); ++i) {
+    const int g = c.grid_index[i];
+    if (g < 0) continue;  // not from the grid
+    if (size_t(g) >= point_of.size())
+      throw InvalidInput("thermal alignment: the cloud's grid_index does not fit the sweep");
+    point_of[size_t(g)] = int(i);
+  }
+  std::vector<Frame> frames;
+  for (const ThermalImage* im : thermal) {
+    if (!im) throw InvalidInput("thermal alignment: null thermal image");
+    if (im->temperature_c.size() != size_t(im->model.width) * size_t(im->model.height))
+      throw InvalidInput("thermal alignment: thermal image " + std::to_string(im->frame_id) + " has the wrong pixel count");
+    if (im->T_world_camera) {
+      frames.push_back({im, im->T_world_camera->inverse()});
+    } else if (auto T = poses.at(im->stamp_us)) {
+      frames.push_back({im, (*T * im->T_robot_camera).inverse()});
+    }
+  }
+  if (frames.empty()) {
+    out.status = "no_frames";
+    return out;
+  }
+  std::stable_sort(frames.begin(), frames.end(), [](const Frame& a, const Frame& b) { return a.im->stamp_us < b.im->stamp_us; });
+  const auto& r = sweep.ranges_m;
+  auto valid = [&](int g) { return r[size_t(g)] > 0 && std::isfinite(r[size_t(g)]); };
+  auto pointAt = [&](int i) { return Eigen::Vector3d(c.xyz_world[3 * i], c.xyz_world[3 * i + 1], c.xyz_world[3 * i + 2]); };
+  const int64_t max_gap_us = int64_t(std::llround(cfg.max_frame_gap_s * 1e6));
+  std::vector<Edge> edges;
+  const int dl[4] = {0, 0, 1, -1}, db[4] = {1, -1, 0, 0};
+  for (int l = 0; l < L; ++l)
+    for (int b = 0; b < B; ++b) {
+      const int g = l * B + b, i = point_of[size_t(g)];
+      if (i < 0 || !valid(g)) continue;
+      const double ri = r[size_t(g)];
+      for (int d = 0; d < 4; ++d) {
+        const int lo = l + dl[d], bo = b + db[d], lk = l - dl[d], bk = b - db[d];
+        if (lo < 0 || lo >= L || bo < 0 || bo >= B || lk < 0 || lk >= L || bk < 0 || bk >= B) continue;
+        const int go = lo * B + bo, gk = lk * B + bk;
+        const bool occluded = !valid(go) || r[size_t(go)] > ri + cfg.depth_jump_m + cfg.depth_jump_rel * ri;
+        if (!occluded) continue;
+        const int k = point_of[size_t(gk)];
+        if (k < 0 || !valid(gk) || std::fabs(r[size_t(gk)] - ri) > cfg.same_surface_m + cfg.same_surface_rel * ri)
+          continue;
+        Edge e;
+        const Eigen::Vector3d pi = pointAt(i), pk = pointAt(k);
+        e.p_edge = pi + 0.5 * (pi - pk);
+        e.p_inner = pk;
+        e.stamp_us = c.stamps_us[size_t(i)];
+        e.axis = dl[d] == 0 ? 0 : 1;
+        // The frame nearest in time.
+        const auto it = std::lower_bound(frames.begin(), frames.end(), e.stamp_us,
+                                         [](const Frame& f, int64_t t) { return f.im->stamp_us < t; });
+        int best = -1;
+        int64_t best_dt = std::numeric_limits<int64_t>::max();
+        for (auto jt : {it - (it == frames.begin() ? 0 : 1), it}) {
+          if (jt == frames.end()) continue;
+          const int64_t dt = std::llabs(jt->im->stamp_us - e.stamp_us);
+          if (dt < best_dt) best_dt = dt, best = int(jt - frames.begin());
+        }
+        if (best < 0 || best_dt > max_gap_us) continue;
+        e.frame = best;
+        edges.push_back(e);
+      }
+    }
+  out.edge_points = int(edges.size());
+
+  // 2-3. Profiles and the re-weighted fit, re-measured around the corrected projection.
+  Eigen::Vector3d w = Eigen::Vector3d::Zero();
+  Eigen::Matrix<double, 5, 5> cov = Eigen::Matrix<double, 5, 5>::Zero();
+  Eigen::Matrix<double, 2, 3> Jmean = Eigen::Matrix<double, 2, 3>::Zero();
+  double scale = NAN, D[2] = {NAN, NAN};
+  int used = 0;
+  bool ok = false;
+  for (int it = 0; it < cfg.iterations; ++it) {
+    Eigen::Matrix3d Rw = Eigen::Matrix3d::Identity();
+    if (w.norm() > 0) Rw = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+    std::vector<Measurement> ms;
+    ms.reserve(edges.size());
+    for (const Edge& e : edges) {
+      Measurement m;
+      const Frame& f = frames[size_t(e.frame)];
+      Isometry3d T_cw = f.T_camera_world;
+      T_cw.linear() = Rw.transpose() * T_cw.linear();
+      T_cw.translation() = Rw.transpose() * T_cw.translation();
+      if (measure(e, f, T_cw, cfg, m)) ms.push_back(m);
+    }
+    used = int(ms.size());
+    if (used < cfg.min_profiles) {
+      ok = false;
+      break;
+    }
+    // Columns: w (3), the dilation tensor (3): the outline dilated by n' M n along its normal n.
+    const int ncol = 6;
+    std::vector<double> wt(ms.size(), 1.0);
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(ncol);
+    Eigen::MatrixXd N(ncol, ncol);
+    for (int irls = 0; irls < 5; ++irls) {
+      N.setZero();
+      Eigen::VectorXd rhs = Eigen::VectorXd::Zero(ncol);
+      for (size_t i = 0; i < ms.size(); ++i) {
+        Eigen::VectorXd a = Eigen::VectorXd::Zero(ncol);
+        a.head<3>() = ms[i].a.transpose();
+        a.tail<3>() = -ms[i].d;
+        const double wi = wt[i] / (ms[i].sigma * ms[i].sigma);
+        N += wi * a * a.transpose();
+        rhs += wi * a * ms[i].offset;
+      }
+      if (!cfg.fit_roll) N(2, 2) += 1.0;  // roll: rhs 0, so it stays 0 (and N stays invertible)
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(N);
+      if (es.eigenvalues().minCoeff() <= 1e-9 * std::max(1e-300, es.eigenvalues().maxCoeff())) {
+        x.setConstant(NAN);
+        break;
+      }
+      x = N.ldlt().solve(rhs);
+      std::vector<double> res(ms.size()), absres(ms.size());
+      for (size_t i = 0; i < ms.size(); ++i) {
+        res[i] = (ms[i].offset - (ms[i].a.dot(x.head<3>()) - ms[i].d.dot(x.tail<3>()))) / ms[i].sigma;
+        absres[i] = std::fabs(res[i]);
+      }
+      scale = std::max(1e-3, 1.4826 * median(absres));
+      const double k = 1.345 * scale;
+      for (size_t i = 0; i < ms.size(); ++i) wt[i] = absres[i] <= k ? 1.0 : k / absres[i];
+    }
+    if (!x.allFinite()) {
+      ok = false;
+      used = -used;  // marks an unconstrained fit
+      break;
+    }
+    w += x.head<3>();
+    D[0] = x[3];
+    D[1] = x[4];
+    // The fit's covariance (the residual scale through the weighted normal equations).
+    const Eigen::MatrixXd C = scale * scale * N.inverse();
+    cov.setZero();
+    cov.topLeftCorner(3, 3) = C.topLeftCorner(3, 3);
+    if (!cfg.fit_roll) cov.row(2).setZero(), cov.col(2).setZero();  // held at 0, not estimated
+    Jmean.setZero();
+    for (const auto& m : ms) Jmean += m.J;
+    Jmean /= double(ms.size());
+    {
+      std::vector<double> rp;
+      for (const auto& m : ms)
+        rp.push_back(std::fabs(m.offset - (m.a.dot(x.head<3>()) - m.d.dot(x.tail<3>()))));
+      out.residual_px = 1.4826 * median(rp);
+    }
+    ok = true;
+    if (x.head<3>().norm() < 1e-6) break;  // converged (below 0.001 px at f = 300 px)
+  }
+  if (used < 0) {
+    out.profiles = -used;
+    out.status = "unconstrained";
+    return out;
+  }
+  out.profiles = used;
+  if (!ok) {
+    out.status = "too_few_edges";
+    return out;
+  }
+  out.rotation_rad = w;
+  out.dilation_px[0] = D[0];
+  out.dilation_px[1] = D[1];
+  out.shift_px = Jmean * w;
+  const Eigen::Matrix2d Cs = Jmean * cov.topLeftCorner<3, 3>() * Jmean.transpose();
+  out.sigma_px = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(Cs).eigenvalues().maxCoeff()));
+  if (!(out.sigma_px <= cfg.max_sigma_px)) {
+    out.status = "unconstrained";
+    return out;
+  }
+  if (!(out.shift_px.norm() <= cfg.max_shift_px)) {
+    out.status = "too_large";
+    return out;
+  }
+  out.status = "applied";
+  out.applied = true;
+  return out;
+}
+
+}  // namespace rc::fusion
