@@ -3,8 +3,9 @@
 // etc/fusion.conf; the laser lines and the odometry only: the registration uses the geometry) with
 // the rig file's placement, each sweep goes to the mapper as the mapper component takes it
 // (rc::mapping::Mapper, etc/mapper.conf's defaults), the mapper's accepted sequential
-// registrations are paired with the odometry over the same interval
-// (rc::calibration::PlacementMotions) and rc::calibration::estimatePlacementHandEye gives the
+// registrations are paired with the odometry over the same interval, each pair between the two
+// sweeps' mean-stamp frames (rc::calibration::PlacementMotions, fed the recording's odometry and
+// each sweep's beam stamps, as the wide-area experiment) and rc::calibration::estimatePlacementHandEye gives the
 // placement error X; the rig file is written with the head and the cameras moved by X^-1
 // (rc::calibration::correctRigFile).
 #include "laser_placement.hpp"
@@ -52,7 +53,9 @@ const char* kHelp =
     "The laser head's rigid placement on the robot (Rig.RobotFromHead) by hand-eye calibration: the\n"
     "recorded sweeps are fused (laser lines and odometry, the fusion's shipped defaults) with RIG.conf's\n"
     "placement and registered by the mapper (its shipped defaults); each accepted sequential\n"
-    "registration against the odometry's motion over the same interval is one pair (B X = X A).\n"
+    "registration against the odometry's motion over the same interval is one pair (B X = X A),\n"
+    "taken between the two sweeps' mean-stamp frames (the odometry from each sweep's start to its\n"
+    "beams' mean stamp).\n"
     "NEW_RIG.conf is RIG.conf with Rig.RobotFromHead, Rig.Camera.RobotFromCamera and\n"
     "Rig.Thermal.RobotFromPan moved by X^-1 (the cameras keep their calibration against the laser).\n"
     "The drive must both turn (roll, pitch) and drive straight (yaw); docs/calibration.md.\n"
@@ -222,7 +225,7 @@ int run(int argc, char** argv) {
     ++fused;
     if (c.size() == 0) return;
     const auto r = mapper.addSweep(mappingSweep(c));
-    motions.addMapperResult(r);
+    motions.addMapperResult(r, c);  // the pair between the sweeps' mean-stamp frames
     std::printf("sweep %d: %zu points", c.sweep_id, c.size());
     if (r.report)
       std::printf(", %s against sweep %d (fitness %.2f, rmse %.1f mm)%s",
@@ -272,6 +275,7 @@ int run(int argc, char** argv) {
           T.linear() = Eigen::Quaterniond(m.qw, m.qx, m.qy, m.qz).normalized().toRotationMatrix();
           T.translation() = Eigen::Vector3d(m.x, m.y, m.z);
           core.addOdometry(m.stamp_us, T, m.source, m.seq);
+          motions.addOdometry(m.stamp_us, T);  // before the sweep it completes is fused
           core.process(now(), on_fused);
           break;
         }

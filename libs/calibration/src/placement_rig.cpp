@@ -3,13 +3,49 @@
 #include <rc/geometry/pose.hpp>
 #include <rc/geometry/rig.hpp>
 
+#include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 
 namespace rc::calibration {
+
+void PlacementMotions::addOdometry(int64_t stamp_us, const Eigen::Isometry3d& T_odom_robot) {
+  if (!T_odom_robot.matrix().allFinite())
+    throw CalibrationError(CalibrationError::Kind::InvalidInput,
+                           "PlacementMotions::addOdometry: non-finite pose at stamp " + std::to_string(stamp_us) + " us");
+  // After every reading with a stamp <= stamp_us: in order, an append.
+  const auto at = std::upper_bound(odom_stream_.begin(), odom_stream_.end(), stamp_us,
+                                   [](int64_t s, const auto& a) { return s < a.first; });
+  odom_stream_.insert(at, {stamp_us, T_odom_robot});
+}
+
+Eigen::Isometry3d PlacementMotions::odometryAt(int64_t t) const {
+  if (odom_stream_.empty()) return Eigen::Isometry3d::Identity();
+  const auto it = std::lower_bound(odom_stream_.begin(), odom_stream_.end(), t,
+                                   [](const auto& a, int64_t s) { return a.first < s; });
+  if (it == odom_stream_.begin()) return it->second;
+  if (it == odom_stream_.end()) return std::prev(it)->second;
+  const auto& a = *std::prev(it);
+  const auto& b = *it;
+  const double f = b.first > a.first ? double(t - a.first) / double(b.first - a.first) : 0.0;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(a.second.rotation()).slerp(f, Eigen::Quaterniond(b.second.rotation())).toRotationMatrix();
+  T.translation() = (1 - f) * a.second.translation() + f * b.second.translation();
+  return T;
+}
+
+void PlacementMotions::addSweepStamps(int sweep_id, int64_t start_us, const std::vector<int64_t>& stamps_us) {
+  if (stamps_us.empty() || odom_stream_.empty()) return;
+  double mean_us = 0;  // relative to the start: no overflow, no loss
+  for (auto st : stamps_us) mean_us += double(st - start_us);
+  mean_us /= double(stamps_us.size());
+  start_mid_[sweep_id] = odometryAt(start_us).inverse() * odometryAt(start_us + int64_t(std::llround(mean_us)));
+}
 
 void PlacementMotions::addSweep(int sweep_id, const Eigen::Isometry3d& T_world_robot_odometry) {
   odometry_[sweep_id] = T_world_robot_odometry;
@@ -18,7 +54,13 @@ void PlacementMotions::addSweep(int sweep_id, const Eigen::Isometry3d& T_world_r
 bool PlacementMotions::addRegistration(int source_id, int target_id, const Eigen::Isometry3d& T_target_source) {
   const auto s = odometry_.find(source_id), t = odometry_.find(target_id);
   if (s == odometry_.end() || t == odometry_.end()) return false;
-  pairs_.push_back({t->second.inverse() * s->second, T_target_source});
+  MotionPair p{t->second.inverse() * s->second, T_target_source};
+  const auto mt = start_mid_.find(target_id), ms = start_mid_.find(source_id);
+  if (mt != start_mid_.end() && ms != start_mid_.end()) {  // else both at their starts
+    p.target_start_mid = mt->second;
+    p.source_start_mid = ms->second;
+  }
+  pairs_.push_back(p);
   return true;
 }
 
@@ -36,6 +78,8 @@ double PlacementMotions::drivenM() const {
 
 void PlacementMotions::clear() {
   odometry_.clear();
+  start_mid_.clear();
+  odom_stream_.clear();
   pairs_.clear();
   rejected_ = loops_ = 0;
 }

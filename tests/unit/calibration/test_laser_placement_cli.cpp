@@ -354,15 +354,20 @@ TEST(LaserPlacementCli, ADriveWithoutStopsIsCorrectedToo) {
               w_left.y() * 1e3, w_left.z() * 1e3, w_left.norm() * 1e3, left.translation().x() * 1e3,
               left.translation().y() * 1e3, left.translation().z() * 1e3);
   // Every sweep taken while driving 1.4-1.5 m or turning 0.5-0.9 rad: the sweeps are deskewed by
-  // the (2 % short) odometry and the pairs taken between the sweeps' start frames, where the
-  // placement's tilt about the turning robot is no rigid X of the whole sweep (docs/mapping.md,
-  // "What is left"). Measured: 11.7 -> 5.9 mrad, a gain of about one half, as the wide-area
-  // experiment's one step. Required: the error at most 0.6 of what it was, and better than the
-  // drawing on every axis it was off on by more than 4 mrad.
-  EXPECT_LT(w_left.norm(), 0.6 * rotvec(kXerr.rotation()).norm());
-  const Vector3d w_err = rotvec(kXerr.rotation());
-  for (int a = 0; a < 3; ++a)
-    if (std::abs(w_err[a]) > 0.004) EXPECT_LT(std::abs(w_left[a]), std::abs(w_err[a])) << a;
+  // the (2 % short) odometry and the pairs taken between the sweeps' mean-stamp frames
+  // (PlacementMotions fed the recording's odometry and each sweep's beam stamps), where a sweep
+  // scanned while the robot turns carries X as one rigid motion to first order. Measured: 11.7 ->
+  // 0.095 mrad (rotation vector -0.02, -0.09, 0.03 mrad left), as good as the stop-and-go drive's
+  // 0.10 (between start frames, the method before: 5.9 mrad, a gain of about one half).
+  // Required: the stop-and-go test's 0.5 mrad (a margin of 5 over the measured 0.095; the
+  // estimate's own 1 sigma, 3-8 mrad, is set by the 4 mrad pair noise it assumes, far above this
+  // drive's), the translation within the 5 mm prior (2.8 -> 2.8 mm: unobserved, held by the prior)
+  // and the odometry scale within 0.01 of 1.02 (measured 1.0229 +- 0.0084: 3 times the 0.003 off).
+  EXPECT_LT(w_left.norm(), 0.5e-3);
+  EXPECT_LT(left.translation().norm(), 0.005);
+  const size_t p = r.out.find("odometry scale ");
+  ASSERT_NE(p, std::string::npos);
+  EXPECT_NEAR(std::stod(r.out.substr(p + 15)), 1.02, 0.01);
   fs::remove_all(dir);
 }
 
@@ -480,6 +485,42 @@ TEST(PlacementRig, MotionsPairTheRegistrationWithTheOdometryOverItsInterval) {
   EXPECT_EQ(m.loops(), 1);
   EXPECT_EQ(m.rejected(), 1);
   EXPECT_EQ(m.sweeps(), 6);
+}
+
+TEST(PlacementRig, MotionsTakeThePairsBetweenTheSweepsMeanStampFrames) {
+  // The odometry turns about z at 0.5 rad/s and drives along x at 1 m/s (straight lines between
+  // readings 0.1 s apart, so the interpolation is exact): T(t) = (t m, yaw 0.5 t).
+  auto T = [](double t_s) { return rc::geometry::fromXyzRpy(t_s, 0, 0, 0, 0, 0.5 * t_s); };
+  cal::PlacementMotions m;
+  EXPECT_LT((m.odometryAt(5).matrix() - Isometry3d::Identity().matrix()).norm(), 1e-15);  // none yet
+  for (int k = 20; k >= 0; --k) m.addOdometry(int64_t(k) * 100'000, T(0.1 * k));  // out of order: sorted
+  EXPECT_THROW(m.addOdometry(5, Isometry3d(Eigen::Matrix4d::Constant(NAN))), cal::CalibrationError);
+  // At a reading, between two (the rotation's slerp, the translation's line), before the first.
+  EXPECT_LT((m.odometryAt(300'000).matrix() - T(0.3).matrix()).norm(), 1e-12);
+  const Isometry3d half = m.odometryAt(350'000);
+  EXPECT_NEAR(half.translation().x(), 0.35, 1e-12);
+  EXPECT_NEAR(Eigen::AngleAxisd(half.rotation()).angle(), 0.175, 1e-12);
+  EXPECT_LT((m.odometryAt(-7).matrix() - T(0).matrix()).norm(), 1e-12);
+  // Sweep 1 from 0 s, beams at 0.2 and 0.6 s (mean 0.4 s); sweep 2 from 1.0 s, beams 1.1-1.5 s
+  // (mean 1.3 s); sweep 3 has no beams: taken at its start.
+  m.addSweep(1, T(0));
+  m.addSweepStamps(1, 0, {200'000, 600'000});
+  m.addSweep(2, T(1.0));
+  m.addSweepStamps(2, 1'000'000, {1'100'000, 1'200'000, 1'300'000, 1'400'000, 1'500'000});
+  m.addSweep(3, T(1.6));
+  m.addSweepStamps(3, 1'600'000, {});
+  const Isometry3d B = rc::geometry::fromXyzRpy(1, 0, 0, 0, 0, 0.5);
+  ASSERT_TRUE(m.addRegistration(2, 1, B));
+  ASSERT_TRUE(m.addRegistration(3, 2, B));
+  const auto& p = m.pairs();
+  ASSERT_EQ(p.size(), 2u);
+  EXPECT_LT((p[0].odometry.matrix() - (T(0).inverse() * T(1.0)).matrix()).norm(), 1e-12);
+  EXPECT_LT((p[0].target_start_mid.matrix() - (T(0).inverse() * T(0.4)).matrix()).norm(), 1e-12);
+  EXPECT_LT((p[0].source_start_mid.matrix() - (T(1.0).inverse() * T(1.3)).matrix()).norm(), 1e-12);
+  for (const Isometry3d& M : {p[1].target_start_mid, p[1].source_start_mid})  // sweep 3 has none
+    EXPECT_LT((M.matrix() - Isometry3d::Identity().matrix()).norm(), 1e-15);
+  m.clear();
+  EXPECT_LT((m.odometryAt(300'000).matrix() - Isometry3d::Identity().matrix()).norm(), 1e-15);
 }
 
 TEST(PlacementRig, CorrectRigFileMovesTheHeadAndTheCamerasByTheInverse) {
