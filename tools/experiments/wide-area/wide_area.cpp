@@ -61,6 +61,7 @@
 #include <rc/cli/args.hpp>
 #include <rc/calibration/extrinsics.hpp>
 #include <rc/calibration/laser_mount_placement.hpp>
+#include <rc/calibration/placement_rig.hpp>
 #include <rc/io/json.hpp>
 
 #include <rc/fusion/stream_fusion.hpp>
@@ -239,24 +240,11 @@ int main(int argc, char** argv) {
     rc::mapping::Mapper mapper(mcfg, mcfg.mode == rc::mapping::MapperMode::Odometry ? nullptr
                                                                                      : rc::mapping::makeRegistrar(mcfg.registration));
     int mapper_rejected = 0;
-    std::map<int, Eigen::Isometry3d> odom_at_sweep;  // sweep id -> the odometry's pose at its start
-    // sweep id -> the odometry's motion from the sweep's start to its points' mean stamp (the
-    // hand-eye pairs' MotionPair::*_start_mid), from the odometry the fusion is fed.
-    std::map<int, Eigen::Isometry3d> start_mid_at_sweep;
-    std::vector<std::pair<int64_t, Eigen::Isometry3d>> odom_stream;  // (stamp, T_odom_robot)
-    auto odomAt = [&](int64_t t) {  // interpolated (translation linear, rotation slerp)
-      auto it = std::lower_bound(odom_stream.begin(), odom_stream.end(), t,
-                                 [](const auto& a, int64_t s) { return a.first < s; });
-      if (it == odom_stream.begin()) return it->second;
-      if (it == odom_stream.end()) return std::prev(it)->second;
-      const auto& a = *std::prev(it);
-      const auto& b = *it;
-      const double f = b.first > a.first ? double(t - a.first) / double(b.first - a.first) : 0.0;
-      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-      T.linear() = Eigen::Quaterniond(a.second.rotation()).slerp(f, Eigen::Quaterniond(b.second.rotation())).toRotationMatrix();
-      T.translation() = (1 - f) * a.second.translation() + f * b.second.translation();
-      return T;
-    };
+    // The hand-eye pairs (rc::calibration::PlacementMotions, as rc-calibrate laser-placement forms
+    // them): the mapper's accepted sequential registrations against the odometry's motion, each
+    // between the two sweeps' mean-stamp frames (MotionPair::*_start_mid), from the odometry the
+    // fusion is fed.
+    rc::calibration::PlacementMotions motions;
     auto on_fused = [&](const fu::FusedCloud& c) {
       ++sweeps_fused;
       points_total += c.size();
@@ -278,26 +266,9 @@ int main(int argc, char** argv) {
       evidence.push_back(fu::victimEvidence(c, victim_cfg));
       const auto r = mapper.addSweep(ex::mappingSweep(c));
       if (r.report && !r.report->accepted) ++mapper_rejected;
-      odom_at_sweep[r.pose.sweep_id] = r.pose.T_world_robot_odometry;
-      if (c.size() > 0 && !odom_stream.empty()) {
-        double mean_us = 0;  // relative to the start: no overflow, no loss
-        for (auto st : c.stamps_us) mean_us += double(st - c.start_us);
-        mean_us /= double(c.size());
-        start_mid_at_sweep[r.pose.sweep_id] =
-            odomAt(c.start_us).inverse() * odomAt(c.start_us + int64_t(std::llround(mean_us)));
-      }
-      if (pairs && r.report && r.report->accepted && !r.report->loop) {
-        const auto kf = odom_at_sweep.find(r.report->target_sweep_id);
-        if (kf != odom_at_sweep.end()) {
-          rc::calibration::MotionPair mp{kf->second.inverse() * r.pose.T_world_robot_odometry, r.report->outcome.T_target_source};
-          const auto mt = start_mid_at_sweep.find(r.report->target_sweep_id), ms = start_mid_at_sweep.find(r.pose.sweep_id);
-          if (mt != start_mid_at_sweep.end() && ms != start_mid_at_sweep.end()) {
-            mp.target_start_mid = mt->second;
-            mp.source_start_mid = ms->second;
-          }
-          pairs->push_back(mp);
-        }
-      }
+      const size_t paired = motions.pairs().size();
+      motions.addMapperResult(r, c);
+      if (pairs && motions.pairs().size() > paired) pairs->push_back(motions.pairs().back());
       if (!r.warning.empty()) std::cerr << "wide-area: mapper: " << r.warning << "\n";
     };
     auto step = [&](ex::Capture& cap, int64_t t) {
@@ -314,7 +285,7 @@ int main(int argc, char** argv) {
       }
       for (const auto& o : cap.odom) {
         odom_truth_offset.emplace_back(o.stamp_us, o.T_world_robot_true * o.T_odom_robot.inverse());
-        odom_stream.emplace_back(o.stamp_us, o.T_odom_robot);
+        motions.addOdometry(o.stamp_us, o.T_odom_robot);
       }
       ex::feedStreamFusion(*core, cap, prig.thermal_model, cursor, exposure_stamps, on_fused);
       (void)t;

@@ -1,8 +1,8 @@
 #pragma once
 // The laser's placement on the robot (laser_mount_placement.hpp) from a drive, as
-// `rc-calibrate laser-placement` runs it (the wide-area experiment forms the same pairs in
-// process): the hand-eye pairs collected from the mapper's results, and the rig corrected by the
-// estimate.
+// `rc-calibrate laser-placement` runs it (the wide-area experiment forms its pairs in process with
+// the same PlacementMotions): the hand-eye pairs collected from the mapper's results, and the rig
+// corrected by the estimate.
 //
 // Pairs: for every sweep the mapper takes, the odometry's pose of the robot at the sweep's start
 // is kept; an accepted sequential registration (not a loop closure) of sweep j against keyframe
