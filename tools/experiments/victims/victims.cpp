@@ -950,7 +950,7 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
 // the true victims (green: detectable, grey: not; the cross at the visible body's centre, the box
 // the full body), the reported ones (yellow ring and box, "V<id>"; red when false), and a zoom on
 // each true victim with what it was and whether it was found.
-void drawSheet(const std::string& png, uint64_t seed, const std::vector<float>& map4, const sim::Aabb& bb,
+void drawSheet(const std::string& png, const std::string& title, const std::vector<float>& map4, const sim::Aabb& bb,
                const std::vector<TruthRow>& truth, const Evaluation& ev) {
   const double res = 0.02, x0 = bb.min.x() - 0.5, y0 = bb.min.y() - 0.5;
   const int W = int((bb.max.x() + 0.5 - x0) / res) + 1, H = int((bb.max.y() + 0.5 - y0) / res) + 1;
@@ -1004,8 +1004,12 @@ void drawSheet(const std::string& png, uint64_t seed, const std::vector<float>& 
     cv::resize(top(r), z, cv::Size(), 2, 2, cv::INTER_NEAREST);
     char txt[200];
     const auto& t = truth[i];
-    std::snprintf(txt, sizeof txt, "%s %s %.2fm %s %.0f%% seen %.0f%%%s", t.name.c_str(), t.posture.c_str(), t.length_m,
-                  t.cover_kind.c_str(), 100 * t.covered, 100 * t.seen_share, ev.truth_match[i] >= 0 ? "" : " MISSED");
+    if (std::isfinite(t.length_m) && std::isfinite(t.covered))
+      std::snprintf(txt, sizeof txt, "%s %s %.2fm %s %.0f%% seen %.0f%%%s", t.name.c_str(), t.posture.c_str(), t.length_m,
+                    t.cover_kind.c_str(), 100 * t.covered, 100 * t.seen_share, ev.truth_match[i] >= 0 ? "" : " MISSED");
+    else  // a given scene's victim: no generator facts (length, cover)
+      std::snprintf(txt, sizeof txt, "%s %s seen %.0f%%%s", t.name.c_str(), t.posture.c_str(), 100 * t.seen_share,
+                    ev.truth_match[i] >= 0 ? "" : " MISSED");
     cv::putText(z, txt, cv::Point(6, 18), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1);
     zooms.push_back(z);
   }
@@ -1029,8 +1033,8 @@ void drawSheet(const std::string& png, uint64_t seed, const std::vector<float>& 
   }
   for (const auto& f : ev.found) fp += f.match < 0;
   char head[200];
-  std::snprintf(head, sizeof head, "building %llu: %d victims, %d detectable, %d found, %d false; temperature 15-40 C, grey: none",
-                (unsigned long long)seed, int(truth.size()), det, found, fp);
+  std::snprintf(head, sizeof head, "%s: %d victims, %d detectable, %d found, %d false; temperature 15-40 C, grey: none",
+                title.c_str(), int(truth.size()), det, found, fp);
   cv::putText(sheet, head, cv::Point(8, 20), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(255, 255, 255), 1);
   cv::imwrite(png, sheet);
 }
@@ -1106,6 +1110,9 @@ int main(int argc, char** argv) {
     const bool pipeline = arg(argc, argv, "--pipeline", "1") != "0";
     std::string work = arg(argc, argv, "--work", "");
     std::string scene_file = arg(argc, argv, "--scene", ""), path_file = arg(argc, argv, "--path", "");
+    // The sheet's title: a given scene by its file name, a generated building by its seed.
+    const std::string sheet_title =
+        scene_file.empty() ? "building " + std::to_string(seed) : std::filesystem::path(scene_file).filename().string();
     fu::StreamFusionConfig shipped;  // the library's defaults = etc/fusion.conf
     fu::VictimTrackerConfig tcfg = shipped.victims;
     applyStudyArgs(argc, argv, tcfg);
@@ -1553,7 +1560,7 @@ int main(int argc, char** argv) {
         .set("cpu_s", cpu_user + cpu_sys).set("cpu_user_s", cpu_user).set("cpu_system_s", cpu_sys)
         .set("cpu_s_per_simulated_s", facts.simulated_s > 0 ? Json(double(cpu_user + cpu_sys) / facts.simulated_s) : Json(nullptr))
         .set("max_rss_mb", double(ru.ru_maxrss) / 1024.0);
-    if (!sheet_png.empty() && !map4.empty()) drawSheet(sheet_png, seed, map4, scene_bounds, truth_rows, ev);
+    if (!sheet_png.empty() && !map4.empty()) drawSheet(sheet_png, sheet_title, map4, scene_bounds, truth_rows, ev);
     if (!out_path.empty()) rc::io::writeJsonFile(out_path, js);
     std::cout << js.dump() << "\n";
     return 0;
