@@ -81,6 +81,7 @@
 #include <mutex>
 #include <thread>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -404,6 +405,21 @@ void writeReplay(const std::string& dir, uint64_t seed, const RunFacts& f, const
   }
 }
 
+// A number that may be written as "nan" (a given scene's run has no floor area, victim length or
+// cover): std::istream's >> refuses "nan" and stops the line, so read the token and convert it.
+struct MaybeNan {
+  double& v;
+};
+std::istream& operator>>(std::istream& is, MaybeNan m) {
+  std::string tok;
+  if (is >> tok) {
+    char* end = nullptr;
+    m.v = std::strtod(tok.c_str(), &end);
+    if (end == tok.c_str() || *end != '\0') is.setstate(std::ios::failbit);
+  }
+  return is;
+}
+
 void readReplay(const std::string& dir, uint64_t seed, RunFacts& f, std::vector<TruthRow>& truth, std::vector<KeyframeRow>& kf,
                 std::vector<SweepRow>& sweeps, std::vector<PoseRow>& poses) {
   const std::string path = dir + "/replay-" + std::to_string(seed) + ".txt";
@@ -415,14 +431,14 @@ void readReplay(const std::string& dir, uint64_t seed, RunFacts& f, std::vector<
     std::string kind;
     is >> kind;
     if (kind == "run") {
-      is >> f.floor_area_m2 >> f.rooms >> f.simulated_s >> f.sweeps_fused >> f.points >> f.points_with_t >> f.keyframes >> f.loops >> f.hot_median_c;
+      is >> MaybeNan{f.floor_area_m2} >> f.rooms >> f.simulated_s >> f.sweeps_fused >> f.points >> f.points_with_t >> f.keyframes >> f.loops >> f.hot_median_c;
     } else if (kind == "setup") {
       is >> f.rig >> f.pan;
     } else if (kind == "coverage") {
       is >> f.coverage_points >> f.coverage_reachable >> f.coverage_reachable_cells >> f.coverage_cells;
     } else if (kind == "truth") {
       TruthRow t;
-      is >> t.name >> t.posture >> t.cover_kind >> t.length_m >> t.covered >> t.against_wall;
+      is >> t.name >> t.posture >> t.cover_kind >> MaybeNan{t.length_m} >> MaybeNan{t.covered} >> t.against_wall;
       for (auto* v : {&t.full_min, &t.full_max, &t.visible_centre}) is >> v->x() >> v->y() >> v->z();
       is >> t.surface_m2 >> t.seen_share >> t.visible_share >> t.first_seen_us;
       Eigen::Vector3d a, b;  // the visible box (files written before it had none)
