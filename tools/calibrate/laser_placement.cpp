@@ -15,6 +15,7 @@
 #include <rc/geometry/pose.hpp>
 #include <rc/geometry/rig.hpp>
 #include <rc/geometry/row_major34.hpp>
+#include <rc/mapping/from_fused.hpp>
 #include <rc/mapping/mapper.hpp>
 #include <rc/recording/recording.hpp>
 
@@ -92,24 +93,6 @@ std::string fmtPose(const Isometry3d& T) {
   std::snprintf(buf, sizeof buf, "%.4f %.4f %.4f m, roll %.3f pitch %.3f yaw %.3f deg", v[0], v[1], v[2],
                 v[3] * 180 / M_PI, v[4] * 180 / M_PI, v[5] * 180 / M_PI);
   return buf;
-}
-
-// A fused cloud as the mapper takes it (the fields of FusedSweep the mapper component reads).
-mp::Sweep mappingSweep(const fu::FusedCloud& c) {
-  mp::Sweep s;
-  s.sweep_id = c.sweep_id;
-  s.start_us = c.start_us;
-  s.end_us = c.end_us;
-  s.T_world_robot_start = c.T_world_robot_start;
-  s.T_world_robot_end = c.T_world_robot_end;
-  s.hot_threshold_c = c.hot_threshold_c;
-  s.xyz_world.resize(c.size());
-  for (size_t i = 0; i < c.size(); ++i)
-    s.xyz_world[i] = Eigen::Vector3f(c.xyz_world[3 * i], c.xyz_world[3 * i + 1], c.xyz_world[3 * i + 2]);
-  s.rgb = c.rgb;
-  s.temperature_c = c.temperature_c;
-  s.flags = c.flags;
-  return s;
 }
 
 int run(int argc, char** argv) {
@@ -224,7 +207,7 @@ int run(int argc, char** argv) {
   auto on_fused = [&](const fu::FusedCloud& c) {
     ++fused;
     if (c.size() == 0) return;
-    const auto r = mapper.addSweep(mappingSweep(c));
+    const auto r = mapper.addSweep(mp::mappingSweep(c));
     motions.addMapperResult(r, c);  // the pair between the sweeps' mean-stamp frames
     std::printf("sweep %d: %zu points", c.sweep_id, c.size());
     if (r.report)

@@ -5,7 +5,7 @@
 #include "sim_rig.hpp"
 
 #include <rc/fusion/stream_fusion.hpp>
-#include <rc/mapping/sweep.hpp>
+#include <rc/mapping/from_fused.hpp>
 #include <rc/sensors/laser_types.hpp>
 
 namespace rc::experiments {
@@ -31,21 +31,7 @@ inline void setInProcessAssembly(rc::fusion::SweepAssemblyConfig& a, const SimRi
   a.odometry_source = "gyro3d";
 }
 
-// A fused cloud as the mapper takes it.
-inline rc::mapping::Sweep mappingSweep(const rc::fusion::FusedCloud& c) {
-  rc::mapping::Sweep s;
-  s.sweep_id = c.sweep_id;
-  s.start_us = c.start_us;
-  s.end_us = c.end_us;
-  s.T_world_robot_start = c.T_world_robot_start;
-  s.T_world_robot_end = c.T_world_robot_end;
-  s.hot_threshold_c = c.hot_threshold_c;
-  s.xyz_world.resize(c.size());
-  for (size_t i = 0; i < c.size(); ++i) s.xyz_world[i] = Eigen::Vector3f(c.xyz_world[3 * i], c.xyz_world[3 * i + 1], c.xyz_world[3 * i + 2]);
-  s.rgb = c.rgb;
-  s.temperature_c = c.temperature_c;
-  s.flags = c.flags;
-  return s;
-}
+// A fused cloud as the mapper takes it (one home: rc/mapping/from_fused.hpp).
+using rc::mapping::mappingSweep;
 
 }  // namespace rc::experiments
