@@ -172,7 +172,12 @@ def decorate_top(img, tf, res, title, victims=(), truth=(), legend=True, note=No
         disc(img, tx, ty, 22, (0, 0, 0))
         disc(img, tx, ty, 19, (0, 255, 255))
         rcimage.draw_text(img, int(tx - 2 * 4 * len(str(num)) + 2), int(ty - 10), str(num), (0, 0, 0), 4)
-        label(img, tx + 28, ty - 10, "%.1f C" % peak, (0, 255, 255), 3)
+        # Beside the tag on the right, or on its left where the right would run off the picture.
+        text = "%.1f C" % peak
+        lx = tx + 28
+        if lx + 4 * 3 * len(text) + 6 > img.shape[1]:
+            lx = tx - 28 - 4 * 3 * len(text)
+        label(img, lx, ty - 10, text, (0, 255, 255), 3)
     H, W, _ = img.shape
     bar = int(round(1.0 / res))
     img[H - 22:H - 14, 16:16 + bar] = 255
