@@ -335,9 +335,12 @@ def write_pictures(out, xyz, temp, hot, hot_c, brgb, cov_class, poses, truth, vi
                     chosen.append(c)
         files = []
         for k, (dist, stamp, img, peak, _) in enumerate(sorted(chosen, key=lambda c: c[1])):
-            top = np.full((34, max(img.shape[1], 260), 3), 24, dtype=np.uint8)
-            rcimage.draw_text(top, 6, 4, "V%d  T %.1f S  %.1f M  PEAK %.1f C" % (v.id, stamp / 1e6, dist, peak), scale=2)
-            rcimage.draw_text(top, 6, 18, "WHOLE FRAME (BOX: THE VICTIM)  AND THE BOX ENLARGED", (190, 190, 190), scale=2)
+            head = "V%d  T %.1f S  %.1f M  PEAK %.1f C" % (v.id, stamp / 1e6, dist, peak)
+            sub = "WHOLE FRAME (BOX: THE VICTIM) AND THE BOX ENLARGED"
+            # Wide enough for both lines (8 px a character at scale 2), so neither is cut off.
+            top = np.full((34, max(img.shape[1], 8 * max(len(head), len(sub)) + 12), 3), 24, dtype=np.uint8)
+            rcimage.draw_text(top, 6, 4, head, scale=2)
+            rcimage.draw_text(top, 6, 18, sub, (190, 190, 190), scale=2)
             pad = np.full((img.shape[0], top.shape[1], 3), 24, dtype=np.uint8)
             pad[:, :img.shape[1]] = img
             name = "victim_%d_frame_%d.png" % (v.id, k + 1)
