@@ -10,7 +10,7 @@
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco)
 add_library(rc_calibration STATIC src/intrinsics.cpp src/extrinsics.cpp src/board_detect.cpp src/pan.cpp src/rig_yaml.cpp
             src/target.cpp src/saddle_grid.cpp src/camera_yaml.cpp src/laser_mount.cpp src/board_pairs.cpp
-            src/laser_mount_placement.cpp src/placement_rig.cpp)
+            src/laser_mount_placement.cpp src/placement_rig.cpp src/pan_bundle.cpp)
 target_include_directories(rc_calibration PUBLIC include)
 target_include_directories(rc_calibration SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(rc_calibration PUBLIC ${OpenCV_LIBS} rc_geometry)

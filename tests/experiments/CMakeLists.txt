@@ -23,3 +23,13 @@ add_test(NAME experiments_novelty_help
   COMMAND sh -c "out=$('$<TARGET_FILE:experiment_novelty>' --help) || exit 1; echo \"$out\" | grep -q '^usage: experiment_novelty' || exit 1; \
 '$<TARGET_FILE:experiment_novelty>' --frobnicate 2> /dev/null; [ $? -eq 2 ]")
 set_tests_properties(experiments_novelty_help PROPERTIES LABELS unit)
+
+# rc-calibrate pan-bundle end to end on a small capture written by the calibration in the loop
+# (SimCalibrationConfig::pan_capture_dir), against the in-process estimate and the simulated
+# truth; bad input and refusals (about 10-20 s of CPU).
+add_executable(test_pan_bundle_cli test_pan_bundle_cli.cpp)
+target_link_libraries(test_pan_bundle_cli PRIVATE rc_exp_rig rc_pan_capture GTest::gtest_main)
+target_compile_definitions(test_pan_bundle_cli PRIVATE RC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           RC_CALIBRATE_BIN="$<TARGET_FILE:rc-calibrate>")
+add_dependencies(test_pan_bundle_cli rc-calibrate)
+gtest_discover_tests(test_pan_bundle_cli DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)

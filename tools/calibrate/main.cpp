@@ -3,13 +3,17 @@
 // rc-calibrate extrinsics --camera CAM.yml --sweeps 'DIR/pair_*.ply' --images 'DIR/pair_*.png' --out FILE.yml
 // rc-calibrate thermal-pan --camera THERMAL.yml --views VIEWS.csv --nominal 'x y z r p y' [--portrait] --out FILE.yml
 // rc-calibrate laser-placement --recording FILE.rcrec --rig RIG.conf --out NEW_RIG.conf [...]
+// rc-calibrate pan-bundle --capture DIR --rig RIG.conf --out NEW_RIG.conf [...]
 // intrinsics: detects the chessboard in each image (one progress line each), calibrates the camera
 // (Zhang's method, 5 distortion coefficients) and writes OpenCV YAML that the camera component
 // (Camera.Intrinsics) and the simulator (Simulator.Camera.Intrinsics) read.
 // extrinsics: laser-camera T_camera_laser from board poses (docs/calibration.md).
 // thermal-pan: the thermal camera's pose on its pan table, T_pan_camera (docs/calibration.md).
 // laser-placement: the laser head's placement on the robot from a recorded drive (laser_placement.cpp).
+// pan-bundle: the thermal pan table's axis against the laser and the camera on it, from a
+// pan-bundle capture (pan_bundle_cli.cpp, pan_capture.hpp).
 #include "laser_placement.hpp"
+#include "pan_bundle_cli.hpp"
 
 #include <rc/calibration/board_detect.hpp>
 #include <rc/calibration/board_pairs.hpp>
@@ -53,6 +57,7 @@ const char* kUsage =
     "       rc-calibrate thermal-pan --camera THERMAL.yml --views VIEWS.csv --nominal 'x y z roll pitch yaw'\n"
     "                               [--portrait] --out PAN.yml [--board 5x7] [--square 0.05] [--margin 0.05]\n"
     "%s"
+    "%s"
     "intrinsics:\n"
     "  --board COLSxROWS   inner corners of the chessboard\n"
     "  --square M          side of a square in metres\n"
@@ -94,9 +99,13 @@ const char* kUsage =
     "                      and the offset along it, which pan rotations cannot measure)\n"
     "  --portrait          the camera is mounted rolled a quarter turn (as Rig.Thermal.Portrait)\n"
     "laser-placement (Rig.RobotFromHead and the cameras with it, from a recording of a drive; its own\n"
-    "  options: rc-calibrate laser-placement --help)\n";
+    "  options: rc-calibrate laser-placement --help)\n"
+    "pan-bundle (Rig.Thermal.RobotFromPan and Rig.Thermal.PanFromCamera against the laser, from a\n"
+    "  pan-bundle capture; its own options: rc-calibrate pan-bundle --help)\n";
 
-void printUsage(std::FILE* f) { std::fprintf(f, kUsage, rc::calibrate_tool::kLaserPlacementUsage); }
+void printUsage(std::FILE* f) {
+  std::fprintf(f, kUsage, rc::calibrate_tool::kLaserPlacementUsage, rc::calibrate_tool::kPanBundleUsage);
+}
 
 double toDouble(const std::string& key, const std::string& v) {
   size_t used = 0;
@@ -486,13 +495,15 @@ int main(int argc, char** argv) {
   }
   const std::string cmd = argv[1];
   if (cmd == "laser-placement") return rc::calibrate_tool::laserPlacement(argc, argv);
-  if (cmd != "intrinsics" && cmd != "extrinsics" && cmd != "thermal-pan") {
-    std::fprintf(stderr, "rc-calibrate: unknown command '%s' (have: intrinsics, extrinsics, thermal-pan, laser-placement)\n",
+  if (cmd != "intrinsics" && cmd != "extrinsics" && cmd != "thermal-pan" && cmd != "pan-bundle") {
+    std::fprintf(stderr,
+                 "rc-calibrate: unknown command '%s' (have: intrinsics, extrinsics, thermal-pan, laser-placement, pan-bundle)\n",
                  argv[1]);
     return 2;
   }
   // Our errors say what went wrong in one line; OpenCV's own log lines would only repeat them.
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+  if (cmd == "pan-bundle") return rc::calibrate_tool::panBundle(argc, argv);
   try {
     if (cmd == "extrinsics") return extrinsics(argc, argv);
     if (cmd == "thermal-pan") return thermalPan(argc, argv);

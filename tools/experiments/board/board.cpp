@@ -301,9 +301,12 @@ int main(int argc, char** argv) {
   try {
     rc::cli::checkOptions(argc, argv,
                           "usage: rc-experiment-board --root REPO --out FILE.json [--png FILE.png] [--seed N]\n"
-                          "                           [--rig etc/rigs/rotating-board.conf]\n"
-                          "The thermography paper's board experiment in process (docs/fusion.md).\n",
-                          {"--root", "--out", "--png", "--seed", "--rig"});
+                          "                           [--rig etc/rigs/rotating-board.conf] [--write-capture DIR [--capture-only]]\n"
+                          "The thermography paper's board experiment in process (docs/fusion.md).\n"
+                          "--write-capture DIR: the calibration's pan-bundle capture (rc-calibrate pan-bundle's input,\n"
+                          "docs/calibration.md) and DIR/simulation.txt (the true and the in-process estimated mount);\n"
+                          "--capture-only: stop after the calibration.\n",
+                          {"--root", "--out", "--png", "--seed", "--rig", "--write-capture"}, {"--capture-only"});
     const std::string root = arg(argc, argv, "--root", ".");
     const std::string out_path = arg(argc, argv, "--out", "");
     const std::string png = arg(argc, argv, "--png", "");
@@ -325,9 +328,16 @@ int main(int argc, char** argv) {
     ex::SimCalibrationConfig calcfg;
     calcfg.scene_file = root + "/etc/scenes/calib-board.scene";
     calcfg.rgb = false;  // this experiment fuses temperatures only
+    calcfg.pan_capture_dir = arg(argc, argv, "--write-capture", "");
     std::cerr << "board: seed " << seed << ": calibrating the simulated rig\n";
     const ex::SimCalibration calib = ex::calibrateSimulatedRig(nominal, *cc.rig_truth, seed, calcfg);
     const ex::SimRig& truth = cc.rig_truth->rig;
+    if (!calcfg.pan_capture_dir.empty()) {
+      ex::writeCaptureTruth(calcfg.pan_capture_dir + "/simulation.txt", cc.rig_file, seed, truth, calib);
+      std::cerr << "board: wrote the pan-bundle capture " << calcfg.pan_capture_dir << "\n";
+      for (int i = 1; i < argc; ++i)
+        if (std::string(argv[i]) == "--capture-only") return 0;
+    }
     const auto cal_err = ex::calibrationErrors(calib.rig, truth);
 
     const auto marks = ex::pathScanMarks(cc.scene_file, cc.path_file, ex::kWorldStartUs);

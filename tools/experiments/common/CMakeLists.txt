@@ -4,7 +4,7 @@
 # board, wide-area, corridor, victims, ...
 add_library(rc_exp_rig STATIC sim_rig.cpp sim_board.cpp sim_calibration.cpp pan_plan.cpp)
 target_include_directories(rc_exp_rig PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(rc_exp_rig PUBLIC rc_calibration rc_simulation rc_geometry rc_io)
+target_link_libraries(rc_exp_rig PUBLIC rc_calibration rc_simulation rc_geometry rc_io rc_pan_capture)
 
 add_executable(rc-experiment-rig calibrate_rig.cpp)
 target_link_libraries(rc-experiment-rig PRIVATE rc_exp_rig rc_io rc_cli)

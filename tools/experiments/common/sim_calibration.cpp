@@ -1,12 +1,16 @@
 #include "sim_calibration.hpp"
 #include "sim_board.hpp"
 
+#include <pan_capture.hpp>
+
 #include <rc/calibration/board_detect.hpp>
 #include <rc/calibration/board_pairs.hpp>
 #include <rc/calibration/extrinsics.hpp>
 #include <rc/calibration/intrinsics.hpp>
 #include <rc/calibration/laser_mount.hpp>
 #include <rc/calibration/pan.hpp>
+#include <rc/geometry/pose.hpp>
+#include <rc/geometry/rig.hpp>
 #include <rc/simulation/laser.hpp>
 #include <rc/simulation/render.hpp>
 #include <rc/simulation/scene.hpp>
@@ -16,9 +20,12 @@
 #include <Eigen/SVD>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <random>
 #include <stdexcept>
 #include <tuple>
@@ -278,6 +285,11 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
     std::vector<cal::PanBoardOutline> placement_outlines;  // per placement: the laser's rectangle (head frame)
     int placement = 0;
     int attempt = 0;
+    std::optional<rc::pan_capture::Writer> capture;  // cfg.pan_capture_dir
+    if (!cfg.pan_capture_dir.empty()) {
+      capture.emplace(cfg.pan_capture_dir, kBoard, kMargin, cal::RectBoard{0.30, 0.40});
+      capture->setIntrinsics(th.result);
+    }
     std::vector<std::pair<double, int>> plan;  // (the board's direction in the pan base frame, lean)
     for (double a : cfg.pan_directions_deg)
       for (int j = 0; j < cfg.pan_leans_per_direction; ++j) plan.emplace_back(a, attempt++);
@@ -310,13 +322,15 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       }
       if (debug && !stand) std::cerr << "pan placement a=" << a << ": no stand height and distance found the board\n";
       if (!stand) continue;
+      std::vector<std::tuple<cv::Mat, double, std::int64_t>> frames;  // for the capture: every frame rendered
       for (int k = -2; k <= 2; ++k) {
         const double q = a * kDeg + k * 5 * kDeg + (u(rng) - 0.5) * 2 * kDeg;
         const double q_read = quantise(q, nominal.pan_resolution_rad);
         const Isometry3d T_world_cam = T_world_robot * truth.T_robot_pan * cal::panCameraPose(truth.T_pan_thermal, q);
         if (!boardInView(truth.thermal_model, T_world_cam, stand->bt, 4)) continue;
-        const cv::Mat img = renderThermal8(*stand->renderer, truth.thermal_model, sensor, T_world_cam,
-                                           std::int64_t(placement * 10 + k + 3) * 125000 + 40'000'000);
+        const std::int64_t stamp = std::int64_t(placement * 10 + k + 3) * 125000 + 40'000'000;
+        const cv::Mat img = renderThermal8(*stand->renderer, truth.thermal_model, sensor, T_world_cam, stamp);
+        if (capture) frames.emplace_back(img, q_read, stamp);
         const auto ib = cal::detectBoardInImage(img, kBoard, kMargin, out.rig.thermal_model);
         if (!ib) continue;
         cal::PanView v;
@@ -329,8 +343,13 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       if (debug) std::cerr << "pan placement a=" << a << " lean " << cfg.pan_leans_deg[size_t(lean_index) % stands_by_lean.size()]
                            << " z=" << stand->bt.centre.z() << " views " << here.size() << "\n";
       if (here.size() < 2) continue;
-      const auto grid = sweep(*stand->laser, truth, nominal, out.rig.chain, T_world_robot, cfg.pan_sweep_lines,
-                              std::int64_t(seed) * 100000000 + placement * 10000000);
+      const std::int64_t sweep_t0 = std::int64_t(seed) * 100000000 + placement * 10000000;
+      const auto grid = sweep(*stand->laser, truth, nominal, out.rig.chain, T_world_robot, cfg.pan_sweep_lines, sweep_t0);
+      if (capture) {
+        const int id = capture->addPlacement(
+            grid, sweep_t0, sweep_t0 + std::int64_t(cfg.pan_sweep_lines * stand->laser->model().line_period_s * 1e6));
+        for (const auto& [img, q_read, stamp] : frames) capture->addView(id, img, q_read, stamp);
+      }
       cal::LaserBoard b;
       try {
         b = cal::detectBoardInSweep(grid, cal::RectBoard{0.30, 0.40});
@@ -368,6 +387,7 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       views.insert(views.end(), here.begin(), here.end());
       ++placement;
     }
+    if (capture) capture->finish();
     // calibratePan with the laser's boards as fixed poses (rc-calibrate pan's way) lets their
     // in-plane errors (7-20 mm on seeds 101-102 in the drawn pan base frame: the laser's conical
     // edges and the chain's and base's assembly error) pull the camera by up to 3 deg (a 2.7 px fit).
@@ -474,6 +494,30 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
     }
   }
   return out;
+}
+
+void writeCaptureTruth(const std::string& path, const std::string& rig_file, std::uint64_t seed, const SimRig& truth,
+                       const SimCalibration& calib) {
+  auto keys = rc::geometry::PropertiesFile::load(rig_file);
+  const Isometry3d T_optical_body = rc::geometry::readThermalMount(keys).camera.T_body_optical().inverse();
+  auto pose = [](const Isometry3d& T) {
+    const auto v = rc::geometry::toXyzRpy(T);
+    char b[200];
+    std::snprintf(b, sizeof b, "%.9f %.9f %.9f %.12f %.12f %.12f", v[0], v[1], v[2], v[3], v[4], v[5]);
+    return std::string(b);
+  };
+  std::ofstream f(path, std::ios::trunc);
+  f << "# the simulation's truth (seed " << seed << ", " << rig_file << " as assembled) and the calibration in the\n"
+    << "# loop's estimate; compare the camera in the head frame, RobotFromHead^-1 RobotFromPan Rz(q) PanFromCamera\n"
+    << "truth.Rig.RobotFromHead=" << pose(truth.T_robot_head) << "\n"
+    << "truth.Rig.Thermal.RobotFromPan=" << pose(truth.T_robot_pan) << "\n"
+    << "truth.Rig.Thermal.PanFromCamera=" << pose(truth.T_pan_thermal * T_optical_body) << "\n"
+    << "estimate.Rig.RobotFromHead=" << pose(calib.rig.T_robot_head) << "\n"
+    << "estimate.Rig.Thermal.RobotFromPan=" << pose(calib.rig.T_robot_pan) << "\n"
+    << "estimate.Rig.Thermal.PanFromCamera=" << pose(calib.rig.T_pan_thermal * T_optical_body) << "\n"
+    << "estimate.pan_status=" << calib.pan_status << "\n"
+    << "estimate.pan_axis_status=" << calib.pan_axis_status << "\n";
+  if (!f.flush()) throw std::runtime_error("cannot write '" + path + "'");
 }
 
 rc::io::Json calibrationJson(const SimCalibration& calib, const CalibrationErrors& err) {

@@ -85,6 +85,10 @@ struct SimCalibrationConfig {
   int pan_bundle_points = 1500;  // laser points per placement in the pan axis bundle (0 = all)
   double pan_max_sigma_m = 0.005;
   double pan_max_sigma_rad = 0.003;
+  // If set, step 4 also writes what it captured to this folder in rc-calibrate pan-bundle's
+  // capture format (tools/calibrate/pan_capture.hpp): every frame rendered at a placement the laser
+  // swept, the sweep (head frame, the estimated chain), step 1's intrinsics. The fits are unchanged.
+  std::string pan_capture_dir;
   // Diagnostics only (they read the truth; never in a headline figure): step 4 with the true thermal
   // lens instead of step 1's.
   bool diag_true_thermal_lens = false;
@@ -118,6 +122,13 @@ struct SimCalibration {
 // few boards. Deterministic for (truth, seed, cfg).
 SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& truth, std::uint64_t seed,
                                      const SimCalibrationConfig& cfg);
+
+// Beside a capture written through pan_capture_dir: the simulated rig's true head and thermal
+// mount and the calibration in the loop's estimate of the latter, as rig-file lines prefixed
+// "truth." and "estimate." (the camera body on the pan head as Rig.Thermal.PanFromCamera, with
+// rig_file's Portrait), and the two statuses. For checking rc-calibrate pan-bundle; never read by it.
+void writeCaptureTruth(const std::string& path, const std::string& rig_file, std::uint64_t seed, const SimRig& truth,
+                       const SimCalibration& calib);
 
 // The estimate against the truth (diagnostics; the pipeline never sees them). Camera mounts are
 // compared relative to the laser head (what fusion needs), the thermal one at pan angles -60..60 deg
