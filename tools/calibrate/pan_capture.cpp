@@ -236,8 +236,8 @@ void Writer::finish() {
   o << "# rc pan-bundle capture (docs/calibration.md, \"Pan-bundle capture format\")\n";
   for (const auto& l : comments_) o << "# " << l << "\n";
   o << "format rc-pan-capture 1\n";
-  o << "board " << cap_.board.inner.width << "x" << cap_.board.inner.height << " " << fmt("%.17g", cap_.board.square) << " "
-    << fmt("%.17g", cap_.margin_m) << " " << fmt("%.17g", cap_.rect.width) << "x" << fmt("%.17g", cap_.rect.height) << "\n";
+  o << "board " << cap_.board.inner.width << "x" << cap_.board.inner.height << " " << fmt("%.12g", cap_.board.square) << " "
+    << fmt("%.12g", cap_.margin_m) << " " << fmt("%.12g", cap_.rect.width) << "x" << fmt("%.12g", cap_.rect.height) << "\n";
   if (!cap_.intrinsics.empty()) o << "intrinsics " << cap_.intrinsics << "\n";
   o << "# placement ID SWEEP.ply START_US END_US; view ID IMAGE.png PAN_RAD STAMP_US\n";
   std::ostringstream csv;
