@@ -272,7 +272,8 @@ int run(int argc, char** argv) {
     used_ids.push_back(P.id);
   }
 
-  const auto r = cal::calibratePanBundle(camera, cap.board, cap.margin_m, T_head_base0, nominal_T_pan_camera, used, opt);
+  const auto r = cal::calibratePanBundle(camera, cap.board, cap.margin_m, rig.T_robot_head, th.T_robot_pan,
+                                         nominal_T_pan_camera, used, opt);
   std::printf("%d placements, %d frames used\n", r.placements, r.views);
   std::printf("joint fit: %s\n", r.pan_status.c_str());
   if (r.pan_fitted) {
@@ -297,7 +298,7 @@ int run(int argc, char** argv) {
   if (!r.pan_fitted) throw Refused(r.pan_status);
   if (opt.axis && !r.axis_fitted) throw Refused("pan axis bundle " + r.axis_status + " (--no-axis: the joint fit alone)");
 
-  const Isometry3d T_robot_pan = rig.T_robot_head * r.T_head_base;
+  const Isometry3d& T_robot_pan = r.T_robot_pan;
   const Isometry3d T_pan_body = r.T_pan_camera * T_body_optical.inverse();
   std::vector<std::pair<std::string, std::string>> values = {{"Rig.Thermal.PanFromCamera", poseText(T_pan_body)}};
   if (opt.axis) values.insert(values.begin(), {"Rig.Thermal.RobotFromPan", poseText(T_robot_pan)});

@@ -33,7 +33,8 @@ void PanBundleOptions::validate() const {
 }
 
 PanBundleResult calibratePanBundle(const rc::geometry::CameraModel& camera, const Board& board, double margin,
-                                   const Isometry3d& T_head_base0, const Isometry3d& nominal_T_pan_camera,
+                                   const Isometry3d& T_robot_head, const Isometry3d& T_robot_pan,
+                                   const Isometry3d& nominal_T_pan_camera,
                                    const std::vector<PanBundlePlacement>& placements, const PanBundleOptions& opt) {
   opt.validate();
   board.validate();
@@ -43,10 +44,12 @@ PanBundleResult calibratePanBundle(const rc::geometry::CameraModel& camera, cons
                              "pan bundle: placement " + std::to_string(p) + " has " +
                                  std::to_string(placements[p].views.size()) + " views, 2 needed");
   PanBundleResult out;
+  const Isometry3d T_head_base0 = T_robot_head.inverse() * T_robot_pan;
+  const Isometry3d T_base_head = T_robot_pan.inverse() * T_robot_head;
   out.T_pan_camera = nominal_T_pan_camera;
   out.T_head_base = T_head_base0;
+  out.T_robot_pan = T_robot_pan;
   out.placements = int(placements.size());
-  const Isometry3d T_base_head = T_head_base0.inverse();
 
   // The data as the three fits take it.
   std::vector<PanView> views;
@@ -155,6 +158,7 @@ PanBundleResult calibratePanBundle(const rc::geometry::CameraModel& camera, cons
                              "pan axis bundle: the camera's 1 sigma " + std::to_string(pj.camera_sigma_m * 1e3) + " mm, " +
                                  std::to_string(pj.camera_sigma_rad * 1e3) + " mrad exceeds its bound");
     out.T_head_base = pj.T_laser_base;
+    out.T_robot_pan = T_robot_head * pj.T_laser_base;
     out.T_pan_camera = pj.T_pan_camera;
     out.axis_status = "fitted";
     out.axis_fitted = true;

@@ -9,6 +9,7 @@
 #include <rc/calibration/intrinsics.hpp>
 #include <rc/calibration/laser_mount.hpp>
 #include <rc/calibration/pan.hpp>
+#include <rc/calibration/pan_bundle.hpp>
 #include <rc/geometry/pose.hpp>
 #include <rc/geometry/rig.hpp>
 #include <rc/simulation/laser.hpp>
@@ -277,12 +278,7 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       }
       stands_by_lean.push_back(std::move(heights));
     }
-    std::vector<cal::PanView> views;
-    std::vector<cal::BoardPose> known;
-    std::vector<cal::ImageBoard> view_boards;       // per view
-    std::vector<cal::PlaneConstraint> view_planes;  // per view: the laser's board points in the pan head frame
-    std::vector<std::vector<Vector3d>> placement_points;  // per placement: the laser's board points (head frame)
-    std::vector<cal::PanBoardOutline> placement_outlines;  // per placement: the laser's rectangle (head frame)
+    std::vector<cal::PanBundlePlacement> bundle;  // per placement: its laser board and views
     int placement = 0;
     int attempt = 0;
     std::optional<rc::pan_capture::Writer> capture;  // cfg.pan_capture_dir
@@ -357,140 +353,65 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
         if (debug) std::cerr << "pan placement a=" << a << ": laser board not found: " << e.what() << "\n";
         continue;
       }
-      cal::BoardPose bp = b.pose;
-      bp.T_sensor_board = nominal.T_robot_pan.inverse() * nominal.T_robot_head * b.pose.T_sensor_board;
-      known.push_back(bp);
-      const Isometry3d T_base_head = nominal.T_robot_pan.inverse() * nominal.T_robot_head;
-      // The bundle takes up to pan_bundle_points of the board's interior points; the joint fit (only its start)
-      // 300 per view (every view repeats its placement's points: its cost grows with both).
-      placement_points.push_back(cal::interiorPoints(b, 0.02, 0.03, size_t(cfg.pan_bundle_points)));  // head frame
-      {
-        cal::PanBoardOutline o;
-        o.valid = true;
-        o.centre_laser = b.pose.T_sensor_board.translation();
-        o.axis_laser = b.pose.T_sensor_board.linear().col(0);
-        o.normal_laser = b.pose.T_sensor_board.linear().col(2);
-        placement_outlines.push_back(o);
-      }
-      const auto interior = cal::interiorPoints(b, 0.02, 0.03, 300);
-      for (size_t k = 0; k < here.size(); ++k) {
-        // The pan head's frame at this view: p_head_frame = Rz(-q) * p_base.
-        Isometry3d R = Isometry3d::Identity();
-        R.linear() = rc::geometry::Rz(-here[k].pan_rad);
-        cal::PlaneConstraint pc;
-        pc.normal_camera = here_boards[k].pose.T_sensor_board.linear().col(2);
-        pc.d_camera = pc.normal_camera.dot(here_boards[k].pose.T_sensor_board.translation());
-        for (const auto& p : interior) pc.laser_points.push_back(R * T_base_head * p);
-        view_planes.push_back(std::move(pc));
-        view_boards.push_back(here_boards[k]);
-      }
-      views.insert(views.end(), here.begin(), here.end());
+      cal::PanBundlePlacement pb;
+      pb.laser = b;
+      for (size_t k = 0; k < here.size(); ++k) pb.views.push_back(cal::PanBundleView{here[k].pan_rad, here_boards[k]});
+      bundle.push_back(std::move(pb));
       ++placement;
     }
     if (capture) capture->finish();
+    // The three fits (rc::calibration::calibratePanBundle, what rc-calibrate pan-bundle runs):
     // calibratePan with the laser's boards as fixed poses (rc-calibrate pan's way) lets their
     // in-plane errors (7-20 mm on seeds 101-102 in the drawn pan base frame: the laser's conical
     // edges and the chain's and base's assembly error) pull the camera by up to 3 deg (a 2.7 px fit).
     // The laser's planes are good (range noise averages out), its rectangle's pose in the drawn
-    // frame is not (in the pan axis bundle below, where the base is fitted, the rectangle's centre
-    // and direction agree to about 1 mm and 3 mrad and are used: pan_outline): so the laser-RGB method (refineExtrinsicsJoint: corners plus
-    // laser points on each board's plane, no laser edges) with the pan head as the "laser" frame:
-    // every view's laser points are carried into the pan head's frame at its pan reading (the
-    // nominal base), where the camera is fixed. calibratePan's known-board fit starts it.
-    out.pan_views = int(views.size());
-    out.pan_placements = placement;
-    // A fit that cannot be trusted is refused, not used: the drawing's camera mount and pan base are
-    // kept, and pan_status says why (fewer than three placements leave the camera's position
-    // against the laser free along the boards' planes: seed 6's two gave a joint fit 2.1 m off at a
-    // 0.14 px corner residual).
-    cal::JointOptions jo;
-    jo.corner_sigma_px = 0.1;
-    jo.plane_sigma_m = 0.01;
-    try {
-      if (placement < 3)
-        throw cal::CalibrationError(cal::CalibrationError::Kind::TooFewPoints,
-                                    "thermal pan mount: " + std::to_string(placement) +
-                                        " board placements found by both the camera and the laser, 3 needed");
-      cal::PanOptions po;
-      po.nominal_T_pan_camera = nominal.T_pan_thermal;
-      po.known_boards = known;
-      const auto r = cal::calibratePan(out.rig.thermal_model, kBoard, kMargin, views, po);
-      out.pan_rms_px = r.rms_px;
-      const auto joint = cal::refineExtrinsicsJoint(out.rig.thermal_model, r.T_pan_camera.inverse(),
-                                                    cal::jointBoards(kBoard, view_boards, view_planes), jo);
-      const double joint_sigma_m = std::sqrt(joint.covariance.bottomRightCorner<3, 3>().trace());
-      const double joint_sigma_rad = std::sqrt(joint.covariance.topLeftCorner<3, 3>().trace());
-      out.pan_camera_sigma_m = joint_sigma_m;
-      out.pan_camera_sigma_rad = joint_sigma_rad;
-      if (joint_sigma_m > cfg.pan_max_sigma_m || joint_sigma_rad > cfg.pan_max_sigma_rad)
-        throw cal::CalibrationError(cal::CalibrationError::Kind::Degenerate,
-                                    "thermal pan mount: the joint fit's camera 1 sigma " +
-                                        std::to_string(joint_sigma_m * 1e3) + " mm, " +
-                                        std::to_string(joint_sigma_rad * 1e3) + " mrad exceeds its bound");
-      out.rig.T_pan_thermal = joint.T_camera_laser.inverse();
-      out.pan_joint_rms_px = joint.rms_px;
-      out.pan_joint_rms_plane_m = joint.rms_plane_m;
-      out.pan_status = "fitted";
-    } catch (const cal::CalibrationError& e) {
-      out.pan_status = std::string("refused (") + cal::kindName(e.kind()) + "): " + e.what() + "; the drawing's mount kept";
-      if (cfg.pan_axis) out.pan_axis_status = "refused (the pan mount was refused)";
-      return out;
-    }
-    if (cfg.pan_axis) {
-      // The pan table's axis against the laser: one board per placement in the laser's frame,
-      // seen at its five pan readings (calibration/pan.hpp refinePanAxisJoint), started from the
-      // fit above. The drawing's base would leave the tilt of the pan base and of the laser head
-      // against each other in every camera pose away from the calibration's pan angles.
-      const auto jb = cal::jointBoards(kBoard, view_boards, view_planes);
-      std::vector<cal::PanJointView> pv;
-      for (size_t k = 0; k < jb.size(); ++k) {
-        cal::PanJointView v;
-        v.placement = views[k].placement;
-        v.pan_rad = views[k].pan_rad;
-        v.object_points = jb[k].object_points;
-        v.pixels = jb[k].pixels;
-        v.T_camera_object = jb[k].T_camera_board;
-        pv.push_back(std::move(v));
-      }
-      const Isometry3d T_head_base0 = nominal.T_robot_head.inverse() * nominal.T_robot_pan;
-      cal::PanAxisOptions pao;
-      pao.joint = jo;
-      pao.prior_tilt_sigma_rad = cfg.pan_prior_tilt_sigma_rad;
-      pao.prior_shift_sigma_m = cfg.pan_prior_shift_sigma_m;
-      for (double q = -70; q <= 70; q += 10) pao.sigma_pan_rad.push_back(q * kDeg);
-      if (cfg.pan_outline) {
-        // The laser's rectangle's centre and direction (its size is the conical beam's, not the
-        // board's): the corner grid is centred on the board, x along its width.
-        pao.outlines = placement_outlines;
-        Vector3d c = Vector3d::Zero();
-        for (const auto& p : pv.front().object_points) c += p;
-        pao.T_object_outline.translation() = c / double(pv.front().object_points.size());
-        pao.outline_sigma_m = cfg.pan_outline_sigma_m;
-        pao.outline_sigma_rad = cfg.pan_outline_sigma_rad;
-      }
-      // A refused bundle (too few or degenerate placements, or a camera pose its own covariance
-      // does not pin down) keeps the joint fit with the drawn base, and says so (pan_axis_status).
-      try {
-        const auto pj = cal::refinePanAxisJoint(out.rig.thermal_model, T_head_base0, out.rig.T_pan_thermal, pv,
-                                                placement_points, pao);
-        out.pan_axis_camera_sigma_m = pj.camera_sigma_m;
-        out.pan_axis_camera_sigma_rad = pj.camera_sigma_rad;
-        if (pj.camera_sigma_m > cfg.pan_max_sigma_m || pj.camera_sigma_rad > cfg.pan_max_sigma_rad)
-          throw cal::CalibrationError(cal::CalibrationError::Kind::Degenerate,
-                                      "pan axis bundle: the camera's 1 sigma " + std::to_string(pj.camera_sigma_m * 1e3) +
-                                          " mm, " + std::to_string(pj.camera_sigma_rad * 1e3) + " mrad exceeds its bound");
-        out.rig.T_robot_pan = nominal.T_robot_head * pj.T_laser_base;
-        out.rig.T_pan_thermal = pj.T_pan_camera;
-        out.pan_axis_correction = pj.base_correction;
-        out.pan_axis_rms_px = pj.rms_px;
-        out.pan_axis_rms_plane_m = pj.rms_plane_m;
-        out.pan_axis_outlines = pj.outlines;
-        out.pan_axis_rms_outline_m = pj.rms_outline_m;
-        out.pan_axis_rms_outline_rad = pj.rms_outline_rad;
-        out.pan_axis_status = "fitted";
-      } catch (const cal::CalibrationError& e) {
-        out.pan_axis_status = std::string("refused (") + cal::kindName(e.kind()) + "): " + e.what();
-      }
+    // frame is not (in the pan axis bundle, where the base is fitted, the rectangle's centre and
+    // direction agree to about 1 mm and 3 mrad and are used: pan_outline): so the laser-RGB method
+    // (refineExtrinsicsJoint: corners plus laser points on each board's plane, no laser edges) with
+    // the pan head as the "laser" frame: every view's laser points are carried into the pan head's
+    // frame at its pan reading (the nominal base), where the camera is fixed. calibratePan's
+    // known-board fit starts it. Then the pan table's axis against the laser (refinePanAxisJoint):
+    // one board per placement in the laser's frame, seen at its five pan readings, started from the
+    // joint fit; the drawing's base would leave the tilt of the pan base and of the laser head
+    // against each other in every camera pose away from the calibration's pan angles.
+    // A fit that cannot be trusted is refused, not used (fewer than three placements leave the
+    // camera's position against the laser free along the boards' planes: seed 6's two gave a joint
+    // fit 2.1 m off at a 0.14 px corner residual; a camera 1 sigma beyond pan_max_sigma_*): a refused
+    // joint fit keeps the drawing's camera mount and pan base, a refused bundle the joint fit with
+    // the drawn base; pan_status and pan_axis_status say why.
+    cal::PanBundleOptions po;
+    po.prior_tilt_sigma_rad = cfg.pan_prior_tilt_sigma_rad;
+    po.prior_shift_sigma_m = cfg.pan_prior_shift_sigma_m;
+    po.outlines = cfg.pan_outline;
+    po.outline_sigma_m = cfg.pan_outline_sigma_m;
+    po.outline_sigma_rad = cfg.pan_outline_sigma_rad;
+    po.bundle_points = cfg.pan_bundle_points;
+    po.max_sigma_m = cfg.pan_max_sigma_m;
+    po.max_sigma_rad = cfg.pan_max_sigma_rad;
+    po.axis = cfg.pan_axis;
+    const auto r = cal::calibratePanBundle(out.rig.thermal_model, kBoard, kMargin, nominal.T_robot_head, nominal.T_robot_pan,
+                                           nominal.T_pan_thermal, bundle, po);
+    out.pan_views = r.views;
+    out.pan_placements = r.placements;
+    out.pan_rms_px = r.start_rms_px;
+    out.pan_camera_sigma_m = r.joint_sigma_m;
+    out.pan_camera_sigma_rad = r.joint_sigma_rad;
+    out.pan_status = r.pan_status;
+    out.pan_axis_status = r.axis_status;
+    if (!r.pan_fitted) return out;
+    out.rig.T_pan_thermal = r.T_pan_camera;
+    out.rig.T_robot_pan = r.T_robot_pan;
+    out.pan_joint_rms_px = r.joint_rms_px;
+    out.pan_joint_rms_plane_m = r.joint_rms_plane_m;
+    out.pan_axis_camera_sigma_m = r.axis.camera_sigma_m;
+    out.pan_axis_camera_sigma_rad = r.axis.camera_sigma_rad;
+    if (r.axis_fitted) {
+      out.pan_axis_correction = r.axis.base_correction;
+      out.pan_axis_rms_px = r.axis.rms_px;
+      out.pan_axis_rms_plane_m = r.axis.rms_plane_m;
+      out.pan_axis_outlines = r.axis.outlines;
+      out.pan_axis_rms_outline_m = r.axis.rms_outline_m;
+      out.pan_axis_rms_outline_rad = r.axis.rms_outline_rad;
     }
   }
   return out;

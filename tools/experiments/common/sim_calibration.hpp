@@ -24,7 +24,8 @@
 //     board in each of pan_directions_deg (-70..70) at each of pan_leans_deg (35, 10 back), the
 //     robot placed so that the live detector finds it at the middle pan angle; thermal frames at five
 //     pan angles each (the pan encoder's reading), the board's plane from a laser sweep (the
-//     estimated chain); calibratePan with the laser's boards starts the joint refinement (corners +
+//     estimated chain); rc::calibration::calibratePanBundle (what rc-calibrate pan-bundle runs):
+//     calibratePan with the laser's boards starts the joint refinement (corners +
 //     the laser's points on each board's plane, the pan head as the laser's frame), which starts
 //     refinePanAxisJoint (the pan base against the laser head, with the drawing's tolerance as a
 //     prior, and each placement's laser rectangle's centre and direction: pan_outline). A fit that cannot be trusted (fewer than 3 placements, or its camera 1 sigma beyond

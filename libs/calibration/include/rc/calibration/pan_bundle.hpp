@@ -58,10 +58,12 @@ struct PanBundleResult {
   // was refused.
   std::string pan_status = "off", axis_status = "off";
   bool pan_fitted = false, axis_fitted = false;
-  // The estimate: the camera's optical frame on the pan head (T_base_camera(q) = Rz(q) T_pan_camera)
-  // and the pan base in the laser head's frame (T_head_base0 where step 3 was not fitted).
+  // The estimate: the camera's optical frame on the pan head (T_base_camera(q) = Rz(q) T_pan_camera),
+  // the pan base in the laser head's frame and on the robot (T_robot_head T_head_base; the drawn
+  // base where step 3 was not fitted).
   rc::geometry::Isometry3d T_pan_camera = rc::geometry::Isometry3d::Identity();
   rc::geometry::Isometry3d T_head_base = rc::geometry::Isometry3d::Identity();
+  rc::geometry::Isometry3d T_robot_pan = rc::geometry::Isometry3d::Identity();
   int placements = 0, views = 0;
   double start_rms_px = 0;                                  // step 1
   double joint_rms_px = 0, joint_rms_plane_m = 0;           // step 2
@@ -70,14 +72,16 @@ struct PanBundleResult {
   PanJointResult axis;                                      // step 3 (valid when axis_fitted or sigma-refused)
 };
 
-// T_head_base0: the drawn pan base in the laser head's frame (Rig.RobotFromHead^-1
-// Rig.Thermal.RobotFromPan); nominal_T_pan_camera: the drawn optical frame on the pan head.
+// T_robot_head, T_robot_pan: the drawn laser head and pan base on the robot (Rig.RobotFromHead,
+// Rig.Thermal.RobotFromPan; only the pan base in the head frame matters); nominal_T_pan_camera:
+// the drawn optical frame on the pan head.
 // Placements in capture order (their index is the placement id). Refusals are results, not
 // exceptions: a CalibrationError of a step (too few placements, a degenerate fit, a sigma beyond
 // its bound, any other) refuses it, as in the experiment. Bad options or a placement with fewer
 // than 2 views throw CalibrationError(InvalidInput).
 PanBundleResult calibratePanBundle(const rc::geometry::CameraModel& camera, const Board& board, double margin,
-                                   const rc::geometry::Isometry3d& T_head_base0,
+                                   const rc::geometry::Isometry3d& T_robot_head,
+                                   const rc::geometry::Isometry3d& T_robot_pan,
                                    const rc::geometry::Isometry3d& nominal_T_pan_camera,
                                    const std::vector<PanBundlePlacement>& placements,
                                    const PanBundleOptions& options = {});
