@@ -174,11 +174,42 @@ void reproducesTheInProcessEstimateAndRecoversTheTrueMount(const Fixture& f) {
   EXPECT_LT(worst_deg, drawn_deg / 3);
   EXPECT_LT(worst_mm, 3 * f.calib.pan_axis_camera_sigma_m * 1e3 + 1.0);
   EXPECT_LT(worst_deg * kDeg, 3 * f.calib.pan_axis_camera_sigma_rad + 1e-3);
+  // The pan axis itself (the base's z in the head frame): the bundle's tilt correction must bring it
+  // within 1.5 mrad of the truth (twice the camera's rotation 1 sigma, the same data fix both) and
+  // to at most a quarter of the drawing's tilt (measured 0.27 mrad; the drawing 4.31 mrad).
+  auto axisInHead = [](const Isometry3d& T_robot_head, const Isometry3d& T_robot_pan) {
+    return Eigen::Vector3d((T_robot_head.inverse() * T_robot_pan).linear().col(2));
+  };
+  Isometry3d est_head, est_pan;
+  {
+    auto k = rc::geometry::PropertiesFile::load(out);
+    est_head = rc::geometry::readRig(k).T_robot_head;
+    est_pan = rc::geometry::readThermalMount(k).T_robot_pan;
+  }
+  const Eigen::Vector3d true_axis = axisInHead(f.truth.rig.T_robot_head, f.truth.rig.T_robot_pan);
+  const double axis_mrad = std::acos(std::min(1.0, axisInHead(est_head, est_pan).dot(true_axis))) * 1e3;
+  const double drawn_axis_mrad =
+      std::acos(std::min(1.0, axisInHead(f.nominal.T_robot_head, f.nominal.T_robot_pan).dot(true_axis))) * 1e3;
+  std::printf("pan axis in the head frame: estimate %.2f mrad off, drawing %.2f mrad\n", axis_mrad, drawn_axis_mrad);
+  EXPECT_LT(axis_mrad, 1.5);
+  EXPECT_LT(axis_mrad, drawn_axis_mrad / 4);
   // Every other line of the rig file is kept.
   auto keys = rc::geometry::PropertiesFile::load(out), orig = rc::geometry::PropertiesFile::load(f.rig);
   for (const char* k : {"Rig.Kind", "Rig.RobotFromHead", "Rig.Camera.RobotFromCamera", "Rig.Thermal.Portrait",
                         "Rig.Thermal.HFov", "Rig.Actuator.EncoderResolution"})
     EXPECT_EQ(keys.str(k, "?"), orig.str(k, "?")) << k;
+}
+
+// --no-axis: the joint fit alone, the drawn pan base kept, the camera on the pan head written.
+void theJointFitAloneKeepsTheDrawnBase(const Fixture& f) {
+  const std::string out = f.dir + "/joint_only.conf";
+  const auto r = runCalibrate("--capture '" + f.capture + "' --rig '" + f.rig + "' --out '" + out + "' --no-axis", f.dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("joint fit: fitted"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("pan axis bundle"), std::string::npos) << r.out;
+  auto keys = rc::geometry::PropertiesFile::load(out), orig = rc::geometry::PropertiesFile::load(f.rig);
+  EXPECT_EQ(keys.str("Rig.Thermal.RobotFromPan", "?"), orig.str("Rig.Thermal.RobotFromPan", "?"));
+  EXPECT_NE(keys.str("Rig.Thermal.PanFromCamera", "?"), orig.str("Rig.Thermal.PanFromCamera", "?"));
 }
 
 void badInputExitsTwoWithOneLineAndWritesNothing(const Fixture& f) {
@@ -268,6 +299,10 @@ TEST(PanBundleCli, OnASimulatedCaptureWithKnownTruth) {
   {
     SCOPED_TRACE("the estimate");
     reproducesTheInProcessEstimateAndRecoversTheTrueMount(f);
+  }
+  {
+    SCOPED_TRACE("--no-axis");
+    theJointFitAloneKeepsTheDrawnBase(f);
   }
   {
     SCOPED_TRACE("bad input");
