@@ -26,7 +26,7 @@ set_tests_properties(experiments_novelty_help PROPERTIES LABELS unit)
 
 # rc-calibrate pan-bundle end to end on a small capture written by the calibration in the loop
 # (SimCalibrationConfig::pan_capture_dir), against the in-process estimate and the simulated
-# truth; bad input and refusals (about 10-20 s of CPU).
+# truth; bad input and refusals (about 30 s of CPU).
 add_executable(test_pan_bundle_cli test_pan_bundle_cli.cpp)
 target_link_libraries(test_pan_bundle_cli PRIVATE rc_exp_rig rc_pan_capture GTest::gtest_main)
 target_compile_definitions(test_pan_bundle_cli PRIVATE RC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
