@@ -1147,6 +1147,7 @@ class Generator {
     std::stable_sort(doors.begin(), doors.end(),
                      [](const auto* a, const auto* c) { return a->centre.x() < c->centre.x(); });
     room_marks_.clear();
+    view_marks_.clear();
     for (const GeneratedDoor* d : doors) {
       if (!go(d->approach_a)) {
         why_ = "the corridor side of " + b_.rooms[d->room_b].name + "'s door is cut off";
@@ -1195,7 +1196,8 @@ class Generator {
             }
           }
       }
-      for (const Vector2d& v : views) go(v);  // one that cannot be reached is left out
+      for (const Vector2d& v : views)  // one that cannot be reached is left out
+        if (go(v) && !wp.empty() && (wp.back() - v).norm() < 0.02) view_marks_.push_back(wp.size() - 1);
       if (!go(d->approach_b)) {
         why_ = "no way back to " + b_.rooms[d->room_b].name + "'s door";
         return false;
@@ -1220,6 +1222,7 @@ class Generator {
       remap[i] = clean.empty() ? 0 : clean.size() - 1;
     }
     for (auto& m : room_marks_) m.first = remap[m.first];
+    for (auto& m : view_marks_) m = remap[m];
     // Merge a waypoint into the straight line through it (no turn there, no room marker), so
     // long straight runs stay one segment.
     std::vector<char> marked(clean.size(), 0);
@@ -1241,6 +1244,11 @@ class Generator {
       before = clean[i];
     }
     for (auto& m : room_marks_) m.first = remap2[m.first];
+    // A viewpoint merged into a straight line is no waypoint of its own: no stop there.
+    std::vector<std::size_t> views_kept;
+    for (const std::size_t m : view_marks_)
+      if ((merged[remap2[m]] - clean[m]).norm() < 0.02) views_kept.push_back(remap2[m]);
+    view_marks_ = views_kept;
     b_.waypoints = merged;
     return true;
   }
@@ -1409,8 +1417,11 @@ class Generator {
     p += "start " + num(b_.start.x()) + " " + num(b_.start.y()) + " " + num(b_.start.z()) + "\n";
     p += "speed " + num(cfg_.drive_speed_m_s) + "\nturnrate " + num(cfg_.turn_rate_rad_s) + "\n\nscan start\n";
     std::size_t m = 0;
+    std::vector<char> view(b_.waypoints.size(), 0);
+    for (const std::size_t v : view_marks_) view[v] = 1;
     for (std::size_t i = 0; i < b_.waypoints.size(); ++i) {
       p += "waypoint " + num(b_.waypoints[i].x()) + " " + num(b_.waypoints[i].y()) + "\n";
+      if (view[i] && cfg_.view_wait_s > 0) p += "wait " + num(cfg_.view_wait_s) + "\n";
       while (m < room_marks_.size() && room_marks_[m].first == i)
         p += "scan " + b_.rooms[room_marks_[m++].second].name + "\n";
     }
@@ -1424,6 +1435,7 @@ class Generator {
   std::vector<Footprint> foot_;
   std::vector<Circle> keep_out_;
   std::vector<std::pair<std::size_t, int>> room_marks_;  // waypoint index, room entered
+  std::vector<std::size_t> view_marks_;                  // waypoint indices of the rooms' viewpoints
   int north_ = 0;
   std::string why_;  // why the last tour failed
   double door_h_ = 2.05;
@@ -1459,6 +1471,7 @@ void BuildingConfig::validate() const {
   if (!(turn_rate_rad_s > 0 && turn_rate_rad_s <= robot.max_rotation_rad_s))
     bad("turn_rate_rad_s", "must be in (0, robot.max_rotation_rad_s]");
   if (!(view_spacing_m > 0.5 && view_spacing_m < 100)) bad("view_spacing_m", "must be > 0.5 m");
+  if (!(view_wait_s >= 0 && view_wait_s <= 600)) bad("view_wait_s", "must be in [0, 600] s");
   if (!(max_climb_height_m >= 0 && max_climb_height_m <= 0.5)) bad("max_climb_height_m", "must be in [0, 0.5] m");
   if (!(max_ramp_slope_rad > 0 && max_ramp_slope_rad <= 0.6)) bad("max_ramp_slope_rad", "must be in (0, 0.6] rad");
 }

@@ -14,6 +14,7 @@
 #include <rc/simulation/robot.hpp>
 #include <rc/simulation/scene.hpp>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -349,9 +350,65 @@ TEST(BuildingGenerator, SimulatorDrivesAGeneratedPath) {
     last = T.translation();
     for (const Vector3d& o : outline) EXPECT_GE(scene->distanceToSurface(T * o), 0.02);
   }
-  // 20 s at 0.15 m/s less the turns and the accelerations: well over a metre.
-  EXPECT_GT(travelled, 1.0);
-  EXPECT_LT(travelled, 20 * 0.15 + 1e-6);
+  // 20 s at the path's speed less the turns and the accelerations: a good part of 20 s of driving,
+  // never more.
+  const double v = b.config.drive_speed_m_s;
+  EXPECT_GT(travelled, 0.3 * 20 * v);
+  EXPECT_LT(travelled, 20 * v + 1e-6);
+}
+
+// The scanning plan's knobs (docs/thermal-coverage.md) change the path's text only: the speed and
+// turn rate lines, and a `wait` after each room viewpoint; the building itself stays the same
+// bytes and the waypoints the same points.
+TEST(BuildingGenerator, ScanningPlanChangesOnlyThePathsTiming) {
+  for (std::uint64_t seed : {4u, 11u, 1004u}) {
+    SCOPED_TRACE(seed);
+    BuildingConfig plain;
+    plain.seed = seed;
+    plain.drive_speed_m_s = 0.15;
+    plain.turn_rate_rad_s = 0.3;
+    BuildingConfig slow = plain;
+    slow.drive_speed_m_s = 0.1;
+    slow.turn_rate_rad_s = 0.15;
+    slow.view_wait_s = 7.5;
+    const Building a = rc::sim::generateBuilding(plain, "b"), c = rc::sim::generateBuilding(slow, "b");
+    EXPECT_EQ(a.scene_text, c.scene_text);
+    ASSERT_EQ(a.waypoints.size(), c.waypoints.size());
+    for (size_t i = 0; i < a.waypoints.size(); ++i) EXPECT_EQ(a.waypoints[i], c.waypoints[i]);
+    // The slow path less its waits and its two timing lines is the plain path less its two.
+    auto lines = [](const std::string& text, bool drop_waits) {
+      std::vector<std::string> out;
+      std::istringstream in(text);
+      for (std::string l; std::getline(in, l);) {
+        if (l.rfind("speed ", 0) == 0 || l.rfind("turnrate ", 0) == 0 || (drop_waits && l.rfind("wait ", 0) == 0)) continue;
+        out.push_back(l);
+      }
+      return out;
+    };
+    EXPECT_EQ(lines(a.path_text, false), lines(c.path_text, true));
+    EXPECT_NE(a.path_text.find("speed 0.15\nturnrate 0.3\n"), std::string::npos);
+    EXPECT_NE(c.path_text.find("speed 0.1\nturnrate 0.15\n"), std::string::npos);
+    EXPECT_EQ(a.path_text.find("wait "), std::string::npos);
+    // Every wait follows a waypoint inside a room (not the corridor), and every room with a
+    // viewpoint of its own has one.
+    const Path p = Path::parse(c.path_text, "b");
+    std::set<int> rooms_waited;
+    int waits = 0;
+    for (size_t i = 0; i < p.commands.size(); ++i) {
+      if (p.commands[i].kind != PathCommandKind::Wait) continue;
+      ++waits;
+      EXPECT_DOUBLE_EQ(p.commands[i].duration_s, 7.5);
+      ASSERT_GT(i, 0u);
+      ASSERT_EQ(p.commands[i - 1].kind, PathCommandKind::Waypoint);
+      int room = -1;
+      for (size_t r = 1; r < c.rooms.size(); ++r)
+        if (c.rooms[r].floor.contains(p.commands[i - 1].x_m, p.commands[i - 1].y_m)) room = int(r);
+      EXPECT_GE(room, 1) << "a wait outside the rooms at " << p.commands[i - 1].x_m << " " << p.commands[i - 1].y_m;
+      rooms_waited.insert(room);
+    }
+    EXPECT_GE(waits, int(c.rooms.size()) - 1);
+    EXPECT_EQ(rooms_waited.size(), c.rooms.size() - 1);
+  }
 }
 
 // Each climbable on the path of a few buildings, driven over by the simulated Kenaf from 1 m

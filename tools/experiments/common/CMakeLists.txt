@@ -12,3 +12,9 @@ target_link_libraries(rc-experiment-rig PRIVATE rc_exp_rig rc_io rc_cli)
 # The demo's tracking pan as JSON (tests/experiments/test_pan_plan.py compares it with tools/demo.py).
 add_executable(rc-pan-plan pan_plan_cli.cpp)
 target_link_libraries(rc-pan-plan PRIVATE rc_exp_rig rc_io)
+
+# The fast coverage-only estimate of a scanning plan (docs/thermal-coverage.md, "A fast estimate").
+add_library(rc_exp_coverage STATIC pan_plan_coverage.cpp)
+target_link_libraries(rc_exp_coverage PUBLIC rc_exp_rig rc_fusion rc_simulation rc_geometry)
+add_executable(rc-pan-coverage pan_plan_coverage_cli.cpp)
+target_link_libraries(rc-pan-coverage PRIVATE rc_exp_coverage rc_io)

@@ -1089,6 +1089,8 @@ const char* kUsage =
     "  --max-s S          stop after S simulated seconds (default: the path's end + 10 s)\n"
     "  --rig nominal      diagnostic: the drawn rig simulated and fused (an exact calibration)\n"
     "  --pan swing        diagnostic: the demo's former free swing instead of the tracking pan\n"
+    "  --coverage-dump F  write the thermal coverage's inputs (map points, temperatures, viewpoints) to F\n"
+    "                     (rc-pan-coverage --map F analyses them; docs/thermal-coverage.md)\n"
     "  --core-tracker 1   also run the fusion's own victim tracker during the run and check that\n"
     "                     this tool's replay of it gives the same victims (diag.replay_equals_core)\n"
     "  --calibrate-only   fill the work folder's calibration cache and stop\n"
@@ -1110,7 +1112,8 @@ int main(int argc, char** argv) {
                            "--work", "--scene", "--path", "--max-s", "--thermal-samples", "--core-tracker", "--pipeline", "--rig",
                            "--rig-seed", "--pan", "--min-mean-c", "--max-mean-c", "--max-peak-c", "--min-points",
                            "--min-extent", "--cluster-radius", "--body-cold-margin", "--body-grow", "--body-top-margin",
-                           "--complete", "--cold-front", "--cold-front-footprint", "--merge-m", "--evidence-sweeps"},
+                           "--complete", "--cold-front", "--cold-front-footprint", "--merge-m", "--evidence-sweeps",
+                           "--coverage-dump"},
                           {"--calibrate-only", "--error-terms", "--rejections"});
     const auto wall0 = std::chrono::steady_clock::now();
     const std::string root = arg(argc, argv, "--root", ".");
@@ -1523,6 +1526,16 @@ int main(int argc, char** argv) {
         std::vector<Eigen::Isometry3d> views;
         for (const auto& T : path_true) views.push_back(T * thermal_mount.T_robot_pan);
         const auto r = fu::thermalCoverage(xyz, temp, views, coverageConfig(thermal_mount));
+        if (const std::string dump = arg(argc, argv, "--coverage-dump", ""); !dump.empty()) {
+          // The measure's inputs (rc-pan-coverage --map): points, temperature, viewpoints.
+          std::ofstream d(dump, std::ios::binary);
+          const uint64_t n = temp.size(), nv = views.size();
+          d.write(reinterpret_cast<const char*>(&n), sizeof n);
+          d.write(reinterpret_cast<const char*>(xyz.data()), std::streamsize(xyz.size() * sizeof(float)));
+          d.write(reinterpret_cast<const char*>(temp.data()), std::streamsize(temp.size() * sizeof(float)));
+          d.write(reinterpret_cast<const char*>(&nv), sizeof nv);
+          for (const auto& T : views) d.write(reinterpret_cast<const char*>(T.matrix().data()), 16 * sizeof(double));
+        }
         facts.coverage_points = r.points_fraction();
         facts.coverage_reachable = r.reachable_fraction();
         facts.coverage_reachable_cells = long(r.reachable_cells);
