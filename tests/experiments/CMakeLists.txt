@@ -23,3 +23,10 @@ add_test(NAME experiments_novelty_help
   COMMAND sh -c "out=$('$<TARGET_FILE:experiment_novelty>' --help) || exit 1; echo \"$out\" | grep -q '^usage: experiment_novelty' || exit 1; \
 '$<TARGET_FILE:experiment_novelty>' --frobnicate 2> /dev/null; [ $? -eq 2 ]")
 set_tests_properties(experiments_novelty_help PROPERTIES LABELS unit)
+
+# The fast coverage estimate of a scanning plan (tools/experiments/common/pan_plan_coverage.hpp) on
+# the analytic box room: known answers of fusion's time rules (seconds).
+add_executable(test_pan_plan_coverage test_pan_plan_coverage.cpp)
+target_link_libraries(test_pan_plan_coverage PRIVATE rc_exp_coverage GTest::gtest_main)
+target_compile_definitions(test_pan_plan_coverage PRIVATE RC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(test_pan_plan_coverage DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)

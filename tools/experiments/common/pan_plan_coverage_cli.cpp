@@ -129,6 +129,13 @@ int main(int argc, char** argv) {
       rc::fusion::ThermalCoverageConfig ccfg;
       rc::fusion::setThermalCamera(ccfg, rc::geometry::readThermalMount(keys));
       const auto r = rc::fusion::thermalCoverage(xyz, t, views, ccfg);
+      if (a.count("--classes")) {
+        std::ofstream o(a.at("--classes"), std::ios::binary);
+        for (size_t i = 0; i < t.size(); ++i) {
+          const float q[4] = {xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], float(r.point_class[i])};
+          o.write(reinterpret_cast<const char*>(q), sizeof q);
+        }
+      }
       rc::io::Json j = rc::io::Json::object();
       j.set("points", r.points).set("points_with_temperature", r.points_with_temperature).set("reachable_cells", r.reachable_cells)
           .set("cells", r.cells).set("reachable_surface_seen", r.reachable_fraction())

@@ -34,8 +34,8 @@ struct BuildingConfig {
   double ambient_c = 20.0;           // air, degC
   // The robot the path is planned for (footprint, turning circle, what it can climb, limits).
   RobotConfig robot = RobotConfig::kenaf();
-  double drive_speed_m_s = 0.10;     // path speed, m/s, (0, robot.max_advance_m_s] (docs/thermal-coverage.md)
-  double turn_rate_rad_s = 0.15;     // path turn rate, rad/s, (0, robot.max_rotation_rad_s]
+  double drive_speed_m_s = 0.15;     // path speed, m/s, (0, robot.max_advance_m_s] (docs/thermal-coverage.md)
+  double turn_rate_rad_s = 0.3;      // path turn rate, rad/s, (0, robot.max_rotation_rad_s]
   double view_spacing_m = 2.2;       // the tour visits a lattice of this pitch in every room, > 0.5
   double view_wait_s = 0.0;          // the robot stands this long on each room viewpoint, s, >= 0
   double max_climb_height_m = 0.15;  // steps, ramps and rubble at most this high, and below
