@@ -147,6 +147,14 @@ int main(int argc, char** argv) {
     const std::string rig_file = get("--rig", root + "/etc/rigs/rotating.conf");
     std::string scene_file = get("--scene", ""), path_text;
     double area = NAN;
+    std::filesystem::path tmp_dir;  // a generated building's scene file, removed at the end
+    struct Remove {
+      std::filesystem::path& dir;
+      ~Remove() {
+        std::error_code ec;
+        if (!dir.empty()) std::filesystem::remove_all(dir, ec);
+      }
+    } remove_tmp{tmp_dir};
     if (a.count("--seed")) {
       rc::sim::BuildingConfig bc;
       bc.seed = std::stoull(a.at("--seed"));
@@ -157,6 +165,7 @@ int main(int argc, char** argv) {
       const auto b = rc::sim::generateBuilding(bc, name);
       const auto dir = std::filesystem::temp_directory_path() / ("rc-pan-coverage-" + std::to_string(::getpid()));
       std::filesystem::create_directories(dir);
+      tmp_dir = dir;
       scene_file = (dir / (name + ".scene")).string();
       std::ofstream(scene_file) << b.scene_text;
       path_text = b.path_text;
