@@ -33,3 +33,10 @@ target_compile_definitions(test_pan_bundle_cli PRIVATE RC_SOURCE_DIR="${PROJECT_
                            RC_CALIBRATE_BIN="$<TARGET_FILE:rc-calibrate>")
 add_dependencies(test_pan_bundle_cli rc-calibrate)
 gtest_discover_tests(test_pan_bundle_cli DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
+# The fast coverage estimate of a scanning plan (tools/experiments/common/pan_plan_coverage.hpp) on
+# the analytic box room: known answers of fusion's time rules (seconds).
+add_executable(test_pan_plan_coverage test_pan_plan_coverage.cpp)
+target_link_libraries(test_pan_plan_coverage PRIVATE rc_exp_coverage GTest::gtest_main)
+target_compile_definitions(test_pan_plan_coverage PRIVATE RC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(test_pan_plan_coverage DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
