@@ -31,6 +31,25 @@ void ThermalAlignmentConfig::validate() const {
   pos(max_sigma_px, "max_sigma_px");
   pos(max_shift_px, "max_shift_px");
   if (iterations < 1 || iterations > 20) throw InvalidInput("thermal alignment: iterations must be in [1, 20]");
+  if (!(min_fraction > 0 && min_fraction < 1)) throw InvalidInput("thermal alignment: min_fraction must be in (0, 1)");
+  if (!(max_fraction > min_fraction && max_fraction <= 1))
+    throw InvalidInput("thermal alignment: max_fraction must be in (min_fraction, 1]");
+  pos(intensity_sigma_px, "intensity_sigma_px");
+  if (!(max_incidence_rad > 0 && max_incidence_rad <= M_PI / 2))
+    throw InvalidInput("thermal alignment: max_incidence_rad must be in (0, pi/2]");
+}
+
+double discChordOffset(double f) {
+  if (!(f >= 0 && f <= 1)) throw InvalidInput("discChordOffset: the fraction must be in [0, 1]");
+  // The fraction of a unit disc on the near side of a chord at signed distance x from its centre
+  // (x > 0: the centre is inside): 1 - (acos x - x sqrt(1 - x^2)) / pi, increasing in x.
+  double lo = -1, hi = 1;
+  for (int i = 0; i < 60; ++i) {
+    const double x = 0.5 * (lo + hi);
+    const double fx = 1 - (std::acos(x) - x * std::sqrt(std::max(0.0, 1 - x * x))) / M_PI;
+    (fx < f ? lo : hi) = x;
+  }
+  return 0.5 * (lo + hi);
 }
 
 Isometry3d ThermalAlignment::correction() const {
@@ -52,6 +71,9 @@ struct Edge {
   int64_t stamp_us;
   int axis;  // 0: the occluded neighbour is on the same line (beam +-1); 1: on the next/previous line
   int frame = -1;
+  int grid = -1;  // the edge point's grid index
+  double incidence = NAN;  // the inner neighbour's glancing_rad
+  double frac = NAN;  // outline_from_intensity: the fraction of the spot on the surface (p_edge = the beam's point)
 };
 
 // Bilinear sample, pixel centres at integer coordinates; NaN outside [0, W-1] x [0, H-1] or on NaN pixels.
@@ -73,7 +95,11 @@ struct Measurement {
   Eigen::Matrix<double, 2, 3> J;
   Eigen::Vector2d uv;
   Eigen::Vector3d d;  // the dilation's columns: n_u^2, n_v^2, 2 n_u n_v
+  Eigen::VectorXd cols;  // the columns of the outline's own parameters: -d, or (x(f), 1) from the intensity
+  Eigen::Vector2d n;
   int axis;
+  int grid;
+  double incidence;
 };
 
 double median(std::vector<double> v) {
@@ -150,15 +176,28 @@ bool measure(const Edge& e, const Frame& f, const Isometry3d& T_cw, const Therma
     m.J.col(k) = (*uk2 - *u0) / h;
   }
   m.offset = tc;
-  // The last hit lies anywhere within one grid step of the outline: uniform over the step's
-  // component across the edge (std step / sqrt(12)), plus the image's own 0.1 px.
-  const double step_px = std::fabs(n.dot(*u0 - *uk)) * 2;  // p_edge is half a step beyond the last hit
-  m.sigma = std::sqrt(step_px * step_px / 12 + 0.01);
   m.a = n.transpose() * m.J;
   if (!cfg.fit_roll) m.a[2] = 0;
   m.uv = *u0;
   m.d = Eigen::Vector3d(n.x() * n.x(), n.y() * n.y(), 2 * n.x() * n.y());
+  if (std::isfinite(e.frac)) {
+    // The outline at rho x(f) from the beam's centre (u0) along n; rho and the constant fitted.
+    m.sigma = cfg.intensity_sigma_px;
+    if (cfg.fit_edge_bias)
+      m.cols = Eigen::Vector2d(discChordOffset(e.frac), 1.0);
+    else
+      m.cols = Eigen::VectorXd::Constant(1, discChordOffset(e.frac));
+  } else {
+    // The last hit lies anywhere within one grid step of the outline: uniform over the step's
+    // component across the edge (std step / sqrt(12)), plus the image's own 0.1 px.
+    const double step_px = std::fabs(n.dot(*u0 - *uk)) * 2;  // p_edge is half a step beyond the last hit
+    m.sigma = std::sqrt(step_px * step_px / 12 + 0.01);
+    m.cols = -m.d;
+  }
+  m.n = n;
+  m.incidence = e.incidence;
   m.axis = e.axis;
+  m.grid = e.grid;
   return true;
 }
 
@@ -204,6 +243,14 @@ ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& 
   auto valid = [&](int g) { return r[size_t(g)] > 0 && std::isfinite(r[size_t(g)]); };
   auto pointAt = [&](int i) { return Eigen::Vector3d(c.xyz_world[3 * i], c.xyz_world[3 * i + 1], c.xyz_world[3 * i + 2]); };
   const int64_t max_gap_us = int64_t(std::llround(cfg.max_frame_gap_s * 1e6));
+  // The intensities are used if the laser gives them (most points with a positive one).
+  bool by_intensity = false;
+  if (cfg.outline_from_intensity && c.intensity.size() == c.size() && c.size() > 0) {
+    size_t positive = 0;
+    for (float v : c.intensity) positive += v > 0 ? 1 : 0;
+    by_intensity = positive * 2 > c.size();
+  }
+  out.outline = by_intensity ? "intensity" : "grid";
   std::vector<Edge> edges;
   const int dl[4] = {0, 0, 1, -1}, db[4] = {1, -1, 0, 0};
   for (int l = 0; l < L; ++l)
@@ -221,11 +268,30 @@ ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& 
         if (k < 0 || !valid(gk) || std::fabs(r[size_t(gk)] - ri) > cfg.same_surface_m + cfg.same_surface_rel * ri)
           continue;
         Edge e;
+        if (c.glancing_rad.size() == c.size()) e.incidence = c.glancing_rad[size_t(k)];
+        if (e.incidence > cfg.max_incidence_rad) continue;  // NaN (unknown) kept
         const Eigen::Vector3d pi = pointAt(i), pk = pointAt(k);
-        e.p_edge = pi + 0.5 * (pi - pk);
+        if (by_intensity) {
+          // The spot's full intensity on this surface: the larger of the two inner neighbours'
+          // (the nearer one's spot may still touch the outline).
+          double full = c.intensity[size_t(k)];
+          const int lk2 = lk - dl[d], bk2 = bk - db[d];
+          if (lk2 >= 0 && lk2 < L && bk2 >= 0 && bk2 < B) {
+            const int gk2 = lk2 * B + bk2, k2 = point_of[size_t(gk2)];
+            if (k2 >= 0 && valid(gk2) && std::fabs(r[size_t(gk2)] - ri) <= 2 * (cfg.same_surface_m + cfg.same_surface_rel * ri))
+              full = std::max(full, double(c.intensity[size_t(k2)]));
+          }
+          if (!(full > 0)) continue;
+          e.frac = c.intensity[size_t(i)] / full;
+          if (!(e.frac >= cfg.min_fraction && e.frac <= cfg.max_fraction)) continue;
+          e.p_edge = pi;
+        } else {
+          e.p_edge = pi + 0.5 * (pi - pk);
+        }
         e.p_inner = pk;
         e.stamp_us = c.stamps_us[size_t(i)];
         e.axis = dl[d] == 0 ? 0 : 1;
+        e.grid = g;
         // The frame nearest in time.
         const auto it = std::lower_bound(frames.begin(), frames.end(), e.stamp_us,
                                          [](const Frame& f, int64_t t) { return f.im->stamp_us < t; });
@@ -248,6 +314,7 @@ ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& 
   Eigen::Matrix<double, 5, 5> cov = Eigen::Matrix<double, 5, 5>::Zero();
   Eigen::Matrix<double, 2, 3> Jmean = Eigen::Matrix<double, 2, 3>::Zero();
   double scale = NAN, D[2] = {NAN, NAN};
+  bool by_intensity_fit = false;
   int used = 0;
   bool ok = false;
   for (int it = 0; it < cfg.iterations; ++it) {
@@ -268,8 +335,9 @@ ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& 
       ok = false;
       break;
     }
-    // Columns: w (3), the dilation tensor (3): the outline dilated by n' M n along its normal n.
-    const int ncol = 6;
+    // Columns: w (3), then the outline's own: the dilation tensor (3: the outline dilated by n' M n
+    // along its normal n), or the spot's radius and the constant (2, outline_from_intensity).
+    const int nextra = int(ms.front().cols.size()), ncol = 3 + nextra;
     std::vector<double> wt(ms.size(), 1.0);
     Eigen::VectorXd x = Eigen::VectorXd::Zero(ncol);
     Eigen::MatrixXd N(ncol, ncol);
@@ -279,7 +347,7 @@ ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& 
       for (size_t i = 0; i < ms.size(); ++i) {
         Eigen::VectorXd a = Eigen::VectorXd::Zero(ncol);
         a.head<3>() = ms[i].a.transpose();
-        a.tail<3>() = -ms[i].d;
+        a.tail(nextra) = ms[i].cols;
         const double wi = wt[i] / (ms[i].sigma * ms[i].sigma);
         N += wi * a * a.transpose();
         rhs += wi * a * ms[i].offset;
@@ -293,7 +361,7 @@ ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& 
       x = N.ldlt().solve(rhs);
       std::vector<double> res(ms.size()), absres(ms.size());
       for (size_t i = 0; i < ms.size(); ++i) {
-        res[i] = (ms[i].offset - (ms[i].a.dot(x.head<3>()) - ms[i].d.dot(x.tail<3>()))) / ms[i].sigma;
+        res[i] = (ms[i].offset - (ms[i].a.dot(x.head<3>()) + ms[i].cols.dot(x.tail(nextra)))) / ms[i].sigma;
         absres[i] = std::fabs(res[i]);
       }
       scale = std::max(1e-3, 1.4826 * median(absres));
@@ -307,7 +375,8 @@ ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& 
     }
     w += x.head<3>();
     D[0] = x[3];
-    D[1] = x[4];
+    D[1] = nextra >= 2 ? x[4] : 0.0;
+    by_intensity_fit = nextra <= 2;
     // The fit's covariance (the residual scale through the weighted normal equations).
     const Eigen::MatrixXd C = scale * scale * N.inverse();
     cov.setZero();
@@ -319,8 +388,12 @@ ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& 
     {
       std::vector<double> rp;
       for (const auto& m : ms)
-        rp.push_back(std::fabs(m.offset - (m.a.dot(x.head<3>()) - m.d.dot(x.tail<3>()))));
+        rp.push_back(std::fabs(m.offset - (m.a.dot(x.head<3>()) + m.cols.dot(x.tail(nextra)))));
       out.residual_px = 1.4826 * median(rp);
+      out.profile_list.clear();
+      for (const auto& m : ms)
+        out.profile_list.push_back({m.grid, m.axis, m.n, m.offset, m.offset - (m.a.dot(x.head<3>()) + m.cols.dot(x.tail(nextra))),
+                                    m.incidence});
     }
     ok = true;
     if (x.head<3>().norm() < 1e-6) break;  // converged (below 0.001 px at f = 300 px)
@@ -336,8 +409,13 @@ ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& 
     return out;
   }
   out.rotation_rad = w;
-  out.dilation_px[0] = D[0];
-  out.dilation_px[1] = D[1];
+  if (by_intensity_fit) {
+    out.spot_radius_px = D[0];
+    out.edge_bias_px = D[1];
+  } else {
+    out.dilation_px[0] = D[0];
+    out.dilation_px[1] = D[1];
+  }
   out.shift_px = Jmean * w;
   const Eigen::Matrix2d Cs = Jmean * cov.topLeftCorner<3, 3>() * Jmean.transpose();
   out.sigma_px = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(Cs).eigenvalues().maxCoeff()));

@@ -37,9 +37,13 @@ Isometry3d rotation(const Vector3d& w) {
 }
 
 // The believed camera: at (0, 0.05, 0.02), looking along +x (optical z = world x, x = -y, y = -z).
-Isometry3d believedCamera() {
+// roll_rad: turned about its optical axis (the plate's sides then cross the pixel grid at an angle,
+// so each side samples every sub-pixel phase: the bilinear profile of a box-filtered step crosses
+// halfway up to 0.08 px off the edge at a fixed phase, zero on average over the phases).
+Isometry3d believedCamera(double roll_rad = 0) {
   Isometry3d T = Isometry3d::Identity();
   T.linear() << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  T.linear() = T.linear() * Eigen::AngleAxisd(roll_rad, Vector3d::UnitZ()).toRotationMatrix();
   T.translation() = Vector3d(0, 0.05, 0.02);
   return T;
 }
@@ -103,6 +107,52 @@ Scan scan(const Plate& p, double dilation) {
       s.sweep.ranges_m[g] = float(r);
       const Vector3d q = r * d;
       for (int k = 0; k < 3; ++k) s.cloud.xyz_world[3 * g + k] = float(q[k]);
+      s.cloud.grid_index[g] = int32_t(g);
+      s.cloud.stamps_us[g] = 1'000'000;
+    }
+  return s;
+}
+
+// The same grid with the laser's spot (ThermalAlignmentConfig::outline_from_intensity): each beam
+// a cone of half angle `half_angle` (a top-hat spot, sampled by 21 x 21 rays), which reports the
+// stronger of its two echoes (the plate's part of the spot, energy f / r_plate^2, against the
+// wall's, (1 - f) / r_wall^2) at that echo's range, and that echo's energy as its intensity:
+// near the outline the plate's echo carries the fraction f of the spot on the plate.
+Scan scanWithSpot(const Plate& p, double half_angle) {
+  Scan s;
+  const int L = 70, B = 100, K = 21;
+  const double az0 = -12.5 * M_PI / 180, el0 = -11.5 * M_PI / 180, daz = 0.25 * M_PI / 180, del = 0.33 * M_PI / 180;
+  s.sweep.lines = L;
+  s.sweep.beams = B;
+  s.sweep.ranges_m.resize(size_t(L) * B);
+  s.sweep.intensities.resize(size_t(L) * B);
+  s.cloud.resize(size_t(L) * B);
+  for (int l = 0; l < L; ++l)
+    for (int b = 0; b < B; ++b) {
+      const double az = az0 + b * daz, el = el0 + l * del;
+      const Vector3d d = Eigen::AngleAxisd(7.0 * M_PI / 180, Vector3d::UnitX()) *
+                         Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+      // Two unit vectors across the beam.
+      const Vector3d e1 = d.cross(Vector3d::UnitZ()).normalized(), e2 = d.cross(e1).normalized();
+      int on = 0, all = 0;
+      for (int i = 0; i < K; ++i)
+        for (int j = 0; j < K; ++j) {
+          const double a = (2.0 * (i + 0.5) / K - 1), c = (2.0 * (j + 0.5) / K - 1);
+          if (a * a + c * c > 1) continue;
+          const Vector3d dk = (d + half_angle * (a * e1 + c * e2)).normalized();
+          const Vector3d h = (p.x / dk.x()) * dk;
+          ++all;
+          on += p.inside(h.y(), h.z()) ? 1 : 0;
+        }
+      const double f = double(on) / all, rp = p.x / d.x(), rw = p.wall_x / d.x();
+      const double ep = f / (rp * rp), ew = (1 - f) / (rw * rw);
+      const double r = ep >= ew ? rp : rw;
+      const size_t g = size_t(l) * B + b;
+      s.sweep.ranges_m[g] = float(r);
+      s.sweep.intensities[g] = float(1000 * std::max(ep, ew));
+      const Vector3d q = r * d;
+      for (int k = 0; k < 3; ++k) s.cloud.xyz_world[3 * g + k] = float(q[k]);
+      s.cloud.intensity[g] = s.sweep.intensities[g];
       s.cloud.grid_index[g] = int32_t(g);
       s.cloud.stamps_us[g] = 1'000'000;
     }
@@ -306,4 +356,94 @@ TEST(ThermalAlignment, TimeBlendAmbiguityRuleClosedForm) {
   EXPECT_EQ(excluded, 4u);
   cfg.ambiguity_sigma_px = -1;
   EXPECT_THROW(cfg.validate(), InvalidInput);
+}
+
+TEST(ThermalAlignment, DiscChordOffset) {
+  EXPECT_NEAR(discChordOffset(0.5), 0.0, 1e-12);
+  EXPECT_NEAR(discChordOffset(0.0), -1.0, 1e-9);
+  EXPECT_NEAR(discChordOffset(1.0), 1.0, 1e-9);
+  for (double x : {-0.8, -0.3, 0.1, 0.6, 0.95}) {
+    const double f = 1 - (std::acos(x) - x * std::sqrt(1 - x * x)) / M_PI;  // the area fraction, closed form
+    EXPECT_NEAR(discChordOffset(f), x, 1e-9) << x;
+  }
+  EXPECT_THROW(discChordOffset(1.2), InvalidInput);
+  EXPECT_THROW(discChordOffset(NAN), InvalidInput);
+}
+
+// A 0.3 deg cone (half angle 2.62 mrad: a 3.9 mm spot radius on the plate at 1.5 m).
+constexpr double kHalfAngle = 0.15 * M_PI / 180;
+constexpr double kCameraRoll = 6.0 * M_PI / 180;
+
+TEST(ThermalAlignment, OutlineFromIntensityRecoversTheTurn) {
+  const Plate p;
+  const Isometry3d Tb = believedCamera(kCameraRoll), Tt = Tb * rotation(kError);
+  const ThermalImage im = render(p, Tt, Tb);
+  const Scan s = scanWithSpot(p, kHalfAngle);
+  const double before = cornerError(p, Tt, Tb);
+  ASSERT_GT(before, 0.6);
+  const ThermalAlignment a = alignThermalToDepthEdges(s.cloud, s.sweep, PoseBuffer(), {&im}, on());
+  ASSERT_EQ(a.status, "applied") << "profiles " << a.profiles << ", sigma " << a.sigma_px;
+  EXPECT_EQ(a.outline, "intensity");
+  EXPECT_GT(a.profiles, 60);
+  const double after = cornerError(p, Tt, Tb * a.correction());
+  // Each outline point is placed within its spot (the 441 rays' area fraction: ~0.05 px), not
+  // within a grid step: well below the grid mode's 0.2 px.
+  EXPECT_LT(after, 0.1) << "before " << before << " px, sigma " << a.sigma_px << ", spot " << a.spot_radius_px
+                        << " px, bias " << a.edge_bias_px;
+  // The turn about the optical axis (1 mrad) is not fitted (fit_roll off): what a perfect fit of
+  // the other two leaves at the corners, plus the fit's own 3 sigma.
+  const double roll_only = cornerError(p, Tt, Tb * rotation(Vector3d(kError.x(), kError.y(), 0)));
+  EXPECT_LT(after, roll_only + 3 * a.sigma_px + 0.01) << "roll alone " << roll_only;
+  // The spot's radius as the camera sees it: fx * tan(half angle) (the camera sits 5 cm from the
+  // laser, so its view of the spot differs by a few %); the bias of the image edge ~0.
+  const double fx = CameraModel::thermal().fx;
+  EXPECT_NEAR(a.spot_radius_px, fx * std::tan(kHalfAngle), 0.2 * fx * std::tan(kHalfAngle));
+  EXPECT_NEAR(a.edge_bias_px, 0.0, 0.15);
+  EXPECT_TRUE(std::isnan(a.dilation_px[0]));
+}
+
+TEST(ThermalAlignment, OutlineFromIntensityNeedsNoOppositeSides) {
+  // Only the plate's right and top sides are in the scan: with the outline at half a grid step
+  // the shift and the dilation of each axis are one unknown (refused), and so are the shift and
+  // the image edge's constant offset b (refused while b is fitted); with b = 0 the spot's
+  // intensity places every outline point, so the two sides fix the turn.
+  // The turn without roll (unfitted, it would shift these two sides' mean positions).
+  Plate p;
+  p.y0 = -1.0;
+  p.z0 = -1.0;
+  const Vector3d turn(kError.x(), kError.y(), 0);
+  const Isometry3d Tb = believedCamera(kCameraRoll), Tt = Tb * rotation(turn);
+  const ThermalImage im = render(p, Tt, Tb);
+  const Scan s = scanWithSpot(p, kHalfAngle);
+  ThermalAlignmentConfig grid = on();
+  grid.outline_from_intensity = false;
+  EXPECT_EQ(alignThermalToDepthEdges(s.cloud, s.sweep, PoseBuffer(), {&im}, grid).status, "unconstrained");
+  EXPECT_EQ(alignThermalToDepthEdges(s.cloud, s.sweep, PoseBuffer(), {&im}, on()).status, "unconstrained");
+  ThermalAlignmentConfig no_bias = on();
+  no_bias.fit_edge_bias = false;
+  const ThermalAlignment a = alignThermalToDepthEdges(s.cloud, s.sweep, PoseBuffer(), {&im}, no_bias);
+  ASSERT_EQ(a.status, "applied") << "profiles " << a.profiles << ", sigma " << a.sigma_px;
+  EXPECT_NEAR(a.rotation_rad.x(), turn.x(), 0.15e-3);
+  EXPECT_NEAR(a.rotation_rad.y(), turn.y(), 0.15e-3);
+  // The corner both sides meet, seen through the corrected camera (before: ~0.8 px).
+  const CameraModel m = CameraModel::thermal();
+  const Vector3d P(p.x, p.y1, p.z1);
+  const double err = (*m.project(Tt.inverse() * P) - *m.project((Tb * a.correction()).inverse() * P)).norm();
+  EXPECT_LT(err, 0.1) << "sigma " << a.sigma_px;
+  EXPECT_LT(err, 3 * a.sigma_px + 0.02) << "sigma " << a.sigma_px;
+}
+
+TEST(ThermalAlignment, IntensityConfigIsValidated) {
+  ThermalAlignmentConfig bad;
+  bad.min_fraction = 0;
+  EXPECT_THROW(bad.validate(), InvalidInput);
+  bad = ThermalAlignmentConfig{};
+  bad.max_fraction = bad.min_fraction;
+  EXPECT_THROW(bad.validate(), InvalidInput);
+  bad = ThermalAlignmentConfig{};
+  bad.intensity_sigma_px = 0;
+  EXPECT_THROW(bad.validate(), InvalidInput);
+  bad = ThermalAlignmentConfig{};
+  bad.max_incidence_rad = 0;
+  EXPECT_THROW(bad.validate(), InvalidInput);
 }

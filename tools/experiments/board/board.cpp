@@ -99,11 +99,15 @@ struct Registration {
   double nearest_px = NAN, blend_px = NAN;
   Eigen::Vector2d mean_blend_px{NAN, NAN};  // the mean error vector (u, v) of the blend: its constant part
   int n = 0;
+  std::vector<Eigen::Vector2d> point_px;  // per cloud point: its time-blended error vector (NaN: none)
+  std::vector<int> frame;                 // per cloud point: the frame nearest its beam (-1: none)
 };
 
 Registration registration(const fu::FusedCloud& c, const Score& s, const ex::Capture& scored, const fu::PoseBuffer& poses,
                           const ex::SimRig& rig, const std::vector<fu::ThermalImage>& frames) {
   Registration r;
+  r.point_px.assign(c.size(), Eigen::Vector2d(NAN, NAN));
+  r.frame.assign(c.size(), -1);
   const auto& th = scored.thermal;  // in stamp order, as `frames`
   double sn = 0, sb = 0;
   Eigen::Vector2d sv = Eigen::Vector2d::Zero();
@@ -112,7 +116,7 @@ Registration registration(const fu::FusedCloud& c, const Score& s, const ex::Cap
     const auto T = poses.at(frames[k].stamp_us);
     if (!T) return std::nullopt;
     // The pipeline's camera: the rig's mount and the sweep's thermal alignment (identity if refused).
-    const Eigen::Isometry3d Tc = *T * rig.T_robot_thermal(th[k].pan_rad) * c.thermal_alignment.correction();
+    const Eigen::Isometry3d Tc = *T * frames[k].T_robot_camera * c.thermal_alignment.correction();
     const auto a = rig.thermal_model.project(Tc.inverse() * pw);
     const auto b = scored.thermal_model.project(th[k].T_world_optical_true.inverse() * pt);
     if (!a || !b) return std::nullopt;
@@ -132,6 +136,8 @@ Registration registration(const fu::FusedCloud& c, const Score& s, const ex::Cap
     sn += (w < 0.5 ? *ea : *eb).norm();
     sb += ((1 - w) * *ea + w * *eb).norm();
     sv += (1 - w) * *ea + w * *eb;
+    r.point_px[i] = (1 - w) * *ea + w * *eb;
+    r.frame[i] = int(w < 0.5 ? k : k + 1);
     ++nb;
   }
   if (nb) {
@@ -141,6 +147,132 @@ Registration registration(const fu::FusedCloud& c, const Score& s, const ex::Cap
   }
   r.n = nb;
   return r;
+}
+
+// Diagnostic (uses the truth, only reported): why the wrong points are wrong. Per classified board
+// point, from its beam's true hit in the board's frame: the face hit (front, or a 5 mm side face),
+// the distance to the nearest interior edge of the pattern and to the board's outline, both in the
+// thermal image (true camera of the frame nearest the beam: px), and the component of the point's
+// registration error (Registration::point_px) across that pattern edge, towards it. A wrong point
+// is `side_face`, `outline` (within 1.5 px of the outline), `crossed` (its error carries it over
+// the edge: misregistered), or `not_crossed` (it lands on its own cell and still reads the other
+// class: the image's blur, noise, non-uniformity or the threshold); `no_error` where the
+// registration could not be evaluated. Also every classified point and the wrong ones by their
+// distance to the pattern edge (px bins), and the alignment's profiles by the face and outline
+// side of their edge point (their mean offset residual: a side with a bias shows there).
+rc::io::Json breakdown(const fu::FusedCloud& c, const Score& s, const Registration& reg, const ex::Capture& scored,
+                       int board_prim) {
+  const auto& prim = scored.scene->primitives()[size_t(board_prim)];
+  const auto& box = std::get<rc::sim::Box>(prim.shape);
+  const double cell = scored.scene->materials()[size_t(prim.material)].texture_size_m;
+  const Eigen::Vector3d half = 0.5 * box.size;
+  auto local = [&](const ex::BeamTruth& t) { return Eigen::Vector3d(box.R_world_box.transpose() * (Eigen::Vector3d(t.x, t.y, t.z) - box.centre)); };
+  auto faceOf = [&](const Eigen::Vector3d& l) {
+    int axis = 0;
+    (l.cwiseAbs() - half).maxCoeff(&axis);
+    return 2 * axis + (l[axis] > 0 ? 1 : 0);  // 2: front (-y)
+  };
+  const char* sides[4] = {"left", "right", "bottom", "top"};
+  auto outlineSide = [&](const Eigen::Vector3d& l) {
+    const double d[4] = {l.x() + half.x(), half.x() - l.x(), l.z() + half.z(), half.z() - l.z()};
+    return int(std::min_element(d, d + 4) - d);
+  };
+  const double bins[] = {0.1, 0.2, 0.3, 0.5, 1.0, 2.0, 1e9};
+  const char* bin_names[] = {"lt0.1", "lt0.2", "lt0.3", "lt0.5", "lt1", "lt2", "ge2"};
+  int all_bin[7] = {}, wrong_bin[7] = {};
+  std::map<std::string, int> cause;
+  double cross_sum = 0;
+  int cross_n = 0;
+  for (size_t i = 0; i < c.size(); ++i) {
+    if (s.state[i] <= 0) continue;
+    const bool wrong = s.state[i] == 2;
+    const auto& t = scored.truth[size_t(c.grid_index[i])];
+    const Eigen::Vector3d l = local(t);
+    if (faceOf(l) != 2) {
+      if (wrong) ++cause["side_face"];
+      continue;
+    }
+    const int k = reg.frame[i];
+    if (k < 0) {
+      if (wrong) ++cause["no_error"];
+      continue;
+    }
+    const auto& th = scored.thermal[size_t(k)];
+    const Eigen::Isometry3d T_ow = th.T_world_optical_true.inverse();
+    auto proj = [&](const Eigen::Vector3d& lb) { return scored.thermal_model.project(T_ow * (box.centre + box.R_world_box * lb)); };
+    const auto p0 = proj(l);
+    if (!p0) continue;
+    // The nearest interior pattern edge (x or z) and the outline.
+    double best_px = 1e9;
+    Eigen::Vector2d towards(0, 0);
+    for (int ax : {0, 2}) {
+      const double u = l[ax] + half[ax];
+      const int kk = int(std::lround(u / cell));
+      if (kk <= 0 || kk >= int(std::lround(box.size[ax] / cell))) continue;  // the outline, not the pattern
+      Eigen::Vector3d le = l;
+      le[ax] = kk * cell - half[ax];
+      const auto pe = proj(le);
+      if (!pe) continue;
+      const double d = (*pe - *p0).norm();
+      if (d < best_px) best_px = d, towards = (*pe - *p0) / std::max(d, 1e-9);
+    }
+    double out_px = 1e9;
+    {
+      const int side = outlineSide(l);
+      Eigen::Vector3d le = l;
+      const int ax = side < 2 ? 0 : 2;
+      le[ax] = (side % 2 == 0) ? -half[ax] : half[ax];
+      if (const auto pe = proj(le)) out_px = (*pe - *p0).norm();
+    }
+    int b = 0;
+    while (best_px >= bins[b]) ++b;
+    ++all_bin[b];
+    if (!wrong) continue;
+    ++wrong_bin[b];
+    if (out_px < 1.5) {
+      ++cause["outline"];
+      continue;
+    }
+    const Eigen::Vector2d e = reg.point_px[i];
+    if (!e.allFinite()) {
+      ++cause["no_error"];
+      continue;
+    }
+    const double across = e.dot(towards);
+    cross_sum += across - best_px;
+    ++cross_n;
+    ++cause[across >= best_px ? "crossed" : "not_crossed"];
+  }
+  rc::io::Json j = rc::io::Json::object();
+  rc::io::Json jc = rc::io::Json::object();
+  for (const auto& [k, v] : cause) jc.set(k, v);
+  j.set("wrong_by_cause", jc);
+  rc::io::Json ja = rc::io::Json::object(), jw = rc::io::Json::object();
+  for (int b = 0; b < 7; ++b) ja.set(bin_names[b], all_bin[b]), jw.set(bin_names[b], wrong_bin[b]);
+  j.set("classified_front_by_pattern_edge_px", ja).set("wrong_front_by_pattern_edge_px", jw);
+  j.set("wrong_mean_overshoot_px", cross_n ? cross_sum / cross_n : NAN);
+  // The alignment's profiles by where their edge point truly is.
+  std::map<std::string, std::pair<int, double>> prof;
+  for (const auto& p : c.thermal_alignment.profile_list) {
+    std::string key = "not_board";
+    if (p.grid >= 0 && size_t(p.grid) < scored.truth.size() && scored.truth[size_t(p.grid)].primitive >= 0)
+      key = scored.scene->primitives()[size_t(scored.truth[size_t(p.grid)].primitive)].name;
+    if (p.grid >= 0 && size_t(p.grid) < scored.truth.size() && scored.truth[size_t(p.grid)].primitive == board_prim) {
+      const Eigen::Vector3d l = local(scored.truth[size_t(p.grid)]);
+      key = std::string(faceOf(l) == 2 ? "front_" : "side_") + sides[outlineSide(l)];
+    } else if (p.grid >= 0 && size_t(p.grid) < scored.truth.size() && scored.truth[size_t(p.grid)].primitive < 0) {
+      key = "no_hit";
+    }
+    key += p.axis == 0 ? "_along" : "_across";
+    auto& q = prof[key];
+    ++q.first;
+    q.second += p.residual_px;
+  }
+  rc::io::Json jp = rc::io::Json::object();
+  for (const auto& [k, v] : prof)
+    jp.set(k, rc::io::Json::array({v.first, v.second / v.first}));
+  j.set("alignment_profiles_count_mean_residual_px", jp);
+  return j;
 }
 
 std::string arg(int argc, char** argv, const std::string& key, const std::string& def) {
@@ -205,7 +337,8 @@ struct Fused {
 };
 
 Fused fuseSweep(const ex::Capture& cap, const ex::SimRig& rig, const fu::SweepData& sweep, int64_t stamp_correction_us,
-                bool motion_compensation, int thermal_alignment = -1, double ambiguity_sigma_px = -1) {
+                bool motion_compensation, int thermal_alignment = -1, double ambiguity_sigma_px = -1,
+                bool true_pan = false) {
   fu::LaserRig lr;
   lr.chain = rig.chain;
   lr.T_robot_head = rig.T_robot_head;
@@ -235,9 +368,11 @@ Fused fuseSweep(const ex::Capture& cap, const ex::SimRig& rig, const fu::SweepDa
     im.frame_id = f.id;
     im.model = rig.thermal_model;
     im.temperature_c = f.celsius;
-    im.T_robot_camera = rig.T_robot_thermal(f.pan_rad);
+    // Diagnostic (true_pan): the pan table's true angle instead of its encoder's reading.
+    const double pan = true_pan ? f.pan_true_rad : f.pan_rad;
+    im.T_robot_camera = rig.T_robot_thermal(pan);
     out.thermal.push_back(im);
-    core.addThermal(std::move(im), f.pan_rad);
+    core.addThermal(std::move(im), pan);
   }
   const int nb = sweep.beams;
   for (int l = 0; l < sweep.lines; ++l) {
@@ -289,6 +424,9 @@ void setScore(rc::io::Json& j, const std::string& p, const Score& s, const Regis
                                      .set("sigma_px", al.sigma_px)
                                      .set("residual_px", al.residual_px)
                                      .set("dilation_px", rc::io::Json::array({al.dilation_px[0], al.dilation_px[1]}))
+                                     .set("outline", al.outline)
+                                     .set("spot_radius_px", al.spot_radius_px)
+                                     .set("edge_bias_px", al.edge_bias_px)
                                      .set("rotation_mrad", rc::io::Json::array({al.rotation_rad.x() * 1e3, al.rotation_rad.y() * 1e3,
                                                                                al.rotation_rad.z() * 1e3}))
                                      .set("edge_points", al.edge_points)
@@ -360,14 +498,17 @@ int main(int argc, char** argv) {
       Score s;
       Registration reg;
       fu::FusedCloud cloud;
+      rc::io::Json why;  // breakdown()
     };
-    auto run = [&](const ex::SimRig& rig, int64_t correction_us, bool mc, int align = -1, double ambiguity = -1) {
-      const Fused f = fuseSweep(cap, rig, sweep, correction_us, mc, align, ambiguity);
+    auto run = [&](const ex::SimRig& rig, int64_t correction_us, bool mc, int align = -1, double ambiguity = -1,
+                   bool true_pan = false) {
+      const Fused f = fuseSweep(cap, rig, sweep, correction_us, mc, align, ambiguity, true_pan);
       Run r;
       r.s = score(f.cloud, scored, board);
       // The registration diagnostic: where the pipeline's point falls in the image (its camera
       // pose, its rig) against where the beam's hit truly falls (the true camera at the exposure).
       r.reg = registration(f.cloud, r.s, scored, f.poses, rig, f.thermal);
+      r.why = breakdown(f.cloud, r.s, r.reg, scored, board);
       r.cloud = f.cloud;
       return r;
     };
@@ -382,6 +523,11 @@ int main(int argc, char** argv) {
     std::vector<std::pair<std::string, Run>> diag_runs;
     diag_runs.emplace_back("diag_thermal_alignment_", run(calib.rig, 0, true, 1));
     diag_runs.emplace_back("diag_exact_calibration_thermal_alignment_", run(truth, offset_us, true, 1));
+    // The exact rig with the pan table's true angle (no encoder quantisation): what the encoder's
+    // constant error costs; alone, with the ambiguity rule, with the alignment.
+    diag_runs.emplace_back("diag_exact_true_pan_", run(truth, offset_us, true, 0, -1, true));
+    diag_runs.emplace_back("diag_exact_true_pan_ambiguity_0.15px_", run(truth, offset_us, true, 0, 0.15, true));
+    diag_runs.emplace_back("diag_exact_true_pan_thermal_alignment_", run(truth, offset_us, true, 1, -1, true));
     for (const double sg : {0.15, 0.3}) {
       char name[64];
       std::snprintf(name, sizeof name, "diag_ambiguity_%.2fpx_", sg);
@@ -412,6 +558,12 @@ int main(int argc, char** argv) {
     ex::setEchoKeys(js, echoes, fu::StreamFusionConfig{}.fusion.echo_mixed_rule);
     setScore(js, "diag_exact_calibration_", exact.s, exact.reg, exact.cloud.hot_threshold_c, exact.cloud.thermal_alignment);
     for (const auto& [name, r] : diag_runs) setScore(js, name, r.s, r.reg, r.cloud.hot_threshold_c, r.cloud.thermal_alignment);
+    {
+      rc::io::Json why = rc::io::Json::object();
+      why.set("shipped", head.why).set("diag_exact_calibration_", exact.why);
+      for (const auto& [name, r] : diag_runs) why.set(name, r.why);
+      js.set("diag_wrong_breakdown", why);
+    }
     setScore(js, "diag_no_clock_offset_", no_offset.s, no_offset.reg, no_offset.cloud.hot_threshold_c, no_offset.cloud.thermal_alignment);
     js.set("thermal_clock_offset_s", cc.rig_truth->thermal_clock_offset_s);
     js.set("calibration", ex::calibrationJson(calib, cal_err)

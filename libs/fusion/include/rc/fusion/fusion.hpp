@@ -330,8 +330,23 @@ struct ThermalAlignment {
   double sigma_px = NAN;        // 1 sigma of that shift, worst direction
   double residual_px = NAN;     // robust scale of the profile offsets after the fit
   double dilation_px[2] = {NAN, NAN};  // the laser outline's dilation in the image: along u, along v (px)
+  // With the outline placed from the laser's intensities (ThermalAlignmentConfig::
+  // outline_from_intensity): the fitted radius of the laser's spot in the image and the constant
+  // offset of the image edge from the laser's outline (px); dilation_px is then NaN.
+  double spot_radius_px = NAN, edge_bias_px = NAN;
+  std::string outline = "grid";  // how the laser outline was placed: "grid" (half a step) or "intensity"
   int edge_points = 0;          // laser edge points found
   int profiles = 0;             // profiles used in the last fit
+  // The last fit's profiles (for diagnostics): the edge point's grid index in the sweep, its
+  // grid direction (0 along the line, 1 across lines), the image normal n (pointing away from the
+  // near surface), the measured offset along n and the fit's residual there (px).
+  struct Profile {
+    int grid = -1, axis = 0;
+    Eigen::Vector2d n = Eigen::Vector2d::Zero();
+    double offset_px = NAN, residual_px = NAN;
+    double incidence_rad = NAN;  // the inner neighbour's glancing_rad
+  };
+  std::vector<Profile> profile_list;
   // The correction to right-multiply onto every thermal camera pose (identity unless applied).
   Isometry3d correction() const;
 };

@@ -34,6 +34,9 @@
 //     the outline). Iteratively re-weighted least squares (Huber, scale
 //     from the median absolute residual), the profiles re-measured around the corrected
 //     projection each iteration.
+//  With outline_from_intensity (the default where the sweep has intensities), steps 1-3 differ:
+//  see ThermalAlignmentConfig::outline_from_intensity (the outline placed within the edge beam's
+//  spot from its intensity; the fit's dilation replaced by the spot's radius and a constant).
 //  4. Decision: applied only if enough profiles were used, the fit's own 1 sigma of the image
 //     shift (the residual scale through the normal equations, worst direction) is at most
 //     max_sigma_px, and the shift is at most max_shift_px; otherwise refused with the reason.
@@ -71,6 +74,30 @@ struct ThermalAlignmentConfig {
   // Also fit the turn about the optical axis (roll). Off: an object's outline spans a small part
   // of the image, so its roll is weakly seen and soaks up the outline's own side-to-side biases.
   bool fit_roll = false;
+  // Place the laser's outline from the edge beam's intensity instead of half a grid step out (used
+  // when the sweep has intensities): the laser reports the energy of the part of its spot on the
+  // near surface, so the edge beam's intensity against its inner neighbours' (the same surface,
+  // the whole spot on it) is the fraction f of the spot inside the outline, and for a round
+  // top-hat spot of radius rho (px in the image: laser and camera see it from about the same place)
+  // the outline lies at rho * x(f) from the beam's centre along the image normal (x(f) the
+  // inverse of a disc's area fraction cut by a chord, x(0.5) = 0). Only edge beams with f in
+  // [min_fraction, max_fraction] are used (a whole spot on the surface says only that the outline
+  // is farther than rho). The fit then takes offset = n . J w + rho x(f) + b: rho and b (an
+  // even offset of the image's edge from the laser's) from the data, since x(f) varies along
+  // every side; no dilation tensor, and no need of two opposite sides to tell the shift from
+  // the outline's dilation.
+  bool outline_from_intensity = true;
+  double min_fraction = 0.08;  // the edge beam's intensity / its inner neighbours' (see above)
+  double max_fraction = 0.92;
+  double intensity_sigma_px = 0.25;  // a-priori 1 sigma of one such offset (px)
+  // Fit b (the image edge's constant offset from the laser's outline along n; it needs outlines
+  // facing opposite ways, as a dilation does). Off: b = 0 (the image's edge at the laser's outline).
+  bool fit_edge_bias = true;
+  // Edge points whose near surface the thermal camera sees more obliquely than this (the fused
+  // point's glancing_rad, of its inner neighbour; NaN: kept) are not used: on a grazing surface
+  // the spot is long, the intensity varies across it and a range error moves the point far along
+  // the surface.
+  double max_incidence_rad = 70.0 * 3.14159265358979323846 / 180.0;
   void validate() const;          // throws InvalidInput naming the field
 };
 
@@ -83,5 +110,10 @@ struct ThermalAlignmentConfig {
 ThermalAlignment alignThermalToDepthEdges(const FusedCloud& cloud, const SweepData& sweep, const PoseBuffer& poses,
                                           const std::vector<const ThermalImage*>& thermal,
                                           const ThermalAlignmentConfig& cfg);
+
+// The signed distance x (in radii) from a disc's centre to a chord that leaves the fraction f of
+// the disc's area on the centre's side when x > 0 (f = 1 - (acos x - x sqrt(1 - x^2)) / pi):
+// x(0) = -1, x(0.5) = 0, x(1) = 1. Throws InvalidInput for f outside [0, 1].
+double discChordOffset(double f);
 
 }  // namespace rc::fusion
