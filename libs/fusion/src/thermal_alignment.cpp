@@ -71,6 +71,8 @@ struct Edge {
   int64_t stamp_us;
   int axis;  // 0: the occluded neighbour is on the same line (beam +-1); 1: on the next/previous line
   int frame = -1;
+  int frame_b = -1;     // blend_frames: the frame after the beam (frame: the one before) ...
+  double weight_b = 0;  // ... and its time weight
   int grid = -1;  // the edge point's grid index
   double incidence = NAN;  // the inner neighbour's glancing_rad
   double frac = NAN;  // outline_from_intensity: the fraction of the spot on the surface (p_edge = the beam's point)
@@ -304,6 +306,20 @@ ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& 
         }
         if (best < 0 || best_dt > max_gap_us) continue;
         e.frame = best;
+        if (cfg.blend_frames) {
+          // The frames before and after the beam, weighted by time as the time blend samples them.
+          // Without such a pair (the sweep's ends, a frame at the beam's very stamp, one frame):
+          // the nearest frame alone.
+          const int a = int(it - frames.begin()) - 1, b = a + 1;
+          if (a >= 0 && b < int(frames.size())) {
+            const int64_t ta = frames[size_t(a)].im->stamp_us, tb = frames[size_t(b)].im->stamp_us;
+            if (tb > ta && tb - ta <= 2 * max_gap_us && e.stamp_us > ta) {
+              e.frame = a;
+              e.frame_b = b;
+              e.weight_b = double(e.stamp_us - ta) / double(tb - ta);
+            }
+          }
+        }
         edges.push_back(e);
       }
     }
@@ -328,7 +344,23 @@ ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& 
       Isometry3d T_cw = f.T_camera_world;
       T_cw.linear() = Rw.transpose() * T_cw.linear();
       T_cw.translation() = Rw.transpose() * T_cw.translation();
-      if (measure(e, f, T_cw, cfg, m)) ms.push_back(m);
+      if (!measure(e, f, T_cw, cfg, m)) continue;
+      if (e.frame_b >= 0) {
+        // The same profile in the frame after the beam: the time-weighted mean of the two
+        // crossings (an error linear in time, such as the odometry's speed error, cancels).
+        const Frame& fb = frames[size_t(e.frame_b)];
+        Isometry3d T_cwb = fb.T_camera_world;
+        T_cwb.linear() = Rw.transpose() * T_cwb.linear();
+        T_cwb.translation() = Rw.transpose() * T_cwb.translation();
+        Measurement mb;
+        if (!measure(e, fb, T_cwb, cfg, mb) || mb.n.dot(m.n) < 0.9) continue;
+        const double wb = e.weight_b;
+        m.offset = (1 - wb) * m.offset + wb * mb.offset;
+        m.J = (1 - wb) * m.J + wb * mb.J;
+        m.a = m.n.transpose() * m.J;
+        if (!cfg.fit_roll) m.a[2] = 0;
+      }
+      ms.push_back(m);
     }
     used = int(ms.size());
     if (used < cfg.min_profiles) {
@@ -352,7 +384,9 @@ ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& 
         N += wi * a * a.transpose();
         rhs += wi * a * ms[i].offset;
       }
-      if (!cfg.fit_roll) N(2, 2) += 1.0;  // roll: rhs 0, so it stays 0 (and N stays invertible)
+      // Roll not fitted: its row and column are 0 (a[2] = 0) and rhs 0, so it stays 0; its
+      // diagonal at the scale of the others keeps N invertible and the eigenvalue test fair.
+      if (!cfg.fit_roll) N(2, 2) = std::max({N(0, 0), N(1, 1), 1.0});
       Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(N);
       if (es.eigenvalues().minCoeff() <= 1e-9 * std::max(1e-300, es.eigenvalues().maxCoeff())) {
         x.setConstant(NAN);

@@ -447,3 +447,31 @@ TEST(ThermalAlignment, IntensityConfigIsValidated) {
   bad.max_incidence_rad = 0;
   EXPECT_THROW(bad.validate(), InvalidInput);
 }
+
+TEST(ThermalAlignment, BlendFramesCancelsAnErrorLinearInTime) {
+  // Two frames 100 ms apart around the beams (all at their midpoint), from one true camera; the
+  // believed poses are off by the constant turn plus and minus delta (an odometry speed error:
+  // linear in time). The time-weighted profiles see the constant turn; the nearest frame alone
+  // (the first of the two, equally near) sees the turn plus delta.
+  const Plate p;
+  const Vector3d turn(kError.x(), kError.y(), 0), delta(0.8e-3, -0.8e-3, 0);
+  const Isometry3d Tt = believedCamera(kCameraRoll);
+  ThermalImage a = render(p, Tt, Tt * rotation(turn + delta).inverse());
+  ThermalImage b = a;
+  b.T_world_camera = Tt * rotation(turn - delta).inverse();
+  a.stamp_us = 950'000;
+  b.stamp_us = 1'050'000;
+  b.frame_id = 8;
+  const Scan s = scanWithSpot(p, kHalfAngle);
+  ThermalAlignmentConfig cfg = on();
+  cfg.max_frame_gap_s = 0.06;
+  const ThermalAlignment blended = alignThermalToDepthEdges(s.cloud, s.sweep, PoseBuffer(), {&a, &b}, cfg);
+  ASSERT_EQ(blended.status, "applied") << blended.profiles << " profiles, sigma " << blended.sigma_px;
+  EXPECT_NEAR(blended.rotation_rad.x(), turn.x(), 0.15e-3);
+  EXPECT_NEAR(blended.rotation_rad.y(), turn.y(), 0.15e-3);
+  cfg.blend_frames = false;
+  const ThermalAlignment nearest = alignThermalToDepthEdges(s.cloud, s.sweep, PoseBuffer(), {&a, &b}, cfg);
+  ASSERT_EQ(nearest.status, "applied");
+  EXPECT_NEAR(nearest.rotation_rad.x(), (turn + delta).x(), 0.15e-3);
+  EXPECT_NEAR(nearest.rotation_rad.y(), (turn + delta).y(), 0.15e-3);
+}

@@ -35,6 +35,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -253,6 +254,7 @@ rc::io::Json breakdown(const fu::FusedCloud& c, const Score& s, const Registrati
   j.set("wrong_mean_overshoot_px", cross_n ? cross_sum / cross_n : NAN);
   // The alignment's profiles by where their edge point truly is.
   std::map<std::string, std::pair<int, double>> prof;
+  std::map<std::string, double> inc;
   for (const auto& p : c.thermal_alignment.profile_list) {
     std::string key = "not_board";
     if (p.grid >= 0 && size_t(p.grid) < scored.truth.size() && scored.truth[size_t(p.grid)].primitive >= 0)
@@ -267,10 +269,11 @@ rc::io::Json breakdown(const fu::FusedCloud& c, const Score& s, const Registrati
     auto& q = prof[key];
     ++q.first;
     q.second += p.residual_px;
+    inc[key] += std::isfinite(p.incidence_rad) ? p.incidence_rad * 180 / M_PI : 0;
   }
   rc::io::Json jp = rc::io::Json::object();
   for (const auto& [k, v] : prof)
-    jp.set(k, rc::io::Json::array({v.first, v.second / v.first}));
+    jp.set(k, rc::io::Json::array({v.first, v.second / v.first, inc[k] / v.first}));
   j.set("alignment_profiles_count_mean_residual_px", jp);
   return j;
 }
@@ -338,7 +341,7 @@ struct Fused {
 
 Fused fuseSweep(const ex::Capture& cap, const ex::SimRig& rig, const fu::SweepData& sweep, int64_t stamp_correction_us,
                 bool motion_compensation, int thermal_alignment = -1, double ambiguity_sigma_px = -1,
-                bool true_pan = false) {
+                bool true_pan = false, const fu::ThermalAlignmentConfig* align_cfg = nullptr) {
   fu::LaserRig lr;
   lr.chain = rig.chain;
   lr.T_robot_head = rig.T_robot_head;
@@ -348,6 +351,7 @@ Fused fuseSweep(const ex::Capture& cap, const ex::SimRig& rig, const fu::SweepDa
   cfg.fusion.motion_compensation = motion_compensation;
   // Diagnostic runs only (-1: as shipped): the per-sweep thermal alignment on (1) or off (0), the
   // time blend's ambiguity rule at a registration uncertainty (px).
+  if (align_cfg) cfg.thermal_alignment = *align_cfg;
   if (thermal_alignment >= 0) cfg.thermal_alignment.enabled = thermal_alignment == 1;
   if (ambiguity_sigma_px >= 0) cfg.thermal_ambiguity_sigma_px = ambiguity_sigma_px;
   cfg.assembly.T_robot_rgb = rig.T_robot_rgb;
@@ -501,8 +505,8 @@ int main(int argc, char** argv) {
       rc::io::Json why;  // breakdown()
     };
     auto run = [&](const ex::SimRig& rig, int64_t correction_us, bool mc, int align = -1, double ambiguity = -1,
-                   bool true_pan = false) {
-      const Fused f = fuseSweep(cap, rig, sweep, correction_us, mc, align, ambiguity, true_pan);
+                   bool true_pan = false, const fu::ThermalAlignmentConfig* acfg = nullptr) {
+      const Fused f = fuseSweep(cap, rig, sweep, correction_us, mc, align, ambiguity, true_pan, acfg);
       Run r;
       r.s = score(f.cloud, scored, board);
       // The registration diagnostic: where the pipeline's point falls in the image (its camera
@@ -528,6 +532,28 @@ int main(int argc, char** argv) {
     diag_runs.emplace_back("diag_exact_true_pan_", run(truth, offset_us, true, 0, -1, true));
     diag_runs.emplace_back("diag_exact_true_pan_ambiguity_0.15px_", run(truth, offset_us, true, 0, 0.15, true));
     diag_runs.emplace_back("diag_exact_true_pan_thermal_alignment_", run(truth, offset_us, true, 1, -1, true));
+    if (std::getenv("RC_BOARD_ALIGN_VARIANTS")) {  // tuning only (seeds 101-110)
+      std::vector<std::pair<std::string, fu::ThermalAlignmentConfig>> vs;
+      fu::ThermalAlignmentConfig v;
+      v.max_incidence_rad = 60 * M_PI / 180;
+      vs.emplace_back("inc60", v);
+      v = {};
+      v.max_incidence_rad = M_PI / 2;
+      vs.emplace_back("inc90", v);
+      v = {};
+      v.fit_edge_bias = false;
+      vs.emplace_back("nobias", v);
+      v = {};
+      v.min_step_c = 8;
+      vs.emplace_back("step8", v);
+      v = {};
+      v.outline_from_intensity = false;
+      vs.emplace_back("grid", v);
+      for (const auto& [name, cfgv] : vs) {
+        diag_runs.emplace_back("diag_var_" + name + "_exact_true_pan_", run(truth, offset_us, true, 1, -1, true, &cfgv));
+        diag_runs.emplace_back("diag_var_" + name + "_", run(calib.rig, 0, true, 1, -1, false, &cfgv));
+      }
+    }
     for (const double sg : {0.15, 0.3}) {
       char name[64];
       std::snprintf(name, sizeof name, "diag_ambiguity_%.2fpx_", sg);

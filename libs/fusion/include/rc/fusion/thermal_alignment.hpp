@@ -98,6 +98,11 @@ struct ThermalAlignmentConfig {
   // the spot is long, the intensity varies across it and a range error moves the point far along
   // the surface.
   double max_incidence_rad = 70.0 * 3.14159265358979323846 / 180.0;
+  // Measure each profile in the frames before and after the beam and take their time-weighted
+  // mean (as the time blend samples the points): the odometry's speed error, which moves a point
+  // by its speed error times the time to the frame, cancels (the nearest frame alone carries up
+  // to half a frame interval of it: ~0.2 px on the board experiment's climb).
+  bool blend_frames = true;
   void validate() const;          // throws InvalidInput naming the field
 };
 
