@@ -180,6 +180,12 @@ ThermalAlignmentConfig on() {  // the step is off as shipped
   return c;
 }
 
+ThermalAlignmentConfig onIntensity() {  // the outline from the laser's intensities
+  ThermalAlignmentConfig c = on();
+  c.outline_from_intensity = true;
+  return c;
+}
+
 }  // namespace
 
 TEST(ThermalAlignment, RecoversTheCamerasTurnFromAPlatesOutline) {
@@ -381,7 +387,7 @@ TEST(ThermalAlignment, OutlineFromIntensityRecoversTheTurn) {
   const Scan s = scanWithSpot(p, kHalfAngle);
   const double before = cornerError(p, Tt, Tb);
   ASSERT_GT(before, 0.6);
-  const ThermalAlignment a = alignThermalToDepthEdges(s.cloud, s.sweep, PoseBuffer(), {&im}, on());
+  const ThermalAlignment a = alignThermalToDepthEdges(s.cloud, s.sweep, PoseBuffer(), {&im}, onIntensity());
   ASSERT_EQ(a.status, "applied") << "profiles " << a.profiles << ", sigma " << a.sigma_px;
   EXPECT_EQ(a.outline, "intensity");
   EXPECT_GT(a.profiles, 60);
@@ -415,11 +421,10 @@ TEST(ThermalAlignment, OutlineFromIntensityNeedsNoOppositeSides) {
   const Isometry3d Tb = believedCamera(kCameraRoll), Tt = Tb * rotation(turn);
   const ThermalImage im = render(p, Tt, Tb);
   const Scan s = scanWithSpot(p, kHalfAngle);
-  ThermalAlignmentConfig grid = on();
-  grid.outline_from_intensity = false;
+  const ThermalAlignmentConfig grid = on();
   EXPECT_EQ(alignThermalToDepthEdges(s.cloud, s.sweep, PoseBuffer(), {&im}, grid).status, "unconstrained");
-  EXPECT_EQ(alignThermalToDepthEdges(s.cloud, s.sweep, PoseBuffer(), {&im}, on()).status, "unconstrained");
-  ThermalAlignmentConfig no_bias = on();
+  EXPECT_EQ(alignThermalToDepthEdges(s.cloud, s.sweep, PoseBuffer(), {&im}, onIntensity()).status, "unconstrained");
+  ThermalAlignmentConfig no_bias = onIntensity();
   no_bias.fit_edge_bias = false;
   const ThermalAlignment a = alignThermalToDepthEdges(s.cloud, s.sweep, PoseBuffer(), {&im}, no_bias);
   ASSERT_EQ(a.status, "applied") << "profiles " << a.profiles << ", sigma " << a.sigma_px;
@@ -463,7 +468,7 @@ TEST(ThermalAlignment, BlendFramesCancelsAnErrorLinearInTime) {
   b.stamp_us = 1'050'000;
   b.frame_id = 8;
   const Scan s = scanWithSpot(p, kHalfAngle);
-  ThermalAlignmentConfig cfg = on();
+  ThermalAlignmentConfig cfg = onIntensity();
   cfg.max_frame_gap_s = 0.06;
   const ThermalAlignment blended = alignThermalToDepthEdges(s.cloud, s.sweep, PoseBuffer(), {&a, &b}, cfg);
   ASSERT_EQ(blended.status, "applied") << blended.profiles << " profiles, sigma " << blended.sigma_px;

@@ -527,6 +527,11 @@ int main(int argc, char** argv) {
     std::vector<std::pair<std::string, Run>> diag_runs;
     diag_runs.emplace_back("diag_thermal_alignment_", run(calib.rig, 0, true, 1));
     diag_runs.emplace_back("diag_exact_calibration_thermal_alignment_", run(truth, offset_us, true, 1));
+    {
+      fu::ThermalAlignmentConfig by_intensity;
+      by_intensity.outline_from_intensity = true;
+      diag_runs.emplace_back("diag_thermal_alignment_intensity_", run(calib.rig, 0, true, 1, -1, false, &by_intensity));
+    }
     // The exact rig with the pan table's true angle (no encoder quantisation): what the encoder's
     // constant error costs; alone, with the ambiguity rule, with the alignment.
     diag_runs.emplace_back("diag_exact_true_pan_", run(truth, offset_us, true, 0, -1, true));
@@ -547,8 +552,8 @@ int main(int argc, char** argv) {
       v.min_step_c = 8;
       vs.emplace_back("step8", v);
       v = {};
-      v.outline_from_intensity = false;
-      vs.emplace_back("grid", v);
+      v.blend_frames = false;
+      vs.emplace_back("nearest", v);
       for (const auto& [name, cfgv] : vs) {
         diag_runs.emplace_back("diag_var_" + name + "_exact_true_pan_", run(truth, offset_us, true, 1, -1, true, &cfgv));
         diag_runs.emplace_back("diag_var_" + name + "_", run(calib.rig, 0, true, 1, -1, false, &cfgv));

@@ -34,7 +34,7 @@
 //     the outline). Iteratively re-weighted least squares (Huber, scale
 //     from the median absolute residual), the profiles re-measured around the corrected
 //     projection each iteration.
-//  With outline_from_intensity (the default where the sweep has intensities), steps 1-3 differ:
+//  With outline_from_intensity (off by default; used where the sweep has intensities), steps 1-3 differ:
 //  see ThermalAlignmentConfig::outline_from_intensity (the outline placed within the edge beam's
 //  spot from its intensity; the fit's dilation replaced by the spot's radius and a constant).
 //  4. Decision: applied only if enough profiles were used, the fit's own 1 sigma of the image
@@ -86,7 +86,9 @@ struct ThermalAlignmentConfig {
   // even offset of the image's edge from the laser's) from the data, since x(f) varies along
   // every side; no dilation tensor, and no need of two opposite sides to tell the shift from
   // the outline's dilation.
-  bool outline_from_intensity = true;
+  // Off by default: on the board experiment's tuning seeds 101 and 104 it was worse than the grid's
+  // outline with blend_frames (docs/fusion.md, board).
+  bool outline_from_intensity = false;
   double min_fraction = 0.08;  // the edge beam's intensity / its inner neighbours' (see above)
   double max_fraction = 0.92;
   double intensity_sigma_px = 0.25;  // a-priori 1 sigma of one such offset (px)
