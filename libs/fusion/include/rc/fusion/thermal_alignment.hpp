@@ -19,7 +19,8 @@
 //     outwards (the true outline lies between the last hit and the first miss).
 //  2. Each edge point is projected into the thermal frame nearest its beam in time (at most
 //     max_frame_gap_s away: one measurement per laser point, so the measurements' errors are
-//     independent). The image edge's normal n (the thermal gradient around the projection,
+//     independent), and with blend_frames into the frames before and after it, the two
+//     measurements time-weighted as the time blend samples the points. The image edge's normal n (the thermal gradient around the projection,
 //     pointing away from the near surface) and a profile of the image along n (+-search_px) give
 //     the sub-pixel position where the profile crosses halfway between its two plateaus. The
 //     profile is used only if its plateaus differ by at least min_step_c and are each flat (the
