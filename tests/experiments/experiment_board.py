@@ -18,7 +18,9 @@ clock offset (`diag_no_clock_offset`). Per-seed JSON and pictures in out/experim
 
 Keys per seed: board_points, excluded, correct, fraction_correct, fraction_excluded,
 fraction_correct_without_motion_compensation, hot_threshold_c, excluded_by, calibration{...},
-thermal_clock_offset_s, diag_pixel_error_*, and diag_exact_calibration_* / diag_no_clock_offset_*.
+thermal_clock_offset_s, diag_pixel_error_*, and diag_exact_calibration_* / diag_no_clock_offset_*;
+diagnostics of steps off as shipped and of the exact rig at the pan's true angle (diag_thermal_alignment*,
+diag_ambiguity_*, diag_exact_true_pan_*) and diag_wrong_breakdown (docs/fusion.md, board).
 Goal on the worst seed: fraction_correct >= 0.99 with fraction_excluded <= 0.10."""
 import argparse
 import json
