@@ -182,6 +182,7 @@ void VictimConfig::validate() const {
   if (!(std::isfinite(min_mean_c) && std::isfinite(max_mean_c) && min_mean_c <= max_mean_c))
     throw InvalidInput("VictimConfig: min_mean_c <= max_mean_c, both finite");
   if (!std::isfinite(max_peak_c)) throw InvalidInput("VictimConfig.max_peak_c must be finite");
+  if (std::isnan(min_hot_c)) throw InvalidInput("VictimConfig.min_hot_c must not be NaN (-inf: no floor)");
   body.validate();
 }
 
@@ -325,7 +326,12 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
       const double x = c->xyz_world[3 * i], y = c->xyz_world[3 * i + 1], z = c->xyz_world[3 * i + 2];
       if (!(x >= x0 && x <= x1 && y >= y0 && y <= y1 && z >= z0 && z <= z1)) continue;
       const bool has_t = (c->flags[i] & FlagTemperature) && std::isfinite(c->temperature_c[i]);
-      g.push_back({Eigen::Vector3d(x, y, z), has_t ? c->temperature_c[i] : NAN, c->hot_threshold_c, c->flags[i]});
+      // The victims' hot rule (VictimConfig::min_hot_c): a point below it is not hot here, and the
+      // cold rule counts from the same threshold.
+      uint8_t f = c->flags[i];
+      if (has_t && c->temperature_c[i] < cfg.min_hot_c) f = uint8_t(f & ~FlagHot);
+      const float thr = std::isfinite(c->hot_threshold_c) ? std::max(c->hot_threshold_c, float(cfg.min_hot_c)) : c->hot_threshold_c;
+      g.push_back({Eigen::Vector3d(x, y, z), has_t ? c->temperature_c[i] : NAN, thr, f});
     }
   if (g.size() < size_t(b.min_floor_points)) return;
   // 2. The floor: a plane z = a x + b y + c through the lowest points (two trimmed fits).
@@ -669,7 +675,8 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
     if (!c) throw InvalidInput("detectVictims: null sweep");
     c->validate();
     for (size_t i = 0; i < c->size(); ++i)
-      if ((c->flags[i] & FlagHot) && (c->flags[i] & FlagTemperature) && std::isfinite(c->temperature_c[i]))
+      if ((c->flags[i] & FlagHot) && (c->flags[i] & FlagTemperature) && std::isfinite(c->temperature_c[i]) &&
+          c->temperature_c[i] >= cfg.min_hot_c)
         pts.push_back({c->xyz_world[3 * i], c->xyz_world[3 * i + 1], c->xyz_world[3 * i + 2], c->temperature_c[i],
                        c->start_us, i < c->thermal_frame_ids.size() ? c->thermal_frame_ids[i] : -1});
   }
@@ -860,7 +867,7 @@ FusedCloud victimEvidence(const FusedCloud& sweep, const VictimConfig& cfg) {
   const int reach = int(std::ceil(margin / m));
   std::unordered_set<uint64_t> hot;
   for (size_t i = 0; i < sweep.size(); ++i)
-    if ((sweep.flags[i] & FlagHot) && (sweep.flags[i] & FlagTemperature))
+    if ((sweep.flags[i] & FlagHot) && (sweep.flags[i] & FlagTemperature) && sweep.temperature_c[i] >= cfg.min_hot_c)
       hot.insert(cellKey(int64_t(std::floor(sweep.xyz_world[3 * i] / m)), int64_t(std::floor(sweep.xyz_world[3 * i + 1] / m))));
   std::unordered_set<uint64_t> near;
   for (uint64_t k : hot) {

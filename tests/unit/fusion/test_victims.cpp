@@ -628,3 +628,43 @@ TEST(Victims, ASmallHotPartOfABodyIsJudgedByTheBody) {
   EXPECT_EQ(rej[0].rule, "min_extent");
   EXPECT_GE(rej[0].v.points, 30);
 }
+
+TEST(Victims, ASweepWhoseThresholdFellBelowTheRoomIsNotARoomOfHotPoints) {
+  // Two sweeps of one lying body (1.7 x 0.5 x 0.22 m, hot 33 degC) in a room at 19.5 degC with a
+  // wall at 20 degC. The second sweep's threshold is a cold-minority split (an open window in
+  // view: 14 degC, HotThresholdMethod::Auto): every floor and wall point of it is FlagHot. With
+  // the victims' hot floor (VictimConfig::min_hot_c, 28) only the body's points are hot in
+  // either sweep: one victim at the body's centre. Without it (-inf) the room is one hot cluster
+  // larger than any body (max_extent) holding the body's hot points: no victim.
+  Builder a, b;
+  b.c.start_us = a.c.start_us + 5'000'000;
+  for (Builder* s : {&a, &b}) {
+    s->floor(0, 6, -1, 3.5, [](double x, double y) { return under(x, y, kLo, kHi); });
+    s->body(kLo, kHi, 2.6);
+    for (double x = 0; x <= 6; x += 0.03)
+      for (double z = 0.0; z <= 2.5; z += 0.03) s->add({x, 3.5, z}, 20.0f);
+  }
+  binarise(b.c, 14.0f);
+  size_t room_hot = 0;
+  for (size_t i = 0; i < b.c.size(); ++i) room_hot += (b.c.flags[i] & FlagHot) && b.c.temperature_c[i] < 28.0f;
+  ASSERT_GT(room_hot, 20000u);  // the floor and the wall
+  std::vector<VictimRejection> rej;
+  const auto v = detectVictims({&a.c, &b.c}, VictimConfig{}, &rej);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_NEAR(v[0].centre_world.x(), 2.85, 0.03);
+  EXPECT_NEAR(v[0].centre_world.y(), 1.25, 0.03);
+  EXPECT_NEAR(v[0].mean_c, 33.0, 1e-3);  // only the body's hot points
+  EXPECT_EQ(v[0].seen_stamps_us.size(), 2u);
+  EXPECT_TRUE(rej.empty());
+  // The evidence of the second sweep is what the first sweep's is (the points near the body).
+  EXPECT_EQ(victimEvidence(b.c).size(), victimEvidence(a.c).size());
+  VictimConfig nofloor;
+  nofloor.min_hot_c = -INFINITY;
+  rej.clear();
+  EXPECT_TRUE(detectVictims({&a.c, &b.c}, nofloor, &rej).empty());
+  ASSERT_EQ(rej.size(), 1u);
+  EXPECT_EQ(rej[0].rule, "max_extent");
+  VictimConfig bad;
+  bad.min_hot_c = NAN;
+  EXPECT_THROW(bad.validate(), InvalidInput);
+}

@@ -42,7 +42,7 @@
 // victim evidence, rc::fusion::victimEvidence) and DIR/map-N.bin (the sheet's points);
 // `--replay DIR --seed N` scores that run again without simulating (the same tracker over the
 // same evidence: identical victims for the same settings; for studies of the victim rules:
-// [--min-mean-c C] [--max-mean-c C] [--max-peak-c C] [--min-points N] [--min-extent M]
+// [--min-mean-c C] [--max-mean-c C] [--max-peak-c C] [--min-hot-c C] [--min-points N] [--min-extent M]
 // [--cluster-radius M] [--body-cold-margin C] [--body-grow M] [--body-top-margin M]
 // [--complete 0|1] [--cold-front 0|1] [--cold-front-footprint 0|1] [--merge-m M] [--evidence-sweeps N]). --rejections adds per true
 // victim the clusters near it the detector dropped and the rule that dropped them. --error-terms adds the position error's
@@ -1062,6 +1062,7 @@ void applyStudyArgs(int argc, char** argv, fu::VictimTrackerConfig& t) {
   d.min_mean_c = num("--min-mean-c", d.min_mean_c);
   d.max_mean_c = num("--max-mean-c", d.max_mean_c);
   d.max_peak_c = num("--max-peak-c", d.max_peak_c);
+  d.min_hot_c = num("--min-hot-c", d.min_hot_c);
   d.min_points = int(num("--min-points", d.min_points));
   d.min_extent_m = num("--min-extent", d.min_extent_m);
   d.cluster_radius_m = num("--cluster-radius", d.cluster_radius_m);
@@ -1094,7 +1095,7 @@ const char* kUsage =
     "  --calibrate-only   fill the work folder's calibration cache and stop\n"
     "  --pipeline 0|1     1 (default): simulate on a second thread ahead of the pipeline (same results)\n"
     "Study options (the shipped victim rules by default): --min-mean-c C --max-mean-c C --max-peak-c C\n"
-    "  --min-points N --min-extent M --cluster-radius M --body-cold-margin C --body-grow M\n"
+    "  --min-hot-c C --min-points N --min-extent M --cluster-radius M --body-cold-margin C --body-grow M\n"
     "  --body-top-margin M --complete 0|1 --cold-front 0|1 --cold-front-footprint 0|1 --merge-m M\n"
     "  --evidence-sweeps N\n"
     "  --error-terms      with --replay: the position error's terms per true victim (docs/victims.md)\n"
@@ -1108,7 +1109,7 @@ int main(int argc, char** argv) {
     rc::cli::checkOptions(argc, argv, kUsage,
                           {"--root", "--out", "--sheet", "--replay", "--seed", "--match-m", "--sample-m", "--frame-step",
                            "--work", "--scene", "--path", "--max-s", "--thermal-samples", "--core-tracker", "--pipeline", "--rig",
-                           "--rig-seed", "--pan", "--min-mean-c", "--max-mean-c", "--max-peak-c", "--min-points",
+                           "--rig-seed", "--pan", "--min-mean-c", "--max-mean-c", "--max-peak-c", "--min-hot-c", "--min-points",
                            "--min-extent", "--cluster-radius", "--body-cold-margin", "--body-grow", "--body-top-margin",
                            "--complete", "--cold-front", "--cold-front-footprint", "--merge-m", "--evidence-sweeps"},
                           {"--calibrate-only", "--error-terms", "--rejections"});

@@ -627,6 +627,15 @@ struct VictimConfig {
   double min_mean_c = 28.0;
   double max_mean_c = 36.0;  // skin 30-35 degC (+1 degC of sensor offset and drift); a 38 degC pet read 36.8, a 40 degC pump 36.9-37.0
   double max_peak_c = 45.0;
+  // A hot point of a victim is at least this warm, whatever its sweep's threshold (degC). A
+  // sweep with a cold minority (an open window at 2-12 degC) gets the cold-minority split
+  // (HotThresholdMethod::Auto), 11-18 degC in the generated buildings' rooms of ~20 degC: 10-25 %
+  // of the sweeps there flagged the floor, walls and furniture hot, and the room-sized cluster
+  // (max_extent) swallowed every body in the 48 sweeps of evidence around it. 28 = the
+  // background rule's lower clamp (HotThresholdConfig::clamp_lo_c): such a sweep's hot points are
+  // the ones any other sweep of the room calls hot. Used by detectVictims and the body's seeds
+  // and cold rule (estimateBody); FlagHot itself (the map) is left as the sweep decided.
+  double min_hot_c = 28.0;
   VictimBodyConfig body;        // body extent from the laser geometry (additive; enabled)
   void validate() const;
 };
