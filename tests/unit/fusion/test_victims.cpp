@@ -490,16 +490,18 @@ TEST(Victims, AColdCoverIsNotGrownIntoTheBody) {
     for (double z = 0.04; z <= chi.z() - 0.02; z += 0.025) b.add({x, clo.y(), z}, 19.5f);
   for (double y = clo.y(); y <= chi.y() + 1e-9; y += 0.025)
     for (double z = 0.04; z <= chi.z() - 0.02; z += 0.025) b.add({chi.x(), y, z}, 19.5f);
-  // With the cold front (a study option) the cover's top goes mostly to the cold side.
+  // With the cold front (the default) the cover's top goes mostly to the cold side.
   VictimConfig on;
-  on.body.cold_front = true;
+  EXPECT_TRUE(on.body.cold_front);
   const auto v = detectVictims(b.c, on);
   ASSERT_EQ(v.size(), 1u);
   EXPECT_LT(std::abs(v[0].centre_world.x() - 2.6), 0.15) << v[0].body_min.x() << " .. " << v[0].body_max.x();
   EXPECT_LT(v[0].body_max.x(), 3.45);
   EXPECT_NEAR(v[0].body_min.x(), 2.0, 0.03);
-  // Without it (the default) the body takes the cover.
-  const auto w = detectVictims(b.c);
+  // Without it the body takes the cover.
+  VictimConfig off;
+  off.body.cold_front = false;
+  const auto w = detectVictims(b.c, off);
   ASSERT_EQ(w.size(), 1u);
   EXPECT_GT(w[0].body_max.x(), 3.65);
   EXPECT_GT(std::abs(w[0].centre_world.x() - 2.6), 0.2);
@@ -668,3 +670,4 @@ TEST(Victims, ASweepWhoseThresholdFellBelowTheRoomIsNotARoomOfHotPoints) {
   bad.min_hot_c = NAN;
   EXPECT_THROW(bad.validate(), InvalidInput);
 }
+

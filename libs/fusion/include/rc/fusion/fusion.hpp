@@ -585,10 +585,9 @@ struct VictimBodyConfig {
   // or furniture over part of a body is not grown into the body through its untempered top (every
   // body surface is warmer than the room: clothes 24+ degC in rooms of ~20). Off: it equally
   // cuts a body whose untempered part touches a cold thing (a crate at its feet) before the
-  // body's own front arrives; on tuning buildings 1001-1004 it lowered every detectable victim's
-  // error (p95 0.446 -> 0.350 m) and changed nothing else, not yet run on the demo's building
-  // (docs/victims.md, "Measured"): a study option for now.
-  bool cold_front = false;
+  // body's own front arrives, which the footprint guard below prevents. On: on tuning buildings
+  // 1001-1004 it lowered every detectable victim's error (docs/victims.md, "Tuning").
+  bool cold_front = true;
   double cold_front_above_background_c = 2.0;
   // The cold front of a cold thing (its cold points linked within grow_radius_m) claims only
   // untempered points inside the thing's footprint (the 2D box of its cold points, widened by
