@@ -618,7 +618,9 @@ struct VictimConfig {
   double cluster_radius_m = 0.12;
   int min_points = 30;          // hot points in the cluster (all sweeps together)
   double min_extent_m = 0.25;   // the box's largest side at least this (a hand or a cup is not a
-                                // victim; the visible part of a person is larger)
+                                // victim; the visible part of a person is larger); a smaller
+                                // cluster counts if its estimated body is at least
+                                // 0.5 x body.model.min_stature_m long (docs/victims.md)
   double max_extent_m = 2.2;    // every side at most this
   double max_height_m = 2.0;    // vertical side at most this
   // Temperature: mean in [min_mean_c, max_mean_c] (skin 33-35 and clothes 30-32 degC, read a
