@@ -600,10 +600,9 @@ struct VictimBodyConfig {
   // or furniture over part of a body is not grown into the body through its untempered top (every
   // body surface is warmer than the room: clothes 24+ degC in rooms of ~20). Off: it equally
   // cuts a body whose untempered part touches a cold thing (a crate at its feet) before the
-  // body's own front arrives; on tuning buildings 1001-1004 it lowered every detectable victim's
-  // error (p95 0.446 -> 0.350 m) and changed nothing else, not yet run on the demo's building
-  // (docs/victims.md, "Measured"): a study option for now.
-  bool cold_front = false;
+  // body's own front arrives, which the footprint guard below prevents. On: on tuning buildings
+  // 1001-1004 it lowered every detectable victim's error (docs/victims.md, "Tuning").
+  bool cold_front = true;
   double cold_front_above_background_c = 2.0;
   // The cold front of a cold thing (its cold points linked within grow_radius_m) claims only
   // untempered points inside the thing's footprint (the 2D box of its cold points, widened by
@@ -634,7 +633,9 @@ struct VictimConfig {
   double cluster_radius_m = 0.12;
   int min_points = 30;          // hot points in the cluster (all sweeps together)
   double min_extent_m = 0.25;   // the box's largest side at least this (a hand or a cup is not a
-                                // victim; the visible part of a person is larger)
+                                // victim; the visible part of a person is larger); a smaller
+                                // cluster counts if its estimated body is at least
+                                // 0.5 x body.model.min_stature_m long (docs/victims.md)
   double max_extent_m = 2.2;    // every side at most this
   double max_height_m = 2.0;    // vertical side at most this
   // Temperature: mean in [min_mean_c, max_mean_c] (skin 33-35 and clothes 30-32 degC, read a
@@ -642,6 +643,15 @@ struct VictimConfig {
   double min_mean_c = 28.0;
   double max_mean_c = 36.0;  // skin 30-35 degC (+1 degC of sensor offset and drift); a 38 degC pet read 36.8, a 40 degC pump 36.9-37.0
   double max_peak_c = 45.0;
+  // A hot point of a victim is at least this warm, whatever its sweep's threshold (degC). A
+  // sweep with a cold minority (an open window at 2-12 degC) gets the cold-minority split
+  // (HotThresholdMethod::Auto), 11-18 degC in the generated buildings' rooms of ~20 degC: 10-25 %
+  // of the sweeps there flagged the floor, walls and furniture hot, and the room-sized cluster
+  // (max_extent) swallowed every body in the 48 sweeps of evidence around it. 28 = the
+  // background rule's lower clamp (HotThresholdConfig::clamp_lo_c): such a sweep's hot points are
+  // the ones any other sweep of the room calls hot. Used by detectVictims and the body's seeds
+  // and cold rule (estimateBody); FlagHot itself (the map) is left as the sweep decided.
+  double min_hot_c = 28.0;
   VictimBodyConfig body;        // body extent from the laser geometry (additive; enabled)
   void validate() const;
 };
