@@ -52,9 +52,15 @@ using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<fl
 
 // A sample's patch in its own half-turn (own) and the other half-turn's patch around it
 // (neighbours); the residual is the distance of their centroids along the pooled normal.
+// The residual of a match is linear in the correction's rotation L and translation t:
+// n . (mean_a R_i (L y_i + t) - mean_b ...) = <L, M> + g . t, with M = mean_a (R_i^T n) y_i^T - mean_b
+// ... and g = mean_a R_i^T n - mean_b ... (n the pooled normal, held), precomputed once per match.
 struct Match {
   int sweep = 0;
-  std::vector<uint32_t> own, neighbours;
+  uint32_t a = 0;  // the sample's beam
+  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+  Vector3d g = Vector3d::Zero();
+  Vector3d gz = Vector3d::Zero();  // the cone's term: mean_a range_i R_i^T n - mean_b ...
   Vector3d normal;
 };
 
@@ -62,6 +68,63 @@ struct Patch {
   Vector3d centroid;
   Eigen::Matrix3d scatter;  // sum of outer products about the centroid
 };
+
+// Each beam's range from a straight line fitted to its scan line's neighbours (beams i - h .. i + h
+// of the same line, in the laser's own plane: a planar surface cuts the scan plane in a line, so
+// the fit is unbiased there, and the range noise is averaged down by about sqrt(2h + 1)); NaN where
+// the neighbourhood is not one straight, continuous piece (an edge, a gap, a curved surface) or the
+// beam grazes the line. h = 0: the measured ranges (NaN where there is no return).
+std::vector<double> smoothedRanges(const std::vector<LaserBeam>& beams, const MountSelfCalibrationOptions& opt) {
+  const size_t n = beams.size();
+  std::vector<double> out(n, NAN);
+  auto valid = [&](size_t i) { return std::isfinite(beams[i].range_m) && beams[i].range_m > 0; };
+  const int h = opt.smoothing_beams;
+  if (h == 0) {
+    for (size_t i = 0; i < n; ++i)
+      if (valid(i)) out[i] = beams[i].range_m;
+    return out;
+  }
+  // Neighbours in one scan line: the next beam's angle one small step on, the table all but still.
+  auto sameLine = [&](size_t i, size_t j) {  // j = i + 1
+    const double db = double(beams[j].beam_rad) - double(beams[i].beam_rad);
+    return db > 0 && db < 0.02 && std::abs(beams[j].joint_rad - beams[i].joint_rad) < 0.01;
+  };
+  std::vector<size_t> line_start(n);
+  for (size_t i = 0; i < n; ++i) line_start[i] = (i > 0 && sameLine(i - 1, i)) ? line_start[i - 1] : i;
+  std::vector<size_t> line_end(n);  // one past the line's last beam
+  for (size_t i = n; i-- > 0;) line_end[i] = (i + 1 < n && line_start[i + 1] == line_start[i]) ? line_end[i + 1] : i + 1;
+  std::vector<Eigen::Vector2d> pts;
+  for (size_t i = 0; i < n; ++i) {
+    if (!valid(i)) continue;
+    if (i < line_start[i] + size_t(h) || i + size_t(h) >= line_end[i]) continue;
+    const double ri = beams[i].range_m;
+    pts.clear();
+    bool ok = true;
+    for (size_t j = i - size_t(h); j <= i + size_t(h) && ok; ++j) {
+      // Continuous: no gap, no jump beyond what a surface at 75 deg incidence gives over the window.
+      if (!valid(j) || std::abs(beams[j].range_m - ri) > 0.05 + 4.0 * ri * std::abs(double(beams[j].beam_rad) - beams[i].beam_rad)) {
+        ok = false;
+        break;
+      }
+      const double r = beams[j].range_m, a = beams[j].beam_rad;
+      pts.emplace_back(r * std::cos(a), r * std::sin(a));
+    }
+    if (!ok) continue;
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();
+    for (const auto& p : pts) c += p;
+    c /= double(pts.size());
+    Eigen::Matrix2d C = Eigen::Matrix2d::Zero();
+    for (const auto& p : pts) C += (p - c) * (p - c).transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(C / double(pts.size()));
+    if (std::sqrt(std::max(0.0, es.eigenvalues()[0])) > opt.smoothing_max_rms_m) continue;  // not straight
+    const Eigen::Vector2d m = es.eigenvectors().col(0);  // the line's normal
+    const Eigen::Vector2d d(std::cos(double(beams[i].beam_rad)), std::sin(double(beams[i].beam_rad)));
+    if (std::abs(m.dot(d)) < 0.26) continue;  // within 75 deg of grazing
+    const double r = m.dot(c) / m.dot(d);
+    if (r > 0) out[i] = r;
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -74,6 +137,7 @@ void MountSelfCalibrationOptions::validate() const {
   if (samples_per_half < 10) bad("samples_per_half", "must be >= 10");
   if (neighbours < 4) bad("neighbours", "must be >= 4");
   if (!(neighbour_radius_rel > 0 && neighbour_radius_rel < 1)) bad("neighbour_radius_rel", "must lie in (0, 1)");
+  if (!(min_patch_radius_m > 0 && min_patch_radius_m < 1)) bad("min_patch_radius_m", "must lie in (0, 1) m");
   if (!(min_separation_rad >= 0 && min_separation_rad < M_PI)) bad("min_separation_rad", "must lie in [0, pi)");
   if (!(max_thickness_m > 0)) bad("max_thickness_m", "must be > 0");
   if (!(min_spread_rel >= 0 && min_spread_rel <= 1)) bad("min_spread_rel", "must lie in [0, 1]");
@@ -82,6 +146,8 @@ void MountSelfCalibrationOptions::validate() const {
   if (max_iterations < 1) bad("max_iterations", "must be >= 1");
   if (!(tolerance > 0)) bad("tolerance", "must be > 0");
   if (min_matches < 4) bad("min_matches", "must be >= 4");
+  if (smoothing_beams < 0 || smoothing_beams > 50) bad("smoothing_beams", "must lie in [0, 50]");
+  if (!(smoothing_max_rms_m > 0)) bad("smoothing_max_rms_m", "must be > 0");
 }
 
 Isometry3d mountCorrection(const Eigen::Vector4d& c, const Vector3d& u, const Vector3d& v) {
@@ -117,8 +183,12 @@ MountSelfCalibrationResult selfCalibrateLaserMount(const std::vector<std::vector
         throw CalibrationError(CalibrationError::Kind::InvalidInput, "selfCalibrateLaserMount: non-finite beam angle");
       qmin = std::min(qmin, b.joint_rad);
       qmax = std::max(qmax, b.joint_rad);
-      if (!(std::isfinite(b.range_m) && b.range_m >= opt.min_range_m && b.range_m <= opt.max_range_m)) continue;
-      const double r = b.range_m;
+    }
+    const std::vector<double> ranges = smoothedRanges(sweeps[s], opt);
+    for (size_t i = 0; i < sweeps[s].size(); ++i) {
+      const LaserBeam& b = sweeps[s][i];
+      const double r = ranges[i];
+      if (!(std::isfinite(r) && r >= opt.min_range_m && r <= opt.max_range_m)) continue;
       prep[s].y.push_back(chain.T_joint_laser * Vector3d(r * std::cos(b.beam_rad), r * std::sin(b.beam_rad), 0));
       prep[s].R.push_back(Eigen::AngleAxisd(b.joint_rad, axis).toRotationMatrix());
       prep[s].q.push_back(b.joint_rad);
@@ -131,7 +201,13 @@ MountSelfCalibrationResult selfCalibrateLaserMount(const std::vector<std::vector
                                  std::to_string((qmax - qmin) * 180 / M_PI) + " deg of the table, not a full turn");
   }
 
-  auto pointAt = [&](const Prepared& p, uint32_t i, const Isometry3d& E) -> Vector3d { return p.R[i] * (E * p.y[i]); };
+  // The beam's point at correction E and beam elevation `cone` (rad: the beams leave the scan plane
+  // by this angle, all alike: the scan plane a flat cone).
+  const Vector3d z_jl = chain.T_joint_laser.linear().col(2);  // the scan plane's normal in the joint frame
+  double cone = 0;
+  auto pointAt = [&](const Prepared& p, uint32_t i, const Isometry3d& E) -> Vector3d {
+    return p.R[i] * (E * (p.y[i] + (cone * p.range[i]) * z_jl));
+  };
   // A planar patch: thin (max_thickness_m) and spread in two directions (not one scan line).
   auto patchOf = [&](const Prepared& p, const std::vector<uint32_t>& ids, const Isometry3d& E, Patch& out) {
     std::vector<Vector3d> pts;
@@ -158,14 +234,19 @@ MountSelfCalibrationResult selfCalibrateLaserMount(const std::vector<std::vector
   out.chain = chain;
   out.u_joint = u;
   out.v_joint = v;
-  Eigen::Vector4d x = Eigen::Vector4d::Zero();
+  const int n_par = opt.estimate_beam_elevation ? 5 : 4;
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(n_par);  // rx, ry, tx, ty [, cone]
   std::vector<Match> matches;
 
   // Matches at correction x: per sweep, per half, a sample against the other half's points.
-  auto findMatches = [&](const Eigen::Vector4d& xc) {
+  auto findMatches = [&](const Eigen::VectorXd& xc) {
     matches.clear();
     std::mt19937_64 rng(opt.seed);  // the same samples every iteration
-    const Isometry3d E = mountCorrection(xc, u, v);
+    const Isometry3d E = mountCorrection(Eigen::Vector4d(xc.head<4>()), u, v);
+    cone = n_par == 5 ? xc[4] : 0.0;
+    std::vector<std::pair<uint32_t, float>> found;
+    std::vector<std::pair<double, uint32_t>> cand;
+    std::vector<uint32_t> own, other;
     for (size_t s = 0; s < prep.size(); ++s) {
       const Prepared& p = prep[s];
       Cloud halves[2];
@@ -180,80 +261,90 @@ MountSelfCalibrationResult selfCalibrateLaserMount(const std::vector<std::vector
                        Tree(3, halves[1], nanoflann::KDTreeSingleIndexAdaptorParams(16))};
       trees[0].buildIndex();
       trees[1].buildIndex();
-      const size_t kq = size_t(4 * opt.neighbours);
-      std::vector<std::pair<double, uint32_t>> cand;
-      std::vector<uint32_t> idx(kq);
-      std::vector<float> d2(kq);
+      const size_t min_points = size_t(opt.neighbours);
       for (int h = 0; h < 2; ++h) {
         const Cloud& mine = halves[h];
-        const Cloud& other = halves[1 - h];
+        const Cloud& theirs = halves[1 - h];
         const size_t n = mine.index.size();
         const size_t want = std::min(n, size_t(opt.samples_per_half));
         std::uniform_int_distribution<size_t> pick(0, n - 1);
         for (size_t k = 0; k < want; ++k) {
           const size_t j = want == n ? k : pick(rng);
           const uint32_t a = mine.index[j];
-          const double radius = std::max(0.04, opt.neighbour_radius_rel * p.range[a]);
-          Match m;
-          m.sweep = int(s);
-          // The sample's own patch (its half-turn): its centroid is the query, with the range noise
-          // averaged down (a noisy single point would pick neighbours on its own side of the plane).
-          size_t got = trees[h].knnSearch(&mine.xyz[3 * j], size_t(opt.neighbours), idx.data(), d2.data());
-          for (size_t t = 0; t < got; ++t) {
-            if (d2[t] > radius * radius) break;
-            m.own.push_back(mine.index[idx[t]]);
-          }
-          if (int(m.own.size()) < std::max(4, opt.neighbours / 2)) continue;
+          // A patch is every point of the half-turn within the radius, not the k nearest: where
+          // the beams are dense (the floor at 1 m) the k nearest span a centimetre, about the range
+          // noise, and their normal is noise (biased by it across the beams: such matches held the
+          // correction near its start).
+          const double radius = std::max(opt.min_patch_radius_m, opt.neighbour_radius_rel * p.range[a]);
+          found.clear();
+          trees[h].radiusSearch(&mine.xyz[3 * j], float(radius * radius), found, nanoflann::SearchParams(32, 0, false));
+          if (found.size() < min_points) continue;
+          own.clear();
+          for (const auto& f : found) own.push_back(mine.index[f.first]);
           Patch pa;
-          if (!patchOf(p, m.own, E, pa)) continue;
+          if (!patchOf(p, own, E, pa)) continue;
           const float qa[3] = {float(pa.centroid.x()), float(pa.centroid.y()), float(pa.centroid.z())};
-          // The other half-turn's points nearest to it ACROSS the patch's normal: ranked by 3D
-          // distance, the neighbours would lean towards the query's side of the plane and pull
-          // every correction back towards the current one.
+          // The other half-turn's points near it ACROSS the patch's normal (not in 3D: that would
+          // lean towards the query's side of the plane and pull every correction back towards the
+          // current one), seen from a table angle at least min_separation_rad away.
           const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> esa(pa.scatter);
           const Vector3d na = esa.eigenvectors().col(0);
-          got = trees[1 - h].knnSearch(qa, kq, idx.data(), d2.data());
-          cand.clear();
-          for (size_t t = 0; t < got; ++t) {
-            if (d2[t] > 4 * radius * radius) break;
-            const uint32_t b = other.index[idx[t]];
+          const double band = 3 * opt.max_thickness_m;
+          found.clear();
+          trees[1 - h].radiusSearch(qa, float(radius * radius + band * band), found, nanoflann::SearchParams(32, 0, false));
+          other.clear();
+          double best = INFINITY;
+          uint32_t b0 = 0;
+          for (const auto& f : found) {
+            const uint32_t b = theirs.index[f.first];
             if (std::abs(wrapPi(p.q[b] - p.q[a])) < opt.min_separation_rad) continue;
             const Vector3d d = pointAt(p, b, E) - pa.centroid;
             const double off = na.dot(d);
-            if (std::abs(off) > 3 * opt.max_thickness_m) continue;
+            if (std::abs(off) > band) continue;
             const double tang2 = d.squaredNorm() - off * off;
             if (tang2 > radius * radius) continue;
-            cand.emplace_back(tang2, b);
+            other.push_back(b);
+            if (tang2 < best) best = tang2, b0 = b;
           }
-          std::sort(cand.begin(), cand.end());
-          for (size_t t = 0; t < cand.size() && int(m.neighbours.size()) < opt.neighbours; ++t)
-            m.neighbours.push_back(cand[t].second);
-          if (int(m.neighbours.size()) < std::max(4, opt.neighbours / 2)) continue;
+          if (other.size() < min_points) continue;
           Patch pb;
-          if (!patchOf(p, m.neighbours, E, pb)) continue;
+          if (!patchOf(p, other, E, pb)) continue;
           const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(Eigen::Matrix3d(pa.scatter + pb.scatter));
+          Match m;
+          m.sweep = int(s);
+          m.a = a;
           m.normal = es.eigenvectors().col(0);
           // Grazing views bias the match (the range noise, along the beam, smears the patch
           // along the surface): both beams within acos(min_incidence_cos) of the normal.
           const Vector3d ba = (pointAt(p, a, E) - p.R[a] * E.translation() - p.R[a] * (E.linear() * t_jl)).normalized();
-          const uint32_t b0 = m.neighbours.front();
           const Vector3d bb = (pointAt(p, b0, E) - p.R[b0] * E.translation() - p.R[b0] * (E.linear() * t_jl)).normalized();
           if (std::abs(ba.dot(m.normal)) < opt.min_incidence_cos || std::abs(bb.dot(m.normal)) < opt.min_incidence_cos) continue;
+          for (uint32_t i : own) {
+            const Vector3d rn = p.R[i].transpose() * m.normal;
+            m.M += rn * p.y[i].transpose() / double(own.size());
+            m.g += rn / double(own.size());
+            m.gz += rn * (p.range[i] / double(own.size()));
+          }
+          for (uint32_t i : other) {
+            const Vector3d rn = p.R[i].transpose() * m.normal;
+            m.M -= rn * p.y[i].transpose() / double(other.size());
+            m.g -= rn / double(other.size());
+            m.gz -= rn * (p.range[i] / double(other.size()));
+          }
           matches.push_back(std::move(m));
         }
       }
     }
   };
   auto residuals = [&](const Eigen::VectorXd& xv, Eigen::VectorXd& r) {
-    const Isometry3d E = mountCorrection(Eigen::Vector4d(xv), u, v);
+    const Isometry3d E = mountCorrection(Eigen::Vector4d(xv.head<4>()), u, v);
+    const Eigen::Matrix3d L = E.linear();
+    const Vector3d t = E.translation();
+    const Vector3d Lz = L * z_jl * (n_par == 5 ? xv[4] : 0.0);
     r.resize(Eigen::Index(matches.size()));
     for (size_t i = 0; i < matches.size(); ++i) {
       const Match& m = matches[i];
-      const Prepared& p = prep[size_t(m.sweep)];
-      Vector3d ca = Vector3d::Zero(), cb = Vector3d::Zero();
-      for (uint32_t b : m.own) ca += pointAt(p, b, E);
-      for (uint32_t b : m.neighbours) cb += pointAt(p, b, E);
-      r[Eigen::Index(i)] = m.normal.dot(ca / double(m.own.size()) - cb / double(m.neighbours.size()));
+      r[Eigen::Index(i)] = (L.array() * m.M.array()).sum() + m.g.dot(t) + m.gz.dot(Lz);
     }
   };
   auto inlierRms = [&](const Eigen::VectorXd& r) {
@@ -274,36 +365,42 @@ MountSelfCalibrationResult selfCalibrateLaserMount(const std::vector<std::vector
                              "selfCalibrateLaserMount: " + std::to_string(matches.size()) +
                                  " planar matches between the half-turns (need " + std::to_string(opt.min_matches) + ")");
     if (it == 0) {
-      residuals(Eigen::VectorXd(x), r);
+      residuals(x, r);
       out.rms_before_m = inlierRms(r);
     }
-    const Eigen::VectorXd step = Eigen::VectorXd::Constant(4, 1e-5);
-    const auto lm = detail::levenbergMarquardt(residuals, Eigen::VectorXd(x), step, opt.huber_m, 30);
-    const Eigen::Vector4d dx = Eigen::Vector4d(lm.x) - x;
+    const Eigen::VectorXd step = Eigen::VectorXd::Constant(n_par, 1e-5);
+    const auto lm = detail::levenbergMarquardt(residuals, x, step, opt.huber_m, 30);
+    const Eigen::VectorXd dx = lm.x - x;
     x = lm.x;
     JtJ = lm.JtJ;
     if (dx.norm() < opt.tolerance) break;
   }
-  residuals(Eigen::VectorXd(x), r);
+  residuals(x, r);
   out.rms_after_m = inlierRms(r);
   out.matches = int(matches.size());
   // Observability: the four directions must all be constrained (a lone plane leaves some free).
   // The parameters are scaled to metres at the matches' typical range so that the eigenvalues compare.
   double mean_range = 0;
-  for (const auto& m : matches) mean_range += prep[size_t(m.sweep)].range[m.own.front()];
+  for (const auto& m : matches) mean_range += prep[size_t(m.sweep)].range[m.a];
   mean_range /= double(std::max<size_t>(1, matches.size()));
-  Eigen::Vector4d scale(1 / mean_range, 1 / mean_range, 1, 1);
-  const Eigen::Matrix4d Js = scale.asDiagonal() * Eigen::Matrix4d(JtJ) * scale.asDiagonal();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(Js);
-  if (!(es.eigenvalues()[0] > 1e-6 * es.eigenvalues()[3]))
+  Eigen::VectorXd scale = Eigen::VectorXd::Ones(n_par);  // rotations (and the cone) in metres at that range
+  scale[0] = scale[1] = 1 / mean_range;
+  if (n_par == 5) scale[4] = 1 / mean_range;
+  const Eigen::MatrixXd Js = scale.asDiagonal() * JtJ * scale.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Js);
+  if (!(es.eigenvalues()[0] > 1e-6 * es.eigenvalues()[n_par - 1]))
     throw CalibrationError(CalibrationError::Kind::Degenerate,
                            "selfCalibrateLaserMount: the scene does not constrain the mount (JtJ eigenvalue ratio " +
-                               std::to_string(es.eigenvalues()[0] / es.eigenvalues()[3]) + ")");
+                               std::to_string(es.eigenvalues()[0] / es.eigenvalues()[n_par - 1]) + ")");
   const double s2 = std::pow(out.rms_after_m, 2);
-  const Eigen::Matrix4d cov = Eigen::Matrix4d(JtJ).inverse() * s2;
+  const Eigen::MatrixXd cov = JtJ.inverse() * s2;
   for (int i = 0; i < 4; ++i) out.sigma[i] = std::sqrt(std::max(0.0, cov(i, i)));
-  out.correction = x;
-  out.chain.T_joint_laser = mountCorrection(x, u, v) * chain.T_joint_laser;
+  out.correction = x.head<4>();
+  if (n_par == 5) {
+    out.beam_elevation_rad = x[4];
+    out.beam_elevation_sigma_rad = std::sqrt(std::max(0.0, cov(4, 4)));
+  }
+  out.chain.T_joint_laser = mountCorrection(out.correction, u, v) * chain.T_joint_laser;
   return out;
 }
 

@@ -42,7 +42,7 @@ struct Room {
 
 // One full turn (plus a little) of the table, `lines` lines of `beams` beams over 270 deg.
 std::vector<cal::LaserBeam> sweep(const Room& room, const KinematicChain& truth, int lines, int beams, double noise_m,
-                                  std::uint64_t seed, bool floor_only = false) {
+                                  std::uint64_t seed, bool floor_only = false, double cone_rad = 0) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n(0, noise_m);
   std::vector<cal::LaserBeam> out;
@@ -51,7 +51,7 @@ std::vector<cal::LaserBeam> sweep(const Room& room, const KinematicChain& truth,
     for (int b = 0; b < beams; ++b) {
       const double th = -135 * kDeg + 270 * kDeg * b / (beams - 1);
       const Isometry3d T = room.T_room_head * truth.T_head_laser(q);
-      const Vector3d d = T.linear() * Vector3d(std::cos(th), std::sin(th), 0);
+      const Vector3d d = T.linear() * Vector3d(std::cos(th), std::sin(th), std::tan(cone_rad)).normalized();
       const Vector3d o = T.translation();
       double r;
       if (floor_only) {
@@ -67,6 +67,40 @@ std::vector<cal::LaserBeam> sweep(const Room& room, const KinematicChain& truth,
     }
   }
   // Wrap-around: the last line reaches the first's angle plus a full turn.
+  return out;
+}
+
+// The calibration yard (etc/scenes/calib-board.scene): open ground, one wall `wall_m` ahead of
+// the head (facing it; the head 0.6 m above the ground), nothing else; no return from the sky.
+// The table turns as in sweep(); the head's heading about z is `yaw`.
+std::vector<cal::LaserBeam> yardSweep(const KinematicChain& truth, double yaw, double wall_m, int lines, int beams,
+                                      double noise_m, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n(0, noise_m);
+  Isometry3d T_yard_head = Isometry3d::Identity();
+  T_yard_head.translation() = Vector3d(0, 0, 0.6);
+  T_yard_head.linear() = Eigen::AngleAxisd(yaw, Vector3d::UnitZ()).toRotationMatrix();
+  std::vector<cal::LaserBeam> out;
+  for (int l = 0; l < lines; ++l) {
+    const double q = 2 * M_PI * (l + 0.5) / lines - M_PI + 0.01;
+    const Isometry3d T = T_yard_head * truth.T_head_laser(q);
+    for (int b = 0; b < beams; ++b) {
+      const double th = -135 * kDeg + 270 * kDeg * b / (beams - 1);
+      const Vector3d d = T.linear() * Vector3d(std::cos(th), std::sin(th), 0);
+      const Vector3d o = T.translation();
+      double r = INFINITY;
+      if (d.z() < -1e-9) r = std::min(r, -o.z() / d.z());                         // the ground
+      if (d.x() > 1e-9) {                                                          // the wall, 4 m tall
+        const double t = (wall_m - o.x()) / d.x();
+        if ((o + t * d).z() < 4.0) r = std::min(r, t);
+      }
+      cal::LaserBeam beam;
+      beam.beam_rad = float(th);
+      beam.joint_rad = q;
+      beam.range_m = std::isfinite(r) && r < 30 ? float(r + n(rng)) : 0.0f;
+      out.push_back(beam);
+    }
+  }
   return out;
 }
 
@@ -116,6 +150,39 @@ TEST_F(LaserMount, RecoversTheSweepsShapeFromItsTwoHalfTurns) {
   EXPECT_LT(res.rms_after_m, 0.005);
   for (int i = 0; i < 4; ++i) EXPECT_LT(res.sigma[i], 2e-4) << i;
   EXPECT_GE(res.iterations, 2);
+}
+
+TEST_F(LaserMount, AnOpenYardWithOneWallAsTheExperimentsCalibrateIn) {
+  // The experiments' calibration yard: the ground (dense beams near the rig, grazing beyond 1.2 m)
+  // and one wall 7 m away, at three headings. With patches of the 16 nearest points, the floor's
+  // patches at 1 m spanned about a centimetre, as much as the range noise: their normals were
+  // noise and held the correction near its start: that estimator left 3.9 mm RMS of shape error
+  // after its 10 iterations (18.7 mm before). Patches over a fixed radius and the scan line's
+  // smoothing: 0.9 mm in 3 iterations (measured; 0.5 deg lines and beams, half the experiments'
+  // density, which take 0.3 mm). The rays here are ideal (no cone): the cone is not estimated, as it
+  // is weakly held by so sparse a yard (1.8 mm with it).
+  std::vector<std::vector<cal::LaserBeam>> turns;
+  for (int k = 0; k < 3; ++k) turns.push_back(yardSweep(truth, 0.3 + 2 * M_PI * k / 3, 7.0, 720, 541, 0.010, 11 + k));
+  cal::MountSelfCalibrationOptions o;
+  o.estimate_beam_elevation = false;
+  const auto res = cal::selfCalibrateLaserMount(turns, nominal, o);
+  const double before = shapeError(nominal, truth);
+  const double after = shapeError(res.chain, truth);
+  EXPECT_LT(after, 1.5e-3) << "before " << before << " m";
+  EXPECT_LT(res.rms_after_m, 0.6 * res.rms_before_m);
+  EXPECT_LE(res.iterations, 6);
+}
+
+TEST_F(LaserMount, BeamsOffTheScanPlaneAreAConeNotAMountError) {
+  // Every beam 0.3 mrad out of the scan plane (a flat cone, as a spot's centre off the mirror's
+  // plane gives: the simulated UTM-30LX's 7 sub-rays have their centroid 0.22 mrad off). No chain
+  // holds a cone; estimated beside the mount, it does not bend the mount's estimate.
+  const double cone = 0.3e-3;
+  const auto beams = sweep(room, truth, 720, 541, 0.010, 7, false, cone);
+  const auto res = cal::selfCalibrateLaserMount(beams, nominal);
+  EXPECT_NEAR(res.beam_elevation_rad, cone, 0.05e-3);
+  EXPECT_GT(res.beam_elevation_sigma_rad, 0.0);
+  EXPECT_LT(shapeError(res.chain, truth), 1.0e-3);
 }
 
 TEST_F(LaserMount, ANominalRigNeedsNoCorrection) {

@@ -169,6 +169,26 @@ void SimCalibrationConfig::validate() const {
   if (laser_mount && mount_lines < 360) throw std::invalid_argument("SimCalibrationConfig.mount_lines must be >= 360");
 }
 
+rc::calibration::MountSelfCalibrationResult selfCalibrateSimulatedLaserMount(
+    const SimRig& nominal, const RigTruth& truth_all, std::uint64_t seed, const SimCalibrationConfig& cfg,
+    std::shared_ptr<const rc::sim::Scene> scene, const rc::calibration::MountSelfCalibrationOptions& options) {
+  if (nominal.kind != "rotating") throw std::invalid_argument("selfCalibrateSimulatedLaserMount: the rig does not rotate");
+  if (!scene) scene = std::make_shared<const rc::sim::Scene>(rc::sim::Scene::load(cfg.scene_file));
+  rc::sim::LaserModel mlm;
+  mlm.seed = seed * 1000 + 77 + 500;
+  rc::sim::SimulatedLaser laser(scene, mlm);
+  std::vector<std::vector<cal::LaserBeam>> turns;
+  for (int k = 0; k < cfg.mount_sweeps; ++k) {
+    const double yaw = 2 * M_PI * k / cfg.mount_sweeps + 0.3;
+    Isometry3d T_world_robot = Isometry3d::Identity();
+    T_world_robot.linear() = rc::geometry::Rz(yaw);
+    T_world_robot.translation() = Vector3d(-1.5 - 0.5 * k, 0.8 * (k - 1), 0);
+    turns.push_back(fullTurn(laser, truth_all.rig, nominal, T_world_robot, cfg.mount_lines,
+                             std::int64_t(seed) * 1000000000 + std::int64_t(k) * 100000000));
+  }
+  return cal::selfCalibrateLaserMount(turns, nominal.chain, options);
+}
+
 SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& truth_all, std::uint64_t seed,
                                      const SimCalibrationConfig& cfg) {
   cfg.validate();
@@ -194,19 +214,7 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
   // 0. The laser's mount on its rotating table, from the laser's own full turns (the robot parked
   // in the yard at mount_sweeps headings): everything after computes the laser's points with it.
   if (cfg.laser_mount && nominal.kind == "rotating") {
-    rc::sim::LaserModel mlm = lm;
-    mlm.seed = lm.seed + 500;
-    rc::sim::SimulatedLaser laser(scene, mlm);
-    std::vector<std::vector<cal::LaserBeam>> turns;
-    for (int k = 0; k < cfg.mount_sweeps; ++k) {
-      const double yaw = 2 * M_PI * k / cfg.mount_sweeps + 0.3;
-      Isometry3d T_world_robot = Isometry3d::Identity();
-      T_world_robot.linear() = rc::geometry::Rz(yaw);
-      T_world_robot.translation() = Vector3d(-1.5 - 0.5 * k, 0.8 * (k - 1), 0);
-      turns.push_back(fullTurn(laser, truth, nominal, T_world_robot, cfg.mount_lines,
-                               std::int64_t(seed) * 1000000000 + std::int64_t(k) * 100000000));
-    }
-    const auto mount = cal::selfCalibrateLaserMount(turns, nominal.chain);
+    const auto mount = selfCalibrateSimulatedLaserMount(nominal, truth_all, seed, cfg, scene, {});
     out.rig.chain = mount.chain;
     out.laser_mount_correction = mount.correction;
     out.laser_mount_sigma = mount.sigma;

@@ -36,13 +36,19 @@
 // assembly errors stay in the estimate, and the pan calibration absorbs what it can of the base's).
 #include "sim_rig.hpp"
 
+#include <rc/calibration/laser_mount.hpp>
 #include <rc/io/json.hpp>
 
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
+
+namespace rc::sim {
+class Scene;
+}
 
 namespace rc::experiments {
 
@@ -113,6 +119,13 @@ struct SimCalibration {
   double pan_rms_px = 0;                                   // calibratePan's fit (its start)
   double pan_joint_rms_px = 0, pan_joint_rms_plane_m = 0;  // the joint refinement's
 };
+
+// Step 0 alone (rotating rigs): the parked full turns in the yard and the laser mount's
+// self-calibration from them (`scene`: the yard, loaded from cfg.scene_file when null).
+rc::calibration::MountSelfCalibrationResult selfCalibrateSimulatedLaserMount(
+    const SimRig& nominal, const RigTruth& truth, std::uint64_t seed, const SimCalibrationConfig& cfg,
+    std::shared_ptr<const rc::sim::Scene> scene = nullptr,
+    const rc::calibration::MountSelfCalibrationOptions& options = {});
 
 // Throws std::runtime_error (rc::calibration::CalibrationError among them) when a step finds too
 // few boards. Deterministic for (truth, seed, cfg).
