@@ -3,6 +3,7 @@
 
 #include "pipeline_detail.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <ctime>
 
@@ -101,9 +102,18 @@ FusedCloud fuseSweep(const FuseFunction& fuse, const ThermalAgainFunction& again
       std::move(sweep), poses, tp, cfg, hot);
 }
 
+namespace {
+double assemblyMargin(const StreamFusionConfig& c) {
+  return c.assemble_fallback_frames && c.chunk.chunk_s > 0
+             ? std::max(c.fusion.image_time_margin_s, c.chunk.thermal_fallback_margin_s)
+             : c.fusion.image_time_margin_s;
+}
+}  // namespace
+
 StreamFusion::StreamFusion(LaserRig rig, StreamFusionConfig cfg)
     : cfg_((cfg.validate(), std::move(cfg))),
-      assembler_(cfg_.assembly, cfg_.fusion.image_time_margin_s, [this](const std::string& e) { status_.last_error = e; }),
+      // StreamFusionConfig::assemble_fallback_frames (fuseChunked widens the fuser's margin the same way).
+      assembler_(cfg_.assembly, assemblyMargin(cfg_), [this](const std::string& e) { status_.last_error = e; }),
       tracker_(cfg_.victims) {
   status_.hot_threshold_c = cfg_.fusion.hot_threshold_c;
   setLaserRig(rig);

@@ -39,6 +39,11 @@ struct StreamFusionConfig {
   // The time blend's ambiguity rule (thermal_time_blend.hpp, TimeBlendConfig::ambiguity_sigma_px):
   // px of registration uncertainty within which a sample's class is not trusted. 0 = off.
   double thermal_ambiguity_sigma_px = 0.0;
+  // The frames a sweep is assembled with: false = within fusion.image_time_margin_s (0.5 s) of
+  // it; true = within chunk.thermal_fallback_margin_s (2.5 s) where chunked fusion runs the
+  // thermal fallback, so that the fallback reaches as far past a sweep's end as inside it (a sweep
+  // then waits for the streams to pass its end + 2.5 s). Off as shipped (docs/thermal-coverage.md).
+  bool assemble_fallback_frames = false;
   size_t sweep_history = 8;  // fused sweeps kept for sweep()
   SweepAssemblyConfig assembly;
   VictimTrackerConfig victims;
