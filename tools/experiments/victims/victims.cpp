@@ -962,6 +962,12 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
   return ev;
 }
 
+// Text with a dark outline, readable on its own ring or box and on any part of the map.
+void outlinedText(cv::Mat& img, const std::string& text, cv::Point at, double scale, const cv::Scalar& col) {
+  cv::putText(img, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(0, 0, 0), 4, cv::LINE_AA);
+  cv::putText(img, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, col, 1, cv::LINE_AA);
+}
+
 // The picture sheet: a top view of the map (z < 1.8 m; points x y z t, map frame) by temperature,
 // the true victims (green: detectable, grey: not; the cross at the visible body's centre, the box
 // the full body), the reported ones (yellow ring and box, "V<id>"; red when false), and a zoom on
@@ -998,8 +1004,8 @@ void drawSheet(const std::string& png, const std::string& title, const std::vect
     const cv::Scalar col = t.detectable() ? cv::Scalar(60, 230, 60) : cv::Scalar(170, 170, 170);
     cv::rectangle(top, px(t.full_min.x(), t.full_min.y()), px(t.full_max.x(), t.full_max.y()), col, 1);
     cv::drawMarker(top, px(t.visible_centre.x(), t.visible_centre.y()), col, cv::MARKER_CROSS, 18, 2);
-    cv::putText(top, t.name + (t.detectable() ? "" : " (not detectable)"), px(t.full_max.x() + 0.1, t.full_max.y() + 0.1),
-                cv::FONT_HERSHEY_SIMPLEX, 0.5, col, 1);
+    outlinedText(top, t.name + (t.detectable() ? "" : " (not detectable)"), px(t.full_max.x() + 0.1, t.full_max.y() + 0.1),
+                 0.5, col);
   }
   for (const auto& f : ev.found) {
     const cv::Scalar col = f.match >= 0 ? cv::Scalar(0, 220, 255) : cv::Scalar(40, 40, 255);
@@ -1007,7 +1013,7 @@ void drawSheet(const std::string& png, const std::string& title, const std::vect
     cv::rectangle(top, px(f.min_map.x(), f.min_map.y()), px(f.max_map.x(), f.max_map.y()), col, 1);
     char txt[80];
     std::snprintf(txt, sizeof txt, "V%d %.1fC %.2f%s", f.v.id, f.v.peak_c, f.v.confidence.value, f.match >= 0 ? "" : " FALSE");
-    cv::putText(top, txt, px(f.centre_map.x() + 0.5, f.centre_map.y() - 0.3), cv::FONT_HERSHEY_SIMPLEX, 0.5, col, 1);
+    outlinedText(top, txt, px(f.centre_map.x() + 0.5, f.centre_map.y() - 0.3), 0.5, col);
   }
   std::vector<cv::Mat> zooms;
   for (size_t i = 0; i < truth.size(); ++i) {
@@ -1018,15 +1024,21 @@ void drawSheet(const std::string& png, const std::string& title, const std::vect
     if (r.area() <= 0) continue;
     cv::Mat z;
     cv::resize(top(r), z, cv::Size(), 2, 2, cv::INTER_NEAREST);
-    char txt[200];
+    // The caption in two lines on a dark band, so it fits the crop and reads on any background.
+    char line1[120], line2[120];
     const auto& t = truth[i];
-    if (std::isfinite(t.length_m) && std::isfinite(t.covered))
-      std::snprintf(txt, sizeof txt, "%s %s %.2fm %s %.0f%% seen %.0f%%%s", t.name.c_str(), t.posture.c_str(), t.length_m,
-                    t.cover_kind.c_str(), 100 * t.covered, 100 * t.seen_share, ev.truth_match[i] >= 0 ? "" : " MISSED");
-    else  // a given scene's victim: no generator facts (length, cover)
-      std::snprintf(txt, sizeof txt, "%s %s seen %.0f%%%s", t.name.c_str(), t.posture.c_str(), 100 * t.seen_share,
+    if (std::isfinite(t.length_m) && std::isfinite(t.covered)) {
+      std::snprintf(line1, sizeof line1, "%s %s %.2fm%s", t.name.c_str(), t.posture.c_str(), t.length_m,
                     ev.truth_match[i] >= 0 ? "" : " MISSED");
-    cv::putText(z, txt, cv::Point(6, 18), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1);
+      std::snprintf(line2, sizeof line2, "%s %.0f%%, seen %.0f%%", t.cover_kind.c_str(), 100 * t.covered, 100 * t.seen_share);
+    } else {  // a given scene's victim: no generator facts (length, cover)
+      std::snprintf(line1, sizeof line1, "%s %s%s", t.name.c_str(), t.posture.c_str(), ev.truth_match[i] >= 0 ? "" : " MISSED");
+      std::snprintf(line2, sizeof line2, "seen %.0f%%", 100 * t.seen_share);
+    }
+    cv::Mat band = z(cv::Rect(0, 0, z.cols, std::min(z.rows, 40)));
+    band *= 0.35;
+    cv::putText(z, line1, cv::Point(6, 16), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 1);
+    cv::putText(z, line2, cv::Point(6, 34), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 1);
     zooms.push_back(z);
   }
   const int head_h = 30;
