@@ -12,6 +12,7 @@
 #include <rc/calibration/camera_yaml.hpp>
 #include <rc/calibration/intrinsics.hpp>
 #include <rc/calibration/pan_bundle.hpp>
+#include <rc/calibration/placement_rig.hpp>
 #include <rc/geometry/pose.hpp>
 #include <rc/geometry/rig.hpp>
 
@@ -96,43 +97,14 @@ std::string fmtPose(const Isometry3d& T) {
   return b;
 }
 
-// The key a properties line sets ("" for comments and blank lines).
-std::string keyOf(const std::string& line) {
-  size_t i = 0;
-  while (i < line.size() && std::isspace(static_cast<unsigned char>(line[i]))) ++i;
-  if (i == line.size() || line[i] == '#') return "";
-  const size_t eq = line.find('=', i);
-  if (eq == std::string::npos) return "";
-  size_t e = eq;
-  while (e > i && std::isspace(static_cast<unsigned char>(line[e - 1]))) --e;
-  return line.substr(i, e - i);
-}
-
-// in_path's lines with `values` set (in place, the first occurrence; appended where absent) and
-// `comment` lines at the top.
+// The rig file with `values` set (rc::calibration::rewriteRigKeys); an unreadable rig is bad input.
 void writeRig(const std::string& in_path, const std::string& out_path,
               const std::vector<std::pair<std::string, std::string>>& values, const std::vector<std::string>& comment) {
-  std::ifstream in(in_path);
-  if (!in) throw InputError("cannot read rig file '" + in_path + "'");
-  std::ostringstream out;
-  for (const auto& l : comment) out << "# " << l << "\n";
-  std::vector<bool> written(values.size(), false);
-  for (std::string line; std::getline(in, line);) {
-    const std::string k = keyOf(line);
-    bool replaced = false;
-    for (size_t i = 0; i < values.size(); ++i)
-      if (k == values[i].first) {
-        if (!written[i]) out << k << "=" << values[i].second << "\n";
-        written[i] = true;
-        replaced = true;
-      }
-    if (!replaced) out << line << "\n";
+  try {
+    rc::calibration::rewriteRigKeys(in_path, out_path, values, comment);
+  } catch (const rc::geometry::RigError&) {
+    throw InputError("cannot read rig file '" + in_path + "'");
   }
-  for (size_t i = 0; i < values.size(); ++i)
-    if (!written[i]) out << values[i].first << "=" << values[i].second << "\n";
-  const std::string text = out.str();
-  std::ofstream f(out_path, std::ios::trunc);
-  if (!(f << text) || !f.flush()) throw std::runtime_error("cannot write rig file '" + out_path + "'");
 }
 
 int run(int argc, char** argv) {

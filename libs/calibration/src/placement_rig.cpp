@@ -115,18 +115,8 @@ std::string keyOf(const std::string& line) {
 
 }  // namespace
 
-RigCorrection correctRigFile(const std::string& in_path, const std::string& out_path, const Eigen::Isometry3d& X,
-                             const std::vector<std::string>& comment) {
-  auto keys = rc::geometry::PropertiesFile::load(in_path);
-  RigCorrection c;
-  c.before.T_robot_head = rc::geometry::readRig(keys).T_robot_head;
-  c.before.T_robot_rgb = rc::geometry::readCameraMount(keys).T_robot_body;
-  c.before.T_robot_pan = rc::geometry::readThermalMount(keys).T_robot_pan;
-  c.after = placeMounts(c.before, X.inverse());
-  const std::vector<std::pair<std::string, std::string>> values = {
-      {"Rig.RobotFromHead", poseText(c.after.T_robot_head)},
-      {"Rig.Camera.RobotFromCamera", poseText(c.after.T_robot_rgb)},
-      {"Rig.Thermal.RobotFromPan", poseText(c.after.T_robot_pan)}};
+void rewriteRigKeys(const std::string& in_path, const std::string& out_path,
+                    const std::vector<std::pair<std::string, std::string>>& values, const std::vector<std::string>& comment) {
   std::ifstream in(in_path);
   if (!in) throw rc::geometry::RigError("cannot read rig file '" + in_path + "'");
   std::ostringstream out;
@@ -149,6 +139,21 @@ RigCorrection correctRigFile(const std::string& in_path, const std::string& out_
   const std::string text = out.str();
   std::ofstream f(out_path, std::ios::trunc);
   if (!(f << text) || !f.flush()) throw std::runtime_error("cannot write rig file '" + out_path + "'");
+}
+
+RigCorrection correctRigFile(const std::string& in_path, const std::string& out_path, const Eigen::Isometry3d& X,
+                             const std::vector<std::string>& comment) {
+  auto keys = rc::geometry::PropertiesFile::load(in_path);
+  RigCorrection c;
+  c.before.T_robot_head = rc::geometry::readRig(keys).T_robot_head;
+  c.before.T_robot_rgb = rc::geometry::readCameraMount(keys).T_robot_body;
+  c.before.T_robot_pan = rc::geometry::readThermalMount(keys).T_robot_pan;
+  c.after = placeMounts(c.before, X.inverse());
+  const std::vector<std::pair<std::string, std::string>> values = {
+      {"Rig.RobotFromHead", poseText(c.after.T_robot_head)},
+      {"Rig.Camera.RobotFromCamera", poseText(c.after.T_robot_rgb)},
+      {"Rig.Thermal.RobotFromPan", poseText(c.after.T_robot_pan)}};
+  rewriteRigKeys(in_path, out_path, values, comment);
   return c;
 }
 

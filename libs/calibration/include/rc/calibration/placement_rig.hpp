@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace rc::calibration {
@@ -102,5 +103,14 @@ struct RigCorrection {
 };
 RigCorrection correctRigFile(const std::string& in_path, const std::string& out_path, const Eigen::Isometry3d& X,
                              const std::vector<std::string>& comment = {});
+
+// Writes `out_path` as every line of the rig file `in_path`, with each key of `values` set to its
+// value (in place where the file has it, once; appended where it does not) and `comment` (one '#'
+// line each) at the top. out_path may be in_path. Throws rc::geometry::RigError when in_path cannot
+// be read, std::runtime_error when out_path cannot be written. (correctRigFile and
+// rc-calibrate pan-bundle write their estimates through it.)
+void rewriteRigKeys(const std::string& in_path, const std::string& out_path,
+                    const std::vector<std::pair<std::string, std::string>>& values,
+                    const std::vector<std::string>& comment = {});
 
 }  // namespace rc::calibration
