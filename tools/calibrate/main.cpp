@@ -101,7 +101,10 @@ const char* kUsage =
     "laser-placement (Rig.RobotFromHead and the cameras with it, from a recording of a drive; its own\n"
     "  options: rc-calibrate laser-placement --help)\n"
     "pan-bundle (Rig.Thermal.RobotFromPan and Rig.Thermal.PanFromCamera against the laser, from a\n"
-    "  pan-bundle capture; its own options: rc-calibrate pan-bundle --help)\n";
+    "  pan-bundle capture; its own options: rc-calibrate pan-bundle --help)\n"
+    "exit status (intrinsics, extrinsics, thermal-pan): 0 written; 2 bad input or too little of it (an\n"
+    "  option, a missing or unreadable file, too few boards; one line on stderr, nothing written); 1 other\n"
+    "  errors. laser-placement and pan-bundle add 3: refused (the data cannot constrain the fit).\n";
 
 void printUsage(std::FILE* f) {
   std::fprintf(f, kUsage, rc::calibrate_tool::kLaserPlacementUsage, rc::calibrate_tool::kPanBundleUsage);
@@ -508,8 +511,14 @@ int main(int argc, char** argv) {
     if (cmd == "extrinsics") return extrinsics(argc, argv);
     if (cmd == "thermal-pan") return thermalPan(argc, argv);
     return intrinsics(argc, argv);
+  } catch (const std::runtime_error& e) {  // our input checks and the library's: one line, nothing written
+    std::fprintf(stderr, "rc-calibrate %s: %s\n", cmd.c_str(), e.what());
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "rc-calibrate %s: %s\n", cmd.c_str(), e.what());
+    return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "rc-calibrate: %s\n", e.what());
+    std::fprintf(stderr, "rc-calibrate %s: %s\n", cmd.c_str(), e.what());
     return 1;
   }
 }

@@ -28,10 +28,22 @@ grep -q '^camera_matrix:' '${CMAKE_CURRENT_BINARY_DIR}/left_cli.yml' || exit 1; 
 '$<TARGET_FILE:rc-calibrate>' intrinsics --images '${rc_calib_data}/left*.jpg' --board 9x6 --square 0.025 \
 --fix-aspect --keep-outliers --out '${CMAKE_CURRENT_BINARY_DIR}/left_cli_all.yml' | grep -q 'used 13 of 13 images'")
 set_tests_properties(rc_calibrate_cli_real PROPERTIES SKIP_RETURN_CODE 77 LABELS unit)
+# Bad input: exit 2 with one line on stderr naming the command, nothing written.
 add_test(NAME rc_calibrate_cli_bad_board
-  COMMAND rc-calibrate intrinsics --images "${rc_calib_data}/left*.jpg" --board 9x1 --square 0.025
-          --out "${CMAKE_CURRENT_BINARY_DIR}/bad.yml")
-set_tests_properties(rc_calibrate_cli_bad_board PROPERTIES WILL_FAIL TRUE LABELS unit)
+  COMMAND sh -c "rm -f '${CMAKE_CURRENT_BINARY_DIR}/bad.yml'; \
+'$<TARGET_FILE:rc-calibrate>' intrinsics --images '${rc_calib_data}/left*.jpg' --board 9x1 --square 0.025 \
+--out '${CMAKE_CURRENT_BINARY_DIR}/bad.yml' 2> '${CMAKE_CURRENT_BINARY_DIR}/bad.err'; rc=$?; \
+cat '${CMAKE_CURRENT_BINARY_DIR}/bad.err'; [ $rc -eq 2 ] && [ ! -e '${CMAKE_CURRENT_BINARY_DIR}/bad.yml' ] && \
+[ $(wc -l < '${CMAKE_CURRENT_BINARY_DIR}/bad.err') -eq 1 ] && grep -q '^rc-calibrate intrinsics: .*9x1' '${CMAKE_CURRENT_BINARY_DIR}/bad.err'")
+set_tests_properties(rc_calibrate_cli_bad_board PROPERTIES LABELS unit)
+add_test(NAME rc_calibrate_cli_bad_number
+  COMMAND sh -c "'$<TARGET_FILE:rc-calibrate>' intrinsics --images '/nonexistent/*.jpg' --board 9x6 --square abc \
+--out '${CMAKE_CURRENT_BINARY_DIR}/bad2.yml'; [ $? -eq 2 ] && [ ! -e '${CMAKE_CURRENT_BINARY_DIR}/bad2.yml' ]")
+set_tests_properties(rc_calibrate_cli_bad_number PROPERTIES LABELS unit)
+add_test(NAME rc_calibrate_cli_thermal_pan_bad
+  COMMAND sh -c "'$<TARGET_FILE:rc-calibrate>' thermal-pan --camera /nonexistent/t.yml --views /nonexistent/v.csv \
+--nominal '0 0 0 0 0 0' --out '${CMAKE_CURRENT_BINARY_DIR}/bad3.yml'; [ $? -eq 2 ]")
+set_tests_properties(rc_calibrate_cli_thermal_pan_bad PROPERTIES LABELS unit)
 
 # The new subcommands end to end on simulated data: the experiment driver renders and sweeps a
 # small set (3 board poses, 1 run) into a folder, then rc-calibrate extrinsics and thermal-pan
@@ -48,8 +60,9 @@ add_test(NAME rc_calibrate_cli_simulated
 grep -q '^T_camera_laser:' '${rc_calib_sim}/laser_rgb_cli.yml' && grep -q '^T_pan_camera:' '${rc_calib_sim}/pan_cli.yml'")
 set_tests_properties(rc_calibrate_cli_simulated PROPERTIES LABELS experiment TIMEOUT 400)
 add_test(NAME rc_calibrate_cli_extrinsics_bad
-  COMMAND rc-calibrate extrinsics --camera /nonexistent/cam.yml --sweeps "/nonexistent/*.ply" --images "/nonexistent/*.png" --out x.yml)
-set_tests_properties(rc_calibrate_cli_extrinsics_bad PROPERTIES WILL_FAIL TRUE LABELS unit)
+  COMMAND sh -c "'$<TARGET_FILE:rc-calibrate>' extrinsics --camera /nonexistent/cam.yml --sweeps '/nonexistent/*.ply' \
+--images '/nonexistent/*.png' --out '${CMAKE_CURRENT_BINARY_DIR}/x.yml'; [ $? -eq 2 ]")
+set_tests_properties(rc_calibrate_cli_extrinsics_bad PROPERTIES LABELS unit)
 add_test(NAME rc_calibrate_cli_unknown_command COMMAND rc-calibrate frobnicate)
 set_tests_properties(rc_calibrate_cli_unknown_command PROPERTIES WILL_FAIL TRUE LABELS unit)
 # The rotating laser's mount from its own sweeps, against a known synthetic mount error (seconds).
