@@ -24,10 +24,11 @@ namespace {
 const char* kUsage =
     "usage: rc-map INPUT [--out DIR] [--mode icp|odometry|icp_odometry|icp_odometry_loop]\n"
     "              [--method p2p|p2plane|gicp|thermo] [--voxel M] [--map-voxel M] [--max-range M]\n"
-    "              [--z-cut M] [--threads N] [--pcd]\n"
+    "              [--z-cut M] [--threads N] [--deskew 0|1] [--pcd]\n"
     "  INPUT: a directory of fused-sweep PLYs (sweep_NNNNNN.ply, docs/mapping.md).\n"
     "  Writes DIR/map.ply, DIR/poses.json, DIR/top_height.png, DIR/top_temperature.png\n"
-    "  (and DIR/map.pcd with --pcd); DIR defaults to out/map.\n";
+    "  (and DIR/map.pcd with --pcd); DIR defaults to out/map. --deskew 0: keep each sweep's shape\n"
+    "  (no correction of the motion within a sweep; docs/mapping.md).\n";
 
 void writePng(const std::string& path, const RgbImage& img) {
   cv::Mat m(img.height, img.width, CV_8UC3);
@@ -58,6 +59,7 @@ int main(int argc, char** argv) {
       else if (a == "--max-range") cfg.max_range_m = args.number();
       else if (a == "--z-cut") top.z_cut_m = args.number();
       else if (a == "--threads") cfg.registration.threads = int(args.number());
+      else if (a == "--deskew") cfg.deskew.enabled = args.number() != 0;
       else if (a == "--pcd") pcd = true;
       else if (!a.empty() && a[0] == '-') throw std::invalid_argument("unknown option '" + a + "'");
       else if (input.empty()) input = a;

@@ -15,6 +15,8 @@ rc::mapping::Sweep fromSlice(const rc::FusedSweep& s) {
   if (!s.temperatureC.empty() && s.temperatureC.size() != n)
     throw MappingError("sweep " + std::to_string(s.sweepId) + ": temperatureC must be empty or one per point");
   if (!s.flags.empty() && s.flags.size() != n) throw MappingError("sweep " + std::to_string(s.sweepId) + ": flags must be empty or one per point");
+  if (!s.stampsUs.empty() && s.stampsUs.size() != n)
+    throw MappingError("sweep " + std::to_string(s.sweepId) + ": stampsUs must be empty or one per point");
   rc::mapping::Sweep out;
   out.sweep_id = s.sweepId;
   out.start_us = s.startUs;
@@ -27,6 +29,7 @@ rc::mapping::Sweep fromSlice(const rc::FusedSweep& s) {
   out.rgb.assign(s.rgb.begin(), s.rgb.end());
   out.temperature_c.assign(s.temperatureC.begin(), s.temperatureC.end());
   out.flags.assign(s.flags.begin(), s.flags.end());
+  out.stamps_us.assign(s.stampsUs.begin(), s.stampsUs.end());
   out.validate();
   return out;
 }

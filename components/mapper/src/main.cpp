@@ -184,6 +184,8 @@ mp::MapperConfig readConfig(rt::Config& cfg) {
   c.loop_min_gap = cfg.integer("Mapper.LoopMinGap", c.loop_min_gap);
   c.loop_min_fitness = cfg.number("Mapper.LoopMinFitness", c.loop_min_fitness);
   c.loop_max_rmse_m = cfg.number("Mapper.LoopMaxRmse", c.loop_max_rmse_m);
+  c.deskew.enabled = cfg.flag("Mapper.Deskew", c.deskew.enabled);
+  c.deskew.slice_s = cfg.number("Mapper.DeskewSlice", c.deskew.slice_s);
   try {
     c.validate();
   } catch (const std::invalid_argument& e) {

@@ -54,8 +54,18 @@ Matrix6d OdometryMotionModel::covariance(const Eigen::Isometry3d& D) const {
   return var.asDiagonal();
 }
 
+void DeskewConfig::validate() const {
+  if (!(slice_s > 0) || !std::isfinite(slice_s)) throw std::invalid_argument("deskew.slice_s must be > 0 s");
+  if (min_slice_points < 10) throw std::invalid_argument("deskew.min_slice_points must be >= 10");
+  if (!(prior_translation_m > 0) || !std::isfinite(prior_translation_m)) throw std::invalid_argument("deskew.prior_translation_m must be > 0");
+  if (!(max_slice_correction_m > 0)) throw std::invalid_argument("deskew.max_slice_correction_m must be > 0");
+  if (!(min_rmse_gain >= 0 && min_rmse_gain < 1)) throw std::invalid_argument("deskew.min_rmse_gain must be in [0, 1)");
+  if (!(min_motion_m >= 0) || !(min_turn_rad >= 0)) throw std::invalid_argument("deskew.min_motion_m and min_turn_rad must be >= 0");
+}
+
 void MapperConfig::validate() const {
   registration.validate();
+  deskew.validate();
   odometry.validate();
   keyframes.validate();
   if (!(map_voxel_m > 0)) throw std::invalid_argument("map voxel must be > 0 m");
@@ -91,6 +101,22 @@ void Mapper::reset() {
 namespace {
 
 double rotationAngle(const Eigen::Isometry3d& T) { return Eigen::AngleAxisd(T.linear()).angle(); }
+
+// Small-correction chart of SE(3) as the ICP Hessian is written: (rotation vector, translation).
+Vector6d logSmall(const Eigen::Isometry3d& E) {
+  const Eigen::AngleAxisd a(E.linear());
+  Vector6d v;
+  v.head<3>() = a.angle() * a.axis();
+  v.tail<3>() = E.translation();
+  return v;
+}
+Eigen::Isometry3d expSmall(const Vector6d& v) {
+  Eigen::Isometry3d E = Eigen::Isometry3d::Identity();
+  const double a = v.head<3>().norm();
+  if (a > 1e-12) E.linear() = Eigen::AngleAxisd(a, v.head<3>() / a).toRotationMatrix();
+  E.translation() = v.tail<3>();
+  return E;
+}
 
 std::string fmt(double v) {
   std::ostringstream s;
@@ -146,27 +172,29 @@ AddResult Mapper::addSweep(const Sweep& s) {
   if (!sweeps_.empty() && s.start_us < sweeps_.back().stamp_us)
     throw MappingError("sweep " + std::to_string(s.sweep_id) + " starts before the previous one");
 
-  // Down-sampled cloud for registration and the sweep's voxels for the map.
-  VoxelMap reg_vox(cfg_.registration.voxel_m);
-  auto local = std::make_shared<VoxelMap>(cfg_.map_voxel_m);
-  for (size_t k = 0; k < pts.size(); ++k) {
-    const size_t i = src_index[k];
-    const bool has_rgb = !s.rgb.empty() && (s.flags.empty() ? true : (s.flags[i] & rc::io::FlagRgb) != 0);
-    const float t = s.temperature_c.empty() ? NAN : s.temperature_c[i];
-    const Eigen::Vector3d p = pts[k].cast<double>();
-    reg_vox.add(p, nullptr, t);
-    local->add(p, has_rgb ? &s.rgb[3 * i] : nullptr, t);
-  }
+  std::vector<float> temps(pts.size());
+  for (size_t k = 0; k < pts.size(); ++k) temps[k] = s.temperature_c.empty() ? NAN : s.temperature_c[src_index[k]];
   Keyframe cand;
   cand.sweep_id = s.sweep_id;
   cand.stamp_us = s.start_us;
   cand.T_odom = s.T_world_robot_start;
-  {
+  // Down-sampled cloud for registration and the sweep's voxels for the map.
+  auto buildClouds = [&] {
+    VoxelMap reg_vox(cfg_.registration.voxel_m);
+    auto local = std::make_shared<VoxelMap>(cfg_.map_voxel_m);
+    for (size_t k = 0; k < pts.size(); ++k) {
+      const size_t i = src_index[k];
+      const bool has_rgb = !s.rgb.empty() && (s.flags.empty() ? true : (s.flags[i] & rc::io::FlagRgb) != 0);
+      const Eigen::Vector3d p = pts[k].cast<double>();
+      reg_vox.add(p, nullptr, temps[k]);
+      local->add(p, has_rgb ? &s.rgb[3 * i] : nullptr, temps[k]);
+    }
     const MapPoints rp = reg_vox.points();
     cand.reg_cloud.xyz = rp.xyz;
     cand.reg_cloud.temperature_c = rp.temperature_c;
-  }
-  cand.local_map = local;
+    cand.local_map = local;
+  };
+  buildClouds();
 
   AddResult out;
   out.pose.sweep_id = s.sweep_id;
@@ -239,6 +267,40 @@ AddResult Mapper::addSweep(const Sweep& s) {
     out.report = rep;
   }
 
+  // Deskew an accepted sweep over which the odometry moved (the header's "Motion within a sweep"):
+  // kept only if the corrected sweep, registered again, fits the local map clearly better.
+  const Eigen::Isometry3d D_sweep = s.T_world_robot_start.inverse() * s.T_world_robot_end;
+  if (icp && out.report->accepted && cfg_.deskew.enabled && !s.stamps_us.empty() &&
+      (D_sweep.translation().norm() >= cfg_.deskew.min_motion_m || rotationAngle(D_sweep) >= cfg_.deskew.min_turn_rad)) {
+    std::vector<double> t_s(pts.size());
+    for (size_t k = 0; k < pts.size(); ++k) t_s[k] = double(s.stamps_us[src_index[k]] - s.start_us) * 1e-6;
+    std::vector<Eigen::Vector3f> bent = pts;
+    const Eigen::Isometry3d T_kf_sweep = T_kf.inverse() * T_now;
+    const Eigen::Isometry3d E0 = deskew(bent, temps, t_s, T_kf_sweep, out);
+    if (out.deskew_max_m > 0) {
+      std::swap(pts, bent);
+      const Keyframe rigid_cand = cand;
+      buildClouds();
+      cand.prepared = reg_->prepare(cand.reg_cloud);
+      RegistrationOutcome r = reg_->align(*cand.prepared, *submap_cache_, T_kf_sweep * E0);
+      out.deskew_rmse_m = r.inlier_rmse_m;
+      out.deskew_fitness = r.fitness;
+      const bool better = acceptable(r, cfg_.min_fitness, cfg_.max_rmse_m) && r.fitness >= icp->fitness - 0.005 &&
+                          r.inlier_rmse_m <= (1 - cfg_.deskew.min_rmse_gain) * icp->inlier_rmse_m;
+      if (better) {
+        out.deskewed = true;
+        T_now = T_kf * r.T_target_source;
+        r.seconds += icp->seconds;
+        icp = r;
+        out.report->outcome = r;
+        last_report_ = out.report;
+      } else {
+        std::swap(pts, bent);
+        cand = rigid_cand;
+      }
+    }
+  }
+
   const bool is_kf = cfg_.keyframes.isKeyframe(T_kf, T_now, since_kf_ + 1);
   if (!is_kf) {
     ++since_kf_;
@@ -295,6 +357,72 @@ AddResult Mapper::addSweep(const Sweep& s) {
   out.pose.keyframe = true;
   out.pose.T_world_robot = T_prev_;
   return out;
+}
+
+Eigen::Isometry3d Mapper::deskew(std::vector<Eigen::Vector3f>& pts, const std::vector<float>& temps, const std::vector<double>& t_s,
+                                  const Eigen::Isometry3d& T_kf_sweep, AddResult& out) const {
+  const DeskewConfig& d = cfg_.deskew;
+  const double t_max = t_s.empty() ? 0.0 : *std::max_element(t_s.begin(), t_s.end());
+  const int slices = std::max(1, int(std::ceil(t_max / d.slice_s - 1e-9)));
+  if (slices < 2) return Eigen::Isometry3d::Identity();
+  std::vector<VoxelMap> vox(size_t(slices), VoxelMap(cfg_.registration.voxel_m));
+  std::vector<double> t_sum(size_t(slices), 0.0), t_n(size_t(slices), 0.0);
+  for (size_t k = 0; k < pts.size(); ++k) {
+    const int j = std::clamp(int(t_s[k] / d.slice_s), 0, slices - 1);
+    vox[size_t(j)].add(pts[k].cast<double>(), nullptr, temps[k]);
+    t_sum[size_t(j)] += t_s[k];
+    t_n[size_t(j)] += 1;
+  }
+  std::vector<std::pair<double, Vector6d>> knots;  // (slice's mean stamp s, correction)
+  for (int j = 0; j < slices; ++j) {
+    const MapPoints mp = vox[size_t(j)].points();
+    if (int(mp.size()) < d.min_slice_points) continue;
+    RegistrationCloud c;
+    c.xyz = mp.xyz;
+    c.temperature_c = mp.temperature_c;
+    const RegistrationOutcome r = reg_->align(*reg_->prepare(c), *submap_cache_, T_kf_sweep);
+    AddResult::SliceCorrection sc;
+    sc.t_s = t_sum[size_t(j)] / t_n[size_t(j)];
+    sc.fitness = r.fitness;
+    sc.rmse_m = r.inlier_rmse_m;
+    sc.accepted = acceptable(r, cfg_.min_fitness, cfg_.max_rmse_m);
+    sc.found = logSmall(T_kf_sweep.inverse() * r.T_target_source);
+    if (sc.accepted) {
+      // Translation only (the gyro holds the attitude within a sweep): the slice's quadratic cost
+      // about the sweep's pose, 0.5 (x - found)' H (x - found), at zero rotation, plus the prior.
+      const Matrix6d H = icpInformation(r);
+      const Eigen::Matrix3d Htt = H.bottomRightCorner<3, 3>(), Htr = H.bottomLeftCorner<3, 3>();
+      const Eigen::Vector3d rhs = Htt * sc.found.tail<3>() + Htr * sc.found.head<3>();
+      const Eigen::Matrix3d A = Htt + Eigen::Matrix3d::Identity() / (d.prior_translation_m * d.prior_translation_m);
+      sc.applied.tail<3>() = A.ldlt().solve(rhs);
+      if (sc.applied.tail<3>().norm() <= d.max_slice_correction_m)
+        knots.emplace_back(sc.t_s, sc.applied);
+      else
+        sc.accepted = false;
+    }
+    out.deskew_slices.push_back(sc);
+  }
+  if (knots.empty()) return Eigen::Isometry3d::Identity();
+  // Piecewise linear between the slices' mean stamps, constant beyond the first and the last.
+  auto at = [&](double t) -> Vector6d {
+    if (t <= knots.front().first) return knots.front().second;
+    for (size_t j = 1; j < knots.size(); ++j)
+      if (t <= knots[j].first) {
+        const double a = (t - knots[j - 1].first) / (knots[j].first - knots[j - 1].first);
+        return (1 - a) * knots[j - 1].second + a * knots[j].second;
+      }
+    return knots.back().second;
+  };
+  const Eigen::Isometry3d E0 = expSmall(at(0.0));
+  const Eigen::Isometry3f E0_inv = E0.inverse().cast<float>();
+  double max_m = 0;
+  for (size_t k = 0; k < pts.size(); ++k) {
+    const Eigen::Vector3f q = E0_inv * (expSmall(at(t_s[k])).cast<float>() * pts[k]);
+    max_m = std::max(max_m, double((q - pts[k]).norm()));
+    pts[k] = q;
+  }
+  out.deskew_max_m = max_m;
+  return E0;
 }
 
 int Mapper::closeLoops(int n, AddResult& out) {

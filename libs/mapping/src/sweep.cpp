@@ -32,6 +32,8 @@ void Sweep::validate() const {
   if (!temperature_c.empty() && temperature_c.size() != n)
     throw MappingError("sweep " + std::to_string(sweep_id) + ": temperature must hold one value per point");
   if (!flags.empty() && flags.size() != n) throw MappingError("sweep " + std::to_string(sweep_id) + ": flags must hold one value per point");
+  if (!stamps_us.empty() && stamps_us.size() != n)
+    throw MappingError("sweep " + std::to_string(sweep_id) + ": stamps must hold one value per point");
   if (!T_world_robot_start.matrix().allFinite() || !T_world_robot_end.matrix().allFinite())
     throw MappingError("sweep " + std::to_string(sweep_id) + ": odometry pose is not finite");
   if (end_us < start_us) throw MappingError("sweep " + std::to_string(sweep_id) + ": end_us is before start_us");
@@ -108,6 +110,12 @@ Sweep readSweepPly(const std::string& path) {
     }
   }
   if (const auto* t = c.find("temperature")) s.temperature_c = *t;
+  // dt: seconds since start_us, written to the nearest microsecond (docs/fusion-algorithms.md);
+  // a file written without stamps (NaN or absent) leaves them unknown.
+  if (const auto* d = c.find("dt"); d && !d->empty() && std::all_of(d->begin(), d->end(), [](float v) { return std::isfinite(v); })) {
+    s.stamps_us.resize(n);
+    for (size_t i = 0; i < n; ++i) s.stamps_us[i] = s.start_us + std::llround(double((*d)[i]) * 1e6);
+  }
   if (const auto* f = c.find("flags")) {
     s.flags.resize(n);
     for (size_t i = 0; i < n; ++i) s.flags[i] = std::isfinite((*f)[i]) ? uint8_t(std::clamp((*f)[i], 0.0f, 255.0f)) : 0;
@@ -153,6 +161,9 @@ void writeSweepPly(const std::string& path, const Sweep& s) {
   for (size_t i = 0; i < n; ++i) temp[i] = s.temperature_c.empty() ? std::numeric_limits<float>::quiet_NaN() : s.temperature_c[i];
   std::vector<float>& glancing = c.property("glancing");
   std::fill(glancing.begin(), glancing.end(), std::numeric_limits<float>::quiet_NaN());
+  std::vector<float>& dt = c.property("dt");
+  for (size_t i = 0; i < n; ++i)
+    dt[i] = s.stamps_us.empty() ? std::numeric_limits<float>::quiet_NaN() : float(double(s.stamps_us[i] - s.start_us) * 1e-6);
   std::vector<float>& flags = c.property("flags");
   for (size_t i = 0; i < n; ++i) flags[i] = s.flags.empty() ? 0.0f : float(s.flags[i]);
   std::vector<float>& frame = c.property("thermal_frame");

@@ -29,6 +29,7 @@ TEST(MapperConversions, FusedSweepToLibraryAndBack) {
   s.rgb = {10, 20, 30, 40, 50, 60};
   s.temperatureC = {21.5f, NAN};
   s.flags = {3, 1};
+  s.stampsUs = {100, 200};
   s.hotThresholdC = 30.0f;
   const Sweep w = rc::mapper::fromSlice(s);
   EXPECT_EQ(w.sweep_id, 7);
@@ -39,6 +40,11 @@ TEST(MapperConversions, FusedSweepToLibraryAndBack) {
   EXPECT_FLOAT_EQ(w.temperature_c[0], 21.5f);
   EXPECT_TRUE(std::isnan(w.temperature_c[1]));
   EXPECT_EQ(w.flags[0], 3);
+  EXPECT_EQ(w.stamps_us, (std::vector<int64_t>{100, 200}));  // the mapper's deskew needs them
+  s.stampsUs = {100};
+  EXPECT_THROW(rc::mapper::fromSlice(s), MappingError);
+  s.stampsUs.clear();
+  EXPECT_EQ(rc::mapper::fromSlice(s).stamps_us.size(), 0u);  // absent: the sweep keeps its shape
   s.xyzWorld.pop_back();
   EXPECT_THROW(rc::mapper::fromSlice(s), MappingError);
   s.xyzWorld.push_back(6);

@@ -209,6 +209,111 @@ TEST(Mapper, LoopModeClosesLoopsAndStaysOnTruth) {
   EXPECT_EQ(loops, m->loopClosures());
 }
 
+// Tracks that slip within a sweep (a flipper on an edge: the base moves at 40 % of the track
+// speed for a second, as the simulator's edge_traction): fusion placed every point by the
+// odometry at its stamp, so the sweep's later part lies 9 cm ahead of where it was. Known
+// answer: the room's true surfaces and the true start pose.
+namespace {
+
+// Distance from p to the nearest face of the room's boxes (closed form per box).
+double roomDistance(const Eigen::Vector3d& p) {
+  const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boxes = {
+      {{-3, -2, 0}, {3, 2, 2.5}}, {{1.0, 1.2, 0}, {2.0, 2.0, 0.8}}, {{-2.5, -1.8, 0}, {-1.9, -1.2, 1.6}},
+      {{0.3, -1.9, 0}, {0.5, -1.5, 0.5}}, {{-1.0, 1.6, 0.9}, {-0.2, 2.0, 1.4}}};
+  double best = 1e9;
+  for (const auto& [lo, hi] : boxes) {
+    const Eigen::Vector3d out = (lo - p).cwiseMax(p - hi).cwiseMax(0.0);
+    const double d = out.norm() > 0 ? out.norm() : std::min((p - lo).minCoeff(), (hi - p).minCoeff());
+    best = std::min(best, d);
+  }
+  return best;
+}
+
+struct SlipRun {
+  std::vector<Sweep> sweeps;
+  std::vector<Eigen::Isometry3d> truth_start;
+};
+
+// Sweeps of 4 s along +x at 0.15 m/s, each point at a random stamp (a rotating laser's line sees
+// most azimuths, so every second of a sweep holds surfaces all round). In sweep `slip_sweep`
+// the base moves at 40 % of the track speed over [1.5, 2.5) s.
+SlipRun makeSlipRun(int n, int slip_sweep) {
+  const Room room = makeRoom();
+  std::mt19937 rng(5);
+  std::normal_distribution<float> noise(0.0f, 0.003f);
+  std::uniform_real_distribution<double> stamp(0.0, 4.0);
+  const double v = 0.15, T = 4.0;
+  SlipRun r;
+  double x_true = -1.6;  // the start of each sweep: odometry and truth agree there (a fresh start)
+  for (int k = 0; k < n; ++k) {
+    const bool slips = k == slip_sweep;
+    const bool moves = k > 0;  // the first sweep is taken standing
+    auto true_x = [&](double t) { return x_true + (moves ? v * t - (slips ? 0.6 * v * std::clamp(t - 1.5, 0.0, 1.0) : 0.0) : 0.0); };
+    auto odo_x = [&](double t) { return x_true + (moves ? v * t : 0.0); };
+    Sweep s;
+    s.sweep_id = k + 1;
+    s.start_us = 1'000'000 + int64_t(k) * 5'000'000;
+    s.end_us = s.start_us + int64_t(T * 1e6);
+    s.T_world_robot_start = pose2d(odo_x(0), 0, 0);
+    s.T_world_robot_end = pose2d(odo_x(T), 0, 0);
+    const Eigen::Vector3f sensor(0.1f, 0, 0.45f);
+    for (size_t i = 0; i < room.pts.size(); ++i) {
+      const double t = stamp(rng);
+      Eigen::Vector3f p = room.pts[i] - Eigen::Vector3f(float(true_x(t)), 0, 0);  // the robot frame at t
+      const Eigen::Vector3f ray = p - sensor;
+      if (ray.norm() > 4.5f) continue;
+      p += ray.normalized() * noise(rng);
+      s.xyz_world.push_back(p + Eigen::Vector3f(float(odo_x(t)), 0, 0));
+      s.temperature_c.push_back(room.temp[i]);
+      s.stamps_us.push_back(s.start_us + int64_t(t * 1e6));
+    }
+    r.sweeps.push_back(std::move(s));
+    r.truth_start.push_back(pose2d(true_x(0), 0, 0));
+    x_true = true_x(T);
+  }
+  return r;
+}
+
+struct SlipResult {
+  double off_share = 0;   // map voxels > 2 cm from the true surfaces
+  double start_error_m = 0;  // the slipping sweep's start pose
+  std::vector<bool> deskewed;
+};
+
+SlipResult mapSlipRun(const SlipRun& r, bool deskew) {
+  MapperConfig cfg;
+  cfg.mode = MapperMode::IcpOdometry;
+  cfg.deskew.enabled = deskew;
+  Mapper m(cfg, makeRegistrar(cfg.registration));
+  SlipResult out;
+  for (const auto& s : r.sweeps) out.deskewed.push_back(m.addSweep(s).deskewed);
+  const MapPoints& map = m.map();
+  size_t off = 0;
+  for (const auto& p : map.xyz) off += roomDistance(p.cast<double>()) > 0.02;
+  out.off_share = double(off) / double(map.size());
+  out.start_error_m = (m.poses()[2].T_world_robot.translation() - r.truth_start[2].translation()).norm();
+  return out;
+}
+
+}  // namespace
+
+TEST(Mapper, DeskewUndoesTrackSlipWithinASweep) {
+  const SlipRun r = makeSlipRun(4, 2);
+  const SlipResult rigid = mapSlipRun(r, false), bent = mapSlipRun(r, true);
+  // Rigid sweeps: the slipping one doubles the walls across the motion (9 cm apart; ICP puts
+  // the sweep between). Every voxel of those walls from that sweep is off.
+  // (measured: 9.1 % of the voxels off, the start pose 4.4 cm off)
+  EXPECT_GT(rigid.off_share, 0.05);
+  EXPECT_GT(rigid.start_error_m, 0.02);
+  // Deskewed: the map lies on the surfaces (3 mm range noise; voxel means within 2 cm), and
+  // only the slipping sweep was corrected (the standing one and the clean moving ones kept
+  // their shape: their slices found no correction that fits better).
+  // (measured: no voxel off, the start pose 0.5 mm off)
+  EXPECT_LT(bent.off_share, 0.005);
+  EXPECT_LT(bent.start_error_m, 0.005);
+  EXPECT_EQ(bent.deskewed, (std::vector<bool>{false, false, true, false}));
+}
+
 TEST(Mapper, BadSweepsAreRefusedAndLeaveTheMapperUnchanged) {
   MapperConfig cfg;
   cfg.mode = MapperMode::Odometry;
@@ -225,6 +330,16 @@ TEST(Mapper, BadSweepsAreRefusedAndLeaveTheMapperUnchanged) {
   EXPECT_THROW(Mapper(cfg, nullptr), std::invalid_argument);
   cfg.map_voxel_m = 0;
   EXPECT_THROW(cfg.validate(), std::invalid_argument);
+  cfg.map_voxel_m = 0.03;
+  cfg.deskew.slice_s = 0;
+  EXPECT_THROW(cfg.validate(), std::invalid_argument);
+  cfg.deskew.slice_s = 1;
+  cfg.deskew.min_rmse_gain = 1;
+  EXPECT_THROW(cfg.validate(), std::invalid_argument);
+  Sweep bad_stamps;
+  bad_stamps.xyz_world.assign(20, Eigen::Vector3f(1, 0, 0));
+  bad_stamps.stamps_us.assign(19, 0);
+  EXPECT_THROW(bad_stamps.validate(), MappingError);
   EXPECT_THROW(parseMode("slam"), std::invalid_argument);
 }
 

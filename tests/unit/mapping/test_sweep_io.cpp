@@ -34,6 +34,7 @@ TEST(SweepIo, RoundTrip) {
   s.rgb = {10, 20, 30, 40, 50, 60};
   s.temperature_c = {25.0f, NAN};
   s.flags = {rc::io::FlagRgb | rc::io::FlagTemperature, rc::io::FlagRgb | rc::io::FlagGlancing};
+  s.stamps_us = {1'000'123, 5'999'999};
   const auto dir = tmpDir("rt");
   writeSweepPly((dir / "sweep_000042.ply").string(), s);
   const Sweep r = readSweepPly((dir / "sweep_000042.ply").string());
@@ -49,6 +50,8 @@ TEST(SweepIo, RoundTrip) {
   EXPECT_FLOAT_EQ(r.temperature_c[0], 25.0f);
   EXPECT_TRUE(std::isnan(r.temperature_c[1]));
   EXPECT_EQ(r.flags, s.flags);
+  // Beam stamps travel as dt (s since start_us, float): exact to the microsecond over 5 s.
+  EXPECT_EQ(r.stamps_us, s.stamps_us);
   // The robot-frame columns are T_world_robot_start^-1 * xyz.
   const rc::io::Cloud c = rc::io::readPly((dir / "sweep_000042.ply").string());
   const Eigen::Vector3d p = s.T_world_robot_start.inverse() * Eigen::Vector3d(1, 2, 3);

@@ -1104,6 +1104,9 @@ const char* kUsage =
     "  --pan swing        diagnostic: the demo's former free swing instead of the tracking pan\n"
     "  --coverage-dump F  write the thermal coverage's inputs (map points, temperatures, viewpoints) to F\n"
     "                     (rc-pan-coverage --map F analyses them; docs/thermal-coverage.md)\n"
+    "  --sweeps-dump DIR  diagnostic: every fused sweep as the mapper took it (DIR/sweep-ID.ply), the\n"
+    "                     mapper's poses (DIR/poses.txt) and the true path every 20 ms (DIR/track.txt)\n"
+    "                     (docs/mapping.md, \"Map points off the surface\")\n"
     "  --core-tracker 1   also run the fusion's own victim tracker during the run and check that\n"
     "                     this tool's replay of it gives the same victims (diag.replay_equals_core)\n"
     "  --calibrate-only   fill the work folder's calibration cache and stop\n"
@@ -1126,7 +1129,7 @@ int main(int argc, char** argv) {
                            "--rig-seed", "--pan", "--min-mean-c", "--max-mean-c", "--max-peak-c", "--min-hot-c", "--min-points",
                            "--min-extent", "--cluster-radius", "--body-cold-margin", "--body-grow", "--body-top-margin",
                            "--complete", "--cold-front", "--cold-front-footprint", "--merge-m", "--evidence-sweeps",
-                           "--coverage-dump"},
+                           "--coverage-dump", "--sweeps-dump"},
                           {"--calibrate-only", "--error-terms", "--rejections"});
     const auto wall0 = std::chrono::steady_clock::now();
     const std::string root = arg(argc, argv, "--root", ".");
@@ -1294,7 +1297,10 @@ int main(int argc, char** argv) {
       std::vector<Eigen::Isometry3d> path_true;  // the true robot pose every 0.25 s (thermal coverage)
       std::vector<std::pair<int64_t, Eigen::Isometry3d>> track_true;  // every 20 ms (diagnostics)
       int64_t next_pose_us = INT64_MIN;
+      const std::string sweeps_dump = arg(argc, argv, "--sweeps-dump", "");
+      if (!sweeps_dump.empty()) std::filesystem::create_directories(sweeps_dump);
       auto on_fused = [&](const fu::FusedCloud& c) {
+        if (!sweeps_dump.empty()) fu::writeFusedPly(sweeps_dump + "/sweep-" + std::to_string(c.sweep_id) + ".ply", c);
         const Mark tv;
         ++facts.sweeps_fused;
         facts.points += long(c.size());
@@ -1493,6 +1499,22 @@ int main(int argc, char** argv) {
           r.T_true = it->second;
         }
         pose_rows.push_back(r);
+      }
+      if (!sweeps_dump.empty()) {  // diagnostic: which sweep placed a map point where (--sweeps-dump)
+        std::ofstream po(sweeps_dump + "/poses.txt"), tr(sweeps_dump + "/track.txt");
+        po.precision(17);
+        tr.precision(17);
+        for (const auto& p : mapper.poses()) {
+          po << p.sweep_id << ' ' << p.stamp_us << ' ' << p.keyframe;
+          writeIso(po, p.T_world_robot);
+          writeIso(po, p.T_world_robot_odometry);
+          po << '\n';
+        }
+        for (const auto& [t, T] : track_true) {
+          tr << t;
+          writeIso(tr, T);
+          tr << '\n';
+        }
       }
       facts.keyframes = mapper.keyframes();
       facts.loops = mapper.loopClosures();

@@ -21,6 +21,7 @@ inline Sweep mappingSweep(const rc::fusion::FusedCloud& c) {
   s.rgb = c.rgb;
   s.temperature_c = c.temperature_c;
   s.flags = c.flags;
+  s.stamps_us = c.stamps_us;
   return s;
 }
 

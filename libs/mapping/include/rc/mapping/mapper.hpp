@@ -8,6 +8,14 @@
 // (information from the ICP Hessian). In mode icp_odometry_loop, keyframes close to an older
 // one in the current estimate are registered to it; a pair whose ICP fitness and RMSE pass is a
 // loop edge, and the graph is optimised (Ceres).
+//
+// Motion within a sweep (deskew): fusion places every beam by the odometry at its stamp, so
+// wheels or tracks that slip while the sweep is taken (a flipper climbing an edge moves the
+// base at a fraction of the track speed) bend the sweep: its later part lands where the
+// odometry, not the robot, went. After a sweep's registration, its time slices are registered
+// to the same local map from the sweep's pose, each slice's correction is blended with a prior
+// of no correction (information-weighted), and every point is moved by the correction
+// interpolated at its stamp; the sweep's pose is the corrected one at its start.
 #include <rc/mapping/keyframes.hpp>
 #include <rc/mapping/pose_graph.hpp>
 #include <rc/mapping/registrar.hpp>
@@ -39,6 +47,27 @@ struct OdometryMotionModel {
   void validate() const;
 };
 
+// Correction of the motion within a sweep (the header's "Motion within a sweep").
+struct DeskewConfig {
+  bool enabled = true;
+  double slice_s = 1.0;              // time slices registered on their own, s, > 0
+  int min_slice_points = 200;        // a slice with fewer registration points gives no correction
+  // 1 sigma of the odometry's translation error within a sweep that a slice's information is
+  // weighed against: directions a slice constrains poorly keep the odometry's shape. The
+  // attitude is not corrected (the gyro holds it within a sweep).
+  double prior_translation_m = 0.05;
+  double max_slice_correction_m = 0.3;  // a slice's correction beyond this is a wrong fit, > 0
+  // The corrected sweep is kept only if, registered again, its inlier RMSE is at least this
+  // share below the rigid sweep's (and its fitness no lower): a sweep that did not bend keeps
+  // its shape, [0, 1).
+  double min_rmse_gain = 0.05;
+  // A sweep over which the odometry moved less than this (and turned less than min_turn_rad)
+  // keeps its shape: a standing robot's wheels do not slip.
+  double min_motion_m = 0.02;
+  double min_turn_rad = 0.05;
+  void validate() const;  // throws std::invalid_argument naming the field
+};
+
 struct MapperConfig {
   MapperMode mode = MapperMode::IcpOdometryLoop;
   RegistrationSettings registration;
@@ -66,6 +95,7 @@ struct MapperConfig {
   double loop_max_correction_rad = 0.35;
   double loop_robust_scale = 3.0;   // Cauchy scale on the whitened loop error
   int optimizer_iterations = 50;
+  DeskewConfig deskew;
   void validate() const;  // throws std::invalid_argument
 };
 
@@ -90,6 +120,21 @@ struct AddResult {
   std::optional<RegistrationReport> report;
   int loop_closures_added = 0;
   bool optimized = false;
+  // Deskew: per slice registered, its mean stamp (s since the sweep's start), the correction its
+  // registration found and the one applied (translation only, after the prior) (rx ry rz tx ty
+  // tz, rad and m, the sweep frame), and its fit; the largest correction of a point (m) relative
+  // to the sweep's corrected start pose (0 when no slice gave one).
+  struct SliceCorrection {
+    double t_s = 0;
+    Vector6d found = Vector6d::Zero(), applied = Vector6d::Zero();
+    double fitness = 0, rmse_m = 0;
+    bool accepted = false;
+  };
+  std::vector<SliceCorrection> deskew_slices;
+  double deskew_max_m = 0;
+  // The corrected sweep registered again (its fit), and whether it was kept (it fit better).
+  double deskew_rmse_m = 0, deskew_fitness = 0;
+  bool deskewed = false;
   std::string warning;  // e.g. "registration rejected: fitness 0.12 < 0.3; kept the odometry guess"
 };
 
@@ -135,6 +180,10 @@ class Mapper {
   Matrix6d icpInformation(const RegistrationOutcome& r) const;
   bool acceptable(const RegistrationOutcome& r, double min_fitness, double max_rmse) const;
   int closeLoops(int n, AddResult& out);
+  // Deskew of an accepted sweep (points in its frame, stamps in s since its start): moves pts and
+  // returns the correction of the sweep's start pose E(0) (T_now becomes T_now * E(0)).
+  Eigen::Isometry3d deskew(std::vector<Eigen::Vector3f>& pts, const std::vector<float>& temps, const std::vector<double>& t_s,
+                           const Eigen::Isometry3d& T_kf_sweep, AddResult& out) const;
 
   MapperConfig cfg_;
   std::shared_ptr<Registrar> reg_;

@@ -38,6 +38,9 @@ struct Sweep {
   std::vector<uint8_t> rgb;                // 3 per point; meaningful where FlagRgb
   std::vector<float> temperature_c;        // NaN where unobserved
   std::vector<uint8_t> flags;              // FusedFlag bits, empty = none known
+  // Beam stamps, us (the fusion's; empty = unknown). The mapper corrects the motion within a
+  // sweep by them (MapperConfig::deskew); without them a sweep keeps the shape fusion gave it.
+  std::vector<int64_t> stamps_us;
   // Optional odometry covariance of the motion since the previous sweep, 6x6 over
   // (x y z roll pitch yaw) in the previous sweep's robot frame; absent in the PLY format (the
   // mapper then uses its motion model).
