@@ -61,6 +61,8 @@ void DeskewConfig::validate() const {
   if (!(max_slice_correction_m > 0)) throw std::invalid_argument("deskew.max_slice_correction_m must be > 0");
   if (!(min_rmse_gain >= 0 && min_rmse_gain < 1)) throw std::invalid_argument("deskew.min_rmse_gain must be in [0, 1)");
   if (!(min_motion_m >= 0) || !(min_turn_rad >= 0)) throw std::invalid_argument("deskew.min_motion_m and min_turn_rad must be >= 0");
+  if (!(trigger_rmse_ratio >= 0) || !std::isfinite(trigger_rmse_ratio)) throw std::invalid_argument("deskew.trigger_rmse_ratio must be >= 0");
+  if (recent_sweeps < 1) throw std::invalid_argument("deskew.recent_sweeps must be >= 1");
 }
 
 void MapperConfig::validate() const {
@@ -94,6 +96,7 @@ void Mapper::reset() {
   loops_ = 0;
   ++revision_;
   last_report_.reset();
+  recent_rmse_m_.clear();
   submap_for_ = -1;
   submap_cache_.reset();
 }
@@ -270,7 +273,17 @@ AddResult Mapper::addSweep(const Sweep& s) {
   // Deskew an accepted sweep over which the odometry moved (the header's "Motion within a sweep"):
   // kept only if the corrected sweep, registered again, fits the local map clearly better.
   const Eigen::Isometry3d D_sweep = s.T_world_robot_start.inverse() * s.T_world_robot_end;
-  if (icp && out.report->accepted && cfg_.deskew.enabled && !s.stamps_us.empty() &&
+  bool fits_worse = true;
+  if (icp && out.report->accepted) {
+    if (cfg_.deskew.trigger_rmse_ratio > 0 && !recent_rmse_m_.empty()) {
+      std::vector<double> r = recent_rmse_m_;
+      std::nth_element(r.begin(), r.begin() + long(r.size() / 2), r.end());
+      fits_worse = icp->inlier_rmse_m > cfg_.deskew.trigger_rmse_ratio * r[r.size() / 2];
+    }
+    recent_rmse_m_.push_back(icp->inlier_rmse_m);
+    if (int(recent_rmse_m_.size()) > cfg_.deskew.recent_sweeps) recent_rmse_m_.erase(recent_rmse_m_.begin());
+  }
+  if (icp && out.report->accepted && cfg_.deskew.enabled && !s.stamps_us.empty() && fits_worse &&
       (D_sweep.translation().norm() >= cfg_.deskew.min_motion_m || rotationAngle(D_sweep) >= cfg_.deskew.min_turn_rad)) {
     std::vector<double> t_s(pts.size());
     for (size_t k = 0; k < pts.size(); ++k) t_s[k] = double(s.stamps_us[src_index[k]] - s.start_us) * 1e-6;

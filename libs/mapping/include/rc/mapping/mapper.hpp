@@ -65,6 +65,11 @@ struct DeskewConfig {
   // keeps its shape: a standing robot's wheels do not slip.
   double min_motion_m = 0.02;
   double min_turn_rad = 0.05;
+  // Slices are registered only for a sweep whose rigid inlier RMSE exceeds this multiple of the
+  // median of the last recent_sweeps accepted sequential registrations (a bent sweep fits worse
+  // than its neighbours); 0 = every moving sweep (twice the mapper's CPU).
+  double trigger_rmse_ratio = 1.1;
+  int recent_sweeps = 5;  // >= 1
   void validate() const;  // throws std::invalid_argument naming the field
 };
 
@@ -195,6 +200,7 @@ class Mapper {
   int loops_ = 0;
   int revision_ = 0;
   std::optional<RegistrationReport> last_report_;
+  std::vector<double> recent_rmse_m_;  // accepted sequential registrations, newest last (deskew trigger)
   // Local-map cache for sequential registration.
   mutable int submap_for_ = -1;  // keyframe the cached local map ends at
   mutable std::shared_ptr<const PreparedCloud> submap_cache_;
