@@ -336,6 +336,9 @@ TEST(Mapper, BadSweepsAreRefusedAndLeaveTheMapperUnchanged) {
   cfg.deskew.slice_s = 1;
   cfg.deskew.min_rmse_gain = 1;
   EXPECT_THROW(cfg.validate(), std::invalid_argument);
+  cfg.deskew.min_rmse_gain = 0.05;
+  cfg.deskew.recent_sweeps = 0;
+  EXPECT_THROW(cfg.validate(), std::invalid_argument);
   Sweep bad_stamps;
   bad_stamps.xyz_world.assign(20, Eigen::Vector3f(1, 0, 0));
   bad_stamps.stamps_us.assign(19, 0);

@@ -15,7 +15,9 @@
 // odometry, not the robot, went. After a sweep's registration, its time slices are registered
 // to the same local map from the sweep's pose, each slice's correction is blended with a prior
 // of no correction (information-weighted), and every point is moved by the correction
-// interpolated at its stamp; the sweep's pose is the corrected one at its start.
+// interpolated at its stamp; the sweep's pose is the corrected one at its start. A sweep is
+// tried only when it fits worse than its neighbours, and the correction is kept only when the
+// corrected sweep fits the local map clearly better (DeskewConfig).
 #include <rc/mapping/keyframes.hpp>
 #include <rc/mapping/pose_graph.hpp>
 #include <rc/mapping/registrar.hpp>
