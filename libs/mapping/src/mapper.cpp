@@ -280,8 +280,6 @@ AddResult Mapper::addSweep(const Sweep& s) {
       std::nth_element(r.begin(), r.begin() + long(r.size() / 2), r.end());
       fits_worse = icp->inlier_rmse_m > cfg_.deskew.trigger_rmse_ratio * r[r.size() / 2];
     }
-    recent_rmse_m_.push_back(icp->inlier_rmse_m);
-    if (int(recent_rmse_m_.size()) > cfg_.deskew.recent_sweeps) recent_rmse_m_.erase(recent_rmse_m_.begin());
   }
   if (icp && out.report->accepted && cfg_.deskew.enabled && !s.stamps_us.empty() && fits_worse &&
       (D_sweep.translation().norm() >= cfg_.deskew.min_motion_m || rotationAngle(D_sweep) >= cfg_.deskew.min_turn_rad)) {
@@ -312,6 +310,10 @@ AddResult Mapper::addSweep(const Sweep& s) {
         cand = rigid_cand;
       }
     }
+  }
+  if (icp && out.report->accepted) {  // the trigger's neighbours: the sweep's final fit
+    recent_rmse_m_.push_back(icp->inlier_rmse_m);
+    if (int(recent_rmse_m_.size()) > cfg_.deskew.recent_sweeps) recent_rmse_m_.erase(recent_rmse_m_.begin());
   }
 
   const bool is_kf = cfg_.keyframes.isKeyframe(T_kf, T_now, since_kf_ + 1);
