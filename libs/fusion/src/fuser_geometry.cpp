@@ -326,6 +326,7 @@ void Fuser::Impl::edgesAndNormals(const SweepData& s, FusedCloud& out) {
       b = e;
     }
   }
+  if (cfg.normal_half_beams > 1 || cfg.normal_half_lines > 1) wideNormals(s);
   const uint8_t mixed_on = cfg.mixed_edge_rule != MixedEdgeRule::Off ? 1 : 0;
   uint8_t* __restrict flags = out.flags.data() + ob;
   const uint8_t* __restrict pm = pts.mixed.data();
@@ -358,6 +359,74 @@ void Fuser::Impl::edgesAndNormals(const SweepData& s, FusedCloud& out) {
   }
   stats.mixed += mixed;
   stats.mixed_by_echo += by_echo;
+}
+
+// Point normals over a wider baseline (FusionConfig::normal_half_beams, normal_half_lines; docs/
+// fusion.md, "Point normals at the 45 deg limit"), replacing gridLine's: in each grid direction
+// the tangent is the difference of the points K either side where both are usable neighbours (a
+// return, no range jump, within normal_max_neighbour_m) and the two halves turn by no more than
+// normal_crease_rad; else that of the direct neighbours (b -/+ 1 or l -/+ 1, the point itself for
+// an unusable one), as gridLine. No usable direct neighbour in a direction: no normal (NaN), as
+// gridLine. One scalar loop, the same for both kernel sets (so they stay
+// byte-identical).
+void Fuser::Impl::wideNormals(const SweepData& s) {
+  const int L = s.lines, B = s.beams, Kb = cfg.normal_half_beams, Kl = cfg.normal_half_lines;
+  const float ja = float(cfg.mixed_jump_m), jr = float(cfg.mixed_jump_rel);
+  const float dmax2 = float(cfg.normal_max_neighbour_m * cfg.normal_max_neighbour_m);
+  const float cos_crease = float(std::cos(cfg.normal_crease_rad));
+  const float *gx = grid.x.data(), *gy = grid.y.data(), *gz = grid.z.data(), *gr = grid.r.data();
+  float* __restrict nx = pts.nx.data();
+  float* __restrict ny = pts.ny.data();
+  float* __restrict nz = pts.nz.data();
+  // Cell of the usable neighbour (l, b) of cell kp, or -1.
+  auto usable = [&](size_t kp, int l, int b) -> int64_t {
+    if (l < 0 || l >= L || b < 0 || b >= B) return -1;
+    const size_t k = size_t(l) * B + size_t(b);
+    const float rp = gr[kp], rq = gr[k];
+    if (!(rq == rq)) return -1;
+    if (std::fabs(rp - rq) > ja + jr * std::min(rp, rq)) return -1;
+    const float dx = gx[k] - gx[kp], dy = gy[k] - gy[kp], dz = gz[k] - gz[kp];
+    return dx * dx + dy * dy + dz * dz <= dmax2 ? int64_t(k) : -1;
+  };
+  // The tangent of cell kp at (l, b) along (dl, db) with half baseline K: t = (after - before);
+  // false where neither direct neighbour is usable.
+  auto tangent = [&](size_t kp, int l, int b, int dl, int db, int K, float t[3]) -> bool {
+    const int64_t a = usable(kp, l + dl, b + db), c = usable(kp, l - dl, b - db);
+    if (a < 0 && c < 0) return false;
+    if (K > 1) {
+      const int64_t fa = usable(kp, l + K * dl, b + K * db), fc = usable(kp, l - K * dl, b - K * db);
+      if (fa >= 0 && fc >= 0) {
+        const float h1[3] = {gx[kp] - gx[fc], gy[kp] - gy[fc], gz[kp] - gz[fc]};
+        const float h2[3] = {gx[fa] - gx[kp], gy[fa] - gy[kp], gz[fa] - gz[kp]};
+        const float d = h1[0] * h2[0] + h1[1] * h2[1] + h1[2] * h2[2];
+        const float n1 = h1[0] * h1[0] + h1[1] * h1[1] + h1[2] * h1[2];
+        const float n2 = h2[0] * h2[0] + h2[1] * h2[1] + h2[2] * h2[2];
+        if (d > 0 && d * d >= cos_crease * cos_crease * n1 * n2) {
+          t[0] = gx[fa] - gx[fc], t[1] = gy[fa] - gy[fc], t[2] = gz[fa] - gz[fc];
+          return true;
+        }
+      }
+    }
+    const size_t ia = a >= 0 ? size_t(a) : kp, ic = c >= 0 ? size_t(c) : kp;
+    t[0] = gx[ia] - gx[ic], t[1] = gy[ia] - gy[ic], t[2] = gz[ia] - gz[ic];
+    return true;
+  };
+  size_t p = 0;
+  for (int l = 0; l < L; ++l)
+    for (int b = 0; b < B; ++b) {
+      const size_t kp = size_t(l) * B + size_t(b);
+      if (!(gr[kp] == gr[kp])) continue;
+      float u[3], v[3];
+      const bool ou = tangent(kp, l, b, 0, 1, Kb, u);
+      const bool ov = tangent(kp, l, b, 1, 0, Kl, v);
+      const float cx = u[1] * v[2] - u[2] * v[1], cy = u[2] * v[0] - u[0] * v[2], cz = u[0] * v[1] - u[1] * v[0];
+      const float len = std::sqrt(cx * cx + cy * cy + cz * cz);
+      const bool ok = ou && ov && len > 0;
+      nx[p] = ok ? cx / len : kNaN;
+      ny[p] = ok ? cy / len : kNaN;
+      nz[p] = ok ? cz / len : kNaN;
+      ++p;
+    }
 }
 
 // The sweep's angular point spacing (for the depth buffers' cell size) and the culling spheres.

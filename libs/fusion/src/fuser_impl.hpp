@@ -198,6 +198,7 @@ struct Fuser::Impl {
   void linePoints(const SweepData& s, int l, const detail::BeamArgs& joint, double bt_us);
   size_t compactLine(const SweepData& s, int l, size_t p, FusedCloud& out);
   void edgesAndNormals(const SweepData& s, FusedCloud& out);
+  void wideNormals(const SweepData& s);
   void spacingAndBlocks(const SweepData& s, FusedCloud& out);
 
   // fuser_images.cpp: colour, temperature, frames, glancing angles and the flags that explain

@@ -191,6 +191,9 @@ void FusionConfig::validate() const {
   require(std::isfinite(mixed_jump_m) && mixed_jump_m > 0, "FusionConfig.mixed_jump_m must be > 0");
   require(std::isfinite(mixed_jump_rel) && mixed_jump_rel >= 0, "FusionConfig.mixed_jump_rel must be >= 0");
   require(finitePos(normal_max_neighbour_m), "FusionConfig.normal_max_neighbour_m must be > 0");
+  require(normal_half_beams >= 1 && normal_half_beams <= 64, "FusionConfig.normal_half_beams must be in [1, 64]");
+  require(normal_half_lines >= 1 && normal_half_lines <= 16, "FusionConfig.normal_half_lines must be in [1, 16]");
+  require(normal_crease_rad > 0 && normal_crease_rad <= M_PI / 2, "FusionConfig.normal_crease_rad must be in (0, pi/2]");
   require(finitePos(pose_tolerance_m), "FusionConfig.pose_tolerance_m must be > 0");
   require(std::isnan(hot_threshold_c) || std::isfinite(hot_threshold_c), "FusionConfig.hot_threshold_c must be finite or NaN");
   require(std::isfinite(thermal_mixed_band) && thermal_mixed_band >= 0 && thermal_mixed_band < 0.5,

@@ -1,4 +1,7 @@
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <rc/fusion/pipeline.hpp>
 #include <rc/sensors/laser_types.hpp>
 
 #include "kernels.hpp"
@@ -158,6 +161,116 @@ TEST(Geometry, NormalsOfAPlane) {
     EXPECT_GT(cosang, std::cos(0.2 * M_PI / 180)) << p;
   }
   EXPECT_EQ(with, c.size());
+}
+
+namespace {
+
+// The normals of a wall 1.5 m ahead turned 35 deg about z (rays meet it at 25-50 deg) and,
+// optionally, the floor under the head (a concave floor-wall edge), with Gaussian range noise and
+// the pipeline's range smoothing: per point the angle to the true plane's normal (deg) and, for
+// the points truly seen at 35-45 deg from the laser head, whether the estimated normal puts them
+// beyond 45 deg (the thermal glancing rule). Bands by distance from the edge: 0-3 cm, 3-10 cm,
+// beyond.
+struct NormalErrors {
+  std::vector<double> err[3];
+  size_t near45[3] = {0, 0, 0}, flipped[3] = {0, 0, 0};
+  double quantile(int b, double q) const {
+    auto v = err[b];
+    std::sort(v.begin(), v.end());
+    return v.empty() ? NAN : v[std::min(v.size() - 1, size_t(q * double(v.size())))];
+  }
+  double median(int b) const { return quantile(b, 0.5); }
+  double flippedFraction(int b) const { return near45[b] ? double(flipped[b]) / double(near45[b]) : NAN; }
+};
+
+NormalErrors normalErrors(const FusionConfig& cfg, bool floor, double noise_m) {
+  const LaserRig rig = synth::noddingRig();
+  synth::Scene sc;
+  const Vector3d nw = Vector3d(-std::cos(35 * M_PI / 180), std::sin(35 * M_PI / 180), 0);
+  sc.addPlane(Vector3d(1.5, 0, 0), nw, 20);
+  if (floor) sc.addPlane(Vector3d(0, 0, 0), Vector3d::UnitZ(), 20);
+  synth::SweepSpec sp;
+  sp.q0 = -0.3;
+  sp.q1 = floor ? 0.6 : 0.3;
+  sp.lines = floor ? 57 : 38;  // 0.9 deg apart, as the rotating rig's lines (40 lines/s at 36 deg/s)
+  sp.noise_m = noise_m;
+  std::vector<Vector3d> truth;
+  std::vector<int> surf;
+  const auto I = [](int64_t) { return Isometry3d::Identity(); };
+  SweepData s = synth::makeSweep(sc, rig, I, sp, &truth, &surf);
+  smoothRanges(s, SmoothConfig{});
+  const PoseBuffer pb = synth::poseBuffer(I, s.startUs(), s.endUs());
+  Fuser fuser(rig, cfg, fusion_test::kernels());
+  const FusedCloud c = fuser.geometry(s, pb);
+  const auto& nn = fuser.normals();
+  NormalErrors out;
+  for (size_t p = 0; p < c.size(); ++p) {
+    const size_t k = size_t(c.grid_index[p]);
+    const Vector3d n_true = surf[k] == 0 ? nw : Vector3d::UnitZ();
+    const Vector3d t = truth[k];
+    const double d_edge = !floor ? 1.0 : surf[k] == 0 ? t.z() : std::fabs((t - Vector3d(1.5, 0, 0)).dot(nw));
+    const int b = d_edge < 0.03 ? 0 : d_edge < 0.10 ? 1 : 2;
+    if (std::isnan(nn[3 * p])) continue;
+    const Vector3d n(nn[3 * p], nn[3 * p + 1], nn[3 * p + 2]);
+    out.err[b].push_back(std::acos(std::min(1.0, std::fabs(n.dot(n_true)))) * 180 / M_PI);
+    const Vector3d x(c.xyz_world[3 * p], c.xyz_world[3 * p + 1], c.xyz_world[3 * p + 2]);
+    const Vector3d ray = (x - Vector3d(0, 0, 0.5)).normalized();  // from the laser head
+    const double g_true = std::acos(std::min(1.0, std::fabs(ray.dot(n_true)))) * 180 / M_PI;
+    if (g_true > 35 && g_true <= 45) {
+      ++out.near45[b];
+      out.flipped[b] += std::acos(std::min(1.0, std::fabs(ray.dot(n)))) * 180 / M_PI > 45;
+    }
+  }
+  return out;
+}
+
+FusionConfig directNeighbours() {
+  FusionConfig c;
+  c.normal_half_beams = 1;
+  c.normal_half_lines = 1;
+  return c;
+}
+
+}  // namespace
+
+// The wider baseline (FusionConfig's defaults: 8 beams, 2 lines) against the direct neighbours on
+// a plane with the simulator's 1 cm range noise, after the shipped smoothing. Measured (the same
+// sweep, out/experiments/cover4's normal_noise): median error 1.7 deg against 3.6, 3.5 % of the
+// points truly at 35-45 deg beyond 45 against 11.8 %. The bounds leave the wide normals a margin
+// of about a third and fail for the direct neighbours.
+TEST(Geometry, WideNormalsOnANoisyPlane) {
+  NormalErrors wide = normalErrors(FusionConfig{}, false, 0.01);
+  NormalErrors direct = normalErrors(directNeighbours(), false, 0.01);
+  ASSERT_GT(wide.near45[2], 1000u);
+  EXPECT_EQ(wide.err[2].size(), direct.err[2].size());  // the same points have a normal
+  EXPECT_LT(wide.median(2), 2.5);
+  EXPECT_GT(direct.median(2), 2.5);
+  EXPECT_LT(wide.flippedFraction(2), 0.06);
+  EXPECT_GT(direct.flippedFraction(2), 0.06);
+}
+
+// Without noise, at the concave floor-wall edge: beyond 10 cm from it (outside the 8-beam, 2-line
+// baseline and the smoothing window) the normals are those of the planes (measured p90 0.15 deg);
+// within 3 cm the crease rule keeps most tangents from straddling the two planes (measured median
+// error 23 deg and 38 % of the points truly at 35-45 deg flipped past 45, against 40 deg and 62 %
+// without the rule).
+TEST(Geometry, WideNormalsAtAConcaveEdge) {
+  NormalErrors e = normalErrors(FusionConfig{}, true, 0.0);
+  ASSERT_GT(e.err[2].size(), 1000u);
+  ASSERT_GT(e.near45[0], 30u);
+  EXPECT_LT(e.quantile(2, 0.9), 0.5);
+  FusionConfig no_rule;
+  no_rule.normal_crease_rad = M_PI / 2;
+  NormalErrors r = normalErrors(no_rule, true, 0.0);
+  EXPECT_LT(e.median(0), 0.8 * r.median(0));
+  EXPECT_LT(e.flippedFraction(0), r.flippedFraction(0) - 0.1);
+  // The new fields are validated.
+  FusionConfig bad;
+  bad.normal_crease_rad = 0;
+  EXPECT_THROW(bad.validate(), InvalidInput);
+  bad = FusionConfig{};
+  bad.normal_half_beams = 0;
+  EXPECT_THROW(bad.validate(), InvalidInput);
 }
 
 TEST(Geometry, BadInputIsATypedError) {

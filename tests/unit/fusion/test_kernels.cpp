@@ -4,9 +4,12 @@
 // a CPU without AVX-512F/DQ.
 #include <gtest/gtest.h>
 
+#include <rc/fusion/pipeline.hpp>
+
 #include "fusion_baseline.hpp"
 #include "synth.hpp"
 
+#include <cmath>
 #include <cstring>
 #include <string>
 
@@ -264,4 +267,77 @@ TEST(FuserKernels, GenericAgreesWithTheBaseline) { expectWithinBaselineTolerance
 TEST(FuserKernels, Avx512AgreesWithTheBaseline) {
   if (!avx512KernelsAvailable()) GTEST_SKIP() << "this CPU has no AVX-512F/DQ: FuserKernels::Avx512 cannot run";
   expectWithinBaselineTolerance(FuserKernels::Avx512);
+}
+
+namespace {
+
+// The room's sweep with the simulator's 1 cm range noise and the pipeline's smoothing: the
+// normals of `k` (FusionConfig `cfg`) against the reference's (baseline::geometry, in double):
+// the fraction of the points with a normal in both within 0.5 deg of each other, and whether
+// both have one at the same points.
+struct NormalAgreement {
+  double within = 0;
+  bool same_points = true;
+  size_t compared = 0;
+};
+
+NormalAgreement normalsAgainstTheBaseline(FuserKernels k, const FusionConfig& fuser_cfg, const FusionConfig& ref_cfg) {
+  const Room& r = room();
+  synth::SweepSpec sp;
+  sp.lines = 60;
+  sp.noise_m = 0.01;
+  SweepData s = synth::makeSweep(r.sc, r.rig, moving, sp);
+  smoothRanges(s, SmoothConfig{});
+  const PoseBuffer pb = synth::poseBuffer(moving, s.startUs(), s.endUs());
+  Fuser f(r.rig, fuser_cfg, k);
+  const FusedCloud c = f.geometry(s, pb);
+  const std::vector<float>& nn = f.normals();
+  FusedCloud ref_cloud;
+  baseline::Geometry g;
+  baseline::geometry(s, r.rig, ref_cfg, pb, ref_cloud, g);
+  NormalAgreement a;
+  if (g.normal.size() != c.size()) {
+    a.same_points = false;
+    return a;
+  }
+  size_t ok = 0;
+  for (size_t p = 0; p < c.size(); ++p) {
+    const bool fh = !std::isnan(nn[3 * p]), rh = !std::isnan(g.normal[p].x());
+    if (fh != rh) a.same_points = false;
+    if (!fh || !rh) continue;
+    ++a.compared;
+    const Vector3d n(nn[3 * p], nn[3 * p + 1], nn[3 * p + 2]);
+    ok += std::fabs(n.dot(g.normal[p])) >= std::cos(0.5 * M_PI / 180);
+  }
+  a.within = a.compared ? double(ok) / double(a.compared) : 0;
+  return a;
+}
+
+}  // namespace
+
+// The normal definition (FusionConfig::normal_half_beams, normal_half_lines, normal_crease_rad;
+// docs/fusion.md "Point normals at the 45 deg limit") against the reference's own implementation,
+// on a noisy sweep where the baseline matters: float against double moves a normal by far less
+// than 0.5 deg except where a crease or jump test flips (measured: every point within; the bound
+// leaves 1 % to such flips). The check discriminates: the direct neighbours (1, 1) against the
+// reference's wide normals agree on 32 % of the points.
+TEST(FuserKernels, NormalsAgreeWithTheBaseline) {
+  for (FuserKernels k : {FuserKernels::Generic, FuserKernels::Avx512}) {
+    if (k == FuserKernels::Avx512 && !avx512KernelsAvailable()) continue;
+    SCOPED_TRACE(k == FuserKernels::Generic ? "generic" : "avx512");
+    const NormalAgreement a = normalsAgainstTheBaseline(k, FusionConfig{}, FusionConfig{});
+    EXPECT_TRUE(a.same_points);
+    EXPECT_GT(a.compared, 10000u);
+    EXPECT_GE(a.within, 0.99);
+    FusionConfig direct;
+    direct.normal_half_beams = 1;
+    direct.normal_half_lines = 1;
+    const NormalAgreement d = normalsAgainstTheBaseline(k, direct, FusionConfig{});
+    EXPECT_LT(d.within, 0.5);
+    const NormalAgreement dd = normalsAgainstTheBaseline(k, direct, direct);  // the former definition
+    EXPECT_GE(dd.within, 0.99);
+    ::testing::Test::RecordProperty(k == FuserKernels::Generic ? "generic_within" : "avx512_within",
+                                    std::to_string(a.within) + " (direct against wide: " + std::to_string(d.within) +
+                                        ", direct against direct: " + std::to_string(dd.within) + ")");
+  }
 }

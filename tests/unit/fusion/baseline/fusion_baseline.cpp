@@ -124,8 +124,22 @@ void geometry(const SweepData& s, const LaserRig& rig, const FusionConfig& cfg, 
     };
     const int a0 = nb(l, b - 1), a1 = nb(l, b + 1), c0 = nb(l - 1, b), c1 = nb(l + 1, b);
     if ((a0 < 0 && a1 < 0) || (c0 < 0 && c1 < 0)) continue;
-    const cv::Point3d u = pw[a1 >= 0 ? a1 : p] - pw[a0 >= 0 ? a0 : p];
-    const cv::Point3d v = pw[c1 >= 0 ? c1 : p] - pw[c0 >= 0 ? c0 : p];
+    // Each direction's tangent: the points K either side where both are usable and the angle
+    // between the two halves is at most normal_crease_rad (a straight stretch of surface), else
+    // the direct neighbours (a missing one replaced by the point itself).
+    auto tangent = [&](int q0, int q1, int dl, int db, int K) -> cv::Point3d {
+      if (K > 1) {
+        const int f0 = nb(l - K * dl, b - K * db), f1 = nb(l + K * dl, b + K * db);
+        if (f0 >= 0 && f1 >= 0) {
+          const cv::Point3d h0 = pw[p] - pw[f0], h1 = pw[f1] - pw[p];
+          const double c = h0.dot(h1) / (cv::norm(h0) * cv::norm(h1));
+          if (c >= std::cos(cfg.normal_crease_rad)) return pw[f1] - pw[f0];
+        }
+      }
+      return pw[q1 >= 0 ? q1 : p] - pw[q0 >= 0 ? q0 : p];
+    };
+    const cv::Point3d u = tangent(a0, a1, 0, 1, cfg.normal_half_beams);
+    const cv::Point3d v = tangent(c0, c1, 1, 0, cfg.normal_half_lines);
     const cv::Point3d cr = u.cross(v);
     const double len = cv::norm(cr);
     if (!(len > 0)) continue;
