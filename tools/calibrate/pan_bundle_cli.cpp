@@ -34,7 +34,7 @@ const char* kPanBundleUsage =
     "       rc-calibrate pan-bundle --capture DIR --rig RIG.conf --out NEW_RIG.conf [--camera THERMAL.yml]\n"
     "                               [--corner-sigma PX] [--plane-sigma M] [--prior TILT_RAD SHIFT_M]\n"
     "                               [--outline-sigma M RAD] [--no-outlines] [--bundle-points N]\n"
-    "                               [--max-sigma M RAD] [--no-axis]\n";
+    "                               [--max-sigma M RAD] [--no-axis] [--corners model|subpix]\n";
 
 namespace {
 
@@ -72,6 +72,8 @@ const char* kHelp =
     "  --max-sigma M RAD   refuse when the camera's 1 sigma in the laser frame exceeds these at any pan\n"
     "                      angle over -70..70 deg (default 0.005 m, 0.003 rad)\n"
     "  --no-axis           the joint fit only: the drawn pan base kept, Rig.Thermal.PanFromCamera written\n"
+    "  --corners MODE      the corners' sub-pixel step: model (default: cornerSubPix, then the blurred\n"
+    "                      X-corner model fit, as the calibration in the loop) or subpix (cornerSubPix only)\n"
     "Exit status: 0 written; 2 bad input (one line, nothing written); 3 refused: fewer than 3 usable\n"
     "placements or a camera 1 sigma beyond the bound (nothing written); 1 other errors.\n";
 
@@ -110,6 +112,8 @@ void writeRig(const std::string& in_path, const std::string& out_path,
 int run(int argc, char** argv) {
   std::string capture_dir, rig_path, out_path, camera_path;
   cal::PanBundleOptions opt;
+  cal::DetectOptions detect;
+  detect.corner_model = true;  // as SimCalibrationConfig::thermal_corner_model
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -124,6 +128,11 @@ int run(int argc, char** argv) {
     else if (a == "--out") out_path = value();
     else if (a == "--camera") camera_path = value();
     else if (a == "--corner-sigma") opt.joint.corner_sigma_px = number(a, value());
+    else if (a == "--corners") {
+      const std::string m = value();
+      if (m != "model" && m != "subpix") throw InputError("--corners takes model or subpix, got '" + m + "'");
+      detect.corner_model = m == "model";
+    }
     else if (a == "--plane-sigma") opt.joint.plane_sigma_m = number(a, value());
     else if (a == "--prior") {
       opt.prior_tilt_sigma_rad = number(a, value());
@@ -211,7 +220,7 @@ int run(int argc, char** argv) {
       if (img.cols != camera.width || img.rows != camera.height)
         throw InputError("'" + cap.path(v.image) + "' is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
                          ", the intrinsics are for " + std::to_string(camera.width) + "x" + std::to_string(camera.height));
-      const auto ib = cal::detectBoardInImage(img, cap.board, cap.margin_m, camera);
+      const auto ib = cal::detectBoardInImage(img, cap.board, cap.margin_m, camera, detect);
       if (!ib) continue;
       cal::PanBundleView bv;
       bv.pan_rad = v.pan_rad;

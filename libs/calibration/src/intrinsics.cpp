@@ -1,5 +1,6 @@
 #include <rc/calibration/camera_yaml.hpp>
 #include <rc/calibration/intrinsics.hpp>
+#include <rc/calibration/target.hpp>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -117,6 +118,7 @@ View detectCornersAdaptive(const cv::Mat& image, const Board& board, const Detec
   cv::cornerSubPix(gray, v.corners, cv::Size(win, win), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, opt.refine_iterations,
                                     opt.refine_epsilon));
+  if (opt.corner_model) v.corners = refineChessboardCorners(image.channels() == 1 ? image : gray, v.corners, board.inner);
   return v;
 }
 

@@ -409,6 +409,8 @@ PanJointResult refinePanAxisJoint(const rc::geometry::CameraModel& camera, const
   {
     const Eigen::MatrixXd cov = es.eigenvectors() * es.eigenvalues().cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
     const Eigen::MatrixXd C = cov.topLeftCorner(10, 10);
+    out.covariance = C;
+    out.reduced_chi2 = r.squaredNorm() / double(std::max(1, m - n));
     std::vector<double> qs = popt.sigma_pan_rad;
     for (const auto& V : views) qs.push_back(V.pan_rad);
     std::sort(qs.begin(), qs.end());
@@ -434,6 +436,20 @@ PanJointResult refinePanAxisJoint(const rc::geometry::CameraModel& camera, const
     }
   }
   return out;
+}
+
+void perturbPanMount(const PanJointResult& fit, const Eigen::Matrix<double, 10, 1>& delta, Isometry3d& T_laser_base,
+                     Isometry3d& T_pan_camera) {
+  Isometry3d d = Isometry3d::Identity();
+  d.linear() = (Eigen::AngleAxisd(delta[0], Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(delta[1], Eigen::Vector3d::UnitY()))
+                   .toRotationMatrix();
+  d.translation() = Eigen::Vector3d(delta[2], delta[3], 0);
+  T_laser_base = fit.T_laser_base * d;
+  Isometry3d e = Isometry3d::Identity();
+  const Eigen::Vector3d w = delta.segment<3>(4);
+  if (w.norm() > 0) e.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+  e.translation() = delta.segment<3>(7);
+  T_pan_camera = e * fit.T_pan_camera;
 }
 
 }  // namespace rc::calibration

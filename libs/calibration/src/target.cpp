@@ -403,8 +403,9 @@ std::pair<cv::Point2f, cv::Point2f> gridAxes(const d::Grid& g, Key k) {
 // line (from the corner's own neighbours, so foreshortened views get smaller windows).
 void refineCorners(const cv::Mat& unit, std::vector<cv::Point2f>& pts, std::vector<char>& ok,
                    const std::vector<std::pair<cv::Point2f, cv::Point2f>>& axes, double spacing,
-                   const TargetDetectOptions& opt) {
+                   const TargetDetectOptions& opt, std::vector<char>* model_ok = nullptr) {
   ok.assign(pts.size(), 1);
+  if (model_ok) model_ok->assign(pts.size(), 0);
   const double frac = opt.refine_sigma_frac;
   if (frac <= 0 && !opt.corner_model) return;
   if (frac > 0) {
@@ -421,10 +422,57 @@ void refineCorners(const cv::Mat& unit, std::vector<cv::Point2f>& pts, std::vect
     const double cross = std::abs(double(u.x) * v.y - double(u.y) * v.x);
     const double line_dist = std::min(cross / nu, cross / nv);  // to the nearest parallel grid line
     cv::Point2f q = pts[i];
-    if (d::refineXCorner(unit, q, u, v, opt.corner_radius_frac * line_dist, 0.25 * spacing))
+    if (d::refineXCorner(unit, q, u, v, opt.corner_radius_frac * line_dist, 0.25 * spacing)) {
       pts[i] = q, ok[i] = 1;
+      if (model_ok) (*model_ok)[i] = 1;
+    }
   }
 }
+
+}  // namespace
+
+std::vector<cv::Point2f> refineChessboardCorners(const cv::Mat& image, const std::vector<cv::Point2f>& corners,
+                                                 cv::Size inner, const TargetDetectOptions& opt, std::vector<char>* refined) {
+  if (image.empty()) throw CalibrationError(K::InvalidInput, "refineChessboardCorners: empty image");
+  try {
+    opt.validate();
+  } catch (const std::invalid_argument& e) {
+    throw CalibrationError(K::InvalidInput, e.what());
+  }
+  if (inner.width < 2 || inner.height < 2 || int(corners.size()) != inner.area())
+    throw CalibrationError(K::InvalidInput, "refineChessboardCorners: " + std::to_string(corners.size()) +
+                                                " corners for a board of " + std::to_string(inner.width) + " x " +
+                                                std::to_string(inner.height));
+  for (const auto& c : corners)
+    if (!std::isfinite(c.x) || !std::isfinite(c.y))
+      throw CalibrationError(K::InvalidInput, "refineChessboardCorners: non-finite corner");
+  std::vector<cv::Point2f> pts = corners;
+  if (refined) refined->assign(pts.size(), 0);
+  const cv::Mat unit = d::toUnitFloat(image);
+  if (unit.empty()) return pts;
+  // The grid as detectTarget's refinement takes it: (col, row) -> px, the axes from the neighbours.
+  d::Grid g;
+  for (int r = 0; r < inner.height; ++r)
+    for (int c = 0; c < inner.width; ++c) g.corners[{c, r}] = corners[size_t(r * inner.width + c)];
+  std::vector<double> steps;
+  std::vector<std::pair<cv::Point2f, cv::Point2f>> axes;
+  for (int r = 0; r < inner.height; ++r)
+    for (int c = 0; c < inner.width; ++c) {
+      axes.push_back(gridAxes(g, {c, r}));
+      const cv::Point2f p = corners[size_t(r * inner.width + c)];
+      if (c + 1 < inner.width) steps.push_back(cv::norm(corners[size_t(r * inner.width + c + 1)] - p));
+      if (r + 1 < inner.height) steps.push_back(cv::norm(corners[size_t((r + 1) * inner.width + c)] - p));
+    }
+  std::nth_element(steps.begin(), steps.begin() + long(steps.size() / 2), steps.end());
+  const double spacing = steps[steps.size() / 2];
+  if (!(spacing > 1)) return pts;
+  std::vector<char> ok;
+  refineCorners(unit, pts, ok, axes, spacing, opt, refined);
+  // A failed saddle leaves its start unchanged: every corner stays usable.
+  return pts;
+}
+
+namespace {
 
 TargetView detectCharuco(const cv::Mat& unit, const Target& t, const TargetDetectOptions& opt, TargetView v) {
   cv::Mat img8;

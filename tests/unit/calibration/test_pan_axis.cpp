@@ -196,6 +196,47 @@ TEST(PanAxis, ReportsTheCameraPoseSigma) {
   // Half the placements: at least sqrt(2) more.
   EXPECT_GT(t.camera_sigma_m, 1.4 * six.camera_sigma_m);
   EXPECT_GT(t.camera_sigma_rad, 1.4 * six.camera_sigma_rad);
+  // The sigmas are the data's, so the weighted residuals' sum of squares over m - n is about 1
+  // (m ~ 2750: its spread is sqrt(2 / m) ~ 0.03); measured: see the printout.
+  std::printf("reduced chi-square: six %.3f, three %.3f\n", six.reduced_chi2, t.reduced_chi2);
+  EXPECT_NEAR(six.reduced_chi2, 1.0, 0.12);
+  EXPECT_NEAR(t.reduced_chi2, 1.0, 0.15);
+  // The covariance behind the sigmas: symmetric, positive; the camera's 1 sigma at 70 deg from 400
+  // mounts drawn from it (perturbPanMount) agrees with the reported one (the worst over 70 deg and
+  // the views' pans -58..58 deg: at least the 70 deg value, and not far above it here).
+  EXPECT_LT((six.covariance - six.covariance.transpose()).norm(), 1e-12 * six.covariance.norm());
+  Eigen::LLT<Eigen::Matrix<double, 10, 10>> llt(six.covariance);
+  ASSERT_EQ(llt.info(), Eigen::Success);
+  const Eigen::Matrix<double, 10, 10> L = llt.matrixL();
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> n01(0, 1);
+  const Isometry3d T70 = six.T_laser_base * cal::panCameraPose(six.T_pan_camera, 70 * kDeg);
+  double st = 0, sr = 0;
+  const int draws = 400;
+  for (int k = 0; k < draws; ++k) {
+    Eigen::Matrix<double, 10, 1> z;
+    for (int i = 0; i < 10; ++i) z[i] = n01(rng);
+    Isometry3d Tlb, Tpc;
+    cal::perturbPanMount(six, L * z, Tlb, Tpc);
+    const Isometry3d T = Tlb * cal::panCameraPose(Tpc, 70 * kDeg);
+    st += (T.translation() - T70.translation()).squaredNorm();
+    sr += std::pow(Eigen::AngleAxisd(T70.linear().transpose() * T.linear()).angle(), 2);
+  }
+  const double mc_m = std::sqrt(st / draws), mc_rad = std::sqrt(sr / draws);
+  std::printf("camera sigma at 70 deg from the covariance: %.2f mm %.2f mrad\n", mc_m * 1e3, mc_rad * 1e3);
+  EXPECT_LT(mc_m, 1.1 * six.camera_sigma_m);
+  EXPECT_LT(mc_rad, 1.1 * six.camera_sigma_rad);
+  EXPECT_GT(mc_m, 0.5 * six.camera_sigma_m);
+  EXPECT_GT(mc_rad, 0.5 * six.camera_sigma_rad);
+  // A zero offset is the fit itself; an offset of the base's tilt alone turns the base about its x.
+  Isometry3d Tlb, Tpc;
+  cal::perturbPanMount(six, Eigen::Matrix<double, 10, 1>::Zero(), Tlb, Tpc);
+  EXPECT_LT((Tlb.matrix() - six.T_laser_base.matrix()).norm(), 1e-15);
+  EXPECT_LT((Tpc.matrix() - six.T_pan_camera.matrix()).norm(), 1e-15);
+  Eigen::Matrix<double, 10, 1> d = Eigen::Matrix<double, 10, 1>::Zero();
+  d[0] = 0.01;
+  cal::perturbPanMount(six, d, Tlb, Tpc);
+  EXPECT_LT((Tlb.linear() - six.T_laser_base.linear() * Eigen::AngleAxisd(0.01, Vector3d::UnitX()).toRotationMatrix()).norm(), 1e-12);
 }
 
 // The drawing's tolerance as a prior on the base's correction: bad prior options are refused; a

@@ -4,6 +4,7 @@
 // views of a coded board (../shared/data/thermal-board; skipped where absent) against issue 16's
 // goals.
 #include <rc/calibration/extrinsics.hpp>
+#include <rc/calibration/intrinsics.hpp>
 #include <rc/calibration/target.hpp>
 
 #include <opencv2/aruco/charuco.hpp>
@@ -290,6 +291,79 @@ TEST(TargetCoded, XCornerModelFitIsMoreAccurateThanTheSaddlePoint) {
     EXPECT_LT(rms_model, (blur < 1 ? 0.8 : 0.88) * rms_saddle) << "blur " << blur;
     EXPECT_LT(rms_model, blur < 1 ? 0.12 : 0.24) << "blur " << blur;
     EXPECT_GE(n[1], n[0]) << "blur " << blur;
+  }
+}
+
+// refineChessboardCorners (detectCornersAdaptive's corner_model): the X-corner model after
+// cornerSubPix, on the paper's 5 x 7 board rendered as the thermal camera sees it in the pan
+// calibration (320 x 240, 8-bit, low contrast, noise, blur, perspective, 9-16 px squares), every
+// corner against its true position (the nearest: the detector's order may be turned 180 deg).
+TEST(TargetChessboard, CornerModelAfterCornerSubPixOnFullBoards) {
+  cal::Target t;
+  t.inner = {5, 7};
+  const cal::Board board{t.inner, 0.05};
+  const cv::Size size(320, 240);
+  double sq[2] = {0, 0};
+  size_t n[2] = {0, 0};
+  int found = 0;
+  for (int pose = 0; pose < 8; ++pose) {
+    const cv::Matx33d H = viewHomography(343, {160, 120}, 0.35 * std::sin(pose * 1.7), 0.4 * std::cos(pose * 2.3),
+                                         0.2 * pose, {2, 3}, 22 + 2 * pose, {pose * 6.0 - 20, pose * 3.0 - 10});
+    Look look;
+    // As the calibration in the loop's frames after normaliseTo8Bit: the board's two levels
+    // 80 DN apart, the background beyond them, noise 2 DN.
+    look.black = 70, look.white = 150, look.background = 110;
+    look.blur = 0.6 + 0.1 * pose;
+    look.noise = 2.0;
+    look.inverted = pose & 1;
+    look.seed = 300 + pose;
+    const cv::Mat img = render(t, H, size, look);
+    cal::DetectOptions plain;  // the pan views' options (cornerSubPix, epsilon 0.1 px)
+    cal::DetectOptions model = plain;
+    model.corner_model = true;
+    const auto a = cal::detectCornersAdaptive(img, board, plain), b = cal::detectCornersAdaptive(img, board, model);
+    ASSERT_EQ(a.found, b.found) << "pose " << pose;
+    if (!a.found) continue;
+    ++found;
+    for (int m = 0; m < 2; ++m)
+      for (const auto& p : (m ? b : a).corners) {
+        double best = 1e9;
+        for (int r = 0; r < t.inner.height; ++r)
+          for (int c = 0; c < t.inner.width; ++c) best = std::min(best, double(cv::norm(apply(H, c, r) - p)));
+        sq[m] += best * best, ++n[m];
+      }
+  }
+  ASSERT_GE(found, 6);
+  const double rms_subpix = std::sqrt(sq[0] / double(n[0])), rms_model = std::sqrt(sq[1] / double(n[1]));
+  std::printf("%d boards: corner RMS cornerSubPix %.3f px, + X-corner model %.3f px\n", found, rms_subpix, rms_model);
+  // Measured: see the printout (docs/calibration.md). The model must beat cornerSubPix clearly.
+  EXPECT_LT(rms_model, 0.75 * rms_subpix);
+  EXPECT_LT(rms_model, 0.12);
+
+  // A start 0.6 px off each corner converges to the same corners; bad input is refused.
+  {
+    const cv::Matx33d H = viewHomography(343, {160, 120}, 0.3, -0.4, 0.2, {2, 3}, 24);
+    Look look;
+    look.black = 70, look.white = 150, look.background = 200;
+    const cv::Mat img = render(t, H, size, look);
+    std::vector<cv::Point2f> truth, start;
+    for (int r = 0; r < t.inner.height; ++r)
+      for (int c = 0; c < t.inner.width; ++c) {
+        truth.push_back(apply(H, c, r));
+        start.push_back(truth.back() + cv::Point2f(0.6f * ((c + r) % 2 ? 1.f : -1.f), 0.4f));
+      }
+    std::vector<char> ok;
+    const auto refined = cal::refineChessboardCorners(img, start, t.inner, {}, &ok);
+    double worst = 0;
+    int fitted = 0;
+    for (size_t i = 0; i < refined.size(); ++i) worst = std::max(worst, double(cv::norm(refined[i] - truth[i]))), fitted += ok[i];
+    EXPECT_LT(worst, 0.25);
+    EXPECT_GE(fitted, int(refined.size()) - 2);
+    EXPECT_THROW(cal::refineChessboardCorners(img, std::vector<cv::Point2f>(start.begin(), start.end() - 1), t.inner),
+                 cal::CalibrationError);
+    EXPECT_THROW(cal::refineChessboardCorners(cv::Mat(), start, t.inner), cal::CalibrationError);
+    start[3].x = NAN;
+    EXPECT_THROW(cal::refineChessboardCorners(img, start, t.inner), cal::CalibrationError);
   }
 }
 

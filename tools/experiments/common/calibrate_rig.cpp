@@ -7,6 +7,10 @@
 //                     [--diag-true-thermal-lens] (the pan step with the true thermal lens: what its error costs)
 //                     [--thermal-views N] [--pan-bundle-points N] [--pan-prior TILT_RAD SHIFT_M]
 //                     [--pan-outline 0|1] [--pan-outline-sigma M RAD] (the laser outlines in the pan bundle)
+//                     [--thermal-corners model|subpix] (the thermal corners' sub-pixel step: the X-corner
+//                                            model after cornerSubPix, the default, or cornerSubPix alone)
+//                     [--pan-directions FROM TO STEP] [--pan-leans-per-direction N] (step 4's capture plan,
+//                                            deg in the pan base frame; default -70 70 20, 2)
 //                     [--rig-only]           (the figures only, not the three rigs)
 //   RC_PAN_DEBUG=1: one line per pan placement on stderr (lean, height, views found, or why none)
 #include "sim_calibration.hpp"
@@ -55,12 +59,17 @@ int main(int argc, char** argv) {
     int bundle_points = -1;    // --pan-bundle-points N (SimCalibrationConfig::pan_bundle_points)
     int thermal_views = -1;    // --thermal-views N (SimCalibrationConfig::thermal_views)
     int pan_outline = -1;      // --pan-outline 0|1 (SimCalibrationConfig::pan_outline)
+    int corner_model = -1;
+    double dir_from = NAN, dir_to = NAN, dir_step = NAN;  // --pan-directions
+    int leans_per_direction = -1;                        // --pan-leans-per-direction     // --thermal-corners model|subpix (SimCalibrationConfig::thermal_corner_model)
     double outline_sigma_m = -1, outline_sigma_rad = -1;  // --pan-outline-sigma M RAD
     double prior_tilt = -1, prior_shift = -1;  // --pan-prior TILT_RAD SHIFT_M (0 0: none; default SimCalibrationConfig's)
     static const char* const kUsage =
         "usage: rc-experiment-rig --root REPO [--rig etc/rigs/rotating.conf] [--seed N] [--no-rgb] [--out FILE.json]\n"
         "         [--diag-exact-chain] [--diag-true-thermal-lens] [--thermal-views N] [--pan-bundle-points N]\n"
-        "         [--pan-prior TILT_RAD SHIFT_M] [--pan-outline 0|1] [--pan-outline-sigma M RAD] [--rig-only]\n"
+        "         [--pan-prior TILT_RAD SHIFT_M] [--pan-outline 0|1] [--pan-outline-sigma M RAD]\n"
+        "         [--thermal-corners model|subpix] [--pan-directions FROM TO STEP] [--pan-leans-per-direction N]\n"
+        "         [--rig-only]\n"
         "The simulated rig of a seed as assembled and as the project's calibration estimates it, with the\n"
         "estimate's errors against the truth (the header of calibrate_rig.cpp says what each option does).\n";
     rc::cli::Args args(argc, argv, kUsage);
@@ -78,6 +87,18 @@ int main(int argc, char** argv) {
       else if (a == "--pan-bundle-points") bundle_points = std::stoi(value());
       else if (a == "--thermal-views") thermal_views = std::stoi(value());
       else if (a == "--pan-outline") pan_outline = std::stoi(value());
+      else if (a == "--pan-directions") {
+        dir_from = std::stod(value());
+        dir_to = std::stod(value());
+        dir_step = std::stod(value());
+        if (!(dir_step > 0) || !(dir_to >= dir_from)) throw std::runtime_error("--pan-directions needs FROM <= TO and STEP > 0");
+      }
+      else if (a == "--pan-leans-per-direction") leans_per_direction = std::stoi(value());
+      else if (a == "--thermal-corners") {
+        const std::string v = value();
+        if (v != "model" && v != "subpix") throw std::runtime_error("--thermal-corners takes model or subpix, not '" + v + "'");
+        corner_model = v == "model";
+      }
       else if (a == "--pan-outline-sigma") {
         outline_sigma_m = std::stod(value());
         outline_sigma_rad = std::stod(value());
@@ -105,13 +126,22 @@ int main(int argc, char** argv) {
     if (prior_tilt >= 0) cc.pan_prior_tilt_sigma_rad = prior_tilt;
     if (prior_shift >= 0) cc.pan_prior_shift_sigma_m = prior_shift;
     if (pan_outline >= 0) cc.pan_outline = pan_outline != 0;
+    if (corner_model >= 0) cc.thermal_corner_model = corner_model != 0;
+    if (dir_step > 0) {
+      cc.pan_directions_deg.clear();
+      for (double d = dir_from; d <= dir_to + 1e-9; d += dir_step) cc.pan_directions_deg.push_back(d);
+    }
+    if (leans_per_direction > 0) cc.pan_leans_per_direction = leans_per_direction;
     if (outline_sigma_m > 0) cc.pan_outline_sigma_m = outline_sigma_m;
     if (outline_sigma_rad > 0) cc.pan_outline_sigma_rad = outline_sigma_rad;
     const ex::SimCalibration est = ex::calibrateSimulatedRig(nominal, truth, seed, cc);
     const auto e = ex::calibrationErrors(est.rig, truth.rig);
     const auto e0 = ex::calibrationErrors(nominal, truth.rig);
     rc::io::Json j = rc::io::Json::object();
-    j.set("seed", seed).set("rig_file", rig_file).set("diag_exact_chain", exact_chain);
+    j.set("seed", seed).set("rig_file", rig_file).set("diag_exact_chain", exact_chain)
+        .set("thermal_corners", cc.thermal_corner_model ? "model" : "subpix")
+        .set("pan_directions_deg", rc::io::Json(cc.pan_directions_deg))
+        .set("pan_leans_per_direction", cc.pan_leans_per_direction);
     j.set("thermal_reprojection_px", est.thermal_reprojection_px)
         .set("thermal_views_found", est.thermal_views_found)
         .set("thermal_views_rendered", est.thermal_views_rendered)
@@ -125,7 +155,12 @@ int main(int argc, char** argv) {
       o.set("thermal_fx_rel", x.thermal_fx_rel).set("thermal_mount_mm", x.thermal_mount_mm)
           .set("thermal_mount_deg", x.thermal_mount_deg).set("thermal_px_at_2m", x.thermal_px_at_2m)
           .set("thermal_chain_px_mean_at_70deg", x.thermal_chain_px_mean).set("thermal_chain_px_max_at_70deg", x.thermal_chain_px_max)
-          .set("thermal_chain_px_mean_worst_pan", x.thermal_chain_px_mean_worst_pan);
+          .set("thermal_chain_px_mean_worst_pan", x.thermal_chain_px_mean_worst_pan)
+          .set("thermal_chain_px_mean_vector_at_70deg",
+               rc::io::Json::array({x.thermal_chain_px_mean_vector.x(), x.thermal_chain_px_mean_vector.y()}));
+      rc::io::Json sub = rc::io::Json::object();
+      for (const auto& [k, v] : x.thermal_chain_px_substituted) sub.set(k, v);
+      o.set("thermal_chain_px_mean_at_70deg_with_true", sub);
       if (rgb) o.set("rgb_fx_rel", x.rgb_fx_rel).set("rgb_mount_mm", x.rgb_mount_mm).set("rgb_mount_deg", x.rgb_mount_deg).set("rgb_px_at_2m", x.rgb_px_at_2m);
       return o;
     };
@@ -139,7 +174,9 @@ int main(int argc, char** argv) {
                                                                        est.pan_axis_correction[2], est.pan_axis_correction[3]}))
         .set("pan_axis_rms_px", est.pan_axis_rms_px).set("pan_axis_rms_plane_m", est.pan_axis_rms_plane_m)
         .set("pan_axis_outlines", est.pan_axis_outlines).set("pan_axis_rms_outline_mm", est.pan_axis_rms_outline_m * 1e3)
-        .set("pan_axis_rms_outline_mrad", est.pan_axis_rms_outline_rad * 1e3);
+        .set("pan_axis_rms_outline_mrad", est.pan_axis_rms_outline_rad * 1e3)
+        .set("pan_axis_reduced_chi2", est.pan_axis_reduced_chi2)
+        .set("pan_axis_predicted_px_at_70deg", est.pan_axis_predicted_px_at_70deg);
     if (!rig_only) j.set("diag_true_rig", rigJson(truth.rig)).set("estimated_rig", rigJson(est.rig)).set("nominal_rig", rigJson(nominal));
     if (!out.empty()) rc::io::writeJsonFile(out, j);
     std::cout << j.dump() << "\n";

@@ -119,6 +119,31 @@ std::vector<cal::LaserBeam> fullTurn(const rc::sim::SimulatedLaser& laser, const
   return out;
 }
 
+std::pair<double, double> chainPixelError(const SimRig& est, const SimRig& truth, double q, Vector2d* mean_vector = nullptr);
+
+// The bundle's prediction of its own registration error at pan q: mounts drawn from its
+// covariance, each against the estimate (SimCalibration::pan_axis_predicted_px_at_70deg).
+double predictedChainPixelError(const SimRig& est, const cal::PanJointResult& fit, const Isometry3d& T_robot_head, double q) {
+  Eigen::LLT<Eigen::Matrix<double, 10, 10>> llt(fit.covariance);
+  if (llt.info() != Eigen::Success) return NAN;
+  const Eigen::Matrix<double, 10, 10> L = llt.matrixL();
+  std::mt19937_64 rng(12345);
+  std::normal_distribution<double> n01(0, 1);
+  double s = 0;
+  const int draws = 64;
+  for (int k = 0; k < draws; ++k) {
+    Eigen::Matrix<double, 10, 1> z;
+    for (int i = 0; i < 10; ++i) z[i] = n01(rng);
+    Isometry3d T_head_base, T_pan_camera;
+    cal::perturbPanMount(fit, L * z, T_head_base, T_pan_camera);
+    SimRig d = est;
+    d.T_robot_pan = T_robot_head * T_head_base;
+    d.T_pan_thermal = T_pan_camera;
+    s += chainPixelError(d, est, q).first;
+  }
+  return s / draws;
+}
+
 struct Intrinsics {
   cal::Result result;
   int rendered = 0, found = 0;
@@ -126,7 +151,7 @@ struct Intrinsics {
 
 // Board views from random hand-held poses in front of the board (the calibration experiment's).
 Intrinsics intrinsics(bool thermal, const CameraModel& true_lens, const BoardTruth& bt, rc::sim::Renderer& renderer,
-                      const rc::sim::ThermalSensor& sensor, int views, std::uint64_t seed) {
+                      const rc::sim::ThermalSensor& sensor, int views, std::uint64_t seed, bool corner_model = false) {
   std::mt19937_64 rng(seed);
   Intrinsics out;
   std::vector<std::vector<cv::Point2f>> sets;
@@ -143,6 +168,7 @@ Intrinsics intrinsics(bool thermal, const CameraModel& true_lens, const BoardTru
     cal::DetectOptions dopt;
     dopt.refine_epsilon = 0.001;
     dopt.refine_iterations = 100;
+    dopt.corner_model = corner_model;
     const auto v = cal::detectCornersAdaptive(img, kBoard, dopt);
     if (!v.found) continue;
     ++out.found;
@@ -209,7 +235,8 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
   out.rig = nominal;
 
   // 1. Thermal intrinsics.
-  const auto th = intrinsics(true, truth.thermal_model, bt, renderer, sensor, cfg.thermal_views, seed * 1000 + 501);
+  const auto th = intrinsics(true, truth.thermal_model, bt, renderer, sensor, cfg.thermal_views, seed * 1000 + 501,
+                             cfg.thermal_corner_model);
   out.rig.thermal_model = cal::cameraModel(th.result);
   out.thermal_reprojection_px = th.result.mean_error;
   out.thermal_views_found = th.found;
@@ -335,7 +362,9 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
         const std::int64_t stamp = std::int64_t(placement * 10 + k + 3) * 125000 + 40'000'000;
         const cv::Mat img = renderThermal8(*stand->renderer, truth.thermal_model, sensor, T_world_cam, stamp);
         if (capture) frames.emplace_back(img, q_read, stamp);
-        const auto ib = cal::detectBoardInImage(img, kBoard, kMargin, out.rig.thermal_model);
+        cal::DetectOptions pan_dopt;
+        pan_dopt.corner_model = cfg.thermal_corner_model;
+        const auto ib = cal::detectBoardInImage(img, kBoard, kMargin, out.rig.thermal_model, pan_dopt);
         if (!ib) continue;
         cal::PanView v;
         v.pan_rad = q_read;
@@ -420,6 +449,8 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       out.pan_axis_outlines = r.axis.outlines;
       out.pan_axis_rms_outline_m = r.axis.rms_outline_m;
       out.pan_axis_rms_outline_rad = r.axis.rms_outline_rad;
+      out.pan_axis_reduced_chi2 = r.axis.reduced_chi2;
+      out.pan_axis_predicted_px_at_70deg = predictedChainPixelError(out.rig, r.axis, nominal.T_robot_head, 70 * kDeg);
     }
   }
   return out;
@@ -464,19 +495,27 @@ rc::io::Json calibrationJson(const SimCalibration& calib, const CalibrationError
       .set("pan_axis_outlines", calib.pan_axis_outlines)
       .set("pan_axis_rms_outline_mm", calib.pan_axis_rms_outline_m * 1e3)
       .set("pan_axis_rms_outline_mrad", calib.pan_axis_rms_outline_rad * 1e3)
+      .set("pan_axis_reduced_chi2", calib.pan_axis_reduced_chi2)
+      .set("pan_axis_predicted_px_at_70deg", calib.pan_axis_predicted_px_at_70deg)
       .set("diag_thermal_fx_rel_error", err.thermal_fx_rel)
       .set("diag_thermal_mount_error_mm", err.thermal_mount_mm)
       .set("diag_thermal_mount_error_deg", err.thermal_mount_deg)
       .set("diag_thermal_px_error_at_2m", err.thermal_px_at_2m)
       .set("diag_thermal_chain_px_mean", err.thermal_chain_px_mean)
       .set("diag_thermal_chain_px_max", err.thermal_chain_px_max)
-      .set("diag_thermal_chain_px_mean_worst_pan", err.thermal_chain_px_mean_worst_pan);
+      .set("diag_thermal_chain_px_mean_worst_pan", err.thermal_chain_px_mean_worst_pan)
+      .set("diag_thermal_chain_px_mean_vector",
+           rc::io::Json::array({err.thermal_chain_px_mean_vector.x(), err.thermal_chain_px_mean_vector.y()}));
+  rc::io::Json sub = rc::io::Json::object();
+  for (const auto& [k, v] : err.thermal_chain_px_substituted) sub.set(k, v);
+  j.set("diag_thermal_chain_px_mean_with_true", sub);
   return j;
 }
 
 namespace {
-// Mean and worst image error of the beams the true camera sees at pan q (CalibrationErrors).
-std::pair<double, double> chainPixelError(const SimRig& est, const SimRig& truth, double q) {
+// Mean and worst image error of the beams the true camera sees at pan q (CalibrationErrors), and
+// the mean error vector.
+std::pair<double, double> chainPixelError(const SimRig& est, const SimRig& truth, double q, Vector2d* mean_vector) {
   const Isometry3d Te = (est.T_robot_head.inverse() * est.T_robot_thermal(q)).inverse();
   const Isometry3d Tt = (truth.T_robot_head.inverse() * truth.T_robot_thermal(q)).inverse();
   double s = 0, worst = 0;
@@ -491,10 +530,12 @@ std::pair<double, double> chainPixelError(const SimRig& est, const SimRig& truth
         const auto pe = est.thermal_model.project(Te * est.chain.point(r, th, a));
         if (!pe) continue;
         const double d = (*pe - *pt).norm();
+        if (mean_vector) *mean_vector += *pe - *pt;
         s += d;
         worst = std::max(worst, d);
         ++n;
       }
+  if (mean_vector && n) *mean_vector /= double(n);
   return {n ? s / n : 0.0, worst};
 }
 }  // namespace
@@ -529,7 +570,18 @@ CalibrationErrors calibrationErrors(const SimRig& est, const SimRig& truth, doub
     e.thermal_px_at_2m = std::max(e.thermal_px_at_2m, pxError(est.thermal_model, Te, truth.thermal_model, Tt));
     e.thermal_chain_px_mean_worst_pan = std::max(e.thermal_chain_px_mean_worst_pan, chainPixelError(est, truth, q * kDeg).first);
   }
-  std::tie(e.thermal_chain_px_mean, e.thermal_chain_px_max) = chainPixelError(est, truth, pan_rad);
+  std::tie(e.thermal_chain_px_mean, e.thermal_chain_px_max) =
+      chainPixelError(est, truth, pan_rad, &e.thermal_chain_px_mean_vector);
+  auto substituted = [&](const std::string& name, auto&& replace) {
+    SimRig h = est;
+    replace(h);
+    e.thermal_chain_px_substituted.emplace_back(name, chainPixelError(h, truth, pan_rad).first);
+  };
+  substituted("lens", [&](SimRig& h) { h.thermal_model = truth.thermal_model; });
+  substituted("camera_on_pan", [&](SimRig& h) { h.T_pan_thermal = truth.T_pan_thermal; });
+  substituted("pan_base", [&](SimRig& h) { h.T_robot_pan = truth.T_robot_pan; });
+  substituted("pan_mount", [&](SimRig& h) { h.T_robot_pan = truth.T_robot_pan, h.T_pan_thermal = truth.T_pan_thermal; });
+  substituted("laser", [&](SimRig& h) { h.chain = truth.chain, h.T_robot_head = truth.T_robot_head; });
   return e;
 }
 

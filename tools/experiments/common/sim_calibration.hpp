@@ -96,6 +96,9 @@ struct SimCalibrationConfig {
   // capture format (tools/calibrate/pan_capture.hpp): every frame rendered at a placement the laser
   // swept, the sweep (head frame, the estimated chain), step 1's intrinsics. The fits are unchanged.
   std::string pan_capture_dir;
+  // The thermal boards' corners (steps 1 and 4): after cornerSubPix, the blurred X-corner model
+  // fit (DetectOptions::corner_model, target.hpp refineChessboardCorners); false: cornerSubPix only.
+  bool thermal_corner_model = true;
   // Diagnostics only (they read the truth; never in a headline figure): step 4 with the true thermal
   // lens instead of step 1's.
   bool diag_true_thermal_lens = false;
@@ -121,6 +124,11 @@ struct SimCalibration {
   std::string pan_status = "off";  // step 4: "fitted", or "refused (...)": the drawing's mount kept
   double pan_camera_sigma_m = 0, pan_camera_sigma_rad = 0;            // the joint fit's own 1 sigma
   double pan_axis_camera_sigma_m = 0, pan_axis_camera_sigma_rad = 0;  // the bundle's, worst over -70..70 deg
+  // The bundle's own prediction of the registration error it leaves (no truth used): 64 pan mounts
+  // drawn from its covariance (PanJointResult::covariance), each one's thermal_chain_px_mean against
+  // the estimate at 70 deg (the board experiment's pan), averaged; and its reduced chi-square.
+  double pan_axis_predicted_px_at_70deg = 0;
+  double pan_axis_reduced_chi2 = 0;
   double pan_rms_px = 0;                                   // calibratePan's fit (its start)
   double pan_joint_rms_px = 0, pan_joint_rms_plane_m = 0;  // the joint refinement's
 };
@@ -164,6 +172,12 @@ struct CalibrationErrors {
   double thermal_mount_mm = 0, thermal_mount_deg = 0;
   double rgb_mount_mm = 0, rgb_mount_deg = 0;
   double thermal_px_at_2m = 0, rgb_px_at_2m = 0;
+  Eigen::Vector2d thermal_chain_px_mean_vector = Eigen::Vector2d::Zero();  // at pan_rad: the constant part (u, v)
+  // Diagnostic decomposition at pan_rad: thermal_chain_px_mean with one part of the estimate
+  // replaced by the truth (the others kept as estimated; the fit's parts compensate each other, so
+  // a substitution can also raise the error): "lens" (thermal intrinsics), "camera_on_pan"
+  // (T_pan_thermal), "pan_base" (T_robot_pan), "pan_mount" (both), "laser" (chain and head).
+  std::vector<std::pair<std::string, double>> thermal_chain_px_substituted;
 };
 CalibrationErrors calibrationErrors(const SimRig& estimate, const SimRig& truth, double pan_rad = 70 * M_PI / 180);
 

@@ -35,6 +35,11 @@ struct DetectOptions {
   double refine_epsilon = 0.1;
   bool fast_check = true;  // CALIB_CB_FAST_CHECK: quick rejection of views without a board
   bool adaptive = false;   // detectInFiles: use detectCornersAdaptive (below)
+  // detectCornersAdaptive: after cornerSubPix, the blurred X-corner model fit of target.hpp
+  // (refineChessboardCorners: two straight edges through the corner, fitted to the pixels within
+  // 0.4 x the distance to the nearest parallel grid line). On rendered thermal boards it is about
+  // twice as accurate as cornerSubPix (docs/calibration.md, "Boards in thermal views").
+  bool corner_model = false;
 };
 
 struct View {

@@ -87,7 +87,18 @@ struct PanJointResult {
   // rotation rad), from the inverse normal matrix (the sigmas taken as the data's, the boards
   // marginalised), worst over the views' pan angles and PanAxisOptions::sigma_pan_rad.
   double camera_sigma_m = 0, camera_sigma_rad = 0;
+  // The covariance behind them, of (c, xi) with T_pan_camera = exp(xi) T_pan_camera_start (xi: rotation
+  // vector, translation; the boards marginalised), and the fit's reduced chi-square (the weighted
+  // residuals' sum of squares over m - n: about 1 when the sigmas are the data's).
+  Eigen::Matrix<double, 10, 10> covariance = Eigen::Matrix<double, 10, 10>::Zero();
+  double reduced_chi2 = 0;
 };
+
+// The pan mount of `fit` moved by the parameter offset `delta` (c, xi, as PanJointResult::covariance
+// orders them; to first order about the fit): T_laser_base = fit.T_laser_base D(delta_c),
+// T_pan_camera = exp(delta_xi) fit.T_pan_camera. For drawing rigs from the covariance.
+void perturbPanMount(const PanJointResult& fit, const Eigen::Matrix<double, 10, 1>& delta,
+                     rc::geometry::Isometry3d& T_laser_base, rc::geometry::Isometry3d& T_pan_camera);
 
 // A placement's board outline as the laser found it (detectBoardInSweep's fitted rectangle, its
 // LaserBoard::pose in the laser frame): the in-plane constraint the board's plane lacks. The

@@ -108,6 +108,17 @@ struct TargetView {
 TargetView detectTarget(const cv::Mat& image, const Target& target, const TargetDetectOptions& opt = {},
                         const std::string& source = "image");
 
+// The sub-pixel step of detectTarget (the saddle point, then the blurred X-corner model fit of
+// TargetDetectOptions::refine_sigma_frac / corner_model / corner_radius_frac) on a full
+// chessboard's corners found by another detector (e.g. findChessboardCorners in
+// detectCornersAdaptive): `corners` are inner.area() points in row-major order (index = row *
+// inner.width + col, as boardPoints), each a start within a quarter of the spacing. A corner whose
+// fits both fail keeps its start; `refined` (optional) says per corner whether the model fit took.
+// Throws CalibrationError(InvalidInput) on an empty image, a wrong count or non-finite corners.
+std::vector<cv::Point2f> refineChessboardCorners(const cv::Mat& image, const std::vector<cv::Point2f>& corners,
+                                                 cv::Size inner, const TargetDetectOptions& opt = {},
+                                                 std::vector<char>* refined = nullptr);
+
 struct TargetCalibrateOptions {
   bool fix_aspect = false;   // CALIB_FIX_ASPECT_RATIO (fy/fx = 1)
   bool fix_k3 = false;       // CALIB_FIX_K3
