@@ -101,6 +101,7 @@ const Fixture& fixture() {
     c.rgb = false;
     c.thermal_views = 12;
     c.pan_sweep_lines = 360;
+    c.pan_directions_deg = {-70, -50, -30, -10, 10, 30, 50, 70};  // 16 placements, half the procedure's (time)
     c.pan_capture_dir = x.capture;
     x.calib = ex::calibrateSimulatedRig(x.nominal, x.truth, kSeed, c);
     return x;

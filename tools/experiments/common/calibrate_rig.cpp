@@ -10,7 +10,7 @@
 //                     [--thermal-corners model|subpix] (the thermal corners' sub-pixel step: the X-corner
 //                                            model after cornerSubPix, the default, or cornerSubPix alone)
 //                     [--pan-directions FROM TO STEP] [--pan-leans-per-direction N] (step 4's capture plan,
-//                                            deg in the pan base frame; default -70 70 20, 2)
+//                                            deg in the pan base frame; default -70 70 10, 2)
 //                     [--rig-only]           (the figures only, not the three rigs)
 //   RC_PAN_DEBUG=1: one line per pan placement on stderr (lean, height, views found, or why none)
 #include "sim_calibration.hpp"
