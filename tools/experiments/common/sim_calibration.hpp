@@ -69,8 +69,9 @@ struct SimCalibrationConfig {
   // Step 4's capture plan: the board's directions in the pan base frame (deg; the experiments pan
   // over -70..70), each at pan_leans_per_direction of the stand's leans (in turn); the operator
   // accepts a stand height and distance only where the detector finds the board in the live image.
-  // Every 10 deg (30 placements): on tuning seed 104 the calibration alone at 70 deg went from 0.50
-  // px with every 20 deg (16 placements) to 0.18 px (docs/calibration.md, "Capture procedure").
+  // Every 10 deg (30 placements): the calibration alone at 70 deg against every 20 deg (16
+  // placements), tuning seeds: 104 0.50 -> 0.18 px, 101 0.26 -> 0.35 px (the worst and the mean of
+  // the two lower; docs/calibration.md, "The thermal chain at the board").
   std::vector<double> pan_directions_deg{-70, -60, -50, -40, -30, -20, -10, 0, 10, 20, 30, 40, 50, 60, 70};
   int pan_leans_per_direction = 2;
   // The stand's leans for step 4 (deg back). Leaned forward (-15) the aluminium mirrors the warm
