@@ -102,6 +102,7 @@ struct Measurement {
   int axis;
   int grid;
   double incidence;
+  int frame_id = -1;
 };
 
 double median(std::vector<double> v) {
@@ -192,7 +193,9 @@ bool measure(const Edge& e, const Frame& f, const Isometry3d& T_cw, const Therma
   } else {
     // The last hit lies anywhere within one grid step of the outline: uniform over the step's
     // component across the edge (std step / sqrt(12)), plus the image's own 0.1 px.
-    const double step_px = std::fabs(n.dot(*u0 - *uk)) * 2;  // p_edge is half a step beyond the last hit
+    // p_edge is half a step beyond the last hit and uk its inner neighbour one step inside it, so
+    // u0 - uk is 1.5 grid steps.
+    const double step_px = std::fabs(n.dot(*u0 - *uk)) / 1.5;
     m.sigma = std::sqrt(step_px * step_px / 12 + 0.01);
     m.cols = -m.d;
   }
@@ -200,6 +203,7 @@ bool measure(const Edge& e, const Frame& f, const Isometry3d& T_cw, const Therma
   m.incidence = e.incidence;
   m.axis = e.axis;
   m.grid = e.grid;
+  m.frame_id = f.im->frame_id;
   return true;
 }
 
@@ -427,7 +431,7 @@ ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& 
       out.profile_list.clear();
       for (const auto& m : ms)
         out.profile_list.push_back({m.grid, m.axis, m.n, m.offset, m.offset - (m.a.dot(x.head<3>()) + m.cols.dot(x.tail(nextra))),
-                                    m.incidence});
+                                    m.incidence, (m.n.transpose() * m.J).transpose(), m.sigma, m.uv, m.frame_id});
     }
     ok = true;
     if (x.head<3>().norm() < 1e-6) break;  // converged (below 0.001 px at f = 300 px)

@@ -226,6 +226,36 @@ TEST(ThermalAlignment, ExactCameraStaysPut) {
   EXPECT_LT(after, 3 * a.sigma_px + 0.02) << "sigma " << a.sigma_px;
 }
 
+// Each profile's a-priori 1 sigma is the laser grid's step across the edge, uniform (step / sqrt(12)),
+// with the image's own 0.1 px: the test grid's beams are 0.25 deg apart (1.50 px at the thermal
+// camera's 343 px/rad) and its lines 0.33 deg (1.98 px), rolled 7 deg, so across a vertical side
+// (n along u) the beam step is 1.49 px and across a horizontal side (n along v) the line step 1.97 px.
+TEST(ThermalAlignment, ProfileSigmaIsTheGridStepAcrossTheEdge) {
+  const Plate p;
+  const Isometry3d Tb = believedCamera();
+  const ThermalImage im = render(p, Tb, Tb);
+  const Scan s = scan(p, 0.0);
+  const ThermalAlignment a = alignThermalToDepthEdges(s.cloud, s.sweep, PoseBuffer(), {&im}, on());
+  ASSERT_EQ(a.status, "applied");
+  const double fx = CameraModel::thermal().fx;
+  const double beam_px = fx * 0.25 * M_PI / 180 * std::cos(7 * M_PI / 180);
+  const double line_px = fx * 0.33 * M_PI / 180 * std::cos(7 * M_PI / 180);
+  int along = 0, across = 0;
+  for (const auto& q : a.profile_list) {
+    EXPECT_GT(q.rotation_row.norm(), 0.5 * fx);  // n . J: about f px per rad
+    if (q.axis == 0 && std::fabs(q.n.x()) > 0.95) {
+      // The projection of the step varies over the plate by perspective (a few %).
+      EXPECT_NEAR(q.sigma_px, std::sqrt(beam_px * beam_px / 12 + 0.01), 0.05) << q.n.transpose();
+      ++along;
+    } else if (q.axis == 1 && std::fabs(q.n.y()) > 0.95) {
+      EXPECT_NEAR(q.sigma_px, std::sqrt(line_px * line_px / 12 + 0.01), 0.06) << q.n.transpose();
+      ++across;
+    }
+  }
+  EXPECT_GT(along, 20);
+  EXPECT_GT(across, 20);
+}
+
 TEST(ThermalAlignment, RefusesWithoutThermalContrast) {
   Plate p;
   p.plate_c = p.wall_c;  // the depth edges are there, the thermal edges are not

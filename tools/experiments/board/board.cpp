@@ -19,6 +19,12 @@
 //
 // Usage: rc-experiment-board --root REPO --out FILE.json [--png FILE.png] [--seed N]
 //                            [--rig etc/rigs/rotating-board.conf]
+// Environment (tuning and re-runs; docs/fusion.md, board): RC_BOARD_RIG_CACHE=DIR saves the
+// calibration in the loop to DIR/seed-N.calibration and reads it back when it exists (the JSON then
+// has `calibration_read_from`); RC_BOARD_CALIBRATE_ONLY=1 stops after the calibration;
+// RC_BOARD_PROFILE_DUMP=DIR writes the thermal alignment's profiles (one iteration) for the
+// estimated rig, the exact rig and the exact rig at the pan's true angle to DIR/seed-N-CASE.csv and
+// stops; RC_BOARD_ALIGN_VARIANTS=1 adds alignment variants (diag_var_*).
 #include "sim_calibration.hpp"
 #include "board_echoes.hpp"
 #include "sim_capture.hpp"
@@ -278,6 +284,218 @@ rc::io::Json breakdown(const fu::FusedCloud& c, const Score& s, const Registrati
   return j;
 }
 
+// Tuning diagnostic (RC_BOARD_PROFILE_DUMP; uses the truth, only written out): the alignment's
+// profiles as measured (one iteration: at the uncorrected projection), one CSV row each, with
+// their fit columns and, from the truth, where their edge point lies (primitive, face, outline
+// side) and its registration error there (the pipeline's projection of the fused point against
+// the true camera's of its beam's hit, time-weighted over the two frames around the beam).
+void dumpProfiles(const std::string& path, const fu::FusedCloud& c, const fu::SweepData& sweep, const fu::PoseBuffer& poses,
+                  const std::vector<fu::ThermalImage>& frames, const ex::SimRig& rig, const ex::Capture& scored,
+                  int board_prim, const Eigen::Vector2d& mean_error_px) {
+  std::ofstream f(path);
+  f << "# mean_error_px " << mean_error_px.x() << " " << mean_error_px.y() << "\n";
+  f << "grid,axis,nu,nv,offset,sigma,au,av,aw,u,v,incidence,key,eu,ev,dir,r_edge,r_inner,r_outer,i_edge,i_inner,i_outer,joint,stamp,"
+       "near_side,cam_side,laser_side\n";
+  std::vector<int> point_of(scored.truth.size(), -1);
+  for (size_t i = 0; i < c.size(); ++i)
+    if (c.grid_index[i] >= 0 && size_t(c.grid_index[i]) < point_of.size()) point_of[size_t(c.grid_index[i])] = int(i);
+  const auto& prim = scored.scene->primitives()[size_t(board_prim)];
+  const auto& box = std::get<rc::sim::Box>(prim.shape);
+  const Eigen::Vector3d half = 0.5 * box.size;
+  const char* sides[4] = {"left", "right", "bottom", "top"};
+  for (const auto& p : c.thermal_alignment.profile_list) {
+    std::string key = "not_board";
+    Eigen::Vector2d e(NAN, NAN);
+    if (p.grid >= 0 && size_t(p.grid) < scored.truth.size()) {
+      const auto& t = scored.truth[size_t(p.grid)];
+      if (t.primitive == board_prim) {
+        const Eigen::Vector3d l = box.R_world_box.transpose() * (Eigen::Vector3d(t.x, t.y, t.z) - box.centre);
+        int axis = 0;
+        (l.cwiseAbs() - half).maxCoeff(&axis);
+        const double d[4] = {l.x() + half.x(), half.x() - l.x(), l.z() + half.z(), half.z() - l.z()};
+        key = std::string(axis == 1 ? "front_" : "side_") + sides[std::min_element(d, d + 4) - d];
+      } else if (t.primitive >= 0) {
+        key = scored.scene->primitives()[size_t(t.primitive)].name;
+      } else {
+        key = "no_hit";
+      }
+      const int i = point_of[size_t(p.grid)];
+      if (i >= 0 && t.primitive >= 0) {
+        const Eigen::Vector3d pw(c.xyz_world[3 * i], c.xyz_world[3 * i + 1], c.xyz_world[3 * i + 2]), pt(t.x, t.y, t.z);
+        const int64_t ts = c.stamps_us[size_t(i)];
+        size_t k = 0;
+        while (k + 1 < frames.size() && frames[k + 1].stamp_us <= ts) ++k;
+        if (k + 1 < frames.size() && frames[k].stamp_us <= ts) {
+          auto err = [&](size_t q) -> std::optional<Eigen::Vector2d> {
+            const auto T = poses.at(frames[q].stamp_us);
+            if (!T) return std::nullopt;
+            const auto a = rig.thermal_model.project((*T * frames[q].T_robot_camera).inverse() * pw);
+            const auto b = scored.thermal_model.project(scored.thermal[q].T_world_optical_true.inverse() * pt);
+            if (!a || !b) return std::nullopt;
+            return Eigen::Vector2d(*a - *b);
+          };
+          const auto ea = err(k), eb = err(k + 1);
+          const double w = double(ts - frames[k].stamp_us) / double(frames[k + 1].stamp_us - frames[k].stamp_us);
+          if (ea && eb) e = (1 - w) * *ea + w * *eb;
+        }
+      }
+    }
+    key += p.axis == 0 ? "_along" : "_across";
+    // The board's outline side nearest the fused point, and whether the true camera (of the frame
+    // measured) and the laser head see that side's 5 mm face: (sensor - point) . the face's normal,
+    // over the distance (the sine of the sight line's angle to the face's plane; > 0: seen).
+    int near_side = -1;
+    double cam_side = NAN, laser_side = NAN;
+    {
+      const int i = p.grid >= 0 && size_t(p.grid) < point_of.size() ? point_of[size_t(p.grid)] : -1;
+      if (i >= 0) {
+        const Eigen::Vector3d pw(c.xyz_world[3 * i], c.xyz_world[3 * i + 1], c.xyz_world[3 * i + 2]);
+        const Eigen::Vector3d l = box.R_world_box.transpose() * (pw - box.centre);
+        const double d[4] = {l.x() + half.x(), half.x() - l.x(), l.z() + half.z(), half.z() - l.z()};
+        near_side = int(std::min_element(d, d + 4) - d);
+        Eigen::Vector3d t_local = Eigen::Vector3d::Zero();
+        t_local[near_side < 2 ? 0 : 2] = near_side % 2 == 0 ? -1 : 1;
+        const Eigen::Vector3d t = box.R_world_box * t_local;
+        const int64_t ts = c.stamps_us[size_t(i)];
+        size_t k = 0;
+        while (k + 1 < frames.size() && frames[k + 1].stamp_us <= ts) ++k;
+        const Eigen::Vector3d C = scored.thermal[k].T_world_optical_true.translation();
+        cam_side = (C - pw).dot(t) / (C - pw).norm();
+        if (const auto T = poses.at(ts)) {
+          const Eigen::Vector3d L = (*T * rig.T_robot_head).translation();
+          laser_side = (L - pw).dot(t) / (L - pw).norm();
+        }
+      }
+    }
+    // The grid neighbours across the edge: the occluded one (farther or no return) and the inner one.
+    const int B = sweep.beams, G = int(sweep.ranges_m.size());
+    const int step = p.axis == 0 ? 1 : B;
+    auto rng = [&](int g) { return g >= 0 && g < G ? double(sweep.ranges_m[size_t(g)]) : NAN; };
+    auto inten = [&](int g) {
+      return g >= 0 && g < G && !sweep.intensities.empty() ? double(sweep.intensities[size_t(g)]) : NAN;
+    };
+    const double rp = rng(p.grid + step), rm = rng(p.grid - step);
+    const bool plus_far = !(rp > 0) || (rm > 0 && rp > rm);
+    const int go = plus_far ? p.grid + step : p.grid - step, gi = plus_far ? p.grid - step : p.grid + step;
+    f << p.grid << "," << p.axis << "," << p.n.x() << "," << p.n.y() << "," << p.offset_px << "," << p.sigma_px << ","
+      << p.rotation_row.x() << "," << p.rotation_row.y() << "," << p.rotation_row.z() << "," << p.uv.x() << ","
+      << p.uv.y() << "," << p.incidence_rad << "," << key << "," << e.x() << "," << e.y() << "," << (plus_far ? 1 : -1) << ","
+      << rng(p.grid) << "," << rng(gi) << "," << rng(go) << "," << inten(p.grid) << "," << inten(gi) << "," << inten(go) << ","
+      << (p.grid >= 0 && p.grid < G ? double(sweep.joint_rad[size_t(p.grid)]) : NAN) << ","
+      << (p.grid >= 0 && p.grid < G ? double(sweep.line_stamps_us[size_t(p.grid / B)] - sweep.line_stamps_us[0]) * 1e-6 : NAN)
+      << "," << near_side << "," << cam_side << "," << laser_side << "\n";
+  }
+}
+
+// Tuning and re-runs only (RC_BOARD_RIG_CACHE=DIR): the calibration in the loop (minutes a seed) saved
+// to DIR/seed-N.calibration as text at full precision and read back instead of re-run when the file
+// exists. The saved estimate is the calibration's output for that seed, so a run from it fuses what
+// a run that calibrates fuses (up to the calibration's own run-to-run variation).
+namespace cache {
+void putIso(std::ostream& o, const char* k, const Eigen::Isometry3d& T) {
+  o << k;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) o << " " << T.matrix()(r, c);
+  o << "\n";
+}
+void putCam(std::ostream& o, const char* k, const rc::geometry::CameraModel& m) {
+  o << k << " " << m.width << " " << m.height << " " << m.fx << " " << m.fy << " " << m.cx << " " << m.cy << " " << m.k1
+    << " " << m.k2 << " " << m.p1 << " " << m.p2 << " " << m.k3 << "\n";
+}
+template <class V>
+void putVec(std::ostream& o, const char* k, const V& v) {
+  o << k;
+  for (int i = 0; i < v.size(); ++i) o << " " << v[i];
+  o << "\n";
+}
+void save(const std::string& path, const ex::SimCalibration& c) {
+  std::ofstream o(path);
+  o.precision(17);
+  const auto& r = c.rig;
+  o << "kind " << r.kind << "\nchain_kind " << r.chain.kind << "\n";
+  putIso(o, "T_head_joint", r.chain.T_head_joint);
+  putVec(o, "axis", r.chain.axis);
+  putIso(o, "T_joint_laser", r.chain.T_joint_laser);
+  putIso(o, "T_robot_head", r.T_robot_head);
+  putIso(o, "T_robot_rgb", r.T_robot_rgb);
+  putCam(o, "rgb_model", r.rgb_model);
+  putIso(o, "T_robot_pan", r.T_robot_pan);
+  putIso(o, "T_pan_thermal", r.T_pan_thermal);
+  putCam(o, "thermal_model", r.thermal_model);
+  o << "encoder_resolution_rad " << r.encoder_resolution_rad << "\npan_resolution_rad " << r.pan_resolution_rad << "\n";
+  putVec(o, "laser_mount_correction", c.laser_mount_correction);
+  putVec(o, "laser_mount_sigma", c.laser_mount_sigma);
+  putVec(o, "pan_axis_correction", c.pan_axis_correction);
+  o << "scalars " << c.laser_mount_rms_before_m << " " << c.laser_mount_rms_after_m << " " << c.laser_mount_matches << " "
+    << c.pan_axis_rms_px << " " << c.pan_axis_rms_plane_m << " " << c.pan_axis_outlines << " " << c.pan_axis_rms_outline_m
+    << " " << c.pan_axis_rms_outline_rad << " " << c.thermal_reprojection_px << " " << c.rgb_reprojection_px << " "
+    << c.thermal_views_found << " " << c.thermal_views_rendered << " " << c.rgb_views_found << " " << c.extrinsic_boards
+    << " " << c.extrinsic_rms_px << " " << c.extrinsic_rms_plane_m << " " << c.pan_views << " " << c.pan_placements << " "
+    << c.pan_camera_sigma_m << " " << c.pan_camera_sigma_rad << " " << c.pan_axis_camera_sigma_m << " "
+    << c.pan_axis_camera_sigma_rad << " " << c.pan_rms_px << " " << c.pan_joint_rms_px << " " << c.pan_joint_rms_plane_m
+    << "\n";
+  std::string ps = c.pan_status, pas = c.pan_axis_status;
+  for (auto* q : {&ps, &pas}) std::replace(q->begin(), q->end(), '\n', ' ');
+  o << "pan_status " << ps << "\npan_axis_status " << pas << "\n";
+  if (!o) throw std::runtime_error("cannot write " + path);
+}
+bool load(const std::string& path, ex::SimCalibration& c) {
+  std::ifstream in(path);
+  if (!in) return false;
+  std::map<std::string, std::string> kv;
+  for (std::string line; std::getline(in, line);) {
+    const auto sp = line.find(' ');
+    if (sp != std::string::npos) kv[line.substr(0, sp)] = line.substr(sp + 1);
+  }
+  auto get = [&](const char* k) {
+    if (!kv.count(k)) throw std::runtime_error(path + ": no " + k);
+    return std::istringstream(kv[k]);
+  };
+  auto iso = [&](const char* k, Eigen::Isometry3d& T) {
+    auto is = get(k);
+    T = Eigen::Isometry3d::Identity();
+    for (int r = 0; r < 3; ++r)
+      for (int cc = 0; cc < 4; ++cc) is >> T.matrix()(r, cc);
+  };
+  auto cam = [&](const char* k, rc::geometry::CameraModel& m) {
+    auto is = get(k);
+    is >> m.width >> m.height >> m.fx >> m.fy >> m.cx >> m.cy >> m.k1 >> m.k2 >> m.p1 >> m.p2 >> m.k3;
+  };
+  auto vec = [&](const char* k, auto& v) {
+    auto is = get(k);
+    for (int i = 0; i < v.size(); ++i) is >> v[i];
+  };
+  auto& r = c.rig;
+  r.kind = kv["kind"];
+  r.chain.kind = kv["chain_kind"];
+  iso("T_head_joint", r.chain.T_head_joint);
+  vec("axis", r.chain.axis);
+  iso("T_joint_laser", r.chain.T_joint_laser);
+  iso("T_robot_head", r.T_robot_head);
+  iso("T_robot_rgb", r.T_robot_rgb);
+  cam("rgb_model", r.rgb_model);
+  iso("T_robot_pan", r.T_robot_pan);
+  iso("T_pan_thermal", r.T_pan_thermal);
+  cam("thermal_model", r.thermal_model);
+  get("encoder_resolution_rad") >> r.encoder_resolution_rad;
+  get("pan_resolution_rad") >> r.pan_resolution_rad;
+  vec("laser_mount_correction", c.laser_mount_correction);
+  vec("laser_mount_sigma", c.laser_mount_sigma);
+  vec("pan_axis_correction", c.pan_axis_correction);
+  auto is = get("scalars");
+  is >> c.laser_mount_rms_before_m >> c.laser_mount_rms_after_m >> c.laser_mount_matches >> c.pan_axis_rms_px >>
+      c.pan_axis_rms_plane_m >> c.pan_axis_outlines >> c.pan_axis_rms_outline_m >> c.pan_axis_rms_outline_rad >>
+      c.thermal_reprojection_px >> c.rgb_reprojection_px >> c.thermal_views_found >> c.thermal_views_rendered >>
+      c.rgb_views_found >> c.extrinsic_boards >> c.extrinsic_rms_px >> c.extrinsic_rms_plane_m >> c.pan_views >>
+      c.pan_placements >> c.pan_camera_sigma_m >> c.pan_camera_sigma_rad >> c.pan_axis_camera_sigma_m >>
+      c.pan_axis_camera_sigma_rad >> c.pan_rms_px >> c.pan_joint_rms_px >> c.pan_joint_rms_plane_m;
+  if (!is) throw std::runtime_error(path + ": bad scalars");
+  c.pan_status = kv["pan_status"];
+  c.pan_axis_status = kv["pan_axis_status"];
+  return true;
+}
+}  // namespace cache
+
 std::string arg(int argc, char** argv, const std::string& key, const std::string& def) {
   for (int i = 1; i + 1 < argc; ++i)
     if (argv[i] == key) return argv[i + 1];
@@ -472,7 +690,16 @@ int main(int argc, char** argv) {
     calcfg.rgb = false;  // this experiment fuses temperatures only
     calcfg.pan_capture_dir = arg(argc, argv, "--write-capture", "");
     std::cerr << "board: seed " << seed << ": calibrating the simulated rig\n";
-    const ex::SimCalibration calib = ex::calibrateSimulatedRig(nominal, *cc.rig_truth, seed, calcfg);
+    const char* cache_dir = std::getenv("RC_BOARD_RIG_CACHE");
+    const std::string cache_file =
+        cache_dir ? std::string(cache_dir) + "/seed-" + std::to_string(seed) + ".calibration" : std::string();
+    ex::SimCalibration calib_loaded;
+    const bool from_cache = cache_dir && calcfg.pan_capture_dir.empty() && cache::load(cache_file, calib_loaded);
+    if (from_cache) std::cerr << "board: the calibration read from " << cache_file << "\n";
+    const ex::SimCalibration calib =
+        from_cache ? calib_loaded : ex::calibrateSimulatedRig(nominal, *cc.rig_truth, seed, calcfg);
+    if (cache_dir && !from_cache) cache::save(cache_file, calib);
+    if (std::getenv("RC_BOARD_CALIBRATE_ONLY")) return 0;
     const ex::SimRig& truth = cc.rig_truth->rig;
     if (!calcfg.pan_capture_dir.empty()) {
       ex::writeCaptureTruth(calcfg.pan_capture_dir + "/simulation.txt", cc.rig_file, seed, truth, calib);
@@ -526,6 +753,30 @@ int main(int argc, char** argv) {
       r.cloud = f.cloud;
       return r;
     };
+    if (const char* dir = std::getenv("RC_BOARD_PROFILE_DUMP")) {  // tuning only (seeds 101-110)
+      fu::ThermalAlignmentConfig one;
+      one.iterations = 1;
+      struct Case {
+        const char* name;
+        const ex::SimRig* rig;
+        int64_t corr;
+        bool true_pan;
+      };
+      for (const Case& k : {Case{"estimated", &calib.rig, 0, false}, Case{"exact", &truth, offset_us, false},
+                            Case{"exact_true_pan", &truth, offset_us, true}}) {
+        const Fused plain = fuseSweep(cap, *k.rig, sweep, k.corr, true, 0, -1, k.true_pan);
+        const Score sp = score(plain.cloud, scored, board);
+        const Registration rp = registration(plain.cloud, sp, scored, plain.poses, *k.rig, plain.thermal);
+        const Fused al = fuseSweep(cap, *k.rig, sweep, k.corr, true, 1, -1, k.true_pan, &one);
+        dumpProfiles(std::string(dir) + "/seed-" + std::to_string(seed) + "-" + k.name + ".csv", al.cloud, sweep, al.poses,
+                     al.thermal, *k.rig, scored, board, rp.mean_blend_px);
+        std::cerr << "board: dumped " << k.name << ": fraction_correct "
+                  << double(sp.correct) / std::max(1, sp.board_points - sp.excluded) << ", mean error ("
+                  << rp.mean_blend_px.x() << ", " << rp.mean_blend_px.y() << ") px, " << al.cloud.thermal_alignment.profiles
+                  << " profiles\n";
+      }
+      return 0;
+    }
     std::cerr << "board: fusing\n";
     const Run head = run(calib.rig, 0, true);
     const Run exact = run(truth, offset_us, true);
@@ -626,6 +877,7 @@ int main(int argc, char** argv) {
         .set("rig_file", cc.rig_file)
         .set("scan_start_s", (t0 - ex::kWorldStartUs) * 1e-6).set("pan_deg", pan * 180 / M_PI)
         .set("configuration", "shipped (rc::fusion::StreamFusionConfig defaults = etc/fusion.conf)");
+    if (from_cache) js.set("calibration_read_from", cache_file);
     if (!out_path.empty()) rc::io::writeJsonFile(out_path, js);
     std::cout << js.dump() << "\n";
     if (!png.empty()) drawBoard(png, head.cloud, head.s, scored, board);

@@ -345,6 +345,10 @@ struct ThermalAlignment {
     Eigen::Vector2d n = Eigen::Vector2d::Zero();
     double offset_px = NAN, residual_px = NAN;
     double incidence_rad = NAN;  // the inner neighbour's glancing_rad
+    Eigen::Vector3d rotation_row = Eigen::Vector3d::Zero();  // n . J: px per rad of the camera's turn (x, y, z)
+    double sigma_px = NAN;        // the offset's a-priori 1 sigma (px)
+    Eigen::Vector2d uv = Eigen::Vector2d::Zero();  // the edge point's projection (px)
+    int frame_id = -1;            // the thermal frame measured (the one before the beam with blend_frames)
   };
   std::vector<Profile> profile_list;
   // The correction to right-multiply onto every thermal camera pose (identity unless applied).
