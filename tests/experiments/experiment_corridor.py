@@ -48,6 +48,10 @@ def main():
                     help="the thermal pan pattern: track the laser (tools/rc demo's default) or the former free swing")
     ap.add_argument("--diag-true-chain", action="store_true",
                     help="diagnostic: the estimated rig with the laser's true chain and head")
+    ap.add_argument("--diag-decompose", action="store_true",
+                    help="diagnostic (estimated calibration): the same captured data fused again with the laser's true "
+                         "chain and head, with the thermal camera's true mount and lens, and with the true rig; "
+                         "Thermo-ICP on each from the identity and from the true pose (key diag_decompose)")
     ap.add_argument("--clouds", help="also write each seed's two fused sweeps (PLY) to this folder")
     ap.add_argument("--jobs", type=int, default=1, help="seeds run at once (only on an idle machine)")
     args = ap.parse_args()
@@ -68,6 +72,8 @@ def main():
         cmd += ["--calibration", args.calibration, "--pan", args.pan]
         if args.diag_true_chain:
             cmd += ["--diag-true-chain", "1"]
+        if args.diag_decompose:
+            cmd += ["--diag-decompose", "1"]
         if args.clouds:
             d = os.path.join(args.clouds, "seed%d" % seed)
             os.makedirs(d, exist_ok=True)
@@ -97,6 +103,8 @@ def main():
     summary["goals_met"] = summary["goals_met_on_worst_seed"]
     summary["command"] = "tools/rc experiment corridor --seeds %s%s%s" % (
         args.seeds, "" if args.pan == "track" else " --pan " + args.pan, " --diag-true-chain" if args.diag_true_chain else "")
+    if args.diag_decompose:
+        summary["command"] += " --diag-decompose"
     pan_text = ("tracking the laser, as tools/rc demo --pan track" if args.pan == "track"
                 else "the demo's former free swing, +-1.2 rad at 1 rad/s")
     cal_text = ("the rig file the renderer uses (exact)" if args.calibration == "rig-file"

@@ -3,6 +3,13 @@
 //                        [--pan track|swing|fixed] [--pan-sweep-deg A] [--pan-speed-deg-s S] [--pan-deg D]
 //                        [--diag-true-chain 0|1]   (a diagnostic: the estimated rig with the laser's
 //                        true chain and head, which no calibration estimates yet)
+//                        [--diag-decompose 0|1]    (a diagnostic, with --calibration estimated: the
+//                        same captured data fused again with the laser's true chain and head (and
+//                        each alone), with the thermal camera's true mount and lens, and with the
+//                        true rig; Thermo-ICP
+//                        on each from the identity and from the true pose: key diag_decompose)
+//                        [--diag-grids N]          (with --diag-decompose: the estimated, the true
+//                        laser and the true rig's clouds also down-sampled on N shifted voxel grids)
 //                        [--voxel M] [--max-range M]
 // The thermography paper's Thermo-ICP experiment: two sweeps of a featureless corridor
 // (etc/scenes/corridor.scene), the Kenaf standing at the origin of the experiment (on the centre
@@ -87,8 +94,25 @@ struct PanMotion {
   ex::TrackingPan tracking;
 };
 
-Taken takeSweep(const std::string& root, const std::string& rig_file, const Pose2& pose, uint64_t seed,
-                const PanMotion& pan, const std::string& tmp_dir, const ex::RigTruth* rig_truth, const ex::SimRig* rig_fusion) {
+// One stop's captured data (what the desktop side receives), kept so the same data can be fused
+// with more than one rig (--diag-decompose).
+struct StopCapture {
+  // The capture's 0.1 s steps in order, each as the core was fed it (odometry, frames, lines).
+  struct Step {
+    std::vector<std::pair<int64_t, Eigen::Isometry3d>> odom;  // T_odom_robot
+    std::vector<ex::ThermalShot> thermal;
+    std::vector<fu::LaserLineData> lines;
+  };
+  std::vector<Step> steps;
+  std::vector<std::pair<int64_t, Eigen::Isometry3d>> truth;  // T_world_robot_true
+  int lines = 0, frames = 0;
+  // The capture's own rig (the rig file's, or the true rig with calibration in the loop).
+  ex::SimRig rig;
+  double range_min_m = 0, range_max_m = 0;
+};
+
+StopCapture captureStop(const std::string& root, const std::string& rig_file, const Pose2& pose, uint64_t seed,
+                        const PanMotion& pan, const std::string& tmp_dir, const ex::RigTruth* rig_truth) {
   const std::string path_file = tmp_dir + "/corridor-" + std::to_string(seed) + ".path";
   {
     std::ofstream p(path_file);
@@ -119,59 +143,80 @@ Taken takeSweep(const std::string& root, const std::string& rig_file, const Pose
   cc.t_begin_us = ex::kWorldStartUs;
   cc.t_end_us = t1 + 500'000;
 
-  std::unique_ptr<fu::StreamFusion> core;
-  std::shared_ptr<const fu::FusedCloud> fused;
-  int lines = 0, frames = 0;
-  std::vector<std::pair<int64_t, Eigen::Isometry3d>> truth;
+  StopCapture sc;
+  bool have_rig = false;
   auto step = [&](ex::Capture& cap, int64_t) {
-    if (!core) {
-      fu::LaserRig rig;
-      rig.chain = rig_fusion ? rig_fusion->chain : cap.chain;
-      rig.T_robot_head = rig_fusion ? rig_fusion->T_robot_head : cap.T_robot_head;
-      rig.range_min_m = cap.spec.range_min_m;
-      rig.range_max_m = cap.spec.range_max_m;
-      fu::StreamFusionConfig cfg;  // the library's defaults: etc/fusion.conf's values
-      cfg.assembly.T_robot_rgb = rig_fusion ? rig_fusion->T_robot_rgb : cap.T_robot_rgb;
-      cfg.assembly.thermal_mount.T_robot_pan = rig_fusion ? rig_fusion->T_robot_pan : cap.T_robot_pan;
-      cfg.assembly.thermal_mount.T_pan_camera = rig_fusion ? rig_fusion->T_pan_thermal : cap.T_pan_thermal;
-      if (rig_fusion) cfg.assembly.thermal_model = rig_fusion->thermal_model;
-      cfg.assembly.max_frames = 200;
-      cfg.assembly.wait_timeout_s = 3600;
-      cfg.assembly.odometry_source = "gyro3d";
-      core = std::make_unique<fu::StreamFusion>(rig, cfg);
+    if (!have_rig) {
+      sc.rig.chain = cap.chain;
+      sc.rig.T_robot_head = cap.T_robot_head;
+      sc.rig.T_robot_rgb = cap.T_robot_rgb;
+      sc.rig.T_robot_pan = cap.T_robot_pan;
+      sc.rig.T_pan_thermal = cap.T_pan_thermal;
+      sc.rig.thermal_model = cap.thermal_model;
+      sc.range_min_m = cap.spec.range_min_m;
+      sc.range_max_m = cap.spec.range_max_m;
+      have_rig = true;
     }
+    StopCapture::Step st;
     for (const auto& o : cap.odom) {
-      core->addOdometry(o.stamp_us, o.T_odom_robot, "gyro3d");
-      truth.emplace_back(o.stamp_us, o.T_world_robot_true);
+      st.odom.emplace_back(o.stamp_us, o.T_odom_robot);
+      sc.truth.emplace_back(o.stamp_us, o.T_world_robot_true);
     }
-    for (auto& f : cap.thermal) {
-      fu::ThermalImage im;
-      im.stamp_us = f.stamp_us;
-      im.frame_id = f.id;
-      im.model = rig_fusion ? rig_fusion->thermal_model : cap.thermal_model;
-      im.temperature_c = std::move(f.celsius);
-      core->addThermal(std::move(im), f.pan_rad);
-      ++frames;
-    }
+    for (auto& f : cap.thermal) st.thermal.push_back(std::move(f)), ++sc.frames;
     for (auto& l : cap.lines) {
       if (l.stamp_us < t0 || l.stamp_us >= t1) continue;
-      core->addLine(ex::toLineData(std::move(l), cap.spec, 0));
-      ++lines;
+      st.lines.push_back(ex::toLineData(std::move(l), cap.spec, 0));
+      ++sc.lines;
     }
+    sc.steps.push_back(std::move(st));
     cap.odom.clear();
     cap.thermal.clear();
     cap.lines.clear();
     cap.rgb.clear();
   };
   ex::capture(cc, {}, step);
-  if (!core || lines == 0) throw std::runtime_error("corridor: the capture produced no laser lines");
-  core->sweepReady(0, lines);
-  core->process(fu::StreamFusion::Clock::now() + std::chrono::hours(2),
-                [&](const fu::FusedCloud& c) { fused = std::make_shared<fu::FusedCloud>(c); });
-  if (!fused) throw std::runtime_error("corridor: the sweep was not fused: " + core->status().last_error);
+  if (!have_rig || sc.lines == 0) throw std::runtime_error("corridor: the capture produced no laser lines");
+  return sc;
+}
+
+// The stop's data fused by the fusion component's core with `rig_fusion` (null: the capture's own
+// rig, i.e. the rig file's) and taken into the robot frame at the sweep's start.
+Taken fuseStop(const StopCapture& sc, const ex::SimRig* rig_fusion) {
+  const ex::SimRig& r = rig_fusion ? *rig_fusion : sc.rig;
+  fu::LaserRig rig;
+  rig.chain = r.chain;
+  rig.T_robot_head = r.T_robot_head;
+  rig.range_min_m = sc.range_min_m;
+  rig.range_max_m = sc.range_max_m;
+  fu::StreamFusionConfig cfg;  // the library's defaults: etc/fusion.conf's values
+  cfg.assembly.T_robot_rgb = r.T_robot_rgb;
+  cfg.assembly.thermal_mount.T_robot_pan = r.T_robot_pan;
+  cfg.assembly.thermal_mount.T_pan_camera = r.T_pan_thermal;
+  if (rig_fusion) cfg.assembly.thermal_model = r.thermal_model;
+  cfg.assembly.max_frames = 200;
+  cfg.assembly.wait_timeout_s = 3600;
+  cfg.assembly.odometry_source = "gyro3d";
+  fu::StreamFusion core(rig, cfg);
+  for (const auto& st : sc.steps) {
+    for (const auto& [s, T] : st.odom) core.addOdometry(s, T, "gyro3d");
+    for (const auto& f : st.thermal) {
+      fu::ThermalImage im;
+      im.stamp_us = f.stamp_us;
+      im.frame_id = f.id;
+      im.model = r.thermal_model;
+      im.temperature_c = f.celsius;
+      core.addThermal(std::move(im), f.pan_rad);
+    }
+    for (const auto& l : st.lines) core.addLine(l);
+  }
+  core.sweepReady(0, sc.lines);
+  std::shared_ptr<const fu::FusedCloud> fused;
+  core.process(fu::StreamFusion::Clock::now() + std::chrono::hours(2),
+               [&](const fu::FusedCloud& c) { fused = std::make_shared<fu::FusedCloud>(c); });
+  if (!fused) throw std::runtime_error("corridor: the sweep was not fused: " + core.status().last_error);
 
   Taken t;
-  t.thermal_frames = frames;
+  t.thermal_frames = sc.frames;
   t.hot_threshold_c = fused->hot_threshold_c;
   const Eigen::Isometry3f T_robot_world = fused->T_world_robot_start.inverse().cast<float>();
   auto& io = t.io;
@@ -191,7 +236,7 @@ Taken takeSweep(const std::string& root, const std::string& rig_file, const Pose
   io.float_values = {temp};
   t.points = fused->size();
   // The true pose at the sweep's start (nearest base reading).
-  for (const auto& [s, T] : truth)
+  for (const auto& [s, T] : sc.truth)
     if (s <= fused->start_us) t.T_world_robot_true = T;
   return t;
 }
@@ -203,11 +248,12 @@ int main(int argc, char** argv) {
       "usage: rc-experiment-corridor --root REPO --out FILE.json [--clouds DIR] [--rig FILE] [--seed N]\n"
       "         [--voxel M (0.03)] [--calibration estimated|...] [--pan track|swing|fixed] [--pan-deg D]\n"
       "         [--pan-sweep-deg D] [--pan-speed-deg-s D] [--max-range M (6)] [--diag-true-chain 0|1]\n"
+      "         [--diag-decompose 0|1] [--diag-grids N]\n"
       "The corridor experiment in process (tests/experiments/experiment_corridor.py drives it).\n";
   try {
     rc::cli::checkOptions(argc, argv, kUsage,
                           {"--root", "--out", "--clouds", "--rig", "--seed", "--voxel", "--calibration", "--pan-deg",
-                           "--pan", "--diag-true-chain", "--pan-sweep-deg", "--pan-speed-deg-s", "--max-range"});
+                           "--pan", "--diag-true-chain", "--diag-decompose", "--diag-grids", "--pan-sweep-deg", "--pan-speed-deg-s", "--max-range"});
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rc-experiment-corridor: %s\n", e.what());
     return 2;
@@ -220,7 +266,8 @@ int main(int argc, char** argv) {
   // and 54 deg) is an easier study condition: the warmer is in view for the whole sweep.
   double pan_deg = 0, pan_sweep_deg = 1.2 * 180 / M_PI, pan_speed_deg_s = 180 / M_PI;
   std::string calibration = "estimated", pan_mode = "track";
-  bool diag_true_chain = false;
+  bool diag_true_chain = false, diag_decompose = false;
+  int diag_grids = 0;  // --diag-grids N: with --diag-decompose, N shifted voxel grids per end variant
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--root") root = argv[i + 1];
@@ -233,6 +280,8 @@ int main(int argc, char** argv) {
     else if (a == "--pan-deg") pan_deg = std::stod(argv[i + 1]);
     else if (a == "--pan") pan_mode = argv[i + 1];
     else if (a == "--diag-true-chain") diag_true_chain = std::string(argv[i + 1]) == "1";
+    else if (a == "--diag-decompose") diag_decompose = std::string(argv[i + 1]) == "1";
+    else if (a == "--diag-grids") diag_grids = std::stoi(argv[i + 1]);
     else if (a == "--pan-sweep-deg") pan_sweep_deg = std::stod(argv[i + 1]);
     else if (a == "--pan-speed-deg-s") pan_speed_deg_s = std::stod(argv[i + 1]);
     else if (a == "--max-range") max_range = std::stod(argv[i + 1]);
@@ -298,9 +347,10 @@ int main(int argc, char** argv) {
       calib->rig.T_robot_head = truth_rig->rig.T_robot_head;
     }
     const ex::SimRig* rf = calib ? &calib->rig : nullptr;
-    Taken s1 = takeSweep(root, rig_file, p1, 2 * seed - 1, pan, tmp, rt, rf);
-    Taken s2 = takeSweep(root, rig_file, p2, 2 * seed, pan, tmp, rt, rf);
+    const StopCapture c1 = captureStop(root, rig_file, p1, 2 * seed - 1, pan, tmp, rt);
+    const StopCapture c2 = captureStop(root, rig_file, p2, 2 * seed, pan, tmp, rt);
     std::filesystem::remove_all(tmp);
+    Taken s1 = fuseStop(c1, rf), s2 = fuseStop(c2, rf);
     // Returns beyond max_range are dropped (the corridor's ends, 11.6 m and 12.4 m away, would
     // otherwise fix the translation along it).
     auto crop = [&](const PointCloud& c) {
@@ -326,6 +376,86 @@ int main(int argc, char** argv) {
     const Result icp = registerClouds(source, target, p);
     p.method = Method::Thermo;
     const Result th = registerClouds(source, target, p);
+    // --diag-decompose: the same captured data fused again with parts of the estimated rig swapped
+    // for the truth, Thermo-ICP from the identity (as the headline) and from the true pose (where
+    // the cost's minimum lies, whatever the path to it). A diagnostic: it reads the truth.
+    Json decompose = Json::object();
+    if (diag_decompose && calib) {
+      // voxelDownsample anchors its grid at the cloud's lowest corner; a lone point placed 1 m + d
+      // below it moves the grid by d (its own voxel is dropped again).
+      auto voxelShifted = [&](const PointCloud& c, const Eigen::Vector3f& d) {
+        PointCloud x = c;
+        Eigen::Vector3f lo = x.points.front();
+        for (const auto& q : x.points) lo = lo.cwiseMin(q);
+        const Eigen::Vector3f anchor = lo - Eigen::Vector3f::Constant(1.0f) - d;
+        x.points.push_back(anchor);
+        x.temperature.push_back(NAN);
+        PointCloud v = voxelDownsample(x, voxel), o;
+        for (size_t i = 0; i < v.size(); ++i)
+          if ((v.points[i] - anchor).norm() > 0.5f) o.points.push_back(v.points[i]), o.temperature.push_back(v.temperature[i]);
+        return o;
+      };
+      auto thermoRow = [&](const Taken& a, const Taken& b, int grids) {
+        const PointCloud ca = crop(a.cloud), cb = crop(b.cloud);
+        const PointCloud tg = voxelDownsample(ca, voxel), sr = voxelDownsample(cb, voxel);
+        const Eigen::Matrix4d tru = (a.T_world_robot_true.inverse() * b.T_world_robot_true).matrix();
+        const Eigen::Vector3d trm = tru.topRightCorner<3, 1>() * 1000;
+        Params q = p;
+        q.method = Method::Thermo;
+        Json row = Json::object();
+        if (grids > 0) {
+          // The same clouds down-sampled on shifted grids (quasi-random offsets within a voxel).
+          Json ex_mm = Json::array();
+          double sum = 0, sum2 = 0, worst = 0;
+          for (int k = 1; k <= grids; ++k) {
+            auto frac = [](double v) { return v - std::floor(v); };
+            const Eigen::Vector3f d = float(voxel) * Eigen::Vector3f(float(frac(k * 0.6180339887)), float(frac(k * 0.4142135624)),
+                                                                     float(frac(k * 0.7320508076)));
+            const Result r = registerClouds(voxelShifted(cb, d), voxelShifted(ca, d), q);
+            const double e = r.T_target_source(0, 3) * 1000 - trm.x();
+            ex_mm.push(Json::fixed(e, 3));
+            sum += e, sum2 += e * e, worst = std::max(worst, std::abs(e));
+          }
+          const double mean = sum / grids;
+          row.set("grid_thermo_error_x_mm", std::move(ex_mm));
+          row.set("grid_thermo_error_x_mean_mm", Json::fixed(mean, 3));
+          row.set("grid_thermo_error_x_sd_mm", Json::fixed(std::sqrt(std::max(0.0, sum2 / grids - mean * mean)), 3));
+          row.set("grid_thermo_error_x_worst_mm", Json::fixed(worst, 3));
+        }
+        for (const bool from_truth : {false, true}) {
+          const Result r = from_truth ? registerClouds(sr, tg, q, tru) : registerClouds(sr, tg, q);
+          const Eigen::Vector3d t = r.T_target_source.topRightCorner<3, 1>() * 1000;
+          const std::string k = from_truth ? "from_truth_" : "";
+          row.set(k + "thermo_error_mm", Json::fixed((t - trm).norm(), 3));
+          row.set(k + "thermo_error_vector_mm", vec3(t - trm, 3));
+          row.set(k + "thermo_yaw_error_deg", Json::fixed(yawDeg(r.T_target_source) - yawDeg(tru), 4));
+          row.set(k + "thermo_iterations", r.iterations);
+        }
+        row.set("valid_temperatures", Json::array({Json(tg.validTemperatureCount()), Json(sr.validTemperatureCount())}));
+        row.set("points", Json::array({Json(tg.size()), Json(sr.size())}));
+        return row;
+      };
+      const ex::SimRig& est = calib->rig;
+      const ex::SimRig& tru = truth_rig->rig;
+      ex::SimRig true_laser = est, true_chain = est, true_head = est, true_thermal = est;
+      true_laser.chain = true_chain.chain = tru.chain;
+      true_laser.T_robot_head = true_head.T_robot_head = tru.T_robot_head;
+      true_thermal.T_robot_pan = tru.T_robot_pan;
+      true_thermal.T_pan_thermal = tru.T_pan_thermal;
+      true_thermal.thermal_model = tru.thermal_model;
+      decompose.set("estimated", thermoRow(s1, s2, diag_grids));
+      decompose.set("true_laser_chain_and_head", thermoRow(fuseStop(c1, &true_laser), fuseStop(c2, &true_laser), diag_grids));
+      decompose.set("true_laser_chain", thermoRow(fuseStop(c1, &true_chain), fuseStop(c2, &true_chain), 0));
+      decompose.set("true_laser_head", thermoRow(fuseStop(c1, &true_head), fuseStop(c2, &true_head), 0));
+      decompose.set("true_thermal_mount_and_lens", thermoRow(fuseStop(c1, &true_thermal), fuseStop(c2, &true_thermal), 0));
+      Taken r1 = fuseStop(c1, &tru), r2 = fuseStop(c2, &tru);
+      decompose.set("true_rig", thermoRow(r1, r2, diag_grids));
+      if (!clouds.empty()) {
+        std::filesystem::create_directories(clouds);
+        rc::io::writePly(clouds + "/corridor_target_true_rig.ply", r1.io);
+        rc::io::writePly(clouds + "/corridor_source_true_rig.ply", r2.io);
+      }
+    }
     const Eigen::Vector3d axis = Eigen::Vector3d::UnitX();  // the corridor's axis in the target (robot 1) frame
     bool icp_deg = false;
     Eigen::Vector3d deg_dir = Eigen::Vector3d::Zero();
@@ -387,6 +517,7 @@ int main(int argc, char** argv) {
                                                     : "rig file (the renderer's own: exact)");
     if (calibration == "estimated") j.set("calibration_errors", cal_json);
     if (diag_true_chain) j.set("diag_true_chain", true);
+    if (diag_decompose && calib) j.set("diag_decompose", decompose);
     j.set("temperatures", "rendered thermal frames fused by rc::fusion::StreamFusion (etc/fusion.conf defaults)");
     j.set("seconds", Json::fixed(std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(), 1));
     std::cout << j.dump() << "\n";
