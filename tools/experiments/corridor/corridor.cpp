@@ -10,6 +10,8 @@
 //                        on each from the identity and from the true pose: key diag_decompose)
 //                        [--diag-grids N]          (with --diag-decompose: the estimated, the true
 //                        laser and the true rig's clouds also down-sampled on N shifted voxel grids)
+//                        [--from-clouds DIR [--clouds-suffix S]]  (a study without simulation: the
+//                        sweeps a run wrote with --clouds, Thermo-ICP at --voxel and --diag-grids)
 //                        [--voxel M] [--max-range M]
 // The thermography paper's Thermo-ICP experiment: two sweeps of a featureless corridor
 // (etc/scenes/corridor.scene), the Kenaf standing at the origin of the experiment (on the centre
@@ -241,6 +243,82 @@ Taken fuseStop(const StopCapture& sc, const ex::SimRig* rig_fusion) {
   return t;
 }
 
+// The registration's settings for both methods (the experiment's since issue 5).
+Params corridorParams() {
+  Params p;
+  p.rejection.max_distance = 0.5;
+  p.convergence.max_iterations = 100;
+  p.threads = 2;
+  p.method = Method::Thermo;
+  return p;
+}
+
+// Returns beyond max_range_m are dropped (the corridor's ends, 11.6 m and 12.4 m away, would
+// otherwise fix the translation along it).
+PointCloud crop(const PointCloud& c, double max_range_m) {
+  PointCloud o;
+  for (size_t i = 0; i < c.size(); ++i)
+    if (c.points[i].norm() <= max_range_m) o.points.push_back(c.points[i]), o.temperature.push_back(c.temperature[i]);
+  return o;
+}
+
+// voxelDownsample anchors its grid at the cloud's lowest corner; a lone point placed 1 m + d below
+// it moves the grid by d (its own voxel is dropped again).
+PointCloud voxelShifted(const PointCloud& c, double voxel_m, const Eigen::Vector3f& d) {
+  PointCloud x = c;
+  Eigen::Vector3f lo = x.points.front();
+  for (const auto& q : x.points) lo = lo.cwiseMin(q);
+  const Eigen::Vector3f anchor = lo - Eigen::Vector3f::Constant(1.0f) - d;
+  x.points.push_back(anchor);
+  x.temperature.push_back(NAN);
+  PointCloud v = voxelDownsample(x, voxel_m), o;
+  for (size_t i = 0; i < v.size(); ++i)
+    if ((v.points[i] - anchor).norm() > 0.5f) o.points.push_back(v.points[i]), o.temperature.push_back(v.temperature[i]);
+  return o;
+}
+
+// Thermo-ICP on one pair of cropped sweeps (target: stop 1, source: stop 2, robot frames) with the
+// experiment's settings: from the identity (as the headline) and from the true pose (where the
+// cost's minimum lies, whatever the path to it); with grids > 0 also on that many shifted voxel
+// grids (quasi-random offsets within a voxel), the error along the corridor per grid.
+Json thermoStudy(const PointCloud& target_full, const PointCloud& source_full, const Eigen::Matrix4d& truth, double voxel_m,
+                 int grids) {
+  const PointCloud tg = voxelDownsample(target_full, voxel_m), sr = voxelDownsample(source_full, voxel_m);
+  const Eigen::Vector3d trm = truth.topRightCorner<3, 1>() * 1000;
+  const Params q = corridorParams();
+  Json row = Json::object();
+  if (grids > 0) {
+    Json ex_mm = Json::array();
+    double sum = 0, sum2 = 0, worst = 0;
+    for (int k = 1; k <= grids; ++k) {
+      auto frac = [](double v) { return v - std::floor(v); };
+      const Eigen::Vector3f d = float(voxel_m) * Eigen::Vector3f(float(frac(k * 0.6180339887)), float(frac(k * 0.4142135624)),
+                                                                 float(frac(k * 0.7320508076)));
+      const Result r = registerClouds(voxelShifted(source_full, voxel_m, d), voxelShifted(target_full, voxel_m, d), q);
+      const double e = r.T_target_source(0, 3) * 1000 - trm.x();
+      ex_mm.push(Json::fixed(e, 3));
+      sum += e, sum2 += e * e, worst = std::max(worst, std::abs(e));
+    }
+    const double mean = sum / grids;
+    row.set("grid_thermo_error_x_mm", std::move(ex_mm));
+    row.set("grid_thermo_error_x_mean_mm", Json::fixed(mean, 3));
+    row.set("grid_thermo_error_x_sd_mm", Json::fixed(std::sqrt(std::max(0.0, sum2 / grids - mean * mean)), 3));
+    row.set("grid_thermo_error_x_worst_mm", Json::fixed(worst, 3));
+  }
+  for (const bool from_truth : {false, true}) {
+    const Result r = from_truth ? registerClouds(sr, tg, q, truth) : registerClouds(sr, tg, q);
+    const Eigen::Vector3d t = r.T_target_source.topRightCorner<3, 1>() * 1000;
+    const std::string k = from_truth ? "from_truth_" : "";
+    row.set(k + "thermo_error_mm", Json::fixed((t - trm).norm(), 3));
+    row.set(k + "thermo_error_vector_mm", vec3(t - trm, 3));
+    row.set(k + "thermo_yaw_error_deg", Json::fixed(yawDeg(r.T_target_source) - yawDeg(truth), 4));
+    row.set(k + "thermo_iterations", r.iterations);
+  }
+  row.set("valid_temperatures", Json::array({Json(tg.validTemperatureCount()), Json(sr.validTemperatureCount())}));
+  row.set("points", Json::array({Json(tg.size()), Json(sr.size())}));
+  return row;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -248,17 +326,17 @@ int main(int argc, char** argv) {
       "usage: rc-experiment-corridor --root REPO --out FILE.json [--clouds DIR] [--rig FILE] [--seed N]\n"
       "         [--voxel M (0.03)] [--calibration estimated|...] [--pan track|swing|fixed] [--pan-deg D]\n"
       "         [--pan-sweep-deg D] [--pan-speed-deg-s D] [--max-range M (6)] [--diag-true-chain 0|1]\n"
-      "         [--diag-decompose 0|1] [--diag-grids N]\n"
+      "         [--diag-decompose 0|1] [--diag-grids N] [--from-clouds DIR [--clouds-suffix S]]\n"
       "The corridor experiment in process (tests/experiments/experiment_corridor.py drives it).\n";
   try {
     rc::cli::checkOptions(argc, argv, kUsage,
                           {"--root", "--out", "--clouds", "--rig", "--seed", "--voxel", "--calibration", "--pan-deg",
-                           "--pan", "--diag-true-chain", "--diag-decompose", "--diag-grids", "--pan-sweep-deg", "--pan-speed-deg-s", "--max-range"});
+                           "--pan", "--diag-true-chain", "--diag-decompose", "--diag-grids", "--from-clouds", "--clouds-suffix", "--pan-sweep-deg", "--pan-speed-deg-s", "--max-range"});
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rc-experiment-corridor: %s\n", e.what());
     return 2;
   }
-  std::string root = ".", out, clouds, rig_file;
+  std::string root = ".", out, clouds, rig_file, from_clouds, clouds_suffix;
   uint64_t seed = 1;
   double voxel = 0.03, max_range = 6.0;
   // --pan swing: the demo's former free swing (sweepPan(-1.2, 1.2, 1.0)). A fixed pan (--pan fixed
@@ -282,6 +360,8 @@ int main(int argc, char** argv) {
     else if (a == "--diag-true-chain") diag_true_chain = std::string(argv[i + 1]) == "1";
     else if (a == "--diag-decompose") diag_decompose = std::string(argv[i + 1]) == "1";
     else if (a == "--diag-grids") diag_grids = std::stoi(argv[i + 1]);
+    else if (a == "--from-clouds") from_clouds = argv[i + 1];
+    else if (a == "--clouds-suffix") clouds_suffix = argv[i + 1];
     else if (a == "--pan-sweep-deg") pan_sweep_deg = std::stod(argv[i + 1]);
     else if (a == "--pan-speed-deg-s") pan_speed_deg_s = std::stod(argv[i + 1]);
     else if (a == "--max-range") max_range = std::stod(argv[i + 1]);
@@ -313,6 +393,24 @@ int main(int argc, char** argv) {
       pan.tracking = ex::trackingPan(th, limits.max_accel_rad_s2, M_PI / omega);
     }
     const auto wall0 = std::chrono::steady_clock::now();
+    if (!from_clouds.empty()) {
+      // A study on the sweeps a run wrote with --clouds (DIR/corridor_target{S}.ply, corridor_source{S}.ply):
+      // Thermo-ICP as the experiment runs it at --voxel, from the identity and from the nominal
+      // relative pose of the stops (the truth to well below a millimetre), and on --diag-grids
+      // shifted grids. No simulation.
+      auto load = [&](const std::string& name) {
+        return rc::reg::fromIoCloud(rc::io::readPly(from_clouds + "/" + name + clouds_suffix + ".ply"));
+      };
+      const PointCloud tg = crop(load("corridor_target"), max_range), sr = crop(load("corridor_source"), max_range);
+      const Eigen::Matrix4d truth = rc::geometry::fromXyzRpy(-0.2, 0, 0, 0, 0, 10.0 * M_PI / 180).matrix();
+      Json j = thermoStudy(tg, sr, truth, voxel, diag_grids);
+      j.set("from_clouds", from_clouds + " (" + (clouds_suffix.empty() ? std::string("headline") : clouds_suffix) + ")");
+      j.set("voxel_m", voxel);
+      j.set("seconds", Json::fixed(std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(), 1));
+      std::cout << j.dump() << "\n";
+      if (!out.empty()) rc::io::writeJsonFile(out, j);
+      return 0;
+    }
     const std::string tmp = std::filesystem::temp_directory_path() / ("rc-corridor-" + std::to_string(::getpid()));
     std::filesystem::create_directories(tmp);
     // Origin of the experiment: on the centre line, 0.4 m before the warmer (x = 12 on the north wall).
@@ -353,25 +451,16 @@ int main(int argc, char** argv) {
     Taken s1 = fuseStop(c1, rf), s2 = fuseStop(c2, rf);
     // Returns beyond max_range are dropped (the corridor's ends, 11.6 m and 12.4 m away, would
     // otherwise fix the translation along it).
-    auto crop = [&](const PointCloud& c) {
-      PointCloud o;
-      for (size_t i = 0; i < c.size(); ++i)
-        if (c.points[i].norm() <= max_range) o.points.push_back(c.points[i]), o.temperature.push_back(c.temperature[i]);
-      return o;
-    };
     if (!clouds.empty()) {
       std::filesystem::create_directories(clouds);
       rc::io::writePly(clouds + "/corridor_target.ply", s1.io);
       rc::io::writePly(clouds + "/corridor_source.ply", s2.io);
     }
-    const PointCloud target = voxelDownsample(crop(s1.cloud), voxel), source = voxelDownsample(crop(s2.cloud), voxel);
+    const PointCloud target = voxelDownsample(crop(s1.cloud, max_range), voxel), source = voxelDownsample(crop(s2.cloud, max_range), voxel);
     // Truth: the true relative pose of the two stops (the base settles on the floor: the nominal
     // (-0.2, 0, 0, 10 deg) to well below a millimetre).
     const Eigen::Matrix4d truth = (s1.T_world_robot_true.inverse() * s2.T_world_robot_true).matrix();
-    Params p;
-    p.rejection.max_distance = 0.5;
-    p.convergence.max_iterations = 100;
-    p.threads = 2;
+    Params p = corridorParams();
     p.method = Method::PointToPoint;
     const Result icp = registerClouds(source, target, p);
     p.method = Method::Thermo;
@@ -381,59 +470,9 @@ int main(int argc, char** argv) {
     // the cost's minimum lies, whatever the path to it). A diagnostic: it reads the truth.
     Json decompose = Json::object();
     if (diag_decompose && calib) {
-      // voxelDownsample anchors its grid at the cloud's lowest corner; a lone point placed 1 m + d
-      // below it moves the grid by d (its own voxel is dropped again).
-      auto voxelShifted = [&](const PointCloud& c, const Eigen::Vector3f& d) {
-        PointCloud x = c;
-        Eigen::Vector3f lo = x.points.front();
-        for (const auto& q : x.points) lo = lo.cwiseMin(q);
-        const Eigen::Vector3f anchor = lo - Eigen::Vector3f::Constant(1.0f) - d;
-        x.points.push_back(anchor);
-        x.temperature.push_back(NAN);
-        PointCloud v = voxelDownsample(x, voxel), o;
-        for (size_t i = 0; i < v.size(); ++i)
-          if ((v.points[i] - anchor).norm() > 0.5f) o.points.push_back(v.points[i]), o.temperature.push_back(v.temperature[i]);
-        return o;
-      };
-      auto thermoRow = [&](const Taken& a, const Taken& b, int grids) {
-        const PointCloud ca = crop(a.cloud), cb = crop(b.cloud);
-        const PointCloud tg = voxelDownsample(ca, voxel), sr = voxelDownsample(cb, voxel);
-        const Eigen::Matrix4d tru = (a.T_world_robot_true.inverse() * b.T_world_robot_true).matrix();
-        const Eigen::Vector3d trm = tru.topRightCorner<3, 1>() * 1000;
-        Params q = p;
-        q.method = Method::Thermo;
-        Json row = Json::object();
-        if (grids > 0) {
-          // The same clouds down-sampled on shifted grids (quasi-random offsets within a voxel).
-          Json ex_mm = Json::array();
-          double sum = 0, sum2 = 0, worst = 0;
-          for (int k = 1; k <= grids; ++k) {
-            auto frac = [](double v) { return v - std::floor(v); };
-            const Eigen::Vector3f d = float(voxel) * Eigen::Vector3f(float(frac(k * 0.6180339887)), float(frac(k * 0.4142135624)),
-                                                                     float(frac(k * 0.7320508076)));
-            const Result r = registerClouds(voxelShifted(cb, d), voxelShifted(ca, d), q);
-            const double e = r.T_target_source(0, 3) * 1000 - trm.x();
-            ex_mm.push(Json::fixed(e, 3));
-            sum += e, sum2 += e * e, worst = std::max(worst, std::abs(e));
-          }
-          const double mean = sum / grids;
-          row.set("grid_thermo_error_x_mm", std::move(ex_mm));
-          row.set("grid_thermo_error_x_mean_mm", Json::fixed(mean, 3));
-          row.set("grid_thermo_error_x_sd_mm", Json::fixed(std::sqrt(std::max(0.0, sum2 / grids - mean * mean)), 3));
-          row.set("grid_thermo_error_x_worst_mm", Json::fixed(worst, 3));
-        }
-        for (const bool from_truth : {false, true}) {
-          const Result r = from_truth ? registerClouds(sr, tg, q, tru) : registerClouds(sr, tg, q);
-          const Eigen::Vector3d t = r.T_target_source.topRightCorner<3, 1>() * 1000;
-          const std::string k = from_truth ? "from_truth_" : "";
-          row.set(k + "thermo_error_mm", Json::fixed((t - trm).norm(), 3));
-          row.set(k + "thermo_error_vector_mm", vec3(t - trm, 3));
-          row.set(k + "thermo_yaw_error_deg", Json::fixed(yawDeg(r.T_target_source) - yawDeg(tru), 4));
-          row.set(k + "thermo_iterations", r.iterations);
-        }
-        row.set("valid_temperatures", Json::array({Json(tg.validTemperatureCount()), Json(sr.validTemperatureCount())}));
-        row.set("points", Json::array({Json(tg.size()), Json(sr.size())}));
-        return row;
+      auto thermoRow = [&](const Taken& x, const Taken& y, int grids) {
+        const Eigen::Matrix4d tru = (x.T_world_robot_true.inverse() * y.T_world_robot_true).matrix();
+        return thermoStudy(crop(x.cloud, max_range), crop(y.cloud, max_range), tru, voxel, grids);
       };
       const ex::SimRig& est = calib->rig;
       const ex::SimRig& tru = truth_rig->rig;
