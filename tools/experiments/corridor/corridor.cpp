@@ -346,29 +346,38 @@ int main(int argc, char** argv) {
   std::string calibration = "estimated", pan_mode = "track";
   bool diag_true_chain = false, diag_decompose = false;
   int diag_grids = 0;  // --diag-grids N: with --diag-decompose, N shifted voxel grids per end variant
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string a = argv[i];
-    if (a == "--root") root = argv[i + 1];
-    else if (a == "--out") out = argv[i + 1];
-    else if (a == "--clouds") clouds = argv[i + 1];
-    else if (a == "--rig") rig_file = argv[i + 1];
-    else if (a == "--seed") seed = std::stoull(argv[i + 1]);
-    else if (a == "--voxel") voxel = std::stod(argv[i + 1]);
-    else if (a == "--calibration") calibration = argv[i + 1];
-    else if (a == "--pan-deg") pan_deg = std::stod(argv[i + 1]);
-    else if (a == "--pan") pan_mode = argv[i + 1];
-    else if (a == "--diag-true-chain") diag_true_chain = std::string(argv[i + 1]) == "1";
-    else if (a == "--diag-decompose") diag_decompose = std::string(argv[i + 1]) == "1";
-    else if (a == "--diag-grids") diag_grids = std::stoi(argv[i + 1]);
-    else if (a == "--from-clouds") from_clouds = argv[i + 1];
-    else if (a == "--clouds-suffix") clouds_suffix = argv[i + 1];
-    else if (a == "--pan-sweep-deg") pan_sweep_deg = std::stod(argv[i + 1]);
-    else if (a == "--pan-speed-deg-s") pan_speed_deg_s = std::stod(argv[i + 1]);
-    else if (a == "--max-range") max_range = std::stod(argv[i + 1]);
-    else {
-      std::fprintf(stderr, "rc-experiment-corridor: unknown option %s\n", a.c_str());
-      return 2;
+  try {  // a bad number is a usage error (exit 2), as an unknown option
+    for (int i = 1; i + 1 < argc; i += 2) {
+      const std::string a = argv[i];
+      if (a == "--root") root = argv[i + 1];
+      else if (a == "--out") out = argv[i + 1];
+      else if (a == "--clouds") clouds = argv[i + 1];
+      else if (a == "--rig") rig_file = argv[i + 1];
+      else if (a == "--seed") seed = std::stoull(argv[i + 1]);
+      else if (a == "--voxel") voxel = std::stod(argv[i + 1]);
+      else if (a == "--calibration") calibration = argv[i + 1];
+      else if (a == "--pan-deg") pan_deg = std::stod(argv[i + 1]);
+      else if (a == "--pan") pan_mode = argv[i + 1];
+      else if (a == "--diag-true-chain") diag_true_chain = std::string(argv[i + 1]) == "1";
+      else if (a == "--diag-decompose") diag_decompose = std::string(argv[i + 1]) == "1";
+      else if (a == "--diag-grids") diag_grids = std::stoi(argv[i + 1]);
+      else if (a == "--from-clouds") from_clouds = argv[i + 1];
+      else if (a == "--clouds-suffix") clouds_suffix = argv[i + 1];
+      else if (a == "--pan-sweep-deg") pan_sweep_deg = std::stod(argv[i + 1]);
+      else if (a == "--pan-speed-deg-s") pan_speed_deg_s = std::stod(argv[i + 1]);
+      else if (a == "--max-range") max_range = std::stod(argv[i + 1]);
+      else {
+        std::fprintf(stderr, "rc-experiment-corridor: unknown option %s\n", a.c_str());
+        return 2;
+      }
     }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rc-experiment-corridor: a bad option value (%s)\n", e.what());
+    return 2;
+  }
+  if (diag_grids < 0) {
+    std::fprintf(stderr, "rc-experiment-corridor: --diag-grids must be >= 0\n");
+    return 2;
   }
   try {
     if (rig_file.empty()) rig_file = root + "/etc/rigs/rotating.conf";
