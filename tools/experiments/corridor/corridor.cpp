@@ -11,7 +11,8 @@
 //                        [--diag-grids N]          (with --diag-decompose: the estimated, the true
 //                        laser and the true rig's clouds also down-sampled on N shifted voxel grids)
 //                        [--from-clouds DIR [--clouds-suffix S]]  (a study without simulation: the
-//                        sweeps a run wrote with --clouds, Thermo-ICP at --voxel and --diag-grids)
+//                        sweeps a run wrote with --clouds, Thermo-ICP at --voxel and --diag-grids;
+//                        --warm-voxel M: the points with a temperature down-sampled on their own grid)
 //                        [--voxel M] [--max-range M]
 // The thermography paper's Thermo-ICP experiment: two sweeps of a featureless corridor
 // (etc/scenes/corridor.scene), the Kenaf standing at the origin of the experiment (on the centre
@@ -277,13 +278,34 @@ PointCloud voxelShifted(const PointCloud& c, double voxel_m, const Eigen::Vector
   return o;
 }
 
+// warm_voxel_m > 0 (a study): the points with a valid temperature down-sampled on their own, on a grid
+// of that size, the others on voxel_m (both grids shifted by d).
+PointCloud downsample(const PointCloud& c, double voxel_m, double warm_voxel_m, const Eigen::Vector3f& d) {
+  if (!(warm_voxel_m > 0)) return voxelShifted(c, voxel_m, d);
+  PointCloud warm, rest;
+  for (size_t i = 0; i < c.size(); ++i) {
+    PointCloud& to = std::isfinite(c.temperature[i]) ? warm : rest;
+    to.points.push_back(c.points[i]), to.temperature.push_back(c.temperature[i]);
+  }
+  PointCloud o = rest.empty() ? rest : voxelShifted(rest, voxel_m, d);
+  if (!warm.empty()) {
+    const PointCloud w = voxelShifted(warm, warm_voxel_m, d);
+    o.points.insert(o.points.end(), w.points.begin(), w.points.end());
+    o.temperature.insert(o.temperature.end(), w.temperature.begin(), w.temperature.end());
+  }
+  return o;
+}
+
 // Thermo-ICP on one pair of cropped sweeps (target: stop 1, source: stop 2, robot frames) with the
 // experiment's settings: from the identity (as the headline) and from the true pose (where the
 // cost's minimum lies, whatever the path to it); with grids > 0 also on that many shifted voxel
 // grids (quasi-random offsets within a voxel), the error along the corridor per grid.
 Json thermoStudy(const PointCloud& target_full, const PointCloud& source_full, const Eigen::Matrix4d& truth, double voxel_m,
-                 int grids) {
-  const PointCloud tg = voxelDownsample(target_full, voxel_m), sr = voxelDownsample(source_full, voxel_m);
+                 int grids, double warm_voxel_m = 0) {
+  const PointCloud tg = warm_voxel_m > 0 ? downsample(target_full, voxel_m, warm_voxel_m, Eigen::Vector3f::Zero())
+                                         : voxelDownsample(target_full, voxel_m);
+  const PointCloud sr = warm_voxel_m > 0 ? downsample(source_full, voxel_m, warm_voxel_m, Eigen::Vector3f::Zero())
+                                         : voxelDownsample(source_full, voxel_m);
   const Eigen::Vector3d trm = truth.topRightCorner<3, 1>() * 1000;
   const Params q = corridorParams();
   Json row = Json::object();
@@ -294,7 +316,7 @@ Json thermoStudy(const PointCloud& target_full, const PointCloud& source_full, c
       auto frac = [](double v) { return v - std::floor(v); };
       const Eigen::Vector3f d = float(voxel_m) * Eigen::Vector3f(float(frac(k * 0.6180339887)), float(frac(k * 0.4142135624)),
                                                                  float(frac(k * 0.7320508076)));
-      const Result r = registerClouds(voxelShifted(source_full, voxel_m, d), voxelShifted(target_full, voxel_m, d), q);
+      const Result r = registerClouds(downsample(source_full, voxel_m, warm_voxel_m, d), downsample(target_full, voxel_m, warm_voxel_m, d), q);
       const double e = r.T_target_source(0, 3) * 1000 - trm.x();
       ex_mm.push(Json::fixed(e, 3));
       sum += e, sum2 += e * e, worst = std::max(worst, std::abs(e));
@@ -326,12 +348,12 @@ int main(int argc, char** argv) {
       "usage: rc-experiment-corridor --root REPO --out FILE.json [--clouds DIR] [--rig FILE] [--seed N]\n"
       "         [--voxel M (0.03)] [--calibration estimated|...] [--pan track|swing|fixed] [--pan-deg D]\n"
       "         [--pan-sweep-deg D] [--pan-speed-deg-s D] [--max-range M (6)] [--diag-true-chain 0|1]\n"
-      "         [--diag-decompose 0|1] [--diag-grids N] [--from-clouds DIR [--clouds-suffix S]]\n"
+      "         [--diag-decompose 0|1] [--diag-grids N] [--from-clouds DIR [--clouds-suffix S] [--warm-voxel M]]\n"
       "The corridor experiment in process (tests/experiments/experiment_corridor.py drives it).\n";
   try {
     rc::cli::checkOptions(argc, argv, kUsage,
                           {"--root", "--out", "--clouds", "--rig", "--seed", "--voxel", "--calibration", "--pan-deg",
-                           "--pan", "--diag-true-chain", "--diag-decompose", "--diag-grids", "--from-clouds", "--clouds-suffix", "--pan-sweep-deg", "--pan-speed-deg-s", "--max-range"});
+                           "--pan", "--diag-true-chain", "--diag-decompose", "--diag-grids", "--from-clouds", "--clouds-suffix", "--warm-voxel", "--pan-sweep-deg", "--pan-speed-deg-s", "--max-range"});
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rc-experiment-corridor: %s\n", e.what());
     return 2;
@@ -345,6 +367,7 @@ int main(int argc, char** argv) {
   double pan_deg = 0, pan_sweep_deg = 1.2 * 180 / M_PI, pan_speed_deg_s = 180 / M_PI;
   std::string calibration = "estimated", pan_mode = "track";
   bool diag_true_chain = false, diag_decompose = false;
+  double warm_voxel = 0;  // --warm-voxel M (with --from-clouds): the points with a temperature on their own grid
   int diag_grids = 0;  // --diag-grids N: with --diag-decompose, N shifted voxel grids per end variant
   try {  // a bad number is a usage error (exit 2), as an unknown option
     for (int i = 1; i + 1 < argc; i += 2) {
@@ -363,6 +386,7 @@ int main(int argc, char** argv) {
       else if (a == "--diag-grids") diag_grids = std::stoi(argv[i + 1]);
       else if (a == "--from-clouds") from_clouds = argv[i + 1];
       else if (a == "--clouds-suffix") clouds_suffix = argv[i + 1];
+      else if (a == "--warm-voxel") warm_voxel = std::stod(argv[i + 1]);
       else if (a == "--pan-sweep-deg") pan_sweep_deg = std::stod(argv[i + 1]);
       else if (a == "--pan-speed-deg-s") pan_speed_deg_s = std::stod(argv[i + 1]);
       else if (a == "--max-range") max_range = std::stod(argv[i + 1]);
@@ -412,9 +436,10 @@ int main(int argc, char** argv) {
       };
       const PointCloud tg = crop(load("corridor_target"), max_range), sr = crop(load("corridor_source"), max_range);
       const Eigen::Matrix4d truth = rc::geometry::fromXyzRpy(-0.2, 0, 0, 0, 0, 10.0 * M_PI / 180).matrix();
-      Json j = thermoStudy(tg, sr, truth, voxel, diag_grids);
+      Json j = thermoStudy(tg, sr, truth, voxel, diag_grids, warm_voxel);
       j.set("from_clouds", from_clouds + " (" + (clouds_suffix.empty() ? std::string("headline") : clouds_suffix) + ")");
       j.set("voxel_m", voxel);
+      if (warm_voxel > 0) j.set("warm_voxel_m", warm_voxel);
       j.set("seconds", Json::fixed(std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(), 1));
       std::cout << j.dump() << "\n";
       if (!out.empty()) rc::io::writeJsonFile(out, j);
