@@ -252,6 +252,13 @@ void VictimBodyConfig::validate() const {
   if (!pos(grow_radius_m)) throw InvalidInput("VictimBodyConfig.grow_radius_m must be > 0");
   if (!nonneg(cold_margin_c)) throw InvalidInput("VictimBodyConfig.cold_margin_c must be >= 0");
   if (!std::isfinite(cold_front_above_background_c)) throw InvalidInput("VictimBodyConfig.cold_front_above_background_c must be finite");
+  if (warm_column_points < 1) throw InvalidInput("VictimBodyConfig.warm_column_points must be >= 1");
+  if (!pos(cover_slice_m)) throw InvalidInput("VictimBodyConfig.cover_slice_m must be > 0");
+  if (!nonneg(cover_flat_m)) throw InvalidInput("VictimBodyConfig.cover_flat_m must be >= 0");
+  if (!pos(cover_min_length_m)) throw InvalidInput("VictimBodyConfig.cover_min_length_m must be > 0");
+  if (!(std::isfinite(cover_min_width) && cover_min_width >= 0)) throw InvalidInput("VictimBodyConfig.cover_min_width must be >= 0");
+  if (!nonneg(cover_rise_m)) throw InvalidInput("VictimBodyConfig.cover_rise_m must be >= 0");
+  if (!nonneg(cover_min_rest_m)) throw InvalidInput("VictimBodyConfig.cover_min_rest_m must be >= 0");
   if (!pos(column_cell_m)) throw InvalidInput("VictimBodyConfig.column_cell_m must be > 0");
   if (!pos(column_top_m)) throw InvalidInput("VictimBodyConfig.column_top_m must be > 0");
   model.validate();
@@ -298,10 +305,119 @@ uint64_t cellKey(int64_t i, int64_t j, int64_t k = 0) {
   return uint64_t((i & 0x1FFFFF) | ((j & 0x1FFFFF) << 21) | ((k & 0x1FFFFF) << 42));
 }
 
+// The main axis of points in the plane (2D PCA): the unit vector along it.
+template <class Get>
+Eigen::Vector2d mainAxis(size_t n, Get get, Eigen::Vector2d* mean_out = nullptr) {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (size_t k = 0; k < n; ++k) mean += get(k);
+  mean /= double(std::max<size_t>(1, n));
+  Eigen::Matrix2d C = Eigen::Matrix2d::Zero();
+  for (size_t k = 0; k < n; ++k) {
+    const Eigen::Vector2d d = get(k) - mean;
+    C += d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(C);
+  if (mean_out) *mean_out = mean;
+  return es.eigenvectors().col(1);
+}
+
+// A cover box over one end of the body (VictimBodyConfig::cover_trim): at an end of the region's
+// main axis a run of flat slices (their cells' tops within cover_flat_m of one height) at least
+// cover_min_length_m long and cover_min_width of the region's width across, higher by
+// cover_rise_m than the body next to it; those slices are taken out of the region.
+void trimCover(std::vector<int>& region, const std::vector<BodyPoint>& g, const VictimBodyConfig& b) {
+  if (region.size() < 20) return;
+  Eigen::Vector2d mean;
+  const Eigen::Vector2d u = mainAxis(region.size(), [&](size_t k) { return Eigen::Vector2d(g[size_t(region[k])].p.head<2>()); }, &mean);
+  const Eigen::Vector2d w(-u.y(), u.x());
+  const double cs = b.cover_slice_m;
+  double s0 = 1e300, s1 = -1e300, t0 = 1e300, t1 = -1e300;
+  for (int k : region) {
+    const Eigen::Vector2d d = g[size_t(k)].p.head<2>() - mean;
+    s0 = std::min(s0, d.dot(u));
+    s1 = std::max(s1, d.dot(u));
+    t0 = std::min(t0, d.dot(w));
+    t1 = std::max(t1, d.dot(w));
+  }
+  const int ns = int((s1 - s0) / cs) + 1, nt = int((t1 - t0) / cs) + 1;
+  if (ns < 3 || ns > 1000 || nt > 1000) return;
+  std::vector<double> top(size_t(ns) * size_t(nt), -1e300);
+  for (int k : region) {
+    const Eigen::Vector2d d = g[size_t(k)].p.head<2>() - mean;
+    const int i = std::min(ns - 1, int((d.dot(u) - s0) / cs)), j = std::min(nt - 1, int((d.dot(w) - t0) / cs));
+    double& c = top[size_t(i) * size_t(nt) + size_t(j)];
+    c = std::max(c, g[size_t(k)].h);
+  }
+  struct Slice {
+    int n = 0, jlo = 1 << 30, jhi = -1;
+    double median = 0, spread = 1e300;
+  };
+  std::vector<Slice> sl(static_cast<size_t>(ns));
+  std::vector<std::vector<double>> tops(static_cast<size_t>(ns));
+  for (int i = 0; i < ns; ++i) {
+    for (int j = 0; j < nt; ++j) {
+      const double c = top[size_t(i) * size_t(nt) + size_t(j)];
+      if (c < -1e299) continue;
+      tops[size_t(i)].push_back(c);
+      sl[size_t(i)].jlo = std::min(sl[size_t(i)].jlo, j);
+      sl[size_t(i)].jhi = std::max(sl[size_t(i)].jhi, j);
+    }
+    auto v = tops[size_t(i)];
+    Slice& x = sl[size_t(i)];
+    x.n = int(v.size());
+    if (v.empty()) continue;
+    std::sort(v.begin(), v.end());
+    auto q = [&](double f) { return v[std::min(v.size() - 1, size_t(f * double(v.size() - 1) + 0.5))]; };
+    x.median = q(0.5);
+    x.spread = q(0.8) - q(0.2);
+  }
+  // The number of slices of a cover at the end dir (+1: the low end of the axis), 0 if none.
+  auto plateau = [&](int dir) {
+    const int first = dir > 0 ? 0 : ns - 1;
+    int count = 0, flat = 0, jlo = 1 << 30, jhi = -1;
+    double ref = NAN;
+    for (int i = first; i >= 0 && i < ns; i += dir) {
+      const Slice& x = sl[size_t(i)];
+      // The outermost two slices may be ragged (the end face's few points, a sparse edge).
+      if (std::isnan(ref) && count < 2 && (x.n < 3 || x.spread > b.cover_flat_m)) {
+        ++count;
+        continue;
+      }
+      if (x.n < 3 || x.spread > b.cover_flat_m) break;
+      if (std::isnan(ref)) ref = x.median;
+      else if (std::fabs(x.median - ref) >= b.cover_rise_m) break;  // a step: the cover ends
+      ++count;
+      ++flat;
+      jlo = std::min(jlo, x.jlo);
+      jhi = std::max(jhi, x.jhi);
+    }
+    if (flat * cs < b.cover_min_length_m || (jhi - jlo + 1) * cs < b.cover_min_width * (t1 - t0)) return 0;
+    if ((ns - count) * cs < b.cover_min_rest_m) return 0;
+    std::vector<double> next;
+    for (int i = first + dir * count, m = 0; i >= 0 && i < ns && m < 3; i += dir, ++m)
+      next.insert(next.end(), tops[size_t(i)].begin(), tops[size_t(i)].end());
+    if (next.empty()) return 0;
+    std::nth_element(next.begin(), next.begin() + long(next.size() / 2), next.end());
+    return ref - next[next.size() / 2] >= b.cover_rise_m ? count : 0;
+  };
+  const int lo_n = plateau(+1), hi_n = plateau(-1);
+  if (!lo_n && !hi_n) return;
+  const bool low_end = lo_n >= hi_n;
+  const double cut = low_end ? s0 + lo_n * cs : s0 + (ns - hi_n) * cs;
+  std::vector<int> kept;
+  for (int k : region) {
+    const double s = (g[size_t(k)].p.head<2>() - mean).dot(u);
+    if (low_end ? s >= cut : s < cut) kept.push_back(k);
+  }
+  if (!kept.empty()) region.swap(kept);
+}
+
 // The body around one hot cluster (box hot_lo..hot_hi); fills v's body fields or leaves them at
 // the hot cluster's values.
+// boxes: each sweep's bounding box (sweeps wholly outside the neighbourhood are skipped).
 void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3d& hot_hi,
-                  const std::vector<const FusedCloud*>& sweeps, const VictimConfig& cfg) {
+                  const std::vector<const FusedCloud*>& sweeps, const std::vector<Eigen::AlignedBox3d>& boxes,
+                  const VictimConfig& cfg) {
   const VictimBodyConfig& b = cfg.body;
   v.centre_world = v.centroid_world;
   v.body_min = hot_lo;
@@ -320,7 +436,10 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
   const double y0 = hot_lo.y() - b.search_m, y1 = hot_hi.y() + b.search_m;
   const double z0 = hot_lo.z() - 0.6, z1 = hot_hi.z() + b.column_top_m;
   std::vector<BodyPoint> g;
-  for (const FusedCloud* c : sweeps)
+  const Eigen::AlignedBox3d reach(Eigen::Vector3d(x0, y0, z0), Eigen::Vector3d(x1, y1, z1));
+  for (size_t s = 0; s < sweeps.size(); ++s) {
+    const FusedCloud* c = sweeps[s];
+    if (s < boxes.size() && !boxes[s].intersects(reach)) continue;
     for (size_t i = 0; i < c->size(); ++i) {
       if (c->flags[i] & FlagMixedEdge) continue;
       const double x = c->xyz_world[3 * i], y = c->xyz_world[3 * i + 1], z = c->xyz_world[3 * i + 2];
@@ -333,6 +452,7 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
       const float thr = std::isfinite(c->hot_threshold_c) ? std::max(c->hot_threshold_c, float(cfg.min_hot_c)) : c->hot_threshold_c;
       g.push_back({Eigen::Vector3d(x, y, z), has_t ? c->temperature_c[i] : NAN, thr, f});
     }
+  }
   if (g.size() < size_t(b.min_floor_points)) return;
   // 2. The floor: a plane z = a x + b y + c through the lowest points (two trimmed fits).
   std::vector<float> low;
@@ -382,31 +502,10 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
     return;
   }
   const double cap = top + b.top_margin_m;
-  // 4. Cells holding something taller than the body (below the ceiling cut) are structure.
-  const double cc = b.column_cell_m;
-  std::unordered_set<uint64_t> tall, wall;
-  for (const auto& q : g)
-    if (q.h > cap && q.h <= b.column_top_m) {
-      const uint64_t k = cellKey(int64_t(std::floor(q.p.x() / cc)), int64_t(std::floor(q.p.y() / cc)));
-      tall.insert(k);
-      if (q.h <= cap + b.wall_band_m) wall.insert(k);
-    }
-  {  // the share of the hot points on a surface going on upwards from the cluster's top
-    size_t n = 0, on = 0;
-    for (size_t k = 0; k < g.size(); ++k)
-      if (seed[k]) {
-        ++n;
-        on += wall.count(cellKey(int64_t(std::floor(g[k].p.x() / cc)), int64_t(std::floor(g[k].p.y() / cc))));
-      }
-    v.wall_share = n ? double(on) / double(n) : 0.0;
-  }
-  // 5. Candidates and region growing from the seeds. Where a thing at room temperature (a cover
-  // of debris, furniture) touches the body at its height, its points without a temperature (the
-  // top, seen at a glancing angle like the body's) are reached from its own cold points too: a
-  // cold front grows from them at the same time, over points without a temperature only, and each
-  // such point belongs to the front that reaches it first.
-  double background_c = NAN;  // the neighbourhood's median valid temperature (floor, walls)
-  if (b.cold_front) {
+  // The neighbourhood's median valid temperature (floor, walls: the room), for the cold front and
+  // the warm rules.
+  double background_c = NAN;
+  {
     std::vector<float> ts;
     for (const auto& q : g)
       if (std::isfinite(q.t)) ts.push_back(q.t);
@@ -415,6 +514,52 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
       background_c = ts[ts.size() / 2];
     }
   }
+  // At the room's temperature (not warmed by a body) / warmer than the room, below a machine's heat.
+  auto roomCold = [&](const BodyPoint& q) {
+    return std::isfinite(q.t) && std::isfinite(background_c) && q.t <= background_c + b.cold_front_above_background_c;
+  };
+  auto warm = [&](const BodyPoint& q) {
+    return std::isfinite(q.t) && std::isfinite(background_c) && q.t > background_c + b.cold_front_above_background_c &&
+           q.t <= cfg.max_peak_c;
+  };
+  // 4. Cells holding something taller than the body (below the ceiling cut) are structure, except
+  // a sitting person's warm torso (warm_columns): its cells are body up to the sitting top.
+  const double cc = b.column_cell_m;
+  const double sit_top = b.model.sitting_top_per_stature * b.model.max_stature_m + 0.1;
+  auto cellOf = [&](const Eigen::Vector3d& p) { return cellKey(int64_t(std::floor(p.x() / cc)), int64_t(std::floor(p.y() / cc))); };
+  struct Column {
+    int warm_above = 0;      // warm points above the cap, up to the sitting top
+    bool cold_above = false; // a point at the room's temperature above the cap
+    bool above_sit = false;  // a point above the sitting top
+    bool wall = false;       // a point within wall_band_m above the cap
+  };
+  std::unordered_map<uint64_t, Column> tall;
+  for (const auto& q : g)
+    if (q.h > cap && q.h <= b.column_top_m) {
+      Column& col = tall[cellOf(q.p)];
+      if (q.h <= cap + b.wall_band_m) col.wall = true;
+      if (q.h > sit_top) col.above_sit = true;
+      else if (warm(q)) ++col.warm_above;
+      if (roomCold(q)) col.cold_above = true;
+    }
+  auto warmColumn = [&](const Column& col) {
+    return b.warm_columns && col.warm_above >= b.warm_column_points && !col.cold_above && !col.above_sit;
+  };
+  {  // the share of the hot points on a surface going on upwards from the cluster's top
+    size_t n = 0, on = 0;
+    for (size_t k = 0; k < g.size(); ++k)
+      if (seed[k]) {
+        ++n;
+        auto it = tall.find(cellOf(g[k].p));
+        on += it != tall.end() && it->second.wall && !warmColumn(it->second);
+      }
+    v.wall_share = n ? double(on) / double(n) : 0.0;
+  }
+  // 5. Candidates and region growing from the seeds. Where a thing at room temperature (a cover
+  // of debris, furniture) touches the body at its height, its points without a temperature (the
+  // top, seen at a glancing angle like the body's) are reached from its own cold points too: a
+  // cold front grows from them at the same time, over points without a temperature only, and each
+  // such point belongs to the front that reaches it first.
   std::vector<char> cand(g.size(), 0), cold(g.size(), 0);
   for (size_t k = 0; k < g.size(); ++k) {
     const auto& q = g[k];
@@ -422,13 +567,15 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
       cand[k] = 1;
       continue;
     }
-    if (!(q.h > b.floor_band_m && q.h <= cap)) continue;
-    if (tall.count(cellKey(int64_t(std::floor(q.p.x() / cc)), int64_t(std::floor(q.p.y() / cc))))) continue;
-    if (std::isfinite(q.t) && std::isfinite(background_c) && q.t <= background_c + b.cold_front_above_background_c) {
+    auto it = tall.find(cellOf(q.p));
+    const bool in_warm_column = it != tall.end() && warmColumn(it->second);
+    if (it != tall.end() && !in_warm_column) continue;
+    if (!(q.h > b.floor_band_m && q.h <= (in_warm_column ? sit_top : cap))) continue;
+    if (b.cold_front && roomCold(q)) {
       cold[k] = 1;  // at the room's temperature: not warmed by a body
       continue;
     }
-    if (std::isfinite(q.t) && std::isfinite(q.thr) && q.t < q.thr - b.cold_margin_c) continue;
+    if (std::isfinite(q.t) && std::isfinite(q.thr) && q.t < q.thr - b.cold_margin_c && !(b.warm_is_body && warm(q))) continue;
     cand[k] = 1;
   }
   const double gr = b.grow_radius_m, gr2 = gr * gr;
@@ -545,6 +692,10 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
     region.clear();
     for (size_t k = 0; k < g.size(); ++k)
       if (seed[k]) region.push_back(int(k));
+    boxOf(region, lo, hi);
+  }
+  if (b.cover_trim) {
+    trimCover(region, g, b);
     boxOf(region, lo, hi);
   }
   double top_r = 0;
@@ -671,9 +822,13 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
                                   std::vector<VictimRejection>* rejected, int min_rejected_points) {
   cfg.validate();
   std::vector<HotPoint> pts;
+  std::vector<Eigen::AlignedBox3d> boxes;  // each sweep's points' box (estimateBody skips the others)
   for (const FusedCloud* c : sweeps) {
     if (!c) throw InvalidInput("detectVictims: null sweep");
     c->validate();
+    Eigen::AlignedBox3f box;
+    for (size_t i = 0; i < c->size(); ++i) box.extend(Eigen::Vector3f(c->xyz_world[3 * i], c->xyz_world[3 * i + 1], c->xyz_world[3 * i + 2]));
+    boxes.push_back(box.isEmpty() ? Eigen::AlignedBox3d() : Eigen::AlignedBox3d(box.min().cast<double>(), box.max().cast<double>()));
     for (size_t i = 0; i < c->size(); ++i)
       if ((c->flags[i] & FlagHot) && (c->flags[i] & FlagTemperature) && std::isfinite(c->temperature_c[i]) &&
           c->temperature_c[i] >= cfg.min_hot_c)
@@ -790,7 +945,7 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
     v.mean_c = float(mean);
     v.points = int(idx.size());
     v.seen_stamps_us = std::move(stamps);
-    estimateBody(v, lo, hi, sweeps, cfg);
+    estimateBody(v, lo, hi, sweeps, boxes, cfg);
     // A small hot cluster counts if its estimated body is at least half the smallest stature long
     // (every posture of a person of min_stature_m shows that much to the laser; a cup's or a
     // hand's body is the thing itself).
@@ -839,7 +994,7 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
         a.extent = ext;
         k.lo = lo;
         k.hi = hi;
-        estimateBody(a, lo, hi, sweeps, cfg);
+        estimateBody(a, lo, hi, sweeps, boxes, cfg);
         merged = true;
         break;
       }

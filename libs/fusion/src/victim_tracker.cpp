@@ -68,7 +68,11 @@ VictimTracker::Step VictimTracker::prepare(const FusedCloud& sweep, std::vector<
 void VictimTracker::apply(const Step& step, const FusedCloud& sweep) {
   if (accumulatesEvidence()) {
     evidence_.assign(step.window.begin(), step.window.end());
-    update(step.found, evidence_.empty() ? sweep.start_us : evidence_.front()->start_us);
+    // The sweep's own evidence, if it added any (its start stamp is the newest in the window).
+    const FusedCloud* newest = cfg_.hold_without_new_sighting && !evidence_.empty() && evidence_.back()->start_us == sweep.start_us
+                                   ? evidence_.back().get()
+                                   : nullptr;
+    update(step.found, evidence_.empty() ? sweep.start_us : evidence_.front()->start_us, newest);
   } else {
     merge(step.found, sweep.start_us);
   }
@@ -163,7 +167,17 @@ void VictimTracker::merge(const std::vector<Victim>& found, int64_t stamp) {
   }
 }
 
-void VictimTracker::update(const std::vector<Victim>& found, int64_t window_start_us) {
+bool VictimTracker::hotNear(const FusedCloud& c, const TrackedVictim& t) const {
+  const double m = cfg_.detection.cluster_radius_m;
+  for (size_t i = 0; i < c.size(); ++i) {
+    if (!((c.flags[i] & FlagHot) && (c.flags[i] & FlagTemperature) && c.temperature_c[i] >= cfg_.detection.min_hot_c)) continue;
+    const double x = c.xyz_world[3 * i], y = c.xyz_world[3 * i + 1];
+    if (x >= t.min.x() - m && x <= t.max.x() + m && y >= t.min.y() - m && y <= t.max.y() + m) return true;
+  }
+  return false;
+}
+
+void VictimTracker::update(const std::vector<Victim>& found, int64_t window_start_us, const FusedCloud* newest) {
   std::vector<TrackedVictim> next;
   std::vector<char> used(victims_.size(), 0);
   for (const auto& v : found) {
@@ -187,6 +201,13 @@ void VictimTracker::update(const std::vector<Victim>& found, int64_t window_star
     }
     if (best >= 0) {
       used[size_t(best)] = 1;
+      // A detection without hot points of the newest sweep holds only sightings the tracked victim
+      // was estimated from, fewer of them (older sweeps left the window): the estimate from more
+      // sightings stays.
+      if (newest && !std::binary_search(v.seen_stamps_us.begin(), v.seen_stamps_us.end(), newest->start_us)) {
+        next.push_back(victims_[size_t(best)]);
+        continue;
+      }
       t.id = victims_[size_t(best)].id;
       // Sightings from before the window are still sightings.
       for (int64_t s : victims_[size_t(best)].seen_stamps_us)
@@ -200,9 +221,14 @@ void VictimTracker::update(const std::vector<Victim>& found, int64_t window_star
                                     cfg_.detection);
     next.push_back(std::move(t));
   }
-  for (size_t k = 0; k < victims_.size(); ++k)
-    if (!used[k] && !victims_[k].seen_stamps_us.empty() && victims_[k].seen_stamps_us.back() < window_start_us)
-      next.push_back(victims_[k]);  // its evidence has left the window: kept as last estimated
+  for (size_t k = 0; k < victims_.size(); ++k) {
+    if (used[k] || victims_[k].seen_stamps_us.empty()) continue;
+    // Its evidence has left the window: kept as last estimated. Not detected any more while some
+    // of it is still in the window: kept too unless the newest sweep has hot points at it (then
+    // the new evidence decided against it; without them, only older sightings left the window).
+    if (victims_[k].seen_stamps_us.back() < window_start_us || (newest && !hotNear(*newest, victims_[k])))
+      next.push_back(victims_[k]);
+  }
   std::sort(next.begin(), next.end(), [](const TrackedVictim& a, const TrackedVictim& b) { return a.id < b.id; });
   victims_ = std::move(next);
 }
@@ -224,7 +250,7 @@ void VictimTracker::rethreshold(float c, const std::deque<CloudPtr>& history, co
   victims_.clear();
   next_id_ = 0;
   if (accumulatesEvidence()) {
-    update(detectOver({evidence_.begin(), evidence_.end()}), evidence_.empty() ? 0 : evidence_.front()->start_us);
+    update(detectOver({evidence_.begin(), evidence_.end()}), evidence_.empty() ? 0 : evidence_.front()->start_us, nullptr);
     return;
   }
   for (const auto& h : history) {

@@ -137,6 +137,62 @@ TEST(VictimTracker, EvidenceModeKeepsIdsWithinMergeDistanceAndOldVictims) {
   EXPECT_EQ(t.evidence().front()->start_us, 20'000'000);
 }
 
+TEST(VictimTracker, AnEstimateFromMoreSightingsIsNotReplacedByOneFromFewer) {
+  // Evidence mode, window of 4 sweeps. The detections are given; what the tracker decides is
+  // whether the newest sweep brought hot points to a victim (its stamp among the detection's
+  // seen_stamps_us, or a hot point of that sweep's evidence at the victim's box).
+  VictimTrackerConfig cfg;
+  cfg.evidence_sweeps = 4;
+  VictimTracker t(cfg);
+  const Vector3d half(0.8, 0.25, 0.1);
+  auto seen = [&](Victim v, std::vector<int64_t> s) {
+    v.seen_stamps_us = std::move(s);
+    return v;
+  };
+  // The evidence a sweep added: one hot point at x (or none).
+  auto ev = [](int64_t start, double x) {
+    auto c = std::make_shared<FusedCloud>(sweepAt(start));
+    if (std::isfinite(x)) {
+      c->resize(1);
+      c->xyz_world[0] = float(x);
+      c->xyz_world[1] = c->xyz_world[2] = 0.f;
+      c->temperature_c[0] = 33.f;
+      c->flags[0] = FlagTemperature | FlagHot;
+    }
+    return std::shared_ptr<const FusedCloud>(c);
+  };
+  std::vector<std::shared_ptr<const FusedCloud>> win;
+  auto step = [&](int64_t start, double hot_x, std::vector<Victim> found) {
+    win.push_back(ev(start, hot_x));
+    if (win.size() > cfg.evidence_sweeps) win.erase(win.begin());
+    t.apply({std::move(found), win}, sweepAt(start));
+  };
+  step(0, 1.0, {seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0})});
+  // Sweep 10 s saw it again: the detection over both sweeps replaces the estimate.
+  step(10'000'000, 1.0, {seen(detection({1.05, 0, 0}, half, 80, 35.f, 33.f), {0, 10'000'000})});
+  ASSERT_EQ(t.victims().size(), 1u);
+  EXPECT_NEAR(t.victims()[0].centroid.x(), 1.05, 1e-12);
+  // Sweep 20 s holds a hot thing at x = 6 only; the window's detection of the victim lacks the
+  // 20 s sighting (a part seen at 10 s alone, say, 0.35 m off): the estimate from 0 and 10 s stays.
+  step(20'000'000, 6.0,
+       {seen(detection({1.4, 0, 0}, half, 30, 35.f, 33.f), {10'000'000}), seen(detection({6, 0, 0}, half, 40, 35.f, 33.f), {20'000'000})});
+  ASSERT_EQ(t.victims().size(), 2u);
+  EXPECT_EQ(t.victims()[0].id, 0);
+  EXPECT_NEAR(t.victims()[0].centroid.x(), 1.05, 1e-12);
+  EXPECT_EQ(t.victims()[0].points, 80);
+  EXPECT_NEAR(t.victims()[1].centroid.x(), 6.0, 1e-12);
+  // Sweep 30 s (a hot point at x = 9, 7 m away): neither is detected any more though their
+  // sightings are still in the window; nothing new at them: both stay as estimated.
+  step(30'000'000, 9.0, {});
+  ASSERT_EQ(t.victims().size(), 2u);
+  EXPECT_NEAR(t.victims()[0].centroid.x(), 1.05, 1e-12);
+  // Sweep 40 s has a hot point in the first victim's box (x 1.8, its box 0.25..1.85) and no
+  // victim was detected there: the new evidence decided against it, it is dropped; the other stays.
+  step(40'000'000, 1.05 + 0.8 - 0.05, {});
+  ASSERT_EQ(t.victims().size(), 1u);
+  EXPECT_EQ(t.victims()[0].id, 1);
+}
+
 TEST(VictimTracker, BadConfigNamesTheField) {
   VictimTrackerConfig c;
   c.merge_m = 0;

@@ -498,13 +498,107 @@ TEST(Victims, AColdCoverIsNotGrownIntoTheBody) {
   EXPECT_LT(std::abs(v[0].centre_world.x() - 2.6), 0.15) << v[0].body_min.x() << " .. " << v[0].body_max.x();
   EXPECT_LT(v[0].body_max.x(), 3.45);
   EXPECT_NEAR(v[0].body_min.x(), 2.0, 0.03);
-  // Without it the body takes the cover.
+  // Without it (and without the cover rule, AWarmBlanketOverTheFeetIsCutOffTheBody) the body
+  // takes the cover.
   VictimConfig off;
   off.body.cold_front = false;
+  off.body.cover_trim = false;
   const auto w = detectVictims(b.c, off);
   ASSERT_EQ(w.size(), 1u);
   EXPECT_GT(w[0].body_max.x(), 3.65);
   EXPECT_GT(std::abs(w[0].centre_world.x() - 2.6), 0.2);
+}
+
+TEST(Victims, AWarmBlanketOverTheFeetIsCutOffTheBody) {
+  // AColdCoverIsNotGrownIntoTheBody's scene with a blanket (docs/scenes.md: 24-29 degC, warmed
+  // from below; its box spans the body's width + 8 cm, 4 cm past the feet, 3 cm above what it
+  // covers): its sides read 26.5 degC, warmer than the room, so no cold front stops the growth;
+  // its top, seen at a glancing angle, has no temperature. The visible body is x 2.0..3.2 (centre
+  // x 2.6, y 1.25); the blanket's top (0.25 m, flat) stands 3 cm above the body's (0.22 m) at the
+  // body's end: the cover rule cuts it off (VictimBodyConfig::cover_trim).
+  Builder b;
+  const Vector3d clo(3.2, 0.96, 0.0), chi(3.74, 1.54, 0.25);
+  b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, kLo, kHi) || under(x, y, clo, chi); });
+  b.body(kLo, kHi, 2.6, 3.2);
+  for (double x = clo.x(); x <= chi.x() + 1e-9; x += 0.025)
+    for (double y = clo.y(); y <= chi.y() + 1e-9; y += 0.025) b.add({x, y, chi.z()}, NAN);
+  for (double x = clo.x(); x <= chi.x() + 1e-9; x += 0.025)
+    for (double z = 0.04; z <= chi.z() - 0.02; z += 0.025) {
+      b.add({x, clo.y(), z}, 26.5f);
+      b.add({x, chi.y(), z}, 26.5f);
+    }
+  for (double y = clo.y(); y <= chi.y() + 1e-9; y += 0.025)
+    for (double z = 0.04; z <= chi.z() - 0.02; z += 0.025) b.add({chi.x(), y, z}, 26.5f);
+  VictimConfig on;
+  ASSERT_TRUE(on.body.cover_trim);
+  const auto v = detectVictims(b.c, on);
+  ASSERT_EQ(v.size(), 1u);
+  // The cut lies in the 4 cm slice at the step; the box's ends carry the 4 mm laser noise.
+  EXPECT_NEAR(v[0].body_max.x(), 3.2, 0.05);
+  EXPECT_NEAR(v[0].body_min.x(), 2.0, 0.03);
+  EXPECT_NEAR(v[0].centre_world.x(), 2.6, 0.03);
+  EXPECT_NEAR(v[0].centre_world.y(), 1.25, 0.03);
+  // Without the rule the blanket is body: the box reaches its far end (centre 0.27 m off).
+  VictimConfig off;
+  off.body.cover_trim = false;
+  const auto w = detectVictims(b.c, off);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_GT(w[0].body_max.x(), 3.65);
+  EXPECT_GT(w[0].centre_world.x() - 2.6, 0.2);
+  // A body without a cover is not cut: its feet end (the box's top, flat, no higher than the
+  // rest) stays.
+  Builder n;
+  n.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, kLo, kHi); });
+  n.body(kLo, kHi, 2.6);
+  const auto u = detectVictims(n.c, on);
+  ASSERT_EQ(u.size(), 1u);
+  EXPECT_NEAR(u[0].body_max.x(), 3.7, 0.03);
+  EXPECT_NEAR(u[0].body_min.x(), 2.0, 0.03);
+}
+
+TEST(Victims, ASittingPersonsTorsoInCoolClothesIsBody) {
+  // Sitting against a wall (its face at x = -0.02, 19.5 degC, 2.5 m high): the torso x 0..0.25,
+  // y 1.0..1.45, 0.85 m high in clothes of 24.5 degC (below the sweep's threshold 28 - cold_margin_c
+  // 3, but 5 degC above the room), its top seen at a glancing angle (no temperature); the legs
+  // stretched along +x (x 0.25..1.1, y 1.05..1.4, 0.15 m high) at 31 degC, the hot cluster. The
+  // visible body's box is x 0..1.1, y 1.0..1.45, top 0.85: centre (0.55, 1.225, 0.425).
+  Builder b;
+  b.floor(-0.01, 4, -1, 3.5, [](double x, double y) { return x <= 1.11 && y >= 0.99 && y <= 1.46; });
+  for (double y = -1; y <= 3.5; y += 0.03)
+    for (double z = 0.04; z <= 2.5; z += 0.03) b.add({-0.02, y, z}, 19.5f);
+  const double s = 0.025;
+  for (double x = 0; x <= 0.25 + 1e-9; x += s)
+    for (double z = 0.04; z <= 0.85 + 1e-9; z += s) {
+      b.add({x, 1.0, z}, 24.5f);
+      b.add({x, 1.45, z}, 24.5f);
+    }
+  for (double y = 1.0; y <= 1.45 + 1e-9; y += s)
+    for (double z = 0.04; z <= 0.85 + 1e-9; z += s) b.add({0.25, y, z}, 24.5f);
+  for (double x = 0; x <= 0.25 + 1e-9; x += s)
+    for (double y = 1.0; y <= 1.45 + 1e-9; y += s) b.add({x, y, 0.85}, NAN);
+  b.body({0.25, 1.05, 0.0}, {1.1, 1.4, 0.15}, 2.0);  // every leg point hot (31 degC would do: 33)
+  const Vector3d truth(0.55, 1.225, 0.425);
+  const auto v = detectVictims(b.c);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_NEAR(v[0].centre_world.x(), truth.x(), 0.03);
+  EXPECT_NEAR(v[0].centre_world.y(), truth.y(), 0.03);
+  EXPECT_NEAR(v[0].centre_world.z(), truth.z(), 0.03);
+  EXPECT_NEAR(v[0].height_m, 0.85, 0.03);
+  EXPECT_EQ(v[0].posture, Posture::Sitting);
+  // Without the warm columns the torso's cells are structure (taller than the legs' top): the
+  // legs alone, 0.39 m off (0.35 m in z).
+  VictimConfig nocol;
+  nocol.body.warm_columns = false;
+  const auto w = detectVictims(b.c, nocol);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_LT(w[0].height_m, 0.3);
+  EXPECT_GT((w[0].centre_world - truth).norm(), 0.3);
+  // Without warm_is_body the clothes below 25 degC are "confidently cold": the legs alone too.
+  VictimConfig nowarm;
+  nowarm.body.warm_is_body = false;
+  const auto k = detectVictims(b.c, nowarm);
+  ASSERT_EQ(k.size(), 1u);
+  EXPECT_LT(k[0].height_m, 0.3);
 }
 
 TEST(Victims, TheColdFrontStaysInsideItsThingsFootprint) {

@@ -44,7 +44,8 @@
 // same evidence: identical victims for the same settings; for studies of the victim rules:
 // [--min-mean-c C] [--max-mean-c C] [--max-peak-c C] [--min-hot-c C] [--min-points N] [--min-extent M]
 // [--cluster-radius M] [--body-cold-margin C] [--body-grow M] [--body-top-margin M]
-// [--complete 0|1] [--cold-front 0|1] [--cold-front-footprint 0|1] [--merge-m M] [--evidence-sweeps N]). --rejections adds per true
+// [--complete 0|1] [--cold-front 0|1] [--cold-front-footprint 0|1] [--warm-is-body 0|1] [--warm-columns 0|1]
+// [--cover-trim 0|1] [--tracker-hold 0|1] [--merge-m M] [--evidence-sweeps N]). --rejections adds per true
 // victim the clusters near it the detector dropped and the rule that dropped them. --error-terms adds the position error's
 // terms (the run's true, odometry and mapper poses per sweep: the detector in the true frame, the
 // keyframe correction's error; docs/victims.md) to each true victim and the building.
@@ -1084,6 +1085,10 @@ void applyStudyArgs(int argc, char** argv, fu::VictimTrackerConfig& t) {
   d.body.model.complete = num("--complete", d.body.model.complete) != 0;
   d.body.cold_front = num("--cold-front", d.body.cold_front) != 0;
   d.body.cold_front_footprint = num("--cold-front-footprint", d.body.cold_front_footprint) != 0;
+  d.body.warm_is_body = num("--warm-is-body", d.body.warm_is_body) != 0;
+  d.body.warm_columns = num("--warm-columns", d.body.warm_columns) != 0;
+  d.body.cover_trim = num("--cover-trim", d.body.cover_trim) != 0;
+  t.hold_without_new_sighting = num("--tracker-hold", t.hold_without_new_sighting) != 0;
   t.merge_m = num("--merge-m", t.merge_m);
   t.evidence_sweeps = size_t(num("--evidence-sweeps", double(t.evidence_sweeps)));
 }
@@ -1110,8 +1115,8 @@ const char* kUsage =
     "  --pipeline 0|1     1 (default): simulate on a second thread ahead of the pipeline (same results)\n"
     "Study options (the shipped victim rules by default): --min-mean-c C --max-mean-c C --max-peak-c C\n"
     "  --min-hot-c C --min-points N --min-extent M --cluster-radius M --body-cold-margin C --body-grow M\n"
-    "  --body-top-margin M --complete 0|1 --cold-front 0|1 --cold-front-footprint 0|1 --merge-m M\n"
-    "  --evidence-sweeps N\n"
+    "  --body-top-margin M --complete 0|1 --cold-front 0|1 --cold-front-footprint 0|1 --warm-is-body 0|1\n"
+    "  --warm-columns 0|1 --cover-trim 0|1 --tracker-hold 0|1 --merge-m M --evidence-sweeps N\n"
     "  --error-terms      with --replay: the position error's terms per true victim (docs/victims.md)\n"
     "  --rejections       with --replay: per true victim the clusters near it the detector dropped, by\n"
     "                     rule (truth[].rejections; docs/victims.md)\n";
@@ -1125,7 +1130,8 @@ int main(int argc, char** argv) {
                            "--work", "--scene", "--path", "--max-s", "--thermal-samples", "--core-tracker", "--pipeline", "--rig",
                            "--rig-seed", "--pan", "--min-mean-c", "--max-mean-c", "--max-peak-c", "--min-hot-c", "--min-points",
                            "--min-extent", "--cluster-radius", "--body-cold-margin", "--body-grow", "--body-top-margin",
-                           "--complete", "--cold-front", "--cold-front-footprint", "--merge-m", "--evidence-sweeps",
+                           "--complete", "--cold-front", "--cold-front-footprint", "--warm-is-body", "--warm-columns", "--cover-trim",
+                           "--tracker-hold", "--merge-m", "--evidence-sweeps",
                            "--coverage-dump"},
                           {"--calibrate-only", "--error-terms", "--rejections"});
     const auto wall0 = std::chrono::steady_clock::now();

@@ -609,6 +609,33 @@ struct VictimBodyConfig {
   // grow_radius_m): a cover's top lies between its own cold faces, a body next to a cold crate
   // lies outside the crate's box.
   bool cold_front_footprint = true;
+  // Warmer than the room (a valid temperature more than cold_front_above_background_c above the
+  // neighbourhood's median) is never "confidently cold" (cold_margin_c below the sweep's hot
+  // threshold, which the background rule puts at 28-34 degC): clothes of 24-26 degC are body.
+  bool warm_is_body = true;
+  // A sitting person's torso stands higher than the hot cluster's top (its legs, its face): a
+  // column cell (column_cell_m) holding at least warm_column_points warm points (as above) higher
+  // than that top, no point at the room's temperature higher than it and nothing higher than
+  // the sitting top (BodyModel: sitting_top_per_stature x max_stature_m + 0.1 m) is body, not
+  // structure, and the body grows in it up to that top. A wall, a cupboard or a table leg holds
+  // points at the room's temperature or rises higher.
+  bool warm_columns = true;
+  int warm_column_points = 3;
+  // A cover over one end of the body (a blanket, debris, furniture: a box resting on the floor
+  // across the body, its top flat and higher than what it covers) is cut off the body: at an end
+  // of the body's main axis, consecutive slices (cover_slice_m along the axis, cells of
+  // cover_slice_m across) whose cell tops spread at most cover_flat_m (80th - 20th percentile),
+  // their median tops within cover_rise_m of the outermost one's, together at least
+  // cover_min_length_m long and at least cover_min_width times the body's width across, rising at
+  // least cover_rise_m above the median top of the 3 slices of body next to them, with at least
+  // cover_min_rest_m of body left. The generator's covers rise 3-12 cm above what they cover.
+  bool cover_trim = true;
+  double cover_slice_m = 0.04;
+  double cover_flat_m = 0.03;
+  double cover_min_length_m = 0.15;
+  double cover_min_width = 0.8;
+  double cover_rise_m = 0.02;
+  double cover_min_rest_m = 0.3;
   double column_cell_m = 0.08;    // structure test cells
   double column_top_m = 1.9;      // points above this (above the floor) are ceiling: ignored
   BodyModel model;                // the sizes and shapes of people (postures, completion)
