@@ -167,16 +167,6 @@ void VictimTracker::merge(const std::vector<Victim>& found, int64_t stamp) {
   }
 }
 
-bool VictimTracker::hotNear(const FusedCloud& c, const TrackedVictim& t) const {
-  const double m = cfg_.detection.cluster_radius_m;
-  for (size_t i = 0; i < c.size(); ++i) {
-    if (!((c.flags[i] & FlagHot) && (c.flags[i] & FlagTemperature) && c.temperature_c[i] >= cfg_.detection.min_hot_c)) continue;
-    const double x = c.xyz_world[3 * i], y = c.xyz_world[3 * i + 1];
-    if (x >= t.min.x() - m && x <= t.max.x() + m && y >= t.min.y() - m && y <= t.max.y() + m) return true;
-  }
-  return false;
-}
-
 void VictimTracker::update(const std::vector<Victim>& found, int64_t window_start_us, const FusedCloud* newest) {
   std::vector<TrackedVictim> next;
   std::vector<char> used(victims_.size(), 0);
@@ -221,14 +211,9 @@ void VictimTracker::update(const std::vector<Victim>& found, int64_t window_star
                                     cfg_.detection);
     next.push_back(std::move(t));
   }
-  for (size_t k = 0; k < victims_.size(); ++k) {
-    if (used[k] || victims_[k].seen_stamps_us.empty()) continue;
-    // Its evidence has left the window: kept as last estimated. Not detected any more while some
-    // of it is still in the window: kept too unless the newest sweep has hot points at it (then
-    // the new evidence decided against it; without them, only older sightings left the window).
-    if (victims_[k].seen_stamps_us.back() < window_start_us || (newest && !hotNear(*newest, victims_[k])))
-      next.push_back(victims_[k]);
-  }
+  for (size_t k = 0; k < victims_.size(); ++k)
+    if (!used[k] && !victims_[k].seen_stamps_us.empty() && victims_[k].seen_stamps_us.back() < window_start_us)
+      next.push_back(victims_[k]);  // its evidence has left the window: kept as last estimated
   std::sort(next.begin(), next.end(), [](const TrackedVictim& a, const TrackedVictim& b) { return a.id < b.id; });
   victims_ = std::move(next);
 }

@@ -140,7 +140,7 @@ TEST(VictimTracker, EvidenceModeKeepsIdsWithinMergeDistanceAndOldVictims) {
 TEST(VictimTracker, AnEstimateFromMoreSightingsIsNotReplacedByOneFromFewer) {
   // Evidence mode, window of 4 sweeps. The detections are given; what the tracker decides is
   // whether the newest sweep brought hot points to a victim (its stamp among the detection's
-  // seen_stamps_us, or a hot point of that sweep's evidence at the victim's box).
+  // seen_stamps_us).
   VictimTrackerConfig cfg;
   cfg.evidence_sweeps = 4;
   VictimTracker t(cfg);
@@ -181,16 +181,32 @@ TEST(VictimTracker, AnEstimateFromMoreSightingsIsNotReplacedByOneFromFewer) {
   EXPECT_NEAR(t.victims()[0].centroid.x(), 1.05, 1e-12);
   EXPECT_EQ(t.victims()[0].points, 80);
   EXPECT_NEAR(t.victims()[1].centroid.x(), 6.0, 1e-12);
-  // Sweep 30 s (a hot point at x = 9, 7 m away): neither is detected any more though their
-  // sightings are still in the window; nothing new at them: both stay as estimated.
-  step(30'000'000, 9.0, {});
+  // Sweep 30 s (a hot point at x = 9): the victim's detection still lacks the newest sweep: it
+  // stays as estimated from 0 and 10 s.
+  step(30'000'000, 9.0,
+       {seen(detection({1.4, 0, 0}, half, 30, 35.f, 33.f), {10'000'000}), seen(detection({6, 0, 0}, half, 40, 35.f, 33.f), {20'000'000})});
   ASSERT_EQ(t.victims().size(), 2u);
   EXPECT_NEAR(t.victims()[0].centroid.x(), 1.05, 1e-12);
-  // Sweep 40 s has a hot point in the first victim's box (x 1.8, its box 0.25..1.85) and no
-  // victim was detected there: the new evidence decided against it, it is dropped; the other stays.
-  step(40'000'000, 1.05 + 0.8 - 0.05, {});
+  // Sweep 40 s: not detected any more while its 10 s sighting is still in the window: dropped,
+  // as before the rule (a flickering warm thing is no victim); the other stays.
+  step(40'000'000, 9.0, {seen(detection({6, 0, 0}, half, 40, 35.f, 33.f), {20'000'000})});
   ASSERT_EQ(t.victims().size(), 1u);
   EXPECT_EQ(t.victims()[0].id, 1);
+  // Without the rule the detection from fewer sightings replaces the estimate.
+  VictimTrackerConfig off = cfg;
+  off.hold_without_new_sighting = false;
+  VictimTracker o(off);
+  win.clear();
+  auto stepOff = [&](int64_t start, double hot_x, std::vector<Victim> found) {
+    win.push_back(ev(start, hot_x));
+    if (win.size() > off.evidence_sweeps) win.erase(win.begin());
+    o.apply({std::move(found), win}, sweepAt(start));
+  };
+  stepOff(0, 1.0, {seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0})});
+  stepOff(10'000'000, 1.0, {seen(detection({1.05, 0, 0}, half, 80, 35.f, 33.f), {0, 10'000'000})});
+  stepOff(20'000'000, 6.0, {seen(detection({1.4, 0, 0}, half, 30, 35.f, 33.f), {10'000'000})});
+  ASSERT_EQ(o.victims().size(), 1u);
+  EXPECT_NEAR(o.victims()[0].centroid.x(), 1.4, 1e-12);
 }
 
 TEST(VictimTracker, BadConfigNamesTheField) {

@@ -543,8 +543,9 @@ float binarise(FusedCloud& cloud, float threshold_c, const HotThresholdConfig& c
 // towards the camera. The laser sees the whole visible body at any angle: around the cluster, the
 // local floor is fitted (a plane through the lowest points), and the cluster grows over the laser
 // points that stand above that floor and below the cluster's top (plus a margin), that are not
-// confidently cold (a valid temperature below the sweep's hot threshold - cold_margin_c), and whose
-// 2D cell holds no taller structure (walls, boxes, shelves).
+// confidently cold (a valid temperature below the sweep's hot threshold - cold_margin_c; never one
+// warmer than the room), and whose 2D cell holds no taller structure (walls, boxes, shelves; a
+// sitting person's warm torso is no structure); a flat cover over one end of the body is cut off.
 // The body model (BodyModel) spans people from children to tall adults in every posture of
 // docs/scenes.md; with `complete` on, a grown body shorter along its main axis than the body its
 // width implies (width_per_stature, at least min_stature_m) with one end bounded by observed floor
@@ -571,7 +572,7 @@ struct BodyModel {
   // and the torso from the floor up): a cluster whose lowest hot point stands higher than this
   // above the fitted floor is no victim (a laptop or a lamp on a table 0.75 m high).
   double max_hot_bottom_m = 0.45;
-  // Completion towards a hidden end (VictimBodyConfig's step 4). Off: the victims experiment
+  // Completion towards a hidden end (VictimBodyConfig's step 5, docs/victims.md). Off: the victims experiment
   // (docs/victims.md) scores the centre of the visible body, and completion moved it by up to
   // the whole hidden share (a cover over the legs reads as a hidden end).
   bool complete = false;

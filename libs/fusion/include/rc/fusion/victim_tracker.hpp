@@ -5,8 +5,8 @@
 //    and the victims are detected over all of it together, so a body seen in parts from several
 //    places is one body estimate. A victim keeps its id when a new detection lies within merge_m
 //    of it; victims whose sweeps have all left the window stay as they were last estimated, and
-//    so does a victim to which the newest sweep added no hot point (the window only lost older
-//    sightings of it: the estimate from more sightings stays).
+//    a victim detected without a hot point of the newest sweep keeps its estimate (the window
+//    only lost older sightings of it: the estimate from more sightings stays).
 //  - per sweep: each sweep's detections join a tracked victim when their centres are within
 //    merge_m, or their boxes come within gap_m and together stay of human size (parts of one
 //    body seen from different places); a grown victim folds in the others it now touches.
@@ -24,9 +24,10 @@ struct VictimTrackerConfig {
   double merge_m = 0.5;  // victims of successive sweeps closer than this (m) are one
   double gap_m = 0.5;    // ... or whose boxes come this close (m) and stay of human size together
   size_t evidence_sweeps = 48;  // 0 = per-sweep detections merged by distance
-  // Evidence mode: a tracked victim to which the newest sweep added no hot point keeps its
-  // estimate (the window only lost older sightings of it); false: the window's detection
-  // replaces it, and a victim not detected while some of its sightings are in the window is dropped.
+  // Evidence mode: a tracked victim whose detection holds no hot point of the newest sweep keeps
+  // its estimate (the window only lost older sightings of it); false: the window's detection
+  // replaces it. Either way a victim not detected while some of its sightings are still in the
+  // window is dropped (keeping those made flickering warm things false alarms: tuning 1003).
   bool hold_without_new_sighting = true;
   void validate() const;  // throws InvalidInput naming the field
 };
@@ -79,12 +80,9 @@ class VictimTracker {
   // Replaces the victims by `found` (detected over the evidence window starting at
   // window_start_us), keeping the ids of those within merge_m of a previous one and the previous
   // victims whose sweeps all lie before the window. With `newest` (the evidence the last sweep
-  // added), a tracked victim stays as it was estimated when the new window brings no hot point of
-  // that sweep to it: a detection of it without that sweep's stamp (fewer of the same sightings),
-  // or none while the newest sweep has no hot point at its box.
+  // added), a tracked victim whose detection lacks that sweep's stamp (fewer of the same
+  // sightings: older ones left the window) stays as it was estimated.
   void update(const std::vector<Victim>& found, int64_t window_start_us, const FusedCloud* newest);
-  // Whether c has a victims' hot point at t's box (in the plane, widened by cluster_radius_m).
-  bool hotNear(const FusedCloud& c, const TrackedVictim& t) const;
   std::vector<Victim> detectOver(const std::vector<CloudPtr>& evidence) const;
 
   VictimTrackerConfig cfg_;
