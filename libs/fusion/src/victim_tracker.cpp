@@ -68,7 +68,11 @@ VictimTracker::Step VictimTracker::prepare(const FusedCloud& sweep, std::vector<
 void VictimTracker::apply(const Step& step, const FusedCloud& sweep) {
   if (accumulatesEvidence()) {
     evidence_.assign(step.window.begin(), step.window.end());
-    update(step.found, evidence_.empty() ? sweep.start_us : evidence_.front()->start_us);
+    // The sweep's own evidence, if it added any (its start stamp is the newest in the window).
+    const FusedCloud* newest = cfg_.hold_without_new_sighting && !evidence_.empty() && evidence_.back()->start_us == sweep.start_us
+                                   ? evidence_.back().get()
+                                   : nullptr;
+    update(step.found, evidence_.empty() ? sweep.start_us : evidence_.front()->start_us, newest);
   } else {
     merge(step.found, sweep.start_us);
   }
@@ -163,7 +167,7 @@ void VictimTracker::merge(const std::vector<Victim>& found, int64_t stamp) {
   }
 }
 
-void VictimTracker::update(const std::vector<Victim>& found, int64_t window_start_us) {
+void VictimTracker::update(const std::vector<Victim>& found, int64_t window_start_us, const FusedCloud* newest) {
   std::vector<TrackedVictim> next;
   std::vector<char> used(victims_.size(), 0);
   for (const auto& v : found) {
@@ -187,6 +191,13 @@ void VictimTracker::update(const std::vector<Victim>& found, int64_t window_star
     }
     if (best >= 0) {
       used[size_t(best)] = 1;
+      // A detection without hot points of the newest sweep holds only sightings the tracked victim
+      // was estimated from, fewer of them (older sweeps left the window): the estimate from more
+      // sightings stays.
+      if (newest && !std::binary_search(v.seen_stamps_us.begin(), v.seen_stamps_us.end(), newest->start_us)) {
+        next.push_back(victims_[size_t(best)]);
+        continue;
+      }
       t.id = victims_[size_t(best)].id;
       // Sightings from before the window are still sightings.
       for (int64_t s : victims_[size_t(best)].seen_stamps_us)
@@ -224,7 +235,7 @@ void VictimTracker::rethreshold(float c, const std::deque<CloudPtr>& history, co
   victims_.clear();
   next_id_ = 0;
   if (accumulatesEvidence()) {
-    update(detectOver({evidence_.begin(), evidence_.end()}), evidence_.empty() ? 0 : evidence_.front()->start_us);
+    update(detectOver({evidence_.begin(), evidence_.end()}), evidence_.empty() ? 0 : evidence_.front()->start_us, nullptr);
     return;
   }
   for (const auto& h : history) {

@@ -558,8 +558,9 @@ float binarise(FusedCloud& cloud, float threshold_c, const HotThresholdConfig& c
 // towards the camera. The laser sees the whole visible body at any angle: around the cluster, the
 // local floor is fitted (a plane through the lowest points), and the cluster grows over the laser
 // points that stand above that floor and below the cluster's top (plus a margin), that are not
-// confidently cold (a valid temperature below the sweep's hot threshold - cold_margin_c), and whose
-// 2D cell holds no taller structure (walls, boxes, shelves).
+// confidently cold (a valid temperature below the sweep's hot threshold - cold_margin_c; never one
+// warmer than the room), and whose 2D cell holds no taller structure (walls, boxes, shelves; a
+// sitting person's warm torso is no structure); a flat cover over one end of the body is cut off.
 // The body model (BodyModel) spans people from children to tall adults in every posture of
 // docs/scenes.md; with `complete` on, a grown body shorter along its main axis than the body its
 // width implies (width_per_stature, at least min_stature_m) with one end bounded by observed floor
@@ -586,7 +587,7 @@ struct BodyModel {
   // and the torso from the floor up): a cluster whose lowest hot point stands higher than this
   // above the fitted floor is no victim (a laptop or a lamp on a table 0.75 m high).
   double max_hot_bottom_m = 0.45;
-  // Completion towards a hidden end (VictimBodyConfig's step 4). Off: the victims experiment
+  // Completion towards a hidden end (VictimBodyConfig's step 5, docs/victims.md). Off: the victims experiment
   // (docs/victims.md) scores the centre of the visible body, and completion moved it by up to
   // the whole hidden share (a cover over the legs reads as a hidden end).
   bool complete = false;
@@ -624,6 +625,33 @@ struct VictimBodyConfig {
   // grow_radius_m): a cover's top lies between its own cold faces, a body next to a cold crate
   // lies outside the crate's box.
   bool cold_front_footprint = true;
+  // Warmer than the room (a valid temperature more than cold_front_above_background_c above the
+  // neighbourhood's median) is never "confidently cold" (cold_margin_c below the sweep's hot
+  // threshold, which the background rule puts at 28-34 degC): clothes of 24-26 degC are body.
+  bool warm_is_body = true;
+  // A sitting person's torso stands higher than the hot cluster's top (its legs, its face): a
+  // column cell (column_cell_m) holding at least warm_column_points warm points (as above) higher
+  // than that top, no point at the room's temperature higher than it and nothing higher than
+  // the sitting top (BodyModel: sitting_top_per_stature x max_stature_m + 0.1 m) is body, not
+  // structure, and the body grows in it up to that top. A wall, a cupboard or a table leg holds
+  // points at the room's temperature or rises higher.
+  bool warm_columns = true;
+  int warm_column_points = 3;
+  // A cover over one end of the body (a blanket, debris, furniture: a box resting on the floor
+  // across the body, its top flat and higher than what it covers) is cut off the body: at an end
+  // of the body's main axis, consecutive slices (cover_slice_m along the axis, cells of
+  // cover_slice_m across) whose cell tops spread at most cover_flat_m (80th - 20th percentile),
+  // their median tops within cover_rise_m of the outermost one's, together at least
+  // cover_min_length_m long and at least cover_min_width times the body's width across, rising at
+  // least cover_rise_m above the median top of the 3 slices of body next to them, with at least
+  // cover_min_rest_m of body left. The generator's covers rise 3-12 cm above what they cover.
+  bool cover_trim = true;
+  double cover_slice_m = 0.04;
+  double cover_flat_m = 0.03;
+  double cover_min_length_m = 0.15;
+  double cover_min_width = 0.8;
+  double cover_rise_m = 0.02;
+  double cover_min_rest_m = 0.3;
   double column_cell_m = 0.08;    // structure test cells
   double column_top_m = 1.9;      // points above this (above the floor) are ceiling: ignored
   BodyModel model;                // the sizes and shapes of people (postures, completion)

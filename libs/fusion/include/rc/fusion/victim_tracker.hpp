@@ -4,7 +4,9 @@
 //    evidence_sweeps sweeps (victimEvidence: the points around each sweep's hot points) is kept
 //    and the victims are detected over all of it together, so a body seen in parts from several
 //    places is one body estimate. A victim keeps its id when a new detection lies within merge_m
-//    of it; victims whose sweeps have all left the window stay as they were last estimated.
+//    of it; victims whose sweeps have all left the window stay as they were last estimated, and
+//    a victim detected without a hot point of the newest sweep keeps its estimate (the window
+//    only lost older sightings of it: the estimate from more sightings stays).
 //  - per sweep: each sweep's detections join a tracked victim when their centres are within
 //    merge_m, or their boxes come within gap_m and together stay of human size (parts of one
 //    body seen from different places); a grown victim folds in the others it now touches.
@@ -22,6 +24,11 @@ struct VictimTrackerConfig {
   double merge_m = 0.5;  // victims of successive sweeps closer than this (m) are one
   double gap_m = 0.5;    // ... or whose boxes come this close (m) and stay of human size together
   size_t evidence_sweeps = 48;  // 0 = per-sweep detections merged by distance
+  // Evidence mode: a tracked victim whose detection holds no hot point of the newest sweep keeps
+  // its estimate (the window only lost older sightings of it); false: the window's detection
+  // replaces it. Either way a victim not detected while some of its sightings are still in the
+  // window is dropped (keeping those made flickering warm things false alarms: tuning 1003).
+  bool hold_without_new_sighting = true;
   void validate() const;  // throws InvalidInput naming the field
 };
 
@@ -72,8 +79,10 @@ class VictimTracker {
   void merge(const std::vector<Victim>& found, int64_t stamp);
   // Replaces the victims by `found` (detected over the evidence window starting at
   // window_start_us), keeping the ids of those within merge_m of a previous one and the previous
-  // victims whose sweeps all lie before the window.
-  void update(const std::vector<Victim>& found, int64_t window_start_us);
+  // victims whose sweeps all lie before the window. With `newest` (the evidence the last sweep
+  // added), a tracked victim whose detection lacks that sweep's stamp (fewer of the same
+  // sightings: older ones left the window) stays as it was estimated.
+  void update(const std::vector<Victim>& found, int64_t window_start_us, const FusedCloud* newest);
   std::vector<Victim> detectOver(const std::vector<CloudPtr>& evidence) const;
 
   VictimTrackerConfig cfg_;
