@@ -201,6 +201,7 @@ def main():
     res["command"] = "tools/rc experiment victims --scenes %s%s" % (
         a.scenes, " --replay" if a.replay else " --collect" if a.collect else "")
     res["wall_s"] = round(time.time() - t0, 1)
+    os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)  # a fresh checkout has no out/
     with open(a.out, "w") as f:
         json.dump(res, f, indent=2)
         f.write("\n")
