@@ -305,20 +305,33 @@ uint64_t cellKey(int64_t i, int64_t j, int64_t k = 0) {
   return uint64_t((i & 0x1FFFFF) | ((j & 0x1FFFFF) << 21) | ((k & 0x1FFFFF) << 42));
 }
 
-// The main axis of points in the plane (2D PCA): the unit vector along it.
-template <class Get>
-Eigen::Vector2d mainAxis(size_t n, Get get, Eigen::Vector2d* mean_out = nullptr) {
-  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-  for (size_t k = 0; k < n; ++k) mean += get(k);
-  mean /= double(std::max<size_t>(1, n));
+// A region's frame in the plane: its mean, main axis u (2D PCA), w across it, and its extent
+// along u (s0..s1) and w (t0..t1) from the mean.
+struct RegionAxes {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero(), u, w;
+  double s0 = 1e300, s1 = -1e300, t0 = 1e300, t1 = -1e300;
+};
+
+RegionAxes regionAxes(const std::vector<int>& region, const std::vector<BodyPoint>& g) {
+  RegionAxes a;
+  for (int k : region) a.mean += g[size_t(k)].p.head<2>();
+  a.mean /= double(region.size());
   Eigen::Matrix2d C = Eigen::Matrix2d::Zero();
-  for (size_t k = 0; k < n; ++k) {
-    const Eigen::Vector2d d = get(k) - mean;
+  for (int k : region) {
+    const Eigen::Vector2d d = g[size_t(k)].p.head<2>() - a.mean;
     C += d * d.transpose();
   }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(C);
-  if (mean_out) *mean_out = mean;
-  return es.eigenvectors().col(1);
+  a.u = es.eigenvectors().col(1);
+  a.w = Eigen::Vector2d(-a.u.y(), a.u.x());
+  for (int k : region) {
+    const Eigen::Vector2d d = g[size_t(k)].p.head<2>() - a.mean;
+    a.s0 = std::min(a.s0, d.dot(a.u));
+    a.s1 = std::max(a.s1, d.dot(a.u));
+    a.t0 = std::min(a.t0, d.dot(a.w));
+    a.t1 = std::max(a.t1, d.dot(a.w));
+  }
+  return a;
 }
 
 // A cover box over one end of the body (VictimBodyConfig::cover_trim): at an end of the region's
@@ -327,18 +340,10 @@ Eigen::Vector2d mainAxis(size_t n, Get get, Eigen::Vector2d* mean_out = nullptr)
 // cover_rise_m than the body next to it; those slices are taken out of the region.
 void trimCover(std::vector<int>& region, const std::vector<BodyPoint>& g, const VictimBodyConfig& b) {
   if (region.size() < 20) return;
-  Eigen::Vector2d mean;
-  const Eigen::Vector2d u = mainAxis(region.size(), [&](size_t k) { return Eigen::Vector2d(g[size_t(region[k])].p.head<2>()); }, &mean);
-  const Eigen::Vector2d w(-u.y(), u.x());
+  const RegionAxes ax = regionAxes(region, g);
+  const Eigen::Vector2d &mean = ax.mean, &u = ax.u, &w = ax.w;
+  const double s0 = ax.s0, s1 = ax.s1, t0 = ax.t0, t1 = ax.t1;
   const double cs = b.cover_slice_m;
-  double s0 = 1e300, s1 = -1e300, t0 = 1e300, t1 = -1e300;
-  for (int k : region) {
-    const Eigen::Vector2d d = g[size_t(k)].p.head<2>() - mean;
-    s0 = std::min(s0, d.dot(u));
-    s1 = std::max(s1, d.dot(u));
-    t0 = std::min(t0, d.dot(w));
-    t1 = std::max(t1, d.dot(w));
-  }
   const int ns = int((s1 - s0) / cs) + 1, nt = int((t1 - t0) / cs) + 1;
   if (ns < 3 || ns > 1000 || nt > 1000) return;
   std::vector<double> top(size_t(ns) * size_t(nt), -1e300);
@@ -701,24 +706,9 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
   double top_r = 0;
   for (int k : region) top_r = std::max(top_r, g[size_t(k)].h);
   // 6. The main axis (PCA of the region in 2D) and completion towards a hidden end.
-  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-  for (int k : region) mean += g[size_t(k)].p.head<2>();
-  mean /= double(region.size());
-  Eigen::Matrix2d C = Eigen::Matrix2d::Zero();
-  for (int k : region) {
-    const Eigen::Vector2d d = g[size_t(k)].p.head<2>() - mean;
-    C += d * d.transpose();
-  }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(C);
-  const Eigen::Vector2d u = es.eigenvectors().col(1), w(-u.y(), u.x());
-  double s0 = 1e300, s1 = -1e300, w0 = 1e300, w1 = -1e300;
-  for (int k : region) {
-    const Eigen::Vector2d d = g[size_t(k)].p.head<2>() - mean;
-    s0 = std::min(s0, d.dot(u));
-    s1 = std::max(s1, d.dot(u));
-    w0 = std::min(w0, d.dot(w));
-    w1 = std::max(w1, d.dot(w));
-  }
+  const RegionAxes ax = regionAxes(region, g);
+  const Eigen::Vector2d &mean = ax.mean, &u = ax.u, &w = ax.w;
+  const double s0 = ax.s0, s1 = ax.s1, w0 = ax.t0, w1 = ax.t1;
   const double L = s1 - s0, W = std::max(w1 - w0, 1e-3);
   v.length_m = L;
   v.width_m = W;

@@ -474,12 +474,10 @@ TEST(Victims, WarmerThanSkinIsNoBody) {
   }
 }
 
-TEST(Victims, AColdCoverIsNotGrownIntoTheBody) {
-  // A lying body (kLo..kHi) whose feet end (x >= 3.2) lies under a cover of debris at room
-  // temperature: a box 3.2..3.74 x 0.96..1.54, 0.25 m high (0.03 above the body). Its top is seen
-  // at a glancing angle (no temperature, like the body's far part), its sides facing the camera
-  // read 19.5 degC. The visible body is x 2.0..3.2 (its centre x 2.6); grown through the cover's
-  // untempered top the box would reach 3.74 (centre 2.87).
+// The lying body kLo..kHi with its feet end (x >= 3.2) under a box 3.2..3.74 x 0.96..1.54, 0.25 m
+// high (0.03 above the body): its top untempered (seen at a glancing angle), its end face and its
+// side facing the camera (y = 0.96; the far side y = 1.54 too when both_sides) read side_c.
+Builder coveredFeet(float side_c, bool both_sides) {
   Builder b;
   const Vector3d clo(3.2, 0.96, 0.0), chi(3.74, 1.54, 0.25);
   b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, kLo, kHi) || under(x, y, clo, chi); });
@@ -487,9 +485,22 @@ TEST(Victims, AColdCoverIsNotGrownIntoTheBody) {
   for (double x = clo.x(); x <= chi.x() + 1e-9; x += 0.025)
     for (double y = clo.y(); y <= chi.y() + 1e-9; y += 0.025) b.add({x, y, chi.z()}, NAN);
   for (double x = clo.x(); x <= chi.x() + 1e-9; x += 0.025)
-    for (double z = 0.04; z <= chi.z() - 0.02; z += 0.025) b.add({x, clo.y(), z}, 19.5f);
+    for (double z = 0.04; z <= chi.z() - 0.02; z += 0.025) {
+      b.add({x, clo.y(), z}, side_c);
+      if (both_sides) b.add({x, chi.y(), z}, side_c);
+    }
   for (double y = clo.y(); y <= chi.y() + 1e-9; y += 0.025)
-    for (double z = 0.04; z <= chi.z() - 0.02; z += 0.025) b.add({chi.x(), y, z}, 19.5f);
+    for (double z = 0.04; z <= chi.z() - 0.02; z += 0.025) b.add({chi.x(), y, z}, side_c);
+  return b;
+}
+
+TEST(Victims, AColdCoverIsNotGrownIntoTheBody) {
+  // A lying body (kLo..kHi) whose feet end (x >= 3.2) lies under a cover of debris at room
+  // temperature: a box 3.2..3.74 x 0.96..1.54, 0.25 m high (0.03 above the body). Its top is seen
+  // at a glancing angle (no temperature, like the body's far part), its sides facing the camera
+  // read 19.5 degC. The visible body is x 2.0..3.2 (its centre x 2.6); grown through the cover's
+  // untempered top the box would reach 3.74 (centre 2.87).
+  const Builder b = coveredFeet(19.5f, false);
   // With the cold front (the default) the cover's top goes mostly to the cold side.
   VictimConfig on;
   EXPECT_TRUE(on.body.cold_front);
@@ -516,19 +527,7 @@ TEST(Victims, AWarmBlanketOverTheFeetIsCutOffTheBody) {
   // its top, seen at a glancing angle, has no temperature. The visible body is x 2.0..3.2 (centre
   // x 2.6, y 1.25); the blanket's top (0.25 m, flat) stands 3 cm above the body's (0.22 m) at the
   // body's end: the cover rule cuts it off (VictimBodyConfig::cover_trim).
-  Builder b;
-  const Vector3d clo(3.2, 0.96, 0.0), chi(3.74, 1.54, 0.25);
-  b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, kLo, kHi) || under(x, y, clo, chi); });
-  b.body(kLo, kHi, 2.6, 3.2);
-  for (double x = clo.x(); x <= chi.x() + 1e-9; x += 0.025)
-    for (double y = clo.y(); y <= chi.y() + 1e-9; y += 0.025) b.add({x, y, chi.z()}, NAN);
-  for (double x = clo.x(); x <= chi.x() + 1e-9; x += 0.025)
-    for (double z = 0.04; z <= chi.z() - 0.02; z += 0.025) {
-      b.add({x, clo.y(), z}, 26.5f);
-      b.add({x, chi.y(), z}, 26.5f);
-    }
-  for (double y = clo.y(); y <= chi.y() + 1e-9; y += 0.025)
-    for (double z = 0.04; z <= chi.z() - 0.02; z += 0.025) b.add({chi.x(), y, z}, 26.5f);
+  const Builder b = coveredFeet(26.5f, true);
   VictimConfig on;
   ASSERT_TRUE(on.body.cover_trim);
   const auto v = detectVictims(b.c, on);
