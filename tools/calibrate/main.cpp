@@ -511,14 +511,10 @@ int main(int argc, char** argv) {
     if (cmd == "extrinsics") return extrinsics(argc, argv);
     if (cmd == "thermal-pan") return thermalPan(argc, argv);
     return intrinsics(argc, argv);
-  } catch (const std::runtime_error& e) {  // our input checks and the library's: one line, nothing written
-    std::fprintf(stderr, "rc-calibrate %s: %s\n", cmd.c_str(), e.what());
-    return 2;
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "rc-calibrate %s: %s\n", cmd.c_str(), e.what());
-    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rc-calibrate %s: %s\n", cmd.c_str(), e.what());
-    return 1;
+    // Our input checks and the library's throw these: bad input, one line, nothing written.
+    const bool input = dynamic_cast<const std::runtime_error*>(&e) || dynamic_cast<const std::invalid_argument*>(&e);
+    return input ? 2 : 1;
   }
 }
