@@ -79,6 +79,11 @@ fu::StreamFusionConfig readFusionConfig(rt::Config& cfg) {
   if (c.smooth.half_beams < 0 || c.smooth.half_beams > 32 || c.smooth.half_lines < 0 || c.smooth.half_lines > 8)
     throw rt::ConfigError("config keys 'Fusion.SmoothHalfBeams' / 'Fusion.SmoothHalfLines' in " + cfg.source() +
                           " must be in [0, 32] / [0, 8]");
+  f.normal_half_beams = int(cfg.number("Fusion.NormalHalfBeams", f.normal_half_beams));
+  f.normal_half_lines = int(cfg.number("Fusion.NormalHalfLines", f.normal_half_lines));
+  if (f.normal_half_beams < 1 || f.normal_half_beams > 64 || f.normal_half_lines < 1 || f.normal_half_lines > 16)
+    throw rt::ConfigError("config keys 'Fusion.NormalHalfBeams' / 'Fusion.NormalHalfLines' in " + cfg.source() +
+                          " must be in [1, 64] / [1, 16]");
   c.time_blend = cfg.flag("Fusion.TimeBlend", c.time_blend);
   c.time_blend_max_gap_s = cfg.number("Fusion.TimeBlendMaxGap", c.time_blend_max_gap_s);
   if (!(c.time_blend_max_gap_s > 0 && c.time_blend_max_gap_s <= 5))

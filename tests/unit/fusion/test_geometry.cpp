@@ -231,15 +231,29 @@ FusionConfig directNeighbours() {
   return c;
 }
 
+FusionConfig wideNormals() {
+  FusionConfig c;
+  c.normal_half_beams = 8;
+  c.normal_half_lines = 2;
+  return c;
+}
+
 }  // namespace
 
-// The wider baseline (FusionConfig's defaults: 8 beams, 2 lines) against the direct neighbours on
+// The defaults are the direct neighbours (the SIMD grid kernel's normals).
+TEST(Geometry, DefaultNormalsAreTheDirectNeighbours) {
+  const FusionConfig c;
+  EXPECT_EQ(c.normal_half_beams, 1);
+  EXPECT_EQ(c.normal_half_lines, 1);
+}
+
+// The wider baseline (the option: 8 beams, 2 lines) against the direct neighbours on
 // a plane with the simulator's 1 cm range noise, after the shipped smoothing. Measured (the same
 // sweep, out/experiments/cover4's normal_noise): median error 1.7 deg against 3.6, 3.5 % of the
 // points truly at 35-45 deg beyond 45 against 11.8 %. The bounds leave the wide normals a margin
 // of about a third and fail for the direct neighbours.
 TEST(Geometry, WideNormalsOnANoisyPlane) {
-  NormalErrors wide = normalErrors(FusionConfig{}, false, 0.01);
+  NormalErrors wide = normalErrors(wideNormals(), false, 0.01);
   NormalErrors direct = normalErrors(directNeighbours(), false, 0.01);
   ASSERT_GT(wide.near45[2], 1000u);
   EXPECT_EQ(wide.err[2].size(), direct.err[2].size());  // the same points have a normal
@@ -255,11 +269,11 @@ TEST(Geometry, WideNormalsOnANoisyPlane) {
 // error 23 deg and 38 % of the points truly at 35-45 deg flipped past 45, against 40 deg and 62 %
 // without the rule).
 TEST(Geometry, WideNormalsAtAConcaveEdge) {
-  NormalErrors e = normalErrors(FusionConfig{}, true, 0.0);
+  NormalErrors e = normalErrors(wideNormals(), true, 0.0);
   ASSERT_GT(e.err[2].size(), 1000u);
   ASSERT_GT(e.near45[0], 30u);
   EXPECT_LT(e.quantile(2, 0.9), 0.5);
-  FusionConfig no_rule;
+  FusionConfig no_rule = wideNormals();
   no_rule.normal_crease_rad = M_PI / 2;
   NormalErrors r = normalErrors(no_rule, true, 0.0);
   EXPECT_LT(e.median(0), 0.8 * r.median(0));

@@ -325,14 +325,17 @@ TEST(FuserKernels, NormalsAgreeWithTheBaseline) {
   for (FuserKernels k : {FuserKernels::Generic, FuserKernels::Avx512}) {
     if (k == FuserKernels::Avx512 && !avx512KernelsAvailable()) continue;
     SCOPED_TRACE(k == FuserKernels::Generic ? "generic" : "avx512");
-    const NormalAgreement a = normalsAgainstTheBaseline(k, FusionConfig{}, FusionConfig{});
+    FusionConfig wide;
+    wide.normal_half_beams = 8;
+    wide.normal_half_lines = 2;
+    const NormalAgreement a = normalsAgainstTheBaseline(k, wide, wide);
     EXPECT_TRUE(a.same_points);
     EXPECT_GT(a.compared, 10000u);
     EXPECT_GE(a.within, 0.99);
-    FusionConfig direct;
-    direct.normal_half_beams = 1;
-    direct.normal_half_lines = 1;
-    const NormalAgreement d = normalsAgainstTheBaseline(k, direct, FusionConfig{});
+    FusionConfig direct;  // the defaults
+    ASSERT_EQ(direct.normal_half_beams, 1);
+    ASSERT_EQ(direct.normal_half_lines, 1);
+    const NormalAgreement d = normalsAgainstTheBaseline(k, direct, wide);
     EXPECT_LT(d.within, 0.5);
     const NormalAgreement dd = normalsAgainstTheBaseline(k, direct, direct);  // the former definition
     EXPECT_GE(dd.within, 0.99);

@@ -297,12 +297,15 @@ struct FusionConfig {
   // the points normal_half_beams beams either side, across lines normal_half_lines lines either
   // side, where both are usable and the two halves (point minus the one before, the one after
   // minus the point) turn by no more than normal_crease_rad (else a crease or a depth edge lies
-  // within the baseline: the direct grid neighbours, b -/+ 1 or l -/+ 1, as with 1). 1 and 1:
-  // the direct neighbours only (the former definition, bit for bit). 8 beams (5 cm either side
-  // at 1.5 m) and 2 lines: on a plane with 1 cm range noise and the range smoothing, 3.5 % of the
-  // points truly seen at 35-45 deg fail the 45 deg rule instead of 13.5 %.
-  int normal_half_beams = 8;
-  int normal_half_lines = 2;
+  // within the baseline: the direct grid neighbours, b -/+ 1 or l -/+ 1, as with 1). 1 and 1
+  // (the default): the direct neighbours only, computed in the fuser's SIMD grid kernel. 8 beams
+  // (5 cm either side at 1.5 m) and 2 lines: on a plane with 1 cm range noise and the range
+  // smoothing, 3.5 % of the points truly seen at 35-45 deg fail the 45 deg rule instead of 13.5 %,
+  // but the scalar pass costs about a third of the fusion's speed and raised the buildings'
+  // thermal coverage by 0.001 only (docs/fusion.md), so it is an option (Fusion.NormalHalfBeams,
+  // Fusion.NormalHalfLines).
+  int normal_half_beams = 1;
+  int normal_half_lines = 1;
   double normal_crease_rad = 20.0 * M_PI / 180.0;  // in (0, pi/2]
 
   // Motion compensation: true = each beam and each image at its own stamp's pose; false = the
