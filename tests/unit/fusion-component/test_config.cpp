@@ -63,6 +63,8 @@ TEST(FusionComponentConfig, KeysOverrideInTheirUnits) {
                                          {"Fusion.ThermalEdgeMode", "nearest"},
                                          {"Fusion.MixedEdgeRule", "off"},
                                          {"Fusion.SmoothHalfBeams", "3"},
+                                         {"Fusion.NormalHalfBeams", "8"},
+                                         {"Fusion.NormalHalfLines", "2"},
                                          {"Fusion.ChunkSeconds", "0.5"},
                                          {"Fusion.HotThreshold", "35.5"},
                                          {"Fusion.Victims.MinPoints", "17"},
@@ -71,6 +73,8 @@ TEST(FusionComponentConfig, KeysOverrideInTheirUnits) {
   EXPECT_EQ(c.fusion.thermal_edge_mode, fu::ThermalEdgeMode::Nearest);
   EXPECT_EQ(c.fusion.mixed_edge_rule, fu::MixedEdgeRule::Off);
   EXPECT_EQ(c.smooth.half_beams, 3);
+  EXPECT_EQ(c.fusion.normal_half_beams, 8);
+  EXPECT_EQ(c.fusion.normal_half_lines, 2);
   EXPECT_EQ(c.chunk.chunk_s, 0.5);
   EXPECT_EQ(c.fusion.hot_threshold_c, 35.5f);
   EXPECT_EQ(c.victims.detection.min_points, 17);
@@ -86,6 +90,8 @@ TEST(FusionComponentConfig, BadValuesNameTheirKey) {
            {"Fusion.ThermalMixedBand", "0.7"},
            {"Fusion.FramePruneRotationDeg", "200"},
            {"Fusion.TimeBlendMaxGap", "0"},
+           {"Fusion.NormalHalfBeams", "0"},
+           {"Fusion.NormalHalfLines", "17"},
            {"Fusion.ThermalFallbackSeconds", "9"},
            {"Fusion.HotThreshold", "warm"},
            {"Fusion.Victims.EvidenceSweeps", "-1"}}) {
