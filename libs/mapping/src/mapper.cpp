@@ -68,6 +68,7 @@ void DeskewConfig::validate() const {
 void MapperConfig::validate() const {
   registration.validate();
   deskew.validate();
+  surface_temperature.validate();
   odometry.validate();
   keyframes.validate();
   if (!(map_voxel_m > 0)) throw std::invalid_argument("map voxel must be > 0 m");
@@ -506,7 +507,7 @@ const MapPoints& Mapper::map() const {
   if (map_revision_ != revision_) {
     VoxelMap m(cfg_.map_voxel_m);
     for (size_t k = 0; k < keyframes_.size(); ++k) m.merge(*keyframes_[k].local_map, kfPose(int(k)));
-    map_cache_ = m.points();
+    map_cache_ = m.points(cfg_.surface_temperature);
     map_revision_ = revision_;
   }
   return map_cache_;

@@ -1582,6 +1582,15 @@ int main(int argc, char** argv) {
         facts.coverage_reachable_cells = long(r.reachable_cells);
         facts.coverage_cells = long(r.cells);
         diag.set("map_points", r.points);  // the mapper's map (the demo's map.ply: getMap), to compare
+        {  // The same measure on the voxels' own temperatures only (without the map's surface rule)
+          std::vector<float> own(temp);
+          for (size_t i = 0; i < own.size() && i < mm.temperature_from_surface.size(); ++i)
+            if (mm.temperature_from_surface[i]) own[i] = NAN;
+          const auto ro = fu::thermalCoverage(xyz, own, views, coverageConfig(thermal_mount));
+          diag.set("coverage_surface_rule_voxels", mm.surfaceTemperatures())
+              .set("coverage_own_points_with_temperature", ro.points_fraction())
+              .set("coverage_own_reachable_surface_seen", ro.reachable_fraction());
+        }
         const Spent c = t_cov0.since();
         diag.set("wall_coverage_s", c.wall_s).set("cpu_coverage_s", c.cpu_s);
       }

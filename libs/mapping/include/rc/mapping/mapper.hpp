@@ -103,6 +103,8 @@ struct MapperConfig {
   double loop_robust_scale = 3.0;   // Cauchy scale on the whitened loop error
   int optimizer_iterations = 50;
   DeskewConfig deskew;
+  // The map's temperature per surface element across the keyframes' voxels (voxel_map.hpp).
+  SurfaceTemperatureConfig surface_temperature;
   void validate() const;  // throws std::invalid_argument
 };
 
@@ -162,7 +164,8 @@ class Mapper {
   int revision() const { return revision_; }  // bumps on every change of poses or map
   const std::optional<RegistrationReport>& lastReport() const { return last_report_; }
   const PoseGraph& graph() const { return graph_; }
-  // The global map from the keyframes at their current poses (cached per revision).
+  // The global map from the keyframes at their current poses (cached per revision), with the
+  // temperature rule of config().surface_temperature.
   const MapPoints& map() const;
 
  private:
