@@ -670,6 +670,8 @@ def main():
         "reachable_cells": cov["reachable_cells"], "reachable_seen_cells": cov["reachable_seen_cells"],
         "cells": cov["cells"], "cell_m": cov["cell_m"], "max_range_m": cov["max_range_m"],
         "max_incidence_deg": cov["max_incidence_deg"], "viewpoints": cov["viewpoints_used"],
+        "temperature_rule": "a map voxel's own points' temperature, or where they had none an observed voxel's "
+                            "of the same surface element (mapper surface rule: 3 cm along the normal, 1.5 cm across)",
         "pan": pan["mode"], "pan_text": pan["text"],
         "laser_crossing_in_thermal_frame": round(float(np.mean(off <= 0.5 * cov["hfov_deg"])), 3),
         "pan_offset_median_deg": round(float(np.median(off)), 1),
@@ -801,7 +803,11 @@ def main():
             "Reachable: a %.0f cm surface cell the thermal camera could have seen from the robot's path by turning "
             "its pan table (within %.0f m, at most %.0f deg incidence, inside the field of view, not hidden by "
             "another cell of the map); it counts as seen when half its points carry a temperature "
-            "(rc-thermal-coverage, rc::fusion::thermalCoverage). `coverage.png` shows the reachable cells "
+            "(rc-thermal-coverage, rc::fusion::thermalCoverage). A map point's temperature is that of its own "
+            "laser points, or, where they had none (another sweep's points of the same surface, a voxel off "
+            "along its normal, while the camera looked elsewhere), that of an observed voxel of the same "
+            "surface element: within 3 cm along the surface normal and 1.5 cm across (the mapper's surface "
+            "rule, docs/thermal-coverage.md). `coverage.png` shows the reachable cells "
             "seen (green) and not seen (magenta)." % (100 * tc["cell_m"], tc["max_range_m"],
                                                                    tc["max_incidence_deg"])]
     sm = summary["streams"]
