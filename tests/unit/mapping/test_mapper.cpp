@@ -314,6 +314,45 @@ TEST(Mapper, DeskewUndoesTrackSlipWithinASweep) {
   EXPECT_EQ(bent.deskewed, (std::vector<bool>{false, false, true, false}));
 }
 
+// Two keyframe sweeps of one wall, the first with a temperature (30 degC), the second 2 cm
+// behind it without one (the camera looked elsewhere): the map's surface rule gives every voxel
+// of the second the first's temperature; switched off, half the map has none.
+TEST(Mapper, MapGivesASurfaceSeenInOneSweepItsTemperatureInTheOther) {
+  auto wall = [](int id, double x, double y_robot, float t) {
+    Sweep s;
+    s.sweep_id = id;
+    s.start_us = 1000000 * id;
+    s.end_us = s.start_us + 500000;
+    s.T_world_robot_start.translation() << 0, y_robot, 0;
+    s.T_world_robot_end = s.T_world_robot_start;
+    for (int iy = -30; iy < 30; ++iy)
+      for (int iz = -30; iz < 30; ++iz) {
+        s.xyz_world.emplace_back(float(x), 0.01f * iy + 0.005f, 0.01f * iz + 0.005f);
+        s.temperature_c.push_back(t);
+      }
+    return s;
+  };
+  for (const bool rule : {true, false}) {
+    MapperConfig cfg;
+    cfg.mode = MapperMode::Odometry;
+    cfg.surface_temperature.enabled = rule;
+    Mapper m(cfg, nullptr);
+    m.addSweep(wall(0, 2.99, 0.0, 30.0f));
+    const AddResult r = m.addSweep(wall(1, 3.01, 0.2, NAN));  // moved 0.2 m: a keyframe
+    ASSERT_TRUE(r.pose.keyframe);
+    const MapPoints& map = m.map();
+    ASSERT_EQ(map.size(), 800u);  // 20 x 20 voxels of 3 cm per sweep, on two layers
+    size_t warm = 0;
+    for (size_t i = 0; i < map.size(); ++i)
+      if (std::isfinite(map.temperature_c[i])) {
+        ++warm;
+        EXPECT_FLOAT_EQ(map.temperature_c[i], 30.0f);
+      }
+    EXPECT_EQ(warm, rule ? 800u : 400u);
+    EXPECT_EQ(map.surfaceTemperatures(), rule ? 400u : 0u);
+  }
+}
+
 TEST(Mapper, BadSweepsAreRefusedAndLeaveTheMapperUnchanged) {
   MapperConfig cfg;
   cfg.mode = MapperMode::Odometry;
@@ -338,6 +377,9 @@ TEST(Mapper, BadSweepsAreRefusedAndLeaveTheMapperUnchanged) {
   EXPECT_THROW(cfg.validate(), std::invalid_argument);
   cfg.deskew.min_rmse_gain = 0.05;
   cfg.deskew.recent_sweeps = 0;
+  EXPECT_THROW(cfg.validate(), std::invalid_argument);
+  cfg.deskew.recent_sweeps = 5;
+  cfg.surface_temperature.normal_tolerance_m = -1;
   EXPECT_THROW(cfg.validate(), std::invalid_argument);
   Sweep bad_stamps;
   bad_stamps.xyz_world.assign(20, Eigen::Vector3f(1, 0, 0));
