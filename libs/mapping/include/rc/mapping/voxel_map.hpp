@@ -27,8 +27,8 @@ struct VoxelAccum {
 // looked elsewhere, without a temperature. Such a voxel takes the observed temperature when an
 // observed voxel of its 3 x 3 x 3 block is the same surface element: within normal_tolerance_m
 // of it along the local surface normal and within tangential_tolerance_m across it (half a
-// voxel: the same place at the map's resolution, so a temperature never spreads along the
-// surface beyond a frame's border). Only voxels whose own points carried a temperature give
+// voxel: the same place at the map's resolution, so a temperature moves along the surface past
+// a frame's border by at most that). Only voxels whose own points carried a temperature give
 // one; nothing cascades.
 struct SurfaceTemperatureConfig {
   bool enabled = true;
