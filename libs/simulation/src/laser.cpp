@@ -86,6 +86,11 @@ SimulatedLaser::SimulatedLaser(std::shared_ptr<const Scene> scene, LaserModel mo
     cos_b_.push_back(std::cos(model_.beamAngle(i)));
     sin_b_.push_back(std::sin(model_.beamAngle(i)));
   }
+  // Every sub-ray's unit direction in the laser frame, once (measure() would recompute each per beam).
+  const int subs = static_cast<int>(offsets_.size());
+  directions_.reserve(static_cast<std::size_t>(model_.beams) * subs);
+  for (int i = 0; i < model_.beams; ++i)
+    for (int k = 0; k < subs; ++k) directions_.push_back(subRayDirection(i, k));
 }
 
 Eigen::Vector3d SimulatedLaser::subRayDirection(int i, int k) const {
@@ -109,8 +114,9 @@ BeamReturn SimulatedLaser::measure(const rc::geometry::Isometry3d& T_world_laser
   const double t_max = model_.range_max_m + model_.mixing_max_gap_m;
   const double rref2 = model_.intensity_ref_range_m * model_.intensity_ref_range_m;
   const auto& materials = scene_->materials();
+  const Eigen::Vector3d* dirs = directions_.data() + static_cast<std::size_t>(i) * offsets_.size();
   for (int k = 0; k < static_cast<int>(offsets_.size()); ++k) {
-    const Eigen::Vector3d d = R * subRayDirection(i, k);
+    const Eigen::Vector3d d = R * dirs[k];
     const auto hit = scene_->cast(o, d, t_max);
     if (!hit) continue;
     const double cos_inc = std::max(0.0, -hit->normal.dot(d));

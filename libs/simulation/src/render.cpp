@@ -85,6 +85,9 @@ struct MatData {
   float eps[2][kEpsN + 1];
   Vector3f axis = Vector3f::UnitZ();
   float k = 0, inv_len = 1;  // per frame (gradient)
+  // Whether shading reads the surface coordinates u, v: the colour (a texture) and the
+  // temperature (a checker or grid field). A curved face's u, v (atan2, asin) are skipped otherwise.
+  bool uv_rgb = true, uv_thermal = true;
 };
 
 struct HeatData {
@@ -164,6 +167,7 @@ struct Renderer::Impl {
   std::vector<Grid> grids;
   std::vector<float> radiance_buf;
   std::vector<float> xs, ys;  // undistorted grids: normalised coordinates of raster columns, rows
+  enum class Shading { Depth, Rgb, Thermal } shading = Shading::Rgb;  // the frame being rendered
 
   explicit Impl(std::shared_ptr<const Scene> s) : scene(std::move(s)) {
     tessellate();
@@ -361,6 +365,8 @@ struct Renderer::Impl {
       md.t2 = static_cast<float>(m.temperature2());
       md.axis = m.gradient_axis.cast<float>();
       md.inv_len = static_cast<float>(1.0 / m.gradient_length_m);
+      md.uv_rgb = m.texture != TextureKind::Solid;
+      md.uv_thermal = !md.smooth;
       for (int k = 0; k <= kEpsN; ++k) {
         md.eps[0][k] = static_cast<float>(directionalEmissivity(m.emissivity, double(k) / kEpsN));
         md.eps[1][k] =
@@ -572,6 +578,9 @@ struct Renderer::Impl {
   // with face f.
   bool hitFace(int f, const Vector3f& d, Sample& s) const {
     const Face& F = faces[f];
+    const bool uv = shading == Shading::Rgb       ? mats[F.material].uv_rgb
+                    : shading == Shading::Thermal ? mats[F.material].uv_thermal
+                                                  : false;
     s.prim = F.prim;
     s.mat = F.material;
     s.map = F.map;
@@ -604,8 +613,10 @@ struct Renderer::Impl {
       s.p = t * d;
       const Vector3f q = s.p - S.c_rel;
       s.n = q / r;
-      s.u = r * std::atan2(q.y(), q.x());
-      s.v = r * std::asin(std::clamp(q.z() / r, -1.0f, 1.0f));
+      if (uv) {
+        s.u = r * std::atan2(q.y(), q.x());
+        s.v = r * std::asin(std::clamp(q.z() / r, -1.0f, 1.0f));
+      }
       s.map = detail::kMapTiled;
       return true;
     }
@@ -652,7 +663,7 @@ struct Renderer::Impl {
     s.map = detail::kMapTiled;
     if (part == 0) {
       s.n = radial / r;
-      s.u = r * std::atan2(radial.dot(C.e2f), radial.dot(C.e1f));
+      if (uv) s.u = r * std::atan2(radial.dot(C.e2f), radial.dot(C.e1f));
       s.v = hq;
     } else {
       s.n = part == 1 ? Vector3f(-C.axisf) : C.axisf;
@@ -762,6 +773,7 @@ struct Renderer::Impl {
     model.validate();
     opt.validate();
     stats = RenderStats{};
+    shading = Shading::Rgb;
     const auto t0 = Clock::now();
     setupFrame(T);
     Grid& g = grid(model, opt.samples_per_axis);
@@ -809,6 +821,7 @@ struct Renderer::Impl {
     model.validate();
     sensor.validate();
     stats = RenderStats{};
+    shading = Shading::Thermal;
     const auto t0 = Clock::now();
     thermalTables(sensor.radiometry);
     setupFrame(T);
@@ -917,6 +930,7 @@ struct Renderer::Impl {
              std::int32_t* primitive) {
     model.validate();
     stats = RenderStats{};
+    shading = Shading::Depth;
     const auto t0 = Clock::now();
     setupFrame(T);
     Grid& g = grid(model, 1);

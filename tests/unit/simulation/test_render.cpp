@@ -9,6 +9,7 @@
 #include <rc/simulation/render.hpp>
 #include <stdexcept>
 #include <string>
+#include <variant>
 #include <vector>
 
 namespace {
@@ -347,6 +348,68 @@ TEST(RenderThermal, FootprintIntegrationBlursAnEdgeOverOnePixel) {
   const Thermal f1 = thermal(r, T, exactSensor(1));
   EXPECT_NEAR(f1.at(159, 120), 40, 1e-3);
   EXPECT_NEAR(f1.at(160, 120), 20, 1e-3);
+}
+
+TEST(RenderReference, CurvedSurfacesWithAndWithoutPatternsEqualTheReference) {
+  // The renderer computes a sphere's or cylinder's surface coordinates (atan2, asin) only where a
+  // pattern reads them: a checker temperature or colour on them must still show, a uniform one
+  // must not depend on them. Thermal with one sample per pixel and RGB against exact ray casting.
+  const auto scene = parse(
+      "environment ambient 20\n"
+      "material wall temperature 20 emissivity 0.9\n"
+      "material chk temperature 22 temperature_field checker temperature2 38 texture_size 0.05 "
+      "emissivity 0.95 rgb 0.9 0.9 0.9 rgb2 0.1 0.1 0.1 texture checker\n"
+      "material warm temperature 33 emissivity 0.97 rgb 0.7 0.4 0.3\n"
+      "plane point 4 0 0 normal -1 0 0 material wall\n"
+      "sphere centre 2.5 -0.45 0 radius 0.3 material chk\n"
+      "cylinder base 2.5 0.45 -0.5 radius 0.25 height 1.0 material chk\n"
+      "sphere centre 2.2 0 0.45 radius 0.15 material warm\n"
+      "cylinder base 2.2 0 -0.7 radius 0.1 height 0.4 material warm\n");
+  Renderer r(scene);
+  const Isometry3d T = lookAt({0, 0.05, 0.1}, {3, 0, 0});
+  const CameraModel tm = CameraModel::thermal();
+  const Thermal f = thermal(r, T, exactSensor(1), 0, tm);
+  const CameraModel cm = CameraModel::webcam();
+  std::vector<std::uint8_t> bgr(cm.width * cm.height * 3);
+  r.renderRgb(T, cm, bgr.data(), rc::sim::RgbOptions{1, 1.0});
+  std::vector<rc::sim::Light> lights = scene->environment().lights;
+  if (lights.empty()) lights.push_back(rc::sim::Light{});
+  int bad_t = 0, bad_c = 0, curved_t = 0, curved_c = 0, warm_cells = 0, cold_cells = 0;
+  for (int v = 0; v < tm.height; v += 3)
+    for (int u = 0; u < tm.width; u += 3) {
+      const Vector3d d = T.linear() * tm.ray({double(u), double(v)});
+      const auto hit = scene->cast(T.translation(), d, 1e6);
+      if (!hit || std::holds_alternative<rc::sim::Plane>(scene->primitives()[hit->primitive].shape)) continue;
+      ++curved_t;
+      const double ref = referenceReading(*scene, T, tm, {double(u), double(v)});
+      bad_t += std::abs(f.at(u, v) - ref) > 0.02;
+      if (hit->material == scene->findMaterial("chk")) (ref > 30 ? warm_cells : cold_cells)++;
+    }
+  for (int v = 0; v < cm.height; v += 4)
+    for (int u = 0; u < cm.width; u += 4) {
+      const Vector3d d = T.linear() * cm.ray({double(u), double(v)});
+      const auto hit = scene->cast(T.translation(), d, 1e6);
+      if (!hit || std::holds_alternative<rc::sim::Plane>(scene->primitives()[hit->primitive].shape)) continue;
+      ++curved_c;
+      double shade = scene->environment().ambient_light;
+      for (const auto& l : lights) {
+        const Vector3d dir = l.kind == rc::sim::Light::Kind::Point ? Vector3d((l.vector - hit->point).normalized())
+                                                                   : l.vector.normalized();
+        shade += l.intensity * std::max(0.0, hit->normal.dot(dir));
+      }
+      const Eigen::Vector3d expected = rc::sim::appearanceAt(*scene, *hit).albedo.cast<double>() * shade;
+      const std::uint8_t* px = &bgr[3 * (v * cm.width + u)];
+      bool same = true;
+      for (int c = 0; c < 3; ++c) same = same && std::abs(px[c] - srgb8(expected[2 - c])) <= 1;
+      bad_c += !same;
+    }
+  ASSERT_GT(curved_t, 300);
+  ASSERT_GT(curved_c, 300);
+  EXPECT_GT(warm_cells, 50);  // both checker cells show on the curved faces
+  EXPECT_GT(cold_cells, 50);
+  // Cell borders and rims may go either way between the raster and the ray (as above).
+  EXPECT_LE(bad_t, curved_t / 50);
+  EXPECT_LE(bad_c, curved_c / 50);
 }
 
 TEST(RenderThermal, DepthEdgesBlendForegroundAndBackground) {

@@ -93,6 +93,7 @@
 #include <variant>
 
 #include <sys/resource.h>
+#include <unistd.h>
 #include <time.h>
 
 namespace fu = rc::fusion;
@@ -498,7 +499,32 @@ std::string binaryStamp() {
   if (ec) return "unknown";
   return std::to_string(size) + ":" + std::to_string(mtime.time_since_epoch().count());
 }
-void writeCalibration(const std::string& file, const ex::SimCalibration& c) {
+// What the calibration's estimate depends on besides the binary: the rig file and the board scene
+// (read at run time, so they can change without a rebuild), as an FNV-1a hash of their bytes.
+std::string calibrationInputs(const std::vector<std::string>& files) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (const auto& f : files) {
+    std::ifstream in(f, std::ios::binary);
+    if (!in) throw std::runtime_error("cannot read " + f);
+    for (char c; in.get(c);) h = (h ^ std::uint8_t(c)) * 1099511628211ULL;
+    h = (h ^ 0xffULL) * 1099511628211ULL;  // file boundary
+  }
+  std::ostringstream o;
+  o << std::hex << h;
+  return o.str();
+}
+// The calibration cache shared by every work folder of one build (the binary's build tree:
+// BUILD/cache/victims/), one file per rig seed and inputs: the same binary, rig file, board scene
+// and rig seed estimate the same rig (the calibration is deterministic), so a building in a new work
+// folder need not calibrate again.
+std::string sharedCalibrationFile(uint64_t rig_seed, const std::string& inputs) {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return "";
+  return (exe.parent_path().parent_path() / "cache" / "victims" /
+          ("calibration-rig" + std::to_string(rig_seed) + "-" + inputs + ".txt")).string();
+}
+void writeCalibration(const std::string& file, const ex::SimCalibration& c, const std::string& inputs) {
   std::ofstream o(file);
   o.precision(17);
   const ex::SimRig& r = c.rig;
@@ -507,7 +533,7 @@ void writeCalibration(const std::string& file, const ex::SimCalibration& c) {
     o << m.width << ' ' << m.height << ' ' << m.fx << ' ' << m.fy << ' ' << m.cx << ' ' << m.cy << ' ' << m.k1 << ' ' << m.k2
       << ' ' << m.p1 << ' ' << m.p2 << ' ' << m.k3 << '\n';
   };
-  o << "rc-victims-calibration 2 " << binaryStamp() << '\n' << r.kind << ' ' << r.chain.kind << '\n';
+  o << "rc-victims-calibration 3 " << binaryStamp() << ' ' << inputs << '\n' << r.kind << ' ' << r.chain.kind << '\n';
   iso(r.chain.T_head_joint);
   o << r.chain.axis.x() << ' ' << r.chain.axis.y() << ' ' << r.chain.axis.z() << '\n';
   iso(r.chain.T_joint_laser);
@@ -521,14 +547,15 @@ void writeCalibration(const std::string& file, const ex::SimCalibration& c) {
   o << c.thermal_reprojection_px << ' ' << c.thermal_views_found << ' ' << c.pan_views << ' ' << c.pan_rms_px << '\n';
   if (!o) throw std::runtime_error("cannot write " + file);
 }
-std::optional<ex::SimCalibration> readCalibration(const std::string& file) {
+std::optional<ex::SimCalibration> readCalibration(const std::string& file, const std::string& inputs) {
   std::ifstream in(file);
   std::string magic;
   int version = 0;
-  std::string stamp;
-  if (!(in >> magic >> version >> stamp) || magic != "rc-victims-calibration" || version != 2) return std::nullopt;
-  if (stamp != binaryStamp() || stamp == "unknown") {
-    std::cerr << "victims: " << file << " was written by another build of rc-experiment-victims: calibrating again\n";
+  std::string stamp, read_inputs;
+  if (!(in >> magic >> version >> stamp >> read_inputs) || magic != "rc-victims-calibration" || version != 3) return std::nullopt;
+  if (stamp != binaryStamp() || stamp == "unknown" || read_inputs != inputs) {
+    std::cerr << "victims: " << file << " was written by another build of rc-experiment-victims or for another rig file "
+              << "or board scene: not used\n";
     return std::nullopt;
   }
   ex::SimCalibration c;
@@ -1114,7 +1141,8 @@ const char* kUsage =
     "                     (docs/mapping.md, \"Map points off the surface\")\n"
     "  --core-tracker 1   also run the fusion's own victim tracker during the run and check that\n"
     "                     this tool's replay of it gives the same victims (diag.replay_equals_core)\n"
-    "  --calibrate-only   fill the work folder's calibration cache and stop\n"
+    "  --calibrate-only   fill the work folder's calibration cache and stop (the build's own cache,\n"
+    "                     BUILD/cache/victims/, gives it when this binary calibrated that rig before)\n"
     "  --pipeline 0|1     1 (default): simulate on a second thread ahead of the pipeline (same results)\n"
     "Study options (the shipped victim rules by default): --min-mean-c C --max-mean-c C --max-peak-c C\n"
     "  --min-hot-c C --min-points N --min-extent M --cluster-radius M --body-cold-margin C --body-grow M\n"
@@ -1241,17 +1269,29 @@ int main(int argc, char** argv) {
         const uint64_t rig_seed = std::stoull(arg(argc, argv, "--rig-seed", "1"));
         cc.rig_truth = ex::assembleRig(prig, rig_seed);
         const std::string cache = (work.empty() ? std::filesystem::temp_directory_path().string() : work) + "/calibration-rig" + std::to_string(rig_seed) + ".txt";
-        std::optional<ex::SimCalibration> cached = readCalibration(cache);
+        ex::SimCalibrationConfig calcfg;
+        calcfg.scene_file = root + "/etc/scenes/calib-board.scene";
+        calcfg.rgb = false;  // temperatures only
+        const std::string inputs = calibrationInputs({cc.rig_file, calcfg.scene_file});
+        const std::string shared = sharedCalibrationFile(rig_seed, inputs);
+        // Written to a temporary file and renamed: buildings run at once never read half a file.
+        auto store = [&](const std::string& file, const ex::SimCalibration& c) {
+          std::filesystem::create_directories(std::filesystem::path(file).parent_path());
+          const std::string tmp = file + ".tmp" + std::to_string(seed) + "-" + std::to_string(::getpid());
+          writeCalibration(tmp, c, inputs);
+          std::filesystem::rename(tmp, file);
+        };
+        std::optional<ex::SimCalibration> cached = readCalibration(cache, inputs);
         const auto c0 = std::chrono::steady_clock::now();
+        if (!cached && !shared.empty()) {
+          cached = readCalibration(shared, inputs);
+          if (cached) store(cache, *cached);
+        }
         if (!cached) {
-          ex::SimCalibrationConfig calcfg;
-          calcfg.scene_file = root + "/etc/scenes/calib-board.scene";
-          calcfg.rgb = false;  // temperatures only
           std::cerr << "victims: seed " << seed << ": calibrating the simulated rig (rig seed " << rig_seed << ")\n";
           cached = ex::calibrateSimulatedRig(prig, *cc.rig_truth, rig_seed, calcfg);
-          const std::string tmp = cache + ".tmp" + std::to_string(seed);
-          writeCalibration(tmp, *cached);
-          std::filesystem::rename(tmp, cache);
+          store(cache, *cached);
+          if (!shared.empty()) store(shared, *cached);
           diag.set("calibration_cached", false);
         } else {
           diag.set("calibration_cached", true);
@@ -1268,10 +1308,14 @@ int main(int argc, char** argv) {
       {  // the run: until the path ends (a dry run of the robot) plus two sweeps, as the demo ends
         auto path = sim::Path::load(cc.path_file);
         sim::RobotSim robot = sim::RobotSim::fromPath(sim::RobotConfig::kenaf(), sim::Terrain::fromScene(scene), path, ex::kWorldStartUs);
-        const auto done = robot.runPath(ex::kWorldStartUs + 7'200'000'000LL);
-        if (!done) throw std::runtime_error("the path does not finish within two hours");
+        // Only as far as --max-s can use: a path finishing after max_s - 10 s ends the run at max_s
+        // either way (t_end = min(finish + 10 s, max_s)).
         const double max_s = std::stod(arg(argc, argv, "--max-s", "1e9"));
-        cc.t_end_us = std::min<int64_t>(*done + 10'000'000, ex::kWorldStartUs + int64_t(max_s * 1e6));
+        const int64_t max_us = ex::kWorldStartUs + int64_t(max_s * 1e6), two_hours_us = ex::kWorldStartUs + 7'200'000'000LL;
+        const int64_t limit_us = std::min(two_hours_us, max_us - 10'000'000);
+        const auto done = robot.runPath(limit_us);
+        if (!done && limit_us == two_hours_us) throw std::runtime_error("the path does not finish within two hours");
+        cc.t_end_us = done ? std::min<int64_t>(*done + 10'000'000, max_us) : max_us;
       }
       cc.t_begin_us = ex::kWorldStartUs;
       facts.simulated_s = (cc.t_end_us - ex::kWorldStartUs) * 1e-6;
@@ -1279,7 +1323,10 @@ int main(int argc, char** argv) {
 
       std::unique_ptr<StreamFusion> core;
       rc::mapping::MapperConfig mcfg;
-      rc::mapping::Mapper mapper(mcfg, rc::mapping::makeRegistrar(mcfg.registration));
+      // Never destroyed: the process ends after this run, and freeing the mapper's voxel maps node
+      // by node (millions of hash-map nodes, submaps) cost whole CPU seconds at the end of a
+      // building (glibc's free and consolidation) for nothing; the OS takes the pages back at once.
+      rc::mapping::Mapper& mapper = *new rc::mapping::Mapper(mcfg, rc::mapping::makeRegistrar(mcfg.registration));
       int frames = 0;
       ex::SweepCursor cursor;
       // The sweeps laser3d makes (rc::sensors::SweepAssembler): one per half turn of the table,

@@ -139,6 +139,7 @@ class SimulatedLaser {
   LaserModel model_;
   std::vector<Eigen::Vector2d> offsets_;  // per sub-ray: tan of the angular offset (in-plane, out)
   std::vector<double> cos_b_, sin_b_;
+  std::vector<Eigen::Vector3d> directions_;  // subRayDirection(i, k) at [i * subRayCount() + k]
 };
 
 }  // namespace rc::sim
