@@ -69,7 +69,11 @@ def main():
     ap.add_argument("--build", default=os.environ.get("RC_BUILD_DIR", os.path.join(ROOT, "build")))
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "experiments", "victims.json"))
     ap.add_argument("--scenes", default="1..30", help="building seeds (tuning used 1001..1030)")
-    ap.add_argument("--jobs", type=int, default=1, help="buildings run at once (only on an idle machine)")
+    ap.add_argument("--jobs", type=int, default=1,
+                    help="buildings run at once (only on an idle machine; 0: one per core). Each building's "
+                         "simulation runs on a second thread beside its pipeline, but a third of its CPU time is "
+                         "serial (building, replay, coverage), so one building keeps about 1.4 cores busy: "
+                         "--jobs 2 keeps both cores of a 2-core machine busy")
     ap.add_argument("--replay", action="store_true",
                     help="score the buildings' earlier runs again (their evidence in out/experiments/victims/) "
                          "without simulating: the same victims for the same settings, in seconds")
@@ -121,7 +125,7 @@ def main():
         # The robot's calibration first, once (the buildings then read it from the folder).
         subprocess.run([exe, "--root", ROOT, "--seed", str(seeds[0]), "--work", d, "--calibrate-only"] + a.extra,
                        check=True, stdout=subprocess.DEVNULL)
-    with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
+    with ThreadPoolExecutor(max_workers=max(1, a.jobs if a.jobs > 0 else (os.cpu_count() or 1))) as pool:
         list(pool.map(one, seeds))
 
     # Per building (seedtable): a building without detectable victims has recall 1 (nothing to

@@ -10,7 +10,7 @@
 // does), the robot of etc/rigs/rotating.conf as assembled for --rig-seed (common/sim_rig.hpp: one
 // robot for every building, seed 1 by default) and the pipeline's rig as the project's calibration
 // estimates it from simulated board captures of that robot (common/sim_calibration.hpp, cached in
-// the work folder as calibration-rigN.txt), rc::fusion::StreamFusion with
+// the work folder as calibration-rigN.txt and for the build in BUILD/cache/victims/), rc::fusion::StreamFusion with
 // the library defaults (= etc/fusion.conf), and the desktop's mapper (rc::mapping::Mapper,
 // icp_odometry_loop, etc/mapper.conf's defaults). The reported victims are the fusion's tracker
 // (rc::fusion::VictimTracker, StreamFusion's configuration) replayed over each sweep's evidence
