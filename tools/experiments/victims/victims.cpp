@@ -1326,7 +1326,10 @@ int main(int argc, char** argv) {
       // Never destroyed: the process ends after this run, and freeing the mapper's voxel maps node
       // by node (millions of hash-map nodes, submaps) cost whole CPU seconds at the end of a
       // building (glibc's free and consolidation) for nothing; the OS takes the pages back at once.
-      rc::mapping::Mapper& mapper = *new rc::mapping::Mapper(mcfg, rc::mapping::makeRegistrar(mcfg.registration));
+      // Held by a static pointer, so it stays reachable (LeakSanitizer does not report it).
+      static rc::mapping::Mapper* kept_mapper = nullptr;
+      kept_mapper = new rc::mapping::Mapper(mcfg, rc::mapping::makeRegistrar(mcfg.registration));
+      rc::mapping::Mapper& mapper = *kept_mapper;
       int frames = 0;
       ex::SweepCursor cursor;
       // The sweeps laser3d makes (rc::sensors::SweepAssembler): one per half turn of the table,
