@@ -692,7 +692,41 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
   };
   Eigen::Vector3d lo, hi;
   boxOf(region, lo, hi);
-  if (std::max(hi.x() - lo.x(), hi.y() - lo.y()) > cfg.max_extent_m) {
+  auto leaked = [&]() { return std::max(hi.x() - lo.x(), hi.y() - lo.y()) > cfg.max_extent_m; };
+  if (leaked() && b.warm_regrow) {
+    // Leaked into something else (its untempered points chained past the body): grown again over
+    // the candidates with a valid temperature (warm, hot), an untempered one joining only next to
+    // one of those and growing no further.
+    std::fill(in.begin(), in.end(), 0);
+    queue.clear();
+    for (size_t k = 0; k < g.size(); ++k)
+      if (seed[k]) {
+        in[k] = 1;
+        queue.push_back(int(k));
+      }
+    for (size_t qi = 0; qi < queue.size(); ++qi) {
+      const int from = queue[qi];
+      const Eigen::Vector3d& p = g[size_t(from)].p;
+      if (!std::isfinite(g[size_t(from)].t)) continue;  // untempered: joins, does not grow
+      const auto c = gkey(p);
+      for (int di = -1; di <= 1; ++di)
+        for (int dj = -1; dj <= 1; ++dj)
+          for (int dk = -1; dk <= 1; ++dk) {
+            auto it = grid.find(cellKey(c[0] + di, c[1] + dj, c[2] + dk));
+            if (it == grid.end()) continue;
+            for (int o : it->second) {
+              if (in[size_t(o)] || (g[size_t(o)].p - p).squaredNorm() > gr2) continue;
+              in[size_t(o)] = 1;
+              queue.push_back(o);
+            }
+          }
+    }
+    region.clear();
+    for (size_t k = 0; k < g.size(); ++k)
+      if (in[k] == 1) region.push_back(int(k));
+    boxOf(region, lo, hi);
+  }
+  if (leaked()) {
     // Leaked into something else: the hot points alone.
     region.clear();
     for (size_t k = 0; k < g.size(); ++k)
@@ -792,6 +826,7 @@ const char* bodyRejection(const Victim& v, const VictimConfig& cfg) {
   if (!v.body_estimated) {
     if (std::isfinite(v.floor_z) && v.height_m < m.min_top_m) return "flat_on_floor";
     if (v.width_m < m.min_width_m) return "strip_without_floor";
+    if (m.require_body && cfg.body.enabled) return "no_body";
     return nullptr;
   }
   if (v.height_m > m.sitting_top_per_stature * m.max_stature_m + 0.1) return "above_sitting";  // higher than sitting

@@ -398,11 +398,14 @@ TEST(Victims, AWarmFloorPatchIsNoBody) {
   for (double x = lo.x(); x <= hi.x(); x += 0.025)
     for (double y = lo.y(); y <= hi.y(); y += 0.025) b.add({x, y, 0.01}, 31.0f);
   // The patch's points lie in the floor band: no body estimate, but a fitted floor with every hot
-  // point on it (height 0): rejected; without the rule the hot cluster alone passes.
+  // point on it (height 0): rejected; without the rule (and without require_body, which rejects
+  // every candidate without a body estimate) the hot cluster alone passes.
   VictimConfig cfg;
   EXPECT_TRUE(detectVictims(b.c, cfg).empty());
   VictimConfig none = cfg;
   none.body.model.min_top_m = 0;
+  EXPECT_TRUE(detectVictims(b.c, none).empty());
+  none.body.model.require_body = false;
   const auto v = detectVictims(b.c, none);
   ASSERT_EQ(v.size(), 1u);
   EXPECT_FALSE(v[0].body_estimated);
@@ -764,3 +767,86 @@ TEST(Victims, ASweepWhoseThresholdFellBelowTheRoomIsNotARoomOfHotPoints) {
   EXPECT_THROW(bad.validate(), InvalidInput);
 }
 
+
+TEST(Victims, ALeakIntoUntemperedFurnitureIsGrownAgainOverTheWarmPoints) {
+  // A lying body kLo..kHi (1.7 x 0.5 x 0.22 m): its near 0.6 m hot (33 degC), the rest clothes at
+  // 26 degC (warmer than the room, 19.5). Beside it, 5 cm off its side, a low bench 3.5 m long
+  // (x 0.6..4.1, y 1.55..1.95, top 0.2 m: below the body's top + top_margin_m, so no structure)
+  // seen only at glancing angles: no temperature anywhere. The first growth runs along the bench
+  // (3.5 m > max_extent_m 2.2: a leak); the hot points alone would put the centre at x 2.3, 0.55 m
+  // off. Grown again over the warm points (warm_regrow), the bench's points next to the body join
+  // (one link, 7 cm: its edge, y <= 1.62) and grow no further: the body's box, its centre within
+  // 5 cm of the body's (2.85, 1.25) (the bench's edge widens it by up to 7 cm in y).
+  const Vector3d blo(0.6, 1.55, 0.0), bhi(4.1, 1.95, 0.2);
+  Builder b;
+  b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, kLo, kHi) || under(x, y, blo, bhi); });
+  const double s = 0.025;
+  auto put = [&](const Vector3d& p) { b.add(p, p.x() < 2.6 ? 33.0f : 26.0f); };
+  for (double x = kLo.x(); x <= kHi.x() + 1e-9; x += s)
+    for (double y = kLo.y(); y <= kHi.y() + 1e-9; y += s) put({x, y, kHi.z()});
+  for (double x = kLo.x(); x <= kHi.x() + 1e-9; x += s)
+    for (double z = 0.04; z <= kHi.z() + 1e-9; z += s) {
+      put({x, kLo.y(), z});
+      put({x, kHi.y(), z});
+    }
+  for (double y = kLo.y(); y <= kHi.y() + 1e-9; y += s)
+    for (double z = 0.04; z <= kHi.z() + 1e-9; z += s) {
+      put({kLo.x(), y, z});
+      put({kHi.x(), y, z});
+    }
+  for (double x = blo.x(); x <= bhi.x() + 1e-9; x += s)
+    for (double y = blo.y(); y <= bhi.y() + 1e-9; y += s) b.add({x, y, bhi.z()}, NAN);
+  for (double x = blo.x(); x <= bhi.x() + 1e-9; x += s)
+    for (double z = 0.04; z <= bhi.z() + 1e-9; z += s) {
+      b.add({x, blo.y(), z}, NAN);
+      b.add({x, bhi.y(), z}, NAN);
+    }
+  VictimConfig on;
+  ASSERT_TRUE(on.body.warm_regrow);
+  const auto v = detectVictims(b.c, on);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_TRUE(v[0].body_estimated);
+  EXPECT_NEAR(v[0].centre_world.x(), 2.85, 0.05);
+  EXPECT_NEAR(v[0].centre_world.y(), 1.25, 0.05);
+  EXPECT_NEAR(v[0].body_min.x(), 2.0, 0.08);
+  EXPECT_NEAR(v[0].body_max.x(), 3.7, 0.08);
+  EXPECT_LT(v[0].body_max.y(), 1.63);
+  EXPECT_GT(v[0].body_points, 1000);  // the whole body, not the hot points
+  // Without the regrow: the hot points alone (x 2.0..2.6).
+  VictimConfig off;
+  off.body.warm_regrow = false;
+  const auto w = detectVictims(b.c, off);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_LT(w[0].body_max.x(), 2.65);
+  EXPECT_GT(std::abs(w[0].centre_world.x() - 2.85), 0.4);
+}
+
+TEST(Victims, AWarmThingWithoutAFloorAroundItIsNoBody) {
+  // A sun-warmed window pane (30.9 degC) 1.2 m wide, 0.9-2.0 m up, seen twice with 0.1 m of
+  // drift between the sightings (tuning building 1012's false alarm: hot box 1.18 x 0.32 x 1.07 m,
+  // no body estimate), sparsely sampled (columns 0.1 m apart, rows 0.06 m: 26 points in its
+  // lowest 5 cm, fewer than min_floor_points, so not even its own bottom edge fits as a floor):
+  // its hot box is thicker than min_width_m, but no floor lies within reach (0.6 m below it), so
+  // no body is estimated: every posture rests on a floor the laser sees around it
+  // (BodyModel::require_body). Without the rule it is reported, at the pane.
+  Builder b;
+  for (double x = 2.0; x <= 3.2 + 1e-9; x += 0.1)
+    for (double z = 0.9; z <= 2.0 + 1e-9; z += 0.06)
+      for (double y : {1.0, 1.1}) b.add({x, y, z}, 30.9f);
+  std::vector<VictimRejection> rej;
+  EXPECT_TRUE(detectVictims({&b.c}, VictimConfig{}, &rej).empty());
+  ASSERT_EQ(rej.size(), 1u);
+  EXPECT_EQ(rej[0].rule, "no_body");
+  EXPECT_FALSE(rej[0].v.body_estimated);
+  VictimConfig off;
+  off.body.model.require_body = false;
+  const auto v = detectVictims(b.c, off);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_FALSE(v[0].body_estimated);
+  EXPECT_NEAR(v[0].centre_world.z(), 1.44, 0.01);  // the hot mean: rows 0.90..1.98
+  // A body on the floor is estimated and stays (BodyFromTheLaserPointsNotJustTheHotOnes), and
+  // with the body estimate off nothing requires one.
+  VictimConfig nobody;
+  nobody.body.enabled = false;
+  EXPECT_EQ(detectVictims(b.c, nobody).size(), 1u);
+}

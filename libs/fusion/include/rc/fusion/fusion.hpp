@@ -587,6 +587,13 @@ struct BodyModel {
   // and the torso from the floor up): a cluster whose lowest hot point stands higher than this
   // above the fitted floor is no victim (a laptop or a lamp on a table 0.75 m high).
   double max_hot_bottom_m = 0.45;
+  // Every posture rests on a floor the laser sees around the body: a hot cluster whose body could
+  // not be estimated (no floor fitted within VictimBodyConfig::search_m and 0.6 m below it: a
+  // sun-warmed window pane on a wall, a warm thing on a shelf) is no victim (require_body; with
+  // the body estimate on). Tuning 1012: a sun-warmed window 0.9-2.0 m up, 0.32 m deep with the
+  // drift of one sweep, passed the width rule; every true victim found on tuning 1001-1012 had
+  // a body estimate.
+  bool require_body = true;
   // Completion towards a hidden end (VictimBodyConfig's step 5, docs/victims.md). Off: the victims experiment
   // (docs/victims.md) scores the centre of the visible body, and completion moved it by up to
   // the whole hidden share (a cover over the legs reads as a hidden end).
@@ -646,6 +653,12 @@ struct VictimBodyConfig {
   // least cover_rise_m above the median top of the 3 slices of body next to them, with at least
   // cover_min_rest_m of body left. The generator's covers rise 3-12 cm above what they cover.
   bool cover_trim = true;
+  // A region grown past max_extent_m (VictimConfig) leaked into something else (furniture next to
+  // the body, seen at glancing angles: no temperature). With warm_regrow it is grown again from
+  // the same seeds over the warm points only (a valid temperature warmer than the room, as
+  // warm_is_body says) and the untempered points within grow_radius_m of them, and that region is
+  // the body if it stays within max_extent_m; else (or off) the hot points alone are the body.
+  bool warm_regrow = true;
   double cover_slice_m = 0.04;
   double cover_flat_m = 0.03;
   double cover_min_length_m = 0.15;
@@ -736,11 +749,12 @@ VictimConfidence victimConfidence(float mean_c, float peak_c, double length_m, d
 // Whether an estimated body can be a person (BodyModel, VictimBodyConfig): its top neither above
 // a sitting person's (sitting_top_per_stature) nor below min_top_m, at least min_width_m across,
 // and at most max_wall_share of its hot points on a wall. Without a body estimate: its hot box at
-// least min_width_m across in the plane and, with a fitted floor, not every hot point in its band.
+// least min_width_m across in the plane and, with a fitted floor, not every hot point in its band;
+// with BodyModel::require_body (and the body estimate enabled) never.
 bool bodyPlausible(const Victim& v, const VictimConfig& cfg = {});
 // The rule of bodyPlausible that rejects v ("above_sitting", "below_min_top", "too_thin",
-// "hot_bottom_high", "on_wall"; without a body estimate "flat_on_floor", "strip_without_floor"),
-// or nullptr if it is plausible.
+// "hot_bottom_high", "on_wall"; without a body estimate "flat_on_floor", "strip_without_floor",
+// "no_body"), or nullptr if it is plausible.
 const char* bodyRejection(const Victim& v, const VictimConfig& cfg = {});
 
 // A hot cluster detectVictims did not report, and the rule that dropped it (a diagnostic: why a
