@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <ctime>
+#include <optional>
 
 namespace rc::fusion {
 
@@ -18,6 +19,10 @@ void StreamFusionConfig::validate() const {
   if (sweep_history < 1) throw InvalidInput("StreamFusionConfig.sweep_history must be >= 1");
   if (!(thermal_ambiguity_sigma_px >= 0) || !std::isfinite(thermal_ambiguity_sigma_px))
     throw InvalidInput("StreamFusionConfig.thermal_ambiguity_sigma_px must be >= 0");
+  if (!(thermal_ambiguity_pan_counts >= 0) || !std::isfinite(thermal_ambiguity_pan_counts))
+    throw InvalidInput("StreamFusionConfig.thermal_ambiguity_pan_counts must be >= 0");
+  if (!(thermal_pan_resolution_rad > 0) || !std::isfinite(thermal_pan_resolution_rad))
+    throw InvalidInput("StreamFusionConfig.thermal_pan_resolution_rad must be > 0");
   if (!(time_blend_max_gap_s > 0)) throw InvalidInput("StreamFusionConfig.time_blend_max_gap_s must be > 0");
 }
 
@@ -25,7 +30,8 @@ namespace {
 
 template <class ChunkedFusion>
 FusedCloud fuseSweepWith(const ChunkedFusion& chunked, SweepData sweep, const PoseBuffer& poses,
-                         const std::vector<const ThermalImage*>& tp, const StreamFusionConfig& cfg, float hot) {
+                         const std::vector<const ThermalImage*>& tp, const StreamFusionConfig& cfg, float hot,
+                         const LaserRig* rig = nullptr) {
   // The footprint rule reads the raw ranges and the intensities (the grid only): the ranges are
   // copied before smoothing, the intensities moved over once the fusion is done with the sweep.
   SweepData raw;
@@ -68,8 +74,15 @@ FusedCloud fuseSweepWith(const ChunkedFusion& chunked, SweepData sweep, const Po
     tb.mixed_band = cfg.fusion.thermal_mixed_band;
     tb.edge_step_c = cfg.fusion.thermal_edge_step_c;
     tb.ambiguity_sigma_px = cfg.thermal_ambiguity_sigma_px;
+    tb.ambiguity_pan_sigma_rad = cfg.thermal_ambiguity_pan_counts * cfg.thermal_pan_resolution_rad / std::sqrt(12.0);
+    // The pan axis (the pan frame's z) in the camera's optical frame: the same at every pan angle.
+    tb.pan_axis_camera = (cfg.assembly.thermal_mount.T_pan_camera.linear().transpose() * Eigen::Vector3d::UnitZ()).normalized();
     if (cfg.thermal_alignment.enabled) {
-      cloud.thermal_alignment = alignThermalToDepthEdges(cloud, sweep, poses, tp, cfg.thermal_alignment);
+      // The beams' frames for the outline's offset in the beam's frame (needs the laser's rig).
+      std::optional<BeamFrames> frames;
+      if (cfg.thermal_alignment.fit_beam_offset && rig) frames = beamFrames(sweep, poses, *rig);
+      cloud.thermal_alignment =
+          alignThermalToDepthEdges(cloud, sweep, poses, tp, cfg.thermal_alignment, frames ? &*frames : nullptr);
       tb.camera_correction = cloud.thermal_alignment.correction();
     }
     blendThermalInTime(cloud, poses, tp, tb);  // FlagHot follows the cloud's threshold
@@ -83,7 +96,7 @@ FusedCloud fuseSweep(Fuser& fuser, SweepData sweep, const PoseBuffer& poses, con
                      const std::vector<const ThermalImage*>& tp, const StreamFusionConfig& cfg, float hot) {
   return fuseSweepWith(
       [&](const SweepData& s) { return detail::fuseChunkedUnbinarised(fuser, s, poses, rp, tp, cfg.chunk, nullptr); },
-      std::move(sweep), poses, tp, cfg, hot);
+      std::move(sweep), poses, tp, cfg, hot, &fuser.rig());
 }
 
 FusedCloud fuseSweep(const FuseFunction& fuse, SweepData sweep, const PoseBuffer& poses,

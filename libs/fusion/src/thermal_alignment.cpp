@@ -52,6 +52,26 @@ double discChordOffset(double f) {
   return 0.5 * (lo + hi);
 }
 
+BeamFrames beamFrames(const SweepData& sweep, const PoseBuffer& poses, const LaserRig& rig) {
+  const size_t n = size_t(sweep.lines) * size_t(std::max(0, sweep.beams));
+  if (sweep.lines < 0 || sweep.beams <= 0 || sweep.joint_rad.size() != n || sweep.line_stamps_us.size() != size_t(sweep.lines))
+    throw InvalidInput("beamFrames: the sweep's grid does not match its joints or stamps");
+  BeamFrames f;
+  f.origin_world.assign(3 * n, NAN);
+  f.normal_world.assign(3 * n, NAN);
+  for (int l = 0; l < sweep.lines; ++l)
+    for (int b = 0; b < sweep.beams; ++b) {
+      const size_t g = size_t(l) * size_t(sweep.beams) + size_t(b);
+      const int64_t t = sweep.line_stamps_us[size_t(l)] + int64_t(std::llround(b * sweep.beam_time_s * 1e6));
+      const auto T = poses.at(t);
+      if (!T) continue;
+      const Isometry3d W = *T * rig.T_robot_head * rig.chain.T_head_laser(sweep.joint_rad[g]);
+      const Eigen::Vector3d o = W.translation(), z = W.linear().col(2);
+      for (int k = 0; k < 3; ++k) f.origin_world[3 * g + size_t(k)] = float(o[k]), f.normal_world[3 * g + size_t(k)] = float(z[k]);
+    }
+  return f;
+}
+
 Isometry3d ThermalAlignment::correction() const {
   Isometry3d C = Isometry3d::Identity();
   if (applied && rotation_rad.norm() > 0)
@@ -76,6 +96,10 @@ struct Edge {
   int grid = -1;  // the edge point's grid index
   double incidence = NAN;  // the inner neighbour's glancing_rad
   double frac = NAN;  // outline_from_intensity: the fraction of the spot on the surface (p_edge = the beam's point)
+  // fit_beam_offset: the edge beam's transverse axes (world; t = z x beam, z the scan plane's
+  // normal) and its range from the laser (m); NaN without the beams' frames.
+  Eigen::Vector3d ax_t{NAN, NAN, NAN}, ax_z{NAN, NAN, NAN};
+  double range = NAN;
 };
 
 // Bilinear sample, pixel centres at integer coordinates; NaN outside [0, W-1] x [0, H-1] or on NaN pixels.
@@ -97,7 +121,8 @@ struct Measurement {
   Eigen::Matrix<double, 2, 3> J;
   Eigen::Vector2d uv;
   Eigen::Vector3d d;  // the dilation's columns: n_u^2, n_v^2, 2 n_u n_v
-  Eigen::VectorXd cols;  // the columns of the outline's own parameters: -d, or (x(f), 1) from the intensity
+  Eigen::VectorXd cols;  // the columns of the outline's own parameters: -d, or (x(f), 1) from the intensity,
+                         // then with fit_beam_offset n . g_t, n . g_z (px per rad)
   Eigen::Vector2d n;
   int axis;
   int grid;
@@ -197,7 +222,22 @@ bool measure(const Edge& e, const Frame& f, const Isometry3d& T_cw, const Therma
     // u0 - uk is 1.5 grid steps.
     const double step_px = std::fabs(n.dot(*u0 - *uk)) / 1.5;
     m.sigma = std::sqrt(step_px * step_px / 12 + 0.01);
-    m.cols = -m.d;
+    if (std::isfinite(e.range)) {
+      // The image displacement of the outline point when its beam turns by a small angle across
+      // t and across z (the spot displaced from the axis): n . g (px per rad).
+      Eigen::Vector2d ng;
+      const double hb = 1e-5;
+      for (int k = 0; k < 2; ++k) {
+        const Eigen::Vector3d ax = T_cw.linear() * (k == 0 ? e.ax_t : e.ax_z);
+        const auto ub = model.project(pc + e.range * hb * ax);
+        if (!ub) return false;
+        ng[k] = n.dot(*ub - *u0) / hb;
+      }
+      m.cols.resize(5);
+      m.cols << -m.d, ng;
+    } else {
+      m.cols = -m.d;
+    }
   }
   m.n = n;
   m.incidence = e.incidence;
@@ -211,7 +251,7 @@ bool measure(const Edge& e, const Frame& f, const Isometry3d& T_cw, const Therma
 
 ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& sweep, const PoseBuffer& poses,
                                           const std::vector<const ThermalImage*>& thermal,
-                                          const ThermalAlignmentConfig& cfg) {
+                                          const ThermalAlignmentConfig& cfg, const BeamFrames* beams) {
   cfg.validate();
   c.validate();
   ThermalAlignment out;
@@ -257,6 +297,9 @@ ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& 
     by_intensity = positive * 2 > c.size();
   }
   out.outline = by_intensity ? "intensity" : "grid";
+  const bool beam_fit = cfg.fit_beam_offset && beams && !by_intensity;
+  if (beam_fit && (beams->origin_world.size() != 3 * size_t(L) * size_t(B) || beams->normal_world.size() != 3 * size_t(L) * size_t(B)))
+    throw InvalidInput("thermal alignment: the beams' frames do not match the sweep's grid");
   std::vector<Edge> edges;
   const int dl[4] = {0, 0, 1, -1}, db[4] = {1, -1, 0, 0};
   for (int l = 0; l < L; ++l)
@@ -295,6 +338,17 @@ ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& 
           e.p_edge = pi + 0.5 * (pi - pk);
         }
         e.p_inner = pk;
+        if (beam_fit) {
+          const float* o = &beams->origin_world[3 * size_t(g)];
+          const float* z = &beams->normal_world[3 * size_t(g)];
+          const Eigen::Vector3d O(o[0], o[1], o[2]), Z(z[0], z[1], z[2]);
+          if (!O.allFinite() || !Z.allFinite()) continue;
+          const Eigen::Vector3d bd = (pi - O).normalized();
+          e.ax_z = (Z - Z.dot(bd) * bd).normalized();
+          e.ax_t = e.ax_z.cross(bd);
+          e.range = (pi - O).norm();
+          if (!e.ax_z.allFinite() || !(e.range > 0)) continue;
+        }
         e.stamp_us = c.stamps_us[size_t(i)];
         e.axis = dl[d] == 0 ? 0 : 1;
         e.grid = g;
@@ -361,6 +415,7 @@ ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& 
         const double wb = e.weight_b;
         m.offset = (1 - wb) * m.offset + wb * mb.offset;
         m.J = (1 - wb) * m.J + wb * mb.J;
+        if (m.cols.size() == 5 && mb.cols.size() == 5) m.cols.tail<2>() = (1 - wb) * m.cols.tail<2>() + wb * mb.cols.tail<2>();
         m.a = m.n.transpose() * m.J;
         if (!cfg.fit_roll) m.a[2] = 0;
       }
@@ -415,6 +470,7 @@ ThermalAlignment alignThermalToDepthEdges(const FusedCloud& c, const SweepData& 
     D[0] = x[3];
     D[1] = nextra >= 2 ? x[4] : 0.0;
     by_intensity_fit = nextra <= 2;
+    if (nextra == 5) out.beam_offset_rad = x.tail<2>();
     // The fit's covariance (the residual scale through the weighted normal equations).
     const Eigen::MatrixXd C = scale * scale * N.inverse();
     cov.setZero();

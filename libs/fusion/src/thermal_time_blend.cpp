@@ -13,6 +13,9 @@ void TimeBlendConfig::validate() const {
   if (!(edge_step_c > 0) || !std::isfinite(edge_step_c)) throw InvalidInput("time blend: edge_step_c must be > 0");
   if (!(ambiguity_sigma_px >= 0) || !std::isfinite(ambiguity_sigma_px))
     throw InvalidInput("time blend: ambiguity_sigma_px must be >= 0");
+  if (!(ambiguity_pan_sigma_rad >= 0) || !std::isfinite(ambiguity_pan_sigma_rad))
+    throw InvalidInput("time blend: ambiguity_pan_sigma_rad must be >= 0");
+  if (!(std::fabs(pan_axis_camera.norm() - 1) < 1e-6)) throw InvalidInput("time blend: pan_axis_camera must be a unit vector");
 }
 
 namespace {
@@ -24,9 +27,11 @@ struct Frame {
 
 // Bilinear sample (pixel centres at integer coordinates, as the fuser), the 3 x 3 range and the
 // bilinear surface's gradient at the sample (degC per px).
-bool sample(const Frame& f, const Eigen::Vector3d& p_world, float& value, float& lo, float& hi, Eigen::Vector2d& grad) {
+bool sample(const Frame& f, const Eigen::Vector3d& p_world, float& value, float& lo, float& hi, Eigen::Vector2d& grad,
+            const Eigen::Vector3d* pan_axis = nullptr, Eigen::Vector2d* pan_motion = nullptr) {
   const auto& m = f.im->model;
-  const auto uv = m.project(f.T_camera_world * p_world);
+  const Eigen::Vector3d pc = f.T_camera_world * p_world;
+  const auto uv = m.project(pc);
   const int W = m.width, H = m.height;
   if (!uv || !(uv->x() >= 0 && uv->x() <= W - 1 && uv->y() >= 0 && uv->y() <= H - 1)) return false;
   const float u = float(uv->x()), v = float(uv->y());
@@ -37,6 +42,13 @@ bool sample(const Frame& f, const Eigen::Vector3d& p_world, float& value, float&
   grad = Eigen::Vector2d((1 - k.fv) * (k.t10 - k.t00) + k.fv * (k.t11 - k.t01),
                          (1 - k.fu) * (k.t01 - k.t00) + k.fu * (k.t11 - k.t10));
   detail::widenBy3x3(T, W, H, u, v, lo, hi);
+  if (pan_axis && pan_motion) {
+    // The sample's image motion when the camera turns by a small angle h about the pan axis (its
+    // own frame: the point moves by the inverse turn).
+    const double h = 1e-6;
+    const auto uh = m.project(Eigen::AngleAxisd(-h, *pan_axis).toRotationMatrix() * pc);
+    *pan_motion = uh ? Eigen::Vector2d((*uh - *uv) / h) : Eigen::Vector2d::Zero();
+  }
   return true;
 }
 
@@ -80,16 +92,20 @@ TimeBlendStats blendThermalInTime(FusedCloud& c, const PoseBuffer& poses, const 
     }
     const Eigen::Vector3d p(c.xyz_world[3 * i], c.xyz_world[3 * i + 1], c.xyz_world[3 * i + 2]);
     float va, vb, lo = INFINITY, hi = -INFINITY;
-    Eigen::Vector2d ga, gb;
-    if (!sample(A, p, va, lo, hi, ga) || !sample(B, p, vb, lo, hi, gb)) {
+    Eigen::Vector2d ga, gb, ma = Eigen::Vector2d::Zero(), mb = Eigen::Vector2d::Zero();
+    const bool pan_term = cfg.ambiguity_pan_sigma_rad > 0;
+    const Eigen::Vector3d* axis = pan_term ? &cfg.pan_axis_camera : nullptr;
+    if (!sample(A, p, va, lo, hi, ga, axis, &ma) || !sample(B, p, vb, lo, hi, gb, axis, &mb)) {
       ++st.no_pair;
       continue;
     }
     const double w = double(t - ta) / double(tb - ta);
     const float v = float((1 - w) * va + w * vb);
-    const bool ambiguous = cfg.ambiguity_sigma_px > 0 && std::isfinite(c.hot_threshold_c) &&
-                           std::fabs(double(v) - double(c.hot_threshold_c)) <
-                               cfg.ambiguity_sigma_px * ((1 - w) * ga + w * gb).norm();
+    const Eigen::Vector2d g = (1 - w) * ga + w * gb;
+    const double gp = pan_term ? g.dot((1 - w) * ma + w * mb) * cfg.ambiguity_pan_sigma_rad : 0.0;
+    const double s2 = cfg.ambiguity_sigma_px * cfg.ambiguity_sigma_px * g.squaredNorm() + gp * gp;
+    const bool ambiguous = (cfg.ambiguity_sigma_px > 0 || pan_term) && std::isfinite(c.hot_threshold_c) &&
+                           std::fabs(double(v) - double(c.hot_threshold_c)) < std::sqrt(s2);
     const bool mixed = ambiguous || (cfg.mixed_test && detail::isMixedSample(v, lo, hi, step, band));
     if (ambiguous) ++st.ambiguous;
     const bool had_temperature = f & FlagTemperature;

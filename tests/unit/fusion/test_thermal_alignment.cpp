@@ -394,6 +394,83 @@ TEST(ThermalAlignment, TimeBlendAmbiguityRuleClosedForm) {
   EXPECT_THROW(cfg.validate(), InvalidInput);
 }
 
+// The rule's pan share (ambiguity_pan_sigma_rad): the same field linear in u, no isotropic share.
+// With the pan axis along the camera's y axis a pan turn of h moves a sample at u by fx (1 + x^2)
+// h px along u (x = (u - cx) / fx, a distortion-free pinhole: the 1 + x^2 decides -0.34 and 0.33), so a pan 1 sigma of s / fx rad
+// excludes exactly the samples within s (1 + x^2) px of the iso-line; with the pan axis along the
+// camera's x axis a pan turn moves the samples along v, across the field's gradient, and none is
+// excluded; with both shares the variances add.
+TEST(ThermalAlignment, TimeBlendAmbiguityRulePanShareClosedForm) {
+  const double g = 2.0, s = 0.3;
+  ThermalImage a;
+  a.model = CameraModel::thermal();
+  ASSERT_FALSE(a.model.distorted());
+  a.stamp_us = 1'000'000;
+  a.frame_id = 1;
+  a.temperature_c.resize(size_t(a.model.width) * a.model.height);
+  for (int v = 0; v < a.model.height; ++v)
+    for (int u = 0; u < a.model.width; ++u) a.temperature_c[size_t(v) * a.model.width + u] = float(10 + g * u);
+  a.T_world_camera = Isometry3d::Identity();
+  ThermalImage b = a;
+  b.stamp_us = 1'100'000;
+  b.frame_id = 2;
+  const double u_iso = 300.0;  // off the centre: x = (300 - 159.5) / 343, 1 + x^2 = 1.168
+  const double x = (u_iso - a.model.cx) / a.model.fx, grow = 1 + x * x;
+  const std::vector<double> du = {-0.45, -0.36, -0.34, -0.30, -0.05, 0.1, 0.28, 0.33, 0.39, 0.6};
+  auto cloud = [&]() {
+    FusedCloud c;
+    c.resize(du.size());
+    c.hot_threshold_c = float(10 + g * u_iso);
+    for (size_t i = 0; i < du.size(); ++i) {
+      const double u = u_iso + du[i], z = 2.0;
+      const Vector3d p((u - a.model.cx) / a.model.fx * z, (100 - a.model.cy) / a.model.fy * z, z);
+      for (int k = 0; k < 3; ++k) c.xyz_world[3 * i + size_t(k)] = float(p[k]);
+      c.stamps_us[i] = 1'050'000;
+      c.flags[i] = FlagTemperature;
+    }
+    return c;
+  };
+  TimeBlendConfig cfg;
+  cfg.mixed_test = false;
+  cfg.ambiguity_pan_sigma_rad = s / a.model.fx;
+  cfg.pan_axis_camera = Vector3d::UnitY();
+  FusedCloud c = cloud();
+  TimeBlendStats st = blendThermalInTime(c, PoseBuffer(), {&a, &b}, cfg);
+  size_t excluded = 0;
+  for (size_t i = 0; i < du.size(); ++i) {
+    const bool expect_excluded = std::fabs(du[i]) < s * grow;  // 0.350 px
+    EXPECT_EQ(bool(c.flags[i] & FlagThermalEdge), expect_excluded) << "du " << du[i];
+    excluded += expect_excluded;
+  }
+  EXPECT_EQ(st.ambiguous, excluded);
+  EXPECT_EQ(excluded, 6u);
+  cfg.pan_axis_camera = Vector3d::UnitX();  // the pan moves the samples along v only
+  c = cloud();
+  st = blendThermalInTime(c, PoseBuffer(), {&a, &b}, cfg);
+  EXPECT_EQ(st.ambiguous, 0u);
+  // Both shares: sqrt(0.2^2 + (0.3 * 1.168)^2) = 0.403 px.
+  cfg.pan_axis_camera = Vector3d::UnitY();
+  cfg.ambiguity_sigma_px = 0.2;
+  c = cloud();
+  st = blendThermalInTime(c, PoseBuffer(), {&a, &b}, cfg);
+  const double both = std::sqrt(0.2 * 0.2 + (s * grow) * (s * grow));
+  excluded = 0;
+  for (size_t i = 0; i < du.size(); ++i) excluded += std::fabs(du[i]) < both;
+  EXPECT_EQ(st.ambiguous, excluded);
+  EXPECT_EQ(excluded, 8u);
+  cfg.ambiguity_pan_sigma_rad = -1;
+  EXPECT_THROW(cfg.validate(), InvalidInput);
+  cfg.ambiguity_pan_sigma_rad = 0.001;
+  cfg.pan_axis_camera = Vector3d(1, 1, 0);
+  EXPECT_THROW(cfg.validate(), InvalidInput);
+  StreamFusionConfig sc;
+  sc.thermal_ambiguity_pan_counts = -1;
+  EXPECT_THROW(sc.validate(), InvalidInput);
+  sc = StreamFusionConfig{};
+  sc.thermal_pan_resolution_rad = 0;
+  EXPECT_THROW(sc.validate(), InvalidInput);
+}
+
 TEST(ThermalAlignment, DiscChordOffset) {
   EXPECT_NEAR(discChordOffset(0.5), 0.0, 1e-12);
   EXPECT_NEAR(discChordOffset(0.0), -1.0, 1e-9);
@@ -509,4 +586,185 @@ TEST(ThermalAlignment, BlendFramesCancelsAnErrorLinearInTime) {
   ASSERT_EQ(nearest.status, "applied");
   EXPECT_NEAR(nearest.rotation_rad.x(), (turn + delta).x(), 0.15e-3);
   EXPECT_NEAR(nearest.rotation_rad.y(), (turn + delta).y(), 0.15e-3);
+}
+
+namespace {
+
+// Two passes over the plate, half a table turn apart: lines 0..69 the grid of scan() (rolled 7 deg
+// about the viewing direction), lines 70..139 the same grid rolled a further 180 deg, so that the
+// beams' frames are turned half a turn in the image between the passes, as a rotating table's
+// two passes over an object are. Each beam is a spot of sub-rays at the angular offsets `spot`
+// (along t = z x beam and z, the scan plane's normal = the grid's elevation direction), and it
+// reports the plate (at its centre ray's range on the plate's plane) if any sub-ray hits the
+// plate: an asymmetric spot dilates each side of the outline by its own amount, the farthest
+// sub-ray's reach along that side's outward normal.
+struct TwoPassScan {
+  Scan scan;
+  BeamFrames frames;
+};
+TwoPassScan scanTwoPasses(const Plate& p, const std::vector<Eigen::Vector2d>& spot) {
+  TwoPassScan out;
+  Scan& s = out.scan;
+  const int Lp = 70, L = 2 * Lp, B = 100;
+  const double az0 = -12.5 * M_PI / 180, el0 = -11.5 * M_PI / 180, daz = 0.25 * M_PI / 180, del = 0.33 * M_PI / 180;
+  s.sweep.lines = L;
+  s.sweep.beams = B;
+  s.sweep.ranges_m.resize(size_t(L) * B);
+  s.cloud.resize(size_t(L) * B);
+  out.frames.origin_world.assign(3 * size_t(L) * B, 0.0f);
+  out.frames.normal_world.assign(3 * size_t(L) * B, 0.0f);
+  for (int l = 0; l < L; ++l)
+    for (int b = 0; b < B; ++b) {
+      const double roll = (7.0 + (l >= Lp ? 180.0 : 0.0)) * M_PI / 180;
+      const Eigen::Matrix3d R = Eigen::AngleAxisd(roll, Vector3d::UnitX()).toRotationMatrix();
+      const double az = az0 + b * daz, el = el0 + (l % Lp) * del;
+      const Vector3d d = R * Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+      const Vector3d z = (R * Vector3d(-std::sin(el) * std::cos(az), -std::sin(el) * std::sin(az), std::cos(el))).normalized();
+      const Vector3d t = z.cross(d);
+      bool on = false;
+      for (const auto& o : spot) {
+        const Vector3d dk = (d + o.x() * t + o.y() * z).normalized();
+        const Vector3d h = (p.x / dk.x()) * dk;
+        on = on || p.inside(h.y(), h.z());
+      }
+      const double r = on ? p.x / d.x() : p.wall_x / d.x();
+      const size_t g = size_t(l) * B + b;
+      s.sweep.ranges_m[g] = float(r);
+      const Vector3d q = r * d;
+      for (int k = 0; k < 3; ++k) {
+        s.cloud.xyz_world[3 * g + k] = float(q[k]);
+        out.frames.normal_world[3 * g + size_t(k)] = float(z[k]);
+      }
+      s.cloud.grid_index[g] = int32_t(g);
+      s.cloud.stamps_us[g] = 1'000'000;
+    }
+  return out;
+}
+
+// The simulated laser's spot (libs/simulation laser.cpp): 7 sub-rays of an equal-area Vogel
+// spiral over a 0.3 deg cone, as offsets (along t, along z) in rad. Along z it reaches +0.93 and
+// -0.59 of the cone's radius, so the two sides of an outline crossed by the lines dilate by 3.4 mm
+// and 2.2 mm at 1.5 m.
+std::vector<Eigen::Vector2d> vogelSpot() {
+  std::vector<Eigen::Vector2d> o;
+  const double R = 0.5 * 0.3 * M_PI / 180, golden = M_PI * (3.0 - std::sqrt(5.0));
+  for (int k = 0; k < 7; ++k) {
+    const double rho = std::tan(R * std::sqrt((k + 0.5) / 7)), phi = k * golden;
+    o.emplace_back(rho * std::cos(phi), rho * std::sin(phi));
+  }
+  return o;
+}
+
+}  // namespace
+
+// The outline's offset in the beam's frame, fitted (known answer): with the simulated laser's
+// asymmetric spot the fitted displacement along the scan plane's normal is the spot's odd reach,
+// (zmax + zmin) / 2 = 0.44 mrad, and about 0 with a symmetric spot (the spiral and its mirror
+// image); the camera's correction stays what the plain fit gives (the two passes, half a turn
+// apart, already give each side of the outline both reaches of the spot, so the plain fit is not
+// biased by the asymmetry here: the test grid's own 0.1 px error remains in both).
+TEST(ThermalAlignment, BeamOffsetRecoversTheSpotsDisplacement) {
+  const Plate p;
+  const auto spiral = vogelSpot();
+  double zmax = -1, zmin = 1;
+  for (const auto& o : spiral) zmax = std::max(zmax, o.y()), zmin = std::min(zmin, o.y());
+  ASSERT_GT(zmax + zmin, 0.5e-3);  // +2.4 mrad against -1.5 mrad
+  auto mirrored = spiral;
+  for (const auto& o : spiral) mirrored.push_back(-o);
+  ThermalAlignmentConfig plain = on(), beam = on();
+  beam.fit_beam_offset = true;
+  for (const bool symmetric : {false, true}) {
+    const TwoPassScan s = scanTwoPasses(p, symmetric ? mirrored : spiral);
+    for (const bool turned : {false, true}) {
+      const Isometry3d Tb = believedCamera(), Tt = turned ? Tb * rotation(kError) : Tb;
+      const ThermalImage im = render(p, Tt, Tb);
+      const ThermalAlignment a0 = alignThermalToDepthEdges(s.scan.cloud, s.scan.sweep, PoseBuffer(), {&im}, plain);
+      const ThermalAlignment a1 =
+          alignThermalToDepthEdges(s.scan.cloud, s.scan.sweep, PoseBuffer(), {&im}, beam, &s.frames);
+      ASSERT_EQ(a0.status, "applied");
+      ASSERT_EQ(a1.status, "applied") << a1.profiles << " profiles, sigma " << a1.sigma_px;
+      EXPECT_TRUE(std::isnan(a0.beam_offset_rad.x()));
+      ASSERT_TRUE(a1.beam_offset_rad.allFinite());
+      const double e0 = cornerError(p, Tt, Tb * a0.correction()), e1 = cornerError(p, Tt, Tb * a1.correction());
+      EXPECT_LT(e1, 0.2) << "symmetric " << symmetric << ", turned " << turned;
+      EXPECT_LT(std::fabs(e1 - e0), 0.03) << "symmetric " << symmetric << ", turned " << turned;
+      // Along z the spot's odd reach (0.1 mrad ~ 0.15 mm at 1.5 m); along t the spiral is nearly
+      // even (+0.75 / -0.79 of the radius).
+      const double want = symmetric ? 0.0 : 0.5 * (zmax + zmin);
+      EXPECT_NEAR(a1.beam_offset_rad.y(), want, 0.1e-3) << "symmetric " << symmetric << ", turned " << turned;
+      EXPECT_NEAR(a1.beam_offset_rad.x(), 0.0, 0.2e-3) << "symmetric " << symmetric << ", turned " << turned;
+    }
+  }
+  // Without the beams' frames the fit is the plain one.
+  const TwoPassScan s = scanTwoPasses(p, spiral);
+  const Isometry3d Tb = believedCamera();
+  const ThermalImage im = render(p, Tb, Tb);
+  const ThermalAlignment a = alignThermalToDepthEdges(s.scan.cloud, s.scan.sweep, PoseBuffer(), {&im}, beam);
+  EXPECT_TRUE(std::isnan(a.beam_offset_rad.x()));
+}
+
+// One pass only: the beams' frames do not turn in the image, so the spot's displacement and the
+// camera's turn are one unknown, and the fit is refused.
+TEST(ThermalAlignment, BeamOffsetNeedsTheBeamsFramesToTurn) {
+  const Plate p;
+  TwoPassScan s = scanTwoPasses(p, vogelSpot());
+  // Keep the first pass: the second pass's beams all report the wall (no plate, no edges).
+  const size_t half = s.scan.sweep.ranges_m.size() / 2;
+  for (size_t g = half; g < s.scan.sweep.ranges_m.size(); ++g) {
+    const Vector3d q(s.scan.cloud.xyz_world[3 * g], s.scan.cloud.xyz_world[3 * g + 1], s.scan.cloud.xyz_world[3 * g + 2]);
+    const double r = p.wall_x / q.normalized().x();
+    s.scan.sweep.ranges_m[g] = float(r);
+    const Vector3d w = r * q.normalized();
+    for (int k = 0; k < 3; ++k) s.scan.cloud.xyz_world[3 * g + size_t(k)] = float(w[k]);
+  }
+  ThermalAlignmentConfig beam = on();
+  beam.fit_beam_offset = true;
+  const Isometry3d Tb = believedCamera();
+  const ThermalImage im = render(p, Tb * rotation(kError), Tb);
+  EXPECT_EQ(alignThermalToDepthEdges(s.scan.cloud, s.scan.sweep, PoseBuffer(), {&im}, on()).status, "applied");
+  const ThermalAlignment a = alignThermalToDepthEdges(s.scan.cloud, s.scan.sweep, PoseBuffer(), {&im}, beam, &s.frames);
+  EXPECT_EQ(a.status, "unconstrained") << a.profiles << " profiles, sigma " << a.sigma_px;
+  BeamFrames bad = s.frames;
+  bad.normal_world.pop_back();
+  EXPECT_THROW(alignThermalToDepthEdges(s.scan.cloud, s.scan.sweep, PoseBuffer(), {&im}, beam, &bad), InvalidInput);
+}
+
+// beamFrames: the rotating chain's laser frame in closed form, p = Rz(q) Ry(beta) [r cos b, r sin b, L]:
+// origin Rz(q) Ry(beta) (0, 0, L), scan plane normal (sin beta cos q, sin beta sin q, cos beta),
+// moved by the robot's pose; a beam without a pose is NaN.
+TEST(ThermalAlignment, BeamFramesOfARotatingTable) {
+  const double beta = 60 * M_PI / 180, Lm = 0.1;
+  LaserRig rig;
+  rig.chain = rc::geometry::KinematicChain::rotating(beta, Lm);
+  SweepData s;
+  s.lines = 2;
+  s.beams = 3;
+  s.beam_time_s = 0.001;
+  s.line_stamps_us = {1000, 2000};
+  s.ranges_m.assign(6, 1.0f);
+  s.joint_rad = {0.0f, 0.5f, 1.0f, 2.0f, 3.0f, 4.0f};
+  Isometry3d T = Isometry3d::Identity();
+  T.translation() = Vector3d(1, 2, 3);
+  PoseBuffer poses;
+  poses.add(0, T);
+  poses.add(3000, T);  // covers line 0 and the first two beams of line 1 (2000, 3000 us), not 4000
+  const BeamFrames f = beamFrames(s, poses, rig);
+  ASSERT_EQ(f.origin_world.size(), 18u);
+  for (int g = 0; g < 6; ++g) {
+    const double q = s.joint_rad[size_t(g)];
+    const int64_t t = s.line_stamps_us[size_t(g / 3)] + (g % 3) * 1000;
+    if (t > 3000) {
+      EXPECT_TRUE(std::isnan(f.origin_world[3 * size_t(g)])) << g;
+      continue;
+    }
+    const Vector3d o = Vector3d(1, 2, 3) + Lm * Vector3d(std::sin(beta) * std::cos(q), std::sin(beta) * std::sin(q), std::cos(beta));
+    const Vector3d z(std::sin(beta) * std::cos(q), std::sin(beta) * std::sin(q), std::cos(beta));
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(f.origin_world[3 * size_t(g) + size_t(k)], o[k], 1e-6) << g;
+      EXPECT_NEAR(f.normal_world[3 * size_t(g) + size_t(k)], z[k], 1e-6) << g;
+    }
+  }
+  SweepData bad = s;
+  bad.joint_rad.pop_back();
+  EXPECT_THROW(beamFrames(bad, poses, rig), InvalidInput);
 }

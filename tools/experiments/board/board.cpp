@@ -24,7 +24,10 @@
 // has `calibration_read_from`); RC_BOARD_CALIBRATE_ONLY=1 stops after the calibration;
 // RC_BOARD_PROFILE_DUMP=DIR writes the thermal alignment's profiles (one iteration) for the
 // estimated rig, the exact rig and the exact rig at the pan's true angle to DIR/seed-N-CASE.csv and
-// stops; RC_BOARD_ALIGN_VARIANTS=1 adds alignment variants (diag_var_*).
+// stops; RC_BOARD_ALIGN_VARIANTS=1 adds alignment variants (diag_var_*); RC_BOARD_QUICK=1 fuses only
+// the headline, the exact rig and the alignment's and ambiguity rule's variants and writes those keys;
+// RC_BOARD_NO_CALIBRATION=1 skips the calibration (the "estimated" rig is then the nominal one: for
+// the exact rig's diagnostics only).
 #include "sim_calibration.hpp"
 #include "board_echoes.hpp"
 #include "sim_capture.hpp"
@@ -559,7 +562,7 @@ struct Fused {
 
 Fused fuseSweep(const ex::Capture& cap, const ex::SimRig& rig, const fu::SweepData& sweep, int64_t stamp_correction_us,
                 bool motion_compensation, int thermal_alignment = -1, double ambiguity_sigma_px = -1,
-                bool true_pan = false, const fu::ThermalAlignmentConfig* align_cfg = nullptr) {
+                bool true_pan = false, const fu::ThermalAlignmentConfig* align_cfg = nullptr, double pan_counts = -1) {
   fu::LaserRig lr;
   lr.chain = rig.chain;
   lr.T_robot_head = rig.T_robot_head;
@@ -572,6 +575,9 @@ Fused fuseSweep(const ex::Capture& cap, const ex::SimRig& rig, const fu::SweepDa
   if (align_cfg) cfg.thermal_alignment = *align_cfg;
   if (thermal_alignment >= 0) cfg.thermal_alignment.enabled = thermal_alignment == 1;
   if (ambiguity_sigma_px >= 0) cfg.thermal_ambiguity_sigma_px = ambiguity_sigma_px;
+  // The ambiguity rule's pan share (counts of the pan encoder, whose count is the rig's nominal one).
+  if (pan_counts >= 0) cfg.thermal_ambiguity_pan_counts = pan_counts;
+  cfg.thermal_pan_resolution_rad = rig.pan_resolution_rad;
   cfg.assembly.T_robot_rgb = rig.T_robot_rgb;
   cfg.assembly.thermal_mount.T_robot_pan = rig.T_robot_pan;
   cfg.assembly.thermal_mount.T_pan_camera = rig.T_pan_thermal;
@@ -649,6 +655,7 @@ void setScore(rc::io::Json& j, const std::string& p, const Score& s, const Regis
                                      .set("outline", al.outline)
                                      .set("spot_radius_px", al.spot_radius_px)
                                      .set("edge_bias_px", al.edge_bias_px)
+                                     .set("beam_offset_mrad", rc::io::Json::array({al.beam_offset_rad.x() * 1e3, al.beam_offset_rad.y() * 1e3}))
                                      .set("rotation_mrad", rc::io::Json::array({al.rotation_rad.x() * 1e3, al.rotation_rad.y() * 1e3,
                                                                                al.rotation_rad.z() * 1e3}))
                                      .set("edge_points", al.edge_points)
@@ -696,9 +703,15 @@ int main(int argc, char** argv) {
     ex::SimCalibration calib_loaded;
     const bool from_cache = cache_dir && calcfg.pan_capture_dir.empty() && cache::load(cache_file, calib_loaded);
     if (from_cache) std::cerr << "board: the calibration read from " << cache_file << "\n";
-    const ex::SimCalibration calib =
-        from_cache ? calib_loaded : ex::calibrateSimulatedRig(nominal, *cc.rig_truth, seed, calcfg);
-    if (cache_dir && !from_cache) cache::save(cache_file, calib);
+    // RC_BOARD_NO_CALIBRATION=1 (tuning the exact rig's diagnostics only, with RC_BOARD_QUICK): no
+    // calibration; the "estimated" rig is the drawing (the nominal rig), its keys are not the experiment's.
+    const bool no_calibration = std::getenv("RC_BOARD_NO_CALIBRATION") != nullptr;
+    ex::SimCalibration nominal_calib;
+    nominal_calib.rig = nominal;
+    const ex::SimCalibration calib = no_calibration ? nominal_calib
+                                     : from_cache   ? calib_loaded
+                                                    : ex::calibrateSimulatedRig(nominal, *cc.rig_truth, seed, calcfg);
+    if (cache_dir && !from_cache && !no_calibration) cache::save(cache_file, calib);
     if (std::getenv("RC_BOARD_CALIBRATE_ONLY")) return 0;
     const ex::SimRig& truth = cc.rig_truth->rig;
     if (!calcfg.pan_capture_dir.empty()) {
@@ -742,8 +755,8 @@ int main(int argc, char** argv) {
       rc::io::Json why;  // breakdown()
     };
     auto run = [&](const ex::SimRig& rig, int64_t correction_us, bool mc, int align = -1, double ambiguity = -1,
-                   bool true_pan = false, const fu::ThermalAlignmentConfig* acfg = nullptr) {
-      const Fused f = fuseSweep(cap, rig, sweep, correction_us, mc, align, ambiguity, true_pan, acfg);
+                   bool true_pan = false, const fu::ThermalAlignmentConfig* acfg = nullptr, double pan_counts = -1) {
+      const Fused f = fuseSweep(cap, rig, sweep, correction_us, mc, align, ambiguity, true_pan, acfg, pan_counts);
       Run r;
       r.s = score(f.cloud, scored, board);
       // The registration diagnostic: where the pipeline's point falls in the image (its camera
@@ -780,6 +793,62 @@ int main(int argc, char** argv) {
     std::cerr << "board: fusing\n";
     const Run head = run(calib.rig, 0, true);
     const Run exact = run(truth, offset_us, true);
+    // The alignment with the outline's offset in the beam's frame (ThermalAlignmentConfig::
+    // fit_beam_offset; off as shipped): estimated rig, exact rig, exact rig at the pan's true angle
+    // (nothing to correct), each also with the ambiguity rule at 0.15 px.
+    fu::ThermalAlignmentConfig beam_cfg;
+    beam_cfg.fit_beam_offset = true;
+    std::vector<std::pair<std::string, Run>> beam_runs;
+    const char* quick = std::getenv("RC_BOARD_QUICK");
+    const bool quick2 = quick && std::string(quick) == "2";
+    for (const double sg : {-1.0, 0.15}) {
+      if (quick2) break;
+      const std::string suffix = sg > 0 ? "ambiguity_0.15px_" : "";
+      beam_runs.emplace_back("diag_beam_offset_" + suffix, run(calib.rig, 0, true, 1, sg, false, &beam_cfg));
+      beam_runs.emplace_back("diag_beam_offset_exact_" + suffix, run(truth, offset_us, true, 1, sg, false, &beam_cfg));
+      beam_runs.emplace_back("diag_beam_offset_exact_true_pan_" + suffix, run(truth, offset_us, true, 1, sg, true, &beam_cfg));
+    }
+    if (std::getenv("RC_BOARD_QUICK")) {  // tuning only (seeds 101-110): the runs above and the exact rig's
+      std::vector<std::pair<std::string, Run>> q;
+      // RC_BOARD_QUICK=2: the ambiguity rule's sigma on the exact and the estimated rig only.
+      for (const double sg : {0.10, 0.15, 0.20}) {
+        if (!quick2) break;
+        char name[64];
+        std::snprintf(name, sizeof name, "diag_exact_ambiguity_%.2fpx_", sg);
+        q.emplace_back(name, run(truth, offset_us, true, 0, sg, false));
+        std::snprintf(name, sizeof name, "diag_ambiguity_%.2fpx_", sg);
+        if (!no_calibration) q.emplace_back(name, run(calib.rig, 0, true, 0, sg, false));
+      }
+      if (quick2) q.emplace_back("diag_exact_true_pan_ambiguity_0.15px_", run(truth, offset_us, true, 0, 0.15, true));
+      // The rule with the pan encoder's share (counts) along each sample's pan motion.
+      for (const auto& [sg, counts] : std::vector<std::pair<double, double>>{{0.10, 1}, {0.12, 1}, {0.08, 1.5}, {0.10, 1.5}, {0.0, 2}}) {
+        if (!quick2) break;
+        char name[96];
+        std::snprintf(name, sizeof name, "diag_exact_ambiguity_%.2fpx_pan_%.1fcounts_", sg, counts);
+        q.emplace_back(name, run(truth, offset_us, true, 0, sg, false, nullptr, counts));
+        std::snprintf(name, sizeof name, "diag_ambiguity_%.2fpx_pan_%.1fcounts_", sg, counts);
+        if (!no_calibration) q.emplace_back(name, run(calib.rig, 0, true, 0, sg, false, nullptr, counts));
+      }
+      for (int k = 0; k < 1 && !quick2; ++k) {
+      q.emplace_back("diag_exact_true_pan_", run(truth, offset_us, true, 0, -1, true));
+      q.emplace_back("diag_exact_true_pan_ambiguity_0.15px_", run(truth, offset_us, true, 0, 0.15, true));
+      q.emplace_back("diag_exact_ambiguity_0.15px_", run(truth, offset_us, true, 0, 0.15, false));
+      q.emplace_back("diag_exact_calibration_thermal_alignment_", run(truth, offset_us, true, 1));
+      q.emplace_back("diag_exact_true_pan_thermal_alignment_", run(truth, offset_us, true, 1, -1, true));
+      q.emplace_back("diag_thermal_alignment_", run(calib.rig, 0, true, 1));
+      q.emplace_back("diag_ambiguity_0.15px_thermal_alignment_", run(calib.rig, 0, true, 1, 0.15));
+      }
+      rc::io::Json js = rc::io::Json::object();
+      setScore(js, "", head.s, head.reg, head.cloud.hot_threshold_c, head.cloud.thermal_alignment);
+      setScore(js, "diag_exact_calibration_", exact.s, exact.reg, exact.cloud.hot_threshold_c, exact.cloud.thermal_alignment);
+      for (const auto& [name, r] : beam_runs) setScore(js, name, r.s, r.reg, r.cloud.hot_threshold_c, r.cloud.thermal_alignment);
+      for (const auto& [name, r] : q) setScore(js, name, r.s, r.reg, r.cloud.hot_threshold_c, r.cloud.thermal_alignment);
+      js.set("seed", seed).set("quick", true).set("calibration_skipped_nominal_rig", no_calibration);
+      if (from_cache) js.set("calibration_read_from", cache_file);
+      if (!out_path.empty()) rc::io::writeJsonFile(out_path, js);
+      std::cout << js.dump() << "\n";
+      return 0;
+    }
     const Run no_offset = run(calib.rig, offset_us, true);
     const Run no_mc = run(calib.rig, 0, false);
     // With the per-sweep thermal alignment (rc/fusion/thermal_alignment.hpp; off as shipped): what
@@ -850,10 +919,12 @@ int main(int argc, char** argv) {
     ex::setEchoKeys(js, echoes, fu::StreamFusionConfig{}.fusion.echo_mixed_rule);
     setScore(js, "diag_exact_calibration_", exact.s, exact.reg, exact.cloud.hot_threshold_c, exact.cloud.thermal_alignment);
     for (const auto& [name, r] : diag_runs) setScore(js, name, r.s, r.reg, r.cloud.hot_threshold_c, r.cloud.thermal_alignment);
+    for (const auto& [name, r] : beam_runs) setScore(js, name, r.s, r.reg, r.cloud.hot_threshold_c, r.cloud.thermal_alignment);
     {
       rc::io::Json why = rc::io::Json::object();
       why.set("shipped", head.why).set("diag_exact_calibration_", exact.why);
       for (const auto& [name, r] : diag_runs) why.set(name, r.why);
+      for (const auto& [name, r] : beam_runs) why.set(name, r.why);
       js.set("diag_wrong_breakdown", why);
     }
     setScore(js, "diag_no_clock_offset_", no_offset.s, no_offset.reg, no_offset.cloud.hot_threshold_c, no_offset.cloud.thermal_alignment);

@@ -345,6 +345,9 @@ struct ThermalAlignment {
   // outline_from_intensity): the fitted radius of the laser's spot in the image and the constant
   // offset of the image edge from the laser's outline (px); dilation_px is then NaN.
   double spot_radius_px = NAN, edge_bias_px = NAN;
+  // With ThermalAlignmentConfig::fit_beam_offset: the laser outline's fitted offset in the beam's
+  // frame (rad: along the scan plane's in-plane normal t and its normal z); NaN otherwise.
+  Eigen::Vector2d beam_offset_rad{NAN, NAN};
   std::string outline = "grid";  // how the laser outline was placed: "grid" (half a step) or "intensity"
   int edge_points = 0;          // laser edge points found
   int profiles = 0;             // profiles used in the last fit

@@ -39,6 +39,12 @@ struct StreamFusionConfig {
   // The time blend's ambiguity rule (thermal_time_blend.hpp, TimeBlendConfig::ambiguity_sigma_px):
   // px of registration uncertainty within which a sample's class is not trusted. 0 = off.
   double thermal_ambiguity_sigma_px = 0.0;
+  // The pan table's share (TimeBlendConfig::ambiguity_pan_sigma_rad), in counts of the pan
+  // encoder: the rule takes thermal_ambiguity_pan_counts * thermal_pan_resolution_rad / sqrt(12)
+  // along the image direction a pan turn moves each sample (a reading of one count leaves the
+  // true angle uniform within it), about the mount's pan axis (assembly.thermal_mount). 0 = off.
+  double thermal_ambiguity_pan_counts = 0.0;
+  double thermal_pan_resolution_rad = 2 * 3.14159265358979323846 / 4096;  // the pan encoder's count (rad)
   // The frames a sweep is assembled with: false = within fusion.image_time_margin_s (0.5 s) of
   // it; true = within chunk.thermal_fallback_margin_s (2.5 s) where chunked fusion runs the
   // thermal fallback, so that the fallback reaches as far past a sweep's end as inside it (a sweep

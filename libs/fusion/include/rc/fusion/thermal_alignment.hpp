@@ -106,8 +106,30 @@ struct ThermalAlignmentConfig {
   // by its speed error times the time to the frame, cancels (the nearest frame alone carries up
   // to half a frame interval of it: ~0.2 px on the board experiment's climb).
   bool blend_frames = true;
+  // Also fit the laser outline's offset in the beam's own frame (grid outline only; needs the
+  // beams' frames, BeamFrames): a spot that is not symmetric about its beam's axis (the simulated
+  // laser's 7 sub-rays of a Vogel spiral reach +0.93 and -0.59 of the cone's radius along the scan
+  // plane's normal) dilates an outline more on the side it leans to. The odd part of that dilation
+  // is, to first order, the whole spot displaced from the beam's axis by a small angle c = (c_t,
+  // c_z) (rad; t = z x beam, the scan plane's in-plane normal, z the scan plane's normal): the
+  // laser's outline then lies r c beside the true one, which the fit takes as n . (g_t c_t + g_z
+  // c_z), g the image displacement of a unit turn of the beam across t and z (px per rad). The
+  // tensor M keeps the even part. c is fixed in the laser's frame and the camera's turn in the
+  // image's, so the two separate only where the beams' frames turn in the image over the sweep (a
+  // rotating table's two passes over an object, half a turn apart); otherwise the normal equations
+  // are singular and the fit is refused (unconstrained).
+  bool fit_beam_offset = false;
   void validate() const;          // throws InvalidInput naming the field
 };
+
+// Per element of a sweep's grid (lines * beams, line-major), the laser's frame at that beam in the
+// world (odometry) frame: its origin and the scan plane's normal (the laser's z), 3 floats each.
+struct BeamFrames {
+  std::vector<float> origin_world, normal_world;
+};
+// From the laser's rig and the poses at each beam's stamp (line stamp + beam * beam_time_s);
+// elements without a pose are NaN. Throws InvalidInput for a grid that does not match its joints.
+BeamFrames beamFrames(const SweepData& sweep, const PoseBuffer& poses, const LaserRig& rig);
 
 // struct ThermalAlignment (the estimate and the decision): fusion.hpp, FusedCloud::thermal_alignment.
 
@@ -115,9 +137,11 @@ struct ThermalAlignmentConfig {
 // The estimate (nothing is changed). cloud: fused from `sweep` (grid_index into it) with the
 // thermal frames `thermal` and `poses` (xyz_world at each beam's pose). Throws InvalidInput on a
 // bad config or an inconsistent cloud; data that do not constrain the fit give a refused status.
+// beams: the beams' frames (BeamFrames), needed by fit_beam_offset (without them that fit is not
+// made and `beam_offset_rad` stays NaN).
 ThermalAlignment alignThermalToDepthEdges(const FusedCloud& cloud, const SweepData& sweep, const PoseBuffer& poses,
                                           const std::vector<const ThermalImage*>& thermal,
-                                          const ThermalAlignmentConfig& cfg);
+                                          const ThermalAlignmentConfig& cfg, const BeamFrames* beams = nullptr);
 
 // The signed distance x (in radii) from a disc's centre to a chord that leaves the fraction f of
 // the disc's area on the centre's side when x > 0 (f = 1 - (acos x - x sqrt(1 - x^2)) / pi):

@@ -38,6 +38,14 @@ struct TimeBlendConfig {
   // registration error of ambiguity_sigma_px would flip: FlagThermalEdge, no temperature (counted
   // in `ambiguous`). 0 = off. Only with a finite hot threshold.
   double ambiguity_sigma_px = 0.0;
+  // The pan table's share of that uncertainty, along the image direction a turn of the pan moves
+  // the sample (rad; 0 = none): the rule's variance is then ambiguity_sigma_px^2 |grad T|^2 +
+  // ambiguity_pan_sigma_rad^2 (grad T . g)^2, g the sample's image motion per radian of pan
+  // (px/rad, a turn of the camera about pan_axis_camera), i.e. the sample is ambiguous where
+  // |T - threshold| < sqrt of that. For a pan encoder read to one count, whose true angle lies
+  // anywhere within the count: count / sqrt(12) (StreamFusionConfig::thermal_ambiguity_pan_counts).
+  double ambiguity_pan_sigma_rad = 0.0;
+  Eigen::Vector3d pan_axis_camera = Eigen::Vector3d::UnitY();  // the pan axis in the camera's optical frame (unit)
   void validate() const;         // throws InvalidInput
 };
 
