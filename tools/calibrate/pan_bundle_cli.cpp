@@ -34,7 +34,8 @@ const char* kPanBundleUsage =
     "       rc-calibrate pan-bundle --capture DIR --rig RIG.conf --out NEW_RIG.conf [--camera THERMAL.yml]\n"
     "                               [--corner-sigma PX] [--plane-sigma M] [--prior TILT_RAD SHIFT_M]\n"
     "                               [--outline-sigma M RAD] [--no-outlines] [--bundle-points N]\n"
-    "                               [--max-sigma M RAD] [--no-axis] [--corners model|subpix]\n";
+    "                               [--max-sigma M RAD] [--no-axis] [--corners model|subpix]\n"
+    "                               [--pan-reading-sigma RAD]\n";
 
 namespace {
 
@@ -72,6 +73,9 @@ const char* kHelp =
     "  --max-sigma M RAD   refuse when the camera's 1 sigma in the laser frame exceeds these at any pan\n"
     "                      angle over -70..70 deg (default 0.005 m, 0.003 rad)\n"
     "  --no-axis           the joint fit only: the drawn pan base kept, Rig.Thermal.PanFromCamera written\n"
+    "  --pan-reading-sigma RAD  each view's pan reading's own error, one per view, marginalised\n"
+    "                      (default: the rig's Rig.Thermal pan resolution / sqrt(12), the encoder's\n"
+    "                      quantisation; 0: the readings taken as exact)\n"
     "  --corners MODE      the corners' sub-pixel step: model (default: cornerSubPix, then the blurred\n"
     "                      X-corner model fit, as the calibration in the loop) or subpix (cornerSubPix only)\n"
     "Exit status: 0 written; 2 bad input (one line, nothing written); 3 refused: fewer than 3 usable\n"
@@ -114,6 +118,7 @@ int run(int argc, char** argv) {
   cal::PanBundleOptions opt;
   cal::DetectOptions detect;
   detect.corner_model = true;  // as SimCalibrationConfig::thermal_corner_model
+  double reading_sigma = -1;   // --pan-reading-sigma; < 0: from the rig file's pan resolution
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -149,6 +154,10 @@ int run(int argc, char** argv) {
       opt.max_sigma_m = number(a, value());
       opt.max_sigma_rad = number(a, value());
     } else if (a == "--no-axis") opt.axis = false;
+    else if (a == "--pan-reading-sigma") {
+      reading_sigma = number(a, value());
+      if (reading_sigma < 0) throw InputError("--pan-reading-sigma needs a number >= 0");
+    }
     else if (!a.empty() && a[0] != '-') throw InputError("unexpected argument '" + a + "'");
     else throw InputError("unknown option '" + a + "' (rc-calibrate pan-bundle --help)");
   }
@@ -171,6 +180,8 @@ int run(int argc, char** argv) {
   } catch (const rc::geometry::RigError& e) {
     throw InputError(e.what());
   }
+  // As SimCalibrationConfig::pan_reading_error: one count of the pan encoder / sqrt(12).
+  opt.pan_reading_sigma_rad = reading_sigma >= 0 ? reading_sigma : th.pan_resolution_rad / std::sqrt(12.0);
   const Isometry3d T_body_optical = th.camera.T_body_optical();
   const Isometry3d T_head_base0 = rig.T_robot_head.inverse() * th.T_robot_pan;
   const Isometry3d nominal_T_pan_camera = th.camera.T_robot_body * T_body_optical;

@@ -208,6 +208,8 @@ void PanAxisOptions::validate() const {
     throw CalibrationError(K::InvalidInput, "PanAxisOptions.outline_sigma_rad must be finite and > 0");
   if (!T_object_outline.matrix().allFinite())
     throw CalibrationError(K::InvalidInput, "PanAxisOptions.T_object_outline must be finite");
+  if (!(pan_reading_sigma_rad >= 0) || !std::isfinite(pan_reading_sigma_rad))
+    throw CalibrationError(K::InvalidInput, "PanAxisOptions.pan_reading_sigma_rad must be finite and >= 0");
   for (size_t i = 0; i < outlines.size(); ++i) {
     const auto& o = outlines[i];
     if (!o.valid) continue;
@@ -321,57 +323,133 @@ PanJointResult refinePanAxisJoint(const rc::geometry::CameraModel& camera, const
   auto boardOf = [&](const Eigen::VectorXd& x, int p) { return Isometry3d(board0[size_t(p)] * expP(Vec6(x.segment<6>(10 + 6 * p)))); };
   int n_px = 0;
   for (const auto& V : views) n_px += 2 * int(V.pixels.size());
-  auto fill = [&](const Eigen::VectorXd& x, Eigen::VectorXd& r) {
-    r.resize(m);
-    Isometry3d Tlb, Tpc;
-    unpack(x, Tlb, Tpc);
+  // The residuals' layout: every view's corners (in views' order), every placement's laser
+  // points, every valid outline's three, the priors. Offsets per block, so that a change of one
+  // board's pose recomputes only its placement's residuals (the Jacobian's columns of the boards,
+  // 6 per placement, are most of the work).
+  std::vector<int> view_off(views.size()), plane_off(static_cast<size_t>(np)), outline_off(static_cast<size_t>(np), -1);
+  std::vector<std::vector<int>> views_of(static_cast<size_t>(np));
+  {
     int k = 0;
     for (size_t v = 0; v < views.size(); ++v) {
-      const auto& V = views[v];
-      const Isometry3d T_cam_obj = laserCamera(Tlb, Tpc, V.pan_rad).inverse() * boardOf(x, V.placement) * F[v];
-      for (size_t i = 0; i < V.pixels.size(); ++i) {
-        const auto px = camera.project(T_cam_obj * V.object_points[i]);
-        r(k++) = px ? (px->x() - V.pixels[i].x()) / opt.corner_sigma_px : 1e6;
-        r(k++) = px ? (px->y() - V.pixels[i].y()) / opt.corner_sigma_px : 1e6;
-      }
+      view_off[v] = k;
+      k += 2 * int(views[v].pixels.size());
+      views_of[size_t(views[v].placement)].push_back(int(v));
     }
     for (int p = 0; p < np; ++p) {
-      const Isometry3d Tb = boardOf(x, p);
-      const Eigen::Vector3d nrm = Tb.linear().col(2);
-      const double d = nrm.dot(Tb.translation());
-      for (const auto& q : laser_points[size_t(p)]) {
-        const double orth = nrm.dot(q) - d;
-        // JointOptions::range_residuals: the range error along the laser's ray (from the laser
-        // frame's origin), as refineExtrinsicsJoint: orthogonal distances tilt each board towards
-        // the rays at oblique incidence (docs/calibration.md).
-        double c = 1;
-        if (opt.range_residuals && q.norm() > 0) {
-          c = nrm.dot(q) / q.norm();
-          if (std::abs(c) < 0.1) c = c < 0 ? -0.1 : 0.1;
-        }
-        r(k++) = orth / c / opt.plane_sigma_m;
+      plane_off[size_t(p)] = k;
+      k += int(laser_points[size_t(p)].size());
+    }
+    for (int p = 0; p < int(popt.outlines.size()); ++p)
+      if (popt.outlines[size_t(p)].valid) outline_off[size_t(p)] = k, k += 3;
+  }
+  auto viewResiduals = [&](const Eigen::VectorXd& x, const Isometry3d& Tlb, const Isometry3d& Tpc, size_t v, Eigen::VectorXd& r) {
+    const auto& V = views[v];
+    const Isometry3d T_board_obj = boardOf(x, V.placement) * F[v];
+    const Isometry3d T_cam_obj = laserCamera(Tlb, Tpc, V.pan_rad).inverse() * T_board_obj;
+    const int k0 = view_off[v];
+    int k = k0;
+    for (size_t i = 0; i < V.pixels.size(); ++i) {
+      const auto px = camera.project(T_cam_obj * V.object_points[i]);
+      r(k++) = px ? (px->x() - V.pixels[i].x()) / opt.corner_sigma_px : 1e6;
+      r(k++) = px ? (px->y() - V.pixels[i].y()) / opt.corner_sigma_px : 1e6;
+    }
+    if (popt.pan_reading_sigma_rad > 0) {
+      // The reading's own error e (one per view, shared by its corners; prior N(0, s^2)),
+      // marginalised: the corners' covariance is sc^2 I + s^2 j j^T, j their image motion per
+      // radian of pan; the residuals are whitened by its inverse square root,
+      // (I - (1 - 1/sqrt(1 + s^2 |j|^2 / sc^2)) jh jh^T) / sc (r above is already / sc).
+      const double h = 1e-5;
+      const Isometry3d Tp = laserCamera(Tlb, Tpc, V.pan_rad + h).inverse() * T_board_obj;
+      const Isometry3d Tm = laserCamera(Tlb, Tpc, V.pan_rad - h).inverse() * T_board_obj;
+      Eigen::VectorXd j(2 * V.pixels.size());
+      for (size_t i = 0; i < V.pixels.size(); ++i) {
+        const auto pp = camera.project(Tp * V.object_points[i]), pm = camera.project(Tm * V.object_points[i]);
+        const Eigen::Vector2d d = (pp && pm) ? Eigen::Vector2d((*pp - *pm) / (2 * h)) : Eigen::Vector2d::Zero();
+        j(2 * long(i)) = d.x(), j(2 * long(i) + 1) = d.y();
+      }
+      const double jn = j.norm();
+      if (jn > 0) {
+        const Eigen::VectorXd jh = j / jn;
+        const double kappa = std::pow(popt.pan_reading_sigma_rad * jn / opt.corner_sigma_px, 2);
+        auto seg = r.segment(k0, k - k0);
+        seg -= (1 - 1 / std::sqrt(1 + kappa)) * jh.dot(seg) * jh;
       }
     }
-    // The laser's outlines: the board's centre in the outline's plane, and its width direction
+  };
+  auto placementResiduals = [&](const Eigen::VectorXd& x, int p, Eigen::VectorXd& r) {
+    const Isometry3d Tb = boardOf(x, p);
+    const Eigen::Vector3d nrm = Tb.linear().col(2);
+    const double d = nrm.dot(Tb.translation());
+    int k = plane_off[size_t(p)];
+    for (const auto& q : laser_points[size_t(p)]) {
+      const double orth = nrm.dot(q) - d;
+      // JointOptions::range_residuals: the range error along the laser's ray (from the laser
+      // frame's origin), as refineExtrinsicsJoint: orthogonal distances tilt each board towards
+      // the rays at oblique incidence (docs/calibration.md).
+      double c = 1;
+      if (opt.range_residuals && q.norm() > 0) {
+        c = nrm.dot(q) / q.norm();
+        if (std::abs(c) < 0.1) c = c < 0 ? -0.1 : 0.1;
+      }
+      r(k++) = orth / c / opt.plane_sigma_m;
+    }
+    // The laser's outline: the board's centre in the outline's plane, and its width direction
     // about the outline's normal (modulo pi: the rectangle is symmetric).
-    for (int p = 0; p < int(popt.outlines.size()); ++p) {
+    if (outline_off[size_t(p)] >= 0) {
+      k = outline_off[size_t(p)];
       const auto& o = popt.outlines[size_t(p)];
-      if (!o.valid) continue;
-      const Isometry3d Tb = boardOf(x, p) * popt.T_object_outline;
+      const Isometry3d To = Tb * popt.T_object_outline;
       const Eigen::Vector3d ey = o.normal_laser.cross(o.axis_laser);
-      const Eigen::Vector3d dc = Tb.translation() - o.centre_laser;
+      const Eigen::Vector3d dc = To.translation() - o.centre_laser;
       r(k++) = dc.dot(o.axis_laser) / popt.outline_sigma_m;
       r(k++) = dc.dot(ey) / popt.outline_sigma_m;
-      const Eigen::Vector3d bx = Tb.linear().col(0);
+      const Eigen::Vector3d bx = To.linear().col(0);
       double ang = std::atan2(bx.dot(ey), bx.dot(o.axis_laser));
       if (ang > M_PI / 2) ang -= M_PI;
       if (ang < -M_PI / 2) ang += M_PI;
       r(k++) = ang / popt.outline_sigma_rad;
     }
+  };
+  auto fullResiduals = [&](const Eigen::VectorXd& x, Eigen::VectorXd& r) {
+    r.resize(m);
+    Isometry3d Tlb, Tpc;
+    unpack(x, Tlb, Tpc);
+    for (size_t v = 0; v < views.size(); ++v) viewResiduals(x, Tlb, Tpc, v, r);
+    for (int p = 0; p < np; ++p) placementResiduals(x, p, r);
+    int k = m - n_prior;
     if (popt.prior_tilt_sigma_rad > 0)
       for (int i = 0; i < 2; ++i) r(k++) = x[i] / popt.prior_tilt_sigma_rad;
     if (popt.prior_shift_sigma_m > 0)
       for (int i = 2; i < 4; ++i) r(k++) = x[i] / popt.prior_shift_sigma_m;
+  };
+  // The last point evaluated in full that was not a one-parameter step from the one before (the
+  // Jacobian's base point): a step in one board's pose from it recomputes that placement alone.
+  Eigen::VectorXd x_cache, r_cache;
+  auto fill = [&](const Eigen::VectorXd& x, Eigen::VectorXd& r) {
+    if (x_cache.size() == x.size()) {
+      int changed = 0, last = -1;
+      for (int j = 0; j < n; ++j)
+        if (x[j] != x_cache[j]) ++changed, last = j;
+      if (changed == 0) {
+        r = r_cache;
+        return;
+      }
+      if (changed == 1 && last >= 10) {
+        const int p = (last - 10) / 6;
+        r = r_cache;
+        Isometry3d Tlb, Tpc;
+        unpack(x, Tlb, Tpc);
+        for (int v : views_of[size_t(p)]) viewResiduals(x, Tlb, Tpc, size_t(v), r);
+        placementResiduals(x, p, r);
+        return;
+      }
+      fullResiduals(x, r);
+      if (changed > 1) x_cache = x, r_cache = r;
+      return;
+    }
+    fullResiduals(x, r);
+    x_cache = x, r_cache = r;
   };
   const Eigen::VectorXd step = Eigen::VectorXd::Constant(n, 1e-6);
   const auto lm = detail::levenbergMarquardt(fill, Eigen::VectorXd::Zero(n), step, opt.huber, opt.max_iterations);
@@ -390,6 +468,34 @@ PanJointResult refinePanAxisJoint(const rc::geometry::CameraModel& camera, const
   const int n_plane = m - n_prior - n_outline - n_px;
   for (int i = n_px; i < n_px + n_plane; ++i) spl += std::pow(r(i) * opt.plane_sigma_m, 2);
   out.rms_px = std::sqrt(spx / std::max(1, n_px / 2));
+  if (popt.pan_reading_sigma_rad > 0) {
+    // Each view's reading error, its posterior mean e = -s^2 j^T d / (sc^2 + s^2 |j|^2) from its raw
+    // corner residuals d (predicted - detected, px); rms_px: the corners' residual with it applied.
+    Isometry3d Tlb, Tpc;
+    unpack(lm.x, Tlb, Tpc);
+    const double s2 = std::pow(popt.pan_reading_sigma_rad, 2), c2 = std::pow(opt.corner_sigma_px, 2);
+    double sc = 0;
+    for (size_t v = 0; v < views.size(); ++v) {
+      const auto& V = views[v];
+      const Isometry3d T_board_obj = boardOf(lm.x, V.placement) * F[v];
+      auto res = [&](double dq) {
+        const Isometry3d T = laserCamera(Tlb, Tpc, V.pan_rad + dq).inverse() * T_board_obj;
+        Eigen::VectorXd d(2 * V.pixels.size());
+        for (size_t i = 0; i < V.pixels.size(); ++i) {
+          const auto px = camera.project(T * V.object_points[i]);
+          const Eigen::Vector2d e = px ? Eigen::Vector2d(*px - V.pixels[i]) : Eigen::Vector2d::Zero();
+          d(2 * long(i)) = e.x(), d(2 * long(i) + 1) = e.y();
+        }
+        return d;
+      };
+      const double h = 1e-5;
+      const Eigen::VectorXd d = res(0), j = (res(h) - res(-h)) / (2 * h);
+      const double e = -s2 * j.dot(d) / (c2 + s2 * j.squaredNorm());
+      out.pan_error_rad.push_back(e);
+      sc += (d + j * e).squaredNorm();
+    }
+    out.rms_px = std::sqrt(sc / std::max(1, n_px / 2));
+  }
   out.rms_plane_m = std::sqrt(spl / std::max(1, n_plane));
   {
     double so = 0, sa = 0;

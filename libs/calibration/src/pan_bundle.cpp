@@ -24,6 +24,7 @@ void PanBundleOptions::validate() const {
   if (!(prior_shift_sigma_m >= 0)) bad("prior_shift_sigma_m must be >= 0");
   if (!(outline_sigma_m > 0) || !(outline_sigma_rad > 0)) bad("outline_sigma_* must be > 0");
   if (bundle_points < 0) bad("bundle_points must be >= 0");
+  if (!(pan_reading_sigma_rad >= 0) || !std::isfinite(pan_reading_sigma_rad)) bad("pan_reading_sigma_rad must be finite and >= 0");
   if (view_points < 1) bad("view_points must be >= 1");
   if (!(inset_m >= 0) || !(max_off_m > 0)) bad("inset_m must be >= 0 and max_off_m > 0");
   if (!(max_sigma_m > 0) || !(max_sigma_rad > 0)) bad("max_sigma_* must be > 0");
@@ -140,6 +141,7 @@ PanBundleResult calibratePanBundle(const rc::geometry::CameraModel& camera, cons
   pao.prior_tilt_sigma_rad = opt.prior_tilt_sigma_rad;
   pao.prior_shift_sigma_m = opt.prior_shift_sigma_m;
   pao.sigma_pan_rad = opt.sigma_pan_rad;
+  pao.pan_reading_sigma_rad = opt.pan_reading_sigma_rad;
   if (opt.outlines) {
     // The laser's rectangle's centre and direction (its size is the conical beam's, not the
     // board's): the corner grid is centred on the board, x along its width.

@@ -39,11 +39,14 @@ struct Synthetic {
   std::vector<cal::PanJointView> views;
   std::vector<std::vector<Vector3d>> laser;
   std::vector<Isometry3d> boards;  // per placement: the true board (object frame) in the laser frame
+  std::vector<double> pan_error;   // per view: true pan angle minus its reading (pan_step_rad > 0)
 };
 
 // ray_noise_m > 0: the laser's noise along its rays (from the laser frame's origin), as a real
-// range finder's, instead of 5 mm along the board's normal.
-Synthetic make(std::uint64_t seed, double ray_noise_m = 0) {
+// range finder's, instead of 5 mm along the board's normal. pan_step_rad > 0: the pan table stops
+// anywhere within 1 deg of each planned angle and its encoder reads the nearest count of that step
+// (the views carry the readings, their pixels the true angles).
+Synthetic make(std::uint64_t seed, double ray_noise_m = 0, double pan_step_rad = 0) {
   Synthetic s;
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n01(0, 1);
@@ -77,11 +80,16 @@ Synthetic make(std::uint64_t seed, double ray_noise_m = 0) {
     const Isometry3d T_laser_board = cam_a * T_cam_board;
     s.boards.push_back(T_laser_board);
     for (int k = -2; k <= 2; ++k) {
-      const double q = (a + 4 * k) * kDeg;
+      double q = (a + 4 * k) * kDeg, reading = q;
+      if (pan_step_rad > 0) {
+        q += std::uniform_real_distribution<double>(-1, 1)(rng) * kDeg;
+        reading = std::round(q / pan_step_rad) * pan_step_rad;
+        s.pan_error.push_back(q - reading);
+      }
       const Isometry3d T_cam_obj = (s.T_laser_base * cal::panCameraPose(s.T_pan_camera, q)).inverse() * T_laser_board;
       cal::PanJointView v;
       v.placement = p;
-      v.pan_rad = q;
+      v.pan_rad = reading;
       // Every other view finds the corners in the other order (the board's 180 deg symmetry).
       const bool flipped = (k + 2) % 2 == 1;
       for (const auto& g : grid) {
@@ -353,6 +361,80 @@ TEST(PanAxis, LaserOutlinesPinTheCameraInTheBoardsPlanes) {
   for (auto& ol : bad.outlines) ol.valid = false;
   const auto none = cal::refinePanAxisJoint(s.cam, s.T_laser_base0, start, s.views, s.laser, bad);
   EXPECT_LT((none.T_pan_camera.matrix() - planes.T_pan_camera.matrix()).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+// The pan encoder's quantisation (4096 counts a turn, 1.53 mrad a count): each view's reading is up
+// to half a count off its true angle, one error per view shared by its 35 corners (0.15 px RMS at
+// f = 343 px, three times the corners' 0.05 px noise). Taken as exact readings, the fit's residuals
+// exceed their sigmas and its reported 1 sigma is optimistic; with the reading's own error as a
+// marginalised nuisance (PanAxisOptions::pan_reading_sigma_rad = step / sqrt(12)) the reduced
+// chi-square is about 1, the reported sigma covers the error, and each view's error comes back.
+TEST(PanAxis, PanReadingErrorPerViewIsMarginalisedAndRecovered) {
+  const double step = 2 * M_PI / 4096;
+  const Synthetic s = make(11, 0.010, step);
+  ASSERT_EQ(s.pan_error.size(), s.views.size());
+  double e_rms = 0;
+  for (double e : s.pan_error) e_rms += e * e;
+  e_rms = std::sqrt(e_rms / double(s.pan_error.size()));
+  cal::PanAxisOptions o;
+  o.joint.corner_sigma_px = 0.05;
+  o.sigma_pan_rad = {70 * kDeg};
+  // Each placement's laser outline, 1 mm and 3 mrad off the truth (as the calibration in the loop).
+  std::mt19937_64 rng(111);
+  std::normal_distribution<double> n01(0, 1);
+  const Vector3d centre(0.1, 0.15, 0);
+  o.T_object_outline.translation() = centre;
+  o.outline_sigma_m = 0.001;
+  o.outline_sigma_rad = 0.003;
+  for (const auto& B : s.boards) {
+    cal::PanBoardOutline ol;
+    ol.valid = true;
+    const Vector3d ex = B.linear().col(0), ey = B.linear().col(1);
+    ol.centre_laser = B * centre + 0.001 * n01(rng) * ex + 0.001 * n01(rng) * ey;
+    const double a = 0.003 * n01(rng);
+    ol.axis_laser = std::cos(a) * ex + std::sin(a) * ey;
+    ol.normal_laser = B.linear().col(2);
+    o.outlines.push_back(ol);
+  }
+  const auto exact = cal::refinePanAxisJoint(s.cam, s.T_laser_base0, s.T_pan_camera, s.views, s.laser, o);
+  o.pan_reading_sigma_rad = step / std::sqrt(12.0);
+  const auto nuis = cal::refinePanAxisJoint(s.cam, s.T_laser_base0, s.T_pan_camera, s.views, s.laser, o);
+  const auto ee = cameraError(s, exact), en = cameraError(s, nuis);
+  ASSERT_EQ(nuis.pan_error_rad.size(), s.views.size());
+  EXPECT_TRUE(exact.pan_error_rad.empty());
+  double d_rms = 0;
+  for (size_t v = 0; v < s.views.size(); ++v) d_rms += std::pow(nuis.pan_error_rad[v] - s.pan_error[v], 2);
+  d_rms = std::sqrt(d_rms / double(s.views.size()));
+  std::printf("pan reading error RMS %.3f mrad, recovered to %.3f mrad; reduced chi2 %.2f -> %.2f; corner RMS %.3f -> %.3f px; "
+              "camera error %.2f mm %.3f deg (1 sigma %.2f mm %.2f mrad) -> %.2f mm %.3f deg (1 sigma %.2f mm %.2f mrad)\n",
+              e_rms * 1e3, d_rms * 1e3, exact.reduced_chi2, nuis.reduced_chi2, exact.rms_px, nuis.rms_px, ee.second * 1e3,
+              ee.first, exact.camera_sigma_m * 1e3, exact.camera_sigma_rad * 1e3, en.second * 1e3, en.first,
+              nuis.camera_sigma_m * 1e3, nuis.camera_sigma_rad * 1e3);
+  // Half a count uniform: RMS step / sqrt(12) = 0.44 mrad.
+  EXPECT_NEAR(e_rms, step / std::sqrt(12.0), 0.1e-3);
+  // The readings taken as exact: the corners' residual is the quantisation's, chi-square well above 1.
+  EXPECT_GT(exact.reduced_chi2, 1.5);
+  EXPECT_GT(exact.rms_px, 0.1);
+  // Marginalised: chi-square about 1 (m ~ 3200: spread 0.03), the corners back at their noise.
+  EXPECT_NEAR(nuis.reduced_chi2, 1.0, 0.15);
+  EXPECT_LT(nuis.rms_px, 0.08);
+  // Each view's error recovered to better than half its size (the camera's and the boards' own
+  // uncertainty about the pan axis is what is left: the mean of a placement's errors trades
+  // against its board's turn about the axis, which only the laser's plane holds).
+  EXPECT_LT(d_rms, 0.5 * e_rms);
+  // The readings taken as exact leave the camera's rotation off by more than the reported 1 sigma
+  // (3.3 mrad against 1.8); marginalised, the error falls (measured 0.189 -> 0.080 deg, 2.50 ->
+  // 0.84 mm; seeds 12-15: 0.29 -> 0.07, 0.20 -> 0.05, 0.12 -> 0.06, 0.27 -> 0.10 deg).
+  EXPECT_GT(ee.first * kDeg, exact.camera_sigma_rad);
+  EXPECT_LT(en.first, 0.6 * ee.first);
+  // The reported sigma covers the error (3 sigma).
+  EXPECT_LT(en.second, 3 * nuis.camera_sigma_m);
+  EXPECT_LT(en.first * kDeg, 3 * nuis.camera_sigma_rad);
+  EXPECT_LT(en.second, 4e-3);
+  EXPECT_LT(en.first, 0.2);
+  // A negative sigma is refused.
+  o.pan_reading_sigma_rad = -1e-3;
+  EXPECT_THROW(cal::refinePanAxisJoint(s.cam, s.T_laser_base0, s.T_pan_camera, s.views, s.laser, o), cal::CalibrationError);
 }
 
 }  // namespace

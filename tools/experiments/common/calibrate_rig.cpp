@@ -7,6 +7,7 @@
 //                     [--diag-true-thermal-lens] (the pan step with the true thermal lens: what its error costs)
 //                     [--thermal-views N] [--pan-bundle-points N] [--pan-prior TILT_RAD SHIFT_M]
 //                     [--pan-outline 0|1] [--pan-outline-sigma M RAD] (the laser outlines in the pan bundle)
+//                     [--pan-reading-error 0|1] (the pan readings' quantisation marginalised per view)
 //                     [--thermal-corners model|subpix] (the thermal corners' sub-pixel step: the X-corner
 //                                            model after cornerSubPix, the default, or cornerSubPix alone)
 //                     [--pan-directions FROM TO STEP] [--pan-leans-per-direction N] (step 4's capture plan,
@@ -59,6 +60,7 @@ int main(int argc, char** argv) {
     int bundle_points = -1;    // --pan-bundle-points N (SimCalibrationConfig::pan_bundle_points)
     int thermal_views = -1;    // --thermal-views N (SimCalibrationConfig::thermal_views)
     int pan_outline = -1;      // --pan-outline 0|1 (SimCalibrationConfig::pan_outline)
+    int pan_reading_error = -1;  // --pan-reading-error 0|1 (SimCalibrationConfig::pan_reading_error)
     int corner_model = -1;
     double dir_from = NAN, dir_to = NAN, dir_step = NAN;  // --pan-directions
     int leans_per_direction = -1;                        // --pan-leans-per-direction     // --thermal-corners model|subpix (SimCalibrationConfig::thermal_corner_model)
@@ -67,9 +69,9 @@ int main(int argc, char** argv) {
     static const char* const kUsage =
         "usage: rc-experiment-rig --root REPO [--rig etc/rigs/rotating.conf] [--seed N] [--no-rgb] [--out FILE.json]\n"
         "         [--diag-exact-chain] [--diag-true-thermal-lens] [--thermal-views N] [--pan-bundle-points N]\n"
-        "         [--pan-prior TILT_RAD SHIFT_M] [--pan-outline 0|1] [--pan-outline-sigma M RAD]\n"
+        "         [--pan-prior TILT_RAD SHIFT_M] [--pan-outline 0|1] [--pan-outline-sigma M RAD] [--pan-reading-error 0|1]\n"
         "         [--thermal-corners model|subpix] [--pan-directions FROM TO STEP] [--pan-leans-per-direction N]\n"
-        "         [--rig-only]\n"
+        "         [--rig-only] | --diag-pan-dump FILE\n"
         "The simulated rig of a seed as assembled and as the project's calibration estimates it, with the\n"
         "estimate's errors against the truth (the header of calibrate_rig.cpp says what each option does).\n";
     rc::cli::Args args(argc, argv, kUsage);
@@ -84,9 +86,16 @@ int main(int argc, char** argv) {
       else if (a == "--diag-exact-chain") exact_chain = true;
       else if (a == "--diag-true-thermal-lens") true_lens = true;
       else if (a == "--rig-only") rig_only = true;
+      else if (a == "--diag-pan-dump") {
+        // Diagnostics: step 4's bundle re-run on a dump (RC_PAN_DIAG_DUMP) with parts of its data
+        // replaced by the truth, each scored at 70 deg (stderr); nothing else runs.
+        rc::experiments::panDiagnosticsFromDump(value());
+        return 0;
+      }
       else if (a == "--pan-bundle-points") bundle_points = std::stoi(value());
       else if (a == "--thermal-views") thermal_views = std::stoi(value());
       else if (a == "--pan-outline") pan_outline = std::stoi(value());
+      else if (a == "--pan-reading-error") pan_reading_error = std::stoi(value());
       else if (a == "--pan-directions") {
         dir_from = std::stod(value());
         dir_to = std::stod(value());
@@ -126,6 +135,7 @@ int main(int argc, char** argv) {
     if (prior_tilt >= 0) cc.pan_prior_tilt_sigma_rad = prior_tilt;
     if (prior_shift >= 0) cc.pan_prior_shift_sigma_m = prior_shift;
     if (pan_outline >= 0) cc.pan_outline = pan_outline != 0;
+    if (pan_reading_error >= 0) cc.pan_reading_error = pan_reading_error != 0;
     if (corner_model >= 0) cc.thermal_corner_model = corner_model != 0;
     if (dir_step > 0) {
       cc.pan_directions_deg.clear();
@@ -138,7 +148,7 @@ int main(int argc, char** argv) {
     const auto e = ex::calibrationErrors(est.rig, truth.rig);
     const auto e0 = ex::calibrationErrors(nominal, truth.rig);
     rc::io::Json j = rc::io::Json::object();
-    j.set("seed", seed).set("rig_file", rig_file).set("diag_exact_chain", exact_chain)
+    j.set("seed", seed).set("rig_file", rig_file).set("diag_exact_chain", exact_chain).set("pan_reading_error", cc.pan_reading_error)
         .set("thermal_corners", cc.thermal_corner_model ? "model" : "subpix")
         .set("pan_directions_deg", rc::io::Json(cc.pan_directions_deg))
         .set("pan_leans_per_direction", cc.pan_leans_per_direction);

@@ -28,6 +28,7 @@
 #include <memory>
 #include <optional>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <tuple>
 
@@ -223,6 +224,240 @@ rc::calibration::MountSelfCalibrationResult selfCalibrateSimulatedLaserMount(
   return cal::selfCalibrateLaserMount(turns, nominal.chain, options);
 }
 
+namespace {
+// Diagnostics only (RC_PAN_DIAG; they read the truth to score, never to fit): per placement the
+// truth behind step 4's data.
+struct DiagPlacement {
+  double a_deg = 0, lean_deg = 0;
+  Isometry3d T_head_world = Isometry3d::Identity();  // the true head at this placement
+  BoardTruth bt;
+  std::vector<double> q_true;           // per kept view
+  std::vector<Isometry3d> T_world_cam;  // per kept view (true)
+};
+
+// The diagnostics' data as text (RC_PAN_DIAG_DUMP=FILE writes it; rc-pan-diag FILE re-runs the
+// variants on it without the capture's rendering).
+struct DiagWriter {
+  std::ostream& f;
+  void iso(const Isometry3d& T) {
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) f << T.matrix()(r, c) << ' ';
+    f << '\n';
+  }
+  void cam(const CameraModel& m) {
+    f << m.width << ' ' << m.height << ' ' << m.fx << ' ' << m.fy << ' ' << m.cx << ' ' << m.cy << ' ' << m.k1 << ' ' << m.k2
+      << ' ' << m.p1 << ' ' << m.p2 << ' ' << m.k3 << '\n';
+  }
+  void rig(const SimRig& r) {
+    f << r.kind << ' ' << r.encoder_resolution_rad << ' ' << r.pan_resolution_rad << '\n';
+    f << r.chain.kind << ' ' << r.chain.axis.transpose() << '\n';
+    iso(r.chain.T_head_joint), iso(r.chain.T_joint_laser), iso(r.T_robot_head), iso(r.T_robot_pan), iso(r.T_pan_thermal);
+    cam(r.thermal_model);
+  }
+  void pts(const std::vector<Vector3d>& v) {
+    f << v.size() << '\n';
+    for (const auto& p : v) f << p.transpose() << '\n';
+  }
+};
+struct DiagReader {
+  std::istream& f;
+  Isometry3d iso() {
+    Isometry3d T = Isometry3d::Identity();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) f >> T.matrix()(r, c);
+    return T;
+  }
+  CameraModel cam() {
+    CameraModel m;
+    f >> m.width >> m.height >> m.fx >> m.fy >> m.cx >> m.cy >> m.k1 >> m.k2 >> m.p1 >> m.p2 >> m.k3;
+    return m;
+  }
+  SimRig rig() {
+    SimRig r;
+    f >> r.kind >> r.encoder_resolution_rad >> r.pan_resolution_rad;
+    f >> r.chain.kind >> r.chain.axis.x() >> r.chain.axis.y() >> r.chain.axis.z();
+    r.chain.T_head_joint = iso(), r.chain.T_joint_laser = iso(), r.T_robot_head = iso(), r.T_robot_pan = iso(), r.T_pan_thermal = iso();
+    r.thermal_model = cam();
+    return r;
+  }
+  std::vector<Vector3d> pts() {
+    size_t n = 0;
+    f >> n;
+    std::vector<Vector3d> v(n);
+    for (auto& p : v) f >> p.x() >> p.y() >> p.z();
+    return v;
+  }
+};
+
+void writeDiagDump(const std::string& path, const SimRig& est0, const SimRig& truth, const SimRig& nominal,
+                   const std::vector<cal::PanBundlePlacement>& bundle, const std::vector<DiagPlacement>& dps) {
+  std::ofstream os(path, std::ios::trunc);
+  os.precision(17);
+  DiagWriter w{os};
+  os << "rc-pan-diag 1\n";
+  w.rig(est0), w.rig(truth), w.rig(nominal);
+  os << bundle.size() << '\n';
+  for (size_t p = 0; p < bundle.size(); ++p) {
+    const auto& b = bundle[p].laser;
+    w.iso(b.pose.T_sensor_board);
+    os << b.pose.width << ' ' << b.pose.height << ' ' << b.normal.transpose() << ' ' << b.d << ' ' << b.plane_rms_m << ' '
+       << b.edge_rms_m << '\n';
+    w.pts(b.inliers), w.pts(b.edge_points);
+    const auto& dp = dps[p];
+    os << dp.a_deg << ' ' << dp.lean_deg << '\n';
+    w.iso(dp.T_head_world), w.iso(dp.bt.T_world_face);
+    os << dp.bt.centre.transpose() << ' ' << dp.bt.normal.transpose() << '\n';
+    w.pts(dp.bt.outline);
+    os << bundle[p].views.size() << '\n';
+    for (size_t k = 0; k < bundle[p].views.size(); ++k) {
+      const auto& v = bundle[p].views[k];
+      os << v.pan_rad << ' ' << dp.q_true[k] << ' ' << v.board.pnp_rms_px << ' ' << v.board.pose.width << ' ' << v.board.pose.height << '\n';
+      w.iso(dp.T_world_cam[k]), w.iso(v.board.pose.T_sensor_board), w.iso(v.board.T_camera_object);
+      os << v.board.corners.size() << '\n';
+      for (const auto& c : v.board.corners) os << c.x << ' ' << c.y << '\n';
+    }
+  }
+}
+
+// The pan bundle re-run with parts of its data replaced by the truth, each scored at 70 deg
+// (stderr). Needs the laser's chain exact for the outline truths to be in the laser's frame.
+void panDiagnostics(const SimRig& est0, const SimRig& truth, const cal::Board& board, double margin, const SimRig& nominal,
+                    const std::vector<cal::PanBundlePlacement>& bundle, const std::vector<DiagPlacement>& dps,
+                    const cal::PanBundleOptions& po) {
+  // Per placement: the outline's error against the true board centre and width axis, in the
+  // outline's axes (mm), and its direction (mrad), the true range.
+  auto trueCorners = [&](const DiagPlacement& dp, size_t k) {
+    std::vector<Vector2d> px;
+    const Isometry3d T_cam_world = dp.T_world_cam[k].inverse();
+    for (int j = 0; j < 7; ++j)
+      for (int i = 0; i < 5; ++i) {
+        const Vector3d p = dp.bt.T_world_face * Vector3d((i - 2) * 0.05, (j - 3) * 0.05, 0);
+        const auto x = truth.thermal_model.project(T_cam_world * p);
+        px.push_back(x ? *x : Vector2d(1e9, 1e9));
+      }
+    for (int j = 0; j < 5; ++j)
+      for (int i = 0; i < 7; ++i) {
+        const Vector3d p = dp.bt.T_world_face * Vector3d((i - 3) * 0.05, (j - 2) * 0.05, 0);
+        const auto x = truth.thermal_model.project(T_cam_world * p);
+        px.push_back(x ? *x : Vector2d(1e9, 1e9));
+      }
+    return px;
+  };
+  Eigen::Vector2d sum_c = Eigen::Vector2d::Zero();
+  std::fprintf(stderr, "pandiag placement a lean range_m | outline err: along axis, across (mm), dir (mrad) | head frame: tangential, "
+                       "up, radial (mm) | scan frame: along beams, along lines (mm) | corner bias u v (px) | pan err mrad per view\n");
+  for (size_t p = 0; p < bundle.size(); ++p) {
+    const auto& dp = dps[p];
+    const auto& o = bundle[p].laser.pose.T_sensor_board;
+    const Vector3d c_true = dp.T_head_world * dp.bt.centre;
+    const Vector3d ax = o.linear().col(0), nz = o.linear().col(2), ey = nz.cross(ax);
+    const Vector3d dc = o.translation() - c_true;
+    const Vector3d ax_true = dp.T_head_world.linear() * dp.bt.T_world_face.linear().col(0);
+    double ang = std::atan2(ax_true.dot(ey), ax_true.dot(ax));
+    if (ang > M_PI / 2) ang -= M_PI;
+    if (ang < -M_PI / 2) ang += M_PI;
+    Vector2d cb = Vector2d::Zero();
+    int nc = 0;
+    for (size_t k = 0; k < bundle[p].views.size(); ++k) {
+      const auto tc = trueCorners(dp, k);
+      for (const auto& c : bundle[p].views[k].board.corners) {
+        double best = 1e18;
+        Vector2d bv;
+        for (const auto& t : tc)
+          if ((Vector2d(c.x, c.y) - t).squaredNorm() < best) best = (Vector2d(c.x, c.y) - t).squaredNorm(), bv = Vector2d(c.x, c.y) - t;
+        cb += bv, ++nc;
+      }
+    }
+    cb /= std::max(1, nc);
+    sum_c += Vector2d(dc.dot(ax), dc.dot(ey));
+    // The error in the head frame (z up): tangential (counter-clockwise about z), up, radial.
+    const Vector3d rad = Vector3d(c_true.x(), c_true.y(), 0).normalized();
+    const Vector3d tan = Vector3d::UnitZ().cross(rad);
+    // And along the scan's own directions at the centre (the beam and table angles whose beam
+    // passes nearest it, the chain's tangents projected into the board's plane).
+    double bq = 0, bth = 0, best = 1e18;
+    for (double q = 0; q < 2 * M_PI; q += 0.5 * kDeg)
+      for (double th = -135 * kDeg; th <= 135 * kDeg; th += 0.5 * kDeg) {
+        const Vector3d x = est0.chain.point(c_true.norm(), th, q);
+        if ((x - c_true).squaredNorm() < best) best = (x - c_true).squaredNorm(), bq = q, bth = th;
+      }
+    auto inPlane = [&](const Vector3d& t) {
+      const Vector3d v = t - nz * nz.dot(t);
+      return Vector3d(v.normalized());
+    };
+    const double rr = c_true.norm(), hh = 1e-4;
+    const Vector3d t_beam = inPlane(est0.chain.point(rr, bth + hh, bq) - est0.chain.point(rr, bth - hh, bq));
+    const Vector3d t_line = inPlane(est0.chain.point(rr, bth, bq + hh) - est0.chain.point(rr, bth, bq - hh));
+    const Vector3d dcp = dc - nz * nz.dot(dc);
+    // (t_beam, t_line) need not be orthogonal: the in-plane error in that basis.
+    Eigen::Matrix<double, 3, 2> Bm;
+    Bm.col(0) = t_beam, Bm.col(1) = t_line;
+    const Eigen::Vector2d sc = (Bm.transpose() * Bm).ldlt().solve(Bm.transpose() * dcp);
+    std::fprintf(stderr, "pandiag %2zu %+4.0f %+4.0f %.2f | %+6.2f %+6.2f %+6.2f | %+6.2f %+6.2f %+6.2f | %+6.2f %+6.2f (%.0f deg apart) | %+6.3f %+6.3f |",
+                 p, dp.a_deg, dp.lean_deg, c_true.norm(), dc.dot(ax) * 1e3, dc.dot(ey) * 1e3, -ang * 1e3, dc.dot(tan) * 1e3,
+                 dc.z() * 1e3, dc.dot(rad) * 1e3, sc.x() * 1e3, sc.y() * 1e3, std::acos(std::abs(t_beam.dot(t_line))) / kDeg,
+                 cb.x(), cb.y());
+    for (size_t k = 0; k < bundle[p].views.size(); ++k)
+      std::fprintf(stderr, " %+5.2f", (bundle[p].views[k].pan_rad - dp.q_true[k]) * 1e3);
+    std::fprintf(stderr, "\n");
+  }
+  std::fprintf(stderr, "pandiag mean outline err %+.2f %+.2f mm\n", sum_c.x() / bundle.size() * 1e3, sum_c.y() / bundle.size() * 1e3);
+  enum { kPan = 1, kOutline = 2, kCorners = 4, kNoOutline = 8, kNuisance = 16, kLoose = 32 };
+  std::vector<int> variants{0, kNuisance, kOutline, kOutline | kNuisance, kPan, kLoose, kLoose | kNuisance,
+                            kCorners | kPan | kOutline};
+  if (const char* e = std::getenv("RC_PAN_DIAG_VARIANTS")) {  // e.g. "0,16,2": the flags above
+    variants.clear();
+    std::stringstream ss(e);
+    for (std::string t; std::getline(ss, t, ',');) variants.push_back(std::stoi(t));
+  }
+  for (int v : variants) {
+    auto b = bundle;
+    for (size_t p = 0; p < b.size(); ++p) {
+      const auto& dp = dps[p];
+      if (v & kOutline) {
+        auto& T = b[p].laser.pose.T_sensor_board;
+        Vector3d x = dp.T_head_world.linear() * dp.bt.T_world_face.linear().col(0);
+        if (x.dot(T.linear().col(0)) < 0) x = -x;
+        const Vector3d z = -(dp.T_head_world.linear() * dp.bt.normal);
+        T.linear().col(0) = x;
+        T.linear().col(1) = z.cross(x);
+        T.linear().col(2) = z;
+        T.translation() = dp.T_head_world * dp.bt.centre;
+      }
+      for (size_t k = 0; k < b[p].views.size(); ++k) {
+        if (v & kPan) b[p].views[k].pan_rad = dp.q_true[k];
+        if (v & kCorners) {
+          const auto tc = trueCorners(dp, k);
+          for (auto& c : b[p].views[k].board.corners) {
+            double best = 1e18;
+            Vector2d bt;
+            for (const auto& t : tc)
+              if ((Vector2d(c.x, c.y) - t).squaredNorm() < best) best = (Vector2d(c.x, c.y) - t).squaredNorm(), bt = t;
+            c = cv::Point2f(float(bt.x()), float(bt.y()));
+          }
+        }
+      }
+    }
+    auto o = po;
+    if (v & kNoOutline) o.outlines = false;
+    if (v & kLoose) o.outline_sigma_m *= 2.5;
+    o.pan_reading_sigma_rad = (v & kNuisance) ? nominal.pan_resolution_rad / std::sqrt(12.0) : 0.0;
+    const auto r = cal::calibratePanBundle(est0.thermal_model, board, margin, nominal.T_robot_head, nominal.T_robot_pan,
+                                           nominal.T_pan_thermal, b, o);
+    SimRig est = est0;
+    est.T_pan_thermal = r.T_pan_camera;
+    est.T_robot_pan = r.T_robot_pan;
+    Vector2d mv = Vector2d::Zero();
+    const auto e = chainPixelError(est, truth, 70 * kDeg, &mv);
+    std::fprintf(stderr, "pandiag variant%s%s%s%s%s%s: %s px70 %.3f (u %+.3f v %+.3f) corner rms %.3f outline %.2f mm chi2 %.3f predicted %.3f sigma %.2f mm %.2f mrad\n",
+                 (v & kPan) ? " true-pan" : "", (v & kOutline) ? " true-outline" : "", (v & kCorners) ? " true-corners" : "",
+                 (v & kNoOutline) ? " no-outline" : "", (v & kNuisance) ? " pan-nuisance" : "", (v & kLoose) ? " outline-sigma-x2.5" : "", r.axis_status.c_str(), e.first, mv.x(), mv.y(), r.axis.rms_px,
+                 r.axis.rms_outline_m * 1e3, r.axis.reduced_chi2, predictedChainPixelError(est, r.axis, nominal.T_robot_head, 70 * kDeg),
+                 r.axis.camera_sigma_m * 1e3, r.axis.camera_sigma_rad * 1e3);
+  }
+}
+}  // namespace
+
 SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& truth_all, std::uint64_t seed,
                                      const SimCalibrationConfig& cfg) {
   cfg.validate();
@@ -314,6 +549,7 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       stands_by_lean.push_back(std::move(heights));
     }
     std::vector<cal::PanBundlePlacement> bundle;  // per placement: its laser board and views
+    std::vector<DiagPlacement> diag_placements;
     int placement = 0;
     int attempt = 0;
     std::optional<rc::pan_capture::Writer> capture;  // cfg.pan_capture_dir
@@ -334,6 +570,7 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       // board loses its contrast, seed 6 lost four of six placements so).
       std::vector<cal::PanView> here;
       std::vector<cal::ImageBoard> here_boards;
+      DiagPlacement dp;
       Isometry3d T_world_robot = Isometry3d::Identity();
       const BoardStand* stand = nullptr;
       for (const BoardStand& st : heights) {
@@ -372,6 +609,8 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
         v.corners = ib->corners;
         here.push_back(v);
         here_boards.push_back(*ib);
+        dp.q_true.push_back(q);
+        dp.T_world_cam.push_back(T_world_cam);
       }
       if (debug) std::cerr << "pan placement a=" << a << " lean " << cfg.pan_leans_deg[size_t(lean_index) % stands_by_lean.size()]
                            << " z=" << stand->bt.centre.z() << " views " << here.size() << "\n";
@@ -394,6 +633,11 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       pb.laser = b;
       for (size_t k = 0; k < here.size(); ++k) pb.views.push_back(cal::PanBundleView{here[k].pan_rad, here_boards[k]});
       bundle.push_back(std::move(pb));
+      dp.a_deg = a;
+      dp.lean_deg = cfg.pan_leans_deg[size_t(lean_index) % stands_by_lean.size()];
+      dp.T_head_world = (T_world_robot * truth.T_robot_head).inverse();
+      dp.bt = stand->bt;
+      diag_placements.push_back(std::move(dp));
       ++placement;
     }
     if (capture) capture->finish();
@@ -423,11 +667,14 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
     po.outline_sigma_m = cfg.pan_outline_sigma_m;
     po.outline_sigma_rad = cfg.pan_outline_sigma_rad;
     po.bundle_points = cfg.pan_bundle_points;
+    if (cfg.pan_reading_error) po.pan_reading_sigma_rad = nominal.pan_resolution_rad / std::sqrt(12.0);
     po.max_sigma_m = cfg.pan_max_sigma_m;
     po.max_sigma_rad = cfg.pan_max_sigma_rad;
     po.axis = cfg.pan_axis;
     const auto r = cal::calibratePanBundle(out.rig.thermal_model, kBoard, kMargin, nominal.T_robot_head, nominal.T_robot_pan,
                                            nominal.T_pan_thermal, bundle, po);
+    if (const char* dump = std::getenv("RC_PAN_DIAG_DUMP")) writeDiagDump(dump, out.rig, truth, nominal, bundle, diag_placements);
+    if (std::getenv("RC_PAN_DIAG")) panDiagnostics(out.rig, truth, kBoard, kMargin, nominal, bundle, diag_placements, po);
     out.pan_views = r.views;
     out.pan_placements = r.placements;
     out.pan_rms_px = r.start_rms_px;
@@ -583,6 +830,56 @@ CalibrationErrors calibrationErrors(const SimRig& est, const SimRig& truth, doub
   substituted("pan_mount", [&](SimRig& h) { h.T_robot_pan = truth.T_robot_pan, h.T_pan_thermal = truth.T_pan_thermal; });
   substituted("laser", [&](SimRig& h) { h.chain = truth.chain, h.T_robot_head = truth.T_robot_head; });
   return e;
+}
+
+void panDiagnosticsFromDump(const std::string& path) {
+  std::ifstream is(path);
+  std::string magic;
+  int version = 0;
+  is >> magic >> version;
+  if (magic != "rc-pan-diag" || version != 1) throw std::runtime_error(path + ": not an rc-pan-diag 1 dump");
+  DiagReader r{is};
+  const SimRig est0 = r.rig(), truth = r.rig(), nominal = r.rig();
+  size_t np = 0;
+  is >> np;
+  std::vector<cal::PanBundlePlacement> bundle(np);
+  std::vector<DiagPlacement> dps(np);
+  for (size_t p = 0; p < np; ++p) {
+    auto& b = bundle[p].laser;
+    b.pose.T_sensor_board = r.iso();
+    is >> b.pose.width >> b.pose.height >> b.normal.x() >> b.normal.y() >> b.normal.z() >> b.d >> b.plane_rms_m >> b.edge_rms_m;
+    b.inliers = r.pts(), b.edge_points = r.pts();
+    auto& dp = dps[p];
+    is >> dp.a_deg >> dp.lean_deg;
+    dp.T_head_world = r.iso(), dp.bt.T_world_face = r.iso();
+    is >> dp.bt.centre.x() >> dp.bt.centre.y() >> dp.bt.centre.z() >> dp.bt.normal.x() >> dp.bt.normal.y() >> dp.bt.normal.z();
+    dp.bt.outline = r.pts();
+    size_t nv = 0;
+    is >> nv;
+    for (size_t k = 0; k < nv; ++k) {
+      cal::PanBundleView v;
+      double qt = 0;
+      is >> v.pan_rad >> qt >> v.board.pnp_rms_px >> v.board.pose.width >> v.board.pose.height;
+      dp.q_true.push_back(qt);
+      dp.T_world_cam.push_back(r.iso());
+      v.board.pose.T_sensor_board = r.iso(), v.board.T_camera_object = r.iso();
+      size_t nc = 0;
+      is >> nc;
+      v.board.corners.resize(nc);
+      for (auto& c : v.board.corners) is >> c.x >> c.y;
+      bundle[p].views.push_back(std::move(v));
+    }
+  }
+  if (!is) throw std::runtime_error(path + ": truncated dump");
+  cal::PanBundleOptions po;
+  SimCalibrationConfig cfg;
+  po.prior_tilt_sigma_rad = cfg.pan_prior_tilt_sigma_rad;
+  po.prior_shift_sigma_m = cfg.pan_prior_shift_sigma_m;
+  po.outlines = cfg.pan_outline;
+  po.outline_sigma_m = cfg.pan_outline_sigma_m;
+  po.outline_sigma_rad = cfg.pan_outline_sigma_rad;
+  po.bundle_points = cfg.pan_bundle_points;
+  panDiagnostics(est0, truth, kBoard, kMargin, nominal, bundle, dps, po);
 }
 
 }  // namespace rc::experiments

@@ -93,6 +93,11 @@ struct SimCalibrationConfig {
   double pan_outline_sigma_m = 0.001;
   double pan_outline_sigma_rad = 0.0035;
   int pan_bundle_points = 1500;  // laser points per placement in the pan axis bundle (0 = all)
+  // The pan bundle takes each view's pan reading as off its true angle by the encoder's
+  // quantisation (one error per view, common to its corners: 1 sigma = one count / sqrt(12) of
+  // the rig's Rig.Thermal pan resolution), marginalised (PanAxisOptions::pan_reading_sigma_rad);
+  // false: the readings as exact.
+  bool pan_reading_error = true;
   double pan_max_sigma_m = 0.005;
   double pan_max_sigma_rad = 0.003;
   // If set, step 4 also writes what it captured to this folder in rc-calibrate pan-bundle's
@@ -154,6 +159,10 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
 // rig_file's Portrait), and the two statuses. For checking rc-calibrate pan-bundle; never read by it.
 void writeCaptureTruth(const std::string& path, const std::string& rig_file, std::uint64_t seed, const SimRig& truth,
                        const SimCalibration& calib);
+
+// Diagnostics (they read the truth): step 4's data and truth as written with RC_PAN_DIAG_DUMP=FILE,
+// the pan bundle re-run on it with parts replaced by the truth, each scored at 70 deg (stderr).
+void panDiagnosticsFromDump(const std::string& path);
 
 // The estimate against the truth (diagnostics; the pipeline never sees them). Camera mounts are
 // compared relative to the laser head (what fusion needs), the thermal one at pan angles -60..60 deg

@@ -79,7 +79,7 @@ struct PanJointResult {
   rc::geometry::Isometry3d T_pan_camera = rc::geometry::Isometry3d::Identity();
   Eigen::Vector4d base_correction = Eigen::Vector4d::Zero();  // c: rx, ry (rad), tx, ty (m)
   std::vector<rc::geometry::Isometry3d> T_laser_board;        // per placement (object frame)
-  double rms_px = 0, rms_plane_m = 0;
+  double rms_px = 0, rms_plane_m = 0;              // corners (px; with pan_error_rad applied where estimated), planes (m)
   int outlines = 0;                                  // PanAxisOptions::outlines used
   double rms_outline_m = 0, rms_outline_rad = 0;     // their residuals (centre per axis, direction)
   int iterations = 0;
@@ -92,6 +92,9 @@ struct PanJointResult {
   // residuals' sum of squares over m - n: about 1 when the sigmas are the data's).
   Eigen::Matrix<double, 10, 10> covariance = Eigen::Matrix<double, 10, 10>::Zero();
   double reduced_chi2 = 0;
+  // Per view (views' order): the pan reading's error, true angle minus reading, as the fit's
+  // residuals give it (its posterior mean; PanAxisOptions::pan_reading_sigma_rad > 0, else empty).
+  std::vector<double> pan_error_rad;
 };
 
 // The pan mount of `fit` moved by the parameter offset `delta` (c, xi, as PanJointResult::covariance
@@ -132,6 +135,12 @@ struct PanAxisOptions {
   double outline_sigma_m = 0.002;    // m: the rectangle's centre in its plane
   double outline_sigma_rad = 0.005;  // rad: its direction about its normal
   std::vector<double> sigma_pan_rad;  // further pan angles at which camera_sigma_* are evaluated
+  // The pan reading's own error (rad, 1 sigma; 0 = the readings exact): each view's true angle is
+  // its reading plus an unknown error of this sigma, one per view and common to its corners (an
+  // encoder of step d: d / sqrt(12)). It is marginalised (the corners' covariance of a view is
+  // corner_sigma^2 I + s^2 j j^T, j their image motion per radian of pan), so it enters the fit's
+  // weights and its covariance; PanJointResult::pan_error_rad gives each view's posterior mean.
+  double pan_reading_sigma_rad = 0;
   void validate() const;              // throws CalibrationError(InvalidInput) naming the field
 };
 

@@ -41,6 +41,9 @@ struct PanBundleOptions {
   double outline_sigma_m = 0.001;         // m: the rectangle's centre in its plane
   double outline_sigma_rad = 0.0035;      // rad: its direction about its normal
   int bundle_points = 1500;               // laser points per placement in step 3 (0 = all)
+  // Step 3: the pan reading's own error per view (rad, 1 sigma; PanAxisOptions::pan_reading_sigma_rad;
+  // 0 = the readings taken as exact).
+  double pan_reading_sigma_rad = 0;
   int view_points = 300;                  // laser points per view in step 2
   double inset_m = 0.02, max_off_m = 0.03;  // interiorPoints: inside the rectangle, off its plane
   // Pan angles (rad) at which step 3's camera 1 sigma is evaluated besides the views' own:
