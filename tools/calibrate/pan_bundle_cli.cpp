@@ -17,6 +17,7 @@
 #include <rc/geometry/rig.hpp>
 
 #include <cctype>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -74,8 +75,8 @@ const char* kHelp =
     "                      angle over -70..70 deg (default 0.005 m, 0.003 rad)\n"
     "  --no-axis           the joint fit only: the drawn pan base kept, Rig.Thermal.PanFromCamera written\n"
     "  --pan-reading-sigma RAD  each view's pan reading's own error, one per view, marginalised\n"
-    "                      (default: the rig's Rig.Thermal pan resolution / sqrt(12), the encoder's\n"
-    "                      quantisation; 0: the readings taken as exact)\n"
+    "                      (the encoder's quantisation: one count / sqrt(12), 0.000443 rad for 4096\n"
+    "                      counts; default 0: the readings taken as exact, as the calibration in the loop)\n"
     "  --corners MODE      the corners' sub-pixel step: model (default: cornerSubPix, then the blurred\n"
     "                      X-corner model fit, as the calibration in the loop) or subpix (cornerSubPix only)\n"
     "Exit status: 0 written; 2 bad input (one line, nothing written); 3 refused: fewer than 3 usable\n"
@@ -118,7 +119,7 @@ int run(int argc, char** argv) {
   cal::PanBundleOptions opt;
   cal::DetectOptions detect;
   detect.corner_model = true;  // as SimCalibrationConfig::thermal_corner_model
-  double reading_sigma = -1;   // --pan-reading-sigma; < 0: from the rig file's pan resolution
+  double reading_sigma = 0;    // --pan-reading-sigma (SimCalibrationConfig::pan_reading_error's default: off)
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -180,8 +181,7 @@ int run(int argc, char** argv) {
   } catch (const rc::geometry::RigError& e) {
     throw InputError(e.what());
   }
-  // As SimCalibrationConfig::pan_reading_error: one count of the pan encoder / sqrt(12).
-  opt.pan_reading_sigma_rad = reading_sigma >= 0 ? reading_sigma : th.pan_resolution_rad / std::sqrt(12.0);
+  opt.pan_reading_sigma_rad = reading_sigma;
   const Isometry3d T_body_optical = th.camera.T_body_optical();
   const Isometry3d T_head_base0 = rig.T_robot_head.inverse() * th.T_robot_pan;
   const Isometry3d nominal_T_pan_camera = th.camera.T_robot_body * T_body_optical;
@@ -285,6 +285,14 @@ int run(int argc, char** argv) {
                   a.iterations);
       std::printf("  camera 1 sigma in the laser frame (worst over -70..70 deg): %.2f mm, %.2f mrad\n",
                   a.camera_sigma_m * 1e3, a.camera_sigma_rad * 1e3);
+      if (!a.pan_error_rad.empty()) {
+        double s2 = 0, worst = 0;
+        for (double e : a.pan_error_rad) s2 += e * e, worst = std::max(worst, std::abs(e));
+        std::printf("  pan reading error (1 sigma %.3f mrad a view, marginalised): the views' %.3f mrad RMS, worst %.3f; "
+                    "reduced chi-square %.2f\n",
+                    opt.pan_reading_sigma_rad * 1e3, std::sqrt(s2 / double(a.pan_error_rad.size())) * 1e3, worst * 1e3,
+                    a.reduced_chi2);
+      }
     }
   }
   if (!r.pan_fitted) throw Refused(r.pan_status);

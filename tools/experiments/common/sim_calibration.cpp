@@ -362,7 +362,7 @@ void panDiagnostics(const SimRig& est0, const SimRig& truth, const cal::Board& b
       const auto tc = trueCorners(dp, k);
       for (const auto& c : bundle[p].views[k].board.corners) {
         double best = 1e18;
-        Vector2d bv;
+        Vector2d bv = Vector2d::Zero();
         for (const auto& t : tc)
           if ((Vector2d(c.x, c.y) - t).squaredNorm() < best) best = (Vector2d(c.x, c.y) - t).squaredNorm(), bv = Vector2d(c.x, c.y) - t;
         cb += bv, ++nc;

@@ -93,11 +93,13 @@ struct SimCalibrationConfig {
   double pan_outline_sigma_m = 0.001;
   double pan_outline_sigma_rad = 0.0035;
   int pan_bundle_points = 1500;  // laser points per placement in the pan axis bundle (0 = all)
-  // The pan bundle takes each view's pan reading as off its true angle by the encoder's
+  // true: the pan bundle takes each view's pan reading as off its true angle by the encoder's
   // quantisation (one error per view, common to its corners: 1 sigma = one count / sqrt(12) of
   // the rig's Rig.Thermal pan resolution), marginalised (PanAxisOptions::pan_reading_sigma_rad);
-  // false: the readings as exact.
-  bool pan_reading_error = true;
+  // false (the default): the readings as exact. Off until the laser outlines' bias is removed
+  // (docs/calibration.md, "Where the bias is"): on, the error at 70 deg falls on tuning seeds
+  // 101-102 but its +v grows.
+  bool pan_reading_error = false;
   double pan_max_sigma_m = 0.005;
   double pan_max_sigma_rad = 0.003;
   // If set, step 4 also writes what it captured to this folder in rc-calibrate pan-bundle's
