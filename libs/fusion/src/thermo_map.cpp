@@ -640,11 +640,36 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
   // takes only points without a temperature (inside its thing's footprint, if so configured).
   std::vector<char> in(g.size(), 0);
   std::vector<int> queue;
-  for (size_t k = 0; k < g.size(); ++k)
-    if (seed[k]) {
-      in[k] = 1;
-      queue.push_back(int(k));
-    }
+  // Labels the seeds 1 (the queue holds them), everything else 0.
+  auto seedQueue = [&]() {
+    std::fill(in.begin(), in.end(), 0);
+    queue.clear();
+    for (size_t k = 0; k < g.size(); ++k)
+      if (seed[k]) {
+        in[k] = 1;
+        queue.push_back(int(k));
+      }
+  };
+  // Calls visit(o) for every unlabelled candidate o within the growth radius of candidate from.
+  auto forUnlabelledNeighbours = [&](int from, const auto& visit) {
+    const Eigen::Vector3d& p = g[size_t(from)].p;
+    const auto c = gkey(p);
+    for (int di = -1; di <= 1; ++di)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int dk = -1; dk <= 1; ++dk) {
+          auto it = grid.find(cellKey(c[0] + di, c[1] + dj, c[2] + dk));
+          if (it == grid.end()) continue;
+          for (int o : it->second)
+            if (!in[size_t(o)] && (g[size_t(o)].p - p).squaredNorm() <= gr2) visit(o);
+        }
+  };
+  auto labelledOne = [&]() {
+    std::vector<int> r;
+    for (size_t k = 0; k < g.size(); ++k)
+      if (in[k] == 1) r.push_back(int(k));
+    return r;
+  };
+  seedQueue();
   for (size_t k = 0; k < g.size(); ++k)
     if (cold[k]) {
       in[k] = 2;
@@ -652,29 +677,18 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
     }
   for (size_t qi = 0; qi < queue.size(); ++qi) {
     const int from = queue[qi];
-    const Eigen::Vector3d& p = g[size_t(from)].p;
     const char label = in[size_t(from)];
-    const auto c = gkey(p);
-    for (int di = -1; di <= 1; ++di)
-      for (int dj = -1; dj <= 1; ++dj)
-        for (int dk = -1; dk <= 1; ++dk) {
-          auto it = grid.find(cellKey(c[0] + di, c[1] + dj, c[2] + dk));
-          if (it == grid.end()) continue;
-          for (int o : it->second) {
-            if (in[size_t(o)] || (g[size_t(o)].p - p).squaredNorm() > gr2) continue;
-            if (label == 2) {
-              if (std::isfinite(g[size_t(o)].t)) continue;
-              if (b.cold_front_footprint && !footprint[size_t(thing[size_t(from)])].contains(g[size_t(o)].p.head<2>())) continue;
-              thing[size_t(o)] = thing[size_t(from)];
-            }
-            in[size_t(o)] = label;
-            queue.push_back(o);
-          }
-        }
+    forUnlabelledNeighbours(from, [&](int o) {
+      if (label == 2) {
+        if (std::isfinite(g[size_t(o)].t)) return;
+        if (b.cold_front_footprint && !footprint[size_t(thing[size_t(from)])].contains(g[size_t(o)].p.head<2>())) return;
+        thing[size_t(o)] = thing[size_t(from)];
+      }
+      in[size_t(o)] = label;
+      queue.push_back(o);
+    });
   }
-  std::vector<int> region;
-  for (size_t k = 0; k < g.size(); ++k)
-    if (in[k] == 1) region.push_back(int(k));
+  std::vector<int> region = labelledOne();
   auto boxOf = [&](const std::vector<int>& idx, Eigen::Vector3d& lo, Eigen::Vector3d& hi) {
     // Extremes, ignoring the outermost 0.05 % per side (single stray links; more would cut the
     // sparse ends of the body: feet, head, hands).
@@ -697,33 +711,16 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
     // Leaked into something else (its untempered points chained past the body): grown again over
     // the candidates with a valid temperature (warm, hot), an untempered one joining only next to
     // one of those and growing no further.
-    std::fill(in.begin(), in.end(), 0);
-    queue.clear();
-    for (size_t k = 0; k < g.size(); ++k)
-      if (seed[k]) {
-        in[k] = 1;
-        queue.push_back(int(k));
-      }
+    seedQueue();
     for (size_t qi = 0; qi < queue.size(); ++qi) {
       const int from = queue[qi];
-      const Eigen::Vector3d& p = g[size_t(from)].p;
       if (!std::isfinite(g[size_t(from)].t)) continue;  // untempered: joins, does not grow
-      const auto c = gkey(p);
-      for (int di = -1; di <= 1; ++di)
-        for (int dj = -1; dj <= 1; ++dj)
-          for (int dk = -1; dk <= 1; ++dk) {
-            auto it = grid.find(cellKey(c[0] + di, c[1] + dj, c[2] + dk));
-            if (it == grid.end()) continue;
-            for (int o : it->second) {
-              if (in[size_t(o)] || (g[size_t(o)].p - p).squaredNorm() > gr2) continue;
-              in[size_t(o)] = 1;
-              queue.push_back(o);
-            }
-          }
+      forUnlabelledNeighbours(from, [&](int o) {
+        in[size_t(o)] = 1;
+        queue.push_back(o);
+      });
     }
-    region.clear();
-    for (size_t k = 0; k < g.size(); ++k)
-      if (in[k] == 1) region.push_back(int(k));
+    region = labelledOne();
     boxOf(region, lo, hi);
   }
   if (leaked()) {
