@@ -37,6 +37,19 @@ namespace rc::experiments {
 namespace {
 
 namespace cal = rc::calibration;
+
+// The pan bundle's priors, outlines and points as the calibration in the loop configures them
+// (the caller adds what it decides per run: the reading error, the refusal limits).
+cal::PanBundleOptions panBundleOptions(const SimCalibrationConfig& cfg) {
+  cal::PanBundleOptions po;
+  po.prior_tilt_sigma_rad = cfg.pan_prior_tilt_sigma_rad;
+  po.prior_shift_sigma_m = cfg.pan_prior_shift_sigma_m;
+  po.outlines = cfg.pan_outline;
+  po.outline_sigma_m = cfg.pan_outline_sigma_m;
+  po.outline_sigma_rad = cfg.pan_outline_sigma_rad;
+  po.bundle_points = cfg.pan_bundle_points;
+  return po;
+}
 using Eigen::Vector2d;
 using Eigen::Vector3d;
 using rc::geometry::CameraModel;
@@ -660,13 +673,7 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
     // fit 2.1 m off at a 0.14 px corner residual; a camera 1 sigma beyond pan_max_sigma_*): a refused
     // joint fit keeps the drawing's camera mount and pan base, a refused bundle the joint fit with
     // the drawn base; pan_status and pan_axis_status say why.
-    cal::PanBundleOptions po;
-    po.prior_tilt_sigma_rad = cfg.pan_prior_tilt_sigma_rad;
-    po.prior_shift_sigma_m = cfg.pan_prior_shift_sigma_m;
-    po.outlines = cfg.pan_outline;
-    po.outline_sigma_m = cfg.pan_outline_sigma_m;
-    po.outline_sigma_rad = cfg.pan_outline_sigma_rad;
-    po.bundle_points = cfg.pan_bundle_points;
+    cal::PanBundleOptions po = panBundleOptions(cfg);
     if (cfg.pan_reading_error) po.pan_reading_sigma_rad = nominal.pan_resolution_rad / std::sqrt(12.0);
     po.max_sigma_m = cfg.pan_max_sigma_m;
     po.max_sigma_rad = cfg.pan_max_sigma_rad;
@@ -871,14 +878,7 @@ void panDiagnosticsFromDump(const std::string& path) {
     }
   }
   if (!is) throw std::runtime_error(path + ": truncated dump");
-  cal::PanBundleOptions po;
-  SimCalibrationConfig cfg;
-  po.prior_tilt_sigma_rad = cfg.pan_prior_tilt_sigma_rad;
-  po.prior_shift_sigma_m = cfg.pan_prior_shift_sigma_m;
-  po.outlines = cfg.pan_outline;
-  po.outline_sigma_m = cfg.pan_outline_sigma_m;
-  po.outline_sigma_rad = cfg.pan_outline_sigma_rad;
-  po.bundle_points = cfg.pan_bundle_points;
+  const cal::PanBundleOptions po = panBundleOptions(SimCalibrationConfig{});
   panDiagnostics(est0, truth, kBoard, kMargin, nominal, bundle, dps, po);
 }
 
