@@ -206,9 +206,19 @@ int StreamFusion::process(Clock::time_point now, const std::function<void(const 
         evidence.assign(tracker_.evidence().begin(), tracker_.evidence().end());
       }
       const VictimTracker::Step step = tracker_.prepare(*cloud, std::move(evidence));
+      VictimTracker::CloudPtr own = step.evidence;
+      if (!own && cfg_.victim_evidence_max > 0) own = std::make_shared<FusedCloud>(rc::fusion::victimEvidence(*cloud, cfg_.victims.detection));
       std::lock_guard<std::mutex> lock(mutex_);
       history_.push_back(cloud);
       while (history_.size() > cfg_.sweep_history) history_.pop_front();
+      if (cfg_.victim_evidence_max > 0) {
+        evidence_log_.push_back(own);
+        while (evidence_log_.size() > cfg_.victim_evidence_max) {
+          evidence_log_.pop_front();
+          ++status_.victim_evidence_dropped;
+        }
+        status_.victim_evidence_kept = int(evidence_log_.size());
+      }
       assembler_.markFused(a->id);
       tracker_.apply(step, *cloud);
       ++status_.sweeps_fused;
@@ -259,6 +269,18 @@ std::vector<TrackedVictim> StreamFusion::victims() const {
   return tracker_.victims();
 }
 
+std::vector<std::shared_ptr<const FusedCloud>> StreamFusion::keptVictimEvidence() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return {evidence_log_.begin(), evidence_log_.end()};
+}
+
+std::vector<TrackedVictim> StreamFusion::victimsPlaced(const std::vector<SweepPlacement>& placements, size_t* unmatched) const {
+  if (cfg_.victim_evidence_max == 0)
+    throw InvalidInput("victimsPlaced: no victim evidence is kept (StreamFusionConfig.victim_evidence_max is 0)");
+  const auto evidence = keptVictimEvidence();
+  return trackVictimsPlaced(evidence, mapCorrections(evidence, placements, unmatched), cfg_.victims);
+}
+
 void StreamFusion::setHotThreshold(float c) {
   if (!std::isnan(c) && !(std::isfinite(c) && c >= -100 && c <= 500))
     throw InvalidInput("celsius: must be NaN (automatic) or a temperature in [-100, 500] degC, got " + std::to_string(c));
@@ -274,6 +296,20 @@ void StreamFusion::setHotThreshold(float c) {
     h = copy;
   }
   tracker_.rethreshold(c, history_, cfg_.hot);
+  // The kept evidence the same way as the tracker's (VictimTracker::rethreshold): NaN takes the
+  // threshold of its sweep in the history if still there, else its own.
+  for (auto& e : evidence_log_) {
+    float t = c;
+    if (std::isnan(t)) {
+      t = e->hot_threshold_c;
+      for (const auto& h : history_)
+        if (h->sweep_id == e->sweep_id) t = h->hot_threshold_c;
+    }
+    if (!std::isfinite(t)) continue;
+    auto copy = std::make_shared<FusedCloud>(*e);
+    binarise(*copy, t, cfg_.hot);
+    e = copy;
+  }
 }
 
 float StreamFusion::hotThreshold() const {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 namespace rc::fusion {
 
@@ -52,6 +53,7 @@ VictimTracker::Step VictimTracker::prepare(const FusedCloud& sweep, std::vector<
   Step s;
   if (accumulatesEvidence()) {
     auto ev = std::make_shared<FusedCloud>(victimEvidence(sweep, cfg_.detection));
+    s.evidence = ev;
     s.window = std::move(evidence_so_far);
     if (ev->size() > 0) s.window.push_back(ev);
     while (s.window.size() > cfg_.evidence_sweeps) s.window.erase(s.window.begin());
@@ -244,6 +246,69 @@ void VictimTracker::rethreshold(float c, const std::deque<CloudPtr>& history, co
     } catch (const FusionError&) {
     }
   }
+}
+
+namespace {
+void requireRigid(const Isometry3d& T, const std::string& what) {
+  const Eigen::Matrix3d R = T.linear();
+  if (!T.matrix().allFinite() || (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
+      std::abs(R.determinant() - 1.0) > 1e-6)
+    throw InvalidInput(what + " is not a finite rigid transform (rotation orthonormal within 1e-6, determinant +1)");
+}
+}  // namespace
+
+std::vector<Isometry3d> mapCorrections(const std::vector<std::shared_ptr<const FusedCloud>>& sweeps,
+                                       const std::vector<SweepPlacement>& placements, size_t* unmatched) {
+  if (unmatched) *unmatched = 0;
+  if (sweeps.empty()) return {};
+  if (placements.empty()) throw InvalidInput("mapCorrections: no sweep placements (the mapper has mapped no sweep)");
+  std::vector<std::pair<int64_t, Isometry3d>> by_stamp;
+  by_stamp.reserve(placements.size());
+  for (size_t k = 0; k < placements.size(); ++k) {
+    const auto& p = placements[k];
+    const std::string name = "mapCorrections: placement " + std::to_string(k) + " (stamp " + std::to_string(p.stamp_us) + ")";
+    requireRigid(p.T_world_robot_odometry, name + " T_world_robot_odometry");
+    requireRigid(p.T_world_robot, name + " T_world_robot");
+    Isometry3d C = p.T_world_robot * p.T_world_robot_odometry.inverse();
+    C.linear() = Eigen::Quaterniond(C.linear()).normalized().toRotationMatrix();
+    by_stamp.emplace_back(p.stamp_us, C);
+  }
+  std::stable_sort(by_stamp.begin(), by_stamp.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<Isometry3d> out;
+  out.reserve(sweeps.size());
+  for (size_t i = 0; i < sweeps.size(); ++i) {
+    if (!sweeps[i]) throw InvalidInput("mapCorrections: sweep " + std::to_string(i) + " is null");
+    const int64_t t = sweeps[i]->start_us;
+    auto it = std::lower_bound(by_stamp.begin(), by_stamp.end(), t, [](const auto& a, int64_t s) { return a.first < s; });
+    if (it != by_stamp.end() && it->first == t) {
+      out.push_back(it->second);
+      continue;
+    }
+    if (unmatched) ++*unmatched;
+    // The nearest in time (the earlier one on a tie).
+    if (it == by_stamp.end() || (it != by_stamp.begin() && t - std::prev(it)->first <= it->first - t)) --it;
+    out.push_back(it->second);
+  }
+  return out;
+}
+
+std::vector<TrackedVictim> trackVictimsPlaced(const std::vector<std::shared_ptr<const FusedCloud>>& sweeps,
+                                              const std::vector<Isometry3d>& T_map_odom, const VictimTrackerConfig& cfg) {
+  if (sweeps.size() != T_map_odom.size())
+    throw InvalidInput("trackVictimsPlaced: " + std::to_string(sweeps.size()) + " sweeps but " + std::to_string(T_map_odom.size()) +
+                       " corrections");
+  for (size_t i = 0; i < sweeps.size(); ++i) {
+    if (!sweeps[i]) throw InvalidInput("trackVictimsPlaced: sweep " + std::to_string(i) + " is null");
+    requireRigid(T_map_odom[i], "trackVictimsPlaced: correction " + std::to_string(i));
+  }
+  VictimTracker tracker(cfg);
+  for (size_t i = 0; i < sweeps.size(); ++i) {
+    auto moved = std::make_shared<FusedCloud>(*sweeps[i]);
+    transformWorld(*moved, T_map_odom[i]);
+    const auto step = tracker.prepare(*moved, {tracker.evidence().begin(), tracker.evidence().end()});
+    tracker.apply(step, *moved);
+  }
+  return tracker.victims();
 }
 
 }  // namespace rc::fusion

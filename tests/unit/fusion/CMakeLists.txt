@@ -11,7 +11,7 @@ target_link_libraries(rc_fusion_baseline PUBLIC rc_fusion opencv_core PRIVATE op
 # generic_loops.*, so that the loops CPUs without AVX-512 run stay tested on machines with it.
 add_executable(test_fusion test_main.cpp test_pose_buffer.cpp test_geometry.cpp test_images.cpp
                test_thermo_map.cpp test_io.cpp test_fuser_options.cpp test_victims.cpp test_time_blend.cpp
-               test_pipeline.cpp test_sweep_assembler.cpp test_victim_tracker.cpp test_stream_fusion.cpp
+               test_pipeline.cpp test_sweep_assembler.cpp test_victim_tracker.cpp test_victims_placed.cpp test_stream_fusion.cpp
                test_echoes.cpp test_thermal_coverage.cpp test_thermal_alignment.cpp test_stream_fallback_frames.cpp)
 target_link_libraries(test_fusion PRIVATE rc_fusion rc_sensors GTest::gtest)
 gtest_discover_tests(test_fusion DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)

@@ -51,6 +51,11 @@ struct StreamFusionConfig {
   // then waits for the streams to pass its end + 2.5 s). Off as shipped (docs/thermal-coverage.md).
   bool assemble_fallback_frames = false;
   size_t sweep_history = 8;  // fused sweeps kept for sweep()
+  // Every fused sweep's victim evidence (victimEvidence, empty ones included) kept for
+  // victimsPlaced(), at most this many sweeps (the oldest are dropped and counted in
+  // StreamFusionStatus::victim_evidence_dropped; their victims are then missing from
+  // victimsPlaced()). 0 = none kept (victimsPlaced() refuses). 2048 sweeps of 5 s: 2.8 h.
+  size_t victim_evidence_max = 2048;
   SweepAssemblyConfig assembly;
   VictimTrackerConfig victims;
   void validate() const;  // throws InvalidInput naming the field
@@ -81,6 +86,8 @@ struct StreamFusionStatus {
   std::string last_error;
   AssemblyDrops drops;        // what the assembly dropped or went on without, by cause
   int sweeps_failed = 0;      // handed out but not fused (an error, in last_error)
+  int victim_evidence_kept = 0;     // sweeps' victim evidence kept for victimsPlaced()
+  int victim_evidence_dropped = 0;  // ... dropped, oldest first, at victim_evidence_max
 };
 
 class StreamFusion {
@@ -105,6 +112,15 @@ class StreamFusion {
   std::shared_ptr<const FusedCloud> sweep(int sweep_id) const;
   std::vector<std::shared_ptr<const FusedCloud>> history() const;
   std::vector<TrackedVictim> victims() const;
+  // Every kept sweep's victim evidence, oldest first (odometry frame).
+  std::vector<std::shared_ptr<const FusedCloud>> keptVictimEvidence() const;
+  // The victims in the map frame: trackVictimsPlaced over the kept evidence, each sweep moved by
+  // the correction mapCorrections gives it from `placements` (the mapper's pose of every mapped
+  // sweep), with this fusion's tracker configuration; *unmatched counts the sweeps the mapper had
+  // no pose for (placed by the nearest in time). Runs outside the lock (CPU: a tracker replay).
+  // Throws InvalidInput when victim_evidence_max is 0, placements is empty while sweeps were
+  // fused, or a pose is not rigid.
+  std::vector<TrackedVictim> victimsPlaced(const std::vector<SweepPlacement>& placements, size_t* unmatched = nullptr) const;
   // NaN = automatic; otherwise must be finite in [-100, 500] (InvalidInput). Re-binarises the
   // kept sweeps and recomputes the victims from them.
   void setHotThreshold(float c);
@@ -120,6 +136,7 @@ class StreamFusion {
   StreamFusionStatus status_;
   SweepAssembler assembler_;
   std::deque<std::shared_ptr<const FusedCloud>> history_;
+  std::deque<std::shared_ptr<const FusedCloud>> evidence_log_;  // victim evidence per sweep
   VictimTracker tracker_;
 };
 

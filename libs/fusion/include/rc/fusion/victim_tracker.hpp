@@ -62,6 +62,7 @@ class VictimTracker {
   struct Step {
     std::vector<Victim> found;
     std::vector<CloudPtr> window;  // the evidence window after the sweep (evidence mode)
+    CloudPtr evidence = nullptr;   // the sweep's own victim evidence, maybe empty (evidence mode; else null)
   };
   Step prepare(const FusedCloud& sweep, std::vector<CloudPtr> evidence_so_far) const;
   void apply(const Step& step, const FusedCloud& sweep);
@@ -90,5 +91,38 @@ class VictimTracker {
   std::vector<TrackedVictim> victims_;
   int next_id_ = 0;
 };
+
+// ---------------------------------------------------------------------------------------------
+// Victims in the map frame (docs/victims.md, "Placement in the map"). The tracker works in the
+// odometry frame, which drifts; the mapper says by how much at every sweep it mapped. Placing
+// each sweep's evidence by its own correction before tracking gives victims in the map frame
+// whose evidence from sweeps seen at different drifts lies where the map has it.
+
+// The mapper's pose of one mapped sweep (rc::mapping::SweepPose; Mapper::getSweepPoses over Ice):
+// the sweep starting at stamp_us, its odometry pose at that stamp and its pose after
+// registration and pose-graph optimisation. A non-keyframe sweep's pose moves with its keyframe.
+struct SweepPlacement {
+  int64_t stamp_us = 0;
+  Isometry3d T_world_robot_odometry = Isometry3d::Identity();
+  Isometry3d T_world_robot = Isometry3d::Identity();
+};
+
+// For each sweep (by its start_us) the correction map <- odometry frame, T_world_robot *
+// T_world_robot_odometry^-1, of the placement with the same stamp; a sweep without one (not
+// mapped: dropped or still queued) takes the placement nearest in time and is counted in
+// *unmatched. Throws InvalidInput when placements is empty while sweeps is not, a sweep is null,
+// or a pose is not finite and rigid (rotation orthonormal within 1e-6, determinant +1).
+std::vector<Isometry3d> mapCorrections(const std::vector<std::shared_ptr<const FusedCloud>>& sweeps,
+                                       const std::vector<SweepPlacement>& placements, size_t* unmatched = nullptr);
+
+// The VictimTracker (cfg) run over the sweeps in order, as StreamFusion runs it, each sweep first
+// moved by its correction T_map_odom[i] (transformWorld): the victims, boxes and extents in the
+// map frame. `sweeps` are each sweep's victim evidence (victimEvidence; whole fused sweeps work
+// too: the tracker takes their evidence), every fused sweep in order including those with empty
+// evidence (the tracker's hold rule counts them). With identity corrections the result equals the
+// live tracker's victims over the same sweeps. Throws InvalidInput when the sizes differ, a
+// sweep is null or a correction is not finite and rigid.
+std::vector<TrackedVictim> trackVictimsPlaced(const std::vector<std::shared_ptr<const FusedCloud>>& sweeps,
+                                              const std::vector<Isometry3d>& T_map_odom, const VictimTrackerConfig& cfg);
 
 }  // namespace rc::fusion
