@@ -3,6 +3,7 @@
 #ifndef RC_FUSION_ICE
 #define RC_FUSION_ICE
 #include <RcCommon.ice>
+#include <RcMapper.ice>
 module rc
 {
     // Bits of FusedSweep.flags, one byte per point.
@@ -35,11 +36,12 @@ module rc
         float hotThresholdC;      // threshold used for FlagHot
     };
 
-    // A victim as fusion tracks it (docs/victims.md: victims.json has the same fields).
+    // A victim as fusion tracks it (docs/victims.md: victims.json has the same fields). From
+    // getVictims in the odometry world frame; from getVictimsPlaced in the mapper's map frame.
     struct Victim
     {
-        int id;                                // stays with the victim across sweeps
-        double x; double y; double z;          // body centre, odometry world frame, m
+        int id;                                // stays with the victim across sweeps (getVictims)
+        double x; double y; double z;          // body centre, m
         double sizeX; double sizeY; double sizeZ; // axis-aligned body box, m
         float peakC;
         float meanC;
@@ -85,7 +87,14 @@ module rc
         FusionStatus getStatus();
         ["marshaled-result"] idempotent FusedSweep getLastSweep() throws NotAvailable;
         ["marshaled-result"] idempotent FusedSweep getSweep(int sweepId) throws NotAvailable;
-        idempotent VictimSeq getVictims();
+        idempotent VictimSeq getVictims();     // the live tracker's, odometry frame
+        // The victims in the map frame (docs/victims.md, "Placement in the map"): the same tracker
+        // run again over every kept sweep's victim evidence (Fusion.Victims.KeptSweeps), each sweep
+        // first moved by its own mapper correction, worldFromRobot * worldFromRobotOdometry^-1 of
+        // the pose with its start stamp (Mapper.getSweepPoses(); a sweep without one takes the pose
+        // nearest in time). Ids are this run's own. InvalidArgument: a pose is not rigid;
+        // NotAvailable: poses is empty while sweeps were fused, or no evidence is kept.
+        idempotent VictimSeq getVictimsPlaced(SweepPoseSeq poses) throws InvalidArgument, NotAvailable;
         // Writes the last sweep (or the accumulated map when sweepId < 0) as binary PLY or PCD
         // by extension, inside the component's output folder only.
         void save(int sweepId, string fileName) throws InvalidArgument, NotAvailable;

@@ -30,6 +30,18 @@ module rc
     };
     sequence<KeyframePose> KeyframePoseSeq;
 
+    // The pose of one mapped sweep (getSweepPoses): a keyframe's, or a tracked sweep's, which is
+    // held relative to its reference keyframe and moves with it when the pose graph is optimised.
+    struct SweepPose
+    {
+        int sweepId;
+        long stampUs;                 // the sweep's start stamp (FusedSweep.startUs)
+        bool keyframe;
+        Pose worldFromRobotOdometry;  // as the odometry said (FusedSweep.worldFromRobotStart)
+        Pose worldFromRobot;          // after registration and pose-graph optimisation
+    };
+    sequence<SweepPose> SweepPoseSeq;
+
     struct MapCloud
     {
         int points;
@@ -63,7 +75,8 @@ module rc
     {
         MapperStatus getStatus();
         ["marshaled-result"] idempotent MapCloud getMap() throws NotAvailable;
-        idempotent KeyframePoseSeq getPoses();
+        idempotent KeyframePoseSeq getPoses();           // the keyframes only
+        idempotent SweepPoseSeq getSweepPoses();         // every mapped sweep, in order of arrival
         RegistrationReport getLastReport() throws NotAvailable;
         // Writes the map as PLY or PCD by extension, inside the component's output folder only.
         void save(string fileName) throws InvalidArgument, NotAvailable;

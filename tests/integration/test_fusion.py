@@ -2,7 +2,8 @@
 standing), laser3d, camera, thermalcamera, differentialrobot and fusion on free ports. One sweep is
 fused; its points are checked against the simulator's truth (positions on the scene's surfaces, the
 wall's known temperature field, the wall's colour), the topic delivers it, save() writes PLY and PCD
-inside the output folder only, and bad calls get typed exceptions."""
+inside the output folder only, bad calls get typed exceptions, and the child lying on the floor is a
+victim that getVictimsPlaced moves by the poses it is given."""
 import math
 import os
 import struct
@@ -29,13 +30,19 @@ environment ambient 20
 material floor    rgb 0.45 0.45 0.45 temperature 20 emissivity 0.95 reflectivity 0.40
 material hotwall  rgb 0.80 0.08 0.08 temperature 20 emissivity 0.99 reflectivity 0.60 temperature_field gradient temperature2 60 gradient_origin 0 0 0 gradient_axis 0 0 1 gradient_length 2
 material wall     rgb 0.70 0.70 0.70 temperature 20 emissivity 0.92 reflectivity 0.60
+material skin     rgb 0.75 0.55 0.45 temperature 33 emissivity 0.98 reflectivity 0.05
 plane name floor point 0 0 0 normal 0 0 1 material floor
 box name front centre 2.5 0 1.5 size 0.2 8 3 material hotwall
 box name back  centre -3.5 0 1.5 size 0.2 8 3 material wall
 box name left  centre -0.5 3.5 1.5 size 8 0.2 3 material wall
 box name right centre -0.5 -3.5 1.5 size 8 0.2 3 material wall
+box name child centre 1.9 0 0.2 size 0.3 1.1 0.4 material skin
 """
 WALL_X = 2.4  # the front wall's face
+# A child lying on its side across the thermal camera's view in front of the wall (1.1 x 0.3 x
+# 0.4 m, 33 degC; the camera sees its near side, the top at a glancing angle): the victim of
+# test_victims_placed_by_sweep_poses.
+CHILD_CENTRE = (1.9, 0.0, 0.2)
 
 
 def apparent(t_c, eps=0.99, ambient=20.0, lam_um=10.0):
@@ -215,6 +222,67 @@ class FusionStack(unittest.TestCase):
         self.fusion.setHotThreshold(float("nan"))
         self.assertTrue(math.isnan(self.fusion.getStatus().hotThresholdC))
         self.assertIsInstance(self.fusion.getVictims(), list)
+
+    def test_victims_placed_by_sweep_poses(self):
+        """getVictimsPlaced: the tracker again over the kept evidence, each sweep moved by its pose's
+        correction. Poses without a correction give getVictims' victims; a known rigid correction
+        moves them by it; a pose for another stamp is the nearest; bad poses get typed exceptions.
+        At a fixed threshold of 30 degC (the automatic one follows the hot wall up to its clamp,
+        34 degC, about the child's own temperature)."""
+        self.fusion.setHotThreshold(30.0)
+        try:
+            self.check_victims_placed()
+        finally:
+            self.fusion.setHotThreshold(float("nan"))
+
+    def check_victims_placed(self):
+        live = self.fusion.getVictims()
+        self.assertEqual(len(live), 1, "the child on the floor is one victim")
+        v = live[0]
+        self.assertLess(math.hypot(v.x - CHILD_CENTRE[0], v.y - CHILD_CENTRE[1]), 0.15)
+        st = self.fusion.getStatus()
+        self.assertEqual(st.sweepsFused, 1)
+        sw = self.sweep
+        odo = pose_matrix(sw.worldFromRobotStart)
+
+        def placed(correction, stamp=None):
+            return self.fusion.getVictimsPlaced([rc.SweepPose(sw.sweepId, sw.startUs if stamp is None else stamp, True,
+                                                              to_pose(odo), to_pose(correction @ odo))])
+        same = placed(np.eye(4))
+        self.assertEqual(len(same), 1)
+        self.assertEqual(same[0].id, v.id)
+        self.assertEqual(list(same[0].seenStampsUs), list(v.seenStampsUs))
+        for a, b in ((same[0].x, v.x), (same[0].y, v.y), (same[0].z, v.z), (same[0].lengthM, v.lengthM)):
+            self.assertAlmostEqual(a, b, places=9)
+        # A pose of another stamp (the mapper had none for this sweep): the nearest, the same.
+        self.assertAlmostEqual(placed(np.eye(4), stamp=sw.startUs + 10_000_000)[0].x, v.x, places=9)
+        # A correction of 0.1 rad of yaw and (0.7, -0.4, 0.05) m: the victim moves with it (the
+        # detector's voxels do not: within 3 cm).
+        c, s_ = math.cos(0.1), math.sin(0.1)
+        C = np.array([[c, -s_, 0, 0.7], [s_, c, 0, -0.4], [0, 0, 1, 0.05], [0, 0, 0, 1.0]])
+        moved = placed(C)
+        self.assertEqual(len(moved), 1)
+        want = C @ np.array([v.x, v.y, v.z, 1.0])
+        got = np.array([moved[0].x, moved[0].y, moved[0].z])
+        print("\nvictim %d at (%.3f, %.3f, %.3f); placed by a known correction %.4f m from the moved one"
+              % (v.id, v.x, v.y, v.z, float(np.linalg.norm(got - want[:3]))))
+        self.assertLess(float(np.linalg.norm(got - want[:3])), 0.03)
+        self.assertAlmostEqual(moved[0].lengthM, v.lengthM, delta=0.05)
+        with self.assertRaises(rc.NotAvailable):
+            self.fusion.getVictimsPlaced([])
+        bad = odo.copy()
+        bad[:3, :3] *= 1.1
+        with self.assertRaises(rc.InvalidArgument) as cm:
+            self.fusion.getVictimsPlaced([rc.SweepPose(sw.sweepId, sw.startUs, True, to_pose(odo), to_pose(bad))])
+        self.assertEqual(cm.exception.argument, "poses")
+
+
+def pose_matrix(p):
+    return np.array([[p.m00, p.m01, p.m02, p.tx], [p.m10, p.m11, p.m12, p.ty], [p.m20, p.m21, p.m22, p.tz], [0, 0, 0, 1.0]])
+
+
+def to_pose(T):
+    return rc.Pose(*[float(x) for x in T[:3].ravel()])
 
 
 if __name__ == "__main__":

@@ -169,6 +169,15 @@ class MapperStack(unittest.TestCase):
             self.assertLess(np.degrees(np.arccos(cos)), 0.5, "sweep %d rotation" % p.sweepId)
         # Registered poses within 2 cm of the truth (the first is the odometry's start = truth).
         self.assertLess(max(est_err), 0.02, est_err)
+        # Every mapped sweep's pose (here all three are keyframes): the keyframes' poses, with the
+        # sweep's start stamp and the keyframe flag.
+        sweeps = m.getSweepPoses()
+        self.assertEqual([p.sweepId for p in sweeps], [p.sweepId for p in poses])
+        for q, p in zip(sweeps, poses):
+            self.assertTrue(q.keyframe)
+            self.assertEqual(q.stampUs, p.stampUs)
+            np.testing.assert_allclose(pose_matrix(q.worldFromRobot), pose_matrix(p.worldFromRobot), atol=0)
+            np.testing.assert_allclose(pose_matrix(q.worldFromRobotOdometry), sent[q.sweepId], atol=1e-9)
         rep = m.getLastReport()
         self.assertTrue(rep.converged)
         self.assertGreater(rep.fitness, 0.5)
@@ -221,6 +230,7 @@ class MapperStack(unittest.TestCase):
         self.assertEqual(st.mapPoints, 0)
         self.assertGreater(st.revision, rev)
         self.assertEqual(len(m.getPoses()), 0)
+        self.assertEqual(len(m.getSweepPoses()), 0)
         with self.assertRaises(rc.NotAvailable):
             m.getMap()
         with self.assertRaises(rc.NotAvailable):

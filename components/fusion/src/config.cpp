@@ -125,6 +125,12 @@ fu::StreamFusionConfig readFusionConfig(rt::Config& cfg) {
     throw rt::ConfigError("config key 'Fusion.Victims.EvidenceSweeps' in " + cfg.source() +
                           " must be in 0..1000 (0 = each sweep merged on its own)");
   v.evidence_sweeps = size_t(evidence);
+  // Every sweep's victim evidence kept for getVictimsPlaced (docs/victims.md, "Placement in the map").
+  const int kept = cfg.integer("Fusion.Victims.KeptSweeps", int(c.victim_evidence_max));
+  if (kept < 0 || kept > 100000)
+    throw rt::ConfigError("config key 'Fusion.Victims.KeptSweeps' in " + cfg.source() +
+                          " must be in 0..100000 (0 = no evidence kept: getVictimsPlaced refuses)");
+  c.victim_evidence_max = size_t(kept);
   auto& a = c.assembly;
   a.odometry_source = cfg.str("Fusion.OdometrySource", a.odometry_source);
   a.wait_timeout_s = cfg.number("Fusion.WaitTimeout", a.wait_timeout_s);

@@ -123,6 +123,7 @@ std::string describeDrops(const rc::DropCounts& d) {
 
 struct Shared {
   std::unique_ptr<StreamFusion> core;
+  size_t kept_sweeps = 0;  // Fusion.Victims.KeptSweeps
   std::string output_dir;
   std::atomic<long long> bad_inputs{0};
   std::mutex log_mutex;
@@ -253,9 +254,34 @@ class FusionI : public rc::Fusion {
     if (!l) throw rc::NotAvailable("sweep " + std::to_string(id) + " is not among the recently fused sweeps");
     return GetSweepMarshaledResult(toSlice(*l), c);
   }
-  rc::VictimSeq getVictims(const Ice::Current&) override {
+  rc::VictimSeq getVictims(const Ice::Current&) override { return victimSlices(s_.core->victims()); }
+  rc::VictimSeq getVictimsPlaced(rc::SweepPoseSeq poses, const Ice::Current&) override {
+    std::vector<fu::SweepPlacement> placements;
+    placements.reserve(poses.size());
+    for (const auto& p : poses)
+      placements.push_back({p.stampUs, rt::fromSlice(p.worldFromRobotOdometry), rt::fromSlice(p.worldFromRobot)});
+    const auto st = s_.core->status();
+    if (st.sweeps_fused > 0 && placements.empty())
+      throw rc::NotAvailable("no sweep poses given: the mapper has mapped no sweep yet (Mapper.getSweepPoses)");
+    if (s_.kept_sweeps == 0) throw rc::NotAvailable("no victim evidence is kept (Fusion.Victims.KeptSweeps=0)");
+    size_t unmatched = 0;
+    std::vector<fu::TrackedVictim> placed;
+    try {
+      placed = s_.core->victimsPlaced(placements, &unmatched);
+    } catch (const fu::InvalidInput& e) {
+      throw rc::InvalidArgument("poses", e.what());
+    }
+    if (unmatched) rt::warn("getVictimsPlaced: ", unmatched, " of ", st.victim_evidence_kept, " kept sweeps had no mapper pose: placed by the nearest in time");
+    if (st.victim_evidence_dropped)
+      rt::warn("getVictimsPlaced: the oldest ", st.victim_evidence_dropped, " sweeps' evidence was dropped (Fusion.Victims.KeptSweeps ",
+               st.victim_evidence_kept, "): victims seen only then are missing");
+    return victimSlices(placed);
+  }
+
+ private:
+  static rc::VictimSeq victimSlices(const std::vector<fu::TrackedVictim>& victims) {
     rc::VictimSeq out;
-    for (const auto& v : s_.core->victims()) {
+    for (const auto& v : victims) {
       rc::Victim o;
       o.id = v.id;
       o.x = v.centroid.x();
@@ -283,6 +309,8 @@ class FusionI : public rc::Fusion {
     }
     return out;
   }
+
+ public:
   void save(int sweep_id, std::string name, const Ice::Current&) override {
     std::string path;
     try {
@@ -334,6 +362,7 @@ int main(int argc, char* argv[]) {
       throw rt::ConfigError(e.what());
     }
     s.core = std::make_unique<StreamFusion>(rigFrom(rig, nullptr), cc);
+    s.kept_sweeps = cc.victim_evidence_max;
     s.output_dir = cfg.path("Fusion.OutputDir", "../out/fusion");
     const std::string save_dir = cfg.str("Fusion.SaveDir", "").empty() ? "" : cfg.path("Fusion.SaveDir", "");
     c.setPeriod(cfg.integer("Fusion.Period", 50));
@@ -390,6 +419,9 @@ int main(int argc, char* argv[]) {
             }
             rt::info("sweep ", cloud.sweep_id, ": ", cloud.size(), " points fused");
             const auto st = s.core->status();
+            if (st.victim_evidence_dropped == 1)
+              rt::warn("victim evidence: Fusion.Victims.KeptSweeps (", st.victim_evidence_kept,
+                       ") reached, the oldest sweeps' evidence is dropped from now on (getVictimsPlaced loses their victims)");
             const long long total = st.drops.total() + st.sweeps_failed + s.bad_inputs;
             if (total != drops_logged) {
               rt::warn("drops so far: ", describeDrops(dropCounts(st, s.bad_inputs)));

@@ -51,6 +51,10 @@ rc::KeyframePose toSlice(const rc::mapping::SweepPose& p) {
   return {p.sweep_id, p.stamp_us, toSlice(p.T_world_robot_odometry), toSlice(p.T_world_robot)};
 }
 
+rc::SweepPose sweepPoseSlice(const rc::mapping::SweepPose& p) {
+  return {p.sweep_id, p.stamp_us, p.keyframe, toSlice(p.T_world_robot_odometry), toSlice(p.T_world_robot)};
+}
+
 rc::RegistrationReport toSlice(const rc::mapping::RegistrationReport& r) {
   rc::RegistrationReport o;
   o.sourceSweepId = r.source_sweep_id;

@@ -15,6 +15,7 @@ inline Eigen::Isometry3d fromSlice(const rc::Pose& p) { return rc::runtime::from
 rc::mapping::Sweep fromSlice(const rc::FusedSweep& s);
 rc::MapCloud toSlice(const rc::mapping::MapPoints& m, int revision);
 rc::KeyframePose toSlice(const rc::mapping::SweepPose& p);
+rc::SweepPose sweepPoseSlice(const rc::mapping::SweepPose& p);
 rc::RegistrationReport toSlice(const rc::mapping::RegistrationReport& r);
 
 }  // namespace rc::mapper

@@ -24,6 +24,7 @@ struct Snapshot {
   int revision = 0;
   std::shared_ptr<const mp::MapPoints> map;
   std::vector<mp::SweepPose> keyframes;
+  std::vector<mp::SweepPose> sweeps;  // every mapped sweep
   std::optional<mp::RegistrationReport> report;
   int keyframe_count = 0, loops = 0;
 };
@@ -109,6 +110,14 @@ class MapperI : public rc::Mapper {
     std::lock_guard<std::mutex> lock(s_.mutex);
     rc::KeyframePoseSeq out;
     for (const auto& p : s_.snap.keyframes) out.push_back(rc::mapper::toSlice(p));
+    return out;
+  }
+
+  rc::SweepPoseSeq getSweepPoses(const Ice::Current&) override {
+    std::lock_guard<std::mutex> lock(s_.mutex);
+    rc::SweepPoseSeq out;
+    out.reserve(s_.snap.sweeps.size());
+    for (const auto& p : s_.snap.sweeps) out.push_back(rc::mapper::sweepPoseSlice(p));
     return out;
   }
 
@@ -230,7 +239,9 @@ int main(int argc, char* argv[]) {
               auto map = std::make_shared<const mp::MapPoints>(s.mapper->map());
               Snapshot snap;
               snap.map = map;
-              snap.keyframes = s.mapper->keyframePoses();
+              snap.sweeps = s.mapper->poses();
+              for (const auto& p : snap.sweeps)
+                if (p.keyframe) snap.keyframes.push_back(p);
               snap.report = s.mapper->lastReport();
               snap.keyframe_count = s.mapper->keyframes();
               snap.loops = s.mapper->loopClosures();
