@@ -56,6 +56,7 @@ TEST(FusionComponentConfig, AbsentKeysGiveTheLibraryDefaults) {
   EXPECT_EQ(c.victims.evidence_sweeps, lib.victims.evidence_sweeps);
   EXPECT_EQ(c.assembly.odometry_source, lib.assembly.odometry_source);
   EXPECT_EQ(c.sweep_history, lib.sweep_history);
+  EXPECT_EQ(c.victim_evidence_max, lib.victim_evidence_max);
 }
 
 TEST(FusionComponentConfig, KeysOverrideInTheirUnits) {
@@ -68,7 +69,8 @@ TEST(FusionComponentConfig, KeysOverrideInTheirUnits) {
                                          {"Fusion.ChunkSeconds", "0.5"},
                                          {"Fusion.HotThreshold", "35.5"},
                                          {"Fusion.Victims.MinPoints", "17"},
-                                         {"Fusion.SweepHistory", "0"}});
+                                         {"Fusion.SweepHistory", "0"},
+                                         {"Fusion.Victims.KeptSweeps", "300"}});
   EXPECT_DOUBLE_EQ(c.fusion.max_glancing_rad, M_PI / 6);  // degrees in the file, radians in the struct
   EXPECT_EQ(c.fusion.thermal_edge_mode, fu::ThermalEdgeMode::Nearest);
   EXPECT_EQ(c.fusion.mixed_edge_rule, fu::MixedEdgeRule::Off);
@@ -79,6 +81,7 @@ TEST(FusionComponentConfig, KeysOverrideInTheirUnits) {
   EXPECT_EQ(c.fusion.hot_threshold_c, 35.5f);
   EXPECT_EQ(c.victims.detection.min_points, 17);
   EXPECT_EQ(c.sweep_history, 1u);  // at least one sweep is kept
+  EXPECT_EQ(c.victim_evidence_max, 300u);
   // "auto" is the NaN threshold (per-sweep binarisation).
   EXPECT_TRUE(std::isnan(read({{"Fusion.HotThreshold", "auto"}}).fusion.hot_threshold_c));
 }
@@ -94,7 +97,8 @@ TEST(FusionComponentConfig, BadValuesNameTheirKey) {
            {"Fusion.NormalHalfLines", "17"},
            {"Fusion.ThermalFallbackSeconds", "9"},
            {"Fusion.HotThreshold", "warm"},
-           {"Fusion.Victims.EvidenceSweeps", "-1"}}) {
+           {"Fusion.Victims.EvidenceSweeps", "-1"},
+           {"Fusion.Victims.KeptSweeps", "-5"}}) {
     const std::string msg = error({{key, value}});
     EXPECT_NE(msg.find(key), std::string::npos) << key << "=" << value << ": '" << msg << "'";
   }
