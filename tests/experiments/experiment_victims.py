@@ -136,6 +136,7 @@ def main():
     cov_cells = cov_seen = 0.0
     cov_per = []
     errors, lats, nondet = [], [], []
+    kf_errors, kf_found, kf_fp = [], 0, 0  # the keyframe placement (diagnostic; docs/victims.md)
     for s in seeds:
         r = results[s]
         row = {k: v for k, v in r.items() if not isinstance(v, (dict, list)) and k not in ("scene", "last_error")}
@@ -152,6 +153,10 @@ def main():
         reported += r["reported"]
         fp += r["false_positives"]
         errors += r["position_errors_m"]
+        kp = r.get("keyframe_placement") or {}
+        kf_errors += kp.get("position_errors_m", [])
+        kf_found += kp.get("detectable_found", 0)
+        kf_fp += kp.get("false_positives", 0)
         lats += r["latencies_s"]
         cov = r.get("thermal_coverage") or {}
         if cov.get("reachable_cells") and cov.get("reachable_surface_seen") is not None:
@@ -172,6 +177,9 @@ def main():
         "false_positives_per_building": fp / len(seeds),
         "position_error_median_m": percentile(errors, 0.5), "position_error_p95_m": percentile(errors, 0.95),
         "position_error_max_m": max(errors) if errors else None,
+        "keyframe_placement": {"recall": kf_found / det if det else None, "false_positives": kf_fp,
+                               "position_error_median_m": percentile(kf_errors, 0.5),
+                               "position_error_p95_m": percentile(kf_errors, 0.95)},
         "latency_median_s": percentile(lats, 0.5), "latency_p95_s": percentile(lats, 0.95),
         "latency_max_s": max(lats) if lats else None,
         "wall_s_per_building_mean": sum(results[s]["wall_s"] for s in seeds) / len(seeds),

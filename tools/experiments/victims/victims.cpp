@@ -13,10 +13,13 @@
 // the work folder as calibration-rigN.txt and for the build in BUILD/cache/victims/), rc::fusion::StreamFusion with
 // the library defaults (= etc/fusion.conf), and the desktop's mapper (rc::mapping::Mapper,
 // icp_odometry_loop, etc/mapper.conf's defaults). The reported victims are the fusion's tracker
-// (rc::fusion::VictimTracker, StreamFusion's configuration) replayed over each sweep's evidence
-// (odometry frame; StreamFusion's own tracker gives the same and runs only with --core-tracker 1)
-// moved by the mapper's correction of the keyframe nearest in time to the median sweep that saw
-// each, as tools/demo.py places them.
+// (rc::fusion::VictimTracker, StreamFusion's configuration) run over every sweep's victim evidence,
+// each sweep first moved by its own mapper correction (rc::fusion::trackVictimsPlaced with
+// mapCorrections of the mapper's pose of every sweep: the fusion component's getVictimsPlaced, as
+// tools/demo.py places them). The former placement (the live tracker's victims in the odometry
+// frame, StreamFusion's own tracker giving the same with --core-tracker 1, moved by the mapper's
+// correction of the keyframe nearest in time to the median sweep that saw each) is scored as the
+// diagnostic `keyframe_placement`.
 //
 // Truth, per victim (the scene's primitives vN/...): its surface sampled every --sample-m (parts'
 // faces inside another part and faces resting on the floor left out), and per sample
@@ -27,9 +30,11 @@
 // A victim is detectable when the seen samples hold >= 20 % of its surface area. The position
 // truth is the centre of the visible samples' box in x, y, and z = half the visible top above the
 // floor under the body (the detector's own definition of a body centre, docs/victims.md).
-// The report time of a victim: the simulated time at which the fusion's victims first held one
-// within match_m (plane) of it; the first thermal frame that saw it: the first checked frame with
-// >= 2 % of its surface seen.
+// The report time of a victim: the simulated time at which the live tracker (odometry frame, as the
+// fusion component runs it) first held one within match_m (plane) of the reported victim, each of
+// its victims placed by the correction of its median sweep (the end of the run if it never held
+// one: reported_by_live_tracker false); the first thermal frame that saw it: the first checked
+// frame with >= 2 % of its surface seen.
 //
 // Usage: rc-experiment-victims --root REPO --seed N --out FILE.json [--sheet PNG] [--work DIR]
 //        [--scene FILE --path FILE] (a given scene instead of a generated one) [--max-s S]
@@ -356,6 +361,7 @@ struct Found {
   fu::TrackedVictim v;
   Eigen::Vector3d centre_map, min_map, max_map;
   int64_t reported_us = -1;
+  bool live_held = false;  // the live tracker held it (else reported at the end of the run)
   int match = -1;
 };
 
@@ -594,25 +600,25 @@ std::string postureClass(const std::string& p) { return p == "prone" ? "lying" :
 struct Evaluation {
   Json js;
   Json diag = Json::object();  // the error terms' run-level figures (with the run's poses)
-  std::vector<Found> found;
+  std::vector<Found> found;       // reported: placed by every sweep's own mapper correction
   std::vector<int> truth_match;
+  std::vector<Found> keyframe_found;  // diagnostic: the live tracker's, moved by one keyframe correction
+  std::vector<int> keyframe_match;
+  std::vector<fu::TrackedVictim> live;  // the live tracker's (odometry frame), as StreamFusion's
+  size_t sweeps_without_mapper_pose = 0;
 };
 
-// The tracker over the sweeps' evidence, each sweep moved first by move(i) (nullptr: as fused).
+// The tracker over the sweeps' evidence, each sweep moved first by move(i) (the library's
+// trackVictimsPlaced, as the reported victims are placed).
 std::vector<fu::TrackedVictim> trackOver(const std::vector<SweepRow>& sweeps, const fu::VictimTrackerConfig& tcfg,
                                          const std::function<Eigen::Isometry3d(size_t)>& move) {
-  fu::VictimTracker tracker(tcfg);
+  std::vector<std::shared_ptr<const fu::FusedCloud>> ev;
+  std::vector<Eigen::Isometry3d> T;
   for (size_t i = 0; i < sweeps.size(); ++i) {
-    std::shared_ptr<const fu::FusedCloud> c = sweeps[i].evidence;
-    if (move) {
-      auto m = std::make_shared<fu::FusedCloud>(*c);
-      fu::transformWorld(*m, move(i));
-      c = m;
-    }
-    const auto step = tracker.prepare(*c, {tracker.evidence().begin(), tracker.evidence().end()});
-    tracker.apply(step, *c);
+    ev.push_back(sweeps[i].evidence);
+    T.push_back(move(i));
   }
-  return tracker.victims();
+  return fu::trackVictimsPlaced(ev, T, tcfg);
 }
 
 // Why a true victim gave no victim (--rejections, with the run's poses): every sweep's evidence
@@ -702,17 +708,61 @@ std::vector<Json> rejectionDiag(const std::vector<SweepRow>& sweeps, const fu::V
   return out;
 }
 
+// Nearest pairs first, within match_m in the plane, against the visible body: per true victim the
+// index of its found one (-1: missed); sets Found::match.
+std::vector<int> matchTruth(std::vector<Found>& found, const std::vector<TruthRow>& truth, double match_m) {
+  std::vector<std::tuple<double, int, int>> pairs;
+  for (size_t j = 0; j < found.size(); ++j)
+    for (size_t i = 0; i < truth.size(); ++i) {
+      const double d = (found[j].centre_map - truth[i].visible_centre).head<2>().norm();
+      if (d < match_m) pairs.emplace_back(d, int(i), int(j));
+    }
+  std::sort(pairs.begin(), pairs.end());
+  std::vector<int> m(truth.size(), -1);
+  for (const auto& [d, i, j] : pairs)
+    if (m[size_t(i)] < 0 && found[size_t(j)].match < 0) {
+      m[size_t(i)] = j;
+      found[size_t(j)].match = i;
+    }
+  return m;
+}
+
 Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<TruthRow>& truth, const std::vector<KeyframeRow>& kf,
                     const std::vector<SweepRow>& sweeps, const fu::VictimTrackerConfig& tcfg, double match_m,
-                    const std::vector<sim::GeneratedItem>& items, const std::vector<PoseRow>& poses,
-                    const std::vector<PoseRow>& rejection_poses = {}) {
+                    const std::vector<sim::GeneratedItem>& items, const std::vector<PoseRow>& mapped,
+                    const std::vector<PoseRow>& poses, const std::vector<PoseRow>& rejection_poses = {}) {
+  // Every sweep's own mapper correction (the mapper's pose of it; a non-keyframe sweep's moves with
+  // its keyframe): the reported victims are the tracker over each sweep's evidence placed by it.
+  std::vector<std::shared_ptr<const fu::FusedCloud>> evidence;
+  for (const auto& s : sweeps) evidence.push_back(s.evidence);
+  std::vector<fu::SweepPlacement> placements;
+  for (const auto& p : mapped) placements.push_back({p.stamp_us, p.T_odom, p.T_mapped});
+  if (!evidence.empty() && placements.empty())
+    throw std::runtime_error("the run has no mapper poses per sweep (pose rows): the victims cannot be placed in the map");
+  size_t unplaced = 0;
+  const std::vector<Eigen::Isometry3d> corr = fu::mapCorrections(evidence, placements, &unplaced);
+  const std::vector<fu::TrackedVictim> placed = fu::trackVictimsPlaced(evidence, corr, tcfg);
+  std::map<int64_t, size_t> sweep_of_stamp;
+  for (size_t i = 0; i < sweeps.size(); ++i) sweep_of_stamp.emplace(sweeps[i].evidence->start_us, i);
+  auto corrAtSeen = [&](int64_t stamp) {
+    const auto it = sweep_of_stamp.find(stamp);
+    return it == sweep_of_stamp.end() ? Eigen::Isometry3d::Identity() : corr[it->second];
+  };
+  // The live tracker (odometry frame), as the fusion component runs it: after each sweep, where
+  // each of its victims lies once placed by the correction of its median sweep (for the report time).
   fu::VictimTracker tracker(tcfg);
-  std::map<int, int64_t> first_report;
+  std::map<int, int64_t> first_report;  // the live tracker's ids
+  std::vector<std::pair<int64_t, std::vector<Eigen::Vector3d>>> live_at;
   for (const auto& s : sweeps) {
     const auto step = tracker.prepare(*s.evidence, {tracker.evidence().begin(), tracker.evidence().end()});
     tracker.apply(step, *s.evidence);
-    for (const auto& v : tracker.victims())
+    std::vector<Eigen::Vector3d> at;
+    for (const auto& v : tracker.victims()) {
       if (!first_report.count(v.id)) first_report[v.id] = s.fused_at_us;
+      const int64_t med = v.seen_stamps_us.empty() ? 0 : v.seen_stamps_us[v.seen_stamps_us.size() / 2];
+      at.push_back(corrAtSeen(med) * v.centroid);
+    }
+    live_at.emplace_back(s.fused_at_us, std::move(at));
   }
   auto correctionAt = [&](int64_t stamp) {
     Eigen::Isometry3d C = Eigen::Isometry3d::Identity();
@@ -725,7 +775,31 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
     return C;
   };
   Evaluation ev;
-  for (const auto& v : tracker.victims()) {
+  ev.live = tracker.victims();
+  const int64_t end_us = sweeps.empty() ? 0 : sweeps.back().fused_at_us;
+  for (const auto& v : placed) {
+    Found f;
+    f.v = v;
+    f.centre_map = v.centroid;
+    f.min_map = v.min;
+    f.max_map = v.max;
+    // Reported when the live tracker first held a victim within match_m (plane) of it; one it never
+    // held is reported when the victims are placed, at the end of the run.
+    f.reported_us = end_us;
+    for (const auto& [t, at] : live_at) {
+      bool held = false;
+      for (const auto& c : at) held |= (c - v.centroid).head<2>().norm() < match_m;
+      if (held) {
+        f.reported_us = t;
+        f.live_held = true;
+        break;
+      }
+    }
+    ev.found.push_back(f);
+  }
+  // The former placement, kept as a diagnostic: the live tracker's victims (odometry frame) each
+  // moved by the mapper's correction of the keyframe nearest in time to the median sweep that saw it.
+  for (const auto& v : ev.live) {
     Found f;
     f.v = v;
     const int64_t med = v.seen_stamps_us.empty() ? 0 : v.seen_stamps_us[v.seen_stamps_us.size() / 2];
@@ -735,22 +809,12 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
     f.min_map = f.centre_map - half;
     f.max_map = f.centre_map + half;
     f.reported_us = first_report[v.id];
-    ev.found.push_back(f);
+    f.live_held = true;
+    ev.keyframe_found.push_back(f);
   }
-  // Matching: nearest pairs first, within match_m in the plane, against the visible body.
-  std::vector<std::tuple<double, int, int>> pairs;
-  for (size_t j = 0; j < ev.found.size(); ++j)
-    for (size_t i = 0; i < truth.size(); ++i) {
-      const double d = (ev.found[j].centre_map - truth[i].visible_centre).head<2>().norm();
-      if (d < match_m) pairs.emplace_back(d, int(i), int(j));
-    }
-  std::sort(pairs.begin(), pairs.end());
-  ev.truth_match.assign(truth.size(), -1);
-  for (const auto& [d, i, j] : pairs)
-    if (ev.truth_match[size_t(i)] < 0 && ev.found[size_t(j)].match < 0) {
-      ev.truth_match[size_t(i)] = j;
-      ev.found[size_t(j)].match = i;
-    }
+  ev.truth_match = matchTruth(ev.found, truth, match_m);
+  ev.keyframe_match = matchTruth(ev.keyframe_found, truth, match_m);
+  ev.sweeps_without_mapper_pose = unplaced;
   // Diagnostics (with the run's poses): the position error's terms per matched true victim
   //  - odometry_frame_m: the fusion's victim (odometry frame) against the truth: no correction;
   //  - true_correction_m: moved by the true correction (T_true T_odom^-1) of the median sweep that
@@ -761,7 +825,8 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
   //  - true_frame_m: the same tracker over every sweep's evidence moved by its own true
   //    correction: the detector alone (its notion of the centre, partial views); its body box
   //    minus the visible box (min, max) says which side is off;
-  //  - mapped_sweeps_m: every sweep moved by its own mapper correction (not the keyframe's).
+  // These terms are of the keyframe placement (Evaluation::keyframe_found, the former reported
+  // one); the reported error (every sweep moved by its own mapper correction) is error_m.
   std::vector<Json> diag_truth;
   if (!poses.empty()) {
     auto poseAt = [&](int64_t stamp) -> const PoseRow& {
@@ -774,12 +839,8 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
       const PoseRow& p = poseAt(stamp);
       return Eigen::Isometry3d(p.T_true * p.T_odom.inverse());
     };
-    auto mapCorr = [&](int64_t stamp) {
-      const PoseRow& p = poseAt(stamp);
-      return Eigen::Isometry3d(p.T_mapped * p.T_odom.inverse());
-    };
     const auto in_true = trackOver(sweeps, tcfg, [&](size_t i) { return trueCorr(sweeps[i].evidence->start_us); });
-    const auto in_mapped = trackOver(sweeps, tcfg, [&](size_t i) { return mapCorr(sweeps[i].evidence->start_us); });
+    const auto& in_mapped = placed;
     // One detection over every sweep's evidence (no window), in the true frame and in the
     // odometry frame (then moved by the keyframe correction as the reported ones).
     auto detectAll = [&](bool true_frame) {
@@ -827,8 +888,8 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
     for (size_t i = 0; i < truth.size(); ++i) {
       const auto& t = truth[i];
       Json o = Json::object();
-      if (ev.truth_match[i] >= 0) {
-        const auto& f = ev.found[size_t(ev.truth_match[i])];
+      if (ev.keyframe_match[i] >= 0) {
+        const auto& f = ev.keyframe_found[size_t(ev.keyframe_match[i])];
         const int64_t med = f.v.seen_stamps_us.empty() ? 0 : f.v.seen_stamps_us[f.v.seen_stamps_us.size() / 2];
         const Eigen::Vector3d ct = trueCorr(med) * f.v.centroid;
         o.set("odometry_frame_m", (f.v.centroid - t.visible_centre).norm())
@@ -875,6 +936,8 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
       rejection_poses.empty() ? std::vector<Json>{} : rejectionDiag(sweeps, tcfg, truth, rejection_poses, match_m);
   int detectable = 0, detectable_found = 0, nondet_found = 0, fp = 0, posture_right = 0, posture_scored = 0;
   std::vector<double> errors, latencies;
+  std::vector<double> kf_errors;  // the keyframe placement's (diagnostic)
+  int kf_detectable_found = 0, kf_fp = 0;
   Json tj = Json::array(), fj = Json::array();
   for (size_t i = 0; i < truth.size(); ++i) {
     const auto& t = truth[i];
@@ -905,6 +968,15 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
         const double lat = (f.reported_us - t.first_seen_us) * 1e-6;
         o.set("report_s", (f.reported_us - ex::kWorldStartUs) * 1e-6).set("latency_s", lat);
         if (t.detectable()) latencies.push_back(lat);
+      }
+    }
+    if (ev.keyframe_match[i] >= 0) {
+      const auto& f = ev.keyframe_found[size_t(ev.keyframe_match[i])];
+      const double e = (f.centre_map - t.visible_centre).norm();
+      o.set("error_keyframe_placement_m", e).set("error_keyframe_placement_xy_m", (f.centre_map - t.visible_centre).head<2>().norm());
+      if (t.detectable()) {
+        ++kf_detectable_found;
+        kf_errors.push_back(e);
       }
     }
     if (!diag_truth.empty()) o.set("error_terms", diag_truth[i]);
@@ -945,7 +1017,7 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
     for (auto s : f.v.seen_stamps_us) stamps.push(s);
     for (auto s : f.v.thermal_frame_ids) frames.push(s);
     fj.push(Json::object()
-                .set("id", f.v.id).set("position_m", vec3(f.centre_map)).set("position_odometry_frame_m", vec3(f.v.centroid))
+                .set("id", f.v.id).set("position_m", vec3(f.centre_map))
                 .set("box_min_m", vec3(f.min_map)).set("box_max_m", vec3(f.max_map))
                 .set("extent_m", vec3(f.max_map - f.min_map))
                 .set("body_extent_m", Json::array({f.v.length_m, f.v.width_m, f.v.height_m}))
@@ -955,10 +1027,19 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
                 .set("seen_stamps_us", stamps)
                 .set("evidence", Json::object().set("sweeps", f.v.seen_stamps_us.size()).set("thermal_frame_ids", frames)
                                      .set("hot_points", f.v.points).set("body_points", f.v.body_points))
-                .set("reported_s", (f.reported_us - ex::kWorldStartUs) * 1e-6)
+                .set("reported_s", (f.reported_us - ex::kWorldStartUs) * 1e-6).set("reported_by_live_tracker", f.live_held)
                 .set("matches_truth", f.match >= 0 ? Json(truth[size_t(f.match)].name) : Json(nullptr))
                 .set("near", nearJson(f.centre_map)));
   }
+  // The keyframe placement (the former reported one), scored the same way: a diagnostic.
+  Json kfj = Json::array(), kf_errs = Json::array();
+  for (const auto& f : ev.keyframe_found) {
+    kf_fp += f.match < 0;
+    kfj.push(Json::object().set("live_id", f.v.id).set("position_m", vec3(f.centre_map)).set("position_odometry_frame_m", vec3(f.v.centroid))
+                 .set("reported_s", (f.reported_us - ex::kWorldStartUs) * 1e-6)
+                 .set("matches_truth", f.match >= 0 ? Json(truth[size_t(f.match)].name) : Json(nullptr)));
+  }
+  for (double e : kf_errors) kf_errs.push(e);
   Json errs = Json::array(), lats = Json::array();
   for (double e : errors) errs.push(e);
   for (double l : latencies) lats.push(l);
@@ -986,7 +1067,18 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
                                    .set("reachable_surface_seen", facts.coverage_reachable)
                                    .set("reachable_cells", facts.coverage_reachable_cells)
                                    .set("cells", facts.coverage_cells))
-      .set("truth", tj).set("found", fj).set("error_terms", ev.diag);
+      .set("truth", tj).set("found", fj).set("error_terms", ev.diag)
+      .set("sweeps_without_mapper_pose", ev.sweeps_without_mapper_pose)
+      .set("keyframe_placement",
+           Json::object()
+               .set("what", "diagnostic: the live tracker's victims (odometry frame) each moved by the mapper correction of the "
+                            "keyframe nearest in time to the median sweep that saw it (the placement before every sweep's own)")
+               .set("reported", ev.keyframe_found.size()).set("detectable_found", kf_detectable_found).set("false_positives", kf_fp)
+               .set("recall", orNull(detectable > 0, double(kf_detectable_found) / std::max(1, detectable)))
+               .set("position_error_median_m", orNull(!kf_errors.empty(), pct(kf_errors, 0.5)))
+               .set("position_error_p95_m", orNull(!kf_errors.empty(), pct(kf_errors, 0.95)))
+               .set("position_error_max_m", orNull(!kf_errors.empty(), pct(kf_errors, 1.0)))
+               .set("position_errors_m", kf_errs).set("found", kfj));
   return ev;
 }
 
@@ -1667,12 +1759,13 @@ int main(int argc, char** argv) {
         m.write(reinterpret_cast<const char*>(map4.data()), std::streamsize(map4.size() * sizeof(float)));
       }
       const std::vector<PoseRow> error_poses = has(argc, argv, "--error-terms") ? pose_rows : std::vector<PoseRow>{};
-      const Evaluation& check = evaluated.emplace(evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m, items, error_poses));
+      const Evaluation& check =
+          evaluated.emplace(evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m, items, pose_rows, error_poses));
       double worst = 0;
-      bool same = check.found.size() == core_victims.size();
+      bool same = check.live.size() == core_victims.size();
       for (size_t i = 0; same && i < core_victims.size(); ++i) {
-        same = core_victims[i].id == check.found[i].v.id;
-        worst = std::max(worst, (core_victims[i].centroid - check.found[i].v.centroid).norm());
+        same = core_victims[i].id == check.live[i].id;
+        worst = std::max(worst, (core_victims[i].centroid - check.live[i].centroid).norm());
       }
       if (arg(argc, argv, "--core-tracker", "0") != "0")
         diag.set("replay_equals_core", same && worst < 1e-6).set("replay_vs_core_max_m", worst);
@@ -1680,7 +1773,8 @@ int main(int argc, char** argv) {
     const std::vector<PoseRow> error_poses = has(argc, argv, "--error-terms") ? pose_rows : std::vector<PoseRow>{};
     const std::vector<PoseRow> rejection_poses = has(argc, argv, "--rejections") ? pose_rows : std::vector<PoseRow>{};
     Evaluation ev = evaluated ? std::move(*evaluated)
-                              : evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m, items, error_poses, rejection_poses);
+                              : evaluate(seed, facts, truth_rows, keyframes, sweeps, tcfg, match_m, items, pose_rows, error_poses,
+                                         rejection_poses);
     Json& js = ev.js;
     // What the run cost: the process's CPU time (every thread, getrusage), its peak memory.
     rusage ru{};
