@@ -632,8 +632,12 @@ def main():
         hot_c = fusion.getStatus().hotThresholdC
         if not math.isfinite(hot_c):  # automatic per sweep: the binarised map uses the usual 30 degC
             hot_c = 30.0
-        victims = fusion.getVictims()
+        live = fusion.getVictims()  # the live tracker's, odometry frame (the keyframe placement's input)
         poses = mapper.getPoses()
+        # The victims in the map frame: fusion's tracker over every sweep's evidence, each sweep moved by
+        # its own mapper correction (docs/victims.md, "Placement in the map").
+        sweep_poses = mapper.getSweepPoses()
+        victims = fusion.getVictimsPlaced(sweep_poses)
         boxes = {b.name: b for b in sim.getObjectBoxes()}
         try:
             nov = novelty.detectFromMapper() if novelty else None
@@ -694,18 +698,20 @@ def main():
         dx, dy = t["x"] - start[0], t["y"] - start[1]
         t["x_map"], t["y_map"] = round(c0 * dx + s0 * dy, 3), round(-s0 * dx + c0 * dy, 3)
         t["z_map"] = round(t.get("z", float("nan")), 3)
-    # Fusion finds victims in the odometry frame; the mapper's keyframes say how far that frame had
-    # drifted when they were seen: each victim moves by T_map * T_odometry^-1 of the keyframe nearest
-    # in time to the median sweep that saw it.
+    # The victims come placed in the map frame (getVictimsPlaced: every sweep's evidence moved by that
+    # sweep's own mapper correction). The former placement, kept as a diagnostic: the live tracker's
+    # victims (odometry frame) each moved by T_map * T_odometry^-1 of the keyframe nearest in time to
+    # the median sweep that saw it.
+    placed = {v.id: np.array([v.x, v.y, v.z]) for v in victims}
     kf = sorted(poses, key=lambda k: k.stampUs)
-    placed = {}
-    for v in victims:
+    keyframe_placed = {}
+    for v in live:
         p = np.array([v.x, v.y, v.z, 1.0])
         if kf and len(v.seenStampsUs):
             stamp = sorted(v.seenStampsUs)[len(v.seenStampsUs) // 2]
             k = min(kf, key=lambda k: abs(k.stampUs - stamp))
             p = mat4(k.worldFromRobot) @ np.linalg.inv(mat4(k.worldFromRobotOdometry)) @ p
-        placed[v.id] = p[:3]
+        keyframe_placed[v.id] = p[:3]
     pictures = write_pictures(a.out, xyz, temp, hot, hot_c, brgb, cov_class, poses, truth, victims, placed,
                               T_map_scene, frames)
     # --- victims against the truth (matched within 1 m in the plane; the error is 3D) ---
@@ -722,12 +728,22 @@ def main():
             used.add(v.id)
             q = placed[v.id]
             e3 = math.sqrt(best[0] ** 2 + (q[2] - t["z_map"]) ** 2) if math.isfinite(t["z_map"]) else best[0]
-            found.append({"truth": t["name"], "error_m": round(e3, 3), "error_xy_m": round(best[0], 3),
-                          "error_odometry_frame_m": round(math.hypot(v.x - t["x_map"], v.y - t["y_map"]), 3),
-                          "id": v.id})
+            row = {"truth": t["name"], "error_m": round(e3, 3), "error_xy_m": round(best[0], 3), "id": v.id,
+                   "error_keyframe_placement_m": None, "error_odometry_frame_m": None}
+            # The live tracker's victim nearest to the truth (within 1 m, plane): the keyframe
+            # placement's error and the odometry frame's (no correction), diagnostics.
+            lv = min(live, key=lambda w: math.hypot(keyframe_placed[w.id][0] - t["x_map"], keyframe_placed[w.id][1] - t["y_map"]),
+                     default=None)
+            if lv is not None:
+                q = keyframe_placed[lv.id]
+                dk = math.hypot(q[0] - t["x_map"], q[1] - t["y_map"])
+                if dk < 1.0:
+                    ek = math.sqrt(dk ** 2 + (q[2] - t["z_map"]) ** 2) if math.isfinite(t["z_map"]) else dk
+                    row["error_keyframe_placement_m"] = round(ek, 3)
+                    row["error_odometry_frame_m"] = round(math.hypot(lv.x - t["x_map"], lv.y - t["y_map"]), 3)
+            found.append(row)
     # docs/victims.md, "victims.json" (the victims experiment writes the same fields).
     vj = [{"id": v.id, "position_m": [round(float(c), 3) for c in placed[v.id]],
-           "position_odometry_frame_m": [round(v.x, 3), round(v.y, 3), round(v.z, 3)],
            "extent_m": [round(v.sizeX, 3), round(v.sizeY, 3), round(v.sizeZ, 3)],
            "body_extent_m": [round(v.lengthM, 3), round(v.widthM, 3), round(v.heightM, 3)],
            "posture": v.posture, "peak_c": round(v.peakC, 2), "mean_c": round(v.meanC, 2),
@@ -739,7 +755,13 @@ def main():
            "matches_truth": next((f["truth"] for f in found if f["id"] == v.id), None)} for v in victims]
     with open(os.path.join(a.out, "victims.json"), "w") as f:
         json.dump({"scenario": a.scenario, "seed": a.seed, "hot_threshold_c": round(hot_c, 2),
-                   "victims": vj, "truth": truth}, f, indent=2)
+                   "placement": "every sweep's own mapper correction (fusion getVictimsPlaced over mapper getSweepPoses)",
+                   "sweeps_placed": len(sweep_poses),
+                   "victims": vj, "truth": truth,
+                   "keyframe_placement": [
+                       {"live_id": v.id, "position_m": [round(float(c), 3) for c in keyframe_placed[v.id]],
+                        "position_odometry_frame_m": [round(v.x, 3), round(v.y, 3), round(v.z, 3)],
+                        "seen_stamps_us": list(v.seenStampsUs)} for v in live]}, f, indent=2)
     false_pos = len(victims) - len(found)
     max_err = max((f["error_m"] for f in found), default=None)
     summary = {
@@ -749,7 +771,10 @@ def main():
         "map_points": len(xyz), "victims_true": len(truth), "victims_found": len(found),
         "false_positives": false_pos, "max_position_error_m": max_err,
         "max_position_error_xy_m": max((f["error_xy_m"] for f in found), default=None),
-        "max_position_error_odometry_frame_m": max((f["error_odometry_frame_m"] for f in found), default=None),
+        "max_position_error_keyframe_placement_m": max((f["error_keyframe_placement_m"] for f in found
+                                                        if f["error_keyframe_placement_m"] is not None), default=None),
+        "max_position_error_odometry_frame_m": max((f["error_odometry_frame_m"] for f in found
+                                                    if f["error_odometry_frame_m"] is not None), default=None),
         "novelties": None if nov is None else len(nov.novelties),
         "thermal_coverage": thermal_coverage,
         # What the simulated sensors made (the simulator's counts), what reached laser3d and fusion,
@@ -845,19 +870,25 @@ def main():
         rep += ["", "Fusion's last report: \"%s\" (sweep %d was the last fused: a sweep cut by the end instant "
                 "waits for streams that stopped with the simulation)." % (fstat.lastError, fstat.lastSweepId)]
     rep += ["", "## Victims", "",
-            "Positions in the map frame (origin at the robot's start pose; fusion's victims moved by the "
-            "mapper's correction of the keyframe nearest in time). Truth: the centre of each victim's body "
-            "(the bounds of its primitives). Errors in 3D, in the plane, and without the mapper's correction.", "",
-            "| truth | posture | found as | error (m) | in the plane | odometry frame |", "|---|---|---|---|---|---|"]
+            "Positions in the map frame (origin at the robot's start pose): fusion's tracker over every "
+            "sweep's victim evidence, each sweep moved by its own mapper correction (getVictimsPlaced, %d "
+            "sweep poses). Truth: the centre of each victim's body (the bounds of its primitives). Errors in "
+            "3D and in the plane; for comparison, the live tracker's victim moved by the correction of one "
+            "keyframe (the former placement, 3D) and without any correction (odometry frame, plane)." % len(sweep_poses), "",
+            "| truth | posture | found as | error (m) | in the plane | one keyframe's correction | odometry frame |",
+            "|---|---|---|---|---|---|---|"]
     for t in truth:
         f = next((f for f in found if f["truth"] == t["name"]), None)
-        rep.append("| %s (%.2f, %.2f) | %s | %s | %s | %s | %s |" % (
+
+        def cell(k):
+            return "-" if not f or f[k] is None else f[k]
+        rep.append("| %s (%.2f, %.2f) | %s | %s | %s | %s | %s | %s |" % (
             t["name"], t["x_map"], t["y_map"], t["posture"], "V%d" % f["id"] if f else "**missed**",
-            f["error_m"] if f else "-", f["error_xy_m"] if f else "-", f["error_odometry_frame_m"] if f else "-"))
+            cell("error_m"), cell("error_xy_m"), cell("error_keyframe_placement_m"), cell("error_odometry_frame_m")))
     for v in victims:
         if v.id not in used:
             q = placed[v.id]
-            rep.append("| - | - | V%d at (%.2f, %.2f), %.1f C: **false positive** | - | - | - |" % (v.id, q[0], q[1], v.peakC))
+            rep.append("| - | - | V%d at (%.2f, %.2f), %.1f C: **false positive** | - | - | - | - |" % (v.id, q[0], q[1], v.peakC))
     rep += ["", "## Pictures", "",
             "Top views at 2 cm per pixel: the structure shaded by height (walls and tall things dark), the "
             "temperature colour where measured, victims found as numbered cyan markers with their peak "
