@@ -54,8 +54,9 @@ struct StreamFusionConfig {
   // Every fused sweep's victim evidence (victimEvidence, empty ones included) kept for
   // victimsPlaced(), at most this many sweeps (the oldest are dropped and counted in
   // StreamFusionStatus::victim_evidence_dropped; their victims are then missing from
-  // victimsPlaced()). 0 = none kept (victimsPlaced() refuses). 2048 sweeps of 5 s: 2.8 h.
-  size_t victim_evidence_max = 2048;
+  // victimsPlaced()). 0 = none kept (victimsPlaced() refuses). 512 sweeps of 5 s: 43 min; the
+  // evidence averaged 2.8 MB a sweep on tuning building 1008 (up to 9.5 MB): about 1.4 GB.
+  size_t victim_evidence_max = 512;
   SweepAssemblyConfig assembly;
   VictimTrackerConfig victims;
   void validate() const;  // throws InvalidInput naming the field
