@@ -154,17 +154,25 @@ cal::LaserGrid readSweep(const std::string& path) {
   }
   if (g.lines == 0) throw CaptureError("'" + path + "' has no points");
   g.points.assign(size_t(g.lines) * size_t(g.beams), Eigen::Vector3f::Constant(std::nanf("")));
-  for (size_t k = 0; k < cloud.size(); ++k)
-    g.points[size_t((*line)[k]) * size_t(g.beams) + size_t((*beam)[k])] = Eigen::Vector3f(cloud.x[k], cloud.y[k], cloud.z[k]);
+  const auto* intensity = cloud.find("intensity");  // optional: the returns' intensities
+  if (intensity) g.intensities.assign(g.points.size(), 0.0f);
+  for (size_t k = 0; k < cloud.size(); ++k) {
+    const size_t i = size_t((*line)[k]) * size_t(g.beams) + size_t((*beam)[k]);
+    g.points[i] = Eigen::Vector3f(cloud.x[k], cloud.y[k], cloud.z[k]);
+    if (intensity) g.intensities[i] = (*intensity)[k];
+  }
   return g;
 }
 
 void writeSweep(const std::string& path, const cal::LaserGrid& g) {
   rc::io::Cloud c;
+  const bool with_intensity = g.intensities.size() == g.points.size() && !g.points.empty();
   c.property("line");
-  c.property("beam");  // both columns first: property() may move the earlier one
+  c.property("beam");  // every column first: property() may move the earlier ones
+  if (with_intensity) c.property("intensity");
   auto& line = c.property("line");
   auto& beam = c.property("beam");
+  std::vector<float>* intensity = with_intensity ? &c.property("intensity") : nullptr;
   for (int l = 0; l < g.lines; ++l)
     for (int b = 0; b < g.beams; ++b) {
       const auto& p = g.at(l, b);
@@ -174,8 +182,10 @@ void writeSweep(const std::string& path, const cal::LaserGrid& g) {
       c.z.push_back(p.z());
       line.push_back(float(l));
       beam.push_back(float(b));
+      if (intensity) intensity->push_back(g.intensities[size_t(l) * size_t(g.beams) + size_t(b)]);
     }
-  c.comment = "rc pan-bundle capture: a board placement's sweep, laser head frame (m), scan grid line/beam";
+  c.comment = with_intensity ? "rc pan-bundle capture: a board placement's sweep, laser head frame (m), scan grid line/beam, intensity"
+                             : "rc pan-bundle capture: a board placement's sweep, laser head frame (m), scan grid line/beam";
   rc::io::writePly(path, c);
 }
 

@@ -5,6 +5,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -60,6 +61,10 @@ LaserBoard detectBoardInSweep(const LaserGrid& grid, const RectBoard& board, con
                                                 std::to_string(grid.points.size()) + " points");
   if (!(board.width > 0 && board.height > 0))
     throw CalibrationError(K::InvalidInput, "board in sweep: board size must be > 0");
+  if (!grid.intensities.empty() && grid.intensities.size() != grid.points.size())
+    throw CalibrationError(K::InvalidInput, "board in sweep: " + std::to_string(grid.intensities.size()) +
+                                                " intensities for " + std::to_string(grid.points.size()) + " points");
+  const bool use_intensity = opt.edge_from_intensity && !grid.intensities.empty();
   const int L = grid.lines, B = grid.beams;
   const size_t N = grid.points.size();
   std::vector<char> available(N, 0);
@@ -168,10 +173,65 @@ LaserBoard detectBoardInSweep(const LaserGrid& grid, const RectBoard& board, con
         const double s = f.d / f.n.dot(p);
         return Vector3d(p * s);
       };
+      // The fraction of beam j's footprint on the board (use_intensity): its intensity against the
+      // board's own nearby, the median over the patch's deep interior cells (every cell within 2
+      // lines and 2 beams on the patch: clear of the partly covered ones) within 6 lines and 6
+      // beams of j; 1 where there is none.
+      std::vector<char> deep;
+      if (use_intensity) {
+        deep.assign(N, 0);
+        for (int k : patch) {
+          const int l = k / B, b = k % B;
+          bool all = l >= 2 && l < L - 2 && b >= 2 && b < B - 2;
+          for (int dl = -2; dl <= 2 && all; ++dl)
+            for (int db = -2; db <= 2 && all; ++db) all = on[size_t((l + dl) * B + b + db)] != 0;
+          deep[size_t(k)] = all && std::isfinite(grid.intensities[size_t(k)]) && grid.intensities[size_t(k)] > 0;
+        }
+      }
+      // The reference at j: a plane in (line, beam) fitted to those cells' intensities (the
+      // board's intensity changes with range and incidence across it, and the deep cells all lie
+      // on one side of an edge cell).
+      auto covered = [&](int j) {
+        const int l = j / B, b = j % B;
+        Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+        Eigen::Vector3d y = Eigen::Vector3d::Zero();
+        int n = 0;
+        for (int dl = -6; dl <= 6; ++dl)
+          for (int db = -6; db <= 6; ++db) {
+            const int ll = l + dl, bb = b + db;
+            if (ll < 0 || ll >= L || bb < 0 || bb >= B || !deep[size_t(ll * B + bb)]) continue;
+            const Eigen::Vector3d x(1.0, dl, db);
+            A += x * x.transpose();
+            y += x * double(grid.intensities[size_t(ll * B + bb)]);
+            ++n;
+          }
+        const float v = grid.intensities[size_t(j)];
+        if (n < 6 || !std::isfinite(v)) return 1.0;
+        const Eigen::LDLT<Eigen::Matrix3d> ldlt(A);
+        double r0 = y(0) / A(0, 0);  // the mean where the cells do not span a plane
+        if (ldlt.info() == Eigen::Success && ldlt.rcond() > 1e-9) r0 = ldlt.solve(y)(0);
+        if (!(r0 > 0)) return 1.0;
+        return std::clamp(double(v) / r0, 0.0, 1.0);
+      };
+      double deficit_sum = 0;
       auto addEdge = [&](int k, int inner) {
         if (inner < 0 || !on[size_t(inner)]) return;  // need the neighbour inside to extrapolate
         const Vector3d a = onPlane(P(k)), b = onPlane(P(inner));
-        out.edge_points.push_back(a + 0.5 * (a - b));
+        double deficit = 0;
+        if (use_intensity) {
+          // The run's end beams inwards from k while partly covered (at most 8: a line that crosses
+          // a side at a glancing angle is partly covered over several beams).
+          const int step = k - inner;
+          for (int m = 0, j = k; m < 8; ++m, j -= step) {
+            if (j < 0 || size_t(j) >= N || !on[size_t(j)]) break;
+            if (std::abs(step) == 1 && j / B != k / B) break;  // along a line: not into the next one
+            const double f = covered(j);
+            if (f > 0.995) break;
+            deficit += 1 - f;
+          }
+          if (deficit > 0) ++out.edge_points_partial, deficit_sum += deficit;
+        }
+        out.edge_points.push_back(a + (0.5 - deficit) * (a - b));
       };
       for (int l = 0; l < L; ++l)
         for (int b = 0; b < B; ++b) {
@@ -189,6 +249,7 @@ LaserBoard detectBoardInSweep(const LaserGrid& grid, const RectBoard& board, con
           if (down && l > 0) addEdge(k, k - B);
         }
       if (out.edge_points.size() < 8) continue;
+      if (out.edge_points_partial > 0) out.edge_mean_deficit_steps = deficit_sum / double(out.edge_points_partial);
       // 2D frame in the plane.
       const Vector3d origin = onPlane(mean);
       const Vector3d ex = (e_long - f.n * f.n.dot(e_long)).normalized();

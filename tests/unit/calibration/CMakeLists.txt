@@ -2,7 +2,7 @@ rc_add_unit_test(test_calibration
   SOURCES test_calibration.cpp test_camera_yaml.cpp
   LIBS rc_calibration)
 rc_add_unit_test(test_extrinsics
-  SOURCES test_extrinsics.cpp test_board_pairs.cpp
+  SOURCES test_extrinsics.cpp test_board_pairs.cpp test_board_outline.cpp
   LIBS rc_calibration rc_simulation rc_geometry)
 rc_add_unit_test(test_target
   SOURCES test_target.cpp

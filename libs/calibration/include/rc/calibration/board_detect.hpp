@@ -9,6 +9,19 @@
 //  2. Edge points: along every scan line and every beam column, the first and last board point
 //     of each run, moved half a grid step outwards (the edge lies between the last beam on the
 //     board and the first beam off it), projected onto the plane.
+//     A beam is a cone, not a ray: at a board in front of a farther background any part of the
+//     footprint on the board returns the board, so the board is seen dilated by the footprint's
+//     reach on each side, and a footprint that reaches further one way than the other (across the
+//     scan plane: the lines' direction) moves the outline that way. With the grid's intensities
+//     (edge_from_intensity), a run's end beams carry the fraction of their footprint on the board:
+//     their intensity against the board's own further in (the median of the run's beams 3-5 steps
+//     inwards, at nearly the same range and incidence), clipped to [0, 1]. The edge is then where
+//     the covered fractions integrate to (the area rule: with a step response sampled every grid
+//     step, the edge lies sum(f) - 1/2 steps beyond the last fully covered beam), i.e. each run's
+//     edge moves inwards by sum(1 - f) steps over its partly covered end beams (at most 3). That
+//     places the edge against the footprint's energy centroid (the beam's axis) on either side,
+//     whatever the footprint's shape; where the background wins a partly covered beam instead,
+//     the edge keeps that beam's share out.
 //  3. The known width x height rectangle is fitted to the edge points in the plane
 //     (Levenberg-Marquardt over centre and angle, Huber loss), started from the patch's centroid
 //     and principal axes. Result: the board's pose (BoardPose, origin at its centre) and the
@@ -32,6 +45,8 @@ namespace rc::calibration {
 struct LaserGrid {
   int lines = 0, beams = 0;
   std::vector<Eigen::Vector3f> points;  // lines * beams, row-major by line; NaN = no return
+  // Optional: the returns' intensities (any linear unit), the same layout; empty = not measured.
+  std::vector<float> intensities;
   const Eigen::Vector3f& at(int line, int beam) const { return points[size_t(line) * beams + beam]; }
 };
 
@@ -46,6 +61,12 @@ struct BoardDetectOptions {
   int min_board_points = 60;
   double size_tolerance = 0.25;     // relative, on the patch's extents
   std::uint64_t seed = 1;
+  // With the grid's intensities: each edge point moved inwards by the part of the footprint that
+  // missed the board in the beams at the run's end (step 2 above). Without intensities, ignored.
+  // Off by default: it removes the footprint's dilation (the edge points' residual halves) but not
+  // the outlines' rotation about the table's axis that the pan bundle inherits, and on tuning seed
+  // 101 the bundle's error at 70 deg grew (docs/calibration.md, "Where the bias is").
+  bool edge_from_intensity = false;
 };
 
 struct LaserBoard {
@@ -55,6 +76,10 @@ struct LaserBoard {
   std::vector<Eigen::Vector3d> inliers;               // board points (laser frame)
   std::vector<Eigen::Vector3d> edge_points;           // edge estimates on the plane
   double plane_rms_m = 0, edge_rms_m = 0;
+  // With edge_from_intensity and intensities: edge points whose run ends in partly covered beams
+  // (moved inwards), and their mean move in grid steps (0 otherwise).
+  int edge_points_partial = 0;
+  double edge_mean_deficit_steps = 0;
 };
 
 // Throws CalibrationError(NotFound) when no patch of the board's size is found, InvalidInput on a
