@@ -8,6 +8,8 @@
 //                     [--thermal-views N] [--pan-bundle-points N] [--pan-prior TILT_RAD SHIFT_M]
 //                     [--pan-outline 0|1] [--pan-outline-sigma M RAD] (the laser outlines in the pan bundle)
 //                     [--pan-reading-error 0|1] (the pan readings' quantisation marginalised per view)
+//                     [--pan-edge-intensity 0|1] (step 4's laser outlines with detectBoardInSweep's
+//                                            edges from the intensities off / on; default off)
 //                     [--thermal-corners model|subpix] (the thermal corners' sub-pixel step: the X-corner
 //                                            model after cornerSubPix, the default, or cornerSubPix alone)
 //                     [--pan-directions FROM TO STEP] [--pan-leans-per-direction N] (step 4's capture plan,
@@ -61,6 +63,7 @@ int main(int argc, char** argv) {
     int thermal_views = -1;    // --thermal-views N (SimCalibrationConfig::thermal_views)
     int pan_outline = -1;      // --pan-outline 0|1 (SimCalibrationConfig::pan_outline)
     int pan_reading_error = -1;  // --pan-reading-error 0|1 (SimCalibrationConfig::pan_reading_error)
+    int edge_intensity = -1;     // --pan-edge-intensity 0|1 (SimCalibrationConfig::pan_edge_from_intensity)
     int corner_model = -1;
     double dir_from = NAN, dir_to = NAN, dir_step = NAN;  // --pan-directions
     int leans_per_direction = -1;                        // --pan-leans-per-direction     // --thermal-corners model|subpix (SimCalibrationConfig::thermal_corner_model)
@@ -70,6 +73,7 @@ int main(int argc, char** argv) {
         "usage: rc-experiment-rig --root REPO [--rig etc/rigs/rotating.conf] [--seed N] [--no-rgb] [--out FILE.json]\n"
         "         [--diag-exact-chain] [--diag-true-thermal-lens] [--thermal-views N] [--pan-bundle-points N]\n"
         "         [--pan-prior TILT_RAD SHIFT_M] [--pan-outline 0|1] [--pan-outline-sigma M RAD] [--pan-reading-error 0|1]\n"
+        "         [--pan-edge-intensity 0|1]\n"
         "         [--thermal-corners model|subpix] [--pan-directions FROM TO STEP] [--pan-leans-per-direction N]\n"
         "         [--rig-only] | --diag-pan-dump FILE\n"
         "The simulated rig of a seed as assembled and as the project's calibration estimates it, with the\n"
@@ -96,6 +100,7 @@ int main(int argc, char** argv) {
       else if (a == "--thermal-views") thermal_views = std::stoi(value());
       else if (a == "--pan-outline") pan_outline = std::stoi(value());
       else if (a == "--pan-reading-error") pan_reading_error = std::stoi(value());
+      else if (a == "--pan-edge-intensity") edge_intensity = std::stoi(value()) != 0;
       else if (a == "--pan-directions") {
         dir_from = std::stod(value());
         dir_to = std::stod(value());
@@ -136,6 +141,7 @@ int main(int argc, char** argv) {
     if (prior_shift >= 0) cc.pan_prior_shift_sigma_m = prior_shift;
     if (pan_outline >= 0) cc.pan_outline = pan_outline != 0;
     if (pan_reading_error >= 0) cc.pan_reading_error = pan_reading_error != 0;
+    if (edge_intensity >= 0) cc.pan_edge_from_intensity = edge_intensity;
     if (corner_model >= 0) cc.thermal_corner_model = corner_model != 0;
     if (dir_step > 0) {
       cc.pan_directions_deg.clear();

@@ -91,16 +91,18 @@ cal::LaserGrid sweep(const rc::sim::SimulatedLaser& laser, const SimRig& truth, 
   g.lines = lines;
   g.beams = lm.beams;
   g.points.assign(size_t(lines) * lm.beams, Eigen::Vector3f::Constant(std::nanf("")));
-  std::vector<float> r(size_t(lm.beams));
+  g.intensities.assign(g.points.size(), 0.0f);  // the scanner's intensities (the UTM-30LX reports them)
+  std::vector<float> r(size_t(lm.beams)), in(size_t(lm.beams));
   const Isometry3d T_world_head = T_world_robot * truth.T_robot_head;
   for (int l = 0; l < lines; ++l) {
     const std::int64_t stamp = t0_us + std::int64_t(l * period_us);
     auto q_at = [&](std::int64_t t) { return q0 + rate * double(t - t0_us); };
-    laser.scan(stamp, [&](std::int64_t t) { return T_world_head * truth.chain.T_head_laser(q_at(t)); }, r.data(), nullptr);
+    laser.scan(stamp, [&](std::int64_t t) { return T_world_head * truth.chain.T_head_laser(q_at(t)); }, r.data(), in.data());
     for (int b = 0; b < lm.beams; ++b)
       if (r[size_t(b)] > 0) {
         const double q_read = quantise(q_at(stamp + lm.beamOffsetUs(b)), nominal.encoder_resolution_rad);
         g.points[size_t(l) * lm.beams + b] = chain.point(r[size_t(b)], lm.beamAngle(b), q_read).cast<float>();
+        g.intensities[size_t(l) * lm.beams + b] = in[size_t(b)];
       }
   }
   return g;
@@ -246,7 +248,34 @@ struct DiagPlacement {
   BoardTruth bt;
   std::vector<double> q_true;           // per kept view
   std::vector<Isometry3d> T_world_cam;  // per kept view (true)
+  // The sweep around the board (the dump's re-detection): its grid cells line0.., beam0.. of the
+  // full grid, every cell within 0.4 m of the outline's centre and 12 more on each side.
+  cal::LaserGrid crop;
+  int line0 = 0, beam0 = 0;
 };
+
+
+
+void cropAround(const cal::LaserGrid& g, const Vector3d& centre, DiagPlacement& dp) {
+  int l0 = g.lines, l1 = -1, b0 = g.beams, b1 = -1;
+  for (int l = 0; l < g.lines; ++l)
+    for (int b = 0; b < g.beams; ++b) {
+      const Eigen::Vector3f& p = g.at(l, b);
+      if (p.allFinite() && (p.cast<double>() - centre).norm() < 0.4)
+        l0 = std::min(l0, l), l1 = std::max(l1, l), b0 = std::min(b0, b), b1 = std::max(b1, b);
+    }
+  if (l1 < 0) return;
+  l0 = std::max(0, l0 - 12), l1 = std::min(g.lines - 1, l1 + 12), b0 = std::max(0, b0 - 12), b1 = std::min(g.beams - 1, b1 + 12);
+  dp.line0 = l0, dp.beam0 = b0;
+  dp.crop.lines = l1 - l0 + 1, dp.crop.beams = b1 - b0 + 1;
+  dp.crop.points.clear();
+  dp.crop.intensities.clear();
+  for (int l = l0; l <= l1; ++l)
+    for (int b = b0; b <= b1; ++b) {
+      dp.crop.points.push_back(g.at(l, b));
+      dp.crop.intensities.push_back(g.intensities.empty() ? 0.0f : g.intensities[size_t(l) * g.beams + b]);
+    }
+}
 
 // The diagnostics' data as text (RC_PAN_DIAG_DUMP=FILE writes it; rc-pan-diag FILE re-runs the
 // variants on it without the capture's rendering).
@@ -307,7 +336,7 @@ void writeDiagDump(const std::string& path, const SimRig& est0, const SimRig& tr
   std::ofstream os(path, std::ios::trunc);
   os.precision(17);
   DiagWriter w{os};
-  os << "rc-pan-diag 1\n";
+  os << "rc-pan-diag 2\n";
   w.rig(est0), w.rig(truth), w.rig(nominal);
   os << bundle.size() << '\n';
   for (size_t p = 0; p < bundle.size(); ++p) {
@@ -329,6 +358,15 @@ void writeDiagDump(const std::string& path, const SimRig& est0, const SimRig& tr
       os << v.board.corners.size() << '\n';
       for (const auto& c : v.board.corners) os << c.x << ' ' << c.y << '\n';
     }
+    // Version 2: the sweep around the board, its measured cells only.
+    os << dp.line0 << ' ' << dp.beam0 << ' ' << dp.crop.lines << ' ' << dp.crop.beams << '\n';
+    size_t finite = 0;
+    for (const auto& q : dp.crop.points) finite += q.allFinite();
+    os << finite << '\n';
+    os.precision(9);
+    for (size_t i = 0; i < dp.crop.points.size(); ++i)
+      if (dp.crop.points[i].allFinite()) os << i << ' ' << dp.crop.points[i].transpose() << ' ' << dp.crop.intensities[i] << '\n';
+    os.precision(17);
   }
 }
 
@@ -389,7 +427,9 @@ void panDiagnostics(const SimRig& est0, const SimRig& truth, const cal::Board& b
     // And along the scan's own directions at the centre (the beam and table angles whose beam
     // passes nearest it, the chain's tangents projected into the board's plane).
     double bq = 0, bth = 0, best = 1e18;
-    for (double q = 0; q < 2 * M_PI; q += 0.5 * kDeg)
+    // (The table angles of the sweep: half a turn from 0 on a rotating table, +-1.3 rad nodding.)
+    const bool rotating = est0.kind == "rotating";
+    for (double q = rotating ? 0.0 : -1.3; q < (rotating ? M_PI : 1.3); q += 0.5 * kDeg)
       for (double th = -135 * kDeg; th <= 135 * kDeg; th += 0.5 * kDeg) {
         const Vector3d x = est0.chain.point(c_true.norm(), th, q);
         if ((x - c_true).squaredNorm() < best) best = (x - c_true).squaredNorm(), bq = q, bth = th;
@@ -412,6 +452,10 @@ void panDiagnostics(const SimRig& est0, const SimRig& truth, const cal::Board& b
                  cb.x(), cb.y());
     for (size_t k = 0; k < bundle[p].views.size(); ++k)
       std::fprintf(stderr, " %+5.2f", (bundle[p].views[k].pan_rad - dp.q_true[k]) * 1e3);
+    // The estimated chain's own error there (the same reading through the estimated and the true
+    // chain, head frame): tangential, up, radial (mm).
+    const Vector3d dchain = est0.chain.point(rr, bth, bq) - truth.chain.point(rr, bth, bq);
+    std::fprintf(stderr, " | chain %+6.2f %+6.2f %+6.2f", dchain.dot(tan) * 1e3, dchain.z() * 1e3, dchain.dot(rad) * 1e3);
     std::fprintf(stderr, "\n");
   }
   std::fprintf(stderr, "pandiag mean outline err %+.2f %+.2f mm\n", sum_c.x() / bundle.size() * 1e3, sum_c.y() / bundle.size() * 1e3);
@@ -462,6 +506,19 @@ void panDiagnostics(const SimRig& est0, const SimRig& truth, const cal::Board& b
     est.T_robot_pan = r.T_robot_pan;
     Vector2d mv = Vector2d::Zero();
     const auto e = chainPixelError(est, truth, 70 * kDeg, &mv);
+    {
+      // The camera's pose against the laser head at 70 deg: position (mm) and rotation (mrad, as a
+      // rotation vector in the head frame; z = about the vertical).
+      auto headCam = [&](const SimRig& r) {
+        return Isometry3d(r.T_robot_head.inverse() * r.T_robot_pan * cal::panCameraPose(r.T_pan_thermal, 70 * kDeg));
+      };
+      const Isometry3d Te = headCam(est), Tt = headCam(truth);
+      const Vector3d dt = (Te.translation() - Tt.translation()) * 1e3;
+      const Eigen::AngleAxisd aa(Eigen::Matrix3d(Te.linear() * Tt.linear().transpose()));
+      const Vector3d dr = aa.axis() * aa.angle() * 1e3;
+      std::fprintf(stderr, "pandiag camera at 70 deg, head frame: %+.2f %+.2f %+.2f mm (%.2f), rotation %+.3f %+.3f %+.3f mrad (%.3f)\n",
+                   dt.x(), dt.y(), dt.z(), dt.norm(), dr.x(), dr.y(), dr.z(), dr.norm());
+    }
     std::fprintf(stderr, "pandiag variant%s%s%s%s%s%s: %s px70 %.3f (u %+.3f v %+.3f) corner rms %.3f outline %.2f mm chi2 %.3f predicted %.3f sigma %.2f mm %.2f mrad\n",
                  (v & kPan) ? " true-pan" : "", (v & kOutline) ? " true-outline" : "", (v & kCorners) ? " true-corners" : "",
                  (v & kNoOutline) ? " no-outline" : "", (v & kNuisance) ? " pan-nuisance" : "", (v & kLoose) ? " outline-sigma-x2.5" : "", r.axis_status.c_str(), e.first, mv.x(), mv.y(), r.axis.rms_px,
@@ -637,11 +694,18 @@ SimCalibration calibrateSimulatedRig(const SimRig& nominal, const RigTruth& trut
       }
       cal::LaserBoard b;
       try {
-        b = cal::detectBoardInSweep(grid, cal::RectBoard{0.30, 0.40});
+        cal::BoardDetectOptions bo;
+        if (cfg.pan_edge_from_intensity >= 0) bo.edge_from_intensity = cfg.pan_edge_from_intensity != 0;
+        b = cal::detectBoardInSweep(grid, cal::RectBoard{0.30, 0.40}, bo);
       } catch (const cal::CalibrationError& e) {
         if (debug) std::cerr << "pan placement a=" << a << ": laser board not found: " << e.what() << "\n";
         continue;
       }
+      if (debug)
+        std::cerr << "pan placement a=" << a << ": outline edge points " << b.edge_points.size() << ", partly covered "
+                  << b.edge_points_partial << " (mean " << b.edge_mean_deficit_steps << " steps), edge rms " << b.edge_rms_m * 1e3
+                  << " mm\n";
+      if (std::getenv("RC_PAN_DIAG_DUMP")) cropAround(grid, b.pose.T_sensor_board.translation(), dp);
       cal::PanBundlePlacement pb;
       pb.laser = b;
       for (size_t k = 0; k < here.size(); ++k) pb.views.push_back(cal::PanBundleView{here[k].pan_rad, here_boards[k]});
@@ -844,7 +908,7 @@ void panDiagnosticsFromDump(const std::string& path) {
   std::string magic;
   int version = 0;
   is >> magic >> version;
-  if (magic != "rc-pan-diag" || version != 1) throw std::runtime_error(path + ": not an rc-pan-diag 1 dump");
+  if (magic != "rc-pan-diag" || (version != 1 && version != 2)) throw std::runtime_error(path + ": not an rc-pan-diag 1 or 2 dump");
   DiagReader r{is};
   const SimRig est0 = r.rig(), truth = r.rig(), nominal = r.rig();
   size_t np = 0;
@@ -876,8 +940,41 @@ void panDiagnosticsFromDump(const std::string& path) {
       for (auto& c : v.board.corners) is >> c.x >> c.y;
       bundle[p].views.push_back(std::move(v));
     }
+    if (version >= 2) {
+      is >> dp.line0 >> dp.beam0 >> dp.crop.lines >> dp.crop.beams;
+      dp.crop.points.assign(size_t(std::max(0, dp.crop.lines)) * size_t(std::max(0, dp.crop.beams)),
+                            Eigen::Vector3f::Constant(std::nanf("")));
+      dp.crop.intensities.assign(dp.crop.points.size(), 0.0f);
+      size_t finite = 0;
+      is >> finite;
+      for (size_t i = 0; i < finite && is; ++i) {
+        size_t k = 0;
+        Eigen::Vector3f q;
+        float v = 0;
+        is >> k >> q.x() >> q.y() >> q.z() >> v;
+        if (k >= dp.crop.points.size()) throw std::runtime_error(path + ": grid cell out of range");
+        dp.crop.points[k] = q;
+        dp.crop.intensities[k] = v;
+      }
+    }
   }
   if (!is) throw std::runtime_error(path + ": truncated dump");
+  // RC_PAN_DIAG_REDETECT=0|1 (version 2): every outline found again in its sweep (the cells kept
+  // around the board), with BoardDetectOptions::edge_from_intensity off or on; the rest as dumped.
+  if (const char* re = std::getenv("RC_PAN_DIAG_REDETECT")) {
+    if (version < 2) throw std::runtime_error(path + ": RC_PAN_DIAG_REDETECT needs an rc-pan-diag 2 dump");
+    cal::BoardDetectOptions bo;
+    bo.edge_from_intensity = std::string(re) != "0";
+    std::fprintf(stderr, "pandiag outlines found again, edge_from_intensity %d\n", int(bo.edge_from_intensity));
+    for (size_t p = 0; p < np; ++p) {
+      const Vector3d old = bundle[p].laser.pose.T_sensor_board.translation();
+      bundle[p].laser = cal::detectBoardInSweep(dps[p].crop, cal::RectBoard{0.30, 0.40}, bo);
+      const Vector3d moved = (bundle[p].laser.pose.T_sensor_board.translation() - old) * 1e3;
+      std::fprintf(stderr, "pandiag redetect %2zu: centre moved %+.2f %+.2f %+.2f mm, %d of %zu edge points partly covered (mean %.2f steps), edge rms %.2f mm\n",
+                   p, moved.x(), moved.y(), moved.z(), bundle[p].laser.edge_points_partial, bundle[p].laser.edge_points.size(),
+                   bundle[p].laser.edge_mean_deficit_steps, bundle[p].laser.edge_rms_m * 1e3);
+    }
+  }
   const cal::PanBundleOptions po = panBundleOptions(SimCalibrationConfig{});
   panDiagnostics(est0, truth, kBoard, kMargin, nominal, bundle, dps, po);
 }

@@ -100,6 +100,9 @@ struct SimCalibrationConfig {
   // (docs/calibration.md, "Where the bias is"): on, the error at 70 deg falls on tuning seeds
   // 101-102 but its +v grows.
   bool pan_reading_error = false;
+  // Step 4's laser outlines (detectBoardInSweep) with BoardDetectOptions::edge_from_intensity set
+  // to this (0 | 1; -1 = the library's default, off): what the footprint's correction does.
+  int pan_edge_from_intensity = -1;
   double pan_max_sigma_m = 0.005;
   double pan_max_sigma_rad = 0.003;
   // If set, step 4 also writes what it captured to this folder in rc-calibrate pan-bundle's
