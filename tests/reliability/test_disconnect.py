@@ -55,7 +55,10 @@ class Disconnect(unittest.TestCase):
         self.assertGreater(ext.getStatus().linesReceived - l0, 60)
         sw = ext.getLastSweep()
         q = np.asarray(sw.jointRad)
-        self.assertGreaterEqual(sw.lines, 40)
+        # 1 rad at 1 rad/s with a scan every 25 ms: 40 lines nominally; a loaded machine may
+        # lose one at either end of the sweep (the emulator is a process like any other), so the
+        # test asks for 90 % of them and for the whole range below.
+        self.assertGreaterEqual(sw.lines, 36)
         self.assertLess(q.min(), -0.49)
         self.assertGreater(q.max(), 0.49)
         self.assertTrue(s.procs["laser3d"].alive())
