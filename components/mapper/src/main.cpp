@@ -1,6 +1,7 @@
 // mapper: registers the fused sweeps published on "FusedSweeps" into a consistent trajectory and
 // global map (rc_mapping) and serves them over rc::Mapper (identity "mapper"); every change is
 // announced on "MapUpdates" (rc::MapUpdateTopic). Keys: docs/mapping.md, etc/mapper.conf.
+#include "config.hpp"
 #include "conversions.hpp"
 
 #include <rc/io/output_path.hpp>
@@ -166,50 +167,13 @@ class MapperI : public rc::Mapper {
   State& s_;
 };
 
-mp::MapperConfig readConfig(rt::Config& cfg) {
-  mp::MapperConfig c;
-  try {
-    c.mode = mp::parseMode(cfg.str("Mapper.Mode", mp::modeName(c.mode)));
-  } catch (const std::invalid_argument& e) {
-    throw rt::ConfigError(std::string("Mapper.Mode in ") + cfg.source() + ": " + e.what());
-  }
-  auto& r = c.registration;
-  r.method = cfg.str("Mapper.Method", r.method);
-  r.voxel_m = cfg.number("Mapper.RegistrationVoxel", r.voxel_m);
-  r.adaptive_gate = cfg.flag("Mapper.AdaptiveGate", r.adaptive_gate);
-  r.max_correspondence_m = cfg.number("Mapper.MaxCorrespondence", r.max_correspondence_m);
-  r.coarse_correspondence_m = cfg.number("Mapper.CoarseCorrespondence", r.coarse_correspondence_m);
-  r.inlier_distance_m = cfg.number("Mapper.InlierDistance", r.inlier_distance_m);
-  r.max_iterations = cfg.integer("Mapper.MaxIterations", r.max_iterations);
-  r.threads = cfg.integer("Mapper.Threads", r.threads);
-  c.map_voxel_m = cfg.number("Mapper.MapVoxel", c.map_voxel_m);
-  c.max_range_m = cfg.number("Mapper.MaxRange", c.max_range_m);
-  c.submap_keyframes = cfg.integer("Mapper.SubmapKeyframes", c.submap_keyframes);
-  c.keyframes.distance_m = cfg.number("Mapper.KeyframeDistance", c.keyframes.distance_m);
-  c.keyframes.angle_rad = cfg.number("Mapper.KeyframeAngle", c.keyframes.angle_rad);
-  c.min_fitness = cfg.number("Mapper.MinFitness", c.min_fitness);
-  c.max_rmse_m = cfg.number("Mapper.MaxRmse", c.max_rmse_m);
-  c.loop_radius_m = cfg.number("Mapper.LoopRadius", c.loop_radius_m);
-  c.loop_min_gap = cfg.integer("Mapper.LoopMinGap", c.loop_min_gap);
-  c.loop_min_fitness = cfg.number("Mapper.LoopMinFitness", c.loop_min_fitness);
-  c.loop_max_rmse_m = cfg.number("Mapper.LoopMaxRmse", c.loop_max_rmse_m);
-  c.deskew.enabled = cfg.flag("Mapper.Deskew", c.deskew.enabled);
-  c.deskew.slice_s = cfg.number("Mapper.DeskewSlice", c.deskew.slice_s);
-  try {
-    c.validate();
-  } catch (const std::invalid_argument& e) {
-    throw rt::ConfigError(std::string("Mapper.* keys in ") + cfg.source() + ": " + e.what());
-  }
-  return c;
-}
-
 }  // namespace
 
 int main(int argc, char* argv[]) {
   return rt::runMain("mapper", argc, argv, [](rt::Component& c) {
     auto& cfg = c.config();
     State s;
-    s.config = readConfig(cfg);
+    s.config = rc::mappercomp::readMapperConfig(cfg);
     s.output_dir = cfg.path("Mapper.OutputDir", "../out/mapper");
     s.queue_max = size_t(std::max(1, cfg.integer("Mapper.QueueMax", int(s.queue_max))));
     auto registrar = s.config.mode == mp::MapperMode::Odometry ? nullptr : mp::makeRegistrar(s.config.registration);
