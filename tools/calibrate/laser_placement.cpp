@@ -9,6 +9,7 @@
 // placement error X; the rig file is written with the head and the cameras moved by X^-1
 // (rc::calibration::correctRigFile).
 #include "laser_placement.hpp"
+#include "cli_status.hpp"
 
 #include <rc/calibration/placement_rig.hpp>
 #include <rc/fusion/stream_fusion.hpp>
@@ -43,11 +44,6 @@ namespace fu = rc::fusion;
 namespace mp = rc::mapping;
 namespace rec = rc::recording;
 using Eigen::Isometry3d;
-
-// Bad input: exit status 2.
-struct InputError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
 const char* kHelp =
     "usage: rc-calibrate laser-placement --recording FILE.rcrec --rig RIG.conf --out NEW_RIG.conf [options]\n"
@@ -343,15 +339,7 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int laserPlacement(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const InputError& e) {
-    std::fprintf(stderr, "rc-calibrate laser-placement: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "rc-calibrate laser-placement: %s\n", e.what());
-    return 1;
-  }
+  return runWithExitStatus("laser-placement", [&] { return run(argc, argv); });
 }
 
 }  // namespace rc::calibrate_tool

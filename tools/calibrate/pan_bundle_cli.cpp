@@ -7,6 +7,7 @@
 // Rig.Thermal.RobotFromPan = Rig.RobotFromHead * T_head_base and Rig.Thermal.PanFromCamera the
 // estimated camera body on the pan head.
 #include "pan_bundle_cli.hpp"
+#include "cli_status.hpp"
 #include "pan_capture.hpp"
 
 #include <rc/calibration/camera_yaml.hpp>
@@ -43,13 +44,6 @@ namespace {
 namespace cal = rc::calibration;
 namespace pc = rc::pan_capture;
 using Eigen::Isometry3d;
-
-struct InputError : std::runtime_error {  // exit status 2
-  using std::runtime_error::runtime_error;
-};
-struct Refused : std::runtime_error {  // exit status 3
-  using std::runtime_error::runtime_error;
-};
 
 const char* kHelp =
     "usage: rc-calibrate pan-bundle --capture DIR --rig RIG.conf --out NEW_RIG.conf [options]\n"
@@ -322,18 +316,7 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int panBundle(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const InputError& e) {
-    std::fprintf(stderr, "rc-calibrate pan-bundle: %s\n", e.what());
-    return 2;
-  } catch (const Refused& e) {
-    std::fprintf(stderr, "rc-calibrate pan-bundle: refused, nothing written: %s\n", e.what());
-    return 3;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "rc-calibrate pan-bundle: %s\n", e.what());
-    return 1;
-  }
+  return runWithExitStatus("pan-bundle", [&] { return run(argc, argv); });
 }
 
 }  // namespace rc::calibrate_tool
