@@ -11,6 +11,7 @@
 #include <QElapsedTimer>
 #include <QObject>
 #include <QString>
+#include <QStringList>
 #include <QThread>
 #include <QTimer>
 #include <algorithm>
@@ -72,6 +73,21 @@ inline std::vector<int> freePorts(int n) {
 }
 
 inline QString ep(int port) { return QString("tcp -h 127.0.0.1 -p %1").arg(port); }
+
+// One component of an rcmanager XML deployment, run from $RC_ROOT.
+inline QString node(const QString& alias, const QString& endpoint, const QStringList& deps, const QString& cmd,
+             const QString& config, double x, double y) {
+  QString s = QString(" <node alias=\"%1\" endpoint=\"%2\">\n").arg(alias, endpoint.toHtmlEscaped());
+  for (const auto& d : deps) s += QString("  <dependence alias=\"%1\" />\n").arg(d);
+  s += QString(
+           "  <workingDir path=\"$RC_ROOT\" />\n  <upCommand command=\"%1\" />\n  <downCommand command=\"\" />\n"
+           "  <configFile path=\"%2\" />\n  <xpos value=\"%3\" />\n  <ypos value=\"%4\" />\n"
+           "  <radius value=\"10.0\" />\n </node>\n")
+           .arg(cmd.toHtmlEscaped(), config)
+           .arg(x)
+           .arg(y);
+  return s;
+}
 
 // The deployment's command lines (as the rcmanager XML holds them) for a simulator with the test
 // box and a Robex base, and for laser3d, thermalcamera and differentialrobot attached to it.

@@ -33,25 +33,13 @@
 
 using rc::guitest::baseCommand;
 using rc::guitest::ep;
+using rc::guitest::node;
 using rc::guitest::laser3dCommand;
 using rc::guitest::simulatorCommand;
 using rc::guitest::thermalCommand;
 
 namespace {
 
-QString node(const QString& alias, const QString& endpoint, const QStringList& deps, const QString& cmd,
-             const QString& config, double x, double y) {
-  QString s = QString(" <node alias=\"%1\" endpoint=\"%2\">\n").arg(alias, endpoint.toHtmlEscaped());
-  for (const auto& d : deps) s += QString("  <dependence alias=\"%1\" />\n").arg(d);
-  s += QString(
-           "  <workingDir path=\"$RC_ROOT\" />\n  <upCommand command=\"%1\" />\n  <downCommand command=\"\" />\n"
-           "  <configFile path=\"%2\" />\n  <xpos value=\"%3\" />\n  <ypos value=\"%4\" />\n"
-           "  <radius value=\"10.0\" />\n </node>\n")
-           .arg(cmd.toHtmlEscaped(), config)
-           .arg(x)
-           .arg(y);
-  return s;
-}
 
 }  // namespace
 

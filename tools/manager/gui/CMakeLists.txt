@@ -25,4 +25,10 @@ if(RC_BUILD_TESTS)
   add_test(NAME manager_gui_states COMMAND ${gui_tests}/run_under_xvfb.sh $<TARGET_FILE:test_manager_states>)
   set_tests_properties(manager_gui_states PROPERTIES LABELS "gui;reliability" SKIP_RETURN_CODE 77 TIMEOUT 400
     RUN_SERIAL TRUE ENVIRONMENT "RC_ROOT=${PROJECT_SOURCE_DIR};RC_BUILD_DIR=${PROJECT_BINARY_DIR}")
+  # The victims list against a real fusion over Ice and a mapper of known correction (docs/victims.md).
+  add_executable(test_manager_victims ${gui_tests}/test_manager_victims.cpp)
+  target_link_libraries(test_manager_victims PRIVATE rc_manager_gui rc_interfaces Qt5::Test)
+  add_test(NAME manager_gui_victims COMMAND ${gui_tests}/run_under_xvfb.sh $<TARGET_FILE:test_manager_victims>)
+  set_tests_properties(manager_gui_victims PROPERTIES LABELS gui SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE
+    ENVIRONMENT "RC_ROOT=${PROJECT_SOURCE_DIR};RC_BUILD_DIR=${PROJECT_BINARY_DIR}")
 endif()

@@ -21,6 +21,7 @@
 #include <QTimer>
 #include <QToolBar>
 #include <QVBoxLayout>
+#include <cstdio>
 #include <rc/deploy/process.hpp>
 
 namespace rc::gui {
@@ -35,6 +36,7 @@ ManagerWindow::ManagerWindow(ManagerConfig config, QWidget* parent)
   qRegisterMetaType<QVector<QRgb>>("QVector<QRgb>");
   qRegisterMetaType<QVector<MapMarker>>("QVector<rc::gui::MapMarker>");
   qRegisterMetaType<QVector<VictimRow>>("QVector<rc::gui::VictimRow>");
+  qRegisterMetaType<VictimSource>("rc::gui::VictimSource");
 
   d_ = rc::deploy::Deployment::load(cfg_.deployment_file.toStdString());
   d_.validate();
@@ -125,16 +127,33 @@ ManagerWindow::ManagerWindow(ManagerConfig config, QWidget* parent)
   connect(sensor(SensorWorker::Kind::Odometry, cfg_.odometry, path_, "odometry"), &SensorWorker::odometry, path_,
           &PathView::addPose);
 
-  // The desktop side: fused map, victims, novelties, corrected path.
+  // The desktop side: fused map, novelties, corrected path.
   auto* mw = new MapWorker(cfg_.mapper, cfg_.fusion, cfg_.novelty, std::max(cfg_.sensor_period_ms, 1000));
   map_worker_ = mw;
   adopt(mw, "map");
   connect(mw, &MapWorker::connection, map_, &SensorView::setConnection);
   connect(mw, &MapWorker::map, map_, &MapView::setMap);
   connect(mw, &MapWorker::markers, map_, &MapView::setMarkers);
-  connect(mw, &MapWorker::victims, victims_, &VictimList::setVictims);
   connect(mw, &MapWorker::path, map_, &MapView::setPath);
   QMetaObject::invokeMethod(mw, "begin", Qt::QueuedConnection);
+  // The victims, on a thread of their own (a placement can take seconds): the list and the map's
+  // boxes, in the map frame (getVictimsPlaced over the mapper's sweep poses) or said otherwise.
+  auto* vw = new VictimWorker(cfg_.mapper, cfg_.fusion, std::max(cfg_.sensor_period_ms, 1000), cfg_.placed_cost_factor);
+  victim_worker_ = vw;
+  adopt(vw, "victims");
+  connect(vw, &VictimWorker::victims, this, [this](const QVector<VictimRow>& rows) {
+    victim_rows_ = rows;
+    victims_->setVictims(rows);
+    showVictimMarkers();
+  });
+  connect(vw, &VictimWorker::source, this, [this](const VictimSource& s) {
+    victims_->setSource(s);
+    showVictimMarkers();
+  });
+  connect(vw, &VictimWorker::placed, this, [](int poses, int victims, double seconds) {
+    std::fprintf(stderr, "rc-manager: getVictimsPlaced over %d sweep pose(s): %d victim(s) in %.3f s\n", poses, victims, seconds);
+  });
+  QMetaObject::invokeMethod(vw, "begin", Qt::QueuedConnection);
 
   auto* logs = new QTimer(this);
   connect(logs, &QTimer::timeout, this, &ManagerWindow::refreshLogs);
@@ -152,8 +171,20 @@ ManagerWindow::~ManagerWindow() {
   cb_worker_->interrupt();
   for (auto* w : sensor_workers_) w->interrupt();
   map_worker_->interrupt();
+  victim_worker_->interrupt();
   for (auto* t : threads_) t->quit();
   for (auto* t : threads_) t->wait();
+}
+
+void ManagerWindow::showVictimMarkers() {
+  const VictimSource& s = victims_->source();
+  QVector<MapMarker> m;
+  for (const auto& v : victim_rows_)
+    m.push_back({v.position, v.box, QString::fromUtf8("victim %1  %2 °C").arg(v.id).arg(v.peak_c, 0, 'f', 1),
+                 MapMarker::Kind::Victim});
+  map_->setVictimMarkers(m, s.frame == VictimSource::Frame::Map        ? QString("map frame")
+                            : s.frame == VictimSource::Frame::Odometry ? QString("odometry frame (mapper unavailable)")
+                                                                       : QString());
 }
 
 void ManagerWindow::say(const QString& line, bool error) { messages_->appendPlainText(error ? "! " + line : line); }
@@ -301,11 +332,17 @@ void ManagerWindow::buildDocks() {
   connect(mode, qOverload<int>(&QComboBox::currentIndexChanged), map_,
           [this, mode](int) { map_->setMode(MapView::Mode(mode->currentData().toInt())); });
   map_layout->addWidget(mode);
-  map_layout->addWidget(map_, 1);
-  // Fusion's victims listed under the map (the fields of docs/victims.md's victims.json).
+  // Fusion's victims listed under the map (the fields of docs/victims.md's victims.json), below a
+  // splitter that gives the map most of the dock.
   victims_ = new VictimList;
   victims_->setObjectName("victimList");
-  map_layout->addWidget(victims_);
+  auto* map_split = new QSplitter(Qt::Vertical);
+  map_split->setObjectName("mapSplit");
+  map_split->addWidget(map_);
+  map_split->addWidget(victims_);
+  map_split->setStretchFactor(0, 3);
+  map_split->setStretchFactor(1, 1);
+  map_layout->addWidget(map_split, 1);
   QDockWidget* prev = nullptr;
   auto dock = [&](QWidget* w, const QString& title, Qt::DockWidgetArea area) {
     auto* d = new QDockWidget(title, this);

@@ -31,7 +31,10 @@ struct ManagerConfig {
   int probe_timeout_ms = 300;  // one ice_ping
   int probe_period_ms = 500;
   int sensor_period_ms = 500;
-  double start_timeout_s = 20;  // Start: a component that has not answered by then did not come up
+  double start_timeout_s = 20;
+  // The victims list: a getVictimsPlaced no sooner than this many times the last one's duration
+  // after it (VictimWorker).
+  double placed_cost_factor = VictimWorker::kPlacedCostFactor;  // Start: a component that has not answered by then did not come up
 };
 
 class ManagerWindow : public QMainWindow {
@@ -86,6 +89,7 @@ class ManagerWindow : public QMainWindow {
   void buildNodePanel();
   void buildDocks();
   void refreshLogs();
+  void showVictimMarkers();
   void say(const QString& line, bool error);  // one line in the Control tab's messages
   void queueNotice(const char* what, const QStringList& aliases);
   void onFetched(const QString& alias, bool ok, int period, const QVector<CbParam>& params, const QString& error);
@@ -100,6 +104,8 @@ class ManagerWindow : public QMainWindow {
   CommonBehaviorWorker* cb_worker_ = nullptr;
   std::vector<SensorWorker*> sensor_workers_;
   MapWorker* map_worker_ = nullptr;
+  VictimWorker* victim_worker_ = nullptr;
+  QVector<VictimRow> victim_rows_;  // what the list shows (the map's victim boxes)
   QMap<QString, bool> alive_;
   QMap<QString, QString> why_;
   int probe_rounds_ = 0;

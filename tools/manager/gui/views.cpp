@@ -1,6 +1,7 @@
 #include "views.hpp"
 
 #include <QHeaderView>
+#include <QLabel>
 #include <QMouseEvent>
 #include <QTableWidget>
 #include <QVBoxLayout>
@@ -347,6 +348,12 @@ void MapView::setMarkers(const QVector<MapMarker>& m) {
   update();
 }
 
+void MapView::setVictimMarkers(const QVector<MapMarker>& m, const QString& frame) {
+  victim_markers_ = m;
+  victim_frame_ = frame;
+  update();
+}
+
 void MapView::setPath(const QVector<QVector3D>& path) {
   path_ = path;
   update();
@@ -414,17 +421,24 @@ void MapView::paintData(QPainter& p) {
     p.setPen(QPen(QColor(120, 255, 120), 2));
     p.drawPolyline(line);
   }
-  for (const auto& m : markers_) {
+  // Victims not in the map frame (the odometry fallback) are dashed: they sit off the map by the
+  // mapper's correction.
+  const bool victims_off_map = !victim_frame_.isEmpty() && !victim_frame_.startsWith("map frame");
+  for (const auto& m : victim_markers_ + markers_) {
     QColor c = m.kind == MapMarker::Kind::Victim ? QColor(255, 0, 255)
                : m.kind == MapMarker::Kind::Appeared ? QColor(0, 230, 230) : QColor(255, 150, 0);
-    p.setPen(QPen(c, 2));
+    p.setPen(QPen(c, 2, m.kind == MapMarker::Kind::Victim && victims_off_map ? Qt::DashLine : Qt::SolidLine));
     const QVector3D hs = m.size / 2;
     QPointF v[8];
     for (int k = 0; k < 8; ++k)
       v[k] = project(m.centre + QVector3D(k & 1 ? hs.x() : -hs.x(), k & 2 ? hs.y() : -hs.y(), k & 4 ? hs.z() : -hs.z()));
     static const int edges[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3}, {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
     for (const auto& e : edges) p.drawLine(v[e[0]], v[e[1]]);
-    p.drawText(project(m.centre + QVector3D(0, 0, hs.z())) + QPointF(6, -6), m.label);
+    // The label on a dark plate, so it reads over the points.
+    const QPointF at = project(m.centre + QVector3D(0, 0, hs.z())) + QPointF(6, -6);
+    const QRectF plate = QRectF(p.fontMetrics().boundingRect(m.label)).translated(at).adjusted(-3, -1, 3, 1);
+    p.fillRect(plate, QColor(0, 0, 0, 190));
+    p.drawText(at, m.label);
   }
   p.setPen(QColor(220, 220, 220));
   QString legend = QString("%1 points, colour: %2").arg(xyz_.size()).arg(modeName(mode_));
@@ -432,6 +446,7 @@ void MapView::paintData(QPainter& p) {
   if (mode_ == Mode::Binarised && std::isfinite(hot_c_))
     legend += QString::fromUtf8(", hot ≥ %1 °C").arg(hot_c_, 0, 'f', 1);
   if (mode_ == Mode::Height) legend += QString(" z %1..%2 m").arg(zmin_, 0, 'f', 2).arg(zmax_, 0, 'f', 2);
+  if (!victim_frame_.isEmpty()) legend += QString("; victims: %1, %2").arg(victim_markers_.size()).arg(victim_frame_);
   p.drawText(rect().adjusted(6, 4, -6, -4), Qt::AlignRight | Qt::AlignBottom, legend);
 }
 
@@ -466,10 +481,21 @@ void PathView::paintData(QPainter& p) {
   p.drawLine(h, h + QPointF(std::cos(yaw_) * 15, -std::sin(yaw_) * 15));
 }
 
-VictimList::VictimList(QWidget* parent) : QWidget(parent), table_(new QTableWidget(this)) {
+VictimList::VictimList(QWidget* parent)
+    : QWidget(parent), table_(new QTableWidget(this)), frame_(new QLabel(this)), error_(new QLabel(this)) {
   auto* l = new QVBoxLayout(this);
   l->setContentsMargins(0, 0, 0, 0);
+  l->setSpacing(2);
+  frame_->setObjectName("victimFrame");
+  frame_->setWordWrap(true);
+  error_->setObjectName("victimError");
+  error_->setWordWrap(true);
+  error_->setStyleSheet("color: #c01010; font-weight: bold");
+  error_->hide();
+  l->addWidget(frame_);
+  l->addWidget(error_);
   l->addWidget(table_);
+  setSource(source_);
   table_->setObjectName("victimTable");
   table_->setColumnCount(columns().size());
   table_->setHorizontalHeaderLabels(columns());
@@ -483,6 +509,20 @@ QStringList VictimList::columns() {
 }
 
 int VictimList::rows() const { return table_->rowCount(); }
+
+QString VictimList::frameText() const { return frame_->text(); }
+QString VictimList::errorText() const { return error_->isHidden() ? QString() : error_->text(); }
+
+void VictimList::setSource(const VictimSource& s) {
+  source_ = s;
+  frame_->setText(s.text);
+  // The odometry frame is a fallback: said in amber, so a glance tells it from the map frame.
+  frame_->setStyleSheet(s.frame == VictimSource::Frame::Odometry ? "color: #b06000; font-weight: bold"
+                        : s.frame == VictimSource::Frame::Map    ? "color: #106010"
+                                                                 : "");
+  error_->setText(s.error);
+  error_->setVisible(!s.error.isEmpty());
+}
 
 QString VictimList::text(int row, int column) const {
   const auto* it = table_->item(row, column);

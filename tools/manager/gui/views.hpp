@@ -9,6 +9,7 @@
 #include <QWidget>
 #include <cmath>
 
+class QLabel;
 class QTableWidget;
 
 namespace rc::gui {
@@ -162,7 +163,8 @@ class MapView : public OrbitView {
   using OrbitView::OrbitView;
   int points() const { return xyz_.size(); }
   Mode mode() const { return mode_; }
-  int markers() const { return markers_.size(); }
+  int markers() const { return markers_.size() + victim_markers_.size(); }
+  int victimMarkers() const { return victim_markers_.size(); }
   // The colour a point gets in the current mode (for tests and the legend).
   QRgb colourOf(int i) const;
   static QString modeName(Mode m);
@@ -170,7 +172,10 @@ class MapView : public OrbitView {
   // rgb may be empty; temperature NaN where unobserved; hot_c NaN = none.
   void setMap(const QVector<QVector3D>& xyz_m, const QVector<QRgb>& rgb, const QVector<float>& temperature_c,
               float hot_c);
-  void setMarkers(const QVector<rc::gui::MapMarker>& markers);
+  void setMarkers(const QVector<rc::gui::MapMarker>& markers);  // novelties (and anything else)
+  // The victims' boxes, apart from the other markers (VictimWorker's list); frame: what their
+  // positions are in ("map frame", "odometry frame"), shown in the legend.
+  void setVictimMarkers(const QVector<rc::gui::MapMarker>& markers, const QString& frame);
   void setPath(const QVector<QVector3D>& path_m);
   void setMode(rc::gui::MapView::Mode m);
 
@@ -182,24 +187,38 @@ class MapView : public OrbitView {
   QVector<QVector3D> xyz_, path_;
   QVector<QRgb> rgb_;
   QVector<float> temp_;
-  QVector<MapMarker> markers_;
+  QVector<MapMarker> markers_, victim_markers_;
+  QString victim_frame_;
   float hot_c_ = NAN, tmin_ = 0, tmax_ = 1, zmin_ = 0, zmax_ = 1;
   Mode mode_ = Mode::Height;
   QVector3D centre_;
 };
 
 // One victim as the manager lists it: the fields of docs/victims.md's victims.json, from fusion's
-// getVictims (rc::Victim; victimRow in workers.hpp converts).
+// getVictimsPlaced (map frame) or, without the mapper, getVictims (odometry frame) (rc::Victim;
+// victimRow in workers.hpp converts).
 struct VictimRow {
   int id = 0;
   QVector3D position, extent;  // body centre and oriented extent (length, width, height), m
+  QVector3D box;               // axis-aligned body box size (victims.json extent_m), m: the map's marker
   QString posture;
   float peak_c = NAN, mean_c = NAN;
   float confidence = NAN;      // [0, 1]
   int sweeps = 0, points = 0;  // sweeps that saw it, hot points
 };
 
-// The victims under the map view: a row each, in id order (ids stay across sweeps).
+// Where the listed victims come from (VictimWorker), shown above the list: the frame of their
+// positions and, when the last refresh failed, why (the rows are then the last good ones).
+struct VictimSource {
+  enum class Frame { None, Map, Odometry } frame = Frame::None;
+  QString text = "victims: connecting...";  // e.g. "map frame: ..." or "odometry frame (mapper unavailable): ..."
+  QString error;                             // "" = the last refresh gave the rows shown
+  int poses = 0;                             // Map: the sweep poses they were placed by
+  double seconds = NAN;                      // Map: how long getVictimsPlaced took
+};
+
+// The victims under the map view: a line saying which frame they are in (and any error), then a
+// row each, in id order.
 class VictimList : public QWidget {
   Q_OBJECT
  public:
@@ -207,11 +226,18 @@ class VictimList : public QWidget {
   static QStringList columns();
   int rows() const;
   QString text(int row, int column) const;
+  const VictimSource& source() const { return source_; }
+  QString frameText() const;  // what the label above the rows says
+  QString errorText() const;  // what the red line says ("" = hidden)
  public slots:
   void setVictims(const QVector<rc::gui::VictimRow>& victims);
+  void setSource(const rc::gui::VictimSource& source);
 
  private:
   QTableWidget* table_;
+  QLabel* frame_;
+  QLabel* error_;
+  VictimSource source_;
 };
 
 // The robot's path (odometry, m) seen from above.

@@ -13,6 +13,8 @@
 
 #include <Eigen/Geometry>
 #include <QCoreApplication>
+#include <QElapsedTimer>
+#include <QTime>
 #include <QThread>
 #include <QTimer>
 #include <cmath>
@@ -397,6 +399,7 @@ VictimRow victimRow(const rc::Victim& v) {
   r.id = v.id;
   r.position = QVector3D(float(v.x), float(v.y), float(v.z));
   r.extent = QVector3D(float(v.lengthM), float(v.widthM), float(v.heightM));
+  r.box = QVector3D(float(v.sizeX), float(v.sizeY), float(v.sizeZ));
   r.posture = QString::fromStdString(v.posture);
   r.peak_c = v.peakC;
   r.mean_c = v.meanC;
@@ -414,7 +417,7 @@ struct MapWorker::Impl {
   std::shared_ptr<rc::NoveltyDetectorPrx> novelty;
   int map_revision = -1, sweep_id = -1;
   double novelty_stamp = -1;
-  QVector<MapMarker> victims, novelties;
+  QVector<MapMarker> novelties;
   bool connected = false;
   QString last_why;
 };
@@ -465,15 +468,6 @@ void MapWorker::poll() {
       const rc::FusionStatus st = impl_->fusion->getStatus();
       any = true;
       hot_c = st.hotThresholdC;
-      QVector<MapMarker> v;
-      QVector<VictimRow> rows;
-      for (const auto& x : impl_->fusion->getVictims()) {
-        v.push_back({QVector3D(x.x, x.y, x.z), QVector3D(x.sizeX, x.sizeY, x.sizeZ),
-                     QString::fromUtf8("victim %1  %2 °C").arg(x.id).arg(x.peakC, 0, 'f', 1), MapMarker::Kind::Victim});
-        rows.push_back(victimRow(x));
-      }
-      impl_->victims = v;
-      emit victims(rows);
       // Without a mapper the view shows fusion's last sweep.
       if (!impl_->mapper && st.sweepsFused > 0 && st.lastSweepId != impl_->sweep_id) {
         const rc::FusedSweep sw = impl_->fusion->getLastSweep();
@@ -550,11 +544,173 @@ void MapWorker::poll() {
       down << "novelty: " + why(e);
     }
   }
-  emit markers(impl_->victims + impl_->novelties);
+  emit markers(impl_->novelties);
   const QString w = down.join("; ");
   if (any != impl_->connected || w != impl_->last_why) emit connection(any, any ? w : (w.isEmpty() ? "no proxies" : w));
   impl_->connected = any;
   impl_->last_why = w;
+}
+
+
+// ---------------------------------------------------------------- VictimWorker
+namespace {
+bool samePose(const rc::Pose& a, const rc::Pose& b) {
+  return a.m00 == b.m00 && a.m01 == b.m01 && a.m02 == b.m02 && a.tx == b.tx && a.m10 == b.m10 && a.m11 == b.m11 &&
+         a.m12 == b.m12 && a.ty == b.ty && a.m20 == b.m20 && a.m21 == b.m21 && a.m22 == b.m22 && a.tz == b.tz;
+}
+bool samePoses(const rc::SweepPoseSeq& a, const rc::SweepPoseSeq& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (a[i].sweepId != b[i].sweepId || a[i].stampUs != b[i].stampUs || a[i].keyframe != b[i].keyframe ||
+        !samePose(a[i].worldFromRobotOdometry, b[i].worldFromRobotOdometry) ||
+        !samePose(a[i].worldFromRobot, b[i].worldFromRobot))
+      return false;
+  return true;
+}
+bool sameThreshold(float a, float b) { return (std::isnan(a) && std::isnan(b)) || a == b; }
+}  // namespace
+
+struct VictimWorker::Impl {
+  const std::shared_ptr<Ice::Communicator> ic = makeClientCommunicator();
+  ~Impl() { ic->destroy(); }
+  std::shared_ptr<rc::MapperPrx> mapper;
+  std::shared_ptr<rc::FusionPrx> fusion, fusion_placed;  // the latter: getVictimsPlaced's long timeout
+  VictimSource shown;                                   // what the list says now
+  // The input of the last getVictimsPlaced that answered or was refused (a refusal is not retried
+  // until it changes) and when the next may start.
+  bool have_key = false;
+  rc::SweepPoseSeq poses;
+  float hot_c = NAN;
+  QElapsedTimer clock;
+  qint64 next_placed_ms = 0;
+};
+
+VictimWorker::VictimWorker(QString mapper, QString fusion, int period_ms, double placed_cost_factor, int placed_timeout_ms)
+    : mapper_(std::move(mapper)),
+      fusion_(std::move(fusion)),
+      period_ms_(period_ms),
+      cost_factor_(placed_cost_factor),
+      placed_timeout_ms_(placed_timeout_ms),
+      impl_(std::make_unique<Impl>()) {}
+VictimWorker::~VictimWorker() = default;
+void VictimWorker::interrupt() { impl_->ic->destroy(); }
+
+void VictimWorker::begin() {
+  const auto ic = impl_->ic;
+  impl_->clock.start();
+  try {
+    if (!mapper_.isEmpty()) impl_->mapper = proxy<rc::MapperPrx>(ic, mapper_.toStdString(), 2000);
+    if (!fusion_.isEmpty()) {
+      impl_->fusion = proxy<rc::FusionPrx>(ic, fusion_.toStdString(), 2000);
+      if (impl_->fusion) impl_->fusion_placed = impl_->fusion->ice_invocationTimeout(placed_timeout_ms_);
+    }
+  } catch (const std::exception& e) {
+    VictimSource s;
+    s.text = "victims: bad proxy: " + why(e);
+    impl_->shown = s;
+    emit source(s);
+    return;
+  }
+  timer_ = new QTimer(this);
+  timer_->setInterval(period_ms_);
+  connect(timer_, &QTimer::timeout, this, &VictimWorker::poll);
+  timer_->start();
+  poll();
+}
+
+void VictimWorker::poll() {
+  Impl& m = *impl_;
+  auto show = [&](const VictimSource& s) {
+    if (s.frame == m.shown.frame && s.text == m.shown.text && s.error == m.shown.error) return;
+    m.shown = s;
+    emit source(s);
+  };
+  // A failure keeps the rows shown and says so.
+  auto failed = [&](const QString& what) {
+    VictimSource s = m.shown;
+    s.error = what + (m.shown.frame == VictimSource::Frame::None ? QString() : QString("; the list is the last good one"));
+    show(s);
+  };
+  if (!m.fusion) {
+    VictimSource s;
+    s.text = "victims: no fusion proxy";
+    show(s);
+    return;
+  }
+  rc::FusionStatus st;
+  try {
+    st = m.fusion->getStatus();
+  } catch (const std::exception& e) {
+    failed("fusion: " + why(e));
+    m.have_key = false;  // fusion back (perhaps restarted, its evidence gone): place again
+    return;
+  }
+  // The mapper's pose of every mapped sweep; without them, the odometry frame.
+  rc::SweepPoseSeq poses;
+  QString no_mapper;
+  if (!m.mapper) {
+    no_mapper = "no mapper proxy";
+  } else {
+    try {
+      poses = m.mapper->getSweepPoses();
+      if (poses.empty()) no_mapper = "the mapper has mapped no sweep yet";
+    } catch (const std::exception& e) {
+      no_mapper = "mapper: " + why(e);
+    }
+  }
+  if (!no_mapper.isEmpty()) {
+    try {
+      QVector<VictimRow> rows;
+      for (const auto& v : m.fusion->getVictims()) rows.push_back(victimRow(v));
+      emit victims(rows);
+      VictimSource s;
+      s.frame = VictimSource::Frame::Odometry;
+      s.text = "odometry frame (mapper unavailable): " + no_mapper + "; fusion's live tracker (getVictims)";
+      show(s);
+      m.have_key = false;  // the mapper back: place at once
+    } catch (const std::exception& e) {
+      failed("fusion getVictims: " + why(e));
+    }
+    return;
+  }
+  const bool same = m.have_key && sameThreshold(st.hotThresholdC, m.hot_c) && samePoses(poses, m.poses);
+  if ((same && m.shown.frame == VictimSource::Frame::Map) || m.clock.elapsed() < m.next_placed_ms) return;
+  if (same && !m.shown.error.isEmpty()) return;  // refused for this very input: wait for it to change
+  QElapsedTimer t;
+  t.start();
+  try {
+    const rc::VictimSeq placed = m.fusion_placed->getVictimsPlaced(poses);
+    const double dt = t.nsecsElapsed() * 1e-9;
+    QVector<VictimRow> rows;
+    for (const auto& v : placed) rows.push_back(victimRow(v));
+    emit victims(rows);
+    VictimSource s;
+    s.frame = VictimSource::Frame::Map;
+    s.poses = int(poses.size());
+    s.seconds = dt;
+    s.text = QString("map frame: fusion's getVictimsPlaced over the mapper's %1 sweep pose%2, at %3 (took %4)")
+                 .arg(poses.size())
+                 .arg(poses.size() == 1 ? "" : "s")
+                 .arg(QTime::currentTime().toString("HH:mm:ss"))
+                 .arg(dt < 1 ? QString("%1 ms").arg(std::max(1, int(std::lround(1000 * dt))))
+                             : QString("%1 s").arg(dt, 0, 'f', dt < 10 ? 2 : 1));
+    show(s);
+    emit this->placed(int(poses.size()), int(placed.size()), dt);
+    m.next_placed_ms = m.clock.elapsed() + qint64(std::max<double>(period_ms_, 1000 * cost_factor_ * dt));
+  } catch (const rc::InvalidArgument& e) {
+    failed("getVictimsPlaced refused: " + why(e));
+  } catch (const rc::NotAvailable& e) {
+    failed("getVictimsPlaced refused: " + why(e));
+  } catch (const std::exception& e) {
+    // Not the input's fault (a timeout, fusion gone): tried again, as long after as it took.
+    failed("fusion getVictimsPlaced: " + why(e));
+    m.have_key = false;
+    m.next_placed_ms = m.clock.elapsed() + qint64(std::max<double>(period_ms_, cost_factor_ * t.elapsed()));
+    return;
+  }
+  m.have_key = true;
+  m.poses = std::move(poses);
+  m.hot_c = st.hotThresholdC;
 }
 
 }  // namespace rc::gui

@@ -138,12 +138,51 @@ class SensorWorker : public QObject {
   std::unique_ptr<Impl> impl_;
 };
 
-// One of fusion's victims (rc.Fusion getVictims) as the map's list shows it: the body centre, its
-// oriented extent, posture, temperatures, confidence, sweeps and hot points (docs/victims.md).
+// One of fusion's victims (rc.Fusion getVictimsPlaced or getVictims) as the map's list shows it:
+// the body centre, its box, oriented extent, posture, temperatures, confidence, sweeps and hot
+// points (docs/victims.md, victims.json).
 VictimRow victimRow(const rc::Victim& v);
 
+// The map dock's victims, from the same data as the demo's victims.json (docs/victims.md,
+// "Placement in the map"): each period the mapper's poses of every mapped sweep
+// (Mapper.getSweepPoses, a few hundred bytes a sweep), and when they changed (a sweep mapped, the
+// pose graph moved) or fusion's hot threshold did, fusion's getVictimsPlaced(poses): the victims in
+// the map frame. That call re-runs the tracker over every kept sweep's evidence, so its cost grows
+// with the run: a call is made no sooner than placed_cost_factor times the last one's duration after
+// it ended (the manager keeps fusion's CPU busy at most 1 / (1 + factor) of the time), and its
+// invocation timeout is placed_timeout_ms. Without a mapper proxy, with the mapper unreachable or
+// before it has mapped a sweep: fusion's live getVictims (odometry frame), labelled "odometry frame
+// (mapper unavailable)" with the reason. getVictimsPlaced refusing (InvalidArgument, NotAvailable),
+// timing out, or fusion unreachable: the last good list stays, with the error shown.
+class VictimWorker : public QObject {
+  Q_OBJECT
+ public:
+  static constexpr double kPlacedCostFactor = 4;
+  static constexpr int kPlacedTimeoutMs = 120000;
+  VictimWorker(QString mapper, QString fusion, int period_ms, double placed_cost_factor = kPlacedCostFactor,
+               int placed_timeout_ms = kPlacedTimeoutMs);
+  ~VictimWorker() override;
+  void interrupt();  // thread-safe: destroys the communicator, so a pending call fails at once
+ public slots:
+  void begin();
+ signals:
+  void victims(const QVector<rc::gui::VictimRow>& rows);  // a new list (each placement; each poll without a mapper)
+  void source(const rc::gui::VictimSource& s);            // what the list is; after victims() when both change
+  void placed(int poses, int victims, double seconds);    // each getVictimsPlaced that answered
+
+ private:
+  void poll();
+  QString mapper_, fusion_;
+  int period_ms_;
+  double cost_factor_;
+  int placed_timeout_ms_;
+  QTimer* timer_ = nullptr;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 // The desktop side for the 3D view: the mapper's map and poses (or, without a mapper, fusion's last
-// sweep), fusion's victims and the novelty detector's last report. Any of the three may be absent.
+// sweep) and the novelty detector's last report (the victims: VictimWorker). Any may be absent.
 class MapWorker : public QObject {
   Q_OBJECT
  public:
@@ -155,8 +194,7 @@ class MapWorker : public QObject {
  signals:
   void connection(bool connected, const QString& why);
   void map(const QVector<QVector3D>& xyz_m, const QVector<QRgb>& rgb, const QVector<float>& temperature_c, float hot_c);
-  void markers(const QVector<rc::gui::MapMarker>& markers);
-  void victims(const QVector<rc::gui::VictimRow>& victims);  // fusion's, each poll
+  void markers(const QVector<rc::gui::MapMarker>& markers);  // the novelties
   void path(const QVector<QVector3D>& path_m);
 
  private:
@@ -173,3 +211,4 @@ class MapWorker : public QObject {
 Q_DECLARE_METATYPE(rc::gui::CbParam)
 Q_DECLARE_METATYPE(rc::gui::MapMarker)
 Q_DECLARE_METATYPE(rc::gui::VictimRow)
+Q_DECLARE_METATYPE(rc::gui::VictimSource)
