@@ -342,7 +342,7 @@ void TestManagerVictims::shot(const QString& name) {
 void TestManagerVictims::listShowsVictimsPlacedInTheMapFrame() {
   auto* list = w_->victimList();
   QTRY_VERIFY_WITH_TIMEOUT(list->source().frame == rc::gui::VictimSource::Frame::Map && list->rows() == 1, 30000);
-  QVERIFY2(list->frameText().startsWith("map frame: fusion's getVictimsPlaced over the mapper's 1 sweep pose, at "),
+  QVERIFY2(list->frameText().startsWith("map frame: fusion's getVictimsPlaced over the mapper's 1 sweep pose (1 fused), at "),
            qPrintable(list->frameText()));
   QVERIFY2(list->errorText().isEmpty(), qPrintable(list->errorText()));
   const rc::VictimSeq direct = fusion_->getVictimsPlaced(mapper_->posesNow());

@@ -150,8 +150,14 @@ ManagerWindow::ManagerWindow(ManagerConfig config, QWidget* parent)
     victims_->setSource(s);
     showVictimMarkers();
   });
-  connect(vw, &VictimWorker::placed, this, [](int poses, int victims, double seconds) {
-    std::fprintf(stderr, "rc-manager: getVictimsPlaced over %d sweep pose(s): %d victim(s) in %.3f s\n", poses, victims, seconds);
+  connect(vw, &VictimWorker::placed, this, [this](int poses, int fused, int victims, double seconds) {
+    // The cost, and where they are (the list's rows arrived just before: the same thread's signals
+    // come in order), to compare with victims.json.
+    QString where;
+    for (const auto& v : victim_rows_)
+      where += QString(" %1 (%2, %3, %4)").arg(v.id).arg(v.position.x(), 0, 'f', 3).arg(v.position.y(), 0, 'f', 3).arg(v.position.z(), 0, 'f', 3);
+    std::fprintf(stderr, "rc-manager: getVictimsPlaced over %d sweep pose(s), %d sweep(s) fused: %d victim(s) in %.3f s:%s\n",
+                 poses, fused, victims, seconds, qPrintable(where));
   });
   QMetaObject::invokeMethod(vw, "begin", Qt::QueuedConnection);
 

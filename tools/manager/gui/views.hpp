@@ -214,6 +214,7 @@ struct VictimSource {
   QString text = "victims: connecting...";  // e.g. "map frame: ..." or "odometry frame (mapper unavailable): ..."
   QString error;                             // "" = the last refresh gave the rows shown
   int poses = 0;                             // Map: the sweep poses they were placed by
+  int sweeps_fused = 0;                      // Map: fusion's fused sweeps then (its kept evidence)
   double seconds = NAN;                      // Map: how long getVictimsPlaced took
 };
 

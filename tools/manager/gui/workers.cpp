@@ -688,14 +688,16 @@ void VictimWorker::poll() {
     s.frame = VictimSource::Frame::Map;
     s.poses = int(poses.size());
     s.seconds = dt;
-    s.text = QString("map frame: fusion's getVictimsPlaced over the mapper's %1 sweep pose%2, at %3 (took %4)")
+    s.sweeps_fused = st.sweepsFused;
+    s.text = QString("map frame: fusion's getVictimsPlaced over the mapper's %1 sweep pose%2 (%3 fused), at %4 (took %5)")
                  .arg(poses.size())
                  .arg(poses.size() == 1 ? "" : "s")
+                 .arg(st.sweepsFused)
                  .arg(QTime::currentTime().toString("HH:mm:ss"))
                  .arg(dt < 1 ? QString("%1 ms").arg(std::max(1, int(std::lround(1000 * dt))))
                              : QString("%1 s").arg(dt, 0, 'f', dt < 10 ? 2 : 1));
     show(s);
-    emit this->placed(int(poses.size()), int(placed.size()), dt);
+    emit this->placed(int(poses.size()), st.sweepsFused, int(placed.size()), dt);
     m.next_placed_ms = m.clock.elapsed() + qint64(std::max<double>(period_ms_, 1000 * cost_factor_ * dt));
   } catch (const rc::InvalidArgument& e) {
     failed("getVictimsPlaced refused: " + why(e));

@@ -168,7 +168,9 @@ class VictimWorker : public QObject {
  signals:
   void victims(const QVector<rc::gui::VictimRow>& rows);  // a new list (each placement; each poll without a mapper)
   void source(const rc::gui::VictimSource& s);            // what the list is; after victims() when both change
-  void placed(int poses, int victims, double seconds);    // each getVictimsPlaced that answered
+  // Each getVictimsPlaced that answered: the poses given, the sweeps fusion had fused (its cost
+  // grows with the evidence it keeps, one per fused sweep), the victims and the call's wall time.
+  void placed(int poses, int sweeps_fused, int victims, double seconds);
 
  private:
   void poll();
