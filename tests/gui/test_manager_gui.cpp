@@ -320,9 +320,9 @@ void TestManagerGui::fusedMapColourModesAndMarkers() {
   shot(v, "fused-map-binarised");
 }
 
-// The map dock lists fusion's victims from the same data the component serves (rc.Fusion
-// getVictims; docs/victims.md's fields): two victims given out of id order come out one row each,
-// in id order, with every field as sent.
+// The map dock's list shows rc::Victim as fusion serves it (getVictimsPlaced or getVictims;
+// docs/victims.md's fields): two victims given out of id order come out one row each, in id order,
+// with every field as sent. Where they come from: test_manager_victims.cpp.
 void TestManagerGui::victimListShowsFusionVictims() {
   auto* list = w_->victimList();
   QVERIFY(list);
