@@ -259,6 +259,7 @@ void VictimBodyConfig::validate() const {
   if (!(std::isfinite(cover_min_width) && cover_min_width >= 0)) throw InvalidInput("VictimBodyConfig.cover_min_width must be >= 0");
   if (!nonneg(cover_rise_m)) throw InvalidInput("VictimBodyConfig.cover_rise_m must be >= 0");
   if (!nonneg(cover_min_rest_m)) throw InvalidInput("VictimBodyConfig.cover_min_rest_m must be >= 0");
+  if (!pos(cover_wider_m)) throw InvalidInput("VictimBodyConfig.cover_wider_m must be > 0");
   if (!pos(column_cell_m)) throw InvalidInput("VictimBodyConfig.column_cell_m must be > 0");
   if (!pos(column_top_m)) throw InvalidInput("VictimBodyConfig.column_top_m must be > 0");
   model.validate();
@@ -398,6 +399,20 @@ void trimCover(std::vector<int>& region, const std::vector<BodyPoint>& g, const 
     }
     if (flat * cs < b.cover_min_length_m || (jhi - jlo + 1) * cs < b.cover_min_width * (t1 - t0)) return 0;
     if ((ns - count) * cs < b.cover_min_rest_m) return 0;
+    if (b.cover_wide) {
+      // Wider than the body beyond it (the generator's covers span the body's whole width + 8 cm;
+      // no end of a body is wider than its middle): a cover, whatever the body next to it does
+      // (a sitting person's torso beside the covered legs stands higher). The body's width: the
+      // 90th percentile of its slices' widths (a stray cell does not widen it).
+      std::vector<double> widths;
+      for (int i = first + dir * count; i >= 0 && i < ns; i += dir)
+        if (sl[size_t(i)].n >= 3) widths.push_back((sl[size_t(i)].jhi - sl[size_t(i)].jlo + 1) * cs);
+      if (widths.size() >= 3) {
+        std::sort(widths.begin(), widths.end());
+        const double rest_w = widths[std::min(widths.size() - 1, size_t(0.9 * double(widths.size() - 1) + 0.5))];
+        if ((jhi - jlo + 1) * cs >= rest_w + b.cover_wider_m - 1e-9) return count;
+      }
+    }
     std::vector<double> next;
     for (int i = first + dir * count, m = 0; i >= 0 && i < ns && m < 3; i += dir, ++m)
       next.insert(next.end(), tops[size_t(i)].begin(), tops[size_t(i)].end());

@@ -326,6 +326,9 @@ TEST(Victims, BadConfigurationIsRefused) {
   c = {};
   c.body.model.width_per_stature = 1.5;
   EXPECT_THROW(c.validate(), InvalidInput);
+  c = {};
+  c.body.cover_wider_m = 0;
+  EXPECT_THROW(c.validate(), InvalidInput);
   // No hot points: no victims, an evidence cloud without points.
   EXPECT_TRUE(detectVictims(b.c).empty());
   EXPECT_EQ(victimEvidence(b.c).size(), 0u);
@@ -849,4 +852,82 @@ TEST(Victims, AWarmThingWithoutAFloorAroundItIsNoBody) {
   VictimConfig nobody;
   nobody.body.enabled = false;
   EXPECT_EQ(detectVictims(b.c, nobody).size(), 1u);
+}
+
+// A wall's face at x = -0.02 (19.5 degC, 2.5 m high) and a sitting person's torso against it
+// (x 0..0.3, y 1.0..1.45, 0.8 m high) with the head on it (x 0.05..0.25, y 1.12..1.33, top 1.0 m):
+// faces 31 degC, tops without temperature; the torso's front face from front_z up (the legs
+// below it are drawn by the caller).
+void sittingAtAWall(Builder& b, double front_z) {
+  for (double y = -1; y <= 3.5; y += 0.03)
+    for (double z = 0.04; z <= 2.5; z += 0.03) b.add({-0.02, y, z}, 19.5f);
+  auto box = [&](const Vector3d& lo, const Vector3d& hi, double z_front) {
+    const double s = 0.025;
+    for (double x = lo.x(); x <= hi.x() + 1e-9; x += s)
+      for (double z = lo.z(); z <= hi.z() + 1e-9; z += s) {
+        b.add({x, lo.y(), z}, 31.0f);
+        b.add({x, hi.y(), z}, 31.0f);
+      }
+    for (double y = lo.y(); y <= hi.y() + 1e-9; y += s)
+      for (double z = z_front; z <= hi.z() + 1e-9; z += s) b.add({hi.x(), y, z}, 31.0f);
+    for (double x = lo.x(); x <= hi.x() + 1e-9; x += s)
+      for (double y = lo.y(); y <= hi.y() + 1e-9; y += s) b.add({x, y, hi.z()}, NAN);
+  };
+  box({0, 1.0, 0.04}, {0.3, 1.45, 0.8}, front_z);
+  box({0.05, 1.12, 0.82}, {0.25, 1.33, 1.0}, 0.82);
+}
+
+TEST(Victims, ABlanketWiderThanTheBodyIsCutOffASittingPerson) {
+  // Sitting against a wall (its face at x = -0.02, 19.5 degC, 2.5 m high): the torso x 0..0.3,
+  // y 1.0..1.45 (the body's width, arms included), 0.8 m high, the head on it (x 0.05..0.25,
+  // y 1.12..1.33, up to 1.0 m), their faces 31 degC (the hot cluster), their tops seen at a
+  // glancing angle (no temperature). The legs (x 0.3..1.15) lie
+  // under a blanket over x 0.34..1.19, y 0.96..1.49 (docs/scenes.md: the body's width + 8 cm
+  // across, 3 cm above the legs' 0.15 m top), its sides 26.5 degC (warmer than the room, so
+  // body to the growth), its top untempered. The visible body is x 0..0.34: centre x 0.17,
+  // y 1.225, top 1.0. Next to the blanket stands the torso, higher, so the rise rule does not take it;
+  // the blanket is 8 cm wider than the torso (VictimBodyConfig::cover_wide): a cover.
+  Builder b;
+  const Vector3d clo(0.34, 0.96, 0.0), chi(1.19, 1.49, 0.18);
+  b.floor(-0.01, 4, -1, 3.5, [&](double x, double y) { return (x <= 0.31 && y >= 0.99 && y <= 1.46) || under(x, y, clo, chi); });
+  const double s = 0.025;
+  sittingAtAWall(b, 0.19);
+  // The 4 cm of thigh between the torso and the blanket, the thigh's top 0.15 m (31 degC).
+  for (double y = 1.05; y <= 1.4 + 1e-9; y += s) b.add({0.32, y, 0.15}, 31.0f);
+  for (double x = clo.x(); x <= chi.x() + 1e-9; x += s)
+    for (double y = clo.y(); y <= chi.y() + 1e-9; y += s) b.add({x, y, chi.z()}, NAN);
+  for (double x = clo.x(); x <= chi.x() + 1e-9; x += s)
+    for (double z = 0.04; z <= chi.z() - 0.02; z += s) {
+      b.add({x, clo.y(), z}, 26.5f);
+      b.add({x, chi.y(), z}, 26.5f);
+    }
+  for (double y = clo.y(); y <= chi.y() + 1e-9; y += s)
+    for (double z = 0.04; z <= chi.z() - 0.02; z += s) b.add({chi.x(), y, z}, 26.5f);
+  VictimConfig on;
+  ASSERT_TRUE(on.body.cover_wide);
+  const auto v = detectVictims(b.c, on);
+  ASSERT_EQ(v.size(), 1u);
+  // The cut lies in the 4 cm slice at the blanket's edge.
+  EXPECT_NEAR(v[0].body_max.x(), 0.34, 0.05);
+  EXPECT_NEAR(v[0].centre_world.x(), 0.17, 0.03);
+  EXPECT_NEAR(v[0].centre_world.y(), 1.225, 0.03);
+  EXPECT_NEAR(v[0].height_m, 1.0, 0.03);
+  // Without the width rule the blanket stays body (the rise rule sees the torso beside it): the
+  // box reaches the blanket's far end, the centre 0.4 m off.
+  VictimConfig off;
+  off.body.cover_wide = false;
+  const auto w = detectVictims(b.c, off);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_GT(w[0].body_max.x(), 1.15);
+  EXPECT_GT(w[0].centre_world.x() - 0.17, 0.35);
+  // A sitting person whose legs are seen (narrower than the torso: not a cover) keeps them
+  // (ASittingPersonsTorsoInCoolClothesIsBody's scene with warm clothes).
+  Builder n;
+  n.floor(-0.01, 4, -1, 3.5, [](double x, double y) { return x <= 1.16 && y >= 0.99 && y <= 1.46; });
+  sittingAtAWall(n, 0.19);
+  n.body({0.3, 1.05, 0.0}, {1.15, 1.4, 0.15}, 2.0);
+  const auto u = detectVictims(n.c, on);
+  ASSERT_EQ(u.size(), 1u);
+  EXPECT_NEAR(u[0].body_max.x(), 1.15, 0.03);
+  EXPECT_NEAR(u[0].centre_world.x(), 0.575, 0.03);
 }

@@ -50,7 +50,7 @@
 // [--min-mean-c C] [--max-mean-c C] [--max-peak-c C] [--min-hot-c C] [--min-points N] [--min-extent M]
 // [--cluster-radius M] [--body-cold-margin C] [--body-grow M] [--body-top-margin M]
 // [--complete 0|1] [--cold-front 0|1] [--cold-front-footprint 0|1] [--warm-is-body 0|1] [--warm-columns 0|1]
-// [--cover-trim 0|1] [--warm-regrow 0|1] [--require-body 0|1] [--tracker-hold 0|1] [--merge-m M] [--evidence-sweeps N]). --rejections adds per true
+// [--cover-trim 0|1] [--cover-wide 0|1] [--warm-regrow 0|1] [--require-body 0|1] [--tracker-hold 0|1] [--merge-m M] [--evidence-sweeps N]). --rejections adds per true
 // victim the clusters near it the detector dropped and the rule that dropped them. --error-terms adds the position error's
 // terms (the run's true, odometry and mapper poses per sweep: the detector in the true frame, the
 // keyframe correction's error; docs/victims.md) to each true victim and the building.
@@ -1207,6 +1207,7 @@ void applyStudyArgs(int argc, char** argv, fu::VictimTrackerConfig& t) {
   d.body.warm_is_body = num("--warm-is-body", d.body.warm_is_body) != 0;
   d.body.warm_columns = num("--warm-columns", d.body.warm_columns) != 0;
   d.body.cover_trim = num("--cover-trim", d.body.cover_trim) != 0;
+  d.body.cover_wide = num("--cover-wide", d.body.cover_wide) != 0;
   d.body.warm_regrow = num("--warm-regrow", d.body.warm_regrow) != 0;
   d.body.model.require_body = num("--require-body", d.body.model.require_body) != 0;
   t.hold_without_new_sighting = num("--tracker-hold", t.hold_without_new_sighting) != 0;
@@ -1241,8 +1242,8 @@ const char* kUsage =
     "Study options (the shipped victim rules by default): --min-mean-c C --max-mean-c C --max-peak-c C\n"
     "  --min-hot-c C --min-points N --min-extent M --cluster-radius M --body-cold-margin C --body-grow M\n"
     "  --body-top-margin M --complete 0|1 --cold-front 0|1 --cold-front-footprint 0|1 --warm-is-body 0|1\n"
-    "  --warm-columns 0|1 --cover-trim 0|1 --warm-regrow 0|1 --require-body 0|1 --tracker-hold 0|1 --merge-m M\n"
-    "  --evidence-sweeps N\n"
+    "  --warm-columns 0|1 --cover-trim 0|1 --cover-wide 0|1 --warm-regrow 0|1 --require-body 0|1 --tracker-hold 0|1\n"
+    "  --merge-m M --evidence-sweeps N\n"
     "  --error-terms      with --replay: the position error's terms per true victim (docs/victims.md)\n"
     "  --rejections       with --replay: per true victim the clusters near it the detector dropped, by\n"
     "                     rule (truth[].rejections; docs/victims.md)\n";
@@ -1256,7 +1257,7 @@ int main(int argc, char** argv) {
                            "--work", "--scene", "--path", "--max-s", "--thermal-samples", "--core-tracker", "--pipeline", "--rig",
                            "--rig-seed", "--pan", "--min-mean-c", "--max-mean-c", "--max-peak-c", "--min-hot-c", "--min-points",
                            "--min-extent", "--cluster-radius", "--body-cold-margin", "--body-grow", "--body-top-margin",
-                           "--complete", "--cold-front", "--cold-front-footprint", "--warm-is-body", "--warm-columns", "--cover-trim",
+                           "--complete", "--cold-front", "--cold-front-footprint", "--warm-is-body", "--warm-columns", "--cover-trim", "--cover-wide",
                            "--warm-regrow", "--require-body", "--tracker-hold", "--merge-m", "--evidence-sweeps",
                            "--coverage-dump", "--sweeps-dump"},
                           {"--calibrate-only", "--error-terms", "--rejections"});

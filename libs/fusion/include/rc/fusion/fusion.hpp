@@ -659,6 +659,13 @@ struct VictimBodyConfig {
   // least cover_rise_m above the median top of the 3 slices of body next to them, with at least
   // cover_min_rest_m of body left. The generator's covers rise 3-12 cm above what they cover.
   bool cover_trim = true;
+  // A flat run at an end that is at least cover_wider_m wider across than the body beyond it (the
+  // 90th percentile of the other slices' widths) is a cover too, risen above it or not: the
+  // generator's covers span the body's whole width + 8 cm, and no end of a body is wider than
+  // the rest of it. Next to a sitting person's covered legs stands the torso, higher, so the rise
+  // rule alone kept the blanket (docs/victims.md).
+  bool cover_wide = true;
+  double cover_wider_m = 0.04;
   // A region grown past max_extent_m (VictimConfig) leaked into something else (furniture next to
   // the body, seen at glancing angles: no temperature). With warm_regrow it is grown again from
   // the same seeds over the warm points only (a valid temperature warmer than the room, as
