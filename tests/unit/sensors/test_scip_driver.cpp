@@ -139,8 +139,12 @@ TEST_P(ScipDriver, StreamsTheRoomAndTracksTheSensorClock) {
   bool wrapped = false;
   for (size_t i = 1; i < scans.size(); ++i) wrapped |= scans[i].sensor_stamp_ms < scans[i - 1].sensor_stamp_ms;
   EXPECT_TRUE(wrapped) << "the sensor counter should have wrapped during the stream";
-  // seq counts sensor turns: consecutive scans are one turn apart unless some were lost.
-  EXPECT_LE(scans.back().seq - scans.front().seq, static_cast<int64_t>(scans.size()) + 5);
+  // seq counts sensor turns: consecutive scans are one turn apart unless some were lost. The
+  // emulator drops the turns a starved reader left unread (its queue full: a loaded machine), and
+  // counts them; the driver may lose no others beyond 5.
+  const int64_t unread = emu.stats().scans_dropped;
+  EXPECT_LE(scans.back().seq - scans.front().seq, static_cast<int64_t>(scans.size()) + 5 + unread)
+      << unread << " turns the emulator dropped unread";
   EXPECT_GE(scans.back().seq - scans.front().seq, static_cast<int64_t>(scans.size()) - 1);
 
   ASSERT_TRUE(d.clock().driftEstimated());
