@@ -11,6 +11,8 @@
 #include <QElapsedTimer>
 #include <QObject>
 #include <QString>
+#include <QTemporaryDir>
+#include <QtGlobal>
 #include <QStringList>
 #include <QThread>
 #include <QTimer>
@@ -70,6 +72,15 @@ inline std::vector<int> freePorts(int n) {
   }
   if (static_cast<int>(ports.size()) < n) throw std::runtime_error("no free test ports in 20000-31999 (" + dir + ")");
   return ports;
+}
+
+// The test's working folder: the runner's RC_GUI_TEST_DIR (it cleans that up after a crash), else
+// a fresh temporary one kept for the process; empty if none could be made.
+inline QString testDir() {
+  const QString d = qEnvironmentVariable("RC_GUI_TEST_DIR");
+  if (!d.isEmpty()) return d;
+  static QTemporaryDir tmp;
+  return tmp.isValid() ? tmp.path() : QString();
 }
 
 inline QString ep(int port) { return QString("tcp -h 127.0.0.1 -p %1").arg(port); }

@@ -16,7 +16,6 @@
 #include <QElapsedTimer>
 #include <QFile>
 #include <QPlainTextEdit>
-#include <QTemporaryDir>
 #include <QTimer>
 #include <QtTest>
 #include <cstdio>
@@ -81,13 +80,8 @@ class TestManagerGui : public QObject {
 };
 
 void TestManagerGui::initTestCase() {
-  // The runner script gives a directory it cleans up after a crash; else a fresh one.
-  dir_ = qEnvironmentVariable("RC_GUI_TEST_DIR");
-  if (dir_.isEmpty()) {
-    static QTemporaryDir tmp;
-    QVERIFY(tmp.isValid());
-    dir_ = tmp.path();
-  }
+  dir_ = rc::guitest::testDir();
+  QVERIFY2(!dir_.isEmpty(), "no test folder (RC_GUI_TEST_DIR unset and no temporary folder)");
   const char* root = std::getenv("RC_ROOT");
   QVERIFY2(root && std::getenv("RC_BUILD_DIR"), "RC_ROOT and RC_BUILD_DIR must be set (CTest sets them)");
   shots_ = QString(root) + "/out/screenshots";

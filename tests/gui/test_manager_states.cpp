@@ -21,7 +21,6 @@
 #include <QFile>
 #include <QPlainTextEdit>
 #include <QRegularExpression>
-#include <QTemporaryDir>
 #include <QtTest>
 #include <cstdio>
 #include <cstdlib>
@@ -124,12 +123,8 @@ void TestManagerStates::dumpOnFailure() {
 }
 
 void TestManagerStates::initTestCase() {
-  dir_ = qEnvironmentVariable("RC_GUI_TEST_DIR");
-  if (dir_.isEmpty()) {
-    static QTemporaryDir tmp;
-    QVERIFY(tmp.isValid());
-    dir_ = tmp.path();
-  }
+  dir_ = rc::guitest::testDir();
+  QVERIFY2(!dir_.isEmpty(), "no test folder (RC_GUI_TEST_DIR unset and no temporary folder)");
   const char* root = std::getenv("RC_ROOT");
   QVERIFY2(root && std::getenv("RC_BUILD_DIR"), "RC_ROOT and RC_BUILD_DIR must be set (CTest sets them)");
   out_ = dir_ + "/out";

@@ -18,7 +18,6 @@
 #include <QDir>
 #include <QDockWidget>
 #include <QFile>
-#include <QTemporaryDir>
 #include <QtTest>
 #include <atomic>
 #include <cmath>
@@ -179,12 +178,8 @@ class TestManagerVictims : public QObject {
 };
 
 void TestManagerVictims::initTestCase() {
-  dir_ = qEnvironmentVariable("RC_GUI_TEST_DIR");
-  if (dir_.isEmpty()) {
-    static QTemporaryDir tmp;
-    QVERIFY(tmp.isValid());
-    dir_ = tmp.path();
-  }
+  dir_ = rc::guitest::testDir();
+  QVERIFY2(!dir_.isEmpty(), "no test folder (RC_GUI_TEST_DIR unset and no temporary folder)");
   const char* root = std::getenv("RC_ROOT");
   QVERIFY2(root && std::getenv("RC_BUILD_DIR"), "RC_ROOT and RC_BUILD_DIR must be set (CTest sets them)");
   shots_ = qEnvironmentVariable("RC_GUI_SHOTS", QString(root) + "/out/screenshots");

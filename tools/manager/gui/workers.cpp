@@ -554,18 +554,10 @@ void MapWorker::poll() {
 
 // ---------------------------------------------------------------- VictimWorker
 namespace {
-bool samePose(const rc::Pose& a, const rc::Pose& b) {
-  return a.m00 == b.m00 && a.m01 == b.m01 && a.m02 == b.m02 && a.tx == b.tx && a.m10 == b.m10 && a.m11 == b.m11 &&
-         a.m12 == b.m12 && a.ty == b.ty && a.m20 == b.m20 && a.m21 == b.m21 && a.m22 == b.m22 && a.tz == b.tz;
-}
-bool samePoses(const rc::SweepPoseSeq& a, const rc::SweepPoseSeq& b) {
-  if (a.size() != b.size()) return false;
-  for (size_t i = 0; i < a.size(); ++i)
-    if (a[i].sweepId != b[i].sweepId || a[i].stampUs != b[i].stampUs || a[i].keyframe != b[i].keyframe ||
-        !samePose(a[i].worldFromRobotOdometry, b[i].worldFromRobotOdometry) ||
-        !samePose(a[i].worldFromRobot, b[i].worldFromRobot))
-      return false;
-  return true;
+QVector<VictimRow> victimRows(const rc::VictimSeq& seq) {
+  QVector<VictimRow> rows;
+  for (const auto& v : seq) rows.push_back(victimRow(v));
+  return rows;
 }
 bool sameThreshold(float a, float b) { return (std::isnan(a) && std::isnan(b)) || a == b; }
 }  // namespace
@@ -660,9 +652,7 @@ void VictimWorker::poll() {
   }
   if (!no_mapper.isEmpty()) {
     try {
-      QVector<VictimRow> rows;
-      for (const auto& v : m.fusion->getVictims()) rows.push_back(victimRow(v));
-      emit victims(rows);
+      emit victims(victimRows(m.fusion->getVictims()));
       VictimSource s;
       s.frame = VictimSource::Frame::Odometry;
       s.text = "odometry frame (mapper unavailable): " + no_mapper + "; fusion's live tracker (getVictims)";
@@ -673,7 +663,7 @@ void VictimWorker::poll() {
     }
     return;
   }
-  const bool same = m.have_key && sameThreshold(st.hotThresholdC, m.hot_c) && samePoses(poses, m.poses);
+  const bool same = m.have_key && sameThreshold(st.hotThresholdC, m.hot_c) && poses == m.poses;  // Slice structs compare field by field (ice_tuple)
   if ((same && m.shown.frame == VictimSource::Frame::Map) || m.clock.elapsed() < m.next_placed_ms) return;
   if (same && !m.shown.error.isEmpty()) return;  // refused for this very input: wait for it to change
   QElapsedTimer t;
@@ -681,9 +671,7 @@ void VictimWorker::poll() {
   try {
     const rc::VictimSeq placed = m.fusion_placed->getVictimsPlaced(poses);
     const double dt = t.nsecsElapsed() * 1e-9;
-    QVector<VictimRow> rows;
-    for (const auto& v : placed) rows.push_back(victimRow(v));
-    emit victims(rows);
+    emit victims(victimRows(placed));
     VictimSource s;
     s.frame = VictimSource::Frame::Map;
     s.poses = int(poses.size());
