@@ -71,10 +71,8 @@ void VictimTracker::apply(const Step& step, const FusedCloud& sweep) {
   if (accumulatesEvidence()) {
     evidence_.assign(step.window.begin(), step.window.end());
     // The sweep's own evidence, if it added any (its start stamp is the newest in the window).
-    const FusedCloud* newest = cfg_.hold_without_new_sighting && !evidence_.empty() && evidence_.back()->start_us == sweep.start_us
-                                   ? evidence_.back().get()
-                                   : nullptr;
-    update(step.found, evidence_.empty() ? sweep.start_us : evidence_.front()->start_us, newest);
+    const FusedCloud* newest = !evidence_.empty() && evidence_.back()->start_us == sweep.start_us ? evidence_.back().get() : nullptr;
+    update(step.found, evidence_.empty() ? sweep.start_us : evidence_.front()->start_us, newest, true);
   } else {
     merge(step.found, sweep.start_us);
   }
@@ -169,7 +167,19 @@ void VictimTracker::merge(const std::vector<Victim>& found, int64_t stamp) {
   }
 }
 
-void VictimTracker::update(const std::vector<Victim>& found, int64_t window_start_us, const FusedCloud* newest) {
+namespace {
+// Whether `ev` holds a hot point within `margin` (plane) of the box [lo, hi].
+bool hotNear(const FusedCloud& ev, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double margin) {
+  for (size_t q = 0; q < ev.size(); ++q) {
+    if (!(ev.flags[q] & FlagHot)) continue;
+    const double x = ev.xyz_world[3 * q], y = ev.xyz_world[3 * q + 1];
+    if (x >= lo.x() - margin && x <= hi.x() + margin && y >= lo.y() - margin && y <= hi.y() + margin) return true;
+  }
+  return false;
+}
+}  // namespace
+
+void VictimTracker::update(const std::vector<Victim>& found, int64_t window_start_us, const FusedCloud* newest, bool new_sweep) {
   std::vector<TrackedVictim> next;
   std::vector<char> used(victims_.size(), 0);
   for (const auto& v : found) {
@@ -196,7 +206,8 @@ void VictimTracker::update(const std::vector<Victim>& found, int64_t window_star
       // A detection without hot points of the newest sweep holds only sightings the tracked victim
       // was estimated from, fewer of them (older sweeps left the window): the estimate from more
       // sightings stays.
-      if (newest && !std::binary_search(v.seen_stamps_us.begin(), v.seen_stamps_us.end(), newest->start_us)) {
+      if (cfg_.hold_without_new_sighting && newest &&
+          !std::binary_search(v.seen_stamps_us.begin(), v.seen_stamps_us.end(), newest->start_us)) {
         next.push_back(victims_[size_t(best)]);
         continue;
       }
@@ -213,9 +224,17 @@ void VictimTracker::update(const std::vector<Victim>& found, int64_t window_star
                                     cfg_.detection);
     next.push_back(std::move(t));
   }
-  for (size_t k = 0; k < victims_.size(); ++k)
-    if (!used[k] && !victims_[k].seen_stamps_us.empty() && victims_[k].seen_stamps_us.back() < window_start_us)
-      next.push_back(victims_[k]);  // its evidence has left the window: kept as last estimated
+  for (size_t k = 0; k < victims_.size(); ++k) {
+    if (used[k]) continue;
+    const TrackedVictim& o = victims_[k];
+    // Its evidence has left the window: kept as last estimated.
+    const bool left = !o.seen_stamps_us.empty() && o.seen_stamps_us.back() < window_start_us;
+    // Not detected again, but the newest sweep added no hot point near it: the window only lost
+    // older sightings of it, nothing new speaks against it (a new sweep that saw it again and
+    // whose window rejects it drops it).
+    const bool unseen = cfg_.keep_until_seen_again && new_sweep && !(newest && hotNear(*newest, o.min, o.max, cfg_.merge_m));
+    if (left || unseen) next.push_back(o);
+  }
   std::sort(next.begin(), next.end(), [](const TrackedVictim& a, const TrackedVictim& b) { return a.id < b.id; });
   victims_ = std::move(next);
 }
@@ -237,7 +256,7 @@ void VictimTracker::rethreshold(float c, const std::deque<CloudPtr>& history, co
   victims_.clear();
   next_id_ = 0;
   if (accumulatesEvidence()) {
-    update(detectOver({evidence_.begin(), evidence_.end()}), evidence_.empty() ? 0 : evidence_.front()->start_us, nullptr);
+    update(detectOver({evidence_.begin(), evidence_.end()}), evidence_.empty() ? 0 : evidence_.front()->start_us, nullptr, false);
     return;
   }
   for (const auto& h : history) {

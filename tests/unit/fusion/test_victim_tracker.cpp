@@ -187,11 +187,37 @@ TEST(VictimTracker, AnEstimateFromMoreSightingsIsNotReplacedByOneFromFewer) {
        {seen(detection({1.4, 0, 0}, half, 30, 35.f, 33.f), {10'000'000}), seen(detection({6, 0, 0}, half, 40, 35.f, 33.f), {20'000'000})});
   ASSERT_EQ(t.victims().size(), 2u);
   EXPECT_NEAR(t.victims()[0].centroid.x(), 1.05, 1e-12);
-  // Sweep 40 s: not detected any more while its 10 s sighting is still in the window: dropped,
-  // as before the rule (a flickering warm thing is no victim); the other stays.
+  // Sweep 40 s (a hot point at x = 9 only): not detected any more while its 10 s sighting is
+  // still in the window. The newest sweep brought nothing near it (the window only lost its 0 s
+  // sighting): it stays as estimated (keep_until_seen_again).
   step(40'000'000, 9.0, {seen(detection({6, 0, 0}, half, 40, 35.f, 33.f), {20'000'000})});
-  ASSERT_EQ(t.victims().size(), 1u);
-  EXPECT_EQ(t.victims()[0].id, 1);
+  ASSERT_EQ(t.victims().size(), 2u);
+  EXPECT_EQ(t.victims()[0].id, 0);
+  EXPECT_NEAR(t.victims()[0].centroid.x(), 1.05, 1e-12);
+  EXPECT_EQ(t.victims()[0].points, 80);
+  {  // The same victim, and a sweep at 20 s that saw hot points by its box again (x = 1.9: within
+     // merge_m of its end at 1.85) while the window gives no victim there: dropped (a flickering
+     // warm thing is no victim). A 20 s sweep with its hot point far away keeps it; without
+     // keep_until_seen_again that one drops it too.
+    auto run = [&](bool keep, double hot_x) {
+      VictimTrackerConfig c = cfg;
+      c.keep_until_seen_again = keep;
+      VictimTracker k(c);
+      std::vector<std::shared_ptr<const FusedCloud>> w;
+      auto stepK = [&](int64_t start, double x, std::vector<Victim> found) {
+        w.push_back(ev(start, x));
+        if (w.size() > c.evidence_sweeps) w.erase(w.begin());
+        k.apply({std::move(found), w}, sweepAt(start));
+      };
+      stepK(0, 1.0, {seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0})});
+      stepK(10'000'000, 1.0, {seen(detection({1.05, 0, 0}, half, 80, 35.f, 33.f), {0, 10'000'000})});
+      stepK(20'000'000, hot_x, {});
+      return k.victims().size();
+    };
+    EXPECT_EQ(run(true, 1.9), 0u);
+    EXPECT_EQ(run(true, 9.0), 1u);
+    EXPECT_EQ(run(false, 9.0), 0u);
+  }
   // Without the rule the detection from fewer sightings replaces the estimate.
   VictimTrackerConfig off = cfg;
   off.hold_without_new_sighting = false;

@@ -6,7 +6,8 @@
 //    places is one body estimate. A victim keeps its id when a new detection lies within merge_m
 //    of it; victims whose sweeps have all left the window stay as they were last estimated, and
 //    a victim detected without a hot point of the newest sweep keeps its estimate (the window
-//    only lost older sightings of it: the estimate from more sightings stays).
+//    only lost older sightings of it: the estimate from more sightings stays), as does one no
+//    longer detected when the newest sweep brought no hot point near it.
 //  - per sweep: each sweep's detections join a tracked victim when their centres are within
 //    merge_m, or their boxes come within gap_m and together stay of human size (parts of one
 //    body seen from different places); a grown victim folds in the others it now touches.
@@ -26,9 +27,13 @@ struct VictimTrackerConfig {
   size_t evidence_sweeps = 48;  // 0 = per-sweep detections merged by distance
   // Evidence mode: a tracked victim whose detection holds no hot point of the newest sweep keeps
   // its estimate (the window only lost older sightings of it); false: the window's detection
-  // replaces it. Either way a victim not detected while some of its sightings are still in the
-  // window is dropped (keeping those made flickering warm things false alarms: tuning 1003).
+  // replaces it.
   bool hold_without_new_sighting = true;
+  // Evidence mode: a tracked victim the window's detection no longer holds, while some of its
+  // sightings are still in the window, stays as last estimated when the newest sweep added no
+  // hot point within merge_m of its box (the window only lost older sightings of it); a sweep
+  // that saw it again and whose window rejects it drops it. false: dropped either way.
+  bool keep_until_seen_again = true;
   void validate() const;  // throws InvalidInput naming the field
 };
 
@@ -83,7 +88,8 @@ class VictimTracker {
   // victims whose sweeps all lie before the window. With `newest` (the evidence the last sweep
   // added), a tracked victim whose detection lacks that sweep's stamp (fewer of the same
   // sightings: older ones left the window) stays as it was estimated.
-  void update(const std::vector<Victim>& found, int64_t window_start_us, const FusedCloud* newest);
+  // new_sweep: the call follows a fused sweep (apply), not a re-detection (rethreshold).
+  void update(const std::vector<Victim>& found, int64_t window_start_us, const FusedCloud* newest, bool new_sweep);
   std::vector<Victim> detectOver(const std::vector<CloudPtr>& evidence) const;
 
   VictimTrackerConfig cfg_;
