@@ -533,6 +533,18 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
       std::nth_element(ts.begin(), ts.begin() + long(ts.size() / 2), ts.end());
       background_c = ts[ts.size() / 2];
     }
+    // A body whose clothes hold most of the neighbourhood's temperatures (a large body around a
+    // small hot cluster: the face) puts that median at the clothes' temperature, and the clothes
+    // then count as the room. The floor's median is the room's where the floor was seen.
+    if (b.background_floor) {
+      std::vector<float> fl;
+      for (const auto& q : g)
+        if (std::isfinite(q.t) && q.h <= b.floor_band_m) fl.push_back(q.t);
+      if (fl.size() >= size_t(b.min_floor_points)) {
+        std::nth_element(fl.begin(), fl.begin() + long(fl.size() / 2), fl.end());
+        background_c = std::isfinite(background_c) ? std::min(background_c, double(fl[fl.size() / 2])) : double(fl[fl.size() / 2]);
+      }
+    }
   }
   // At the room's temperature (not warmed by a body) / warmer than the room, below a machine's heat.
   auto roomCold = [&](const BodyPoint& q) {

@@ -730,6 +730,46 @@ TEST(Victims, ASmallHotPartOfABodyIsJudgedByTheBody) {
   EXPECT_GE(rej[0].v.points, 30);
 }
 
+TEST(Victims, ClothesThatHoldMostOfTheTemperaturesAreNotTheRoom) {
+  // A person 1.4 m long on its side (0.22 m across, 0.3 m high) whose only hot part is the upper
+  // half of its face end (0.18 x 0.22 x 0.12 m at 31 degC); its clothes read 24.5 degC, more than
+  // cold_margin_c below the hot threshold (28) but warmer than the room (19.5; tuning building
+  // 1009's v3). The floor was seen at glancing angles: one point in 12 has a temperature, so the
+  // clothes hold most of the neighbourhood's temperatures and their median (24.5) makes the
+  // clothes the room, cold enough to stop the body: it stops at the face, smaller than
+  // min_extent_m. With background_floor the floor band's median (19.5) is the room's: the body is
+  // the whole person.
+  const Vector3d lo(2.0, 1.0, 0.0), hi(3.4, 1.22, 0.3);
+  Builder b;
+  int k = 0;
+  for (double x = 0; x <= 6; x += 0.03)
+    for (double y = -1; y <= 3.5; y += 0.03)
+      if (!under(x, y, lo, hi)) b.add({x, y, 0.0}, (k++ % 12 == 0) ? 19.5f : NAN);
+  const double st = 0.02;
+  auto put = [&](const Vector3d& p) { b.add(p, p.x() < 2.18 && p.z() >= 0.18 ? 31.0f : 24.5f); };
+  for (double x = lo.x(); x <= hi.x() + 1e-9; x += st)
+    for (double y = lo.y(); y <= hi.y() + 1e-9; y += st) put({x, y, hi.z()});
+  for (double x = lo.x(); x <= hi.x() + 1e-9; x += st)
+    for (double z = 0.04; z <= hi.z() + 1e-9; z += st) {
+      put({x, lo.y(), z});
+      put({x, hi.y(), z});
+    }
+  VictimConfig cfg;
+  cfg.body.background_floor = true;
+  std::vector<VictimRejection> rej;
+  const auto v = detectVictims({&b.c}, cfg, &rej);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_TRUE(v[0].body_estimated);
+  EXPECT_NEAR(v[0].length_m, 1.4, 0.08);
+  EXPECT_NEAR(v[0].centre_world.x(), 2.7, 0.06);
+  // Without the floor's median (the default): the face alone, rejected by its size.
+  cfg.body.background_floor = false;
+  rej.clear();
+  EXPECT_TRUE(detectVictims({&b.c}, cfg, &rej).empty());
+  ASSERT_EQ(rej.size(), 1u);
+  EXPECT_EQ(rej[0].rule, "min_extent");
+}
+
 TEST(Victims, ASweepWhoseThresholdFellBelowTheRoomIsNotARoomOfHotPoints) {
   // Two sweeps of one lying body (1.7 x 0.5 x 0.22 m, hot 33 degC) in a room at 19.5 degC with a
   // wall at 20 degC. The second sweep's threshold is a cold-minority split (an open window in

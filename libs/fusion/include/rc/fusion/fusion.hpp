@@ -642,6 +642,13 @@ struct VictimBodyConfig {
   // neighbourhood's median) is never "confidently cold" (cold_margin_c below the sweep's hot
   // threshold, which the background rule puts at 28-34 degC): clothes of 24-26 degC are body.
   bool warm_is_body = true;
+  // The room's temperature for the rules above (the neighbourhood's median valid temperature) is
+  // at most the median of the floor band's valid temperatures (when min_floor_points of them have
+  // one): where a body's clothes hold most of the neighbourhood's temperatures (a large body
+  // around a small hot cluster, the face), the overall median is the clothes', and the clothes
+  // would count as the room (docs/victims.md). Off: not yet measured on the tuning buildings
+  // (it lets a body grow further into warm surroundings); --background-floor 1 studies it.
+  bool background_floor = false;
   // A sitting person's torso stands higher than the hot cluster's top (its legs, its face): a
   // column cell (column_cell_m) holding at least warm_column_points warm points (as above) higher
   // than that top, no point at the room's temperature higher than it and nothing higher than
