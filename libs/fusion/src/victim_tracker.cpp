@@ -177,6 +177,19 @@ bool hotNear(const FusedCloud& ev, const Eigen::Vector3d& lo, const Eigen::Vecto
   }
   return false;
 }
+
+bool sharesStamp(const std::vector<int64_t>& a, const std::vector<int64_t>& b) {  // both sorted
+  for (size_t i = 0, j = 0; i < a.size() && j < b.size();) {
+    if (a[i] == b[j]) return true;
+    if (a[i] < b[j]) ++i;
+    else ++j;
+  }
+  return false;
+}
+
+bool overlapsXY(const Eigen::Vector3d& alo, const Eigen::Vector3d& ahi, const Eigen::Vector3d& blo, const Eigen::Vector3d& bhi) {
+  return alo.x() <= bhi.x() && blo.x() <= ahi.x() && alo.y() <= bhi.y() && blo.y() <= ahi.y();
+}
 }  // namespace
 
 void VictimTracker::update(const std::vector<Victim>& found, int64_t window_start_us, const FusedCloud* newest, bool new_sweep) {
@@ -199,6 +212,21 @@ void VictimTracker::update(const std::vector<Victim>& found, int64_t window_star
       if (!used[k] && d <= best_d) {
         best_d = d;
         best = int(k);
+      }
+    }
+    // Failing that, the tracked victim whose sightings it shares and whose box it overlaps: the
+    // same hot points, their body estimated again from a window with more or fewer points around
+    // them, more than merge_m away (the nearest such).
+    if (best < 0 && cfg_.match_shared_sightings) {
+      best_d = 1e300;
+      for (size_t k = 0; k < victims_.size(); ++k) {
+        const TrackedVictim& o = victims_[k];
+        if (used[k] || !sharesStamp(o.seen_stamps_us, v.seen_stamps_us) || !overlapsXY(o.min, o.max, t.min, t.max)) continue;
+        const double d = (o.centroid - t.centroid).norm();
+        if (d < best_d) {
+          best_d = d;
+          best = int(k);
+        }
       }
     }
     if (best >= 0) {

@@ -235,6 +235,66 @@ TEST(VictimTracker, AnEstimateFromMoreSightingsIsNotReplacedByOneFromFewer) {
   EXPECT_NEAR(o.victims()[0].centroid.x(), 1.4, 1e-12);
 }
 
+TEST(VictimTracker, TheSameSightingsEstimatedFartherThanMergeAreTheSameVictim) {
+  // Evidence mode. A window with more points around the same hot points (a later sweep's evidence
+  // near them) estimates their body 0.7 m away, more than merge_m (tuning: a sitting body's box
+  // moved 0.63 m by a lamp's evidence beside it). The detection shares the tracked victim's
+  // sighting and overlaps its box: it is that victim, not a second one beside it.
+  VictimTrackerConfig cfg;
+  cfg.evidence_sweeps = 4;
+  const Vector3d half(0.8, 0.25, 0.1);
+  auto seen = [&](Victim v, std::vector<int64_t> s) {
+    v.seen_stamps_us = std::move(s);
+    return v;
+  };
+  auto ev = [](int64_t start, double x) {
+    auto c = std::make_shared<FusedCloud>(sweepAt(start));
+    c->resize(1);
+    c->xyz_world[0] = float(x);
+    c->xyz_world[1] = c->xyz_world[2] = 0.f;
+    c->temperature_c[0] = 33.f;
+    c->flags[0] = FlagTemperature | FlagHot;
+    return std::shared_ptr<const FusedCloud>(c);
+  };
+  // Sweep 0 sees the victim at x = 1.0; sweep 10 s brings hot points at `hot_x`, and the window's
+  // detections are `second`.
+  auto run = [&](bool shared, double hot_x, std::vector<Victim> second) {
+    VictimTrackerConfig c = cfg;
+    c.match_shared_sightings = shared;
+    VictimTracker t(c);
+    std::vector<std::shared_ptr<const FusedCloud>> w{ev(0, 1.0)};
+    t.apply({{seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0})}, w}, sweepAt(0));
+    w.push_back(ev(10'000'000, hot_x));
+    t.apply({std::move(second), w}, sweepAt(10'000'000));
+    return t.victims();
+  };
+  // The newest sweep saw hot points elsewhere (x = 9); the same 0 s sighting is estimated at 1.7,
+  // and a second body seen at 0 s too lies at 3.5 (its box does not overlap the victim's).
+  const std::vector<Victim> moved{seen(detection({1.7, 0, 0}, half, 40, 35.f, 33.f), {0}),
+                                  seen(detection({3.5, 0, 0}, half, 40, 35.f, 33.f), {0})};
+  auto v = run(true, 9.0, moved);
+  ASSERT_EQ(v.size(), 2u);
+  EXPECT_EQ(v[0].id, 0);
+  EXPECT_NEAR(v[0].centroid.x(), 1.0, 1e-12);  // no newer sighting: the estimate stays (hold rule)
+  EXPECT_EQ(v[1].id, 1);
+  EXPECT_NEAR(v[1].centroid.x(), 3.5, 1e-12);
+  // Without the rule: a new victim at 1.7 beside the kept one at 1.0 (keep_until_seen_again).
+  v = run(false, 9.0, moved);
+  ASSERT_EQ(v.size(), 3u);
+  EXPECT_NEAR(v[0].centroid.x(), 1.0, 1e-12);
+  EXPECT_NEAR(v[1].centroid.x(), 1.7, 1e-12);
+  // The newest sweep saw it again (hot at 1.7, its detection holds both sightings): the estimate
+  // moves to 1.7 and keeps id 0; without the rule it gets a new id.
+  const std::vector<Victim> again{seen(detection({1.7, 0, 0}, half, 80, 35.f, 33.f), {0, 10'000'000})};
+  v = run(true, 1.7, again);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_EQ(v[0].id, 0);
+  EXPECT_NEAR(v[0].centroid.x(), 1.7, 1e-12);
+  v = run(false, 1.7, again);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_EQ(v[0].id, 1);
+}
+
 TEST(VictimTracker, BadConfigNamesTheField) {
   VictimTrackerConfig c;
   c.merge_m = 0;

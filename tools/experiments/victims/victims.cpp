@@ -50,7 +50,7 @@
 // [--min-mean-c C] [--max-mean-c C] [--max-peak-c C] [--min-hot-c C] [--min-points N] [--min-extent M]
 // [--cluster-radius M] [--body-cold-margin C] [--body-grow M] [--body-top-margin M]
 // [--complete 0|1] [--cold-front 0|1] [--cold-front-footprint 0|1] [--warm-is-body 0|1] [--background-floor 0|1] [--warm-columns 0|1]
-// [--cover-trim 0|1] [--cover-wide 0|1] [--warm-regrow 0|1] [--require-body 0|1] [--tracker-hold 0|1] [--tracker-keep 0|1] [--merge-m M] [--evidence-sweeps N]). --rejections adds per true
+// [--cover-trim 0|1] [--cover-wide 0|1] [--warm-regrow 0|1] [--require-body 0|1] [--tracker-hold 0|1] [--tracker-keep 0|1] [--tracker-shared 0|1] [--merge-m M] [--evidence-sweeps N]). --rejections adds per true
 // victim the clusters near it the detector dropped and the rule that dropped them. --error-terms adds the position error's
 // terms (the run's true, odometry and mapper poses per sweep: the detector in the true frame, the
 // keyframe correction's error; docs/victims.md) to each true victim and the building.
@@ -1212,6 +1212,7 @@ void applyStudyArgs(int argc, char** argv, fu::VictimTrackerConfig& t) {
   d.body.model.require_body = num("--require-body", d.body.model.require_body) != 0;
   t.hold_without_new_sighting = num("--tracker-hold", t.hold_without_new_sighting) != 0;
   t.keep_until_seen_again = num("--tracker-keep", t.keep_until_seen_again) != 0;
+  t.match_shared_sightings = num("--tracker-shared", t.match_shared_sightings) != 0;
   d.body.background_floor = num("--background-floor", d.body.background_floor) != 0;
   t.merge_m = num("--merge-m", t.merge_m);
   t.evidence_sweeps = size_t(num("--evidence-sweeps", double(t.evidence_sweeps)));
@@ -1245,7 +1246,7 @@ const char* kUsage =
     "  --min-hot-c C --min-points N --min-extent M --cluster-radius M --body-cold-margin C --body-grow M\n"
     "  --body-top-margin M --complete 0|1 --cold-front 0|1 --cold-front-footprint 0|1 --warm-is-body 0|1\n"
     "  --warm-columns 0|1 --cover-trim 0|1 --cover-wide 0|1 --warm-regrow 0|1 --require-body 0|1 --tracker-hold 0|1\n"
-    "  --tracker-keep 0|1 --background-floor 0|1\n"
+    "  --tracker-keep 0|1 --tracker-shared 0|1 --background-floor 0|1\n"
     "  --merge-m M --evidence-sweeps N\n"
     "  --error-terms      with --replay: the position error's terms per true victim (docs/victims.md)\n"
     "  --rejections       with --replay: per true victim the clusters near it the detector dropped, by\n"
@@ -1261,7 +1262,7 @@ int main(int argc, char** argv) {
                            "--rig-seed", "--pan", "--min-mean-c", "--max-mean-c", "--max-peak-c", "--min-hot-c", "--min-points",
                            "--min-extent", "--cluster-radius", "--body-cold-margin", "--body-grow", "--body-top-margin",
                            "--complete", "--cold-front", "--cold-front-footprint", "--warm-is-body", "--warm-columns", "--cover-trim", "--cover-wide",
-                           "--warm-regrow", "--require-body", "--tracker-hold", "--tracker-keep", "--background-floor", "--merge-m", "--evidence-sweeps",
+                           "--warm-regrow", "--require-body", "--tracker-hold", "--tracker-keep", "--tracker-shared", "--background-floor", "--merge-m", "--evidence-sweeps",
                            "--coverage-dump", "--sweeps-dump"},
                           {"--calibrate-only", "--error-terms", "--rejections"});
     const auto wall0 = std::chrono::steady_clock::now();

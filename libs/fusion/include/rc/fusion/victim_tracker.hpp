@@ -4,10 +4,11 @@
 //    evidence_sweeps sweeps (victimEvidence: the points around each sweep's hot points) is kept
 //    and the victims are detected over all of it together, so a body seen in parts from several
 //    places is one body estimate. A victim keeps its id when a new detection lies within merge_m
-//    of it; victims whose sweeps have all left the window stay as they were last estimated, and
-//    a victim detected without a hot point of the newest sweep keeps its estimate (the window
-//    only lost older sightings of it: the estimate from more sightings stays), as does one no
-//    longer detected when the newest sweep brought no hot point near it.
+//    of it (or, failing that, shares a sighting with it and overlaps its box); victims whose
+//    sweeps have all left the window stay as they were last estimated, and a victim detected
+//    without a hot point of the newest sweep keeps its estimate (the window only lost older
+//    sightings of it: the estimate from more sightings stays), as does one no longer detected
+//    when the newest sweep brought no hot point near it.
 //  - per sweep: each sweep's detections join a tracked victim when their centres are within
 //    merge_m, or their boxes come within gap_m and together stay of human size (parts of one
 //    body seen from different places); a grown victim folds in the others it now touches.
@@ -34,6 +35,11 @@ struct VictimTrackerConfig {
   // hot point within merge_m of its box (the window only lost older sightings of it); a sweep
   // that saw it again and whose window rejects it drops it. false: dropped either way.
   bool keep_until_seen_again = true;
+  // Evidence mode: a detection no tracked victim lies within merge_m of is the tracked victim
+  // whose sightings (seen_stamps_us) it shares and whose box it overlaps in plan, if any: the
+  // same hot points whose body a window with more or fewer points around them estimated
+  // elsewhere. false: a new victim (beside the old one, kept by the rules above: a duplicate).
+  bool match_shared_sightings = true;
   void validate() const;  // throws InvalidInput naming the field
 };
 
