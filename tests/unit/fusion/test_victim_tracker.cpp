@@ -27,6 +27,32 @@ FusedCloud sweepAt(int64_t start_us) {
   return c;
 }
 
+// The evidence a sweep added: one hot point at (x, 0, 0), or none (x NaN).
+std::shared_ptr<const FusedCloud> hotEvidence(int64_t start, double x) {
+  auto c = std::make_shared<FusedCloud>(sweepAt(start));
+  if (std::isfinite(x)) {
+    c->resize(1);
+    c->xyz_world[0] = float(x);
+    c->xyz_world[1] = c->xyz_world[2] = 0.f;
+    c->temperature_c[0] = 33.f;
+    c->flags[0] = FlagTemperature | FlagHot;
+  }
+  return c;
+}
+
+// An evidence-mode tracker fed one sweep at a time, its window the last evidence_sweeps sweeps.
+struct Fed {
+  explicit Fed(const VictimTrackerConfig& c) : cfg(c), t(c) {}
+  void step(int64_t start, double hot_x, std::vector<Victim> found) {
+    win.push_back(hotEvidence(start, hot_x));
+    if (win.size() > cfg.evidence_sweeps) win.erase(win.begin());
+    t.apply({std::move(found), win}, sweepAt(start));
+  }
+  VictimTrackerConfig cfg;
+  VictimTracker t;
+  std::vector<std::shared_ptr<const FusedCloud>> win;
+};
+
 VictimTrackerConfig perSweep() {
   VictimTrackerConfig c;
   c.evidence_sweeps = 0;  // per-sweep detections merged by distance and gap
@@ -143,30 +169,14 @@ TEST(VictimTracker, AnEstimateFromMoreSightingsIsNotReplacedByOneFromFewer) {
   // seen_stamps_us).
   VictimTrackerConfig cfg;
   cfg.evidence_sweeps = 4;
-  VictimTracker t(cfg);
+  Fed fed(cfg);
+  const VictimTracker& t = fed.t;
   const Vector3d half(0.8, 0.25, 0.1);
   auto seen = [&](Victim v, std::vector<int64_t> s) {
     v.seen_stamps_us = std::move(s);
     return v;
   };
-  // The evidence a sweep added: one hot point at x (or none).
-  auto ev = [](int64_t start, double x) {
-    auto c = std::make_shared<FusedCloud>(sweepAt(start));
-    if (std::isfinite(x)) {
-      c->resize(1);
-      c->xyz_world[0] = float(x);
-      c->xyz_world[1] = c->xyz_world[2] = 0.f;
-      c->temperature_c[0] = 33.f;
-      c->flags[0] = FlagTemperature | FlagHot;
-    }
-    return std::shared_ptr<const FusedCloud>(c);
-  };
-  std::vector<std::shared_ptr<const FusedCloud>> win;
-  auto step = [&](int64_t start, double hot_x, std::vector<Victim> found) {
-    win.push_back(ev(start, hot_x));
-    if (win.size() > cfg.evidence_sweeps) win.erase(win.begin());
-    t.apply({std::move(found), win}, sweepAt(start));
-  };
+  auto step = [&](int64_t start, double hot_x, std::vector<Victim> found) { fed.step(start, hot_x, std::move(found)); };
   step(0, 1.0, {seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0})});
   // Sweep 10 s saw it again: the detection over both sweeps replaces the estimate.
   step(10'000'000, 1.0, {seen(detection({1.05, 0, 0}, half, 80, 35.f, 33.f), {0, 10'000'000})});
@@ -202,17 +212,11 @@ TEST(VictimTracker, AnEstimateFromMoreSightingsIsNotReplacedByOneFromFewer) {
     auto run = [&](bool keep, double hot_x) {
       VictimTrackerConfig c = cfg;
       c.keep_until_seen_again = keep;
-      VictimTracker k(c);
-      std::vector<std::shared_ptr<const FusedCloud>> w;
-      auto stepK = [&](int64_t start, double x, std::vector<Victim> found) {
-        w.push_back(ev(start, x));
-        if (w.size() > c.evidence_sweeps) w.erase(w.begin());
-        k.apply({std::move(found), w}, sweepAt(start));
-      };
-      stepK(0, 1.0, {seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0})});
-      stepK(10'000'000, 1.0, {seen(detection({1.05, 0, 0}, half, 80, 35.f, 33.f), {0, 10'000'000})});
-      stepK(20'000'000, hot_x, {});
-      return k.victims().size();
+      Fed k(c);
+      k.step(0, 1.0, {seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0})});
+      k.step(10'000'000, 1.0, {seen(detection({1.05, 0, 0}, half, 80, 35.f, 33.f), {0, 10'000'000})});
+      k.step(20'000'000, hot_x, {});
+      return k.t.victims().size();
     };
     EXPECT_EQ(run(true, 1.9), 0u);
     EXPECT_EQ(run(true, 9.0), 1u);
@@ -221,24 +225,18 @@ TEST(VictimTracker, AnEstimateFromMoreSightingsIsNotReplacedByOneFromFewer) {
   // Without the rule the detection from fewer sightings replaces the estimate.
   VictimTrackerConfig off = cfg;
   off.hold_without_new_sighting = false;
-  VictimTracker o(off);
-  win.clear();
-  auto stepOff = [&](int64_t start, double hot_x, std::vector<Victim> found) {
-    win.push_back(ev(start, hot_x));
-    if (win.size() > off.evidence_sweeps) win.erase(win.begin());
-    o.apply({std::move(found), win}, sweepAt(start));
-  };
-  stepOff(0, 1.0, {seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0})});
-  stepOff(10'000'000, 1.0, {seen(detection({1.05, 0, 0}, half, 80, 35.f, 33.f), {0, 10'000'000})});
-  stepOff(20'000'000, 6.0, {seen(detection({1.4, 0, 0}, half, 30, 35.f, 33.f), {10'000'000})});
-  ASSERT_EQ(o.victims().size(), 1u);
-  EXPECT_NEAR(o.victims()[0].centroid.x(), 1.4, 1e-12);
+  Fed o(off);
+  o.step(0, 1.0, {seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0})});
+  o.step(10'000'000, 1.0, {seen(detection({1.05, 0, 0}, half, 80, 35.f, 33.f), {0, 10'000'000})});
+  o.step(20'000'000, 6.0, {seen(detection({1.4, 0, 0}, half, 30, 35.f, 33.f), {10'000'000})});
+  ASSERT_EQ(o.t.victims().size(), 1u);
+  EXPECT_NEAR(o.t.victims()[0].centroid.x(), 1.4, 1e-12);
 }
 
 TEST(VictimTracker, TheSameSightingsEstimatedFartherThanMergeAreTheSameVictim) {
   // Evidence mode. A window with more points around the same hot points (a later sweep's evidence
-  // near them) estimates their body 0.7 m away, more than merge_m (tuning: a sitting body's box
-  // moved 0.63 m by a lamp's evidence beside it). The detection shares the tracked victim's
+  // near them) estimates their body 0.7 m away, more than merge_m (reported building 9: a warm
+  // object's box moved 0.63 m by a lamp's evidence beside it). The detection shares the tracked victim's
   // sighting and overlaps its box: it is that victim, not a second one beside it.
   VictimTrackerConfig cfg;
   cfg.evidence_sweeps = 4;
@@ -247,26 +245,15 @@ TEST(VictimTracker, TheSameSightingsEstimatedFartherThanMergeAreTheSameVictim) {
     v.seen_stamps_us = std::move(s);
     return v;
   };
-  auto ev = [](int64_t start, double x) {
-    auto c = std::make_shared<FusedCloud>(sweepAt(start));
-    c->resize(1);
-    c->xyz_world[0] = float(x);
-    c->xyz_world[1] = c->xyz_world[2] = 0.f;
-    c->temperature_c[0] = 33.f;
-    c->flags[0] = FlagTemperature | FlagHot;
-    return std::shared_ptr<const FusedCloud>(c);
-  };
   // Sweep 0 sees the victim at x = 1.0; sweep 10 s brings hot points at `hot_x`, and the window's
   // detections are `second`.
   auto run = [&](bool shared, double hot_x, std::vector<Victim> second) {
     VictimTrackerConfig c = cfg;
     c.match_shared_sightings = shared;
-    VictimTracker t(c);
-    std::vector<std::shared_ptr<const FusedCloud>> w{ev(0, 1.0)};
-    t.apply({{seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0})}, w}, sweepAt(0));
-    w.push_back(ev(10'000'000, hot_x));
-    t.apply({std::move(second), w}, sweepAt(10'000'000));
-    return t.victims();
+    Fed t(c);
+    t.step(0, 1.0, {seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0})});
+    t.step(10'000'000, hot_x, std::move(second));
+    return t.t.victims();
   };
   // The newest sweep saw hot points elsewhere (x = 9); the same 0 s sighting is estimated at 1.7,
   // and a second body seen at 0 s too lies at 3.5 (its box does not overlap the victim's).
