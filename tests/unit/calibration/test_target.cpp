@@ -561,7 +561,7 @@ fs::path realData() {
 
 TEST(TargetReal, ThermalCodedBoardMeetsTheIssueGoals) {
   const fs::path dir = realData();
-  if (!fs::is_directory(dir / "images")) GTEST_SKIP() << dir << " absent: real thermal views not tested";
+  if (!fs::is_directory(dir / "images")) GTEST_SKIP() << "real data not found at " << dir << " (set RC_SHARED_DATA or lay ../shared/data): real thermal views not tested";
   // The marker's bits and the first square's colour as the printed pattern has them.
   const cv::Mat target = cv::imread((dir / "target.png").string(), cv::IMREAD_GRAYSCALE);
   ASSERT_FALSE(target.empty());
