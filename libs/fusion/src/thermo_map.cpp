@@ -526,24 +526,22 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
   // the warm rules.
   double background_c = NAN;
   {
-    std::vector<float> ts;
-    for (const auto& q : g)
-      if (std::isfinite(q.t)) ts.push_back(q.t);
-    if (!ts.empty()) {
+    // The upper median of the valid temperatures of the points `in` takes, and how many there were.
+    auto upperMedian = [&](auto in) {
+      std::vector<float> ts;
+      for (const auto& q : g)
+        if (std::isfinite(q.t) && in(q)) ts.push_back(q.t);
+      if (ts.empty()) return std::make_pair(double(NAN), size_t(0));
       std::nth_element(ts.begin(), ts.begin() + long(ts.size() / 2), ts.end());
-      background_c = ts[ts.size() / 2];
-    }
+      return std::make_pair(double(ts[ts.size() / 2]), ts.size());
+    };
+    background_c = upperMedian([](const BodyPoint&) { return true; }).first;
     // A body whose clothes hold most of the neighbourhood's temperatures (a large body around a
     // small hot cluster: the face) puts that median at the clothes' temperature, and the clothes
     // then count as the room. The floor's median is the room's where the floor was seen.
     if (b.background_floor) {
-      std::vector<float> fl;
-      for (const auto& q : g)
-        if (std::isfinite(q.t) && q.h <= b.floor_band_m) fl.push_back(q.t);
-      if (fl.size() >= size_t(b.min_floor_points)) {
-        std::nth_element(fl.begin(), fl.begin() + long(fl.size() / 2), fl.end());
-        background_c = std::isfinite(background_c) ? std::min(background_c, double(fl[fl.size() / 2])) : double(fl[fl.size() / 2]);
-      }
+      const auto [floor_c, n] = upperMedian([&](const BodyPoint& q) { return q.h <= b.floor_band_m; });
+      if (n >= size_t(b.min_floor_points)) background_c = std::isfinite(background_c) ? std::min(background_c, floor_c) : floor_c;
     }
   }
   // At the room's temperature (not warmed by a body) / warmer than the room, below a machine's heat.

@@ -72,7 +72,7 @@ void VictimTracker::apply(const Step& step, const FusedCloud& sweep) {
     evidence_.assign(step.window.begin(), step.window.end());
     // The sweep's own evidence, if it added any (its start stamp is the newest in the window).
     const FusedCloud* newest = !evidence_.empty() && evidence_.back()->start_us == sweep.start_us ? evidence_.back().get() : nullptr;
-    update(step.found, evidence_.empty() ? sweep.start_us : evidence_.front()->start_us, newest, true);
+    update(step.found, evidence_.empty() ? sweep.start_us : evidence_.front()->start_us, newest);
   } else {
     merge(step.found, sweep.start_us);
   }
@@ -192,7 +192,7 @@ bool overlapsXY(const Eigen::Vector3d& alo, const Eigen::Vector3d& ahi, const Ei
 }
 }  // namespace
 
-void VictimTracker::update(const std::vector<Victim>& found, int64_t window_start_us, const FusedCloud* newest, bool new_sweep) {
+void VictimTracker::update(const std::vector<Victim>& found, int64_t window_start_us, const FusedCloud* newest) {
   std::vector<TrackedVictim> next;
   std::vector<char> used(victims_.size(), 0);
   for (const auto& v : found) {
@@ -259,8 +259,9 @@ void VictimTracker::update(const std::vector<Victim>& found, int64_t window_star
     const bool left = !o.seen_stamps_us.empty() && o.seen_stamps_us.back() < window_start_us;
     // Not detected again, but the newest sweep added no hot point near it: the window only lost
     // older sightings of it, nothing new speaks against it (a new sweep that saw it again and
-    // whose window rejects it drops it).
-    const bool unseen = cfg_.keep_until_seen_again && new_sweep && !(newest && hotNear(*newest, o.min, o.max, cfg_.merge_m));
+    // whose window rejects it drops it). rethreshold() starts with no tracked victims, so this
+    // only ever follows a fused sweep.
+    const bool unseen = cfg_.keep_until_seen_again && !(newest && hotNear(*newest, o.min, o.max, cfg_.merge_m));
     if (left || unseen) next.push_back(o);
   }
   std::sort(next.begin(), next.end(), [](const TrackedVictim& a, const TrackedVictim& b) { return a.id < b.id; });
@@ -284,7 +285,7 @@ void VictimTracker::rethreshold(float c, const std::deque<CloudPtr>& history, co
   victims_.clear();
   next_id_ = 0;
   if (accumulatesEvidence()) {
-    update(detectOver({evidence_.begin(), evidence_.end()}), evidence_.empty() ? 0 : evidence_.front()->start_us, nullptr, false);
+    update(detectOver({evidence_.begin(), evidence_.end()}), evidence_.empty() ? 0 : evidence_.front()->start_us, nullptr);
     return;
   }
   for (const auto& h : history) {

@@ -235,8 +235,8 @@ TEST(VictimTracker, AnEstimateFromMoreSightingsIsNotReplacedByOneFromFewer) {
 
 TEST(VictimTracker, TheSameSightingsEstimatedFartherThanMergeAreTheSameVictim) {
   // Evidence mode. A window with more points around the same hot points (a later sweep's evidence
-  // near them) estimates their body 0.7 m away, more than merge_m (reported building 9: a warm
-  // object's box moved 0.63 m by a lamp's evidence beside it). The detection shares the tracked victim's
+  // near them) estimates their body 0.7 m away, more than merge_m (reported building 9: the same
+  // 352 hot points and stamps estimated by two windows 0.63 m apart). The detection shares the tracked victim's
   // sighting and overlaps its box: it is that victim, not a second one beside it.
   VictimTrackerConfig cfg;
   cfg.evidence_sweeps = 4;

@@ -34,21 +34,28 @@ struct Builder {
       c.flags[i] = FlagGlancing;
     }
   }
-  // Floor z = 0 over [x0, x1] x [y0, y1], skipping where skip() holds (under bodies, shadows).
-  template <class Skip>
-  void floor(double x0, double x1, double y0, double y1, Skip skip) {
+  // Floor z = 0 over [x0, x1] x [y0, y1], skipping where skip() holds (under bodies, shadows);
+  // each point's temperature t() (NaN: none), 19.5 degC unless given.
+  template <class Skip, class T>
+  void floor(double x0, double x1, double y0, double y1, Skip skip, T t) {
     for (double x = x0; x <= x1; x += 0.03)
       for (double y = y0; y <= y1; y += 0.03)
-        if (!skip(x, y)) add({x, y, 0.0}, 19.5f);
+        if (!skip(x, y)) add({x, y, 0.0}, t());
+  }
+  template <class Skip>
+  void floor(double x0, double x1, double y0, double y1, Skip skip) {
+    floor(x0, x1, y0, y1, skip, [] { return 19.5f; });
   }
   // A box body lo..hi (top and the four sides) whose points with x < hot_x_max are hot (33 degC)
   // and the others without temperature; points with x >= hidden_x are not drawn at all.
   void body(const Vector3d& lo, const Vector3d& hi, double hot_x_max, double hidden_x = 1e9) {
-    auto put = [&](const Vector3d& p) {
-      if (p.x() >= hidden_x) return;
-      add(p, p.x() < hot_x_max ? 33.0f : NAN);
-    };
-    const double s = 0.025;
+    surface(lo, hi, 0.025, [&](const Vector3d& p) {
+      if (p.x() < hidden_x) add(p, p.x() < hot_x_max ? 33.0f : NAN);
+    });
+  }
+  // put(p) for the points of the box lo..hi's top and four sides, every s.
+  template <class Put>
+  void surface(const Vector3d& lo, const Vector3d& hi, double s, Put put) {
     for (double x = lo.x(); x <= hi.x() + 1e-9; x += s)
       for (double y = lo.y(); y <= hi.y() + 1e-9; y += s) put({x, y, hi.z()});
     for (double x = lo.x(); x <= hi.x() + 1e-9; x += s)
@@ -742,18 +749,8 @@ TEST(Victims, ClothesThatHoldMostOfTheTemperaturesAreNotTheRoom) {
   const Vector3d lo(2.0, 1.0, 0.0), hi(3.4, 1.22, 0.3);
   Builder b;
   int k = 0;
-  for (double x = 0; x <= 6; x += 0.03)
-    for (double y = -1; y <= 3.5; y += 0.03)
-      if (!under(x, y, lo, hi)) b.add({x, y, 0.0}, (k++ % 12 == 0) ? 19.5f : NAN);
-  const double st = 0.02;
-  auto put = [&](const Vector3d& p) { b.add(p, p.x() < 2.18 && p.z() >= 0.18 ? 31.0f : 24.5f); };
-  for (double x = lo.x(); x <= hi.x() + 1e-9; x += st)
-    for (double y = lo.y(); y <= hi.y() + 1e-9; y += st) put({x, y, hi.z()});
-  for (double x = lo.x(); x <= hi.x() + 1e-9; x += st)
-    for (double z = 0.04; z <= hi.z() + 1e-9; z += st) {
-      put({x, lo.y(), z});
-      put({x, hi.y(), z});
-    }
+  b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, lo, hi); }, [&] { return k++ % 12 == 0 ? 19.5f : NAN; });
+  b.surface(lo, hi, 0.02, [&](const Vector3d& p) { b.add(p, p.x() < 2.18 && p.z() >= 0.18 ? 31.0f : 24.5f); });
   VictimConfig cfg;
   cfg.body.background_floor = true;
   std::vector<VictimRejection> rej;

@@ -38,7 +38,8 @@ struct VictimTrackerConfig {
   // Evidence mode: a detection no tracked victim lies within merge_m of is the tracked victim
   // whose sightings (seen_stamps_us) it shares and whose box it overlaps in plan, if any: the
   // same hot points whose body a window with more or fewer points around them estimated
-  // elsewhere. false: a new victim (beside the old one, kept by the rules above: a duplicate).
+  // elsewhere, or a part of the body seen in some of its sweeps. false: a new victim (beside the
+  // old one, kept by the rules above: a duplicate).
   bool match_shared_sightings = true;
   void validate() const;  // throws InvalidInput naming the field
 };
@@ -94,8 +95,7 @@ class VictimTracker {
   // victims whose sweeps all lie before the window. With `newest` (the evidence the last sweep
   // added), a tracked victim whose detection lacks that sweep's stamp (fewer of the same
   // sightings: older ones left the window) stays as it was estimated.
-  // new_sweep: the call follows a fused sweep (apply), not a re-detection (rethreshold).
-  void update(const std::vector<Victim>& found, int64_t window_start_us, const FusedCloud* newest, bool new_sweep);
+  void update(const std::vector<Victim>& found, int64_t window_start_us, const FusedCloud* newest);
   std::vector<Victim> detectOver(const std::vector<CloudPtr>& evidence) const;
 
   VictimTrackerConfig cfg_;
