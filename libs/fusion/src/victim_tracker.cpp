@@ -28,6 +28,19 @@ void VictimTrackerConfig::validate() const {
   detection.validate();
   if (!(merge_m > 0)) throw InvalidInput("VictimTrackerConfig.merge_m must be > 0");
   if (!(gap_m >= 0)) throw InvalidInput("VictimTrackerConfig.gap_m must be >= 0");
+  if (min_sightings < 1) throw InvalidInput("VictimTrackerConfig.min_sightings must be >= 1");
+  if (!(min_confidence >= 0 && min_confidence <= 1)) throw InvalidInput("VictimTrackerConfig.min_confidence must be in [0, 1]");
+}
+
+std::vector<TrackedVictim> VictimTracker::victims() const {
+  std::vector<TrackedVictim> out;
+  for (const auto& t : victims_)
+    if (t.confirmed) out.push_back(t);
+  return out;
+}
+
+void VictimTracker::confirm(TrackedVictim& t) const {
+  t.confirmed = t.confirmed || (t.seen_stamps_us.size() >= cfg_.min_sightings && t.confidence.value >= cfg_.min_confidence);
 }
 
 VictimTracker::VictimTracker(VictimTrackerConfig cfg) : cfg_(std::move(cfg)) { cfg_.validate(); }
@@ -128,6 +141,7 @@ void VictimTracker::merge(const std::vector<Victim>& found, int64_t stamp) {
       describe(t, v);
       t.confidence = victimConfidence(t.mean_c, t.peak_c, t.length_m, t.height_m, t.body_estimated, t.points, t.seen_stamps_us.size(),
                                       cfg_.detection);
+      confirm(t);
       victims_.push_back(std::move(t));
       continue;
     }
@@ -152,6 +166,7 @@ void VictimTracker::merge(const std::vector<Victim>& found, int64_t stamp) {
             (gap(o.min, o.max, best->min, best->max) <= cfg_.gap_m && human(o.min.cwiseMin(best->min), o.max.cwiseMax(best->max)))) {
           TrackedVictim other = o;
           const int keep_id = best->id;
+          best->confirmed = best->confirmed || other.confirmed;
           victims_.erase(victims_.begin() + long(k));
           for (auto& t : victims_)
             if (t.id == keep_id) best = &t;
@@ -164,6 +179,7 @@ void VictimTracker::merge(const std::vector<Victim>& found, int64_t stamp) {
     }
     best->confidence = victimConfidence(best->mean_c, best->peak_c, best->length_m, best->height_m, best->body_estimated,
                                         best->points, best->seen_stamps_us.size(), cfg_.detection);
+    confirm(*best);
   }
 }
 
@@ -240,6 +256,7 @@ void VictimTracker::update(const std::vector<Victim>& found, int64_t window_star
         continue;
       }
       t.id = victims_[size_t(best)].id;
+      t.confirmed = victims_[size_t(best)].confirmed;
       // Sightings from before the window are still sightings.
       for (int64_t s : victims_[size_t(best)].seen_stamps_us)
         if (s < window_start_us) t.seen_stamps_us.push_back(s);
@@ -250,6 +267,7 @@ void VictimTracker::update(const std::vector<Victim>& found, int64_t window_star
     }
     t.confidence = victimConfidence(t.mean_c, t.peak_c, t.length_m, t.height_m, t.body_estimated, t.points, t.seen_stamps_us.size(),
                                     cfg_.detection);
+    confirm(t);
     next.push_back(std::move(t));
   }
   for (size_t k = 0; k < victims_.size(); ++k) {
@@ -341,7 +359,8 @@ std::vector<Isometry3d> mapCorrections(const std::vector<std::shared_ptr<const F
 }
 
 std::vector<TrackedVictim> trackVictimsPlaced(const std::vector<std::shared_ptr<const FusedCloud>>& sweeps,
-                                              const std::vector<Isometry3d>& T_map_odom, const VictimTrackerConfig& cfg) {
+                                              const std::vector<Isometry3d>& T_map_odom, const VictimTrackerConfig& cfg,
+                                              std::vector<TrackedVictim>* candidates) {
   if (sweeps.size() != T_map_odom.size())
     throw InvalidInput("trackVictimsPlaced: " + std::to_string(sweeps.size()) + " sweeps but " + std::to_string(T_map_odom.size()) +
                        " corrections");
@@ -355,6 +374,11 @@ std::vector<TrackedVictim> trackVictimsPlaced(const std::vector<std::shared_ptr<
     transformWorld(*moved, T_map_odom[i]);
     const auto step = tracker.prepare(*moved, {tracker.evidence().begin(), tracker.evidence().end()});
     tracker.apply(step, *moved);
+  }
+  if (candidates) {
+    candidates->clear();
+    for (const auto& t : tracker.tracked())
+      if (!t.confirmed) candidates->push_back(t);
   }
   return tracker.victims();
 }

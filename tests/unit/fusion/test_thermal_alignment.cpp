@@ -385,7 +385,9 @@ TEST(ThermalAlignment, TimeBlendAmbiguityRuleClosedForm) {
     const bool expect_excluded = std::fabs(du[i]) < s;
     EXPECT_EQ(bool(c.flags[i] & FlagThermalEdge), expect_excluded) << "du " << du[i];
     EXPECT_EQ(bool(c.flags[i] & FlagTemperature), !expect_excluded) << "du " << du[i];
-    if (!expect_excluded) EXPECT_NEAR(c.temperature_c[i], 10 + g * (160.0 + du[i]), 2e-3);
+    if (!expect_excluded) {
+      EXPECT_NEAR(c.temperature_c[i], 10 + g * (160.0 + du[i]), 2e-3);
+    }
     excluded += expect_excluded;
   }
   EXPECT_EQ(st.ambiguous, excluded);

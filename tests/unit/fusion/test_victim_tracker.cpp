@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 #include <rc/fusion/victim_tracker.hpp>
 
+#include <cmath>
+#include <functional>
+
 using namespace rc::fusion;
 using Eigen::Vector3d;
 
@@ -116,7 +119,7 @@ TEST(VictimTracker, AGrownVictimFoldsInTheOneItNowTouches) {
   // centroid (420 + 10 * 0.9) / 1020, 1020 points, the union box.
   t.apply({{detection({0.42, 0, 0}, half, 1000, 37.f, 34.f)}, {}}, sweepAt(1));
   ASSERT_EQ(t.victims().size(), 1u);
-  const auto& v = t.victims()[0];
+  const TrackedVictim v = t.victims()[0];
   EXPECT_EQ(v.id, 0);
   EXPECT_EQ(v.points, 1020);
   EXPECT_NEAR(v.centroid.x(), (420.0 + 9.0) / 1020.0, 1e-12);
@@ -282,6 +285,84 @@ TEST(VictimTracker, TheSameSightingsEstimatedFartherThanMergeAreTheSameVictim) {
   EXPECT_EQ(v[0].id, 1);
 }
 
+TEST(VictimTracker, ACandidateIsReportedOnceSeenInEnoughSweepsAndStaysReported) {
+  // Evidence mode, window of 4 sweeps, min_sightings 2: a victim seen in one sweep is a candidate
+  // (tracked, not reported); the detection holding a second sighting confirms it.
+  VictimTrackerConfig cfg;
+  cfg.evidence_sweeps = 4;
+  cfg.min_sightings = 2;
+  cfg.hold_without_new_sighting = false;  // so that a detection from fewer sightings replaces the estimate
+  const Vector3d half(0.8, 0.25, 0.1);
+  auto seen = [&](Victim v, std::vector<int64_t> s) {
+    v.seen_stamps_us = std::move(s);
+    return v;
+  };
+  Fed fed(cfg);
+  const VictimTracker& t = fed.t;
+  fed.step(0, 1.0, {seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0})});
+  EXPECT_TRUE(t.victims().empty());
+  ASSERT_EQ(t.tracked().size(), 1u);
+  EXPECT_FALSE(t.tracked()[0].confirmed);
+  fed.step(10'000'000, 1.0, {seen(detection({1.05, 0, 0}, half, 80, 35.f, 33.f), {0, 10'000'000})});
+  ASSERT_EQ(t.victims().size(), 1u);
+  EXPECT_EQ(t.victims()[0].id, 0);
+  EXPECT_TRUE(t.victims()[0].confirmed);
+  // Sweep 20 s: the victim's detection holds its 20 s sighting only (it replaces the estimate: one
+  // sighting now); it stays reported. A second warm thing at x = 6, seen once, is a candidate.
+  fed.step(20'000'000, 1.1,
+           {seen(detection({1.1, 0, 0}, half, 30, 35.f, 33.f), {20'000'000}), seen(detection({6, 0, 0}, half, 40, 35.f, 33.f), {20'000'000})});
+  ASSERT_EQ(t.victims().size(), 1u);
+  EXPECT_EQ(t.victims()[0].seen_stamps_us, (std::vector<int64_t>{20'000'000}));
+  EXPECT_NEAR(t.victims()[0].centroid.x(), 1.1, 1e-12);
+  ASSERT_EQ(t.tracked().size(), 2u);
+  EXPECT_FALSE(t.tracked()[1].confirmed);
+  // Sweep 30 s brings nothing near either: both are kept (keep_until_seen_again); the candidate
+  // is still not reported.
+  fed.step(30'000'000, 9.0, {});
+  EXPECT_EQ(t.tracked().size(), 2u);
+  ASSERT_EQ(t.victims().size(), 1u);
+  EXPECT_EQ(t.victims()[0].id, 0);
+  // The shipped 1: reported at its first sighting.
+  VictimTrackerConfig one = cfg;
+  one.min_sightings = 1;
+  Fed f1(one);
+  f1.step(0, 1.0, {seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0})});
+  EXPECT_EQ(f1.t.victims().size(), 1u);
+  // min_confidence: a victim whose confidence is below it is a candidate; at exactly its
+  // confidence it is reported (a body estimate of human size: the shape part is not 0).
+  auto body = [&]() {
+    Victim v = seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0});
+    v.body_estimated = true;
+    v.length_m = 1.6;
+    v.width_m = 0.5;
+    v.height_m = 0.2;
+    return v;
+  };
+  Fed fb(one);
+  fb.step(0, 1.0, {body()});
+  ASSERT_EQ(fb.t.victims().size(), 1u);
+  const double c = fb.t.victims()[0].confidence.value;
+  ASSERT_GT(c, 0.0);
+  ASSERT_LT(c, 1.0);
+  for (double m : {std::nextafter(c, 1.0), c}) {
+    VictimTrackerConfig k = one;
+    k.min_confidence = m;
+    Fed f(k);
+    f.step(0, 1.0, {body()});
+    EXPECT_EQ(f.t.victims().size(), m == c ? 1u : 0u) << m;
+    EXPECT_EQ(f.t.tracked().size(), 1u);
+  }
+  // Per-sweep mode: the same rule over the merged sightings.
+  VictimTrackerConfig ps = perSweep();
+  ps.min_sightings = 2;
+  VictimTracker p(ps);
+  p.apply({{detection({1, 0, 0}, half, 30, 34.f, 32.f)}, {}}, sweepAt(0));
+  EXPECT_TRUE(p.victims().empty());
+  p.apply({{detection({1.2, 0, 0}, half, 30, 34.f, 32.f)}, {}}, sweepAt(10'000'000));
+  ASSERT_EQ(p.victims().size(), 1u);
+  EXPECT_EQ(p.victims()[0].seen_stamps_us.size(), 2u);
+}
+
 TEST(VictimTracker, BadConfigNamesTheField) {
   VictimTrackerConfig c;
   c.merge_m = 0;
@@ -290,5 +371,17 @@ TEST(VictimTracker, BadConfigNamesTheField) {
     FAIL();
   } catch (const InvalidInput& e) {
     EXPECT_NE(std::string(e.what()).find("merge_m"), std::string::npos);
+  }
+  for (auto bad : {std::function<void(VictimTrackerConfig&)>([](VictimTrackerConfig& k) { k.min_sightings = 0; }),
+                   std::function<void(VictimTrackerConfig&)>([](VictimTrackerConfig& k) { k.min_confidence = 1.5; })}) {
+    VictimTrackerConfig k;
+    bad(k);
+    try {
+      VictimTracker t(k);
+      FAIL();
+    } catch (const InvalidInput& e) {
+      const std::string w = e.what();
+      EXPECT_TRUE(w.find("min_sightings") != std::string::npos || w.find("min_confidence") != std::string::npos) << w;
+    }
   }
 }

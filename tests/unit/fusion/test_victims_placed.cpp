@@ -92,6 +92,18 @@ TEST(VictimsPlaced, EverySweepsOwnCorrectionRecoversTheTrueCentre) {
   EXPECT_NEAR(v.centroid.z(), kCentre.z(), 0.02);
   EXPECT_NEAR(v.length_m, 1.7, 0.05);
   EXPECT_EQ(v.seen_stamps_us.size(), 8u);
+  {  // Seen in 8 sweeps: confirmed with min_sightings 8; with 9 it is a candidate, written apart.
+    VictimTrackerConfig k = cfg;
+    std::vector<TrackedVictim> cand{TrackedVictim{}};
+    k.min_sightings = 8;
+    EXPECT_EQ(trackVictimsPlaced(r.sweeps, C, k, &cand).size(), 1u);
+    EXPECT_TRUE(cand.empty());
+    k.min_sightings = 9;
+    EXPECT_TRUE(trackVictimsPlaced(r.sweeps, C, k, &cand).empty());
+    ASSERT_EQ(cand.size(), 1u);
+    EXPECT_FALSE(cand[0].confirmed);
+    EXPECT_LT((cand[0].centroid - v.centroid).norm(), 1e-12);
+  }
 
   // The former placement: the live tracker in the odometry frame (two copies of the body 0.36 m
   // apart, smeared into one estimate), moved by the one correction of its median sweep (4).

@@ -50,7 +50,7 @@
 // [--min-mean-c C] [--max-mean-c C] [--max-peak-c C] [--min-hot-c C] [--min-points N] [--min-extent M]
 // [--cluster-radius M] [--body-cold-margin C] [--body-grow M] [--body-top-margin M]
 // [--complete 0|1] [--cold-front 0|1] [--cold-front-footprint 0|1] [--warm-is-body 0|1] [--background-floor 0|1] [--warm-columns 0|1]
-// [--cover-trim 0|1] [--cover-wide 0|1] [--warm-regrow 0|1] [--require-body 0|1] [--tracker-hold 0|1] [--tracker-keep 0|1] [--tracker-shared 0|1] [--merge-m M] [--evidence-sweeps N]). --rejections adds per true
+// [--cover-trim 0|1] [--cover-wide 0|1] [--warm-regrow 0|1] [--require-body 0|1] [--tracker-hold 0|1] [--tracker-keep 0|1] [--tracker-shared 0|1] [--merge-m M] [--evidence-sweeps N] [--min-sightings N] [--min-confidence C]). --rejections adds per true
 // victim the clusters near it the detector dropped and the rule that dropped them. --error-terms adds the position error's
 // terms (the run's true, odometry and mapper poses per sweep: the detector in the true frame, the
 // keyframe correction's error; docs/victims.md) to each true victim and the building.
@@ -605,6 +605,7 @@ struct Evaluation {
   std::vector<Found> keyframe_found;  // diagnostic: the live tracker's, moved by one keyframe correction
   std::vector<int> keyframe_match;
   std::vector<fu::TrackedVictim> live;  // the live tracker's (odometry frame), as StreamFusion's
+  std::vector<fu::TrackedVictim> candidates;  // placed, not confirmed (VictimTrackerConfig::min_sightings, min_confidence): not reported
   size_t sweeps_without_mapper_pose = 0;
 };
 
@@ -741,7 +742,8 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
     throw std::runtime_error("the run has no mapper poses per sweep (pose rows): the victims cannot be placed in the map");
   size_t unplaced = 0;
   const std::vector<Eigen::Isometry3d> corr = fu::mapCorrections(evidence, placements, &unplaced);
-  const std::vector<fu::TrackedVictim> placed = fu::trackVictimsPlaced(evidence, corr, tcfg);
+  Evaluation ev;
+  const std::vector<fu::TrackedVictim> placed = fu::trackVictimsPlaced(evidence, corr, tcfg, &ev.candidates);
   std::map<int64_t, size_t> sweep_of_stamp;
   for (size_t i = 0; i < sweeps.size(); ++i) sweep_of_stamp.emplace(sweeps[i].evidence->start_us, i);
   auto corrAtSeen = [&](int64_t stamp) {
@@ -774,7 +776,6 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
       }
     return C;
   };
-  Evaluation ev;
   ev.live = tracker.victims();
   const int64_t end_us = sweeps.empty() ? 0 : sweeps.back().fused_at_us;
   for (const auto& v : placed) {
@@ -1031,6 +1032,12 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
                 .set("matches_truth", f.match >= 0 ? Json(truth[size_t(f.match)].name) : Json(nullptr))
                 .set("near", nearJson(f.centre_map)));
   }
+  // The candidates the tracker did not confirm (not reported, not scored): where they lay.
+  Json cj = Json::array();
+  for (const auto& c : ev.candidates)
+    cj.push(Json::object().set("id", c.id).set("position_m", vec3(c.centroid)).set("extent_m", vec3(c.max - c.min))
+                .set("peak_c", c.peak_c).set("mean_c", c.mean_c).set("confidence", c.confidence.value)
+                .set("sweeps", c.seen_stamps_us.size()).set("hot_points", c.points).set("near", nearJson(c.centroid)));
   // The keyframe placement (the former reported one), scored the same way: a diagnostic.
   Json kfj = Json::array(), kf_errs = Json::array();
   for (const auto& f : ev.keyframe_found) {
@@ -1067,7 +1074,7 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
                                    .set("reachable_surface_seen", facts.coverage_reachable)
                                    .set("reachable_cells", facts.coverage_reachable_cells)
                                    .set("cells", facts.coverage_cells))
-      .set("truth", tj).set("found", fj).set("error_terms", ev.diag)
+      .set("truth", tj).set("found", fj).set("candidates", cj).set("error_terms", ev.diag)
       .set("sweeps_without_mapper_pose", ev.sweeps_without_mapper_pose)
       .set("keyframe_placement",
            Json::object()
@@ -1215,6 +1222,8 @@ void applyStudyArgs(int argc, char** argv, fu::VictimTrackerConfig& t) {
   t.match_shared_sightings = num("--tracker-shared", t.match_shared_sightings) != 0;
   d.body.background_floor = num("--background-floor", d.body.background_floor) != 0;
   t.merge_m = num("--merge-m", t.merge_m);
+  t.min_sightings = size_t(num("--min-sightings", double(t.min_sightings)));
+  t.min_confidence = num("--min-confidence", t.min_confidence);
   t.evidence_sweeps = size_t(num("--evidence-sweeps", double(t.evidence_sweeps)));
 }
 
@@ -1247,7 +1256,7 @@ const char* kUsage =
     "  --body-top-margin M --complete 0|1 --cold-front 0|1 --cold-front-footprint 0|1 --warm-is-body 0|1\n"
     "  --warm-columns 0|1 --cover-trim 0|1 --cover-wide 0|1 --warm-regrow 0|1 --require-body 0|1 --tracker-hold 0|1\n"
     "  --tracker-keep 0|1 --tracker-shared 0|1 --background-floor 0|1\n"
-    "  --merge-m M --evidence-sweeps N\n"
+    "  --merge-m M --evidence-sweeps N --min-sightings N --min-confidence C\n"
     "  --error-terms      with --replay: the position error's terms per true victim (docs/victims.md)\n"
     "  --rejections       with --replay: per true victim the clusters near it the detector dropped, by\n"
     "                     rule (truth[].rejections; docs/victims.md)\n";
@@ -1263,6 +1272,7 @@ int main(int argc, char** argv) {
                            "--min-extent", "--cluster-radius", "--body-cold-margin", "--body-grow", "--body-top-margin",
                            "--complete", "--cold-front", "--cold-front-footprint", "--warm-is-body", "--warm-columns", "--cover-trim", "--cover-wide",
                            "--warm-regrow", "--require-body", "--tracker-hold", "--tracker-keep", "--tracker-shared", "--background-floor", "--merge-m", "--evidence-sweeps",
+                           "--min-sightings", "--min-confidence",
                            "--coverage-dump", "--sweeps-dump"},
                           {"--calibrate-only", "--error-terms", "--rejections"});
     const auto wall0 = std::chrono::steady_clock::now();

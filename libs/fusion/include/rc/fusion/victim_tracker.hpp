@@ -41,6 +41,12 @@ struct VictimTrackerConfig {
   // elsewhere, or a part of the body seen in some of its sweeps. false: a new victim (beside the
   // old one, kept by the rules above: a duplicate).
   bool match_shared_sightings = true;
+  // A tracked victim is reported (victims(), trackVictimsPlaced) once confirmed: seen in at least
+  // min_sightings sweeps (seen_stamps_us) with a confidence of at least min_confidence, at some
+  // estimate; it stays confirmed. Until then it is a candidate (tracked(): tracked, matched and
+  // kept like the others, not reported). 1 and 0: every tracked victim is reported.
+  size_t min_sightings = 1;
+  double min_confidence = 0;
   void validate() const;  // throws InvalidInput naming the field
 };
 
@@ -60,6 +66,7 @@ struct TrackedVictim {
   int body_points = 0;
   bool body_estimated = false;
   std::vector<int32_t> thermal_frame_ids;
+  bool confirmed = false;  // met min_sightings and min_confidence at some estimate (reported)
 };
 
 class VictimTracker {
@@ -85,7 +92,8 @@ class VictimTracker {
   void rethreshold(float celsius, const std::deque<CloudPtr>& history, const HotThresholdConfig& hot);
 
   const std::deque<CloudPtr>& evidence() const { return evidence_; }
-  const std::vector<TrackedVictim>& victims() const { return victims_; }
+  std::vector<TrackedVictim> victims() const;  // the confirmed ones (reported), by id
+  const std::vector<TrackedVictim>& tracked() const { return victims_; }  // confirmed and candidates
   const VictimTrackerConfig& config() const { return cfg_; }
 
  private:
@@ -96,6 +104,7 @@ class VictimTracker {
   // added), a tracked victim whose detection lacks that sweep's stamp (fewer of the same
   // sightings: older ones left the window) stays as it was estimated.
   void update(const std::vector<Victim>& found, int64_t window_start_us, const FusedCloud* newest);
+  void confirm(TrackedVictim& t) const;  // sets t.confirmed once it meets min_sightings, min_confidence
   std::vector<Victim> detectOver(const std::vector<CloudPtr>& evidence) const;
 
   VictimTrackerConfig cfg_;
@@ -132,9 +141,11 @@ std::vector<Isometry3d> mapCorrections(const std::vector<std::shared_ptr<const F
 // map frame. `sweeps` are each sweep's victim evidence (victimEvidence; whole fused sweeps work
 // too: the tracker takes their evidence), every fused sweep in order including those with empty
 // evidence (the tracker's hold rule counts them). With identity corrections the result equals the
-// live tracker's victims over the same sweeps. Throws InvalidInput when the sizes differ, a
-// sweep is null or a correction is not finite and rigid.
+// live tracker's victims over the same sweeps. The confirmed victims (VictimTracker::victims());
+// with `candidates`, the unconfirmed ones are written there. Throws InvalidInput when the sizes
+// differ, a sweep is null or a correction is not finite and rigid.
 std::vector<TrackedVictim> trackVictimsPlaced(const std::vector<std::shared_ptr<const FusedCloud>>& sweeps,
-                                              const std::vector<Isometry3d>& T_map_odom, const VictimTrackerConfig& cfg);
+                                              const std::vector<Isometry3d>& T_map_odom, const VictimTrackerConfig& cfg,
+                                              std::vector<TrackedVictim>* candidates = nullptr);
 
 }  // namespace rc::fusion
