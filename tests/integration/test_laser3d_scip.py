@@ -97,7 +97,9 @@ class ScipLaser3D(unittest.TestCase):
                 self.assertLess(q.min(), -0.49)
                 self.assertGreater(q.max(), 0.49)
                 dt = np.diff(np.asarray(sw.lineStampsUs))
-                self.assertTrue(np.all(np.abs(dt - 25000) < 2000), "host stamps 25 ms apart: %s" % dt[:10])
+                bad = np.flatnonzero(np.abs(dt - 25000) >= 2000)
+                self.assertEqual(bad.size, 0, "host stamps 25 ms apart; off at lines %s: %s (seq %s)"
+                                 % (bad[:10], dt[bad[:10]], np.diff(np.asarray(sw.lineSeq))[bad[:10]] if hasattr(sw, "lineSeq") else "?"))
 
                 # A dropped connection for 3 s: the failure is reported, then laser3d reconnects.
                 ext.sweep(-0.5, 0.5, 1.0, False, 0)

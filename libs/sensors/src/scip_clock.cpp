@@ -39,6 +39,8 @@ void ClockModel::sync(const std::vector<SyncSample>& samples) {
   anchor_sensor_ms_ = s0;
   anchor_host_us_ = offset_us + (static_cast<double>(s0) + 0.5) * 1000.0;
   buckets_.clear();
+  newest_sensor_ms_ = anchor_sensor_ms_;
+  slew0_us_ = 0;
   synced_ = true;
 }
 
@@ -49,13 +51,25 @@ int64_t ClockModel::unwrap(uint32_t raw_ms, int64_t host_us) const {
   return unwrapStamp(raw_ms, static_cast<int64_t>(std::llround(predicted)));
 }
 
-int64_t ClockModel::toHostUs(int64_t sensor_ms) const {
+double ClockModel::anchoredUs(int64_t sensor_ms) const {
   const double d_ms = static_cast<double>(sensor_ms - anchor_sensor_ms_);
-  return static_cast<int64_t>(std::llround(anchor_host_us_ + d_ms * 1000.0 * host_per_sensor_));
+  return anchor_host_us_ + d_ms * 1000.0 * host_per_sensor_;
+}
+
+double ClockModel::slewUs(int64_t sensor_ms) const {
+  if (slew0_us_ == 0) return 0;
+  // Stamps before the refit keep all of it (they were given out with it).
+  const double gone = kSlewPpm * 1e-6 * 1000.0 * static_cast<double>(std::max<int64_t>(0, sensor_ms - slew_from_ms_));
+  return slew0_us_ > 0 ? std::max(0.0, slew0_us_ - gone) : std::min(0.0, slew0_us_ + gone);
+}
+
+int64_t ClockModel::toHostUs(int64_t sensor_ms) const {
+  return static_cast<int64_t>(std::llround(anchoredUs(sensor_ms) + slewUs(sensor_ms)));
 }
 
 void ClockModel::addArrival(int64_t sensor_ms, int64_t host_us) {
   if (!synced_) return;
+  newest_sensor_ms_ = std::max(newest_sensor_ms_, sensor_ms);
   const int64_t dx = sensor_ms - anchor_sensor_ms_;
   // Delay of this arrival relative to a rate-1 line through the anchor.
   const double residual = static_cast<double>(host_us) - anchor_host_us_ - static_cast<double>(dx) * 1000.0;
@@ -92,8 +106,14 @@ void ClockModel::fit() {
   if (sxx <= 0) return;
   const double slope = sxy / sxx / 1000.0;  // extra host s per sensor s
   if (std::abs(slope) * 1e6 > kMaxDriftPpm) return;
+  // The stamps given out so far stay continuous at the newest arrival: what the new line moves
+  // them by there is slewed in from there on.
+  const int64_t at = std::max(newest_sensor_ms_, buckets_.back().sensor_ms);
+  const double before = anchoredUs(at) + slewUs(at);
   host_per_sensor_ = 1.0 + slope;
   drift_estimated_ = true;
+  slew_from_ms_ = at;
+  slew0_us_ = before - anchoredUs(at);
 }
 
 }  // namespace rc::scip

@@ -83,6 +83,50 @@ TEST_P(ClockDrift, OffsetFromTm1AndDriftFromArrivals) {
 
 INSTANTIATE_TEST_SUITE_P(Ppm, ClockDrift, ::testing::Values(800.0, -800.0, 0.0, 50.0));
 
+TEST(Clock, ARefitSlewsTheStampsInsteadOfSteppingThem) {
+  // A loaded host: every arrival of some half seconds is late by up to 8 ms, so the lower
+  // envelope's early rate fits are thousands of ppm off and change at every bucket. Each refit
+  // pivots on the TM1 anchor, seconds back: taken at once it would step every later stamp by
+  // (seconds since the anchor) x (rate change), ms within one sweep. Stamps 25 ms apart in sensor
+  // time stay 25 ms apart at the model's rate, give or take the slew (kSlewPpm).
+  SimSensor sim{300.0, 5e9};
+  std::mt19937 rng(77);
+  int64_t host = sim.h0 + 5000;
+  ClockModel clock;
+  clock.sync(tm1Samples(sim, host, rng, 20));
+  std::exponential_distribution<double> jitter(1.0 / 300.0);
+  std::uniform_real_distribution<double> load(0, 8000);
+  const double period_us = 25000;
+  double sensor_us = std::ceil(sim.sensorUs(host) / period_us) * period_us + period_us;
+  int64_t prev = -1;
+  double worst = 0, late_err = 0;
+  double bucket_load = 0;
+  for (int k = 1; k <= 1200; ++k, sensor_us += period_us) {  // 30 s
+    if (k % 20 == 1) bucket_load = k < 400 && (k / 20) % 2 == 0 ? load(rng) : 0;
+    const double stamp_host = sim.h0 + (sensor_us - sim.offset_us) / (1 + sim.ppm * 1e-6);
+    const int64_t stamp_host_us = static_cast<int64_t>(std::ceil(stamp_host));
+    const int64_t arrival = stamp_host_us + static_cast<int64_t>(2000 + bucket_load + jitter(rng));
+    const int64_t s = clock.unwrap(sim.raw(stamp_host_us), arrival);
+    const double ppm_before = clock.driftPpm();
+    clock.addArrival(s, arrival);
+    const int64_t h = clock.toHostUs(s);
+    if (prev >= 0) {  // at the rate before or after this arrival's refit
+      const double dt = static_cast<double>(h - prev);
+      worst = std::max(worst, std::min(std::abs(dt - period_us / (1 + ppm_before * 1e-6)),
+                                       std::abs(dt - period_us / (1 + clock.driftPpm() * 1e-6))));
+    }
+    prev = h;
+    if (k > 1000) late_err = std::max(late_err, std::abs(static_cast<double>(h) - sim.hostOf(s)));
+  }
+  const double slew_per_scan = ClockModel::kSlewPpm * 1e-6 * period_us;
+  EXPECT_LT(worst, slew_per_scan + 3.0) << "a refit stepped the stamps";
+  ASSERT_TRUE(clock.driftEstimated());
+  EXPECT_NEAR(clock.driftPpm(), 300.0, 30.0);
+  // 20 s after the last refit of note the slew is spent: what is left is the anchored line's own
+  // error (its rate within 30 ppm, 30 s from the anchor), not the ms of the early refits.
+  EXPECT_LT(late_err, 1000.0) << "the slewed stamps converge on the anchored model";
+}
+
 TEST(Clock, UnwrapsAcrossLongGaps) {
   SimSensor sim{0.0, 1000.0};
   std::mt19937 rng(3);

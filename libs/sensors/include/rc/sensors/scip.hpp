@@ -151,7 +151,9 @@ double scanPeriodS(const DeviceParams& p);
 // of all samples are intersected, falling back to the smallest-round-trip sample if they
 // disagree. addArrival() then estimates the rate from the lower envelope of scan arrival times
 // (per-bucket minimum delay, least-squares line): constant transport delay cancels out, and the
-// line pivots on the TM1 anchor so the offset stays the TM1 one.
+// line pivots on the TM1 anchor so the offset stays the TM1 one. A refit changes the stamps by
+// (time since the anchor) x (rate change), ms on a loaded host; that change is not taken at once
+// (a step inside a sweep) but slewed in at kSlewPpm from the newest arrival on, as NTP slews.
 class ClockModel {
  public:
   struct SyncSample {
@@ -167,7 +169,8 @@ class ClockModel {
   int64_t unwrap(uint32_t raw_ms, int64_t host_us) const;
   // A scan stamped sensor_ms (unwrapped) began to arrive at host_us with no backlog.
   void addArrival(int64_t sensor_ms, int64_t host_us);
-  // Host time of the middle of sensor millisecond sensor_ms (unwrapped).
+  // Host time of the middle of sensor millisecond sensor_ms (unwrapped): the anchored line plus
+  // what is left of the last refits' slew.
   int64_t toHostUs(int64_t sensor_ms) const;
   // Sensor clock rate relative to the host, ppm (+ = sensor runs fast); 0 until estimated.
   double driftPpm() const { return (1.0 / host_per_sensor_ - 1.0) * 1e6; }
@@ -180,6 +183,7 @@ class ClockModel {
   static constexpr int kMinBuckets = 4;           // and at least kMinSpanMs of them
   static constexpr int64_t kMinSpanMs = 1500;
   static constexpr double kMaxDriftPpm = 10000;   // fits beyond this are rejected as junk
+  static constexpr double kSlewPpm = 5000;        // a refit's change of the stamps is spread at this rate (0.125 ms a 25 ms scan)
 
  private:
   struct Bucket {
@@ -188,6 +192,9 @@ class ClockModel {
     double residual_us;
   };
   void fit();
+  double anchoredUs(int64_t sensor_ms) const;  // the anchored line alone
+  double slewUs(int64_t sensor_ms) const;      // the slew left at sensor_ms
+
 
   bool synced_ = false;
   int64_t anchor_sensor_ms_ = 0;
@@ -196,6 +203,9 @@ class ClockModel {
   double host_per_sensor_ = 1.0;
   bool drift_estimated_ = false;
   std::deque<Bucket> buckets_;
+  int64_t newest_sensor_ms_ = 0;  // of the last arrival
+  int64_t slew_from_ms_ = 0;      // the last refit's sensor ms, where the slew was slew0_us_
+  double slew0_us_ = 0;
 };
 
 // ---------------------------------------------------------------------------------------------
