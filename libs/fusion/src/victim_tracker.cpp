@@ -286,6 +286,39 @@ void VictimTracker::update(const std::vector<Victim>& found, int64_t window_star
   victims_ = std::move(next);
 }
 
+void VictimTracker::refine(const std::vector<Victim>& found) {
+  auto matches = [&](const TrackedVictim& t, const Victim& v) {
+    return sharesStamp(t.seen_stamps_us, v.seen_stamps_us) && overlapsXY(t.min, t.max, v.body_min, v.body_max);
+  };
+  std::vector<int> by(found.size(), -1);  // the one tracked victim each detection matches (-2: several)
+  std::vector<int> of(victims_.size(), -1);  // the one detection each tracked victim matches (-2: several)
+  for (size_t k = 0; k < victims_.size(); ++k)
+    for (size_t j = 0; j < found.size(); ++j) {
+      if (!matches(victims_[k], found[j])) continue;
+      by[j] = by[j] == -1 ? int(k) : -2;
+      of[k] = of[k] == -1 ? int(j) : -2;
+    }
+  for (size_t k = 0; k < victims_.size(); ++k) {
+    if (of[k] < 0 || by[size_t(of[k])] != int(k)) continue;
+    const Victim& v = found[size_t(of[k])];
+    TrackedVictim& t = victims_[k];
+    t.centroid = v.centre_world;
+    t.min = v.body_min;
+    t.max = v.body_max;
+    t.peak_c = v.peak_c;
+    t.mean_c = v.mean_c;
+    t.points = v.points;
+    describe(t, v);
+    std::vector<int64_t> stamps = t.seen_stamps_us;
+    stamps.insert(stamps.end(), v.seen_stamps_us.begin(), v.seen_stamps_us.end());
+    std::sort(stamps.begin(), stamps.end());
+    stamps.erase(std::unique(stamps.begin(), stamps.end()), stamps.end());
+    t.seen_stamps_us = std::move(stamps);
+    t.confidence = victimConfidence(t.mean_c, t.peak_c, t.length_m, t.height_m, t.body_estimated, t.points, t.seen_stamps_us.size(),
+                                    cfg_.detection);
+  }
+}
+
 void VictimTracker::rethreshold(float c, const std::deque<CloudPtr>& history, const HotThresholdConfig& hot) {
   // The evidence with the same threshold (the automatic one: its sweep's, while kept).
   for (auto& e : evidence_) {
@@ -369,11 +402,22 @@ std::vector<TrackedVictim> trackVictimsPlaced(const std::vector<std::shared_ptr<
     requireRigid(T_map_odom[i], "trackVictimsPlaced: correction " + std::to_string(i));
   }
   VictimTracker tracker(cfg);
+  const bool refine = cfg.refine_from_all_sightings && tracker.accumulatesEvidence();
+  std::vector<VictimTracker::CloudPtr> all;  // every sweep's placed evidence (refine)
   for (size_t i = 0; i < sweeps.size(); ++i) {
     auto moved = std::make_shared<FusedCloud>(*sweeps[i]);
     transformWorld(*moved, T_map_odom[i]);
     const auto step = tracker.prepare(*moved, {tracker.evidence().begin(), tracker.evidence().end()});
     tracker.apply(step, *moved);
+    if (refine && step.evidence && step.evidence->size() > 0) all.push_back(step.evidence);
+  }
+  if (refine && !all.empty()) {
+    std::vector<const FusedCloud*> ptrs;
+    for (const auto& e : all) ptrs.push_back(e.get());
+    try {
+      tracker.refine(detectVictims(ptrs, cfg.detection));
+    } catch (const FusionError&) {
+    }
   }
   if (candidates) {
     candidates->clear();

@@ -363,6 +363,53 @@ TEST(VictimTracker, ACandidateIsReportedOnceSeenInEnoughSweepsAndStaysReported) 
   EXPECT_EQ(p.victims()[0].seen_stamps_us.size(), 2u);
 }
 
+TEST(VictimTracker, RefineTakesTheOneDetectionThatSharesAVictimsSightings) {
+  // Per-sweep mode tracks two victims: A at x = 1 (seen at 0 and 10 s), B at x = 6 (seen at 10 s).
+  const Vector3d half(0.5, 0.25, 0.1);
+  auto tracked = [&]() {
+    VictimTracker t(perSweep());
+    t.apply({{detection({1, 0, 0}, half, 30, 34.f, 32.f)}, {}}, sweepAt(0));
+    t.apply({{detection({1, 0, 0}, half, 30, 34.f, 32.f), detection({6, 0, 0}, half, 30, 34.f, 32.f)}, {}}, sweepAt(10'000'000));
+    return t;
+  };
+  auto seen = [&](Victim v, std::vector<int64_t> s) {
+    v.seen_stamps_us = std::move(s);
+    return v;
+  };
+  {  // A detection over all sightings: A's body 0.3 m off, seen at 0, 10 and 20 s; one far away.
+    VictimTracker t = tracked();
+    Victim a = seen(detection({1.3, 0.1, 0}, {0.4, 0.2, 0.1}, 70, 35.f, 33.f), {0, 10'000'000, 20'000'000});
+    a.length_m = 0.8;
+    t.refine({a, seen(detection({12, 0, 0}, half, 30, 34.f, 32.f), {0})});
+    ASSERT_EQ(t.victims().size(), 2u);
+    const TrackedVictim A = t.victims()[0], B = t.victims()[1];
+    EXPECT_EQ(A.id, 0);
+    EXPECT_NEAR(A.centroid.x(), 1.3, 1e-12);
+    EXPECT_NEAR(A.min.x(), 0.9, 1e-12);
+    EXPECT_NEAR(A.max.y(), 0.3, 1e-12);
+    EXPECT_EQ(A.points, 70);
+    EXPECT_EQ(A.length_m, 0.8);
+    EXPECT_EQ(A.seen_stamps_us, (std::vector<int64_t>{0, 10'000'000, 20'000'000}));
+    EXPECT_EQ(B.id, 1);
+    EXPECT_NEAR(B.centroid.x(), 6.0, 1e-12);  // nothing matched it
+  }
+  {  // One detection that spans both (shares their 10 s sighting, overlaps both boxes): ambiguous,
+     // neither changes.
+    VictimTracker t = tracked();
+    t.refine({seen(detection({3.5, 0, 0}, {3.0, 0.3, 0.1}, 90, 35.f, 33.f), {10'000'000})});
+    ASSERT_EQ(t.victims().size(), 2u);
+    EXPECT_NEAR(t.victims()[0].centroid.x(), 1.0, 1e-12);
+    EXPECT_NEAR(t.victims()[1].centroid.x(), 6.0, 1e-12);
+  }
+  {  // Two detections that both match A: ambiguous too. One that overlaps A but shares no sighting: no match.
+    VictimTracker t = tracked();
+    t.refine({seen(detection({1.1, 0, 0}, half, 30, 35.f, 33.f), {0}), seen(detection({0.9, 0, 0}, half, 30, 35.f, 33.f), {10'000'000})});
+    EXPECT_NEAR(t.victims()[0].centroid.x(), 1.0, 1e-12);
+    t.refine({seen(detection({1.2, 0, 0}, half, 30, 35.f, 33.f), {30'000'000})});
+    EXPECT_NEAR(t.victims()[0].centroid.x(), 1.0, 1e-12);
+  }
+}
+
 TEST(VictimTracker, BadConfigNamesTheField) {
   VictimTrackerConfig c;
   c.merge_m = 0;

@@ -104,6 +104,16 @@ TEST(VictimsPlaced, EverySweepsOwnCorrectionRecoversTheTrueCentre) {
     EXPECT_FALSE(cand[0].confirmed);
     EXPECT_LT((cand[0].centroid - v.centroid).norm(), 1e-12);
   }
+  {  // Refined from one detection over all 8 placed sweeps (the window holds all 8 already): the
+     // same body, id and sightings.
+    VictimTrackerConfig k = cfg;
+    k.refine_from_all_sightings = true;
+    const auto refined = trackVictimsPlaced(r.sweeps, C, k);
+    ASSERT_EQ(refined.size(), 1u);
+    EXPECT_EQ(refined[0].id, v.id);
+    EXPECT_EQ(refined[0].seen_stamps_us, v.seen_stamps_us);
+    EXPECT_LT((refined[0].centroid - v.centroid).norm(), 1e-9);
+  }
 
   // The former placement: the live tracker in the odometry frame (two copies of the body 0.36 m
   // apart, smeared into one estimate), moved by the one correction of its median sweep (4).

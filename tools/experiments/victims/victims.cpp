@@ -50,7 +50,7 @@
 // [--min-mean-c C] [--max-mean-c C] [--max-peak-c C] [--min-hot-c C] [--min-points N] [--min-extent M]
 // [--cluster-radius M] [--body-cold-margin C] [--body-grow M] [--body-top-margin M]
 // [--complete 0|1] [--cold-front 0|1] [--cold-front-footprint 0|1] [--warm-is-body 0|1] [--background-floor 0|1] [--warm-columns 0|1]
-// [--cover-trim 0|1] [--cover-wide 0|1] [--warm-regrow 0|1] [--require-body 0|1] [--tracker-hold 0|1] [--tracker-keep 0|1] [--tracker-shared 0|1] [--merge-m M] [--evidence-sweeps N] [--min-sightings N] [--min-confidence C]). --rejections adds per true
+// [--cover-trim 0|1] [--cover-wide 0|1] [--warm-regrow 0|1] [--require-body 0|1] [--tracker-hold 0|1] [--tracker-keep 0|1] [--tracker-shared 0|1] [--merge-m M] [--evidence-sweeps N] [--min-sightings N] [--min-confidence C] [--refine 0|1]). --rejections adds per true
 // victim the clusters near it the detector dropped and the rule that dropped them. --error-terms adds the position error's
 // terms (the run's true, odometry and mapper poses per sweep: the detector in the true frame, the
 // keyframe correction's error; docs/victims.md) to each true victim and the building.
@@ -1224,6 +1224,7 @@ void applyStudyArgs(int argc, char** argv, fu::VictimTrackerConfig& t) {
   t.merge_m = num("--merge-m", t.merge_m);
   t.min_sightings = size_t(num("--min-sightings", double(t.min_sightings)));
   t.min_confidence = num("--min-confidence", t.min_confidence);
+  t.refine_from_all_sightings = num("--refine", t.refine_from_all_sightings) != 0;
   t.evidence_sweeps = size_t(num("--evidence-sweeps", double(t.evidence_sweeps)));
 }
 
@@ -1256,7 +1257,7 @@ const char* kUsage =
     "  --body-top-margin M --complete 0|1 --cold-front 0|1 --cold-front-footprint 0|1 --warm-is-body 0|1\n"
     "  --warm-columns 0|1 --cover-trim 0|1 --cover-wide 0|1 --warm-regrow 0|1 --require-body 0|1 --tracker-hold 0|1\n"
     "  --tracker-keep 0|1 --tracker-shared 0|1 --background-floor 0|1\n"
-    "  --merge-m M --evidence-sweeps N --min-sightings N --min-confidence C\n"
+    "  --merge-m M --evidence-sweeps N --min-sightings N --min-confidence C --refine 0|1\n"
     "  --error-terms      with --replay: the position error's terms per true victim (docs/victims.md)\n"
     "  --rejections       with --replay: per true victim the clusters near it the detector dropped, by\n"
     "                     rule (truth[].rejections; docs/victims.md)\n";
@@ -1272,7 +1273,7 @@ int main(int argc, char** argv) {
                            "--min-extent", "--cluster-radius", "--body-cold-margin", "--body-grow", "--body-top-margin",
                            "--complete", "--cold-front", "--cold-front-footprint", "--warm-is-body", "--warm-columns", "--cover-trim", "--cover-wide",
                            "--warm-regrow", "--require-body", "--tracker-hold", "--tracker-keep", "--tracker-shared", "--background-floor", "--merge-m", "--evidence-sweeps",
-                           "--min-sightings", "--min-confidence",
+                           "--min-sightings", "--min-confidence", "--refine",
                            "--coverage-dump", "--sweeps-dump"},
                           {"--calibrate-only", "--error-terms", "--rejections"});
     const auto wall0 = std::chrono::steady_clock::now();

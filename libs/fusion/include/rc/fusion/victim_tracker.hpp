@@ -47,6 +47,13 @@ struct VictimTrackerConfig {
   // kept like the others, not reported). 1 and 0: every tracked victim is reported.
   size_t min_sightings = 1;
   double min_confidence = 0;
+  // trackVictimsPlaced (evidence mode): after the pass, the victims are detected once over every
+  // sweep's placed evidence (no window), and a tracked victim that exactly one such detection
+  // matches (it shares a sighting and overlaps its box in plan, and no other tracked victim does)
+  // takes that detection's estimate (position, box, extent, posture, temperatures; its id,
+  // sightings and confirmation stay). The window's estimate saw at most evidence_sweeps sweeps of
+  // a body; a cover over part of it may have had no temperature in them. false: the pass's.
+  bool refine_from_all_sightings = false;
   void validate() const;  // throws InvalidInput naming the field
 };
 
@@ -95,6 +102,10 @@ class VictimTracker {
   std::vector<TrackedVictim> victims() const;  // the confirmed ones (reported), by id
   const std::vector<TrackedVictim>& tracked() const { return victims_; }  // confirmed and candidates
   const VictimTrackerConfig& config() const { return cfg_; }
+  // Each tracked victim that exactly one of `found` matches, and that matches no other tracked
+  // victim (shares a sighting with it and overlaps its box in plan), takes its estimate; ids,
+  // sightings (the union) and confirmation stay. trackVictimsPlaced's refine_from_all_sightings.
+  void refine(const std::vector<Victim>& found);
 
  private:
   void merge(const std::vector<Victim>& found, int64_t stamp);
