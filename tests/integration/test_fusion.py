@@ -88,7 +88,9 @@ class FusionStack(unittest.TestCase):
             eps = s.start_component("fusion", ["Fusion", "Subscriptions"], ready_identity=("Fusion", "fusion"),
                                     extra=["--Laser3DExtProxy=laser3dext:" + s.ep(s.l3dx_port),
                                            "--Fusion.OutputDir=" + cls.outdir,
-                                           "--Fusion.SaveDir=" + os.path.join(cls.outdir, "sweeps")])
+                                           "--Fusion.SaveDir=" + os.path.join(cls.outdir, "sweeps"),
+                                           # one sweep is fused: its victims reported at once (shipped: 3 sweeps)
+                                           "--Fusion.Victims.MinSightings=1"])
             cls.fusion = rc.FusionPrx.uncheckedCast(s.proxy("fusion:" + eps["Fusion"]))
             # A listener on FusedSweeps.
             cls.sink = SweepSink()

@@ -125,6 +125,12 @@ fu::StreamFusionConfig readFusionConfig(rt::Config& cfg) {
     throw rt::ConfigError("config key 'Fusion.Victims.EvidenceSweeps' in " + cfg.source() +
                           " must be in 0..1000 (0 = each sweep merged on its own)");
   v.evidence_sweeps = size_t(evidence);
+  // Reported once seen in this many sweeps (docs/victims.md, "Accumulating evidence").
+  const int sightings = cfg.integer("Fusion.Victims.MinSightings", int(v.min_sightings));
+  if (sightings < 1 || sightings > 1000)
+    throw rt::ConfigError("config key 'Fusion.Victims.MinSightings' in " + cfg.source() + " must be in 1..1000");
+  v.min_sightings = size_t(sightings);
+  v.refine_from_all_sightings = cfg.flag("Fusion.Victims.Refine", v.refine_from_all_sightings);
   // Every sweep's victim evidence kept for getVictimsPlaced (docs/victims.md, "Placement in the map").
   const int kept = cfg.integer("Fusion.Victims.KeptSweeps", int(c.victim_evidence_max));
   if (kept < 0 || kept > 100000)

@@ -302,6 +302,10 @@ void VictimTracker::refine(const std::vector<Victim>& found) {
     if (of[k] < 0 || by[size_t(of[k])] != int(k)) continue;
     const Victim& v = found[size_t(of[k])];
     TrackedVictim& t = victims_[k];
+    // Only a body the new estimate trims (a smaller oriented footprint): more sightings with
+    // temperatures show more of a cover to be cold, while they also give the region growth more
+    // untempered neighbours to leak into (docs/victims.md, "Accumulating evidence").
+    if (!(v.length_m * v.width_m < t.length_m * t.width_m)) continue;
     t.centroid = v.centre_world;
     t.min = v.body_min;
     t.max = v.body_max;

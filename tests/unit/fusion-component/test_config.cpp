@@ -70,7 +70,9 @@ TEST(FusionComponentConfig, KeysOverrideInTheirUnits) {
                                          {"Fusion.HotThreshold", "35.5"},
                                          {"Fusion.Victims.MinPoints", "17"},
                                          {"Fusion.SweepHistory", "0"},
-                                         {"Fusion.Victims.KeptSweeps", "300"}});
+                                         {"Fusion.Victims.KeptSweeps", "300"},
+                                         {"Fusion.Victims.MinSightings", "1"},
+                                         {"Fusion.Victims.Refine", "false"}});
   EXPECT_DOUBLE_EQ(c.fusion.max_glancing_rad, M_PI / 6);  // degrees in the file, radians in the struct
   EXPECT_EQ(c.fusion.thermal_edge_mode, fu::ThermalEdgeMode::Nearest);
   EXPECT_EQ(c.fusion.mixed_edge_rule, fu::MixedEdgeRule::Off);
@@ -82,6 +84,9 @@ TEST(FusionComponentConfig, KeysOverrideInTheirUnits) {
   EXPECT_EQ(c.victims.detection.min_points, 17);
   EXPECT_EQ(c.sweep_history, 1u);  // at least one sweep is kept
   EXPECT_EQ(c.victim_evidence_max, 300u);
+  EXPECT_EQ(c.victims.min_sightings, 1u);
+  EXPECT_FALSE(c.victims.refine_from_all_sightings);
+  EXPECT_EQ(read({}).victims.min_sightings, 3u);  // the library's default, shipped
   // "auto" is the NaN threshold (per-sweep binarisation).
   EXPECT_TRUE(std::isnan(read({{"Fusion.HotThreshold", "auto"}}).fusion.hot_threshold_c));
 }
@@ -98,7 +103,9 @@ TEST(FusionComponentConfig, BadValuesNameTheirKey) {
            {"Fusion.ThermalFallbackSeconds", "9"},
            {"Fusion.HotThreshold", "warm"},
            {"Fusion.Victims.EvidenceSweeps", "-1"},
-           {"Fusion.Victims.KeptSweeps", "-5"}}) {
+           {"Fusion.Victims.KeptSweeps", "-5"},
+           {"Fusion.Victims.MinSightings", "0"},
+           {"Fusion.Victims.Refine", "maybe"}}) {
     const std::string msg = error({{key, value}});
     EXPECT_NE(msg.find(key), std::string::npos) << key << "=" << value << ": '" << msg << "'";
   }

@@ -1,6 +1,8 @@
 // VictimTracker: victims across sweeps. The detections are given (VictimTracker::Step), so the
 // known answers are those of the merging rules themselves: point-weighted centroids, union boxes,
-// ids kept within merge_m, parts of one human-sized body joined by their gap.
+// ids kept within merge_m, parts of one human-sized body joined by their gap. The tracking rules'
+// tests look at every tracked victim (tracked()); which of them are reported (victims(): seen in
+// min_sightings sweeps) is ACandidateIsReportedOnceSeenInEnoughSweepsAndStaysReported's.
 #include <gtest/gtest.h>
 #include <rc/fusion/victim_tracker.hpp>
 
@@ -71,7 +73,7 @@ TEST(VictimTracker, PerSweepDetectionsMergeByDistanceWithPointWeights) {
   t.apply({{detection({1, 0, 0}, half, 30, 34.f, 32.f)}, {}}, sweepAt(0));
   t.apply({{detection({1.3, 0, 0}, half, 90, 36.f, 33.f), detection({6, 0, 0}, half, 40, 35.f, 31.f)}, {}},
           sweepAt(10'000'000));
-  const auto& v = t.victims();
+  const auto& v = t.tracked();
   ASSERT_EQ(v.size(), 2u);
   EXPECT_EQ(v[0].id, 0);
   // (30 * 1.0 + 90 * 1.3) / 120 = 1.225; means weighted the same way: (30*32 + 90*33) / 120 = 32.75.
@@ -97,13 +99,13 @@ TEST(VictimTracker, PartsOfOneBodyJoinByGapOnlyWhileHumanSized) {
   ASSERT_LT(1.0, max_extent);
   t.apply({{detection({0.2, 0, 0.1}, {0.2, 0.15, 0.1}, 50, 35.f, 33.f)}, {}}, sweepAt(0));
   t.apply({{detection({0.85, 0, 0.1}, {0.25, 0.15, 0.1}, 50, 34.f, 32.f)}, {}}, sweepAt(1));
-  ASSERT_EQ(t.victims().size(), 1u);
-  EXPECT_NEAR(t.victims()[0].min.x(), 0.0, 1e-12);
-  EXPECT_NEAR(t.victims()[0].max.x(), 1.1, 1e-12);
+  ASSERT_EQ(t.tracked().size(), 1u);
+  EXPECT_NEAR(t.tracked()[0].min.x(), 0.0, 1e-12);
+  EXPECT_NEAR(t.tracked()[0].max.x(), 1.1, 1e-12);
   // A part that would make the body longer than max_extent_m stays a victim of its own.
   const double far_lo = 1.1 + 0.1, far_hi = max_extent + 0.2;
   t.apply({{detection({(far_lo + far_hi) / 2, 0, 0.1}, {(far_hi - far_lo) / 2, 0.15, 0.1}, 50, 34.f, 32.f)}, {}}, sweepAt(2));
-  EXPECT_EQ(t.victims().size(), 2u);
+  EXPECT_EQ(t.tracked().size(), 2u);
 }
 
 TEST(VictimTracker, AGrownVictimFoldsInTheOneItNowTouches) {
@@ -113,13 +115,13 @@ TEST(VictimTracker, AGrownVictimFoldsInTheOneItNowTouches) {
   const Vector3d half(0.1, 0.1, 0.1);
   // A at 0 and B at 0.9: 0.9 apart, two victims.
   t.apply({{detection({0, 0, 0}, half, 10, 35.f, 33.f), detection({0.9, 0, 0}, half, 10, 36.f, 33.f)}, {}}, sweepAt(0));
-  ASSERT_EQ(t.victims().size(), 2u);
+  ASSERT_EQ(t.tracked().size(), 2u);
   // A heavy detection at 0.42 (0.42 from A, 0.48 from B) joins the nearer, A, whose centroid moves
   // to 1000 * 0.42 / 1010 = 0.41584: now 0.48416 from B, so B is folded into A (id 0 kept):
   // centroid (420 + 10 * 0.9) / 1020, 1020 points, the union box.
   t.apply({{detection({0.42, 0, 0}, half, 1000, 37.f, 34.f)}, {}}, sweepAt(1));
-  ASSERT_EQ(t.victims().size(), 1u);
-  const TrackedVictim v = t.victims()[0];
+  ASSERT_EQ(t.tracked().size(), 1u);
+  const TrackedVictim v = t.tracked()[0];
   EXPECT_EQ(v.id, 0);
   EXPECT_EQ(v.points, 1020);
   EXPECT_NEAR(v.centroid.x(), (420.0 + 9.0) / 1020.0, 1e-12);
@@ -129,8 +131,8 @@ TEST(VictimTracker, AGrownVictimFoldsInTheOneItNowTouches) {
   EXPECT_EQ(v.seen_stamps_us, (std::vector<int64_t>{0, 1}));
   // Ids are not reused: the next new victim is 2.
   t.apply({{detection({5, 0, 0}, half, 10, 35.f, 33.f)}, {}}, sweepAt(2));
-  ASSERT_EQ(t.victims().size(), 2u);
-  EXPECT_EQ(t.victims()[1].id, 2);
+  ASSERT_EQ(t.tracked().size(), 2u);
+  EXPECT_EQ(t.tracked()[1].id, 2);
 }
 
 TEST(VictimTracker, EvidenceModeKeepsIdsWithinMergeDistanceAndOldVictims) {
@@ -148,13 +150,13 @@ TEST(VictimTracker, EvidenceModeKeepsIdsWithinMergeDistanceAndOldVictims) {
   t.apply({{seen(detection({0, 0, 0}, half, 40, 35.f, 33.f), {0}), seen(detection({3, 0, 0}, half, 40, 35.f, 33.f), {0})},
            {ev(0)}},
           sweepAt(0));
-  ASSERT_EQ(t.victims().size(), 2u);
+  ASSERT_EQ(t.tracked().size(), 2u);
   // The window moves to start at 20 s; A is re-estimated 0.3 m away (keeps id 0, its sighting at 0
   // is kept); B is not detected but was seen only before the window: kept as it was; C is new.
   t.apply({{seen(detection({0.3, 0, 0}, half, 60, 36.f, 33.f), {20'000'000}), seen(detection({9, 0, 0}, half, 40, 35.f, 33.f), {20'000'000})},
            {ev(20'000'000)}},
           sweepAt(20'000'000));
-  const auto& v = t.victims();
+  const auto& v = t.tracked();
   ASSERT_EQ(v.size(), 3u);
   EXPECT_EQ(v[0].id, 0);
   EXPECT_NEAR(v[0].centroid.x(), 0.3, 1e-12);
@@ -183,31 +185,31 @@ TEST(VictimTracker, AnEstimateFromMoreSightingsIsNotReplacedByOneFromFewer) {
   step(0, 1.0, {seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0})});
   // Sweep 10 s saw it again: the detection over both sweeps replaces the estimate.
   step(10'000'000, 1.0, {seen(detection({1.05, 0, 0}, half, 80, 35.f, 33.f), {0, 10'000'000})});
-  ASSERT_EQ(t.victims().size(), 1u);
-  EXPECT_NEAR(t.victims()[0].centroid.x(), 1.05, 1e-12);
+  ASSERT_EQ(t.tracked().size(), 1u);
+  EXPECT_NEAR(t.tracked()[0].centroid.x(), 1.05, 1e-12);
   // Sweep 20 s holds a hot thing at x = 6 only; the window's detection of the victim lacks the
   // 20 s sighting (a part seen at 10 s alone, say, 0.35 m off): the estimate from 0 and 10 s stays.
   step(20'000'000, 6.0,
        {seen(detection({1.4, 0, 0}, half, 30, 35.f, 33.f), {10'000'000}), seen(detection({6, 0, 0}, half, 40, 35.f, 33.f), {20'000'000})});
-  ASSERT_EQ(t.victims().size(), 2u);
-  EXPECT_EQ(t.victims()[0].id, 0);
-  EXPECT_NEAR(t.victims()[0].centroid.x(), 1.05, 1e-12);
-  EXPECT_EQ(t.victims()[0].points, 80);
-  EXPECT_NEAR(t.victims()[1].centroid.x(), 6.0, 1e-12);
+  ASSERT_EQ(t.tracked().size(), 2u);
+  EXPECT_EQ(t.tracked()[0].id, 0);
+  EXPECT_NEAR(t.tracked()[0].centroid.x(), 1.05, 1e-12);
+  EXPECT_EQ(t.tracked()[0].points, 80);
+  EXPECT_NEAR(t.tracked()[1].centroid.x(), 6.0, 1e-12);
   // Sweep 30 s (a hot point at x = 9): the victim's detection still lacks the newest sweep: it
   // stays as estimated from 0 and 10 s.
   step(30'000'000, 9.0,
        {seen(detection({1.4, 0, 0}, half, 30, 35.f, 33.f), {10'000'000}), seen(detection({6, 0, 0}, half, 40, 35.f, 33.f), {20'000'000})});
-  ASSERT_EQ(t.victims().size(), 2u);
-  EXPECT_NEAR(t.victims()[0].centroid.x(), 1.05, 1e-12);
+  ASSERT_EQ(t.tracked().size(), 2u);
+  EXPECT_NEAR(t.tracked()[0].centroid.x(), 1.05, 1e-12);
   // Sweep 40 s (a hot point at x = 9 only): not detected any more while its 10 s sighting is
   // still in the window. The newest sweep brought nothing near it (the window only lost its 0 s
   // sighting): it stays as estimated (keep_until_seen_again).
   step(40'000'000, 9.0, {seen(detection({6, 0, 0}, half, 40, 35.f, 33.f), {20'000'000})});
-  ASSERT_EQ(t.victims().size(), 2u);
-  EXPECT_EQ(t.victims()[0].id, 0);
-  EXPECT_NEAR(t.victims()[0].centroid.x(), 1.05, 1e-12);
-  EXPECT_EQ(t.victims()[0].points, 80);
+  ASSERT_EQ(t.tracked().size(), 2u);
+  EXPECT_EQ(t.tracked()[0].id, 0);
+  EXPECT_NEAR(t.tracked()[0].centroid.x(), 1.05, 1e-12);
+  EXPECT_EQ(t.tracked()[0].points, 80);
   {  // The same victim, and a sweep at 20 s that saw hot points by its box again (x = 1.9: within
      // merge_m of its end at 1.85) while the window gives no victim there: dropped (a flickering
      // warm thing is no victim). A 20 s sweep with its hot point far away keeps it; without
@@ -219,7 +221,7 @@ TEST(VictimTracker, AnEstimateFromMoreSightingsIsNotReplacedByOneFromFewer) {
       k.step(0, 1.0, {seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0})});
       k.step(10'000'000, 1.0, {seen(detection({1.05, 0, 0}, half, 80, 35.f, 33.f), {0, 10'000'000})});
       k.step(20'000'000, hot_x, {});
-      return k.t.victims().size();
+      return k.t.tracked().size();
     };
     EXPECT_EQ(run(true, 1.9), 0u);
     EXPECT_EQ(run(true, 9.0), 1u);
@@ -232,8 +234,8 @@ TEST(VictimTracker, AnEstimateFromMoreSightingsIsNotReplacedByOneFromFewer) {
   o.step(0, 1.0, {seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0})});
   o.step(10'000'000, 1.0, {seen(detection({1.05, 0, 0}, half, 80, 35.f, 33.f), {0, 10'000'000})});
   o.step(20'000'000, 6.0, {seen(detection({1.4, 0, 0}, half, 30, 35.f, 33.f), {10'000'000})});
-  ASSERT_EQ(o.t.victims().size(), 1u);
-  EXPECT_NEAR(o.t.victims()[0].centroid.x(), 1.4, 1e-12);
+  ASSERT_EQ(o.t.tracked().size(), 1u);
+  EXPECT_NEAR(o.t.tracked()[0].centroid.x(), 1.4, 1e-12);
 }
 
 TEST(VictimTracker, TheSameSightingsEstimatedFartherThanMergeAreTheSameVictim) {
@@ -256,7 +258,7 @@ TEST(VictimTracker, TheSameSightingsEstimatedFartherThanMergeAreTheSameVictim) {
     Fed t(c);
     t.step(0, 1.0, {seen(detection({1.0, 0, 0}, half, 40, 35.f, 33.f), {0})});
     t.step(10'000'000, hot_x, std::move(second));
-    return t.t.victims();
+    return t.t.tracked();
   };
   // The newest sweep saw hot points elsewhere (x = 9); the same 0 s sighting is estimated at 1.7,
   // and a second body seen at 0 s too lies at 3.5 (its box does not overlap the victim's).
@@ -363,7 +365,7 @@ TEST(VictimTracker, ACandidateIsReportedOnceSeenInEnoughSweepsAndStaysReported) 
   EXPECT_EQ(p.victims()[0].seen_stamps_us.size(), 2u);
 }
 
-TEST(VictimTracker, RefineTakesTheOneDetectionThatSharesAVictimsSightings) {
+TEST(VictimTracker, RefineTakesTheOneDetectionThatSharesAVictimsSightingsAndTrimsIt) {
   // Per-sweep mode tracks two victims: A at x = 1 (seen at 0 and 10 s), B at x = 6 (seen at 10 s).
   const Vector3d half(0.5, 0.25, 0.1);
   auto tracked = [&]() {
@@ -376,13 +378,21 @@ TEST(VictimTracker, RefineTakesTheOneDetectionThatSharesAVictimsSightings) {
     v.seen_stamps_us = std::move(s);
     return v;
   };
-  {  // A detection over all sightings: A's body 0.3 m off, seen at 0, 10 and 20 s; one far away.
+  {  // A detection over all sightings: A's body 0.3 m off and smaller, seen at 0, 10 and 20 s; one far away.
     VictimTracker t = tracked();
     Victim a = seen(detection({1.3, 0.1, 0}, {0.4, 0.2, 0.1}, 70, 35.f, 33.f), {0, 10'000'000, 20'000'000});
     a.length_m = 0.8;
+    a.width_m = 0.4;  // footprint 0.32 m2, A's 1.0 x 0.5 (its joined box)
+    ASSERT_NEAR(t.tracked()[0].length_m * t.tracked()[0].width_m, 0.5, 1e-12);
+    Victim grown = a;  // the same detection over a footprint larger than A's: not taken
+    grown.length_m = 1.6;
+    grown.width_m = 0.6;
+    VictimTracker g = t;
+    g.refine({grown});
+    EXPECT_NEAR(g.tracked()[0].centroid.x(), 1.0, 1e-12);
     t.refine({a, seen(detection({12, 0, 0}, half, 30, 34.f, 32.f), {0})});
-    ASSERT_EQ(t.victims().size(), 2u);
-    const TrackedVictim A = t.victims()[0], B = t.victims()[1];
+    ASSERT_EQ(t.tracked().size(), 2u);
+    const TrackedVictim A = t.tracked()[0], B = t.tracked()[1];
     EXPECT_EQ(A.id, 0);
     EXPECT_NEAR(A.centroid.x(), 1.3, 1e-12);
     EXPECT_NEAR(A.min.x(), 0.9, 1e-12);
@@ -397,16 +407,16 @@ TEST(VictimTracker, RefineTakesTheOneDetectionThatSharesAVictimsSightings) {
      // neither changes.
     VictimTracker t = tracked();
     t.refine({seen(detection({3.5, 0, 0}, {3.0, 0.3, 0.1}, 90, 35.f, 33.f), {10'000'000})});
-    ASSERT_EQ(t.victims().size(), 2u);
-    EXPECT_NEAR(t.victims()[0].centroid.x(), 1.0, 1e-12);
-    EXPECT_NEAR(t.victims()[1].centroid.x(), 6.0, 1e-12);
+    ASSERT_EQ(t.tracked().size(), 2u);
+    EXPECT_NEAR(t.tracked()[0].centroid.x(), 1.0, 1e-12);
+    EXPECT_NEAR(t.tracked()[1].centroid.x(), 6.0, 1e-12);
   }
   {  // Two detections that both match A: ambiguous too. One that overlaps A but shares no sighting: no match.
     VictimTracker t = tracked();
     t.refine({seen(detection({1.1, 0, 0}, half, 30, 35.f, 33.f), {0}), seen(detection({0.9, 0, 0}, half, 30, 35.f, 33.f), {10'000'000})});
-    EXPECT_NEAR(t.victims()[0].centroid.x(), 1.0, 1e-12);
+    EXPECT_NEAR(t.tracked()[0].centroid.x(), 1.0, 1e-12);
     t.refine({seen(detection({1.2, 0, 0}, half, 30, 35.f, 33.f), {30'000'000})});
-    EXPECT_NEAR(t.victims()[0].centroid.x(), 1.0, 1e-12);
+    EXPECT_NEAR(t.tracked()[0].centroid.x(), 1.0, 1e-12);
   }
 }
 

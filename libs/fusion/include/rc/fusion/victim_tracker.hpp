@@ -45,15 +45,16 @@ struct VictimTrackerConfig {
   // min_sightings sweeps (seen_stamps_us) with a confidence of at least min_confidence, at some
   // estimate; it stays confirmed. Until then it is a candidate (tracked(): tracked, matched and
   // kept like the others, not reported). 1 and 0: every tracked victim is reported.
-  size_t min_sightings = 1;
+  size_t min_sightings = 3;
   double min_confidence = 0;
   // trackVictimsPlaced (evidence mode): after the pass, the victims are detected once over every
   // sweep's placed evidence (no window), and a tracked victim that exactly one such detection
   // matches (it shares a sighting and overlaps its box in plan, and no other tracked victim does)
-  // takes that detection's estimate (position, box, extent, posture, temperatures; its id,
-  // sightings and confirmation stay). The window's estimate saw at most evidence_sweeps sweeps of
-  // a body; a cover over part of it may have had no temperature in them. false: the pass's.
-  bool refine_from_all_sightings = false;
+  // and whose body it trims (a smaller oriented footprint, length x width) takes that detection's
+  // estimate (position, box, extent, posture, temperatures; its id, sightings and confirmation
+  // stay). The window's estimate saw at most evidence_sweeps sweeps of a body; a cover over part
+  // of it may have had no temperature in them. false: the pass's.
+  bool refine_from_all_sightings = true;
   void validate() const;  // throws InvalidInput naming the field
 };
 
@@ -103,8 +104,9 @@ class VictimTracker {
   const std::vector<TrackedVictim>& tracked() const { return victims_; }  // confirmed and candidates
   const VictimTrackerConfig& config() const { return cfg_; }
   // Each tracked victim that exactly one of `found` matches, and that matches no other tracked
-  // victim (shares a sighting with it and overlaps its box in plan), takes its estimate; ids,
-  // sightings (the union) and confirmation stay. trackVictimsPlaced's refine_from_all_sightings.
+  // victim (shares a sighting with it and overlaps its box in plan), takes its estimate if that
+  // has the smaller oriented footprint (length x width); ids, sightings (the union) and
+  // confirmation stay. trackVictimsPlaced's refine_from_all_sightings.
   void refine(const std::vector<Victim>& found);
 
  private:
