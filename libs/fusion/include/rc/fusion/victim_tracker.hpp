@@ -12,6 +12,8 @@
 //  - per sweep: each sweep's detections join a tracked victim when their centres are within
 //    merge_m, or their boxes come within gap_m and together stay of human size (parts of one
 //    body seen from different places); a grown victim folds in the others it now touches.
+// Either way a tracked victim is reported (victims()) once seen in min_sightings sweeps; until
+// then it is a candidate (tracked()).
 // Not thread-safe; prepare() is const and may run outside the owner's lock.
 #include <rc/fusion/fusion.hpp>
 
