@@ -220,7 +220,8 @@ void TestManagerVictims::initTestCase() {
   const QString fusion_cmd = QString(
                                  "$RC_BUILD_DIR/bin/fusion etc/fusion.conf '--Fusion.Endpoints=%1' "
                                  "'--Subscriptions.Endpoints=tcp -h 127.0.0.1' '--CommonBehavior.Endpoints=%2' "
-                                 "'--TopicManager.Proxy=%3' '--Laser3DExtProxy=laser3dext:%4' '--Fusion.OutputDir=%5'")
+                                 "'--TopicManager.Proxy=%3' '--Laser3DExtProxy=laser3dext:%4' '--Fusion.OutputDir=%5' "
+                                 "'--Fusion.Victims.MinSightings=1'")  // one sweep fused: its victim reported
                                  .arg(ep(fu), ep(fu_cb), topic, ep(l3dx), dir_ + "/fusion") +
                              rig;
   QString xml = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<rcmanager>\n";

@@ -36,6 +36,8 @@ def start_demo(out, seed):
     log = open(out + ".log", "w")
     return subprocess.Popen([sys.executable, os.path.join(ROOT, "tools", "demo.py"), "--build", h.build_dir(),
                              "--out", out, "--seed", str(seed), "--end-s", str(END_S), "--without", "novelty",
+                             # v1's two sweeps are reported (shipped: confirmed after 3 sweeps)
+                             "--fusion-key", "Fusion.Victims.MinSightings=2",
                              "--max-minutes", "8"], stdout=log, stderr=subprocess.STDOUT)
 
 
