@@ -7,8 +7,15 @@
 namespace rc::fusion {
 
 namespace {
-// A tracked victim's description from the detection that made it (extent, posture, evidence).
-void describe(TrackedVictim& t, const Victim& v) {
+// A tracked victim's estimate from a detection: the body's centre and box, temperatures, hot
+// points, extent, posture and evidence (not its sightings).
+void estimateFrom(TrackedVictim& t, const Victim& v) {
+  t.centroid = v.centre_world;
+  t.min = v.body_min;
+  t.max = v.body_max;
+  t.peak_c = v.peak_c;
+  t.mean_c = v.mean_c;
+  t.points = v.points;
   t.length_m = v.length_m;
   t.width_m = v.width_m;
   t.height_m = v.height_m;
@@ -17,7 +24,9 @@ void describe(TrackedVictim& t, const Victim& v) {
   t.body_estimated = v.body_estimated;
   t.thermal_frame_ids = v.thermal_frame_ids;
 }
-void addFrames(std::vector<int32_t>& to, const std::vector<int32_t>& from) {
+// `to` (sorted, no repeats) with `from` added, still sorted without repeats.
+template <class T>
+void addSorted(std::vector<T>& to, const std::vector<T>& from) {
   to.insert(to.end(), from.begin(), from.end());
   std::sort(to.begin(), to.end());
   to.erase(std::unique(to.begin(), to.end()), to.end());
@@ -37,6 +46,11 @@ std::vector<TrackedVictim> VictimTracker::victims() const {
   for (const auto& t : victims_)
     if (t.confirmed) out.push_back(t);
   return out;
+}
+
+void VictimTracker::score(TrackedVictim& t) const {
+  t.confidence = victimConfidence(t.mean_c, t.peak_c, t.length_m, t.height_m, t.body_estimated, t.points, t.seen_stamps_us.size(),
+                                  cfg_.detection);
 }
 
 void VictimTracker::confirm(TrackedVictim& t) const {
@@ -108,9 +122,7 @@ void VictimTracker::merge(const std::vector<Victim>& found, int64_t stamp) {
     t.max = t.max.cwiseMax(hi);
     t.peak_c = std::max(t.peak_c, peak);
     t.points += points;
-    for (int64_t s : stamps)
-      if (std::find(t.seen_stamps_us.begin(), t.seen_stamps_us.end(), s) == t.seen_stamps_us.end()) t.seen_stamps_us.push_back(s);
-    std::sort(t.seen_stamps_us.begin(), t.seen_stamps_us.end());
+    addSorted(t.seen_stamps_us, stamps);
   };
   for (const auto& v : found) {
     // Position and box: the body estimate (Victim::centre_world, body_min/max: the laser points
@@ -131,16 +143,9 @@ void VictimTracker::merge(const std::vector<Victim>& found, int64_t stamp) {
     if (!best) {
       TrackedVictim t;
       t.id = next_id_++;
-      t.centroid = centre;
-      t.min = lo;
-      t.max = hi;
-      t.peak_c = v.peak_c;
-      t.mean_c = v.mean_c;
-      t.points = v.points;
+      estimateFrom(t, v);
       t.seen_stamps_us = {stamp};
-      describe(t, v);
-      t.confidence = victimConfidence(t.mean_c, t.peak_c, t.length_m, t.height_m, t.body_estimated, t.points, t.seen_stamps_us.size(),
-                                      cfg_.detection);
+      score(t);
       confirm(t);
       victims_.push_back(std::move(t));
       continue;
@@ -154,7 +159,7 @@ void VictimTracker::merge(const std::vector<Victim>& found, int64_t stamp) {
       best->body_points = std::max(best->body_points, v.body_points);
       best->body_estimated = best->body_estimated || v.body_estimated;
       best->posture = classifyPosture(best->length_m, best->width_m, best->height_m);
-      addFrames(best->thermal_frame_ids, v.thermal_frame_ids);
+      addSorted(best->thermal_frame_ids, v.thermal_frame_ids);
     }
     // The grown victim may now touch another tracked one: fold those in too.
     for (bool again = true; again;) {
@@ -171,14 +176,13 @@ void VictimTracker::merge(const std::vector<Victim>& found, int64_t stamp) {
           for (auto& t : victims_)
             if (t.id == keep_id) best = &t;
           join(*best, other.centroid, other.min, other.max, other.peak_c, other.mean_c, other.points, other.seen_stamps_us);
-          addFrames(best->thermal_frame_ids, other.thermal_frame_ids);
+          addSorted(best->thermal_frame_ids, other.thermal_frame_ids);
           again = true;
           break;
         }
       }
     }
-    best->confidence = victimConfidence(best->mean_c, best->peak_c, best->length_m, best->height_m, best->body_estimated,
-                                        best->points, best->seen_stamps_us.size(), cfg_.detection);
+    score(*best);
     confirm(*best);
   }
 }
@@ -213,14 +217,8 @@ void VictimTracker::update(const std::vector<Victim>& found, int64_t window_star
   std::vector<char> used(victims_.size(), 0);
   for (const auto& v : found) {
     TrackedVictim t;
-    t.centroid = v.centre_world;
-    t.min = v.body_min;
-    t.max = v.body_max;
-    t.peak_c = v.peak_c;
-    t.mean_c = v.mean_c;
-    t.points = v.points;
+    estimateFrom(t, v);
     t.seen_stamps_us = v.seen_stamps_us;
-    describe(t, v);
     int best = -1;
     double best_d = cfg_.merge_m;
     for (size_t k = 0; k < victims_.size(); ++k) {
@@ -258,15 +256,14 @@ void VictimTracker::update(const std::vector<Victim>& found, int64_t window_star
       t.id = victims_[size_t(best)].id;
       t.confirmed = victims_[size_t(best)].confirmed;
       // Sightings from before the window are still sightings.
+      std::vector<int64_t> before;
       for (int64_t s : victims_[size_t(best)].seen_stamps_us)
-        if (s < window_start_us) t.seen_stamps_us.push_back(s);
-      std::sort(t.seen_stamps_us.begin(), t.seen_stamps_us.end());
-      t.seen_stamps_us.erase(std::unique(t.seen_stamps_us.begin(), t.seen_stamps_us.end()), t.seen_stamps_us.end());
+        if (s < window_start_us) before.push_back(s);
+      addSorted(t.seen_stamps_us, before);
     } else {
       t.id = next_id_++;
     }
-    t.confidence = victimConfidence(t.mean_c, t.peak_c, t.length_m, t.height_m, t.body_estimated, t.points, t.seen_stamps_us.size(),
-                                    cfg_.detection);
+    score(t);
     confirm(t);
     next.push_back(std::move(t));
   }
@@ -306,20 +303,9 @@ void VictimTracker::refine(const std::vector<Victim>& found) {
     // temperatures show more of a cover to be cold, while they also give the region growth more
     // untempered neighbours to leak into (docs/victims.md, "Accumulating evidence").
     if (!(v.length_m * v.width_m < t.length_m * t.width_m)) continue;
-    t.centroid = v.centre_world;
-    t.min = v.body_min;
-    t.max = v.body_max;
-    t.peak_c = v.peak_c;
-    t.mean_c = v.mean_c;
-    t.points = v.points;
-    describe(t, v);
-    std::vector<int64_t> stamps = t.seen_stamps_us;
-    stamps.insert(stamps.end(), v.seen_stamps_us.begin(), v.seen_stamps_us.end());
-    std::sort(stamps.begin(), stamps.end());
-    stamps.erase(std::unique(stamps.begin(), stamps.end()), stamps.end());
-    t.seen_stamps_us = std::move(stamps);
-    t.confidence = victimConfidence(t.mean_c, t.peak_c, t.length_m, t.height_m, t.body_estimated, t.points, t.seen_stamps_us.size(),
-                                    cfg_.detection);
+    estimateFrom(t, v);
+    addSorted(t.seen_stamps_us, v.seen_stamps_us);
+    score(t);
   }
 }
 

@@ -108,12 +108,11 @@ void ClockModel::fit() {
   if (std::abs(slope) * 1e6 > kMaxDriftPpm) return;
   // The stamps given out so far stay continuous at the newest arrival: what the new line moves
   // them by there is slewed in from there on.
-  const int64_t at = std::max(newest_sensor_ms_, buckets_.back().sensor_ms);
-  const double before = anchoredUs(at) + slewUs(at);
+  const double before = anchoredUs(newest_sensor_ms_) + slewUs(newest_sensor_ms_);
   host_per_sensor_ = 1.0 + slope;
   drift_estimated_ = true;
-  slew_from_ms_ = at;
-  slew0_us_ = before - anchoredUs(at);
+  slew_from_ms_ = newest_sensor_ms_;
+  slew0_us_ = before - anchoredUs(newest_sensor_ms_);
 }
 
 }  // namespace rc::scip

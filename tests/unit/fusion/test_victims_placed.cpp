@@ -104,15 +104,19 @@ TEST(VictimsPlaced, EverySweepsOwnCorrectionRecoversTheTrueCentre) {
     EXPECT_FALSE(cand[0].confirmed);
     EXPECT_LT((cand[0].centroid - v.centroid).norm(), 1e-12);
   }
-  {  // Refined from one detection over all 8 placed sweeps (the window holds all 8 already): the
-     // same body, id and sightings.
+  {  // `v` is refined (shipped on). The window already holds all 8 sweeps, so the detection over
+     // all of them is the pass's own and does not trim it: without the refinement the placed
+     // victim is the same (the trimming case: RefineTakesTheOneDetectionThatShares... in
+     // test_victim_tracker.cpp).
+    ASSERT_TRUE(cfg.refine_from_all_sightings);
     VictimTrackerConfig k = cfg;
-    k.refine_from_all_sightings = true;
-    const auto refined = trackVictimsPlaced(r.sweeps, C, k);
-    ASSERT_EQ(refined.size(), 1u);
-    EXPECT_EQ(refined[0].id, v.id);
-    EXPECT_EQ(refined[0].seen_stamps_us, v.seen_stamps_us);
-    EXPECT_LT((refined[0].centroid - v.centroid).norm(), 1e-9);
+    k.refine_from_all_sightings = false;
+    const auto pass = trackVictimsPlaced(r.sweeps, C, k);
+    ASSERT_EQ(pass.size(), 1u);
+    EXPECT_EQ(pass[0].id, v.id);
+    EXPECT_EQ(pass[0].seen_stamps_us, v.seen_stamps_us);
+    EXPECT_LT((pass[0].centroid - v.centroid).norm(), 1e-9);
+    EXPECT_EQ(pass[0].length_m, v.length_m);
   }
 
   // The former placement: the live tracker in the odometry frame (two copies of the body 0.36 m

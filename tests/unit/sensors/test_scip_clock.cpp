@@ -20,6 +20,10 @@ struct SimSensor {
     return static_cast<uint32_t>(((ms % kStampWrap) + kStampWrap) % kStampWrap);
   }
   int64_t unwrappedMs(int64_t host) const { return static_cast<int64_t>(std::floor(sensorUs(host) / 1000.0)); }
+  // The first host µs at which the sensor clock reads sensor_us.
+  int64_t hostUsAt(double sensor_us) const {
+    return static_cast<int64_t>(std::ceil(h0 + (sensor_us - offset_us) / (1 + ppm * 1e-6)));
+  }
   // Host time of the middle of an unwrapped sensor ms.
   double hostOf(int64_t ms) const { return h0 + ((ms + 0.5) * 1000.0 - offset_us) / (1 + ppm * 1e-6); }
 };
@@ -59,8 +63,7 @@ TEST_P(ClockDrift, OffsetFromTm1AndDriftFromArrivals) {
   const double period_us = 25000;
   for (int k = 1; k <= 400; ++k) {  // 10 s
     const double sensor_us = std::ceil(sim.sensorUs(host) / period_us) * period_us + (k > 1 ? 0 : period_us);
-    const double stamp_host = sim.h0 + (sensor_us - sim.offset_us) / (1 + sim.ppm * 1e-6);
-    const int64_t stamp_host_us = static_cast<int64_t>(std::ceil(stamp_host));
+    const int64_t stamp_host_us = sim.hostUsAt(sensor_us);
     double delay = 2000 + jitter(rng);
     if (u(rng) < 0.1) delay += 5000;
     const int64_t arrival = stamp_host_us + static_cast<int64_t>(delay);
@@ -103,8 +106,7 @@ TEST(Clock, ARefitSlewsTheStampsInsteadOfSteppingThem) {
   double bucket_load = 0;
   for (int k = 1; k <= 1200; ++k, sensor_us += period_us) {  // 30 s
     if (k % 20 == 1) bucket_load = k < 400 && (k / 20) % 2 == 0 ? load(rng) : 0;
-    const double stamp_host = sim.h0 + (sensor_us - sim.offset_us) / (1 + sim.ppm * 1e-6);
-    const int64_t stamp_host_us = static_cast<int64_t>(std::ceil(stamp_host));
+    const int64_t stamp_host_us = sim.hostUsAt(sensor_us);
     const int64_t arrival = stamp_host_us + static_cast<int64_t>(2000 + bucket_load + jitter(rng));
     const int64_t s = clock.unwrap(sim.raw(stamp_host_us), arrival);
     const double ppm_before = clock.driftPpm();

@@ -119,6 +119,7 @@ class VictimTracker {
   // added), a tracked victim whose detection lacks that sweep's stamp (fewer of the same
   // sightings: older ones left the window) stays as it was estimated.
   void update(const std::vector<Victim>& found, int64_t window_start_us, const FusedCloud* newest);
+  void score(TrackedVictim& t) const;    // t.confidence (victimConfidence) from its estimate and sightings
   void confirm(TrackedVictim& t) const;  // sets t.confirmed once it meets min_sightings, min_confidence
   std::vector<Victim> detectOver(const std::vector<CloudPtr>& evidence) const;
 

@@ -195,7 +195,6 @@ class ClockModel {
   double anchoredUs(int64_t sensor_ms) const;  // the anchored line alone
   double slewUs(int64_t sensor_ms) const;      // the slew left at sensor_ms
 
-
   bool synced_ = false;
   int64_t anchor_sensor_ms_ = 0;
   double anchor_host_us_ = 0;  // host time of the middle of anchor_sensor_ms_
@@ -203,7 +202,7 @@ class ClockModel {
   double host_per_sensor_ = 1.0;
   bool drift_estimated_ = false;
   std::deque<Bucket> buckets_;
-  int64_t newest_sensor_ms_ = 0;  // of the last arrival
+  int64_t newest_sensor_ms_ = 0;  // the newest arrival's since sync (every bucket's is at most this)
   int64_t slew_from_ms_ = 0;      // the last refit's sensor ms, where the slew was slew0_us_
   double slew0_us_ = 0;
 };
