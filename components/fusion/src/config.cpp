@@ -131,6 +131,15 @@ fu::StreamFusionConfig readFusionConfig(rt::Config& cfg) {
     throw rt::ConfigError("config key 'Fusion.Victims.MinSightings' in " + cfg.source() + " must be in 1..1000");
   v.min_sightings = size_t(sightings);
   v.refine_from_all_sightings = cfg.flag("Fusion.Victims.Refine", v.refine_from_all_sightings);
+  // A warm floor and a view's stray warm patch are no victims (docs/victims.md, "Detection").
+  const double hot_height = cfg.number("Fusion.Victims.MinHotHeight", v.detection.body.model.min_hot_p90_m);
+  if (!(hot_height >= 0 && hot_height < 1))
+    throw rt::ConfigError("config key 'Fusion.Victims.MinHotHeight' in " + cfg.source() + " must be in [0, 1) m (0 = off)");
+  v.detection.body.model.min_hot_p90_m = hot_height;
+  const double consistency = cfg.number("Fusion.Victims.MinHotConsistency", v.detection.min_hot_consistency);
+  if (!(consistency >= 0 && consistency <= 1))
+    throw rt::ConfigError("config key 'Fusion.Victims.MinHotConsistency' in " + cfg.source() + " must be in [0, 1] (0 = off)");
+  v.detection.min_hot_consistency = consistency;
   // Every sweep's victim evidence kept for getVictimsPlaced (docs/victims.md, "Placement in the map").
   const int kept = cfg.integer("Fusion.Victims.KeptSweeps", int(c.victim_evidence_max));
   if (kept < 0 || kept > 100000)

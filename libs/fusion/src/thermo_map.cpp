@@ -183,6 +183,8 @@ void VictimConfig::validate() const {
     throw InvalidInput("VictimConfig: min_mean_c <= max_mean_c, both finite");
   if (!std::isfinite(max_peak_c)) throw InvalidInput("VictimConfig.max_peak_c must be finite");
   if (std::isnan(min_hot_c)) throw InvalidInput("VictimConfig.min_hot_c must not be NaN (-inf: no floor)");
+  if (!(min_hot_consistency >= 0 && min_hot_consistency <= 1))
+    throw InvalidInput("VictimConfig.min_hot_consistency must be in [0, 1]");
   body.validate();
 }
 
@@ -197,6 +199,8 @@ void BodyModel::validate() const {
   if (!(std::isfinite(min_width_m) && min_width_m >= 0)) throw InvalidInput("BodyModel.min_width_m must be >= 0");
   if (!(std::isfinite(min_top_m) && min_top_m >= 0)) throw InvalidInput("BodyModel.min_top_m must be >= 0");
   if (!(std::isfinite(max_hot_bottom_m) && max_hot_bottom_m > 0)) throw InvalidInput("BodyModel.max_hot_bottom_m must be > 0");
+  if (!(std::isfinite(min_hot_p90_m) && min_hot_p90_m >= 0 && min_hot_p90_m < 1))
+    throw InvalidInput("BodyModel.min_hot_p90_m must be in [0, 1) m");
 }
 
 const char* postureName(Posture p) {
@@ -507,15 +511,28 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
   };
   std::vector<char> seed(g.size(), 0);
   double top = 0, bottom = 1e300;
+  std::vector<double> hot_h;
   for (size_t k = 0; k < g.size(); ++k)
     if ((g[k].flags & FlagHot) && std::isfinite(g[k].t) && inHot(g[k].p)) {
       bottom = std::min(bottom, g[k].h);
+      hot_h.push_back(g[k].h);
       if (g[k].h > b.floor_band_m) {
         seed[k] = 1;
         top = std::max(top, g[k].h);
       }
     }
   v.hot_bottom_m = bottom < 1e299 ? std::max(0.0, bottom) : 0.0;
+  if (!hot_h.empty()) {
+    auto quantile = [&](double q) {
+      auto it = hot_h.begin() + std::ptrdiff_t(std::lround(q * double(hot_h.size() - 1)));
+      std::nth_element(hot_h.begin(), it, hot_h.end());
+      return *it;
+    };
+    v.hot_height_p50_m = quantile(0.5);
+    v.hot_height_p90_m = quantile(0.9);
+    v.hot_raised_share = double(std::count_if(hot_h.begin(), hot_h.end(), [&](double h) { return h > b.floor_band_m; })) /
+                         double(hot_h.size());
+  }
   if (!(top > b.floor_band_m)) {  // every hot point lies in the floor band: flat on the floor
     v.floor_z = floorAt(c0.x(), c0.y());
     v.height_m = 0;
@@ -853,6 +870,7 @@ const char* bodyRejection(const Victim& v, const VictimConfig& cfg) {
   }
   if (v.height_m > m.sitting_top_per_stature * m.max_stature_m + 0.1) return "above_sitting";  // higher than sitting
   if (v.height_m < m.min_top_m) return "below_min_top";                                       // flat on the floor
+  if (std::isfinite(v.floor_z) && v.hot_height_p90_m < m.min_hot_p90_m) return "hot_on_floor";  // a warm floor
   if (v.width_m < m.min_width_m) return "too_thin";                                           // a strip, not a body
   if (v.hot_bottom_m > m.max_hot_bottom_m) return "hot_bottom_high";                          // on a table, not the floor
   if (v.wall_share > cfg.body.max_wall_share) return "on_wall";                               // on a wall
@@ -1046,6 +1064,47 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
         break;
       }
     if (!merged) kept.push_back(std::move(c));
+  }
+  // Consistency: the points with a valid temperature in each victim's hot voxels, all sweeps.
+  if (!kept.empty()) {
+    const double vc = 0.06;
+    auto vkey = [&](double x, double y, double z) {
+      return key(int64_t(std::floor(x / vc)), int64_t(std::floor(y / vc)), int64_t(std::floor(z / vc)));
+    };
+    std::unordered_map<uint64_t, std::vector<int>> owners;  // voxel -> kept victims
+    for (size_t k = 0; k < kept.size(); ++k) {
+      std::unordered_set<uint64_t> mine;
+      for (const auto& p : pts)
+        if (p.x >= kept[k].lo.x() - 1e-4 && p.y >= kept[k].lo.y() - 1e-4 && p.z >= kept[k].lo.z() - 1e-4 &&
+            p.x <= kept[k].hi.x() + 1e-4 && p.y <= kept[k].hi.y() + 1e-4 && p.z <= kept[k].hi.z() + 1e-4)
+          mine.insert(vkey(p.x, p.y, p.z));
+      for (uint64_t m : mine) owners[m].push_back(int(k));
+    }
+    // Warm: not confidently cold (the body's cold rule): clothes at the threshold read on either
+    // side of it from view to view, a mis-registered patch reads the room's temperature.
+    const double not_cold_c = cfg.min_hot_c - cfg.body.cold_margin_c;
+    std::vector<int> warm(kept.size(), 0), seen(kept.size(), 0);
+    for (const FusedCloud* c : sweeps)
+      for (size_t i = 0; i < c->size(); ++i) {
+        if (!(c->flags[i] & FlagTemperature) || !std::isfinite(c->temperature_c[i])) continue;
+        auto it = owners.find(vkey(c->xyz_world[3 * i], c->xyz_world[3 * i + 1], c->xyz_world[3 * i + 2]));
+        if (it == owners.end()) continue;
+        for (int k : it->second) {
+          ++seen[size_t(k)];
+          warm[size_t(k)] += c->temperature_c[i] >= not_cold_c;
+        }
+      }
+    for (size_t k = 0; k < kept.size(); ++k) {
+      kept[k].v.hot_observations = seen[k];
+      kept[k].v.hot_consistency = seen[k] ? double(warm[k]) / double(seen[k]) : 0.0;
+    }
+    if (cfg.min_hot_consistency > 0) {
+      std::vector<Candidate> consistent;
+      for (auto& k : kept)
+        if (k.v.hot_consistency >= cfg.min_hot_consistency) consistent.push_back(std::move(k));
+        else reject("inconsistent", k.v, k.lo, k.hi);
+      kept = std::move(consistent);
+    }
   }
   std::vector<Victim> out;
   for (auto& k : kept) out.push_back(std::move(k.v));

@@ -23,6 +23,11 @@ void estimateFrom(TrackedVictim& t, const Victim& v) {
   t.body_points = v.body_points;
   t.body_estimated = v.body_estimated;
   t.thermal_frame_ids = v.thermal_frame_ids;
+  t.hot_height_p50_m = v.hot_height_p50_m;
+  t.hot_height_p90_m = v.hot_height_p90_m;
+  t.hot_raised_share = v.hot_raised_share;
+  t.hot_consistency = v.hot_consistency;
+  t.hot_observations = v.hot_observations;
 }
 // `to` (sorted, no repeats) with `from` added, still sorted without repeats.
 template <class T>

@@ -72,7 +72,9 @@ TEST(FusionComponentConfig, KeysOverrideInTheirUnits) {
                                          {"Fusion.SweepHistory", "0"},
                                          {"Fusion.Victims.KeptSweeps", "300"},
                                          {"Fusion.Victims.MinSightings", "1"},
-                                         {"Fusion.Victims.Refine", "false"}});
+                                         {"Fusion.Victims.Refine", "false"},
+                                         {"Fusion.Victims.MinHotHeight", "0.04"},
+                                         {"Fusion.Victims.MinHotConsistency", "0.25"}});
   EXPECT_DOUBLE_EQ(c.fusion.max_glancing_rad, M_PI / 6);  // degrees in the file, radians in the struct
   EXPECT_EQ(c.fusion.thermal_edge_mode, fu::ThermalEdgeMode::Nearest);
   EXPECT_EQ(c.fusion.mixed_edge_rule, fu::MixedEdgeRule::Off);
@@ -86,6 +88,8 @@ TEST(FusionComponentConfig, KeysOverrideInTheirUnits) {
   EXPECT_EQ(c.victim_evidence_max, 300u);
   EXPECT_EQ(c.victims.min_sightings, 1u);
   EXPECT_FALSE(c.victims.refine_from_all_sightings);
+  EXPECT_DOUBLE_EQ(c.victims.detection.body.model.min_hot_p90_m, 0.04);
+  EXPECT_DOUBLE_EQ(c.victims.detection.min_hot_consistency, 0.25);
   EXPECT_EQ(read({}).victims.min_sightings, 3u);  // the library's default, shipped
   // "auto" is the NaN threshold (per-sweep binarisation).
   EXPECT_TRUE(std::isnan(read({{"Fusion.HotThreshold", "auto"}}).fusion.hot_threshold_c));
@@ -105,7 +109,9 @@ TEST(FusionComponentConfig, BadValuesNameTheirKey) {
            {"Fusion.Victims.EvidenceSweeps", "-1"},
            {"Fusion.Victims.KeptSweeps", "-5"},
            {"Fusion.Victims.MinSightings", "0"},
-           {"Fusion.Victims.Refine", "maybe"}}) {
+           {"Fusion.Victims.Refine", "maybe"},
+           {"Fusion.Victims.MinHotHeight", "-0.1"},
+           {"Fusion.Victims.MinHotConsistency", "1.5"}}) {
     const std::string msg = error({{key, value}});
     EXPECT_NE(msg.find(key), std::string::npos) << key << "=" << value << ": '" << msg << "'";
   }

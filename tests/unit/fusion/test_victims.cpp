@@ -968,3 +968,84 @@ TEST(Victims, ABlanketWiderThanTheBodyIsCutOffASittingPerson) {
   EXPECT_NEAR(u[0].body_max.x(), 1.15, 0.03);
   EXPECT_NEAR(u[0].centre_world.x(), 0.575, 0.03);
 }
+
+TEST(Victims, HotPointsThatLieOnTheFloorAreNoBody) {
+  // A sun-warmed floor patch 0.8 x 0.5 m at 31 degC whose points lie 1 cm up, with a 15 x 20 cm
+  // corner (7 % of it) smeared 10 cm up (one sweep's drift): the seeds above the floor band give a
+  // body estimate 0.1 m high, above min_top_m, so only the hot heights tell it is floor. Its hot
+  // points' 90th-percentile height is the patch's (0.01 m); the lying body's is its top (0.22 m).
+  Builder b;
+  const Vector3d lo(0.5, -0.8, 0.0), hi(1.3, -0.3, 0.0);
+  b.floor(0, 6, -1.2, 3.5, [&](double x, double y) { return under(x, y, lo, hi) || under(x, y, kLo, kHi); });
+  for (double x = lo.x(); x <= hi.x() + 1e-9; x += 0.025)
+    for (double y = lo.y(); y <= hi.y() + 1e-9; y += 0.025) b.add({x, y, y > -0.5 && x < 0.65 ? 0.10 : 0.01}, 31.0f);
+  b.body(kLo, kHi, 9.0);
+  VictimConfig off;
+  off.body.model.min_hot_p90_m = 0;
+  const auto all = detectVictims(b.c, off);
+  ASSERT_EQ(all.size(), 2u);
+  const Victim& patch = all[0].centre_world.x() < 1.5 ? all[0] : all[1];
+  const Victim& body = all[0].centre_world.x() < 1.5 ? all[1] : all[0];
+  EXPECT_TRUE(patch.body_estimated);
+  EXPECT_GE(patch.height_m, off.body.model.min_top_m);
+  EXPECT_NEAR(patch.hot_height_p50_m, 0.01, 0.015);
+  EXPECT_NEAR(patch.hot_height_p90_m, 0.01, 0.015);
+  EXPECT_LT(patch.hot_raised_share, 0.1);
+  EXPECT_NEAR(body.hot_height_p90_m, 0.22, 0.015);
+  EXPECT_GT(body.hot_raised_share, 0.9);
+  // The rule drops the patch, keeps the body, and names itself.
+  VictimConfig on;
+  on.body.model.min_hot_p90_m = 0.05;
+  std::vector<VictimRejection> rej;
+  const auto v = detectVictims({&b.c}, on, &rej);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_NEAR(v[0].centre_world.x(), 2.85, 0.05);
+  ASSERT_EQ(rej.size(), 1u);
+  EXPECT_EQ(rej[0].rule, "hot_on_floor");
+  // Higher than the body's own hot top, it drops the body too.
+  on.body.model.min_hot_p90_m = 0.25;
+  EXPECT_TRUE(detectVictims(b.c, on).empty());
+  on.body.model.min_hot_p90_m = -0.1;
+  EXPECT_THROW(detectVictims(b.c, on), InvalidInput);
+}
+
+TEST(Victims, ABodyReadsWarmWheneverItIsSeen) {
+  // One sweep sees a lying body at 33 degC; a second sweep sees the same surface at 20 degC (a
+  // warm patch the first view's registration put on a cold thing). Detected together, half of
+  // the valid temperatures in the hot voxels are warm: consistency 0.5. A body seen warm in both
+  // sweeps: 1.
+  Builder a, cold, warm;
+  cold.c.start_us = warm.c.start_us = 25'000'000;
+  cold.c.end_us = warm.c.end_us = 35'000'000;
+  for (Builder* s : {&a, &cold, &warm}) s->floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, kLo, kHi); });
+  a.body(kLo, kHi, 9.0);
+  warm.body(kLo, kHi, 9.0);
+  cold.body(kLo, kHi, 9.0);
+  for (size_t i = 0; i < cold.c.size(); ++i)
+    if (cold.c.flags[i] & FlagHot) {
+      cold.c.temperature_c[i] = 20.0f;
+      cold.c.flags[i] &= uint8_t(~FlagHot);
+    }
+  VictimConfig off;
+  off.min_hot_consistency = 0;
+  const auto seen_twice = detectVictims({&a.c, &warm.c}, off);
+  ASSERT_EQ(seen_twice.size(), 1u);
+  EXPECT_GT(seen_twice[0].hot_consistency, 0.9);  // the floor's edge in the body's voxels is cold
+  const auto once_warm = detectVictims({&a.c, &cold.c}, off);
+  ASSERT_EQ(once_warm.size(), 1u);
+  EXPECT_NEAR(once_warm[0].hot_consistency, 0.5, 0.05);
+  // Each sweep put about as many points into the hot voxels (the body's surface, its edge's floor).
+  EXPECT_GE(once_warm[0].hot_observations, 2 * once_warm[0].points * 9 / 10);
+  // The rule: kept at 0.4, dropped (and named) at 0.6; the body seen warm twice stays.
+  VictimConfig on;
+  on.min_hot_consistency = 0.4;
+  EXPECT_EQ(detectVictims({&a.c, &cold.c}, on).size(), 1u);
+  on.min_hot_consistency = 0.6;
+  std::vector<VictimRejection> rej;
+  EXPECT_TRUE(detectVictims({&a.c, &cold.c}, on, &rej).empty());
+  ASSERT_EQ(rej.size(), 1u);
+  EXPECT_EQ(rej[0].rule, "inconsistent");
+  EXPECT_EQ(detectVictims({&a.c, &warm.c}, on).size(), 1u);
+  on.min_hot_consistency = 1.5;
+  EXPECT_THROW(detectVictims(a.c, on), InvalidInput);
+}

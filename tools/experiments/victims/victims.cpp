@@ -50,7 +50,7 @@
 // [--min-mean-c C] [--max-mean-c C] [--max-peak-c C] [--min-hot-c C] [--min-points N] [--min-extent M]
 // [--cluster-radius M] [--body-cold-margin C] [--body-grow M] [--body-top-margin M]
 // [--complete 0|1] [--cold-front 0|1] [--cold-front-footprint 0|1] [--warm-is-body 0|1] [--background-floor 0|1] [--warm-columns 0|1]
-// [--cover-trim 0|1] [--cover-wide 0|1] [--warm-regrow 0|1] [--require-body 0|1] [--tracker-hold 0|1] [--tracker-keep 0|1] [--tracker-shared 0|1] [--merge-m M] [--evidence-sweeps N] [--min-sightings N] [--min-confidence C] [--refine 0|1]). --rejections adds per true
+// [--cover-trim 0|1] [--cover-wide 0|1] [--warm-regrow 0|1] [--require-body 0|1] [--tracker-hold 0|1] [--tracker-keep 0|1] [--tracker-shared 0|1] [--merge-m M] [--evidence-sweeps N] [--min-sightings N] [--min-confidence C] [--refine 0|1] [--min-hot-p90 M] [--min-hot-consistency S]). --rejections adds per true
 // victim the clusters near it the detector dropped and the rule that dropped them. --error-terms adds the position error's
 // terms (the run's true, odometry and mapper poses per sweep: the detector in the true frame, the
 // keyframe correction's error; docs/victims.md) to each true victim and the building.
@@ -1027,7 +1027,10 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
                                        .set("shape", f.v.confidence.shape).set("evidence", f.v.confidence.evidence))
                 .set("seen_stamps_us", stamps)
                 .set("evidence", Json::object().set("sweeps", f.v.seen_stamps_us.size()).set("thermal_frame_ids", frames)
-                                     .set("hot_points", f.v.points).set("body_points", f.v.body_points))
+                                     .set("hot_points", f.v.points).set("body_points", f.v.body_points)
+                                     .set("hot_height_p50_m", f.v.hot_height_p50_m).set("hot_height_p90_m", f.v.hot_height_p90_m)
+                                     .set("hot_raised_share", f.v.hot_raised_share)
+                                     .set("hot_consistency", f.v.hot_consistency).set("hot_observations", f.v.hot_observations))
                 .set("reported_s", (f.reported_us - ex::kWorldStartUs) * 1e-6).set("reported_by_live_tracker", f.live_held)
                 .set("matches_truth", f.match >= 0 ? Json(truth[size_t(f.match)].name) : Json(nullptr))
                 .set("near", nearJson(f.centre_map)));
@@ -1037,7 +1040,12 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
   for (const auto& c : ev.candidates)
     cj.push(Json::object().set("id", c.id).set("position_m", vec3(c.centroid)).set("extent_m", vec3(c.max - c.min))
                 .set("peak_c", c.peak_c).set("mean_c", c.mean_c).set("confidence", c.confidence.value)
-                .set("sweeps", c.seen_stamps_us.size()).set("hot_points", c.points).set("near", nearJson(c.centroid)));
+                .set("sweeps", c.seen_stamps_us.size()).set("hot_points", c.points)
+                .set("body_points", c.body_points).set("posture", fu::postureName(c.posture))
+                .set("body_extent_m", Json::array({c.length_m, c.width_m, c.height_m}))
+                .set("hot_height_p50_m", c.hot_height_p50_m).set("hot_height_p90_m", c.hot_height_p90_m)
+                .set("hot_raised_share", c.hot_raised_share).set("hot_consistency", c.hot_consistency)
+                .set("hot_observations", c.hot_observations).set("near", nearJson(c.centroid)));
   // The keyframe placement (the former reported one), scored the same way: a diagnostic.
   Json kfj = Json::array(), kf_errs = Json::array();
   for (const auto& f : ev.keyframe_found) {
@@ -1217,6 +1225,8 @@ void applyStudyArgs(int argc, char** argv, fu::VictimTrackerConfig& t) {
   d.body.cover_wide = num("--cover-wide", d.body.cover_wide) != 0;
   d.body.warm_regrow = num("--warm-regrow", d.body.warm_regrow) != 0;
   d.body.model.require_body = num("--require-body", d.body.model.require_body) != 0;
+  d.body.model.min_hot_p90_m = num("--min-hot-p90", d.body.model.min_hot_p90_m);
+  d.min_hot_consistency = num("--min-hot-consistency", d.min_hot_consistency);
   t.hold_without_new_sighting = num("--tracker-hold", t.hold_without_new_sighting) != 0;
   t.keep_until_seen_again = num("--tracker-keep", t.keep_until_seen_again) != 0;
   t.match_shared_sightings = num("--tracker-shared", t.match_shared_sightings) != 0;
@@ -1256,7 +1266,7 @@ const char* kUsage =
     "  --min-hot-c C --min-points N --min-extent M --cluster-radius M --body-cold-margin C --body-grow M\n"
     "  --body-top-margin M --complete 0|1 --cold-front 0|1 --cold-front-footprint 0|1 --warm-is-body 0|1\n"
     "  --warm-columns 0|1 --cover-trim 0|1 --cover-wide 0|1 --warm-regrow 0|1 --require-body 0|1 --tracker-hold 0|1\n"
-    "  --tracker-keep 0|1 --tracker-shared 0|1 --background-floor 0|1\n"
+    "  --tracker-keep 0|1 --tracker-shared 0|1 --background-floor 0|1 --min-hot-p90 M --min-hot-consistency S\n"
     "  --merge-m M --evidence-sweeps N --min-sightings N --min-confidence C --refine 0|1\n"
     "  --error-terms      with --replay: the position error's terms per true victim (docs/victims.md)\n"
     "  --rejections       with --replay: per true victim the clusters near it the detector dropped, by\n"
@@ -1273,7 +1283,7 @@ int main(int argc, char** argv) {
                            "--min-extent", "--cluster-radius", "--body-cold-margin", "--body-grow", "--body-top-margin",
                            "--complete", "--cold-front", "--cold-front-footprint", "--warm-is-body", "--warm-columns", "--cover-trim", "--cover-wide",
                            "--warm-regrow", "--require-body", "--tracker-hold", "--tracker-keep", "--tracker-shared", "--background-floor", "--merge-m", "--evidence-sweeps",
-                           "--min-sightings", "--min-confidence", "--refine",
+                           "--min-sightings", "--min-confidence", "--refine", "--min-hot-p90", "--min-hot-consistency",
                            "--coverage-dump", "--sweeps-dump"},
                           {"--calibrate-only", "--error-terms", "--rejections"});
     const auto wall0 = std::chrono::steady_clock::now();

@@ -593,6 +593,12 @@ struct BodyModel {
   // and the torso from the floor up): a cluster whose lowest hot point stands higher than this
   // above the fitted floor is no victim (a laptop or a lamp on a table 0.75 m high).
   double max_hot_bottom_m = 0.45;
+  // Every posture shows the camera warm surface above the floor (the body's top, its side): a
+  // cluster whose hot points' 90th-percentile height above the fitted floor is below this is a
+  // warm floor (a sun-warmed patch, a spill) and the things its body grew into, not a victim
+  // ("hot_on_floor"). 0 turns the rule off. 0.026: half the lowest of any true victim found on
+  // tuning 1001-1030 (1013 v1, a curled child half covered: 0.052 m; docs/victims.md).
+  double min_hot_p90_m = 0.026;
   // Every posture rests on a floor the laser sees around the body: a hot cluster whose body could
   // not be estimated (no floor fitted within VictimBodyConfig::search_m and 0.6 m below it: a
   // sun-warmed window pane on a wall, a warm thing on a shelf) is no victim (require_body; with
@@ -728,6 +734,12 @@ struct VictimConfig {
   // the ones any other sweep of the room calls hot. Used by detectVictims and the body's seeds
   // and cold rule (estimateBody); FlagHot itself (the map) is left as the sweep decided.
   double min_hot_c = 28.0;
+  // A body stays warm whenever the camera sees it: a cluster whose hot voxels' valid temperatures,
+  // over all the sweeps detected together, are less than this share not confidently cold
+  // (Victim::hot_consistency) is no victim ("inconsistent": a warm patch that one view's
+  // registration put on a cold thing). 0 turns the rule off. 0.5: fixed before any building was
+  // replayed with it; true victims found on tuning 1001-1030 read 0.59 and more (docs/victims.md).
+  double min_hot_consistency = 0.5;
   VictimBodyConfig body;        // body extent from the laser geometry (additive; enabled)
   void validate() const;
 };
@@ -750,6 +762,15 @@ struct Victim {
   double completed_m = 0;     // length added towards a hidden end (0: none)
   double wall_share = 0;      // share of its hot points on a surface going on upwards (VictimBodyConfig)
   double hot_bottom_m = 0;    // its lowest hot point above the fitted floor (body estimated)
+  // Its hot points' heights above the fitted floor (floor fitted): the median and 90th
+  // percentile, and the share above the floor band (VictimBodyConfig::floor_band_m).
+  double hot_height_p50_m = 0, hot_height_p90_m = 0, hot_raised_share = 0;
+  // Whether it reads warm whenever it is seen: of the points with a valid temperature that any
+  // sweep put in the 6 cm voxels holding its hot points, the share not confidently cold (at least
+  // min_hot_c - body.cold_margin_c), and how many there were (a body stays warm from every view;
+  // a warm patch one view's registration put on a cold thing reads the room's temperature).
+  double hot_consistency = 0;
+  int hot_observations = 0;
   // Oriented extent of the body (main axis in the plane, across, top above the floor), m; of the
   // hot points when no body was estimated.
   double length_m = 0, width_m = 0, height_m = 0;
@@ -772,7 +793,7 @@ VictimConfidence victimConfidence(float mean_c, float peak_c, double length_m, d
 // least min_width_m across in the plane and, with a fitted floor, not every hot point in its band;
 // with BodyModel::require_body (and the body estimate enabled) never.
 bool bodyPlausible(const Victim& v, const VictimConfig& cfg = {});
-// The rule of bodyPlausible that rejects v ("above_sitting", "below_min_top", "too_thin",
+// The rule of bodyPlausible that rejects v ("above_sitting", "below_min_top", "hot_on_floor", "too_thin",
 // "hot_bottom_high", "on_wall"; without a body estimate "flat_on_floor", "strip_without_floor",
 // "no_body"), or nullptr if it is plausible.
 const char* bodyRejection(const Victim& v, const VictimConfig& cfg = {});

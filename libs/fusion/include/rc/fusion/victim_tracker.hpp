@@ -76,6 +76,11 @@ struct TrackedVictim {
   int body_points = 0;
   bool body_estimated = false;
   std::vector<int32_t> thermal_frame_ids;
+  // Its hot points' heights above the floor (Victim::hot_height_p50_m, hot_height_p90_m,
+  // hot_raised_share) at its estimate.
+  double hot_height_p50_m = 0, hot_height_p90_m = 0, hot_raised_share = 0;
+  double hot_consistency = 0;  // Victim::hot_consistency, hot_observations at its estimate
+  int hot_observations = 0;
   bool confirmed = false;  // met min_sightings and min_confidence at some estimate (reported)
 };
 
