@@ -489,6 +489,12 @@ double pct(std::vector<double> x, double q) {
 }
 
 Json vec3(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
+// A tracked victim's hot-point heights and consistency (docs/victims.md, "victims.json") added to o.
+Json withHotEvidence(Json o, const fu::TrackedVictim& t) {
+  return o.set("hot_height_p50_m", t.hot_height_p50_m).set("hot_height_p90_m", t.hot_height_p90_m)
+      .set("hot_raised_share", t.hot_raised_share).set("hot_consistency", t.hot_consistency)
+      .set("hot_observations", t.hot_observations);
+}
 
 // The calibration's estimate kept between runs (one robot, calibrated once: every building of a
 // run uses the same --rig-seed). Text, 17 significant digits: the same doubles back. The file names
@@ -1026,11 +1032,8 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
                 .set("confidence", Json::object().set("value", f.v.confidence.value).set("temperature", f.v.confidence.temperature)
                                        .set("shape", f.v.confidence.shape).set("evidence", f.v.confidence.evidence))
                 .set("seen_stamps_us", stamps)
-                .set("evidence", Json::object().set("sweeps", f.v.seen_stamps_us.size()).set("thermal_frame_ids", frames)
-                                     .set("hot_points", f.v.points).set("body_points", f.v.body_points)
-                                     .set("hot_height_p50_m", f.v.hot_height_p50_m).set("hot_height_p90_m", f.v.hot_height_p90_m)
-                                     .set("hot_raised_share", f.v.hot_raised_share)
-                                     .set("hot_consistency", f.v.hot_consistency).set("hot_observations", f.v.hot_observations))
+                .set("evidence", withHotEvidence(Json::object().set("sweeps", f.v.seen_stamps_us.size()).set("thermal_frame_ids", frames)
+                                                     .set("hot_points", f.v.points).set("body_points", f.v.body_points), f.v))
                 .set("reported_s", (f.reported_us - ex::kWorldStartUs) * 1e-6).set("reported_by_live_tracker", f.live_held)
                 .set("matches_truth", f.match >= 0 ? Json(truth[size_t(f.match)].name) : Json(nullptr))
                 .set("near", nearJson(f.centre_map)));
@@ -1038,14 +1041,12 @@ Evaluation evaluate(uint64_t seed, const RunFacts& facts, const std::vector<Trut
   // The candidates the tracker did not confirm (not reported, not scored): where they lay.
   Json cj = Json::array();
   for (const auto& c : ev.candidates)
-    cj.push(Json::object().set("id", c.id).set("position_m", vec3(c.centroid)).set("extent_m", vec3(c.max - c.min))
-                .set("peak_c", c.peak_c).set("mean_c", c.mean_c).set("confidence", c.confidence.value)
-                .set("sweeps", c.seen_stamps_us.size()).set("hot_points", c.points)
-                .set("body_points", c.body_points).set("posture", fu::postureName(c.posture))
-                .set("body_extent_m", Json::array({c.length_m, c.width_m, c.height_m}))
-                .set("hot_height_p50_m", c.hot_height_p50_m).set("hot_height_p90_m", c.hot_height_p90_m)
-                .set("hot_raised_share", c.hot_raised_share).set("hot_consistency", c.hot_consistency)
-                .set("hot_observations", c.hot_observations).set("near", nearJson(c.centroid)));
+    cj.push(withHotEvidence(Json::object().set("id", c.id).set("position_m", vec3(c.centroid)).set("extent_m", vec3(c.max - c.min))
+                                .set("peak_c", c.peak_c).set("mean_c", c.mean_c).set("confidence", c.confidence.value)
+                                .set("sweeps", c.seen_stamps_us.size()).set("hot_points", c.points)
+                                .set("body_points", c.body_points).set("posture", fu::postureName(c.posture))
+                                .set("body_extent_m", Json::array({c.length_m, c.width_m, c.height_m})), c)
+                .set("near", nearJson(c.centroid)));
   // The keyframe placement (the former reported one), scored the same way: a diagnostic.
   Json kfj = Json::array(), kf_errs = Json::array();
   for (const auto& f : ev.keyframe_found) {
