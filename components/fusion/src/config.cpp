@@ -131,6 +131,7 @@ fu::StreamFusionConfig readFusionConfig(rt::Config& cfg) {
     throw rt::ConfigError("config key 'Fusion.Victims.MinSightings' in " + cfg.source() + " must be in 1..1000");
   v.min_sightings = size_t(sightings);
   v.refine_from_all_sightings = cfg.flag("Fusion.Victims.Refine", v.refine_from_all_sightings);
+  v.fold_contained = cfg.flag("Fusion.Victims.FoldContained", v.fold_contained);
   // A warm floor and a view's stray warm patch are no victims (docs/victims.md, "Detection").
   const double hot_height = cfg.number("Fusion.Victims.MinHotHeight", v.detection.body.model.min_hot_p90_m);
   if (!(hot_height >= 0 && hot_height < 1))

@@ -528,9 +528,9 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
       std::nth_element(hot_h.begin(), it, hot_h.end());
       return *it;
     };
-    v.hot_height_p50_m = quantile(0.5);
-    v.hot_height_p90_m = quantile(0.9);
-    v.hot_raised_share = double(std::count_if(hot_h.begin(), hot_h.end(), [&](double h) { return h > b.floor_band_m; })) /
+    v.hot.height_p50_m = quantile(0.5);
+    v.hot.height_p90_m = quantile(0.9);
+    v.hot.raised_share = double(std::count_if(hot_h.begin(), hot_h.end(), [&](double h) { return h > b.floor_band_m; })) /
                          double(hot_h.size());
   }
   if (!(top > b.floor_band_m)) {  // every hot point lies in the floor band: flat on the floor
@@ -730,7 +730,6 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
       queue.push_back(o);
     });
   }
-  std::vector<int> region = labelledOne();
   auto boxOf = [&](const std::vector<int>& idx, Eigen::Vector3d& lo, Eigen::Vector3d& hi) {
     // Extremes, ignoring the outermost 0.05 % per side (single stray links; more would cut the
     // sparse ends of the body: feet, head, hands).
@@ -747,35 +746,62 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
     }
   };
   Eigen::Vector3d lo, hi;
-  boxOf(region, lo, hi);
   auto leaked = [&]() { return std::max(hi.x() - lo.x(), hi.y() - lo.y()) > cfg.max_extent_m; };
-  if (leaked() && b.warm_regrow) {
-    // Leaked into something else (its untempered points chained past the body): grown again over
-    // the candidates with a valid temperature (warm, hot), an untempered one joining only next to
-    // one of those and growing no further.
+  // The grown region (labels 1 in `in`) made a body: a leak past max_extent_m grown again over
+  // the tempered candidates, or the hot points alone; a cover over one end trimmed.
+  auto finish = [&]() {
+    std::vector<int> region = labelledOne();
+    boxOf(region, lo, hi);
+    if (leaked() && b.warm_regrow) {
+      // Leaked into something else (its untempered points chained past the body): grown again over
+      // the candidates with a valid temperature (warm, hot), an untempered one joining only next to
+      // one of those and growing no further.
+      seedQueue();
+      for (size_t qi = 0; qi < queue.size(); ++qi) {
+        const int from = queue[qi];
+        if (!std::isfinite(g[size_t(from)].t)) continue;  // untempered: joins, does not grow
+        forUnlabelledNeighbours(from, [&](int o) {
+          in[size_t(o)] = 1;
+          queue.push_back(o);
+        });
+      }
+      region = labelledOne();
+      boxOf(region, lo, hi);
+    }
+    if (leaked()) {
+      // Leaked into something else: the hot points alone.
+      region.clear();
+      for (size_t k = 0; k < g.size(); ++k)
+        if (seed[k]) region.push_back(int(k));
+      boxOf(region, lo, hi);
+    }
+    if (b.cover_trim) {
+      trimCover(region, g, b);
+      boxOf(region, lo, hi);
+    }
+    return region;
+  };
+  auto lengthOf = [&](const std::vector<int>& r) {
+    if (r.size() < 3) return 0.0;
+    const RegionAxes a = regionAxes(r, g);
+    return a.s1 - a.s0;
+  };
+  std::vector<int> region = finish();
+  if (b.cold_front && b.short_regrow && lengthOf(region) < b.model.min_stature_m) {
+    // Shorter than any person: clothes at the room's temperature may have fed the cold front.
+    // Grown again without it (its points stay out) and kept if longer and of human length.
+    const double cold_front_length = lengthOf(region);
     seedQueue();
-    for (size_t qi = 0; qi < queue.size(); ++qi) {
-      const int from = queue[qi];
-      if (!std::isfinite(g[size_t(from)].t)) continue;  // untempered: joins, does not grow
-      forUnlabelledNeighbours(from, [&](int o) {
+    for (size_t qi = 0; qi < queue.size(); ++qi)
+      forUnlabelledNeighbours(queue[qi], [&](int o) {
         in[size_t(o)] = 1;
         queue.push_back(o);
       });
-    }
-    region = labelledOne();
-    boxOf(region, lo, hi);
+    std::vector<int> regrown = finish();
+    const double l = lengthOf(regrown);
+    if (l > cold_front_length && l <= b.model.max_stature_m) region.swap(regrown);
   }
-  if (leaked()) {
-    // Leaked into something else: the hot points alone.
-    region.clear();
-    for (size_t k = 0; k < g.size(); ++k)
-      if (seed[k]) region.push_back(int(k));
-    boxOf(region, lo, hi);
-  }
-  if (b.cover_trim) {
-    trimCover(region, g, b);
-    boxOf(region, lo, hi);
-  }
+  boxOf(region, lo, hi);
   double top_r = 0;
   for (int k : region) top_r = std::max(top_r, g[size_t(k)].h);
   // 6. The main axis (PCA of the region in 2D) and completion towards a hidden end.
@@ -870,7 +896,7 @@ const char* bodyRejection(const Victim& v, const VictimConfig& cfg) {
   }
   if (v.height_m > m.sitting_top_per_stature * m.max_stature_m + 0.1) return "above_sitting";  // higher than sitting
   if (v.height_m < m.min_top_m) return "below_min_top";                                       // flat on the floor
-  if (std::isfinite(v.floor_z) && v.hot_height_p90_m < m.min_hot_p90_m) return "hot_on_floor";  // a warm floor
+  if (std::isfinite(v.floor_z) && v.hot.height_p90_m < m.min_hot_p90_m) return "hot_on_floor";  // a warm floor
   if (v.width_m < m.min_width_m) return "too_thin";                                           // a strip, not a body
   if (v.hot_bottom_m > m.max_hot_bottom_m) return "hot_bottom_high";                          // on a table, not the floor
   if (v.wall_share > cfg.body.max_wall_share) return "on_wall";                               // on a wall
@@ -1095,13 +1121,13 @@ std::vector<Victim> detectVictims(const std::vector<const FusedCloud*>& sweeps, 
         }
       }
     for (size_t k = 0; k < kept.size(); ++k) {
-      kept[k].v.hot_observations = seen[k];
-      kept[k].v.hot_consistency = seen[k] ? double(warm[k]) / double(seen[k]) : 0.0;
+      kept[k].v.hot.observations = seen[k];
+      kept[k].v.hot.consistency = seen[k] ? double(warm[k]) / double(seen[k]) : 0.0;
     }
     if (cfg.min_hot_consistency > 0) {
       std::vector<Candidate> consistent;
       for (auto& k : kept)
-        if (k.v.hot_consistency >= cfg.min_hot_consistency) consistent.push_back(std::move(k));
+        if (k.v.hot.consistency >= cfg.min_hot_consistency) consistent.push_back(std::move(k));
         else reject("inconsistent", k.v, k.lo, k.hi);
       kept = std::move(consistent);
     }

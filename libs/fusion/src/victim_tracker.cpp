@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <string>
 
 namespace rc::fusion {
@@ -23,11 +24,7 @@ void estimateFrom(TrackedVictim& t, const Victim& v) {
   t.body_points = v.body_points;
   t.body_estimated = v.body_estimated;
   t.thermal_frame_ids = v.thermal_frame_ids;
-  t.hot_height_p50_m = v.hot_height_p50_m;
-  t.hot_height_p90_m = v.hot_height_p90_m;
-  t.hot_raised_share = v.hot_raised_share;
-  t.hot_consistency = v.hot_consistency;
-  t.hot_observations = v.hot_observations;
+  t.hot = v.hot;
 }
 // `to` (sorted, no repeats) with `from` added, still sorted without repeats.
 template <class T>
@@ -286,6 +283,39 @@ void VictimTracker::update(const std::vector<Victim>& found, int64_t window_star
   }
   std::sort(next.begin(), next.end(), [](const TrackedVictim& a, const TrackedVictim& b) { return a.id < b.id; });
   victims_ = std::move(next);
+  foldContained();
+}
+
+void VictimTracker::foldContained() {
+  if (!cfg_.fold_contained) return;
+  const double m = cfg_.detection.body.grow_radius_m;
+  auto area = [](const TrackedVictim& t) { return (t.max.x() - t.min.x()) * (t.max.y() - t.min.y()); };
+  auto inside = [&](const TrackedVictim& a, const TrackedVictim& b) {  // a's plan box within b's, widened
+    return a.min.x() >= b.min.x() - m && a.min.y() >= b.min.y() - m && a.max.x() <= b.max.x() + m && a.max.y() <= b.max.y() + m;
+  };
+  // Largest first: each victim folds into the first (largest) one holding it.
+  std::vector<size_t> order(victims_.size());
+  std::iota(order.begin(), order.end(), size_t(0));
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return area(victims_[a]) > area(victims_[b]); });
+  std::vector<char> gone(victims_.size(), 0);
+  for (size_t i = 0; i < order.size(); ++i) {
+    if (gone[order[i]]) continue;
+    TrackedVictim& big = victims_[order[i]];
+    for (size_t j = i + 1; j < order.size(); ++j) {
+      const TrackedVictim& small = victims_[order[j]];
+      if (gone[order[j]] || !inside(small, big)) continue;
+      addSorted(big.seen_stamps_us, small.seen_stamps_us);
+      addSorted(big.thermal_frame_ids, small.thermal_frame_ids);
+      big.confirmed = big.confirmed || small.confirmed;
+      score(big);
+      confirm(big);
+      gone[order[j]] = 1;
+    }
+  }
+  std::vector<TrackedVictim> kept;
+  for (size_t k = 0; k < victims_.size(); ++k)
+    if (!gone[k]) kept.push_back(std::move(victims_[k]));
+  victims_ = std::move(kept);
 }
 
 void VictimTracker::refine(const std::vector<Victim>& found) {
@@ -312,6 +342,7 @@ void VictimTracker::refine(const std::vector<Victim>& found) {
     addSorted(t.seen_stamps_us, v.seen_stamps_us);
     score(t);
   }
+  foldContained();
 }
 
 void VictimTracker::rethreshold(float c, const std::deque<CloudPtr>& history, const HotThresholdConfig& hot) {

@@ -73,6 +73,7 @@ TEST(FusionComponentConfig, KeysOverrideInTheirUnits) {
                                          {"Fusion.Victims.KeptSweeps", "300"},
                                          {"Fusion.Victims.MinSightings", "1"},
                                          {"Fusion.Victims.Refine", "false"},
+                                         {"Fusion.Victims.FoldContained", "false"},
                                          {"Fusion.Victims.MinHotHeight", "0.04"},
                                          {"Fusion.Victims.MinHotConsistency", "0.25"}});
   EXPECT_DOUBLE_EQ(c.fusion.max_glancing_rad, M_PI / 6);  // degrees in the file, radians in the struct
@@ -88,6 +89,8 @@ TEST(FusionComponentConfig, KeysOverrideInTheirUnits) {
   EXPECT_EQ(c.victim_evidence_max, 300u);
   EXPECT_EQ(c.victims.min_sightings, 1u);
   EXPECT_FALSE(c.victims.refine_from_all_sightings);
+  EXPECT_FALSE(c.victims.fold_contained);
+  EXPECT_TRUE(read({}).victims.fold_contained);
   EXPECT_DOUBLE_EQ(c.victims.detection.body.model.min_hot_p90_m, 0.04);
   EXPECT_DOUBLE_EQ(c.victims.detection.min_hot_consistency, 0.25);
   EXPECT_EQ(read({}).victims.min_sightings, 3u);  // the library's default, shipped
@@ -110,6 +113,7 @@ TEST(FusionComponentConfig, BadValuesNameTheirKey) {
            {"Fusion.Victims.KeptSweeps", "-5"},
            {"Fusion.Victims.MinSightings", "0"},
            {"Fusion.Victims.Refine", "maybe"},
+           {"Fusion.Victims.FoldContained", "2"},
            {"Fusion.Victims.MinHotHeight", "-0.1"},
            {"Fusion.Victims.MinHotConsistency", "1.5"}}) {
     const std::string msg = error({{key, value}});

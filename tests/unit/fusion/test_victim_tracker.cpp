@@ -420,6 +420,42 @@ TEST(VictimTracker, RefineTakesTheOneDetectionThatSharesAVictimsSightingsAndTrim
   }
 }
 
+TEST(VictimTracker, OnePlaceHoldsOnePerson) {
+  // A window detects a body (A, 1.6 x 0.6 m) and apart from it a small patch (B, 0.3 x 0.3 m)
+  // whose box lies inside A's (reported building 18: a cluster the detector did not join to the
+  // body, seen in three of the body's sweeps). One place, one person: B is folded into A, whose
+  // estimate and id stay and which takes B's sightings. C, beside A (its box reaches 0.1 m past
+  // A's, more than grow_radius_m), stays a victim of its own.
+  VictimTrackerConfig cfg;
+  cfg.evidence_sweeps = 4;
+  cfg.min_sightings = 1;
+  ASSERT_TRUE(cfg.fold_contained);
+  auto seen = [](Victim v, std::vector<int64_t> s, std::vector<int32_t> frames) {
+    v.seen_stamps_us = std::move(s);
+    v.thermal_frame_ids = std::move(frames);
+    return v;
+  };
+  const Victim a = seen(detection({0, 0, 0.1}, {0.8, 0.3, 0.1}, 400, 35.f, 33.f), {0}, {1, 2});
+  const Victim b = seen(detection({0.3, 0.1, 0.1}, {0.15, 0.15, 0.05}, 60, 33.f, 31.f), {0, 10'000'000}, {2, 7});
+  const Victim c = seen(detection({1.0, 0, 0.1}, {0.3, 0.3, 0.1}, 200, 34.f, 32.f), {0}, {3});
+  Fed f(cfg);
+  f.step(10'000'000, 0.3, {a, b, c});
+  const auto v = f.t.victims();
+  ASSERT_EQ(v.size(), 2u);
+  EXPECT_EQ(v[0].id, 0);
+  EXPECT_NEAR(v[0].centroid.x(), 0.0, 1e-12);
+  EXPECT_EQ(v[0].points, 400);
+  EXPECT_EQ(v[0].seen_stamps_us, (std::vector<int64_t>{0, 10'000'000}));
+  EXPECT_EQ(v[0].thermal_frame_ids, (std::vector<int32_t>{1, 2, 7}));
+  EXPECT_EQ(v[1].id, 2);
+  EXPECT_NEAR(v[1].centroid.x(), 1.0, 1e-12);
+  // Off: three victims.
+  cfg.fold_contained = false;
+  Fed g(cfg);
+  g.step(10'000'000, 0.3, {a, b, c});
+  EXPECT_EQ(g.t.victims().size(), 3u);
+}
+
 TEST(VictimTracker, BadConfigNamesTheField) {
   VictimTrackerConfig c;
   c.merge_m = 0;

@@ -988,11 +988,11 @@ TEST(Victims, HotPointsThatLieOnTheFloorAreNoBody) {
   const Victim& body = all[0].centre_world.x() < 1.5 ? all[1] : all[0];
   EXPECT_TRUE(patch.body_estimated);
   EXPECT_GE(patch.height_m, off.body.model.min_top_m);
-  EXPECT_NEAR(patch.hot_height_p50_m, 0.01, 0.015);
-  EXPECT_NEAR(patch.hot_height_p90_m, 0.01, 0.015);
-  EXPECT_LT(patch.hot_raised_share, 0.1);
-  EXPECT_NEAR(body.hot_height_p90_m, 0.22, 0.015);
-  EXPECT_GT(body.hot_raised_share, 0.9);
+  EXPECT_NEAR(patch.hot.height_p50_m, 0.01, 0.015);
+  EXPECT_NEAR(patch.hot.height_p90_m, 0.01, 0.015);
+  EXPECT_LT(patch.hot.raised_share, 0.1);
+  EXPECT_NEAR(body.hot.height_p90_m, 0.22, 0.015);
+  EXPECT_GT(body.hot.raised_share, 0.9);
   // The rule drops the patch, keeps the body, and names itself.
   VictimConfig on;
   on.body.model.min_hot_p90_m = 0.05;
@@ -1030,12 +1030,12 @@ TEST(Victims, ABodyReadsWarmWheneverItIsSeen) {
   off.min_hot_consistency = 0;
   const auto seen_twice = detectVictims({&a.c, &warm.c}, off);
   ASSERT_EQ(seen_twice.size(), 1u);
-  EXPECT_GT(seen_twice[0].hot_consistency, 0.9);  // the floor's edge in the body's voxels is cold
+  EXPECT_GT(seen_twice[0].hot.consistency, 0.9);  // the floor's edge in the body's voxels is cold
   const auto once_warm = detectVictims({&a.c, &cold.c}, off);
   ASSERT_EQ(once_warm.size(), 1u);
-  EXPECT_NEAR(once_warm[0].hot_consistency, 0.5, 0.05);
+  EXPECT_NEAR(once_warm[0].hot.consistency, 0.5, 0.05);
   // Each sweep put about as many points into the hot voxels (the body's surface, its edge's floor).
-  EXPECT_GE(once_warm[0].hot_observations, 2 * once_warm[0].points * 9 / 10);
+  EXPECT_GE(once_warm[0].hot.observations, 2 * once_warm[0].points * 9 / 10);
   // The rule: kept at 0.4, dropped (and named) at 0.6; the body seen warm twice stays.
   VictimConfig on;
   on.min_hot_consistency = 0.4;
@@ -1048,4 +1048,34 @@ TEST(Victims, ABodyReadsWarmWheneverItIsSeen) {
   EXPECT_EQ(detectVictims({&a.c, &warm.c}, on).size(), 1u);
   on.min_hot_consistency = 1.5;
   EXPECT_THROW(detectVictims(a.c, on), InvalidInput);
+}
+
+TEST(Victims, ShortRegrowTakesBackClothesAtTheRoomsTemperature) {
+  // A prone person 1.8 m long (x 2.0..3.8, 0.5 m across, 0.25 m high) whose only hot part is
+  // the head and shoulders (x < 2.6, 33 degC; the body is sought within search_m, 1.2 m, of
+  // them). The clothes read the room's 19.5 degC (the generator's go down to 24 degC in rooms of
+  // ~23; tuning 1021 v4 read 23.3 against a room of 23.4) on one point in ten, the rest seen at
+  // glancing angles without a temperature. Those clothes points feed the cold front, which takes
+  // the untempered rest of the body before the body's own front gets there: the body stops near
+  // the hot part. Shorter than any person (min_stature_m), it is grown again without the cold
+  // front (short_regrow, a study: off by default, see its comment): the whole body.
+  const Vector3d lo(2.0, 1.0, 0.0), hi(3.8, 1.5, 0.25);
+  Builder b;
+  b.floor(0, 6, -1, 3.5, [&](double x, double y) { return under(x, y, lo, hi); });
+  int k = 0;
+  b.surface(lo, hi, 0.025, [&](const Vector3d& p) { b.add(p, p.x() < 2.6 ? 33.0f : k++ % 10 == 0 ? 19.5f : NAN); });
+  VictimConfig on;
+  on.body.short_regrow = true;
+  const auto v = detectVictims(b.c, on);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_NEAR(v[0].length_m, 1.8, 0.06);
+  EXPECT_NEAR(v[0].centre_world.x(), 2.9, 0.05);
+  EXPECT_NEAR(v[0].centre_world.y(), 1.25, 0.03);
+  // Without it (the default): the head and what the cold front left next to it.
+  VictimConfig off;
+  ASSERT_FALSE(off.body.short_regrow);
+  const auto w = detectVictims(b.c, off);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_LT(w[0].length_m, 1.0);
+  EXPECT_LT(w[0].centre_world.x(), 2.6);
 }

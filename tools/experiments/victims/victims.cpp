@@ -50,7 +50,7 @@
 // [--min-mean-c C] [--max-mean-c C] [--max-peak-c C] [--min-hot-c C] [--min-points N] [--min-extent M]
 // [--cluster-radius M] [--body-cold-margin C] [--body-grow M] [--body-top-margin M]
 // [--complete 0|1] [--cold-front 0|1] [--cold-front-footprint 0|1] [--warm-is-body 0|1] [--background-floor 0|1] [--warm-columns 0|1]
-// [--cover-trim 0|1] [--cover-wide 0|1] [--warm-regrow 0|1] [--require-body 0|1] [--tracker-hold 0|1] [--tracker-keep 0|1] [--tracker-shared 0|1] [--merge-m M] [--evidence-sweeps N] [--min-sightings N] [--min-confidence C] [--refine 0|1] [--min-hot-p90 M] [--min-hot-consistency S]). --rejections adds per true
+// [--cover-trim 0|1] [--cover-wide 0|1] [--warm-regrow 0|1] [--short-regrow 0|1] [--require-body 0|1] [--tracker-hold 0|1] [--tracker-keep 0|1] [--tracker-shared 0|1] [--tracker-fold 0|1] [--merge-m M] [--evidence-sweeps N] [--min-sightings N] [--min-confidence C] [--refine 0|1] [--min-hot-p90 M] [--min-hot-consistency S]). --rejections adds per true
 // victim the clusters near it the detector dropped and the rule that dropped them. --error-terms adds the position error's
 // terms (the run's true, odometry and mapper poses per sweep: the detector in the true frame, the
 // keyframe correction's error; docs/victims.md) to each true victim and the building.
@@ -491,9 +491,9 @@ double pct(std::vector<double> x, double q) {
 Json vec3(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
 // A tracked victim's hot-point heights and consistency (docs/victims.md, "victims.json") added to o.
 Json withHotEvidence(Json o, const fu::TrackedVictim& t) {
-  return o.set("hot_height_p50_m", t.hot_height_p50_m).set("hot_height_p90_m", t.hot_height_p90_m)
-      .set("hot_raised_share", t.hot_raised_share).set("hot_consistency", t.hot_consistency)
-      .set("hot_observations", t.hot_observations);
+  return o.set("hot_height_p50_m", t.hot.height_p50_m).set("hot_height_p90_m", t.hot.height_p90_m)
+      .set("hot_raised_share", t.hot.raised_share).set("hot_consistency", t.hot.consistency)
+      .set("hot_observations", t.hot.observations);
 }
 
 // The calibration's estimate kept between runs (one robot, calibrated once: every building of a
@@ -1225,12 +1225,14 @@ void applyStudyArgs(int argc, char** argv, fu::VictimTrackerConfig& t) {
   d.body.cover_trim = num("--cover-trim", d.body.cover_trim) != 0;
   d.body.cover_wide = num("--cover-wide", d.body.cover_wide) != 0;
   d.body.warm_regrow = num("--warm-regrow", d.body.warm_regrow) != 0;
+  d.body.short_regrow = num("--short-regrow", d.body.short_regrow) != 0;
   d.body.model.require_body = num("--require-body", d.body.model.require_body) != 0;
   d.body.model.min_hot_p90_m = num("--min-hot-p90", d.body.model.min_hot_p90_m);
   d.min_hot_consistency = num("--min-hot-consistency", d.min_hot_consistency);
   t.hold_without_new_sighting = num("--tracker-hold", t.hold_without_new_sighting) != 0;
   t.keep_until_seen_again = num("--tracker-keep", t.keep_until_seen_again) != 0;
   t.match_shared_sightings = num("--tracker-shared", t.match_shared_sightings) != 0;
+  t.fold_contained = num("--tracker-fold", t.fold_contained) != 0;
   d.body.background_floor = num("--background-floor", d.body.background_floor) != 0;
   t.merge_m = num("--merge-m", t.merge_m);
   t.min_sightings = size_t(num("--min-sightings", double(t.min_sightings)));
@@ -1266,9 +1268,10 @@ const char* kUsage =
     "Study options (the shipped victim rules by default): --min-mean-c C --max-mean-c C --max-peak-c C\n"
     "  --min-hot-c C --min-points N --min-extent M --cluster-radius M --body-cold-margin C --body-grow M\n"
     "  --body-top-margin M --complete 0|1 --cold-front 0|1 --cold-front-footprint 0|1 --warm-is-body 0|1\n"
-    "  --warm-columns 0|1 --cover-trim 0|1 --cover-wide 0|1 --warm-regrow 0|1 --require-body 0|1 --tracker-hold 0|1\n"
-    "  --tracker-keep 0|1 --tracker-shared 0|1 --background-floor 0|1 --min-hot-p90 M --min-hot-consistency S\n"
-    "  --merge-m M --evidence-sweeps N --min-sightings N --min-confidence C --refine 0|1\n"
+    "  --warm-columns 0|1 --cover-trim 0|1 --cover-wide 0|1 --warm-regrow 0|1 --short-regrow 0|1\n"
+    "  --require-body 0|1 --tracker-hold 0|1 --tracker-keep 0|1 --tracker-shared 0|1 --tracker-fold 0|1\n"
+    "  --background-floor 0|1 --min-hot-p90 M --min-hot-consistency S --merge-m M --evidence-sweeps N\n"
+    "  --min-sightings N --min-confidence C --refine 0|1\n"
     "  --error-terms      with --replay: the position error's terms per true victim (docs/victims.md)\n"
     "  --rejections       with --replay: per true victim the clusters near it the detector dropped, by\n"
     "                     rule (truth[].rejections; docs/victims.md)\n";
@@ -1283,7 +1286,7 @@ int main(int argc, char** argv) {
                            "--rig-seed", "--pan", "--min-mean-c", "--max-mean-c", "--max-peak-c", "--min-hot-c", "--min-points",
                            "--min-extent", "--cluster-radius", "--body-cold-margin", "--body-grow", "--body-top-margin",
                            "--complete", "--cold-front", "--cold-front-footprint", "--warm-is-body", "--warm-columns", "--cover-trim", "--cover-wide",
-                           "--warm-regrow", "--require-body", "--tracker-hold", "--tracker-keep", "--tracker-shared", "--background-floor", "--merge-m", "--evidence-sweeps",
+                           "--warm-regrow", "--short-regrow", "--require-body", "--tracker-hold", "--tracker-keep", "--tracker-shared", "--tracker-fold", "--background-floor", "--merge-m", "--evidence-sweeps",
                            "--min-sightings", "--min-confidence", "--refine", "--min-hot-p90", "--min-hot-consistency",
                            "--coverage-dump", "--sweeps-dump"},
                           {"--calibrate-only", "--error-terms", "--rejections"});

@@ -644,6 +644,16 @@ struct VictimBodyConfig {
   // grow_radius_m): a cover's top lies between its own cold faces, a body next to a cold crate
   // lies outside the crate's box.
   bool cold_front_footprint = true;
+  // Clothes at the room's temperature (the generator's go down to 24 degC, a room is ~23) are a
+  // cold thing to the cold front, whose points lie all over the body's own surface: the front
+  // takes the body's untempered points and the body stops at its hot part (tuning 1021 v4, prone,
+  // clothes reading 23.3 degC: a 0.55 m body of 1.85 m). short_regrow grows a body shorter along
+  // its main axis than BodyModel::min_stature_m again from the seeds without the cold front (the
+  // cold points still out), finishes it the same way (leak rules, cover trim) and keeps it if it
+  // is longer and at most BodyModel::max_stature_m long. Off: on tuning it fixed 1021 v4 (0.46 ->
+  // 0.13 m) but grew as many short bodies into their covers (1004 v3 0.04 -> 0.29 m; p95 worse;
+  // docs/victims.md, "Tuning, session 20"). A study (--short-regrow 1).
+  bool short_regrow = false;
   // Warmer than the room (a valid temperature more than cold_front_above_background_c above the
   // neighbourhood's median) is never "confidently cold" (cold_margin_c below the sweep's hot
   // threshold, which the background rule puts at 28-34 degC): clothes of 24-26 degC are body.
@@ -736,12 +746,25 @@ struct VictimConfig {
   double min_hot_c = 28.0;
   // A body stays warm whenever the camera sees it: a cluster whose hot voxels' valid temperatures,
   // over all the sweeps detected together, are less than this share not confidently cold
-  // (Victim::hot_consistency) is no victim ("inconsistent": a warm patch that one view's
+  // (Victim::hot.consistency) is no victim ("inconsistent": a warm patch that one view's
   // registration put on a cold thing). 0 turns the rule off. 0.5: fixed before any building was
   // replayed with it; true victims found on tuning 1001-1030 read 0.59 and more (docs/victims.md).
   double min_hot_consistency = 0.5;
   VictimBodyConfig body;        // body extent from the laser geometry (additive; enabled)
   void validate() const;
+};
+
+// What a victim's hot points say of it beyond their temperatures (detectVictims).
+struct HotEvidence {
+  // Their heights above the fitted floor (floor fitted): the median and 90th percentile, and the
+  // share above the floor band (VictimBodyConfig::floor_band_m).
+  double height_p50_m = 0, height_p90_m = 0, raised_share = 0;
+  // Whether it reads warm whenever it is seen: of the points with a valid temperature that any
+  // sweep put in the 6 cm voxels holding its hot points, the share not confidently cold (at least
+  // min_hot_c - body.cold_margin_c), and how many there were (a body stays warm from every view;
+  // a warm patch one view's registration put on a cold thing reads the room's temperature).
+  double consistency = 0;
+  int observations = 0;
 };
 
 struct Victim {
@@ -762,15 +785,7 @@ struct Victim {
   double completed_m = 0;     // length added towards a hidden end (0: none)
   double wall_share = 0;      // share of its hot points on a surface going on upwards (VictimBodyConfig)
   double hot_bottom_m = 0;    // its lowest hot point above the fitted floor (body estimated)
-  // Its hot points' heights above the fitted floor (floor fitted): the median and 90th
-  // percentile, and the share above the floor band (VictimBodyConfig::floor_band_m).
-  double hot_height_p50_m = 0, hot_height_p90_m = 0, hot_raised_share = 0;
-  // Whether it reads warm whenever it is seen: of the points with a valid temperature that any
-  // sweep put in the 6 cm voxels holding its hot points, the share not confidently cold (at least
-  // min_hot_c - body.cold_margin_c), and how many there were (a body stays warm from every view;
-  // a warm patch one view's registration put on a cold thing reads the room's temperature).
-  double hot_consistency = 0;
-  int hot_observations = 0;
+  HotEvidence hot;
   // Oriented extent of the body (main axis in the plane, across, top above the floor), m; of the
   // hot points when no body was estimated.
   double length_m = 0, width_m = 0, height_m = 0;

@@ -57,6 +57,13 @@ struct VictimTrackerConfig {
   // stay). The window's estimate saw at most evidence_sweeps sweeps of a body; a cover over part
   // of it may have had no temperature in them. false: the pass's.
   bool refine_from_all_sightings = true;
+  // One place, one person: after each update (and the refinement) a tracked victim whose plan box
+  // lies inside another's, widened by detection.body.grow_radius_m, is folded into it (the one of
+  // larger plan area keeps its estimate and id; sightings and thermal frames are united; confirmed
+  // if either was). A part of one body that a window detected apart (a cluster beside the body's
+  // own) and that later windows took into the body otherwise stays as a second victim: reported
+  // building 18, a 0.29 m patch inside v2's box (docs/victims.md). false: kept apart.
+  bool fold_contained = true;
   void validate() const;  // throws InvalidInput naming the field
 };
 
@@ -76,11 +83,7 @@ struct TrackedVictim {
   int body_points = 0;
   bool body_estimated = false;
   std::vector<int32_t> thermal_frame_ids;
-  // Its hot points' heights above the floor (Victim::hot_height_p50_m, hot_height_p90_m,
-  // hot_raised_share) at its estimate.
-  double hot_height_p50_m = 0, hot_height_p90_m = 0, hot_raised_share = 0;
-  double hot_consistency = 0;  // Victim::hot_consistency, hot_observations at its estimate
-  int hot_observations = 0;
+  HotEvidence hot;  // Victim::hot at its estimate
   bool confirmed = false;  // met min_sightings and min_confidence at some estimate (reported)
 };
 
@@ -126,6 +129,7 @@ class VictimTracker {
   void update(const std::vector<Victim>& found, int64_t window_start_us, const FusedCloud* newest);
   void score(TrackedVictim& t) const;    // t.confidence (victimConfidence) from its estimate and sightings
   void confirm(TrackedVictim& t) const;  // sets t.confirmed once it meets min_sightings, min_confidence
+  void foldContained();                  // VictimTrackerConfig::fold_contained
   std::vector<Victim> detectOver(const std::vector<CloudPtr>& evidence) const;
 
   VictimTrackerConfig cfg_;
