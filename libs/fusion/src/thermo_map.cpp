@@ -747,8 +747,21 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
   };
   Eigen::Vector3d lo, hi;
   auto leaked = [&]() { return std::max(hi.x() - lo.x(), hi.y() - lo.y()) > cfg.max_extent_m; };
+  // Labels 1 what the seeds reach over the candidates, without the cold front; with
+  // tempered_only an untempered candidate joins but grows no further.
+  auto growFromSeeds = [&](bool tempered_only) {
+    seedQueue();
+    for (size_t qi = 0; qi < queue.size(); ++qi) {
+      const int from = queue[qi];
+      if (tempered_only && !std::isfinite(g[size_t(from)].t)) continue;
+      forUnlabelledNeighbours(from, [&](int o) {
+        in[size_t(o)] = 1;
+        queue.push_back(o);
+      });
+    }
+  };
   // The grown region (labels 1 in `in`) made a body: a leak past max_extent_m grown again over
-  // the tempered candidates, or the hot points alone; a cover over one end trimmed.
+  // the tempered candidates, or the hot points alone; a cover over one end trimmed. lo, hi: its box.
   auto finish = [&]() {
     std::vector<int> region = labelledOne();
     boxOf(region, lo, hi);
@@ -756,15 +769,7 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
       // Leaked into something else (its untempered points chained past the body): grown again over
       // the candidates with a valid temperature (warm, hot), an untempered one joining only next to
       // one of those and growing no further.
-      seedQueue();
-      for (size_t qi = 0; qi < queue.size(); ++qi) {
-        const int from = queue[qi];
-        if (!std::isfinite(g[size_t(from)].t)) continue;  // untempered: joins, does not grow
-        forUnlabelledNeighbours(from, [&](int o) {
-          in[size_t(o)] = 1;
-          queue.push_back(o);
-        });
-      }
+      growFromSeeds(true);
       region = labelledOne();
       boxOf(region, lo, hi);
     }
@@ -787,21 +792,16 @@ void estimateBody(Victim& v, const Eigen::Vector3d& hot_lo, const Eigen::Vector3
     return a.s1 - a.s0;
   };
   std::vector<int> region = finish();
-  if (b.cold_front && b.short_regrow && lengthOf(region) < b.model.min_stature_m) {
+  const double cold_front_length = b.cold_front && b.short_regrow ? lengthOf(region) : 1e300;
+  if (cold_front_length < b.model.min_stature_m) {
     // Shorter than any person: clothes at the room's temperature may have fed the cold front.
     // Grown again without it (its points stay out) and kept if longer and of human length.
-    const double cold_front_length = lengthOf(region);
-    seedQueue();
-    for (size_t qi = 0; qi < queue.size(); ++qi)
-      forUnlabelledNeighbours(queue[qi], [&](int o) {
-        in[size_t(o)] = 1;
-        queue.push_back(o);
-      });
+    growFromSeeds(false);
     std::vector<int> regrown = finish();
     const double l = lengthOf(regrown);
     if (l > cold_front_length && l <= b.model.max_stature_m) region.swap(regrown);
+    else boxOf(region, lo, hi);  // finish() left the regrown one's
   }
-  boxOf(region, lo, hi);
   double top_r = 0;
   for (int k : region) top_r = std::max(top_r, g[size_t(k)].h);
   // 6. The main axis (PCA of the region in 2D) and completion towards a hidden end.

@@ -650,9 +650,10 @@ struct VictimBodyConfig {
   // clothes reading 23.3 degC: a 0.55 m body of 1.85 m). short_regrow grows a body shorter along
   // its main axis than BodyModel::min_stature_m again from the seeds without the cold front (the
   // cold points still out), finishes it the same way (leak rules, cover trim) and keeps it if it
-  // is longer and at most BodyModel::max_stature_m long. Off: on tuning it fixed 1021 v4 (0.46 ->
-  // 0.13 m) but grew as many short bodies into their covers (1004 v3 0.04 -> 0.29 m; p95 worse;
-  // docs/victims.md, "Tuning, session 20"). A study (--short-regrow 1).
+  // is longer and at most BodyModel::max_stature_m long. Off: on tuning 1001-1030 it found 30 of 30
+  // detectable victims (27 off) and mended 1021 v4 (0.46 -> 0.13 m), but grew three detectable
+  // short bodies into their covers (1016 v5 0.05 -> 0.33 m; p95 0.19 -> 0.28 m; docs/victims.md,
+  // "Tuning, session 20"). A study (--short-regrow 1).
   bool short_regrow = false;
   // Warmer than the room (a valid temperature more than cold_front_above_background_c above the
   // neighbourhood's median) is never "confidently cold" (cold_margin_c below the sweep's hot

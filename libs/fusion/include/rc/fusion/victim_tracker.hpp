@@ -57,12 +57,13 @@ struct VictimTrackerConfig {
   // stay). The window's estimate saw at most evidence_sweeps sweeps of a body; a cover over part
   // of it may have had no temperature in them. false: the pass's.
   bool refine_from_all_sightings = true;
-  // One place, one person: after each update (and the refinement) a tracked victim whose plan box
-  // lies inside another's, widened by detection.body.grow_radius_m, is folded into it (the one of
-  // larger plan area keeps its estimate and id; sightings and thermal frames are united; confirmed
-  // if either was). A part of one body that a window detected apart (a cluster beside the body's
-  // own) and that later windows took into the body otherwise stays as a second victim: reported
-  // building 18, a 0.29 m patch inside v2's box (docs/victims.md). false: kept apart.
+  // Evidence mode, one place, one person: after each update (and the refinement) a tracked
+  // victim whose plan box lies inside another's, widened by detection.body.grow_radius_m, is
+  // folded into it (the one of larger plan area keeps its estimate and id; sightings and thermal
+  // frames are united; confirmed if either was). A part of one body that a window detected apart
+  // (a cluster beside the body's own) and that later windows took into the body otherwise stays as
+  // a second victim: reported building 18, a 0.29 m patch inside v2's box (docs/victims.md).
+  // false: kept apart.
   bool fold_contained = true;
   void validate() const;  // throws InvalidInput naming the field
 };
